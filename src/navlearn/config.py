@@ -1,0 +1,55 @@
+"""Frozen-dataclass configuration helpers: validation at construction and YAML round trips."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any, TypeVar
+
+import yaml
+
+from navlearn.errors import ConfigError
+
+T = TypeVar("T")
+
+
+def check_range(
+    owner: str, name: str, value: float, low: float | None = None, high: float | None = None,
+    *, low_open: bool = False,
+) -> None:
+    """Raise ConfigError unless low <= value <= high (low < value when low_open)."""
+    if not isinstance(value, (int, float)) or isinstance(value, bool) or value != value:
+        raise ConfigError(f"{owner}.{name} must be a number, got {value!r}")
+    if low is not None and (value <= low if low_open else value < low):
+        bound = f"> {low}" if low_open else f">= {low}"
+        raise ConfigError(f"{owner}.{name} must be {bound}, got {value}")
+    if high is not None and value > high:
+        raise ConfigError(f"{owner}.{name} must be <= {high}, got {value}")
+
+
+def from_dict(cls: type[T], values: dict[str, Any]) -> T:
+    """Build a config dataclass from a mapping, rejecting unknown keys by name."""
+    if not isinstance(values, dict):
+        raise ConfigError(f"{cls.__name__}: expected a mapping, got {type(values).__name__}")
+    known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(set(values) - known)
+    if unknown:
+        raise ConfigError(f"{cls.__name__}: unknown field(s) {unknown}; known: {sorted(known)}")
+    return cls(**values)
+
+
+def load_yaml(cls: type[T], path: str | Path) -> T:
+    """Load a config dataclass from a YAML file."""
+    try:
+        values = yaml.safe_load(Path(path).read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(f"cannot read config {path}: {exc}") from exc
+    return from_dict(cls, values)
+
+
+def save_yaml(config: Any, path: str | Path) -> None:
+    """Write a config dataclass to YAML (atomically: temporary file, then rename)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(yaml.safe_dump(dataclasses.asdict(config), sort_keys=False))
+    tmp.replace(path)

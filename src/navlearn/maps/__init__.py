@@ -1,0 +1,22 @@
+"""Maps, costmaps, map file formats and the procedural map generator."""
+
+from navlearn.maps.costmap import INSCRIBED, LETHAL, NO_INFORMATION, Costmap
+from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN, GridMap, GridSpec
+from navlearn.maps.io import (
+    MovingAIProblem,
+    load_map,
+    read_barn_grid,
+    read_barn_path,
+    read_map_server,
+    read_movingai_map,
+    read_movingai_scenarios,
+    write_map_server,
+    write_movingai_map,
+)
+
+__all__ = [
+    "FREE", "INSCRIBED", "LETHAL", "NO_INFORMATION", "OCCUPIED", "UNKNOWN", "Costmap", "GridMap",
+    "GridSpec", "MovingAIProblem", "load_map", "read_barn_grid", "read_barn_path",
+    "read_map_server", "read_movingai_map", "read_movingai_scenarios", "write_map_server",
+    "write_movingai_map",
+]

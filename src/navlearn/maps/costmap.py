@@ -1,0 +1,129 @@
+"""Costmaps with Nav2's cost values and Nav2's inflation layer.
+
+Values (uint8): 0 free, 1..252 graded, 253 inscribed (the robot centre here means a collision),
+254 lethal (an obstacle cell), 255 unknown.
+
+`Costmap.from_grid` reproduces Nav2's static layer followed by its inflation layer:
+- static layer (``StaticLayer::interpretValue``): unknown (-1) -> 255 when `track_unknown`, else 0;
+  value >= `lethal_threshold` -> 254; other values -> 0 in trinary mode, else
+  ``round(254 * value / lethal_threshold)`` capped below 254;
+- inflation (``InflationLayer``): with d the Euclidean distance [m] between the centres of a cell
+  and of its nearest lethal cell, cost = 254 at d = 0, 253 for d <= inscribed radius (the robot
+  radius, for a circular robot), ``252 * exp(-cost_scaling_factor * (d - inscribed))`` (floored)
+  for d <= inflation_radius, and nothing beyond. Each cell keeps the maximum of its static and
+  inflated cost; an unknown cell is overwritten only by a cost >= 253 (Nav2's default,
+  ``inflate_unknown: false``).
+
+The distance comes from scipy's exact Euclidean distance transform, not from loops over cells.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.ndimage import distance_transform_edt
+
+from navlearn.config import check_range
+from navlearn.errors import InputError
+from navlearn.maps.grid import GridMap, GridSpec
+
+FREE_SPACE = 0
+MAX_NON_OBSTACLE = 252
+INSCRIBED = 253
+LETHAL = 254
+NO_INFORMATION = 255
+
+
+@dataclass(frozen=True, eq=False)
+class Costmap:
+    """A uint8 costmap [row, col] of Nav2 values on the geometry of the map it came from."""
+
+    data: NDArray[np.uint8]
+    resolution: float
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    name: str = ""
+    spec: GridSpec = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        data = np.asarray(self.data)
+        if data.ndim != 2 or data.dtype != np.uint8:
+            raise InputError(f"costmap data must be a 2D uint8 array, got {data.dtype} {data.shape}")
+        data = np.ascontiguousarray(data)
+        data.flags.writeable = False
+        object.__setattr__(self, "data", data)
+        object.__setattr__(self, "spec", GridSpec(data.shape[0], data.shape[1], float(self.resolution), tuple(self.origin)))  # type: ignore[arg-type]
+        object.__setattr__(self, "origin", self.spec.origin)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols)."""
+        return self.spec.shape
+
+    def world_to_cell(self, xy: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+        """See `GridSpec.world_to_cell`."""
+        return self.spec.world_to_cell(xy)
+
+    def cell_to_world(self, cells: ArrayLike) -> NDArray[np.float64]:
+        """See `GridSpec.cell_to_world`."""
+        return self.spec.cell_to_world(cells)
+
+    @classmethod
+    def from_grid(
+        cls,
+        grid: GridMap,
+        robot_radius: float = 0.105,
+        inflation_radius: float = 0.55,
+        cost_scaling_factor: float = 3.0,
+        *,
+        track_unknown: bool = True,
+        trinary: bool = True,
+        lethal_threshold: int = 100,
+    ) -> Costmap:
+        """Static layer + inflation of a map. Radii in metres, `cost_scaling_factor` in 1/m.
+
+        Defaults are Nav2's (inflation_radius 0.55 m, cost_scaling_factor 3.0) with the
+        TurtleBot3 Burger's radius 0.105 m.
+        """
+        check_range("Costmap", "robot_radius", robot_radius, 0.0)
+        check_range("Costmap", "inflation_radius", inflation_radius, 0.0)
+        check_range("Costmap", "cost_scaling_factor", cost_scaling_factor, 0.0)
+        check_range("Costmap", "lethal_threshold", lethal_threshold, 1, 100)
+        static = static_costs(grid.data, track_unknown, trinary, lethal_threshold)
+        costs = inflate(static, grid.resolution, robot_radius, inflation_radius, cost_scaling_factor)
+        return cls(costs, grid.resolution, grid.origin, grid.name)
+
+
+def static_costs(
+    occupancy: NDArray[np.int8], track_unknown: bool, trinary: bool, lethal_threshold: int
+) -> NDArray[np.uint8]:
+    """OccupancyGrid values -> Nav2 static-layer costs (see the module docstring)."""
+    occ = occupancy.astype(np.int16)
+    if trinary:
+        costs = np.zeros(occ.shape, np.uint8)
+    else:
+        scaled = np.rint(LETHAL * np.clip(occ, 0, None) / lethal_threshold)
+        costs = np.minimum(scaled, LETHAL - 1).astype(np.uint8)
+    costs[occ >= lethal_threshold] = LETHAL
+    costs[occ < 0] = NO_INFORMATION if track_unknown else FREE_SPACE
+    return costs
+
+
+def inflate(
+    static: NDArray[np.uint8], resolution: float, inscribed_radius: float,
+    inflation_radius: float, cost_scaling_factor: float,
+) -> NDArray[np.uint8]:
+    """Nav2 inflation of a static cost array around its lethal (254) cells."""
+    lethal = static == LETHAL
+    if not lethal.any():
+        return static.copy()
+    dist = distance_transform_edt(~lethal) * resolution
+    decay = (INSCRIBED - 1) * np.exp(-cost_scaling_factor * (dist - inscribed_radius))
+    inflated = np.where(dist <= inflation_radius, np.floor(decay), 0.0)
+    inflated = np.where(dist <= inscribed_radius, INSCRIBED, inflated)
+    inflated = np.where(lethal, LETHAL, inflated).astype(np.uint8)
+    out = np.maximum(static, inflated)
+    unknown = static == NO_INFORMATION
+    out[unknown] = np.where(inflated[unknown] >= INSCRIBED, inflated[unknown], NO_INFORMATION)
+    return out

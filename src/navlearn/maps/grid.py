@@ -1,0 +1,169 @@
+"""Grid geometry and occupancy grids.
+
+Conventions (used across the package):
+- World frame: x right, y up, metres; angles in radians wrapped to (-pi, pi].
+- Grids are numpy arrays indexed ``[row, col]`` = ``[iy, ix]``; row 0 is the map's bottom edge
+  (the origin side), exactly as ROS ``nav_msgs/OccupancyGrid`` data.
+- ``origin`` = (x, y, yaw): the world pose of the lower-left corner of cell (0, 0); yaw rotates the
+  grid counter-clockwise about that corner (map_server's convention; most maps have yaw 0).
+- ``world_to_cell`` floors and reports out-of-bounds points explicitly; ``cell_to_world`` returns
+  cell centres.
+- Occupancy values are ROS OccupancyGrid values: 0 free, 100 occupied, -1 unknown (1..99 only
+  appear in map_server's "scale" mode).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from navlearn.errors import InputError
+
+FREE = 0
+OCCUPIED = 100
+UNKNOWN = -1
+
+
+def as_points(xy: ArrayLike, name: str = "point") -> NDArray[np.float64]:
+    """Return `xy` as a float (N, 2) array (a single (2,) point becomes (1, 2)); reject NaN."""
+    arr = np.asarray(xy, dtype=np.float64)
+    if arr.ndim == 1:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise InputError(f"{name} must have shape (2,) or (N, 2), got {np.shape(xy)}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} must be finite, got {arr.tolist()}")
+    return arr
+
+
+@dataclass(frozen=True)
+class GridSpec:
+    """Geometry of a 2D grid: shape (rows, cols), resolution [m/cell], origin (x [m], y [m], yaw [rad])."""
+
+    rows: int
+    cols: int
+    resolution: float
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if self.rows <= 0 or self.cols <= 0:
+            raise InputError(f"grid shape must be positive, got ({self.rows}, {self.cols})")
+        if not (np.isfinite(self.resolution) and self.resolution > 0):
+            raise InputError(f"grid resolution must be a positive number [m], got {self.resolution}")
+        if len(self.origin) != 3 or not all(np.isfinite(self.origin)):
+            raise InputError(f"grid origin must be three finite numbers (x, y, yaw), got {self.origin}")
+        object.__setattr__(self, "origin", tuple(float(v) for v in self.origin))
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols)."""
+        return (self.rows, self.cols)
+
+    @property
+    def size_m(self) -> tuple[float, float]:
+        """(width [m], height [m])."""
+        return (self.cols * self.resolution, self.rows * self.resolution)
+
+    def _local(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
+        """World points -> grid-frame points [m] (origin corner at 0, axes along the grid)."""
+        ox, oy, yaw = self.origin
+        d = xy - np.array([ox, oy])
+        if yaw == 0.0:
+            return d
+        c, s = np.cos(yaw), np.sin(yaw)
+        return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
+
+    def world_to_cell(self, xy: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+        """World points (N, 2) [m] -> (cells (N, 2) as (row, col), inside (N,)). Cells of points
+        outside the grid are still returned (floored) but `inside` is False for them."""
+        local = self._local(as_points(xy))
+        col = np.floor(local[:, 0] / self.resolution).astype(np.int64)
+        row = np.floor(local[:, 1] / self.resolution).astype(np.int64)
+        cells = np.stack([row, col], axis=1)
+        return cells, self.contains(cells)
+
+    def cell_to_world(self, cells: ArrayLike) -> NDArray[np.float64]:
+        """Cells (N, 2) as (row, col) -> world xy (N, 2) [m] of the cell centres."""
+        rc = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
+        gx = (rc[:, 1] + 0.5) * self.resolution
+        gy = (rc[:, 0] + 0.5) * self.resolution
+        ox, oy, yaw = self.origin
+        c, s = np.cos(yaw), np.sin(yaw)
+        return np.stack([ox + c * gx - s * gy, oy + s * gx + c * gy], axis=1)
+
+    def contains(self, cells: ArrayLike) -> NDArray[np.bool_]:
+        """Whether each (row, col) cell (N, 2) lies inside the grid."""
+        rc = np.asarray(cells).reshape(-1, 2)
+        return (rc[:, 0] >= 0) & (rc[:, 0] < self.rows) & (rc[:, 1] >= 0) & (rc[:, 1] < self.cols)
+
+
+@dataclass(frozen=True, eq=False)
+class GridMap:
+    """An occupancy grid: `data` int8 [row, col] in ROS OccupancyGrid values, plus its geometry.
+
+    `resolution` [m/cell] and `origin` (x [m], y [m], yaw [rad]) follow map_server. `name` is a
+    label for messages and plots (usually the file it came from).
+    """
+
+    data: NDArray[np.int8]
+    resolution: float
+    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    name: str = ""
+    spec: GridSpec = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        data = np.asarray(self.data)
+        if data.ndim != 2:
+            raise InputError(f"map data must be 2D [row, col], got shape {data.shape}")
+        if data.dtype != np.int8:
+            if data.size and (data.min() < -1 or data.max() > 100):
+                raise InputError("map data must hold OccupancyGrid values in -1..100")
+            data = data.astype(np.int8)
+        data = np.ascontiguousarray(data)
+        data.flags.writeable = False
+        object.__setattr__(self, "data", data)
+        object.__setattr__(self, "spec", GridSpec(data.shape[0], data.shape[1], float(self.resolution), tuple(self.origin)))  # type: ignore[arg-type]
+        object.__setattr__(self, "origin", self.spec.origin)
+        object.__setattr__(self, "resolution", self.spec.resolution)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(rows, cols)."""
+        return self.spec.shape
+
+    @property
+    def occupied(self) -> NDArray[np.bool_]:
+        """Cells with value 100 (occupied)."""
+        return self.data >= OCCUPIED
+
+    @property
+    def unknown(self) -> NDArray[np.bool_]:
+        """Cells with value -1 (unknown)."""
+        return self.data < 0
+
+    @property
+    def free(self) -> NDArray[np.bool_]:
+        """Cells that are neither occupied nor unknown."""
+        return (self.data >= 0) & (self.data < OCCUPIED)
+
+    def world_to_cell(self, xy: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
+        """See `GridSpec.world_to_cell`."""
+        return self.spec.world_to_cell(xy)
+
+    def cell_to_world(self, cells: ArrayLike) -> NDArray[np.float64]:
+        """See `GridSpec.cell_to_world`."""
+        return self.spec.cell_to_world(cells)
+
+    @classmethod
+    def from_occupancy(
+        cls, occupied: ArrayLike, resolution: float, origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        unknown: ArrayLike | None = None, name: str = "",
+    ) -> GridMap:
+        """Build a map from boolean masks [row, col] (row 0 at the bottom)."""
+        occ = np.asarray(occupied, dtype=bool)
+        data = np.where(occ, OCCUPIED, FREE).astype(np.int8)
+        if unknown is not None:
+            data[np.asarray(unknown, dtype=bool) & ~occ] = UNKNOWN
+        return cls(data, resolution, origin, name)

@@ -1,0 +1,340 @@
+"""Map readers and writers: ROS map_server (yaml + pgm/png), MovingAI (.map, .scen), BARN (.npy).
+
+Every reader returns a `GridMap` whose row 0 is the map's bottom edge (world y up). Images and
+MovingAI text store the top row first, so both are flipped on load and on save.
+
+map_server semantics follow Nav2's ``map_io``: shade = mean of the colour channels / 255;
+p = shade when ``negate`` else 1 - shade; p > occupied_thresh -> 100, p < free_thresh -> 0, else
+unknown (-1) in ``trinary`` mode, ``rint(100 * (p - free) / (occ - free))`` in ``scale`` mode
+(where a pixel with alpha < 255 is unknown), and the pixel value itself in ``raw`` mode
+(255 -> -1).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+from PIL import Image, UnidentifiedImageError
+
+from navlearn.errors import MapFormatError
+from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN, GridMap
+
+MAP_SERVER_MODES = ("trinary", "scale", "raw")
+MOVINGAI_PASSABLE = frozenset(".GS")
+BARN_RESOLUTION = 0.15
+#: World position of the lower-left corner of BARN cell (row 0, col 0); see ../shared/data/README.
+BARN_ORIGIN = (-4.425 - BARN_RESOLUTION / 2, 5.175 - BARN_RESOLUTION / 2, 0.0)
+
+
+def load_map(path: str | os.PathLike[str], **kwargs: Any) -> GridMap:
+    """Load any supported map, choosing the reader from the file extension:
+    ``.yaml``/``.yml`` map_server, ``.map`` MovingAI, ``.npy`` BARN grid."""
+    path = Path(path)
+    if not path.is_file():
+        raise MapFormatError(f"map file not found: {path}")
+    suffix = path.suffix.lower()
+    if suffix in (".yaml", ".yml"):
+        return read_map_server(path)
+    if suffix == ".map":
+        return read_movingai_map(path, **kwargs)
+    if suffix == ".npy":
+        return read_barn_grid(path)
+    if suffix in (".pgm", ".png"):
+        raise MapFormatError(f"{path}: an image alone has no resolution or origin; load its map_server .yaml")
+    raise MapFormatError(f"{path}: unknown map format {suffix!r} (expected .yaml, .map or .npy)")
+
+
+# --------------------------------------------------------------------------- map_server
+
+
+def _field(meta: dict[str, Any], key: str, path: Path, default: Any = None) -> Any:
+    if key not in meta:
+        if default is None:
+            raise MapFormatError(f"{path}: missing required field {key!r}")
+        return default
+    return meta[key]
+
+
+def _number(value: Any, key: str, path: Path) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise MapFormatError(f"{path}: field {key!r} must be a number, got {value!r}") from None
+    if not math.isfinite(out):
+        raise MapFormatError(f"{path}: field {key!r} must be finite, got {value!r}")
+    return out
+
+
+def read_map_server(path: str | os.PathLike[str]) -> GridMap:
+    """Read a ROS map_server map: the yaml and the image it names (relative to the yaml)."""
+    path = Path(path)
+    try:
+        meta = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise MapFormatError(f"map file not found: {path}") from None
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise MapFormatError(f"{path}: not a readable YAML file ({exc})") from None
+    if not isinstance(meta, dict):
+        raise MapFormatError(f"{path}: expected a YAML mapping with image, resolution and origin")
+    image = Path(str(_field(meta, "image", path)))
+    if not image.is_absolute():
+        image = path.parent / image
+    resolution = _number(_field(meta, "resolution", path), "resolution", path)
+    if resolution <= 0:
+        raise MapFormatError(f"{path}: field 'resolution' must be > 0, got {resolution}")
+    origin = _field(meta, "origin", path)
+    if not isinstance(origin, (list, tuple)) or len(origin) != 3:
+        raise MapFormatError(f"{path}: field 'origin' must be [x, y, yaw], got {origin!r}")
+    origin_xyz = tuple(_number(v, "origin", path) for v in origin)
+    negate = _field(meta, "negate", path, 0)
+    if negate not in (0, 1, True, False):
+        raise MapFormatError(f"{path}: field 'negate' must be 0 or 1, got {negate!r}")
+    occ_th = _number(_field(meta, "occupied_thresh", path, 0.65), "occupied_thresh", path)
+    free_th = _number(_field(meta, "free_thresh", path, 0.25), "free_thresh", path)
+    if not 0.0 <= free_th < occ_th <= 1.0:
+        raise MapFormatError(f"{path}: need 0 <= free_thresh < occupied_thresh <= 1, got {free_th}, {occ_th}")
+    mode = str(_field(meta, "mode", path, "trinary")).lower()
+    if mode not in MAP_SERVER_MODES:
+        raise MapFormatError(f"{path}: field 'mode' must be one of {MAP_SERVER_MODES}, got {mode!r}")
+    pixels, alpha = _read_image(image, path)
+    data = occupancy_from_pixels(pixels, alpha, mode, bool(negate), occ_th, free_th, image)
+    return GridMap(np.flipud(data), resolution, origin_xyz, name=path.stem)  # type: ignore[arg-type]
+
+
+def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+    """Image -> (mean of colour channels [0, 255], alpha [0, 255] or None), top row first."""
+    try:
+        with Image.open(image) as img:
+            img.load()
+            arr = np.asarray(img)
+            mode = img.mode
+    except FileNotFoundError:
+        raise MapFormatError(f"{yaml_path}: image file not found: {image}") from None
+    except (OSError, UnidentifiedImageError) as exc:
+        raise MapFormatError(f"{yaml_path}: cannot read image {image} ({exc})") from None
+    arr = arr.astype(np.float64)
+    if mode in ("I;16", "I;16B", "I"):
+        raise MapFormatError(f"{image}: 16/32-bit images are not map_server maps (use 8-bit)")
+    if arr.ndim == 2:
+        return arr, None
+    has_alpha = mode in ("RGBA", "LA")
+    colour = arr[..., :-1] if has_alpha else arr
+    return colour.mean(axis=2), (arr[..., -1] if has_alpha else None)
+
+
+def occupancy_from_pixels(
+    pixels: NDArray[np.float64], alpha: NDArray[np.float64] | None, mode: str, negate: bool,
+    occupied_thresh: float, free_thresh: float, source: Path | str = "image",
+) -> NDArray[np.int8]:
+    """map_server pixel interpretation (module docstring); rows stay in image order."""
+    if mode == "raw":
+        raw = np.rint(pixels).astype(np.int16)
+        bad = (raw > OCCUPIED) & (raw != 255)
+        if bad.any():
+            r, c = np.argwhere(bad)[0]
+            raise MapFormatError(f"{source}: raw mode needs pixel values 0..100 or 255, got {raw[r, c]} at row {r}, col {c}")
+        return np.where(raw == 255, UNKNOWN, raw).astype(np.int8)
+    shade = pixels / 255.0
+    p = shade if negate else 1.0 - shade
+    if mode == "trinary":
+        middle = np.full(p.shape, UNKNOWN, np.int16)
+    else:
+        middle = np.rint(100.0 * (p - free_thresh) / (occupied_thresh - free_thresh)).astype(np.int16)
+        if alpha is not None:
+            middle[alpha < 255] = UNKNOWN
+    data = np.where(p > occupied_thresh, OCCUPIED, np.where(p < free_thresh, FREE, middle))
+    return data.astype(np.int8)
+
+
+def write_map_server(
+    grid: GridMap, yaml_path: str | os.PathLike[str], mode: str = "trinary",
+    occupied_thresh: float = 0.65, free_thresh: float = 0.196,
+) -> Path:
+    """Write `grid` as map_server yaml + pgm (beside the yaml, same stem), as Nav2's map_saver does.
+
+    trinary: free 254, occupied 0, unknown 205; scale: 255 - round(2.55 * value), unknown 205;
+    raw: the values themselves, unknown 255. Both files are written atomically. The default
+    free_thresh 0.196 (ROS map_saver's) reads 205 back as unknown.
+    """
+    if mode not in MAP_SERVER_MODES:
+        raise MapFormatError(f"mode must be one of {MAP_SERVER_MODES}, got {mode!r}")
+    yaml_path = Path(yaml_path)
+    data = np.flipud(grid.data).astype(np.int16)
+    unknown = data < 0
+    if mode == "trinary":
+        pixels = np.full(data.shape, 205, np.int16)
+        pixels[data <= OCCUPIED * free_thresh] = 254
+        pixels[data >= OCCUPIED * occupied_thresh] = 0
+        pixels[unknown] = 205
+    elif mode == "scale":
+        pixels = 255 - np.rint(2.55 * np.clip(data, 0, 100)).astype(np.int16)
+        pixels[unknown] = 205
+    else:
+        pixels = np.where(unknown, 255, data)
+    image_path = yaml_path.with_suffix(".pgm")
+    meta = {
+        "image": image_path.name, "mode": mode, "resolution": float(grid.resolution),
+        "origin": [float(v) for v in grid.origin], "negate": 0,
+        "occupied_thresh": occupied_thresh, "free_thresh": free_thresh,
+    }
+    with _atomic(image_path) as tmp:
+        Image.fromarray(pixels.astype(np.uint8), mode="L").save(tmp, format="PPM")
+    with _atomic(yaml_path) as tmp:
+        tmp.write_text(yaml.safe_dump(meta, sort_keys=False))
+    return yaml_path
+
+
+class _atomic:
+    """Context manager yielding a temporary path beside `target`, renamed onto it on success."""
+
+    def __init__(self, target: Path) -> None:
+        self.target = target
+
+    def __enter__(self) -> Path:
+        self.target.parent.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(dir=self.target.parent, prefix=f".{self.target.name}.", suffix=".tmp")
+        os.close(fd)
+        self.tmp = Path(name)
+        return self.tmp
+
+    def __exit__(self, exc_type: object, *_: object) -> None:
+        if exc_type is None:
+            self.tmp.replace(self.target)
+        else:
+            self.tmp.unlink(missing_ok=True)
+
+
+# --------------------------------------------------------------------------- MovingAI
+
+
+@dataclass(frozen=True)
+class MovingAIProblem:
+    """One line of a MovingAI .scen file; cells are (row, col) into `load_map(...).data`."""
+
+    bucket: int
+    map_name: str
+    map_width: int
+    map_height: int
+    start_cell: tuple[int, int]
+    goal_cell: tuple[int, int]
+    optimal_length: float
+
+
+def read_movingai_map(path: str | os.PathLike[str], resolution: float = 1.0) -> GridMap:
+    """Read a MovingAI .map; '.', 'G', 'S' are free, every other character occupied.
+
+    MovingAI maps carry no scale: `resolution` [m/cell] defaults to 1. The first text row is the
+    top of the map (row height-1 of the grid).
+    """
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except FileNotFoundError:
+        raise MapFormatError(f"map file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MapFormatError(f"{path}: cannot read MovingAI map ({exc})") from None
+    header: dict[str, str] = {}
+    i = 0
+    while i < len(lines) and lines[i].strip().lower() != "map":
+        parts = lines[i].split()
+        if len(parts) == 2:
+            header[parts[0].lower()] = parts[1]
+        elif parts:
+            raise MapFormatError(f"{path}: line {i + 1}: malformed header line {lines[i]!r}")
+        i += 1
+    if i == len(lines):
+        raise MapFormatError(f"{path}: no 'map' line; not a MovingAI .map file")
+    try:
+        height, width = int(header["height"]), int(header["width"])
+    except (KeyError, ValueError):
+        raise MapFormatError(f"{path}: header needs integer 'height' and 'width', got {header}") from None
+    rows = [line.rstrip("\r\n") for line in lines[i + 1 : i + 1 + height]]
+    if len(rows) != height or any(len(r) != width for r in rows):
+        bad = next((k for k, r in enumerate(rows) if len(r) != width), len(rows))
+        raise MapFormatError(f"{path}: expected {height} rows of {width} characters; map row {bad} differs")
+    chars = np.array([list(r) for r in rows])
+    free = np.isin(chars, list(MOVINGAI_PASSABLE))
+    data = np.where(free, FREE, OCCUPIED).astype(np.int8)
+    return GridMap(np.flipud(data), resolution, (0.0, 0.0, 0.0), name=path.stem)
+
+
+def write_movingai_map(grid: GridMap, path: str | os.PathLike[str]) -> Path:
+    """Write `grid` as a MovingAI octile .map: free '.', occupied and unknown '@'."""
+    path = Path(path)
+    rows = np.flipud(np.where(grid.free, ".", "@"))
+    text = f"type octile\nheight {grid.shape[0]}\nwidth {grid.shape[1]}\nmap\n"
+    text += "\n".join("".join(r) for r in rows) + "\n"
+    with _atomic(path) as tmp:
+        tmp.write_text(text)
+    return path
+
+
+def read_movingai_scenarios(path: str | os.PathLike[str]) -> list[MovingAIProblem]:
+    """Read a MovingAI .scen (version 1): x is the column, y the row counted from the top line."""
+    path = Path(path)
+    try:
+        lines = path.read_text().splitlines()
+    except FileNotFoundError:
+        raise MapFormatError(f"scenario file not found: {path}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise MapFormatError(f"{path}: cannot read scenario file ({exc})") from None
+    problems = []
+    for n, line in enumerate(lines, start=1):
+        parts = line.split("\t") if "\t" in line else line.split()
+        if not parts or parts[0].lower() == "version" or not line.strip():
+            continue
+        if len(parts) != 9:
+            raise MapFormatError(f"{path}: line {n}: expected 9 fields, got {len(parts)}")
+        try:
+            bucket, width, height, sx, sy, gx, gy = (int(parts[k]) for k in (0, 2, 3, 4, 5, 6, 7))
+            optimal = float(parts[8])
+        except ValueError:
+            raise MapFormatError(f"{path}: line {n}: malformed numbers in {line!r}") from None
+        for x, y in ((sx, sy), (gx, gy)):
+            if not (0 <= x < width and 0 <= y < height):
+                raise MapFormatError(f"{path}: line {n}: cell ({x}, {y}) outside the {width}x{height} map")
+        problems.append(MovingAIProblem(
+            bucket, parts[1], width, height, (height - 1 - sy, sx), (height - 1 - gy, gx), optimal))
+    return problems
+
+
+# --------------------------------------------------------------------------- BARN
+
+
+def read_barn_grid(path: str | os.PathLike[str]) -> GridMap:
+    """Read a BARN grid (.npy, 1 = obstacle) in BARN's world frame.
+
+    BARN indexes its grid [r, c] with r along world x and c along world y, so the GridMap's data
+    is the transpose (row = c along y, col = r along x), at 0.15 m per cell.
+    """
+    path = Path(path)
+    try:
+        raw = np.load(path, allow_pickle=False)
+    except FileNotFoundError:
+        raise MapFormatError(f"map file not found: {path}") from None
+    except (OSError, ValueError) as exc:
+        raise MapFormatError(f"{path}: not a readable .npy array ({exc})") from None
+    if raw.ndim != 2 or not np.isin(raw, (0, 1)).all():
+        raise MapFormatError(f"{path}: a BARN grid is a 2D array of 0 and 1, got {raw.dtype} {raw.shape}")
+    data = np.where(raw.T == 1, OCCUPIED, FREE).astype(np.int8)
+    return GridMap(data, BARN_RESOLUTION, BARN_ORIGIN, name=path.stem)
+
+
+def read_barn_path(path: str | os.PathLike[str]) -> NDArray[np.int64]:
+    """Read a BARN reference path (N, 2) of BARN (r, c) cells as (row, col) cells of `read_barn_grid`."""
+    path = Path(path)
+    try:
+        raw = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as exc:
+        raise MapFormatError(f"{path}: not a readable BARN path ({exc})") from None
+    if raw.ndim != 2 or raw.shape[1] != 2:
+        raise MapFormatError(f"{path}: a BARN path is an (N, 2) array, got {raw.shape}")
+    return np.ascontiguousarray(raw[:, ::-1]).astype(np.int64)

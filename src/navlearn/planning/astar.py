@@ -1,0 +1,192 @@
+"""The paper's cost-aware A* expert on a 2D costmap.
+
+8-connected search, f = g + h. Entering a neighbour of Nav2 cost c costs
+``step * (1 + cost_weight * c / 252) + turn_weight * turns``, with step 1 or sqrt(2) cells and
+turns the heading change in 45-degree units (0..4) from the previous move (the first move turns
+for free). Lethal (254), inscribed (253) and, unless `allow_unknown`, unknown (255) cells are
+excluded. With a turning penalty the search runs over (cell, incoming direction) states, so the
+returned path is optimal for the stated cost, not a heuristic smoothing.
+
+The heuristic is the octile distance by default (admissible and consistent for these step costs,
+tighter than the paper's Euclidean one, same optimal cost, fewer expansions); ``heuristic:
+"euclidean"`` gives the paper's. Costs are in cell units; `PlanResult.length_m` is in metres.
+
+Written by hand (numba) because no library offers the exact turning penalty, and the plain
+search with reused buffers runs faster than pyastar2d (see BENCHMARKS.md).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from navlearn.config import check_range
+from navlearn.errors import ConfigError, InputError
+from navlearn.maps.costmap import INSCRIBED, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap, static_costs
+from navlearn.maps.grid import GridMap, as_points
+from navlearn.planning import _kernels
+from navlearn.planning.base import PlanResult, PlanStatus, path_length_cells
+
+HEURISTICS = ("octile", "euclidean")
+
+
+@dataclass(frozen=True)
+class AStarConfig:
+    """Cost-aware A* settings."""
+
+    cost_weight: float = 3.0
+    """Extra step cost per unit of normalised cell cost c/252 (0 = ignore costs) [-]."""
+    turn_weight: float = 0.5
+    """Cost of each 45-degree heading change [cells of travel]."""
+    allow_corner_cutting: bool = False
+    """Allow a diagonal move past one blocked orthogonal neighbour (never past two)."""
+    allow_unknown: bool = False
+    """Plan through unknown (255) cells, at cost `unknown_cost`."""
+    unknown_cost: int = 252
+    """Nav2 cost value given to unknown cells when they are allowed [0..252]."""
+    heuristic: str = "octile"
+    """"octile" (default) or "euclidean" (the paper's); both admissible, same optimal cost."""
+    max_expansions: int | None = None
+    """Give up with TIMEOUT after this many expansions (None: no limit)."""
+
+    def __post_init__(self) -> None:
+        check_range("AStarConfig", "cost_weight", self.cost_weight, 0.0)
+        check_range("AStarConfig", "turn_weight", self.turn_weight, 0.0)
+        check_range("AStarConfig", "unknown_cost", self.unknown_cost, 0, MAX_NON_OBSTACLE)
+        if self.heuristic not in HEURISTICS:
+            raise ConfigError(f"AStarConfig.heuristic must be one of {HEURISTICS}, got {self.heuristic!r}")
+        if self.max_expansions is not None:
+            check_range("AStarConfig", "max_expansions", self.max_expansions, 1)
+
+    def step_multipliers(self) -> NDArray[np.float64]:
+        """Lookup table over the 256 cost values: step multiplier, or -1 for a blocked cell."""
+        lut = 1.0 + self.cost_weight * np.arange(256, dtype=np.float64) / MAX_NON_OBSTACLE
+        lut[INSCRIBED:] = -1.0
+        if self.allow_unknown:
+            lut[NO_INFORMATION] = 1.0 + self.cost_weight * self.unknown_cost / MAX_NON_OBSTACLE
+        return lut
+
+
+class AStarPlanner:
+    """Cost-aware A* (see the module docstring). Reuses its search buffers between queries, so
+    one instance must not be shared between threads."""
+
+    def __init__(self, config: AStarConfig | None = None) -> None:
+        self.config = config or AStarConfig()
+        self._lut = self.config.step_multipliers()
+        self._g = np.empty(0, np.float64)
+        self._parent = np.empty(0, np.int64)
+        self._stamp = np.empty(0, np.int32)
+        self._generation = 0
+        self._mult_of: object = None
+        self._mult = np.empty(0, np.float64)
+        cap = 1 << 16
+        self._heap = (np.empty(cap, np.float64), np.empty(cap, np.float64), np.empty(cap, np.int64))
+
+    def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
+        """Plan between world points [m]; the path runs through cell centres."""
+        t0 = time.perf_counter()
+        cells, inside = costmap.spec.world_to_cell(np.vstack([as_points(start_xy, "start"), as_points(goal_xy, "goal")]))
+        if not inside.all():
+            which = "start" if not inside[0] else "goal"
+            return PlanResult(PlanStatus.OUT_OF_BOUNDS, runtime_s=time.perf_counter() - t0,
+                              message=f"{which} lies outside the map")
+        return self._search(costmap, cells[0], cells[1], t0)
+
+    def plan_cells(self, costmap: Costmap | GridMap, start_cell: ArrayLike, goal_cell: ArrayLike) -> PlanResult:
+        """Plan between (row, col) cells of a Costmap, or of a GridMap (occupied blocked, free 0)."""
+        t0 = time.perf_counter()
+        cells = np.array([_as_cell(start_cell, "start_cell"), _as_cell(goal_cell, "goal_cell")])
+        inside = costmap.spec.contains(cells)
+        if not inside.all():
+            which = "start" if not inside[0] else "goal"
+            return PlanResult(PlanStatus.OUT_OF_BOUNDS, runtime_s=time.perf_counter() - t0,
+                              message=f"{which} cell {cells[0 if not inside[0] else 1].tolist()} lies outside the {costmap.shape} grid")
+        return self._search(costmap, cells[0], cells[1], t0)
+
+    def _search(self, costmap: Costmap | GridMap, start: NDArray[np.int64], goal: NDArray[np.int64], t0: float) -> PlanResult:
+        mult, width = self._multipliers(costmap)
+        s = (int(start[0]) + 1) * width + int(start[1]) + 1
+        t = (int(goal[0]) + 1) * width + int(goal[1]) + 1
+        for which, cell, index, status in (("start", start, s, PlanStatus.START_OCCUPIED),
+                                           ("goal", goal, t, PlanStatus.GOAL_OCCUPIED)):
+            if mult[index] < 0:
+                c = int(_costs_of(costmap)[cell[0], cell[1]])
+                return PlanResult(status, runtime_s=time.perf_counter() - t0,
+                                  message=f"{which} cell {cell.tolist()} is not traversable (cost {c})")
+        cfg = self.config
+        turning = cfg.turn_weight > 0
+        n_states = mult.size * (8 if turning else 1)
+        max_exp = -1 if cfg.max_expansions is None else cfg.max_expansions
+        octile = cfg.heuristic == "octile"
+        while True:
+            g, parent, stamp, gen = self._workspace(n_states)
+            hf, hg, hn = self._heap
+            if turning:
+                status, end, expansions = _kernels.search_headings(
+                    mult, width, s, t, octile, cfg.allow_corner_cutting, max_exp,
+                    float(cfg.turn_weight), g, parent, stamp, gen, hf, hg, hn)
+            else:
+                status, end, expansions = _kernels.search_cells(
+                    mult, width, s, t, octile, cfg.allow_corner_cutting, max_exp,
+                    g, parent, stamp, gen, hf, hg, hn)
+            if status != _kernels.STATUS_HEAP_FULL:
+                break
+            cap = 2 * hf.size
+            self._heap = (np.empty(cap, np.float64), np.empty(cap, np.float64), np.empty(cap, np.int64))
+        if status == _kernels.STATUS_TIMEOUT:
+            return PlanResult(PlanStatus.TIMEOUT, expansions=expansions, runtime_s=time.perf_counter() - t0,
+                              message=f"gave up after {expansions} expansions (max_expansions)")
+        if status == _kernels.STATUS_NO_PATH:
+            return PlanResult(PlanStatus.NO_PATH, expansions=expansions, runtime_s=time.perf_counter() - t0,
+                              message="the goal is not reachable from the start")
+        padded_cells = _kernels.trace_path(parent, end, 8 if turning else 1)
+        cells = np.stack([padded_cells // width - 1, padded_cells % width - 1], axis=1)
+        return PlanResult(
+            PlanStatus.OK, cells=cells, path=costmap.spec.cell_to_world(cells), cost=float(g[end]),
+            length_m=path_length_cells(cells) * costmap.spec.resolution, expansions=int(expansions),
+            runtime_s=time.perf_counter() - t0)
+
+    def _multipliers(self, costmap: Costmap | GridMap) -> tuple[NDArray[np.float64], int]:
+        """Flat step multipliers of the grid padded with a blocked border, and the padded width.
+        Cached for the last map planned on (map data is read-only, so the cache stays valid)."""
+        if self._mult_of is not costmap:
+            costs = _costs_of(costmap)
+            rows, cols = costs.shape
+            padded = np.full((rows + 2, cols + 2), -1.0)
+            padded[1:-1, 1:-1] = self._lut[costs]
+            self._mult = padded.ravel()
+            self._mult_of = costmap
+        return self._mult, costmap.shape[1] + 2
+
+    def _workspace(self, n_states: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Search buffers (g, parent, stamp) of at least `n_states` states and a fresh
+        generation number (stamps of earlier queries are then stale)."""
+        if self._g.size < n_states or self._generation >= 2**30 - 1:
+            self._g = np.empty(n_states, np.float64)
+            self._parent = np.empty(n_states, np.int64)
+            self._stamp = np.zeros(n_states, np.int32)
+            self._generation = 0
+        self._generation += 1
+        return self._g, self._parent, self._stamp, self._generation
+
+
+def _costs_of(costmap: Costmap | GridMap) -> NDArray[np.uint8]:
+    """Nav2 costs of a Costmap, or of a GridMap read as a trinary static layer."""
+    if isinstance(costmap, Costmap):
+        return costmap.data
+    if isinstance(costmap, GridMap):
+        return static_costs(costmap.data, track_unknown=True, trinary=True, lethal_threshold=100)
+    raise InputError(f"expected a Costmap or GridMap, got {type(costmap).__name__}")
+
+
+def _as_cell(cell: ArrayLike, name: str) -> NDArray[np.int64]:
+    arr = np.asarray(cell)
+    if arr.shape != (2,) or not np.issubdtype(arr.dtype, np.integer):
+        if arr.shape == (2,) and np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr)):
+            return arr.astype(np.int64)
+        raise InputError(f"{name} must be two integers (row, col), got {cell!r}")
+    return arr.astype(np.int64)
