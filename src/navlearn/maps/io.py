@@ -338,3 +338,25 @@ def read_barn_path(path: str | os.PathLike[str]) -> NDArray[np.int64]:
     if raw.ndim != 2 or raw.shape[1] != 2:
         raise MapFormatError(f"{path}: a BARN path is an (N, 2) array, got {raw.shape}")
     return np.ascontiguousarray(raw[:, ::-1]).astype(np.int64)
+
+
+# --------------------------------------------------------------------------- shipped maps
+
+BUILTIN_MAPS = ("turtlebot3_world",)
+
+
+def builtin_map_path(name: str) -> Path:
+    """Path of a map shipped inside the package (see navlearn/data/maps/README.md)."""
+    if name not in BUILTIN_MAPS:
+        raise MapFormatError(f"unknown built-in map {name!r}; built-in maps: {', '.join(BUILTIN_MAPS)}")
+    from importlib.resources import files
+
+    return Path(str(files("navlearn") / "data" / "maps" / f"{name}.yaml"))
+
+
+def resolve_map(spec: str | os.PathLike[str]) -> GridMap:
+    """Load a map from a file path, or a built-in map by name (e.g. "turtlebot3_world")."""
+    text = str(spec)
+    if text in BUILTIN_MAPS and not Path(text).exists():
+        return load_map(builtin_map_path(text))
+    return load_map(spec)

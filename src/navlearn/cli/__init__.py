@@ -1,0 +1,1 @@
+"""The `navlearn` command line: parse arguments, build configs, call the library."""

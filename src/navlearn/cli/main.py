@@ -1,0 +1,173 @@
+"""`navlearn` command line entry point. Errors in the input print one line on stderr and exit 2;
+a planning query that finds no path exits 1."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from navlearn import __version__
+from navlearn.errors import InputError, NavlearnError
+
+EXIT_NO_PATH = 1
+EXIT_BAD_INPUT = 2
+DEFAULT_OUT = Path("navlearn_out")
+
+
+def parse_pair(text: str, name: str, kind: type = float) -> tuple[float, float]:
+    """'1.5,-2' -> (1.5, -2.0); raises InputError naming the option."""
+    parts = text.replace(" ", "").split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        a, b = (kind(p) for p in parts)
+    except ValueError:
+        raise InputError(f"{name} must be two {'integers' if kind is int else 'numbers'} 'A,B', got {text!r}") from None
+    if not (np.isfinite(a) and np.isfinite(b)):
+        raise InputError(f"{name} must be finite, got {text!r}")
+    return (a, b)
+
+
+def _add_costmap_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot-radius", type=float, default=0.105, help="robot radius [m] (default 0.105, TurtleBot3 Burger)")
+    p.add_argument("--inflation-radius", type=float, default=0.55, help="Nav2 inflation radius [m] (default 0.55)")
+    p.add_argument("--cost-scaling", type=float, default=3.0, help="Nav2 cost_scaling_factor [1/m] (default 3.0)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="navlearn", description="Learning-based indoor robot navigation.")
+    parser.add_argument("--version", action="version", version=f"navlearn {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    demo = sub.add_parser("demo", help="plan on the built-in map and write a figure")
+    demo.add_argument("--out", type=Path, default=DEFAULT_OUT / "demo", help="output folder (default navlearn_out/demo)")
+
+    plan = sub.add_parser("plan", help="plan a global path on a map")
+    plan.add_argument("--map", required=True, help="map file (.yaml, .map, .npy) or a built-in map name")
+    plan.add_argument("--start", required=True, help="start 'X,Y' [m] (or 'ROW,COL' with --cells)")
+    plan.add_argument("--goal", required=True, help="goal 'X,Y' [m] (or 'ROW,COL' with --cells)")
+    plan.add_argument("--cells", action="store_true", help="start and goal are (row, col) cells")
+    plan.add_argument("--planner", choices=["astar"], default="astar", help="global planner (default astar)")
+    plan.add_argument("--cost-weight", type=float, default=3.0, help="A* high-cost penalty weight (default 3.0)")
+    plan.add_argument("--turn-weight", type=float, default=0.5, help="A* cost per 45-degree turn [cells] (default 0.5)")
+    plan.add_argument("--allow-unknown", action="store_true", help="plan through unknown cells")
+    plan.add_argument("--allow-corner-cutting", action="store_true", help="allow diagonals past one blocked side")
+    _add_costmap_options(plan)
+    plan.add_argument("--plot", type=Path, help="write a PNG of the costmap and the path")
+    plan.add_argument("--json", action="store_true", help="print one JSON object")
+
+    maps = sub.add_parser("maps", help="generate or draw maps")
+    maps_sub = maps.add_subparsers(dest="maps_command", required=True, metavar="ACTION")
+    gen = maps_sub.add_parser("generate", help="write a procedural indoor map (map_server yaml + pgm)")
+    gen.add_argument("--family", choices=["open", "obstacle_rich"], default="open")
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--size", default=None, help="'WIDTH,HEIGHT' [m] (default 12,9.6)")
+    gen.add_argument("--resolution", type=float, default=0.05, help="cell size [m] (default 0.05)")
+    gen.add_argument("--out", type=Path, required=True, help="output folder")
+    show = maps_sub.add_parser("show", help="draw a map with its costmap")
+    show.add_argument("map", help="map file or built-in map name")
+    show.add_argument("--out", type=Path, required=True, help="PNG to write")
+    _add_costmap_options(show)
+    return parser
+
+
+PAIR_OPTIONS = ("--start", "--goal", "--size")
+
+
+def _join_negative_pairs(argv: Sequence[str]) -> list[str]:
+    """Let '--start -2,-0.5' through argparse, which takes '-2,-0.5' for an option."""
+    out: list[str] = []
+    for arg in argv:
+        if out and out[-1] in PAIR_OPTIONS and arg[:1] == "-" and arg[1:2].isdigit() | (arg[1:2] == "."):
+            out[-1] = f"{out[-1]}={arg}"
+        else:
+            out.append(arg)
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(_join_negative_pairs(sys.argv[1:] if argv is None else argv))
+    try:
+        if args.command == "demo":
+            from navlearn.cli.demo import run_demo
+
+            return run_demo(args.out)
+        if args.command == "plan":
+            return _plan(args)
+        if args.maps_command == "generate":
+            return _generate(args)
+        return _show(args)
+    except NavlearnError as exc:
+        print(f"navlearn: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:
+        print(f"navlearn: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def _costmap(args: argparse.Namespace, grid):  # type: ignore[no-untyped-def]
+    from navlearn.maps import Costmap
+
+    return Costmap.from_grid(grid, robot_radius=args.robot_radius, inflation_radius=args.inflation_radius,
+                             cost_scaling_factor=args.cost_scaling)
+
+
+def _plan(args: argparse.Namespace) -> int:
+    from navlearn.maps import resolve_map
+    from navlearn.planning import AStarConfig, AStarPlanner
+    from navlearn.viz import save_plan_figure
+
+    kind = int if args.cells else float
+    start, goal = parse_pair(args.start, "--start", kind), parse_pair(args.goal, "--goal", kind)
+    grid = resolve_map(args.map)
+    costmap = _costmap(args, grid)
+    planner = AStarPlanner(AStarConfig(cost_weight=args.cost_weight, turn_weight=args.turn_weight,
+                                       allow_unknown=args.allow_unknown,
+                                       allow_corner_cutting=args.allow_corner_cutting))
+    result = planner.plan_cells(costmap, start, goal) if args.cells else planner.plan(costmap, start, goal)
+    if args.plot and result.ok:
+        save_plan_figure(args.plot, costmap, {"A*": result}, result.path[0], result.path[-1],
+                         title=f"{grid.name}: A*")
+    if args.json:
+        print(json.dumps(result.to_dict()))
+    elif result.ok:
+        print(f"{result.status.name}: {result.length_m:.3f} m, cost {result.cost:.2f}, "
+              f"{len(result.cells)} cells, {result.expansions} expansions, {1e3 * result.runtime_s:.1f} ms")
+        if args.plot:
+            print(f"figure: {args.plot}")
+    if not result.ok:
+        print(f"navlearn: no path: {result.status.name}: {result.message}", file=sys.stderr)
+        return EXIT_NO_PATH
+    return 0
+
+
+def _generate(args: argparse.Namespace) -> int:
+    from navlearn.maps import MapGenConfig, generate_map, write_map_server
+
+    overrides: dict[str, float] = {"resolution": args.resolution}
+    if args.size:
+        overrides["width_m"], overrides["height_m"] = parse_pair(args.size, "--size")
+    grid = generate_map(MapGenConfig.for_family(args.family, **overrides), seed=args.seed)
+    path = write_map_server(grid, Path(args.out) / f"{args.family}_{args.seed}.yaml")
+    print(f"wrote {path} and {path.with_suffix('.pgm')} ({grid.shape[1]}x{grid.shape[0]} cells at {grid.resolution} m)")
+    return 0
+
+
+def _show(args: argparse.Namespace) -> int:
+    from navlearn.maps import resolve_map
+    from navlearn.viz import save_plan_figure
+
+    grid = resolve_map(args.map)
+    costmap = _costmap(args, grid)
+    out = save_plan_figure(args.out, costmap, title=f"{grid.name} ({grid.shape[1]}x{grid.shape[0]} cells, {grid.resolution} m)")
+    print(f"wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
