@@ -6,7 +6,7 @@ MovingAI text store the top row first, so both are flipped on load and on save.
 map_server semantics follow Nav2's ``map_io``: shade = mean of the colour channels / 255;
 p = shade when ``negate`` else 1 - shade; p > occupied_thresh -> 100, p < free_thresh -> 0, else
 unknown (-1) in ``trinary`` mode, ``rint(100 * (p - free) / (occ - free))`` in ``scale`` mode
-(where a pixel with alpha < 255 is unknown), and the pixel value itself in ``raw`` mode
+(where any pixel with alpha < 255 is unknown, checked first as Nav2 does), and the pixel value itself in ``raw`` mode
 (255 -> -1).
 """
 
@@ -148,9 +148,9 @@ def occupancy_from_pixels(
         middle = np.full(p.shape, UNKNOWN, np.int16)
     else:
         middle = np.rint(100.0 * (p - free_thresh) / (occupied_thresh - free_thresh)).astype(np.int16)
-        if alpha is not None:
-            middle[alpha < 255] = UNKNOWN
     data = np.where(p > occupied_thresh, OCCUPIED, np.where(p < free_thresh, FREE, middle))
+    if mode == "scale" and alpha is not None:
+        data[alpha < 255] = UNKNOWN
     return data.astype(np.int8)
 
 
@@ -160,9 +160,11 @@ def write_map_server(
 ) -> Path:
     """Write `grid` as map_server yaml + pgm (beside the yaml, same stem), as Nav2's map_saver does.
 
-    trinary: free 254, occupied 0, unknown 205; scale: 255 - round(2.55 * value), unknown 205;
-    raw: the values themselves, unknown 255. Both files are written atomically. The default
-    free_thresh 0.196 (ROS map_saver's) reads 205 back as unknown.
+    trinary: free 254, occupied 0, unknown 205 (pgm); scale: 255 - round(2.55 * value) in a
+    grey + alpha png whose unknown cells are transparent (map_server reads alpha < 255 as unknown
+    in scale mode; a grey 205 would read back as free); raw: the values themselves, unknown 255
+    (pgm). Both files are written atomically. The default free_thresh 0.196 (ROS map_saver's)
+    reads 205 back as unknown.
     """
     if mode not in MAP_SERVER_MODES:
         raise MapFormatError(f"mode must be one of {MAP_SERVER_MODES}, got {mode!r}")
@@ -176,17 +178,20 @@ def write_map_server(
         pixels[unknown] = 205
     elif mode == "scale":
         pixels = 255 - np.rint(2.55 * np.clip(data, 0, 100)).astype(np.int16)
-        pixels[unknown] = 205
     else:
         pixels = np.where(unknown, 255, data)
-    image_path = yaml_path.with_suffix(".pgm")
+    image_path = yaml_path.with_suffix(".png" if mode == "scale" else ".pgm")
     meta = {
         "image": image_path.name, "mode": mode, "resolution": float(grid.resolution),
         "origin": [float(v) for v in grid.origin], "negate": 0,
         "occupied_thresh": occupied_thresh, "free_thresh": free_thresh,
     }
     with _atomic(image_path) as tmp:
-        Image.fromarray(pixels.astype(np.uint8), mode="L").save(tmp, format="PPM")
+        if mode == "scale":
+            alpha = np.where(unknown, 0, 255).astype(np.uint8)
+            Image.fromarray(np.stack([pixels.astype(np.uint8), alpha], axis=2), mode="LA").save(tmp, format="PNG")
+        else:
+            Image.fromarray(pixels.astype(np.uint8), mode="L").save(tmp, format="PPM")
     with _atomic(yaml_path) as tmp:
         tmp.write_text(yaml.safe_dump(meta, sort_keys=False))
     return yaml_path

@@ -1,0 +1,83 @@
+"""The CLI as users run it: real subprocesses for the demo and error paths, main() for the rest."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from navlearn.cli.main import main
+from navlearn.maps import GridMap, load_map, write_map_server
+
+
+def _run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "navlearn.cli.main", *args], capture_output=True, text=True,
+                          cwd=cwd, timeout=300)
+
+
+def test_demo_default_path_runs_and_writes_its_figure(tmp_path: Path):
+    proc = _run("demo", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "navlearn_out" / "demo"
+    assert (out / "demo_plan.png").stat().st_size > 10_000
+    summary = json.loads((out / "summary.json").read_text())
+    assert all(p["status"] == "OK" for p in summary["plans"].values())
+    assert "navlearn_out/demo/demo_plan.png" in proc.stdout
+
+
+def test_plan_json_and_plot(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    plot = tmp_path / "p.png"
+    code = main(["plan", "--map", "turtlebot3_world", "--start", "-2,-0.5", "--goal", "1.9,0.6",
+                 "--plot", str(plot), "--json"])
+    assert code == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["status"] == "OK" and 4.0 < result["length_m"] < 6.0
+    assert set(result) >= {"status", "length_m", "cost", "expansions", "runtime_ms", "path"}
+    assert np.allclose(result["path"][0], [-1.975, -0.475]) and plot.is_file()
+
+
+def test_plan_in_cells(capsys):  # type: ignore[no-untyped-def]
+    assert main(["plan", "--map", "turtlebot3_world", "--cells", "--start", "190,160", "--goal", "200,230"]) == 0
+    assert capsys.readouterr().out.startswith("OK:")
+
+
+@pytest.fixture()
+def walled_map(tmp_path: Path) -> Path:
+    data = np.zeros((20, 20), np.int8)
+    data[:, 10] = 100
+    return write_map_server(GridMap(data, 0.1), tmp_path / "walled.yaml")
+
+
+@pytest.mark.parametrize(("args", "code", "needle"), [
+    (["--map", "missing.yaml", "--start", "0,0", "--goal", "1,1"], 2, "map file not found"),
+    (["--map", "{bad}", "--start", "0,0", "--goal", "1,1"], 2, "missing required field 'image'"),
+    (["--map", "{walled}", "--start", "x,y", "--goal", "1,1"], 2, "--start must be two numbers"),
+    (["--map", "{walled}", "--start", "-5,0.5", "--goal", "0.5,0.5"], 1, "OUT_OF_BOUNDS"),
+    (["--map", "{walled}", "--start", "1.05,0.5", "--goal", "0.5,0.5"], 1, "START_OCCUPIED"),
+    (["--map", "{walled}", "--start", "0.5,0.5", "--goal", "1.5,0.5"], 1, "NO_PATH"),
+])
+def test_bad_input_gives_one_line_and_exit_code(tmp_path: Path, walled_map: Path, args, code, needle):  # type: ignore[no-untyped-def]
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("resolution: 0.05\norigin: [0, 0, 0]\n")
+    args = [a.format(walled=walled_map, bad=bad) for a in args]
+    proc = _run("plan", *args)
+    assert proc.returncode == code
+    assert needle in proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_maps_generate_and_show(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    assert main(["maps", "generate", "--family", "obstacle_rich", "--seed", "3", "--size", "8,6", "--out", str(tmp_path)]) == 0
+    gm = load_map(tmp_path / "obstacle_rich_3.yaml")
+    assert gm.shape == (120, 160)
+    assert main(["maps", "show", str(tmp_path / "obstacle_rich_3.yaml"), "--out", str(tmp_path / "show.png")]) == 0
+    assert (tmp_path / "show.png").stat().st_size > 5_000
+
+
+def test_unwritable_output_is_one_line(tmp_path: Path):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    proc = _run("maps", "generate", "--out", str(blocker / "sub"))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr

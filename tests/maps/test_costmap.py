@@ -1,0 +1,53 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from navlearn.errors import ConfigError
+from navlearn.maps import Costmap, GridMap
+from navlearn.maps.costmap import static_costs
+from tests.reference.inflation_reference import reference_inflation
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(2, 14), st.integers(2, 14), st.integers(0, 2**31 - 1),
+       st.sampled_from([0.05, 0.1]), st.sampled_from([0.0, 0.105, 0.25]), st.sampled_from([0.2, 0.55]),
+       st.sampled_from([1.0, 3.0, 10.0]))
+def test_inflation_matches_brute_force(rows, cols, seed, res, radius, inflation, scaling):  # type: ignore[no-untyped-def]
+    rng = np.random.default_rng(seed)
+    data = rng.choice([0, 0, 0, 0, 100, -1], size=(rows, cols)).astype(np.int8)
+    cm = Costmap.from_grid(GridMap(data, res), robot_radius=radius, inflation_radius=inflation, cost_scaling_factor=scaling)
+    static = static_costs(data, track_unknown=True, trinary=True, lethal_threshold=100)
+    expected = reference_inflation(static, res, radius, inflation, scaling)
+    assert np.array_equal(cm.data, expected)
+
+
+def test_nav2_values_on_a_single_obstacle():
+    data = np.zeros((41, 41), np.int8)
+    data[20, 20] = 100
+    cm = Costmap.from_grid(GridMap(data, 0.05), robot_radius=0.105, inflation_radius=0.55, cost_scaling_factor=3.0)
+    row = cm.data[20, 20:]
+    assert row[0] == 254 and row[1] == 253 and row[2] == 253  # 0.05 and 0.10 m <= 0.105 m
+    assert row[3] == int(np.floor(252 * np.exp(-3.0 * (0.15 - 0.105))))
+    assert (np.diff(row[3:12].astype(int)) <= 0).all()
+    assert row[11] > 0 and row[12] == 0  # 0.55 m is the last inflated distance
+
+
+def test_unknown_kept_unless_inscribed_and_untracked_unknown_is_free():
+    data = np.full((5, 9), -1, np.int8)
+    data[2, 0] = 100
+    cm = Costmap.from_grid(GridMap(data, 0.05), robot_radius=0.105)
+    assert cm.data[2, 1] == 253 and cm.data[2, 4] == 255
+    free = Costmap.from_grid(GridMap(data, 0.05), robot_radius=0.105, track_unknown=False)
+    assert free.data[2, 4] > 0 and free.data[2, 4] < 253
+
+
+def test_scale_mode_static_costs():
+    data = np.array([[0, 50, 99, 100, -1]], np.int8)
+    costs = static_costs(data, track_unknown=True, trinary=False, lethal_threshold=100)
+    assert costs.tolist() == [[0, 127, 251, 254, 255]]
+
+
+def test_bad_radius_is_named():
+    with pytest.raises(ConfigError, match="robot_radius"):
+        Costmap.from_grid(GridMap(np.zeros((3, 3), np.int8), 0.05), robot_radius=-0.1)

@@ -1,0 +1,162 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from PIL import Image
+
+from navlearn.errors import MapFormatError
+from navlearn.maps import (
+    GridMap,
+    builtin_map_path,
+    load_map,
+    read_barn_grid,
+    read_barn_path,
+    read_movingai_scenarios,
+    resolve_map,
+    write_map_server,
+    write_movingai_map,
+)
+
+ROS_MAPS = [
+    "turtlebot3_world_nav2/map.yaml", "aws_small_house/map.yaml",
+    "turtlebot_apps_willow_2010/willow-2010-02-18-0.10.yaml", "radish_intel_lab/intel_lab.yaml",
+    "roomba_stage_lse_arena/lse_arena.yaml", "nav2_bringup/depot.yaml", "nav2_bringup/warehouse.yaml",
+]
+
+
+@pytest.mark.parametrize("rel", ROS_MAPS)
+def test_every_ros_map_loads_with_size_orientation_and_origin(shared_data, rel):  # type: ignore[no-untyped-def]
+    path = shared_data / "ros_maps" / rel
+    meta = yaml.safe_load(path.read_text())
+    gm = load_map(path)
+    pixels = np.asarray(Image.open(path.parent / meta["image"]).convert("L"), dtype=float)
+    assert gm.shape == pixels.shape  # (rows = image height, cols = image width)
+    p = 1.0 - pixels / 255.0
+    expected = np.where(p > meta["occupied_thresh"], 100, np.where(p < meta["free_thresh"], 0, -1))
+    assert np.array_equal(gm.data, np.flipud(expected)), "row 0 must be the image's bottom row"
+    assert gm.resolution == meta["resolution"]
+    assert gm.origin == tuple(float(v) for v in meta["origin"])
+    assert gm.free.any() and gm.occupied.any()
+
+
+def test_movingai_maps_load_top_line_last(shared_data):  # type: ignore[no-untyped-def]
+    for path in sorted((shared_data / "movingai").glob("*.map")):
+        lines = path.read_text().splitlines()
+        h, w = int(lines[1].split()[1]), int(lines[2].split()[1])
+        gm = load_map(path)
+        assert gm.shape == (h, w)
+        top = np.array([ch in ".GS" for ch in lines[4]])
+        assert np.array_equal(gm.free[-1], top)
+
+
+def test_movingai_scenario_cells_index_load_map_data(shared_data):  # type: ignore[no-untyped-def]
+    gm = load_map(shared_data / "movingai" / "arena.map")
+    problems = read_movingai_scenarios(shared_data / "movingai" / "arena.map.scen")
+    assert problems[0].start_cell == (49 - 1 - 11, 1) and problems[0].optimal_length == 1.0
+    for p in problems:
+        assert gm.free[p.start_cell] and gm.free[p.goal_cell]
+
+
+def test_barn_grids_and_paths_in_barn_geometry(shared_data):  # type: ignore[no-untyped-def]
+    grids = sorted((shared_data / "barn" / "grid_files").glob("*.npy"))
+    assert len(grids) == 50
+    for grid_file in grids:
+        raw = np.load(grid_file)
+        gm = read_barn_grid(grid_file)
+        assert gm.shape == (30, 30) and gm.resolution == 0.15
+        assert gm.occupied[:, 0].all() and gm.occupied[:, 29].all()  # BARN rows 0 and 29: side walls (along x)
+        r, c = 5, 17
+        centre = gm.cell_to_world([(c, r)])[0]
+        assert np.allclose(centre, [-4.425 + 0.15 * r, 5.175 + 0.15 * c])
+        assert gm.occupied[c, r] == bool(raw[r, c])
+        path = read_barn_path(str(grid_file).replace("grid_files/grid_", "path_files/path_"))
+        assert gm.free[path[:, 0], path[:, 1]].all()
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(1, 30), st.integers(1, 30), st.integers(0, 2**31 - 1), st.sampled_from(["trinary", "raw"]))
+def test_map_server_round_trip(tmp_path_factory, rows, cols, seed, mode):  # type: ignore[no-untyped-def]
+    rng = np.random.default_rng(seed)
+    gm = GridMap(rng.choice([0, 100, -1], size=(rows, cols)).astype(np.int8), 0.05, (1.5, -2.0, 0.0))
+    out = write_map_server(gm, tmp_path_factory.mktemp("m") / "m.yaml", mode=mode)
+    back = load_map(out)
+    assert np.array_equal(back.data, gm.data)
+    assert back.origin == gm.origin and back.resolution == gm.resolution
+
+
+def test_scale_mode_and_negate_and_png(tmp_path: Path):
+    pixels = np.array([[0, 128, 255]], np.uint8)  # image top row
+    Image.fromarray(pixels, mode="L").save(tmp_path / "m.png")
+    base = {"image": "m.png", "resolution": 0.1, "origin": [0, 0, 0], "occupied_thresh": 0.65, "free_thresh": 0.196}
+    (tmp_path / "scale.yaml").write_text(yaml.safe_dump({**base, "mode": "scale", "negate": 0}))
+    assert load_map(tmp_path / "scale.yaml").data.tolist() == [[100, 67, 0]]  # rint(100 * (0.498 - 0.196) / (0.65 - 0.196))
+    (tmp_path / "neg.yaml").write_text(yaml.safe_dump({**base, "negate": 1}))
+    assert load_map(tmp_path / "neg.yaml").data.tolist() == [[0, -1, 100]]
+    rgba = np.zeros((1, 2, 4), np.uint8)
+    rgba[..., 3] = [255, 0]
+    rgba[..., :3] = 128
+    Image.fromarray(rgba, mode="RGBA").save(tmp_path / "a.png")
+    (tmp_path / "alpha.yaml").write_text(yaml.safe_dump({**base, "image": "a.png", "mode": "scale"}))
+    assert load_map(tmp_path / "alpha.yaml").data.tolist() == [[67, -1]]
+
+
+def test_scale_round_trip(tmp_path: Path):
+    gm = GridMap(np.array([[0, 100, -1], [100, 0, 0]], np.int8), 0.05)
+    assert np.array_equal(load_map(write_map_server(gm, tmp_path / "s.yaml", mode="scale")).data, gm.data)
+
+
+def test_movingai_round_trip(tmp_path: Path):
+    gm = GridMap(np.array([[0, 100, 0], [0, 0, 100]], np.int8), 1.0)
+    back = load_map(write_movingai_map(gm, tmp_path / "x.map"))
+    assert np.array_equal(back.data, gm.data)
+
+
+@pytest.mark.parametrize(("content", "message"), [
+    ("image: m.pgm\nresolution: 0.05\n", "origin"),
+    ("image: m.pgm\nresolution: abc\norigin: [0, 0, 0]\n", "resolution"),
+    ("image: m.pgm\nresolution: 0.05\norigin: [0, 0]\n", "origin"),
+    ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\n", "mode"),
+    ("image: missing.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n", "image file not found"),
+    ("image: bad.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n", "cannot read image"),
+    ("- just\n- a list\n", "mapping"),
+    ("image: [unclosed\n", "YAML"),
+    ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 0.9\n", "free_thresh"),
+])
+def test_malformed_map_server_files_are_named(tmp_path: Path, content, message):  # type: ignore[no-untyped-def]
+    Image.fromarray(np.zeros((2, 2), np.uint8)).save(tmp_path / "m.pgm")
+    (tmp_path / "bad.pgm").write_bytes(b"not an image")
+    path = tmp_path / "map.yaml"
+    path.write_text(content)
+    with pytest.raises(MapFormatError, match=message):
+        load_map(path)
+
+
+def test_other_bad_files(tmp_path: Path):
+    with pytest.raises(MapFormatError, match="not found"):
+        load_map(tmp_path / "nope.yaml")
+    (tmp_path / "x.txt").write_text("hello")
+    with pytest.raises(MapFormatError, match="unknown map format"):
+        load_map(tmp_path / "x.txt")
+    (tmp_path / "short.map").write_text("type octile\nheight 3\nwidth 2\nmap\n..\n..\n")
+    with pytest.raises(MapFormatError, match="expected 3 rows"):
+        load_map(tmp_path / "short.map")
+    (tmp_path / "bad.npy").write_bytes(b"garbage")
+    with pytest.raises(MapFormatError, match=r"\.npy"):
+        load_map(tmp_path / "bad.npy")
+    np.save(tmp_path / "three.npy", np.full((3, 3), 3))
+    with pytest.raises(MapFormatError, match="0 and 1"):
+        load_map(tmp_path / "three.npy")
+    (tmp_path / "s.scen").write_text("version 1\n0\tm.map\t4\t4\t1\t1\t9\t9\t3.0\n")
+    with pytest.raises(MapFormatError, match="outside"):
+        read_movingai_scenarios(tmp_path / "s.scen")
+
+
+def test_builtin_map_ships_inside_the_package():
+    path = builtin_map_path("turtlebot3_world")
+    assert "navlearn" in str(path) and "shared" not in str(path)
+    assert resolve_map("turtlebot3_world").shape == (384, 384)
+    with pytest.raises(MapFormatError, match="built-in maps"):
+        builtin_map_path("moon")
