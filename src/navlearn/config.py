@@ -14,8 +14,13 @@ T = TypeVar("T")
 
 
 def check_range(
-    owner: str, name: str, value: float, low: float | None = None, high: float | None = None,
-    *, low_open: bool = False,
+    owner: str,
+    name: str,
+    value: float,
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    low_open: bool = False,
 ) -> None:
     """Raise ConfigError unless low <= value <= high (low < value when low_open)."""
     if not isinstance(value, (int, float)) or isinstance(value, bool) or value != value:

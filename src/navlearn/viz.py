@@ -24,10 +24,11 @@ if TYPE_CHECKING:
 PATH_COLOURS = ("tab:red", "tab:blue", "tab:orange", "tab:green", "tab:purple")
 
 
-def _extent(spec_owner: GridMap | Costmap) -> list[float]:
+def _extent(spec_owner: GridMap | Costmap) -> tuple[float, float, float, float]:
+    """(left, right, bottom, top) [m] of a grid, for imshow."""
     ox, oy, _ = spec_owner.origin
     width, height = spec_owner.spec.size_m
-    return [ox, ox + width, oy, oy + height]
+    return (ox, ox + width, oy, oy + height)
 
 
 def draw_costmap(ax: Axes, costmap: Costmap) -> None:
@@ -54,8 +55,12 @@ def draw_path(ax: Axes, path: ArrayLike, label: str, colour: str) -> None:
 
 
 def save_plan_figure(
-    out: str | Path, costmap: Costmap, results: Mapping[str, PlanResult] | None = None,
-    start_xy: ArrayLike | None = None, goal_xy: ArrayLike | None = None, title: str = "",
+    out: str | Path,
+    costmap: Costmap,
+    results: Mapping[str, PlanResult] | None = None,
+    start_xy: ArrayLike | None = None,
+    goal_xy: ArrayLike | None = None,
+    title: str = "",
     zoom_to_known: bool = True,
 ) -> Path:
     """Write a PNG of the costmap with each plan, the start (green dot) and goal (red star).
@@ -69,7 +74,7 @@ def save_plan_figure(
     out.parent.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
     draw_costmap(ax, costmap)
-    for (name, result), colour in zip((results or {}).items(), PATH_COLOURS):
+    for (name, result), colour in zip((results or {}).items(), PATH_COLOURS, strict=False):
         label = f"{name}: {result.length_m:.2f} m" if result.ok else f"{name}: {result.status.name}"
         draw_path(ax, result.path, label, colour)
     if start_xy is not None:

@@ -13,8 +13,9 @@ from navlearn.maps import GridMap, load_map, write_map_server
 
 
 def _run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "navlearn.cli.main", *args], capture_output=True, text=True,
-                          cwd=cwd, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "navlearn.cli.main", *args], capture_output=True, text=True, cwd=cwd, timeout=300
+    )
 
 
 def test_demo_default_path_runs_and_writes_its_figure(tmp_path: Path):
@@ -27,10 +28,11 @@ def test_demo_default_path_runs_and_writes_its_figure(tmp_path: Path):
     assert "navlearn_out/demo/demo_plan.png" in proc.stdout
 
 
-def test_plan_json_and_plot(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+def test_plan_json_and_plot(tmp_path: Path, capsys):
     plot = tmp_path / "p.png"
-    code = main(["plan", "--map", "turtlebot3_world", "--start", "-2,-0.5", "--goal", "1.9,0.6",
-                 "--plot", str(plot), "--json"])
+    code = main(
+        ["plan", "--map", "turtlebot3_world", "--start", "-2,-0.5", "--goal", "1.9,0.6", "--plot", str(plot), "--json"]
+    )
     assert code == 0
     result = json.loads(capsys.readouterr().out)
     assert result["status"] == "OK" and 4.0 < result["length_m"] < 6.0
@@ -38,7 +40,7 @@ def test_plan_json_and_plot(tmp_path: Path, capsys):  # type: ignore[no-untyped-
     assert np.allclose(result["path"][0], [-1.975, -0.475]) and plot.is_file()
 
 
-def test_plan_in_cells(capsys):  # type: ignore[no-untyped-def]
+def test_plan_in_cells(capsys):
     assert main(["plan", "--map", "turtlebot3_world", "--cells", "--start", "190,160", "--goal", "200,230"]) == 0
     assert capsys.readouterr().out.startswith("OK:")
 
@@ -50,15 +52,18 @@ def walled_map(tmp_path: Path) -> Path:
     return write_map_server(GridMap(data, 0.1), tmp_path / "walled.yaml")
 
 
-@pytest.mark.parametrize(("args", "code", "needle"), [
-    (["--map", "missing.yaml", "--start", "0,0", "--goal", "1,1"], 2, "map file not found"),
-    (["--map", "{bad}", "--start", "0,0", "--goal", "1,1"], 2, "missing required field 'image'"),
-    (["--map", "{walled}", "--start", "x,y", "--goal", "1,1"], 2, "--start must be two numbers"),
-    (["--map", "{walled}", "--start", "-5,0.5", "--goal", "0.5,0.5"], 1, "OUT_OF_BOUNDS"),
-    (["--map", "{walled}", "--start", "1.05,0.5", "--goal", "0.5,0.5"], 1, "START_OCCUPIED"),
-    (["--map", "{walled}", "--start", "0.5,0.5", "--goal", "1.5,0.5"], 1, "NO_PATH"),
-])
-def test_bad_input_gives_one_line_and_exit_code(tmp_path: Path, walled_map: Path, args, code, needle):  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize(
+    ("args", "code", "needle"),
+    [
+        (["--map", "missing.yaml", "--start", "0,0", "--goal", "1,1"], 2, "map file not found"),
+        (["--map", "{bad}", "--start", "0,0", "--goal", "1,1"], 2, "missing required field 'image'"),
+        (["--map", "{walled}", "--start", "x,y", "--goal", "1,1"], 2, "--start must be two numbers"),
+        (["--map", "{walled}", "--start", "-5,0.5", "--goal", "0.5,0.5"], 1, "OUT_OF_BOUNDS"),
+        (["--map", "{walled}", "--start", "1.05,0.5", "--goal", "0.5,0.5"], 1, "START_OCCUPIED"),
+        (["--map", "{walled}", "--start", "0.5,0.5", "--goal", "1.5,0.5"], 1, "NO_PATH"),
+    ],
+)
+def test_bad_input_gives_one_line_and_exit_code(tmp_path: Path, walled_map: Path, args, code, needle):
     bad = tmp_path / "bad.yaml"
     bad.write_text("resolution: 0.05\norigin: [0, 0, 0]\n")
     args = [a.format(walled=walled_map, bad=bad) for a in args]
@@ -68,8 +73,11 @@ def test_bad_input_gives_one_line_and_exit_code(tmp_path: Path, walled_map: Path
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
 
 
-def test_maps_generate_and_show(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
-    assert main(["maps", "generate", "--family", "obstacle_rich", "--seed", "3", "--size", "8,6", "--out", str(tmp_path)]) == 0
+def test_maps_generate_and_show(tmp_path: Path, capsys):
+    assert (
+        main(["maps", "generate", "--family", "obstacle_rich", "--seed", "3", "--size", "8,6", "--out", str(tmp_path)])
+        == 0
+    )
     gm = load_map(tmp_path / "obstacle_rich_3.yaml")
     assert gm.shape == (120, 160)
     assert main(["maps", "show", str(tmp_path / "obstacle_rich_3.yaml"), "--out", str(tmp_path / "show.png")]) == 0

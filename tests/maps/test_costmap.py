@@ -10,13 +10,21 @@ from tests.reference.inflation_reference import reference_inflation
 
 
 @settings(max_examples=40, deadline=None)
-@given(st.integers(2, 14), st.integers(2, 14), st.integers(0, 2**31 - 1),
-       st.sampled_from([0.05, 0.1]), st.sampled_from([0.0, 0.105, 0.25]), st.sampled_from([0.2, 0.55]),
-       st.sampled_from([1.0, 3.0, 10.0]))
-def test_inflation_matches_brute_force(rows, cols, seed, res, radius, inflation, scaling):  # type: ignore[no-untyped-def]
+@given(
+    st.integers(2, 14),
+    st.integers(2, 14),
+    st.integers(0, 2**31 - 1),
+    st.sampled_from([0.05, 0.1]),
+    st.sampled_from([0.0, 0.105, 0.25]),
+    st.sampled_from([0.2, 0.55]),
+    st.sampled_from([1.0, 3.0, 10.0]),
+)
+def test_inflation_matches_brute_force(rows, cols, seed, res, radius, inflation, scaling):
     rng = np.random.default_rng(seed)
     data = rng.choice([0, 0, 0, 0, 100, -1], size=(rows, cols)).astype(np.int8)
-    cm = Costmap.from_grid(GridMap(data, res), robot_radius=radius, inflation_radius=inflation, cost_scaling_factor=scaling)
+    cm = Costmap.from_grid(
+        GridMap(data, res), robot_radius=radius, inflation_radius=inflation, cost_scaling_factor=scaling
+    )
     static = static_costs(data, track_unknown=True, trinary=True, lethal_threshold=100)
     expected = reference_inflation(static, res, radius, inflation, scaling)
     assert np.array_equal(cm.data, expected)

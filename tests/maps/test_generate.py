@@ -7,7 +7,7 @@ from navlearn.maps import FAMILIES, MapGenConfig, generate_map
 
 
 @pytest.mark.parametrize("family", FAMILIES)
-def test_same_seed_same_map_and_seeds_differ(family):  # type: ignore[no-untyped-def]
+def test_same_seed_same_map_and_seeds_differ(family):
     a, b, c = generate_map(family, 7), generate_map(family, 7), generate_map(family, 8)
     assert np.array_equal(a.data, b.data)
     assert not np.array_equal(a.data, c.data)
@@ -15,7 +15,7 @@ def test_same_seed_same_map_and_seeds_differ(family):  # type: ignore[no-untyped
 
 @pytest.mark.parametrize("family", FAMILIES)
 @pytest.mark.parametrize("seed", range(8))
-def test_free_space_is_one_region_with_closed_outer_walls(family, seed):  # type: ignore[no-untyped-def]
+def test_free_space_is_one_region_with_closed_outer_walls(family, seed):
     gm = generate_map(family, seed)
     _, n = ndimage.label(gm.free)
     assert n == 1

@@ -7,9 +7,15 @@ from navlearn.errors import InputError
 from navlearn.maps import GridMap, GridSpec
 
 
-@given(st.integers(1, 50), st.integers(1, 50), st.floats(0.01, 2.0),
-       st.floats(-100, 100), st.floats(-100, 100), st.sampled_from([0.0, 0.3, -1.2]))
-def test_cell_centres_round_trip(rows, cols, res, ox, oy, yaw):  # type: ignore[no-untyped-def]
+@given(
+    st.integers(1, 50),
+    st.integers(1, 50),
+    st.floats(0.01, 2.0),
+    st.floats(-100, 100),
+    st.floats(-100, 100),
+    st.sampled_from([0.0, 0.3, -1.2]),
+)
+def test_cell_centres_round_trip(rows, cols, res, ox, oy, yaw):
     spec = GridSpec(rows, cols, res, (ox, oy, yaw))
     cells = np.array([(0, 0), (rows - 1, cols - 1), (rows // 2, cols // 3)])
     back, inside = spec.world_to_cell(spec.cell_to_world(cells))

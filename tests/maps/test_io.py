@@ -21,14 +21,18 @@ from navlearn.maps import (
 )
 
 ROS_MAPS = [
-    "turtlebot3_world_nav2/map.yaml", "aws_small_house/map.yaml",
-    "turtlebot_apps_willow_2010/willow-2010-02-18-0.10.yaml", "radish_intel_lab/intel_lab.yaml",
-    "roomba_stage_lse_arena/lse_arena.yaml", "nav2_bringup/depot.yaml", "nav2_bringup/warehouse.yaml",
+    "turtlebot3_world_nav2/map.yaml",
+    "aws_small_house/map.yaml",
+    "turtlebot_apps_willow_2010/willow-2010-02-18-0.10.yaml",
+    "radish_intel_lab/intel_lab.yaml",
+    "roomba_stage_lse_arena/lse_arena.yaml",
+    "nav2_bringup/depot.yaml",
+    "nav2_bringup/warehouse.yaml",
 ]
 
 
 @pytest.mark.parametrize("rel", ROS_MAPS)
-def test_every_ros_map_loads_with_size_orientation_and_origin(shared_data, rel):  # type: ignore[no-untyped-def]
+def test_every_ros_map_loads_with_size_orientation_and_origin(shared_data, rel):
     path = shared_data / "ros_maps" / rel
     meta = yaml.safe_load(path.read_text())
     gm = load_map(path)
@@ -42,7 +46,7 @@ def test_every_ros_map_loads_with_size_orientation_and_origin(shared_data, rel):
     assert gm.free.any() and gm.occupied.any()
 
 
-def test_movingai_maps_load_top_line_last(shared_data):  # type: ignore[no-untyped-def]
+def test_movingai_maps_load_top_line_last(shared_data):
     for path in sorted((shared_data / "movingai").glob("*.map")):
         lines = path.read_text().splitlines()
         h, w = int(lines[1].split()[1]), int(lines[2].split()[1])
@@ -52,7 +56,7 @@ def test_movingai_maps_load_top_line_last(shared_data):  # type: ignore[no-untyp
         assert np.array_equal(gm.free[-1], top)
 
 
-def test_movingai_scenario_cells_index_load_map_data(shared_data):  # type: ignore[no-untyped-def]
+def test_movingai_scenario_cells_index_load_map_data(shared_data):
     gm = load_map(shared_data / "movingai" / "arena.map")
     problems = read_movingai_scenarios(shared_data / "movingai" / "arena.map.scen")
     assert problems[0].start_cell == (49 - 1 - 11, 1) and problems[0].optimal_length == 1.0
@@ -60,7 +64,7 @@ def test_movingai_scenario_cells_index_load_map_data(shared_data):  # type: igno
         assert gm.free[p.start_cell] and gm.free[p.goal_cell]
 
 
-def test_barn_grids_and_paths_in_barn_geometry(shared_data):  # type: ignore[no-untyped-def]
+def test_barn_grids_and_paths_in_barn_geometry(shared_data):
     grids = sorted((shared_data / "barn" / "grid_files").glob("*.npy"))
     assert len(grids) == 50
     for grid_file in grids:
@@ -78,7 +82,7 @@ def test_barn_grids_and_paths_in_barn_geometry(shared_data):  # type: ignore[no-
 
 @settings(max_examples=30, deadline=None)
 @given(st.integers(1, 30), st.integers(1, 30), st.integers(0, 2**31 - 1), st.sampled_from(["trinary", "raw"]))
-def test_map_server_round_trip(tmp_path_factory, rows, cols, seed, mode):  # type: ignore[no-untyped-def]
+def test_map_server_round_trip(tmp_path_factory, rows, cols, seed, mode):
     rng = np.random.default_rng(seed)
     gm = GridMap(rng.choice([0, 100, -1], size=(rows, cols)).astype(np.int8), 0.05, (1.5, -2.0, 0.0))
     out = write_map_server(gm, tmp_path_factory.mktemp("m") / "m.yaml", mode=mode)
@@ -92,7 +96,9 @@ def test_scale_mode_and_negate_and_png(tmp_path: Path):
     Image.fromarray(pixels, mode="L").save(tmp_path / "m.png")
     base = {"image": "m.png", "resolution": 0.1, "origin": [0, 0, 0], "occupied_thresh": 0.65, "free_thresh": 0.196}
     (tmp_path / "scale.yaml").write_text(yaml.safe_dump({**base, "mode": "scale", "negate": 0}))
-    assert load_map(tmp_path / "scale.yaml").data.tolist() == [[100, 67, 0]]  # rint(100 * (0.498 - 0.196) / (0.65 - 0.196))
+    assert load_map(tmp_path / "scale.yaml").data.tolist() == [
+        [100, 67, 0]
+    ]  # rint(100 * (0.498 - 0.196) / (0.65 - 0.196))
     (tmp_path / "neg.yaml").write_text(yaml.safe_dump({**base, "negate": 1}))
     assert load_map(tmp_path / "neg.yaml").data.tolist() == [[0, -1, 100]]
     rgba = np.zeros((1, 2, 4), np.uint8)
@@ -114,18 +120,21 @@ def test_movingai_round_trip(tmp_path: Path):
     assert np.array_equal(back.data, gm.data)
 
 
-@pytest.mark.parametrize(("content", "message"), [
-    ("image: m.pgm\nresolution: 0.05\n", "origin"),
-    ("image: m.pgm\nresolution: abc\norigin: [0, 0, 0]\n", "resolution"),
-    ("image: m.pgm\nresolution: 0.05\norigin: [0, 0]\n", "origin"),
-    ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\n", "mode"),
-    ("image: missing.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n", "image file not found"),
-    ("image: bad.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n", "cannot read image"),
-    ("- just\n- a list\n", "mapping"),
-    ("image: [unclosed\n", "YAML"),
-    ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 0.9\n", "free_thresh"),
-])
-def test_malformed_map_server_files_are_named(tmp_path: Path, content, message):  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("image: m.pgm\nresolution: 0.05\n", "origin"),
+        ("image: m.pgm\nresolution: abc\norigin: [0, 0, 0]\n", "resolution"),
+        ("image: m.pgm\nresolution: 0.05\norigin: [0, 0]\n", "origin"),
+        ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\n", "mode"),
+        ("image: missing.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n", "image file not found"),
+        ("image: bad.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n", "cannot read image"),
+        ("- just\n- a list\n", "mapping"),
+        ("image: [unclosed\n", "YAML"),
+        ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 0.9\n", "free_thresh"),
+    ],
+)
+def test_malformed_map_server_files_are_named(tmp_path: Path, content, message):
     Image.fromarray(np.zeros((2, 2), np.uint8)).save(tmp_path / "m.pgm")
     (tmp_path / "bad.pgm").write_bytes(b"not an image")
     path = tmp_path / "map.yaml"

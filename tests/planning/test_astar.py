@@ -21,7 +21,7 @@ def _costmap(costs: np.ndarray) -> Costmap:
 
 
 @st.composite
-def problems(draw):  # type: ignore[no-untyped-def]
+def problems(draw):
     rows = draw(st.integers(1, 9))
     cols = draw(st.integers(1, 9))
     values = st.sampled_from([0, 0, 0, 10, 80, 200, 252, 253, 254, 255])
@@ -40,11 +40,19 @@ def problems(draw):  # type: ignore[no-untyped-def]
 
 @settings(max_examples=400, deadline=None)
 @given(problems())
-def test_astar_matches_reference_and_returns_valid_paths(problem):  # type: ignore[no-untyped-def]
+def test_astar_matches_reference_and_returns_valid_paths(problem):
     costs, start, goal, cfg = problem
     result = AStarPlanner(cfg).plan_cells(_costmap(costs), start, goal)
-    expected = reference_cost(costs, start, goal, cfg.cost_weight, cfg.turn_weight,
-                              cfg.allow_corner_cutting, cfg.allow_unknown, cfg.unknown_cost)
+    expected = reference_cost(
+        costs,
+        start,
+        goal,
+        cfg.cost_weight,
+        cfg.turn_weight,
+        cfg.allow_corner_cutting,
+        cfg.allow_unknown,
+        cfg.unknown_cost,
+    )
     if not passable(costs, *start, cfg.allow_unknown):
         assert result.status is PlanStatus.START_OCCUPIED
         return
@@ -62,11 +70,13 @@ def test_astar_matches_reference_and_returns_valid_paths(problem):  # type: igno
     assert (steps.max(axis=1, initial=1) == 1).all(), "consecutive cells must be 8-neighbours"
     for r, c in cells:
         assert passable(costs, r, c, cfg.allow_unknown)
-    for (r0, c0), (r1, c1) in zip(cells[:-1], cells[1:]):
+    for (r0, c0), (r1, c1) in zip(cells[:-1], cells[1:], strict=True):
         if r0 != r1 and c0 != c1:
             sides = [passable(costs, r1, c0, cfg.allow_unknown), passable(costs, r0, c1, cfg.allow_unknown)]
             assert all(sides) if not cfg.allow_corner_cutting else any(sides)
-    assert path_cost(costs, cells, cfg.cost_weight, cfg.turn_weight, cfg.unknown_cost) == pytest.approx(result.cost, abs=1e-9)
+    assert path_cost(costs, cells, cfg.cost_weight, cfg.turn_weight, cfg.unknown_cost) == pytest.approx(
+        result.cost, abs=1e-9
+    )
     assert result.length_m == pytest.approx(path_length_cells(cells) * 0.05)
 
 
@@ -104,7 +114,9 @@ def test_statuses_and_messages():
     assert ok.ok and np.allclose(ok.path[0], [0.05, 0.05]) and np.allclose(ok.path[-1], [0.25, 0.55])
     same = planner.plan_cells(gm, (1, 1), (1, 1))
     assert same.ok and same.cost == 0 and len(same.cells) == 1
-    limited = AStarPlanner(AStarConfig(max_expansions=3)).plan_cells(GridMap(np.zeros((20, 20), np.int8), 0.1), (0, 0), (19, 19))
+    limited = AStarPlanner(AStarConfig(max_expansions=3)).plan_cells(
+        GridMap(np.zeros((20, 20), np.int8), 0.1), (0, 0), (19, 19)
+    )
     assert limited.status is PlanStatus.TIMEOUT
 
 
@@ -116,7 +128,8 @@ def test_unknown_cells_blocked_unless_allowed():
     assert AStarPlanner(AStarConfig(allow_unknown=True)).plan_cells(gm, (1, 0), (1, 6)).ok
 
 
-def test_buffers_reused_across_maps_give_fresh_results(rng=np.random.default_rng(3)):
+def test_buffers_reused_across_maps_give_fresh_results():
+    rng = np.random.default_rng(3)
     planner = AStarPlanner(AStarConfig(turn_weight=0.7))
     maps = []
     for shape in [(30, 40), (60, 20), (30, 40)]:

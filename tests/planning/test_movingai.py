@@ -22,10 +22,10 @@ def _tolerance(text: str) -> float:
     """One unit in the last decimal the file gives (files round or truncate), plus 1e-8 per unit
     of length: the 8-decimal files were computed with a sqrt(2) that is short by ~1e-9."""
     decimals = len(text.split(".")[1]) if "." in text else 0
-    return 10.0 ** -decimals + 1e-8 * float(text)
+    return 10.0**-decimals + 1e-8 * float(text)
 
 
-def test_every_scenario_file_has_its_map(shared_data):  # type: ignore[no-untyped-def]
+def test_every_scenario_file_has_its_map(shared_data):
     pairs = _scenario_files(shared_data)
     assert len(pairs) >= 10
     for map_file, _ in pairs:
@@ -33,7 +33,7 @@ def test_every_scenario_file_has_its_map(shared_data):  # type: ignore[no-untype
 
 
 @pytest.mark.parametrize("index", range(10))
-def test_movingai_optimal_lengths(shared_data, index):  # type: ignore[no-untyped-def]
+def test_movingai_optimal_lengths(shared_data, index):
     pairs = _scenario_files(shared_data)
     if index >= len(pairs):
         pytest.skip("fewer scenario files")
@@ -44,7 +44,7 @@ def test_movingai_optimal_lengths(shared_data, index):  # type: ignore[no-untype
     assert len(raw) == len(problems) > 0
     planner = AStarPlanner(AStarConfig(cost_weight=0.0, turn_weight=0.0, allow_corner_cutting=False))
     bad = []
-    for problem, text in zip(problems, raw):
+    for problem, text in zip(problems, raw, strict=True):
         assert (problem.map_height, problem.map_width) == grid.shape
         result = planner.plan_cells(grid, problem.start_cell, problem.goal_cell)
         length = path_length_cells(result.cells) if result.ok else float("nan")

@@ -30,7 +30,7 @@ def step_cost(costs: np.ndarray, r: int, c: int, k: int, cost_weight: float, unk
     return (math.sqrt(2.0) if k % 2 else 1.0) * (1.0 + cost_weight * v / 252.0)
 
 
-def move_allowed(costs, r, c, k, corner_cutting, allow_unknown) -> bool:  # type: ignore[no-untyped-def]
+def move_allowed(costs, r, c, k, corner_cutting, allow_unknown) -> bool:
     dr, dc = DIRS[k]
     if not passable(costs, r + dr, c + dc, allow_unknown):
         return False
@@ -41,8 +41,9 @@ def move_allowed(costs, r, c, k, corner_cutting, allow_unknown) -> bool:  # type
     return (a or b) if corner_cutting else (a and b)
 
 
-def reference_cost(costs, start, goal, cost_weight=0.0, turn_weight=0.0, corner_cutting=False,
-                   allow_unknown=False, unknown_cost=252):  # type: ignore[no-untyped-def]
+def reference_cost(
+    costs, start, goal, cost_weight=0.0, turn_weight=0.0, corner_cutting=False, allow_unknown=False, unknown_cost=252
+):
     """Optimal cost from start to goal (cells (row, col)), or None when unreachable."""
     start, goal = tuple(start), tuple(goal)
     if not passable(costs, *start, allow_unknown) or not passable(costs, *goal, allow_unknown):
@@ -70,10 +71,10 @@ def reference_cost(costs, start, goal, cost_weight=0.0, turn_weight=0.0, corner_
     return None
 
 
-def path_cost(costs, cells, cost_weight=0.0, turn_weight=0.0, unknown_cost=252) -> float:  # type: ignore[no-untyped-def]
+def path_cost(costs, cells, cost_weight=0.0, turn_weight=0.0, unknown_cost=252) -> float:
     """Cost of a given cell path under the same model (first move free of turn cost)."""
     total, prev = 0.0, -1
-    for (r0, c0), (r1, c1) in zip(cells[:-1], cells[1:]):
+    for (r0, c0), (r1, c1) in zip(cells[:-1], cells[1:], strict=True):
         k = DIRS.index((int(r1 - r0), int(c1 - c0)))
         total += step_cost(costs, int(r1), int(c1), k, cost_weight, unknown_cost)
         if prev >= 0:

@@ -8,8 +8,9 @@ import math
 import numpy as np
 
 
-def reference_inflation(static: np.ndarray, resolution: float, inscribed: float,
-                        inflation_radius: float, scaling: float) -> np.ndarray:
+def reference_inflation(
+    static: np.ndarray, resolution: float, inscribed: float, inflation_radius: float, scaling: float
+) -> np.ndarray:
     lethal = np.argwhere(static == 254)
     out = static.copy()
     for r in range(static.shape[0]):

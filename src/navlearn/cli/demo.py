@@ -28,24 +28,43 @@ def run_demo(out: Path) -> int:
         "A* (shortest, no penalties)": AStarPlanner(AStarConfig(cost_weight=0.0, turn_weight=0.0)),
     }
     results = {}
-    print(f"navlearn demo: map {DEMO_MAP} ({grid.shape[1]}x{grid.shape[0]} cells at {grid.resolution} m), "
-          f"start {DEMO_START}, goal {DEMO_GOAL}")
+    print(
+        f"navlearn demo: map {DEMO_MAP} ({grid.shape[1]}x{grid.shape[0]} cells at {grid.resolution} m), "
+        f"start {DEMO_START}, goal {DEMO_GOAL}"
+    )
     for name, planner in planners.items():
         planner.plan(costmap, DEMO_START, DEMO_GOAL)  # first call compiles (or loads) the kernel
         result = planner.plan(costmap, DEMO_START, DEMO_GOAL)
         results[name] = result
         if result.ok:
-            print(f"  {name:30s} {result.length_m:6.2f} m  cost {result.cost:7.2f}  "
-                  f"{result.expansions:6d} expansions  {1e3 * result.runtime_s:6.2f} ms")
+            print(
+                f"  {name:30s} {result.length_m:6.2f} m  cost {result.cost:7.2f}  "
+                f"{result.expansions:6d} expansions  {1e3 * result.runtime_s:6.2f} ms"
+            )
         else:
             print(f"  {name:30s} {result.status.name}: {result.message}")
     out.mkdir(parents=True, exist_ok=True)
-    figure = save_plan_figure(out / "demo_plan.png", costmap, results, DEMO_START, DEMO_GOAL,
-                              title=f"{DEMO_MAP}: cost-aware A* on the Nav2 costmap")
+    figure = save_plan_figure(
+        out / "demo_plan.png",
+        costmap,
+        results,
+        DEMO_START,
+        DEMO_GOAL,
+        title=f"{DEMO_MAP}: cost-aware A* on the Nav2 costmap",
+    )
     summary = out / "summary.json"
     tmp = summary.with_name(".summary.json.tmp")
-    tmp.write_text(json.dumps({"map": DEMO_MAP, "start": DEMO_START, "goal": DEMO_GOAL,
-                               "plans": {k: r.to_dict(include_path=False) for k, r in results.items()}}, indent=2))
+    tmp.write_text(
+        json.dumps(
+            {
+                "map": DEMO_MAP,
+                "start": DEMO_START,
+                "goal": DEMO_GOAL,
+                "plans": {k: r.to_dict(include_path=False) for k, r in results.items()},
+            },
+            indent=2,
+        )
+    )
     tmp.replace(summary)
     print(f"wrote {figure} and {summary} ({time.perf_counter() - t0:.1f} s)")
     return 0 if all(r.ok for r in results.values()) else 1

@@ -34,7 +34,9 @@ def parse_pair(text: str, name: str, kind: type = float) -> tuple[float, float]:
 
 
 def _add_costmap_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--robot-radius", type=float, default=0.105, help="robot radius [m] (default 0.105, TurtleBot3 Burger)")
+    p.add_argument(
+        "--robot-radius", type=float, default=0.105, help="robot radius [m] (default 0.105, TurtleBot3 Burger)"
+    )
     p.add_argument("--inflation-radius", type=float, default=0.55, help="Nav2 inflation radius [m] (default 0.55)")
     p.add_argument("--cost-scaling", type=float, default=3.0, help="Nav2 cost_scaling_factor [1/m] (default 3.0)")
 
@@ -45,7 +47,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     demo = sub.add_parser("demo", help="plan on the built-in map and write a figure")
-    demo.add_argument("--out", type=Path, default=DEFAULT_OUT / "demo", help="output folder (default navlearn_out/demo)")
+    demo.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT / "demo", help="output folder (default navlearn_out/demo)"
+    )
 
     plan = sub.add_parser("plan", help="plan a global path on a map")
     plan.add_argument("--map", required=True, help="map file (.yaml, .map, .npy) or a built-in map name")
@@ -110,11 +114,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
 
 
-def _costmap(args: argparse.Namespace, grid):  # type: ignore[no-untyped-def]
+def _costmap(args: argparse.Namespace, grid):
     from navlearn.maps import Costmap
 
-    return Costmap.from_grid(grid, robot_radius=args.robot_radius, inflation_radius=args.inflation_radius,
-                             cost_scaling_factor=args.cost_scaling)
+    return Costmap.from_grid(
+        grid,
+        robot_radius=args.robot_radius,
+        inflation_radius=args.inflation_radius,
+        cost_scaling_factor=args.cost_scaling,
+    )
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -126,18 +134,24 @@ def _plan(args: argparse.Namespace) -> int:
     start, goal = parse_pair(args.start, "--start", kind), parse_pair(args.goal, "--goal", kind)
     grid = resolve_map(args.map)
     costmap = _costmap(args, grid)
-    planner = AStarPlanner(AStarConfig(cost_weight=args.cost_weight, turn_weight=args.turn_weight,
-                                       allow_unknown=args.allow_unknown,
-                                       allow_corner_cutting=args.allow_corner_cutting))
+    planner = AStarPlanner(
+        AStarConfig(
+            cost_weight=args.cost_weight,
+            turn_weight=args.turn_weight,
+            allow_unknown=args.allow_unknown,
+            allow_corner_cutting=args.allow_corner_cutting,
+        )
+    )
     result = planner.plan_cells(costmap, start, goal) if args.cells else planner.plan(costmap, start, goal)
     if args.plot and result.ok:
-        save_plan_figure(args.plot, costmap, {"A*": result}, result.path[0], result.path[-1],
-                         title=f"{grid.name}: A*")
+        save_plan_figure(args.plot, costmap, {"A*": result}, result.path[0], result.path[-1], title=f"{grid.name}: A*")
     if args.json:
         print(json.dumps(result.to_dict()))
     elif result.ok:
-        print(f"{result.status.name}: {result.length_m:.3f} m, cost {result.cost:.2f}, "
-              f"{len(result.cells)} cells, {result.expansions} expansions, {1e3 * result.runtime_s:.1f} ms")
+        print(
+            f"{result.status.name}: {result.length_m:.3f} m, cost {result.cost:.2f}, "
+            f"{len(result.cells)} cells, {result.expansions} expansions, {1e3 * result.runtime_s:.1f} ms"
+        )
         if args.plot:
             print(f"figure: {args.plot}")
     if not result.ok:
@@ -164,7 +178,9 @@ def _show(args: argparse.Namespace) -> int:
 
     grid = resolve_map(args.map)
     costmap = _costmap(args, grid)
-    out = save_plan_figure(args.out, costmap, title=f"{grid.name} ({grid.shape[1]}x{grid.shape[0]} cells, {grid.resolution} m)")
+    out = save_plan_figure(
+        args.out, costmap, title=f"{grid.name} ({grid.shape[1]}x{grid.shape[0]} cells, {grid.resolution} m)"
+    )
     print(f"wrote {out}")
     return 0
 

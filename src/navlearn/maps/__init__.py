@@ -1,8 +1,8 @@
 """Maps, costmaps, map file formats and the procedural map generator."""
 
 from navlearn.maps.costmap import INSCRIBED, LETHAL, NO_INFORMATION, Costmap
-from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN, GridMap, GridSpec
 from navlearn.maps.generate import FAMILIES, MapGenConfig, generate_map
+from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN, GridMap, GridSpec
 from navlearn.maps.io import (
     BUILTIN_MAPS,
     MovingAIProblem,
@@ -19,9 +19,28 @@ from navlearn.maps.io import (
 )
 
 __all__ = [
-    "BUILTIN_MAPS", "FAMILIES", "MapGenConfig", "builtin_map_path", "generate_map", "resolve_map",
-    "FREE", "INSCRIBED", "LETHAL", "NO_INFORMATION", "OCCUPIED", "UNKNOWN", "Costmap", "GridMap",
-    "GridSpec", "MovingAIProblem", "load_map", "read_barn_grid", "read_barn_path",
-    "read_map_server", "read_movingai_map", "read_movingai_scenarios", "write_map_server",
+    "BUILTIN_MAPS",
+    "FAMILIES",
+    "MapGenConfig",
+    "builtin_map_path",
+    "generate_map",
+    "resolve_map",
+    "FREE",
+    "INSCRIBED",
+    "LETHAL",
+    "NO_INFORMATION",
+    "OCCUPIED",
+    "UNKNOWN",
+    "Costmap",
+    "GridMap",
+    "GridSpec",
+    "MovingAIProblem",
+    "load_map",
+    "read_barn_grid",
+    "read_barn_path",
+    "read_map_server",
+    "read_movingai_map",
+    "read_movingai_scenarios",
+    "write_map_server",
     "write_movingai_map",
 ]

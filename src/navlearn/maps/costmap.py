@@ -53,7 +53,9 @@ class Costmap:
         data = np.ascontiguousarray(data)
         data.flags.writeable = False
         object.__setattr__(self, "data", data)
-        object.__setattr__(self, "spec", GridSpec(data.shape[0], data.shape[1], float(self.resolution), tuple(self.origin)))  # type: ignore[arg-type]
+        object.__setattr__(
+            self, "spec", GridSpec(data.shape[0], data.shape[1], float(self.resolution), tuple(self.origin))
+        )  # type: ignore[arg-type]
         object.__setattr__(self, "origin", self.spec.origin)
 
     @property
@@ -111,8 +113,11 @@ def static_costs(
 
 
 def inflate(
-    static: NDArray[np.uint8], resolution: float, inscribed_radius: float,
-    inflation_radius: float, cost_scaling_factor: float,
+    static: NDArray[np.uint8],
+    resolution: float,
+    inscribed_radius: float,
+    inflation_radius: float,
+    cost_scaling_factor: float,
 ) -> NDArray[np.uint8]:
     """Nav2 inflation of a static cost array around its lethal (254) cells."""
     lethal = static == LETHAL

@@ -71,8 +71,13 @@ class MapGenConfig:
         if family == "open":
             base = cls(family="open")
         elif family == "obstacle_rich":
-            base = cls(family="obstacle_rich", min_room_m=2.6, corridor_probability=0.4,
-                       clutter_fraction=0.14, central_clutter=True)
+            base = cls(
+                family="obstacle_rich",
+                min_room_m=2.6,
+                corridor_probability=0.4,
+                clutter_fraction=0.14,
+                central_clutter=True,
+            )
         else:
             raise ConfigError(f"unknown map family {family!r}; choose one of {FAMILIES}")
         return replace(base, **overrides)  # type: ignore[arg-type]
@@ -141,7 +146,9 @@ class _Builder:
         self._wall(r0, c0, r1, c1, along_rows, at)
         self._recurse_halves(r0, c0, r1, c1, along_rows, at, at + self.wall)
 
-    def _recurse_halves(self, r0: int, c0: int, r1: int, c1: int, along_rows: bool, end_first: int, start_second: int) -> None:
+    def _recurse_halves(
+        self, r0: int, c0: int, r1: int, c1: int, along_rows: bool, end_first: int, start_second: int
+    ) -> None:
         if along_rows:
             self._split(r0, c0, r0 + end_first, c1)
             self._split(r0 + start_second, c0, r1, c1)

@@ -124,7 +124,9 @@ class GridMap:
         data = np.ascontiguousarray(data)
         data.flags.writeable = False
         object.__setattr__(self, "data", data)
-        object.__setattr__(self, "spec", GridSpec(data.shape[0], data.shape[1], float(self.resolution), tuple(self.origin)))  # type: ignore[arg-type]
+        object.__setattr__(
+            self, "spec", GridSpec(data.shape[0], data.shape[1], float(self.resolution), tuple(self.origin))
+        )  # type: ignore[arg-type]
         object.__setattr__(self, "origin", self.spec.origin)
         object.__setattr__(self, "resolution", self.spec.resolution)
 
@@ -158,8 +160,12 @@ class GridMap:
 
     @classmethod
     def from_occupancy(
-        cls, occupied: ArrayLike, resolution: float, origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
-        unknown: ArrayLike | None = None, name: str = "",
+        cls,
+        occupied: ArrayLike,
+        resolution: float,
+        origin: tuple[float, float, float] = (0.0, 0.0, 0.0),
+        unknown: ArrayLike | None = None,
+        name: str = "",
     ) -> GridMap:
         """Build a map from boolean masks [row, col] (row 0 at the bottom)."""
         occ = np.asarray(occupied, dtype=bool)

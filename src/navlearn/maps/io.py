@@ -131,8 +131,13 @@ def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDAr
 
 
 def occupancy_from_pixels(
-    pixels: NDArray[np.float64], alpha: NDArray[np.float64] | None, mode: str, negate: bool,
-    occupied_thresh: float, free_thresh: float, source: Path | str = "image",
+    pixels: NDArray[np.float64],
+    alpha: NDArray[np.float64] | None,
+    mode: str,
+    negate: bool,
+    occupied_thresh: float,
+    free_thresh: float,
+    source: Path | str = "image",
 ) -> NDArray[np.int8]:
     """map_server pixel interpretation (module docstring); rows stay in image order."""
     if mode == "raw":
@@ -140,7 +145,9 @@ def occupancy_from_pixels(
         bad = (raw > OCCUPIED) & (raw != 255)
         if bad.any():
             r, c = np.argwhere(bad)[0]
-            raise MapFormatError(f"{source}: raw mode needs pixel values 0..100 or 255, got {raw[r, c]} at row {r}, col {c}")
+            raise MapFormatError(
+                f"{source}: raw mode needs pixel values 0..100 or 255, got {raw[r, c]} at row {r}, col {c}"
+            )
         return np.where(raw == 255, UNKNOWN, raw).astype(np.int8)
     shade = pixels / 255.0
     p = shade if negate else 1.0 - shade
@@ -155,8 +162,11 @@ def occupancy_from_pixels(
 
 
 def write_map_server(
-    grid: GridMap, yaml_path: str | os.PathLike[str], mode: str = "trinary",
-    occupied_thresh: float = 0.65, free_thresh: float = 0.196,
+    grid: GridMap,
+    yaml_path: str | os.PathLike[str],
+    mode: str = "trinary",
+    occupied_thresh: float = 0.65,
+    free_thresh: float = 0.196,
 ) -> Path:
     """Write `grid` as map_server yaml + pgm (beside the yaml, same stem), as Nav2's map_saver does.
 
@@ -182,9 +192,13 @@ def write_map_server(
         pixels = np.where(unknown, 255, data)
     image_path = yaml_path.with_suffix(".png" if mode == "scale" else ".pgm")
     meta = {
-        "image": image_path.name, "mode": mode, "resolution": float(grid.resolution),
-        "origin": [float(v) for v in grid.origin], "negate": 0,
-        "occupied_thresh": occupied_thresh, "free_thresh": free_thresh,
+        "image": image_path.name,
+        "mode": mode,
+        "resolution": float(grid.resolution),
+        "origin": [float(v) for v in grid.origin],
+        "negate": 0,
+        "occupied_thresh": occupied_thresh,
+        "free_thresh": free_thresh,
     }
     with _atomic(image_path) as tmp:
         if mode == "scale":
@@ -306,8 +320,9 @@ def read_movingai_scenarios(path: str | os.PathLike[str]) -> list[MovingAIProble
         for x, y in ((sx, sy), (gx, gy)):
             if not (0 <= x < width and 0 <= y < height):
                 raise MapFormatError(f"{path}: line {n}: cell ({x}, {y}) outside the {width}x{height} map")
-        problems.append(MovingAIProblem(
-            bucket, parts[1], width, height, (height - 1 - sy, sx), (height - 1 - gy, gx), optimal))
+        problems.append(
+            MovingAIProblem(bucket, parts[1], width, height, (height - 1 - sy, sx), (height - 1 - gy, gx), optimal)
+        )
     return problems
 
 

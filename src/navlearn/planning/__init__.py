@@ -13,6 +13,14 @@ from navlearn.planning.base import (
 )
 
 __all__ = [
-    "DIRECTIONS", "DIRECTION_NAMES", "AStarConfig", "AStarPlanner", "GlobalPlanner", "PlanResult",
-    "PlanStatus", "actions_to_cells", "cells_to_actions", "path_length_cells",
+    "DIRECTIONS",
+    "DIRECTION_NAMES",
+    "AStarConfig",
+    "AStarPlanner",
+    "GlobalPlanner",
+    "PlanResult",
+    "PlanStatus",
+    "actions_to_cells",
+    "cells_to_actions",
+    "path_length_cells",
 ]

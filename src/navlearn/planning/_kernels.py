@@ -26,13 +26,13 @@ STATUS_HEAP_FULL = 3  # the caller grows the heap and runs the query again
 
 
 @inline_kernel
-def _before(fa, ga, fb, gb):  # type: ignore[no-untyped-def]
+def _before(fa, ga, fb, gb):
     """Heap order: smaller f first, then larger g."""
     return fa < fb or (fa == fb and ga > gb)
 
 
 @inline_kernel
-def _push(hf, hg, hn, size, f, g, node):  # type: ignore[no-untyped-def]
+def _push(hf, hg, hn, size, f, g, node):
     """Push (f, g, node) onto a heap of `size` entries with room for one more."""
     i = size
     while i > 0:
@@ -49,7 +49,7 @@ def _push(hf, hg, hn, size, f, g, node):  # type: ignore[no-untyped-def]
 
 
 @inline_kernel
-def _sift_last_from_top(hf, hg, hn, size):  # type: ignore[no-untyped-def]
+def _sift_last_from_top(hf, hg, hn, size):
     """After the top was taken: move entry `size` (the old last) down from the root."""
     f = hf[size]
     g = hg[size]
@@ -73,7 +73,7 @@ def _sift_last_from_top(hf, hg, hn, size):  # type: ignore[no-untyped-def]
 
 
 @inline_kernel
-def _octile(cell, width, goal_row, goal_col):  # type: ignore[no-untyped-def]
+def _octile(cell, width, goal_row, goal_col):
     """Octile distance [cells] from a flat padded cell to the goal."""
     r = cell // width
     dy = abs(goal_row - r)
@@ -82,7 +82,7 @@ def _octile(cell, width, goal_row, goal_col):  # type: ignore[no-untyped-def]
 
 
 @inline_kernel
-def _euclid(cell, width, goal_row, goal_col):  # type: ignore[no-untyped-def]
+def _euclid(cell, width, goal_row, goal_col):
     """Euclidean distance [cells] from a flat padded cell to the goal."""
     r = cell // width
     dy = goal_row - r
@@ -91,7 +91,7 @@ def _euclid(cell, width, goal_row, goal_col):  # type: ignore[no-untyped-def]
 
 
 @inline_kernel
-def _heuristic(cell, width, goal_row, goal_col, octile):  # type: ignore[no-untyped-def]
+def _heuristic(cell, width, goal_row, goal_col, octile):
     """Octile or Euclidean distance [cells] from a flat padded cell to the goal."""
     if octile:
         return _octile(cell, width, goal_row, goal_col)
@@ -99,7 +99,7 @@ def _heuristic(cell, width, goal_row, goal_col, octile):  # type: ignore[no-unty
 
 
 @inline_kernel
-def _goal_on_ray(cell, d, width, goal_row, goal_col, drow, dcol):  # type: ignore[no-untyped-def]
+def _goal_on_ray(cell, d, width, goal_row, goal_col, drow, dcol):
     """Whether the goal lies on the ray from `cell` in direction d (reachable with no turn)."""
     r = cell // width
     dy = goal_row - r
@@ -114,14 +114,14 @@ def _goal_on_ray(cell, d, width, goal_row, goal_col, drow, dcol):  # type: ignor
 
 
 @inline_kernel
-def _open_sides(mult, cell, offsets, orth):  # type: ignore[no-untyped-def]
+def _open_sides(mult, cell, offsets, orth):
     """Fill orth[q] with whether the orthogonal neighbour in direction 2q (N, E, S, W) is free."""
     for q in range(4):
         orth[q] = mult[cell + offsets[2 * q]] >= 0.0
 
 
 @inline_kernel
-def _move_allowed(k, orth, corner_cutting):  # type: ignore[no-untyped-def]
+def _move_allowed(k, orth, corner_cutting):
     """Whether the corner rule allows move k, given the free orthogonal sides (`_open_sides`).
     The destination itself is checked by the caller."""
     if k % 2 == 0:
@@ -132,8 +132,7 @@ def _move_allowed(k, orth, corner_cutting):  # type: ignore[no-untyped-def]
 
 
 @kernel
-def search_cells(mult, width, start, goal, octile, corner_cutting, max_expansions,
-                 g, parent, stamp, gen, hf, hg, hn):  # type: ignore[no-untyped-def]
+def search_cells(mult, width, start, goal, octile, corner_cutting, max_expansions, g, parent, stamp, gen, hf, hg, hn):
     """A* over cells. mult: flat padded step multiplier for entering each cell (< 0: blocked).
     Returns (status, goal state, expansions)."""
     goal_row = goal // width
@@ -186,7 +185,7 @@ def search_cells(mult, width, start, goal, octile, corner_cutting, max_expansion
 
 
 @inline_kernel
-def _dominated(g, stamp, is_open, cell, d, g_d, turn_weight):  # type: ignore[no-untyped-def]
+def _dominated(g, stamp, is_open, cell, d, g_d, turn_weight):
     """Whether another heading e at `cell` has g_e + turn_weight * turns(e, d) <= g_d: then
     every continuation of (cell, d) is matched at no more cost from (cell, e)."""
     base = cell * 8
@@ -201,8 +200,9 @@ def _dominated(g, stamp, is_open, cell, d, g_d, turn_weight):  # type: ignore[no
 
 
 @kernel
-def search_headings(mult, width, start, goal, octile, corner_cutting, max_expansions,
-                    turn_weight, g, parent, stamp, gen, hf, hg, hn):  # type: ignore[no-untyped-def]
+def search_headings(
+    mult, width, start, goal, octile, corner_cutting, max_expansions, turn_weight, g, parent, stamp, gen, hf, hg, hn
+):
     """A* over (cell, incoming direction) states with the exact turning penalty
     turn_weight * (45-degree units between successive moves); the first move is free.
     Dominated states (see `_dominated`) are pruned, which keeps optimality. The heuristic adds
@@ -275,7 +275,7 @@ def search_headings(mult, width, start, goal, octile, corner_cutting, max_expans
 
 
 @kernel
-def trace_path(parent, goal_state, stride):  # type: ignore[no-untyped-def]
+def trace_path(parent, goal_state, stride):
     """Follow parents from `goal_state` back to the start; returns flat padded cells, start first.
     `stride` is 1 for cell states and 8 for (cell, heading) states."""
     n = 0

@@ -89,11 +89,14 @@ class AStarPlanner:
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]; the path runs through cell centres."""
         t0 = time.perf_counter()
-        cells, inside = costmap.spec.world_to_cell(np.vstack([as_points(start_xy, "start"), as_points(goal_xy, "goal")]))
+        cells, inside = costmap.spec.world_to_cell(
+            np.vstack([as_points(start_xy, "start"), as_points(goal_xy, "goal")])
+        )
         if not inside.all():
             which = "start" if not inside[0] else "goal"
-            return PlanResult(PlanStatus.OUT_OF_BOUNDS, runtime_s=time.perf_counter() - t0,
-                              message=f"{which} lies outside the map")
+            return PlanResult(
+                PlanStatus.OUT_OF_BOUNDS, runtime_s=time.perf_counter() - t0, message=f"{which} lies outside the map"
+            )
         return self._search(costmap, cells[0], cells[1], t0)
 
     def plan_cells(self, costmap: Costmap | GridMap, start_cell: ArrayLike, goal_cell: ArrayLike) -> PlanResult:
@@ -102,21 +105,31 @@ class AStarPlanner:
         cells = np.array([_as_cell(start_cell, "start_cell"), _as_cell(goal_cell, "goal_cell")])
         inside = costmap.spec.contains(cells)
         if not inside.all():
-            which = "start" if not inside[0] else "goal"
-            return PlanResult(PlanStatus.OUT_OF_BOUNDS, runtime_s=time.perf_counter() - t0,
-                              message=f"{which} cell {cells[0 if not inside[0] else 1].tolist()} lies outside the {costmap.shape} grid")
+            which = 0 if not inside[0] else 1
+            return PlanResult(
+                PlanStatus.OUT_OF_BOUNDS,
+                runtime_s=time.perf_counter() - t0,
+                message=f"{('start', 'goal')[which]} cell {cells[which].tolist()} is outside the {costmap.shape} grid",
+            )
         return self._search(costmap, cells[0], cells[1], t0)
 
-    def _search(self, costmap: Costmap | GridMap, start: NDArray[np.int64], goal: NDArray[np.int64], t0: float) -> PlanResult:
+    def _search(
+        self, costmap: Costmap | GridMap, start: NDArray[np.int64], goal: NDArray[np.int64], t0: float
+    ) -> PlanResult:
         mult, width = self._multipliers(costmap)
         s = (int(start[0]) + 1) * width + int(start[1]) + 1
         t = (int(goal[0]) + 1) * width + int(goal[1]) + 1
-        for which, cell, index, status in (("start", start, s, PlanStatus.START_OCCUPIED),
-                                           ("goal", goal, t, PlanStatus.GOAL_OCCUPIED)):
+        for which, cell, index, status in (
+            ("start", start, s, PlanStatus.START_OCCUPIED),
+            ("goal", goal, t, PlanStatus.GOAL_OCCUPIED),
+        ):
             if mult[index] < 0:
                 c = int(_costs_of(costmap)[cell[0], cell[1]])
-                return PlanResult(status, runtime_s=time.perf_counter() - t0,
-                                  message=f"{which} cell {cell.tolist()} is not traversable (cost {c})")
+                return PlanResult(
+                    status,
+                    runtime_s=time.perf_counter() - t0,
+                    message=f"{which} cell {cell.tolist()} is not traversable (cost {c})",
+                )
         cfg = self.config
         turning = cfg.turn_weight > 0
         n_states = mult.size * (8 if turning else 1)
@@ -127,28 +140,55 @@ class AStarPlanner:
             hf, hg, hn = self._heap
             if turning:
                 status, end, expansions = _kernels.search_headings(
-                    mult, width, s, t, octile, cfg.allow_corner_cutting, max_exp,
-                    float(cfg.turn_weight), g, parent, stamp, gen, hf, hg, hn)
+                    mult,
+                    width,
+                    s,
+                    t,
+                    octile,
+                    cfg.allow_corner_cutting,
+                    max_exp,
+                    float(cfg.turn_weight),
+                    g,
+                    parent,
+                    stamp,
+                    gen,
+                    hf,
+                    hg,
+                    hn,
+                )
             else:
                 status, end, expansions = _kernels.search_cells(
-                    mult, width, s, t, octile, cfg.allow_corner_cutting, max_exp,
-                    g, parent, stamp, gen, hf, hg, hn)
+                    mult, width, s, t, octile, cfg.allow_corner_cutting, max_exp, g, parent, stamp, gen, hf, hg, hn
+                )
             if status != _kernels.STATUS_HEAP_FULL:
                 break
             cap = 2 * hf.size
             self._heap = (np.empty(cap, np.float64), np.empty(cap, np.float64), np.empty(cap, np.int64))
         if status == _kernels.STATUS_TIMEOUT:
-            return PlanResult(PlanStatus.TIMEOUT, expansions=expansions, runtime_s=time.perf_counter() - t0,
-                              message=f"gave up after {expansions} expansions (max_expansions)")
+            return PlanResult(
+                PlanStatus.TIMEOUT,
+                expansions=expansions,
+                runtime_s=time.perf_counter() - t0,
+                message=f"gave up after {expansions} expansions (max_expansions)",
+            )
         if status == _kernels.STATUS_NO_PATH:
-            return PlanResult(PlanStatus.NO_PATH, expansions=expansions, runtime_s=time.perf_counter() - t0,
-                              message="the goal is not reachable from the start")
+            return PlanResult(
+                PlanStatus.NO_PATH,
+                expansions=expansions,
+                runtime_s=time.perf_counter() - t0,
+                message="the goal is not reachable from the start",
+            )
         padded_cells = _kernels.trace_path(parent, end, 8 if turning else 1)
         cells = np.stack([padded_cells // width - 1, padded_cells % width - 1], axis=1)
         return PlanResult(
-            PlanStatus.OK, cells=cells, path=costmap.spec.cell_to_world(cells), cost=float(g[end]),
-            length_m=path_length_cells(cells) * costmap.spec.resolution, expansions=int(expansions),
-            runtime_s=time.perf_counter() - t0)
+            PlanStatus.OK,
+            cells=cells,
+            path=costmap.spec.cell_to_world(cells),
+            cost=float(g[end]),
+            length_m=path_length_cells(cells) * costmap.spec.resolution,
+            expansions=int(expansions),
+            runtime_s=time.perf_counter() - t0,
+        )
 
     def _multipliers(self, costmap: Costmap | GridMap) -> tuple[NDArray[np.float64], int]:
         """Flat step multipliers of the grid padded with a blocked border, and the padded width.
