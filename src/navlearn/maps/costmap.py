@@ -53,9 +53,7 @@ class Costmap:
         data = np.ascontiguousarray(data)
         data.flags.writeable = False
         object.__setattr__(self, "data", data)
-        object.__setattr__(
-            self, "spec", GridSpec(data.shape[0], data.shape[1], float(self.resolution), tuple(self.origin))
-        )  # type: ignore[arg-type]
+        object.__setattr__(self, "spec", GridSpec.for_array(data, self.resolution, self.origin))
         object.__setattr__(self, "origin", self.spec.origin)
 
     @property

@@ -14,6 +14,7 @@ Conventions (used across the package):
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,6 +56,15 @@ class GridSpec:
         if len(self.origin) != 3 or not all(np.isfinite(self.origin)):
             raise InputError(f"grid origin must be three finite numbers (x, y, yaw), got {self.origin}")
         object.__setattr__(self, "origin", tuple(float(v) for v in self.origin))
+
+    @classmethod
+    def for_array(cls, data: np.ndarray, resolution: float, origin: Sequence[float]) -> GridSpec:
+        """The geometry of a 2D array [row, col] with the given resolution [m] and origin."""
+        if len(origin) != 3:
+            raise InputError(f"grid origin must be (x, y, yaw), got {tuple(origin)}")
+        return cls(
+            data.shape[0], data.shape[1], float(resolution), (float(origin[0]), float(origin[1]), float(origin[2]))
+        )
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -124,9 +134,7 @@ class GridMap:
         data = np.ascontiguousarray(data)
         data.flags.writeable = False
         object.__setattr__(self, "data", data)
-        object.__setattr__(
-            self, "spec", GridSpec(data.shape[0], data.shape[1], float(self.resolution), tuple(self.origin))
-        )  # type: ignore[arg-type]
+        object.__setattr__(self, "spec", GridSpec.for_array(data, self.resolution, self.origin))
         object.__setattr__(self, "origin", self.spec.origin)
         object.__setattr__(self, "resolution", self.spec.resolution)
 
