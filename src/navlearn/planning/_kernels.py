@@ -1,15 +1,19 @@
 """Numba kernels of the cost-aware A* search (private; call through `AStarPlanner`).
 
-Grids arrive padded with a one-cell blocked border and flattened, so neighbours are flat-index
-offsets with no bounds checks. A state is a cell (`search_cells`) or a (cell, incoming direction)
-pair, index ``cell * 8 + d`` (`search_headings`). `stamp[s]` is ``2 * gen`` once state s is open
-and ``2 * gen + 1`` once closed in query number `gen`, so buffers are reused across queries
-without clearing.
+Inputs are prepared once per costmap (`move_masks`): the grid padded with a blocked border and
+flattened, the step multiplier of entering each cell (`mult`), and an 8-bit mask per cell of the
+moves that the destination and the corner rule allow. A state is a cell (`search_cells`) or a
+(cell, incoming direction) pair, index ``cell * 8 + d`` (`search_headings`).
+
+Buffers live in the caller's workspace and are reused across queries: `g` is all inf between
+queries; each query lists the states it touches and resets only those before returning. No
+closed list is kept: the heuristics are consistent, so an expanded state is never improved again
+(a float-rounding improvement would only re-expand it, still correctly).
 
 The open list is a binary heap ordered by f, ties broken toward larger g (deeper nodes), with lazy
-deletion of stale entries. Its arrays live in the caller's workspace; growing them inside the
-loop would cost 20% (the arrays could no longer be kept in registers), so a full heap ends the
-query with STATUS_HEAP_FULL and the caller retries with a larger one.
+deletion of stale entries. Growing it inside the loop would cost ~20% (the arrays could no longer
+stay in registers), so a full heap ends the query with STATUS_HEAP_FULL and the caller retries
+with a larger one.
 """
 
 from __future__ import annotations
@@ -23,6 +27,33 @@ STATUS_OK = 0
 STATUS_NO_PATH = 1
 STATUS_TIMEOUT = 2
 STATUS_HEAP_FULL = 3  # the caller grows the heap and runs the query again
+
+#: (d_row, d_col) of the 8 directions, N NE E SE S SW W NW (rows grow with y).
+DROW = np.array([1, 1, 0, -1, -1, -1, 0, 1], np.int64)
+DCOL = np.array([0, 1, 1, 1, 0, -1, -1, -1], np.int64)
+
+
+def move_masks(passable: np.ndarray, corner_cutting: bool) -> np.ndarray:
+    """Per cell of a padded bool grid, a uint8 mask whose bit k allows the move in direction k:
+    the destination is passable and, for a diagonal, both orthogonal neighbours are (one is
+    enough with `corner_cutting`). Border cells get 0. Vectorised numpy, run once per costmap."""
+    rows, cols = passable.shape
+    inner = (slice(1, rows - 1), slice(1, cols - 1))
+
+    def shifted(dr: int, dc: int) -> np.ndarray:
+        return passable[1 + dr : rows - 1 + dr, 1 + dc : cols - 1 + dc]
+
+    masks = np.zeros((rows, cols), np.uint8)
+    acc = np.zeros((rows - 2, cols - 2), np.uint8)
+    for k in range(8):
+        dr, dc = int(DROW[k]), int(DCOL[k])
+        ok = shifted(dr, dc).copy()
+        if k % 2:
+            a, b = shifted(dr, 0), shifted(0, dc)
+            ok &= (a | b) if corner_cutting else (a & b)
+        acc |= ok.astype(np.uint8) << k
+    masks[inner] = acc
+    return masks.ravel()
 
 
 @inline_kernel
@@ -73,39 +104,18 @@ def _sift_last_from_top(hf, hg, hn, size):
 
 
 @inline_kernel
-def _octile(cell, width, goal_row, goal_col):
-    """Octile distance [cells] from a flat padded cell to the goal."""
-    r = cell // width
-    dy = abs(goal_row - r)
-    dx = abs(goal_col - (cell - r * width))
-    return (dx + dy) + (SQRT2 - 2.0) * min(dx, dy)
-
-
-@inline_kernel
-def _euclid(cell, width, goal_row, goal_col):
-    """Euclidean distance [cells] from a flat padded cell to the goal."""
-    r = cell // width
-    dy = goal_row - r
-    dx = goal_col - (cell - r * width)
+def _heuristic(dx, dy, octile):
+    """Octile or Euclidean distance [cells] for offsets |dx|, |dy| [cells]."""
+    if octile:
+        return (dx + dy) + (SQRT2 - 2.0) * min(dx, dy)
     return np.sqrt(dx * dx + dy * dy)
 
 
 @inline_kernel
-def _heuristic(cell, width, goal_row, goal_col, octile):
-    """Octile or Euclidean distance [cells] from a flat padded cell to the goal."""
-    if octile:
-        return _octile(cell, width, goal_row, goal_col)
-    return _euclid(cell, width, goal_row, goal_col)
-
-
-@inline_kernel
-def _goal_on_ray(cell, d, width, goal_row, goal_col, drow, dcol):
-    """Whether the goal lies on the ray from `cell` in direction d (reachable with no turn)."""
-    r = cell // width
-    dy = goal_row - r
-    dx = goal_col - (cell - r * width)
-    sr = drow[d]
-    sc = dcol[d]
+def _goal_on_ray(dx, dy, d):
+    """Whether the goal, at signed offset (dx cols, dy rows), lies on the ray of direction d."""
+    sr = DROW[d]
+    sc = DCOL[d]
     if sr == 0:
         return dy == 0 and dx * sc >= 0
     if sc == 0:
@@ -114,83 +124,78 @@ def _goal_on_ray(cell, d, width, goal_row, goal_col, drow, dcol):
 
 
 @inline_kernel
-def _open_sides(mult, cell, offsets, orth):
-    """Fill orth[q] with whether the orthogonal neighbour in direction 2q (N, E, S, W) is free."""
-    for q in range(4):
-        orth[q] = mult[cell + offsets[2 * q]] >= 0.0
-
-
-@inline_kernel
-def _move_allowed(k, orth, corner_cutting):
-    """Whether the corner rule allows move k, given the free orthogonal sides (`_open_sides`).
-    The destination itself is checked by the caller."""
-    if k % 2 == 0:
-        return orth[k >> 1]
-    a = orth[k >> 1]
-    b = orth[((k + 1) % 8) >> 1]
-    return (a or b) if corner_cutting else (a and b)
+def _reset(g, touched, n_touched):
+    """Restore g to inf on every state this query touched."""
+    for i in range(n_touched):
+        g[touched[i]] = np.inf
 
 
 @kernel
-def search_cells(mult, width, start, goal, octile, corner_cutting, max_expansions, g, parent, stamp, gen, hf, hg, hn):
-    """A* over cells. mult: flat padded step multiplier for entering each cell (< 0: blocked).
-    Returns (status, goal state, expansions)."""
+def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, parent, touched, hf, hg, hn):
+    """A* over cells of the padded grid. Returns (status, goal state, cost, expansions)."""
     goal_row = goal // width
     goal_col = goal - goal_row * width
-    offsets = np.array([width, width + 1, 1, 1 - width, -width, -width - 1, -1, width - 1])
+    offsets = DROW * width + DCOL
     steps = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
-    is_open = 2 * gen
-    is_closed = 2 * gen + 1
-    orth = np.empty(4, np.bool_)
     g[start] = 0.0
     parent[start] = -1
-    stamp[start] = is_open
-    _push(hf, hg, hn, 0, _heuristic(start, width, goal_row, goal_col, octile), 0.0, start)
+    touched[0] = start
+    n_touched = 1
+    r0 = start // width
+    h0 = _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)
+    _push(hf, hg, hn, 0, h0, 0.0, start)
     size = 1
     expansions = 0
+    status = STATUS_NO_PATH
+    end = -1
+    cost = np.inf
     while size > 0:
         g_cur = hg[0]
         cur = hn[0]
         size -= 1
         _sift_last_from_top(hf, hg, hn, size)
-        if stamp[cur] == is_closed or g_cur > g[cur]:
+        if g_cur > g[cur]:
             continue
         if cur == goal:
-            return STATUS_OK, cur, expansions
+            status, end, cost = STATUS_OK, cur, g_cur
+            break
         if max_expansions >= 0 and expansions >= max_expansions:
-            return STATUS_TIMEOUT, -1, expansions
-        stamp[cur] = is_closed
-        expansions += 1
+            status = STATUS_TIMEOUT
+            break
         if size + 8 > hf.shape[0]:
-            return STATUS_HEAP_FULL, -1, expansions
-        _open_sides(mult, cur, offsets, orth)
+            status = STATUS_HEAP_FULL
+            break
+        expansions += 1
+        row = cur // width
+        col = cur - row * width
+        m = moves[cur]
         for k in range(8):
+            if not (m >> k) & 1:
+                continue
             nxt = cur + offsets[k]
-            m = mult[nxt]
-            if m < 0.0 or not _move_allowed(k, orth, corner_cutting):
+            g_new = g_cur + steps[k] * mult[nxt]
+            g_old = g[nxt]
+            if g_new >= g_old:
                 continue
-            st = stamp[nxt]
-            if st == is_closed:
-                continue
-            g_new = g_cur + steps[k] * m
-            if st == is_open and g_new >= g[nxt]:
-                continue
-            stamp[nxt] = is_open
+            if g_old == np.inf:
+                touched[n_touched] = nxt
+                n_touched += 1
             g[nxt] = g_new
             parent[nxt] = cur
-            f = g_new + _heuristic(nxt, width, goal_row, goal_col, octile)
-            _push(hf, hg, hn, size, f, g_new, nxt)
+            h = _heuristic(abs(goal_col - col - DCOL[k]), abs(goal_row - row - DROW[k]), octile)
+            _push(hf, hg, hn, size, g_new + h, g_new, nxt)
             size += 1
-    return STATUS_NO_PATH, -1, expansions
+    _reset(g, touched, n_touched)
+    return status, end, cost, expansions
 
 
 @inline_kernel
-def _dominated(g, stamp, is_open, cell, d, g_d, turn_weight):
+def _dominated(g, cell, d, g_d, turn_weight):
     """Whether another heading e at `cell` has g_e + turn_weight * turns(e, d) <= g_d: then
     every continuation of (cell, d) is matched at no more cost from (cell, e)."""
     base = cell * 8
     for e in range(8):
-        if e == d or stamp[base + e] < is_open:
+        if e == d:
             continue
         t = abs(e - d)
         t = min(t, 8 - t)
@@ -200,78 +205,81 @@ def _dominated(g, stamp, is_open, cell, d, g_d, turn_weight):
 
 
 @kernel
-def search_headings(
-    mult, width, start, goal, octile, corner_cutting, max_expansions, turn_weight, g, parent, stamp, gen, hf, hg, hn
-):
+def search_headings(mult, moves, width, start, goal, octile, max_expansions, turn_weight, g, parent, touched, hf, hg, hn):
     """A* over (cell, incoming direction) states with the exact turning penalty
     turn_weight * (45-degree units between successive moves); the first move is free.
     Dominated states (see `_dominated`) are pruned, which keeps optimality. The heuristic adds
     turn_weight when the goal is off the current heading's ray (at least one turn remains),
-    which stays consistent. Returns (status, goal state, expansions)."""
+    which stays consistent. Returns (status, goal state, cost, expansions)."""
     goal_row = goal // width
     goal_col = goal - goal_row * width
-    offsets = np.array([width, width + 1, 1, 1 - width, -width, -width - 1, -1, width - 1])
-    drow = np.array([1, 1, 0, -1, -1, -1, 0, 1])
-    dcol = np.array([0, 1, 1, 1, 0, -1, -1, -1])
+    offsets = DROW * width + DCOL
     steps = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
-    is_open = 2 * gen
-    is_closed = 2 * gen + 1
-    orth = np.empty(4, np.bool_)
-    h0 = _heuristic(start, width, goal_row, goal_col, octile)
+    r0 = start // width
+    h0 = _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)
     size = 0
+    n_touched = 0
     for d in range(8):
         s = start * 8 + d
         g[s] = 0.0
         parent[s] = -1
-        stamp[s] = is_open
+        touched[n_touched] = s
+        n_touched += 1
         _push(hf, hg, hn, size, h0, 0.0, s)
         size += 1
     expansions = 0
+    status = STATUS_NO_PATH
+    end = -1
+    cost = np.inf
     while size > 0:
         g_cur = hg[0]
         cur = hn[0]
         size -= 1
         _sift_last_from_top(hf, hg, hn, size)
-        if stamp[cur] == is_closed or g_cur > g[cur]:
+        if g_cur > g[cur]:
             continue
         cell = cur >> 3
         d = cur & 7
         if cell == goal:
-            return STATUS_OK, cur, expansions
-        if _dominated(g, stamp, is_open, cell, d, g_cur, turn_weight):
+            status, end, cost = STATUS_OK, cur, g_cur
+            break
+        if _dominated(g, cell, d, g_cur, turn_weight):
             continue
         if max_expansions >= 0 and expansions >= max_expansions:
-            return STATUS_TIMEOUT, -1, expansions
-        stamp[cur] = is_closed
-        expansions += 1
+            status = STATUS_TIMEOUT
+            break
         if size + 8 > hf.shape[0]:
-            return STATUS_HEAP_FULL, -1, expansions
-        _open_sides(mult, cell, offsets, orth)
+            status = STATUS_HEAP_FULL
+            break
+        expansions += 1
+        row = cell // width
+        col = cell - row * width
+        m = moves[cell]
         for k in range(8):
+            if not (m >> k) & 1:
+                continue
             ncell = cell + offsets[k]
-            m = mult[ncell]
-            if m < 0.0 or not _move_allowed(k, orth, corner_cutting):
-                continue
             nxt = ncell * 8 + k
-            st = stamp[nxt]
-            if st == is_closed:
-                continue
             t = abs(k - d)
             t = min(t, 8 - t)
-            g_new = g_cur + steps[k] * m + turn_weight * t
-            if st == is_open and g_new >= g[nxt]:
+            g_new = g_cur + steps[k] * mult[ncell] + turn_weight * t
+            g_old = g[nxt]
+            if g_new >= g_old or _dominated(g, ncell, k, g_new, turn_weight):
                 continue
-            if _dominated(g, stamp, is_open, ncell, k, g_new, turn_weight):
-                continue
-            stamp[nxt] = is_open
+            if g_old == np.inf:
+                touched[n_touched] = nxt
+                n_touched += 1
             g[nxt] = g_new
             parent[nxt] = cur
-            h = _heuristic(ncell, width, goal_row, goal_col, octile)
-            if ncell != goal and not _goal_on_ray(ncell, k, width, goal_row, goal_col, drow, dcol):
+            dx = goal_col - col - DCOL[k]
+            dy = goal_row - row - DROW[k]
+            h = _heuristic(abs(dx), abs(dy), octile)
+            if (dx != 0 or dy != 0) and not _goal_on_ray(dx, dy, k):
                 h += turn_weight
             _push(hf, hg, hn, size, g_new + h, g_new, nxt)
             size += 1
-    return STATUS_NO_PATH, -1, expansions
+    _reset(g, touched, n_touched)
+    return status, end, cost, expansions
 
 
 @kernel

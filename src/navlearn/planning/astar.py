@@ -78,13 +78,13 @@ class AStarPlanner:
         self.config = config or AStarConfig()
         self._lut = self.config.step_multipliers()
         self._g = np.empty(0, np.float64)
-        self._parent = np.empty(0, np.int64)
-        self._stamp = np.empty(0, np.int32)
-        self._generation = 0
-        self._mult_of: object = None
+        self._parent = np.empty(0, np.int32)
+        self._touched = np.empty(0, np.int32)
+        self._prepared_for: object = None
         self._mult = np.empty(0, np.float64)
+        self._moves = np.empty(0, np.uint8)
         cap = 1 << 16
-        self._heap = (np.empty(cap, np.float64), np.empty(cap, np.float64), np.empty(cap, np.int64))
+        self._heap = (np.empty(cap, np.float64), np.empty(cap, np.float64), np.empty(cap, np.int32))
 
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]; the path runs through cell centres."""
@@ -116,7 +116,7 @@ class AStarPlanner:
     def _search(
         self, costmap: Costmap | GridMap, start: NDArray[np.int64], goal: NDArray[np.int64], t0: float
     ) -> PlanResult:
-        mult, width = self._multipliers(costmap)
+        mult, moves, width = self._prepare(costmap)
         s = (int(start[0]) + 1) * width + int(start[1]) + 1
         t = (int(goal[0]) + 1) * width + int(goal[1]) + 1
         for which, cell, index, status in (
@@ -132,86 +132,75 @@ class AStarPlanner:
                 )
         cfg = self.config
         turning = cfg.turn_weight > 0
-        n_states = mult.size * (8 if turning else 1)
+        stride = 8 if turning else 1
         max_exp = -1 if cfg.max_expansions is None else cfg.max_expansions
         octile = cfg.heuristic == "octile"
+        g, parent, touched = self._workspace(mult.size * stride)
         while True:
-            g, parent, stamp, gen = self._workspace(n_states)
             hf, hg, hn = self._heap
             if turning:
-                status, end, expansions = _kernels.search_headings(
-                    mult,
-                    width,
-                    s,
-                    t,
-                    octile,
-                    cfg.allow_corner_cutting,
-                    max_exp,
-                    float(cfg.turn_weight),
-                    g,
-                    parent,
-                    stamp,
-                    gen,
-                    hf,
-                    hg,
-                    hn,
+                code, end, cost, expansions = _kernels.search_headings(
+                    mult, moves, width, s, t, octile, max_exp, float(cfg.turn_weight), g, parent, touched, hf, hg, hn
                 )
             else:
-                status, end, expansions = _kernels.search_cells(
-                    mult, width, s, t, octile, cfg.allow_corner_cutting, max_exp, g, parent, stamp, gen, hf, hg, hn
+                code, end, cost, expansions = _kernels.search_cells(
+                    mult, moves, width, s, t, octile, max_exp, g, parent, touched, hf, hg, hn
                 )
-            if status != _kernels.STATUS_HEAP_FULL:
+            if code != _kernels.STATUS_HEAP_FULL:
                 break
             cap = 2 * hf.size
-            self._heap = (np.empty(cap, np.float64), np.empty(cap, np.float64), np.empty(cap, np.int64))
-        if status == _kernels.STATUS_TIMEOUT:
+            self._heap = (np.empty(cap, np.float64), np.empty(cap, np.float64), np.empty(cap, np.int32))
+        runtime = time.perf_counter() - t0
+        if code == _kernels.STATUS_TIMEOUT:
             return PlanResult(
                 PlanStatus.TIMEOUT,
                 expansions=expansions,
-                runtime_s=time.perf_counter() - t0,
+                runtime_s=runtime,
                 message=f"gave up after {expansions} expansions (max_expansions)",
             )
-        if status == _kernels.STATUS_NO_PATH:
+        if code == _kernels.STATUS_NO_PATH:
             return PlanResult(
                 PlanStatus.NO_PATH,
                 expansions=expansions,
-                runtime_s=time.perf_counter() - t0,
+                runtime_s=runtime,
                 message="the goal is not reachable from the start",
             )
-        padded_cells = _kernels.trace_path(parent, end, 8 if turning else 1)
+        padded_cells = _kernels.trace_path(parent, end, stride)
         cells = np.stack([padded_cells // width - 1, padded_cells % width - 1], axis=1)
         return PlanResult(
             PlanStatus.OK,
             cells=cells,
             path=costmap.spec.cell_to_world(cells),
-            cost=float(g[end]),
+            cost=float(cost),
             length_m=path_length_cells(cells) * costmap.spec.resolution,
             expansions=int(expansions),
             runtime_s=time.perf_counter() - t0,
         )
 
-    def _multipliers(self, costmap: Costmap | GridMap) -> tuple[NDArray[np.float64], int]:
-        """Flat step multipliers of the grid padded with a blocked border, and the padded width.
-        Cached for the last map planned on (map data is read-only, so the cache stays valid)."""
-        if self._mult_of is not costmap:
+    def _prepare(self, costmap: Costmap | GridMap) -> tuple[NDArray[np.float64], NDArray[np.uint8], int]:
+        """Flat step multipliers (< 0: blocked) and move masks of the grid padded with a blocked
+        border, and the padded width. Cached for the last map planned on (map data is
+        read-only, so the cache stays valid)."""
+        if self._prepared_for is not costmap:
             costs = _costs_of(costmap)
             rows, cols = costs.shape
             padded = np.full((rows + 2, cols + 2), -1.0)
             padded[1:-1, 1:-1] = self._lut[costs]
             self._mult = padded.ravel()
-            self._mult_of = costmap
-        return self._mult, costmap.shape[1] + 2
+            self._moves = _kernels.move_masks(padded >= 0, self.config.allow_corner_cutting)
+            self._prepared_for = costmap
+        return self._mult, self._moves, costmap.shape[1] + 2
 
-    def _workspace(self, n_states: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-        """Search buffers (g, parent, stamp) of at least `n_states` states and a fresh
-        generation number (stamps of earlier queries are then stale)."""
-        if self._g.size < n_states or self._generation >= 2**30 - 1:
-            self._g = np.empty(n_states, np.float64)
-            self._parent = np.empty(n_states, np.int64)
-            self._stamp = np.zeros(n_states, np.int32)
-            self._generation = 0
-        self._generation += 1
-        return self._g, self._parent, self._stamp, self._generation
+    def _workspace(self, n_states: int) -> tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.int32]]:
+        """Search buffers of at least `n_states` states: g (all inf between queries), parent and
+        the list of touched states."""
+        if n_states >= 2**31:
+            raise InputError(f"grid too large for the A* state index ({n_states} states, limit 2**31)")
+        if self._g.size < n_states:
+            self._g = np.full(n_states, np.inf)
+            self._parent = np.empty(n_states, np.int32)
+            self._touched = np.empty(n_states, np.int32)
+        return self._g, self._parent, self._touched
 
 
 def _costs_of(costmap: Costmap | GridMap) -> NDArray[np.uint8]:
