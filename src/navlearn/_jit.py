@@ -8,7 +8,13 @@ from numba import njit
 F = TypeVar("F", bound=Callable[..., Any])
 
 #: Options for every kernel: compiled lazily on first call, cached on disk, no Python fallback.
-JIT_OPTIONS: dict[str, Any] = {"cache": True, "nogil": True, "fastmath": False, "boundscheck": False}
+JIT_OPTIONS: dict[str, Any] = {
+    "cache": True,
+    "nogil": True,
+    "fastmath": False,
+    "boundscheck": False,
+    "error_model": "numpy",
+}
 
 
 def kernel(func: F) -> F:

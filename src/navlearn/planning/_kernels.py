@@ -10,10 +10,15 @@ queries; each query lists the states it touches and resets only those before ret
 closed list is kept: the heuristics are consistent, so an expanded state is never improved again
 (a float-rounding improvement would only re-expand it, still correctly).
 
-The open list is a binary heap ordered by f, ties broken toward larger g (deeper nodes), with lazy
-deletion of stale entries. Growing it inside the loop would cost ~20% (the arrays could no longer
-stay in registers), so a full heap ends the query with STATUS_HEAP_FULL and the caller retries
-with a larger one.
+The open list is a binary heap of (key, state) with lazy deletion of stale entries. The key is
+``f - TIE_BREAK * g``: among equal f it serves the deeper state first (the classic tie-break that
+keeps A* from flooding plateaus of equal f), at the price of one comparison per heap step instead
+of two (a separate (f, g) comparison cost a third of the search time). Ordering by this key is
+weighted A* with weight 1 / (1 - TIE_BREAK) on the heuristic, so a returned cost is at most
+(1 + 1.5e-11) times the optimum: below the rounding of the costs themselves. An entry is stale
+when its key exceeds the key recomputed from the state's current g. Growing the heap inside the
+loop would cost ~20% (its arrays could no longer stay in registers), so a full heap ends the query
+with STATUS_HEAP_FULL and the caller retries with a larger one.
 """
 
 from __future__ import annotations
@@ -27,6 +32,9 @@ STATUS_OK = 0
 STATUS_NO_PATH = 1
 STATUS_TIMEOUT = 2
 STATUS_HEAP_FULL = 3  # the caller grows the heap and runs the query again
+
+#: Weight of g in the heap key f - TIE_BREAK * g (2**-36).
+TIE_BREAK = 2.0**-36
 
 #: (d_row, d_col) of the 8 directions, N NE E SE S SW W NW (rows grow with y).
 DROW = np.array([1, 1, 0, -1, -1, -1, 0, 1], np.int64)
@@ -57,49 +65,44 @@ def move_masks(passable: np.ndarray, corner_cutting: bool) -> np.ndarray:
 
 
 @inline_kernel
-def _before(fa, ga, fb, gb):
-    """Heap order: smaller f first, then larger g."""
-    return fa < fb or (fa == fb and ga > gb)
+def _key(g, h):
+    """Heap key of a state with cost-to-come g and heuristic h."""
+    return g + h - TIE_BREAK * g
 
 
 @inline_kernel
-def _push(hf, hg, hn, size, f, g, node):
-    """Push (f, g, node) onto a heap of `size` entries with room for one more."""
+def _push(hk, hn, size, key, node):
+    """Push (key, node) onto a heap of `size` entries with room for one more."""
     i = size
     while i > 0:
         p = (i - 1) >> 1
-        if not _before(f, g, hf[p], hg[p]):
+        if hk[p] <= key:
             break
-        hf[i] = hf[p]
-        hg[i] = hg[p]
+        hk[i] = hk[p]
         hn[i] = hn[p]
         i = p
-    hf[i] = f
-    hg[i] = g
+    hk[i] = key
     hn[i] = node
 
 
 @inline_kernel
-def _sift_last_from_top(hf, hg, hn, size):
+def _sift_last_from_top(hk, hn, size):
     """After the top was taken: move entry `size` (the old last) down from the root."""
-    f = hf[size]
-    g = hg[size]
+    key = hk[size]
     node = hn[size]
     i = 0
     while True:
         c = 2 * i + 1
         if c >= size:
             break
-        if c + 1 < size and _before(hf[c + 1], hg[c + 1], hf[c], hg[c]):
+        if c + 1 < size and hk[c + 1] < hk[c]:
             c += 1
-        if not _before(hf[c], hg[c], f, g):
+        if hk[c] >= key:
             break
-        hf[i] = hf[c]
-        hg[i] = hg[c]
+        hk[i] = hk[c]
         hn[i] = hn[c]
         i = c
-    hf[i] = f
-    hg[i] = g
+    hk[i] = key
     hn[i] = node
 
 
@@ -131,7 +134,7 @@ def _reset(g, touched, n_touched):
 
 
 @kernel
-def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, parent, touched, hf, hg, hn):
+def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, parent, touched, hk, hn):
     """A* over cells of the padded grid. Returns (status, goal state, cost, expansions)."""
     goal_row = goal // width
     goal_col = goal - goal_row * width
@@ -142,32 +145,32 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
     touched[0] = start
     n_touched = 1
     r0 = start // width
-    h0 = _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)
-    _push(hf, hg, hn, 0, h0, 0.0, start)
+    _push(hk, hn, 0, _key(0.0, _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)), start)
     size = 1
     expansions = 0
     status = STATUS_NO_PATH
     end = -1
     cost = np.inf
     while size > 0:
-        g_cur = hg[0]
+        key = hk[0]
         cur = hn[0]
         size -= 1
-        _sift_last_from_top(hf, hg, hn, size)
-        if g_cur > g[cur]:
-            continue
+        _sift_last_from_top(hk, hn, size)
+        g_cur = g[cur]
+        row = cur // width
+        col = cur - row * width
+        if key > _key(g_cur, _heuristic(abs(goal_col - col), abs(goal_row - row), octile)):
+            continue  # stale: the state was reached more cheaply since
         if cur == goal:
             status, end, cost = STATUS_OK, cur, g_cur
             break
         if max_expansions >= 0 and expansions >= max_expansions:
             status = STATUS_TIMEOUT
             break
-        if size + 8 > hf.shape[0]:
+        if size + 8 > hk.shape[0]:
             status = STATUS_HEAP_FULL
             break
         expansions += 1
-        row = cur // width
-        col = cur - row * width
         m = moves[cur]
         for k in range(8):
             if not (m >> k) & 1:
@@ -183,10 +186,20 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
             g[nxt] = g_new
             parent[nxt] = cur
             h = _heuristic(abs(goal_col - col - DCOL[k]), abs(goal_row - row - DROW[k]), octile)
-            _push(hf, hg, hn, size, g_new + h, g_new, nxt)
+            _push(hk, hn, size, _key(g_new, h), nxt)
             size += 1
     _reset(g, touched, n_touched)
     return status, end, cost, expansions
+
+
+@inline_kernel
+def _heading_heuristic(dx, dy, d, octile, turn_weight):
+    """Heuristic of a (cell, heading d) state with the goal at signed offset (dx cols, dy rows):
+    the distance, plus one turn when the goal is off the heading's ray."""
+    h = _heuristic(abs(dx), abs(dy), octile)
+    if (dx != 0 or dy != 0) and not _goal_on_ray(dx, dy, d):
+        h += turn_weight
+    return h
 
 
 @inline_kernel
@@ -205,18 +218,20 @@ def _dominated(g, cell, d, g_d, turn_weight):
 
 
 @kernel
-def search_headings(mult, moves, width, start, goal, octile, max_expansions, turn_weight, g, parent, touched, hf, hg, hn):
+def search_headings(mult, moves, width, start, goal, octile, max_expansions, turn_weight, g, parent, touched, hk, hn):
     """A* over (cell, incoming direction) states with the exact turning penalty
-    turn_weight * (45-degree units between successive moves); the first move is free.
-    Dominated states (see `_dominated`) are pruned, which keeps optimality. The heuristic adds
-    turn_weight when the goal is off the current heading's ray (at least one turn remains),
-    which stays consistent. Returns (status, goal state, cost, expansions)."""
+    turn_weight * (45-degree units between successive moves); the first move is free (the start
+    has all 8 headings at g = 0). Dominated states (see `_dominated`) are pruned, which keeps
+    optimality. The heuristic adds turn_weight when the goal is off the current heading's ray
+    (at least one turn remains), which stays consistent.
+    Returns (status, goal state, cost, expansions)."""
     goal_row = goal // width
     goal_col = goal - goal_row * width
     offsets = DROW * width + DCOL
     steps = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
     r0 = start // width
-    h0 = _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)
+    dx0 = goal_col - (start - r0 * width)
+    dy0 = goal_row - r0
     size = 0
     n_touched = 0
     for d in range(8):
@@ -225,21 +240,24 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
         parent[s] = -1
         touched[n_touched] = s
         n_touched += 1
-        _push(hf, hg, hn, size, h0, 0.0, s)
+        _push(hk, hn, size, _key(0.0, _heading_heuristic(dx0, dy0, d, octile, turn_weight)), s)
         size += 1
     expansions = 0
     status = STATUS_NO_PATH
     end = -1
     cost = np.inf
     while size > 0:
-        g_cur = hg[0]
+        key = hk[0]
         cur = hn[0]
         size -= 1
-        _sift_last_from_top(hf, hg, hn, size)
-        if g_cur > g[cur]:
-            continue
+        _sift_last_from_top(hk, hn, size)
+        g_cur = g[cur]
         cell = cur >> 3
         d = cur & 7
+        row = cell // width
+        col = cell - row * width
+        if key > _key(g_cur, _heading_heuristic(goal_col - col, goal_row - row, d, octile, turn_weight)):
+            continue  # stale: the state was reached more cheaply since
         if cell == goal:
             status, end, cost = STATUS_OK, cur, g_cur
             break
@@ -248,12 +266,10 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
         if max_expansions >= 0 and expansions >= max_expansions:
             status = STATUS_TIMEOUT
             break
-        if size + 8 > hf.shape[0]:
+        if size + 8 > hk.shape[0]:
             status = STATUS_HEAP_FULL
             break
         expansions += 1
-        row = cell // width
-        col = cell - row * width
         m = moves[cell]
         for k in range(8):
             if not (m >> k) & 1:
@@ -271,12 +287,8 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
                 n_touched += 1
             g[nxt] = g_new
             parent[nxt] = cur
-            dx = goal_col - col - DCOL[k]
-            dy = goal_row - row - DROW[k]
-            h = _heuristic(abs(dx), abs(dy), octile)
-            if (dx != 0 or dy != 0) and not _goal_on_ray(dx, dy, k):
-                h += turn_weight
-            _push(hf, hg, hn, size, g_new + h, g_new, nxt)
+            h = _heading_heuristic(goal_col - col - DCOL[k], goal_row - row - DROW[k], k, octile, turn_weight)
+            _push(hk, hn, size, _key(g_new, h), nxt)
             size += 1
     _reset(g, touched, n_touched)
     return status, end, cost, expansions

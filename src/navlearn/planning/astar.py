@@ -83,8 +83,7 @@ class AStarPlanner:
         self._prepared_for: object = None
         self._mult = np.empty(0, np.float64)
         self._moves = np.empty(0, np.uint8)
-        cap = 1 << 16
-        self._heap = (np.empty(cap, np.float64), np.empty(cap, np.float64), np.empty(cap, np.int32))
+        self._heap = (np.empty(1 << 16, np.float64), np.empty(1 << 16, np.int32))
 
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]; the path runs through cell centres."""
@@ -137,19 +136,18 @@ class AStarPlanner:
         octile = cfg.heuristic == "octile"
         g, parent, touched = self._workspace(mult.size * stride)
         while True:
-            hf, hg, hn = self._heap
+            hk, hn = self._heap
             if turning:
                 code, end, cost, expansions = _kernels.search_headings(
-                    mult, moves, width, s, t, octile, max_exp, float(cfg.turn_weight), g, parent, touched, hf, hg, hn
+                    mult, moves, width, s, t, octile, max_exp, float(cfg.turn_weight), g, parent, touched, hk, hn
                 )
             else:
                 code, end, cost, expansions = _kernels.search_cells(
-                    mult, moves, width, s, t, octile, max_exp, g, parent, touched, hf, hg, hn
+                    mult, moves, width, s, t, octile, max_exp, g, parent, touched, hk, hn
                 )
             if code != _kernels.STATUS_HEAP_FULL:
                 break
-            cap = 2 * hf.size
-            self._heap = (np.empty(cap, np.float64), np.empty(cap, np.float64), np.empty(cap, np.int32))
+            self._heap = (np.empty(2 * hk.size, np.float64), np.empty(2 * hk.size, np.int32))
         runtime = time.perf_counter() - t0
         if code == _kernels.STATUS_TIMEOUT:
             return PlanResult(
