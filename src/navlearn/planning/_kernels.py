@@ -6,7 +6,9 @@ moves that the destination and the corner rule allow. A state is a cell (`search
 (cell, incoming direction) pair, index ``cell * 8 + d`` (`search_headings`).
 
 Buffers live in the caller's workspace and are reused across queries: `g` is all inf between
-queries; each query lists the states it touches and resets only those before returning. No
+queries; each query lists the states it touches and resets only those before returning.
+`parent` holds one byte per state (a direction, see `trace_path`), a quarter of an index's
+memory traffic. No
 closed list is kept: the heuristics are consistent, so an expanded state is never improved again
 (a float-rounding improvement would only re-expand it, still correctly).
 
@@ -36,6 +38,9 @@ STATUS_HEAP_FULL = 3  # the caller grows the heap and runs the query again
 
 #: Weight of g in the heap key f - TIE_BREAK * g (2**-36).
 TIE_BREAK = 2.0**-36
+
+#: `parent` entry of a start state.
+NO_PARENT = 255
 
 #: (d_row, d_col) of the 8 directions, N NE E SE S SW W NW (rows grow with y).
 DROW = np.array([1, 1, 0, -1, -1, -1, 0, 1], np.int64)
@@ -147,7 +152,7 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
     offsets = DROW * width + DCOL
     steps = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
     g[start] = 0.0
-    parent[start] = -1
+    parent[start] = NO_PARENT
     touched[0] = start
     n_touched = 1
     r0 = start // width
@@ -190,7 +195,7 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
                 touched[n_touched] = nxt
                 n_touched += 1
             g[nxt] = g_new
-            parent[nxt] = cur
+            parent[nxt] = k
             h = _heuristic(abs(goal_col - col - DCOL[k]), abs(goal_row - row - DROW[k]), octile)
             _push(hk, hn, size, _key(g_new, h), nxt)
             size += 1
@@ -243,7 +248,7 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
     for d in range(8):
         s = start * 8 + d
         g[s] = 0.0
-        parent[s] = -1
+        parent[s] = NO_PARENT
         touched[n_touched] = s
         n_touched += 1
         _push(hk, hn, size, _key(0.0, _heading_heuristic(dx0, dy0, d, octile, turn_weight)), s)
@@ -292,7 +297,7 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
                 touched[n_touched] = nxt
                 n_touched += 1
             g[nxt] = g_new
-            parent[nxt] = cur
+            parent[nxt] = d
             h = _heading_heuristic(goal_col - col - DCOL[k], goal_row - row - DROW[k], k, octile, turn_weight)
             _push(hk, hn, size, _key(g_new, h), nxt)
             size += 1
@@ -301,19 +306,26 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
 
 
 @kernel
-def trace_path(parent, goal_state, stride):
-    """Follow parents from `goal_state` back to the start; returns flat padded cells, start first.
-    `stride` is 1 for cell states and 8 for (cell, heading) states."""
+def trace_path(parent, goal_state, width, headings):
+    """Cells (flat, padded) from the start to `goal_state`, start first. `parent[state]` is the
+    move direction that reached a cell state, or the previous heading of a (cell, heading) state
+    (whose own heading gives the move); NO_PARENT at the start."""
+    offsets = DROW * width + DCOL
+    out = np.empty(64, np.int64)
     n = 0
     s = goal_state
-    while s >= 0:
+    while True:
+        if n == out.shape[0]:
+            bigger = np.empty(2 * n, np.int64)
+            bigger[:n] = out
+            out = bigger
+        cell = s >> 3 if headings else s
+        out[n] = cell
         n += 1
-        s = parent[s]
-    out = np.empty(n, np.int64)
-    s = goal_state
-    i = n - 1
-    while s >= 0:
-        out[i] = s // stride
-        i -= 1
-        s = parent[s]
-    return out
+        p = parent[s]
+        if p == NO_PARENT:
+            break
+        move = s & 7 if headings else p
+        prev = cell - offsets[move]
+        s = prev * 8 + p if headings else prev
+    return out[:n][::-1].copy()

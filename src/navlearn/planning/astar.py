@@ -78,7 +78,7 @@ class AStarPlanner:
         self.config = config or AStarConfig()
         self._lut = self.config.step_multipliers()
         self._g = np.empty(0, np.float64)
-        self._parent = np.empty(0, np.int32)
+        self._parent = np.empty(0, np.uint8)
         self._touched = np.empty(0, np.int32)
         self._prepared_for: object = None
         self._mult = np.empty(0, np.float64)
@@ -163,7 +163,7 @@ class AStarPlanner:
                 runtime_s=runtime,
                 message="the goal is not reachable from the start",
             )
-        padded_cells = _kernels.trace_path(parent, end, stride)
+        padded_cells = _kernels.trace_path(parent, end, width, turning)
         cells = np.stack([padded_cells // width - 1, padded_cells % width - 1], axis=1)
         return PlanResult(
             PlanStatus.OK,
@@ -189,14 +189,14 @@ class AStarPlanner:
             self._prepared_for = costmap
         return self._mult, self._moves, costmap.shape[1] + 2
 
-    def _workspace(self, n_states: int) -> tuple[NDArray[np.float64], NDArray[np.int32], NDArray[np.int32]]:
-        """Search buffers of at least `n_states` states: g (all inf between queries), parent and
-        the list of touched states."""
+    def _workspace(self, n_states: int) -> tuple[NDArray[np.float64], NDArray[np.uint8], NDArray[np.int32]]:
+        """Search buffers of at least `n_states` states: g (all inf between queries), parent
+        directions and the list of touched states."""
         if n_states >= 2**31:
             raise InputError(f"grid too large for the A* state index ({n_states} states, limit 2**31)")
         if self._g.size < n_states:
             self._g = np.full(n_states, np.inf)
-            self._parent = np.empty(n_states, np.int32)
+            self._parent = np.empty(n_states, np.uint8)
             self._touched = np.empty(n_states, np.int32)
         return self._g, self._parent, self._touched
 
