@@ -97,11 +97,12 @@ class GridSpec:
     def cell_to_world(self, cells: ArrayLike) -> NDArray[np.float64]:
         """Cells (N, 2) as (row, col) -> world xy (N, 2) [m] of the cell centres."""
         rc = np.asarray(cells, dtype=np.float64).reshape(-1, 2)
-        gx = (rc[:, 1] + 0.5) * self.resolution
-        gy = (rc[:, 0] + 0.5) * self.resolution
         ox, oy, yaw = self.origin
+        local = (rc[:, ::-1] + 0.5) * self.resolution  # (x, y) along the grid axes
+        if yaw == 0.0:
+            return local + (ox, oy)
         c, s = np.cos(yaw), np.sin(yaw)
-        return np.stack([ox + c * gx - s * gy, oy + s * gx + c * gy], axis=1)
+        return local @ np.array([[c, s], [-s, c]]) + (ox, oy)
 
     def contains(self, cells: ArrayLike) -> NDArray[np.bool_]:
         """Whether each (row, col) cell (N, 2) lies inside the grid."""

@@ -307,25 +307,34 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
 
 @kernel
 def trace_path(parent, goal_state, width, headings):
-    """Cells (flat, padded) from the start to `goal_state`, start first. `parent[state]` is the
-    move direction that reached a cell state, or the previous heading of a (cell, heading) state
-    (whose own heading gives the move); NO_PARENT at the start."""
+    """The path to `goal_state` as (N, 2) (row, col) cells of the unpadded grid, start first, and
+    its length [cells]. `parent[state]` is the move direction that reached a cell state, or the
+    previous heading of a (cell, heading) state (whose own heading gives the move); NO_PARENT at
+    the start."""
     offsets = DROW * width + DCOL
-    out = np.empty(64, np.int64)
+    cells = np.empty(64, np.int64)
     n = 0
+    diagonals = 0
     s = goal_state
     while True:
-        if n == out.shape[0]:
+        if n == cells.shape[0]:
             bigger = np.empty(2 * n, np.int64)
-            bigger[:n] = out
-            out = bigger
+            bigger[:n] = cells
+            cells = bigger
         cell = s >> 3 if headings else s
-        out[n] = cell
+        cells[n] = cell
         n += 1
         p = parent[s]
         if p == NO_PARENT:
             break
         move = s & 7 if headings else p
+        diagonals += move & 1
         prev = cell - offsets[move]
         s = prev * 8 + p if headings else prev
-    return out[:n][::-1].copy()
+    out = np.empty((n, 2), np.int64)
+    for i in range(n):
+        c = cells[n - 1 - i]
+        row = c // width
+        out[i, 0] = row - 1
+        out[i, 1] = c - row * width - 1
+    return out, (n - 1 - diagonals) + SQRT2 * diagonals

@@ -28,7 +28,7 @@ from navlearn.errors import ConfigError, InputError
 from navlearn.maps.costmap import INSCRIBED, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap, static_costs
 from navlearn.maps.grid import GridMap, as_points
 from navlearn.planning import _kernels
-from navlearn.planning.base import PlanResult, PlanStatus, path_length_cells
+from navlearn.planning.base import PlanResult, PlanStatus
 
 HEURISTICS = ("octile", "euclidean")
 
@@ -163,14 +163,13 @@ class AStarPlanner:
                 runtime_s=runtime,
                 message="the goal is not reachable from the start",
             )
-        padded_cells = _kernels.trace_path(parent, end, width, turning)
-        cells = np.stack([padded_cells // width - 1, padded_cells % width - 1], axis=1)
+        cells, length_cells = _kernels.trace_path(parent, end, width, turning)
         return PlanResult(
             PlanStatus.OK,
             cells=cells,
             path=costmap.spec.cell_to_world(cells),
             cost=float(cost),
-            length_m=path_length_cells(cells) * costmap.spec.resolution,
+            length_m=length_cells * costmap.spec.resolution,
             expansions=int(expansions),
             runtime_s=time.perf_counter() - t0,
         )
