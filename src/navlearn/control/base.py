@@ -1,0 +1,59 @@
+"""What every local planner shares: the robot state, the scan, the command and the interface."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """Pose (x [m], y [m], theta [rad]) and velocity (v [m/s], w [rad/s]) in the world frame."""
+
+    pose: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Scan:
+    """A 2D lidar scan: ranges (B,) [m] at beam angles (B,) [rad] relative to the heading.
+    Non-finite ranges (NaN, inf) are 'no return' and are ignored."""
+
+    ranges: NDArray[np.float64]
+    angles: NDArray[np.float64]
+    range_max: float = 3.5
+
+    def points(self, pose: NDArray[np.float64]) -> NDArray[np.float64]:
+        """World xy (M, 2) [m] of the finite, positive returns, seen from `pose` (3,)."""
+        r = np.asarray(self.ranges, dtype=np.float64)
+        ok = np.isfinite(r) & (r > 0)
+        a = pose[2] + self.angles[ok]
+        return np.stack([pose[0] + r[ok] * np.cos(a), pose[1] + r[ok] * np.sin(a)], axis=1)
+
+    def frontal_min(self, half_angle: float = np.pi / 6) -> float:
+        """Minimum finite range [m] within +-half_angle of the heading (range_max if none)."""
+        a = np.abs(np.pi - np.mod(np.pi - self.angles, 2 * np.pi))
+        r = np.asarray(self.ranges, dtype=np.float64)[(a <= half_angle)]
+        r = r[np.isfinite(r) & (r > 0)]
+        return float(min(r.min(), self.range_max)) if r.size else float(self.range_max)
+
+
+@dataclass(frozen=True)
+class Command:
+    """A velocity command: v [m/s], w [rad/s]."""
+
+    v: float
+    w: float
+
+
+class LocalPlanner(Protocol):
+    """A local planner: given the global path, turn state + scan into a command each cycle."""
+
+    def set_plan(self, path: NDArray[np.float64], goal_xy: NDArray[np.float64]) -> None: ...
+
+    def compute(self, state: RobotState, scan: Scan) -> Command: ...
+
+    def goal_reached(self, state: RobotState) -> bool: ...

@@ -1,0 +1,5 @@
+"""The conventional DWA: window -> 63-candidate lattice -> rollouts -> critics -> selector."""
+
+from navlearn.control.dwa.planner import DWACycle, DWAConfig, DWAPlanner
+
+__all__ = ["DWACycle", "DWAConfig", "DWAPlanner"]

@@ -1,0 +1,85 @@
+"""Robot profiles (kinematic and dynamic limits of a circular differential-drive base) and
+constant-command rollouts. The simulator and the local planners share these."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from navlearn.config import check_range
+from navlearn.errors import ConfigError
+from navlearn.geometry import integrate_arcs
+
+
+@dataclass(frozen=True)
+class RobotProfile:
+    """Limits of a circular differential-drive robot."""
+
+    name: str = "turtlebot3_burger"
+    radius: float = 0.105
+    """Footprint radius [m]."""
+    v_min: float = 0.0
+    """Minimum forward speed [m/s] (0: no reversing)."""
+    v_max: float = 0.22
+    """Maximum forward speed [m/s]."""
+    w_max: float = 2.84
+    """Maximum |angular speed| [rad/s]."""
+    acc_v: float = 2.5
+    """Maximum |linear acceleration| [m/s^2]."""
+    acc_w: float = 3.2
+    """Maximum |angular acceleration| [rad/s^2]."""
+    dt: float = 0.1
+    """Control period [s]."""
+    substeps: int = 5
+    """Simulator integration sub-steps per control period [-]."""
+
+    def __post_init__(self) -> None:
+        check_range("RobotProfile", "radius", self.radius, 0.0, low_open=True)
+        check_range("RobotProfile", "v_max", self.v_max, 0.0, low_open=True)
+        check_range("RobotProfile", "w_max", self.w_max, 0.0, low_open=True)
+        check_range("RobotProfile", "acc_v", self.acc_v, 0.0, low_open=True)
+        check_range("RobotProfile", "acc_w", self.acc_w, 0.0, low_open=True)
+        check_range("RobotProfile", "dt", self.dt, 0.0, 1.0, low_open=True)
+        check_range("RobotProfile", "substeps", self.substeps, 1, 100)
+        if not -self.v_max <= self.v_min <= self.v_max:
+            raise ConfigError(f"RobotProfile.v_min must lie in [-v_max, v_max], got {self.v_min}")
+
+    def clip_command(self, command: ArrayLike) -> NDArray[np.float64]:
+        """Commands (..., 2) [v, w] clipped to the velocity limits; NaN or inf become 0 (stop)."""
+        cmd = np.asarray(command, dtype=np.float64)
+        cmd = np.where(np.isfinite(cmd), cmd, 0.0)
+        v = np.clip(cmd[..., 0], self.v_min, self.v_max)
+        w = np.clip(cmd[..., 1], -self.w_max, self.w_max)
+        return np.stack([v, w], axis=-1)
+
+
+TURTLEBOT3_BURGER = RobotProfile()
+"""ROBOTIS TurtleBot3 Burger: radius 0.105 m, v in [0, 0.22] m/s, |w| <= 2.84 rad/s,
+accelerations 2.5 m/s^2 and 3.2 rad/s^2."""
+
+JACKAL = RobotProfile(name="jackal", radius=0.25, v_min=0.0, v_max=0.5, w_max=1.57, acc_v=2.0, acc_w=3.0)
+"""Clearpath Jackal as BARN runs it: ~0.25 m circumscribed radius of its 0.508 x 0.430 m body
+(BARN inflates by two 0.15 m cells), v <= 0.5 m/s (BARN's move_base limit), |w| <= 1.57 rad/s,
+accelerations 2.0 m/s^2 and 3.0 rad/s^2 (Jackal's default controller limits)."""
+
+PROFILES = {p.name: p for p in (TURTLEBOT3_BURGER, JACKAL)}
+
+
+def robot_profile(name: str) -> RobotProfile:
+    """A built-in profile by name."""
+    try:
+        return PROFILES[name]
+    except KeyError:
+        raise ConfigError(f"unknown robot profile {name!r}; known: {sorted(PROFILES)}") from None
+
+
+def rollout(
+    pose: NDArray[np.float64], commands: NDArray[np.float64], times: NDArray[np.float64]
+) -> NDArray[np.float64]:
+    """Constant-command trajectories: pose (3,), commands (K, 2) [v, w], times (T,) [s]
+    -> poses (K, T, 3) on the exact arcs, in one batched call."""
+    v = commands[:, 0:1]
+    w = commands[:, 1:2]
+    return integrate_arcs(np.broadcast_to(pose, (len(commands), len(times), 3)), v, w, times[None, :])

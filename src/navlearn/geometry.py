@@ -1,0 +1,33 @@
+"""Small geometric helpers shared across the package (angles, arcs, frames)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
+    """Angles [rad] wrapped to (-pi, pi]."""
+    a = np.asarray(angle, dtype=np.float64)
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+def integrate_arcs(poses: NDArray[np.float64], v: ArrayLike, w: ArrayLike, t: ArrayLike) -> NDArray[np.float64]:
+    """Exact pose after moving at constant (v [m/s], w [rad/s]) for t [s] from poses (..., 3);
+    v, w and t broadcast against poses[..., 0]."""
+    x, y, th = poses[..., 0], poses[..., 1], poses[..., 2]
+    v, w, t = np.asarray(v, float), np.asarray(w, float), np.asarray(t, float)
+    dth = w * t
+    small = np.abs(w) < 1e-9
+    w_safe = np.where(small, 1.0, w)
+    # sin/cos of the arc; the straight-line limit where w ~ 0
+    dx = np.where(small, v * t * np.cos(th), v / w_safe * (np.sin(th + dth) - np.sin(th)))
+    dy = np.where(small, v * t * np.sin(th), -v / w_safe * (np.cos(th + dth) - np.cos(th)))
+    return np.stack(np.broadcast_arrays(x + dx, y + dy, th + dth), axis=-1)
+
+
+def to_robot_frame(points: NDArray[np.float64], pose: NDArray[np.float64]) -> NDArray[np.float64]:
+    """World points (N, 2) -> the frame of a robot at pose (3,) (x forward, y left)."""
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    d = points - pose[:2]
+    return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)

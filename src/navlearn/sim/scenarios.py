@@ -1,0 +1,184 @@
+"""Navigation scenarios: a map, a start pose, a goal, unmapped obstacles and a time limit.
+
+Shipped scenarios live in navlearn/data/scenarios/*.yaml (`load_scenario("static")`); a YAML file
+path works too, with the map path relative to the file. `random_scenario` draws seeded
+scenarios on generated maps of either family, for training and evaluation.
+
+YAML fields: name, map (a built-in map name or a path), start [x, y, theta], goal [x, y],
+time_limit [s], robot (a profile name), obstacles: list of {circle: [x, y, r]} or
+{box: [x, y, width, height]}.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib.resources import files
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from navlearn.config import check_range
+from navlearn.control.kinematics import robot_profile
+from navlearn.errors import ConfigError
+from navlearn.maps import Costmap, GridMap, MapGenConfig, generate_map, resolve_map
+from navlearn.planning import AStarConfig, AStarPlanner
+from navlearn.sim.world import Obstacle
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One navigation task."""
+
+    name: str
+    grid: GridMap
+    start: tuple[float, float, float]
+    """Start pose (x [m], y [m], theta [rad])."""
+    goal: tuple[float, float]
+    """Goal position [m]."""
+    obstacles: tuple[Obstacle, ...] = field(default_factory=tuple)
+    time_limit: float = 120.0
+    """Episode time limit [s]."""
+    robot: str = "turtlebot3_burger"
+    """Robot profile name."""
+
+    def __post_init__(self) -> None:
+        check_range("Scenario", "time_limit", self.time_limit, 0.0, low_open=True)
+        robot_profile(self.robot)
+        if len(self.start) != 3 or len(self.goal) != 2 or not np.isfinite([*self.start, *self.goal]).all():
+            raise ConfigError(f"scenario {self.name!r}: start must be [x, y, theta] and goal [x, y], finite")
+
+
+def builtin_scenarios() -> list[str]:
+    """Names of the scenarios shipped in the package."""
+    return sorted(
+        p.name.removesuffix(".yaml")
+        for p in files("navlearn").joinpath("data", "scenarios").iterdir()
+        if p.name.endswith(".yaml")
+    )
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """A shipped scenario by name, or a scenario YAML file."""
+    text = str(name_or_path)
+    path = Path(text)
+    if not path.suffix and text in builtin_scenarios():
+        path = Path(str(files("navlearn").joinpath("data", "scenarios", f"{text}.yaml")))
+    elif not path.is_file():
+        raise ConfigError(
+            f"unknown scenario {text!r}: not a file, and the built-in scenarios are {builtin_scenarios()}"
+        )
+    try:
+        spec = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ConfigError(f"{path}: cannot read scenario YAML ({exc})") from None
+    if not isinstance(spec, dict):
+        raise ConfigError(f"{path}: a scenario is a YAML mapping")
+    return _from_spec(spec, path)
+
+
+def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
+    unknown = sorted(set(spec) - {"name", "map", "start", "goal", "obstacles", "time_limit", "robot"})
+    if unknown:
+        raise ConfigError(f"{path}: unknown scenario field(s) {unknown}")
+    for key in ("map", "start", "goal"):
+        if key not in spec:
+            raise ConfigError(f"{path}: missing scenario field {key!r}")
+    map_ref = str(spec["map"])
+    map_path = path.parent / map_ref
+    grid = resolve_map(map_path if map_path.is_file() else map_ref)
+    obstacles = []
+    for i, item in enumerate(spec.get("obstacles") or []):
+        if not isinstance(item, dict) or len(item) != 1:
+            raise ConfigError(f"{path}: obstacle {i} must be {{circle: [x, y, r]}} or {{box: [x, y, w, h]}}")
+        kind, values = next(iter(item.items()))
+        try:
+            if kind == "circle":
+                x, y, r = (float(v) for v in values)
+                obstacles.append(Obstacle("circle", x, y, radius=r))
+            elif kind == "box":
+                x, y, w, h = (float(v) for v in values)
+                obstacles.append(Obstacle("box", x, y, width=w, height=h))
+            else:
+                raise ConfigError(f"{path}: obstacle {i}: unknown kind {kind!r} (circle or box)")
+        except (TypeError, ValueError):
+            raise ConfigError(f"{path}: obstacle {i}: bad values {values!r}") from None
+    try:
+        start = tuple(float(v) for v in spec["start"])
+        goal = tuple(float(v) for v in spec["goal"])
+        time_limit = float(spec.get("time_limit", 120.0))
+    except (TypeError, ValueError):
+        raise ConfigError(f"{path}: start, goal and time_limit must be numbers") from None
+    return Scenario(
+        str(spec.get("name", path.stem)),
+        grid,
+        start,
+        goal,
+        tuple(obstacles),
+        time_limit,  # type: ignore[arg-type]
+        str(spec.get("robot", "turtlebot3_burger")),
+    )
+
+
+def random_scenario(
+    family: str,
+    seed: int,
+    *,
+    min_length: float = 3.0,
+    max_length: float = 10.0,
+    n_obstacles: int = 0,
+    robot: str = "turtlebot3_burger",
+    map_size: tuple[float, float] = (12.0, 9.6),
+) -> Scenario:
+    """A seeded scenario on a generated map: start and goal on cells with room for the robot,
+    an A* route between min_length and max_length [m], and `n_obstacles` unmapped circles placed
+    beside the route (never on the start or goal, and never cutting the route off)."""
+    rng = np.random.default_rng(seed)
+    profile = robot_profile(robot)
+    grid = generate_map(MapGenConfig.for_family(family, width_m=map_size[0], height_m=map_size[1]), rng)
+    costmap = Costmap.from_grid(grid, robot_radius=profile.radius + 0.05)
+    planner = AStarPlanner(AStarConfig())
+    free = np.argwhere(costmap.data < 128)
+    for _ in range(500):
+        a, b = free[rng.integers(len(free), size=2)]
+        result = planner.plan_cells(costmap, a, b)
+        if not result.ok or not min_length <= result.length_m <= max_length:
+            continue
+        path = result.path
+        heading = float(np.arctan2(*(path[min(5, len(path) - 1)] - path[0])[::-1]))
+        obstacles = _obstacles_beside(path, n_obstacles, rng, costmap, planner, profile.radius)
+        if obstacles is None:
+            continue
+        limit = max(60.0, 4.0 * result.length_m / profile.v_max)
+        return Scenario(f"{family}_{seed}", grid, (*path[0], heading), tuple(path[-1]), obstacles, limit, robot)  # type: ignore[arg-type]
+    raise ConfigError(f"no scenario of length {min_length}-{max_length} m found on {family} map seed {seed}")
+
+
+def _obstacles_beside(path, n, rng, costmap, planner, radius):  # type: ignore[no-untyped-def]
+    """n circles 0.1-0.2 m in radius centred 0.25-0.5 m to either side of the route, away from
+    its ends, such that A* on the map with them still reaches the goal; None if that fails."""
+    if n == 0:
+        return ()
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
+    for _ in range(20):
+        obstacles = []
+        for s in rng.uniform(0.25, 0.75, size=n) * arc[-1]:
+            i = int(np.searchsorted(arc, s))
+            j = min(i + 1, len(path) - 1)
+            tangent = path[j] - path[max(i - 1, 0)]
+            normal = np.array([-tangent[1], tangent[0]]) / max(np.hypot(*tangent), 1e-9)
+            centre = path[i] + normal * rng.choice([-1, 1]) * rng.uniform(0.25, 0.5)
+            obstacles.append(
+                Obstacle("circle", float(centre[0]), float(centre[1]), radius=float(rng.uniform(0.1, 0.2)))
+            )
+        occ = costmap.data >= 253
+        rows, cols = np.indices(costmap.shape)
+        centres = costmap.cell_to_world(np.stack([rows.ravel(), cols.ravel()], axis=1))
+        for ob in obstacles:
+            grown = Obstacle("circle", ob.x, ob.y, radius=ob.radius + radius + 0.05)
+            occ = occ | grown.covers(centres).reshape(costmap.shape)
+        blocked = Costmap(np.where(occ, 254, costmap.data).astype(np.uint8), costmap.resolution, costmap.origin)
+        if planner.plan(blocked, path[0], path[-1]).ok:
+            return tuple(obstacles)
+    return None

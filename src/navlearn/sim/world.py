@@ -1,0 +1,90 @@
+"""A simulated world: the known map (what the global planner gets) and the true grid (the map
+plus unmapped obstacles that only the lidar sees). A collision is the robot's circular footprint
+overlapping an occupied cell of the true grid, or leaving the grid."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.ndimage import distance_transform_edt
+
+from navlearn.config import check_range
+from navlearn.errors import ConfigError
+from navlearn.maps.grid import GridMap
+from navlearn.sim import _kernels
+from navlearn.sim.lidar import Lidar, LidarConfig
+
+OBSTACLE_KINDS = ("circle", "box")
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """An unmapped obstacle: a circle of `radius` [m] or an axis-aligned box `width` x `height` [m],
+    centred at (x, y) [m]."""
+
+    kind: str
+    x: float
+    y: float
+    radius: float = 0.0
+    width: float = 0.0
+    height: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in OBSTACLE_KINDS:
+            raise ConfigError(f"Obstacle.kind must be one of {OBSTACLE_KINDS}, got {self.kind!r}")
+        check_range("Obstacle", "x", self.x)
+        check_range("Obstacle", "y", self.y)
+        if self.kind == "circle":
+            check_range("Obstacle", "radius", self.radius, 0.0, low_open=True)
+        else:
+            check_range("Obstacle", "width", self.width, 0.0, low_open=True)
+            check_range("Obstacle", "height", self.height, 0.0, low_open=True)
+
+    def covers(self, xy: NDArray[np.float64]) -> NDArray[np.bool_]:
+        """Whether each world point (N, 2) lies inside the obstacle."""
+        d = xy - (self.x, self.y)
+        if self.kind == "circle":
+            return np.hypot(d[:, 0], d[:, 1]) <= self.radius
+        return (np.abs(d[:, 0]) <= self.width / 2) & (np.abs(d[:, 1]) <= self.height / 2)
+
+
+class World:
+    """Known map, true occupancy, lidar and collision checks of one environment."""
+
+    def __init__(self, known: GridMap, obstacles: Sequence[Obstacle] = (), lidar: LidarConfig | None = None) -> None:
+        self.known = known
+        self.obstacles = tuple(obstacles)
+        self.spec = known.spec
+        occupied = known.occupied.copy()
+        if self.obstacles:
+            rows, cols = np.indices(known.shape)
+            centres = known.cell_to_world(np.stack([rows.ravel(), cols.ravel()], axis=1))
+            for ob in self.obstacles:
+                occupied |= ob.covers(centres).reshape(known.shape)
+        self.true_occupied = occupied
+        self.lidar = Lidar(lidar or LidarConfig(), occupied, known.spec)
+        self._clearance = np.maximum(distance_transform_edt(~occupied) * known.resolution - known.resolution / 2, 0.0)
+
+    def _grid_frame(self, xy: ArrayLike) -> NDArray[np.float64]:
+        """World points (N, 2) [m] -> grid-frame points [cells]."""
+        pts = np.atleast_2d(np.asarray(xy, dtype=np.float64))
+        ox, oy, yaw = self.spec.origin
+        c, s = np.cos(yaw), np.sin(yaw)
+        d = pts - (ox, oy)
+        return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1) / self.spec.resolution
+
+    def collides(self, xy: ArrayLike, radius: float) -> NDArray[np.bool_]:
+        """Whether a circle of `radius` [m] at each world point (N, 2) overlaps the true grid's
+        occupied cells or leaves the grid."""
+        return _kernels.footprint_hits(self.true_occupied, self._grid_frame(xy), radius / self.spec.resolution)
+
+    def clearance(self, xy: ArrayLike) -> NDArray[np.float64]:
+        """Distance [m] from each world point (N, 2) to the nearest occupied cell of the true grid
+        (distance transform to cell centres minus half a cell; 0 outside the grid)."""
+        cells, inside = self.spec.world_to_cell(xy)
+        out = np.zeros(len(cells))
+        out[inside] = self._clearance[cells[inside, 0], cells[inside, 1]]
+        return out
