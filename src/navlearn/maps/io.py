@@ -362,7 +362,7 @@ def read_barn_path(path: str | os.PathLike[str]) -> NDArray[np.int64]:
 
 # --------------------------------------------------------------------------- shipped maps
 
-BUILTIN_MAPS = ("turtlebot3_world",)
+BUILTIN_MAPS = ("turtlebot3_world", "office_open", "office_cluttered")
 
 
 def builtin_map_path(name: str) -> Path:

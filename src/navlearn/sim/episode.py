@@ -1,6 +1,11 @@
 """The closed loop: A* on the known map -> reference path -> local planner at 10 Hz in the
 simulator -> an episode record.
 
+As in Nav2, the global path is re-planned every `replan_period` seconds on the known map plus
+every lidar return seen so far (marked as occupied, never cleared), so an unmapped obstacle that
+blocks the route is planned around instead of trapping the local planner. The record keeps the
+first plan as the reference path (what tracking error is measured against) and counts re-plans.
+
 An episode ends with "success" (within the planner's goal tolerance), "collision" (the footprint
 touches the true grid), "timeout" (the scenario's time limit) or "no_path" (A* found none).
 """
@@ -15,7 +20,7 @@ from numpy.typing import NDArray
 from navlearn.control.base import RobotState, Scan
 from navlearn.control.dwa import DWAPlanner
 from navlearn.control.kinematics import robot_profile
-from navlearn.maps import Costmap
+from navlearn.maps import OCCUPIED, Costmap, GridMap
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.sim.lidar import LidarConfig
 from navlearn.sim.robot import step_robots
@@ -45,6 +50,7 @@ class EpisodeRecord:
     clearance: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     chosen: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     modes: list[str] = field(default_factory=list)
+    replans: int = 0
     final_pose: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
 
     @property
@@ -71,6 +77,7 @@ class EpisodeRecord:
             "reference_length_m": round(float(np.hypot(*np.diff(self.reference_path, axis=0).T).sum()), 4),
             "min_clearance_m": round(float(self.clearance.min()), 4) if len(self.clearance) else None,
             "recovery_cycles": self.modes.count("recovery"),
+            "replans": self.replans,
         }
 
 
@@ -84,9 +91,13 @@ def make_controller(name: str, robot: str):  # type: ignore[no-untyped-def]
 
 
 def run_episode(
-    scenario: Scenario, controller: str = "dwa", seed: int = 0, lidar: LidarConfig | None = None
+    scenario: Scenario,
+    controller: str = "dwa",
+    seed: int = 0,
+    lidar: LidarConfig | None = None,
+    replan_period: float = 1.0,
 ) -> EpisodeRecord:
-    """Run one seeded episode (the seed drives the lidar noise)."""
+    """Run one seeded episode (the seed drives the lidar noise); `replan_period` [s], 0: never."""
     rng = np.random.default_rng(seed)
     profile = robot_profile(scenario.robot)
     world = World(scenario.grid, scenario.obstacles, lidar)
@@ -94,18 +105,28 @@ def run_episode(
     record = EpisodeRecord(scenario.name, controller, seed, dt=profile.dt, goal=np.array(scenario.goal))
     pose = np.array(scenario.start, dtype=np.float64)
     record.final_pose = pose.copy()
-    costmap = Costmap.from_grid(scenario.grid, robot_radius=profile.radius)
-    plan = AStarPlanner(AStarConfig()).plan(costmap, pose[:2], scenario.goal)
-    if not plan.ok:
+    goal = np.array(scenario.goal, dtype=np.float64)
+    global_planner = AStarPlanner(AStarConfig())
+    seen = scenario.grid.occupied.copy()
+
+    def plan_from(xy: NDArray[np.float64]) -> NDArray[np.float64] | None:
+        grid = GridMap(
+            np.where(seen, OCCUPIED, scenario.grid.data).astype(np.int8), scenario.grid.resolution, scenario.grid.origin
+        )
+        result = global_planner.plan(Costmap.from_grid(grid, robot_radius=profile.radius), xy, goal)
+        return np.vstack([xy[None], result.path[1:-1], goal[None]]) if result.ok else None
+
+    path = plan_from(pose[:2])
+    if path is None:
         record.outcome = "no_path"
         return record
-    path = np.vstack([pose[None, :2], plan.path[1:-1], np.array(scenario.goal)[None]])
     record.reference_path = path
-    planner.set_plan(path, np.array(scenario.goal))
+    planner.set_plan(path, goal)
     vel = np.zeros(2)
     angles = world.lidar.config.angles
     times, poses, vels, cmds, clear, chosen, modes = [], [], [], [], [], [], []
     n_steps = int(round(scenario.time_limit / profile.dt))
+    replan_every = int(round(replan_period / profile.dt)) if replan_period > 0 else 0
     outcome = "timeout"
     for k in range(n_steps):
         state = RobotState(pose, vel)
@@ -113,7 +134,15 @@ def run_episode(
             outcome = "success"
             break
         ranges = world.lidar.scan(pose[None], rng)[0]
-        cycle = planner.cycle(state, Scan(ranges, angles, world.lidar.config.range_max))
+        scan = Scan(ranges, angles, world.lidar.config.range_max)
+        if replan_every and k and k % replan_every == 0:
+            cells, inside = scenario.grid.world_to_cell(scan.points(pose))
+            seen[cells[inside, 0], cells[inside, 1]] = True
+            new_path = plan_from(pose[:2])
+            if new_path is not None:
+                planner.set_plan(new_path, goal)
+                record.replans += 1
+        cycle = planner.cycle(state, scan)
         times.append(k * profile.dt)
         poses.append(pose)
         vels.append(vel)
