@@ -65,6 +65,13 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--plot", type=Path, help="write a PNG of the costmap and the path")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
 
+    sim = sub.add_parser("simulate", help="run one closed-loop episode in the simulator")
+    sim.add_argument("--scenario", required=True, help="a built-in scenario (static, obstacle) or a scenario YAML")
+    sim.add_argument("--controller", choices=["dwa"], default="dwa", help="local planner (default dwa)")
+    sim.add_argument("--seed", type=int, default=0, help="seed of the lidar noise (default 0)")
+    sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
+    sim.add_argument("--json", action="store_true", help="print one JSON object")
+
     maps = sub.add_parser("maps", help="generate or draw maps")
     maps_sub = maps.add_subparsers(dest="maps_command", required=True, metavar="ACTION")
     gen = maps_sub.add_parser("generate", help="write a procedural indoor map (map_server yaml + pgm)")
@@ -103,6 +110,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return run_demo(args.out)
         if args.command == "plan":
             return _plan(args)
+        if args.command == "simulate":
+            return _simulate(args)
         if args.maps_command == "generate":
             return _generate(args)
         return _show(args)
@@ -158,6 +167,29 @@ def _plan(args: argparse.Namespace) -> int:
         print(f"navlearn: no path: {result.status.name}: {result.message}", file=sys.stderr)
         return EXIT_NO_PATH
     return 0
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    from navlearn.sim.episode import run_episode
+    from navlearn.sim.scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    record = run_episode(scenario, controller=args.controller, seed=args.seed)
+    summary = record.summary()
+    if args.plot:
+        from navlearn.sim.render import save_episode_figure
+
+        figure = save_episode_figure(Path(args.plot) / f"{scenario.name}_{args.controller}_{args.seed}.png", scenario, [record])
+        summary["figure"] = str(figure)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(f"{scenario.name} with {args.controller} (seed {args.seed}): {record.outcome} after {summary['time_s']} s, "
+              f"driven {summary['path_length_m']} m (A* reference {summary['reference_length_m']} m), "
+              f"goal error {summary['goal_error_m']} m")
+        if args.plot:
+            print(f"figure: {summary['figure']}")
+    return 0 if record.outcome == "success" else EXIT_NO_PATH
 
 
 def _generate(args: argparse.Namespace) -> int:

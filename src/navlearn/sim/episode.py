@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from navlearn.control.base import RobotState, Scan
 from navlearn.control.dwa import DWAPlanner
 from navlearn.control.kinematics import robot_profile
+from navlearn.errors import ConfigError, InputError
 from navlearn.maps import OCCUPIED, Costmap, GridMap
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.sim.lidar import LidarConfig
@@ -85,8 +86,6 @@ def make_controller(name: str, robot: str):  # type: ignore[no-untyped-def]
     """A local planner by name (only "dwa" until the learned planner lands)."""
     if name == "dwa":
         return DWAPlanner(robot_profile(robot))
-    from navlearn.errors import ConfigError
-
     raise ConfigError(f"unknown controller {name!r}; available: dwa")
 
 
@@ -106,6 +105,10 @@ def run_episode(
     pose = np.array(scenario.start, dtype=np.float64)
     record.final_pose = pose.copy()
     goal = np.array(scenario.goal, dtype=np.float64)
+    if world.collides(pose[None, :2], profile.radius)[0]:
+        raise InputError(f"scenario {scenario.name!r}: the start ({pose[0]:.3f}, {pose[1]:.3f}) puts the robot inside a wall or obstacle")
+    if world.collides(goal[None], 1e-6)[0]:
+        raise InputError(f"scenario {scenario.name!r}: the goal ({goal[0]:.3f}, {goal[1]:.3f}) lies inside a wall or obstacle or off the map")
     global_planner = AStarPlanner(AStarConfig())
     seen = scenario.grid.occupied.copy()
 
