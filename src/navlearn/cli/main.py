@@ -179,14 +179,18 @@ def _simulate(args: argparse.Namespace) -> int:
     if args.plot:
         from navlearn.sim.render import save_episode_figure
 
-        figure = save_episode_figure(Path(args.plot) / f"{scenario.name}_{args.controller}_{args.seed}.png", scenario, [record])
+        figure = save_episode_figure(
+            Path(args.plot) / f"{scenario.name}_{args.controller}_{args.seed}.png", scenario, [record]
+        )
         summary["figure"] = str(figure)
     if args.json:
         print(json.dumps(summary))
     else:
-        print(f"{scenario.name} with {args.controller} (seed {args.seed}): {record.outcome} after {summary['time_s']} s, "
-              f"driven {summary['path_length_m']} m (A* reference {summary['reference_length_m']} m), "
-              f"goal error {summary['goal_error_m']} m")
+        print(
+            f"{scenario.name} with {args.controller} (seed {args.seed}): {record.outcome} after {summary['time_s']} s, "
+            f"driven {summary['path_length_m']} m (A* reference {summary['reference_length_m']} m), "
+            f"goal error {summary['goal_error_m']} m"
+        )
         if args.plot:
             print(f"figure: {summary['figure']}")
     return 0 if record.outcome == "success" else EXIT_NO_PATH

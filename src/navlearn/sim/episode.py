@@ -82,11 +82,92 @@ class EpisodeRecord:
         }
 
 
-def make_controller(name: str, robot: str):  # type: ignore[no-untyped-def]
+def make_controller(name: str, robot: str) -> DWAPlanner:
     """A local planner by name (only "dwa" until the learned planner lands)."""
     if name == "dwa":
         return DWAPlanner(robot_profile(robot))
     raise ConfigError(f"unknown controller {name!r}; available: dwa")
+
+
+class Simulation:
+    """One running episode: the world, the robot's state, the global plan and its re-planning.
+
+    `sense()` returns the next lidar scan (and re-plans when due); `apply(command)` advances
+    the robot one control period and says whether it collided. The local planner is the
+    caller's: `run_episode` and the Gymnasium environment both drive this class.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        planner: DWAPlanner,
+        seed: int = 0,
+        lidar: LidarConfig | None = None,
+        replan_period: float = 1.0,
+    ) -> None:
+        self.scenario = scenario
+        self.planner = planner
+        self.rng = np.random.default_rng(seed)
+        self.profile = robot_profile(scenario.robot)
+        self.world = World(scenario.grid, scenario.obstacles, lidar)
+        self.pose = np.array(scenario.start, dtype=np.float64)
+        self.velocity = np.zeros(2)
+        self.goal = np.array(scenario.goal, dtype=np.float64)
+        self.steps = 0
+        self.replans = 0
+        self.max_steps = int(round(scenario.time_limit / self.profile.dt))
+        self._replan_every = int(round(replan_period / self.profile.dt)) if replan_period > 0 else 0
+        self._seen = scenario.grid.occupied.copy()
+        self._global = AStarPlanner(AStarConfig())
+        if self.world.collides(self.pose[None, :2], self.profile.radius)[0]:
+            raise InputError(
+                f"scenario {scenario.name!r}: the start ({self.pose[0]:.3f}, {self.pose[1]:.3f}) puts the robot "
+                "inside a wall or obstacle"
+            )
+        if self.world.collides(self.goal[None], 1e-6)[0]:
+            raise InputError(
+                f"scenario {scenario.name!r}: the goal ({self.goal[0]:.3f}, {self.goal[1]:.3f}) lies inside a wall "
+                "or obstacle or off the map"
+            )
+        self.reference_path = self._plan()
+        if self.reference_path is not None:
+            planner.set_plan(self.reference_path, self.goal)
+
+    @property
+    def state(self) -> RobotState:
+        """The robot's pose and velocity now."""
+        return RobotState(self.pose, self.velocity)
+
+    def _plan(self) -> NDArray[np.float64] | None:
+        """A* from the current position on the known map plus the returns seen so far."""
+        grid = self.scenario.grid
+        known = GridMap(np.where(self._seen, OCCUPIED, grid.data).astype(np.int8), grid.resolution, grid.origin)
+        result = self._global.plan(Costmap.from_grid(known, robot_radius=self.profile.radius), self.pose[:2], self.goal)
+        return np.vstack([self.pose[None, :2], result.path[1:-1], self.goal[None]]) if result.ok else None
+
+    def sense(self) -> Scan:
+        """The lidar scan at the current pose; re-plans first when a re-plan is due."""
+        ranges = self.world.lidar.scan(self.pose[None], self.rng)[0]
+        scan = Scan(ranges, self.world.lidar.config.angles, self.world.lidar.config.range_max)
+        if self._replan_every and self.steps and self.steps % self._replan_every == 0:
+            cells, inside = self.scenario.grid.world_to_cell(scan.points(self.pose))
+            self._seen[cells[inside, 0], cells[inside, 1]] = True
+            path = self._plan()
+            if path is not None:
+                self.planner.set_plan(path, self.goal)
+                self.replans += 1
+        return scan
+
+    def apply(self, command: NDArray[np.float64]) -> bool:
+        """Execute a command for one control period; True if the robot collided."""
+        pose, vel = step_robots(self.profile, self.pose[None], self.velocity[None], command[None])
+        self.pose, self.velocity = pose[0], vel[0]
+        self.steps += 1
+        return bool(self.world.collides(self.pose[None, :2], self.profile.radius)[0])
+
+    def clearance(self) -> float:
+        """Distance [m] from the footprint to the nearest occupied cell of the true grid."""
+        return float(self.world.clearance(self.pose[None, :2])[0]) - self.profile.radius
 
 
 def run_episode(
@@ -97,72 +178,38 @@ def run_episode(
     replan_period: float = 1.0,
 ) -> EpisodeRecord:
     """Run one seeded episode (the seed drives the lidar noise); `replan_period` [s], 0: never."""
-    rng = np.random.default_rng(seed)
-    profile = robot_profile(scenario.robot)
-    world = World(scenario.grid, scenario.obstacles, lidar)
     planner = make_controller(controller, scenario.robot)
-    record = EpisodeRecord(scenario.name, controller, seed, dt=profile.dt, goal=np.array(scenario.goal))
-    pose = np.array(scenario.start, dtype=np.float64)
-    record.final_pose = pose.copy()
-    goal = np.array(scenario.goal, dtype=np.float64)
-    if world.collides(pose[None, :2], profile.radius)[0]:
-        raise InputError(f"scenario {scenario.name!r}: the start ({pose[0]:.3f}, {pose[1]:.3f}) puts the robot inside a wall or obstacle")
-    if world.collides(goal[None], 1e-6)[0]:
-        raise InputError(f"scenario {scenario.name!r}: the goal ({goal[0]:.3f}, {goal[1]:.3f}) lies inside a wall or obstacle or off the map")
-    global_planner = AStarPlanner(AStarConfig())
-    seen = scenario.grid.occupied.copy()
-
-    def plan_from(xy: NDArray[np.float64]) -> NDArray[np.float64] | None:
-        grid = GridMap(
-            np.where(seen, OCCUPIED, scenario.grid.data).astype(np.int8), scenario.grid.resolution, scenario.grid.origin
-        )
-        result = global_planner.plan(Costmap.from_grid(grid, robot_radius=profile.radius), xy, goal)
-        return np.vstack([xy[None], result.path[1:-1], goal[None]]) if result.ok else None
-
-    path = plan_from(pose[:2])
-    if path is None:
+    sim = Simulation(scenario, planner, seed, lidar, replan_period)
+    record = EpisodeRecord(scenario.name, controller, seed, dt=sim.profile.dt, goal=sim.goal.copy())
+    record.final_pose = sim.pose.copy()
+    if sim.reference_path is None:
         record.outcome = "no_path"
         return record
-    record.reference_path = path
-    planner.set_plan(path, goal)
-    vel = np.zeros(2)
-    angles = world.lidar.config.angles
+    record.reference_path = sim.reference_path
     times, poses, vels, cmds, clear, chosen, modes = [], [], [], [], [], [], []
-    n_steps = int(round(scenario.time_limit / profile.dt))
-    replan_every = int(round(replan_period / profile.dt)) if replan_period > 0 else 0
     outcome = "timeout"
-    for k in range(n_steps):
-        state = RobotState(pose, vel)
-        if planner.goal_reached(state):
+    while sim.steps < sim.max_steps:
+        if planner.goal_reached(sim.state):
             outcome = "success"
             break
-        ranges = world.lidar.scan(pose[None], rng)[0]
-        scan = Scan(ranges, angles, world.lidar.config.range_max)
-        if replan_every and k and k % replan_every == 0:
-            cells, inside = scenario.grid.world_to_cell(scan.points(pose))
-            seen[cells[inside, 0], cells[inside, 1]] = True
-            new_path = plan_from(pose[:2])
-            if new_path is not None:
-                planner.set_plan(new_path, goal)
-                record.replans += 1
-        cycle = planner.cycle(state, scan)
-        times.append(k * profile.dt)
-        poses.append(pose)
-        vels.append(vel)
+        scan = sim.sense()
+        cycle = planner.cycle(sim.state, scan)
+        times.append(sim.steps * sim.profile.dt)
+        poses.append(sim.pose)
+        vels.append(sim.velocity)
         cmds.append(cycle.command)
-        clear.append(float(world.clearance(pose[None, :2])[0]) - profile.radius)
+        clear.append(sim.clearance())
         chosen.append(cycle.index)
         modes.append(cycle.mode)
-        new_pose, new_vel = step_robots(profile, pose[None], vel[None], cycle.command[None])
-        pose, vel = new_pose[0], new_vel[0]
-        if world.collides(pose[None, :2], profile.radius)[0]:
+        if sim.apply(cycle.command):
             outcome = "collision"
             break
     else:
-        if planner.goal_reached(RobotState(pose, vel)):
+        if planner.goal_reached(sim.state):
             outcome = "success"
     record.outcome = outcome
-    record.final_pose = pose
+    record.final_pose = sim.pose
+    record.replans = sim.replans
     if times:
         record.times, record.poses, record.velocities = np.array(times), np.array(poses), np.array(vels)
         record.commands, record.clearance = np.array(cmds), np.array(clear)
