@@ -41,7 +41,7 @@ class LidarConfig:
     @property
     def angles(self) -> NDArray[np.float64]:
         """Beam angles relative to the heading (beams,) [rad]."""
-        return self.angle_min + np.arange(self.beams) * (2.0 * np.pi / self.beams)
+        return np.asarray(self.angle_min + np.arange(self.beams) * (2.0 * np.pi / self.beams), dtype=np.float64)
 
 
 class Lidar:
@@ -69,14 +69,3 @@ class Lidar:
             out[hit] += rng.normal(0.0, self.config.noise_std, size=int(hit.sum()))
         out[hit] = np.clip(out[hit], self.config.range_min, self.config.range_max)
         return out
-
-
-def scan_points(
-    ranges: NDArray[np.float64], pose: NDArray[np.float64], angles: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """World xy (M, 2) [m] of the finite returns of one scan (beams,) taken at pose (3,).
-    NaN and inf ranges are dropped."""
-    r = np.asarray(ranges, dtype=np.float64)
-    ok = np.isfinite(r) & (r > 0)
-    a = pose[2] + angles[ok]
-    return np.stack([pose[0] + r[ok] * np.cos(a), pose[1] + r[ok] * np.sin(a)], axis=1)

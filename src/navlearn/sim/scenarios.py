@@ -33,9 +33,9 @@ class Scenario:
 
     name: str
     grid: GridMap
-    start: tuple[float, float, float]
+    start: tuple[float, ...]
     """Start pose (x [m], y [m], theta [rad])."""
-    goal: tuple[float, float]
+    goal: tuple[float, ...]
     """Goal position [m]."""
     obstacles: tuple[Obstacle, ...] = field(default_factory=tuple)
     time_limit: float = 120.0
@@ -54,7 +54,7 @@ def builtin_scenarios() -> list[str]:
     """Names of the scenarios shipped in the package."""
     return sorted(
         p.name.removesuffix(".yaml")
-        for p in files("navlearn").joinpath("data", "scenarios").iterdir()
+        for p in (files("navlearn") / "data" / "scenarios").iterdir()
         if p.name.endswith(".yaml")
     )
 
@@ -64,7 +64,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     text = str(name_or_path)
     path = Path(text)
     if not path.suffix and text in builtin_scenarios():
-        path = Path(str(files("navlearn").joinpath("data", "scenarios", f"{text}.yaml")))
+        path = Path(str(files("navlearn") / "data" / "scenarios" / f"{text}.yaml"))
     elif not path.is_file():
         raise ConfigError(
             f"unknown scenario {text!r}: not a file, and the built-in scenarios are {builtin_scenarios()}"
@@ -116,7 +116,7 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
         start,
         goal,
         tuple(obstacles),
-        time_limit,  # type: ignore[arg-type]
+        time_limit,
         str(spec.get("robot", "turtlebot3_burger")),
     )
 
@@ -151,11 +151,13 @@ def random_scenario(
         if obstacles is None:
             continue
         limit = max(60.0, 4.0 * result.length_m / profile.v_max)
-        return Scenario(f"{family}_{seed}", grid, (*path[0], heading), tuple(path[-1]), obstacles, limit, robot)  # type: ignore[arg-type]
+        return Scenario(f"{family}_{seed}", grid, (*path[0], heading), tuple(path[-1]), obstacles, limit, robot)
     raise ConfigError(f"no scenario of length {min_length}-{max_length} m found on {family} map seed {seed}")
 
 
-def _obstacles_beside(path, n, rng, costmap, planner, radius):  # type: ignore[no-untyped-def]
+def _obstacles_beside(
+    path: np.ndarray, n: int, rng: np.random.Generator, costmap: Costmap, planner: AStarPlanner, radius: float
+) -> tuple[Obstacle, ...] | None:
     """n circles 0.1-0.2 m in radius centred 0.25-0.5 m to either side of the route, away from
     its ends, such that A* on the map with them still reaches the goal; None if that fails."""
     if n == 0:

@@ -122,7 +122,7 @@ class DWAPlanner:
         self.profile = profile
         self.config = config or DWAConfig()
         n_t = max(1, round(self.config.horizon / self.config.rollout_dt))
-        self.times = self.config.rollout_dt * np.arange(1, n_t + 1)
+        self.times: NDArray[np.float64] = self.config.rollout_dt * np.arange(1, n_t + 1, dtype=np.float64)
         self.path = np.zeros((0, 2))
         self.goal = np.zeros(2)
         self._closest = 0
@@ -137,6 +137,13 @@ class DWAPlanner:
         self.goal = np.asarray(goal_xy if goal_xy is not None else p[-1], dtype=np.float64)
         self._arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
         self._closest = 0
+
+    def remaining_distance(self, xy: NDArray[np.float64]) -> float:
+        """Distance [m] left along the path: from xy to the path point tracked last cycle, then
+        along the path to its end."""
+        if len(self.path) == 0:
+            return float("inf")
+        return float(self._arc[-1] - self._arc[self._closest] + np.hypot(*(self.path[self._closest] - xy)))
 
     def goal_reached(self, state: RobotState) -> bool:
         """Within goal_tolerance [m] of the goal."""

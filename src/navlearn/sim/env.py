@@ -1,0 +1,166 @@
+"""Gymnasium environment `navlearn/DWASelect-v0`: choose one of the DWA's 63 candidates.
+
+Each step the DWA planner evaluates its lattice (rollouts, critics, validity); the observation is
+the paper's 511-dim vector of that cycle (`navlearn.control.learned.features`); the action
+Discrete(63) is the candidate executed for one control period (0.1 s). The episode terminates at
+the goal or on a collision and is truncated at the scenario's time limit. Importing this module
+registers the id:
+
+    import gymnasium as gym, navlearn.sim.env
+    env = gym.make("navlearn/DWASelect-v0", scenario="static")
+
+Reward per step (weights in `RewardConfig`):
+  progress * (path distance to the goal before - after) [per m]
+  - safety * max(0, safe_distance - clearance) [per m of intrusion]
+  - smoothness * (|dv| / (acc_v dt) + |dw| / (acc_w dt)) [per unit of the largest change]
+  - time, + goal on arrival, - collision on a collision, - timeout on truncation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from navlearn.config import check_range
+from navlearn.control.dwa import DWACycle, DWAPlanner
+from navlearn.control.kinematics import robot_profile
+from navlearn.control.learned.features import build_observation, observation_size
+from navlearn.errors import ConfigError
+from navlearn.maps import FAMILIES
+from navlearn.sim.episode import Simulation
+from navlearn.sim.scenarios import Scenario, load_scenario, random_scenario
+
+ENV_ID = "navlearn/DWASelect-v0"
+
+
+@dataclass(frozen=True)
+class RewardConfig:
+    """Reward weights (module docstring)."""
+
+    progress: float = 10.0
+    """Reward per metre of progress along the path [1/m]."""
+    safety: float = 2.0
+    """Penalty per metre of clearance below safe_distance, per step [1/m]."""
+    safe_distance: float = 0.15
+    """Clearance under which the safety penalty applies [m]."""
+    smoothness: float = 0.05
+    """Penalty per unit of normalised velocity change [-]."""
+    time: float = 0.01
+    """Penalty per step [-]."""
+    goal: float = 20.0
+    """Reward on arrival [-]."""
+    collision: float = 50.0
+    """Penalty on a collision [-]."""
+    timeout: float = 20.0
+    """Penalty on truncation at the time limit [-]."""
+
+    def __post_init__(self) -> None:
+        for name in ("progress", "safety", "safe_distance", "smoothness", "time", "goal", "collision", "timeout"):
+            check_range("RewardConfig", name, getattr(self, name), 0.0)
+
+
+class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
+    """See the module docstring. `scenario` fixes the task (a name, a YAML path or a Scenario);
+    without it every reset draws a `random_scenario` on a generated map of `families`."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        scenario: str | Scenario | None = None,
+        families: tuple[str, ...] = FAMILIES,
+        n_obstacles: int = 2,
+        reward: RewardConfig | None = None,
+        replan_period: float = 1.0,
+    ) -> None:
+        self.fixed = load_scenario(scenario) if isinstance(scenario, str) else scenario
+        if any(f not in FAMILIES for f in families) or not families:
+            raise ConfigError(f"families must be a non-empty subset of {FAMILIES}, got {families}")
+        self.families = tuple(families)
+        self.n_obstacles = n_obstacles
+        self.reward_config = reward or RewardConfig()
+        self.replan_period = replan_period
+        robot = self.fixed.robot if self.fixed else "turtlebot3_burger"
+        self.planner = DWAPlanner(robot_profile(robot))
+        k = self.planner.config.n_candidates
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(observation_size(k),), dtype=np.float32)
+        self.action_space = spaces.Discrete(k)
+        self.sim: Simulation | None = None
+        self.cycle: DWACycle | None = None
+
+    def _observe(self) -> np.ndarray:
+        assert self.sim is not None
+        scan = self.sim.sense()
+        self.cycle = self.planner.evaluate(self.sim.state, scan)
+        return build_observation(self.cycle, self.sim.state, self.sim.goal, scan)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        for _ in range(100):
+            if self.fixed is not None:
+                scenario = self.fixed
+            else:
+                family = self.families[int(self.np_random.integers(len(self.families)))]
+                scenario = random_scenario(family, int(self.np_random.integers(2**31)), n_obstacles=self.n_obstacles)
+            self.sim = Simulation(
+                scenario, self.planner, int(self.np_random.integers(2**31)), replan_period=self.replan_period
+            )
+            if self.sim.reference_path is not None:
+                break
+            if self.fixed is not None:
+                raise ConfigError(f"scenario {scenario.name!r}: A* finds no path from the start to the goal")
+        assert self.sim is not None
+        obs = self._observe()
+        self._remaining = self.planner.remaining_distance(self.sim.pose[:2])
+        return obs, {"scenario": scenario.name, "valid": self.cycle.valid.copy()}  # type: ignore[union-attr]
+
+    def step(self, action: np.int64) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        assert self.sim is not None and self.cycle is not None, "call reset() first"
+        rc, prof = self.reward_config, self.sim.profile
+        index = int(action)
+        command = prof.clip_command(self.cycle.commands[index])
+        was_valid = bool(self.cycle.valid[index])
+        previous = self.sim.velocity.copy()
+        collided = self.sim.apply(command)
+        change = self.sim.velocity - previous
+        reward = -rc.time - rc.smoothness * (
+            abs(change[0]) / (prof.acc_v * prof.dt) + abs(change[1]) / (prof.acc_w * prof.dt)
+        )
+        reward -= rc.safety * max(0.0, rc.safe_distance - self.sim.clearance())
+        terminated = truncated = False
+        info: dict[str, Any] = {"was_valid": was_valid, "outcome": None}
+        if collided:
+            reward -= rc.collision
+            terminated = True
+            info["outcome"] = "collision"
+            obs = build_observation(self.cycle, self.sim.state, self.sim.goal, self.sim.sense())
+        else:
+            obs = self._observe()
+            remaining = self.planner.remaining_distance(self.sim.pose[:2])
+            reward += rc.progress * (self._remaining - remaining)
+            self._remaining = remaining
+            if self.planner.goal_reached(self.sim.state):
+                reward += rc.goal
+                terminated = True
+                info["outcome"] = "success"
+            elif self.sim.steps >= self.sim.max_steps:
+                reward -= rc.timeout
+                truncated = True
+                info["outcome"] = "timeout"
+        info["valid"] = self.cycle.valid.copy()
+        return obs, float(reward), terminated, truncated, info
+
+
+def make_vector_env(n: int, **kwargs: Any) -> gym.vector.SyncVectorEnv:
+    """n environments stepped together (Gymnasium's SyncVectorEnv, with autoreset)."""
+    return gym.vector.SyncVectorEnv([lambda: DWASelectEnv(**kwargs) for _ in range(n)])
+
+
+if ENV_ID not in gym.registry:
+    gym.register(id=ENV_ID, entry_point="navlearn.sim.env:DWASelectEnv")
