@@ -1,0 +1,98 @@
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from navlearn.control.kinematics import JACKAL, TURTLEBOT3_BURGER, rollout
+from navlearn.errors import ConfigError
+from navlearn.maps import GridMap
+from navlearn.sim import _kernels
+from navlearn.sim.lidar import Lidar, LidarConfig
+from navlearn.sim.robot import step_robots
+from navlearn.sim.world import Obstacle, World
+from tests.reference.sim_reference import reference_footprint_hit, reference_ray
+
+
+def test_acceleration_and_velocity_limits():
+    p = TURTLEBOT3_BURGER
+    poses, vel = np.zeros((3, 3)), np.zeros((3, 2))
+    cmds = np.array([[1.0, 5.0], [0.1, -0.1], [np.nan, np.inf]])
+    new_poses, new_vel = step_robots(p, poses, vel, cmds)
+    assert new_vel[0, 0] == pytest.approx(0.22) and new_vel[0, 1] == pytest.approx(0.32)  # v limit, w accel limit
+    assert np.allclose(new_vel[1], [0.1, -0.1])
+    assert np.allclose(new_vel[2], [0.0, 0.0]) and np.isfinite(new_poses).all()
+
+
+def test_straight_and_arc_motion_are_exact():
+    p = TURTLEBOT3_BURGER
+    pose, vel = np.zeros((1, 3)), np.array([[0.2, 0.5]])
+    for _ in range(20):
+        pose, vel = step_robots(p, pose, vel, np.array([[0.2, 0.5]]))
+    expected = rollout(np.zeros(3), np.array([[0.2, 0.5]]), np.array([2.0]))[0, 0]
+    assert np.allclose(pose[0], expected, atol=1e-9)
+
+
+def test_profiles_and_validation():
+    assert JACKAL.radius == 0.25 and JACKAL.v_max == 0.5
+    with pytest.raises(ConfigError, match="v_max"):
+        type(TURTLEBOT3_BURGER)(v_max=-1.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_raycast_matches_marching_reference(seed):  # type: ignore[no-untyped-def]
+    rng = np.random.default_rng(seed)
+    occ = rng.random((20, 24)) < 0.15
+    x, y = rng.uniform(1, 23), rng.uniform(1, 19)
+    occ[int(y), int(x)] = False
+    angles = rng.uniform(-np.pi, np.pi, 16)
+    out = np.empty((1, 16))
+    _kernels.raycast(occ, np.array([[x, y, 0.3]]), angles, 15.0, out)
+    for b, a in enumerate(angles):
+        ref = reference_ray(occ, x, y, a + 0.3, 15.0)
+        if np.isinf(ref):
+            assert np.isinf(out[0, b]) or out[0, b] > 14.99
+        else:
+            assert out[0, b] == pytest.approx(ref, abs=2e-3)
+
+
+def test_lidar_ranges_noise_and_no_return():
+    data = np.zeros((40, 40), np.int8)
+    data[:, 30] = 100  # a wall at x = 1.5 m (cells of 0.05 m)
+    lidar = Lidar(LidarConfig(beams=4, noise_std=0.0), GridMap(data, 0.05).occupied, GridMap(data, 0.05).spec)
+    ranges = lidar.scan(np.array([[0.525, 1.0, 0.0]]))[0]
+    assert ranges[0] == pytest.approx(1.5 - 0.525)
+    assert np.isinf(ranges[1])  # +y: leaves the 2 m grid without a hit: no return (REP 117)
+    noisy = Lidar(LidarConfig(beams=4, noise_std=0.01), lidar.occupied, lidar.spec)
+    a = noisy.scan(np.array([[0.525, 1.0, 0.0]]), np.random.default_rng(1))
+    b = noisy.scan(np.array([[0.525, 1.0, 0.0]]), np.random.default_rng(1))
+    assert np.array_equal(a, b) and a[0, 0] != ranges[0]
+    far = Lidar(LidarConfig(beams=1, range_max=0.5, noise_std=0.0), lidar.occupied, lidar.spec)
+    assert np.isinf(far.scan(np.array([[0.525, 1.0, 0.0]]))[0, 0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_footprint_collision_matches_reference(seed):  # type: ignore[no-untyped-def]
+    rng = np.random.default_rng(seed)
+    occ = rng.random((12, 12)) < 0.1
+    centres = rng.uniform(0, 12, size=(6, 2))
+    r = float(rng.uniform(0.3, 2.5))
+    got = _kernels.footprint_hits(occ, centres, r)
+    for c, hit in zip(centres, got, strict=True):
+        ref = reference_footprint_hit(occ, c[0], c[1], r)
+        if hit != ref:  # only a grazing contact can differ from the sampled reference
+            d = [max(ix - c[0], 0, c[0] - ix - 1) ** 2 + max(iy - c[1], 0, c[1] - iy - 1) ** 2
+                 for iy, ix in np.argwhere(occ)]
+            assert abs(np.sqrt(min(d, default=np.inf)) - r) < 0.05 or not (r <= c[0] <= 12 - r and r <= c[1] <= 12 - r)
+
+
+def test_world_unmapped_obstacles_only_in_the_true_grid():
+    known = GridMap(np.zeros((40, 40), np.int8), 0.05)
+    world = World(known, [Obstacle("circle", 1.0, 1.0, radius=0.2), Obstacle("box", 0.5, 1.5, width=0.2, height=0.1)])
+    assert not known.occupied.any() and world.true_occupied.sum() > 50
+    assert world.collides([[1.0, 1.3]], 0.105)[0] and not world.collides([[1.0, 1.45]], 0.105)[0]
+    assert world.collides([[0.05, 1.0]], 0.105)[0]  # leaves the grid
+    assert world.clearance([[1.0, 1.5]])[0] == pytest.approx(0.3, abs=0.05)
+    with pytest.raises(ConfigError, match="kind"):
+        Obstacle("triangle", 0, 0)
