@@ -89,3 +89,27 @@ def test_unwritable_output_is_one_line(tmp_path: Path):
     blocker.write_text("")
     proc = _run("maps", "generate", "--out", str(blocker / "sub"))
     assert proc.returncode == 2 and "Traceback" not in proc.stderr
+
+
+def test_simulate_json_and_plot(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    assert main(["simulate", "--scenario", "static", "--seed", "1", "--json", "--plot", str(tmp_path)]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["outcome"] == "success" and Path(summary["figure"]).is_file()
+
+
+@pytest.mark.parametrize(
+    ("content", "needle"),
+    [
+        (None, "unknown scenario 'nowhere'"),
+        ("map: office_open\nstart: [1, 2]\ngoal: [3, 3]\n", "start must be"),
+        ("map: office_open\nstart: [0.05, 0.05, 0]\ngoal: [3, 3]\n", "inside a wall"),
+    ],
+)
+def test_simulate_bad_input_is_one_line(tmp_path: Path, content, needle):  # type: ignore[no-untyped-def]
+    target = "nowhere"
+    if content is not None:
+        target = str(tmp_path / "s.yaml")
+        Path(target).write_text(content)
+    proc = _run("simulate", "--scenario", target)
+    assert proc.returncode == 2 and needle in proc.stderr
+    assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1

@@ -33,7 +33,9 @@ def test_lattice_is_fixed_order_and_inside_the_window():
     assert window == pytest.approx((0.0, 0.22, 0.18, 0.82))
     cmds = candidate_lattice(window, 7, 9)
     assert cmds.shape == (63, 2)
-    assert np.allclose(cmds[0], [0.0, 0.18]) and np.allclose(cmds[8], [0.0, 0.82]) and np.allclose(cmds[62], [0.22, 0.82])
+    assert (
+        np.allclose(cmds[0], [0.0, 0.18]) and np.allclose(cmds[8], [0.0, 0.82]) and np.allclose(cmds[62], [0.22, 0.82])
+    )
     assert (np.diff(cmds[:9, 1]) > 0).all() and (np.diff(cmds[::9, 0]) > 0).all()
 
 
@@ -42,7 +44,7 @@ def test_cycle_exposes_the_objects_the_learned_selector_uses():
     cycle = p.cycle(RobotState(np.zeros(3), np.array([0.1, 0.0])), Scan(np.full(360, np.inf), ANGLES))
     assert cycle.commands.shape == (63, 2) and cycle.trajectories.shape == (63, 17, 3)
     assert cycle.raw.shape == (63, 4) and cycle.normalised.shape == (63, 4) and cycle.valid.shape == (63,)
-    assert cycle.valid.all() and 0 <= cycle.normalised.min() and cycle.normalised.max() <= 1
+    assert cycle.valid.all() and cycle.normalised.min() >= 0 and cycle.normalised.max() <= 1
     assert cycle.mode == "select" and cycle.command[0] == pytest.approx(0.22) and abs(cycle.command[1]) < 0.2
 
 
@@ -72,8 +74,12 @@ def test_recovery_when_nothing_is_valid_and_goal_mode():
 
 
 @settings(max_examples=60, deadline=None)
-@given(st.lists(st.sampled_from([np.nan, np.inf, -np.inf, 0.0, -1.0, 0.05, 0.2, 1.0, 3.0]), min_size=360, max_size=360),
-       st.floats(-3, 3), st.floats(-0.5, 0.5), st.floats(-5, 5))
+@given(
+    st.lists(st.sampled_from([np.nan, np.inf, -np.inf, 0.0, -1.0, 0.05, 0.2, 1.0, 3.0]), min_size=360, max_size=360),
+    st.floats(-3, 3),
+    st.floats(-0.5, 0.5),
+    st.floats(-5, 5),
+)
 def test_never_nan_or_outside_limits_for_any_scan(ranges, theta, v, w):  # type: ignore[no-untyped-def]
     p = _planner()
     cmd = p.compute(RobotState(np.array([1.0, 0.1, theta]), np.array([v, w])), Scan(np.array(ranges), ANGLES))

@@ -7,7 +7,9 @@ import math
 import numpy as np
 
 
-def reference_ray(occupied: np.ndarray, x: float, y: float, angle: float, max_range: float, step: float = 1e-3) -> float:
+def reference_ray(
+    occupied: np.ndarray, x: float, y: float, angle: float, max_range: float, step: float = 1e-3
+) -> float:
     """March along a ray in tiny steps (grid frame, cells) until an occupied cell; inf if none."""
     dx, dy = math.cos(angle), math.sin(angle)
     t = 0.0

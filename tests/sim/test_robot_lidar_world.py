@@ -82,8 +82,10 @@ def test_footprint_collision_matches_reference(seed):  # type: ignore[no-untyped
     for c, hit in zip(centres, got, strict=True):
         ref = reference_footprint_hit(occ, c[0], c[1], r)
         if hit != ref:  # only a grazing contact can differ from the sampled reference
-            d = [max(ix - c[0], 0, c[0] - ix - 1) ** 2 + max(iy - c[1], 0, c[1] - iy - 1) ** 2
-                 for iy, ix in np.argwhere(occ)]
+            d = [
+                max(ix - c[0], 0, c[0] - ix - 1) ** 2 + max(iy - c[1], 0, c[1] - iy - 1) ** 2
+                for iy, ix in np.argwhere(occ)
+            ]
             assert abs(np.sqrt(min(d, default=np.inf)) - r) < 0.05 or not (r <= c[0] <= 12 - r and r <= c[1] <= 12 - r)
 
 

@@ -93,17 +93,20 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
         if not isinstance(item, dict) or len(item) != 1:
             raise ConfigError(f"{path}: obstacle {i} must be {{circle: [x, y, r]}} or {{box: [x, y, w, h]}}")
         kind, values = next(iter(item.items()))
+        if kind not in ("circle", "box"):
+            raise ConfigError(f"{path}: obstacle {i}: unknown kind {kind!r} (circle or box)")
         try:
-            if kind == "circle":
-                x, y, r = (float(v) for v in values)
-                obstacles.append(Obstacle("circle", x, y, radius=r))
-            elif kind == "box":
-                x, y, w, h = (float(v) for v in values)
-                obstacles.append(Obstacle("box", x, y, width=w, height=h))
-            else:
-                raise ConfigError(f"{path}: obstacle {i}: unknown kind {kind!r} (circle or box)")
+            numbers = [float(v) for v in values]
         except (TypeError, ValueError):
             raise ConfigError(f"{path}: obstacle {i}: bad values {values!r}") from None
+        if len(numbers) != (3 if kind == "circle" else 4):
+            raise ConfigError(
+                f"{path}: obstacle {i}: {kind} needs {'[x, y, r]' if kind == 'circle' else '[x, y, w, h]'}"
+            )
+        if kind == "circle":
+            obstacles.append(Obstacle("circle", numbers[0], numbers[1], radius=numbers[2]))
+        else:
+            obstacles.append(Obstacle("box", numbers[0], numbers[1], width=numbers[2], height=numbers[3]))
     try:
         start = tuple(float(v) for v in spec["start"])
         goal = tuple(float(v) for v in spec["goal"])

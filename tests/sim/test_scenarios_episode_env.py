@@ -1,0 +1,119 @@
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import navlearn.sim.env  # noqa: F401  (registers navlearn/DWASelect-v0)
+from navlearn.control.learned.features import observation_size
+from navlearn.errors import ConfigError, InputError
+from navlearn.sim.env import DWASelectEnv, make_vector_env
+from navlearn.sim.episode import run_episode
+from navlearn.sim.scenarios import builtin_scenarios, load_scenario, random_scenario
+
+
+def test_builtin_scenarios_match_the_paper():
+    assert builtin_scenarios() == ["obstacle", "static"]
+    static, obstacle = load_scenario("static"), load_scenario("obstacle")
+    assert not static.obstacles and len(obstacle.obstacles) >= 3
+    assert 5.5 < run_episode(static, seed=0).summary()["reference_length_m"] < 6.5
+    assert 7.5 < run_episode(obstacle, seed=0).summary()["reference_length_m"] < 8.5
+
+
+@pytest.mark.parametrize("name", ["static", "obstacle"])
+def test_dwa_reaches_the_goal_in_10_of_10_seeded_runs(name):  # type: ignore[no-untyped-def]
+    scenario = load_scenario(name)
+    records = [run_episode(scenario, "dwa", seed=s) for s in range(10)]
+    assert [r.outcome for r in records] == ["success"] * 10
+    assert all(r.clearance.min() > 0 for r in records)
+
+
+def test_same_seed_same_episode():
+    a, b = (run_episode(load_scenario("static"), seed=3) for _ in range(2))
+    assert np.array_equal(a.poses, b.poses) and np.array_equal(a.commands, b.commands)
+
+
+def test_random_scenarios_are_seeded_and_within_length():
+    a, b = random_scenario("obstacle_rich", 5, n_obstacles=2), random_scenario("obstacle_rich", 5, n_obstacles=2)
+    assert a.start == b.start and a.obstacles == b.obstacles and len(a.obstacles) == 2
+    rec = run_episode(a, seed=0)
+    assert 3.0 <= rec.summary()["reference_length_m"] <= 10.5
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("map: office_open\nstart: [1, 2]\ngoal: [3, 3]\n", "start must be"),
+        ("start: [1, 2, 0]\ngoal: [3, 3]\n", "missing scenario field 'map'"),
+        ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nspeed: 3\n", "unknown scenario field"),
+        ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nobstacles: [{cone: [1, 1]}]\n", "unknown kind"),
+        ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nrobot: tank\n", "unknown robot profile"),
+        ("map: [unclosed\n", "cannot read scenario YAML"),
+    ],
+)
+def test_malformed_scenarios_are_named(tmp_path: Path, content, message):  # type: ignore[no-untyped-def]
+    path = tmp_path / "s.yaml"
+    path.write_text(content)
+    with pytest.raises(ConfigError, match=message):
+        load_scenario(path)
+
+
+def test_unknown_scenario_and_start_in_a_wall(tmp_path: Path):
+    with pytest.raises(ConfigError, match="built-in scenarios"):
+        load_scenario("mars")
+    path = tmp_path / "wall.yaml"
+    path.write_text("map: office_open\nstart: [0.05, 0.05, 0]\ngoal: [3, 3]\n")
+    with pytest.raises(InputError, match="inside a wall"):
+        run_episode(load_scenario(path))
+
+
+def test_env_passes_check_env_and_is_seeded():
+    env = gym.make("navlearn/DWASelect-v0", scenario="static")
+    check_env(env.unwrapped, skip_render_check=True)
+    assert env.observation_space.shape == (observation_size(63),) == (511,)
+    assert env.action_space.n == 63
+    o1, _ = env.reset(seed=4)
+    o2, _ = env.reset(seed=4)
+    assert np.array_equal(o1, o2)
+
+
+def test_observation_is_built_from_the_dwa_cycle():
+    env = DWASelectEnv(scenario="static")
+    obs, info = env.reset(seed=0)
+    cycle = env.cycle
+    per = obs[7:].reshape(63, 8)
+    assert np.allclose(per[:, :2], cycle.commands) and np.allclose(per[:, 2:6], cycle.normalised)
+    assert np.allclose(per[:, 6], cycle.total, atol=1e-6) and np.array_equal(per[:, 7] == 1, cycle.valid)
+    assert (
+        obs[3] == 0 and obs[4] == 0 and obs[5] == pytest.approx(np.hypot(*(np.array(env.sim.goal) - env.sim.pose[:2])))
+    )
+
+
+def test_env_dwa_choice_reaches_the_goal_and_collision_terminates():
+    env = DWASelectEnv(scenario="static")
+    obs, info = env.reset(seed=0)
+    total, outcome = 0.0, None
+    for _ in range(600):
+        per = obs[7:].reshape(63, 8)
+        action = int(np.argmin(np.where(per[:, 7] == 1, per[:, 6], np.inf)))
+        obs, reward, terminated, truncated, info = env.step(action)
+        total += reward
+        if terminated or truncated:
+            outcome = info["outcome"]
+            break
+    assert outcome == "success" and total > 20
+    env.reset(seed=1)
+    for _ in range(600):  # always the fastest straight candidate: it must hit something
+        obs, reward, terminated, truncated, info = env.step(6 * 9 + 4)
+        if terminated or truncated:
+            break
+    assert info["outcome"] == "collision" and reward < -40
+
+
+def test_vector_env_steps_batches():
+    envs = make_vector_env(2, scenario="static")
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (2, 511)
+    obs, rewards, term, trunc, _ = envs.step(np.array([30, 31]))
+    assert rewards.shape == (2,) and np.isfinite(obs).all()
