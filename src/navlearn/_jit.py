@@ -22,6 +22,12 @@ def kernel(func: F) -> F:
     return njit(**JIT_OPTIONS)(func)
 
 
+def finite_kernel(func: F) -> F:
+    """A kernel whose inputs and intermediates are always finite: fastmath lets LLVM vectorise
+    its reductions (reassociation is then allowed; results may differ in the last bits)."""
+    return njit(**{**JIT_OPTIONS, "fastmath": True})(func)
+
+
 def inline_kernel(func: F) -> F:
     """A small helper inlined into the kernels that call it (numba IR-level inlining)."""
     return njit(inline="always", **JIT_OPTIONS)(func)

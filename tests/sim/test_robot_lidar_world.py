@@ -3,8 +3,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from navlearn.control.kinematics import JACKAL, TURTLEBOT3_BURGER, rollout
+from navlearn.control.dwa import _kernels as dwa_kernels
+from navlearn.control.kinematics import JACKAL, TURTLEBOT3_BURGER
 from navlearn.errors import ConfigError
+from navlearn.geometry import integrate_arcs
 from navlearn.maps import GridMap
 from navlearn.sim import _kernels
 from navlearn.sim.lidar import Lidar, LidarConfig
@@ -28,8 +30,17 @@ def test_straight_and_arc_motion_are_exact():
     pose, vel = np.zeros((1, 3)), np.array([[0.2, 0.5]])
     for _ in range(20):
         pose, vel = step_robots(p, pose, vel, np.array([[0.2, 0.5]]))
-    expected = rollout(np.zeros(3), np.array([[0.2, 0.5]]), np.array([2.0]))[0, 0]
+    expected = integrate_arcs(np.zeros(3), 0.2, 0.5, 2.0)
     assert np.allclose(pose[0], expected, atol=1e-9)
+
+
+def test_dwa_rollout_kernel_matches_the_arc_formula():
+    rng = np.random.default_rng(0)
+    commands = np.column_stack([rng.uniform(0, 0.5, 20), rng.choice([0.0, 1e-12, -0.7, 2.0], 20)])
+    times = np.linspace(0.1, 1.7, 17)
+    got = dwa_kernels.rollout_arcs(0.3, -0.2, 1.1, commands, times)
+    ref = integrate_arcs(np.broadcast_to([0.3, -0.2, 1.1], (20, 17, 3)), commands[:, :1], commands[:, 1:], times[None])
+    assert np.allclose(got, ref, atol=1e-12)
 
 
 def test_profiles_and_validation():

@@ -1,5 +1,5 @@
-"""Robot profiles (kinematic and dynamic limits of a circular differential-drive base) and
-constant-command rollouts. The simulator and the local planners share these."""
+"""Robot profiles: kinematic and dynamic limits of a circular differential-drive base, shared by
+the simulator and the local planners."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from navlearn.config import check_range
 from navlearn.errors import ConfigError
-from navlearn.geometry import integrate_arcs
 
 
 @dataclass(frozen=True)
@@ -73,13 +72,3 @@ def robot_profile(name: str) -> RobotProfile:
         return PROFILES[name]
     except KeyError:
         raise ConfigError(f"unknown robot profile {name!r}; known: {sorted(PROFILES)}") from None
-
-
-def rollout(
-    pose: NDArray[np.float64], commands: NDArray[np.float64], times: NDArray[np.float64]
-) -> NDArray[np.float64]:
-    """Constant-command trajectories: pose (3,), commands (K, 2) [v, w], times (T,) [s]
-    -> poses (K, T, 3) on the exact arcs, in one batched call."""
-    v = commands[:, 0:1]
-    w = commands[:, 1:2]
-    return integrate_arcs(np.broadcast_to(pose, (len(commands), len(times), 3)), v, w, times[None, :])

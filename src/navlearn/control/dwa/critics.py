@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from navlearn.control.dwa import _kernels
+
 OBSTACLE_EPS = 0.05
 """Offset [m] in the obstacle cost 1 / (clearance + eps): finite at contact."""
 
@@ -38,21 +40,6 @@ def speed_cost(commands: NDArray[np.float64], v_max: float) -> NDArray[np.float6
     return v_max - commands[:, 0]
 
 
-def point_to_polyline(points: NDArray[np.float64], polyline: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Distance [m] from each point (K, 2) to a polyline (S, 2) (a single point if S == 1)."""
-    if len(polyline) == 1:
-        d = points - polyline[0]
-        return np.hypot(d[:, 0], d[:, 1])
-    a, b = polyline[:-1], polyline[1:]
-    ab = b - a
-    denom = np.maximum((ab**2).sum(axis=1), 1e-12)
-    ap = points[:, None, :] - a[None, :, :]
-    t = np.clip((ap * ab[None]).sum(axis=2) / denom[None], 0.0, 1.0)
-    closest = a[None] + t[..., None] * ab[None]
-    d = points[:, None, :] - closest
-    return np.sqrt((d**2).sum(axis=2)).min(axis=1)
-
-
 def path_cost(trajectories: NDArray[np.float64], path_window: NDArray[np.float64]) -> NDArray[np.float64]:
     """Distance from each trajectory's end to the nearby part of the global path."""
-    return point_to_polyline(trajectories[:, -1, :2], path_window)
+    return _kernels.point_to_polyline(np.ascontiguousarray(trajectories[:, -1, :2]), np.ascontiguousarray(path_window))

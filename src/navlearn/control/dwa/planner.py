@@ -26,7 +26,7 @@ from navlearn.control.base import Command, RobotState, Scan
 from navlearn.control.dwa import _kernels, critics
 from navlearn.control.dwa.selector import normalise, weighted_argmin
 from navlearn.control.dwa.window import candidate_lattice, dynamic_window
-from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile, rollout
+from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
 from navlearn.errors import InputError
 from navlearn.geometry import wrap_angle
 
@@ -170,7 +170,7 @@ class DWAPlanner:
         pose = np.where(np.isfinite(state.pose), state.pose, 0.0)
         cfg, prof = self.config, self.profile
         commands = candidate_lattice(dynamic_window(prof, state.velocity), cfg.n_v, cfg.n_w)
-        traj = rollout(pose, commands, self.times)
+        traj = _kernels.rollout_arcs(float(pose[0]), float(pose[1]), float(pose[2]), commands, self.times)
         obstacles = scan.points(pose)
         reach = prof.v_max * cfg.horizon + prof.radius + cfg.clearance_cap
         if len(obstacles):

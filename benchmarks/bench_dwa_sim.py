@@ -1,0 +1,167 @@
+"""DWA cycle time and simulator throughput, side by side with peers.
+
+    python benchmarks/bench_dwa_sim.py [--cycles 300] [--envs 16] [--steps 200]
+
+1. One DWA control cycle (63 candidates, 1.7 s horizon, obstacle cost from a 360-beam scan) at
+   states recorded along the `obstacle` scenario: navlearn's DWAPlanner against a scalar
+   implementation of the same cycle (benchmarks/scalar_dwa.py, Python loops), which must pick
+   the same candidate.
+2. Simulator steps per second with a 360-beam lidar on a 10 x 10 m world with 20 circles of 0.2 m
+   (random, seeded): navlearn batched over --envs robots (lidar + motion + collision, and the
+   same plus the DWA features of every robot each step) against ir-sim (PyPI `ir-sim`) on the
+   equivalent world, when it is installed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+from navlearn.control.base import RobotState, Scan
+from navlearn.control.dwa import DWAPlanner
+from navlearn.control.dwa.selector import weighted_argmin
+from navlearn.control.kinematics import TURTLEBOT3_BURGER
+from navlearn.maps import GridMap
+from navlearn.sim.episode import Simulation
+from navlearn.sim.robot import step_robots
+from navlearn.sim.scenarios import load_scenario
+from navlearn.sim.world import Obstacle, World
+from scalar_dwa import scalar_cycle  # noqa: E402  (benchmarks/ is the working directory's sibling)
+
+
+def recorded_states(n: int) -> list[tuple[DWAPlanner, RobotState, Scan]]:
+    """(planner, state, scan) at n cycles along the obstacle scenario driven by DWA."""
+    planner = DWAPlanner()
+    sim = Simulation(load_scenario("obstacle"), planner, seed=0, replan_period=0.0)
+    out = []
+    while len(out) < n and not planner.goal_reached(sim.state):
+        scan = sim.sense()
+        cycle = planner.cycle(sim.state, scan)
+        out.append((planner, sim.state, scan))
+        sim.apply(cycle.command)
+    return out
+
+
+def bench_dwa(n_cycles: int) -> None:
+    """Each implementation runs over all recorded states in turn (interleaving them per state
+    would leave the fast one with caches the slow one just evicted)."""
+    states = recorded_states(n_cycles)
+    ours, scalar, choices = [], [], []
+    for planner, state, scan in states:
+        t0 = time.perf_counter()
+        cycle = planner.evaluate(state, scan)
+        index, _ = weighted_argmin(cycle.normalised, planner.config.weights, cycle.valid)
+        ours.append(time.perf_counter() - t0)
+        choices.append((index, cycle.target, planner._track(state.pose[:2])[1]))
+    agree = 0
+    for (planner, state, scan), (index, target, window) in zip(states, choices, strict=True):
+        t0 = time.perf_counter()
+        ref = scalar_cycle(planner, state, scan, target, window)
+        scalar.append(time.perf_counter() - t0)
+        agree += int(ref == index)
+    mo, ms = 1e3 * statistics.median(ours), 1e3 * statistics.median(scalar)
+    print(f"DWA cycle over {len(states)} recorded states of the obstacle scenario (median ms):")
+    print("| implementation | median ms | speed-up |")
+    print("|---|---|---|")
+    print(f"| navlearn DWAPlanner | {mo:.3f} | {ms / mo:.0f}x |")
+    print(f"| scalar Python loops (same cycle) | {ms:.1f} | 1x |")
+    print(f"same choice in {agree} of {len(states)} cycles")
+
+
+def clutter_world(seed: int = 0) -> tuple[World, list[tuple[float, float]]]:
+    rng = np.random.default_rng(seed)
+    centres = [tuple(rng.uniform(1, 9, 2)) for _ in range(20)]
+    known = GridMap(np.zeros((200, 200), np.int8), 0.05)
+    return World(known, [Obstacle("circle", float(x), float(y), radius=0.2) for x, y in centres]), centres
+
+
+def bench_sim(n_envs: int, n_steps: int) -> dict[str, float]:
+    world, _ = clutter_world()
+    prof = TURTLEBOT3_BURGER
+    rng = np.random.default_rng(1)
+    free = np.argwhere(~world.true_occupied)
+    poses = np.zeros((n_envs, 3))
+    poses[:, :2] = world.known.cell_to_world(free[rng.integers(len(free), size=n_envs)])
+    vel = np.zeros((n_envs, 2))
+    cmd = np.tile([0.15, 0.3], (n_envs, 1))
+    results = {}
+    for with_dwa in (False, True):
+        planners = [DWAPlanner() for _ in range(n_envs)]
+        for p in planners:
+            p.set_plan(np.array([[1.0, 1.0], [9.0, 9.0]]))
+        p_, v_ = poses.copy(), vel.copy()
+        world.lidar.scan(p_, rng)
+        t0 = time.perf_counter()
+        for _ in range(n_steps):
+            ranges = world.lidar.scan(p_, rng)
+            if with_dwa:
+                for i, p in enumerate(planners):
+                    p.evaluate(RobotState(p_[i], v_[i]), Scan(ranges[i], world.lidar.config.angles))
+            p_, v_ = step_robots(prof, p_, v_, cmd)
+            world.collides(p_[:, :2], prof.radius)
+        results["navlearn + DWA features" if with_dwa else "navlearn"] = n_envs * n_steps / (time.perf_counter() - t0)
+    return results
+
+
+IRSIM_WORLD = """
+world: {{height: 10, width: 10, step_time: 0.1, sample_time: 0.1, offset: [0, 0], collision_mode: 'stop', control_mode: 'auto'}}
+robot:
+  - kinematics: {{name: 'diff'}}
+    shape: {{name: 'circle', radius: 0.105}}
+    state: [0.5, 0.5, 0]
+    goal: [9, 9, 0]
+    vel_max: [0.22, 2.84]
+    sensors:
+      - {{name: 'lidar2d', range_min: 0.12, range_max: 3.5, angle_range: 6.283185, number: 360, noise: True, std: 0.01}}
+obstacle:
+{obstacles}
+"""
+
+
+def bench_irsim(n_steps: int) -> float | None:
+    try:
+        import irsim
+    except ImportError:
+        return None
+    import tempfile
+
+    _, centres = clutter_world()
+    obstacles = "\n".join(
+        f"  - {{shape: {{name: 'circle', radius: 0.2}}, state: [{x:.3f}, {y:.3f}, 0]}}" for x, y in centres
+    )
+    with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as fh:
+        fh.write(IRSIM_WORLD.format(obstacles=obstacles))
+    env = irsim.make(fh.name, display=False)
+    for _ in range(5):
+        env.step()
+    t0 = time.perf_counter()
+    for _ in range(n_steps):
+        env.step()
+        env.get_lidar_scan()
+    return n_steps / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--cycles", type=int, default=300)
+    parser.add_argument("--envs", type=int, default=16)
+    parser.add_argument("--steps", type=int, default=200)
+    args = parser.parse_args()
+    bench_dwa(args.cycles)
+    print()
+    rates = bench_sim(args.envs, args.steps)
+    irsim_rate = bench_irsim(args.steps)
+    print(f"Simulator throughput, 360-beam lidar, {args.envs} robots batched (steps/s, robot-steps):")
+    print("| simulator | steps/s | vs ir-sim |")
+    print("|---|---|---|")
+    for name, rate in rates.items():
+        ratio = f"{rate / irsim_rate:.1f}x" if irsim_rate else "n/a"
+        print(f"| {name} | {rate:.0f} | {ratio} |")
+    print(f"| ir-sim | {irsim_rate:.0f} | 1x |" if irsim_rate else "| ir-sim | not installed | |")
+
+
+if __name__ == "__main__":
+    main()
