@@ -107,7 +107,9 @@ def bench_sim(n_envs: int, n_steps: int) -> dict[str, float]:
 
 
 IRSIM_WORLD = """
-world: {{height: 10, width: 10, step_time: 0.1, sample_time: 0.1, offset: [0, 0], collision_mode: 'stop', control_mode: 'auto'}}
+world:
+  {{height: 10, width: 10, step_time: 0.1, sample_time: 0.1, offset: [0, 0], collision_mode: 'stop',
+   control_mode: 'auto'}}
 robot:
   - kinematics: {{name: 'diff'}}
     shape: {{name: 'circle', radius: 0.105}}
