@@ -99,7 +99,7 @@ def bench_sim(n_envs: int, n_steps: int) -> dict[str, float]:
             ranges = world.lidar.scan(p_, rng)
             if with_dwa:
                 for i, p in enumerate(planners):
-                    p.evaluate(RobotState(p_[i], v_[i]), Scan(ranges[i], world.lidar.config.angles))
+                    p.evaluate(RobotState(p_[i], v_[i]), Scan(ranges[i], world.lidar.angles))
             p_, v_ = step_robots(prof, p_, v_, cmd)
             world.collides(p_[:, :2], prof.radius)
         results["navlearn + DWA features" if with_dwa else "navlearn"] = n_envs * n_steps / (time.perf_counter() - t0)

@@ -94,8 +94,9 @@ def test_clearance_kernel_matches_brute_force(seed, m):  # type: ignore[no-untyp
     rng = np.random.default_rng(seed)
     points = rng.uniform(-2, 2, size=(5, 7, 3))
     obstacles = rng.uniform(-2, 2, size=(m, 2))
-    got = dwa_kernels.trajectory_clearance(points, obstacles, 1.3)
-    assert np.allclose(got, reference_clearance(points, obstacles, 1.3))
+    centre = rng.uniform(-1, 1, size=2)
+    got = dwa_kernels.min_clearance(points, centre, obstacles, 1.3)
+    assert np.allclose(got, reference_clearance(points, obstacles, 1.3).min(axis=1))
 
 
 def test_bad_input():

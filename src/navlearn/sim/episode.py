@@ -148,7 +148,7 @@ class Simulation:
     def sense(self) -> Scan:
         """The lidar scan at the current pose; re-plans first when a re-plan is due."""
         ranges = self.world.lidar.scan(self.pose[None], self.rng)[0]
-        scan = Scan(ranges, self.world.lidar.config.angles, self.world.lidar.config.range_max)
+        scan = Scan(ranges, self.world.lidar.angles, self.world.lidar.config.range_max)
         if self._replan_every and self.steps and self.steps % self._replan_every == 0:
             cells, inside = self.scenario.grid.world_to_cell(scan.points(self.pose))
             self._seen[cells[inside, 0], cells[inside, 1]] = True

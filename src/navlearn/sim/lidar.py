@@ -51,7 +51,8 @@ class Lidar:
         self.config = config
         self.occupied = np.ascontiguousarray(occupied, dtype=np.bool_)
         self.spec = spec
-        self._angles = config.angles
+        self.angles = config.angles
+        """Beam angles relative to the heading (beams,) [rad]."""
 
     def scan(self, poses: NDArray[np.float64], rng: np.random.Generator | None = None) -> NDArray[np.float64]:
         """Ranges (N, beams) [m] for robot poses (N, 3) in the world frame."""
@@ -62,7 +63,7 @@ class Lidar:
         dx, dy = poses[:, 0] - ox, poses[:, 1] - oy
         local = np.stack([(c * dx + s * dy) / res, (-s * dx + c * dy) / res, poses[:, 2] - yaw], axis=1)
         out = np.empty((len(poses), self.config.beams))
-        _kernels.raycast(self.occupied, local, self._angles, self.config.range_max / res, out)
+        _kernels.raycast(self.occupied, local, self.angles, self.config.range_max / res, out)
         out *= res
         hit = np.isfinite(out)
         if rng is not None and self.config.noise_std > 0:

@@ -1,55 +1,57 @@
-"""Numba kernels of the DWA critics (private). Inputs are finite: the planner drops non-finite
-scan returns and poses before calling them, so fastmath is safe here."""
+"""Numba kernels of the DWA cycle (private). Inputs are finite: the planner replaces a
+non-finite pose or velocity by 0 and drops non-finite scan returns before the math, so fastmath
+is safe here. `evaluate_cycle` fuses one whole cycle into one call (window, lattice, rollouts,
+clearance, validity, critics, normalisation): the same functions as the modules, without ~150 us
+of numpy call overhead per cycle."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from navlearn._jit import finite_kernel
+from navlearn.control.dwa.critics import goal_cost, obstacle_cost, path_cost, speed_cost
+from navlearn.control.dwa.selector import normalise, weighted_argmin
+from navlearn.control.dwa.window import fill_lattice, window_bounds
 
 
 @finite_kernel
-def trajectory_clearance(points, obstacles, cap):
-    """Distance [m] from each trajectory point (K, T, 2 or more) to the nearest obstacle point
-    (M, 2), capped at `cap` (obstacles farther than that do not matter). -> (K, T)."""
+def min_clearance(points, centre, obstacles, cap):
+    """Smallest distance [m] from any point of each trajectory (K, T, 2 or more) to an obstacle
+    point (M, 2), capped at `cap`. -> (K,).
+
+    Obstacles are visited in order of their distance d from `centre` (the robot): a trajectory
+    whose points all lie within rho of the centre cannot get closer than d - rho to them, so the
+    scan of a trajectory stops once d - rho exceeds its best distance so far. Exact; in clutter
+    it visits a fraction of the returns.
+    """
     k_n, t_n = points.shape[0], points.shape[1]
-    out = np.empty((k_n, t_n))
-    ox = np.ascontiguousarray(obstacles[:, 0])
-    oy = np.ascontiguousarray(obstacles[:, 1])
-    cap2 = cap * cap
+    m_n = obstacles.shape[0]
+    dist = np.empty(m_n)
+    for m in range(m_n):
+        dist[m] = np.sqrt((obstacles[m, 0] - centre[0]) ** 2 + (obstacles[m, 1] - centre[1]) ** 2)
+    order = np.argsort(dist)
+    ox = np.empty(m_n)
+    oy = np.empty(m_n)
+    od = np.empty(m_n)
+    for i in range(m_n):
+        ox[i] = obstacles[order[i], 0]
+        oy[i] = obstacles[order[i], 1]
+        od[i] = dist[order[i]]
+    out = np.empty(k_n)
     for k in range(k_n):
+        rho = 0.0
         for t in range(t_n):
-            px = points[k, t, 0]
-            py = points[k, t, 1]
-            best = cap2
-            for m in range(ox.shape[0]):
-                dx = ox[m] - px
-                dy = oy[m] - py
-                best = min(best, dx * dx + dy * dy)
-            out[k, t] = np.sqrt(best)
-    return out
-
-
-@finite_kernel
-def point_to_polyline(points, polyline):
-    """Distance [m] from each point (K, 2) to a polyline (S, 2) (a single point if S == 1)."""
-    out = np.empty(points.shape[0])
-    s_n = polyline.shape[0]
-    for k in range(points.shape[0]):
-        px = points[k, 0]
-        py = points[k, 1]
-        best = np.inf if s_n > 1 else (px - polyline[0, 0]) ** 2 + (py - polyline[0, 1]) ** 2
-        for s in range(s_n - 1):
-            ax = polyline[s, 0]
-            ay = polyline[s, 1]
-            abx = polyline[s + 1, 0] - ax
-            aby = polyline[s + 1, 1] - ay
-            u = ((px - ax) * abx + (py - ay) * aby) / max(abx * abx + aby * aby, 1e-12)
-            u = min(max(u, 0.0), 1.0)
-            dx = px - ax - u * abx
-            dy = py - ay - u * aby
-            best = min(best, dx * dx + dy * dy)
-        out[k] = np.sqrt(best)
+            rho = max(rho, np.sqrt((points[k, t, 0] - centre[0]) ** 2 + (points[k, t, 1] - centre[1]) ** 2))
+        best2 = cap * cap
+        for m in range(m_n):
+            gap = od[m] - rho
+            if gap > 0.0 and gap * gap >= best2:
+                break
+            for t in range(t_n):
+                dx = ox[m] - points[k, t, 0]
+                dy = oy[m] - points[k, t, 1]
+                best2 = min(best2, dx * dx + dy * dy)
+        out[k] = np.sqrt(best2)
     return out
 
 
@@ -75,3 +77,80 @@ def rollout_arcs(x0, y0, th0, commands, times):
                 out[k, t, 1] = y0 - v / w * (np.cos(th) - c0)
             out[k, t, 2] = th
     return out
+
+
+@finite_kernel
+def scan_points(pose, ranges, angles, reach):
+    """World xy (M, 2) of the finite, positive returns within `reach` [m] of the pose (3,)."""
+    out = np.empty((ranges.shape[0], 2))
+    m = 0
+    for b in range(ranges.shape[0]):
+        r = ranges[b]
+        if np.isfinite(r) and 0.0 < r <= reach:
+            a = pose[2] + angles[b]
+            out[m, 0] = pose[0] + r * np.cos(a)
+            out[m, 1] = pose[1] + r * np.sin(a)
+            m += 1
+    return out[:m]
+
+
+@finite_kernel
+def evaluate_cycle(
+    pose, velocity, ranges, angles, limits, times, n_v, n_w, cap, margin, heading_weight, weights, target, window
+):
+    """One DWA cycle without the choice. limits = [v_min, v_max, w_max, acc_v, acc_w, dt, radius].
+    Returns (commands (K, 2), trajectories (K, T, 3), raw (K, 4), normalised (K, 4), total (K,),
+    valid (K,), min_clearance (K,))."""
+    v_min, v_max, w_max, acc_v, acc_w, dt, radius = limits
+    v_lo, v_hi, w_lo, w_hi = window_bounds(velocity[0], velocity[1], v_min, v_max, w_max, acc_v, acc_w, dt)
+    commands = np.empty((n_v * n_w, 2))
+    fill_lattice(v_lo, v_hi, w_lo, w_hi, n_v, n_w, commands)
+    traj = rollout_arcs(pose[0], pose[1], pose[2], commands, times)
+    obstacles = scan_points(pose, ranges, angles, v_max * times[-1] + cap)
+    centre = pose[:2].copy()
+    min_clear = min_clearance(traj, centre, obstacles, cap) - radius
+    here = min_clearance(centre.reshape(1, 1, 2), centre, obstacles, cap)[0] - radius
+    # Within the margin already (a pushed robot, a moving obstacle), moves that do not get
+    # closer stay valid, so the robot can leave rather than spin in recovery.
+    threshold = min(margin, here - 1e-3)
+    k_n = commands.shape[0]
+    valid = np.empty(k_n, np.bool_)
+    for k in range(k_n):
+        stop = commands[k, 0] * commands[k, 0] / (2.0 * acc_v)
+        valid[k] = min_clear[k] > threshold and min_clear[k] > 0.0 and stop <= max(min_clear[k], 0.0)
+    raw = np.empty((k_n, 4))
+    raw[:, 0] = obstacle_cost(min_clear)
+    raw[:, 1] = goal_cost(traj, target, heading_weight)
+    raw[:, 2] = speed_cost(commands, v_max)
+    raw[:, 3] = path_cost(traj, window)
+    norm = normalise(raw, valid)
+    _, total = weighted_argmin(norm, weights, valid)
+    return commands, traj, raw, norm, total, valid, min_clear
+
+
+@finite_kernel
+def track_path(path, arc, closest, lookahead, window_length, x, y):
+    """Advance the tracked path index: the closest path point (N, 2) to (x, y) from lookahead [m]
+    before the last one to 2 window lengths after it. Returns (closest index, lookahead target
+    index, end index of the path window); `arc` (N,) is the cumulative arc length [m]."""
+    n = path.shape[0]
+    s0 = arc[closest]
+    best = -1
+    best_d = np.inf
+    for i in range(n):
+        if arc[i] < s0 - lookahead:
+            continue
+        if arc[i] > s0 + 2.0 * window_length and best >= 0:
+            break
+        d = (path[i, 0] - x) ** 2 + (path[i, 1] - y) ** 2
+        if d < best_d:
+            best_d = d
+            best = i
+    s = arc[best]
+    target = best
+    while target < n - 1 and arc[target] < s + lookahead:
+        target += 1
+    end = best
+    while end < n - 1 and arc[end + 1] <= s + window_length:
+        end += 1
+    return best, target, max(end + 1, best + 2)

@@ -23,9 +23,8 @@ from numpy.typing import NDArray
 
 from navlearn.config import check_range
 from navlearn.control.base import Command, RobotState, Scan
-from navlearn.control.dwa import _kernels, critics
-from navlearn.control.dwa.selector import normalise, weighted_argmin
-from navlearn.control.dwa.window import candidate_lattice, dynamic_window
+from navlearn.control.dwa import _kernels
+from navlearn.control.dwa.selector import weighted_argmin
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
 from navlearn.errors import InputError
 from navlearn.geometry import wrap_angle
@@ -123,6 +122,9 @@ class DWAPlanner:
         self.config = config or DWAConfig()
         n_t = max(1, round(self.config.horizon / self.config.rollout_dt))
         self.times: NDArray[np.float64] = self.config.rollout_dt * np.arange(1, n_t + 1, dtype=np.float64)
+        p = profile
+        self._limits = np.array([p.v_min, p.v_max, p.w_max, p.acc_v, p.acc_w, p.dt, p.radius])
+        self._weights = self.config.weights
         self.path = np.zeros((0, 2))
         self.goal = np.zeros(2)
         self._closest = 0
@@ -150,49 +152,28 @@ class DWAPlanner:
         return bool(np.hypot(*(state.pose[:2] - self.goal)) <= self.config.goal_tolerance)
 
     def _track(self, xy: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Advance the closest path index (never backwards by more than the lookahead) and return
+        """Advance the closest path index (never back by more than the lookahead) and return
         (lookahead target (2,), path window (S, 2))."""
-        arc = self._arc
-        lo = int(np.searchsorted(arc, arc[self._closest] - self.config.lookahead))
-        hi = int(np.searchsorted(arc, arc[self._closest] + 2 * self.config.path_window, side="right"))
-        seg = self.path[lo : max(hi, lo + 1)]
-        self._closest = lo + int(np.argmin(np.hypot(*(seg - xy).T)))
-        s = arc[self._closest]
-        j = min(int(np.searchsorted(arc, s + self.config.lookahead)), len(arc) - 1)
-        end = int(np.searchsorted(arc, s + self.config.path_window, side="right"))
-        window = self.path[self._closest : max(end, self._closest + 2)]
-        return self.path[j], window
+        cfg = self.config
+        self._closest, target, end = _kernels.track_path(
+            self.path, self._arc, self._closest, cfg.lookahead, cfg.path_window, float(xy[0]), float(xy[1])
+        )
+        return self.path[target], self.path[self._closest : end]
 
     def evaluate(self, state: RobotState, scan: Scan) -> DWACycle:
         """Candidates, rollouts, raw and normalised costs and validity of one cycle (no choice)."""
         if len(self.path) == 0:
             raise InputError("DWAPlanner has no plan: call set_plan(path) first")
         pose = np.where(np.isfinite(state.pose), state.pose, 0.0)
-        cfg, prof = self.config, self.profile
-        commands = candidate_lattice(dynamic_window(prof, state.velocity), cfg.n_v, cfg.n_w)
-        traj = _kernels.rollout_arcs(float(pose[0]), float(pose[1]), float(pose[2]), commands, self.times)
-        obstacles = scan.points(pose)
-        reach = prof.v_max * cfg.horizon + prof.radius + cfg.clearance_cap
-        if len(obstacles):
-            near = np.hypot(*(obstacles - pose[:2]).T) <= reach
-            obstacles = np.ascontiguousarray(obstacles[near])
-        clearance = _kernels.trajectory_clearance(traj, obstacles, cfg.clearance_cap + prof.radius) - prof.radius
-        min_clear = clearance.min(axis=1)
-        here = _kernels.trajectory_clearance(pose[None, None, :2].copy(), obstacles, cfg.clearance_cap + prof.radius)
-        # Within the margin already (a pushed robot, a moving obstacle), moves that do not get
-        # closer stay valid, so the robot can leave rather than spin in recovery.
-        threshold = min(cfg.safety_margin, float(here[0, 0]) - prof.radius - 1e-3)
-        stop_ok = commands[:, 0] ** 2 / (2.0 * prof.acc_v) <= np.maximum(min_clear, 0.0)
-        valid = (min_clear > threshold) & (min_clear > 0.0) & stop_ok
+        velocity = np.where(np.isfinite(state.velocity), state.velocity, 0.0)
         target, window = self._track(pose[:2])
-        raw = np.stack([
-            critics.obstacle_cost(min_clear),
-            critics.goal_cost(traj, target, cfg.heading_weight),
-            critics.speed_cost(commands, prof.v_max),
-            critics.path_cost(traj, window),
-        ], axis=1)  # fmt: skip
-        norm = normalise(raw, valid)
-        return DWACycle(commands, traj, raw, norm, norm @ cfg.weights, valid, min_clear, target)
+        cfg = self.config
+        commands, traj, raw, norm, total, valid, min_clear = _kernels.evaluate_cycle(
+            pose, velocity, np.asarray(scan.ranges, dtype=np.float64), np.asarray(scan.angles, dtype=np.float64),
+            self._limits, self.times, cfg.n_v, cfg.n_w, cfg.clearance_cap + self.profile.radius, cfg.safety_margin,
+            cfg.heading_weight, self._weights, target, np.ascontiguousarray(window),
+        )  # fmt: skip
+        return DWACycle(commands, traj, raw, norm, total, valid, min_clear, target)
 
     def finish(self, cycle: DWACycle, state: RobotState, index: int) -> DWACycle:
         """Turn a chosen index (or -1) into the cycle's command, applying the special cases."""
@@ -212,8 +193,8 @@ class DWAPlanner:
     def cycle(self, state: RobotState, scan: Scan) -> DWACycle:
         """One full DWA cycle: evaluate, choose by the weighted argmin, apply special cases."""
         cycle = self.evaluate(state, scan)
-        index, _ = weighted_argmin(cycle.normalised, self.config.weights, cycle.valid)
-        return self.finish(cycle, state, index)
+        index, _ = weighted_argmin(cycle.normalised, self._weights, cycle.valid)
+        return self.finish(cycle, state, int(index))
 
     def compute(self, state: RobotState, scan: Scan) -> Command:
         """The command of one cycle."""
