@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from scipy.ndimage import distance_transform_edt
 
 from navlearn.control.dwa import _kernels as dwa_kernels
 from navlearn.control.kinematics import JACKAL, TURTLEBOT3_BURGER
@@ -53,12 +54,13 @@ def test_profiles_and_validation():
 @given(st.integers(0, 2**31 - 1))
 def test_raycast_matches_marching_reference(seed):  # type: ignore[no-untyped-def]
     rng = np.random.default_rng(seed)
-    occ = rng.random((20, 24)) < 0.15
+    occ = rng.random((20, 24)) < rng.choice([0.0, 0.02, 0.15])
     x, y = rng.uniform(1, 23), rng.uniform(1, 19)
     occ[int(y), int(x)] = False
     angles = rng.uniform(-np.pi, np.pi, 16)
     out = np.empty((1, 16))
-    _kernels.raycast(occ, np.array([[x, y, 0.3]]), angles, 15.0, out)
+    free_distance = distance_transform_edt(~occ) if occ.any() else np.full(occ.shape, np.inf)
+    _kernels.raycast(occ, free_distance, np.array([[x, y, 0.3]]), angles, 15.0, out)
     for b, a in enumerate(angles):
         ref = reference_ray(occ, x, y, a + 0.3, 15.0)
         if np.isinf(ref):

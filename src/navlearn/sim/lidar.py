@@ -1,4 +1,5 @@
-"""A 2D lidar ray-cast on the true occupancy grid (numba grid traversal, batched over robots).
+"""A 2D lidar ray-cast on the true occupancy grid (numba grid traversal that skips through free
+space using a distance transform, batched over robots).
 
 Beam i points at heading + angle_min + i * 2 pi / beams (a full turn, as the TurtleBot3's LDS).
 Ranges follow ROS REP 117: inf where nothing is hit within range_max; a hit closer than range_min
@@ -11,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.ndimage import distance_transform_edt
 
 from navlearn.config import check_range
 from navlearn.maps.grid import GridSpec
@@ -50,6 +52,9 @@ class Lidar:
     def __init__(self, config: LidarConfig, occupied: NDArray[np.bool_], spec: GridSpec) -> None:
         self.config = config
         self.occupied = np.ascontiguousarray(occupied, dtype=np.bool_)
+        self.free_distance = (
+            distance_transform_edt(~self.occupied) if self.occupied.any() else np.full(occupied.shape, np.inf)
+        )
         self.spec = spec
         self.angles = config.angles
         """Beam angles relative to the heading (beams,) [rad]."""
@@ -63,7 +68,7 @@ class Lidar:
         dx, dy = poses[:, 0] - ox, poses[:, 1] - oy
         local = np.stack([(c * dx + s * dy) / res, (-s * dx + c * dy) / res, poses[:, 2] - yaw], axis=1)
         out = np.empty((len(poses), self.config.beams))
-        _kernels.raycast(self.occupied, local, self.angles, self.config.range_max / res, out)
+        _kernels.raycast(self.occupied, self.free_distance, local, self.angles, self.config.range_max / res, out)
         out *= res
         hit = np.isfinite(out)
         if rng is not None and self.config.noise_std > 0:
