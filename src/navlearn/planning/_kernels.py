@@ -233,7 +233,10 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
     """A* over (cell, incoming direction) states with the exact turning penalty
     turn_weight * (45-degree units between successive moves); the first move is free (the start
     has all 8 headings at g = 0). Dominated states (see `_dominated`) are pruned, which keeps
-    optimality. The heuristic adds turn_weight when the goal is off the current heading's ray
+    optimality. Turns of 135 or 180 degrees are never tried: such a path is strictly improved by
+    the direct orthogonal move from the cell before the turn to the cell after it (shorter, and no
+    more turning, by the triangle inequality of turns), so no optimal path has one; the start's 8
+    headings cover every first move. The heuristic adds turn_weight when the goal is off the current heading's ray
     (at least one turn remains), which stays consistent.
     Returns (status, goal state, cost, expansions)."""
     goal_row = goal // width
@@ -282,13 +285,13 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
             break
         expansions += 1
         m = moves[cell]
-        for k in range(8):
+        for turn in range(-2, 3):
+            k = (d + turn) & 7
             if not (m >> k) & 1:
                 continue
             ncell = cell + offsets[k]
             nxt = ncell * 8 + k
-            t = abs(k - d)
-            t = min(t, 8 - t)
+            t = abs(turn)
             g_new = g_cur + steps[k] * mult[ncell] + turn_weight * t
             g_old = g[nxt]
             if g_new >= g_old or _dominated(g, ncell, k, g_new, turn_weight):
