@@ -25,6 +25,8 @@ def test_demo_default_path_runs_and_writes_its_figure(tmp_path: Path):
     assert (out / "demo_plan.png").stat().st_size > 10_000
     summary = json.loads((out / "summary.json").read_text())
     assert all(p["status"] == "OK" for p in summary["plans"].values())
+    assert all(e["outcome"] == "success" for e in summary["episodes"].values())
+    assert (out / "demo_obstacle_dwa.png").stat().st_size > 10_000
     assert "navlearn_out/demo/demo_plan.png" in proc.stdout
 
 

@@ -1,5 +1,6 @@
-"""`navlearn demo`: the built-in map, its costmap, A* with and without the turning penalty, a
-summary on stdout and a figure in the output folder."""
+"""`navlearn demo`: the built-in TurtleBot3 map, its costmap, A* with and without the turning
+penalty, then the conventional DWA driving the paper's static and obstacle scenarios in the
+simulator; a summary on stdout, figures and a JSON summary in the output folder."""
 
 from __future__ import annotations
 
@@ -9,6 +10,9 @@ from pathlib import Path
 
 from navlearn.maps import Costmap, resolve_map
 from navlearn.planning import AStarConfig, AStarPlanner
+from navlearn.sim.episode import run_episode
+from navlearn.sim.render import save_episode_figure
+from navlearn.sim.scenarios import load_scenario
 from navlearn.viz import save_plan_figure
 
 DEMO_MAP = "turtlebot3_world"
@@ -52,19 +56,25 @@ def run_demo(out: Path) -> int:
         DEMO_GOAL,
         title=f"{DEMO_MAP}: cost-aware A* on the Nav2 costmap",
     )
+    figures = [figure]
+    episodes = {}
+    for name in ("static", "obstacle"):
+        scenario = load_scenario(name)
+        record = run_episode(scenario, controller="dwa", seed=0)
+        e = episodes[name] = record.summary()
+        print(
+            f"  DWA on the {name} scenario: {e['outcome']} in {e['time_s']} s, driven {e['path_length_m']} m "
+            f"(A* reference {e['reference_length_m']} m), min clearance {e['min_clearance_m']} m"
+        )
+        figures.append(
+            save_episode_figure(out / f"demo_{name}_dwa.png", scenario, [record], f"{name} scenario: conventional DWA")
+        )
     summary = out / "summary.json"
     tmp = summary.with_name(".summary.json.tmp")
-    tmp.write_text(
-        json.dumps(
-            {
-                "map": DEMO_MAP,
-                "start": DEMO_START,
-                "goal": DEMO_GOAL,
-                "plans": {k: r.to_dict(include_path=False) for k, r in results.items()},
-            },
-            indent=2,
-        )
-    )
+    plans = {k: r.to_dict(include_path=False) for k, r in results.items()}
+    body = {"map": DEMO_MAP, "start": DEMO_START, "goal": DEMO_GOAL, "plans": plans, "episodes": episodes}
+    tmp.write_text(json.dumps(body, indent=2))
     tmp.replace(summary)
-    print(f"wrote {figure} and {summary} ({time.perf_counter() - t0:.1f} s)")
-    return 0 if all(r.ok for r in results.values()) else 1
+    print(f"wrote {', '.join(str(f) for f in figures)} and {summary} ({time.perf_counter() - t0:.1f} s)")
+    ok = all(r.ok for r in results.values()) and all(e["outcome"] == "success" for e in episodes.values())
+    return 0 if ok else 1
