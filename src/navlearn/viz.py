@@ -18,6 +18,7 @@ from navlearn.maps.grid import GridMap
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
     from navlearn.planning.base import PlanResult
 
@@ -29,6 +30,31 @@ def _extent(spec_owner: GridMap | Costmap) -> tuple[float, float, float, float]:
     ox, oy, _ = spec_owner.origin
     width, height = spec_owner.spec.size_m
     return (ox, ox + width, oy, oy + height)
+
+
+def new_figure(out: str | Path, size: tuple[float, float]) -> tuple[Figure, Axes, Path]:
+    """A figure with one axes on the Agg backend, and `out` as a Path with its folder made."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=size, dpi=110)
+    return fig, ax, out
+
+
+def save_figure(fig: Figure, out: Path) -> Path:
+    """Lay out, write the PNG atomically (temporary file, then rename) and close the figure."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    tmp = out.with_name(f".{out.name}.tmp.png")
+    fig.savefig(tmp)
+    plt.close(fig)
+    tmp.replace(out)
+    return out
 
 
 def draw_costmap(ax: Axes, costmap: Costmap) -> None:
@@ -65,14 +91,7 @@ def save_plan_figure(
 ) -> Path:
     """Write a PNG of the costmap with each plan, the start (green dot) and goal (red star).
     With `zoom_to_known` the view is cropped to the map's known (non-unknown) part."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(7, 7), dpi=110)
+    fig, ax, out = new_figure(out, (7, 7))
     draw_costmap(ax, costmap)
     for (name, result), colour in zip((results or {}).items(), PATH_COLOURS, strict=False):
         label = f"{name}: {result.length_m:.2f} m" if result.ok else f"{name}: {result.status.name}"
@@ -91,9 +110,4 @@ def save_plan_figure(
     ax.set_title(title or costmap.name)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
-    fig.tight_layout()
-    tmp = out.with_name(f".{out.name}.tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(out)
-    return out
+    return save_figure(fig, out)

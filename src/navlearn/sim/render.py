@@ -11,22 +11,16 @@ import numpy as np
 from navlearn.maps import Costmap
 from navlearn.sim.episode import EpisodeRecord
 from navlearn.sim.scenarios import Scenario
-from navlearn.viz import draw_costmap
+from navlearn.viz import draw_costmap, new_figure, save_figure
 
 CONTROLLER_COLOURS = {"learned": "tab:blue", "dwa": "tab:orange"}
 
 
 def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[EpisodeRecord], title: str = "") -> Path:
     """Write a PNG of the scenario with each record's trajectory (one colour per controller)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.patches import Circle, Rectangle
 
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(8, 6.5), dpi=110)
+    fig, ax, out = new_figure(out, (8, 6.5))
     draw_costmap(ax, Costmap.from_grid(scenario.grid, robot_radius=0.105))
     for ob in scenario.obstacles:
         patch = (
@@ -52,9 +46,4 @@ def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[E
     ax.plot(*scenario.goal, "*", color="tab:red", ms=14, label="goal")
     ax.set_title(title or scenario.name)
     ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
-    fig.tight_layout()
-    tmp = out.with_name(f".{out.name}.tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(out)
-    return out
+    return save_figure(fig, out)
