@@ -1,4 +1,4 @@
-"""Frozen-dataclass configuration helpers: validation at construction and YAML round trips."""
+"""Frozen-dataclass configuration helpers: range checks at construction and loading from YAML."""
 
 from __future__ import annotations
 
@@ -50,11 +50,3 @@ def load_yaml(cls: type[T], path: str | Path) -> T:
     except (OSError, yaml.YAMLError) as exc:
         raise ConfigError(f"cannot read config {path}: {exc}") from exc
     return from_dict(cls, values)
-
-
-def save_yaml(config: Any, path: str | Path) -> None:
-    """Write a config dataclass to YAML (atomically: temporary file, then rename)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(yaml.safe_dump(dataclasses.asdict(config), sort_keys=False))
-    tmp.replace(path)

@@ -115,3 +115,17 @@ def test_simulate_bad_input_is_one_line(tmp_path: Path, content, needle):  # typ
     proc = _run("simulate", "--scenario", target)
     assert proc.returncode == 2 and needle in proc.stderr
     assert "Traceback" not in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_simulate_with_a_dwa_config_file(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    good = tmp_path / "dwa.yaml"
+    good.write_text("w_speed: 0.2\nhorizon: 2.0\n")
+    assert main(["simulate", "--scenario", "static", "--dwa-config", str(good), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["outcome"] == "success"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("w_speeed: 0.2\n")
+    assert main(["simulate", "--scenario", "static", "--dwa-config", str(bad)]) == 2
+    assert "unknown field(s) ['w_speeed']" in capsys.readouterr().err
+    bad.write_text("horizon: -1\n")
+    assert main(["simulate", "--scenario", "static", "--dwa-config", str(bad)]) == 2
+    assert "DWAConfig.horizon" in capsys.readouterr().err

@@ -69,6 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--scenario", required=True, help="a built-in scenario (static, obstacle) or a scenario YAML")
     sim.add_argument("--controller", choices=["dwa"], default="dwa", help="local planner (default dwa)")
     sim.add_argument("--seed", type=int, default=0, help="seed of the lidar noise (default 0)")
+    sim.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields (critic weights, horizon, ...)")
     sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -174,7 +175,13 @@ def _simulate(args: argparse.Namespace) -> int:
     from navlearn.sim.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario)
-    record = run_episode(scenario, controller=args.controller, seed=args.seed)
+    dwa_config = None
+    if args.dwa_config:
+        from navlearn.config import load_yaml
+        from navlearn.control.dwa import DWAConfig
+
+        dwa_config = load_yaml(DWAConfig, args.dwa_config)
+    record = run_episode(scenario, controller=args.controller, seed=args.seed, dwa_config=dwa_config)
     summary = record.summary()
     if args.plot:
         from navlearn.sim.render import save_episode_figure

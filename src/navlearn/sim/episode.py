@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlearn.control.base import RobotState, Scan
-from navlearn.control.dwa import DWAPlanner
+from navlearn.control.dwa import DWAConfig, DWAPlanner
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps import OCCUPIED, Costmap, GridMap
@@ -82,10 +82,10 @@ class EpisodeRecord:
         }
 
 
-def make_controller(name: str, robot: str) -> DWAPlanner:
+def make_controller(name: str, robot: str, dwa_config: DWAConfig | None = None) -> DWAPlanner:
     """A local planner by name (only "dwa" until the learned planner lands)."""
     if name == "dwa":
-        return DWAPlanner(robot_profile(robot))
+        return DWAPlanner(robot_profile(robot), dwa_config)
     raise ConfigError(f"unknown controller {name!r}; available: dwa")
 
 
@@ -176,9 +176,10 @@ def run_episode(
     seed: int = 0,
     lidar: LidarConfig | None = None,
     replan_period: float = 1.0,
+    dwa_config: DWAConfig | None = None,
 ) -> EpisodeRecord:
     """Run one seeded episode (the seed drives the lidar noise); `replan_period` [s], 0: never."""
-    planner = make_controller(controller, scenario.robot)
+    planner = make_controller(controller, scenario.robot, dwa_config)
     sim = Simulation(scenario, planner, seed, lidar, replan_period)
     record = EpisodeRecord(scenario.name, controller, seed, dt=sim.profile.dt, goal=sim.goal.copy())
     record.final_pose = sim.pose.copy()
