@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.ndimage import distance_transform_edt
 
@@ -50,9 +50,10 @@ def test_profiles_and_validation():
         type(TURTLEBOT3_BURGER)(v_max=-1.0)
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(st.integers(0, 2**31 - 1))
-def test_raycast_matches_marching_reference(seed):  # type: ignore[no-untyped-def]
+@example(12652)  # a ray that clips a cell corner for 0.3e-3 cells
+def test_raycast_matches_exact_reference(seed):  # type: ignore[no-untyped-def]
     rng = np.random.default_rng(seed)
     occ = rng.random((20, 24)) < rng.choice([0.0, 0.02, 0.15])
     x, y = rng.uniform(1, 23), rng.uniform(1, 19)
@@ -64,9 +65,9 @@ def test_raycast_matches_marching_reference(seed):  # type: ignore[no-untyped-de
     for b, a in enumerate(angles):
         ref = reference_ray(occ, x, y, a + 0.3, 15.0)
         if np.isinf(ref):
-            assert np.isinf(out[0, b]) or out[0, b] > 14.99
+            assert np.isinf(out[0, b])
         else:
-            assert out[0, b] == pytest.approx(ref, abs=2e-3)
+            assert out[0, b] == pytest.approx(ref, abs=1e-6)
 
 
 def test_lidar_ranges_noise_and_no_return():
