@@ -8,6 +8,7 @@ from gymnasium.utils.env_checker import check_env
 import navlearn.sim.env  # noqa: F401  (registers navlearn/DWASelect-v0)
 from navlearn.control.learned.features import observation_size
 from navlearn.errors import ConfigError, InputError
+from navlearn.evaluation.metrics import episode_summary
 from navlearn.sim.env import DWASelectEnv, make_vector_env
 from navlearn.sim.episode import run_episode
 from navlearn.sim.scenarios import builtin_scenarios, load_scenario, random_scenario
@@ -17,8 +18,8 @@ def test_builtin_scenarios_match_the_paper():
     assert builtin_scenarios() == ["obstacle", "static"]
     static, obstacle = load_scenario("static"), load_scenario("obstacle")
     assert not static.obstacles and len(obstacle.obstacles) >= 3
-    assert 5.5 < run_episode(static, seed=0).summary()["reference_length_m"] < 6.5
-    assert 7.5 < run_episode(obstacle, seed=0).summary()["reference_length_m"] < 8.5
+    assert 5.5 < episode_summary(run_episode(static, seed=0))["reference_length_m"] < 6.5
+    assert 7.5 < episode_summary(run_episode(obstacle, seed=0))["reference_length_m"] < 8.5
 
 
 @pytest.mark.parametrize("name", ["static", "obstacle"])
@@ -38,7 +39,7 @@ def test_random_scenarios_are_seeded_and_within_length():
     a, b = random_scenario("obstacle_rich", 5, n_obstacles=2), random_scenario("obstacle_rich", 5, n_obstacles=2)
     assert a.start == b.start and a.obstacles == b.obstacles and len(a.obstacles) == 2
     rec = run_episode(a, seed=0)
-    assert 3.0 <= rec.summary()["reference_length_m"] <= 10.5
+    assert 3.0 <= episode_summary(rec)["reference_length_m"] <= 10.5
 
 
 @pytest.mark.parametrize(

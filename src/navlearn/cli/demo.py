@@ -8,6 +8,7 @@ import json
 import time
 from pathlib import Path
 
+from navlearn.evaluation.metrics import episode_summary
 from navlearn.maps import Costmap, resolve_map
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.sim.episode import run_episode
@@ -61,7 +62,7 @@ def run_demo(out: Path) -> int:
     for name in ("static", "obstacle"):
         scenario = load_scenario(name)
         record = run_episode(scenario, controller="dwa", seed=0)
-        e = episodes[name] = record.summary()
+        e = episodes[name] = episode_summary(record)
         print(
             f"  DWA on the {name} scenario: {e['outcome']} in {e['time_s']} s, driven {e['path_length_m']} m "
             f"(A* reference {e['reference_length_m']} m), min clearance {e['min_clearance_m']} m"

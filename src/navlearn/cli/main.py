@@ -171,6 +171,7 @@ def _plan(args: argparse.Namespace) -> int:
 
 
 def _simulate(args: argparse.Namespace) -> int:
+    from navlearn.evaluation.metrics import episode_summary
     from navlearn.sim.episode import run_episode
     from navlearn.sim.scenarios import load_scenario
 
@@ -182,7 +183,7 @@ def _simulate(args: argparse.Namespace) -> int:
 
         dwa_config = load_yaml(DWAConfig, args.dwa_config)
     record = run_episode(scenario, controller=args.controller, seed=args.seed, dwa_config=dwa_config)
-    summary = record.summary()
+    summary = episode_summary(record)
     if args.plot:
         from navlearn.sim.render import save_episode_figure
 

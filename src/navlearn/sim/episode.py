@@ -53,33 +53,14 @@ class EpisodeRecord:
     modes: list[str] = field(default_factory=list)
     replans: int = 0
     final_pose: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    final_velocity: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
 
-    @property
-    def duration(self) -> float:
-        """Time to the end of the episode [s]."""
-        return float(len(self.commands) * self.dt)
-
-    @property
-    def path_length(self) -> float:
-        """Length of the driven path [m]."""
-        xy = np.vstack([self.poses[:, :2], self.final_pose[None, :2]]) if len(self.poses) else self.final_pose[None, :2]
-        return float(np.hypot(*np.diff(xy, axis=0).T).sum())
-
-    def summary(self) -> dict[str, object]:
-        """Outcome, time [s], driven path length [m] and final distance to the goal [m]."""
-        return {
-            "scenario": self.scenario,
-            "controller": self.controller,
-            "seed": self.seed,
-            "outcome": self.outcome,
-            "time_s": round(self.duration, 3),
-            "path_length_m": round(self.path_length, 4),
-            "goal_error_m": round(float(np.hypot(*(self.final_pose[:2] - self.goal))), 4),
-            "reference_length_m": round(float(np.hypot(*np.diff(self.reference_path, axis=0).T).sum()), 4),
-            "min_clearance_m": round(float(self.clearance.min()), 4) if len(self.clearance) else None,
-            "recovery_cycles": self.modes.count("recovery"),
-            "replans": self.replans,
-        }
+    def trajectory(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """(poses (N + 1, 3), velocities (N + 1, 2), commands (N, 2)): the states at t = 0..N dt,
+        the final one included, as `navlearn.evaluation.metrics` takes them."""
+        poses = np.vstack([self.poses.reshape(-1, 3), self.final_pose[None]])
+        velocities = np.vstack([self.velocities.reshape(-1, 2), self.final_velocity[None]])
+        return poses, velocities, self.commands
 
 
 def make_controller(name: str, robot: str, dwa_config: DWAConfig | None = None) -> DWAPlanner:
@@ -210,6 +191,7 @@ def run_episode(
             outcome = "success"
     record.outcome = outcome
     record.final_pose = sim.pose
+    record.final_velocity = sim.velocity
     record.replans = sim.replans
     if times:
         record.times, record.poses, record.velocities = np.array(times), np.array(poses), np.array(vels)

@@ -1,0 +1,138 @@
+"""The paper's metrics, as pure functions of an episode's arrays.
+
+Conventions: an episode has N control cycles of period dt [s]; `poses` (N + 1, 3) are the states
+at t = 0, dt, ..., N dt (the last one after the final command); `velocities` (N + 1, 2) the
+executed (odometry) [v, w] at those times; `commands` (N, 2) the commanded [v, w] of each cycle.
+`EpisodeRecord.trajectory()` gives these from a record. Every function states its formula.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from navlearn.errors import InputError
+from navlearn.sim.episode import EpisodeRecord
+
+BARN_REFERENCE_SPEED = 2.0
+"""BARN's optimal-time speed [m/s]: OT = reference path length / 2 m/s."""
+
+
+def _xy(poses: ArrayLike) -> NDArray[np.float64]:
+    arr = np.asarray(poses, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] < 2:
+        raise InputError(f"poses must have shape (N, 2) or (N, 3), got {arr.shape}")
+    return arr[:, :2]
+
+
+def path_length(poses: ArrayLike) -> float:
+    """Driven length [m]: sum_k |p[k+1] - p[k]|."""
+    xy = _xy(poses)
+    return float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+
+
+def final_goal_error(poses: ArrayLike, goal: ArrayLike) -> float:
+    """Distance [m] from the last pose to the goal: |p[N] - goal|."""
+    xy = _xy(poses)
+    return float(np.hypot(*(xy[-1] - np.asarray(goal, dtype=np.float64))))
+
+
+def average_speed(poses: ArrayLike, dt: float) -> float:
+    """Path length / time [m/s]: path_length / (N dt) for N + 1 poses (0 for N = 0)."""
+    n = len(_xy(poses)) - 1
+    return path_length(poses) / (n * dt) if n > 0 else 0.0
+
+
+def mean_abs_speed(velocities: ArrayLike) -> float:
+    """Mean |v| [m/s] over the executed linear speeds."""
+    v = np.asarray(velocities, dtype=np.float64)[:, 0]
+    return float(np.abs(v).mean()) if len(v) else 0.0
+
+
+def rms_jerk(signal: ArrayLike, dt: float) -> float:
+    """RMS of the second difference of a velocity signal: j[k] = (s[k+1] - 2 s[k] + s[k-1]) / dt^2
+    for k = 1..N-1, then sqrt(mean(j^2)) [m/s^3 for v, rad/s^3 for w]; 0 with fewer than 3
+    samples."""
+    s = np.asarray(signal, dtype=np.float64)
+    if len(s) < 3:
+        return 0.0
+    j = (s[2:] - 2.0 * s[1:-1] + s[:-2]) / dt**2
+    return float(np.sqrt(np.mean(j**2)))
+
+
+def cross_track_errors(poses: ArrayLike, reference: ArrayLike) -> NDArray[np.float64]:
+    """Distance [m] from each pose to the reference polyline (M, 2) (to its point if M == 1)."""
+    xy = _xy(poses)
+    ref = np.asarray(reference, dtype=np.float64)
+    if ref.ndim != 2 or ref.shape[1] != 2 or len(ref) == 0:
+        raise InputError(f"reference path must have shape (M, 2), M >= 1, got {ref.shape}")
+    if len(ref) == 1:
+        return np.hypot(*(xy - ref[0]).T)
+    a, ab = ref[:-1], np.diff(ref, axis=0)
+    denom = np.maximum((ab**2).sum(axis=1), 1e-12)
+    t = np.clip(((xy[:, None, :] - a[None]) * ab[None]).sum(axis=2) / denom[None], 0.0, 1.0)
+    d = xy[:, None, :] - (a[None] + t[..., None] * ab[None])
+    return np.sqrt((d**2).sum(axis=2)).min(axis=1)
+
+
+def tracking_rmse(poses: ArrayLike, reference: ArrayLike) -> float:
+    """sqrt(mean(e^2)) of the cross-track errors e [m] to the reference path."""
+    e = cross_track_errors(poses, reference)
+    return float(np.sqrt(np.mean(e**2)))
+
+
+def mean_cross_track_error(poses: ArrayLike, reference: ArrayLike) -> float:
+    """mean(e) of the cross-track errors e [m] (odometry to reference)."""
+    return float(cross_track_errors(poses, reference).mean())
+
+
+def command_tracking_rmse(commands: ArrayLike, velocities: ArrayLike) -> tuple[float, float]:
+    """RMSE between each command and the velocity executed over its period:
+    (sqrt(mean((v_cmd[k] - v[k+1])^2)) [m/s], the same for w [rad/s])."""
+    cmd = np.asarray(commands, dtype=np.float64)
+    vel = np.asarray(velocities, dtype=np.float64)
+    if len(cmd) == 0:
+        return 0.0, 0.0
+    if len(vel) != len(cmd) + 1:
+        raise InputError(f"need N + 1 velocities for N commands, got {len(vel)} and {len(cmd)}")
+    diff = cmd - vel[1:]
+    return float(np.sqrt(np.mean(diff[:, 0] ** 2))), float(np.sqrt(np.mean(diff[:, 1] ** 2)))
+
+
+def spl(success: bool, shortest_length: float, driven_length: float) -> float:
+    """Success weighted by path length (Anderson et al. 2018): S * l / max(p, l), with l the
+    shortest (A*) path length and p the driven length [m]."""
+    if not success:
+        return 0.0
+    return float(shortest_length / max(driven_length, shortest_length)) if shortest_length > 0 else 1.0
+
+
+def barn_score(success: bool, time_s: float, reference_length: float) -> float:
+    """BARN's score: S * OT / clip(T, 2 OT, 8 OT), OT = reference length / 2 m/s; at most 0.5."""
+    if not success:
+        return 0.0
+    optimal = reference_length / BARN_REFERENCE_SPEED
+    return float(optimal / np.clip(time_s, 2.0 * optimal, 8.0 * optimal)) if optimal > 0 else 0.0
+
+
+def episode_summary(record: EpisodeRecord) -> dict[str, object]:
+    """One episode's outcome and metrics: outcome, time_s (N dt), path_length_m, goal_error_m,
+    reference_length_m (the first A* plan), min_clearance_m, SPL, tracking RMSE, RMS jerks,
+    recovery cycles and re-plans."""
+    poses, velocities, commands = record.trajectory()
+    ref = record.reference_path
+    ref_length = path_length(ref) if len(ref) else 0.0
+    success = record.outcome == "success"
+    driven = path_length(poses)
+    return {
+        "scenario": record.scenario, "controller": record.controller, "seed": record.seed,
+        "outcome": record.outcome, "time_s": round(len(commands) * record.dt, 3),
+        "path_length_m": round(driven, 4), "goal_error_m": round(final_goal_error(poses, record.goal), 4),
+        "reference_length_m": round(ref_length, 4),
+        "min_clearance_m": round(float(record.clearance.min()), 4) if len(record.clearance) else None,
+        "spl": round(spl(success, ref_length, driven), 4),
+        "tracking_rmse_m": round(tracking_rmse(poses, ref), 4) if len(ref) else None,
+        "rms_jerk_linear": round(rms_jerk(velocities[:, 0], record.dt), 4),
+        "rms_jerk_angular": round(rms_jerk(velocities[:, 1], record.dt), 4),
+        "recovery_cycles": record.modes.count("recovery"), "replans": record.replans,
+    }  # fmt: skip

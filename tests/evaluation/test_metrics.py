@@ -1,0 +1,65 @@
+"""Metrics on hand-computed trajectories."""
+
+import numpy as np
+import pytest
+
+from navlearn.errors import InputError
+from navlearn.evaluation import metrics as m
+from navlearn.evaluation.metrics import episode_summary
+from navlearn.sim.episode import run_episode
+from navlearn.sim.scenarios import load_scenario
+
+
+def test_lengths_speeds_and_goal_error():
+    poses = np.array([[0, 0, 0], [3, 0, 0], [3, 4, 0]], float)  # 3 m then 4 m
+    assert m.path_length(poses) == 7.0
+    assert m.average_speed(poses, dt=0.5) == 7.0  # 7 m in 2 x 0.5 s
+    assert m.final_goal_error(poses, [3, 1]) == 3.0
+    assert m.mean_abs_speed(np.array([[0.1, 0], [-0.3, 0], [0.2, 1]])) == pytest.approx(0.2)
+    assert m.path_length(poses[:1]) == 0.0 and m.average_speed(poses[:1], 0.1) == 0.0
+
+
+def test_rms_jerk_second_difference():
+    v = np.array([0.0, 0.1, 0.3, 0.3])  # second differences: 0.1, -0.2 -> / 0.01
+    assert m.rms_jerk(v, 0.1) == pytest.approx(np.sqrt((10.0**2 + 20.0**2) / 2))
+    assert m.rms_jerk(np.arange(5) * 0.1, 0.1) == pytest.approx(0.0)  # constant acceleration
+    assert m.rms_jerk([0.1, 0.2], 0.1) == 0.0
+
+
+def test_cross_track_and_tracking_rmse():
+    ref = np.array([[0, 0], [10, 0]], float)
+    poses = np.array([[1, 0.3], [2, -0.4], [12, 0]], float)  # last: 2 m past the end
+    assert m.cross_track_errors(poses, ref) == pytest.approx([0.3, 0.4, 2.0])
+    assert m.tracking_rmse(poses, ref) == pytest.approx(np.sqrt((0.09 + 0.16 + 4) / 3))
+    assert m.mean_cross_track_error(poses, ref) == pytest.approx(2.7 / 3)
+    assert m.cross_track_errors([[1, 1]], [[0, 0]]) == pytest.approx([np.sqrt(2)])
+    with pytest.raises(InputError, match="reference"):
+        m.tracking_rmse(poses, np.zeros((0, 2)))
+
+
+def test_command_tracking_rmse():
+    cmds = np.array([[0.2, 0.0], [0.2, 1.0]])
+    vel = np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.5]])
+    assert m.command_tracking_rmse(cmds, vel) == pytest.approx((np.sqrt(0.01 / 2), np.sqrt(0.25 / 2)))
+    with pytest.raises(InputError, match="N \\+ 1"):
+        m.command_tracking_rmse(cmds, vel[:2])
+
+
+def test_spl_and_barn_score():
+    assert m.spl(True, 10.0, 12.5) == pytest.approx(0.8)
+    assert m.spl(True, 10.0, 9.0) == 1.0 and m.spl(False, 10.0, 10.0) == 0.0
+    # reference 10 m -> OT 5 s; T clipped to [10, 40] s
+    assert m.barn_score(True, 5.0, 10.0) == pytest.approx(0.5)
+    assert m.barn_score(True, 20.0, 10.0) == pytest.approx(0.25)
+    assert m.barn_score(True, 100.0, 10.0) == pytest.approx(0.125)
+    assert m.barn_score(False, 20.0, 10.0) == 0.0
+
+
+def test_episode_summary_of_a_real_run():
+    record = run_episode(load_scenario("static"), seed=0)
+    summary = episode_summary(record)
+    poses, velocities, commands = record.trajectory()
+    assert len(poses) == len(velocities) == len(commands) + 1
+    assert summary["outcome"] == "success" and summary["time_s"] == pytest.approx(len(commands) * 0.1)
+    assert 0.85 < summary["spl"] <= 1.0 and summary["tracking_rmse_m"] < 0.2
+    assert summary["goal_error_m"] <= 0.15
