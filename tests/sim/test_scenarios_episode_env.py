@@ -118,3 +118,27 @@ def test_vector_env_steps_batches():
     assert obs.shape == (2, 511)
     obs, rewards, term, trunc, _ = envs.step(np.array([30, 31]))
     assert rewards.shape == (2,) and np.isfinite(obs).all()
+
+
+def test_barn_embedding_follows_barn_geometry(shared_data):  # type: ignore[no-untyped-def]
+    from navlearn.sim.scenarios import barn_scenario
+
+    grid_file = shared_data / "barn" / "grid_files" / "grid_3.npy"
+    raw = np.load(grid_file)
+    sc = barn_scenario(grid_file)
+    assert sc.robot == "jackal" and sc.time_limit == 100.0
+    assert sc.start == (-2.0, 3.0, np.pi / 2) and sc.goal == (-2.0, 13.0)
+    for r, c in [(5, 17), (1, 7), (8, 16), (10, 10)]:  # BARN cell centre x = -4.425 + 0.15 r, y = 5.175 + 0.15 c
+        cell, inside = sc.grid.world_to_cell([(-4.425 + 0.15 * r, 5.175 + 0.15 * c)])
+        assert inside[0] and sc.grid.occupied[cell[0, 0], cell[0, 1]] == bool(raw[r, c])
+    start_cell, _ = sc.grid.world_to_cell([sc.start[:2]])
+    assert sc.grid.free[start_cell[0, 0], start_cell[0, 1]]
+
+
+def test_dwa_with_the_jackal_profile_on_the_barn_worlds(shared_data):  # type: ignore[no-untyped-def]
+    from navlearn.sim.scenarios import barn_scenario
+
+    files = sorted((shared_data / "barn" / "grid_files").glob("grid_*.npy"))
+    outcomes = [run_episode(barn_scenario(f), seed=0).outcome for f in files]
+    assert len(outcomes) == 50
+    assert outcomes.count("success") >= 45 and outcomes.count("collision") <= 2

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from navlearn.control.kinematics import robot_profile
 from navlearn.maps import Costmap
 from navlearn.sim.episode import EpisodeRecord
 from navlearn.sim.scenarios import Scenario
@@ -21,7 +22,7 @@ def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[E
     from matplotlib.patches import Circle, Rectangle
 
     fig, ax, out = new_figure(out, (8, 6.5))
-    draw_costmap(ax, Costmap.from_grid(scenario.grid, robot_radius=0.105))
+    draw_costmap(ax, Costmap.from_grid(scenario.grid, robot_radius=robot_profile(scenario.robot).radius))
     for ob in scenario.obstacles:
         patch = (
             Circle((ob.x, ob.y), ob.radius)

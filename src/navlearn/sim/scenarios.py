@@ -187,3 +187,39 @@ def _obstacles_beside(
         if planner.plan(blocked, path[0], path[-1]).ok:
             return tuple(obstacles)
     return None
+
+
+BARN_START = (-2.0, 3.0, np.pi / 2)
+"""BARN's start pose in its world frame: 2 m before the grid, facing it (+y)."""
+BARN_GOAL = (-2.0, 13.0)
+"""BARN's goal: beyond the grid."""
+BARN_TIME_LIMIT = 100.0
+"""BARN's time limit [s]."""
+BARN_EXTENT_Y = (1.0, 15.0)
+"""y range [m] of the embedding: the grid (5.1 to 9.6 m) plus room for the start and goal."""
+
+
+def barn_scenario(grid_file: str | Path, resolution: float = 0.05) -> Scenario:
+    """A BARN world as a scenario: the 30 x 30 grid (0.15 m cells, BARN's world frame)
+    upsampled to `resolution` and embedded in a corridor x in [-4.5, 0] m, y in [1, 15] m whose
+    side walls continue the grid's and whose ends are closed, start and goal as BARN defines
+    them, the Jackal profile and BARN's 100 s limit."""
+    from navlearn.maps.io import BARN_ORIGIN, BARN_RESOLUTION, read_barn_grid
+
+    barn = read_barn_grid(grid_file)
+    factor = round(BARN_RESOLUTION / resolution)
+    if not np.isclose(factor * resolution, BARN_RESOLUTION):
+        raise ConfigError(f"resolution must divide BARN's 0.15 m cells, got {resolution}")
+    fine = np.kron(barn.occupied, np.ones((factor, factor), bool))
+    x0, y_grid = BARN_ORIGIN[0], BARN_ORIGIN[1]
+    y_lo, y_hi = BARN_EXTENT_Y
+    rows = round((y_hi - y_lo) / resolution)
+    cols = fine.shape[1]
+    occ = np.zeros((rows, cols), bool)
+    r0 = round((y_grid - y_lo) / resolution)
+    occ[r0 : r0 + fine.shape[0]] = fine
+    wall = factor  # one BARN cell thick
+    occ[:, :wall] = occ[:, -wall:] = True
+    occ[:wall] = occ[-wall:] = True
+    grid = GridMap.from_occupancy(occ, resolution, (x0, y_lo, 0.0), name=f"barn_{Path(grid_file).stem}")
+    return Scenario(grid.name, grid, BARN_START, BARN_GOAL, (), BARN_TIME_LIMIT, "jackal")
