@@ -61,5 +61,11 @@ def test_episode_summary_of_a_real_run():
     poses, velocities, commands = record.trajectory()
     assert len(poses) == len(velocities) == len(commands) + 1
     assert summary["outcome"] == "success" and summary["time_s"] == pytest.approx(len(commands) * 0.1)
-    assert 0.85 < summary["spl"] <= 1.0 and summary["tracking_rmse_m"] < 0.2
+    assert summary["tracking_rmse_m"] < 0.2 and summary["path_length_m"] > 5.0
     assert summary["goal_error_m"] <= 0.15
+
+
+def test_time_to_reach():
+    poses = np.array([[0, 0], [1, 0], [2, 0], [3, 0]], float)
+    assert m.time_to_reach(poses, [3, 0], 1.0, 0.1) == pytest.approx(0.2)
+    assert m.time_to_reach(poses, [9, 0], 1.0, 0.1) is None

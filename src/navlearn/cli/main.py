@@ -73,6 +73,25 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
 
+    ev = sub.add_parser("evaluate", help="run evaluation suites")
+    ev_sub = ev.add_subparsers(dest="evaluate_command", required=True, metavar="KIND")
+    local = ev_sub.add_parser("local", help="closed-loop suites of local planners (paired trials)")
+    local.add_argument("--suite", required=True, choices=["static", "obstacle", "random", "maps", "barn"])
+    local.add_argument("--maps", nargs="+", default=(), help="map_server maps for the maps suite")
+    local.add_argument("--barn-dir", type=Path, help="BARN folder with grid_files/ and path_files/")
+    local.add_argument("--worlds", help="BARN world ids, e.g. 0,6,12 (default: all in --barn-dir)")
+    local.add_argument("--controller", default="dwa", help="comma-separated local planners (default dwa)")
+    local.add_argument(
+        "--runs",
+        type=int,
+        default=10,
+        help="runs per scenario (static, obstacle), per world (barn), per map (maps); scenarios (random); default 10",
+    )
+    local.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    local.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    local.add_argument("--out", type=Path, help="output folder (default navlearn_out/eval/SUITE)")
+    local.add_argument("--json", action="store_true", help="print one JSON object")
+
     maps = sub.add_parser("maps", help="generate or draw maps")
     maps_sub = maps.add_subparsers(dest="maps_command", required=True, metavar="ACTION")
     gen = maps_sub.add_parser("generate", help="write a procedural indoor map (map_server yaml + pgm)")
@@ -113,6 +132,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _plan(args)
         if args.command == "simulate":
             return _simulate(args)
+        if args.command == "evaluate":
+            return _evaluate(args)
         if args.maps_command == "generate":
             return _generate(args)
         return _show(args)
@@ -202,6 +223,38 @@ def _simulate(args: argparse.Namespace) -> int:
         if args.plot:
             print(f"figure: {summary['figure']}")
     return 0 if record.outcome == "success" else EXIT_NO_PATH
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from navlearn.evaluation.report import write_figures, write_outputs
+    from navlearn.evaluation.runner import aggregate, build_trials, run_suite, scenario_for
+
+    controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
+    worlds = None
+    if args.worlds:
+        try:
+            worlds = [int(w) for w in args.worlds.split(",")]
+        except ValueError:
+            raise InputError(f"--worlds must be comma-separated integers, got {args.worlds!r}") from None
+    trials = build_trials(args.suite, controllers, args.runs, args.seed, args.maps, args.barn_dir, worlds)
+    for name in controllers:
+        from navlearn.sim.episode import make_controller
+
+        make_controller(name, "turtlebot3_burger")  # an unknown name fails before any run
+    out = args.out or DEFAULT_OUT / "eval" / args.suite
+    results = run_suite(trials, out, workers=args.workers, progress=not args.json)
+    summary = aggregate(results)
+    files = write_outputs(out, args.suite, results, summary)
+    first_key = trials[0].key
+    files += write_figures(out, scenario_for(trials[0]), [r for r in results if r["key"] == first_key])
+    if args.json:
+        print(json.dumps({"suite": args.suite, "controllers": summary, "out": str(out)}))
+    else:
+        from navlearn.evaluation.report import summary_table
+
+        print(summary_table(args.suite, summary))
+        print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
 
 
 def _generate(args: argparse.Namespace) -> int:

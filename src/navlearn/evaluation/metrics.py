@@ -99,6 +99,13 @@ def command_tracking_rmse(commands: ArrayLike, velocities: ArrayLike) -> tuple[f
     return float(np.sqrt(np.mean(diff[:, 0] ** 2))), float(np.sqrt(np.mean(diff[:, 1] ** 2)))
 
 
+def time_to_reach(poses: ArrayLike, goal: ArrayLike, radius: float, dt: float) -> float | None:
+    """First time k dt [s] at which |p[k] - goal| <= radius, or None if never."""
+    d = np.hypot(*(_xy(poses) - np.asarray(goal, dtype=np.float64)).T)
+    hits = np.flatnonzero(d <= radius)
+    return float(hits[0] * dt) if len(hits) else None
+
+
 def spl(success: bool, shortest_length: float, driven_length: float) -> float:
     """Success weighted by path length (Anderson et al. 2018): S * l / max(p, l), with l the
     shortest (A*) path length and p the driven length [m]."""
@@ -117,12 +124,12 @@ def barn_score(success: bool, time_s: float, reference_length: float) -> float:
 
 def episode_summary(record: EpisodeRecord) -> dict[str, object]:
     """One episode's outcome and metrics: outcome, time_s (N dt), path_length_m, goal_error_m,
-    reference_length_m (the first A* plan), min_clearance_m, SPL, tracking RMSE, RMS jerks,
-    recovery cycles and re-plans."""
+    reference_length_m (the first A* plan), min_clearance_m, tracking RMSE, RMS jerks, speeds,
+    command tracking, recovery cycles and re-plans. SPL needs the shortest path: see
+    `navlearn.evaluation.runner`."""
     poses, velocities, commands = record.trajectory()
     ref = record.reference_path
     ref_length = path_length(ref) if len(ref) else 0.0
-    success = record.outcome == "success"
     driven = path_length(poses)
     return {
         "scenario": record.scenario, "controller": record.controller, "seed": record.seed,
@@ -130,9 +137,13 @@ def episode_summary(record: EpisodeRecord) -> dict[str, object]:
         "path_length_m": round(driven, 4), "goal_error_m": round(final_goal_error(poses, record.goal), 4),
         "reference_length_m": round(ref_length, 4),
         "min_clearance_m": round(float(record.clearance.min()), 4) if len(record.clearance) else None,
-        "spl": round(spl(success, ref_length, driven), 4),
         "tracking_rmse_m": round(tracking_rmse(poses, ref), 4) if len(ref) else None,
         "rms_jerk_linear": round(rms_jerk(velocities[:, 0], record.dt), 4),
         "rms_jerk_angular": round(rms_jerk(velocities[:, 1], record.dt), 4),
+        "avg_speed_mps": round(average_speed(poses, record.dt), 4),
+        "mean_abs_speed_mps": round(mean_abs_speed(velocities), 4),
+        "mean_cross_track_m": round(mean_cross_track_error(poses, ref), 4) if len(ref) else None,
+        "command_rmse_v": round(command_tracking_rmse(commands, velocities)[0], 4),
+        "command_rmse_w": round(command_tracking_rmse(commands, velocities)[1], 4),
         "recovery_cycles": record.modes.count("recovery"), "replans": record.replans,
     }  # fmt: skip

@@ -134,15 +134,31 @@ def random_scenario(
     robot: str = "turtlebot3_burger",
     map_size: tuple[float, float] = (12.0, 9.6),
 ) -> Scenario:
-    """A seeded scenario on a generated map: start and goal on cells with room for the robot,
-    an A* route between min_length and max_length [m], and `n_obstacles` unmapped circles placed
-    beside the route (never on the start or goal, and never cutting the route off)."""
+    """A seeded scenario on a generated map of `family` (see `sample_scenario`)."""
     rng = np.random.default_rng(seed)
-    profile = robot_profile(robot)
     grid = generate_map(MapGenConfig.for_family(family, width_m=map_size[0], height_m=map_size[1]), rng)
+    return sample_scenario(grid, rng, f"{family}_{seed}", min_length, max_length, n_obstacles, robot)
+
+
+def sample_scenario(
+    grid: GridMap,
+    rng: np.random.Generator,
+    name: str,
+    min_length: float = 3.0,
+    max_length: float = 10.0,
+    n_obstacles: int = 0,
+    robot: str = "turtlebot3_burger",
+) -> Scenario:
+    """A scenario on `grid`: start and goal on cells with room for the robot (cost < 128 with
+    the robot's radius + 5 cm), an A* route between min_length and max_length [m], the start
+    facing along the route, `n_obstacles` unmapped circles beside the route (never cutting it off),
+    and a time limit of max(60 s, 4 x route / v_max)."""
+    profile = robot_profile(robot)
     costmap = Costmap.from_grid(grid, robot_radius=profile.radius + 0.05)
     planner = AStarPlanner(AStarConfig())
     free = np.argwhere(costmap.data < 128)
+    if len(free) < 2:
+        raise ConfigError(f"map {grid.name!r} has no room for a {profile.radius} m robot")
     for _ in range(500):
         a, b = free[rng.integers(len(free), size=2)]
         result = planner.plan_cells(costmap, a, b)
@@ -154,8 +170,8 @@ def random_scenario(
         if obstacles is None:
             continue
         limit = max(60.0, 4.0 * result.length_m / profile.v_max)
-        return Scenario(f"{family}_{seed}", grid, (*path[0], heading), tuple(path[-1]), obstacles, limit, robot)
-    raise ConfigError(f"no scenario of length {min_length}-{max_length} m found on {family} map seed {seed}")
+        return Scenario(name, grid, (*path[0], heading), tuple(path[-1]), obstacles, limit, robot)
+    raise ConfigError(f"no start/goal pair with a {min_length}-{max_length} m route found on map {grid.name!r}")
 
 
 def _obstacles_beside(

@@ -1,0 +1,138 @@
+import json
+from pathlib import Path
+
+import pytest
+
+from navlearn.cli.main import main
+from navlearn.errors import ConfigError
+from navlearn.evaluation.runner import AGGREGATE_KEYS, aggregate, build_trials, run_suite
+
+JSON_KEYS = {
+    "runs",
+    "success_rate",
+    "collision_rate",
+    "timeout_rate",
+    "score_mean",
+    "spl_mean",
+    "path_length_m",
+    "time_to_goal_s",
+    "final_goal_error_m",
+    "avg_speed_mps",
+    "rms_jerk_linear",
+    "rms_jerk_angular",
+    "tracking_rmse_m",
+    "min_clearance_m",
+}
+
+
+def test_trials_are_paired_across_controllers():
+    trials = build_trials("random", ["dwa", "other"], runs=3, seed=5)
+    by = {c: [(t.key, t.seed) for t in trials if t.controller == c] for c in ("dwa", "other")}
+    assert by["dwa"] == by["other"] == [("random:open:5", 5), ("random:obstacle_rich:6", 6), ("random:open:7", 7)]
+
+
+def test_suite_resumes_from_the_records_written(tmp_path: Path):
+    trials = build_trials("static", ["dwa"], runs=3)
+    first = run_suite(trials[:2], tmp_path, progress=False)
+    with open(tmp_path / "runs.jsonl", "a") as fh:
+        fh.write('{"id": "torn')  # an interrupted write
+    lines_before = (tmp_path / "runs.jsonl").read_text().count("\n")
+    results = run_suite(trials, tmp_path, progress=False)
+    assert [r["id"] for r in results] == [t.id for t in trials]
+    assert results[:2] == first
+    assert (tmp_path / "runs.jsonl").read_text().count("\n") == lines_before + 1
+
+
+def test_aggregate_means_over_runs_and_successes():
+    rows = [
+        {
+            "controller": "dwa",
+            "outcome": "success",
+            "score": 0.2,
+            "spl": 0.9,
+            "path_length_m": 5.0,
+            "time_s": 20.0,
+            "goal_error_m": 0.1,
+            "avg_speed_mps": 0.2,
+            "rms_jerk_linear": 1.0,
+            "rms_jerk_angular": 2.0,
+            "tracking_rmse_m": 0.05,
+            "min_clearance_m": 0.1,
+        },
+        {
+            "controller": "dwa",
+            "outcome": "collision",
+            "score": 0.0,
+            "spl": 0.0,
+            "path_length_m": 2.0,
+            "time_s": 9.0,
+            "goal_error_m": 3.0,
+            "avg_speed_mps": 0.1,
+            "rms_jerk_linear": 3.0,
+            "rms_jerk_angular": 4.0,
+            "tracking_rmse_m": 0.15,
+            "min_clearance_m": -0.01,
+        },
+    ]
+    s = aggregate(rows)["dwa"]
+    assert s["runs"] == 2 and s["success_rate"] == 0.5 and s["collision_rate"] == 0.5
+    assert s["path_length_m"] == 5.0 and s["time_to_goal_s"] == 20.0  # successful runs only
+    assert s["final_goal_error_m"] == pytest.approx(1.55) and s["tracking_rmse_m"] == pytest.approx(0.1)
+    assert set(AGGREGATE_KEYS) | {"runs", "std"} == set(s)
+
+
+def test_cli_json_keys_and_barn_suite(tmp_path: Path, capsys, shared_data):  # type: ignore[no-untyped-def]
+    code = main(
+        [
+            "evaluate",
+            "local",
+            "--suite",
+            "barn",
+            "--barn-dir",
+            str(shared_data / "barn"),
+            "--worlds",
+            "3,9",
+            "--runs",
+            "1",
+            "--out",
+            str(tmp_path),
+            "--json",
+        ]
+    )
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["suite"] == "barn" and set(out["controllers"]["dwa"]) >= JSON_KEYS
+    assert out["controllers"]["dwa"]["runs"] == 2 and 0 < out["controllers"]["dwa"]["score_mean"] <= 0.5
+    for name in (
+        "runs.csv",
+        "runs.json",
+        "summary.json",
+        "table.md",
+        "trajectories.png",
+        "velocity_linear.png",
+        "velocity_angular.png",
+        "tracking_error.png",
+    ):
+        assert (tmp_path / name).is_file(), name
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--suite", "barn"], "needs --barn-dir"),
+        (["--suite", "maps"], "needs --maps"),
+        (["--suite", "static", "--runs", "0"], "--runs must be >= 1"),
+        (["--suite", "static", "--controller", "magic"], "unknown controller"),
+        (["--suite", "barn", "--barn-dir", "{barn}", "--worlds", "1,2"], "no BARN world(s) [1, 2]"),
+        (["--suite", "barn", "--barn-dir", "{barn}", "--worlds", "a"], "--worlds must be"),
+    ],
+)
+def test_cli_bad_input(tmp_path: Path, capsys, shared_data, args, needle):  # type: ignore[no-untyped-def]
+    args = [a.format(barn=shared_data / "barn") for a in args]
+    assert main(["evaluate", "local", *args, "--out", str(tmp_path)]) == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_unknown_suite_is_a_config_error():
+    with pytest.raises(ConfigError, match="unknown suite"):
+        build_trials("mars", ["dwa"], 1)
