@@ -58,6 +58,9 @@ def test_aggregate_means_over_runs_and_successes():
             "rms_jerk_angular": 2.0,
             "tracking_rmse_m": 0.05,
             "min_clearance_m": 0.1,
+            "mean_cross_track_m": 0.04,
+            "command_rmse_v": 0.01,
+            "command_rmse_w": 0.1,
         },
         {
             "controller": "dwa",
@@ -72,12 +75,16 @@ def test_aggregate_means_over_runs_and_successes():
             "rms_jerk_angular": 4.0,
             "tracking_rmse_m": 0.15,
             "min_clearance_m": -0.01,
+            "mean_cross_track_m": 0.1,
+            "command_rmse_v": 0.03,
+            "command_rmse_w": 0.3,
         },
     ]
     s = aggregate(rows)["dwa"]
     assert s["runs"] == 2 and s["success_rate"] == 0.5 and s["collision_rate"] == 0.5
     assert s["path_length_m"] == 5.0 and s["time_to_goal_s"] == 20.0  # successful runs only
     assert s["final_goal_error_m"] == pytest.approx(1.55) and s["tracking_rmse_m"] == pytest.approx(0.1)
+    assert s["mean_cross_track_m"] == pytest.approx(0.07) and s["command_rmse_w"] == pytest.approx(0.2)
     assert set(AGGREGATE_KEYS) | {"runs", "std"} == set(s)
 
 

@@ -31,6 +31,9 @@ TABLE_ROWS = (
     ("Min. clearance (m)", "min_clearance_m", 1.0),
     ("SPL", "spl_mean", 1.0),
     ("Score (BARN formula)", "score_mean", 1.0),
+    ("Mean cross-track error, odom to reference (m)", "mean_cross_track_m", 1.0),
+    ("Command-to-odometry RMSE, v (m/s)", "command_rmse_v", 1.0),
+    ("Command-to-odometry RMSE, w (rad/s)", "command_rmse_w", 1.0),
 )
 
 

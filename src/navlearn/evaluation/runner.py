@@ -242,6 +242,9 @@ AGGREGATE_KEYS = (
     "rms_jerk_angular",
     "tracking_rmse_m",
     "min_clearance_m",
+    "mean_cross_track_m",
+    "command_rmse_v",
+    "command_rmse_w",
 )
 
 
@@ -266,6 +269,9 @@ def aggregate(results: Sequence[dict[str, object]]) -> dict[str, dict[str, objec
             "rms_jerk_angular": [float(r["rms_jerk_angular"]) for r in rows],  # type: ignore[arg-type]
             "tracking_rmse_m": [float(r["tracking_rmse_m"]) for r in rows if r["tracking_rmse_m"] is not None],  # type: ignore[arg-type]
             "min_clearance_m": [float(r["min_clearance_m"]) for r in rows if r["min_clearance_m"] is not None],  # type: ignore[arg-type]
+            "mean_cross_track_m": [float(r["mean_cross_track_m"]) for r in rows if r["mean_cross_track_m"] is not None],  # type: ignore[arg-type]
+            "command_rmse_v": [float(r["command_rmse_v"]) for r in rows],  # type: ignore[arg-type]
+            "command_rmse_w": [float(r["command_rmse_w"]) for r in rows],  # type: ignore[arg-type]
         }
         summary: dict[str, object] = {"runs": len(rows)}
         std: dict[str, float | None] = {}
