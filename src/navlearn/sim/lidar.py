@@ -56,8 +56,7 @@ class Lidar:
             distance_transform_edt(~self.occupied) if self.occupied.any() else np.full(occupied.shape, np.inf)
         )
         self.spec = spec
-        self.angles = config.angles
-        """Beam angles relative to the heading (beams,) [rad]."""
+        self.angles = config.angles  # beam angles relative to the heading (beams,) [rad]
 
     def scan(self, poses: NDArray[np.float64], rng: np.random.Generator | None = None) -> NDArray[np.float64]:
         """Ranges (N, beams) [m] for robot poses (N, 3) in the world frame."""

@@ -9,7 +9,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.ndimage import distance_transform_edt
 
 from navlearn.config import check_range
 from navlearn.errors import ConfigError
@@ -66,7 +65,12 @@ class World:
                 occupied |= ob.covers(centres).reshape(known.shape)
         self.true_occupied = occupied
         self.lidar = Lidar(lidar or LidarConfig(), occupied, known.spec)
-        self._clearance = np.maximum(distance_transform_edt(~occupied) * known.resolution - known.resolution / 2, 0.0)
+        # distance to the nearest occupied cell centre minus half a cell, from the lidar's
+        # distance transform (no obstacle at all: the grid's diagonal)
+        res = known.resolution
+        free = self.lidar.free_distance
+        diagonal = float(np.hypot(*known.shape))
+        self._clearance = np.maximum(np.where(np.isfinite(free), free, diagonal) * res - res / 2, 0.0)
 
     def _grid_frame(self, xy: ArrayLike) -> NDArray[np.float64]:
         """World points (N, 2) [m] -> grid-frame points [cells]."""
