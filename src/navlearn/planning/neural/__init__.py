@@ -1,0 +1,2 @@
+"""The neural global planner (the paper's Section III-C): input encoding, A* expert dataset,
+CNN, training and rollout planning. Only the model, training and planner modules import torch."""
