@@ -8,7 +8,7 @@ from navlearn.maps import Costmap, GridMap, generate_map
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.planning.neural.encoding import (
     EncodingConfig,
-    coarse_costmap,
+    coarse_costs,
     encode,
     make_window,
     static_channels,
@@ -26,7 +26,7 @@ def test_k1_is_exact_and_window_covers_start_goal_with_margin():
     cfg = EncodingConfig(size=64, margin_m=0.2)
     w = make_window(cm.shape, (5, 7), (30, 40), cm.resolution, cfg)
     assert w.k == 1
-    static = static_channels(cm, w)
+    static = static_channels(coarse_costs(cm, w))
     assert static.shape == (3, 64, 64)
     (i0, j0), (i1, j1) = w.to_coarse([(5, 7), (30, 40)])
     assert i0 >= 4 and j0 >= 4 and i1 < 60 and j1 < 60  # a 0.2 m = 4-cell margin
@@ -45,7 +45,7 @@ def test_thin_walls_survive_downsampling():
     cm = _costmap(occ)
     w = make_window(cm.shape, (10, 10), (290, 290), cm.resolution, EncodingConfig(size=64, margin_m=0.0))
     assert w.k == 5
-    blocked = static_channels(cm, w)[0]
+    blocked = static_channels(coarse_costs(cm, w))[0]
     col = w.to_coarse([(0, 150)])[0, 1]
     door = w.to_coarse([(140, 150), (159, 150)])[:, 0]
     wall_rows = [i for i in range(64) if 0 <= w.r0 + i * 5 < 300 and not door[0] <= i <= door[1]]
@@ -62,8 +62,7 @@ def test_coarse_expert_paths_map_back_to_collision_free_fine_paths(seed, family,
     free = np.argwhere(cm.data < 253)
     start, goal = free[rng.integers(len(free), size=2)]
     w = make_window(cm.shape, start, goal, cm.resolution, EncodingConfig(size=size, margin_m=0.5))
-    static = static_channels(cm, w)
-    coarse = Costmap(coarse_costmap(static), cm.resolution * w.k)
+    coarse = Costmap(coarse_costs(cm, w), cm.resolution * w.k)
     s, g = w.to_coarse([start, goal])
     result = AStarPlanner(AStarConfig(allow_corner_cutting=False)).plan_cells(coarse, s, g)
     if not result.ok:

@@ -81,9 +81,10 @@ def make_window(
     return Window(r0, c0, k, config.size)
 
 
-def static_channels(costmap: Costmap, window: Window) -> NDArray[np.float32]:
-    """Channels 0-2 (3, S, S) of the window: block maxima of not-traversable, cost / 252 and
-    unknown; off-map cells count as not traversable and unknown."""
+def coarse_costs(costmap: Costmap, window: Window) -> NDArray[np.uint8]:
+    """The window's coarse grid (S, S): the maximum Nav2 cost of each k x k block, off-map cells
+    counting as unknown (255). A coarse cell is traversable (< 253) only if its whole block is.
+    This uint8 grid is all the dataset stores of a map; the A* expert plans on it directly."""
     side = window.size * window.k
     costs = np.full((side, side), NO_INFORMATION, np.uint8)
     rows, cols = costmap.shape
@@ -93,11 +94,17 @@ def static_channels(costmap: Costmap, window: Window) -> NDArray[np.float32]:
         costs[r_lo - window.r0 : r_hi - window.r0, c_lo - window.c0 : c_hi - window.c0] = costmap.data[
             r_lo:r_hi, c_lo:c_hi
         ]
-    blocked = costs >= INSCRIBED
-    normalised = np.where(blocked, 1.0, costs / MAX_NON_OBSTACLE).astype(np.float32)
-    fine = np.stack([blocked.astype(np.float32), normalised, (costs == NO_INFORMATION).astype(np.float32)])
     s, k = window.size, window.k
-    return fine.reshape(3, s, k, s, k).max(axis=(2, 4))
+    return costs.reshape(s, k, s, k).max(axis=(1, 3))
+
+
+def static_channels(coarse: NDArray[np.uint8]) -> NDArray[np.float32]:
+    """Channels 0-2 (3, S, S) of a coarse grid: not traversable (>= 253), cost / 252 (1 where not
+    traversable) and unknown (255). Equal to the block maxima of the fine channels, since each
+    channel is monotonic in the cost."""
+    blocked = coarse >= INSCRIBED
+    normalised = np.where(blocked, 1.0, coarse / MAX_NON_OBSTACLE)
+    return np.stack([blocked, normalised, coarse == NO_INFORMATION]).astype(np.float32)
 
 
 def one_hot(cell: ArrayLike, size: int) -> NDArray[np.float32]:
@@ -113,13 +120,6 @@ def encode(static: NDArray[np.float32], current: ArrayLike, goal: ArrayLike) -> 
     """The full input (5, S, S) from the static channels and the current and goal coarse cells."""
     size = static.shape[-1]
     return np.concatenate([static, one_hot(current, size)[None], one_hot(goal, size)[None]])
-
-
-def coarse_costmap(static: NDArray[np.float32]) -> NDArray[np.uint8]:
-    """The window as a Nav2-valued uint8 grid (S, S): 254 where not traversable, else
-    round(252 x normalised cost); the A* expert plans on it, so its labels respect the masking."""
-    cost = np.rint(static[1] * MAX_NON_OBSTACLE).astype(np.uint8)
-    return np.where(static[0] > 0, 254, np.minimum(cost, MAX_NON_OBSTACLE)).astype(np.uint8)
 
 
 def to_fine_path(window: Window, coarse_path: ArrayLike, start: ArrayLike, goal: ArrayLike) -> NDArray[np.int64]:

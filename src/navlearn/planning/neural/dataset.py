@@ -1,0 +1,351 @@
+"""The A* expert dataset of the neural planner (numpy only; tensors are built on the fly).
+
+Episodes: a start-goal pair on a generated map (both families), its window (`encoding`), the
+window's coarse grid (uint8 S x S: all that is stored of the map) and the cost-aware A* expert
+path on that grid. Samples: every cell of an expert path but the goal (state -> the expert's next
+action 0..7, with the path as the auxiliary mask), plus recovery states: cells displaced 1 to
+`recovery_offset` coarse cells off the path (traversable, not on the path, reachable), relabelled
+by re-planning A* from there.
+
+Splits are by map: train, validation and test maps come from disjoint map-seed ranges, so no map
+is in two splits. Each split is written in shards of `shard_size` episodes (`<split>_<i>.npz`,
+atomically) with `meta.json` (config, counts, SHA-256 per shard); generation runs over `workers`
+processes and resumes: a shard already on disk with a matching checksum is kept.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from dataclasses import asdict, dataclass, replace
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from navlearn.config import check_range
+from navlearn.errors import ConfigError, NavlearnError
+from navlearn.maps import FAMILIES, Costmap, MapGenConfig, generate_map
+from navlearn.planning.astar import AStarConfig, AStarPlanner
+from navlearn.planning.base import cells_to_actions
+from navlearn.planning.neural.encoding import EncodingConfig, Window, coarse_costs, make_window
+
+SPLITS = ("train", "val", "test")
+SPLIT_MAP_SEED_BASE = {"train": 0, "val": 10_000_000, "test": 20_000_000}
+"""Map seeds of a split start here: the ranges never overlap."""
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """Expert dataset settings."""
+
+    episodes: dict[str, int] | None = None
+    """Episodes per split, e.g. {"train": 800, "val": 92, "test": 92}."""
+    size: int = 64
+    """Input side S [coarse cells]."""
+    map_size_m: tuple[float, float] = (12.0, 9.6)
+    """Generated map width, height [m]."""
+    episodes_per_map: int = 4
+    """Start-goal pairs drawn on each generated map."""
+    min_length_m: float = 2.0
+    """Shortest expert route kept [m]."""
+    max_length_m: float = 12.0
+    """Longest expert route kept [m]."""
+    recovery_per_episode: int = 8
+    """Displaced recovery states per episode."""
+    recovery_offset: int = 3
+    """Largest displacement of a recovery state [coarse cells]."""
+    robot_radius: float = 0.105
+    """Inflation radius of the costmaps [m]."""
+    cost_weight: float = 3.0
+    """Expert A* cost weight."""
+    turn_weight: float = 0.5
+    """Expert A* turn weight [cells per 45 degrees]."""
+    shard_size: int = 64
+    """Episodes per shard file."""
+    seed: int = 0
+    """Master seed."""
+
+    def __post_init__(self) -> None:
+        episodes = self.episodes or {"train": 80, "val": 10, "test": 10}
+        if set(episodes) != set(SPLITS) or any(int(v) < 0 for v in episodes.values()):
+            raise ConfigError(f"DatasetConfig.episodes must give {SPLITS} counts >= 0, got {episodes}")
+        object.__setattr__(self, "episodes", {k: int(episodes[k]) for k in SPLITS})
+        check_range("DatasetConfig", "size", self.size, 8, 1024)
+        check_range("DatasetConfig", "episodes_per_map", self.episodes_per_map, 1, 1000)
+        check_range("DatasetConfig", "recovery_per_episode", self.recovery_per_episode, 0, 1000)
+        check_range("DatasetConfig", "recovery_offset", self.recovery_offset, 1, 50)
+        check_range("DatasetConfig", "shard_size", self.shard_size, 1, 100_000)
+        check_range("DatasetConfig", "min_length_m", self.min_length_m, 0.0)
+        check_range("DatasetConfig", "max_length_m", self.max_length_m, self.min_length_m, low_open=True)
+
+    def expert(self) -> AStarConfig:
+        """The expert's A* settings."""
+        return AStarConfig(cost_weight=self.cost_weight, turn_weight=self.turn_weight)
+
+
+PRESETS = {
+    "tiny": DatasetConfig(
+        episodes={"train": 12, "val": 4, "test": 4},
+        size=32,
+        map_size_m=(6.0, 4.8),
+        episodes_per_map=4,
+        recovery_per_episode=4,
+        shard_size=8,
+    ),
+    "quick": DatasetConfig(episodes={"train": 400, "val": 48, "test": 48}, size=64),
+    "paper": DatasetConfig(episodes={"train": 800, "val": 92, "test": 92}, size=192, recovery_per_episode=12),
+}
+"""`paper`: 984 episodes at S = 192 (the paper's count; ~115k samples with recovery states)."""
+
+
+def _shard_episodes(config: DatasetConfig, split: str, index: int) -> dict[str, NDArray[Any]]:
+    """Generate shard `index` of a split: its episodes, deterministic in (seed, split, index)."""
+    assert config.episodes is not None
+    total = config.episodes[split]
+    first = index * config.shard_size
+    count = min(config.shard_size, total - first)
+    rng = np.random.default_rng([config.seed, SPLITS.index(split), index])
+    planner = AStarPlanner(config.expert())
+    enc = EncodingConfig(size=config.size)
+    rows: dict[str, list[Any]] = {
+        k: [] for k in ("family", "map_seed", "start", "goal", "window", "coarse", "path", "rec_cell", "rec_path")
+    }
+    episode = first
+    while len(rows["family"]) < count:
+        map_index = episode // config.episodes_per_map
+        family_id = map_index % len(FAMILIES)
+        map_seed = SPLIT_MAP_SEED_BASE[split] + config.seed * 1_000_000 + map_index
+        grid = generate_map(
+            MapGenConfig.for_family(FAMILIES[family_id], width_m=config.map_size_m[0], height_m=config.map_size_m[1]),
+            map_seed,
+        )
+        costmap = Costmap.from_grid(grid, robot_radius=config.robot_radius)
+        sample = _episode(costmap, planner, enc, config, rng)
+        episode += 1
+        if sample is None:
+            continue
+        start, goal, window, coarse, path, rec = sample
+        rows["family"].append(family_id)
+        rows["map_seed"].append(map_seed)
+        rows["start"].append(start)
+        rows["goal"].append(goal)
+        rows["window"].append((window.r0, window.c0, window.k))
+        rows["coarse"].append(coarse)
+        rows["path"].append(path)
+        rows["rec_cell"].append([c for c, _ in rec])
+        rows["rec_path"].append([p for _, p in rec])
+    return _pack(rows)
+
+
+Recovery = list[tuple[NDArray[np.int64], NDArray[np.int64]]]
+
+
+def _episode(
+    costmap: Costmap, planner: AStarPlanner, enc: EncodingConfig, config: DatasetConfig, rng: np.random.Generator
+) -> tuple[NDArray[np.int64], NDArray[np.int64], Window, NDArray[np.uint8], NDArray[np.int64], Recovery] | None:
+    """One episode or None: start/goal with a route in range, coarse expert path, recovery."""
+    free = np.argwhere(costmap.data < 253)
+    for _ in range(50):
+        start, goal = free[rng.integers(len(free), size=2)]
+        fine = planner.plan_cells(costmap, start, goal)
+        if not (fine.ok and config.min_length_m <= fine.length_m <= config.max_length_m):
+            continue
+        window = make_window(costmap.shape, start, goal, costmap.resolution, enc)
+        coarse = coarse_costs(costmap, window)
+        coarse_map = Costmap(coarse, costmap.resolution * window.k)
+        s, g = window.to_coarse([start, goal])
+        result = planner.plan_cells(coarse_map, s, g)
+        if not result.ok or len(result.cells) < 2:
+            continue
+        return start, goal, window, coarse, result.cells, _recovery(coarse_map, planner, result.cells, g, config, rng)
+    return None
+
+
+def _recovery(
+    coarse_map: Costmap,
+    planner: AStarPlanner,
+    path: NDArray[np.int64],
+    goal: NDArray[np.int64],
+    config: DatasetConfig,
+    rng: np.random.Generator,
+) -> Recovery:
+    """Displaced states off the expert path with the expert's re-planned path from each."""
+    on_path = {tuple(c) for c in path.tolist()}
+    out: Recovery = []
+    for _ in range(config.recovery_per_episode * 4):
+        if len(out) == config.recovery_per_episode:
+            break
+        base = path[rng.integers(len(path) - 1)]
+        cell = base + rng.integers(-config.recovery_offset, config.recovery_offset + 1, size=2)
+        if tuple(cell.tolist()) in on_path or not (
+            0 <= cell[0] < coarse_map.shape[0] and 0 <= cell[1] < coarse_map.shape[1]
+        ):
+            continue
+        result = planner.plan_cells(coarse_map, cell, goal)
+        if result.ok and len(result.cells) >= 2:
+            out.append((cell, result.cells))
+    return out
+
+
+def _pack(rows: dict[str, list[Any]]) -> dict[str, NDArray[Any]]:
+    """Ragged episode lists -> flat arrays with offsets."""
+    paths = rows["path"]
+    rec_cells = [c for ep in rows["rec_cell"] for c in ep]
+    rec_paths = [p for ep in rows["rec_path"] for p in ep]
+    return {
+        "family": np.array(rows["family"], np.int8),
+        "map_seed": np.array(rows["map_seed"], np.int64),
+        "start": np.array(rows["start"], np.int64).reshape(-1, 2),
+        "goal": np.array(rows["goal"], np.int64).reshape(-1, 2),
+        "window": np.array(rows["window"], np.int64).reshape(-1, 3),
+        "coarse": np.array(rows["coarse"], np.uint8),
+        "path_offsets": np.concatenate([[0], np.cumsum([len(p) for p in paths])]).astype(np.int64),
+        "path_cells": np.concatenate(paths).astype(np.int16) if paths else np.zeros((0, 2), np.int16),
+        "rec_episode_offsets": np.concatenate([[0], np.cumsum([len(e) for e in rows["rec_cell"]])]).astype(np.int64),
+        "rec_cells": np.array(rec_cells, np.int16).reshape(-1, 2),
+        "rec_path_offsets": np.concatenate([[0], np.cumsum([len(p) for p in rec_paths])]).astype(np.int64),
+        "rec_path_cells": np.concatenate(rec_paths).astype(np.int16) if rec_paths else np.zeros((0, 2), np.int16),
+    }
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def _write_shard(args: tuple[DatasetConfig, str, int, str]) -> tuple[str, int, str]:
+    config, split, index, out = args
+    arrays = _shard_episodes(config, split, index)
+    path = Path(out) / f"{split}_{index:04d}.npz"
+    tmp = path.with_name(f".{path.name}.tmp.npz")
+    payload: dict[str, Any] = dict(arrays)
+    np.savez_compressed(tmp, **payload)
+    os.replace(tmp, path)
+    return path.name, len(arrays["family"]), _sha256(path)
+
+
+def generate_dataset(config: DatasetConfig, out: str | Path, workers: int = 1, progress: bool = True) -> dict[str, Any]:
+    """Write (or complete) the dataset in `out`; returns the metadata written to meta.json."""
+    from tqdm import tqdm
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    meta_path = out / "meta.json"
+    config_dict = asdict(config)
+    old = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    if old and old.get("config") != json.loads(json.dumps(config_dict)):
+        raise ConfigError(f"{out} holds a dataset made with another config; use a new folder")
+    shards_done: dict[str, str] = old.get("shards", {})
+    assert config.episodes is not None
+    jobs = []
+    for split in SPLITS:
+        for index in range(-(-config.episodes[split] // config.shard_size)):
+            name = f"{split}_{index:04d}.npz"
+            path = out / name
+            if name in shards_done and path.is_file() and _sha256(path) == shards_done[name]:
+                continue
+            jobs.append((config, split, index, str(out)))
+    counts: dict[str, int] = old.get("counts", {})
+    bar = tqdm(total=len(jobs), desc="expert shards", unit="shard", disable=not progress)
+    results = (
+        map(_write_shard, jobs)
+        if workers <= 1
+        else get_context("spawn").Pool(workers).imap_unordered(_write_shard, jobs)
+    )
+    for name, n, digest in results:
+        shards_done[name] = digest
+        counts[name] = n
+        meta = {"config": config_dict, "shards": shards_done, "counts": counts}
+        tmp = meta_path.with_name(".meta.json.tmp")
+        tmp.write_text(json.dumps(meta, indent=1, sort_keys=True))
+        tmp.replace(meta_path)
+        bar.update()
+    bar.close()
+    return json.loads(meta_path.read_text())
+
+
+@dataclass
+class ExpertSplit:
+    """The samples of one split, loaded from its shards: `samples` (M, 3) rows of (episode, kind,
+    index) with kind 0 = the index-th cell of the expert path, 1 = the index-th recovery state."""
+
+    arrays: dict[str, NDArray[Any]]
+    samples: NDArray[np.int64]
+
+    def __len__(self) -> int:
+        return len(self.samples)
+
+    def episode_path(self, episode: int) -> NDArray[np.int64]:
+        """The expert coarse path (N, 2) of an episode."""
+        o = self.arrays["path_offsets"]
+        return self.arrays["path_cells"][o[episode] : o[episode + 1]].astype(np.int64)
+
+    def sample(self, i: int) -> tuple[NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64], int, NDArray[np.int64]]:
+        """(coarse grid (S, S), current cell, goal cell, expert action, expert path from there)."""
+        episode, kind, index = (int(v) for v in self.samples[i])
+        a = self.arrays
+        if kind == 0:
+            path = self.episode_path(episode)[index:]
+        else:
+            j = a["rec_episode_offsets"][episode] + index
+            o = a["rec_path_offsets"]
+            path = a["rec_path_cells"][o[j] : o[j + 1]].astype(np.int64)
+        goal = self.episode_path(episode)[-1]
+        return a["coarse"][episode], path[0], goal, int(cells_to_actions(path[:2])[0]), path
+
+
+def load_split(folder: str | Path, split: str) -> ExpertSplit:
+    """All shards of a split, checked against meta.json's checksums."""
+    folder = Path(folder)
+    meta_path = folder / "meta.json"
+    if not meta_path.is_file():
+        raise NavlearnError(f"{folder}: no meta.json; not a navlearn expert dataset")
+    meta = json.loads(meta_path.read_text())
+    names = sorted(n for n in meta["shards"] if n.startswith(f"{split}_"))
+    parts = []
+    for name in names:
+        path = folder / name
+        if not path.is_file() or _sha256(path) != meta["shards"][name]:
+            raise NavlearnError(f"{path}: missing or corrupt (checksum differs from meta.json); regenerate it")
+        with np.load(path) as data:
+            parts.append({k: data[k] for k in data.files})
+    if not parts:
+        raise NavlearnError(f"{folder}: no {split} shards")
+    arrays = _concat(parts)
+    samples = []
+    n_ep = len(arrays["family"])
+    for e in range(n_ep):
+        length = int(arrays["path_offsets"][e + 1] - arrays["path_offsets"][e])
+        samples += [(e, 0, i) for i in range(length - 1)]
+        n_rec = int(arrays["rec_episode_offsets"][e + 1] - arrays["rec_episode_offsets"][e])
+        samples += [(e, 1, i) for i in range(n_rec)]
+    return ExpertSplit(arrays, np.array(samples, np.int64).reshape(-1, 3))
+
+
+def _concat(parts: list[dict[str, NDArray[Any]]]) -> dict[str, NDArray[Any]]:
+    """Shards -> one set of arrays, offsets shifted."""
+    out: dict[str, NDArray[Any]] = {}
+    plain = ("family", "map_seed", "start", "goal", "window", "coarse", "path_cells", "rec_cells", "rec_path_cells")
+    for key in plain:
+        out[key] = np.concatenate([p[key] for p in parts])
+    for key, base_key in (
+        ("path_offsets", "path_cells"),
+        ("rec_episode_offsets", "rec_cells"),
+        ("rec_path_offsets", "rec_path_cells"),
+    ):
+        shifted, total = [np.zeros(1, np.int64)], 0
+        for p in parts:
+            shifted.append(p[key][1:] + total)
+            total += len(p[base_key])
+        out[key] = np.concatenate(shifted)
+    return out
+
+
+def preset(name: str, **overrides: Any) -> DatasetConfig:
+    """A named preset (tiny, quick, paper), with fields overridden."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown dataset preset {name!r}; presets: {sorted(PRESETS)}")
+    return replace(PRESETS[name], **overrides)
