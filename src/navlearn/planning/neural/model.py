@@ -1,0 +1,136 @@
+"""The neural planner's networks (torch).
+
+Both take the 5-channel input x (B, 5, S, S) of `encoding` and return (action logits (B, 8),
+path-mask logits (B, S, S)); the path head is the auxiliary output used only in training.
+
+- `PaperNet`, the paper's design: a shared convolutional encoder over all 5 channels (three
+  stride-2 stages), an action head (pooled features -> MLP -> 8 logits) and a path head (a
+  transposed-convolution decoder back to S x S). Planning runs the whole network at every step.
+- `FastNet`, for CPU deployment: the encoder sees only what is fixed during a query (occupancy,
+  cost, unknown and two goal-offset planes (goal - cell) / S) and keeps full resolution (a small
+  U-Net); it runs once per query. Each rollout step reads the 3 x 3 feature patch around the
+  current cell and applies a small MLP. The position channel is used only to know which cell to
+  read. Same training script, same losses.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor, nn
+from torch.nn import functional as F
+
+from navlearn.config import check_range
+from navlearn.errors import ConfigError
+
+VARIANTS = ("paper", "fast")
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    """Network settings."""
+
+    variant: str = "fast"
+    """"paper" or "fast" (module docstring)."""
+    size: int = 64
+    """Input side S (a multiple of 8)."""
+    width: int = 32
+    """Channels of the first stage."""
+
+    def __post_init__(self) -> None:
+        if self.variant not in VARIANTS:
+            raise ConfigError(f"ModelConfig.variant must be one of {VARIANTS}, got {self.variant!r}")
+        check_range("ModelConfig", "size", self.size, 8, 1024)
+        check_range("ModelConfig", "width", self.width, 4, 512)
+        if self.size % 8:
+            raise ConfigError(f"ModelConfig.size must be a multiple of 8, got {self.size}")
+
+
+def _block(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
+    return nn.Sequential(nn.Conv2d(cin, cout, 3, stride, 1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+
+
+class PaperNet(nn.Module):
+    """Shared encoder, action head and auxiliary path head over the 5 input channels."""
+
+    def __init__(self, config: ModelConfig) -> None:
+        super().__init__()
+        w = config.width
+        self.encoder = nn.Sequential(
+            _block(5, w), _block(w, 2 * w, 2), _block(2 * w, 4 * w, 2), _block(4 * w, 4 * w, 2)
+        )
+        self.action_head = nn.Sequential(
+            nn.AdaptiveAvgPool2d(4), nn.Flatten(), nn.Linear(4 * w * 16, 256), nn.ReLU(inplace=True), nn.Linear(256, 8)
+        )
+        self.path_head = nn.Sequential(
+            nn.ConvTranspose2d(4 * w, 2 * w, 2, 2),
+            nn.ReLU(inplace=True),
+            nn.ConvTranspose2d(2 * w, w, 2, 2),
+            nn.ReLU(inplace=True),
+            nn.ConvTranspose2d(w, w, 2, 2),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(w, 1, 1),
+        )
+
+    def forward(self, x: Tensor) -> tuple[Tensor, Tensor]:
+        features = self.encoder(x)
+        return self.action_head(features), self.path_head(features)[:, 0]
+
+
+def goal_offsets(goal_plane: Tensor) -> Tensor:
+    """(B, 2, S, S) planes (goal_row - row, goal_col - col) / S from one-hot goal planes (B, S, S)."""
+    b, s, _ = goal_plane.shape
+    flat = goal_plane.reshape(b, -1).argmax(dim=1)
+    gr, gc = (flat // s).float(), (flat % s).float()
+    idx = torch.arange(s, device=goal_plane.device, dtype=torch.float32)
+    dr = (gr[:, None, None] - idx[None, :, None]).expand(b, s, s)
+    dc = (gc[:, None, None] - idx[None, None, :]).expand(b, s, s)
+    return torch.stack([dr, dc], dim=1) / s
+
+
+class FastNet(nn.Module):
+    """Per-query full-resolution encoder, per-step 3 x 3 feature-patch head."""
+
+    def __init__(self, config: ModelConfig) -> None:
+        super().__init__()
+        w = config.width
+        self.down1 = nn.Sequential(_block(5, w), _block(w, w))
+        self.down2 = nn.Sequential(_block(w, 2 * w, 2), _block(2 * w, 2 * w))
+        self.down3 = nn.Sequential(_block(2 * w, 4 * w, 2), _block(4 * w, 4 * w))
+        self.down4 = nn.Sequential(_block(4 * w, 4 * w, 2), _block(4 * w, 4 * w))
+        self.up3 = _block(8 * w, 2 * w)
+        self.up2 = _block(4 * w, w)
+        self.up1 = _block(2 * w, w)
+        self.step_head = nn.Sequential(nn.Linear(9 * w, 128), nn.ReLU(inplace=True), nn.Linear(128, 8))
+        self.path_head = nn.Conv2d(w, 1, 1)
+
+    def encode(self, static: Tensor, goal_plane: Tensor) -> Tensor:
+        """Features (B, w, S, S) from static channels (B, 3, S, S) and goal planes (B, S, S)."""
+        x = torch.cat([static, goal_offsets(goal_plane)], dim=1)
+        d1 = self.down1(x)
+        d2 = self.down2(d1)
+        d3 = self.down3(d2)
+        d4 = self.down4(d3)
+        u3 = self.up3(torch.cat([F.interpolate(d4, size=d3.shape[-2:]), d3], dim=1))
+        u2 = self.up2(torch.cat([F.interpolate(u3, size=d2.shape[-2:]), d2], dim=1))
+        return self.up1(torch.cat([F.interpolate(u2, size=d1.shape[-2:]), d1], dim=1))
+
+    def step(self, features: Tensor, cells: Tensor) -> Tensor:
+        """Action logits (B, 8) at coarse cells (B, 2) from features (B, w, S, S)."""
+        padded = F.pad(features, (1, 1, 1, 1))
+        b = torch.arange(features.shape[0], device=features.device)
+        patches = [padded[b, :, cells[:, 0] + 1 + dr, cells[:, 1] + 1 + dc] for dr in (-1, 0, 1) for dc in (-1, 0, 1)]
+        return self.step_head(torch.cat(patches, dim=1))
+
+    def forward(self, x: Tensor) -> tuple[Tensor, Tensor]:
+        features = self.encode(x[:, :3], x[:, 4])
+        s = x.shape[-1]
+        flat = x[:, 3].reshape(x.shape[0], -1).argmax(dim=1)
+        cells = torch.stack([flat // s, flat % s], dim=1)
+        return self.step(features, cells), self.path_head(features)[:, 0]
+
+
+def build_model(config: ModelConfig) -> PaperNet | FastNet:
+    """The network of a config."""
+    return PaperNet(config) if config.variant == "paper" else FastNet(config)

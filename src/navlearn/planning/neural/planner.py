@@ -1,0 +1,185 @@
+"""`NeuralPlanner`: the paper's autoregressive rollout with invalid-move masking (torch).
+
+From the start's coarse cell the network gives 8 logits; moves that leave the window, enter a
+cell that is not traversable (or unknown), cut a corner or revisit a cell are masked; the best
+remaining move is taken. The rollout stops at the goal's coarse cell (success), when no move is
+left (NO_PATH) or after `horizon` steps (TIMEOUT); a success maps back to a fine path through
+traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
+`fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from numpy.typing import ArrayLike, NDArray
+
+from navlearn.maps import Costmap, GridMap
+from navlearn.maps.grid import as_points
+from navlearn.planning.astar import AStarPlanner, _costs_of
+from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
+from navlearn.planning.neural.encoding import (
+    EncodingConfig,
+    coarse_costs,
+    encode,
+    make_window,
+    static_channels,
+    to_fine_path,
+)
+from navlearn.planning.neural.model import FastNet, PaperNet
+
+FALLBACK_MESSAGE = "neural rollout failed; A* fallback"
+
+
+@dataclass(frozen=True)
+class RolloutResult:
+    """A coarse rollout: cells (N, 2) from the start cell, and whether it reached the goal."""
+
+    cells: NDArray[np.int64]
+    status: PlanStatus
+
+
+def valid_moves(blocked: NDArray[np.bool_], cell: NDArray[np.int64], visited: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """Mask (8,) of the moves from `cell` that stay inside, enter a traversable unvisited cell and
+    do not cut a corner (both orthogonal neighbours of a diagonal move traversable)."""
+    s = blocked.shape[0]
+    ok = np.zeros(8, bool)
+    for k, (dr, dc) in enumerate(DIRECTIONS):
+        r, c = cell[0] + dr, cell[1] + dc
+        if not (0 <= r < s and 0 <= c < s) or blocked[r, c] or visited[r, c]:
+            continue
+        if dr and dc and (blocked[cell[0] + dr, cell[1]] or blocked[cell[0], cell[1] + dc]):
+            continue
+        ok[k] = True
+    return ok
+
+
+@torch.no_grad()
+def rollout(
+    model: PaperNet | FastNet,
+    static: NDArray[np.float32],
+    start: NDArray[np.int64],
+    goal: NDArray[np.int64],
+    horizon: int,
+    device: str = "cpu",
+) -> RolloutResult:
+    """Masked greedy rollout on one window (see the module docstring)."""
+    model.eval()
+    size = static.shape[-1]
+    blocked = static[0] > 0
+    visited = np.zeros((size, size), bool)
+    cell = np.asarray(start, dtype=np.int64).copy()
+    cells = [cell.copy()]
+    visited[cell[0], cell[1]] = True
+    if isinstance(model, FastNet):
+        goal_plane = torch.from_numpy(encode(static, start, goal)[4][None]).to(device)
+        features = model.encode(torch.from_numpy(static[None]).to(device), goal_plane)
+    for _ in range(horizon):
+        if tuple(cell) == tuple(goal):
+            return RolloutResult(np.array(cells), PlanStatus.OK)
+        mask = valid_moves(blocked, cell, visited)
+        if not mask.any():
+            return RolloutResult(np.array(cells), PlanStatus.NO_PATH)
+        if isinstance(model, FastNet):
+            logits = model.step(features, torch.from_numpy(cell[None]).to(device))[0]
+        else:
+            logits = model(torch.from_numpy(encode(static, cell, goal)[None]).to(device))[0][0]
+        scores = np.where(mask, logits.float().cpu().numpy(), -np.inf)
+        cell = cell + DIRECTIONS[int(np.argmax(scores))]
+        visited[cell[0], cell[1]] = True
+        cells.append(cell.copy())
+    status = PlanStatus.OK if tuple(cell) == tuple(goal) else PlanStatus.TIMEOUT
+    return RolloutResult(np.array(cells), status)
+
+
+def _traversable(costs: NDArray[np.uint8], cells: NDArray[np.int64]) -> bool:
+    """All cells traversable (< 253) and no diagonal step cuts a non-traversable corner."""
+    if (costs[cells[:, 0], cells[:, 1]] >= 253).any():
+        return False
+    a, b = cells[:-1], cells[1:]
+    diagonal = (a[:, 0] != b[:, 0]) & (a[:, 1] != b[:, 1])
+    return not ((costs[b[diagonal, 0], a[diagonal, 1]] >= 253) | (costs[a[diagonal, 0], b[diagonal, 1]] >= 253)).any()
+
+
+class NeuralPlanner:
+    """The GlobalPlanner of the neural network; returns the same PlanResult as A* (its `cost` is
+    the path's length in cells: the network has no cost model)."""
+
+    def __init__(
+        self,
+        model: PaperNet | FastNet,
+        encoding: EncodingConfig,
+        horizon: int | None = None,
+        fallback: bool = False,
+        device: str = "cpu",
+    ) -> None:
+        self.model = model.to(device).eval()
+        self.encoding = encoding
+        self.horizon = horizon or 4 * encoding.size
+        self.fallback = fallback
+        self.device = device
+        self._astar = AStarPlanner()
+
+    def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
+        """Plan between world points [m]."""
+        cells, inside = costmap.spec.world_to_cell(
+            np.vstack([as_points(start_xy, "start"), as_points(goal_xy, "goal")])
+        )
+        if not inside.all():
+            return PlanResult(PlanStatus.OUT_OF_BOUNDS, message="start or goal lies outside the map")
+        return self.plan_cells(costmap, cells[0], cells[1])
+
+    def plan_cells(self, costmap: Costmap | GridMap, start: ArrayLike, goal: ArrayLike) -> PlanResult:
+        """Plan between (row, col) cells."""
+        t0 = time.perf_counter()
+        start, goal = np.asarray(start, dtype=np.int64), np.asarray(goal, dtype=np.int64)
+        costs = _costs_of(costmap)
+        cm = costmap if isinstance(costmap, Costmap) else Costmap(costs, costmap.resolution, costmap.origin)
+        for cell, status, which in (
+            (start, PlanStatus.START_OCCUPIED, "start"),
+            (goal, PlanStatus.GOAL_OCCUPIED, "goal"),
+        ):
+            if not cm.spec.contains(cell[None])[0]:
+                return PlanResult(PlanStatus.OUT_OF_BOUNDS, message=f"{which} cell {cell.tolist()} is outside the grid")
+            if costs[cell[0], cell[1]] >= 253:
+                return PlanResult(status, message=f"{which} cell {cell.tolist()} is not traversable")
+        window = make_window(cm.shape, start, goal, cm.resolution, self.encoding)
+        static = static_channels(coarse_costs(cm, window))
+        s, g = window.to_coarse([start, goal])
+        result = rollout(self.model, static, s, g, self.horizon, self.device)
+        fine = to_fine_path(window, result.cells, start, goal) if result.status is PlanStatus.OK else None
+        if fine is not None and not _traversable(costs, fine):
+            # the start's or goal's block was not fully free, and the line to its centre hits an
+            # obstacle: never return such a path
+            fine, result = None, RolloutResult(result.cells, PlanStatus.NO_PATH)
+        if fine is not None:
+            return PlanResult(
+                PlanStatus.OK,
+                cells=fine,
+                path=cm.cell_to_world(fine),
+                cost=path_length_cells(fine),
+                length_m=path_length_cells(fine) * cm.resolution,
+                expansions=len(result.cells),
+                runtime_s=time.perf_counter() - t0,
+            )
+        if self.fallback:
+            backup = self._astar.plan_cells(cm, start, goal)
+            return PlanResult(
+                backup.status,
+                backup.cells,
+                backup.path,
+                backup.cost,
+                backup.length_m,
+                backup.expansions,
+                time.perf_counter() - t0,
+                FALLBACK_MESSAGE,
+            )
+        return PlanResult(
+            result.status,
+            expansions=len(result.cells),
+            runtime_s=time.perf_counter() - t0,
+            message=f"neural rollout {result.status.name} after {len(result.cells) - 1} steps",
+        )

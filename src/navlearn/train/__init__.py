@@ -1,0 +1,1 @@
+"""Training scripts, one per method, readable top to bottom (torch)."""

@@ -1,0 +1,215 @@
+"""Train the neural global planner from the A* expert dataset.
+
+As in the paper: AdamW (lr 3e-4, weight decay 1e-4), batch 64, loss = cross-entropy on the
+expert's next action + lambda_path x BCE-with-logits on the expert path mask (the path from the
+current cell to the goal), mixed precision on CUDA, augmentation by the 8 symmetries of the
+square with the action labels remapped. Every epoch: train and validation loss, validation
+action accuracy, and the rollout success rate on validation episodes (masked greedy rollout from
+the episode's start); metrics.csv; an atomic checkpoint (last.pt), and best.pt chosen by rollout
+success rate (the paper's finding: one-step accuracy alone does not pick the best planner). An
+interrupted run resumes from last.pt (with the same config; only `epochs` may grow).
+Deterministic under a seed on the CPU.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+from torch.utils.data import DataLoader, Dataset
+
+from navlearn.config import check_range
+from navlearn.errors import ConfigError, NavlearnError
+from navlearn.planning.base import PlanStatus
+from navlearn.planning.neural.augment import ACTION_MAPS, transform_array
+from navlearn.planning.neural.dataset import ExpertSplit, load_split
+from navlearn.planning.neural.encoding import encode, static_channels
+from navlearn.planning.neural.model import ModelConfig, build_model
+from navlearn.planning.neural.planner import rollout
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Training settings."""
+
+    model: ModelConfig = field(default_factory=ModelConfig)
+    epochs: int = 10
+    batch_size: int = 64
+    lr: float = 3e-4
+    """AdamW learning rate."""
+    weight_decay: float = 1e-4
+    lambda_path: float = 0.5
+    """Weight of the auxiliary path-mask loss."""
+    augment: bool = True
+    """Random symmetry of the square per sample."""
+    rollout_episodes: int = 50
+    """Validation episodes rolled out each epoch."""
+    max_steps_per_epoch: int | None = None
+    """Cap on batches per epoch (None: the whole split)."""
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        check_range("TrainConfig", "epochs", self.epochs, 1, 10_000)
+        check_range("TrainConfig", "batch_size", self.batch_size, 1, 65_536)
+        check_range("TrainConfig", "lr", self.lr, 0.0, 1.0, low_open=True)
+        check_range("TrainConfig", "lambda_path", self.lambda_path, 0.0)
+
+
+class ExpertTensors(Dataset[tuple[torch.Tensor, int, torch.Tensor]]):
+    """Samples of a split as (input (5, S, S), action, path mask (S, S)), built on the fly."""
+
+    def __init__(self, split: ExpertSplit, augment: bool, seed: int) -> None:
+        self.split = split
+        self.augment = augment
+        self.rng = np.random.default_rng(seed)
+
+    def __len__(self) -> int:
+        return len(self.split)
+
+    def __getitem__(self, i: int) -> tuple[torch.Tensor, int, torch.Tensor]:
+        coarse, current, goal, action, path = self.split.sample(i)
+        x: np.ndarray = encode(static_channels(coarse), current, goal)
+        mask: np.ndarray = np.zeros(coarse.shape, np.float32)
+        mask[path[:, 0], path[:, 1]] = 1.0
+        if self.augment:
+            t = int(self.rng.integers(8))
+            x, mask, action = transform_array(x, t), transform_array(mask, t), int(ACTION_MAPS[t, action])
+        return torch.from_numpy(np.ascontiguousarray(x)), action, torch.from_numpy(np.ascontiguousarray(mask))
+
+
+def _device() -> str:
+    return "cuda" if torch.cuda.is_available() else "cpu"
+
+
+def _evaluate(model: nn.Module, loader: DataLoader[Any], lambda_path: float, device: str) -> tuple[float, float]:
+    """(mean loss, action accuracy) over a loader."""
+    model.eval()
+    total, correct, n = 0.0, 0, 0
+    with torch.no_grad():
+        for x, a, m in loader:
+            x, a, m = x.to(device), a.to(device), m.to(device)
+            logits, path = model(x)
+            loss = nn.functional.cross_entropy(logits, a, reduction="sum")
+            loss = (
+                loss
+                + lambda_path
+                * nn.functional.binary_cross_entropy_with_logits(path, m, reduction="none").mean(dim=(1, 2)).sum()
+            )
+            total += float(loss)
+            correct += int((logits.argmax(dim=1) == a).sum())
+            n += len(a)
+    return total / max(n, 1), correct / max(n, 1)
+
+
+def rollout_success(model: nn.Module, split: ExpertSplit, episodes: int, device: str) -> float:
+    """Share of the first `episodes` episodes whose masked rollout from the start reaches the goal."""
+    n_ep = min(episodes, len(split.arrays["family"]))
+    ok = 0
+    for e in range(n_ep):
+        path = split.episode_path(e)
+        static = static_channels(split.arrays["coarse"][e])
+        ok += rollout(model, static, path[0], path[-1], 4 * static.shape[-1], device).status is PlanStatus.OK  # type: ignore[arg-type]
+    return ok / max(n_ep, 1)
+
+
+def _save(path: Path, payload: dict[str, Any]) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.save(payload, tmp)
+    tmp.replace(path)
+
+
+def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool = True) -> dict[str, Any]:
+    """Train on the dataset in `data`, writing metrics.csv, last.pt and best.pt in `out`;
+    returns the best checkpoint's metrics."""
+    from tqdm import tqdm
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    device = _device()
+    torch.manual_seed(config.seed)
+    train_split, val_split = load_split(data, "train"), load_split(data, "val")
+    size = train_split.arrays["coarse"].shape[-1]
+    if size != config.model.size:
+        raise ConfigError(f"the dataset has S = {size} but ModelConfig.size = {config.model.size}")
+    model = build_model(config.model).to(device)
+    optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    scaler = torch.amp.GradScaler("cuda", enabled=device == "cuda")
+    config_dict = json.loads(json.dumps({k: v for k, v in asdict(config).items() if k != "epochs"}))
+    start_epoch, best = 0, {"rollout_success": -1.0}
+    last = out / "last.pt"
+    if last.is_file():
+        try:
+            state = torch.load(last, map_location=device, weights_only=False)
+        except Exception as exc:  # a truncated or foreign file
+            raise NavlearnError(f"{last}: cannot read the checkpoint ({exc}); delete it to start over") from None
+        if state.get("config") != config_dict:
+            raise ConfigError(f"{last} was trained with another config (only epochs may change); use a new folder")
+        model.load_state_dict(state["model"])
+        optimiser.load_state_dict(state["optimiser"])
+        start_epoch, best = state["epoch"] + 1, state["best"]
+        torch.set_rng_state(state["torch_rng"])
+    generator = torch.Generator().manual_seed(config.seed)
+    train_loader = DataLoader(
+        ExpertTensors(train_split, config.augment, config.seed),
+        batch_size=config.batch_size,
+        shuffle=True,
+        generator=generator,
+    )
+    val_loader = DataLoader(ExpertTensors(val_split, False, 0), batch_size=config.batch_size)
+    metrics_path = out / "metrics.csv"
+    fields = ["epoch", "train_loss", "val_loss", "val_action_accuracy", "rollout_success"]
+    if start_epoch == 0:
+        with open(metrics_path, "w", newline="") as fh:
+            csv.writer(fh).writerow(fields)
+    for epoch in range(start_epoch, config.epochs):
+        model.train()
+        total, n = 0.0, 0
+        bar = tqdm(train_loader, desc=f"epoch {epoch}", unit="batch", disable=not progress, leave=False)
+        for step, (x, a, m) in enumerate(bar):
+            if config.max_steps_per_epoch is not None and step >= config.max_steps_per_epoch:
+                break
+            x, a, m = x.to(device), a.to(device), m.to(device)
+            with torch.autocast(device_type="cuda", enabled=device == "cuda"):
+                logits, path = model(x)
+                loss = nn.functional.cross_entropy(
+                    logits, a
+                ) + config.lambda_path * nn.functional.binary_cross_entropy_with_logits(path, m)
+            optimiser.zero_grad(set_to_none=True)
+            scaler.scale(loss).backward()
+            scaler.step(optimiser)
+            scaler.update()
+            total += float(loss.detach()) * len(a)
+            n += len(a)
+        val_loss, val_acc = _evaluate(model, val_loader, config.lambda_path, device)
+        success = rollout_success(model, val_split, config.rollout_episodes, device)
+        row = {
+            "epoch": epoch,
+            "train_loss": total / max(n, 1),
+            "val_loss": val_loss,
+            "val_action_accuracy": val_acc,
+            "rollout_success": success,
+        }
+        with open(metrics_path, "a", newline="") as fh:
+            csv.writer(fh).writerow([row[f] for f in fields])
+        payload = {"model": model.state_dict(), "model_config": asdict(config.model), "metrics": row}
+        if success > best["rollout_success"]:
+            best = row
+            _save(out / "best.pt", payload)
+        _save(
+            last,
+            {
+                **payload,
+                "optimiser": optimiser.state_dict(),
+                "epoch": epoch,
+                "best": best,
+                "config": config_dict,
+                "torch_rng": torch.get_rng_state(),
+            },
+        )
+    return best

@@ -1,0 +1,83 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from navlearn.errors import ConfigError, NavlearnError
+from navlearn.maps import Costmap, generate_map
+from navlearn.planning import PlanStatus
+from navlearn.planning.neural.dataset import generate_dataset, load_split, preset
+from navlearn.planning.neural.encoding import EncodingConfig
+from navlearn.planning.neural.model import ModelConfig, build_model
+from navlearn.planning.neural.planner import NeuralPlanner
+from navlearn.train.global_planner import ExpertTensors, TrainConfig, train
+
+TINY_MODEL = ModelConfig(variant="fast", size=32, width=8)
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory) -> Path:  # type: ignore[no-untyped-def]
+    out = tmp_path_factory.mktemp("expert")
+    generate_dataset(preset("tiny"), out, progress=False)
+    return out
+
+
+@pytest.mark.parametrize("variant", ["paper", "fast"])
+def test_tiny_model_loss_falls_on_a_fixed_batch(data: Path, variant: str):
+    torch.manual_seed(0)
+    tensors = ExpertTensors(load_split(data, "train"), augment=False, seed=0)
+    x, a, m = (torch.stack([torch.as_tensor(tensors[i][j]) for i in range(32)]) for j in range(3))
+    model = build_model(ModelConfig(variant=variant, size=32, width=8))
+    opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
+    losses = []
+    for _ in range(30):
+        logits, path = model(x)
+        loss = torch.nn.functional.cross_entropy(
+            logits, a
+        ) + 0.5 * torch.nn.functional.binary_cross_entropy_with_logits(path, m)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(float(loss))
+    assert losses[-1] < 0.6 * losses[0]
+
+
+def test_training_writes_metrics_checkpoints_and_resumes(data: Path, tmp_path: Path):
+    cfg = TrainConfig(model=TINY_MODEL, epochs=1, batch_size=32, rollout_episodes=2)
+    train(cfg, data, tmp_path, progress=False)
+    assert (tmp_path / "best.pt").is_file() and (tmp_path / "last.pt").is_file()
+    train(TrainConfig(model=TINY_MODEL, epochs=2, batch_size=32, rollout_episodes=2), data, tmp_path, progress=False)
+    rows = (tmp_path / "metrics.csv").read_text().splitlines()
+    assert rows[0].startswith("epoch,train_loss") and [r.split(",")[0] for r in rows[1:]] == ["0", "1"]
+    with pytest.raises(ConfigError, match="another config"):
+        train(
+            TrainConfig(model=TINY_MODEL, epochs=3, batch_size=16, rollout_episodes=2), data, tmp_path, progress=False
+        )
+    (tmp_path / "last.pt").write_bytes(b"truncated")
+    with pytest.raises(NavlearnError, match="cannot read the checkpoint"):
+        train(
+            TrainConfig(model=TINY_MODEL, epochs=3, batch_size=32, rollout_episodes=2), data, tmp_path, progress=False
+        )
+
+
+def test_rollouts_never_cross_an_occupied_cell():
+    torch.manual_seed(1)
+    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), fallback=False)
+    rng = np.random.default_rng(0)
+    outcomes = []
+    for seed in range(12):
+        cm = Costmap.from_grid(generate_map("obstacle_rich" if seed % 2 else "open", seed), robot_radius=0.105)
+        free = np.argwhere(cm.data < 253)
+        start, goal = free[rng.integers(len(free), size=2)]
+        result = planner.plan_cells(cm, start, goal)
+        outcomes.append(result.status)
+        if result.ok:
+            assert (cm.data[result.cells[:, 0], result.cells[:, 1]] < 253).all()
+            assert tuple(result.cells[0]) == tuple(start) and tuple(result.cells[-1]) == tuple(goal)
+    assert PlanStatus.OK in outcomes or PlanStatus.NO_PATH in outcomes or PlanStatus.TIMEOUT in outcomes
+    fallback = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), fallback=True)
+    cm = Costmap.from_grid(generate_map("open", 3), robot_radius=0.105)
+    free = np.argwhere(cm.data < 253)
+    r = fallback.plan_cells(cm, free[0], free[-1])
+    assert r.ok
