@@ -129,3 +129,49 @@ def test_simulate_with_a_dwa_config_file(tmp_path: Path, capsys):  # type: ignor
     bad.write_text("horizon: -1\n")
     assert main(["simulate", "--scenario", "static", "--dwa-config", str(bad)]) == 2
     assert "DWAConfig.horizon" in capsys.readouterr().err
+
+
+def test_neural_pipeline_through_the_cli(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    data, run = tmp_path / "data", tmp_path / "run"
+    assert main(["data", "global", "--preset", "tiny", "--out", str(data)]) == 0
+    assert main(["train", "global", "--data", str(data), "--out", str(run), "--width", "8", "--epochs", "1"]) == 0
+    assert (run / "best.pt").is_file()
+    capsys.readouterr()
+    code = main(
+        [
+            "plan",
+            "--map",
+            "office_open",
+            "--start",
+            "5.675,8.925",
+            "--goal",
+            "3.325,6.725",
+            "--planner",
+            "neural",
+            "--model",
+            str(run / "best.pt"),
+            "--fallback",
+            "--json",
+        ]
+    )
+    assert code == 0 and json.loads(capsys.readouterr().out)["status"] == "OK"
+    (tmp_path / "bad.pt").write_bytes(b"nope")
+    assert (
+        main(
+            [
+                "plan",
+                "--map",
+                "office_open",
+                "--start",
+                "5.6,8.9",
+                "--goal",
+                "3.3,6.7",
+                "--planner",
+                "neural",
+                "--model",
+                str(tmp_path / "bad.pt"),
+            ]
+        )
+        == 2
+    )
+    assert "not a navlearn neural-planner checkpoint" in capsys.readouterr().err

@@ -8,6 +8,7 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -56,7 +57,9 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--start", required=True, help="start 'X,Y' [m] (or 'ROW,COL' with --cells)")
     plan.add_argument("--goal", required=True, help="goal 'X,Y' [m] (or 'ROW,COL' with --cells)")
     plan.add_argument("--cells", action="store_true", help="start and goal are (row, col) cells")
-    plan.add_argument("--planner", choices=["astar"], default="astar", help="global planner (default astar)")
+    plan.add_argument("--planner", choices=["astar", "neural"], default="astar", help="global planner (default astar)")
+    plan.add_argument("--model", type=Path, help="neural planner checkpoint (best.pt of `navlearn train global`)")
+    plan.add_argument("--fallback", action="store_true", help="neural planner: fall back to A* when the rollout fails")
     plan.add_argument("--cost-weight", type=float, default=3.0, help="A* high-cost penalty weight (default 3.0)")
     plan.add_argument("--turn-weight", type=float, default=0.5, help="A* cost per 45-degree turn [cells] (default 0.5)")
     plan.add_argument("--allow-unknown", action="store_true", help="plan through unknown cells")
@@ -72,6 +75,24 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields (critic weights, horizon, ...)")
     sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
+
+    data = sub.add_parser("data", help="generate training data")
+    data_sub = data.add_subparsers(dest="data_command", required=True, metavar="KIND")
+    data_global = data_sub.add_parser("global", help="the A* expert dataset of the neural planner")
+    data_global.add_argument("--preset", choices=["tiny", "quick", "paper"], default="quick")
+    data_global.add_argument("--out", type=Path, required=True, help="dataset folder (resumes if it exists)")
+    data_global.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+
+    train = sub.add_parser("train", help="train learned planners")
+    train_sub = train.add_subparsers(dest="train_command", required=True, metavar="KIND")
+    train_global = train_sub.add_parser("global", help="the neural global planner")
+    train_global.add_argument("--data", type=Path, required=True, help="dataset folder from `navlearn data global`")
+    train_global.add_argument("--out", type=Path, required=True, help="run folder (metrics.csv, last.pt, best.pt)")
+    train_global.add_argument("--variant", choices=["fast", "paper"], default="fast")
+    train_global.add_argument("--width", type=int, default=32, help="channels of the first stage (default 32)")
+    train_global.add_argument("--epochs", type=int, default=10)
+    train_global.add_argument("--batch-size", type=int, default=64)
+    train_global.add_argument("--seed", type=int, default=0)
 
     ev = sub.add_parser("evaluate", help="run evaluation suites")
     ev_sub = ev.add_subparsers(dest="evaluate_command", required=True, metavar="KIND")
@@ -134,6 +155,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _simulate(args)
         if args.command == "evaluate":
             return _evaluate(args)
+        if args.command == "data":
+            return _data_global(args)
+        if args.command == "train":
+            return _train_global(args)
         if args.maps_command == "generate":
             return _generate(args)
         return _show(args)
@@ -165,17 +190,22 @@ def _plan(args: argparse.Namespace) -> int:
     start, goal = parse_pair(args.start, "--start", kind), parse_pair(args.goal, "--goal", kind)
     grid = resolve_map(args.map)
     costmap = _costmap(args, grid)
-    planner = AStarPlanner(
-        AStarConfig(
+    if args.planner == "neural":
+        planner = _neural_planner(args)
+    else:
+        config = AStarConfig(
             cost_weight=args.cost_weight,
             turn_weight=args.turn_weight,
             allow_unknown=args.allow_unknown,
             allow_corner_cutting=args.allow_corner_cutting,
         )
-    )
+        planner = AStarPlanner(config)
     result = planner.plan_cells(costmap, start, goal) if args.cells else planner.plan(costmap, start, goal)
+    label = "neural" if args.planner == "neural" else "A*"
     if args.plot and result.ok:
-        save_plan_figure(args.plot, costmap, {"A*": result}, result.path[0], result.path[-1], title=f"{grid.name}: A*")
+        save_plan_figure(
+            args.plot, costmap, {label: result}, result.path[0], result.path[-1], title=f"{grid.name}: {label}"
+        )
     if args.json:
         print(json.dumps(result.to_dict()))
     elif result.ok:
@@ -255,6 +285,51 @@ def _evaluate(args: argparse.Namespace) -> int:
         print(summary_table(args.suite, summary))
         print(f"wrote {', '.join(str(f) for f in files)}")
     return 0
+
+
+def _data_global(args: argparse.Namespace) -> int:
+    from navlearn.planning.neural.dataset import generate_dataset, preset
+
+    meta = generate_dataset(preset(args.preset), args.out, workers=args.workers)
+    episodes = sum(meta["counts"].values())
+    print(f"wrote {len(meta['shards'])} shards ({episodes} episodes, preset {args.preset}) to {args.out}")
+    return 0
+
+
+def _train_global(args: argparse.Namespace) -> int:
+    import json as _json
+
+    from navlearn.planning.neural.model import ModelConfig
+    from navlearn.train.global_planner import TrainConfig, train
+
+    meta_path = Path(args.data) / "meta.json"
+    if not meta_path.is_file():
+        raise InputError(f"{args.data}: no meta.json; make the dataset with `navlearn data global`")
+    size = int(_json.loads(meta_path.read_text())["config"]["size"])
+    config = TrainConfig(
+        model=ModelConfig(variant=args.variant, size=size, width=args.width),
+        epochs=args.epochs,
+        batch_size=args.batch_size,
+        seed=args.seed,
+    )
+    best = train(config, args.data, args.out)
+    print(
+        f"best epoch {best['epoch']}: rollout success {best['rollout_success']:.3f}, "
+        f"val accuracy {best['val_action_accuracy']:.3f}; model {Path(args.out) / 'best.pt'}"
+    )
+    return 0
+
+
+def _neural_planner(args: argparse.Namespace) -> Any:
+    """The neural planner of --model (torch is imported only here)."""
+    if args.model is None:
+        raise InputError("--planner neural needs --model PATH (a best.pt from `navlearn train global`)")
+    from navlearn.planning.neural.encoding import EncodingConfig
+    from navlearn.planning.neural.model import load_model
+    from navlearn.planning.neural.planner import NeuralPlanner
+
+    model, config = load_model(args.model)
+    return NeuralPlanner(model, EncodingConfig(size=config.size), fallback=args.fallback)
 
 
 def _generate(args: argparse.Namespace) -> int:

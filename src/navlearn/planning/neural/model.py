@@ -16,13 +16,14 @@ path-mask logits (B, S, S)); the path head is the auxiliary output used only in 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import torch
 from torch import Tensor, nn
 from torch.nn import functional as F
 
 from navlearn.config import check_range
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, NavlearnError
 
 VARIANTS = ("paper", "fast")
 
@@ -134,3 +135,20 @@ class FastNet(nn.Module):
 def build_model(config: ModelConfig) -> PaperNet | FastNet:
     """The network of a config."""
     return PaperNet(config) if config.variant == "paper" else FastNet(config)
+
+
+def load_model(path: str | Path, device: str = "cpu") -> tuple[PaperNet | FastNet, ModelConfig]:
+    """A trained network from a checkpoint written by `navlearn.train.global_planner`."""
+    path = Path(path)
+    if not path.is_file():
+        raise NavlearnError(f"model file not found: {path}")
+    try:
+        state = torch.load(path, map_location=device, weights_only=False)
+        config = ModelConfig(**state["model_config"])
+        model = build_model(config)
+        model.load_state_dict(state["model"])
+    except NavlearnError:
+        raise
+    except Exception as exc:  # truncated file, foreign pickle, mismatched weights
+        raise NavlearnError(f"{path}: not a navlearn neural-planner checkpoint ({type(exc).__name__}: {exc})") from None
+    return model.to(device).eval(), config
