@@ -130,3 +130,13 @@ def inflate(
     unknown = static == NO_INFORMATION
     out[unknown] = np.where(inflated[unknown] >= INSCRIBED, inflated[unknown], NO_INFORMATION)
     return out
+
+
+def costs_of(grid_or_costmap: Costmap | GridMap) -> NDArray[np.uint8]:
+    """Nav2 costs of a Costmap, or of a GridMap read as a trinary static layer (occupied 254,
+    unknown 255, free 0): what the planners search on."""
+    if isinstance(grid_or_costmap, Costmap):
+        return grid_or_costmap.data
+    if isinstance(grid_or_costmap, GridMap):
+        return static_costs(grid_or_costmap.data, track_unknown=True, trinary=True, lethal_threshold=100)
+    raise InputError(f"expected a Costmap or GridMap, got {type(grid_or_costmap).__name__}")

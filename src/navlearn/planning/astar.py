@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from navlearn.config import check_range
 from navlearn.errors import ConfigError, InputError
-from navlearn.maps.costmap import INSCRIBED, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap, static_costs
+from navlearn.maps.costmap import INSCRIBED, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap, costs_of
 from navlearn.maps.grid import GridMap, as_points
 from navlearn.planning import _kernels
 from navlearn.planning.base import PlanResult, PlanStatus
@@ -123,7 +123,7 @@ class AStarPlanner:
             ("goal", goal, t, PlanStatus.GOAL_OCCUPIED),
         ):
             if mult[index] < 0:
-                c = int(_costs_of(costmap)[cell[0], cell[1]])
+                c = int(costs_of(costmap)[cell[0], cell[1]])
                 return PlanResult(
                     status,
                     runtime_s=time.perf_counter() - t0,
@@ -179,7 +179,7 @@ class AStarPlanner:
         border, and the padded width. Cached for the last map planned on (map data is
         read-only, so the cache stays valid)."""
         if self._prepared_for is not costmap:
-            costs = _costs_of(costmap)
+            costs = costs_of(costmap)
             rows, cols = costs.shape
             padded = np.full((rows + 2, cols + 2), -1.0)
             padded[1:-1, 1:-1] = self._lut[costs]
@@ -198,15 +198,6 @@ class AStarPlanner:
             self._parent = np.empty(n_states, np.uint8)
             self._touched = np.empty(n_states, np.int32)
         return self._g, self._parent, self._touched
-
-
-def _costs_of(costmap: Costmap | GridMap) -> NDArray[np.uint8]:
-    """Nav2 costs of a Costmap, or of a GridMap read as a trinary static layer."""
-    if isinstance(costmap, Costmap):
-        return costmap.data
-    if isinstance(costmap, GridMap):
-        return static_costs(costmap.data, track_unknown=True, trinary=True, lethal_threshold=100)
-    raise InputError(f"expected a Costmap or GridMap, got {type(costmap).__name__}")
 
 
 def _as_cell(cell: ArrayLike, name: str) -> NDArray[np.int64]:

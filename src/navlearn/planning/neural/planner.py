@@ -18,8 +18,9 @@ import torch
 from numpy.typing import ArrayLike, NDArray
 
 from navlearn.maps import Costmap, GridMap
+from navlearn.maps.costmap import costs_of
 from navlearn.maps.grid import as_points
-from navlearn.planning.astar import AStarPlanner, _costs_of
+from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
 from navlearn.planning.neural.encoding import (
     EncodingConfig,
@@ -136,7 +137,7 @@ class NeuralPlanner:
         """Plan between (row, col) cells."""
         t0 = time.perf_counter()
         start, goal = np.asarray(start, dtype=np.int64), np.asarray(goal, dtype=np.int64)
-        costs = _costs_of(costmap)
+        costs = costs_of(costmap)
         cm = costmap if isinstance(costmap, Costmap) else Costmap(costs, costmap.resolution, costmap.origin)
         for cell, status, which in (
             (start, PlanStatus.START_OCCUPIED, "start"),
