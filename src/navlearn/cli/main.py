@@ -113,6 +113,19 @@ def build_parser() -> argparse.ArgumentParser:
     local.add_argument("--out", type=Path, help="output folder (default navlearn_out/eval/SUITE)")
     local.add_argument("--json", action="store_true", help="print one JSON object")
 
+    glob = ev_sub.add_parser("global", help="paired comparison of global planners on the same start-goal pairs")
+    where = glob.add_mutually_exclusive_group(required=True)
+    where.add_argument("--maps", nargs="+", help="map files (map_server yaml, MovingAI .map, BARN .npy)")
+    where.add_argument("--family", choices=["open", "obstacle_rich"], help="generated test maps (never training maps)")
+    glob.add_argument("--n-maps", type=int, default=5, help="generated maps with --family (default 5)")
+    glob.add_argument("--pairs", type=int, default=20, help="start-goal pairs per map (default 20)")
+    glob.add_argument("--seed", type=int, default=0)
+    glob.add_argument("--planner", default="astar,neural", help="comma-separated planners (default astar,neural)")
+    glob.add_argument("--model", type=Path, help="neural planner checkpoint")
+    glob.add_argument("--fallback", action="store_true", help="neural planner: A* fallback (counted separately)")
+    glob.add_argument("--robot-radius", type=float, default=0.105, help="robot radius [m] (default 0.105)")
+    glob.add_argument("--json", action="store_true", help="print one JSON object")
+
     maps = sub.add_parser("maps", help="generate or draw maps")
     maps_sub = maps.add_subparsers(dest="maps_command", required=True, metavar="ACTION")
     gen = maps_sub.add_parser("generate", help="write a procedural indoor map (map_server yaml + pgm)")
@@ -256,6 +269,8 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
+    if args.evaluate_command == "global":
+        return _evaluate_global(args)
     from navlearn.evaluation.report import write_figures, write_outputs
     from navlearn.evaluation.runner import aggregate, build_trials, run_suite, scenario_for
 
@@ -284,6 +299,39 @@ def _evaluate(args: argparse.Namespace) -> int:
 
         print(summary_table(args.suite, summary))
         print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
+def _evaluate_global(args: argparse.Namespace) -> int:
+    from navlearn.evaluation.global_planners import evaluate_global
+    from navlearn.maps import Costmap, MapGenConfig, generate_map, resolve_map
+    from navlearn.planning import AStarPlanner
+    from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
+
+    if args.maps:
+        grids = [resolve_map(m) for m in args.maps]
+    else:
+        base = SPLIT_MAP_SEED_BASE["test"] + 500_000 + args.seed * 1000
+        grids = [generate_map(MapGenConfig.for_family(args.family), base + i) for i in range(args.n_maps)]
+    costmaps = [Costmap.from_grid(g, robot_radius=args.robot_radius) for g in grids]
+    planners: dict[str, Any] = {}
+    for name in (p.strip() for p in args.planner.split(",") if p.strip()):
+        if name == "astar":
+            planners[name] = AStarPlanner()
+        elif name == "neural":
+            planners[name] = _neural_planner(args)
+        else:
+            raise InputError(f"unknown planner {name!r}; available: astar, neural")
+    summary = evaluate_global(costmaps, planners, args.pairs, args.seed)
+    if args.json:
+        print(json.dumps({"planners": summary}))
+    else:
+        for name, s in summary.items():
+            ratio = "n/a" if s["path_length_ratio"] is None else f"{s['path_length_ratio']:.3f}"
+            print(
+                f"{name:8s} pairs {s['pairs']}  success {100 * s['success_rate']:.1f}%  "
+                f"fallback {100 * s['fallback_rate']:.1f}%  length / A* {ratio}  median {s['runtime_ms_median']:.2f} ms"
+            )
     return 0
 
 
