@@ -81,3 +81,21 @@ def test_rollouts_never_cross_an_occupied_cell():
     free = np.argwhere(cm.data < 253)
     r = fallback.plan_cells(cm, free[0], free[-1])
     assert r.ok
+
+
+def test_shortcut_is_never_longer_and_stays_traversable():
+    from navlearn.planning import AStarConfig, AStarPlanner, path_length_cells
+    from navlearn.planning.neural.planner import _traversable, shortcut
+
+    rng = np.random.default_rng(2)
+    for seed in range(6):
+        cm = Costmap.from_grid(generate_map("obstacle_rich", seed), robot_radius=0.105)
+        free = np.argwhere(cm.data < 253)
+        a, b = free[rng.integers(len(free), size=2)]
+        path = AStarPlanner(AStarConfig(cost_weight=3, turn_weight=1)).plan_cells(cm, a, b)
+        if not path.ok:
+            continue
+        short = shortcut(cm.data, path.cells)
+        assert _traversable(cm.data, short) and (np.abs(np.diff(short, axis=0)).max(axis=1) == 1).all()
+        assert tuple(short[0]) == tuple(a) and tuple(short[-1]) == tuple(b)
+        assert path_length_cells(short) <= path_length_cells(path.cells) + 1e-9

@@ -5,7 +5,9 @@ cell that is not traversable (or unknown), cut a corner or revisit a cell are ma
 remaining move is taken. The rollout stops at the goal's coarse cell (success), when no move is
 left (NO_PATH) or after `horizon` steps (TIMEOUT); a success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
-`fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so.
+`fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
+fine path is then shortened by string pulling over traversable straight lines (`shortcut`):
+block-centre paths at k > 1 zigzag.
 """
 
 from __future__ import annotations
@@ -105,6 +107,30 @@ def _traversable(costs: NDArray[np.uint8], cells: NDArray[np.int64]) -> bool:
     return not ((costs[b[diagonal, 0], a[diagonal, 1]] >= 253) | (costs[a[diagonal, 0], b[diagonal, 1]] >= 253)).any()
 
 
+def _line(a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.int64]:
+    """8-connected cells from a to b (inclusive) on the straight segment between them."""
+    n = int(np.abs(b - a).max())
+    if n == 0:
+        return a[None].copy()
+    steps = np.arange(n + 1)[:, None]
+    return a + np.rint((b - a) * steps / n).astype(np.int64)
+
+
+def shortcut(costs: NDArray[np.uint8], cells: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Greedy string pulling: from each kept cell, jump to the farthest later path cell whose
+    straight line is traversable with no cut corner (`_traversable`). Never longer, still safe."""
+    out = [cells[0]]
+    i = 0
+    while i < len(cells) - 1:
+        j = len(cells) - 1
+        while j > i + 1 and not _traversable(costs, _line(cells[i], cells[j])):
+            j -= 1
+        segment = _line(cells[i], cells[j]) if j > i + 1 else cells[i : j + 1]
+        out.extend(segment[1:])
+        i = j
+    return np.array(out, dtype=np.int64)
+
+
 class NeuralPlanner:
     """The GlobalPlanner of the neural network; returns the same PlanResult as A* (its `cost` is
     the path's length in cells: the network has no cost model)."""
@@ -157,6 +183,7 @@ class NeuralPlanner:
             # obstacle: never return such a path
             fine, result = None, RolloutResult(result.cells, PlanStatus.NO_PATH)
         if fine is not None:
+            fine = shortcut(costs, fine)
             return PlanResult(
                 PlanStatus.OK,
                 cells=fine,
