@@ -73,6 +73,7 @@ def rollout(
     model.eval()
     size = static.shape[-1]
     blocked = static[0] > 0
+    blocked[goal[0], goal[1]] = False  # the goal's fine cell is traversable even if its block is not
     visited = np.zeros((size, size), bool)
     cell = np.asarray(start, dtype=np.int64).copy()
     cells = [cell.copy()]
@@ -177,7 +178,14 @@ class NeuralPlanner:
         static = static_channels(coarse_costs(cm, window))
         s, g = window.to_coarse([start, goal])
         result = rollout(self.model, static, s, g, self.horizon, self.device)
-        fine = to_fine_path(window, result.cells, start, goal) if result.status is PlanStatus.OK else None
+        fine = None
+        if result.status is PlanStatus.OK:
+            # through the block centres, or, when the start's or goal's block is not fully free,
+            # straight from the start / to the goal past their own blocks' centres
+            for candidate in (result.cells, result.cells[1:-1]):
+                fine = to_fine_path(window, candidate, start, goal)
+                if _traversable(costs, fine):
+                    break
         if fine is not None and not _traversable(costs, fine):
             # the start's or goal's block was not fully free, and the line to its centre hits an
             # obstacle: never return such a path
