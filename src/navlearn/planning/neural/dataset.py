@@ -250,19 +250,21 @@ def generate_dataset(config: DatasetConfig, out: str | Path, workers: int = 1, p
             jobs.append((config, split, index, str(out)))
     counts: dict[str, int] = old.get("counts", {})
     bar = tqdm(total=len(jobs), desc="expert shards", unit="shard", disable=not progress)
-    results = (
-        map(_write_shard, jobs)
-        if workers <= 1
-        else get_context("spawn").Pool(workers).imap_unordered(_write_shard, jobs)
-    )
-    for name, n, digest in results:
-        shards_done[name] = digest
-        counts[name] = n
-        meta = {"config": config_dict, "shards": shards_done, "counts": counts}
-        tmp = meta_path.with_name(".meta.json.tmp")
-        tmp.write_text(json.dumps(meta, indent=1, sort_keys=True))
-        tmp.replace(meta_path)
-        bar.update()
+    pool = get_context("spawn").Pool(workers) if workers > 1 and len(jobs) > 1 else None
+    try:
+        results = pool.imap_unordered(_write_shard, jobs) if pool else map(_write_shard, jobs)
+        for name, n, digest in results:
+            shards_done[name] = digest
+            counts[name] = n
+            meta = {"config": config_dict, "shards": shards_done, "counts": counts}
+            tmp = meta_path.with_name(".meta.json.tmp")
+            tmp.write_text(json.dumps(meta, indent=1, sort_keys=True))
+            tmp.replace(meta_path)
+            bar.update()
+    finally:
+        if pool is not None:
+            pool.close()
+            pool.join()
     bar.close()
     return json.loads(meta_path.read_text())
 
