@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from navlearn.atomic import atomic_path
 from navlearn.maps.costmap import INSCRIBED, LETHAL, NO_INFORMATION, Costmap
 from navlearn.maps.grid import GridMap
 
@@ -50,10 +51,11 @@ def save_figure(fig: Figure, out: Path) -> Path:
     import matplotlib.pyplot as plt
 
     fig.tight_layout()
-    tmp = out.with_name(f".{out.name}.tmp.png")
-    fig.savefig(tmp)
-    plt.close(fig)
-    tmp.replace(out)
+    try:
+        with atomic_path(out, suffix=".png") as tmp:
+            fig.savefig(tmp)
+    finally:
+        plt.close(fig)
     return out
 
 

@@ -8,6 +8,7 @@ import json
 import time
 from pathlib import Path
 
+from navlearn.atomic import write_text
 from navlearn.evaluation.metrics import episode_summary
 from navlearn.maps import Costmap, resolve_map
 from navlearn.planning import AStarConfig, AStarPlanner
@@ -71,11 +72,9 @@ def run_demo(out: Path) -> int:
             save_episode_figure(out / f"demo_{name}_dwa.png", scenario, [record], f"{name} scenario: conventional DWA")
         )
     summary = out / "summary.json"
-    tmp = summary.with_name(".summary.json.tmp")
     plans = {k: r.to_dict(include_path=False) for k, r in results.items()}
     body = {"map": DEMO_MAP, "start": DEMO_START, "goal": DEMO_GOAL, "plans": plans, "episodes": episodes}
-    tmp.write_text(json.dumps(body, indent=2))
-    tmp.replace(summary)
+    write_text(summary, json.dumps(body, indent=2))
     print(f"wrote {', '.join(str(f) for f in figures)} and {summary} ({time.perf_counter() - t0:.1f} s)")
     ok = all(r.ok for r in results.values()) and all(e["outcome"] == "success" for e in episodes.values())
     return 0 if ok else 1

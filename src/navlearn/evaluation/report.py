@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from navlearn.atomic import atomic_path, write_text
 from navlearn.evaluation.metrics import cross_track_errors
 from navlearn.sim.render import CONTROLLER_COLOURS
 from navlearn.sim.scenarios import Scenario
@@ -35,12 +36,6 @@ TABLE_ROWS = (
     ("Command-to-odometry RMSE, v (m/s)", "command_rmse_v", 1.0),
     ("Command-to-odometry RMSE, w (rad/s)", "command_rmse_w", 1.0),
 )
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 def summary_table(suite: str, summary: dict[str, dict[str, object]]) -> str:
@@ -69,15 +64,13 @@ def write_outputs(
     flat = [{k: v for k, v in r.items() if k != "trajectory"} for r in results]
     columns = list(dict.fromkeys(k for row in flat for k in row))
     csv_path = out / "runs.csv"
-    tmp = csv_path.with_name(".runs.csv.tmp")
-    with open(tmp, "w", newline="") as fh:
+    with atomic_path(csv_path) as tmp, open(tmp, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=columns)
         writer.writeheader()
         writer.writerows(flat)
-    tmp.replace(csv_path)
-    _atomic_write(out / "runs.json", json.dumps(flat, indent=1))
-    _atomic_write(out / "summary.json", json.dumps({"suite": suite, "controllers": summary}, indent=2))
-    _atomic_write(out / "table.md", summary_table(suite, summary))
+    write_text(out / "runs.json", json.dumps(flat, indent=1))
+    write_text(out / "summary.json", json.dumps({"suite": suite, "controllers": summary}, indent=2))
+    write_text(out / "table.md", summary_table(suite, summary))
     return [csv_path, out / "runs.json", out / "summary.json", out / "table.md"]
 
 

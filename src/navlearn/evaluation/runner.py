@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from navlearn.atomic import write_text
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError
 from navlearn.evaluation.metrics import barn_score, episode_summary, path_length, spl, time_to_reach
@@ -193,7 +194,7 @@ def run_suite(trials: Sequence[Trial], out: Path, workers: int = 1, progress: bo
     runs_file = out / "runs.jsonl"
     done = load_results(runs_file)
     if runs_file.is_file():  # rewrite without a torn line before appending
-        runs_file.write_text("".join(json.dumps(r) + "\n" for r in done.values()))
+        write_text(runs_file, "".join(json.dumps(r) + "\n" for r in done.values()))
     todo = [t for t in trials if t.id not in done]
     with open(runs_file, "a") as fh:
         for result in _map(run_trial, todo, workers, progress, total=len(trials), initial=len(trials) - len(todo)):

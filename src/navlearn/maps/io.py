@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,6 +23,7 @@ import yaml
 from numpy.typing import NDArray
 from PIL import Image, UnidentifiedImageError
 
+from navlearn.atomic import atomic_path
 from navlearn.errors import MapFormatError
 from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN, GridMap
 
@@ -200,35 +200,15 @@ def write_map_server(
         "occupied_thresh": occupied_thresh,
         "free_thresh": free_thresh,
     }
-    with _atomic(image_path) as tmp:
+    with atomic_path(image_path) as tmp:
         if mode == "scale":
             alpha = np.where(unknown, 0, 255).astype(np.uint8)
             Image.fromarray(np.stack([pixels.astype(np.uint8), alpha], axis=2), mode="LA").save(tmp, format="PNG")
         else:
             Image.fromarray(pixels.astype(np.uint8), mode="L").save(tmp, format="PPM")
-    with _atomic(yaml_path) as tmp:
+    with atomic_path(yaml_path) as tmp:
         tmp.write_text(yaml.safe_dump(meta, sort_keys=False))
     return yaml_path
-
-
-class _atomic:
-    """Context manager yielding a temporary path beside `target`, renamed onto it on success."""
-
-    def __init__(self, target: Path) -> None:
-        self.target = target
-
-    def __enter__(self) -> Path:
-        self.target.parent.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(dir=self.target.parent, prefix=f".{self.target.name}.", suffix=".tmp")
-        os.close(fd)
-        self.tmp = Path(name)
-        return self.tmp
-
-    def __exit__(self, exc_type: object, *_: object) -> None:
-        if exc_type is None:
-            self.tmp.replace(self.target)
-        else:
-            self.tmp.unlink(missing_ok=True)
 
 
 # --------------------------------------------------------------------------- MovingAI
@@ -291,7 +271,7 @@ def write_movingai_map(grid: GridMap, path: str | os.PathLike[str]) -> Path:
     rows = np.flipud(np.where(grid.free, ".", "@"))
     text = f"type octile\nheight {grid.shape[0]}\nwidth {grid.shape[1]}\nmap\n"
     text += "\n".join("".join(r) for r in rows) + "\n"
-    with _atomic(path) as tmp:
+    with atomic_path(path) as tmp:
         tmp.write_text(text)
     return path
 

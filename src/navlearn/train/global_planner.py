@@ -24,6 +24,7 @@ import torch
 from torch import nn
 from torch.utils.data import DataLoader, Dataset
 
+from navlearn.atomic import atomic_path
 from navlearn.config import check_range
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.planning.base import PlanStatus
@@ -119,9 +120,8 @@ def rollout_success(model: nn.Module, split: ExpertSplit, episodes: int, device:
 
 
 def _save(path: Path, payload: dict[str, Any]) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(payload, tmp)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
 
 
 def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool = True) -> dict[str, Any]:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from dataclasses import asdict, dataclass, replace
 from multiprocessing import get_context
 from pathlib import Path
@@ -26,6 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from navlearn.atomic import atomic_path, write_text
 from navlearn.config import check_range
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.maps import FAMILIES, Costmap, MapGenConfig, generate_map
@@ -220,10 +220,9 @@ def _write_shard(args: tuple[DatasetConfig, str, int, str]) -> tuple[str, int, s
     config, split, index, out = args
     arrays = _shard_episodes(config, split, index)
     path = Path(out) / f"{split}_{index:04d}.npz"
-    tmp = path.with_name(f".{path.name}.tmp.npz")
     payload: dict[str, Any] = dict(arrays)
-    np.savez_compressed(tmp, **payload)
-    os.replace(tmp, path)
+    with atomic_path(path, suffix=".npz") as tmp:
+        np.savez_compressed(tmp, **payload)
     return path.name, len(arrays["family"]), _sha256(path)
 
 
@@ -257,9 +256,7 @@ def generate_dataset(config: DatasetConfig, out: str | Path, workers: int = 1, p
             shards_done[name] = digest
             counts[name] = n
             meta = {"config": config_dict, "shards": shards_done, "counts": counts}
-            tmp = meta_path.with_name(".meta.json.tmp")
-            tmp.write_text(json.dumps(meta, indent=1, sort_keys=True))
-            tmp.replace(meta_path)
+            write_text(meta_path, json.dumps(meta, indent=1, sort_keys=True))
             bar.update()
     finally:
         if pool is not None:

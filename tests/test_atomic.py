@@ -1,0 +1,19 @@
+from pathlib import Path
+
+import pytest
+
+from navlearn.atomic import atomic_path, write_text
+
+
+def test_success_replaces_and_failure_keeps_the_old_file(tmp_path: Path):
+    target = tmp_path / "sub" / "f.txt"
+    write_text(target, "old")
+    with pytest.raises(RuntimeError), atomic_path(target) as tmp:
+        tmp.write_text("half")
+        raise RuntimeError("interrupted")
+    assert target.read_text() == "old"
+    assert [p.name for p in target.parent.iterdir()] == ["f.txt"]  # no temporary left behind
+    with atomic_path(target, suffix=".npz") as tmp:
+        assert tmp.name.endswith(".npz")
+        tmp.write_text("new")
+    assert target.read_text() == "new"
