@@ -91,7 +91,11 @@ def build_parser() -> argparse.ArgumentParser:
     train_global.add_argument("--variant", choices=["fast", "paper"], default="fast")
     train_global.add_argument("--width", type=int, default=32, help="channels of the first stage (default 32)")
     train_global.add_argument("--epochs", type=int, default=10)
-    train_global.add_argument("--batch-size", type=int, default=64)
+    train_global.add_argument("--batch-size", type=int, default=64, help="samples per batch, paper variant (64)")
+    train_global.add_argument(
+        "--episodes-per-batch", type=int, default=8, help="episodes per batch, fast variant (default 8)"
+    )
+    train_global.add_argument("--lr", type=float, default=3e-4, help="AdamW learning rate (default 3e-4)")
     train_global.add_argument("--seed", type=int, default=0)
 
     ev = sub.add_parser("evaluate", help="run evaluation suites")
@@ -358,6 +362,8 @@ def _train_global(args: argparse.Namespace) -> int:
         model=ModelConfig(variant=args.variant, size=size, width=args.width),
         epochs=args.epochs,
         batch_size=args.batch_size,
+        episodes_per_batch=args.episodes_per_batch,
+        lr=args.lr,
         seed=args.seed,
     )
     best = train(config, args.data, args.out)

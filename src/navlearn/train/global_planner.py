@@ -3,7 +3,11 @@
 As in the paper: AdamW (lr 3e-4, weight decay 1e-4), batch 64, loss = cross-entropy on the
 expert's next action + lambda_path x BCE-with-logits on the expert path mask (the path from the
 current cell to the goal), mixed precision on CUDA, augmentation by the 8 symmetries of the
-square with the action labels remapped. Every epoch: train and validation loss, validation
+square with the action labels remapped. The fast variant, whose encoder does not see the current
+cell, trains by episode instead: a batch is `episodes_per_batch` episodes, each encoded once, the
+cross-entropy averaged over all their states (expert path and recovery states) and the path mask
+being the episode's whole expert path (`ExpertEpisodes`); one such batch holds ~500 states for
+the encoder cost of 8 samples. Every epoch: train and validation loss, validation
 action accuracy, and the rollout success rate on validation episodes (masked greedy rollout from
 the episode's start); metrics.csv; an atomic checkpoint (last.pt), and best.pt chosen by rollout
 success rate (the paper's finding: one-step accuracy alone does not pick the best planner). An
@@ -28,10 +32,10 @@ from navlearn.atomic import atomic_path
 from navlearn.config import check_range
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.planning.base import PlanStatus
-from navlearn.planning.neural.augment import ACTION_MAPS, transform_array
+from navlearn.planning.neural.augment import ACTION_MAPS, transform_array, transform_cells
 from navlearn.planning.neural.dataset import ExpertSplit, load_split
-from navlearn.planning.neural.encoding import encode, static_channels
-from navlearn.planning.neural.model import ModelConfig, build_model
+from navlearn.planning.neural.encoding import encode, one_hot, static_channels
+from navlearn.planning.neural.model import FastNet, ModelConfig, build_model
 from navlearn.planning.neural.planner import rollout
 
 
@@ -42,6 +46,9 @@ class TrainConfig:
     model: ModelConfig = field(default_factory=ModelConfig)
     epochs: int = 10
     batch_size: int = 64
+    """Samples per batch (paper variant)."""
+    episodes_per_batch: int = 8
+    """Episodes per batch (fast variant)."""
     lr: float = 3e-4
     """AdamW learning rate."""
     weight_decay: float = 1e-4
@@ -58,6 +65,7 @@ class TrainConfig:
     def __post_init__(self) -> None:
         check_range("TrainConfig", "epochs", self.epochs, 1, 10_000)
         check_range("TrainConfig", "batch_size", self.batch_size, 1, 65_536)
+        check_range("TrainConfig", "episodes_per_batch", self.episodes_per_batch, 1, 65_536)
         check_range("TrainConfig", "lr", self.lr, 0.0, 1.0, low_open=True)
         check_range("TrainConfig", "lambda_path", self.lambda_path, 0.0)
 
@@ -84,33 +92,104 @@ class ExpertTensors(Dataset[tuple[torch.Tensor, int, torch.Tensor]]):
         return torch.from_numpy(np.ascontiguousarray(x)), action, torch.from_numpy(np.ascontiguousarray(mask))
 
 
+Episode = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]
+
+
+class ExpertEpisodes(Dataset[Episode]):
+    """Episodes of a split as (static channels (3, S, S), goal plane (S, S), expert path mask
+    (S, S), state cells (n, 2), expert actions (n,)): the states are the expert path's cells but
+    the goal and the recovery states."""
+
+    def __init__(self, split: ExpertSplit, augment: bool, seed: int) -> None:
+        self.split = split
+        self.augment = augment
+        self.rng = np.random.default_rng(seed)
+        self.by_episode = [np.flatnonzero(split.samples[:, 0] == e) for e in range(split.episodes)]
+
+    def __len__(self) -> int:
+        return self.split.episodes
+
+    def __getitem__(self, e: int) -> Episode:
+        coarse = self.split.arrays["coarse"][e]
+        path = self.split.episode_path(e)
+        states = [self.split.sample(int(i)) for i in self.by_episode[e]]
+        cells = np.array([st[1] for st in states], np.int64).reshape(-1, 2)
+        actions = np.array([st[3] for st in states], np.int64)
+        static: np.ndarray = static_channels(coarse)
+        goal: np.ndarray = one_hot(path[-1], coarse.shape[0])
+        mask: np.ndarray = np.zeros(coarse.shape, np.float32)
+        mask[path[:, 0], path[:, 1]] = 1.0
+        if self.augment:
+            t = int(self.rng.integers(8))
+            static, goal, mask = transform_array(static, t), transform_array(goal, t), transform_array(mask, t)
+            cells, actions = transform_cells(cells, coarse.shape[0], t), ACTION_MAPS[t, actions]
+        static, goal, mask, cells, actions = (np.ascontiguousarray(v) for v in (static, goal, mask, cells, actions))
+        return (
+            torch.from_numpy(static),
+            torch.from_numpy(goal),
+            torch.from_numpy(mask),
+            torch.from_numpy(cells),
+            torch.from_numpy(actions),
+        )
+
+
+def collate_episodes(items: list[Episode]) -> tuple[torch.Tensor, ...]:
+    """Episodes -> (static, goal, mask) stacked, and (cells, actions, episode index) concatenated."""
+    static, goal, mask, cells, actions = zip(*items, strict=True)
+    index = torch.cat([torch.full((len(a),), i, dtype=torch.int64) for i, a in enumerate(actions)])
+    return torch.stack(static), torch.stack(goal), torch.stack(mask), torch.cat(cells), torch.cat(actions), index
+
+
+def batch_loss(
+    model: nn.Module, batch: tuple[torch.Tensor, ...], lambda_path: float, device: str
+) -> tuple[torch.Tensor, int, int]:
+    """(mean loss, states, correct actions) of a sample batch (x, a, m) or an episode batch."""
+    batch = tuple(t.to(device) for t in batch)
+    if len(batch) == 3:
+        x, a, m = batch
+        logits, path = model(x)
+    else:
+        assert isinstance(model, FastNet)
+        static, goal, m, cells, a, index = batch
+        features = model.encode(static, goal)
+        logits = model.read(model.action_field(features), cells, index)
+        path = model.path_head(features)[:, 0]
+    loss = nn.functional.cross_entropy(logits, a) + lambda_path * nn.functional.binary_cross_entropy_with_logits(
+        path, m
+    )
+    return loss, len(a), int((logits.argmax(dim=1) == a).sum())
+
+
+def _loader(split: ExpertSplit, config: TrainConfig, train: bool, generator: torch.Generator | None = None):
+    """Batches of a split in the form of the model's variant."""
+    seed = config.seed if train else 0
+    aug = config.augment and train
+    if config.model.variant == "fast":
+        episodes = ExpertEpisodes(split, aug, seed)
+        return DataLoader(
+            episodes, config.episodes_per_batch, shuffle=train, generator=generator, collate_fn=collate_episodes
+        )
+    return DataLoader(ExpertTensors(split, aug, seed), config.batch_size, shuffle=train, generator=generator)
+
+
 def _device() -> str:
     return "cuda" if torch.cuda.is_available() else "cpu"
 
 
 def _evaluate(model: nn.Module, loader: DataLoader[Any], lambda_path: float, device: str) -> tuple[float, float]:
-    """(mean loss, action accuracy) over a loader."""
+    """(loss averaged over batches, action accuracy over states) of a loader."""
     model.eval()
-    total, correct, n = 0.0, 0, 0
+    total, correct, n, batches = 0.0, 0, 0, 0
     with torch.no_grad():
-        for x, a, m in loader:
-            x, a, m = x.to(device), a.to(device), m.to(device)
-            logits, path = model(x)
-            loss = nn.functional.cross_entropy(logits, a, reduction="sum")
-            loss = (
-                loss
-                + lambda_path
-                * nn.functional.binary_cross_entropy_with_logits(path, m, reduction="none").mean(dim=(1, 2)).sum()
-            )
-            total += float(loss)
-            correct += int((logits.argmax(dim=1) == a).sum())
-            n += len(a)
-    return total / max(n, 1), correct / max(n, 1)
+        for batch in loader:
+            loss, count, right = batch_loss(model, batch, lambda_path, device)
+            total, correct, n, batches = total + float(loss), correct + right, n + count, batches + 1
+    return total / max(batches, 1), correct / max(n, 1)
 
 
 def rollout_success(model: nn.Module, split: ExpertSplit, episodes: int, device: str) -> float:
     """Share of the first `episodes` episodes whose masked rollout from the start reaches the goal."""
-    n_ep = min(episodes, len(split.arrays["family"]))
+    n_ep = min(episodes, split.episodes)
     ok = 0
     for e in range(n_ep):
         path = split.episode_path(e)
@@ -155,13 +234,8 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
         start_epoch, best = state["epoch"] + 1, state["best"]
         torch.set_rng_state(state["torch_rng"])
     generator = torch.Generator().manual_seed(config.seed)
-    train_loader = DataLoader(
-        ExpertTensors(train_split, config.augment, config.seed),
-        batch_size=config.batch_size,
-        shuffle=True,
-        generator=generator,
-    )
-    val_loader = DataLoader(ExpertTensors(val_split, False, 0), batch_size=config.batch_size)
+    train_loader = _loader(train_split, config, train=True, generator=generator)
+    val_loader = _loader(val_split, config, train=False)
     metrics_path = out / "metrics.csv"
     fields = ["epoch", "train_loss", "val_loss", "val_action_accuracy", "rollout_success"]
     if start_epoch == 0:
@@ -171,21 +245,17 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
         model.train()
         total, n = 0.0, 0
         bar = tqdm(train_loader, desc=f"epoch {epoch}", unit="batch", disable=not progress, leave=False)
-        for step, (x, a, m) in enumerate(bar):
+        for step, batch in enumerate(bar):
             if config.max_steps_per_epoch is not None and step >= config.max_steps_per_epoch:
                 break
-            x, a, m = x.to(device), a.to(device), m.to(device)
             with torch.autocast(device_type="cuda", enabled=device == "cuda"):
-                logits, path = model(x)
-                loss = nn.functional.cross_entropy(
-                    logits, a
-                ) + config.lambda_path * nn.functional.binary_cross_entropy_with_logits(path, m)
+                loss, count, _ = batch_loss(model, batch, config.lambda_path, device)
             optimiser.zero_grad(set_to_none=True)
             scaler.scale(loss).backward()
             scaler.step(optimiser)
             scaler.update()
-            total += float(loss.detach()) * len(a)
-            n += len(a)
+            total += float(loss.detach()) * count
+            n += count
         val_loss, val_acc = _evaluate(model, val_loader, config.lambda_path, device)
         success = rollout_success(model, val_split, config.rollout_episodes, device)
         row = {

@@ -99,3 +99,31 @@ def test_shortcut_is_never_longer_and_stays_traversable():
         assert _traversable(cm.data, short) and (np.abs(np.diff(short, axis=0)).max(axis=1) == 1).all()
         assert tuple(short[0]) == tuple(a) and tuple(short[-1]) == tuple(b)
         assert path_length_cells(short) <= path_length_cells(path.cells) + 1e-9
+
+
+def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Path):
+    from navlearn.train.global_planner import ExpertEpisodes, batch_loss, collate_episodes
+
+    torch.manual_seed(0)
+    split = load_split(data, "train")
+    model = build_model(TINY_MODEL).eval()
+    static, goal, mask, cells, actions, index = collate_episodes([ExpertEpisodes(split, False, 0)[e] for e in (0, 1)])
+    samples = ExpertTensors(split, augment=False, seed=0)
+    rows = [i for i, (e, _, _) in enumerate(split.samples) if e in (0, 1)]
+    assert len(rows) == len(actions)
+    with torch.no_grad():
+        x = torch.stack([samples[i][0] for i in rows])
+        per_sample = model(x)[0]
+        field = model.action_field(model.encode(static, goal))
+        assert torch.allclose(model.read(field, cells, index), per_sample, atol=1e-5)
+    assert [samples[i][1] for i in rows] == actions.tolist()
+    model.train()
+    opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
+    losses = []
+    for _ in range(30):
+        loss, _, _ = batch_loss(model, (static, goal, mask, cells, actions, index), 0.5, "cpu")
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        losses.append(float(loss.detach()))
+    assert losses[-1] < 0.6 * losses[0]

@@ -277,6 +277,11 @@ class ExpertSplit:
     def __len__(self) -> int:
         return len(self.samples)
 
+    @property
+    def episodes(self) -> int:
+        """Number of episodes."""
+        return len(self.arrays["family"])
+
     def episode_path(self, episode: int) -> NDArray[np.int64]:
         """The expert coarse path (N, 2) of an episode."""
         o = self.arrays["path_offsets"]

@@ -8,9 +8,12 @@ path-mask logits (B, S, S)); the path head is the auxiliary output used only in 
   transposed-convolution decoder back to S x S). Planning runs the whole network at every step.
 - `FastNet`, for CPU deployment: the encoder sees only what is fixed during a query (occupancy,
   cost, unknown and two goal-offset planes (goal - cell) / S) and keeps full resolution (a small
-  U-Net); it runs once per query. Each rollout step reads the 3 x 3 feature patch around the
-  current cell and applies a small MLP. The position channel is used only to know which cell to
-  read. Same training script, same losses.
+  U-Net); it runs once per query. The action head is a small MLP over the 3 x 3 feature patch of
+  a cell, written as convolutions (3 x 3, then 1 x 1), so one pass gives the 8 logits of every
+  cell (`action_field`) and each rollout step is a lookup. The position channel only says which
+  cell to read. Since nothing but the read-out depends on the current cell, training encodes each
+  episode once and reads all its states (`navlearn.train.global_planner`), and the path head's
+  target is the episode's whole expert path. Same training script, same loss formula.
 """
 
 from __future__ import annotations
@@ -91,7 +94,7 @@ def goal_offsets(goal_plane: Tensor) -> Tensor:
 
 
 class FastNet(nn.Module):
-    """Per-query full-resolution encoder, per-step 3 x 3 feature-patch head."""
+    """Per-query full-resolution encoder, an action field over all cells, per-step lookup."""
 
     def __init__(self, config: ModelConfig) -> None:
         super().__init__()
@@ -103,7 +106,7 @@ class FastNet(nn.Module):
         self.up3 = _block(8 * w, 2 * w)
         self.up2 = _block(4 * w, w)
         self.up1 = _block(2 * w, w)
-        self.step_head = nn.Sequential(nn.Linear(9 * w, 128), nn.ReLU(inplace=True), nn.Linear(128, 8))
+        self.action_head = nn.Sequential(nn.Conv2d(w, 128, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(128, 8, 1))
         self.path_head = nn.Conv2d(w, 1, 1)
 
     def encode(self, static: Tensor, goal_plane: Tensor) -> Tensor:
@@ -117,19 +120,22 @@ class FastNet(nn.Module):
         u2 = self.up2(torch.cat([F.interpolate(u3, size=d2.shape[-2:]), d2], dim=1))
         return self.up1(torch.cat([F.interpolate(u2, size=d1.shape[-2:]), d1], dim=1))
 
-    def step(self, features: Tensor, cells: Tensor) -> Tensor:
-        """Action logits (B, 8) at coarse cells (B, 2) from features (B, w, S, S)."""
-        padded = F.pad(features, (1, 1, 1, 1))
-        b = torch.arange(features.shape[0], device=features.device)
-        patches = [padded[b, :, cells[:, 0] + 1 + dr, cells[:, 1] + 1 + dc] for dr in (-1, 0, 1) for dc in (-1, 0, 1)]
-        return self.step_head(torch.cat(patches, dim=1))
+    def action_field(self, features: Tensor) -> Tensor:
+        """Action logits (B, 8, S, S) of every cell from features (B, w, S, S)."""
+        return self.action_head(features)
+
+    def read(self, field: Tensor, cells: Tensor, batch: Tensor | None = None) -> Tensor:
+        """Logits (N, 8) at cells (N, 2) [row, col] of the fields of samples `batch` (N,)
+        (default: cell i of sample i)."""
+        b = torch.arange(field.shape[0], device=field.device) if batch is None else batch
+        return field[b, :, cells[:, 0], cells[:, 1]]
 
     def forward(self, x: Tensor) -> tuple[Tensor, Tensor]:
         features = self.encode(x[:, :3], x[:, 4])
         s = x.shape[-1]
         flat = x[:, 3].reshape(x.shape[0], -1).argmax(dim=1)
         cells = torch.stack([flat // s, flat % s], dim=1)
-        return self.step(features, cells), self.path_head(features)[:, 0]
+        return self.read(self.action_field(features), cells), self.path_head(features)[:, 0]
 
 
 def build_model(config: ModelConfig) -> PaperNet | FastNet:

@@ -81,6 +81,7 @@ def rollout(
     if isinstance(model, FastNet):
         goal_plane = torch.from_numpy(encode(static, start, goal)[4][None]).to(device)
         features = model.encode(torch.from_numpy(static[None]).to(device), goal_plane)
+        field = model.action_field(features)[0].float().cpu().numpy().transpose(1, 2, 0)  # (S, S, 8)
     for _ in range(horizon):
         if tuple(cell) == tuple(goal):
             return RolloutResult(np.array(cells), PlanStatus.OK)
@@ -88,10 +89,10 @@ def rollout(
         if not mask.any():
             return RolloutResult(np.array(cells), PlanStatus.NO_PATH)
         if isinstance(model, FastNet):
-            logits = model.step(features, torch.from_numpy(cell[None]).to(device))[0]
+            logits = field[cell[0], cell[1]]
         else:
-            logits = model(torch.from_numpy(encode(static, cell, goal)[None]).to(device))[0][0]
-        scores = np.where(mask, logits.float().cpu().numpy(), -np.inf)
+            logits = model(torch.from_numpy(encode(static, cell, goal)[None]).to(device))[0][0].float().cpu().numpy()
+        scores = np.where(mask, logits, -np.inf)
         cell = cell + DIRECTIONS[int(np.argmax(scores))]
         visited[cell[0], cell[1]] = True
         cells.append(cell.copy())
