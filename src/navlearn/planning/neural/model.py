@@ -10,18 +10,22 @@ path-mask logits (B, S, S)); the path head is the auxiliary output used only in 
   cost, unknown and two goal-offset planes (goal - cell) / S) and keeps full resolution (a small
   U-Net); it runs once per query. The action head is a small MLP over the 3 x 3 feature patch of
   a cell, written as convolutions (3 x 3, then 1 x 1), so one pass gives the 8 logits of every
-  cell (`action_field`) and each rollout step is a lookup. The position channel only says which
-  cell to read. Since nothing but the read-out depends on the current cell, training encodes each
-  episode once and reads all its states (`navlearn.train.global_planner`), and the path head's
-  target is the episode's whole expert path. Same training script, same loss formula.
+  cell (`action_field`, for training) and a rollout step applies it to one cell's patch in numpy
+  (`reader`). The position channel only says which cell to read. Since nothing but the read-out
+  depends on the current cell, training encodes each episode once and reads all its states
+  (`navlearn.train.global_planner`), and the path head's target is the episode's whole expert
+  path. Same training script, same loss formula.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import torch
+from numpy.typing import NDArray
 from torch import Tensor, nn
 from torch.nn import functional as F
 
@@ -123,6 +127,24 @@ class FastNet(nn.Module):
     def action_field(self, features: Tensor) -> Tensor:
         """Action logits (B, 8, S, S) of every cell from features (B, w, S, S)."""
         return self.action_head(features)
+
+    def reader(self, features: Tensor) -> Callable[[NDArray[np.int64]], NDArray[np.float32]]:
+        """cell (2,) -> its 8 action logits, from one sample's features (1, w, S, S): the action
+        head applied to that cell's 3 x 3 patch in numpy (~10 us), for rollouts that visit a
+        few hundred of the S x S cells."""
+        conv1, conv2 = self.action_head[0], self.action_head[2]
+        assert isinstance(conv1, nn.Conv2d) and isinstance(conv2, nn.Conv2d)
+        w1 = conv1.weight.detach().float().cpu().numpy().reshape(conv1.out_channels, -1)
+        b1 = conv1.bias.detach().float().cpu().numpy() if conv1.bias is not None else 0.0
+        w2 = conv2.weight.detach().float().cpu().numpy().reshape(conv2.out_channels, -1)
+        b2 = conv2.bias.detach().float().cpu().numpy() if conv2.bias is not None else 0.0
+        padded = np.pad(features[0].detach().float().cpu().numpy(), ((0, 0), (1, 1), (1, 1)))
+
+        def logits(cell: NDArray[np.int64]) -> NDArray[np.float32]:
+            patch = padded[:, cell[0] : cell[0] + 3, cell[1] : cell[1] + 3].reshape(-1)
+            return w2 @ np.maximum(w1 @ patch + b1, 0.0) + b2
+
+        return logits
 
     def read(self, field: Tensor, cells: Tensor, batch: Tensor | None = None) -> Tensor:
         """Logits (N, 8) at cells (N, 2) [row, col] of the fields of samples `batch` (N,)

@@ -81,7 +81,7 @@ def rollout(
     if isinstance(model, FastNet):
         goal_plane = torch.from_numpy(encode(static, start, goal)[4][None]).to(device)
         features = model.encode(torch.from_numpy(static[None]).to(device), goal_plane)
-        field = model.action_field(features)[0].float().cpu().numpy().transpose(1, 2, 0)  # (S, S, 8)
+        read = model.reader(features)
     for _ in range(horizon):
         if tuple(cell) == tuple(goal):
             return RolloutResult(np.array(cells), PlanStatus.OK)
@@ -89,7 +89,7 @@ def rollout(
         if not mask.any():
             return RolloutResult(np.array(cells), PlanStatus.NO_PATH)
         if isinstance(model, FastNet):
-            logits = field[cell[0], cell[1]]
+            logits = read(cell)
         else:
             logits = model(torch.from_numpy(encode(static, cell, goal)[None]).to(device))[0][0].float().cpu().numpy()
         scores = np.where(mask, logits, -np.inf)
