@@ -96,6 +96,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--episodes-per-batch", type=int, default=8, help="episodes per batch, fast variant (default 8)"
     )
     train_global.add_argument("--lr", type=float, default=3e-4, help="AdamW learning rate (default 3e-4)")
+    train_global.add_argument(
+        "--rollout-episodes", type=int, default=50, help="validation episodes rolled out per epoch (default 50)"
+    )
     train_global.add_argument("--seed", type=int, default=0)
 
     ev = sub.add_parser("evaluate", help="run evaluation suites")
@@ -364,6 +367,7 @@ def _train_global(args: argparse.Namespace) -> int:
         batch_size=args.batch_size,
         episodes_per_batch=args.episodes_per_batch,
         lr=args.lr,
+        rollout_episodes=args.rollout_episodes,
         seed=args.seed,
     )
     best = train(config, args.data, args.out)

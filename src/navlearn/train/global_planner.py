@@ -152,7 +152,7 @@ def batch_loss(
         assert isinstance(model, FastNet)
         static, goal, m, cells, a, index = batch
         features = model.encode(static, goal)
-        logits = model.read(model.action_field(features), cells, index)
+        logits = model.logits_at(features, cells, index)
         path = model.path_head(features)[:, 0]
     loss = nn.functional.cross_entropy(logits, a) + lambda_path * nn.functional.binary_cross_entropy_with_logits(
         path, m

@@ -114,8 +114,7 @@ def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Pat
     with torch.no_grad():
         x = torch.stack([samples[i][0] for i in rows])
         per_sample = model(x)[0]
-        field = model.action_field(model.encode(static, goal))
-        assert torch.allclose(model.read(field, cells, index), per_sample, atol=1e-5)
+        assert torch.allclose(model.logits_at(model.encode(static, goal), cells, index), per_sample, atol=1e-5)
     assert [samples[i][1] for i in rows] == actions.tolist()
     model.train()
     opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
@@ -129,14 +128,14 @@ def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Pat
     assert losses[-1] < 0.6 * losses[0]
 
 
-def test_numpy_reader_equals_the_action_field():
+def test_numpy_reader_equals_the_convolutional_action_head():
     torch.manual_seed(3)
     model = build_model(TINY_MODEL).eval()
     static, goal = torch.rand(1, 3, 32, 32), torch.zeros(1, 32, 32)
     goal[0, 5, 7] = 1
     with torch.no_grad():
         features = model.encode(static, goal)
-        field = model.action_field(features)[0]
+        field = model.action_head(features)[0]
     read = model.reader(features)
     for cell in ([0, 0], [31, 31], [10, 20], [0, 31]):
         assert np.allclose(read(np.array(cell)), field[:, cell[0], cell[1]].numpy(), atol=1e-5)

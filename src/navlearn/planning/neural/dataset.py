@@ -96,7 +96,7 @@ PRESETS = {
         recovery_per_episode=4,
         shard_size=8,
     ),
-    "quick": DatasetConfig(episodes={"train": 400, "val": 48, "test": 48}, size=64),
+    "quick": DatasetConfig(episodes={"train": 4000, "val": 200, "test": 200}, size=64),
     "paper": DatasetConfig(episodes={"train": 800, "val": 92, "test": 92}, size=192, recovery_per_episode=12),
 }
 """`paper`: 984 episodes at S = 192 (the paper's count; ~115k samples with recovery states)."""

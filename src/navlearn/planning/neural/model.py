@@ -9,10 +9,10 @@ path-mask logits (B, S, S)); the path head is the auxiliary output used only in 
 - `FastNet`, for CPU deployment: the encoder sees only what is fixed during a query (occupancy,
   cost, unknown and two goal-offset planes (goal - cell) / S) and keeps full resolution (a small
   U-Net); it runs once per query. The action head is a small MLP over the 3 x 3 feature patch of
-  a cell, written as convolutions (3 x 3, then 1 x 1), so one pass gives the 8 logits of every
-  cell (`action_field`, for training) and a rollout step applies it to one cell's patch in numpy
-  (`reader`). The position channel only says which cell to read. Since nothing but the read-out
-  depends on the current cell, training encodes each episode once and reads all its states
+  a cell, stored as convolutions (3 x 3, then 1 x 1) and applied only at the cells asked for:
+  in torch for training (`logits_at`), in numpy for a rollout step (`reader`). The position
+  channel only says which cell to read. Since nothing but the read-out depends on the current
+  cell, training encodes each episode once and reads all its states
   (`navlearn.train.global_planner`), and the path head's target is the episode's whole expert
   path. Same training script, same loss formula.
 """
@@ -124,9 +124,20 @@ class FastNet(nn.Module):
         u2 = self.up2(torch.cat([F.interpolate(u3, size=d2.shape[-2:]), d2], dim=1))
         return self.up1(torch.cat([F.interpolate(u2, size=d1.shape[-2:]), d1], dim=1))
 
-    def action_field(self, features: Tensor) -> Tensor:
-        """Action logits (B, 8, S, S) of every cell from features (B, w, S, S)."""
-        return self.action_head(features)
+    def logits_at(self, features: Tensor, cells: Tensor, batch: Tensor | None = None) -> Tensor:
+        """Action logits (N, 8) at cells (N, 2) [row, col] of the features (B, w, S, S) of samples
+        `batch` (N,) (default: cell i of sample i): the action head on each cell's 3 x 3 patch
+        (zero padding at the border, as the convolution's)."""
+        b = torch.arange(features.shape[0], device=features.device) if batch is None else batch
+        padded = F.pad(features, (1, 1, 1, 1))
+        rows = cells[:, 0, None] + torch.arange(3, device=cells.device)  # (N, 3) padded rows
+        cols = cells[:, 1, None] + torch.arange(3, device=cells.device)
+        patches = padded[b[:, None, None], :, rows[:, :, None], cols[:, None, :]]  # (N, 3, 3, w)
+        conv1, conv2 = self.action_head[0], self.action_head[2]
+        assert isinstance(conv1, nn.Conv2d) and isinstance(conv2, nn.Conv2d)
+        flat = patches.permute(0, 3, 1, 2).reshape(len(b), -1)  # (N, w * 9), the weights' order
+        hidden = F.linear(flat, conv1.weight.reshape(conv1.out_channels, -1), conv1.bias)
+        return F.linear(F.relu(hidden), conv2.weight[:, :, 0, 0], conv2.bias)
 
     def reader(self, features: Tensor) -> Callable[[NDArray[np.int64]], NDArray[np.float32]]:
         """cell (2,) -> its 8 action logits, from one sample's features (1, w, S, S): the action
@@ -146,18 +157,12 @@ class FastNet(nn.Module):
 
         return logits
 
-    def read(self, field: Tensor, cells: Tensor, batch: Tensor | None = None) -> Tensor:
-        """Logits (N, 8) at cells (N, 2) [row, col] of the fields of samples `batch` (N,)
-        (default: cell i of sample i)."""
-        b = torch.arange(field.shape[0], device=field.device) if batch is None else batch
-        return field[b, :, cells[:, 0], cells[:, 1]]
-
     def forward(self, x: Tensor) -> tuple[Tensor, Tensor]:
         features = self.encode(x[:, :3], x[:, 4])
         s = x.shape[-1]
         flat = x[:, 3].reshape(x.shape[0], -1).argmax(dim=1)
         cells = torch.stack([flat // s, flat % s], dim=1)
-        return self.read(self.action_field(features), cells), self.path_head(features)[:, 0]
+        return self.logits_at(features, cells), self.path_head(features)[:, 0]
 
 
 def build_model(config: ModelConfig) -> PaperNet | FastNet:

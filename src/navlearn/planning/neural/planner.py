@@ -2,8 +2,11 @@
 
 From the start's coarse cell the network gives 8 logits; moves that leave the window, enter a
 cell that is not traversable (or unknown), cut a corner or revisit a cell are masked; the best
-remaining move is taken. The rollout stops at the goal's coarse cell (success), when no move is
-left (NO_PATH) or after `horizon` steps (TIMEOUT); a success maps back to a fine path through
+remaining move is taken, except that a valid move onto the goal is always taken. The rollout
+stops at the goal's coarse cell (success), when no move is left (NO_PATH) or after `horizon`
+steps (TIMEOUT). Beyond the paper, `backtrack` lets the rollout back out of up to that many dead
+ends (depth-first, the network's ranking deciding the order) before it gives up; it is 0 (the
+paper's rollout) unless asked for. A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
 `fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
 fine path is then shortened by string pulling over traversable straight lines (`shortcut`):
@@ -39,10 +42,12 @@ FALLBACK_MESSAGE = "neural rollout failed; A* fallback"
 
 @dataclass(frozen=True)
 class RolloutResult:
-    """A coarse rollout: cells (N, 2) from the start cell, and whether it reached the goal."""
+    """A coarse rollout: cells (N, 2) from the start cell, whether it reached the goal, and how
+    many dead ends it backed out of."""
 
     cells: NDArray[np.int64]
     status: PlanStatus
+    backtracks: int = 0
 
 
 def valid_moves(blocked: NDArray[np.bool_], cell: NDArray[np.int64], visited: NDArray[np.bool_]) -> NDArray[np.bool_]:
@@ -68,36 +73,47 @@ def rollout(
     goal: NDArray[np.int64],
     horizon: int,
     device: str = "cpu",
+    backtrack: int = 0,
 ) -> RolloutResult:
-    """Masked greedy rollout on one window (see the module docstring)."""
+    """Masked greedy rollout on one window (see the module docstring). With `backtrack` > 0, a
+    dead end (no valid move) is backed out of, up to that many times: the rollout steps back one
+    cell, the dead-end cell stays visited, and the next-best move is taken there; the path is
+    the cells kept. `horizon` bounds forward and backward steps together."""
     model.eval()
     size = static.shape[-1]
     blocked = static[0] > 0
     blocked[goal[0], goal[1]] = False  # the goal's fine cell is traversable even if its block is not
     visited = np.zeros((size, size), bool)
-    cell = np.asarray(start, dtype=np.int64).copy()
-    cells = [cell.copy()]
-    visited[cell[0], cell[1]] = True
+    stack = [np.asarray(start, dtype=np.int64).copy()]
+    visited[stack[0][0], stack[0][1]] = True
+    backtracks = 0
     if isinstance(model, FastNet):
         goal_plane = torch.from_numpy(encode(static, start, goal)[4][None]).to(device)
-        features = model.encode(torch.from_numpy(static[None]).to(device), goal_plane)
-        read = model.reader(features)
+        read = model.reader(model.encode(torch.from_numpy(static[None]).to(device), goal_plane))
     for _ in range(horizon):
+        cell = stack[-1]
         if tuple(cell) == tuple(goal):
-            return RolloutResult(np.array(cells), PlanStatus.OK)
+            return RolloutResult(np.array(stack), PlanStatus.OK, backtracks)
         mask = valid_moves(blocked, cell, visited)
         if not mask.any():
-            return RolloutResult(np.array(cells), PlanStatus.NO_PATH)
-        if isinstance(model, FastNet):
-            logits = read(cell)
+            if backtracks >= backtrack or len(stack) == 1:
+                return RolloutResult(np.array(stack), PlanStatus.NO_PATH, backtracks)
+            stack.pop()
+            backtracks += 1
+            continue
+        to_goal = np.flatnonzero((goal - cell == DIRECTIONS).all(axis=1) & mask)
+        if len(to_goal):
+            move = int(to_goal[0])
+        elif isinstance(model, FastNet):
+            move = int(np.argmax(np.where(mask, read(cell), -np.inf)))
         else:
-            logits = model(torch.from_numpy(encode(static, cell, goal)[None]).to(device))[0][0].float().cpu().numpy()
-        scores = np.where(mask, logits, -np.inf)
-        cell = cell + DIRECTIONS[int(np.argmax(scores))]
-        visited[cell[0], cell[1]] = True
-        cells.append(cell.copy())
-    status = PlanStatus.OK if tuple(cell) == tuple(goal) else PlanStatus.TIMEOUT
-    return RolloutResult(np.array(cells), status)
+            x = torch.from_numpy(encode(static, cell, goal)[None]).to(device)
+            move = int(np.argmax(np.where(mask, model(x)[0][0].float().cpu().numpy(), -np.inf)))
+        step = cell + DIRECTIONS[move]
+        visited[step[0], step[1]] = True
+        stack.append(step)
+    status = PlanStatus.OK if tuple(stack[-1]) == tuple(goal) else PlanStatus.TIMEOUT
+    return RolloutResult(np.array(stack), status, backtracks)
 
 
 def _traversable(costs: NDArray[np.uint8], cells: NDArray[np.int64]) -> bool:
@@ -144,11 +160,13 @@ class NeuralPlanner:
         horizon: int | None = None,
         fallback: bool = False,
         device: str = "cpu",
+        backtrack: int = 0,
     ) -> None:
         self.model = model.to(device).eval()
         self.encoding = encoding
         self.horizon = horizon or 4 * encoding.size
         self.fallback = fallback
+        self.backtrack = backtrack
         self.device = device
         self._astar = AStarPlanner()
 
@@ -178,7 +196,7 @@ class NeuralPlanner:
         window = make_window(cm.shape, start, goal, cm.resolution, self.encoding)
         static = static_channels(coarse_costs(cm, window))
         s, g = window.to_coarse([start, goal])
-        result = rollout(self.model, static, s, g, self.horizon, self.device)
+        result = rollout(self.model, static, s, g, self.horizon, self.device, self.backtrack)
         fine = None
         if result.status is PlanStatus.OK:
             # through the block centres, or, when the start's or goal's block is not fully free,
