@@ -6,9 +6,16 @@ import torch
 
 from navlearn.cli.main import main
 from navlearn.errors import ConfigError
-from navlearn.evaluation.global_planners import evaluate_global, sample_pairs
+from navlearn.evaluation.global_planners import (
+    PairRecord,
+    evaluate_global,
+    run_pairs,
+    sample_pairs,
+    summarise,
+    write_global_outputs,
+)
 from navlearn.maps import Costmap, GridMap, generate_map
-from navlearn.planning import AStarPlanner
+from navlearn.planning import AStarConfig, AStarPlanner, PlanResult, PlanStatus
 from navlearn.planning.neural.encoding import EncodingConfig
 from navlearn.planning.neural.model import ModelConfig, build_model
 from navlearn.planning.neural.planner import NeuralPlanner
@@ -46,7 +53,7 @@ def test_cli_json_keys(capsys):  # type: ignore[no-untyped-def]
         == 0
     )
     out = json.loads(capsys.readouterr().out)
-    assert set(out["planners"]["astar"]) == {
+    assert set(out["planners"]["astar"]) >= {
         "pairs",
         "success_rate",
         "fallback_rate",
@@ -55,3 +62,37 @@ def test_cli_json_keys(capsys):  # type: ignore[no-untyped-def]
     }
     assert main(["evaluate", "global", "--family", "open", "--planner", "dijkstra"]) == 2
     assert "unknown planner" in capsys.readouterr().err
+
+
+def _result(length: float, runtime: float, ok: bool = True, message: str = "") -> PlanResult:
+    return PlanResult(PlanStatus.OK if ok else PlanStatus.NO_PATH, length_m=length, runtime_s=runtime, message=message)
+
+
+def test_win_rates_count_wins_ties_and_losses_over_pairs_both_solved():
+    expert = _result(10.0, 0.002)
+    rows = [  # neural: shorter by 5 % and faster; within 1 % (tie) and slower; longer; failed; fallback
+        (_result(9.5, 0.001), True),
+        (_result(10.05, 0.003), True),
+        (_result(11.0, 0.003), True),
+        (_result(0.0, 0.003, ok=False), False),
+        (_result(10.0, 0.004, message="neural rollout failed; A* fallback"), False),
+    ]
+    records = [PairRecord(0, (0, 0), (1, 1), expert, {"astar": expert, "neural": r}) for r, _ in rows]
+    s = summarise(records)["neural"]
+    assert s["compared_pairs"] == 3 and s["success_rate"] == pytest.approx(3 / 5)
+    assert s["fallback_rate"] == pytest.approx(1 / 5)
+    assert (s["length_win_rate"], s["length_tie_rate"], s["length_loss_rate"]) == pytest.approx((1 / 3, 1 / 3, 1 / 3))
+    assert s["runtime_win_rate"] == pytest.approx(1 / 3)
+    assert s["path_length_ratio"] == pytest.approx((0.95 + 1.005 + 1.1) / 3)
+    assert "length_win_rate" not in summarise(records)["astar"]
+
+
+def test_outputs_hold_the_tables_and_two_example_figures(tmp_path):  # type: ignore[no-untyped-def]
+    cms = [Costmap.from_grid(generate_map("open", 2), robot_radius=0.105)]
+    planners = {"astar": AStarPlanner(), "neural": AStarPlanner(AStarConfig(cost_weight=0.0))}
+    records = run_pairs(cms, planners, pairs=4, seed=0)
+    written = write_global_outputs(tmp_path, "test", cms, records)
+    names = {p.name for p in written}
+    assert {"summary.json", "results.md", "examples.md", "example_1.png", "example_2.png"} <= names
+    assert "| neural | 4 |" in (tmp_path / "results.md").read_text()
+    assert (tmp_path / "examples.md").read_text().count("\n| ") == 3  # header + 2 examples

@@ -42,6 +42,14 @@ def _add_costmap_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cost-scaling", type=float, default=3.0, help="Nav2 cost_scaling_factor [1/m] (default 3.0)")
 
 
+def _add_neural_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--model", type=Path, help="neural planner checkpoint (default: the model shipped in the package)")
+    p.add_argument("--fallback", action="store_true", help="neural planner: fall back to A* when the rollout fails")
+    p.add_argument(
+        "--backtrack", type=int, default=0, help="neural planner: dead ends the rollout may back out of (default 0)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="navlearn", description="Learning-based indoor robot navigation.")
     parser.add_argument("--version", action="version", version=f"navlearn {__version__}")
@@ -58,8 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--goal", required=True, help="goal 'X,Y' [m] (or 'ROW,COL' with --cells)")
     plan.add_argument("--cells", action="store_true", help="start and goal are (row, col) cells")
     plan.add_argument("--planner", choices=["astar", "neural"], default="astar", help="global planner (default astar)")
-    plan.add_argument("--model", type=Path, help="neural planner checkpoint (best.pt of `navlearn train global`)")
-    plan.add_argument("--fallback", action="store_true", help="neural planner: fall back to A* when the rollout fails")
+    _add_neural_options(plan)
     plan.add_argument("--cost-weight", type=float, default=3.0, help="A* high-cost penalty weight (default 3.0)")
     plan.add_argument("--turn-weight", type=float, default=0.5, help="A* cost per 45-degree turn [cells] (default 0.5)")
     plan.add_argument("--allow-unknown", action="store_true", help="plan through unknown cells")
@@ -128,8 +135,9 @@ def build_parser() -> argparse.ArgumentParser:
     glob.add_argument("--pairs", type=int, default=20, help="start-goal pairs per map (default 20)")
     glob.add_argument("--seed", type=int, default=0)
     glob.add_argument("--planner", default="astar,neural", help="comma-separated planners (default astar,neural)")
-    glob.add_argument("--model", type=Path, help="neural planner checkpoint")
-    glob.add_argument("--fallback", action="store_true", help="neural planner: A* fallback (counted separately)")
+    glob.add_argument("--paper-model", type=Path, help="checkpoint of the paper variant, for the planner neural_paper")
+    _add_neural_options(glob)
+    glob.add_argument("--out", type=Path, help="write summary.json, results.md, examples.md and figures here")
     glob.add_argument("--robot-radius", type=float, default=0.105, help="robot radius [m] (default 0.105)")
     glob.add_argument("--json", action="store_true", help="print one JSON object")
 
@@ -310,7 +318,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _evaluate_global(args: argparse.Namespace) -> int:
-    from navlearn.evaluation.global_planners import evaluate_global
+    from navlearn.evaluation.global_planners import results_table, run_pairs, summarise, write_global_outputs
     from navlearn.maps import Costmap, MapGenConfig, generate_map, resolve_map
     from navlearn.planning import AStarPlanner
     from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
@@ -327,18 +335,24 @@ def _evaluate_global(args: argparse.Namespace) -> int:
             planners[name] = AStarPlanner()
         elif name == "neural":
             planners[name] = _neural_planner(args)
+        elif name == "neural_paper":
+            if args.paper_model is None:
+                raise InputError("the planner neural_paper needs --paper-model PATH (a paper-variant best.pt)")
+            planners[name] = _neural_planner(args, args.paper_model)
         else:
-            raise InputError(f"unknown planner {name!r}; available: astar, neural")
-    summary = evaluate_global(costmaps, planners, args.pairs, args.seed)
+            raise InputError(f"unknown planner {name!r}; available: astar, neural, neural_paper")
+    records = run_pairs(costmaps, planners, args.pairs, args.seed)
+    summary = summarise(records)
+    where = ", ".join(args.maps) if args.maps else f"{args.n_maps} generated {args.family} test maps"
+    title = f"Global planners on {where}: {args.pairs} pairs per map, seed {args.seed}"
+    if args.out:
+        write_global_outputs(args.out, title, costmaps, records)
     if args.json:
         print(json.dumps({"planners": summary}))
     else:
-        for name, s in summary.items():
-            ratio = "n/a" if s["path_length_ratio"] is None else f"{s['path_length_ratio']:.3f}"
-            print(
-                f"{name:8s} pairs {s['pairs']}  success {100 * s['success_rate']:.1f}%  "
-                f"fallback {100 * s['fallback_rate']:.1f}%  length / A* {ratio}  median {s['runtime_ms_median']:.2f} ms"
-            )
+        print(results_table(title, summary), end="")
+        if args.out:
+            print(f"wrote {args.out}/summary.json, results.md, examples.md and example figures")
     return 0
 
 
@@ -378,16 +392,14 @@ def _train_global(args: argparse.Namespace) -> int:
     return 0
 
 
-def _neural_planner(args: argparse.Namespace) -> Any:
-    """The neural planner of --model (torch is imported only here)."""
-    if args.model is None:
-        raise InputError("--planner neural needs --model PATH (a best.pt from `navlearn train global`)")
-    from navlearn.planning.neural.encoding import EncodingConfig
-    from navlearn.planning.neural.model import load_model
+def _neural_planner(args: argparse.Namespace, model: Path | None = None) -> Any:
+    """The neural planner of `model` (default --model, else the shipped one); torch is imported
+    only here."""
     from navlearn.planning.neural.planner import NeuralPlanner
 
-    model, config = load_model(args.model)
-    return NeuralPlanner(model, EncodingConfig(size=config.size), fallback=args.fallback)
+    if args.backtrack < 0:
+        raise InputError(f"--backtrack must be >= 0, got {args.backtrack}")
+    return NeuralPlanner.from_checkpoint(model or args.model, fallback=args.fallback, backtrack=args.backtrack)
 
 
 def _generate(args: argparse.Namespace) -> int:

@@ -3,24 +3,35 @@
 Pairs are drawn (seeded) among traversable cells of the largest connected traversable region of
 each costmap, at least `min_distance_m` apart. For each planner: success rate (an OK plan that is
 not an A* fallback), fallback rate, path-length ratio (mean of length / the A* expert's length
-over pairs both solved) and median runtime. Generated maps for `--family` come from the
-dataset's test map-seed range, so they are never training maps.
+over pairs both solved), median and mean runtime, and the paper's win rates against the A*
+expert (Tables III and IV): on a pair both solved, a *length win* is a path shorter than A*'s by
+more than `TIE_TOLERANCE` (1 %), a *tie* is within it, a loss the rest; a *runtime win* is a
+faster plan (runtime ties are not distinguished at perf_counter's resolution). Generated maps for
+`--family` come from the dataset's test map-seed range, so they are never training maps.
 """
 
 from __future__ import annotations
 
+import json
 import statistics
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from scipy import ndimage
 
+from navlearn.atomic import write_text
 from navlearn.errors import ConfigError
 from navlearn.maps import Costmap
 from navlearn.planning.astar import AStarPlanner
+from navlearn.planning.base import PlanResult
 
 FALLBACK_MARK = "fallback"
+EXPERT = "astar"
+TIE_TOLERANCE = 0.01
+"""Relative path-length difference counted as a tie."""
 
 
 def sample_pairs(
@@ -46,37 +57,164 @@ def sample_pairs(
     return pairs
 
 
+@dataclass
+class PairRecord:
+    """One start-goal pair: the map's index, the cells, the expert's plan and each planner's."""
+
+    map_index: int
+    start: Any
+    goal: Any
+    expert: PlanResult
+    results: dict[str, PlanResult]
+
+
+def run_pairs(
+    costmaps: Sequence[Costmap], planners: Mapping[str, Any], pairs: int, seed: int = 0, min_distance_m: float = 2.0
+) -> list[PairRecord]:
+    """Plan every pair with the A* expert (default config) and with every planner."""
+    rng = np.random.default_rng(seed)
+    expert = AStarPlanner()
+    records = []
+    for i, cm in enumerate(costmaps):
+        for start, goal in sample_pairs(cm, pairs, rng, min_distance_m):
+            results = {name: planner.plan_cells(cm, start, goal) for name, planner in planners.items()}
+            records.append(PairRecord(i, start, goal, expert.plan_cells(cm, start, goal), results))
+    return records
+
+
+def _solved(result: PlanResult) -> bool:
+    return result.ok and FALLBACK_MARK not in result.message
+
+
+def summarise(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
+    """Per planner: pairs, success_rate, fallback_rate, path_length_ratio, runtime_ms_median,
+    runtime_ms_mean and, against the planner named `astar` when it ran, the win rates."""
+    names = list(records[0].results) if records else []
+    out: dict[str, dict[str, Any]] = {}
+    for name in names:
+        results = [r.results[name] for r in records]
+        ratios = [
+            res.length_m / r.expert.length_m
+            for r, res in zip(records, results, strict=True)
+            if _solved(res) and r.expert.ok and r.expert.length_m > 0
+        ]
+        runtimes = [res.runtime_s for res in results]
+        row: dict[str, Any] = {
+            "pairs": len(results),
+            "success_rate": float(np.mean([_solved(res) for res in results])),
+            "fallback_rate": float(np.mean([FALLBACK_MARK in res.message for res in results])),
+            "path_length_ratio": float(np.mean(ratios)) if ratios else None,
+            "runtime_ms_median": 1e3 * statistics.median(runtimes),
+            "runtime_ms_mean": 1e3 * statistics.fmean(runtimes),
+        }
+        if EXPERT in names and name != EXPERT:
+            row.update(_win_rates(records, name))
+        out[name] = row
+    return out
+
+
+def _win_rates(records: Sequence[PairRecord], name: str) -> dict[str, Any]:
+    """Length and runtime win/tie/loss rates of `name` against `astar` over pairs both solved."""
+    both = [r for r in records if _solved(r.results[name]) and _solved(r.results[EXPERT])]
+    if not both:
+        return {"compared_pairs": 0}
+    rel = np.array([r.results[name].length_m / r.results[EXPERT].length_m - 1.0 for r in both])
+    faster = np.array([r.results[name].runtime_s < r.results[EXPERT].runtime_s for r in both])
+    return {
+        "compared_pairs": len(both),
+        "length_win_rate": float(np.mean(rel < -TIE_TOLERANCE)),
+        "length_tie_rate": float(np.mean(np.abs(rel) <= TIE_TOLERANCE)),
+        "length_loss_rate": float(np.mean(rel > TIE_TOLERANCE)),
+        "runtime_win_rate": float(np.mean(faster)),
+    }
+
+
 def evaluate_global(
     costmaps: Sequence[Costmap], planners: Mapping[str, Any], pairs: int, seed: int = 0, min_distance_m: float = 2.0
 ) -> dict[str, dict[str, Any]]:
-    """Per planner: pairs, success_rate, fallback_rate, path_length_ratio, runtime_ms_median."""
-    rng = np.random.default_rng(seed)
-    expert = AStarPlanner()
-    rows: dict[str, list[dict[str, Any]]] = {name: [] for name in planners}
-    for cm in costmaps:
-        for start, goal in sample_pairs(cm, pairs, rng, min_distance_m):
-            reference = expert.plan_cells(cm, start, goal)
-            for name, planner in planners.items():
-                result = planner.plan_cells(cm, start, goal)
-                fallback = FALLBACK_MARK in result.message
-                rows[name].append(
-                    {
-                        "ok": result.ok and not fallback,
-                        "fallback": fallback,
-                        "runtime": result.runtime_s,
-                        "ratio": result.length_m / reference.length_m
-                        if result.ok and reference.ok and reference.length_m > 0
-                        else None,
-                    }
-                )
-    out = {}
-    for name, r in rows.items():
-        ratios = [x["ratio"] for x in r if x["ok"] and x["ratio"] is not None]
-        out[name] = {
-            "pairs": len(r),
-            "success_rate": float(np.mean([x["ok"] for x in r])),
-            "fallback_rate": float(np.mean([x["fallback"] for x in r])),
-            "path_length_ratio": float(np.mean(ratios)) if ratios else None,
-            "runtime_ms_median": 1e3 * statistics.median(x["runtime"] for x in r),
-        }
-    return out
+    """`summarise` of `run_pairs`."""
+    return summarise(run_pairs(costmaps, planners, pairs, seed, min_distance_m))
+
+
+def results_table(title: str, summary: Mapping[str, Mapping[str, Any]]) -> str:
+    """Markdown: success, fallbacks, length ratio, runtimes and win rates per planner."""
+
+    def pct(v: Any) -> str:
+        return "n/a" if v is None else f"{100 * v:.1f}"
+
+    lines = [
+        title,
+        "",
+        "| Planner | Pairs | Success (%) | Fallback (%) | Length / A* | Runtime median (ms) | Runtime mean (ms) "
+        "| Length win / tie / loss vs A* (%) | Runtime win vs A* (%) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, s in summary.items():
+        ratio = "n/a" if s["path_length_ratio"] is None else f"{s['path_length_ratio']:.3f}"
+        wins = (
+            f"{pct(s['length_win_rate'])} / {pct(s['length_tie_rate'])} / {pct(s['length_loss_rate'])}"
+            if "length_win_rate" in s
+            else "-"
+        )
+        lines.append(
+            f"| {name} | {s['pairs']} | {pct(s['success_rate'])} | {pct(s['fallback_rate'])} | {ratio} "
+            f"| {s['runtime_ms_median']:.2f} | {s['runtime_ms_mean']:.2f} | {wins} "
+            f"| {pct(s.get('runtime_win_rate')) if 'runtime_win_rate' in s else '-'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def representative_pairs(records: Sequence[PairRecord], name: str) -> list[PairRecord]:
+    """Two examples (the paper's Table V): among pairs both `name` and A* solved, the one with the
+    median length ratio and the one with the longest A* route."""
+    both = [r for r in records if _solved(r.results[name]) and r.expert.ok]
+    if not both:
+        return []
+    by_ratio = sorted(both, key=lambda r: r.results[name].length_m / r.expert.length_m)
+    median = by_ratio[len(by_ratio) // 2]
+    longest = max((r for r in both if r is not median), key=lambda r: r.expert.length_m, default=None)
+    return [median] + ([longest] if longest is not None else [])
+
+
+def write_global_outputs(
+    out: str | Path, title: str, costmaps: Sequence[Costmap], records: Sequence[PairRecord], name: str = "neural"
+) -> list[Path]:
+    """In `out`: summary.json, results.md (the summary table), examples.md (Table V) and one
+    figure per example (the A* path in red, the neural path in blue)."""
+    from navlearn.viz import save_plan_figure
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    summary = summarise(records)
+    written = [
+        write_text(out / "summary.json", json.dumps({"title": title, "planners": summary}, indent=1)),
+        write_text(out / "results.md", results_table(title, summary)),
+    ]
+    examples = representative_pairs(records, name) if records and name in records[0].results else []
+    lines = [
+        "Representative examples (Table V): A* (red) and the neural planner (blue)",
+        "",
+        "| Example | Map | Start (row, col) | Goal (row, col) | A* length (m) | Neural length (m) "
+        "| A* time (ms) | Neural time (ms) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for k, r in enumerate(examples, 1):
+        cm, res = costmaps[r.map_index], r.results[name]
+        lines.append(
+            f"| {k} | {cm.name} | {tuple(int(v) for v in r.start)} | {tuple(int(v) for v in r.goal)} "
+            f"| {r.expert.length_m:.2f} | {res.length_m:.2f} | {1e3 * r.expert.runtime_s:.2f} "
+            f"| {1e3 * res.runtime_s:.2f} |"
+        )
+        start_xy, goal_xy = cm.cell_to_world(np.stack([r.start, r.goal]))
+        written.append(
+            save_plan_figure(
+                out / f"example_{k}.png",
+                cm,
+                {"A*": r.expert, name: res},
+                start_xy,
+                goal_xy,
+                title=f"Example {k}: {cm.name}",
+            )
+        )
+    written.append(write_text(out / "examples.md", "\n".join(lines) + "\n"))
+    return written

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -35,9 +36,16 @@ from navlearn.planning.neural.encoding import (
     static_channels,
     to_fine_path,
 )
-from navlearn.planning.neural.model import FastNet, PaperNet
+from navlearn.planning.neural.model import FastNet, PaperNet, load_model
 
 FALLBACK_MESSAGE = "neural rollout failed; A* fallback"
+
+
+def shipped_model_path() -> Path:
+    """The trained fast-variant checkpoint shipped in the package (model card beside it)."""
+    from importlib.resources import files
+
+    return Path(str(files("navlearn") / "data" / "models" / "neural_global.pt"))
 
 
 @dataclass(frozen=True)
@@ -169,6 +177,14 @@ class NeuralPlanner:
         self.backtrack = backtrack
         self.device = device
         self._astar = AStarPlanner()
+
+    @classmethod
+    def from_checkpoint(
+        cls, path: str | Path | None = None, fallback: bool = False, backtrack: int = 0, device: str = "cpu"
+    ) -> NeuralPlanner:
+        """The planner of a checkpoint of `navlearn train global` (default: the shipped model)."""
+        model, config = load_model(shipped_model_path() if path is None else path, device)
+        return cls(model, EncodingConfig(size=config.size), fallback=fallback, device=device, backtrack=backtrack)
 
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]."""
