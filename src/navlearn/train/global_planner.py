@@ -6,8 +6,11 @@ current cell to the goal), mixed precision on CUDA, augmentation by the 8 symmet
 square with the action labels remapped. The fast variant, whose encoder does not see the current
 cell, trains by episode instead: a batch is `episodes_per_batch` episodes, each encoded once, the
 cross-entropy averaged over all their states (expert path and recovery states) and the path mask
-being the episode's whole expert path (`ExpertEpisodes`); one such batch holds ~500 states for
-the encoder cost of 8 samples. Every epoch: train and validation loss, validation
+being the episode's whole expert path (`ExpertEpisodes`); and, beyond the paper, it is also
+taught at `dense_cells` cells per episode off the path, with lambda_dense x -log P(an optimal
+move) from the expert's cost-to-go (`cost_to_go`), so the compounding errors of a rollout that
+leaves the path meet trained states. Validation loss is the paper's loss (no dense term) for both
+variants. Every epoch: train and validation loss, validation
 action accuracy, and the rollout success rate on validation episodes (masked greedy rollout from
 the episode's start); metrics.csv; an atomic checkpoint (last.pt), and best.pt chosen by rollout
 success rate (the paper's finding: one-step accuracy alone does not pick the best planner). An
@@ -33,6 +36,7 @@ from navlearn.config import check_range
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.planning.base import PlanStatus
 from navlearn.planning.neural.augment import ACTION_MAPS, transform_array, transform_cells
+from navlearn.planning.neural.cost_to_go import optimal_moves
 from navlearn.planning.neural.dataset import ExpertSplit, load_split
 from navlearn.planning.neural.encoding import encode, one_hot, static_channels
 from navlearn.planning.neural.model import FastNet, ModelConfig, build_model
@@ -54,6 +58,10 @@ class TrainConfig:
     weight_decay: float = 1e-4
     lambda_path: float = 0.5
     """Weight of the auxiliary path-mask loss."""
+    dense_cells: int = 256
+    """Fast variant: cells per episode also taught their optimal moves (`cost_to_go`; 0: off)."""
+    lambda_dense: float = 1.0
+    """Weight of that dense loss."""
     augment: bool = True
     """Random symmetry of the square per sample."""
     rollout_episodes: int = 50
@@ -68,6 +76,8 @@ class TrainConfig:
         check_range("TrainConfig", "episodes_per_batch", self.episodes_per_batch, 1, 65_536)
         check_range("TrainConfig", "lr", self.lr, 0.0, 1.0, low_open=True)
         check_range("TrainConfig", "lambda_path", self.lambda_path, 0.0)
+        check_range("TrainConfig", "dense_cells", self.dense_cells, 0, 1_000_000)
+        check_range("TrainConfig", "lambda_dense", self.lambda_dense, 0.0)
 
 
 class ExpertTensors(Dataset[tuple[torch.Tensor, int, torch.Tensor]]):
@@ -92,80 +102,128 @@ class ExpertTensors(Dataset[tuple[torch.Tensor, int, torch.Tensor]]):
         return torch.from_numpy(np.ascontiguousarray(x)), action, torch.from_numpy(np.ascontiguousarray(mask))
 
 
-Episode = tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]
+Episode = tuple[torch.Tensor, ...]
+
+
+def remap_move_masks(masks: np.ndarray, t: int) -> np.ndarray:
+    """Optimal-move bit masks (uint8) after symmetry t: bit k moves to bit ACTION_MAPS[t, k]."""
+    out = np.zeros_like(masks)
+    for k in range(8):
+        out |= (((masks >> k) & 1) << ACTION_MAPS[t, k]).astype(masks.dtype)
+    return out
 
 
 class ExpertEpisodes(Dataset[Episode]):
     """Episodes of a split as (static channels (3, S, S), goal plane (S, S), expert path mask
-    (S, S), state cells (n, 2), expert actions (n,)): the states are the expert path's cells but
-    the goal and the recovery states."""
+    (S, S), state cells (n, 2), expert actions (n,), dense cells (m, 2), their optimal-move bit
+    masks (m,)): the states are the expert path's cells but the goal and the recovery states;
+    the dense cells are up to `dense_cells` cells drawn among those with a route to the goal,
+    labelled by `cost_to_go.optimal_moves` (computed once per episode, then cached)."""
 
-    def __init__(self, split: ExpertSplit, augment: bool, seed: int) -> None:
+    def __init__(self, split: ExpertSplit, augment: bool, seed: int, dense_cells: int = 0, cost_weight: float = 3.0):
         self.split = split
         self.augment = augment
         self.rng = np.random.default_rng(seed)
+        self.dense_cells = dense_cells
+        self.cost_weight = cost_weight
         self.by_episode = [np.flatnonzero(split.samples[:, 0] == e) for e in range(split.episodes)]
+        self._moves: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def __len__(self) -> int:
         return self.split.episodes
 
+    def _dense(self, e: int, coarse: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if e not in self._moves:
+            moves = optimal_moves(coarse, goal, self.cost_weight)
+            cells = np.argwhere(moves > 0)
+            self._moves[e] = (cells, moves[cells[:, 0], cells[:, 1]])
+        cells, masks = self._moves[e]
+        if len(cells) > self.dense_cells:
+            pick = self.rng.choice(len(cells), self.dense_cells, replace=False)
+            cells, masks = cells[pick], masks[pick]
+        return cells, masks
+
     def __getitem__(self, e: int) -> Episode:
         coarse = self.split.arrays["coarse"][e]
         path = self.split.episode_path(e)
+        size = coarse.shape[0]
         states = [self.split.sample(int(i)) for i in self.by_episode[e]]
         cells = np.array([st[1] for st in states], np.int64).reshape(-1, 2)
         actions = np.array([st[3] for st in states], np.int64)
+        dense, moves = self._dense(e, coarse, path[-1]) if self.dense_cells else (np.zeros((0, 2), np.int64),) * 2
+        moves = moves.astype(np.uint8).reshape(-1)
         static: np.ndarray = static_channels(coarse)
-        goal: np.ndarray = one_hot(path[-1], coarse.shape[0])
+        goal: np.ndarray = one_hot(path[-1], size)
         mask: np.ndarray = np.zeros(coarse.shape, np.float32)
         mask[path[:, 0], path[:, 1]] = 1.0
         if self.augment:
             t = int(self.rng.integers(8))
             static, goal, mask = transform_array(static, t), transform_array(goal, t), transform_array(mask, t)
-            cells, actions = transform_cells(cells, coarse.shape[0], t), ACTION_MAPS[t, actions]
-        static, goal, mask, cells, actions = (np.ascontiguousarray(v) for v in (static, goal, mask, cells, actions))
-        return (
-            torch.from_numpy(static),
-            torch.from_numpy(goal),
-            torch.from_numpy(mask),
-            torch.from_numpy(cells),
-            torch.from_numpy(actions),
-        )
+            cells, actions = transform_cells(cells, size, t), ACTION_MAPS[t, actions]
+            dense, moves = transform_cells(dense, size, t), remap_move_masks(moves, t)
+        arrays = (static, goal, mask, cells, actions, dense.astype(np.int64), moves)
+        return tuple(torch.from_numpy(np.ascontiguousarray(v)) for v in arrays)
 
 
 def collate_episodes(items: list[Episode]) -> tuple[torch.Tensor, ...]:
-    """Episodes -> (static, goal, mask) stacked, and (cells, actions, episode index) concatenated."""
-    static, goal, mask, cells, actions = zip(*items, strict=True)
-    index = torch.cat([torch.full((len(a),), i, dtype=torch.int64) for i, a in enumerate(actions)])
-    return torch.stack(static), torch.stack(goal), torch.stack(mask), torch.cat(cells), torch.cat(actions), index
+    """Episodes -> (static, goal, mask) stacked; (cells, actions, episode index) and (dense
+    cells, move masks, episode index) concatenated."""
+    static, goal, mask, cells, actions, dense, moves = zip(*items, strict=True)
+
+    def index(parts: tuple[torch.Tensor, ...]) -> torch.Tensor:
+        return torch.cat([torch.full((len(p),), i, dtype=torch.int64) for i, p in enumerate(parts)])
+
+    return (
+        torch.stack(static),
+        torch.stack(goal),
+        torch.stack(mask),
+        torch.cat(cells),
+        torch.cat(actions),
+        index(actions),
+        torch.cat(dense),
+        torch.cat(moves),
+        index(moves),
+    )
 
 
 def batch_loss(
-    model: nn.Module, batch: tuple[torch.Tensor, ...], lambda_path: float, device: str
+    model: nn.Module, batch: tuple[torch.Tensor, ...], lambda_path: float, device: str, lambda_dense: float = 0.0
 ) -> tuple[torch.Tensor, int, int]:
-    """(mean loss, states, correct actions) of a sample batch (x, a, m) or an episode batch."""
+    """(mean loss, states, correct actions) of a sample batch (x, a, m) or an episode batch. The
+    episode loss adds lambda_dense x the mean negative log-probability of choosing any optimal
+    move at the dense cells."""
     batch = tuple(t.to(device) for t in batch)
     if len(batch) == 3:
         x, a, m = batch
         logits, path = model(x)
+        dense_loss = torch.zeros((), device=device)
     else:
         assert isinstance(model, FastNet)
-        static, goal, m, cells, a, index = batch
+        static, goal, m, cells, a, index, dense, moves, dense_index = batch
         features = model.encode(static, goal)
         logits = model.logits_at(features, cells, index)
         path = model.path_head(features)[:, 0]
-    loss = nn.functional.cross_entropy(logits, a) + lambda_path * nn.functional.binary_cross_entropy_with_logits(
-        path, m
+        dense_loss = torch.zeros((), device=device)
+        if lambda_dense > 0 and len(dense):
+            log_p = torch.log_softmax(model.logits_at(features, dense, dense_index).float(), dim=1)
+            optimal = ((moves[:, None].long() >> torch.arange(8, device=device)) & 1).bool()
+            dense_loss = -torch.logsumexp(log_p.masked_fill(~optimal, -torch.inf), dim=1).mean()
+    loss = (
+        nn.functional.cross_entropy(logits, a)
+        + lambda_path * nn.functional.binary_cross_entropy_with_logits(path, m)
+        + lambda_dense * dense_loss
     )
     return loss, len(a), int((logits.argmax(dim=1) == a).sum())
 
 
-def _loader(split: ExpertSplit, config: TrainConfig, train: bool, generator: torch.Generator | None = None):
+def _loader(
+    split: ExpertSplit, config: TrainConfig, train: bool, cost_weight: float, generator: torch.Generator | None = None
+) -> DataLoader[Any]:
     """Batches of a split in the form of the model's variant."""
     seed = config.seed if train else 0
     aug = config.augment and train
     if config.model.variant == "fast":
-        episodes = ExpertEpisodes(split, aug, seed)
+        episodes = ExpertEpisodes(split, aug, seed, config.dense_cells if train else 0, cost_weight)
         return DataLoader(
             episodes, config.episodes_per_batch, shuffle=train, generator=generator, collate_fn=collate_episodes
         )
@@ -189,6 +247,7 @@ def _evaluate(model: nn.Module, loader: DataLoader[Any], lambda_path: float, dev
 
 def rollout_success(model: nn.Module, split: ExpertSplit, episodes: int, device: str) -> float:
     """Share of the first `episodes` episodes whose masked rollout from the start reaches the goal."""
+    model.eval()
     n_ep = min(episodes, split.episodes)
     ok = 0
     for e in range(n_ep):
@@ -234,8 +293,9 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
         start_epoch, best = state["epoch"] + 1, state["best"]
         torch.set_rng_state(state["torch_rng"])
     generator = torch.Generator().manual_seed(config.seed)
-    train_loader = _loader(train_split, config, train=True, generator=generator)
-    val_loader = _loader(val_split, config, train=False)
+    cost_weight = float(json.loads((Path(data) / "meta.json").read_text())["config"]["cost_weight"])
+    train_loader = _loader(train_split, config, True, cost_weight, generator)
+    val_loader = _loader(val_split, config, False, cost_weight)
     metrics_path = out / "metrics.csv"
     fields = ["epoch", "train_loss", "val_loss", "val_action_accuracy", "rollout_success"]
     if start_epoch == 0:
@@ -249,7 +309,7 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
             if config.max_steps_per_epoch is not None and step >= config.max_steps_per_epoch:
                 break
             with torch.autocast(device_type="cuda", enabled=device == "cuda"):
-                loss, count, _ = batch_loss(model, batch, config.lambda_path, device)
+                loss, count, _ = batch_loss(model, batch, config.lambda_path, device, config.lambda_dense)
             optimiser.zero_grad(set_to_none=True)
             scaler.scale(loss).backward()
             scaler.step(optimiser)

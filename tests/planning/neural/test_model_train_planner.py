@@ -39,7 +39,7 @@ def test_tiny_model_loss_falls_on_a_fixed_batch(data: Path, variant: str):
         opt.zero_grad()
         loss.backward()
         opt.step()
-        losses.append(float(loss))
+        losses.append(float(loss.detach()))
     assert losses[-1] < 0.6 * losses[0]
 
 
@@ -107,7 +107,9 @@ def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Pat
     torch.manual_seed(0)
     split = load_split(data, "train")
     model = build_model(TINY_MODEL).eval()
-    static, goal, mask, cells, actions, index = collate_episodes([ExpertEpisodes(split, False, 0)[e] for e in (0, 1)])
+    episodes = ExpertEpisodes(split, False, 0, dense_cells=64)
+    batch = collate_episodes([episodes[e] for e in (0, 1)])
+    static, goal, mask, cells, actions, index, dense, moves, dense_index = batch
     samples = ExpertTensors(split, augment=False, seed=0)
     rows = [i for i, (e, _, _) in enumerate(split.samples) if e in (0, 1)]
     assert len(rows) == len(actions)
@@ -116,11 +118,12 @@ def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Pat
         per_sample = model(x)[0]
         assert torch.allclose(model.logits_at(model.encode(static, goal), cells, index), per_sample, atol=1e-5)
     assert [samples[i][1] for i in rows] == actions.tolist()
+    assert len(dense) == 128 and (moves > 0).all() and dense_index.tolist() == [0] * 64 + [1] * 64
     model.train()
     opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
     losses = []
     for _ in range(30):
-        loss, _, _ = batch_loss(model, (static, goal, mask, cells, actions, index), 0.5, "cpu")
+        loss, _, _ = batch_loss(model, batch, 0.5, "cpu", lambda_dense=1.0)
         opt.zero_grad()
         loss.backward()
         opt.step()
@@ -128,7 +131,17 @@ def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Pat
     assert losses[-1] < 0.6 * losses[0]
 
 
-def test_numpy_reader_equals_the_convolutional_action_head():
+def _numpy_head(model, features):  # type: ignore[no-untyped-def]
+    padded, w1, b1, w2, b2 = model.head_arrays(features)
+
+    def logits(cell):  # type: ignore[no-untyped-def]
+        patch = padded[:, cell[0] : cell[0] + 3, cell[1] : cell[1] + 3].reshape(-1)
+        return w2 @ np.maximum(w1 @ patch + b1, 0.0) + b2
+
+    return logits
+
+
+def test_head_arrays_equal_the_convolutional_action_head():
     torch.manual_seed(3)
     model = build_model(TINY_MODEL).eval()
     static, goal = torch.rand(1, 3, 32, 32), torch.zeros(1, 32, 32)
@@ -136,6 +149,36 @@ def test_numpy_reader_equals_the_convolutional_action_head():
     with torch.no_grad():
         features = model.encode(static, goal)
         field = model.action_head(features)[0]
-    read = model.reader(features)
+    read = _numpy_head(model, features)
     for cell in ([0, 0], [31, 31], [10, 20], [0, 31]):
         assert np.allclose(read(np.array(cell)), field[:, cell[0], cell[1]].numpy(), atol=1e-5)
+
+
+@pytest.mark.parametrize("backtrack", [0, 5])
+def test_kernel_rollout_equals_the_python_loop(backtrack: int):
+    from navlearn.planning.neural.encoding import encode, static_channels
+    from navlearn.planning.neural.planner import rollout, rollout_loop
+
+    torch.manual_seed(4)
+    model = build_model(TINY_MODEL).eval()
+    rng = np.random.default_rng(5)
+    outcomes = set()
+    for query in range(24):
+        coarse = np.where(rng.random((32, 32)) < 0.15, 254, 0).astype(np.uint8)
+        static = static_channels(coarse)
+        free = np.argwhere(coarse == 0)
+        start = free[rng.integers(len(free))]
+        goal = free[np.argsort(np.abs(free - start).max(axis=1))[query % 6 + 1]]  # a few cells away
+        horizon = 100 if query % 3 else 3
+        fast = rollout(model, static, start, goal, horizon, backtrack=backtrack)
+        with torch.no_grad():
+            goal_plane = torch.from_numpy(encode(static, start, goal)[4][None])
+            features = model.encode(torch.from_numpy(static[None]), goal_plane)
+        blocked = static[0] > 0
+        blocked[goal[0], goal[1]] = False
+        slow = rollout_loop(_numpy_head(model, features), blocked, start, goal, horizon, backtrack)
+        assert fast.status is slow.status and fast.backtracks == slow.backtracks
+        assert np.array_equal(fast.cells, slow.cells)
+        assert (np.abs(np.diff(fast.cells, axis=0)).max(axis=1) == 1).all() and not blocked[tuple(fast.cells.T)].any()
+        outcomes.add(fast.status)
+    assert len(outcomes) >= 2  # the loop is exercised on more than one kind of ending

@@ -10,7 +10,7 @@ path-mask logits (B, S, S)); the path head is the auxiliary output used only in 
   cost, unknown and two goal-offset planes (goal - cell) / S) and keeps full resolution (a small
   U-Net); it runs once per query. The action head is a small MLP over the 3 x 3 feature patch of
   a cell, stored as convolutions (3 x 3, then 1 x 1) and applied only at the cells asked for:
-  in torch for training (`logits_at`), in numpy for a rollout step (`reader`). The position
+  in torch for training (`logits_at`), in a numba kernel during a rollout (`head_arrays`). The position
   channel only says which cell to read. Since nothing but the read-out depends on the current
   cell, training encodes each episode once and reads all its states
   (`navlearn.train.global_planner`), and the path head's target is the episode's whole expert
@@ -19,7 +19,6 @@ path-mask logits (B, S, S)); the path head is the auxiliary output used only in 
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -139,23 +138,25 @@ class FastNet(nn.Module):
         hidden = F.linear(flat, conv1.weight.reshape(conv1.out_channels, -1), conv1.bias)
         return F.linear(F.relu(hidden), conv2.weight[:, :, 0, 0], conv2.bias)
 
-    def reader(self, features: Tensor) -> Callable[[NDArray[np.int64]], NDArray[np.float32]]:
-        """cell (2,) -> its 8 action logits, from one sample's features (1, w, S, S): the action
-        head applied to that cell's 3 x 3 patch in numpy (~10 us), for rollouts that visit a
-        few hundred of the S x S cells."""
+    def head_arrays(self, features: Tensor) -> tuple[NDArray[np.float32], ...]:
+        """numpy arrays for a rollout on one sample's features (1, w, S, S): the features padded
+        by one zero cell (w, S + 2, S + 2), then the action head as w1 (H, w * 9), b1 (H,),
+        w2 (8, H), b2 (8,): logits = w2 relu(w1 patch + b1) + b2 over the cell's 3 x 3 patch."""
         conv1, conv2 = self.action_head[0], self.action_head[2]
         assert isinstance(conv1, nn.Conv2d) and isinstance(conv2, nn.Conv2d)
-        w1 = conv1.weight.detach().float().cpu().numpy().reshape(conv1.out_channels, -1)
-        b1 = conv1.bias.detach().float().cpu().numpy() if conv1.bias is not None else 0.0
-        w2 = conv2.weight.detach().float().cpu().numpy().reshape(conv2.out_channels, -1)
-        b2 = conv2.bias.detach().float().cpu().numpy() if conv2.bias is not None else 0.0
-        padded = np.pad(features[0].detach().float().cpu().numpy(), ((0, 0), (1, 1), (1, 1)))
 
-        def logits(cell: NDArray[np.int64]) -> NDArray[np.float32]:
-            patch = padded[:, cell[0] : cell[0] + 3, cell[1] : cell[1] + 3].reshape(-1)
-            return w2 @ np.maximum(w1 @ patch + b1, 0.0) + b2
+        def arr(t: Tensor | None, shape: tuple[int, ...]) -> NDArray[np.float32]:
+            assert t is not None
+            return np.ascontiguousarray(t.detach().float().cpu().numpy().reshape(shape))
 
-        return logits
+        padded = np.pad(arr(features[0], tuple(features.shape[1:])), ((0, 0), (1, 1), (1, 1)))
+        return (
+            padded,
+            arr(conv1.weight, (conv1.out_channels, -1)),
+            arr(conv1.bias, (-1,)),
+            arr(conv2.weight, (conv2.out_channels, -1)),
+            arr(conv2.bias, (-1,)),
+        )
 
     def forward(self, x: Tensor) -> tuple[Tensor, Tensor]:
         features = self.encode(x[:, :3], x[:, 4])

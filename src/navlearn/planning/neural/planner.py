@@ -16,6 +16,7 @@ block-centre paths at k > 1 zigzag.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,6 +29,7 @@ from navlearn.maps.costmap import costs_of
 from navlearn.maps.grid import as_points
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
+from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, shortcut_kernel
 from navlearn.planning.neural.encoding import (
     EncodingConfig,
     coarse_costs,
@@ -86,18 +88,42 @@ def rollout(
     """Masked greedy rollout on one window (see the module docstring). With `backtrack` > 0, a
     dead end (no valid move) is backed out of, up to that many times: the rollout steps back one
     cell, the dead-end cell stays visited, and the next-best move is taken there; the path is
-    the cells kept. `horizon` bounds forward and backward steps together."""
-    model.eval()
-    size = static.shape[-1]
+    the cells kept. `horizon` bounds forward and backward steps together. The fast variant runs
+    the encoder once, then the whole loop in one numba kernel (`_kernels.fast_rollout`); the
+    paper variant runs the network at every step (`rollout_loop`)."""
+    start, goal = np.asarray(start, dtype=np.int64), np.asarray(goal, dtype=np.int64)
     blocked = static[0] > 0
     blocked[goal[0], goal[1]] = False  # the goal's fine cell is traversable even if its block is not
-    visited = np.zeros((size, size), bool)
-    stack = [np.asarray(start, dtype=np.int64).copy()]
-    visited[stack[0][0], stack[0][1]] = True
-    backtracks = 0
     if isinstance(model, FastNet):
         goal_plane = torch.from_numpy(encode(static, start, goal)[4][None]).to(device)
-        read = model.reader(model.encode(torch.from_numpy(static[None]).to(device), goal_plane))
+        features = model.encode(torch.from_numpy(static[None]).to(device), goal_plane)
+        padded, w1, b1, w2, b2 = model.head_arrays(features)
+        cells, code, backtracks = fast_rollout(padded, w1, b1, w2, b2, blocked, start, goal, horizon, backtrack)
+        return RolloutResult(cells, _STATUS[code], backtracks)
+
+    def logits(cell: NDArray[np.int64]) -> NDArray[np.float32]:
+        x = torch.from_numpy(encode(static, cell, goal)[None]).to(device)
+        return model(x)[0][0].float().cpu().numpy()
+
+    return rollout_loop(logits, blocked, start, goal, horizon, backtrack)
+
+
+_STATUS = {OK: PlanStatus.OK, NO_PATH: PlanStatus.NO_PATH, TIMEOUT: PlanStatus.TIMEOUT}
+
+
+def rollout_loop(
+    logits: Callable[[NDArray[np.int64]], NDArray[np.float32]],
+    blocked: NDArray[np.bool_],
+    start: NDArray[np.int64],
+    goal: NDArray[np.int64],
+    horizon: int,
+    backtrack: int = 0,
+) -> RolloutResult:
+    """The rollout of `rollout` in Python, with the network behind `logits(cell) -> (8,)`."""
+    visited = np.zeros(blocked.shape, bool)
+    stack = [start.copy()]
+    visited[start[0], start[1]] = True
+    backtracks = 0
     for _ in range(horizon):
         cell = stack[-1]
         if tuple(cell) == tuple(goal):
@@ -110,13 +136,7 @@ def rollout(
             backtracks += 1
             continue
         to_goal = np.flatnonzero((goal - cell == DIRECTIONS).all(axis=1) & mask)
-        if len(to_goal):
-            move = int(to_goal[0])
-        elif isinstance(model, FastNet):
-            move = int(np.argmax(np.where(mask, read(cell), -np.inf)))
-        else:
-            x = torch.from_numpy(encode(static, cell, goal)[None]).to(device)
-            move = int(np.argmax(np.where(mask, model(x)[0][0].float().cpu().numpy(), -np.inf)))
+        move = int(to_goal[0]) if len(to_goal) else int(np.argmax(np.where(mask, logits(cell), -np.inf)))
         step = cell + DIRECTIONS[move]
         visited[step[0], step[1]] = True
         stack.append(step)
@@ -133,28 +153,10 @@ def _traversable(costs: NDArray[np.uint8], cells: NDArray[np.int64]) -> bool:
     return not ((costs[b[diagonal, 0], a[diagonal, 1]] >= 253) | (costs[a[diagonal, 0], b[diagonal, 1]] >= 253)).any()
 
 
-def _line(a: NDArray[np.int64], b: NDArray[np.int64]) -> NDArray[np.int64]:
-    """8-connected cells from a to b (inclusive) on the straight segment between them."""
-    n = int(np.abs(b - a).max())
-    if n == 0:
-        return a[None].copy()
-    steps = np.arange(n + 1)[:, None]
-    return a + np.rint((b - a) * steps / n).astype(np.int64)
-
-
 def shortcut(costs: NDArray[np.uint8], cells: NDArray[np.int64]) -> NDArray[np.int64]:
     """Greedy string pulling: from each kept cell, jump to the farthest later path cell whose
     straight line is traversable with no cut corner (`_traversable`). Never longer, still safe."""
-    out = [cells[0]]
-    i = 0
-    while i < len(cells) - 1:
-        j = len(cells) - 1
-        while j > i + 1 and not _traversable(costs, _line(cells[i], cells[j])):
-            j -= 1
-        segment = _line(cells[i], cells[j]) if j > i + 1 else cells[i : j + 1]
-        out.extend(segment[1:])
-        i = j
-    return np.array(out, dtype=np.int64)
+    return shortcut_kernel(costs, np.ascontiguousarray(cells, dtype=np.int64))
 
 
 class NeuralPlanner:

@@ -1,0 +1,143 @@
+"""numba kernels of the neural planner: the fast variant's whole rollout (valid-move masking, the
+action head on one cell's feature patch, optional backtracking) and string pulling. They follow
+`planner.rollout` and `planner.shortcut` step for step (tests check equality)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from navlearn._jit import inline_kernel, kernel
+
+OK, NO_PATH, TIMEOUT = 0, 1, 2
+"""Rollout status codes."""
+_DR = np.array([1, 1, 0, -1, -1, -1, 0, 1], np.int64)
+_DC = np.array([0, 1, 1, 1, 0, -1, -1, -1], np.int64)
+"""The 8 moves in `planning.base.DIRECTIONS` order."""
+
+
+@kernel
+def fast_rollout(
+    padded: np.ndarray,
+    w1: np.ndarray,
+    b1: np.ndarray,
+    w2: np.ndarray,
+    b2: np.ndarray,
+    blocked: np.ndarray,
+    start: np.ndarray,
+    goal: np.ndarray,
+    horizon: int,
+    backtrack: int,
+) -> tuple[np.ndarray, int, int]:
+    """(cells (N, 2), status code, backtracks) of the masked greedy rollout of the fast variant.
+    padded: features (C, S + 2, S + 2) zero-padded by one cell; w1 (H, C * 9), b1 (H,), w2 (8, H),
+    b2 (8,): the action head; blocked (S, S) with the goal already cleared."""
+    s = blocked.shape[0]
+    channels, hidden_size = padded.shape[0], w1.shape[0]
+    visited = np.zeros((s, s), np.bool_)
+    stack = np.empty((horizon + 1, 2), np.int64)
+    stack[0, 0], stack[0, 1] = start[0], start[1]
+    visited[start[0], start[1]] = True
+    n, backtracks = 1, 0
+    valid = np.zeros(8, np.bool_)
+    patch = np.empty(channels * 9, np.float32)
+    hidden = np.empty(hidden_size, np.float32)
+    for _ in range(horizon):
+        r, c = stack[n - 1, 0], stack[n - 1, 1]
+        if r == goal[0] and c == goal[1]:
+            return stack[:n].copy(), OK, backtracks
+        any_valid, goal_move = False, -1
+        for k in range(8):
+            rr, cc = r + _DR[k], c + _DC[k]
+            ok = 0 <= rr < s and 0 <= cc < s and not blocked[rr, cc] and not visited[rr, cc]
+            if ok and _DR[k] != 0 and _DC[k] != 0:
+                ok = not blocked[rr, c] and not blocked[r, cc]
+            valid[k] = ok
+            if ok:
+                any_valid = True
+                if rr == goal[0] and cc == goal[1]:
+                    goal_move = k
+        if not any_valid:
+            if backtracks >= backtrack or n == 1:
+                return stack[:n].copy(), NO_PATH, backtracks
+            n -= 1
+            backtracks += 1
+            continue
+        move = goal_move
+        if move < 0:
+            _head_input(padded, r, c, patch)
+            best = -np.inf
+            for h in range(hidden_size):
+                acc = b1[h]
+                for i in range(channels * 9):
+                    acc += w1[h, i] * patch[i]
+                hidden[h] = max(acc, np.float32(0.0))
+            for k in range(8):
+                if valid[k]:
+                    logit = b2[k]
+                    for h in range(hidden_size):
+                        logit += w2[k, h] * hidden[h]
+                    if logit > best:
+                        best, move = logit, k
+        stack[n, 0], stack[n, 1] = r + _DR[move], c + _DC[move]
+        visited[stack[n, 0], stack[n, 1]] = True
+        n += 1
+    status = OK if stack[n - 1, 0] == goal[0] and stack[n - 1, 1] == goal[1] else TIMEOUT
+    return stack[:n].copy(), status, backtracks
+
+
+@inline_kernel
+def _head_input(padded: np.ndarray, r: int, c: int, patch: np.ndarray) -> None:
+    """The 3 x 3 patch of cell (r, c) in the action head's weight order (channel, row, col)."""
+    channels = padded.shape[0]
+    for ch in range(channels):
+        for i in range(3):
+            for j in range(3):
+                patch[ch * 9 + i * 3 + j] = padded[ch, r + i, c + j]
+
+
+@inline_kernel
+def _line_cell(a: np.ndarray, b: np.ndarray, i: int, n: int, axis: int) -> int:
+    """Coordinate `axis` of cell i of the straight 8-connected line a -> b of n steps."""
+    return a[axis] + int(np.rint((b[axis] - a[axis]) * i / n))
+
+
+@kernel
+def line_traversable(costs: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
+    """Every cell of the line a -> b traversable (< 253) and no diagonal step cutting a corner."""
+    n = max(abs(b[0] - a[0]), abs(b[1] - a[1]))
+    pr, pc = a[0], a[1]
+    if costs[pr, pc] >= 253:
+        return False
+    for i in range(1, n + 1):
+        r, c = _line_cell(a, b, i, n, 0), _line_cell(a, b, i, n, 1)
+        if costs[r, c] >= 253:
+            return False
+        if r != pr and c != pc and (costs[r, pc] >= 253 or costs[pr, c] >= 253):
+            return False
+        pr, pc = r, c
+    return True
+
+
+@kernel
+def shortcut_kernel(costs: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Greedy string pulling (`planner.shortcut`): from each kept cell, the farthest later path
+    cell with a traversable straight line."""
+    m = len(cells)
+    out = np.empty((m, 2), np.int64)
+    out[0] = cells[0]
+    k, i = 1, 0
+    while i < m - 1:
+        j = m - 1
+        while j > i + 1 and not line_traversable(costs, cells[i], cells[j]):
+            j -= 1
+        if j > i + 1:
+            n = max(abs(cells[j, 0] - cells[i, 0]), abs(cells[j, 1] - cells[i, 1]))
+            for t in range(1, n + 1):
+                out[k, 0] = _line_cell(cells[i], cells[j], t, n, 0)
+                out[k, 1] = _line_cell(cells[i], cells[j], t, n, 1)
+                k += 1
+        else:
+            out[k] = cells[j]
+            k += 1
+        i = j
+    return out[:k].copy()

@@ -1,0 +1,64 @@
+"""Dense expert labels for the fast variant: the optimal moves of every cell of a window.
+
+The expert's path labels one action per path cell; the fast variant reads an action at any
+cell, so it can also be taught at every cell. From the cost-to-go D to the goal on the coarse grid
+(Dijkstra, scipy.sparse.csgraph, with the A* expert's step cost ``step * (1 + cost_weight * c /
+252)`` for entering a cell, no corner cutting, the goal's cell always enterable as in the
+rollout), a move k is optimal at cell u when step_k * mult(u + d_k) + D(u + d_k) = D(u). Following
+any optimal move strictly lowers D, so a policy that picks one everywhere reaches the goal
+without loops. The expert's turning penalty is left out of D (it would need 8 states per cell);
+it only breaks ties among these moves, and the path labels keep it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from navlearn.maps.costmap import INSCRIBED, MAX_NON_OBSTACLE
+from navlearn.planning.base import DIRECTIONS
+
+TOLERANCE = 1e-9
+"""Relative slack under which two routes' costs count as equal."""
+
+
+def _moves(blocked: NDArray[np.bool_]) -> list[tuple[NDArray[np.int64], NDArray[np.int64], int]]:
+    """Per move k: (from cells, to cells) as flat indices of all valid moves, and k."""
+    s = blocked.shape[0]
+    rows, cols = np.mgrid[0:s, 0:s]
+    out = []
+    for k, (dr, dc) in enumerate(DIRECTIONS):
+        r, c = rows + dr, cols + dc
+        ok = (r >= 0) & (r < s) & (c >= 0) & (c < s) & ~blocked
+        rr, cc = np.clip(r, 0, s - 1), np.clip(c, 0, s - 1)
+        ok &= ~blocked[rr, cc]
+        if dr and dc:
+            ok &= ~blocked[rr, cols] & ~blocked[rows, cc]
+        out.append(((rows * s + cols)[ok], (rr * s + cc)[ok], k))
+    return out
+
+
+def optimal_moves(coarse: NDArray[np.uint8], goal: NDArray[np.int64], cost_weight: float = 3.0) -> NDArray[np.uint8]:
+    """(S, S) bit masks: bit k set where move k (DIRECTIONS order) is optimal towards `goal`;
+    0 at the goal, at blocked cells and where the goal is unreachable."""
+    s = coarse.shape[0]
+    blocked = coarse >= INSCRIBED
+    blocked[goal[0], goal[1]] = False
+    mult = 1.0 + cost_weight * np.minimum(coarse, MAX_NON_OBSTACLE).astype(np.float64).ravel() / MAX_NON_OBSTACLE
+    moves = _moves(blocked)
+    src = np.concatenate([m[0] for m in moves])
+    dst = np.concatenate([m[1] for m in moves])
+    step = np.concatenate([np.full(len(m[0]), np.hypot(*DIRECTIONS[m[2]])) for m in moves])
+    weight = step * mult[dst]
+    # distances *to* the goal: Dijkstra from the goal over the reversed edges
+    graph = csr_matrix((weight, (dst, src)), shape=(s * s, s * s))
+    dist = dijkstra(graph, directed=True, indices=int(goal[0] * s + goal[1]))
+    out = np.zeros(s * s, np.uint8)
+    for (a, b, k), w in zip(moves, np.split(weight, np.cumsum([len(m[0]) for m in moves])[:-1]), strict=True):
+        through = w + dist[b]
+        best = np.isfinite(dist[a]) & (through <= dist[a] * (1 + TOLERANCE) + TOLERANCE)
+        out[a[best]] |= np.uint8(1 << k)
+    out[goal[0] * s + goal[1]] = 0
+    return out.reshape(s, s)

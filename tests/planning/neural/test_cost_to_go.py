@@ -1,0 +1,53 @@
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from navlearn.maps import Costmap
+from navlearn.planning import AStarConfig, AStarPlanner
+from navlearn.planning.base import DIRECTIONS
+from navlearn.planning.neural.augment import ACTION_MAPS, transform_array, transform_cells
+from navlearn.planning.neural.cost_to_go import optimal_moves
+from navlearn.train.global_planner import remap_move_masks
+
+
+def _grid(seed: int, size: int = 20) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    coarse = rng.integers(0, 253, (size, size)).astype(np.uint8)
+    coarse[rng.random((size, size)) < 0.25] = 254
+    return coarse
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000))
+def test_following_optimal_moves_costs_what_a_star_finds(seed: int):
+    coarse = _grid(seed)
+    free = np.argwhere(coarse < 253)
+    rng = np.random.default_rng(seed)
+    goal = free[rng.integers(len(free))]
+    moves = optimal_moves(coarse, goal, cost_weight=3.0)
+    astar = AStarPlanner(AStarConfig(cost_weight=3.0, turn_weight=0.0))
+    cm = Costmap(coarse, 0.05)
+    for cell in free[rng.integers(len(free), size=5)]:
+        result = astar.plan_cells(cm, cell, goal)
+        if tuple(cell) == tuple(goal):
+            continue
+        assert (moves[cell[0], cell[1]] > 0) == result.ok
+        if not result.ok:
+            continue
+        c, cost = cell.copy(), 0.0
+        while tuple(c) != tuple(goal):
+            k = int(np.flatnonzero((moves[c[0], c[1]] >> np.arange(8)) & 1)[0])
+            c = c + DIRECTIONS[k]
+            cost += np.hypot(*DIRECTIONS[k]) * (1 + 3.0 * min(int(coarse[c[0], c[1]]), 252) / 252)
+        assert abs(cost - result.cost) <= 1e-6 * result.cost
+
+
+def test_move_masks_follow_the_symmetries():
+    coarse, goal = _grid(1), np.array([4, 15])
+    moves = optimal_moves(coarse, goal)
+    assert moves[goal[0], goal[1]] == 0 and (moves[coarse >= 253] == 0).all()
+    for t in range(8):
+        g = transform_cells(goal[None], 20, t)[0]
+        expected = optimal_moves(transform_array(coarse, t), g)
+        assert np.array_equal(remap_move_masks(transform_array(moves, t), t), expected)
+    assert ACTION_MAPS.shape == (8, 8)
