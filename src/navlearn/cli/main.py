@@ -48,6 +48,12 @@ def _add_neural_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--backtrack", type=int, default=0, help="neural planner: dead ends the rollout may back out of (default 0)"
     )
+    p.add_argument(
+        "--backend",
+        choices=["auto", "torch", "onnx"],
+        default="auto",
+        help="neural planner inference: auto = onnxruntime for the shipped model when installed (default auto)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -141,6 +147,12 @@ def build_parser() -> argparse.ArgumentParser:
     glob.add_argument("--robot-radius", type=float, default=0.105, help="robot radius [m] (default 0.105)")
     glob.add_argument("--json", action="store_true", help="print one JSON object")
 
+    export = sub.add_parser("export", help="export trained models")
+    export_sub = export.add_subparsers(dest="export_command", required=True, metavar="FORMAT")
+    onnx = export_sub.add_parser("onnx", help="the fast neural global planner as ONNX (onnxruntime inference)")
+    onnx.add_argument("--model", type=Path, help="fast-variant best.pt (default: the shipped model)")
+    onnx.add_argument("--out", type=Path, required=True, help="output .onnx file")
+
     maps = sub.add_parser("maps", help="generate or draw maps")
     maps_sub = maps.add_subparsers(dest="maps_command", required=True, metavar="ACTION")
     gen = maps_sub.add_parser("generate", help="write a procedural indoor map (map_server yaml + pgm)")
@@ -187,6 +199,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _data_global(args)
         if args.command == "train":
             return _train_global(args)
+        if args.command == "export":
+            return _export_onnx(args)
         if args.maps_command == "generate":
             return _generate(args)
         return _show(args)
@@ -399,7 +413,18 @@ def _neural_planner(args: argparse.Namespace, model: Path | None = None) -> Any:
 
     if args.backtrack < 0:
         raise InputError(f"--backtrack must be >= 0, got {args.backtrack}")
-    return NeuralPlanner.from_checkpoint(model or args.model, fallback=args.fallback, backtrack=args.backtrack)
+    return NeuralPlanner.from_checkpoint(
+        model or args.model, fallback=args.fallback, backtrack=args.backtrack, backend=args.backend
+    )
+
+
+def _export_onnx(args: argparse.Namespace) -> int:
+    from navlearn.planning.neural.deploy import export_onnx
+    from navlearn.planning.neural.planner import shipped_model_path
+
+    path = export_onnx(args.model or shipped_model_path(), args.out)
+    print(f"wrote {path} (use it with --model {path})")
+    return 0
 
 
 def _generate(args: argparse.Namespace) -> int:

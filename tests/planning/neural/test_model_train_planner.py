@@ -131,8 +131,8 @@ def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Pat
     assert losses[-1] < 0.6 * losses[0]
 
 
-def _numpy_head(model, features):  # type: ignore[no-untyped-def]
-    padded, w1, b1, w2, b2 = model.head_arrays(features)
+def _numpy_head(model, static, goal_plane):  # type: ignore[no-untyped-def]
+    padded, w1, b1, w2, b2 = model.rollout_arrays(static, goal_plane)
 
     def logits(cell):  # type: ignore[no-untyped-def]
         patch = padded[:, cell[0] : cell[0] + 3, cell[1] : cell[1] + 3].reshape(-1)
@@ -149,7 +149,7 @@ def test_head_arrays_equal_the_convolutional_action_head():
     with torch.no_grad():
         features = model.encode(static, goal)
         field = model.action_head(features)[0]
-    read = _numpy_head(model, features)
+    read = _numpy_head(model, static[0].numpy(), goal[0].numpy())
     for cell in ([0, 0], [31, 31], [10, 20], [0, 31]):
         assert np.allclose(read(np.array(cell)), field[:, cell[0], cell[1]].numpy(), atol=1e-5)
 
@@ -171,12 +171,11 @@ def test_kernel_rollout_equals_the_python_loop(backtrack: int):
         goal = free[np.argsort(np.abs(free - start).max(axis=1))[query % 6 + 1]]  # a few cells away
         horizon = 100 if query % 3 else 3
         fast = rollout(model, static, start, goal, horizon, backtrack=backtrack)
-        with torch.no_grad():
-            goal_plane = torch.from_numpy(encode(static, start, goal)[4][None])
-            features = model.encode(torch.from_numpy(static[None]), goal_plane)
         blocked = static[0] > 0
         blocked[goal[0], goal[1]] = False
-        slow = rollout_loop(_numpy_head(model, features), blocked, start, goal, horizon, backtrack)
+        slow = rollout_loop(
+            _numpy_head(model, static, encode(static, start, goal)[4]), blocked, start, goal, horizon, backtrack
+        )
         assert fast.status is slow.status and fast.backtracks == slow.backtracks
         assert np.array_equal(fast.cells, slow.cells)
         assert (np.abs(np.diff(fast.cells, axis=0)).max(axis=1) == 1).all() and not blocked[tuple(fast.cells.T)].any()

@@ -10,7 +10,7 @@ path-mask logits (B, S, S)); the path head is the auxiliary output used only in 
   cost, unknown and two goal-offset planes (goal - cell) / S) and keeps full resolution (a small
   U-Net); it runs once per query. The action head is a small MLP over the 3 x 3 feature patch of
   a cell, stored as convolutions (3 x 3, then 1 x 1) and applied only at the cells asked for:
-  in torch for training (`logits_at`), in a numba kernel during a rollout (`head_arrays`). The position
+  in torch for training (`logits_at`), in a numba kernel during a rollout (`rollout_arrays`). The position
   channel only says which cell to read. Since nothing but the read-out depends on the current
   cell, training encodes each episode once and reads all its states
   (`navlearn.train.global_planner`), and the path head's target is the episode's whole expert
@@ -138,10 +138,16 @@ class FastNet(nn.Module):
         hidden = F.linear(flat, conv1.weight.reshape(conv1.out_channels, -1), conv1.bias)
         return F.linear(F.relu(hidden), conv2.weight[:, :, 0, 0], conv2.bias)
 
-    def head_arrays(self, features: Tensor) -> tuple[NDArray[np.float32], ...]:
-        """numpy arrays for a rollout on one sample's features (1, w, S, S): the features padded
-        by one zero cell (w, S + 2, S + 2), then the action head as w1 (H, w * 9), b1 (H,),
-        w2 (8, H), b2 (8,): logits = w2 relu(w1 patch + b1) + b2 over the cell's 3 x 3 patch."""
+    @torch.no_grad()
+    def rollout_arrays(
+        self, static: NDArray[np.float32], goal_plane: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], ...]:
+        """numpy inputs of `_kernels.fast_rollout` from one query's static channels (3, S, S) and
+        goal plane (S, S): the features padded by one zero cell (w, S + 2, S + 2), then the
+        action head as w1 (H, w * 9), b1 (H,), w2 (8, H), b2 (8,):
+        logits = w2 relu(w1 patch + b1) + b2 over a cell's 3 x 3 patch."""
+        device = next(self.parameters()).device
+        features = self.encode(torch.from_numpy(static[None]).to(device), torch.from_numpy(goal_plane[None]).to(device))
         conv1, conv2 = self.action_head[0], self.action_head[2]
         assert isinstance(conv1, nn.Conv2d) and isinstance(conv2, nn.Conv2d)
 

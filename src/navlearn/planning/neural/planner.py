@@ -15,6 +15,7 @@ block-centre paths at k > 1 zigzag.
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -24,12 +25,14 @@ import numpy as np
 import torch
 from numpy.typing import ArrayLike, NDArray
 
+from navlearn.errors import ConfigError
 from navlearn.maps import Costmap, GridMap
 from navlearn.maps.costmap import costs_of
 from navlearn.maps.grid import as_points
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
 from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, shortcut_kernel
+from navlearn.planning.neural.deploy import OnnxFastNet
 from navlearn.planning.neural.encoding import (
     EncodingConfig,
     coarse_costs,
@@ -41,6 +44,7 @@ from navlearn.planning.neural.encoding import (
 from navlearn.planning.neural.model import FastNet, PaperNet, load_model
 
 FALLBACK_MESSAGE = "neural rollout failed; A* fallback"
+BACKENDS = ("auto", "torch", "onnx")
 
 
 def shipped_model_path() -> Path:
@@ -77,7 +81,7 @@ def valid_moves(blocked: NDArray[np.bool_], cell: NDArray[np.int64], visited: ND
 
 @torch.no_grad()
 def rollout(
-    model: PaperNet | FastNet,
+    model: PaperNet | FastNet | OnnxFastNet,
     static: NDArray[np.float32],
     start: NDArray[np.int64],
     goal: NDArray[np.int64],
@@ -94,10 +98,8 @@ def rollout(
     start, goal = np.asarray(start, dtype=np.int64), np.asarray(goal, dtype=np.int64)
     blocked = static[0] > 0
     blocked[goal[0], goal[1]] = False  # the goal's fine cell is traversable even if its block is not
-    if isinstance(model, FastNet):
-        goal_plane = torch.from_numpy(encode(static, start, goal)[4][None]).to(device)
-        features = model.encode(torch.from_numpy(static[None]).to(device), goal_plane)
-        padded, w1, b1, w2, b2 = model.head_arrays(features)
+    if isinstance(model, FastNet | OnnxFastNet):
+        padded, w1, b1, w2, b2 = model.rollout_arrays(static, encode(static, start, goal)[4])
         cells, code, backtracks = fast_rollout(padded, w1, b1, w2, b2, blocked, start, goal, horizon, backtrack)
         return RolloutResult(cells, _STATUS[code], backtracks)
 
@@ -165,14 +167,14 @@ class NeuralPlanner:
 
     def __init__(
         self,
-        model: PaperNet | FastNet,
+        model: PaperNet | FastNet | OnnxFastNet,
         encoding: EncodingConfig,
         horizon: int | None = None,
         fallback: bool = False,
         device: str = "cpu",
         backtrack: int = 0,
     ) -> None:
-        self.model = model.to(device).eval()
+        self.model = model if isinstance(model, OnnxFastNet) else model.to(device).eval()
         self.encoding = encoding
         self.horizon = horizon or 4 * encoding.size
         self.fallback = fallback
@@ -182,10 +184,30 @@ class NeuralPlanner:
 
     @classmethod
     def from_checkpoint(
-        cls, path: str | Path | None = None, fallback: bool = False, backtrack: int = 0, device: str = "cpu"
+        cls,
+        path: str | Path | None = None,
+        fallback: bool = False,
+        backtrack: int = 0,
+        device: str = "cpu",
+        backend: str = "auto",
     ) -> NeuralPlanner:
-        """The planner of a checkpoint of `navlearn train global` (default: the shipped model)."""
-        model, config = load_model(shipped_model_path() if path is None else path, device)
+        """The planner of a checkpoint: a `.pt` of `navlearn train global` (torch) or a `.onnx` of
+        `navlearn export onnx` (onnxruntime). Default: the shipped model, in onnxruntime when it
+        is installed and `backend` is "auto" or "onnx", else in torch."""
+        if backend not in BACKENDS:
+            raise ConfigError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        if path is None:
+            onnx_ok = backend != "torch" and importlib.util.find_spec("onnxruntime") is not None
+            path = shipped_model_path().with_suffix(".onnx" if onnx_ok else ".pt")
+        path = Path(path)
+        if path.suffix == ".onnx":
+            if backend == "torch":
+                raise ConfigError(f"{path} is an ONNX model; the torch backend needs a .pt checkpoint")
+            net = OnnxFastNet(path)
+            return cls(net, EncodingConfig(size=net.config.size), fallback=fallback, backtrack=backtrack)
+        if backend == "onnx":
+            raise ConfigError(f"{path}: the onnx backend needs a .onnx file (`navlearn export onnx`)")
+        model, config = load_model(path, device)
         return cls(model, EncodingConfig(size=config.size), fallback=fallback, device=device, backtrack=backtrack)
 
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:

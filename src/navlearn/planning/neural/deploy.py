@@ -1,0 +1,101 @@
+"""ONNX export of the fast variant and its onnxruntime inference path.
+
+The exported graph takes the static channels (1, 3, S, S) and the goal plane (1, S, S) and
+returns the encoder's features (1, w, S, S) and the action head's weights (w1 (H, w * 9), b1,
+w2 (8, H), b2), so one `.onnx` file is all a rollout needs: onnxruntime runs the encoder and the
+numba kernel runs the rollout, as with torch (`planner.rollout`). The model config travels in the
+file's metadata. On the 2-core CPU the encoder is several times faster in onnxruntime than in
+torch (BENCHMARKS.md). The exporter is torch's (torch.export-based, needs onnxscript).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from torch import Tensor, nn
+
+from navlearn.atomic import atomic_path
+from navlearn.errors import ConfigError, NavlearnError
+from navlearn.planning.neural.model import FastNet, ModelConfig, load_model
+
+OUTPUTS = ("features", "w1", "b1", "w2", "b2")
+
+
+class _Exported(nn.Module):
+    """FastNet's encoder plus its action head's weights as outputs."""
+
+    def __init__(self, model: FastNet) -> None:
+        super().__init__()
+        self.model = model
+
+    def forward(self, static: Tensor, goal: Tensor) -> tuple[Tensor, ...]:
+        conv1, conv2 = self.model.action_head[0], self.model.action_head[2]
+        assert isinstance(conv1, nn.Conv2d) and isinstance(conv2, nn.Conv2d)
+        assert conv1.bias is not None and conv2.bias is not None
+        return (
+            self.model.encode(static, goal),
+            conv1.weight.reshape(conv1.out_channels, -1),
+            conv1.bias,
+            conv2.weight.reshape(conv2.out_channels, -1),
+            conv2.bias,
+        )
+
+
+def export_onnx(checkpoint: str | Path, out: str | Path) -> Path:
+    """Write the fast-variant checkpoint as ONNX (atomically); returns the path."""
+    import onnx
+
+    model, config = load_model(checkpoint)
+    if not isinstance(model, FastNet):
+        raise ConfigError(f"{checkpoint}: ONNX export covers the fast variant only (this is {config.variant!r})")
+    s = config.size
+    static, goal = torch.zeros(1, 3, s, s), torch.zeros(1, s, s)
+    goal[0, s // 2, s // 2] = 1.0
+    out = Path(out)
+    with atomic_path(out, suffix=".onnx") as tmp:
+        program = torch.onnx.export(
+            _Exported(model).eval(),
+            (static, goal),
+            input_names=["static", "goal"],
+            output_names=list(OUTPUTS),
+            verbose=False,
+        )
+        assert program is not None
+        proto = program.model_proto
+        entry = proto.metadata_props.add()
+        entry.key, entry.value = "navlearn_model_config", json.dumps(asdict(config))
+        onnx.save(proto, str(tmp))
+    return out
+
+
+class OnnxFastNet:
+    """The fast variant behind onnxruntime: `rollout_arrays` as `FastNet.rollout_arrays`."""
+
+    def __init__(self, path: str | Path, threads: int = 1) -> None:
+        import onnxruntime as ort
+
+        path = Path(path)
+        if not path.is_file():
+            raise NavlearnError(f"model file not found: {path}")
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = threads
+        options.inter_op_num_threads = 1
+        try:
+            self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+            meta = self.session.get_modelmeta().custom_metadata_map
+            self.config = ModelConfig(**json.loads(meta["navlearn_model_config"]))
+        except Exception as exc:  # not an ONNX file, or not one of ours
+            raise NavlearnError(f"{path}: not a navlearn ONNX model ({type(exc).__name__}: {exc})") from None
+
+    def rollout_arrays(self, static: NDArray[np.float32], goal_plane: NDArray[np.float32]) -> tuple[Any, ...]:
+        """(padded features (w, S + 2, S + 2), w1, b1, w2, b2) for `_kernels.fast_rollout`."""
+        features, w1, b1, w2, b2 = self.session.run(
+            list(OUTPUTS), {"static": static[None].astype(np.float32), "goal": goal_plane[None].astype(np.float32)}
+        )
+        return np.pad(features[0], ((0, 0), (1, 1), (1, 1))), w1, b1, w2, b2

@@ -1,0 +1,56 @@
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from navlearn.errors import NavlearnError
+from navlearn.maps import Costmap, generate_map
+from navlearn.planning.neural.deploy import OnnxFastNet, export_onnx
+from navlearn.planning.neural.encoding import encode, static_channels
+from navlearn.planning.neural.model import ModelConfig, build_model
+from navlearn.planning.neural.planner import NeuralPlanner
+
+CONFIG = ModelConfig(variant="fast", size=32, width=8)
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory) -> Path:  # type: ignore[no-untyped-def]
+    from dataclasses import asdict
+
+    torch.manual_seed(0)
+    path = tmp_path_factory.mktemp("onnx") / "model.pt"
+    torch.save({"model": build_model(CONFIG).state_dict(), "model_config": asdict(CONFIG)}, path)
+    return path
+
+
+def test_onnx_arrays_equal_torch_and_plans_are_the_same(checkpoint: Path, tmp_path: Path):
+    onnx_path = export_onnx(checkpoint, tmp_path / "model.onnx")
+    net = OnnxFastNet(onnx_path)
+    assert net.config == CONFIG
+    torch_planner = NeuralPlanner.from_checkpoint(checkpoint)
+    static = static_channels(np.where(np.random.default_rng(0).random((32, 32)) < 0.2, 254, 0).astype(np.uint8))
+    goal_plane = encode(static, (3, 4), (20, 25))[4]
+    for a, b in zip(net.rollout_arrays(static, goal_plane), torch_planner.model.rollout_arrays(static, goal_plane)):
+        assert a.shape == b.shape and np.allclose(a, b, atol=1e-4)
+    onnx_planner = NeuralPlanner.from_checkpoint(onnx_path)
+    rng = np.random.default_rng(1)
+    cm = Costmap.from_grid(generate_map("open", 5), robot_radius=0.105)
+    free = np.argwhere(cm.data < 253)
+    for _ in range(5):
+        s, g = free[rng.integers(len(free), size=2)]
+        r1, r2 = torch_planner.plan_cells(cm, s, g), onnx_planner.plan_cells(cm, s, g)
+        assert r1.status is r2.status and np.array_equal(r1.cells, r2.cells)
+
+
+def test_bad_onnx_files_and_backends_are_named(checkpoint: Path, tmp_path: Path):
+    bad = tmp_path / "bad.onnx"
+    bad.write_bytes(b"not onnx")
+    with pytest.raises(NavlearnError, match="not a navlearn ONNX model"):
+        OnnxFastNet(bad)
+    with pytest.raises(NavlearnError, match="not found"):
+        OnnxFastNet(tmp_path / "missing.onnx")
+    with pytest.raises(NavlearnError, match="needs a .onnx"):
+        NeuralPlanner.from_checkpoint(checkpoint, backend="onnx")
+    with pytest.raises(NavlearnError, match="backend must be"):
+        NeuralPlanner.from_checkpoint(checkpoint, backend="tensorrt")
