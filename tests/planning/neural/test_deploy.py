@@ -31,7 +31,8 @@ def test_onnx_arrays_equal_torch_and_plans_are_the_same(checkpoint: Path, tmp_pa
     torch_planner = NeuralPlanner.from_checkpoint(checkpoint)
     static = static_channels(np.where(np.random.default_rng(0).random((32, 32)) < 0.2, 254, 0).astype(np.uint8))
     goal_plane = encode(static, (3, 4), (20, 25))[4]
-    for a, b in zip(net.rollout_arrays(static, goal_plane), torch_planner.model.rollout_arrays(static, goal_plane)):
+    arrays = net.rollout_arrays(static, goal_plane), torch_planner.model.rollout_arrays(static, goal_plane)
+    for a, b in zip(*arrays, strict=True):
         assert a.shape == b.shape and np.allclose(a, b, atol=1e-4)
     onnx_planner = NeuralPlanner.from_checkpoint(onnx_path)
     rng = np.random.default_rng(1)
