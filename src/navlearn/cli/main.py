@@ -109,6 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--episodes-per-batch", type=int, default=8, help="episodes per batch, fast variant (default 8)"
     )
     train_global.add_argument("--lr", type=float, default=3e-4, help="AdamW learning rate (default 3e-4)")
+    train_global.add_argument("--max-steps-per-epoch", type=int, help="cap on batches per epoch (default: all)")
     train_global.add_argument(
         "--rollout-episodes", type=int, default=50, help="validation episodes rolled out per epoch (default 50)"
     )
@@ -396,12 +397,14 @@ def _train_global(args: argparse.Namespace) -> int:
         episodes_per_batch=args.episodes_per_batch,
         lr=args.lr,
         rollout_episodes=args.rollout_episodes,
+        max_steps_per_epoch=args.max_steps_per_epoch,
         seed=args.seed,
     )
     best = train(config, args.data, args.out)
     print(
         f"best epoch {best['epoch']}: rollout success {best['rollout_success']:.3f}, "
-        f"val accuracy {best['val_action_accuracy']:.3f}; model {Path(args.out) / 'best.pt'}"
+        f"val accuracy {best['val_action_accuracy']:.3f}; model {Path(args.out) / 'best.pt'}, "
+        f"Table I in {Path(args.out) / 'table_i.md'}"
     )
     return 0
 

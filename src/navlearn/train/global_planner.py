@@ -31,7 +31,7 @@ import torch
 from torch import nn
 from torch.utils.data import DataLoader, Dataset
 
-from navlearn.atomic import atomic_path
+from navlearn.atomic import atomic_path, write_text
 from navlearn.config import check_range
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.planning.base import PlanStatus
@@ -342,4 +342,23 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
                 "torch_rng": torch.get_rng_state(),
             },
         )
+    final = torch.load(last, map_location="cpu", weights_only=False)["metrics"]
+    write_text(out / "table_i.md", table_i(best, final, config.rollout_episodes))
     return best
+
+
+def table_i(best: dict[str, Any], final: dict[str, Any], rollout_episodes: int) -> str:
+    """The paper's Table I (Markdown): validation loss, action accuracy and rollout success rate
+    of the best (by rollout success) and the final checkpoint."""
+    lines = [
+        f"Table I: validation metrics (rollout success on the first {rollout_episodes} validation episodes)",
+        "",
+        "| Checkpoint | Epoch | Val. loss | Val. action accuracy (%) | Rollout success (%) |",
+        "|---|---|---|---|---|",
+    ]
+    for name, row in (("best", best), ("final", final)):
+        lines.append(
+            f"| {name} | {row['epoch']} | {row['val_loss']:.4f} | {100 * row['val_action_accuracy']:.2f} "
+            f"| {100 * row['rollout_success']:.2f} |"
+        )
+    return "\n".join(lines) + "\n"
