@@ -109,6 +109,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--episodes-per-batch", type=int, default=8, help="episodes per batch, fast variant (default 8)"
     )
     train_global.add_argument("--lr", type=float, default=3e-4, help="AdamW learning rate (default 3e-4)")
+    train_global.add_argument("--cosine", action="store_true", help="cosine learning-rate decay to 0 over the epochs")
+    train_global.add_argument(
+        "--bottleneck", type=int, default=4, help="fast variant: extra blocks at 1/8 resolution (default 4)"
+    )
+    train_global.add_argument(
+        "--dense-cells", type=int, default=256, help="fast variant: cost-to-go-labelled cells per episode (default 256)"
+    )
     train_global.add_argument("--max-steps-per-epoch", type=int, help="cap on batches per epoch (default: all)")
     train_global.add_argument(
         "--rollout-episodes", type=int, default=50, help="validation episodes rolled out per epoch (default 50)"
@@ -391,11 +398,13 @@ def _train_global(args: argparse.Namespace) -> int:
         raise InputError(f"{args.data}: no meta.json; make the dataset with `navlearn data global`")
     size = int(_json.loads(meta_path.read_text())["config"]["size"])
     config = TrainConfig(
-        model=ModelConfig(variant=args.variant, size=size, width=args.width),
+        model=ModelConfig(variant=args.variant, size=size, width=args.width, bottleneck=args.bottleneck),
         epochs=args.epochs,
         batch_size=args.batch_size,
         episodes_per_batch=args.episodes_per_batch,
         lr=args.lr,
+        cosine=args.cosine,
+        dense_cells=args.dense_cells,
         rollout_episodes=args.rollout_episodes,
         max_steps_per_epoch=args.max_steps_per_epoch,
         seed=args.seed,

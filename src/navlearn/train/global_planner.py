@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -55,6 +56,8 @@ class TrainConfig:
     """Episodes per batch (fast variant)."""
     lr: float = 3e-4
     """AdamW learning rate."""
+    cosine: bool = False
+    """Decay the learning rate to 0 over `epochs` on a cosine (the paper: constant)."""
     weight_decay: float = 1e-4
     lambda_path: float = 0.5
     """Weight of the auxiliary path-mask loss."""
@@ -296,6 +299,8 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     cost_weight = float(json.loads((Path(data) / "meta.json").read_text())["config"]["cost_weight"])
     train_loader = _loader(train_split, config, True, cost_weight, generator)
     val_loader = _loader(val_split, config, False, cost_weight)
+    steps_per_epoch = min(len(train_loader), config.max_steps_per_epoch or len(train_loader))
+    total_steps = max(1, steps_per_epoch * config.epochs)
     metrics_path = out / "metrics.csv"
     fields = ["epoch", "train_loss", "val_loss", "val_action_accuracy", "rollout_success"]
     if start_epoch == 0:
@@ -308,6 +313,13 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
         for step, batch in enumerate(bar):
             if config.max_steps_per_epoch is not None and step >= config.max_steps_per_epoch:
                 break
+            if config.cosine:
+                for group in optimiser.param_groups:
+                    group["lr"] = (
+                        config.lr
+                        * 0.5
+                        * (1 + math.cos(math.pi * min(1.0, (epoch * steps_per_epoch + step) / total_steps)))
+                    )
             with torch.autocast(device_type="cuda", enabled=device == "cuda"):
                 loss, count, _ = batch_loss(model, batch, config.lambda_path, device, config.lambda_dense)
             optimiser.zero_grad(set_to_none=True)

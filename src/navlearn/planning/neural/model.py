@@ -44,12 +44,16 @@ class ModelConfig:
     """Input side S (a multiple of 8)."""
     width: int = 32
     """Channels of the first stage."""
+    bottleneck: int = 4
+    """Fast variant: extra 3 x 3 blocks at 1/8 resolution (cheap; they widen the receptive field
+    to the whole window, which dead-end corridors need)."""
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
             raise ConfigError(f"ModelConfig.variant must be one of {VARIANTS}, got {self.variant!r}")
         check_range("ModelConfig", "size", self.size, 8, 1024)
         check_range("ModelConfig", "width", self.width, 4, 512)
+        check_range("ModelConfig", "bottleneck", self.bottleneck, 0, 64)
         if self.size % 8:
             raise ConfigError(f"ModelConfig.size must be a multiple of 8, got {self.size}")
 
@@ -105,7 +109,9 @@ class FastNet(nn.Module):
         self.down1 = nn.Sequential(_block(5, w), _block(w, w))
         self.down2 = nn.Sequential(_block(w, 2 * w, 2), _block(2 * w, 2 * w))
         self.down3 = nn.Sequential(_block(2 * w, 4 * w, 2), _block(4 * w, 4 * w))
-        self.down4 = nn.Sequential(_block(4 * w, 4 * w, 2), _block(4 * w, 4 * w))
+        self.down4 = nn.Sequential(
+            _block(4 * w, 4 * w, 2), *(_block(4 * w, 4 * w) for _ in range(1 + config.bottleneck))
+        )
         self.up3 = _block(8 * w, 2 * w)
         self.up2 = _block(4 * w, w)
         self.up1 = _block(2 * w, w)
