@@ -4,6 +4,7 @@ when given, against navlearn's A* expert on the same queries, measured side by s
     python benchmarks/bench_neural.py [--model PATH] [--paper-model PATH] [--pairs 50] [--seed 0]
                                       [--threads 1] [--json out.json]
 
+The fast variant runs twice: in torch and in onnxruntime (exported on the fly).
 Queries: `--pairs` start-goal pairs on each of 2 generated test maps of each family (the
 dataset's test map-seed range, never training maps), at least 2 m apart, as `navlearn evaluate
 global --family` draws them. Each query runs every planner once, in rotating order, after one
@@ -18,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import statistics
+import tempfile
 import time
 from pathlib import Path
 
@@ -28,7 +30,8 @@ from navlearn.evaluation.global_planners import sample_pairs
 from navlearn.maps import Costmap, MapGenConfig, generate_map
 from navlearn.planning import AStarPlanner
 from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
-from navlearn.planning.neural.planner import NeuralPlanner
+from navlearn.planning.neural.deploy import export_onnx
+from navlearn.planning.neural.planner import NeuralPlanner, shipped_model_path
 
 
 def test_maps(seed: int) -> list[Costmap]:
@@ -42,7 +45,7 @@ def test_maps(seed: int) -> list[Costmap]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--model", type=Path, help="fast-variant checkpoint (default: the shipped model)")
+    parser.add_argument("--model", type=Path, help="fast-variant .pt checkpoint (default: the shipped model)")
     parser.add_argument("--paper-model", type=Path, help="paper-variant checkpoint (optional)")
     parser.add_argument("--pairs", type=int, default=25, help="pairs per map (4 maps; default 25 -> 100 queries)")
     parser.add_argument("--seed", type=int, default=0)
@@ -50,7 +53,14 @@ def main() -> None:
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
-    planners = {"astar": AStarPlanner(), "neural (fast)": NeuralPlanner.from_checkpoint(args.model)}
+    fast = args.model or shipped_model_path()
+    with tempfile.TemporaryDirectory() as tmp:
+        onnx_path = export_onnx(fast, Path(tmp) / "fast.onnx")
+        planners = {
+            "astar": AStarPlanner(),
+            "neural fast (torch)": NeuralPlanner.from_checkpoint(fast, backend="torch"),
+            "neural fast (onnxruntime)": NeuralPlanner.from_checkpoint(onnx_path),
+        }
     if args.paper_model:
         planners["neural (paper)"] = NeuralPlanner.from_checkpoint(args.paper_model)
     rng = np.random.default_rng(args.seed)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from navlearn._jit import inline_kernel, kernel
+from navlearn._jit import finite_kernel, inline_kernel, kernel
 
 OK, NO_PATH, TIMEOUT = 0, 1, 2
 """Rollout status codes."""
@@ -15,7 +15,7 @@ _DC = np.array([0, 1, 1, 1, 0, -1, -1, -1], np.int64)
 """The 8 moves in `planning.base.DIRECTIONS` order."""
 
 
-@kernel
+@finite_kernel
 def fast_rollout(
     padded: np.ndarray,
     w1: np.ndarray,
@@ -30,7 +30,9 @@ def fast_rollout(
 ) -> tuple[np.ndarray, int, int]:
     """(cells (N, 2), status code, backtracks) of the masked greedy rollout of the fast variant.
     padded: features (C, S + 2, S + 2) zero-padded by one cell; w1 (H, C * 9), b1 (H,), w2 (8, H),
-    b2 (8,): the action head; blocked (S, S) with the goal already cleared."""
+    b2 (8,): the action head; blocked (S, S) with the goal already cleared. fastmath: the head's
+    sums are vectorised (features and weights are finite), so logits may differ from numpy's in
+    the last bits."""
     s = blocked.shape[0]
     channels, hidden_size = padded.shape[0], w1.shape[0]
     visited = np.zeros((s, s), np.bool_)
@@ -140,4 +142,24 @@ def shortcut_kernel(costs: np.ndarray, cells: np.ndarray) -> np.ndarray:
             out[k] = cells[j]
             k += 1
         i = j
+    return out[:k].copy()
+
+
+@kernel
+def join_points(points: np.ndarray) -> np.ndarray:
+    """Fine cells (M, 2) through points (P, 2): straight 8-connected lines between consecutive
+    points (`_line_cell`), with repeated cells dropped."""
+    total = 1
+    for p in range(len(points) - 1):
+        total += max(abs(points[p + 1, 0] - points[p, 0]), abs(points[p + 1, 1] - points[p, 1]))
+    out = np.empty((total, 2), np.int64)
+    out[0] = points[0]
+    k = 1
+    for p in range(len(points) - 1):
+        n = max(abs(points[p + 1, 0] - points[p, 0]), abs(points[p + 1, 1] - points[p, 1]))
+        for i in range(1, n + 1):
+            r, c = _line_cell(points[p], points[p + 1], i, n, 0), _line_cell(points[p], points[p + 1], i, n, 1)
+            if r != out[k - 1, 0] or c != out[k - 1, 1]:
+                out[k, 0], out[k, 1] = r, c
+                k += 1
     return out[:k].copy()

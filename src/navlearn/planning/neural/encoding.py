@@ -26,6 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from navlearn.config import check_range
 from navlearn.maps.costmap import INSCRIBED, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap
+from navlearn.planning.neural._kernels import join_points
 
 N_CHANNELS = 5
 
@@ -127,13 +128,5 @@ def to_fine_path(window: Window, coarse_path: ArrayLike, start: ArrayLike, goal:
     start -> centre of its block -> block centre to block centre (k straight or diagonal fine
     steps each) -> goal, consecutive duplicates removed."""
     centres = window.block_centre(coarse_path)
-    points = [np.asarray(start, dtype=np.int64).reshape(2), *centres, np.asarray(goal, dtype=np.int64).reshape(2)]
-    cells = [points[0]]
-    for a, b in zip(points[:-1], points[1:], strict=True):
-        d = b - a
-        n = int(np.abs(d).max())
-        for i in range(1, n + 1):
-            cells.append(a + np.rint(d * i / n).astype(np.int64))
-    out = np.array(cells, dtype=np.int64)
-    keep = np.concatenate([[True], np.any(np.diff(out, axis=0) != 0, axis=1)])
-    return out[keep]
+    ends = [np.asarray(p, dtype=np.int64).reshape(1, 2) for p in (start, goal)]
+    return join_points(np.concatenate([ends[0], centres, ends[1]]))
