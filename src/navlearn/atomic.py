@@ -4,7 +4,9 @@ never half of one."""
 
 from __future__ import annotations
 
+import errno
 import os
+import shutil
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -32,3 +34,20 @@ def write_text(target: str | os.PathLike[str], text: str) -> Path:
     with atomic_path(target) as tmp:
         tmp.write_text(text)
     return Path(target)
+
+
+@contextmanager
+def atomic_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
+    """A path of the same name as `target` inside a temporary folder beside it, for a writer that
+    makes a folder (a ROS 2 bag names its files after it), renamed onto `target` when the block
+    succeeds; removed when it fails. `target` must not exist (FileExistsError)."""
+    target = Path(target)
+    if target.exists():
+        raise FileExistsError(errno.EEXIST, "already exists", str(target))
+    target.parent.mkdir(parents=True, exist_ok=True)
+    parent = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}."))
+    try:
+        yield parent / target.name
+        (parent / target.name).rename(target)
+    finally:
+        shutil.rmtree(parent, ignore_errors=True)

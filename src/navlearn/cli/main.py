@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from navlearn import __version__
+from navlearn.cli.ros import add_parsers as add_ros_parsers
 from navlearn.errors import InputError, NavlearnError
 
 EXIT_NO_PATH = 1
@@ -75,6 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields (critic weights, horizon, ...)")
     sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
+    sim.add_argument("--bag", type=Path, help="write the episode as a ROS 2 bag (MCAP) folder")
 
     data = sub.add_parser("data", help="generate training data")
     data_sub = data.add_subparsers(dest="data_command", required=True, metavar="KIND")
@@ -138,6 +140,7 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("map", help="map file or built-in map name")
     show.add_argument("--out", type=Path, required=True, help="PNG to write")
     _add_costmap_options(show)
+    add_ros_parsers(sub)
     return parser
 
 
@@ -172,6 +175,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _data_global(args)
         if args.command == "train":
             return _train_global(args)
+        if args.command in ("ros", "replay"):
+            from navlearn.cli.ros import run_replay, run_ros
+
+            return run_ros(args) if args.command == "ros" else run_replay(args)
         if args.maps_command == "generate":
             return _generate(args)
         return _show(args)
@@ -246,8 +253,14 @@ def _simulate(args: argparse.Namespace) -> int:
         from navlearn.control.dwa import DWAConfig
 
         dwa_config = load_yaml(DWAConfig, args.dwa_config)
-    record = run_episode(scenario, controller=args.controller, seed=args.seed, dwa_config=dwa_config)
+    record = run_episode(
+        scenario, controller=args.controller, seed=args.seed, dwa_config=dwa_config, keep_scans=args.bag is not None
+    )
     summary = episode_summary(record)
+    if args.bag:
+        from navlearn.ros.bag import write_episode_bag
+
+        summary["bag"] = str(write_episode_bag(args.bag, record, scenario))
     if args.plot:
         from navlearn.sim.render import save_episode_figure
 
@@ -265,6 +278,8 @@ def _simulate(args: argparse.Namespace) -> int:
         )
         if args.plot:
             print(f"figure: {summary['figure']}")
+        if args.bag:
+            print(f"bag: {summary['bag']}")
     return 0 if record.outcome == "success" else EXIT_NO_PATH
 
 

@@ -54,6 +54,13 @@ class EpisodeRecord:
     replans: int = 0
     final_pose: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
     final_velocity: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
+    scans: NDArray[np.float64] | None = None
+    """With `keep_scans`: the lidar ranges (N, B) [m] that `commands[i]` was chosen on."""
+    lidar: LidarConfig | None = None
+    """With `keep_scans`: the lidar that took them."""
+    plans: list[tuple[int, NDArray[np.float64]]] = field(default_factory=list)
+    """With `keep_scans`: (cycle index, path (M, 2)) of every plan the local planner was given,
+    the reference path at cycle 0 first."""
 
     def trajectory(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """(poses (N + 1, 3), velocities (N + 1, 2), commands (N, 2)): the states at t = 0..N dt,
@@ -111,6 +118,8 @@ class Simulation:
                 "or obstacle or off the map"
             )
         self.reference_path = self._plan()
+        self.path = self.reference_path
+        """The plan the local planner follows now."""
         if self.reference_path is not None:
             planner.set_plan(self.reference_path, self.goal)
 
@@ -136,6 +145,7 @@ class Simulation:
             path = self._plan()
             if path is not None:
                 self.planner.set_plan(path, self.goal)
+                self.path = path
                 self.replans += 1
         return scan
 
@@ -158,8 +168,10 @@ def run_episode(
     lidar: LidarConfig | None = None,
     replan_period: float = 1.0,
     dwa_config: DWAConfig | None = None,
+    keep_scans: bool = False,
 ) -> EpisodeRecord:
-    """Run one seeded episode (the seed drives the lidar noise); `replan_period` [s], 0: never."""
+    """Run one seeded episode (the seed drives the lidar noise); `replan_period` [s], 0: never.
+    `keep_scans` also records the scans and every plan (what a ROS bag of the episode holds)."""
     planner = make_controller(controller, scenario.robot, dwa_config)
     sim = Simulation(scenario, planner, seed, lidar, replan_period)
     record = EpisodeRecord(scenario.name, controller, seed, dt=sim.profile.dt, goal=sim.goal.copy())
@@ -168,13 +180,20 @@ def run_episode(
         record.outcome = "no_path"
         return record
     record.reference_path = sim.reference_path
-    times, poses, vels, cmds, clear, chosen, modes = [], [], [], [], [], [], []
+    poses, vels, cmds, clear, chosen, modes = [], [], [], [], [], []
+    times: list[float] = []
+    scans: list[NDArray[np.float64]] = []
     outcome = "timeout"
     while sim.steps < sim.max_steps:
         if planner.goal_reached(sim.state):
             outcome = "success"
             break
         scan = sim.sense()
+        if keep_scans:
+            scans.append(scan.ranges)
+            path = sim.path
+            if path is not None and (not record.plans or record.plans[-1][1] is not path):
+                record.plans.append((len(times), path))
         cycle = planner.cycle(sim.state, scan)
         times.append(sim.steps * sim.profile.dt)
         poses.append(sim.pose)
@@ -197,4 +216,7 @@ def run_episode(
         record.times, record.poses, record.velocities = np.array(times), np.array(poses), np.array(vels)
         record.commands, record.clearance = np.array(cmds), np.array(clear)
         record.chosen, record.modes = np.array(chosen, np.int64), modes
+    if keep_scans:
+        record.lidar = sim.world.lidar.config
+        record.scans = np.array(scans).reshape(len(scans), len(sim.world.lidar.angles))
     return record

@@ -1,0 +1,107 @@
+"""The ROS commands: `navlearn ros navigate`, `navlearn ros sim` and `navlearn replay BAG`."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from pathlib import Path
+from typing import Any
+
+from navlearn.errors import ConfigError, InputError
+from navlearn.ros.config import LOCAL_PLANNERS, NodeConfig
+
+ROS_APT = "ros-core python3-rospy python3-nav-msgs python3-sensor-msgs python3-geometry-msgs python3-visualization-msgs"
+
+
+def add_parsers(sub: Any) -> None:
+    """Add `ros` and `replay` to the top-level subcommands."""
+    ros = sub.add_parser("ros", help="the ROS 1 navigation node and the ROS sim")
+    ros_sub = ros.add_subparsers(dest="ros_command", required=True, metavar="ACTION")
+    nav = ros_sub.add_parser(
+        "navigate",
+        help="run the navigation node (options override the private parameters ~NAME)",
+        description="Parameters: the options below, else the private ROS parameters of the same names "
+        "(~rate, ~local_planner, ...), else the defaults. Remap topics the ROS way: scan:=/base_scan.",
+    )
+    for field in dataclasses.fields(NodeConfig):
+        default = field.default
+        nav.add_argument(
+            f"--{field.name.replace('_', '-')}",
+            dest=field.name,
+            type=type(default),
+            default=None,
+            help=f"(default {default!r})",
+        )
+    nav.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help="ROS remappings")
+
+    sim = ros_sub.add_parser("sim", help="the navlearn simulator as ROS topics (map, odom, scan, tf, /clock; cmd_vel)")
+    sim.add_argument("--scenario", default="static", help="a built-in scenario or a scenario YAML (default static)")
+    sim.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall-clock second (default 1)")
+    sim.add_argument("--seed", type=int, default=0, help="seed of the lidar noise (default 0)")
+    sim.add_argument("--send-goal", action="store_true", help="publish the scenario's goal (latched)")
+    sim.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help="ROS remappings")
+
+    replay = sub.add_parser("replay", help="run a local planner over a recorded bag and compare its commands")
+    replay.add_argument("bag", type=Path, help="a ROS 2 bag folder (MCAP) from `navlearn simulate --bag`")
+    replay.add_argument("--local-planner", choices=LOCAL_PLANNERS, default="dwa", help="(default dwa)")
+    replay.add_argument("--local-model", default="", help="model of the learned local planner")
+    replay.add_argument("--robot", help="robot profile name or YAML (default: the bag's, else turtlebot3_burger)")
+    replay.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields")
+    replay.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _remaps(args: argparse.Namespace) -> list[str]:
+    bad = [r for r in args.remap if ":=" not in r]
+    if bad:
+        raise InputError(f"unexpected argument(s) {bad}: ROS remappings look like NAME:=VALUE")
+    return ["navlearn", *args.remap]
+
+
+def _require_rospy() -> None:
+    try:
+        import rospy  # noqa: F401
+    except ImportError:
+        raise ConfigError(
+            "ROS 1's rospy is not importable: install it (Debian: apt-get install "
+            f"{ROS_APT}) and use a virtual environment made with `/usr/bin/python3 -m venv --system-site-packages`"
+        ) from None
+
+
+def run_ros(args: argparse.Namespace) -> int:
+    """`navlearn ros navigate|sim`: run until shutdown (Ctrl-C)."""
+    _require_rospy()
+    if args.ros_command == "navigate":
+        from navlearn.ros import node
+
+        overrides = {f: getattr(args, f) for f in NodeConfig.field_names() if getattr(args, f) is not None}
+        node.run(overrides, _remaps(args))
+        return 0
+    from navlearn.ros import sim_node
+    from navlearn.sim.scenarios import load_scenario
+
+    sim_node.run(load_scenario(args.scenario), args.speed, args.seed, args.send_goal, _remaps(args))
+    return 0
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    """`navlearn replay BAG`: print how the planner's commands compare with the recorded ones."""
+    from navlearn.ros.replay import replay_bag
+
+    dwa_config = None
+    if args.dwa_config:
+        from navlearn.config import load_yaml
+        from navlearn.control.dwa import DWAConfig
+
+        dwa_config = load_yaml(DWAConfig, args.dwa_config)
+    result = replay_bag(args.bag, args.local_planner, args.robot, dwa_config, args.local_model)
+    summary = result.summary()
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(
+            f"{args.bag}: {summary['commands']} commands replayed with {args.local_planner}: "
+            f"{100 * summary['match_rate']:.1f}% within tolerance, RMSE v {summary['rmse_v']:.4f} m/s, "
+            f"w {summary['rmse_w']:.4f} rad/s, max |dv| {summary['max_dv']:.4f}, max |dw| {summary['max_dw']:.4f}"
+        )
+    return 0

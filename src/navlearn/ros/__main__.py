@@ -1,0 +1,7 @@
+"""`python -m navlearn.ros navigate|sim ...`: the same as `navlearn ros navigate|sim ...`."""
+
+import sys
+
+from navlearn.cli.main import main
+
+raise SystemExit(main(["ros", *sys.argv[1:]]))

@@ -1,0 +1,82 @@
+"""Settings of the navigation node: `NodeConfig`, whose fields are the node's ROS parameters and
+the options of `navlearn ros navigate` (light to import: no planners, no rospy)."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from navlearn.config import check_range
+from navlearn.errors import ConfigError
+
+GLOBAL_PLANNERS = ("astar", "neural")
+LOCAL_PLANNERS = ("dwa", "learned")
+LEARNED_MODULE = "navlearn.control.learned.planner"
+
+
+@dataclass(frozen=True)
+class NodeConfig:
+    """Settings of the navigation node (ROS parameters of the same names)."""
+
+    map_topic: str = "map"
+    """nav_msgs/OccupancyGrid in (latched)."""
+    odom_topic: str = "odom"
+    """nav_msgs/Odometry in; its pose is taken as the robot's pose in `frame_id`."""
+    scan_topic: str = "scan"
+    """sensor_msgs/LaserScan in, from a lidar at the robot's centre facing forward."""
+    goal_topic: str = "move_base_simple/goal"
+    """geometry_msgs/PoseStamped in (RViz's "2D Nav Goal")."""
+    cmd_vel_topic: str = "cmd_vel"
+    """geometry_msgs/Twist out."""
+    plan_topic: str = "~plan"
+    """nav_msgs/Path out (latched)."""
+    markers_topic: str = "~candidates"
+    """visualization_msgs/MarkerArray out: the candidate trajectories and the chosen one."""
+    frame_id: str = "map"
+    """Frame of the map, the goal, the plan and the markers."""
+    rate: float = 10.0
+    """Control rate [Hz]."""
+    scan_timeout: float = 0.5
+    """Age of the latest scan beyond which the robot stops [s]."""
+    odom_timeout: float = 0.5
+    """Age of the latest odometry beyond which the robot stops [s]."""
+    replan_period: float = 1.0
+    """Re-plan from the current pose this often [s] (0: never)."""
+    global_planner: str = "astar"
+    """"astar" or "neural"."""
+    global_model: str = ""
+    """Checkpoint of the neural planner (best.pt of `navlearn train global`)."""
+    local_planner: str = "dwa"
+    """"dwa" or "learned"."""
+    local_model: str = ""
+    """Model of the learned local planner."""
+    robot: str = "turtlebot3_burger"
+    """A built-in robot profile name or a YAML file of RobotProfile fields."""
+    dwa_config: str = ""
+    """YAML file of DWAConfig fields ("" for the defaults)."""
+    inflation_radius: float = 0.55
+    """Costmap inflation radius [m]."""
+    cost_scaling: float = 3.0
+    """Costmap cost_scaling_factor [1/m]."""
+
+    def __post_init__(self) -> None:
+        check_range("NodeConfig", "rate", self.rate, 0.0, 1000.0, low_open=True)
+        check_range("NodeConfig", "scan_timeout", self.scan_timeout, 0.0, low_open=True)
+        check_range("NodeConfig", "odom_timeout", self.odom_timeout, 0.0, low_open=True)
+        check_range("NodeConfig", "replan_period", self.replan_period, 0.0)
+        check_range("NodeConfig", "inflation_radius", self.inflation_radius, 0.0)
+        check_range("NodeConfig", "cost_scaling", self.cost_scaling, 0.0)
+        if self.global_planner not in GLOBAL_PLANNERS:
+            raise ConfigError(
+                f"NodeConfig.global_planner must be one of {GLOBAL_PLANNERS}, got {self.global_planner!r}"
+            )
+        if self.local_planner not in LOCAL_PLANNERS:
+            raise ConfigError(f"NodeConfig.local_planner must be one of {LOCAL_PLANNERS}, got {self.local_planner!r}")
+        for f in dataclasses.fields(self):
+            if f.type == "str" and not isinstance(getattr(self, f.name), str):
+                raise ConfigError(f"NodeConfig.{f.name} must be a string, got {getattr(self, f.name)!r}")
+
+    @classmethod
+    def field_names(cls) -> list[str]:
+        """The parameter names."""
+        return [f.name for f in dataclasses.fields(cls)]

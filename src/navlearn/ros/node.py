@@ -1,0 +1,196 @@
+"""The ROS 1 navigation node: rospy subscribers and publishers around `core.Navigator`.
+
+In: the map (nav_msgs/OccupancyGrid), odometry (nav_msgs/Odometry), the scan
+(sensor_msgs/LaserScan) and goals (geometry_msgs/PoseStamped, RViz's "2D Nav Goal"). Out, at
+`rate` Hz: cmd_vel (geometry_msgs/Twist), the plan (nav_msgs/Path, latched) and the DWA candidates
+(visualization_msgs/MarkerArray: valid rollouts green, invalid red, the chosen one blue).
+Parameters are `NodeConfig`'s fields as private parameters (`~rate`, `~local_planner`, ...);
+topics can be remapped the ROS way (`scan:=/base_scan`). Message ages are measured on the ROS
+clock at arrival, so the node follows /clock when /use_sim_time is set.
+"""
+
+from __future__ import annotations
+
+import threading
+from typing import Any
+
+import numpy as np
+import rospy
+from geometry_msgs.msg import Point, PoseStamped, Twist
+from nav_msgs.msg import OccupancyGrid, Odometry, Path
+from sensor_msgs.msg import LaserScan
+from std_msgs.msg import ColorRGBA
+from visualization_msgs.msg import Marker, MarkerArray
+
+from navlearn.control.dwa import DWACycle
+from navlearn.errors import ConfigError, NavlearnError
+from navlearn.ros import convert
+from navlearn.ros.config import NodeConfig
+from navlearn.ros.core import GoalDecision, Navigator, Step
+
+NODE_NAME = "navlearn_navigator"
+
+
+def config_from_params(overrides: dict[str, Any]) -> NodeConfig:
+    """NodeConfig from `overrides` (the command line), else the private parameters, else the
+    defaults."""
+    defaults = NodeConfig()
+    values: dict[str, Any] = {}
+    for name in NodeConfig.field_names():
+        value = overrides.get(name)
+        if value is None:
+            value = rospy.get_param(f"~{name}", getattr(defaults, name))
+        default = getattr(defaults, name)
+        if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        values[name] = value
+    return NodeConfig(**values)
+
+
+def twist(command: np.ndarray) -> Twist:
+    """geometry_msgs/Twist of [v, w]."""
+    msg = Twist()
+    msg.linear.x, msg.angular.z = float(command[0]), float(command[1])
+    return msg
+
+
+def path_msg(path: np.ndarray, frame_id: str, stamp: rospy.Time) -> Path:
+    """nav_msgs/Path of (N, 2) xy [m]."""
+    msg = Path()
+    msg.header.frame_id, msg.header.stamp = frame_id, stamp
+    for x, y in path:
+        pose = PoseStamped()
+        pose.header = msg.header
+        pose.pose.position.x, pose.pose.position.y = float(x), float(y)
+        pose.pose.orientation.w = 1.0
+        msg.poses.append(pose)
+    return msg
+
+
+def candidate_markers(cycle: DWACycle, frame_id: str, stamp: rospy.Time) -> MarkerArray:
+    """The cycle's rollouts: valid (green) and invalid (red) as line lists, the chosen (blue) as a strip."""
+    valid, chosen = cycle.valid, np.zeros(len(cycle.valid), bool)
+    if cycle.index >= 0:
+        chosen[cycle.index] = True
+    out = MarkerArray()
+    for ns, mask, rgba, width in (
+        ("valid", valid & ~chosen, (0.1, 0.8, 0.2, 0.6), 0.005),
+        ("invalid", ~valid, (0.9, 0.1, 0.1, 0.4), 0.005),
+        ("chosen", chosen, (0.1, 0.3, 1.0, 1.0), 0.02),
+    ):
+        marker = Marker()
+        marker.header.frame_id, marker.header.stamp = frame_id, stamp
+        marker.ns, marker.id, marker.type = ns, 0, Marker.LINE_LIST
+        marker.action = Marker.ADD if mask.any() else Marker.DELETE
+        marker.pose.orientation.w = 1.0
+        marker.scale.x = width
+        marker.color = ColorRGBA(*rgba)
+        marker.points = [
+            Point(float(x), float(y), 0.0)
+            for x, y in convert.candidate_segments(cycle.trajectories, mask).reshape(-1, 2)
+        ]
+        out.markers.append(marker)
+    return out
+
+
+class NavigationNode:
+    """The rospy node (see the module docstring)."""
+
+    def __init__(self, config: NodeConfig) -> None:
+        self.config = config
+        self.navigator = Navigator(config)
+        self._lock = threading.Lock()
+        self._last_reason = ""
+        self.cmd_pub = rospy.Publisher(config.cmd_vel_topic, Twist, queue_size=1)
+        self.plan_pub = rospy.Publisher(config.plan_topic, Path, queue_size=1, latch=True)
+        self.marker_pub = rospy.Publisher(config.markers_topic, MarkerArray, queue_size=1)
+        self._subs = [
+            rospy.Subscriber(config.map_topic, OccupancyGrid, self._on_map, queue_size=1),
+            rospy.Subscriber(config.odom_topic, Odometry, self._on_odom, queue_size=1),
+            rospy.Subscriber(config.scan_topic, LaserScan, self._on_scan, queue_size=1),
+            rospy.Subscriber(config.goal_topic, PoseStamped, self._on_goal, queue_size=1),
+        ]
+        self._timer = rospy.Timer(rospy.Duration(1.0 / config.rate), self._tick)
+        rospy.loginfo(
+            "navlearn navigator: global %s, local %s, robot %s, %.1f Hz",
+            config.global_planner,
+            config.local_planner,
+            config.robot,
+            config.rate,
+        )
+
+    @staticmethod
+    def _now() -> float:
+        return rospy.get_rostime().to_sec()
+
+    def _on_map(self, msg: OccupancyGrid) -> None:
+        try:
+            grid = convert.grid_from_msg(msg, name=self.config.map_topic)
+        except NavlearnError as exc:
+            rospy.logerr("map ignored: %s", exc)
+            return
+        with self._lock:
+            self.navigator.set_map(grid)
+        rospy.loginfo("map %dx%d cells at %.3f m", grid.shape[1], grid.shape[0], grid.resolution)
+
+    def _on_odom(self, msg: Odometry) -> None:
+        pose, velocity = convert.odometry_from_msg(msg)
+        with self._lock:
+            self.navigator.update_odometry(pose, velocity, self._now())
+
+    def _on_scan(self, msg: LaserScan) -> None:
+        scan = convert.scan_from_msg(msg)
+        with self._lock:
+            self.navigator.update_scan(scan, self._now())
+
+    def _on_goal(self, msg: PoseStamped) -> None:
+        frame = msg.header.frame_id.lstrip("/")
+        if frame and frame != self.config.frame_id:
+            self._report(
+                GoalDecision("rejected", f"goal in frame {frame!r}; this node plans in {self.config.frame_id!r}")
+            )
+            return
+        goal = (msg.pose.position.x, msg.pose.position.y)
+        with self._lock:
+            decision = self.navigator.set_goal(goal, self._now())
+        self._report(decision)
+
+    def _report(self, decision: GoalDecision) -> None:
+        if decision.status == "rejected":
+            rospy.logwarn("goal rejected: %s", decision.reason)
+            self.plan_pub.publish(path_msg(np.zeros((0, 2)), self.config.frame_id, rospy.get_rostime()))
+        else:
+            rospy.loginfo(decision.reason)
+        if decision.path is not None:
+            self.plan_pub.publish(path_msg(decision.path, self.config.frame_id, rospy.get_rostime()))
+
+    def _tick(self, _event: Any) -> None:
+        with self._lock:
+            step = self.navigator.step(self._now())
+        self.cmd_pub.publish(twist(step.command))
+        self._publish_extras(step)
+        if step.reason != self._last_reason:
+            log = rospy.logwarn if step.reason.startswith(("stale", "no_valid")) else rospy.loginfo
+            log("navigator: %s", step.reason.replace("_", " "))
+            self._last_reason = step.reason
+
+    def _publish_extras(self, step: Step) -> None:
+        if step.goal is not None:
+            self._report(step.goal)
+        stamp = rospy.get_rostime()
+        if step.new_plan is not None and step.goal is None:
+            self.plan_pub.publish(path_msg(step.new_plan, self.config.frame_id, stamp))
+        if step.cycle is not None and self.marker_pub.get_num_connections():
+            self.marker_pub.publish(candidate_markers(step.cycle, self.config.frame_id, stamp))
+
+
+def run(overrides: dict[str, Any], argv: list[str]) -> None:
+    """Start the node (remapping arguments in `argv`) and spin until shutdown."""
+    rospy.init_node(NODE_NAME, argv=argv)
+    try:
+        config = config_from_params(overrides)
+        NavigationNode(config)
+    except (NavlearnError, TypeError) as exc:
+        rospy.logfatal("navlearn navigator: %s", exc)
+        raise ConfigError(str(exc)) from None
+    rospy.spin()
