@@ -186,11 +186,12 @@ class NavigationNode:
 
 def run(overrides: dict[str, Any], argv: list[str]) -> None:
     """Start the node (remapping arguments in `argv`) and spin until shutdown."""
+    NodeConfig(**overrides)  # bad options fail before connecting to the master
     rospy.init_node(NODE_NAME, argv=argv)
     try:
         config = config_from_params(overrides)
         NavigationNode(config)
-    except (NavlearnError, TypeError) as exc:
+    except NavlearnError as exc:
         rospy.logfatal("navlearn navigator: %s", exc)
         raise ConfigError(str(exc)) from None
     rospy.spin()

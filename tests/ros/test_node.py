@@ -1,0 +1,210 @@
+"""The navigation node and the ROS sim over real topics on a real roscore (loopback)."""
+
+from __future__ import annotations
+
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from navlearn.control.kinematics import TURTLEBOT3_BURGER
+from navlearn.sim.scenarios import load_scenario
+from tests.ros.conftest import Recorder, wait_for
+
+NAV = "/navlearn_navigator"
+
+
+def log_text(proc) -> str:
+    return Path(proc.log_path).read_text()
+
+
+def rosout(rospy, recorder: Recorder, node: str, level: int | None = None) -> list[str]:
+    return [m.msg for m in recorder.messages() if m.name == node and (level is None or m.level == level)]
+
+
+@pytest.fixture
+def topics(rospy_node):
+    """Recorders of cmd_vel, the plan, the markers, /rosout and odom."""
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+    from nav_msgs.msg import Path as PathMsg
+    from rosgraph_msgs.msg import Log
+    from visualization_msgs.msg import MarkerArray
+
+    rec = {
+        "cmd": Recorder(rospy_node, "/cmd_vel", Twist),
+        "plan": Recorder(rospy_node, f"{NAV}/plan", PathMsg),
+        "markers": Recorder(rospy_node, f"{NAV}/candidates", MarkerArray),
+        "rosout": Recorder(rospy_node, "/rosout", Log),
+        "odom": Recorder(rospy_node, "/odom", Odometry),
+    }
+    yield rec
+    for r in rec.values():
+        r.close()
+
+
+def commands(recorder: Recorder, since: float = 0.0) -> np.ndarray:
+    return np.array([[m.linear.x, m.angular.z] for m in recorder.messages(since)]).reshape(-1, 2)
+
+
+def assert_within_limits(cmds: np.ndarray) -> None:
+    p = TURTLEBOT3_BURGER
+    assert np.isfinite(cmds).all()
+    assert (cmds[:, 0] >= p.v_min).all() and (cmds[:, 0] <= p.v_max + 1e-9).all()
+    assert (np.abs(cmds[:, 1]) <= p.w_max + 1e-9).all()
+
+
+def test_node_drives_the_ros_sim_to_the_goal(rospy_node, launch, topics):
+    scenario = load_scenario("static")
+    goal = np.array(scenario.goal)
+    sim = launch("sim", "--scenario", "static", "--speed", "5", "--send-goal")
+    wait_for(lambda: topics["odom"].messages(), 60, f"the sim's odometry; log:\n{log_text(sim)}")
+    nav = launch("navigate")
+
+    def distance() -> float:
+        last = topics["odom"].messages()[-1].pose.pose.position
+        return float(np.hypot(last.x - goal[0], last.y - goal[1]))
+
+    wait_for(lambda: distance() <= 0.16, 90, f"the robot at the goal; logs:\n{log_text(sim)}\n{log_text(nav)}", 0.2)
+    wait_for(lambda: "navigator: goal reached" in rosout(rospy_node, topics["rosout"], NAV), 10, "goal reached")
+    time.sleep(0.5)
+    cmds = commands(topics["cmd"])
+    assert_within_limits(cmds)
+    assert cmds[:, 0].max() > 0.15  # it drove
+    assert np.allclose(cmds[-3:], 0.0)  # and stopped at the goal
+    plan = topics["plan"].messages()[-1]
+    end = plan.poses[-1].pose.position
+    assert plan.header.frame_id == "map" and np.hypot(end.x - goal[0], end.y - goal[1]) < 1e-6
+    arrays = topics["markers"].messages()
+    assert arrays and {m.ns for m in arrays[-1].markers} == {"valid", "invalid", "chosen"}
+    assert not [m for m in rosout(rospy_node, topics["rosout"], "/navlearn_sim") if "collision" in m]
+
+
+class FakeRobot:
+    """Publishes the map, odometry (a robot standing at the static scenario's start) and lidar
+    scans from this test process; the scan can be paused."""
+
+    def __init__(self, rospy) -> None:
+        from nav_msgs.msg import OccupancyGrid, Odometry
+        from sensor_msgs.msg import LaserScan
+
+        from navlearn.ros.core import SimulatedRobot
+        from navlearn.ros.sim_node import map_msg
+
+        self.rospy = rospy
+        self.scenario = load_scenario("static")
+        robot = SimulatedRobot(self.scenario)
+        self.map_pub = rospy.Publisher("/map", OccupancyGrid, queue_size=1, latch=True)
+        self.map_pub.publish(map_msg(self.scenario.grid, "map", rospy.Time.now()))
+        self.odom_pub = rospy.Publisher("/odom", Odometry, queue_size=1)
+        self.scan_pub = rospy.Publisher("/scan", LaserScan, queue_size=1)
+        self.odom = Odometry()
+        self.odom.header.frame_id = "map"
+        self.odom.pose.pose.position.x, self.odom.pose.pose.position.y = robot.pose[:2]
+        self.odom.pose.pose.orientation.z, self.odom.pose.pose.orientation.w = (
+            np.sin(robot.pose[2] / 2),
+            np.cos(robot.pose[2] / 2),
+        )
+        self.scan = LaserScan()
+        self.scan.header.frame_id = "base_link"
+        angles = robot.world.lidar.angles
+        self.scan.angle_min, self.scan.angle_max, self.scan.angle_increment = (
+            angles[0],
+            angles[-1],
+            angles[1] - angles[0],
+        )
+        self.scan.range_min, self.scan.range_max = 0.12, 3.5
+        self.scan.ranges = robot.scan().tolist()
+        self.scanning = threading.Event()
+        self.scanning.set()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            self.odom_pub.publish(self.odom)
+            if self.scanning.is_set():
+                self.scan_pub.publish(self.scan)
+            time.sleep(0.05)
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(5)
+        for pub in (self.map_pub, self.odom_pub, self.scan_pub):
+            pub.unregister()
+
+
+@pytest.fixture
+def fake_robot(rospy_node):
+    rospy_node.set_param("/use_sim_time", False)  # a sim of an earlier test may have set it
+    robot = FakeRobot(rospy_node)
+    yield robot
+    robot.close()
+
+
+def send_goal(rospy, x: float, y: float, frame: str = "map"):
+    from geometry_msgs.msg import PoseStamped
+
+    pub = rospy.Publisher("/move_base_simple/goal", PoseStamped, queue_size=1, latch=True)
+    msg = PoseStamped()
+    msg.header.frame_id = frame
+    msg.pose.position.x, msg.pose.position.y = x, y
+    msg.pose.orientation.w = 1.0
+    pub.publish(msg)
+    return pub
+
+
+def test_a_stale_scan_stops_the_robot(rospy_node, launch, topics, fake_robot):
+    nav = launch("navigate", "--scan-timeout", "0.3")
+    pub = send_goal(rospy_node, *fake_robot.scenario.goal)
+    wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 60, f"a driving command; log:\n{log_text(nav)}")
+    fake_robot.scanning.clear()
+    stopped_at = time.monotonic()
+    wait_for(
+        lambda: "navigator: stale scan" in rosout(rospy_node, topics["rosout"], NAV, level=4),
+        5,
+        "the stale-scan warning",
+    )
+    time.sleep(1.0)
+    later = commands(topics["cmd"], since=stopped_at + 0.3 + 0.25)
+    assert len(later) >= 5 and np.all(later == 0.0)
+    fake_robot.scanning.set()  # scans again: it drives again
+    resumed = time.monotonic()
+    wait_for(lambda: (commands(topics["cmd"], since=resumed)[:, 0] > 0).any(), 10, "driving after the scan resumed")
+    assert_within_limits(commands(topics["cmd"]))
+    pub.unregister()
+
+
+def test_bad_goals_are_rejected_with_a_logged_reason(rospy_node, launch, topics, fake_robot):
+    grid = fake_robot.scenario.grid
+    wall = grid.cell_to_world(np.argwhere(grid.data == 100)[:1])[0]
+    nav = launch("navigate")
+    wait_for(lambda: topics["cmd"].messages(), 60, f"the node; log:\n{log_text(nav)}")
+    warnings = lambda: rosout(rospy_node, topics["rosout"], NAV, level=4)  # noqa: E731
+    for (x, y, frame), reason in (
+        ((*wall, "map"), "lies in a wall"),
+        ((-100.0, -100.0, "map"), "lies off the map"),
+        ((*fake_robot.scenario.goal, "odom"), "goal in frame 'odom'"),
+    ):
+        pub = send_goal(rospy_node, x, y, frame)
+        wait_for(lambda r=reason: any(r in m for m in warnings()), 10, f"rejection {reason!r}")
+        pub.unregister()
+    assert all(m.startswith("goal rejected: ") for m in warnings())
+    assert np.all(commands(topics["cmd"]) == 0.0)
+    assert not topics["plan"].messages()[-1].poses  # the plan is cleared
+    assert nav.poll() is None  # no crash
+
+
+def test_navigate_exits_2_on_a_bad_configuration(rospy_node, launch):
+    early = launch("navigate", "--rate", "0")  # fails before connecting to the master
+    late = launch("navigate", "--global-planner", "neural")  # fails once it reads the parameters
+    assert early.wait(60) == 2 and late.wait(60) == 2
+    assert log_text(early).strip() == "navlearn: error: NodeConfig.rate must be > 0.0, got 0.0"
+    assert (
+        log_text(late)
+        .strip()
+        .endswith("navlearn: error: global planner 'neural' needs global_model (a best.pt of `navlearn train global`)")
+    )
