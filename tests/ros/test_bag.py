@@ -1,0 +1,119 @@
+"""ROS 2 bags (MCAP) of episodes: round trip, replay, and the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from navlearn.cli.main import main
+from navlearn.control.dwa import DWAConfig
+from navlearn.errors import InputError
+from navlearn.sim.episode import run_episode
+from navlearn.sim.scenarios import load_scenario
+from tests.ros.conftest import require
+
+
+@pytest.fixture(scope="module")
+def episode():
+    require("rosbags")
+    scenario = load_scenario("static")
+    return scenario, run_episode(scenario, seed=3, keep_scans=True)
+
+
+@pytest.fixture(scope="module")
+def bag(episode, tmp_path_factory):
+    from navlearn.ros.bag import write_episode_bag
+
+    scenario, record = episode
+    return write_episode_bag(tmp_path_factory.mktemp("bags") / "static", record, scenario)
+
+
+def test_the_bag_is_an_mcap_rosbag2_with_standard_types(bag):
+    from rosbags.rosbag2 import Reader
+
+    assert sorted(p.name for p in bag.iterdir()) == ["metadata.yaml", "static.mcap"]
+    with Reader(bag) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert types == {
+        "/map": "nav_msgs/msg/OccupancyGrid",
+        "/goal_pose": "geometry_msgs/msg/PoseStamped",
+        "/plan": "nav_msgs/msg/Path",
+        "/odom": "nav_msgs/msg/Odometry",
+        "/tf": "tf2_msgs/msg/TFMessage",
+        "/scan": "sensor_msgs/msg/LaserScan",
+        "/cmd_vel": "geometry_msgs/msg/Twist",
+        "/navlearn/episode": "std_msgs/msg/String",
+    }
+    assert counts["/odom"] == counts["/tf"] == counts["/scan"] + 1 == counts["/cmd_vel"] + 1
+    assert counts["/map"] == counts["/goal_pose"] == 1
+
+
+def test_round_trip_gives_the_same_poses_scans_and_commands(episode, bag):
+    from navlearn.ros.bag import read_episode_bag
+
+    scenario, record = episode
+    back = read_episode_bag(bag)
+    n = len(record.commands)
+    assert n > 100 and record.outcome == "success"
+    assert np.allclose(back.poses, np.vstack([record.poses, record.final_pose]), atol=1e-12, rtol=0)
+    assert np.array_equal(back.velocities, np.vstack([record.velocities, record.final_velocity]))
+    assert np.array_equal(back.commands, record.commands)
+    assert np.allclose(back.odom_times, np.arange(n + 1) * record.dt) and np.allclose(back.cmd_times, record.times)
+    ranges = np.array([s.ranges for s in back.scans])
+    assert ranges.shape == record.scans.shape
+    assert np.array_equal(np.isinf(ranges), np.isinf(record.scans))
+    hit = np.isfinite(record.scans)
+    assert np.array_equal(ranges[hit], record.scans[hit].astype(np.float32).astype(np.float64))
+    assert np.allclose(back.scans[0].angles, record.lidar.angles)
+    assert np.array_equal(back.grid.data, scenario.grid.data) and back.grid.origin == scenario.grid.origin
+    assert np.array_equal(back.goal, record.goal)
+    assert len(back.plans) == len(record.plans) > 1  # the reference path and the re-plans
+    for (t, path), (i, original) in zip(back.plans, record.plans, strict=True):
+        assert np.isclose(t, i * record.dt) and np.array_equal(path, original)
+    assert back.meta == {
+        "scenario": "static",
+        "controller": "dwa",
+        "seed": 3,
+        "robot": "turtlebot3_burger",
+        "outcome": "success",
+        "dt": 0.1,
+    }
+
+
+def test_replay_reproduces_the_recorded_commands_and_tells_a_different_planner(bag, tmp_path):
+    from navlearn.ros.replay import replay_bag
+
+    same = replay_bag(bag).summary()
+    assert same["commands"] > 100 and same["match_rate"] == 1.0 and same["max_dv"] < 1e-9 and same["max_dw"] < 1e-9
+    other = replay_bag(bag, dwa_config=DWAConfig(w_speed=0.0, w_path=2.0)).summary()
+    assert other["commands"] == same["commands"] and other["match_rate"] < 0.9 and other["rmse_w"] > 0.01
+
+
+def test_writing_needs_scans_and_a_new_folder(episode, bag, tmp_path):
+    from navlearn.ros.bag import write_episode_bag
+
+    scenario, record = episode
+    with pytest.raises(InputError, match="keep_scans"):
+        write_episode_bag(tmp_path / "b", run_episode(scenario, seed=0, replan_period=0), scenario)
+    with pytest.raises(FileExistsError):
+        write_episode_bag(bag, record, scenario)
+    assert list(bag.parent.iterdir()) == [bag]  # nothing left beside it
+
+
+def test_cli_simulate_bag_then_replay(tmp_path, capsys):
+    require("rosbags")
+    out = tmp_path / "ep"
+    assert main(["simulate", "--scenario", "static", "--seed", "1", "--bag", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["bag"] == str(out) and (out / "metadata.yaml").is_file()
+    assert main(["replay", str(out), "--json"]) == 0
+    replay = json.loads(capsys.readouterr().out)
+    assert replay["match_rate"] == 1.0 and replay["commands"] == round(summary["time_s"] / 0.1)
+    assert main(["replay", str(out)]) == 0
+    assert "100.0% within tolerance" in capsys.readouterr().out
+    assert main(["simulate", "--scenario", "static", "--bag", str(out)]) == 2
+    assert main(["replay", str(tmp_path / "missing")]) == 2
+    assert capsys.readouterr().err.strip().endswith("missing: not a ROS 2 bag folder")

@@ -1,0 +1,204 @@
+"""The node's ROS-free logic: staleness, goal validation, command safety, planner factories."""
+
+from __future__ import annotations
+
+import importlib.util
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from navlearn.control.base import Command, Scan
+from navlearn.control.kinematics import TURTLEBOT3_BURGER
+from navlearn.errors import ConfigError
+from navlearn.ros import convert
+from navlearn.ros.config import NodeConfig
+from navlearn.ros.core import Navigator, SimulatedRobot, make_global_planner, make_local_planner, resolve_profile
+from navlearn.sim.scenarios import load_scenario
+
+
+@pytest.fixture(scope="module")
+def scenario():
+    return load_scenario("static")
+
+
+def ready(scenario, **config) -> tuple[Navigator, SimulatedRobot]:
+    """A navigator with the scenario's map, odometry and a scan at t = 0."""
+    nav = Navigator(NodeConfig(**config))
+    robot = SimulatedRobot(scenario)
+    nav.set_map(scenario.grid)
+    nav.update_odometry(robot.pose, robot.velocity, 0.0)
+    nav.update_scan(Scan(robot.scan(), robot.world.lidar.angles), 0.0)
+    return nav, robot
+
+
+def test_a_goal_waits_for_map_and_odometry_then_drives(scenario):
+    nav = Navigator()
+    assert nav.set_goal(scenario.goal, 0.0).status == "waiting"
+    assert nav.step(0.0).reason == "idle"
+    nav.set_map(scenario.grid)
+    robot = SimulatedRobot(scenario)
+    nav.update_odometry(robot.pose, robot.velocity, 0.1)
+    nav.update_scan(Scan(robot.scan(), robot.world.lidar.angles), 0.1)
+    step = nav.step(0.1)
+    assert step.goal is not None and step.goal.status == "accepted"
+    assert step.reason == "drive" and step.new_plan is not None and np.allclose(step.new_plan[-1], scenario.goal)
+    assert step.cycle is not None and step.cycle.valid.any()
+
+
+def test_the_navigator_drives_the_simulated_robot_to_the_goal(scenario):
+    nav, robot = ready(scenario)
+    assert nav.set_goal(scenario.goal, 0.0).status == "accepted"
+    reasons = []
+    for _ in range(400):
+        step = nav.step(robot.time)
+        reasons.append(step.reason)
+        if step.reason == "goal_reached":
+            break
+        robot.step(step.command)
+        nav.update_odometry(robot.pose, robot.velocity, robot.time)
+        nav.update_scan(Scan(robot.scan(), robot.world.lidar.angles), robot.time)
+    assert reasons[-1] == "goal_reached" and not robot.collided and robot.goal_distance() <= 0.15
+    assert set(reasons[:-1]) == {"drive"}
+    assert nav.step(robot.time).reason == "idle"
+
+
+@pytest.mark.parametrize(("which", "reason"), [("scan", "stale_scan"), ("odom", "stale_odom")])
+def test_stale_inputs_stop_the_robot(scenario, which, reason):
+    nav, robot = ready(scenario, scan_timeout=0.5, odom_timeout=0.5)
+    nav.set_goal(scenario.goal, 0.0)
+    assert nav.step(0.5).reason == "drive"  # exactly the timeout: still fresh
+    if which == "scan":
+        nav.update_odometry(robot.pose, robot.velocity, 0.6)
+    else:
+        nav.update_scan(Scan(robot.scan(), robot.world.lidar.angles), 0.6)
+    step = nav.step(0.6)
+    assert step.reason == reason and np.array_equal(step.command, [0.0, 0.0])
+
+
+def test_bad_goals_are_rejected_with_reasons(scenario):
+    nav, _ = ready(scenario)
+    grid = scenario.grid
+    wall = grid.cell_to_world(np.argwhere(grid.data == 100)[:1])[0]
+    occ = grid.data == 100
+    beside = np.argwhere((grid.data[:, 1:] == 0) & occ[:, :-1])[0] + (0, 1)  # a free cell right of a wall
+    near_wall = grid.cell_to_world(beside[None])[0]
+    for goal, words in (
+        (wall, "lies in a wall"),
+        (near_wall, "within the robot's radius of one"),
+        ((-50.0, 3.0), "lies off the map"),
+        ((np.nan, 1.0), "finite"),
+    ):
+        decision = nav.set_goal(goal, 0.0)
+        assert decision.status == "rejected" and words in decision.reason, decision.reason
+    assert nav.step(0.0).reason == "idle"
+
+
+def test_an_unreachable_goal_is_rejected(scenario):
+    # a free pocket walled off from the start: the goal cell is fine, A* finds no path
+    data = np.zeros((40, 40), np.int8)
+    data[:, 20] = 100
+    from navlearn.maps import GridMap
+
+    nav = Navigator()
+    nav.set_map(GridMap(data, 0.05))
+    nav.update_odometry((0.5, 1.0, 0.0), (0.0, 0.0), 0.0)
+    decision = nav.set_goal((1.5, 1.0), 0.0)
+    assert decision.status == "rejected" and decision.reason.startswith("no path to goal (1.50, 1.00): NO_PATH")
+
+
+class Wild:
+    """A local planner that returns whatever it is told."""
+
+    def __init__(self, command: tuple[float, float]) -> None:
+        self.command = command
+
+    def set_plan(self, path, goal_xy) -> None:
+        pass
+
+    def compute(self, state, scan) -> Command:
+        return Command(*self.command)
+
+    def goal_reached(self, state) -> bool:
+        return False
+
+
+@pytest.mark.parametrize(
+    ("raw", "safe"),
+    [
+        ((np.nan, 1.0), (0.0, 1.0)),
+        ((5.0, -np.inf), (0.22, 0.0)),
+        ((-1.0, 9.0), (0.0, 2.84)),
+        ((0.1, -0.5), (0.1, -0.5)),
+    ],
+)
+def test_commands_are_finite_and_within_the_limits(scenario, raw, safe):
+    nav, _ = ready(scenario)
+    nav.set_goal(scenario.goal, 0.0)
+    nav.local = Wild(raw)
+    step = nav.step(0.1)
+    assert step.reason == "drive" and np.allclose(step.command, safe)
+
+
+def test_no_valid_candidate_stops_instead_of_recovering(scenario):
+    nav, robot = ready(scenario)
+    nav.set_goal(scenario.goal, 0.0)
+    # a wall of returns all around, closer than the robot's radius: every candidate collides
+    ranges = np.full(len(robot.world.lidar.angles), 0.05)
+    nav.update_scan(Scan(ranges, robot.world.lidar.angles), 0.1)
+    step = nav.step(0.1)
+    assert step.reason == "no_valid_candidate" and np.array_equal(step.command, [0.0, 0.0])
+    assert step.cycle is not None and step.cycle.mode == "recovery"  # DWA alone would have turned
+
+
+def test_planner_factories(monkeypatch):
+    assert make_local_planner("dwa", TURTLEBOT3_BURGER).profile is TURTLEBOT3_BURGER
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name: None if "learned" in name else real(name))
+    with pytest.raises(ConfigError, match="local planner 'learned' needs navlearn.control.learned.planner"):
+        make_local_planner("learned", TURTLEBOT3_BURGER)
+    with pytest.raises(ConfigError, match="unknown local planner 'pid'"):
+        make_local_planner("pid", TURTLEBOT3_BURGER)
+    with pytest.raises(ConfigError, match="needs global_model"):
+        make_global_planner("neural")
+    with pytest.raises(ConfigError, match="local_planner must be one of"):
+        NodeConfig(local_planner="pid")
+    with pytest.raises(ConfigError, match="rate must be > 0"):
+        NodeConfig(rate=0.0)
+
+
+def test_robot_profiles_by_name_or_yaml(tmp_path):
+    assert resolve_profile("jackal").name == "jackal"
+    (tmp_path / "bot.yaml").write_text("name: bot\nradius: 0.2\nv_max: 0.4\n")
+    assert resolve_profile(str(tmp_path / "bot.yaml")).v_max == 0.4
+    with pytest.raises(ConfigError, match="neither a built-in profile"):
+        resolve_profile("r2d2")
+
+
+def test_message_conversions():
+    for yaw in (0.0, 1.0, -2.5, np.pi):
+        x, y, z, w = convert.quaternion_from_yaw(yaw)
+        assert np.isclose(np.cos(convert.yaw_from_quaternion(SimpleNamespace(x=x, y=y, z=z, w=w)) - yaw), 1.0)
+    msg = SimpleNamespace(
+        ranges=[0.5, np.inf, np.nan, 0.05, -np.inf, 9.0, 3.5],
+        angle_min=-1.0,
+        angle_increment=0.5,
+        range_min=0.12,
+        range_max=3.5,
+    )
+    scan = convert.scan_from_msg(msg)
+    assert np.array_equal(scan.ranges, [0.5, np.inf, np.inf, np.inf, 0.12, np.inf, 3.5])
+    assert np.allclose(scan.angles, -1.0 + 0.5 * np.arange(7)) and scan.range_max == 3.5
+    pose = SimpleNamespace(
+        position=SimpleNamespace(x=1.0, y=2.0), orientation=SimpleNamespace(x=0.0, y=0.0, z=0.0, w=1.0)
+    )
+    info = SimpleNamespace(width=3, height=2, resolution=0.1, origin=pose)
+    grid = convert.grid_from_msg(SimpleNamespace(info=info, data=[0, 100, -1, 0, 0, 100]))
+    assert grid.shape == (2, 3) and grid.data[0, 1] == 100 and grid.data[1, 2] == 100 and grid.origin == (1.0, 2.0, 0.0)
+    with pytest.raises(Exception, match="width x height"):
+        convert.grid_from_msg(SimpleNamespace(info=info, data=[0, 0]))
+    assert convert.scan_geometry(np.array([0.0, 0.5, 1.0])) == (0.0, 1.0, 0.5)
+    traj = np.zeros((3, 4, 3))
+    traj[:, :, 0] = np.arange(4)
+    segments = convert.candidate_segments(traj, np.array([True, False, True]))
+    assert segments.shape == (6, 2, 2) and np.array_equal(segments[0], [[0.0, 0.0], [1.0, 0.0]])
