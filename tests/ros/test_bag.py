@@ -117,3 +117,19 @@ def test_cli_simulate_bag_then_replay(tmp_path, capsys):
     assert main(["simulate", "--scenario", "static", "--bag", str(out)]) == 2
     assert main(["replay", str(tmp_path / "missing")]) == 2
     assert capsys.readouterr().err.strip().endswith("missing: not a ROS 2 bag folder")
+
+
+def test_cli_evaluate_writes_a_bag_per_run(tmp_path, capsys):
+    require("rosbags")
+    from navlearn.ros.bag import read_episode_bag
+
+    bags = tmp_path / "bags"
+    args = ["evaluate", "local", "--suite", "static", "--runs", "2", "--out", str(tmp_path / "eval"), "--json"]
+    assert main([*args, "--bags", str(bags)]) == 0
+    capsys.readouterr()
+    assert sorted(p.name for p in bags.iterdir()) == ["dwa_static_0", "dwa_static_1"]
+    runs = [json.loads(line) for line in (tmp_path / "eval" / "runs.jsonl").read_text().splitlines()]
+    for run in runs:
+        episode = read_episode_bag(run["bag"])
+        assert episode.meta["seed"] == run["seed"] and episode.meta["outcome"] == run["outcome"]
+        assert np.allclose(episode.poses, run["trajectory"]["poses"], atol=1e-5)

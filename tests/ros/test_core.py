@@ -3,11 +3,16 @@
 from __future__ import annotations
 
 import importlib.util
+import subprocess
+import sys
+from importlib.resources import files
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+import yaml
 
+from navlearn.cli.main import main
 from navlearn.control.base import Command, Scan
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.errors import ConfigError
@@ -202,3 +207,38 @@ def test_message_conversions():
     traj[:, :, 0] = np.arange(4)
     segments = convert.candidate_segments(traj, np.array([True, False, True]))
     assert segments.shape == (6, 2, 2) and np.array_equal(segments[0], [[0.0, 0.0], [1.0, 0.0]])
+
+
+def test_the_ros_modules_import_without_rospy_rosbags_or_torch():
+    code = (
+        "import sys, navlearn.cli.main, navlearn.ros.core, navlearn.ros.convert, navlearn.ros.bag, "
+        "navlearn.ros.replay; bad = [m for m in ('rospy', 'rosbags', 'torch') if m in sys.modules]; assert not bad, bad"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_ros_commands_say_what_to_install_without_rospy(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "rospy", None)  # import rospy raises ImportError
+    assert main(["ros", "navigate"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(
+        "navlearn: error: ROS 1's rospy is not importable: install it (Debian: apt-get install ros-core"
+    )
+    assert "\n" not in err
+
+
+def test_the_shipped_rviz_configs_show_the_node_and_bag_topics():
+    from navlearn.ros.bag import MSGTYPES
+
+    root = files("navlearn") / "data" / "ros"
+    live = yaml.safe_load((root / "navlearn.rviz").read_text())["Visualization Manager"]
+    topics = {d["Name"]: d.get("Topic", d.get("Marker Topic")) for d in live["Displays"]}
+    cfg = NodeConfig()
+    assert topics["Map"] == f"/{cfg.map_topic}" and topics["Scan"] == f"/{cfg.scan_topic}"
+    assert topics["Plan"] == "/navlearn_navigator/plan" and cfg.plan_topic == "~plan"
+    assert topics["DWA candidates"] == "/navlearn_navigator/candidates" and cfg.markers_topic == "~candidates"
+    assert {"Class": "rviz/SetGoal", "Topic": f"/{cfg.goal_topic}"} in live["Tools"]
+    assert live["Global Options"]["Fixed Frame"] == cfg.frame_id
+    played = yaml.safe_load((root / "navlearn_bag.rviz").read_text())["Visualization Manager"]
+    shown = {d["Topic"]["Value"] for d in played["Displays"] if "Topic" in d}
+    assert shown == {"/map", "/scan", "/plan", "/goal_pose", "/odom"} and shown <= set(MSGTYPES)

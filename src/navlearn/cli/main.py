@@ -113,6 +113,7 @@ def build_parser() -> argparse.ArgumentParser:
     local.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     local.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     local.add_argument("--out", type=Path, help="output folder (default navlearn_out/eval/SUITE)")
+    local.add_argument("--bags", type=Path, help="also write every run as a ROS 2 bag (MCAP) into this folder")
     local.add_argument("--json", action="store_true", help="print one JSON object")
 
     glob = ev_sub.add_parser("global", help="paired comparison of global planners on the same start-goal pairs")
@@ -302,7 +303,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
         make_controller(name, "turtlebot3_burger")  # an unknown name fails before any run
     out = args.out or DEFAULT_OUT / "eval" / args.suite
-    results = run_suite(trials, out, workers=args.workers, progress=not args.json)
+    results = run_suite(trials, out, workers=args.workers, progress=not args.json, bag_dir=args.bags)
     summary = aggregate(results)
     files = write_outputs(out, args.suite, results, summary)
     first_key = trials[0].key

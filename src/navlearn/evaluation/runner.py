@@ -12,15 +12,19 @@ noise). Suites:
 
 Runs go over `workers` processes with a progress bar. Each finished run is appended to
 `runs.jsonl` in the output folder at once, so an interrupted suite resumes from what was written
-(a torn last line is ignored and re-run).
+(a torn last line is ignored and re-run). With `bag_dir`, every run is also written there as a
+ROS 2 bag (`navlearn.ros.bag`), one folder per run named after its id.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import re
+import shutil
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass
+from functools import partial
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -146,10 +150,11 @@ def shortest_length(scenario: Scenario) -> float:
     return result.length_m if result.ok else 0.0
 
 
-def run_trial(trial: Trial) -> dict[str, object]:
-    """Run one trial; its episode summary plus the suite's score and the trajectory arrays."""
+def run_trial(trial: Trial, bag_dir: Path | None = None) -> dict[str, object]:
+    """Run one trial; its episode summary plus the suite's score and the trajectory arrays (and
+    its ROS 2 bag in `bag_dir`)."""
     scenario = scenario_for(trial)
-    record = run_episode(scenario, controller=trial.controller, seed=trial.seed)
+    record = run_episode(scenario, controller=trial.controller, seed=trial.seed, keep_scans=bag_dir is not None)
     result = episode_summary(record)
     poses, velocities, commands = record.trajectory()
     shortest = shortest_length(scenario)
@@ -171,6 +176,12 @@ def run_trial(trial: Trial) -> dict[str, object]:
         "reference": record.reference_path.round(5).tolist(),
         "dt": record.dt,
     }
+    if bag_dir is not None:
+        from navlearn.ros.bag import write_episode_bag
+
+        bag = Path(bag_dir) / re.sub(r"[^A-Za-z0-9_.=-]+", "_", trial.id)
+        shutil.rmtree(bag, ignore_errors=True)  # left by an interrupted run of this trial
+        result["bag"] = str(write_episode_bag(bag, record, scenario))
     return result
 
 
@@ -187,7 +198,9 @@ def load_results(path: Path) -> dict[str, dict[str, object]]:
     return done
 
 
-def run_suite(trials: Sequence[Trial], out: Path, workers: int = 1, progress: bool = True) -> list[dict[str, object]]:
+def run_suite(
+    trials: Sequence[Trial], out: Path, workers: int = 1, progress: bool = True, bag_dir: Path | None = None
+) -> list[dict[str, object]]:
     """Run the trials not already in out/runs.jsonl, appending each as it finishes; returns all
     results in trial order."""
     out.mkdir(parents=True, exist_ok=True)
@@ -197,7 +210,8 @@ def run_suite(trials: Sequence[Trial], out: Path, workers: int = 1, progress: bo
         write_text(runs_file, "".join(json.dumps(r) + "\n" for r in done.values()))
     todo = [t for t in trials if t.id not in done]
     with open(runs_file, "a") as fh:
-        for result in _map(run_trial, todo, workers, progress, total=len(trials), initial=len(trials) - len(todo)):
+        run = partial(run_trial, bag_dir=bag_dir)
+        for result in _map(run, todo, workers, progress, total=len(trials), initial=len(trials) - len(todo)):
             fh.write(json.dumps(result) + "\n")
             fh.flush()
             os.fsync(fh.fileno())
