@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.util
 import subprocess
 import sys
@@ -242,3 +243,36 @@ def test_the_shipped_rviz_configs_show_the_node_and_bag_topics():
     played = yaml.safe_load((root / "navlearn_bag.rviz").read_text())["Visualization Manager"]
     shown = {d["Topic"]["Value"] for d in played["Displays"] if "Topic" in d}
     assert shown == {"/map", "/scan", "/plan", "/goal_pose", "/odom"} and shown <= set(MSGTYPES)
+
+
+def test_a_new_map_replans_at_once_and_periodic_replans_follow_the_period(scenario):
+    def step(nav, robot, t):  # fresh odometry and scan at t
+        nav.update_odometry(robot.pose, robot.velocity, t)
+        nav.update_scan(Scan(robot.scan(), robot.world.lidar.angles), t)
+        return nav.step(t)
+
+    nav, robot = ready(scenario, replan_period=0.0)
+    nav.set_goal(scenario.goal, 0.0)
+    assert step(nav, robot, 0.1).new_plan is None and step(nav, robot, 5.0).new_plan is None  # never, by the period
+    nav.set_map(scenario.grid)
+    assert step(nav, robot, 5.1).new_plan is not None and step(nav, robot, 5.2).new_plan is None
+    nav, robot = ready(scenario, replan_period=1.0)
+    nav.set_goal(scenario.goal, 0.0)
+    replanned = [step(nav, robot, t).new_plan is not None for t in (0.5, 0.99, 1.0, 1.5, 2.0)]
+    assert replanned == [False, False, True, False, True]
+
+
+def test_the_neural_global_planner_plans_the_goal(scenario, tmp_path):
+    import torch
+
+    from navlearn.planning.neural.model import ModelConfig, build_model
+    from navlearn.planning.neural.planner import NeuralPlanner
+
+    config = ModelConfig(variant="fast", size=32, width=8)
+    torch.save(
+        {"model_config": dataclasses.asdict(config), "model": build_model(config).state_dict()}, tmp_path / "m.pt"
+    )
+    nav, _ = ready(scenario, global_planner="neural", global_model=str(tmp_path / "m.pt"))
+    assert isinstance(nav.global_planner, NeuralPlanner) and nav.global_planner.fallback  # untrained: A* steps in
+    decision = nav.set_goal(scenario.goal, 0.0)
+    assert decision.status == "accepted" and np.allclose(decision.path[-1], scenario.goal)

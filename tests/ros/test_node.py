@@ -73,7 +73,9 @@ def test_node_drives_the_ros_sim_to_the_goal(rospy_node, launch, topics):
     cmds = commands(topics["cmd"])
     assert_within_limits(cmds)
     assert cmds[:, 0].max() > 0.15  # it drove
-    assert np.allclose(cmds[-3:], 0.0)  # and stopped at the goal
+    assert np.allclose(cmds[-2:], 0.0)  # and stopped at the goal (then fell quiet)
+    time.sleep(0.5)
+    assert len(commands(topics["cmd"])) == len(cmds)
     plan = topics["plan"].messages()[-1]
     end = plan.poses[-1].pose.position
     assert plan.header.frame_id == "map" and np.hypot(end.x - goal[0], end.y - goal[1]) < 1e-6
@@ -182,7 +184,9 @@ def test_bad_goals_are_rejected_with_a_logged_reason(rospy_node, launch, topics,
     grid = fake_robot.scenario.grid
     wall = grid.cell_to_world(np.argwhere(grid.data == 100)[:1])[0]
     nav = launch("navigate")
-    wait_for(lambda: topics["cmd"].messages(), 60, f"the node; log:\n{log_text(nav)}")
+    wait_for(
+        lambda: "navigator: idle" in rosout(rospy_node, topics["rosout"], NAV), 60, f"the node; log:\n{log_text(nav)}"
+    )
     warnings = lambda: rosout(rospy_node, topics["rosout"], NAV, level=4)  # noqa: E731
     for (x, y, frame), reason in (
         ((*wall, "map"), "lies in a wall"),
@@ -193,7 +197,7 @@ def test_bad_goals_are_rejected_with_a_logged_reason(rospy_node, launch, topics,
         wait_for(lambda r=reason: any(r in m for m in warnings()), 10, f"rejection {reason!r}")
         pub.unregister()
     assert all(m.startswith("goal rejected: ") for m in warnings())
-    assert np.all(commands(topics["cmd"]) == 0.0)
+    assert np.all(commands(topics["cmd"]) == 0.0)  # one zero on becoming idle, if any at all
     assert not topics["plan"].messages()[-1].poses  # the plan is cleared
     assert nav.poll() is None  # no crash
 

@@ -217,7 +217,8 @@ class Navigator:
             self.goal, self.path = None, None
             return Step(STOP, "goal_reached", goal=decision)
         new_plan = decision.path if decision is not None else None
-        if cfg.replan_period > 0 and now - self._planned_at >= cfg.replan_period:
+        due = cfg.replan_period > 0 and now - self._planned_at >= cfg.replan_period
+        if due or self._planned_at == -np.inf:  # periodically, and at once on a new map
             path = self._plan(self.goal)
             self._planned_at = now
             if not isinstance(path, str):

@@ -1,9 +1,10 @@
 """The ROS 1 navigation node: rospy subscribers and publishers around `core.Navigator`.
 
 In: the map (nav_msgs/OccupancyGrid), odometry (nav_msgs/Odometry), the scan
-(sensor_msgs/LaserScan) and goals (geometry_msgs/PoseStamped, RViz's "2D Nav Goal"). Out, at
-`rate` Hz: cmd_vel (geometry_msgs/Twist), the plan (nav_msgs/Path, latched) and the DWA candidates
-(visualization_msgs/MarkerArray: valid rollouts green, invalid red, the chosen one blue).
+(sensor_msgs/LaserScan) and goals (geometry_msgs/PoseStamped, RViz's "2D Nav Goal"). Out: cmd_vel
+(geometry_msgs/Twist) at `rate` Hz while a goal is active, and one zero command on becoming idle
+(then nothing, so teleoperation can drive), the plan (nav_msgs/Path, latched) and the DWA
+candidates (visualization_msgs/MarkerArray: valid rollouts green, invalid red, the chosen one blue).
 Parameters are `NodeConfig`'s fields as private parameters (`~rate`, `~local_planner`, ...);
 topics can be remapped the ROS way (`scan:=/base_scan`). Message ages are measured on the ROS
 clock at arrival, so the node follows /clock when /use_sim_time is set.
@@ -167,7 +168,8 @@ class NavigationNode:
     def _tick(self, _event: Any) -> None:
         with self._lock:
             step = self.navigator.step(self._now())
-        self.cmd_pub.publish(twist(step.command))
+        if step.reason != "idle" or self._last_reason != "idle":  # idle: one zero, then quiet (teleop may drive)
+            self.cmd_pub.publish(twist(step.command))
         self._publish_extras(step)
         if step.reason != self._last_reason:
             log = rospy.logwarn if step.reason.startswith(("stale", "no_valid")) else rospy.loginfo
