@@ -147,21 +147,33 @@ def fake_robot(rospy_node):
     robot.close()
 
 
-def send_goal(rospy, x: float, y: float, frame: str = "map"):
-    from geometry_msgs.msg import PoseStamped
+class Goals:
+    """A latched goal publisher on the node's goal topic."""
 
-    pub = rospy.Publisher("/move_base_simple/goal", PoseStamped, queue_size=1, latch=True)
-    msg = PoseStamped()
-    msg.header.frame_id = frame
-    msg.pose.position.x, msg.pose.position.y = x, y
-    msg.pose.orientation.w = 1.0
-    pub.publish(msg)
-    return pub
+    def __init__(self, rospy) -> None:
+        from geometry_msgs.msg import PoseStamped
+
+        self.msg_type = PoseStamped
+        self.pub = rospy.Publisher("/move_base_simple/goal", PoseStamped, queue_size=1, latch=True)
+
+    def send(self, x: float, y: float, frame: str = "map") -> None:
+        msg = self.msg_type()
+        msg.header.frame_id = frame
+        msg.pose.position.x, msg.pose.position.y = x, y
+        msg.pose.orientation.w = 1.0
+        self.pub.publish(msg)
 
 
-def test_a_stale_scan_stops_the_robot(rospy_node, launch, topics, fake_robot):
+@pytest.fixture
+def goals(rospy_node):
+    g = Goals(rospy_node)
+    yield g
+    g.pub.unregister()
+
+
+def test_a_stale_scan_stops_the_robot(rospy_node, launch, topics, fake_robot, goals):
     nav = launch("navigate", "--scan-timeout", "0.3")
-    pub = send_goal(rospy_node, *fake_robot.scenario.goal)
+    goals.send(*fake_robot.scenario.goal)
     wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 60, f"a driving command; log:\n{log_text(nav)}")
     fake_robot.scanning.clear()
     stopped_at = time.monotonic()
@@ -177,25 +189,21 @@ def test_a_stale_scan_stops_the_robot(rospy_node, launch, topics, fake_robot):
     resumed = time.monotonic()
     wait_for(lambda: (commands(topics["cmd"], since=resumed)[:, 0] > 0).any(), 10, "driving after the scan resumed")
     assert_within_limits(commands(topics["cmd"]))
-    pub.unregister()
 
 
-def test_bad_goals_are_rejected_with_a_logged_reason(rospy_node, launch, topics, fake_robot):
+def test_bad_goals_are_rejected_with_a_logged_reason(rospy_node, launch, topics, fake_robot, goals):
     grid = fake_robot.scenario.grid
     wall = grid.cell_to_world(np.argwhere(grid.data == 100)[:1])[0]
     nav = launch("navigate")
-    wait_for(
-        lambda: "navigator: idle" in rosout(rospy_node, topics["rosout"], NAV), 60, f"the node; log:\n{log_text(nav)}"
-    )
+    wait_for(lambda: goals.pub.get_num_connections() > 0, 60, f"the node's goal subscriber; log:\n{log_text(nav)}")
     warnings = lambda: rosout(rospy_node, topics["rosout"], NAV, level=4)  # noqa: E731
     for (x, y, frame), reason in (
         ((*wall, "map"), "lies in a wall"),
         ((-100.0, -100.0, "map"), "lies off the map"),
         ((*fake_robot.scenario.goal, "odom"), "goal in frame 'odom'"),
     ):
-        pub = send_goal(rospy_node, x, y, frame)
+        goals.send(x, y, frame)
         wait_for(lambda r=reason: any(r in m for m in warnings()), 10, f"rejection {reason!r}")
-        pub.unregister()
     assert all(m.startswith("goal rejected: ") for m in warnings())
     assert np.all(commands(topics["cmd"]) == 0.0)  # one zero on becoming idle, if any at all
     assert not topics["plan"].messages()[-1].poses  # the plan is cleared

@@ -1,6 +1,8 @@
 """ROS 2 bags (MCAP storage) of episodes, written and read with the `rosbags` library (pure Python,
 no ROS installation), with ROS 2 Humble's standard message types from its typestore, so the bags
-open in Foxglove and play into RViz2 with `ros2 bag play`.
+open in Foxglove and play into RViz2 with `ros2 bag play`. The metadata is rosbag2's format
+version 8, whose QoS profiles (integer enums in a string) Humble's rosbag2 reads as well as newer
+releases do.
 
 Topics (bag time = simulated time, starting at 0):
 - /map nav_msgs/msg/OccupancyGrid (the known map, once, transient-local like map_server's)
@@ -171,7 +173,7 @@ def write_episode_bag(
     }
     angles = record.lidar.angles
     n = len(record.commands)
-    with atomic_directory(path) as tmp, Writer(tmp, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
+    with atomic_directory(path) as tmp, Writer(tmp, version=8, storage_plugin=StoragePlugin.MCAP) as writer:
         conns = {
             topic: writer.add_connection(
                 topic, msgtype, typestore=typestore, offered_qos_profiles=[latched] if topic in (MAP, EPISODE) else []
