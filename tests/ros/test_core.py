@@ -254,8 +254,11 @@ def test_a_new_map_replans_at_once_and_periodic_replans_follow_the_period(scenar
     nav, robot = ready(scenario, replan_period=0.0)
     nav.set_goal(scenario.goal, 0.0)
     assert step(nav, robot, 0.1).new_plan is None and step(nav, robot, 5.0).new_plan is None  # never, by the period
+    first = nav.path
     nav.set_map(scenario.grid)
-    assert step(nav, robot, 5.1).new_plan is not None and step(nav, robot, 5.2).new_plan is None
+    replanned = step(nav, robot, 5.1).new_plan
+    assert replanned is not None and nav.path is replanned and nav.path is not first
+    assert step(nav, robot, 5.2).new_plan is None
     nav, robot = ready(scenario, replan_period=1.0)
     nav.set_goal(scenario.goal, 0.0)
     replanned = [step(nav, robot, t).new_plan is not None for t in (0.5, 0.99, 1.0, 1.5, 2.0)]

@@ -55,7 +55,8 @@ def make_local_planner(
     name: str, profile: RobotProfile, dwa_config: DWAConfig | None = None, model: str = ""
 ) -> LocalPlanner:
     """The local planner of `name`: "dwa", or "learned" (the learned DWA of
-    `navlearn.control.learned.planner`, with the model file `model`)."""
+    `navlearn.control.learned.planner`, built by its `LearnedDWAPlanner.load(model, profile=...,
+    dwa_config=...)`; a ConfigError while that module is not installed)."""
     if name == "dwa":
         return DWAPlanner(profile, dwa_config)
     if name == "learned":
@@ -71,7 +72,8 @@ def make_local_planner(
 
 
 def make_global_planner(name: str, model: str = "") -> GlobalPlanner:
-    """The global planner of `name`: "astar", or "neural" with the checkpoint `model`."""
+    """The global planner of `name`: "astar", or "neural" with the checkpoint `model` (and A* as its
+    fallback, so that a failed rollout does not strand the robot)."""
     if name == "astar":
         return AStarPlanner(AStarConfig())
     if name == "neural":
@@ -112,9 +114,6 @@ class Step:
     """The decision on a goal that waited for the map or odometry, made this cycle."""
 
 
-STOP = np.zeros(2)
-
-
 class Navigator:
     """The node's control logic (see the module docstring)."""
 
@@ -147,11 +146,6 @@ class Navigator:
     def update_scan(self, scan: Scan, now: float) -> None:
         """The latest lidar scan, received at `now` [s]."""
         self._scan = (scan, now)
-
-    @property
-    def state(self) -> RobotState | None:
-        """The latest odometry as a RobotState (None before the first)."""
-        return None if self._odom is None else RobotState(self._odom[0], self._odom[1])
 
     def set_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
         """A new goal (x [m], y [m]) in the map frame: plan to it, or say why not. The previous goal
@@ -206,16 +200,16 @@ class Navigator:
         if self._pending is not None and self.costmap is not None and self._odom is not None:
             decision = self.set_goal(self._pending, now)
         if self.goal is None:
-            return Step(STOP, "idle", goal=decision)
+            return Step(np.zeros(2), "idle", goal=decision)
         cfg = self.config
         if self._odom is None or now - self._odom[2] > cfg.odom_timeout:
-            return Step(STOP, "stale_odom", goal=decision)
+            return Step(np.zeros(2), "stale_odom", goal=decision)
         if self._scan is None or now - self._scan[1] > cfg.scan_timeout:
-            return Step(STOP, "stale_scan", goal=decision)
+            return Step(np.zeros(2), "stale_scan", goal=decision)
         state = RobotState(self._odom[0], self._odom[1])
         if self.local.goal_reached(state):
             self.goal, self.path = None, None
-            return Step(STOP, "goal_reached", goal=decision)
+            return Step(np.zeros(2), "goal_reached", goal=decision)
         new_plan = decision.path if decision is not None else None
         due = cfg.replan_period > 0 and now - self._planned_at >= cfg.replan_period
         if due or self._planned_at == -np.inf:  # periodically, and at once on a new map
@@ -227,7 +221,7 @@ class Navigator:
         cycle = getattr(self.local, "last_cycle", None)
         cycle = cycle if isinstance(cycle, DWACycle) else None
         if cycle is not None and not cycle.valid.any():
-            return Step(STOP, "no_valid_candidate", cycle, new_plan, decision)
+            return Step(np.zeros(2), "no_valid_candidate", cycle, new_plan, decision)
         safe = self.profile.clip_command([command.v, command.w])
         return Step(safe, "drive", cycle, new_plan, decision)
 
