@@ -11,7 +11,7 @@ import pytest
 
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.sim.scenarios import load_scenario
-from tests.ros.conftest import Recorder, wait_for
+from tests.ros.conftest import Recorder, stop, wait_for
 
 NAV = "/navlearn_navigator"
 
@@ -82,6 +82,9 @@ def test_node_drives_the_ros_sim_to_the_goal(rospy_node, launch, topics):
     arrays = topics["markers"].messages()
     assert arrays and {m.ns for m in arrays[-1].markers} == {"valid", "invalid", "chosen"}
     assert not [m for m in rosout(rospy_node, topics["rosout"], "/navlearn_sim") if "collision" in m]
+    assert rospy_node.get_param("/use_sim_time") is True
+    stop(sim)
+    assert not rospy_node.has_param("/use_sim_time")  # released for nodes on the wall clock
 
 
 class FakeRobot:
@@ -141,7 +144,7 @@ class FakeRobot:
 
 @pytest.fixture
 def fake_robot(rospy_node):
-    rospy_node.set_param("/use_sim_time", False)  # a sim of an earlier test may have set it
+    rospy_node.set_param("/use_sim_time", False)  # the wall clock, whatever an earlier test left
     robot = FakeRobot(rospy_node)
     yield robot
     robot.close()

@@ -6,12 +6,13 @@ ground-truth odometry (nav_msgs/Odometry in the map frame), the lidar scan (sens
 from base_link), tf map -> base_link and /clock; takes geometry_msgs/Twist on cmd_vel. Each control
 period (0.1 s of simulated time, `speed` times faster than real time) it applies the latest command
 (zero once it is older than `cmd_timeout`, like a base's watchdog) and publishes the new state. It
-sets /use_sim_time, so nodes started after it follow its clock. A collision stops the robot and is
+sets /use_sim_time while it runs, so nodes started after it follow its clock. A collision stops the robot and is
 logged. With `send_goal` it also publishes the scenario's goal (latched).
 """
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 
@@ -112,9 +113,16 @@ class SimNode:
         self.odom_pub.publish(odom)
         self.scan_pub.publish(scan)
 
+    @staticmethod
+    def _release_clock() -> None:
+        """Unset /use_sim_time, so that nodes started after the sim follow the wall clock again."""
+        with contextlib.suppress(KeyError, OSError):  # already unset, or the master is gone
+            rospy.delete_param("/use_sim_time")
+
     def run(self) -> None:
         """Publish the map (and goal), then step the simulation until shutdown."""
         rospy.set_param("/use_sim_time", True)
+        rospy.on_shutdown(self._release_clock)
         stamp = rospy.Time.from_sec(self.robot.time)
         scenario = self.robot.scenario
         self.map_pub.publish(map_msg(scenario.grid, self.frame_id, stamp))
