@@ -89,39 +89,56 @@ def test_node_drives_the_ros_sim_to_the_goal(rospy_node, launch, topics):
 
 class FakeRobot:
     """Publishes the map, odometry (a robot standing at the static scenario's start) and lidar
-    scans from this test process; the scan can be paused."""
+    scans from this test process; the scan can be paused. With `tf`, the odometry's pose is the
+    origin of an odom frame, and tf carries the pose: map -> odom (static) -> base_link."""
 
-    def __init__(self, rospy) -> None:
+    def __init__(self, rospy, tf: bool = False) -> None:
+        from geometry_msgs.msg import TransformStamped
         from nav_msgs.msg import OccupancyGrid, Odometry
         from sensor_msgs.msg import LaserScan
+        from tf2_msgs.msg import TFMessage
 
+        from navlearn.ros.convert import quaternion_from_yaw
         from navlearn.ros.core import SimulatedRobot
         from navlearn.ros.sim_node import map_msg
 
-        self.rospy = rospy
         self.scenario = load_scenario("static")
         robot = SimulatedRobot(self.scenario)
-        self.map_pub = rospy.Publisher("/map", OccupancyGrid, queue_size=1, latch=True)
-        self.map_pub.publish(map_msg(self.scenario.grid, "map", rospy.Time.now()))
-        self.odom_pub = rospy.Publisher("/odom", Odometry, queue_size=1)
-        self.scan_pub = rospy.Publisher("/scan", LaserScan, queue_size=1)
+        self.start = robot.pose
+        self.pubs = [
+            rospy.Publisher("/map", OccupancyGrid, queue_size=1, latch=True),
+            rospy.Publisher("/odom", Odometry, queue_size=1),
+            rospy.Publisher("/scan", LaserScan, queue_size=1),
+            rospy.Publisher("/tf", TFMessage, queue_size=1),
+            rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True),
+        ]
+        self.pubs[0].publish(map_msg(self.scenario.grid, "map", rospy.Time.now()))
         self.odom = Odometry()
-        self.odom.header.frame_id = "map"
-        self.odom.pose.pose.position.x, self.odom.pose.pose.position.y = robot.pose[:2]
-        self.odom.pose.pose.orientation.z, self.odom.pose.pose.orientation.w = (
-            np.sin(robot.pose[2] / 2),
-            np.cos(robot.pose[2] / 2),
-        )
+        self.odom.header.frame_id, self.odom.child_frame_id = ("odom" if tf else "map"), "base_link"
+        p = self.odom.pose.pose
+        p.orientation.w = 1.0
+        if tf:
+            static = TransformStamped()
+            static.header.frame_id, static.header.stamp, static.child_frame_id = "map", rospy.Time.now(), "odom"
+            static.transform.translation.x, static.transform.translation.y = robot.pose[:2]
+            r = static.transform.rotation
+            r.x, r.y, r.z, r.w = quaternion_from_yaw(robot.pose[2])
+            self.pubs[4].publish(TFMessage(transforms=[static]))
+        else:
+            p.position.x, p.position.y = robot.pose[:2]
+            p.orientation.x, p.orientation.y, p.orientation.z, p.orientation.w = quaternion_from_yaw(robot.pose[2])
+        self.tf = tf
+        self.base = TransformStamped()
+        self.base.header.frame_id, self.base.child_frame_id = "odom", "base_link"
+        self.base.transform.rotation.w = 1.0
         self.scan = LaserScan()
         self.scan.header.frame_id = "base_link"
         angles = robot.world.lidar.angles
-        self.scan.angle_min, self.scan.angle_max, self.scan.angle_increment = (
-            angles[0],
-            angles[-1],
-            angles[1] - angles[0],
-        )
+        self.scan.angle_min, self.scan.angle_max = angles[0], angles[-1]
+        self.scan.angle_increment = angles[1] - angles[0]
         self.scan.range_min, self.scan.range_max = 0.12, 3.5
         self.scan.ranges = robot.scan().tolist()
+        self.rospy, self.tf_message = rospy, TFMessage
         self.scanning = threading.Event()
         self.scanning.set()
         self._stop = threading.Event()
@@ -130,22 +147,25 @@ class FakeRobot:
 
     def _run(self) -> None:
         while not self._stop.is_set():
-            self.odom_pub.publish(self.odom)
+            if self.tf:
+                self.base.header.stamp = self.rospy.Time.now()
+                self.pubs[3].publish(self.tf_message(transforms=[self.base]))
+            self.pubs[1].publish(self.odom)
             if self.scanning.is_set():
-                self.scan_pub.publish(self.scan)
+                self.pubs[2].publish(self.scan)
             time.sleep(0.05)
 
     def close(self) -> None:
         self._stop.set()
         self._thread.join(5)
-        for pub in (self.map_pub, self.odom_pub, self.scan_pub):
+        for pub in self.pubs:
             pub.unregister()
 
 
 @pytest.fixture
-def fake_robot(rospy_node):
+def fake_robot(rospy_node, request):
     rospy_node.set_param("/use_sim_time", False)  # the wall clock, whatever an earlier test left
-    robot = FakeRobot(rospy_node)
+    robot = FakeRobot(rospy_node, tf=getattr(request, "param", False))
     yield robot
     robot.close()
 
@@ -223,3 +243,13 @@ def test_navigate_exits_2_on_a_bad_configuration(rospy_node, launch):
         .strip()
         .endswith("navlearn: error: global planner 'neural' needs global_model (a best.pt of `navlearn train global`)")
     )
+
+
+@pytest.mark.parametrize("fake_robot", [True], indirect=True)
+def test_the_pose_can_come_from_tf(rospy_node, launch, topics, fake_robot, goals):
+    nav = launch("navigate", "--pose-source", "tf")
+    goals.send(*fake_robot.scenario.goal)
+    wait_for(lambda: any(m.poses for m in topics["plan"].messages()), 60, f"a plan; log:\n{log_text(nav)}")
+    first = topics["plan"].messages()[-1].poses[0].pose.position
+    assert np.allclose([first.x, first.y], fake_robot.start[:2], atol=1e-9)  # map -> odom -> base_link, not odom
+    wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 10, "a driving command")

@@ -12,6 +12,7 @@ from navlearn.errors import ConfigError
 GLOBAL_PLANNERS = ("astar", "neural")
 LOCAL_PLANNERS = ("dwa", "learned")
 LEARNED_MODULE = "navlearn.control.learned.planner"
+POSE_SOURCES = ("odom", "tf")
 
 
 @dataclass(frozen=True)
@@ -21,7 +22,7 @@ class NodeConfig:
     map_topic: str = "map"
     """nav_msgs/OccupancyGrid in (latched)."""
     odom_topic: str = "odom"
-    """nav_msgs/Odometry in; its pose is taken as the robot's pose in `frame_id`."""
+    """nav_msgs/Odometry in: the robot's velocity, and its pose unless `pose_source` is "tf"."""
     scan_topic: str = "scan"
     """sensor_msgs/LaserScan in, from a lidar at the robot's centre facing forward."""
     goal_topic: str = "move_base_simple/goal"
@@ -34,6 +35,12 @@ class NodeConfig:
     """visualization_msgs/MarkerArray out: the candidate trajectories and the chosen one."""
     frame_id: str = "map"
     """Frame of the map, the goal, the plan and the markers."""
+    base_frame: str = "base_link"
+    """The robot's frame (where the lidar sits, facing forward)."""
+    pose_source: str = "odom"
+    """"odom": the odometry's pose is the robot's pose in `frame_id` (a simulator, or odometry in the
+    map frame); "tf": the pose is tf's `frame_id` -> `base_frame` (e.g. a localizer's map -> odom
+    chained with odom -> base_link), looked up at each odometry message."""
     rate: float = 10.0
     """Control rate [Hz]."""
     scan_timeout: float = 0.5
@@ -70,6 +77,8 @@ class NodeConfig:
             raise ConfigError(
                 f"NodeConfig.global_planner must be one of {GLOBAL_PLANNERS}, got {self.global_planner!r}"
             )
+        if self.pose_source not in POSE_SOURCES:
+            raise ConfigError(f"NodeConfig.pose_source must be one of {POSE_SOURCES}, got {self.pose_source!r}")
         if self.local_planner not in LOCAL_PLANNERS:
             raise ConfigError(f"NodeConfig.local_planner must be one of {LOCAL_PLANNERS}, got {self.local_planner!r}")
         for f in dataclasses.fields(self):

@@ -35,6 +35,12 @@ def pose2d(pose: Any) -> NDArray[np.float64]:
     return np.array([pose.position.x, pose.position.y, yaw_from_quaternion(pose.orientation)])
 
 
+def pose_from_transform(transform: Any) -> NDArray[np.float64]:
+    """(x, y, yaw) of a geometry_msgs/Transform (the child frame's pose in the parent frame)."""
+    t = transform.translation
+    return np.array([t.x, t.y, yaw_from_quaternion(transform.rotation)])
+
+
 def grid_from_msg(msg: Any, name: str = "map") -> GridMap:
     """nav_msgs/OccupancyGrid -> GridMap (same rows, values and origin; the origin's yaw kept)."""
     info = msg.info

@@ -5,6 +5,7 @@ In: the map (nav_msgs/OccupancyGrid), odometry (nav_msgs/Odometry), the scan
 (geometry_msgs/Twist) at `rate` Hz while a goal is active, and one zero command on becoming idle
 (then nothing, so teleoperation can drive), the plan (nav_msgs/Path, latched) and the DWA
 candidates (visualization_msgs/MarkerArray: valid rollouts green, invalid red, the chosen one blue).
+The pose is the odometry's, or tf's frame_id -> base_frame with `pose_source` "tf".
 Parameters are `NodeConfig`'s fields as private parameters (`~rate`, `~local_planner`, ...);
 topics can be remapped the ROS way (`scan:=/base_scan`). Message ages are measured on the ROS
 clock at arrival, so the node follows /clock when /use_sim_time is set.
@@ -111,6 +112,15 @@ class NavigationNode:
             rospy.Subscriber(config.scan_topic, LaserScan, self._on_scan, queue_size=1),
             rospy.Subscriber(config.goal_topic, PoseStamped, self._on_goal, queue_size=1),
         ]
+        self._tf: Any = None
+        if config.pose_source == "tf":
+            try:
+                import tf2_ros
+            except ImportError:
+                raise ConfigError("pose_source 'tf' needs tf2_ros (Debian: apt-get install python3-tf2-ros)") from None
+            self._tf = tf2_ros.Buffer()
+            self._tf_listener = tf2_ros.TransformListener(self._tf)
+            self._tf_errors = (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException)
         self._timer = rospy.Timer(rospy.Duration(1.0 / config.rate), self._tick)
         rospy.loginfo(
             "navlearn navigator: global %s, local %s, robot %s, %.1f Hz",
@@ -136,6 +146,13 @@ class NavigationNode:
 
     def _on_odom(self, msg: Odometry) -> None:
         pose, velocity = convert.odometry_from_msg(msg)
+        if self._tf is not None:
+            frames = (self.config.frame_id, self.config.base_frame)
+            try:
+                pose = convert.pose_from_transform(self._tf.lookup_transform(*frames, rospy.Time(0)).transform)
+            except self._tf_errors as exc:  # no pose: the odometry goes stale and the robot stops
+                rospy.logwarn_throttle(2.0, "no tf %s -> %s: %s", *frames, exc)
+                return
         with self._lock:
             self.navigator.update_odometry(pose, velocity, self._now())
 
