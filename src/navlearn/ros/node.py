@@ -76,9 +76,9 @@ def candidate_markers(cycle: DWACycle, frame_id: str, stamp: rospy.Time) -> Mark
         chosen[cycle.index] = True
     out = MarkerArray()
     for ns, mask, rgba, width in (
-        ("valid", valid & ~chosen, (0.1, 0.8, 0.2, 0.6), 0.005),
-        ("invalid", ~valid, (0.9, 0.1, 0.1, 0.4), 0.005),
-        ("chosen", chosen, (0.1, 0.3, 1.0, 1.0), 0.02),
+        ("valid", valid & ~chosen, (0.1, 0.8, 0.2, 0.6), 0.01),
+        ("invalid", ~valid, (0.9, 0.1, 0.1, 0.4), 0.01),
+        ("chosen", chosen, (0.1, 0.3, 1.0, 1.0), 0.03),
     ):
         marker = Marker()
         marker.header.frame_id, marker.header.stamp = frame_id, stamp
