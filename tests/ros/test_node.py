@@ -214,7 +214,7 @@ def test_a_stale_scan_stops_the_robot(rospy_node, launch, topics, fake_robot, go
     assert_within_limits(commands(topics["cmd"]))
 
 
-def test_bad_goals_are_rejected_with_a_logged_reason(rospy_node, launch, topics, fake_robot, goals):
+def test_bad_goals_are_rejected_with_a_logged_reason_and_stop_the_robot(rospy_node, launch, topics, fake_robot, goals):
     grid = fake_robot.scenario.grid
     wall = grid.cell_to_world(np.argwhere(grid.data == 100)[:1])[0]
     nav = launch("navigate")
@@ -225,11 +225,17 @@ def test_bad_goals_are_rejected_with_a_logged_reason(rospy_node, launch, topics,
         ((-100.0, -100.0, "map"), "lies off the map"),
         ((*fake_robot.scenario.goal, "odom"), "goal in frame 'odom'"),
     ):
-        goals.send(x, y, frame)
+        started = time.monotonic()
+        goals.send(*fake_robot.scenario.goal)  # a good goal first: the robot drives
+        wait_for(lambda t=started: (commands(topics["cmd"], t)[:, 0] > 0).any(), 10, "driving to a good goal")
+        rejected = time.monotonic()
+        goals.send(x, y, frame)  # then a bad one replaces it
         wait_for(lambda r=reason: any(r in m for m in warnings()), 10, f"rejection {reason!r}")
+        wait_for(lambda t=rejected: commands(topics["cmd"], t)[-1:].tolist() == [[0.0, 0.0]], 2, "a stop")
+        time.sleep(0.3)
+        assert commands(topics["cmd"], rejected)[-1].tolist() == [0.0, 0.0]  # and it stays stopped (quiet)
+        assert not topics["plan"].messages()[-1].poses  # the plan is cleared
     assert all(m.startswith("goal rejected: ") for m in warnings())
-    assert np.all(commands(topics["cmd"]) == 0.0)  # one zero on becoming idle, if any at all
-    assert not topics["plan"].messages()[-1].poses  # the plan is cleared
     assert nav.poll() is None  # no crash
 
 

@@ -147,10 +147,14 @@ class Navigator:
         """The latest lidar scan, received at `now` [s]."""
         self._scan = (scan, now)
 
+    def drop_goal(self) -> None:
+        """Forget the goal (the robot stops at the next cycle)."""
+        self.goal, self.path, self._pending = None, None, None
+
     def set_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
         """A new goal (x [m], y [m]) in the map frame: plan to it, or say why not. The previous goal
         is dropped either way."""
-        self.goal, self.path, self._pending = None, None, None
+        self.drop_goal()
         goal = np.asarray(goal_xy, dtype=np.float64).reshape(-1)
         if goal.shape != (2,) or not np.isfinite(goal).all():
             return GoalDecision("rejected", f"goal must be two finite numbers, got {goal.tolist()}")

@@ -163,7 +163,9 @@ class NavigationNode:
 
     def _on_goal(self, msg: PoseStamped) -> None:
         frame = msg.header.frame_id.lstrip("/")
-        if frame and frame != self.config.frame_id:
+        if frame and frame != self.config.frame_id:  # a new goal replaces the old one, valid or not
+            with self._lock:
+                self.navigator.drop_goal()
             self._report(
                 GoalDecision("rejected", f"goal in frame {frame!r}; this node plans in {self.config.frame_id!r}")
             )
