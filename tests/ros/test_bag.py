@@ -115,6 +115,7 @@ def test_cli_simulate_bag_then_replay(tmp_path, capsys):
     assert main(["replay", str(out)]) == 0
     assert "100.0% within tolerance" in capsys.readouterr().out
     assert main(["simulate", "--scenario", "static", "--bag", str(out)]) == 2
+    assert capsys.readouterr().err.strip() == f"navlearn: error: --bag {out} already exists"
     assert main(["replay", str(tmp_path / "missing")]) == 2
     assert capsys.readouterr().err.strip().endswith("missing: not a ROS 2 bag folder")
 

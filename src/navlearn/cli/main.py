@@ -248,6 +248,8 @@ def _simulate(args: argparse.Namespace) -> int:
     from navlearn.sim.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario)
+    if args.bag and Path(args.bag).exists():
+        raise InputError(f"--bag {args.bag} already exists")
     dwa_config = None
     if args.dwa_config:
         from navlearn.config import load_yaml
