@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from navlearn import __version__
+from navlearn.cli.ros import add_parsers as add_ros_parsers
 from navlearn.errors import InputError, NavlearnError
 
 EXIT_NO_PATH = 1
@@ -88,6 +89,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields (critic weights, horizon, ...)")
     sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
+    sim.add_argument("--bag", type=Path, help="write the episode as a ROS 2 bag (MCAP) folder")
 
     data = sub.add_parser("data", help="generate training data")
     data_sub = data.add_subparsers(dest="data_command", required=True, metavar="KIND")
@@ -139,6 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
     local.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
     local.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     local.add_argument("--out", type=Path, help="output folder (default navlearn_out/eval/SUITE)")
+    local.add_argument("--bags", type=Path, help="also write every run as a ROS 2 bag (MCAP) into this folder")
     local.add_argument("--json", action="store_true", help="print one JSON object")
 
     glob = ev_sub.add_parser("global", help="paired comparison of global planners on the same start-goal pairs")
@@ -173,6 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("map", help="map file or built-in map name")
     show.add_argument("--out", type=Path, required=True, help="PNG to write")
     _add_costmap_options(show)
+    add_ros_parsers(sub)
     return parser
 
 
@@ -209,6 +213,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _train_global(args)
         if args.command == "export":
             return _export_onnx(args)
+        if args.command in ("ros", "replay"):
+            from navlearn.cli.ros import run_replay, run_ros
+
+            return run_ros(args) if args.command == "ros" else run_replay(args)
         if args.maps_command == "generate":
             return _generate(args)
         return _show(args)
@@ -277,14 +285,22 @@ def _simulate(args: argparse.Namespace) -> int:
     from navlearn.sim.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario)
+    if args.bag and Path(args.bag).exists():
+        raise InputError(f"--bag {args.bag} already exists")
     dwa_config = None
     if args.dwa_config:
         from navlearn.config import load_yaml
         from navlearn.control.dwa import DWAConfig
 
         dwa_config = load_yaml(DWAConfig, args.dwa_config)
-    record = run_episode(scenario, controller=args.controller, seed=args.seed, dwa_config=dwa_config)
+    record = run_episode(
+        scenario, controller=args.controller, seed=args.seed, dwa_config=dwa_config, keep_scans=args.bag is not None
+    )
     summary = episode_summary(record)
+    if args.bag:
+        from navlearn.ros.bag import write_episode_bag
+
+        summary["bag"] = str(write_episode_bag(args.bag, record, scenario))
     if args.plot:
         from navlearn.sim.render import save_episode_figure
 
@@ -302,6 +318,8 @@ def _simulate(args: argparse.Namespace) -> int:
         )
         if args.plot:
             print(f"figure: {summary['figure']}")
+        if args.bag:
+            print(f"bag: {summary['bag']}")
     return 0 if record.outcome == "success" else EXIT_NO_PATH
 
 
@@ -324,7 +342,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
         make_controller(name, "turtlebot3_burger")  # an unknown name fails before any run
     out = args.out or DEFAULT_OUT / "eval" / args.suite
-    results = run_suite(trials, out, workers=args.workers, progress=not args.json)
+    results = run_suite(trials, out, workers=args.workers, progress=not args.json, bag_dir=args.bags)
     summary = aggregate(results)
     files = write_outputs(out, args.suite, results, summary)
     first_key = trials[0].key
