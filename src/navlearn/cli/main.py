@@ -50,6 +50,9 @@ def _add_neural_options(p: argparse.ArgumentParser) -> None:
         "--backtrack", type=int, default=0, help="neural planner: dead ends the rollout may back out of (default 0)"
     )
     p.add_argument(
+        "--tries", type=int, default=1, help="neural planner: symmetries of the window tried in turn, 1..8 (default 1)"
+    )
+    p.add_argument(
         "--backend",
         choices=["auto", "torch", "onnx"],
         default="auto",
@@ -441,10 +444,8 @@ def _neural_planner(args: argparse.Namespace, model: Path | None = None) -> Any:
     only here."""
     from navlearn.planning.neural.planner import NeuralPlanner
 
-    if args.backtrack < 0:
-        raise InputError(f"--backtrack must be >= 0, got {args.backtrack}")
     return NeuralPlanner.from_checkpoint(
-        model or args.model, fallback=args.fallback, backtrack=args.backtrack, backend=args.backend
+        model or args.model, fallback=args.fallback, backtrack=args.backtrack, backend=args.backend, tries=args.tries
     )
 
 

@@ -31,3 +31,15 @@ def test_the_eight_symmetries_are_distinct_permutations():
     assert len({tuple(m) for m in ACTION_MAPS}) == 8
     assert all(sorted(m) == list(range(8)) for m in ACTION_MAPS)
     assert list(ACTION_MAPS[0]) == list(range(8))
+
+
+def test_inverse_symmetries_undo_each_transform():
+    from navlearn.planning.neural.planner import INVERSE, TRY_ORDER
+
+    cells = np.random.default_rng(0).integers(0, 16, (20, 2))
+    grid = np.arange(16 * 16).reshape(16, 16)
+    assert sorted(TRY_ORDER) == list(range(8))
+    for t in range(8):
+        back = transform_cells(transform_cells(cells, 16, t), 16, INVERSE[t])
+        assert np.array_equal(back, cells)
+        assert np.array_equal(transform_array(transform_array(grid, t), INVERSE[t]), grid)

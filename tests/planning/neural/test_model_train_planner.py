@@ -65,7 +65,7 @@ def test_training_writes_metrics_checkpoints_and_resumes(data: Path, tmp_path: P
 
 def test_rollouts_never_cross_an_occupied_cell():
     torch.manual_seed(1)
-    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), fallback=False)
+    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), fallback=False, backtrack=4, tries=3)
     rng = np.random.default_rng(0)
     outcomes = []
     for seed in range(12):

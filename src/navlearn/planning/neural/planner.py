@@ -6,7 +6,9 @@ remaining move is taken, except that a valid move onto the goal is always taken.
 stops at the goal's coarse cell (success), when no move is left (NO_PATH) or after `horizon`
 steps (TIMEOUT). Beyond the paper, `backtrack` lets the rollout back out of up to that many dead
 ends (depth-first, the network's ranking deciding the order) before it gives up; it is 0 (the
-paper's rollout) unless asked for. A success maps back to a fine path through
+paper's rollout) unless asked for; and `tries` > 1 retries a failed rollout on the window turned
+or mirrored (the network is not exactly equivariant, so another symmetry often succeeds where one
+failed). A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
 `fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
 fine path is then shortened by string pulling over traversable straight lines (`shortcut`):
@@ -32,6 +34,7 @@ from navlearn.maps.grid import as_points
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
 from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, shortcut_kernel
+from navlearn.planning.neural.augment import transform_array, transform_cells
 from navlearn.planning.neural.deploy import OnnxFastNet
 from navlearn.planning.neural.encoding import (
     EncodingConfig,
@@ -45,6 +48,11 @@ from navlearn.planning.neural.model import FastNet, PaperNet, load_model
 
 FALLBACK_MESSAGE = "neural rollout failed; A* fallback"
 BACKENDS = ("auto", "torch", "onnx")
+TRY_ORDER = (0, 5, 2, 7, 1, 4, 3, 6)
+"""Symmetries (`augment.transform_array`) tried in turn with `tries` > 1: identity first, then
+alternating reflections and rotations."""
+INVERSE = (0, 3, 2, 1, 4, 5, 6, 7)
+"""INVERSE[t]: the symmetry undoing t (quarter turns reverse; reflections are their own)."""
 
 
 def shipped_model_path() -> Path:
@@ -173,12 +181,18 @@ class NeuralPlanner:
         fallback: bool = False,
         device: str = "cpu",
         backtrack: int = 0,
+        tries: int = 1,
     ) -> None:
+        if not 1 <= tries <= 8:
+            raise ConfigError(f"tries must be 1..8 (symmetries of the square), got {tries}")
+        if backtrack < 0:
+            raise ConfigError(f"backtrack must be >= 0, got {backtrack}")
         self.model = model if isinstance(model, OnnxFastNet) else model.to(device).eval()
         self.encoding = encoding
         self.horizon = horizon or 4 * encoding.size
         self.fallback = fallback
         self.backtrack = backtrack
+        self.tries = tries
         self.device = device
         self._astar = AStarPlanner()
 
@@ -190,6 +204,7 @@ class NeuralPlanner:
         backtrack: int = 0,
         device: str = "cpu",
         backend: str = "auto",
+        tries: int = 1,
     ) -> NeuralPlanner:
         """The planner of a checkpoint: a `.pt` of `navlearn train global` (torch) or a `.onnx` of
         `navlearn export onnx` (onnxruntime). Default: the shipped model, in onnxruntime when it
@@ -204,11 +219,33 @@ class NeuralPlanner:
             if backend == "torch":
                 raise ConfigError(f"{path} is an ONNX model; the torch backend needs a .pt checkpoint")
             net = OnnxFastNet(path)
-            return cls(net, EncodingConfig(size=net.config.size), fallback=fallback, backtrack=backtrack)
+            return cls(net, EncodingConfig(size=net.config.size), fallback=fallback, backtrack=backtrack, tries=tries)
         if backend == "onnx":
             raise ConfigError(f"{path}: the onnx backend needs a .onnx file (`navlearn export onnx`)")
         model, config = load_model(path, device)
-        return cls(model, EncodingConfig(size=config.size), fallback=fallback, device=device, backtrack=backtrack)
+        return cls(
+            model, EncodingConfig(size=config.size), fallback=fallback, device=device, backtrack=backtrack, tries=tries
+        )
+
+    def _rollout(self, static: NDArray[np.float32], start: NDArray[np.int64], goal: NDArray[np.int64]) -> RolloutResult:
+        """The rollout, tried under up to `tries` symmetries of the window (`TRY_ORDER`) until one
+        reaches the goal; its cells are mapped back to the window's frame."""
+        size = static.shape[-1]
+        for t in TRY_ORDER[: self.tries]:
+            s, g = transform_cells(np.stack([start, goal]), size, t)
+            result = rollout(
+                self.model,
+                np.asarray(transform_array(static, t), np.float32),
+                s,
+                g,
+                self.horizon,
+                self.device,
+                self.backtrack,
+            )
+            if result.status is PlanStatus.OK:
+                break
+        cells = transform_cells(result.cells, size, INVERSE[t])
+        return RolloutResult(cells, result.status, result.backtracks)
 
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]."""
@@ -236,7 +273,7 @@ class NeuralPlanner:
         window = make_window(cm.shape, start, goal, cm.resolution, self.encoding)
         static = static_channels(coarse_costs(cm, window))
         s, g = window.to_coarse([start, goal])
-        result = rollout(self.model, static, s, g, self.horizon, self.device, self.backtrack)
+        result = self._rollout(static, s, g)
         fine = None
         if result.status is PlanStatus.OK:
             # through the block centres, or, when the start's or goal's block is not fully free,
