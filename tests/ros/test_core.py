@@ -16,7 +16,7 @@ import yaml
 from navlearn.cli.main import main
 from navlearn.control.base import Command, Scan
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, NavlearnError
 from navlearn.ros import convert
 from navlearn.ros.config import NodeConfig
 from navlearn.ros.core import Navigator, SimulatedRobot, make_global_planner, make_local_planner, resolve_profile
@@ -165,8 +165,9 @@ def test_planner_factories(monkeypatch):
         make_local_planner("learned", TURTLEBOT3_BURGER)
     with pytest.raises(ConfigError, match="unknown local planner 'pid'"):
         make_local_planner("pid", TURTLEBOT3_BURGER)
-    with pytest.raises(ConfigError, match="needs global_model"):
-        make_global_planner("neural")
+    with pytest.raises(NavlearnError, match="model file not found: /nonexistent/model.pt"):
+        make_global_planner("neural", "/nonexistent/model.pt")
+    assert make_global_planner("neural").fallback  # the shipped model, with A* behind it
     with pytest.raises(ConfigError, match="local_planner must be one of"):
         NodeConfig(local_planner="pid")
     with pytest.raises(ConfigError, match="rate must be > 0"):

@@ -241,14 +241,10 @@ def test_bad_goals_are_rejected_with_a_logged_reason_and_stop_the_robot(rospy_no
 
 def test_navigate_exits_2_on_a_bad_configuration(rospy_node, launch):
     early = launch("navigate", "--rate", "0")  # fails before connecting to the master
-    late = launch("navigate", "--global-planner", "neural")  # fails once it reads the parameters
+    late = launch("navigate", "--global-planner", "neural", "--global-model", "/nonexistent/model.pt")
     assert early.wait(60) == 2 and late.wait(60) == 2
     assert log_text(early).strip() == "navlearn: error: NodeConfig.rate must be > 0.0, got 0.0"
-    assert (
-        log_text(late)
-        .strip()
-        .endswith("navlearn: error: global planner 'neural' needs global_model (a best.pt of `navlearn train global`)")
-    )
+    assert log_text(late).strip().endswith("navlearn: error: model file not found: /nonexistent/model.pt")
 
 
 @pytest.mark.parametrize("fake_robot", [True], indirect=True)

@@ -47,10 +47,13 @@ def _add_neural_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", type=Path, help="neural planner checkpoint (default: the model shipped in the package)")
     p.add_argument("--fallback", action="store_true", help="neural planner: fall back to A* when the rollout fails")
     p.add_argument(
-        "--backtrack", type=int, default=0, help="neural planner: dead ends the rollout may back out of (default 0)"
+        "--backtrack", type=int, default=8, help="neural planner: dead ends a rollout may back out of (default 8)"
     )
     p.add_argument(
-        "--tries", type=int, default=1, help="neural planner: symmetries of the window tried in turn, 1..8 (default 1)"
+        "--tries",
+        type=int,
+        default=4,
+        help="neural planner: symmetries of the window tried in turn, 1..8 (default 4; 1 + --backtrack 0: the paper)",
     )
     p.add_argument(
         "--backend",

@@ -72,19 +72,15 @@ def make_local_planner(
 
 
 def make_global_planner(name: str, model: str = "") -> GlobalPlanner:
-    """The global planner of `name`: "astar", or "neural" with the checkpoint `model` (and A* as its
-    fallback, so that a failed rollout does not strand the robot)."""
+    """The global planner of `name`: "astar", or "neural" with the checkpoint `model` (.pt or
+    .onnx; empty: the shipped model) and A* as its fallback, so that a failed rollout does not
+    strand the robot."""
     if name == "astar":
         return AStarPlanner(AStarConfig())
     if name == "neural":
-        if not model:
-            raise ConfigError("global planner 'neural' needs global_model (a best.pt of `navlearn train global`)")
-        from navlearn.planning.neural.encoding import EncodingConfig
-        from navlearn.planning.neural.model import load_model
         from navlearn.planning.neural.planner import NeuralPlanner
 
-        net, config = load_model(model)
-        return NeuralPlanner(net, EncodingConfig(size=config.size), fallback=True)
+        return NeuralPlanner.from_checkpoint(model or None, fallback=True)
     raise ConfigError(f"unknown global planner {name!r}; available: {', '.join(GLOBAL_PLANNERS)}")
 
 

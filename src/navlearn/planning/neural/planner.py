@@ -5,10 +5,11 @@ cell that is not traversable (or unknown), cut a corner or revisit a cell are ma
 remaining move is taken, except that a valid move onto the goal is always taken. The rollout
 stops at the goal's coarse cell (success), when no move is left (NO_PATH) or after `horizon`
 steps (TIMEOUT). Beyond the paper, `backtrack` lets the rollout back out of up to that many dead
-ends (depth-first, the network's ranking deciding the order) before it gives up; it is 0 (the
-paper's rollout) unless asked for; and `tries` > 1 retries a failed rollout on the window turned
-or mirrored (the network is not exactly equivariant, so another symmetry often succeeds where one
-failed). A success maps back to a fine path through
+ends (depth-first, the network's ranking deciding the order) before it gives up, and `tries` > 1
+retries a failed rollout on the window turned or mirrored (the network is not exactly
+equivariant, so another symmetry often succeeds where one failed). `NeuralPlanner` defaults to
+backtrack 8 and tries 4; backtrack 0 and tries 1 is the paper's rollout (`rollout` alone, as the
+training's validation uses it). A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
 `fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
 fine path is then shortened by string pulling over traversable straight lines (`shortcut`):
@@ -180,8 +181,8 @@ class NeuralPlanner:
         horizon: int | None = None,
         fallback: bool = False,
         device: str = "cpu",
-        backtrack: int = 0,
-        tries: int = 1,
+        backtrack: int = 8,
+        tries: int = 4,
     ) -> None:
         if not 1 <= tries <= 8:
             raise ConfigError(f"tries must be 1..8 (symmetries of the square), got {tries}")
@@ -201,10 +202,10 @@ class NeuralPlanner:
         cls,
         path: str | Path | None = None,
         fallback: bool = False,
-        backtrack: int = 0,
+        backtrack: int = 8,
         device: str = "cpu",
         backend: str = "auto",
-        tries: int = 1,
+        tries: int = 4,
     ) -> NeuralPlanner:
         """The planner of a checkpoint: a `.pt` of `navlearn train global` (torch) or a `.onnx` of
         `navlearn export onnx` (onnxruntime). Default: the shipped model, in onnxruntime when it
