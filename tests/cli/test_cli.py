@@ -175,3 +175,11 @@ def test_neural_pipeline_through_the_cli(tmp_path: Path, capsys):  # type: ignor
         == 2
     )
     assert "not a navlearn neural-planner checkpoint" in capsys.readouterr().err
+    model = ["--model", str(run / "best.pt"), "--json"]
+    assert main(["evaluate", "global", "--data", str(data), "--split", "val", "--tries", "1", *model]) == 0
+    split = json.loads(capsys.readouterr().out)
+    assert split["episodes"] == 4 and sum(split["statuses"].values()) == 4
+    onnx = tmp_path / "model.onnx"
+    assert main(["export", "onnx", "--model", str(run / "best.pt"), "--out", str(onnx)]) == 0 and onnx.is_file()
+    assert main(["evaluate", "global", "--data", str(data), "--split", "val", "--model", str(onnx), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out.splitlines()[-1])["episodes"] == 4

@@ -154,6 +154,10 @@ def build_parser() -> argparse.ArgumentParser:
     where = glob.add_mutually_exclusive_group(required=True)
     where.add_argument("--maps", nargs="+", help="map files (map_server yaml, MovingAI .map, BARN .npy)")
     where.add_argument("--family", choices=["open", "obstacle_rich"], help="generated test maps (never training maps)")
+    where.add_argument(
+        "--data", type=Path, help="rollout success of the neural planner on a dataset split's episodes (--split)"
+    )
+    glob.add_argument("--split", choices=["train", "val", "test"], default="test", help="with --data (default test)")
     glob.add_argument("--n-maps", type=int, default=5, help="generated maps with --family (default 5)")
     glob.add_argument("--pairs", type=int, default=20, help="start-goal pairs per map (default 20)")
     glob.add_argument("--seed", type=int, default=0)
@@ -364,11 +368,26 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _evaluate_global(args: argparse.Namespace) -> int:
-    from navlearn.evaluation.global_planners import results_table, run_pairs, summarise, write_global_outputs
+    from navlearn.evaluation.global_planners import (
+        results_table,
+        run_pairs,
+        split_rollout_success,
+        summarise,
+        write_global_outputs,
+    )
     from navlearn.maps import Costmap, MapGenConfig, generate_map, resolve_map
     from navlearn.planning import AStarPlanner
     from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
 
+    if args.data:
+        result = split_rollout_success(_neural_planner(args), args.data, args.split)
+        print(
+            json.dumps(result)
+            if args.json
+            else f"{args.split} episodes {result['episodes']}: rollout success "
+            f"{100 * result['success_rate']:.1f}% {result['statuses']}"
+        )
+        return 0
     if args.maps:
         grids = [resolve_map(m) for m in args.maps]
     else:

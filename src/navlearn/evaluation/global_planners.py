@@ -218,3 +218,25 @@ def write_global_outputs(
         )
     written.append(write_text(out / "examples.md", "\n".join(lines) + "\n"))
     return written
+
+
+def split_rollout_success(planner: Any, folder: str | Path, split: str = "test") -> dict[str, Any]:
+    """Rollout success of a `NeuralPlanner` on the episodes of a dataset split (their coarse
+    windows, start to goal, as in training's validation): {"episodes", "success_rate",
+    "statuses": {STATUS: count}}."""
+    from navlearn.planning.neural.dataset import load_split
+    from navlearn.planning.neural.encoding import static_channels
+
+    data = load_split(folder, split)
+    if data.arrays["coarse"].shape[-1] != planner.encoding.size:
+        raise ConfigError(f"{folder}: S = {data.arrays['coarse'].shape[-1]}, the model's S = {planner.encoding.size}")
+    statuses: dict[str, int] = {}
+    for e in range(data.episodes):
+        path = data.episode_path(e)
+        status = planner.rollout_window(static_channels(data.arrays["coarse"][e]), path[0], path[-1]).status.name
+        statuses[status] = statuses.get(status, 0) + 1
+    return {
+        "episodes": data.episodes,
+        "success_rate": statuses.get("OK", 0) / max(data.episodes, 1),
+        "statuses": statuses,
+    }

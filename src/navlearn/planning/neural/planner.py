@@ -228,7 +228,9 @@ class NeuralPlanner:
             model, EncodingConfig(size=config.size), fallback=fallback, device=device, backtrack=backtrack, tries=tries
         )
 
-    def _rollout(self, static: NDArray[np.float32], start: NDArray[np.int64], goal: NDArray[np.int64]) -> RolloutResult:
+    def rollout_window(
+        self, static: NDArray[np.float32], start: NDArray[np.int64], goal: NDArray[np.int64]
+    ) -> RolloutResult:
         """The rollout, tried under up to `tries` symmetries of the window (`TRY_ORDER`) until one
         reaches the goal; its cells are mapped back to the window's frame."""
         size = static.shape[-1]
@@ -274,7 +276,7 @@ class NeuralPlanner:
         window = make_window(cm.shape, start, goal, cm.resolution, self.encoding)
         static = static_channels(coarse_costs(cm, window))
         s, g = window.to_coarse([start, goal])
-        result = self._rollout(static, s, g)
+        result = self.rollout_window(static, s, g)
         fine = None
         if result.status is PlanStatus.OK:
             # through the block centres, or, when the start's or goal's block is not fully free,
