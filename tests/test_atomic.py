@@ -17,3 +17,14 @@ def test_success_replaces_and_failure_keeps_the_old_file(tmp_path: Path):
         assert tmp.name.endswith(".npz")
         tmp.write_text("new")
     assert target.read_text() == "new"
+
+
+def test_written_files_get_the_usual_permissions(tmp_path):  # type: ignore[no-untyped-def]
+    import os
+
+    mask = os.umask(0o022)
+    try:
+        path = write_text(tmp_path / "a.txt", "x")
+    finally:
+        os.umask(mask)
+    assert path.stat().st_mode & 0o777 == 0o644

@@ -24,9 +24,17 @@ def atomic_path(target: str | os.PathLike[str], suffix: str = ".tmp") -> Iterato
     tmp = Path(name)
     try:
         yield tmp
+        if tmp.exists():  # mkstemp makes it owner-only; give it the permissions open() would
+            os.chmod(tmp, 0o666 & ~_umask())
         tmp.replace(target)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def write_text(target: str | os.PathLike[str], text: str) -> Path:
