@@ -1,6 +1,7 @@
 """ONNX export of the fast variant and its onnxruntime inference path.
 
-The exported graph takes the static channels (1, 3, S, S) and the goal plane (1, S, S) and
+The exported graph takes the static channels (1, 3, S, S) and the goal plane (1, S, S) (any S,
+as the network is fully convolutional) and
 returns the encoder's features (1, w, S, S) and the action head's weights (w1 (H, w * 9), b1,
 w2 (8, H), b2), so one `.onnx` file is all a rollout needs: onnxruntime runs the encoder and the
 numba kernel runs the rollout, as with torch (`planner.rollout`). The model config travels in the
@@ -19,6 +20,7 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 from torch import Tensor, nn
+from torch.export import Dim
 
 from navlearn.atomic import atomic_path
 from navlearn.errors import ConfigError, NavlearnError
@@ -56,6 +58,7 @@ def export_onnx(checkpoint: str | Path, out: str | Path) -> Path:
         raise ConfigError(f"{checkpoint}: ONNX export covers the fast variant only (this is {config.variant!r})")
     s = config.size
     static, goal = torch.zeros(1, 3, s, s), torch.zeros(1, s, s)
+    side = Dim("side", min=8, max=4096)  # any window side: the planner may enlarge S
     goal[0, s // 2, s // 2] = 1.0
     out = Path(out)
     with atomic_path(out, suffix=".onnx") as tmp:
@@ -64,6 +67,7 @@ def export_onnx(checkpoint: str | Path, out: str | Path) -> Path:
             (static, goal),
             input_names=["static", "goal"],
             output_names=list(OUTPUTS),
+            dynamic_shapes={"static": {2: side, 3: side}, "goal": {1: side, 2: side}},
             verbose=False,
         )
         assert program is not None

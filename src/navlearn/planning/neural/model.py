@@ -92,9 +92,9 @@ class PaperNet(nn.Module):
 def goal_offsets(goal_plane: Tensor) -> Tensor:
     """(B, 2, S, S) planes (goal_row - row, goal_col - col) / S from one-hot goal planes (B, S, S)."""
     b, s, _ = goal_plane.shape
-    flat = goal_plane.reshape(b, -1).argmax(dim=1)
-    gr, gc = (flat // s).float(), (flat % s).float()
     idx = torch.arange(s, device=goal_plane.device, dtype=torch.float32)
+    plane = goal_plane.float()
+    gr, gc = (plane.sum(dim=2) * idx).sum(dim=1), (plane.sum(dim=1) * idx).sum(dim=1)  # the one 1's row, col
     dr = (gr[:, None, None] - idx[None, :, None]).expand(b, s, s)
     dc = (gc[:, None, None] - idx[None, None, :]).expand(b, s, s)
     return torch.stack([dr, dc], dim=1) / s

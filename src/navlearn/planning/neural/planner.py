@@ -9,7 +9,10 @@ ends (depth-first, the network's ranking deciding the order) before it gives up,
 retries a failed rollout on the window turned or mirrored (the network is not exactly
 equivariant, so another symmetry often succeeds where one failed). `NeuralPlanner` defaults to
 backtrack 8 and tries 4; backtrack 0 and tries 1 is the paper's rollout (`rollout` alone, as the
-training's validation uses it). A success maps back to a fine path through
+training's validation uses it). The window's side S starts at the model's (`EncodingConfig.size`);
+when block-max resampling closes every coarse route between start and goal (a narrow door at a
+large k; a 4-connected flood fill tells), the planner re-encodes at 2S, then 3S (up to
+`max_size`), where k is smaller (the fast variant is fully convolutional). A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
 `fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
 fine path is then shortened by string pulling over traversable straight lines (`shortcut`):
@@ -21,12 +24,13 @@ from __future__ import annotations
 import importlib.util
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 import torch
 from numpy.typing import ArrayLike, NDArray
+from scipy import ndimage
 
 from navlearn.errors import ConfigError
 from navlearn.maps import Costmap, GridMap
@@ -155,6 +159,15 @@ def rollout_loop(
     return RolloutResult(np.array(stack), status, backtracks)
 
 
+def _connected(coarse: NDArray[np.uint8], start: NDArray[np.int64], goal: NDArray[np.int64]) -> bool:
+    """Whether start and goal lie in one 4-connected region of traversable coarse cells (the
+    rollout's moves, with no corner cutting, connect exactly these)."""
+    free = coarse < 253
+    free[start[0], start[1]] = free[goal[0], goal[1]] = True
+    labels, _ = ndimage.label(free)
+    return bool(labels[start[0], start[1]] == labels[goal[0], goal[1]])
+
+
 def _traversable(costs: NDArray[np.uint8], cells: NDArray[np.int64]) -> bool:
     """All cells traversable (< 253) and no diagonal step cuts a non-traversable corner."""
     if (costs[cells[:, 0], cells[:, 1]] >= 253).any():
@@ -183,6 +196,7 @@ class NeuralPlanner:
         device: str = "cpu",
         backtrack: int = 8,
         tries: int = 4,
+        max_size: int = 192,
     ) -> None:
         if not 1 <= tries <= 8:
             raise ConfigError(f"tries must be 1..8 (symmetries of the square), got {tries}")
@@ -190,7 +204,8 @@ class NeuralPlanner:
             raise ConfigError(f"backtrack must be >= 0, got {backtrack}")
         self.model = model if isinstance(model, OnnxFastNet) else model.to(device).eval()
         self.encoding = encoding
-        self.horizon = horizon or 4 * encoding.size
+        self.horizon = horizon
+        self.sizes = tuple(m * encoding.size for m in range(1, 4) if m * encoding.size <= max(max_size, encoding.size))
         self.fallback = fallback
         self.backtrack = backtrack
         self.tries = tries
@@ -241,7 +256,7 @@ class NeuralPlanner:
                 np.asarray(transform_array(static, t), np.float32),
                 s,
                 g,
-                self.horizon,
+                self.horizon or 4 * size,
                 self.device,
                 self.backtrack,
             )
@@ -273,9 +288,13 @@ class NeuralPlanner:
                 return PlanResult(PlanStatus.OUT_OF_BOUNDS, message=f"{which} cell {cell.tolist()} is outside the grid")
             if costs[cell[0], cell[1]] >= 253:
                 return PlanResult(status, message=f"{which} cell {cell.tolist()} is not traversable")
-        window = make_window(cm.shape, start, goal, cm.resolution, self.encoding)
-        static = static_channels(coarse_costs(cm, window))
-        s, g = window.to_coarse([start, goal])
+        for size in self.sizes:
+            window = make_window(cm.shape, start, goal, cm.resolution, replace(self.encoding, size=size))
+            coarse = coarse_costs(cm, window)
+            s, g = window.to_coarse([start, goal])
+            if window.k == 1 or _connected(coarse, s, g):
+                break
+        static = static_channels(coarse)
         result = self.rollout_window(static, s, g)
         fine = None
         if result.status is PlanStatus.OK:
