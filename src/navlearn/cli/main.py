@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from navlearn import __version__
+from navlearn.cli import learned as learned_cli
 from navlearn.errors import InputError, NavlearnError
 
 EXIT_NO_PATH = 1
@@ -70,7 +71,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="run one closed-loop episode in the simulator")
     sim.add_argument("--scenario", required=True, help="a built-in scenario (static, obstacle) or a scenario YAML")
-    sim.add_argument("--controller", choices=["dwa"], default="dwa", help="local planner (default dwa)")
+    sim.add_argument("--controller", choices=["dwa", "teacher", "bc", "ppo"], default="dwa", help="local planner")
     sim.add_argument("--seed", type=int, default=0, help="seed of the lidar noise (default 0)")
     sim.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields (critic weights, horizon, ...)")
     sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
@@ -93,6 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     train_global.add_argument("--epochs", type=int, default=10)
     train_global.add_argument("--batch-size", type=int, default=64)
     train_global.add_argument("--seed", type=int, default=0)
+    learned_cli.add_train_parsers(train_sub)
 
     ev = sub.add_parser("evaluate", help="run evaluation suites")
     ev_sub = ev.add_subparsers(dest="evaluate_command", required=True, metavar="KIND")
@@ -101,7 +103,8 @@ def build_parser() -> argparse.ArgumentParser:
     local.add_argument("--maps", nargs="+", default=(), help="map_server maps for the maps suite")
     local.add_argument("--barn-dir", type=Path, help="BARN folder with grid_files/ and path_files/")
     local.add_argument("--worlds", help="BARN world ids, e.g. 0,6,12 (default: all in --barn-dir)")
-    local.add_argument("--controller", default="dwa", help="comma-separated local planners (default dwa)")
+    local.add_argument("--controller", default="dwa", help="comma-separated: dwa, teacher, bc, ppo, learned")
+    local.add_argument("--model", type=Path, help="model file for the learned controller (or for bc or ppo)")
     local.add_argument(
         "--runs",
         type=int,
@@ -112,6 +115,7 @@ def build_parser() -> argparse.ArgumentParser:
     local.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     local.add_argument("--out", type=Path, help="output folder (default navlearn_out/eval/SUITE)")
     local.add_argument("--json", action="store_true", help="print one JSON object")
+    learned_cli.add_offline_parser(ev_sub)
 
     glob = ev_sub.add_parser("global", help="paired comparison of global planners on the same start-goal pairs")
     where = glob.add_mutually_exclusive_group(required=True)
@@ -171,7 +175,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "data":
             return _data_global(args)
         if args.command == "train":
-            return _train_global(args)
+            return _train_global(args) if args.train_command == "global" else learned_cli.run_train(args)
         if args.maps_command == "generate":
             return _generate(args)
         return _show(args)
@@ -271,6 +275,8 @@ def _simulate(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     if args.evaluate_command == "global":
         return _evaluate_global(args)
+    if args.evaluate_command == "offline":
+        return learned_cli.run_offline(args)
     from navlearn.evaluation.report import write_figures, write_outputs
     from navlearn.evaluation.runner import aggregate, build_trials, run_suite, scenario_for
 
@@ -281,11 +287,12 @@ def _evaluate(args: argparse.Namespace) -> int:
             worlds = [int(w) for w in args.worlds.split(",")]
         except ValueError:
             raise InputError(f"--worlds must be comma-separated integers, got {args.worlds!r}") from None
-    trials = build_trials(args.suite, controllers, args.runs, args.seed, args.maps, args.barn_dir, worlds)
+    models = learned_cli.model_map(controllers, args.model)
+    trials = build_trials(args.suite, controllers, args.runs, args.seed, args.maps, args.barn_dir, worlds, models)
     for name in controllers:
         from navlearn.sim.episode import make_controller
 
-        make_controller(name, "turtlebot3_burger")  # an unknown name fails before any run
+        make_controller(name, "turtlebot3_burger", model=models.get(name))  # a bad name or model fails before any run
     out = args.out or DEFAULT_OUT / "eval" / args.suite
     results = run_suite(trials, out, workers=args.workers, progress=not args.json)
     summary = aggregate(results)

@@ -58,6 +58,8 @@ class Trial:
     key: str
     seed: int
     controller: str
+    model: str = ""
+    """Model file of a learned controller ("" for its shipped model)."""
 
     @property
     def id(self) -> str:
@@ -73,8 +75,10 @@ def build_trials(
     maps: Sequence[str] = (),
     barn_dir: str | Path | None = None,
     worlds: Sequence[int] | None = None,
+    models: dict[str, str] | None = None,
 ) -> list[Trial]:
-    """The paired trials of a suite (see the module docstring)."""
+    """The paired trials of a suite (see the module docstring); `models` maps a learned
+    controller to its model file."""
     if suite not in SUITES:
         raise ConfigError(f"unknown suite {suite!r}; suites: {', '.join(SUITES)}")
     if runs < 1:
@@ -91,7 +95,8 @@ def build_trials(
         keyed = [(f"maps:{Path(m).resolve()}:{seed + i}", seed + i) for m in maps for i in range(runs)]
     else:
         keyed = [(f"barn:{f}", seed + i) for f in barn_worlds(barn_dir, worlds) for i in range(runs)]
-    return [Trial(suite, key, s, c) for c in controllers for key, s in keyed]
+    models = models or {}
+    return [Trial(suite, key, s, c, models.get(c, "")) for c in controllers for key, s in keyed]
 
 
 def barn_worlds(barn_dir: str | Path | None, worlds: Sequence[int] | None) -> list[Path]:
@@ -149,7 +154,7 @@ def shortest_length(scenario: Scenario) -> float:
 def run_trial(trial: Trial) -> dict[str, object]:
     """Run one trial; its episode summary plus the suite's score and the trajectory arrays."""
     scenario = scenario_for(trial)
-    record = run_episode(scenario, controller=trial.controller, seed=trial.seed)
+    record = run_episode(scenario, controller=trial.controller, seed=trial.seed, model=trial.model or None)
     result = episode_summary(record)
     poses, velocities, commands = record.trajectory()
     shortest = shortest_length(scenario)

@@ -65,7 +65,9 @@ class RewardConfig:
 
 class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
     """See the module docstring. `scenario` fixes the task (a name, a YAML path or a Scenario);
-    without it every reset draws a `random_scenario` on a generated map of `families`."""
+    without it every reset draws a `random_scenario` on a generated map of `families`, its seed
+    (which fixes the map) from [scenario_seeds[0], scenario_seeds[1]) (keep training maps apart
+    from evaluation maps)."""
 
     metadata = {"render_modes": []}
 
@@ -76,7 +78,11 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         n_obstacles: int = 2,
         reward: RewardConfig | None = None,
         replan_period: float = 1.0,
+        scenario_seeds: tuple[int, int] = (0, 2**31),
     ) -> None:
+        if not 0 <= scenario_seeds[0] < scenario_seeds[1] <= 2**31:
+            raise ConfigError(f"scenario_seeds must be 0 <= low < high <= 2**31, got {scenario_seeds}")
+        self.scenario_seeds = (int(scenario_seeds[0]), int(scenario_seeds[1]))
         self.fixed = load_scenario(scenario) if isinstance(scenario, str) else scenario
         if any(f not in FAMILIES for f in families) or not families:
             raise ConfigError(f"families must be a non-empty subset of {FAMILIES}, got {families}")
@@ -107,7 +113,8 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
                 scenario = self.fixed
             else:
                 family = self.families[int(self.np_random.integers(len(self.families)))]
-                scenario = random_scenario(family, int(self.np_random.integers(2**31)), n_obstacles=self.n_obstacles)
+                scenario_seed = int(self.np_random.integers(*self.scenario_seeds))
+                scenario = random_scenario(family, scenario_seed, n_obstacles=self.n_obstacles)
             self.sim = Simulation(
                 scenario, self.planner, int(self.np_random.integers(2**31)), replan_period=self.replan_period
             )

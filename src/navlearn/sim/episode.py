@@ -13,6 +13,7 @@ touches the true grid), "timeout" (the scenario's time limit) or "no_path" (A* f
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -63,11 +64,30 @@ class EpisodeRecord:
         return poses, velocities, self.commands
 
 
-def make_controller(name: str, robot: str, dwa_config: DWAConfig | None = None) -> DWAPlanner:
-    """A local planner by name (only "dwa" until the learned planner lands)."""
+CONTROLLERS = ("dwa", "teacher", "bc", "ppo", "learned")
+
+
+def make_controller(
+    name: str, robot: str, dwa_config: DWAConfig | None = None, model: str | Path | None = None
+) -> DWAPlanner:
+    """A local planner by name: "dwa"; "teacher" (the DWA with the smoothness critic that labels
+    behaviour cloning); "bc" and "ppo" (the learned DWA with the shipped models, or with `model`
+    when given); "learned" (the learned DWA with the model file `model`)."""
+    profile = robot_profile(robot)
     if name == "dwa":
-        return DWAPlanner(robot_profile(robot), dwa_config)
-    raise ConfigError(f"unknown controller {name!r}; available: dwa")
+        return DWAPlanner(profile, dwa_config)
+    if name == "teacher":
+        from navlearn.control.learned.teacher import TeacherPlanner
+
+        return TeacherPlanner(profile, dwa_config)
+    if name in ("bc", "ppo", "learned"):
+        from navlearn.control.learned.selector import LearnedDWAPlanner, shipped_model_path
+
+        if model is None and name == "learned":
+            raise ConfigError("the learned controller needs a model file (--model PATH)")
+        path = model if model is not None else shipped_model_path(name)
+        return LearnedDWAPlanner.from_file(path, profile, dwa_config)
+    raise ConfigError(f"unknown controller {name!r}; available: {', '.join(CONTROLLERS)}")
 
 
 class Simulation:
@@ -158,9 +178,11 @@ def run_episode(
     lidar: LidarConfig | None = None,
     replan_period: float = 1.0,
     dwa_config: DWAConfig | None = None,
+    model: str | Path | None = None,
 ) -> EpisodeRecord:
-    """Run one seeded episode (the seed drives the lidar noise); `replan_period` [s], 0: never."""
-    planner = make_controller(controller, scenario.robot, dwa_config)
+    """Run one seeded episode (the seed drives the lidar noise); `replan_period` [s], 0: never;
+    `model`: the model file of a learned controller (see `make_controller`)."""
+    planner = make_controller(controller, scenario.robot, dwa_config, model)
     sim = Simulation(scenario, planner, seed, lidar, replan_period)
     record = EpisodeRecord(scenario.name, controller, seed, dt=sim.profile.dt, goal=sim.goal.copy())
     record.final_pose = sim.pose.copy()

@@ -27,6 +27,19 @@ CONTEXT_NAMES = ("dx_g", "dy_g", "dtheta_g", "v", "w", "d_g", "d_min")
 CANDIDATE_NAMES = ("v", "w", "c_obs", "c_goal", "c_speed", "c_path", "c_total", "m")
 
 
+def feature_index(name: str, candidate: int | None = None) -> int:
+    """Position of a feature in the observation: a context value (candidate None) or a value of
+    candidate `candidate` (0-based, lattice order)."""
+    if candidate is None:
+        return CONTEXT_NAMES.index(name)
+    return N_CONTEXT + N_PER_CANDIDATE * candidate + CANDIDATE_NAMES.index(name)
+
+
+def validity_of(obs: NDArray[np.floating]) -> NDArray[np.floating]:
+    """The validity flags m (..., K) of observations (..., 7 + 8 K) (a view, no copy)."""
+    return obs[..., N_CONTEXT + N_PER_CANDIDATE - 1 :: N_PER_CANDIDATE]
+
+
 def observation_size(n_candidates: int = 63) -> int:
     """7 + 8 * n_candidates (511 for the 63-candidate lattice)."""
     return N_CONTEXT + N_PER_CANDIDATE * n_candidates

@@ -1,0 +1,123 @@
+"""CLI of the learned DWA: `navlearn train bc|ppo` and `navlearn evaluate offline` (Table VI).
+Builders add the sub-commands to main's parsers; handlers run them (torch is imported only in
+the handlers)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from pathlib import Path
+from typing import Any
+
+from navlearn.errors import InputError
+
+PRESETS = ("tiny", "quick", "paper")
+
+
+def add_train_parsers(train_sub: Any) -> None:
+    """`train bc` and `train ppo`."""
+    bc = train_sub.add_parser("bc", help="behaviour cloning of the learned DWA on the teacher's choices")
+    bc.add_argument("--preset", choices=PRESETS, default="quick", help="data and training size (default quick)")
+    bc.add_argument("--out", type=Path, required=True, help="run folder (data_*.npz, metrics.csv, last.pt, best.pt)")
+    bc.add_argument("--epochs", type=int, help="maximum epochs (default: the preset's)")
+    bc.add_argument("--seed", type=int, default=0, help="seed of the initialisation and batches (default 0)")
+    ppo = train_sub.add_parser("ppo", help="PPO fine-tuning of a BC model under the soft validity mask")
+    ppo.add_argument("--preset", choices=PRESETS, default="quick", help="training size (default quick)")
+    ppo.add_argument("--bc-model", type=Path, required=True, help="best.pt of `navlearn train bc`")
+    ppo.add_argument("--data", type=Path, help="BC run folder for Table VI (default: the folder of --bc-model)")
+    ppo.add_argument("--out", type=Path, required=True, help="run folder (metrics.csv, last.zip, best.pt)")
+    ppo.add_argument("--timesteps", type=int, help="environment steps (default: the preset's)")
+    ppo.add_argument("--seed", type=int, default=0, help="seed of SB3 and the environments (default 0)")
+
+
+def add_offline_parser(ev_sub: Any) -> None:
+    """`evaluate offline` (Table VI)."""
+    off = ev_sub.add_parser("offline", help="Table VI: accuracy and loss of learned-DWA models on BC data")
+    off.add_argument("--data", type=Path, required=True, help="BC run folder with data_val.npz and data_meta.npz")
+    off.add_argument("--controller", default="bc,ppo", help="comma-separated shipped models (default bc,ppo)")
+    off.add_argument("--model", type=Path, nargs="*", default=(), help="model files instead of the shipped ones")
+    off.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def model_map(controllers: list[str], model: Path | None) -> dict[str, str]:
+    """`evaluate local --model PATH`: the file of the `learned` controller (also bc or ppo when it
+    is the only learned name given)."""
+    learned = [c for c in controllers if c in ("bc", "ppo", "learned")]
+    if model is None:
+        if "learned" in learned:
+            raise InputError("--controller learned needs --model PATH")
+        return {}
+    if not Path(model).is_file():
+        raise InputError(f"{model}: no such learned-DWA model file")
+    if len(learned) != 1:
+        raise InputError("--model PATH goes with exactly one of bc, ppo, learned in --controller")
+    return {learned[0]: str(model)}
+
+
+def _command() -> str:
+    return "navlearn " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+
+
+def run_train(args: argparse.Namespace) -> int:
+    """`train bc` / `train ppo`."""
+    if args.train_command == "bc":
+        from navlearn.train import bc
+
+        bc_config = bc.with_overrides(bc.preset(args.preset), epochs=args.epochs, seed=args.seed)
+        summary = bc.train(bc_config, args.out, command=_command())
+        print(_table_vi({"bc": summary}))
+        print(f"model {Path(args.out) / 'best.pt'} (best epoch {summary['best_epoch']})")
+        return 0
+    from navlearn.train import ppo
+
+    ppo_config = ppo.with_overrides(ppo.preset(args.preset), timesteps=args.timesteps, seed=args.seed)
+    summary = ppo.train(ppo_config, args.bc_model, args.out, data=args.data, command=_command())
+    print(_table_vi({"ppo": summary}))
+    best = summary["best"]
+    print(
+        f"model {Path(args.out) / 'best.pt'} (after {best['timesteps']} timesteps: validation return "
+        f"{best['val_return']:.2f}, success {best['val_success']:.2f})"
+    )
+    return 0
+
+
+def run_offline(args: argparse.Namespace) -> int:
+    """`evaluate offline`: Table VI."""
+    from navlearn.control.learned.model import load_model
+    from navlearn.control.learned.selector import shipped_model_path
+    from navlearn.train.bc import load_data, offline_metrics
+
+    if args.model:
+        models = {Path(m).stem if len(args.model) > 1 else "learned": Path(m) for m in args.model}
+    else:
+        models = {c.strip(): shipped_model_path(c.strip()) for c in args.controller.split(",") if c.strip()}
+    splits = {split: load_data(args.data, split) for split in ("val", "meta")}
+    table = {}
+    for name, path in models.items():
+        model, _ = load_model(path)
+        table[name] = {split: offline_metrics(model, arrays) for split, arrays in splits.items()}
+    if args.json:
+        print(json.dumps({"data": str(args.data), "models": table}))
+    else:
+        print(_table_vi(table))
+    return 0
+
+
+def _table_vi(table: dict[str, dict[str, Any]]) -> str:
+    """Table VI in the paper's layout: accuracy and loss on the validation split (against the
+    teacher's labels, and the accuracy against the plain DWA's), Meta Val. Acc. on held-out maps."""
+    names = list(table)
+    rows = [
+        ("Accuracy (val, teacher labels)", lambda s: s["val"]["accuracy"]),
+        ("Loss (val, cross-entropy)", lambda s: s["val"]["loss"]),
+        ("Accuracy (val, plain DWA labels)", lambda s: s["val"]["dwa_accuracy"]),
+        ("Meta Val. Acc. (held-out maps, mean per episode)", lambda s: s["meta"]["episode_accuracy"]),
+        ("Samples val / meta", lambda s: f"{s['val']['samples']} / {s['meta']['samples']}"),
+    ]
+    lines = ["| Metric | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
+    for label, get in rows:
+        cells = [get(table[n]) for n in names]
+        lines.append(f"| {label} | " + " | ".join(c if isinstance(c, str) else f"{c:.4f}" for c in cells) + " |")
+    return "\n".join(lines)

@@ -1,0 +1,142 @@
+"""The paper's candidate-selection MLP (torch) and its model file.
+
+Network: the raw 511-dim observation (`features.build_observation`) -> feature scaling ->
+Linear + ReLU per hidden layer -> Linear to 63 logits z. The validity-aware adjustment
+z~ = z + beta * (1 - m), beta < 0, with m the validity flags read from the raw observation, is
+part of `forward`, so behaviour cloning, the PPO actor and deployment all use the same z~.
+
+Feature scaling (saved with the model as the buffers `mean` and `std`): x' = (x - mean) / std
+per feature, mean and std measured on the behaviour-cloning training split; std is floored at
+`STD_FLOOR` so a feature that never varied there (e.g. d_min capped at the lidar range) is only
+centred, never blown up.
+
+Model file: a torch checkpoint {"format": FORMAT, "config": SelectorConfig fields,
+"state_dict": weights and scaling, "card": JSON-able model card (config, data, command,
+metrics)}, read with `weights_only=True`.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from torch import nn
+
+from navlearn.atomic import atomic_path
+from navlearn.config import check_range
+from navlearn.control.learned.features import N_CONTEXT, N_PER_CANDIDATE, observation_size
+from navlearn.errors import ConfigError, InputError
+
+FORMAT = "navlearn-learned-dwa-v1"
+STD_FLOOR = 1e-2
+"""Smallest feature standard deviation used for scaling [feature units]."""
+
+
+@dataclass(frozen=True)
+class SelectorConfig:
+    """The selector network."""
+
+    n_candidates: int = 63
+    """K, candidates of the DWA lattice [-]."""
+    hidden: tuple[int, ...] = (128, 128)
+    """Widths of the hidden layers [-]."""
+    beta: float = -10.0
+    """Logit offset of an invalid candidate (z~ = z + beta (1 - m)); must be < 0 [-]."""
+
+    def __post_init__(self) -> None:
+        check_range("SelectorConfig", "n_candidates", self.n_candidates, 1, 2500)
+        if not self.hidden or any(int(h) < 1 for h in self.hidden):
+            raise ConfigError(f"SelectorConfig.hidden must be positive layer widths, got {self.hidden}")
+        if not self.beta < 0:
+            raise ConfigError(f"SelectorConfig.beta must be < 0 (a penalty on invalid candidates), got {self.beta}")
+        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+
+    @property
+    def obs_size(self) -> int:
+        """7 + 8 K."""
+        return observation_size(self.n_candidates)
+
+
+class SelectorMLP(nn.Module):
+    """Observation (B, 7 + 8 K) -> adjusted logits z~ (B, K); see the module docstring."""
+
+    mean: torch.Tensor
+    std: torch.Tensor
+
+    def __init__(
+        self, config: SelectorConfig, mean: NDArray[np.floating] | None = None, std: NDArray[np.floating] | None = None
+    ) -> None:
+        super().__init__()
+        self.config = config
+        d = config.obs_size
+        m = np.zeros(d, np.float32) if mean is None else np.asarray(mean, np.float32)
+        s = np.ones(d, np.float32) if std is None else np.maximum(np.asarray(std, np.float32), STD_FLOOR)
+        if m.shape != (d,) or s.shape != (d,) or not (np.isfinite(m).all() and np.isfinite(s).all()):
+            raise InputError(f"feature mean and std must be finite ({d},) arrays, got {m.shape} and {s.shape}")
+        self.register_buffer("mean", torch.from_numpy(m.copy()))
+        self.register_buffer("std", torch.from_numpy(s.copy()))
+        layers: list[nn.Module] = []
+        width = d
+        for h in config.hidden:
+            layers += [nn.Linear(width, h), nn.ReLU()]
+            width = h
+        layers.append(nn.Linear(width, config.n_candidates))
+        self.net = nn.Sequential(*layers)
+
+    def logits(self, obs: torch.Tensor) -> torch.Tensor:
+        """Raw logits z (B, K) of raw observations (B, 7 + 8 K)."""
+        return self.net((obs - self.mean) / self.std)
+
+    def adjust(self, logits: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
+        """z~ = z + beta (1 - m), m from the raw observations."""
+        mask = obs[:, N_CONTEXT + N_PER_CANDIDATE - 1 :: N_PER_CANDIDATE]
+        return logits + self.config.beta * (1.0 - mask)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        return self.adjust(self.logits(obs), obs)
+
+
+def fit_scaling(obs: NDArray[np.floating]) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Per-feature (mean, std) of training observations (N, D), std floored at STD_FLOOR."""
+    x = np.asarray(obs, np.float64)
+    return x.mean(axis=0).astype(np.float32), np.maximum(x.std(axis=0), STD_FLOOR).astype(np.float32)
+
+
+def save_model(path: str | os.PathLike[str], model: SelectorMLP, card: dict[str, Any]) -> Path:
+    """Write the model file atomically (see the module docstring)."""
+    payload = {
+        "format": FORMAT,
+        "config": {**asdict(model.config), "hidden": list(model.config.hidden)},
+        "state_dict": {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
+        "card": card,
+    }
+    with atomic_path(path) as tmp:
+        torch.save(payload, tmp)
+    return Path(path)
+
+
+def load_model(path: str | os.PathLike[str]) -> tuple[SelectorMLP, dict[str, Any]]:
+    """(model in eval mode, model card) of a model file; InputError if it is missing, corrupt or
+    not a learned-DWA model."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such learned-DWA model file")
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # truncated, foreign or not a torch file at all
+        raise InputError(f"{path}: cannot read the learned-DWA model ({type(exc).__name__}: {exc})") from None
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise InputError(f"{path}: not a learned-DWA model file (expected format {FORMAT!r})")
+    try:
+        model = SelectorMLP(SelectorConfig(**payload["config"]))
+        model.load_state_dict(payload["state_dict"])
+    except (KeyError, TypeError, RuntimeError, ConfigError) as exc:
+        raise InputError(f"{path}: the weights do not match the model config ({exc})") from None
+    if not all(torch.isfinite(v).all() for v in model.state_dict().values()):
+        raise InputError(f"{path}: the model holds non-finite weights")
+    return model.eval(), dict(payload.get("card", {}))

@@ -1,0 +1,137 @@
+"""The learned DWA at deployment: the DWA cycle with the classical selection step replaced by the
+candidate-selection MLP, behind a safety shield.
+
+Each cycle: `DWAPlanner.evaluate` (lattice, rollouts, critics, validity) -> the 511-dim
+observation -> adjusted logits z~ = z + beta (1 - m) -> a = argmax z~ -> shield -> `finish`
+(goal stop and recovery exactly as the DWA).
+
+Shield (beyond the paper): the soft mask only lowers an invalid candidate's logit by |beta|, so
+argmax z~ can still be invalid. If it is and a valid candidate exists, the shield takes the
+valid candidate with the highest logit; if none is valid, DWA's recovery runs (rotate in place
+toward the lookahead point). An invalid candidate is therefore never executed. `shield_count`
+counts the cycles where the shield overrode the network, `recovery_count` those with no valid
+candidate.
+
+The network runs in numpy here (float32, the feature scaling folded into the first layer): a
+single 511-value forward pass costs a few microseconds, against tens for a torch call.
+"""
+
+from __future__ import annotations
+
+import os
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from navlearn.control.base import RobotState, Scan
+from navlearn.control.dwa.planner import DWAConfig, DWACycle, DWAPlanner
+from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
+from navlearn.control.learned.features import build_observation, validity_of
+from navlearn.errors import ConfigError, InputError
+
+SHIPPED = ("bc", "ppo")
+"""Names of the models shipped in navlearn/data/models/learned_dwa_<name>.pt."""
+
+
+def shipped_model_path(name: str) -> Path:
+    """Path of a shipped model ("bc" or "ppo")."""
+    if name not in SHIPPED:
+        raise ConfigError(f"unknown shipped learned-DWA model {name!r}; available: {', '.join(SHIPPED)}")
+    return Path(str(files("navlearn") / "data" / "models" / f"learned_dwa_{name}.pt"))
+
+
+def shield(adjusted: NDArray[np.floating], valid: NDArray[np.bool_]) -> tuple[int, bool]:
+    """(index, acted): argmax of the adjusted logits, or the valid candidate with the highest logit
+    when that argmax is invalid (acted True); -1 when no candidate is valid (recovery)."""
+    index = int(np.argmax(adjusted))
+    if valid[index]:
+        return index, False
+    if not valid.any():
+        return -1, False
+    return int(np.flatnonzero(valid)[np.argmax(adjusted[valid])]), True
+
+
+class NumpySelector:
+    """The selector MLP's forward pass in numpy: raw observation (7 + 8 K,) -> z~ (K,)."""
+
+    def __init__(self, weights: list[NDArray[np.float32]], biases: list[NDArray[np.float32]], beta: float) -> None:
+        self.weights = [np.ascontiguousarray(w, np.float32) for w in weights]
+        self.biases = [np.asarray(b, np.float32) for b in biases]
+        self.beta = float(beta)
+        self.obs_size = self.weights[0].shape[0]
+        self.n_candidates = self.weights[-1].shape[1]
+
+    @classmethod
+    def from_model(cls, model: object) -> NumpySelector:
+        """From a `model.SelectorMLP`; the scaling (x - mean) / std is folded into layer 1."""
+        import torch
+
+        linears = [m for m in model.net if isinstance(m, torch.nn.Linear)]  # type: ignore[attr-defined]
+        mean = model.mean.numpy().astype(np.float64)  # type: ignore[attr-defined]
+        std = model.std.numpy().astype(np.float64)  # type: ignore[attr-defined]
+        weights = [lin.weight.detach().numpy().T.astype(np.float64) for lin in linears]
+        biases = [lin.bias.detach().numpy().astype(np.float64) for lin in linears]
+        weights[0] = weights[0] / std[:, None]
+        biases[0] = biases[0] - mean @ weights[0]
+        return cls([w.astype(np.float32) for w in weights], [b.astype(np.float32) for b in biases], model.config.beta)  # type: ignore[attr-defined]
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> NumpySelector:
+        """From a model file (see `model.load_model`)."""
+        from navlearn.control.learned.model import load_model
+
+        return cls.from_model(load_model(path)[0])
+
+    def logits(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
+        """Raw logits z (K,) of one raw observation; InputError on a wrong shape or non-finite values."""
+        x = np.asarray(obs, np.float32)
+        if x.shape != (self.obs_size,):
+            raise InputError(f"the observation must have shape ({self.obs_size},), got {x.shape}")
+        if not np.isfinite(x).all():
+            raise InputError("the observation holds NaN or infinite values")
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            x = x @ w + b
+            if i < last:
+                np.maximum(x, 0.0, out=x)
+        return x
+
+    def adjusted(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
+        """z~ = z + beta (1 - m) (K,)."""
+        m = validity_of(np.asarray(obs, np.float32))
+        return self.logits(obs) + np.float32(self.beta) * (1.0 - m)
+
+
+class LearnedDWAPlanner(DWAPlanner):
+    """The learned DWA (module docstring); the same `LocalPlanner` interface as `DWAPlanner`."""
+
+    def __init__(
+        self, selector: NumpySelector, profile: RobotProfile = TURTLEBOT3_BURGER, config: DWAConfig | None = None
+    ) -> None:
+        super().__init__(profile, config)
+        k = self.config.n_candidates
+        if selector.n_candidates != k:
+            raise ConfigError(f"the selector scores {selector.n_candidates} candidates but the DWA lattice has {k}")
+        self.selector = selector
+        self.shield_count = 0
+        self.recovery_count = 0
+        self.cycles = 0
+
+    @classmethod
+    def from_file(
+        cls, path: str | os.PathLike[str], profile: RobotProfile = TURTLEBOT3_BURGER, config: DWAConfig | None = None
+    ) -> LearnedDWAPlanner:
+        """A planner driven by the model file at `path`."""
+        return cls(NumpySelector.load(path), profile, config)
+
+    def cycle(self, state: RobotState, scan: Scan) -> DWACycle:
+        """One learned cycle: evaluate, observe, adjusted logits, argmax, shield, special cases."""
+        cycle = self.evaluate(state, scan)
+        obs = build_observation(cycle, state, self.goal, scan)
+        index, acted = shield(self.selector.adjusted(obs), cycle.valid)
+        self.cycles += 1
+        self.shield_count += acted
+        self.recovery_count += index < 0
+        return self.finish(cycle, state, index)

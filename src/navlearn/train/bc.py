@@ -1,0 +1,350 @@
+"""Behaviour cloning of the learned DWA on the teacher's candidate choices.
+
+Data: closed-loop runs of the teacher (`control.learned.teacher`: the DWA with a smoothness
+critic; with zero smoothness weights, the plain DWA) in the simulator, on seeded
+`random_scenario`s of both generated map families with unmapped obstacles. Each cycle with at
+least one valid candidate (and not at the goal) gives a sample (observation (511,), the teacher's
+index), plus the plain DWA's index on the same state (`dwa_label`, for reference). Splits are by
+map: the scenario seed fixes the map, and the three splits draw from disjoint seed ranges
+(SPLIT_SEED_BASE), all far from the evaluation suites' seeds (0 and up) and from the seeds the
+teacher was tuned on (900000 and up):
+- train: the model's weights and feature scaling;
+- val: early stopping and model choice (the paper's validation "Accuracy" and "Loss");
+- meta: held-out maps never used for any choice. "Meta Val. Acc." = the mean over meta episodes
+  of each episode's accuracy against the teacher (every episode weighs the same, however long).
+
+Training: AdamW, cross-entropy on the adjusted logits z~ = z + beta (1 - m) (the same adjustment
+as deployment), early stopping on the validation loss with `patience` epochs. Per epoch:
+metrics.csv (and TensorBoard when installed), last.pt (atomic; resumed with the same config,
+only `epochs` may grow) and best.pt (the model file, with its model card). Deterministic under
+a seed on the CPU.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from torch import nn
+
+from navlearn.atomic import atomic_path, write_text
+from navlearn.config import check_range
+from navlearn.control.dwa.planner import DWAPlanner
+from navlearn.control.kinematics import robot_profile
+from navlearn.control.learned.features import build_observation
+from navlearn.control.learned.model import SelectorConfig, SelectorMLP, fit_scaling, load_model, save_model
+from navlearn.control.learned.teacher import TeacherConfig, teacher_index
+from navlearn.errors import ConfigError, InputError
+from navlearn.maps import FAMILIES
+from navlearn.sim.episode import Simulation
+from navlearn.sim.scenarios import random_scenario
+
+SPLITS = ("train", "val", "meta")
+SPLIT_SEED_BASE = {"train": 1_000_000, "val": 2_000_000, "meta": 3_000_000}
+"""Scenario (map) seed of episode i of a split: base + i."""
+
+
+@dataclass(frozen=True)
+class DataConfig:
+    """Behaviour-cloning data."""
+
+    episodes: dict[str, int] = field(default_factory=lambda: {"train": 150, "val": 30, "meta": 30})
+    """Teacher episodes per split [-]."""
+    n_obstacles: int = 2
+    """Unmapped circular obstacles per scenario [-]."""
+    min_length: float = 3.0
+    """Shortest A* route of a scenario [m]."""
+    max_length: float = 10.0
+    """Longest A* route of a scenario [m]."""
+    teacher: TeacherConfig = field(default_factory=TeacherConfig)
+
+    def __post_init__(self) -> None:
+        if sorted(self.episodes) != sorted(SPLITS) or any(int(n) < 1 for n in self.episodes.values()):
+            raise ConfigError(f"DataConfig.episodes needs >= 1 episode for each of {SPLITS}, got {self.episodes}")
+        check_range("DataConfig", "n_obstacles", self.n_obstacles, 0, 20)
+        check_range("DataConfig", "min_length", self.min_length, 0.0, low_open=True)
+        check_range("DataConfig", "max_length", self.max_length, self.min_length)
+
+
+@dataclass(frozen=True)
+class BCConfig:
+    """Behaviour-cloning settings."""
+
+    data: DataConfig = field(default_factory=DataConfig)
+    model: SelectorConfig = field(default_factory=SelectorConfig)
+    epochs: int = 60
+    batch_size: int = 256
+    lr: float = 1e-3
+    """AdamW learning rate."""
+    weight_decay: float = 1e-4
+    patience: int = 8
+    """Epochs without a better validation loss before stopping [-]."""
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        check_range("BCConfig", "epochs", self.epochs, 1, 10_000)
+        check_range("BCConfig", "batch_size", self.batch_size, 1, 65_536)
+        check_range("BCConfig", "lr", self.lr, 0.0, 1.0, low_open=True)
+        check_range("BCConfig", "weight_decay", self.weight_decay, 0.0)
+        check_range("BCConfig", "patience", self.patience, 1, 10_000)
+
+
+PRESETS = {
+    "tiny": BCConfig(
+        data=DataConfig(episodes={"train": 2, "val": 1, "meta": 1}, max_length=4.0),
+        model=SelectorConfig(hidden=(32,)),
+        epochs=3,
+        batch_size=64,
+    ),
+    "quick": BCConfig(),
+    "paper": BCConfig(data=DataConfig(episodes={"train": 60, "val": 14, "meta": 20}, max_length=15.0)),
+}
+"""tiny: tests; quick: the shipped model (~10 min on one core); paper: the paper's 74
+train + validation episodes (its 38,512 samples came from longer episodes)."""
+
+
+def preset(name: str) -> BCConfig:
+    """A named preset (tiny, quick, paper)."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown preset {name!r}; presets: {', '.join(PRESETS)}")
+    return PRESETS[name]
+
+
+def collect_split(data: DataConfig, split: str, progress: bool = False) -> dict[str, NDArray[Any]]:
+    """Closed-loop teacher episodes of a split: obs (N, 511) float32, label, dwa_label, episode
+    (N,) int64."""
+    from tqdm import tqdm
+
+    profile = robot_profile("turtlebot3_burger")
+    planner = DWAPlanner(profile)
+    obs: list[NDArray[np.float32]] = []
+    label: list[int] = []
+    dwa_label: list[int] = []
+    episode: list[int] = []
+    for i in tqdm(range(data.episodes[split]), desc=f"{split} episodes", disable=not progress, leave=False):
+        seed = SPLIT_SEED_BASE[split] + i
+        scenario = random_scenario(
+            FAMILIES[i % len(FAMILIES)],
+            seed,
+            min_length=data.min_length,
+            max_length=data.max_length,
+            n_obstacles=data.n_obstacles,
+        )
+        sim = Simulation(scenario, planner, seed)
+        if sim.reference_path is None:
+            continue
+        while sim.steps < sim.max_steps and not planner.goal_reached(sim.state):
+            scan = sim.sense()
+            cycle = planner.evaluate(sim.state, scan)
+            index = teacher_index(cycle, sim.state, profile, data.teacher)
+            if index >= 0:
+                obs.append(build_observation(cycle, sim.state, sim.goal, scan))
+                label.append(index)
+                dwa_label.append(int(np.argmin(np.where(cycle.valid, cycle.total, np.inf))))
+                episode.append(i)
+            if sim.apply(planner.finish(cycle, sim.state, index).command):
+                break
+    n_obs = 7 + 8 * planner.config.n_candidates
+    return {
+        "obs": np.array(obs, np.float32).reshape(-1, n_obs),
+        "label": np.array(label, np.int64),
+        "dwa_label": np.array(dwa_label, np.int64),
+        "episode": np.array(episode, np.int64),
+    }
+
+
+def load_or_collect(data: DataConfig, out: Path, progress: bool = True) -> dict[str, dict[str, NDArray[Any]]]:
+    """The three splits, read from out/data_<split>.npz when made with the same DataConfig,
+    else collected and written atomically."""
+    key = json.dumps(asdict(data), sort_keys=True)
+    splits = {}
+    for split in SPLITS:
+        path = out / f"data_{split}.npz"
+        if path.is_file():
+            try:
+                with np.load(path) as f:
+                    if str(f["config"]) == key:
+                        splits[split] = {k: f[k] for k in ("obs", "label", "dwa_label", "episode")}
+                        continue
+            except (OSError, ValueError, KeyError):
+                pass  # unreadable or stale: collect again
+        arrays = collect_split(data, split, progress)
+        with atomic_path(path, suffix=".npz") as tmp:
+            np.savez_compressed(
+                tmp,
+                config=np.array(key),
+                obs=arrays["obs"],
+                label=arrays["label"],
+                dwa_label=arrays["dwa_label"],
+                episode=arrays["episode"],
+            )
+        splits[split] = arrays
+    return splits
+
+
+def load_data(folder: str | Path, split: str) -> dict[str, NDArray[Any]]:
+    """The arrays of folder/data_<split>.npz (from a BC run folder); InputError if missing."""
+    path = Path(folder) / f"data_{split}.npz"
+    try:
+        with np.load(path) as f:
+            return {k: f[k] for k in ("obs", "label", "dwa_label", "episode")}
+    except (OSError, ValueError, KeyError) as exc:
+        raise InputError(f"{path}: cannot read the BC {split} data ({exc}); run `navlearn train bc` first") from None
+
+
+def offline_metrics(model: SelectorMLP, arrays: dict[str, NDArray[Any]]) -> dict[str, float]:
+    """On one split: loss (mean cross-entropy of z~ against the teacher), accuracy (share of
+    argmax z~ equal to the teacher's index), dwa_accuracy (against the plain DWA's index) and
+    episode_accuracy (mean over episodes of the per-episode accuracy: "Meta Val. Acc." on meta)."""
+    model.eval()
+    with torch.no_grad():
+        logits = model(torch.from_numpy(arrays["obs"]))
+        labels = torch.from_numpy(arrays["label"])
+        loss = float(nn.functional.cross_entropy(logits, labels)) if len(labels) else float("nan")
+        pred = logits.argmax(dim=1).numpy()
+    hit = pred == arrays["label"]
+    episodes = arrays["episode"]
+    per_episode = [hit[episodes == e].mean() for e in np.unique(episodes)]
+    return {
+        "loss": loss,
+        "accuracy": float(hit.mean()) if len(hit) else float("nan"),
+        "dwa_accuracy": float((pred == arrays["dwa_label"]).mean()) if len(hit) else float("nan"),
+        "episode_accuracy": float(np.mean(per_episode)) if per_episode else float("nan"),
+        "samples": int(len(hit)),
+        "episodes": len(per_episode),
+    }
+
+
+def _tensorboard(out: Path) -> Any:
+    """A SummaryWriter when tensorboard is installed, else None."""
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        return None
+    return SummaryWriter(str(out / "tb"))
+
+
+def train(config: BCConfig, out: str | Path, progress: bool = True, command: str = "") -> dict[str, Any]:
+    """Collect (or reuse) the data, train, write metrics.csv, last.pt and best.pt in `out`;
+    returns the summary (also summary.json): the best epoch and Table VI's metrics."""
+    from tqdm import tqdm
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(1)
+    torch.manual_seed(config.seed)
+    splits = load_or_collect(config.data, out, progress)
+    train_arrays, val_arrays = splits["train"], splits["val"]
+    if len(train_arrays["label"]) == 0 or len(val_arrays["label"]) == 0:
+        raise InputError("the teacher episodes gave no samples; use more episodes")
+    mean, std = fit_scaling(train_arrays["obs"])
+    model = SelectorMLP(config.model, mean, std)
+    optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
+    config_dict = json.loads(json.dumps({k: v for k, v in asdict(config).items() if k != "epochs"}))
+    start_epoch, best, stale = 0, {"val_loss": float("inf"), "epoch": -1}, 0
+    last = out / "last.pt"
+    if last.is_file():
+        try:
+            state = torch.load(last, map_location="cpu", weights_only=False)
+        except Exception as exc:  # a truncated or foreign file
+            raise InputError(f"{last}: cannot read the checkpoint ({exc}); delete it to start over") from None
+        if state.get("config") != config_dict:
+            raise ConfigError(f"{last} was trained with another config (only epochs may change); use a new folder")
+        model.load_state_dict(state["model"])
+        optimiser.load_state_dict(state["optimiser"])
+        start_epoch, best, stale = state["epoch"] + 1, state["best"], state["stale"]
+        torch.set_rng_state(state["torch_rng"])
+    x = torch.from_numpy(train_arrays["obs"])
+    y = torch.from_numpy(train_arrays["label"])
+    writer = _tensorboard(out)
+    metrics_path = out / "metrics.csv"
+    fields = ["epoch", "train_loss", "val_loss", "val_accuracy", "val_dwa_accuracy"]
+    if start_epoch == 0:
+        with open(metrics_path, "w", newline="") as fh:
+            csv.writer(fh).writerow(fields)
+    bar = tqdm(range(start_epoch, config.epochs), desc="bc epochs", unit="epoch", disable=not progress)
+    for epoch in bar:
+        if stale >= config.patience:
+            break
+        model.train()
+        order = torch.randperm(len(y))
+        total = 0.0
+        for s in range(0, len(y), config.batch_size):
+            idx = order[s : s + config.batch_size]
+            loss = nn.functional.cross_entropy(model(x[idx]), y[idx])
+            optimiser.zero_grad(set_to_none=True)
+            loss.backward()
+            optimiser.step()
+            total += float(loss.detach()) * len(idx)
+        val = offline_metrics(model, val_arrays)
+        row = {
+            "epoch": epoch,
+            "train_loss": total / len(y),
+            "val_loss": val["loss"],
+            "val_accuracy": val["accuracy"],
+            "val_dwa_accuracy": val["dwa_accuracy"],
+        }
+        with open(metrics_path, "a", newline="") as fh:
+            csv.writer(fh).writerow([row[f] for f in fields])
+        if writer is not None:
+            for name in fields[1:]:
+                writer.add_scalar(f"bc/{name}", row[name], epoch)
+        bar.set_postfix(val_loss=f"{val['loss']:.3f}", val_acc=f"{val['accuracy']:.3f}")
+        if val["loss"] < best["val_loss"]:
+            best, stale = row, 0
+            save_model(out / "best.pt", model, _card(config, splits, row, command))
+        else:
+            stale += 1
+        with atomic_path(last) as tmp:
+            torch.save(
+                {
+                    "model": model.state_dict(),
+                    "optimiser": optimiser.state_dict(),
+                    "epoch": epoch,
+                    "best": best,
+                    "stale": stale,
+                    "config": config_dict,
+                    "torch_rng": torch.get_rng_state(),
+                },
+                tmp,
+            )
+    if writer is not None:
+        writer.close()
+    best_model, card = load_model(out / "best.pt")
+    table = {split: offline_metrics(best_model, splits[split]) for split in ("val", "meta")}
+    card["metrics"] = {"best_epoch": best["epoch"], "val": table["val"], "meta": table["meta"]}
+    save_model(out / "best.pt", best_model, card)
+    summary = {"best_epoch": best["epoch"], "val": table["val"], "meta": table["meta"]}
+    write_text(out / "summary.json", json.dumps(summary, indent=2))
+    return summary
+
+
+def _card(
+    config: BCConfig, splits: dict[str, dict[str, NDArray[Any]]], row: dict[str, Any], command: str
+) -> dict[str, Any]:
+    """The model card of a BC model."""
+    return {
+        "method": "behaviour cloning on the teacher's candidate choices (navlearn.train.bc)",
+        "command": command,
+        "config": json.loads(json.dumps(asdict(config))),
+        "data": {
+            split: {
+                "episodes": int(len(np.unique(a["episode"]))),
+                "samples": int(len(a["label"])),
+                "scenario_seeds": [SPLIT_SEED_BASE[split], SPLIT_SEED_BASE[split] + config.data.episodes[split] - 1],
+            }
+            for split, a in splits.items()
+        },
+        "metrics": {"epoch": row["epoch"], "val_loss": row["val_loss"], "val_accuracy": row["val_accuracy"]},
+    }
+
+
+def with_overrides(config: BCConfig, **fields: Any) -> BCConfig:
+    """A copy of config with the non-None fields replaced (CLI overrides)."""
+    return replace(config, **{k: v for k, v in fields.items() if v is not None})

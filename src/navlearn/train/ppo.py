@@ -1,0 +1,310 @@
+"""PPO fine-tuning of the learned DWA (stable-baselines3's PPO with a custom policy).
+
+The actor is the behaviour-cloning `SelectorMLP` itself, feature scaling and soft validity mask
+included: pi(a | o) = softmax(z~), z~ = z + beta (1 - m), so PPO keeps the deployed adjustment
+(sb3-contrib's MaskablePPO supports only hard masks). The critic is a separate MLP (tanh) on the
+same scaled observation. Before any update the actor's log-probabilities are exactly the BC
+model's (a test checks). SB3 supplies the clipped surrogate objective, GAE and the entropy bonus.
+
+Environment: `navlearn/DWASelect-v0` (`sim.env`, the reward of `RewardConfig`: progress,
+safety, smoothness, time, goal, collision and timeout terms), `n_envs` copies in a DummyVecEnv,
+random scenarios on generated maps whose seeds lie in PPO_SEEDS, apart from the BC splits and
+from every evaluation seed.
+
+Each chunk of `eval_every` timesteps: SB3's metrics (metrics.csv, TensorBoard when installed),
+the actor exported as a model file, its deterministic (argmax + shield) return on the BC
+validation maps, last.zip (atomic; an interrupted run resumes from it) and best.pt (the actor
+with the best validation return; the chunk 0 entry is the BC model itself).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any, cast
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3 import PPO
+from stable_baselines3.common.distributions import CategoricalDistribution
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.logger import configure
+from stable_baselines3.common.policies import ActorCriticPolicy
+from torch import nn
+
+from navlearn.atomic import atomic_path, write_text
+from navlearn.config import check_range
+from navlearn.control.learned.model import SelectorConfig, SelectorMLP, load_model, save_model
+from navlearn.control.learned.selector import NumpySelector, shield
+from navlearn.errors import ConfigError, InputError
+from navlearn.maps import FAMILIES
+from navlearn.sim.env import DWASelectEnv, RewardConfig
+from navlearn.sim.scenarios import random_scenario
+from navlearn.train.bc import SPLIT_SEED_BASE, load_data, offline_metrics
+
+PPO_SEEDS = (4_000_000, 5_000_000)
+"""Scenario (map) seeds of the PPO training environments: [low, high)."""
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """PPO fine-tuning settings (SB3 names)."""
+
+    timesteps: int = 40_000
+    n_envs: int = 4
+    n_steps: int = 512
+    """Steps per environment per rollout [-]."""
+    batch_size: int = 256
+    n_epochs: int = 4
+    learning_rate: float = 3e-5
+    gamma: float = 0.99
+    gae_lambda: float = 0.95
+    clip_range: float = 0.1
+    ent_coef: float = 0.001
+    vf_coef: float = 0.5
+    critic_hidden: tuple[int, ...] = (128, 128)
+    n_obstacles: int = 2
+    reward: RewardConfig = field(default_factory=RewardConfig)
+    eval_every: int = 8192
+    """Timesteps between validation checks and checkpoints [-]."""
+    eval_episodes: int = 8
+    """BC validation maps for the deterministic return [-]."""
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        check_range("PPOConfig", "timesteps", self.timesteps, 1, 10**9)
+        check_range("PPOConfig", "n_envs", self.n_envs, 1, 256)
+        check_range("PPOConfig", "n_steps", self.n_steps, 2, 10**6)
+        check_range("PPOConfig", "batch_size", self.batch_size, 2, 10**6)
+        check_range("PPOConfig", "n_epochs", self.n_epochs, 1, 1000)
+        check_range("PPOConfig", "learning_rate", self.learning_rate, 0.0, 1.0, low_open=True)
+        check_range("PPOConfig", "clip_range", self.clip_range, 0.0, 1.0, low_open=True)
+        check_range("PPOConfig", "ent_coef", self.ent_coef, 0.0)
+        check_range("PPOConfig", "eval_every", self.eval_every, 1, 10**9)
+        check_range("PPOConfig", "eval_episodes", self.eval_episodes, 1, 10_000)
+
+
+PRESETS = {
+    "tiny": PPOConfig(
+        timesteps=256,
+        n_envs=2,
+        n_steps=64,
+        batch_size=64,
+        n_epochs=1,
+        critic_hidden=(16,),
+        eval_every=128,
+        eval_episodes=1,
+    ),  # fmt: skip
+    "quick": PPOConfig(),
+    "paper": PPOConfig(timesteps=200_000, n_envs=8, eval_every=32_768, eval_episodes=14),
+}
+
+
+def preset(name: str) -> PPOConfig:
+    """A named preset (tiny, quick, paper)."""
+    if name not in PRESETS:
+        raise ConfigError(f"unknown preset {name!r}; presets: {', '.join(PRESETS)}")
+    return PRESETS[name]
+
+
+class SoftMaskPolicy(ActorCriticPolicy):
+    """Actor = SelectorMLP (logits z~ with the soft validity mask), critic = a separate MLP."""
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Space,
+        lr_schedule: Any,
+        selector: dict[str, Any] | None = None,
+        critic_hidden: tuple[int, ...] = (128, 128),
+        **kwargs: Any,
+    ) -> None:
+        self.selector_config = SelectorConfig(**(selector or {}))
+        self.critic_hidden = tuple(critic_hidden)
+        super().__init__(observation_space, action_space, lr_schedule, **kwargs)
+
+    def _build(self, lr_schedule: Any) -> None:
+        self.actor = SelectorMLP(self.selector_config)
+        layers: list[nn.Module] = []
+        width = self.selector_config.obs_size
+        for h in self.critic_hidden:
+            layers += [nn.Linear(width, h), nn.Tanh()]
+            width = h
+        layers.append(nn.Linear(width, 1))
+        self.critic = nn.Sequential(*layers)
+        self.action_dist = CategoricalDistribution(self.selector_config.n_candidates)
+        self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)  # type: ignore[call-arg]
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(selector={**asdict(self.selector_config), "hidden": list(self.selector_config.hidden)})
+        data.update(critic_hidden=self.critic_hidden)
+        return data
+
+    def _dist(self, obs: torch.Tensor) -> CategoricalDistribution:
+        return cast(CategoricalDistribution, self.action_dist.proba_distribution(action_logits=self.actor(obs.float())))
+
+    def _value(self, obs: torch.Tensor) -> torch.Tensor:
+        x = obs.float()
+        return self.critic((x - self.actor.mean) / self.actor.std)
+
+    def forward(
+        self, obs: torch.Tensor, deterministic: bool = False
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        dist = self._dist(obs)
+        actions = dist.get_actions(deterministic=deterministic)
+        return actions, self._value(obs), dist.log_prob(actions)
+
+    def evaluate_actions(self, obs: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, Any]:  # type: ignore[override]
+        dist = self._dist(obs)
+        return self._value(obs), dist.log_prob(actions), dist.entropy()
+
+    def get_distribution(self, obs: torch.Tensor) -> CategoricalDistribution:  # type: ignore[override]
+        return self._dist(obs)
+
+    def predict_values(self, obs: torch.Tensor) -> torch.Tensor:  # type: ignore[override]
+        return self._value(obs)
+
+
+def validation_return(model: SelectorMLP, config: PPOConfig) -> dict[str, float]:
+    """Deterministic (argmax z~ + shield; argmax z~ when nothing is valid) return and success rate
+    over the first `eval_episodes` BC validation maps."""
+    selector = NumpySelector.from_model(model)
+    returns, successes = [], []
+    for i in range(config.eval_episodes):
+        seed = SPLIT_SEED_BASE["val"] + i
+        scenario = random_scenario(FAMILIES[i % len(FAMILIES)], seed, n_obstacles=config.n_obstacles)
+        env = DWASelectEnv(scenario, reward=config.reward)
+        obs, info = env.reset(seed=seed)
+        total, done, outcome = 0.0, False, None
+        while not done:
+            z = selector.adjusted(obs)
+            index, _ = shield(z, info["valid"])
+            obs, reward, terminated, truncated, info = env.step(np.int64(index if index >= 0 else int(np.argmax(z))))
+            total += reward
+            done, outcome = terminated or truncated, info["outcome"]
+        returns.append(total)
+        successes.append(outcome == "success")
+    return {"val_return": float(np.mean(returns)), "val_success": float(np.mean(successes))}
+
+
+def train(
+    config: PPOConfig,
+    bc_model: str | Path,
+    out: str | Path,
+    data: str | Path | None = None,
+    progress: bool = True,
+    command: str = "",
+) -> dict[str, Any]:
+    """Fine-tune the BC model file `bc_model`; writes metrics.csv, validation.csv, last.zip,
+    best.pt and summary.json in `out`; returns the summary with Table VI's metrics of best.pt on
+    the BC run folder `data` (default: the folder of `bc_model`)."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(1)
+    bc, bc_card = load_model(bc_model)
+    env_kwargs = {"n_obstacles": config.n_obstacles, "reward": config.reward, "scenario_seeds": PPO_SEEDS}
+    vec = make_vec_env(DWASelectEnv, n_envs=config.n_envs, seed=config.seed, env_kwargs=env_kwargs)
+    config_dict = json.loads(json.dumps(asdict(config)))
+    last = out / "last.zip"
+    meta_path = out / "run.json"
+    if last.is_file():
+        meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+        if meta.get("config") != config_dict:
+            raise ConfigError(f"{last} was trained with another config; use a new folder")
+        try:
+            agent = PPO.load(last, env=vec, device="cpu")
+        except Exception as exc:  # a truncated or foreign file
+            raise InputError(f"{last}: cannot read the checkpoint ({exc}); delete it to start over") from None
+        best = meta["best"]
+    else:
+        agent = PPO(
+            SoftMaskPolicy,
+            vec,
+            learning_rate=config.learning_rate,
+            n_steps=config.n_steps,
+            batch_size=config.batch_size,
+            n_epochs=config.n_epochs,
+            gamma=config.gamma,
+            gae_lambda=config.gae_lambda,
+            clip_range=config.clip_range,
+            ent_coef=config.ent_coef,
+            vf_coef=config.vf_coef,
+            policy_kwargs={
+                "selector": {**asdict(bc.config), "hidden": list(bc.config.hidden)},
+                "critic_hidden": config.critic_hidden,
+            },
+            seed=config.seed,
+            device="cpu",
+        )
+        agent.policy.actor.load_state_dict(bc.state_dict())  # type: ignore[union-attr]
+        score = validation_return(bc, config)
+        best = {"timesteps": 0, **score}
+        save_model(out / "best.pt", bc, _card(bc_card, config, best, command))
+        with open(out / "validation.csv", "w", newline="") as fh:
+            csv.writer(fh).writerows([["timesteps", "val_return", "val_success"], [0, *score.values()]])
+    formats = ["csv", "tensorboard"] if _has_tensorboard() else ["csv"]
+    agent.set_logger(configure(str(out / "sb3"), formats))
+    while agent.num_timesteps < config.timesteps:
+        chunk = min(config.eval_every, config.timesteps - agent.num_timesteps)
+        agent.learn(chunk, reset_num_timesteps=False, progress_bar=progress)
+        actor: SelectorMLP = agent.policy.actor  # type: ignore[assignment]
+        score = validation_return(actor, config)
+        with open(out / "validation.csv", "a", newline="") as fh:
+            csv.writer(fh).writerow([agent.num_timesteps, *score.values()])
+        if (score["val_success"], score["val_return"]) > (best["val_success"], best["val_return"]):
+            best = {"timesteps": agent.num_timesteps, **score}
+            save_model(out / "best.pt", actor, _card(bc_card, config, best, command))
+        with atomic_path(last, suffix=".zip") as tmp:
+            agent.save(tmp)
+        write_text(meta_path, json.dumps({"config": config_dict, "best": best}))
+    _copy_metrics(out)
+    vec.close()
+    return finish_summary(out, best, Path(data) if data is not None else Path(bc_model).parent)
+
+
+def finish_summary(out: Path, best: dict[str, Any], data: Path) -> dict[str, Any]:
+    """Table VI's metrics of out/best.pt on the val and meta splits of the BC run folder `data`,
+    written into its card and summary.json."""
+    model, card = load_model(out / "best.pt")
+    table = {split: offline_metrics(model, load_data(data, split)) for split in ("val", "meta")}
+    card["metrics"] = {"best": best, **table}
+    save_model(out / "best.pt", model, card)
+    summary = {"best": best, **table}
+    write_text(out / "summary.json", json.dumps(summary, indent=2))
+    return summary
+
+
+def _copy_metrics(out: Path) -> None:
+    """SB3's progress.csv as metrics.csv."""
+    progress_csv = out / "sb3" / "progress.csv"
+    if progress_csv.is_file():
+        write_text(out / "metrics.csv", progress_csv.read_text())
+
+
+def _has_tensorboard() -> bool:
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _card(bc_card: dict[str, Any], config: PPOConfig, best: dict[str, Any], command: str) -> dict[str, Any]:
+    """The model card of a PPO-refined model."""
+    return {
+        "method": "PPO fine-tuning of the BC model under the soft validity mask (navlearn.train.ppo)",
+        "command": command,
+        "config": json.loads(json.dumps(asdict(config))),
+        "data": {"env": "navlearn/DWASelect-v0", "scenario_seeds": f"{PPO_SEEDS[0]}..{PPO_SEEDS[1] - 1}"},
+        "bc": {k: bc_card.get(k) for k in ("command", "data", "metrics")},
+        "metrics": {"best": best},
+    }
+
+
+def with_overrides(config: PPOConfig, **fields: Any) -> PPOConfig:
+    """A copy of config with the non-None fields replaced (CLI overrides)."""
+    return replace(config, **{k: v for k, v in fields.items() if v is not None})
