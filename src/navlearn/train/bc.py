@@ -39,6 +39,7 @@ from navlearn.control.dwa.planner import DWAPlanner
 from navlearn.control.kinematics import robot_profile
 from navlearn.control.learned.features import build_observation
 from navlearn.control.learned.model import SelectorConfig, SelectorMLP, fit_scaling, load_model, save_model
+from navlearn.control.learned.selector import NumpySelector, shield
 from navlearn.control.learned.teacher import TeacherConfig, teacher_index
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
@@ -84,7 +85,10 @@ class BCConfig:
     """AdamW learning rate."""
     weight_decay: float = 1e-4
     patience: int = 8
-    """Epochs without a better validation loss before stopping [-]."""
+    """Epochs without a better validation loss before a round stops [-]."""
+    dagger_rounds: int = 2
+    """Rounds of DAgger after plain BC: the round's best model drives the training maps, the
+    teacher labels every state it visits, the samples join the training set [-]."""
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -93,6 +97,7 @@ class BCConfig:
         check_range("BCConfig", "lr", self.lr, 0.0, 1.0, low_open=True)
         check_range("BCConfig", "weight_decay", self.weight_decay, 0.0)
         check_range("BCConfig", "patience", self.patience, 1, 10_000)
+        check_range("BCConfig", "dagger_rounds", self.dagger_rounds, 0, 100)
 
 
 PRESETS = {
@@ -101,6 +106,7 @@ PRESETS = {
         model=SelectorConfig(hidden=(32,)),
         epochs=3,
         batch_size=64,
+        dagger_rounds=1,
     ),
     "quick": BCConfig(),
     "paper": BCConfig(data=DataConfig(episodes={"train": 60, "val": 14, "meta": 20}, max_length=15.0)),
@@ -116,9 +122,12 @@ def preset(name: str) -> BCConfig:
     return PRESETS[name]
 
 
-def collect_split(data: DataConfig, split: str, progress: bool = False) -> dict[str, NDArray[Any]]:
-    """Closed-loop teacher episodes of a split: obs (N, 511) float32, label, dwa_label, episode
-    (N,) int64."""
+def collect_split(
+    data: DataConfig, split: str, progress: bool = False, driver: NumpySelector | None = None, noise_seed: int = 0
+) -> dict[str, NDArray[Any]]:
+    """Closed-loop episodes of a split, labelled by the teacher: obs (N, 511) float32, label,
+    dwa_label, episode (N,) int64. The teacher drives, or `driver` (a model, behind the shield:
+    DAgger) when given; `noise_seed` offsets the lidar-noise seeds."""
     from tqdm import tqdm
 
     profile = robot_profile("turtlebot3_burger")
@@ -136,18 +145,21 @@ def collect_split(data: DataConfig, split: str, progress: bool = False) -> dict[
             max_length=data.max_length,
             n_obstacles=data.n_obstacles,
         )
-        sim = Simulation(scenario, planner, seed)
+        sim = Simulation(scenario, planner, seed + noise_seed)
         if sim.reference_path is None:
             continue
         while sim.steps < sim.max_steps and not planner.goal_reached(sim.state):
             scan = sim.sense()
             cycle = planner.evaluate(sim.state, scan)
             index = teacher_index(cycle, sim.state, profile, data.teacher)
+            o = build_observation(cycle, sim.state, sim.goal, scan)
             if index >= 0:
-                obs.append(build_observation(cycle, sim.state, sim.goal, scan))
+                obs.append(o)
                 label.append(index)
                 dwa_label.append(int(np.argmin(np.where(cycle.valid, cycle.total, np.inf))))
                 episode.append(i)
+            if driver is not None:
+                index = shield(driver.adjusted(o), cycle.valid)[0]
             if sim.apply(planner.finish(cycle, sim.state, index).command):
                 break
     n_obs = 7 + 8 * planner.config.n_candidates
@@ -175,15 +187,7 @@ def load_or_collect(data: DataConfig, out: Path, progress: bool = True) -> dict[
             except (OSError, ValueError, KeyError):
                 pass  # unreadable or stale: collect again
         arrays = collect_split(data, split, progress)
-        with atomic_path(path, suffix=".npz") as tmp:
-            np.savez_compressed(
-                tmp,
-                config=np.array(key),
-                obs=arrays["obs"],
-                label=arrays["label"],
-                dwa_label=arrays["dwa_label"],
-                episode=arrays["episode"],
-            )
+        _save_arrays(path, arrays, key)
         splits[split] = arrays
     return splits
 
@@ -230,9 +234,34 @@ def _tensorboard(out: Path) -> Any:
     return SummaryWriter(str(out / "tb"))
 
 
+def dagger_data(config: BCConfig, out: Path, rnd: int, driver: NumpySelector, progress: bool) -> dict[str, Any]:
+    """Round `rnd`'s DAgger samples on the training maps, read from out/data_dagger<rnd>.npz when
+    there (a resumed run), else collected with `driver` and written atomically."""
+    path = out / f"data_dagger{rnd}.npz"
+    if path.is_file():
+        return load_data(out, f"dagger{rnd}")
+    arrays = collect_split(config.data, "train", progress, driver=driver, noise_seed=rnd * 100_000)
+    _save_arrays(path, arrays, json.dumps({"dagger_round": rnd}))
+    return arrays
+
+
+def _save_arrays(path: Path, arrays: dict[str, NDArray[Any]], key: str) -> None:
+    """Write a split's arrays and the key of what made them, atomically."""
+    with atomic_path(path, suffix=".npz") as tmp:
+        np.savez_compressed(
+            tmp,
+            config=np.array(key),
+            obs=arrays["obs"],
+            label=arrays["label"],
+            dwa_label=arrays["dwa_label"],
+            episode=arrays["episode"],
+        )
+
+
 def train(config: BCConfig, out: str | Path, progress: bool = True, command: str = "") -> dict[str, Any]:
-    """Collect (or reuse) the data, train, write metrics.csv, last.pt and best.pt in `out`;
-    returns the summary (also summary.json): the best epoch and Table VI's metrics."""
+    """Collect (or reuse) the data, train (plain BC, then `dagger_rounds` DAgger rounds), write
+    metrics.csv, last.pt and best.pt in `out`; returns the summary (also summary.json): the best
+    epoch and Table VI's metrics of the final best.pt."""
     from tqdm import tqdm
 
     out = Path(out)
@@ -247,7 +276,8 @@ def train(config: BCConfig, out: str | Path, progress: bool = True, command: str
     model = SelectorMLP(config.model, mean, std)
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     config_dict = json.loads(json.dumps({k: v for k, v in asdict(config).items() if k != "epochs"}))
-    start_epoch, best, stale = 0, {"val_loss": float("inf"), "epoch": -1}, 0
+    fresh: dict[str, Any] = {"val_loss": float("inf"), "epoch": -1}
+    rnd, epoch, best, stale = 0, 0, dict(fresh), 0
     last = out / "last.pt"
     if last.is_file():
         try:
@@ -258,75 +288,80 @@ def train(config: BCConfig, out: str | Path, progress: bool = True, command: str
             raise ConfigError(f"{last} was trained with another config (only epochs may change); use a new folder")
         model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
-        start_epoch, best, stale = state["epoch"] + 1, state["best"], state["stale"]
+        rnd, epoch, best, stale = state["round"], state["epoch"] + 1, state["best"], state["stale"]
         torch.set_rng_state(state["torch_rng"])
-    x = torch.from_numpy(train_arrays["obs"])
-    y = torch.from_numpy(train_arrays["label"])
     writer = _tensorboard(out)
     metrics_path = out / "metrics.csv"
-    fields = ["epoch", "train_loss", "val_loss", "val_accuracy", "val_dwa_accuracy"]
-    if start_epoch == 0:
+    fields = ["round", "epoch", "train_samples", "train_loss", "val_loss", "val_accuracy", "val_dwa_accuracy"]
+    if not last.is_file():
         with open(metrics_path, "w", newline="") as fh:
             csv.writer(fh).writerow(fields)
-    bar = tqdm(range(start_epoch, config.epochs), desc="bc epochs", unit="epoch", disable=not progress)
-    for epoch in bar:
-        if stale >= config.patience:
-            break
-        model.train()
-        order = torch.randperm(len(y))
-        total = 0.0
-        for s in range(0, len(y), config.batch_size):
-            idx = order[s : s + config.batch_size]
-            loss = nn.functional.cross_entropy(model(x[idx]), y[idx])
-            optimiser.zero_grad(set_to_none=True)
-            loss.backward()
-            optimiser.step()
-            total += float(loss.detach()) * len(idx)
-        val = offline_metrics(model, val_arrays)
-        row = {
-            "epoch": epoch,
-            "train_loss": total / len(y),
-            "val_loss": val["loss"],
-            "val_accuracy": val["accuracy"],
-            "val_dwa_accuracy": val["dwa_accuracy"],
-        }
-        with open(metrics_path, "a", newline="") as fh:
-            csv.writer(fh).writerow([row[f] for f in fields])
-        if writer is not None:
-            for name in fields[1:]:
-                writer.add_scalar(f"bc/{name}", row[name], epoch)
-        bar.set_postfix(val_loss=f"{val['loss']:.3f}", val_acc=f"{val['accuracy']:.3f}")
-        if val["loss"] < best["val_loss"]:
-            best, stale = row, 0
-            save_model(out / "best.pt", model, _card(config, splits, row, command))
-        else:
-            stale += 1
-        with atomic_path(last) as tmp:
-            torch.save(
-                {
-                    "model": model.state_dict(),
-                    "optimiser": optimiser.state_dict(),
-                    "epoch": epoch,
-                    "best": best,
-                    "stale": stale,
-                    "config": config_dict,
-                    "torch_rng": torch.get_rng_state(),
-                },
-                tmp,
-            )
+    parts = [train_arrays] + [load_data(out, f"dagger{r}") for r in range(1, rnd + 1)]
+    while rnd <= config.dagger_rounds:
+        x = torch.from_numpy(np.concatenate([p["obs"] for p in parts]))
+        y = torch.from_numpy(np.concatenate([p["label"] for p in parts]))
+        bar = tqdm(range(epoch, config.epochs), desc=f"bc round {rnd}", unit="epoch", disable=not progress)
+        for epoch in bar:
+            if stale >= config.patience:
+                break
+            model.train()
+            order = torch.randperm(len(y))
+            total = 0.0
+            for s in range(0, len(y), config.batch_size):
+                idx = order[s : s + config.batch_size]
+                loss = nn.functional.cross_entropy(model(x[idx]), y[idx])
+                optimiser.zero_grad(set_to_none=True)
+                loss.backward()
+                optimiser.step()
+                total += float(loss.detach()) * len(idx)
+            val = offline_metrics(model, val_arrays)
+            row = {
+                "round": rnd,
+                "epoch": epoch,
+                "train_samples": len(y),
+                "train_loss": total / len(y),
+                "val_loss": val["loss"],
+                "val_accuracy": val["accuracy"],
+                "val_dwa_accuracy": val["dwa_accuracy"],
+            }
+            with open(metrics_path, "a", newline="") as fh:
+                csv.writer(fh).writerow([row[f] for f in fields])
+            if writer is not None:
+                for name in fields[3:]:
+                    writer.add_scalar(f"bc/{name}", row[name], rnd * config.epochs + epoch)
+            bar.set_postfix(val_loss=f"{val['loss']:.3f}", val_acc=f"{val['accuracy']:.3f}")
+            if val["loss"] < best["val_loss"]:
+                best, stale = row, 0
+                save_model(out / "best.pt", model, _card(config, splits, parts, row, command))
+            else:
+                stale += 1
+            state = {"model": model.state_dict(), "optimiser": optimiser.state_dict(), "round": rnd, "epoch": epoch}
+            state.update(best=best, stale=stale, config=config_dict, torch_rng=torch.get_rng_state())
+            with atomic_path(last) as tmp:
+                torch.save(state, tmp)
+        rnd, epoch, stale = rnd + 1, 0, 0
+        if rnd <= config.dagger_rounds:
+            best_model = load_model(out / "best.pt")[0]
+            model.load_state_dict(best_model.state_dict())
+            parts.append(dagger_data(config, out, rnd, NumpySelector.from_model(best_model), progress))
+            best = dict(fresh)  # each round keeps its own best; the last round's is the model
     if writer is not None:
         writer.close()
     best_model, card = load_model(out / "best.pt")
     table = {split: offline_metrics(best_model, splits[split]) for split in ("val", "meta")}
-    card["metrics"] = {"best_epoch": best["epoch"], "val": table["val"], "meta": table["meta"]}
+    summary = {"best_round": best["round"], "best_epoch": best["epoch"], "val": table["val"], "meta": table["meta"]}
+    card["metrics"] = summary
     save_model(out / "best.pt", best_model, card)
-    summary = {"best_epoch": best["epoch"], "val": table["val"], "meta": table["meta"]}
     write_text(out / "summary.json", json.dumps(summary, indent=2))
     return summary
 
 
 def _card(
-    config: BCConfig, splits: dict[str, dict[str, NDArray[Any]]], row: dict[str, Any], command: str
+    config: BCConfig,
+    splits: dict[str, dict[str, NDArray[Any]]],
+    parts: list[dict[str, NDArray[Any]]],
+    row: dict[str, Any],
+    command: str,
 ) -> dict[str, Any]:
     """The model card of a BC model."""
     return {
@@ -340,8 +375,9 @@ def _card(
                 "scenario_seeds": [SPLIT_SEED_BASE[split], SPLIT_SEED_BASE[split] + config.data.episodes[split] - 1],
             }
             for split, a in splits.items()
-        },
-        "metrics": {"epoch": row["epoch"], "val_loss": row["val_loss"], "val_accuracy": row["val_accuracy"]},
+        }
+        | {"dagger_samples": [int(len(p["label"])) for p in parts[1:]]},
+        "metrics": {k: row[k] for k in ("round", "epoch", "val_loss", "val_accuracy")},
     }
 
 

@@ -1,0 +1,109 @@
+"""Behaviour cloning and PPO fine-tuning of the learned DWA on tiny configs."""
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from navlearn.control.learned.model import load_model
+from navlearn.errors import ConfigError, InputError
+from navlearn.train import bc, ppo
+
+
+@pytest.fixture(scope="module")
+def tiny_bc(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("bc")
+    bc.train(bc.preset("tiny"), out, progress=False)
+    return out
+
+
+def _rows(path: Path) -> list[dict[str, str]]:
+    with open(path) as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_bc_loss_falls_and_writes_its_run_folder(tiny_bc: Path):
+    rows = _rows(tiny_bc / "metrics.csv")
+    first_round = [float(r["train_loss"]) for r in rows if r["round"] == "0"]
+    assert len(first_round) == 3 and first_round[-1] < 0.9 * first_round[0]
+    assert {r["round"] for r in rows} == {"0", "1"}  # plain BC, then one DAgger round
+    summary = json.loads((tiny_bc / "summary.json").read_text())
+    assert 0.0 <= summary["meta"]["episode_accuracy"] <= 1.0 and summary["val"]["samples"] > 50
+    model, card = load_model(tiny_bc / "best.pt")
+    assert card["metrics"] == summary and card["data"]["train"]["scenario_seeds"][0] == bc.SPLIT_SEED_BASE["train"]
+    assert card["data"]["dagger_samples"][0] > 0
+    assert model.config.hidden == (32,)
+    data = {s: bc.load_data(tiny_bc, s) for s in ("train", "val", "meta", "dagger1")}
+    assert all(len(d["obs"]) == len(d["label"]) > 0 for d in data.values())
+    assert (data["train"]["label"] >= 0).all() and (data["train"]["label"] < 63).all()
+
+
+def test_bc_splits_are_disjoint_maps():
+    bases = sorted(bc.SPLIT_SEED_BASE.values())
+    sizes = [n for n in bc.preset("paper").data.episodes.values()] + list(bc.preset("quick").data.episodes.values())
+    assert all(b - a > max(sizes) for a, b in zip(bases, bases[1:], strict=False))
+    assert bases[0] > 900_011 and ppo.PPO_SEEDS[0] > bases[-1] + max(sizes)
+
+
+def test_bc_is_deterministic_and_resumes(tiny_bc: Path, tmp_path: Path):
+    for name in ("data_train.npz", "data_val.npz", "data_meta.npz", "data_dagger1.npz"):
+        (tmp_path / name).write_bytes((tiny_bc / name).read_bytes())
+    bc.train(bc.preset("tiny"), tmp_path, progress=False)
+    a, b = load_model(tiny_bc / "best.pt")[0].state_dict(), load_model(tmp_path / "best.pt")[0].state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    with pytest.raises(ConfigError, match="another config"):
+        bc.train(bc.with_overrides(bc.preset("tiny"), lr=5e-4), tmp_path, progress=False)
+    (tmp_path / "last.pt").write_bytes(b"not a checkpoint")
+    with pytest.raises(InputError, match="cannot read the checkpoint"):
+        bc.train(bc.preset("tiny"), tmp_path, progress=False)
+
+
+def test_missing_bc_data_is_an_input_error(tmp_path: Path):
+    with pytest.raises(InputError, match="data_val.npz"):
+        bc.load_data(tmp_path, "val")
+    with pytest.raises(ConfigError, match="preset"):
+        bc.preset("huge")
+
+
+def test_ppo_actor_starts_with_the_bc_log_probabilities(tiny_bc: Path):
+    from stable_baselines3 import PPO
+
+    from navlearn.sim.env import DWASelectEnv
+
+    model, _ = load_model(tiny_bc / "best.pt")
+    env = DWASelectEnv(scenario_seeds=ppo.PPO_SEEDS)
+    agent = PPO(
+        ppo.SoftMaskPolicy,
+        env,
+        n_steps=32,
+        batch_size=32,
+        policy_kwargs={"selector": {"hidden": [32], "beta": model.config.beta}, "critic_hidden": (16,)},
+        device="cpu",
+    )
+    agent.policy.actor.load_state_dict(model.state_dict())
+    obs = np.stack([env.reset(seed=s)[0] for s in range(4)])
+    x = torch.from_numpy(obs)
+    actions = torch.arange(4) * 15
+    with torch.no_grad():
+        expected = torch.log_softmax(model(x), dim=1)
+        _, log_prob, _ = agent.policy.evaluate_actions(x, actions)
+        dist = agent.policy.get_distribution(x)
+    assert torch.allclose(log_prob, expected[torch.arange(4), actions], atol=1e-6)
+    assert torch.allclose(dist.distribution.logits, expected, atol=1e-6)
+
+
+def test_ppo_runs_a_few_hundred_steps_and_keeps_the_actor_format(tiny_bc: Path, tmp_path: Path):
+    summary = ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)
+    assert summary["best"]["timesteps"] in (0, 128, 256) and 0.0 <= summary["val"]["accuracy"] <= 1.0
+    rows = _rows(tmp_path / "validation.csv")
+    assert [int(r["timesteps"]) for r in rows] == [0, 128, 256]
+    assert (tmp_path / "metrics.csv").read_text().startswith("time/")
+    model, card = load_model(tmp_path / "best.pt")
+    assert card["bc"]["data"]["train"]["episodes"] >= 1 and model.config.hidden == (32,)
+    with pytest.raises(ConfigError, match="another config"):
+        ppo.train(ppo.with_overrides(ppo.preset("tiny"), ent_coef=0.5), tiny_bc / "best.pt", tmp_path, progress=False)
+    with pytest.raises(InputError, match="no such"):
+        ppo.train(ppo.preset("tiny"), tmp_path / "missing.pt", tmp_path / "x", progress=False)
