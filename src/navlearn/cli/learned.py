@@ -90,7 +90,7 @@ def run_offline(args: argparse.Namespace) -> int:
     from navlearn.train.bc import load_data, offline_metrics
 
     if args.model:
-        models = {Path(m).stem if len(args.model) > 1 else "learned": Path(m) for m in args.model}
+        models = {str(m) if len(args.model) > 1 else "learned": Path(m) for m in args.model}
     else:
         models = {c.strip(): shipped_model_path(c.strip()) for c in args.controller.split(",") if c.strip()}
     splits = {split: load_data(args.data, split) for split in ("val", "meta")}

@@ -1,16 +1,20 @@
 """The behaviour-cloning teacher: the DWA with a smoothness critic on the velocity change.
 
 Its choice among the same valid lattice candidates minimises
-  total_i + smooth_v * (dv_i / (acc_v dt))^2 + smooth_w * (dw_i / (acc_w dt))^2,
+  total_i + smooth_v * max(0, |dv_i| / (acc_v dt) - deadzone_v)^2
+          + smooth_w * max(0, |dw_i| / (acc_w dt) - deadzone_w)^2,
 total_i the DWA's weighted normalised cost and (dv_i, dw_i) = candidate command - current
 velocity, each change measured in units of the largest change one control period allows. The
 quadratic term prefers ramps over single full-window steps, which is what RMS jerk (the second
-difference of the velocity) penalises. The term needs only the candidate's command and the
-current velocity, both in the 511-dim observation, so a Markov policy can imitate it.
+difference of the velocity) penalises; the dead zone leaves small changes free, so the teacher
+never prefers standing still to a gentle start (without it, a robot at rest could stay there:
+the DWA's costs barely differ between v = 0 and the first lattice step). The term needs only the
+candidate's command and the current velocity, both in the 511-dim observation, so a Markov
+policy can imitate it.
 
 With smooth_v = smooth_w = 0 it is exactly the DWA. The default weights were chosen on
-validation maps (generated maps, seeds 900000-900011), never on the paper scenarios, the
-evaluation seeds or BARN.
+validation maps (generated maps, seeds 900000-900011: RMS jerk 0.64x / 0.71x the DWA's, time
+1.01x, same successes), never on the paper scenarios, the evaluation seeds or BARN.
 """
 
 from __future__ import annotations
@@ -29,23 +33,30 @@ from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
 class TeacherConfig:
     """Weights of the smoothness critic."""
 
-    smooth_v: float = 3.0
-    """Weight of the squared normalised linear-velocity change [-]."""
+    smooth_v: float = 10.0
+    """Weight of the squared normalised linear-velocity change beyond the dead zone [-]."""
     smooth_w: float = 1.0
-    """Weight of the squared normalised angular-velocity change [-]."""
+    """Weight of the squared normalised angular-velocity change beyond the dead zone [-]."""
+    deadzone_v: float = 0.3
+    """Normalised linear-velocity change that costs nothing [-]."""
+    deadzone_w: float = 0.0
+    """Normalised angular-velocity change that costs nothing [-]."""
 
     def __post_init__(self) -> None:
-        check_range("TeacherConfig", "smooth_v", self.smooth_v, 0.0)
-        check_range("TeacherConfig", "smooth_w", self.smooth_w, 0.0)
+        for name in ("smooth_v", "smooth_w"):
+            check_range("TeacherConfig", name, getattr(self, name), 0.0)
+        for name in ("deadzone_v", "deadzone_w"):
+            check_range("TeacherConfig", name, getattr(self, name), 0.0, 1.0)
 
 
 def teacher_index(cycle: DWACycle, state: RobotState, profile: RobotProfile, teacher: TeacherConfig) -> int:
     """The teacher's candidate (module docstring), -1 when none is valid."""
     if not cycle.valid.any():
         return -1
-    dv = (cycle.commands[:, 0] - state.velocity[0]) / (profile.acc_v * profile.dt)
-    dw = (cycle.commands[:, 1] - state.velocity[1]) / (profile.acc_w * profile.dt)
-    cost = cycle.total + teacher.smooth_v * dv**2 + teacher.smooth_w * dw**2
+    dv = np.abs(cycle.commands[:, 0] - state.velocity[0]) / (profile.acc_v * profile.dt)
+    dw = np.abs(cycle.commands[:, 1] - state.velocity[1]) / (profile.acc_w * profile.dt)
+    cost = cycle.total + teacher.smooth_v * np.maximum(dv - teacher.deadzone_v, 0.0) ** 2
+    cost += teacher.smooth_w * np.maximum(dw - teacher.deadzone_w, 0.0) ** 2
     return int(np.argmin(np.where(cycle.valid, cost, np.inf)))
 
 

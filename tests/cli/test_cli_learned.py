@@ -1,0 +1,74 @@
+"""The learned-DWA commands: train bc|ppo, evaluate offline, evaluate local with bc/ppo/--model."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from navlearn.cli.main import main
+
+
+@pytest.fixture(scope="module")
+def bc_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("bc_cli")
+    assert main(["train", "bc", "--preset", "tiny", "--out", str(out)]) == 0
+    return out
+
+
+def test_train_bc_then_ppo_then_table_vi(bc_run: Path, tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    capsys.readouterr()
+    ppo_out = tmp_path / "ppo"
+    assert main(["train", "ppo", "--preset", "tiny", "--bc-model", str(bc_run / "best.pt"), "--out", str(ppo_out)]) == 0
+    assert "Meta Val. Acc." in capsys.readouterr().out and (ppo_out / "best.pt").is_file()
+    args = ["evaluate", "offline", "--data", str(bc_run), "--json", "--model", str(bc_run / "best.pt")]
+    assert main([*args, str(ppo_out / "best.pt")]) == 0
+    table = json.loads(capsys.readouterr().out)["models"]
+    assert set(table) == {str(bc_run / "best.pt"), str(ppo_out / "best.pt")}
+    card = json.loads((bc_run / "summary.json").read_text())
+    assert main(["evaluate", "offline", "--data", str(bc_run), "--json", "--model", str(bc_run / "best.pt")]) == 0
+    assert json.loads(capsys.readouterr().out)["models"]["learned"]["meta"] == card["meta"]
+
+
+def test_evaluate_local_with_shipped_and_given_models(bc_run: Path, tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    out = tmp_path / "eval"
+    args = ["evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(out), "--json"]
+    assert main([*args, "--controller", "dwa,bc,ppo"]) == 0
+    summary = json.loads(capsys.readouterr().out)["controllers"]
+    assert set(summary) == {"dwa", "bc", "ppo"} and summary["bc"]["runs"] == 1
+    out2 = tmp_path / "eval2"
+    args[7] = str(out2)
+    assert main([*args, "--controller", "dwa,learned", "--model", str(bc_run / "best.pt")]) == 0
+    rows = json.loads((out2 / "runs.json").read_text())
+    assert {r["model"] for r in rows if r["controller"] == "learned"} == {str(bc_run / "best.pt")}
+
+
+@pytest.mark.parametrize(
+    ("extra", "needle"),
+    [
+        (["--controller", "dwa,learned"], "needs --model"),
+        (["--controller", "bc", "--model", "missing.pt"], "no such learned-DWA model file"),
+        (["--controller", "bc,ppo", "--model", "README.md"], "exactly one of bc, ppo, learned"),
+        (["--controller", "dwa,foo"], "unknown controller 'foo'"),
+    ],
+)
+def test_bad_learned_options_are_one_line(extra, needle):  # type: ignore[no-untyped-def]
+    proc = subprocess.run(
+        [sys.executable, "-m", "navlearn.cli.main", "evaluate", "local", "--suite", "static", "--runs", "1", *extra],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=Path(__file__).resolve().parents[2],
+    )
+    assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_corrupt_model_file_is_one_line(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"\x00garbage")
+    assert (
+        main(["evaluate", "local", "--suite", "static", "--runs", "1", "--controller", "learned", "--model", str(bad)])
+        == 2
+    )
+    assert "cannot read the learned-DWA model" in capsys.readouterr().err
