@@ -2,7 +2,8 @@
 
 Data: closed-loop runs of the teacher (`control.learned.teacher`: the DWA with a smoothness
 critic; with zero smoothness weights, the plain DWA) in the simulator, on seeded
-`random_scenario`s of both generated map families with unmapped obstacles. Each cycle with at
+`random_scenario`s of both generated map families with unmapped obstacles, the TurtleBot3
+Burger and the Jackal (BARN's robot) in turn. Each cycle with at
 least one valid candidate (and not at the goal) gives a sample (observation (511,), the teacher's
 index), plus the plain DWA's index on the same state (`dwa_label`, for reference). Splits are by
 map: the scenario seed fixes the map, and the three splits draw from disjoint seed ranges
@@ -63,9 +64,15 @@ class DataConfig:
     """Shortest A* route of a scenario [m]."""
     max_length: float = 10.0
     """Longest A* route of a scenario [m]."""
+    robots: tuple[str, ...] = ("turtlebot3_burger", "jackal")
+    """Robot profiles, in turn over the episodes (the Jackal is BARN's robot) [-]."""
     teacher: TeacherConfig = field(default_factory=TeacherConfig)
 
     def __post_init__(self) -> None:
+        if not self.robots:
+            raise ConfigError("DataConfig.robots needs at least one robot profile")
+        for robot in self.robots:
+            robot_profile(robot)
         if sorted(self.episodes) != sorted(SPLITS) or any(int(n) < 1 for n in self.episodes.values()):
             raise ConfigError(f"DataConfig.episodes needs >= 1 episode for each of {SPLITS}, got {self.episodes}")
         check_range("DataConfig", "n_obstacles", self.n_obstacles, 0, 20)
@@ -86,9 +93,11 @@ class BCConfig:
     weight_decay: float = 1e-4
     patience: int = 8
     """Epochs without a better validation loss before a round stops [-]."""
-    dagger_rounds: int = 2
+    dagger_rounds: int = 0
     """Rounds of DAgger after plain BC: the round's best model drives the training maps, the
-    teacher labels every state it visits, the samples join the training set [-]."""
+    teacher labels every state it visits, the samples join the training set [-]. Off in the
+    quick preset: on 40 validation episodes two rounds gave 36 successes against 38 without,
+    and RMS jerk 0.92x / 0.66x the DWA's against 0.85x / 0.67x."""
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -130,20 +139,23 @@ def collect_split(
     DAgger) when given; `noise_seed` offsets the lidar-noise seeds."""
     from tqdm import tqdm
 
-    profile = robot_profile("turtlebot3_burger")
-    planner = DWAPlanner(profile)
+    planners = {robot: DWAPlanner(robot_profile(robot)) for robot in data.robots}
     obs: list[NDArray[np.float32]] = []
     label: list[int] = []
     dwa_label: list[int] = []
     episode: list[int] = []
     for i in tqdm(range(data.episodes[split]), desc=f"{split} episodes", disable=not progress, leave=False):
         seed = SPLIT_SEED_BASE[split] + i
+        robot = data.robots[(i // len(FAMILIES)) % len(data.robots)]
+        planner = planners[robot]
+        profile = planner.profile
         scenario = random_scenario(
             FAMILIES[i % len(FAMILIES)],
             seed,
             min_length=data.min_length,
             max_length=data.max_length,
             n_obstacles=data.n_obstacles,
+            robot=robot,
         )
         sim = Simulation(scenario, planner, seed + noise_seed)
         if sim.reference_path is None:
@@ -162,7 +174,7 @@ def collect_split(
                 index = shield(driver.adjusted(o), cycle.valid)[0]
             if sim.apply(planner.finish(cycle, sim.state, index).command):
                 break
-    n_obs = 7 + 8 * planner.config.n_candidates
+    n_obs = 7 + 8 * DWAPlanner().config.n_candidates
     return {
         "obs": np.array(obs, np.float32).reshape(-1, n_obs),
         "label": np.array(label, np.int64),
