@@ -85,9 +85,9 @@ def main() -> None:
             parts["network"].append(t2 - t1)
             parts["shield"].append(t3 - t2)
     md, ml = 1e3 * statistics.median(dwa_t), 1e3 * statistics.median(learned_t)
-    hidden = learned.selector.weights[0].shape[1], learned.selector.weights[1].shape[0]
+    hidden = tuple(w.shape[1] for w in learned.selector.weights[:-1])
     print(f"Control cycle over {len(states)} states of the obstacle scenario x {args.repeats} passes (median ms)")
-    print(f"model: {args.model} (first hidden widths {hidden})")
+    print(f"model: {args.model} (hidden widths {hidden})")
     print("| cycle | median ms | ratio to DWA |")
     print("|---|---|---|")
     print(f"| DWAPlanner.cycle | {md:.4f} | 1.00x |")

@@ -188,3 +188,22 @@ def test_model_file_round_trip_and_errors(tmp_path: Path):
     torch.save(payload, tmp_path / "mismatch.pt")
     with pytest.raises(InputError, match="do not match"):
         load_model(tmp_path / "mismatch.pt")
+
+
+@pytest.mark.parametrize("name", ["bc", "ppo"])
+def test_shipped_models_load_carry_a_card_and_drive_an_episode(name: str):
+    from navlearn.control.learned.selector import shipped_model_path
+    from navlearn.sim.episode import make_controller, run_episode
+    from navlearn.sim.scenarios import load_scenario
+
+    path = shipped_model_path(name)
+    assert path.stat().st_size < 1_000_000
+    model, card = load_model(path)
+    assert {"method", "command", "config", "data", "metrics"} <= set(card)
+    assert card["command"].startswith(f"navlearn train {name}") and model.config.n_candidates == 63
+    planner = make_controller(name, "turtlebot3_burger")
+    assert isinstance(planner, LearnedDWAPlanner)
+    record = run_episode(load_scenario("static"), name, seed=0)
+    assert record.outcome == "success" and set(record.modes) == {"select"}
+    with pytest.raises(ConfigError, match="unknown shipped"):
+        shipped_model_path("dagger")

@@ -29,6 +29,7 @@ import numpy as np
 import torch
 from gymnasium import spaces
 from stable_baselines3 import PPO
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.distributions import CategoricalDistribution
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
@@ -248,9 +249,12 @@ def train(
             csv.writer(fh).writerows([["timesteps", "val_return", "val_success"], [0, *score.values()]])
     formats = ["csv", "tensorboard"] if _has_tensorboard() else ["csv"]
     agent.set_logger(configure(str(out / "sb3"), formats))
+    from tqdm import tqdm
+
+    bar = tqdm(total=config.timesteps, initial=agent.num_timesteps, desc="ppo", unit="step", disable=not progress)
     while agent.num_timesteps < config.timesteps:
         chunk = min(config.eval_every, config.timesteps - agent.num_timesteps)
-        agent.learn(chunk, reset_num_timesteps=False, progress_bar=progress)
+        agent.learn(chunk, reset_num_timesteps=False, callback=_Progress(bar))
         actor: SelectorMLP = agent.policy.actor  # type: ignore[assignment]
         score = validation_return(actor, config)
         with open(out / "validation.csv", "a", newline="") as fh:
@@ -261,9 +265,22 @@ def train(
         with atomic_path(last, suffix=".zip") as tmp:
             agent.save(tmp)
         write_text(meta_path, json.dumps({"config": config_dict, "best": best}))
+    bar.close()
     _copy_metrics(out)
     vec.close()
     return finish_summary(out, best, Path(data) if data is not None else Path(bc_model).parent)
+
+
+class _Progress(BaseCallback):
+    """Advances a tqdm bar by the timesteps of each rollout."""
+
+    def __init__(self, bar: Any) -> None:
+        super().__init__()
+        self.bar = bar
+
+    def _on_step(self) -> bool:
+        self.bar.update(self.model.num_timesteps - self.bar.n)
+        return True
 
 
 def finish_summary(out: Path, best: dict[str, Any], data: Path) -> dict[str, Any]:
