@@ -11,6 +11,7 @@ import torch
 from navlearn.control.learned.model import load_model
 from navlearn.errors import ConfigError, InputError
 from navlearn.train import bc, ppo
+from navlearn.train.common import with_overrides
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +56,7 @@ def test_bc_is_deterministic_and_resumes(tiny_bc: Path, tmp_path: Path):
     a, b = load_model(tiny_bc / "best.pt")[0].state_dict(), load_model(tmp_path / "best.pt")[0].state_dict()
     assert all(torch.equal(a[k], b[k]) for k in a)
     with pytest.raises(ConfigError, match="another config"):
-        bc.train(bc.with_overrides(bc.preset("tiny"), lr=5e-4), tmp_path, progress=False)
+        bc.train(with_overrides(bc.preset("tiny"), lr=5e-4), tmp_path, progress=False)
     (tmp_path / "last.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(InputError, match="cannot read the checkpoint"):
         bc.train(bc.preset("tiny"), tmp_path, progress=False)
@@ -104,6 +105,6 @@ def test_ppo_runs_a_few_hundred_steps_and_keeps_the_actor_format(tiny_bc: Path, 
     model, card = load_model(tmp_path / "best.pt")
     assert card["bc"]["data"]["train"]["episodes"] >= 1 and model.config.hidden == (32,)
     with pytest.raises(ConfigError, match="another config"):
-        ppo.train(ppo.with_overrides(ppo.preset("tiny"), ent_coef=0.5), tiny_bc / "best.pt", tmp_path, progress=False)
+        ppo.train(with_overrides(ppo.preset("tiny"), ent_coef=0.5), tiny_bc / "best.pt", tmp_path, progress=False)
     with pytest.raises(InputError, match="no such"):
         ppo.train(ppo.preset("tiny"), tmp_path / "missing.pt", tmp_path / "x", progress=False)

@@ -62,17 +62,19 @@ def _command() -> str:
 
 def run_train(args: argparse.Namespace) -> int:
     """`train bc` / `train ppo`."""
+    from navlearn.train.common import with_overrides
+
     if args.train_command == "bc":
         from navlearn.train import bc
 
-        bc_config = bc.with_overrides(bc.preset(args.preset), epochs=args.epochs, seed=args.seed)
+        bc_config = with_overrides(bc.preset(args.preset), epochs=args.epochs, seed=args.seed)
         summary = bc.train(bc_config, args.out, command=_command())
         print(_table_vi({"bc": summary}))
         print(f"model {Path(args.out) / 'best.pt'} (best epoch {summary['best_epoch']})")
         return 0
     from navlearn.train import ppo
 
-    ppo_config = ppo.with_overrides(ppo.preset(args.preset), timesteps=args.timesteps, seed=args.seed)
+    ppo_config = with_overrides(ppo.preset(args.preset), timesteps=args.timesteps, seed=args.seed)
     summary = ppo.train(ppo_config, args.bc_model, args.out, data=args.data, command=_command())
     print(_table_vi({"ppo": summary}))
     best = summary["best"]

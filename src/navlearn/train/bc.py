@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import csv
 import json
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +46,7 @@ from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
 from navlearn.sim.episode import Simulation
 from navlearn.sim.scenarios import random_scenario
+from navlearn.train.common import load_checkpoint, pick_preset
 
 SPLITS = ("train", "val", "meta")
 SPLIT_SEED_BASE = {"train": 1_000_000, "val": 2_000_000, "meta": 3_000_000}
@@ -126,9 +127,7 @@ train + validation episodes (its 38,512 samples came from longer episodes)."""
 
 def preset(name: str) -> BCConfig:
     """A named preset (tiny, quick, paper)."""
-    if name not in PRESETS:
-        raise ConfigError(f"unknown preset {name!r}; presets: {', '.join(PRESETS)}")
-    return PRESETS[name]
+    return pick_preset(PRESETS, name)
 
 
 def collect_split(
@@ -292,12 +291,7 @@ def train(config: BCConfig, out: str | Path, progress: bool = True, command: str
     rnd, epoch, best, stale = 0, 0, dict(fresh), 0
     last = out / "last.pt"
     if last.is_file():
-        try:
-            state = torch.load(last, map_location="cpu", weights_only=False)
-        except Exception as exc:  # a truncated or foreign file
-            raise InputError(f"{last}: cannot read the checkpoint ({exc}); delete it to start over") from None
-        if state.get("config") != config_dict:
-            raise ConfigError(f"{last} was trained with another config (only epochs may change); use a new folder")
+        state = load_checkpoint(last, config_dict)
         model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
         rnd, epoch, best, stale = state["round"], state["epoch"] + 1, state["best"], state["stale"]
@@ -391,8 +385,3 @@ def _card(
         | {"dagger_samples": [int(len(p["label"])) for p in parts[1:]]},
         "metrics": {k: row[k] for k in ("round", "epoch", "val_loss", "val_accuracy")},
     }
-
-
-def with_overrides(config: BCConfig, **fields: Any) -> BCConfig:
-    """A copy of config with the non-None fields replaced (CLI overrides)."""
-    return replace(config, **{k: v for k, v in fields.items() if v is not None})

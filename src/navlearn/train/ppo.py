@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import csv
 import json
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, cast
 
@@ -45,6 +45,7 @@ from navlearn.maps import FAMILIES
 from navlearn.sim.env import DWASelectEnv, RewardConfig
 from navlearn.sim.scenarios import random_scenario
 from navlearn.train.bc import SPLIT_SEED_BASE, load_data, offline_metrics
+from navlearn.train.common import pick_preset
 
 PPO_SEEDS = (4_000_000, 5_000_000)
 """Scenario (map) seeds of the PPO training environments: [low, high)."""
@@ -106,9 +107,7 @@ PRESETS = {
 
 def preset(name: str) -> PPOConfig:
     """A named preset (tiny, quick, paper)."""
-    if name not in PRESETS:
-        raise ConfigError(f"unknown preset {name!r}; presets: {', '.join(PRESETS)}")
-    return PRESETS[name]
+    return pick_preset(PRESETS, name)
 
 
 class SoftMaskPolicy(ActorCriticPolicy):
@@ -320,8 +319,3 @@ def _card(bc_card: dict[str, Any], config: PPOConfig, best: dict[str, Any], comm
         "bc": {k: bc_card.get(k) for k in ("command", "data", "metrics")},
         "metrics": {"best": best},
     }
-
-
-def with_overrides(config: PPOConfig, **fields: Any) -> PPOConfig:
-    """A copy of config with the non-None fields replaced (CLI overrides)."""
-    return replace(config, **{k: v for k, v in fields.items() if v is not None})

@@ -1,0 +1,36 @@
+"""Pieces the learned-DWA training scripts share: named presets, CLI overrides, resuming."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Any, TypeVar
+
+from navlearn.errors import ConfigError, InputError
+
+T = TypeVar("T")
+
+
+def pick_preset(presets: dict[str, T], name: str) -> T:
+    """presets[name], or ConfigError listing the names."""
+    if name not in presets:
+        raise ConfigError(f"unknown preset {name!r}; presets: {', '.join(presets)}")
+    return presets[name]
+
+
+def with_overrides(config: T, **fields: Any) -> T:
+    """A copy of a config dataclass with the non-None fields replaced (CLI overrides)."""
+    return replace(config, **{k: v for k, v in fields.items() if v is not None})  # type: ignore[type-var]
+
+
+def load_checkpoint(path: Path, config: dict[str, Any]) -> dict[str, Any]:
+    """The torch checkpoint at `path` (a run's last.pt), checked to hold the same `config`."""
+    import torch
+
+    try:
+        state: dict[str, Any] = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:  # a truncated or foreign file
+        raise InputError(f"{path}: cannot read the checkpoint ({exc}); delete it to start over") from None
+    if not isinstance(state, dict) or state.get("config") != config:
+        raise ConfigError(f"{path} was trained with another config (only epochs may change); use a new folder")
+    return state
