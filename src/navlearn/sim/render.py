@@ -14,7 +14,14 @@ from navlearn.sim.episode import EpisodeRecord
 from navlearn.sim.scenarios import Scenario
 from navlearn.viz import draw_costmap, new_figure, save_figure
 
-CONTROLLER_COLOURS = {"learned": "tab:blue", "dwa": "tab:orange"}
+CONTROLLER_COLOURS = {
+    "learned": "tab:blue",
+    "ppo": "tab:blue",
+    "bc": "tab:purple",
+    "teacher": "tab:gray",
+    "dwa": "tab:orange",
+}
+"""The paper draws the learned DWA (PPO-refined) in blue and the DWA in orange."""
 
 
 def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[EpisodeRecord], title: str = "") -> Path:
