@@ -136,11 +136,14 @@ def test_nan_ranges_in_a_scan_are_no_return_and_give_a_finite_observation():
 
 
 def _adversarial_selector() -> NumpySelector:
-    """A network that always scores the invalid candidates highest (beyond |beta|)."""
+    """A network that always scores the invalid candidates highest (beyond |beta|), then the
+    fast ones toward the goal."""
     d = observation_size(63)
     w = np.zeros((d, 63), np.float32)
     for i in range(63):
         w[7 + 8 * i + 7, i] = -100.0  # valid (m = 1) -> -100
+        w[7 + 8 * i, i] = 10.0  # + 10 v_i
+        w[7 + 8 * i + 3, i] = -10.0  # - 10 c_goal
     return NumpySelector([w], [np.zeros(63, np.float32)], beta=-10.0)
 
 
@@ -207,3 +210,15 @@ def test_shipped_models_load_carry_a_card_and_drive_an_episode(name: str):
     assert record.outcome == "success" and set(record.modes) == {"select"}
     with pytest.raises(ConfigError, match="unknown shipped"):
         shipped_model_path("dagger")
+
+
+def test_an_adversarial_network_behind_the_shield_never_collides(monkeypatch: pytest.MonkeyPatch):
+    """A network that always prefers invalid candidates drives the obstacle scenario: the shield
+    acts, the record counts it, and the robot never collides."""
+    from navlearn.sim import episode
+    from navlearn.sim.scenarios import load_scenario
+
+    monkeypatch.setattr(episode, "make_controller", lambda *a, **k: LearnedDWAPlanner(_adversarial_selector()))
+    record = episode.run_episode(load_scenario("obstacle"), "learned", seed=0)
+    assert record.outcome != "collision" and record.shield_acts > 10
+    assert episode.run_episode(load_scenario("static"), "dwa", seed=0).shield_acts == 0

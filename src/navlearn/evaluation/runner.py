@@ -169,6 +169,7 @@ def run_trial(trial: Trial) -> dict[str, object]:
     else:
         reference = float(result["reference_length_m"])  # type: ignore[arg-type]
         result["score"] = barn_score(record.outcome == "success", float(result["time_s"]), reference)  # type: ignore[arg-type]
+    result["shield_acts"] = record.shield_acts
     result.update(asdict(trial), id=trial.id)
     result["trajectory"] = {
         "poses": poses.round(5).tolist(),

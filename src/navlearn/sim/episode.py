@@ -53,6 +53,8 @@ class EpisodeRecord:
     chosen: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     modes: list[str] = field(default_factory=list)
     replans: int = 0
+    shield_acts: int = 0
+    """Cycles where a learned planner's shield replaced an invalid choice (0 for the DWA)."""
     final_pose: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
     final_velocity: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
 
@@ -215,6 +217,7 @@ def run_episode(
     record.final_pose = sim.pose
     record.final_velocity = sim.velocity
     record.replans = sim.replans
+    record.shield_acts = int(getattr(planner, "shield_count", 0))
     if times:
         record.times, record.poses, record.velocities = np.array(times), np.array(poses), np.array(vels)
         record.commands, record.clearance = np.array(cmds), np.array(clear)

@@ -21,6 +21,7 @@ from __future__ import annotations
 import os
 from importlib.resources import files
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,6 +31,9 @@ from navlearn.control.dwa.planner import DWAConfig, DWACycle, DWAPlanner
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
 from navlearn.control.learned.features import build_observation, validity_of
 from navlearn.errors import ConfigError, InputError
+
+if TYPE_CHECKING:
+    from navlearn.control.learned.model import SelectorMLP
 
 SHIPPED = ("bc", "ppo")
 """Names of the models shipped in navlearn/data/models/learned_dwa_<name>.pt."""
@@ -64,18 +68,18 @@ class NumpySelector:
         self.n_candidates = self.weights[-1].shape[1]
 
     @classmethod
-    def from_model(cls, model: object) -> NumpySelector:
+    def from_model(cls, model: SelectorMLP) -> NumpySelector:
         """From a `model.SelectorMLP`; the scaling (x - mean) / std is folded into layer 1."""
         import torch
 
-        linears = [m for m in model.net if isinstance(m, torch.nn.Linear)]  # type: ignore[attr-defined]
-        mean = model.mean.numpy().astype(np.float64)  # type: ignore[attr-defined]
-        std = model.std.numpy().astype(np.float64)  # type: ignore[attr-defined]
+        linears = [m for m in model.net if isinstance(m, torch.nn.Linear)]
+        mean = model.mean.detach().numpy().astype(np.float64)
+        std = model.std.detach().numpy().astype(np.float64)
         weights = [lin.weight.detach().numpy().T.astype(np.float64) for lin in linears]
         biases = [lin.bias.detach().numpy().astype(np.float64) for lin in linears]
         weights[0] = weights[0] / std[:, None]
         biases[0] = biases[0] - mean @ weights[0]
-        return cls([w.astype(np.float32) for w in weights], [b.astype(np.float32) for b in biases], model.config.beta)  # type: ignore[attr-defined]
+        return cls([w.astype(np.float32) for w in weights], [b.astype(np.float32) for b in biases], model.config.beta)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> NumpySelector:
