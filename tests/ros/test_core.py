@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import subprocess
 import sys
 from importlib.resources import files
@@ -157,12 +156,11 @@ def test_no_valid_candidate_stops_instead_of_recovering(scenario):
     assert step.cycle is not None and step.cycle.mode == "recovery"  # DWA alone would have turned
 
 
-def test_planner_factories(monkeypatch):
+def test_planner_factories():
     assert make_local_planner("dwa", TURTLEBOT3_BURGER).profile is TURTLEBOT3_BURGER
-    real = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec", lambda name: None if "learned" in name else real(name))
-    with pytest.raises(ConfigError, match="local planner 'learned' needs navlearn.control.learned.planner"):
-        make_local_planner("learned", TURTLEBOT3_BURGER)
+    assert make_local_planner("learned", TURTLEBOT3_BURGER).profile is TURTLEBOT3_BURGER  # the shipped PPO model
+    with pytest.raises(NavlearnError, match="nonexistent"):
+        make_local_planner("learned", TURTLEBOT3_BURGER, model="/nonexistent/model.pt")
     with pytest.raises(ConfigError, match="unknown local planner 'pid'"):
         make_local_planner("pid", TURTLEBOT3_BURGER)
     with pytest.raises(NavlearnError, match="model file not found: /nonexistent/model.pt"):

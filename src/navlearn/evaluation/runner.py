@@ -62,6 +62,8 @@ class Trial:
     key: str
     seed: int
     controller: str
+    model: str = ""
+    """Model file of a learned controller ("" for its shipped model)."""
 
     @property
     def id(self) -> str:
@@ -77,8 +79,10 @@ def build_trials(
     maps: Sequence[str] = (),
     barn_dir: str | Path | None = None,
     worlds: Sequence[int] | None = None,
+    models: dict[str, str] | None = None,
 ) -> list[Trial]:
-    """The paired trials of a suite (see the module docstring)."""
+    """The paired trials of a suite (see the module docstring); `models` maps a learned
+    controller to its model file."""
     if suite not in SUITES:
         raise ConfigError(f"unknown suite {suite!r}; suites: {', '.join(SUITES)}")
     if runs < 1:
@@ -95,7 +99,8 @@ def build_trials(
         keyed = [(f"maps:{Path(m).resolve()}:{seed + i}", seed + i) for m in maps for i in range(runs)]
     else:
         keyed = [(f"barn:{f}", seed + i) for f in barn_worlds(barn_dir, worlds) for i in range(runs)]
-    return [Trial(suite, key, s, c) for c in controllers for key, s in keyed]
+    models = models or {}
+    return [Trial(suite, key, s, c, models.get(c, "")) for c in controllers for key, s in keyed]
 
 
 def barn_worlds(barn_dir: str | Path | None, worlds: Sequence[int] | None) -> list[Path]:
@@ -154,7 +159,13 @@ def run_trial(trial: Trial, bag_dir: Path | None = None) -> dict[str, object]:
     """Run one trial; its episode summary plus the suite's score and the trajectory arrays (and
     its ROS 2 bag in `bag_dir`)."""
     scenario = scenario_for(trial)
-    record = run_episode(scenario, controller=trial.controller, seed=trial.seed, keep_scans=bag_dir is not None)
+    record = run_episode(
+        scenario,
+        controller=trial.controller,
+        seed=trial.seed,
+        model=trial.model or None,
+        keep_scans=bag_dir is not None,
+    )
     result = episode_summary(record)
     poses, velocities, commands = record.trajectory()
     shortest = shortest_length(scenario)
@@ -169,6 +180,7 @@ def run_trial(trial: Trial, bag_dir: Path | None = None) -> dict[str, object]:
     else:
         reference = float(result["reference_length_m"])  # type: ignore[arg-type]
         result["score"] = barn_score(record.outcome == "success", float(result["time_s"]), reference)  # type: ignore[arg-type]
+    result["shield_acts"] = record.shield_acts
     result.update(asdict(trial), id=trial.id)
     result["trajectory"] = {
         "poses": poses.round(5).tolist(),

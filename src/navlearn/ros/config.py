@@ -11,7 +11,6 @@ from navlearn.errors import ConfigError
 
 GLOBAL_PLANNERS = ("astar", "neural")
 LOCAL_PLANNERS = ("dwa", "learned")
-LEARNED_MODULE = "navlearn.control.learned.planner"
 POSE_SOURCES = ("odom", "tf")
 
 

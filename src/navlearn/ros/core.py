@@ -20,7 +20,6 @@ the first odometry waits for them.
 
 from __future__ import annotations
 
-import importlib.util
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -35,7 +34,7 @@ from navlearn.errors import ConfigError
 from navlearn.maps import Costmap, GridMap
 from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION
 from navlearn.planning import AStarConfig, AStarPlanner, GlobalPlanner
-from navlearn.ros.config import GLOBAL_PLANNERS, LEARNED_MODULE, LOCAL_PLANNERS, NodeConfig
+from navlearn.ros.config import GLOBAL_PLANNERS, LOCAL_PLANNERS, NodeConfig
 from navlearn.sim.lidar import LidarConfig
 from navlearn.sim.robot import step_robots
 from navlearn.sim.scenarios import Scenario
@@ -54,20 +53,14 @@ def resolve_profile(name_or_path: str) -> RobotProfile:
 def make_local_planner(
     name: str, profile: RobotProfile, dwa_config: DWAConfig | None = None, model: str = ""
 ) -> LocalPlanner:
-    """The local planner of `name`: "dwa", or "learned" (the learned DWA of
-    `navlearn.control.learned.planner`, built by its `LearnedDWAPlanner.load(model, profile=...,
-    dwa_config=...)`; a ConfigError while that module is not installed)."""
+    """The local planner of `name`: "dwa", or "learned" (the learned DWA with the model file
+    `model`; empty: the shipped PPO-refined model)."""
     if name == "dwa":
         return DWAPlanner(profile, dwa_config)
     if name == "learned":
-        if importlib.util.find_spec(LEARNED_MODULE) is None:
-            raise ConfigError(
-                f"local planner 'learned' needs {LEARNED_MODULE} (the learned DWA), which this installation "
-                "does not have; use local_planner 'dwa'"
-            )
-        from navlearn.control.learned.planner import LearnedDWAPlanner
+        from navlearn.control.learned.selector import LearnedDWAPlanner, shipped_model_path
 
-        return LearnedDWAPlanner.load(model, profile=profile, dwa_config=dwa_config)
+        return LearnedDWAPlanner.from_file(model or shipped_model_path("ppo"), profile, dwa_config)
     raise ConfigError(f"unknown local planner {name!r}; available: {', '.join(LOCAL_PLANNERS)}")
 
 

@@ -13,6 +13,7 @@ touches the true grid), "timeout" (the scenario's time limit) or "no_path" (A* f
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,6 +53,8 @@ class EpisodeRecord:
     chosen: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     modes: list[str] = field(default_factory=list)
     replans: int = 0
+    shield_acts: int = 0
+    """Cycles where a learned planner's shield replaced an invalid choice (0 for the DWA)."""
     final_pose: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
     final_velocity: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
     scans: NDArray[np.float64] | None = None
@@ -70,11 +73,30 @@ class EpisodeRecord:
         return poses, velocities, self.commands
 
 
-def make_controller(name: str, robot: str, dwa_config: DWAConfig | None = None) -> DWAPlanner:
-    """A local planner by name (only "dwa" until the learned planner lands)."""
+CONTROLLERS = ("dwa", "teacher", "bc", "ppo", "learned")
+
+
+def make_controller(
+    name: str, robot: str, dwa_config: DWAConfig | None = None, model: str | Path | None = None
+) -> DWAPlanner:
+    """A local planner by name: "dwa"; "teacher" (the DWA with the smoothness critic that labels
+    behaviour cloning); "bc" and "ppo" (the learned DWA with the shipped models, or with `model`
+    when given); "learned" (the learned DWA with the model file `model`)."""
+    profile = robot_profile(robot)
     if name == "dwa":
-        return DWAPlanner(robot_profile(robot), dwa_config)
-    raise ConfigError(f"unknown controller {name!r}; available: dwa")
+        return DWAPlanner(profile, dwa_config)
+    if name == "teacher":
+        from navlearn.control.learned.teacher import TeacherPlanner
+
+        return TeacherPlanner(profile, dwa_config)
+    if name in ("bc", "ppo", "learned"):
+        from navlearn.control.learned.selector import LearnedDWAPlanner, shipped_model_path
+
+        if model is None and name == "learned":
+            raise ConfigError("the learned controller needs a model file (--model PATH)")
+        path = model if model is not None else shipped_model_path(name)
+        return LearnedDWAPlanner.from_file(path, profile, dwa_config)
+    raise ConfigError(f"unknown controller {name!r}; available: {', '.join(CONTROLLERS)}")
 
 
 class Simulation:
@@ -168,11 +190,13 @@ def run_episode(
     lidar: LidarConfig | None = None,
     replan_period: float = 1.0,
     dwa_config: DWAConfig | None = None,
+    model: str | Path | None = None,
     keep_scans: bool = False,
 ) -> EpisodeRecord:
-    """Run one seeded episode (the seed drives the lidar noise); `replan_period` [s], 0: never.
-    `keep_scans` also records the scans and every plan (what a ROS bag of the episode holds)."""
-    planner = make_controller(controller, scenario.robot, dwa_config)
+    """Run one seeded episode (the seed drives the lidar noise); `replan_period` [s], 0: never;
+    `model`: the model file of a learned controller (see `make_controller`); `keep_scans` also
+    records the scans and every plan (what a ROS bag of the episode holds)."""
+    planner = make_controller(controller, scenario.robot, dwa_config, model)
     sim = Simulation(scenario, planner, seed, lidar, replan_period)
     record = EpisodeRecord(scenario.name, controller, seed, dt=sim.profile.dt, goal=sim.goal.copy())
     record.final_pose = sim.pose.copy()
@@ -212,6 +236,7 @@ def run_episode(
     record.final_pose = sim.pose
     record.final_velocity = sim.velocity
     record.replans = sim.replans
+    record.shield_acts = int(getattr(planner, "shield_count", 0))
     if times:
         record.times, record.poses, record.velocities = np.array(times), np.array(poses), np.array(vels)
         record.commands, record.clearance = np.array(cmds), np.array(clear)
