@@ -1,8 +1,8 @@
 """Neural global planner speed (the paper's Table II): the fast variant, and the paper variant
 when given, against navlearn's A* expert on the same queries, measured side by side.
 
-    python benchmarks/bench_neural.py [--model PATH] [--paper-model PATH] [--pairs 50] [--seed 0]
-                                      [--threads 1] [--json out.json]
+    python benchmarks/bench_neural.py [--model PATH] [--paper-model PATH] [--pairs 25] [--seed 0]
+                                      [--threads 1] [--tries 4] [--backtrack 8] [--json out.json]
 
 The fast variant runs twice: in torch and in onnxruntime (exported on the fly).
 Queries: `--pairs` start-goal pairs on each of 2 generated test maps of each family (the
@@ -50,19 +50,22 @@ def main() -> None:
     parser.add_argument("--pairs", type=int, default=25, help="pairs per map (4 maps; default 25 -> 100 queries)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    parser.add_argument("--tries", type=int, default=4, help="neural planners' tries (default 4; the paper: 1)")
+    parser.add_argument("--backtrack", type=int, default=8, help="neural planners' backtracking (default 8; paper: 0)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     fast = args.model or shipped_model_path()
+    rollout = {"tries": args.tries, "backtrack": args.backtrack}
     with tempfile.TemporaryDirectory() as tmp:
         onnx_path = export_onnx(fast, Path(tmp) / "fast.onnx")
         planners = {
             "astar": AStarPlanner(),
-            "neural fast (torch)": NeuralPlanner.from_checkpoint(fast, backend="torch"),
-            "neural fast (onnxruntime)": NeuralPlanner.from_checkpoint(onnx_path),
+            "neural fast (torch)": NeuralPlanner.from_checkpoint(fast, backend="torch", **rollout),
+            "neural fast (onnxruntime)": NeuralPlanner.from_checkpoint(onnx_path, **rollout),
         }
     if args.paper_model:
-        planners["neural (paper)"] = NeuralPlanner.from_checkpoint(args.paper_model)
+        planners["neural (paper)"] = NeuralPlanner.from_checkpoint(args.paper_model, **rollout)
     rng = np.random.default_rng(args.seed)
     queries = [(cm, a, b) for cm in test_maps(args.seed) for a, b in sample_pairs(cm, args.pairs, rng)]
     names = list(planners)
@@ -86,7 +89,10 @@ def main() -> None:
         }
         for n, t in times.items()
     }
-    print(f"{len(queries)} queries on 4 generated test maps, torch threads {args.threads}")
+    print(
+        f"{len(queries)} queries on 4 generated test maps, torch threads {args.threads}, "
+        f"neural rollouts: tries {args.tries}, backtrack {args.backtrack}"
+    )
     print("| planner | mean (ms) | median (ms) | mean / A* | success (%) |")
     print("|---|---|---|---|---|")
     for n, r in rows.items():

@@ -85,9 +85,13 @@ def test_rollouts_never_cross_an_occupied_cell():
     assert r.ok
 
 
-def test_shortcut_is_never_longer_and_stays_traversable():
+def test_shortcut_is_never_costlier_and_stays_traversable():
     from navlearn.planning import AStarConfig, AStarPlanner, path_length_cells
     from navlearn.planning.neural.planner import _traversable, shortcut
+
+    def expert_cost(costs: np.ndarray, cells: np.ndarray, w: float) -> float:
+        steps = np.hypot(*np.diff(cells, axis=0).T)
+        return float((steps * (1 + w * np.minimum(costs[cells[1:, 0], cells[1:, 1]], 252) / 252)).sum())
 
     rng = np.random.default_rng(2)
     for seed in range(6):
@@ -97,10 +101,12 @@ def test_shortcut_is_never_longer_and_stays_traversable():
         path = AStarPlanner(AStarConfig(cost_weight=3, turn_weight=1)).plan_cells(cm, a, b)
         if not path.ok:
             continue
-        short = shortcut(cm.data, path.cells)
-        assert _traversable(cm.data, short) and (np.abs(np.diff(short, axis=0)).max(axis=1) == 1).all()
-        assert tuple(short[0]) == tuple(a) and tuple(short[-1]) == tuple(b)
-        assert path_length_cells(short) <= path_length_cells(path.cells) + 1e-9
+        for w in (0.0, 3.0):
+            short = shortcut(cm.data, path.cells, w)
+            assert _traversable(cm.data, short) and (np.abs(np.diff(short, axis=0)).max(axis=1) == 1).all()
+            assert tuple(short[0]) == tuple(a) and tuple(short[-1]) == tuple(b)
+            assert expert_cost(cm.data, short, w) <= expert_cost(cm.data, path.cells, w) + 1e-6
+        assert path_length_cells(shortcut(cm.data, path.cells, 0.0)) <= path_length_cells(path.cells) + 1e-9
 
 
 def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Path):

@@ -120,17 +120,45 @@ def line_traversable(costs: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
     return True
 
 
+@inline_kernel
+def _step_cost(costs: np.ndarray, r0: int, c0: int, r1: int, c1: int, cost_weight: float) -> float:
+    """The A* expert's cost (no turn term) of the step (r0, c0) -> (r1, c1): step length times
+    1 + cost_weight * c / 252 of the cell entered."""
+    length = 1.4142135623730951 if r0 != r1 and c0 != c1 else 1.0
+    return length * (1.0 + cost_weight * min(costs[r1, c1], 252) / 252.0)
+
+
+@inline_kernel
+def _line_cost(costs: np.ndarray, a: np.ndarray, b: np.ndarray, cost_weight: float) -> float:
+    n = max(abs(b[0] - a[0]), abs(b[1] - a[1]))
+    total, pr, pc = 0.0, a[0], a[1]
+    for i in range(1, n + 1):
+        r, c = _line_cell(a, b, i, n, 0), _line_cell(a, b, i, n, 1)
+        total += _step_cost(costs, pr, pc, r, c, cost_weight)
+        pr, pc = r, c
+    return total
+
+
 @kernel
-def shortcut_kernel(costs: np.ndarray, cells: np.ndarray) -> np.ndarray:
+def shortcut_kernel(costs: np.ndarray, cells: np.ndarray, cost_weight: float) -> np.ndarray:
     """Greedy string pulling (`planner.shortcut`): from each kept cell, the farthest later path
-    cell with a traversable straight line."""
+    cell whose straight line is traversable and costs no more, under the expert's step cost,
+    than the path between them."""
     m = len(cells)
+    along = np.zeros(m)
+    for i in range(1, m):
+        along[i] = along[i - 1] + _step_cost(
+            costs, cells[i - 1, 0], cells[i - 1, 1], cells[i, 0], cells[i, 1], cost_weight
+        )
     out = np.empty((m, 2), np.int64)
     out[0] = cells[0]
     k, i = 1, 0
     while i < m - 1:
         j = m - 1
-        while j > i + 1 and not line_traversable(costs, cells[i], cells[j]):
+        while j > i + 1 and not (
+            line_traversable(costs, cells[i], cells[j])
+            and _line_cost(costs, cells[i], cells[j], cost_weight) <= along[j] - along[i] + 1e-9
+        ):
             j -= 1
         if j > i + 1:
             n = max(abs(cells[j, 0] - cells[i, 0]), abs(cells[j, 1] - cells[i, 1]))

@@ -15,8 +15,8 @@ large k; a 4-connected flood fill tells), the planner re-encodes at 2S, then 3S 
 `max_size`), where k is smaller (the fast variant is fully convolutional). A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
 `fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
-fine path is then shortened by string pulling over traversable straight lines (`shortcut`):
-block-centre paths at k > 1 zigzag.
+fine path is then shortened by string pulling over traversable straight lines that cost no more
+under the expert's step cost (`shortcut`): block-centre paths at k > 1 zigzag.
 """
 
 from __future__ import annotations
@@ -177,10 +177,12 @@ def _traversable(costs: NDArray[np.uint8], cells: NDArray[np.int64]) -> bool:
     return not ((costs[b[diagonal, 0], a[diagonal, 1]] >= 253) | (costs[a[diagonal, 0], b[diagonal, 1]] >= 253)).any()
 
 
-def shortcut(costs: NDArray[np.uint8], cells: NDArray[np.int64]) -> NDArray[np.int64]:
+def shortcut(costs: NDArray[np.uint8], cells: NDArray[np.int64], cost_weight: float = 3.0) -> NDArray[np.int64]:
     """Greedy string pulling: from each kept cell, jump to the farthest later path cell whose
-    straight line is traversable with no cut corner (`_traversable`). Never longer, still safe."""
-    return shortcut_kernel(costs, np.ascontiguousarray(cells, dtype=np.int64))
+    straight line is traversable with no cut corner (`_traversable`) and no costlier under the
+    expert's step cost (`cost_weight`, as `AStarConfig`; 0: pure length), so the shortened path
+    keeps the expert's distance from obstacles. Never costlier, still safe."""
+    return shortcut_kernel(costs, np.ascontiguousarray(cells, dtype=np.int64), float(cost_weight))
 
 
 class NeuralPlanner:
@@ -309,7 +311,7 @@ class NeuralPlanner:
             # obstacle: never return such a path
             fine, result = None, RolloutResult(result.cells, PlanStatus.NO_PATH)
         if fine is not None:
-            fine = shortcut(costs, fine)
+            fine = shortcut(costs, fine, self._astar.config.cost_weight)
             return PlanResult(
                 PlanStatus.OK,
                 cells=fine,
