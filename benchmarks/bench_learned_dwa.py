@@ -1,27 +1,37 @@
-"""What the learned DWA adds to the DWA control cycle on the CPU, measured side by side.
+"""What the learned DWA adds to the DWA control cycle on the CPU, measured side by side, with the
+selector network in numpy (the default), in onnxruntime and in torch.
 
     python benchmarks/bench_learned_dwa.py [--cycles 300] [--repeats 5] [--model PATH]
 
 States are recorded along the `obstacle` scenario driven by DWA. At each state, one full cycle
 of the DWAPlanner (evaluate + weighted argmin + special cases) and one of the LearnedDWAPlanner
-(evaluate + 511-dim observation + MLP + soft mask + shield + special cases), over all states in
-turn, the two alternating for --repeats passes; medians per cycle. The learned cycle's own parts
-(observation, network, shield) are timed alone as well. Model: the shipped BC model, or --model.
+(evaluate + 511-dim observation + MLP + soft mask + shield + special cases) per selector backend,
+over all states in turn, the planners alternating for --repeats passes; medians per cycle. The
+learned cycle's own parts (observation, network per backend, shield) are timed alone as well,
+one part at a time over all states.
+Model: the shipped BC model, or --model; its ONNX file is exported on the fly. onnxruntime and
+torch run on one thread each.
 """
 
 from __future__ import annotations
 
 import argparse
 import statistics
+import tempfile
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
+import torch
+from numpy.typing import NDArray
 
 from navlearn.control.base import RobotState, Scan
 from navlearn.control.dwa import DWAPlanner
+from navlearn.control.learned.deploy import export_onnx
 from navlearn.control.learned.features import build_observation
-from navlearn.control.learned.selector import LearnedDWAPlanner, shield, shipped_model_path
+from navlearn.control.learned.model import SelectorMLP, load_model
+from navlearn.control.learned.selector import LearnedDWAPlanner, NumpySelector, shield, shipped_model_path
 from navlearn.sim.episode import Simulation
 from navlearn.sim.scenarios import load_scenario
 
@@ -49,53 +59,78 @@ def per_call(fn: Callable[[RobotState, Scan], object], states: list[tuple[RobotS
     return times
 
 
+class TorchSelector:
+    """The selector in torch (no grad), with the planner's selector interface."""
+
+    def __init__(self, model: SelectorMLP) -> None:
+        self.model = model
+        self.n_candidates = model.config.n_candidates
+        self.obs_size = model.config.obs_size
+
+    def logits(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
+        with torch.no_grad():
+            return self.model.logits(torch.from_numpy(np.asarray(obs, np.float32))[None])[0].numpy()
+
+    def adjusted(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
+        with torch.no_grad():
+            return self.model(torch.from_numpy(np.asarray(obs, np.float32))[None])[0].numpy()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cycles", type=int, default=300)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--model", default=str(shipped_model_path("bc")))
     args = parser.parse_args()
+    torch.set_num_threads(1)
     path, states = recorded_states(args.cycles)
-    dwa = DWAPlanner()
-    learned = LearnedDWAPlanner.from_file(args.model)
-    for p in (dwa, learned):
+    model = load_model(args.model)[0]
+    with tempfile.TemporaryDirectory() as tmp:
+        onnx = LearnedDWAPlanner.from_file(export_onnx(args.model, Path(tmp) / "model.onnx"))
+    planners: dict[str, DWAPlanner] = {
+        "DWAPlanner.cycle": DWAPlanner(),
+        "LearnedDWAPlanner.cycle, numpy": LearnedDWAPlanner(NumpySelector.from_model(model)),
+        "LearnedDWAPlanner.cycle, onnxruntime": onnx,
+        "LearnedDWAPlanner.cycle, torch": LearnedDWAPlanner(TorchSelector(model)),
+    }
+    for p in planners.values():
         p.set_plan(path)
         p.cycle(*states[0])  # JIT warm-up
-    dwa_t: list[float] = []
-    learned_t: list[float] = []
+    cycle_t: dict[str, list[float]] = {name: [] for name in planners}
     for _ in range(args.repeats):
-        for p in (dwa, learned):
+        for name, p in planners.items():
             p.set_plan(path)
-        dwa_t += per_call(dwa.cycle, states)
-        learned_t += per_call(learned.cycle, states)
+            cycle_t[name] += per_call(p.cycle, states)
+    learned = planners["LearnedDWAPlanner.cycle, numpy"]
+    assert isinstance(learned, LearnedDWAPlanner)
     cycles = [learned.evaluate(s, sc) for s, sc in states]
     obs = [build_observation(c, s, learned.goal, sc) for c, (s, sc) in zip(cycles, states, strict=True)]
     z = [learned.selector.adjusted(o) for o in obs]
-    parts: dict[str, list[float]] = {"observation": [], "network": [], "shield": []}
+    selectors = {name.split(", ")[1]: p.selector for name, p in planners.items() if isinstance(p, LearnedDWAPlanner)}
+    parts: dict[str, Callable[[int], object]] = {
+        "observation": lambda i: build_observation(cycles[i], states[i][0], learned.goal, states[i][1]),
+        **{f"network, {b}": (lambda i, sel=sel: sel.adjusted(obs[i])) for b, sel in selectors.items()},
+        "shield": lambda i: shield(z[i], cycles[i].valid),
+    }
+    part_t: dict[str, list[float]] = {name: [] for name in parts}
     for _ in range(args.repeats):
-        for c, (s, sc), o, zz in zip(cycles, states, obs, z, strict=True):
-            t0 = time.perf_counter()
-            build_observation(c, s, learned.goal, sc)
-            t1 = time.perf_counter()
-            learned.selector.adjusted(o)
-            t2 = time.perf_counter()
-            shield(zz, c.valid)
-            t3 = time.perf_counter()
-            parts["observation"].append(t1 - t0)
-            parts["network"].append(t2 - t1)
-            parts["shield"].append(t3 - t2)
-    md, ml = 1e3 * statistics.median(dwa_t), 1e3 * statistics.median(learned_t)
-    hidden = tuple(w.shape[1] for w in learned.selector.weights[:-1])
+        for name, fn in parts.items():  # one part at a time over all states, as in a cycle: warm caches
+            for i in range(len(states)):
+                t0 = time.perf_counter()
+                fn(i)
+                part_t[name].append(time.perf_counter() - t0)
+    median = {name: 1e3 * statistics.median(t) for name, t in cycle_t.items()}
+    md = median["DWAPlanner.cycle"]
     print(f"Control cycle over {len(states)} states of the obstacle scenario x {args.repeats} passes (median ms)")
-    print(f"model: {args.model} (hidden widths {hidden})")
-    print("| cycle | median ms | ratio to DWA |")
-    print("|---|---|---|")
-    print(f"| DWAPlanner.cycle | {md:.4f} | 1.00x |")
-    print(f"| LearnedDWAPlanner.cycle | {ml:.4f} | {ml / md:.2f}x |")
-    print(f"added by the learned cycle: {ml - md:.4f} ms (target <= 0.2 ms)")
+    print(f"model: {args.model} (hidden widths {model.config.hidden})")
+    print("| cycle | median ms | ratio to DWA | added to DWA [ms] |")
+    print("|---|---|---|---|")
+    for name, m in median.items():
+        print(f"| {name} | {m:.4f} | {m / md:.2f}x | {m - md:.4f} |")
+    print("target: <= 0.2 ms added by the learned cycle")
     print("| learned part alone | median ms |")
     print("|---|---|")
-    for name, t in parts.items():
+    for name, t in part_t.items():
         print(f"| {name} | {1e3 * statistics.median(t):.4f} |")
 
 

@@ -72,3 +72,26 @@ def test_corrupt_model_file_is_one_line(tmp_path: Path, capsys):  # type: ignore
         == 2
     )
     assert "cannot read the learned-DWA model" in capsys.readouterr().err
+
+
+def test_export_onnx_local_defaults_to_the_shipped_ppo_and_drives_evaluate(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    from navlearn.control.learned.deploy import OnnxSelector
+    from navlearn.control.learned.model import load_model
+    from navlearn.control.learned.selector import shipped_model_path
+
+    onnx = tmp_path / "ppo.onnx"
+    assert main(["export", "onnx", "--kind", "local", "--out", str(onnx)]) == 0
+    assert f"--controller learned --model {onnx}" in capsys.readouterr().out
+    assert OnnxSelector(onnx).card == load_model(shipped_model_path("ppo"))[1]
+    out = tmp_path / "eval"
+    args = ["evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(out), "--json"]
+    assert main([*args, "--controller", "learned", "--model", str(onnx)]) == 0
+    assert json.loads(capsys.readouterr().out)["controllers"]["learned"]["runs"] == 1
+    bad = tmp_path / "bad.onnx"
+    bad.write_bytes(b"\x00garbage")
+    assert main([*args, "--controller", "learned", "--model", str(bad)]) == 2
+    assert "not a navlearn learned-DWA ONNX model" in capsys.readouterr().err
+    from navlearn.planning.neural.planner import shipped_model_path as shipped_global
+
+    assert main(["export", "onnx", "--kind", "local", "--model", str(shipped_global()), "--out", str(bad)]) == 2
+    assert "not a learned-DWA model file" in capsys.readouterr().err

@@ -174,8 +174,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     export = sub.add_parser("export", help="export trained models")
     export_sub = export.add_subparsers(dest="export_command", required=True, metavar="FORMAT")
-    onnx = export_sub.add_parser("onnx", help="the fast neural global planner as ONNX (onnxruntime inference)")
-    onnx.add_argument("--model", type=Path, help="fast-variant best.pt (default: the shipped model)")
+    onnx = export_sub.add_parser("onnx", help="a learned model as ONNX (onnxruntime inference)")
+    onnx.add_argument(
+        "--kind",
+        choices=["global", "local"],
+        default="global",
+        help="global: the fast neural global planner; local: the learned DWA's selector (default global)",
+    )
+    onnx.add_argument(
+        "--model",
+        type=Path,
+        help="global: a fast-variant best.pt; local: a learned-DWA model file (default: the shipped model; local: PPO)",
+    )
     onnx.add_argument("--out", type=Path, required=True, help="output .onnx file")
 
     maps = sub.add_parser("maps", help="generate or draw maps")
@@ -479,6 +489,13 @@ def _neural_planner(args: argparse.Namespace, model: Path | None = None) -> Any:
 
 
 def _export_onnx(args: argparse.Namespace) -> int:
+    if args.kind == "local":
+        from navlearn.control.learned.deploy import export_onnx as export_local
+        from navlearn.control.learned.selector import shipped_model_path as shipped_local
+
+        path = export_local(args.model or shipped_local("ppo"), args.out)
+        print(f"wrote {path} (use it with --controller learned --model {path})")
+        return 0
     from navlearn.planning.neural.deploy import export_onnx
     from navlearn.planning.neural.planner import shipped_model_path
 

@@ -54,7 +54,8 @@ def make_local_planner(
     name: str, profile: RobotProfile, dwa_config: DWAConfig | None = None, model: str = ""
 ) -> LocalPlanner:
     """The local planner of `name`: "dwa", or "learned" (the learned DWA with the model file
-    `model`; empty: the shipped PPO-refined model)."""
+    `model`, a .pt or a .onnx of `navlearn export onnx --kind local`; empty: the shipped
+    PPO-refined model)."""
     if name == "dwa":
         return DWAPlanner(profile, dwa_config)
     if name == "learned":

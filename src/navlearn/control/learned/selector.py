@@ -12,8 +12,10 @@ toward the lookahead point). An invalid candidate is therefore never executed. `
 counts the cycles where the shield overrode the network, `recovery_count` those with no valid
 candidate.
 
-The network runs in numpy here (float32, the feature scaling folded into the first layer): a
-single 511-value forward pass costs a few microseconds, against tens for a torch call.
+The network runs in numpy by default (float32, the feature scaling folded into the first layer):
+a single 511-value forward pass costs a few microseconds, against tens for a torch call. A `.onnx`
+file of `navlearn export onnx --kind local` runs in onnxruntime instead (`deploy.OnnxSelector`;
+slower per call for this small network, BENCHMARKS.md).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from __future__ import annotations
 import os
 from importlib.resources import files
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -44,6 +46,27 @@ def shipped_model_path(name: str) -> Path:
     if name not in SHIPPED:
         raise ConfigError(f"unknown shipped learned-DWA model {name!r}; available: {', '.join(SHIPPED)}")
     return Path(str(files("navlearn") / "data" / "models" / f"learned_dwa_{name}.pt"))
+
+
+class Selector(Protocol):
+    """What the planner needs of a selector (`NumpySelector`, `deploy.OnnxSelector`)."""
+
+    n_candidates: int
+    obs_size: int
+
+    def logits(self, obs: NDArray[np.floating]) -> NDArray[np.float32]: ...
+
+    def adjusted(self, obs: NDArray[np.floating]) -> NDArray[np.float32]: ...
+
+
+def check_observation(obs: NDArray[np.floating], size: int) -> NDArray[np.float32]:
+    """One raw observation as float32 (size,); InputError on a wrong shape or non-finite values."""
+    x = np.asarray(obs, np.float32)
+    if x.shape != (size,):
+        raise InputError(f"the observation must have shape ({size},), got {x.shape}")
+    if not np.isfinite(x).all():
+        raise InputError("the observation holds NaN or infinite values")
+    return x
 
 
 def shield(adjusted: NDArray[np.floating], valid: NDArray[np.bool_]) -> tuple[int, bool]:
@@ -90,11 +113,7 @@ class NumpySelector:
 
     def logits(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
         """Raw logits z (K,) of one raw observation; InputError on a wrong shape or non-finite values."""
-        x = np.asarray(obs, np.float32)
-        if x.shape != (self.obs_size,):
-            raise InputError(f"the observation must have shape ({self.obs_size},), got {x.shape}")
-        if not np.isfinite(x).all():
-            raise InputError("the observation holds NaN or infinite values")
+        x = check_observation(obs, self.obs_size)
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             x = x @ w + b
@@ -112,7 +131,7 @@ class LearnedDWAPlanner(DWAPlanner):
     """The learned DWA (module docstring); the same `LocalPlanner` interface as `DWAPlanner`."""
 
     def __init__(
-        self, selector: NumpySelector, profile: RobotProfile = TURTLEBOT3_BURGER, config: DWAConfig | None = None
+        self, selector: Selector, profile: RobotProfile = TURTLEBOT3_BURGER, config: DWAConfig | None = None
     ) -> None:
         super().__init__(profile, config)
         k = self.config.n_candidates
@@ -127,7 +146,12 @@ class LearnedDWAPlanner(DWAPlanner):
     def from_file(
         cls, path: str | os.PathLike[str], profile: RobotProfile = TURTLEBOT3_BURGER, config: DWAConfig | None = None
     ) -> LearnedDWAPlanner:
-        """A planner driven by the model file at `path`."""
+        """A planner driven by the model file at `path`: a `.onnx` file of `navlearn export onnx
+        --kind local` in onnxruntime, any other a torch model file, run in numpy."""
+        if Path(path).suffix == ".onnx":
+            from navlearn.control.learned.deploy import OnnxSelector
+
+            return cls(OnnxSelector(path), profile, config)
         return cls(NumpySelector.load(path), profile, config)
 
     def cycle(self, state: RobotState, scan: Scan) -> DWACycle:

@@ -1,0 +1,126 @@
+"""ONNX export of the learned DWA's selector and its onnxruntime inference path.
+
+The exported graph is `model.SelectorMLP.forward` as it is: input `obs`, the raw observations
+(B, 7 + 8 K) float32 of `features.build_observation` (any batch B); outputs `logits`, the raw
+logits z (B, K), and `adjusted`, z~ = z + beta (1 - m) (B, K). The feature scaling (the model's
+`mean` and `std`), the validity flags m (read from the observation, as in torch) and beta are all
+inside the graph, so the observation goes in unchanged. The file's metadata holds the format
+(`navlearn_format`), the SelectorConfig (`navlearn_selector_config`, beta included) and the model
+card (`navlearn_model_card`). The exporter is torch's (torch.export-based, needs onnxscript);
+inference needs onnxruntime only, not torch.
+
+`LearnedDWAPlanner.from_file` loads a `.onnx` file with `OnnxSelector`. The numpy selector stays
+the default: for this 511-128-128-63 MLP an onnxruntime call takes about as long as the numpy
+forward pass alone and ~0.01 ms more inside the control cycle (BENCHMARKS.md), so onnxruntime
+buys no speed here; it is the path for runtimes that take ONNX.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from navlearn.atomic import atomic_path
+from navlearn.control.learned.features import observation_size
+from navlearn.control.learned.selector import check_observation
+from navlearn.errors import NavlearnError
+
+ONNX_FORMAT = "navlearn-learned-dwa-onnx-v1"
+OUTPUTS = ("logits", "adjusted")
+
+
+def export_onnx(model_path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Path:
+    """Write the learned-DWA model file `model_path` as ONNX at `out` (atomically); returns the path."""
+    import onnx
+    import torch
+    from torch.export import Dim
+
+    from navlearn.control.learned.model import SelectorMLP, load_model
+
+    model, card = load_model(model_path)
+
+    class _Exported(torch.nn.Module):
+        """Both the raw and the adjusted logits of the selector."""
+
+        def __init__(self, selector: SelectorMLP) -> None:
+            super().__init__()
+            self.selector = selector
+
+        def forward(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+            z = self.selector.logits(obs)
+            return z, self.selector.adjust(z, obs)
+
+    example = torch.zeros(2, model.config.obs_size)  # batch 2: torch.export specialises a size-1 dimension
+    config = {**asdict(model.config), "hidden": list(model.config.hidden)}
+    out = Path(out)
+    with atomic_path(out, suffix=".onnx") as tmp:
+        program = torch.onnx.export(
+            _Exported(model).eval(),
+            (example,),
+            input_names=["obs"],
+            output_names=list(OUTPUTS),
+            dynamic_shapes={"obs": {0: Dim("batch", min=1, max=1 << 20)}},
+            verbose=False,
+        )
+        assert program is not None
+        proto = program.model_proto
+        for key, value in (
+            ("navlearn_format", ONNX_FORMAT),
+            ("navlearn_selector_config", json.dumps(config)),
+            ("navlearn_model_card", json.dumps(card)),
+        ):
+            entry = proto.metadata_props.add()
+            entry.key, entry.value = key, value
+        onnx.save(proto, str(tmp))
+    return out
+
+
+class OnnxSelector:
+    """The selector behind onnxruntime, with `NumpySelector`'s interface: raw observation
+    (7 + 8 K,) -> z (`logits`) or z~ (`adjusted`) (K,)."""
+
+    def __init__(self, path: str | os.PathLike[str], threads: int = 1) -> None:
+        try:
+            import onnxruntime as ort
+        except ImportError:
+            raise NavlearnError(f"{path}: an ONNX model needs onnxruntime (pip install onnxruntime)") from None
+        path = Path(path)
+        if not path.is_file():
+            raise NavlearnError(f"{path}: no such learned-DWA ONNX file")
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = threads
+        options.inter_op_num_threads = 1
+        try:
+            self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+            meta = self.session.get_modelmeta().custom_metadata_map
+            if meta.get("navlearn_format") != ONNX_FORMAT:
+                raise ValueError(f"expected the metadata navlearn_format = {ONNX_FORMAT!r}")
+            config = json.loads(meta["navlearn_selector_config"])
+            self.card = json.loads(meta["navlearn_model_card"])
+            self.beta = float(config["beta"])
+            self.hidden = tuple(int(h) for h in config["hidden"])
+            self.n_candidates = int(config["n_candidates"])
+        except Exception as exc:  # not an ONNX file, or not one of ours
+            kind = type(exc).__name__
+            raise NavlearnError(f"{path}: not a navlearn learned-DWA ONNX model ({kind}: {exc})") from None
+        self.obs_size = observation_size(self.n_candidates)
+        inputs = self.session.get_inputs()
+        if [i.name for i in inputs] != ["obs"] or inputs[0].shape[1:] != [self.obs_size]:
+            raise NavlearnError(f"{path}: the graph's input does not match its config (obs of {self.obs_size} values)")
+
+    def _run(self, obs: NDArray[np.floating], output: str) -> NDArray[np.float32]:
+        x = check_observation(obs, self.obs_size)
+        return np.asarray(self.session.run([output], {"obs": x[None]})[0][0])
+
+    def logits(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
+        """Raw logits z (K,) of one raw observation; InputError on a wrong shape or non-finite values."""
+        return self._run(obs, "logits")
+
+    def adjusted(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
+        """z~ = z + beta (1 - m) (K,)."""
+        return self._run(obs, "adjusted")
