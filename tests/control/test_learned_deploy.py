@@ -1,6 +1,8 @@
 """The learned DWA's ONNX export and onnxruntime selector: the same logits and choices as torch
 and numpy on closed-loop observations, the same episode, and named errors for bad files."""
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -89,3 +91,12 @@ def test_bad_onnx_files_and_observations_are_named(onnx_path: Path, tmp_path: Pa
     obs[3] = np.inf
     with pytest.raises(InputError, match="NaN or infinite"):
         selector.logits(obs)
+
+
+def test_onnx_inference_does_not_import_torch(onnx_path: Path):
+    code = (
+        "import sys, numpy as np; from navlearn.control.learned.selector import LearnedDWAPlanner; "
+        f"p = LearnedDWAPlanner.from_file({str(onnx_path)!r}); p.selector.adjusted(np.zeros(511, np.float32)); "
+        "assert 'torch' not in sys.modules"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
