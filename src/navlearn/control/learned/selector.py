@@ -15,7 +15,7 @@ candidate.
 The network runs in numpy by default (float32, the feature scaling folded into the first layer):
 a single 511-value forward pass costs a few microseconds, against tens for a torch call. A `.onnx`
 file of `navlearn export onnx --kind local` runs in onnxruntime instead (`deploy.OnnxSelector`;
-slower per call for this small network, BENCHMARKS.md).
+no faster for this small network, BENCHMARKS.md).
 """
 
 from __future__ import annotations
