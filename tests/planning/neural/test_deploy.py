@@ -5,6 +5,7 @@ import pytest
 import torch
 
 from navlearn.errors import NavlearnError
+from navlearn.evaluation.global_planners import sample_pairs
 from navlearn.maps import Costmap, generate_map
 from navlearn.planning.neural.deploy import OnnxFastNet, export_onnx
 from navlearn.planning.neural.encoding import encode, static_channels
@@ -55,3 +56,21 @@ def test_bad_onnx_files_and_backends_are_named(checkpoint: Path, tmp_path: Path)
         NeuralPlanner.from_checkpoint(checkpoint, backend="onnx")
     with pytest.raises(NavlearnError, match="backend must be"):
         NeuralPlanner.from_checkpoint(checkpoint, backend="tensorrt")
+
+
+@pytest.mark.parametrize("backend", ["torch", "onnx"])
+def test_the_shipped_model_loads_and_plans_on_the_built_in_maps(backend: str):
+    from navlearn.maps import resolve_map
+
+    planner = NeuralPlanner.from_checkpoint(backend=backend)
+    assert planner.encoding.size == 64
+    ok = 0
+    for name in ("turtlebot3_world", "office_open", "office_cluttered"):
+        cm = Costmap.from_grid(resolve_map(name), robot_radius=0.105)
+        for s, g in sample_pairs(cm, 4, np.random.default_rng(0)):
+            result = planner.plan_cells(cm, s, g)
+            if result.ok:
+                ok += 1
+                assert (cm.data[result.cells[:, 0], result.cells[:, 1]] < 253).all()
+                assert tuple(result.cells[0]) == tuple(s) and tuple(result.cells[-1]) == tuple(g)
+    assert ok >= 11  # of 12 pairs on one connected region, at least 2 m apart
