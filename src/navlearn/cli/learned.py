@@ -69,14 +69,14 @@ def run_train(args: argparse.Namespace) -> int:
 
         bc_config = with_overrides(bc.preset(args.preset), epochs=args.epochs, seed=args.seed)
         summary = bc.train(bc_config, args.out, command=_command())
-        print(_table_vi({"bc": summary}))
+        print(table_vi({"bc": summary}))
         print(f"model {Path(args.out) / 'best.pt'} (best epoch {summary['best_epoch']})")
         return 0
     from navlearn.train import ppo
 
     ppo_config = with_overrides(ppo.preset(args.preset), timesteps=args.timesteps, seed=args.seed)
     summary = ppo.train(ppo_config, args.bc_model, args.out, data=args.data, command=_command())
-    print(_table_vi({"ppo": summary}))
+    print(table_vi({"ppo": summary}))
     best = summary["best"]
     print(
         f"model {Path(args.out) / 'best.pt'} (after {best['timesteps']} timesteps: validation return "
@@ -103,11 +103,11 @@ def run_offline(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"data": str(args.data), "models": table}))
     else:
-        print(_table_vi(table))
+        print(table_vi(table))
     return 0
 
 
-def _table_vi(table: dict[str, dict[str, Any]]) -> str:
+def table_vi(table: dict[str, dict[str, Any]]) -> str:
     """Table VI in the paper's layout: accuracy and loss on the validation split (against the
     teacher's labels, and the accuracy against the plain DWA's), Meta Val. Acc. on held-out maps."""
     names = list(table)

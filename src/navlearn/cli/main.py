@@ -172,6 +172,11 @@ def build_parser() -> argparse.ArgumentParser:
     glob.add_argument("--robot-radius", type=float, default=0.105, help="robot radius [m] (default 0.105)")
     glob.add_argument("--json", action="store_true", help="print one JSON object")
 
+    rep = sub.add_parser("reproduce", help="the paper's whole pipeline, resumable, and one report")
+    rep.add_argument("--preset", choices=["tiny", "quick", "paper"], default="quick", help="(default quick)")
+    rep.add_argument("--out", type=Path, help="output folder (default navlearn_out/reproduce_PRESET)")
+    rep.add_argument("--workers", type=int, default=1, help="processes for data and suites (default 1)")
+
     export = sub.add_parser("export", help="export trained models")
     export_sub = export.add_subparsers(dest="export_command", required=True, metavar="FORMAT")
     onnx = export_sub.add_parser("onnx", help="a learned model as ONNX (onnxruntime inference)")
@@ -237,6 +242,12 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _train_global(args) if args.train_command == "global" else learned_cli.run_train(args)
         if args.command == "export":
             return _export_onnx(args)
+        if args.command == "reproduce":
+            from navlearn.cli.reproduce import reproduce
+
+            html = reproduce(args.preset, args.out or DEFAULT_OUT / f"reproduce_{args.preset}", args.workers)
+            print(f"report: {html} and {html.with_suffix('.md')}")
+            return 0
         if args.command in ("ros", "replay"):
             from navlearn.cli.ros import run_replay, run_ros
 

@@ -1,0 +1,45 @@
+from pathlib import Path
+
+import pytest
+
+from navlearn.cli import reproduce as rep
+from navlearn.errors import ConfigError
+
+STAGES = ("global_data", "global_train", "global_eval", "bc", "ppo", "local_eval")
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory) -> Path:  # type: ignore[no-untyped-def]
+    out = tmp_path_factory.mktemp("reproduce")
+    rep.reproduce("tiny", out, progress=False)
+    return out
+
+
+def test_a_tiny_reproduce_writes_every_table(tiny_run: Path):
+    html, md = tiny_run / "report.html", tiny_run / "report.md"
+    assert html.is_file() and md.is_file()
+    text = md.read_text()
+    for table in ("Table I", "Tables II-IV", "Table V", "Table VI", "Tables VII-VIII"):
+        assert table in text
+    assert "Paper:" in text and "91.94%" in text
+    assert "data:image/png;base64," in html.read_text()
+    assert all((tiny_run / s / "stage.json").is_file() for s in STAGES)
+
+
+def test_an_interrupted_reproduce_resumes_without_redoing_finished_stages(tiny_run: Path, monkeypatch):
+    (tiny_run / "local_eval" / "stage.json").unlink()  # as if the last stage had been interrupted
+    ran = []
+    for name in ("_global_data", "_global_train", "_global_eval", "_bc", "_ppo"):
+        monkeypatch.setattr(rep, name, lambda *a, _n=name, **k: ran.append(_n))
+    real = rep._local_eval
+    monkeypatch.setattr(rep, "_local_eval", lambda *a, **k: (ran.append("_local_eval"), real(*a, **k)))
+    rep.reproduce("tiny", tiny_run, progress=False)
+    assert ran == ["_local_eval"] and (tiny_run / "local_eval" / "stage.json").is_file()
+
+
+def test_a_folder_of_another_config_is_refused(tiny_run: Path, monkeypatch):
+    monkeypatch.setitem(
+        rep.PRESETS, "tiny", rep.ReproducePreset(**{**rep.PRESETS["tiny"].__dict__, "global_data": "quick"})
+    )
+    with pytest.raises(ConfigError, match="another config"):
+        rep.reproduce("tiny", tiny_run, progress=False)
