@@ -1,19 +1,34 @@
-"""`navlearn demo`: the built-in TurtleBot3 map, its costmap, A* with and without the turning
-penalty, then the conventional DWA driving the paper's static and obstacle scenarios in the
-simulator; a summary on stdout, figures and a JSON summary in the output folder."""
+"""`navlearn demo`: the whole method on its built-in default, in about a minute on a 2-core CPU.
+
+1. Global planners on the shipped TurtleBot3 world map: the cost-aware A* expert and the shipped
+   neural planner (onnxruntime when installed) on the demo's start-goal pair and on `PAIRS`
+   seeded random pairs (success, length, runtime).
+2. Local planners on the paper's static and obstacle scenarios: the conventional DWA and the
+   learned DWA (the shipped BC and PPO models), `RUNS` paired seeded runs each (the paper's
+   metrics, mean +- std).
+3. An animated GIF of the learned DWA (PPO) in the obstacle scenario.
+4. A report: `report.html` (self-contained, figures embedded) and `report.md` beside the PNGs,
+   with each metric's definition, the seeds, the commands that regenerate every number, the
+   package version and the git commit; `summary.json` with the numbers.
+"""
 
 from __future__ import annotations
 
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 from navlearn.atomic import write_text
-from navlearn.evaluation.metrics import episode_summary
+from navlearn.evaluation import global_planners as gp
+from navlearn.evaluation.report import METRIC_DEFINITIONS, summary_table, write_figures, write_outputs
+from navlearn.evaluation.runner import aggregate, build_trials, run_trial, scenario_for
 from navlearn.maps import Costmap, resolve_map
-from navlearn.planning import AStarConfig, AStarPlanner
+from navlearn.planning import AStarPlanner
+from navlearn.planning.base import PlanResult
+from navlearn.report import Section, definitions_table, run_meta, write_report
 from navlearn.sim.episode import run_episode
-from navlearn.sim.render import save_episode_figure
+from navlearn.sim.render import save_episode_animation
 from navlearn.sim.scenarios import load_scenario
 from navlearn.viz import save_plan_figure
 
@@ -22,59 +37,221 @@ DEMO_START = (-2.0, -0.5)
 """Start [m], west of the pillar field."""
 DEMO_GOAL = (1.9, 0.6)
 """Goal [m], on the east side, between pillars."""
+ROBOT_RADIUS = 0.105
+"""TurtleBot3 Burger radius [m]; the costmap keeps Nav2's default inflation (0.55 m, 3.0 / m)."""
+PAIRS = 50
+"""Random start-goal pairs on the demo map."""
+PAIR_SEED = 0
+SCENARIOS = ("static", "obstacle")
+CONTROLLERS = ("dwa", "bc", "ppo")
+RUNS = 10
+"""Seeded runs per scenario and controller (seeds FIRST_SEED .. FIRST_SEED + RUNS - 1)."""
+FIRST_SEED = 0
+ANIMATED = ("obstacle", "ppo", 0)
+"""(scenario, controller, seed) of the animated run."""
+HEADLINE = (
+    ("Success rate (%)", "success_rate", 100.0),
+    ("Time to goal (s)", "time_to_goal_s", 1.0),
+    ("Path length (m)", "path_length_m", 1.0),
+    ("RMS jerk linear (m/s^3)", "rms_jerk_linear", 1.0),
+    ("RMS jerk angular (rad/s^3)", "rms_jerk_angular", 1.0),
+    ("Tracking RMSE (m)", "tracking_rmse_m", 1.0),
+)
+"""The rows of the learned-vs-DWA comparison: label, summary key, scale."""
 
 
 def run_demo(out: Path) -> int:
-    """Run the demo and write `out`/demo_plan.png and `out`/summary.json."""
+    """Run the demo into `out`; 0 when both planners solve the demo pair and every run reaches
+    the goal, else 1."""
     t0 = time.perf_counter()
-    grid = resolve_map(DEMO_MAP)
-    costmap = Costmap.from_grid(grid, robot_radius=0.105, inflation_radius=0.55, cost_scaling_factor=3.0)
-    planners = {
-        "A* (cost + turn penalties)": AStarPlanner(AStarConfig(cost_weight=3.0, turn_weight=0.5)),
-        "A* (shortest, no penalties)": AStarPlanner(AStarConfig(cost_weight=0.0, turn_weight=0.0)),
+    out = Path(out)
+    command = f"navlearn demo --out {out}"
+    meta = run_meta(command)
+    print(f"navlearn demo (navlearn {meta['navlearn version']}, commit {meta['git commit']}); writing to {out}")
+    sections, files, numbers = [], [], {}
+    section, plans_ok, numbers["global_planners"] = _global_planners(out)
+    sections.append(section)
+    files.append(section.figures[0])
+    runs_ok = True
+    numbers["local_planners"] = {}
+    for name in SCENARIOS:
+        section, written, summary, ok = _local_planners(out, name)
+        sections.append(section)
+        files += written
+        numbers["local_planners"][name] = summary
+        runs_ok &= ok
+    section, numbers["animation"] = _animation(out)
+    sections.append(section)
+    files += section.figures
+    sections += [_definitions(), _reproduce(out)]
+    meta |= {
+        "seeds": f"lidar noise {FIRST_SEED}..{FIRST_SEED + RUNS - 1} per scenario and controller; "
+        f"start-goal pairs {PAIR_SEED}",
+        "wall time": f"{time.perf_counter() - t0:.0f} s",
     }
-    results = {}
+    files.append(write_text(out / "summary.json", json.dumps({"meta": meta, **numbers}, indent=1)))
+    html_path, md_path = write_report(out, "navlearn demo report", sections, meta)
+    print(f"\nwrote ({time.perf_counter() - t0:.0f} s):")
+    for path, what in [(html_path, "the report, figures embedded (open it in a browser)"), (md_path, "as Markdown")]:
+        print(f"  {path}  {what}")
+    for path in files:
+        print(f"  {path}")
+    return 0 if plans_ok and runs_ok else 1
+
+
+def _global_planners(out: Path) -> tuple[Section, bool, dict[str, Any]]:
+    """A* and the neural planner on the demo pair (table and figure) and on PAIRS random pairs."""
+    from navlearn.planning.neural.deploy import OnnxFastNet
+    from navlearn.planning.neural.planner import NeuralPlanner
+
+    grid = resolve_map(DEMO_MAP)
+    costmap = Costmap.from_grid(grid, robot_radius=ROBOT_RADIUS)
+    neural = NeuralPlanner.from_checkpoint()
+    backend = "onnxruntime" if isinstance(neural.model, OnnxFastNet) else "torch"
+    planners: dict[str, Any] = {"astar": AStarPlanner(), "neural": neural}
     print(
-        f"navlearn demo: map {DEMO_MAP} ({grid.shape[1]}x{grid.shape[0]} cells at {grid.resolution} m), "
-        f"start {DEMO_START}, goal {DEMO_GOAL}"
+        f"\nGlobal planners on {DEMO_MAP} ({grid.shape[1]}x{grid.shape[0]} cells at {grid.resolution} m): "
+        f"cost-aware A* and the shipped neural planner ({backend})"
     )
-    for name, planner in planners.items():
-        planner.plan(costmap, DEMO_START, DEMO_GOAL)  # first call compiles (or loads) the kernel
-        result = planner.plan(costmap, DEMO_START, DEMO_GOAL)
-        results[name] = result
-        if result.ok:
-            print(
-                f"  {name:30s} {result.length_m:6.2f} m  cost {result.cost:7.2f}  "
-                f"{result.expansions:6d} expansions  {1e3 * result.runtime_s:6.2f} ms"
-            )
-        else:
-            print(f"  {name:30s} {result.status.name}: {result.message}")
-    out.mkdir(parents=True, exist_ok=True)
+    for planner in planners.values():
+        planner.plan(costmap, DEMO_START, DEMO_GOAL)  # the first call compiles (or loads) kernels, opens the session
+    results: dict[str, PlanResult] = {name: p.plan(costmap, DEMO_START, DEMO_GOAL) for name, p in planners.items()}
+    pair = _pair_table(results)
+    records = gp.run_pairs([costmap], planners, PAIRS, PAIR_SEED)
+    summary = gp.summarise(records)
+    title = f"{PAIRS} random start-goal pairs on {DEMO_MAP}, seed {PAIR_SEED}"
+    table = gp.results_table(title, summary)
+    print(pair + "\n" + table)
     figure = save_plan_figure(
-        out / "demo_plan.png",
+        out / "plan.png",
         costmap,
-        results,
+        {"A*": results["astar"], "neural": results["neural"]},
         DEMO_START,
         DEMO_GOAL,
-        title=f"{DEMO_MAP}: cost-aware A* on the Nav2 costmap",
+        title=f"{DEMO_MAP}: A* (red) and the neural planner (blue)",
     )
-    figures = [figure]
-    episodes = {}
-    for name in ("static", "obstacle"):
-        scenario = load_scenario(name)
-        record = run_episode(scenario, controller="dwa", seed=0)
-        e = episodes[name] = episode_summary(record)
-        print(
-            f"  DWA on the {name} scenario: {e['outcome']} in {e['time_s']} s, driven {e['path_length_m']} m "
-            f"(A* reference {e['reference_length_m']} m), min clearance {e['min_clearance_m']} m"
+    text = (
+        f"The shipped map `{DEMO_MAP}` on its Nav2 costmap (robot radius {ROBOT_RADIUS} m, inflation 0.55 m, "
+        "cost scaling 3.0 / m). A* is the cost-aware expert (cost weight 3.0, turn weight 0.5); the neural "
+        f"planner is the shipped fast model ({backend} backend, backtrack 8, 4 symmetries, no A* fallback). "
+        "Times are wall times of one plan call after a warm-up call.\n\n"
+        f"The demo pair, start {DEMO_START} m, goal {DEMO_GOAL} m:\n\n{pair}\n{table}"
+    )
+    ok = all(r.ok for r in results.values())
+    numbers = {
+        "map": DEMO_MAP,
+        "start": DEMO_START,
+        "goal": DEMO_GOAL,
+        "backend": backend,
+        "demo_pair": {k: r.to_dict(include_path=False) for k, r in results.items()},
+        "random_pairs": summary,
+    }
+    return Section("Global planners: A* and the neural planner", text, [figure]), ok, numbers
+
+
+def _pair_table(results: dict[str, PlanResult]) -> str:
+    lines = ["| Planner | Status | Length (m) | Time (ms) | Expansions / rollout steps |", "|---|---|---|---|---|"]
+    for name, r in results.items():
+        length = f"{r.length_m:.2f}" if r.ok else "-"
+        lines.append(f"| {name} | {r.status.name} | {length} | {1e3 * r.runtime_s:.2f} | {r.expansions} |")
+    return "\n".join(lines) + "\n"
+
+
+def _local_planners(out: Path, name: str) -> tuple[Section, list[Path], dict[str, Any], bool]:
+    """RUNS paired runs of each controller on scenario `name`: tables, per-run files, figures."""
+    from tqdm import tqdm
+
+    trials = build_trials(name, CONTROLLERS, RUNS, FIRST_SEED)
+    results = [run_trial(t) for t in tqdm(trials, desc=f"{name} runs", unit="run", leave=False)]
+    summary = aggregate(results)
+    folder = out / name
+    written = write_outputs(folder, name, results, summary)
+    figures = write_figures(folder, scenario_for(trials[0]), results)
+    table, ratios = summary_table(name, summary), _ratio_table(summary)
+    print(f"\nThe {name} scenario: DWA and the learned DWA (BC, PPO), seeds {FIRST_SEED}..{FIRST_SEED + RUNS - 1}")
+    print(ratios + "\n" + table)
+    text = (
+        f"The paper's {name} scenario, {RUNS} paired runs per controller (the same map, start, goal, obstacles and "
+        f"lidar-noise seeds {FIRST_SEED}..{FIRST_SEED + RUNS - 1}); `dwa` is the conventional DWA, `bc` and `ppo` "
+        "the learned DWA with the shipped behaviour-cloning and PPO-refined models. Figures: the first run of each "
+        "controller (learned in blue, DWA in orange).\n\n"
+        f"Headline, means and the learned DWA's ratio to the DWA:\n\n{ratios}\n{table}"
+    )
+    failed = [f"{r['controller']} seed {r['seed']}: {r['outcome']}" for r in results if r["outcome"] != "success"]
+    if failed:
+        print(f"runs that did not reach the goal: {'; '.join(failed)}")
+    section = Section(f"Local planners: the {name} scenario", text, figures)
+    return section, [*written, *figures], summary, not failed
+
+
+def _ratio_table(summary: dict[str, dict[str, Any]]) -> str:
+    """HEADLINE metrics: each controller's mean and, for the learned ones, the ratio to the DWA."""
+    names = list(summary)
+    head = [*names, *(f"{n} / dwa" for n in names if n != "dwa")]
+    lines = ["| Metric | " + " | ".join(head) + " |", "|---" * (len(head) + 1) + "|"]
+    for label, key, scale in HEADLINE:
+        means = {n: summary[n].get(key) for n in names}
+        cells = ["n/a" if m is None else f"{scale * m:.4g}" for m in means.values()]
+        base = means.get("dwa")
+        for n in names:
+            if n != "dwa":
+                m = means[n]
+                cells.append("n/a" if m is None or not base else f"{m / base:.2f}x")
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _animation(out: Path) -> tuple[Section, dict[str, Any]]:
+    scenario_name, controller, seed = ANIMATED
+    scenario = load_scenario(scenario_name)
+    record = run_episode(scenario, controller=controller, seed=seed, keep_scans=True)
+    gif = save_episode_animation(out / f"{scenario_name}_{controller}.gif", scenario, record, fps=10, max_frames=120)
+    duration = len(record.poses) * record.dt
+    print(
+        f"\nAnimation: {controller} in the {scenario_name} scenario, seed {seed}: {record.outcome} after "
+        f"{duration:.1f} s ({gif.stat().st_size / 1e6:.1f} MB)"
+    )
+    text = (
+        f"The learned DWA (`{controller}`) in the {scenario_name} scenario, seed {seed}: {record.outcome} after "
+        f"{duration:.1f} s, {record.replans} re-plans. The robot (footprint and heading), its trail, the plan it "
+        "follows (dashed red; A* re-plans every 1 s on the map plus the lidar returns seen so far, so the unmapped "
+        "obstacles in purple are planned around) and the lidar returns of each cycle (cyan), at most 120 frames "
+        "played at 10 frames per second."
+    )
+    numbers = {"scenario": scenario_name, "controller": controller, "seed": seed, "outcome": record.outcome}
+    return Section("Animation: the learned DWA in the obstacle scenario", text, [gif]), numbers
+
+
+def _definitions() -> Section:
+    text = (
+        "Local planners (one row per metric in the scenario tables; cells are mean +- std (runs) over the runs):\n\n"
+        + definitions_table(METRIC_DEFINITIONS)
+        + "\nGlobal planners (columns of the random-pairs table; the demo pair's table gives one plan's status, "
+        "length, wall time and A* expansions or neural rollout steps):\n\n"
+        + definitions_table(gp.METRIC_DEFINITIONS, header="Column")
+    )
+    return Section("Metric definitions", text)
+
+
+def _reproduce(out: Path) -> Section:
+    seeds = f"--runs {RUNS} --seed {FIRST_SEED}"
+    start, goal = ",".join(map(str, DEMO_START)), ",".join(map(str, DEMO_GOAL))
+    text = (
+        "Every number here comes from seeded runs; wall times vary with the machine. The whole report:\n\n"
+        f"```bash\nnavlearn demo --out {out}\n```\n\n"
+        "Its parts, one command each (the same seeds and settings):\n\n"
+        "```bash\n"
+        f"navlearn plan --map {DEMO_MAP} --start {start} --goal {goal}                    # A* on the demo pair\n"
+        f"navlearn plan --map {DEMO_MAP} --start {start} --goal {goal} --planner neural   # the neural planner\n"
+        f"navlearn evaluate global --maps {DEMO_MAP} --pairs {PAIRS} --seed {PAIR_SEED} --planner astar,neural\n"
+        + "".join(
+            f"navlearn evaluate local --suite {name} --controller {','.join(CONTROLLERS)} {seeds}\n"
+            for name in SCENARIOS
         )
-        figures.append(
-            save_episode_figure(out / f"demo_{name}_dwa.png", scenario, [record], f"{name} scenario: conventional DWA")
-        )
-    summary = out / "summary.json"
-    plans = {k: r.to_dict(include_path=False) for k, r in results.items()}
-    body = {"map": DEMO_MAP, "start": DEMO_START, "goal": DEMO_GOAL, "plans": plans, "episodes": episodes}
-    write_text(summary, json.dumps(body, indent=2))
-    print(f"wrote {', '.join(str(f) for f in figures)} and {summary} ({time.perf_counter() - t0:.1f} s)")
-    ok = all(r.ok for r in results.values()) and all(e["outcome"] == "success" for e in episodes.values())
-    return 0 if ok else 1
+        + f"navlearn simulate --scenario {ANIMATED[0]} --controller {ANIMATED[1]} --seed {ANIMATED[2]}"
+        "   # the animated run\n```\n\n"
+        "Seeds: the lidar noise of run i is seeded with i "
+        f"({FIRST_SEED}..{FIRST_SEED + RUNS - 1}, the same for every controller: paired runs); the random "
+        f"start-goal pairs are drawn with seed {PAIR_SEED}."
+    )
+    return Section("Reproduce", text)

@@ -69,7 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"navlearn {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    demo = sub.add_parser("demo", help="plan on the built-in map and write a figure")
+    demo = sub.add_parser(
+        "demo", help="A* and the neural planner, DWA and the learned DWA on built-in data; tables, report, GIF"
+    )
     demo.add_argument(
         "--out", type=Path, default=DEFAULT_OUT / "demo", help="output folder (default navlearn_out/demo)"
     )

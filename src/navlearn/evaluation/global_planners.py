@@ -34,6 +34,20 @@ TIE_TOLERANCE = 0.01
 """Relative path-length difference counted as a tie."""
 
 
+METRIC_DEFINITIONS = {
+    "Pairs": "start-goal cell pairs, drawn (seeded) on the largest connected traversable region, >= 2 m apart",
+    "Success (%)": "share of pairs with an OK plan that is not an A* fallback",
+    "Fallback (%)": "share of pairs answered by the A* fallback (0 when the fallback is off)",
+    "Length / A*": "mean of path length / the A* expert's path length over the pairs both solved",
+    "Runtime median (ms)": "median wall time of one plan call (perf_counter)",
+    "Runtime mean (ms)": "mean wall time of one plan call",
+    "Length win / tie / loss vs A* (%)": "on pairs both solved: shorter than A*'s path by more than 1 % / within 1 % "
+    "/ longer by more than 1 %",
+    "Runtime win vs A* (%)": "share of the pairs both solved where the plan call was faster than A*'s",
+}
+"""Definition of every column of `results_table`, by label."""
+
+
 def sample_pairs(
     costmap: Costmap, n: int, rng: np.random.Generator, min_distance_m: float = 2.0
 ) -> list[tuple[Any, Any]]:

@@ -38,6 +38,32 @@ TABLE_ROWS = (
 )
 
 
+METRIC_DEFINITIONS = {
+    "Success rate (%)": "share of runs that stop within the local planner's goal tolerance (0.15 m) before the "
+    "scenario's time limit without a collision (BARN: within 1 m of the goal)",
+    "Collision rate (%)": "share of runs in which the robot's circular footprint overlaps an occupied cell of the "
+    "true grid (the known map plus the unmapped obstacles) or leaves the grid",
+    "Path length (m)": "driven length sum_k |p[k+1] - p[k]| of the poses p every control period, over successful runs",
+    "Time to goal (s)": "N dt: control cycles N until the goal was reached times the period dt = 0.1 s, over "
+    "successful runs",
+    "Final goal error (m)": "distance |p[N] - goal| from the last pose to the goal",
+    "Avg. speed (m/s)": "path length / (N dt)",
+    "Tracking RMSE (m)": "sqrt(mean_k e[k]^2), e[k] the distance from pose k to the reference path (the first A* plan)",
+    "RMS jerk linear (m/s^3)": "sqrt(mean_k j[k]^2), j[k] = (v[k+1] - 2 v[k] + v[k-1]) / dt^2 of the executed "
+    "linear speed v",
+    "RMS jerk angular (rad/s^3)": "the same for the executed angular speed w",
+    "Min. clearance (m)": "smallest distance over the run from the footprint to an occupied cell of the true grid",
+    "SPL": "success weighted by path length, S l / max(p, l): l the shortest A* path on the known map (no cost or turn "
+    "penalty), p the driven length, S 1 on success else 0",
+    "Score (BARN formula)": "S OT / clip(T, 2 OT, 8 OT), OT = reference path length / 2 m/s, T the time to goal",
+    "Mean cross-track error, odom to reference (m)": "mean_k e[k] of the same distances e[k] as the tracking RMSE",
+    "Command-to-odometry RMSE, v (m/s)": "sqrt(mean_k (v_cmd[k] - v[k+1])^2): each command against the speed "
+    "executed over its period",
+    "Command-to-odometry RMSE, w (rad/s)": "the same for the angular speed w",
+}
+"""Definition of every row of `TABLE_ROWS` (cells are mean +- std (runs) over the runs), by label."""
+
+
 def summary_table(suite: str, summary: dict[str, dict[str, object]]) -> str:
     """Markdown table: one row per metric, one column per controller, 'mean +- std (n)'."""
     names = list(summary)

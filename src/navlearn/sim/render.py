@@ -1,18 +1,25 @@
-"""Figures of episodes: the known map, unmapped obstacles, the reference path and the driven
-trajectories (matplotlib, Agg backend)."""
+"""Figures and animations of episodes: the known map, unmapped obstacles, the reference path and
+the driven trajectories (matplotlib, Agg backend; animations written as GIF with Pillow)."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from navlearn.atomic import atomic_path
+from navlearn.control.base import Scan
 from navlearn.control.kinematics import robot_profile
+from navlearn.errors import InputError
 from navlearn.maps import Costmap
 from navlearn.sim.episode import EpisodeRecord
 from navlearn.sim.scenarios import Scenario
 from navlearn.viz import draw_costmap, new_figure, save_figure
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
 
 CONTROLLER_COLOURS = {
     "learned": "tab:blue",
@@ -24,11 +31,10 @@ CONTROLLER_COLOURS = {
 """The paper draws the learned DWA (PPO-refined) in blue and the DWA in orange."""
 
 
-def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[EpisodeRecord], title: str = "") -> Path:
-    """Write a PNG of the scenario with each record's trajectory (one colour per controller)."""
+def draw_scenario(ax: Axes, scenario: Scenario) -> None:
+    """The scenario's costmap (known map), its unmapped obstacles (purple), start and goal."""
     from matplotlib.patches import Circle, Rectangle
 
-    fig, ax, out = new_figure(out, (8, 6.5))
     draw_costmap(ax, Costmap.from_grid(scenario.grid, robot_radius=robot_profile(scenario.robot).radius))
     for ob in scenario.obstacles:
         patch = (
@@ -38,6 +44,14 @@ def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[E
         )
         patch.set(facecolor="tab:purple", edgecolor="k", alpha=0.8)
         ax.add_patch(patch)
+    ax.plot(*scenario.start[:2], "o", color="tab:green", ms=9, label="start")
+    ax.plot(*scenario.goal, "*", color="tab:red", ms=14, label="goal")
+
+
+def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[EpisodeRecord], title: str = "") -> Path:
+    """Write a PNG of the scenario with each record's trajectory (one colour per controller)."""
+    fig, ax, out = new_figure(out, (8, 6.5))
+    draw_scenario(ax, scenario)
     if records and len(records[0].reference_path):
         ref = records[0].reference_path
         ax.plot(ref[:, 0], ref[:, 1], "--", color="tab:red", lw=1.2, label="A* reference")
@@ -50,8 +64,112 @@ def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[E
         ax.plot(xy[:, 0], xy[:, 1], "-", color=colour, lw=1.5, alpha=0.8, label=label)
         if rec.outcome == "collision":
             ax.plot(*xy[-1], "x", color="k", ms=10)
-    ax.plot(*scenario.start[:2], "o", color="tab:green", ms=9, label="start")
-    ax.plot(*scenario.goal, "*", color="tab:red", ms=14, label="goal")
     ax.set_title(title or scenario.name)
     ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
     return save_figure(fig, out)
+
+
+def animation_frames(cycles: int, max_frames: int) -> np.ndarray:
+    """Indices of the cycles drawn: all of them up to `max_frames`, else `max_frames` evenly
+    spaced ones, the first and the last included."""
+    if cycles < 1 or max_frames < 2:
+        raise InputError(f"an animation needs >= 1 cycle and max_frames >= 2, got {cycles} and {max_frames}")
+    return np.unique(np.linspace(0, cycles - 1, min(cycles, max_frames)).round().astype(np.int64))
+
+
+def _episode_bounds(scenario: Scenario, record: EpisodeRecord, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """(lower-left, upper-right) [m] of the start, goal, plans and poses, padded by `margin`
+    and clipped to the map."""
+    xy = np.vstack(
+        [np.asarray(scenario.start[:2])[None], np.asarray(scenario.goal)[None], record.poses[:, :2]]
+        + [path for _, path in record.plans]
+    )
+    ox, oy, _ = scenario.grid.origin
+    w, h = scenario.grid.spec.size_m
+    lo = np.maximum(xy.min(axis=0) - margin, (ox, oy))
+    hi = np.minimum(xy.max(axis=0) + margin, (ox + w, oy + h))
+    return lo, hi
+
+
+def save_episode_animation(
+    out: str | Path,
+    scenario: Scenario,
+    record: EpisodeRecord,
+    fps: int = 10,
+    max_frames: int = 120,
+    width: float = 6.0,
+    dpi: int = 80,
+    margin: float = 0.8,
+    title: str = "",
+) -> Path:
+    """Write an animated GIF of one episode recorded with `keep_scans`: the scenario, the plan
+    being followed (dashed red, updated at each re-plan), the trail driven so far, the robot's
+    footprint and heading, and the lidar returns of that cycle (blue dots). At most `max_frames`
+    frames (cycles evenly spaced), played at `fps` frames per second; the view is the part of the
+    map the episode uses (start, goal, plans, trail) plus `margin` [m], `width` inches wide."""
+    from matplotlib.patches import Circle
+
+    scans, lidar = record.scans, record.lidar
+    if scans is None or lidar is None:
+        raise InputError("the animation draws the lidar: run the episode with keep_scans=True")
+    frames = animation_frames(len(record.poses), max_frames)
+    profile = robot_profile(scenario.robot)
+    colour = CONTROLLER_COLOURS.get(record.controller, "tab:green")
+    angles = lidar.angles
+    lo, hi = _episode_bounds(scenario, record, margin)
+    fig, ax, out = new_figure(out, (width, width * (hi[1] - lo[1]) / (hi[0] - lo[0]) + 1.1))
+    fig.set_dpi(dpi)
+    draw_scenario(ax, scenario)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    (plan_line,) = ax.plot([], [], "--", color="tab:red", lw=1.0, label="plan")
+    (trail,) = ax.plot([], [], "-", color=colour, lw=1.6, label=f"{record.controller} trail")
+    hits = ax.scatter([], [], s=4, color="tab:cyan", label="lidar", zorder=4)
+    body = Circle((0.0, 0.0), profile.radius, facecolor=colour, edgecolor="k", zorder=5)
+    ax.add_patch(body)
+    (heading,) = ax.plot([], [], "-", color="k", lw=1.5, zorder=6)
+    clock = ax.text(0.01, 0.98, "", transform=ax.transAxes, va="top", fontsize=7, bbox={"fc": "w", "alpha": 0.8})
+    ax.set_title(title or f"{scenario.name}: {record.controller}, seed {record.seed}", fontsize=9)
+    fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=5, fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0.0, 0.07, 1.0, 1.0))
+    plan_starts = [i for i, _ in record.plans]
+
+    def draw(i: int) -> None:
+        pose = record.poses[i]
+        k = int(np.searchsorted(plan_starts, i, side="right")) - 1
+        plan = record.plans[k][1] if k >= 0 else record.reference_path
+        plan_line.set_data(plan[:, 0], plan[:, 1])
+        trail.set_data(record.poses[: i + 1, 0], record.poses[: i + 1, 1])
+        hits.set_offsets(Scan(scans[i], angles, lidar.range_max).points(pose))
+        body.center = (float(pose[0]), float(pose[1]))
+        tip = pose[:2] + 1.6 * profile.radius * np.array([np.cos(pose[2]), np.sin(pose[2])])
+        heading.set_data([pose[0], tip[0]], [pose[1], tip[1]])
+        clock.set_text(f"t = {record.times[i]:5.1f} s   v = {record.velocities[i, 0]:.2f} m/s")
+
+    from PIL import Image
+
+    artists = (plan_line, trail, hits, body, heading, clock)
+    for artist in artists:
+        artist.set_animated(True)
+    canvas = fig.canvas
+    canvas.draw()  # the static scene once; each frame redraws only the moving artists over it
+    background = canvas.copy_from_bbox(fig.bbox)  # type: ignore[attr-defined]
+    images = []
+    try:
+        for i in frames:
+            draw(int(i))
+            canvas.restore_region(background)  # type: ignore[attr-defined]
+            for artist in artists:
+                ax.draw_artist(artist)
+            images.append(Image.fromarray(np.asarray(canvas.buffer_rgba())[..., :3].copy()))  # type: ignore[attr-defined]
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+    palette = images[0].quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+    frames_p = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
+    with atomic_path(out, suffix=".gif") as tmp:
+        frames_p[0].save(
+            tmp, save_all=True, append_images=frames_p[1:], duration=round(1000 / fps), loop=0, optimize=False
+        )
+    return out
