@@ -1,14 +1,21 @@
 """The CLI as users run it: real subprocesses for the demo and error paths, main() for the rest."""
 
+import base64
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from PIL import Image
 
+import navlearn
+from navlearn.cli import demo
 from navlearn.cli.main import main
+from navlearn.evaluation import global_planners
+from navlearn.evaluation.report import TABLE_ROWS
 from navlearn.maps import GridMap, load_map, write_map_server
 
 
@@ -18,16 +25,42 @@ def _run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str
     )
 
 
-def test_demo_default_path_runs_and_writes_its_figure(tmp_path: Path):
+def test_demo_default_path_writes_the_report_with_every_table(tmp_path: Path):
     proc = _run("demo", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     out = tmp_path / "navlearn_out" / "demo"
-    assert (out / "demo_plan.png").stat().st_size > 10_000
     summary = json.loads((out / "summary.json").read_text())
-    assert all(p["status"] == "OK" for p in summary["plans"].values())
-    assert all(e["outcome"] == "success" for e in summary["episodes"].values())
-    assert (out / "demo_obstacle_dwa.png").stat().st_size > 10_000
-    assert "navlearn_out/demo/demo_plan.png" in proc.stdout
+    assert all(p["status"] == "OK" for p in summary["global_planners"]["demo_pair"].values())
+    assert summary["global_planners"]["random_pairs"]["neural"]["success_rate"] > 0.8
+    for name in ("static", "obstacle"):
+        controllers = summary["local_planners"][name]
+        assert list(controllers) == ["dwa", "bc", "ppo"]
+        assert all(c["success_rate"] == 1.0 and c["runs"] == demo.RUNS for c in controllers.values())
+    html = (out / "report.html").read_text()
+    headline = {label for label, _, _ in demo.HEADLINE}
+    assert headline <= {label for label, _, _ in TABLE_ROWS}
+    for label, _, _ in TABLE_ROWS:  # both scenario tables and the definitions, + both headline tables
+        assert html.count(f"<td>{label}</td>") == 3 + 2 * (label in headline), label
+    for column in global_planners.METRIC_DEFINITIONS:
+        assert html.count(f"<th>{column}</th>") == 1 and f"<td>{column}</td>" in html, column
+    assert "<td>astar</td>" in html and "<td>neural</td>" in html and "Expansions / rollout steps" in html
+    assert f"<td>navlearn version</td>\n<td>{navlearn.__version__}</td>" in html
+    assert re.search(r"<td>git commit</td>\n<td>([0-9a-f]{40}( \(uncommitted changes\))?|unknown)</td>", html)
+    assert "navlearn evaluate local --suite obstacle --controller dwa,bc,ppo --runs 10 --seed 0" in html
+    sources = re.findall(r'src="([^"]+)"', html)
+    assert sources and all(s.startswith(("data:image/png;base64,", "data:image/gif;base64,")) for s in sources)
+    md = (out / "report.md").read_text()
+    figures = re.findall(r"!\[[^]]*\]\(([^)]+)\)", md)
+    assert len(figures) == len(sources) == 10
+    for rel in figures:
+        data = (out / rel).read_bytes()
+        assert len(data) > 10_000 and base64.b64encode(data).decode() in html, rel
+    gif = Image.open(out / "obstacle_ppo.gif")
+    assert gif.format == "GIF" and gif.n_frames == 120 and (out / "obstacle_ppo.gif").stat().st_size < 3_000_000
+    listed = re.findall(r"^  (\S+)", proc.stdout, flags=re.M)
+    assert "navlearn_out/demo/report.html" in listed and "navlearn_out/demo/obstacle_ppo.gif" in listed
+    assert all((tmp_path / f).is_file() for f in listed)
+    assert "RMS jerk angular (rad/s^3)" in proc.stdout and "Length / A*" in proc.stdout
 
 
 def test_plan_json_and_plot(tmp_path: Path, capsys):

@@ -1,0 +1,42 @@
+"""Episode figures and animations."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from navlearn.errors import InputError
+from navlearn.sim.episode import run_episode
+from navlearn.sim.render import animation_frames, save_episode_animation, save_episode_figure
+from navlearn.sim.scenarios import load_scenario
+
+
+def test_animation_frames_are_evenly_spaced_with_both_ends():
+    assert animation_frames(5, 10).tolist() == [0, 1, 2, 3, 4]
+    frames = animation_frames(400, 120)
+    assert len(frames) == 120 and frames[0] == 0 and frames[-1] == 399 and (np.diff(frames) > 0).all()
+    with pytest.raises(InputError):
+        animation_frames(0, 10)
+
+
+def test_episode_animation_is_a_small_gif_of_the_run(tmp_path: Path):
+    scenario = load_scenario("static")
+    record = run_episode(scenario, controller="dwa", seed=0, keep_scans=True)
+    gif = save_episode_animation(tmp_path / "run.gif", scenario, record, fps=10, max_frames=12)
+    image = Image.open(gif)
+    assert image.format == "GIF" and image.n_frames == 12 and image.info["duration"] == 100
+    frames = []
+    for i in (0, 11):
+        image.seek(i)
+        frames.append(np.asarray(image.convert("RGB"), dtype=np.int16))
+    assert np.abs(frames[0] - frames[1]).sum() > 0  # the robot moved
+    assert save_episode_figure(tmp_path / "run.png", scenario, [record]).stat().st_size > 10_000
+
+
+def test_episode_animation_needs_the_scans(tmp_path: Path):
+    scenario = load_scenario("static")
+    record = run_episode(scenario, controller="dwa", seed=0)
+    with pytest.raises(InputError, match="keep_scans"):
+        save_episode_animation(tmp_path / "run.gif", scenario, record)
+    assert not (tmp_path / "run.gif").exists()
