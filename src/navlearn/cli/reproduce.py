@@ -256,10 +256,10 @@ def _local_eval(p: ReproducePreset, out: Path, folder: Path, workers: int, progr
 
 def _report(preset_name: str, out: Path) -> Path:
     """report.html and report.md from the stages' outputs."""
-    from navlearn import __version__
     from navlearn.cli.learned import table_vi
-    from navlearn.evaluation.global_planners import results_table
-    from navlearn.report import Section, git_commit, write_report
+    from navlearn.evaluation import global_planners as gp
+    from navlearn.evaluation.report import METRIC_DEFINITIONS
+    from navlearn.report import Section, definitions_table, run_meta, write_report
 
     global_eval = json.loads((out / "global_eval" / "results.json").read_text())
     split = global_eval["test_split"]
@@ -275,7 +275,7 @@ def _report(preset_name: str, out: Path) -> Path:
         *(
             Section(
                 f"Tables II-IV: paired with A*, {family} test maps",
-                results_table(f"{family} test maps", global_eval[family])
+                gp.results_table(f"{family} test maps", global_eval[family])
                 + f"\nPaper: {PAPER_NUMBERS['II']}. {PAPER_NUMBERS['III']}. {PAPER_NUMBERS['IV']}.\n",
             )
             for family in ("open", "obstacle_rich")
@@ -300,12 +300,16 @@ def _report(preset_name: str, out: Path) -> Path:
                 sorted(folder.glob("*.png")),
             )
         )
-    meta = {
-        "preset": preset_name,
-        "command": f"navlearn reproduce --preset {preset_name} --out {out}",
-        "navlearn": __version__,
-        "commit": git_commit(),
-        "seed": "0",
-    }
+    sections.append(
+        Section(
+            "Metric definitions",
+            definitions_table(METRIC_DEFINITIONS)
+            + "\n"
+            + definitions_table(gp.METRIC_DEFINITIONS, header="Column")
+            + "\nTable I's rollout success and the test-episode rates: share of episodes whose rollout reaches "
+            "the goal on the episode's coarse window; Table VI: see the learned DWA's model card.\n",
+        )
+    )
+    meta = {**run_meta(f"navlearn reproduce --preset {preset_name} --out {out}"), "preset": preset_name, "seed": "0"}
     html, _ = write_report(out, f"navlearn reproduce: preset {preset_name}", sections, meta)
     return html
