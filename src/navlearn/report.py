@@ -75,7 +75,7 @@ def write_report(out_dir: Path, title: str, sections: Sequence[Section], meta: M
         for figure in section.figures:
             rel = Path(os.path.relpath(Path(figure).resolve(), out_dir.resolve())).as_posix()
             md += [f"![{Path(figure).stem}]({rel})", ""]
-            body.append(_figure_html(Path(figure)))
+            body.append(_figure_html(Path(figure), rel))
     page = (
         '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
         f"<title>{html.escape(title)}</title>\n<style>{STYLE}</style>\n</head>\n<body>\n"
@@ -110,9 +110,9 @@ def _to_html(markdown_text: str) -> str:
     return markdown.markdown(markdown_text, extensions=list(MARKDOWN_EXTENSIONS), output_format="html")
 
 
-def _figure_html(figure: Path) -> str:
+def _figure_html(figure: Path, caption: str) -> str:
     data = base64.b64encode(figure.read_bytes()).decode("ascii")
-    name = html.escape(figure.name)
+    name = html.escape(caption)
     return (
         f'<figure><img src="data:{MIME_TYPES[figure.suffix.lower()]};base64,{data}" alt="{name}">'
         f"<figcaption>{name}</figcaption></figure>"
