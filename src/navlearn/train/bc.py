@@ -46,7 +46,7 @@ from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
 from navlearn.sim.episode import Simulation
 from navlearn.sim.scenarios import random_scenario
-from navlearn.train.common import load_checkpoint, pick_preset
+from navlearn.train.common import load_checkpoint, pick_preset, tensorboard_writer
 
 SPLITS = ("train", "val", "meta")
 SPLIT_SEED_BASE = {"train": 1_000_000, "val": 2_000_000, "meta": 3_000_000}
@@ -236,15 +236,6 @@ def offline_metrics(model: SelectorMLP, arrays: dict[str, NDArray[Any]]) -> dict
     }
 
 
-def _tensorboard(out: Path) -> Any:
-    """A SummaryWriter when tensorboard is installed, else None."""
-    try:
-        from torch.utils.tensorboard import SummaryWriter
-    except ImportError:
-        return None
-    return SummaryWriter(str(out / "tb"))
-
-
 def dagger_data(config: BCConfig, out: Path, rnd: int, driver: NumpySelector, progress: bool) -> dict[str, Any]:
     """Round `rnd`'s DAgger samples on the training maps, read from out/data_dagger<rnd>.npz when
     there (a resumed run), else collected with `driver` and written atomically."""
@@ -296,7 +287,7 @@ def train(config: BCConfig, out: str | Path, progress: bool = True, command: str
         optimiser.load_state_dict(state["optimiser"])
         rnd, epoch, best, stale = state["round"], state["epoch"] + 1, state["best"], state["stale"]
         torch.set_rng_state(state["torch_rng"])
-    writer = _tensorboard(out)
+    writer = tensorboard_writer(out)
     metrics_path = out / "metrics.csv"
     fields = ["round", "epoch", "train_samples", "train_loss", "val_loss", "val_accuracy", "val_dwa_accuracy"]
     if not last.is_file():

@@ -1,4 +1,4 @@
-"""Pieces the learned-DWA training scripts share: named presets, CLI overrides, resuming."""
+"""Pieces the training scripts share: named presets, CLI overrides, resuming, TensorBoard."""
 
 from __future__ import annotations
 
@@ -34,3 +34,12 @@ def load_checkpoint(path: Path, config: dict[str, Any]) -> dict[str, Any]:
     if not isinstance(state, dict) or state.get("config") != config:
         raise ConfigError(f"{path} was trained with another config (only epochs may change); use a new folder")
     return state
+
+
+def tensorboard_writer(out: Path) -> Any:
+    """A SummaryWriter logging to out/tb when tensorboard is installed, else None."""
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        return None
+    return SummaryWriter(str(out / "tb"))

@@ -4,18 +4,18 @@ As in the paper: AdamW (lr 3e-4, weight decay 1e-4), batch 64, loss = cross-entr
 expert's next action + lambda_path x BCE-with-logits on the expert path mask (the path from the
 current cell to the goal), mixed precision on CUDA, augmentation by the 8 symmetries of the
 square with the action labels remapped. The fast variant, whose encoder does not see the current
-cell, trains by episode instead: a batch is `episodes_per_batch` episodes, each encoded once, the
-cross-entropy averaged over all their states (expert path and recovery states) and the path mask
-being the episode's whole expert path (`ExpertEpisodes`); and, beyond the paper, it is also
+cell, trains by episode instead: a batch is `episodes_per_batch` episodes, each encoded once,
+the cross-entropy averaged over all their states (expert path and recovery states) and the path
+mask being the episode's whole expert path (`ExpertEpisodes`); and, beyond the paper, it is also
 taught at `dense_cells` cells per episode off the path, with lambda_dense x -log P(an optimal
 move) from the expert's cost-to-go (`cost_to_go`), so the compounding errors of a rollout that
-leaves the path meet trained states. Validation loss is the paper's loss (no dense term) for both
-variants. Every epoch: train and validation loss, validation
-action accuracy, and the rollout success rate on validation episodes (masked greedy rollout from
-the episode's start); metrics.csv; an atomic checkpoint (last.pt), and best.pt chosen by rollout
-success rate (the paper's finding: one-step accuracy alone does not pick the best planner). An
-interrupted run resumes from last.pt (with the same config; only `epochs` may grow).
-Deterministic under a seed on the CPU.
+leaves the path meet trained states. Validation loss is the paper's loss (no dense term) for
+both variants. Every epoch: train and validation loss, validation action accuracy, and the
+rollout success rate on validation episodes (masked greedy rollout from the episode's start);
+metrics.csv; an atomic checkpoint (last.pt), and best.pt chosen by rollout success rate (the
+paper's finding: one-step accuracy alone does not pick the best planner); TensorBoard scalars in
+out/tb when tensorboard is installed. An interrupted run resumes from last.pt (with the same
+config; only `epochs` may grow). Deterministic under a seed on the CPU.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from torch.utils.data import DataLoader, Dataset
 
 from navlearn.atomic import atomic_path, write_text
 from navlearn.config import check_range
-from navlearn.errors import ConfigError, NavlearnError
+from navlearn.errors import ConfigError
 from navlearn.planning.base import PlanStatus
 from navlearn.planning.neural.augment import ACTION_MAPS, transform_array, transform_cells
 from navlearn.planning.neural.cost_to_go import optimal_moves
@@ -42,6 +42,7 @@ from navlearn.planning.neural.dataset import ExpertSplit, load_split
 from navlearn.planning.neural.encoding import encode, one_hot, static_channels
 from navlearn.planning.neural.model import FastNet, ModelConfig, build_model
 from navlearn.planning.neural.planner import rollout
+from navlearn.train.common import load_checkpoint, tensorboard_writer
 
 
 @dataclass(frozen=True)
@@ -285,12 +286,7 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     start_epoch, best = 0, {"rollout_success": -1.0}
     last = out / "last.pt"
     if last.is_file():
-        try:
-            state = torch.load(last, map_location=device, weights_only=False)
-        except Exception as exc:  # a truncated or foreign file
-            raise NavlearnError(f"{last}: cannot read the checkpoint ({exc}); delete it to start over") from None
-        if state.get("config") != config_dict:
-            raise ConfigError(f"{last} was trained with another config (only epochs may change); use a new folder")
+        state = load_checkpoint(last, config_dict)
         model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
         start_epoch, best = state["epoch"] + 1, state["best"]
@@ -301,6 +297,7 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     val_loader = _loader(val_split, config, False, cost_weight)
     steps_per_epoch = min(len(train_loader), config.max_steps_per_epoch or len(train_loader))
     total_steps = max(1, steps_per_epoch * config.epochs)
+    writer = tensorboard_writer(out)
     metrics_path = out / "metrics.csv"
     fields = ["epoch", "train_loss", "val_loss", "val_action_accuracy", "rollout_success"]
     if start_epoch == 0:
@@ -339,6 +336,9 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
         }
         with open(metrics_path, "a", newline="") as fh:
             csv.writer(fh).writerow([row[f] for f in fields])
+        if writer is not None:
+            for name in fields[1:]:
+                writer.add_scalar(f"global/{name}", row[name], epoch)
         payload = {"model": model.state_dict(), "model_config": asdict(config.model), "metrics": row}
         if success > best["rollout_success"]:
             best = row
@@ -354,6 +354,8 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
                 "torch_rng": torch.get_rng_state(),
             },
         )
+    if writer is not None:
+        writer.close()
     final = torch.load(last, map_location="cpu", weights_only=False)["metrics"]
     write_text(out / "table_i.md", table_i(best, final, config.rollout_episodes))
     return best

@@ -50,6 +50,7 @@ def test_training_writes_metrics_checkpoints_and_resumes(data: Path, tmp_path: P
     train(TrainConfig(model=TINY_MODEL, epochs=2, batch_size=32, rollout_episodes=2), data, tmp_path, progress=False)
     rows = (tmp_path / "metrics.csv").read_text().splitlines()
     assert rows[0].startswith("epoch,train_loss") and [r.split(",")[0] for r in rows[1:]] == ["0", "1"]
+    assert any((tmp_path / "tb").iterdir())  # TensorBoard scalars (tensorboard is in the learn extra)
     table = (tmp_path / "table_i.md").read_text()
     assert "| best |" in table and "| final | 1 |" in table
     with pytest.raises(ConfigError, match="another config"):
