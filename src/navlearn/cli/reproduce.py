@@ -5,8 +5,9 @@ Stages, in order, each in its own folder of `out`:
 1. `global_data`  the A* expert dataset (`planning.neural.dataset`)
 2. `global_train` the fast neural global planner (`train.global_planner`)
 3. `global_eval`  Tables I-V: the training's Table I, paired trials against A* on generated test
-                  maps of both families (the planner's defaults and the paper's rollout), the
-                  dataset's test episodes, two examples with figures
+                  maps of both families (the planner's defaults and the paper's rollout; the model
+                  exported to ONNX and run in onnxruntime, as the shipped one), the dataset's test
+                  episodes, two examples with figures
 4. `bc`           behaviour cloning of the learned DWA (`train.bc`; its data collection included)
 5. `ppo`          PPO fine-tuning of the BC model (`train.ppo`)
 6. `local_eval`   Tables VI-VIII: offline accuracy, and closed-loop suites for DWA, BC and PPO
@@ -195,9 +196,10 @@ def _global_eval(p: ReproducePreset, out: Path, folder: Path) -> None:
     from navlearn.maps import Costmap, MapGenConfig, generate_map
     from navlearn.planning import AStarPlanner
     from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
+    from navlearn.planning.neural.deploy import export_onnx
     from navlearn.planning.neural.planner import NeuralPlanner
 
-    model = out / "global_train" / "best.pt"
+    model = export_onnx(out / "global_train" / "best.pt", folder / "neural_global.onnx")  # deployed as shipped
     planners = {
         "astar": AStarPlanner(),
         "neural": NeuralPlanner.from_checkpoint(model),
