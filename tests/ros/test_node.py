@@ -253,9 +253,16 @@ def test_navigate_exits_2_on_a_bad_configuration(rospy_node, launch):
 def test_the_pose_can_come_from_tf(rospy_node, launch, topics, fake_robot, goals):
     launched = time.monotonic()  # plans from this node only (a previous test's node may still be exiting)
     nav = launch("navigate", "--pose-source", "tf")
-    goals.send(*fake_robot.scenario.goal)
+    wait_for(lambda: goals.pub.get_num_connections() > 0, 60, "the node's goal subscriber")
     plans = lambda: [m for m in topics["plan"].messages(launched) if m.poses]  # noqa: E731
-    wait_for(lambda: plans(), 60, f"a plan; log:\n{log_text(nav)}")
+    for _ in range(6):  # on a loaded machine the first tf may come late: send the goal again
+        goals.send(*fake_robot.scenario.goal)
+        try:
+            wait_for(lambda: plans(), 10, "a plan")
+            break
+        except AssertionError:
+            continue
+    assert plans(), f"no plan in 60 s; log:\n{log_text(nav)}"
     first = plans()[0].poses[0].pose.position
     assert np.allclose([first.x, first.y], fake_robot.start[:2], atol=1e-9)  # map -> odom -> base_link, not odom
     wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 10, "a driving command")
