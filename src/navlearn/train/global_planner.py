@@ -36,7 +36,7 @@ from navlearn.atomic import atomic_path, write_text
 from navlearn.config import check_range
 from navlearn.errors import ConfigError
 from navlearn.planning.base import PlanStatus
-from navlearn.planning.neural.augment import ACTION_MAPS, transform_array, transform_cells
+from navlearn.planning.neural.augment import ACTION_MAPS, remap_move_masks, transform_array, transform_cells
 from navlearn.planning.neural.cost_to_go import optimal_moves
 from navlearn.planning.neural.dataset import ExpertSplit, load_split
 from navlearn.planning.neural.encoding import encode, one_hot, static_channels
@@ -107,14 +107,6 @@ class ExpertTensors(Dataset[tuple[torch.Tensor, int, torch.Tensor]]):
 
 
 Episode = tuple[torch.Tensor, ...]
-
-
-def remap_move_masks(masks: np.ndarray, t: int) -> np.ndarray:
-    """Optimal-move bit masks (uint8) after symmetry t: bit k moves to bit ACTION_MAPS[t, k]."""
-    out = np.zeros_like(masks)
-    for k in range(8):
-        out |= (((masks >> k) & 1) << ACTION_MAPS[t, k]).astype(masks.dtype)
-    return out
 
 
 class ExpertEpisodes(Dataset[Episode]):

@@ -34,7 +34,8 @@ def test_the_eight_symmetries_are_distinct_permutations():
 
 
 def test_inverse_symmetries_undo_each_transform():
-    from navlearn.planning.neural.planner import INVERSE, TRY_ORDER
+    from navlearn.planning.neural.augment import INVERSE
+    from navlearn.planning.neural.planner import TRY_ORDER
 
     cells = np.random.default_rng(0).integers(0, 16, (20, 2))
     grid = np.arange(16 * 16).reshape(16, 16)

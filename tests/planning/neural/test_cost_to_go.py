@@ -5,9 +5,8 @@ from hypothesis import strategies as st
 from navlearn.maps import Costmap
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.planning.base import DIRECTIONS
-from navlearn.planning.neural.augment import ACTION_MAPS, transform_array, transform_cells
+from navlearn.planning.neural.augment import ACTION_MAPS, remap_move_masks, transform_array, transform_cells
 from navlearn.planning.neural.cost_to_go import optimal_moves
-from navlearn.train.global_planner import remap_move_masks
 
 
 def _grid(seed: int, size: int = 20) -> np.ndarray:

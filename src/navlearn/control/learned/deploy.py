@@ -29,6 +29,7 @@ from navlearn.atomic import atomic_path
 from navlearn.control.learned.features import observation_size
 from navlearn.control.learned.selector import check_observation
 from navlearn.errors import NavlearnError
+from navlearn.onnx_session import cpu_session
 
 ONNX_FORMAT = "navlearn-learned-dwa-onnx-v1"
 OUTPUTS = ("logits", "adjusted")
@@ -85,18 +86,11 @@ class OnnxSelector:
     (7 + 8 K,) -> z (`logits`) or z~ (`adjusted`) (K,)."""
 
     def __init__(self, path: str | os.PathLike[str], threads: int = 1) -> None:
-        try:
-            import onnxruntime as ort
-        except ImportError:
-            raise NavlearnError(f"{path}: an ONNX model needs onnxruntime (pip install onnxruntime)") from None
         path = Path(path)
         if not path.is_file():
             raise NavlearnError(f"{path}: no such learned-DWA ONNX file")
-        options = ort.SessionOptions()
-        options.intra_op_num_threads = threads
-        options.inter_op_num_threads = 1
         try:
-            self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+            self.session = cpu_session(path, threads)
             meta = self.session.get_modelmeta().custom_metadata_map
             if meta.get("navlearn_format") != ONNX_FORMAT:
                 raise ValueError(f"expected the metadata navlearn_format = {ONNX_FORMAT!r}")
@@ -105,6 +99,8 @@ class OnnxSelector:
             self.beta = float(config["beta"])
             self.hidden = tuple(int(h) for h in config["hidden"])
             self.n_candidates = int(config["n_candidates"])
+        except NavlearnError:
+            raise
         except Exception as exc:  # not an ONNX file, or not one of ours
             kind = type(exc).__name__
             raise NavlearnError(f"{path}: not a navlearn learned-DWA ONNX model ({kind}: {exc})") from None

@@ -21,6 +21,10 @@ def transform_array(x: NDArray[np.generic], t: int) -> NDArray[np.generic]:
     return np.ascontiguousarray(y)
 
 
+INVERSE = (0, 3, 2, 1, 4, 5, 6, 7)
+"""INVERSE[t]: the symmetry undoing t (quarter turns reverse; reflections are their own)."""
+
+
 def transform_cells(cells: NDArray[np.int64], size: int, t: int) -> NDArray[np.int64]:
     """Where symmetry t puts cells (N, 2) of an S x S grid (the same map as `transform_array`)."""
     r, c = cells[:, 0].copy(), cells[:, 1].copy()
@@ -40,3 +44,11 @@ def remap_actions(actions: NDArray[np.int64], t: int) -> NDArray[np.int64]:
 
 ACTION_MAPS = np.stack([remap_actions(np.arange(8), t) for t in range(8)])
 """ACTION_MAPS[t, a]: action a after symmetry t."""
+
+
+def remap_move_masks(masks: np.ndarray, t: int) -> np.ndarray:
+    """Optimal-move bit masks (uint8) after symmetry t: bit k moves to bit ACTION_MAPS[t, k]."""
+    out = np.zeros_like(masks)
+    for k in range(8):
+        out |= (((masks >> k) & 1) << ACTION_MAPS[t, k]).astype(masks.dtype)
+    return out

@@ -24,6 +24,7 @@ from torch.export import Dim
 
 from navlearn.atomic import atomic_path
 from navlearn.errors import ConfigError, NavlearnError
+from navlearn.onnx_session import cpu_session
 from navlearn.planning.neural.model import FastNet, ModelConfig, load_model
 
 OUTPUTS = ("features", "w1", "b1", "w2", "b2")
@@ -82,18 +83,15 @@ class OnnxFastNet:
     """The fast variant behind onnxruntime: `rollout_arrays` as `FastNet.rollout_arrays`."""
 
     def __init__(self, path: str | Path, threads: int = 1) -> None:
-        import onnxruntime as ort
-
         path = Path(path)
         if not path.is_file():
             raise NavlearnError(f"model file not found: {path}")
-        options = ort.SessionOptions()
-        options.intra_op_num_threads = threads
-        options.inter_op_num_threads = 1
         try:
-            self.session = ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+            self.session = cpu_session(path, threads)
             meta = self.session.get_modelmeta().custom_metadata_map
             self.config = ModelConfig(**json.loads(meta["navlearn_model_config"]))
+        except NavlearnError:
+            raise
         except Exception as exc:  # not an ONNX file, or not one of ours
             raise NavlearnError(f"{path}: not a navlearn ONNX model ({type(exc).__name__}: {exc})") from None
 

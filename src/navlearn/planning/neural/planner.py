@@ -39,7 +39,7 @@ from navlearn.maps.grid import as_points
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
 from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, shortcut_kernel
-from navlearn.planning.neural.augment import transform_array, transform_cells
+from navlearn.planning.neural.augment import INVERSE, transform_array, transform_cells
 from navlearn.planning.neural.deploy import OnnxFastNet
 from navlearn.planning.neural.encoding import (
     EncodingConfig,
@@ -56,8 +56,6 @@ BACKENDS = ("auto", "torch", "onnx")
 TRY_ORDER = (0, 5, 2, 7, 1, 4, 3, 6)
 """Symmetries (`augment.transform_array`) tried in turn with `tries` > 1: identity first, then
 alternating reflections and rotations."""
-INVERSE = (0, 3, 2, 1, 4, 5, 6, 7)
-"""INVERSE[t]: the symmetry undoing t (quarter turns reverse; reflections are their own)."""
 
 
 def shipped_model_path() -> Path:

@@ -1,0 +1,24 @@
+"""The one place where onnxruntime sessions are opened, for both exported models (the neural
+global planner and the learned DWA's selector): CPU provider, `threads` intra-op threads, one
+inter-op thread."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from navlearn.errors import NavlearnError
+
+
+def cpu_session(path: Path, threads: int = 1) -> Any:
+    """An onnxruntime InferenceSession of `path` on the CPU. NavlearnError when onnxruntime is not
+    installed; onnxruntime's own error when the file is not an ONNX model (callers name the kind
+    of file they expected)."""
+    try:
+        import onnxruntime as ort
+    except ImportError:
+        raise NavlearnError(f"{path}: an ONNX model needs onnxruntime (pip install onnxruntime)") from None
+    options = ort.SessionOptions()
+    options.intra_op_num_threads = threads
+    options.inter_op_num_threads = 1
+    return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
