@@ -461,15 +461,13 @@ def _data_global(args: argparse.Namespace) -> int:
 
 
 def _train_global(args: argparse.Namespace) -> int:
-    import json as _json
-
     from navlearn.planning.neural.model import ModelConfig
     from navlearn.train.global_planner import TrainConfig, train
 
     meta_path = Path(args.data) / "meta.json"
     if not meta_path.is_file():
         raise InputError(f"{args.data}: no meta.json; make the dataset with `navlearn data global`")
-    size = int(_json.loads(meta_path.read_text())["config"]["size"])
+    size = int(json.loads(meta_path.read_text())["config"]["size"])
     config = TrainConfig(
         model=ModelConfig(variant=args.variant, size=size, width=args.width, bottleneck=args.bottleneck),
         epochs=args.epochs,
