@@ -2,12 +2,13 @@ from pathlib import Path
 
 import pytest
 
-SHARED_DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
+EXTERNAL_DATA = Path(__file__).resolve().parent / "data" / "external"
 
 
 @pytest.fixture(scope="session")
-def shared_data() -> Path:
-    """../shared/data beside the clone (external maps: tests only, never training)."""
-    if not SHARED_DATA.is_dir():
-        pytest.fail(f"external test data not found at {SHARED_DATA}")
-    return SHARED_DATA
+def external_data() -> Path:
+    """tests/data/external: maps, scenarios, BARN worlds and a laser log that nobody on this project
+    drew, with their sources and licenses in its README.md (tests only, never training)."""
+    if not EXTERNAL_DATA.is_dir():
+        pytest.fail(f"external test data not found at {EXTERNAL_DATA}")
+    return EXTERNAL_DATA
