@@ -88,7 +88,7 @@ def test_aggregate_means_over_runs_and_successes():
     assert set(AGGREGATE_KEYS) | {"runs", "std"} == set(s)
 
 
-def test_cli_json_keys_and_barn_suite(tmp_path: Path, capsys, shared_data):  # type: ignore[no-untyped-def]
+def test_cli_json_keys_and_barn_suite(tmp_path: Path, capsys, external_data):  # type: ignore[no-untyped-def]
     code = main(
         [
             "evaluate",
@@ -96,7 +96,7 @@ def test_cli_json_keys_and_barn_suite(tmp_path: Path, capsys, shared_data):  # t
             "--suite",
             "barn",
             "--barn-dir",
-            str(shared_data / "barn"),
+            str(external_data / "barn"),
             "--worlds",
             "3,9",
             "--runs",
@@ -134,8 +134,8 @@ def test_cli_json_keys_and_barn_suite(tmp_path: Path, capsys, shared_data):  # t
         (["--suite", "barn", "--barn-dir", "{barn}", "--worlds", "a"], "--worlds must be"),
     ],
 )
-def test_cli_bad_input(tmp_path: Path, capsys, shared_data, args, needle):  # type: ignore[no-untyped-def]
-    args = [a.format(barn=shared_data / "barn") for a in args]
+def test_cli_bad_input(tmp_path: Path, capsys, external_data, args, needle):  # type: ignore[no-untyped-def]
+    args = [a.format(barn=external_data / "barn") for a in args]
     assert main(["evaluate", "local", *args, "--out", str(tmp_path)]) == 2
     assert needle in capsys.readouterr().err
 

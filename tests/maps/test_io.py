@@ -32,8 +32,8 @@ ROS_MAPS = [
 
 
 @pytest.mark.parametrize("rel", ROS_MAPS)
-def test_every_ros_map_loads_with_size_orientation_and_origin(shared_data, rel):
-    path = shared_data / "ros_maps" / rel
+def test_every_ros_map_loads_with_size_orientation_and_origin(external_data, rel):
+    path = external_data / "ros_maps" / rel
     meta = yaml.safe_load(path.read_text())
     gm = load_map(path)
     pixels = np.asarray(Image.open(path.parent / meta["image"]).convert("L"), dtype=float)
@@ -46,8 +46,8 @@ def test_every_ros_map_loads_with_size_orientation_and_origin(shared_data, rel):
     assert gm.free.any() and gm.occupied.any()
 
 
-def test_movingai_maps_load_top_line_last(shared_data):
-    for path in sorted((shared_data / "movingai").glob("*.map")):
+def test_movingai_maps_load_top_line_last(external_data):
+    for path in sorted((external_data / "movingai").glob("*.map")):
         lines = path.read_text().splitlines()
         h, w = int(lines[1].split()[1]), int(lines[2].split()[1])
         gm = load_map(path)
@@ -56,16 +56,16 @@ def test_movingai_maps_load_top_line_last(shared_data):
         assert np.array_equal(gm.free[-1], top)
 
 
-def test_movingai_scenario_cells_index_load_map_data(shared_data):
-    gm = load_map(shared_data / "movingai" / "arena.map")
-    problems = read_movingai_scenarios(shared_data / "movingai" / "arena.map.scen")
+def test_movingai_scenario_cells_index_load_map_data(external_data):
+    gm = load_map(external_data / "movingai" / "arena.map")
+    problems = read_movingai_scenarios(external_data / "movingai" / "arena.map.scen")
     assert problems[0].start_cell == (49 - 1 - 11, 1) and problems[0].optimal_length == 1.0
     for p in problems:
         assert gm.free[p.start_cell] and gm.free[p.goal_cell]
 
 
-def test_barn_grids_and_paths_in_barn_geometry(shared_data):
-    grids = sorted((shared_data / "barn" / "grid_files").glob("*.npy"))
+def test_barn_grids_and_paths_in_barn_geometry(external_data):
+    grids = sorted((external_data / "barn" / "grid_files").glob("*.npy"))
     assert len(grids) == 50
     for grid_file in grids:
         raw = np.load(grid_file)

@@ -1,5 +1,5 @@
 """The external benchmark check: with no cost or turn penalty and no corner cutting, A* lengths
-equal the MovingAI optimal lengths on every problem of every scenario file in ../shared/data."""
+equal the MovingAI optimal lengths on every problem of every scenario file in tests/data/external."""
 
 from pathlib import Path
 
@@ -25,16 +25,16 @@ def _tolerance(text: str) -> float:
     return 10.0**-decimals + 1e-8 * float(text)
 
 
-def test_every_scenario_file_has_its_map(shared_data):
-    pairs = _scenario_files(shared_data)
+def test_every_scenario_file_has_its_map(external_data):
+    pairs = _scenario_files(external_data)
     assert len(pairs) >= 10
     for map_file, _ in pairs:
         assert map_file.is_file(), map_file
 
 
 @pytest.mark.parametrize("index", range(10))
-def test_movingai_optimal_lengths(shared_data, index):
-    pairs = _scenario_files(shared_data)
+def test_movingai_optimal_lengths(external_data, index):
+    pairs = _scenario_files(external_data)
     if index >= len(pairs):
         pytest.skip("fewer scenario files")
     map_file, scen = pairs[index]

@@ -83,6 +83,21 @@ def global_records() -> dict[str, Any]:
     return out
 
 
+def bc_records() -> dict[str, Any]:
+    """Digests of the behaviour-cloning samples of the tiny preset's splits, taught by the teacher
+    and (DAgger) driven by the shipped BC model."""
+    from navlearn.control.learned.selector import NumpySelector, shipped_model_path
+    from navlearn.train.bc import collect_split, preset
+
+    data = preset("tiny").data
+    out: dict[str, Any] = {}
+    for split in ("train", "val"):
+        out[split] = {k: digest(v.tolist()) for k, v in collect_split(data, split).items()}
+    driver = NumpySelector.load(shipped_model_path("bc"))
+    out["dagger_val"] = {k: digest(v.tolist()) for k, v in collect_split(data, "val", driver=driver).items()}
+    return out
+
+
 def main() -> None:
     RECORD_DIR.mkdir(parents=True, exist_ok=True)
     for suite in LOCAL_SUITES:
@@ -92,6 +107,7 @@ def main() -> None:
     plans = global_records()
     (RECORD_DIR / "global.json").write_text(json.dumps(plans, indent=1, sort_keys=True) + "\n")
     print(f"global: {len(plans)} plans")
+    (RECORD_DIR / "bc.json").write_text(json.dumps(bc_records(), indent=1, sort_keys=True) + "\n")
 
 
 if __name__ == "__main__":

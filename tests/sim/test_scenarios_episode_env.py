@@ -120,10 +120,10 @@ def test_vector_env_steps_batches():
     assert rewards.shape == (2,) and np.isfinite(obs).all()
 
 
-def test_barn_embedding_follows_barn_geometry(shared_data):  # type: ignore[no-untyped-def]
+def test_barn_embedding_follows_barn_geometry(external_data):  # type: ignore[no-untyped-def]
     from navlearn.sim.scenarios import barn_scenario
 
-    grid_file = shared_data / "barn" / "grid_files" / "grid_3.npy"
+    grid_file = external_data / "barn" / "grid_files" / "grid_3.npy"
     raw = np.load(grid_file)
     sc = barn_scenario(grid_file)
     assert sc.robot == "jackal" and sc.time_limit == 100.0
@@ -135,10 +135,10 @@ def test_barn_embedding_follows_barn_geometry(shared_data):  # type: ignore[no-u
     assert sc.grid.free[start_cell[0, 0], start_cell[0, 1]]
 
 
-def test_dwa_with_the_jackal_profile_on_the_barn_worlds(shared_data):  # type: ignore[no-untyped-def]
+def test_dwa_with_the_jackal_profile_on_the_barn_worlds(external_data):  # type: ignore[no-untyped-def]
     from navlearn.sim.scenarios import barn_scenario
 
-    files = sorted((shared_data / "barn" / "grid_files").glob("grid_*.npy"))
+    files = sorted((external_data / "barn" / "grid_files").glob("grid_*.npy"))
     outcomes = [run_episode(barn_scenario(f), seed=0).outcome for f in files]
     assert len(outcomes) == 50
     assert outcomes.count("success") >= 45 and outcomes.count("collision") <= 2
