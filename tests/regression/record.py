@@ -29,7 +29,7 @@ LOCAL_SUITES: dict[str, dict[str, Any]] = {
     "random": {"runs": 20},
     "barn": {"runs": 1, "worlds": [3, 33, 63, 93, 123, 153, 183, 213, 243, 273]},
 }
-TIMING_KEYS = {"runtime_ms", "runtime_s", "bag"}
+TIMING_KEYS = {"runtime_ms", "runtime_s", "bag", "global_plan_ms"}
 GLOBAL_MAPS = ("turtlebot3_world", "office_cluttered")
 
 

@@ -64,6 +64,18 @@ def _add_neural_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_global_planner_options(p: argparse.ArgumentParser, many: bool) -> None:
+    from navlearn.registry import GLOBAL_PLANNERS
+
+    p.add_argument(
+        "--global-planner",
+        default="astar",
+        help=f"global planner{'s, comma-separated' if many else ''}: {', '.join(GLOBAL_PLANNERS.names())} "
+        "or a model file (default astar)",
+    )
+    p.add_argument("--global-model", type=Path, help="model file of the neural global planner (default: the shipped)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="navlearn", description="Learning-based indoor robot navigation.")
     parser.add_argument("--version", action="version", version=f"navlearn {__version__}")
@@ -93,7 +105,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="run one closed-loop episode in the simulator")
     sim.add_argument("--scenario", required=True, help="a built-in scenario (static, obstacle) or a scenario YAML")
-    sim.add_argument("--controller", choices=["dwa", "teacher", "bc", "ppo"], default="dwa", help="local planner")
+    sim.add_argument(
+        "--controller", default="dwa", help="local planner: dwa, teacher, bc, ppo, learned (--model) or a model file"
+    )
+    sim.add_argument("--model", type=Path, help="model file of the local planner (learned; or bc, ppo)")
+    _add_global_planner_options(sim, many=False)
     sim.add_argument("--seed", type=int, default=0, help="seed of the lidar noise (default 0)")
     sim.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields (critic weights, horizon, ...)")
     sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
@@ -142,6 +158,7 @@ def build_parser() -> argparse.ArgumentParser:
     local.add_argument("--barn-dir", type=Path, help="BARN folder with grid_files/ and path_files/")
     local.add_argument("--worlds", help="BARN world ids, e.g. 0,6,12 (default: all in --barn-dir)")
     local.add_argument("--controller", default="dwa", help="comma-separated: dwa, teacher, bc, ppo, learned")
+    _add_global_planner_options(local, many=True)
     local.add_argument("--model", type=Path, help="model file for the learned controller (or for bc or ppo)")
     local.add_argument(
         "--runs",
@@ -331,7 +348,14 @@ def _simulate(args: argparse.Namespace) -> int:
 
         dwa_config = load_yaml(DWAConfig, args.dwa_config)
     record = run_episode(
-        scenario, controller=args.controller, seed=args.seed, dwa_config=dwa_config, keep_scans=args.bag is not None
+        scenario,
+        controller=args.controller,
+        seed=args.seed,
+        dwa_config=dwa_config,
+        model=args.model,
+        keep_scans=args.bag is not None,
+        global_planner=args.global_planner,
+        global_model=args.global_model,
     )
     summary = episode_summary(record)
     if args.bag:
@@ -349,8 +373,9 @@ def _simulate(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         print(
-            f"{scenario.name} with {args.controller} (seed {args.seed}): {record.outcome} after {summary['time_s']} s, "
-            f"driven {summary['path_length_m']} m (A* reference {summary['reference_length_m']} m), "
+            f"{scenario.name} with {args.global_planner}+{args.controller} (seed {args.seed}): {record.outcome} "
+            f"after {summary['time_s']} s, driven {summary['path_length_m']} m "
+            f"(first plan {summary['reference_length_m']} m), "
             f"goal error {summary['goal_error_m']} m"
         )
         if args.plot:
@@ -375,12 +400,28 @@ def _evaluate(args: argparse.Namespace) -> int:
             worlds = [int(w) for w in args.worlds.split(",")]
         except ValueError:
             raise InputError(f"--worlds must be comma-separated integers, got {args.worlds!r}") from None
-    models = learned_cli.model_map(controllers, args.model)
-    trials = build_trials(args.suite, controllers, args.runs, args.seed, args.maps, args.barn_dir, worlds, models)
-    for name in controllers:
-        from navlearn.sim.episode import make_controller
+    from navlearn.control.kinematics import TURTLEBOT3_BURGER
+    from navlearn.registry import make_global_planner, make_local_planner
 
-        make_controller(name, "turtlebot3_burger", model=models.get(name))  # a bad name or model fails before any run
+    models = learned_cli.model_map(controllers, args.model)
+    global_planners = [g.strip() for g in args.global_planner.split(",") if g.strip()]
+    global_models = {g: str(args.global_model) for g in global_planners if g != "astar"} if args.global_model else {}
+    for name in controllers:  # a bad name or model fails before any run
+        make_local_planner(name, TURTLEBOT3_BURGER, model=models.get(name))
+    for name in global_planners:
+        make_global_planner(name, global_models.get(name))
+    trials = build_trials(
+        args.suite,
+        controllers,
+        args.runs,
+        args.seed,
+        args.maps,
+        args.barn_dir,
+        worlds,
+        models,
+        global_planners,
+        global_models,
+    )
     out = args.out or DEFAULT_OUT / "eval" / args.suite
     results = run_suite(trials, out, workers=args.workers, progress=not args.json, bag_dir=args.bags)
     summary = aggregate(results)

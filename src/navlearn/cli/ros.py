@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from navlearn.errors import ConfigError, InputError
-from navlearn.ros.config import LOCAL_PLANNERS, NodeConfig
+from navlearn.ros.config import NodeConfig
 
 ROS_APT = "ros-core python3-rospy python3-nav-msgs python3-sensor-msgs python3-geometry-msgs python3-visualization-msgs"
 
@@ -44,7 +44,7 @@ def add_parsers(sub: Any) -> None:
 
     replay = sub.add_parser("replay", help="run a local planner over a recorded bag and compare its commands")
     replay.add_argument("bag", type=Path, help="a ROS 2 bag folder (MCAP) from `navlearn simulate --bag`")
-    replay.add_argument("--local-planner", choices=LOCAL_PLANNERS, default="dwa", help="(default dwa)")
+    replay.add_argument("--local-planner", default="dwa", help="a local planner name or a model file (default dwa)")
     replay.add_argument("--local-model", default="", help="model of the learned local planner")
     replay.add_argument("--robot", help="robot profile name or YAML (default: the bag's, else turtlebot3_burger)")
     replay.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields")

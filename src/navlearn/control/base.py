@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
+
+if TYPE_CHECKING:
+    from navlearn.control.dwa.planner import DWACycle
 
 
 @dataclass(frozen=True)
@@ -43,14 +46,21 @@ class Scan:
 
 @dataclass(frozen=True)
 class Command:
-    """A velocity command: v [m/s], w [rad/s]."""
+    """A velocity command: v [m/s], w [rad/s], how it was chosen, and the candidates behind it."""
 
     v: float
     w: float
+    mode: str = "select"
+    """"select" (the planner's choice), "recovery" (no valid choice: the planner's fallback) or
+    "goal" (arrived: zero)."""
+    cycle: DWACycle | None = None
+    """The typed hook of the DWA family: the candidate table this command came from (the learned
+    DWA's features, behaviour-cloning labels, RViz markers). None for other planners."""
 
 
 class LocalPlanner(Protocol):
-    """A local planner: given the global path, turn state + scan into a command each cycle."""
+    """A local planner: given the global path (N, 2) [m] and the goal (2,) [m], turn state + scan
+    into a command each cycle."""
 
     def set_plan(self, path: NDArray[np.float64], goal_xy: NDArray[np.float64]) -> None: ...
 

@@ -1,23 +1,21 @@
-"""Evaluation suites and paired trials.
+"""Paired trials of an evaluation suite, run and resumed.
 
-A suite is a list of trials (suite, scenario key, seed, controller); every controller gets the
-same scenario keys and seeds (paired trials: same maps, starts, goals, obstacles and lidar
-noise). Suites:
-- `static`, `obstacle`: the paper's two scenarios, `runs` seeds each;
-- `random`: `runs` seeded scenarios on generated maps, alternating the two families, 2 unmapped
-  obstacles each;
-- `maps`: `runs` seeded start/goal pairs on each map_server map given;
-- `barn`: the BARN worlds of a directory (grid_files/, path_files/), `runs` seeds each, the
-  Jackal profile, scored as BARN does.
+A suite (`navlearn.evaluation.suites`, resolved by name through `navlearn.registry.SUITES`) is a
+list of trials (suite, scenario key, seed, global planner, local planner); every combination of
+planners gets the same scenario keys and seeds (paired trials: same maps, starts, goals,
+obstacles and lidar noise).
 
 Runs go over `workers` processes with a progress bar. Each finished run is appended to
 `runs.jsonl` in the output folder at once, so an interrupted suite resumes from what was written
-(a torn last line is ignored and re-run). With `bag_dir`, every run is also written there as a
-ROS 2 bag (`navlearn.ros.bag`), one folder per run named after its id.
+(a torn last line is ignored and re-run). A run's id holds a fingerprint of everything else that
+changes it (the model files' contents, the navlearn version), so a folder never reports one
+model's runs as another's. With `bag_dir`, every run is also written there as a ROS 2 bag
+(`navlearn.ros.bag`), one folder per run named after its id.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import re
@@ -30,27 +28,19 @@ from pathlib import Path
 
 import numpy as np
 
+from navlearn import __version__
 from navlearn.atomic import write_text
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError
-from navlearn.evaluation.metrics import barn_score, episode_summary, path_length, spl, time_to_reach
-from navlearn.maps import FAMILIES, Costmap, load_map
-from navlearn.maps.io import BARN_ORIGIN, BARN_RESOLUTION, read_barn_path
+from navlearn.evaluation.metrics import episode_summary, spl
+from navlearn.evaluation.suites import Suite, SuiteOptions
+from navlearn.maps import Costmap
 from navlearn.planning import AStarConfig, AStarPlanner
+from navlearn.registry import SUITES
 from navlearn.sim.episode import run_episode
-from navlearn.sim.scenarios import (
-    BARN_GOAL,
-    BARN_START,
-    Scenario,
-    barn_scenario,
-    load_scenario,
-    random_scenario,
-    sample_scenario,
-)
+from navlearn.sim.scenarios import Scenario
 
-SUITES = ("static", "obstacle", "random", "maps", "barn")
-BARN_SUCCESS_RADIUS = 1.0
-"""BARN counts a run as a success within 1 m of the goal [m]."""
+DEFAULT_GLOBAL = "astar"
 
 
 @dataclass(frozen=True)
@@ -63,12 +53,48 @@ class Trial:
     seed: int
     controller: str
     model: str = ""
-    """Model file of a learned controller ("" for its shipped model)."""
+    """Model file of the local planner ("" for its shipped model)."""
+    global_planner: str = DEFAULT_GLOBAL
+    global_model: str = ""
+    """Model file of the global planner ("" for its shipped model)."""
+    fingerprint: str = ""
+    """Digest of what else changes the run (model file contents, navlearn version)."""
+
+    @property
+    def planners(self) -> str:
+        """The combination's name: the local planner, prefixed "GLOBAL+" unless the global
+        planner is A*."""
+        if self.global_planner == DEFAULT_GLOBAL:
+            return self.controller
+        return f"{self.global_planner}+{self.controller}"
 
     @property
     def id(self) -> str:
         """Unique name of the run."""
-        return f"{self.controller}|{self.key}|{self.seed}"
+        return f"{self.planners}|{self.key}|{self.seed}|{self.fingerprint}"
+
+
+def file_digest(path: str) -> str:
+    """SHA-256 (16 hex digits) of a file's contents; "" for no file."""
+    if not path:
+        return ""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()[:16]
+
+
+def fingerprint(model: str, global_model: str) -> str:
+    """Digest of the model files' contents and the navlearn version (part of a run's id)."""
+    text = json.dumps([file_digest(model), file_digest(global_model), __version__])
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def suite_of(name: str) -> Suite:
+    """The registered suite of `name`."""
+    suite: Suite = SUITES.entry(name).load()()
+    return suite
 
 
 def build_trials(
@@ -80,69 +106,27 @@ def build_trials(
     barn_dir: str | Path | None = None,
     worlds: Sequence[int] | None = None,
     models: dict[str, str] | None = None,
+    global_planners: Sequence[str] = (DEFAULT_GLOBAL,),
+    global_models: dict[str, str] | None = None,
 ) -> list[Trial]:
-    """The paired trials of a suite (see the module docstring); `models` maps a learned
-    controller to its model file."""
-    if suite not in SUITES:
-        raise ConfigError(f"unknown suite {suite!r}; suites: {', '.join(SUITES)}")
+    """The paired trials of a suite: every global planner with every local planner (controller);
+    `models` and `global_models` map a planner name to its model file."""
     if runs < 1:
         raise ConfigError(f"--runs must be >= 1, got {runs}")
-    if suite in ("static", "obstacle"):
-        keyed = [(suite, seed + i) for i in range(runs)]
-    elif suite == "random":
-        keyed = [(f"random:{FAMILIES[i % 2]}:{seed + i}", seed + i) for i in range(runs)]
-    elif suite == "maps":
-        if not maps:
-            raise ConfigError("the maps suite needs --maps MAP.yaml [MAP.yaml ...]")
-        for m in maps:
-            load_map(m)  # fail early, with the loader's message
-        keyed = [(f"maps:{Path(m).resolve()}:{seed + i}", seed + i) for m in maps for i in range(runs)]
-    else:
-        keyed = [(f"barn:{f}", seed + i) for f in barn_worlds(barn_dir, worlds) for i in range(runs)]
-    models = models or {}
-    return [Trial(suite, key, s, c, models.get(c, "")) for c in controllers for key, s in keyed]
-
-
-def barn_worlds(barn_dir: str | Path | None, worlds: Sequence[int] | None) -> list[Path]:
-    """Grid files of a BARN directory, sorted by world id, optionally only the given ids."""
-    if barn_dir is None:
-        raise ConfigError("the barn suite needs --barn-dir DIR (a folder with grid_files/ and path_files/)")
-    grids = Path(barn_dir) / "grid_files"
-    if not grids.is_dir():
-        raise ConfigError(f"{barn_dir}: no grid_files/ folder (BARN layout: grid_files/grid_<id>.npy)")
-    found = {int(p.stem.split("_")[-1]): p for p in grids.glob("grid_*.npy")}
-    if worlds is not None:
-        missing = sorted(set(worlds) - set(found))
-        if missing:
-            raise ConfigError(f"{barn_dir}: no BARN world(s) {missing}; available ids {sorted(found)[:10]}...")
-        return [found[i] for i in worlds]
-    if not found:
-        raise ConfigError(f"{grids}: no grid_<id>.npy files")
-    return [found[i] for i in sorted(found)]
+    keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds))
+    models, global_models = models or {}, global_models or {}
+    trials = []
+    for g in global_planners:
+        for c in controllers:
+            model, global_model = models.get(c, ""), global_models.get(g, "")
+            print_ = fingerprint(model, global_model)
+            trials += [Trial(suite, key, s, c, model, g, global_model, print_) for key, s in keyed]
+    return trials
 
 
 def scenario_for(trial: Trial) -> Scenario:
     """The scenario a trial's key names."""
-    kind, _, rest = trial.key.partition(":")
-    if kind in ("static", "obstacle"):
-        return load_scenario(kind)
-    if kind == "random":
-        family, seed = rest.rsplit(":", 1)
-        return random_scenario(family, int(seed), n_obstacles=2)
-    if kind == "maps":
-        path, seed = rest.rsplit(":", 1)
-        grid = load_map(path)
-        return sample_scenario(grid, np.random.default_rng(int(seed)), f"{grid.name}_{seed}", 2.0, 15.0)
-    return barn_scenario(rest)
-
-
-def barn_reference_length(grid_file: str | Path) -> float:
-    """BARN's reference path length [m]: start -> centres of the path cells -> goal."""
-    path_file = Path(str(grid_file).replace("grid_files", "path_files").replace("grid_", "path_"))
-    cells = read_barn_path(path_file)
-    res = BARN_RESOLUTION
-    centres = np.column_stack([BARN_ORIGIN[0] + (cells[:, 1] + 0.5) * res, BARN_ORIGIN[1] + (cells[:, 0] + 0.5) * res])
-    return path_length(np.vstack([BARN_START[:2], centres, BARN_GOAL]))
+    return suite_of(trial.suite).scenario(trial.key)
 
 
 def shortest_length(scenario: Scenario) -> float:
@@ -158,30 +142,26 @@ def shortest_length(scenario: Scenario) -> float:
 def run_trial(trial: Trial, bag_dir: Path | None = None) -> dict[str, object]:
     """Run one trial; its episode summary plus the suite's score and the trajectory arrays (and
     its ROS 2 bag in `bag_dir`)."""
-    scenario = scenario_for(trial)
+    suite = suite_of(trial.suite)
+    scenario = suite.scenario(trial.key)
     record = run_episode(
         scenario,
         controller=trial.controller,
         seed=trial.seed,
         model=trial.model or None,
         keep_scans=bag_dir is not None,
+        global_planner=trial.global_planner,
+        global_model=trial.global_model or None,
     )
     result = episode_summary(record)
     poses, velocities, commands = record.trajectory()
     shortest = shortest_length(scenario)
     result["shortest_length_m"] = round(shortest, 4)
     result["spl"] = spl(record.outcome == "success", shortest, float(result["path_length_m"]))  # type: ignore[arg-type]
-    if trial.suite == "barn":
-        t = time_to_reach(poses, record.goal, BARN_SUCCESS_RADIUS, record.dt)
-        success = t is not None and record.outcome != "collision"
-        reference = barn_reference_length(trial.key.partition(":")[2])
-        result["score"] = barn_score(success, t if t is not None else np.inf, reference)
-        result["barn_success"] = success
-    else:
-        reference = float(result["reference_length_m"])  # type: ignore[arg-type]
-        result["score"] = barn_score(record.outcome == "success", float(result["time_s"]), reference)  # type: ignore[arg-type]
+    result.update(suite.score(trial.key, record, result))
     result["shield_acts"] = record.shield_acts
-    result.update(asdict(trial), id=trial.id)
+    result["global_plan_ms"] = record.global_plan_ms
+    result.update(asdict(trial), id=trial.id, planners=trial.planners)
     result["trajectory"] = {
         "poses": poses.round(5).tolist(),
         "velocities": velocities.round(5).tolist(),
@@ -272,6 +252,7 @@ AGGREGATE_KEYS = (
     "mean_cross_track_m",
     "command_rmse_v",
     "command_rmse_w",
+    "global_plan_ms",
 )
 
 
@@ -279,8 +260,8 @@ def aggregate(results: Sequence[dict[str, object]]) -> dict[str, dict[str, objec
     """Per controller: runs and the means of AGGREGATE_KEYS (path length and time over the
     successful runs, the other metrics over all runs), with standard deviations under "std"."""
     out: dict[str, dict[str, object]] = {}
-    for controller in dict.fromkeys(str(r["controller"]) for r in results):
-        rows = [r for r in results if r["controller"] == controller]
+    for controller in dict.fromkeys(str(r.get("planners", r["controller"])) for r in results):
+        rows = [r for r in results if r.get("planners", r["controller"]) == controller]
         ok = [r for r in rows if r.get("barn_success", r["outcome"] == "success")]
         columns: dict[str, list[float]] = {
             "success_rate": [float(bool(r.get("barn_success", r["outcome"] == "success"))) for r in rows],
@@ -299,8 +280,13 @@ def aggregate(results: Sequence[dict[str, object]]) -> dict[str, dict[str, objec
             "mean_cross_track_m": [float(r["mean_cross_track_m"]) for r in rows if r["mean_cross_track_m"] is not None],  # type: ignore[arg-type]
             "command_rmse_v": [float(r["command_rmse_v"]) for r in rows],  # type: ignore[arg-type]
             "command_rmse_w": [float(r["command_rmse_w"]) for r in rows],  # type: ignore[arg-type]
+            "global_plan_ms": [float(r["global_plan_ms"]) for r in rows if r.get("global_plan_ms") is not None],  # type: ignore[arg-type]
         }
-        summary: dict[str, object] = {"runs": len(rows)}
+        summary: dict[str, object] = {
+            "runs": len(rows),
+            "global_planner": rows[0].get("global_planner", DEFAULT_GLOBAL),
+            "local_planner": rows[0]["controller"],
+        }
         std: dict[str, float | None] = {}
         for key in AGGREGATE_KEYS:
             values = columns[key]

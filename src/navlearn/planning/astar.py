@@ -207,3 +207,11 @@ def _as_cell(cell: ArrayLike, name: str) -> NDArray[np.int64]:
             return arr.astype(np.int64)
         raise InputError(f"{name} must be two integers (row, col), got {cell!r}")
     return arr.astype(np.int64)
+
+
+def astar_planner(model: str | None = None, fallback: bool = False) -> AStarPlanner:
+    """The registry's `astar` (`navlearn.registry`): the cost-aware A* with its defaults. It takes
+    no model file and needs no fallback."""
+    if model:
+        raise ConfigError(f"the astar global planner takes no model file, got {model!r}")
+    return AStarPlanner()

@@ -8,9 +8,8 @@ from dataclasses import dataclass
 
 from navlearn.config import check_range
 from navlearn.errors import ConfigError
+from navlearn.registry import check_global_planner, check_local_planner
 
-GLOBAL_PLANNERS = ("astar", "neural")
-LOCAL_PLANNERS = ("dwa", "learned")
 POSE_SOURCES = ("odom", "tf")
 
 
@@ -49,13 +48,13 @@ class NodeConfig:
     replan_period: float = 1.0
     """Re-plan from the current pose this often [s] (0: never)."""
     global_planner: str = "astar"
-    """"astar" or "neural"."""
+    """A registered global planner (`navlearn.registry`: astar, neural, neural_paper, ...) or a model file."""
     global_model: str = ""
-    """Checkpoint of the neural planner (best.pt of `navlearn train global`)."""
+    """Model file of the global planner ("": its shipped model)."""
     local_planner: str = "dwa"
-    """"dwa" or "learned"."""
+    """A registered local planner (dwa, teacher, bc, ppo, learned, ...) or a model file."""
     local_model: str = ""
-    """Model of the learned local planner."""
+    """Model file of the local planner ("learned" without one: the shipped PPO-refined model)."""
     robot: str = "turtlebot3_burger"
     """A built-in robot profile name or a YAML file of RobotProfile fields."""
     dwa_config: str = ""
@@ -72,14 +71,10 @@ class NodeConfig:
         check_range("NodeConfig", "replan_period", self.replan_period, 0.0)
         check_range("NodeConfig", "inflation_radius", self.inflation_radius, 0.0)
         check_range("NodeConfig", "cost_scaling", self.cost_scaling, 0.0)
-        if self.global_planner not in GLOBAL_PLANNERS:
-            raise ConfigError(
-                f"NodeConfig.global_planner must be one of {GLOBAL_PLANNERS}, got {self.global_planner!r}"
-            )
+        check_global_planner(self.global_planner)
         if self.pose_source not in POSE_SOURCES:
             raise ConfigError(f"NodeConfig.pose_source must be one of {POSE_SOURCES}, got {self.pose_source!r}")
-        if self.local_planner not in LOCAL_PLANNERS:
-            raise ConfigError(f"NodeConfig.local_planner must be one of {LOCAL_PLANNERS}, got {self.local_planner!r}")
+        check_local_planner(self.local_planner)
         for f in dataclasses.fields(self):
             if f.type == "str" and not isinstance(getattr(self, f.name), str):
                 raise ConfigError(f"NodeConfig.{f.name} must be a string, got {getattr(self, f.name)!r}")

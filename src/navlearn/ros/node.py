@@ -1,4 +1,4 @@
-"""The ROS 1 navigation node: rospy subscribers and publishers around `core.Navigator`.
+"""The ROS 1 navigation node: rospy subscribers and publishers around the navigation loop (`core.node_navigator`).
 
 In: the map (nav_msgs/OccupancyGrid), odometry (nav_msgs/Odometry), the scan
 (sensor_msgs/LaserScan) and goals (geometry_msgs/PoseStamped, RViz's "2D Nav Goal"). Out: cmd_vel
@@ -26,9 +26,10 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from navlearn.control.dwa import DWACycle
 from navlearn.errors import ConfigError, NavlearnError
+from navlearn.navigation import GoalDecision, Step
 from navlearn.ros import convert
 from navlearn.ros.config import NodeConfig
-from navlearn.ros.core import GoalDecision, Navigator, Step
+from navlearn.ros.core import node_navigator
 
 NODE_NAME = "navlearn_navigator"
 
@@ -100,7 +101,7 @@ class NavigationNode:
 
     def __init__(self, config: NodeConfig) -> None:
         self.config = config
-        self.navigator = Navigator(config)
+        self.navigator = node_navigator(config)
         self._lock = threading.Lock()
         self._last_reason = ""
         self.cmd_pub = rospy.Publisher(config.cmd_vel_topic, Twist, queue_size=1)

@@ -19,8 +19,9 @@ from numpy.typing import NDArray
 from navlearn.control.base import RobotState
 from navlearn.control.dwa import DWAConfig
 from navlearn.errors import InputError
+from navlearn.registry import make_local_planner
 from navlearn.ros.bag import read_episode_bag
-from navlearn.ros.core import make_local_planner, resolve_profile
+from navlearn.ros.core import resolve_profile
 
 
 @dataclass(frozen=True)
@@ -68,7 +69,7 @@ def replay_bag(
     if not episode.plans:
         raise InputError(f"{path}: the bag has no plan (/plan)")
     profile = resolve_profile(robot or str(episode.meta.get("robot", "turtlebot3_burger")))
-    planner = make_local_planner(local_planner, profile, dwa_config, model)
+    planner = make_local_planner(local_planner, profile, dwa_config, model or None)
     next_plan, planned = 0, False
     times, recorded, replayed = [], [], []
     for t, command in zip(episode.cmd_times, episode.commands, strict=True):

@@ -27,7 +27,7 @@ from tf2_msgs.msg import TFMessage
 from navlearn.config import check_range
 from navlearn.maps import GridMap
 from navlearn.ros import convert
-from navlearn.ros.core import SimulatedRobot
+from navlearn.sim.episode import SimulatedRobot
 from navlearn.sim.scenarios import Scenario
 
 NODE_NAME = "navlearn_sim"
@@ -66,7 +66,7 @@ class SimNode:
     ) -> None:
         check_range("SimNode", "speed", speed, 0.0, 100.0, low_open=True)
         check_range("SimNode", "cmd_timeout", cmd_timeout, 0.0, low_open=True)
-        self.robot = SimulatedRobot(scenario, seed)
+        self.robot = SimulatedRobot(scenario, seed, freeze_on_collision=True)
         self.speed, self.frame_id, self.base_frame = speed, frame_id, base_frame
         self.send_goal = send_goal
         self._cmd_steps = max(1, round(cmd_timeout / self.robot.profile.dt))
@@ -108,7 +108,7 @@ class SimNode:
         scan.angle_min, scan.angle_max, scan.angle_increment = angle_min, angle_max, increment
         scan.scan_time = robot.profile.dt
         scan.range_min, scan.range_max = lidar.range_min, lidar.range_max
-        scan.ranges = robot.scan().tolist()
+        scan.ranges = robot.scan().ranges.tolist()
         self.tf_pub.publish(TFMessage(transforms=[tf]))
         self.odom_pub.publish(odom)
         self.scan_pub.publish(scan)

@@ -1,8 +1,11 @@
 """Gymnasium environment `navlearn/DWASelect-v0`: choose one of the DWA's 63 candidates.
 
-Each step the DWA planner evaluates its lattice (rollouts, critics, validity); the observation is
-the paper's 511-dim vector of that cycle (`navlearn.control.learned.features`); the action
-Discrete(63) is the candidate executed for one control period (0.1 s). The episode terminates at
+The environment drives the navigation loop (`navlearn.navigation.Navigator`: goal checks,
+re-planning on the map plus the lidar returns seen, command limits); the agent takes the local
+planner's choice. Each step the DWA planner evaluates its lattice (rollouts, critics, validity);
+the observation is the paper's 511-dim vector of that cycle (`navlearn.control.learned.features`); the action
+Discrete(63) is the candidate executed for one control period (0.1 s); any other action (a
+negative, float or string index) raises `InputError`. The episode terminates at
 the goal or on a collision and is truncated at the scenario's time limit. Importing this module
 registers the id:
 
@@ -26,11 +29,14 @@ import numpy as np
 from gymnasium import spaces
 
 from navlearn.config import check_range
+from navlearn.control.base import Command
 from navlearn.control.dwa import DWACycle, DWAPlanner
 from navlearn.control.kinematics import robot_profile
 from navlearn.control.learned.features import build_observation, observation_size
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
+from navlearn.navigation import NavigatorConfig, Situation
+from navlearn.planning import AStarPlanner
 from navlearn.sim.episode import Simulation
 from navlearn.sim.scenarios import Scenario, load_scenario, random_scenario
 
@@ -92,17 +98,24 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         self.replan_period = replan_period
         robot = self.fixed.robot if self.fixed else "turtlebot3_burger"
         self.planner = DWAPlanner(robot_profile(robot))
+        self.global_planner = AStarPlanner()
         k = self.planner.config.n_candidates
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(observation_size(k),), dtype=np.float32)
         self.action_space = spaces.Discrete(k)
         self.sim: Simulation | None = None
         self.cycle: DWACycle | None = None
+        self.situation: Situation | None = None
 
     def _observe(self) -> np.ndarray:
+        """Sense, run the navigation loop's checks and re-planning, and evaluate the DWA's
+        candidates: the observation of this cycle (the DWA evaluates even at the goal, for the
+        terminal observation and the last progress reward)."""
         assert self.sim is not None
         scan = self.sim.sense()
-        self.cycle = self.planner.evaluate(self.sim.state, scan)
-        return build_observation(self.cycle, self.sim.state, self.sim.goal, scan)
+        begun = self.sim.navigator.begin(self.sim.robot.time)
+        self.situation = begun if isinstance(begun, Situation) else None
+        self.cycle = self.planner.evaluate(self.sim.robot.state, scan)
+        return build_observation(self.cycle, self.sim.robot.state, self.sim.robot.goal, scan)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -116,47 +129,62 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
                 scenario_seed = int(self.np_random.integers(*self.scenario_seeds))
                 scenario = random_scenario(family, scenario_seed, n_obstacles=self.n_obstacles)
             self.sim = Simulation(
-                scenario, self.planner, int(self.np_random.integers(2**31)), replan_period=self.replan_period
+                scenario,
+                self.global_planner,
+                self.planner,
+                int(self.np_random.integers(2**31)),
+                navigation=NavigatorConfig(replan_period=self.replan_period),
             )
             if self.sim.reference_path is not None:
                 break
             if self.fixed is not None:
-                raise ConfigError(f"scenario {scenario.name!r}: A* finds no path from the start to the goal")
+                raise ConfigError(f"scenario {scenario.name!r}: {self.sim.no_path_reason}")
         assert self.sim is not None
         obs = self._observe()
-        self._remaining = self.planner.remaining_distance(self.sim.pose[:2])
+        self._remaining = self.planner.remaining_distance(self.sim.robot.pose[:2])
         return obs, {"scenario": scenario.name, "valid": self.cycle.valid.copy()}  # type: ignore[union-attr]
 
     def step(self, action: np.int64) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         assert self.sim is not None and self.cycle is not None, "call reset() first"
-        rc, prof = self.reward_config, self.sim.profile
+        if isinstance(action, (bool, np.bool_)) or not self.action_space.contains(action):
+            raise InputError(
+                f"action must be an integer candidate index in [0, {self.planner.config.n_candidates}), got {action!r}"
+            )
+        rc, robot = self.reward_config, self.sim.robot
+        prof = robot.profile
         index = int(action)
-        command = prof.clip_command(self.cycle.commands[index])
+        v, w = self.cycle.commands[index]
+        if self.situation is not None:
+            command = self.sim.navigator.finish(
+                self.situation, Command(float(v), float(w), "select", self.cycle)
+            ).command
+        else:  # at the goal: the navigator stopped, but the agent's action is executed as before
+            command = prof.clip_command(self.cycle.commands[index])
         was_valid = bool(self.cycle.valid[index])
-        previous = self.sim.velocity.copy()
-        collided = self.sim.apply(command)
-        change = self.sim.velocity - previous
+        previous = robot.velocity.copy()
+        collided = robot.step(command)
+        change = robot.velocity - previous
         reward = -rc.time - rc.smoothness * (
             abs(change[0]) / (prof.acc_v * prof.dt) + abs(change[1]) / (prof.acc_w * prof.dt)
         )
-        reward -= rc.safety * max(0.0, rc.safe_distance - self.sim.clearance())
+        reward -= rc.safety * max(0.0, rc.safe_distance - robot.clearance())
         terminated = truncated = False
         info: dict[str, Any] = {"was_valid": was_valid, "outcome": None}
         if collided:
             reward -= rc.collision
             terminated = True
             info["outcome"] = "collision"
-            obs = build_observation(self.cycle, self.sim.state, self.sim.goal, self.sim.sense())
+            obs = build_observation(self.cycle, robot.state, robot.goal, robot.scan())
         else:
             obs = self._observe()
-            remaining = self.planner.remaining_distance(self.sim.pose[:2])
+            remaining = self.planner.remaining_distance(robot.pose[:2])
             reward += rc.progress * (self._remaining - remaining)
             self._remaining = remaining
-            if self.planner.goal_reached(self.sim.state):
+            if self.planner.goal_reached(robot.state):
                 reward += rc.goal
                 terminated = True
                 info["outcome"] = "success"
-            elif self.sim.steps >= self.sim.max_steps:
+            elif robot.steps >= robot.max_steps:
                 reward -= rc.timeout
                 truncated = True
                 info["outcome"] = "timeout"

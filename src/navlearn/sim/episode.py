@@ -1,29 +1,29 @@
-"""The closed loop: A* on the known map -> reference path -> local planner at 10 Hz in the
-simulator -> an episode record.
+"""Episodes in the simulator: the world (`SimulatedRobot`: true grid, unmapped obstacles, the
+robot's motion and its lidar) driven at 10 Hz by the navigation loop
+(`navlearn.navigation.Navigator`) over any global and local planner -> an episode record.
 
-As in Nav2, the global path is re-planned every `replan_period` seconds on the known map plus
-every lidar return seen so far (marked as occupied, never cleared), so an unmapped obstacle that
-blocks the route is planned around instead of trapping the local planner. The record keeps the
-first plan as the reference path (what tracking error is measured against) and counts re-plans.
-
-An episode ends with "success" (within the planner's goal tolerance), "collision" (the footprint
-touches the true grid), "timeout" (the scenario's time limit) or "no_path" (A* found none).
+The record keeps the first plan as the reference path (what tracking error is measured against)
+and counts re-plans. An episode ends with "success" (within the local planner's goal tolerance),
+"collision" (the footprint touches the true grid), "timeout" (the scenario's time limit) or
+"no_path" (the global planner found none from the start).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from navlearn.control.base import RobotState, Scan
-from navlearn.control.dwa import DWAConfig, DWAPlanner
+from navlearn.control.base import LocalPlanner, RobotState, Scan
+from navlearn.control.dwa import DWAConfig
 from navlearn.control.kinematics import robot_profile
-from navlearn.errors import ConfigError, InputError
-from navlearn.maps import OCCUPIED, Costmap, GridMap
-from navlearn.planning import AStarConfig, AStarPlanner
+from navlearn.errors import InputError
+from navlearn.navigation import Navigator, NavigatorConfig, Step
+from navlearn.planning import GlobalPlanner
+from navlearn.registry import make_global_planner, make_local_planner
 from navlearn.sim.lidar import LidarConfig
 from navlearn.sim.robot import step_robots
 from navlearn.sim.scenarios import Scenario
@@ -53,6 +53,8 @@ class EpisodeRecord:
     chosen: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     modes: list[str] = field(default_factory=list)
     replans: int = 0
+    global_plan_ms: float | None = None
+    """Mean wall time [ms] of the global planner's calls (the first plan and every re-plan)."""
     shield_acts: int = 0
     """Cycles where a learned planner's shield replaced an invalid choice (0 for the DWA)."""
     final_pose: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
@@ -73,62 +75,26 @@ class EpisodeRecord:
         return poses, velocities, self.commands
 
 
-CONTROLLERS = ("dwa", "teacher", "bc", "ppo", "learned")
-
-
-def make_controller(
-    name: str, robot: str, dwa_config: DWAConfig | None = None, model: str | Path | None = None
-) -> DWAPlanner:
-    """A local planner by name: "dwa"; "teacher" (the DWA with the smoothness critic that labels
-    behaviour cloning); "bc" and "ppo" (the learned DWA with the shipped models, or with `model`
-    when given); "learned" (the learned DWA with the model file `model`)."""
-    profile = robot_profile(robot)
-    if name == "dwa":
-        return DWAPlanner(profile, dwa_config)
-    if name == "teacher":
-        from navlearn.control.learned.teacher import TeacherPlanner
-
-        return TeacherPlanner(profile, dwa_config)
-    if name in ("bc", "ppo", "learned"):
-        from navlearn.control.learned.selector import LearnedDWAPlanner, shipped_model_path
-
-        if model is None and name == "learned":
-            raise ConfigError("the learned controller needs a model file (--model PATH)")
-        path = model if model is not None else shipped_model_path(name)
-        return LearnedDWAPlanner.from_file(path, profile, dwa_config)
-    raise ConfigError(f"unknown controller {name!r}; available: {', '.join(CONTROLLERS)}")
-
-
-class Simulation:
-    """One running episode: the world, the robot's state, the global plan and its re-planning.
-
-    `sense()` returns the next lidar scan (and re-plans when due); `apply(command)` advances
-    the robot one control period and says whether it collided. The local planner is the
-    caller's: `run_episode` and the Gymnasium environment both drive this class.
-    """
+class SimulatedRobot:
+    """The world of one episode: a scenario's true grid and unmapped obstacles, the robot's true
+    state, its motion model and its lidar (noise from `seed`). With `freeze_on_collision` (the
+    ROS sim) a colliding step leaves the robot where it was, stopped; without it (episodes) the
+    robot moves into the contact pose, where the episode ends."""
 
     def __init__(
-        self,
-        scenario: Scenario,
-        planner: DWAPlanner,
-        seed: int = 0,
-        lidar: LidarConfig | None = None,
-        replan_period: float = 1.0,
+        self, scenario: Scenario, seed: int = 0, lidar: LidarConfig | None = None, freeze_on_collision: bool = False
     ) -> None:
         self.scenario = scenario
-        self.planner = planner
-        self.rng = np.random.default_rng(seed)
         self.profile = robot_profile(scenario.robot)
         self.world = World(scenario.grid, scenario.obstacles, lidar)
+        self.rng = np.random.default_rng(seed)
         self.pose = np.array(scenario.start, dtype=np.float64)
         self.velocity = np.zeros(2)
         self.goal = np.array(scenario.goal, dtype=np.float64)
+        self.freeze_on_collision = freeze_on_collision
+        self.collided = False
         self.steps = 0
-        self.replans = 0
         self.max_steps = int(round(scenario.time_limit / self.profile.dt))
-        self._replan_every = int(round(replan_period / self.profile.dt)) if replan_period > 0 else 0
-        self._seen = scenario.grid.occupied.copy()
-        self._global = AStarPlanner(AStarConfig())
         if self.world.collides(self.pose[None, :2], self.profile.radius)[0]:
             raise InputError(
                 f"scenario {scenario.name!r}: the start ({self.pose[0]:.3f}, {self.pose[1]:.3f}) puts the robot "
@@ -139,109 +105,156 @@ class Simulation:
                 f"scenario {scenario.name!r}: the goal ({self.goal[0]:.3f}, {self.goal[1]:.3f}) lies inside a wall "
                 "or obstacle or off the map"
             )
-        self.reference_path = self._plan()
-        self.path = self.reference_path
-        """The plan the local planner follows now."""
-        if self.reference_path is not None:
-            planner.set_plan(self.reference_path, self.goal)
+
+    @property
+    def time(self) -> float:
+        """Simulated time [s]."""
+        return self.steps * self.profile.dt
 
     @property
     def state(self) -> RobotState:
-        """The robot's pose and velocity now."""
+        """The robot's true pose and velocity now."""
         return RobotState(self.pose, self.velocity)
 
-    def _plan(self) -> NDArray[np.float64] | None:
-        """A* from the current position on the known map plus the returns seen so far."""
-        grid = self.scenario.grid
-        known = GridMap(np.where(self._seen, OCCUPIED, grid.data).astype(np.int8), grid.resolution, grid.origin)
-        result = self._global.plan(Costmap.from_grid(known, robot_radius=self.profile.radius), self.pose[:2], self.goal)
-        return np.vstack([self.pose[None, :2], result.path[1:-1], self.goal[None]]) if result.ok else None
-
-    def sense(self) -> Scan:
-        """The lidar scan at the current pose; re-plans first when a re-plan is due."""
+    def scan(self) -> Scan:
+        """The lidar scan at the current pose (inf: no return)."""
         ranges = self.world.lidar.scan(self.pose[None], self.rng)[0]
-        scan = Scan(ranges, self.world.lidar.angles, self.world.lidar.config.range_max)
-        if self._replan_every and self.steps and self.steps % self._replan_every == 0:
-            cells, inside = self.scenario.grid.world_to_cell(scan.points(self.pose))
-            self._seen[cells[inside, 0], cells[inside, 1]] = True
-            path = self._plan()
-            if path is not None:
-                self.planner.set_plan(path, self.goal)
-                self.path = path
-                self.replans += 1
-        return scan
+        return Scan(ranges, self.world.lidar.angles, self.world.lidar.config.range_max)
 
-    def apply(self, command: NDArray[np.float64]) -> bool:
-        """Execute a command for one control period; True if the robot collided."""
-        pose, vel = step_robots(self.profile, self.pose[None], self.velocity[None], command[None])
-        self.pose, self.velocity = pose[0], vel[0]
+    def step(self, command: ArrayLike) -> bool:
+        """Execute a command [v, w] for one control period; True if the robot collided."""
         self.steps += 1
-        return bool(self.world.collides(self.pose[None, :2], self.profile.radius)[0])
+        if self.collided and self.freeze_on_collision:
+            return True
+        cmd = np.asarray(command, dtype=np.float64).reshape(1, 2)
+        pose, vel = step_robots(self.profile, self.pose[None], self.velocity[None], cmd)
+        self.collided = bool(self.world.collides(pose[:, :2], self.profile.radius)[0])
+        if self.collided and self.freeze_on_collision:
+            self.velocity = np.zeros(2)
+        else:
+            self.pose, self.velocity = pose[0], vel[0]
+        return self.collided
 
     def clearance(self) -> float:
         """Distance [m] from the footprint to the nearest occupied cell of the true grid."""
         return float(self.world.clearance(self.pose[None, :2])[0]) - self.profile.radius
 
+    def goal_distance(self) -> float:
+        """Distance [m] from the robot to the scenario's goal."""
+        return float(np.hypot(*(self.pose[:2] - self.goal)))
+
+
+class Simulation:
+    """One running episode: a `SimulatedRobot` and the `Navigator` that drives it. The navigator
+    knows the scenario's map (not its unmapped obstacles) and gets the true pose as odometry.
+    `sense()` hands the navigator this cycle's odometry and scan; `reference_path` is the first
+    plan (None: no path from the start)."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        global_planner: GlobalPlanner,
+        local_planner: LocalPlanner,
+        seed: int = 0,
+        lidar: LidarConfig | None = None,
+        navigation: NavigatorConfig | None = None,
+    ) -> None:
+        self.robot = SimulatedRobot(scenario, seed, lidar)
+        self.local = local_planner
+        self.navigator = Navigator(global_planner, local_planner, self.robot.profile, navigation)
+        self.navigator.set_map(scenario.grid)
+        self.navigator.update_odometry(self.robot.pose, self.robot.velocity, 0.0)
+        decision = self.navigator.set_goal(self.robot.goal, 0.0)
+        self.reference_path = decision.path
+        self.no_path_reason = "" if decision.path is not None else decision.reason
+
+    def sense(self) -> Scan:
+        """This cycle's scan, handed to the navigator with the odometry."""
+        robot, now = self.robot, self.robot.time
+        scan = robot.scan()
+        self.navigator.update_odometry(robot.pose, robot.velocity, now)
+        self.navigator.update_scan(scan, now)
+        return scan
+
+
+CycleHook = Callable[[RobotState, Scan, Step], None]
+"""Called every cycle with the state and scan the command was chosen on and the navigator's step."""
+
 
 def run_episode(
     scenario: Scenario,
-    controller: str = "dwa",
+    controller: str | LocalPlanner = "dwa",
     seed: int = 0,
     lidar: LidarConfig | None = None,
     replan_period: float = 1.0,
     dwa_config: DWAConfig | None = None,
     model: str | Path | None = None,
     keep_scans: bool = False,
+    global_planner: str | GlobalPlanner = "astar",
+    global_model: str | Path | None = None,
+    on_cycle: CycleHook | None = None,
 ) -> EpisodeRecord:
-    """Run one seeded episode (the seed drives the lidar noise); `replan_period` [s], 0: never;
-    `model`: the model file of a learned controller (see `make_controller`); `keep_scans` also
-    records the scans and every plan (what a ROS bag of the episode holds)."""
-    planner = make_controller(controller, scenario.robot, dwa_config, model)
-    sim = Simulation(scenario, planner, seed, lidar, replan_period)
-    record = EpisodeRecord(scenario.name, controller, seed, dt=sim.profile.dt, goal=sim.goal.copy())
-    record.final_pose = sim.pose.copy()
+    """Run one seeded episode (the seed drives the lidar noise). `controller` and
+    `global_planner` are registered names (`navlearn.registry`) or planner objects; `model` and
+    `global_model` their model files; `replan_period` [s], 0: never; `keep_scans` also records the
+    scans and every plan (what a ROS bag of the episode holds)."""
+    profile = robot_profile(scenario.robot)
+    local = make_local_planner(controller, profile, dwa_config, model) if isinstance(controller, str) else controller
+    glob = make_global_planner(global_planner, global_model) if isinstance(global_planner, str) else global_planner
+    name = controller if isinstance(controller, str) else type(controller).__name__
+    sim = Simulation(scenario, glob, local, seed, lidar, NavigatorConfig(replan_period=replan_period))
+    robot, navigator = sim.robot, sim.navigator
+    record = EpisodeRecord(scenario.name, name, seed, dt=profile.dt, goal=robot.goal.copy())
+    record.final_pose = robot.pose.copy()
     if sim.reference_path is None:
         record.outcome = "no_path"
+        record.global_plan_ms = 1e3 * float(np.mean(navigator.plan_seconds)) if navigator.plan_seconds else None
         return record
     record.reference_path = sim.reference_path
     poses, vels, cmds, clear, chosen, modes = [], [], [], [], [], []
     times: list[float] = []
     scans: list[NDArray[np.float64]] = []
+    shielded = 0
     outcome = "timeout"
-    while sim.steps < sim.max_steps:
-        if planner.goal_reached(sim.state):
+    while robot.steps < robot.max_steps:
+        state = robot.state
+        scan = sim.sense()
+        step = navigator.step(robot.time)
+        if step.reason == "goal_reached":
             outcome = "success"
             break
-        scan = sim.sense()
+        if on_cycle is not None:
+            on_cycle(state, scan, step)
         if keep_scans:
             scans.append(scan.ranges)
-            path = sim.path
+            path = navigator.path
             if path is not None and (not record.plans or record.plans[-1][1] is not path):
                 record.plans.append((len(times), path))
-        cycle = planner.cycle(sim.state, scan)
-        times.append(sim.steps * sim.profile.dt)
-        poses.append(sim.pose)
-        vels.append(sim.velocity)
-        cmds.append(cycle.command)
-        clear.append(sim.clearance())
-        chosen.append(cycle.index)
-        modes.append(cycle.mode)
-        if sim.apply(cycle.command):
+        times.append(robot.time)
+        poses.append(robot.pose)
+        vels.append(robot.velocity)
+        cmds.append(step.command)
+        clear.append(robot.clearance())
+        chosen.append(step.cycle.index if step.cycle is not None else -1)
+        shielded += step.cycle is not None and step.cycle.shielded
+        modes.append(step.mode)
+        if robot.step(step.command):
             outcome = "collision"
             break
     else:
-        if planner.goal_reached(sim.state):
+        if local.goal_reached(robot.state):
             outcome = "success"
     record.outcome = outcome
-    record.final_pose = sim.pose
-    record.final_velocity = sim.velocity
-    record.replans = sim.replans
-    record.shield_acts = int(getattr(planner, "shield_count", 0))
+    record.final_pose = robot.pose
+    record.final_velocity = robot.velocity
+    record.replans = navigator.replans
+    record.global_plan_ms = 1e3 * float(np.mean(navigator.plan_seconds))
+    record.shield_acts = shielded
     if times:
         record.times, record.poses, record.velocities = np.array(times), np.array(poses), np.array(vels)
         record.commands, record.clearance = np.array(cmds), np.array(clear)
         record.chosen, record.modes = np.array(chosen, np.int64), modes
     if keep_scans:
-        record.lidar = sim.world.lidar.config
-        record.scans = np.array(scans).reshape(len(scans), len(sim.world.lidar.angles))
+        record.lidar = robot.world.lidar.config
+        record.scans = np.array(scans).reshape(len(scans), len(robot.world.lidar.angles))
     return record

@@ -36,15 +36,17 @@ from torch import nn
 
 from navlearn.atomic import atomic_path, write_text
 from navlearn.config import check_range
+from navlearn.control.base import RobotState, Scan
 from navlearn.control.dwa.planner import DWAPlanner
-from navlearn.control.kinematics import robot_profile
-from navlearn.control.learned.features import build_observation
+from navlearn.control.kinematics import RobotProfile, robot_profile
+from navlearn.control.learned.features import build_observation, observation_size
 from navlearn.control.learned.model import SelectorConfig, SelectorMLP, fit_scaling, load_model, save_model
-from navlearn.control.learned.selector import NumpySelector, shield
-from navlearn.control.learned.teacher import TeacherConfig, teacher_index
+from navlearn.control.learned.selector import LearnedDWAPlanner, NumpySelector
+from navlearn.control.learned.teacher import TeacherConfig, TeacherPlanner, teacher_index
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
-from navlearn.sim.episode import Simulation
+from navlearn.navigation import Step
+from navlearn.sim.episode import CycleHook, run_episode
 from navlearn.sim.scenarios import random_scenario
 from navlearn.train.common import load_checkpoint, pick_preset, tensorboard_writer
 
@@ -138,16 +140,28 @@ def collect_split(
     DAgger) when given; `noise_seed` offsets the lidar-noise seeds."""
     from tqdm import tqdm
 
-    planners = {robot: DWAPlanner(robot_profile(robot)) for robot in data.robots}
     obs: list[NDArray[np.float32]] = []
     label: list[int] = []
     dwa_label: list[int] = []
     episode: list[int] = []
+
+    def learn_from(i: int, profile: RobotProfile, goal: NDArray[np.float64]) -> CycleHook:
+        def on_cycle(state: RobotState, scan: Scan, step: Step) -> None:
+            cycle = step.cycle
+            assert cycle is not None
+            index = teacher_index(cycle, state, profile, data.teacher)
+            if index >= 0:
+                obs.append(build_observation(cycle, state, goal, scan))
+                label.append(index)
+                dwa_label.append(int(np.argmin(np.where(cycle.valid, cycle.total, np.inf))))
+                episode.append(i)
+
+        return on_cycle
+
     for i in tqdm(range(data.episodes[split]), desc=f"{split} episodes", disable=not progress, leave=False):
         seed = SPLIT_SEED_BASE[split] + i
         robot = data.robots[(i // len(FAMILIES)) % len(data.robots)]
-        planner = planners[robot]
-        profile = planner.profile
+        profile = robot_profile(robot)
         scenario = random_scenario(
             FAMILIES[i % len(FAMILIES)],
             seed,
@@ -156,24 +170,12 @@ def collect_split(
             n_obstacles=data.n_obstacles,
             robot=robot,
         )
-        sim = Simulation(scenario, planner, seed + noise_seed)
-        if sim.reference_path is None:
-            continue
-        while sim.steps < sim.max_steps and not planner.goal_reached(sim.state):
-            scan = sim.sense()
-            cycle = planner.evaluate(sim.state, scan)
-            index = teacher_index(cycle, sim.state, profile, data.teacher)
-            o = build_observation(cycle, sim.state, sim.goal, scan)
-            if index >= 0:
-                obs.append(o)
-                label.append(index)
-                dwa_label.append(int(np.argmin(np.where(cycle.valid, cycle.total, np.inf))))
-                episode.append(i)
-            if driver is not None:
-                index = shield(driver.adjusted(o), cycle.valid)[0]
-            if sim.apply(planner.finish(cycle, sim.state, index).command):
-                break
-    n_obs = 7 + 8 * DWAPlanner().config.n_candidates
+        planner = (
+            TeacherPlanner(profile, teacher=data.teacher) if driver is None else LearnedDWAPlanner(driver, profile)
+        )
+        goal = np.asarray(scenario.goal, dtype=np.float64)
+        run_episode(scenario, planner, seed + noise_seed, on_cycle=learn_from(i, profile, goal))
+    n_obs = observation_size(DWAPlanner().config.n_candidates)
     return {
         "obs": np.array(obs, np.float32).reshape(-1, n_obs),
         "label": np.array(label, np.int64),

@@ -26,7 +26,7 @@ from navlearn.control.base import Command, RobotState, Scan
 from navlearn.control.dwa import _kernels
 from navlearn.control.dwa.selector import weighted_argmin
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
-from navlearn.errors import InputError
+from navlearn.errors import ConfigError, InputError
 from navlearn.geometry import wrap_angle
 
 CRITICS = ("obstacle", "goal", "speed", "path")
@@ -112,6 +112,8 @@ class DWACycle:
     command: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
     mode: str = "select"
     """"select" (a lattice candidate), "recovery" or "goal"."""
+    shielded: bool = False
+    """A learned selector's shield replaced its (invalid) choice this cycle."""
 
 
 class DWAPlanner:
@@ -197,6 +199,13 @@ class DWAPlanner:
         return self.finish(cycle, state, int(index))
 
     def compute(self, state: RobotState, scan: Scan) -> Command:
-        """The command of one cycle."""
-        v, w = self.cycle(state, scan).command
-        return Command(float(v), float(w))
+        """The command of one cycle, with its cycle as the `Command.cycle` hook."""
+        cycle = self.cycle(state, scan)
+        return Command(float(cycle.command[0]), float(cycle.command[1]), cycle.mode, cycle)
+
+
+def dwa_planner(profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None) -> DWAPlanner:
+    """The registry's `dwa` (`navlearn.registry`): the conventional DWA; it takes no model file."""
+    if model:
+        raise ConfigError(f"the dwa local planner takes no model file, got {model!r}")
+    return DWAPlanner(profile, config)

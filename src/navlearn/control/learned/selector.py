@@ -8,9 +8,8 @@ observation -> adjusted logits z~ = z + beta (1 - m) -> a = argmax z~ -> shield 
 Shield (beyond the paper): the soft mask only lowers an invalid candidate's logit by |beta|, so
 argmax z~ can still be invalid. If it is and a valid candidate exists, the shield takes the
 valid candidate with the highest logit; if none is valid, DWA's recovery runs (rotate in place
-toward the lookahead point). An invalid candidate is therefore never executed. `shield_count`
-counts the cycles where the shield overrode the network, `recovery_count` those with no valid
-candidate.
+toward the lookahead point). An invalid candidate is therefore never executed. The cycle's
+`shielded` flag says when the shield overrode the network.
 
 The network runs in numpy by default (float32, the feature scaling folded into the first layer):
 a single 511-value forward pass costs a few microseconds, against tens for a torch call. A `.onnx`
@@ -138,9 +137,6 @@ class LearnedDWAPlanner(DWAPlanner):
         if selector.n_candidates != k:
             raise ConfigError(f"the selector scores {selector.n_candidates} candidates but the DWA lattice has {k}")
         self.selector = selector
-        self.shield_count = 0
-        self.recovery_count = 0
-        self.cycles = 0
 
     @classmethod
     def from_file(
@@ -159,7 +155,25 @@ class LearnedDWAPlanner(DWAPlanner):
         cycle = self.evaluate(state, scan)
         obs = build_observation(cycle, state, self.goal, scan)
         index, acted = shield(self.selector.adjusted(obs), cycle.valid)
-        self.cycles += 1
-        self.shield_count += acted
-        self.recovery_count += index < 0
-        return self.finish(cycle, state, index)
+        cycle = self.finish(cycle, state, index)
+        cycle.shielded = acted
+        return cycle
+
+
+def bc_planner(profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None) -> LearnedDWAPlanner:
+    """The registry's `bc`: the learned DWA with the shipped BC model (or `model`)."""
+    return LearnedDWAPlanner.from_file(model or shipped_model_path("bc"), profile, config)
+
+
+def ppo_planner(profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None) -> LearnedDWAPlanner:
+    """The registry's `ppo`: the learned DWA with the shipped PPO-refined model (or `model`)."""
+    return LearnedDWAPlanner.from_file(model or shipped_model_path("ppo"), profile, config)
+
+
+def learned_planner(
+    profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None
+) -> LearnedDWAPlanner:
+    """The registry's `learned`: the learned DWA of the model file `model` (.pt or .onnx)."""
+    if not model:
+        raise ConfigError("the learned local planner needs a model file (--model PATH)")
+    return LearnedDWAPlanner.from_file(model, profile, config)

@@ -27,6 +27,7 @@ from navlearn.config import check_range
 from navlearn.control.base import RobotState, Scan
 from navlearn.control.dwa.planner import DWAConfig, DWACycle, DWAPlanner
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
+from navlearn.errors import ConfigError
 
 
 @dataclass(frozen=True)
@@ -76,3 +77,10 @@ class TeacherPlanner(DWAPlanner):
         """Evaluate, choose by the smoothness-aware cost, apply the special cases."""
         cycle = self.evaluate(state, scan)
         return self.finish(cycle, state, teacher_index(cycle, state, self.profile, self.teacher))
+
+
+def teacher_planner(profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None) -> TeacherPlanner:
+    """The registry's `teacher` (`navlearn.registry`); it takes no model file."""
+    if model:
+        raise ConfigError(f"the teacher local planner takes no model file, got {model!r}")
+    return TeacherPlanner(profile, config)

@@ -337,3 +337,14 @@ class NeuralPlanner:
             runtime_s=time.perf_counter() - t0,
             message=f"neural rollout {result.status.name} after {len(result.cells) - 1} steps",
         )
+
+
+def neural_planner(model: str | None = None, fallback: bool = False) -> NeuralPlanner:
+    """The registry's `neural` (`navlearn.registry`): the shipped model (or `model`, a .pt or
+    .onnx) with the planner's default rollout; `fallback`: A* when the rollout fails."""
+    return NeuralPlanner.from_checkpoint(model, fallback=fallback)
+
+
+def neural_paper_planner(model: str | None = None, fallback: bool = False) -> NeuralPlanner:
+    """The registry's `neural_paper`: the paper's rollout (one try, no backtracking)."""
+    return NeuralPlanner.from_checkpoint(model, fallback=fallback, tries=1, backtrack=0)

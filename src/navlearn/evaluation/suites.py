@@ -1,0 +1,158 @@
+"""Evaluation suites: which scenarios a suite runs and how a run is scored.
+
+A suite names its scenarios by keys ("static", "random:open:7", "maps:<path>:3",
+"barn:<grid file>") with one seed each (`keys`), turns a key back into its scenario
+(`scenario`) and may add suite-specific scores to a run's result (`score`). Every suite is
+registered in `navlearn.registry.SUITES`; a new one is a `Suite` subclass plus one `register`
+line.
+- `static`, `obstacle`: the paper's two scenarios, `runs` seeds each;
+- `random`: `runs` seeded scenarios on generated maps, alternating the two families, 2 unmapped
+  obstacles each;
+- `maps`: `runs` seeded start/goal pairs on each map file given;
+- `barn`: the BARN worlds of a directory (grid_files/, path_files/), `runs` seeds each, the
+  Jackal profile, scored as BARN does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from navlearn.errors import ConfigError
+from navlearn.evaluation.metrics import barn_score, path_length, time_to_reach
+from navlearn.maps import FAMILIES, load_map
+from navlearn.maps.io import BARN_ORIGIN, BARN_RESOLUTION, read_barn_path
+from navlearn.sim.episode import EpisodeRecord
+from navlearn.sim.scenarios import (
+    BARN_GOAL,
+    BARN_START,
+    Scenario,
+    barn_scenario,
+    load_scenario,
+    random_scenario,
+    sample_scenario,
+)
+
+BARN_SUCCESS_RADIUS = 1.0
+"""BARN counts a run as a success within 1 m of the goal [m]."""
+
+
+@dataclass(frozen=True)
+class SuiteOptions:
+    """What a suite may need beyond runs and seed: map files, a BARN folder, BARN world ids."""
+
+    maps: Sequence[str] = ()
+    barn_dir: str | Path | None = None
+    worlds: Sequence[int] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+    """Options of user-registered suites."""
+
+
+class Suite:
+    """A suite (module docstring). Subclasses set `name` and implement `keys` and `scenario`."""
+
+    name = ""
+
+    def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
+        """(scenario key, seed) of every run, in order."""
+        raise NotImplementedError
+
+    def scenario(self, key: str) -> Scenario:
+        """The scenario a key names."""
+        raise NotImplementedError
+
+    def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
+        """Suite-specific fields of a run's result: by default BARN's score formula against the
+        first plan's length, success being the episode's."""
+        reference = float(result["reference_length_m"])
+        return {"score": barn_score(record.outcome == "success", float(result["time_s"]), reference)}
+
+
+class StaticSuite(Suite):
+    name = "static"
+
+    def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
+        return [(self.name, seed + i) for i in range(runs)]
+
+    def scenario(self, key: str) -> Scenario:
+        return load_scenario(key)
+
+
+class ObstacleSuite(StaticSuite):
+    name = "obstacle"
+
+
+class RandomSuite(Suite):
+    name = "random"
+
+    def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
+        return [(f"random:{FAMILIES[i % 2]}:{seed + i}", seed + i) for i in range(runs)]
+
+    def scenario(self, key: str) -> Scenario:
+        family, seed = key.partition(":")[2].rsplit(":", 1)
+        return random_scenario(family, int(seed), n_obstacles=2)
+
+
+class MapsSuite(Suite):
+    name = "maps"
+
+    def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
+        if not options.maps:
+            raise ConfigError("the maps suite needs --maps MAP.yaml [MAP.yaml ...]")
+        for m in options.maps:
+            load_map(m)  # fail early, with the loader's message
+        return [(f"maps:{Path(m).resolve()}:{seed + i}", seed + i) for m in options.maps for i in range(runs)]
+
+    def scenario(self, key: str) -> Scenario:
+        path, seed = key.partition(":")[2].rsplit(":", 1)
+        grid = load_map(path)
+        return sample_scenario(grid, np.random.default_rng(int(seed)), f"{grid.name}_{seed}", 2.0, 15.0)
+
+
+class BarnSuite(Suite):
+    name = "barn"
+
+    def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
+        return [(f"barn:{f}", seed + i) for f in barn_worlds(options.barn_dir, options.worlds) for i in range(runs)]
+
+    def scenario(self, key: str) -> Scenario:
+        return barn_scenario(key.partition(":")[2])
+
+    def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
+        """BARN's own success (within 1 m of the goal, no collision) and score."""
+        poses, _, _ = record.trajectory()
+        t = time_to_reach(poses, record.goal, BARN_SUCCESS_RADIUS, record.dt)
+        success = t is not None and record.outcome != "collision"
+        reference = barn_reference_length(key.partition(":")[2])
+        return {"score": barn_score(success, t if t is not None else np.inf, reference), "barn_success": success}
+
+
+def barn_worlds(barn_dir: str | Path | None, worlds: Sequence[int] | None) -> list[Path]:
+    """Grid files of a BARN directory, sorted by world id, optionally only the given ids."""
+    if barn_dir is None:
+        raise ConfigError("the barn suite needs --barn-dir DIR (a folder with grid_files/ and path_files/)")
+    grids = Path(barn_dir) / "grid_files"
+    if not grids.is_dir():
+        raise ConfigError(f"{barn_dir}: no grid_files/ folder (BARN layout: grid_files/grid_<id>.npy)")
+    found = {int(p.stem.split("_")[-1]): p for p in grids.glob("grid_*.npy")}
+    if worlds is not None:
+        missing = sorted(set(worlds) - set(found))
+        if missing:
+            raise ConfigError(f"{barn_dir}: no BARN world(s) {missing}; available ids {sorted(found)[:10]}...")
+        return [found[i] for i in worlds]
+    if not found:
+        raise ConfigError(f"{grids}: no grid_<id>.npy files")
+    return [found[i] for i in sorted(found)]
+
+
+def barn_reference_length(grid_file: str | Path) -> float:
+    """BARN's reference path length [m]: start -> centres of the path cells -> goal."""
+    path_file = Path(str(grid_file).replace("grid_files", "path_files").replace("grid_", "path_"))
+    cells = read_barn_path(path_file)
+    res = BARN_RESOLUTION
+    centres = np.column_stack([BARN_ORIGIN[0] + (cells[:, 1] + 0.5) * res, BARN_ORIGIN[1] + (cells[:, 0] + 0.5) * res])
+    return path_length(np.vstack([BARN_START[:2], centres, BARN_GOAL]))

@@ -1,0 +1,268 @@
+"""The one navigation loop: what a robot does each control cycle, over any global and local planner.
+
+`Navigator` takes plain numpy inputs and a `now` [s] from whatever clock its driver uses (the
+simulator's step count, ROS time, a test's numbers). The simulator's episodes
+(`navlearn.sim.episode`), the Gymnasium environment (`navlearn.sim.env`), behaviour-cloning data
+collection and the rospy node all drive it; nothing else implements the cycle.
+
+Per cycle (`step`), in order, each early exit giving a zero command and naming its reason:
+1. a goal that waited for the map or the first odometry is planned now;
+2. no goal: "idle"; odometry or scan older than its timeout, or never received: "stale_odom",
+   "stale_scan";
+3. within the local planner's goal tolerance: "goal_reached" (the goal is dropped);
+4. re-planning: every `replan_period` [s] from the current pose, and at once after a new map.
+   The re-planner sees the map plus every lidar return seen at a re-plan so far (marked
+   occupied, never cleared), the same in simulation and on a robot, so an unmapped obstacle that
+   blocks the route is planned around. A failed re-plan keeps the previous path. Paths are
+   spliced to run from the robot's position to the exact goal;
+5. the local planner's command; when its candidate table (`Command.cycle`) has no valid
+   candidate, `on_no_valid` decides: "recover" runs the planner's own recovery (DWA: rotate in
+   place toward the path), "stop" gives a zero command ("no_valid_candidate");
+6. every command passes through the robot profile's limits, NaN and inf becoming 0: "drive".
+
+Goals are checked before planning: off the map, in an occupied, inscribed or unknown cell of the
+costmap, or with no path, a goal is rejected with its reason.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from navlearn.config import check_range
+from navlearn.control.base import Command, LocalPlanner, RobotState, Scan
+from navlearn.control.dwa import DWACycle
+from navlearn.control.kinematics import RobotProfile
+from navlearn.errors import ConfigError
+from navlearn.maps import OCCUPIED, Costmap, GridMap
+from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION
+from navlearn.planning import GlobalPlanner
+
+ON_NO_VALID = ("recover", "stop")
+TIME_EPS = 1e-9
+"""Slack [s] in the re-planning period, so that a clock of n * dt hits every period exactly."""
+
+
+@dataclass(frozen=True)
+class NavigatorConfig:
+    """Settings of the navigation loop."""
+
+    replan_period: float = 1.0
+    """Re-plan from the current pose this often [s] (0: never)."""
+    scan_timeout: float = 0.5
+    """Age of the latest scan beyond which the robot stops [s]."""
+    odom_timeout: float = 0.5
+    """Age of the latest odometry beyond which the robot stops [s]."""
+    inflation_radius: float = 0.55
+    """Costmap inflation radius [m]."""
+    cost_scaling: float = 3.0
+    """Costmap cost_scaling_factor [1/m]."""
+    mark_scans: bool = True
+    """Whether re-plans see the lidar returns seen so far (else the map alone)."""
+    on_no_valid: str = "recover"
+    """With no valid candidate: "recover" (the local planner's recovery) or "stop"."""
+
+    def __post_init__(self) -> None:
+        check_range("NavigatorConfig", "replan_period", self.replan_period, 0.0)
+        check_range("NavigatorConfig", "scan_timeout", self.scan_timeout, 0.0, low_open=True)
+        check_range("NavigatorConfig", "odom_timeout", self.odom_timeout, 0.0, low_open=True)
+        check_range("NavigatorConfig", "inflation_radius", self.inflation_radius, 0.0)
+        check_range("NavigatorConfig", "cost_scaling", self.cost_scaling, 0.0)
+        if self.on_no_valid not in ON_NO_VALID:
+            raise ConfigError(f"NavigatorConfig.on_no_valid must be one of {ON_NO_VALID}, got {self.on_no_valid!r}")
+
+
+@dataclass(frozen=True)
+class GoalDecision:
+    """What became of a goal: accepted (and planned), waiting (for the map or odometry) or
+    rejected, with the reason."""
+
+    status: str
+    """"accepted", "waiting" or "rejected"."""
+    reason: str
+    path: NDArray[np.float64] | None = None
+
+
+@dataclass(frozen=True)
+class Step:
+    """One control cycle's output: the command [v, w] to execute, why, and what to show."""
+
+    command: NDArray[np.float64]
+    reason: str
+    """"drive", "idle", "goal_reached", "stale_odom", "stale_scan" or "no_valid_candidate"."""
+    cycle: DWACycle | None = None
+    """The candidate table behind the command (DWA-family planners), when there is one."""
+    new_plan: NDArray[np.float64] | None = None
+    """The path (N, 2) [m] when this cycle planned anew."""
+    goal: GoalDecision | None = None
+    """The decision on a goal that waited for the map or odometry, made this cycle."""
+    mode: str = ""
+    """The local planner's mode ("select", "recovery", "goal"); "" when it was not asked."""
+
+
+@dataclass(frozen=True)
+class Situation:
+    """What a cycle acts on once the checks passed: the robot's state and the latest scan."""
+
+    state: RobotState
+    scan: Scan
+    new_plan: NDArray[np.float64] | None
+    goal: GoalDecision | None
+
+
+class Navigator:
+    """The navigation loop (see the module docstring)."""
+
+    def __init__(
+        self,
+        global_planner: GlobalPlanner,
+        local_planner: LocalPlanner,
+        profile: RobotProfile,
+        config: NavigatorConfig | None = None,
+    ) -> None:
+        self.global_planner = global_planner
+        self.local = local_planner
+        self.profile = profile
+        self.config = config or NavigatorConfig()
+        self.grid: GridMap | None = None
+        self.costmap: Costmap | None = None
+        self.goal: NDArray[np.float64] | None = None
+        self.path: NDArray[np.float64] | None = None
+        self.replans = 0
+        """Periodic re-plans that gave a new path (the first plan of a goal not counted)."""
+        self.plan_seconds: list[float] = []
+        """Wall time [s] of every global planner call."""
+        self._seen: NDArray[np.bool_] | None = None
+        self._pending: NDArray[np.float64] | None = None
+        self._odom: tuple[NDArray[np.float64], NDArray[np.float64], float] | None = None
+        self._scan: tuple[Scan, float] | None = None
+        self._planned_at = 0.0
+
+    def set_map(self, grid: GridMap) -> None:
+        """A new map: its costmap for goal checks and planning; forgets the returns seen (the
+        active goal, if any, is re-planned next cycle)."""
+        self.grid = grid
+        self._seen = grid.occupied.copy()
+        self.costmap = self._costmap(grid)
+        self._planned_at = -np.inf
+
+    def _costmap(self, grid: GridMap) -> Costmap:
+        return Costmap.from_grid(grid, self.profile.radius, self.config.inflation_radius, self.config.cost_scaling)
+
+    def update_odometry(self, pose: ArrayLike, velocity: ArrayLike, now: float) -> None:
+        """The robot's pose (x [m], y [m], theta [rad]) and velocity (v [m/s], w [rad/s]) at `now` [s]."""
+        self._odom = (np.asarray(pose, dtype=np.float64), np.asarray(velocity, dtype=np.float64), now)
+
+    def update_scan(self, scan: Scan, now: float) -> None:
+        """The latest lidar scan, received at `now` [s]."""
+        self._scan = (scan, now)
+
+    def drop_goal(self) -> None:
+        """Forget the goal (the robot stops at the next cycle)."""
+        self.goal, self.path, self._pending = None, None, None
+
+    def set_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
+        """A new goal (x [m], y [m]) in the map frame: plan to it, or say why not. The previous goal
+        is dropped either way."""
+        self.drop_goal()
+        goal = np.asarray(goal_xy, dtype=np.float64).reshape(-1)
+        if goal.shape != (2,) or not np.isfinite(goal).all():
+            return GoalDecision("rejected", f"goal must be two finite numbers, got {goal.tolist()}")
+        if self.costmap is None or self._odom is None:
+            self._pending = goal
+            missing = "map" if self.costmap is None else "odometry"
+            return GoalDecision("waiting", f"goal ({goal[0]:.2f}, {goal[1]:.2f}) waits for the {missing}")
+        reason = self.goal_problem(goal)
+        if reason:
+            return GoalDecision("rejected", reason)
+        path = self._plan(goal)
+        if isinstance(path, str):
+            return GoalDecision("rejected", path)
+        self.goal, self.path, self._planned_at = goal, path, now
+        length = float(np.hypot(*np.diff(path, axis=0).T).sum())
+        return GoalDecision("accepted", f"goal ({goal[0]:.2f}, {goal[1]:.2f}) accepted: path {length:.2f} m", path)
+
+    def goal_problem(self, goal: NDArray[np.float64]) -> str:
+        """Why the costmap rules out a goal ("" if it does not)."""
+        assert self.costmap is not None
+        cells, inside = self.costmap.world_to_cell(goal)
+        where = f"goal ({goal[0]:.2f}, {goal[1]:.2f})"
+        if not inside[0]:
+            (x0, y0), (w, h) = self.costmap.origin[:2], self.costmap.spec.size_m
+            return f"{where} lies off the map (x {x0:.2f}..{x0 + w:.2f}, y {y0:.2f}..{y0 + h:.2f} m)"
+        cost = int(self.costmap.data[cells[0, 0], cells[0, 1]])
+        if cost == NO_INFORMATION:
+            return f"{where} lies in unknown space"
+        if cost >= INSCRIBED:
+            return f"{where} lies in a wall or within the robot's radius of one (cost {cost})"
+        return ""
+
+    def _mark(self, scan: Scan, pose: NDArray[np.float64]) -> None:
+        """Mark the scan's returns as occupied in the map the re-planner sees."""
+        assert self.grid is not None and self._seen is not None
+        cells, inside = self.grid.world_to_cell(scan.points(pose))
+        self._seen[cells[inside, 0], cells[inside, 1]] = True
+
+    def _plan(self, goal: NDArray[np.float64]) -> NDArray[np.float64] | str:
+        """A path (N, 2) from the current position to `goal` on the map plus the returns seen,
+        handed to the local planner; or why there is none."""
+        assert self.grid is not None and self._seen is not None and self._odom is not None
+        grid = self.grid
+        known = GridMap(np.where(self._seen, OCCUPIED, grid.data).astype(np.int8), grid.resolution, grid.origin)
+        start = self._odom[0][:2]
+        costmap = self._costmap(known)
+        t0 = time.perf_counter()
+        result = self.global_planner.plan(costmap, start, goal)
+        self.plan_seconds.append(time.perf_counter() - t0)
+        if not result.ok:
+            return f"no path to goal ({goal[0]:.2f}, {goal[1]:.2f}): {result.status.name}: {result.message}"
+        path = np.vstack([start[None], result.path[1:-1], goal[None]])
+        self.local.set_plan(path, goal)
+        return path
+
+    def begin(self, now: float) -> Situation | Step:
+        """Steps 1-4 of a cycle at `now` [s]: a `Step` when the cycle ends early, else the
+        `Situation` to choose a command in."""
+        decision = None
+        if self._pending is not None and self.costmap is not None and self._odom is not None:
+            decision = self.set_goal(self._pending, now)
+        if self.goal is None:
+            return Step(np.zeros(2), "idle", goal=decision)
+        cfg = self.config
+        if self._odom is None or now - self._odom[2] > cfg.odom_timeout:
+            return Step(np.zeros(2), "stale_odom", goal=decision)
+        if self._scan is None or now - self._scan[1] > cfg.scan_timeout:
+            return Step(np.zeros(2), "stale_scan", goal=decision)
+        state = RobotState(self._odom[0], self._odom[1])
+        if self.local.goal_reached(state):
+            self.goal, self.path = None, None
+            return Step(np.zeros(2), "goal_reached", goal=decision)
+        new_plan = decision.path if decision is not None else None
+        due = cfg.replan_period > 0 and now - self._planned_at >= cfg.replan_period - TIME_EPS
+        if due or self._planned_at == -np.inf:
+            if cfg.mark_scans:
+                self._mark(self._scan[0], state.pose)
+            path = self._plan(self.goal)
+            self._planned_at = now
+            if not isinstance(path, str):
+                self.path = new_plan = path
+                self.replans += decision is None
+        return Situation(state, self._scan[0], new_plan, decision)
+
+    def finish(self, situation: Situation, command: Command) -> Step:
+        """Steps 5-6: the safe command of a cycle from the local planner's (or an agent's) choice."""
+        cycle = command.cycle
+        if cycle is not None and not cycle.valid.any() and self.config.on_no_valid == "stop":
+            return Step(np.zeros(2), "no_valid_candidate", cycle, situation.new_plan, situation.goal, command.mode)
+        safe = self.profile.clip_command([command.v, command.w])
+        return Step(safe, "drive", cycle, situation.new_plan, situation.goal, command.mode)
+
+    def step(self, now: float) -> Step:
+        """One control cycle at `now` [s] (module docstring)."""
+        situation = self.begin(now)
+        if isinstance(situation, Step):
+            return situation
+        return self.finish(situation, self.local.compute(situation.state, situation.scan))

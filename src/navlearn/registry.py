@@ -1,0 +1,174 @@
+"""Names -> parts: the one place that resolves global planners, local planners and evaluation
+suites by name, as Gymnasium registers environments and Nav2 loads plugins.
+
+An entry is a factory, given as a callable or lazily as a "module:attr" string that is imported
+only when the entry is used, so the classical stack never imports torch. Factories:
+- global planner: `factory(model: str | None, fallback: bool) -> GlobalPlanner` (`model` a model
+  file, `fallback` an A* fallback for planners that can fail; A* ignores both);
+- local planner: `factory(profile: RobotProfile, config: DWAConfig | None, model: str | None)
+  -> LocalPlanner`;
+- evaluation suite: a `navlearn.evaluation.suites.Suite` class.
+
+A model file where a planner name is expected (`--controller my_model.pt`, `--global-planner
+best.onnx`) means the learned planner of that file. Users add parts with `register(...)` or, from
+their own package, with an entry point in the groups `navlearn.global_planners`,
+`navlearn.local_planners` or `navlearn.suites` (value "module:attr"), loaded on first use.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from navlearn.errors import ConfigError
+
+if TYPE_CHECKING:
+    from navlearn.control.base import LocalPlanner
+    from navlearn.control.dwa import DWAConfig
+    from navlearn.control.kinematics import RobotProfile
+    from navlearn.planning.base import GlobalPlanner
+
+MODEL_SUFFIXES = (".pt", ".onnx")
+
+
+@dataclass(frozen=True)
+class Entry:
+    """A registered part: its factory ("module:attr" or a callable) and a one-line description."""
+
+    name: str
+    target: str | Callable[..., Any]
+    description: str = ""
+
+    def load(self) -> Callable[..., Any]:
+        """The factory, imported on first use."""
+        if callable(self.target):
+            return self.target
+        module, _, attr = self.target.partition(":")
+        try:
+            return getattr(importlib.import_module(module), attr)
+        except (ImportError, AttributeError) as exc:
+            raise ConfigError(f"{self.name!r} points at {self.target!r}, which cannot be loaded: {exc}") from None
+
+
+class Registry:
+    """Named factories of one kind of part."""
+
+    def __init__(self, kind: str, group: str) -> None:
+        self.kind = kind
+        self.group = group
+        """Entry-point group read on first use."""
+        self._entries: dict[str, Entry] = {}
+        self._plugins_loaded = False
+
+    def register(
+        self, name: str, target: str | Callable[..., Any], description: str = "", *, replace: bool = False
+    ) -> None:
+        """Add an entry; an existing name needs `replace=True`."""
+        if not name or not name.replace("_", "").replace("-", "").isalnum():
+            raise ConfigError(f"a {self.kind} name is letters, digits, '_' and '-', got {name!r}")
+        if name in self._entries and not replace:
+            raise ConfigError(f"{self.kind} {name!r} is already registered (pass replace=True to replace it)")
+        self._entries[name] = Entry(name, target, description)
+
+    def unregister(self, name: str) -> None:
+        """Remove an entry (a test's or a user's own)."""
+        self._entries.pop(name, None)
+
+    def _load_plugins(self) -> None:
+        if self._plugins_loaded:
+            return
+        self._plugins_loaded = True
+        for ep in entry_points(group=self.group):
+            if ep.name not in self._entries:
+                self._entries[ep.name] = Entry(ep.name, ep.value, f"from {ep.dist.name if ep.dist else 'a plugin'}")
+
+    def names(self) -> list[str]:
+        """Registered names, in registration order."""
+        self._load_plugins()
+        return list(self._entries)
+
+    def entry(self, name: str) -> Entry:
+        """The entry of `name`; an unknown name is an error listing what exists."""
+        self._load_plugins()
+        if name not in self._entries:
+            raise ConfigError(f"unknown {self.kind} {name!r}; available: {', '.join(self._entries)}")
+        return self._entries[name]
+
+    def __contains__(self, name: object) -> bool:
+        self._load_plugins()
+        return name in self._entries
+
+    def describe(self) -> str:
+        """One line per entry: name and description."""
+        return "\n".join(f"{e.name}: {e.description}" for e in (self.entry(n) for n in self.names()))
+
+
+GLOBAL_PLANNERS = Registry("global planner", "navlearn.global_planners")
+GLOBAL_PLANNERS.register("astar", "navlearn.planning.astar:astar_planner", "the cost-aware A* expert")
+GLOBAL_PLANNERS.register(
+    "neural", "navlearn.planning.neural.planner:neural_planner", "the shipped neural planner (or --global-model)"
+)
+GLOBAL_PLANNERS.register(
+    "neural_paper",
+    "navlearn.planning.neural.planner:neural_paper_planner",
+    "the neural planner with the paper's rollout (one try, no backtracking)",
+)
+
+LOCAL_PLANNERS = Registry("local planner", "navlearn.local_planners")
+LOCAL_PLANNERS.register("dwa", "navlearn.control.dwa.planner:dwa_planner", "the conventional DWA")
+LOCAL_PLANNERS.register(
+    "teacher", "navlearn.control.learned.teacher:teacher_planner", "the DWA with the smoothness critic (BC's teacher)"
+)
+LOCAL_PLANNERS.register("bc", "navlearn.control.learned.selector:bc_planner", "the learned DWA, shipped BC model")
+LOCAL_PLANNERS.register("ppo", "navlearn.control.learned.selector:ppo_planner", "the learned DWA, shipped PPO model")
+LOCAL_PLANNERS.register(
+    "learned", "navlearn.control.learned.selector:learned_planner", "the learned DWA of a model file (--model)"
+)
+
+SUITES = Registry("evaluation suite", "navlearn.suites")
+for _name, _description in (
+    ("static", "the paper's static scenario, seeded runs"),
+    ("obstacle", "the paper's obstacle scenario, seeded runs"),
+    ("random", "seeded scenarios on generated maps of both families"),
+    ("maps", "seeded start-goal pairs on map files (--maps)"),
+    ("barn", "BARN worlds of a folder (--barn-dir), scored as BARN does"),
+):
+    SUITES.register(_name, f"navlearn.evaluation.suites:{_name.capitalize()}Suite", _description)
+
+
+def _is_model_file(name: str) -> bool:
+    return Path(name).suffix in MODEL_SUFFIXES and Path(name).is_file()
+
+
+def check_global_planner(name: str) -> None:
+    """Raise ConfigError unless `name` is a registered global planner or a model file."""
+    if not _is_model_file(name):
+        GLOBAL_PLANNERS.entry(name)
+
+
+def check_local_planner(name: str) -> None:
+    """Raise ConfigError unless `name` is a registered local planner or a model file."""
+    if not _is_model_file(name):
+        LOCAL_PLANNERS.entry(name)
+
+
+def make_global_planner(name: str, model: str | Path | None = None, fallback: bool = False) -> GlobalPlanner:
+    """The global planner registered as `name`, or the neural planner of the model file `name`."""
+    if _is_model_file(name):
+        name, model = "neural", name
+    factory = GLOBAL_PLANNERS.entry(name).load()
+    return factory(str(model) if model else None, fallback)
+
+
+def make_local_planner(
+    name: str, profile: RobotProfile, config: DWAConfig | None = None, model: str | Path | None = None
+) -> LocalPlanner:
+    """The local planner registered as `name`, or the learned DWA of the model file `name`."""
+    if _is_model_file(name):
+        name, model = "learned", name
+    factory = LOCAL_PLANNERS.entry(name).load()
+    return factory(profile, config, str(model) if model else None)
