@@ -25,7 +25,7 @@ from navlearn.control.dwa import DWAPlanner
 from navlearn.control.dwa.selector import weighted_argmin
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.maps import GridMap
-from navlearn.sim.episode import Simulation
+from navlearn.sim.episode import run_episode
 from navlearn.sim.robot import step_robots
 from navlearn.sim.scenarios import load_scenario
 from navlearn.sim.world import Obstacle, World
@@ -35,14 +35,15 @@ from scalar_dwa import scalar_cycle  # noqa: E402  (benchmarks/ is the working d
 def recorded_states(n: int) -> list[tuple[DWAPlanner, RobotState, Scan]]:
     """(planner, state, scan) at n cycles along the obstacle scenario driven by DWA."""
     planner = DWAPlanner()
-    sim = Simulation(load_scenario("obstacle"), planner, seed=0, replan_period=0.0)
-    out = []
-    while len(out) < n and not planner.goal_reached(sim.state):
-        scan = sim.sense()
-        cycle = planner.cycle(sim.state, scan)
-        out.append((planner, sim.state, scan))
-        sim.apply(cycle.command)
-    return out
+    out: list[tuple[DWAPlanner, RobotState, Scan]] = []
+    run_episode(
+        load_scenario("obstacle"),
+        planner,
+        seed=0,
+        replan_period=0.0,
+        on_cycle=lambda s, scan, _: out.append((planner, s, scan)),
+    )
+    return out[:n]
 
 
 def bench_dwa(n_cycles: int) -> None:

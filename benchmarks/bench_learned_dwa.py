@@ -32,21 +32,18 @@ from navlearn.control.learned.deploy import export_onnx
 from navlearn.control.learned.features import build_observation
 from navlearn.control.learned.model import SelectorMLP, load_model
 from navlearn.control.learned.selector import LearnedDWAPlanner, NumpySelector, shield, shipped_model_path
-from navlearn.sim.episode import Simulation
+from navlearn.sim.episode import run_episode
 from navlearn.sim.scenarios import load_scenario
 
 
 def recorded_states(n: int) -> tuple[np.ndarray, list[tuple[RobotState, Scan]]]:
     """(the path, (state, scan) at n cycles) along the obstacle scenario driven by DWA."""
     planner = DWAPlanner()
-    sim = Simulation(load_scenario("obstacle"), planner, seed=0, replan_period=0.0)
-    path = planner.path.copy()
-    out = []
-    while len(out) < n and not planner.goal_reached(sim.state):
-        scan = sim.sense()
-        out.append((sim.state, scan))
-        sim.apply(planner.cycle(sim.state, scan).command)
-    return path, out
+    out: list[tuple[RobotState, Scan]] = []
+    record = run_episode(
+        load_scenario("obstacle"), planner, seed=0, replan_period=0.0, on_cycle=lambda s, scan, _: out.append((s, scan))
+    )
+    return record.reference_path, out[:n]
 
 
 def per_call(fn: Callable[[RobotState, Scan], object], states: list[tuple[RobotState, Scan]]) -> list[float]:

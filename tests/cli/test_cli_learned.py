@@ -50,7 +50,7 @@ def test_evaluate_local_with_shipped_and_given_models(bc_run: Path, tmp_path: Pa
         (["--controller", "dwa,learned"], "needs --model"),
         (["--controller", "bc", "--model", "missing.pt"], "no such learned-DWA model file"),
         (["--controller", "bc,ppo", "--model", "README.md"], "exactly one of bc, ppo, learned"),
-        (["--controller", "dwa,foo"], "unknown controller 'foo'"),
+        (["--controller", "dwa,foo"], "unknown local planner 'foo'; available: dwa, teacher, bc, ppo, learned"),
     ],
 )
 def test_bad_learned_options_are_one_line(extra, needle):  # type: ignore[no-untyped-def]

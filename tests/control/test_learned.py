@@ -195,8 +195,10 @@ def test_model_file_round_trip_and_errors(tmp_path: Path):
 
 @pytest.mark.parametrize("name", ["bc", "ppo"])
 def test_shipped_models_load_carry_a_card_and_drive_an_episode(name: str):
+    from navlearn.control.kinematics import TURTLEBOT3_BURGER
     from navlearn.control.learned.selector import shipped_model_path
-    from navlearn.sim.episode import make_controller, run_episode
+    from navlearn.registry import make_local_planner
+    from navlearn.sim.episode import run_episode
     from navlearn.sim.scenarios import load_scenario
 
     path = shipped_model_path(name)
@@ -204,7 +206,7 @@ def test_shipped_models_load_carry_a_card_and_drive_an_episode(name: str):
     model, card = load_model(path)
     assert {"method", "command", "config", "data", "metrics"} <= set(card)
     assert card["command"].startswith(f"navlearn train {name}") and model.config.n_candidates == 63
-    planner = make_controller(name, "turtlebot3_burger")
+    planner = make_local_planner(name, TURTLEBOT3_BURGER)
     assert isinstance(planner, LearnedDWAPlanner)
     record = run_episode(load_scenario("static"), name, seed=0)
     assert record.outcome == "success" and set(record.modes) == {"select"}
@@ -218,7 +220,6 @@ def test_an_adversarial_network_behind_the_shield_never_collides(monkeypatch: py
     from navlearn.sim import episode
     from navlearn.sim.scenarios import load_scenario
 
-    monkeypatch.setattr(episode, "make_controller", lambda *a, **k: LearnedDWAPlanner(_adversarial_selector()))
-    record = episode.run_episode(load_scenario("obstacle"), "learned", seed=0)
+    record = episode.run_episode(load_scenario("obstacle"), LearnedDWAPlanner(_adversarial_selector()), seed=0)
     assert record.outcome != "collision" and record.shield_acts > 10
     assert episode.run_episode(load_scenario("static"), "dwa", seed=0).shield_acts == 0

@@ -9,12 +9,14 @@ import numpy as np
 import pytest
 import torch
 
+from navlearn.control.base import RobotState, Scan
 from navlearn.control.learned.deploy import OnnxSelector, export_onnx
 from navlearn.control.learned.features import build_observation
 from navlearn.control.learned.model import load_model
 from navlearn.control.learned.selector import LearnedDWAPlanner, NumpySelector, shield, shipped_model_path
 from navlearn.errors import InputError, NavlearnError
-from navlearn.sim.episode import Simulation, run_episode
+from navlearn.navigation import Step
+from navlearn.sim.episode import run_episode
 from navlearn.sim.scenarios import load_scenario
 
 
@@ -27,16 +29,14 @@ def _closed_loop_observations() -> tuple[np.ndarray, np.ndarray]:
     """(observations (N, 511), validity (N, 63)) of every cycle of the obstacle scenario driven
     by the learned DWA (numpy, shipped PPO model)."""
     planner = LearnedDWAPlanner.from_file(shipped_model_path("ppo"))
-    sim = Simulation(load_scenario("obstacle"), planner, seed=0)
     obs, valid = [], []
-    for _ in range(600):
-        if planner.goal_reached(sim.state):
-            break
-        scan = sim.sense()
-        cycle = planner.evaluate(sim.state, scan)
-        obs.append(build_observation(cycle, sim.state, planner.goal, scan))
-        valid.append(cycle.valid)
-        sim.apply(planner.cycle(sim.state, scan).command)
+
+    def on_cycle(state: RobotState, scan: Scan, step: Step) -> None:
+        assert step.cycle is not None
+        obs.append(build_observation(step.cycle, state, planner.goal, scan))
+        valid.append(step.cycle.valid)
+
+    run_episode(load_scenario("obstacle"), planner, seed=0, on_cycle=on_cycle)
     return np.stack(obs), np.stack(valid)
 
 

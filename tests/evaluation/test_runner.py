@@ -85,7 +85,7 @@ def test_aggregate_means_over_runs_and_successes():
     assert s["path_length_m"] == 5.0 and s["time_to_goal_s"] == 20.0  # successful runs only
     assert s["final_goal_error_m"] == pytest.approx(1.55) and s["tracking_rmse_m"] == pytest.approx(0.1)
     assert s["mean_cross_track_m"] == pytest.approx(0.07) and s["command_rmse_w"] == pytest.approx(0.2)
-    assert set(AGGREGATE_KEYS) | {"runs", "std"} == set(s)
+    assert set(AGGREGATE_KEYS) | {"runs", "std", "global_planner", "local_planner"} == set(s)
 
 
 def test_cli_json_keys_and_barn_suite(tmp_path: Path, capsys, external_data):  # type: ignore[no-untyped-def]
@@ -129,7 +129,8 @@ def test_cli_json_keys_and_barn_suite(tmp_path: Path, capsys, external_data):  #
         (["--suite", "barn"], "needs --barn-dir"),
         (["--suite", "maps"], "needs --maps"),
         (["--suite", "static", "--runs", "0"], "--runs must be >= 1"),
-        (["--suite", "static", "--controller", "magic"], "unknown controller"),
+        (["--suite", "static", "--controller", "magic"], "unknown local planner 'magic'; available: dwa"),
+        (["--suite", "static", "--global-planner", "magic"], "unknown global planner 'magic'; available: astar"),
         (["--suite", "barn", "--barn-dir", "{barn}", "--worlds", "1,2"], "no BARN world(s) [1, 2]"),
         (["--suite", "barn", "--barn-dir", "{barn}", "--worlds", "a"], "--worlds must be"),
     ],
@@ -141,5 +142,5 @@ def test_cli_bad_input(tmp_path: Path, capsys, external_data, args, needle):  # 
 
 
 def test_unknown_suite_is_a_config_error():
-    with pytest.raises(ConfigError, match="unknown suite"):
+    with pytest.raises(ConfigError, match="unknown evaluation suite .mars.; available: static, obstacle"):
         build_trials("mars", ["dwa"], 1)

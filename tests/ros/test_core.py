@@ -16,9 +16,12 @@ from navlearn.cli.main import main
 from navlearn.control.base import Command, Scan
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.errors import ConfigError, NavlearnError
+from navlearn.navigation import Navigator
+from navlearn.registry import make_global_planner, make_local_planner
 from navlearn.ros import convert
 from navlearn.ros.config import NodeConfig
-from navlearn.ros.core import Navigator, SimulatedRobot, make_global_planner, make_local_planner, resolve_profile
+from navlearn.ros.core import node_navigator, resolve_profile
+from navlearn.sim.episode import SimulatedRobot
 from navlearn.sim.scenarios import load_scenario
 
 
@@ -29,22 +32,22 @@ def scenario():
 
 def ready(scenario, **config) -> tuple[Navigator, SimulatedRobot]:
     """A navigator with the scenario's map, odometry and a scan at t = 0."""
-    nav = Navigator(NodeConfig(**config))
-    robot = SimulatedRobot(scenario)
+    nav = node_navigator(NodeConfig(**config))
+    robot = SimulatedRobot(scenario, freeze_on_collision=True)
     nav.set_map(scenario.grid)
     nav.update_odometry(robot.pose, robot.velocity, 0.0)
-    nav.update_scan(Scan(robot.scan(), robot.world.lidar.angles), 0.0)
+    nav.update_scan(robot.scan(), 0.0)
     return nav, robot
 
 
 def test_a_goal_waits_for_map_and_odometry_then_drives(scenario):
-    nav = Navigator()
+    nav = node_navigator()
     assert nav.set_goal(scenario.goal, 0.0).status == "waiting"
     assert nav.step(0.0).reason == "idle"
     nav.set_map(scenario.grid)
-    robot = SimulatedRobot(scenario)
+    robot = SimulatedRobot(scenario, freeze_on_collision=True)
     nav.update_odometry(robot.pose, robot.velocity, 0.1)
-    nav.update_scan(Scan(robot.scan(), robot.world.lidar.angles), 0.1)
+    nav.update_scan(robot.scan(), 0.1)
     step = nav.step(0.1)
     assert step.goal is not None and step.goal.status == "accepted"
     assert step.reason == "drive" and step.new_plan is not None and np.allclose(step.new_plan[-1], scenario.goal)
@@ -62,7 +65,7 @@ def test_the_navigator_drives_the_simulated_robot_to_the_goal(scenario):
             break
         robot.step(step.command)
         nav.update_odometry(robot.pose, robot.velocity, robot.time)
-        nav.update_scan(Scan(robot.scan(), robot.world.lidar.angles), robot.time)
+        nav.update_scan(robot.scan(), robot.time)
     assert reasons[-1] == "goal_reached" and not robot.collided and robot.goal_distance() <= 0.15
     assert set(reasons[:-1]) == {"drive"}
     assert nav.step(robot.time).reason == "idle"
@@ -76,7 +79,7 @@ def test_stale_inputs_stop_the_robot(scenario, which, reason):
     if which == "scan":
         nav.update_odometry(robot.pose, robot.velocity, 0.6)
     else:
-        nav.update_scan(Scan(robot.scan(), robot.world.lidar.angles), 0.6)
+        nav.update_scan(robot.scan(), 0.6)
     step = nav.step(0.6)
     assert step.reason == reason and np.array_equal(step.command, [0.0, 0.0])
 
@@ -105,7 +108,7 @@ def test_an_unreachable_goal_is_rejected(scenario):
     data[:, 20] = 100
     from navlearn.maps import GridMap
 
-    nav = Navigator()
+    nav = node_navigator()
     nav.set_map(GridMap(data, 0.05))
     nav.update_odometry((0.5, 1.0, 0.0), (0.0, 0.0), 0.0)
     decision = nav.set_goal((1.5, 1.0), 0.0)
@@ -158,15 +161,17 @@ def test_no_valid_candidate_stops_instead_of_recovering(scenario):
 
 def test_planner_factories():
     assert make_local_planner("dwa", TURTLEBOT3_BURGER).profile is TURTLEBOT3_BURGER
-    assert make_local_planner("learned", TURTLEBOT3_BURGER).profile is TURTLEBOT3_BURGER  # the shipped PPO model
+    assert node_navigator(NodeConfig(local_planner="learned")).local.profile is TURTLEBOT3_BURGER  # shipped PPO
+    with pytest.raises(ConfigError, match="needs a model file"):
+        make_local_planner("learned", TURTLEBOT3_BURGER)
     with pytest.raises(NavlearnError, match="nonexistent"):
         make_local_planner("learned", TURTLEBOT3_BURGER, model="/nonexistent/model.pt")
     with pytest.raises(ConfigError, match="unknown local planner 'pid'"):
         make_local_planner("pid", TURTLEBOT3_BURGER)
     with pytest.raises(NavlearnError, match="model file not found: /nonexistent/model.pt"):
         make_global_planner("neural", "/nonexistent/model.pt")
-    assert make_global_planner("neural").fallback  # the shipped model, with A* behind it
-    with pytest.raises(ConfigError, match="local_planner must be one of"):
+    assert node_navigator(NodeConfig(global_planner="neural")).global_planner.fallback  # shipped, A* behind it
+    with pytest.raises(ConfigError, match="unknown local planner 'pid'; available: dwa, teacher, bc, ppo, learned"):
         NodeConfig(local_planner="pid")
     with pytest.raises(ConfigError, match="rate must be > 0"):
         NodeConfig(rate=0.0)
@@ -247,7 +252,7 @@ def test_the_shipped_rviz_configs_show_the_node_and_bag_topics():
 def test_a_new_map_replans_at_once_and_periodic_replans_follow_the_period(scenario):
     def step(nav, robot, t):  # fresh odometry and scan at t
         nav.update_odometry(robot.pose, robot.velocity, t)
-        nav.update_scan(Scan(robot.scan(), robot.world.lidar.angles), t)
+        nav.update_scan(robot.scan(), t)
         return nav.step(t)
 
     nav, robot = ready(scenario, replan_period=0.0)

@@ -99,8 +99,8 @@ class FakeRobot:
         from tf2_msgs.msg import TFMessage
 
         from navlearn.ros.convert import quaternion_from_yaw
-        from navlearn.ros.core import SimulatedRobot
         from navlearn.ros.sim_node import map_msg
+        from navlearn.sim.episode import SimulatedRobot
 
         self.scenario = load_scenario("static")
         robot = SimulatedRobot(self.scenario)
@@ -137,7 +137,7 @@ class FakeRobot:
         self.scan.angle_min, self.scan.angle_max = angles[0], angles[-1]
         self.scan.angle_increment = angles[1] - angles[0]
         self.scan.range_min, self.scan.range_max = 0.12, 3.5
-        self.scan.ranges = robot.scan().tolist()
+        self.scan.ranges = robot.scan().ranges.tolist()
         self.rospy, self.tf_message = rospy, TFMessage
         self.scanning = threading.Event()
         self.scanning.set()

@@ -87,7 +87,9 @@ def test_observation_is_built_from_the_dwa_cycle():
     assert np.allclose(per[:, :2], cycle.commands) and np.allclose(per[:, 2:6], cycle.normalised)
     assert np.allclose(per[:, 6], cycle.total, atol=1e-6) and np.array_equal(per[:, 7] == 1, cycle.valid)
     assert (
-        obs[3] == 0 and obs[4] == 0 and obs[5] == pytest.approx(np.hypot(*(np.array(env.sim.goal) - env.sim.pose[:2])))
+        obs[3] == 0
+        and obs[4] == 0
+        and obs[5] == pytest.approx(np.hypot(*(env.sim.robot.goal - env.sim.robot.pose[:2])))
     )
 
 
@@ -142,3 +144,12 @@ def test_dwa_with_the_jackal_profile_on_the_barn_worlds(external_data):  # type:
     outcomes = [run_episode(barn_scenario(f), seed=0).outcome for f in files]
     assert len(outcomes) == 50
     assert outcomes.count("success") >= 45 and outcomes.count("collision") <= 2
+
+
+@pytest.mark.parametrize("action", [-1, 63, 1.5, "3", True, np.float64(2.0)])
+def test_env_refuses_actions_outside_its_space(action):  # type: ignore[no-untyped-def]
+    env = DWASelectEnv(scenario="static")
+    env.reset(seed=0)
+    with pytest.raises(InputError, match=r"action must be an integer candidate index in \[0, 63\)"):
+        env.step(action)
+    env.step(np.int64(31))  # a valid action still runs after a refused one

@@ -16,6 +16,7 @@ from navlearn import __version__
 from navlearn.cli import learned as learned_cli
 from navlearn.cli.ros import add_parsers as add_ros_parsers
 from navlearn.errors import InputError, NavlearnError
+from navlearn.registry import GLOBAL_PLANNERS, SUITES
 
 EXIT_NO_PATH = 1
 EXIT_BAD_INPUT = 2
@@ -65,8 +66,6 @@ def _add_neural_options(p: argparse.ArgumentParser) -> None:
 
 
 def _add_global_planner_options(p: argparse.ArgumentParser, many: bool) -> None:
-    from navlearn.registry import GLOBAL_PLANNERS
-
     p.add_argument(
         "--global-planner",
         default="astar",
@@ -153,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev = sub.add_parser("evaluate", help="run evaluation suites")
     ev_sub = ev.add_subparsers(dest="evaluate_command", required=True, metavar="KIND")
     local = ev_sub.add_parser("local", help="closed-loop suites of local planners (paired trials)")
-    local.add_argument("--suite", required=True, choices=["static", "obstacle", "random", "maps", "barn"])
+    local.add_argument("--suite", required=True, choices=SUITES.names(), help="an evaluation suite")
     local.add_argument("--maps", nargs="+", default=(), help="map_server maps for the maps suite")
     local.add_argument("--barn-dir", type=Path, help="BARN folder with grid_files/ and path_files/")
     local.add_argument("--worlds", help="BARN world ids, e.g. 0,6,12 (default: all in --barn-dir)")

@@ -10,7 +10,7 @@ Runs go over `workers` processes with a progress bar. Each finished run is appen
 (a torn last line is ignored and re-run). A run's id holds a fingerprint of everything else that
 changes it (the model files' contents, the navlearn version), so a folder never reports one
 model's runs as another's. With `bag_dir`, every run is also written there as a ROS 2 bag
-(`navlearn.ros.bag`), one folder per run named after its id.
+(`navlearn.ros.bag`), one folder per run named after the run (planners, key, seed).
 """
 
 from __future__ import annotations
@@ -69,9 +69,14 @@ class Trial:
         return f"{self.global_planner}+{self.controller}"
 
     @property
+    def name(self) -> str:
+        """Readable name of the run: planners, scenario key and seed."""
+        return f"{self.planners}|{self.key}|{self.seed}"
+
+    @property
     def id(self) -> str:
-        """Unique name of the run."""
-        return f"{self.planners}|{self.key}|{self.seed}|{self.fingerprint}"
+        """Unique id of the run: its name and its fingerprint."""
+        return f"{self.name}|{self.fingerprint}"
 
 
 def file_digest(path: str) -> str:
@@ -171,7 +176,7 @@ def run_trial(trial: Trial, bag_dir: Path | None = None) -> dict[str, object]:
     if bag_dir is not None:
         from navlearn.ros.bag import write_episode_bag
 
-        bag = Path(bag_dir) / re.sub(r"[^A-Za-z0-9_.=-]+", "_", trial.id)
+        bag = Path(bag_dir) / re.sub(r"[^A-Za-z0-9_.=+-]+", "_", trial.name)
         shutil.rmtree(bag, ignore_errors=True)  # left by an interrupted run of this trial
         result["bag"] = str(write_episode_bag(bag, record, scenario))
     return result
