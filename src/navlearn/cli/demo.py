@@ -24,8 +24,8 @@ from navlearn.evaluation import global_planners as gp
 from navlearn.evaluation.report import METRIC_DEFINITIONS, summary_table, write_figures, write_outputs
 from navlearn.evaluation.runner import aggregate, build_trials, run_trial, scenario_for
 from navlearn.maps import Costmap, resolve_map
-from navlearn.planning import AStarPlanner
 from navlearn.planning.base import PlanResult
+from navlearn.registry import make_global_planner
 from navlearn.report import Section, definitions_table, run_meta, write_report
 from navlearn.sim.episode import run_episode
 from navlearn.sim.render import save_episode_animation
@@ -106,9 +106,10 @@ def _global_planners(out: Path) -> tuple[Section, bool, dict[str, Any]]:
 
     grid = resolve_map(DEMO_MAP)
     costmap = Costmap.from_grid(grid, robot_radius=ROBOT_RADIUS)
-    neural = NeuralPlanner.from_checkpoint()
+    planners: dict[str, Any] = {name: make_global_planner(name) for name in ("astar", "neural")}
+    neural = planners["neural"]
+    assert isinstance(neural, NeuralPlanner)
     backend = "onnxruntime" if isinstance(neural.model, OnnxFastNet) else "torch"
-    planners: dict[str, Any] = {"astar": AStarPlanner(), "neural": neural}
     print(
         f"\nGlobal planners on {DEMO_MAP} ({grid.shape[1]}x{grid.shape[0]} cells at {grid.resolution} m): "
         f"cost-aware A* and the shipped neural planner ({backend})"

@@ -16,7 +16,7 @@ from navlearn import __version__
 from navlearn.cli import learned as learned_cli
 from navlearn.cli.ros import add_parsers as add_ros_parsers
 from navlearn.errors import InputError, NavlearnError
-from navlearn.registry import GLOBAL_PLANNERS, SUITES
+from navlearn.registry import GLOBAL_PLANNERS, SUITES, make_global_planner
 
 EXIT_NO_PATH = 1
 EXIT_BAD_INPUT = 2
@@ -446,7 +446,6 @@ def _evaluate_global(args: argparse.Namespace) -> int:
         write_global_outputs,
     )
     from navlearn.maps import Costmap, MapGenConfig, generate_map, resolve_map
-    from navlearn.planning import AStarPlanner
     from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
 
     if args.data:
@@ -466,16 +465,14 @@ def _evaluate_global(args: argparse.Namespace) -> int:
     costmaps = [Costmap.from_grid(g, robot_radius=args.robot_radius) for g in grids]
     planners: dict[str, Any] = {}
     for name in (p.strip() for p in args.planner.split(",") if p.strip()):
-        if name == "astar":
-            planners[name] = AStarPlanner()
-        elif name == "neural":
+        if name == "neural":
             planners[name] = _neural_planner(args)
         elif name == "neural_paper":
             if args.paper_model is None:
                 raise InputError("the planner neural_paper needs --paper-model PATH (a paper-variant best.pt)")
             planners[name] = _neural_planner(args, args.paper_model)
         else:
-            raise InputError(f"unknown planner {name!r}; available: astar, neural, neural_paper")
+            planners[name] = make_global_planner(name)
     records = run_pairs(costmaps, planners, args.pairs, args.seed)
     summary = summarise(records)
     where = ", ".join(args.maps) if args.maps else f"{args.n_maps} generated {args.family} test maps"

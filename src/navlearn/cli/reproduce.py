@@ -194,16 +194,15 @@ def _global_train(p: ReproducePreset, out: Path, folder: Path, progress: bool) -
 def _global_eval(p: ReproducePreset, out: Path, folder: Path) -> None:
     from navlearn.evaluation.global_planners import run_pairs, split_rollout_success, summarise, write_global_outputs
     from navlearn.maps import Costmap, MapGenConfig, generate_map
-    from navlearn.planning import AStarPlanner
     from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
     from navlearn.planning.neural.deploy import export_onnx
-    from navlearn.planning.neural.planner import NeuralPlanner
+    from navlearn.registry import make_global_planner
 
     model = export_onnx(out / "global_train" / "best.pt", folder / "neural_global.onnx")  # deployed as shipped
     planners = {
-        "astar": AStarPlanner(),
-        "neural": NeuralPlanner.from_checkpoint(model),
-        "neural (paper rollout)": NeuralPlanner.from_checkpoint(model, tries=1, backtrack=0),
+        "astar": make_global_planner("astar"),
+        "neural": make_global_planner("neural", model),
+        "neural (paper rollout)": make_global_planner("neural_paper", model),
     }
     results: dict[str, Any] = {}
     base = SPLIT_MAP_SEED_BASE["test"] + 500_000 + p.seed * 1000

@@ -1,0 +1,105 @@
+"""The registries: names resolve to parts, unknown names list what exists, and a planner defined
+outside navlearn (here, in this test) is registered and evaluated with the same CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from navlearn.cli.main import main
+from navlearn.control.base import Command, RobotState, Scan
+from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
+from navlearn.errors import ConfigError
+from navlearn.geometry import wrap_angle
+from navlearn.planning import AStarConfig, AStarPlanner
+from navlearn.registry import GLOBAL_PLANNERS, LOCAL_PLANNERS, SUITES, Registry, make_global_planner
+
+
+class PurePursuit:
+    """A local planner defined outside navlearn: steer toward the path point 0.4 m ahead."""
+
+    def __init__(self, profile: RobotProfile) -> None:
+        self.profile = profile
+        self.path = np.zeros((0, 2))
+        self.goal = np.zeros(2)
+
+    def set_plan(self, path: np.ndarray, goal_xy: np.ndarray) -> None:
+        self.path, self.goal = np.asarray(path), np.asarray(goal_xy)
+
+    def goal_reached(self, state: RobotState) -> bool:
+        return bool(np.hypot(*(state.pose[:2] - self.goal)) <= 0.15)
+
+    def compute(self, state: RobotState, scan: Scan) -> Command:
+        d = np.hypot(*(self.path - state.pose[:2]).T)
+        ahead = self.path[min(int(np.argmin(d)) + 8, len(self.path) - 1)]
+        err = float(wrap_angle(np.arctan2(*(ahead - state.pose[:2])[::-1]) - state.pose[2]))
+        v = self.profile.v_max * max(0.0, np.cos(err))
+        return Command(v, 2.0 * err)
+
+
+def pure_pursuit(profile: RobotProfile, config: object = None, model: str | None = None) -> PurePursuit:
+    return PurePursuit(profile)
+
+
+def straight_astar(model: str | None = None, fallback: bool = False) -> AStarPlanner:
+    """A global planner variant defined outside navlearn: A* with no turning penalty."""
+    return AStarPlanner(AStarConfig(turn_weight=0.0))
+
+
+@pytest.fixture
+def registered():
+    LOCAL_PLANNERS.register("pure_pursuit", pure_pursuit, "a test's own local planner")
+    GLOBAL_PLANNERS.register("straight", f"{__name__}:straight_astar", "a test's own global planner (lazy)")
+    yield
+    LOCAL_PLANNERS.unregister("pure_pursuit")
+    GLOBAL_PLANNERS.unregister("straight")
+
+
+def test_a_users_planners_are_evaluated_with_the_cli(registered, tmp_path, capsys):
+    args = ["evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(tmp_path), "--json"]
+    assert main([*args, "--controller", "dwa,pure_pursuit", "--global-planner", "astar,straight"]) == 0
+    out = json.loads(capsys.readouterr().out)["controllers"]
+    assert set(out) == {"dwa", "pure_pursuit", "straight+dwa", "straight+pure_pursuit"}  # with A*: the bare name
+    mine = out["straight+pure_pursuit"]
+    assert mine["global_planner"] == "straight" and mine["local_planner"] == "pure_pursuit"
+    assert mine["success_rate"] == 1.0 and mine["global_plan_ms"] > 0
+
+
+def test_the_default_pairing_keeps_the_documented_keys(tmp_path, capsys):
+    args = ["evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(tmp_path), "--json"]
+    assert main(args) == 0
+    assert list(json.loads(capsys.readouterr().out)["controllers"]) == ["dwa"]
+
+
+def test_unknown_names_list_what_exists():
+    with pytest.raises(ConfigError, match="unknown global planner 'rrt'; available: astar, neural, neural_paper"):
+        make_global_planner("rrt")
+    for registry, names in (
+        (GLOBAL_PLANNERS, ["astar", "neural", "neural_paper"]),
+        (LOCAL_PLANNERS, ["dwa", "teacher", "bc", "ppo", "learned"]),
+        (SUITES, ["static", "obstacle", "random", "maps", "barn"]),
+    ):
+        assert registry.names()[: len(names)] == names
+
+
+def test_registration_rules():
+    reg = Registry("widget", "navlearn.test_widgets")
+    reg.register("a", "json:dumps")
+    with pytest.raises(ConfigError, match="already registered"):
+        reg.register("a", "json:loads")
+    reg.register("a", "json:loads", replace=True)
+    assert reg.entry("a").load() is json.loads
+    with pytest.raises(ConfigError, match="name is letters"):
+        reg.register("../x", "json:dumps")
+    reg.register("broken", "json:no_such_thing")
+    with pytest.raises(ConfigError, match="'broken' points at 'json:no_such_thing', which cannot be loaded"):
+        reg.entry("broken").load()
+
+
+def test_a_model_file_is_a_planner_name(tmp_path):
+    from navlearn.control.learned.selector import LearnedDWAPlanner, shipped_model_path
+    from navlearn.registry import make_local_planner
+
+    assert isinstance(make_local_planner(str(shipped_model_path("ppo")), TURTLEBOT3_BURGER), LearnedDWAPlanner)
