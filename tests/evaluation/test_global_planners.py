@@ -61,7 +61,7 @@ def test_cli_json_keys(capsys):  # type: ignore[no-untyped-def]
         "runtime_ms_median",
     }
     assert main(["evaluate", "global", "--family", "open", "--planner", "dijkstra"]) == 2
-    assert "unknown planner" in capsys.readouterr().err
+    assert "unknown global planner 'dijkstra'; available: astar, neural" in capsys.readouterr().err
 
 
 def _result(length: float, runtime: float, ok: bool = True, message: str = "") -> PlanResult:

@@ -5,7 +5,8 @@ import pytest
 
 from navlearn.cli.main import main
 from navlearn.errors import ConfigError
-from navlearn.evaluation.runner import AGGREGATE_KEYS, aggregate, build_trials, run_suite
+from navlearn.evaluation.records import METRICS, Outcome, RunResult, aggregate
+from navlearn.evaluation.runner import build_trials, run_suite
 
 JSON_KEYS = {
     "runs",
@@ -38,54 +39,45 @@ def test_suite_resumes_from_the_records_written(tmp_path: Path):
         fh.write('{"id": "torn')  # an interrupted write
     lines_before = (tmp_path / "runs.jsonl").read_text().count("\n")
     results = run_suite(trials, tmp_path, progress=False)
-    assert [r["id"] for r in results] == [t.id for t in trials]
+    assert [r.id for r in results] == [t.id for t in trials]
     assert results[:2] == first
     assert (tmp_path / "runs.jsonl").read_text().count("\n") == lines_before + 1
 
 
+def _run(**fields: object) -> RunResult:
+    """A RunResult with neutral values for the fields a test does not set."""
+    base: dict[str, object] = dict(
+        id="x", suite="static", key="static", seed=0, controller="dwa", planners="dwa", scenario="static",
+        outcome=Outcome.SUCCESS, time_s=1.0, path_length_m=1.0, goal_error_m=0.0, reference_length_m=1.0,
+        min_clearance_m=None, tracking_rmse_m=None, rms_jerk_linear=0.0, rms_jerk_angular=0.0, avg_speed_mps=0.0,
+        mean_abs_speed_mps=0.0, mean_cross_track_m=None, command_rmse_v=0.0, command_rmse_w=0.0, recovery_cycles=0,
+        replans=0, shortest_length_m=1.0, spl=1.0, score=0.0, shield_acts=0, global_plan_ms=1.0,
+    )  # fmt: skip
+    return RunResult(**(base | fields))  # type: ignore[arg-type]
+
+
 def test_aggregate_means_over_runs_and_successes():
     rows = [
-        {
-            "controller": "dwa",
-            "outcome": "success",
-            "score": 0.2,
-            "spl": 0.9,
-            "path_length_m": 5.0,
-            "time_s": 20.0,
-            "goal_error_m": 0.1,
-            "avg_speed_mps": 0.2,
-            "rms_jerk_linear": 1.0,
-            "rms_jerk_angular": 2.0,
-            "tracking_rmse_m": 0.05,
-            "min_clearance_m": 0.1,
-            "mean_cross_track_m": 0.04,
-            "command_rmse_v": 0.01,
-            "command_rmse_w": 0.1,
-        },
-        {
-            "controller": "dwa",
-            "outcome": "collision",
-            "score": 0.0,
-            "spl": 0.0,
-            "path_length_m": 2.0,
-            "time_s": 9.0,
-            "goal_error_m": 3.0,
-            "avg_speed_mps": 0.1,
-            "rms_jerk_linear": 3.0,
-            "rms_jerk_angular": 4.0,
-            "tracking_rmse_m": 0.15,
-            "min_clearance_m": -0.01,
-            "mean_cross_track_m": 0.1,
-            "command_rmse_v": 0.03,
-            "command_rmse_w": 0.3,
-        },
-    ]
+        _run(outcome=Outcome.SUCCESS, score=0.2, spl=0.9, path_length_m=5.0, time_s=20.0, goal_error_m=0.1,
+             avg_speed_mps=0.2, rms_jerk_linear=1.0, rms_jerk_angular=2.0, tracking_rmse_m=0.05, min_clearance_m=0.1,
+             mean_cross_track_m=0.04, command_rmse_v=0.01, command_rmse_w=0.1),
+        _run(outcome=Outcome.COLLISION, score=0.0, spl=0.0, path_length_m=2.0, time_s=9.0, goal_error_m=3.0,
+             avg_speed_mps=0.1, rms_jerk_linear=3.0, rms_jerk_angular=4.0, tracking_rmse_m=0.15,
+             min_clearance_m=-0.01, mean_cross_track_m=0.1, command_rmse_v=0.03, command_rmse_w=0.3),
+    ]  # fmt: skip
     s = aggregate(rows)["dwa"]
     assert s["runs"] == 2 and s["success_rate"] == 0.5 and s["collision_rate"] == 0.5
     assert s["path_length_m"] == 5.0 and s["time_to_goal_s"] == 20.0  # successful runs only
     assert s["final_goal_error_m"] == pytest.approx(1.55) and s["tracking_rmse_m"] == pytest.approx(0.1)
     assert s["mean_cross_track_m"] == pytest.approx(0.07) and s["command_rmse_w"] == pytest.approx(0.2)
-    assert set(AGGREGATE_KEYS) | {"runs", "std", "global_planner", "local_planner"} == set(s)
+    assert {m.key for m in METRICS} | {"runs", "std", "global_planner", "local_planner"} == set(s)
+
+
+def test_run_results_round_trip_through_json():
+    run = _run(barn_success=False, outcome=Outcome.TIMEOUT, trajectory={"poses": [[0.0, 0.0, 0.0]], "dt": 0.1})
+    row = json.loads(json.dumps(run.to_dict()))
+    assert row["outcome"] == "timeout" and "bag" not in row
+    assert RunResult.from_dict(row) == run and not run.succeeded
 
 
 def test_cli_json_keys_and_barn_suite(tmp_path: Path, capsys, external_data):  # type: ignore[no-untyped-def]

@@ -54,7 +54,7 @@ def local_trials(suite: str) -> list[Trial]:
 
 def local_result(trial: Trial) -> dict[str, Any]:
     """One run's record: its summary fields (no timing) and a digest of its trajectory."""
-    result = run_trial(trial)
+    result = run_trial(trial).to_dict()
     trajectory = result.pop("trajectory")
     out = {k: v for k, v in result.items() if k not in TIMING_KEYS and k not in ("id", "key", "model", "scenario")}
     out["trajectory_sha"] = digest(trajectory)

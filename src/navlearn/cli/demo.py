@@ -21,8 +21,9 @@ from typing import Any
 
 from navlearn.atomic import write_text
 from navlearn.evaluation import global_planners as gp
+from navlearn.evaluation.records import aggregate
 from navlearn.evaluation.report import METRIC_DEFINITIONS, summary_table, write_figures, write_outputs
-from navlearn.evaluation.runner import aggregate, build_trials, run_trial, scenario_for
+from navlearn.evaluation.runner import build_trials, run_trial, scenario_for
 from navlearn.maps import Costmap, resolve_map
 from navlearn.planning.base import PlanResult
 from navlearn.registry import make_global_planner
@@ -178,7 +179,7 @@ def _local_planners(out: Path, name: str) -> tuple[Section, list[Path], dict[str
         "controller (learned in blue, DWA in orange).\n\n"
         f"Headline, means and the learned DWA's ratio to the DWA:\n\n{ratios}\n{table}"
     )
-    failed = [f"{r['controller']} seed {r['seed']}: {r['outcome']}" for r in results if r["outcome"] != "success"]
+    failed = [f"{r.planners} seed {r.seed}: {r.outcome.value}" for r in results if not r.succeeded]
     if failed:
         print(f"runs that did not reach the goal: {'; '.join(failed)}")
     section = Section(f"Local planners: the {name} scenario", text, figures)

@@ -389,8 +389,9 @@ def _evaluate(args: argparse.Namespace) -> int:
         return _evaluate_global(args)
     if args.evaluate_command == "offline":
         return learned_cli.run_offline(args)
+    from navlearn.evaluation.records import aggregate
     from navlearn.evaluation.report import write_figures, write_outputs
-    from navlearn.evaluation.runner import aggregate, build_trials, run_suite, scenario_for
+    from navlearn.evaluation.runner import build_trials, run_suite, scenario_for
 
     controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
     worlds = None
@@ -426,7 +427,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     summary = aggregate(results)
     files = write_outputs(out, args.suite, results, summary)
     first_key = trials[0].key
-    files += write_figures(out, scenario_for(trials[0]), [r for r in results if r["key"] == first_key])
+    files += write_figures(out, scenario_for(trials[0]), [r for r in results if r.key == first_key])
     if args.json:
         print(json.dumps({"suite": args.suite, "controllers": summary, "out": str(out)}))
     else:

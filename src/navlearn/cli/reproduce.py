@@ -236,8 +236,9 @@ def _ppo(p: ReproducePreset, out: Path, folder: Path, progress: bool) -> None:
 
 def _local_eval(p: ReproducePreset, out: Path, folder: Path, workers: int, progress: bool) -> None:
     from navlearn.control.learned.model import load_model
+    from navlearn.evaluation.records import aggregate
     from navlearn.evaluation.report import write_figures, write_outputs
-    from navlearn.evaluation.runner import aggregate, build_trials, run_suite, scenario_for
+    from navlearn.evaluation.runner import build_trials, run_suite, scenario_for
     from navlearn.train.bc import load_data, offline_metrics
 
     models = {"bc": str(out / "bc" / "best.pt"), "ppo": str(out / "ppo" / "best.pt")}
@@ -252,7 +253,7 @@ def _local_eval(p: ReproducePreset, out: Path, folder: Path, workers: int, progr
         results = run_suite(trials, folder / suite, workers=workers, progress=progress)
         write_outputs(folder / suite, suite, results, aggregate(results))
         first_key = trials[0].key
-        write_figures(folder / suite, scenario_for(trials[0]), [r for r in results if r["key"] == first_key])
+        write_figures(folder / suite, scenario_for(trials[0]), [r for r in results if r.key == first_key])
 
 
 def _report(preset_name: str, out: Path) -> Path:

@@ -8,6 +8,8 @@ executed (odometry) [v, w] at those times; `commands` (N, 2) the commanded [v, w
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -122,7 +124,7 @@ def barn_score(success: bool, time_s: float, reference_length: float) -> float:
     return float(optimal / np.clip(time_s, 2.0 * optimal, 8.0 * optimal)) if optimal > 0 else 0.0
 
 
-def episode_summary(record: EpisodeRecord) -> dict[str, object]:
+def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
     """One episode's outcome and metrics: outcome, time_s (N dt), path_length_m, goal_error_m,
     reference_length_m (the first A* plan), min_clearance_m, tracking RMSE, RMS jerks, speeds,
     command tracking, recovery cycles and re-plans. SPL needs the shortest path: see

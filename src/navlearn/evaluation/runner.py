@@ -26,13 +26,12 @@ from functools import partial
 from multiprocessing import get_context
 from pathlib import Path
 
-import numpy as np
-
 from navlearn import __version__
 from navlearn.atomic import write_text
 from navlearn.control.kinematics import robot_profile
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, InputError
 from navlearn.evaluation.metrics import episode_summary, spl
+from navlearn.evaluation.records import Outcome, RunResult
 from navlearn.evaluation.suites import Suite, SuiteOptions
 from navlearn.maps import Costmap
 from navlearn.planning import AStarConfig, AStarPlanner
@@ -144,9 +143,9 @@ def shortest_length(scenario: Scenario) -> float:
     return result.length_m if result.ok else 0.0
 
 
-def run_trial(trial: Trial, bag_dir: Path | None = None) -> dict[str, object]:
-    """Run one trial; its episode summary plus the suite's score and the trajectory arrays (and
-    its ROS 2 bag in `bag_dir`)."""
+def run_trial(trial: Trial, bag_dir: Path | None = None) -> RunResult:
+    """Run one trial: its episode metrics, the suite's scores and the trajectory arrays (and its
+    ROS 2 bag in `bag_dir`)."""
     suite = suite_of(trial.suite)
     scenario = suite.scenario(trial.key)
     record = run_episode(
@@ -158,72 +157,80 @@ def run_trial(trial: Trial, bag_dir: Path | None = None) -> dict[str, object]:
         global_planner=trial.global_planner,
         global_model=trial.global_model or None,
     )
-    result = episode_summary(record)
-    poses, velocities, commands = record.trajectory()
+    summary = episode_summary(record)
+    poses, velocities, _ = record.trajectory()
     shortest = shortest_length(scenario)
-    result["shortest_length_m"] = round(shortest, 4)
-    result["spl"] = spl(record.outcome == "success", shortest, float(result["path_length_m"]))  # type: ignore[arg-type]
-    result.update(suite.score(trial.key, record, result))
-    result["shield_acts"] = record.shield_acts
-    result["global_plan_ms"] = record.global_plan_ms
-    result.update(asdict(trial), id=trial.id, planners=trial.planners)
-    result["trajectory"] = {
-        "poses": poses.round(5).tolist(),
-        "velocities": velocities.round(5).tolist(),
-        "reference": record.reference_path.round(5).tolist(),
-        "dt": record.dt,
-    }
+    scores = suite.score(trial.key, record, summary)
+    result = RunResult(
+        **asdict(trial),
+        id=trial.id,
+        planners=trial.planners,
+        **{k: v for k, v in summary.items() if k not in ("controller", "seed", "outcome")},
+        outcome=Outcome(record.outcome),
+        shortest_length_m=round(shortest, 4),
+        spl=spl(record.outcome == "success", shortest, summary["path_length_m"]),
+        shield_acts=record.shield_acts,
+        global_plan_ms=record.global_plan_ms,
+        **scores,
+        trajectory={
+            "poses": poses.round(5).tolist(),
+            "velocities": velocities.round(5).tolist(),
+            "reference": record.reference_path.round(5).tolist(),
+            "dt": record.dt,
+        },
+    )
     if bag_dir is not None:
         from navlearn.ros.bag import write_episode_bag
 
         bag = Path(bag_dir) / re.sub(r"[^A-Za-z0-9_.=+-]+", "_", trial.name)
         shutil.rmtree(bag, ignore_errors=True)  # left by an interrupted run of this trial
-        result["bag"] = str(write_episode_bag(bag, record, scenario))
+        result.bag = str(write_episode_bag(bag, record, scenario))
     return result
 
 
-def load_results(path: Path) -> dict[str, dict[str, object]]:
-    """Finished runs of runs.jsonl by id (a torn last line is dropped)."""
-    done: dict[str, dict[str, object]] = {}
+def load_results(path: Path) -> dict[str, RunResult]:
+    """Finished runs of runs.jsonl by id (a torn last line, or a row of another navlearn
+    version, is dropped and re-run)."""
+    done: dict[str, RunResult] = {}
     if path.is_file():
         for line in path.read_text().splitlines():
             try:
-                row = json.loads(line)
-            except json.JSONDecodeError:
+                result = RunResult.from_dict(json.loads(line))
+            except (json.JSONDecodeError, InputError, AttributeError):
                 continue
-            done[row["id"]] = row
+            done[result.id] = result
     return done
 
 
 def run_suite(
     trials: Sequence[Trial], out: Path, workers: int = 1, progress: bool = True, bag_dir: Path | None = None
-) -> list[dict[str, object]]:
+) -> list[RunResult]:
     """Run the trials not already in out/runs.jsonl, appending each as it finishes; returns all
     results in trial order."""
     out.mkdir(parents=True, exist_ok=True)
     runs_file = out / "runs.jsonl"
     done = load_results(runs_file)
     if runs_file.is_file():  # rewrite without a torn line before appending
-        write_text(runs_file, "".join(json.dumps(r) + "\n" for r in done.values()))
+        write_text(runs_file, "".join(json.dumps(r.to_dict()) + "\n" for r in done.values()))
     todo = [t for t in trials if t.id not in done]
     with open(runs_file, "a") as fh:
         run = partial(run_trial, bag_dir=bag_dir)
         for result in _map(run, todo, workers, progress, total=len(trials), initial=len(trials) - len(todo)):
-            fh.write(json.dumps(result) + "\n")
+            fh.write(json.dumps(result.to_dict()) + "\n")
             fh.flush()
             os.fsync(fh.fileno())
-            done[str(result["id"])] = result
+            done[result.id] = result
     return [done[t.id] for t in trials]
 
 
 def _map(
-    fn: Callable[[Trial], dict[str, object]],
+    fn: Callable[[Trial], RunResult],
     items: Sequence[Trial],
     workers: int,
     progress: bool,
     total: int,
     initial: int,
-) -> Iterable[dict[str, object]]:
+) -> Iterable[RunResult]:
     """fn over items, in this process or over `workers` spawned processes, with a progress bar."""
     from tqdm import tqdm
 
@@ -238,65 +245,3 @@ def _map(
                 yield result
                 bar.update()
     bar.close()
-
-
-AGGREGATE_KEYS = (
-    "success_rate",
-    "collision_rate",
-    "timeout_rate",
-    "score_mean",
-    "spl_mean",
-    "path_length_m",
-    "time_to_goal_s",
-    "final_goal_error_m",
-    "avg_speed_mps",
-    "rms_jerk_linear",
-    "rms_jerk_angular",
-    "tracking_rmse_m",
-    "min_clearance_m",
-    "mean_cross_track_m",
-    "command_rmse_v",
-    "command_rmse_w",
-    "global_plan_ms",
-)
-
-
-def aggregate(results: Sequence[dict[str, object]]) -> dict[str, dict[str, object]]:
-    """Per controller: runs and the means of AGGREGATE_KEYS (path length and time over the
-    successful runs, the other metrics over all runs), with standard deviations under "std"."""
-    out: dict[str, dict[str, object]] = {}
-    for controller in dict.fromkeys(str(r.get("planners", r["controller"])) for r in results):
-        rows = [r for r in results if r.get("planners", r["controller"]) == controller]
-        ok = [r for r in rows if r.get("barn_success", r["outcome"] == "success")]
-        columns: dict[str, list[float]] = {
-            "success_rate": [float(bool(r.get("barn_success", r["outcome"] == "success"))) for r in rows],
-            "collision_rate": [float(r["outcome"] == "collision") for r in rows],
-            "timeout_rate": [float(r["outcome"] == "timeout") for r in rows],
-            "score_mean": [float(r["score"]) for r in rows],  # type: ignore[arg-type]
-            "spl_mean": [float(r["spl"]) for r in rows],  # type: ignore[arg-type]
-            "path_length_m": [float(r["path_length_m"]) for r in ok],  # type: ignore[arg-type]
-            "time_to_goal_s": [float(r["time_s"]) for r in ok],  # type: ignore[arg-type]
-            "final_goal_error_m": [float(r["goal_error_m"]) for r in rows],  # type: ignore[arg-type]
-            "avg_speed_mps": [float(r["avg_speed_mps"]) for r in rows],  # type: ignore[arg-type]
-            "rms_jerk_linear": [float(r["rms_jerk_linear"]) for r in rows],  # type: ignore[arg-type]
-            "rms_jerk_angular": [float(r["rms_jerk_angular"]) for r in rows],  # type: ignore[arg-type]
-            "tracking_rmse_m": [float(r["tracking_rmse_m"]) for r in rows if r["tracking_rmse_m"] is not None],  # type: ignore[arg-type]
-            "min_clearance_m": [float(r["min_clearance_m"]) for r in rows if r["min_clearance_m"] is not None],  # type: ignore[arg-type]
-            "mean_cross_track_m": [float(r["mean_cross_track_m"]) for r in rows if r["mean_cross_track_m"] is not None],  # type: ignore[arg-type]
-            "command_rmse_v": [float(r["command_rmse_v"]) for r in rows],  # type: ignore[arg-type]
-            "command_rmse_w": [float(r["command_rmse_w"]) for r in rows],  # type: ignore[arg-type]
-            "global_plan_ms": [float(r["global_plan_ms"]) for r in rows if r.get("global_plan_ms") is not None],  # type: ignore[arg-type]
-        }
-        summary: dict[str, object] = {
-            "runs": len(rows),
-            "global_planner": rows[0].get("global_planner", DEFAULT_GLOBAL),
-            "local_planner": rows[0]["controller"],
-        }
-        std: dict[str, float | None] = {}
-        for key in AGGREGATE_KEYS:
-            values = columns[key]
-            summary[key] = float(np.mean(values)) if values else None
-            std[key] = float(np.std(values)) if values else None
-        summary["std"] = std
-        out[controller] = summary
-    return out

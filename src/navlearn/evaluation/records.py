@@ -1,0 +1,186 @@
+"""Typed results of closed-loop runs and the one metric table.
+
+`RunResult` is one run of a suite (what `runs.jsonl` holds, one JSON object per line: `to_dict`
+and `from_dict` round-trip it). `METRICS` is the table of every aggregated metric: its key in
+the summaries, its label and unit in `table.md`, its definition in the reports, the run field
+it averages and over which runs (all, or the successful ones). Aggregation, the Markdown table,
+the report's definitions and the JSON summaries all read it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from navlearn.errors import InputError
+
+
+class Outcome(str, enum.Enum):
+    """How an episode ended (its JSON value is the lower-case name)."""
+
+    SUCCESS = "success"
+    COLLISION = "collision"
+    TIMEOUT = "timeout"
+    NO_PATH = "no_path"
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One aggregated metric: `key` in the summaries, computed as the mean (and std) of the run
+    field `source` (`"outcome:<name>"`: 1 if the run ended so; `"success"`: the suite's success)
+    over all runs or over the successful runs only; `scale` turns the mean into the table's unit
+    (100 for a percentage)."""
+
+    key: str
+    label: str
+    unit: str
+    definition: str
+    source: str
+    over: str = "all"
+    """"all" runs or "success"ful runs only."""
+    scale: float = 1.0
+    in_table: bool = True
+
+    def column(self, runs: Sequence[RunResult]) -> list[float]:
+        """The values this metric averages."""
+        rows = [r for r in runs if r.succeeded] if self.over == "success" else list(runs)
+        if self.source == "success":
+            return [float(r.succeeded) for r in rows]
+        if self.source.startswith("outcome:"):
+            return [float(r.outcome.value == self.source.partition(":")[2]) for r in rows]
+        values = [getattr(r, self.source) for r in rows]
+        return [float(v) for v in values if v is not None]
+
+
+METRICS = (
+    Metric("success_rate", "Success rate (%)", "%", "share of runs that stop within the local planner's goal "
+           "tolerance (0.15 m) before the scenario's time limit without a collision (BARN: within 1 m of the goal)",
+           "success", scale=100.0),
+    Metric("collision_rate", "Collision rate (%)", "%", "share of runs in which the robot's circular footprint "
+           "overlaps an occupied cell of the true grid (the known map plus the unmapped obstacles) or leaves the grid",
+           "outcome:collision", scale=100.0),
+    Metric("timeout_rate", "Timeout rate (%)", "%", "share of runs that reached the scenario's time limit",
+           "outcome:timeout", scale=100.0, in_table=False),
+    Metric("path_length_m", "Path length (m)", "m", "driven length sum_k |p[k+1] - p[k]| of the poses p every "
+           "control period, over successful runs", "path_length_m", over="success"),
+    Metric("time_to_goal_s", "Time to goal (s)", "s", "N dt: control cycles N until the goal was reached times the "
+           "period dt = 0.1 s, over successful runs", "time_s", over="success"),
+    Metric("final_goal_error_m", "Final goal error (m)", "m", "distance |p[N] - goal| from the last pose to the goal",
+           "goal_error_m"),
+    Metric("avg_speed_mps", "Avg. speed (m/s)", "m/s", "path length / (N dt)", "avg_speed_mps"),
+    Metric("tracking_rmse_m", "Tracking RMSE (m)", "m", "sqrt(mean_k e[k]^2), e[k] the distance from pose k to the "
+           "reference path (the first global plan)", "tracking_rmse_m"),
+    Metric("rms_jerk_linear", "RMS jerk linear (m/s^3)", "m/s^3", "sqrt(mean_k j[k]^2), j[k] = (v[k+1] - 2 v[k] + "
+           "v[k-1]) / dt^2 of the executed linear speed v", "rms_jerk_linear"),
+    Metric("rms_jerk_angular", "RMS jerk angular (rad/s^3)", "rad/s^3", "the same for the executed angular speed w",
+           "rms_jerk_angular"),
+    Metric("min_clearance_m", "Min. clearance (m)", "m", "smallest distance over the run from the footprint to an "
+           "occupied cell of the true grid", "min_clearance_m"),
+    Metric("spl_mean", "SPL", "-", "success weighted by path length, S l / max(p, l): l the shortest A* path on the "
+           "known map (no cost or turn penalty), p the driven length, S 1 on success else 0", "spl"),
+    Metric("score_mean", "Score (BARN formula)", "-", "S OT / clip(T, 2 OT, 8 OT), OT = reference path length / "
+           "2 m/s, T the time to goal", "score"),
+    Metric("mean_cross_track_m", "Mean cross-track error, odom to reference (m)", "m", "mean_k e[k] of the same "
+           "distances e[k] as the tracking RMSE", "mean_cross_track_m"),
+    Metric("command_rmse_v", "Command-to-odometry RMSE, v (m/s)", "m/s", "sqrt(mean_k (v_cmd[k] - v[k+1])^2): each "
+           "command against the speed executed over its period", "command_rmse_v"),
+    Metric("command_rmse_w", "Command-to-odometry RMSE, w (rad/s)", "rad/s", "the same for the angular speed w",
+           "command_rmse_w"),
+    Metric("global_plan_ms", "Global plan time (ms)", "ms", "mean wall time of one global planner call in the run "
+           "(the first plan and every re-plan)", "global_plan_ms"),
+)  # fmt: skip
+
+
+@dataclass
+class RunResult:
+    """One closed-loop run of a suite: the trial that names it, the episode's outcome and metrics
+    (`navlearn.evaluation.metrics`), the suite's scores and the trajectory arrays."""
+
+    id: str
+    suite: str
+    key: str
+    seed: int
+    controller: str
+    planners: str
+    """The combination's name ("dwa", "neural+ppo")."""
+    scenario: str
+    outcome: Outcome
+    time_s: float
+    path_length_m: float
+    goal_error_m: float
+    reference_length_m: float
+    min_clearance_m: float | None
+    tracking_rmse_m: float | None
+    rms_jerk_linear: float
+    rms_jerk_angular: float
+    avg_speed_mps: float
+    mean_abs_speed_mps: float
+    mean_cross_track_m: float | None
+    command_rmse_v: float
+    command_rmse_w: float
+    recovery_cycles: int
+    replans: int
+    shortest_length_m: float
+    spl: float
+    score: float
+    shield_acts: int
+    global_plan_ms: float | None
+    model: str = ""
+    global_planner: str = "astar"
+    global_model: str = ""
+    fingerprint: str = ""
+    barn_success: bool | None = None
+    """BARN's own success (within 1 m of the goal, no collision); None outside BARN."""
+    trajectory: dict[str, Any] = field(default_factory=dict)
+    """poses (N + 1, 3), velocities (N + 1, 2), reference (M, 2) as lists, and dt [s]."""
+    bag: str | None = None
+    """The run's ROS 2 bag folder, when written."""
+
+    @property
+    def succeeded(self) -> bool:
+        """The suite's success: BARN's where it applies, else the episode's."""
+        return self.barn_success if self.barn_success is not None else self.outcome is Outcome.SUCCESS
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready; optional fields that are None are left out."""
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["outcome"] = self.outcome.value
+        for name in ("barn_success", "bag"):
+            if out[name] is None:
+                del out[name]
+        return out
+
+    @classmethod
+    def from_dict(cls, row: dict[str, Any]) -> RunResult:
+        """The inverse of `to_dict`; a row without a field this version needs is an InputError."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        try:
+            return cls(**{k: v for k, v in row.items() if k in names} | {"outcome": Outcome(row["outcome"])})
+        except (TypeError, ValueError, KeyError) as exc:
+            raise InputError(f"not a run of this navlearn version: {exc}") from None
+
+
+def aggregate(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:
+    """Per planner combination: runs, its planners and the mean of every metric of `METRICS`
+    (None with no value), with standard deviations under "std"."""
+    out: dict[str, dict[str, Any]] = {}
+    for name in dict.fromkeys(r.planners for r in results):
+        rows = [r for r in results if r.planners == name]
+        summary: dict[str, Any] = {
+            "runs": len(rows),
+            "global_planner": rows[0].global_planner,
+            "local_planner": rows[0].controller,
+        }
+        std: dict[str, float | None] = {}
+        for metric in METRICS:
+            values = metric.column(rows)
+            summary[metric.key] = float(np.mean(values)) if values else None
+            std[metric.key] = float(np.std(values)) if values else None
+        summary["std"] = std
+        out[name] = summary
+    return out
