@@ -74,10 +74,12 @@ def test_the_default_pairing_keeps_the_documented_keys(tmp_path, capsys):
 
 
 def test_unknown_names_list_what_exists():
-    with pytest.raises(ConfigError, match="unknown global planner 'rrt'; available: astar, neural, neural_paper"):
+    with pytest.raises(
+        ConfigError, match="unknown global planner 'rrt'; available: astar, neural, neural_fallback, neural_paper"
+    ):
         make_global_planner("rrt")
     for registry, names in (
-        (GLOBAL_PLANNERS, ["astar", "neural", "neural_paper"]),
+        (GLOBAL_PLANNERS, ["astar", "neural", "neural_fallback", "neural_paper"]),
         (LOCAL_PLANNERS, ["dwa", "teacher", "bc", "ppo", "learned"]),
         (SUITES, ["static", "obstacle", "random", "maps", "barn"]),
     ):

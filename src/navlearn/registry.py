@@ -113,6 +113,11 @@ GLOBAL_PLANNERS.register(
     "neural", "navlearn.planning.neural.planner:neural_planner", "the shipped neural planner (or --global-model)"
 )
 GLOBAL_PLANNERS.register(
+    "neural_fallback",
+    "navlearn.planning.neural.planner:neural_fallback_planner",
+    "the neural planner with A* behind it when its rollout fails (the ROS node's choice)",
+)
+GLOBAL_PLANNERS.register(
     "neural_paper",
     "navlearn.planning.neural.planner:neural_paper_planner",
     "the neural planner with the paper's rollout (one try, no backtracking)",

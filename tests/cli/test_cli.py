@@ -12,10 +12,10 @@ import pytest
 from PIL import Image
 
 import navlearn
-from navlearn.cli import demo
 from navlearn.cli.main import main
 from navlearn.evaluation import global_planners
 from navlearn.evaluation.report import TABLE_ROWS
+from navlearn.experiments import demo
 from navlearn.maps import GridMap, load_map, write_map_server
 
 

@@ -64,8 +64,9 @@ def test_cli_json_keys(capsys):  # type: ignore[no-untyped-def]
     assert "unknown global planner 'dijkstra'; available: astar, neural" in capsys.readouterr().err
 
 
-def _result(length: float, runtime: float, ok: bool = True, message: str = "") -> PlanResult:
-    return PlanResult(PlanStatus.OK if ok else PlanStatus.NO_PATH, length_m=length, runtime_s=runtime, message=message)
+def _result(length: float, runtime: float, ok: bool = True, fallback: bool = False) -> PlanResult:
+    status = PlanStatus.OK if ok else PlanStatus.NO_PATH
+    return PlanResult(status, length_m=length, runtime_s=runtime, fallback=fallback)
 
 
 def test_win_rates_count_wins_ties_and_losses_over_pairs_both_solved():
@@ -75,7 +76,7 @@ def test_win_rates_count_wins_ties_and_losses_over_pairs_both_solved():
         (_result(10.05, 0.003), True),
         (_result(11.0, 0.003), True),
         (_result(0.0, 0.003, ok=False), False),
-        (_result(10.0, 0.004, message="neural rollout failed; A* fallback"), False),
+        (_result(10.0, 0.004, fallback=True), False),
     ]
     records = [PairRecord(0, (0, 0), (1, 1), expert, {"astar": expert, "neural": r}) for r, _ in rows]
     s = summarise(records)["neural"]

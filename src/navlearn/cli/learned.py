@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from navlearn.errors import InputError
+from navlearn.evaluation.tables import table_vi
 
 PRESETS = ("tiny", "quick", "paper")
 
@@ -105,21 +106,3 @@ def run_offline(args: argparse.Namespace) -> int:
     else:
         print(table_vi(table))
     return 0
-
-
-def table_vi(table: dict[str, dict[str, Any]]) -> str:
-    """Table VI in the paper's layout: accuracy and loss on the validation split (against the
-    teacher's labels, and the accuracy against the plain DWA's), Meta Val. Acc. on held-out maps."""
-    names = list(table)
-    rows = [
-        ("Accuracy (val, teacher labels)", lambda s: s["val"]["accuracy"]),
-        ("Loss (val, cross-entropy)", lambda s: s["val"]["loss"]),
-        ("Accuracy (val, plain DWA labels)", lambda s: s["val"]["dwa_accuracy"]),
-        ("Meta Val. Acc. (held-out maps, mean per episode)", lambda s: s["meta"]["episode_accuracy"]),
-        ("Samples val / meta", lambda s: f"{s['val']['samples']} / {s['meta']['samples']}"),
-    ]
-    lines = ["| Metric | " + " | ".join(names) + " |", "|---" * (len(names) + 1) + "|"]
-    for label, get in rows:
-        cells = [get(table[n]) for n in names]
-        lines.append(f"| {label} | " + " | ".join(c if isinstance(c, str) else f"{c:.4f}" for c in cells) + " |")
-    return "\n".join(lines)

@@ -245,7 +245,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(_join_negative_pairs(sys.argv[1:] if argv is None else argv))
     try:
         if args.command == "demo":
-            from navlearn.cli.demo import run_demo
+            from navlearn.experiments.demo import run_demo
 
             return run_demo(args.out)
         if args.command == "plan":
@@ -261,7 +261,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.command == "export":
             return _export_onnx(args)
         if args.command == "reproduce":
-            from navlearn.cli.reproduce import reproduce
+            from navlearn.experiments.reproduce import reproduce
 
             html = reproduce(args.preset, args.out or DEFAULT_OUT / f"reproduce_{args.preset}", args.workers)
             print(f"report: {html} and {html.with_suffix('.md')}")

@@ -28,7 +28,6 @@ from navlearn.maps import Costmap
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import PlanResult
 
-FALLBACK_MARK = "fallback"
 EXPERT = "astar"
 TIE_TOLERANCE = 0.01
 """Relative path-length difference counted as a tie."""
@@ -97,7 +96,7 @@ def run_pairs(
 
 
 def _solved(result: PlanResult) -> bool:
-    return result.ok and FALLBACK_MARK not in result.message
+    return result.ok and not result.fallback
 
 
 def summarise(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
@@ -116,7 +115,7 @@ def summarise(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
         row: dict[str, Any] = {
             "pairs": len(results),
             "success_rate": float(np.mean([_solved(res) for res in results])),
-            "fallback_rate": float(np.mean([FALLBACK_MARK in res.message for res in results])),
+            "fallback_rate": float(np.mean([res.fallback for res in results])),
             "path_length_ratio": float(np.mean(ratios)) if ratios else None,
             "runtime_ms_median": 1e3 * statistics.median(runtimes),
             "runtime_ms_mean": 1e3 * statistics.fmean(runtimes),

@@ -91,8 +91,11 @@ METRICS = (
            "command against the speed executed over its period", "command_rmse_v"),
     Metric("command_rmse_w", "Command-to-odometry RMSE, w (rad/s)", "rad/s", "the same for the angular speed w",
            "command_rmse_w"),
-    Metric("global_plan_ms", "Global plan time (ms)", "ms", "mean wall time of one global planner call in the run "
-           "(the first plan and every re-plan)", "global_plan_ms"),
+    Metric("global_fallback_rate", "Global plans by the fallback (%)", "%", "share of a run's global plans "
+           "answered by the global planner's fallback (A* behind the neural planner), averaged over the runs",
+           "fallback_share", scale=100.0),
+    Metric("global_plan_ms", "Global plan time (ms)", "ms", "median wall time of the global planner's calls in a run "
+           "(the first plan and every re-plan), averaged over the runs", "global_plan_ms"),
 )  # fmt: skip
 
 
@@ -130,6 +133,10 @@ class RunResult:
     score: float
     shield_acts: int
     global_plan_ms: float | None
+    global_plans: int = 0
+    """Global planner calls in the run (the first plan and every re-plan)."""
+    global_fallbacks: int = 0
+    """Of them, those answered by the global planner's fallback (A* behind the neural planner)."""
     model: str = ""
     global_planner: str = "astar"
     global_model: str = ""
@@ -140,6 +147,11 @@ class RunResult:
     """poses (N + 1, 3), velocities (N + 1, 2), reference (M, 2) as lists, and dt [s]."""
     bag: str | None = None
     """The run's ROS 2 bag folder, when written."""
+
+    @property
+    def fallback_share(self) -> float:
+        """Share of the run's global plans answered by the fallback."""
+        return self.global_fallbacks / self.global_plans if self.global_plans else 0.0
 
     @property
     def succeeded(self) -> bool:

@@ -171,6 +171,8 @@ def run_trial(trial: Trial, bag_dir: Path | None = None) -> RunResult:
         spl=spl(record.outcome == "success", shortest, summary["path_length_m"]),
         shield_acts=record.shield_acts,
         global_plan_ms=record.global_plan_ms,
+        global_plans=record.global_plans,
+        global_fallbacks=record.global_fallbacks,
         **scores,
         trajectory={
             "poses": poses.round(5).tolist(),

@@ -135,6 +135,8 @@ class Navigator:
         """Periodic re-plans that gave a new path (the first plan of a goal not counted)."""
         self.plan_seconds: list[float] = []
         """Wall time [s] of every global planner call."""
+        self.fallback_plans = 0
+        """Global plans answered by the global planner's fallback (`PlanResult.fallback`)."""
         self._seen: NDArray[np.bool_] | None = None
         self._pending: NDArray[np.float64] | None = None
         self._odom: tuple[NDArray[np.float64], NDArray[np.float64], float] | None = None
@@ -217,6 +219,7 @@ class Navigator:
         t0 = time.perf_counter()
         result = self.global_planner.plan(costmap, start, goal)
         self.plan_seconds.append(time.perf_counter() - t0)
+        self.fallback_plans += result.fallback
         if not result.ok:
             return f"no path to goal ({goal[0]:.2f}, {goal[1]:.2f}): {result.status.name}: {result.message}"
         path = np.vstack([start[None], result.path[1:-1], goal[None]])

@@ -47,6 +47,8 @@ class PlanResult:
     expansions: int = 0
     runtime_s: float = 0.0
     message: str = ""
+    fallback: bool = False
+    """Answered by a fallback planner (the neural planner's A*), not the planner itself."""
 
     @property
     def ok(self) -> bool:

@@ -48,7 +48,7 @@ class NodeConfig:
     replan_period: float = 1.0
     """Re-plan from the current pose this often [s] (0: never)."""
     global_planner: str = "astar"
-    """A registered global planner (`navlearn.registry`: astar, neural, neural_paper, ...) or a model file."""
+    """A registered global planner (`navlearn.registry`: astar, neural, neural_fallback, ...) or a model file."""
     global_model: str = ""
     """Model file of the global planner ("": its shipped model)."""
     local_planner: str = "dwa"

@@ -53,8 +53,13 @@ class EpisodeRecord:
     chosen: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     modes: list[str] = field(default_factory=list)
     replans: int = 0
+    global_plans: int = 0
+    """Global planner calls (the first plan and every re-plan)."""
+    global_fallbacks: int = 0
+    """Of them, those answered by the global planner's fallback (the neural planner's A*)."""
     global_plan_ms: float | None = None
-    """Mean wall time [ms] of the global planner's calls (the first plan and every re-plan)."""
+    """Median wall time [ms] of the global planner's calls (the first plan and every re-plan; the
+    median, so that a first call's JIT or model loading does not count)."""
     shield_acts: int = 0
     """Cycles where a learned planner's shield replaced an invalid choice (0 for the DWA)."""
     final_pose: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
@@ -208,7 +213,8 @@ def run_episode(
     record.final_pose = robot.pose.copy()
     if sim.reference_path is None:
         record.outcome = "no_path"
-        record.global_plan_ms = 1e3 * float(np.mean(navigator.plan_seconds)) if navigator.plan_seconds else None
+        record.global_plans, record.global_fallbacks = len(navigator.plan_seconds), navigator.fallback_plans
+        record.global_plan_ms = 1e3 * float(np.median(navigator.plan_seconds)) if navigator.plan_seconds else None
         return record
     record.reference_path = sim.reference_path
     poses, vels, cmds, clear, chosen, modes = [], [], [], [], [], []
@@ -248,7 +254,8 @@ def run_episode(
     record.final_pose = robot.pose
     record.final_velocity = robot.velocity
     record.replans = navigator.replans
-    record.global_plan_ms = 1e3 * float(np.mean(navigator.plan_seconds))
+    record.global_plans, record.global_fallbacks = len(navigator.plan_seconds), navigator.fallback_plans
+    record.global_plan_ms = 1e3 * float(np.median(navigator.plan_seconds))
     record.shield_acts = shielded
     if times:
         record.times, record.poses, record.velocities = np.array(times), np.array(poses), np.array(vels)

@@ -27,8 +27,15 @@ CONTROLLER_COLOURS = {
     "bc": "tab:purple",
     "teacher": "tab:gray",
     "dwa": "tab:orange",
+    "neural+ppo": "tab:cyan",
+    "neural+bc": "tab:pink",
+    "neural+dwa": "tab:brown",
+    "neural_fallback+ppo": "tab:cyan",
+    "neural_fallback+bc": "tab:pink",
+    "neural_fallback+dwa": "tab:brown",
 }
-"""The paper draws the learned DWA (PPO-refined) in blue and the DWA in orange."""
+"""The paper draws the learned DWA (PPO-refined) in blue and the DWA in orange; behind the neural
+global planner they are drawn in cyan (PPO), pink (BC) and brown (DWA)."""
 
 
 def draw_scenario(ax: Axes, scenario: Scenario) -> None:

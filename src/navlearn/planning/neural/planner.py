@@ -330,6 +330,7 @@ class NeuralPlanner:
                 backup.expansions,
                 time.perf_counter() - t0,
                 FALLBACK_MESSAGE,
+                fallback=True,
             )
         return PlanResult(
             result.status,
@@ -343,6 +344,12 @@ def neural_planner(model: str | None = None, fallback: bool = False) -> NeuralPl
     """The registry's `neural` (`navlearn.registry`): the shipped model (or `model`, a .pt or
     .onnx) with the planner's default rollout; `fallback`: A* when the rollout fails."""
     return NeuralPlanner.from_checkpoint(model, fallback=fallback)
+
+
+def neural_fallback_planner(model: str | None = None, fallback: bool = True) -> NeuralPlanner:
+    """The registry's `neural_fallback`: the neural planner with A* behind it when the rollout
+    fails (its plans say so in their message)."""
+    return NeuralPlanner.from_checkpoint(model, fallback=True)
 
 
 def neural_paper_planner(model: str | None = None, fallback: bool = False) -> NeuralPlanner:

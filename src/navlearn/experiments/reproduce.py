@@ -258,9 +258,9 @@ def _local_eval(p: ReproducePreset, out: Path, folder: Path, workers: int, progr
 
 def _report(preset_name: str, out: Path) -> Path:
     """report.html and report.md from the stages' outputs."""
-    from navlearn.cli.learned import table_vi
     from navlearn.evaluation import global_planners as gp
     from navlearn.evaluation.report import METRIC_DEFINITIONS
+    from navlearn.evaluation.tables import table_vi
     from navlearn.report import Section, definitions_table, run_meta, write_report
 
     global_eval = json.loads((out / "global_eval" / "results.json").read_text())

@@ -3,8 +3,9 @@
 1. Global planners on the shipped TurtleBot3 world map: the cost-aware A* expert and the shipped
    neural planner (onnxruntime when installed) on the demo's start-goal pair and on `PAIRS`
    seeded random pairs (success, length, runtime).
-2. Local planners on the paper's static and obstacle scenarios: the conventional DWA and the
-   learned DWA (the shipped BC and PPO models), `RUNS` paired seeded runs each (the paper's
+2. The closed loop on the paper's static and obstacle scenarios: the conventional DWA and the
+   learned DWA (the shipped BC and PPO models), each behind A* and behind the neural planner
+   (neural+ppo is the paper's whole system), `RUNS` paired seeded runs each (the paper's
    metrics, mean +- std).
 3. An animated GIF of the learned DWA (PPO) in the obstacle scenario.
 4. A report: `report.html` (self-contained, figures embedded) and `report.md` beside the PNGs,
@@ -45,6 +46,9 @@ PAIRS = 50
 PAIR_SEED = 0
 SCENARIOS = ("static", "obstacle")
 CONTROLLERS = ("dwa", "bc", "ppo")
+GLOBAL_PLANNERS = ("astar", "neural_fallback")
+"""The global planners of the closed loop: the neural one as deployed (the ROS node's choice), with
+A* answering when its rollout fails; the report gives the share of plans A* answered."""
 RUNS = 10
 """Seeded runs per scenario and controller (seeds FIRST_SEED .. FIRST_SEED + RUNS - 1)."""
 FIRST_SEED = 0
@@ -163,21 +167,26 @@ def _local_planners(out: Path, name: str) -> tuple[Section, list[Path], dict[str
     """RUNS paired runs of each controller on scenario `name`: tables, per-run files, figures."""
     from tqdm import tqdm
 
-    trials = build_trials(name, CONTROLLERS, RUNS, FIRST_SEED)
+    trials = build_trials(name, CONTROLLERS, RUNS, FIRST_SEED, global_planners=GLOBAL_PLANNERS)
     results = [run_trial(t) for t in tqdm(trials, desc=f"{name} runs", unit="run", leave=False)]
     summary = aggregate(results)
     folder = out / name
     written = write_outputs(folder, name, results, summary)
     figures = write_figures(folder, scenario_for(trials[0]), results)
     table, ratios = summary_table(name, summary), _ratio_table(summary)
-    print(f"\nThe {name} scenario: DWA and the learned DWA (BC, PPO), seeds {FIRST_SEED}..{FIRST_SEED + RUNS - 1}")
+    print(
+        f"\nThe {name} scenario: DWA and the learned DWA (BC, PPO) behind A* and the neural planner, "
+        f"seeds {FIRST_SEED}..{FIRST_SEED + RUNS - 1}"
+    )
     print(ratios + "\n" + table)
     text = (
-        f"The paper's {name} scenario, {RUNS} paired runs per controller (the same map, start, goal, obstacles and "
-        f"lidar-noise seeds {FIRST_SEED}..{FIRST_SEED + RUNS - 1}); `dwa` is the conventional DWA, `bc` and `ppo` "
-        "the learned DWA with the shipped behaviour-cloning and PPO-refined models. Figures: the first run of each "
-        "controller (learned in blue, DWA in orange).\n\n"
-        f"Headline, means and the learned DWA's ratio to the DWA:\n\n{ratios}\n{table}"
+        f"The paper's {name} scenario, {RUNS} paired runs per planner pair (the same map, start, goal, obstacles "
+        f"and lidar-noise seeds {FIRST_SEED}..{FIRST_SEED + RUNS - 1}); `dwa` is the conventional DWA, `bc` and "
+        "`ppo` the learned DWA with the shipped behaviour-cloning and PPO-refined models, all behind the A* expert; "
+        "`neural_fallback+...` the same behind the shipped neural global planner as deployed, with A* answering "
+        "when its rollout fails (`neural_fallback+ppo` is the paper's whole system; the row 'Global plans by the "
+        "fallback' says how often A* answered). Figures: the first run of each pair.\n\n"
+        f"Headline, means and each pair's ratio to A*+DWA:\n\n{ratios}\n{table}"
     )
     failed = [f"{r.planners} seed {r.seed}: {r.outcome.value}" for r in results if not r.succeeded]
     if failed:
@@ -247,7 +256,8 @@ def _reproduce(out: Path) -> Section:
         f"navlearn plan --map {DEMO_MAP} --start {start} --goal {goal} --planner neural   # the neural planner\n"
         f"navlearn evaluate global --maps {DEMO_MAP} --pairs {PAIRS} --seed {PAIR_SEED} --planner astar,neural\n"
         + "".join(
-            f"navlearn evaluate local --suite {name} --controller {','.join(CONTROLLERS)} {seeds}\n"
+            f"navlearn evaluate local --suite {name} --controller {','.join(CONTROLLERS)} "
+            f"--global-planner {','.join(GLOBAL_PLANNERS)} {seeds}\n"
             for name in SCENARIOS
         )
         + f"navlearn simulate --scenario {ANIMATED[0]} --controller {ANIMATED[1]} --seed {ANIMATED[2]}"

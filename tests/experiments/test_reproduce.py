@@ -2,8 +2,8 @@ from pathlib import Path
 
 import pytest
 
-from navlearn.cli import reproduce as rep
 from navlearn.errors import ConfigError
+from navlearn.experiments import reproduce as rep
 
 STAGES = ("global_data", "global_train", "global_eval", "bc", "ppo", "local_eval")
 
