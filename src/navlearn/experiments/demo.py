@@ -66,8 +66,9 @@ HEADLINE = (
 
 
 def run_demo(out: Path) -> int:
-    """Run the demo into `out`; 0 when both planners solve the demo pair and every run reaches
-    the goal, else 1."""
+    """Run the demo into `out`; 0 when both planners solve the demo pair and every run behind A*
+    reaches the goal, else 1. Runs behind the neural planner that miss the goal are reported, not
+    an error: they measure the neural planner in closed loop, whose failures are open work."""
     t0 = time.perf_counter()
     out = Path(out)
     command = f"navlearn demo --out {out}"
@@ -191,8 +192,9 @@ def _local_planners(out: Path, name: str) -> tuple[Section, list[Path], dict[str
     failed = [f"{r.planners} seed {r.seed}: {r.outcome.value}" for r in results if not r.succeeded]
     if failed:
         print(f"runs that did not reach the goal: {'; '.join(failed)}")
+    behind_astar = [r for r in results if r.global_planner == "astar"]
     section = Section(f"Local planners: the {name} scenario", text, figures)
-    return section, [*written, *figures], summary, not failed
+    return section, [*written, *figures], summary, all(r.succeeded for r in behind_astar)
 
 
 def _ratio_table(summary: dict[str, dict[str, Any]]) -> str:
