@@ -24,6 +24,7 @@ def add_train_parsers(train_sub: Any) -> None:
     bc.add_argument("--out", type=Path, required=True, help="run folder (data_*.npz, metrics.csv, last.pt, best.pt)")
     bc.add_argument("--epochs", type=int, help="maximum epochs (default: the preset's)")
     bc.add_argument("--seed", type=int, default=0, help="seed of the initialisation and batches (default 0)")
+    bc.set_defaults(handler=run_train)
     ppo = train_sub.add_parser("ppo", help="PPO fine-tuning of a BC model under the soft validity mask")
     ppo.add_argument("--preset", choices=PRESETS, default="quick", help="training size (default quick)")
     ppo.add_argument("--bc-model", type=Path, required=True, help="best.pt of `navlearn train bc`")
@@ -31,6 +32,7 @@ def add_train_parsers(train_sub: Any) -> None:
     ppo.add_argument("--out", type=Path, required=True, help="run folder (metrics.csv, last.zip, best.pt)")
     ppo.add_argument("--timesteps", type=int, help="environment steps (default: the preset's)")
     ppo.add_argument("--seed", type=int, default=0, help="seed of SB3 and the environments (default 0)")
+    ppo.set_defaults(handler=run_train)
 
 
 def add_offline_parser(ev_sub: Any) -> None:
@@ -40,6 +42,7 @@ def add_offline_parser(ev_sub: Any) -> None:
     off.add_argument("--controller", default="bc,ppo", help="comma-separated shipped models (default bc,ppo)")
     off.add_argument("--model", type=Path, nargs="*", default=(), help="model files instead of the shipped ones")
     off.add_argument("--json", action="store_true", help="print one JSON object")
+    off.set_defaults(handler=run_offline)
 
 
 def model_map(controllers: list[str], model: Path | None) -> dict[str, str]:

@@ -34,6 +34,7 @@ def add_parsers(sub: Any) -> None:
             help=f"(default {default!r})",
         )
     nav.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help="ROS remappings")
+    nav.set_defaults(handler=run_ros)
 
     sim = ros_sub.add_parser("sim", help="the navlearn simulator as ROS topics (map, odom, scan, tf, /clock; cmd_vel)")
     sim.add_argument("--scenario", default="static", help="a built-in scenario or a scenario YAML (default static)")
@@ -41,6 +42,7 @@ def add_parsers(sub: Any) -> None:
     sim.add_argument("--seed", type=int, default=0, help="seed of the lidar noise (default 0)")
     sim.add_argument("--send-goal", action="store_true", help="publish the scenario's goal (latched)")
     sim.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help="ROS remappings")
+    sim.set_defaults(handler=run_ros)
 
     replay = sub.add_parser("replay", help="run a local planner over a recorded bag and compare its commands")
     replay.add_argument("bag", type=Path, help="a ROS 2 bag folder (MCAP) from `navlearn simulate --bag`")
@@ -49,6 +51,7 @@ def add_parsers(sub: Any) -> None:
     replay.add_argument("--robot", help="robot profile name or YAML (default: the bag's, else turtlebot3_burger)")
     replay.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields")
     replay.add_argument("--json", action="store_true", help="print one JSON object")
+    replay.set_defaults(handler=run_replay)
 
 
 def _remaps(args: argparse.Namespace) -> list[str]:

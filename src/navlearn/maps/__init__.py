@@ -1,6 +1,6 @@
 """Maps, costmaps, map file formats and the procedural map generator."""
 
-from navlearn.maps.costmap import INSCRIBED, LETHAL, NO_INFORMATION, Costmap
+from navlearn.maps.costmap import INSCRIBED, LETHAL, NO_INFORMATION, Costmap, CostmapConfig
 from navlearn.maps.generate import FAMILIES, MapGenConfig, generate_map
 from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN, GridMap, GridSpec
 from navlearn.maps.io import (
@@ -32,6 +32,7 @@ __all__ = [
     "OCCUPIED",
     "UNKNOWN",
     "Costmap",
+    "CostmapConfig",
     "GridMap",
     "GridSpec",
     "MovingAIProblem",

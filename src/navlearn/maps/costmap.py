@@ -36,6 +36,20 @@ LETHAL = 254
 NO_INFORMATION = 255
 
 
+@dataclass(frozen=True)
+class CostmapConfig:
+    """Nav2 inflation settings of a costmap; the inscribed radius is the robot's (its profile)."""
+
+    inflation_radius: float = 0.55
+    """Nav2 inflation_radius: distance from an obstacle within which costs are inflated [m]."""
+    cost_scaling: float = 3.0
+    """Nav2 cost_scaling_factor: exponential decay rate of the inflated cost [1/m]."""
+
+    def __post_init__(self) -> None:
+        check_range("CostmapConfig", "inflation_radius", self.inflation_radius, 0.0)
+        check_range("CostmapConfig", "cost_scaling", self.cost_scaling, 0.0)
+
+
 @dataclass(frozen=True, eq=False)
 class Costmap:
     """A uint8 costmap [row, col] of Nav2 values on the geometry of the map it came from."""

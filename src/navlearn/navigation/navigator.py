@@ -27,7 +27,7 @@ costmap, or with no path, a goal is rejected with its reason.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,7 +37,7 @@ from navlearn.control.base import Command, LocalPlanner, RobotState, Scan
 from navlearn.control.dwa import DWACycle
 from navlearn.control.kinematics import RobotProfile
 from navlearn.errors import ConfigError
-from navlearn.maps import OCCUPIED, Costmap, GridMap
+from navlearn.maps import OCCUPIED, Costmap, CostmapConfig, GridMap
 from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION
 from navlearn.planning import GlobalPlanner
 
@@ -56,10 +56,8 @@ class NavigatorConfig:
     """Age of the latest scan beyond which the robot stops [s]."""
     odom_timeout: float = 0.5
     """Age of the latest odometry beyond which the robot stops [s]."""
-    inflation_radius: float = 0.55
-    """Costmap inflation radius [m]."""
-    cost_scaling: float = 3.0
-    """Costmap cost_scaling_factor [1/m]."""
+    costmap: CostmapConfig = field(default_factory=CostmapConfig)
+    """Inflation of the costmap the goal checks and the global planner see."""
     mark_scans: bool = True
     """Whether re-plans see the lidar returns seen so far (else the map alone)."""
     on_no_valid: str = "recover"
@@ -69,8 +67,6 @@ class NavigatorConfig:
         check_range("NavigatorConfig", "replan_period", self.replan_period, 0.0)
         check_range("NavigatorConfig", "scan_timeout", self.scan_timeout, 0.0, low_open=True)
         check_range("NavigatorConfig", "odom_timeout", self.odom_timeout, 0.0, low_open=True)
-        check_range("NavigatorConfig", "inflation_radius", self.inflation_radius, 0.0)
-        check_range("NavigatorConfig", "cost_scaling", self.cost_scaling, 0.0)
         if self.on_no_valid not in ON_NO_VALID:
             raise ConfigError(f"NavigatorConfig.on_no_valid must be one of {ON_NO_VALID}, got {self.on_no_valid!r}")
 
@@ -152,7 +148,8 @@ class Navigator:
         self._planned_at = -np.inf
 
     def _costmap(self, grid: GridMap) -> Costmap:
-        return Costmap.from_grid(grid, self.profile.radius, self.config.inflation_radius, self.config.cost_scaling)
+        cfg = self.config.costmap
+        return Costmap.from_grid(grid, self.profile.radius, cfg.inflation_radius, cfg.cost_scaling)
 
     def update_odometry(self, pose: ArrayLike, velocity: ArrayLike, now: float) -> None:
         """The robot's pose (x [m], y [m], theta [rad]) and velocity (v [m/s], w [rad/s]) at `now` [s]."""

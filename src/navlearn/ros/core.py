@@ -15,6 +15,7 @@ from navlearn.config import load_yaml
 from navlearn.control.dwa import DWAConfig
 from navlearn.control.kinematics import PROFILES, RobotProfile, robot_profile
 from navlearn.errors import ConfigError
+from navlearn.maps import CostmapConfig
 from navlearn.navigation import Navigator, NavigatorConfig
 from navlearn.registry import make_global_planner, make_local_planner
 from navlearn.ros.config import NodeConfig
@@ -43,8 +44,7 @@ def node_navigator(config: NodeConfig | None = None) -> Navigator:
         replan_period=cfg.replan_period,
         scan_timeout=cfg.scan_timeout,
         odom_timeout=cfg.odom_timeout,
-        inflation_radius=cfg.inflation_radius,
-        cost_scaling=cfg.cost_scaling,
+        costmap=CostmapConfig(cfg.inflation_radius, cfg.cost_scaling),
         on_no_valid="stop",
     )
     return Navigator(global_planner, local, profile, loop)

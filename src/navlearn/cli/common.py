@@ -1,0 +1,123 @@
+"""What the command modules share: exit codes, the output root, option parsing and the option
+groups several commands take (defaults from the config dataclasses)."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from navlearn.control.kinematics import TURTLEBOT3_BURGER
+from navlearn.errors import InputError
+from navlearn.maps import CostmapConfig
+from navlearn.registry import GLOBAL_PLANNERS
+
+EXIT_NO_PATH = 1
+EXIT_BAD_INPUT = 2
+DEFAULT_OUT = Path("navlearn_out")
+
+
+def parse_pair(text: str, name: str, kind: type = float) -> tuple[float, float]:
+    """'1.5,-2' -> (1.5, -2.0); raises InputError naming the option."""
+    parts = text.replace(" ", "").split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        a, b = (kind(p) for p in parts)
+    except ValueError:
+        raise InputError(f"{name} must be two {'integers' if kind is int else 'numbers'} 'A,B', got {text!r}") from None
+    if not (np.isfinite(a) and np.isfinite(b)):
+        raise InputError(f"{name} must be finite, got {text!r}")
+    return (a, b)
+
+
+def add_costmap_options(p: argparse.ArgumentParser) -> None:
+    """--robot-radius (default: the TurtleBot3 Burger's), --inflation-radius, --cost-scaling
+    (defaults: `CostmapConfig`)."""
+    robot, costmap = TURTLEBOT3_BURGER, CostmapConfig()
+    p.add_argument(
+        "--robot-radius",
+        type=float,
+        default=robot.radius,
+        help=f"robot radius [m] (default {robot.radius}, TurtleBot3 Burger)",
+    )
+    p.add_argument(
+        "--inflation-radius",
+        type=float,
+        default=costmap.inflation_radius,
+        help=f"Nav2 inflation radius [m] (default {costmap.inflation_radius})",
+    )
+    p.add_argument(
+        "--cost-scaling",
+        type=float,
+        default=costmap.cost_scaling,
+        help=f"Nav2 cost_scaling_factor [1/m] (default {costmap.cost_scaling})",
+    )
+
+
+def add_neural_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--model", type=Path, help="neural planner checkpoint (default: the model shipped in the package)")
+    p.add_argument("--fallback", action="store_true", help="neural planner: fall back to A* when the rollout fails")
+    p.add_argument(
+        "--backtrack", type=int, default=8, help="neural planner: dead ends a rollout may back out of (default 8)"
+    )
+    p.add_argument(
+        "--tries",
+        type=int,
+        default=4,
+        help="neural planner: symmetries of the window tried in turn, 1..8 (default 4; 1 + --backtrack 0: the paper)",
+    )
+    p.add_argument(
+        "--backend",
+        choices=["auto", "torch", "onnx"],
+        default="auto",
+        help="neural planner inference: auto = onnxruntime for the shipped model when installed (default auto)",
+    )
+
+
+def add_global_planner_options(p: argparse.ArgumentParser, many: bool) -> None:
+    p.add_argument(
+        "--global-planner",
+        default="astar",
+        help=f"global planner{'s, comma-separated' if many else ''}: {', '.join(GLOBAL_PLANNERS.names())} "
+        "or a model file (default astar)",
+    )
+    p.add_argument("--global-model", type=Path, help="model file of the neural global planner (default: the shipped)")
+
+
+def costmap_from_args(args: argparse.Namespace, grid):
+    from navlearn.maps import Costmap
+
+    return Costmap.from_grid(
+        grid,
+        robot_radius=args.robot_radius,
+        inflation_radius=args.inflation_radius,
+        cost_scaling_factor=args.cost_scaling,
+    )
+
+
+def neural_planner_from_args(args: argparse.Namespace, model: Path | None = None) -> Any:
+    """The neural planner of `model` (default --model, else the shipped one); torch is imported
+    only here."""
+    from navlearn.planning.neural.planner import NeuralPlanner
+
+    return NeuralPlanner.from_checkpoint(
+        model or args.model, fallback=args.fallback, backtrack=args.backtrack, backend=args.backend, tries=args.tries
+    )
+
+
+PAIR_OPTIONS = ("--start", "--goal", "--size")
+
+
+def join_negative_pairs(argv: Sequence[str]) -> list[str]:
+    """Let '--start -2,-0.5' through argparse, which takes '-2,-0.5' for an option."""
+    out: list[str] = []
+    for arg in argv:
+        if out and out[-1] in PAIR_OPTIONS and arg[:1] == "-" and arg[1:2].isdigit() | (arg[1:2] == "."):
+            out[-1] = f"{out[-1]}={arg}"
+        else:
+            out.append(arg)
+    return out

@@ -1,0 +1,160 @@
+"""`navlearn evaluate local|global|offline`: closed-loop suites, paired global-planner comparisons, Table VI."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from navlearn.cli import learned as learned_cli
+from navlearn.cli.common import DEFAULT_OUT, add_global_planner_options, add_neural_options, neural_planner_from_args
+from navlearn.errors import InputError
+from navlearn.registry import SUITES, make_global_planner
+
+
+def add_parser(sub: Any) -> None:
+    ev = sub.add_parser("evaluate", help="run evaluation suites")
+    ev_sub = ev.add_subparsers(dest="evaluate_command", required=True, metavar="KIND")
+    local = ev_sub.add_parser("local", help="closed-loop suites of local planners (paired trials)")
+    local.add_argument("--suite", required=True, choices=SUITES.names(), help="an evaluation suite")
+    local.add_argument("--maps", nargs="+", default=(), help="map_server maps for the maps suite")
+    local.add_argument("--barn-dir", type=Path, help="BARN folder with grid_files/ and path_files/")
+    local.add_argument("--worlds", help="BARN world ids, e.g. 0,6,12 (default: all in --barn-dir)")
+    local.add_argument("--controller", default="dwa", help="comma-separated: dwa, teacher, bc, ppo, learned")
+    add_global_planner_options(local, many=True)
+    local.add_argument("--model", type=Path, help="model file for the learned controller (or for bc or ppo)")
+    local.add_argument(
+        "--runs",
+        type=int,
+        default=10,
+        help="runs per scenario (static, obstacle), per world (barn), per map (maps); scenarios (random); default 10",
+    )
+    local.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    local.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    local.add_argument("--out", type=Path, help="output folder (default navlearn_out/eval/SUITE)")
+    local.add_argument("--bags", type=Path, help="also write every run as a ROS 2 bag (MCAP) into this folder")
+    local.add_argument("--json", action="store_true", help="print one JSON object")
+    local.set_defaults(handler=run_local)
+    learned_cli.add_offline_parser(ev_sub)
+
+    glob = ev_sub.add_parser("global", help="paired comparison of global planners on the same start-goal pairs")
+    where = glob.add_mutually_exclusive_group(required=True)
+    where.add_argument("--maps", nargs="+", help="map files (map_server yaml, MovingAI .map, BARN .npy)")
+    where.add_argument("--family", choices=["open", "obstacle_rich"], help="generated test maps (never training maps)")
+    where.add_argument(
+        "--data", type=Path, help="rollout success of the neural planner on a dataset split's episodes (--split)"
+    )
+    glob.add_argument("--split", choices=["train", "val", "test"], default="test", help="with --data (default test)")
+    glob.add_argument("--n-maps", type=int, default=5, help="generated maps with --family (default 5)")
+    glob.add_argument("--pairs", type=int, default=20, help="start-goal pairs per map (default 20)")
+    glob.add_argument("--seed", type=int, default=0)
+    glob.add_argument("--planner", default="astar,neural", help="comma-separated planners (default astar,neural)")
+    glob.add_argument("--paper-model", type=Path, help="checkpoint of the paper variant, for the planner neural_paper")
+    add_neural_options(glob)
+    glob.add_argument("--out", type=Path, help="write summary.json, results.md, examples.md and figures here")
+    glob.add_argument("--robot-radius", type=float, default=0.105, help="robot radius [m] (default 0.105)")
+    glob.add_argument("--json", action="store_true", help="print one JSON object")
+
+    glob.set_defaults(handler=run_global)
+
+
+def run_local(args: argparse.Namespace) -> int:
+    from navlearn.evaluation.records import aggregate
+    from navlearn.evaluation.report import write_figures, write_outputs
+    from navlearn.evaluation.runner import build_trials, run_suite, scenario_for
+
+    controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
+    worlds = None
+    if args.worlds:
+        try:
+            worlds = [int(w) for w in args.worlds.split(",")]
+        except ValueError:
+            raise InputError(f"--worlds must be comma-separated integers, got {args.worlds!r}") from None
+    from navlearn.control.kinematics import TURTLEBOT3_BURGER
+    from navlearn.registry import make_global_planner, make_local_planner
+
+    models = learned_cli.model_map(controllers, args.model)
+    global_planners = [g.strip() for g in args.global_planner.split(",") if g.strip()]
+    global_models = {g: str(args.global_model) for g in global_planners if g != "astar"} if args.global_model else {}
+    for name in controllers:  # a bad name or model fails before any run
+        make_local_planner(name, TURTLEBOT3_BURGER, model=models.get(name))
+    for name in global_planners:
+        make_global_planner(name, global_models.get(name))
+    trials = build_trials(
+        args.suite,
+        controllers,
+        args.runs,
+        args.seed,
+        args.maps,
+        args.barn_dir,
+        worlds,
+        models,
+        global_planners,
+        global_models,
+    )
+    out = args.out or DEFAULT_OUT / "eval" / args.suite
+    results = run_suite(trials, out, workers=args.workers, progress=not args.json, bag_dir=args.bags)
+    summary = aggregate(results)
+    files = write_outputs(out, args.suite, results, summary)
+    first_key = trials[0].key
+    files += write_figures(out, scenario_for(trials[0]), [r for r in results if r.key == first_key])
+    if args.json:
+        print(json.dumps({"suite": args.suite, "controllers": summary, "out": str(out)}))
+    else:
+        from navlearn.evaluation.report import summary_table
+
+        print(summary_table(args.suite, summary))
+        print(f"wrote {', '.join(str(f) for f in files)}")
+    return 0
+
+
+def run_global(args: argparse.Namespace) -> int:
+    from navlearn.evaluation.global_planners import (
+        results_table,
+        run_pairs,
+        split_rollout_success,
+        summarise,
+        write_global_outputs,
+    )
+    from navlearn.maps import Costmap, MapGenConfig, generate_map, resolve_map
+    from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
+
+    if args.data:
+        result = split_rollout_success(neural_planner_from_args(args), args.data, args.split)
+        print(
+            json.dumps(result)
+            if args.json
+            else f"{args.split} episodes {result['episodes']}: rollout success "
+            f"{100 * result['success_rate']:.1f}% {result['statuses']}"
+        )
+        return 0
+    if args.maps:
+        grids = [resolve_map(m) for m in args.maps]
+    else:
+        base = SPLIT_MAP_SEED_BASE["test"] + 500_000 + args.seed * 1000
+        grids = [generate_map(MapGenConfig.for_family(args.family), base + i) for i in range(args.n_maps)]
+    costmaps = [Costmap.from_grid(g, robot_radius=args.robot_radius) for g in grids]
+    planners: dict[str, Any] = {}
+    for name in (p.strip() for p in args.planner.split(",") if p.strip()):
+        if name == "neural":
+            planners[name] = neural_planner_from_args(args)
+        elif name == "neural_paper":
+            if args.paper_model is None:
+                raise InputError("the planner neural_paper needs --paper-model PATH (a paper-variant best.pt)")
+            planners[name] = neural_planner_from_args(args, args.paper_model)
+        else:
+            planners[name] = make_global_planner(name)
+    records = run_pairs(costmaps, planners, args.pairs, args.seed)
+    summary = summarise(records)
+    where = ", ".join(args.maps) if args.maps else f"{args.n_maps} generated {args.family} test maps"
+    title = f"Global planners on {where}: {args.pairs} pairs per map, seed {args.seed}"
+    if args.out:
+        write_global_outputs(args.out, title, costmaps, records)
+    if args.json:
+        print(json.dumps({"planners": summary}))
+    else:
+        print(results_table(title, summary), end="")
+        if args.out:
+            print(f"wrote {args.out}/summary.json, results.md, examples.md and example figures")
+    return 0

@@ -1,0 +1,45 @@
+"""`navlearn demo` and `navlearn reproduce`: the pipelines of `navlearn.experiments`."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from navlearn.cli.common import DEFAULT_OUT
+
+
+def add_demo_parser(sub: Any) -> None:
+    demo = sub.add_parser(
+        "demo", help="A* and the neural planner, DWA and the learned DWA on built-in data; tables, report, GIF"
+    )
+    demo.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT / "demo", help="output folder (default navlearn_out/demo)"
+    )
+
+    demo.set_defaults(handler=run_demo)
+
+
+def add_reproduce_parser(sub: Any) -> None:
+    rep = sub.add_parser("reproduce", help="the paper's whole pipeline, resumable, and one report")
+    rep.add_argument("--preset", choices=["tiny", "quick", "paper"], default="quick", help="(default quick)")
+    rep.add_argument("--out", type=Path, help="output folder (default navlearn_out/reproduce_PRESET)")
+    rep.add_argument("--workers", type=int, default=1, help="processes for data and suites (default 1)")
+
+    rep.set_defaults(handler=run_reproduce)
+
+
+def run_demo(args: argparse.Namespace) -> int:
+    """`navlearn demo`."""
+    from navlearn.experiments.demo import run_demo as demo
+
+    return demo(args.out)
+
+
+def run_reproduce(args: argparse.Namespace) -> int:
+    """`navlearn reproduce`."""
+    from navlearn.experiments.reproduce import reproduce
+
+    html = reproduce(args.preset, args.out or DEFAULT_OUT / f"reproduce_{args.preset}", args.workers)
+    print(f"report: {html} and {html.with_suffix('.md')}")
+    return 0

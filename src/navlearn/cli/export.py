@@ -1,0 +1,43 @@
+"""`navlearn export onnx`: a learned model as one ONNX file."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+
+def add_parser(sub: Any) -> None:
+    export = sub.add_parser("export", help="export trained models")
+    export_sub = export.add_subparsers(dest="export_command", required=True, metavar="FORMAT")
+    onnx = export_sub.add_parser("onnx", help="a learned model as ONNX (onnxruntime inference)")
+    onnx.add_argument(
+        "--kind",
+        choices=["global", "local"],
+        default="global",
+        help="global: the fast neural global planner; local: the learned DWA's selector (default global)",
+    )
+    onnx.add_argument(
+        "--model",
+        type=Path,
+        help="global: a fast-variant best.pt; local: a learned-DWA model file (default: the shipped model; local: PPO)",
+    )
+    onnx.add_argument("--out", type=Path, required=True, help="output .onnx file")
+
+    onnx.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.kind == "local":
+        from navlearn.control.learned.deploy import export_onnx as export_local
+        from navlearn.control.learned.selector import shipped_model_path as shipped_local
+
+        path = export_local(args.model or shipped_local("ppo"), args.out)
+        print(f"wrote {path} (use it with --controller learned --model {path})")
+        return 0
+    from navlearn.planning.neural.deploy import export_onnx
+    from navlearn.planning.neural.planner import shipped_model_path
+
+    path = export_onnx(args.model or shipped_model_path(), args.out)
+    print(f"wrote {path} (use it with --model {path})")
+    return 0

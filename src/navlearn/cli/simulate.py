@@ -1,0 +1,80 @@
+"""`navlearn simulate`: one closed-loop episode in the simulator."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from navlearn.cli.common import EXIT_NO_PATH, add_global_planner_options
+from navlearn.errors import InputError
+
+
+def add_parser(sub: Any) -> None:
+    sim = sub.add_parser("simulate", help="run one closed-loop episode in the simulator")
+    sim.add_argument("--scenario", required=True, help="a built-in scenario (static, obstacle) or a scenario YAML")
+    sim.add_argument(
+        "--controller", default="dwa", help="local planner: dwa, teacher, bc, ppo, learned (--model) or a model file"
+    )
+    sim.add_argument("--model", type=Path, help="model file of the local planner (learned; or bc, ppo)")
+    add_global_planner_options(sim, many=False)
+    sim.add_argument("--seed", type=int, default=0, help="seed of the lidar noise (default 0)")
+    sim.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields (critic weights, horizon, ...)")
+    sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
+    sim.add_argument("--json", action="store_true", help="print one JSON object")
+    sim.add_argument("--bag", type=Path, help="write the episode as a ROS 2 bag (MCAP) folder")
+
+    sim.set_defaults(handler=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from navlearn.evaluation.metrics import episode_summary
+    from navlearn.sim.episode import run_episode
+    from navlearn.sim.scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    if args.bag and Path(args.bag).exists():
+        raise InputError(f"--bag {args.bag} already exists")
+    dwa_config = None
+    if args.dwa_config:
+        from navlearn.config import load_yaml
+        from navlearn.control.dwa import DWAConfig
+
+        dwa_config = load_yaml(DWAConfig, args.dwa_config)
+    record = run_episode(
+        scenario,
+        controller=args.controller,
+        seed=args.seed,
+        dwa_config=dwa_config,
+        model=args.model,
+        keep_scans=args.bag is not None,
+        global_planner=args.global_planner,
+        global_model=args.global_model,
+    )
+    summary = episode_summary(record)
+    if args.bag:
+        from navlearn.ros.bag import write_episode_bag
+
+        summary["bag"] = str(write_episode_bag(args.bag, record, scenario))
+    if args.plot:
+        from navlearn.sim.render import save_episode_figure
+
+        figure = save_episode_figure(
+            Path(args.plot) / f"{scenario.name}_{args.controller}_{args.seed}.png", scenario, [record]
+        )
+        summary["figure"] = str(figure)
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(
+            f"{scenario.name} with {args.global_planner}+{args.controller} (seed {args.seed}): {record.outcome} "
+            f"after {summary['time_s']} s, driven {summary['path_length_m']} m "
+            f"(first plan {summary['reference_length_m']} m), "
+            f"goal error {summary['goal_error_m']} m"
+        )
+        if args.plot:
+            print(f"figure: {summary['figure']}")
+        if args.bag:
+            print(f"bag: {summary['bag']}")
+    return 0 if record.outcome == "success" else EXIT_NO_PATH

@@ -1,0 +1,70 @@
+"""`navlearn train global|bc|ppo`: train the learned planners (torch is imported only in the handlers)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from navlearn.cli import learned as learned_cli
+from navlearn.errors import InputError
+
+
+def add_parser(sub: Any) -> None:
+    train = sub.add_parser("train", help="train learned planners")
+    train_sub = train.add_subparsers(dest="train_command", required=True, metavar="KIND")
+    train_global = train_sub.add_parser("global", help="the neural global planner")
+    train_global.add_argument("--data", type=Path, required=True, help="dataset folder from `navlearn data global`")
+    train_global.add_argument("--out", type=Path, required=True, help="run folder (metrics.csv, last.pt, best.pt)")
+    train_global.add_argument("--variant", choices=["fast", "paper"], default="fast")
+    train_global.add_argument("--width", type=int, default=32, help="channels of the first stage (default 32)")
+    train_global.add_argument("--epochs", type=int, default=10)
+    train_global.add_argument("--batch-size", type=int, default=64, help="samples per batch, paper variant (64)")
+    train_global.add_argument(
+        "--episodes-per-batch", type=int, default=8, help="episodes per batch, fast variant (default 8)"
+    )
+    train_global.add_argument("--lr", type=float, default=3e-4, help="AdamW learning rate (default 3e-4)")
+    train_global.add_argument("--cosine", action="store_true", help="cosine learning-rate decay to 0 over the epochs")
+    train_global.add_argument(
+        "--bottleneck", type=int, default=4, help="fast variant: extra blocks at 1/8 resolution (default 4)"
+    )
+    train_global.add_argument(
+        "--dense-cells", type=int, default=256, help="fast variant: cost-to-go-labelled cells per episode (default 256)"
+    )
+    train_global.add_argument("--max-steps-per-epoch", type=int, help="cap on batches per epoch (default: all)")
+    train_global.add_argument(
+        "--rollout-episodes", type=int, default=50, help="validation episodes rolled out per epoch (default 50)"
+    )
+    train_global.add_argument("--seed", type=int, default=0)
+    train_global.set_defaults(handler=run)
+    learned_cli.add_train_parsers(train_sub)
+
+
+def run(args: argparse.Namespace) -> int:
+    from navlearn.planning.neural.model import ModelConfig
+    from navlearn.train.global_planner import TrainConfig, train
+
+    meta_path = Path(args.data) / "meta.json"
+    if not meta_path.is_file():
+        raise InputError(f"{args.data}: no meta.json; make the dataset with `navlearn data global`")
+    size = int(json.loads(meta_path.read_text())["config"]["size"])
+    config = TrainConfig(
+        model=ModelConfig(variant=args.variant, size=size, width=args.width, bottleneck=args.bottleneck),
+        epochs=args.epochs,
+        batch_size=args.batch_size,
+        episodes_per_batch=args.episodes_per_batch,
+        lr=args.lr,
+        cosine=args.cosine,
+        dense_cells=args.dense_cells,
+        rollout_episodes=args.rollout_episodes,
+        max_steps_per_epoch=args.max_steps_per_epoch,
+        seed=args.seed,
+    )
+    best = train(config, args.data, args.out)
+    print(
+        f"best epoch {best['epoch']}: rollout success {best['rollout_success']:.3f}, "
+        f"val accuracy {best['val_action_accuracy']:.3f}; model {Path(args.out) / 'best.pt'}, "
+        f"Table I in {Path(args.out) / 'table_i.md'}"
+    )
+    return 0
