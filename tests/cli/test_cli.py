@@ -207,7 +207,7 @@ def test_neural_pipeline_through_the_cli(tmp_path: Path, capsys):  # type: ignor
         )
         == 2
     )
-    assert "not a navlearn neural-planner checkpoint" in capsys.readouterr().err
+    assert "cannot read the navlearn neural-planner checkpoint" in capsys.readouterr().err
     model = ["--model", str(run / "best.pt"), "--json"]
     assert main(["evaluate", "global", "--data", str(data), "--split", "val", "--tries", "1", *model]) == 0
     split = json.loads(capsys.readouterr().out)

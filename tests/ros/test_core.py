@@ -265,15 +265,11 @@ def test_a_new_map_replans_at_once_and_periodic_replans_follow_the_period(scenar
 
 
 def test_the_neural_global_planner_plans_the_goal(scenario, tmp_path):
-    import torch
-
-    from navlearn.planning.neural.model import ModelConfig, build_model
+    from navlearn.planning.neural.model import ModelConfig, build_model, save_model
     from navlearn.planning.neural.planner import NeuralPlanner
 
     config = ModelConfig(variant="fast", size=32, width=8)
-    torch.save(
-        {"model_config": dataclasses.asdict(config), "model": build_model(config).state_dict()}, tmp_path / "m.pt"
-    )
+    save_model(tmp_path / "m.pt", build_model(config), config)
     nav, _ = ready(scenario, global_planner="neural", global_model=str(tmp_path / "m.pt"))
     assert isinstance(nav.global_planner, NeuralPlanner) and nav.global_planner.fallback  # untrained: A* steps in
     decision = nav.set_goal(scenario.goal, 0.0)

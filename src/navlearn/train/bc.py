@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from torch import nn
 
 from navlearn.atomic import atomic_path, write_text
+from navlearn.checkpoint import save_torch
 from navlearn.config import check_range
 from navlearn.control.dwa.planner import DWAPlanner
 from navlearn.control.kinematics import robot_profile
@@ -49,6 +50,8 @@ from navlearn.sim.scenarios import random_scenario
 from navlearn.train.common import load_checkpoint, pick_preset, tensorboard_writer
 
 SPLITS = ("train", "val", "meta")
+CHECKPOINT_FORMAT = "navlearn-bc-checkpoint-v1"
+"""A BC run's last.pt: state dicts, counters, the config and the RNG state (plain data only)."""
 SPLIT_SEED_BASE = {"train": 1_000_000, "val": 2_000_000, "meta": 3_000_000}
 """Scenario (map) seed of episode i of a split: base + i."""
 
@@ -282,7 +285,7 @@ def train(config: BCConfig, out: str | Path, progress: bool = True, command: str
     rnd, epoch, best, stale = 0, 0, dict(fresh), 0
     last = out / "last.pt"
     if last.is_file():
-        state = load_checkpoint(last, config_dict)
+        state = load_checkpoint(last, config_dict, CHECKPOINT_FORMAT)
         model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
         rnd, epoch, best, stale = state["round"], state["epoch"] + 1, state["best"], state["stale"]
@@ -332,10 +335,9 @@ def train(config: BCConfig, out: str | Path, progress: bool = True, command: str
                 save_model(out / "best.pt", model, _card(config, splits, parts, row, command))
             else:
                 stale += 1
-            state = {"model": model.state_dict(), "optimiser": optimiser.state_dict(), "round": rnd, "epoch": epoch}
+            state = {"format": CHECKPOINT_FORMAT, "model": model.state_dict(), "optimiser": optimiser.state_dict(), "round": rnd, "epoch": epoch}
             state.update(best=best, stale=stale, config=config_dict, torch_rng=torch.get_rng_state())
-            with atomic_path(last) as tmp:
-                torch.save(state, tmp)
+            save_torch(last, state)
         rnd, epoch, stale = rnd + 1, 0, 0
         if rnd <= config.dagger_rounds:
             best_model = load_model(out / "best.pt")[0]

@@ -6,6 +6,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any, TypeVar
 
+from navlearn.checkpoint import load_torch
 from navlearn.errors import ConfigError, InputError
 
 T = TypeVar("T")
@@ -23,15 +24,15 @@ def with_overrides(config: T, **fields: Any) -> T:
     return replace(config, **{k: v for k, v in fields.items() if v is not None})  # type: ignore[type-var]
 
 
-def load_checkpoint(path: Path, config: dict[str, Any]) -> dict[str, Any]:
-    """The torch checkpoint at `path` (a run's last.pt), checked to hold the same `config`."""
-    import torch
-
+def load_checkpoint(path: Path, config: dict[str, Any], format: str) -> dict[str, Any]:
+    """The torch checkpoint at `path` (a run's last.pt, of `format`), loaded with weights_only=True
+    (`navlearn.checkpoint`) and checked to hold the same `config`."""
     try:
-        state: dict[str, Any] = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as exc:  # a truncated or foreign file
-        raise InputError(f"{path}: cannot read the checkpoint ({exc}); delete it to start over") from None
-    if not isinstance(state, dict) or state.get("config") != config:
+        state = load_torch(path, "checkpoint", format)
+    except InputError as exc:  # a truncated, foreign or crafted file
+        reason = str(exc).removeprefix(f"{path}: ")
+        raise InputError(f"{path}: cannot read the checkpoint ({reason}); delete it to start over") from None
+    if state.get("config") != config:
         raise ConfigError(f"{path} was trained with another config (only epochs may change); use a new folder")
     return state
 

@@ -32,7 +32,8 @@ import torch
 from torch import nn
 from torch.utils.data import DataLoader, Dataset
 
-from navlearn.atomic import atomic_path, write_text
+from navlearn.atomic import write_text
+from navlearn.checkpoint import load_torch
 from navlearn.config import check_range
 from navlearn.errors import ConfigError
 from navlearn.planning.base import PlanStatus
@@ -40,7 +41,7 @@ from navlearn.planning.neural.augment import ACTION_MAPS, remap_move_masks, tran
 from navlearn.planning.neural.cost_to_go import optimal_moves
 from navlearn.planning.neural.dataset import ExpertSplit, load_split
 from navlearn.planning.neural.encoding import encode, one_hot, static_channels
-from navlearn.planning.neural.model import FastNet, ModelConfig, build_model
+from navlearn.planning.neural.model import FORMAT, FastNet, ModelConfig, build_model, save_model
 from navlearn.planning.neural.planner import rollout
 from navlearn.train.common import load_checkpoint, tensorboard_writer
 
@@ -253,11 +254,6 @@ def rollout_success(model: nn.Module, split: ExpertSplit, episodes: int, device:
     return ok / max(n_ep, 1)
 
 
-def _save(path: Path, payload: dict[str, Any]) -> None:
-    with atomic_path(path) as tmp:
-        torch.save(payload, tmp)
-
-
 def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool = True) -> dict[str, Any]:
     """Train on the dataset in `data`, writing metrics.csv, last.pt and best.pt in `out`;
     returns the best checkpoint's metrics."""
@@ -278,8 +274,8 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     start_epoch, best = 0, {"rollout_success": -1.0}
     last = out / "last.pt"
     if last.is_file():
-        state = load_checkpoint(last, config_dict)
-        model.load_state_dict(state["model"])
+        state = load_checkpoint(last, config_dict, FORMAT)
+        model.load_state_dict(state["state_dict"])
         optimiser.load_state_dict(state["optimiser"])
         start_epoch, best = state["epoch"] + 1, state["best"]
         torch.set_rng_state(state["torch_rng"])
@@ -331,24 +327,23 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
         if writer is not None:
             for name in fields[1:]:
                 writer.add_scalar(f"global/{name}", row[name], epoch)
-        payload = {"model": model.state_dict(), "model_config": asdict(config.model), "metrics": row}
         if success > best["rollout_success"]:
             best = row
-            _save(out / "best.pt", payload)
-        _save(
+            save_model(out / "best.pt", model, config.model, metrics=row)
+        save_model(
             last,
-            {
-                **payload,
-                "optimiser": optimiser.state_dict(),
-                "epoch": epoch,
-                "best": best,
-                "config": config_dict,
-                "torch_rng": torch.get_rng_state(),
-            },
+            model,
+            config.model,
+            metrics=row,
+            optimiser=optimiser.state_dict(),
+            epoch=epoch,
+            best=best,
+            config=config_dict,
+            torch_rng=torch.get_rng_state(),
         )
     if writer is not None:
         writer.close()
-    final = torch.load(last, map_location="cpu", weights_only=False)["metrics"]
+    final = load_torch(last, "checkpoint", FORMAT)["metrics"]
     write_text(out / "table_i.md", table_i(best, final, config.rollout_episodes))
     return best
 

@@ -211,35 +211,28 @@ def train(
     config_dict = json.loads(json.dumps(asdict(config)))
     last = out / "last.zip"
     meta_path = out / "run.json"
+    agent = PPO(
+        SoftMaskPolicy,
+        vec,
+        learning_rate=config.learning_rate,
+        n_steps=config.n_steps,
+        batch_size=config.batch_size,
+        n_epochs=config.n_epochs,
+        gamma=config.gamma,
+        gae_lambda=config.gae_lambda,
+        clip_range=config.clip_range,
+        ent_coef=config.ent_coef,
+        vf_coef=config.vf_coef,
+        policy_kwargs={
+            "selector": {**asdict(bc.config), "hidden": list(bc.config.hidden)},
+            "critic_hidden": config.critic_hidden,
+        },
+        seed=config.seed,
+        device="cpu",
+    )
     if last.is_file():
-        meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
-        if meta.get("config") != config_dict:
-            raise ConfigError(f"{last} was trained with another config; use a new folder")
-        try:
-            agent = PPO.load(last, env=vec, device="cpu")
-        except Exception as exc:  # a truncated or foreign file
-            raise InputError(f"{last}: cannot read the checkpoint ({exc}); delete it to start over") from None
-        best = meta["best"]
+        best = _resume(agent, last, meta_path, config_dict)
     else:
-        agent = PPO(
-            SoftMaskPolicy,
-            vec,
-            learning_rate=config.learning_rate,
-            n_steps=config.n_steps,
-            batch_size=config.batch_size,
-            n_epochs=config.n_epochs,
-            gamma=config.gamma,
-            gae_lambda=config.gae_lambda,
-            clip_range=config.clip_range,
-            ent_coef=config.ent_coef,
-            vf_coef=config.vf_coef,
-            policy_kwargs={
-                "selector": {**asdict(bc.config), "hidden": list(bc.config.hidden)},
-                "critic_hidden": config.critic_hidden,
-            },
-            seed=config.seed,
-            device="cpu",
-        )
         agent.policy.actor.load_state_dict(bc.state_dict())  # type: ignore[union-attr]
         score = validation_return(bc, config)
         best = {"timesteps": 0, **score}
@@ -263,11 +256,31 @@ def train(
             save_model(out / "best.pt", actor, _card(bc_card, config, best, command))
         with atomic_path(last, suffix=".zip") as tmp:
             agent.save(tmp)
-        write_text(meta_path, json.dumps({"config": config_dict, "best": best}))
+        counters = {"num_timesteps": agent.num_timesteps, "n_updates": agent._n_updates}
+        write_text(meta_path, json.dumps({"config": config_dict, "best": best, **counters}))
     bar.close()
     _copy_metrics(out)
     vec.close()
     return finish_summary(out, best, Path(data) if data is not None else Path(bc_model).parent)
+
+
+def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any]) -> dict[str, Any]:
+    """Load last.zip's tensors into `agent` and its counters from run.json; returns the best
+    validation entry. Only the zip's .pth members are read, with weights_only=True
+    (SB3's `set_parameters`): its pickled "data" member, which `PPO.load` would unpickle, never is."""
+    try:
+        meta = json.loads(meta_path.read_text())
+        counters = int(meta["num_timesteps"]), int(meta["n_updates"]), meta["best"], meta["config"]
+    except (OSError, ValueError, KeyError, TypeError):
+        raise InputError(f"{meta_path}: missing or unreadable (it belongs to {last}); delete both to start over") from None
+    if counters[3] != config_dict:
+        raise ConfigError(f"{last} was trained with another config; use a new folder")
+    try:
+        agent.set_parameters(str(last), exact_match=True, device="cpu")
+    except Exception:  # a truncated, foreign or crafted file (weights_only refuses objects)
+        raise InputError(f"{last}: cannot read the checkpoint (not a navlearn PPO checkpoint); delete it to start over") from None
+    agent.num_timesteps, agent._n_updates = counters[0], counters[1]
+    return cast(dict[str, Any], counters[2])
 
 
 class _Progress(BaseCallback):

@@ -9,7 +9,7 @@ from navlearn.evaluation.global_planners import sample_pairs
 from navlearn.maps import Costmap, generate_map
 from navlearn.planning.neural.deploy import OnnxFastNet, export_onnx
 from navlearn.planning.neural.encoding import encode, static_channels
-from navlearn.planning.neural.model import ModelConfig, build_model
+from navlearn.planning.neural.model import ModelConfig, build_model, save_model
 from navlearn.planning.neural.planner import NeuralPlanner
 
 CONFIG = ModelConfig(variant="fast", size=32, width=8)
@@ -17,12 +17,8 @@ CONFIG = ModelConfig(variant="fast", size=32, width=8)
 
 @pytest.fixture(scope="module")
 def checkpoint(tmp_path_factory) -> Path:  # type: ignore[no-untyped-def]
-    from dataclasses import asdict
-
     torch.manual_seed(0)
-    path = tmp_path_factory.mktemp("onnx") / "model.pt"
-    torch.save({"model": build_model(CONFIG).state_dict(), "model_config": asdict(CONFIG)}, path)
-    return path
+    return save_model(tmp_path_factory.mktemp("onnx") / "model.pt", build_model(CONFIG), CONFIG)
 
 
 def test_onnx_arrays_equal_torch_and_plans_are_the_same(checkpoint: Path, tmp_path: Path):

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 from torch import nn
 
 from navlearn.atomic import atomic_path
+from navlearn.checkpoint import load_torch
 from navlearn.config import check_range
 from navlearn.control.learned.features import N_CONTEXT, N_PER_CANDIDATE, observation_size
 from navlearn.errors import ConfigError, InputError
@@ -126,12 +127,7 @@ def load_model(path: str | os.PathLike[str]) -> tuple[SelectorMLP, dict[str, Any
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such learned-DWA model file")
-    try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as exc:  # truncated, foreign or not a torch file at all
-        raise InputError(f"{path}: cannot read the learned-DWA model ({type(exc).__name__}: {exc})") from None
-    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise InputError(f"{path}: not a learned-DWA model file (expected format {FORMAT!r})")
+    payload = load_torch(path, "learned-DWA model", FORMAT)
     try:
         model = SelectorMLP(SelectorConfig(**payload["config"]))
         model.load_state_dict(payload["state_dict"])

@@ -19,8 +19,9 @@ path-mask logits (B, S, S)); the path head is the auxiliary output used only in 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import torch
@@ -29,9 +30,13 @@ from torch import Tensor, nn
 from torch.nn import functional as F
 
 from navlearn.config import check_range
-from navlearn.errors import ConfigError, NavlearnError
+from navlearn.checkpoint import load_torch, save_torch
+from navlearn.errors import ConfigError, InputError
 
 VARIANTS = ("paper", "fast")
+FORMAT = "navlearn-neural-global-v1"
+"""Checkpoint format: {"format": FORMAT, "model_config": ModelConfig fields, "state_dict": the
+network's tensors, "metrics": numbers} (+ the training state in a run's last.pt)."""
 
 
 @dataclass(frozen=True)
@@ -183,18 +188,25 @@ def build_model(config: ModelConfig) -> PaperNet | FastNet:
     return PaperNet(config) if config.variant == "paper" else FastNet(config)
 
 
+def save_model(path: str | Path, model: nn.Module, model_config: ModelConfig, **extra: Any) -> Path:
+    """Write a `FORMAT` checkpoint of `model` (plus `extra` plain-data entries) atomically."""
+    entries = {"format": FORMAT, "model_config": asdict(model_config), "state_dict": model.state_dict()}
+    return save_torch(path, {**entries, **extra})
+
+
 def load_model(path: str | Path, device: str = "cpu") -> tuple[PaperNet | FastNet, ModelConfig]:
-    """A trained network from a checkpoint written by `navlearn.train.global_planner`."""
-    path = Path(path)
-    if not path.is_file():
-        raise NavlearnError(f"model file not found: {path}")
+    """A trained network from a checkpoint written by `navlearn.train.global_planner` (a
+    `FORMAT` file, loaded with weights_only=True: see `navlearn.checkpoint`)."""
+    if not Path(path).is_file():
+        raise InputError(f"model file not found: {path}")
+    state = load_torch(path, "navlearn neural-planner checkpoint", FORMAT)
     try:
-        state = torch.load(path, map_location=device, weights_only=False)
         config = ModelConfig(**state["model_config"])
         model = build_model(config)
-        model.load_state_dict(state["model"])
-    except NavlearnError:
-        raise
-    except Exception as exc:  # truncated file, foreign pickle, mismatched weights
-        raise NavlearnError(f"{path}: not a navlearn neural-planner checkpoint ({type(exc).__name__}: {exc})") from None
+        model.load_state_dict(state["state_dict"])
+    except (KeyError, TypeError, AttributeError, RuntimeError, ConfigError) as exc:
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputError(f"{path}: the weights do not match the model config ({detail})") from None
+    if not all(torch.isfinite(v).all() for v in model.state_dict().values() if v.is_floating_point()):
+        raise InputError(f"{path}: the checkpoint holds non-finite weights")
     return model.to(device).eval(), config

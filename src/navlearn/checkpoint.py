@@ -1,0 +1,69 @@
+"""Torch files that run no code on load: tensors, numbers, strings, lists and dicts only.
+
+Every navlearn model file and training checkpoint is written by `save_torch` (state dicts as
+plain dicts, a "format" string with its version) and read by `load_torch`, which uses
+``torch.load(weights_only=True)``: torch's restricted unpickler refuses any other object, so a
+crafted file cannot execute code. Errors are one line and name the file, never torch's text.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import OrderedDict
+from pathlib import Path
+from typing import Any
+
+from navlearn.atomic import atomic_path
+from navlearn.errors import InputError
+
+
+def plain(value: Any) -> Any:
+    """`value` with every (Ordered)dict as a dict, every tuple as a list, tensors detached on the CPU."""
+    import torch
+
+    if isinstance(value, (dict, OrderedDict)):
+        return {k: plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, torch.Tensor):
+        return value.detach().cpu().clone()
+    return value
+
+
+def save_torch(path: str | os.PathLike[str], payload: dict[str, Any]) -> Path:
+    """Write `payload` (made `plain`) with torch.save, atomically; returns the path."""
+    import torch
+
+    with atomic_path(path) as tmp:
+        torch.save(plain(payload), tmp)
+    return Path(path)
+
+
+def load_torch(path: str | os.PathLike[str], what: str, format: str | None = None) -> dict[str, Any]:
+    """The dict in the torch file `path` (a `what`, e.g. "neural-planner checkpoint"), loaded
+    with weights_only=True; InputError if it is missing, not a torch file, holds anything but
+    plain data, is not a dict, or (with `format`) has another "format"."""
+    import pickle
+    import zipfile
+
+    import torch
+
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such {what} file")
+    unreadable = InputError(f"{path}: cannot read the {what} (not a torch file, or truncated)")
+    if not zipfile.is_zipfile(path):  # torch.save writes zip archives; older formats are refused
+        raise unreadable
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError:  # weights_only refused an object: code, a class, a foreign pickle
+        raise InputError(
+            f"{path}: refused the {what}: it holds objects other than tensors, numbers, strings, lists and dicts"
+        ) from None
+    except Exception:  # a truncated or damaged archive
+        raise unreadable from None
+    if not isinstance(payload, dict):
+        raise InputError(f"{path}: not a {what} file (expected a dict, got {type(payload).__name__})")
+    if format is not None and payload.get("format") != format:
+        raise InputError(f"{path}: not a {what} file (expected format {format!r}, got {payload.get('format')!r})")
+    return payload

@@ -1,0 +1,34 @@
+"""The shipped neural planner after its conversion to the weights-only checkpoint format: the
+same plans as the model it was converted from (stored in tests/data), in torch and in the
+shipped ONNX file."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from navlearn.maps import Costmap, resolve_map
+from navlearn.planning.neural.model import FORMAT
+from navlearn.planning.neural.planner import NeuralPlanner, shipped_model_path
+
+EXPECTED = Path(__file__).resolve().parents[2] / "data" / "neural_global_expected_plans.json"
+
+
+def test_the_shipped_checkpoint_is_plain_data_of_the_current_format():
+    payload = torch.load(shipped_model_path(), weights_only=True)
+    assert payload["format"] == FORMAT and set(payload) == {"format", "model_config", "state_dict", "metrics"}
+    assert type(payload["state_dict"]) is dict
+
+
+@pytest.mark.parametrize("backend", ["torch", "onnx"])
+def test_the_shipped_model_gives_the_plans_recorded_before_the_conversion(backend: str):
+    expected = json.loads(EXPECTED.read_text())
+    planner = NeuralPlanner.from_checkpoint(backend=backend)
+    costmaps = {name: Costmap.from_grid(resolve_map(name), robot_radius=0.105) for name in {e["map"] for e in expected}}
+    assert len(expected) == 12
+    for e in expected:
+        result = planner.plan_cells(costmaps[e["map"]], tuple(e["start"]), tuple(e["goal"]))
+        assert result.status.name == e["status"], e
+        assert np.array_equal(result.cells, np.array(e["cells"]).reshape(-1, 2)), (e["map"], e["start"], e["goal"])
