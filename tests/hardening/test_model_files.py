@@ -59,15 +59,21 @@ def _plan(m: str) -> list[str]:
 
 CLI_LOADERS = {
     "plan --model": _plan,
-    "evaluate global --model": lambda m: ["evaluate", "global", "--maps", "office_open", "--planner", "neural"]
-    + ["--pairs", "1", "--backend", "torch", "--model", m],
-    "evaluate global --paper-model": lambda m: ["evaluate", "global", "--maps", "office_open"]
-    + ["--planner", "neural_paper", "--pairs", "1", "--paper-model", m],
+    "evaluate global --model": lambda m: (
+        ["evaluate", "global", "--maps", "office_open", "--planner", "neural"]
+        + ["--pairs", "1", "--backend", "torch", "--model", m]
+    ),
+    "evaluate global --paper-model": lambda m: (
+        ["evaluate", "global", "--maps", "office_open"]
+        + ["--planner", "neural_paper", "--pairs", "1", "--paper-model", m]
+    ),
     "export onnx --model": lambda m: ["export", "onnx", "--model", m, "--out", m + ".onnx"],
-    "export onnx --kind local --model": lambda m: ["export", "onnx", "--kind", "local", "--model", m]
-    + ["--out", m + ".onnx"],
-    "evaluate local --controller learned --model": lambda m: ["evaluate", "local", "--suite", "static"]
-    + ["--runs", "1", "--controller", "learned", "--model", m],
+    "export onnx --kind local --model": lambda m: (
+        ["export", "onnx", "--kind", "local", "--model", m] + ["--out", m + ".onnx"]
+    ),
+    "evaluate local --controller learned --model": lambda m: (
+        ["evaluate", "local", "--suite", "static"] + ["--runs", "1", "--controller", "learned", "--model", m]
+    ),
 }
 
 
@@ -178,4 +184,3 @@ def test_ppo_resume_never_unpickles_last_zip(tmp_path: Path):
     meta.write_text("{")
     with pytest.raises(NavlearnError, match="run.json: missing or unreadable"):
         _resume(_ppo_agent(), last, meta, {"c": 1})
-

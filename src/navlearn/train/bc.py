@@ -335,7 +335,8 @@ def train(config: BCConfig, out: str | Path, progress: bool = True, command: str
                 save_model(out / "best.pt", model, _card(config, splits, parts, row, command))
             else:
                 stale += 1
-            state = {"format": CHECKPOINT_FORMAT, "model": model.state_dict(), "optimiser": optimiser.state_dict(), "round": rnd, "epoch": epoch}
+            state = {"format": CHECKPOINT_FORMAT, "model": model.state_dict(), "optimiser": optimiser.state_dict()}
+            state.update(round=rnd, epoch=epoch)
             state.update(best=best, stale=stale, config=config_dict, torch_rng=torch.get_rng_state())
             save_torch(last, state)
         rnd, epoch, stale = rnd + 1, 0, 0

@@ -272,13 +272,17 @@ def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any]
         meta = json.loads(meta_path.read_text())
         counters = int(meta["num_timesteps"]), int(meta["n_updates"]), meta["best"], meta["config"]
     except (OSError, ValueError, KeyError, TypeError):
-        raise InputError(f"{meta_path}: missing or unreadable (it belongs to {last}); delete both to start over") from None
+        raise InputError(
+            f"{meta_path}: missing or unreadable (it goes with {last}); delete both to start over"
+        ) from None
     if counters[3] != config_dict:
         raise ConfigError(f"{last} was trained with another config; use a new folder")
     try:
         agent.set_parameters(str(last), exact_match=True, device="cpu")
     except Exception:  # a truncated, foreign or crafted file (weights_only refuses objects)
-        raise InputError(f"{last}: cannot read the checkpoint (not a navlearn PPO checkpoint); delete it to start over") from None
+        raise InputError(
+            f"{last}: cannot read the checkpoint (not a navlearn PPO run's); delete it to start over"
+        ) from None
     agent.num_timesteps, agent._n_updates = counters[0], counters[1]
     return cast(dict[str, Any], counters[2])
 

@@ -29,8 +29,8 @@ from numpy.typing import NDArray
 from torch import Tensor, nn
 from torch.nn import functional as F
 
-from navlearn.config import check_range
 from navlearn.checkpoint import load_torch, save_torch
+from navlearn.config import check_range
 from navlearn.errors import ConfigError, InputError
 
 VARIANTS = ("paper", "fast")
