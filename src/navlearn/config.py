@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -22,14 +23,28 @@ def check_range(
     *,
     low_open: bool = False,
 ) -> None:
-    """Raise ConfigError unless low <= value <= high (low < value when low_open)."""
+    """Raise ConfigError unless value is a finite number with low <= value <= high (low < value
+    when low_open). inf is refused even without a bound: no navlearn setting means anything at
+    infinity, and inf in arithmetic gives NaN (inf x 0) or a false result."""
     if not isinstance(value, (int, float)) or isinstance(value, bool) or value != value:
         raise ConfigError(f"{owner}.{name} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise ConfigError(f"{owner}.{name} must be finite, got {value}")
     if low is not None and (value <= low if low_open else value < low):
         bound = f"> {low}" if low_open else f">= {low}"
         raise ConfigError(f"{owner}.{name} must be {bound}, got {value}")
     if high is not None and value > high:
         raise ConfigError(f"{owner}.{name} must be <= {high}, got {value}")
+
+
+def check_finite(owner: str, config: Any) -> None:
+    """check_range (finite, any value) on every number of a config dataclass, in tuples too:
+    for the fields without a range of their own."""
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        for v in value if isinstance(value, (tuple, list)) else (value,):
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                check_range(owner, f.name, v)
 
 
 def from_dict(cls: type[T], values: dict[str, Any]) -> T:

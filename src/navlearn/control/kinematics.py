@@ -42,8 +42,7 @@ class RobotProfile:
         check_range("RobotProfile", "acc_w", self.acc_w, 0.0, low_open=True)
         check_range("RobotProfile", "dt", self.dt, 0.0, 1.0, low_open=True)
         check_range("RobotProfile", "substeps", self.substeps, 1, 100)
-        if not -self.v_max <= self.v_min <= self.v_max:
-            raise ConfigError(f"RobotProfile.v_min must lie in [-v_max, v_max], got {self.v_min}")
+        check_range("RobotProfile", "v_min", self.v_min, -self.v_max, self.v_max)
 
     def clip_command(self, command: ArrayLike) -> NDArray[np.float64]:
         """Commands (..., 2) [v, w] clipped to the velocity limits; NaN or inf become 0 (stop)."""

@@ -34,6 +34,8 @@ MAX_NON_OBSTACLE = 252
 INSCRIBED = 253
 LETHAL = 254
 NO_INFORMATION = 255
+MAX_SCALING = 1e6
+"""Largest cost_scaling_factor [1/m]: beyond it every inflated cost is 0 anyway; keeps the decay finite."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -88,7 +90,7 @@ class Costmap:
         """
         check_range("Costmap", "robot_radius", robot_radius, 0.0)
         check_range("Costmap", "inflation_radius", inflation_radius, 0.0)
-        check_range("Costmap", "cost_scaling_factor", cost_scaling_factor, 0.0)
+        check_range("Costmap", "cost_scaling_factor", cost_scaling_factor, 0.0, MAX_SCALING)
         check_range("Costmap", "lethal_threshold", lethal_threshold, 1, 100)
         static = static_costs(grid.data, track_unknown, trinary, lethal_threshold)
         costs = inflate(static, grid.resolution, robot_radius, inflation_radius, cost_scaling_factor)
@@ -122,7 +124,8 @@ def inflate(
     if not lethal.any():
         return static.copy()
     dist = distance_transform_edt(~lethal) * resolution
-    decay = (INSCRIBED - 1) * np.exp(-cost_scaling_factor * (dist - inscribed_radius))
+    # cells inside the inscribed radius get INSCRIBED below; clamping their exponent keeps exp finite
+    decay = (INSCRIBED - 1) * np.exp(-cost_scaling_factor * np.maximum(dist - inscribed_radius, 0.0))
     inflated = np.where(dist <= inflation_radius, np.floor(decay), 0.0)
     inflated = np.where(dist <= inscribed_radius, INSCRIBED, inflated)
     inflated = np.where(lethal, LETHAL, inflated).astype(np.uint8)

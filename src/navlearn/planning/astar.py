@@ -31,6 +31,8 @@ from navlearn.planning import _kernels
 from navlearn.planning.base import PlanResult, PlanStatus
 
 HEURISTICS = ("octile", "euclidean")
+MAX_WEIGHT = 1e6
+"""Largest cost and turn weight: path costs stay far from float64 overflow on any map."""
 
 
 @dataclass(frozen=True)
@@ -53,8 +55,8 @@ class AStarConfig:
     """Give up with TIMEOUT after this many expansions (None: no limit)."""
 
     def __post_init__(self) -> None:
-        check_range("AStarConfig", "cost_weight", self.cost_weight, 0.0)
-        check_range("AStarConfig", "turn_weight", self.turn_weight, 0.0)
+        check_range("AStarConfig", "cost_weight", self.cost_weight, 0.0, MAX_WEIGHT)
+        check_range("AStarConfig", "turn_weight", self.turn_weight, 0.0, MAX_WEIGHT)
         check_range("AStarConfig", "unknown_cost", self.unknown_cost, 0, MAX_NON_OBSTACLE)
         if self.heuristic not in HEURISTICS:
             raise ConfigError(f"AStarConfig.heuristic must be one of {HEURISTICS}, got {self.heuristic!r}")

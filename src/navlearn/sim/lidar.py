@@ -39,6 +39,7 @@ class LidarConfig:
         check_range("LidarConfig", "range_min", self.range_min, 0.0)
         check_range("LidarConfig", "range_max", self.range_max, self.range_min, low_open=True)
         check_range("LidarConfig", "noise_std", self.noise_std, 0.0)
+        check_range("LidarConfig", "angle_min", self.angle_min)
 
     @property
     def angles(self) -> NDArray[np.float64]:

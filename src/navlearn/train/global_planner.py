@@ -83,6 +83,7 @@ class TrainConfig:
         check_range("TrainConfig", "lambda_path", self.lambda_path, 0.0)
         check_range("TrainConfig", "dense_cells", self.dense_cells, 0, 1_000_000)
         check_range("TrainConfig", "lambda_dense", self.lambda_dense, 0.0)
+        check_range("TrainConfig", "weight_decay", self.weight_decay, 0.0)
 
 
 class ExpertTensors(Dataset[tuple[torch.Tensor, int, torch.Tensor]]):

@@ -37,7 +37,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from torch import nn
 
 from navlearn.atomic import atomic_path, write_text
-from navlearn.config import check_range
+from navlearn.config import check_finite, check_range
 from navlearn.control.learned.model import SelectorConfig, SelectorMLP, load_model, save_model
 from navlearn.control.learned.selector import NumpySelector, shield
 from navlearn.errors import ConfigError, InputError
@@ -85,6 +85,10 @@ class PPOConfig:
         check_range("PPOConfig", "learning_rate", self.learning_rate, 0.0, 1.0, low_open=True)
         check_range("PPOConfig", "clip_range", self.clip_range, 0.0, 1.0, low_open=True)
         check_range("PPOConfig", "ent_coef", self.ent_coef, 0.0)
+        check_range("PPOConfig", "gamma", self.gamma, 0.0, 1.0)
+        check_range("PPOConfig", "gae_lambda", self.gae_lambda, 0.0, 1.0)
+        check_range("PPOConfig", "vf_coef", self.vf_coef, 0.0)
+        check_finite("PPOConfig", self)
         check_range("PPOConfig", "eval_every", self.eval_every, 1, 10**9)
         check_range("PPOConfig", "eval_episodes", self.eval_episodes, 1, 10_000)
 

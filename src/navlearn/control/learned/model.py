@@ -53,6 +53,7 @@ class SelectorConfig:
         check_range("SelectorConfig", "n_candidates", self.n_candidates, 1, 2500)
         if not self.hidden or any(int(h) < 1 for h in self.hidden):
             raise ConfigError(f"SelectorConfig.hidden must be positive layer widths, got {self.hidden}")
+        check_range("SelectorConfig", "beta", self.beta)
         if not self.beta < 0:
             raise ConfigError(f"SelectorConfig.beta must be < 0 (a penalty on invalid candidates), got {self.beta}")
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlearn.atomic import atomic_path, write_text
-from navlearn.config import check_range
+from navlearn.config import check_finite, check_range
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.maps import FAMILIES, Costmap, MapGenConfig, generate_map
 from navlearn.planning.astar import AStarConfig, AStarPlanner
@@ -81,6 +81,9 @@ class DatasetConfig:
         check_range("DatasetConfig", "shard_size", self.shard_size, 1, 100_000)
         check_range("DatasetConfig", "min_length_m", self.min_length_m, 0.0)
         check_range("DatasetConfig", "max_length_m", self.max_length_m, self.min_length_m, low_open=True)
+        check_range("DatasetConfig", "robot_radius", self.robot_radius, 0.0)
+        check_finite("DatasetConfig", self)
+        self.expert()  # the A* weights' own checks
 
     def expert(self) -> AStarConfig:
         """The expert's A* settings."""

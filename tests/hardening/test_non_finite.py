@@ -1,0 +1,113 @@
+"""inf and NaN never reach arithmetic: every float field of every config dataclass refuses them,
+and the CLI turns them into one line, exit 2 (a hang and a false "no path" before)."""
+
+import dataclasses
+import math
+from pathlib import Path
+
+import pytest
+
+from navlearn.cli.main import main
+from navlearn.control.dwa import DWAConfig
+from navlearn.control.kinematics import RobotProfile
+from navlearn.control.learned.model import SelectorConfig
+from navlearn.control.learned.teacher import TeacherConfig
+from navlearn.errors import ConfigError
+from navlearn.maps.generate import MapGenConfig
+from navlearn.planning import AStarConfig
+from navlearn.planning.neural.dataset import DatasetConfig
+from navlearn.planning.neural.encoding import EncodingConfig
+from navlearn.ros.config import NodeConfig
+from navlearn.sim.env import RewardConfig
+from navlearn.sim.lidar import LidarConfig
+from navlearn.train.bc import BCConfig, DataConfig
+from navlearn.train.global_planner import TrainConfig
+from navlearn.train.ppo import PPOConfig
+
+CONFIGS = [
+    AStarConfig,
+    BCConfig,
+    DataConfig,
+    DatasetConfig,
+    DWAConfig,
+    EncodingConfig,
+    LidarConfig,
+    MapGenConfig,
+    NodeConfig,
+    PPOConfig,
+    RewardConfig,
+    RobotProfile,
+    SelectorConfig,
+    TeacherConfig,
+    TrainConfig,
+]
+
+
+def _float_fields() -> list[tuple[type, str, object]]:
+    cases = []
+    for cls in CONFIGS:
+        default = cls()
+        for f in dataclasses.fields(cls):
+            value = getattr(default, f.name)
+            if isinstance(value, float):
+                cases += [(cls, f.name, bad) for bad in (math.inf, -math.inf, math.nan)]
+            elif isinstance(value, tuple) and value and all(isinstance(v, float) for v in value):
+                cases.append((cls, f.name, (math.inf,) + value[1:]))
+    return cases
+
+
+FLOAT_FIELDS = _float_fields()
+
+
+def test_the_table_covers_every_config_with_float_fields():
+    assert {c for c, _, _ in FLOAT_FIELDS} == set(CONFIGS)
+    assert len(FLOAT_FIELDS) > 150
+
+
+@pytest.mark.parametrize(("cls", "name", "value"), FLOAT_FIELDS, ids=lambda v: getattr(v, "__name__", str(v)))
+def test_every_config_float_field_refuses_non_finite_values(cls: type, name: str, value: object):
+    with pytest.raises(ConfigError, match=rf"{name} must be (finite|a number|<|>|<=|>=)") as info:
+        cls(**{name: value})
+    assert "\n" not in str(info.value)
+
+
+PLAN = ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7"]
+
+
+@pytest.mark.parametrize(
+    ("args", "code", "message"),
+    [
+        (["--turn-weight", "inf"], 2, "AStarConfig.turn_weight must be finite, got inf"),
+        (["--cost-weight", "inf"], 2, "AStarConfig.cost_weight must be finite, got inf"),
+        (["--turn-weight", "nan"], 2, "AStarConfig.turn_weight must be a number, got nan"),
+        (["--turn-weight", "1e308"], 2, "AStarConfig.turn_weight must be <= 1000000.0, got 1e+308"),
+        (["--cost-weight", "1e308"], 2, "AStarConfig.cost_weight must be <= 1000000.0, got 1e+308"),
+        (["--inflation-radius", "inf"], 2, "Costmap.inflation_radius must be finite, got inf"),
+        (["--robot-radius", "nan"], 2, "Costmap.robot_radius must be a number, got nan"),
+        (["--cost-scaling", "1e308"], 2, "Costmap.cost_scaling_factor must be <= 1000000.0, got 1e+308"),
+        (["--robot-radius", "1e308"], 1, "START_OCCUPIED"),
+        (["--inflation-radius", "1e308"], 0, ""),
+        (["--turn-weight", "1e6", "--cost-weight", "1e6"], 0, ""),
+    ],
+)
+def test_plan_weights(args: list[str], code: int, message: str, capsys, recwarn):  # type: ignore[no-untyped-def]
+    assert main(PLAN + args) == code
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == (code != 0), err
+    assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("horizon: .inf\n", "DWAConfig.horizon must be finite, got inf"),
+        ("w_goal: .nan\n", "DWAConfig.w_goal must be a number, got nan"),
+        ("w_obstacle: -.inf\n", "DWAConfig.w_obstacle must be finite, got -inf"),
+    ],
+)
+def test_dwa_config_yaml_refuses_non_finite_values(text: str, message: str, tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    path = tmp_path / "dwa.yaml"
+    path.write_text(text)
+    assert main(["simulate", "--scenario", "static", "--dwa-config", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err == f"navlearn: error: {message}\n"
