@@ -339,10 +339,11 @@ def _simulate(args: argparse.Namespace) -> int:
 
         summary["bag"] = str(write_episode_bag(args.bag, record, scenario))
     if args.plot:
+        from navlearn.paths import output_file
         from navlearn.sim.render import save_episode_figure
 
         figure = save_episode_figure(
-            Path(args.plot) / f"{scenario.name}_{args.controller}_{args.seed}.png", scenario, [record]
+            output_file(args.plot, f"{scenario.name}_{args.controller}_{args.seed}", ".png"), scenario, [record]
         )
         summary["figure"] = str(figure)
     if args.json:

@@ -1,0 +1,24 @@
+"""Safe output file names: text from a data file (a scenario's name, a map's) never steers a
+write outside the folder the user named."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+MAX_NAME = 120
+"""Longest name kept [characters] (file systems allow 255 bytes)."""
+_UNSAFE = re.compile(r"[^A-Za-z0-9_.=+-]+|\.{2,}")
+
+
+def safe_name(text: str) -> str:
+    """`text` as one file-name component: runs of anything but ASCII letters, digits and
+    `_ . = + -`, and runs of dots, become one "_"; leading dots are dropped (no hidden files); at
+    most MAX_NAME characters; "_" when nothing is left."""
+    name = re.sub("_+", "_", _UNSAFE.sub("_", str(text))).lstrip(".")[:MAX_NAME]
+    return name or "_"
+
+
+def output_file(folder: str | Path, name: str, suffix: str = "") -> Path:
+    """folder / (safe_name(name) + suffix): a path directly inside `folder`."""
+    return Path(folder) / f"{safe_name(name)}{suffix}"
