@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 
 import yaml
 
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, NavlearnError
 
 T = TypeVar("T")
 
@@ -58,10 +58,26 @@ def from_dict(cls: type[T], values: dict[str, Any]) -> T:
     return cls(**values)
 
 
+def read_yaml(path: str | Path, error: type[NavlearnError] = ConfigError) -> Any:
+    """The YAML document in `path` (safe_load); `error` in one line naming the file, and the line
+    and column of a syntax error."""
+    try:
+        return yaml.safe_load(Path(path).read_text())
+    except FileNotFoundError:
+        raise error(f"{path}: no such file") from None
+    except UnicodeDecodeError:
+        raise error(f"{path}: not a UTF-8 text file") from None
+    except OSError as exc:
+        raise error(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        raise error(f"{path}: not valid YAML ({where}{exc.problem or exc.context})") from None
+    except (yaml.YAMLError, ValueError, RecursionError) as exc:
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise error(f"{path}: not valid YAML ({detail})") from None
+
+
 def load_yaml(cls: type[T], path: str | Path) -> T:
     """Load a config dataclass from a YAML file."""
-    try:
-        values = yaml.safe_load(Path(path).read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ConfigError(f"cannot read config {path}: {exc}") from exc
-    return from_dict(cls, values)
+    return from_dict(cls, read_yaml(path) or {})

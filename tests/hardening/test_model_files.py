@@ -14,7 +14,6 @@ import torch
 
 from navlearn.cli.main import main
 from navlearn.errors import NavlearnError
-from navlearn.planning.neural.dataset import generate_dataset, preset
 from navlearn.planning.neural.model import FORMAT
 
 
@@ -39,13 +38,6 @@ def test_the_payload_is_live_under_an_unsafe_load(tmp_path: Path):
     marker = tmp_path / "pwned"
     torch.load(crafted(tmp_path / "m.pt", marker), weights_only=False)
     assert marker.exists()
-
-
-@pytest.fixture(scope="module")
-def expert(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    out = tmp_path_factory.mktemp("expert")
-    generate_dataset(preset("tiny"), out, progress=False)
-    return out
 
 
 def _plan(m: str) -> list[str]:

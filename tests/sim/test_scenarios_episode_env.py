@@ -50,7 +50,7 @@ def test_random_scenarios_are_seeded_and_within_length():
         ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nspeed: 3\n", "unknown scenario field"),
         ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nobstacles: [{cone: [1, 1]}]\n", "unknown kind"),
         ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nrobot: tank\n", "unknown robot profile"),
-        ("map: [unclosed\n", "cannot read scenario YAML"),
+        ("map: [unclosed\n", "not valid YAML"),
     ],
 )
 def test_malformed_scenarios_are_named(tmp_path: Path, content, message):  # type: ignore[no-untyped-def]

@@ -1,16 +1,15 @@
 """`navlearn` command line entry point. Errors in the input print one line on stderr and exit 2;
-a planning query that finds no path exits 1."""
+a planning query that finds no path exits 1; Ctrl-C prints one line and exits 130."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from navlearn import __version__
 from navlearn.cli import learned as learned_cli
@@ -19,6 +18,7 @@ from navlearn.errors import InputError, NavlearnError
 
 EXIT_NO_PATH = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
 DEFAULT_OUT = Path("navlearn_out")
 
 
@@ -31,8 +31,10 @@ def parse_pair(text: str, name: str, kind: type = float) -> tuple[float, float]:
         a, b = (kind(p) for p in parts)
     except ValueError:
         raise InputError(f"{name} must be two {'integers' if kind is int else 'numbers'} 'A,B', got {text!r}") from None
-    if not (np.isfinite(a) and np.isfinite(b)):
+    if not (math.isfinite(a) and math.isfinite(b)):
         raise InputError(f"{name} must be finite, got {text!r}")
+    if kind is int and not all(-(2**62) <= v <= 2**62 for v in (a, b)):
+        raise InputError(f"{name} is beyond any map: cells must lie within +-2^62, got {text!r}")
     return (a, b)
 
 
@@ -263,6 +265,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f"navlearn: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_BAD_INPUT
+    except MemoryError:
+        print("navlearn: error: out of memory (a smaller map or NAVLEARN_MAX_MAP_CELLS may help)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:  # what was written so far stays (atomic files, resumable runs)
+        _close_progress_bars()
+        print(f"navlearn: interrupted ({args.command})", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+def _close_progress_bars() -> None:
+    """End the open tqdm bars' lines now, so that the last line on stderr is navlearn's."""
+    if "tqdm" in sys.modules:
+        from tqdm import tqdm
+
+        for bar in list(getattr(tqdm, "_instances", ())):
+            bar.close()
 
 
 def _costmap(args: argparse.Namespace, grid):
@@ -462,13 +480,11 @@ def _data_global(args: argparse.Namespace) -> int:
 
 
 def _train_global(args: argparse.Namespace) -> int:
+    from navlearn.planning.neural.dataset import read_meta
     from navlearn.planning.neural.model import ModelConfig
     from navlearn.train.global_planner import TrainConfig, train
 
-    meta_path = Path(args.data) / "meta.json"
-    if not meta_path.is_file():
-        raise InputError(f"{args.data}: no meta.json; make the dataset with `navlearn data global`")
-    size = int(json.loads(meta_path.read_text())["config"]["size"])
+    size = int(read_meta(args.data)["config"]["size"])
     config = TrainConfig(
         model=ModelConfig(variant=args.variant, size=size, width=args.width, bottleneck=args.bottleneck),
         epochs=args.epochs,

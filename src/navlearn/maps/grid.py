@@ -25,6 +25,8 @@ from navlearn.errors import InputError
 FREE = 0
 OCCUPIED = 100
 UNKNOWN = -1
+FAR_CELL = 2.0**62
+"""World points beyond this many cells map to it (int64-safe): still outside every grid."""
 
 
 def as_points(xy: ArrayLike, name: str = "point") -> NDArray[np.float64]:
@@ -88,10 +90,11 @@ class GridSpec:
     def world_to_cell(self, xy: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
         """World points (N, 2) [m] -> (cells (N, 2) as (row, col), inside (N,)). Cells of points
         outside the grid are still returned (floored) but `inside` is False for them."""
-        local = self._local(as_points(xy))
-        col = np.floor(local[:, 0] / self.resolution).astype(np.int64)
-        row = np.floor(local[:, 1] / self.resolution).astype(np.int64)
-        cells = np.stack([row, col], axis=1)
+        with np.errstate(over="ignore", invalid="ignore"):  # far points (1e308 m) clip to far cells
+            local = self._local(as_points(xy)) / self.resolution
+            local = np.nan_to_num(local, nan=FAR_CELL, posinf=FAR_CELL, neginf=-FAR_CELL)  # inf - inf far away
+            scaled = np.clip(np.floor(local), -FAR_CELL, FAR_CELL)
+        cells = scaled[:, ::-1].astype(np.int64)
         return cells, self.contains(cells)
 
     def cell_to_world(self, cells: ArrayLike) -> NDArray[np.float64]:

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,14 +25,45 @@ from numpy.typing import NDArray
 from PIL import Image, UnidentifiedImageError
 
 from navlearn.atomic import atomic_path
+from navlearn.config import read_yaml
 from navlearn.errors import MapFormatError
 from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN, GridMap
 
 MAP_SERVER_MODES = ("trinary", "scale", "raw")
+CONVERTED_MODES = {"1": "L", "P": "RGBA", "PA": "RGBA", "CMYK": "RGB", "YCbCr": "RGB", "LAB": "RGB", "HSV": "RGB"}
+"""PIL modes read as the shades they show (Nav2 reads pixels as colours, not palette indices)."""
 MOVINGAI_PASSABLE = frozenset(".GS")
 BARN_RESOLUTION = 0.15
+DEFAULT_MAX_MAP_CELLS = 50_000_000
+"""Largest map read by default [cells] (e.g. 7000 x 7000; a costmap of it needs a few GB);
+the environment variable NAVLEARN_MAX_MAP_CELLS sets another limit."""
 #: World position of the lower-left corner of BARN cell (row 0, col 0); see ../shared/data/README.
 BARN_ORIGIN = (-4.425 - BARN_RESOLUTION / 2, 5.175 - BARN_RESOLUTION / 2, 0.0)
+
+
+def max_map_cells() -> int:
+    """The map size limit [cells]: NAVLEARN_MAX_MAP_CELLS, else DEFAULT_MAX_MAP_CELLS."""
+    text = os.environ.get("NAVLEARN_MAX_MAP_CELLS", "")
+    if not text:
+        return DEFAULT_MAX_MAP_CELLS
+    try:
+        limit = int(text)
+    except ValueError:
+        limit = 0
+    if limit < 1:
+        raise MapFormatError(f"NAVLEARN_MAX_MAP_CELLS must be a positive integer, got {text!r}")
+    return limit
+
+
+def check_map_size(rows: int, cols: int, source: Path | str) -> None:
+    """MapFormatError if a rows x cols map declared by `source` is over `max_map_cells()`,
+    checked before anything of that size is allocated."""
+    limit = max_map_cells()
+    if rows * cols > limit:
+        raise MapFormatError(
+            f"{source}: a {rows} x {cols} map ({rows * cols} cells) is over the limit of {limit} cells "
+            "(set NAVLEARN_MAX_MAP_CELLS to allow it)"
+        )
 
 
 def load_map(path: str | os.PathLike[str], **kwargs: Any) -> GridMap:
@@ -76,12 +108,9 @@ def _number(value: Any, key: str, path: Path) -> float:
 def read_map_server(path: str | os.PathLike[str]) -> GridMap:
     """Read a ROS map_server map: the yaml and the image it names (relative to the yaml)."""
     path = Path(path)
-    try:
-        meta = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise MapFormatError(f"map file not found: {path}") from None
-    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-        raise MapFormatError(f"{path}: not a readable YAML file ({exc})") from None
+    if not path.is_file():
+        raise MapFormatError(f"map file not found: {path}")
+    meta = read_yaml(path, MapFormatError)
     if not isinstance(meta, dict):
         raise MapFormatError(f"{path}: expected a YAML mapping with image, resolution and origin")
     image = Path(str(_field(meta, "image", path)))
@@ -112,14 +141,24 @@ def read_map_server(path: str | os.PathLike[str]) -> GridMap:
 def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
     """Image -> (mean of colour channels [0, 255], alpha [0, 255] or None), top row first."""
     try:
-        with Image.open(image) as img:
+        with warnings.catch_warnings(), Image.open(image) as img:
+            warnings.simplefilter("ignore")  # PIL's size and palette warnings: the checks below decide
+            check_map_size(img.size[1], img.size[0], image)
             img.load()
+            if img.mode in CONVERTED_MODES:  # palette indices or 1-bit values are not shades
+                img = img.convert(CONVERTED_MODES[img.mode])
             arr = np.asarray(img)
             mode = img.mode
     except FileNotFoundError:
         raise MapFormatError(f"{yaml_path}: image file not found: {image}") from None
-    except (OSError, UnidentifiedImageError) as exc:
-        raise MapFormatError(f"{yaml_path}: cannot read image {image} ({exc})") from None
+    except Image.DecompressionBombError:
+        raise MapFormatError(
+            f"{yaml_path}: image {image} declares more pixels than PIL opens (the map limit is "
+            f"{max_map_cells()} cells; NAVLEARN_MAX_MAP_CELLS)"
+        ) from None
+    except (OSError, UnidentifiedImageError, ValueError, SyntaxError) as exc:
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise MapFormatError(f"{yaml_path}: cannot read image {image} ({detail})") from None
     arr = arr.astype(np.float64)
     if mode in ("I;16", "I;16B", "I"):
         raise MapFormatError(f"{image}: 16/32-bit images are not map_server maps (use 8-bit)")
@@ -255,9 +294,17 @@ def read_movingai_map(path: str | os.PathLike[str], resolution: float = 1.0) -> 
         height, width = int(header["height"]), int(header["width"])
     except (KeyError, ValueError):
         raise MapFormatError(f"{path}: header needs integer 'height' and 'width', got {header}") from None
-    rows = [line.rstrip("\r\n") for line in lines[i + 1 : i + 1 + height]]
-    if len(rows) != height or any(len(r) != width for r in rows):
-        bad = next((k for k, r in enumerate(rows) if len(r) != width), len(rows))
+    if height < 1 or width < 1:
+        raise MapFormatError(f"{path}: header 'height' and 'width' must be >= 1, got {height} and {width}")
+    check_map_size(height, width, path)
+    body = lines[i + 1 :]
+    while body and not body[-1].strip():
+        body.pop()  # trailing blank lines
+    if len(body) != height:
+        raise MapFormatError(f"{path}: expected {height} rows (the header's height) but the map has {len(body)}")
+    rows = [line.rstrip("\r\n") for line in body]
+    if any(len(r) != width for r in rows):
+        bad = next(k for k, r in enumerate(rows) if len(r) != width)
         raise MapFormatError(f"{path}: expected {height} rows of {width} characters; map row {bad} differs")
     chars = np.array([list(r) for r in rows])
     free = np.isin(chars, list(MOVINGAI_PASSABLE))
@@ -316,12 +363,13 @@ def read_barn_grid(path: str | os.PathLike[str]) -> GridMap:
     is the transpose (row = c along y, col = r along x), at 0.15 m per cell.
     """
     path = Path(path)
-    try:
-        raw = np.load(path, allow_pickle=False)
-    except FileNotFoundError:
-        raise MapFormatError(f"map file not found: {path}") from None
-    except (OSError, ValueError) as exc:
-        raise MapFormatError(f"{path}: not a readable .npy array ({exc})") from None
+    if not path.is_file():
+        raise MapFormatError(f"map file not found: {path}")
+    shape = _npy_shape(path, "a BARN grid")
+    if len(shape) != 2:
+        raise MapFormatError(f"{path}: a BARN grid is a 2D array of 0 and 1, got shape {shape}")
+    check_map_size(shape[0], shape[1], path)
+    raw = _npy_load(path)
     if raw.ndim != 2 or not np.isin(raw, (0, 1)).all():
         raise MapFormatError(f"{path}: a BARN grid is a 2D array of 0 and 1, got {raw.dtype} {raw.shape}")
     data = np.where(raw.T == 1, OCCUPIED, FREE).astype(np.int8)
@@ -331,13 +379,45 @@ def read_barn_grid(path: str | os.PathLike[str]) -> GridMap:
 def read_barn_path(path: str | os.PathLike[str]) -> NDArray[np.int64]:
     """Read a BARN reference path (N, 2) of BARN (r, c) cells as (row, col) cells of `read_barn_grid`."""
     path = Path(path)
-    try:
-        raw = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise MapFormatError(f"{path}: not a readable BARN path ({exc})") from None
+    shape = _npy_shape(path, "a BARN path")
+    if len(shape) != 2 or shape[1] != 2:
+        raise MapFormatError(f"{path}: a BARN path is an (N, 2) array, got {shape}")
+    check_map_size(shape[0], 2, path)
+    raw = _npy_load(path)
     if raw.ndim != 2 or raw.shape[1] != 2:
         raise MapFormatError(f"{path}: a BARN path is an (N, 2) array, got {raw.shape}")
     return np.ascontiguousarray(raw[:, ::-1]).astype(np.int64)
+
+
+def _npy_shape(path: Path, what: str) -> tuple[int, ...]:
+    """The shape in a .npy header, read before any array is allocated; MapFormatError unless the
+    file is a .npy of booleans, integers or real floats (no objects, no complex numbers)."""
+    try:
+        with open(path, "rb") as fh:
+            version = np.lib.format.read_magic(fh)
+            if version == (1, 0):
+                shape, _, dtype = np.lib.format.read_array_header_1_0(fh)
+            elif version == (2, 0):
+                shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
+            else:
+                raise ValueError(f"unsupported .npy version {version}")
+    except FileNotFoundError:
+        raise MapFormatError(f"map file not found: {path}") from None
+    except (OSError, ValueError, SyntaxError, TypeError) as exc:
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise MapFormatError(f"{path}: not a readable .npy array ({detail})") from None
+    if dtype.kind not in "biuf":
+        raise MapFormatError(f"{path}: {what} must hold booleans, integers or real floats, got dtype {dtype}")
+    return tuple(int(n) for n in shape)
+
+
+def _npy_load(path: Path) -> NDArray[Any]:
+    """np.load without pickles; MapFormatError if the data does not match its header."""
+    try:
+        return np.asarray(np.load(path, allow_pickle=False))
+    except (OSError, ValueError, EOFError) as exc:
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise MapFormatError(f"{path}: not a readable .npy array ({detail})") from None
 
 
 # --------------------------------------------------------------------------- shipped maps

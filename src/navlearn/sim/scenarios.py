@@ -17,12 +17,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
-from navlearn.config import check_range
+from navlearn.config import check_range, read_yaml
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError
-from navlearn.maps import Costmap, GridMap, MapGenConfig, generate_map, resolve_map
+from navlearn.maps import BUILTIN_MAPS, Costmap, GridMap, MapGenConfig, generate_map, resolve_map
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.sim.world import Obstacle
 
@@ -48,6 +47,14 @@ class Scenario:
         robot_profile(self.robot)
         if len(self.start) != 3 or len(self.goal) != 2 or not np.isfinite([*self.start, *self.goal]).all():
             raise ConfigError(f"scenario {self.name!r}: start must be [x, y, theta] and goal [x, y], finite")
+        for what, point in (("start", self.start[:2]), ("goal", self.goal)):
+            if not self.grid.world_to_cell(point)[1][0]:
+                x0, y0, yaw = self.grid.origin
+                h, w = (n * self.grid.resolution for n in self.grid.shape)
+                extent = f" (x {x0:g} to {x0 + w:g} m, y {y0:g} to {y0 + h:g} m)" if yaw == 0 else ""
+                raise ConfigError(
+                    f"scenario {self.name!r}: the {what} ({point[0]:g}, {point[1]:g}) is off the map{extent}"
+                )
 
 
 def builtin_scenarios() -> list[str]:
@@ -69,10 +76,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         raise ConfigError(
             f"unknown scenario {text!r}: not a file, and the built-in scenarios are {builtin_scenarios()}"
         )
-    try:
-        spec = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise ConfigError(f"{path}: cannot read scenario YAML ({exc})") from None
+    spec = read_yaml(path)
     if not isinstance(spec, dict):
         raise ConfigError(f"{path}: a scenario is a YAML mapping")
     return _from_spec(spec, path)
@@ -86,10 +90,13 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
         if key not in spec:
             raise ConfigError(f"{path}: missing scenario field {key!r}")
     map_ref = str(spec["map"])
-    map_path = path.parent / map_ref
-    grid = resolve_map(map_path if map_path.is_file() else map_ref)
+    map_path = path.parent / map_ref  # relative to the scenario file, never to the cwd
+    grid = resolve_map(map_ref if map_ref in BUILTIN_MAPS and not map_path.is_file() else map_path)
+    items = spec.get("obstacles") or []
+    if not isinstance(items, list):
+        raise ConfigError(f"{path}: obstacles must be a list of {{circle: [x, y, r]}} or {{box: [x, y, w, h]}}")
     obstacles = []
-    for i, item in enumerate(spec.get("obstacles") or []):
+    for i, item in enumerate(items):
         if not isinstance(item, dict) or len(item) != 1:
             raise ConfigError(f"{path}: obstacle {i} must be {{circle: [x, y, r]}} or {{box: [x, y, w, h]}}")
         kind, values = next(iter(item.items()))

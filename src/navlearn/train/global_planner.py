@@ -39,7 +39,7 @@ from navlearn.errors import ConfigError
 from navlearn.planning.base import PlanStatus
 from navlearn.planning.neural.augment import ACTION_MAPS, remap_move_masks, transform_array, transform_cells
 from navlearn.planning.neural.cost_to_go import optimal_moves
-from navlearn.planning.neural.dataset import ExpertSplit, load_split
+from navlearn.planning.neural.dataset import ExpertSplit, load_split, read_meta
 from navlearn.planning.neural.encoding import encode, one_hot, static_channels
 from navlearn.planning.neural.model import FORMAT, FastNet, ModelConfig, build_model, save_model
 from navlearn.planning.neural.planner import rollout
@@ -281,7 +281,7 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
         start_epoch, best = state["epoch"] + 1, state["best"]
         torch.set_rng_state(state["torch_rng"])
     generator = torch.Generator().manual_seed(config.seed)
-    cost_weight = float(json.loads((Path(data) / "meta.json").read_text())["config"]["cost_weight"])
+    cost_weight = float(read_meta(data)["config"]["cost_weight"])
     train_loader = _loader(train_split, config, True, cost_weight, generator)
     val_loader = _loader(val_split, config, False, cost_weight)
     steps_per_epoch = min(len(train_loader), config.max_steps_per_epoch or len(train_loader))

@@ -17,6 +17,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
+import zipfile
+import zlib
 from dataclasses import asdict, dataclass, replace
 from multiprocessing import get_context
 from pathlib import Path
@@ -27,7 +30,7 @@ from numpy.typing import NDArray
 
 from navlearn.atomic import atomic_path, write_text
 from navlearn.config import check_finite, check_range
-from navlearn.errors import ConfigError, NavlearnError
+from navlearn.errors import ConfigError, InputError, NavlearnError
 from navlearn.maps import FAMILIES, Costmap, MapGenConfig, generate_map
 from navlearn.planning.astar import AStarConfig, AStarPlanner
 from navlearn.planning.base import cells_to_actions
@@ -229,6 +232,31 @@ def _write_shard(args: tuple[DatasetConfig, str, int, str]) -> tuple[str, int, s
     return path.name, len(arrays["family"]), _sha256(path)
 
 
+SHARD_NAME = re.compile(r"(train|val|test)_\d{4}\.npz")
+
+
+def read_meta(folder: str | Path) -> dict[str, Any]:
+    """A dataset's meta.json, checked: a mapping with a config (size and cost_weight numbers),
+    shards (shard file name -> SHA-256) and counts; InputError naming what is wrong."""
+    meta_path = Path(folder) / "meta.json"
+    if not meta_path.is_file():
+        raise InputError(f"{folder}: no meta.json; not a navlearn expert dataset (make it with `navlearn data global`)")
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(f"{meta_path}: not readable JSON ({exc}); regenerate the dataset") from None
+    problem = None
+    if not isinstance(meta, dict) or not all(isinstance(meta.get(k), dict) for k in ("config", "shards", "counts")):
+        problem = "expected a mapping with config, shards and counts"
+    elif not all(isinstance(meta["config"].get(k), (int, float)) for k in ("size", "cost_weight")):
+        problem = "config needs numbers size and cost_weight"
+    elif not all(SHARD_NAME.fullmatch(str(k)) and isinstance(v, str) for k, v in meta["shards"].items()):
+        problem = "shards must map names like train_0000.npz to SHA-256 digests"
+    if problem:
+        raise InputError(f"{meta_path}: not a navlearn dataset's metadata ({problem})")
+    return meta
+
+
 def generate_dataset(config: DatasetConfig, out: str | Path, workers: int = 1, progress: bool = True) -> dict[str, Any]:
     """Write (or complete) the dataset in `out`; returns the metadata written to meta.json."""
     from tqdm import tqdm
@@ -237,7 +265,7 @@ def generate_dataset(config: DatasetConfig, out: str | Path, workers: int = 1, p
     out.mkdir(parents=True, exist_ok=True)
     meta_path = out / "meta.json"
     config_dict = asdict(config)
-    old = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    old = read_meta(out) if meta_path.is_file() else {}
     if old and old.get("config") != json.loads(json.dumps(config_dict)):
         raise ConfigError(f"{out} holds a dataset made with another config; use a new folder")
     shards_done: dict[str, str] = old.get("shards", {})
@@ -307,28 +335,31 @@ class ExpertSplit:
 def load_split(folder: str | Path, split: str) -> ExpertSplit:
     """All shards of a split, checked against meta.json's checksums."""
     folder = Path(folder)
-    meta_path = folder / "meta.json"
-    if not meta_path.is_file():
-        raise NavlearnError(f"{folder}: no meta.json; not a navlearn expert dataset")
-    meta = json.loads(meta_path.read_text())
+    meta = read_meta(folder)
     names = sorted(n for n in meta["shards"] if n.startswith(f"{split}_"))
     parts = []
     for name in names:
         path = folder / name
         if not path.is_file() or _sha256(path) != meta["shards"][name]:
             raise NavlearnError(f"{path}: missing or corrupt (checksum differs from meta.json); regenerate it")
-        with np.load(path) as data:
-            parts.append({k: data[k] for k in data.files})
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                parts.append({k: data[k] for k in data.files})
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+            raise InputError(f"{path}: not a readable .npz archive ({type(exc).__name__}); regenerate it") from None
     if not parts:
         raise NavlearnError(f"{folder}: no {split} shards")
-    arrays = _concat(parts)
-    samples = []
-    n_ep = len(arrays["family"])
-    for e in range(n_ep):
-        length = int(arrays["path_offsets"][e + 1] - arrays["path_offsets"][e])
-        samples += [(e, 0, i) for i in range(length - 1)]
-        n_rec = int(arrays["rec_episode_offsets"][e + 1] - arrays["rec_episode_offsets"][e])
-        samples += [(e, 1, i) for i in range(n_rec)]
+    try:
+        arrays = _concat(parts)
+        samples = []
+        n_ep = len(arrays["family"])
+        for e in range(n_ep):
+            length = int(arrays["path_offsets"][e + 1] - arrays["path_offsets"][e])
+            samples += [(e, 0, i) for i in range(length - 1)]
+            n_rec = int(arrays["rec_episode_offsets"][e + 1] - arrays["rec_episode_offsets"][e])
+            samples += [(e, 1, i) for i in range(n_rec)]
+    except (KeyError, IndexError, ValueError, TypeError) as exc:
+        raise InputError(f"{folder}: the {split} shards do not hold a navlearn expert dataset ({exc!r})") from None
     return ExpertSplit(arrays, np.array(samples, np.int64).reshape(-1, 3))
 
 

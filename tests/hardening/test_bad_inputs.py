@@ -1,0 +1,256 @@
+"""Bad input files and arguments: one line on stderr, exit 2, never a traceback, nothing
+accepted silently. Each case builds its files in a fresh folder and runs the CLI's main()."""
+
+import json
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from navlearn.cli.main import main
+
+PLAN = ["plan", "--start", "0,0", "--goal", "1,1", "--cells", "--map"]
+
+
+def _npy_header(path: Path, shape: tuple[int, ...], descr: str = "<f8") -> None:
+    with open(path, "wb") as fh:
+        np.lib.format.write_array_header_1_0(fh, {"descr": descr, "fortran_order": False, "shape": shape})
+        fh.write(b"\0" * 64)
+
+
+def bomb(d: Path) -> list[str]:
+    (d / "m.pgm").write_bytes(b"P5\n100000 100000\n255\n\0\0")
+    (d / "m.yaml").write_text("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    return [*PLAN, str(d / "m.yaml")]
+
+
+def big_png(d: Path) -> list[str]:  # under PIL's limit, over navlearn's (set to 10^6 below)
+    Image.new("L", (1200, 1000), 254).save(d / "m.png")
+    (d / "m.yaml").write_text("image: m.png\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    return [*PLAN, str(d / "m.yaml")]
+
+
+def big_npy(d: Path) -> list[str]:
+    _npy_header(d / "m.npy", (100000, 100000))
+    return [*PLAN, str(d / "m.npy")]
+
+
+def npy(array: np.ndarray) -> Callable[[Path], list[str]]:
+    def make(d: Path) -> list[str]:
+        np.save(d / "m.npy", array, allow_pickle=True)
+        return [*PLAN, str(d / "m.npy")]
+
+    return make
+
+
+def truncated_npy(d: Path) -> list[str]:
+    _npy_header(d / "m.npy", (30, 30))
+    return [*PLAN, str(d / "m.npy")]
+
+
+def text(name: str, content: str, *args: str) -> Callable[[Path], list[str]]:
+    def make(d: Path) -> list[str]:
+        (d / name).write_text(content)
+        return [a.replace("FILE", str(d / name)) for a in args]
+
+    return make
+
+
+SCENARIO = "name: x\nmap: office_open\nstart: [5.6, 8.9, 0.0]\ngoal: [6.2, 8.9]\n"
+ROWS_5_HEADER_3 = "type octile\nheight 3\nwidth 4\nmap\n" + "....\n" * 5
+
+
+def missing_beside(d: Path) -> list[str]:
+    (d / "cwd").mkdir()
+    grid = np.zeros((20, 20), np.int8)
+    np.save(d / "cwd" / "m.npy", grid)  # in the working directory, not beside the scenario
+    (d / "s").mkdir()
+    (d / "s" / "scenario.yaml").write_text("map: m.npy\nstart: [-4, 6, 0]\ngoal: [-3, 6]\n")
+    return ["simulate", "--scenario", str(d / "s" / "scenario.yaml")]
+
+
+CASES = [
+    ("image header 100000 x 100000", bomb, "declares more pixels than PIL opens"),
+    ("image over the map limit", big_png, "a 1000 x 1200 map (1200000 cells) is over the limit of 1000000 cells"),
+    (".npy header (100000, 100000)", big_npy, "a 100000 x 100000 map (10000000000 cells) is over the limit"),
+    ("complex .npy", npy(np.zeros((5, 5), complex)), "must hold booleans, integers or real floats, got dtype complex"),
+    ("object .npy", npy(np.array([[None]], object)), "got dtype object"),
+    ("truncated .npy", truncated_npy, "not a readable .npy array"),
+    ("3-D .npy", npy(np.zeros((2, 2, 2))), "a BARN grid is a 2D array of 0 and 1, got shape (2, 2, 2)"),
+    (
+        "MovingAI 3 rows in the header, 5 in the body",
+        text("m.map", ROWS_5_HEADER_3, *PLAN, "FILE"),
+        "expected 3 rows (the header's height) but the map has 5",
+    ),
+    ("MovingAI height 0", text("m.map", "type octile\nheight 0\nwidth 4\nmap\n", *PLAN, "FILE"), "must be >= 1"),
+    (
+        "MovingAI huge header",
+        text("m.map", "type octile\nheight 99999999\nwidth 99999999\nmap\n.\n", *PLAN, "FILE"),
+        "is over the limit",
+    ),
+    (
+        "--cells 99999999999999999999,0",
+        lambda d: ["plan", "--map", "office_open", "--cells", "--start", "99999999999999999999,0", "--goal", "1,1"],
+        "--start is beyond any map",
+    ),
+    (
+        "scenario obstacles: 5",
+        text("s.yaml", SCENARIO + "obstacles: 5\n", "simulate", "--scenario", "FILE"),
+        "obstacles must be a list",
+    ),
+    (
+        "scenario time_limit: .inf",
+        text("s.yaml", SCENARIO + "time_limit: .inf\n", "simulate", "--scenario", "FILE"),
+        "Scenario.time_limit must be finite, got inf",
+    ),
+    (
+        "scenario start off the map",
+        text("s.yaml", SCENARIO.replace("5.6, 8.9, 0.0", "500, 8.9, 0"), "simulate", "--scenario", "FILE"),
+        "the start (500, 8.9) is off the map (x 0 to 12 m, y 0 to 9.6 m)",
+    ),
+    (
+        "scenario goal off the map",
+        text("s.yaml", SCENARIO.replace("6.2, 8.9", "6.2, -1"), "simulate", "--scenario", "FILE"),
+        "the goal (6.2, -1) is off the map",
+    ),
+    (
+        "scenario YAML syntax error",
+        text("s.yaml", "name: [x\nmap: office_open\n", "simulate", "--scenario", "FILE"),
+        "not valid YAML (line 2, column 4",
+    ),
+    ("scenario map missing beside it (present in the cwd)", missing_beside, "map file not found: "),
+    (
+        "map_server YAML syntax error",
+        text("m.yaml", "image: m.pgm\nresolution: [0.05\n", *PLAN, "FILE"),
+        "not valid YAML (line 3, column 1",
+    ),
+    (
+        "DWA config YAML syntax error",
+        text("d.yaml", "horizon: : 1\n", "simulate", "--scenario", "static", "--dwa-config", "FILE"),
+        "not valid YAML (line 1, column 10",
+    ),
+]
+
+
+@pytest.mark.parametrize(("case", "make", "message"), CASES, ids=[c[0] for c in CASES])
+def test_bad_input_is_one_line_exit_2(case: str, make, message: str, tmp_path: Path, capsys, monkeypatch, recwarn):  # type: ignore[no-untyped-def]
+    monkeypatch.setenv("NAVLEARN_MAX_MAP_CELLS", "1000000" if case == "image over the map limit" else "")
+    args = make(tmp_path)
+    monkeypatch.chdir(tmp_path / "cwd" if (tmp_path / "cwd").is_dir() else tmp_path)
+    code = main(args)
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("navlearn: error: ") and message in err, err
+    assert not [str(w.message) for w in recwarn if not issubclass(w.category, DeprecationWarning)]
+
+
+def test_the_map_size_limit_is_configurable(tmp_path: Path, capsys, monkeypatch):  # type: ignore[no-untyped-def]
+    np.save(tmp_path / "m.npy", np.zeros((5, 5), np.int64))
+    monkeypatch.setenv("NAVLEARN_MAX_MAP_CELLS", "24")
+    assert main([*PLAN, str(tmp_path / "m.npy")]) == 2
+    assert "a 5 x 5 map (25 cells) is over the limit of 24 cells" in capsys.readouterr().err
+    monkeypatch.setenv("NAVLEARN_MAX_MAP_CELLS", "25")
+    assert main([*PLAN, str(tmp_path / "m.npy")]) == 0
+    monkeypatch.setenv("NAVLEARN_MAX_MAP_CELLS", "lots")
+    assert main([*PLAN, str(tmp_path / "m.npy")]) == 2
+    assert "NAVLEARN_MAX_MAP_CELLS must be a positive integer, got 'lots'" in capsys.readouterr().err
+
+
+def test_a_far_world_point_is_out_of_bounds_without_warnings(capsys, recwarn):  # type: ignore[no-untyped-def]
+    assert main(["plan", "--map", "office_open", "--start", "1e308,-1e308", "--goal", "1,1"]) == 1
+    assert "OUT_OF_BOUNDS" in capsys.readouterr().err and not [w for w in recwarn if w.category is RuntimeWarning]
+
+
+def _dataset(expert: Path, d: Path) -> Path:
+    data = d / "data"
+    shutil.copytree(expert, data)
+    return data
+
+
+def broken_meta(content: str) -> Callable[[Path, Path], Path]:
+    def make(expert: Path, d: Path) -> Path:
+        data = _dataset(expert, d)
+        (data / "meta.json").write_text(content)
+        return data
+
+    return make
+
+
+def meta_edit(edit: Callable[[dict], None]) -> Callable[[Path, Path], Path]:
+    def make(expert: Path, d: Path) -> Path:
+        data = _dataset(expert, d)
+        meta = json.loads((data / "meta.json").read_text())
+        edit(meta)
+        (data / "meta.json").write_text(json.dumps(meta))
+        return data
+
+    return make
+
+
+def broken_archive(expert: Path, d: Path) -> Path:
+    """A shard whose archive is broken, with meta.json's checksum updated to match it."""
+    import hashlib
+
+    data = _dataset(expert, d)
+    shard = data / "train_0000.npz"
+    raw = bytearray(shard.read_bytes())
+    raw[len(raw) // 2 : len(raw) // 2 + 64] = b"\xff" * 64
+    shard.write_bytes(bytes(raw))
+    meta = json.loads((data / "meta.json").read_text())
+    meta["shards"]["train_0000.npz"] = hashlib.sha256(bytes(raw)).hexdigest()
+    (data / "meta.json").write_text(json.dumps(meta))
+    return data
+
+
+DATASETS = [
+    ("empty meta.json", broken_meta(""), "meta.json: not readable JSON"),
+    ("broken meta.json", broken_meta('{"config": '), "meta.json: not readable JSON"),
+    ("meta.json a list", broken_meta("[]"), "expected a mapping with config, shards and counts"),
+    ("meta.json without size", meta_edit(lambda m: m["config"].pop("size")), "config needs numbers size"),
+    (
+        "meta.json naming a shard outside the folder",
+        meta_edit(lambda m: m["shards"].update({"../train_0000.npz": "0" * 64})),
+        "shards must map names like train_0000.npz",
+    ),
+    ("a shard that fails its checksum", meta_edit(lambda m: m["shards"].update({"train_0000.npz": "0"})), "checksum"),
+    ("a shard whose checksum matches but whose archive is broken", broken_archive, "not a readable .npz archive"),
+]
+
+
+@pytest.mark.parametrize("command", ["train", "data"])
+@pytest.mark.parametrize(("case", "make", "message"), DATASETS, ids=[c[0] for c in DATASETS])
+def test_broken_datasets_are_one_line_exit_2(
+    command: str, case: str, make, message: str, expert: Path, tmp_path: Path, capsys
+):  # type: ignore[no-untyped-def]
+    data = make(expert, tmp_path)
+    if command == "train":
+        args = ["train", "global", "--data", str(data), "--out", str(tmp_path / "run"), "--width", "8"]
+    elif "meta.json" in case:
+        args = ["data", "global", "--preset", "tiny", "--out", str(data)]
+    else:
+        pytest.skip("data global regenerates a shard that fails its checksum (and ignores a broken one it matches)")
+    code = main(args)
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and message in err, err
+
+
+def test_ctrl_c_during_evaluate_is_one_line_exit_130_and_keeps_the_runs(tmp_path: Path):
+    out = tmp_path / "eval"
+    cmd = [sys.executable, "-m", "navlearn.cli.main", "evaluate", "local", "--suite", "static", "--runs", "40"]
+    proc = subprocess.Popen([*cmd, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    runs = out / "runs.jsonl"
+    deadline = time.monotonic() + 240
+    while time.monotonic() < deadline and not (runs.is_file() and runs.read_text().count("\n") >= 1):
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    text = "\n".join(line for line in err.splitlines() if line and not line.startswith("runs:"))  # no bar
+    assert proc.returncode == 130 and text == "navlearn: interrupted (evaluate)", text
+    lines = runs.read_text().splitlines()
+    assert 1 <= len(lines) < 40 and all(json.loads(line)["controller"] == "dwa" for line in lines)
