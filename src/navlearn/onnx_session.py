@@ -1,9 +1,15 @@
 """The one place where onnxruntime sessions are opened, for both exported models (the neural
 global planner and the learned DWA's selector): CPU provider, `threads` intra-op threads, one
-inter-op thread."""
+inter-op thread; and the quiet wrapper of both exports."""
 
 from __future__ import annotations
 
+import contextlib
+import io
+import logging
+import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -22,3 +28,22 @@ def cpu_session(path: Path, threads: int = 1) -> Any:
     options.intra_op_num_threads = threads
     options.inter_op_num_threads = 1
     return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
+
+
+@contextmanager
+def quiet_export() -> Iterator[None]:
+    """torch.onnx.export without its log lines and warnings (torchvision, deduplication, axis
+    names): they concern the exporter, not the user's model."""
+    loggers = [
+        logging.getLogger(name) for name in ("torch.onnx", "torch.export", "torch._dynamo", "onnxscript", "onnx_ir")
+    ]
+    levels = [log.level for log in loggers]
+    for log in loggers:
+        log.setLevel(logging.ERROR)
+    try:
+        with warnings.catch_warnings(), contextlib.redirect_stdout(io.StringIO()):
+            warnings.simplefilter("ignore")
+            yield
+    finally:
+        for log, level in zip(loggers, levels, strict=True):
+            log.setLevel(level)

@@ -6,6 +6,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from navlearn.errors import InputError
+
 MAX_NAME = 120
 """Longest name kept [characters] (file systems allow 255 bytes)."""
 _UNSAFE = re.compile(r"[^A-Za-z0-9_.=+-]+|\.{2,}")
@@ -22,3 +24,14 @@ def safe_name(text: str) -> str:
 def output_file(folder: str | Path, name: str, suffix: str = "") -> Path:
     """folder / (safe_name(name) + suffix): a path directly inside `folder`."""
     return Path(folder) / f"{safe_name(name)}{suffix}"
+
+
+def check_output(path: str | Path, overwrite: bool) -> Path:
+    """`path` as a Path for a file about to be written; InputError naming it if a folder is
+    there, or anything is there and not `overwrite`."""
+    path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path} is a folder; name the output file")
+    if not overwrite and (path.exists() or path.is_symlink()):
+        raise InputError(f"{path} already exists; remove it or choose another output path")
+    return path

@@ -521,13 +521,13 @@ def _export_onnx(args: argparse.Namespace) -> int:
         from navlearn.control.learned.deploy import export_onnx as export_local
         from navlearn.control.learned.selector import shipped_model_path as shipped_local
 
-        path = export_local(args.model or shipped_local("ppo"), args.out)
+        path = export_local(args.model or shipped_local("ppo"), args.out, overwrite=False)
         print(f"wrote {path} (use it with --controller learned --model {path})")
         return 0
     from navlearn.planning.neural.deploy import export_onnx
     from navlearn.planning.neural.planner import shipped_model_path
 
-    path = export_onnx(args.model or shipped_model_path(), args.out)
+    path = export_onnx(args.model or shipped_model_path(), args.out, overwrite=False)
     print(f"wrote {path} (use it with --model {path})")
     return 0
 

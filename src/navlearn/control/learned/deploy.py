@@ -29,14 +29,16 @@ from navlearn.atomic import atomic_path
 from navlearn.control.learned.features import observation_size
 from navlearn.control.learned.selector import check_observation
 from navlearn.errors import NavlearnError
-from navlearn.onnx_session import cpu_session
+from navlearn.onnx_session import cpu_session, quiet_export
+from navlearn.paths import check_output
 
 ONNX_FORMAT = "navlearn-learned-dwa-onnx-v1"
 OUTPUTS = ("logits", "adjusted")
 
 
-def export_onnx(model_path: str | os.PathLike[str], out: str | os.PathLike[str]) -> Path:
-    """Write the learned-DWA model file `model_path` as ONNX at `out` (atomically); returns the path."""
+def export_onnx(model_path: str | os.PathLike[str], out: str | os.PathLike[str], overwrite: bool = True) -> Path:
+    """Write the learned-DWA model file `model_path` as ONNX at `out` (atomically; onto an existing
+    file only with `overwrite`); returns the path."""
     import onnx
     import torch
     from torch.export import Dim
@@ -58,8 +60,8 @@ def export_onnx(model_path: str | os.PathLike[str], out: str | os.PathLike[str])
 
     example = torch.zeros(2, model.config.obs_size)  # batch 2: torch.export specialises a size-1 dimension
     config = {**asdict(model.config), "hidden": list(model.config.hidden)}
-    out = Path(out)
-    with atomic_path(out, suffix=".onnx") as tmp:
+    out = check_output(out, overwrite)
+    with atomic_path(out, suffix=".onnx") as tmp, quiet_export():
         program = torch.onnx.export(
             _Exported(model).eval(),
             (example,),

@@ -24,7 +24,8 @@ from torch.export import Dim
 
 from navlearn.atomic import atomic_path
 from navlearn.errors import ConfigError, NavlearnError
-from navlearn.onnx_session import cpu_session
+from navlearn.onnx_session import cpu_session, quiet_export
+from navlearn.paths import check_output
 from navlearn.planning.neural.model import FastNet, ModelConfig, load_model
 
 OUTPUTS = ("features", "w1", "b1", "w2", "b2")
@@ -50,8 +51,9 @@ class _Exported(nn.Module):
         )
 
 
-def export_onnx(checkpoint: str | Path, out: str | Path) -> Path:
-    """Write the fast-variant checkpoint as ONNX (atomically); returns the path."""
+def export_onnx(checkpoint: str | Path, out: str | Path, overwrite: bool = True) -> Path:
+    """Write the fast-variant checkpoint as ONNX (atomically; onto an existing file only with
+    `overwrite`); returns the path."""
     import onnx
 
     model, config = load_model(checkpoint)
@@ -61,8 +63,8 @@ def export_onnx(checkpoint: str | Path, out: str | Path) -> Path:
     static, goal = torch.zeros(1, 3, s, s), torch.zeros(1, s, s)
     side = Dim("side", min=8, max=4096)  # any window side: the planner may enlarge S
     goal[0, s // 2, s // 2] = 1.0
-    out = Path(out)
-    with atomic_path(out, suffix=".onnx") as tmp:
+    out = check_output(out, overwrite)
+    with atomic_path(out, suffix=".onnx") as tmp, quiet_export():
         program = torch.onnx.export(
             _Exported(model).eval(),
             (static, goal),
