@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -27,7 +28,10 @@ def check_range(
     when low_open). inf is refused even without a bound: no navlearn setting means anything at
     infinity, and inf in arithmetic gives NaN (inf x 0) or a false result."""
     if not isinstance(value, (int, float)) or isinstance(value, bool) or value != value:
-        raise ConfigError(f"{owner}.{name} must be a number, got {value!r}")
+        hint = ""
+        if isinstance(value, str) and re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)[eE]\d+", value.strip()):
+            hint = " (a string: YAML 1.1 reads an exponent without a sign as text; write 1.0e+3)"
+        raise ConfigError(f"{owner}.{name} must be a number, got {value!r}{hint}")
     if not math.isfinite(value):
         raise ConfigError(f"{owner}.{name} must be finite, got {value}")
     if low is not None and (value <= low if low_open else value < low):

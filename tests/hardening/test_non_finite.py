@@ -103,6 +103,7 @@ def test_plan_weights(args: list[str], code: int, message: str, capsys, recwarn)
         ("horizon: .inf\n", "DWAConfig.horizon must be finite, got inf"),
         ("w_goal: .nan\n", "DWAConfig.w_goal must be a number, got nan"),
         ("w_obstacle: -.inf\n", "DWAConfig.w_obstacle must be finite, got -inf"),
+        ("w_goal: 1e308\n", "DWAConfig.w_goal must be a number, got '1e308' (a string: YAML 1.1 reads an exponent"),
     ],
 )
 def test_dwa_config_yaml_refuses_non_finite_values(text: str, message: str, tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
@@ -110,4 +111,4 @@ def test_dwa_config_yaml_refuses_non_finite_values(text: str, message: str, tmp_
     path.write_text(text)
     assert main(["simulate", "--scenario", "static", "--dwa-config", str(path)]) == 2
     err = capsys.readouterr().err
-    assert err == f"navlearn: error: {message}\n"
+    assert err.startswith(f"navlearn: error: {message}") and err.count("\n") == 1, err
