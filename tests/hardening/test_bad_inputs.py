@@ -82,7 +82,7 @@ CASES = [
     (".npy header (100000, 100000)", big_npy, "a 100000 x 100000 map (10000000000 cells) is over the limit"),
     ("complex .npy", npy(np.zeros((5, 5), complex)), "must hold booleans, integers or real floats, got dtype complex"),
     ("object .npy", npy(np.array([[None]], object)), "got dtype object"),
-    ("truncated .npy", truncated_npy, "not a readable .npy array"),
+    ("truncated .npy", truncated_npy, "the header declares 7200 bytes of data but 64 follow"),
     ("3-D .npy", npy(np.zeros((2, 2, 2))), "a BARN grid is a 2D array of 0 and 1, got shape (2, 2, 2)"),
     (
         "MovingAI 3 rows in the header, 5 in the body",

@@ -70,7 +70,11 @@ def load_map(path: str | os.PathLike[str], **kwargs: Any) -> GridMap:
     """Load any supported map, choosing the reader from the file extension:
     ``.yaml``/``.yml`` map_server, ``.map`` MovingAI, ``.npy`` BARN grid."""
     path = Path(path)
-    if not path.is_file():
+    try:
+        found = path.is_file()
+    except OSError as exc:  # a name too long for the file system
+        raise MapFormatError(f"map file not found: {str(path)[:200]} ({exc.strerror})") from None
+    if not found:
         raise MapFormatError(f"map file not found: {path}")
     suffix = path.suffix.lower()
     if suffix in (".yaml", ".yml"):
@@ -365,11 +369,11 @@ def read_barn_grid(path: str | os.PathLike[str]) -> GridMap:
     path = Path(path)
     if not path.is_file():
         raise MapFormatError(f"map file not found: {path}")
-    shape = _npy_shape(path, "a BARN grid")
+    shape, data_bytes = _npy_header(path, "a BARN grid")
     if len(shape) != 2:
         raise MapFormatError(f"{path}: a BARN grid is a 2D array of 0 and 1, got shape {shape}")
     check_map_size(shape[0], shape[1], path)
-    raw = _npy_load(path)
+    raw = _npy_load(path, data_bytes)
     if raw.ndim != 2 or not np.isin(raw, (0, 1)).all():
         raise MapFormatError(f"{path}: a BARN grid is a 2D array of 0 and 1, got {raw.dtype} {raw.shape}")
     data = np.where(raw.T == 1, OCCUPIED, FREE).astype(np.int8)
@@ -379,19 +383,20 @@ def read_barn_grid(path: str | os.PathLike[str]) -> GridMap:
 def read_barn_path(path: str | os.PathLike[str]) -> NDArray[np.int64]:
     """Read a BARN reference path (N, 2) of BARN (r, c) cells as (row, col) cells of `read_barn_grid`."""
     path = Path(path)
-    shape = _npy_shape(path, "a BARN path")
+    shape, data_bytes = _npy_header(path, "a BARN path")
     if len(shape) != 2 or shape[1] != 2:
         raise MapFormatError(f"{path}: a BARN path is an (N, 2) array, got {shape}")
     check_map_size(shape[0], 2, path)
-    raw = _npy_load(path)
+    raw = _npy_load(path, data_bytes)
     if raw.ndim != 2 or raw.shape[1] != 2:
         raise MapFormatError(f"{path}: a BARN path is an (N, 2) array, got {raw.shape}")
     return np.ascontiguousarray(raw[:, ::-1]).astype(np.int64)
 
 
-def _npy_shape(path: Path, what: str) -> tuple[int, ...]:
-    """The shape in a .npy header, read before any array is allocated; MapFormatError unless the
-    file is a .npy of booleans, integers or real floats (no objects, no complex numbers)."""
+def _npy_header(path: Path, what: str) -> tuple[tuple[int, ...], tuple[int, int]]:
+    """(shape, (bytes declared, bytes present)) of a .npy file, read before any array is
+    allocated; MapFormatError unless it holds booleans, integers or real floats (no objects, no
+    complex numbers)."""
     try:
         with open(path, "rb") as fh:
             version = np.lib.format.read_magic(fh)
@@ -401,6 +406,7 @@ def _npy_shape(path: Path, what: str) -> tuple[int, ...]:
                 shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
             else:
                 raise ValueError(f"unsupported .npy version {version}")
+            data_bytes = os.fstat(fh.fileno()).st_size - fh.tell()
     except FileNotFoundError:
         raise MapFormatError(f"map file not found: {path}") from None
     except (OSError, ValueError, SyntaxError, TypeError) as exc:
@@ -408,11 +414,16 @@ def _npy_shape(path: Path, what: str) -> tuple[int, ...]:
         raise MapFormatError(f"{path}: not a readable .npy array ({detail})") from None
     if dtype.kind not in "biuf":
         raise MapFormatError(f"{path}: {what} must hold booleans, integers or real floats, got dtype {dtype}")
-    return tuple(int(n) for n in shape)
+    shape = tuple(int(n) for n in shape)
+    return shape, (math.prod(shape) * dtype.itemsize, data_bytes)
 
 
-def _npy_load(path: Path) -> NDArray[Any]:
-    """np.load without pickles; MapFormatError if the data does not match its header."""
+def _npy_load(path: Path, data_bytes: tuple[int, int]) -> NDArray[Any]:
+    """np.load without pickles, once the data present covers the size declared (np.load would
+    allocate that first); MapFormatError if it does not match its header."""
+    declared, present = data_bytes
+    if present < declared:
+        raise MapFormatError(f"{path}: the header declares {declared} bytes of data but {present} follow")
     try:
         return np.asarray(np.load(path, allow_pickle=False))
     except (OSError, ValueError, EOFError) as exc:

@@ -89,7 +89,9 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
     for key in ("map", "start", "goal"):
         if key not in spec:
             raise ConfigError(f"{path}: missing scenario field {key!r}")
-    map_ref = str(spec["map"])
+    if not isinstance(spec["map"], str):
+        raise ConfigError(f"{path}: map must be a built-in map name or a path, got {spec['map']!r:.60}")
+    map_ref = spec["map"]
     map_path = path.parent / map_ref  # relative to the scenario file, never to the cwd
     grid = resolve_map(map_ref if map_ref in BUILTIN_MAPS and not map_path.is_file() else map_path)
     items = spec.get("obstacles") or []
