@@ -56,7 +56,7 @@ def from_dict(cls: type[T], values: dict[str, Any]) -> T:
     if not isinstance(values, dict):
         raise ConfigError(f"{cls.__name__}: expected a mapping, got {type(values).__name__}")
     known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    unknown = sorted(set(values) - known)
+    unknown = sorted(set(values) - known, key=str)  # YAML keys may be numbers too
     if unknown:
         raise ConfigError(f"{cls.__name__}: unknown field(s) {unknown}; known: {sorted(known)}")
     return cls(**values)

@@ -103,7 +103,7 @@ def mutated(base: dict[str, Any]) -> st.SearchStrategy[dict[str, Any]]:
         },
         st.dictionaries(st.sampled_from(keys), values, max_size=3),
         st.sets(st.sampled_from(keys), max_size=2),
-        st.dictionaries(st.text(max_size=6), values, max_size=1),
+        st.dictionaries(st.one_of(st.text(max_size=6), st.integers(), st.booleans()), values, max_size=2),
     )
 
 

@@ -83,7 +83,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
 
 
 def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
-    unknown = sorted(set(spec) - {"name", "map", "start", "goal", "obstacles", "time_limit", "robot"})
+    unknown = sorted(set(spec) - {"name", "map", "start", "goal", "obstacles", "time_limit", "robot"}, key=str)
     if unknown:
         raise ConfigError(f"{path}: unknown scenario field(s) {unknown}")
     for key in ("map", "start", "goal"):
