@@ -1,4 +1,5 @@
-"""Property-based fuzzing of every reader: any input gives a valid object or a NavlearnError,
+"""Property-based fuzzing of every reader (map_server, MovingAI, BARN, scenario, robot and DWA
+YAML, model files, CARMEN logs, dataset folders): any input gives a valid object or a NavlearnError,
 within a time bound (hypothesis' deadline) and, for the map readers, a memory bound (peak
 traced allocation).
 
@@ -303,6 +304,39 @@ def test_fuzz_model_files(data: bytes) -> None:
         (d / "m.pt").write_bytes(data)
         valid_or_navlearn_error(lambda: load_neural(d / "m.pt"), lambda r: r[0].eval())
         valid_or_navlearn_error(lambda: load_learned(d / "m.pt"), lambda r: r[0].eval())
+
+
+# --------------------------------------------------------------------------- CARMEN logs
+
+carmen_token = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True).map(str), st.integers(-3, 400).map(str), st.text(max_size=4)
+)
+
+
+@st.composite
+def carmen_line(draw: st.DrawFn) -> str:
+    kind = draw(st.sampled_from(["FLASER", "ODOM", "PARAM", "", "#"]))
+    n = draw(st.integers(0, 6))
+    fields = [str(n), *[draw(carmen_token) for _ in range(n)]] if kind == "FLASER" else []
+    fields += [draw(carmen_token) for _ in range(draw(st.integers(0, 11)))]
+    return " ".join([kind, *fields])
+
+
+@FUZZ
+@given(lines=st.lists(carmen_line(), max_size=12), compressed=st.booleans())
+def test_fuzz_carmen_logs(lines: list[str], compressed: bool) -> None:
+    import gzip
+
+    from navlearn.maps.carmen import CarmenLog, read_carmen_log
+
+    def check(log: CarmenLog) -> None:
+        assert log.ranges.ndim == 2 and not np.isnan(log.ranges).any() and (log.ranges > 0).all()
+        assert np.isfinite(log.poses).all() and (np.diff(log.stamps) > 0).all()
+
+    with folder() as d:
+        text = "\n".join(lines).encode()
+        (d / "l.log").write_bytes(gzip.compress(text) if compressed else text)
+        valid_or_navlearn_error(lambda: read_carmen_log(d / "l.log"), check, memory=True)
 
 
 # --------------------------------------------------------------------------- dataset folders

@@ -1,4 +1,4 @@
-"""The ROS commands: `navlearn ros navigate`, `navlearn ros sim` and `navlearn replay BAG`."""
+"""The ROS commands: `navlearn ros navigate`, `navlearn ros sim` and `navlearn replay BAG|LOG`."""
 
 from __future__ import annotations
 
@@ -43,7 +43,14 @@ def add_parsers(sub: Any) -> None:
     sim.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help="ROS remappings")
 
     replay = sub.add_parser("replay", help="run a local planner over a recorded bag and compare its commands")
-    replay.add_argument("bag", type=Path, help="a ROS 2 bag folder (MCAP) from `navlearn simulate --bag`")
+    replay.add_argument(
+        "bag",
+        type=Path,
+        help="a ROS 2 bag folder (MCAP) from `navlearn simulate --bag`, or a CARMEN log file (.log, .gz)",
+    )
+    replay.add_argument(
+        "--lookahead", type=float, default=3.0, help="CARMEN log: the goal this far ahead along the trajectory [m] (3)"
+    )
     replay.add_argument("--local-planner", choices=LOCAL_PLANNERS, default="dwa", help="(default dwa)")
     replay.add_argument("--local-model", default="", help="model of the learned local planner")
     replay.add_argument("--robot", help="robot profile name or YAML (default: the bag's, else turtlebot3_burger)")
@@ -94,6 +101,8 @@ def run_replay(args: argparse.Namespace) -> int:
         from navlearn.control.dwa import DWAConfig
 
         dwa_config = load_yaml(DWAConfig, args.dwa_config)
+    if Path(args.bag).is_file():
+        return _replay_carmen(args, dwa_config)
     result = replay_bag(args.bag, args.local_planner, args.robot, dwa_config, args.local_model)
     summary = result.summary()
     if args.json:
@@ -105,3 +114,28 @@ def run_replay(args: argparse.Namespace) -> int:
             f"w {summary['rmse_w']:.4f} rad/s, max |dv| {summary['max_dv']:.4f}, max |dw| {summary['max_dw']:.4f}"
         )
     return 0
+
+
+def _replay_carmen(args: argparse.Namespace, dwa_config: Any) -> int:
+    """`navlearn replay LOG`: the local planner on every scan of a CARMEN log."""
+    from navlearn.ros.replay import replay_carmen
+
+    result = replay_carmen(args.bag, args.local_planner, args.robot, dwa_config, args.local_model, args.lookahead)
+    s = result.summary()
+    if args.json:
+        print(json.dumps(s))
+    else:
+        cycle = s["cycle_ms"]
+        print(
+            f"{args.bag}: {s['commands']} of {s['scans']} scans run with {args.local_planner}: "
+            f"commands {'finite' if s['finite'] else 'NOT FINITE'}, "
+            f"{'within' if s['within_profile'] else 'OUTSIDE'} the profile, v {_span(s['v_range'])} m/s, "
+            f"w {_span(s['w_range'])} rad/s; cycle {cycle['mean']:.3f} ms mean, {cycle['p95']:.3f} p95, "
+            f"{cycle['max']:.3f} max "
+            f"(first {s['first_cycle_ms']:.0f} ms); skipped {s['skipped']}, invalid ranges {s['invalid_ranges']}"
+        )
+    return 0 if s["finite"] and s["within_profile"] else 1  # a failed check, as a failed episode
+
+
+def _span(values: Any) -> str:
+    return f"{values[0]:.3f} to {values[1]:.3f}" if values else "-"

@@ -1,5 +1,7 @@
 """Offline replay: run a local planner over a recorded bag's odometry and scans and compare its
-commands with the recorded ones (a first step to evaluating planners on real robot logs).
+commands with the recorded ones (a first step to evaluating planners on real robot logs); or run
+it on every scan of a real robot's CARMEN log (`replay_carmen`: no recorded commands to compare
+with; the commands are checked finite and within the robot profile, and each cycle is timed).
 
 For each recorded /cmd_vel message at time t the planner gets the latest odometry and scan at or
 before t, after every /plan message up to t (the latest plan is followed, with the bag's goal, else
@@ -87,3 +89,88 @@ def replay_bag(
         recorded.append(command)
         replayed.append((out.v, out.w))
     return ReplayResult(np.array(times), np.array(recorded).reshape(-1, 2), np.array(replayed).reshape(-1, 2))
+
+
+@dataclass(frozen=True)
+class CarmenReplay:
+    """A local planner's commands (K, 2) [v, w] on the K scans of a CARMEN log that have a goal
+    `lookahead` metres ahead along the logged trajectory, and each cycle's time (K,) [s]."""
+
+    commands: NDArray[np.float64]
+    cycle_s: NDArray[np.float64]
+    scans: int
+    """Scans in the log (those within `lookahead` of its end have no goal and are not run)."""
+    v_limits: tuple[float, float]
+    w_max: float
+    skipped: dict[str, int]
+    invalid_ranges: int
+
+    def summary(self) -> dict[str, object]:
+        """scans, commands, finite, within_profile, cycle_ms (mean, p95, max after the first
+        cycle, which includes compilation: first_cycle_ms), v and w ranges, and what the reader
+        skipped or replaced."""
+        c, ms = self.commands.reshape(-1, 2), 1e3 * self.cycle_s[1:]
+        finite = bool(np.isfinite(c).all())
+        lo, hi = self.v_limits
+        inside = bool(((c[:, 0] >= lo - 1e-9) & (c[:, 0] <= hi + 1e-9) & (np.abs(c[:, 1]) <= self.w_max + 1e-9)).all())
+        return {
+            "scans": self.scans,
+            "commands": len(c),
+            "finite": finite,
+            "within_profile": inside,
+            "cycle_ms": {k: float(f(ms)) if len(ms) else 0.0 for k, f in CYCLE_STATS.items()},
+            "first_cycle_ms": float(1e3 * self.cycle_s[0]) if len(self.cycle_s) else 0.0,
+            "v_range": [float(c[:, 0].min()), float(c[:, 0].max())] if len(c) else [],
+            "w_range": [float(c[:, 1].min()), float(c[:, 1].max())] if len(c) else [],
+            "skipped": self.skipped,
+            "invalid_ranges": self.invalid_ranges,
+        }
+
+
+CYCLE_STATS = {"mean": np.mean, "p95": lambda x: np.percentile(x, 95), "max": np.max}
+
+
+def replay_carmen(
+    path: str | Path,
+    local_planner: str = "dwa",
+    robot: str | None = None,
+    dwa_config: DWAConfig | None = None,
+    model: str = "",
+    lookahead: float = 3.0,
+) -> CarmenReplay:
+    """Run `local_planner` on every scan of the CARMEN log at `path`: the robot at the scan's
+    (corrected) laser pose with the latest ODOM velocity, the plan the logged trajectory from
+    there to the first pose `lookahead` [m] further along it (the goal)."""
+    import time
+
+    from navlearn.control.base import Scan
+    from navlearn.maps.carmen import read_carmen_log
+
+    if not (np.isfinite(lookahead) and lookahead > 0):
+        raise InputError(f"lookahead must be a positive number of metres, got {lookahead}")
+    log = read_carmen_log(path)
+    profile = resolve_profile(robot or "turtlebot3_burger")
+    planner = make_local_planner(local_planner, profile, dwa_config, model)
+    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(log.poses[:, :2], axis=0).T))])
+    commands, cycle = [], []
+    for i in range(len(log.stamps)):
+        j = int(np.searchsorted(arc, arc[i] + lookahead))
+        if j >= len(arc):
+            break
+        path_xy = log.poses[i : j + 1, :2]
+        planner.set_plan(path_xy, path_xy[-1])
+        state = RobotState(log.poses[i].copy(), log.velocity_at(float(log.stamps[i])))
+        scan = Scan(log.ranges[i], log.angles, log.range_max)
+        start = time.perf_counter()
+        out = planner.compute(state, scan)
+        cycle.append(time.perf_counter() - start)
+        commands.append((out.v, out.w))
+    return CarmenReplay(
+        np.array(commands, np.float64).reshape(-1, 2),
+        np.array(cycle),
+        len(log.stamps),
+        (profile.v_min, profile.v_max),
+        profile.w_max,
+        log.skipped,
+        log.invalid_ranges,
+    )

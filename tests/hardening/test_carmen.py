@@ -1,0 +1,110 @@
+"""The CARMEN log reader and `navlearn replay LOG` on a real robot's log (tests/data/carmen)."""
+
+import gzip
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from navlearn.cli.main import main
+from navlearn.errors import MapFormatError
+from navlearn.maps.carmen import beam_angles, read_carmen_log
+
+INTEL = Path(__file__).resolve().parents[1] / "data" / "carmen" / "intel-corrected.log.gz"
+POSE = "1.0 2.0 0.5 1.1 2.1 0.6"
+
+
+def flaser(ranges: list[str], t: float, pose: str = POSE) -> str:
+    return f"FLASER {len(ranges)} {' '.join(ranges)} {pose} {t} host {t}"
+
+
+def odom(t: float, tv: float = 0.2, rv: float = 0.1) -> str:
+    return f"ODOM 1 2 0.5 {tv} {rv} 0 {t} host {t}"
+
+
+def test_the_intel_log_reads_with_its_imperfections_counted():
+    log = read_carmen_log(INTEL)
+    assert log.ranges.shape == (906, 180) and log.skipped["stamp_order"] == 4 and log.skipped["beam_count"] == 0
+    assert (np.diff(log.stamps) > 0).all() and (np.diff(log.odom_times) > 0).all()
+    assert len(log.odom_times) + log.skipped["odom_order"] == 14541
+    assert np.isinf(log.ranges).sum() == 4168 and log.invalid_ranges == 0  # the 81.83 m max-range readings kept
+    finite = log.ranges[np.isfinite(log.ranges)]
+    assert finite.min() > 0 and finite.max() < 80
+    assert np.isfinite(log.poses).all() and np.isfinite(log.velocities).all()
+    assert log.angles[0] == -math.pi / 2 and np.allclose(np.diff(log.angles), math.pi / 180)
+
+
+@pytest.mark.parametrize(
+    ("lines", "expect"),
+    [
+        ([flaser(["1", "nan", "-1", "0", "inf", "-inf", "90"], 1.0)], {"invalid": 4, "inf": 6, "scans": 1}),
+        ([flaser(["1", "2"], 1.0), flaser(["1", "2", "3"], 2.0), flaser(["1", "2"], 3.0)], {"beam_count": 1}),
+        ([flaser(["1"], 2.0), flaser(["1"], 1.0), flaser(["1"], 2.0), flaser(["1"], 3.0)], {"stamp_order": 2}),
+        ([odom(1.0), odom(0.0), odom(1.0), odom(2.0), flaser(["1"], 1.5)], {"odom_order": 2, "odom": 2}),
+        (["# comment", "PARAM x 1 host 0", "NEFF 3", "RLASER 1 2", flaser(["1"], 1.0)], {"scans": 1}),
+    ],
+    ids=["bad ranges", "wrong beam count", "non-monotonic stamps", "odometry out of order", "other lines"],
+)
+@pytest.mark.parametrize("compressed", [False, True])
+def test_imperfect_logs_have_defined_handling(
+    lines: list[str], expect: dict[str, int], compressed: bool, tmp_path: Path
+):
+    path = tmp_path / ("l.log.gz" if compressed else "l.log")
+    text = "\n".join(lines) + "\n"
+    path.write_bytes(gzip.compress(text.encode()) if compressed else text.encode())
+    log = read_carmen_log(path)
+    got = {
+        "invalid": log.invalid_ranges,
+        "inf": int(np.isinf(log.ranges).sum()),
+        "scans": len(log.stamps),
+        "odom": len(log.odom_times),
+        **log.skipped,
+    }
+    assert {k: got[k] for k in expect} == expect
+    assert (np.diff(log.stamps) > 0).all()
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("FLASER 3 1 2 " + POSE + " 1 host 1\n", "line 1 (FLASER): expected 3 ranges and 9 more fields, got 13"),
+        ("FLASER x 1 " + POSE + " 1 host 1\n", "line 1 (FLASER): malformed numbers"),
+        ("FLASER 1 1 1 2 nan 1 2 0 1 host 1\n", "line 1 (FLASER): non-finite pose or timestamp"),
+        ("ODOM 1 2 3\n", "line 1 (ODOM): expected 10 fields, got 4"),
+        ("ODOM 1 2 inf 0 0 0 1 host 1\n", "line 1 (ODOM): non-finite odometry"),
+        ("PARAM x 1\n", "no FLASER lines"),
+        ("", "no FLASER lines"),
+    ],
+)
+def test_malformed_logs_are_named_errors(text: str, message: str, tmp_path: Path):
+    (tmp_path / "l.log").write_text(text)
+    with pytest.raises(MapFormatError, match="l.log") as info:
+        read_carmen_log(tmp_path / "l.log")
+    assert message in str(info.value) and "\n" not in str(info.value)
+
+
+def test_beam_angles_cover_180_degrees():
+    assert np.allclose(beam_angles(181)[[0, -1]], [-math.pi / 2, math.pi / 2])
+    assert np.isclose(beam_angles(360)[1] - beam_angles(360)[0], math.pi / 360)
+
+
+@pytest.mark.parametrize("planner", ["dwa", "learned"])
+def test_replay_of_the_intel_log_gives_finite_commands_within_the_profile(planner: str, capsys):  # type: ignore[no-untyped-def]
+    from navlearn.control.kinematics import robot_profile
+
+    assert main(["replay", str(INTEL), "--local-planner", planner, "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    profile = robot_profile("turtlebot3_burger")
+    assert s["scans"] == 906 and s["commands"] == 900 and s["finite"] and s["within_profile"]  # the last 6: no goal
+    assert 0.0 <= s["v_range"][0] <= s["v_range"][1] <= profile.v_max and max(map(abs, s["w_range"])) <= profile.w_max
+    assert s["v_range"][1] > 0 and 0 < s["cycle_ms"]["mean"] < 1000
+
+
+def test_replay_of_a_broken_log_is_one_line(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    (tmp_path / "l.log").write_text("ODOM 1 2 3\n")
+    assert main(["replay", str(tmp_path / "l.log")]) == 2
+    assert (
+        capsys.readouterr().err == f"navlearn: error: {tmp_path / 'l.log'}: line 1 (ODOM): expected 10 fields, got 4\n"
+    )
