@@ -223,18 +223,23 @@ DATASETS = [
 ]
 
 
-@pytest.mark.parametrize("command", ["train", "data"])
-@pytest.mark.parametrize(("case", "make", "message"), DATASETS, ids=[c[0] for c in DATASETS])
+DATASET_RUNS = [("train", *case) for case in DATASETS] + [
+    ("data", *case) for case in DATASETS if "meta.json" in case[0]
+]
+"""`data global` reads meta.json to resume; it regenerates a shard failing its checksum and keeps one matching it."""
+
+
+@pytest.mark.parametrize(
+    ("command", "case", "make", "message"), DATASET_RUNS, ids=[f"{c[0]}: {c[1]}" for c in DATASET_RUNS]
+)
 def test_broken_datasets_are_one_line_exit_2(
     command: str, case: str, make, message: str, expert: Path, tmp_path: Path, capsys
 ):  # type: ignore[no-untyped-def]
     data = make(expert, tmp_path)
     if command == "train":
         args = ["train", "global", "--data", str(data), "--out", str(tmp_path / "run"), "--width", "8"]
-    elif "meta.json" in case:
-        args = ["data", "global", "--preset", "tiny", "--out", str(data)]
     else:
-        pytest.skip("data global regenerates a shard that fails its checksum (and ignores a broken one it matches)")
+        args = ["data", "global", "--preset", "tiny", "--out", str(data)]
     code = main(args)
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and message in err, err
