@@ -9,6 +9,7 @@ crafted file cannot execute code. Errors are one line and name the file, never t
 from __future__ import annotations
 
 import os
+import warnings
 from collections import OrderedDict
 from pathlib import Path
 from typing import Any
@@ -55,7 +56,9 @@ def load_torch(path: str | os.PathLike[str], what: str, format: str | None = Non
     if not zipfile.is_zipfile(path):  # torch.save writes zip archives; older formats are refused
         raise unreadable
     try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # torch's remarks on damaged files: the errors below speak
+            payload = torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError:  # weights_only refused an object: code, a class, a foreign pickle
         raise InputError(
             f"{path}: refused the {what}: it holds objects other than tensors, numbers, strings, lists and dicts"

@@ -1,7 +1,7 @@
 """Property-based fuzzing of every reader (map_server, MovingAI, BARN, scenario, robot and DWA
-YAML, model files, CARMEN logs, dataset folders): any input gives a valid object or a NavlearnError,
-within a time bound (hypothesis' deadline) and, for the map readers, a memory bound (peak
-traced allocation).
+YAML, model files, CARMEN logs, dataset folders): any input gives a valid object or a one-line
+NavlearnError, without warnings, within a time bound (hypothesis' deadline) and, for the map
+readers, a memory bound (peak traced allocation).
 
 CI runs a small budget (a few seconds in all). Maintainers run the long one with, e.g.,
     NAVLEARN_FUZZ_EXAMPLES=2000 python -m pytest tests/hardening/test_fuzz.py -p no:cacheprovider
@@ -14,6 +14,7 @@ import os
 import shutil
 import tempfile
 import tracemalloc
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from datetime import timedelta
@@ -57,14 +58,21 @@ def folder() -> Iterator[Path]:
 
 
 def valid_or_navlearn_error(read: Callable[[], Any], check: Callable[[Any], None], memory: bool = False) -> None:
-    """The property: read() returns an object that passes check, or raises a NavlearnError."""
+    """The property: read() returns an object that passes check, or raises a one-line
+    NavlearnError; no RuntimeWarning or UserWarning either way."""
     if memory:
         tracemalloc.start()
     try:
-        result = read()
-    except NavlearnError as exc:
-        assert str(exc) and "\n" not in str(exc), repr(exc)
-        return
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                result = read()
+            except NavlearnError as exc:
+                assert str(exc) and "\n" not in str(exc), repr(exc)
+                return
+            finally:
+                noisy = [str(w.message) for w in caught if issubclass(w.category, (RuntimeWarning, UserWarning))]
+                assert not noisy, noisy
     finally:
         if memory:
             peak = tracemalloc.get_traced_memory()[1]

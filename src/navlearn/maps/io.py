@@ -145,14 +145,15 @@ def read_map_server(path: str | os.PathLike[str]) -> GridMap:
 def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
     """Image -> (mean of colour channels [0, 255], alpha [0, 255] or None), top row first."""
     try:
-        with warnings.catch_warnings(), Image.open(image) as img:
-            warnings.simplefilter("ignore")  # PIL's size and palette warnings: the checks below decide
-            check_map_size(img.size[1], img.size[0], image)
-            img.load()
-            if img.mode in CONVERTED_MODES:  # palette indices or 1-bit values are not shades
-                img = img.convert(CONVERTED_MODES[img.mode])
-            arr = np.asarray(img)
-            mode = img.mode
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # PIL's size, EXIF and palette warnings: the checks here decide
+            with Image.open(image) as img:
+                check_map_size(img.size[1], img.size[0], image)
+                img.load()
+                if img.mode in CONVERTED_MODES:  # palette indices or 1-bit values are not shades
+                    img = img.convert(CONVERTED_MODES[img.mode])
+                arr = np.asarray(img)
+                mode = img.mode
     except FileNotFoundError:
         raise MapFormatError(f"{yaml_path}: image file not found: {image}") from None
     except Image.DecompressionBombError:
