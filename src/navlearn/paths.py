@@ -3,6 +3,7 @@ write outside the folder the user named."""
 
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
@@ -26,7 +27,7 @@ def output_file(folder: str | Path, name: str, suffix: str = "") -> Path:
     return Path(folder) / f"{safe_name(name)}{suffix}"
 
 
-def check_output(path: str | Path, overwrite: bool) -> Path:
+def check_output(path: str | os.PathLike[str], overwrite: bool) -> Path:
     """`path` as a Path for a file about to be written; InputError naming it if a folder is
     there, or anything is there and not `overwrite`."""
     path = Path(path)

@@ -121,7 +121,7 @@ def _replay_carmen(args: argparse.Namespace, dwa_config: Any) -> int:
     from navlearn.ros.replay import replay_carmen
 
     result = replay_carmen(args.bag, args.local_planner, args.robot, dwa_config, args.local_model, args.lookahead)
-    s = result.summary()
+    s: dict[str, Any] = result.summary()
     if args.json:
         print(json.dumps(s))
     else:

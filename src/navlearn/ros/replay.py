@@ -12,8 +12,10 @@ commands, up to the scans' float32 rounding.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -105,7 +107,7 @@ class CarmenReplay:
     skipped: dict[str, int]
     invalid_ranges: int
 
-    def summary(self) -> dict[str, object]:
+    def summary(self) -> dict[str, Any]:
         """scans, commands, finite, within_profile, cycle_ms (mean, p95, max after the first
         cycle, which includes compilation: first_cycle_ms), v and w ranges, and what the reader
         skipped or replaced."""
@@ -127,7 +129,11 @@ class CarmenReplay:
         }
 
 
-CYCLE_STATS = {"mean": np.mean, "p95": lambda x: np.percentile(x, 95), "max": np.max}
+CYCLE_STATS: dict[str, Callable[[NDArray[np.float64]], Any]] = {
+    "mean": np.mean,
+    "p95": lambda x: np.percentile(x, 95),
+    "max": np.max,
+}
 
 
 def replay_carmen(
