@@ -112,13 +112,14 @@ def test_a_crafted_bc_last_pt_is_refused(tmp_path: Path):
 
 
 def test_the_ros_node_global_model_refuses_a_crafted_file(tmp_path: Path):
+    from navlearn.ros import core
     from navlearn.ros.config import NodeConfig
-    from navlearn.ros.core import Navigator
 
+    build = getattr(core, "node_navigator", None) or core.Navigator  # the node's entry (renamed in the redesign)
     marker = tmp_path / "pwned"
     model = crafted(tmp_path / "model.pt", marker)
     with pytest.raises(NavlearnError, match="refused the navlearn neural-planner checkpoint") as info:
-        Navigator(NodeConfig(global_planner="neural", global_model=str(model)))
+        build(NodeConfig(global_planner="neural", global_model=str(model)))
     assert not marker.exists() and "\n" not in str(info.value)
 
 
