@@ -12,7 +12,7 @@ from navlearn.cli.main import main
 from navlearn.errors import MapFormatError
 from navlearn.maps.carmen import beam_angles, read_carmen_log
 
-INTEL = Path(__file__).resolve().parents[1] / "data" / "carmen" / "intel-corrected.log.gz"
+INTEL = Path(__file__).resolve().parents[1] / "data" / "external" / "carmen" / "intel-corrected.log.gz"
 POSE = "1.0 2.0 0.5 1.1 2.1 0.6"
 
 
