@@ -251,11 +251,11 @@ def test_ctrl_c_during_evaluate_is_one_line_exit_130_and_keeps_the_runs(tmp_path
     proc = subprocess.Popen([*cmd, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     runs = out / "runs.jsonl"
     deadline = time.monotonic() + 240
-    while time.monotonic() < deadline and not (runs.is_file() and runs.read_text().count("\n") >= 1):
+    while time.monotonic() < deadline and not (runs.is_file() and runs.read_text().count("\n") >= 2):  # compiled
         time.sleep(0.2)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     text = "\n".join(line for line in err.splitlines() if line and not line.startswith("runs:"))  # no bar
     assert proc.returncode == 130 and text == "navlearn: interrupted (evaluate)", text
     lines = runs.read_text().splitlines()
-    assert 1 <= len(lines) < 40 and all(json.loads(line)["controller"] == "dwa" for line in lines)
+    assert 2 <= len(lines) < 40 and all(json.loads(line)["controller"] == "dwa" for line in lines)
