@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import math
+import re
 from pathlib import Path
 from typing import Any, TypeVar
 
 import yaml
 
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, NavlearnError
 
 T = TypeVar("T")
 
@@ -22,9 +24,16 @@ def check_range(
     *,
     low_open: bool = False,
 ) -> None:
-    """Raise ConfigError unless low <= value <= high (low < value when low_open)."""
+    """Raise ConfigError unless value is a finite number with low <= value <= high (low < value
+    when low_open). inf is refused even without a bound: no navlearn setting means anything at
+    infinity, and inf in arithmetic gives NaN (inf x 0) or a false result."""
     if not isinstance(value, (int, float)) or isinstance(value, bool) or value != value:
-        raise ConfigError(f"{owner}.{name} must be a number, got {value!r}")
+        hint = ""
+        if isinstance(value, str) and re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)[eE]\d+", value.strip()):
+            hint = " (a string: YAML 1.1 reads an exponent without a sign as text; write 1.0e+3)"
+        raise ConfigError(f"{owner}.{name} must be a number, got {value!r}{hint}")
+    if not math.isfinite(value):
+        raise ConfigError(f"{owner}.{name} must be finite, got {value}")
     if low is not None and (value <= low if low_open else value < low):
         bound = f"> {low}" if low_open else f">= {low}"
         raise ConfigError(f"{owner}.{name} must be {bound}, got {value}")
@@ -32,21 +41,47 @@ def check_range(
         raise ConfigError(f"{owner}.{name} must be <= {high}, got {value}")
 
 
+def check_finite(owner: str, config: Any) -> None:
+    """check_range (finite, any value) on every number of a config dataclass, in tuples too:
+    for the fields without a range of their own."""
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        for v in value if isinstance(value, (tuple, list)) else (value,):
+            if isinstance(v, (int, float)) and not isinstance(v, bool):
+                check_range(owner, f.name, v)
+
+
 def from_dict(cls: type[T], values: dict[str, Any]) -> T:
     """Build a config dataclass from a mapping, rejecting unknown keys by name."""
     if not isinstance(values, dict):
         raise ConfigError(f"{cls.__name__}: expected a mapping, got {type(values).__name__}")
     known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    unknown = sorted(set(values) - known)
+    unknown = sorted(set(values) - known, key=str)  # YAML keys may be numbers too
     if unknown:
         raise ConfigError(f"{cls.__name__}: unknown field(s) {unknown}; known: {sorted(known)}")
     return cls(**values)
 
 
+def read_yaml(path: str | Path, error: type[NavlearnError] = ConfigError) -> Any:
+    """The YAML document in `path` (safe_load); `error` in one line naming the file, and the line
+    and column of a syntax error."""
+    try:
+        return yaml.safe_load(Path(path).read_text())
+    except FileNotFoundError:
+        raise error(f"{path}: no such file") from None
+    except UnicodeDecodeError:
+        raise error(f"{path}: not a UTF-8 text file") from None
+    except OSError as exc:
+        raise error(f"{path}: cannot read it ({exc.strerror or exc})") from None
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+        raise error(f"{path}: not valid YAML ({where}{exc.problem or exc.context})") from None
+    except (yaml.YAMLError, ValueError, RecursionError) as exc:
+        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise error(f"{path}: not valid YAML ({detail})") from None
+
+
 def load_yaml(cls: type[T], path: str | Path) -> T:
     """Load a config dataclass from a YAML file."""
-    try:
-        values = yaml.safe_load(Path(path).read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ConfigError(f"cannot read config {path}: {exc}") from exc
-    return from_dict(cls, values)
+    return from_dict(cls, read_yaml(path) or {})

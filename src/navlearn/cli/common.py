@@ -4,11 +4,10 @@ groups several commands take (defaults from the config dataclasses)."""
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.errors import InputError
@@ -17,6 +16,7 @@ from navlearn.registry import GLOBAL_PLANNERS
 
 EXIT_NO_PATH = 1
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
 DEFAULT_OUT = Path("navlearn_out")
 
 
@@ -29,8 +29,10 @@ def parse_pair(text: str, name: str, kind: type = float) -> tuple[float, float]:
         a, b = (kind(p) for p in parts)
     except ValueError:
         raise InputError(f"{name} must be two {'integers' if kind is int else 'numbers'} 'A,B', got {text!r}") from None
-    if not (np.isfinite(a) and np.isfinite(b)):
+    if not (math.isfinite(a) and math.isfinite(b)):
         raise InputError(f"{name} must be finite, got {text!r}")
+    if kind is int and not all(-(2**62) <= v <= 2**62 for v in (a, b)):
+        raise InputError(f"{name} is beyond any map: cells must lie within +-2^62, got {text!r}")
     return (a, b)
 
 

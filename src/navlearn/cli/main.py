@@ -1,6 +1,6 @@
 """`navlearn` command line entry point: one module per command builds its options and runs it
 (`cli/plan.py`, `cli/simulate.py`, ...). Errors in the input print one line on stderr and exit 2;
-a planning query that finds no path exits 1."""
+a planning query that finds no path exits 1; Ctrl-C prints one line and exits 130."""
 
 from __future__ import annotations
 
@@ -10,11 +10,11 @@ from collections.abc import Sequence
 
 from navlearn import __version__
 from navlearn.cli import data, evaluate, experiments, export, maps, plan, simulate, train
-from navlearn.cli.common import EXIT_BAD_INPUT, EXIT_NO_PATH, join_negative_pairs, parse_pair
+from navlearn.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NO_PATH, join_negative_pairs, parse_pair
 from navlearn.cli.ros import add_parsers as add_ros_parsers
 from navlearn.errors import NavlearnError
 
-__all__ = ["EXIT_BAD_INPUT", "EXIT_NO_PATH", "build_parser", "main", "parse_pair"]
+__all__ = ["EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "EXIT_NO_PATH", "build_parser", "main", "parse_pair"]
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -41,6 +41,30 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f"navlearn: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_BAD_INPUT
+    except MemoryError:
+        print("navlearn: error: out of memory (a smaller map or NAVLEARN_MAX_MAP_CELLS may help)", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:  # what was written so far stays (atomic files, resumable runs)
+        return _interrupted(args.command)
+    except SystemError as exc:  # Ctrl-C inside a numba kernel surfaces as a SystemError around it
+        if isinstance(exc.__context__, KeyboardInterrupt):
+            return _interrupted(args.command)
+        raise
+
+
+def _interrupted(command: str) -> int:
+    _close_progress_bars()
+    print(f"navlearn: interrupted ({command})", file=sys.stderr)
+    return EXIT_INTERRUPTED
+
+
+def _close_progress_bars() -> None:
+    """End the open tqdm bars' lines now, so that the last line on stderr is navlearn's."""
+    if "tqdm" in sys.modules:
+        from tqdm import tqdm
+
+        for bar in list(getattr(tqdm, "_instances", ())):
+            bar.close()
 
 
 if __name__ == "__main__":

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
 from navlearn.cli import learned as learned_cli
-from navlearn.errors import InputError
 
 
 def add_parser(sub: Any) -> None:
@@ -42,13 +40,11 @@ def add_parser(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from navlearn.planning.neural.dataset import read_meta
     from navlearn.planning.neural.model import ModelConfig
     from navlearn.train.global_planner import TrainConfig, train
 
-    meta_path = Path(args.data) / "meta.json"
-    if not meta_path.is_file():
-        raise InputError(f"{args.data}: no meta.json; make the dataset with `navlearn data global`")
-    size = int(json.loads(meta_path.read_text())["config"]["size"])
+    size = int(read_meta(args.data)["config"]["size"])
     config = TrainConfig(
         model=ModelConfig(variant=args.variant, size=size, width=args.width, bottleneck=args.bottleneck),
         epochs=args.epochs,

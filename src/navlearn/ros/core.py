@@ -12,6 +12,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from navlearn.config import load_yaml
+from navlearn.control.base import LocalPlanner
 from navlearn.control.dwa import DWAConfig
 from navlearn.control.kinematics import PROFILES, RobotProfile, robot_profile
 from navlearn.errors import ConfigError
@@ -30,15 +31,21 @@ def resolve_profile(name_or_path: str) -> RobotProfile:
     raise ConfigError(f"robot {name_or_path!r} is neither a built-in profile {sorted(PROFILES)} nor a YAML file")
 
 
+def robot_local_planner(name: str, profile: RobotProfile, dwa: DWAConfig | None, model: str) -> LocalPlanner:
+    """The local planner of the node's and replay's parameters: a registered name or a model file
+    (`navlearn.registry`), "learned" without a model being the shipped PPO-refined model."""
+    name = "ppo" if name == "learned" and not model else name
+    return make_local_planner(name, profile, dwa, model or None)
+
+
 def node_navigator(config: NodeConfig | None = None) -> Navigator:
     """The navigation loop of the node's parameters: planners resolved through
-    `navlearn.registry` ("learned" without a model: the shipped PPO-refined model), the neural
+    `navlearn.registry` (see `robot_local_planner`), the neural
     planner with its A* fallback, no rotate-in-place recovery."""
     cfg = config or NodeConfig()
     profile = resolve_profile(cfg.robot)
     dwa = load_yaml(DWAConfig, cfg.dwa_config) if cfg.dwa_config else None
-    local_name = "ppo" if cfg.local_planner == "learned" and not cfg.local_model else cfg.local_planner
-    local = make_local_planner(local_name, profile, dwa, cfg.local_model or None)
+    local = robot_local_planner(cfg.local_planner, profile, dwa, cfg.local_model)
     global_planner = make_global_planner(cfg.global_planner, cfg.global_model or None, fallback=True)
     loop = NavigatorConfig(
         replan_period=cfg.replan_period,
