@@ -2,9 +2,15 @@
 scikit-image's MCP_Geometric, on the same cost-weighted grids and queries, measured side by side.
 
     python benchmarks/bench_astar.py [--queries 40] [--seed 0] [--sizes 192,512] [--json out.json]
+        [--large-queries 20] [--data ../shared/data]
 
 Maps: random clutter (random boxes on 10% of the area) and room-like maps from navlearn's generator
-(obstacle_rich family), at 0.05 m, inflated as Nav2 does for a 0.105 m robot. Every planner gets
+(obstacle_rich family), at 0.05 m, and five real ROS maps of at least 1000 cells a side from the
+project's external data folder (`--data`, default ../shared/data beside the repository; skipped
+with a message when absent, or with `--large-queries 0`): Nav2's warehouse at its own 0.03 m, and
+Nav2's depot, the Radish Intel lab, Willow Garage and the AWS small house resampled to a finer
+resolution (each cell split into k x k cells) until both sides reach 1000 cells. All inflated as
+Nav2 does for a 0.105 m robot. Every planner gets
 the same step weights w = 1 + 3 * c / 252 (blocked: inf). pyastar2d charges w per move with
 diagonals at the straight price and skimage's MCP charges sqrt(2) * mean weight for diagonals, so
 their paths differ slightly from ours; the times compare the same search effort on the same grid.
@@ -18,16 +24,26 @@ import argparse
 import json
 import statistics
 import time
+from pathlib import Path
 
 import numpy as np
 import pyastar2d
 from skimage.graph import MCP_Geometric
 
-from navlearn.maps import Costmap, GridMap, MapGenConfig, generate_map
+from navlearn.maps import Costmap, GridMap, MapGenConfig, generate_map, load_map
 from navlearn.planning import AStarConfig, AStarPlanner
 
 COST_WEIGHT = 3.0
 TURN_WEIGHT = 0.5
+DEFAULT_DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data"
+#: (label, map_server yaml under ros_maps/, split factor k): real maps of >= 1000 cells a side.
+LARGE_MAPS = (
+    ("warehouse", "nav2_bringup/warehouse.yaml", 1),
+    ("depot", "nav2_bringup/depot.yaml", 4),
+    ("intel_lab", "radish_intel_lab/intel_lab.yaml", 2),
+    ("willow", "turtlebot_apps_willow_2010/willow-2010-02-18-0.10.yaml", 2),
+    ("small_house", "aws_small_house/map.yaml", 2),
+)
 
 
 def random_clutter(size: int, rng: np.random.Generator) -> GridMap:
@@ -44,6 +60,19 @@ def random_clutter(size: int, rng: np.random.Generator) -> GridMap:
 def room_like(size: int, seed: int) -> GridMap:
     cfg = MapGenConfig.for_family("obstacle_rich", width_m=size * 0.05, height_m=size * 0.05)
     return generate_map(cfg, seed)
+
+
+def large_real_maps(data: Path) -> list[GridMap]:
+    """The LARGE_MAPS read from `data`/ros_maps, each cell split into k x k cells."""
+    out = []
+    for label, rel, k in LARGE_MAPS:
+        grid = load_map(data / "ros_maps" / rel)
+        fine = np.repeat(np.repeat(grid.data, k, axis=0), k, axis=1)
+        name = f"{label} @{grid.resolution / k:.3g}m"
+        out.append(GridMap(fine, grid.resolution / k, grid.origin, name=name))
+        if min(fine.shape) < 1000:
+            raise RuntimeError(f"{name}: {fine.shape} is not >= 1000 cells a side")
+    return out
 
 
 def queries(costmap: Costmap, n: int, rng: np.random.Generator) -> list[tuple[tuple[int, int], tuple[int, int]]]:
@@ -68,7 +97,7 @@ def queries(costmap: Costmap, n: int, rng: np.random.Generator) -> list[tuple[tu
     return out
 
 
-def make_planners(costmap: Costmap):  # type: ignore[no-untyped-def]
+def make_planners(costmap: Costmap, with_mcp: bool = True):  # type: ignore[no-untyped-def]
     c = costmap.data.astype(np.float64)
     weights = np.where(c < 253, 1.0 + COST_WEIGHT * c / 252.0, np.inf)
     weights32 = weights.astype(np.float32)
@@ -78,17 +107,20 @@ def make_planners(costmap: Costmap):  # type: ignore[no-untyped-def]
     def mcp(s, g):  # type: ignore[no-untyped-def]
         MCP_Geometric(weights, fully_connected=True).find_costs([s], [g], find_all_ends=True)
 
-    return {
+    planners = {
         "navlearn A*": lambda s, g: plain.plan_cells(costmap, s, g),
         "navlearn A* + turns": lambda s, g: turning.plan_cells(costmap, s, g),
         "pyastar2d": lambda s, g: pyastar2d.astar_path(weights32, s, g, allow_diagonal=True),
         "skimage MCP": mcp,
     }
+    if not with_mcp:
+        del planners["skimage MCP"]
+    return planners
 
 
-def bench(grid: GridMap, n_queries: int, rng: np.random.Generator) -> dict[str, float]:
+def bench(grid: GridMap, n_queries: int, rng: np.random.Generator, with_mcp: bool = True) -> dict[str, float]:
     costmap = Costmap.from_grid(grid, robot_radius=0.105, inflation_radius=0.55, cost_scaling_factor=3.0)
-    planners = make_planners(costmap)
+    planners = make_planners(costmap, with_mcp)
     pairs = queries(costmap, n_queries, rng)
     names = list(planners)
     for fn in planners.values():  # warm-up: JIT load, caches
@@ -108,20 +140,31 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--sizes", default="192,512")
     parser.add_argument("--json", help="also write the results as JSON")
+    parser.add_argument("--large-queries", type=int, default=20, help="queries per large real map (0: skip them)")
+    parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="external data folder with ros_maps/")
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     rows = []
-    for size in (int(s) for s in args.sizes.split(",")):
+    for size in (int(s) for s in args.sizes.split(",") if s):
         for grid in (random_clutter(size, rng), room_like(size, args.seed)):
             ms = bench(grid, args.queries, rng)
             rows.append({"map": f"{grid.name.split('_')[0]} {size}x{size}", **ms})
+    if args.large_queries > 0 and not (args.data / "ros_maps").is_dir():
+        print(f"large real maps skipped: no ros_maps/ in {args.data} (pass --data)")
+    elif args.large_queries > 0:
+        for grid in large_real_maps(args.data):
+            ms = bench(grid, args.large_queries, rng, with_mcp=False)  # MCP: ~1 s a query here
+            rows.append({"map": f"{grid.name} {grid.shape[0]}x{grid.shape[1]}", **ms})
     names = [k for k in rows[0] if k != "map"]
-    print(f"median ms per query ({args.queries} queries per map, seed {args.seed}); ratio = time / pyastar2d time")
+    print(
+        f"median ms per query ({args.queries} queries per generated map, {args.large_queries} per large map,"
+        f" seed {args.seed}); ratio = time / pyastar2d time"
+    )
     print("| map | " + " | ".join(names) + " | A* / pyastar2d | A*+turns / pyastar2d |")
     print("|---" * (len(names) + 3) + "|")
     for r in rows:
         base = r["pyastar2d"]
-        cells = " | ".join(f"{r[k]:.2f}" for k in names)
+        cells = " | ".join(f"{r[k]:.2f}" if k in r else "-" for k in names)
         print(f"| {r['map']} | {cells} | {r['navlearn A*'] / base:.2f}x | {r['navlearn A* + turns'] / base:.2f}x |")
     if args.json:
         with open(args.json, "w") as fh:
