@@ -118,6 +118,60 @@ def _sift_last_from_top(hk, hn, size):
 
 
 @inline_kernel
+def _sift_up(hk, hn, pos, i, key, node):
+    """Place (key, node) at slot i of a 4-ary heap or above it, recording every moved entry's
+    slot in `pos` (a decrease-key heap: one entry per state)."""
+    while i > 0:
+        p = (i - 1) >> 2
+        pk = hk[p]
+        if pk <= key:
+            break
+        q = hn[p]
+        hk[i] = pk
+        hn[i] = q
+        pos[q] = i
+        i = p
+    hk[i] = key
+    hn[i] = node
+    pos[node] = i
+
+
+@inline_kernel
+def _pop_top(hk, hn, pos, size):
+    """Remove the top of a heap of `size` entries (size >= 1) and return its node; pos of the
+    removed node becomes -1."""
+    top = hn[0]
+    pos[top] = -1
+    size -= 1
+    if size > 0:
+        key = hk[size]
+        node = hn[size]
+        i = 0
+        while True:
+            c = 4 * i + 1
+            if c >= size:
+                break
+            best = c
+            best_key = hk[c]
+            last = min(c + 4, size)
+            for j in range(c + 1, last):
+                if hk[j] < best_key:
+                    best = j
+                    best_key = hk[j]
+            if best_key >= key:
+                break
+            q = hn[best]
+            hk[i] = best_key
+            hn[i] = q
+            pos[q] = i
+            i = best
+        hk[i] = key
+        hn[i] = node
+        pos[node] = i
+    return top
+
+
+@inline_kernel
 def _heuristic(dx, dy, octile):
     """Octile or Euclidean distance [cells] for offsets |dx|, |dy| [cells]."""
     if octile:
@@ -145,7 +199,7 @@ def _reset(g, touched, n_touched):
 
 
 @kernel
-def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, parent, touched, hk, hn):
+def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, parent, touched, pos, hk, hn):
     """A* over cells of the padded grid. Returns (status, goal state, cost, expansions)."""
     goal_row = goal // width
     goal_col = goal - goal_row * width
@@ -156,24 +210,15 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
     touched[0] = start
     n_touched = 1
     r0 = start // width
-    _push(hk, hn, 0, _key(0.0, _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)), start)
+    _sift_up(hk, hn, pos, 0, _key(0.0, _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)), start)
     size = 1
     expansions = 0
     status = STATUS_NO_PATH
     end = -1
     cost = np.inf
     while size > 0:
-        key = hk[0]
-        cur = hn[0]
-        size -= 1
-        _sift_last_from_top(hk, hn, size)
-        g_cur = g[cur]
-        row = cur // width
-        col = cur - row * width
-        if key > _key(g_cur, _heuristic(abs(goal_col - col), abs(goal_row - row), octile)):
-            continue  # stale: the state was reached more cheaply since
-        if cur == goal:
-            status, end, cost = STATUS_OK, cur, g_cur
+        if hn[0] == goal:
+            status, end, cost = STATUS_OK, goal, g[goal]
             break
         if max_expansions >= 0 and expansions >= max_expansions:
             status = STATUS_TIMEOUT
@@ -181,6 +226,11 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
         if size + 8 > hk.shape[0]:
             status = STATUS_HEAP_FULL
             break
+        cur = _pop_top(hk, hn, pos, size)
+        size -= 1
+        g_cur = g[cur]
+        row = cur // width
+        col = cur - row * width
         expansions += 1
         m = moves[cur]
         for k in range(8):
@@ -197,8 +247,14 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
             g[nxt] = g_new
             parent[nxt] = k
             h = _heuristic(abs(goal_col - col - DCOL[k]), abs(goal_row - row - DROW[k]), octile)
-            _push(hk, hn, size, _key(g_new, h), nxt)
-            size += 1
+            p = pos[nxt]
+            if p >= 0:
+                _sift_up(hk, hn, pos, p, _key(g_new, h), nxt)
+            else:
+                _sift_up(hk, hn, pos, size, _key(g_new, h), nxt)
+                size += 1
+    for i in range(size):
+        pos[hn[i]] = -1
     _reset(g, touched, n_touched)
     return status, end, cost, expansions
 

@@ -80,6 +80,7 @@ class AStarPlanner:
         self._g = np.empty(0, np.float64)
         self._parent = np.empty(0, np.uint8)
         self._touched = np.empty(0, np.int32)
+        self._pos = np.empty(0, np.int32)
         self._prepared_for: object = None
         self._mult = np.empty(0, np.float64)
         self._moves = np.empty(0, np.uint8)
@@ -142,8 +143,10 @@ class AStarPlanner:
                     mult, moves, width, s, t, octile, max_exp, float(cfg.turn_weight), g, parent, touched, hk, hn
                 )
             else:
+                if self._pos.size < mult.size:
+                    self._pos = np.full(g.size, -1, np.int32)
                 code, end, cost, expansions = _kernels.search_cells(
-                    mult, moves, width, s, t, octile, max_exp, g, parent, touched, hk, hn
+                    mult, moves, width, s, t, octile, max_exp, g, parent, touched, self._pos, hk, hn
                 )
             if code != _kernels.STATUS_HEAP_FULL:
                 break
