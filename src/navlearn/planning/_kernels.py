@@ -199,16 +199,15 @@ def _reset(g, touched, n_touched):
 
 
 @kernel
-def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, parent, touched, pos, hk, hn):
-    """A* over cells of the padded grid. Returns (status, goal state, cost, expansions)."""
+def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, parent, done, pos, hk, hn):
+    """A* over cells of the padded grid. The heap has room for every state. Returns (status,
+    goal state, cost, expansions)."""
     goal_row = goal // width
     goal_col = goal - goal_row * width
     offsets = DROW * width + DCOL
     steps = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
     g[start] = 0.0
     parent[start] = NO_PARENT
-    touched[0] = start
-    n_touched = 1
     r0 = start // width
     _sift_up(hk, hn, pos, 0, _key(0.0, _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)), start)
     size = 1
@@ -220,42 +219,37 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
         if hn[0] == goal:
             status, end, cost = STATUS_OK, goal, g[goal]
             break
-        if max_expansions >= 0 and expansions >= max_expansions:
+        if expansions == max_expansions:
             status = STATUS_TIMEOUT
-            break
-        if size + 8 > hk.shape[0]:
-            status = STATUS_HEAP_FULL
             break
         cur = _pop_top(hk, hn, pos, size)
         size -= 1
+        done[expansions] = cur
+        expansions += 1
         g_cur = g[cur]
         row = cur // width
         col = cur - row * width
-        expansions += 1
         m = moves[cur]
         for k in range(8):
             if not (m >> k) & 1:
                 continue
             nxt = cur + offsets[k]
             g_new = g_cur + steps[k] * mult[nxt]
-            g_old = g[nxt]
-            if g_new >= g_old:
+            if g_new >= g[nxt]:
                 continue
-            if g_old == np.inf:
-                touched[n_touched] = nxt
-                n_touched += 1
             g[nxt] = g_new
             parent[nxt] = k
-            h = _heuristic(abs(goal_col - col - DCOL[k]), abs(goal_row - row - DROW[k]), octile)
+            key = _key(g_new, _heuristic(abs(goal_col - col - DCOL[k]), abs(goal_row - row - DROW[k]), octile))
             p = pos[nxt]
             if p >= 0:
-                _sift_up(hk, hn, pos, p, _key(g_new, h), nxt)
+                _sift_up(hk, hn, pos, p, key, nxt)
             else:
-                _sift_up(hk, hn, pos, size, _key(g_new, h), nxt)
+                _sift_up(hk, hn, pos, size, key, nxt)
                 size += 1
+    _reset(g, done, expansions)
     for i in range(size):
+        g[hn[i]] = np.inf
         pos[hn[i]] = -1
-    _reset(g, touched, n_touched)
     return status, end, cost, expansions
 
 

@@ -145,6 +145,9 @@ class AStarPlanner:
             else:
                 if self._pos.size < mult.size:
                     self._pos = np.full(g.size, -1, np.int32)
+                if hk.size < mult.size:
+                    self._heap = (np.empty(g.size, np.float64), np.empty(g.size, np.int32))
+                    hk, hn = self._heap
                 code, end, cost, expansions = _kernels.search_cells(
                     mult, moves, width, s, t, octile, max_exp, g, parent, touched, self._pos, hk, hn
                 )
