@@ -199,7 +199,7 @@ def _reset(g, touched, n_touched):
 
 
 @kernel
-def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, parent, done, pos, hk, hn):
+def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, parent, touched, pos, hk, hn):
     """A* over cells of the padded grid. The heap has room for every state. Returns (status,
     goal state, cost, expansions)."""
     goal_row = goal // width
@@ -208,6 +208,8 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
     steps = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
     g[start] = 0.0
     parent[start] = NO_PARENT
+    touched[0] = start
+    n_touched = 1
     r0 = start // width
     _sift_up(hk, hn, pos, 0, _key(0.0, _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)), start)
     size = 1
@@ -224,7 +226,6 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
             break
         cur = _pop_top(hk, hn, pos, size)
         size -= 1
-        done[expansions] = cur
         expansions += 1
         g_cur = g[cur]
         row = cur // width
@@ -235,8 +236,12 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
                 continue
             nxt = cur + offsets[k]
             g_new = g_cur + steps[k] * mult[nxt]
-            if g_new >= g[nxt]:
+            g_old = g[nxt]
+            if g_new >= g_old:
                 continue
+            if g_old == np.inf:
+                touched[n_touched] = nxt
+                n_touched += 1
             g[nxt] = g_new
             parent[nxt] = k
             key = _key(g_new, _heuristic(abs(goal_col - col - DCOL[k]), abs(goal_row - row - DROW[k]), octile))
@@ -246,9 +251,8 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
             else:
                 _sift_up(hk, hn, pos, size, key, nxt)
                 size += 1
-    _reset(g, done, expansions)
+    _reset(g, touched, n_touched)
     for i in range(size):
-        g[hn[i]] = np.inf
         pos[hn[i]] = -1
     return status, end, cost, expansions
 
