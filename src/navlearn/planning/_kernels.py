@@ -268,18 +268,26 @@ def _heading_heuristic(dx, dy, d, octile, turn_weight):
 
 
 @inline_kernel
-def _dominated(g, cell, d, g_d, turn_weight):
+def _dominated(g, cell, d, g_d, turn_cost):
     """Whether another heading e at `cell` has g_e + turn_weight * turns(e, d) <= g_d: then
-    every continuation of (cell, d) is matched at no more cost from (cell, e)."""
+    every continuation of (cell, d) is matched at no more cost from (cell, e). `turn_cost[d, e]`
+    is turn_weight * turns(e, d), +inf for e = d; the 8 headings are checked without branches."""
     base = cell * 8
+    best = np.inf
     for e in range(8):
-        if e == d:
-            continue
-        t = abs(e - d)
-        t = min(t, 8 - t)
-        if g[base + e] + turn_weight * t <= g_d:
-            return True
-    return False
+        best = min(best, g[base + e] + turn_cost[d, e])
+    return best <= g_d
+
+
+@kernel
+def turn_costs(turn_weight):
+    """(8, 8) table: turn_weight * turns(d, e) in 45-degree units, +inf on the diagonal."""
+    out = np.empty((8, 8))
+    for d in range(8):
+        for e in range(8):
+            t = abs(e - d)
+            out[d, e] = np.inf if t == 0 else turn_weight * min(t, 8 - t)
+    return out
 
 
 @kernel
@@ -297,6 +305,7 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
     goal_col = goal - goal_row * width
     offsets = DROW * width + DCOL
     steps = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
+    turn_cost = turn_costs(turn_weight)
     r0 = start // width
     dx0 = goal_col - (start - r0 * width)
     dy0 = goal_row - r0
@@ -329,7 +338,7 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
         if cell == goal:
             status, end, cost = STATUS_OK, cur, g_cur
             break
-        if _dominated(g, cell, d, g_cur, turn_weight):
+        if _dominated(g, cell, d, g_cur, turn_cost):
             continue
         if max_expansions >= 0 and expansions >= max_expansions:
             status = STATUS_TIMEOUT
@@ -348,7 +357,7 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
             t = abs(turn)
             g_new = g_cur + steps[k] * mult[ncell] + turn_weight * t
             g_old = g[nxt]
-            if g_new >= g_old or _dominated(g, ncell, k, g_new, turn_weight):
+            if g_new >= g_old or _dominated(g, ncell, k, g_new, turn_cost):
                 continue
             if g_old == np.inf:
                 touched[n_touched] = nxt
