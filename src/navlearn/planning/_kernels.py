@@ -372,11 +372,12 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
 
 
 @kernel
-def trace_path(parent, goal_state, width, headings):
-    """The path to `goal_state` as (N, 2) (row, col) cells of the unpadded grid, start first, and
-    its length [cells]. `parent[state]` is the move direction that reached a cell state, or the
-    previous heading of a (cell, heading) state (whose own heading gives the move); NO_PARENT at
-    the start."""
+def trace_path(parent, goal_state, width, headings, resolution, origin_x, origin_y):
+    """The path to `goal_state`: (N, 2) (row, col) cells of the unpadded grid, start first, the
+    (N, 2) world xy [m] of their centres for a grid of the given resolution [m] and origin
+    corner [m] with yaw 0, and the length [cells]. `parent[state]` is the move direction that
+    reached a cell state, or the previous heading of a (cell, heading) state (whose own heading
+    gives the move); NO_PARENT at the start."""
     offsets = DROW * width + DCOL
     cells = np.empty(64, np.int64)
     n = 0
@@ -398,9 +399,12 @@ def trace_path(parent, goal_state, width, headings):
         prev = cell - offsets[move]
         s = prev * 8 + p if headings else prev
     out = np.empty((n, 2), np.int64)
+    xy = np.empty((n, 2), np.float64)
     for i in range(n):
         c = cells[n - 1 - i]
         row = c // width
         out[i, 0] = row - 1
         out[i, 1] = c - row * width - 1
-    return out, (n - 1 - diagonals) + SQRT2 * diagonals
+        xy[i, 0] = (out[i, 1] + 0.5) * resolution + origin_x
+        xy[i, 1] = (out[i, 0] + 0.5) * resolution + origin_y
+    return out, xy, (n - 1 - diagonals) + SQRT2 * diagonals

@@ -97,86 +97,86 @@ class AStarPlanner:
             return PlanResult(
                 PlanStatus.OUT_OF_BOUNDS, runtime_s=time.perf_counter() - t0, message=f"{which} lies outside the map"
             )
-        return self._search(costmap, cells[0], cells[1], t0)
+        rc = cells.tolist()
+        return self._search(costmap, (rc[0][0], rc[0][1]), (rc[1][0], rc[1][1]), t0)
 
     def plan_cells(self, costmap: Costmap | GridMap, start_cell: ArrayLike, goal_cell: ArrayLike) -> PlanResult:
         """Plan between (row, col) cells of a Costmap, or of a GridMap (occupied blocked, free 0)."""
         t0 = time.perf_counter()
-        cells = np.array([_as_cell(start_cell, "start_cell"), _as_cell(goal_cell, "goal_cell")])
-        inside = costmap.spec.contains(cells)
-        if not inside.all():
-            which = 0 if not inside[0] else 1
-            return PlanResult(
-                PlanStatus.OUT_OF_BOUNDS,
-                runtime_s=time.perf_counter() - t0,
-                message=f"{('start', 'goal')[which]} cell {cells[which].tolist()} is outside the {costmap.shape} grid",
-            )
-        return self._search(costmap, cells[0], cells[1], t0)
+        start = _as_cell(start_cell, "start_cell")
+        goal = _as_cell(goal_cell, "goal_cell")
+        rows, cols = costmap.shape
+        for which, (r, c) in (("start", start), ("goal", goal)):
+            if not (0 <= r < rows and 0 <= c < cols):
+                return PlanResult(
+                    PlanStatus.OUT_OF_BOUNDS,
+                    runtime_s=time.perf_counter() - t0,
+                    message=f"{which} cell {[r, c]} is outside the {costmap.shape} grid",
+                )
+        return self._search(costmap, start, goal, t0)
 
     def _search(
-        self, costmap: Costmap | GridMap, start: NDArray[np.int64], goal: NDArray[np.int64], t0: float
+        self, costmap: Costmap | GridMap, start: tuple[int, int], goal: tuple[int, int], t0: float
     ) -> PlanResult:
         mult, moves, width = self._prepare(costmap)
-        s = (int(start[0]) + 1) * width + int(start[1]) + 1
-        t = (int(goal[0]) + 1) * width + int(goal[1]) + 1
+        s = (start[0] + 1) * width + start[1] + 1
+        t = (goal[0] + 1) * width + goal[1] + 1
         for which, cell, index, status in (
             ("start", start, s, PlanStatus.START_OCCUPIED),
             ("goal", goal, t, PlanStatus.GOAL_OCCUPIED),
         ):
             if mult[index] < 0:
-                c = int(costs_of(costmap)[cell[0], cell[1]])
+                c = int(costs_of(costmap)[cell])
                 return PlanResult(
                     status,
                     runtime_s=time.perf_counter() - t0,
-                    message=f"{which} cell {cell.tolist()} is not traversable (cost {c})",
+                    message=f"{which} cell {list(cell)} is not traversable (cost {c})",
                 )
         cfg = self.config
         turning = cfg.turn_weight > 0
-        stride = 8 if turning else 1
         max_exp = -1 if cfg.max_expansions is None else cfg.max_expansions
         octile = cfg.heuristic == "octile"
-        g, parent, touched = self._workspace(mult.size * stride)
-        while True:
-            hk, hn = self._heap
-            if turning:
+        g, parent, touched, pos = self._workspace(mult.size * 8 if turning else mult.size)
+        if turning:
+            while True:
+                hk, hn = self._heap
                 code, end, cost, expansions = _kernels.search_headings(
                     mult, moves, width, s, t, octile, max_exp, float(cfg.turn_weight), g, parent, touched, hk, hn
                 )
-            else:
-                if self._pos.size < mult.size:
-                    self._pos = np.full(g.size, -1, np.int32)
-                if hk.size < mult.size:
-                    self._heap = (np.empty(g.size, np.float64), np.empty(g.size, np.int32))
-                    hk, hn = self._heap
-                code, end, cost, expansions = _kernels.search_cells(
-                    mult, moves, width, s, t, octile, max_exp, g, parent, touched, self._pos, hk, hn
-                )
-            if code != _kernels.STATUS_HEAP_FULL:
-                break
-            self._heap = (np.empty(2 * hk.size, np.float64), np.empty(2 * hk.size, np.int32))
-        runtime = time.perf_counter() - t0
+                if code != _kernels.STATUS_HEAP_FULL:
+                    break
+                self._heap = (np.empty(2 * hk.size, np.float64), np.empty(2 * hk.size, np.int32))
+        else:
+            if self._heap[0].size < mult.size:  # one entry per state at most: never full
+                self._heap = (np.empty(mult.size, np.float64), np.empty(mult.size, np.int32))
+            hk, hn = self._heap
+            code, end, cost, expansions = _kernels.search_cells(
+                mult, moves, width, s, t, octile, max_exp, g, parent, touched, pos, hk, hn
+            )
         if code == _kernels.STATUS_TIMEOUT:
             return PlanResult(
                 PlanStatus.TIMEOUT,
                 expansions=expansions,
-                runtime_s=runtime,
+                runtime_s=time.perf_counter() - t0,
                 message=f"gave up after {expansions} expansions (max_expansions)",
             )
         if code == _kernels.STATUS_NO_PATH:
             return PlanResult(
                 PlanStatus.NO_PATH,
                 expansions=expansions,
-                runtime_s=runtime,
+                runtime_s=time.perf_counter() - t0,
                 message="the goal is not reachable from the start",
             )
-        cells, length_cells = _kernels.trace_path(parent, end, width, turning)
+        spec = costmap.spec
+        ox, oy, yaw = spec.origin
+        cells, path, length_cells = _kernels.trace_path(parent, end, width, turning, spec.resolution, ox, oy)
         return PlanResult(
             PlanStatus.OK,
             cells=cells,
-            path=costmap.spec.cell_to_world(cells),
-            cost=float(cost),
-            length_m=length_cells * costmap.spec.resolution,
-            expansions=int(expansions),
+            path=path if yaw == 0.0 else spec.cell_to_world(cells),
+            cost=cost,
+            length_m=length_cells * spec.resolution,
+            expansions=expansions,
             runtime_s=time.perf_counter() - t0,
         )
 
@@ -194,22 +194,30 @@ class AStarPlanner:
             self._prepared_for = costmap
         return self._mult, self._moves, costmap.shape[1] + 2
 
-    def _workspace(self, n_states: int) -> tuple[NDArray[np.float64], NDArray[np.uint8], NDArray[np.int32]]:
+    def _workspace(
+        self, n_states: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.uint8], NDArray[np.int32], NDArray[np.int32]]:
         """Search buffers of at least `n_states` states: g (all inf between queries), parent
-        directions and the list of touched states."""
+        directions, the list of touched states and heap slots (all -1 between queries; the
+        plain search only)."""
         if n_states >= 2**31:
             raise InputError(f"grid too large for the A* state index ({n_states} states, limit 2**31)")
         if self._g.size < n_states:
             self._g = np.full(n_states, np.inf)
             self._parent = np.empty(n_states, np.uint8)
             self._touched = np.empty(n_states, np.int32)
-        return self._g, self._parent, self._touched
+        if self.config.turn_weight == 0 and self._pos.size < n_states:
+            self._pos = np.full(n_states, -1, np.int32)
+        return self._g, self._parent, self._touched, self._pos
 
 
-def _as_cell(cell: ArrayLike, name: str) -> NDArray[np.int64]:
+def _as_cell(cell: ArrayLike, name: str) -> tuple[int, int]:
+    """(row, col) as Python ints from a pair of integers (or of integral floats)."""
+    if type(cell) is tuple and len(cell) == 2 and type(cell[0]) is int and type(cell[1]) is int:
+        return cell  # the common case, without numpy
     arr = np.asarray(cell)
-    if arr.shape != (2,) or not np.issubdtype(arr.dtype, np.integer):
-        if arr.shape == (2,) and np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr)):
-            return arr.astype(np.int64)
-        raise InputError(f"{name} must be two integers (row, col), got {cell!r}")
-    return arr.astype(np.int64)
+    if arr.shape == (2,) and np.issubdtype(arr.dtype, np.integer):
+        return (int(arr[0]), int(arr[1]))
+    if arr.shape == (2,) and np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr)):
+        return (int(arr[0]), int(arr[1]))
+    raise InputError(f"{name} must be two integers (row, col), got {cell!r}")
