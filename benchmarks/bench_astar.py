@@ -14,8 +14,10 @@ Nav2 does for a 0.105 m robot. Every planner gets
 the same step weights w = 1 + 3 * c / 252 (blocked: inf). pyastar2d charges w per move with
 diagonals at the straight price and skimage's MCP charges sqrt(2) * mean weight for diagonals, so
 their paths differ slightly from ours; the times compare the same search effort on the same grid.
-Each query runs every planner once, in rotating order; the table gives median milliseconds per
-query and ratios to pyastar2d.
+Each query runs every planner once, in rotating order (`--rounds R`: R times, rotating again, and
+the fastest of the R is kept per query and planner); the table gives median milliseconds per query
+and ratios to pyastar2d. `--clock cpu` times with the calling thread's CPU time instead of wall
+time: on a shared machine it leaves out the time other processes hold the core.
 """
 
 from __future__ import annotations
@@ -118,20 +120,29 @@ def make_planners(costmap: Costmap, with_mcp: bool = True):  # type: ignore[no-u
     return planners
 
 
-def bench(grid: GridMap, n_queries: int, rng: np.random.Generator, with_mcp: bool = True) -> dict[str, float]:
+def bench(
+    grid: GridMap,
+    n_queries: int,
+    rng: np.random.Generator,
+    with_mcp: bool = True,
+    rounds: int = 1,
+    clock=time.perf_counter,  # type: ignore[no-untyped-def]
+) -> dict[str, float]:
     costmap = Costmap.from_grid(grid, robot_radius=0.105, inflation_radius=0.55, cost_scaling_factor=3.0)
     planners = make_planners(costmap, with_mcp)
     pairs = queries(costmap, n_queries, rng)
     names = list(planners)
     for fn in planners.values():  # warm-up: JIT load, caches
         fn(*pairs[0])
-    times: dict[str, list[float]] = {k: [] for k in names}
-    for i, (s, g) in enumerate(pairs):
-        for k in names[i % len(names) :] + names[: i % len(names)]:
-            t0 = time.perf_counter()
-            planners[k](s, g)
-            times[k].append(time.perf_counter() - t0)
-    return {k: 1e3 * statistics.median(v) for k, v in times.items()}
+    times: dict[str, list[list[float]]] = {k: [[] for _ in pairs] for k in names}
+    for r in range(rounds):
+        for i, (s, g) in enumerate(pairs):
+            j = (i + r) % len(names)
+            for k in names[j:] + names[:j]:
+                t0 = clock()
+                planners[k](s, g)
+                times[k][i].append(clock() - t0)
+    return {k: 1e3 * statistics.median(min(q) for q in v) for k, v in times.items()}
 
 
 def main() -> None:
@@ -142,23 +153,27 @@ def main() -> None:
     parser.add_argument("--json", help="also write the results as JSON")
     parser.add_argument("--large-queries", type=int, default=20, help="queries per large real map (0: skip them)")
     parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="external data folder with ros_maps/")
+    parser.add_argument("--rounds", type=int, default=1, help="time every query this many times, keep the fastest")
+    parser.add_argument("--clock", choices=("wall", "cpu"), default="wall", help="wall time or the thread's CPU time")
     args = parser.parse_args()
+    clock = time.perf_counter if args.clock == "wall" else time.thread_time
+    timing = {"rounds": args.rounds, "clock": clock}
     rng = np.random.default_rng(args.seed)
     rows = []
     for size in (int(s) for s in args.sizes.split(",") if s):
         for grid in (random_clutter(size, rng), room_like(size, args.seed)):
-            ms = bench(grid, args.queries, rng)
+            ms = bench(grid, args.queries, rng, **timing)
             rows.append({"map": f"{grid.name.split('_')[0]} {size}x{size}", **ms})
     if args.large_queries > 0 and not (args.data / "ros_maps").is_dir():
         print(f"large real maps skipped: no ros_maps/ in {args.data} (pass --data)")
     elif args.large_queries > 0:
         for grid in large_real_maps(args.data):
-            ms = bench(grid, args.large_queries, rng, with_mcp=False)  # MCP: ~1 s a query here
+            ms = bench(grid, args.large_queries, rng, with_mcp=False, **timing)  # MCP: ~1 s a query here
             rows.append({"map": f"{grid.name} {grid.shape[0]}x{grid.shape[1]}", **ms})
     names = [k for k in rows[0] if k != "map"]
     print(
-        f"median ms per query ({args.queries} queries per generated map, {args.large_queries} per large map,"
-        f" seed {args.seed}); ratio = time / pyastar2d time"
+        f"median {args.clock} ms per query ({args.queries} queries per generated map, {args.large_queries} per large"
+        f" map, fastest of {args.rounds} rounds, seed {args.seed}); ratio = time / pyastar2d time"
     )
     print("| map | " + " | ".join(names) + " | A* / pyastar2d | A*+turns / pyastar2d |")
     print("|---" * (len(names) + 3) + "|")
