@@ -8,20 +8,25 @@ moves that the destination and the corner rule allow. A state is a cell (`search
 Buffers live in the caller's workspace and are reused across queries: `g` is all inf between
 queries; each query lists the states it touches and resets only those before returning.
 `parent` holds one byte per state (a direction, see `trace_path`), a quarter of an index's
-memory traffic. No
-closed list is kept: the heuristics are consistent, so an expanded state is never improved again
-(a float-rounding improvement would only re-expand it, still correctly).
+memory traffic. No closed list is kept: the heuristics are consistent, so an expanded state is
+never improved again (a float-rounding improvement would only re-expand it, still correctly).
 
 The open list is a 4-ary heap of (key, state) (measured 25-30% faster than a binary heap here: half
-the depth, and the four children share a cache line) with lazy deletion of stale entries. The key is
+the depth, and the four children share a cache line; 2- and 8-ary measured slower again). The key is
 ``f - TIE_BREAK * g``: among equal f it serves the deeper state first (the classic tie-break that
 keeps A* from flooding plateaus of equal f), at the price of one comparison per heap step instead
 of two (a separate (f, g) comparison cost a third of the search time). Ordering by this key is
 weighted A* with weight 1 / (1 - TIE_BREAK) on the heuristic, so a returned cost is at most
-(1 + 1.5e-11) times the optimum: below the rounding of the costs themselves. An entry is stale
-when its key exceeds the key recomputed from the state's current g. Growing the heap inside the
-loop would cost ~20% (its arrays could no longer stay in registers), so a full heap ends the query
-with STATUS_HEAP_FULL and the caller retries with a larger one.
+(1 + 1.5e-11) times the optimum: below the rounding of the costs themselves.
+
+`search_cells` keeps one heap entry per state (decrease-key: `pos` holds each state's heap slot,
+-1 outside the heap, and is all -1 between queries), so no stale entry is ever popped (a third of
+the pops of a lazy heap here, -15% time); the heap has room for every state and never fills.
+`search_headings` keeps lazy deletion (a state is re-pushed when improved, a popped entry whose
+key exceeds the key recomputed from the state's current g is stale): there a state has few
+predecessors, stale pops are rare, and the slot bookkeeping measured 20% slower. Growing its heap
+inside the loop would cost ~20% (its arrays could no longer stay in registers), so a full heap ends
+the query with STATUS_HEAP_FULL and the caller retries with a larger one.
 """
 
 from __future__ import annotations
@@ -211,7 +216,8 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
     touched[0] = start
     n_touched = 1
     r0 = start // width
-    _sift_up(hk, hn, pos, 0, _key(0.0, _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)), start)
+    h0 = _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)
+    _sift_up(hk, hn, pos, 0, _key(0.0, h0), start)
     size = 1
     expansions = 0
     status = STATUS_NO_PATH
