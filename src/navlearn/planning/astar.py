@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from navlearn.config import check_range
 from navlearn.errors import ConfigError, InputError
-from navlearn.maps.costmap import INSCRIBED, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap, costs_of
+from navlearn.maps.costmap import INSCRIBED, LETHAL, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap, costs_of
 from navlearn.maps.grid import GridMap, as_points
 from navlearn.planning import _kernels
 from navlearn.planning.base import PlanResult, PlanStatus
@@ -80,12 +80,13 @@ class AStarPlanner:
     def __init__(self, config: AStarConfig | None = None) -> None:
         self.config = config or AStarConfig()
         self._lut = self.config.step_multipliers()
+        self._step_costs = np.stack([self._lut, np.sqrt(2.0) * self._lut])  # [diagonal, cost value]
         self._g = np.empty(0, np.float64)
         self._parent = np.empty(0, np.uint8)
         self._touched = np.empty(0, np.int32)
         self._pos = np.empty(0, np.int32)
         self._prepared_for: object = None
-        self._mult = np.empty(0, np.float64)
+        self._codes = np.empty(0, np.uint8)
         self._moves = np.empty(0, np.uint8)
         self._heap = (np.empty(1 << 16, np.float64), np.empty(1 << 16, np.int32))
 
@@ -121,14 +122,14 @@ class AStarPlanner:
     def _search(
         self, costmap: Costmap | GridMap, start: tuple[int, int], goal: tuple[int, int], t0: float
     ) -> PlanResult:
-        mult, moves, width = self._prepare(costmap)
+        codes, moves, width = self._prepare(costmap)
         s = (start[0] + 1) * width + start[1] + 1
         t = (goal[0] + 1) * width + goal[1] + 1
         for which, cell, index, status in (
             ("start", start, s, PlanStatus.START_OCCUPIED),
             ("goal", goal, t, PlanStatus.GOAL_OCCUPIED),
         ):
-            if mult[index] < 0:
+            if self._lut[codes[index]] < 0:
                 c = int(costs_of(costmap)[cell])
                 return PlanResult(
                     status,
@@ -139,22 +140,35 @@ class AStarPlanner:
         turning = cfg.turn_weight > 0
         max_exp = -1 if cfg.max_expansions is None else cfg.max_expansions
         octile = cfg.heuristic == "octile"
-        g, parent, touched, pos = self._workspace(mult.size * 8 if turning else mult.size)
+        g, parent, touched, pos = self._workspace(codes.size * 8 if turning else codes.size)
         if turning:
             while True:
                 hk, hn = self._heap
                 code, end, cost, expansions = _kernels.search_headings(
-                    mult, moves, width, s, t, octile, max_exp, float(cfg.turn_weight), g, parent, touched, hk, hn
+                    codes,
+                    self._step_costs,
+                    moves,
+                    width,
+                    s,
+                    t,
+                    octile,
+                    max_exp,
+                    float(cfg.turn_weight),
+                    g,
+                    parent,
+                    touched,
+                    hk,
+                    hn,
                 )
                 if code != _kernels.STATUS_HEAP_FULL:
                     break
                 self._heap = (np.empty(2 * hk.size, np.float64), np.empty(2 * hk.size, np.int32))
         else:
-            if self._heap[0].size < mult.size:  # one entry per state at most: never full
-                self._heap = (np.empty(mult.size, np.float64), np.empty(mult.size, np.int32))
+            if self._heap[0].size < codes.size:  # one entry per state at most: never full
+                self._heap = (np.empty(codes.size, np.float64), np.empty(codes.size, np.int32))
             hk, hn = self._heap
             code, end, cost, expansions = _kernels.search_cells(
-                mult, moves, width, s, t, octile, max_exp, g, parent, touched, pos, hk, hn
+                codes, self._step_costs, moves, width, s, t, octile, max_exp, g, parent, touched, pos, hk, hn
             )
         if code == _kernels.STATUS_TIMEOUT:
             return PlanResult(
@@ -183,19 +197,19 @@ class AStarPlanner:
             runtime_s=time.perf_counter() - t0,
         )
 
-    def _prepare(self, costmap: Costmap | GridMap) -> tuple[NDArray[np.float64], NDArray[np.uint8], int]:
-        """Flat step multipliers (< 0: blocked) and move masks of the grid padded with a blocked
-        border, and the padded width. Cached for the last map planned on (map data is
-        read-only, so the cache stays valid)."""
+    def _prepare(self, costmap: Costmap | GridMap) -> tuple[NDArray[np.uint8], NDArray[np.uint8], int]:
+        """Flat Nav2 costs and move masks of the grid padded with a blocked (lethal) border, and
+        the padded width. Cached for the last map planned on (map data is read-only, so the
+        cache stays valid)."""
         if self._prepared_for is not costmap:
             costs = costs_of(costmap)
             rows, cols = costs.shape
-            padded = np.full((rows + 2, cols + 2), -1.0)
-            padded[1:-1, 1:-1] = self._lut[costs]
-            self._mult = padded.ravel()
-            self._moves = _kernels.move_masks(padded >= 0, self.config.allow_corner_cutting)
+            padded = np.full((rows + 2, cols + 2), LETHAL, np.uint8)
+            padded[1:-1, 1:-1] = costs
+            self._codes = padded.ravel()
+            self._moves = _kernels.move_masks(self._lut[padded] >= 0, self.config.allow_corner_cutting)
             self._prepared_for = costmap
-        return self._mult, self._moves, costmap.shape[1] + 2
+        return self._codes, self._moves, costmap.shape[1] + 2
 
     def _workspace(
         self, n_states: int
