@@ -147,7 +147,7 @@ def test_buffers_reused_across_maps_give_fresh_results():
 def test_full_heap_is_grown_and_the_query_rerun():
     planner = AStarPlanner(AStarConfig(turn_weight=0.5))
     tiny = 16
-    planner._heap = (np.empty(tiny), np.empty(tiny, np.int32))
+    planner._heap = (np.full(tiny, np.inf), np.empty(tiny, np.int32))  # slots past the heap hold +inf
     cm = _costmap(np.zeros((40, 40), np.uint8))
     result = planner.plan_cells(cm, (0, 0), (39, 25))
     assert result.ok and planner._heap[0].size > tiny

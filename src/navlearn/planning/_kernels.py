@@ -100,22 +100,36 @@ def _push(hk, hn, size, key, node):
 
 
 @inline_kernel
+def _min_child(hk, c):
+    """Slot and key of the smallest of the four heap entries c..c+3 (slots past the heap's end
+    hold +inf), by arithmetic instead of branches (a mispredicted branch per level cost more)."""
+    k0 = hk[c]
+    k1 = hk[c + 1]
+    k2 = hk[c + 2]
+    k3 = hk[c + 3]
+    i01 = c + np.int64(k1 < k0)
+    m01 = min(k0, k1)
+    i23 = c + 2 + np.int64(k3 < k2)
+    m23 = min(k2, k3)
+    b = np.int64(m23 < m01)
+    return i01 + b * (i23 - i01), min(m01, m23)
+
+
+@inline_kernel
 def _sift_last_from_top(hk, hn, size):
-    """After the top was taken: move entry `size` (the old last) down from the root."""
+    """After the top was taken: move entry `size` (the old last) down from the root. Slots from
+    `size` on hold +inf (kept so here)."""
     key = hk[size]
     node = hn[size]
+    hk[size] = np.inf
+    if size == 0:
+        return
     i = 0
     while True:
         c = 4 * i + 1
         if c >= size:
             break
-        best = c
-        best_key = hk[c]
-        last = min(c + 4, size)
-        for j in range(c + 1, last):
-            if hk[j] < best_key:
-                best = j
-                best_key = hk[j]
+        best, best_key = _min_child(hk, c)
         if best_key >= key:
             break
         hk[i] = best_key
@@ -147,25 +161,21 @@ def _sift_up(hk, hn, pos, i, key, node):
 @inline_kernel
 def _pop_top(hk, hn, pos, size):
     """Remove the top of a heap of `size` entries (size >= 1) and return its node; pos of the
-    removed node becomes -1."""
+    removed node becomes -1. Slots from `size` on hold +inf (kept so here), so the smallest of
+    four children is found without branches."""
     top = hn[0]
     pos[top] = -1
     size -= 1
+    key = hk[size]
+    node = hn[size]
+    hk[size] = np.inf
     if size > 0:
-        key = hk[size]
-        node = hn[size]
         i = 0
         while True:
             c = 4 * i + 1
             if c >= size:
                 break
-            best = c
-            best_key = hk[c]
-            last = min(c + 4, size)
-            for j in range(c + 1, last):
-                if hk[j] < best_key:
-                    best = j
-                    best_key = hk[j]
+            best, best_key = _min_child(hk, c)
             if best_key >= key:
                 break
             q = hn[best]
@@ -262,6 +272,7 @@ def search_cells(codes, step_costs, moves, width, start, goal, octile, max_expan
     _reset(g, touched, n_touched)
     for i in range(size):
         pos[hn[i]] = -1
+        hk[i] = np.inf
     return status, end, cost, expansions
 
 
@@ -377,6 +388,7 @@ def search_headings(
             _push(hk, hn, size, _key(g_new, h), nxt)
             size += 1
     _reset(g, touched, n_touched)
+    hk[:size] = np.inf
     return status, end, cost, expansions
 
 

@@ -88,7 +88,8 @@ class AStarPlanner:
         self._prepared_for: object = None
         self._codes = np.empty(0, np.uint8)
         self._moves = np.empty(0, np.uint8)
-        self._heap = (np.empty(1 << 16, np.float64), np.empty(1 << 16, np.int32))
+        self._heap = (np.full(1 << 16, np.inf), np.empty(1 << 16, np.int32))
+        self._cell_heap = (np.empty(0, np.float64), np.empty(0, np.int32))
 
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]; the path runs through cell centres."""
@@ -162,11 +163,11 @@ class AStarPlanner:
                 )
                 if code != _kernels.STATUS_HEAP_FULL:
                     break
-                self._heap = (np.empty(2 * hk.size, np.float64), np.empty(2 * hk.size, np.int32))
+                self._heap = (np.full(2 * hk.size, np.inf), np.empty(2 * hk.size, np.int32))
         else:
-            if self._heap[0].size < codes.size:  # one entry per state at most: never full
-                self._heap = (np.empty(codes.size, np.float64), np.empty(codes.size, np.int32))
-            hk, hn = self._heap
+            if self._cell_heap[0].size < codes.size + 4:  # one entry per state at most: never full
+                self._cell_heap = (np.full(codes.size + 4, np.inf), np.empty(codes.size + 4, np.int32))
+            hk, hn = self._cell_heap
             code, end, cost, expansions = _kernels.search_cells(
                 codes, self._step_costs, moves, width, s, t, octile, max_exp, g, parent, touched, pos, hk, hn
             )
