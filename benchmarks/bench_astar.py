@@ -2,16 +2,16 @@
 scikit-image's MCP_Geometric, on the same cost-weighted grids and queries, measured side by side.
 
     python benchmarks/bench_astar.py [--queries 40] [--seed 0] [--sizes 192,512] [--json out.json]
-        [--large-queries 20] [--data ../shared/data]
+        [--large-queries 20] [--data ../shared/data] [--rounds 1] [--clock wall|cpu]
 
 Maps: random clutter (random boxes on 10% of the area) and room-like maps from navlearn's generator
 (obstacle_rich family), at 0.05 m, and five real ROS maps of at least 1000 cells a side from the
 project's external data folder (`--data`, default ../shared/data beside the repository; skipped
 with a message when absent, or with `--large-queries 0`): Nav2's warehouse at its own 0.03 m, and
 Nav2's depot, the Radish Intel lab, Willow Garage and the AWS small house resampled to a finer
-resolution (each cell split into k x k cells) until both sides reach 1000 cells. All inflated as
-Nav2 does for a 0.105 m robot. Every planner gets
-the same step weights w = 1 + 3 * c / 252 (blocked: inf). pyastar2d charges w per move with
+resolution (each cell split into k x k cells) until both sides reach 1000 cells (skimage's MCP,
+about a second a query there, is left out). All inflated as Nav2 does for a 0.105 m robot. Every
+planner gets the same step weights w = 1 + 3 * c / 252 (blocked: inf). pyastar2d charges w per move with
 diagonals at the straight price and skimage's MCP charges sqrt(2) * mean weight for diagonals, so
 their paths differ slightly from ours; the times compare the same search effort on the same grid.
 Each query runs every planner once, in rotating order (`--rounds R`: R times, rotating again, and
