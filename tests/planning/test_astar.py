@@ -144,8 +144,9 @@ def test_buffers_reused_across_maps_give_fresh_results():
             assert np.array_equal(got.cells, fresh.cells)
 
 
-def test_full_heap_is_grown_and_the_query_rerun():
-    planner = AStarPlanner(AStarConfig(turn_weight=0.5))
+@pytest.mark.parametrize("turn_weight", [0.0, 0.5])
+def test_full_heap_is_grown_and_the_query_rerun(turn_weight):
+    planner = AStarPlanner(AStarConfig(turn_weight=turn_weight))
     tiny = 16
     planner._heap = (np.full(tiny, np.inf), np.empty(tiny, np.int32))  # slots past the heap hold +inf
     cm = _costmap(np.zeros((40, 40), np.uint8))

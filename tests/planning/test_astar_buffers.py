@@ -54,8 +54,7 @@ def test_buffers_restored_after_every_outcome(turn_weight):
         assert blocked is (PlanStatus.NO_PATH if name == "ok" else PlanStatus.TIMEOUT)
         assert np.isinf(planner._g).all(), "g must be all inf between queries"
         assert (planner._pos == -1).all(), "heap slots must be all -1 between queries"
-        heap_keys = planner._heap[0] if turn_weight else planner._cell_heap[0]
-        assert np.isinf(heap_keys).all(), "heap keys must be all +inf between queries"
+        assert np.isinf(planner._heap[0]).all(), "heap keys must be all +inf between queries"
         again = planner.plan_cells(cm, (0, 0), (39, 39))
         fresh = AStarPlanner(planner.config).plan_cells(cm, (0, 0), (39, 39))
         assert again.status == fresh.status and again.cost == fresh.cost and again.expansions == fresh.expansions

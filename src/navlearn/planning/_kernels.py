@@ -24,12 +24,13 @@ weighted A* with weight 1 / (1 - TIE_BREAK) on the heuristic, so a returned cost
 
 `search_cells` keeps one heap entry per state (decrease-key: `pos` holds each state's heap slot,
 -1 outside the heap, and is all -1 between queries), so no stale entry is ever popped (a third of
-the pops of a lazy heap here, -15% time); the heap has room for every state and never fills.
+the pops of a lazy heap here, -15% time).
 `search_headings` keeps lazy deletion (a state is re-pushed when improved, a popped entry whose
 key exceeds the key recomputed from the state's current g is stale): there a state has few
-predecessors, stale pops are rare, and the slot bookkeeping measured 20% slower. Growing its heap
+predecessors, stale pops are rare, and the slot bookkeeping measured 20% slower. Growing a heap
 inside the loop would cost ~20% (its arrays could no longer stay in registers), so a full heap ends
-the query with STATUS_HEAP_FULL and the caller retries with a larger one.
+the query with STATUS_HEAP_FULL and the caller retries with a larger one (both searches). Heap
+slots past the heap's end hold +inf, so the smallest of four children is found without branches.
 """
 
 from __future__ import annotations
@@ -218,8 +219,8 @@ def _reset(g, touched, n_touched):
 
 @kernel
 def search_cells(codes, step_costs, moves, width, start, goal, octile, max_expansions, g, parent, touched, pos, hk, hn):
-    """A* over cells of the padded grid. The heap has room for every state. Returns (status,
-    goal state, cost, expansions)."""
+    """A* over cells of the padded grid; heap slots past its end hold +inf (and all do between
+    queries). Returns (status, goal state, cost, expansions)."""
     goal_row = goal // width
     goal_col = goal - goal_row * width
     offsets = DROW * width + DCOL
@@ -241,6 +242,9 @@ def search_cells(codes, step_costs, moves, width, start, goal, octile, max_expan
             break
         if expansions == max_expansions:
             status = STATUS_TIMEOUT
+            break
+        if size + 8 > hk.shape[0]:
+            status = STATUS_HEAP_FULL
             break
         cur = _pop_top(hk, hn, pos, size)
         size -= 1

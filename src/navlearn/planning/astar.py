@@ -89,7 +89,6 @@ class AStarPlanner:
         self._codes = np.empty(0, np.uint8)
         self._moves = np.empty(0, np.uint8)
         self._heap = (np.full(1 << 16, np.inf), np.empty(1 << 16, np.int32))
-        self._cell_heap = (np.empty(0, np.float64), np.empty(0, np.int32))
 
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]; the path runs through cell centres."""
@@ -142,35 +141,20 @@ class AStarPlanner:
         max_exp = -1 if cfg.max_expansions is None else cfg.max_expansions
         octile = cfg.heuristic == "octile"
         g, parent, touched, pos = self._workspace(codes.size * 8 if turning else codes.size)
-        if turning:
-            while True:
-                hk, hn = self._heap
+        while True:
+            hk, hn = self._heap
+            if turning:
                 code, end, cost, expansions = _kernels.search_headings(
-                    codes,
-                    self._step_costs,
-                    moves,
-                    width,
-                    s,
-                    t,
-                    octile,
-                    max_exp,
-                    float(cfg.turn_weight),
-                    g,
-                    parent,
-                    touched,
-                    hk,
-                    hn,
+                    codes, self._step_costs, moves, width, s, t, octile, max_exp, float(cfg.turn_weight), g, parent,
+                    touched, hk, hn,
+                )  # fmt: skip
+            else:
+                code, end, cost, expansions = _kernels.search_cells(
+                    codes, self._step_costs, moves, width, s, t, octile, max_exp, g, parent, touched, pos, hk, hn
                 )
-                if code != _kernels.STATUS_HEAP_FULL:
-                    break
-                self._heap = (np.full(2 * hk.size, np.inf), np.empty(2 * hk.size, np.int32))
-        else:
-            if self._cell_heap[0].size < codes.size + 4:  # one entry per state at most: never full
-                self._cell_heap = (np.full(codes.size + 4, np.inf), np.empty(codes.size + 4, np.int32))
-            hk, hn = self._cell_heap
-            code, end, cost, expansions = _kernels.search_cells(
-                codes, self._step_costs, moves, width, s, t, octile, max_exp, g, parent, touched, pos, hk, hn
-            )
+            if code != _kernels.STATUS_HEAP_FULL:
+                break
+            self._heap = (np.full(2 * hk.size, np.inf), np.empty(2 * hk.size, np.int32))  # slots past the heap: +inf
         if code == _kernels.STATUS_TIMEOUT:
             return PlanResult(
                 PlanStatus.TIMEOUT,
