@@ -9,10 +9,10 @@ Maps: random clutter (random boxes on 10% of the area) and room-like maps from n
 project's external data folder (`--data`, default ../shared/data beside the repository; skipped
 with a message when absent, or with `--large-queries 0`): Nav2's warehouse at its own 0.03 m, and
 Nav2's depot, the Radish Intel lab, Willow Garage and the AWS small house resampled to a finer
-resolution (each cell split into k x k cells) until both sides reach 1000 cells (skimage's MCP,
-about a second a query there, is left out). All inflated as Nav2 does for a 0.105 m robot. Every
-planner gets the same step weights w = 1 + 3 * c / 252 (blocked: inf). pyastar2d charges w per move with
-diagonals at the straight price and skimage's MCP charges sqrt(2) * mean weight for diagonals, so
+resolution (each cell split into k x k cells) until both sides reach 1000 cells (skimage's MCP is
+left out there, to keep the run short). All inflated as Nav2 does for a 0.105 m robot. Every
+planner gets the same step weights w = 1 + 3 * c / 252 (blocked: inf). pyastar2d charges w per
+move with diagonals at the straight price and skimage's MCP charges sqrt(2) * mean weight for diagonals, so
 their paths differ slightly from ours; the times compare the same search effort on the same grid.
 Each query runs every planner once, in rotating order (`--rounds R`: R times, rotating again, and
 the fastest of the R is kept per query and planner); the table gives median milliseconds per query
@@ -168,7 +168,7 @@ def main() -> None:
         print(f"large real maps skipped: no ros_maps/ in {args.data} (pass --data)")
     elif args.large_queries > 0:
         for grid in large_real_maps(args.data):
-            ms = bench(grid, args.large_queries, rng, with_mcp=False, **timing)  # MCP: ~1 s a query here
+            ms = bench(grid, args.large_queries, rng, with_mcp=False, **timing)
             rows.append({"map": f"{grid.name} {grid.shape[0]}x{grid.shape[1]}", **ms})
     names = [k for k in rows[0] if k != "map"]
     print(
