@@ -4,6 +4,9 @@ scikit-image's MCP_Geometric, on the same cost-weighted grids and queries, measu
     python benchmarks/bench_astar.py [--queries 40] [--seed 0] [--sizes 192,512] [--json out.json]
         [--large-queries 20] [--data ../shared/data] [--rounds 1] [--clock wall|cpu]
 
+Smoke run (CI): `--sizes 64 --queries 2 --large-queries 0` (a few seconds; the room generator needs
+at least 2.6 m, 52 cells, a side).
+
 Maps: random clutter (random boxes on 10% of the area) and room-like maps from navlearn's generator
 (obstacle_rich family), at 0.05 m, and five real ROS maps of at least 1000 cells a side from the
 project's external data folder (`--data`, default ../shared/data beside the repository; skipped
@@ -145,7 +148,9 @@ def bench(
     return {k: 1e3 * statistics.median(min(q) for q in v) for k, v in times.items()}
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> list[dict[str, object]]:
+    """Run the benchmark (command-line arguments in `argv`), print the table and return its rows:
+    per map, median ms per planner and the two ratios to pyastar2d (also what `--json` writes)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--queries", type=int, default=40)
     parser.add_argument("--seed", type=int, default=0)
@@ -155,7 +160,7 @@ def main() -> None:
     parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="external data folder with ros_maps/")
     parser.add_argument("--rounds", type=int, default=1, help="time every query this many times, keep the fastest")
     parser.add_argument("--clock", choices=("wall", "cpu"), default="wall", help="wall time or the thread's CPU time")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     clock = time.perf_counter if args.clock == "wall" else time.thread_time
     timing = {"rounds": args.rounds, "clock": clock}
     rng = np.random.default_rng(args.seed)
@@ -170,7 +175,13 @@ def main() -> None:
         for grid in large_real_maps(args.data):
             ms = bench(grid, args.large_queries, rng, with_mcp=False, **timing)
             rows.append({"map": f"{grid.name} {grid.shape[0]}x{grid.shape[1]}", **ms})
+    if not rows:
+        print("no maps benchmarked")
+        return []
     names = [k for k in rows[0] if k != "map"]
+    for r in rows:
+        r["A* / pyastar2d"] = r["navlearn A*"] / r["pyastar2d"]
+        r["A*+turns / pyastar2d"] = r["navlearn A* + turns"] / r["pyastar2d"]
     print(
         f"median {args.clock} ms per query ({args.queries} queries per generated map, {args.large_queries} per large"
         f" map, fastest of {args.rounds} rounds, seed {args.seed}); ratio = time / pyastar2d time"
@@ -178,12 +189,12 @@ def main() -> None:
     print("| map | " + " | ".join(names) + " | A* / pyastar2d | A*+turns / pyastar2d |")
     print("|---" * (len(names) + 3) + "|")
     for r in rows:
-        base = r["pyastar2d"]
         cells = " | ".join(f"{r[k]:.2f}" if k in r else "-" for k in names)
-        print(f"| {r['map']} | {cells} | {r['navlearn A*'] / base:.2f}x | {r['navlearn A* + turns'] / base:.2f}x |")
+        print(f"| {r['map']} | {cells} | {r['A* / pyastar2d']:.2f}x | {r['A*+turns / pyastar2d']:.2f}x |")
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(rows, fh, indent=2)
+    return rows
 
 
 if __name__ == "__main__":

@@ -72,7 +72,7 @@ class AStarConfig:
 
 class AStarPlanner:
     """Cost-aware A* (see the module docstring). Reuses its search buffers between queries, so
-    one instance must not be shared between threads. The step multipliers and move masks of a
+    one instance must not be shared between threads. The padded cost codes and move masks of a
     costmap are prepared on its first query and kept for the last costmap planned on (by
     identity: costmap data is read-only), so repeated queries on one map pay ~10 us of Python
     each (one planner per map when alternating between maps)."""
