@@ -1,27 +1,36 @@
 """Numba kernels of the cost-aware A* search (private; call through `AStarPlanner`).
 
-Inputs are prepared once per costmap (`move_masks`): the grid padded with a blocked border and
-flattened, the step multiplier of entering each cell (`mult`), and an 8-bit mask per cell of the
-moves that the destination and the corner rule allow. A state is a cell (`search_cells`) or a
+Inputs are prepared once per costmap (`move_masks`): the grid of Nav2 costs padded with a
+blocked border and flattened (`codes`, one byte per cell), and an 8-bit mask per cell of the
+moves that the destination and the corner rule allow. `step_costs[diagonal, code]` is the cost of
+a straight (0) or diagonal (1) step into a cell of that code: a 4 KB table in L1 instead of an
+8-byte multiplier per cell (a third less memory traffic per cell, -5 to -10% time), the same
+float64 values. A state is a cell (`search_cells`) or a
 (cell, incoming direction) pair, index ``cell * 8 + d`` (`search_headings`).
 
 Buffers live in the caller's workspace and are reused across queries: `g` is all inf between
 queries; each query lists the states it touches and resets only those before returning.
 `parent` holds one byte per state (a direction, see `trace_path`), a quarter of an index's
-memory traffic. No
-closed list is kept: the heuristics are consistent, so an expanded state is never improved again
-(a float-rounding improvement would only re-expand it, still correctly).
+memory traffic. No closed list is kept: the heuristics are consistent, so an expanded state is
+never improved again (a float-rounding improvement would only re-expand it, still correctly).
 
 The open list is a 4-ary heap of (key, state) (measured 25-30% faster than a binary heap here: half
-the depth, and the four children share a cache line) with lazy deletion of stale entries. The key is
+the depth, and the four children share a cache line; 2- and 8-ary measured slower again). The key is
 ``f - TIE_BREAK * g``: among equal f it serves the deeper state first (the classic tie-break that
 keeps A* from flooding plateaus of equal f), at the price of one comparison per heap step instead
 of two (a separate (f, g) comparison cost a third of the search time). Ordering by this key is
 weighted A* with weight 1 / (1 - TIE_BREAK) on the heuristic, so a returned cost is at most
-(1 + 1.5e-11) times the optimum: below the rounding of the costs themselves. An entry is stale
-when its key exceeds the key recomputed from the state's current g. Growing the heap inside the
-loop would cost ~20% (its arrays could no longer stay in registers), so a full heap ends the query
-with STATUS_HEAP_FULL and the caller retries with a larger one.
+(1 + 1.5e-11) times the optimum: below the rounding of the costs themselves.
+
+`search_cells` keeps one heap entry per state (decrease-key: `pos` holds each state's heap slot,
+-1 outside the heap, and is all -1 between queries), so no stale entry is ever popped (a third of
+the pops of a lazy heap here, -15% time).
+`search_headings` keeps lazy deletion (a state is re-pushed when improved, a popped entry whose
+key exceeds the key recomputed from the state's current g is stale): there a state has few
+predecessors, stale pops are rare, and the slot bookkeeping measured 20% slower. Growing a heap
+inside the loop would cost ~20% (its arrays could no longer stay in registers), so a full heap ends
+the query with STATUS_HEAP_FULL and the caller retries with a larger one (both searches). Heap
+slots past the heap's end hold +inf, so the smallest of four children is found without branches.
 """
 
 from __future__ import annotations
@@ -92,22 +101,36 @@ def _push(hk, hn, size, key, node):
 
 
 @inline_kernel
+def _min_child(hk, c):
+    """Slot and key of the smallest of the four heap entries c..c+3 (slots past the heap's end
+    hold +inf), by arithmetic instead of branches (a mispredicted branch per level cost more)."""
+    k0 = hk[c]
+    k1 = hk[c + 1]
+    k2 = hk[c + 2]
+    k3 = hk[c + 3]
+    i01 = c + np.int64(k1 < k0)
+    m01 = min(k0, k1)
+    i23 = c + 2 + np.int64(k3 < k2)
+    m23 = min(k2, k3)
+    b = np.int64(m23 < m01)
+    return i01 + b * (i23 - i01), min(m01, m23)
+
+
+@inline_kernel
 def _sift_last_from_top(hk, hn, size):
-    """After the top was taken: move entry `size` (the old last) down from the root."""
+    """After the top was taken: move entry `size` (the old last) down from the root. Slots from
+    `size` on hold +inf (kept so here)."""
     key = hk[size]
     node = hn[size]
+    hk[size] = np.inf
+    if size == 0:
+        return
     i = 0
     while True:
         c = 4 * i + 1
         if c >= size:
             break
-        best = c
-        best_key = hk[c]
-        last = min(c + 4, size)
-        for j in range(c + 1, last):
-            if hk[j] < best_key:
-                best = j
-                best_key = hk[j]
+        best, best_key = _min_child(hk, c)
         if best_key >= key:
             break
         hk[i] = best_key
@@ -115,6 +138,56 @@ def _sift_last_from_top(hk, hn, size):
         i = best
     hk[i] = key
     hn[i] = node
+
+
+@inline_kernel
+def _sift_up(hk, hn, pos, i, key, node):
+    """Place (key, node) at slot i of a 4-ary heap or above it, recording every moved entry's
+    slot in `pos` (a decrease-key heap: one entry per state)."""
+    while i > 0:
+        p = (i - 1) >> 2
+        pk = hk[p]
+        if pk <= key:
+            break
+        q = hn[p]
+        hk[i] = pk
+        hn[i] = q
+        pos[q] = i
+        i = p
+    hk[i] = key
+    hn[i] = node
+    pos[node] = i
+
+
+@inline_kernel
+def _pop_top(hk, hn, pos, size):
+    """Remove the top of a heap of `size` entries (size >= 1) and return its node; pos of the
+    removed node becomes -1. Slots from `size` on hold +inf (kept so here), so the smallest of
+    four children is found without branches."""
+    top = hn[0]
+    pos[top] = -1
+    size -= 1
+    key = hk[size]
+    node = hn[size]
+    hk[size] = np.inf
+    if size > 0:
+        i = 0
+        while True:
+            c = 4 * i + 1
+            if c >= size:
+                break
+            best, best_key = _min_child(hk, c)
+            if best_key >= key:
+                break
+            q = hn[best]
+            hk[i] = best_key
+            hn[i] = q
+            pos[q] = i
+            i = best
+        hk[i] = key
+        hn[i] = node
+        pos[node] = i
+    return top
 
 
 @inline_kernel
@@ -145,49 +218,46 @@ def _reset(g, touched, n_touched):
 
 
 @kernel
-def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, parent, touched, hk, hn):
-    """A* over cells of the padded grid. Returns (status, goal state, cost, expansions)."""
+def search_cells(codes, step_costs, moves, width, start, goal, octile, max_expansions, g, parent, touched, pos, hk, hn):
+    """A* over cells of the padded grid; heap slots past its end hold +inf (and all do between
+    queries). Returns (status, goal state, cost, expansions)."""
     goal_row = goal // width
     goal_col = goal - goal_row * width
     offsets = DROW * width + DCOL
-    steps = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
     g[start] = 0.0
     parent[start] = NO_PARENT
     touched[0] = start
     n_touched = 1
     r0 = start // width
-    _push(hk, hn, 0, _key(0.0, _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)), start)
+    h0 = _heuristic(abs(goal_col - (start - r0 * width)), abs(goal_row - r0), octile)
+    _sift_up(hk, hn, pos, 0, _key(0.0, h0), start)
     size = 1
     expansions = 0
     status = STATUS_NO_PATH
     end = -1
     cost = np.inf
     while size > 0:
-        key = hk[0]
-        cur = hn[0]
-        size -= 1
-        _sift_last_from_top(hk, hn, size)
-        g_cur = g[cur]
-        row = cur // width
-        col = cur - row * width
-        if key > _key(g_cur, _heuristic(abs(goal_col - col), abs(goal_row - row), octile)):
-            continue  # stale: the state was reached more cheaply since
-        if cur == goal:
-            status, end, cost = STATUS_OK, cur, g_cur
+        if hn[0] == goal:
+            status, end, cost = STATUS_OK, goal, g[goal]
             break
-        if max_expansions >= 0 and expansions >= max_expansions:
+        if expansions == max_expansions:
             status = STATUS_TIMEOUT
             break
         if size + 8 > hk.shape[0]:
             status = STATUS_HEAP_FULL
             break
+        cur = _pop_top(hk, hn, pos, size)
+        size -= 1
         expansions += 1
+        g_cur = g[cur]
+        row = cur // width
+        col = cur - row * width
         m = moves[cur]
         for k in range(8):
             if not (m >> k) & 1:
                 continue
             nxt = cur + offsets[k]
-            g_new = g_cur + steps[k] * mult[nxt]
+            g_new = g_cur + step_costs[k & 1, codes[nxt]]
             g_old = g[nxt]
             if g_new >= g_old:
                 continue
@@ -196,10 +266,17 @@ def search_cells(mult, moves, width, start, goal, octile, max_expansions, g, par
                 n_touched += 1
             g[nxt] = g_new
             parent[nxt] = k
-            h = _heuristic(abs(goal_col - col - DCOL[k]), abs(goal_row - row - DROW[k]), octile)
-            _push(hk, hn, size, _key(g_new, h), nxt)
-            size += 1
+            key = _key(g_new, _heuristic(abs(goal_col - col - DCOL[k]), abs(goal_row - row - DROW[k]), octile))
+            p = pos[nxt]
+            if p >= 0:
+                _sift_up(hk, hn, pos, p, key, nxt)
+            else:
+                _sift_up(hk, hn, pos, size, key, nxt)
+                size += 1
     _reset(g, touched, n_touched)
+    for i in range(size):
+        pos[hn[i]] = -1
+        hk[i] = np.inf
     return status, end, cost, expansions
 
 
@@ -214,22 +291,32 @@ def _heading_heuristic(dx, dy, d, octile, turn_weight):
 
 
 @inline_kernel
-def _dominated(g, cell, d, g_d, turn_weight):
+def _dominated(g, cell, d, g_d, turn_cost):
     """Whether another heading e at `cell` has g_e + turn_weight * turns(e, d) <= g_d: then
-    every continuation of (cell, d) is matched at no more cost from (cell, e)."""
+    every continuation of (cell, d) is matched at no more cost from (cell, e). `turn_cost[d, e]`
+    is turn_weight * turns(e, d), +inf for e = d; the 8 headings are checked without branches."""
     base = cell * 8
+    best = np.inf
     for e in range(8):
-        if e == d:
-            continue
-        t = abs(e - d)
-        t = min(t, 8 - t)
-        if g[base + e] + turn_weight * t <= g_d:
-            return True
-    return False
+        best = min(best, g[base + e] + turn_cost[d, e])
+    return best <= g_d
 
 
 @kernel
-def search_headings(mult, moves, width, start, goal, octile, max_expansions, turn_weight, g, parent, touched, hk, hn):
+def turn_costs(turn_weight):
+    """(8, 8) table: turn_weight * turns(d, e) in 45-degree units, +inf on the diagonal."""
+    out = np.empty((8, 8))
+    for d in range(8):
+        for e in range(8):
+            t = abs(e - d)
+            out[d, e] = np.inf if t == 0 else turn_weight * min(t, 8 - t)
+    return out
+
+
+@kernel
+def search_headings(
+    codes, step_costs, moves, width, start, goal, octile, max_expansions, turn_weight, g, parent, touched, hk, hn
+):
     """A* over (cell, incoming direction) states with the exact turning penalty
     turn_weight * (45-degree units between successive moves); the first move is free (the start
     has all 8 headings at g = 0). Dominated states (see `_dominated`) are pruned, which keeps
@@ -242,7 +329,7 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
     goal_row = goal // width
     goal_col = goal - goal_row * width
     offsets = DROW * width + DCOL
-    steps = np.array([1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2, 1.0, SQRT2])
+    turn_cost = turn_costs(turn_weight)
     r0 = start // width
     dx0 = goal_col - (start - r0 * width)
     dy0 = goal_row - r0
@@ -275,7 +362,7 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
         if cell == goal:
             status, end, cost = STATUS_OK, cur, g_cur
             break
-        if _dominated(g, cell, d, g_cur, turn_weight):
+        if _dominated(g, cell, d, g_cur, turn_cost):
             continue
         if max_expansions >= 0 and expansions >= max_expansions:
             status = STATUS_TIMEOUT
@@ -292,9 +379,9 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
             ncell = cell + offsets[k]
             nxt = ncell * 8 + k
             t = abs(turn)
-            g_new = g_cur + steps[k] * mult[ncell] + turn_weight * t
+            g_new = g_cur + step_costs[k & 1, codes[ncell]] + turn_weight * t
             g_old = g[nxt]
-            if g_new >= g_old or _dominated(g, ncell, k, g_new, turn_weight):
+            if g_new >= g_old or _dominated(g, ncell, k, g_new, turn_cost):
                 continue
             if g_old == np.inf:
                 touched[n_touched] = nxt
@@ -305,15 +392,17 @@ def search_headings(mult, moves, width, start, goal, octile, max_expansions, tur
             _push(hk, hn, size, _key(g_new, h), nxt)
             size += 1
     _reset(g, touched, n_touched)
+    hk[:size] = np.inf
     return status, end, cost, expansions
 
 
 @kernel
-def trace_path(parent, goal_state, width, headings):
-    """The path to `goal_state` as (N, 2) (row, col) cells of the unpadded grid, start first, and
-    its length [cells]. `parent[state]` is the move direction that reached a cell state, or the
-    previous heading of a (cell, heading) state (whose own heading gives the move); NO_PARENT at
-    the start."""
+def trace_path(parent, goal_state, width, headings, resolution, origin_x, origin_y):
+    """The path to `goal_state`: (N, 2) (row, col) cells of the unpadded grid, start first, the
+    (N, 2) world xy [m] of their centres for a grid of the given resolution [m] and origin
+    corner [m] with yaw 0, and the length [cells]. `parent[state]` is the move direction that
+    reached a cell state, or the previous heading of a (cell, heading) state (whose own heading
+    gives the move); NO_PARENT at the start."""
     offsets = DROW * width + DCOL
     cells = np.empty(64, np.int64)
     n = 0
@@ -335,9 +424,12 @@ def trace_path(parent, goal_state, width, headings):
         prev = cell - offsets[move]
         s = prev * 8 + p if headings else prev
     out = np.empty((n, 2), np.int64)
+    xy = np.empty((n, 2), np.float64)
     for i in range(n):
         c = cells[n - 1 - i]
         row = c // width
         out[i, 0] = row - 1
         out[i, 1] = c - row * width - 1
-    return out, (n - 1 - diagonals) + SQRT2 * diagonals
+        xy[i, 0] = (out[i, 1] + 0.5) * resolution + origin_x
+        xy[i, 1] = (out[i, 0] + 0.5) * resolution + origin_y
+    return out, xy, (n - 1 - diagonals) + SQRT2 * diagonals

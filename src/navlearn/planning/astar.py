@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from navlearn.config import check_range
 from navlearn.errors import ConfigError, InputError
-from navlearn.maps.costmap import INSCRIBED, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap, costs_of
+from navlearn.maps.costmap import INSCRIBED, LETHAL, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap, costs_of
 from navlearn.maps.grid import GridMap, as_points
 from navlearn.planning import _kernels
 from navlearn.planning.base import PlanResult, PlanStatus
@@ -74,18 +74,23 @@ class AStarConfig:
 
 class AStarPlanner:
     """Cost-aware A* (see the module docstring). Reuses its search buffers between queries, so
-    one instance must not be shared between threads."""
+    one instance must not be shared between threads. The padded cost codes and move masks of a
+    costmap are prepared on its first query and kept for the last costmap planned on (by
+    identity: costmap data is read-only), so repeated queries on one map pay ~10 us of Python
+    each (one planner per map when alternating between maps)."""
 
     def __init__(self, config: AStarConfig | None = None) -> None:
         self.config = config or AStarConfig()
         self._lut = self.config.step_multipliers()
+        self._step_costs = np.stack([self._lut, np.sqrt(2.0) * self._lut])  # [diagonal, cost value]
         self._g = np.empty(0, np.float64)
         self._parent = np.empty(0, np.uint8)
         self._touched = np.empty(0, np.int32)
+        self._pos = np.empty(0, np.int32)
         self._prepared_for: object = None
-        self._mult = np.empty(0, np.float64)
+        self._codes = np.empty(0, np.uint8)
         self._moves = np.empty(0, np.uint8)
-        self._heap = (np.empty(1 << 16, np.float64), np.empty(1 << 16, np.int32))
+        self._heap = (np.full(1 << 16, np.inf), np.empty(1 << 16, np.int32))
 
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]; the path runs through cell centres."""
@@ -98,117 +103,128 @@ class AStarPlanner:
             return PlanResult(
                 PlanStatus.OUT_OF_BOUNDS, runtime_s=time.perf_counter() - t0, message=f"{which} lies outside the map"
             )
-        return self._search(costmap, cells[0], cells[1], t0)
+        rc = cells.tolist()
+        return self._search(costmap, (rc[0][0], rc[0][1]), (rc[1][0], rc[1][1]), t0)
 
     def plan_cells(self, costmap: Costmap | GridMap, start_cell: ArrayLike, goal_cell: ArrayLike) -> PlanResult:
         """Plan between (row, col) cells of a Costmap, or of a GridMap (occupied blocked, free 0)."""
         t0 = time.perf_counter()
-        cells = np.array([_as_cell(start_cell, "start_cell"), _as_cell(goal_cell, "goal_cell")])
-        inside = costmap.spec.contains(cells)
-        if not inside.all():
-            which = 0 if not inside[0] else 1
-            return PlanResult(
-                PlanStatus.OUT_OF_BOUNDS,
-                runtime_s=time.perf_counter() - t0,
-                message=f"{('start', 'goal')[which]} cell {cells[which].tolist()} is outside the {costmap.shape} grid",
-            )
-        return self._search(costmap, cells[0], cells[1], t0)
+        start = _as_cell(start_cell, "start_cell")
+        goal = _as_cell(goal_cell, "goal_cell")
+        rows, cols = costmap.shape
+        for which, (r, c) in (("start", start), ("goal", goal)):
+            if not (0 <= r < rows and 0 <= c < cols):
+                return PlanResult(
+                    PlanStatus.OUT_OF_BOUNDS,
+                    runtime_s=time.perf_counter() - t0,
+                    message=f"{which} cell {[r, c]} is outside the {costmap.shape} grid",
+                )
+        return self._search(costmap, start, goal, t0)
 
     def _search(
-        self, costmap: Costmap | GridMap, start: NDArray[np.int64], goal: NDArray[np.int64], t0: float
+        self, costmap: Costmap | GridMap, start: tuple[int, int], goal: tuple[int, int], t0: float
     ) -> PlanResult:
-        mult, moves, width = self._prepare(costmap)
-        s = (int(start[0]) + 1) * width + int(start[1]) + 1
-        t = (int(goal[0]) + 1) * width + int(goal[1]) + 1
+        codes, moves, width = self._prepare(costmap)
+        s = (start[0] + 1) * width + start[1] + 1
+        t = (goal[0] + 1) * width + goal[1] + 1
         for which, cell, index, status in (
             ("start", start, s, PlanStatus.START_OCCUPIED),
             ("goal", goal, t, PlanStatus.GOAL_OCCUPIED),
         ):
-            if mult[index] < 0:
-                c = int(costs_of(costmap)[cell[0], cell[1]])
+            if self._lut[codes[index]] < 0:
+                c = int(costs_of(costmap)[cell])
                 return PlanResult(
                     status,
                     runtime_s=time.perf_counter() - t0,
-                    message=f"{which} cell {cell.tolist()} is not traversable (cost {c})",
+                    message=f"{which} cell {list(cell)} is not traversable (cost {c})",
                 )
         cfg = self.config
         turning = cfg.turn_weight > 0
-        stride = 8 if turning else 1
         max_exp = -1 if cfg.max_expansions is None else cfg.max_expansions
         octile = cfg.heuristic == "octile"
-        g, parent, touched = self._workspace(mult.size * stride)
+        g, parent, touched, pos = self._workspace(codes.size * 8 if turning else codes.size)
         while True:
             hk, hn = self._heap
             if turning:
                 code, end, cost, expansions = _kernels.search_headings(
-                    mult, moves, width, s, t, octile, max_exp, float(cfg.turn_weight), g, parent, touched, hk, hn
-                )
+                    codes, self._step_costs, moves, width, s, t, octile, max_exp, float(cfg.turn_weight), g, parent,
+                    touched, hk, hn,
+                )  # fmt: skip
             else:
                 code, end, cost, expansions = _kernels.search_cells(
-                    mult, moves, width, s, t, octile, max_exp, g, parent, touched, hk, hn
+                    codes, self._step_costs, moves, width, s, t, octile, max_exp, g, parent, touched, pos, hk, hn
                 )
             if code != _kernels.STATUS_HEAP_FULL:
                 break
-            self._heap = (np.empty(2 * hk.size, np.float64), np.empty(2 * hk.size, np.int32))
-        runtime = time.perf_counter() - t0
+            self._heap = (np.full(2 * hk.size, np.inf), np.empty(2 * hk.size, np.int32))  # slots past the heap: +inf
         if code == _kernels.STATUS_TIMEOUT:
             return PlanResult(
                 PlanStatus.TIMEOUT,
                 expansions=expansions,
-                runtime_s=runtime,
+                runtime_s=time.perf_counter() - t0,
                 message=f"gave up after {expansions} expansions (max_expansions)",
             )
         if code == _kernels.STATUS_NO_PATH:
             return PlanResult(
                 PlanStatus.NO_PATH,
                 expansions=expansions,
-                runtime_s=runtime,
+                runtime_s=time.perf_counter() - t0,
                 message="the goal is not reachable from the start",
             )
-        cells, length_cells = _kernels.trace_path(parent, end, width, turning)
+        spec = costmap.spec
+        ox, oy, yaw = spec.origin
+        cells, path, length_cells = _kernels.trace_path(parent, end, width, turning, spec.resolution, ox, oy)
         return PlanResult(
             PlanStatus.OK,
             cells=cells,
-            path=costmap.spec.cell_to_world(cells),
-            cost=float(cost),
-            length_m=length_cells * costmap.spec.resolution,
-            expansions=int(expansions),
+            path=path if yaw == 0.0 else spec.cell_to_world(cells),
+            cost=cost,
+            length_m=length_cells * spec.resolution,
+            expansions=expansions,
             runtime_s=time.perf_counter() - t0,
         )
 
-    def _prepare(self, costmap: Costmap | GridMap) -> tuple[NDArray[np.float64], NDArray[np.uint8], int]:
-        """Flat step multipliers (< 0: blocked) and move masks of the grid padded with a blocked
-        border, and the padded width. Cached for the last map planned on (map data is
-        read-only, so the cache stays valid)."""
+    def _prepare(self, costmap: Costmap | GridMap) -> tuple[NDArray[np.uint8], NDArray[np.uint8], int]:
+        """Flat Nav2 costs and move masks of the grid padded with a blocked (lethal) border, and
+        the padded width. Cached for the last map planned on (map data is read-only, so the
+        cache stays valid)."""
         if self._prepared_for is not costmap:
             costs = costs_of(costmap)
             rows, cols = costs.shape
-            padded = np.full((rows + 2, cols + 2), -1.0)
-            padded[1:-1, 1:-1] = self._lut[costs]
-            self._mult = padded.ravel()
-            self._moves = _kernels.move_masks(padded >= 0, self.config.allow_corner_cutting)
+            padded = np.full((rows + 2, cols + 2), LETHAL, np.uint8)
+            padded[1:-1, 1:-1] = costs
+            self._codes = padded.ravel()
+            self._moves = _kernels.move_masks(self._lut[padded] >= 0, self.config.allow_corner_cutting)
             self._prepared_for = costmap
-        return self._mult, self._moves, costmap.shape[1] + 2
+        return self._codes, self._moves, costmap.shape[1] + 2
 
-    def _workspace(self, n_states: int) -> tuple[NDArray[np.float64], NDArray[np.uint8], NDArray[np.int32]]:
+    def _workspace(
+        self, n_states: int
+    ) -> tuple[NDArray[np.float64], NDArray[np.uint8], NDArray[np.int32], NDArray[np.int32]]:
         """Search buffers of at least `n_states` states: g (all inf between queries), parent
-        directions and the list of touched states."""
+        directions, the list of touched states and heap slots (all -1 between queries; the
+        plain search only)."""
         if n_states >= 2**31:
             raise InputError(f"grid too large for the A* state index ({n_states} states, limit 2**31)")
         if self._g.size < n_states:
             self._g = np.full(n_states, np.inf)
             self._parent = np.empty(n_states, np.uint8)
             self._touched = np.empty(n_states, np.int32)
-        return self._g, self._parent, self._touched
+        if self.config.turn_weight == 0 and self._pos.size < n_states:
+            self._pos = np.full(n_states, -1, np.int32)
+        return self._g, self._parent, self._touched, self._pos
 
 
-def _as_cell(cell: ArrayLike, name: str) -> NDArray[np.int64]:
+def _as_cell(cell: ArrayLike, name: str) -> tuple[int, int]:
+    """(row, col) as Python ints from a pair of integers (or of integral floats)."""
+    if type(cell) is tuple and len(cell) == 2 and type(cell[0]) is int and type(cell[1]) is int:
+        return cell  # the common case, without numpy
     arr = np.asarray(cell)
-    if arr.shape != (2,) or not np.issubdtype(arr.dtype, np.integer):
-        if arr.shape == (2,) and np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr)):
-            return arr.astype(np.int64)
-        raise InputError(f"{name} must be two integers (row, col), got {cell!r}")
-    return arr.astype(np.int64)
+    if arr.shape == (2,) and np.issubdtype(arr.dtype, np.integer):
+        return (int(arr[0]), int(arr[1]))
+    if arr.shape == (2,) and np.issubdtype(arr.dtype, np.floating) and np.all(arr == np.round(arr)):
+        return (int(arr[0]), int(arr[1]))
+    raise InputError(f"{name} must be two integers (row, col), got {cell!r}")
 
 
 def astar_planner(model: str | None = None, fallback: bool = False) -> AStarPlanner:
