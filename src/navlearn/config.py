@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import typing
 import math
 import re
 from pathlib import Path
@@ -52,14 +53,33 @@ def check_finite(owner: str, config: Any) -> None:
 
 
 def from_dict(cls: type[T], values: dict[str, Any]) -> T:
-    """Build a config dataclass from a mapping, rejecting unknown keys by name."""
+    """Build a config dataclass from a mapping, rejecting unknown keys by name; a field that is
+    itself a config dataclass is built from its own mapping (recursively)."""
     if not isinstance(values, dict):
         raise ConfigError(f"{cls.__name__}: expected a mapping, got {type(values).__name__}")
     known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
     unknown = sorted(set(values) - known, key=str)  # YAML keys may be numbers too
     if unknown:
         raise ConfigError(f"{cls.__name__}: unknown field(s) {unknown}; known: {sorted(known)}")
-    return cls(**values)
+    hints = typing.get_type_hints(cls)
+    nested = {
+        name: from_dict(hints[name], value)
+        for name, value in values.items()
+        if dataclasses.is_dataclass(hints[name]) and isinstance(value, dict)
+    }
+    return cls(**(values | nested))
+
+
+def to_dict(config: Any) -> dict[str, Any]:
+    """A config dataclass as plain data (nested configs as mappings), for YAML and JSON."""
+    return dataclasses.asdict(config)
+
+
+def save_yaml(config: Any, path: str | Path) -> Path:
+    """Write a config dataclass as YAML (atomically), e.g. the resolved config beside a run's outputs."""
+    from navlearn.atomic import write_text
+
+    return write_text(Path(path), yaml.safe_dump(to_dict(config), sort_keys=False))
 
 
 def read_yaml(path: str | Path, error: type[NavlearnError] = ConfigError) -> Any:
