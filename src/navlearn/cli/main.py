@@ -103,7 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
     data = sub.add_parser("data", help="generate training data")
     data_sub = data.add_subparsers(dest="data_command", required=True, metavar="KIND")
     data_global = data_sub.add_parser("global", help="the A* expert dataset of the neural planner")
-    data_global.add_argument("--preset", choices=["tiny", "quick", "paper"], default="quick")
+    data_global.add_argument("--preset", choices=["tiny", "quick", "paper", "real"], default="quick")
     data_global.add_argument("--out", type=Path, required=True, help="dataset folder (resumes if it exists)")
     data_global.add_argument("--workers", type=int, default=1, help="processes (default 1)")
 
@@ -130,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
     train_global.add_argument("--max-steps-per-epoch", type=int, help="cap on batches per epoch (default: all)")
     train_global.add_argument(
         "--rollout-episodes", type=int, default=50, help="validation episodes rolled out per epoch (default 50)"
+    )
+    train_global.add_argument(
+        "--init", type=Path, help="start from this checkpoint's weights (same network; fine-tuning)"
     )
     train_global.add_argument("--seed", type=int, default=0)
     learned_cli.add_train_parsers(train_sub)
@@ -478,6 +481,7 @@ def _train_global(args: argparse.Namespace) -> int:
         dense_cells=args.dense_cells,
         rollout_episodes=args.rollout_episodes,
         max_steps_per_epoch=args.max_steps_per_epoch,
+        init=str(args.init) if args.init else None,
         seed=args.seed,
     )
     best = train(config, args.data, args.out)

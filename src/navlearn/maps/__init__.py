@@ -1,7 +1,7 @@
 """Maps, costmaps, map file formats and the procedural map generator."""
 
 from navlearn.maps.costmap import INSCRIBED, LETHAL, NO_INFORMATION, Costmap
-from navlearn.maps.generate import FAMILIES, MapGenConfig, generate_map
+from navlearn.maps.generate import ALL_FAMILIES, FAMILIES, MapGenConfig, generate_map
 from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN, GridMap, GridSpec
 from navlearn.maps.io import (
     BUILTIN_MAPS,
@@ -20,6 +20,7 @@ from navlearn.maps.io import (
 
 __all__ = [
     "BUILTIN_MAPS",
+    "ALL_FAMILIES",
     "FAMILIES",
     "MapGenConfig",
     "builtin_map_path",

@@ -8,6 +8,10 @@ cut off from the largest free region are filled, so any two free cells are conne
 Two families match the paper's environments:
 - ``open``: few large rooms, sparse furniture;
 - ``obstacle_rich``: smaller rooms and dense clutter, including the middle of rooms.
+Four more (`layouts`) look like the real maps robots build: ``warehouse``, ``office``, ``hall``
+and ``house``. With `slam` > 0 a map gets SLAM-like artefacts (`slam`): unknown exterior and
+unexplored blobs, ragged and broken walls, lidar streaks, speckle; for the new families, free
+pockets are then left as they are (real maps have them) instead of being filled.
 Training maps come from here; external benchmark maps are never used for training.
 """
 
@@ -20,9 +24,13 @@ from scipy import ndimage
 
 from navlearn.config import check_range
 from navlearn.errors import ConfigError
+from navlearn.maps import layouts
 from navlearn.maps.grid import GridMap
+from navlearn.maps.slam import slam_artefacts
 
 FAMILIES = ("open", "obstacle_rich")
+"""The paper's two families (the `quick` and `paper` datasets alternate them)."""
+ALL_FAMILIES = FAMILIES + layouts.EXTRA_FAMILIES
 
 
 @dataclass(frozen=True)
@@ -30,7 +38,8 @@ class MapGenConfig:
     """Procedural map settings; use `MapGenConfig.for_family` for the two presets."""
 
     family: str = "open"
-    """"open" or "obstacle_rich" (a label; the numbers below set the look)."""
+    """One of `ALL_FAMILIES`; for "open" and "obstacle_rich" (also "house") the numbers below set
+    the look, the other layouts draw their own sizes."""
     width_m: float = 12.0
     """Map width (x) [m]."""
     height_m: float = 9.6
@@ -51,10 +60,12 @@ class MapGenConfig:
     """Target fraction of each room's floor covered by furniture [-]."""
     central_clutter: bool = False
     """Also place furniture in the middle of rooms, not only near walls."""
+    slam: float = 0.0
+    """Strength of the SLAM-like artefacts, 0 (clean) .. 1 (`slam.slam_artefacts`)."""
 
     def __post_init__(self) -> None:
-        if self.family not in FAMILIES:
-            raise ConfigError(f"MapGenConfig.family must be one of {FAMILIES}, got {self.family!r}")
+        if self.family not in ALL_FAMILIES:
+            raise ConfigError(f"MapGenConfig.family must be one of {ALL_FAMILIES}, got {self.family!r}")
         check_range("MapGenConfig", "resolution", self.resolution, 0.0, 1.0, low_open=True)
         check_range("MapGenConfig", "wall_thickness_m", self.wall_thickness_m, self.resolution)
         check_range("MapGenConfig", "door_width_m", self.door_width_m, 2 * self.resolution)
@@ -64,6 +75,7 @@ class MapGenConfig:
         check_range("MapGenConfig", "corridor_width_m", self.corridor_width_m, self.door_width_m)
         check_range("MapGenConfig", "corridor_probability", self.corridor_probability, 0.0, 1.0)
         check_range("MapGenConfig", "clutter_fraction", self.clutter_fraction, 0.0, 0.4)
+        check_range("MapGenConfig", "slam", self.slam, 0.0, 1.0)
 
     @classmethod
     def for_family(cls, family: str, **overrides: object) -> MapGenConfig:
@@ -78,8 +90,20 @@ class MapGenConfig:
                 clutter_fraction=0.14,
                 central_clutter=True,
             )
+        elif family == "house":
+            base = cls(
+                family="house",
+                door_width_m=0.8,
+                min_room_m=2.4,
+                corridor_width_m=1.1,
+                corridor_probability=0.15,
+                clutter_fraction=0.08,
+                central_clutter=True,
+            )
+        elif family in ALL_FAMILIES:
+            base = cls(family=family)
         else:
-            raise ConfigError(f"unknown map family {family!r}; choose one of {FAMILIES}")
+            raise ConfigError(f"unknown map family {family!r}; choose one of {ALL_FAMILIES}")
         return replace(base, **overrides)  # type: ignore[arg-type]
 
 
@@ -87,10 +111,23 @@ def generate_map(config: MapGenConfig | str = "open", seed: int | np.random.Gene
     """Generate one map; the same config and seed give the same map."""
     cfg = MapGenConfig.for_family(config) if isinstance(config, str) else config
     rng = np.random.default_rng(seed)
-    builder = _Builder(cfg, rng)
-    occ = builder.build()
     name = f"{cfg.family}_{seed}" if isinstance(seed, (int, np.integer)) else cfg.family
-    return GridMap.from_occupancy(occ, cfg.resolution, (0.0, 0.0, 0.0), name=name)
+    rows, cols = max(1, round(cfg.height_m / cfg.resolution)), max(1, round(cfg.width_m / cfg.resolution))
+    if cfg.family in FAMILIES:
+        occ, unknown = _Builder(cfg, rng).build(), np.zeros((rows, cols), bool)
+    elif cfg.family == "house":
+        occ = _Builder(cfg, rng).build()
+        layouts.diagonal_walls(occ, rng, cfg.resolution, int(rng.integers(0, 5)))
+        unknown = np.zeros_like(occ)
+    else:
+        draw = {"warehouse": layouts.warehouse, "office": layouts.office, "hall": layouts.hall}[cfg.family]
+        occ, unknown = draw(rows, cols, cfg.resolution, rng)
+    if cfg.slam > 0:
+        data = slam_artefacts(occ, unknown, cfg.resolution, rng, cfg.slam)
+        return GridMap(data, cfg.resolution, (0.0, 0.0, 0.0), name=name)
+    if cfg.family not in FAMILIES:
+        occ = _fill_unreachable(occ | unknown) & ~unknown
+    return GridMap.from_occupancy(occ, cfg.resolution, (0.0, 0.0, 0.0), unknown=unknown, name=name)
 
 
 class _Builder:
@@ -240,10 +277,15 @@ class _Builder:
         return slice(r, r + h), slice(c, c + w), shape
 
     def _fill_unreachable(self) -> np.ndarray:
-        """Fill every free pocket outside the largest 4-connected free region."""
-        labels, n = ndimage.label(~self.occ)
-        if n > 1:
-            sizes = np.bincount(labels.ravel())
-            sizes[0] = 0
-            self.occ |= labels != int(np.argmax(sizes))
+        self.occ = _fill_unreachable(self.occ)
         return self.occ
+
+
+def _fill_unreachable(occ: np.ndarray) -> np.ndarray:
+    """Fill every free pocket outside the largest 4-connected free region."""
+    labels, n = ndimage.label(~occ)
+    if n > 1:
+        sizes = np.bincount(labels.ravel())
+        sizes[0] = 0
+        occ = occ | (labels != int(np.argmax(sizes)))
+    return occ

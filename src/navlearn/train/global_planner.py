@@ -40,7 +40,7 @@ from navlearn.planning.neural.augment import ACTION_MAPS, remap_move_masks, tran
 from navlearn.planning.neural.cost_to_go import optimal_moves
 from navlearn.planning.neural.dataset import ExpertSplit, load_split
 from navlearn.planning.neural.encoding import encode, one_hot, static_channels
-from navlearn.planning.neural.model import FastNet, ModelConfig, build_model
+from navlearn.planning.neural.model import FastNet, ModelConfig, build_model, load_model
 from navlearn.planning.neural.planner import rollout
 from navlearn.train.common import load_checkpoint, tensorboard_writer
 
@@ -72,6 +72,8 @@ class TrainConfig:
     """Validation episodes rolled out each epoch."""
     max_steps_per_epoch: int | None = None
     """Cap on batches per epoch (None: the whole split)."""
+    init: str | None = None
+    """A checkpoint of the same network whose weights start the run (fine-tuning; None: random)."""
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -272,6 +274,11 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     if size != config.model.size:
         raise ConfigError(f"the dataset has S = {size} but ModelConfig.size = {config.model.size}")
     model = build_model(config.model).to(device)
+    if config.init is not None:
+        start_model, start_config = load_model(config.init, device)
+        if start_config != config.model:
+            raise ConfigError(f"--init {config.init} holds {start_config}, not the {config.model} being trained")
+        model.load_state_dict(start_model.state_dict())
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     scaler = torch.amp.GradScaler("cuda", enabled=device == "cuda")
     config_dict = json.loads(json.dumps({k: v for k, v in asdict(config).items() if k != "epochs"}))

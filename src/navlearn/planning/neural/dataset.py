@@ -7,6 +7,13 @@ action 0..7, with the path as the auxiliary mask), plus recovery states: cells d
 `recovery_offset` coarse cells off the path (traversable, not on the path, reachable), relabelled
 by re-planning A* from there.
 
+Maps: by default the paper's two families at one size (`map_size_m`, 0.05 m); with
+`map_size_range_m` set, each map draws its family from `families`, its side lengths from that
+range, its resolution from `resolution_range` (capped so no side exceeds `max_cells`) and its
+SLAM artefact strength from `slam_range`, except that a share `classic_fraction` of the maps
+stays at `map_size_m`, 0.05 m, clean (the paper's distribution). All of it is drawn from the
+map's seed, so a map is the same wherever it is made.
+
 Splits are by map: train, validation and test maps come from disjoint map-seed ranges, so no map
 is in two splits. Each split is written in shards of `shard_size` episodes (`<split>_<i>.npz`,
 atomically) with `meta.json` (config, counts, SHA-256 per shard); generation runs over `workers`
@@ -28,7 +35,7 @@ from numpy.typing import NDArray
 from navlearn.atomic import atomic_path, write_text
 from navlearn.config import check_range
 from navlearn.errors import ConfigError, NavlearnError
-from navlearn.maps import FAMILIES, Costmap, MapGenConfig, generate_map
+from navlearn.maps import ALL_FAMILIES, FAMILIES, Costmap, GridMap, MapGenConfig, generate_map
 from navlearn.planning.astar import AStarConfig, AStarPlanner
 from navlearn.planning.base import cells_to_actions
 from navlearn.planning.neural.encoding import EncodingConfig, Window, coarse_costs, make_window
@@ -68,6 +75,18 @@ class DatasetConfig:
     """Episodes per shard file."""
     seed: int = 0
     """Master seed."""
+    families: tuple[str, ...] = FAMILIES
+    """Map families, taken in turn by map index."""
+    map_size_range_m: tuple[float, float] | None = None
+    """Draw each map's width and height from this range [m] (None: `map_size_m`)."""
+    resolution_range: tuple[float, float] = (0.05, 0.05)
+    """Draw each map's cell size from this range [m] (with `map_size_range_m`)."""
+    slam_range: tuple[float, float] = (0.0, 0.0)
+    """Draw each map's SLAM artefact strength from this range (with `map_size_range_m`)."""
+    max_cells: int = 1500
+    """Largest map side [cells] (with `map_size_range_m`; coarser cells beyond it)."""
+    classic_fraction: float = 0.0
+    """Share of maps kept at `map_size_m`, 0.05 m, no artefacts (with `map_size_range_m`)."""
 
     def __post_init__(self) -> None:
         episodes = self.episodes or {"train": 80, "val": 10, "test": 10}
@@ -81,6 +100,22 @@ class DatasetConfig:
         check_range("DatasetConfig", "shard_size", self.shard_size, 1, 100_000)
         check_range("DatasetConfig", "min_length_m", self.min_length_m, 0.0)
         check_range("DatasetConfig", "max_length_m", self.max_length_m, self.min_length_m, low_open=True)
+        object.__setattr__(self, "families", tuple(self.families))
+        bad = [f for f in self.families if f not in ALL_FAMILIES]
+        if not self.families or bad:
+            raise ConfigError(f"DatasetConfig.families must be among {ALL_FAMILIES}, got {self.families}")
+        for name in ("map_size_range_m", "resolution_range", "slam_range"):
+            value = getattr(self, name)
+            if value is not None:
+                value = tuple(float(v) for v in value)
+                if len(value) != 2 or not 0 < value[0] <= value[1] and name != "slam_range":
+                    raise ConfigError(f"DatasetConfig.{name} must be (low, high) with 0 < low <= high, got {value}")
+                object.__setattr__(self, name, value)
+        check_range("DatasetConfig", "slam_range", self.slam_range[0], 0.0, self.slam_range[1])
+        check_range("DatasetConfig", "slam_range", self.slam_range[1], 0.0, 1.0)
+        check_range("DatasetConfig", "resolution_range", self.resolution_range[1], 0.0, 1.0)
+        check_range("DatasetConfig", "max_cells", self.max_cells, 16, 100_000)
+        check_range("DatasetConfig", "classic_fraction", self.classic_fraction, 0.0, 1.0)
 
     def expert(self) -> AStarConfig:
         """The expert's A* settings."""
@@ -98,8 +133,50 @@ PRESETS = {
     ),
     "quick": DatasetConfig(episodes={"train": 4000, "val": 200, "test": 200}, size=64),
     "paper": DatasetConfig(episodes={"train": 800, "val": 92, "test": 92}, size=192, recovery_per_episode=12),
+    "real": DatasetConfig(
+        episodes={"train": 4000, "val": 200, "test": 200},
+        size=64,
+        episodes_per_map=6,
+        max_length_m=60.0,
+        families=ALL_FAMILIES,
+        map_size_range_m=(5.0, 60.0),
+        resolution_range=(0.02, 0.1),
+        slam_range=(0.0, 1.0),
+        classic_fraction=0.25,
+    ),
 }
-"""`paper`: 984 episodes at S = 192 (the paper's count; ~115k samples with recovery states)."""
+"""`paper`: 984 episodes at S = 192 (the paper's count; ~115k samples with recovery states).
+`real`: maps of every family at 5-60 m and 0.02-0.1 m, SLAM artefacts, windows up to k ~ 24."""
+
+
+def map_for(config: DatasetConfig, map_seed: int, map_index: int) -> GridMap:
+    """The generated map of a dataset's map (family by index, the rest drawn from its seed)."""
+    family = config.families[map_index % len(config.families)]
+    if config.map_size_range_m is None:
+        width, height = config.map_size_m
+        return generate_map(MapGenConfig.for_family(family, width_m=width, height_m=height), map_seed)
+    rng = np.random.default_rng([map_seed, 7])
+    if rng.random() < config.classic_fraction:
+        family = FAMILIES[map_index % len(FAMILIES)]
+        width, height = config.map_size_m
+        return generate_map(MapGenConfig.for_family(family, width_m=width, height_m=height), map_seed)
+    lo, hi = config.map_size_range_m
+    width, height = np.exp(rng.uniform(np.log(lo), np.log(hi), 2))
+    resolution = float(rng.uniform(*config.resolution_range))
+    resolution = max(resolution, max(width, height) / config.max_cells)
+    slam = float(rng.uniform(*config.slam_range))
+    base = MapGenConfig.for_family(family)
+    min_side = max(base.min_room_m, 4 * resolution)
+    cfg = MapGenConfig.for_family(
+        family,
+        width_m=float(max(width, min_side)),
+        height_m=float(max(height, min_side)),
+        resolution=resolution,
+        wall_thickness_m=max(base.wall_thickness_m, resolution),
+        door_width_m=max(base.door_width_m, 3 * resolution),
+        slam=slam,
+    )
+    return generate_map(cfg, map_seed)
 
 
 def _shard_episodes(config: DatasetConfig, split: str, index: int) -> dict[str, NDArray[Any]]:
@@ -115,15 +192,15 @@ def _shard_episodes(config: DatasetConfig, split: str, index: int) -> dict[str, 
         k: [] for k in ("family", "map_seed", "start", "goal", "window", "coarse", "path", "rec_cell", "rec_path")
     }
     episode = first
+    cached: tuple[int, Costmap | None] = (-1, None)
     while len(rows["family"]) < count:
         map_index = episode // config.episodes_per_map
-        family_id = map_index % len(FAMILIES)
+        family_id = map_index % len(config.families)
         map_seed = SPLIT_MAP_SEED_BASE[split] + config.seed * 1_000_000 + map_index
-        grid = generate_map(
-            MapGenConfig.for_family(FAMILIES[family_id], width_m=config.map_size_m[0], height_m=config.map_size_m[1]),
-            map_seed,
-        )
-        costmap = Costmap.from_grid(grid, robot_radius=config.robot_radius)
+        if cached[0] != map_seed:  # consecutive episodes share their map
+            cached = (map_seed, Costmap.from_grid(map_for(config, map_seed, map_index), robot_radius=config.robot_radius))
+        costmap = cached[1]
+        assert costmap is not None
         sample = _episode(costmap, planner, enc, config, rng)
         episode += 1
         if sample is None:

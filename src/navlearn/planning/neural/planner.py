@@ -12,7 +12,11 @@ backtrack 8 and tries 4; backtrack 0 and tries 1 is the paper's rollout (`rollou
 training's validation uses it). The window's side S starts at the model's (`EncodingConfig.size`);
 when block-max resampling closes every coarse route between start and goal (a narrow door at a
 large k; a 4-connected flood fill tells), the planner re-encodes at 2S, then 3S (up to
-`max_size`), where k is smaller (the fast variant is fully convolutional). A success maps back to a fine path through
+`max_size`), where k is smaller (the fast variant is fully convolutional). With `escalate`
+(default: on unless the rollout is the paper's, tries 1 and backtrack 0), a failed rollout is
+retried coarse-to-fine on every larger connected side, then on a window of twice the extent
+(routes that leave the start-goal box): the failures on real maps were dead ends taken at a
+coarse k and routes leaving the window (benchmarks/neural_failures.py). A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
 `fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
 fine path is then shortened by string pulling over traversable straight lines that cost no more
@@ -23,7 +27,7 @@ from __future__ import annotations
 
 import importlib.util
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -43,6 +47,7 @@ from navlearn.planning.neural.augment import INVERSE, transform_array, transform
 from navlearn.planning.neural.deploy import OnnxFastNet
 from navlearn.planning.neural.encoding import (
     EncodingConfig,
+    Window,
     coarse_costs,
     encode,
     make_window,
@@ -197,6 +202,7 @@ class NeuralPlanner:
         backtrack: int = 8,
         tries: int = 4,
         max_size: int = 192,
+        escalate: bool | None = None,
     ) -> None:
         if not 1 <= tries <= 8:
             raise ConfigError(f"tries must be 1..8 (symmetries of the square), got {tries}")
@@ -209,6 +215,7 @@ class NeuralPlanner:
         self.fallback = fallback
         self.backtrack = backtrack
         self.tries = tries
+        self.escalate = (tries > 1 or backtrack > 0) if escalate is None else escalate
         self.device = device
         self._astar = AStarPlanner()
 
@@ -265,6 +272,50 @@ class NeuralPlanner:
         cells = transform_cells(result.cells, size, INVERSE[t])
         return RolloutResult(cells, result.status, result.backtracks)
 
+    def _windows(
+        self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64]
+    ) -> Iterator[tuple[Window, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]]:
+        """Windows to roll out on, in turn until one gives a path: the smallest side S, 2S, 3S
+        whose resampling keeps start and goal connected (the last side if none does); with
+        `escalate`, then every larger connected side (finer cells), then a window of twice the
+        extent at the largest side (routes that leave the start-goal box)."""
+        tried: list[Window] = []
+        last = None
+        for size in self.sizes:
+            window = make_window(cm.shape, start, goal, cm.resolution, replace(self.encoding, size=size))
+            coarse = coarse_costs(cm, window)
+            s, g = window.to_coarse([start, goal])
+            last = (window, coarse, s, g)
+            if window.k == 1 or _connected(coarse, s, g):
+                tried.append(window)
+                yield last
+                if not self.escalate or window.k == 1:
+                    return
+        if not tried and last is not None:
+            yield last
+        if not self.escalate:
+            return
+        extent = float(np.abs(start - goal).max()) * cm.resolution
+        wide = replace(self.encoding, size=self.sizes[-1], margin_m=self.encoding.margin_m + extent / 2)
+        window = make_window(cm.shape, start, goal, cm.resolution, wide)
+        coarse = coarse_costs(cm, window)
+        s, g = window.to_coarse([start, goal])
+        if _connected(coarse, s, g):
+            yield window, coarse, s, g
+
+    @staticmethod
+    def _fine_path(
+        costs: NDArray[np.uint8], window: Window, result: RolloutResult, start: NDArray[np.int64], goal: NDArray[np.int64]
+    ) -> NDArray[np.int64] | None:
+        """The fine path of a successful rollout, or None when it would cross an obstacle: through
+        the block centres, or, when the start's or goal's block is not fully free, straight from
+        the start / to the goal past their own blocks' centres."""
+        for candidate in (result.cells, result.cells[1:-1]):
+            fine = to_fine_path(window, candidate, start, goal)
+            if _traversable(costs, fine):
+                return fine
+        return None
+
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]."""
         cells, inside = costmap.spec.world_to_cell(
@@ -288,26 +339,14 @@ class NeuralPlanner:
                 return PlanResult(PlanStatus.OUT_OF_BOUNDS, message=f"{which} cell {cell.tolist()} is outside the grid")
             if costs[cell[0], cell[1]] >= 253:
                 return PlanResult(status, message=f"{which} cell {cell.tolist()} is not traversable")
-        for size in self.sizes:
-            window = make_window(cm.shape, start, goal, cm.resolution, replace(self.encoding, size=size))
-            coarse = coarse_costs(cm, window)
-            s, g = window.to_coarse([start, goal])
-            if window.k == 1 or _connected(coarse, s, g):
+        fine, result = None, RolloutResult(np.zeros((0, 2), np.int64), PlanStatus.NO_PATH)
+        for window, coarse, s, g in self._windows(cm, start, goal):
+            result = self.rollout_window(static_channels(coarse), s, g)
+            fine = self._fine_path(costs, window, result, start, goal) if result.status is PlanStatus.OK else None
+            if fine is not None:
                 break
-        static = static_channels(coarse)
-        result = self.rollout_window(static, s, g)
-        fine = None
-        if result.status is PlanStatus.OK:
-            # through the block centres, or, when the start's or goal's block is not fully free,
-            # straight from the start / to the goal past their own blocks' centres
-            for candidate in (result.cells, result.cells[1:-1]):
-                fine = to_fine_path(window, candidate, start, goal)
-                if _traversable(costs, fine):
-                    break
-        if fine is not None and not _traversable(costs, fine):
-            # the start's or goal's block was not fully free, and the line to its centre hits an
-            # obstacle: never return such a path
-            fine, result = None, RolloutResult(result.cells, PlanStatus.NO_PATH)
+            if result.status is PlanStatus.OK:  # the line to a start or goal block's centre hit an obstacle
+                result = RolloutResult(result.cells, PlanStatus.NO_PATH)
         if fine is not None:
             fine = shortcut(costs, fine, self._astar.config.cost_weight)
             return PlanResult(
