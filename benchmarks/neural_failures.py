@@ -7,8 +7,10 @@ The same pairs as `navlearn evaluate global --maps ... --pairs N --seed S` (same
 rng order). For every pair the neural planner fails (no fallback), the planner's window choice
 is replayed and the failure is put in one class, the first that applies:
 
+The class is that of the last window the planner tried (with escalation: the widest).
+
 - ``route_leaves_window``: the A* expert's fine path leaves the window (the window cannot hold it);
-- ``resampling_closed``: block-max resampling at the largest window tried leaves start and goal
+- ``resampling_closed``: block-max resampling at the last window tried leaves start and goal
   in different 4-connected coarse regions (a passage narrower than 2k - 1 fine cells closed);
 - ``unknown_start_goal``: the start's or goal's coarse block is not traversable (unknown or
   inflated space inside it) although the pair is connected;
@@ -27,7 +29,6 @@ from __future__ import annotations
 import argparse
 import csv
 from collections import Counter
-from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
@@ -40,7 +41,7 @@ from navlearn.evaluation.global_planners import sample_pairs  # noqa: E402
 from navlearn.maps import Costmap, resolve_map  # noqa: E402
 from navlearn.planning import AStarPlanner  # noqa: E402
 from navlearn.planning.base import PlanStatus  # noqa: E402
-from navlearn.planning.neural.encoding import coarse_costs, make_window, static_channels  # noqa: E402
+from navlearn.planning.neural.encoding import static_channels  # noqa: E402
 from navlearn.planning.neural.planner import NeuralPlanner, _connected  # noqa: E402
 
 CLASSES = (
@@ -54,16 +55,14 @@ CLASSES = (
 
 
 def replay(planner: NeuralPlanner, cm: Costmap, start: np.ndarray, goal: np.ndarray) -> dict[str, object]:
-    """The planner's window choice and rollout for one pair, as `NeuralPlanner.plan_cells` makes them."""
-    for size in planner.sizes:
-        window = make_window(cm.shape, start, goal, cm.resolution, replace(planner.encoding, size=size))
-        coarse = coarse_costs(cm, window)
-        s, g = window.to_coarse([start, goal])
+    """The last window `NeuralPlanner.plan_cells` rolls out on for a failed pair (its
+    `_windows` in turn), with that rollout and whether resampling kept start and goal connected."""
+    rep: dict[str, object] = {}
+    for window, coarse, s, g in planner._windows(cm, start, goal):
         connected = window.k == 1 or _connected(coarse, s, g)
-        if connected:
-            break
-    result = planner.rollout_window(static_channels(coarse), s, g)
-    return {"window": window, "coarse": coarse, "s": s, "g": g, "connected": connected, "rollout": result}
+        result = planner.rollout_window(static_channels(coarse), s, g)
+        rep = {"window": window, "coarse": coarse, "s": s, "g": g, "connected": connected, "rollout": result}
+    return rep
 
 
 def classify(rep: dict[str, object], expert_cells: np.ndarray, fine_status: PlanStatus) -> str:
@@ -124,25 +123,28 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tries", type=int, default=4)
     parser.add_argument("--backtrack", type=int, default=8)
+    parser.add_argument("--no-escalate", action="store_true", help="the planner before escalation (one window)")
     parser.add_argument("--robot-radius", type=float, default=0.105)
     parser.add_argument("--out", type=Path, default=Path("navlearn_out/neural_failures"))
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     planner = NeuralPlanner.from_checkpoint(args.model, tries=args.tries, backtrack=args.backtrack)
+    if args.no_escalate:
+        planner.escalate = False
     expert = AStarPlanner()
     grids = [resolve_map(m) for m in args.maps]
     costmaps = [Costmap.from_grid(g, robot_radius=args.robot_radius) for g in grids]
     rng = np.random.default_rng(args.seed)  # the same draw order as evaluation.run_pairs
-    rows, total, ks = [], 0, Counter()
+    rows: list[dict[str, object]] = []
+    total = 0
     for m, cm in enumerate(costmaps):
         name = Path(args.maps[m]).stem if Path(args.maps[m]).stem != "map" else Path(args.maps[m]).parent.name
         for i, (start, goal) in enumerate(sample_pairs(cm, args.pairs, rng)):
             total += 1
             res = planner.plan_cells(cm, start, goal)
-            rep = replay(planner, cm, start, goal)
-            ks[rep["window"].k] += 1  # type: ignore[attr-defined]
             if res.ok:
                 continue
+            rep = replay(planner, cm, start, goal)
             ex = expert.plan_cells(cm, start, goal)
             cls = classify(rep, ex.cells, res.status)
             window = rep["window"]
@@ -173,7 +175,7 @@ def main() -> None:
     maps = sorted({r["map"] for r in rows})
     lines = [
         f"Failed rollouts: {len(rows)} of {total} pairs (tries {args.tries}, backtrack {args.backtrack}, "
-        f"seed {args.seed}); window k over all pairs: {dict(sorted(ks.items()))}",
+        f"seed {args.seed}, model {args.model or 'shipped'})",
         "",
         "| class | " + " | ".join(maps) + " | all |",
         "|---|" + "---|" * (len(maps) + 1),

@@ -1,3 +1,4 @@
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -61,3 +62,47 @@ def test_corrupt_shard_and_config_mismatch_are_named(tmp_path: Path):
         generate_dataset(preset("tiny", seed=1), tmp_path, progress=False)
     with pytest.raises(ConfigError, match="unknown dataset preset"):
         preset("huge")
+
+
+def test_real_like_maps_follow_the_ranges_and_are_seeded():
+    from navlearn.maps import ALL_FAMILIES
+    from navlearn.planning.neural.dataset import map_for
+
+    cfg = preset("real", map_size_range_m=(5.0, 9.0), resolution_range=(0.05, 0.1), max_cells=150)
+    for i in range(6):
+        grid = map_for(cfg, 100 + i, i)
+        assert np.array_equal(grid.data, map_for(cfg, 100 + i, i).data)
+        assert max(grid.shape) <= 150 + 2 * round(3.0 / grid.resolution)  # plus the SLAM border
+        assert 0.05 <= grid.resolution <= 0.1 or grid.resolution == 0.05
+        assert grid.name.split("_")[0] in {f.split("_")[0] for f in ALL_FAMILIES}
+    classic = map_for(replace(cfg, classic_fraction=1.0), 7, 3)
+    assert classic.shape == (192, 240) and classic.name.startswith("obstacle_rich")
+
+
+def test_a_dataset_of_every_family_generates_and_loads(tmp_path: Path):
+    from navlearn.maps import ALL_FAMILIES
+
+    cfg = preset(
+        "tiny",
+        episodes={"train": 12, "val": 6, "test": 0},
+        families=ALL_FAMILIES,
+        episodes_per_map=1,
+        map_size_range_m=(5.0, 8.0),
+        resolution_range=(0.05, 0.1),
+        slam_range=(0.0, 1.0),
+        max_length_m=8.0,
+    )
+    generate_dataset(cfg, tmp_path, progress=False)
+    split = load_split(tmp_path, "train")
+    assert split.episodes == 12 and set(split.arrays["family"].tolist()) == set(range(len(ALL_FAMILIES)))
+    coarse, current, goal, action, path = split.sample(0)
+    assert (coarse[path[:, 0], path[:, 1]] < 253).all()
+
+
+def test_map_range_settings_are_checked():
+    with pytest.raises(ConfigError, match="families"):
+        preset("tiny", families=("open", "cave"))
+    with pytest.raises(ConfigError, match="map_size_range_m"):
+        preset("tiny", map_size_range_m=(9.0, 5.0))
+    with pytest.raises(ConfigError, match="slam_range"):
+        preset("tiny", slam_range=(0.0, 2.0))

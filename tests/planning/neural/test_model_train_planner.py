@@ -5,12 +5,12 @@ import pytest
 import torch
 
 from navlearn.errors import ConfigError, NavlearnError
-from navlearn.maps import Costmap, generate_map
+from navlearn.maps import Costmap, GridMap, generate_map
 from navlearn.planning import PlanStatus
 from navlearn.planning.neural.dataset import generate_dataset, load_split, preset
 from navlearn.planning.neural.encoding import EncodingConfig
 from navlearn.planning.neural.model import ModelConfig, build_model
-from navlearn.planning.neural.planner import NeuralPlanner
+from navlearn.planning.neural.planner import NeuralPlanner, _connected
 from navlearn.train.global_planner import ExpertTensors, TrainConfig, train
 
 TINY_MODEL = ModelConfig(variant="fast", size=32, width=8)
@@ -190,3 +190,36 @@ def test_kernel_rollout_equals_the_python_loop(backtrack: int):
         assert (np.abs(np.diff(fast.cells, axis=0)).max(axis=1) == 1).all() and not blocked[tuple(fast.cells.T)].any()
         outcomes.add(fast.status)
     assert len(outcomes) >= 2  # the loop is exercised on more than one kind of ending
+
+
+def _u_turn_map() -> Costmap:
+    """A 10 x 10 m room split by a wall with its only gap at the far right: the route between
+    the two sides near the left leaves the start-goal box."""
+    occ = np.zeros((200, 200), bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    occ[98:102, :140] = True
+    return Costmap.from_grid(GridMap.from_occupancy(occ, 0.05), robot_radius=0.105)
+
+
+def test_escalation_widens_the_window_for_routes_that_leave_it():
+    cm = _u_turn_map()
+    start, goal = np.array([80, 20]), np.array([120, 20])
+    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2)
+    windows = list(planner._windows(cm, start, goal))
+    first, last = windows[0][0], windows[-1][0]
+    assert len(windows) == 2 and last.k * last.size > first.k * first.size
+    window, coarse, s, g = windows[-1]
+    assert _connected(coarse, s, g) and not _connected(windows[0][1], windows[0][2], windows[0][3])
+    paper = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=0, tries=1)
+    assert not paper.escalate and len(list(paper._windows(cm, start, goal))) == 1
+
+
+def test_shipped_model_solves_the_u_turn_only_with_escalation():
+    cm = _u_turn_map()
+    start, goal = np.array([80, 20]), np.array([120, 20])
+    planner = NeuralPlanner.from_checkpoint(backend="torch")
+    result = planner.plan_cells(cm, start, goal)
+    assert result.ok and (cm.data[result.cells[:, 0], result.cells[:, 1]] < 253).all()
+    assert result.cells[:, 1].max() >= 140  # through the gap
+    planner.escalate = False
+    assert not planner.plan_cells(cm, start, goal).ok

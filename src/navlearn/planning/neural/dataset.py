@@ -198,7 +198,10 @@ def _shard_episodes(config: DatasetConfig, split: str, index: int) -> dict[str, 
         family_id = map_index % len(config.families)
         map_seed = SPLIT_MAP_SEED_BASE[split] + config.seed * 1_000_000 + map_index
         if cached[0] != map_seed:  # consecutive episodes share their map
-            cached = (map_seed, Costmap.from_grid(map_for(config, map_seed, map_index), robot_radius=config.robot_radius))
+            cached = (
+                map_seed,
+                Costmap.from_grid(map_for(config, map_seed, map_index), robot_radius=config.robot_radius),
+            )
         costmap = cached[1]
         assert costmap is not None
         sample = _episode(costmap, planner, enc, config, rng)

@@ -14,9 +14,10 @@ when block-max resampling closes every coarse route between start and goal (a na
 large k; a 4-connected flood fill tells), the planner re-encodes at 2S, then 3S (up to
 `max_size`), where k is smaller (the fast variant is fully convolutional). With `escalate`
 (default: on unless the rollout is the paper's, tries 1 and backtrack 0), a failed rollout is
-retried coarse-to-fine on every larger connected side, then on a window of twice the extent
-(routes that leave the start-goal box): the failures on real maps were dead ends taken at a
-coarse k and routes leaving the window (benchmarks/neural_failures.py). A success maps back to a fine path through
+retried coarse-to-fine on every larger connected side, then on a window widened by the
+start-goal extent (at least `WIDE_MIN_M`) on every side (routes that leave the start-goal
+box): the failures on real maps were dead ends taken at a coarse k and routes leaving the
+window (benchmarks/neural_failures.py). A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
 `fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
 fine path is then shortened by string pulling over traversable straight lines that cost no more
@@ -58,6 +59,8 @@ from navlearn.planning.neural.model import FastNet, PaperNet, load_model
 
 FALLBACK_MESSAGE = "neural rollout failed; A* fallback"
 BACKENDS = ("auto", "torch", "onnx")
+WIDE_MIN_M = 5.0
+"""Least widening [m] of the last window tried on a failure (with escalation)."""
 TRY_ORDER = (0, 5, 2, 7, 1, 4, 3, 6)
 """Symmetries (`augment.transform_array`) tried in turn with `tries` > 1: identity first, then
 alternating reflections and rotations."""
@@ -277,8 +280,8 @@ class NeuralPlanner:
     ) -> Iterator[tuple[Window, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]]:
         """Windows to roll out on, in turn until one gives a path: the smallest side S, 2S, 3S
         whose resampling keeps start and goal connected (the last side if none does); with
-        `escalate`, then every larger connected side (finer cells), then a window of twice the
-        extent at the largest side (routes that leave the start-goal box)."""
+        `escalate`, then every larger connected side (finer cells), then a window widened by
+        max(extent, WIDE_MIN_M) on every side at the largest side (routes leaving the start-goal box)."""
         tried: list[Window] = []
         last = None
         for size in self.sizes:
@@ -289,14 +292,16 @@ class NeuralPlanner:
             if window.k == 1 or _connected(coarse, s, g):
                 tried.append(window)
                 yield last
-                if not self.escalate or window.k == 1:
+                if not self.escalate:
                     return
+                if window.k == 1:  # larger sides give the same exact grid
+                    break
         if not tried and last is not None:
             yield last
         if not self.escalate:
             return
         extent = float(np.abs(start - goal).max()) * cm.resolution
-        wide = replace(self.encoding, size=self.sizes[-1], margin_m=self.encoding.margin_m + extent / 2)
+        wide = replace(self.encoding, size=self.sizes[-1], margin_m=self.encoding.margin_m + max(extent, WIDE_MIN_M))
         window = make_window(cm.shape, start, goal, cm.resolution, wide)
         coarse = coarse_costs(cm, window)
         s, g = window.to_coarse([start, goal])
@@ -305,7 +310,11 @@ class NeuralPlanner:
 
     @staticmethod
     def _fine_path(
-        costs: NDArray[np.uint8], window: Window, result: RolloutResult, start: NDArray[np.int64], goal: NDArray[np.int64]
+        costs: NDArray[np.uint8],
+        window: Window,
+        result: RolloutResult,
+        start: NDArray[np.int64],
+        goal: NDArray[np.int64],
     ) -> NDArray[np.int64] | None:
         """The fine path of a successful rollout, or None when it would cross an obstacle: through
         the block centres, or, when the start's or goal's block is not fully free, straight from
