@@ -14,9 +14,9 @@ when block-max resampling closes every coarse route between start and goal (a na
 large k; a 4-connected flood fill tells), the planner re-encodes at 2S, then 3S (up to
 `max_size`), where k is smaller (the fast variant is fully convolutional). With `escalate`
 (default: on unless the rollout is the paper's, tries 1 and backtrack 0), a failed rollout is
-retried coarse-to-fine on every larger connected side, then on a window widened by the
-start-goal extent (at least `WIDE_MIN_M`) on every side (routes that leave the start-goal
-box): the failures on real maps were dead ends taken at a coarse k and routes leaving the
+retried coarse-to-fine on every larger connected side, then on windows widened by half the
+start-goal extent and by the extent (at least `WIDE_MIN_M`) on every side (routes that leave
+the start-goal box): the failures on real maps were dead ends taken at a coarse k and routes leaving the
 window (benchmarks/neural_failures.py). A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
 `fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
@@ -280,8 +280,9 @@ class NeuralPlanner:
     ) -> Iterator[tuple[Window, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]]:
         """Windows to roll out on, in turn until one gives a path: the smallest side S, 2S, 3S
         whose resampling keeps start and goal connected (the last side if none does); with
-        `escalate`, then every larger connected side (finer cells), then a window widened by
-        max(extent, WIDE_MIN_M) on every side at the largest side (routes leaving the start-goal box)."""
+        `escalate`, then every larger connected side (finer cells), then windows widened on
+        every side by half the start-goal extent and by max(extent, WIDE_MIN_M) at the largest side
+        (routes leaving the start-goal box), when connected."""
         tried: list[Window] = []
         last = None
         for size in self.sizes:
@@ -301,12 +302,13 @@ class NeuralPlanner:
         if not self.escalate:
             return
         extent = float(np.abs(start - goal).max()) * cm.resolution
-        wide = replace(self.encoding, size=self.sizes[-1], margin_m=self.encoding.margin_m + max(extent, WIDE_MIN_M))
-        window = make_window(cm.shape, start, goal, cm.resolution, wide)
-        coarse = coarse_costs(cm, window)
-        s, g = window.to_coarse([start, goal])
-        if _connected(coarse, s, g):
-            yield window, coarse, s, g
+        for widen in sorted({extent / 2, max(extent, WIDE_MIN_M)}):
+            wide = replace(self.encoding, size=self.sizes[-1], margin_m=self.encoding.margin_m + widen)
+            window = make_window(cm.shape, start, goal, cm.resolution, wide)
+            coarse = coarse_costs(cm, window)
+            s, g = window.to_coarse([start, goal])
+            if _connected(coarse, s, g):
+                yield window, coarse, s, g
 
     @staticmethod
     def _fine_path(

@@ -1,0 +1,57 @@
+"""Paired A* / neural evaluation on held-out generated maps of a dataset preset's distribution.
+
+    python benchmarks/neural_generated_eval.py [--preset real] [--n-maps 12] [--pairs 10] [--seed 0]
+                                               [--model PATH] [--tries 4] [--backtrack 8] [--json out.json]
+
+Maps: `dataset.map_for(preset, seed, index)` for map seeds in the test split's range offset by
+600,000 (so neither training, validation nor test-episode maps), index 0.. `--n-maps` - 1 (the
+families in turn, sizes, resolutions and SLAM artefacts drawn from each seed). Pairs as
+`navlearn evaluate global` draws them (>= 2 m apart on the largest connected region). Prints
+`results_table` (success without fallback, length / A*, runtimes, win rates).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from navlearn.evaluation.global_planners import results_table, run_pairs, summarise
+from navlearn.maps import Costmap
+from navlearn.planning import AStarPlanner
+from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE, map_for, preset
+from navlearn.planning.neural.planner import NeuralPlanner
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--preset", default="real")
+    parser.add_argument("--n-maps", type=int, default=12)
+    parser.add_argument("--pairs", type=int, default=10)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--model", type=Path)
+    parser.add_argument("--tries", type=int, default=4)
+    parser.add_argument("--backtrack", type=int, default=8)
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args()
+    cfg = preset(args.preset)
+    base = SPLIT_MAP_SEED_BASE["test"] + 600_000 + args.seed * 1000
+    grids = [map_for(cfg, base + i, i) for i in range(args.n_maps)]
+    costmaps = [Costmap.from_grid(g, robot_radius=cfg.robot_radius) for g in grids]
+    planners = {
+        "astar": AStarPlanner(),
+        "neural": NeuralPlanner.from_checkpoint(args.model, tries=args.tries, backtrack=args.backtrack),
+    }
+    summary = summarise(run_pairs(costmaps, planners, args.pairs, args.seed))
+    title = (
+        f"{args.n_maps} held-out generated {args.preset} maps ({', '.join(g.name for g in grids)}), "
+        f"{args.pairs} pairs each, seed {args.seed}, model {args.model or 'shipped'}, "
+        f"tries {args.tries}, backtrack {args.backtrack}"
+    )
+    print(results_table(title, summary), end="")
+    if args.json:
+        args.json.write_text(json.dumps({"title": title, "planners": summary}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
