@@ -1,3 +1,4 @@
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -223,3 +224,27 @@ def test_shipped_model_solves_the_u_turn_only_with_escalation():
     assert result.cells[:, 1].max() >= 140  # through the gap
     planner.escalate = False
     assert not planner.plan_cells(cm, start, goal).ok
+
+
+def test_init_starts_from_a_checkpoints_weights(data: Path, tmp_path: Path):
+    from navlearn.planning.neural.model import load_model
+
+    fast = ModelConfig(variant="fast", size=32, width=8, bottleneck=0)
+    cfg = TrainConfig(model=fast, epochs=1, episodes_per_batch=4, rollout_episodes=2, dense_cells=8, seed=1)
+    train(cfg, data, tmp_path / "a", progress=False)
+    start, _ = load_model(tmp_path / "a" / "last.pt")
+    tuned = TrainConfig(model=fast, epochs=1, episodes_per_batch=4, rollout_episodes=2, dense_cells=8, lr=1e-12)
+    train(replace(tuned, init=str(tmp_path / "a" / "last.pt")), data, tmp_path / "b", progress=False)
+    scratch = tmp_path / "c"
+    train(tuned, data, scratch, progress=False)
+    after, _ = load_model(tmp_path / "b" / "last.pt")
+    other, _ = load_model(scratch / "last.pt")
+    w0, w1, w2 = (m.action_head[0].weight for m in (start, after, other))  # type: ignore[index]
+    assert torch.allclose(w0, w1, atol=1e-6) and not torch.allclose(w0, w2, atol=1e-3)
+    with pytest.raises(ConfigError, match="--init"):
+        train(
+            replace(tuned, model=replace(fast, width=4), init=str(tmp_path / "a" / "last.pt")),
+            data,
+            tmp_path / "d",
+            progress=False,
+        )
