@@ -106,3 +106,17 @@ def test_map_range_settings_are_checked():
         preset("tiny", map_size_range_m=(9.0, 5.0))
     with pytest.raises(ConfigError, match="slam_range"):
         preset("tiny", slam_range=(0.0, 2.0))
+
+
+def test_a_folder_made_before_the_map_range_fields_still_resumes(tmp_path: Path):
+    import json
+
+    cfg = preset("tiny", episodes={"train": 8, "val": 0, "test": 0})
+    generate_dataset(cfg, tmp_path, progress=False)
+    meta = json.loads((tmp_path / "meta.json").read_text())
+    for key in ("families", "map_size_range_m", "resolution_range", "slam_range", "max_cells", "classic_fraction"):
+        del meta["config"][key]
+    (tmp_path / "meta.json").write_text(json.dumps(meta))
+    assert generate_dataset(cfg, tmp_path, progress=False)["counts"] == meta["counts"]
+    with pytest.raises(ConfigError, match="another config"):
+        generate_dataset(replace(cfg, slam_range=(0.0, 1.0)), tmp_path, progress=False)

@@ -315,6 +315,9 @@ def generate_dataset(config: DatasetConfig, out: str | Path, workers: int = 1, p
     meta_path = out / "meta.json"
     config_dict = asdict(config)
     old = json.loads(meta_path.read_text()) if meta_path.is_file() else {}
+    if old:  # fields added since the folder was made count with their defaults
+        defaults = json.loads(json.dumps(asdict(DatasetConfig())))
+        old["config"] = {**{k: v for k, v in defaults.items() if k not in old.get("config", {})}, **old["config"]}
     if old and old.get("config") != json.loads(json.dumps(config_dict)):
         raise ConfigError(f"{out} holds a dataset made with another config; use a new folder")
     shards_done: dict[str, str] = old.get("shards", {})
