@@ -11,7 +11,7 @@ def add_parser(sub: Any) -> None:
     data = sub.add_parser("data", help="generate training data")
     data_sub = data.add_subparsers(dest="data_command", required=True, metavar="KIND")
     data_global = data_sub.add_parser("global", help="the A* expert dataset of the neural planner")
-    data_global.add_argument("--preset", choices=["tiny", "quick", "paper"], default="quick")
+    data_global.add_argument("--preset", choices=["tiny", "quick", "paper", "real"], default="quick")
     data_global.add_argument("--out", type=Path, required=True, help="dataset folder (resumes if it exists)")
     data_global.add_argument("--workers", type=int, default=1, help="processes (default 1)")
 

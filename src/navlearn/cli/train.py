@@ -35,6 +35,9 @@ def add_parser(sub: Any) -> None:
         "--rollout-episodes", type=int, default=50, help="validation episodes rolled out per epoch (default 50)"
     )
     train_global.add_argument("--seed", type=int, default=0)
+    train_global.add_argument(
+        "--init", type=Path, help="start from this checkpoint's weights (same network; fine-tuning)"
+    )
     train_global.set_defaults(handler=run)
     learned_cli.add_train_parsers(train_sub)
 
@@ -56,6 +59,7 @@ def run(args: argparse.Namespace) -> int:
         rollout_episodes=args.rollout_episodes,
         max_steps_per_epoch=args.max_steps_per_epoch,
         seed=args.seed,
+        init=str(args.init) if args.init else None,
     )
     best = train(config, args.data, args.out)
     print(

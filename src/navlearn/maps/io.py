@@ -37,7 +37,7 @@ BARN_RESOLUTION = 0.15
 DEFAULT_MAX_MAP_CELLS = 50_000_000
 """Largest map read by default [cells] (e.g. 7000 x 7000; a costmap of it needs a few GB);
 the environment variable NAVLEARN_MAX_MAP_CELLS sets another limit."""
-#: World position of the lower-left corner of BARN cell (row 0, col 0); see ../shared/data/README.
+#: World position of the lower-left corner of BARN cell (row 0, col 0); see tests/data/external/README.md.
 BARN_ORIGIN = (-4.425 - BARN_RESOLUTION / 2, 5.175 - BARN_RESOLUTION / 2, 0.0)
 
 
