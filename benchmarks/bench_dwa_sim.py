@@ -25,7 +25,8 @@ from navlearn.control.dwa import DWAPlanner
 from navlearn.control.dwa.selector import weighted_argmin
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.maps import GridMap
-from navlearn.sim.episode import run_episode
+from navlearn.navigation import NavigatorConfig
+from navlearn.sim.episode import EpisodeConfig, run_episode
 from navlearn.sim.robot import step_robots
 from navlearn.sim.scenarios import load_scenario
 from navlearn.sim.world import Obstacle, World
@@ -40,7 +41,7 @@ def recorded_states(n: int) -> list[tuple[DWAPlanner, RobotState, Scan]]:
         load_scenario("obstacle"),
         planner,
         seed=0,
-        replan_period=0.0,
+        config=EpisodeConfig(NavigatorConfig(replan_period=0.0)),
         on_cycle=lambda s, scan, _: out.append((planner, s, scan)),
     )
     return out[:n]

@@ -32,7 +32,8 @@ from navlearn.control.learned.deploy import export_onnx
 from navlearn.control.learned.features import build_observation
 from navlearn.control.learned.model import SelectorMLP, load_model
 from navlearn.control.learned.selector import LearnedDWAPlanner, NumpySelector, shield, shipped_model_path
-from navlearn.sim.episode import run_episode
+from navlearn.navigation import NavigatorConfig
+from navlearn.sim.episode import EpisodeConfig, run_episode
 from navlearn.sim.scenarios import load_scenario
 
 
@@ -40,9 +41,11 @@ def recorded_states(n: int) -> tuple[np.ndarray, list[tuple[RobotState, Scan]]]:
     """(the path, (state, scan) at n cycles) along the obstacle scenario driven by DWA."""
     planner = DWAPlanner()
     out: list[tuple[RobotState, Scan]] = []
+    no_replans = EpisodeConfig(NavigatorConfig(replan_period=0.0))
     record = run_episode(
-        load_scenario("obstacle"), planner, seed=0, replan_period=0.0, on_cycle=lambda s, scan, _: out.append((s, scan))
+        load_scenario("obstacle"), planner, seed=0, config=no_replans, on_cycle=lambda s, scan, _: out.append((s, scan))
     )
+
     return record.reference_path, out[:n]
 
 

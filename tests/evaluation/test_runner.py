@@ -136,3 +136,30 @@ def test_cli_bad_input(tmp_path: Path, capsys, external_data, args, needle):  # 
 def test_unknown_suite_is_a_config_error():
     with pytest.raises(ConfigError, match="unknown evaluation suite .mars.; available: static, obstacle"):
         build_trials("mars", ["dwa"], 1)
+
+
+def test_a_config_file_shapes_the_runs_changes_their_ids_and_is_written_beside_them(tmp_path: Path, capsys):
+    config = tmp_path / "episode.yaml"
+    config.write_text(
+        "navigation:\n  replan_period: 0.0\n  costmap:\n    inflation_radius: 0.4\ndwa:\n  w_speed: 0.2\n"
+    )
+    args = ["evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(tmp_path / "e"), "--json"]
+    assert main([*args, "--config", str(config)]) == 0
+    capsys.readouterr()
+    written = (tmp_path / "e" / "config.yaml").read_text()
+    assert "inflation_radius: 0.4" in written and "w_speed: 0.2" in written and "replan_period: 0.0" in written
+    from navlearn.config import load_yaml
+    from navlearn.sim.episode import EpisodeConfig
+
+    default = build_trials("static", ["dwa"], 1)[0]
+    custom = build_trials("static", ["dwa"], 1, config=load_yaml(EpisodeConfig, config))[0]
+    assert custom.config.navigation.costmap.inflation_radius == 0.4 and custom.id != default.id
+    row = json.loads((tmp_path / "e" / "runs.jsonl").read_text().splitlines()[0])
+    assert row["id"] == custom.id and row["replans"] == 0
+
+
+def test_an_unknown_config_section_is_named(tmp_path: Path, capsys):
+    config = tmp_path / "episode.yaml"
+    config.write_text("navigation:\n  costmap:\n    inflation: 0.4\n")
+    assert main(["evaluate", "local", "--suite", "static", "--config", str(config), "--out", str(tmp_path)]) == 2
+    assert "CostmapConfig: unknown field(s) ['inflation']" in capsys.readouterr().err

@@ -10,7 +10,8 @@ import pytest
 from navlearn.cli.main import main
 from navlearn.control.dwa import DWAConfig
 from navlearn.errors import InputError
-from navlearn.sim.episode import run_episode
+from navlearn.navigation import NavigatorConfig
+from navlearn.sim.episode import EpisodeConfig, run_episode
 from navlearn.sim.scenarios import load_scenario
 from tests.ros.conftest import require
 
@@ -97,7 +98,11 @@ def test_writing_needs_scans_and_a_new_folder(episode, bag, tmp_path):
 
     scenario, record = episode
     with pytest.raises(InputError, match="keep_scans"):
-        write_episode_bag(tmp_path / "b", run_episode(scenario, seed=0, replan_period=0), scenario)
+        write_episode_bag(
+            tmp_path / "b",
+            run_episode(scenario, seed=0, config=EpisodeConfig(NavigatorConfig(replan_period=0.0))),
+            scenario,
+        )
     with pytest.raises(FileExistsError):
         write_episode_bag(bag, record, scenario)
     assert list(bag.parent.iterdir()) == [bag]  # nothing left beside it

@@ -111,6 +111,29 @@ def neural_planner_from_args(args: argparse.Namespace, model: Path | None = None
     )
 
 
+def add_episode_config_options(p: argparse.ArgumentParser) -> None:
+    """--config FILE (an `EpisodeConfig` YAML: sections navigation, dwa) and --dwa-config FILE."""
+    p.add_argument(
+        "--config",
+        type=Path,
+        help="YAML of the episode settings: sections `navigation` (NavigatorConfig: replan_period, costmap, ...) "
+        "and `dwa` (DWAConfig); unset fields keep their defaults",
+    )
+    p.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields (replaces the `dwa` section)")
+
+
+def episode_config_from_args(args: argparse.Namespace) -> Any:
+    """The `EpisodeConfig` of --config and --dwa-config."""
+    from dataclasses import replace
+
+    from navlearn.config import load_yaml
+    from navlearn.control.dwa import DWAConfig
+    from navlearn.sim.episode import EpisodeConfig
+
+    config = load_yaml(EpisodeConfig, args.config) if args.config else EpisodeConfig()
+    return replace(config, dwa=load_yaml(DWAConfig, args.dwa_config)) if args.dwa_config else config
+
+
 PAIR_OPTIONS = ("--start", "--goal", "--size")
 
 

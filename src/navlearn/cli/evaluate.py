@@ -8,7 +8,15 @@ from pathlib import Path
 from typing import Any
 
 from navlearn.cli import learned as learned_cli
-from navlearn.cli.common import DEFAULT_OUT, add_global_planner_options, add_neural_options, neural_planner_from_args
+from navlearn.cli.common import (
+    DEFAULT_OUT,
+    add_episode_config_options,
+    add_global_planner_options,
+    add_neural_options,
+    episode_config_from_args,
+    neural_planner_from_args,
+)
+from navlearn.config import save_yaml
 from navlearn.errors import InputError
 from navlearn.registry import SUITES, make_global_planner
 
@@ -23,6 +31,7 @@ def add_parser(sub: Any) -> None:
     local.add_argument("--worlds", help="BARN world ids, e.g. 0,6,12 (default: all in --barn-dir)")
     local.add_argument("--controller", default="dwa", help="comma-separated: dwa, teacher, bc, ppo, learned")
     add_global_planner_options(local, many=True)
+    add_episode_config_options(local)
     local.add_argument("--model", type=Path, help="model file for the learned controller (or for bc or ppo)")
     local.add_argument(
         "--runs",
@@ -74,11 +83,12 @@ def run_local(args: argparse.Namespace) -> int:
     from navlearn.control.kinematics import TURTLEBOT3_BURGER
     from navlearn.registry import make_global_planner, make_local_planner
 
+    config = episode_config_from_args(args)
     models = learned_cli.model_map(controllers, args.model)
     global_planners = [g.strip() for g in args.global_planner.split(",") if g.strip()]
     global_models = {g: str(args.global_model) for g in global_planners if g != "astar"} if args.global_model else {}
     for name in controllers:  # a bad name or model fails before any run
-        make_local_planner(name, TURTLEBOT3_BURGER, model=models.get(name))
+        make_local_planner(name, TURTLEBOT3_BURGER, config.dwa, models.get(name))
     for name in global_planners:
         make_global_planner(name, global_models.get(name))
     trials = build_trials(
@@ -92,11 +102,13 @@ def run_local(args: argparse.Namespace) -> int:
         models,
         global_planners,
         global_models,
+        config,
     )
     out = args.out or DEFAULT_OUT / "eval" / args.suite
     results = run_suite(trials, out, workers=args.workers, progress=not args.json, bag_dir=args.bags)
+    files = [save_yaml(config, out / "config.yaml")]
     summary = aggregate(results)
-    files = write_outputs(out, args.suite, results, summary)
+    files += write_outputs(out, args.suite, results, summary)
     first_key = trials[0].key
     files += write_figures(out, scenario_for(trials[0]), [r for r in results if r.key == first_key])
     if args.json:

@@ -7,7 +7,12 @@ import json
 from pathlib import Path
 from typing import Any
 
-from navlearn.cli.common import EXIT_NO_PATH, add_global_planner_options
+from navlearn.cli.common import (
+    EXIT_NO_PATH,
+    add_episode_config_options,
+    add_global_planner_options,
+    episode_config_from_args,
+)
 from navlearn.errors import InputError
 
 
@@ -20,7 +25,7 @@ def add_parser(sub: Any) -> None:
     sim.add_argument("--model", type=Path, help="model file of the local planner (learned; or bc, ppo)")
     add_global_planner_options(sim, many=False)
     sim.add_argument("--seed", type=int, default=0, help="seed of the lidar noise (default 0)")
-    sim.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields (critic weights, horizon, ...)")
+    add_episode_config_options(sim)
     sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.add_argument("--bag", type=Path, help="write the episode as a ROS 2 bag (MCAP) folder")
@@ -36,17 +41,11 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     if args.bag and Path(args.bag).exists():
         raise InputError(f"--bag {args.bag} already exists")
-    dwa_config = None
-    if args.dwa_config:
-        from navlearn.config import load_yaml
-        from navlearn.control.dwa import DWAConfig
-
-        dwa_config = load_yaml(DWAConfig, args.dwa_config)
     record = run_episode(
         scenario,
         controller=args.controller,
         seed=args.seed,
-        dwa_config=dwa_config,
+        config=episode_config_from_args(args),
         model=args.model,
         keep_scans=args.bag is not None,
         global_planner=args.global_planner,

@@ -21,13 +21,14 @@ import os
 import re
 import shutil
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field, fields
 from functools import partial
 from multiprocessing import get_context
 from pathlib import Path
 
 from navlearn import __version__
 from navlearn.atomic import write_text
+from navlearn.config import to_dict
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError, InputError
 from navlearn.evaluation.metrics import episode_summary, spl
@@ -36,7 +37,7 @@ from navlearn.evaluation.suites import Suite, SuiteOptions
 from navlearn.maps import Costmap
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.registry import SUITES
-from navlearn.sim.episode import run_episode
+from navlearn.sim.episode import EpisodeConfig, run_episode
 from navlearn.sim.scenarios import Scenario
 
 DEFAULT_GLOBAL = "astar"
@@ -56,8 +57,10 @@ class Trial:
     global_planner: str = DEFAULT_GLOBAL
     global_model: str = ""
     """Model file of the global planner ("" for its shipped model)."""
+    config: EpisodeConfig = field(default_factory=EpisodeConfig)
+    """The navigation loop's and the DWA's settings."""
     fingerprint: str = ""
-    """Digest of what else changes the run (model file contents, navlearn version)."""
+    """Digest of what else changes the run (model file contents, the config, navlearn version)."""
 
     @property
     def planners(self) -> str:
@@ -89,9 +92,9 @@ def file_digest(path: str) -> str:
     return digest.hexdigest()[:16]
 
 
-def fingerprint(model: str, global_model: str) -> str:
-    """Digest of the model files' contents and the navlearn version (part of a run's id)."""
-    text = json.dumps([file_digest(model), file_digest(global_model), __version__])
+def fingerprint(model: str, global_model: str, config: EpisodeConfig) -> str:
+    """Digest of the model files' contents, the config and the navlearn version (part of a run's id)."""
+    text = json.dumps([file_digest(model), file_digest(global_model), to_dict(config), __version__], sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
@@ -112,19 +115,20 @@ def build_trials(
     models: dict[str, str] | None = None,
     global_planners: Sequence[str] = (DEFAULT_GLOBAL,),
     global_models: dict[str, str] | None = None,
+    config: EpisodeConfig | None = None,
 ) -> list[Trial]:
     """The paired trials of a suite: every global planner with every local planner (controller);
-    `models` and `global_models` map a planner name to its model file."""
+    `models` and `global_models` map a planner name to its model file; `config` the episodes'."""
     if runs < 1:
         raise ConfigError(f"--runs must be >= 1, got {runs}")
     keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds))
-    models, global_models = models or {}, global_models or {}
+    models, global_models, config = models or {}, global_models or {}, config or EpisodeConfig()
     trials = []
     for g in global_planners:
         for c in controllers:
             model, global_model = models.get(c, ""), global_models.get(g, "")
-            print_ = fingerprint(model, global_model)
-            trials += [Trial(suite, key, s, c, model, g, global_model, print_) for key, s in keyed]
+            print_ = fingerprint(model, global_model, config)
+            trials += [Trial(suite, key, s, c, model, g, global_model, config, print_) for key, s in keyed]
     return trials
 
 
@@ -156,13 +160,14 @@ def run_trial(trial: Trial, bag_dir: Path | None = None) -> RunResult:
         keep_scans=bag_dir is not None,
         global_planner=trial.global_planner,
         global_model=trial.global_model or None,
+        config=trial.config,
     )
     summary = episode_summary(record)
     poses, velocities, _ = record.trajectory()
     shortest = shortest_length(scenario)
     scores = suite.score(trial.key, record, summary)
     result = RunResult(
-        **asdict(trial),
+        **{f.name: getattr(trial, f.name) for f in fields(trial) if f.name != "config"},
         id=trial.id,
         planners=trial.planners,
         **{k: v for k, v in summary.items() if k not in ("controller", "seed", "outcome")},

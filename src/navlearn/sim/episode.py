@@ -182,6 +182,17 @@ class Simulation:
         return scan
 
 
+@dataclass(frozen=True)
+class EpisodeConfig:
+    """What shapes a closed-loop episode besides its scenario, planners and seed (`--config FILE`
+    of `navlearn simulate` and `navlearn evaluate local`: a YAML with these sections)."""
+
+    navigation: NavigatorConfig = field(default_factory=NavigatorConfig)
+    """The navigation loop: re-planning period, costmap inflation, timeouts."""
+    dwa: DWAConfig = field(default_factory=DWAConfig)
+    """The DWA lattice and critics of the DWA-family local planners."""
+
+
 CycleHook = Callable[[RobotState, Scan, Step], None]
 """Called every cycle with the state and scan the command was chosen on and the navigator's step."""
 
@@ -191,8 +202,7 @@ def run_episode(
     controller: str | LocalPlanner = "dwa",
     seed: int = 0,
     lidar: LidarConfig | None = None,
-    replan_period: float = 1.0,
-    dwa_config: DWAConfig | None = None,
+    config: EpisodeConfig | None = None,
     model: str | Path | None = None,
     keep_scans: bool = False,
     global_planner: str | GlobalPlanner = "astar",
@@ -201,13 +211,15 @@ def run_episode(
 ) -> EpisodeRecord:
     """Run one seeded episode (the seed drives the lidar noise). `controller` and
     `global_planner` are registered names (`navlearn.registry`) or planner objects; `model` and
-    `global_model` their model files; `replan_period` [s], 0: never; `keep_scans` also records the
-    scans and every plan (what a ROS bag of the episode holds)."""
+    `global_model` their model files; `config` the navigation loop's and the DWA's settings (the
+    DWA's for a local planner given by name); `keep_scans` also records the scans and every plan
+    (what a ROS bag of the episode holds)."""
+    config = config or EpisodeConfig()
     profile = robot_profile(scenario.robot)
-    local = make_local_planner(controller, profile, dwa_config, model) if isinstance(controller, str) else controller
+    local = make_local_planner(controller, profile, config.dwa, model) if isinstance(controller, str) else controller
     glob = make_global_planner(global_planner, global_model) if isinstance(global_planner, str) else global_planner
     name = controller if isinstance(controller, str) else type(controller).__name__
-    sim = Simulation(scenario, glob, local, seed, lidar, NavigatorConfig(replan_period=replan_period))
+    sim = Simulation(scenario, glob, local, seed, lidar, config.navigation)
     robot, navigator = sim.robot, sim.navigator
     record = EpisodeRecord(scenario.name, name, seed, dt=profile.dt, goal=robot.goal.copy())
     record.final_pose = robot.pose.copy()
