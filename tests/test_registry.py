@@ -75,11 +75,12 @@ def test_the_default_pairing_keeps_the_documented_keys(tmp_path, capsys):
 
 def test_unknown_names_list_what_exists():
     with pytest.raises(
-        ConfigError, match="unknown global planner 'rrt'; available: astar, neural, neural_fallback, neural_paper"
+        ConfigError,
+        match="unknown global planner .rrt.; available: astar, neural, neural_fallback, neural_paper_rollout, neural_p",
     ):
         make_global_planner("rrt")
     for registry, names in (
-        (GLOBAL_PLANNERS, ["astar", "neural", "neural_fallback", "neural_paper"]),
+        (GLOBAL_PLANNERS, ["astar", "neural", "neural_fallback", "neural_paper_rollout", "neural_paper"]),
         (LOCAL_PLANNERS, ["dwa", "teacher", "bc", "ppo", "learned"]),
         (SUITES, ["static", "obstacle", "random", "maps", "barn"]),
     ):

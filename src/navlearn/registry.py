@@ -118,9 +118,14 @@ GLOBAL_PLANNERS.register(
     "the neural planner with A* behind it when its rollout fails (the ROS node's choice)",
 )
 GLOBAL_PLANNERS.register(
+    "neural_paper_rollout",
+    "navlearn.planning.neural.planner:neural_paper_rollout_planner",
+    "the shipped neural planner with the paper's rollout (one try, no backtracking, no escalation)",
+)
+GLOBAL_PLANNERS.register(
     "neural_paper",
     "navlearn.planning.neural.planner:neural_paper_planner",
-    "the neural planner with the paper's rollout (one try, no backtracking)",
+    "the paper's network (PaperNet) of a model file (--global-model, a paper-variant best.pt)",
 )
 
 LOCAL_PLANNERS = Registry("local planner", "navlearn.local_planners")

@@ -24,9 +24,22 @@ def costmap() -> Costmap:
     return Costmap.from_grid(resolve_map("turtlebot3_world"), robot_radius=0.105)
 
 
+@pytest.fixture(scope="module")
+def paper_model(tmp_path_factory: pytest.TempPathFactory) -> str:
+    """An untrained paper-variant checkpoint (none is shipped): its plans come from the A* fallback."""
+    from navlearn.planning.neural.model import ModelConfig, build_model, save_model
+
+    config = ModelConfig(variant="paper", size=32, width=8)
+    return str(save_model(tmp_path_factory.mktemp("paper") / "paper.pt", build_model(config), config))
+
+
 @pytest.mark.parametrize("name", GLOBAL_PLANNERS.names())
-def test_global_planners_return_plan_results_and_never_cross_a_wall(name: str, costmap: Costmap) -> None:
-    planner = make_global_planner(name)
+def test_global_planners_return_plan_results_and_never_cross_a_wall(
+    name: str, costmap: Costmap, paper_model: str
+) -> None:
+    planner = make_global_planner(
+        name, paper_model if name == "neural_paper" else None, fallback=name == "neural_paper"
+    )
     ok = planner.plan(costmap, (-2.0, -0.5), (1.9, 0.6))
     assert isinstance(ok, PlanResult) and ok.status is PlanStatus.OK
     cells = ok.cells

@@ -202,7 +202,7 @@ def _global_eval(p: ReproducePreset, out: Path, folder: Path) -> None:
     planners = {
         "astar": make_global_planner("astar"),
         "neural": make_global_planner("neural", model),
-        "neural (paper rollout)": make_global_planner("neural_paper", model),
+        "neural (paper rollout)": make_global_planner("neural_paper_rollout", model),
     }
     results: dict[str, Any] = {}
     base = SPLIT_MAP_SEED_BASE["test"] + 500_000 + p.seed * 1000

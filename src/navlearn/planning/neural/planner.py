@@ -402,6 +402,14 @@ def neural_fallback_planner(model: str | None = None, fallback: bool = True) -> 
     return NeuralPlanner.from_checkpoint(model, fallback=True)
 
 
-def neural_paper_planner(model: str | None = None, fallback: bool = False) -> NeuralPlanner:
-    """The registry's `neural_paper`: the paper's rollout (one try, no backtracking)."""
+def neural_paper_rollout_planner(model: str | None = None, fallback: bool = False) -> NeuralPlanner:
+    """The registry's `neural_paper_rollout`: the paper's rollout (one try, no backtracking)."""
     return NeuralPlanner.from_checkpoint(model, fallback=fallback, tries=1, backtrack=0)
+
+
+def neural_paper_planner(model: str | None = None, fallback: bool = False) -> NeuralPlanner:
+    """The registry's `neural_paper`: the paper's network, from a paper-variant checkpoint (none
+    is shipped: `navlearn train global --variant paper`)."""
+    if not model:
+        raise ConfigError("the neural_paper global planner needs a paper-variant model file (--global-model PATH)")
+    return NeuralPlanner.from_checkpoint(model, fallback=fallback)
