@@ -34,8 +34,10 @@ def test_demo_default_path_writes_the_report_with_every_table(tmp_path: Path):
     assert summary["global_planners"]["random_pairs"]["neural"]["success_rate"] > 0.8
     for name in ("static", "obstacle"):
         controllers = summary["local_planners"][name]
-        assert list(controllers) == ["dwa", "bc", "ppo"]
-        assert all(c["success_rate"] == 1.0 and c["runs"] == demo.RUNS for c in controllers.values())
+        behind_neural = [f"neural_fallback+{c}" for c in ("dwa", "bc", "ppo")]
+        assert list(controllers) == ["dwa", "bc", "ppo", *behind_neural]
+        assert all(c["runs"] == demo.RUNS for c in controllers.values())
+        assert all(controllers[c]["success_rate"] == 1.0 for c in ("dwa", "bc", "ppo"))  # behind A*: all arrive
     html = (out / "report.html").read_text()
     headline = {label for label, _, _ in demo.HEADLINE}
     assert headline <= {label for label, _, _ in TABLE_ROWS}
@@ -46,7 +48,10 @@ def test_demo_default_path_writes_the_report_with_every_table(tmp_path: Path):
     assert "<td>astar</td>" in html and "<td>neural</td>" in html and "Expansions / rollout steps" in html
     assert f"<td>navlearn version</td>\n<td>{navlearn.__version__}</td>" in html
     assert re.search(r"<td>git commit</td>\n<td>([0-9a-f]{40}( \(uncommitted changes\))?|unknown)</td>", html)
-    assert "navlearn evaluate local --suite obstacle --controller dwa,bc,ppo --runs 10 --seed 0" in html
+    assert (
+        "navlearn evaluate local --suite obstacle --controller dwa,bc,ppo --global-planner astar,neural_fallback "
+        "--runs 10 --seed 0" in html
+    )
     sources = re.findall(r'src="([^"]+)"', html)
     assert sources and all(s.startswith(("data:image/png;base64,", "data:image/gif;base64,")) for s in sources)
     md = (out / "report.md").read_text()
