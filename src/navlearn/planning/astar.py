@@ -76,8 +76,8 @@ class AStarPlanner:
     """Cost-aware A* (see the module docstring). Reuses its search buffers between queries, so
     one instance must not be shared between threads. The padded cost codes and move masks of a
     costmap are prepared on its first query and kept for the last costmap planned on (by
-    identity: costmap data is read-only), so repeated queries on one map pay ~10 us of Python
-    each (one planner per map when alternating between maps)."""
+    identity: costmap data is read-only), so repeated queries on one map pay only a few
+    microseconds of Python each (BENCHMARKS.md; one planner per map when alternating between maps)."""
 
     def __init__(self, config: AStarConfig | None = None) -> None:
         self.config = config or AStarConfig()

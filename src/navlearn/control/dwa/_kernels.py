@@ -1,8 +1,8 @@
 """Numba kernels of the DWA cycle (private). Inputs are finite: the planner replaces a
 non-finite pose or velocity by 0 and drops non-finite scan returns before the math, so fastmath
 is safe here. `evaluate_cycle` fuses one whole cycle into one call (window, lattice, rollouts,
-clearance, validity, critics, normalisation): the same functions as the modules, without ~150 us
-of numpy call overhead per cycle."""
+clearance, validity, critics, normalisation): the same functions as the modules, without the
+numpy call overhead of a cycle built from them (BENCHMARKS.md)."""
 
 from __future__ import annotations
 

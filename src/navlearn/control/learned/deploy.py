@@ -10,9 +10,8 @@ card (`navlearn_model_card`). The exporter is torch's (torch.export-based, needs
 inference needs onnxruntime only, not torch.
 
 `LearnedDWAPlanner.from_file` loads a `.onnx` file with `OnnxSelector`. The numpy selector stays
-the default: for this 511-128-128-63 MLP an onnxruntime call takes about as long as the numpy
-forward pass alone and ~0.01 ms more inside the control cycle (BENCHMARKS.md), so onnxruntime
-buys no speed here; it is the path for runtimes that take ONNX.
+the default: for this 511-128-128-63 MLP onnxruntime is no faster than the numpy forward pass
+(BENCHMARKS.md); it is the path for runtimes that take ONNX.
 """
 
 from __future__ import annotations
