@@ -278,3 +278,45 @@ def test_the_neural_global_planner_plans_the_goal(scenario, tmp_path):
     assert isinstance(nav.global_planner, NeuralPlanner) and nav.global_planner.fallback  # untrained: A* steps in
     decision = nav.set_goal(scenario.goal, 0.0)
     assert decision.status == "accepted" and np.allclose(decision.path[-1], scenario.goal)
+
+
+@pytest.mark.parametrize(
+    ("ranges", "angles", "range_max", "needle"),
+    [
+        ([], [], 3.5, "0 ranges for 0 beam angles"),
+        ([1.0, 1.0], [0.0], 3.5, "2 ranges for 1 beam angles"),
+        ([1.0, 1.0], [0.0, np.nan], 3.5, "must be finite"),
+        ([1.0], [0.0], np.inf, "must be finite"),
+        ([1.0], [0.0], 0.0, "range_max > 0"),
+    ],
+)
+def test_bad_scans_are_ignored_and_the_robot_stops(scenario, ranges, angles, range_max, needle):
+    nav, robot = ready(scenario)
+    nav.set_goal(scenario.goal, 0.0)
+    nav.update_odometry(robot.pose, robot.velocity, 0.8)
+    problem = nav.update_scan(Scan(np.array(ranges), np.array(angles), range_max), 0.8)
+    assert needle in problem
+    assert nav.step(0.8).reason == "stale_scan"  # the last good scan (t = 0) is too old: stop
+
+
+@pytest.mark.parametrize(
+    ("pose", "velocity"), [((np.nan, 0.0, 0.0), (0.0, 0.0)), ((0.0, 0.0, 0.0), (np.inf, 0.0)), ((0.0, 0.0), (0.0, 0.0))]
+)
+def test_bad_odometry_is_ignored_and_the_robot_stops(scenario, pose, velocity):
+    nav, robot = ready(scenario)
+    nav.set_goal(scenario.goal, 0.0)
+    nav.update_scan(robot.scan(), 0.8)
+    assert "odometry ignored" in nav.update_odometry(pose, velocity, 0.8)
+    step = nav.step(0.8)
+    assert step.reason == "stale_odom" and np.array_equal(step.command, [0.0, 0.0])
+
+
+def test_nan_ranges_are_no_returns_and_commands_stay_finite(scenario):
+    nav, robot = ready(scenario)
+    nav.set_goal(scenario.goal, 0.0)
+    scan = robot.scan()
+    ranges = scan.ranges.copy()
+    ranges[::3] = np.nan
+    assert nav.update_scan(Scan(ranges, scan.angles, scan.range_max), 0.1) == ""
+    step = nav.step(0.1)
+    assert step.reason == "drive" and np.isfinite(step.command).all()

@@ -266,3 +266,51 @@ def test_the_pose_can_come_from_tf(rospy_node, launch, topics, fake_robot, goals
     first = plans()[0].poses[0].pose.position
     assert np.allclose([first.x, first.y], fake_robot.start[:2], atol=1e-9)  # map -> odom -> base_link, not odom
     wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 10, "a driving command")
+
+
+def test_bad_messages_never_crash_the_node_and_never_move_the_robot(rospy_node, launch, topics, fake_robot, goals):
+    """An empty scan, a scan in another frame and non-finite odometry stop the robot (the last
+    good message goes stale); a NaN goal is rejected; a map whose data does not match its size is
+    ignored; the node lives on and drives again on good data."""
+    import copy
+
+    from nav_msgs.msg import OccupancyGrid
+
+    nav = launch("navigate", "--scan-timeout", "0.3", "--odom-timeout", "0.3")
+    warnings = lambda: rosout(rospy_node, topics["rosout"], NAV, level=4)  # noqa: E731
+    errors = lambda: rosout(rospy_node, topics["rosout"], NAV, level=8)  # noqa: E731
+    goals.send(*fake_robot.scenario.goal)
+    wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 60, f"a driving command; log:\n{log_text(nav)}")
+    good_scan, good_odom = copy.deepcopy(fake_robot.scan), copy.deepcopy(fake_robot.odom)
+    bad_scan_frame = copy.deepcopy(good_scan)
+    bad_scan_frame.header.frame_id = "laser"
+    empty_scan = copy.deepcopy(good_scan)
+    empty_scan.ranges = []
+    nan_odom = copy.deepcopy(good_odom)
+    nan_odom.pose.pose.position.x = float("nan")
+    for attr, bad, warning in (
+        ("scan", empty_scan, "scan ignored: 0 ranges"),
+        ("scan", bad_scan_frame, "scan ignored: frame 'laser'"),
+        ("odom", nan_odom, "odometry ignored"),
+    ):
+        setattr(fake_robot, attr, bad)
+        wait_for(lambda w=warning: any(w in m for m in warnings()), 10, f"the warning {warning!r}")
+        since = time.monotonic() + 0.3 + 0.25  # past the timeout: only zero commands
+        time.sleep(1.2)
+        later = commands(topics["cmd"], since=since)
+        assert len(later) >= 3 and np.all(later == 0.0), (warning, later[-5:])
+        setattr(fake_robot, attr, copy.deepcopy(good_scan if attr == "scan" else good_odom))
+        resumed = time.monotonic()
+        wait_for(lambda t=resumed: (commands(topics["cmd"], t)[:, 0] > 0).any(), 10, f"driving again after {warning!r}")
+    goals.send(float("nan"), 0.0)
+    wait_for(lambda: any("goal must be two finite numbers" in m for m in warnings()), 10, "the NaN goal's rejection")
+    broken = OccupancyGrid()
+    broken.info.width, broken.info.height, broken.info.resolution = 10, 10, 0.05
+    broken.data = [0] * 7
+    pub = rospy_node.Publisher("/map", OccupancyGrid, queue_size=1, latch=True)
+    time.sleep(0.5)
+    pub.publish(broken)
+    wait_for(lambda: any("map ignored" in m for m in errors()), 10, "the broken map ignored")
+    pub.unregister()
+    assert nav.poll() is None  # no crash
+    assert_within_limits(commands(topics["cmd"]))

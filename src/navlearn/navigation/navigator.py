@@ -151,13 +151,29 @@ class Navigator:
         cfg = self.config.costmap
         return Costmap.from_grid(grid, self.profile.radius, cfg.inflation_radius, cfg.cost_scaling)
 
-    def update_odometry(self, pose: ArrayLike, velocity: ArrayLike, now: float) -> None:
-        """The robot's pose (x [m], y [m], theta [rad]) and velocity (v [m/s], w [rad/s]) at `now` [s]."""
-        self._odom = (np.asarray(pose, dtype=np.float64), np.asarray(velocity, dtype=np.float64), now)
+    def update_odometry(self, pose: ArrayLike, velocity: ArrayLike, now: float) -> str:
+        """The robot's pose (x [m], y [m], theta [rad]) and velocity (v [m/s], w [rad/s]) at `now`
+        [s]. Odometry that is not finite is ignored (the last good one goes stale and the robot
+        stops); returns why, or "" when it was taken."""
+        p = np.asarray(pose, dtype=np.float64).reshape(-1)
+        v = np.asarray(velocity, dtype=np.float64).reshape(-1)
+        if p.shape != (3,) or v.shape != (2,) or not (np.isfinite(p).all() and np.isfinite(v).all()):
+            return f"odometry ignored: pose {p.tolist()} and velocity {v.tolist()} must be 3 and 2 finite numbers"
+        self._odom = (p, v, now)
+        return ""
 
-    def update_scan(self, scan: Scan, now: float) -> None:
-        """The latest lidar scan, received at `now` [s]."""
+    def update_scan(self, scan: Scan, now: float) -> str:
+        """The latest lidar scan, received at `now` [s]. Non-finite ranges are "no return"; a scan
+        with no beams, with ranges and angles of different lengths, or with non-finite angles or
+        range_max is ignored (the last good one goes stale and the robot stops); returns why, or ""
+        when it was taken."""
+        ranges, angles = np.asarray(scan.ranges), np.asarray(scan.angles)
+        if ranges.ndim != 1 or ranges.size == 0 or ranges.shape != angles.shape:
+            return f"scan ignored: {ranges.size} ranges for {angles.size} beam angles (need the same, at least one)"
+        if not (np.isfinite(angles).all() and np.isfinite(scan.range_max) and scan.range_max > 0):
+            return "scan ignored: its beam angles and range_max must be finite (range_max > 0)"
         self._scan = (scan, now)
+        return ""
 
     def drop_goal(self) -> None:
         """Forget the goal (the robot stops at the next cycle)."""

@@ -155,12 +155,20 @@ class NavigationNode:
                 rospy.logwarn_throttle(2.0, "no tf %s -> %s: %s", *frames, exc)
                 return
         with self._lock:
-            self.navigator.update_odometry(pose, velocity, self._now())
+            problem = self.navigator.update_odometry(pose, velocity, self._now())
+        if problem:
+            rospy.logwarn_throttle(2.0, problem)
 
     def _on_scan(self, msg: LaserScan) -> None:
+        frame = msg.header.frame_id.lstrip("/")
+        if frame and frame != self.config.base_frame:  # the planner assumes the lidar at the robot's centre
+            rospy.logwarn_throttle(2.0, "scan ignored: frame %r, expected %r", frame, self.config.base_frame)
+            return
         scan = convert.scan_from_msg(msg)
         with self._lock:
-            self.navigator.update_scan(scan, self._now())
+            problem = self.navigator.update_scan(scan, self._now())
+        if problem:
+            rospy.logwarn_throttle(2.0, problem)
 
     def _on_goal(self, msg: PoseStamped) -> None:
         frame = msg.header.frame_id.lstrip("/")
