@@ -1,14 +1,14 @@
 #!/bin/bash
 # The neural planner's evaluation set, each in three rollouts (defaults = tries 4 + backtrack 8,
 # backtrack 32, the paper's tries 1 + backtrack 0), JSON per run into OUT:
-#   real_*.json: the 7 public ROS maps (../shared/data/ros_maps, evaluation only), 10 pairs each, seed 0
+#   real_*.json: the 7 public ROS maps (tests/data/external/ros_maps, evaluation only), 10 pairs each, seed 0
 #   gen_*.json: 12 held-out generated maps of the `real` preset (benchmarks/neural_generated_eval.py)
 #   open_*.json, obstacle_rich_*.json: 5 generated test maps of each paper family, 20 pairs each
 #   split_val_*.json, split_test_*.json: rollout success on a dataset's episodes (DATA)
 # usage: OMP_NUM_THREADS=1 bash benchmarks/neural_eval.sh MODEL(.onnx|.pt) DATA OUT [ROS_MAPS_DIR]
 # then:  python benchmarks/neural_eval_table.py OUT [OUT2 ...]
 set -eu
-MODEL=$1; DATA=$2; O=$3; MAPS=${4:-../shared/data/ros_maps}
+MODEL=$1; DATA=$2; O=$3; MAPS=${4:-tests/data/external/ros_maps}
 mkdir -p "$O"
 PY=${PY:-python}
 M=$(ls "$MAPS"/*/*.yaml)
