@@ -23,9 +23,8 @@ from numpy.typing import NDArray
 from navlearn.control.base import RobotState
 from navlearn.control.dwa import DWAConfig
 from navlearn.errors import InputError
-from navlearn.registry import make_local_planner
 from navlearn.ros.bag import read_episode_bag
-from navlearn.ros.core import resolve_profile
+from navlearn.ros.core import resolve_profile, robot_local_planner
 
 
 @dataclass(frozen=True)
@@ -73,7 +72,7 @@ def replay_bag(
     if not episode.plans:
         raise InputError(f"{path}: the bag has no plan (/plan)")
     profile = resolve_profile(robot or str(episode.meta.get("robot", "turtlebot3_burger")))
-    planner = make_local_planner(local_planner, profile, dwa_config, model or None)
+    planner = robot_local_planner(local_planner, profile, dwa_config, model or "")
     next_plan, planned = 0, False
     times, recorded, replayed = [], [], []
     for t, command in zip(episode.cmd_times, episode.commands, strict=True):
@@ -157,7 +156,7 @@ def replay_carmen(
         raise InputError(f"lookahead must be a positive number of metres, got {lookahead}")
     log = read_carmen_log(path)
     profile = resolve_profile(robot or "turtlebot3_burger")
-    planner = make_local_planner(local_planner, profile, dwa_config, model)
+    planner = robot_local_planner(local_planner, profile, dwa_config, model or "")
     arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(log.poses[:, :2], axis=0).T))])
     commands, cycle = [], []
     for i in range(len(log.stamps)):

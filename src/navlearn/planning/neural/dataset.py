@@ -103,6 +103,9 @@ class DatasetConfig:
         check_range("DatasetConfig", "shard_size", self.shard_size, 1, 100_000)
         check_range("DatasetConfig", "min_length_m", self.min_length_m, 0.0)
         check_range("DatasetConfig", "max_length_m", self.max_length_m, self.min_length_m, low_open=True)
+        check_range("DatasetConfig", "robot_radius", self.robot_radius, 0.0)
+        check_finite("DatasetConfig", self)
+        self.expert()  # the A* weights' own checks
         object.__setattr__(self, "families", tuple(self.families))
         bad = [f for f in self.families if f not in ALL_FAMILIES]
         if not self.families or bad:
@@ -119,9 +122,6 @@ class DatasetConfig:
         check_range("DatasetConfig", "resolution_range", self.resolution_range[1], 0.0, 1.0)
         check_range("DatasetConfig", "max_cells", self.max_cells, 16, 100_000)
         check_range("DatasetConfig", "classic_fraction", self.classic_fraction, 0.0, 1.0)
-        check_range("DatasetConfig", "robot_radius", self.robot_radius, 0.0)
-        check_finite("DatasetConfig", self)
-        self.expert()  # the A* weights' own checks
 
     def expert(self) -> AStarConfig:
         """The expert's A* settings."""
