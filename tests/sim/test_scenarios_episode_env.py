@@ -153,3 +153,13 @@ def test_env_refuses_actions_outside_its_space(action):  # type: ignore[no-untyp
     with pytest.raises(InputError, match=r"action must be an integer candidate index in \[0, 63\)"):
         env.step(action)
     env.step(np.int64(31))  # a valid action still runs after a refused one
+
+
+def test_env_takes_any_registered_global_planner():  # type: ignore[no-untyped-def]
+    from navlearn.planning.neural.planner import NeuralPlanner
+
+    env = DWASelectEnv(scenario="static", global_planner="neural")
+    obs, _ = env.reset(seed=0)
+    assert isinstance(env.global_planner, NeuralPlanner) and obs.shape == (observation_size(63),)
+    with pytest.raises(ConfigError, match="unknown global planner 'rrt'"):
+        DWASelectEnv(scenario="static", global_planner="rrt")

@@ -36,7 +36,7 @@ from navlearn.control.learned.features import build_observation, observation_siz
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
 from navlearn.navigation import NavigatorConfig, Situation
-from navlearn.planning import AStarPlanner
+from navlearn.registry import make_global_planner
 from navlearn.sim.episode import Simulation
 from navlearn.sim.scenarios import Scenario, load_scenario, random_scenario
 
@@ -73,7 +73,8 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
     """See the module docstring. `scenario` fixes the task (a name, a YAML path or a Scenario);
     without it every reset draws a `random_scenario` on a generated map of `families`, its seed
     (which fixes the map) from [scenario_seeds[0], scenario_seeds[1]) (keep training maps apart
-    from evaluation maps)."""
+    from evaluation maps). `global_planner`: a registered global planner or a model file
+    (`navlearn.registry`) that plans and re-plans the path the candidates follow."""
 
     metadata = {"render_modes": []}
 
@@ -85,6 +86,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         reward: RewardConfig | None = None,
         replan_period: float = 1.0,
         scenario_seeds: tuple[int, int] = (0, 2**31),
+        global_planner: str = "astar",
     ) -> None:
         if not 0 <= scenario_seeds[0] < scenario_seeds[1] <= 2**31:
             raise ConfigError(f"scenario_seeds must be 0 <= low < high <= 2**31, got {scenario_seeds}")
@@ -98,7 +100,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         self.replan_period = replan_period
         robot = self.fixed.robot if self.fixed else "turtlebot3_burger"
         self.planner = DWAPlanner(robot_profile(robot))
-        self.global_planner = AStarPlanner()
+        self.global_planner = make_global_planner(global_planner)
         k = self.planner.config.n_candidates
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(observation_size(k),), dtype=np.float32)
         self.action_space = spaces.Discrete(k)

@@ -165,7 +165,6 @@ class Simulation:
         navigation: NavigatorConfig | None = None,
     ) -> None:
         self.robot = SimulatedRobot(scenario, seed, lidar)
-        self.local = local_planner
         self.navigator = Navigator(global_planner, local_planner, self.robot.profile, navigation)
         self.navigator.set_map(scenario.grid)
         self.navigator.update_odometry(self.robot.pose, self.robot.velocity, 0.0)
