@@ -98,14 +98,6 @@ class Registry:
             raise ConfigError(f"unknown {self.kind} {name!r}; available: {', '.join(self._entries)}")
         return self._entries[name]
 
-    def __contains__(self, name: object) -> bool:
-        self._load_plugins()
-        return name in self._entries
-
-    def describe(self) -> str:
-        """One line per entry: name and description."""
-        return "\n".join(f"{e.name}: {e.description}" for e in (self.entry(n) for n in self.names()))
-
 
 GLOBAL_PLANNERS = Registry("global planner", "navlearn.global_planners")
 GLOBAL_PLANNERS.register("astar", "navlearn.planning.astar:astar_planner", "the cost-aware A* expert")
