@@ -224,8 +224,7 @@ def run_episode(
     record.final_pose = robot.pose.copy()
     if sim.reference_path is None:
         record.outcome = "no_path"
-        record.global_plans, record.global_fallbacks = len(navigator.plan_seconds), navigator.fallback_plans
-        record.global_plan_ms = 1e3 * float(np.median(navigator.plan_seconds)) if navigator.plan_seconds else None
+        _record_global_plans(record, navigator)
         return record
     record.reference_path = sim.reference_path
     poses, vels, cmds, clear, chosen, modes = [], [], [], [], [], []
@@ -265,8 +264,7 @@ def run_episode(
     record.final_pose = robot.pose
     record.final_velocity = robot.velocity
     record.replans = navigator.replans
-    record.global_plans, record.global_fallbacks = len(navigator.plan_seconds), navigator.fallback_plans
-    record.global_plan_ms = 1e3 * float(np.median(navigator.plan_seconds))
+    _record_global_plans(record, navigator)
     record.shield_acts = shielded
     if times:
         record.times, record.poses, record.velocities = np.array(times), np.array(poses), np.array(vels)
@@ -276,3 +274,10 @@ def run_episode(
         record.lidar = robot.world.lidar.config
         record.scans = np.array(scans).reshape(len(scans), len(robot.world.lidar.angles))
     return record
+
+
+def _record_global_plans(record: EpisodeRecord, navigator: Navigator) -> None:
+    """The global planner's calls, fallbacks and median call time [ms] of an episode."""
+    seconds = navigator.plan_seconds
+    record.global_plans, record.global_fallbacks = len(seconds), navigator.fallback_plans
+    record.global_plan_ms = 1e3 * float(np.median(seconds)) if seconds else None
