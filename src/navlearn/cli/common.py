@@ -154,6 +154,18 @@ def add_realism_option(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_robot_option(p: argparse.ArgumentParser) -> None:
+    """--robot NAME: a robot profile driven instead of the scenarios' own."""
+    from navlearn.control.kinematics import PROFILES
+
+    p.add_argument(
+        "--robot",
+        choices=sorted(PROFILES),
+        help="robot profile driven instead of each scenario's (e.g. jackal_fast: the Jackal at its real 2 m/s; "
+        "default: the scenario's, the TurtleBot3 Burger or BARN's Jackal)",
+    )
+
+
 def realism_from_args(args: argparse.Namespace) -> Any:
     """The `RealismConfig` of --realism."""
     from navlearn.sim.realism import realism_profile

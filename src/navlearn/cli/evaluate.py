@@ -16,6 +16,7 @@ from navlearn.cli.common import (
     add_live_options,
     add_neural_options,
     add_realism_option,
+    add_robot_option,
     episode_config_from_args,
     live_view_from_args,
     neural_planner_from_args,
@@ -38,6 +39,7 @@ def add_parser(sub: Any) -> None:
     add_global_planner_options(local, many=True)
     add_episode_config_options(local)
     add_realism_option(local)
+    add_robot_option(local)
     local.add_argument("--model", type=Path, help="model file for the learned controller (or for bc or ppo)")
     local.add_argument(
         "--runs",
@@ -114,6 +116,7 @@ def run_local(args: argparse.Namespace) -> int:
         global_models,
         config,
         realism,
+        args.robot or "",
     )
     out = args.out or DEFAULT_OUT / "eval" / args.suite
     if args.live and args.workers > 1:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +14,7 @@ from navlearn.cli.common import (
     add_global_planner_options,
     add_live_options,
     add_realism_option,
+    add_robot_option,
     episode_config_from_args,
     live_view_from_args,
     realism_from_args,
@@ -31,6 +33,7 @@ def add_parser(sub: Any) -> None:
     sim.add_argument("--seed", type=int, default=0, help="seed of the lidar noise (default 0)")
     add_episode_config_options(sim)
     add_realism_option(sim)
+    add_robot_option(sim)
     sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.add_argument("--bag", type=Path, help="write the episode as a ROS 2 bag (MCAP) folder")
@@ -45,6 +48,8 @@ def run(args: argparse.Namespace) -> int:
     from navlearn.sim.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario)
+    if args.robot:
+        scenario = replace(scenario, robot=args.robot)
     if args.bag and Path(args.bag).exists():
         raise InputError(f"--bag {args.bag} already exists")
     config = episode_config_from_args(args)

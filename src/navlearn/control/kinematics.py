@@ -34,6 +34,9 @@ class RobotProfile:
     """Control period [s]."""
     substeps: int = 5
     """Simulator integration sub-steps per control period [-]."""
+    platform: str = ""
+    """The physical robot whose realism settings apply (a realism profile's `robots` key); "" is
+    the profile's own name."""
 
     def __post_init__(self) -> None:
         check_range("RobotProfile", "radius", self.radius, 0.0, low_open=True)
@@ -44,6 +47,8 @@ class RobotProfile:
         check_range("RobotProfile", "dt", self.dt, 0.0, 1.0, low_open=True)
         check_range("RobotProfile", "substeps", self.substeps, 1, 100)
         check_range("RobotProfile", "v_min", self.v_min, -self.v_max, self.v_max)
+        if not self.platform:
+            object.__setattr__(self, "platform", self.name)
 
     def clip_command(self, command: ArrayLike) -> NDArray[np.float64]:
         """Commands (..., 2) [v, w] clipped to the velocity limits; NaN or inf become 0 (stop)."""
@@ -63,7 +68,15 @@ JACKAL = RobotProfile(name="jackal", radius=0.25, v_min=0.0, v_max=0.5, w_max=1.
 (BARN inflates by two 0.15 m cells), v <= 0.5 m/s (BARN's move_base limit), |w| <= 1.57 rad/s,
 accelerations 2.0 m/s^2 and 3.0 rad/s^2 (Jackal's default controller limits)."""
 
-PROFILES = {p.name: p for p in (TURTLEBOT3_BURGER, JACKAL)}
+JACKAL_FAST = RobotProfile(
+    name="jackal_fast", platform="jackal", radius=0.25, v_min=0.0, v_max=2.0, w_max=4.0, acc_v=2.0, acc_w=3.0
+)
+"""The Jackal at its real speed limits, those of its velocity controller (Clearpath jackal_control
+config/control.yaml: 2.0 m/s, 4.0 rad/s) instead of BARN's move_base limits; footprint and
+accelerations as `JACKAL` (the controller's own acceleration caps, 20 m/s^2 and 25 rad/s^2, are a
+limiter, not what the motors deliver); the Jackal's realism settings."""
+
+PROFILES = {p.name: p for p in (TURTLEBOT3_BURGER, JACKAL, JACKAL_FAST)}
 
 
 def robot_profile(name: str) -> RobotProfile:

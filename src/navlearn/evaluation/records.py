@@ -159,6 +159,8 @@ class RunResult:
     global_planner: str = "astar"
     global_model: str = ""
     fingerprint: str = ""
+    robot: str = ""
+    """Robot profile driven instead of the scenario's ("" for the scenario's own)."""
     barn_success: bool | None = None
     """BARN's own success (within 1 m of the goal, no collision); None outside BARN."""
     realism: str = "ideal"

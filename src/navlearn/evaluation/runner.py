@@ -23,7 +23,7 @@ import os
 import re
 import shutil
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from functools import partial
 from multiprocessing import get_context
 from pathlib import Path
@@ -70,6 +70,8 @@ class Trial:
     """The realism profile the world is simulated under."""
     fingerprint: str = ""
     """Digest of what else changes the run (model file contents, the config, navlearn version)."""
+    robot: str = ""
+    """Robot profile driven instead of the scenario's ("" keeps the scenario's)."""
 
     @property
     def planners(self) -> str:
@@ -101,12 +103,17 @@ def file_digest(path: str) -> str:
     return digest.hexdigest()[:16]
 
 
-def fingerprint(model: str, global_model: str, config: EpisodeConfig, realism: RealismConfig = IDEAL) -> str:
-    """Digest of the model files' contents, the config, the realism profile (unless ideal, so that
-    the runs before profiles existed keep their ids) and the navlearn version (part of a run's id)."""
+def fingerprint(
+    model: str, global_model: str, config: EpisodeConfig, realism: RealismConfig = IDEAL, robot: str = ""
+) -> str:
+    """Digest of the model files' contents, the config, the realism profile and the robot override
+    (each unless the default, so that the runs before them keep their ids) and the navlearn version
+    (part of a run's id)."""
     parts = [file_digest(model), file_digest(global_model), to_dict(config), __version__]
     if not realism.ideal:
         parts.append(to_dict(realism))
+    if robot:
+        parts.append({"robot": to_dict(robot_profile(robot))})
     text = json.dumps(parts, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
@@ -130,12 +137,16 @@ def build_trials(
     global_models: dict[str, str] | None = None,
     config: EpisodeConfig | None = None,
     realism: RealismConfig | None = None,
+    robot: str = "",
 ) -> list[Trial]:
     """The paired trials of a suite: every global planner with every local planner (controller);
     `models` and `global_models` map a planner name to its model file; `config` the episodes';
-    `realism` the realism profile (default ideal)."""
+    `realism` the realism profile (default ideal); `robot` a robot profile driven instead of each
+    scenario's ("" keeps them)."""
     if runs < 1:
         raise ConfigError(f"--runs must be >= 1, got {runs}")
+    if robot:
+        robot_profile(robot)  # fail early, naming the known profiles
     keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds))
     models, global_models, config = models or {}, global_models or {}, config or EpisodeConfig()
     realism = realism or IDEAL
@@ -143,14 +154,17 @@ def build_trials(
     for g in global_planners:
         for c in controllers:
             model, global_model = models.get(c, ""), global_models.get(g, "")
-            print_ = fingerprint(model, global_model, config, realism)
-            trials += [Trial(suite, key, s, c, model, g, global_model, config, realism, print_) for key, s in keyed]
+            print_ = fingerprint(model, global_model, config, realism, robot)
+            trials += [
+                Trial(suite, key, s, c, model, g, global_model, config, realism, print_, robot) for key, s in keyed
+            ]
     return trials
 
 
 def scenario_for(trial: Trial) -> Scenario:
-    """The scenario a trial's key names."""
-    return suite_of(trial.suite).scenario(trial.key)
+    """The scenario a trial's key names, with the trial's robot when it overrides the scenario's."""
+    scenario = suite_of(trial.suite).scenario(trial.key)
+    return replace(scenario, robot=trial.robot) if trial.robot else scenario
 
 
 def shortest_length(scenario: Scenario) -> float:
@@ -167,7 +181,7 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
     """Run one trial: its episode metrics, the suite's scores and the trajectory arrays (and its
     ROS 2 bag in `bag_dir`; streamed to `live`)."""
     suite = suite_of(trial.suite)
-    scenario = suite.scenario(trial.key)
+    scenario = scenario_for(trial)
     hooks = live.episode_hooks({"controller": trial.planners, "seed": trial.seed, "key": trial.key}) if live else {}
     record = run_episode(
         scenario,

@@ -78,7 +78,7 @@ class Drive:
     ) -> None:
         self.profile = profile
         self.realism = realism
-        self.robot: RobotRealism = realism.robot(profile.name)
+        self.robot: RobotRealism = realism.robot(profile.platform)
         self.rng = rng
         act = realism.actuation
         self.pose = np.array(pose, dtype=np.float64)
@@ -86,7 +86,7 @@ class Drive:
         self.motor = np.zeros(2)
         self.true_velocity = np.zeros(2)
         self.history = np.zeros((int(np.ceil(act.latency / profile.dt + 1e-9)) + 1, 2))
-        self.wheel_errors = profile.name in realism.robots  # a robot the profile does not name has exact wheels
+        self.wheel_errors = profile.platform in realism.robots  # a robot the profile does not name has exact wheels
         spread = act.wheel_scale_std if self.wheel_errors else 0.0
         self.scales = 1.0 + (rng.normal(0.0, spread, 2) if spread > 0 else np.zeros(2))
         self._limits = np.array([profile.acc_v, profile.acc_w])

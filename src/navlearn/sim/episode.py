@@ -119,7 +119,7 @@ class SimulatedRobot:
         self.profile = robot_profile(scenario.robot)
         self.realism = realism or IDEAL
         if lidar is None and not self.realism.ideal:
-            lidar = self.realism.robot(self.profile.name).lidar
+            lidar = self.realism.robot(self.profile.platform).lidar
         self.world = World(scenario.grid, scenario.obstacles, lidar)
         self.movers = Movers(scenario.movers, self.world.true_occupied, self.world.spec) if scenario.movers else None
         self.rng = np.random.default_rng(seed)
@@ -241,7 +241,8 @@ class Simulation:
         realism: RealismConfig | None = None,
     ) -> None:
         self.robot = SimulatedRobot(scenario, seed, lidar, realism=realism)
-        self.scan_period = self.robot.realism.robot(self.robot.profile.name).scan_period if self.robot.drive else 0.0
+        platform = self.robot.profile.platform
+        self.scan_period = self.robot.realism.robot(platform).scan_period if self.robot.drive else 0.0
         self._next_scan = 0.0
         self._last_scan: Scan | None = None
         self.navigator = Navigator(global_planner, local_planner, self.robot.profile, navigation)

@@ -84,7 +84,8 @@ class RobotRealism:
 
 @dataclass(frozen=True)
 class RealismConfig:
-    """A realism profile (module docstring). `robots` maps a robot profile name to its
+    """A realism profile (module docstring). `robots` maps a robot platform (`RobotProfile.platform`,
+    the profile name of the robot's base profile: "jackal" for both Jackal profiles) to its
     `RobotRealism`; a robot not named keeps the default lidar and exact wheels."""
 
     name: str = "ideal"

@@ -58,7 +58,13 @@ class DWAConfig:
     """Per critic, its "weight" [-] and parameters where they differ from the table's defaults,
     e.g. {"speed": {"weight": 0.2}, "goal": {"heading_weight": 0.3}}; finite, >= 0."""
     lookahead: float = 0.6
-    """Arc length along the path from its closest point to the lookahead target [m]."""
+    """Arc length along the path from its closest point to the lookahead target [m], at least."""
+    lookahead_time: float = 0.6
+    """The lookahead is at least the robot's top speed times this [s]: the goal critic pulls a
+    rollout's end toward the target, so a target nearer than v_max x horizon caps the speed the
+    DWA prefers at about lookahead / horizon (0.35 m/s at the defaults). 0.6 s leaves the
+    TurtleBot3 (0.22 m/s) and BARN's Jackal (0.5 m/s) at 0.6 m and gives the Jackal at its real
+    2 m/s 1.2 m."""
     safety_margin: float = 0.02
     """Clearance below which a rollout point counts as a collision [m]."""
     clearance_cap: float = 1.0
@@ -75,7 +81,7 @@ class DWAConfig:
         check_range("DWAConfig", "n_w", self.n_w, 1, 50)
         check_range("DWAConfig", "horizon", self.horizon, 0.0, 10.0, low_open=True)
         check_range("DWAConfig", "rollout_dt", self.rollout_dt, 0.0, self.horizon, low_open=True)
-        for name in ("safety_margin", "recovery_gain"):
+        for name in ("safety_margin", "recovery_gain", "lookahead_time"):
             check_range("DWAConfig", name, getattr(self, name), 0.0)
         for name in ("lookahead", "clearance_cap", "path_window", "goal_tolerance"):
             check_range("DWAConfig", name, getattr(self, name), 0.0, low_open=True)
@@ -183,6 +189,8 @@ class DWAPlanner:
         self.times: NDArray[np.float64] = self.config.rollout_dt * np.arange(1, n_t + 1, dtype=np.float64)
         p = profile
         self._limits = np.array([p.v_min, p.v_max, p.w_max, p.acc_v, p.acc_w, p.dt, p.radius])
+        self.lookahead = max(self.config.lookahead, self.config.lookahead_time * p.v_max)
+        """Arc length to the lookahead target [m] (`DWAConfig.lookahead`, `lookahead_time`)."""
         self._evaluate_cycle = cycle_kernel(self.config.table)
         self._weights = self.config.weights
         self._params = self.config.params
@@ -229,7 +237,7 @@ class DWAPlanner:
         (lookahead target (2,), path window (S, 2))."""
         cfg = self.config
         self._closest, target, end = _kernels.track_path(
-            self.path, self._arc, self._closest, cfg.lookahead, cfg.path_window, float(xy[0]), float(xy[1])
+            self.path, self._arc, self._closest, self.lookahead, cfg.path_window, float(xy[0]), float(xy[1])
         )
         return self.path[target], self.path[self._closest : end]
 

@@ -1,0 +1,65 @@
+"""The Jackal at its real speed limits (`jackal_fast`) and `--robot`, which drives any suite with
+another robot profile (issue 14 item 7)."""
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from navlearn.cli.main import main
+from navlearn.control.dwa import DWAConfig, DWAPlanner
+from navlearn.control.kinematics import JACKAL, JACKAL_FAST, TURTLEBOT3_BURGER, robot_profile
+from navlearn.errors import ConfigError
+from navlearn.evaluation.runner import build_trials, run_trial, scenario_for
+from navlearn.sim.episode import SimulatedRobot
+from navlearn.sim.realism import realism_profile
+from navlearn.sim.scenarios import load_scenario
+
+
+def test_the_fast_jackal_is_the_jackal_with_its_controller_speed_limits():
+    fast = robot_profile("jackal_fast")
+    assert (fast.v_max, fast.w_max) == (2.0, 4.0)
+    assert (fast.radius, fast.acc_v, fast.acc_w) == (JACKAL.radius, JACKAL.acc_v, JACKAL.acc_w)
+    assert fast.platform == JACKAL.platform == "jackal" and TURTLEBOT3_BURGER.platform == "turtlebot3_burger"
+
+
+def test_a_profile_takes_the_realism_settings_of_its_platform():
+    realistic, scenario = realism_profile("realistic"), load_scenario("static")
+    robots = {
+        name: SimulatedRobot(replace(scenario, robot=name), 0, realism=realistic)
+        for name in ("jackal", "jackal_fast", "turtlebot3_burger")
+    }
+    lidar = {name: r.world.lidar.config for name, r in robots.items()}
+    assert lidar["jackal_fast"] == lidar["jackal"] != lidar["turtlebot3_burger"]
+    assert robots["jackal_fast"].drive.robot == realistic.robot("jackal") and robots["jackal_fast"].drive.wheel_errors
+
+
+def test_the_lookahead_grows_with_the_top_speed_and_keeps_the_slow_robots_at_its_floor():
+    cfg = DWAConfig()
+    assert DWAPlanner(TURTLEBOT3_BURGER, cfg).lookahead == DWAPlanner(JACKAL, cfg).lookahead == cfg.lookahead
+    assert DWAPlanner(JACKAL_FAST, cfg).lookahead == pytest.approx(cfg.lookahead_time * 2.0)
+    assert DWAPlanner(JACKAL_FAST, DWAConfig(lookahead_time=0.0)).lookahead == cfg.lookahead
+    with pytest.raises(ConfigError, match="lookahead_time"):
+        DWAConfig(lookahead_time=-1.0)
+
+
+def test_the_override_drives_the_other_robot_and_is_part_of_the_run_id():
+    slow, fast = (build_trials("static", ["dwa"], runs=1, robot=r)[0] for r in ("", "jackal_fast"))
+    assert scenario_for(slow).robot == "turtlebot3_burger" and scenario_for(fast).robot == "jackal_fast"
+    assert slow.fingerprint != fast.fingerprint and slow.key == fast.key
+    results = {t.robot: run_trial(t) for t in (slow, fast)}
+    assert results["jackal_fast"].robot == "jackal_fast" and results[""].robot == ""
+    v_slow, v_fast = (np.asarray(r.trajectory["velocities"])[:, 0].max() for r in results.values())
+    assert v_slow <= TURTLEBOT3_BURGER.v_max + 1e-9 < JACKAL.v_max < v_fast <= JACKAL_FAST.v_max + 1e-9
+    with pytest.raises(ConfigError, match="unknown robot profile 'jackal_turbo'"):
+        build_trials("static", ["dwa"], runs=1, robot="jackal_turbo")
+
+
+def test_cli_robot_option(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    assert main(["simulate", "--scenario", "static", "--robot", "jackal_fast", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["avg_speed_mps"] > JACKAL.v_max
+    with pytest.raises(SystemExit):
+        main(["evaluate", "local", "--suite", "static", "--robot", "nope", "--out", str(tmp_path)])
+    assert "invalid choice: 'nope'" in capsys.readouterr().err
