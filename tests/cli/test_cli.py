@@ -32,6 +32,11 @@ def demo_run(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess[str]]:
     return cwd, _run("demo", cwd=cwd)
 
 
+def table_metrics_labels(suites: tuple[str, ...]) -> set[str]:
+    """Labels of the rows of the tables of `suites`."""
+    return {m.label for m in table_metrics(*suites)}
+
+
 def test_demo_default_path_writes_the_report_with_every_table(demo_run):
     tmp_path, proc = demo_run
     assert proc.returncode == 0, proc.stderr
@@ -45,12 +50,17 @@ def test_demo_default_path_writes_the_report_with_every_table(demo_run):
         assert list(controllers) == ["dwa", "bc", "ppo", *behind_neural]
         assert all(c["runs"] == demo.RUNS for c in controllers.values())
         assert all(controllers[c]["success_rate"] == 1.0 for c in ("dwa", "bc", "ppo"))  # behind A*: all arrive
+    people = summary["people"]["summary"]
+    assert list(people) == list(demo.PEOPLE_CONTROLLERS)
+    assert all(c["runs"] == 2 * demo.PEOPLE_RUNS and c["intrusion_s"] is not None for c in people.values())
     html = (out / "report.html").read_text()
     headline = {label for label, _, _ in demo.HEADLINE}
-    rows = [m.label for m in table_metrics(*demo.SCENARIOS)]
-    assert headline <= set(rows)
-    for label in rows:  # both scenario tables and the definitions, + both headline tables
-        assert html.count(f"<td>{label}</td>") == 3 + 2 * (label in headline), label
+    rows = [m.label for m in table_metrics(*demo.SCENARIOS, demo.PEOPLE_SUITE)]
+    people_rows = {m.label for m in table_metrics(demo.PEOPLE_SUITE)}
+    assert headline <= set(rows) and "Personal-space intrusion (s)" in people_rows
+    for label in rows:  # the scenario tables, the people's table and the definitions, + both headline tables
+        expected = 1 + 2 * (label in table_metrics_labels(demo.SCENARIOS)) + (label in people_rows)
+        assert html.count(f"<td>{label}</td>") == expected + 2 * (label in headline), label
     assert "Score (BARN formula)" not in html  # only the BARN suite has it
     assert html.count(f"<td>{IDEAL_ZERO} (10)</td>") == 2 * 2 * len(summary["local_planners"]["static"])
     for column in global_planners.METRIC_DEFINITIONS:
@@ -66,7 +76,7 @@ def test_demo_default_path_writes_the_report_with_every_table(demo_run):
     assert sources and all(s.startswith(("data:image/png;base64,", "data:image/gif;base64,")) for s in sources)
     md = (out / "report.md").read_text()
     figures = re.findall(r"!\[[^]]*\]\(([^)]+)\)", md)
-    assert len(figures) == len(sources) == 10
+    assert len(figures) == len(sources) == 15  # plan, 4 per scenario table, the GIF, 4 among people and their GIF
     for rel in figures:
         data = (out / rel).read_bytes()
         assert len(data) > 10_000 and base64.b64encode(data).decode() in html, rel
@@ -74,6 +84,7 @@ def test_demo_default_path_writes_the_report_with_every_table(demo_run):
     assert gif.format == "GIF" and gif.n_frames == 120 and (out / "obstacle_ppo.gif").stat().st_size < 3_000_000
     listed = re.findall(r"^  (\S+)", proc.stdout, flags=re.M)
     assert "navlearn_out/demo/report.html" in listed and "navlearn_out/demo/obstacle_ppo.gif" in listed
+    assert {"navlearn_out/demo/people_dwa_dynamic.gif", "navlearn_out/demo/dynamic/trajectories.png"} <= set(listed)
     assert all((tmp_path / f).is_file() for f in listed)
     assert "RMS jerk angular (rad/s^3)" in proc.stdout and "Length / A*" in proc.stdout
 

@@ -1,4 +1,4 @@
-"""`navlearn demo`: the whole method on its built-in default, in about a minute on a 2-core CPU.
+"""`navlearn demo`: the whole method on its built-in default, in about two and a half minutes on a 2-core CPU.
 
 1. Global planners on the shipped TurtleBot3 world map: the cost-aware A* expert and the shipped
    neural planner (onnxruntime when installed) on the demo's start-goal pair and on `PAIRS`
@@ -8,7 +8,11 @@
    (neural+ppo is the paper's whole system), `RUNS` paired seeded runs each (the paper's
    metrics, mean +- std).
 3. An animated GIF of the learned DWA (PPO) in the obstacle scenario.
-4. A report: `report.html` (self-contained, figures embedded) and `report.md` beside the PNGs,
+4. Among people: the `dynamic` suite (the static and obstacle scenarios with 2 to 8 walkers, who
+   give way to the robot as to another person), the DWA, the DWA that sees motion (`dwa_dynamic`
+   on the lidar tracker's estimates) and PPO, `PEOPLE_RUNS` paired runs per base scenario, with the
+   people's metrics, their tracks in the figure and a GIF among them.
+5. A report: `report.html` (self-contained, figures embedded) and `report.md` beside the PNGs,
    with each metric's definition, the seeds, the commands that regenerate every number, the
    package version and the git commit; `summary.json` with the numbers.
 """
@@ -32,10 +36,11 @@ from navlearn.evaluation.report import (
 )
 from navlearn.evaluation.runner import build_trials, run_trial, scenario_for
 from navlearn.maps import Costmap, resolve_map
+from navlearn.navigation.navigator import NavigatorConfig
 from navlearn.planning.base import PlanResult
 from navlearn.registry import make_global_planner
 from navlearn.report import Section, definitions_table, run_meta, write_report
-from navlearn.sim.episode import run_episode
+from navlearn.sim.episode import EpisodeConfig, run_episode
 from navlearn.sim.render import save_episode_animation
 from navlearn.sim.scenarios import load_scenario
 from navlearn.viz import save_plan_figure
@@ -60,6 +65,15 @@ RUNS = 10
 FIRST_SEED = 0
 ANIMATED = ("obstacle", "ppo", 0)
 """(scenario, controller, seed) of the animated run."""
+PEOPLE_SUITE = "dynamic"
+PEOPLE_CONTROLLERS = ("dwa", "dwa_dynamic", "ppo")
+PEOPLE_RUNS = 3
+"""Runs per base scenario of the people's suite (seeds FIRST_SEED .. FIRST_SEED + PEOPLE_RUNS - 1,
+each a different crowd of 2 + seed mod 7 walkers)."""
+PEOPLE_CONFIG = EpisodeConfig(navigation=NavigatorConfig(movers="lidar"))
+"""The loop of the people's runs: the lidar tracker feeds the planners that take movers (`dwa_dynamic`)."""
+PEOPLE_ANIMATED = ("obstacle", "dwa_dynamic", 1)
+"""(base scenario, controller, seed) of the run among people shown in the figures and the GIF."""
 HEADLINE = (
     ("Success rate (%)", "success_rate", 100.0),
     ("Time to goal (s)", "time_to_goal_s", 1.0),
@@ -95,6 +109,9 @@ def run_demo(out: Path) -> int:
     section, numbers["animation"] = _animation(out)
     sections.append(section)
     files += section.figures
+    section, written, numbers["people"] = _people(out)
+    sections.append(section)
+    files += written
     sections += [_definitions(), _reproduce(out)]
     meta |= {
         "seeds": f"lidar noise {FIRST_SEED}..{FIRST_SEED + RUNS - 1} per scenario and controller; "
@@ -241,11 +258,47 @@ def _animation(out: Path) -> tuple[Section, dict[str, Any]]:
     return Section("Animation: the learned DWA in the obstacle scenario", text, [gif]), numbers
 
 
+def _people(out: Path) -> tuple[Section, list[Path], dict[str, Any]]:
+    """The people's suite: paired runs of PEOPLE_CONTROLLERS, table, figures and a GIF of one run."""
+    from tqdm import tqdm
+
+    trials = build_trials(PEOPLE_SUITE, PEOPLE_CONTROLLERS, PEOPLE_RUNS, FIRST_SEED, config=PEOPLE_CONFIG)
+    results = [run_trial(t) for t in tqdm(trials, desc="runs among people", unit="run", leave=False)]
+    summary = aggregate(results)
+    folder = out / PEOPLE_SUITE
+    written = write_outputs(folder, PEOPLE_SUITE, results, summary)
+    base, controller, seed = PEOPLE_ANIMATED
+    shown = next(t for t in trials if t.controller == controller and t.key == f"{PEOPLE_SUITE}:{base}:{seed}")
+    scenario = scenario_for(shown)
+    figures = write_figures(folder, scenario, [r for r in results if r.key == shown.key])
+    record = run_episode(scenario, controller=controller, seed=shown.seed, keep_scans=True, config=PEOPLE_CONFIG)
+    gif = save_episode_animation(out / f"people_{controller}.gif", scenario, record, fps=10, max_frames=120)
+    table = summary_table(PEOPLE_SUITE, summary)
+    print(
+        f"\nAmong people ({PEOPLE_SUITE} suite, {len(trials) // len(PEOPLE_CONTROLLERS)} scenarios, "
+        f"seeds {FIRST_SEED}..{FIRST_SEED + PEOPLE_RUNS - 1} per base scenario; GIF: {controller} on {shown.key}, "
+        f"{record.outcome})\n{table}"
+    )
+    text = (
+        f"The `{PEOPLE_SUITE}` suite: the paper's static and obstacle scenarios with 2 to 8 pedestrians driven by "
+        "the social-force model, crossing and walking the robot's route; they give way to the robot as to another "
+        f"person. {PEOPLE_RUNS} paired runs per base scenario (seeds {FIRST_SEED}..{FIRST_SEED + PEOPLE_RUNS - 1}, "
+        "each seed its own crowd). `dwa` and `ppo` see people only as lidar returns; `dwa_dynamic` adds the dynamic "
+        "critic over the lidar tracker's estimates of their positions and velocities (constant-velocity prediction "
+        f"over the rollout). The figures are the runs on `{shown.key}` with the people's tracks in grey; the GIF is "
+        f"`{controller}` on it ({record.outcome} after {len(record.poses) * record.dt:.1f} s), people as grey "
+        f"discs.\n\n{table}"
+    )
+    numbers = {"suite": PEOPLE_SUITE, "summary": summary, "animated": {"key": shown.key, "outcome": record.outcome}}
+    section = Section("Among people: the dynamic suite", text, [*figures, gif])
+    return section, [*written, *figures, gif], numbers
+
+
 def _definitions() -> Section:
     text = (
         "Local planners (one row per metric in the scenario tables; cells are mean +- std (runs) over the runs, or "
         f"{IDEAL_ZERO!r} for a metric that the ideal simulator makes 0):\n\n"
-        + definitions_table(metric_definitions(*SCENARIOS))
+        + definitions_table(metric_definitions(*SCENARIOS, PEOPLE_SUITE))
         + "\nGlobal planners (columns of the random-pairs table; the demo pair's table gives one plan's status, "
         "length, wall time and A* expansions or neural rollout steps):\n\n"
         + definitions_table(gp.METRIC_DEFINITIONS, header="Column")
@@ -270,7 +323,9 @@ def _reproduce(out: Path) -> Section:
             for name in SCENARIOS
         )
         + f"navlearn simulate --scenario {ANIMATED[0]} --controller {ANIMATED[1]} --seed {ANIMATED[2]}"
-        "   # the animated run\n```\n\n"
+        "   # the animated run\n"
+        f"navlearn evaluate local --suite {PEOPLE_SUITE} --controller {','.join(PEOPLE_CONTROLLERS)} --movers lidar "
+        f"--runs {PEOPLE_RUNS} --seed {FIRST_SEED}   # among people\n```\n\n"
         "Seeds: the lidar noise of run i is seeded with i "
         f"({FIRST_SEED}..{FIRST_SEED + RUNS - 1}, the same for every controller: paired runs); the random "
         f"start-goal pairs are drawn with seed {PAIR_SEED}."
