@@ -145,6 +145,8 @@ for _name, _description in (
     ("smooth_v", "the teacher's squared linear-velocity change (weight 0 in the DWA)"),
     ("smooth_w", "the teacher's squared angular-velocity change (weight 0 in the DWA)"),
     ("dynamic", "predicted clearance to the moving obstacles at constant velocity (not in the default table)"),
+    ("mover_distance", "predicted closest approach to the moving obstacles [m] (an observed feature, weight 0)"),
+    ("mover_time", "time of that closest approach [s] (an observed feature, weight 0)"),
 ):
     CRITICS.register(_name, f"navlearn.control.dwa.critics:{_name.upper()}", _description)
 

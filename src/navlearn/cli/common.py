@@ -121,7 +121,11 @@ def add_episode_config_options(p: argparse.ArgumentParser) -> None:
         help="YAML of the episode settings: sections `navigation` (NavigatorConfig: replan_period, costmap, ...) "
         "and `dwa` (DWAConfig); unset fields keep their defaults",
     )
-    p.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields (replaces the `dwa` section)")
+    p.add_argument(
+        "--dwa-config",
+        help="the DWA (replaces the `dwa` section): an observation variant, paper (the default critic table) or "
+        "motion (plus the dynamic critic and the motion features the crowd models read), or a YAML of DWAConfig fields",
+    )
     p.add_argument(
         "--movers",
         choices=("off", "lidar", "oracle"),
@@ -136,12 +140,17 @@ def episode_config_from_args(args: argparse.Namespace) -> Any:
 
     from navlearn.config import load_yaml
     from navlearn.control.dwa import DWAConfig
+    from navlearn.control.dwa.planner import OBSERVATION_VARIANTS
     from navlearn.sim.episode import EpisodeConfig
 
     config = load_yaml(EpisodeConfig, args.config) if args.config else EpisodeConfig()
     if args.movers:
         config = replace(config, navigation=replace(config.navigation, movers=args.movers))
-    return replace(config, dwa=load_yaml(DWAConfig, args.dwa_config)) if args.dwa_config else config
+    if not args.dwa_config:
+        return config
+    if args.dwa_config in OBSERVATION_VARIANTS:
+        return replace(config, dwa=DWAConfig(critics=OBSERVATION_VARIANTS[args.dwa_config]))
+    return replace(config, dwa=load_yaml(DWAConfig, args.dwa_config))
 
 
 def add_realism_option(p: argparse.ArgumentParser) -> None:

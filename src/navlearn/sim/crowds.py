@@ -10,12 +10,14 @@ two end points, there and back, with waypoints every ~1 m; desired speeds ~ N(1.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from navlearn.control.kinematics import robot_profile
+from navlearn.errors import ConfigError
 from navlearn.maps import Costmap, GridMap
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.sim.movers import Cart, MoverSet, Pedestrian, SocialForceConfig
@@ -122,6 +124,23 @@ def with_walkers(scenario: Scenario, n: int, rng: np.random.Generator, react: bo
     social = SocialForceConfig(react_to_robot=react)
     movers = MoverSet(tuple(people), social=social)
     return replace(scenario, name=f"{scenario.name}+{len(people)}walkers", movers=movers)
+
+
+def walker_range(owner: str, walkers: Sequence[int]) -> tuple[int, int]:
+    """`walkers` as (low, high) ints, or a ConfigError naming `owner` unless 0 <= low <= high <= 100."""
+    pair = tuple(int(n) for n in walkers)
+    if len(pair) != 2 or not 0 <= pair[0] <= pair[1] <= 100:
+        raise ConfigError(f"{owner} must be (low, high) with 0 <= low <= high <= 100, got {tuple(walkers)}")
+    return pair[0], pair[1]
+
+
+def with_walker_count(scenario: Scenario, walkers: tuple[int, int], seed: int, react: bool = True) -> Scenario:
+    """The scenario with low..high pedestrians (`walkers`, both included; `with_walkers`), their
+    number and routes drawn from `seed` (the scenario's own: the same crowd for every planner)."""
+    if walkers[1] <= 0:
+        return scenario
+    rng = np.random.default_rng(seed)
+    return with_walkers(scenario, int(rng.integers(walkers[0], walkers[1] + 1)), rng, react)
 
 
 def with_crowd(scenario: Scenario, n: int, rng: np.random.Generator, react: bool = True) -> Scenario:

@@ -40,8 +40,8 @@ from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
 from navlearn.navigation import NavigatorConfig, Situation, Step
 from navlearn.registry import make_global_planner
-from navlearn.sim.crowds import with_walkers
-from navlearn.sim.episode import Simulation
+from navlearn.sim.crowds import walker_range, with_walker_count
+from navlearn.sim.episode import PERSONAL_SPACE, Simulation
 from navlearn.sim.realism import RealismConfig, realism_profile
 from navlearn.sim.scenarios import Scenario, load_scenario, random_scenario
 
@@ -68,9 +68,16 @@ class RewardConfig:
     """Penalty on a collision [-]."""
     timeout: float = 20.0
     """Penalty on truncation at the time limit [-]."""
+    mover_collision: float = 0.0
+    """Extra penalty on a collision with a mover, on top of `collision` [-]."""
+    intrusion: float = 0.0
+    """Penalty per second spent within personal space (0.5 m) of a person [1/s]."""
 
     def __post_init__(self) -> None:
-        for name in ("progress", "safety", "safe_distance", "smoothness", "time", "goal", "collision", "timeout"):
+        for name in (
+            "progress", "safety", "safe_distance", "smoothness", "time", "goal", "collision", "timeout",
+            "mover_collision", "intrusion",
+        ):  # fmt: skip
             check_range("RewardConfig", name, getattr(self, name), 0.0)
 
 
@@ -83,7 +90,8 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
     DWA whose candidates are chosen from (its observed critics set the observation's size).
     `walkers` (low, high): pedestrians added to each random scenario, drawn from low..high (seeded
     by the scenario's seed); `react_to_robot` whether they yield to the robot; `realism` a realism
-    profile (a name, a YAML path or a `RealismConfig`; default ideal)."""
+    profile (a name, a YAML path or a `RealismConfig`; default ideal); `movers` what the DWA is told
+    of the moving obstacles (`NavigatorConfig.movers`: off, lidar, oracle)."""
 
     metadata = {"render_modes": []}
 
@@ -100,6 +108,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         walkers: tuple[int, int] = (0, 0),
         react_to_robot: bool = True,
         realism: str | RealismConfig | None = None,
+        movers: str = "off",
     ) -> None:
         if not 0 <= scenario_seeds[0] < scenario_seeds[1] <= 2**31:
             raise ConfigError(f"scenario_seeds must be 0 <= low < high <= 2**31, got {scenario_seeds}")
@@ -109,13 +118,12 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
             raise ConfigError(f"families must be a non-empty subset of {FAMILIES}, got {families}")
         self.families = tuple(families)
         self.n_obstacles = n_obstacles
-        if not 0 <= walkers[0] <= walkers[1] <= 100:
-            raise ConfigError(f"walkers must be 0 <= low <= high <= 100, got {walkers}")
-        self.walkers = (int(walkers[0]), int(walkers[1]))
+        self.walkers = walker_range("walkers", walkers)
         self.react_to_robot = react_to_robot
         self.realism = realism_profile(realism) if isinstance(realism, str) else realism
         self.reward_config = reward or RewardConfig()
         self.replan_period = replan_period
+        self.navigation = NavigatorConfig(replan_period=replan_period, movers=movers)
         robot = self.fixed.robot if self.fixed else "turtlebot3_burger"
         self.planner = DWAPlanner(robot_profile(robot), dwa)
         self.global_planner = make_global_planner(global_planner)
@@ -149,16 +157,13 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
                 family = self.families[int(self.np_random.integers(len(self.families)))]
                 scenario_seed = int(self.np_random.integers(*self.scenario_seeds))
                 scenario = random_scenario(family, scenario_seed, n_obstacles=self.n_obstacles)
-                if self.walkers[1] > 0:
-                    rng = np.random.default_rng(scenario_seed)
-                    n = int(rng.integers(self.walkers[0], self.walkers[1] + 1))
-                    scenario = with_walkers(scenario, n, rng, self.react_to_robot)
+                scenario = with_walker_count(scenario, self.walkers, scenario_seed, self.react_to_robot)
             self.sim = Simulation(
                 scenario,
                 self.global_planner,
                 self.planner,
                 int(self.np_random.integers(2**31)),
-                navigation=NavigatorConfig(replan_period=self.replan_period),
+                navigation=self.navigation,
                 realism=self.realism,
             )
             if self.sim.reference_path is not None:
@@ -192,10 +197,12 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
             abs(change[0]) / (prof.acc_v * prof.dt) + abs(change[1]) / (prof.acc_w * prof.dt)
         )
         reward -= rc.safety * max(0.0, rc.safe_distance - robot.clearance())
+        if rc.intrusion and robot.people_distance() < PERSONAL_SPACE:
+            reward -= rc.intrusion * prof.dt
         terminated = truncated = False
         info: dict[str, Any] = {"was_valid": was_valid, "outcome": None, "mover_collision": robot.mover_collision}
         if collided:
-            reward -= rc.collision
+            reward -= rc.collision + (rc.mover_collision if robot.mover_collision else 0.0)
             terminated = True
             info["outcome"] = "collision"
             obs = build_observation(self.cycle, robot.observed_state, robot.goal, robot.scan())

@@ -47,9 +47,10 @@ from navlearn.control.learned.selector import LearnedDWAPlanner, NumpySelector
 from navlearn.control.learned.teacher import TEACHER_SETTINGS, teacher_config, teacher_index
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
-from navlearn.navigation import Step
+from navlearn.navigation import NavigatorConfig, Step
 from navlearn.presets import load_preset
-from navlearn.sim.episode import CycleHook, run_episode
+from navlearn.sim.crowds import walker_range, with_walker_count
+from navlearn.sim.episode import CycleHook, EpisodeConfig, run_episode
 from navlearn.sim.scenarios import random_scenario
 from navlearn.train.common import load_checkpoint, tensorboard_writer
 
@@ -79,6 +80,14 @@ class DataConfig:
     teacher: dict[str, dict[str, float]] = field(default_factory=lambda: copy.deepcopy(TEACHER_SETTINGS))
     """The teacher's critic settings on top of the DWA's (`DWAConfig.critic_settings`): its
     smoothness weights (`navlearn.control.learned.teacher`)."""
+    walkers: tuple[int, int] = (0, 0)
+    """Pedestrians per episode, low..high (`navlearn.sim.crowds.with_walkers`; seeded by the
+    episode's scenario seed) [-]."""
+    react_to_robot: bool = True
+    """Whether the pedestrians give way to the robot."""
+    movers: str = "off"
+    """What the DWA is told of the moving obstacles in the episodes (`NavigatorConfig.movers`:
+    off, lidar, oracle)."""
 
     def __post_init__(self) -> None:
         if not self.robots:
@@ -90,6 +99,8 @@ class DataConfig:
         check_range("DataConfig", "n_obstacles", self.n_obstacles, 0, 20)
         check_range("DataConfig", "min_length", self.min_length, 0.0, low_open=True)
         check_range("DataConfig", "max_length", self.max_length, self.min_length)
+        object.__setattr__(self, "walkers", walker_range("DataConfig.walkers", self.walkers))
+        NavigatorConfig(movers=self.movers)  # names the allowed sources
         teacher_config(self.dwa, self.teacher)
 
 
@@ -149,6 +160,7 @@ def collect_split(
 
     teacher = teacher_config(data.dwa, data.teacher)
     weights = teacher.weights
+    loop = EpisodeConfig(navigation=NavigatorConfig(movers=data.movers))
 
     def learn_from(i: int, goal: NDArray[np.float64]) -> CycleHook:
         def on_cycle(state: RobotState, scan: Scan, step: Step) -> None:
@@ -175,9 +187,10 @@ def collect_split(
             n_obstacles=data.n_obstacles,
             robot=robot,
         )
+        scenario = with_walker_count(scenario, data.walkers, seed, data.react_to_robot)
         planner = DWAPlanner(profile, teacher) if driver is None else LearnedDWAPlanner(driver, profile, data.dwa)
         goal = np.asarray(scenario.goal, dtype=np.float64)
-        run_episode(scenario, planner, seed + noise_seed, on_cycle=learn_from(i, goal))
+        run_episode(scenario, planner, seed + noise_seed, config=loop, on_cycle=learn_from(i, goal))
     n_obs = observation_size(teacher.n_candidates, len(teacher.observed))
     return {
         "obs": np.array(obs, np.float32).reshape(-1, n_obs),

@@ -43,7 +43,9 @@ from navlearn.control.learned.model import SelectorConfig, SelectorMLP, load_mod
 from navlearn.control.learned.selector import NumpySelector, shield
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
+from navlearn.navigation import NavigatorConfig
 from navlearn.presets import load_preset
+from navlearn.sim.crowds import walker_range, with_walker_count
 from navlearn.sim.env import DWASelectEnv, RewardConfig
 from navlearn.sim.scenarios import random_scenario
 from navlearn.train.bc import SPLIT_SEED_BASE, load_data, offline_metrics
@@ -86,6 +88,12 @@ class PPOConfig:
     """Reward terms (`navlearn.sim.env.RewardConfig`)."""
     dwa: DWAConfig = field(default_factory=DWAConfig)
     """The DWA whose candidates the policy chooses from (the BC model's own)."""
+    walkers: tuple[int, int] = (0, 0)
+    """Pedestrians per training and validation episode, low..high [-]."""
+    react_to_robot: bool = True
+    """Whether the pedestrians give way to the robot."""
+    movers: str = "off"
+    """What the DWA is told of the moving obstacles (`NavigatorConfig.movers`: off, lidar, oracle)."""
     eval_every: int = 8192
     """Timesteps between validation checks and checkpoints [-]."""
     eval_episodes: int = 8
@@ -108,6 +116,8 @@ class PPOConfig:
         check_finite("PPOConfig", self)
         check_range("PPOConfig", "eval_every", self.eval_every, 1, 10**9)
         check_range("PPOConfig", "eval_episodes", self.eval_episodes, 1, 10_000)
+        object.__setattr__(self, "walkers", walker_range("PPOConfig.walkers", self.walkers))
+        NavigatorConfig(movers=self.movers)  # names the allowed sources
 
 
 def preset(name: str, config: str | Path | None = None) -> PPOConfig:
@@ -183,7 +193,8 @@ def validation_return(model: SelectorMLP, config: PPOConfig) -> dict[str, float]
     for i in range(config.eval_episodes):
         seed = SPLIT_SEED_BASE["val"] + i
         scenario = random_scenario(FAMILIES[i % len(FAMILIES)], seed, n_obstacles=config.n_obstacles)
-        env = DWASelectEnv(scenario, reward=config.reward, dwa=config.dwa)
+        scenario = with_walker_count(scenario, config.walkers, seed, config.react_to_robot)
+        env = DWASelectEnv(scenario, reward=config.reward, dwa=config.dwa, movers=config.movers)
         obs, info = env.reset(seed=seed)
         total, done, outcome = 0.0, False, None
         while not done:
@@ -217,6 +228,9 @@ def train(
         "reward": config.reward,
         "scenario_seeds": PPO_SEEDS,
         "dwa": config.dwa,
+        "walkers": config.walkers,
+        "react_to_robot": config.react_to_robot,
+        "movers": config.movers,
     }
     vec = make_vec_env(DWASelectEnv, n_envs=config.n_envs, seed=config.seed, env_kwargs=env_kwargs)
     config_dict = json.loads(json.dumps(asdict(config)))

@@ -10,6 +10,9 @@ a raw cost (K,); lower is better.
 - dynamic (not in the default table): 1 / (clearance + 0.05) to the moving obstacles the planner
   was told of, each predicted on at constant velocity over the rollout's times (DWA-RL's idea of
   scoring candidates against the obstacles' motion, Patel et al. 2021), capped;
+- mover_distance, mover_time (weight 0, raw: observation features, not costs): the predicted
+  closest approach [m] to the moving obstacles along the candidate and the time [s] of it, the
+  motion features of the learned DWA's `motion` variant (`MOTION_CRITICS`);
 - smooth_v, smooth_w: the behaviour-cloning teacher's smoothness, max(0, |dv| / (acc_v dt) -
   deadzone)^2 (and the same in w): the change from the current velocity in units of the largest
   change one control period allows, squared beyond a dead zone. Weight 0 in the DWA; the teacher
@@ -120,25 +123,57 @@ def smooth_w_cost(commands, trajectories, times, min_clearance, velocity, target
     return excess * excess
 
 
-@finite_kernel
-def dynamic_cost(commands, trajectories, times, min_clearance, velocity, target, window, movers, limits, params):
-    """1 / (predicted clearance + eps) to the moving obstacles: each mover (M, 5) moves on at its
-    constant velocity, and the clearance [m] is the least over the rollout points (K, T) at their
-    times (T,) of the distance to each mover's predicted centre less both radii, capped at
-    params[0] [m] (no movers: every candidate costs the same)."""
-    cap = params[0]
-    radius = limits[6]
+@kernel
+def closest_approach(trajectories, times, movers, radius, cap):
+    """Per candidate, the predicted closest approach to the moving obstacles: each mover (M, 5)
+    moves on at its constant velocity; the distance [m] is the least over the rollout points
+    (K, T) at their times (T,) of the distance to each mover's predicted centre less both radii,
+    capped at `cap` [m], and the time [s] is the first rollout time at which it occurs (the
+    horizon's end when no mover comes within the cap). Returns (distance (K,), time (K,))."""
     k_n, t_n = trajectories.shape[0], trajectories.shape[1]
-    out = np.empty(k_n)
+    distance = np.empty(k_n)
+    when = np.empty(k_n)
     for k in range(k_n):
         best = cap
+        at = times[t_n - 1]
         for t in range(t_n):
             for m in range(movers.shape[0]):
                 dx = trajectories[k, t, 0] - (movers[m, 0] + movers[m, 2] * times[t])
                 dy = trajectories[k, t, 1] - (movers[m, 1] + movers[m, 3] * times[t])
-                best = min(best, np.sqrt(dx * dx + dy * dy) - radius - movers[m, 4])
-        out[k] = 1.0 / (max(best, 0.0) + OBSTACLE_EPS)
-    return out
+                gap = np.sqrt(dx * dx + dy * dy) - radius - movers[m, 4]
+                if gap < best:
+                    best = gap
+                    at = times[t]
+        distance[k] = best
+        when[k] = at
+    return distance, when
+
+
+@finite_kernel
+def dynamic_cost(commands, trajectories, times, min_clearance, velocity, target, window, movers, limits, params):
+    """1 / (predicted clearance + eps) to the moving obstacles: the clearance [m] is the closest
+    approach (`closest_approach`), capped at params[0] [m] (no movers: every candidate costs the
+    same)."""
+    distance, _ = closest_approach(trajectories, times, movers, limits[6], params[0])
+    return 1.0 / (np.maximum(distance, 0.0) + OBSTACLE_EPS)
+
+
+@finite_kernel
+def mover_distance_cost(commands, trajectories, times, min_clearance, velocity, target, window, movers, limits, params):
+    """The closest approach [m] to the moving obstacles along the candidate (`closest_approach`,
+    capped at params[0] [m]; negative when a predicted footprint overlaps a mover): a motion
+    feature of the learned DWA's `motion` observation, not a cost (weight 0)."""
+    distance, _ = closest_approach(trajectories, times, movers, limits[6], params[0])
+    return distance
+
+
+@finite_kernel
+def mover_time_cost(commands, trajectories, times, min_clearance, velocity, target, window, movers, limits, params):
+    """The time [s] into the rollout of the closest approach to the moving obstacles
+    (`closest_approach`; the horizon when none comes within params[0] [m]): a motion feature,
+    not a cost (weight 0)."""
+    _, when = closest_approach(trajectories, times, movers, limits[6], params[0])
+    return when
 
 
 OBSTACLE = Critic("obstacle", obstacle_cost, 0.4, feature="c_obs")
@@ -148,3 +183,7 @@ PATH = Critic("path", path_cost, 0.6, feature="c_path")
 SMOOTH_V = Critic("smooth_v", smooth_v_cost, 0.0, (("deadzone", 0.3),), normalised=False)
 SMOOTH_W = Critic("smooth_w", smooth_w_cost, 0.0, (("deadzone", 0.0),), normalised=False)
 DYNAMIC = Critic("dynamic", dynamic_cost, 0.4, (("clearance_cap", 1.5),), feature="c_dyn")
+MOVER_DISTANCE = Critic(
+    "mover_distance", mover_distance_cost, 0.0, (("distance_cap", 3.0),), normalised=False, feature="d_mover"
+)
+MOVER_TIME = Critic("mover_time", mover_time_cost, 0.0, (("distance_cap", 3.0),), normalised=False, feature="t_mover")

@@ -36,7 +36,13 @@ from navlearn.registry import CRITICS
 
 DWA_CRITICS = ("obstacle", "goal", "speed", "path", "smooth_v", "smooth_w")
 """The critics of the default table, in column order: the paper's four, then the teacher's
-smoothness (weight 0 in the DWA)."""
+smoothness (weight 0 in the DWA): the learned DWA's `paper` observation (511 values)."""
+MOTION_CRITICS = (*DWA_CRITICS, "dynamic", "mover_distance", "mover_time")
+"""The learned DWA's `motion` observation: the default table plus the dynamic critic (which the
+teacher then weighs) and, per candidate, the predicted closest approach to the movers and its time
+(7 + 63 x 11 = 700 values)."""
+OBSERVATION_VARIANTS = {"paper": DWA_CRITICS, "motion": MOTION_CRITICS}
+"""Critic tables by the name of the observation they give the learned DWA (`--dwa-config NAME`)."""
 
 
 @dataclass(frozen=True)
