@@ -9,6 +9,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from navlearn.cli.main import main
+from navlearn.errors import ConfigError
 from navlearn.evaluation.metrics import personal_space_intrusion
 from navlearn.evaluation.runner import build_trials, fingerprint, run_trial, scenario_for
 from navlearn.sim.crowds import with_walkers
@@ -44,6 +45,21 @@ def test_barn_dynamic_has_movers_and_barn_scores():
     assert scenario.robot == "jackal" and scenario.movers.carts and not scenario.movers.social.react_to_robot
     result = run_trial(trials[0])
     assert result.barn_success is not None and (result.score > 0) == result.barn_success
+
+
+def test_the_walkers_mode_switches_whether_the_people_give_way():
+    for suite, default in (("dynamic", True), ("crowd", True)):
+        own, other = (build_trials(suite, ["dwa"], runs=1, walkers=w)[0] for w in ("", "ignore"))
+        assert build_trials(suite, ["dwa"], runs=1, walkers="yield")[0].key == own.key  # the suite's own: no suffix
+        assert other.key == f"{own.key}:ignore"
+        mine, theirs = scenario_for(own).movers, scenario_for(other).movers
+        assert mine.social.react_to_robot is default and theirs.social.react_to_robot is False
+        assert [p.route for p in mine.pedestrians] == [p.route for p in theirs.pedestrians]  # the same people
+    barn = build_trials("barn_dynamic", ["dwa"], runs=1, barn_dir=BARN, worlds=[3], walkers="yield")[0]
+    assert barn.key.endswith(":0:yield") and scenario_for(barn).movers.social.react_to_robot
+    assert run_trial(barn).barn_success is not None  # scored against the world's own reference
+    with pytest.raises(ConfigError, match="--walkers must be one of"):
+        build_trials("dynamic", ["dwa"], runs=1, walkers="dance")
 
 
 def test_realism_is_in_the_fingerprint_and_beside_the_runs(tmp_path: Path, capsys):

@@ -40,6 +40,12 @@ def add_parser(sub: Any) -> None:
     add_episode_config_options(local)
     add_realism_option(local)
     add_robot_option(local)
+    local.add_argument(
+        "--walkers",
+        choices=("yield", "ignore"),
+        help="pedestrians of dynamic, crowd and barn_dynamic: they give way to the robot (yield) or walk on as if "
+        "it were not there (ignore); default the suite's (yield; barn_dynamic: ignore, as DynaBARN)",
+    )
     local.add_argument("--model", type=Path, help="model file for the learned controller (or for bc or ppo)")
     local.add_argument(
         "--runs",
@@ -117,6 +123,7 @@ def run_local(args: argparse.Namespace) -> int:
         config,
         realism,
         args.robot or "",
+        args.walkers or "",
     )
     out = args.out or DEFAULT_OUT / "eval" / args.suite
     if args.live and args.workers > 1:

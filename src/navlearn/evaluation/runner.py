@@ -138,16 +138,18 @@ def build_trials(
     config: EpisodeConfig | None = None,
     realism: RealismConfig | None = None,
     robot: str = "",
+    walkers: str = "",
 ) -> list[Trial]:
     """The paired trials of a suite: every global planner with every local planner (controller);
     `models` and `global_models` map a planner name to its model file; `config` the episodes';
     `realism` the realism profile (default ideal); `robot` a robot profile driven instead of each
-    scenario's ("" keeps them)."""
+    scenario's ("" keeps them); `walkers` "yield" or "ignore" for the pedestrians of the people's
+    suites ("" the suite's own)."""
     if runs < 1:
         raise ConfigError(f"--runs must be >= 1, got {runs}")
     if robot:
         robot_profile(robot)  # fail early, naming the known profiles
-    keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds))
+    keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds, walkers))
     models, global_models, config = models or {}, global_models or {}, config or EpisodeConfig()
     realism = realism or IDEAL
     trials = []

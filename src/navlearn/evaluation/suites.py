@@ -18,6 +18,9 @@ line.
 - `barn_dynamic`: the BARN worlds with DynaBARN-style movers (pedestrians and carts crossing the
   open space before and after the obstacle field), `runs` seeds each, scored as BARN does.
 The movers of a run are drawn from its seed: every planner meets the same people (paired trials).
+Whether the pedestrians give way to the robot is the suite's own (dynamic and crowd: they yield;
+barn_dynamic: they ignore it, as DynaBARN's do) unless `SuiteOptions.walkers` says otherwise,
+which the key then ends with (":yield", ":ignore").
 Each suite runs under any realism profile (`--realism`).
 """
 
@@ -57,8 +60,32 @@ class SuiteOptions:
     maps: Sequence[str] = ()
     barn_dir: str | Path | None = None
     worlds: Sequence[int] | None = None
+    walkers: str = ""
+    """How the pedestrians of the people's suites treat the robot: "yield" (they give way, as to
+    another person) or "ignore" (they walk on as if it were not there); "" the suite's own."""
     extra: dict[str, Any] = field(default_factory=dict)
     """Options of user-registered suites."""
+
+    def __post_init__(self) -> None:
+        if self.walkers not in ("", *WALKER_MODES):
+            raise ConfigError(f"--walkers must be one of {list(WALKER_MODES)}, got {self.walkers!r}")
+
+
+WALKER_MODES = ("yield", "ignore")
+"""The pedestrians' behaviour toward the robot (`SuiteOptions.walkers`)."""
+
+
+def with_walker_mode(key: str, options: SuiteOptions, default: str) -> str:
+    """A people's suite's key, ended by the walkers' mode when the options change the suite's."""
+    return f"{key}:{options.walkers}" if options.walkers and options.walkers != default else key
+
+
+def walker_mode(key: str, default: str) -> tuple[str, bool]:
+    """(the key without its walkers' mode, whether the pedestrians react to the robot)."""
+    head, _, mode = key.rpartition(":")
+    if mode in WALKER_MODES:
+        return head, mode == "yield"
+    return key, default == "yield"
 
 
 class Suite:
@@ -144,23 +171,32 @@ class DynamicSuite(Suite):
     name = "dynamic"
 
     def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
-        return [(f"dynamic:{base}:{seed + i}", seed + i) for base in ("static", "obstacle") for i in range(runs)]
+        return [
+            (with_walker_mode(f"dynamic:{base}:{seed + i}", options, "yield"), seed + i)
+            for base in ("static", "obstacle")
+            for i in range(runs)
+        ]
 
     def scenario(self, key: str) -> Scenario:
+        key, react = walker_mode(key, "yield")
         base, seed = key.split(":")[1:]
-        return with_walkers(load_scenario(base), 2 + int(seed) % 7, np.random.default_rng(int(seed)))
+        return with_walkers(load_scenario(base), 2 + int(seed) % 7, np.random.default_rng(int(seed)), react)
 
 
 class CrowdSuite(Suite):
     name = "crowd"
 
     def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
-        return [(f"crowd:{('office', 'hall')[i % 2]}:{seed + i}", seed + i) for i in range(runs)]
+        return [
+            (with_walker_mode(f"crowd:{('office', 'hall')[i % 2]}:{seed + i}", options, "yield"), seed + i)
+            for i in range(runs)
+        ]
 
     def scenario(self, key: str) -> Scenario:
+        key, react = walker_mode(key, "yield")
         family, seed = key.split(":")[1:]
         base = random_scenario(family, int(seed), min_length=5.0, max_length=12.0)
-        return with_crowd(base, 10 + int(seed) % 21, np.random.default_rng(int(seed)))
+        return with_crowd(base, 10 + int(seed) % 21, np.random.default_rng(int(seed)), react)
 
 
 class BarnDynamicSuite(BarnSuite):
@@ -168,14 +204,19 @@ class BarnDynamicSuite(BarnSuite):
 
     def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
         worlds = barn_worlds(options.barn_dir, options.worlds)
-        return [(f"barn_dynamic:{f}:{seed + i}", seed + i) for f in worlds for i in range(runs)]
+        return [
+            (with_walker_mode(f"barn_dynamic:{f}:{seed + i}", options, "ignore"), seed + i)
+            for f in worlds
+            for i in range(runs)
+        ]
 
     def scenario(self, key: str) -> Scenario:
+        key, react = walker_mode(key, "ignore")
         path, seed = key.partition(":")[2].rsplit(":", 1)
-        return with_barn_movers(barn_scenario(path), np.random.default_rng(int(seed)))
+        return with_barn_movers(barn_scenario(path), np.random.default_rng(int(seed)), react)
 
     def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
-        return super().score(key.rsplit(":", 1)[0], record, result)
+        return super().score(walker_mode(key, "ignore")[0].rsplit(":", 1)[0], record, result)
 
 
 def barn_worlds(barn_dir: str | Path | None, worlds: Sequence[int] | None) -> list[Path]:

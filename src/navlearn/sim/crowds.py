@@ -177,10 +177,10 @@ def with_crowd(scenario: Scenario, n: int, rng: np.random.Generator, react: bool
     return replace(scenario, name=f"{scenario.name}+{len(people)}crowd", movers=MoverSet(tuple(people), social=social))
 
 
-def with_barn_movers(scenario: Scenario, rng: np.random.Generator) -> Scenario:
+def with_barn_movers(scenario: Scenario, rng: np.random.Generator, react: bool = False) -> Scenario:
     """A BARN world with DynaBARN-style movers in its open space before and after the obstacle
     field: a pedestrian crossing left to right and back in each (y 4.2-4.8 m and 10-12.5 m of
-    BARN's frame), ignoring the robot, and 1-2 carts 0.6 x 0.4 m shuttling across at 0.2-0.8 m/s
+    BARN's frame), ignoring the robot unless `react`, and 1-2 carts 0.6 x 0.4 m shuttling across at 0.2-0.8 m/s
     (y 10.3-12 m)."""
     routes = _Routes(scenario)
     x_lo, x_hi = -3.6, -0.9
@@ -201,7 +201,7 @@ def with_barn_movers(scenario: Scenario, rng: np.random.Generator) -> Scenario:
         y = float(rng.uniform(10.3, 12.0))
         speed, phase = float(rng.uniform(0.2, 0.8)), float(rng.uniform(0.0, 3.0))
         carts.append(Cart((x_lo + 0.3, y), (x_hi - 0.3, y), speed, 0.6, 0.4, phase))
-    social = SocialForceConfig(react_to_robot=False)
+    social = SocialForceConfig(react_to_robot=react)
     movers = MoverSet(tuple(people), tuple(carts), social=social)
     return replace(scenario, name=f"{scenario.name}+movers", movers=movers)
 
