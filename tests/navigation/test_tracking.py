@@ -1,5 +1,7 @@
 """The lidar tracker on simulated scans of a walking person, and the oracle's truth."""
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -62,3 +64,17 @@ def test_oracle_reads_the_simulators_truth():
     assert np.array_equal(person.position, movers.pos[0]) and np.array_equal(person.velocity, movers.vel[0])
     assert box.position == pytest.approx([0.7, 1.0]) and box.velocity == pytest.approx([0.4, 0.0])
     assert box.radius == pytest.approx(np.hypot(0.3, 0.2))
+
+
+def test_dropped_beams_are_no_returns_and_raise_no_warning():
+    grid, lidar = _room()
+    pose = np.array([1.0, 3.0, 0.0])
+    ranges = lidar.scan(pose[None], None, np.array([[4.0, 3.0, 0.25]]))[0]
+    dropped = ranges.copy()
+    dropped[::7], dropped[3::7] = np.inf, np.nan  # a realistic lidar's dropouts, away from the person
+    person = np.abs(lidar.angles) < 0.15
+    dropped[person] = ranges[person]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        centres, radii = LidarTracker(grid).detections(pose, Scan(dropped, lidar.angles, 8.0))
+    assert len(centres) == 1 and centres[0] == pytest.approx([4.0, 3.0], abs=0.1) and 0.1 < radii[0] < 0.3

@@ -118,8 +118,9 @@ class LidarTracker:
         r = np.asarray(scan.ranges, dtype=np.float64)
         ok = np.isfinite(r) & (r > 0)
         a = pose[2] + np.asarray(scan.angles)
+        r = np.where(ok, r, 0.0)  # dropouts (inf, NaN) at the robot: no warning, never a detection
         xy = np.stack([pose[0] + r * np.cos(a), pose[1] + r * np.sin(a)], axis=1)
-        cells, inside = self.known.spec.world_to_cell(np.where(ok[:, None], xy, pose[:2]))
+        cells, inside = self.known.spec.world_to_cell(xy)
         clear = np.zeros(len(r))
         clear[inside] = self._clearance[cells[inside, 0], cells[inside, 1]]
         ok &= inside & (clear > cfg.map_margin)
