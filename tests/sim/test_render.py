@@ -55,3 +55,12 @@ def test_figures_draw_the_people(tmp_path: Path):
     assert with_people.shape == without.shape and (with_people != without).mean() > 0.001
     gif = Image.open(save_episode_animation(tmp_path / "p.gif", scenario, record, max_frames=4))
     assert gif.n_frames == 4
+
+
+def test_every_planner_of_a_figure_gets_its_own_colour():
+    from navlearn.sim.render import CONTROLLER_COLOURS, controller_colours
+
+    names = ["dwa", "dwa_dynamic", "bc_crowd", "ppo_crowd", "learned", "mine"]
+    colours = controller_colours(names)
+    assert len(set(colours.values())) == len(names)
+    assert all(colours[n] == CONTROLLER_COLOURS[n] for n in ("dwa", "dwa_dynamic", "learned"))

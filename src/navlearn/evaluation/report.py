@@ -16,7 +16,7 @@ import numpy as np
 from navlearn.atomic import atomic_path, write_text
 from navlearn.evaluation.metrics import cross_track_errors
 from navlearn.evaluation.records import METRICS, Metric, RunResult
-from navlearn.sim.render import CONTROLLER_COLOURS, draw_people
+from navlearn.sim.render import controller_colours, draw_people
 from navlearn.sim.scenarios import Scenario
 from navlearn.viz import draw_costmap, new_figure, save_figure
 
@@ -92,12 +92,13 @@ def write_figures(out: Path, scenario: Scenario, results: Sequence[RunResult]) -
     ref = np.asarray(next(iter(traj.values()))["reference"])
     if len(ref):
         ax.plot(ref[:, 0], ref[:, 1], "--", color="tab:red", lw=1.2, label="reference (first plan)")
+    colours = controller_colours(list(traj))
     first_traj = next(iter(traj.values()))
     if "people" in first_traj:
         draw_people(ax, np.asarray(first_traj["people"]), np.asarray(first_traj["people_radii"]))
     for name, t in traj.items():
         poses = np.asarray(t["poses"])
-        ax.plot(poses[:, 0], poses[:, 1], color=CONTROLLER_COLOURS.get(name, "tab:green"), lw=1.6, label=name)
+        ax.plot(poses[:, 0], poses[:, 1], color=colours[name], lw=1.6, label=name)
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(f"{scenario.name}: trajectories")
     paths = [save_figure(fig, path)]
@@ -113,7 +114,7 @@ def write_figures(out: Path, scenario: Scenario, results: Sequence[RunResult]) -
         fig, ax, path = new_figure(out / file_name, (7, 3.2))
         for name, t in traj.items():
             y = series(t)
-            ax.plot(np.arange(len(y)) * float(t["dt"]), y, color=CONTROLLER_COLOURS.get(name, "tab:green"), label=name)
+            ax.plot(np.arange(len(y)) * float(t["dt"]), y, color=colours[name], label=name)
         ax.set_xlabel("t [s]")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)

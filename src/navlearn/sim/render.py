@@ -34,9 +34,23 @@ CONTROLLER_COLOURS = {
     "neural_fallback+ppo": "tab:cyan",
     "neural_fallback+bc": "tab:pink",
     "neural_fallback+dwa": "tab:brown",
+    "dwa_dynamic": "tab:green",
 }
 """The paper draws the learned DWA (PPO-refined) in blue and the DWA in orange; behind the neural
-global planner they are drawn in cyan (PPO), pink (BC) and brown (DWA)."""
+global planner they are drawn in cyan (PPO), pink (BC) and brown (DWA); the DWA that sees motion
+in green."""
+OTHER_COLOURS = ("tab:red", "tab:olive", "black", "tab:gray", "gold", "navy", "lime", "teal")
+"""Colours of the planners the table does not name, in turn within one figure."""
+
+
+def controller_colours(names: Sequence[str]) -> dict[str, str]:
+    """A colour per planner name: the table's, else the next of OTHER_COLOURS not already used."""
+    colours = {n: CONTROLLER_COLOURS[n] for n in names if n in CONTROLLER_COLOURS}
+    spare = iter(c for c in OTHER_COLOURS if c not in colours.values())
+    for name in dict.fromkeys(names):
+        if name not in colours:
+            colours[name] = next(spare, "tab:green")
+    return colours
 
 
 def draw_scenario(ax: Axes, scenario: Scenario) -> None:
@@ -82,9 +96,10 @@ def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[E
     if records and records[0].people.size:
         draw_people(ax, records[0].people[:, :, :2], records[0].people[-1, :, 2])
     labelled: set[str] = set()
+    colours = controller_colours([rec.controller for rec in records])
     for rec in records:
         xy = np.vstack([rec.poses[:, :2], rec.final_pose[None, :2]]) if len(rec.poses) else rec.final_pose[None, :2]
-        colour = CONTROLLER_COLOURS.get(rec.controller, "tab:green")
+        colour = colours[rec.controller]
         label = None if rec.controller in labelled else f"{rec.controller}"
         labelled.add(rec.controller)
         ax.plot(xy[:, 0], xy[:, 1], "-", color=colour, lw=1.5, alpha=0.8, label=label)
@@ -140,7 +155,7 @@ def save_episode_animation(
         raise InputError("the animation draws the lidar: run the episode with keep_scans=True")
     frames = animation_frames(len(record.poses), max_frames)
     profile = robot_profile(scenario.robot)
-    colour = CONTROLLER_COLOURS.get(record.controller, "tab:green")
+    colour = controller_colours([record.controller])[record.controller]
     angles = lidar.angles
     lo, hi = _episode_bounds(scenario, record, margin)
     fig, ax, out = new_figure(out, (width, width * (hi[1] - lo[1]) / (hi[0] - lo[0]) + 1.1))
