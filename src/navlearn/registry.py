@@ -135,6 +135,16 @@ LOCAL_PLANNERS.register(
     "navlearn.control.dwa.planner:dwa_dynamic_planner",
     "the DWA with the dynamic-obstacle critic (with --movers lidar or oracle)",
 )
+LOCAL_PLANNERS.register(
+    "bc_crowd",
+    "navlearn.control.learned.selector:crowd_bc_planner",
+    "the learned DWA among people: motion observation, shipped crowd BC model (with --movers lidar or oracle)",
+)
+LOCAL_PLANNERS.register(
+    "ppo_crowd",
+    "navlearn.control.learned.selector:crowd_ppo_planner",
+    "the learned DWA among people: motion observation, shipped crowd PPO model (with --movers lidar or oracle)",
+)
 
 CRITICS = Registry("DWA critic", "navlearn.critics")
 for _name, _description in (

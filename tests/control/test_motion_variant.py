@@ -14,8 +14,12 @@ from navlearn.control.dwa.planner import DWA_CRITICS, MOTION_CRITICS, OBSERVATIO
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.control.learned.features import observation_size
 from navlearn.errors import ConfigError
+from navlearn.navigation import NavigatorConfig
+from navlearn.registry import make_local_planner
+from navlearn.sim.crowds import with_walkers
 from navlearn.sim.env import DWASelectEnv, RewardConfig
-from navlearn.sim.episode import PERSONAL_SPACE
+from navlearn.sim.episode import PERSONAL_SPACE, EpisodeConfig, run_episode
+from navlearn.sim.scenarios import load_scenario
 from navlearn.train.bc import DataConfig, collect_split
 
 MOTION = DWAConfig(critics=MOTION_CRITICS)
@@ -98,3 +102,15 @@ def test_the_env_among_walkers_penalises_intrusion_and_passes_check_env():
         returns[weight] = np.array(rewards)
     assert inside > 0
     assert returns[0.0].sum() - returns[10.0].sum() == pytest.approx(10.0 * 0.1 * inside)
+
+
+def test_the_shipped_crowd_models_read_the_motion_observation_among_walkers():
+    tuned = DWAConfig(critic_settings={"speed": {"weight": 0.3}})
+    for name in ("bc_crowd", "ppo_crowd"):
+        planner = make_local_planner(name, TURTLEBOT3_BURGER, tuned, None)
+        assert planner.selector.obs_size == 700 and planner.config.critics == MOTION_CRITICS  # type: ignore[attr-defined]
+        assert planner.config.setting("speed", "weight") == 0.3  # type: ignore[attr-defined]
+    scenario = with_walkers(load_scenario("static"), 4, np.random.default_rng(0))
+    loop = EpisodeConfig(navigation=NavigatorConfig(movers="lidar", clear_scans=True))  # walkers leave no trails
+    record = run_episode(scenario, "ppo_crowd", seed=0, config=loop)
+    assert record.outcome == "success" and record.people_distance.min() > 0.0

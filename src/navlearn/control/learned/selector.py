@@ -20,6 +20,7 @@ no faster for this small network, BENCHMARKS.md).
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from importlib.resources import files
 from pathlib import Path
 from typing import TYPE_CHECKING, Protocol
@@ -28,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlearn.control.base import RobotState, Scan
-from navlearn.control.dwa.planner import DWAConfig, DWACycle, DWAPlanner
+from navlearn.control.dwa.planner import MOTION_CRITICS, DWAConfig, DWACycle, DWAPlanner
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
 from navlearn.control.learned.features import N_CONTEXT, build_observation, observation_size, validity_of
 from navlearn.errors import ConfigError, InputError
@@ -36,12 +37,12 @@ from navlearn.errors import ConfigError, InputError
 if TYPE_CHECKING:
     from navlearn.control.learned.model import SelectorMLP
 
-SHIPPED = ("bc", "ppo")
+SHIPPED = ("bc", "ppo", "crowd_bc", "crowd_ppo")
 """Names of the models shipped in navlearn/data/models/learned_dwa_<name>.pt."""
 
 
 def shipped_model_path(name: str) -> Path:
-    """Path of a shipped model ("bc" or "ppo")."""
+    """Path of a shipped model (`SHIPPED`)."""
     if name not in SHIPPED:
         raise ConfigError(f"unknown shipped learned-DWA model {name!r}; available: {', '.join(SHIPPED)}")
     return Path(str(files("navlearn") / "data" / "models" / f"learned_dwa_{name}.pt"))
@@ -176,6 +177,26 @@ def bc_planner(profile: RobotProfile, config: DWAConfig | None = None, model: st
 def ppo_planner(profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None) -> LearnedDWAPlanner:
     """The registry's `ppo`: the learned DWA with the shipped PPO-refined model (or `model`)."""
     return LearnedDWAPlanner.from_file(model or shipped_model_path("ppo"), profile, config)
+
+
+def crowd_bc_planner(
+    profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None
+) -> LearnedDWAPlanner:
+    """The registry's `bc_crowd`: the learned DWA among people, the shipped `crowd` BC model (or
+    `model`) on the `motion` observation (the motion critics laid over `config`'s settings)."""
+    return LearnedDWAPlanner.from_file(model or shipped_model_path("crowd_bc"), profile, motion_config(config))
+
+
+def crowd_ppo_planner(
+    profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None
+) -> LearnedDWAPlanner:
+    """The registry's `ppo_crowd`: as `bc_crowd` with the shipped `crowd` PPO-refined model."""
+    return LearnedDWAPlanner.from_file(model or shipped_model_path("crowd_ppo"), profile, motion_config(config))
+
+
+def motion_config(config: DWAConfig | None) -> DWAConfig:
+    """`config` (default DWAConfig()) with the `motion` observation's critic table."""
+    return replace(config or DWAConfig(), critics=MOTION_CRITICS)
 
 
 def learned_planner(
