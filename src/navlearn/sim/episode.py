@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -24,6 +25,7 @@ from navlearn.control.dwa import DWAConfig
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import InputError
 from navlearn.navigation import Navigator, NavigatorConfig, Step
+from navlearn.navigation.navigator import Situation
 from navlearn.navigation.tracking import track_rows
 from navlearn.planning import GlobalPlanner
 from navlearn.registry import make_global_planner, make_local_planner
@@ -37,6 +39,10 @@ from navlearn.sim.scenarios import Scenario
 from navlearn.sim.world import World
 
 OUTCOMES = ("success", "collision", "timeout", "no_path")
+
+Moved = tuple[NDArray[np.float64], NDArray[np.float64], bool]
+"""A robot's motion over one period computed by a batched caller: pose (3,), velocity (2,),
+whether that pose touches the true grid."""
 
 
 @dataclass
@@ -105,7 +111,8 @@ class SimulatedRobot:
     else `navlearn.sim.drive`, its lidar the profile's for this robot unless `lidar` is given).
     `velocity` is the odometry's (the encoders'); `estimate` the pose the navigator is given. With
     `freeze_on_collision` (the ROS sim) a colliding step leaves the robot where it was, stopped;
-    without it (episodes) the robot moves into the contact pose, where the episode ends."""
+    without it (episodes) the robot moves into the contact pose, where the episode ends. `world`
+    shares one `World` of this scenario and lidar between robots (a batch, `navlearn.sim.batch`)."""
 
     def __init__(
         self,
@@ -114,13 +121,18 @@ class SimulatedRobot:
         lidar: LidarConfig | None = None,
         freeze_on_collision: bool = False,
         realism: RealismConfig | None = None,
+        world: World | None = None,
     ) -> None:
         self.scenario = scenario
         self.profile = robot_profile(scenario.robot)
         self.realism = realism or IDEAL
         if lidar is None and not self.realism.ideal:
             lidar = self.realism.robot(self.profile.name).lidar
-        self.world = World(scenario.grid, scenario.obstacles, lidar)
+        if world is None:
+            world = World(scenario.grid, scenario.obstacles, lidar)
+        elif world.known is not scenario.grid or world.lidar.config != (lidar or LidarConfig()):
+            raise InputError(f"scenario {scenario.name!r}: a shared World must be of its grid and its lidar")
+        self.world = world
         self.movers = Movers(scenario.movers, self.world.true_occupied, self.world.spec) if scenario.movers else None
         self.rng = np.random.default_rng(seed)
         self.pose = np.array(scenario.start, dtype=np.float64)
@@ -167,20 +179,37 @@ class SimulatedRobot:
         """What the robot knows of itself: the pose estimate and the odometry velocity."""
         return RobotState(self.estimate, self.velocity)
 
-    def scan(self) -> Scan:
-        """The lidar scan at the current pose, occluded by the movers (inf: no return)."""
-        if self.movers is None:
-            ranges = self.world.lidar.scan(self.pose[None], self.rng)[0]
+    def scan(self, cast: NDArray[np.float64] | None = None) -> Scan:
+        """The lidar scan at the current pose, occluded by the movers (inf: no return). `cast`:
+        this pose's exact ranges (beams,) [m] when a batched caller cast them (`Lidar.cast`; a
+        robot without movers); the noise is this robot's either way."""
+        lidar = self.world.lidar
+        if cast is None:
+            occluders = (None, None) if self.movers is None else (self.movers.discs(), self.movers.boxes())
+            exact = lidar.cast(self.pose[None], *occluders)
+        elif self.movers is None:
+            exact = np.array(cast, dtype=np.float64).reshape(1, lidar.config.beams)
         else:
-            ranges = self.world.lidar.scan(self.pose[None], self.rng, self.movers.discs(), self.movers.boxes())[0]
-        return Scan(ranges, self.world.lidar.angles, self.world.lidar.config.range_max)
+            raise InputError("a robot among movers casts its own scans (they occlude its lidar)")
+        return Scan(lidar.corrupt(exact, self.rng)[0], lidar.angles, lidar.config.range_max)
 
-    def step(self, command: ArrayLike) -> bool:
+    @property
+    def batchable(self) -> bool:
+        """Whether `step` may take a batched caller's motion (`moved`): the ideal profile, no movers."""
+        return self.drive is None and self.movers is None and not self.freeze_on_collision
+
+    def step(self, command: ArrayLike, moved: Moved | None = None) -> bool:
         """Execute a command [v, w] for one control period (the movers move with it); True if the
-        robot collided."""
+        robot collided. `moved`: (pose (3,), velocity (2,), whether that pose touches the true
+        grid) when a batched caller (`navlearn.sim.batch`) stepped this `batchable` robot already."""
         self.steps += 1
         if self.collided and self.freeze_on_collision:
             return True
+        if moved is not None:
+            if not self.batchable:
+                raise InputError("only an ideal robot without movers takes a batched caller's motion")
+            self.pose, self.velocity, self.collided = moved[0], moved[1], bool(moved[2])
+            return self.collided
         cmd = np.asarray(command, dtype=np.float64).reshape(1, 2)
         agent = self._as_agent() if self.movers is not None else None  # as the people saw it
         if self.drive is None:
@@ -239,8 +268,9 @@ class Simulation:
         lidar: LidarConfig | None = None,
         navigation: NavigatorConfig | None = None,
         realism: RealismConfig | None = None,
+        world: World | None = None,
     ) -> None:
-        self.robot = SimulatedRobot(scenario, seed, lidar, realism=realism)
+        self.robot = SimulatedRobot(scenario, seed, lidar, realism=realism, world=world)
         self.scan_period = self.robot.realism.robot(self.robot.profile.name).scan_period if self.robot.drive else 0.0
         self._next_scan = 0.0
         self._last_scan: Scan | None = None
@@ -251,21 +281,21 @@ class Simulation:
         self.reference_path = decision.path
         self.no_path_reason = "" if decision.path is not None else decision.reason
 
-    def sense(self) -> Scan:
+    def sense(self, cast: NDArray[np.float64] | None = None) -> Scan:
         """This cycle's scan, handed to the navigator with the odometry (and, when the navigator
-        follows the "oracle", the movers' truth)."""
+        follows the "oracle", the movers' truth); `cast` as in `SimulatedRobot.scan`."""
         robot, now = self.robot, self.robot.time
         if self.navigator.config.movers == "oracle" and robot.movers is not None:
             self.navigator.update_movers(track_rows(oracle_tracks(robot.movers)))
         if robot.drive is None:
-            scan = robot.scan()
+            scan = robot.scan(cast)
             self.navigator.update_odometry(robot.pose, robot.velocity, now)
             self.navigator.update_scan(scan, now)
             return scan
         robot.drive.localise(now)
         self.navigator.update_odometry(robot.estimate, robot.velocity, now)
         if self._last_scan is None or now + 1e-9 >= self._next_scan:
-            self._last_scan = robot.scan()
+            self._last_scan = robot.scan(cast)
             self._next_scan = now + self.scan_period
             self.navigator.update_scan(self._last_scan, now)
         return self._last_scan
@@ -293,6 +323,139 @@ StartHook = Callable[[Simulation], None]
 """Called once with the episode's `Simulation` before its first cycle (after its first plan)."""
 
 
+class Episode:
+    """One seeded episode, cycle by cycle (`run_episode`'s arguments, besides `world`: a `World`
+    of this scenario shared by a batch). A cycle is `begin` (sense, then the navigator's checks
+    and re-plan: a `Step` when the cycle ends early, else the `Situation` the local planner
+    chooses in), the navigator's `finish` of the local planner's command, then `end` (record and
+    move). `run_episode` runs them one episode at a time; `navlearn.evaluation.batched` runs many
+    in lock step, with the lidar, the local planners and the motion batched. `record` is complete
+    once `done`."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        controller: str | LocalPlanner = "dwa",
+        seed: int = 0,
+        lidar: LidarConfig | None = None,
+        config: EpisodeConfig | None = None,
+        model: str | Path | None = None,
+        keep_scans: bool = False,
+        global_planner: str | GlobalPlanner = "astar",
+        global_model: str | Path | None = None,
+        on_cycle: CycleHook | None = None,
+        on_start: StartHook | None = None,
+        realism: RealismConfig | None = None,
+        world: World | None = None,
+    ) -> None:
+        config = config or EpisodeConfig()
+        profile = robot_profile(scenario.robot)
+        if isinstance(controller, str):
+            local = make_local_planner(controller, profile, config.dwa, model)
+        else:
+            local = controller
+        glob = make_global_planner(global_planner, global_model) if isinstance(global_planner, str) else global_planner
+        name = controller if isinstance(controller, str) else type(controller).__name__
+        self.sim = Simulation(scenario, glob, local, seed, lidar, config.navigation, realism, world)
+        self.robot, self.navigator, self.local = self.sim.robot, self.sim.navigator, local
+        self.keep_scans, self.on_cycle = keep_scans, on_cycle
+        self.record = EpisodeRecord(scenario.name, name, seed, dt=profile.dt, goal=self.robot.goal.copy())
+        self.record.final_pose = self.robot.pose.copy()
+        self.done = False
+        if on_start is not None:
+            on_start(self.sim)
+        if self.sim.reference_path is None:
+            self.record.outcome = "no_path"
+            _record_global_plans(self.record, self.navigator)
+            self.done = True
+            return
+        self.record.reference_path = self.sim.reference_path
+        self._rows: dict[str, list[Any]] = {name: [] for name in _ROWS}
+        self._shielded = 0
+        self._state: RobotState | None = None
+        self._scan: Scan | None = None
+        if self.robot.steps >= self.robot.max_steps:  # a time limit under one period
+            self._close("success" if local.goal_reached(self.robot.observed_state) else "timeout")
+
+    def begin(self, cast: NDArray[np.float64] | None = None) -> Situation | Step:
+        """Sense (`cast` as in `SimulatedRobot.scan`) and run the navigator's checks and re-plan."""
+        self._state = self.robot.observed_state
+        self._scan = self.sim.sense(cast)
+        return self.navigator.begin(self.robot.time)
+
+    def end(
+        self,
+        step: Step,
+        clearance: float | None = None,
+        moved: Moved | None = None,
+    ) -> None:
+        """Record the cycle's step and execute its command; `clearance` (this cycle's, [m]) and
+        `moved` (as in `SimulatedRobot.step`) when a batched caller computed them."""
+        robot, rows = self.robot, self._rows
+        if step.reason == "goal_reached":
+            return self._close("success")
+        assert self._state is not None and self._scan is not None, "end() follows begin()"
+        if self.on_cycle is not None:
+            self.on_cycle(self._state, self._scan, step)
+        if self.keep_scans:
+            rows["scans"].append(self._scan.ranges)
+            path = self.navigator.path
+            if path is not None and (not self.record.plans or self.record.plans[-1][1] is not path):
+                self.record.plans.append((len(rows["times"]), path))
+        rows["times"].append(robot.time)
+        rows["poses"].append(robot.pose)
+        rows["velocities"].append(robot.velocity)
+        rows["commands"].append(step.command)
+        rows["clearance"].append(robot.clearance() if clearance is None else clearance)
+        rows["chosen"].append(step.cycle.index if step.cycle is not None else -1)
+        self._shielded += step.cycle is not None and step.cycle.shielded
+        rows["modes"].append(step.mode)
+        if robot.movers is not None:
+            rows["people"].append(robot.movers.discs())
+            rows["boxes"].append(robot.movers.boxes())
+            if len(robot.movers.pos):
+                rows["people_distance"].append(robot.people_distance())
+        if robot.drive is not None:
+            rows["estimates"].append(robot.estimate.copy())
+        if robot.step(step.command, moved):
+            return self._close("collision")
+        if robot.steps >= robot.max_steps:
+            self._close("success" if self.local.goal_reached(robot.observed_state) else "timeout")
+
+    def _close(self, outcome: str) -> None:
+        """Finish the record with its outcome."""
+        record, robot, rows = self.record, self.robot, self._rows
+        record.outcome = outcome
+        record.mover_collision = outcome == "collision" and robot.mover_collision
+        record.final_pose = robot.pose
+        record.final_velocity = robot.velocity
+        record.replans = self.navigator.replans
+        _record_global_plans(record, self.navigator)
+        record.shield_acts = self._shielded
+        if rows["times"]:
+            record.times, record.poses = np.array(rows["times"]), np.array(rows["poses"])
+            record.velocities, record.commands = np.array(rows["velocities"]), np.array(rows["commands"])
+            record.clearance, record.chosen = np.array(rows["clearance"]), np.array(rows["chosen"], np.int64)
+            record.modes = rows["modes"]
+            if rows["people"]:
+                record.people, record.boxes = np.array(rows["people"]), np.array(rows["boxes"])
+                record.people_distance = np.array(rows["people_distance"])
+            if rows["estimates"]:
+                record.estimates = np.array(rows["estimates"])
+        if self.keep_scans:
+            scans, beams = rows["scans"], len(robot.world.lidar.angles)
+            record.lidar = robot.world.lidar.config
+            record.scans = np.array(scans).reshape(len(scans), beams)
+        self.done = True
+
+
+_ROWS = (
+    "times", "poses", "velocities", "commands", "clearance", "chosen", "modes", "people", "boxes",
+    "people_distance", "estimates", "scans",
+)  # fmt: skip
+"""The per-cycle columns an `Episode` collects."""
+
+
 def run_episode(
     scenario: Scenario,
     controller: str | LocalPlanner = "dwa",
@@ -314,83 +477,17 @@ def run_episode(
     (what a ROS bag of the episode holds); `realism` the realism profile (default ideal);
     `on_start` and `on_cycle` watch the episode (a live view, data collection) and must not change
     it."""
-    config = config or EpisodeConfig()
-    profile = robot_profile(scenario.robot)
-    local = make_local_planner(controller, profile, config.dwa, model) if isinstance(controller, str) else controller
-    glob = make_global_planner(global_planner, global_model) if isinstance(global_planner, str) else global_planner
-    name = controller if isinstance(controller, str) else type(controller).__name__
-    sim = Simulation(scenario, glob, local, seed, lidar, config.navigation, realism)
-    robot, navigator = sim.robot, sim.navigator
-    record = EpisodeRecord(scenario.name, name, seed, dt=profile.dt, goal=robot.goal.copy())
-    record.final_pose = robot.pose.copy()
-    if on_start is not None:
-        on_start(sim)
-    if sim.reference_path is None:
-        record.outcome = "no_path"
-        _record_global_plans(record, navigator)
-        return record
-    record.reference_path = sim.reference_path
-    poses, vels, cmds, clear, chosen, modes = [], [], [], [], [], []
-    people, boxes, people_dist, estimates = [], [], [], []
-    times: list[float] = []
-    scans: list[NDArray[np.float64]] = []
-    shielded = 0
-    outcome = "timeout"
-    while robot.steps < robot.max_steps:
-        state = robot.observed_state
-        scan = sim.sense()
-        step = navigator.step(robot.time)
-        if step.reason == "goal_reached":
-            outcome = "success"
-            break
-        if on_cycle is not None:
-            on_cycle(state, scan, step)
-        if keep_scans:
-            scans.append(scan.ranges)
-            path = navigator.path
-            if path is not None and (not record.plans or record.plans[-1][1] is not path):
-                record.plans.append((len(times), path))
-        times.append(robot.time)
-        poses.append(robot.pose)
-        vels.append(robot.velocity)
-        cmds.append(step.command)
-        clear.append(robot.clearance())
-        chosen.append(step.cycle.index if step.cycle is not None else -1)
-        shielded += step.cycle is not None and step.cycle.shielded
-        modes.append(step.mode)
-        if robot.movers is not None:
-            people.append(robot.movers.discs())
-            boxes.append(robot.movers.boxes())
-            if len(robot.movers.pos):
-                people_dist.append(robot.people_distance())
-        if robot.drive is not None:
-            estimates.append(robot.estimate.copy())
-        if robot.step(step.command):
-            outcome = "collision"
-            break
-    else:
-        if local.goal_reached(robot.observed_state):
-            outcome = "success"
-    record.outcome = outcome
-    record.mover_collision = outcome == "collision" and robot.mover_collision
-    record.final_pose = robot.pose
-    record.final_velocity = robot.velocity
-    record.replans = navigator.replans
-    _record_global_plans(record, navigator)
-    record.shield_acts = shielded
-    if times:
-        record.times, record.poses, record.velocities = np.array(times), np.array(poses), np.array(vels)
-        record.commands, record.clearance = np.array(cmds), np.array(clear)
-        record.chosen, record.modes = np.array(chosen, np.int64), modes
-        if people:
-            record.people, record.boxes = np.array(people), np.array(boxes)
-            record.people_distance = np.array(people_dist)
-        if estimates:
-            record.estimates = np.array(estimates)
-    if keep_scans:
-        record.lidar = robot.world.lidar.config
-        record.scans = np.array(scans).reshape(len(scans), len(robot.world.lidar.angles))
-    return record
+    episode = Episode(
+        scenario, controller, seed, lidar, config, model, keep_scans, global_planner, global_model, on_cycle,
+        on_start, realism,
+    )  # fmt: skip
+    while not episode.done:
+        begun = episode.begin()
+        if isinstance(begun, Step):
+            episode.end(begun)
+        else:
+            episode.end(episode.navigator.finish(begun, episode.local.compute(begun.state, begun.scan)))
+    return episode.record
 
 
 def _record_global_plans(record: EpisodeRecord, navigator: Navigator) -> None:

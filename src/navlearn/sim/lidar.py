@@ -83,7 +83,18 @@ class Lidar:
         boxes: NDArray[np.float64] | None = None,
     ) -> NDArray[np.float64]:
         """Ranges (N, beams) [m] for robot poses (N, 3) in the world frame, occluded by discs
-        (P, 3: x, y, radius) and boxes (R, 5: x, y, heading, half length, half width) [m, rad]."""
+        (P, 3: x, y, radius) and boxes (R, 5: x, y, heading, half length, half width) [m, rad]:
+        `cast`, then `corrupt` with `rng` (one stream for all N)."""
+        return self.corrupt(self.cast(poses, discs, boxes), rng)
+
+    def cast(
+        self,
+        poses: NDArray[np.float64],
+        discs: NDArray[np.float64] | None = None,
+        boxes: NDArray[np.float64] | None = None,
+    ) -> NDArray[np.float64]:
+        """Exact ranges (N, beams) [m] (inf: no hit within range_max) for poses (N, 3), occluded by
+        discs and boxes as in `scan`; no noise, no clipping to range_min."""
         poses = np.atleast_2d(np.asarray(poses, dtype=np.float64))
         res = self.spec.resolution
         ox, oy, yaw = self.spec.origin
@@ -93,12 +104,17 @@ class Lidar:
         out = np.empty((len(poses), self.config.beams))
         _kernels.raycast(self.occupied, self.free_distance, local, self.angles, self.config.range_max / res, out)
         out *= res
-        cfg = self.config
         if (discs is not None and len(discs)) or (boxes is not None and len(boxes)):
             none = np.zeros((0, 5))
             d = none[:, :3] if discs is None else np.ascontiguousarray(discs, dtype=np.float64)
             b = none if boxes is None else np.ascontiguousarray(boxes, dtype=np.float64)
-            _kernels.occlude(poses, self.angles, d, b, cfg.range_max, out)
+            _kernels.occlude(poses, self.angles, d, b, self.config.range_max, out)
+        return out
+
+    def corrupt(self, out: NDArray[np.float64], rng: np.random.Generator | None = None) -> NDArray[np.float64]:
+        """Exact ranges (N, beams) [m] of `cast` -> measured ones, in place: noise, dropouts and
+        invalid readings drawn from `rng` (none without one), hits clipped to [range_min, range_max]."""
+        cfg = self.config
         hit = np.isfinite(out)
         if rng is not None and (cfg.noise_std > 0 or cfg.noise_per_m > 0):
             if cfg.noise_per_m > 0:
