@@ -58,6 +58,29 @@ def evaluate_cycle(
     total = weighted_sum(norm[:, OBSERVED], weights[OBSERVED])
     score = add_weighted(total, norm[:, UNOBSERVED], weights[UNOBSERVED])
     return commands, traj, raw, norm, total, score, valid, min_clear
+
+
+@finite_kernel
+def evaluate_batch(
+    poses, velocities, ranges, angles, limits, times, n_v, n_w, cap, margin, weights, params, targets, windows,
+    window_len, movers, movers_len, commands, traj, raw, norm, total, score, valid, min_clear
+):
+    for i in range(poses.shape[0]):
+        out = evaluate_cycle(
+            np.ascontiguousarray(poses[i]), np.ascontiguousarray(velocities[i]), np.ascontiguousarray(ranges[i]),
+            np.ascontiguousarray(angles[i]), np.ascontiguousarray(limits[i]), np.ascontiguousarray(times[i]), n_v,
+            n_w, cap[i], margin[i], np.ascontiguousarray(weights[i]), np.ascontiguousarray(params[i]),
+            np.ascontiguousarray(targets[i]), np.ascontiguousarray(windows[i, : window_len[i]]),
+            np.ascontiguousarray(movers[i, : movers_len[i]]),
+        )
+        commands[i] = out[0]
+        traj[i] = out[1]
+        raw[i] = out[2]
+        norm[i] = out[3]
+        total[i] = out[4]
+        score[i] = out[5]
+        valid[i] = out[6]
+        min_clear[i] = out[7]
 '''
 
 _DEPENDENCIES = (
@@ -68,15 +91,31 @@ _DEPENDENCIES = (
 )
 """Modules whose code the generated kernel runs besides the critics'."""
 
-_loaded: dict[str, Callable[..., Any]] = {}
+_loaded: dict[str, tuple[Callable[..., Any], Callable[..., Any]]] = {}
 
 
 def cycle_kernel(critics: Sequence[Critic]) -> Callable[..., Any]:
-    """`evaluate_cycle(pose, velocity, ranges, angles, limits, times, n_v, n_w, cap, margin,
+    """The cycle kernel of these critics (`kernels`)."""
+    return kernels(critics)[0]
+
+
+def batch_kernel(critics: Sequence[Critic]) -> Callable[..., Any]:
+    """`evaluate_batch(poses (N, 3), velocities (N, 2), ranges (N, B), angles (N, B), limits (N, 7),
+    times (N, T), n_v, n_w, cap (N,), margin (N,), weights (N, C), params (N, C, P), targets (N, 2),
+    windows (N, S, 2), window_len (N,), movers (N, M, 5), movers_len (N,), then the outputs, filled:
+    commands (N, K, 2), trajectories (N, K, T, 3), raw (N, K, C), normalised (N, K, C), total (N, K),
+    score (N, K), valid (N, K), min_clearance (N, K))`: `evaluate_cycle` of robot i on row i (its
+    window and movers the first window_len[i] and movers_len[i] rows), all in one call."""
+    return kernels(critics)[1]
+
+
+def kernels(critics: Sequence[Critic]) -> tuple[Callable[..., Any], Callable[..., Any]]:
+    """(`evaluate_cycle(pose, velocity, ranges, angles, limits, times, n_v, n_w, cap, margin,
     weights (C,), params (C, P), target, window, movers (M, 5)) -> (commands (K, 2), trajectories (K, T, 3),
     raw (K, C), normalised (K, C), total (K,), score (K,), valid (K,), min_clearance (K,))` for
     these critics, in their order: `total` sums the weighted normalised costs of the observed
-    critics (those with a feature name), `score` adds the others (what the DWA minimises)."""
+    critics (those with a feature name), `score` adds the others (what the DWA minimises)),
+    and its batched form (`batch_kernel`)."""
     source = _source(critics)
     digest = hashlib.sha256(source.encode()).hexdigest()
     for module in (*_DEPENDENCIES, *(c.cost.py_func.__module__ for c in critics)):
@@ -138,8 +177,8 @@ def _cache_dir() -> Path:
         return Path(tempfile.mkdtemp(prefix="navlearn-kernels-"))
 
 
-def _load(source: str, digest: str) -> Callable[..., Any]:
-    """Write the source (unless the file already holds exactly it) and import its kernel."""
+def _load(source: str, digest: str) -> tuple[Callable[..., Any], Callable[..., Any]]:
+    """Write the source (unless the file already holds exactly it) and import its kernels."""
     path = _cache_dir() / f"dwa_cycle_{digest}.py"
     try:
         current = path.read_text()
@@ -154,5 +193,4 @@ def _load(source: str, digest: str) -> Callable[..., Any]:
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module  # numba's cache finds the kernel's globals by module name
     spec.loader.exec_module(module)
-    kernel: Callable[..., Any] = module.evaluate_cycle
-    return kernel
+    return module.evaluate_cycle, module.evaluate_batch

@@ -18,7 +18,9 @@ collide by turning in place).
 
 from __future__ import annotations
 
+from collections.abc import Hashable, Sequence
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,7 +29,7 @@ from navlearn.config import check_range
 from navlearn.control.base import Command, RobotState, Scan
 from navlearn.control.dwa import _kernels
 from navlearn.control.dwa.critics import Critic
-from navlearn.control.dwa.fused import cycle_kernel
+from navlearn.control.dwa.fused import kernels
 from navlearn.control.dwa.selector import valid_argmin
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
 from navlearn.errors import ConfigError, InputError
@@ -183,7 +185,8 @@ class DWAPlanner:
         self.times: NDArray[np.float64] = self.config.rollout_dt * np.arange(1, n_t + 1, dtype=np.float64)
         p = profile
         self._limits = np.array([p.v_min, p.v_max, p.w_max, p.acc_v, p.acc_w, p.dt, p.radius])
-        self._evaluate_cycle = cycle_kernel(self.config.table)
+        self._evaluate_cycle, self.batch_kernel = kernels(self.config.table)
+        """The cycle kernel and its batched form (`navlearn.control.dwa.batch`)."""
         self._weights = self.config.weights
         self._params = self.config.params
         self.observed = self.config.observed
@@ -233,23 +236,42 @@ class DWAPlanner:
         )
         return self.path[target], self.path[self._closest : end]
 
-    def evaluate(self, state: RobotState, scan: Scan) -> DWACycle:
-        """Candidates, rollouts, raw and normalised costs and validity of one cycle (no choice)."""
+    def kernel_inputs(self, state: RobotState, scan: Scan) -> tuple[Any, ...]:
+        """The cycle kernel's arguments for this state and scan (advances the tracked path index)."""
         if len(self.path) == 0:
             raise InputError("DWAPlanner has no plan: call set_plan(path) first")
         pose = np.where(np.isfinite(state.pose), state.pose, 0.0)
         velocity = np.where(np.isfinite(state.velocity), state.velocity, 0.0)
         target, window = self._track(pose[:2])
         cfg = self.config
-        commands, traj, raw, norm, total, score, valid, min_clear = self._evaluate_cycle(
+        return (
             pose, velocity, np.asarray(scan.ranges, dtype=np.float64), np.asarray(scan.angles, dtype=np.float64),
             self._limits, self.times, cfg.n_v, cfg.n_w, cfg.clearance_cap + self.profile.radius, cfg.safety_margin,
             self._weights, self._params, target, np.ascontiguousarray(window), self.movers,
         )  # fmt: skip
-        return DWACycle(commands, traj, raw, norm, total, score, self.observed, valid, min_clear, target)
 
-    def finish(self, cycle: DWACycle, state: RobotState, index: int) -> DWACycle:
-        """Turn a chosen index (or -1) into the cycle's command, applying the special cases."""
+    def evaluate(self, state: RobotState, scan: Scan) -> DWACycle:
+        """Candidates, rollouts, raw and normalised costs and validity of one cycle (no choice)."""
+        inputs = self.kernel_inputs(state, scan)
+        commands, traj, raw, norm, total, score, valid, min_clear = self._evaluate_cycle(*inputs)
+        return DWACycle(commands, traj, raw, norm, total, score, self.observed, valid, min_clear, inputs[12])
+
+    @property
+    def choice_key(self) -> Hashable:
+        """Planners of one class with equal keys choose together (`choose`)."""
+        return None
+
+    @staticmethod
+    def choose(
+        planners: Sequence[DWAPlanner], cycles: Sequence[DWACycle], states: Sequence[RobotState], scans: Sequence[Scan]
+    ) -> list[tuple[int, bool]]:
+        """(chosen candidate or -1, whether a shield overrode the choice) of each cycle, for
+        planners of this class with one `choice_key`: the valid candidate of least score."""
+        return [(int(valid_argmin(c.score, c.valid)), False) for c in cycles]
+
+    def finish(self, cycle: DWACycle, state: RobotState, index: int, shielded: bool = False) -> DWACycle:
+        """Turn a chosen index (or -1) into the cycle's command, applying the special cases;
+        `shielded`: a shield overrode the choice."""
         if self.goal_reached(state):
             cycle.index, cycle.mode, cycle.command = -1, "goal", np.zeros(2)
         elif index < 0 or not cycle.valid[index]:
@@ -260,18 +282,24 @@ class DWAPlanner:
         else:
             cycle.index, cycle.mode, cycle.command = index, "select", cycle.commands[index].copy()
         cycle.command = self.profile.clip_command(cycle.command)
+        cycle.shielded = shielded
         self.last_cycle = cycle
         return cycle
 
     def cycle(self, state: RobotState, scan: Scan) -> DWACycle:
-        """One full DWA cycle: evaluate, choose the valid candidate of least score, apply special cases."""
+        """One full cycle: evaluate, choose (`choose`), apply the special cases."""
         cycle = self.evaluate(state, scan)
-        return self.finish(cycle, state, int(valid_argmin(cycle.score, cycle.valid)))
+        ((index, shielded),) = self.choose([self], [cycle], [state], [scan])
+        return self.finish(cycle, state, index, shielded)
 
     def compute(self, state: RobotState, scan: Scan) -> Command:
         """The command of one cycle, with its cycle as the `Command.cycle` hook."""
-        cycle = self.cycle(state, scan)
-        return Command(float(cycle.command[0]), float(cycle.command[1]), cycle.mode, cycle)
+        return command_of(self.cycle(state, scan))
+
+
+def command_of(cycle: DWACycle) -> Command:
+    """The `Command` of a finished cycle, the cycle as its hook."""
+    return Command(float(cycle.command[0]), float(cycle.command[1]), cycle.mode, cycle)
 
 
 def dwa_planner(profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None) -> DWAPlanner:

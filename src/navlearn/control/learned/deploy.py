@@ -122,3 +122,7 @@ class OnnxSelector:
     def adjusted(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
         """z~ = z + beta (1 - m) (K,)."""
         return self._run(obs, "adjusted")
+
+    def adjusted_rows(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
+        """z~ (N, K) of observations (N, 7 + 8 K), a row at a time (exactly `adjusted` of each row)."""
+        return np.stack([self.adjusted(row) for row in obs])

@@ -20,9 +20,10 @@ no faster for this small network, BENCHMARKS.md).
 from __future__ import annotations
 
 import os
+from collections.abc import Hashable, Sequence
 from importlib.resources import files
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Protocol, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -56,6 +57,8 @@ class Selector(Protocol):
     def logits(self, obs: NDArray[np.floating]) -> NDArray[np.float32]: ...
 
     def adjusted(self, obs: NDArray[np.floating]) -> NDArray[np.float32]: ...
+
+    def adjusted_rows(self, obs: NDArray[np.floating]) -> NDArray[np.float32]: ...
 
 
 def check_observation(obs: NDArray[np.floating], size: int) -> NDArray[np.float32]:
@@ -126,6 +129,19 @@ class NumpySelector:
         m = validity_of(np.asarray(obs, np.float32), self.n_costs)
         return self.logits(obs) + np.float32(self.beta) * (1.0 - m)
 
+    def adjusted_rows(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
+        """z~ (N, K) of observations (N, 7 + 8 K) in one call, each row exactly `adjusted` of that
+        row: one vector-matrix product per row (a matrix product would sum in another order)."""
+        x = np.stack([check_observation(row, self.obs_size) for row in obs])
+        m = validity_of(x, self.n_costs)
+        z = x[:, None, :]
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            z = z @ w + b
+            if i < last:
+                np.maximum(z, 0.0, out=z)
+        return z[:, 0] + np.float32(self.beta) * (1.0 - m)
+
 
 class LearnedDWAPlanner(DWAPlanner):
     """The learned DWA (module docstring); the same `LocalPlanner` interface as `DWAPlanner`."""
@@ -158,14 +174,21 @@ class LearnedDWAPlanner(DWAPlanner):
             return cls(OnnxSelector(path), profile, config)
         return cls(NumpySelector.load(path), profile, config)
 
-    def cycle(self, state: RobotState, scan: Scan) -> DWACycle:
-        """One learned cycle: evaluate, observe, adjusted logits, argmax, shield, special cases."""
-        cycle = self.evaluate(state, scan)
-        obs = build_observation(cycle, state, self.goal, scan)
-        index, acted = shield(self.selector.adjusted(obs), cycle.valid)
-        cycle = self.finish(cycle, state, index)
-        cycle.shielded = acted
-        return cycle
+    @property
+    def choice_key(self) -> Hashable:
+        """Planners of one selector choose together."""
+        return id(self.selector)
+
+    @staticmethod
+    def choose(
+        planners: Sequence[DWAPlanner], cycles: Sequence[DWACycle], states: Sequence[RobotState], scans: Sequence[Scan]
+    ) -> list[tuple[int, bool]]:
+        """The learned choice of each cycle, for planners of one selector: observe, adjusted
+        logits of all the observations in one call, argmax, shield."""
+        goals = [p.goal for p in planners]
+        obs = np.stack([build_observation(*row) for row in zip(cycles, states, goals, scans, strict=True)])
+        adjusted = cast(LearnedDWAPlanner, planners[0]).selector.adjusted_rows(obs)
+        return [shield(a, c.valid) for a, c in zip(adjusted, cycles, strict=True)]
 
 
 def bc_planner(profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None) -> LearnedDWAPlanner:

@@ -1,0 +1,68 @@
+"""The simulator's per-cycle work for many robots at once (`SimulatedRobot`s of a batch): lidar
+casts, clearances and motion, one vectorised call per shared `World` (and robot profile)
+instead of one per robot. Each robot's values are exactly those of its own call; what stays
+per robot (each robot's lidar noise, movers, the realism profile's drive) is left to it.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from navlearn.sim.episode import Moved, SimulatedRobot
+from navlearn.sim.robot import step_robots
+
+
+def _groups(robots: Sequence[SimulatedRobot]) -> list[list[int]]:
+    """Indices of the robots, grouped by their shared World and robot profile."""
+    groups: dict[tuple[int, str], list[int]] = defaultdict(list)
+    for i, robot in enumerate(robots):
+        groups[(id(robot.world), robot.profile.name)].append(i)
+    return list(groups.values())
+
+
+def cast_scans(robots: Sequence[SimulatedRobot]) -> list[NDArray[np.float64] | None]:
+    """Each robot's exact lidar ranges (beams,) [m] at its true pose (`Lidar.cast`), None for a
+    robot among movers (it casts its own)."""
+    out: list[NDArray[np.float64] | None] = [None] * len(robots)
+    for group in _groups(robots):
+        castable = [i for i in group if robots[i].movers is None]
+        if castable:
+            world = robots[castable[0]].world
+            ranges = world.lidar.cast(np.stack([robots[i].pose for i in castable]))
+            for row, i in enumerate(castable):
+                out[i] = ranges[row]
+    return out
+
+
+def clearances(robots: Sequence[SimulatedRobot]) -> list[float]:
+    """Each robot's `clearance()` [m]."""
+    out = [0.0] * len(robots)
+    for group in _groups(robots):
+        first = robots[group[0]]
+        grid = first.world.clearance(np.stack([robots[i].pose[:2] for i in group]))
+        for row, i in enumerate(group):
+            out[i] = float(grid[row]) - first.profile.radius
+    return out
+
+
+def move(robots: Sequence[SimulatedRobot], commands: Sequence[ArrayLike]) -> list[Moved | None]:
+    """Each `batchable` robot's motion under its command [v, w] for one period (`Moved`, for
+    `SimulatedRobot.step`), None for the others (they move themselves)."""
+    out: list[Moved | None] = [None] * len(robots)
+    for group in _groups(robots):
+        batch = [i for i in group if robots[i].batchable]
+        if not batch:
+            continue
+        first = robots[batch[0]]
+        poses = np.stack([robots[i].pose for i in batch])
+        velocities = np.stack([robots[i].velocity for i in batch])
+        cmds = np.stack([np.asarray(commands[i], dtype=np.float64).reshape(2) for i in batch])
+        pose, velocity = step_robots(first.profile, poses, velocities, cmds)
+        hits = first.world.collides(pose[:, :2], first.profile.radius)
+        for row, i in enumerate(batch):
+            out[i] = (pose[row], velocity[row], bool(hits[row]))
+    return out
