@@ -183,11 +183,23 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
     )
     if live:
         live.show_end(record)
+    result = trial_result(trial, suite, record, shortest_length(scenario))
+    if bag_dir is not None:
+        from navlearn.ros.bag import write_episode_bag
+
+        bag = Path(bag_dir) / re.sub(r"[^A-Za-z0-9_.=+-]+", "_", trial.name)
+        shutil.rmtree(bag, ignore_errors=True)  # left by an interrupted run of this trial
+        result.bag = str(write_episode_bag(bag, record, scenario))
+    return result
+
+
+def trial_result(trial: Trial, suite: Suite, record: EpisodeRecord, shortest: float) -> RunResult:
+    """A trial's result from its episode record: metrics, the suite's scores, trajectory arrays;
+    `shortest` is the scenario's `shortest_length` [m]."""
     summary = episode_summary(record)
     poses, velocities, _ = record.trajectory()
-    shortest = shortest_length(scenario)
     scores = suite.score(trial.key, record, summary)
-    result = RunResult(
+    return RunResult(
         **{f.name: getattr(trial, f.name) for f in fields(trial) if f.name not in ("config", "realism")},
         realism=trial.realism.name,
         id=trial.id,
@@ -209,13 +221,6 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
         }
         | _people_tracks(record),
     )
-    if bag_dir is not None:
-        from navlearn.ros.bag import write_episode_bag
-
-        bag = Path(bag_dir) / re.sub(r"[^A-Za-z0-9_.=+-]+", "_", trial.name)
-        shutil.rmtree(bag, ignore_errors=True)  # left by an interrupted run of this trial
-        result.bag = str(write_episode_bag(bag, record, scenario))
-    return result
 
 
 PEOPLE_EVERY = 5

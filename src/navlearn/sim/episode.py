@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from navlearn.control.base import LocalPlanner, RobotState, Scan
 from navlearn.control.dwa import DWAConfig
-from navlearn.control.kinematics import robot_profile
+from navlearn.control.kinematics import RobotProfile, robot_profile
 from navlearn.errors import InputError
 from navlearn.navigation import Navigator, NavigatorConfig, Step
 from navlearn.navigation.navigator import Situation
@@ -104,6 +104,14 @@ class EpisodeRecord:
         return poses, velocities, self.commands
 
 
+def lidar_config(profile: RobotProfile, realism: RealismConfig, lidar: LidarConfig | None = None) -> LidarConfig:
+    """The lidar a robot of `profile` carries: `lidar` if given, else the realism profile's for
+    it (the default lidar under the ideal profile)."""
+    if lidar is not None:
+        return lidar
+    return LidarConfig() if realism.ideal else realism.robot(profile.name).lidar
+
+
 class SimulatedRobot:
     """The world of one episode: a scenario's true grid, unmapped obstacles and movers, the
     robot's true state, its motion model and its lidar (noise from `seed`), under a realism
@@ -126,11 +134,10 @@ class SimulatedRobot:
         self.scenario = scenario
         self.profile = robot_profile(scenario.robot)
         self.realism = realism or IDEAL
-        if lidar is None and not self.realism.ideal:
-            lidar = self.realism.robot(self.profile.name).lidar
+        lidar = lidar_config(self.profile, self.realism, lidar)
         if world is None:
             world = World(scenario.grid, scenario.obstacles, lidar)
-        elif world.known is not scenario.grid or world.lidar.config != (lidar or LidarConfig()):
+        elif world.known is not scenario.grid or world.lidar.config != lidar:
             raise InputError(f"scenario {scenario.name!r}: a shared World must be of its grid and its lidar")
         self.world = world
         self.movers = Movers(scenario.movers, self.world.true_occupied, self.world.spec) if scenario.movers else None

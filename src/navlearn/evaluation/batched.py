@@ -1,0 +1,116 @@
+"""Trials of a suite in lock step: a batch of episodes (`navlearn.sim.episode.Episode`, the one
+navigation loop) advanced one control period at a time, with the work that every robot does
+every cycle done for all of them together: lidar casts, clearances and motion per shared world
+(`navlearn.sim.batch`), every DWA-family planner's cycle in one kernel call and the learned
+selector's network over all its robots in one call (`navlearn.control.dwa.batch`). The rare work
+stays per robot, in each robot's navigator: the global plan and re-plans, costmap marking, the
+lidar tracker; so do the movers and the realism profile's drive. Trials of one scenario share
+it, its World and its shortest-path length; the planners of one learned model share its network.
+
+Each run's result is exactly `runner.run_trial`'s (tests/evaluation/test_batched.py), so
+`runner.run_suite` batches whenever it can: not for runs written to bags or shown live.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from navlearn.control.base import LocalPlanner
+from navlearn.control.dwa.batch import compute_many
+from navlearn.control.dwa.planner import DWAPlanner
+from navlearn.control.kinematics import RobotProfile, robot_profile
+from navlearn.control.learned.selector import LearnedDWAPlanner
+from navlearn.errors import ConfigError
+from navlearn.evaluation.records import RunResult
+from navlearn.evaluation.runner import Trial, shortest_length, suite_of, trial_result
+from navlearn.navigation import Step
+from navlearn.navigation.navigator import Situation
+from navlearn.registry import make_local_planner
+from navlearn.sim.batch import cast_scans, clearances, move
+from navlearn.sim.episode import Episode, lidar_config
+from navlearn.sim.scenarios import Scenario
+from navlearn.sim.world import World
+
+
+def batches(trials: Sequence[Trial], size: int) -> list[list[Trial]]:
+    """The trials in batches of `size`, those of one scenario next to each other (they share it)."""
+    if size < 1:
+        raise ConfigError(f"--batch must be >= 1, got {size}")
+    order = sorted(trials, key=lambda t: (t.suite, t.key))
+    return [order[i : i + size] for i in range(0, len(order), size)]
+
+
+def run_batch(trials: Sequence[Trial]) -> list[RunResult]:
+    """Run the trials in lock step (module docstring); their results, in trial order."""
+    shared: dict[tuple[str, str], tuple[Scenario, float]] = {}
+    worlds: dict[tuple[object, ...], World] = {}
+    planners: dict[tuple[object, ...], LocalPlanner] = {}
+    episodes = []
+    for trial in trials:
+        where = (trial.suite, trial.key)
+        if where not in shared:
+            scenario = suite_of(trial.suite).scenario(trial.key)
+            shared[where] = (scenario, shortest_length(scenario))
+        scenario = shared[where][0]
+        profile = robot_profile(scenario.robot)
+        world_key = (*where, lidar_config(profile, trial.realism))
+        episode = Episode(
+            scenario,
+            _local_planner(trial, profile, planners),
+            trial.seed,
+            config=trial.config,
+            global_planner=trial.global_planner,
+            global_model=trial.global_model or None,
+            realism=trial.realism,
+            world=worlds.get(world_key),
+        )
+        worlds.setdefault(world_key, episode.robot.world)
+        episode.record.controller = trial.controller  # the registered name, as run_trial's record has it
+        episodes.append(episode)
+    lock_step(episodes)
+    return [
+        trial_result(t, suite_of(t.suite), e.record, shared[(t.suite, t.key)][1])
+        for t, e in zip(trials, episodes, strict=True)
+    ]
+
+
+def _local_planner(trial: Trial, profile: RobotProfile, made: dict[tuple[object, ...], LocalPlanner]) -> LocalPlanner:
+    """A fresh local planner for a trial; a learned one shares the network of the first planner of
+    its model in the batch (its network is stateless), so that their choices batch together."""
+    key = (trial.controller, trial.model, profile.name, id(trial.config))
+    first = made.get(key)
+    if type(first) is LearnedDWAPlanner:
+        return LearnedDWAPlanner(first.selector, first.profile, first.config)
+    planner = make_local_planner(trial.controller, profile, trial.config.dwa, trial.model or None)
+    made.setdefault(key, planner)
+    return planner
+
+
+def lock_step(episodes: Sequence[Episode]) -> None:
+    """Advance the episodes one cycle at a time, together, until every one is done."""
+    active = [e for e in episodes if not e.done]
+    while active:
+        robots = [e.robot for e in active]
+        begun = [e.begin(cast) for e, cast in zip(active, cast_scans(robots), strict=True)]
+        steps = _steps(active, begun)
+        clear = clearances(robots)
+        moved = move(robots, [step.command for step in steps])
+        for episode, step, c, m in zip(active, steps, clear, moved, strict=True):
+            episode.end(step, c, m)
+        active = [e for e in active if not e.done]
+
+
+def _steps(active: Sequence[Episode], begun: Sequence[Situation | Step]) -> list[Step]:
+    """Each episode's step of this cycle: the navigator's early exit, or the navigator's finish of
+    its local planner's command (the DWA family's computed together)."""
+    steps = {i: b for i, b in enumerate(begun) if isinstance(b, Step)}
+    situations = {i: b for i, b in enumerate(begun) if isinstance(b, Situation)}
+    dwa = {i: e.local for i, e in enumerate(active) if i in situations and isinstance(e.local, DWAPlanner)}
+    commands = compute_many(list(dwa.values()), [situations[i].state for i in dwa], [situations[i].scan for i in dwa])
+    for (i, situation), command in zip(((i, situations[i]) for i in dwa), commands, strict=True):
+        steps[i] = active[i].navigator.finish(situation, command)
+    for i, situation in situations.items():
+        if i not in dwa:
+            command = active[i].local.compute(situation.state, situation.scan)
+            steps[i] = active[i].navigator.finish(situation, command)
+    return [steps[i] for i in range(len(begun))]
