@@ -49,6 +49,12 @@ def add_parser(sub: Any) -> None:
     local.add_argument(
         "--workers", type=int, default=1, help="processes (default 1; with --live the runs go in this one)"
     )
+    local.add_argument(
+        "--batch",
+        type=int,
+        help="runs each worker steps together, batched (default 16, navlearn.evaluation.runner.BATCH; the same "
+        "results as 1, one at a time; runs with --bags or --live go one at a time)",
+    )
     local.add_argument("--out", type=Path, help="output folder (default navlearn_out/eval/SUITE)")
     local.add_argument("--bags", type=Path, help="also write every run as a ROS 2 bag (MCAP) into this folder")
     local.add_argument("--json", action="store_true", help="print one JSON object")
@@ -80,7 +86,7 @@ def add_parser(sub: Any) -> None:
 def run_local(args: argparse.Namespace) -> int:
     from navlearn.evaluation.records import aggregate
     from navlearn.evaluation.report import write_figures, write_outputs
-    from navlearn.evaluation.runner import build_trials, run_suite, scenario_for
+    from navlearn.evaluation.runner import BATCH, build_trials, run_suite, scenario_for
 
     controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
     worlds = None
@@ -120,7 +126,15 @@ def run_local(args: argparse.Namespace) -> int:
         print("live view: the runs go one at a time in this process (--workers ignored)", file=sys.stderr)
     live = live_view_from_args(args)
     try:
-        results = run_suite(trials, out, workers=args.workers, progress=not args.json, bag_dir=args.bags, live=live)
+        results = run_suite(
+            trials,
+            out,
+            workers=args.workers,
+            progress=not args.json,
+            bag_dir=args.bags,
+            live=live,
+            batch=BATCH if args.batch is None else args.batch,
+        )
     finally:
         if live:
             live.close()

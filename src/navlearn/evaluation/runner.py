@@ -253,6 +253,10 @@ def load_results(path: Path) -> dict[str, RunResult]:
     return done
 
 
+BATCH = 16
+"""Runs stepped together in one process by default (`navlearn.evaluation.batched`)."""
+
+
 def run_suite(
     trials: Sequence[Trial],
     out: Path,
@@ -260,19 +264,29 @@ def run_suite(
     progress: bool = True,
     bag_dir: Path | None = None,
     live: LiveView | None = None,
+    batch: int = BATCH,
 ) -> list[RunResult]:
     """Run the trials not already in out/runs.jsonl, appending each as it finishes; returns all
-    results in trial order. With `live`, in this process (whatever `workers`), one at a time."""
+    results in trial order. Each worker runs `batch` trials at a time in lock step
+    (`navlearn.evaluation.batched`: the same results); with `bag_dir` or `live`, or `batch` 1,
+    one at a time. With `live`, in this process (whatever `workers`)."""
+    if batch < 1:
+        raise ConfigError(f"--batch must be >= 1, got {batch}")
     out.mkdir(parents=True, exist_ok=True)
     runs_file = out / "runs.jsonl"
     done = load_results(runs_file)
     if runs_file.is_file():  # rewrite without a torn line before appending
         write_text(runs_file, "".join(json.dumps(r.to_dict()) + "\n" for r in done.values()))
     todo = [t for t in trials if t.id not in done]
+    run: Callable[[Any], list[RunResult]] = partial(_run_one, bag_dir=bag_dir, live=live)
+    items: Sequence[Any] = todo
+    if batch > 1 and bag_dir is None and live is None:
+        from navlearn.evaluation.batched import batches, run_batch
+
+        run, items = run_batch, batches(todo, batch)
     with open(runs_file, "a") as fh:
-        run = partial(run_trial, bag_dir=bag_dir, live=live)
         workers = 1 if live else workers
-        for result in _map(run, todo, workers, progress, total=len(trials), initial=len(trials) - len(todo)):
+        for result in _map(run, items, workers, progress, total=len(trials), initial=len(trials) - len(todo)):
             fh.write(json.dumps(result.to_dict()) + "\n")
             fh.flush()
             os.fsync(fh.fileno())
@@ -280,25 +294,32 @@ def run_suite(
     return [done[t.id] for t in trials]
 
 
+def _run_one(trial: Trial, bag_dir: Path | None, live: LiveView | None) -> list[RunResult]:
+    """`run_trial`, as a batch of one."""
+    return [run_trial(trial, bag_dir, live)]
+
+
 def _map(
-    fn: Callable[[Trial], RunResult],
-    items: Sequence[Trial],
+    fn: Callable[[Any], list[RunResult]],
+    items: Sequence[Any],
     workers: int,
     progress: bool,
     total: int,
     initial: int,
 ) -> Iterable[RunResult]:
-    """fn over items, in this process or over `workers` spawned processes, with a progress bar."""
+    """fn (an item -> its runs' results) over items, in this process or over `workers` spawned
+    processes, with a progress bar of runs."""
     from tqdm import tqdm
 
     bar = tqdm(total=total, initial=initial, desc="runs", unit="run", disable=not progress)
     if workers <= 1 or len(items) <= 1:
         for item in items:
-            yield fn(item)
-            bar.update()
+            results = fn(item)
+            yield from results
+            bar.update(len(results))
     else:
         with get_context("spawn").Pool(workers) as pool:
-            for result in pool.imap_unordered(fn, items):
-                yield result
-                bar.update()
+            for results in pool.imap_unordered(fn, items):
+                yield from results
+                bar.update(len(results))
     bar.close()

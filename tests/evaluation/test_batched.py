@@ -1,0 +1,119 @@
+"""Batched evaluation gives exactly the one-at-a-time runner's results."""
+
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from navlearn.errors import ConfigError
+from navlearn.evaluation.batched import batches, run_batch
+from navlearn.evaluation.records import RunResult
+from navlearn.evaluation.runner import Trial, build_trials, run_suite, run_trial
+from navlearn.evaluation.suites import Suite, SuiteOptions
+from navlearn.maps import GridMap
+from navlearn.navigation import NavigatorConfig
+from navlearn.registry import SUITES
+from navlearn.sim.episode import EpisodeConfig
+from navlearn.sim.movers import Door, MoverSet, Pedestrian, SocialForceConfig
+from navlearn.sim.realism import realism_profile
+from navlearn.sim.scenarios import Scenario
+
+
+class EndingsSuite(Suite):
+    """Two short scenarios that end badly: a walker who ignores the robot walks into it
+    ("walker": a collision), a door that stays shut ("door": a timeout)."""
+
+    name = "endings"
+
+    def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
+        return [(key, seed + i) for key in ("endings:walker", "endings:door") for i in range(runs)]
+
+    def scenario(self, key: str) -> Scenario:
+        occ = np.zeros((30, 120), bool)
+        occ[0], occ[-1], occ[:, 0], occ[:, -1] = True, True, True, True
+        if key == "endings:walker":
+            walker = Pedestrian(((3.0, 0.75), (0.3, 0.75)), speed=1.0)
+            movers = MoverSet((walker,), social=SocialForceConfig(react_to_robot=False))
+        else:
+            occ[:, 60] = True
+            occ[8:22, 60] = False
+            movers = MoverSet(doors=(Door(3.025, 0.75, heading=np.pi / 2, width=0.7, thickness=0.05, opens_at=1e3),))
+        grid = GridMap.from_occupancy(occ, 0.05)
+        return Scenario(key, grid, (1.0, 0.75, 0.0), (5.0, 0.75), time_limit=6.0, movers=movers)
+
+
+@pytest.fixture
+def endings_suite() -> Iterator[None]:
+    SUITES.register("endings", EndingsSuite)
+    yield
+    SUITES.unregister("endings")
+
+
+def _comparable(result: RunResult) -> dict[str, Any]:
+    """Every field of a result but the global planner's wall time."""
+    row = result.to_dict()
+    assert row.pop("global_plan_ms") is not None or result.global_plans == 0
+    return row
+
+
+def _mixed_trials(barn: Path) -> list[Trial]:
+    """Several suites, the DWA and both learned planners, movers with the lidar tracker, the
+    realistic profile, a collision and a timeout."""
+    tracked = EpisodeConfig(NavigatorConfig(movers="lidar"))
+    realistic = realism_profile("realistic")
+    return [
+        *build_trials("barn", ["dwa", "bc", "ppo"], 2, 0, barn_dir=barn, worlds=[3]),
+        *build_trials("random", ["dwa", "ppo"], 2, 3),
+        *build_trials("random", ["bc"], 1, 0, realism=realistic),
+        *build_trials("static", ["dwa", "ppo"], 1, 0, realism=realistic),
+        *build_trials("dynamic", ["dwa_dynamic", "bc"], 1, 2, config=tracked),
+        *build_trials("endings", ["dwa", "ppo"], 1, 0),
+    ]
+
+
+def test_batched_results_are_the_one_at_a_time_results(endings_suite: None, external_data: Path) -> None:
+    trials = _mixed_trials(external_data / "barn")
+    alone = [run_trial(t) for t in trials]
+    together = run_batch(trials)
+    assert {r.outcome.value for r in alone} == {"success", "collision", "timeout"}
+    assert any(r.mover_collision for r in alone) and any(r.realism == "realistic" for r in alone)
+    assert [r.id for r in together] == [t.id for t in trials]
+    for a, b in zip(alone, together, strict=True):
+        assert _comparable(a) == _comparable(b), a.id
+
+
+def test_run_suite_batches_and_resumes_to_the_same_rows(tmp_path: Path) -> None:
+    trials = build_trials("random", ["dwa", "bc"], 3, 0)
+    one = run_suite(trials, tmp_path / "one", progress=False, batch=1)
+    run_suite(trials[:2], tmp_path / "many", progress=False, batch=4)  # an interrupted suite
+    many = run_suite(trials, tmp_path / "many", workers=2, progress=False, batch=4)
+    assert [_comparable(r) for r in one] == [_comparable(r) for r in many]
+    assert len((tmp_path / "many" / "runs.jsonl").read_text().splitlines()) == len(trials)
+
+
+def test_batches_keep_a_scenario_together_and_reject_a_bad_size(tmp_path: Path) -> None:
+    trials = build_trials("random", ["dwa", "bc", "ppo"], 4, 0)
+    split = batches(trials, 3)
+    assert [len(b) for b in split] == [3, 3, 3, 3] and all(len({t.key for t in b}) == 1 for b in split)
+    assert sorted(t.id for b in split for t in b) == sorted(t.id for t in trials)
+    with pytest.raises(ConfigError, match="--batch must be >= 1"):
+        batches(trials, 0)
+    with pytest.raises(ConfigError, match="--batch must be >= 1"):
+        run_suite(trials, tmp_path, batch=0)
+
+
+def test_a_shared_world_must_be_the_scenarios(endings_suite: None) -> None:
+    from navlearn.errors import InputError
+    from navlearn.sim.episode import SimulatedRobot
+
+    suite = EndingsSuite()
+    walker, door = suite.scenario("endings:walker"), suite.scenario("endings:door")
+    robot = SimulatedRobot(walker)
+    with pytest.raises(InputError, match="a shared World must be of its grid"):
+        SimulatedRobot(door, world=robot.world)
+    with pytest.raises(InputError, match="casts its own scans"):
+        robot.scan(np.zeros(robot.world.lidar.config.beams))
+    with pytest.raises(InputError, match="batched caller's motion"):
+        robot.step([0.0, 0.0], (robot.pose, robot.velocity, False))
