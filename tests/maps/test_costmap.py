@@ -5,7 +5,7 @@ from hypothesis import strategies as st
 
 from navlearn.errors import ConfigError
 from navlearn.maps import Costmap, GridMap
-from navlearn.maps.costmap import static_costs
+from navlearn.maps.costmap import GrowingCostmap, static_costs
 from tests.reference.inflation_reference import reference_inflation
 
 
@@ -59,3 +59,23 @@ def test_scale_mode_static_costs():
 def test_bad_radius_is_named():
     with pytest.raises(ConfigError, match="robot_radius"):
         Costmap.from_grid(GridMap(np.zeros((3, 3), np.int8), 0.05), robot_radius=-0.1)
+
+
+def test_a_growing_costmap_is_the_costmap_of_the_grown_map():
+    rng = np.random.default_rng(0)
+    data = np.where(rng.random((60, 80)) < 0.02, 100, 0).astype(np.int8)
+    data[rng.random(data.shape) < 0.02] = -1
+    grid = GridMap(data, 0.05, (-1.0, 2.0, 0.0))
+    for radius, inflation, scaling in ((0.105, 0.55, 3.0), (0.25, 0.3, 10.0)):
+        growing, grown = GrowingCostmap(grid, radius, inflation, scaling), data.copy()
+        for k in range(12):
+            n = int(rng.integers(1, 30))
+            rows, cols = rng.integers(0, 60, n), rng.integers(0, 80, n)
+            if k % 3 == 0:  # a wall along a row, clipped at the edge
+                rows[:], cols = rows[0], np.minimum(cols[0] + np.arange(n), 79)
+            growing.add(rows, cols)
+            grown[rows, cols] = 100
+            expected = Costmap.from_grid(GridMap(grown.copy(), 0.05, (-1.0, 2.0, 0.0)), radius, inflation, scaling)
+            assert np.array_equal(growing.costmap().data, expected.data)
+    growing.add(np.zeros(0, np.int64), np.zeros(0, np.int64))  # nothing added: no change
+    assert np.array_equal(growing.costmap().data, expected.data)

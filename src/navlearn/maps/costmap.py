@@ -134,19 +134,70 @@ def inflate(
     cost_scaling_factor: float,
 ) -> NDArray[np.uint8]:
     """Nav2 inflation of a static cost array around its lethal (254) cells."""
-    lethal = static == LETHAL
+    layer = inflation_layer(static == LETHAL, resolution, inscribed_radius, inflation_radius, cost_scaling_factor)
+    return combine(static, layer)
+
+
+def inflation_layer(
+    lethal: NDArray[np.bool_],
+    resolution: float,
+    inscribed_radius: float,
+    inflation_radius: float,
+    cost_scaling_factor: float,
+) -> NDArray[np.uint8]:
+    """The inflation layer alone (uint8, 0 beyond the inflation radius) around lethal cells."""
     if not lethal.any():
-        return static.copy()
+        return np.zeros(lethal.shape, np.uint8)
     dist = distance_transform_edt(~lethal) * resolution
     # cells inside the inscribed radius get INSCRIBED below; clamping their exponent keeps exp finite
     decay = (INSCRIBED - 1) * np.exp(-cost_scaling_factor * np.maximum(dist - inscribed_radius, 0.0))
     inflated = np.where(dist <= inflation_radius, np.floor(decay), 0.0)
     inflated = np.where(dist <= inscribed_radius, INSCRIBED, inflated)
-    inflated = np.where(lethal, LETHAL, inflated).astype(np.uint8)
-    out = np.maximum(static, inflated)
+    return np.where(lethal, LETHAL, inflated).astype(np.uint8)
+
+
+def combine(static: NDArray[np.uint8], layer: NDArray[np.uint8]) -> NDArray[np.uint8]:
+    """Each cell's larger cost of the static and the inflation layer; an unknown cell only
+    overwritten by a cost >= inscribed."""
+    out = np.maximum(static, layer)
     unknown = static == NO_INFORMATION
-    out[unknown] = np.where(inflated[unknown] >= INSCRIBED, inflated[unknown], NO_INFORMATION)
+    out[unknown] = np.where(layer[unknown] >= INSCRIBED, layer[unknown], NO_INFORMATION)
     return out
+
+
+class GrowingCostmap:
+    """The costmap of a map that only gains lethal cells (a re-planner's map plus the lidar
+    returns seen), updated near the added cells only. An added obstacle can only shorten each
+    cell's distance to its nearest lethal cell and the inflated cost only falls with the
+    distance, so the inflation layer after `add` is the larger of the old layer and the added
+    cells' own: exactly `Costmap.from_grid` of the grown map, without its distance transform of
+    the whole grid."""
+
+    def __init__(self, grid: GridMap, robot_radius: float, inflation_radius: float, cost_scaling_factor: float) -> None:
+        self.resolution, self.origin = grid.resolution, grid.origin
+        self.radii = (robot_radius, inflation_radius, cost_scaling_factor)
+        self.static = static_costs(grid.data, track_unknown=True, trinary=True, lethal_threshold=100)
+        self.layer = inflation_layer(self.static == LETHAL, grid.resolution, *self.radii)
+        self.margin = int(np.ceil(inflation_radius / grid.resolution)) + 1
+        """Cells [-] around an added cell within which its inflation can reach."""
+
+    def add(self, rows: NDArray[np.int64], cols: NDArray[np.int64]) -> None:
+        """Make the cells (rows, cols) lethal (occupied)."""
+        fresh = self.static[rows, cols] != LETHAL
+        rows, cols = rows[fresh], cols[fresh]
+        if not len(rows):
+            return
+        self.static[rows, cols] = LETHAL
+        r0, c0 = max(int(rows.min()) - self.margin, 0), max(int(cols.min()) - self.margin, 0)
+        r1, c1 = int(rows.max()) + self.margin + 1, int(cols.max()) + self.margin + 1
+        added = np.zeros((min(r1, self.static.shape[0]) - r0, min(c1, self.static.shape[1]) - c0), bool)
+        added[rows - r0, cols - c0] = True
+        window = self.layer[r0 : r0 + added.shape[0], c0 : c0 + added.shape[1]]
+        np.maximum(window, inflation_layer(added, self.resolution, *self.radii), out=window)
+
+    def costmap(self, name: str = "") -> Costmap:
+        """The costmap now."""
+        return Costmap(combine(self.static, self.layer), self.resolution, self.origin, name)
 
 
 def costs_of(grid_or_costmap: Costmap | GridMap) -> NDArray[np.uint8]:

@@ -40,7 +40,7 @@ from navlearn.control.dwa import DWACycle
 from navlearn.control.kinematics import RobotProfile
 from navlearn.errors import ConfigError
 from navlearn.maps import OCCUPIED, Costmap, CostmapConfig, GridMap
-from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION
+from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION, GrowingCostmap
 from navlearn.navigation.tracking import LidarTracker, TrackerConfig, track_rows
 from navlearn.planning import GlobalPlanner
 
@@ -150,7 +150,9 @@ class Navigator:
         """Global plans answered by the global planner's fallback (`PlanResult.fallback`)."""
         self._seen: NDArray[np.bool_] | None = None
         self._seen_costmap: Costmap | None = None
-        """The costmap of the map plus the returns seen (rebuilt when a return marks a new cell)."""
+        """The costmap of the map plus the returns seen (renewed when a return marks a new cell)."""
+        self._growing: GrowingCostmap | None = None
+        """That costmap, updated near the cells marked (once built; not with `clear_scans`)."""
         self._pending: NDArray[np.float64] | None = None
         self._odom: tuple[NDArray[np.float64], NDArray[np.float64], float] | None = None
         self._scan: tuple[Scan, float] | None = None
@@ -166,6 +168,7 @@ class Navigator:
         self._seen = grid.occupied.copy()
         self.costmap = self._costmap(grid)
         self._seen_costmap = self.costmap
+        self._growing = None
         self._planned_at = -np.inf
         if self.config.movers == "lidar":
             self._tracker = LidarTracker(grid, self.config.tracker)
@@ -261,6 +264,8 @@ class Navigator:
         if not self._seen[rows, cols].all():
             self._seen[rows, cols] = True
             self._seen_costmap = None
+            if self._growing is not None:
+                self._growing.add(rows, cols)
 
     def _clear(self, scan: Scan, pose: NDArray[np.float64]) -> None:
         """Unmark the cells along each beam with a return, sampled every half cell up to one cell
@@ -283,10 +288,17 @@ class Navigator:
         """A path (N, 2) from the current position to `goal` on the map plus the returns seen,
         handed to the local planner; or why there is none."""
         assert self.grid is not None and self._seen is not None and self._odom is not None
-        if self._seen_costmap is None:
-            grid = self.grid
+        if self._seen_costmap is None and self._growing is not None:
+            self._seen_costmap = self._growing.costmap()
+        elif self._seen_costmap is None:
+            grid, cfg = self.grid, self.config.costmap
             known = GridMap(np.where(self._seen, OCCUPIED, grid.data).astype(np.int8), grid.resolution, grid.origin)
-            self._seen_costmap = self._costmap(known)
+            if self.config.clear_scans:  # cells may be unmarked: the whole costmap again
+                self._seen_costmap = self._costmap(known)
+            else:
+                args = (self.profile.radius, cfg.inflation_radius, cfg.cost_scaling)
+                self._growing = GrowingCostmap(known, *args)
+                self._seen_costmap = self._growing.costmap(known.name)
         costmap = self._seen_costmap
         start = self._odom[0][:2]
         t0 = time.perf_counter()
