@@ -16,11 +16,11 @@ from navlearn.sim.episode import Moved, SimulatedRobot
 from navlearn.sim.robot import step_robots
 
 
-def _groups(robots: Sequence[SimulatedRobot]) -> list[list[int]]:
-    """Indices of the robots, grouped by their shared World and robot profile."""
+def _groups(robots: Sequence[SimulatedRobot], by_world: bool = True) -> list[list[int]]:
+    """Indices of the robots, grouped by their robot profile and (`by_world`) their shared World."""
     groups: dict[tuple[int, str], list[int]] = defaultdict(list)
     for i, robot in enumerate(robots):
-        groups[(id(robot.world), robot.profile.name)].append(i)
+        groups[(id(robot.world) if by_world else 0, robot.profile.name)].append(i)
     return list(groups.values())
 
 
@@ -51,18 +51,26 @@ def clearances(robots: Sequence[SimulatedRobot]) -> list[float]:
 
 def move(robots: Sequence[SimulatedRobot], commands: Sequence[ArrayLike]) -> list[Moved | None]:
     """Each `batchable` robot's motion under its command [v, w] for one period (`Moved`, for
-    `SimulatedRobot.step`), None for the others (they move themselves)."""
+    `SimulatedRobot.step`), None for the others (they move themselves): one motion step per
+    robot profile, one collision check per World."""
+    batch = [i for i, robot in enumerate(robots) if robot.batchable]
+    poses: dict[int, NDArray[np.float64]] = {}
+    velocities: dict[int, NDArray[np.float64]] = {}
+    for group in _groups([robots[i] for i in batch], by_world=False):
+        members = [batch[g] for g in group]
+        pose, velocity = step_robots(
+            robots[members[0]].profile,
+            np.stack([robots[i].pose for i in members]),
+            np.stack([robots[i].velocity for i in members]),
+            np.stack([np.asarray(commands[i], dtype=np.float64).reshape(2) for i in members]),
+        )
+        poses.update(zip(members, pose, strict=True))
+        velocities.update(zip(members, velocity, strict=True))
     out: list[Moved | None] = [None] * len(robots)
-    for group in _groups(robots):
-        batch = [i for i in group if robots[i].batchable]
-        if not batch:
-            continue
-        first = robots[batch[0]]
-        poses = np.stack([robots[i].pose for i in batch])
-        velocities = np.stack([robots[i].velocity for i in batch])
-        cmds = np.stack([np.asarray(commands[i], dtype=np.float64).reshape(2) for i in batch])
-        pose, velocity = step_robots(first.profile, poses, velocities, cmds)
-        hits = first.world.collides(pose[:, :2], first.profile.radius)
-        for row, i in enumerate(batch):
-            out[i] = (pose[row], velocity[row], bool(hits[row]))
+    for group in _groups([robots[i] for i in batch]):
+        members = [batch[g] for g in group]
+        first = robots[members[0]]
+        hits = first.world.collides(np.stack([poses[i][:2] for i in members]), first.profile.radius)
+        for i, hit in zip(members, hits, strict=True):
+            out[i] = (poses[i], velocities[i], bool(hit))
     return out
