@@ -156,3 +156,30 @@ def rect_distances(xy, rects):
             ey = max(abs(-s * ox + c * oy) - rects[k, 4], 0.0)
             out[n, k] = np.sqrt(ex * ex + ey * ey)
     return out
+
+
+@kernel
+def count_finite(values):
+    """Number of finite values of a contiguous array (any shape)."""
+    n = 0
+    for x in values.ravel():
+        n += np.isfinite(x)
+    return n
+
+
+@kernel
+def add_noise(ranges, draws, noise_std, noise_per_m, range_min, range_max):
+    """In place, over the finite ranges of a contiguous array in C order, the k-th taking draws[k]
+    (none: no noise): r + draws[k] (std already in the draws, noise_per_m 0), else
+    r + draws[k] * max(noise_std, noise_per_m * r) (standard normal draws); then clipped to
+    [range_min, range_max]. The same IEEE operations as numpy's masked form."""
+    flat = ranges.ravel()
+    k = 0
+    for i in range(flat.shape[0]):
+        r = flat[i]
+        if not np.isfinite(r):
+            continue
+        if draws.shape[0]:
+            r = r + draws[k] * max(noise_std, noise_per_m * r) if noise_per_m > 0.0 else r + draws[k]
+            k += 1
+        flat[i] = min(max(r, range_min), range_max)

@@ -115,14 +115,12 @@ class Lidar:
         """Exact ranges (N, beams) [m] of `cast` -> measured ones, in place: noise, dropouts and
         invalid readings drawn from `rng` (none without one), hits clipped to [range_min, range_max]."""
         cfg = self.config
-        hit = np.isfinite(out)
+        out = np.ascontiguousarray(out, dtype=np.float64)
+        draws = np.zeros(0)
         if rng is not None and (cfg.noise_std > 0 or cfg.noise_per_m > 0):
-            if cfg.noise_per_m > 0:
-                std = np.maximum(cfg.noise_std, cfg.noise_per_m * out[hit])
-                out[hit] += rng.normal(0.0, 1.0, size=int(hit.sum())) * std
-            else:
-                out[hit] += rng.normal(0.0, cfg.noise_std, size=int(hit.sum()))
-        out[hit] = np.clip(out[hit], cfg.range_min, cfg.range_max)
+            hits = _kernels.count_finite(out)
+            draws = rng.normal(0.0, 1.0 if cfg.noise_per_m > 0 else cfg.noise_std, size=hits)
+        _kernels.add_noise(out, draws, cfg.noise_std, cfg.noise_per_m, cfg.range_min, cfg.range_max)
         if rng is not None and cfg.dropout + cfg.invalid > 0:
             u = rng.random(out.shape)
             out[u < cfg.dropout] = np.inf
