@@ -44,7 +44,6 @@ def run_batch(trials: Sequence[Trial]) -> list[RunResult]:
     """Run the trials in lock step (module docstring); their results, in trial order."""
     shared: dict[tuple[str, str], tuple[Scenario, float]] = {}
     worlds: dict[tuple[object, ...], World] = {}
-    planners: dict[tuple[object, ...], LocalPlanner] = {}
     episodes = []
     for trial in trials:
         where = (trial.suite, trial.key)
@@ -56,7 +55,7 @@ def run_batch(trials: Sequence[Trial]) -> list[RunResult]:
         world_key = (*where, lidar_config(profile, trial.realism))
         episode = Episode(
             scenario,
-            _local_planner(trial, profile, planners),
+            _local_planner(trial, profile),
             trial.seed,
             config=trial.config,
             global_planner=trial.global_planner,
@@ -74,15 +73,22 @@ def run_batch(trials: Sequence[Trial]) -> list[RunResult]:
     ]
 
 
-def _local_planner(trial: Trial, profile: RobotProfile, made: dict[tuple[object, ...], LocalPlanner]) -> LocalPlanner:
+_NETWORKS: dict[tuple[str, str, str, str], LearnedDWAPlanner] = {}
+"""The first learned planner made in this process per controller, model file, trial fingerprint
+(the model file's contents, the config) and robot profile."""
+
+
+def _local_planner(trial: Trial, profile: RobotProfile) -> LocalPlanner:
     """A fresh local planner for a trial; a learned one shares the network of the first planner of
-    its model in the batch (its network is stateless), so that their choices batch together."""
-    key = (trial.controller, trial.model, profile.name, id(trial.config))
-    first = made.get(key)
-    if type(first) is LearnedDWAPlanner:
+    its controller, model file contents and config in this process (a network is stateless), so
+    that the network loads once and their choices batch together."""
+    key = (trial.controller, trial.model, trial.fingerprint, profile.name)
+    if key in _NETWORKS:
+        first = _NETWORKS[key]
         return LearnedDWAPlanner(first.selector, first.profile, first.config)
     planner = make_local_planner(trial.controller, profile, trial.config.dwa, trial.model or None)
-    made.setdefault(key, planner)
+    if type(planner) is LearnedDWAPlanner:
+        _NETWORKS[key] = planner
     return planner
 
 
