@@ -111,6 +111,21 @@ def test_numpy_selector_matches_torch():
         assert np.allclose(selector.adjusted(obs), expected, atol=1e-4)
 
 
+def test_rows_of_observations_give_exactly_each_rows_logits():
+    selector = NumpySelector.from_model(_model(seed=4, hidden=(64, 32)))
+    rng = np.random.default_rng(2)
+    for n in (1, 2, 7, 16):
+        obs = rng.normal(size=(n, 511)).astype(np.float32)
+        obs[:, 7 + 7 :: 8] = rng.integers(0, 2, (n, 63))
+        assert np.array_equal(selector.adjusted_rows(obs), np.stack([selector.adjusted(o) for o in obs]))
+    with pytest.raises(InputError, match=r"shape \(N, 511\)"):
+        selector.adjusted_rows(np.zeros(511, np.float32))
+    bad = np.zeros((2, 511), np.float32)
+    bad[1, 3] = np.inf
+    with pytest.raises(InputError, match="NaN or infinite"):
+        selector.adjusted_rows(bad)
+
+
 def test_bad_observations_raise_input_error():
     selector = NumpySelector.from_model(_model())
     obs = np.zeros(511, np.float32)

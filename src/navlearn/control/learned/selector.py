@@ -61,11 +61,13 @@ class Selector(Protocol):
     def adjusted_rows(self, obs: NDArray[np.floating]) -> NDArray[np.float32]: ...
 
 
-def check_observation(obs: NDArray[np.floating], size: int) -> NDArray[np.float32]:
-    """One raw observation as float32 (size,); InputError on a wrong shape or non-finite values."""
+def check_observation(obs: NDArray[np.floating], size: int, rows: bool = False) -> NDArray[np.float32]:
+    """One raw observation as float32 (size,), or with `rows` observations (N, size); InputError
+    on a wrong shape or non-finite values."""
     x = np.asarray(obs, np.float32)
-    if x.shape != (size,):
-        raise InputError(f"the observation must have shape ({size},), got {x.shape}")
+    if x.shape[-1:] != (size,) or x.ndim != 1 + rows:
+        shape = f"(N, {size})" if rows else f"({size},)"
+        raise InputError(f"the observation must have shape {shape}, got {x.shape}")
     if not np.isfinite(x).all():
         raise InputError("the observation holds NaN or infinite values")
     return x
@@ -132,7 +134,7 @@ class NumpySelector:
     def adjusted_rows(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
         """z~ (N, K) of observations (N, 7 + 8 K) in one call, each row exactly `adjusted` of that
         row: one vector-matrix product per row (a matrix product would sum in another order)."""
-        x = np.stack([check_observation(row, self.obs_size) for row in obs])
+        x = check_observation(obs, self.obs_size, rows=True)
         m = validity_of(x, self.n_costs)
         z = x[:, None, :]
         last = len(self.weights) - 1
