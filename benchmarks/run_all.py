@@ -7,8 +7,9 @@ Each job runs in its own process (`sys.executable`), so that its peak resident m
 against pyastar2d (`bench_astar.py`), the neural planner against A* (`bench_neural.py`,
 `bench_neural_scaling.py`), the DWA and learned-DWA control cycles (`bench_learned_dwa.py`), DWA
 against a scalar cycle and the simulator against ir-sim (`bench_dwa_sim.py`), and the wall time
-and peak memory of `navlearn evaluate local` on the random and BARN suites (dwa, bc, ppo) and of
-`navlearn demo`. The JSON holds every job's own output (`results`) and a flat `summary` of the
+and peak memory of `navlearn evaluate local` on the random and BARN suites (dwa, bc, ppo; BARN at
+one run per world and at issue 17's 250 worlds, `--runs 5`), batched as by default and one run at
+a time (`--batch 1`, the `_one_at_a_time` jobs), and of `navlearn demo`. The JSON holds every job's own output (`results`) and a flat `summary` of the
 numbers issue 17 tracks; no thresholds are checked here (BENCHMARKS.md says what they mean).
 
 `--smoke` runs every job at its smallest (seconds each, a minute or two in all): the test suite
@@ -31,15 +32,20 @@ from typing import Any
 HERE = Path(__file__).resolve().parent
 BARN = HERE.parent / "tests" / "data" / "external" / "barn"
 
+RANDOM = ["-m", "navlearn.cli.main", "evaluate", "local", "--suite", "random"]
+BARN_SUITE = ["-m", "navlearn.cli.main", "evaluate", "local", "--suite", "barn", "--barn-dir", str(BARN)]
+
 FULL: dict[str, list[str]] = {
     "astar": ["bench_astar.py"],
     "neural": ["bench_neural.py"],
     "neural_scaling": ["bench_neural_scaling.py", "--sides", "100", "200", "500", "1000", "2000"],
     "control_cycle": ["bench_learned_dwa.py", "--cycles", "300", "--repeats", "5"],
     "dwa_sim": ["bench_dwa_sim.py"],
-    "suite_random": ["-m", "navlearn.cli.main", "evaluate", "local", "--suite", "random", "--runs", "100"],
-    "suite_barn": ["-m", "navlearn.cli.main", "evaluate", "local", "--suite", "barn", "--barn-dir", str(BARN)]
-    + ["--runs", "1"],  # one run per world, as BARN scores them
+    "suite_random": [*RANDOM, "--runs", "100"],
+    "suite_random_one_at_a_time": [*RANDOM, "--runs", "100", "--batch", "1"],
+    "suite_barn": [*BARN_SUITE, "--runs", "1"],  # one run per world, as BARN scores them
+    "suite_barn250": [*BARN_SUITE, "--runs", "5"],  # issue 17's 250 worlds: the 50 vendored, 5 seeds each
+    "suite_barn250_one_at_a_time": [*BARN_SUITE, "--runs", "5", "--batch", "1"],
     "demo": ["-m", "navlearn.cli.main", "demo"],
 }
 """Each job's command after `python` (a script of this folder, or a module)."""
@@ -51,6 +57,18 @@ SMOKE: dict[str, list[str]] = {
     "control_cycle": ["bench_learned_dwa.py", "--cycles", "10", "--repeats", "1"],
     "dwa_sim": ["bench_dwa_sim.py", "--cycles", "5", "--envs", "2", "--steps", "5"],
     "suite_random": ["-m", "navlearn.cli.main", "evaluate", "local", "--suite", "static", "--runs", "1"],
+    "suite_random_one_at_a_time": [
+        "-m",
+        "navlearn.cli.main",
+        "evaluate",
+        "local",
+        "--suite",
+        "static",
+        "--runs",
+        "1",
+        "--batch",
+        "1",
+    ],  # fmt: skip
     "suite_barn": [
         "-m",
         "navlearn.cli.main",
@@ -124,7 +142,7 @@ def summarise(results: dict[str, dict[str, Any]]) -> dict[str, Any]:
         out["sim_steps_per_s"] = {k: v for k, v in rates.items() if k != "ir-sim"}
         peer = rates.get("ir-sim")
         out["sim_over_irsim"] = {k: v / peer for k, v in rates.items() if k != "ir-sim"} if peer else None
-    for name in ("suite_random", "suite_barn", "demo"):
+    for name in (*(n for n in FULL if n.startswith("suite_")), "demo"):
         if name in results:
             out[f"{name}_wall_s"] = results[name]["wall_s"]
             out[f"{name}_peak_rss_mb"] = results[name]["peak_rss_mb"]
