@@ -6,11 +6,12 @@ Each job runs in its own process (`sys.executable`), so that its peak resident m
 (`os.wait4`'s ru_maxrss: the largest of the process and the children it waited for). Jobs: A*
 against pyastar2d (`bench_astar.py`), the neural planner against A* (`bench_neural.py`,
 `bench_neural_scaling.py`), the DWA and learned-DWA control cycles (`bench_learned_dwa.py`), DWA
-against a scalar cycle and the simulator against ir-sim (`bench_dwa_sim.py`), and the wall time
-and peak memory of `navlearn evaluate local` on the random and BARN suites (dwa, bc, ppo; BARN at
-one run per world and at issue 17's 250 worlds, `--runs 5`), batched as by default and one run at
-a time (`--batch 1`, the `_one_at_a_time` jobs), and of `navlearn demo`. The JSON holds every job's own output (`results`) and a flat `summary` of the
-numbers issue 17 tracks; no thresholds are checked here (BENCHMARKS.md says what they mean).
+against a scalar cycle and the simulator against ir-sim (`bench_dwa_sim.py`), and the wall time,
+CPU time and peak memory of `navlearn evaluate local` on the random and BARN suites (dwa, bc, ppo;
+BARN at one run per world and at issue 17's 250 worlds, `--runs 5`), batched as by default and one
+run at a time (`--batch 1`, the `_one_at_a_time` jobs), and of `navlearn demo`. The JSON holds
+every job's own output (`results`) and a flat `summary` of the numbers issue 17 tracks; no
+thresholds are checked here (BENCHMARKS.md says what they mean).
 
 `--smoke` runs every job at its smallest (seconds each, a minute or two in all): the test suite
 runs it (`tests/benchmarks/test_run_all.py`), so that no benchmark rots unnoticed. Its numbers mean
@@ -88,7 +89,9 @@ SUITE_OPTIONS = ["--controller", "dwa,bc,ppo", "--workers", "2", "--seed", "0", 
 
 
 def run_job(name: str, command: list[str], folder: Path) -> dict[str, Any]:
-    """Run one job; its wall time [s], peak RSS [MB], exit status and JSON output."""
+    """Run one job; its wall time [s], CPU time [s] (user + system, of the process and the
+    children it waited for: what other load on the machine changes least), peak RSS [MB], exit
+    status and JSON output."""
     out = folder / f"{name}.json"
     args = [sys.executable, *command]
     if command[0].endswith(".py"):
@@ -106,6 +109,7 @@ def run_job(name: str, command: list[str], folder: Path) -> dict[str, Any]:
     record: dict[str, Any] = {
         "command": " ".join(["python", *command]),
         "wall_s": time.perf_counter() - t0,
+        "cpu_s": usage.ru_utime + usage.ru_stime,
         "peak_rss_mb": usage.ru_maxrss / 1024,
         "exit": exit_code,
     }
@@ -145,6 +149,7 @@ def summarise(results: dict[str, dict[str, Any]]) -> dict[str, Any]:
     for name in (*(n for n in FULL if n.startswith("suite_")), "demo"):
         if name in results:
             out[f"{name}_wall_s"] = results[name]["wall_s"]
+            out[f"{name}_cpu_s"] = results[name]["cpu_s"]
             out[f"{name}_peak_rss_mb"] = results[name]["peak_rss_mb"]
     return out
 
