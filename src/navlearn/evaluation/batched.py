@@ -19,7 +19,6 @@ from navlearn.control.base import LocalPlanner
 from navlearn.control.dwa.batch import compute_many
 from navlearn.control.dwa.planner import DWAPlanner
 from navlearn.control.kinematics import RobotProfile, robot_profile
-from navlearn.control.learned.selector import LearnedDWAPlanner
 from navlearn.errors import ConfigError
 from navlearn.evaluation.records import RunResult
 from navlearn.evaluation.runner import Trial, shortest_length, suite_of, trial_result
@@ -73,22 +72,22 @@ def run_batch(trials: Sequence[Trial]) -> list[RunResult]:
     ]
 
 
-_NETWORKS: dict[tuple[str, str, str, str], LearnedDWAPlanner] = {}
-"""The first learned planner made in this process per controller, model file, trial fingerprint
-(the model file's contents, the config) and robot profile."""
+_FIRST: dict[tuple[str, str, str, str], DWAPlanner] = {}
+"""The first DWA-family planner made in this process per controller, model file, trial
+fingerprint (the model file's contents, the config) and robot profile."""
 
 
 def _local_planner(trial: Trial, profile: RobotProfile) -> LocalPlanner:
-    """A fresh local planner for a trial; a learned one shares the network of the first planner of
-    its controller, model file contents and config in this process (a network is stateless), so
-    that the network loads once and their choices batch together."""
+    """A fresh local planner for a trial: `fresh()` of the first one of its controller, model file
+    contents and config made in this process, when its class says how (`DWAPlanner.fresh`): a
+    learned one then shares that planner's network (stateless), which loads once and lets their
+    choices batch together; else the registry's."""
     key = (trial.controller, trial.model, trial.fingerprint, profile.name)
-    if key in _NETWORKS:
-        first = _NETWORKS[key]
-        return LearnedDWAPlanner(first.selector, first.profile, first.config)
+    if key in _FIRST:
+        return _FIRST[key].fresh()
     planner = make_local_planner(trial.controller, profile, trial.config.dwa, trial.model or None)
-    if type(planner) is LearnedDWAPlanner:
-        _NETWORKS[key] = planner
+    if isinstance(planner, DWAPlanner) and "fresh" in type(planner).__dict__:
+        _FIRST[key] = planner
     return planner
 
 

@@ -198,6 +198,11 @@ class DWAPlanner:
         self._closest = 0
         self.last_cycle: DWACycle | None = None
 
+    def fresh(self) -> DWAPlanner:
+        """A planner of these settings with no plan yet (what its factory would make again); a
+        subclass with other state says how (`navlearn.evaluation.batched` reuses planners so)."""
+        return DWAPlanner(self.profile, self.config)
+
     def set_plan(self, path: NDArray[np.float64], goal_xy: NDArray[np.float64] | None = None) -> None:
         """Follow the global path (N, 2) [m]; the goal defaults to its last point."""
         p = np.asarray(path, dtype=np.float64)

@@ -176,6 +176,10 @@ class LearnedDWAPlanner(DWAPlanner):
             return cls(OnnxSelector(path), profile, config)
         return cls(NumpySelector.load(path), profile, config)
 
+    def fresh(self) -> LearnedDWAPlanner:
+        """A planner of these settings with no plan yet, sharing this one's network (stateless)."""
+        return LearnedDWAPlanner(self.selector, self.profile, self.config)
+
     @property
     def choice_key(self) -> Hashable:
         """Planners of one selector choose together."""
