@@ -76,6 +76,9 @@ class TorchSelector:
         with torch.no_grad():
             return self.model(torch.from_numpy(np.asarray(obs, np.float32))[None])[0].numpy()
 
+    def adjusted_rows(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
+        return np.stack([self.adjusted(row) for row in obs])
+
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
