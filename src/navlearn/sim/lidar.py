@@ -83,7 +83,18 @@ class Lidar:
         boxes: NDArray[np.float64] | None = None,
     ) -> NDArray[np.float64]:
         """Ranges (N, beams) [m] for robot poses (N, 3) in the world frame, occluded by discs
-        (P, 3: x, y, radius) and boxes (R, 5: x, y, heading, half length, half width) [m, rad]."""
+        (P, 3: x, y, radius) and boxes (R, 5: x, y, heading, half length, half width) [m, rad]:
+        `cast`, then `corrupt` with `rng` (one stream for all N)."""
+        return self.corrupt(self.cast(poses, discs, boxes), rng)
+
+    def cast(
+        self,
+        poses: NDArray[np.float64],
+        discs: NDArray[np.float64] | None = None,
+        boxes: NDArray[np.float64] | None = None,
+    ) -> NDArray[np.float64]:
+        """Exact ranges (N, beams) [m] (inf: no hit within range_max) for poses (N, 3), occluded by
+        discs and boxes as in `scan`; no noise, no clipping to range_min."""
         poses = np.atleast_2d(np.asarray(poses, dtype=np.float64))
         res = self.spec.resolution
         ox, oy, yaw = self.spec.origin
@@ -93,20 +104,23 @@ class Lidar:
         out = np.empty((len(poses), self.config.beams))
         _kernels.raycast(self.occupied, self.free_distance, local, self.angles, self.config.range_max / res, out)
         out *= res
-        cfg = self.config
         if (discs is not None and len(discs)) or (boxes is not None and len(boxes)):
             none = np.zeros((0, 5))
             d = none[:, :3] if discs is None else np.ascontiguousarray(discs, dtype=np.float64)
             b = none if boxes is None else np.ascontiguousarray(boxes, dtype=np.float64)
-            _kernels.occlude(poses, self.angles, d, b, cfg.range_max, out)
-        hit = np.isfinite(out)
+            _kernels.occlude(poses, self.angles, d, b, self.config.range_max, out)
+        return out
+
+    def corrupt(self, out: NDArray[np.float64], rng: np.random.Generator | None = None) -> NDArray[np.float64]:
+        """Exact ranges (N, beams) [m] of `cast` -> measured ones, in place: noise, dropouts and
+        invalid readings drawn from `rng` (none without one), hits clipped to [range_min, range_max]."""
+        cfg = self.config
+        out = np.ascontiguousarray(out, dtype=np.float64)
+        draws = np.zeros(0)
         if rng is not None and (cfg.noise_std > 0 or cfg.noise_per_m > 0):
-            if cfg.noise_per_m > 0:
-                std = np.maximum(cfg.noise_std, cfg.noise_per_m * out[hit])
-                out[hit] += rng.normal(0.0, 1.0, size=int(hit.sum())) * std
-            else:
-                out[hit] += rng.normal(0.0, cfg.noise_std, size=int(hit.sum()))
-        out[hit] = np.clip(out[hit], cfg.range_min, cfg.range_max)
+            hits = _kernels.count_finite(out)
+            draws = rng.normal(0.0, 1.0 if cfg.noise_per_m > 0 else cfg.noise_std, size=hits)
+        _kernels.add_noise(out, draws, cfg.noise_std, cfg.noise_per_m, cfg.range_min, cfg.range_max)
         if rng is not None and cfg.dropout + cfg.invalid > 0:
             u = rng.random(out.shape)
             out[u < cfg.dropout] = np.inf

@@ -20,10 +20,11 @@ no faster for this small network, BENCHMARKS.md).
 from __future__ import annotations
 
 import os
+from collections.abc import Hashable, Sequence
 from dataclasses import replace
 from importlib.resources import files
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol
+from typing import TYPE_CHECKING, Protocol, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -58,12 +59,16 @@ class Selector(Protocol):
 
     def adjusted(self, obs: NDArray[np.floating]) -> NDArray[np.float32]: ...
 
+    def adjusted_rows(self, obs: NDArray[np.floating]) -> NDArray[np.float32]: ...
 
-def check_observation(obs: NDArray[np.floating], size: int) -> NDArray[np.float32]:
-    """One raw observation as float32 (size,); InputError on a wrong shape or non-finite values."""
+
+def check_observation(obs: NDArray[np.floating], size: int, rows: bool = False) -> NDArray[np.float32]:
+    """One raw observation as float32 (size,), or with `rows` observations (N, size); InputError
+    on a wrong shape or non-finite values."""
     x = np.asarray(obs, np.float32)
-    if x.shape != (size,):
-        raise InputError(f"the observation must have shape ({size},), got {x.shape}")
+    if x.shape[-1:] != (size,) or x.ndim != 1 + rows:
+        shape = f"(N, {size})" if rows else f"({size},)"
+        raise InputError(f"the observation must have shape {shape}, got {x.shape}")
     if not np.isfinite(x).all():
         raise InputError("the observation holds NaN or infinite values")
     return x
@@ -127,6 +132,19 @@ class NumpySelector:
         m = validity_of(np.asarray(obs, np.float32), self.n_costs)
         return self.logits(obs) + np.float32(self.beta) * (1.0 - m)
 
+    def adjusted_rows(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
+        """z~ (N, K) of observations (N, 7 + 8 K) in one call, each row exactly `adjusted` of that
+        row: one vector-matrix product per row (a matrix product would sum in another order)."""
+        x = check_observation(obs, self.obs_size, rows=True)
+        m = validity_of(x, self.n_costs)
+        z = x[:, None, :]
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            z = z @ w + b
+            if i < last:
+                np.maximum(z, 0.0, out=z)
+        return z[:, 0] + np.float32(self.beta) * (1.0 - m)
+
 
 class LearnedDWAPlanner(DWAPlanner):
     """The learned DWA (module docstring); the same `LocalPlanner` interface as `DWAPlanner`."""
@@ -159,14 +177,25 @@ class LearnedDWAPlanner(DWAPlanner):
             return cls(OnnxSelector(path), profile, config)
         return cls(NumpySelector.load(path), profile, config)
 
-    def cycle(self, state: RobotState, scan: Scan) -> DWACycle:
-        """One learned cycle: evaluate, observe, adjusted logits, argmax, shield, special cases."""
-        cycle = self.evaluate(state, scan)
-        obs = build_observation(cycle, state, self.goal, scan)
-        index, acted = shield(self.selector.adjusted(obs), cycle.valid)
-        cycle = self.finish(cycle, state, index)
-        cycle.shielded = acted
-        return cycle
+    def fresh(self) -> LearnedDWAPlanner:
+        """A planner of these settings with no plan yet, sharing this one's network (stateless)."""
+        return LearnedDWAPlanner(self.selector, self.profile, self.config)
+
+    @property
+    def choice_key(self) -> Hashable:
+        """Planners of one selector choose together."""
+        return id(self.selector)
+
+    @staticmethod
+    def choose(
+        planners: Sequence[DWAPlanner], cycles: Sequence[DWACycle], states: Sequence[RobotState], scans: Sequence[Scan]
+    ) -> list[tuple[int, bool]]:
+        """The learned choice of each cycle, for planners of one selector: observe, adjusted
+        logits of all the observations in one call, argmax, shield."""
+        goals = [p.goal for p in planners]
+        obs = np.stack([build_observation(*row) for row in zip(cycles, states, goals, scans, strict=True)])
+        adjusted = cast(LearnedDWAPlanner, planners[0]).selector.adjusted_rows(obs)
+        return [shield(a, c.valid) for a, c in zip(adjusted, cycles, strict=True)]
 
 
 def bc_planner(profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None) -> LearnedDWAPlanner:
