@@ -222,3 +222,30 @@ def live_view_from_args(args: argparse.Namespace, own_clock: bool = True) -> Any
         print("live view: waiting for a client to subscribe (Ctrl-C to stop)", file=sys.stderr)
         live.wait_for_client()
     return live
+
+
+def add_executor_options(p: argparse.ArgumentParser, what: str) -> None:
+    """--executor, --ray-address and --workers: where the tasks of `what` run (`navlearn.parallel`)."""
+    p.add_argument(
+        "--executor",
+        choices=["local", "ray"],
+        default="local",
+        help=f"where {what} run: local processes (default) or a Ray cluster (needs navlearn[ray])",
+    )
+    p.add_argument(
+        "--ray-address",
+        help="with --executor ray: HOST:PORT of a running Ray cluster's head (default: start a local one)",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        help="tasks at once: local processes (default 1) or Ray CPUs (default: all the cluster's)",
+    )
+
+
+def executor_from_args(args: argparse.Namespace) -> Any:
+    """The `navlearn.parallel.Executor` of --executor, --ray-address and --workers (a context
+    manager: a local Ray cluster it started stops on exit)."""
+    from navlearn.parallel import make_executor
+
+    return make_executor(args.executor, args.workers, args.ray_address)

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from navlearn.cli.common import add_preset_options
+from navlearn.cli.common import add_executor_options, add_preset_options, executor_from_args
 
 
 def add_parser(sub: Any) -> None:
@@ -15,7 +15,7 @@ def add_parser(sub: Any) -> None:
     data_global = data_sub.add_parser("global", help="the A* expert dataset of the neural planner")
     add_preset_options(data_global, "dataset", "quick", "dataset size and maps")
     data_global.add_argument("--out", type=Path, required=True, help="dataset folder (resumes if it exists)")
-    data_global.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    add_executor_options(data_global, "the shards")
 
     data_global.set_defaults(handler=run)
 
@@ -23,7 +23,9 @@ def add_parser(sub: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from navlearn.planning.neural.dataset import generate_dataset, preset
 
-    meta = generate_dataset(preset(args.preset, args.config), args.out, workers=args.workers)
+    config = preset(args.preset, args.config)
+    with executor_from_args(args) as executor:
+        meta = generate_dataset(config, args.out, executor=executor)
     episodes = sum(meta["counts"].values())
     print(f"wrote {len(meta['shards'])} shards ({episodes} episodes, preset {args.preset}) to {args.out}")
     return 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -12,11 +13,13 @@ from navlearn.cli import learned as learned_cli
 from navlearn.cli.common import (
     DEFAULT_OUT,
     add_episode_config_options,
+    add_executor_options,
     add_global_planner_options,
     add_live_options,
     add_neural_options,
     add_realism_option,
     episode_config_from_args,
+    executor_from_args,
     live_view_from_args,
     neural_planner_from_args,
     realism_from_args,
@@ -46,9 +49,7 @@ def add_parser(sub: Any) -> None:
         help="runs per scenario (static, obstacle), per world (barn), per map (maps); scenarios (random); default 10",
     )
     local.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
-    local.add_argument(
-        "--workers", type=int, default=1, help="processes (default 1; with --live the runs go in this one)"
-    )
+    add_executor_options(local, "the runs (with --live: one at a time in this process)")
     local.add_argument("--out", type=Path, help="output folder (default navlearn_out/eval/SUITE)")
     local.add_argument("--bags", type=Path, help="also write every run as a ROS 2 bag (MCAP) into this folder")
     local.add_argument("--json", action="store_true", help="print one JSON object")
@@ -73,7 +74,7 @@ def add_parser(sub: Any) -> None:
     glob.add_argument("--out", type=Path, help="write summary.json, results.md, examples.md and figures here")
     glob.add_argument("--robot-radius", type=float, default=0.105, help="robot radius [m] (default 0.105)")
     glob.add_argument("--json", action="store_true", help="print one JSON object")
-
+    add_executor_options(glob, "the maps (one task each; runtimes are measured in the worker that ran a map)")
     glob.set_defaults(handler=run_global)
 
 
@@ -116,11 +117,12 @@ def run_local(args: argparse.Namespace) -> int:
         realism,
     )
     out = args.out or DEFAULT_OUT / "eval" / args.suite
-    if args.live and args.workers > 1:
-        print("live view: the runs go one at a time in this process (--workers ignored)", file=sys.stderr)
+    if args.live and (args.executor != "local" or (args.workers or 1) > 1):
+        print("live view: the runs go one at a time in this process (--executor, --workers ignored)", file=sys.stderr)
     live = live_view_from_args(args)
     try:
-        results = run_suite(trials, out, workers=args.workers, progress=not args.json, bag_dir=args.bags, live=live)
+        with nullcontext() if live else executor_from_args(args) as executor:
+            results = run_suite(trials, out, progress=not args.json, bag_dir=args.bags, live=live, executor=executor)
     finally:
         if live:
             live.close()
@@ -175,7 +177,8 @@ def run_global(args: argparse.Namespace) -> int:
             planners[name] = neural_planner_from_args(args, args.paper_model)
         else:
             planners[name] = make_global_planner(name)
-    records = run_pairs(costmaps, planners, args.pairs, args.seed)
+    with executor_from_args(args) as executor:
+        records = run_pairs(costmaps, planners, args.pairs, args.seed, executor=executor)
     summary = summarise(records)
     where = ", ".join(args.maps) if args.maps else f"{args.n_maps} generated {args.family} test maps"
     title = f"Global planners on {where}: {args.pairs} pairs per map, seed {args.seed}"

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from navlearn.cli.common import DEFAULT_OUT, add_preset_options
+from navlearn.cli.common import DEFAULT_OUT, add_executor_options, add_preset_options, executor_from_args
 from navlearn.paths import safe_name
 
 
@@ -25,7 +25,7 @@ def add_reproduce_parser(sub: Any) -> None:
     rep = sub.add_parser("reproduce", help="the paper's whole pipeline, resumable, and one report")
     add_preset_options(rep, "reproduce", "quick", "what each stage runs")
     rep.add_argument("--out", type=Path, help="output folder (default navlearn_out/reproduce_PRESET)")
-    rep.add_argument("--workers", type=int, default=1, help="processes for data and suites (default 1)")
+    add_executor_options(rep, "the dataset's shards, the teacher's episodes, PPO's environments and the suites' runs")
 
     rep.set_defaults(handler=run_reproduce)
 
@@ -42,6 +42,7 @@ def run_reproduce(args: argparse.Namespace) -> int:
     from navlearn.experiments.reproduce import reproduce
 
     out = args.out or DEFAULT_OUT / f"reproduce_{safe_name(Path(args.preset).stem)}"
-    html = reproduce(args.preset, out, args.workers, config=args.config)
+    with executor_from_args(args) as executor:
+        html = reproduce(args.preset, out, config=args.config, executor=executor)
     print(f"report: {html} and {html.with_suffix('.md')}")
     return 0

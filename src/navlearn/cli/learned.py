@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from navlearn.cli.common import add_preset_options
+from navlearn.cli.common import add_executor_options, add_preset_options, executor_from_args
 from navlearn.errors import InputError
 from navlearn.evaluation.tables import table_vi
 
@@ -23,6 +23,7 @@ def add_train_parsers(train_sub: Any) -> None:
     bc.add_argument("--out", type=Path, required=True, help="run folder (data_*.npz, metrics.csv, last.pt, best.pt)")
     bc.add_argument("--epochs", type=int, help="maximum epochs (default: the preset's)")
     bc.add_argument("--seed", type=int, help="seed of the initialisation and batches (default: the preset's, 0)")
+    add_executor_options(bc, "the teacher's episodes")
     bc.set_defaults(handler=run_train)
     ppo = train_sub.add_parser("ppo", help="PPO fine-tuning of a BC model under the soft validity mask")
     add_preset_options(ppo, "ppo", "quick", "training size")
@@ -31,6 +32,7 @@ def add_train_parsers(train_sub: Any) -> None:
     ppo.add_argument("--out", type=Path, required=True, help="run folder (metrics.csv, last.zip, best.pt)")
     ppo.add_argument("--timesteps", type=int, help="environment steps (default: the preset's)")
     ppo.add_argument("--seed", type=int, help="seed of SB3 and the environments (default: the preset's, 0)")
+    add_executor_options(ppo, "the environments (Ray: actors behind one VecEnv; local: a process each)")
     ppo.set_defaults(handler=run_train)
 
 
@@ -71,14 +73,16 @@ def run_train(args: argparse.Namespace) -> int:
         from navlearn.train import bc
 
         bc_config = with_overrides(bc.preset(args.preset, args.config), epochs=args.epochs, seed=args.seed)
-        summary = bc.train(bc_config, args.out, command=_command())
+        with executor_from_args(args) as executor:
+            summary = bc.train(bc_config, args.out, command=_command(), executor=executor)
         print(table_vi({"bc": summary}))
         print(f"model {Path(args.out) / 'best.pt'} (best epoch {summary['best_epoch']})")
         return 0
     from navlearn.train import ppo
 
     ppo_config = with_overrides(ppo.preset(args.preset, args.config), timesteps=args.timesteps, seed=args.seed)
-    summary = ppo.train(ppo_config, args.bc_model, args.out, data=args.data, command=_command())
+    with executor_from_args(args) as executor:
+        summary = ppo.train(ppo_config, args.bc_model, args.out, data=args.data, command=_command(), executor=executor)
     print(table_vi({"ppo": summary}))
     best = summary["best"]
     print(

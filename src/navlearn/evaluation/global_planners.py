@@ -16,6 +16,7 @@ import json
 import statistics
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,7 @@ from scipy import ndimage
 from navlearn.atomic import write_text
 from navlearn.errors import ConfigError
 from navlearn.maps import Costmap
+from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import PlanResult
 
@@ -82,16 +84,31 @@ class PairRecord:
 
 
 def run_pairs(
-    costmaps: Sequence[Costmap], planners: Mapping[str, Any], pairs: int, seed: int = 0, min_distance_m: float = 2.0
+    costmaps: Sequence[Costmap],
+    planners: Mapping[str, Any],
+    pairs: int,
+    seed: int = 0,
+    min_distance_m: float = 2.0,
+    executor: Executor | None = None,
 ) -> list[PairRecord]:
-    """Plan every pair with the A* expert (default config) and with every planner."""
+    """Plan every pair with the A* expert (default config) and with every planner, one map per
+    task of `executor` (default: this process; the planners must pickle). The pairs are drawn
+    here, so they do not depend on the executor; the runtimes are measured where the map ran."""
     rng = np.random.default_rng(seed)
+    maps = [(i, cm, sample_pairs(cm, pairs, rng, min_distance_m)) for i, cm in enumerate(costmaps)]
+    task = partial(_plan_map, planners)
+    done = dict((executor or LocalExecutor()).map(task, maps, name=lambda m: f"map {m[0]} ({m[1].name})"))
+    return [record for i in range(len(maps)) for record in done[i]]
+
+
+def _plan_map(planners: Mapping[str, Any], job: tuple[int, Costmap, list[tuple[Any, Any]]]) -> list[PairRecord]:
+    """The records of one map's pairs (map index, costmap, pairs)."""
+    i, cm, drawn = job
     expert = AStarPlanner()
     records = []
-    for i, cm in enumerate(costmaps):
-        for start, goal in sample_pairs(cm, pairs, rng, min_distance_m):
-            results = {name: planner.plan_cells(cm, start, goal) for name, planner in planners.items()}
-            records.append(PairRecord(i, start, goal, expert.plan_cells(cm, start, goal), results))
+    for start, goal in drawn:
+        results = {name: planner.plan_cells(cm, start, goal) for name, planner in planners.items()}
+        records.append(PairRecord(i, start, goal, expert.plan_cells(cm, start, goal), results))
     return records
 
 

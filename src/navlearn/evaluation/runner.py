@@ -5,9 +5,12 @@ list of trials (suite, scenario key, seed, global planner, local planner); every
 planners gets the same scenario keys and seeds (paired trials: same maps, starts, goals,
 obstacles and lidar noise).
 
-Runs go over `workers` processes with a progress bar. Each finished run is appended to
-`runs.jsonl` in the output folder at once, so an interrupted suite resumes from what was written
-(a torn last line is ignored and re-run). A run's id holds a fingerprint of everything else that
+Runs go over an executor (`navlearn.parallel`: `workers` local processes by default, or a Ray
+cluster) with one progress bar. Each finished run is appended to `runs.jsonl` in the output
+folder at once, so an interrupted suite resumes from what was written (a torn last line is ignored
+and re-run); once all have run, the file is rewritten in trial order, so it never depends on the
+order the runs finished in. A run that raises is named (planners, key, seed) in the `TasksFailed`
+raised after the others have run and been written. A run's id holds a fingerprint of everything else that
 changes it (the model files' contents, the navlearn version), so a folder never reports one
 model's runs as another's; a realism profile other than ideal is part of it too. With `bag_dir`,
 every run is also written there as a ROS 2 bag (`navlearn.ros.bag`), one folder per run named
@@ -22,10 +25,9 @@ import json
 import os
 import re
 import shutil
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, fields
 from functools import partial
-from multiprocessing import get_context
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -38,6 +40,7 @@ from navlearn.evaluation.metrics import episode_summary, spl
 from navlearn.evaluation.records import Outcome, RunResult
 from navlearn.evaluation.suites import Suite, SuiteOptions
 from navlearn.maps import Costmap
+from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.registry import SUITES
 from navlearn.sim.episode import EpisodeConfig, EpisodeRecord, run_episode
@@ -255,45 +258,39 @@ def run_suite(
     progress: bool = True,
     bag_dir: Path | None = None,
     live: LiveView | None = None,
+    executor: Executor | None = None,
 ) -> list[RunResult]:
-    """Run the trials not already in out/runs.jsonl, appending each as it finishes; returns all
-    results in trial order. With `live`, in this process (whatever `workers`), one at a time."""
+    """Run the trials not already in out/runs.jsonl, appending each as it finishes, over
+    `executor` (default: `workers` local processes); returns all results in trial order. With
+    `live`, in this process, one at a time."""
+    from tqdm import tqdm
+
     out.mkdir(parents=True, exist_ok=True)
     runs_file = out / "runs.jsonl"
     done = load_results(runs_file)
     if runs_file.is_file():  # rewrite without a torn line before appending
-        write_text(runs_file, "".join(json.dumps(r.to_dict()) + "\n" for r in done.values()))
+        _write_runs(runs_file, done.values())
     todo = [t for t in trials if t.id not in done]
-    with open(runs_file, "a") as fh:
-        run = partial(run_trial, bag_dir=bag_dir, live=live)
-        workers = 1 if live else workers
-        for result in _map(run, todo, workers, progress, total=len(trials), initial=len(trials) - len(todo)):
-            fh.write(json.dumps(result.to_dict()) + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-            done[result.id] = result
+    executor = LocalExecutor(1) if live else executor or LocalExecutor(workers)
+    bar = tqdm(total=len(trials), initial=len(trials) - len(todo), desc="runs", unit="run", disable=not progress)
+    try:
+        with open(runs_file, "a") as fh:
+            run = partial(run_trial, bag_dir=bag_dir, live=live)
+            for _, result in executor.map(run, todo, name=lambda t: f"run {t.planners} key {t.key} seed {t.seed}"):
+                fh.write(json.dumps(result.to_dict()) + "\n")
+                fh.flush()
+                os.fsync(fh.fileno())
+                done[result.id] = result
+                bar.update()
+    finally:  # in trial order (after the rows of other trials), whatever order they finished in
+        bar.close()
+        ids = {t.id for t in trials}
+        _write_runs(
+            runs_file, [*(r for i, r in done.items() if i not in ids), *(done[t.id] for t in trials if t.id in done)]
+        )
     return [done[t.id] for t in trials]
 
 
-def _map(
-    fn: Callable[[Trial], RunResult],
-    items: Sequence[Trial],
-    workers: int,
-    progress: bool,
-    total: int,
-    initial: int,
-) -> Iterable[RunResult]:
-    """fn over items, in this process or over `workers` spawned processes, with a progress bar."""
-    from tqdm import tqdm
-
-    bar = tqdm(total=total, initial=initial, desc="runs", unit="run", disable=not progress)
-    if workers <= 1 or len(items) <= 1:
-        for item in items:
-            yield fn(item)
-            bar.update()
-    else:
-        with get_context("spawn").Pool(workers) as pool:
-            for result in pool.imap_unordered(fn, items):
-                yield result
-                bar.update()
-    bar.close()
+def _write_runs(path: Path, results: Iterable[RunResult]) -> None:
+    """runs.jsonl of `results`, one JSON line each, atomically."""
+    write_text(path, "".join(json.dumps(r.to_dict()) + "\n" for r in results))

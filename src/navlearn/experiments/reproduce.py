@@ -32,6 +32,7 @@ from typing import Any
 from navlearn.atomic import write_text
 from navlearn.config import save_yaml, to_dict
 from navlearn.errors import ConfigError
+from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning.neural import dataset
 from navlearn.presets import load_preset
 from navlearn.train import bc, ppo
@@ -106,33 +107,41 @@ def preset(name: str, config: str | Path | None = None) -> ReproducePreset:
 
 
 def reproduce(
-    preset_name: str, out: Path, workers: int = 1, progress: bool = True, config: str | Path | None = None
+    preset_name: str,
+    out: Path,
+    workers: int = 1,
+    progress: bool = True,
+    config: str | Path | None = None,
+    executor: Executor | None = None,
 ) -> Path:
     """Run (or finish) every stage of the preset (with `config` laid over it) and write the
-    report; returns the report's HTML path. The resolved preset goes to out/config.yaml."""
+    report; returns the report's HTML path. The resolved preset goes to out/config.yaml. The
+    dataset's shards, the paired maps, the teacher's episodes, PPO's environments and the suites'
+    runs go over `executor` (default: `workers` local processes)."""
     from tqdm import tqdm
 
     p = preset(preset_name, config)
+    ex = executor or LocalExecutor(workers)
     out.mkdir(parents=True, exist_ok=True)
     out.mkdir(parents=True, exist_ok=True)
     steps: list[tuple[str, dict[str, Any], Callable[[Path], None]]] = [
         (
             "global_data",
             {"config": to_dict(dataset.preset(p.global_data))},
-            lambda f: _global_data(p, f, workers, progress),
+            lambda f: _global_data(p, f, ex, progress),
         ),
         ("global_train", {"config": asdict(p.global_train)}, lambda f: _global_train(p, out, f, progress)),
         (
             "global_eval",
             {"maps": p.global_maps, "pairs": p.global_pairs, "seed": p.seed},
-            lambda f: _global_eval(p, out, f),
+            lambda f: _global_eval(p, out, f, ex),
         ),
-        ("bc", {"config": to_dict(bc.preset(p.bc)), "seed": p.seed}, lambda f: _bc(p, f, progress)),
-        ("ppo", {"config": to_dict(ppo.preset(p.ppo)), "seed": p.seed}, lambda f: _ppo(p, out, f, progress)),
+        ("bc", {"config": to_dict(bc.preset(p.bc)), "seed": p.seed}, lambda f: _bc(p, f, ex, progress)),
+        ("ppo", {"config": to_dict(ppo.preset(p.ppo)), "seed": p.seed}, lambda f: _ppo(p, out, f, ex, progress)),
         (
             "local_eval",
             {"runs": p.local_runs, "suites": list(p.suites), "seed": p.seed},
-            lambda f: _local_eval(p, out, f, workers, progress),
+            lambda f: _local_eval(p, out, f, ex, progress),
         ),
     ]
     bar = tqdm(steps, desc=f"reproduce {preset_name}", unit="stage", disable=not progress)
@@ -144,10 +153,10 @@ def reproduce(
     return _report(preset_name, out)
 
 
-def _global_data(p: ReproducePreset, folder: Path, workers: int, progress: bool) -> None:
+def _global_data(p: ReproducePreset, folder: Path, executor: Executor, progress: bool) -> None:
     from navlearn.planning.neural.dataset import generate_dataset
 
-    generate_dataset(dataset.preset(p.global_data), folder, workers=workers, progress=progress)
+    generate_dataset(dataset.preset(p.global_data), folder, progress=progress, executor=executor)
 
 
 def _global_train(p: ReproducePreset, out: Path, folder: Path, progress: bool) -> None:
@@ -156,7 +165,7 @@ def _global_train(p: ReproducePreset, out: Path, folder: Path, progress: bool) -
     train(p.global_train, out / "global_data", folder, progress=progress)
 
 
-def _global_eval(p: ReproducePreset, out: Path, folder: Path) -> None:
+def _global_eval(p: ReproducePreset, out: Path, folder: Path, executor: Executor) -> None:
     from navlearn.evaluation.global_planners import run_pairs, split_rollout_success, summarise, write_global_outputs
     from navlearn.maps import Costmap, MapGenConfig, generate_map
     from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
@@ -174,7 +183,7 @@ def _global_eval(p: ReproducePreset, out: Path, folder: Path) -> None:
     for family in ("open", "obstacle_rich"):
         grids = [generate_map(MapGenConfig.for_family(family), base + i) for i in range(p.global_maps)]
         costmaps = [Costmap.from_grid(g, robot_radius=0.105) for g in grids]
-        records = run_pairs(costmaps, planners, p.global_pairs, p.seed)
+        records = run_pairs(costmaps, planners, p.global_pairs, p.seed, executor=executor)
         results[family] = summarise(records)
         write_global_outputs(folder / family, f"{family} test maps", costmaps, records)
     data = out / "global_data"
@@ -184,20 +193,22 @@ def _global_eval(p: ReproducePreset, out: Path, folder: Path) -> None:
     write_text(folder / "results.json", json.dumps(results, indent=1))
 
 
-def _bc(p: ReproducePreset, folder: Path, progress: bool) -> None:
+def _bc(p: ReproducePreset, folder: Path, executor: Executor, progress: bool) -> None:
     from navlearn.train.common import with_overrides
 
-    bc.train(with_overrides(bc.preset(p.bc), seed=p.seed), folder, progress=progress, command="navlearn reproduce")
+    config = with_overrides(bc.preset(p.bc), seed=p.seed)
+    bc.train(config, folder, progress=progress, command="navlearn reproduce", executor=executor)
 
 
-def _ppo(p: ReproducePreset, out: Path, folder: Path, progress: bool) -> None:
+def _ppo(p: ReproducePreset, out: Path, folder: Path, executor: Executor, progress: bool) -> None:
     from navlearn.train.common import with_overrides
 
     config = with_overrides(ppo.preset(p.ppo), seed=p.seed)
-    ppo.train(config, out / "bc" / "best.pt", folder, progress=progress, command="navlearn reproduce")
+    bc_model = out / "bc" / "best.pt"
+    ppo.train(config, bc_model, folder, progress=progress, command="navlearn reproduce", executor=executor)
 
 
-def _local_eval(p: ReproducePreset, out: Path, folder: Path, workers: int, progress: bool) -> None:
+def _local_eval(p: ReproducePreset, out: Path, folder: Path, executor: Executor, progress: bool) -> None:
     from navlearn.control.learned.model import load_model
     from navlearn.evaluation.records import aggregate
     from navlearn.evaluation.report import write_figures, write_outputs
@@ -213,7 +224,7 @@ def _local_eval(p: ReproducePreset, out: Path, folder: Path, workers: int, progr
     write_text(folder / "table_vi.json", json.dumps(offline, indent=1))
     for suite in p.suites:
         trials = build_trials(suite, ["dwa", "bc", "ppo"], p.local_runs, p.seed, models=models)
-        results = run_suite(trials, folder / suite, workers=workers, progress=progress)
+        results = run_suite(trials, folder / suite, progress=progress, executor=executor)
         write_outputs(folder / suite, suite, results, aggregate(results))
         first_key = trials[0].key
         write_figures(folder / suite, scenario_for(trials[0]), [r for r in results if r.key == first_key])

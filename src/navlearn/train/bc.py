@@ -27,6 +27,7 @@ import copy
 import csv
 import json
 from dataclasses import asdict, dataclass, field, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -48,8 +49,9 @@ from navlearn.control.learned.teacher import TEACHER_SETTINGS, teacher_config, t
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
 from navlearn.navigation import Step
+from navlearn.parallel import Executor, LocalExecutor
 from navlearn.presets import load_preset
-from navlearn.sim.episode import CycleHook, run_episode
+from navlearn.sim.episode import run_episode
 from navlearn.sim.scenarios import random_scenario
 from navlearn.train.common import load_checkpoint, tensorboard_writer
 
@@ -135,59 +137,77 @@ def preset(name: str, config: str | Path | None = None) -> BCConfig:
 
 
 def collect_split(
-    data: DataConfig, split: str, progress: bool = False, driver: NumpySelector | None = None, noise_seed: int = 0
+    data: DataConfig,
+    split: str,
+    progress: bool = False,
+    driver: NumpySelector | None = None,
+    noise_seed: int = 0,
+    executor: Executor | None = None,
 ) -> dict[str, NDArray[Any]]:
     """Closed-loop episodes of a split, labelled by the teacher: obs (N, 511) float32, label,
-    dwa_label, episode (N,) int64. The teacher drives, or `driver` (a model, behind the shield:
-    DAgger) when given; `noise_seed` offsets the lidar-noise seeds."""
+    dwa_label, episode (N,) int64, in episode order. The teacher drives, or `driver` (a model,
+    behind the shield: DAgger) when given; `noise_seed` offsets the lidar-noise seeds. The
+    episodes are tasks of `executor` (default: this process)."""
     from tqdm import tqdm
 
-    obs: list[NDArray[np.float32]] = []
-    label: list[int] = []
-    dwa_label: list[int] = []
-    episode: list[int] = []
+    episodes = range(data.episodes[split])
+    task = partial(teacher_episode, data, split, driver, noise_seed)
+    parts: dict[int, dict[str, NDArray[Any]]] = {}
+    bar = tqdm(total=len(episodes), desc=f"{split} episodes", disable=not progress, leave=False)
+    try:
+        for i, arrays in (executor or LocalExecutor()).map(task, episodes, name=lambda i: f"{split} episode {i}"):
+            parts[i] = arrays
+            bar.update()
+    finally:
+        bar.close()
+    return {k: np.concatenate([parts[i][k] for i in episodes]) for k in ("obs", "label", "dwa_label", "episode")}
 
+
+def teacher_episode(
+    data: DataConfig, split: str, driver: NumpySelector | None, noise_seed: int, i: int
+) -> dict[str, NDArray[Any]]:
+    """Episode `i` of a split (scenario seed SPLIT_SEED_BASE[split] + i), labelled by the teacher:
+    its obs (n, 511) float32, label, dwa_label and episode (n,) int64 arrays."""
     teacher = teacher_config(data.dwa, data.teacher)
     weights = teacher.weights
+    obs: list[NDArray[np.float32]] = []
+    labels: list[tuple[int, int]] = []
+    seed = SPLIT_SEED_BASE[split] + i
+    robot = data.robots[(i // len(FAMILIES)) % len(data.robots)]
+    profile = robot_profile(robot)
+    scenario = random_scenario(
+        FAMILIES[i % len(FAMILIES)],
+        seed,
+        min_length=data.min_length,
+        max_length=data.max_length,
+        n_obstacles=data.n_obstacles,
+        robot=robot,
+    )
+    goal = np.asarray(scenario.goal, dtype=np.float64)
 
-    def learn_from(i: int, goal: NDArray[np.float64]) -> CycleHook:
-        def on_cycle(state: RobotState, scan: Scan, step: Step) -> None:
-            cycle = step.cycle
-            assert cycle is not None
-            index = teacher_index(cycle, weights)
-            if index >= 0:
-                obs.append(build_observation(cycle, state, goal, scan))
-                label.append(index)
-                dwa_label.append(int(np.argmin(np.where(cycle.valid, cycle.total, np.inf))))
-                episode.append(i)
+    def on_cycle(state: RobotState, scan: Scan, step: Step) -> None:
+        cycle = step.cycle
+        assert cycle is not None
+        index = teacher_index(cycle, weights)
+        if index >= 0:
+            obs.append(build_observation(cycle, state, goal, scan))
+            labels.append((index, int(np.argmin(np.where(cycle.valid, cycle.total, np.inf)))))
 
-        return on_cycle
-
-    for i in tqdm(range(data.episodes[split]), desc=f"{split} episodes", disable=not progress, leave=False):
-        seed = SPLIT_SEED_BASE[split] + i
-        robot = data.robots[(i // len(FAMILIES)) % len(data.robots)]
-        profile = robot_profile(robot)
-        scenario = random_scenario(
-            FAMILIES[i % len(FAMILIES)],
-            seed,
-            min_length=data.min_length,
-            max_length=data.max_length,
-            n_obstacles=data.n_obstacles,
-            robot=robot,
-        )
-        planner = DWAPlanner(profile, teacher) if driver is None else LearnedDWAPlanner(driver, profile, data.dwa)
-        goal = np.asarray(scenario.goal, dtype=np.float64)
-        run_episode(scenario, planner, seed + noise_seed, on_cycle=learn_from(i, goal))
+    planner = DWAPlanner(profile, teacher) if driver is None else LearnedDWAPlanner(driver, profile, data.dwa)
+    run_episode(scenario, planner, seed + noise_seed, on_cycle=on_cycle)
+    pairs = np.array(labels, np.int64).reshape(-1, 2)
     n_obs = observation_size(teacher.n_candidates, len(teacher.observed))
     return {
         "obs": np.array(obs, np.float32).reshape(-1, n_obs),
-        "label": np.array(label, np.int64),
-        "dwa_label": np.array(dwa_label, np.int64),
-        "episode": np.array(episode, np.int64),
+        "label": pairs[:, 0],
+        "dwa_label": pairs[:, 1],
+        "episode": np.full(len(pairs), i, np.int64),
     }
 
 
-def load_or_collect(data: DataConfig, out: Path, progress: bool = True) -> dict[str, dict[str, NDArray[Any]]]:
+def load_or_collect(
+    data: DataConfig, out: Path, progress: bool = True, executor: Executor | None = None
+) -> dict[str, dict[str, NDArray[Any]]]:
     """The three splits, read from out/data_<split>.npz when made with the same DataConfig,
     else collected and written atomically."""
     key = json.dumps(asdict(data), sort_keys=True)
@@ -202,7 +222,7 @@ def load_or_collect(data: DataConfig, out: Path, progress: bool = True) -> dict[
                         continue
             except (OSError, ValueError, KeyError):
                 pass  # unreadable or stale: collect again
-        arrays = collect_split(data, split, progress)
+        arrays = collect_split(data, split, progress, executor=executor)
         _save_arrays(path, arrays, key)
         splits[split] = arrays
     return splits
@@ -241,13 +261,15 @@ def offline_metrics(model: SelectorMLP, arrays: dict[str, NDArray[Any]]) -> dict
     }
 
 
-def dagger_data(config: BCConfig, out: Path, rnd: int, driver: NumpySelector, progress: bool) -> dict[str, Any]:
+def dagger_data(
+    config: BCConfig, out: Path, rnd: int, driver: NumpySelector, progress: bool, executor: Executor | None = None
+) -> dict[str, Any]:
     """Round `rnd`'s DAgger samples on the training maps, read from out/data_dagger<rnd>.npz when
     there (a resumed run), else collected with `driver` and written atomically."""
     path = out / f"data_dagger{rnd}.npz"
     if path.is_file():
         return load_data(out, f"dagger{rnd}")
-    arrays = collect_split(config.data, "train", progress, driver=driver, noise_seed=rnd * 100_000)
+    arrays = collect_split(config.data, "train", progress, driver, rnd * 100_000, executor)
     _save_arrays(path, arrays, json.dumps({"dagger_round": rnd}))
     return arrays
 
@@ -265,17 +287,20 @@ def _save_arrays(path: Path, arrays: dict[str, NDArray[Any]], key: str) -> None:
         )
 
 
-def train(config: BCConfig, out: str | Path, progress: bool = True, command: str = "") -> dict[str, Any]:
-    """Collect (or reuse) the data, train (plain BC, then `dagger_rounds` DAgger rounds), write
-    metrics.csv, last.pt and best.pt in `out`; returns the summary (also summary.json): the best
-    epoch and Table VI's metrics of the final best.pt."""
+def train(
+    config: BCConfig, out: str | Path, progress: bool = True, command: str = "", executor: Executor | None = None
+) -> dict[str, Any]:
+    """Collect (or reuse) the data (the teacher's episodes as tasks of `executor`, default this
+    process), train (plain BC, then `dagger_rounds` DAgger rounds), write metrics.csv, last.pt and
+    best.pt in `out`; returns the summary (also summary.json): the best epoch and Table VI's
+    metrics of the final best.pt."""
     from tqdm import tqdm
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     torch.manual_seed(config.seed)
-    splits = load_or_collect(config.data, out, progress)
+    splits = load_or_collect(config.data, out, progress, executor)
     train_arrays, val_arrays = splits["train"], splits["val"]
     if len(train_arrays["label"]) == 0 or len(val_arrays["label"]) == 0:
         raise InputError("the teacher episodes gave no samples; use more episodes")
@@ -346,7 +371,7 @@ def train(config: BCConfig, out: str | Path, progress: bool = True, command: str
         if rnd <= config.dagger_rounds:
             best_model = load_model(out / "best.pt")[0]
             model.load_state_dict(best_model.state_dict())
-            parts.append(dagger_data(config, out, rnd, NumpySelector.from_model(best_model), progress))
+            parts.append(dagger_data(config, out, rnd, NumpySelector.from_model(best_model), progress, executor))
             best = dict(fresh)  # each round keeps its own best; the last round's is the model
     if writer is not None:
         writer.close()

@@ -7,9 +7,10 @@ same scaled observation. Before any update the actor's log-probabilities are exa
 model's (a test checks). SB3 supplies the clipped surrogate objective, GAE and the entropy bonus.
 
 Environment: `navlearn/DWASelect-v0` (`sim.env`, the reward of `RewardConfig`: progress,
-safety, smoothness, time, goal, collision and timeout terms), `n_envs` copies in a DummyVecEnv,
-random scenarios on generated maps whose seeds lie in PPO_SEEDS, apart from the BC splits and
-from every evaluation seed.
+safety, smoothness, time, goal, collision and timeout terms), `n_envs` copies in the executor's
+VecEnv (a DummyVecEnv by default; Ray actors with `--executor ray`), random scenarios on
+generated maps whose seeds lie in PPO_SEEDS, apart from the BC splits and from every evaluation
+seed.
 
 Each chunk of `eval_every` timesteps: SB3's metrics (metrics.csv, TensorBoard when installed),
 the actor exported as a model file, its deterministic (argmax + shield) return on the BC
@@ -34,6 +35,7 @@ from stable_baselines3.common.distributions import CategoricalDistribution
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.vec_env import DummyVecEnv
 from torch import nn
 
 from navlearn.atomic import atomic_path, write_text
@@ -43,6 +45,7 @@ from navlearn.control.learned.model import SelectorConfig, SelectorMLP, load_mod
 from navlearn.control.learned.selector import NumpySelector, shield
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
+from navlearn.parallel import Executor
 from navlearn.presets import load_preset
 from navlearn.sim.env import DWASelectEnv, RewardConfig
 from navlearn.sim.scenarios import random_scenario
@@ -204,10 +207,12 @@ def train(
     data: str | Path | None = None,
     progress: bool = True,
     command: str = "",
+    executor: Executor | None = None,
 ) -> dict[str, Any]:
     """Fine-tune the BC model file `bc_model`; writes metrics.csv, validation.csv, last.zip,
     best.pt and summary.json in `out`; returns the summary with Table VI's metrics of best.pt on
-    the BC run folder `data` (default: the folder of `bc_model`)."""
+    the BC run folder `data` (default: the folder of `bc_model`). The environments step in
+    `executor.vec_env` (default: all in this process, a DummyVecEnv)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
@@ -218,7 +223,8 @@ def train(
         "scenario_seeds": PPO_SEEDS,
         "dwa": config.dwa,
     }
-    vec = make_vec_env(DWASelectEnv, n_envs=config.n_envs, seed=config.seed, env_kwargs=env_kwargs)
+    vec_env_cls = executor.vec_env if executor else DummyVecEnv
+    vec = make_vec_env(DWASelectEnv, config.n_envs, config.seed, env_kwargs=env_kwargs, vec_env_cls=vec_env_cls)  # type: ignore[arg-type]
     config_dict = json.loads(json.dumps(asdict(config)))
     last = out / "last.zip"
     meta_path = out / "run.json"

@@ -16,29 +16,33 @@ map's seed, so a map is the same wherever it is made.
 
 Splits are by map: train, validation and test maps come from disjoint map-seed ranges, so no map
 is in two splits. Each split is written in shards of `shard_size` episodes (`<split>_<i>.npz`,
-atomically) with `meta.json` (config, counts, SHA-256 per shard); generation runs over `workers`
-processes and resumes: a shard already on disk with a matching checksum is kept.
+atomically) with `meta.json` (config, counts, SHA-256 per shard; keys sorted, so it never depends
+on the order shards finish in); generation runs over an executor (`navlearn.parallel`: `workers`
+local processes by default, or a Ray cluster) and resumes: a shard already on disk with a matching
+checksum is kept. Tasks send their shard's bytes back and this process writes them, so the
+workers of a cluster need no shared folder.
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 import re
 import zipfile
 import zlib
 from dataclasses import asdict, dataclass, replace
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from navlearn.atomic import atomic_path, write_text
+from navlearn.atomic import write_bytes, write_text
 from navlearn.config import check_finite, check_range, save_yaml
 from navlearn.errors import ConfigError, InputError, NavlearnError
 from navlearn.maps import ALL_FAMILIES, FAMILIES, Costmap, GridMap, MapGenConfig, generate_map
+from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning.astar import AStarConfig, AStarPlanner
 from navlearn.planning.base import cells_to_actions
 from navlearn.planning.neural.encoding import EncodingConfig, Window, coarse_costs, make_window
@@ -276,14 +280,14 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-def _write_shard(args: tuple[DatasetConfig, str, int, str]) -> tuple[str, int, str]:
-    config, split, index, out = args
-    arrays = _shard_episodes(config, split, index)
-    path = Path(out) / f"{split}_{index:04d}.npz"
-    payload: dict[str, Any] = dict(arrays)
-    with atomic_path(path, suffix=".npz") as tmp:
-        np.savez_compressed(tmp, **payload)
-    return path.name, len(arrays["family"]), _sha256(path)
+def _shard_bytes(args: tuple[DatasetConfig, str, int]) -> tuple[str, int, bytes]:
+    """Shard (config, split, index) as (file name, episodes, .npz bytes): made by a task, written
+    by the caller, so workers need no shared folder."""
+    config, split, index = args
+    arrays: dict[str, Any] = _shard_episodes(config, split, index)
+    buffer = io.BytesIO()
+    np.savez_compressed(buffer, **arrays)
+    return f"{split}_{index:04d}.npz", len(arrays["family"]), buffer.getvalue()
 
 
 SHARD_NAME = re.compile(r"(train|val|test)_\d{4}\.npz")
@@ -311,8 +315,15 @@ def read_meta(folder: str | Path) -> dict[str, Any]:
     return meta
 
 
-def generate_dataset(config: DatasetConfig, out: str | Path, workers: int = 1, progress: bool = True) -> dict[str, Any]:
-    """Write (or complete) the dataset in `out`; returns the metadata written to meta.json."""
+def generate_dataset(
+    config: DatasetConfig,
+    out: str | Path,
+    workers: int = 1,
+    progress: bool = True,
+    executor: Executor | None = None,
+) -> dict[str, Any]:
+    """Write (or complete) the dataset in `out` over `executor` (default: `workers` local
+    processes); returns the metadata written to meta.json."""
     from tqdm import tqdm
 
     out = Path(out)
@@ -335,23 +346,20 @@ def generate_dataset(config: DatasetConfig, out: str | Path, workers: int = 1, p
             path = out / name
             if name in shards_done and path.is_file() and _sha256(path) == shards_done[name]:
                 continue
-            jobs.append((config, split, index, str(out)))
+            jobs.append((config, split, index))
     counts: dict[str, int] = old.get("counts", {})
     bar = tqdm(total=len(jobs), desc="expert shards", unit="shard", disable=not progress)
-    pool = get_context("spawn").Pool(workers) if workers > 1 and len(jobs) > 1 else None
+    executor = executor or LocalExecutor(workers)
     try:
-        results = pool.imap_unordered(_write_shard, jobs) if pool else map(_write_shard, jobs)
-        for name, n, digest in results:
-            shards_done[name] = digest
+        for _, (name, n, data) in executor.map(_shard_bytes, jobs, name=lambda job: f"shard {job[1]}_{job[2]:04d}"):
+            write_bytes(out / name, data)
+            shards_done[name] = hashlib.sha256(data).hexdigest()
             counts[name] = n
             meta = {"config": config_dict, "shards": shards_done, "counts": counts}
             write_text(meta_path, json.dumps(meta, indent=1, sort_keys=True))
             bar.update()
     finally:
-        if pool is not None:
-            pool.close()
-            pool.join()
-    bar.close()
+        bar.close()
     return json.loads(meta_path.read_text())
 
 

@@ -88,6 +88,7 @@ class OnnxFastNet:
         path = Path(path)
         if not path.is_file():
             raise NavlearnError(f"model file not found: {path}")
+        self.path, self.threads = path, threads
         try:
             self.session = cpu_session(path, threads)
             meta = self.session.get_modelmeta().custom_metadata_map
@@ -96,6 +97,10 @@ class OnnxFastNet:
             raise
         except Exception as exc:  # not an ONNX file, or not one of ours
             raise NavlearnError(f"{path}: not a navlearn ONNX model ({type(exc).__name__}: {exc})") from None
+
+    def __reduce__(self) -> tuple[type[OnnxFastNet], tuple[str, int]]:
+        """Pickled as its file: another process (a worker) loads the model from the same path."""
+        return OnnxFastNet, (str(self.path), self.threads)
 
     def rollout_arrays(self, static: NDArray[np.float32], goal_plane: NDArray[np.float32]) -> tuple[Any, ...]:
         """(padded features (w, S + 2, S + 2), w1, b1, w2, b2) for `_kernels.fast_rollout`."""

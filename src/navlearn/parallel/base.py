@@ -1,0 +1,141 @@
+"""The executor abstraction and its local implementation (this process or spawned processes).
+
+An executor runs independent tasks, `fn(item)` for each item, and yields `(index, result)` in the
+order the tasks finish; callers that write files order what they write by index, so the output
+never depends on that order. A task that raises does not stop the others: after every other task
+has finished, `map` raises `TasksFailed`, naming each failed task (by `name(item)`) and its error.
+"""
+
+from __future__ import annotations
+
+import traceback
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from functools import partial
+from multiprocessing import get_context
+from typing import TYPE_CHECKING, Any, Generic, TypeVar
+
+from navlearn.errors import ConfigError, NavlearnError
+
+if TYPE_CHECKING:
+    from stable_baselines3.common.vec_env import VecEnv
+
+T = TypeVar("T")
+R = TypeVar("R")
+EXECUTORS = ("local", "ray")
+SHOWN_FAILURES = 5
+"""Failed tasks named in a TasksFailed message (all are in its `failures`)."""
+
+
+@dataclass(frozen=True)
+class TaskFailure:
+    """A task that raised: its item's name and the error (type and message)."""
+
+    name: str
+    error: str
+
+
+class TasksFailed(NavlearnError):
+    """Some tasks raised; the others finished and their results were yielded."""
+
+    def __init__(self, failures: Sequence[TaskFailure], total: int) -> None:
+        self.failures = list(failures)
+        shown = "; ".join(f"{f.name}: {f.error}" for f in self.failures[:SHOWN_FAILURES])
+        more = f"; and {len(self.failures) - SHOWN_FAILURES} more" if len(self.failures) > SHOWN_FAILURES else ""
+        super().__init__(f"{len(self.failures)} of {total} tasks failed (the others' results are kept): {shown}{more}")
+
+
+@dataclass(frozen=True)
+class Done(Generic[R]):
+    """What a task sends back: its index, and its result or the error it raised."""
+
+    index: int
+    result: R | None = None
+    error: str | None = None
+
+
+def call(fn: Callable[[T], R], index: int, item: T) -> Done[R]:
+    """Run one task, catching what it raises (its last traceback line is the error)."""
+    try:
+        return Done(index, fn(item))
+    except Exception:
+        return Done(index, error=traceback.format_exc().strip().splitlines()[-1])
+
+
+class Executor:
+    """Runs tasks; subclasses give `_run` (the Done of every task, in completion order)."""
+
+    workers: int
+    """Tasks run at once (processes, or Ray CPUs)."""
+
+    def map(self, fn: Callable[[T], R], items: Sequence[T], name: Callable[[T], str] = str) -> Iterator[tuple[int, R]]:
+        """(index, fn(items[index])) as the tasks finish; then TasksFailed if any raised."""
+        failures = []
+        for done in self._run(fn, items):
+            if done.error is None:
+                yield done.index, done.result  # type: ignore[misc]
+            else:
+                failures.append(TaskFailure(name(items[done.index]), done.error))
+        if failures:
+            raise TasksFailed(failures, len(items))
+
+    def _run(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[Done[R]]:
+        raise NotImplementedError
+
+    def vec_env(self, env_fns: list[Callable[[], Any]]) -> VecEnv:
+        """The VecEnv of PPO's environments (stable-baselines3's `vec_env_cls` signature)."""
+        raise NotImplementedError
+
+    def close(self) -> None:
+        """Release what the executor holds (nothing here)."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class LocalExecutor(Executor):
+    """This process (workers <= 1, or a single task), else a pool of `workers` spawned processes."""
+
+    def __init__(self, workers: int = 1) -> None:
+        if workers < 1:
+            raise ConfigError(f"--workers must be >= 1, got {workers}")
+        self.workers = workers
+
+    def _run(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[Done[R]]:
+        if self.workers <= 1 or len(items) <= 1:
+            for index, item in enumerate(items):
+                yield call(fn, index, item)
+            return
+        with get_context("spawn").Pool(min(self.workers, len(items))) as pool:
+            yield from pool.imap_unordered(partial(_call_pair, fn), enumerate(items))
+
+    def vec_env(self, env_fns: list[Callable[[], Any]]) -> VecEnv:
+        """DummyVecEnv (all environments in this process) with one worker, else SubprocVecEnv
+        (a spawned process per environment)."""
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+        if self.workers <= 1:
+            return DummyVecEnv(env_fns)
+        return SubprocVecEnv(env_fns, start_method="spawn")
+
+
+def _call_pair(fn: Callable[[T], R], pair: tuple[int, T]) -> Done[R]:
+    return call(fn, *pair)
+
+
+def make_executor(kind: str = "local", workers: int | None = None, address: str | None = None) -> Executor:
+    """The executor `kind` ("local" or "ray"); `workers` tasks at once (local default 1; Ray
+    default: every CPU of the cluster); `address` of a running Ray cluster (Ray only; none starts
+    a local one)."""
+    if kind not in EXECUTORS:
+        raise ConfigError(f"--executor must be one of {EXECUTORS}, got {kind!r}")
+    if kind == "local":
+        if address:
+            raise ConfigError("--ray-address goes with --executor ray")
+        return LocalExecutor(1 if workers is None else workers)
+    from navlearn.parallel.ray_cluster import RayExecutor
+
+    return RayExecutor(address, workers)

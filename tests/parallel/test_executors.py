@@ -1,0 +1,57 @@
+"""The executor abstraction without a cluster: order, failures, bad input."""
+
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+from navlearn.errors import ConfigError
+from navlearn.parallel import LocalExecutor, TasksFailed, make_executor
+
+
+def _inverse(x: int) -> float:
+    return 1 / x
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_local_executor_yields_every_index_once(workers: int) -> None:
+    items = [1, 2, 4, 5, 8]
+    got = dict(LocalExecutor(workers).map(_inverse, items))
+    assert got == {i: 1 / x for i, x in enumerate(items)}
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_failed_task_is_named_and_the_others_are_kept(workers: int) -> None:
+    items = [1, 0, 2]
+    kept = {}
+    with pytest.raises(TasksFailed, match=r"1 of 3 tasks failed .*item 0: ZeroDivisionError") as info:
+        for index, value in LocalExecutor(workers).map(_inverse, items, name=lambda x: f"item {x}"):
+            kept[index] = value
+    assert kept == {0: 1.0, 2: 0.5}
+    assert [f.name for f in info.value.failures] == ["item 0"]
+
+
+def test_bad_executor_options_are_refused() -> None:
+    with pytest.raises(ConfigError, match="--executor must be one of"):
+        make_executor("dask")
+    with pytest.raises(ConfigError, match="--ray-address goes with --executor ray"):
+        make_executor("local", address="127.0.0.1:6379")
+    with pytest.raises(ConfigError, match="--workers must be >= 1"):
+        make_executor("local", 0)
+
+
+def test_ray_asked_for_but_not_installed(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
+    with pytest.raises(ConfigError, match=r"--executor ray needs Ray: pip install 'navlearn\[ray\]'"):
+        make_executor("ray")
+
+
+def test_unreachable_ray_address_names_it() -> None:
+    pytest.importorskip("ray")
+    from navlearn.parallel.ray_cluster import check_address
+
+    with pytest.raises(ConfigError, match=r"--ray-address 127\.0\.0\.1:1: no Ray cluster answers there"):
+        check_address("127.0.0.1:1")
+    with pytest.raises(ConfigError, match="expected HOST:PORT"):
+        check_address("headnode")
