@@ -29,10 +29,11 @@ SHOWN_FAILURES = 5
 
 @dataclass(frozen=True)
 class TaskFailure:
-    """A task that raised: its item's name and the error (type and message)."""
+    """A task that raised: its item's name, the error (type and first line) and its traceback."""
 
     name: str
     error: str
+    detail: str = ""
 
 
 class TasksFailed(NavlearnError):
@@ -47,19 +48,22 @@ class TasksFailed(NavlearnError):
 
 @dataclass(frozen=True)
 class Done(Generic[R]):
-    """What a task sends back: its index, and its result or the error it raised."""
+    """What a task sends back: its index, and its result or the error it raised (type and first
+    line of the message; `detail`: the traceback)."""
 
     index: int
     result: R | None = None
     error: str | None = None
+    detail: str = ""
 
 
 def call(fn: Callable[[T], R], index: int, item: T) -> Done[R]:
-    """Run one task, catching what it raises (its last traceback line is the error)."""
+    """Run one task, catching what it raises."""
     try:
         return Done(index, fn(item))
-    except Exception:
-        return Done(index, error=traceback.format_exc().strip().splitlines()[-1])
+    except Exception as exc:
+        first = next((line for line in str(exc).splitlines() if line.strip()), "")
+        return Done(index, error=f"{type(exc).__name__}: {first}", detail=traceback.format_exc())
 
 
 class Executor:
@@ -75,7 +79,7 @@ class Executor:
             if done.error is None:
                 yield done.index, done.result  # type: ignore[misc]
             else:
-                failures.append(TaskFailure(name(items[done.index]), done.error))
+                failures.append(TaskFailure(name(items[done.index]), done.error, done.detail))
         if failures:
             raise TasksFailed(failures, len(items))
 

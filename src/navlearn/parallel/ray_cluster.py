@@ -3,7 +3,9 @@
 Each task is a Ray task of one CPU with `MAX_RETRIES`: one whose worker process dies (killed,
 out of memory, its node lost) is re-run, so the job completes; one that raises is reported and
 not re-run (it would raise again). At most `2 * workers` tasks are in flight, so a long job
-holds little in the object store, and results come back in completion order. Every node needs
+holds little in the object store, and results come back in completion order. The function, the
+items and the results travel pickled (cloudpickle), so tasks and callers get writable arrays, as
+with local processes (Ray's zero-copy arrays are read-only, which numba kernels refuse). Every node needs
 navlearn (and the files the tasks read, e.g. model files and BARN worlds) at the same paths.
 """
 
@@ -53,6 +55,13 @@ def check_address(address: str) -> None:
         ) from None
 
 
+def call_pickled(fn: bytes, index: int, item: bytes) -> bytes:
+    """`call` on a pickled function and item; its Done pickled."""
+    from ray import cloudpickle
+
+    return cloudpickle.dumps(call(cloudpickle.loads(fn), index, cloudpickle.loads(item)))
+
+
 class RayExecutor(Executor):
     """Tasks on a Ray cluster: the one this process is already connected to, the one at
     `address`, or (no address) a local one of `workers` CPUs started here and stopped by `close`."""
@@ -70,15 +79,16 @@ class RayExecutor(Executor):
             except (ConnectionError, RuntimeError, self.ray.exceptions.RayError) as exc:
                 raise ConfigError(f"--ray-address {address}: cannot join the Ray cluster ({exc})") from None
         self.workers = workers or max(1, int(self.ray.cluster_resources().get("CPU", 1)))
-        self.task = self.ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(call)
+        self.task = self.ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(call_pickled)
 
     def _run(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[Done[R]]:
         ray = self.ray
-        fn_ref = ray.put(fn)  # shipped once, not with every task
+        dumps, loads = ray.cloudpickle.dumps, ray.cloudpickle.loads
+        fn_ref = ray.put(dumps(fn))  # shipped once, not with every task
         pending: dict[Any, int] = {}
         queued = iter(range(len(items)))
         for index in queued:
-            pending[self.task.remote(fn_ref, index, items[index])] = index
+            pending[self.task.remote(fn_ref, index, dumps(items[index]))] = index
             if len(pending) >= 2 * self.workers:
                 break
         try:
@@ -86,12 +96,12 @@ class RayExecutor(Executor):
                 [ref], _ = ray.wait(list(pending), num_returns=1)
                 index = pending.pop(ref)
                 try:
-                    yield ray.get(ref)
+                    yield loads(ray.get(ref))
                 except ray.exceptions.RayError as exc:  # the worker died MAX_RETRIES + 1 times
                     yield Done(index, error=f"{type(exc).__name__}: {str(exc).strip().splitlines()[0]}")
                 following = next(queued, None)
                 if following is not None:
-                    pending[self.task.remote(fn_ref, following, items[following])] = following
+                    pending[self.task.remote(fn_ref, following, dumps(items[following]))] = following
         finally:  # the caller stopped early: the rest is not wanted
             for ref in pending:
                 ray.cancel(ref)

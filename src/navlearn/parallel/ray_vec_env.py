@@ -99,7 +99,7 @@ class RayVecEnv(VecEnv):
         results = [r for group in self.ray.get(self.pending) for r in group]
         self.pending = []
         obs, rewards, dones, infos, self.reset_infos = zip(*results, strict=True)  # type: ignore[assignment]
-        return np.stack(obs), np.stack(rewards), np.stack(dones), list(infos)
+        return np.stack(obs), np.array(rewards, np.float32), np.array(dones, bool), list(infos)  # DummyVecEnv's dtypes
 
     def reset(self) -> VecEnvObs:
         refs = [
@@ -112,7 +112,7 @@ class RayVecEnv(VecEnv):
         return np.stack(obs)
 
     def _targets(self, indices: VecEnvIndices) -> Iterable[tuple[Any, list[int]]]:
-        """(actor, its local indices) for the environments `indices`, in their order."""
+        """(actor, its local indices) for the environments `indices`, actor by actor."""
         wanted = list(self._get_indices(indices))
         for actor, group in zip(self.actors, self.groups, strict=True):
             local = [i - group.start for i in wanted if i in group]

@@ -1,0 +1,237 @@
+"""Against a real Ray cluster (`ray_cluster`): the Ray executor writes what the local one writes
+(runs, shards and checksums, BC samples, global plans), resumes a folder the same way, completes
+a suite whose worker is killed mid-run, and PPO's environments as Ray actors step as DummyVecEnv's."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from navlearn.evaluation.records import aggregate
+from navlearn.evaluation.runner import build_trials, run_suite
+from navlearn.parallel import LocalExecutor, TasksFailed
+from tests.regression.record import TIMING_KEYS
+
+pytestmark = pytest.mark.slow
+
+
+@pytest.fixture(scope="module")
+def ray_executor(ray_cluster: str):
+    from navlearn.parallel.ray_cluster import RayExecutor
+
+    with RayExecutor(ray_cluster) as executor:
+        yield executor
+
+
+def _untimed(path: Path) -> list[dict]:
+    """runs.jsonl's rows in file order, timing fields dropped."""
+    return [_untimed_value(json.loads(line)) for line in path.read_text().splitlines()]
+
+
+def _untimed_value(value):
+    """`value` with the timing fields dropped at every depth."""
+    if isinstance(value, dict):
+        return {k: _untimed_value(v) for k, v in value.items() if k not in TIMING_KEYS}
+    return value
+
+
+def _summary(results) -> dict:
+    return _untimed_value(aggregate(results))
+
+
+@pytest.fixture(scope="module")
+def trials():
+    return build_trials("static", ["dwa", "teacher"], 2, 0)
+
+
+@pytest.fixture(scope="module")
+def local_suite(trials, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("local")
+    run_suite(trials, out, progress=False, executor=LocalExecutor(1))
+    return out
+
+
+def test_suite_on_ray_writes_what_the_local_executor_writes(ray_executor, trials, local_suite, tmp_path) -> None:
+    results = run_suite(trials, tmp_path, progress=False, executor=ray_executor)
+    assert _untimed(tmp_path / "runs.jsonl") == _untimed(local_suite / "runs.jsonl")
+    local = run_suite(trials, local_suite, progress=False)  # all done: read back
+    assert _summary(results) == _summary(local)
+
+
+def test_resume_on_ray_runs_only_the_rest(ray_executor, trials, local_suite, tmp_path) -> None:
+    run_suite(trials[:2], tmp_path, progress=False)
+    before = (tmp_path / "runs.jsonl").read_text().splitlines()
+    run_suite(trials, tmp_path, progress=False, executor=ray_executor)
+    assert (tmp_path / "runs.jsonl").read_text().splitlines()[:2] == before
+    assert _untimed(tmp_path / "runs.jsonl") == _untimed(local_suite / "runs.jsonl")
+
+
+def _task_workers() -> list[int]:
+    """PIDs of this machine's Ray workers running a navlearn task now (process title ray::call)."""
+    pids = []
+    for entry in os.scandir("/proc"):
+        if entry.name.isdigit():
+            try:
+                title = Path(entry.path, "cmdline").read_bytes().split(b"\0")[0]
+            except OSError:
+                continue
+            if title.startswith(b"ray::call"):
+                pids.append(int(entry.name))
+    return pids
+
+
+def test_a_worker_killed_mid_suite_is_replaced_and_the_suite_completes(
+    ray_executor, trials, local_suite, tmp_path
+) -> None:
+    killed: list[int] = []
+
+    def kill_one() -> None:
+        deadline = time.monotonic() + 120
+        while not killed and time.monotonic() < deadline:
+            pids = _task_workers()
+            if pids:
+                os.kill(pids[0], signal.SIGKILL)
+                killed.append(pids[0])
+            time.sleep(0.05)
+
+    killer = threading.Thread(target=kill_one)
+    killer.start()
+    run_suite(trials, tmp_path, progress=False, executor=ray_executor)
+    killer.join()
+    assert killed, "no worker was running a task to kill"
+    assert _untimed(tmp_path / "runs.jsonl") == _untimed(local_suite / "runs.jsonl")
+
+
+def _inverse(x: int) -> float:
+    return 1 / x
+
+
+def test_a_task_that_raises_is_named_and_the_rest_kept(ray_executor) -> None:
+    kept = {}
+    with pytest.raises(TasksFailed, match=r"1 of 4 tasks failed .*item 0: ZeroDivisionError"):
+        for index, value in ray_executor.map(_inverse, [1, 0, 2, 4], name=lambda x: f"item {x}"):
+            kept[index] = value
+    assert kept == {0: 1.0, 2: 0.5, 3: 0.25}
+
+
+def test_dataset_on_ray_has_the_local_shards_and_checksums(ray_executor, tmp_path) -> None:
+    from navlearn.planning.neural.dataset import generate_dataset, preset
+
+    config = preset("tiny")
+    local = generate_dataset(config, tmp_path / "local", progress=False)
+    on_ray = generate_dataset(config, tmp_path / "ray", progress=False, executor=ray_executor)
+    assert on_ray == local
+    assert (tmp_path / "ray" / "meta.json").read_bytes() == (tmp_path / "local" / "meta.json").read_bytes()
+    for name in local["shards"]:
+        assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
+
+
+def test_teacher_episodes_on_ray_are_the_local_ones(ray_executor) -> None:
+    from navlearn.train.bc import collect_split, preset
+
+    data = preset("tiny").data
+    local, on_ray = collect_split(data, "val"), collect_split(data, "val", executor=ray_executor)
+    assert local.keys() == on_ray.keys()
+    for key in local:
+        assert np.array_equal(local[key], on_ray[key]) and local[key].dtype == on_ray[key].dtype
+
+
+def test_global_pairs_on_ray_are_the_local_ones(ray_executor) -> None:
+    from navlearn.evaluation.global_planners import run_pairs
+    from navlearn.maps import Costmap, MapGenConfig, generate_map
+    from navlearn.registry import make_global_planner
+
+    costmaps = [
+        Costmap.from_grid(generate_map(MapGenConfig.for_family("open"), 7_000_000 + i), robot_radius=0.105)
+        for i in range(3)
+    ]
+    planners = {"astar": make_global_planner("astar"), "neural": make_global_planner("neural")}
+
+    def plans(records):
+        return [
+            (r.map_index, r.start.tolist(), name, res.status.name, res.cells.tolist())
+            for r in records
+            for name, res in r.results.items()
+        ]
+
+    local = run_pairs(costmaps, planners, 3, seed=1)
+    assert plans(run_pairs(costmaps, planners, 3, seed=1, executor=ray_executor)) == plans(local)
+
+
+def test_ppo_environments_as_ray_actors_step_as_dummy_vec_env(ray_executor) -> None:
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from navlearn.sim.env import DWASelectEnv
+    from navlearn.train.ppo import PPO_SEEDS
+
+    kwargs = {"n_obstacles": 1, "scenario_seeds": PPO_SEEDS}
+    dummy = make_vec_env(DWASelectEnv, 3, seed=5, env_kwargs=kwargs, vec_env_cls=DummyVecEnv)
+    actors = make_vec_env(DWASelectEnv, 3, seed=5, env_kwargs=kwargs, vec_env_cls=ray_executor.vec_env)
+    try:
+        assert np.array_equal(dummy.reset(), actors.reset())
+        rng = np.random.default_rng(0)
+        for _ in range(60):
+            actions = rng.integers(0, dummy.action_space.n, 3)
+            a, b = dummy.step(actions), actors.step(actions)
+            for x, y in zip(a[:3], b[:3], strict=True):
+                assert np.array_equal(x, y)
+            assert [i.get("episode") for i in a[3]] == [i.get("episode") for i in b[3]]
+        assert actors.get_attr("render_mode") == dummy.get_attr("render_mode")
+    finally:
+        dummy.close()
+        actors.close()
+
+
+def test_ppo_on_ray_actors_learns_what_it_learns_in_one_process(ray_executor, tmp_path) -> None:
+    import torch
+
+    from navlearn.control.learned.selector import shipped_model_path
+    from navlearn.train import bc, ppo
+
+    data = tmp_path / "bc"
+    bc.load_or_collect(bc.preset("tiny").data, data, progress=False)
+    config = ppo.preset("tiny")
+    ppo.train(config, shipped_model_path("bc"), tmp_path / "one", data=data, progress=False)
+    ppo.train(config, shipped_model_path("bc"), tmp_path / "ray", data=data, progress=False, executor=ray_executor)
+    assert (tmp_path / "ray" / "validation.csv").read_text() == (tmp_path / "one" / "validation.csv").read_text()
+    curves = [_untimed_csv(tmp_path / d / "metrics.csv") for d in ("one", "ray")]
+    assert curves[0] == curves[1] and len(curves[0]) >= 2 and "train/approx_kl" in curves[0][0]
+    one, on_ray = (torch.load(tmp_path / d / "best.pt", weights_only=True)["state_dict"] for d in ("one", "ray"))
+    assert one.keys() == on_ray.keys() and all(torch.equal(one[k], on_ray[k]) for k in one)
+
+
+def _untimed_csv(path: Path) -> list[dict[str, str]]:
+    """SB3's metrics rows without the time/ columns (wall time, fps)."""
+    import csv
+
+    with open(path, newline="") as fh:
+        return [{k: v for k, v in row.items() if not k.startswith("time/")} for row in csv.DictReader(fh)]
+
+
+def test_cli_runs_a_suite_on_the_cluster_at_an_address(ray_cluster, trials, local_suite, tmp_path, capsys) -> None:
+    from navlearn.cli.main import main
+
+    argv = ["evaluate", "local", "--suite", "static", "--controller", "dwa,teacher", "--runs", "2"]
+    argv += ["--executor", "ray", "--ray-address", ray_cluster, "--out", str(tmp_path), "--json"]
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["out"] == str(tmp_path)
+    assert _untimed(tmp_path / "runs.jsonl") == _untimed(local_suite / "runs.jsonl")
+
+
+def test_cli_names_an_unreachable_ray_address(tmp_path) -> None:
+    import subprocess
+    import sys
+
+    argv = ["-m", "navlearn.cli.main", "data", "global", "--preset", "tiny", "--out", str(tmp_path)]
+    argv += ["--executor", "ray", "--ray-address", "127.0.0.1:1"]
+    done = subprocess.run([sys.executable, *argv], capture_output=True, text=True, timeout=120)
+    assert done.returncode != 0
+    assert "--ray-address 127.0.0.1:1: no Ray cluster answers there" in done.stderr
