@@ -7,6 +7,8 @@ from __future__ import annotations
 import json
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -226,10 +228,17 @@ def test_cli_runs_a_suite_on_the_cluster_at_an_address(ray_cluster, trials, loca
     assert _untimed(tmp_path / "runs.jsonl") == _untimed(local_suite / "runs.jsonl")
 
 
-def test_cli_names_an_unreachable_ray_address(tmp_path) -> None:
-    import subprocess
-    import sys
+def test_cli_in_its_own_process_joins_the_cluster_and_writes_the_local_shards(ray_cluster, tmp_path) -> None:
+    argv = ["-m", "navlearn.cli.main", "data", "global", "--preset", "tiny"]
+    for folder, options in (("local", []), ("ray", ["--executor", "ray", "--ray-address", ray_cluster])):
+        done = subprocess.run(
+            [sys.executable, *argv, "--out", str(tmp_path / folder), *options], capture_output=True, text=True
+        )
+        assert done.returncode == 0, done.stderr[-2000:]
+    assert (tmp_path / "ray" / "meta.json").read_bytes() == (tmp_path / "local" / "meta.json").read_bytes()
 
+
+def test_cli_names_an_unreachable_ray_address(tmp_path) -> None:
     argv = ["-m", "navlearn.cli.main", "data", "global", "--preset", "tiny", "--out", str(tmp_path)]
     argv += ["--executor", "ray", "--ray-address", "127.0.0.1:1"]
     done = subprocess.run([sys.executable, *argv], capture_output=True, text=True, timeout=120)

@@ -77,7 +77,8 @@ class RayExecutor(Executor):
             try:
                 self.ray.init(address=address or None, num_cpus=None if address else workers, include_dashboard=False)
             except (ConnectionError, RuntimeError, self.ray.exceptions.RayError) as exc:
-                raise ConfigError(f"--ray-address {address}: cannot join the Ray cluster ({exc})") from None
+                where = f"--ray-address {address}: cannot join the Ray cluster" if address else "cannot start Ray"
+                raise ConfigError(f"{where} ({exc})") from None
         self.workers = workers or max(1, int(self.ray.cluster_resources().get("CPU", 1)))
         self.task = self.ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(call_pickled)
 
