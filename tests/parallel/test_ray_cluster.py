@@ -186,6 +186,7 @@ def test_ppo_environments_as_ray_actors_step_as_dummy_vec_env(ray_executor) -> N
             for x, y in zip(a[:3], b[:3], strict=True):
                 assert np.array_equal(x, y)
             assert [i.get("episode") for i in a[3]] == [i.get("episode") for i in b[3]]
+            assert [i.keys() for i in dummy.reset_infos] == [i.keys() for i in actors.reset_infos]
         assert actors.get_attr("render_mode") == dummy.get_attr("render_mode")
     finally:
         dummy.close()

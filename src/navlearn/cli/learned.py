@@ -32,7 +32,7 @@ def add_train_parsers(train_sub: Any) -> None:
     ppo.add_argument("--out", type=Path, required=True, help="run folder (metrics.csv, last.zip, best.pt)")
     ppo.add_argument("--timesteps", type=int, help="environment steps (default: the preset's)")
     ppo.add_argument("--seed", type=int, help="seed of SB3 and the environments (default: the preset's, 0)")
-    add_executor_options(ppo, "the environments (Ray: actors behind one VecEnv; local: a process each)")
+    add_executor_options(ppo, "the environments (Ray: --workers actors behind one VecEnv; local: this process)")
     ppo.set_defaults(handler=run_train)
 
 

@@ -117,13 +117,12 @@ class LocalExecutor(Executor):
             yield from pool.imap_unordered(partial(_call_pair, fn), enumerate(items))
 
     def vec_env(self, env_fns: list[Callable[[], Any]]) -> VecEnv:
-        """DummyVecEnv (all environments in this process) with one worker, else SubprocVecEnv
-        (a spawned process per environment)."""
-        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+        """A DummyVecEnv (every environment in this process) whatever `workers`: an environment
+        step takes about a millisecond, and SubprocVecEnv's pipes made stepping 2.2x slower, and
+        training 3.1x, on 2 workers (BENCHMARKS.md)."""
+        from stable_baselines3.common.vec_env import DummyVecEnv
 
-        if self.workers <= 1:
-            return DummyVecEnv(env_fns)
-        return SubprocVecEnv(env_fns, start_method="spawn")
+        return DummyVecEnv(env_fns)
 
 
 def _call_pair(fn: Callable[[T], R], pair: tuple[int, T]) -> Done[R]:

@@ -28,6 +28,8 @@ class EnvGroup:
 
     def __init__(self, env_fns: Sequence[Callable[[], Any]]) -> None:
         self.envs = [fn() for fn in env_fns]
+        self.reset_infos: list[dict[str, Any]] = [{} for _ in self.envs]
+        """Each environment's info of its last reset (sent with every step, as SB3's VecEnvs keep it)."""
 
     def spaces(self) -> tuple[Any, Any]:
         """The first environment's observation and action spaces."""
@@ -36,23 +38,24 @@ class EnvGroup:
     def step(self, actions: Sequence[Any]) -> list[tuple[Any, float, bool, dict[str, Any], dict[str, Any]]]:
         """Step every environment: (obs, reward, done, info, reset_info), reset when done."""
         out = []
-        for env, action in zip(self.envs, actions, strict=True):
+        for i, (env, action) in enumerate(zip(self.envs, actions, strict=True)):
             obs, reward, terminated, truncated, info = env.step(action)
             done = terminated or truncated
             info["TimeLimit.truncated"] = truncated and not terminated
-            reset_info: dict[str, Any] = {}
             if done:
                 info["terminal_observation"] = obs
-                obs, reset_info = env.reset()
-            out.append((obs, reward, done, info, reset_info))
+                obs, self.reset_infos[i] = env.reset()
+            out.append((obs, reward, done, info, self.reset_infos[i]))
         return out
 
     def reset(self, seeds: Sequence[int | None], options: Sequence[dict[str, Any]]) -> list[tuple[Any, Any]]:
         """Reset every environment with its seed and options: (obs, reset_info)."""
-        return [
+        out = [
             env.reset(seed=seed, **({"options": opt} if opt else {}))
             for env, seed, opt in zip(self.envs, seeds, options, strict=True)
         ]
+        self.reset_infos = [info for _, info in out]
+        return out
 
     def call(self, local: Sequence[int], method: str, *args: Any, **kwargs: Any) -> list[Any]:
         """env.get_wrapper_attr(method)(*args, **kwargs) on the environments `local`."""
