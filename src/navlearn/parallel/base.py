@@ -118,8 +118,8 @@ class LocalExecutor(Executor):
 
     def vec_env(self, env_fns: list[Callable[[], Any]]) -> VecEnv:
         """A DummyVecEnv (every environment in this process) whatever `workers`: an environment
-        step takes about a millisecond, and SubprocVecEnv's pipes made stepping 2.2x slower, and
-        training 3.1x, on 2 workers (BENCHMARKS.md)."""
+        step takes about a millisecond, and SubprocVecEnv (a process per environment) stepped
+        1.6-2.2x slower and trained 3.1x slower on this 2-core machine (BENCHMARKS.md)."""
         from stable_baselines3.common.vec_env import DummyVecEnv
 
         return DummyVecEnv(env_fns)
