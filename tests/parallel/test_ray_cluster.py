@@ -245,3 +245,37 @@ def test_cli_names_an_unreachable_ray_address(tmp_path) -> None:
     done = subprocess.run([sys.executable, *argv], capture_output=True, text=True, timeout=120)
     assert done.returncode != 0
     assert "--ray-address 127.0.0.1:1: no Ray cluster answers there" in done.stderr
+
+
+def _without_runtimes(value):
+    """`value` without the fields measured in wall-clock time (keys naming runtime)."""
+    if isinstance(value, dict):
+        return {k: _without_runtimes(v) for k, v in value.items() if "runtime" not in k}
+    return value
+
+
+def test_reproduce_tiny_on_ray_writes_what_it_writes_locally(ray_executor, tmp_path) -> None:
+    import torch
+
+    from navlearn.experiments.reproduce import reproduce
+
+    for name, executor in (("local", None), ("ray", ray_executor)):
+        reproduce("tiny", tmp_path / name, progress=False, executor=executor)
+    local, ray = tmp_path / "local", tmp_path / "ray"
+    for name in ("global_data/meta.json", "ppo/validation.csv", "local_eval/table_vi.json"):
+        assert (ray / name).read_bytes() == (local / name).read_bytes(), name
+    for split in ("train", "val", "meta"):
+        with np.load(ray / "bc" / f"data_{split}.npz") as a, np.load(local / "bc" / f"data_{split}.npz") as b:
+            assert all(np.array_equal(a[k], b[k]) for k in b.files)
+    results = [json.loads((d / "global_eval" / "results.json").read_text()) for d in (local, ray)]
+    assert _without_runtimes(results[0]) == _without_runtimes(results[1])
+    # A model file's bytes hold torch.save's archive name, the random name of its temporary file,
+    # so the runs' model fingerprints (id) differ between any two trainings; the weights do not.
+    for model in ("bc", "ppo"):
+        a, b = (torch.load(d / model / "best.pt", weights_only=True)["state_dict"] for d in (local, ray))
+        assert all(torch.equal(a[k], b[k]) for k in a)
+    runs = [_untimed(d / "local_eval" / "static" / "runs.jsonl") for d in (local, ray)]
+    paths = ("id", "fingerprint", "model")
+    assert [{k: v for k, v in r.items() if k not in paths} for r in runs[0]] == [
+        {k: v for k, v in r.items() if k not in paths} for r in runs[1]
+    ]
