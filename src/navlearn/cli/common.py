@@ -239,7 +239,8 @@ def add_executor_options(p: argparse.ArgumentParser, what: str) -> None:
     p.add_argument(
         "--workers",
         type=int,
-        help="tasks at once: local processes (default 1) or Ray CPUs (default: all the cluster's)",
+        help="local processes (default 1); Ray: the CPUs of the local cluster it starts, or, on a joined "
+        "cluster, half the tasks kept submitted (default: the cluster's CPUs)",
     )
 
 

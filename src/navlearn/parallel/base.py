@@ -130,9 +130,9 @@ def _call_pair(fn: Callable[[T], R], pair: tuple[int, T]) -> Done[R]:
 
 
 def make_executor(kind: str = "local", workers: int | None = None, address: str | None = None) -> Executor:
-    """The executor `kind` ("local" or "ray"); `workers` tasks at once (local default 1; Ray
-    default: every CPU of the cluster); `address` of a running Ray cluster (Ray only; none starts
-    a local one)."""
+    """The executor `kind` ("local" or "ray"); `workers`: local processes (default 1), or the CPUs
+    of the local Ray cluster started when there is no `address` (a running Ray cluster's), or half
+    the tasks kept submitted to a joined one (default: its CPUs)."""
     if kind not in EXECUTORS:
         raise ConfigError(f"--executor must be one of {EXECUTORS}, got {kind!r}")
     if kind == "local":
