@@ -5,9 +5,12 @@ list of trials (suite, scenario key, seed, global planner, local planner); every
 planners gets the same scenario keys and seeds (paired trials: same maps, starts, goals,
 obstacles and lidar noise).
 
-Runs go over `workers` processes with a progress bar. Each finished run is appended to
-`runs.jsonl` in the output folder at once, so an interrupted suite resumes from what was written
-(a torn last line is ignored and re-run). A run's id holds a fingerprint of everything else that
+Runs go over an executor (`navlearn.parallel`: `workers` local processes by default, or a Ray
+cluster) with one progress bar. Each finished run is appended to `runs.jsonl` in the output
+folder at once, so an interrupted suite resumes from what was written (a torn last line is ignored
+and re-run); once all have run, the file is rewritten in trial order, so it never depends on the
+order the runs finished in. A run that raises is named (planners, key, seed) in the `TasksFailed`
+raised after the others have run and been written. A run's id holds a fingerprint of everything else that
 changes it (the model files' contents, the navlearn version), so a folder never reports one
 model's runs as another's; a realism profile other than ideal is part of it too. With `bag_dir`,
 every run is also written there as a ROS 2 bag (`navlearn.ros.bag`), one folder per run named
@@ -25,7 +28,6 @@ import shutil
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, fields, replace
 from functools import partial
-from multiprocessing import get_context
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -38,6 +40,7 @@ from navlearn.evaluation.metrics import episode_summary, spl
 from navlearn.evaluation.records import Outcome, RunResult
 from navlearn.evaluation.suites import Suite, SuiteOptions
 from navlearn.maps import Costmap
+from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.registry import SUITES
 from navlearn.sim.episode import EpisodeConfig, EpisodeRecord, run_episode
@@ -281,61 +284,58 @@ def run_suite(
     bag_dir: Path | None = None,
     live: LiveView | None = None,
     batch: int = BATCH,
+    executor: Executor | None = None,
 ) -> list[RunResult]:
-    """Run the trials not already in out/runs.jsonl, appending each as it finishes; returns all
-    results in trial order. Each worker runs `batch` trials at a time in lock step
-    (`navlearn.evaluation.batched`: the same results); with `bag_dir` or `live`, or `batch` 1,
-    one at a time. With `live`, in this process (whatever `workers`)."""
+    """Run the trials not already in out/runs.jsonl, appending each as it finishes, over
+    `executor` (default: `workers` local processes); returns all results in trial order. Each
+    task runs `batch` trials in lock step (`navlearn.evaluation.batched`: the same results); with
+    `bag_dir` or `live`, or `batch` 1, one at a time. With `live`, in this process."""
+    from tqdm import tqdm
+
     if batch < 1:
         raise ConfigError(f"--batch must be >= 1, got {batch}")
     out.mkdir(parents=True, exist_ok=True)
     runs_file = out / "runs.jsonl"
     done = load_results(runs_file)
     if runs_file.is_file():  # rewrite without a torn line before appending
-        write_text(runs_file, "".join(json.dumps(r.to_dict()) + "\n" for r in done.values()))
+        _write_runs(runs_file, done.values())
     todo = [t for t in trials if t.id not in done]
     run: Callable[[Any], list[RunResult]] = partial(_run_one, bag_dir=bag_dir, live=live)
-    items: Sequence[Any] = todo
+    items: Sequence[Any] = [[t] for t in todo]
     if batch > 1 and bag_dir is None and live is None:
         from navlearn.evaluation.batched import batches, run_batch
 
         run, items = run_batch, batches(todo, batch)
-    with open(runs_file, "a") as fh:
-        workers = 1 if live else workers
-        for result in _map(run, items, workers, progress, total=len(trials), initial=len(trials) - len(todo)):
-            fh.write(json.dumps(result.to_dict()) + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-            done[result.id] = result
+    executor = LocalExecutor(1) if live else executor or LocalExecutor(workers)
+    bar = tqdm(total=len(trials), initial=len(trials) - len(todo), desc="runs", unit="run", disable=not progress)
+    try:
+        with open(runs_file, "a") as fh:
+            for _, results in executor.map(run, items, name=_batch_name):
+                for result in results:
+                    fh.write(json.dumps(result.to_dict()) + "\n")
+                    done[result.id] = result
+                fh.flush()
+                os.fsync(fh.fileno())
+                bar.update(len(results))
+    finally:  # in trial order (after the rows of other trials), whatever order they finished in
+        bar.close()
+        ids = {t.id for t in trials}
+        _write_runs(
+            runs_file, [*(r for i, r in done.items() if i not in ids), *(done[t.id] for t in trials if t.id in done)]
+        )
     return [done[t.id] for t in trials]
 
 
-def _run_one(trial: Trial, bag_dir: Path | None, live: LiveView | None) -> list[RunResult]:
-    """`run_trial`, as a batch of one."""
-    return [run_trial(trial, bag_dir, live)]
+def _run_one(trials: list[Trial], bag_dir: Path | None, live: LiveView | None) -> list[RunResult]:
+    """`run_trial` of a batch of one."""
+    return [run_trial(trials[0], bag_dir, live)]
 
 
-def _map(
-    fn: Callable[[Any], list[RunResult]],
-    items: Sequence[Any],
-    workers: int,
-    progress: bool,
-    total: int,
-    initial: int,
-) -> Iterable[RunResult]:
-    """fn (an item -> its runs' results) over items, in this process or over `workers` spawned
-    processes, with a progress bar of runs."""
-    from tqdm import tqdm
+def _batch_name(trials: Sequence[Trial]) -> str:
+    """The runs of a failed task, each by its planners, key and seed."""
+    return "; ".join(f"run {t.planners} key {t.key} seed {t.seed}" for t in trials)
 
-    bar = tqdm(total=total, initial=initial, desc="runs", unit="run", disable=not progress)
-    if workers <= 1 or len(items) <= 1:
-        for item in items:
-            results = fn(item)
-            yield from results
-            bar.update(len(results))
-    else:
-        with get_context("spawn").Pool(workers) as pool:
-            for results in pool.imap_unordered(fn, items):
-                yield from results
-                bar.update(len(results))
-    bar.close()
+
+def _write_runs(path: Path, results: Iterable[RunResult]) -> None:
+    """runs.jsonl of `results`, one JSON line each, atomically."""
+    write_text(path, "".join(json.dumps(r.to_dict()) + "\n" for r in results))
