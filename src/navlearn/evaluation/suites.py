@@ -169,31 +169,34 @@ class BarnSuite(Suite):
 
 class DynamicSuite(Suite):
     name = "dynamic"
+    walkers = "yield"
+    """The pedestrians' own behaviour toward the robot (`WALKER_MODES`)."""
 
     def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
         return [
-            (with_walker_mode(f"dynamic:{base}:{seed + i}", options, "yield"), seed + i)
+            (with_walker_mode(f"dynamic:{base}:{seed + i}", options, self.walkers), seed + i)
             for base in ("static", "obstacle")
             for i in range(runs)
         ]
 
     def scenario(self, key: str) -> Scenario:
-        key, react = walker_mode(key, "yield")
+        key, react = walker_mode(key, self.walkers)
         base, seed = key.split(":")[1:]
         return with_walkers(load_scenario(base), 2 + int(seed) % 7, np.random.default_rng(int(seed)), react)
 
 
 class CrowdSuite(Suite):
     name = "crowd"
+    walkers = "yield"
 
     def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
         return [
-            (with_walker_mode(f"crowd:{('office', 'hall')[i % 2]}:{seed + i}", options, "yield"), seed + i)
+            (with_walker_mode(f"crowd:{('office', 'hall')[i % 2]}:{seed + i}", options, self.walkers), seed + i)
             for i in range(runs)
         ]
 
     def scenario(self, key: str) -> Scenario:
-        key, react = walker_mode(key, "yield")
+        key, react = walker_mode(key, self.walkers)
         family, seed = key.split(":")[1:]
         base = random_scenario(family, int(seed), min_length=5.0, max_length=12.0)
         return with_crowd(base, 10 + int(seed) % 21, np.random.default_rng(int(seed)), react)
@@ -201,22 +204,23 @@ class CrowdSuite(Suite):
 
 class BarnDynamicSuite(BarnSuite):
     name = "barn_dynamic"
+    walkers = "ignore"
 
     def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
         worlds = barn_worlds(options.barn_dir, options.worlds)
         return [
-            (with_walker_mode(f"barn_dynamic:{f}:{seed + i}", options, "ignore"), seed + i)
+            (with_walker_mode(f"barn_dynamic:{f}:{seed + i}", options, self.walkers), seed + i)
             for f in worlds
             for i in range(runs)
         ]
 
     def scenario(self, key: str) -> Scenario:
-        key, react = walker_mode(key, "ignore")
+        key, react = walker_mode(key, self.walkers)
         path, seed = key.partition(":")[2].rsplit(":", 1)
         return with_barn_movers(barn_scenario(path), np.random.default_rng(int(seed)), react)
 
     def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
-        return super().score(walker_mode(key, "ignore")[0].rsplit(":", 1)[0], record, result)
+        return super().score(walker_mode(key, self.walkers)[0].rsplit(":", 1)[0], record, result)
 
 
 def barn_worlds(barn_dir: str | Path | None, worlds: Sequence[int] | None) -> list[Path]:

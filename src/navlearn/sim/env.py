@@ -24,7 +24,7 @@ Reward per step (weights in `RewardConfig`):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 import gymnasium as gym
@@ -74,11 +74,8 @@ class RewardConfig:
     """Penalty per second spent within personal space (0.5 m) of a person [1/s]."""
 
     def __post_init__(self) -> None:
-        for name in (
-            "progress", "safety", "safe_distance", "smoothness", "time", "goal", "collision", "timeout",
-            "mover_collision", "intrusion",
-        ):  # fmt: skip
-            check_range("RewardConfig", name, getattr(self, name), 0.0)
+        for f in fields(self):
+            check_range("RewardConfig", f.name, getattr(self, f.name), 0.0)
 
 
 class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
@@ -122,7 +119,6 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         self.react_to_robot = react_to_robot
         self.realism = realism_profile(realism) if isinstance(realism, str) else realism
         self.reward_config = reward or RewardConfig()
-        self.replan_period = replan_period
         self.navigation = NavigatorConfig(replan_period=replan_period, movers=movers)
         robot = self.fixed.robot if self.fixed else "turtlebot3_burger"
         self.planner = DWAPlanner(robot_profile(robot), dwa)
