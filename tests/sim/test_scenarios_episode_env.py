@@ -163,3 +163,24 @@ def test_env_takes_any_registered_global_planner():  # type: ignore[no-untyped-d
     assert isinstance(env.global_planner, NeuralPlanner) and obs.shape == (observation_size(63),)
     with pytest.raises(ConfigError, match="unknown global planner 'rrt'"):
         DWASelectEnv(scenario="static", global_planner="rrt")
+
+
+def test_env_draws_a_robot_per_episode_and_drives_it_with_its_own_dwa():
+    robots = ("turtlebot3_burger", "jackal_fast")
+    env = DWASelectEnv(scenario_seeds=(0, 1000), robots=robots)
+    check_env(env, skip_render_check=True)
+    seen = set()
+    for seed in range(8):
+        env.reset(seed=seed)
+        assert env.sim is not None and env.planner is env.planners[env.sim.robot.scenario.robot]
+        assert env.planner.profile.name == env.sim.robot.scenario.robot
+        env.step(np.int64(31))
+        seen.add(env.sim.robot.scenario.robot)
+    assert seen == set(robots)
+    one = DWASelectEnv(scenario_seeds=(0, 1000))  # one robot: no draw, the episodes as before
+    two = DWASelectEnv(scenario_seeds=(0, 1000), robots=("turtlebot3_burger",))
+    assert np.array_equal(one.reset(seed=3)[0], two.reset(seed=3)[0])
+    with pytest.raises(ConfigError, match="robots needs at least one"):
+        DWASelectEnv(robots=())
+    with pytest.raises(ConfigError, match="unknown robot"):
+        DWASelectEnv(robots=("roomba",))

@@ -111,3 +111,14 @@ def test_ppo_runs_a_few_hundred_steps_and_keeps_the_actor_format(tiny_bc: Path, 
         ppo.train(with_overrides(ppo.preset("tiny"), ent_coef=0.5), tiny_bc / "best.pt", tmp_path, progress=False)
     with pytest.raises(InputError, match="no such"):
         ppo.train(ppo.preset("tiny"), tmp_path / "missing.pt", tmp_path / "x", progress=False)
+
+
+def test_ppo_config_names_its_robots_and_realism():
+    config = with_overrides(ppo.preset("tiny"), robots=("jackal", "jackal_fast"), realism="realistic")
+    assert config.robots == ("jackal", "jackal_fast") and config.realism == "realistic"
+    with pytest.raises(ConfigError, match="unknown robot profile 'roomba'"):
+        with_overrides(ppo.preset("tiny"), robots=("roomba",))
+    with pytest.raises(ConfigError, match="at least one robot"):
+        with_overrides(ppo.preset("tiny"), robots=())
+    with pytest.raises(ConfigError, match="unknown realism profile 'foggy'"):
+        with_overrides(ppo.preset("tiny"), realism="foggy")

@@ -88,7 +88,9 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
     `walkers` (low, high): pedestrians added to each random scenario, drawn from low..high (seeded
     by the scenario's seed); `react_to_robot` whether they yield to the robot; `realism` a realism
     profile (a name, a YAML path or a `RealismConfig`; default ideal); `movers` what the DWA is told
-    of the moving obstacles (`NavigatorConfig.movers`: off, lidar, oracle)."""
+    of the moving obstacles (`NavigatorConfig.movers`: off, lidar, oracle); `robots` the robot
+    profiles of random scenarios, one drawn per reset when there are several (a fixed scenario
+    drives its own robot)."""
 
     metadata = {"render_modes": []}
 
@@ -106,6 +108,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         react_to_robot: bool = True,
         realism: str | RealismConfig | None = None,
         movers: str = "off",
+        robots: tuple[str, ...] = ("turtlebot3_burger",),
     ) -> None:
         if not 0 <= scenario_seeds[0] < scenario_seeds[1] <= 2**31:
             raise ConfigError(f"scenario_seeds must be 0 <= low < high <= 2**31, got {scenario_seeds}")
@@ -120,8 +123,12 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         self.realism = realism_profile(realism) if isinstance(realism, str) else realism
         self.reward_config = reward or RewardConfig()
         self.navigation = NavigatorConfig(replan_period=replan_period, movers=movers)
-        robot = self.fixed.robot if self.fixed else "turtlebot3_burger"
-        self.planner = DWAPlanner(robot_profile(robot), dwa)
+        self.robots = (self.fixed.robot,) if self.fixed else tuple(robots)
+        if not self.robots:
+            raise ConfigError("robots needs at least one robot profile")
+        self.planners = {name: DWAPlanner(robot_profile(name), dwa) for name in self.robots}
+        """The DWA of each robot profile; `planner` is the current episode's."""
+        self.planner = self.planners[self.robots[0]]
         self.global_planner = make_global_planner(global_planner)
         k = self.planner.config.n_candidates
         size = observation_size(k, len(self.planner.observed))
@@ -152,7 +159,13 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
             else:
                 family = self.families[int(self.np_random.integers(len(self.families)))]
                 scenario_seed = int(self.np_random.integers(*self.scenario_seeds))
-                scenario = random_scenario(family, scenario_seed, n_obstacles=self.n_obstacles)
+                robot = (
+                    self.robots[int(self.np_random.integers(len(self.robots)))]
+                    if len(self.robots) > 1
+                    else self.robots[0]
+                )
+                scenario = random_scenario(family, scenario_seed, n_obstacles=self.n_obstacles, robot=robot)
+                self.planner = self.planners[robot]
                 scenario = with_walker_count(scenario, self.walkers, scenario_seed, self.react_to_robot)
             self.sim = Simulation(
                 scenario,

@@ -41,6 +41,7 @@ from torch import nn
 from navlearn.atomic import atomic_path, write_text
 from navlearn.config import check_finite, check_range, save_yaml
 from navlearn.control.dwa.planner import DWAConfig
+from navlearn.control.kinematics import robot_profile
 from navlearn.control.learned.model import SelectorConfig, SelectorMLP, load_model, save_model
 from navlearn.control.learned.selector import NumpySelector, shield
 from navlearn.errors import ConfigError, InputError
@@ -50,6 +51,7 @@ from navlearn.parallel import Executor
 from navlearn.presets import load_preset
 from navlearn.sim.crowds import walker_range, with_walker_count
 from navlearn.sim.env import DWASelectEnv, RewardConfig
+from navlearn.sim.realism import realism_profile
 from navlearn.sim.scenarios import random_scenario
 from navlearn.train.bc import SPLIT_SEED_BASE, load_data, offline_metrics
 
@@ -97,6 +99,12 @@ class PPOConfig:
     """Whether the pedestrians give way to the robot."""
     movers: str = "off"
     """What the DWA is told of the moving obstacles (`NavigatorConfig.movers`: off, lidar, oracle)."""
+    robots: tuple[str, ...] = ("turtlebot3_burger",)
+    """Robot profiles of the training episodes, one drawn per episode, and of the validation
+    episodes, in turn [-]."""
+    realism: str = "ideal"
+    """Realism profile of the training and validation episodes (`navlearn.sim.realism`: a name
+    or a YAML file)."""
     eval_every: int = 8192
     """Timesteps between validation checks and checkpoints [-]."""
     eval_episodes: int = 8
@@ -121,6 +129,11 @@ class PPOConfig:
         check_range("PPOConfig", "eval_episodes", self.eval_episodes, 1, 10_000)
         object.__setattr__(self, "walkers", walker_range("PPOConfig.walkers", self.walkers))
         NavigatorConfig(movers=self.movers)  # names the allowed sources
+        if not self.robots:
+            raise ConfigError("PPOConfig.robots needs at least one robot profile")
+        for robot in self.robots:
+            robot_profile(robot)
+        realism_profile(self.realism)
 
 
 def preset(name: str, config: str | Path | None = None) -> PPOConfig:
@@ -195,9 +208,10 @@ def validation_return(model: SelectorMLP, config: PPOConfig) -> dict[str, float]
     returns, successes = [], []
     for i in range(config.eval_episodes):
         seed = SPLIT_SEED_BASE["val"] + i
-        scenario = random_scenario(FAMILIES[i % len(FAMILIES)], seed, n_obstacles=config.n_obstacles)
+        robot = config.robots[i % len(config.robots)]
+        scenario = random_scenario(FAMILIES[i % len(FAMILIES)], seed, n_obstacles=config.n_obstacles, robot=robot)
         scenario = with_walker_count(scenario, config.walkers, seed, config.react_to_robot)
-        env = DWASelectEnv(scenario, reward=config.reward, dwa=config.dwa, movers=config.movers)
+        env = DWASelectEnv(scenario, reward=config.reward, dwa=config.dwa, movers=config.movers, realism=config.realism)
         obs, info = env.reset(seed=seed)
         total, done, outcome = 0.0, False, None
         while not done:
@@ -236,6 +250,8 @@ def train(
         "walkers": config.walkers,
         "react_to_robot": config.react_to_robot,
         "movers": config.movers,
+        "robots": config.robots,
+        "realism": config.realism,
     }
     vec_env_cls = executor.vec_env if executor else DummyVecEnv
     vec = make_vec_env(DWASelectEnv, config.n_envs, config.seed, env_kwargs=env_kwargs, vec_env_cls=vec_env_cls)  # type: ignore[arg-type]
