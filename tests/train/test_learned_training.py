@@ -122,3 +122,12 @@ def test_ppo_config_names_its_robots_and_realism():
         with_overrides(ppo.preset("tiny"), robots=())
     with pytest.raises(ConfigError, match="unknown realism profile 'foggy'"):
         with_overrides(ppo.preset("tiny"), realism="foggy")
+
+
+def test_successes_only_drops_the_teachers_failed_episodes_and_keeps_the_rest():
+    robots = ("turtlebot3_burger", "jackal", "jackal_fast")
+    every, kept = bc.DataConfig(robots=robots), bc.DataConfig(robots=robots, successes_only=True)
+    failed = bc.teacher_episode(every, "val", None, 0, 5)  # the Jackal at 2 m/s times out on this map
+    assert len(failed["label"]) > 0 and len(bc.teacher_episode(kept, "val", None, 0, 5)["label"]) == 0
+    a, b = bc.teacher_episode(every, "val", None, 0, 0), bc.teacher_episode(kept, "val", None, 0, 0)
+    assert len(a["label"]) > 0 and all(np.array_equal(a[k], b[k]) for k in a)

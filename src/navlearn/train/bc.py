@@ -90,6 +90,10 @@ class DataConfig:
     movers: str = "off"
     """What the DWA is told of the moving obstacles in the episodes (`NavigatorConfig.movers`:
     off, lidar, oracle)."""
+    successes_only: bool = False
+    """Keep only the teacher's episodes that reach the goal. The teacher can stand still for
+    good where the goal lies behind it (rotating in place costs it smoothness and gains it
+    nothing), and its timed-out episodes would teach that; a DAgger round keeps every episode."""
 
     def __post_init__(self) -> None:
         if not self.robots:
@@ -179,7 +183,7 @@ def teacher_episode(
 ) -> dict[str, NDArray[Any]]:
     """Episode `i` of a split (scenario seed SPLIT_SEED_BASE[split] + i, with `data.walkers`
     pedestrians), labelled by the teacher: its obs (n, observation size) float32, label, dwa_label
-    and episode (n,) int64 arrays."""
+    and episode (n,) int64 arrays (n = 0 for a failed teacher episode under `successes_only`)."""
     teacher = teacher_config(data.dwa, data.teacher)
     weights = teacher.weights
     obs: list[NDArray[np.float32]] = []
@@ -208,7 +212,9 @@ def teacher_episode(
 
     planner = DWAPlanner(profile, teacher) if driver is None else LearnedDWAPlanner(driver, profile, data.dwa)
     loop = EpisodeConfig(navigation=NavigatorConfig(movers=data.movers))
-    run_episode(scenario, planner, seed + noise_seed, config=loop, on_cycle=on_cycle)
+    record = run_episode(scenario, planner, seed + noise_seed, config=loop, on_cycle=on_cycle)
+    if data.successes_only and driver is None and record.outcome != "success":
+        obs, labels = [], []
     pairs = np.array(labels, np.int64).reshape(-1, 2)
     n_obs = observation_size(teacher.n_candidates, len(teacher.observed))
     return {
