@@ -43,7 +43,7 @@ def test_a_config_file_is_laid_over_the_preset_and_a_yaml_file_is_a_preset(tmp_p
 
 
 def test_bad_presets_are_named(tmp_path: Path):
-    with pytest.raises(ConfigError, match="unknown bc preset 'huge'; presets: crowd, paper, quick, tiny"):
+    with pytest.raises(ConfigError, match="unknown bc preset 'huge'; presets: crowd, fast, paper, quick, tiny"):
         bc.preset("huge")
     bad = tmp_path / "bad.yaml"
     bad.write_text("- a list\n")
