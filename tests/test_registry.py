@@ -81,7 +81,10 @@ def test_unknown_names_list_what_exists():
         make_global_planner("rrt")
     for registry, names in (
         (GLOBAL_PLANNERS, ["astar", "neural", "neural_fallback", "neural_paper_rollout", "neural_paper"]),
-        (LOCAL_PLANNERS, ["dwa", "teacher", "bc", "ppo", "learned", "dwa_dynamic", "bc_crowd", "ppo_crowd"]),
+        (
+            LOCAL_PLANNERS,
+            ["dwa", "teacher", "bc", "ppo", "learned", "dwa_dynamic", "bc_crowd", "ppo_crowd", "bc_fast", "ppo_fast"],
+        ),
         (
             CRITICS,
             ["obstacle", "goal", "speed", "path", "smooth_v", "smooth_w", "dynamic", "mover_distance", "mover_time"],

@@ -145,6 +145,16 @@ LOCAL_PLANNERS.register(
     "navlearn.control.learned.selector:crowd_ppo_planner",
     "the learned DWA among people: motion observation, shipped crowd PPO model (with --movers lidar or oracle)",
 )
+LOCAL_PLANNERS.register(
+    "bc_fast",
+    "navlearn.control.learned.selector:fast_bc_planner",
+    "the learned DWA for fast robots: shipped fast BC model (TurtleBot3, Jackal, Jackal at 2 m/s)",
+)
+LOCAL_PLANNERS.register(
+    "ppo_fast",
+    "navlearn.control.learned.selector:fast_ppo_planner",
+    "the learned DWA for fast robots: shipped fast PPO model (fine-tuned under the realistic profile)",
+)
 
 CRITICS = Registry("DWA critic", "navlearn.critics")
 for _name, _description in (

@@ -38,7 +38,7 @@ from navlearn.errors import ConfigError, InputError
 if TYPE_CHECKING:
     from navlearn.control.learned.model import SelectorMLP
 
-SHIPPED = ("bc", "ppo", "crowd_bc", "crowd_ppo")
+SHIPPED = ("bc", "ppo", "crowd_bc", "crowd_ppo", "fast_bc", "fast_ppo")
 """Names of the models shipped in navlearn/data/models/learned_dwa_<name>.pt."""
 
 
@@ -221,6 +221,22 @@ def crowd_ppo_planner(
 ) -> LearnedDWAPlanner:
     """The registry's `ppo_crowd`: as `bc_crowd` with the shipped `crowd` PPO-refined model."""
     return LearnedDWAPlanner.from_file(model or shipped_model_path("crowd_ppo"), profile, motion_config(config))
+
+
+def fast_bc_planner(
+    profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None
+) -> LearnedDWAPlanner:
+    """The registry's `bc_fast`: the learned DWA with the shipped `fast` BC model (or `model`),
+    trained on the TurtleBot3, BARN's Jackal and the Jackal at 2 m/s."""
+    return LearnedDWAPlanner.from_file(model or shipped_model_path("fast_bc"), profile, config)
+
+
+def fast_ppo_planner(
+    profile: RobotProfile, config: DWAConfig | None = None, model: str | None = None
+) -> LearnedDWAPlanner:
+    """The registry's `ppo_fast`: as `bc_fast` with the shipped `fast` PPO-refined model (PPO under
+    the `realistic` profile)."""
+    return LearnedDWAPlanner.from_file(model or shipped_model_path("fast_ppo"), profile, config)
 
 
 def motion_config(config: DWAConfig | None) -> DWAConfig:
