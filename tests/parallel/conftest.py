@@ -54,12 +54,17 @@ def _worker_ports(count: int = 40) -> tuple[int, int]:
 
 
 @pytest.fixture(scope="session")
-def ray_cluster() -> Iterator[str]:
-    """The address (127.0.0.1:PORT) of a running 2-CPU Ray cluster; this process is connected."""
+def ray_installed() -> None:
+    """Skips the test when ray is not installed (fails it under NAVLEARN_REQUIRE_RAY=1)."""
     if shutil.which("ray", path=os.path.dirname(sys.executable)) is None:
         if os.environ.get("NAVLEARN_REQUIRE_RAY") == "1":
             pytest.fail("ray is not installed (pip install -e '.[ray]'); NAVLEARN_REQUIRE_RAY=1 needs it")
         pytest.skip("ray is not installed (pip install -e '.[ray]')")
+
+
+@pytest.fixture(scope="session")
+def ray_cluster(ray_installed: None) -> Iterator[str]:
+    """The address (127.0.0.1:PORT) of a running 2-CPU Ray cluster; this process is connected."""
     import ray
 
     gcs, node, objects, client, agent, agent_grpc, runtime_env, metrics = _free_ports(8)

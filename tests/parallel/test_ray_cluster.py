@@ -239,7 +239,7 @@ def test_cli_in_its_own_process_joins_the_cluster_and_writes_the_local_shards(ra
     assert (tmp_path / "ray" / "meta.json").read_bytes() == (tmp_path / "local" / "meta.json").read_bytes()
 
 
-def test_cli_names_an_unreachable_ray_address(tmp_path) -> None:
+def test_cli_names_an_unreachable_ray_address(ray_installed, tmp_path) -> None:
     argv = ["-m", "navlearn.cli.main", "data", "global", "--preset", "tiny", "--out", str(tmp_path)]
     argv += ["--executor", "ray", "--ray-address", "127.0.0.1:1"]
     done = subprocess.run([sys.executable, *argv], capture_output=True, text=True, timeout=120)
