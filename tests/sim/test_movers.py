@@ -97,8 +97,23 @@ def test_carts_shuttle_and_doors_slide_open():
     assert door.box(3.0)[:2] == pytest.approx((1.0, 1.4)) and door.box(60.0)[:2] == pytest.approx((1.0, 1.8))
     with pytest.raises(ConfigError, match="Cart: a and b must differ"):
         Cart((1.0, 1.0), (1.0, 1.0))
+    with pytest.raises(ConfigError, match="Door.swing"):
+        Door(1.0, 1.0, swing=4.0)
     with pytest.raises(ConfigError, match="Pedestrian.speed"):
         Pedestrian(((0.0, 0.0),), speed=-1.0)
+
+
+def test_hinged_doors_swing_about_their_hinge_and_stop_at_their_angle():
+    door = Door(1.0, 1.0, heading=0.0, width=0.8, opens_at=2.0, speed=0.4, swing=np.pi / 2)
+    assert door.box(1.0) == pytest.approx((1.0, 1.0, 0.0, 0.4, 0.025))  # closed: as a sliding door
+    for t in (2.5, 3.0, 4.0, 60.0):
+        x, y, angle, half, _ = door.box(t)
+        hinge_end = (x - half * np.cos(angle), y - half * np.sin(angle))
+        assert hinge_end == pytest.approx((0.6, 1.0))  # the hinge stays put
+    assert door.box(3.0)[2] == pytest.approx(0.4 * 1.0 / 0.8)  # the free end at 0.4 m/s: 0.5 rad/s
+    assert door.box(60.0)[:3] == pytest.approx((0.6, 1.4, np.pi / 2))  # open: turned by the swing
+    closing_the_other_way = Door(1.0, 1.0, width=0.8, opens_at=0.0, speed=0.4, swing=-np.pi / 2)
+    assert closing_the_other_way.box(60.0)[:3] == pytest.approx((0.6, 0.6, -np.pi / 2))
 
 
 def test_movers_occlude_the_lidar_and_nothing_changes_without_them():
@@ -156,12 +171,13 @@ def test_crowds_have_groups_and_stay_off_the_robot():
     assert np.hypot(*(starts - scenario.start[:2]).T).min() >= 1.0
 
 
-def _doorway(opens_at: float) -> Scenario:
-    """A 6 x 1.5 m room split by a wall at x = 3 m with a 0.7 m doorway, shut by a sliding door."""
+def _doorway(opens_at: float, swing: float = 0.0) -> Scenario:
+    """A 6 x 1.5 m room split by a wall at x = 3 m with a 0.7 m doorway, shut by a sliding door
+    (or, with `swing`, a hinged one)."""
     occ = np.zeros((30, 120), bool)
     occ[0], occ[-1], occ[:, 0], occ[:, -1], occ[:, 60] = True, True, True, True, True
     occ[8:22, 60] = False
-    door = Door(3.025, 0.75, heading=np.pi / 2, width=0.7, thickness=0.05, opens_at=opens_at, speed=0.35)
+    door = Door(3.025, 0.75, heading=np.pi / 2, width=0.7, thickness=0.05, opens_at=opens_at, speed=0.35, swing=swing)
     grid = GridMap.from_occupancy(occ, 0.05)
     return Scenario("door", grid, (1.0, 0.75, 0.0), (5.0, 0.75), time_limit=40.0, movers=MoverSet(doors=(door,)))
 
@@ -171,6 +187,8 @@ def test_the_robot_passes_a_door_once_it_opens_and_waits_at_a_shut_one():
     assert opened.outcome == "success" and opened.times[-1] > 4.0
     shut = run_episode(_doorway(1000.0), "dwa", seed=0)
     assert shut.outcome == "timeout" and shut.poses[:, 0].max() < 3.0 and not shut.mover_collision
+    swung = run_episode(_doorway(4.0, swing=-np.pi / 2), "dwa", seed=0)  # swings away from the robot
+    assert swung.outcome == "success" and swung.times[-1] > 4.0 and not swung.mover_collision
 
 
 def test_scenario_files_declare_movers(tmp_path):

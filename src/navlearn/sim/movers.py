@@ -1,4 +1,4 @@
-"""Moving obstacles: pedestrians driven by the social-force model, carts and sliding doors.
+"""Moving obstacles: pedestrians driven by the social-force model, carts, sliding and hinged doors.
 
 A scenario's `MoverSet` says who moves and how; `Movers` is their state during an episode,
 stepped with the robot every control period. Everything is deterministic: the randomness of a
@@ -11,8 +11,8 @@ crowd is drawn once, when its `MoverSet` is built (`navlearn.sim.crowds`), from 
   `SocialForceConfig.react_to_robot`) treating the robot as one more pedestrian.
 - `Cart`: a box shuttling at constant speed back and forth between two points, facing along
   the line; it reacts to nothing.
-- `Door`: a sliding door leaf that starts opening at a given time and slides its own width
-  along its axis.
+- `Door`: a door leaf that starts opening at a given time and either slides its own width along
+  its axis or, hinged at one end, swings open by a given angle.
 
 The robot senses movers only through its lidar (they occlude, `Lidar.scan`); a footprint that
 overlaps one is a collision with a mover.
@@ -159,8 +159,10 @@ class Cart:
 
 @dataclass(frozen=True)
 class Door:
-    """A sliding door leaf `width` x `thickness` [m], closed centred at (x, y) along `heading`
-    [rad]; from `opens_at` [s] it slides at `speed` [m/s] along +heading by its width, and stays open."""
+    """A door leaf `width` x `thickness` [m], closed centred at (x, y) along `heading` [rad]. From
+    `opens_at` [s] it opens at `speed` [m/s] and stays open: with `swing` 0 it slides along
+    +heading by its width; otherwise it is hinged at its -heading end and turns by `swing` [rad]
+    (positive counter-clockwise), its free end moving at `speed`."""
 
     x: float
     y: float
@@ -169,6 +171,7 @@ class Door:
     thickness: float = 0.05
     opens_at: float = 0.0
     speed: float = 0.3
+    swing: float = 0.0
 
     def __post_init__(self) -> None:
         check_finite("Door", self)
@@ -176,12 +179,20 @@ class Door:
         check_range("Door", "thickness", self.thickness, 0.0, 1.0, low_open=True)
         check_range("Door", "opens_at", self.opens_at, 0.0)
         check_range("Door", "speed", self.speed, 0.0, 5.0, low_open=True)
+        check_range("Door", "swing", self.swing, -np.pi, np.pi)
 
     def box(self, t: float) -> tuple[float, float, float, float, float]:
         """(x, y, heading, half length, half width) at time t [s]."""
-        slide = float(np.clip((t - self.opens_at) * self.speed, 0.0, self.width))
+        opened = max(0.0, t - self.opens_at) * self.speed  # [m] the free end has travelled
         c, s = np.cos(self.heading), np.sin(self.heading)
-        return self.x + slide * c, self.y + slide * s, self.heading, self.width / 2, self.thickness / 2
+        if self.swing == 0.0:
+            slide = min(opened, self.width)
+            return self.x + slide * c, self.y + slide * s, self.heading, self.width / 2, self.thickness / 2
+        angle = self.heading + np.copysign(min(opened / self.width, abs(self.swing)), self.swing)
+        hinge_x, hinge_y = self.x - self.width / 2 * c, self.y - self.width / 2 * s
+        centre_x = hinge_x + self.width / 2 * np.cos(angle)
+        centre_y = hinge_y + self.width / 2 * np.sin(angle)
+        return float(centre_x), float(centre_y), float(angle), self.width / 2, self.thickness / 2
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ YAML fields: name, map (a built-in map name or a path), start [x, y, theta], goa
 time_limit [s], robot (a profile name), obstacles: list of {circle: [x, y, r]} or
 {box: [x, y, width, height]}, movers: a mapping of `MoverSet` fields (pedestrians: list of
 {route: [[x, y], ...], speed, radius, group}; carts: list of {a: [x, y], b: [x, y], speed, length,
-width, phase}; doors: list of {x, y, heading, width, thickness, opens_at, speed}; social: the
+width, phase}; doors: list of {x, y, heading, width, thickness, opens_at, speed, swing}; social: the
 `SocialForceConfig` fields).
 """
 
