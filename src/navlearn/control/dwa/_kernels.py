@@ -20,8 +20,10 @@ def min_clearance(points, centre, obstacles, cap):
 
     Obstacles are visited in order of their distance d from `centre` (the robot): a trajectory
     whose points all lie within rho of the centre cannot get closer than d - rho to them, so the
-    scan of a trajectory stops once d - rho exceeds its best distance so far. Exact; in clutter
-    it visits a fraction of the returns.
+    scan of a trajectory stops once d - rho exceeds its best distance so far; an obstacle farther
+    from the trajectory's bounding box than that best distance (with a relative margin of 1e-6 on
+    the squares, against rounding) is skipped. Exact: only obstacles that cannot lower the minimum
+    are left out; in clutter it visits a fraction of the (obstacle, point) pairs.
     """
     k_n, t_n = points.shape[0], points.shape[1]
     m_n = obstacles.shape[0]
@@ -39,13 +41,20 @@ def min_clearance(points, centre, obstacles, cap):
     out = np.empty(k_n)
     for k in range(k_n):
         rho = 0.0
+        x_lo, x_hi, y_lo, y_hi = np.inf, -np.inf, np.inf, -np.inf
         for t in range(t_n):
-            rho = max(rho, np.sqrt((points[k, t, 0] - centre[0]) ** 2 + (points[k, t, 1] - centre[1]) ** 2))
+            px, py = points[k, t, 0], points[k, t, 1]
+            rho = max(rho, np.sqrt((px - centre[0]) ** 2 + (py - centre[1]) ** 2))
+            x_lo, x_hi, y_lo, y_hi = min(x_lo, px), max(x_hi, px), min(y_lo, py), max(y_hi, py)
         best2 = cap * cap
         for m in range(m_n):
             gap = od[m] - rho
             if gap > 0.0 and gap * gap >= best2:
                 break
+            bx = max(x_lo - ox[m], ox[m] - x_hi, 0.0)
+            by = max(y_lo - oy[m], oy[m] - y_hi, 0.0)
+            if bx * bx + by * by > best2 * (1.0 + 1e-6):
+                continue
             for t in range(t_n):
                 dx = ox[m] - points[k, t, 0]
                 dy = oy[m] - points[k, t, 1]
@@ -57,14 +66,27 @@ def min_clearance(points, centre, obstacles, cap):
 @finite_kernel
 def rollout_arcs(x0, y0, th0, commands, times):
     """Constant-command rollouts on exact arcs from (x0, y0, th0): commands (K, 2) [v, w],
-    times (T,) [s] -> poses (K, T, 3). Same formulas as `navlearn.geometry.integrate_arcs`."""
+    times (T,) [s] -> poses (K, T, 3). Same formulas as `navlearn.geometry.integrate_arcs`.
+    The sines of the headings depend on w alone, so a row takes them from the first row of the
+    same w (a lattice has n_w distinct w: n_w x T sines instead of K x T)."""
     k_n, t_n = commands.shape[0], times.shape[0]
     out = np.empty((k_n, t_n, 3))
+    sines = np.empty((k_n, t_n))
+    cosines = np.empty((k_n, t_n))
     s0 = np.sin(th0)
     c0 = np.cos(th0)
     for k in range(k_n):
         v = commands[k, 0]
         w = commands[k, 1]
+        first = k
+        for j in range(k):
+            if commands[j, 1] == w:
+                first = j
+                break
+        if first == k:
+            for t in range(t_n):
+                sines[k, t] = np.sin(th0 + w * times[t])
+                cosines[k, t] = np.cos(th0 + w * times[t])
         for t in range(t_n):
             tt = times[t]
             th = th0 + w * tt
@@ -72,8 +94,8 @@ def rollout_arcs(x0, y0, th0, commands, times):
                 out[k, t, 0] = x0 + v * tt * c0
                 out[k, t, 1] = y0 + v * tt * s0
             else:
-                out[k, t, 0] = x0 + v / w * (np.sin(th) - s0)
-                out[k, t, 1] = y0 - v / w * (np.cos(th) - c0)
+                out[k, t, 0] = x0 + v / w * (sines[first, t] - s0)
+                out[k, t, 1] = y0 - v / w * (cosines[first, t] - c0)
             out[k, t, 2] = th
     return out
 
