@@ -209,6 +209,22 @@ def test_model_file_round_trip_and_errors(tmp_path: Path):
         load_model(tmp_path / "mismatch.pt")
 
 
+def test_a_model_file_loads_from_its_cached_numpy_weights_exactly(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    monkeypatch.setenv("NAVLEARN_CACHE_DIR", str(tmp_path / "cache"))
+    path = save_model(tmp_path / "m.pt", _model(seed=6), {})
+    first = NumpySelector.load(path)
+    assert len(list((tmp_path / "cache" / "selectors").glob("*.npz"))) == 1
+    monkeypatch.setattr("navlearn.control.learned.model.load_model", None)  # a second load must not need torch
+    second = NumpySelector.load(path)
+    for a, b in zip(first.weights + first.biases, second.weights + second.biases, strict=True):
+        assert a.dtype == b.dtype == np.float32 and np.array_equal(a, b)
+    assert second.beta == first.beta
+    save_model(path, _model(seed=7), {})  # another file's contents: another cache entry
+    monkeypatch.undo()
+    monkeypatch.setenv("NAVLEARN_CACHE_DIR", str(tmp_path / "cache"))
+    assert not np.array_equal(NumpySelector.load(path).weights[0], first.weights[0])
+
+
 @pytest.mark.parametrize("name", ["bc", "ppo"])
 def test_shipped_models_load_carry_a_card_and_drive_an_episode(name: str):
     from navlearn.control.kinematics import TURTLEBOT3_BURGER

@@ -6,9 +6,8 @@ critic from Python instead would add the numpy call overhead to every cycle (BEN
 cannot loop over a table of functions without an experimental feature, so the kernel is written
 out as source, one line per critic, and imported.
 
-The source goes to a file in navlearn's cache folder (`NAVLEARN_CACHE_DIR`, else
-`$XDG_CACHE_HOME/navlearn` or `~/.cache/navlearn`) named by the digest of the source itself and
-of every module the kernel calls (the critics' modules included). numba's disk cache is keyed on
+The source goes to a file in navlearn's cache folder (`navlearn.cache`) named by the digest of
+the source itself and of every module the kernel calls (the critics' modules included). numba's disk cache is keyed on
 a function's own file, so this name is what makes a changed critic or table compile afresh
 instead of running a stale cached kernel. Where the folder cannot be written, a private
 temporary one is used (and the kernel compiles once per process).
@@ -20,14 +19,13 @@ import hashlib
 import importlib
 import importlib.util
 import inspect
-import os
 import sys
-import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 from navlearn.atomic import write_text
+from navlearn.cache import cache_dir
 from navlearn.control.dwa.critics import Critic
 from navlearn.errors import ConfigError
 
@@ -161,25 +159,9 @@ def _module_source(module: str) -> str:
     return Path(path).read_text() if path else module
 
 
-def _cache_dir() -> Path:
-    """A writable folder for generated kernels (module docstring)."""
-    base = os.environ.get("NAVLEARN_CACHE_DIR") or Path(
-        os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache", "navlearn"
-    )
-    folder = Path(base) / "kernels"
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / f".probe-{os.getpid()}"
-        probe.touch()
-        probe.unlink()
-        return folder
-    except OSError:
-        return Path(tempfile.mkdtemp(prefix="navlearn-kernels-"))
-
-
 def _load(source: str, digest: str) -> tuple[Callable[..., Any], Callable[..., Any]]:
     """Write the source (unless the file already holds exactly it) and import its kernels."""
-    path = _cache_dir() / f"dwa_cycle_{digest}.py"
+    path = cache_dir("kernels") / f"dwa_cycle_{digest}.py"
     try:
         current = path.read_text()
     except OSError:

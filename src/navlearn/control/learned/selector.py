@@ -19,6 +19,8 @@ no faster for this small network, BENCHMARKS.md).
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import os
 from collections.abc import Hashable, Sequence
 from dataclasses import replace
@@ -29,6 +31,8 @@ from typing import TYPE_CHECKING, Protocol, cast
 import numpy as np
 from numpy.typing import NDArray
 
+from navlearn.atomic import atomic_path
+from navlearn.cache import cache_dir
 from navlearn.control.base import RobotState, Scan
 from navlearn.control.dwa.planner import MOTION_CRITICS, DWAConfig, DWACycle, DWAPlanner
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
@@ -112,10 +116,30 @@ class NumpySelector:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> NumpySelector:
-        """From a model file (see `model.load_model`)."""
+        """From a model file (see `model.load_model`), through a copy of its folded float32
+        weights in navlearn's cache folder (`navlearn.cache`) named by the digest of the file and
+        of `from_model`'s code: only a file's first load imports torch (about 2 s per process)."""
+        source = Path(path)
+        cached = None
+        if source.is_file():
+            digest = hashlib.sha256(source.read_bytes() + inspect.getsource(cls.from_model).encode()).hexdigest()
+            cached = cache_dir("selectors") / f"selector_{digest[:20]}.npz"
+            try:
+                with np.load(cached) as arrays:
+                    n = int(arrays["layers"])
+                    weights, biases = [arrays[f"w{i}"] for i in range(n)], [arrays[f"b{i}"] for i in range(n)]
+                    return cls(weights, biases, float(arrays["beta"]))
+            except (OSError, KeyError, ValueError):
+                pass
         from navlearn.control.learned.model import load_model
 
-        return cls.from_model(load_model(path)[0])
+        selector = cls.from_model(load_model(path)[0])
+        if cached is not None:
+            with atomic_path(cached, suffix=".npz") as tmp:
+                layers = {f"w{i}": w for i, w in enumerate(selector.weights)}
+                layers |= {f"b{i}": b for i, b in enumerate(selector.biases)}
+                np.savez(tmp, layers=len(selector.weights), beta=selector.beta, **layers)
+        return selector
 
     def logits(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
         """Raw logits z (K,) of one raw observation; InputError on a wrong shape or non-finite values."""
