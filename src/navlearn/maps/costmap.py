@@ -14,7 +14,8 @@ Values (uint8): 0 free, 1..252 graded, 253 inscribed (the robot centre here mean
   inflated cost; an unknown cell is overwritten only by a cost >= 253 (Nav2's default,
   ``inflate_unknown: false``).
 
-The distance comes from scipy's exact Euclidean distance transform, not from loops over cells.
+The distance comes from scipy's exact Euclidean distance transform, not from loops over cells
+(`GrowingCostmap` adds cells without one).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from scipy.ndimage import distance_transform_edt
 
 from navlearn.config import check_range
 from navlearn.errors import InputError
+from navlearn.maps import _kernels
 from navlearn.maps.grid import GridMap, GridSpec
 
 FREE_SPACE = 0
@@ -169,31 +171,27 @@ class GrowingCostmap:
     """The costmap of a map that only gains lethal cells (a re-planner's map plus the lidar
     returns seen), updated near the added cells only. An added obstacle can only shorten each
     cell's distance to its nearest lethal cell and the inflated cost only falls with the
-    distance, so the inflation layer after `add` is the larger of the old layer and the added
-    cells' own: exactly `Costmap.from_grid` of the grown map, without its distance transform of
-    the whole grid."""
+    distance, so the inflation layer after `add` is the larger of the old layer and each added
+    cell's own, which is the inflation layer of a single lethal cell (`stamp`) moved onto it:
+    exactly `Costmap.from_grid` of the grown map, without a distance transform."""
 
     def __init__(self, grid: GridMap, robot_radius: float, inflation_radius: float, cost_scaling_factor: float) -> None:
         self.resolution, self.origin = grid.resolution, grid.origin
-        self.radii = (robot_radius, inflation_radius, cost_scaling_factor)
+        radii = (robot_radius, inflation_radius, cost_scaling_factor)
         self.static = static_costs(grid.data, track_unknown=True, trinary=True, lethal_threshold=100)
-        self.layer = inflation_layer(self.static == LETHAL, grid.resolution, *self.radii)
-        self.margin = int(np.ceil(inflation_radius / grid.resolution)) + 1
-        """Cells [-] around an added cell within which its inflation can reach."""
+        self.layer = inflation_layer(self.static == LETHAL, grid.resolution, *radii)
+        half = int(np.ceil(inflation_radius / grid.resolution)) + 1  # cells an inflation can reach, and one
+        single = np.zeros((2 * half + 1, 2 * half + 1), bool)
+        single[half, half] = True
+        self.stamp = inflation_layer(single, grid.resolution, *radii)
+        """The inflation layer (2 h + 1, 2 h + 1) of one lethal cell at its centre."""
 
     def add(self, rows: NDArray[np.int64], cols: NDArray[np.int64]) -> None:
         """Make the cells (rows, cols) lethal (occupied)."""
         fresh = self.static[rows, cols] != LETHAL
         rows, cols = rows[fresh], cols[fresh]
-        if not len(rows):
-            return
         self.static[rows, cols] = LETHAL
-        r0, c0 = max(int(rows.min()) - self.margin, 0), max(int(cols.min()) - self.margin, 0)
-        r1, c1 = int(rows.max()) + self.margin + 1, int(cols.max()) + self.margin + 1
-        added = np.zeros((min(r1, self.static.shape[0]) - r0, min(c1, self.static.shape[1]) - c0), bool)
-        added[rows - r0, cols - c0] = True
-        window = self.layer[r0 : r0 + added.shape[0], c0 : c0 + added.shape[1]]
-        np.maximum(window, inflation_layer(added, self.resolution, *self.radii), out=window)
+        _kernels.stamp_max(self.layer, rows, cols, self.stamp)
 
     def costmap(self, name: str = "") -> Costmap:
         """The costmap now."""

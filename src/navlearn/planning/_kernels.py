@@ -56,27 +56,32 @@ DROW = np.array([1, 1, 0, -1, -1, -1, 0, 1], np.int64)
 DCOL = np.array([0, 1, 1, 1, 0, -1, -1, -1], np.int64)
 
 
-def move_masks(passable: np.ndarray, corner_cutting: bool) -> np.ndarray:
-    """Per cell of a padded bool grid, a uint8 mask whose bit k allows the move in direction k:
-    the destination is passable and, for a diagonal, both orthogonal neighbours are (one is
-    enough with `corner_cutting`). Border cells get 0. Vectorised numpy, run once per costmap."""
+@kernel
+def move_masks(passable, corner_cutting):
+    """Per cell of a padded bool grid, a uint8 mask whose bit k allows the move in direction k
+    (`DROW`, `DCOL`): the destination is passable and, for a diagonal, both orthogonal neighbours
+    are (one is enough with `corner_cutting`). Border cells get 0. Flat (rows * cols,); once per
+    costmap."""
     rows, cols = passable.shape
-    inner = (slice(1, rows - 1), slice(1, cols - 1))
-
-    def shifted(dr: int, dc: int) -> np.ndarray:
-        return passable[1 + dr : rows - 1 + dr, 1 + dc : cols - 1 + dc]
-
-    masks = np.zeros((rows, cols), np.uint8)
-    acc = np.zeros((rows - 2, cols - 2), np.uint8)
-    for k in range(8):
-        dr, dc = int(DROW[k]), int(DCOL[k])
-        ok = shifted(dr, dc).copy()
-        if k % 2:
-            a, b = shifted(dr, 0), shifted(0, dc)
-            ok &= (a | b) if corner_cutting else (a & b)
-        acc |= ok.astype(np.uint8) << k
-    masks[inner] = acc
-    return masks.ravel()
+    masks = np.zeros(rows * cols, np.uint8)
+    for r in range(1, rows - 1):
+        for c in range(1, cols - 1):
+            n, e, s, w = passable[r + 1, c], passable[r, c + 1], passable[r - 1, c], passable[r, c - 1]
+            ne, se, sw, nw = n and e, s and e, s and w, n and w
+            if corner_cutting:
+                ne, se, sw, nw = n or e, s or e, s or w, n or w
+            mask = (
+                n
+                | (passable[r + 1, c + 1] and ne) << 1
+                | e << 2
+                | (passable[r - 1, c + 1] and se) << 3
+                | s << 4
+                | (passable[r - 1, c - 1] and sw) << 5
+                | w << 6
+                | (passable[r + 1, c - 1] and nw) << 7
+            )
+            masks[r * cols + c] = mask
+    return masks
 
 
 @inline_kernel
