@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from navlearn._jit import kernel
 from navlearn.errors import InputError
 from navlearn.sim.episode import PERSONAL_SPACE, EpisodeRecord
 
@@ -70,11 +71,25 @@ def cross_track_errors(poses: ArrayLike, reference: ArrayLike) -> NDArray[np.flo
         raise InputError(f"reference path must have shape (M, 2), M >= 1, got {ref.shape}")
     if len(ref) == 1:
         return np.hypot(*(xy - ref[0]).T)
-    a, ab = ref[:-1], np.diff(ref, axis=0)
-    denom = np.maximum((ab**2).sum(axis=1), 1e-12)
-    t = np.clip(((xy[:, None, :] - a[None]) * ab[None]).sum(axis=2) / denom[None], 0.0, 1.0)
-    d = xy[:, None, :] - (a[None] + t[..., None] * ab[None])
-    return np.sqrt((d**2).sum(axis=2)).min(axis=1)
+    return _polyline_distances(np.ascontiguousarray(xy), np.ascontiguousarray(ref))
+
+
+@kernel
+def _polyline_distances(xy, ref):
+    """Distance [m] from each point (N, 2) to the polyline (M >= 2, 2): the least over its
+    segments a -> a + ab of |p - (a + u ab)|, u = clip((p - a) . ab / max(|ab|^2, 1e-12), 0, 1)."""
+    out = np.empty(xy.shape[0])
+    for i in range(xy.shape[0]):
+        best = np.inf
+        for j in range(ref.shape[0] - 1):
+            ax, ay = ref[j, 0], ref[j, 1]
+            abx, aby = ref[j + 1, 0] - ax, ref[j + 1, 1] - ay
+            u = ((xy[i, 0] - ax) * abx + (xy[i, 1] - ay) * aby) / max(abx * abx + aby * aby, 1e-12)
+            u = min(max(u, 0.0), 1.0)
+            dx, dy = xy[i, 0] - (ax + u * abx), xy[i, 1] - (ay + u * aby)
+            best = min(best, np.sqrt(dx * dx + dy * dy))
+        out[i] = best
+    return out
 
 
 def tracking_rmse(poses: ArrayLike, reference: ArrayLike) -> float:
@@ -141,6 +156,7 @@ def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
     ref_length = path_length(ref) if len(ref) else 0.0
     people = record.people_distance
     driven = path_length(poses)
+    command_v, command_w = command_tracking_rmse(commands, velocities)
     return {
         "scenario": record.scenario, "controller": record.controller, "seed": record.seed,
         "outcome": record.outcome, "time_s": round(len(commands) * record.dt, 3),
@@ -153,8 +169,7 @@ def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
         "avg_speed_mps": round(average_speed(poses, record.dt), 4),
         "mean_abs_speed_mps": round(mean_abs_speed(velocities), 4),
         "mean_cross_track_m": round(mean_cross_track_error(poses, ref), 4) if len(ref) else None,
-        "command_rmse_v": round(command_tracking_rmse(commands, velocities)[0], 4),
-        "command_rmse_w": round(command_tracking_rmse(commands, velocities)[1], 4),
+        "command_rmse_v": round(command_v, 4), "command_rmse_w": round(command_w, 4),
         "recovery_cycles": record.modes.count("recovery"), "replans": record.replans,
         "mover_collision": record.mover_collision,
         "intrusion_s": round(personal_space_intrusion(people, record.dt), 4) if len(people) else None,
