@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from navlearn._jit import kernel
 from navlearn.errors import InputError
 
 FREE = 0
@@ -78,24 +79,13 @@ class GridSpec:
         """(width [m], height [m])."""
         return (self.cols * self.resolution, self.rows * self.resolution)
 
-    def _local(self, xy: NDArray[np.float64]) -> NDArray[np.float64]:
-        """World points -> grid-frame points [m] (origin corner at 0, axes along the grid)."""
-        ox, oy, yaw = self.origin
-        d = xy - np.array([ox, oy])
-        if yaw == 0.0:
-            return d
-        c, s = np.cos(yaw), np.sin(yaw)
-        return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
-
     def world_to_cell(self, xy: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.bool_]]:
         """World points (N, 2) [m] -> (cells (N, 2) as (row, col), inside (N,)). Cells of points
         outside the grid are still returned (floored) but `inside` is False for them."""
-        with np.errstate(over="ignore", invalid="ignore"):  # far points (1e308 m) clip to far cells
-            local = self._local(as_points(xy)) / self.resolution
-            local = np.nan_to_num(local, nan=FAR_CELL, posinf=FAR_CELL, neginf=-FAR_CELL)  # inf - inf far away
-            scaled = np.clip(np.floor(local), -FAR_CELL, FAR_CELL)
-        cells = scaled[:, ::-1].astype(np.int64)
-        return cells, self.contains(cells)
+        ox, oy, yaw = self.origin
+        return _world_to_cell(
+            as_points(xy), ox, oy, yaw != 0.0, np.cos(yaw), np.sin(yaw), self.resolution, self.rows, self.cols
+        )
 
     def cell_to_world(self, cells: ArrayLike) -> NDArray[np.float64]:
         """Cells (N, 2) as (row, col) -> world xy (N, 2) [m] of the cell centres."""
@@ -111,6 +101,28 @@ class GridSpec:
         """Whether each (row, col) cell (N, 2) lies inside the grid."""
         rc = np.asarray(cells).reshape(-1, 2)
         return (rc[:, 0] >= 0) & (rc[:, 0] < self.rows) & (rc[:, 1] >= 0) & (rc[:, 1] < self.cols)
+
+
+@kernel
+def _world_to_cell(xy, ox, oy, rotated, c, s, resolution, rows, cols):
+    """`GridSpec.world_to_cell` of finite world points (N, 2) [m]: each point in the grid frame
+    (less the origin, rotated by -yaw when `rotated`), in cells, floored; a coordinate beyond
+    FAR_CELL cells (or NaN: inf - inf far away) becomes +-FAR_CELL."""
+    n = xy.shape[0]
+    cells = np.empty((n, 2), np.int64)
+    inside = np.empty(n, np.bool_)
+    for i in range(n):
+        dx, dy = xy[i, 0] - ox, xy[i, 1] - oy
+        if rotated:
+            dx, dy = c * dx + s * dy, -s * dx + c * dy
+        for axis, value in ((1, dx / resolution), (0, dy / resolution)):
+            if np.isnan(value) or value > FAR_CELL:
+                value = FAR_CELL
+            elif value < -FAR_CELL:
+                value = -FAR_CELL
+            cells[i, axis] = np.int64(np.floor(value))
+        inside[i] = 0 <= cells[i, 0] < rows and 0 <= cells[i, 1] < cols
+    return cells, inside
 
 
 @dataclass(frozen=True, eq=False)
