@@ -78,11 +78,12 @@ def test_batched_results_are_the_one_at_a_time_results(endings_suite: None, exte
     trials = _mixed_trials(external_data / "barn")
     alone = [run_trial(t) for t in trials]
     together = run_batch(trials)
+    refilled = run_batch(trials, width=3)  # three at a time, the next trial in each freed place
     assert {r.outcome.value for r in alone} == {"success", "collision", "timeout"}
     assert any(r.mover_collision for r in alone) and any(r.realism == "realistic" for r in alone)
-    assert [r.id for r in together] == [t.id for t in trials]
-    for a, b in zip(alone, together, strict=True):
-        assert _comparable(a) == _comparable(b), a.id
+    assert [r.id for r in together] == [r.id for r in refilled] == [t.id for t in trials]
+    for a, b, c in zip(alone, together, refilled, strict=True):
+        assert _comparable(a) == _comparable(b) == _comparable(c), a.id
 
 
 def test_run_suite_batches_and_resumes_to_the_same_rows(tmp_path: Path) -> None:
@@ -103,6 +104,8 @@ def test_batches_keep_a_scenario_together_and_reject_a_bad_size(tmp_path: Path) 
         batches(trials, 0)
     with pytest.raises(ConfigError, match="--batch must be >= 1"):
         run_suite(trials, tmp_path, batch=0)
+    with pytest.raises(ConfigError, match="--batch must be >= 1"):
+        run_batch(trials, width=0)
 
 
 def test_a_shared_world_must_be_the_scenarios(endings_suite: None) -> None:

@@ -1,5 +1,7 @@
 """Trials of a suite in lock step: a batch of episodes (`navlearn.sim.episode.Episode`, the one
-navigation loop) advanced one control period at a time, with the work that every robot does
+navigation loop) advanced one control period at a time, the next trial of a task starting in the
+place of each episode that ends (so the batch stays full while episodes of different lengths
+finish), with the work that every robot does
 every cycle done for all of them together: lidar casts, clearances and motion per shared world
 (`navlearn.sim.batch`), every DWA-family planner's cycle in one kernel call and the learned
 selector's network over all its robots in one call (`navlearn.control.dwa.batch`). The rare work
@@ -14,6 +16,7 @@ Each run's result is exactly `runner.run_trial`'s (tests/evaluation/test_batched
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import cast
 
 from navlearn.control.base import LocalPlanner
 from navlearn.control.dwa.batch import compute_many
@@ -39,12 +42,16 @@ def batches(trials: Sequence[Trial], size: int) -> list[list[Trial]]:
     return [order[i : i + size] for i in range(0, len(order), size)]
 
 
-def run_batch(trials: Sequence[Trial]) -> list[RunResult]:
-    """Run the trials in lock step (module docstring); their results, in trial order."""
+def run_batch(trials: Sequence[Trial], width: int | None = None) -> list[RunResult]:
+    """Run the trials, `width` (default all) in lock step at a time, the next trial taking the
+    place of each run that ends (module docstring); their results, in trial order."""
+    width = len(trials) if width is None else width
+    if width < 1:
+        raise ConfigError(f"--batch must be >= 1, got {width}")
     shared: dict[tuple[str, str, str], tuple[Scenario, float]] = {}
     worlds: dict[tuple[object, ...], World] = {}
-    episodes = []
-    for trial in trials:
+
+    def start(trial: Trial) -> Episode:
         where = (trial.suite, trial.key, trial.robot)
         if where not in shared:
             scenario = scenario_for(trial)
@@ -64,12 +71,22 @@ def run_batch(trials: Sequence[Trial]) -> list[RunResult]:
         )
         worlds.setdefault(world_key, episode.robot.world)
         episode.record.controller = trial.controller  # the registered name, as run_trial's record has it
-        episodes.append(episode)
-    lock_step(episodes)
-    return [
-        trial_result(t, suite_of(t.suite), e.record, shared[(t.suite, t.key, t.robot)][1])
-        for t, e in zip(trials, episodes, strict=True)
-    ]
+        return episode
+
+    results: list[RunResult | None] = [None] * len(trials)
+    waiting = iter(enumerate(trials))
+    active: list[tuple[int, Episode]] = []
+    while True:
+        while len(active) < width and (entry := next(waiting, None)) is not None:
+            active.append((entry[0], start(entry[1])))
+        for i, episode in active:
+            if episode.done:
+                t = trials[i]
+                results[i] = trial_result(t, suite_of(t.suite), episode.record, shared[(t.suite, t.key, t.robot)][1])
+        active = [(i, e) for i, e in active if not e.done]
+        if not active:
+            return cast(list[RunResult], results)
+        step_once([e for _, e in active])
 
 
 _FIRST: dict[tuple[str, str, str, str], DWAPlanner] = {}
@@ -91,18 +108,15 @@ def _local_planner(trial: Trial, profile: RobotProfile) -> LocalPlanner:
     return planner
 
 
-def lock_step(episodes: Sequence[Episode]) -> None:
-    """Advance the episodes one cycle at a time, together, until every one is done."""
-    active = [e for e in episodes if not e.done]
-    while active:
-        robots = [e.robot for e in active]
-        begun = [e.begin(cast) for e, cast in zip(active, cast_scans(robots), strict=True)]
-        steps = _steps(active, begun)
-        clear = clearances(robots)
-        moved = move(robots, [step.command for step in steps])
-        for episode, step, c, m in zip(active, steps, clear, moved, strict=True):
-            episode.end(step, c, m)
-        active = [e for e in active if not e.done]
+def step_once(episodes: Sequence[Episode]) -> None:
+    """Advance every episode (none done) one cycle, together."""
+    robots = [e.robot for e in episodes]
+    begun = [e.begin(cast) for e, cast in zip(episodes, cast_scans(robots), strict=True)]
+    steps = _steps(episodes, begun)
+    clear = clearances(robots)
+    moved = move(robots, [step.command for step in steps])
+    for episode, step, c, m in zip(episodes, steps, clear, moved, strict=True):
+        episode.end(step, c, m)
 
 
 def _steps(active: Sequence[Episode], begun: Sequence[Situation | Step]) -> list[Step]:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import re
 import shutil
@@ -274,6 +275,10 @@ def load_results(path: Path) -> dict[str, RunResult]:
 
 BATCH = 16
 """Runs stepped together in one process by default (`navlearn.evaluation.batched`)."""
+TASKS_PER_WORKER = 4
+"""Batched tasks per worker (at least `batch` runs each): each keeps `batch` runs in lock step,
+refilled as runs end, so fewer and larger tasks keep the batches full; four per worker leave
+the pool room to balance their lengths."""
 
 
 def run_suite(
@@ -288,8 +293,9 @@ def run_suite(
 ) -> list[RunResult]:
     """Run the trials not already in out/runs.jsonl, appending each as it finishes, over
     `executor` (default: `workers` local processes); returns all results in trial order. Each
-    task runs `batch` trials in lock step (`navlearn.evaluation.batched`: the same results); with
-    `bag_dir` or `live`, or `batch` 1, one at a time. With `live`, in this process."""
+    task (`TASKS_PER_WORKER` per worker) runs its trials `batch` at a time in lock step
+    (`navlearn.evaluation.batched`: the same results); with `bag_dir` or `live`, or `batch` 1,
+    one at a time. With `live`, in this process."""
     from tqdm import tqdm
 
     if batch < 1:
@@ -300,13 +306,14 @@ def run_suite(
     if runs_file.is_file():  # rewrite without a torn line before appending
         _write_runs(runs_file, done.values())
     todo = [t for t in trials if t.id not in done]
+    executor = LocalExecutor(1) if live else executor or LocalExecutor(workers)
     run: Callable[[Any], list[RunResult]] = partial(_run_one, bag_dir=bag_dir, live=live)
     items: Sequence[Any] = [[t] for t in todo]
     if batch > 1 and bag_dir is None and live is None:
         from navlearn.evaluation.batched import batches, run_batch
 
-        run, items = run_batch, batches(todo, batch)
-    executor = LocalExecutor(1) if live else executor or LocalExecutor(workers)
+        size = max(batch, math.ceil(len(todo) / (TASKS_PER_WORKER * executor.workers)))
+        run, items = partial(run_batch, width=batch), batches(todo, size)
     bar = tqdm(total=len(trials), initial=len(trials) - len(todo), desc="runs", unit="run", disable=not progress)
     try:
         with open(runs_file, "a") as fh:

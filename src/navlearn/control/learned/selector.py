@@ -26,7 +26,7 @@ from collections.abc import Hashable, Sequence
 from dataclasses import replace
 from importlib.resources import files
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol, cast
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -125,10 +125,10 @@ class NumpySelector:
             digest = hashlib.sha256(source.read_bytes() + inspect.getsource(cls.from_model).encode()).hexdigest()
             cached = cache_dir("selectors") / f"selector_{digest[:20]}.npz"
             try:
-                with np.load(cached) as arrays:
-                    n = int(arrays["layers"])
-                    weights, biases = [arrays[f"w{i}"] for i in range(n)], [arrays[f"b{i}"] for i in range(n)]
-                    return cls(weights, biases, float(arrays["beta"]))
+                with np.load(cached) as stored:
+                    n = int(stored["layers"])
+                    weights, biases = [stored[f"w{i}"] for i in range(n)], [stored[f"b{i}"] for i in range(n)]
+                    return cls(weights, biases, float(stored["beta"]))
             except (OSError, KeyError, ValueError):
                 pass
         from navlearn.control.learned.model import load_model
@@ -136,9 +136,10 @@ class NumpySelector:
         selector = cls.from_model(load_model(path)[0])
         if cached is not None:
             with atomic_path(cached, suffix=".npz") as tmp:
-                layers = {f"w{i}": w for i, w in enumerate(selector.weights)}
-                layers |= {f"b{i}": b for i, b in enumerate(selector.biases)}
-                np.savez(tmp, layers=len(selector.weights), beta=selector.beta, **layers)
+                arrays: dict[str, Any] = {"layers": len(selector.weights), "beta": selector.beta}
+                arrays |= {f"w{i}": w for i, w in enumerate(selector.weights)}
+                arrays |= {f"b{i}": b for i, b in enumerate(selector.biases)}
+                np.savez(tmp, **arrays)
         return selector
 
     def logits(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
