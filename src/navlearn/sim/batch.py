@@ -32,7 +32,7 @@ def cast_scans(robots: Sequence[SimulatedRobot]) -> list[NDArray[np.float64] | N
         castable = [i for i in group if robots[i].movers is None]
         if castable:
             world = robots[castable[0]].world
-            ranges = world.lidar.cast(np.stack([robots[i].pose for i in castable]))
+            ranges = world.lidar.cast(np.array([robots[i].pose for i in castable], dtype=np.float64))
             for row, i in enumerate(castable):
                 out[i] = ranges[row]
     return out
@@ -43,7 +43,7 @@ def clearances(robots: Sequence[SimulatedRobot]) -> list[float]:
     out = [0.0] * len(robots)
     for group in _groups(robots):
         first = robots[group[0]]
-        grid = first.world.clearance(np.stack([robots[i].pose[:2] for i in group]))
+        grid = first.world.clearance(np.array([robots[i].pose[:2] for i in group], dtype=np.float64))
         for row, i in enumerate(group):
             out[i] = float(grid[row]) - first.profile.radius
     return out
@@ -60,9 +60,9 @@ def move(robots: Sequence[SimulatedRobot], commands: Sequence[ArrayLike]) -> lis
         members = [batch[g] for g in group]
         pose, velocity = step_robots(
             robots[members[0]].profile,
-            np.stack([robots[i].pose for i in members]),
-            np.stack([robots[i].velocity for i in members]),
-            np.stack([np.asarray(commands[i], dtype=np.float64).reshape(2) for i in members]),
+            np.array([robots[i].pose for i in members], dtype=np.float64),
+            np.array([robots[i].velocity for i in members], dtype=np.float64),
+            np.array([np.asarray(commands[i], dtype=np.float64).reshape(2) for i in members]),
         )
         poses.update(zip(members, pose, strict=True))
         velocities.update(zip(members, velocity, strict=True))
@@ -70,7 +70,7 @@ def move(robots: Sequence[SimulatedRobot], commands: Sequence[ArrayLike]) -> lis
     for group in _groups([robots[i] for i in batch]):
         members = [batch[g] for g in group]
         first = robots[members[0]]
-        hits = first.world.collides(np.stack([poses[i][:2] for i in members]), first.profile.radius)
+        hits = first.world.collides(np.array([poses[i][:2] for i in members]), first.profile.radius)
         for i, hit in zip(members, hits, strict=True):
             out[i] = (poses[i], velocities[i], bool(hit))
     return out

@@ -44,7 +44,7 @@ def _run(planner: DWAPlanner, rows: list[tuple[Any, ...]]) -> list[np.ndarray]:
     n = len(rows)
 
     def stack(j: int) -> np.ndarray:
-        return np.ascontiguousarray(np.stack([r[j] for r in rows]), dtype=np.float64)
+        return np.array([r[j] for r in rows], dtype=np.float64)
 
     def padded(j: int, width: int) -> tuple[np.ndarray, np.ndarray]:
         lengths = np.array([len(r[j]) for r in rows], np.int64)

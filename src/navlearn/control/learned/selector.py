@@ -218,7 +218,7 @@ class LearnedDWAPlanner(DWAPlanner):
         """The learned choice of each cycle, for planners of one selector: observe, adjusted
         logits of all the observations in one call, argmax, shield."""
         goals = [p.goal for p in planners]
-        obs = np.stack([build_observation(*row) for row in zip(cycles, states, goals, scans, strict=True)])
+        obs = np.array([build_observation(*row) for row in zip(cycles, states, goals, scans, strict=True)])
         adjusted = cast(LearnedDWAPlanner, planners[0]).selector.adjusted_rows(obs)
         return [shield(a, c.valid) for a, c in zip(adjusted, cycles, strict=True)]
 
