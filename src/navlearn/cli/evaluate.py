@@ -61,8 +61,9 @@ def add_parser(sub: Any) -> None:
     local.add_argument(
         "--batch",
         type=int,
-        help="runs each worker steps together, batched (default 16, navlearn.evaluation.runner.BATCH; the same "
-        "results as 1, one at a time; runs with --bags or --live go one at a time)",
+        help="runs each worker steps together, batched, the next run starting as one ends (default 16, "
+        "navlearn.evaluation.runner.BATCH; the same results as 1, one at a time; runs with --bags or --live go one "
+        "at a time)",
     )
     local.add_argument("--out", type=Path, help="output folder (default navlearn_out/eval/SUITE)")
     local.add_argument("--bags", type=Path, help="also write every run as a ROS 2 bag (MCAP) into this folder")
