@@ -19,16 +19,20 @@ no faster for this small network, BENCHMARKS.md).
 
 from __future__ import annotations
 
+import hashlib
+import inspect
 import os
 from collections.abc import Hashable, Sequence
 from dataclasses import replace
 from importlib.resources import files
 from pathlib import Path
-from typing import TYPE_CHECKING, Protocol, cast
+from typing import TYPE_CHECKING, Any, Protocol, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
+from navlearn.atomic import atomic_path
+from navlearn.cache import cache_dir
 from navlearn.control.base import RobotState, Scan
 from navlearn.control.dwa.planner import MOTION_CRITICS, DWAConfig, DWACycle, DWAPlanner
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
@@ -112,10 +116,31 @@ class NumpySelector:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> NumpySelector:
-        """From a model file (see `model.load_model`)."""
+        """From a model file (see `model.load_model`), through a copy of its folded float32
+        weights in navlearn's cache folder (`navlearn.cache`) named by the digest of the file and
+        of `from_model`'s code: only a file's first load imports torch (about 2 s per process)."""
+        source = Path(path)
+        cached = None
+        if source.is_file():
+            digest = hashlib.sha256(source.read_bytes() + inspect.getsource(cls.from_model).encode()).hexdigest()
+            cached = cache_dir("selectors") / f"selector_{digest[:20]}.npz"
+            try:
+                with np.load(cached) as stored:
+                    n = int(stored["layers"])
+                    weights, biases = [stored[f"w{i}"] for i in range(n)], [stored[f"b{i}"] for i in range(n)]
+                    return cls(weights, biases, float(stored["beta"]))
+            except (OSError, KeyError, ValueError):
+                pass
         from navlearn.control.learned.model import load_model
 
-        return cls.from_model(load_model(path)[0])
+        selector = cls.from_model(load_model(path)[0])
+        if cached is not None:
+            with atomic_path(cached, suffix=".npz") as tmp:
+                arrays: dict[str, Any] = {"layers": len(selector.weights), "beta": selector.beta}
+                arrays |= {f"w{i}": w for i, w in enumerate(selector.weights)}
+                arrays |= {f"b{i}": b for i, b in enumerate(selector.biases)}
+                np.savez(tmp, **arrays)
+        return selector
 
     def logits(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
         """Raw logits z (K,) of one raw observation; InputError on a wrong shape or non-finite values."""
@@ -193,7 +218,7 @@ class LearnedDWAPlanner(DWAPlanner):
         """The learned choice of each cycle, for planners of one selector: observe, adjusted
         logits of all the observations in one call, argmax, shield."""
         goals = [p.goal for p in planners]
-        obs = np.stack([build_observation(*row) for row in zip(cycles, states, goals, scans, strict=True)])
+        obs = np.array([build_observation(*row) for row in zip(cycles, states, goals, scans, strict=True)])
         adjusted = cast(LearnedDWAPlanner, planners[0]).selector.adjusted_rows(obs)
         return [shield(a, c.valid) for a, c in zip(adjusted, cycles, strict=True)]
 
