@@ -1,10 +1,12 @@
 """Paired A* / neural evaluation on held-out generated maps of a dataset preset's distribution.
 
-    python benchmarks/neural_generated_eval.py [--preset real] [--n-maps 12] [--pairs 10] [--seed 0]
-                                               [--model PATH] [--tries 4] [--backtrack 8] [--json out.json]
+    python benchmarks/neural_generated_eval.py [--preset real] [--split test] [--n-maps 12] [--pairs 10]
+                                               [--seed 0] [--model PATH] [--tries 4] [--backtrack 8]
+                                               [--json out.json]
 
-Maps: `dataset.map_for(preset, seed, index)` for map seeds in the test split's range offset by
-600,000 (so neither training, validation nor test-episode maps), index 0.. `--n-maps` - 1 (the
+Maps: `dataset.map_for(preset, seed, index)` for map seeds in the `--split` range (test, or val
+for model selection and tuning) offset by 600,000 (so neither training, validation nor
+test-episode maps), index 0.. `--n-maps` - 1 (the
 families in turn, sizes, resolutions and SLAM artefacts drawn from each seed). Pairs as
 `navlearn evaluate global` draws them (>= 2 m apart on the largest connected region). Prints
 `results_table` (success without fallback, length / A*, runtimes, win rates).
@@ -26,6 +28,7 @@ from navlearn.planning.neural.planner import NeuralPlanner
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--preset", default="real")
+    parser.add_argument("--split", choices=["val", "test"], default="test", help="map-seed range (default test)")
     parser.add_argument("--n-maps", type=int, default=12)
     parser.add_argument("--pairs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
@@ -35,7 +38,7 @@ def main() -> None:
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     cfg = preset(args.preset)
-    base = SPLIT_MAP_SEED_BASE["test"] + 600_000 + args.seed * 1000
+    base = SPLIT_MAP_SEED_BASE[args.split] + 600_000 + args.seed * 1000
     grids = [map_for(cfg, base + i, i) for i in range(args.n_maps)]
     costmaps = [Costmap.from_grid(g, robot_radius=cfg.robot_radius) for g in grids]
     planners = {
@@ -44,7 +47,7 @@ def main() -> None:
     }
     summary = summarise(run_pairs(costmaps, planners, args.pairs, args.seed))
     title = (
-        f"{args.n_maps} held-out generated {args.preset} maps ({', '.join(g.name for g in grids)}), "
+        f"{args.n_maps} held-out generated {args.preset} {args.split}-seed maps ({', '.join(g.name for g in grids)}), "
         f"{args.pairs} pairs each, seed {args.seed}, model {args.model or 'shipped'}, "
         f"tries {args.tries}, backtrack {args.backtrack}"
     )

@@ -9,9 +9,9 @@ from navlearn.errors import ConfigError, NavlearnError
 from navlearn.maps import Costmap, GridMap, generate_map
 from navlearn.planning import PlanStatus
 from navlearn.planning.neural.dataset import generate_dataset, load_split, preset
-from navlearn.planning.neural.encoding import EncodingConfig
+from navlearn.planning.neural.encoding import EncodingConfig, coarse_costs, make_window
 from navlearn.planning.neural.model import ModelConfig, build_model
-from navlearn.planning.neural.planner import NeuralPlanner, _connected
+from navlearn.planning.neural.planner import NeuralPlanner, _connected, open_ends
 from navlearn.train.global_planner import ExpertTensors, TrainConfig, train
 
 TINY_MODEL = ModelConfig(variant="fast", size=32, width=8)
@@ -213,6 +213,20 @@ def test_escalation_widens_the_window_for_routes_that_leave_it():
     assert _connected(coarse, s, g) and not _connected(windows[0][1], windows[0][2], windows[0][3])
     paper = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=0, tries=1)
     assert not paper.escalate and len(list(paper._windows(cm, start, goal))) == 1
+
+
+def test_start_and_goal_blocks_are_opened_to_their_free_cells_only():
+    costs = np.zeros((16, 16), np.uint8)
+    costs[2, 2], costs[1, 2] = 254, 100  # inside the start's 2 x 2 block
+    costs[13, 13] = 254  # inside the goal's block
+    costs[6, 6] = 254  # a blocked block that is neither
+    window = make_window(costs.shape, (1, 1), (14, 14), 1.0, EncodingConfig(size=8))
+    coarse = coarse_costs(Costmap(costs, 1.0), window)
+    ends = window.to_coarse([(1, 1), (14, 14)])
+    assert window.k == 2 and (coarse[tuple(ends.T)] == 254).all() and coarse[3, 3] == 254
+    opened = open_ends(costs, window, coarse, ends)
+    assert opened[tuple(ends[0])] == 100 and opened[tuple(ends[1])] == 0 and opened[3, 3] == 254
+    assert (coarse[tuple(ends.T)] == 254).all()  # the input is not changed
 
 
 def test_shipped_model_solves_the_u_turn_only_with_escalation():

@@ -449,6 +449,6 @@ def _concat(parts: list[dict[str, NDArray[Any]]]) -> dict[str, NDArray[Any]]:
 
 
 def preset(name: str, config: str | Path | None = None, **overrides: Any) -> DatasetConfig:
-    """A shipped preset (`navlearn/data/presets/dataset/`: tiny, quick, paper, real) or a YAML
+    """A shipped preset (`navlearn/data/presets/dataset/`: tiny, quick, paper, real, mix) or a YAML
     file, with the YAML file `config` laid over it and `overrides` replaced."""
     return replace(load_preset(DatasetConfig, "dataset", name, config), **overrides)

@@ -17,7 +17,9 @@ large k; a 4-connected flood fill tells), the planner re-encodes at 2S, then 3S 
 retried coarse-to-fine on every larger connected side, then on windows widened by half the
 start-goal extent and by the extent (at least `WIDE_MIN_M`) on every side (routes that leave
 the start-goal box): the failures on real maps were dead ends taken at a coarse k and routes leaving the
-window (benchmarks/neural_failures.py). A success maps back to a fine path through
+window (benchmarks/neural_failures.py). On every window, a start or goal coarse cell whose
+block is not fully traversable is opened (`open_ends`): the expert's episodes never start or end
+on a blocked coarse cell. A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
 `fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
 fine path is then shortened by string pulling over traversable straight lines that cost no more
@@ -174,6 +176,24 @@ def _connected(coarse: NDArray[np.uint8], start: NDArray[np.int64], goal: NDArra
     return bool(labels[start[0], start[1]] == labels[goal[0], goal[1]])
 
 
+def open_ends(
+    costs: NDArray[np.uint8], window: Window, coarse: NDArray[np.uint8], cells: NDArray[np.int64]
+) -> NDArray[np.uint8]:
+    """The coarse grid with each of `cells` (coarse start and goal, (N, 2)) whose block is not
+    fully traversable given the largest cost of that block's traversable fine cells instead: the
+    expert's episodes never start or end on a blocked coarse cell, so the network never saw one.
+    `costs`: the fine Nav2 costs; each block must hold a traversable fine cell (start, goal)."""
+    out = coarse.copy()
+    k = window.k
+    for i, j in np.asarray(cells, dtype=np.int64).reshape(-1, 2):
+        if out[i, j] < 253:
+            continue
+        r, c = window.r0 + i * k, window.c0 + j * k
+        block = costs[max(r, 0) : max(r + k, 0), max(c, 0) : max(c + k, 0)]
+        out[i, j] = block[block < 253].max()
+    return out
+
+
 def _traversable(costs: NDArray[np.uint8], cells: NDArray[np.int64]) -> bool:
     """All cells traversable (< 253) and no diagonal step cuts a non-traversable corner."""
     if (costs[cells[:, 0], cells[:, 1]] >= 253).any():
@@ -287,8 +307,8 @@ class NeuralPlanner:
         last = None
         for size in self.sizes:
             window = make_window(cm.shape, start, goal, cm.resolution, replace(self.encoding, size=size))
-            coarse = coarse_costs(cm, window)
             s, g = window.to_coarse([start, goal])
+            coarse = open_ends(cm.data, window, coarse_costs(cm, window), np.stack([s, g]))
             last = (window, coarse, s, g)
             if window.k == 1 or _connected(coarse, s, g):
                 tried.append(window)
@@ -305,8 +325,8 @@ class NeuralPlanner:
         for widen in sorted({extent / 2, max(extent, WIDE_MIN_M)}):
             wide = replace(self.encoding, size=self.sizes[-1], margin_m=self.encoding.margin_m + widen)
             window = make_window(cm.shape, start, goal, cm.resolution, wide)
-            coarse = coarse_costs(cm, window)
             s, g = window.to_coarse([start, goal])
+            coarse = open_ends(cm.data, window, coarse_costs(cm, window), np.stack([s, g]))
             if _connected(coarse, s, g):
                 yield window, coarse, s, g
 
