@@ -1,4 +1,4 @@
-"""One Markdown table per folder written by benchmarks/neural_eval.sh.
+"""One Markdown table per folder written by benchmarks/neural_eval.sh (test) or neural_val.sh (validation).
 
 python benchmarks/neural_eval_table.py OUT [OUT2 ...]
 """
@@ -14,10 +14,14 @@ MAPS = {
     "gen": "12 held-out generated `real`-preset maps (120 pairs)",
     "open": "generated open test maps (100 pairs)",
     "obstacle_rich": "generated obstacle-rich test maps (100 pairs)",
+    "valgen_real": "12 generated `real`-preset validation-seed maps (120 pairs)",
+    "valgen_quick": "12 generated `quick`-preset (paper families) validation-seed maps (120 pairs)",
 }
 ROLLOUTS = {
-    "bt8": "defaults (tries 4, backtrack 8)",
-    "bt32": "tries 4, backtrack 32",
+    "bt8": "tries 4, backtrack 8 (the old defaults)",
+    "bt32": "defaults (tries 4, backtrack 32)",
+    "bt64": "tries 4, backtrack 64",
+    "bt128": "tries 4, backtrack 128",
     "paper": "paper (tries 1, backtrack 0)",
 }
 
@@ -41,7 +45,7 @@ def table(folder: Path) -> str:
                 f"| {m['runtime_ms_median']:.2f} / {a['runtime_ms_median']:.2f} "
                 f"| {m['runtime_ms_median'] / a['runtime_ms_median']:.2f} |"
             )
-    for split in ("val", "test"):
+    for split in sorted({f.name.split("_")[1] for f in folder.glob("split_*_*.json")}):
         for n, rollout in ROLLOUTS.items():
             f = folder / f"split_{split}_{n}.json"
             if f.is_file() and f.stat().st_size:

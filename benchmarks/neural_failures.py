@@ -1,11 +1,14 @@
 """Classify the neural global planner's failed rollouts on a set of maps, with figures.
 
-    python benchmarks/neural_failures.py --maps MAP.yaml ... [--model PATH] [--pairs 10] [--seed 0]
-                                         [--tries 4] [--backtrack 8] [--out DIR]
+    python benchmarks/neural_failures.py (--maps MAP.yaml ... | --preset real --split val [--n-maps 12])
+                                         [--model PATH] [--pairs 10] [--seed 0] [--tries 4]
+                                         [--backtrack 32] [--out DIR]
 
 The same pairs as `navlearn evaluate global --maps ... --pairs N --seed S` (same sampler, same
-rng order). For every pair the neural planner fails (no fallback), the planner's window choice
-is replayed and the failure is put in one class, the first that applies:
+rng order), or as `benchmarks/neural_generated_eval.py --preset P --split SPLIT` on its generated
+maps (validation seeds: for deciding changes without looking at test maps). For every pair the
+neural planner fails (no fallback), the planner's window choice is replayed and the failure is
+put in one class, the first that applies:
 
 The class is that of the last window the planner tried (with escalation: the widest).
 
@@ -13,7 +16,8 @@ The class is that of the last window the planner tried (with escalation: the wid
 - ``resampling_closed``: block-max resampling at the last window tried leaves start and goal
   in different 4-connected coarse regions (a passage narrower than 2k - 1 fine cells closed);
 - ``unknown_start_goal``: the start's or goal's coarse block is not traversable (unknown or
-  inflated space inside it) although the pair is connected;
+  inflated space inside it) although the pair is connected (the planner opens such a cell to the
+  network, `planner.open_ends`, since issue 15's second round);
 - ``horizon``: the rollout ran out of steps (TIMEOUT) while wandering;
 - ``dead_end``: no valid move left after the allowed backtracks (NO_PATH);
 - ``fine_mapping``: the coarse rollout reached the goal but its fine path was not traversable.
@@ -41,8 +45,10 @@ from navlearn.evaluation.global_planners import sample_pairs  # noqa: E402
 from navlearn.maps import Costmap, resolve_map  # noqa: E402
 from navlearn.planning import AStarPlanner  # noqa: E402
 from navlearn.planning.base import PlanStatus  # noqa: E402
-from navlearn.planning.neural.encoding import static_channels  # noqa: E402
+from navlearn.planning.neural import DEFAULT_BACKTRACK  # noqa: E402
+from navlearn.planning.neural.encoding import coarse_costs, static_channels  # noqa: E402
 from navlearn.planning.neural.planner import NeuralPlanner, _connected  # noqa: E402
+from neural_generated_eval import generated_maps  # noqa: E402
 
 CLASSES = (
     "route_leaves_window",
@@ -56,12 +62,16 @@ CLASSES = (
 
 def replay(planner: NeuralPlanner, cm: Costmap, start: np.ndarray, goal: np.ndarray) -> dict[str, object]:
     """The last window `NeuralPlanner.plan_cells` rolls out on for a failed pair (its
-    `_windows` in turn), with that rollout and whether resampling kept start and goal connected."""
+    `_windows` in turn), with that rollout, whether resampling kept start and goal connected and
+    whether their blocks were blocked before `open_ends`."""
     rep: dict[str, object] = {}
     for window, coarse, s, g in planner._windows(cm, start, goal):
         connected = window.k == 1 or _connected(coarse, s, g)
         result = planner.rollout_window(static_channels(coarse), s, g)
+        raw = coarse_costs(cm, window)  # before open_ends
+        ends_blocked = bool(raw[s[0], s[1]] >= 253 or raw[g[0], g[1]] >= 253)
         rep = {"window": window, "coarse": coarse, "s": s, "g": g, "connected": connected, "rollout": result}
+        rep["ends_blocked"] = ends_blocked
     return rep
 
 
@@ -76,7 +86,7 @@ def classify(rep: dict[str, object], expert_cells: np.ndarray, fine_status: Plan
         return "route_leaves_window"
     if not rep["connected"]:
         return "resampling_closed"
-    if coarse[s[0], s[1]] >= 253 or coarse[g[0], g[1]] >= 253:
+    if rep["ends_blocked"]:
         return "unknown_start_goal"
     status = rep["rollout"].status  # type: ignore[attr-defined]
     if status is PlanStatus.TIMEOUT:
@@ -117,12 +127,16 @@ def draw(path: Path, title: str, rep: dict[str, object], expert_cells: np.ndarra
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--maps", nargs="+", required=True)
+    where = parser.add_mutually_exclusive_group(required=True)
+    where.add_argument("--maps", nargs="+")
+    where.add_argument("--preset", help="generated maps of this dataset preset (neural_generated_eval.py)")
+    parser.add_argument("--split", choices=["val", "test"], default="val", help="with --preset (default val)")
+    parser.add_argument("--n-maps", type=int, default=12, help="with --preset (default 12)")
     parser.add_argument("--model", type=Path, help="fast-variant .pt or .onnx (default: the shipped model)")
     parser.add_argument("--pairs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tries", type=int, default=4)
-    parser.add_argument("--backtrack", type=int, default=8)
+    parser.add_argument("--backtrack", type=int, default=DEFAULT_BACKTRACK)
     parser.add_argument("--no-escalate", action="store_true", help="the planner before escalation (one window)")
     parser.add_argument("--robot-radius", type=float, default=0.105)
     parser.add_argument("--out", type=Path, default=Path("navlearn_out/neural_failures"))
@@ -132,13 +146,18 @@ def main() -> None:
     if args.no_escalate:
         planner.escalate = False
     expert = AStarPlanner()
-    grids = [resolve_map(m) for m in args.maps]
+    if args.maps:
+        grids = [resolve_map(m) for m in args.maps]
+        names = [Path(m).stem if Path(m).stem != "map" else Path(m).parent.name for m in args.maps]
+    else:
+        grids = generated_maps(args.preset, args.split, args.n_maps, args.seed)
+        names = [f"{i:02d}_{g.name}" for i, g in enumerate(grids)]
     costmaps = [Costmap.from_grid(g, robot_radius=args.robot_radius) for g in grids]
     rng = np.random.default_rng(args.seed)  # the same draw order as evaluation.run_pairs
     rows: list[dict[str, object]] = []
     total = 0
     for m, cm in enumerate(costmaps):
-        name = Path(args.maps[m]).stem if Path(args.maps[m]).stem != "map" else Path(args.maps[m]).parent.name
+        name = names[m]
         for i, (start, goal) in enumerate(sample_pairs(cm, args.pairs, rng)):
             total += 1
             res = planner.plan_cells(cm, start, goal)

@@ -1,7 +1,7 @@
 """Paired A* / neural evaluation on held-out generated maps of a dataset preset's distribution.
 
     python benchmarks/neural_generated_eval.py [--preset real] [--split test] [--n-maps 12] [--pairs 10]
-                                               [--seed 0] [--model PATH] [--tries 4] [--backtrack 8]
+                                               [--seed 0] [--model PATH] [--tries 4] [--backtrack 32]
                                                [--json out.json]
 
 Maps: `dataset.map_for(preset, seed, index)` for map seeds in the `--split` range (test, or val
@@ -19,10 +19,18 @@ import json
 from pathlib import Path
 
 from navlearn.evaluation.global_planners import results_table, run_pairs, summarise
-from navlearn.maps import Costmap
+from navlearn.maps import Costmap, GridMap
 from navlearn.planning import AStarPlanner
+from navlearn.planning.neural import DEFAULT_BACKTRACK
 from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE, map_for, preset
 from navlearn.planning.neural.planner import NeuralPlanner
+
+
+def generated_maps(preset_name: str, split: str, n_maps: int, seed: int) -> list[GridMap]:
+    """The held-out generated maps of a preset's distribution (module docstring)."""
+    cfg = preset(preset_name)
+    base = SPLIT_MAP_SEED_BASE[split] + 600_000 + seed * 1000
+    return [map_for(cfg, base + i, i) for i in range(n_maps)]
 
 
 def main() -> None:
@@ -34,12 +42,11 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--model", type=Path)
     parser.add_argument("--tries", type=int, default=4)
-    parser.add_argument("--backtrack", type=int, default=8)
+    parser.add_argument("--backtrack", type=int, default=DEFAULT_BACKTRACK)
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     cfg = preset(args.preset)
-    base = SPLIT_MAP_SEED_BASE[args.split] + 600_000 + args.seed * 1000
-    grids = [map_for(cfg, base + i, i) for i in range(args.n_maps)]
+    grids = generated_maps(args.preset, args.split, args.n_maps, args.seed)
     costmaps = [Costmap.from_grid(g, robot_radius=cfg.robot_radius) for g in grids]
     planners = {
         "astar": AStarPlanner(),

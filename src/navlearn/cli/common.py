@@ -13,6 +13,7 @@ from typing import Any
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.errors import InputError
 from navlearn.maps import CostmapConfig
+from navlearn.planning.neural import DEFAULT_BACKTRACK
 from navlearn.presets import preset_names
 from navlearn.registry import GLOBAL_PLANNERS
 
@@ -66,7 +67,10 @@ def add_neural_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", type=Path, help="neural planner checkpoint (default: the model shipped in the package)")
     p.add_argument("--fallback", action="store_true", help="neural planner: fall back to A* when the rollout fails")
     p.add_argument(
-        "--backtrack", type=int, default=8, help="neural planner: dead ends a rollout may back out of (default 8)"
+        "--backtrack",
+        type=int,
+        default=DEFAULT_BACKTRACK,
+        help=f"neural planner: steps a rollout may take back out of dead ends (default {DEFAULT_BACKTRACK})",
     )
     p.add_argument(
         "--tries",

@@ -4,11 +4,13 @@ From the start's coarse cell the network gives 8 logits; moves that leave the wi
 cell that is not traversable (or unknown), cut a corner or revisit a cell are masked; the best
 remaining move is taken, except that a valid move onto the goal is always taken. The rollout
 stops at the goal's coarse cell (success), when no move is left (NO_PATH) or after `horizon`
-steps (TIMEOUT). Beyond the paper, `backtrack` lets the rollout back out of up to that many dead
-ends (depth-first, the network's ranking deciding the order) before it gives up, and `tries` > 1
-retries a failed rollout on the window turned or mirrored (the network is not exactly
+steps (TIMEOUT). Beyond the paper, `backtrack` lets the rollout take up to that many steps back
+out of dead ends (depth-first, the network's ranking deciding the order) before it gives up, and
+`tries` > 1 retries a failed rollout on the window turned or mirrored (the network is not exactly
 equivariant, so another symmetry often succeeds where one failed). `NeuralPlanner` defaults to
-backtrack 8 and tries 4; backtrack 0 and tries 1 is the paper's rollout (`rollout` alone, as the
+backtrack `DEFAULT_BACKTRACK` (32; 8 before issue 15's second round, whose validation maps and
+episodes chose 32: never worse, up to 1 point better) and tries 4; backtrack 0 and tries 1 is
+the paper's rollout (`rollout` alone, as the
 training's validation uses it). The window's side S starts at the model's (`EncodingConfig.size`);
 when block-max resampling closes every coarse route between start and goal (a narrow door at a
 large k; a 4-connected flood fill tells), the planner re-encodes at 2S, then 3S (up to
@@ -45,6 +47,7 @@ from navlearn.maps.costmap import costs_of
 from navlearn.maps.grid import as_points
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
+from navlearn.planning.neural import DEFAULT_BACKTRACK
 from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, shortcut_kernel
 from navlearn.planning.neural.augment import INVERSE, transform_array, transform_cells
 from navlearn.planning.neural.deploy import OnnxFastNet
@@ -222,7 +225,7 @@ class NeuralPlanner:
         horizon: int | None = None,
         fallback: bool = False,
         device: str = "cpu",
-        backtrack: int = 8,
+        backtrack: int = DEFAULT_BACKTRACK,
         tries: int = 4,
         max_size: int = 192,
         escalate: bool | None = None,
@@ -247,7 +250,7 @@ class NeuralPlanner:
         cls,
         path: str | Path | None = None,
         fallback: bool = False,
-        backtrack: int = 8,
+        backtrack: int = DEFAULT_BACKTRACK,
         device: str = "cpu",
         backend: str = "auto",
         tries: int = 4,
