@@ -1,6 +1,8 @@
 """The shipped neural planner after its conversion to the weights-only checkpoint format: the
 same plans as the model it was converted from (stored in tests/data), in torch and in the
-shipped ONNX file."""
+shipped ONNX file. Re-recorded once, on purpose, for issue 15's second round: `open_ends` (the
+goal's coarse block on office_cluttered (161, 176) -> (123, 193) is opened) changed that one
+plan, same length in cells; the other 11 are unchanged."""
 
 import json
 from pathlib import Path
