@@ -2,7 +2,7 @@
 when given, against navlearn's A* expert on the same queries, measured side by side.
 
     python benchmarks/bench_neural.py [--model PATH] [--paper-model PATH] [--pairs 25] [--seed 0]
-                                      [--threads 1] [--tries 4] [--backtrack 8] [--json out.json]
+                                      [--threads 1] [--tries 4] [--backtrack 32] [--json out.json]
 
 The fast variant runs twice: in torch and in onnxruntime (exported on the fly).
 Queries: `--pairs` start-goal pairs on each of 2 generated test maps of each family (the
@@ -29,6 +29,7 @@ import torch
 from navlearn.evaluation.global_planners import sample_pairs
 from navlearn.maps import Costmap, MapGenConfig, generate_map
 from navlearn.planning import AStarPlanner
+from navlearn.planning.neural import DEFAULT_BACKTRACK
 from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
 from navlearn.planning.neural.deploy import export_onnx
 from navlearn.planning.neural.planner import NeuralPlanner, shipped_model_path
@@ -51,7 +52,12 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     parser.add_argument("--tries", type=int, default=4, help="neural planners' tries (default 4; the paper: 1)")
-    parser.add_argument("--backtrack", type=int, default=8, help="neural planners' backtracking (default 8; paper: 0)")
+    parser.add_argument(
+        "--backtrack",
+        type=int,
+        default=DEFAULT_BACKTRACK,
+        help=f"neural planners' backtracking (default {DEFAULT_BACKTRACK}; the paper: 0)",
+    )
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     torch.set_num_threads(args.threads)

@@ -1,7 +1,7 @@
 """Time per query against map size: navlearn's A* and the neural planner (onnxruntime), side by side.
 
     python benchmarks/bench_neural_scaling.py [--model PATH.pt] [--sides 100 200 500 1000 2000]
-                                              [--pairs 8] [--seed 0] [--backtrack 8] [--tries 4]
+                                              [--pairs 8] [--seed 0] [--backtrack 32] [--tries 4]
                                               [--json out.json] [--plot out.png]
 
 For each side N (cells), two generated test-seed maps at 0.05 m (N x N cells: "open" and
@@ -27,6 +27,7 @@ import torch
 from navlearn.evaluation.global_planners import sample_pairs
 from navlearn.maps import Costmap, MapGenConfig, generate_map
 from navlearn.planning import AStarPlanner
+from navlearn.planning.neural import DEFAULT_BACKTRACK
 from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
 from navlearn.planning.neural.deploy import export_onnx
 from navlearn.planning.neural.planner import NeuralPlanner, shipped_model_path
@@ -50,7 +51,7 @@ def main() -> None:
     parser.add_argument("--pairs", type=int, default=8, help="pairs per map (2 maps per side)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tries", type=int, default=4)
-    parser.add_argument("--backtrack", type=int, default=8)
+    parser.add_argument("--backtrack", type=int, default=DEFAULT_BACKTRACK)
     parser.add_argument("--json", type=Path)
     parser.add_argument("--plot", type=Path)
     args = parser.parse_args()
