@@ -163,7 +163,8 @@ def _global_planners(out: Path) -> tuple[Section, bool, dict[str, Any]]:
     text = (
         f"The shipped map `{DEMO_MAP}` on its Nav2 costmap (robot radius {ROBOT_RADIUS} m, inflation 0.55 m, "
         "cost scaling 3.0 / m). A* is the cost-aware expert (cost weight 3.0, turn weight 0.5); the neural "
-        f"planner is the shipped fast model ({backend} backend, backtrack 8, 4 symmetries, no A* fallback). "
+        f"planner is the shipped fast model ({backend} backend, backtrack {neural.backtrack}, "
+        f"{neural.tries} symmetries, no A* fallback). "
         "Times are wall times of one plan call after a warm-up call.\n\n"
         f"The demo pair, start {DEMO_START} m, goal {DEMO_GOAL} m:\n\n{pair}\n{table}"
     )
