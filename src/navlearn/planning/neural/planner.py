@@ -10,18 +10,17 @@ out of dead ends (depth-first, the network's ranking deciding the order) before 
 equivariant, so another symmetry often succeeds where one failed). `NeuralPlanner` defaults to
 backtrack `DEFAULT_BACKTRACK` (32; 8 before issue 15's second round, whose validation maps and
 episodes chose 32: never worse, up to 1 point better) and tries 4; backtrack 0 and tries 1 is
-the paper's rollout (`rollout` alone, as the
-training's validation uses it). The window's side S starts at the model's (`EncodingConfig.size`);
-when block-max resampling closes every coarse route between start and goal (a narrow door at a
-large k; a 4-connected flood fill tells), the planner re-encodes at 2S, then 3S (up to
-`max_size`), where k is smaller (the fast variant is fully convolutional). With `escalate`
-(default: on unless the rollout is the paper's, tries 1 and backtrack 0), a failed rollout is
-retried coarse-to-fine on every larger connected side, then on windows widened by half the
-start-goal extent and by the extent (at least `WIDE_MIN_M`) on every side (routes that leave
-the start-goal box): the failures on real maps were dead ends taken at a coarse k and routes leaving the
-window (benchmarks/neural_failures.py). On every window, a start or goal coarse cell whose
-block is not fully traversable is opened (`open_ends`): the expert's episodes never start or end
-on a blocked coarse cell. A success maps back to a fine path through
+the paper's rollout (`rollout` alone, as the training's validation uses it). The window's side
+S starts at the model's (`EncodingConfig.size`); when block-max resampling closes every coarse
+route between start and goal (a narrow door at a large k; a 4-connected flood fill tells), the
+planner re-encodes at 2S, then 3S (up to `max_size`), where k is smaller (the fast variant is
+fully convolutional). With `escalate` (default: on unless the rollout is the paper's, tries 1 and
+backtrack 0), a failed rollout is retried coarse-to-fine on every larger connected side, then on
+windows widened by half the start-goal extent and by the extent (at least `WIDE_MIN_M`) on every
+side (routes that leave the start-goal box): the failures on real maps were dead ends taken at a
+coarse k and routes leaving the window (benchmarks/neural_failures.py). On every window, a start
+or goal coarse cell whose block is not fully traversable is opened (`open_ends`): the expert's
+episodes never start or end on a blocked coarse cell. A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
 `fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
 fine path is then shortened by string pulling over traversable straight lines that cost no more
