@@ -111,3 +111,23 @@ def test_ppo_runs_a_few_hundred_steps_and_keeps_the_actor_format(tiny_bc: Path, 
         ppo.train(with_overrides(ppo.preset("tiny"), ent_coef=0.5), tiny_bc / "best.pt", tmp_path, progress=False)
     with pytest.raises(InputError, match="no such"):
         ppo.train(ppo.preset("tiny"), tmp_path / "missing.pt", tmp_path / "x", progress=False)
+
+
+def test_ppo_config_names_its_robots_and_realism():
+    config = with_overrides(ppo.preset("tiny"), robots=("jackal", "jackal_fast"), realism="realistic")
+    assert config.robots == ("jackal", "jackal_fast") and config.realism == "realistic"
+    with pytest.raises(ConfigError, match="unknown robot profile 'roomba'"):
+        with_overrides(ppo.preset("tiny"), robots=("roomba",))
+    with pytest.raises(ConfigError, match="at least one robot"):
+        with_overrides(ppo.preset("tiny"), robots=())
+    with pytest.raises(ConfigError, match="unknown realism profile 'foggy'"):
+        with_overrides(ppo.preset("tiny"), realism="foggy")
+
+
+def test_successes_only_drops_the_teachers_failed_episodes_and_keeps_the_rest():
+    robots = ("turtlebot3_burger", "jackal", "jackal_fast")
+    every, kept = bc.DataConfig(robots=robots), bc.DataConfig(robots=robots, successes_only=True)
+    failed = bc.teacher_episode(every, "val", None, 0, 5)  # the Jackal at 2 m/s times out on this map
+    assert len(failed["label"]) > 0 and len(bc.teacher_episode(kept, "val", None, 0, 5)["label"]) == 0
+    a, b = bc.teacher_episode(every, "val", None, 0, 0), bc.teacher_episode(kept, "val", None, 0, 0)
+    assert len(a["label"]) > 0 and all(np.array_equal(a[k], b[k]) for k in a)
