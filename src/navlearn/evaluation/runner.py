@@ -275,10 +275,11 @@ def load_results(path: Path) -> dict[str, RunResult]:
 
 BATCH = 16
 """Runs stepped together in one process by default (`navlearn.evaluation.batched`)."""
-TASKS_PER_WORKER = 4
+TASKS_PER_WORKER = 8
 """Batched tasks per worker (at least `batch` runs each): each keeps `batch` runs in lock step,
-refilled as runs end, so fewer and larger tasks keep the batches full; four per worker leave
-the pool room to balance their lengths."""
+refilled as runs end, so larger tasks keep the batches full; eight per worker leave the pool
+room to balance their lengths (the quiet random suite: 27.4-27.8 s at eight, 30.1-31.5 s at
+four; BENCHMARKS.md)."""
 
 
 def run_suite(
