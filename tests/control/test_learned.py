@@ -223,6 +223,12 @@ def test_a_model_file_loads_from_its_cached_numpy_weights_exactly(tmp_path: Path
     monkeypatch.undo()
     monkeypatch.setenv("NAVLEARN_CACHE_DIR", str(tmp_path / "cache"))
     assert not np.array_equal(NumpySelector.load(path).weights[0], first.weights[0])
+    for cached in (tmp_path / "cache" / "selectors").glob("*.npz"):  # damaged entries are made again
+        cached.write_bytes(cached.read_bytes()[:100])
+    again = NumpySelector.load(path)
+    assert np.array_equal(again.weights[0], NumpySelector.load(path).weights[0])
+    sizes = sorted(len(f.read_bytes()) for f in (tmp_path / "cache" / "selectors").glob("*.npz"))
+    assert sizes[0] == 100 and sizes[1] > 100  # this file's entry written anew, the other's left
 
 
 @pytest.mark.parametrize("name", ["bc", "ppo"])

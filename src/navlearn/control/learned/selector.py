@@ -22,6 +22,7 @@ from __future__ import annotations
 import hashlib
 import inspect
 import os
+import zipfile
 from collections.abc import Hashable, Sequence
 from dataclasses import replace
 from importlib.resources import files
@@ -129,7 +130,7 @@ class NumpySelector:
                     n = int(stored["layers"])
                     weights, biases = [stored[f"w{i}"] for i in range(n)], [stored[f"b{i}"] for i in range(n)]
                     return cls(weights, biases, float(stored["beta"]))
-            except (OSError, KeyError, ValueError):
+            except (OSError, KeyError, ValueError, zipfile.BadZipFile):  # missing or damaged: made again
                 pass
         from navlearn.control.learned.model import load_model
 
