@@ -8,6 +8,7 @@ from navlearn.maps import Costmap, GridMap, generate_map
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.planning.neural.encoding import (
     EncodingConfig,
+    Window,
     coarse_costs,
     encode,
     make_window,
@@ -51,6 +52,29 @@ def test_thin_walls_survive_downsampling():
     wall_rows = [i for i in range(64) if 0 <= w.r0 + i * 5 < 300 and not door[0] <= i <= door[1]]
     assert blocked[wall_rows, col].all()
     assert not blocked[door[0] + 1 : door[1], col].all()  # the door (20 >= 2k - 1 = 9 cells) stays open
+
+
+def _block_max_numpy(costs: np.ndarray, w: Window) -> np.ndarray:
+    """The resampling rule in numpy: the window padded with unknown (255), then k x k block maxima."""
+    side = w.size * w.k
+    padded = np.full((side, side), 255, np.uint8)
+    rows, cols = costs.shape
+    r_lo, r_hi, c_lo, c_hi = max(w.r0, 0), min(w.r0 + side, rows), max(w.c0, 0), min(w.c0 + side, cols)
+    if r_lo < r_hi and c_lo < c_hi:
+        padded[r_lo - w.r0 : r_hi - w.r0, c_lo - w.c0 : c_hi - w.c0] = costs[r_lo:r_hi, c_lo:c_hi]
+    return padded.reshape(w.size, w.k, w.size, w.k).max(axis=(1, 3))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 8), st.sampled_from([8, 24, 64]), st.booleans())
+def test_coarse_costs_are_the_block_maxima_with_unknown_off_the_map(seed, k, size, traversable):  # type: ignore[no-untyped-def]
+    rng = np.random.default_rng(seed)
+    rows, cols = (int(v) for v in rng.integers(1, 200, 2))
+    data = rng.integers(0, 253 if traversable else 256, (rows, cols)).astype(np.uint8)
+    cm = Costmap(data, 0.05)
+    w = Window(int(rng.integers(-300, 200)), int(rng.integers(-300, 200)), k, size)
+    got = coarse_costs(cm, w)
+    assert got.dtype == np.uint8 and np.array_equal(got, _block_max_numpy(data, w))
 
 
 @settings(max_examples=25, deadline=None)

@@ -191,3 +191,24 @@ def join_points(points: np.ndarray) -> np.ndarray:
                 out[k, 0], out[k, 1] = r, c
                 k += 1
     return out[:k].copy()
+
+
+@kernel
+def block_max(data: np.ndarray, r0: int, c0: int, k: int, size: int, fill: int) -> np.ndarray:
+    """(size, size) uint8: the maximum of each k x k block of `data` (rows, cols) starting at
+    fine cell (r0 + i k, c0 + j k); fine cells off `data` count as `fill`."""
+    rows, cols = data.shape
+    out = np.empty((size, size), np.uint8)
+    for i in range(size):
+        top = r0 + i * k
+        r_lo, r_hi = max(top, 0), min(top + k, rows)
+        for j in range(size):
+            left = c0 + j * k
+            c_lo, c_hi = max(left, 0), min(left + k, cols)
+            inside = max(r_hi - r_lo, 0) * max(c_hi - c_lo, 0)
+            m = fill if inside < k * k else 0
+            for r in range(r_lo, r_hi):
+                for c in range(c_lo, c_hi):
+                    m = max(m, data[r, c])
+            out[i, j] = m
+    return out

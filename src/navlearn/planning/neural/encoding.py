@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from navlearn.config import check_range
 from navlearn.maps.costmap import INSCRIBED, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap
-from navlearn.planning.neural._kernels import join_points
+from navlearn.planning.neural._kernels import block_max, join_points
 
 N_CHANNELS = 5
 
@@ -86,17 +86,7 @@ def coarse_costs(costmap: Costmap, window: Window) -> NDArray[np.uint8]:
     """The window's coarse grid (S, S): the maximum Nav2 cost of each k x k block, off-map cells
     counting as unknown (255). A coarse cell is traversable (< 253) only if its whole block is.
     This uint8 grid is all the dataset stores of a map; the A* expert plans on it directly."""
-    side = window.size * window.k
-    costs = np.full((side, side), NO_INFORMATION, np.uint8)
-    rows, cols = costmap.shape
-    r_lo, r_hi = max(window.r0, 0), min(window.r0 + side, rows)
-    c_lo, c_hi = max(window.c0, 0), min(window.c0 + side, cols)
-    if r_lo < r_hi and c_lo < c_hi:
-        costs[r_lo - window.r0 : r_hi - window.r0, c_lo - window.c0 : c_hi - window.c0] = costmap.data[
-            r_lo:r_hi, c_lo:c_hi
-        ]
-    s, k = window.size, window.k
-    return costs.reshape(s, k, s, k).max(axis=(1, 3))
+    return block_max(costmap.data, window.r0, window.c0, window.k, window.size, NO_INFORMATION)
 
 
 def static_channels(coarse: NDArray[np.uint8]) -> NDArray[np.float32]:
