@@ -142,7 +142,8 @@ def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Pat
 
 
 def _numpy_head(model, static, goal_plane):  # type: ignore[no-untyped-def]
-    padded, w1, b1, w2, b2 = model.rollout_arrays(static, goal_plane)
+    features, w1, b1, w2, b2 = model.rollout_arrays(static, goal_plane)
+    padded = np.pad(features, ((0, 0), (1, 1), (1, 1)))  # the head's zero padding beyond the edge
 
     def logits(cell):  # type: ignore[no-untyped-def]
         patch = padded[:, cell[0] : cell[0] + 3, cell[1] : cell[1] + 3].reshape(-1)

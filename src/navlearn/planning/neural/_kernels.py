@@ -17,7 +17,7 @@ _DC = np.array([0, 1, 1, 1, 0, -1, -1, -1], np.int64)
 
 @finite_kernel
 def fast_rollout(
-    padded: np.ndarray,
+    features: np.ndarray,
     w1: np.ndarray,
     b1: np.ndarray,
     w2: np.ndarray,
@@ -29,12 +29,12 @@ def fast_rollout(
     backtrack: int,
 ) -> tuple[np.ndarray, int, int]:
     """(cells (N, 2), status code, backtracks) of the masked greedy rollout of the fast variant.
-    padded: features (C, S + 2, S + 2) zero-padded by one cell; w1 (H, C * 9), b1 (H,), w2 (8, H),
-    b2 (8,): the action head; blocked (S, S) with the goal already cleared. fastmath: the head's
+    features (C, S, S), zero beyond the window's edge; w1 (H, C * 9), b1 (H,), w2 (8, H), b2 (8,):
+    the action head; blocked (S, S) with the goal already cleared. fastmath: the head's
     sums are vectorised (features and weights are finite), so logits may differ from numpy's in
     the last bits."""
     s = blocked.shape[0]
-    channels, hidden_size = padded.shape[0], w1.shape[0]
+    channels, hidden_size = features.shape[0], w1.shape[0]
     visited = np.zeros((s, s), np.bool_)
     stack = np.empty((horizon + 1, 2), np.int64)
     stack[0, 0], stack[0, 1] = start[0], start[1]
@@ -66,7 +66,7 @@ def fast_rollout(
             continue
         move = goal_move
         if move < 0:
-            _head_input(padded, r, c, patch)
+            _head_input(features, r, c, patch)
             best = -np.inf
             for h in range(hidden_size):
                 acc = b1[h]
@@ -88,13 +88,16 @@ def fast_rollout(
 
 
 @inline_kernel
-def _head_input(padded: np.ndarray, r: int, c: int, patch: np.ndarray) -> None:
-    """The 3 x 3 patch of cell (r, c) in the action head's weight order (channel, row, col)."""
-    channels = padded.shape[0]
+def _head_input(features: np.ndarray, r: int, c: int, patch: np.ndarray) -> None:
+    """The 3 x 3 patch around cell (r, c) in the action head's weight order (channel, row, col),
+    zero beyond the window's edge (the network's zero padding)."""
+    channels, rows, cols = features.shape
     for ch in range(channels):
         for i in range(3):
             for j in range(3):
-                patch[ch * 9 + i * 3 + j] = padded[ch, r + i, c + j]
+                rr, cc = r + i - 1, c + j - 1
+                inside = 0 <= rr < rows and 0 <= cc < cols
+                patch[ch * 9 + i * 3 + j] = features[ch, rr, cc] if inside else np.float32(0.0)
 
 
 @inline_kernel

@@ -103,8 +103,8 @@ class OnnxFastNet:
         return OnnxFastNet, (str(self.path), self.threads)
 
     def rollout_arrays(self, static: NDArray[np.float32], goal_plane: NDArray[np.float32]) -> tuple[Any, ...]:
-        """(padded features (w, S + 2, S + 2), w1, b1, w2, b2) for `_kernels.fast_rollout`."""
+        """(features (w, S, S), w1, b1, w2, b2) for `_kernels.fast_rollout`."""
         features, w1, b1, w2, b2 = self.session.run(
             list(OUTPUTS), {"static": static[None].astype(np.float32), "goal": goal_plane[None].astype(np.float32)}
         )
-        return np.pad(features[0], ((0, 0), (1, 1), (1, 1))), w1, b1, w2, b2
+        return features[0], w1, b1, w2, b2

@@ -154,8 +154,7 @@ class FastNet(nn.Module):
         self, static: NDArray[np.float32], goal_plane: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], ...]:
         """numpy inputs of `_kernels.fast_rollout` from one query's static channels (3, S, S) and
-        goal plane (S, S): the features padded by one zero cell (w, S + 2, S + 2), then the
-        action head as w1 (H, w * 9), b1 (H,), w2 (8, H), b2 (8,):
+        goal plane (S, S): the features (w, S, S), then the action head as w1 (H, w * 9), b1 (H,), w2 (8, H), b2 (8,):
         logits = w2 relu(w1 patch + b1) + b2 over a cell's 3 x 3 patch."""
         device = next(self.parameters()).device
         features = self.encode(torch.from_numpy(static[None]).to(device), torch.from_numpy(goal_plane[None]).to(device))
@@ -166,9 +165,8 @@ class FastNet(nn.Module):
             assert t is not None
             return np.ascontiguousarray(t.detach().float().cpu().numpy().reshape(shape))
 
-        padded = np.pad(arr(features[0], tuple(features.shape[1:])), ((0, 0), (1, 1), (1, 1)))
         return (
-            padded,
+            arr(features[0], tuple(features.shape[1:])),
             arr(conv1.weight, (conv1.out_channels, -1)),
             arr(conv1.bias, (-1,)),
             arr(conv2.weight, (conv2.out_channels, -1)),
