@@ -5,13 +5,14 @@
 Each job runs in its own process (`sys.executable`), so that its peak resident memory is its own
 (`os.wait4`'s ru_maxrss: the largest of the process and the children it waited for). Jobs: A*
 against pyastar2d (`bench_astar.py`), the neural planner against A* (`bench_neural.py`,
-`bench_neural_scaling.py`), the DWA and learned-DWA control cycles (`bench_learned_dwa.py`), DWA
-against a scalar cycle and the simulator against ir-sim (`bench_dwa_sim.py`), and the wall time,
-CPU time and peak memory of `navlearn evaluate local` on the random and BARN suites (dwa, bc, ppo;
-BARN at one run per world and at issue 17's 250 worlds, `--runs 5`), batched as by default and one
-run at a time (`--batch 1`, the `_one_at_a_time` jobs), and of `navlearn demo`. The JSON holds
-every job's own output (`results`) and a flat `summary` of the numbers issue 17 tracks; no
-thresholds are checked here (BENCHMARKS.md says what they mean).
+`bench_neural_scaling.py`, and on the public ROS maps `bench_neural_maps.py`), the DWA and
+learned-DWA control cycles (`bench_learned_dwa.py`), DWA against a scalar cycle and the simulator
+against ir-sim (`bench_dwa_sim.py`), and the wall time, CPU time and peak memory of `navlearn
+evaluate local` on the random and BARN suites (dwa, bc, ppo; BARN at one run per world and at issue
+17's 250 worlds, `--runs 5`), batched as by default and one run at a time (`--batch 1`, the
+`_one_at_a_time` jobs), and of `navlearn demo`. The JSON holds every job's own output (`results`)
+and a flat `summary` of the numbers issue 17 tracks; no thresholds are checked here (BENCHMARKS.md
+says what they mean).
 
 `--smoke` runs every job at its smallest (seconds each, a minute or two in all): the test suite
 runs it (`tests/benchmarks/test_run_all.py`), so that no benchmark rots unnoticed. Its numbers mean
@@ -32,6 +33,7 @@ from typing import Any
 
 HERE = Path(__file__).resolve().parent
 BARN = HERE.parent / "tests" / "data" / "external" / "barn"
+ROS_MAPS = sorted(str(p) for p in (HERE.parent / "tests" / "data" / "external" / "ros_maps").glob("*/*.yaml"))
 
 RANDOM = ["-m", "navlearn.cli.main", "evaluate", "local", "--suite", "random"]
 BARN_SUITE = ["-m", "navlearn.cli.main", "evaluate", "local", "--suite", "barn", "--barn-dir", str(BARN)]
@@ -40,6 +42,7 @@ FULL: dict[str, list[str]] = {
     "astar": ["bench_astar.py"],
     "neural": ["bench_neural.py"],
     "neural_scaling": ["bench_neural_scaling.py", "--sides", "100", "200", "500", "1000", "2000"],
+    "neural_maps": ["bench_neural_maps.py", "--maps", *ROS_MAPS],
     "control_cycle": ["bench_learned_dwa.py", "--cycles", "300", "--repeats", "5"],
     "dwa_sim": ["bench_dwa_sim.py"],
     "suite_random": [*RANDOM, "--runs", "100"],
@@ -55,6 +58,7 @@ SMOKE: dict[str, list[str]] = {
     "astar": ["bench_astar.py", "--sizes", "64", "--queries", "2", "--large-queries", "0"],
     "neural": ["bench_neural.py", "--pairs", "1"],
     "neural_scaling": ["bench_neural_scaling.py", "--sides", "100", "--pairs", "1"],
+    "neural_maps": ["bench_neural_maps.py", "--maps", *ROS_MAPS[:1], "--pairs", "1", "--rounds", "1"],
     "control_cycle": ["bench_learned_dwa.py", "--cycles", "10", "--repeats", "1"],
     "dwa_sim": ["bench_dwa_sim.py", "--cycles", "5", "--envs", "2", "--steps", "5"],
     "suite_random": ["-m", "navlearn.cli.main", "evaluate", "local", "--suite", "static", "--runs", "1"],
@@ -137,6 +141,8 @@ def summarise(results: dict[str, dict[str, Any]]) -> dict[str, Any]:
         out["neural_over_astar_mean"] = {n: r["ratio_to_astar"] for n, r in neural["planners"].items()}
     if rows := output("neural_scaling"):
         out["neural_over_astar_median_by_side"] = {str(r["side"]): r["median_ratio"] for r in rows}
+    if maps := output("neural_maps"):
+        out["neural_over_astar_median_real_maps"] = maps["median_ratio"]
     if cycle := output("control_cycle"):
         out["dwa_cycle_ms"] = cycle["cycle_ms"]["DWAPlanner.cycle"]
         out["learned_cycle_ms"] = cycle["cycle_ms"]["LearnedDWAPlanner.cycle, numpy"]

@@ -23,7 +23,8 @@ def test_every_benchmark_runs_and_reports(tmp_path: Path):
     failed = {name: r.get("stderr_tail") for name, r in report["results"].items() if r["exit"] != 0}
     assert not failed, failed
     summary = report["summary"]
-    for key in ("astar_over_pyastar2d_max", "dwa_cycle_ms", "learned_cycle_ms", "suite_barn_wall_s"):
+    keys = ("astar_over_pyastar2d_max", "neural_over_astar_median_real_maps", "dwa_cycle_ms", "learned_cycle_ms")
+    for key in (*keys, "suite_barn_wall_s"):
         assert math.isfinite(summary[key]) and summary[key] > 0, key
     assert all(r["peak_rss_mb"] > 0 for r in report["results"].values())
     assert set(summary["neural_over_astar_median_by_side"]) == {"100"}

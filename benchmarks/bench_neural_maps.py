@@ -1,0 +1,82 @@
+"""CPU time per query of the neural global planner against navlearn's A* expert on map files
+(issue 15's time target: the neural median <= 1.0x A*'s, onnxruntime, on real maps).
+
+    OMP_NUM_THREADS=1 python benchmarks/bench_neural_maps.py --maps tests/data/external/ros_maps/*/*.yaml
+                                                             [--pairs 10] [--seed 0] [--rounds 3] [--json out.json]
+
+The pairs are `navlearn evaluate global --maps ... --pairs N --seed S`'s (the same draw, at least
+2 m apart, robot radius 0.105 m). Each query is timed `--rounds` times for each planner in turn and
+the fastest kept, in the calling thread's CPU time (time.thread_time: the machine is shared, and
+wall-clock medians move with its load); whole `plan_cells` calls, after one warm-up query per
+map. The neural planner is the shipped model in onnxruntime with the planner's defaults; its
+failures count in its times. Prints the medians and means, their ratios and the neural planner's
+success (no fallback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from navlearn.evaluation.global_planners import sample_pairs
+from navlearn.maps import Costmap, resolve_map
+from navlearn.planning import AStarPlanner
+from navlearn.planning.neural.planner import NeuralPlanner
+
+
+def main(argv: list[str] | None = None) -> dict[str, float]:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--maps", nargs="+", required=True, help="map YAML files (ROS map_server)")
+    parser.add_argument("--pairs", type=int, default=10, help="start-goal pairs per map (default 10)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--rounds", type=int, default=3, help="time each query this many times, keep the fastest")
+    parser.add_argument("--json", type=Path, help="also write the results as JSON")
+    args = parser.parse_args(argv)
+    costmaps = [Costmap.from_grid(resolve_map(m), robot_radius=0.105) for m in args.maps]
+    rng = np.random.default_rng(args.seed)
+    jobs = [(cm, sample_pairs(cm, args.pairs, rng, 2.0)) for cm in costmaps]
+    neural = NeuralPlanner.from_checkpoint()
+    ms: dict[str, list[float]] = {"astar": [], "neural": []}
+    successes = 0
+    for cm, pairs in jobs:
+        planners = {"astar": AStarPlanner(), "neural": neural}
+        for planner in planners.values():  # warm-up: the map's buffers, JIT load
+            planner.plan_cells(cm, *pairs[0])
+        for start, goal in pairs:
+            best = dict.fromkeys(planners, float("inf"))
+            for _ in range(args.rounds):
+                for name, planner in planners.items():
+                    t0 = time.thread_time()
+                    result = planner.plan_cells(cm, start, goal)
+                    best[name] = min(best[name], time.thread_time() - t0)
+            successes += result.ok and not result.fallback  # the neural planner's, planned last
+            for name in planners:
+                ms[name].append(1e3 * best[name])
+    out = {
+        "queries": len(ms["astar"]),
+        "astar_median_ms": statistics.median(ms["astar"]),
+        "astar_mean_ms": statistics.fmean(ms["astar"]),
+        "neural_median_ms": statistics.median(ms["neural"]),
+        "neural_mean_ms": statistics.fmean(ms["neural"]),
+        "neural_success": successes / len(ms["neural"]),
+    }
+    out["median_ratio"] = out["neural_median_ms"] / out["astar_median_ms"]
+    out["mean_ratio"] = out["neural_mean_ms"] / out["astar_mean_ms"]
+    print(
+        f"{out['queries']} queries, CPU ms per query (fastest of {args.rounds}): A* median {out['astar_median_ms']:.2f}"
+        f" / mean {out['astar_mean_ms']:.2f}; neural median {out['neural_median_ms']:.2f} / mean"
+        f" {out['neural_mean_ms']:.2f}; neural / A* {out['median_ratio']:.2f}x (median), {out['mean_ratio']:.2f}x"
+        f" (mean); neural success {100 * out['neural_success']:.1f}%"
+    )
+    if args.json:
+        args.json.write_text(json.dumps(out, indent=2))
+    return out
+
+
+if __name__ == "__main__":
+    main()
