@@ -78,3 +78,31 @@ def test_dropped_beams_are_no_returns_and_raise_no_warning():
         warnings.simplefilter("error")
         centres, radii = LidarTracker(grid).detections(pose, Scan(dropped, lidar.angles, 8.0))
     assert len(centres) == 1 and centres[0] == pytest.approx([4.0, 3.0], abs=0.1) and 0.1 < radii[0] < 0.3
+
+
+def _clusters_loop(order, ok, xy, gap, min_points):  # type: ignore[no-untyped-def]
+    """The clustering as the tracker first wrote it, a Python loop over the beams in turn."""
+    out, cluster = [], []
+    for b in [*order.tolist(), -1]:
+        if b >= 0 and ok[b] and (not cluster or np.hypot(*(xy[b] - xy[cluster[-1]])) <= gap):
+            cluster.append(b)
+            continue
+        if len(cluster) >= min_points:
+            out.append(cluster)
+        cluster = [b] if b >= 0 and ok[b] else []
+    return out
+
+
+def test_the_clustering_kernel_finds_the_python_loops_clusters():
+    from navlearn.navigation.tracking import clusters
+
+    rng = np.random.default_rng(0)
+    for case in range(500):
+        n = int(rng.integers(1, 400))
+        xy = np.cumsum(rng.normal(0.0, rng.choice([0.05, 0.2, 1.0]), (n, 2)), axis=0)
+        ok = rng.random(n) < rng.choice([0.3, 0.9, 1.0])
+        gaps = np.flatnonzero(~ok)
+        order = np.roll(np.arange(n), -int(gaps[0])) if len(gaps) else np.arange(n)
+        gap, min_points = float(rng.choice([0.1, 0.2, 0.5])), int(rng.integers(1, 5))
+        got = [order[first:end].tolist() for first, end in clusters(order, ok, xy, gap, min_points)]
+        assert got == _clusters_loop(order, ok, xy, gap, min_points), case

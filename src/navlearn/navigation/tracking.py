@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from scipy.ndimage import distance_transform_edt
 from scipy.optimize import linear_sum_assignment
 
+from navlearn._jit import kernel
 from navlearn.config import check_range
 from navlearn.control.base import Scan
 from navlearn.maps import GridMap
@@ -70,6 +71,16 @@ class Track:
     radius: float
 
 
+def _constant(a: NDArray[np.float64]) -> NDArray[np.float64]:
+    a.flags.writeable = False
+    return a
+
+
+_I2, _I4 = _constant(np.eye(2)), _constant(np.eye(4))
+_H = _constant(np.eye(2, 4))
+"""The identities and the measurement matrix (positions of the state x, y, vx, vy)."""
+
+
 class _Filter:
     """Constant-velocity Kalman filter of one track."""
 
@@ -82,7 +93,7 @@ class _Filter:
         dt = now - self.time
         if dt <= 0:
             return
-        f = np.eye(4)
+        f = _I4.copy()
         f[0, 2] = f[1, 3] = dt
         g = np.array([[dt**2 / 2, 0], [0, dt**2 / 2], [dt, 0], [0, dt]])
         self.x = f @ self.x
@@ -90,13 +101,33 @@ class _Filter:
         self.time = now
 
     def correct(self, xy: NDArray[np.float64], radius: float, std: float, now: float) -> None:
-        h = np.eye(2, 4)
-        s = h @ self.p @ h.T + std**2 * np.eye(2)
-        k = self.p @ h.T @ np.linalg.inv(s)
-        self.x = self.x + k @ (xy - h @ self.x)
-        self.p = (np.eye(4) - k @ h) @ self.p
+        s = _H @ self.p @ _H.T + std**2 * _I2
+        k = self.p @ _H.T @ np.linalg.inv(s)
+        self.x = self.x + k @ (xy - _H @ self.x)
+        self.p = (_I4 - k @ _H) @ self.p
         self.radius = 0.8 * self.radius + 0.2 * radius
         self.seen, self.hits = now, self.hits + 1
+
+
+@kernel
+def clusters(
+    order: NDArray[np.int64], ok: NDArray[np.bool_], xy: NDArray[np.float64], gap: float, min_points: int
+) -> NDArray[np.int64]:
+    """(C, 2) [first, end) ranges of `order` (beam indices in turn) that are clusters of at least
+    `min_points` consecutive returns (`ok`), each within `gap` [m] of the one before it (xy (N, 2))."""
+    out = np.empty((len(order) + 1, 2), np.int64)
+    n, first, last = 0, -1, -1
+    for i in range(len(order) + 1):
+        b = order[i] if i < len(order) else -1
+        valid = b >= 0 and ok[b]
+        if valid and first >= 0 and np.hypot(xy[b, 0] - xy[last, 0], xy[b, 1] - xy[last, 1]) <= gap:
+            last = b
+            continue
+        if first >= 0 and i - first >= min_points:
+            out[n, 0], out[n, 1] = first, i
+            n += 1
+        first, last = (i, b) if valid else (-1, -1)
+    return out[:n]
 
 
 class LidarTracker:
@@ -124,23 +155,17 @@ class LidarTracker:
         clear = np.zeros(len(r))
         clear[inside] = self._clearance[cells[inside, 0], cells[inside, 1]]
         ok &= inside & (clear > cfg.map_margin)
-        centres, radii = [], []
-        cluster: list[int] = []
         gaps = np.flatnonzero(~ok)
         order = np.roll(np.arange(len(r)), -int(gaps[0])) if len(gaps) else np.arange(len(r))  # no cluster on the seam
-        for b in [*order.tolist(), -1]:
-            if b >= 0 and ok[b] and (not cluster or np.hypot(*(xy[b] - xy[cluster[-1]])) <= cfg.cluster_gap):
-                cluster.append(b)
-                continue
-            if len(cluster) >= cfg.min_points:
-                pts = xy[cluster]
-                extent = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
-                if extent <= cfg.max_extent:
-                    centroid = pts.mean(axis=0)
-                    sight = centroid - pose[:2]
-                    centres.append(centroid + sight / max(float(np.hypot(*sight)), 1e-9) * extent / 2)
-                    radii.append(extent / 2)
-            cluster = [b] if b >= 0 and ok[b] else []
+        centres, radii = [], []
+        for first, end in clusters(order, ok, xy, cfg.cluster_gap, cfg.min_points).tolist():
+            pts = xy[order[first:end]]
+            extent = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+            if extent <= cfg.max_extent:
+                centroid = pts.mean(axis=0)
+                sight = centroid - pose[:2]
+                centres.append(centroid + sight / max(float(np.hypot(*sight)), 1e-9) * extent / 2)
+                radii.append(extent / 2)
         return np.array(centres).reshape(-1, 2), np.array(radii)
 
     def update(self, pose: NDArray[np.float64], scan: Scan, now: float) -> list[Track]:
