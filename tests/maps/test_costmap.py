@@ -66,7 +66,7 @@ def test_a_growing_costmap_is_the_costmap_of_the_grown_map():
     data = np.where(rng.random((60, 80)) < 0.02, 100, 0).astype(np.int8)
     data[rng.random(data.shape) < 0.02] = -1
     grid = GridMap(data, 0.05, (-1.0, 2.0, 0.0))
-    for radius, inflation, scaling in ((0.105, 0.55, 3.0), (0.25, 0.3, 10.0)):
+    for radius, inflation, scaling in ((0.105, 0.55, 3.0), (0.25, 0.3, 10.0), (0.25, 0.1, 3.0), (0.25, 0.0, 3.0)):
         growing, grown = GrowingCostmap(grid, radius, inflation, scaling), data.copy()
         for k in range(12):
             n = int(rng.integers(1, 30))

@@ -180,7 +180,8 @@ class GrowingCostmap:
         radii = (robot_radius, inflation_radius, cost_scaling_factor)
         self.static = static_costs(grid.data, track_unknown=True, trinary=True, lethal_threshold=100)
         self.layer = inflation_layer(self.static == LETHAL, grid.resolution, *radii)
-        half = int(np.ceil(inflation_radius / grid.resolution)) + 1  # cells an inflation can reach, and one
+        reach = max(robot_radius, inflation_radius)  # inscribed cells reach the robot radius even past the inflation
+        half = int(np.ceil(reach / grid.resolution)) + 1  # cells a lethal cell's layer can reach, and one
         single = np.zeros((2 * half + 1, 2 * half + 1), bool)
         single[half, half] = True
         self.stamp = inflation_layer(single, grid.resolution, *radii)
