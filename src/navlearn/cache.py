@@ -4,15 +4,21 @@ and a missing file is made again."""
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import tempfile
 from pathlib import Path
+
+_private: dict[str, Path] = {}
+"""This process's temporary folder of each kind, where the cache folder cannot be written."""
 
 
 def cache_dir(kind: str) -> Path:
     """A writable folder `kind` in navlearn's cache folder (`NAVLEARN_CACHE_DIR`, else
     `$XDG_CACHE_HOME/navlearn` or `~/.cache/navlearn`); a private temporary one where that cannot
-    be written (its files are then made again in every process)."""
+    be written, one per kind and process, removed when the process exits (its files are then made
+    again in every process)."""
     base = os.environ.get("NAVLEARN_CACHE_DIR") or Path(
         os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache", "navlearn"
     )
@@ -24,4 +30,7 @@ def cache_dir(kind: str) -> Path:
         probe.unlink()
         return folder
     except OSError:
-        return Path(tempfile.mkdtemp(prefix=f"navlearn-{kind}-"))
+        if kind not in _private:
+            _private[kind] = Path(tempfile.mkdtemp(prefix=f"navlearn-{kind}-"))
+            atexit.register(shutil.rmtree, _private[kind], ignore_errors=True)
+        return _private[kind]

@@ -1,6 +1,7 @@
 """The learned DWA: observation layout, soft validity mask, shield, numpy deployment, planner,
 model files and their errors."""
 
+import contextlib
 from pathlib import Path
 
 import numpy as np
@@ -229,6 +230,35 @@ def test_a_model_file_loads_from_its_cached_numpy_weights_exactly(tmp_path: Path
     assert np.array_equal(again.weights[0], NumpySelector.load(path).weights[0])
     sizes = sorted(len(f.read_bytes()) for f in (tmp_path / "cache" / "selectors").glob("*.npz"))
     assert sizes[0] == 100 and sizes[1] > 100  # this file's entry written anew, the other's left
+
+
+def test_an_empty_or_unwritable_cache_is_no_error(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    import navlearn.cache
+
+    monkeypatch.setenv("NAVLEARN_CACHE_DIR", str(tmp_path / "cache"))
+    path = save_model(tmp_path / "m.pt", _model(seed=6), {})
+    expected = NumpySelector.load(path).weights[0]
+    (entry,) = (tmp_path / "cache" / "selectors").glob("*.npz")
+    entry.write_bytes(b"")  # a crash between create and write: np.load raises EOFError
+    assert np.array_equal(NumpySelector.load(path).weights[0], expected)
+    blocker = tmp_path / "not_a_folder"
+    blocker.write_text("")
+    monkeypatch.setenv("NAVLEARN_CACHE_DIR", str(blocker))  # cannot be made: a private folder per process
+    monkeypatch.setattr(navlearn.cache, "_private", {})
+    for _ in range(3):
+        assert np.array_equal(NumpySelector.load(path).weights[0], expected)
+    assert len(navlearn.cache._private) == 1
+    private = navlearn.cache._private["selectors"]
+    assert len(list(private.glob("*.npz"))) == 1  # reused within the process, not one folder per load
+    monkeypatch.setattr("navlearn.control.learned.selector.atomic_path", _failing_write)
+    monkeypatch.setattr(navlearn.cache, "_private", {})
+    assert np.array_equal(NumpySelector.load(path).weights[0], expected)  # a failed cache write: still loads
+
+
+@contextlib.contextmanager
+def _failing_write(path: Path, suffix: str = ""):  # type: ignore[no-untyped-def]
+    raise OSError(28, "No space left on device")
+    yield path
 
 
 @pytest.mark.parametrize("name", ["bc", "ppo"])

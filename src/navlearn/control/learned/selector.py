@@ -19,7 +19,9 @@ no faster for this small network, BENCHMARKS.md).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import importlib.util
 import inspect
 import os
 import zipfile
@@ -118,28 +120,28 @@ class NumpySelector:
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> NumpySelector:
         """From a model file (see `model.load_model`), through a copy of its folded float32
-        weights in navlearn's cache folder (`navlearn.cache`) named by the digest of the file and
-        of `from_model`'s code: only a file's first load imports torch (about 2 s per process)."""
+        weights in navlearn's cache folder (`navlearn.cache`) named by the digest of the file, of
+        `from_model`'s code and of the model module's source: only a file's first load imports
+        torch (about 2 s per process). A cache file that cannot be read or written is no error:
+        the weights are then made from the model file."""
         source = Path(path)
-        cached = None
-        if source.is_file():
-            digest = hashlib.sha256(source.read_bytes() + inspect.getsource(cls.from_model).encode()).hexdigest()
-            cached = cache_dir("selectors") / f"selector_{digest[:20]}.npz"
+        cached = _cache_file(source) if source.is_file() else None
+        if cached is not None:
             try:
                 with np.load(cached) as stored:
                     n = int(stored["layers"])
                     weights, biases = [stored[f"w{i}"] for i in range(n)], [stored[f"b{i}"] for i in range(n)]
                     return cls(weights, biases, float(stored["beta"]))
-            except (OSError, KeyError, ValueError, zipfile.BadZipFile):  # missing or damaged: made again
+            except (OSError, EOFError, KeyError, ValueError, zipfile.BadZipFile):  # missing or damaged: made again
                 pass
         from navlearn.control.learned.model import load_model
 
         selector = cls.from_model(load_model(path)[0])
         if cached is not None:
-            with atomic_path(cached, suffix=".npz") as tmp:
-                arrays: dict[str, Any] = {"layers": len(selector.weights), "beta": selector.beta}
-                arrays |= {f"w{i}": w for i, w in enumerate(selector.weights)}
-                arrays |= {f"b{i}": b for i, b in enumerate(selector.biases)}
+            arrays: dict[str, Any] = {"layers": len(selector.weights), "beta": selector.beta}
+            arrays |= {f"w{i}": w for i, w in enumerate(selector.weights)}
+            arrays |= {f"b{i}": b for i, b in enumerate(selector.biases)}
+            with contextlib.suppress(OSError), atomic_path(cached, suffix=".npz") as tmp:  # a full disk: no cache
                 np.savez(tmp, **arrays)
         return selector
 
@@ -170,6 +172,20 @@ class NumpySelector:
             if i < last:
                 np.maximum(z, 0.0, out=z)
         return z[:, 0] + np.float32(self.beta) * (1.0 - m)
+
+
+def _cache_file(model_file: Path) -> Path | None:
+    """The cache file of a model file's folded weights: named by the digest of the file, of
+    `NumpySelector.from_model`'s code and of `model.py` (how a file becomes a network), so a change
+    of any is never served stale; None where that code's source is not installed."""
+    spec = importlib.util.find_spec("navlearn.control.learned.model")
+    try:
+        code = inspect.getsource(NumpySelector.from_model).encode()
+        code += Path(spec.origin).read_bytes() if spec is not None and spec.origin else b""
+    except OSError:  # no source files (a zipped or compiled-only install): no cache
+        return None
+    digest = hashlib.sha256(model_file.read_bytes() + code).hexdigest()
+    return cache_dir("selectors") / f"selector_{digest[:20]}.npz"
 
 
 class LearnedDWAPlanner(DWAPlanner):
