@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     costmaps = [Costmap.from_grid(resolve_map(m), robot_radius=0.105) for m in args.maps]
     rng = np.random.default_rng(args.seed)
     jobs = [(cm, sample_pairs(cm, args.pairs, rng, 2.0)) for cm in costmaps]
-    neural = NeuralPlanner.from_checkpoint()
+    neural = NeuralPlanner.from_checkpoint(backend="onnx")
     ms: dict[str, list[float]] = {"astar": [], "neural": []}
     successes = 0
     for cm, pairs in jobs:
@@ -54,7 +54,9 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
                     t0 = time.thread_time()
                     result = planner.plan_cells(cm, start, goal)
                     best[name] = min(best[name], time.thread_time() - t0)
-            successes += result.ok and not result.fallback  # the neural planner's, planned last
+                    if name == "neural":
+                        solved = result.ok and not result.fallback
+            successes += solved
             for name in planners:
                 ms[name].append(1e3 * best[name])
     out = {

@@ -1,6 +1,6 @@
 #!/bin/bash
 # The neural planner's VALIDATION set (model selection and tuning only; neural_eval.sh is the
-# test set), each in three rollouts (defaults, backtrack 32, the paper's), JSON per run into OUT:
+# test set), each in three rollouts (backtrack 8, backtrack 32 = the defaults, the paper's), JSON per run into OUT:
 #   valgen_real_*.json, valgen_quick_*.json: 12 generated maps of the `real` / `quick` preset
 #     drawn with validation-split map seeds (benchmarks/neural_generated_eval.py --split val), 10 pairs each
 #   split_<name>val_*.json: rollout success on the val episodes of each dataset folder given

@@ -112,8 +112,8 @@ def test_hinged_doors_swing_about_their_hinge_and_stop_at_their_angle():
         assert hinge_end == pytest.approx((0.6, 1.0))  # the hinge stays put
     assert door.box(3.0)[2] == pytest.approx(0.4 * 1.0 / 0.8)  # the free end at 0.4 m/s: 0.5 rad/s
     assert door.box(60.0)[:3] == pytest.approx((0.6, 1.4, np.pi / 2))  # open: turned by the swing
-    closing_the_other_way = Door(1.0, 1.0, width=0.8, opens_at=0.0, speed=0.4, swing=-np.pi / 2)
-    assert closing_the_other_way.box(60.0)[:3] == pytest.approx((0.6, 0.6, -np.pi / 2))
+    opening_clockwise = Door(1.0, 1.0, width=0.8, opens_at=0.0, speed=0.4, swing=-np.pi / 2)
+    assert opening_clockwise.box(60.0)[:3] == pytest.approx((0.6, 0.6, -np.pi / 2))
 
 
 def test_movers_occlude_the_lidar_and_nothing_changes_without_them():

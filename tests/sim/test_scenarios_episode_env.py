@@ -177,9 +177,16 @@ def test_env_draws_a_robot_per_episode_and_drives_it_with_its_own_dwa():
         env.step(np.int64(31))
         seen.add(env.sim.robot.scenario.robot)
     assert seen == set(robots)
-    one = DWASelectEnv(scenario_seeds=(0, 1000))  # one robot: no draw, the episodes as before
-    two = DWASelectEnv(scenario_seeds=(0, 1000), robots=("turtlebot3_burger",))
-    assert np.array_equal(one.reset(seed=3)[0], two.reset(seed=3)[0])
+    # one robot: no draw, the episodes as before the robots option (numbers recorded on 99c8b5e^)
+    one = DWASelectEnv(scenario_seeds=(0, 1000), robots=("turtlebot3_burger",))
+    rows, reward = [], 0.0
+    for seed in (3, 4):
+        rows.append(one.reset(seed=seed)[0])
+        for action in (31, 40, 22):
+            obs, reward, *_ = one.step(np.int64(action))
+            rows.append(obs)
+    x = np.concatenate(rows).astype(np.float64)
+    assert (x.sum(), np.abs(x).sum(), reward) == pytest.approx((1981.4099701006198, 2071.0099680979038, 0.36795515))
     with pytest.raises(ConfigError, match="robots needs at least one"):
         DWASelectEnv(robots=())
     with pytest.raises(ConfigError, match="unknown robot"):

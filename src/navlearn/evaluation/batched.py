@@ -45,6 +45,8 @@ def batches(trials: Sequence[Trial], size: int) -> list[list[Trial]]:
 def run_batch(trials: Sequence[Trial], width: int | None = None) -> list[RunResult]:
     """Run the trials, `width` (default all) in lock step at a time, the next trial taking the
     place of each run that ends (module docstring); their results, in trial order."""
+    if not trials:
+        return []
     width = len(trials) if width is None else width
     if width < 1:
         raise ConfigError(f"--batch must be >= 1, got {width}")

@@ -280,6 +280,9 @@ TASKS_PER_WORKER = 8
 refilled as runs end, so larger tasks keep the batches full; eight per worker leave the pool
 room to balance their lengths (the quiet random suite: 27.4-27.8 s at eight, 30.1-31.5 s at
 four; BENCHMARKS.md)."""
+MAX_TASK_BATCHES = 4
+"""At most this many times `batch` runs per task: a task's runs reach runs.jsonl when it ends,
+so an interrupted or failed task loses no more than this of a large suite."""
 
 
 def run_suite(
@@ -294,9 +297,9 @@ def run_suite(
 ) -> list[RunResult]:
     """Run the trials not already in out/runs.jsonl, appending each as it finishes, over
     `executor` (default: `workers` local processes); returns all results in trial order. Each
-    task (`TASKS_PER_WORKER` per worker) runs its trials `batch` at a time in lock step
-    (`navlearn.evaluation.batched`: the same results); with `bag_dir` or `live`, or `batch` 1,
-    one at a time. With `live`, in this process."""
+    task (`TASKS_PER_WORKER` per worker, at most `MAX_TASK_BATCHES` x `batch` runs) runs its
+    trials `batch` at a time in lock step (`navlearn.evaluation.batched`: the same results); with
+    `bag_dir` or `live`, or `batch` 1, one at a time. With `live`, in this process."""
     from tqdm import tqdm
 
     if batch < 1:
@@ -313,7 +316,7 @@ def run_suite(
     if batch > 1 and bag_dir is None and live is None:
         from navlearn.evaluation.batched import batches, run_batch
 
-        size = max(batch, math.ceil(len(todo) / (TASKS_PER_WORKER * executor.workers)))
+        size = max(batch, min(math.ceil(len(todo) / (TASKS_PER_WORKER * executor.workers)), MAX_TASK_BATCHES * batch))
         run, items = partial(run_batch, width=batch), batches(todo, size)
     bar = tqdm(total=len(trials), initial=len(trials) - len(todo), desc="runs", unit="run", disable=not progress)
     try:

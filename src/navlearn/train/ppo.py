@@ -101,7 +101,7 @@ class PPOConfig:
     """What the DWA is told of the moving obstacles (`NavigatorConfig.movers`: off, lidar, oracle)."""
     robots: tuple[str, ...] = ("turtlebot3_burger",)
     """Robot profiles of the training episodes, one drawn per episode, and of the validation
-    episodes, in turn [-]."""
+    episodes, in turn after each pair of map families (as BC's episodes) [-]."""
     realism: str = "ideal"
     """Realism profile of the training and validation episodes (`navlearn.sim.realism`: a name
     or a YAML file)."""
@@ -208,7 +208,7 @@ def validation_return(model: SelectorMLP, config: PPOConfig) -> dict[str, float]
     returns, successes = [], []
     for i in range(config.eval_episodes):
         seed = SPLIT_SEED_BASE["val"] + i
-        robot = config.robots[i % len(config.robots)]
+        robot = config.robots[(i // len(FAMILIES)) % len(config.robots)]  # as BC: every robot on both families
         scenario = random_scenario(FAMILIES[i % len(FAMILIES)], seed, n_obstacles=config.n_obstacles, robot=robot)
         scenario = with_walker_count(scenario, config.walkers, seed, config.react_to_robot)
         env = DWASelectEnv(scenario, reward=config.reward, dwa=config.dwa, movers=config.movers, realism=config.realism)

@@ -122,8 +122,8 @@ def rollout(
     blocked = static[0] > 0
     blocked[goal[0], goal[1]] = False  # the goal's fine cell is traversable even if its block is not
     if isinstance(model, FastNet | OnnxFastNet):
-        padded, w1, b1, w2, b2 = model.rollout_arrays(static, encode(static, start, goal)[4])
-        cells, code, backtracks = fast_rollout(padded, w1, b1, w2, b2, blocked, start, goal, horizon, backtrack)
+        features, w1, b1, w2, b2 = model.rollout_arrays(static, encode(static, start, goal)[4])
+        cells, code, backtracks = fast_rollout(features, w1, b1, w2, b2, blocked, start, goal, horizon, backtrack)
         return RolloutResult(cells, _STATUS[code], backtracks)
 
     def logits(cell: NDArray[np.int64]) -> NDArray[np.float32]:
