@@ -41,7 +41,7 @@ def min_clearance(points, centre, obstacles, cap):
     out = np.empty(k_n)
     for k in range(k_n):
         rho = 0.0
-        x_lo, x_hi, y_lo, y_hi = np.inf, -np.inf, np.inf, -np.inf
+        x_lo, x_hi, y_lo, y_hi = points[k, 0, 0], points[k, 0, 0], points[k, 0, 1], points[k, 0, 1]  # finite
         for t in range(t_n):
             px, py = points[k, t, 0], points[k, t, 1]
             rho = max(rho, np.sqrt((px - centre[0]) ** 2 + (py - centre[1]) ** 2))
