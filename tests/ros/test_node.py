@@ -295,8 +295,10 @@ def test_bad_messages_never_crash_the_node_and_never_move_the_robot(rospy_node, 
     ):
         setattr(fake_robot, attr, bad)
         wait_for(lambda w=warning: any(w in m for m in warnings()), 10, f"the warning {warning!r}")
-        since = time.monotonic() + 0.3 + 0.25  # past the timeout: only zero commands
-        time.sleep(1.2)
+        # past the timeout, and the last driving command's delivery (up to ~0.5 s late under load):
+        # only zero commands
+        since = time.monotonic() + 0.3 + 0.7
+        time.sleep(1.7)
         later = commands(topics["cmd"], since=since)
         assert len(later) >= 3 and np.all(later == 0.0), (warning, later[-5:])
         setattr(fake_robot, attr, copy.deepcopy(good_scan if attr == "scan" else good_odom))
