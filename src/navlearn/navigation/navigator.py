@@ -282,12 +282,15 @@ class Navigator:
         xy = np.stack([pose[0] + np.cos(a)[:, None] * t, pose[1] + np.sin(a)[:, None] * t], axis=-1)[along]
         cells, inside = self.grid.world_to_cell(xy)
         rows, cols = cells[inside].T
-        self._seen[rows, cols] = self.grid.occupied[rows, cols]
+        unmarked = self._seen[rows, cols] & ~self.grid.occupied[rows, cols]
+        if unmarked.any():
+            self._seen[rows[unmarked], cols[unmarked]] = False
+            self._seen_costmap = None  # built again at the next re-plan
 
-    def _plan(self, goal: NDArray[np.float64]) -> NDArray[np.float64] | str:
-        """A path (N, 2) from the current position to `goal` on the map plus the returns seen,
-        handed to the local planner; or why there is none."""
-        assert self.grid is not None and self._seen is not None and self._odom is not None
+    def seen_costmap(self) -> Costmap:
+        """The costmap the re-planner plans on: the map plus the returns seen (built when a return
+        marks a new cell or, with `clear_scans`, a beam clears a mark)."""
+        assert self.grid is not None and self._seen is not None
         if self._seen_costmap is None and self._growing is not None:
             self._seen_costmap = self._growing.costmap()
         elif self._seen_costmap is None:
@@ -299,7 +302,13 @@ class Navigator:
                 args = (self.profile.radius, cfg.inflation_radius, cfg.cost_scaling)
                 self._growing = GrowingCostmap(known, *args)
                 self._seen_costmap = self._growing.costmap(known.name)
-        costmap = self._seen_costmap
+        return self._seen_costmap
+
+    def _plan(self, goal: NDArray[np.float64]) -> NDArray[np.float64] | str:
+        """A path (N, 2) from the current position to `goal` on the map plus the returns seen,
+        handed to the local planner; or why there is none."""
+        assert self._odom is not None
+        costmap = self.seen_costmap()
         start = self._odom[0][:2]
         t0 = time.perf_counter()
         result = self.global_planner.plan(costmap, start, goal)
