@@ -5,6 +5,7 @@ and a missing file is made again."""
 from __future__ import annotations
 
 import atexit
+import importlib.util
 import os
 import shutil
 import tempfile
@@ -34,3 +35,12 @@ def cache_dir(kind: str) -> Path:
             _private[kind] = Path(tempfile.mkdtemp(prefix=f"navlearn-{kind}-"))
             atexit.register(shutil.rmtree, _private[kind], ignore_errors=True)
         return _private[kind]
+
+
+def module_source(name: str) -> str:
+    """The source text of module `name`, found without importing it, for the digest that names
+    a cache file; the name itself where no source file is installed."""
+    spec = importlib.util.find_spec(name)
+    if spec is None or not spec.has_location or not spec.origin or not spec.origin.endswith(".py"):
+        return name
+    return Path(spec.origin).read_text()

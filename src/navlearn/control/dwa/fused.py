@@ -18,14 +18,12 @@ from __future__ import annotations
 import hashlib
 import importlib
 import importlib.util
-import inspect
 import sys
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import Any
 
 from navlearn.atomic import write_text
-from navlearn.cache import cache_dir
+from navlearn.cache import cache_dir, module_source
 from navlearn.control.dwa.critics import Critic
 from navlearn.errors import ConfigError
 
@@ -117,7 +115,7 @@ def kernels(critics: Sequence[Critic]) -> tuple[Callable[..., Any], Callable[...
     source = _source(critics)
     digest = hashlib.sha256(source.encode()).hexdigest()
     for module in (*_DEPENDENCIES, *(c.cost.py_func.__module__ for c in critics)):
-        digest = hashlib.sha256((digest + _module_source(module)).encode()).hexdigest()
+        digest = hashlib.sha256((digest + module_source(module)).encode()).hexdigest()
     if digest not in _loaded:
         _loaded[digest] = _load(source, digest[:20])
     return _loaded[digest]
@@ -152,11 +150,6 @@ def _kernel_location(critic: Critic) -> tuple[str, str]:
     if getattr(importlib.import_module(module), name, None) is not critic.cost:
         raise ConfigError(f"critic {critic.name!r}: its cost kernel must be a module-level name, got {module}.{name}")
     return module, name
-
-
-def _module_source(module: str) -> str:
-    path = inspect.getsourcefile(importlib.import_module(module))
-    return Path(path).read_text() if path else module
 
 
 def _load(source: str, digest: str) -> tuple[Callable[..., Any], Callable[..., Any]]:

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import contextlib
 import hashlib
-import importlib.util
 import inspect
 import os
 import zipfile
@@ -35,7 +34,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlearn.atomic import atomic_path
-from navlearn.cache import cache_dir
+from navlearn.cache import cache_dir, module_source
 from navlearn.control.base import RobotState, Scan
 from navlearn.control.dwa.planner import MOTION_CRITICS, DWAConfig, DWACycle, DWAPlanner
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
@@ -178,10 +177,8 @@ def _cache_file(model_file: Path) -> Path | None:
     """The cache file of a model file's folded weights: named by the digest of the file, of
     `NumpySelector.from_model`'s code and of `model.py` (how a file becomes a network), so a change
     of any is never served stale; None where that code's source is not installed."""
-    spec = importlib.util.find_spec("navlearn.control.learned.model")
     try:
-        code = inspect.getsource(NumpySelector.from_model).encode()
-        code += Path(spec.origin).read_bytes() if spec is not None and spec.origin else b""
+        code = (inspect.getsource(NumpySelector.from_model) + module_source("navlearn.control.learned.model")).encode()
     except OSError:  # no source files (a zipped or compiled-only install): no cache
         return None
     digest = hashlib.sha256(model_file.read_bytes() + code).hexdigest()
