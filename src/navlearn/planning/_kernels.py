@@ -31,6 +31,16 @@ predecessors, stale pops are rare, and the slot bookkeeping measured 20% slower.
 inside the loop would cost ~20% (its arrays could no longer stay in registers), so a full heap ends
 the query with STATUS_HEAP_FULL and the caller retries with a larger one (both searches). Heap
 slots past the heap's end hold +inf, so the smallest of four children is found without branches.
+
+In `search_cells` an expanded state is not popped before its successors are pushed: its slot at
+the top becomes a hole (key -inf, so no sift-up passes it), the successor of smallest key among
+those new to the heap takes the top and sifts down, the others sift up from the end. Moving toward
+the goal over equal costs that successor has the smallest key of all and stays at the top; a pop
+first would sift the last entry down the whole depth and the successor back up it (-15 to -27%
+time, BENCHMARKS.md). Entries of exactly equal key may then leave the heap in another order, so
+an equal-cost path may differ. `search_headings` keeps the pop first: the same change gained only
+3-12% there, and its paths are what the closed loop drives (the recorded runs of
+`tests/regression` would change by such ties).
 """
 
 from __future__ import annotations
@@ -122,15 +132,9 @@ def _min_child(hk, c):
 
 
 @inline_kernel
-def _sift_last_from_top(hk, hn, size):
-    """After the top was taken: move entry `size` (the old last) down from the root. Slots from
-    `size` on hold +inf (kept so here)."""
-    key = hk[size]
-    node = hn[size]
-    hk[size] = np.inf
-    if size == 0:
-        return
-    i = 0
+def _sift_down_lazy(hk, hn, size, i, key, node):
+    """Place (key, node) at slot i of a 4-ary heap of `size` entries or below it (slots from
+    `size` on hold +inf)."""
     while True:
         c = 4 * i + 1
         if c >= size:
@@ -143,6 +147,19 @@ def _sift_last_from_top(hk, hn, size):
         i = best
     hk[i] = key
     hn[i] = node
+
+
+@inline_kernel
+def _drop_top_lazy(hk, hn, size):
+    """Remove the top of a heap of `size` >= 1 entries: the last entry moves down from the root,
+    its slot becomes +inf. Returns the new size."""
+    size -= 1
+    key = hk[size]
+    node = hn[size]
+    hk[size] = np.inf
+    if size > 0:
+        _sift_down_lazy(hk, hn, size, 0, key, node)
+    return size
 
 
 @inline_kernel
@@ -165,34 +182,37 @@ def _sift_up(hk, hn, pos, i, key, node):
 
 
 @inline_kernel
-def _pop_top(hk, hn, pos, size):
-    """Remove the top of a heap of `size` entries (size >= 1) and return its node; pos of the
-    removed node becomes -1. Slots from `size` on hold +inf (kept so here), so the smallest of
-    four children is found without branches."""
-    top = hn[0]
-    pos[top] = -1
+def _sift_down(hk, hn, pos, size, i, key, node):
+    """Place (key, node) at slot i of a 4-ary heap of `size` entries or below it (slots from
+    `size` on hold +inf), recording every moved entry's slot in `pos`."""
+    while True:
+        c = 4 * i + 1
+        if c >= size:
+            break
+        best, best_key = _min_child(hk, c)
+        if best_key >= key:
+            break
+        q = hn[best]
+        hk[i] = best_key
+        hn[i] = q
+        pos[q] = i
+        i = best
+    hk[i] = key
+    hn[i] = node
+    pos[node] = i
+
+
+@inline_kernel
+def _drop_top(hk, hn, pos, size):
+    """Remove the top of a heap of `size` >= 1 entries (its `pos` already -1): the last entry
+    moves down from the root, its slot becomes +inf. Returns the new size."""
     size -= 1
     key = hk[size]
     node = hn[size]
     hk[size] = np.inf
     if size > 0:
-        i = 0
-        while True:
-            c = 4 * i + 1
-            if c >= size:
-                break
-            best, best_key = _min_child(hk, c)
-            if best_key >= key:
-                break
-            q = hn[best]
-            hk[i] = best_key
-            hn[i] = q
-            pos[q] = i
-            i = best
-        hk[i] = key
-        hn[i] = node
-        pos[node] = i
-    return top
+        _sift_down(hk, hn, pos, size, 0, key, node)
+    return size
 
 
 @inline_kernel
@@ -241,8 +261,11 @@ def search_cells(codes, step_costs, moves, width, start, goal, octile, max_expan
     status = STATUS_NO_PATH
     end = -1
     cost = np.inf
+    new_keys = np.empty(8)  # successors new to the heap, pushed after the expansion
+    new_nodes = np.empty(8, np.int64)
     while size > 0:
-        if hn[0] == goal:
+        cur = hn[0]
+        if cur == goal:
             status, end, cost = STATUS_OK, goal, g[goal]
             break
         if expansions == max_expansions:
@@ -251,13 +274,15 @@ def search_cells(codes, step_costs, moves, width, start, goal, octile, max_expan
         if size + 8 > hk.shape[0]:
             status = STATUS_HEAP_FULL
             break
-        cur = _pop_top(hk, hn, pos, size)
-        size -= 1
+        pos[cur] = -1
+        hk[0] = -np.inf  # the hole (module docstring)
         expansions += 1
         g_cur = g[cur]
         row = cur // width
         col = cur - row * width
         m = moves[cur]
+        n_new = 0
+        best = 0
         for k in range(8):
             if not (m >> k) & 1:
                 continue
@@ -276,8 +301,19 @@ def search_cells(codes, step_costs, moves, width, start, goal, octile, max_expan
             if p >= 0:
                 _sift_up(hk, hn, pos, p, key, nxt)
             else:
-                _sift_up(hk, hn, pos, size, key, nxt)
-                size += 1
+                new_keys[n_new] = key
+                new_nodes[n_new] = nxt
+                if n_new == 0 or key < new_keys[best]:
+                    best = n_new
+                n_new += 1
+        if n_new == 0:
+            size = _drop_top(hk, hn, pos, size)
+        else:
+            _sift_down(hk, hn, pos, size, 0, new_keys[best], new_nodes[best])
+            for j in range(n_new):
+                if j != best:
+                    _sift_up(hk, hn, pos, size, new_keys[j], new_nodes[j])
+                    size += 1
     _reset(g, touched, n_touched)
     for i in range(size):
         pos[hn[i]] = -1
@@ -355,8 +391,7 @@ def search_headings(
     while size > 0:
         key = hk[0]
         cur = hn[0]
-        size -= 1
-        _sift_last_from_top(hk, hn, size)
+        size = _drop_top_lazy(hk, hn, size)
         g_cur = g[cur]
         cell = cur >> 3
         d = cur & 7
