@@ -19,12 +19,12 @@ NO_BOXES = np.zeros((0, 5))
 ROBOT_FAR = np.array([100.0, 100.0, 0.0, 0.0, 0.1])
 
 
-def _forces(pos, vel, targets, v0, robot=ROBOT_FAR, react=False, walls=NO_WALLS, groups=None, boxes=NO_BOXES):
+def _forces(pos, vel, targets, v0, robot=ROBOT_FAR, notice=-1.0, walls=NO_WALLS, groups=None, boxes=NO_BOXES):
     pos, vel = np.array(pos, float), np.array(vel, float)
     groups = np.full(len(pos), -1) if groups is None else np.array(groups)
     return _social_force.social_forces(
         pos, vel, np.array(v0, float), np.array(targets, float), groups,
-        robot, react, walls, GRID, boxes, SocialForceConfig().params(),
+        robot, float(notice), walls, GRID, boxes, SocialForceConfig().params(),
     )  # fmt: skip
 
 
@@ -81,12 +81,25 @@ def test_group_members_are_pulled_together_and_the_robot_only_when_reacting():
     # centre of mass 1.5 m away > (2 - 1) / 2: beta_c = 3 toward it
     assert grouped[0] - alone[0] == pytest.approx([0.0, 3.0], abs=1e-9)
     robot = np.array([1.0, 0.0, 0.0, 0.0, 0.1])
-    ignoring = _forces([[0, 0]], [[1, 0]], [[10, 0]], [1], robot=robot, react=False)
-    yielding = _forces([[0, 0]], [[1, 0]], [[10, 0]], [1], robot=robot, react=True)
+    ignoring = _forces([[0, 0]], [[1, 0]], [[10, 0]], [1], robot=robot, notice=-1.0)
+    yielding = _forces([[0, 0]], [[1, 0]], [[10, 0]], [1], robot=robot, notice=np.inf)
     # the interaction with a standing agent 1 m ahead (D = 2 (1, 0) + (1, 0), B = 1.05) and the
     # body's potential 0.9 m from its surface: -4.5 exp(-1 / 1.05) - 50 exp(-0.9 / 0.2)
     assert np.allclose(ignoring, 0.0)
     assert yielding[0] == pytest.approx([-4.5 * np.exp(-1 / 1.05) - 50 * np.exp(-4.5), 0.0], abs=1e-9)
+
+
+def test_late_walkers_react_to_the_robot_only_inside_their_notice_distance():
+    robot = np.array([1.0, 0.0, 0.0, 0.0, 0.1])  # 1 m ahead of the walker's centre
+    args = ([[0, 0]], [[1, 0]], [[10, 0]], [1])
+    yielding = _forces(*args, robot=robot, notice=np.inf)
+    assert np.array_equal(_forces(*args, robot=robot, notice=1.2), yielding)
+    assert np.array_equal(_forces(*args, robot=robot, notice=0.8), _forces(*args, robot=robot, notice=-1.0))
+    assert SocialForceConfig().robot_notice() == np.inf
+    assert SocialForceConfig(react_to_robot=False, notice_distance=1.2).robot_notice() == -1.0
+    assert SocialForceConfig(notice_distance=1.2).robot_notice() == 1.2
+    with pytest.raises(ConfigError, match="notice_distance"):
+        SocialForceConfig(notice_distance=0.0)
 
 
 def test_carts_shuttle_and_doors_slide_open():

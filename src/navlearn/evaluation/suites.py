@@ -20,7 +20,7 @@ line.
 The movers of a run are drawn from its seed: every planner meets the same people (paired trials).
 Whether the pedestrians give way to the robot is the suite's own (dynamic and crowd: they yield;
 barn_dynamic: they ignore it, as DynaBARN's do) unless `SuiteOptions.walkers` says otherwise,
-which the key then ends with (":yield", ":ignore").
+which the key then ends with (":yield", ":ignore", ":late").
 Each suite runs under any realism profile (`--realism`).
 """
 
@@ -62,7 +62,8 @@ class SuiteOptions:
     worlds: Sequence[int] | None = None
     walkers: str = ""
     """How the pedestrians of the people's suites treat the robot: "yield" (they give way, as to
-    another person) or "ignore" (they walk on as if it were not there); "" the suite's own."""
+    another person), "ignore" (they walk on as if it were not there) or "late" (they give way only
+    once it is within `LATE_NOTICE_M`, as distracted walkers do); "" the suite's own."""
     extra: dict[str, Any] = field(default_factory=dict)
     """Options of user-registered suites."""
 
@@ -71,8 +72,13 @@ class SuiteOptions:
             raise ConfigError(f"--walkers must be one of {list(WALKER_MODES)}, got {self.walkers!r}")
 
 
-WALKER_MODES = ("yield", "ignore")
+WALKER_MODES = ("yield", "ignore", "late")
 """The pedestrians' behaviour toward the robot (`SuiteOptions.walkers`)."""
+
+LATE_NOTICE_M = 1.2
+"""Distance between centres [m] under which "late" pedestrians notice the robot: the outer edge
+of the personal zone (Hall 1966, The Hidden Dimension: personal distance 0.45-1.2 m). A chosen
+scenario parameter, not a measured attention model."""
 
 
 def with_walker_mode(key: str, options: SuiteOptions, default: str) -> str:
@@ -80,12 +86,13 @@ def with_walker_mode(key: str, options: SuiteOptions, default: str) -> str:
     return f"{key}:{options.walkers}" if options.walkers and options.walkers != default else key
 
 
-def walker_mode(key: str, default: str) -> tuple[str, bool]:
-    """(the key without its walkers' mode, whether the pedestrians react to the robot)."""
+def walker_mode(key: str, default: str) -> tuple[str, bool, float | None]:
+    """(the key without its walkers' mode, whether the pedestrians react to the robot, the
+    distance [m] under which they notice it; None: any)."""
     head, _, mode = key.rpartition(":")
-    if mode in WALKER_MODES:
-        return head, mode == "yield"
-    return key, default == "yield"
+    if mode not in WALKER_MODES:
+        head, mode = key, default
+    return head, mode != "ignore", LATE_NOTICE_M if mode == "late" else None
 
 
 class Suite:
@@ -180,9 +187,9 @@ class DynamicSuite(Suite):
         ]
 
     def scenario(self, key: str) -> Scenario:
-        key, react = walker_mode(key, self.walkers)
+        key, react, notice = walker_mode(key, self.walkers)
         base, seed = key.split(":")[1:]
-        return with_walkers(load_scenario(base), 2 + int(seed) % 7, np.random.default_rng(int(seed)), react)
+        return with_walkers(load_scenario(base), 2 + int(seed) % 7, np.random.default_rng(int(seed)), react, notice)
 
 
 class CrowdSuite(Suite):
@@ -196,10 +203,10 @@ class CrowdSuite(Suite):
         ]
 
     def scenario(self, key: str) -> Scenario:
-        key, react = walker_mode(key, self.walkers)
+        key, react, notice = walker_mode(key, self.walkers)
         family, seed = key.split(":")[1:]
         base = random_scenario(family, int(seed), min_length=5.0, max_length=12.0)
-        return with_crowd(base, 10 + int(seed) % 21, np.random.default_rng(int(seed)), react)
+        return with_crowd(base, 10 + int(seed) % 21, np.random.default_rng(int(seed)), react, notice)
 
 
 class BarnDynamicSuite(BarnSuite):
@@ -215,9 +222,9 @@ class BarnDynamicSuite(BarnSuite):
         ]
 
     def scenario(self, key: str) -> Scenario:
-        key, react = walker_mode(key, self.walkers)
+        key, react, notice = walker_mode(key, self.walkers)
         path, seed = key.partition(":")[2].rsplit(":", 1)
-        return with_barn_movers(barn_scenario(path), np.random.default_rng(int(seed)), react)
+        return with_barn_movers(barn_scenario(path), np.random.default_rng(int(seed)), react, notice)
 
     def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
         return super().score(walker_mode(key, self.walkers)[0].rsplit(":", 1)[0], record, result)

@@ -60,12 +60,13 @@ def _rect_nearest(px, py, rect):
 
 
 @kernel
-def social_forces(pos, vel, v0, targets, groups, robot, react, wall_xy, grid, rects, params):
+def social_forces(pos, vel, v0, targets, groups, robot, notice, wall_xy, grid, rects, params):
     """Accelerations (P, 2) [m/s^2] of P pedestrians (module docstring).
 
     pos, vel (P, 2) [m, m/s]; v0 (P,) desired speeds [m/s]; targets (P, 2) current waypoints [m];
-    groups (P,) group ids (-1: alone); robot (5,) x, y, vx, vy, radius of the robot; react: whether
-    pedestrians treat the robot as an agent; wall_xy (rows, cols, 2) world xy [m] of the nearest
+    groups (P,) group ids (-1: alone); robot (5,) x, y, vx, vy, radius of the robot; notice: the
+    distance [m] between centres under which a pedestrian treats the robot as an agent (inf:
+    always, negative: never); wall_xy (rows, cols, 2) world xy [m] of the nearest
     occupied cell centre to each cell (NaN: none); grid (6,) origin x, y, cos, sin of its yaw,
     resolution [m], half a cell [m] (a wall's surface lies half a cell before its centre); rects
     (R, 5) boxes; params (11,): tau, A, gamma, lambda, n, n', U0, R, beta_c, beta_r, d0.
@@ -87,10 +88,10 @@ def social_forces(pos, vel, v0, targets, groups, robot, react, wall_xy, grid, re
                 ax, ay = _agent_force(px, py, vx, vy, qx, qy, ux, uy, a, gamma, lam, n, n_prime)
                 fx += ax
                 fy += ay
-        if react:  # the robot moves like an agent and is a body like an obstacle
+        wx, wy = px - robot[0], py - robot[1]
+        dw = np.sqrt(wx * wx + wy * wy)
+        if dw < notice:  # the robot moves like an agent and is a body like an obstacle
             ax, ay = _agent_force(px, py, vx, vy, robot[0], robot[1], robot[2], robot[3], a, gamma, lam, n, n_prime)
-            wx, wy = px - robot[0], py - robot[1]
-            dw = np.sqrt(wx * wx + wy * wy)
             if dw > 1e-9:
                 push = u0 / r_wall * np.exp(-max(dw - robot[4], 0.0) / r_wall)
                 ax += push * wx / dw

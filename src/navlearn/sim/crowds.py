@@ -94,7 +94,9 @@ def _on_route(route: NDArray[np.float64], u: float) -> tuple[NDArray[np.float64]
     return route[i], normal
 
 
-def with_walkers(scenario: Scenario, n: int, rng: np.random.Generator, react: bool = True) -> Scenario:
+def with_walkers(
+    scenario: Scenario, n: int, rng: np.random.Generator, react: bool = True, notice: float | None = None
+) -> Scenario:
     """The scenario with n pedestrians: in turn one crossing the robot's route (from 0.8-3 m on one
     side to 0.8-3 m on the other), one walking it against the robot (from near its goal toward
     its start) and one walking between random points; a kind that cannot be placed in 10 tries
@@ -121,7 +123,7 @@ def with_walkers(scenario: Scenario, n: int, rng: np.random.Generator, react: bo
         route = routes.route(start, end)
         if route is not None:
             people.append(_pedestrian(rng, route))
-    social = SocialForceConfig(react_to_robot=react)
+    social = SocialForceConfig(react_to_robot=react, notice_distance=notice)
     movers = MoverSet(tuple(people), social=social)
     return replace(scenario, name=f"{scenario.name}+{len(people)}walkers", movers=movers)
 
@@ -143,7 +145,9 @@ def with_walker_count(scenario: Scenario, walkers: tuple[int, int], seed: int, r
     return with_walkers(scenario, int(rng.integers(walkers[0], walkers[1] + 1)), rng, react)
 
 
-def with_crowd(scenario: Scenario, n: int, rng: np.random.Generator, react: bool = True) -> Scenario:
+def with_crowd(
+    scenario: Scenario, n: int, rng: np.random.Generator, react: bool = True, notice: float | None = None
+) -> Scenario:
     """The scenario with n pedestrians between random points of the map, a third of them in
     groups of 2 or 3 sharing a route (members start 0.7 m apart across it)."""
     routes = _Routes(scenario)
@@ -173,11 +177,13 @@ def with_crowd(scenario: Scenario, n: int, rng: np.random.Generator, react: bool
         if len(members) == size:
             people += members
             group += size > 1
-    social = SocialForceConfig(react_to_robot=react)
+    social = SocialForceConfig(react_to_robot=react, notice_distance=notice)
     return replace(scenario, name=f"{scenario.name}+{len(people)}crowd", movers=MoverSet(tuple(people), social=social))
 
 
-def with_barn_movers(scenario: Scenario, rng: np.random.Generator, react: bool = False) -> Scenario:
+def with_barn_movers(
+    scenario: Scenario, rng: np.random.Generator, react: bool = False, notice: float | None = None
+) -> Scenario:
     """A BARN world with DynaBARN-style movers in its open space before and after the obstacle
     field: a pedestrian crossing left to right and back in each (y 4.2-4.8 m and 10-12.5 m of
     BARN's frame), ignoring the robot unless `react`, and 1-2 carts 0.6 x 0.4 m shuttling across at 0.2-0.8 m/s
@@ -201,7 +207,7 @@ def with_barn_movers(scenario: Scenario, rng: np.random.Generator, react: bool =
         y = float(rng.uniform(10.3, 12.0))
         speed, phase = float(rng.uniform(0.2, 0.8)), float(rng.uniform(0.0, 3.0))
         carts.append(Cart((x_lo + 0.3, y), (x_hi - 0.3, y), speed, 0.6, 0.4, phase))
-    social = SocialForceConfig(react_to_robot=react)
+    social = SocialForceConfig(react_to_robot=react, notice_distance=notice)
     movers = MoverSet(tuple(people), tuple(carts), social=social)
     return replace(scenario, name=f"{scenario.name}+movers", movers=movers)
 

@@ -67,6 +67,9 @@ class SocialForceConfig:
     """Distance to a waypoint at which a pedestrian heads for the next one [m]."""
     react_to_robot: bool = True
     """Whether pedestrians treat the robot as a pedestrian (yield to it) or ignore it."""
+    notice_distance: float | None = None
+    """With `react_to_robot`, the distance between centres [m] under which a pedestrian notices
+    the robot (a distracted walker); None: from any distance."""
 
     def __post_init__(self) -> None:
         check_finite("SocialForceConfig", self)
@@ -76,6 +79,15 @@ class SocialForceConfig:
             check_range("SocialForceConfig", name, getattr(self, name), 0.0)
         for name in ("group_coherence", "group_repulsion", "group_distance"):
             check_range("SocialForceConfig", name, getattr(self, name), 0.0)
+        if self.notice_distance is not None:
+            check_range("SocialForceConfig", "notice_distance", self.notice_distance, 0.0, low_open=True)
+
+    def robot_notice(self) -> float:
+        """The kernel's `notice`: the distance [m] under which pedestrians react to the robot
+        (inf: always, -1: never)."""
+        if not self.react_to_robot:
+            return -1.0
+        return np.inf if self.notice_distance is None else self.notice_distance
 
     def params(self) -> NDArray[np.float64]:
         """The kernel's parameter vector (`_social_force.social_forces`)."""
@@ -252,7 +264,7 @@ class Movers:
                 targets = np.array([r[k] for r, k in zip(self.routes, self.target, strict=True)])
                 force = _social_force.social_forces(
                     self.pos, self.vel, self.v0, targets, self.groups, robot,
-                    social.react_to_robot, self._walls, self._grid, rects, self._params,
+                    social.robot_notice(), self._walls, self._grid, rects, self._params,
                 )  # fmt: skip
                 _social_force.integrate(self.pos, self.vel, force, cap, h)
             self._advance_waypoints()
