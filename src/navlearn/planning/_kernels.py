@@ -32,15 +32,15 @@ inside the loop would cost ~20% (its arrays could no longer stay in registers), 
 the query with STATUS_HEAP_FULL and the caller retries with a larger one (both searches). Heap
 slots past the heap's end hold +inf, so the smallest of four children is found without branches.
 
-In `search_cells` an expanded state is not popped before its successors are pushed: its slot at
-the top becomes a hole (key -inf, so no sift-up passes it), the successor of smallest key among
-those new to the heap takes the top and sifts down, the others sift up from the end. Moving toward
-the goal over equal costs that successor has the smallest key of all and stays at the top; a pop
-first would sift the last entry down the whole depth and the successor back up it (-15 to -27%
-time, BENCHMARKS.md). Entries of exactly equal key may then leave the heap in another order, so
+In `search_cells` an expanded state is not popped before its successors are pushed: its slot at the
+top becomes a hole (key -inf, so no sift-up passes it), the successor of smallest key among those
+new to the heap takes the top and sifts down, the others sift up from the end. Moving toward the
+goal over equal costs that successor has the smallest key of all and stays at the top; a pop first
+would sift the last entry down the whole depth and the successor back up it (1.25-1.48x faster side
+by side, BENCHMARKS.md). Entries of exactly equal key may then leave the heap in another order, so
 an equal-cost path may differ. `search_headings` keeps the pop first: the same change gained only
-3-12% there, and its paths are what the closed loop drives (the recorded runs of
-`tests/regression` would change by such ties).
+3-12% there, and its paths are what the closed loop drives (the recorded runs of `tests/regression`
+would change by such ties).
 """
 
 from __future__ import annotations
@@ -132,9 +132,15 @@ def _min_child(hk, c):
 
 
 @inline_kernel
-def _sift_down_lazy(hk, hn, size, i, key, node):
-    """Place (key, node) at slot i of a 4-ary heap of `size` entries or below it (slots from
-    `size` on hold +inf)."""
+def _sift_last_from_top(hk, hn, size):
+    """After the top was taken: move entry `size` (the old last) down from the root. Slots from
+    `size` on hold +inf (kept so here)."""
+    key = hk[size]
+    node = hn[size]
+    hk[size] = np.inf
+    if size == 0:
+        return
+    i = 0
     while True:
         c = 4 * i + 1
         if c >= size:
@@ -147,19 +153,6 @@ def _sift_down_lazy(hk, hn, size, i, key, node):
         i = best
     hk[i] = key
     hn[i] = node
-
-
-@inline_kernel
-def _drop_top_lazy(hk, hn, size):
-    """Remove the top of a heap of `size` >= 1 entries: the last entry moves down from the root,
-    its slot becomes +inf. Returns the new size."""
-    size -= 1
-    key = hk[size]
-    node = hn[size]
-    hk[size] = np.inf
-    if size > 0:
-        _sift_down_lazy(hk, hn, size, 0, key, node)
-    return size
 
 
 @inline_kernel
@@ -391,7 +384,8 @@ def search_headings(
     while size > 0:
         key = hk[0]
         cur = hn[0]
-        size = _drop_top_lazy(hk, hn, size)
+        size -= 1
+        _sift_last_from_top(hk, hn, size)
         g_cur = g[cur]
         cell = cur >> 3
         d = cur & 7
