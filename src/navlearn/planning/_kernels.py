@@ -36,7 +36,7 @@ In `search_cells` an expanded state is not popped before its successors are push
 top becomes a hole (key -inf, so no sift-up passes it), the successor of smallest key among those
 new to the heap takes the top and sifts down, the others sift up from the end. Moving toward the
 goal over equal costs that successor has the smallest key of all and stays at the top; a pop first
-would sift the last entry down the whole depth and the successor back up it (1.25-1.48x faster side
+would sift the last entry down the whole depth and the successor back up it (1.24-1.48x faster side
 by side, BENCHMARKS.md). Entries of exactly equal key may then leave the heap in another order, so
 an equal-cost path may differ. `search_headings` keeps the pop first: the same change gained only
 3-12% there, and its paths are what the closed loop drives (the recorded runs of `tests/regression`
