@@ -21,6 +21,7 @@ from navlearn.sim.env import DWASelectEnv, RewardConfig
 from navlearn.sim.episode import PERSONAL_SPACE, EpisodeConfig, run_episode
 from navlearn.sim.scenarios import load_scenario
 from navlearn.train.bc import DataConfig, collect_split
+from navlearn.train.ppo import PPOConfig
 
 MOTION = DWAConfig(critics=MOTION_CRITICS)
 
@@ -81,6 +82,11 @@ def test_bc_episodes_among_walkers_observe_them():
         DataConfig(walkers=(5, 2))
     with pytest.raises(ConfigError, match="movers"):
         DataConfig(movers="radar")
+    for bad in (lambda: DataConfig(distracted=1.5), lambda: PPOConfig(distracted=-0.1)):
+        with pytest.raises(ConfigError, match="distracted"):
+            bad()
+    with pytest.raises(ConfigError, match="DWASelectEnv.distracted"):
+        DWASelectEnv(walkers=(2, 2), distracted=2.0)
 
 
 def test_the_env_among_walkers_penalises_intrusion_and_passes_check_env():

@@ -12,7 +12,7 @@ from navlearn.cli.main import main
 from navlearn.errors import ConfigError
 from navlearn.evaluation.metrics import personal_space_intrusion
 from navlearn.evaluation.runner import build_trials, fingerprint, run_trial, scenario_for
-from navlearn.evaluation.suites import LATE_NOTICE_M
+from navlearn.evaluation.suites import DISTRACTED_FRACTION, LATE_NOTICE_M
 from navlearn.sim.crowds import with_walkers
 from navlearn.sim.env import DWASelectEnv
 from navlearn.sim.episode import EpisodeConfig
@@ -61,6 +61,12 @@ def test_the_walkers_mode_switches_whether_the_people_give_way():
     social = scenario_for(late).movers.social
     assert social.react_to_robot and social.notice_distance == LATE_NOTICE_M == 1.2
     assert [p.route for p in scenario_for(late).movers.pedestrians] == [p.route for p in mine.pedestrians]
+    mixed = build_trials("crowd", ["dwa"], runs=1, walkers="mixed")[0]
+    assert mixed.key == f"{own.key}:mixed"
+    people = scenario_for(mixed).movers.pedestrians
+    assert scenario_for(mixed).movers.social == mine.social  # the others give way as the suite's own
+    assert sum(p.distracted for p in people) == round(DISTRACTED_FRACTION * len(people)) > 0
+    assert [p.route for p in people] == [p.route for p in mine.pedestrians]
     barn = build_trials("barn_dynamic", ["dwa"], runs=1, barn_dir=BARN, worlds=[3], walkers="yield")[0]
     assert barn.key.endswith(":0:yield") and scenario_for(barn).movers.social.react_to_robot
     assert run_trial(barn).barn_success is not None  # scored against the world's own reference

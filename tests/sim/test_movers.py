@@ -1,6 +1,8 @@
 """Movers: the social-force model against values worked by hand from the published equations,
 carts and doors, lidar occlusion, collisions with movers and determinism."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -24,7 +26,7 @@ def _forces(pos, vel, targets, v0, robot=ROBOT_FAR, notice=-1.0, walls=NO_WALLS,
     groups = np.full(len(pos), -1) if groups is None else np.array(groups)
     return _social_force.social_forces(
         pos, vel, np.array(v0, float), np.array(targets, float), groups,
-        robot, float(notice), walls, GRID, boxes, SocialForceConfig().params(),
+        robot, np.full(len(pos), float(notice)), walls, GRID, boxes, SocialForceConfig().params(),
     )  # fmt: skip
 
 
@@ -163,6 +165,42 @@ def test_a_walker_that_ignores_the_robot_collides_with_it():
         SimulatedRobot(_corridor(MoverSet((Pedestrian(((1.2, 1.0),)),))))
 
 
+def test_a_distracted_walker_ignores_the_robot_the_others_give_way():
+    walkers = (Pedestrian(((3.0, 1.0), (0.3, 1.0)), speed=1.0, distracted=True),)
+    robot = SimulatedRobot(_corridor(MoverSet(walkers)))  # the others would yield: react_to_robot
+    for _ in range(40):
+        if robot.step([0.0, 0.0]):
+            break
+    assert robot.collided and robot.mover_collision
+    attentive = SimulatedRobot(_corridor(MoverSet((replace(walkers[0], distracted=False),))))
+    for _ in range(40):
+        assert not attentive.step([0.0, 0.0])
+    # per walker in the kernel: the same forces as each alone with its own notice distance
+    robot_xy = np.array([1.0, 0.0, 0.0, 0.0, 0.1])
+    both = _social_force.social_forces(
+        np.array([[0.0, 0.0], [0.0, 5.0]]), np.array([[1.0, 0.0], [1.0, 0.0]]), np.ones(2),
+        np.array([[10.0, 0.0], [10.0, 5.0]]), np.full(2, -1), robot_xy, np.array([np.inf, -1.0]),
+        NO_WALLS, GRID, NO_BOXES, SocialForceConfig().params(),
+    )  # fmt: skip
+    alone = _forces([[0, 0], [0, 5]], [[1, 0], [1, 0]], [[10, 0], [10, 5]], [1, 1], robot=robot_xy, notice=np.inf)
+    ignoring = _forces([[0, 0], [0, 5]], [[1, 0], [1, 0]], [[10, 0], [10, 5]], [1, 1], robot=robot_xy, notice=-1.0)
+    assert np.array_equal(both[0], alone[0]) and np.array_equal(both[1], ignoring[1])
+
+
+def test_crowds_with_a_distracted_share_are_the_same_people():
+    base = load_scenario("static")
+    mine = with_walkers(base, 6, np.random.default_rng(5)).movers.pedestrians
+    mixed = with_walkers(base, 6, np.random.default_rng(5), distracted=0.3).movers.pedestrians
+    assert not any(p.distracted for p in mine) and sum(p.distracted for p in mixed) == 2  # round(0.3 * 6)
+    assert [replace(p, distracted=False) for p in mixed] == list(mine)
+    office = random_scenario("office", 3)
+    crowd = with_crowd(office, 12, np.random.default_rng(3), distracted=1.0).movers.pedestrians
+    assert all(p.distracted for p in crowd)
+    assert [p.route for p in crowd] == [p.route for p in with_crowd(office, 12, np.random.default_rng(3)).movers.pedestrians]
+    with pytest.raises(ConfigError, match=r"distracted fraction must be in \[0, 1\], got 1.5"):
+        with_crowd(office, 4, np.random.default_rng(3), distracted=1.5)
+
+
 def test_episode_records_people_and_is_deterministic():
     scenario = with_walkers(load_scenario("static"), 3, np.random.default_rng(5))
     assert len(scenario.movers.pedestrians) == 3
@@ -207,14 +245,18 @@ def test_the_robot_passes_a_door_once_it_opens_and_waits_at_a_shut_one():
 def test_scenario_files_declare_movers(tmp_path):
     text = (
         "map: office_open\nstart: [5.675, 8.925, -0.1974]\ngoal: [3.325, 6.725]\n"
-        "movers:\n  pedestrians: [{route: [[2, 2], [4, 2]], speed: 1.0, group: 0}]\n"
+        "movers:\n  pedestrians: [{route: [[2, 2], [4, 2]], speed: 1.0, group: 0, distracted: true}]\n"
         "  carts: [{a: [1, 1], b: [3, 1]}]\n  doors: [{x: 6, y: 6, opens_at: 2.0}]\n"
         "  social: {react_to_robot: false}\n"
     )
     (tmp_path / "s.yaml").write_text(text)
     movers = load_scenario(tmp_path / "s.yaml").movers
     assert movers.pedestrians[0].route == ((2, 2), (4, 2)) and movers.pedestrians[0].group == 0
+    assert movers.pedestrians[0].distracted is True
     assert movers.carts[0].b == (3, 1) and movers.doors[0].opens_at == 2.0 and not movers.social.react_to_robot
     (tmp_path / "bad.yaml").write_text(text.replace("speed: 1.0", "pace: 1.0"))
     with pytest.raises(ConfigError, match=r"bad.yaml: Pedestrian: unknown field\(s\) \['pace'\]"):
+        load_scenario(tmp_path / "bad.yaml")
+    (tmp_path / "bad.yaml").write_text(text.replace("distracted: true", "distracted: maybe"))
+    with pytest.raises(ConfigError, match="Pedestrian.distracted must be true or false, got 'maybe'"):
         load_scenario(tmp_path / "bad.yaml")

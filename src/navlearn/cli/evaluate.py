@@ -27,7 +27,7 @@ from navlearn.cli.common import (
 )
 from navlearn.config import save_yaml
 from navlearn.errors import InputError
-from navlearn.evaluation.suites import LATE_NOTICE_M, WALKER_MODES
+from navlearn.evaluation.suites import DISTRACTED_FRACTION, LATE_NOTICE_M, WALKER_MODES
 from navlearn.registry import SUITES, make_global_planner
 
 
@@ -48,7 +48,8 @@ def add_parser(sub: Any) -> None:
         "--walkers",
         choices=WALKER_MODES,
         help="pedestrians of dynamic, crowd and barn_dynamic: they give way to the robot (yield), walk on as if "
-        f"it were not there (ignore) or give way only once it is within {LATE_NOTICE_M} m (late, distracted walkers); "
+        f"it were not there (ignore), give way only once it is within {LATE_NOTICE_M} m (late) or "
+        f"{DISTRACTED_FRACTION:.0%} of them, distracted, walk on and the others give way (mixed); "
         "default the suite's (yield; barn_dynamic: ignore, as DynaBARN)",
     )
     local.add_argument("--model", type=Path, help="model file for the learned controller (or for bc or ppo)")

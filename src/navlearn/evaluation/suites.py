@@ -62,8 +62,9 @@ class SuiteOptions:
     worlds: Sequence[int] | None = None
     walkers: str = ""
     """How the pedestrians of the people's suites treat the robot: "yield" (they give way, as to
-    another person), "ignore" (they walk on as if it were not there) or "late" (they give way only
-    once it is within `LATE_NOTICE_M`, as distracted walkers do); "" the suite's own."""
+    another person), "ignore" (they walk on as if it were not there), "late" (they give way only
+    once it is within `LATE_NOTICE_M`) or "mixed" (`DISTRACTED_FRACTION` of them ignore it, the
+    others give way); "" the suite's own."""
     extra: dict[str, Any] = field(default_factory=dict)
     """Options of user-registered suites."""
 
@@ -72,7 +73,7 @@ class SuiteOptions:
             raise ConfigError(f"--walkers must be one of {list(WALKER_MODES)}, got {self.walkers!r}")
 
 
-WALKER_MODES = ("yield", "ignore", "late")
+WALKER_MODES = ("yield", "ignore", "late", "mixed")
 """The pedestrians' behaviour toward the robot (`SuiteOptions.walkers`)."""
 
 LATE_NOTICE_M = 1.2
@@ -80,19 +81,28 @@ LATE_NOTICE_M = 1.2
 of the personal zone (Hall 1966, The Hidden Dimension: personal distance 0.45-1.2 m). A chosen
 scenario parameter, not a measured attention model."""
 
+DISTRACTED_FRACTION = 0.3
+"""Share of "mixed" pedestrians who never notice the robot: Thompson et al. 2013 (Injury
+Prevention 19(4), 232-237) saw 29.8% of 1,102 pedestrians crossing Seattle intersections busy
+with a distracting activity (music, texting, a phone call)."""
+
 
 def with_walker_mode(key: str, options: SuiteOptions, default: str) -> str:
     """A people's suite's key, ended by the walkers' mode when the options change the suite's."""
     return f"{key}:{options.walkers}" if options.walkers and options.walkers != default else key
 
 
-def walker_mode(key: str, default: str) -> tuple[str, bool, float | None]:
-    """(the key without its walkers' mode, whether the pedestrians react to the robot, the
-    distance [m] under which they notice it; None: any)."""
+def walker_mode(key: str, default: str) -> tuple[str, dict[str, Any]]:
+    """(the key without its walkers' mode, the crowd builders' `react`, `notice` and
+    `distracted` arguments for it: `navlearn.sim.crowds.with_crowd`)."""
     head, _, mode = key.rpartition(":")
     if mode not in WALKER_MODES:
         head, mode = key, default
-    return head, mode != "ignore", LATE_NOTICE_M if mode == "late" else None
+    return head, {
+        "react": mode != "ignore",
+        "notice": LATE_NOTICE_M if mode == "late" else None,
+        "distracted": DISTRACTED_FRACTION if mode == "mixed" else 0.0,
+    }
 
 
 class Suite:
@@ -187,9 +197,9 @@ class DynamicSuite(Suite):
         ]
 
     def scenario(self, key: str) -> Scenario:
-        key, react, notice = walker_mode(key, self.walkers)
+        key, attention = walker_mode(key, self.walkers)
         base, seed = key.split(":")[1:]
-        return with_walkers(load_scenario(base), 2 + int(seed) % 7, np.random.default_rng(int(seed)), react, notice)
+        return with_walkers(load_scenario(base), 2 + int(seed) % 7, np.random.default_rng(int(seed)), **attention)
 
 
 class CrowdSuite(Suite):
@@ -203,10 +213,10 @@ class CrowdSuite(Suite):
         ]
 
     def scenario(self, key: str) -> Scenario:
-        key, react, notice = walker_mode(key, self.walkers)
+        key, attention = walker_mode(key, self.walkers)
         family, seed = key.split(":")[1:]
         base = random_scenario(family, int(seed), min_length=5.0, max_length=12.0)
-        return with_crowd(base, 10 + int(seed) % 21, np.random.default_rng(int(seed)), react, notice)
+        return with_crowd(base, 10 + int(seed) % 21, np.random.default_rng(int(seed)), **attention)
 
 
 class BarnDynamicSuite(BarnSuite):
@@ -222,9 +232,9 @@ class BarnDynamicSuite(BarnSuite):
         ]
 
     def scenario(self, key: str) -> Scenario:
-        key, react, notice = walker_mode(key, self.walkers)
+        key, attention = walker_mode(key, self.walkers)
         path, seed = key.partition(":")[2].rsplit(":", 1)
-        return with_barn_movers(barn_scenario(path), np.random.default_rng(int(seed)), react, notice)
+        return with_barn_movers(barn_scenario(path), np.random.default_rng(int(seed)), **attention)
 
     def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
         return super().score(walker_mode(key, self.walkers)[0].rsplit(":", 1)[0], record, result)

@@ -64,9 +64,9 @@ def social_forces(pos, vel, v0, targets, groups, robot, notice, wall_xy, grid, r
     """Accelerations (P, 2) [m/s^2] of P pedestrians (module docstring).
 
     pos, vel (P, 2) [m, m/s]; v0 (P,) desired speeds [m/s]; targets (P, 2) current waypoints [m];
-    groups (P,) group ids (-1: alone); robot (5,) x, y, vx, vy, radius of the robot; notice: the
-    distance [m] between centres under which a pedestrian treats the robot as an agent (inf:
-    always, negative: never); wall_xy (rows, cols, 2) world xy [m] of the nearest
+    groups (P,) group ids (-1: alone); robot (5,) x, y, vx, vy, radius of the robot; notice (P,):
+    each pedestrian's distance [m] between centres under which it treats the robot as an agent
+    (inf: always, negative: never); wall_xy (rows, cols, 2) world xy [m] of the nearest
     occupied cell centre to each cell (NaN: none); grid (6,) origin x, y, cos, sin of its yaw,
     resolution [m], half a cell [m] (a wall's surface lies half a cell before its centre); rects
     (R, 5) boxes; params (11,): tau, A, gamma, lambda, n, n', U0, R, beta_c, beta_r, d0.
@@ -90,7 +90,7 @@ def social_forces(pos, vel, v0, targets, groups, robot, notice, wall_xy, grid, r
                 fy += ay
         wx, wy = px - robot[0], py - robot[1]
         dw = np.sqrt(wx * wx + wy * wy)
-        if dw < notice:  # the robot moves like an agent and is a body like an obstacle
+        if dw < notice[i]:  # the robot moves like an agent and is a body like an obstacle
             ax, ay = _agent_force(px, py, vx, vy, robot[0], robot[1], robot[2], robot[3], a, gamma, lam, n, n_prime)
             if dw > 1e-9:
                 push = u0 / r_wall * np.exp(-max(dw - robot[4], 0.0) / r_wall)

@@ -95,13 +95,18 @@ def _on_route(route: NDArray[np.float64], u: float) -> tuple[NDArray[np.float64]
 
 
 def with_walkers(
-    scenario: Scenario, n: int, rng: np.random.Generator, react: bool = True, notice: float | None = None
+    scenario: Scenario,
+    n: int,
+    rng: np.random.Generator,
+    react: bool = True,
+    notice: float | None = None,
+    distracted: float = 0.0,
 ) -> Scenario:
     """The scenario with n pedestrians: in turn one crossing the robot's route (from 0.8-3 m on one
     side to 0.8-3 m on the other), one walking it against the robot (from near its goal toward
     its start) and one walking between random points; a kind that cannot be placed in 10 tries
     (no room to cross a corridor) gives way to the next. Ends snap to the nearest usable point
-    within 0.75 m."""
+    within 0.75 m. `react`, `notice` and `distracted` as `with_crowd`."""
     routes, robot_route = _Routes(scenario), _robot_route(scenario)
     people: list[Pedestrian] = []
     for attempt in range(50 * max(n, 1)):
@@ -124,7 +129,7 @@ def with_walkers(
         if route is not None:
             people.append(_pedestrian(rng, route))
     social = SocialForceConfig(react_to_robot=react, notice_distance=notice)
-    movers = MoverSet(tuple(people), social=social)
+    movers = MoverSet(_distract(people, distracted, rng), social=social)
     return replace(scenario, name=f"{scenario.name}+{len(people)}walkers", movers=movers)
 
 
@@ -136,20 +141,29 @@ def walker_range(owner: str, walkers: Sequence[int]) -> tuple[int, int]:
     return pair[0], pair[1]
 
 
-def with_walker_count(scenario: Scenario, walkers: tuple[int, int], seed: int, react: bool = True) -> Scenario:
+def with_walker_count(
+    scenario: Scenario, walkers: tuple[int, int], seed: int, react: bool = True, distracted: float = 0.0
+) -> Scenario:
     """The scenario with low..high pedestrians (`walkers`, both included; `with_walkers`), their
     number and routes drawn from `seed` (the scenario's own: the same crowd for every planner)."""
     if walkers[1] <= 0:
         return scenario
     rng = np.random.default_rng(seed)
-    return with_walkers(scenario, int(rng.integers(walkers[0], walkers[1] + 1)), rng, react)
+    return with_walkers(scenario, int(rng.integers(walkers[0], walkers[1] + 1)), rng, react, distracted=distracted)
 
 
 def with_crowd(
-    scenario: Scenario, n: int, rng: np.random.Generator, react: bool = True, notice: float | None = None
+    scenario: Scenario,
+    n: int,
+    rng: np.random.Generator,
+    react: bool = True,
+    notice: float | None = None,
+    distracted: float = 0.0,
 ) -> Scenario:
     """The scenario with n pedestrians between random points of the map, a third of them in
-    groups of 2 or 3 sharing a route (members start 0.7 m apart across it)."""
+    groups of 2 or 3 sharing a route (members start 0.7 m apart across it). They give way to the
+    robot (`react`) once within `notice` [m] (None: any distance), except a `distracted`
+    fraction of them (`_distract`), who never do."""
     routes = _Routes(scenario)
     people: list[Pedestrian] = []
     group = 0
@@ -178,16 +192,21 @@ def with_crowd(
             people += members
             group += size > 1
     social = SocialForceConfig(react_to_robot=react, notice_distance=notice)
-    return replace(scenario, name=f"{scenario.name}+{len(people)}crowd", movers=MoverSet(tuple(people), social=social))
+    movers = MoverSet(_distract(people, distracted, rng), social=social)
+    return replace(scenario, name=f"{scenario.name}+{len(people)}crowd", movers=movers)
 
 
 def with_barn_movers(
-    scenario: Scenario, rng: np.random.Generator, react: bool = False, notice: float | None = None
+    scenario: Scenario,
+    rng: np.random.Generator,
+    react: bool = False,
+    notice: float | None = None,
+    distracted: float = 0.0,
 ) -> Scenario:
     """A BARN world with DynaBARN-style movers in its open space before and after the obstacle
     field: a pedestrian crossing left to right and back in each (y 4.2-4.8 m and 10-12.5 m of
     BARN's frame), ignoring the robot unless `react`, and 1-2 carts 0.6 x 0.4 m shuttling across at 0.2-0.8 m/s
-    (y 10.3-12 m)."""
+    (y 10.3-12 m); `notice` and `distracted` as `with_crowd`."""
     routes = _Routes(scenario)
     x_lo, x_hi = -3.6, -0.9
     people: list[Pedestrian] = []
@@ -208,8 +227,21 @@ def with_barn_movers(
         speed, phase = float(rng.uniform(0.2, 0.8)), float(rng.uniform(0.0, 3.0))
         carts.append(Cart((x_lo + 0.3, y), (x_hi - 0.3, y), speed, 0.6, 0.4, phase))
     social = SocialForceConfig(react_to_robot=react, notice_distance=notice)
-    movers = MoverSet(tuple(people), tuple(carts), social=social)
+    movers = MoverSet(_distract(people, distracted, rng), tuple(carts), social=social)
     return replace(scenario, name=f"{scenario.name}+movers", movers=movers)
+
+
+def _distract(people: list[Pedestrian], fraction: float, rng: np.random.Generator) -> tuple[Pedestrian, ...]:
+    """The people with round(fraction * count) of them, drawn at random, `distracted`. Draws
+    from `rng` only when some are, after everything else: a crowd without distracted people
+    is the same as before this option."""
+    if not 0.0 <= fraction <= 1.0:
+        raise ConfigError(f"the distracted fraction must be in [0, 1], got {fraction}")
+    count = round(fraction * len(people))
+    if count == 0:
+        return tuple(people)
+    chosen = set(rng.choice(len(people), count, replace=False).tolist())
+    return tuple(replace(p, distracted=True) if i in chosen else p for i, p in enumerate(people))
 
 
 def _crowded(people: list[Pedestrian], xy: NDArray[np.float64]) -> bool:

@@ -86,7 +86,8 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
     (`navlearn.registry`) that plans and re-plans the path the candidates follow. `dwa`: the
     DWA whose candidates are chosen from (its observed critics set the observation's size).
     `walkers` (low, high): pedestrians added to each random scenario, drawn from low..high (seeded
-    by the scenario's seed); `react_to_robot` whether they yield to the robot; `realism` a realism
+    by the scenario's seed); `react_to_robot` whether they yield to the robot, but for a
+    `distracted` share of them who never notice it; `realism` a realism
     profile (a name, a YAML path or a `RealismConfig`; default ideal); `movers` what the DWA is told
     of the moving obstacles (`NavigatorConfig.movers`: off, lidar, oracle); `robots` the robot
     profiles of random scenarios, one drawn per reset when there are several (a fixed scenario
@@ -106,6 +107,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         dwa: DWAConfig | None = None,
         walkers: tuple[int, int] = (0, 0),
         react_to_robot: bool = True,
+        distracted: float = 0.0,
         realism: str | RealismConfig | None = None,
         movers: str = "off",
         robots: tuple[str, ...] = ("turtlebot3_burger",),
@@ -120,6 +122,8 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         self.n_obstacles = n_obstacles
         self.walkers = walker_range("walkers", walkers)
         self.react_to_robot = react_to_robot
+        check_range("DWASelectEnv", "distracted", distracted, 0.0, 1.0)
+        self.distracted = distracted
         self.realism = realism_profile(realism) if isinstance(realism, str) else realism
         self.reward_config = reward or RewardConfig()
         self.navigation = NavigatorConfig(replan_period=replan_period, movers=movers)
@@ -166,7 +170,9 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
                 )
                 scenario = random_scenario(family, scenario_seed, n_obstacles=self.n_obstacles, robot=robot)
                 self.planner = self.planners[robot]
-                scenario = with_walker_count(scenario, self.walkers, scenario_seed, self.react_to_robot)
+                scenario = with_walker_count(
+                    scenario, self.walkers, scenario_seed, self.react_to_robot, self.distracted
+                )
             self.sim = Simulation(
                 scenario,
                 self.global_planner,

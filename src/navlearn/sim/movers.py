@@ -8,7 +8,8 @@ crowd is drawn once, when its `MoverSet` is built (`navlearn.sim.crowds`), from 
   force (`navlearn.sim._social_force`: Helbing & Molnar 1995 with the pedestrian interaction of
   Moussaid et al. 2009 and the group forces of Moussaid et al. 2010), toward its next waypoint,
   away from walls, boxes and the other pedestrians, held together with its group, and (with
-  `SocialForceConfig.react_to_robot`) treating the robot as one more pedestrian.
+  `SocialForceConfig.react_to_robot`, unless the person is `distracted`) treating the robot as
+  one more pedestrian.
 - `Cart`: a box shuttling at constant speed back and forth between two points, facing along
   the line; it reacts to nothing.
 - `Door`: a door leaf that starts opening at a given time and either slides its own width along
@@ -126,6 +127,9 @@ class Pedestrian:
     """Body radius [m] (shoulder width ~0.45-0.5 m)."""
     group: int = -1
     """Group id: members of a group walk together (-1: alone)."""
+    distracted: bool = False
+    """Whether this person never notices the robot (on a phone, in conversation), whatever
+    `SocialForceConfig.react_to_robot` says of the others."""
 
     def __post_init__(self) -> None:
         if not self.route:
@@ -135,6 +139,8 @@ class Pedestrian:
         check_range("Pedestrian", "speed", self.speed, 0.0, 3.0)
         check_range("Pedestrian", "radius", self.radius, 0.05, 1.0)
         check_range("Pedestrian", "group", self.group, -1)
+        if not isinstance(self.distracted, bool):
+            raise ConfigError(f"Pedestrian.distracted must be true or false, got {self.distracted!r}")
 
 
 @dataclass(frozen=True)
@@ -235,6 +241,8 @@ class Movers:
         self.routes = [np.asarray(p.route, dtype=np.float64) for p in peds]
         self.target = np.array([min(1, len(r) - 1) for r in self.routes], dtype=np.int64)
         self._params = movers.social.params()
+        self._notice = np.array([-1.0 if p.distracted else movers.social.robot_notice() for p in peds])
+        """Each pedestrian's `social_forces` notice distance [m]."""
         ox, oy, yaw = spec.origin
         self._grid = np.array([ox, oy, np.cos(yaw), np.sin(yaw), spec.resolution, spec.resolution / 2])
         self._walls = _nearest_walls(occupied, spec) if peds else np.full((1, 1, 2), np.nan)
@@ -264,7 +272,7 @@ class Movers:
                 targets = np.array([r[k] for r, k in zip(self.routes, self.target, strict=True)])
                 force = _social_force.social_forces(
                     self.pos, self.vel, self.v0, targets, self.groups, robot,
-                    social.robot_notice(), self._walls, self._grid, rects, self._params,
+                    self._notice, self._walls, self._grid, rects, self._params,
                 )  # fmt: skip
                 _social_force.integrate(self.pos, self.vel, force, cap, h)
             self._advance_waypoints()

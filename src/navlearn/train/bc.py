@@ -87,6 +87,9 @@ class DataConfig:
     episode's scenario seed) [-]."""
     react_to_robot: bool = True
     """Whether the pedestrians give way to the robot."""
+    distracted: float = 0.0
+    """Share of the pedestrians who never notice the robot, the others as `react_to_robot` says
+    (`navlearn.sim.crowds.with_walkers`; `mixed` walkers: 0.3) [-]."""
     movers: str = "off"
     """What the DWA is told of the moving obstacles in the episodes (`NavigatorConfig.movers`:
     off, lidar, oracle)."""
@@ -106,6 +109,7 @@ class DataConfig:
         check_range("DataConfig", "min_length", self.min_length, 0.0, low_open=True)
         check_range("DataConfig", "max_length", self.max_length, self.min_length)
         object.__setattr__(self, "walkers", walker_range("DataConfig.walkers", self.walkers))
+        check_range("DataConfig", "distracted", self.distracted, 0.0, 1.0)
         NavigatorConfig(movers=self.movers)  # names the allowed sources
         teacher_config(self.dwa, self.teacher)
 
@@ -199,7 +203,7 @@ def teacher_episode(
         n_obstacles=data.n_obstacles,
         robot=robot,
     )
-    scenario = with_walker_count(scenario, data.walkers, seed, data.react_to_robot)
+    scenario = with_walker_count(scenario, data.walkers, seed, data.react_to_robot, data.distracted)
     goal = np.asarray(scenario.goal, dtype=np.float64)
 
     def on_cycle(state: RobotState, scan: Scan, step: Step) -> None:

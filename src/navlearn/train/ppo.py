@@ -97,6 +97,9 @@ class PPOConfig:
     """Pedestrians per training and validation episode, low..high [-]."""
     react_to_robot: bool = True
     """Whether the pedestrians give way to the robot."""
+    distracted: float = 0.0
+    """Share of the pedestrians who never notice the robot, the others as `react_to_robot` says
+    (`navlearn.sim.crowds.with_walkers`; `mixed` walkers: 0.3) [-]."""
     movers: str = "off"
     """What the DWA is told of the moving obstacles (`NavigatorConfig.movers`: off, lidar, oracle)."""
     robots: tuple[str, ...] = ("turtlebot3_burger",)
@@ -124,6 +127,7 @@ class PPOConfig:
         check_range("PPOConfig", "gamma", self.gamma, 0.0, 1.0)
         check_range("PPOConfig", "gae_lambda", self.gae_lambda, 0.0, 1.0)
         check_range("PPOConfig", "vf_coef", self.vf_coef, 0.0)
+        check_range("PPOConfig", "distracted", self.distracted, 0.0, 1.0)
         check_finite("PPOConfig", self)
         check_range("PPOConfig", "eval_every", self.eval_every, 1, 10**9)
         check_range("PPOConfig", "eval_episodes", self.eval_episodes, 1, 10_000)
@@ -210,7 +214,7 @@ def validation_return(model: SelectorMLP, config: PPOConfig) -> dict[str, float]
         seed = SPLIT_SEED_BASE["val"] + i
         robot = config.robots[(i // len(FAMILIES)) % len(config.robots)]  # as BC: every robot on both families
         scenario = random_scenario(FAMILIES[i % len(FAMILIES)], seed, n_obstacles=config.n_obstacles, robot=robot)
-        scenario = with_walker_count(scenario, config.walkers, seed, config.react_to_robot)
+        scenario = with_walker_count(scenario, config.walkers, seed, config.react_to_robot, config.distracted)
         env = DWASelectEnv(scenario, reward=config.reward, dwa=config.dwa, movers=config.movers, realism=config.realism)
         obs, info = env.reset(seed=seed)
         total, done, outcome = 0.0, False, None
@@ -249,6 +253,7 @@ def train(
         "dwa": config.dwa,
         "walkers": config.walkers,
         "react_to_robot": config.react_to_robot,
+        "distracted": config.distracted,
         "movers": config.movers,
         "robots": config.robots,
         "realism": config.realism,
