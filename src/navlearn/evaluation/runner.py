@@ -147,7 +147,7 @@ def build_trials(
     """The paired trials of a suite: every global planner with every local planner (controller);
     `models` and `global_models` map a planner name to its model file; `config` the episodes';
     `realism` the realism profile (default ideal); `robot` a robot profile driven instead of each
-    scenario's ("" keeps them); `walkers` "yield", "ignore" or "late" for the pedestrians of the
+    scenario's ("" keeps them); `walkers` "yield", "ignore", "late" or "mixed" for the pedestrians of the
     people's suites ("" the suite's own; `navlearn.evaluation.suites.WALKER_MODES`)."""
     if runs < 1:
         raise ConfigError(f"--runs must be >= 1, got {runs}")
