@@ -87,11 +87,11 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
     DWA whose candidates are chosen from (its observed critics set the observation's size).
     `walkers` (low, high): pedestrians added to each random scenario, drawn from low..high (seeded
     by the scenario's seed); `react_to_robot` whether they yield to the robot, but for a
-    `distracted` share of them who never notice it; `realism` a realism
-    profile (a name, a YAML path or a `RealismConfig`; default ideal); `movers` what the DWA is told
-    of the moving obstacles (`NavigatorConfig.movers`: off, lidar, oracle); `robots` the robot
-    profiles of random scenarios, one drawn per reset when there are several (a fixed scenario
-    drives its own robot)."""
+    `distracted` share of them who never notice it; `realism` a realism profile (a name, a YAML
+    path or a `RealismConfig`; default ideal); `movers` what the DWA is told of the moving
+    obstacles (`NavigatorConfig.movers`: off, lidar, oracle); `robots` the robot profiles of
+    random scenarios, one drawn per reset when there are several (a fixed scenario drives its own
+    robot)."""
 
     metadata = {"render_modes": []}
 
