@@ -2,7 +2,7 @@
 
     python benchmarks/neural_failures.py (--maps MAP.yaml ... | --preset real --split val [--n-maps 12])
                                          [--model PATH] [--pairs 10] [--seed 0] [--tries 4]
-                                         [--backtrack 32] [--out DIR]
+                                         [--backtrack 32] [--search on|off] [--out DIR]
 
 The same pairs as `navlearn evaluate global --maps ... --pairs N --seed S` (same sampler, same
 rng order), or as `benchmarks/neural_generated_eval.py --preset P --split SPLIT` on its generated
@@ -137,12 +137,14 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tries", type=int, default=4)
     parser.add_argument("--backtrack", type=int, default=DEFAULT_BACKTRACK)
+    parser.add_argument("--search", choices=["on", "off"], help="policy search (default: the planner's)")
     parser.add_argument("--no-escalate", action="store_true", help="the planner before escalation (one window)")
     parser.add_argument("--robot-radius", type=float, default=0.105)
     parser.add_argument("--out", type=Path, default=Path("navlearn_out/neural_failures"))
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    planner = NeuralPlanner.from_checkpoint(args.model, tries=args.tries, backtrack=args.backtrack)
+    search = None if args.search is None else args.search == "on"
+    planner = NeuralPlanner.from_checkpoint(args.model, tries=args.tries, backtrack=args.backtrack, search=search)
     if args.no_escalate:
         planner.escalate = False
     expert = AStarPlanner()

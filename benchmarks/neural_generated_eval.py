@@ -1,7 +1,7 @@
 """Paired A* / neural evaluation on held-out generated maps of a dataset preset's distribution.
 
     python benchmarks/neural_generated_eval.py [--preset real] [--split test] [--n-maps 12] [--pairs 10]
-                                               [--seed 0] [--model PATH] [--tries 4] [--backtrack 32]
+                                               [--seed 0] [--model PATH] [--tries 4] [--backtrack 32] [--search on|off]
                                                [--json out.json]
 
 Maps: `dataset.map_for(preset, seed, index)` for map seeds in the `--split` range (test, or val
@@ -43,6 +43,7 @@ def main() -> None:
     parser.add_argument("--model", type=Path)
     parser.add_argument("--tries", type=int, default=4)
     parser.add_argument("--backtrack", type=int, default=DEFAULT_BACKTRACK)
+    parser.add_argument("--search", choices=["on", "off"], help="policy search (default: the planner's)")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     cfg = preset(args.preset)
@@ -50,13 +51,18 @@ def main() -> None:
     costmaps = [Costmap.from_grid(g, robot_radius=cfg.robot_radius) for g in grids]
     planners = {
         "astar": AStarPlanner(),
-        "neural": NeuralPlanner.from_checkpoint(args.model, tries=args.tries, backtrack=args.backtrack),
+        "neural": NeuralPlanner.from_checkpoint(
+            args.model,
+            tries=args.tries,
+            backtrack=args.backtrack,
+            search=None if args.search is None else args.search == "on",
+        ),
     }
     summary = summarise(run_pairs(costmaps, planners, args.pairs, args.seed))
     title = (
         f"{args.n_maps} held-out generated {args.preset} {args.split}-seed maps ({', '.join(g.name for g in grids)}), "
         f"{args.pairs} pairs each, seed {args.seed}, model {args.model or 'shipped'}, "
-        f"tries {args.tries}, backtrack {args.backtrack}"
+        f"tries {args.tries}, backtrack {args.backtrack}, search {args.search or 'default'}"
     )
     print(results_table(title, summary), end="")
     if args.json:

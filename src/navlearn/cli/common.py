@@ -79,6 +79,12 @@ def add_neural_options(p: argparse.ArgumentParser) -> None:
         help="neural planner: symmetries of the window tried in turn, 1..8 (default 4; 1 + --backtrack 0: the paper)",
     )
     p.add_argument(
+        "--search",
+        choices=["on", "off"],
+        help="neural planner: a failed rollout followed by the search guided by the network's move probabilities "
+        "(default on, off for the paper's rollout)",
+    )
+    p.add_argument(
         "--backend",
         choices=["auto", "torch", "onnx"],
         default="auto",
@@ -113,7 +119,12 @@ def neural_planner_from_args(args: argparse.Namespace, model: Path | None = None
     from navlearn.planning.neural.planner import NeuralPlanner
 
     return NeuralPlanner.from_checkpoint(
-        model or args.model, fallback=args.fallback, backtrack=args.backtrack, backend=args.backend, tries=args.tries
+        model or args.model,
+        fallback=args.fallback,
+        backtrack=args.backtrack,
+        backend=args.backend,
+        tries=args.tries,
+        search=None if args.search is None else args.search == "on",
     )
 
 

@@ -8,6 +8,7 @@ import torch
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.maps import Costmap, GridMap, generate_map
 from navlearn.planning import PlanStatus
+from navlearn.planning.base import DIRECTIONS
 from navlearn.planning.neural.dataset import generate_dataset, load_split, preset
 from navlearn.planning.neural.encoding import EncodingConfig, coarse_costs, make_window
 from navlearn.planning.neural.model import ModelConfig, build_model
@@ -192,6 +193,112 @@ def test_kernel_rollout_equals_the_python_loop(backtrack: int):
         assert (np.abs(np.diff(fast.cells, axis=0)).max(axis=1) == 1).all() and not blocked[tuple(fast.cells.T)].any()
         outcomes.add(fast.status)
     assert len(outcomes) >= 2  # the loop is exercised on more than one kind of ending
+
+
+def _search_in_python(logits, blocked, start, goal, budget):  # type: ignore[no-untyped-def]
+    """`_kernels.policy_search` written plainly: Dijkstra on -log softmax over the valid moves."""
+    import heapq
+
+    from navlearn.planning.neural.planner import valid_moves
+
+    s = blocked.shape[0]
+    cost, parent = {tuple(start): 0.0}, {}
+    closed = np.zeros(blocked.shape, bool)
+    frontier, expansions = [(0.0, int(start[0] * s + start[1]))], 0
+    while frontier:
+        g, index = heapq.heappop(frontier)
+        cell = np.array([index // s, index % s])
+        if closed[tuple(cell)]:
+            continue
+        if expansions >= budget:
+            return None, "timeout"
+        closed[tuple(cell)] = True
+        expansions += 1
+        mask = valid_moves(blocked, cell, closed)
+        if tuple(cell) == tuple(goal) or any(tuple(cell + d) == tuple(goal) for d in DIRECTIONS[mask]):
+            path, at = [tuple(goal)], tuple(goal)
+            parent.setdefault(at, tuple(cell))
+            while at != tuple(start):
+                at = parent[at]
+                path.append(at)
+            return np.array(path[::-1]), "ok"
+        if not mask.any():
+            continue
+        z = np.where(mask, logits(cell), -np.inf).astype(np.float64)
+        log_p = z - z.max() - np.log(np.exp(z[mask] - z.max()).sum())
+        for k in np.flatnonzero(mask):
+            nxt = tuple(cell + DIRECTIONS[k])
+            if g - log_p[k] < cost.get(nxt, np.inf):
+                cost[nxt], parent[nxt] = g - log_p[k], tuple(cell)
+                heapq.heappush(frontier, (g - log_p[k], int(nxt[0] * s + nxt[1])))
+    return None, "no_path"
+
+
+def test_policy_search_is_complete_and_follows_the_network():
+    from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, policy_search
+    from navlearn.planning.neural.encoding import encode, static_channels
+
+    torch.manual_seed(6)
+    model = build_model(TINY_MODEL).eval()
+    rng = np.random.default_rng(7)
+    found = {OK: 0, NO_PATH: 0}
+    for _ in range(30):
+        coarse = np.where(rng.random((32, 32)) < 0.3, 254, 0).astype(np.uint8)
+        static = static_channels(coarse)
+        free = np.argwhere(coarse == 0)
+        start, goal = free[rng.integers(len(free))], free[rng.integers(len(free))]
+        blocked = static[0] > 0
+        arrays = model.rollout_arrays(static, encode(static, start, goal)[4])
+        cells, code, expansions = policy_search(*arrays, blocked, start, goal, blocked.size)
+        found[code] += 1
+        assert code == (OK if _connected(coarse, start, goal) else NO_PATH)  # complete on the coarse grid
+        assert expansions <= blocked.size and (cells[0] == start).all()
+        steps = np.diff(cells, axis=0)
+        assert (np.abs(steps).max(axis=1) == 1).all() and not blocked[tuple(cells.T)].any()
+        diagonal = (steps != 0).all(axis=1)
+        assert not (blocked[cells[1:][diagonal, 0], cells[:-1][diagonal, 1]]).any()  # no cut corner
+        assert not (blocked[cells[:-1][diagonal, 0], cells[1:][diagonal, 1]]).any()
+        if code == OK:
+            assert (cells[-1] == goal).all()
+            expected, how = _search_in_python(
+                _numpy_head(model, static, encode(static, start, goal)[4]), blocked, start, goal, blocked.size
+            )
+            assert how == "ok" and np.array_equal(cells, expected)
+    assert found[OK] >= 10 and found[NO_PATH] >= 3
+    open_room = np.zeros((32, 32), np.uint8)
+    static = static_channels(open_room)
+    far = (np.array([0, 0]), np.array([31, 31]))
+    arrays = model.rollout_arrays(static, encode(static, *far)[4])
+    assert policy_search(*arrays, static[0] > 0, *far, 3)[1] == TIMEOUT
+
+
+def test_the_search_answers_where_the_rollout_fails_and_not_for_the_paper():
+    from navlearn.planning.neural.model import PaperNet
+
+    torch.manual_seed(6)
+    model = build_model(TINY_MODEL).eval()  # untrained: its rollouts wander
+    rng = np.random.default_rng(8)
+    occ = rng.random((64, 64)) < 0.25
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    cm = Costmap.from_grid(GridMap.from_occupancy(occ, 0.05), robot_radius=0.0, inflation_radius=0.0)
+    free = np.argwhere(cm.data == 0)
+    greedy = NeuralPlanner(model, EncodingConfig(size=32), backtrack=0, tries=1, search=False)
+    searching = NeuralPlanner(model, EncodingConfig(size=32), backtrack=0, tries=1, search=True)
+    assert NeuralPlanner(model, EncodingConfig(size=32)).search  # on by default
+    assert not NeuralPlanner(model, EncodingConfig(size=32), backtrack=0, tries=1).search  # the paper's rollout
+    rescued = 0
+    for _ in range(20):
+        start, goal = free[rng.integers(len(free))], free[rng.integers(len(free))]
+        plain, found = greedy.plan_cells(cm, start, goal), searching.plan_cells(cm, start, goal)
+        assert found.ok or not plain.ok  # the search only adds
+        rescued += found.ok and not plain.ok
+        if found.ok:
+            assert (cm.data[found.cells[:, 0], found.cells[:, 1]] < 253).all()
+    assert rescued >= 3
+    paper = build_model(replace(TINY_MODEL, variant="paper"))
+    assert isinstance(paper, PaperNet) and not NeuralPlanner(paper, EncodingConfig(size=32)).search
+    with pytest.raises(ConfigError, match="policy search needs the fast variant"):
+        NeuralPlanner(paper, EncodingConfig(size=32), search=True)
 
 
 def _u_turn_map() -> Costmap:

@@ -4,6 +4,8 @@ action head on one cell's feature patch, optional backtracking) and string pulli
 
 from __future__ import annotations
 
+import heapq
+
 import numpy as np
 
 from navlearn._jit import finite_kernel, inline_kernel, kernel
@@ -85,6 +87,104 @@ def fast_rollout(
         n += 1
     status = OK if stack[n - 1, 0] == goal[0] and stack[n - 1, 1] == goal[1] else TIMEOUT
     return stack[:n].copy(), status, backtracks
+
+
+@finite_kernel
+def policy_search(
+    features: np.ndarray,
+    w1: np.ndarray,
+    b1: np.ndarray,
+    w2: np.ndarray,
+    b2: np.ndarray,
+    blocked: np.ndarray,
+    start: np.ndarray,
+    goal: np.ndarray,
+    budget: int,
+) -> tuple[np.ndarray, int, int]:
+    """(cells (N, 2), status code, expansions) of a best-first search over coarse cells ordered
+    by a path's policy cost: the sum over its moves of -log p(move), p the action head's softmax
+    over the valid moves of the cell it leaves (in the window, traversable, no cut corner, not
+    yet expanded). Each cell is expanded at most once, its cheapest path first (Dijkstra on
+    these costs, which are >= 0); a valid move onto the goal ends the search (OK), as in the
+    rollout; an empty frontier is NO_PATH, `budget` expansions spent TIMEOUT (cells: the path to
+    the last cell expanded). With `budget` >= S^2 the search is complete on the coarse grid: it
+    finds a path whenever the goal is reachable. Inputs as `fast_rollout`'s."""
+    s = blocked.shape[0]
+    channels, hidden_size = features.shape[0], w1.shape[0]
+    cost = np.full(s * s, np.inf)
+    parent = np.full(s * s, -1, np.int64)
+    closed = np.zeros(s * s, np.bool_)
+    patch = np.empty(channels * 9, np.float32)
+    hidden = np.empty(hidden_size, np.float32)
+    logits = np.empty(8, np.float64)
+    valid = np.zeros(8, np.bool_)
+    first = start[0] * s + start[1]
+    cost[first] = 0.0
+    frontier = [(0.0, first)]
+    last, expansions, code = first, 0, NO_PATH
+    while frontier:
+        g, cell = heapq.heappop(frontier)
+        if closed[cell]:
+            continue
+        if expansions >= budget:
+            code = TIMEOUT
+            break
+        closed[cell] = True
+        last = cell
+        expansions += 1
+        r, c = cell // s, cell % s
+        if r == goal[0] and c == goal[1]:
+            code = OK
+            break
+        goal_move, top = -1, -np.inf
+        for k in range(8):
+            rr, cc = r + _DR[k], c + _DC[k]
+            ok = 0 <= rr < s and 0 <= cc < s and not blocked[rr, cc] and not closed[rr * s + cc]
+            if ok and _DR[k] != 0 and _DC[k] != 0:
+                ok = not blocked[rr, c] and not blocked[r, cc]
+            valid[k] = ok
+            if ok and rr == goal[0] and cc == goal[1]:
+                goal_move = k
+        if goal_move >= 0:
+            last = goal[0] * s + goal[1]
+            parent[last] = cell
+            code = OK
+            break
+        _head_input(features, r, c, patch)
+        for h in range(hidden_size):
+            acc = b1[h]
+            for i in range(channels * 9):
+                acc += w1[h, i] * patch[i]
+            hidden[h] = max(acc, np.float32(0.0))
+        for k in range(8):
+            if valid[k]:
+                logit = b2[k]
+                for h in range(hidden_size):
+                    logit += w2[k, h] * hidden[h]
+                logits[k] = logit
+                top = max(top, logits[k])
+        total = 0.0
+        for k in range(8):
+            if valid[k]:
+                total += np.exp(logits[k] - top)
+        for k in range(8):
+            if valid[k]:
+                nxt = (r + _DR[k]) * s + c + _DC[k]
+                step = g + top + np.log(total) - logits[k]  # g - log softmax
+                if step < cost[nxt]:
+                    cost[nxt], parent[nxt] = step, cell
+                    heapq.heappush(frontier, (step, nxt))
+    n = 1
+    cell = last
+    while cell != first:
+        cell = parent[cell]
+        n += 1
+    cells = np.empty((n, 2), np.int64)
+    cell = last
+    for i in range(n - 1, -1, -1):
+        cells[i, 0], cells[i, 1] = cell // s, cell % s
+        cell = parent[cell]
+    return cells, code, expansions
 
 
 @inline_kernel

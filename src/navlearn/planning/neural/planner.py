@@ -18,7 +18,13 @@ fully convolutional). With `escalate` (default: on unless the rollout is the pap
 backtrack 0), a failed rollout is retried coarse-to-fine on every larger connected side, then on
 windows widened by half the start-goal extent and by the extent (at least `WIDE_MIN_M`) on every
 side (routes that leave the start-goal box): the failures on real maps were dead ends taken at a
-coarse k and routes leaving the window (benchmarks/neural_failures.py). On every window, a start
+coarse k and routes leaving the window (benchmarks/neural_failures.py). With `search` (the same
+default as `escalate`, fast variant only), a rollout that fails in a window is followed there by
+a best-first search over its coarse cells ordered by the network's own move probabilities
+(`_kernels.policy_search`, the sum of -log p along a path; no cost model, no distance
+heuristic), on the encoder pass the rollout used: it may expand every cell of the window, so a
+connected window always gives a coarse path (issue 15's third round: the rollouts that swept a
+room until the horizon, or backed out of too deep a dead end). On every window, a start
 or goal coarse cell whose block is not fully traversable is opened (`open_ends`): the expert's
 episodes never start or end on a blocked coarse cell. A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
@@ -47,7 +53,7 @@ from navlearn.maps.grid import as_points
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
 from navlearn.planning.neural import DEFAULT_BACKTRACK
-from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, shortcut_kernel
+from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, policy_search, shortcut_kernel
 from navlearn.planning.neural.augment import INVERSE, transform_array, transform_cells
 from navlearn.planning.neural.deploy import OnnxFastNet
 from navlearn.planning.neural.encoding import (
@@ -111,20 +117,28 @@ def rollout(
     horizon: int,
     device: str = "cpu",
     backtrack: int = 0,
+    search: bool = False,
 ) -> RolloutResult:
     """Masked greedy rollout on one window (see the module docstring). With `backtrack` > 0, a
     dead end (no valid move) is backed out of, up to that many times: the rollout steps back one
     cell, the dead-end cell stays visited, and the next-best move is taken there; the path is
     the cells kept. `horizon` bounds forward and backward steps together. The fast variant runs
     the encoder once, then the whole loop in one numba kernel (`_kernels.fast_rollout`); the
-    paper variant runs the network at every step (`rollout_loop`)."""
+    paper variant runs the network at every step (`rollout_loop`). With `search` (fast variant
+    only), a failed rollout is followed by the policy-guided search of `_kernels.policy_search`
+    on the same features (no second encoder pass), which may expand every cell of the window:
+    it finds a coarse path whenever one exists."""
     start, goal = np.asarray(start, dtype=np.int64), np.asarray(goal, dtype=np.int64)
     blocked = static[0] > 0
     blocked[goal[0], goal[1]] = False  # the goal's fine cell is traversable even if its block is not
     if isinstance(model, FastNet | OnnxFastNet):
         features, w1, b1, w2, b2 = model.rollout_arrays(static, encode(static, start, goal)[4])
         cells, code, backtracks = fast_rollout(features, w1, b1, w2, b2, blocked, start, goal, horizon, backtrack)
+        if search and code != OK:
+            cells, code, _ = policy_search(features, w1, b1, w2, b2, blocked, start, goal, blocked.size)
         return RolloutResult(cells, _STATUS[code], backtracks)
+    if search:
+        raise ConfigError("the policy search needs the fast variant (the paper variant runs the network per step)")
 
     def logits(cell: NDArray[np.int64]) -> NDArray[np.float32]:
         x = torch.from_numpy(encode(static, cell, goal)[None]).to(device)
@@ -228,6 +242,7 @@ class NeuralPlanner:
         tries: int = 4,
         max_size: int = 192,
         escalate: bool | None = None,
+        search: bool | None = None,
     ) -> None:
         if not 1 <= tries <= 8:
             raise ConfigError(f"tries must be 1..8 (symmetries of the square), got {tries}")
@@ -241,6 +256,12 @@ class NeuralPlanner:
         self.backtrack = backtrack
         self.tries = tries
         self.escalate = (tries > 1 or backtrack > 0) if escalate is None else escalate
+        fast = not isinstance(model, PaperNet)
+        if search and not fast:
+            raise ConfigError("the policy search needs the fast variant (the paper variant runs the network per step)")
+        self.search = (self.escalate and fast) if search is None else search
+        """After a failed rollout in a window, the policy-guided search (`rollout`); by default
+        on for the fast variant unless the rollout is the paper's."""
         self.device = device
         self._astar = AStarPlanner()
 
@@ -253,6 +274,7 @@ class NeuralPlanner:
         device: str = "cpu",
         backend: str = "auto",
         tries: int = 4,
+        search: bool | None = None,
     ) -> NeuralPlanner:
         """The planner of a checkpoint: a `.pt` of `navlearn train global` (torch) or a `.onnx` of
         `navlearn export onnx` (onnxruntime). Default: the shipped model, in onnxruntime when it
@@ -267,13 +289,13 @@ class NeuralPlanner:
             if backend == "torch":
                 raise ConfigError(f"{path} is an ONNX model; the torch backend needs a .pt checkpoint")
             net = OnnxFastNet(path)
-            return cls(net, EncodingConfig(size=net.config.size), fallback=fallback, backtrack=backtrack, tries=tries)
+            encoding = EncodingConfig(size=net.config.size)
+            return cls(net, encoding, fallback=fallback, backtrack=backtrack, tries=tries, search=search)
         if backend == "onnx":
             raise ConfigError(f"{path}: the onnx backend needs a .onnx file (`navlearn export onnx`)")
         model, config = load_model(path, device)
-        return cls(
-            model, EncodingConfig(size=config.size), fallback=fallback, device=device, backtrack=backtrack, tries=tries
-        )
+        encoding = EncodingConfig(size=config.size)
+        return cls(model, encoding, fallback=fallback, device=device, backtrack=backtrack, tries=tries, search=search)
 
     def rollout_window(
         self, static: NDArray[np.float32], start: NDArray[np.int64], goal: NDArray[np.int64]
@@ -291,6 +313,7 @@ class NeuralPlanner:
                 self.horizon or 4 * size,
                 self.device,
                 self.backtrack,
+                self.search,
             )
             if result.status is PlanStatus.OK:
                 break
