@@ -23,8 +23,8 @@ default as `escalate`, fast variant only), a rollout that fails in a window is f
 a best-first search over its coarse cells ordered by the network's own move probabilities
 (`_kernels.policy_search`, the sum of -log p along a path; no cost model, no distance
 heuristic), on the encoder pass the rollout used: it may expand every cell of the window, so a
-connected window always gives a coarse path (issue 15's third round: the rollouts that swept a
-room until the horizon, or backed out of too deep a dead end). On every window, a start
+connected window always gives a coarse path (issue 15: the rollouts that swept a room until the
+horizon, or backed out of too deep a dead end). On every window, a start
 or goal coarse cell whose block is not fully traversable is opened (`open_ends`): the expert's
 episodes never start or end on a blocked coarse cell. A success maps back to a fine path through
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
