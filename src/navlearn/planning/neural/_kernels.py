@@ -68,18 +68,11 @@ def fast_rollout(
             continue
         move = goal_move
         if move < 0:
-            _head_input(features, r, c, patch)
+            _hidden_layer(features, w1, b1, r, c, patch, hidden)
             best = -np.inf
-            for h in range(hidden_size):
-                acc = b1[h]
-                for i in range(channels * 9):
-                    acc += w1[h, i] * patch[i]
-                hidden[h] = max(acc, np.float32(0.0))
             for k in range(8):
                 if valid[k]:
-                    logit = b2[k]
-                    for h in range(hidden_size):
-                        logit += w2[k, h] * hidden[h]
+                    logit = _logit(w2, b2, hidden, k)
                     if logit > best:
                         best, move = logit, k
         stack[n, 0], stack[n, 1] = r + _DR[move], c + _DC[move]
@@ -150,18 +143,10 @@ def policy_search(
             parent[last] = cell
             code = OK
             break
-        _head_input(features, r, c, patch)
-        for h in range(hidden_size):
-            acc = b1[h]
-            for i in range(channels * 9):
-                acc += w1[h, i] * patch[i]
-            hidden[h] = max(acc, np.float32(0.0))
+        _hidden_layer(features, w1, b1, r, c, patch, hidden)
         for k in range(8):
             if valid[k]:
-                logit = b2[k]
-                for h in range(hidden_size):
-                    logit += w2[k, h] * hidden[h]
-                logits[k] = logit
+                logits[k] = _logit(w2, b2, hidden, k)
                 top = max(top, logits[k])
         total = 0.0
         for k in range(8):
@@ -185,6 +170,28 @@ def policy_search(
         cells[i, 0], cells[i, 1] = cell // s, cell % s
         cell = parent[cell]
     return cells, code, expansions
+
+
+@inline_kernel
+def _hidden_layer(
+    features: np.ndarray, w1: np.ndarray, b1: np.ndarray, r: int, c: int, patch: np.ndarray, hidden: np.ndarray
+) -> None:
+    """The action head's hidden layer at cell (r, c) into `hidden`: relu(w1 patch + b1)."""
+    _head_input(features, r, c, patch)
+    for h in range(w1.shape[0]):
+        acc = b1[h]
+        for i in range(w1.shape[1]):
+            acc += w1[h, i] * patch[i]
+        hidden[h] = max(acc, np.float32(0.0))
+
+
+@inline_kernel
+def _logit(w2: np.ndarray, b2: np.ndarray, hidden: np.ndarray, k: int) -> float:
+    """The action head's logit of move k from its hidden layer: w2[k] hidden + b2[k]."""
+    logit = b2[k]
+    for h in range(hidden.shape[0]):
+        logit += w2[k, h] * hidden[h]
+    return logit
 
 
 @inline_kernel

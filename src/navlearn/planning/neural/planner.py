@@ -69,6 +69,7 @@ from navlearn.planning.neural.model import FastNet, PaperNet, load_model
 
 FALLBACK_MESSAGE = "neural rollout failed; A* fallback"
 BACKENDS = ("auto", "torch", "onnx")
+SEARCH_NEEDS_FAST = "the policy search needs the fast variant (the paper variant runs the network per step)"
 WIDE_MIN_M = 5.0
 """Least widening [m] of the last window tried on a failure (with escalation)."""
 TRY_ORDER = (0, 5, 2, 7, 1, 4, 3, 6)
@@ -138,7 +139,7 @@ def rollout(
             cells, code, _ = policy_search(features, w1, b1, w2, b2, blocked, start, goal, blocked.size)
         return RolloutResult(cells, _STATUS[code], backtracks)
     if search:
-        raise ConfigError("the policy search needs the fast variant (the paper variant runs the network per step)")
+        raise ConfigError(SEARCH_NEEDS_FAST)
 
     def logits(cell: NDArray[np.int64]) -> NDArray[np.float32]:
         x = torch.from_numpy(encode(static, cell, goal)[None]).to(device)
@@ -258,7 +259,7 @@ class NeuralPlanner:
         self.escalate = (tries > 1 or backtrack > 0) if escalate is None else escalate
         fast = not isinstance(model, PaperNet)
         if search and not fast:
-            raise ConfigError("the policy search needs the fast variant (the paper variant runs the network per step)")
+            raise ConfigError(SEARCH_NEEDS_FAST)
         self.search = (self.escalate and fast) if search is None else search
         """After a failed rollout in a window, the policy-guided search (`rollout`); by default
         on for the fast variant unless the rollout is the paper's."""
