@@ -2,7 +2,7 @@
 
     python benchmarks/crowd_collisions.py [--suite crowd] [--walkers mixed] [--controller dwa] [--model FILE]
                                           [--runs 20] [--seed 0] [--realism realistic] [--movers lidar]
-                                          [--dwa-config paper|motion]
+                                          [--dwa-config paper|motion|FILE] [--config FILE]
 
 Runs the suite's trials as `navlearn evaluate local` does (the same scenarios, seeds and
 outcomes) and, for each run that ends touching a person, prints the robot's mean speed over its
@@ -15,15 +15,17 @@ local planner; a head-on one is not.
 from __future__ import annotations
 
 import argparse
-from dataclasses import replace
 
 import numpy as np
 
-from navlearn.control.dwa import DWAConfig
-from navlearn.control.dwa.planner import OBSERVATION_VARIANTS
+from navlearn.cli.common import (
+    add_episode_config_options,
+    add_realism_option,
+    episode_config_from_args,
+    realism_from_args,
+)
 from navlearn.evaluation.runner import build_trials, scenario_for
-from navlearn.sim.episode import EpisodeConfig, EpisodeRecord, run_episode
-from navlearn.sim.realism import realism_profile
+from navlearn.sim.episode import EpisodeRecord, run_episode
 
 
 def contact(record: EpisodeRecord, distracted: list[bool]) -> tuple[float, bool, float]:
@@ -49,22 +51,18 @@ def main() -> None:
     parser.add_argument("--model", help="model file of a learned controller")
     parser.add_argument("--runs", type=int, default=20)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--realism", default="realistic")
-    parser.add_argument("--movers", default="lidar", choices=["off", "lidar", "oracle"])
-    parser.add_argument("--dwa-config", choices=sorted(OBSERVATION_VARIANTS), help="observation variant")
+    add_realism_option(parser)
+    add_episode_config_options(parser)  # --config, --dwa-config, --movers
+    parser.set_defaults(realism="realistic", movers="lidar")
     args = parser.parse_args()
-    config = EpisodeConfig()
-    config = replace(config, navigation=replace(config.navigation, movers=args.movers))
-    if args.dwa_config:
-        config = replace(config, dwa=DWAConfig(critics=OBSERVATION_VARIANTS[args.dwa_config]))
     trials = build_trials(
         args.suite,
         [args.controller],
         args.runs,
         args.seed,
         models={args.controller: args.model} if args.model else None,
-        config=config,
-        realism=realism_profile(args.realism),
+        config=episode_config_from_args(args),
+        realism=realism_from_args(args),
         walkers=args.walkers,
     )
     hits = []

@@ -41,11 +41,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from navlearn.cli.common import add_neural_options, neural_planner_from_args  # noqa: E402
 from navlearn.evaluation.global_planners import sample_pairs  # noqa: E402
 from navlearn.maps import Costmap, resolve_map  # noqa: E402
 from navlearn.planning import AStarPlanner  # noqa: E402
 from navlearn.planning.base import PlanStatus  # noqa: E402
-from navlearn.planning.neural import DEFAULT_BACKTRACK  # noqa: E402
 from navlearn.planning.neural.encoding import coarse_costs, static_channels  # noqa: E402
 from navlearn.planning.neural.planner import NeuralPlanner, _connected  # noqa: E402
 from neural_generated_eval import generated_maps  # noqa: E402
@@ -132,19 +132,15 @@ def main() -> None:
     where.add_argument("--preset", help="generated maps of this dataset preset (neural_generated_eval.py)")
     parser.add_argument("--split", choices=["val", "test"], default="val", help="with --preset (default val)")
     parser.add_argument("--n-maps", type=int, default=12, help="with --preset (default 12)")
-    parser.add_argument("--model", type=Path, help="fast-variant .pt or .onnx (default: the shipped model)")
+    add_neural_options(parser)  # --model (a fast-variant .pt or .onnx), --tries, --backtrack, --search, ...
     parser.add_argument("--pairs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--tries", type=int, default=4)
-    parser.add_argument("--backtrack", type=int, default=DEFAULT_BACKTRACK)
-    parser.add_argument("--search", choices=["on", "off"], help="policy search (default: the planner's)")
     parser.add_argument("--no-escalate", action="store_true", help="the planner before escalation (one window)")
     parser.add_argument("--robot-radius", type=float, default=0.105)
     parser.add_argument("--out", type=Path, default=Path("navlearn_out/neural_failures"))
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    search = None if args.search is None else args.search == "on"
-    planner = NeuralPlanner.from_checkpoint(args.model, tries=args.tries, backtrack=args.backtrack, search=search)
+    planner = neural_planner_from_args(args)
     if args.no_escalate:
         planner.escalate = False
     expert = AStarPlanner()

@@ -18,12 +18,11 @@ import argparse
 import json
 from pathlib import Path
 
+from navlearn.cli.common import add_neural_options, neural_planner_from_args
 from navlearn.evaluation.global_planners import results_table, run_pairs, summarise
 from navlearn.maps import Costmap, GridMap
 from navlearn.planning import AStarPlanner
-from navlearn.planning.neural import DEFAULT_BACKTRACK
 from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE, map_for, preset
-from navlearn.planning.neural.planner import NeuralPlanner
 
 
 def generated_maps(preset_name: str, split: str, n_maps: int, seed: int) -> list[GridMap]:
@@ -40,10 +39,7 @@ def main() -> None:
     parser.add_argument("--n-maps", type=int, default=12)
     parser.add_argument("--pairs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--model", type=Path)
-    parser.add_argument("--tries", type=int, default=4)
-    parser.add_argument("--backtrack", type=int, default=DEFAULT_BACKTRACK)
-    parser.add_argument("--search", choices=["on", "off"], help="policy search (default: the planner's)")
+    add_neural_options(parser)  # --model, --tries, --backtrack, --search, ...
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     cfg = preset(args.preset)
@@ -51,12 +47,7 @@ def main() -> None:
     costmaps = [Costmap.from_grid(g, robot_radius=cfg.robot_radius) for g in grids]
     planners = {
         "astar": AStarPlanner(),
-        "neural": NeuralPlanner.from_checkpoint(
-            args.model,
-            tries=args.tries,
-            backtrack=args.backtrack,
-            search=None if args.search is None else args.search == "on",
-        ),
+        "neural": neural_planner_from_args(args),
     }
     summary = summarise(run_pairs(costmaps, planners, args.pairs, args.seed))
     title = (

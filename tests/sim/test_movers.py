@@ -199,7 +199,7 @@ def test_crowds_with_a_distracted_share_are_the_same_people():
     assert [p.route for p in crowd] == [
         p.route for p in with_crowd(office, 12, np.random.default_rng(3)).movers.pedestrians
     ]
-    with pytest.raises(ConfigError, match=r"distracted fraction must be in \[0, 1\], got 1.5"):
+    with pytest.raises(ConfigError, match=r"crowds.distracted must be <= 1.0, got 1.5"):
         with_crowd(office, 4, np.random.default_rng(3), distracted=1.5)
 
 

@@ -16,6 +16,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
+from navlearn.config import check_range
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError
 from navlearn.maps import Costmap, GridMap
@@ -235,8 +236,7 @@ def _distract(people: list[Pedestrian], fraction: float, rng: np.random.Generato
     """The people with round(fraction * count) of them, drawn at random, `distracted`. Draws
     from `rng` only when some are, after everything else: a crowd without distracted people
     is the same as before this option."""
-    if not 0.0 <= fraction <= 1.0:
-        raise ConfigError(f"the distracted fraction must be in [0, 1], got {fraction}")
+    check_range("crowds", "distracted", fraction, 0.0, 1.0)
     count = round(fraction * len(people))
     if count == 0:
         return tuple(people)
