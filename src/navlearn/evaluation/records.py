@@ -200,7 +200,8 @@ class RunResult:
         """The inverse of `to_dict`; a row without a field this version needs is an InputError."""
         names = {f.name for f in dataclasses.fields(cls)}
         try:
-            return cls(**{k: v for k, v in row.items() if k in names} | {"outcome": Outcome(row["outcome"])})
+            values: dict[str, Any] = {k: v for k, v in row.items() if k in names} | {"outcome": Outcome(row["outcome"])}
+            return cls(**values)
         except (TypeError, ValueError, KeyError) as exc:
             raise InputError(f"not a run of this navlearn version: {exc}") from None
 

@@ -264,15 +264,15 @@ class _Builder:
             side = rng.integers(4)
             gap = m(rng.uniform(0.0, 0.3)) if kind != "shelf" else 0
             if side == 0:
-                r, c = r0 + gap, rng.integers(c0, c1 - w + 1)
+                r, c = r0 + gap, int(rng.integers(c0, c1 - w + 1))
             elif side == 1:
-                r, c = r1 - h - gap, rng.integers(c0, c1 - w + 1)
+                r, c = r1 - h - gap, int(rng.integers(c0, c1 - w + 1))
             elif side == 2:
-                r, c = rng.integers(r0, r1 - h + 1), c0 + gap
+                r, c = int(rng.integers(r0, r1 - h + 1)), c0 + gap
             else:
-                r, c = rng.integers(r0, r1 - h + 1), c1 - w - gap
+                r, c = int(rng.integers(r0, r1 - h + 1)), c1 - w - gap
         else:
-            r, c = rng.integers(r0, r1 - h + 1), rng.integers(c0, c1 - w + 1)
+            r, c = int(rng.integers(r0, r1 - h + 1)), int(rng.integers(c0, c1 - w + 1))
         r, c = int(np.clip(r, r0, r1 - h)), int(np.clip(c, c0, c1 - w))
         return slice(r, r + h), slice(c, c + w), shape
 

@@ -72,7 +72,7 @@ def compute_many(planners: Sequence[DWAPlanner], states: Sequence[RobotState], s
     """`planner.compute(state, scan)` of each robot: `evaluate_many`, then each class's `choose`
     over its planners of one `choice_key`, then each planner's `finish`."""
     cycles = evaluate_many(planners, states, scans)
-    groups: dict[Hashable, list[int]] = defaultdict(list)
+    groups: dict[tuple[type[DWAPlanner], Hashable], list[int]] = defaultdict(list)
     for i, p in enumerate(planners):
         groups[(type(p), p.choice_key)].append(i)
     picks: list[tuple[int, bool]] = [(-1, False)] * len(planners)
