@@ -85,6 +85,12 @@ def add_neural_options(p: argparse.ArgumentParser) -> None:
         "(default on, off for the paper's rollout)",
     )
     p.add_argument(
+        "--refine",
+        choices=["on", "off"],
+        help="neural planner: a long path from a coarse window planned again on finer cells, the cheaper under "
+        "A*'s step cost kept (default off: it harms the closed loop, BENCHMARKS.md)",
+    )
+    p.add_argument(
         "--backend",
         choices=["auto", "torch", "onnx"],
         default="auto",
@@ -125,6 +131,7 @@ def neural_planner_from_args(args: argparse.Namespace, model: Path | None = None
         backend=args.backend,
         tries=args.tries,
         search=None if args.search is None else args.search == "on",
+        refine=args.refine == "on",
     )
 
 

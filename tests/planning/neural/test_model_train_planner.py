@@ -90,11 +90,7 @@ def test_rollouts_never_cross_an_occupied_cell():
 
 def test_shortcut_is_never_costlier_and_stays_traversable():
     from navlearn.planning import AStarConfig, AStarPlanner, path_length_cells
-    from navlearn.planning.neural.planner import _traversable, shortcut
-
-    def expert_cost(costs: np.ndarray, cells: np.ndarray, w: float) -> float:
-        steps = np.hypot(*np.diff(cells, axis=0).T)
-        return float((steps * (1 + w * np.minimum(costs[cells[1:, 0], cells[1:, 1]], 252) / 252)).sum())
+    from navlearn.planning.neural.planner import _traversable, expert_cost, shortcut
 
     rng = np.random.default_rng(2)
     for seed in range(6):
@@ -110,6 +106,17 @@ def test_shortcut_is_never_costlier_and_stays_traversable():
             assert tuple(short[0]) == tuple(a) and tuple(short[-1]) == tuple(b)
             assert expert_cost(cm.data, short, w) <= expert_cost(cm.data, path.cells, w) + 1e-6
         assert path_length_cells(shortcut(cm.data, path.cells, 0.0)) <= path_length_cells(path.cells) + 1e-9
+
+
+def test_expert_cost_is_the_cost_a_star_minimises_without_turns():
+    from navlearn.planning import AStarConfig, AStarPlanner
+    from navlearn.planning.neural.planner import expert_cost
+
+    cm = Costmap.from_grid(generate_map("obstacle_rich", 1), robot_radius=0.105)
+    free = np.argwhere(cm.data < 253)
+    for w in (0.0, 3.0):
+        path = AStarPlanner(AStarConfig(cost_weight=w, turn_weight=0.0)).plan_cells(cm, free[0], free[-1])
+        assert path.ok and expert_cost(cm.data, path.cells, w) == pytest.approx(path.cost, rel=1e-9)
 
 
 def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Path):
@@ -346,6 +353,44 @@ def test_shipped_model_solves_the_u_turn_only_with_escalation():
     assert result.cells[:, 1].max() >= 140  # through the gap
     planner.escalate = False
     assert not planner.plan_cells(cm, start, goal).ok
+
+
+def _closed_gap_map() -> Costmap:
+    """A 20 x 15 m room with a wall down the middle that ends 5 m above the floor; its gap (0.4 m,
+    0.2 m free after inflation) lies 2 m above the straight line between the test's start and goal,
+    so string pulling cannot find it from the detour below the wall's end."""
+    occ = np.zeros((300, 400), bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    occ[:200, 198:202] = True
+    occ[56:64, 198:202] = False
+    return Costmap.from_grid(GridMap.from_occupancy(occ, 0.05), robot_radius=0.105)
+
+
+def test_refinement_takes_the_gap_that_coarse_resampling_closed():
+    cm = _closed_gap_map()
+    start, goal = np.array([100, 120]), np.array([100, 280])
+    planner = NeuralPlanner.from_checkpoint(backend="torch", refine=True)
+    first = planner._prepared(cm, start, goal, planner.encoding)
+    assert first[0].k == 4 and (first[1][:, (200 - first[0].c0) // 4][:50] >= 253).all()  # the gap is closed at S
+    refined = planner.plan_cells(cm, start, goal)
+    planner.refine = False
+    detour = planner.plan_cells(cm, start, goal)
+    assert detour.ok and detour.cells[:, 0].max() > 200  # below the wall's end
+    assert refined.ok and refined.cells[:, 0].max() < 150 and refined.cost < 0.7 * detour.cost  # through the gap
+    assert (cm.data[refined.cells[:, 0], refined.cells[:, 1]] < 253).all()
+
+
+def test_refinement_runs_only_for_long_paths_from_coarse_windows():
+    model = build_model(TINY_MODEL).eval()
+    assert not NeuralPlanner(model, EncodingConfig(size=32)).refine  # off by default (it harms the closed loop)
+    planner = NeuralPlanner.from_checkpoint(backend="torch", refine=True)
+    sides: list[int] = []
+    attempt = planner._attempt
+    planner._attempt = lambda costs, prepared, *ends: sides.append(prepared[0].size) or attempt(costs, prepared, *ends)  # type: ignore[method-assign]
+    cm = _closed_gap_map()
+    assert planner.plan_cells(cm, (100, 120), (100, 180)).ok  # straight, at k = 2
+    assert planner.plan_cells(cm, (100, 120), (100, 280)).ok  # a detour at k = 4 (the test above)
+    assert sides == [64, 64, 128]
 
 
 def test_init_starts_from_a_checkpoints_weights(data: Path, tmp_path: Path):

@@ -2,7 +2,9 @@
 same plans as the model it was converted from (stored in tests/data), in torch and in the
 shipped ONNX file. Re-recorded once, on purpose, for issue 15's second round: `open_ends` (the
 goal's coarse block on office_cluttered (161, 176) -> (123, 193) is opened) changed that one
-plan, same length in cells; the other 11 are unchanged."""
+plan, same length in cells; the other 11 are unchanged. These are the plans without `refine` (its
+default; the refactor around it changed none), and with it every plan is the same or cheaper
+under the expert's step cost."""
 
 import json
 from pathlib import Path
@@ -13,7 +15,7 @@ import torch
 
 from navlearn.maps import Costmap, resolve_map
 from navlearn.planning.neural.model import FORMAT
-from navlearn.planning.neural.planner import NeuralPlanner, shipped_model_path
+from navlearn.planning.neural.planner import NeuralPlanner, expert_cost, shipped_model_path
 
 EXPECTED = Path(__file__).resolve().parents[2] / "data" / "neural_global_expected_plans.json"
 
@@ -34,3 +36,16 @@ def test_the_shipped_model_gives_the_plans_recorded_before_the_conversion(backen
         result = planner.plan_cells(costmaps[e["map"]], tuple(e["start"]), tuple(e["goal"]))
         assert result.status.name == e["status"], e
         assert np.array_equal(result.cells, np.array(e["cells"]).reshape(-1, 2)), (e["map"], e["start"], e["goal"])
+
+
+def test_refinement_keeps_every_recorded_plan_or_a_cheaper_one():
+    expected = json.loads(EXPECTED.read_text())
+    planner = NeuralPlanner.from_checkpoint(refine=True)
+    costmaps = {name: Costmap.from_grid(resolve_map(name), robot_radius=0.105) for name in {e["map"] for e in expected}}
+    for e in expected:
+        result = planner.plan_cells(costmaps[e["map"]], tuple(e["start"]), tuple(e["goal"]))
+        assert result.status.name == e["status"], e
+        if result.ok:
+            costs = costmaps[e["map"]].data
+            recorded, now = expert_cost(costs, np.array(e["cells"]).reshape(-1, 2)), expert_cost(costs, result.cells)
+            assert now <= recorded + 1e-9, e

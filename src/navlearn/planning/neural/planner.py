@@ -30,7 +30,15 @@ episodes never start or end on a blocked coarse cell. A success maps back to a f
 traversable blocks (`encoding.to_fine_path`), so it never crosses an occupied cell. With
 `fallback` the A* expert answers when the rollout fails, and `PlanResult.message` says so. The
 fine path is then shortened by string pulling over traversable straight lines that cost no more
-under the expert's step cost (`shortcut`): block-centre paths at k > 1 zigzag.
+under the expert's step cost (`shortcut`): block-centre paths at k > 1 zigzag. With `refine`
+(off by default), a path from a window with k > 1 that is longer than `REFINE_RATIO` times the
+start-goal straight line is planned again on the next larger side (finer cells), and the one
+the expert's step cost (`expert_cost`) prefers is kept: block-max resampling closes gaps
+narrower than 2k - 1 fine cells, and the network, imitating the expert on the coarse grid,
+detours around them (issue 15: such closures held 94 % of the length excess on the validation maps).
+It is off by default because it harms the closed loop: on the demo's obstacle scenario the
+finer plan leads the robot into a narrow gap that the lidar-updated costmap then closes, and the
+neural planner's runs reach the goal less often (BENCHMARKS.md, issue 15's fourth round).
 """
 
 from __future__ import annotations
@@ -70,6 +78,9 @@ from navlearn.planning.neural.model import FastNet, PaperNet, load_model
 FALLBACK_MESSAGE = "neural rollout failed; A* fallback"
 BACKENDS = ("auto", "torch", "onnx")
 SEARCH_NEEDS_FAST = "the policy search needs the fast variant (the paper variant runs the network per step)"
+REFINE_RATIO = 1.5
+"""Path length / start-goal straight line above which a k > 1 window's path is planned again on
+the next larger side (`refine`); chosen on the validation maps (BENCHMARKS.md)."""
 WIDE_MIN_M = 5.0
 """Least widening [m] of the last window tried on a failure (with escalation)."""
 TRY_ORDER = (0, 5, 2, 7, 1, 4, 3, 6)
@@ -228,6 +239,14 @@ def shortcut(costs: NDArray[np.uint8], cells: NDArray[np.int64], cost_weight: fl
     return shortcut_kernel(costs, np.ascontiguousarray(cells, dtype=np.int64), float(cost_weight))
 
 
+def expert_cost(costs: NDArray[np.uint8], cells: NDArray[np.int64], cost_weight: float = 3.0) -> float:
+    """The A* expert's cost (no turn term) of an 8-connected path: each step's length [cells]
+    times 1 + cost_weight * c / 252 of the cell it enters, as `shortcut` weighs steps."""
+    diagonal = (np.diff(cells, axis=0) != 0).all(axis=1)
+    entered = np.minimum(costs[cells[1:, 0], cells[1:, 1]], 252).astype(np.float64)
+    return float((np.where(diagonal, np.sqrt(2.0), 1.0) * (1.0 + cost_weight * entered / 252.0)).sum())
+
+
 class NeuralPlanner:
     """The GlobalPlanner of the neural network; returns the same PlanResult as A* (its `cost` is
     the path's length in cells: the network has no cost model)."""
@@ -244,6 +263,7 @@ class NeuralPlanner:
         max_size: int = 192,
         escalate: bool | None = None,
         search: bool | None = None,
+        refine: bool = False,
     ) -> None:
         if not 1 <= tries <= 8:
             raise ConfigError(f"tries must be 1..8 (symmetries of the square), got {tries}")
@@ -263,6 +283,9 @@ class NeuralPlanner:
         self.search = (self.escalate and fast) if search is None else search
         """After a failed rollout in a window, the policy-guided search (`rollout`); by default
         on for the fast variant unless the rollout is the paper's."""
+        self.refine = refine
+        """A long path from a coarse window planned again on the next larger side, the cheaper
+        under the expert's step cost kept (module docstring)."""
         self.device = device
         self._astar = AStarPlanner()
 
@@ -276,6 +299,7 @@ class NeuralPlanner:
         backend: str = "auto",
         tries: int = 4,
         search: bool | None = None,
+        refine: bool = False,
     ) -> NeuralPlanner:
         """The planner of a checkpoint: a `.pt` of `navlearn train global` (torch) or a `.onnx` of
         `navlearn export onnx` (onnxruntime). Default: the shipped model, in onnxruntime when it
@@ -291,12 +315,21 @@ class NeuralPlanner:
                 raise ConfigError(f"{path} is an ONNX model; the torch backend needs a .pt checkpoint")
             net = OnnxFastNet(path)
             encoding = EncodingConfig(size=net.config.size)
-            return cls(net, encoding, fallback=fallback, backtrack=backtrack, tries=tries, search=search)
+            return cls(net, encoding, fallback=fallback, backtrack=backtrack, tries=tries, search=search, refine=refine)
         if backend == "onnx":
             raise ConfigError(f"{path}: the onnx backend needs a .onnx file (`navlearn export onnx`)")
         model, config = load_model(path, device)
         encoding = EncodingConfig(size=config.size)
-        return cls(model, encoding, fallback=fallback, device=device, backtrack=backtrack, tries=tries, search=search)
+        return cls(
+            model,
+            encoding,
+            fallback=fallback,
+            device=device,
+            backtrack=backtrack,
+            tries=tries,
+            search=search,
+            refine=refine,
+        )
 
     def rollout_window(
         self, static: NDArray[np.float32], start: NDArray[np.int64], goal: NDArray[np.int64]
@@ -321,6 +354,16 @@ class NeuralPlanner:
         cells = transform_cells(result.cells, size, INVERSE[t])
         return RolloutResult(cells, result.status, result.backtracks)
 
+    @staticmethod
+    def _prepared(
+        cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], encoding: EncodingConfig
+    ) -> tuple[Window, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]:
+        """The window of `encoding` around start and goal, its coarse grid with their cells opened
+        (`open_ends`), and their coarse cells."""
+        window = make_window(cm.shape, start, goal, cm.resolution, encoding)
+        s, g = window.to_coarse([start, goal])
+        return window, open_ends(cm.data, window, coarse_costs(cm, window), np.stack([s, g])), s, g
+
     def _windows(
         self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64]
     ) -> Iterator[tuple[Window, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]]:
@@ -332,10 +375,7 @@ class NeuralPlanner:
         tried: list[Window] = []
         last = None
         for size in self.sizes:
-            window = make_window(cm.shape, start, goal, cm.resolution, replace(self.encoding, size=size))
-            s, g = window.to_coarse([start, goal])
-            coarse = open_ends(cm.data, window, coarse_costs(cm, window), np.stack([s, g]))
-            last = (window, coarse, s, g)
+            last = window, coarse, s, g = self._prepared(cm, start, goal, replace(self.encoding, size=size))
             if window.k == 1 or _connected(coarse, s, g):
                 tried.append(window)
                 yield last
@@ -350,11 +390,51 @@ class NeuralPlanner:
         extent = float(np.abs(start - goal).max()) * cm.resolution
         for widen in sorted({extent / 2, max(extent, WIDE_MIN_M)}):
             wide = replace(self.encoding, size=self.sizes[-1], margin_m=self.encoding.margin_m + widen)
-            window = make_window(cm.shape, start, goal, cm.resolution, wide)
-            s, g = window.to_coarse([start, goal])
-            coarse = open_ends(cm.data, window, coarse_costs(cm, window), np.stack([s, g]))
+            window, coarse, s, g = self._prepared(cm, start, goal, wide)
             if _connected(coarse, s, g):
                 yield window, coarse, s, g
+
+    def _attempt(
+        self,
+        costs: NDArray[np.uint8],
+        prepared: tuple[Window, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]],
+        start: NDArray[np.int64],
+        goal: NDArray[np.int64],
+    ) -> tuple[RolloutResult, NDArray[np.int64] | None]:
+        """The rollout on one prepared window (`_prepared`) and its shortened fine path (None when
+        it failed, or when the line to a start or goal block's centre hit an obstacle: then NO_PATH)."""
+        window, coarse, s, g = prepared
+        result = self.rollout_window(static_channels(coarse), s, g)
+        if result.status is not PlanStatus.OK:
+            return result, None
+        fine = self._fine_path(costs, window, result, start, goal)
+        if fine is None:
+            return RolloutResult(result.cells, PlanStatus.NO_PATH, result.backtracks), None
+        return result, shortcut(costs, fine, self._astar.config.cost_weight)
+
+    def _refined(
+        self,
+        cm: Costmap,
+        window: Window,
+        found: tuple[RolloutResult, NDArray[np.int64]],
+        start: NDArray[np.int64],
+        goal: NDArray[np.int64],
+    ) -> tuple[RolloutResult, NDArray[np.int64]]:
+        """`found` (rollout, fine path from `window`), or the path of the next larger side when the
+        expert's step cost prefers it (`expert_cost`); planned again only when `refine` is on, k > 1
+        and the path is longer than `REFINE_RATIO` times the start-goal straight line."""
+        larger = [size for size in self.sizes if size > window.size]
+        straight = float(np.hypot(*(goal - start)))
+        if not (self.refine and window.k > 1 and larger and path_length_cells(found[1]) > REFINE_RATIO * straight):
+            return found
+        prepared = self._prepared(cm, start, goal, replace(self.encoding, size=larger[0]))
+        if prepared[0].k > 1 and not _connected(*prepared[1:]):
+            return found
+        result, fine = self._attempt(cm.data, prepared, start, goal)
+        weight = self._astar.config.cost_weight
+        if fine is None or expert_cost(cm.data, fine, weight) >= expert_cost(cm.data, found[1], weight):
+            return found
+        return result, fine
 
     @staticmethod
     def _fine_path(
@@ -397,15 +477,12 @@ class NeuralPlanner:
             if costs[cell[0], cell[1]] >= 253:
                 return PlanResult(status, message=f"{which} cell {cell.tolist()} is not traversable")
         fine, result = None, RolloutResult(np.zeros((0, 2), np.int64), PlanStatus.NO_PATH)
-        for window, coarse, s, g in self._windows(cm, start, goal):
-            result = self.rollout_window(static_channels(coarse), s, g)
-            fine = self._fine_path(costs, window, result, start, goal) if result.status is PlanStatus.OK else None
+        for prepared in self._windows(cm, start, goal):
+            result, fine = self._attempt(costs, prepared, start, goal)
             if fine is not None:
+                result, fine = self._refined(cm, prepared[0], (result, fine), start, goal)
                 break
-            if result.status is PlanStatus.OK:  # the line to a start or goal block's centre hit an obstacle
-                result = RolloutResult(result.cells, PlanStatus.NO_PATH)
         if fine is not None:
-            fine = shortcut(costs, fine, self._astar.config.cost_weight)
             return PlanResult(
                 PlanStatus.OK,
                 cells=fine,
