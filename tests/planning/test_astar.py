@@ -77,7 +77,20 @@ def test_astar_matches_reference_and_returns_valid_paths(problem):
     assert path_cost(costs, cells, cfg.cost_weight, cfg.turn_weight, cfg.unknown_cost) == pytest.approx(
         result.cost, abs=1e-9
     )
+    assert cfg.path_cost(costs, cells) == pytest.approx(result.cost, abs=1e-9)
     assert result.length_m == pytest.approx(path_length_cells(cells) * 0.05)
+
+
+def test_path_cost_is_infinite_for_a_path_the_search_could_not_return():
+    costs = np.zeros((3, 3), np.uint8)
+    costs[0, 1] = 254
+    cfg = AStarConfig(cost_weight=3.0, turn_weight=0.5)
+    assert cfg.path_cost(costs, [(1, 0), (1, 1), (2, 2)]) == pytest.approx(1 + np.sqrt(2) + 0.5)
+    assert cfg.path_cost(costs, [(0, 0), (0, 1)]) == np.inf  # into a wall
+    assert cfg.path_cost(costs, [(0, 0), (0, 2)]) == np.inf  # a jump
+    assert cfg.path_cost(costs, [(0, 0), (1, 1), (0, 2)]) == np.inf  # past the wall's corner, twice
+    assert AStarConfig(allow_corner_cutting=True).path_cost(costs, [(0, 0), (1, 1)]) < np.inf
+    assert cfg.path_cost(costs, [(2, 2)]) == 0.0
 
 
 def test_turn_penalty_prefers_fewer_turns():

@@ -71,6 +71,29 @@ class AStarConfig:
             lut[NO_INFORMATION] = 1.0 + self.cost_weight * self.unknown_cost / MAX_NON_OBSTACLE
         return lut
 
+    def path_cost(self, costs: NDArray[np.uint8], cells: ArrayLike) -> float:
+        """The cost this search minimises (module docstring) of a given path of (row, col) cells
+        on Nav2 costs `costs` [cell units]; +inf for a path it could not return: a step that is not
+        to one of the 8 neighbours, a cell it excludes, or a diagonal step past excluded cells
+        (both sides; one with `allow_corner_cutting`)."""
+        cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+        if len(cells) < 2:
+            return 0.0
+        steps = np.diff(cells, axis=0)
+        lut = self.step_multipliers()
+        multiplier = lut[costs[cells[1:, 0], cells[1:, 1]]]
+        diagonal = (steps != 0).all(axis=1)
+        if (np.abs(steps).max(axis=1) != 1).any() or (multiplier < 0).any():
+            return float("inf")
+        a, b = cells[:-1][diagonal], cells[1:][diagonal]
+        sides = (lut[costs[a[:, 0], b[:, 1]]] >= 0).astype(int) + (lut[costs[b[:, 0], a[:, 1]]] >= 0)
+        if (sides < (1 if self.allow_corner_cutting else 2)).any():
+            return float("inf")
+        heading = np.round(np.arctan2(steps[:, 0], steps[:, 1]) / (np.pi / 4)).astype(np.int64) % 8
+        turns = np.abs(np.diff(heading))
+        turning = self.turn_weight * float(np.minimum(turns, 8 - turns).sum())
+        return float((np.where(diagonal, np.sqrt(2.0), 1.0) * multiplier).sum()) + turning
+
 
 class AStarPlanner:
     """Cost-aware A* (see the module docstring). Reuses its search buffers between queries, so

@@ -90,7 +90,7 @@ def test_rollouts_never_cross_an_occupied_cell():
 
 def test_shortcut_is_never_costlier_and_stays_traversable():
     from navlearn.planning import AStarConfig, AStarPlanner, path_length_cells
-    from navlearn.planning.neural.planner import _traversable, expert_cost, shortcut
+    from navlearn.planning.neural.planner import _traversable, shortcut
 
     rng = np.random.default_rng(2)
     for seed in range(6):
@@ -104,19 +104,9 @@ def test_shortcut_is_never_costlier_and_stays_traversable():
             short = shortcut(cm.data, path.cells, w)
             assert _traversable(cm.data, short) and (np.abs(np.diff(short, axis=0)).max(axis=1) == 1).all()
             assert tuple(short[0]) == tuple(a) and tuple(short[-1]) == tuple(b)
-            assert expert_cost(cm.data, short, w) <= expert_cost(cm.data, path.cells, w) + 1e-6
+            cost = AStarConfig(cost_weight=w, turn_weight=0.0).path_cost
+            assert cost(cm.data, short) <= cost(cm.data, path.cells) + 1e-6
         assert path_length_cells(shortcut(cm.data, path.cells, 0.0)) <= path_length_cells(path.cells) + 1e-9
-
-
-def test_expert_cost_is_the_cost_a_star_minimises_without_turns():
-    from navlearn.planning import AStarConfig, AStarPlanner
-    from navlearn.planning.neural.planner import expert_cost
-
-    cm = Costmap.from_grid(generate_map("obstacle_rich", 1), robot_radius=0.105)
-    free = np.argwhere(cm.data < 253)
-    for w in (0.0, 3.0):
-        path = AStarPlanner(AStarConfig(cost_weight=w, turn_weight=0.0)).plan_cells(cm, free[0], free[-1])
-        assert path.ok and expert_cost(cm.data, path.cells, w) == pytest.approx(path.cost, rel=1e-9)
 
 
 def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Path):

@@ -4,7 +4,7 @@ shipped ONNX file. Re-recorded once, on purpose, for issue 15's second round: `o
 goal's coarse block on office_cluttered (161, 176) -> (123, 193) is opened) changed that one
 plan, same length in cells; the other 11 are unchanged. These are the plans without `refine` (its
 default; the refactor around it changed none), and with it every plan is the same or cheaper
-under the expert's step cost."""
+under the expert's cost (`AStarConfig.path_cost`)."""
 
 import json
 from pathlib import Path
@@ -14,8 +14,9 @@ import pytest
 import torch
 
 from navlearn.maps import Costmap, resolve_map
+from navlearn.planning import AStarConfig
 from navlearn.planning.neural.model import FORMAT
-from navlearn.planning.neural.planner import NeuralPlanner, expert_cost, shipped_model_path
+from navlearn.planning.neural.planner import NeuralPlanner, shipped_model_path
 
 EXPECTED = Path(__file__).resolve().parents[2] / "data" / "neural_global_expected_plans.json"
 
@@ -47,5 +48,5 @@ def test_refinement_keeps_every_recorded_plan_or_a_cheaper_one():
         assert result.status.name == e["status"], e
         if result.ok:
             costs = costmaps[e["map"]].data
-            recorded, now = expert_cost(costs, np.array(e["cells"]).reshape(-1, 2)), expert_cost(costs, result.cells)
-            assert now <= recorded + 1e-9, e
+            recorded = AStarConfig().path_cost(costs, np.array(e["cells"]).reshape(-1, 2))
+            assert AStarConfig().path_cost(costs, result.cells) <= recorded + 1e-9, e

@@ -33,7 +33,7 @@ fine path is then shortened by string pulling over traversable straight lines th
 under the expert's step cost (`shortcut`): block-centre paths at k > 1 zigzag. With `refine`
 (off by default), a path from a window with k > 1 that is longer than `REFINE_RATIO` times the
 start-goal straight line is planned again on the next larger side (finer cells), and the one
-the expert's step cost (`expert_cost`) prefers is kept: block-max resampling closes gaps
+the expert's cost (`AStarConfig.path_cost`) prefers is kept: block-max resampling closes gaps
 narrower than 2k - 1 fine cells, and the network, imitating the expert on the coarse grid,
 detours around them (issue 15: such closures held 94 % of the length excess on the validation maps).
 It is off by default because it harms the closed loop: on the demo's obstacle scenario the
@@ -239,14 +239,6 @@ def shortcut(costs: NDArray[np.uint8], cells: NDArray[np.int64], cost_weight: fl
     return shortcut_kernel(costs, np.ascontiguousarray(cells, dtype=np.int64), float(cost_weight))
 
 
-def expert_cost(costs: NDArray[np.uint8], cells: NDArray[np.int64], cost_weight: float = 3.0) -> float:
-    """The A* expert's cost (no turn term) of an 8-connected path: each step's length [cells]
-    times 1 + cost_weight * c / 252 of the cell it enters, as `shortcut` weighs steps."""
-    diagonal = (np.diff(cells, axis=0) != 0).all(axis=1)
-    entered = np.minimum(costs[cells[1:, 0], cells[1:, 1]], 252).astype(np.float64)
-    return float((np.where(diagonal, np.sqrt(2.0), 1.0) * (1.0 + cost_weight * entered / 252.0)).sum())
-
-
 class NeuralPlanner:
     """The GlobalPlanner of the neural network; returns the same PlanResult as A* (its `cost` is
     the path's length in cells: the network has no cost model)."""
@@ -285,7 +277,7 @@ class NeuralPlanner:
         on for the fast variant unless the rollout is the paper's."""
         self.refine = refine
         """A long path from a coarse window planned again on the next larger side, the cheaper
-        under the expert's step cost kept (module docstring)."""
+        under the expert's cost kept (module docstring)."""
         self.device = device
         self._astar = AStarPlanner()
 
@@ -421,7 +413,7 @@ class NeuralPlanner:
         goal: NDArray[np.int64],
     ) -> tuple[RolloutResult, NDArray[np.int64]]:
         """`found` (rollout, fine path from `window`), or the path of the next larger side when the
-        expert's step cost prefers it (`expert_cost`); planned again only when `refine` is on, k > 1
+        expert's cost prefers it (`AStarConfig.path_cost`); planned again only when `refine` is on, k > 1
         and the path is longer than `REFINE_RATIO` times the start-goal straight line."""
         larger = [size for size in self.sizes if size > window.size]
         straight = float(np.hypot(*(goal - start)))
@@ -431,8 +423,8 @@ class NeuralPlanner:
         if prepared[0].k > 1 and not _connected(*prepared[1:]):
             return found
         result, fine = self._attempt(cm.data, prepared, start, goal)
-        weight = self._astar.config.cost_weight
-        if fine is None or expert_cost(cm.data, fine, weight) >= expert_cost(cm.data, found[1], weight):
+        cost = self._astar.config.path_cost
+        if fine is None or cost(cm.data, fine) >= cost(cm.data, found[1]):
             return found
         return result, fine
 
