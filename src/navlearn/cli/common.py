@@ -87,8 +87,8 @@ def add_neural_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--refine",
         choices=["on", "off"],
-        help="neural planner: a long path from a coarse window planned again on finer cells, the cheaper under "
-        "A*'s step cost kept (default off: it harms the closed loop, BENCHMARKS.md)",
+        help="neural planner: a long path from a coarse window planned again on finer cells, the cheaper by "
+        "A*'s own cost kept (default off: it harms the closed loop, BENCHMARKS.md)",
     )
     p.add_argument(
         "--backend",

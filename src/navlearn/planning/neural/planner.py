@@ -204,6 +204,12 @@ def _connected(coarse: NDArray[np.uint8], start: NDArray[np.int64], goal: NDArra
     return bool(labels[start[0], start[1]] == labels[goal[0], goal[1]])
 
 
+def _routable(window: Window, coarse: NDArray[np.uint8], start: NDArray[np.int64], goal: NDArray[np.int64]) -> bool:
+    """Whether a prepared window (`NeuralPlanner._prepared`) can hold a route: exact (k = 1) or
+    with start and goal `_connected` on its coarse grid."""
+    return window.k == 1 or _connected(coarse, start, goal)
+
+
 def open_ends(
     costs: NDArray[np.uint8], window: Window, coarse: NDArray[np.uint8], cells: NDArray[np.int64]
 ) -> NDArray[np.uint8]:
@@ -367,13 +373,13 @@ class NeuralPlanner:
         tried: list[Window] = []
         last = None
         for size in self.sizes:
-            last = window, coarse, s, g = self._prepared(cm, start, goal, replace(self.encoding, size=size))
-            if window.k == 1 or _connected(coarse, s, g):
-                tried.append(window)
+            last = self._prepared(cm, start, goal, replace(self.encoding, size=size))
+            if _routable(*last):
+                tried.append(last[0])
                 yield last
                 if not self.escalate:
                     return
-                if window.k == 1:  # larger sides give the same exact grid
+                if last[0].k == 1:  # larger sides give the same exact grid
                     break
         if not tried and last is not None:
             yield last
@@ -415,12 +421,13 @@ class NeuralPlanner:
         """`found` (rollout, fine path from `window`), or the path of the next larger side when the
         expert's cost prefers it (`AStarConfig.path_cost`); planned again only when `refine` is on, k > 1
         and the path is longer than `REFINE_RATIO` times the start-goal straight line."""
+        if not self.refine or window.k == 1:
+            return found
         larger = [size for size in self.sizes if size > window.size]
-        straight = float(np.hypot(*(goal - start)))
-        if not (self.refine and window.k > 1 and larger and path_length_cells(found[1]) > REFINE_RATIO * straight):
+        if not larger or path_length_cells(found[1]) <= REFINE_RATIO * float(np.hypot(*(goal - start))):
             return found
         prepared = self._prepared(cm, start, goal, replace(self.encoding, size=larger[0]))
-        if prepared[0].k > 1 and not _connected(*prepared[1:]):
+        if not _routable(*prepared):
             return found
         result, fine = self._attempt(cm.data, prepared, start, goal)
         cost = self._astar.config.path_cost
