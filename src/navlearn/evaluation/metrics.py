@@ -148,7 +148,7 @@ def barn_score(success: bool, time_s: float, reference_length: float) -> float:
 def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
     """One episode's outcome and metrics: outcome, time_s (N dt), path_length_m, goal_error_m,
     reference_length_m (the first A* plan), min_clearance_m, tracking RMSE, RMS jerks, speeds,
-    command tracking, recovery cycles, re-plans, and with people the personal-space intrusion and
+    command tracking, recovery cycles, re-plans, stalls, and with people the personal-space intrusion and
     the minimum distance to them. SPL needs the shortest path: see
     `navlearn.evaluation.runner`."""
     poses, velocities, commands = record.trajectory()
@@ -171,6 +171,7 @@ def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
         "mean_cross_track_m": round(mean_cross_track_error(poses, ref), 4) if len(ref) else None,
         "command_rmse_v": round(command_v, 4), "command_rmse_w": round(command_w, 4),
         "recovery_cycles": record.modes.count("recovery"), "replans": record.replans,
+        "stalls": record.stalls,
         "mover_collision": record.mover_collision,
         "intrusion_s": round(personal_space_intrusion(people, record.dt), 4) if len(people) else None,
         "min_people_distance_m": round(float(people.min()), 4) if len(people) else None,

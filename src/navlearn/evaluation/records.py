@@ -112,6 +112,9 @@ METRICS = (
     Metric("min_people_distance_m", "Min. distance to people (m)", "m", "smallest surface-to-surface distance "
            "over the run from the footprint to a person's disc (negative: overlap), over the runs with people",
            "min_people_distance_m"),
+    Metric("stalls_mean", "Stalls per run", "-", "stalls the navigator recovered from (the robot within "
+           "NavigatorConfig.progress_radius of one spot for progress_timeout; 0 with the check off), averaged over "
+           "the runs", "stalls", in_table=False),
     Metric("global_plan_ms", "Global plan time (ms)", "ms", "median wall time of the global planner's calls in a run "
            "(the first plan and every re-plan), averaged over the runs", "global_plan_ms"),
 )  # fmt: skip
@@ -151,6 +154,8 @@ class RunResult:
     score: float
     shield_acts: int
     global_plan_ms: float | None
+    stalls: int = 0
+    """Stalls the navigator recovered from (`NavigatorConfig.progress_timeout`; 0 when off)."""
     global_plans: int = 0
     """Global planner calls in the run (the first plan and every re-plan)."""
     global_fallbacks: int = 0

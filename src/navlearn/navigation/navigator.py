@@ -17,10 +17,16 @@ Per cycle (`step`), in order, each early exit giving a zero command and naming i
    a robot, so an unmapped obstacle that blocks the route is planned around. A failed re-plan
    keeps the previous path. Paths are
    spliced to run from the robot's position to the exact goal;
-5. the local planner's command; when its candidate table (`Command.cycle`) has no valid
+5. with `progress_timeout` > 0, a stall (the robot stayed within `progress_radius` of one spot
+   for `progress_timeout` seconds, as Nav2's progress checker judges) keeps the global planner
+   off the stretch of the path just ahead (`STALL_KEEPOUT`: marked occupied for the re-planner
+   until the goal changes) and re-plans at once, so that the robot is sent another way past
+   whatever held it (a passage the local planner cannot drive, a local minimum); when no path
+   avoids the marks they are dropped. Off by default;
+6. the local planner's command; when its candidate table (`Command.cycle`) has no valid
    candidate, `on_no_valid` decides: "recover" runs the planner's own recovery (DWA: rotate in
    place toward the path), "stop" gives a zero command ("no_valid_candidate");
-6. every command passes through the robot profile's limits, NaN and inf becoming 0: "drive".
+7. every command passes through the robot profile's limits, NaN and inf becoming 0: "drive".
 
 Goals are checked before planning: off the map, in an occupied, inscribed or unknown cell of the
 costmap, or with no path, a goal is rejected with its reason.
@@ -46,6 +52,11 @@ from navlearn.planning import GlobalPlanner
 
 ON_NO_VALID = ("recover", "stop")
 MOVER_SOURCES = ("off", "lidar", "oracle")
+STALL_KEEPOUT = (0.1, 0.5)
+"""On a stall, the path is marked occupied, as wide as the robot, from this far beyond twice the
+robot's radius to this far beyond it again [m] (along the path from its point nearest the robot):
+far enough that the robot's own cell stays outside the marks' inscribed band, long and wide
+enough to close a doorway the robot could pass."""
 TIME_EPS = 1e-9
 """Slack [s] in the re-planning period, so that a clock of n * dt hits every period exactly."""
 
@@ -75,11 +86,18 @@ class NavigatorConfig:
     (what the driver hands `update_movers`: the simulator's truth, to tell tracking errors apart)."""
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     """The lidar tracker's settings (movers "lidar")."""
+    progress_timeout: float = 0.0
+    """A stall: the robot stayed within `progress_radius` of one spot this long [s] (0: never
+    checked). Nav2's SimpleProgressChecker defaults: 10 s, 0.5 m."""
+    progress_radius: float = 0.5
+    """Distance the robot must move within `progress_timeout` [m]."""
 
     def __post_init__(self) -> None:
         check_range("NavigatorConfig", "replan_period", self.replan_period, 0.0)
         check_range("NavigatorConfig", "scan_timeout", self.scan_timeout, 0.0, low_open=True)
         check_range("NavigatorConfig", "odom_timeout", self.odom_timeout, 0.0, low_open=True)
+        check_range("NavigatorConfig", "progress_timeout", self.progress_timeout, 0.0)
+        check_range("NavigatorConfig", "progress_radius", self.progress_radius, 0.0, low_open=True)
         if self.on_no_valid not in ON_NO_VALID:
             raise ConfigError(f"NavigatorConfig.on_no_valid must be one of {ON_NO_VALID}, got {self.on_no_valid!r}")
         if self.movers not in MOVER_SOURCES:
@@ -148,7 +166,13 @@ class Navigator:
         """Wall time [s] of every global planner call."""
         self.fallback_plans = 0
         """Global plans answered by the global planner's fallback (`PlanResult.fallback`)."""
+        self.stalls = 0
+        """Stalls detected (`NavigatorConfig.progress_timeout`)."""
         self._seen: NDArray[np.bool_] | None = None
+        self._keepout: NDArray[np.bool_] | None = None
+        """Cells kept from the re-planner after stalls (marked occupied), for the current goal."""
+        self._progress: tuple[NDArray[np.float64], float] | None = None
+        """Where the robot was [m] and when [s] it was last seen to move `progress_radius`."""
         self._seen_costmap: Costmap | None = None
         """The costmap of the map plus the returns seen (renewed when a return marks a new cell)."""
         self._growing: GrowingCostmap | None = None
@@ -166,6 +190,7 @@ class Navigator:
         active goal, if any, is re-planned next cycle)."""
         self.grid = grid
         self._seen = grid.occupied.copy()
+        self._keepout = np.zeros_like(self._seen)
         self.costmap = self._costmap(grid)
         self._seen_costmap = self.costmap
         self._growing = None
@@ -214,8 +239,10 @@ class Navigator:
         return ""
 
     def drop_goal(self) -> None:
-        """Forget the goal (the robot stops at the next cycle)."""
+        """Forget the goal (the robot stops at the next cycle) and the stall marks made for it."""
         self.goal, self.path, self._pending = None, None, None
+        self._progress = None
+        self._drop_keepout()
 
     def set_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
         """A new goal (x [m], y [m]) in the map frame: plan to it, or say why not. The previous goal
@@ -295,7 +322,8 @@ class Navigator:
             self._seen_costmap = self._growing.costmap()
         elif self._seen_costmap is None:
             grid, cfg = self.grid, self.config.costmap
-            known = GridMap(np.where(self._seen, OCCUPIED, grid.data).astype(np.int8), grid.resolution, grid.origin)
+            marked = self._seen if self._keepout is None else self._seen | self._keepout
+            known = GridMap(np.where(marked, OCCUPIED, grid.data).astype(np.int8), grid.resolution, grid.origin)
             if self.config.clear_scans:  # cells may be unmarked: the whole costmap again
                 self._seen_costmap = self._costmap(known)
             else:
@@ -304,14 +332,92 @@ class Navigator:
                 self._seen_costmap = self._growing.costmap(known.name)
         return self._seen_costmap
 
-    def _plan(self, goal: NDArray[np.float64]) -> NDArray[np.float64] | str:
-        """A path (N, 2) from the current position to `goal` on the map plus the returns seen,
-        handed to the local planner; or why there is none."""
+    def _drop_keepout(self) -> None:
+        """Forget the stall marks (the re-planner's costmap is built again without them)."""
+        if self._keepout is not None and self._keepout.any():
+            self._keepout[:] = False
+            self._seen_costmap, self._growing = None, None
+
+    def _stalled(self, position: NDArray[np.float64], now: float) -> bool:
+        """Whether the robot has stayed within `progress_radius` of one spot for
+        `progress_timeout` [s] (then the check starts again from here)."""
+        cfg = self.config
+        if cfg.progress_timeout <= 0:
+            return False
+        if self._progress is None or np.hypot(*(position - self._progress[0])) >= cfg.progress_radius:
+            self._progress = (position.copy(), now)
+            return False
+        if now - self._progress[1] < cfg.progress_timeout - TIME_EPS:
+            return False
+        self._progress = (position.copy(), now)
+        return True
+
+    def _keep_out_ahead(self, position: NDArray[np.float64]) -> None:
+        """Mark the cells within the robot's radius of the current path's stretch `STALL_KEEPOUT`
+        beyond twice its radius ahead of the path's point nearest `position`, stopping short of
+        the goal by the same margin."""
+        assert self.grid is not None and self._keepout is not None and self.path is not None
+        path = self.path
+        seg = np.hypot(*np.diff(path, axis=0).T)
+        along = np.concatenate([[0.0], np.cumsum(seg)])
+        here = along[int(np.argmin(np.hypot(*(path - position).T)))]
+        radius, res = self.profile.radius, self.grid.resolution
+        near, far = (2 * radius + d for d in STALL_KEEPOUT)
+        s = np.arange(here + near, min(here + far, along[-1] - near), res / 2)
+        if not len(s):
+            return
+        xy = np.stack([np.interp(s, along, path[:, 0]), np.interp(s, along, path[:, 1])], axis=1)
+        reach = np.arange(-radius, radius + res / 2, res / 2)
+        disc = np.stack(np.meshgrid(reach, reach), axis=-1).reshape(-1, 2)
+        disc = disc[np.hypot(*disc.T) <= radius]
+        cells, inside = self.grid.world_to_cell((xy[:, None] + disc[None]).reshape(-1, 2))
+        rows, cols = cells[inside, 0], cells[inside, 1]
+        self._keepout[rows, cols] = True
+        self._seen_costmap = None
+        if self._growing is not None:
+            self._growing.add(rows, cols)
+
+    def _recover_from_stall(self, position: NDArray[np.float64]) -> NDArray[np.float64] | str:
+        """Keep the re-planner off the path just ahead and plan again, from the nearest
+        traversable cell (a stalled robot is often brushing an obstacle); without the marks when
+        no path avoids them."""
+        assert self.goal is not None
+        self.stalls += 1
+        self._keep_out_ahead(position)
+        path = self._plan(self.goal, snap=True)
+        if isinstance(path, str):
+            self._drop_keepout()
+            path = self._plan(self.goal, snap=True)
+        return path
+
+    def _plan_start(self, costmap: Costmap, position: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Where to plan from [m]: the robot's position, or, when its cell is not traversable
+        (the robot brushing an obstacle, a mark's rounding to cells), the centre of the nearest
+        traversable cell within the robot's radius (Nav2's NavFn likewise clears the robot's own
+        cell before planning); the position itself when there is none."""
+        cells, inside = costmap.world_to_cell(position)
+        r, c = (int(v) for v in cells[0])
+        if not inside[0] or costmap.data[r, c] < INSCRIBED:
+            return position
+        n = int(np.ceil(self.profile.radius / costmap.resolution))
+        r0, c0 = max(r - n, 0), max(c - n, 0)
+        free = np.argwhere(costmap.data[r0 : r + n + 1, c0 : c + n + 1] < INSCRIBED) + (r0, c0)
+        if not len(free):
+            return position
+        centres = costmap.cell_to_world(free)
+        distance = np.hypot(*(centres - position).T)
+        best = int(np.argmin(distance))
+        return centres[best] if distance[best] <= self.profile.radius else position
+
+    def _plan(self, goal: NDArray[np.float64], snap: bool = False) -> NDArray[np.float64] | str:
+        """A path (N, 2) from the current position to `goal` on the map plus the returns seen
+        (with `snap`, planned from `_plan_start`), handed to the local planner; or why there is
+        none (a re-plan from a cell that is not traversable fails, and the path is kept)."""
         assert self._odom is not None
         costmap = self.seen_costmap()
         start = self._odom[0][:2]
         t0 = time.perf_counter()
-        result = self.global_planner.plan(costmap, start, goal)
+        result = self.global_planner.plan(costmap, self._plan_start(costmap, start) if snap else start, goal)
         self.plan_seconds.append(time.perf_counter() - t0)
         self.fallback_plans += result.fallback
         if not result.ok:
@@ -339,10 +445,11 @@ class Navigator:
             return Step(np.zeros(2), "goal_reached", goal=decision)
         new_plan = decision.path if decision is not None else None
         due = cfg.replan_period > 0 and now - self._planned_at >= cfg.replan_period - TIME_EPS
-        if due or self._planned_at == -np.inf:
+        stalled = self.path is not None and self._stalled(state.pose[:2], now)
+        if due or stalled or self._planned_at == -np.inf:
             if cfg.mark_scans:
                 self._mark(self._scan[0], state.pose)
-            path = self._plan(self.goal)
+            path = self._recover_from_stall(state.pose[:2]) if stalled else self._plan(self.goal)
             self._planned_at = now
             if not isinstance(path, str):
                 self.path = new_plan = path

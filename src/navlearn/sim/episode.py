@@ -66,6 +66,8 @@ class EpisodeRecord:
     chosen: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     modes: list[str] = field(default_factory=list)
     replans: int = 0
+    stalls: int = 0
+    """Stalls the navigator detected and recovered from (`NavigatorConfig.progress_timeout`)."""
     global_plans: int = 0
     """Global planner calls (the first plan and every re-plan)."""
     global_fallbacks: int = 0
@@ -438,6 +440,7 @@ class Episode:
         record.final_pose = robot.pose
         record.final_velocity = robot.velocity
         record.replans = self.navigator.replans
+        record.stalls = self.navigator.stalls
         _record_global_plans(record, self.navigator)
         record.shield_acts = self._shielded
         if rows["times"]:

@@ -1,0 +1,104 @@
+"""The progress check (`NavigatorConfig.progress_timeout`): a robot held in one spot is sent
+another way past what holds it, and a robot that moves is left alone."""
+
+import numpy as np
+import pytest
+
+from navlearn.control.base import Scan
+from navlearn.control.dwa import DWAPlanner
+from navlearn.control.kinematics import TURTLEBOT3_BURGER
+from navlearn.errors import ConfigError
+from navlearn.maps import GridMap
+from navlearn.maps.costmap import INSCRIBED
+from navlearn.navigation import Navigator, NavigatorConfig
+from navlearn.registry import make_global_planner
+
+RES = 0.05
+GOAL = (4.0, 1.5)
+NO_RETURNS = Scan(np.full(8, np.inf), np.linspace(-np.pi, np.pi, 8, endpoint=False))
+
+
+def _two_doors(wide_door: bool = True) -> GridMap:
+    """A 5 x 3 m room split by a wall at x = 2.5 m with a narrow door at y = 1.5 m (0.25 m: the
+    0.21 m Burger fits, A* takes it) and, unless `wide_door` is False, a wide one at y = 2.5-3 m."""
+    occ = np.zeros((60, 100), bool)
+    occ[:, 50] = True
+    occ[28:33, 50] = False
+    if wide_door:
+        occ[50:60, 50] = False
+    return GridMap.from_occupancy(occ, RES)
+
+
+def _held(grid: GridMap, seconds: float, timeout: float = 10.0, moving: bool = False) -> Navigator:
+    """A navigator driving to GOAL whose odometry stays at (2.1, 1.5) m in front of the narrow
+    door (or, `moving`, creeps 0.1 m/s along y) for `seconds` of 0.1 s cycles."""
+    nav = Navigator(
+        make_global_planner("astar"), DWAPlanner(), TURTLEBOT3_BURGER, NavigatorConfig(progress_timeout=timeout)
+    )
+    nav.set_map(grid)
+    nav.update_odometry([2.1, 1.5, 0.0], [0.0, 0.0], 0.0)
+    nav.update_scan(NO_RETURNS, 0.0)
+    assert nav.set_goal(GOAL, 0.0).status == "accepted"
+    for i in range(int(round(seconds / 0.1)) + 1):
+        now = i * 0.1
+        y = 1.5 + (0.01 * i if moving else 0.0)
+        nav.update_odometry([2.1, y, 0.0], [0.0, 0.0], now)
+        nav.update_scan(NO_RETURNS, now)
+        nav.step(now)
+    return nav
+
+
+def _door_y(path: np.ndarray) -> float:
+    """Where [m] a path crosses the wall (x = 2.5 m)."""
+    return float(np.interp(2.525, path[:, 0], path[:, 1]))
+
+
+def test_a_held_robot_is_sent_through_the_other_door():
+    grid = _two_doors()
+    before = _held(grid, 9.0)
+    assert before.stalls == 0 and before.path is not None and abs(_door_y(before.path) - 1.5) < 0.1
+    after = _held(grid, 10.0)
+    assert after.stalls == 1 and after.path is not None
+    assert _door_y(after.path) > 2.4  # the wide door
+    assert after._keepout is not None and after._keepout.any()
+
+
+def test_the_check_is_off_by_default_and_a_moving_robot_never_stalls():
+    grid = _two_doors()
+    off = _held(grid, 30.0, timeout=0.0)
+    creeping = _held(grid, 30.0, moving=True)  # 0.1 m/s: the 0.5 m radius in 5 s, within each 10 s
+    assert off.stalls == 0 and off.path is not None and abs(_door_y(off.path) - 1.5) < 0.1
+    assert creeping.stalls == 0
+
+
+def test_marks_that_leave_no_path_are_dropped():
+    nav = _held(_two_doors(wide_door=False), 10.0)
+    assert nav.stalls == 1 and nav.path is not None
+    assert abs(_door_y(nav.path) - 1.5) < 0.1  # the only door, planned again without the marks
+    assert nav._keepout is not None and not nav._keepout.any()
+
+
+def test_a_new_goal_forgets_the_marks():
+    nav = _held(_two_doors(), 10.0)
+    assert nav._keepout is not None and nav._keepout.any()
+    nav.set_goal(GOAL, 10.1)
+    assert not nav._keepout.any() and nav.path is not None and abs(_door_y(nav.path) - 1.5) < 0.1
+
+
+def test_a_stalled_robot_brushing_a_wall_plans_from_the_nearest_free_cell():
+    nav = _held(_two_doors(), 0.0)
+    costmap = nav.seen_costmap()
+    brushing = np.array([2.43, 1.2])  # 0.07 m from the wall's face: inside the 0.105 m inscribed band
+    cell = tuple(costmap.world_to_cell(brushing)[0][0])
+    assert costmap.data[cell] >= INSCRIBED
+    start = nav._plan_start(costmap, brushing)
+    assert costmap.data[tuple(costmap.world_to_cell(start)[0][0])] < INSCRIBED
+    assert np.hypot(*(start - brushing)) <= TURTLEBOT3_BURGER.radius
+    free = np.array([1.0, 1.0])
+    assert nav._plan_start(costmap, free) is free
+
+
+@pytest.mark.parametrize("field, value", [("progress_timeout", -1.0), ("progress_radius", 0.0)])
+def test_bad_progress_settings_are_named(field: str, value: float):
+    with pytest.raises(ConfigError, match=field):
+        NavigatorConfig(**{field: value})
