@@ -102,3 +102,13 @@ def test_a_stalled_robot_brushing_a_wall_plans_from_the_nearest_free_cell():
 def test_bad_progress_settings_are_named(field: str, value: float):
     with pytest.raises(ConfigError, match=field):
         NavigatorConfig(**{field: value})
+
+
+def test_the_ros_node_passes_its_progress_timeout_on():
+    from navlearn.ros.config import NodeConfig
+    from navlearn.ros.core import node_navigator
+
+    assert node_navigator(NodeConfig(progress_timeout=10.0)).config.progress_timeout == 10.0
+    assert node_navigator().config.progress_timeout == 0.0
+    with pytest.raises(ConfigError, match="progress_timeout"):
+        NodeConfig(progress_timeout=-1.0)

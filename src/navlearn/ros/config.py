@@ -47,6 +47,9 @@ class NodeConfig:
     """Age of the latest odometry beyond which the robot stops [s]."""
     replan_period: float = 1.0
     """Re-plan from the current pose this often [s] (0: never)."""
+    progress_timeout: float = 0.0
+    """Stall check: a robot within 0.5 m of one spot this long [s] is sent another way
+    (`NavigatorConfig.progress_timeout`; 0: off)."""
     global_planner: str = "astar"
     """A registered global planner (`navlearn.registry`: astar, neural, neural_fallback, ...) or a model file."""
     global_model: str = ""
@@ -69,6 +72,7 @@ class NodeConfig:
         check_range("NodeConfig", "scan_timeout", self.scan_timeout, 0.0, low_open=True)
         check_range("NodeConfig", "odom_timeout", self.odom_timeout, 0.0, low_open=True)
         check_range("NodeConfig", "replan_period", self.replan_period, 0.0)
+        check_range("NodeConfig", "progress_timeout", self.progress_timeout, 0.0)
         check_range("NodeConfig", "inflation_radius", self.inflation_radius, 0.0)
         check_range("NodeConfig", "cost_scaling", self.cost_scaling, 0.0)
         check_planner(GLOBAL_PLANNERS, self.global_planner)

@@ -49,6 +49,7 @@ def node_navigator(config: NodeConfig | None = None) -> Navigator:
     global_planner = make_global_planner(cfg.global_planner, cfg.global_model or None, fallback=True)
     loop = NavigatorConfig(
         replan_period=cfg.replan_period,
+        progress_timeout=cfg.progress_timeout,
         scan_timeout=cfg.scan_timeout,
         odom_timeout=cfg.odom_timeout,
         costmap=CostmapConfig(cfg.inflation_radius, cfg.cost_scaling),
