@@ -30,6 +30,12 @@ def add_parser(sub: Any) -> None:
     )
     train_global.add_argument("--bottleneck", type=int, help="fast variant: extra blocks at 1/8 resolution (default 4)")
     train_global.add_argument(
+        "--heading",
+        action="store_true",
+        default=None,
+        help="fast variant: the action head also sees the move that entered the cell",
+    )
+    train_global.add_argument(
         "--dense-cells", type=int, help="fast variant: cost-to-go-labelled cells per episode (default 256)"
     )
     train_global.add_argument("--max-steps-per-epoch", type=int, help="cap on batches per epoch (default: all)")
@@ -38,7 +44,9 @@ def add_parser(sub: Any) -> None:
     )
     train_global.add_argument("--seed", type=int, help="seed (default: the config's, 0)")
     train_global.add_argument(
-        "--init", type=Path, help="start from this checkpoint's weights (same network; fine-tuning)"
+        "--init",
+        type=Path,
+        help="start from this checkpoint's weights (same network, or the same without --heading; fine-tuning)",
     )
     train_global.set_defaults(handler=run)
     learned_cli.add_train_parsers(train_sub)
@@ -52,7 +60,9 @@ def run(args: argparse.Namespace) -> int:
 
     size = int(read_meta(args.data)["config"]["size"])
     base = load_yaml(TrainConfig, args.config) if args.config else TrainConfig()
-    model = with_overrides(base.model, variant=args.variant, width=args.width, bottleneck=args.bottleneck)
+    model = with_overrides(
+        base.model, variant=args.variant, width=args.width, bottleneck=args.bottleneck, heading=args.heading
+    )
     config = with_overrides(
         base,
         model=replace(model, size=size),

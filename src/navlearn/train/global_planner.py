@@ -23,7 +23,7 @@ from __future__ import annotations
 import csv
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -36,12 +36,12 @@ from navlearn.atomic import write_text
 from navlearn.checkpoint import load_torch
 from navlearn.config import check_range, save_yaml
 from navlearn.errors import ConfigError
-from navlearn.planning.base import PlanStatus
+from navlearn.planning.base import PlanStatus, cells_to_actions
 from navlearn.planning.neural.augment import ACTION_MAPS, remap_move_masks, transform_array, transform_cells
 from navlearn.planning.neural.cost_to_go import optimal_moves
 from navlearn.planning.neural.dataset import ExpertSplit, load_split, read_meta
 from navlearn.planning.neural.encoding import encode, one_hot, static_channels
-from navlearn.planning.neural.model import FORMAT, FastNet, ModelConfig, build_model, load_model, save_model
+from navlearn.planning.neural.model import FORMAT, NO_MOVE, FastNet, ModelConfig, build_model, load_model, save_model
 from navlearn.planning.neural.planner import rollout
 from navlearn.train.common import load_checkpoint, tensorboard_writer
 
@@ -77,7 +77,8 @@ class TrainConfig:
     max_steps_per_epoch: int | None = None
     """Cap on batches per epoch (None: the whole split)."""
     init: str | None = None
-    """A checkpoint of the same network whose weights start the run (fine-tuning; None: random)."""
+    """A checkpoint of the same network (or of the same without `heading`) whose weights start the
+    run (fine-tuning; None: random)."""
     seed: int = 0
     """Seed of the initialisation, batches and augmentation [-]."""
 
@@ -119,17 +120,30 @@ Episode = tuple[torch.Tensor, ...]
 
 class ExpertEpisodes(Dataset[Episode]):
     """Episodes of a split as (static channels (3, S, S), goal plane (S, S), expert path mask
-    (S, S), state cells (n, 2), expert actions (n,), dense cells (m, 2), their optimal-move bit
-    masks (m,)): the states are the expert path's cells but the goal and the recovery states;
+    (S, S), state cells (n, 2), expert actions (n,), the moves that entered the states (n,),
+    dense cells (m, 2), their optimal-move bit masks (m,), the moves that entered them (m,)):
+    the states are the expert path's cells but the goal (entered by the expert's previous move,
+    the first by `NO_MOVE`) and the recovery states (`NO_MOVE`: the expert plans afresh from them);
     the dense cells are up to `dense_cells` cells drawn among those with a route to the goal,
-    labelled by `cost_to_go.optimal_moves` (computed once per episode, then cached)."""
+    labelled by `cost_to_go.optimal_moves` (computed once per episode, then cached), entered by a
+    random move with `headings` (the labels hold for any: the cost-to-go has no turning term),
+    else `NO_MOVE`."""
 
-    def __init__(self, split: ExpertSplit, augment: bool, seed: int, dense_cells: int = 0, cost_weight: float = 3.0):
+    def __init__(
+        self,
+        split: ExpertSplit,
+        augment: bool,
+        seed: int,
+        dense_cells: int = 0,
+        cost_weight: float = 3.0,
+        headings: bool = False,
+    ):
         self.split = split
         self.augment = augment
         self.rng = np.random.default_rng(seed)
         self.dense_cells = dense_cells
         self.cost_weight = cost_weight
+        self.headings = headings
         self.by_episode = [np.flatnonzero(split.samples[:, 0] == e) for e in range(split.episodes)]
         self._moves: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
@@ -151,11 +165,16 @@ class ExpertEpisodes(Dataset[Episode]):
         coarse = self.split.arrays["coarse"][e]
         path = self.split.episode_path(e)
         size = coarse.shape[0]
-        states = [self.split.sample(int(i)) for i in self.by_episode[e]]
+        rows = self.by_episode[e]
+        states = [self.split.sample(int(i)) for i in rows]
         cells = np.array([st[1] for st in states], np.int64).reshape(-1, 2)
         actions = np.array([st[3] for st in states], np.int64)
+        entered = self._entered(path, self.split.samples[rows])
         dense, moves = self._dense(e, coarse, path[-1]) if self.dense_cells else (np.zeros((0, 2), np.int64),) * 2
         moves = moves.astype(np.uint8).reshape(-1)
+        dense_entered = (
+            self.rng.integers(0, NO_MOVE + 1, len(moves)) if self.headings else np.full(len(moves), NO_MOVE)
+        ).astype(np.int64)
         static: np.ndarray = static_channels(coarse)
         goal: np.ndarray = one_hot(path[-1], size)
         mask: np.ndarray = np.zeros(coarse.shape, np.float32)
@@ -164,15 +183,32 @@ class ExpertEpisodes(Dataset[Episode]):
             t = int(self.rng.integers(8))
             static, goal, mask = transform_array(static, t), transform_array(goal, t), transform_array(mask, t)
             cells, actions = transform_cells(cells, size, t), ACTION_MAPS[t, actions]
+            entered, dense_entered = _remap_entered(entered, t), _remap_entered(dense_entered, t)
             dense, moves = transform_cells(dense, size, t), remap_move_masks(moves, t)
-        arrays = (static, goal, mask, cells, actions, dense.astype(np.int64), moves)
+        arrays = (static, goal, mask, cells, actions, entered, dense.astype(np.int64), moves, dense_entered)
         return tuple(torch.from_numpy(np.ascontiguousarray(v)) for v in arrays)
+
+    @staticmethod
+    def _entered(path: np.ndarray, samples: np.ndarray) -> np.ndarray:
+        """The move into each state (samples' rows (episode, kind, index)): the expert's move from
+        path[index - 1] for path states after the first, else `NO_MOVE`."""
+        entered = np.full(len(samples), NO_MOVE, np.int64)
+        later = (samples[:, 1] == 0) & (samples[:, 2] > 0)
+        index = samples[later, 2]
+        if len(index):
+            entered[later] = cells_to_actions(path)[index - 1]
+        return entered
+
+
+def _remap_entered(entered: np.ndarray, t: int) -> np.ndarray:
+    """Entering moves after symmetry t (`NO_MOVE` stays)."""
+    return np.where(entered == NO_MOVE, NO_MOVE, ACTION_MAPS[t, np.minimum(entered, NO_MOVE - 1)])
 
 
 def collate_episodes(items: list[Episode]) -> tuple[torch.Tensor, ...]:
-    """Episodes -> (static, goal, mask) stacked; (cells, actions, episode index) and (dense
-    cells, move masks, episode index) concatenated."""
-    static, goal, mask, cells, actions, dense, moves = zip(*items, strict=True)
+    """Episodes -> (static, goal, mask) stacked; (cells, actions, entering moves, episode index)
+    and (dense cells, move masks, entering moves, episode index) concatenated."""
+    static, goal, mask, cells, actions, entered, dense, moves, dense_entered = zip(*items, strict=True)
 
     def index(parts: tuple[torch.Tensor, ...]) -> torch.Tensor:
         return torch.cat([torch.full((len(p),), i, dtype=torch.int64) for i, p in enumerate(parts)])
@@ -183,9 +219,11 @@ def collate_episodes(items: list[Episode]) -> tuple[torch.Tensor, ...]:
         torch.stack(mask),
         torch.cat(cells),
         torch.cat(actions),
+        torch.cat(entered),
         index(actions),
         torch.cat(dense),
         torch.cat(moves),
+        torch.cat(dense_entered),
         index(moves),
     )
 
@@ -203,13 +241,13 @@ def batch_loss(
         dense_loss = torch.zeros((), device=device)
     else:
         assert isinstance(model, FastNet)
-        static, goal, m, cells, a, index, dense, moves, dense_index = batch
+        static, goal, m, cells, a, entered, index, dense, moves, dense_entered, dense_index = batch
         features = model.encode(static, goal)
-        logits = model.logits_at(features, cells, index)
+        logits = model.logits_at(features, cells, index, entered)
         path = model.path_head(features)[:, 0]
         dense_loss = torch.zeros((), device=device)
         if lambda_dense > 0 and len(dense):
-            log_p = torch.log_softmax(model.logits_at(features, dense, dense_index).float(), dim=1)
+            log_p = torch.log_softmax(model.logits_at(features, dense, dense_index, dense_entered).float(), dim=1)
             optimal = ((moves[:, None].long() >> torch.arange(8, device=device)) & 1).bool()
             dense_loss = -torch.logsumexp(log_p.masked_fill(~optimal, -torch.inf), dim=1).mean()
     loss = (
@@ -227,7 +265,8 @@ def _loader(
     seed = config.seed if train else 0
     aug = config.augment and train
     if config.model.variant == "fast":
-        episodes = ExpertEpisodes(split, aug, seed, config.dense_cells if train else 0, cost_weight)
+        dense = config.dense_cells if train else 0
+        episodes = ExpertEpisodes(split, aug, seed, dense, cost_weight, config.model.heading)
         return DataLoader(
             episodes, config.episodes_per_batch, shuffle=train, generator=generator, collate_fn=collate_episodes
         )
@@ -277,9 +316,10 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     model = build_model(config.model).to(device)
     if config.init is not None:
         start_model, start_config = load_model(config.init, device)
-        if start_config != config.model:
+        if start_config != config.model and replace(start_config, heading=True) != config.model:
             raise ConfigError(f"--init {config.init} holds {start_config}, not the {config.model} being trained")
-        model.load_state_dict(start_model.state_dict())
+        # a model without `heading` starts one with it: the heading table stays zero (the same logits)
+        model.load_state_dict(start_model.state_dict(), strict=start_config.heading == config.model.heading)
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     scaler = torch.amp.GradScaler("cuda", enabled=device == "cuda")
     config_dict = json.loads(json.dumps({k: v for k, v in asdict(config).items() if k != "epochs"}))

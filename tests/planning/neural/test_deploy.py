@@ -41,6 +41,23 @@ def test_onnx_arrays_equal_torch_and_plans_are_the_same(checkpoint: Path, tmp_pa
         assert r1.status is r2.status and np.array_equal(r1.cells, r2.cells)
 
 
+def test_a_heading_model_exports_its_heading_table(tmp_path: Path):
+    from dataclasses import replace
+
+    config = replace(CONFIG, heading=True)
+    torch.manual_seed(2)
+    model = build_model(config)
+    torch.nn.init.normal_(model.heading.weight)  # type: ignore[union-attr]
+    onnx_path = export_onnx(save_model(tmp_path / "heading.pt", model, config), tmp_path / "heading.onnx")
+    static = static_channels(np.zeros((32, 32), np.uint8))
+    goal_plane = encode(static, (3, 4), (20, 25))[4]
+    onnx_arrays = OnnxFastNet(onnx_path).rollout_arrays(static, goal_plane)
+    torch_arrays = model.eval().rollout_arrays(static, goal_plane)
+    assert len(onnx_arrays) == 6 and onnx_arrays[-1].any()
+    for a, b in zip(onnx_arrays, torch_arrays, strict=True):
+        assert a.shape == b.shape and np.allclose(a, b, atol=1e-4)
+
+
 def test_bad_onnx_files_and_backends_are_named(checkpoint: Path, tmp_path: Path):
     bad = tmp_path / "bad.onnx"
     bad.write_bytes(b"not onnx")

@@ -11,11 +11,21 @@ from navlearn.planning import PlanStatus
 from navlearn.planning.base import DIRECTIONS
 from navlearn.planning.neural.dataset import generate_dataset, load_split, preset
 from navlearn.planning.neural.encoding import EncodingConfig, coarse_costs, make_window
-from navlearn.planning.neural.model import ModelConfig, build_model
+from navlearn.planning.neural.model import NO_MOVE, ModelConfig, build_model
 from navlearn.planning.neural.planner import NeuralPlanner, _connected, open_ends
 from navlearn.train.global_planner import ExpertTensors, TrainConfig, train
 
 TINY_MODEL = ModelConfig(variant="fast", size=32, width=8)
+HEADING_MODEL = replace(TINY_MODEL, heading=True)
+
+
+def _tiny(config: ModelConfig, seed: int):  # type: ignore[no-untyped-def]
+    """A random tiny network; with `heading`, a random (not the initial zero) heading table."""
+    torch.manual_seed(seed)
+    model = build_model(config).eval()
+    if config.heading:
+        torch.nn.init.normal_(model.heading.weight)  # type: ignore[union-attr]
+    return model
 
 
 @pytest.fixture(scope="module")
@@ -117,10 +127,16 @@ def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Pat
     model = build_model(TINY_MODEL).eval()
     episodes = ExpertEpisodes(split, False, 0, dense_cells=64)
     batch = collate_episodes([episodes[e] for e in (0, 1)])
-    static, goal, mask, cells, actions, index, dense, moves, dense_index = batch
+    static, goal, mask, cells, actions, entered, index, dense, moves, dense_entered, dense_index = batch
     samples = ExpertTensors(split, augment=False, seed=0)
     rows = [i for i, (e, _, _) in enumerate(split.samples) if e in (0, 1)]
     assert len(rows) == len(actions)
+    for row, move in zip(rows, entered.tolist(), strict=True):  # the expert's move into each path state
+        e, kind, i = split.samples[row]
+        path = split.episode_path(int(e))
+        expected = NO_MOVE if kind or i == 0 else DIRECTIONS.tolist().index((path[i] - path[i - 1]).tolist())
+        assert move == expected
+    assert (dense_entered == NO_MOVE).all()  # random only for a model with `heading`
     with torch.no_grad():
         x = torch.stack([samples[i][0] for i in rows])
         per_sample = model(x)[0]
@@ -140,19 +156,18 @@ def test_episode_batches_give_the_per_sample_logits_and_the_loss_falls(data: Pat
 
 
 def _numpy_head(model, static, goal_plane):  # type: ignore[no-untyped-def]
-    features, w1, b1, w2, b2 = model.rollout_arrays(static, goal_plane)
+    features, w1, b1, w2, b2, e = model.rollout_arrays(static, goal_plane)
     padded = np.pad(features, ((0, 0), (1, 1), (1, 1)))  # the head's zero padding beyond the edge
 
-    def logits(cell):  # type: ignore[no-untyped-def]
+    def logits(cell, entered=NO_MOVE):  # type: ignore[no-untyped-def]
         patch = padded[:, cell[0] : cell[0] + 3, cell[1] : cell[1] + 3].reshape(-1)
-        return w2 @ np.maximum(w1 @ patch + b1, 0.0) + b2
+        return w2 @ np.maximum(w1 @ patch + b1 + e[:, entered], 0.0) + b2
 
     return logits
 
 
 def test_head_arrays_equal_the_convolutional_action_head():
-    torch.manual_seed(3)
-    model = build_model(TINY_MODEL).eval()
+    model = _tiny(TINY_MODEL, 3)
     static, goal = torch.rand(1, 3, 32, 32), torch.zeros(1, 32, 32)
     goal[0, 5, 7] = 1
     with torch.no_grad():
@@ -163,13 +178,28 @@ def test_head_arrays_equal_the_convolutional_action_head():
         assert np.allclose(read(np.array(cell)), field[:, cell[0], cell[1]].numpy(), atol=1e-5)
 
 
+def test_the_heading_table_changes_the_logits_as_logits_at_does():
+    model = _tiny(HEADING_MODEL, 3)
+    static, goal = torch.rand(1, 3, 32, 32), torch.zeros(1, 32, 32)
+    goal[0, 5, 7] = 1
+    read = _numpy_head(model, static[0].numpy(), goal[0].numpy())
+    cells = torch.tensor([[10, 20]] * (NO_MOVE + 1))
+    with torch.no_grad():
+        torch_logits = model.logits_at(model.encode(static, goal), cells, torch.zeros(len(cells), dtype=torch.int64),
+                                       torch.arange(NO_MOVE + 1)).numpy()  # fmt: skip
+    for move in range(NO_MOVE + 1):
+        assert np.allclose(read(np.array([10, 20]), move), torch_logits[move], atol=1e-5)
+    assert not np.allclose(torch_logits[0], torch_logits[NO_MOVE])
+    assert not build_model(HEADING_MODEL).heading.weight.any()  # type: ignore[union-attr]  # zero at the start
+
+
+@pytest.mark.parametrize("config", [TINY_MODEL, HEADING_MODEL], ids=["plain", "heading"])
 @pytest.mark.parametrize("backtrack", [0, 5])
-def test_kernel_rollout_equals_the_python_loop(backtrack: int):
+def test_kernel_rollout_equals_the_python_loop(backtrack: int, config: ModelConfig):
     from navlearn.planning.neural.encoding import encode, static_channels
     from navlearn.planning.neural.planner import rollout, rollout_loop
 
-    torch.manual_seed(4)
-    model = build_model(TINY_MODEL).eval()
+    model = _tiny(config, 4)
     rng = np.random.default_rng(5)
     outcomes = set()
     for query in range(24):
@@ -199,7 +229,7 @@ def _search_in_python(logits, blocked, start, goal, budget):  # type: ignore[no-
     from navlearn.planning.neural.planner import valid_moves
 
     s = blocked.shape[0]
-    cost, parent = {tuple(start): 0.0}, {}
+    cost, parent, entered = {tuple(start): 0.0}, {}, {tuple(start): NO_MOVE}
     closed = np.zeros(blocked.shape, bool)
     frontier, expansions = [(0.0, int(start[0] * s + start[1]))], 0
     while frontier:
@@ -221,22 +251,22 @@ def _search_in_python(logits, blocked, start, goal, budget):  # type: ignore[no-
             return np.array(path[::-1]), "ok"
         if not mask.any():
             continue
-        z = np.where(mask, logits(cell), -np.inf).astype(np.float64)
+        z = np.where(mask, logits(cell, entered[tuple(cell)]), -np.inf).astype(np.float64)
         log_p = z - z.max() - np.log(np.exp(z[mask] - z.max()).sum())
         for k in np.flatnonzero(mask):
             nxt = tuple(cell + DIRECTIONS[k])
             if g - log_p[k] < cost.get(nxt, np.inf):
-                cost[nxt], parent[nxt] = g - log_p[k], tuple(cell)
+                cost[nxt], parent[nxt], entered[nxt] = g - log_p[k], tuple(cell), int(k)
                 heapq.heappush(frontier, (g - log_p[k], int(nxt[0] * s + nxt[1])))
     return None, "no_path"
 
 
-def test_policy_search_is_complete_and_follows_the_network():
+@pytest.mark.parametrize("config", [TINY_MODEL, HEADING_MODEL], ids=["plain", "heading"])
+def test_policy_search_is_complete_and_follows_the_network(config: ModelConfig):
     from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, policy_search
     from navlearn.planning.neural.encoding import encode, static_channels
 
-    torch.manual_seed(6)
-    model = build_model(TINY_MODEL).eval()
+    model = _tiny(config, 6)
     rng = np.random.default_rng(7)
     found = {OK: 0, NO_PATH: 0}
     for _ in range(30):
@@ -405,3 +435,9 @@ def test_init_starts_from_a_checkpoints_weights(data: Path, tmp_path: Path):
             tmp_path / "d",
             progress=False,
         )
+    heading = replace(tuned, model=replace(fast, heading=True), init=str(tmp_path / "a" / "last.pt"))
+    train(heading, data, tmp_path / "e", progress=False)  # a model without heading starts one with it
+    with_heading, config = load_model(tmp_path / "e" / "last.pt")
+    assert config.heading and torch.allclose(with_heading.action_head[0].weight, w0, atol=1e-6)  # type: ignore[index]
+    with pytest.raises(ConfigError, match="--init"):  # but not the other way round
+        train(replace(tuned, init=str(tmp_path / "e" / "last.pt")), data, tmp_path / "f", progress=False)

@@ -15,6 +15,8 @@ OK, NO_PATH, TIMEOUT = 0, 1, 2
 _DR = np.array([1, 1, 0, -1, -1, -1, 0, 1], np.int64)
 _DC = np.array([0, 1, 1, 1, 0, -1, -1, -1], np.int64)
 """The 8 moves in `planning.base.DIRECTIONS` order."""
+_NO_MOVE = 8
+"""The move that entered a start cell (`model.NO_MOVE`)."""
 
 
 @finite_kernel
@@ -24,6 +26,7 @@ def fast_rollout(
     b1: np.ndarray,
     w2: np.ndarray,
     b2: np.ndarray,
+    e: np.ndarray,
     blocked: np.ndarray,
     start: np.ndarray,
     goal: np.ndarray,
@@ -31,15 +34,17 @@ def fast_rollout(
     backtrack: int,
 ) -> tuple[np.ndarray, int, int]:
     """(cells (N, 2), status code, backtracks) of the masked greedy rollout of the fast variant.
-    features (C, S, S), zero beyond the window's edge; w1 (H, C * 9), b1 (H,), w2 (8, H), b2 (8,):
-    the action head; blocked (S, S) with the goal already cleared. fastmath: the head's
-    sums are vectorised (features and weights are finite), so logits may differ from numpy's in
-    the last bits."""
+    features (C, S, S), zero beyond the window's edge; w1 (H, C * 9), b1 (H,), w2 (8, H), b2 (8,), e
+    (H, 9): the action head (`FastNet.rollout_arrays`; column m of e is added to the hidden layer of
+    a cell entered by move m, the start's by `_NO_MOVE`); blocked (S, S) with the goal already
+    cleared. fastmath: the head's sums are vectorised (features and weights are finite), so logits
+    may differ from numpy's in the last bits."""
     s = blocked.shape[0]
     channels, hidden_size = features.shape[0], w1.shape[0]
     visited = np.zeros((s, s), np.bool_)
     stack = np.empty((horizon + 1, 2), np.int64)
-    stack[0, 0], stack[0, 1] = start[0], start[1]
+    entered = np.empty(horizon + 1, np.int64)
+    stack[0, 0], stack[0, 1], entered[0] = start[0], start[1], _NO_MOVE
     visited[start[0], start[1]] = True
     n, backtracks = 1, 0
     valid = np.zeros(8, np.bool_)
@@ -68,14 +73,14 @@ def fast_rollout(
             continue
         move = goal_move
         if move < 0:
-            _hidden_layer(features, w1, b1, r, c, patch, hidden)
+            _hidden_layer(features, w1, b1, e, entered[n - 1], r, c, patch, hidden)
             best = -np.inf
             for k in range(8):
                 if valid[k]:
                     logit = _logit(w2, b2, hidden, k)
                     if logit > best:
                         best, move = logit, k
-        stack[n, 0], stack[n, 1] = r + _DR[move], c + _DC[move]
+        stack[n, 0], stack[n, 1], entered[n] = r + _DR[move], c + _DC[move], move
         visited[stack[n, 0], stack[n, 1]] = True
         n += 1
     status = OK if stack[n - 1, 0] == goal[0] and stack[n - 1, 1] == goal[1] else TIMEOUT
@@ -89,6 +94,7 @@ def policy_search(
     b1: np.ndarray,
     w2: np.ndarray,
     b2: np.ndarray,
+    e: np.ndarray,
     blocked: np.ndarray,
     start: np.ndarray,
     goal: np.ndarray,
@@ -101,11 +107,13 @@ def policy_search(
     these costs, which are >= 0); a valid move onto the goal ends the search (OK), as in the
     rollout; an empty frontier is NO_PATH, `budget` expansions spent TIMEOUT (cells: the path to
     the last cell expanded). With `budget` >= S^2 the search is complete on the coarse grid: it
-    finds a path whenever the goal is reachable. Inputs as `fast_rollout`'s."""
+    finds a path whenever the goal is reachable. Inputs as `fast_rollout`'s; a cell's head reads the
+    move of its cheapest path into it."""
     s = blocked.shape[0]
     channels, hidden_size = features.shape[0], w1.shape[0]
     cost = np.full(s * s, np.inf)
     parent = np.full(s * s, -1, np.int64)
+    entered = np.full(s * s, _NO_MOVE, np.int64)
     closed = np.zeros(s * s, np.bool_)
     patch = np.empty(channels * 9, np.float32)
     hidden = np.empty(hidden_size, np.float32)
@@ -143,7 +151,7 @@ def policy_search(
             parent[last] = cell
             code = OK
             break
-        _hidden_layer(features, w1, b1, r, c, patch, hidden)
+        _hidden_layer(features, w1, b1, e, entered[cell], r, c, patch, hidden)
         for k in range(8):
             if valid[k]:
                 logits[k] = _logit(w2, b2, hidden, k)
@@ -157,7 +165,7 @@ def policy_search(
                 nxt = (r + _DR[k]) * s + c + _DC[k]
                 step = g + top + np.log(total) - logits[k]  # g - log softmax
                 if step < cost[nxt]:
-                    cost[nxt], parent[nxt] = step, cell
+                    cost[nxt], parent[nxt], entered[nxt] = step, cell, k
                     heapq.heappush(frontier, (step, nxt))
     n = 1
     cell = last
@@ -174,12 +182,21 @@ def policy_search(
 
 @inline_kernel
 def _hidden_layer(
-    features: np.ndarray, w1: np.ndarray, b1: np.ndarray, r: int, c: int, patch: np.ndarray, hidden: np.ndarray
+    features: np.ndarray,
+    w1: np.ndarray,
+    b1: np.ndarray,
+    e: np.ndarray,
+    move: int,
+    r: int,
+    c: int,
+    patch: np.ndarray,
+    hidden: np.ndarray,
 ) -> None:
-    """The action head's hidden layer at cell (r, c) into `hidden`: relu(w1 patch + b1)."""
+    """The action head's hidden layer at cell (r, c), entered by `move`, into `hidden`:
+    relu(w1 patch + b1 + e[:, move])."""
     _head_input(features, r, c, patch)
     for h in range(w1.shape[0]):
-        acc = b1[h]
+        acc = b1[h] + e[h, move]
         for i in range(w1.shape[1]):
             acc += w1[h, i] * patch[i]
         hidden[h] = max(acc, np.float32(0.0))

@@ -1,12 +1,13 @@
 """ONNX export of the fast variant and its onnxruntime inference path.
 
-The exported graph takes the static channels (1, 3, S, S) and the goal plane (1, S, S) (any S,
-as the network is fully convolutional) and
-returns the encoder's features (1, w, S, S) and the action head's weights (w1 (H, w * 9), b1,
-w2 (8, H), b2), so one `.onnx` file is all a rollout needs: onnxruntime runs the encoder and the
-numba kernel runs the rollout, as with torch (`planner.rollout`). The model config travels in the
-file's metadata. On the 2-core CPU the encoder is several times faster in onnxruntime than in
-torch (BENCHMARKS.md). The exporter is torch's (torch.export-based, needs onnxscript).
+The exported graph takes the static channels (1, 3, S, S) and the goal plane (1, S, S) (any S, as
+the network is fully convolutional) and returns the encoder's features (1, w, S, S) and the action
+head's weights (w1 (H, w * 9), b1, w2 (8, H), b2, and the entering moves' table e (H, 9), zero
+without `ModelConfig.heading`; files exported before it have no e and read as zero), so one `.onnx`
+file is all a rollout needs: onnxruntime runs the encoder and the numba kernel runs the rollout, as
+with torch (`planner.rollout`). The model config travels in the file's metadata. On the 2-core CPU
+the encoder is several times faster in onnxruntime than in torch (BENCHMARKS.md). The exporter is
+torch's (torch.export-based, needs onnxscript).
 """
 
 from __future__ import annotations
@@ -26,9 +27,9 @@ from navlearn.atomic import atomic_path
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.onnx_session import cpu_session, quiet_export
 from navlearn.paths import check_output
-from navlearn.planning.neural.model import FastNet, ModelConfig, load_model
+from navlearn.planning.neural.model import NO_MOVE, FastNet, ModelConfig, load_model
 
-OUTPUTS = ("features", "w1", "b1", "w2", "b2")
+OUTPUTS = ("features", "w1", "b1", "w2", "b2", "e")
 
 
 class _Exported(nn.Module):
@@ -48,6 +49,7 @@ class _Exported(nn.Module):
             conv1.bias,
             conv2.weight.reshape(conv2.out_channels, -1),
             conv2.bias,
+            self.model.heading_table(),
         )
 
 
@@ -93,6 +95,10 @@ class OnnxFastNet:
             self.session = cpu_session(path, threads)
             meta = self.session.get_modelmeta().custom_metadata_map
             self.config = ModelConfig(**json.loads(meta["navlearn_model_config"]))
+            names = {o.name for o in self.session.get_outputs()}
+            if not set(OUTPUTS[:-1]) <= names:
+                raise NavlearnError(f"{path}: not a navlearn ONNX model (its outputs are {sorted(names)})")
+            self._outputs = [name for name in OUTPUTS if name in names]
         except NavlearnError:
             raise
         except Exception as exc:  # not an ONNX file, or not one of ours
@@ -103,8 +109,8 @@ class OnnxFastNet:
         return OnnxFastNet, (str(self.path), self.threads)
 
     def rollout_arrays(self, static: NDArray[np.float32], goal_plane: NDArray[np.float32]) -> tuple[Any, ...]:
-        """(features (w, S, S), w1, b1, w2, b2) for `_kernels.fast_rollout`."""
-        features, w1, b1, w2, b2 = self.session.run(
-            list(OUTPUTS), {"static": static[None].astype(np.float32), "goal": goal_plane[None].astype(np.float32)}
+        """(features (w, S, S), w1, b1, w2, b2, e) for `_kernels.fast_rollout`."""
+        features, w1, b1, w2, b2, *e = self.session.run(
+            self._outputs, {"static": static[None].astype(np.float32), "goal": goal_plane[None].astype(np.float32)}
         )
-        return features[0], w1, b1, w2, b2
+        return features[0], w1, b1, w2, b2, e[0] if e else np.zeros((len(b1), NO_MOVE + 1), np.float32)

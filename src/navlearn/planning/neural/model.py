@@ -8,13 +8,15 @@ path-mask logits (B, S, S)); the path head is the auxiliary output used only in 
   transposed-convolution decoder back to S x S). Planning runs the whole network at every step.
 - `FastNet`, for CPU deployment: the encoder sees only what is fixed during a query (occupancy,
   cost, unknown and two goal-offset planes (goal - cell) / S) and keeps full resolution (a small
-  U-Net); it runs once per query. The action head is a small MLP over the 3 x 3 feature patch of
-  a cell, stored as convolutions (3 x 3, then 1 x 1) and applied only at the cells asked for:
-  in torch for training (`logits_at`), in a numba kernel during a rollout (`rollout_arrays`). The position
-  channel only says which cell to read. Since nothing but the read-out depends on the current
-  cell, training encodes each episode once and reads all its states
-  (`navlearn.train.global_planner`), and the path head's target is the episode's whole expert
-  path. Same training script, same loss formula.
+  U-Net); it runs once per query. The action head is a small MLP over the 3 x 3 feature patch of a
+  cell, stored as convolutions (3 x 3, then 1 x 1) and applied only at the cells asked for: in torch
+  for training (`logits_at`), in a numba kernel during a rollout (`rollout_arrays`). The position
+  channel only says which cell to read. With `heading`, the head's hidden layer also adds a learnt
+  vector of the move that entered the cell (8 moves, or `NO_MOVE` at a rollout's first cell): the A*
+  expert's turning penalty makes its next move depend on that move, which no map channel shows.
+  Since nothing but the read-out depends on the current cell, training encodes each episode once and
+  reads all its states (`navlearn.train.global_planner`), and the path head's target is the
+  episode's whole expert path. Same training script, same loss formula.
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ from navlearn.config import check_range
 from navlearn.errors import ConfigError, InputError
 
 VARIANTS = ("paper", "fast")
+NO_MOVE = 8
+"""The `heading` input of a cell no move entered (a rollout's start)."""
 FORMAT = "navlearn-neural-global-v1"
 """Checkpoint format: {"format": FORMAT, "model_config": ModelConfig fields, "state_dict": the
 network's tensors, "metrics": numbers} (+ the training state in a run's last.pt)."""
@@ -52,6 +56,8 @@ class ModelConfig:
     bottleneck: int = 4
     """Fast variant: extra 3 x 3 blocks at 1/8 resolution (cheap; they widen the receptive field
     to the whole window, which dead-end corridors need)."""
+    heading: bool = False
+    """Fast variant: the action head also sees the move that entered the cell (module docstring)."""
 
     def __post_init__(self) -> None:
         if self.variant not in VARIANTS:
@@ -61,6 +67,8 @@ class ModelConfig:
         check_range("ModelConfig", "bottleneck", self.bottleneck, 0, 64)
         if self.size % 8:
             raise ConfigError(f"ModelConfig.size must be a multiple of 8, got {self.size}")
+        if self.heading and self.variant != "fast":
+            raise ConfigError("ModelConfig.heading needs the fast variant")
 
 
 def _block(cin: int, cout: int, stride: int = 1) -> nn.Sequential:
@@ -122,6 +130,11 @@ class FastNet(nn.Module):
         self.up1 = _block(2 * w, w)
         self.action_head = nn.Sequential(nn.Conv2d(w, 128, 3, padding=1), nn.ReLU(inplace=True), nn.Conv2d(128, 8, 1))
         self.path_head = nn.Conv2d(w, 1, 1)
+        self.heading = nn.Embedding(NO_MOVE + 1, 128) if config.heading else None
+        """With `ModelConfig.heading`: the entering move's vector added to the head's hidden layer
+        (zero at the start, so a fine-tune from a model without it begins as that model)."""
+        if self.heading is not None:
+            nn.init.zeros_(self.heading.weight)
 
     def encode(self, static: Tensor, goal_plane: Tensor) -> Tensor:
         """Features (B, w, S, S) from static channels (B, 3, S, S) and goal planes (B, S, S)."""
@@ -134,10 +147,13 @@ class FastNet(nn.Module):
         u2 = self.up2(torch.cat([F.interpolate(u3, size=d2.shape[-2:]), d2], dim=1))
         return self.up1(torch.cat([F.interpolate(u2, size=d1.shape[-2:]), d1], dim=1))
 
-    def logits_at(self, features: Tensor, cells: Tensor, batch: Tensor | None = None) -> Tensor:
+    def logits_at(
+        self, features: Tensor, cells: Tensor, batch: Tensor | None = None, entered: Tensor | None = None
+    ) -> Tensor:
         """Action logits (N, 8) at cells (N, 2) [row, col] of the features (B, w, S, S) of samples
         `batch` (N,) (default: cell i of sample i): the action head on each cell's 3 x 3 patch
-        (zero padding at the border, as the convolution's)."""
+        (zero padding at the border, as the convolution's), with `heading` plus the vector of the
+        move that entered each cell (`entered` (N,), default `NO_MOVE`)."""
         b = torch.arange(features.shape[0], device=features.device) if batch is None else batch
         padded = F.pad(features, (1, 1, 1, 1))
         rows = cells[:, 0, None] + torch.arange(3, device=cells.device)  # (N, 3) padded rows
@@ -147,15 +163,28 @@ class FastNet(nn.Module):
         assert isinstance(conv1, nn.Conv2d) and isinstance(conv2, nn.Conv2d)
         flat = patches.permute(0, 3, 1, 2).reshape(len(b), -1)  # (N, w * 9), the weights' order
         hidden = F.linear(flat, conv1.weight.reshape(conv1.out_channels, -1), conv1.bias)
+        if self.heading is not None:
+            moves = torch.full((len(b),), NO_MOVE, device=cells.device) if entered is None else entered
+            hidden = hidden + self.heading(moves)
         return F.linear(F.relu(hidden), conv2.weight[:, :, 0, 0], conv2.bias)
+
+    def heading_table(self) -> Tensor:
+        """(H, NO_MOVE + 1): column m the hidden layer's addition after move m (zeros without
+        `heading`)."""
+        conv1 = self.action_head[0]
+        assert isinstance(conv1, nn.Conv2d)
+        if self.heading is None:
+            return torch.zeros(conv1.out_channels, NO_MOVE + 1, device=conv1.weight.device)
+        return self.heading.weight.t()
 
     @torch.no_grad()
     def rollout_arrays(
         self, static: NDArray[np.float32], goal_plane: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], ...]:
         """numpy inputs of `_kernels.fast_rollout` from one query's static channels (3, S, S) and
-        goal plane (S, S): the features (w, S, S), then the action head as w1 (H, w * 9), b1 (H,), w2 (8, H), b2 (8,):
-        logits = w2 relu(w1 patch + b1) + b2 over a cell's 3 x 3 patch."""
+        goal plane (S, S): the features (w, S, S), then the action head as w1 (H, w * 9), b1 (H,), w2 (8, H), b2 (8,),
+        e (H, 9): logits = w2 relu(w1 patch + b1 + e[:, m]) + b2 over a cell's 3 x 3 patch, m the
+        move that entered it (`heading_table`)."""
         device = next(self.parameters()).device
         features = self.encode(torch.from_numpy(static[None]).to(device), torch.from_numpy(goal_plane[None]).to(device))
         conv1, conv2 = self.action_head[0], self.action_head[2]
@@ -171,6 +200,7 @@ class FastNet(nn.Module):
             arr(conv1.bias, (-1,)),
             arr(conv2.weight, (conv2.out_channels, -1)),
             arr(conv2.bias, (-1,)),
+            arr(self.heading_table(), (conv1.out_channels, NO_MOVE + 1)),
         )
 
     def forward(self, x: Tensor) -> tuple[Tensor, Tensor]:

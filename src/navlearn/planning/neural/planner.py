@@ -73,7 +73,7 @@ from navlearn.planning.neural.encoding import (
     static_channels,
     to_fine_path,
 )
-from navlearn.planning.neural.model import FastNet, PaperNet, load_model
+from navlearn.planning.neural.model import NO_MOVE, FastNet, PaperNet, load_model
 
 FALLBACK_MESSAGE = "neural rollout failed; A* fallback"
 BACKENDS = ("auto", "torch", "onnx")
@@ -144,16 +144,16 @@ def rollout(
     blocked = static[0] > 0
     blocked[goal[0], goal[1]] = False  # the goal's fine cell is traversable even if its block is not
     if isinstance(model, FastNet | OnnxFastNet):
-        features, w1, b1, w2, b2 = model.rollout_arrays(static, encode(static, start, goal)[4])
-        cells, code, backtracks = fast_rollout(features, w1, b1, w2, b2, blocked, start, goal, horizon, backtrack)
+        features, w1, b1, w2, b2, e = model.rollout_arrays(static, encode(static, start, goal)[4])
+        cells, code, backtracks = fast_rollout(features, w1, b1, w2, b2, e, blocked, start, goal, horizon, backtrack)
         if search and code != OK:
-            cells, code, _ = policy_search(features, w1, b1, w2, b2, blocked, start, goal, blocked.size)
+            cells, code, _ = policy_search(features, w1, b1, w2, b2, e, blocked, start, goal, blocked.size)
         return RolloutResult(cells, _STATUS[code], backtracks)
     if search:
         raise ConfigError(SEARCH_NEEDS_FAST)
 
-    def logits(cell: NDArray[np.int64]) -> NDArray[np.float32]:
-        x = torch.from_numpy(encode(static, cell, goal)[None]).to(device)
+    def logits(cell: NDArray[np.int64], entered: int) -> NDArray[np.float32]:
+        x = torch.from_numpy(encode(static, cell, goal)[None]).to(device)  # the paper's input: no heading
         return model(x)[0][0].float().cpu().numpy()
 
     return rollout_loop(logits, blocked, start, goal, horizon, backtrack)
@@ -163,16 +163,17 @@ _STATUS = {OK: PlanStatus.OK, NO_PATH: PlanStatus.NO_PATH, TIMEOUT: PlanStatus.T
 
 
 def rollout_loop(
-    logits: Callable[[NDArray[np.int64]], NDArray[np.float32]],
+    logits: Callable[[NDArray[np.int64], int], NDArray[np.float32]],
     blocked: NDArray[np.bool_],
     start: NDArray[np.int64],
     goal: NDArray[np.int64],
     horizon: int,
     backtrack: int = 0,
 ) -> RolloutResult:
-    """The rollout of `rollout` in Python, with the network behind `logits(cell) -> (8,)`."""
+    """The rollout of `rollout` in Python, with the network behind `logits(cell, entered) -> (8,)`
+    (`entered`: the move into the cell, `NO_MOVE` at the start)."""
     visited = np.zeros(blocked.shape, bool)
-    stack = [start.copy()]
+    stack, entered = [start.copy()], [NO_MOVE]
     visited[start[0], start[1]] = True
     backtracks = 0
     for _ in range(horizon):
@@ -184,13 +185,16 @@ def rollout_loop(
             if backtracks >= backtrack or len(stack) == 1:
                 return RolloutResult(np.array(stack), PlanStatus.NO_PATH, backtracks)
             stack.pop()
+            entered.pop()
             backtracks += 1
             continue
         to_goal = np.flatnonzero((goal - cell == DIRECTIONS).all(axis=1) & mask)
-        move = int(to_goal[0]) if len(to_goal) else int(np.argmax(np.where(mask, logits(cell), -np.inf)))
+        best = int(np.argmax(np.where(mask, logits(cell, entered[-1]), -np.inf))) if not len(to_goal) else -1
+        move = int(to_goal[0]) if len(to_goal) else best
         step = cell + DIRECTIONS[move]
         visited[step[0], step[1]] = True
         stack.append(step)
+        entered.append(move)
     status = PlanStatus.OK if tuple(stack[-1]) == tuple(goal) else PlanStatus.TIMEOUT
     return RolloutResult(np.array(stack), status, backtracks)
 
