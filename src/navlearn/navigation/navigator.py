@@ -20,9 +20,10 @@ Per cycle (`step`), in order, each early exit giving a zero command and naming i
 5. with `progress_timeout` > 0, a stall (the robot stayed within `progress_radius` of one spot
    for `progress_timeout` seconds, as Nav2's progress checker judges) keeps the global planner
    off the stretch of the path just ahead (`STALL_KEEPOUT`: marked occupied for the re-planner
-   until the goal changes) and re-plans at once, so that the robot is sent another way past
-   whatever held it (a passage the local planner cannot drive, a local minimum); when no path
-   avoids the marks they are dropped. Off by default;
+   until the goal changes) and re-plans at once, from the nearest traversable cell when the
+   robot's own is not, so that the robot is sent another way past whatever held it (a passage
+   the local planner cannot drive, a local minimum); when no path avoids the marks they are
+   dropped. Off by default;
 6. the local planner's command; when its candidate table (`Command.cycle`) has no valid
    candidate, `on_no_valid` decides: "recover" runs the planner's own recovery (DWA: rotate in
    place toward the path), "stop" gives a zero command ("no_valid_candidate");

@@ -189,8 +189,7 @@ def rollout_loop(
             backtracks += 1
             continue
         to_goal = np.flatnonzero((goal - cell == DIRECTIONS).all(axis=1) & mask)
-        best = int(np.argmax(np.where(mask, logits(cell, entered[-1]), -np.inf))) if not len(to_goal) else -1
-        move = int(to_goal[0]) if len(to_goal) else best
+        move = int(to_goal[0]) if len(to_goal) else int(np.argmax(np.where(mask, logits(cell, entered[-1]), -np.inf)))
         step = cell + DIRECTIONS[move]
         visited[step[0], step[1]] = True
         stack.append(step)
