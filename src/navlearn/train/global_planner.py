@@ -122,8 +122,9 @@ class ExpertEpisodes(Dataset[Episode]):
     """Episodes of a split as (static channels (3, S, S), goal plane (S, S), expert path mask
     (S, S), state cells (n, 2), expert actions (n,), the moves that entered the states (n,),
     dense cells (m, 2), their optimal-move bit masks (m,), the moves that entered them (m,)):
-    the states are the expert path's cells but the goal (entered by the expert's previous move,
-    the first by `NO_MOVE`) and the recovery states (`NO_MOVE`: the expert plans afresh from them);
+    the states are the expert path's cells but the goal, each entered by the expert's previous
+    move (the first by `NO_MOVE`), and the recovery states (`NO_MOVE`: the expert plans afresh
+    from them);
     the dense cells are up to `dense_cells` cells drawn among those with a route to the goal,
     labelled by `cost_to_go.optimal_moves` (computed once per episode, then cached), entered by a
     random move with `headings` (the labels hold for any: the cost-to-go has no turning term),
