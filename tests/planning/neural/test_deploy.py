@@ -65,6 +65,24 @@ def test_bad_onnx_files_and_backends_are_named(checkpoint: Path, tmp_path: Path)
         OnnxFastNet(bad)
     with pytest.raises(NavlearnError, match="not found"):
         OnnxFastNet(tmp_path / "missing.onnx")
+    import json
+    from dataclasses import asdict
+
+    import onnx
+    from onnx import TensorProto, helper
+
+    graph = helper.make_graph(  # a valid ONNX file with our metadata but not our outputs
+        [helper.make_node("Identity", ["static"], ["features"])],
+        "other",
+        [helper.make_tensor_value_info("static", TensorProto.FLOAT, [1, 3, 8, 8])],
+        [helper.make_tensor_value_info("features", TensorProto.FLOAT, [1, 3, 8, 8])],
+    )
+    other = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)])
+    entry = other.metadata_props.add()
+    entry.key, entry.value = "navlearn_model_config", json.dumps(asdict(CONFIG))
+    onnx.save(other, str(tmp_path / "other.onnx"))
+    with pytest.raises(NavlearnError, match="its outputs are"):
+        OnnxFastNet(tmp_path / "other.onnx")
     with pytest.raises(NavlearnError, match="needs a .onnx"):
         NeuralPlanner.from_checkpoint(checkpoint, backend="onnx")
     with pytest.raises(NavlearnError, match="backend must be"):
