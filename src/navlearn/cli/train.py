@@ -38,6 +38,11 @@ def add_parser(sub: Any) -> None:
     train_global.add_argument(
         "--dense-cells", type=int, help="fast variant: cost-to-go-labelled cells per episode (default 256)"
     )
+    train_global.add_argument(
+        "--rollout-states",
+        type=int,
+        help="fast variant: per episode and epoch, cells of the model's own rollout taught (default 0)",
+    )
     train_global.add_argument("--max-steps-per-epoch", type=int, help="cap on batches per epoch (default: all)")
     train_global.add_argument(
         "--rollout-episodes", type=int, help="validation episodes rolled out per epoch (default 50)"
@@ -72,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
         lr=args.lr,
         cosine=args.cosine,
         dense_cells=args.dense_cells,
+        rollout_states=args.rollout_states,
         rollout_episodes=args.rollout_episodes,
         max_steps_per_epoch=args.max_steps_per_epoch,
         seed=args.seed,

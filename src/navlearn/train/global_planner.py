@@ -9,7 +9,9 @@ the cross-entropy averaged over all their states (expert path and recovery state
 mask being the episode's whole expert path (`ExpertEpisodes`); and, beyond the paper, it is also
 taught at `dense_cells` cells per episode off the path, with lambda_dense x -log P(an optimal
 move) from the expert's cost-to-go (`cost_to_go`), so the compounding errors of a rollout that
-leaves the path meet trained states. Validation loss is the paper's loss (no dense term) for
+leaves the path meet trained states; with `rollout_states`, also at the cells the model's own
+rollout visited at the start of the epoch, entered by its own moves (DAgger-style: the states a
+drifting rollout visits, labelled by the expert). Validation loss is the paper's loss (no dense term) for
 both variants. Every epoch: train and validation loss, validation action accuracy, and the
 rollout success rate on validation episodes (masked greedy rollout from the episode's start);
 metrics.csv; an atomic checkpoint (last.pt), and best.pt chosen by rollout success rate (the
@@ -70,6 +72,10 @@ class TrainConfig:
     """Fast variant: cells per episode also taught their optimal moves (`cost_to_go`; 0: off)."""
     lambda_dense: float = 1.0
     """Weight of that dense loss."""
+    rollout_states: int = 0
+    """Fast variant: at each epoch's start the model rolls out every training episode (the
+    paper's rollout), and up to this many of the cells it visited per episode join the dense
+    cells, entered by its own moves (0: off)."""
     augment: bool = True
     """Random symmetry of the square per sample."""
     rollout_episodes: int = 50
@@ -90,6 +96,9 @@ class TrainConfig:
         check_range("TrainConfig", "lambda_path", self.lambda_path, 0.0)
         check_range("TrainConfig", "dense_cells", self.dense_cells, 0, 1_000_000)
         check_range("TrainConfig", "lambda_dense", self.lambda_dense, 0.0)
+        check_range("TrainConfig", "rollout_states", self.rollout_states, 0, 1_000_000)
+        if self.rollout_states and self.model.variant != "fast":
+            raise ConfigError("TrainConfig.rollout_states needs the fast variant")
         check_range("TrainConfig", "weight_decay", self.weight_decay, 0.0)
 
 
@@ -128,7 +137,8 @@ class ExpertEpisodes(Dataset[Episode]):
     the dense cells are up to `dense_cells` cells drawn among those with a route to the goal,
     labelled by `cost_to_go.optimal_moves` (computed once per episode, then cached), entered by a
     random move with `headings` (the labels hold for any: the cost-to-go has no turning term),
-    else `NO_MOVE`."""
+    else `NO_MOVE`, and up to `rollout_states` of the cells in `visited` (`visit_rollouts`) with
+    the moves that entered them."""
 
     def __init__(
         self,
@@ -138,6 +148,7 @@ class ExpertEpisodes(Dataset[Episode]):
         dense_cells: int = 0,
         cost_weight: float = 3.0,
         headings: bool = False,
+        rollout_states: int = 0,
     ):
         self.split = split
         self.augment = augment
@@ -145,18 +156,26 @@ class ExpertEpisodes(Dataset[Episode]):
         self.dense_cells = dense_cells
         self.cost_weight = cost_weight
         self.headings = headings
+        self.rollout_states = rollout_states
         self.by_episode = [np.flatnonzero(split.samples[:, 0] == e) for e in range(split.episodes)]
-        self._moves: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._moves: dict[int, np.ndarray] = {}
+        self.visited: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        """Per episode: the cells (n, 2) a rollout of the model visited and the moves (n,) that
+        entered them (`visit_rollouts`)."""
 
     def __len__(self) -> int:
         return self.split.episodes
 
-    def _dense(self, e: int, coarse: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _optimal(self, e: int, coarse: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """The episode's optimal-move masks (S, S) (`cost_to_go.optimal_moves`, cached)."""
         if e not in self._moves:
-            moves = optimal_moves(coarse, goal, self.cost_weight)
-            cells = np.argwhere(moves > 0)
-            self._moves[e] = (cells, moves[cells[:, 0], cells[:, 1]])
-        cells, masks = self._moves[e]
+            self._moves[e] = optimal_moves(coarse, goal, self.cost_weight)
+        return self._moves[e]
+
+    def _dense(self, e: int, coarse: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        grid = self._optimal(e, coarse, goal)
+        cells = np.argwhere(grid > 0)
+        masks = grid[cells[:, 0], cells[:, 1]]
         if len(cells) > self.dense_cells:
             pick = self.rng.choice(len(cells), self.dense_cells, replace=False)
             cells, masks = cells[pick], masks[pick]
@@ -176,6 +195,11 @@ class ExpertEpisodes(Dataset[Episode]):
         dense_entered = (
             self.rng.integers(0, NO_MOVE + 1, len(moves)) if self.headings else np.full(len(moves), NO_MOVE)
         ).astype(np.int64)
+        if self.rollout_states and e in self.visited:
+            seen, seen_entered = self._visited_states(e, coarse, path[-1])
+            dense = np.concatenate([dense.reshape(-1, 2), seen])
+            moves = np.concatenate([moves, self._optimal(e, coarse, path[-1])[seen[:, 0], seen[:, 1]]])
+            dense_entered = np.concatenate([dense_entered, seen_entered])
         static: np.ndarray = static_channels(coarse)
         goal: np.ndarray = one_hot(path[-1], size)
         mask: np.ndarray = np.zeros(coarse.shape, np.float32)
@@ -188,6 +212,16 @@ class ExpertEpisodes(Dataset[Episode]):
             dense, moves = transform_cells(dense, size, t), remap_move_masks(moves, t)
         arrays = (static, goal, mask, cells, actions, entered, dense.astype(np.int64), moves, dense_entered)
         return tuple(torch.from_numpy(np.ascontiguousarray(v)) for v in arrays)
+
+    def _visited_states(self, e: int, coarse: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Up to `rollout_states` of the episode's visited cells that have an optimal move, and
+        the moves that entered them."""
+        cells, entered = self.visited[e]
+        grid = self._optimal(e, coarse, goal)
+        keep = np.flatnonzero(grid[cells[:, 0], cells[:, 1]] > 0)
+        if len(keep) > self.rollout_states:
+            keep = self.rng.choice(keep, self.rollout_states, replace=False)
+        return cells[keep], entered[keep]
 
     @staticmethod
     def _entered(path: np.ndarray, samples: np.ndarray) -> np.ndarray:
@@ -267,7 +301,8 @@ def _loader(
     aug = config.augment and train
     if config.model.variant == "fast":
         dense = config.dense_cells if train else 0
-        episodes = ExpertEpisodes(split, aug, seed, dense, cost_weight, config.model.heading)
+        visits = config.rollout_states if train else 0
+        episodes = ExpertEpisodes(split, aug, seed, dense, cost_weight, config.model.heading, visits)
         return DataLoader(
             episodes, config.episodes_per_batch, shuffle=train, generator=generator, collate_fn=collate_episodes
         )
@@ -287,6 +322,23 @@ def _evaluate(model: nn.Module, loader: DataLoader[Any], lambda_path: float, dev
             loss, count, right = batch_loss(model, batch, lambda_path, device)
             total, correct, n, batches = total + float(loss), correct + right, n + count, batches + 1
     return total / max(batches, 1), correct / max(n, 1)
+
+
+@torch.no_grad()
+def visit_rollouts(model: FastNet, episodes: ExpertEpisodes, device: str) -> None:
+    """Roll the model out (the paper's rollout) on every episode of `episodes` from its expert
+    path's start and keep, per episode, the cells visited before the goal and the moves that
+    entered them (`ExpertEpisodes.visited`)."""
+    model.eval()
+    split = episodes.split
+    for e in range(split.episodes):
+        path = split.episode_path(e)
+        static = static_channels(split.arrays["coarse"][e])
+        cells = rollout(model, static, path[0], path[-1], 4 * static.shape[-1], device).cells
+        entered = np.concatenate([[NO_MOVE], cells_to_actions(cells)])
+        reached = (cells[-1] == path[-1]).all()
+        n = len(cells) - 1 if reached else len(cells)
+        episodes.visited[e] = (cells[:n].copy(), entered[:n].astype(np.int64))
 
 
 def rollout_success(model: nn.Module, split: ExpertSplit, episodes: int, device: str) -> float:
@@ -346,6 +398,9 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
         with open(metrics_path, "w", newline="") as fh:
             csv.writer(fh).writerow(fields)
     for epoch in range(start_epoch, config.epochs):
+        if config.rollout_states:
+            assert isinstance(model, FastNet) and isinstance(train_loader.dataset, ExpertEpisodes)
+            visit_rollouts(model, train_loader.dataset, device)
         model.train()
         total, n = 0.0, 0
         bar = tqdm(train_loader, desc=f"epoch {epoch}", unit="batch", disable=not progress, leave=False)

@@ -441,3 +441,29 @@ def test_init_starts_from_a_checkpoints_weights(data: Path, tmp_path: Path):
     assert config.heading and torch.allclose(with_heading.action_head[0].weight, w0, atol=1e-6)  # type: ignore[index]
     with pytest.raises(ConfigError, match="--init"):  # but not the other way round
         train(replace(tuned, init=str(tmp_path / "e" / "last.pt")), data, tmp_path / "f", progress=False)
+
+
+def test_the_states_a_rollout_visits_join_the_dense_cells(data: Path, tmp_path: Path):
+    from navlearn.train.global_planner import ExpertEpisodes, visit_rollouts
+
+    split = load_split(data, "train")
+    model = _tiny(HEADING_MODEL, 8)
+    episodes = ExpertEpisodes(split, False, 0, dense_cells=4, headings=True, rollout_states=6)
+    before = episodes[0]
+    visit_rollouts(model, episodes, "cpu")
+    cells, entered = episodes.visited[0]
+    assert (cells[0] == split.episode_path(0)[0]).all() and entered[0] == NO_MOVE
+    steps = zip(cells[:-1], cells[1:], entered[1:], strict=True)
+    assert all(DIRECTIONS[m].tolist() == (b - a).tolist() for a, b, m in steps)  # each cell's move into it
+    after = episodes[0]
+    dense, moves, dense_entered = after[6], after[7], after[8]
+    extra = len(dense) - len(before[6])
+    assert 0 < extra <= 6 and (moves > 0).all()
+    by_cell = {tuple(c): m for c, m in zip(cells.tolist(), entered.tolist(), strict=True)}
+    added = zip(dense[-extra:].tolist(), dense_entered[-extra:].tolist(), strict=True)
+    assert all(by_cell[tuple(c)] == m for c, m in added)
+    cfg = TrainConfig(model=HEADING_MODEL, epochs=1, episodes_per_batch=4, rollout_episodes=2, dense_cells=8,
+                      rollout_states=8, max_steps_per_epoch=3)  # fmt: skip
+    assert train(cfg, data, tmp_path / "run", progress=False)["epoch"] == 0
+    with pytest.raises(ConfigError, match="rollout_states"):
+        TrainConfig(model=replace(TINY_MODEL, variant="paper"), rollout_states=8)
