@@ -3,3 +3,6 @@ CNN, training and rollout planning. Only the model, training and planner modules
 
 DEFAULT_BACKTRACK = 32
 """Steps a rollout may take back out of dead ends, by default (`planner` module docstring)."""
+NO_MOVE = 8
+"""The entering-move code of a cell no move entered (a rollout's start), beside the 8 moves of
+`planning.base.DIRECTIONS`: the `heading` input of `model.FastNet` and of the rollout kernels."""

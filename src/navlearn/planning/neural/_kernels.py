@@ -9,14 +9,13 @@ import heapq
 import numpy as np
 
 from navlearn._jit import finite_kernel, inline_kernel, kernel
+from navlearn.planning.neural import NO_MOVE
 
 OK, NO_PATH, TIMEOUT = 0, 1, 2
 """Rollout status codes."""
 _DR = np.array([1, 1, 0, -1, -1, -1, 0, 1], np.int64)
 _DC = np.array([0, 1, 1, 1, 0, -1, -1, -1], np.int64)
 """The 8 moves in `planning.base.DIRECTIONS` order."""
-_NO_MOVE = 8
-"""The move that entered a start cell (`model.NO_MOVE`)."""
 
 
 @finite_kernel
@@ -36,7 +35,7 @@ def fast_rollout(
     """(cells (N, 2), status code, backtracks) of the masked greedy rollout of the fast variant.
     features (C, S, S), zero beyond the window's edge; w1 (H, C * 9), b1 (H,), w2 (8, H), b2 (8,), e
     (H, 9): the action head (`FastNet.rollout_arrays`; column m of e is added to the hidden layer of
-    a cell entered by move m, the start's by `_NO_MOVE`); blocked (S, S) with the goal already
+    a cell entered by move m, the start's by `NO_MOVE`); blocked (S, S) with the goal already
     cleared. fastmath: the head's sums are vectorised (features and weights are finite), so logits
     may differ from numpy's in the last bits."""
     s = blocked.shape[0]
@@ -44,7 +43,7 @@ def fast_rollout(
     visited = np.zeros((s, s), np.bool_)
     stack = np.empty((horizon + 1, 2), np.int64)
     entered = np.empty(horizon + 1, np.int64)
-    stack[0, 0], stack[0, 1], entered[0] = start[0], start[1], _NO_MOVE
+    stack[0, 0], stack[0, 1], entered[0] = start[0], start[1], NO_MOVE
     visited[start[0], start[1]] = True
     n, backtracks = 1, 0
     valid = np.zeros(8, np.bool_)
@@ -113,7 +112,7 @@ def policy_search(
     channels, hidden_size = features.shape[0], w1.shape[0]
     cost = np.full(s * s, np.inf)
     parent = np.full(s * s, -1, np.int64)
-    entered = np.full(s * s, _NO_MOVE, np.int64)
+    entered = np.full(s * s, NO_MOVE, np.int64)
     closed = np.zeros(s * s, np.bool_)
     patch = np.empty(channels * 9, np.float32)
     hidden = np.empty(hidden_size, np.float32)

@@ -34,10 +34,9 @@ from torch.nn import functional as F
 from navlearn.checkpoint import load_torch, save_torch
 from navlearn.config import check_range
 from navlearn.errors import ConfigError, InputError
+from navlearn.planning.neural import NO_MOVE
 
 VARIANTS = ("paper", "fast")
-NO_MOVE = 8
-"""The `heading` input of a cell no move entered (a rollout's start)."""
 FORMAT = "navlearn-neural-global-v1"
 """Checkpoint format: {"format": FORMAT, "model_config": ModelConfig fields, "state_dict": the
 network's tensors, "metrics": numbers} (+ the training state in a run's last.pt)."""
