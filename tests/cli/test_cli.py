@@ -1,5 +1,6 @@
 """The CLI as users run it: real subprocesses for the demo and error paths, main() for the rest."""
 
+import argparse
 import base64
 import json
 import re
@@ -12,7 +13,7 @@ import pytest
 from PIL import Image
 
 import navlearn
-from navlearn.cli.main import main
+from navlearn.cli.main import build_parser, main
 from navlearn.evaluation import global_planners
 from navlearn.evaluation.report import IDEAL_ZERO, table_metrics
 from navlearn.experiments import demo
@@ -251,3 +252,21 @@ def test_neural_pipeline_through_the_cli(tmp_path: Path, capsys):  # type: ignor
     assert main(["export", "onnx", "--model", str(run / "best.pt"), "--out", str(onnx)]) == 0 and onnx.is_file()
     assert main(["evaluate", "global", "--data", str(data), "--split", "val", "--model", str(onnx), "--json"]) == 0
     assert json.loads(capsys.readouterr().out.splitlines()[-1])["episodes"] == 4
+
+
+def _subcommands(parser: argparse.ArgumentParser, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
+    """Every command path of the CLI, the top level included."""
+    paths = [prefix]
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                paths += _subcommands(sub, (*prefix, name))
+    return paths
+
+
+@pytest.mark.parametrize("command", _subcommands(build_parser()), ids=" ".join)
+def test_every_help_text_renders(command: tuple[str, ...], capsys):  # type: ignore[no-untyped-def]
+    with pytest.raises(SystemExit) as exit_info:
+        main([*command, "--help"])
+    assert exit_info.value.code == 0
+    assert "usage:" in capsys.readouterr().out

@@ -49,7 +49,7 @@ def add_parser(sub: Any) -> None:
         choices=WALKER_MODES,
         help="pedestrians of dynamic, crowd and barn_dynamic: they give way to the robot (yield), walk on as if "
         f"it were not there (ignore), give way only once it is within {LATE_NOTICE_M} m (late) or "
-        f"{DISTRACTED_FRACTION:.0%} of them, distracted, walk on and the others give way (mixed); "
+        f"{100 * DISTRACTED_FRACTION:.0f}%% of them, distracted, walk on and the others give way (mixed); "
         "default the suite's (yield; barn_dynamic: ignore, as DynaBARN)",
     )
     local.add_argument("--model", type=Path, help="model file for the learned controller (or for bc or ppo)")
