@@ -2,7 +2,8 @@
 
     python benchmarks/neural_generated_eval.py [--preset real] [--split test] [--n-maps 12] [--pairs 10]
                                                [--seed 0] [--model PATH] [--tries 4] [--backtrack 32] [--search on|off]
-                                               [--refine on|off] [--json out.json]
+                                               [--refine on|off] [--bidirectional on|off]
+                                               [--json out.json]
 
 Maps: `dataset.map_for(preset, seed, index)` for map seeds in the `--split` range (test, or val
 for model selection and tuning) offset by 600,000 (so neither training, validation nor
@@ -54,7 +55,7 @@ def main() -> None:
         f"{args.n_maps} held-out generated {args.preset} {args.split}-seed maps ({', '.join(g.name for g in grids)}), "
         f"{args.pairs} pairs each, seed {args.seed}, model {args.model or 'shipped'}, "
         f"tries {args.tries}, backtrack {args.backtrack}, search {args.search or 'default'}, "
-        f"refine {args.refine or 'off'}"
+        f"refine {args.refine or 'off'}, bidirectional {args.bidirectional or 'off'}"
     )
     print(results_table(title, summary), end="")
     if args.json:

@@ -111,6 +111,16 @@ def test_plan_json_and_plot(tmp_path: Path, capsys):
     assert np.allclose(result["path"][0], [-1.975, -0.475]) and plot.is_file()
 
 
+def test_plan_with_the_neural_planner_in_both_directions(capsys):
+    args = ["plan", "--map", "turtlebot3_world", "--start", "-2,-0.5", "--goal", "1.9,0.6", "--planner", "neural"]
+    assert main([*args, "--bidirectional", "on", "--json"]) == 0
+    both = json.loads(capsys.readouterr().out)
+    assert main([*args, "--json"]) == 0
+    one = json.loads(capsys.readouterr().out)
+    assert both["status"] == one["status"] == "OK" and both["length_m"] <= one["length_m"] * 1.05
+    assert np.allclose(both["path"][0], one["path"][0]) and np.allclose(both["path"][-1], one["path"][-1])
+
+
 def test_plan_in_cells(capsys):
     assert main(["plan", "--map", "turtlebot3_world", "--cells", "--start", "190,160", "--goal", "200,230"]) == 0
     assert capsys.readouterr().out.startswith("OK:")

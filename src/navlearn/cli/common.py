@@ -91,6 +91,12 @@ def add_neural_options(p: argparse.ArgumentParser) -> None:
         "A*'s own cost kept (default off: it harms the closed loop, BENCHMARKS.md)",
     )
     p.add_argument(
+        "--bidirectional",
+        choices=["on", "off"],
+        help="neural planner: also planned from the goal to the start, the path cheaper by A*'s own cost kept "
+        "(default off: twice the time)",
+    )
+    p.add_argument(
         "--backend",
         choices=["auto", "torch", "onnx"],
         default="auto",
@@ -132,6 +138,7 @@ def neural_planner_from_args(args: argparse.Namespace, model: Path | None = None
         tries=args.tries,
         search=None if args.search is None else args.search == "on",
         refine=args.refine == "on",
+        bidirectional=args.bidirectional == "on",
     )
 
 

@@ -50,3 +50,23 @@ def test_refinement_keeps_every_recorded_plan_or_a_cheaper_one():
             costs = costmaps[e["map"]].data
             recorded = AStarConfig().path_cost(costs, np.array(e["cells"]).reshape(-1, 2))
             assert AStarConfig().path_cost(costs, result.cells) <= recorded + 1e-9, e
+
+
+def test_both_directions_keep_every_recorded_plan_or_a_cheaper_one_from_the_start():
+    expected = json.loads(EXPECTED.read_text())
+    planner = NeuralPlanner.from_checkpoint(bidirectional=True)
+    costmaps = {name: Costmap.from_grid(resolve_map(name), robot_radius=0.105) for name in {e["map"] for e in expected}}
+    cheaper = 0
+    for e in expected:
+        result = planner.plan_cells(costmaps[e["map"]], tuple(e["start"]), tuple(e["goal"]))
+        assert result.status.name == e["status"] or (e["status"] != "OK" and result.ok), e
+        if result.ok:
+            assert tuple(result.cells[0]) == tuple(e["start"]) and tuple(result.cells[-1]) == tuple(e["goal"])
+            assert np.allclose(result.path, costmaps[e["map"]].cell_to_world(result.cells))
+            costs = costmaps[e["map"]].data
+            new = AStarConfig().path_cost(costs, result.cells)
+            if e["status"] == "OK":
+                recorded = AStarConfig().path_cost(costs, np.array(e["cells"]).reshape(-1, 2))
+                assert new <= recorded + 1e-9, e
+                cheaper += new < recorded - 1e-9
+    assert cheaper >= 1  # the path from the goal won somewhere

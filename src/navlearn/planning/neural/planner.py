@@ -39,6 +39,10 @@ detours around them (issue 15: such closures held 94 % of the length excess on t
 It is off by default because it harms the closed loop: on the demo's obstacle scenario the
 finer plan leads the robot into a narrow gap that the lidar-updated costmap then closes, and the
 neural planner's runs reach the goal less often (BENCHMARKS.md, issue 15's fourth round).
+With `bidirectional` (off by default), the planner also plans from the goal to the start and
+keeps, of the two paths, the one the expert's cost prefers (reversed to run from the start): the
+network's route choice is greedy from its own end, and most of the length excess on real maps is
+whole detours (issue 15's sixth round); it doubles the planning time.
 """
 
 from __future__ import annotations
@@ -265,6 +269,7 @@ class NeuralPlanner:
         escalate: bool | None = None,
         search: bool | None = None,
         refine: bool = False,
+        bidirectional: bool = False,
     ) -> None:
         if not 1 <= tries <= 8:
             raise ConfigError(f"tries must be 1..8 (symmetries of the square), got {tries}")
@@ -287,6 +292,9 @@ class NeuralPlanner:
         self.refine = refine
         """A long path from a coarse window planned again on the next larger side, the cheaper
         under the expert's cost kept (module docstring)."""
+        self.bidirectional = bidirectional
+        """Also planned from the goal to the start, the cheaper path under the expert's cost kept
+        (module docstring)."""
         self.device = device
         self._astar = AStarPlanner()
 
@@ -301,6 +309,7 @@ class NeuralPlanner:
         tries: int = 4,
         search: bool | None = None,
         refine: bool = False,
+        bidirectional: bool = False,
     ) -> NeuralPlanner:
         """The planner of a checkpoint: a `.pt` of `navlearn train global` (torch) or a `.onnx` of
         `navlearn export onnx` (onnxruntime). Default: the shipped model, in onnxruntime when it
@@ -316,7 +325,16 @@ class NeuralPlanner:
                 raise ConfigError(f"{path} is an ONNX model; the torch backend needs a .pt checkpoint")
             net = OnnxFastNet(path)
             encoding = EncodingConfig(size=net.config.size)
-            return cls(net, encoding, fallback=fallback, backtrack=backtrack, tries=tries, search=search, refine=refine)
+            return cls(
+                net,
+                encoding,
+                fallback=fallback,
+                backtrack=backtrack,
+                tries=tries,
+                search=search,
+                refine=refine,
+                bidirectional=bidirectional,
+            )
         if backend == "onnx":
             raise ConfigError(f"{path}: the onnx backend needs a .onnx file (`navlearn export onnx`)")
         model, config = load_model(path, device)
@@ -330,6 +348,7 @@ class NeuralPlanner:
             tries=tries,
             search=search,
             refine=refine,
+            bidirectional=bidirectional,
         )
 
     def rollout_window(
@@ -455,6 +474,18 @@ class NeuralPlanner:
                 return fine
         return None
 
+    def _one_way(
+        self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64]
+    ) -> tuple[RolloutResult, NDArray[np.int64] | None]:
+        """The rollout and fine path (None if none) from `start` to `goal` of the first window
+        that gives one (`_windows`), refined when `refine` is on."""
+        result = RolloutResult(np.zeros((0, 2), np.int64), PlanStatus.NO_PATH)
+        for prepared in self._windows(cm, start, goal):
+            result, fine = self._attempt(cm.data, prepared, start, goal)
+            if fine is not None:
+                return self._refined(cm, prepared[0], (result, fine), start, goal)
+        return result, None
+
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]."""
         cells, inside = costmap.spec.world_to_cell(
@@ -478,12 +509,12 @@ class NeuralPlanner:
                 return PlanResult(PlanStatus.OUT_OF_BOUNDS, message=f"{which} cell {cell.tolist()} is outside the grid")
             if costs[cell[0], cell[1]] >= 253:
                 return PlanResult(status, message=f"{which} cell {cell.tolist()} is not traversable")
-        fine, result = None, RolloutResult(np.zeros((0, 2), np.int64), PlanStatus.NO_PATH)
-        for prepared in self._windows(cm, start, goal):
-            result, fine = self._attempt(costs, prepared, start, goal)
-            if fine is not None:
-                result, fine = self._refined(cm, prepared[0], (result, fine), start, goal)
-                break
+        result, fine = self._one_way(cm, start, goal)
+        if self.bidirectional:
+            back_result, back = self._one_way(cm, goal, start)
+            cost = self._astar.config.path_cost
+            if back is not None and (fine is None or cost(costs, back[::-1]) < cost(costs, fine)):
+                result, fine = back_result, np.ascontiguousarray(back[::-1])
         if fine is not None:
             return PlanResult(
                 PlanStatus.OK,
