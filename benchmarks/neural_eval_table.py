@@ -23,6 +23,9 @@ ROLLOUTS = {
     "bt64": "tries 4, backtrack 64",
     "bt128": "tries 4, backtrack 128",
     "paper": "paper (tries 1, backtrack 0)",
+    "refine": "defaults + `--refine on`",
+    "bidir": "defaults + `--bidirectional on`",
+    "bidir_refine": "defaults + `--bidirectional on --refine on`",
 }
 
 
