@@ -320,28 +320,20 @@ class NeuralPlanner:
             onnx_ok = backend != "torch" and importlib.util.find_spec("onnxruntime") is not None
             path = shipped_model_path().with_suffix(".onnx" if onnx_ok else ".pt")
         path = Path(path)
+        model: PaperNet | FastNet | OnnxFastNet
         if path.suffix == ".onnx":
             if backend == "torch":
                 raise ConfigError(f"{path} is an ONNX model; the torch backend needs a .pt checkpoint")
-            net = OnnxFastNet(path)
-            encoding = EncodingConfig(size=net.config.size)
-            return cls(
-                net,
-                encoding,
-                fallback=fallback,
-                backtrack=backtrack,
-                tries=tries,
-                search=search,
-                refine=refine,
-                bidirectional=bidirectional,
-            )
-        if backend == "onnx":
+            model = OnnxFastNet(path)
+            size = model.config.size
+        elif backend == "onnx":
             raise ConfigError(f"{path}: the onnx backend needs a .onnx file (`navlearn export onnx`)")
-        model, config = load_model(path, device)
-        encoding = EncodingConfig(size=config.size)
+        else:
+            model, config = load_model(path, device)
+            size = config.size
         return cls(
             model,
-            encoding,
+            EncodingConfig(size=size),
             fallback=fallback,
             device=device,
             backtrack=backtrack,
