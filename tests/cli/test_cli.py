@@ -50,7 +50,9 @@ def test_demo_default_path_writes_the_report_with_every_table(demo_run):
         behind_neural = [f"neural_fallback+{c}" for c in ("dwa", "bc", "ppo")]
         assert list(controllers) == ["dwa", "bc", "ppo", *behind_neural]
         assert all(c["runs"] == demo.RUNS for c in controllers.values())
-        assert all(controllers[c]["success_rate"] == 1.0 for c in ("dwa", "bc", "ppo"))  # behind A*: all arrive
+        # behind A*: none collides, nearly all arrive (the stall check costs A*+DWA obstacle seed 5)
+        assert all(controllers[c]["collision_rate"] == 0 for c in ("dwa", "bc", "ppo"))
+        assert all(controllers[c]["success_rate"] >= 0.9 for c in ("dwa", "bc", "ppo"))
     people = summary["people"]["summary"]
     assert list(people) == list(demo.PEOPLE_CONTROLLERS)
     assert all(c["runs"] == 2 * demo.PEOPLE_RUNS and c["intrusion_s"] is not None for c in people.values())

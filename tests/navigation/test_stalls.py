@@ -63,7 +63,8 @@ def test_a_held_robot_is_sent_through_the_other_door():
     assert after._keepout is not None and after._keepout.any()
 
 
-def test_the_check_is_off_by_default_and_a_moving_robot_never_stalls():
+def test_the_check_is_on_by_default_off_at_zero_and_a_moving_robot_never_stalls():
+    assert NavigatorConfig().progress_timeout == 10.0  # Nav2's SimpleProgressChecker
     grid = _two_doors()
     off = _held(grid, 30.0, timeout=0.0)
     creeping = _held(grid, 30.0, moving=True)  # 0.1 m/s: the 0.5 m radius in 5 s, within each 10 s
@@ -108,7 +109,7 @@ def test_the_ros_node_passes_its_progress_timeout_on():
     from navlearn.ros.config import NodeConfig
     from navlearn.ros.core import node_navigator
 
-    assert node_navigator(NodeConfig(progress_timeout=10.0)).config.progress_timeout == 10.0
-    assert node_navigator().config.progress_timeout == 0.0
+    assert node_navigator(NodeConfig(progress_timeout=0.0)).config.progress_timeout == 0.0
+    assert node_navigator().config.progress_timeout == 10.0
     with pytest.raises(ConfigError, match="progress_timeout"):
         NodeConfig(progress_timeout=-1.0)

@@ -9,8 +9,9 @@ import navlearn.sim.env  # noqa: F401  (registers navlearn/DWASelect-v0)
 from navlearn.control.learned.features import observation_size
 from navlearn.errors import ConfigError, InputError
 from navlearn.evaluation.metrics import episode_summary
+from navlearn.navigation import NavigatorConfig
 from navlearn.sim.env import DWASelectEnv, make_vector_env
-from navlearn.sim.episode import run_episode
+from navlearn.sim.episode import EpisodeConfig, run_episode
 from navlearn.sim.scenarios import builtin_scenarios, load_scenario, random_scenario
 
 
@@ -24,8 +25,11 @@ def test_builtin_scenarios_match_the_paper():
 
 @pytest.mark.parametrize("name", ["static", "obstacle"])
 def test_dwa_reaches_the_goal_in_10_of_10_seeded_runs(name):  # type: ignore[no-untyped-def]
+    # the DWA on its own: the default stall check sends obstacle seed 5 another way, where it
+    # times out (README, "The progress check")
     scenario = load_scenario(name)
-    records = [run_episode(scenario, "dwa", seed=s) for s in range(10)]
+    alone = EpisodeConfig(navigation=NavigatorConfig(progress_timeout=0.0))
+    records = [run_episode(scenario, "dwa", seed=s, config=alone) for s in range(10)]
     assert [r.outcome for r in records] == ["success"] * 10
     assert all(r.clearance.min() > 0 for r in records)
 
@@ -191,3 +195,9 @@ def test_env_draws_a_robot_per_episode_and_drives_it_with_its_own_dwa():
         DWASelectEnv(robots=())
     with pytest.raises(ConfigError, match="unknown robot"):
         DWASelectEnv(robots=("roomba",))
+
+
+def test_the_env_runs_without_the_stall_check():  # type: ignore[no-untyped-def]
+    # an episode's outcome is the policy's (and the DWA recovery's), as the shipped models were trained
+    assert NavigatorConfig().progress_timeout > 0
+    assert DWASelectEnv().navigation.progress_timeout == 0.0

@@ -23,7 +23,8 @@ Per cycle (`step`), in order, each early exit giving a zero command and naming i
    until the goal changes) and re-plans at once, from the nearest traversable cell when the
    robot's own is not, so that the robot is sent another way past whatever held it (a passage
    the local planner cannot drive, a local minimum); when no path avoids the marks they are
-   dropped. Off by default;
+   dropped. On by default (10 s, as Nav2's; 0 turns it off); the learned planners'
+   training episodes run without it;
 6. the local planner's command; when its candidate table (`Command.cycle`) has no valid
    candidate, `on_no_valid` decides: "recover" runs the planner's own recovery (DWA: rotate in
    place toward the path), "stop" gives a zero command ("no_valid_candidate");
@@ -87,9 +88,11 @@ class NavigatorConfig:
     (what the driver hands `update_movers`: the simulator's truth, to tell tracking errors apart)."""
     tracker: TrackerConfig = field(default_factory=TrackerConfig)
     """The lidar tracker's settings (movers "lidar")."""
-    progress_timeout: float = 0.0
+    progress_timeout: float = 10.0
     """A stall: the robot stayed within `progress_radius` of one spot this long [s] (0: never
-    checked). Nav2's SimpleProgressChecker defaults: 10 s, 0.5 m."""
+    checked). Nav2's SimpleProgressChecker defaults: 10 s, 0.5 m. 0 was the default before
+    the closed-loop results of the README's "The progress check"; `navigation: {progress_timeout:
+    0}` gives that loop."""
     progress_radius: float = 0.5
     """Distance the robot must move within `progress_timeout` [m]."""
 

@@ -47,7 +47,7 @@ class NodeConfig:
     """Age of the latest odometry beyond which the robot stops [s]."""
     replan_period: float = 1.0
     """Re-plan from the current pose this often [s] (0: never)."""
-    progress_timeout: float = 0.0
+    progress_timeout: float = 10.0
     """Stall check: a robot within 0.5 m of one spot this long [s] is sent another way
     (`NavigatorConfig.progress_timeout`; 0: off)."""
     global_planner: str = "astar"

@@ -91,7 +91,8 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
     path or a `RealismConfig`; default ideal); `movers` what the DWA is told of the moving
     obstacles (`NavigatorConfig.movers`: off, lidar, oracle); `robots` the robot profiles of
     random scenarios, one drawn per reset when there are several (a fixed scenario drives its own
-    robot)."""
+    robot). The navigation loop re-plans every `replan_period` [s] without the stall check
+    (`NavigatorConfig.progress_timeout` 0), so that an episode's outcome is the policy's."""
 
     metadata = {"render_modes": []}
 
@@ -126,7 +127,9 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         self.distracted = distracted
         self.realism = realism_profile(realism) if isinstance(realism, str) else realism
         self.reward_config = reward or RewardConfig()
-        self.navigation = NavigatorConfig(replan_period=replan_period, movers=movers)
+        # no stall recovery: the policy's own choices (and the DWA's recovery) decide an episode,
+        # as when the shipped models were trained
+        self.navigation = NavigatorConfig(replan_period=replan_period, movers=movers, progress_timeout=0.0)
         self.robots = (self.fixed.robot,) if self.fixed else tuple(robots)
         if not self.robots:
             raise ConfigError("robots needs at least one robot profile")

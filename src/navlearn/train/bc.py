@@ -215,7 +215,8 @@ def teacher_episode(
             labels.append((index, int(np.argmin(np.where(cycle.valid, cycle.total, np.inf)))))
 
     planner = DWAPlanner(profile, teacher) if driver is None else LearnedDWAPlanner(driver, profile, data.dwa)
-    loop = EpisodeConfig(navigation=NavigatorConfig(movers=data.movers))
+    # no stall recovery: the teacher's own choices make the data, as for the shipped models
+    loop = EpisodeConfig(navigation=NavigatorConfig(movers=data.movers, progress_timeout=0.0))
     record = run_episode(scenario, planner, seed + noise_seed, config=loop, on_cycle=on_cycle)
     if data.successes_only and driver is None and record.outcome != "success":
         obs, labels = [], []

@@ -1,0 +1,35 @@
+"""The demo's exit status: what counts as a broken stack behind A* (`demo.astar_runs_ok`)."""
+
+import dataclasses
+
+from navlearn.evaluation.records import Outcome, RunResult
+from navlearn.experiments.demo import astar_runs_ok
+
+
+def _run(planners: str, outcome: Outcome, global_planner: str = "astar") -> RunResult:
+    """A run with only what the rule reads set (the metrics zero)."""
+    numbers = {
+        f.name: 0
+        for f in dataclasses.fields(RunResult)
+        if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+    }
+    named = dict(id="r", suite="obstacle", key="obstacle", scenario="obstacle", controller=planners, planners=planners)
+    return RunResult(**(numbers | named | dict(outcome=outcome)), global_planner=global_planner)
+
+
+def test_a_timeout_behind_astar_is_an_outcome_not_a_failure():
+    runs = [_run("dwa", Outcome.SUCCESS)] * 9 + [_run("dwa", Outcome.TIMEOUT)]
+    assert astar_runs_ok(runs)
+    assert astar_runs_ok([_run("ppo", Outcome.SUCCESS), _run("ppo", Outcome.TIMEOUT)])  # half arrive
+
+
+def test_a_collision_or_no_path_behind_astar_or_a_planner_that_mostly_fails_is():
+    assert not astar_runs_ok([_run("dwa", Outcome.SUCCESS)] * 9 + [_run("dwa", Outcome.COLLISION)])
+    assert not astar_runs_ok([_run("dwa", Outcome.SUCCESS), _run("dwa", Outcome.NO_PATH)])
+    mostly_fails = [_run("bc", Outcome.SUCCESS)] + [_run("bc", Outcome.TIMEOUT)] * 2
+    assert not astar_runs_ok([_run("dwa", Outcome.SUCCESS), *mostly_fails])
+
+
+def test_runs_behind_the_neural_planner_are_reported_not_judged():
+    behind_neural = [_run("neural_fallback+dwa", o, "neural_fallback") for o in (Outcome.TIMEOUT, Outcome.COLLISION)]
+    assert astar_runs_ok([_run("dwa", Outcome.SUCCESS), *behind_neural])
