@@ -1,4 +1,4 @@
-"""`navlearn demo`: the whole method on its built-in default, in about two and a half minutes on a 2-core CPU.
+"""`navlearn demo`: the whole method on its built-in default, in under two minutes on a 2-core CPU.
 
 1. Global planners on the shipped TurtleBot3 world map: the cost-aware A* expert and the shipped
    neural planner (onnxruntime when installed) on the demo's start-goal pair and on `PAIRS`
