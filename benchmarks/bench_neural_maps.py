@@ -4,6 +4,7 @@
     OMP_NUM_THREADS=1 python benchmarks/bench_neural_maps.py --maps tests/data/external/ros_maps/*/*.yaml
                                                              [--pairs 10] [--seed 0] [--rounds 3] [--json out.json]
                                                              [--variants defaults,bidirectional,refine,both]
+                                                             [--also MODEL.onnx ...]
 
 The pairs are `navlearn evaluate global --maps ... --pairs N --seed S`'s (the same draw, at least
 2 m apart, robot radius 0.105 m). Each query is timed `--rounds` times for each planner in turn and
@@ -11,9 +12,10 @@ the fastest kept, in the calling thread's CPU time (time.thread_time: the machin
 wall-clock medians move with its load); whole `plan_cells` calls, after one warm-up query per
 map. The neural planner is the shipped model in onnxruntime with the planner's defaults (and,
 with `--variants`, also with `--bidirectional on`, `--refine on` or both, timed in the same
-rounds); its failures count in its times. Prints the medians and means, their ratios and the
+rounds; with `--also`, other ONNX models with the defaults, in the same rounds too); its failures
+count in its times. Prints the medians and means, their ratios and the
 neural planner's success (no fallback); JSON keys `neural_*` for the defaults, `neural_<variant>_*`
-for the others.
+for the others, `neural_<file stem>_*` for `--also`.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     parser.add_argument("--rounds", type=int, default=3, help="time each query this many times, keep the fastest")
     parser.add_argument("--json", type=Path, help="also write the results as JSON")
     parser.add_argument("--variants", default="defaults", help=f"comma-separated, of {', '.join(VARIANTS)}")
+    parser.add_argument("--also", nargs="*", type=Path, default=[], help="other .onnx models, timed with the defaults")
     args = parser.parse_args(argv)
     names = args.variants.split(",")
     if unknown := sorted(set(names) - set(VARIANTS)):
@@ -60,7 +63,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
             backend="onnx", **VARIANTS[name]
         )
         for name in names
-    }
+    } | {f"neural_{m.stem}": NeuralPlanner.from_checkpoint(m, backend="onnx") for m in args.also}
     ms: dict[str, list[float]] = {"astar": [], **{key: [] for key in neural}}
     successes = dict.fromkeys(neural, 0)
     for cm, pairs in jobs:
