@@ -90,9 +90,9 @@ class NavigatorConfig:
     """The lidar tracker's settings (movers "lidar")."""
     progress_timeout: float = 10.0
     """A stall: the robot stayed within `progress_radius` of one spot this long [s] (0: never
-    checked). Nav2's SimpleProgressChecker defaults: 10 s, 0.5 m. 0 was the default before
-    the closed-loop results of the README's "The progress check"; `navigation: {progress_timeout:
-    0}` gives that loop."""
+    checked). Nav2's SimpleProgressChecker defaults: 10 s, 0.5 m. 0 (off) was the default
+    until the fresh-seed check in the README's "The progress check"; `navigation:
+    {progress_timeout: 0}` gives that loop."""
     progress_radius: float = 0.5
     """Distance the robot must move within `progress_timeout` [m]."""
 
