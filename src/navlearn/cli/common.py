@@ -15,12 +15,39 @@ from navlearn.errors import InputError
 from navlearn.maps import CostmapConfig
 from navlearn.planning.neural import DEFAULT_BACKTRACK
 from navlearn.presets import preset_names
-from navlearn.registry import GLOBAL_PLANNERS
+from navlearn.registry import GLOBAL_PLANNERS, make_global_planner
 
 EXIT_NO_PATH = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 DEFAULT_OUT = Path("navlearn_out")
+
+
+def non_negative_int(text: str) -> int:
+    """argparse type of seeds: an integer >= 0 (numpy's and gymnasium's seeding refuse others)."""
+    value = int(text)  # a ValueError is argparse's "invalid non_negative_int value"
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """argparse type of counts: an integer >= 1."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def parse_names(text: str, option: str) -> list[str]:
+    """'astar, neural' -> ['astar', 'neural']; raises InputError naming the option when the list
+    is empty or names one twice."""
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise InputError(f"{option} needs at least one name, got {text!r}")
+    if twice := sorted({n for n in names if names.count(n) > 1}):
+        raise InputError(f"{option} names {', '.join(twice)} more than once")
+    return names
 
 
 def parse_pair(text: str, name: str, kind: type = float) -> tuple[float, float]:
@@ -140,6 +167,35 @@ def neural_planner_from_args(args: argparse.Namespace, model: Path | None = None
         refine=args.refine == "on",
         bidirectional=args.bidirectional == "on",
     )
+
+
+NEURAL_OPTION_DEFAULTS = {
+    "fallback": False,
+    "backtrack": DEFAULT_BACKTRACK,
+    "tries": 4,
+    "search": None,
+    "refine": None,
+    "bidirectional": None,
+    "backend": "auto",
+}
+"""`add_neural_options`' settings of the planner itself (not --model), with their defaults."""
+
+
+def global_planners_from_args(names: Sequence[str], args: argparse.Namespace) -> dict[str, Any]:
+    """The planners of `plan` and `evaluate global` by registered name (or model file): `neural`
+    from --model and the neural options, the other neural names (`neural_fallback`,
+    `neural_paper_rollout`, ...) from the registry with --model. Raises InputError when a neural
+    option is set but `neural` is not among `names`: it would be ignored."""
+    changed = [f"--{k}" for k, default in NEURAL_OPTION_DEFAULTS.items() if getattr(args, k) != default]
+    if changed and "neural" not in names:
+        raise InputError(
+            f"{', '.join(changed)} set the planner `neural` only (the other names fix their own rollout), "
+            f"not {', '.join(names)}"
+        )
+    return {
+        name: neural_planner_from_args(args) if name == "neural" else make_global_planner(name, args.model)
+        for name in names
+    }
 
 
 def add_episode_config_options(p: argparse.ArgumentParser) -> None:

@@ -21,8 +21,12 @@ from navlearn.cli.common import (
     add_robot_option,
     episode_config_from_args,
     executor_from_args,
+    global_planners_from_args,
     live_view_from_args,
     neural_planner_from_args,
+    non_negative_int,
+    parse_names,
+    positive_int,
     realism_from_args,
 )
 from navlearn.config import save_yaml
@@ -36,7 +40,9 @@ def add_parser(sub: Any) -> None:
     ev_sub = ev.add_subparsers(dest="evaluate_command", required=True, metavar="KIND")
     local = ev_sub.add_parser("local", help="closed-loop suites of local planners (paired trials)")
     local.add_argument("--suite", required=True, choices=SUITES.names(), help="an evaluation suite")
-    local.add_argument("--maps", nargs="+", default=(), help="map_server maps for the maps suite")
+    local.add_argument(
+        "--maps", nargs="+", default=(), help="maps of the maps suite: map_server files or built-in names"
+    )
     local.add_argument("--barn-dir", type=Path, help="BARN folder with grid_files/ and path_files/")
     local.add_argument("--worlds", help="BARN world ids, e.g. 0,6,12 (default: all in --barn-dir)")
     local.add_argument("--controller", default="dwa", help="comma-separated: dwa, teacher, bc, ppo, learned")
@@ -59,7 +65,7 @@ def add_parser(sub: Any) -> None:
         default=10,
         help="runs per scenario (static, obstacle), per world (barn), per map (maps); scenarios (random); default 10",
     )
-    local.add_argument("--seed", type=int, default=0, help="first seed (default 0)")
+    local.add_argument("--seed", type=non_negative_int, default=0, help="first seed (default 0)")
     add_executor_options(local, "the runs (with --live: one at a time in this process)")
     local.add_argument(
         "--batch",
@@ -83,9 +89,9 @@ def add_parser(sub: Any) -> None:
         "--data", type=Path, help="rollout success of the neural planner on a dataset split's episodes (--split)"
     )
     glob.add_argument("--split", choices=["train", "val", "test"], default="test", help="with --data (default test)")
-    glob.add_argument("--n-maps", type=int, default=5, help="generated maps with --family (default 5)")
-    glob.add_argument("--pairs", type=int, default=20, help="start-goal pairs per map (default 20)")
-    glob.add_argument("--seed", type=int, default=0)
+    glob.add_argument("--n-maps", type=positive_int, default=5, help="generated maps with --family (default 5)")
+    glob.add_argument("--pairs", type=positive_int, default=20, help="start-goal pairs per map (default 20)")
+    glob.add_argument("--seed", type=non_negative_int, default=0)
     glob.add_argument("--planner", default="astar,neural", help="comma-separated planners (default astar,neural)")
     glob.add_argument("--paper-model", type=Path, help="checkpoint of the paper variant, for the planner neural_paper")
     add_neural_options(glob)
@@ -101,7 +107,7 @@ def run_local(args: argparse.Namespace) -> int:
     from navlearn.evaluation.report import write_figures, write_outputs
     from navlearn.evaluation.runner import BATCH, build_trials, run_suite, scenario_for
 
-    controllers = [c.strip() for c in args.controller.split(",") if c.strip()]
+    controllers = parse_names(args.controller, "--controller")
     worlds = None
     if args.worlds:
         try:
@@ -109,12 +115,12 @@ def run_local(args: argparse.Namespace) -> int:
         except ValueError:
             raise InputError(f"--worlds must be comma-separated integers, got {args.worlds!r}") from None
     from navlearn.control.kinematics import TURTLEBOT3_BURGER
-    from navlearn.registry import make_global_planner, make_local_planner
+    from navlearn.registry import make_local_planner
 
     config = episode_config_from_args(args)
     realism = realism_from_args(args)
     models = learned_cli.model_map(controllers, args.model)
-    global_planners = [g.strip() for g in args.global_planner.split(",") if g.strip()]
+    global_planners = parse_names(args.global_planner, "--global-planner")
     global_models = {g: str(args.global_model) for g in global_planners if g != "astar"} if args.global_model else {}
     for name in controllers:  # a bad name or model fails before any run
         make_local_planner(name, TURTLEBOT3_BURGER, config.dwa, models.get(name))
@@ -195,16 +201,13 @@ def run_global(args: argparse.Namespace) -> int:
         base = SPLIT_MAP_SEED_BASE["test"] + 500_000 + args.seed * 1000
         grids = [generate_map(MapGenConfig.for_family(args.family), base + i) for i in range(args.n_maps)]
     costmaps = [Costmap.from_grid(g, robot_radius=args.robot_radius) for g in grids]
-    planners: dict[str, Any] = {}
-    for name in (p.strip() for p in args.planner.split(",") if p.strip()):
-        if name == "neural":
-            planners[name] = neural_planner_from_args(args)
-        elif name == "neural_paper":
-            if args.paper_model is None:
-                raise InputError("the planner neural_paper needs --paper-model PATH (a paper-variant best.pt)")
-            planners[name] = neural_planner_from_args(args, args.paper_model)
-        else:
-            planners[name] = make_global_planner(name)
+    names = parse_names(args.planner, "--planner")
+    if "neural_paper" in names and args.paper_model is None:
+        raise InputError("the planner neural_paper needs --paper-model PATH (a paper-variant best.pt)")
+    planners = global_planners_from_args([n for n in names if n != "neural_paper"], args)
+    if "neural_paper" in names:
+        planners["neural_paper"] = neural_planner_from_args(args, args.paper_model)
+    planners = {name: planners[name] for name in names}  # the order asked for
     with executor_from_args(args) as executor:
         records = run_pairs(costmaps, planners, args.pairs, args.seed, executor=executor)
     summary = summarise(records)

@@ -11,7 +11,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from navlearn.cli.common import add_executor_options, add_preset_options, executor_from_args
+from navlearn.cli.common import (
+    add_executor_options,
+    add_preset_options,
+    executor_from_args,
+    non_negative_int,
+    parse_names,
+)
 from navlearn.errors import InputError
 from navlearn.evaluation.tables import table_vi
 
@@ -22,7 +28,9 @@ def add_train_parsers(train_sub: Any) -> None:
     add_preset_options(bc, "bc", "quick", "data and training size")
     bc.add_argument("--out", type=Path, required=True, help="run folder (data_*.npz, metrics.csv, last.pt, best.pt)")
     bc.add_argument("--epochs", type=int, help="maximum epochs (default: the preset's)")
-    bc.add_argument("--seed", type=int, help="seed of the initialisation and batches (default: the preset's, 0)")
+    bc.add_argument(
+        "--seed", type=non_negative_int, help="seed of the initialisation and batches (default: the preset's, 0)"
+    )
     add_executor_options(bc, "the teacher's episodes")
     bc.set_defaults(handler=run_train)
     ppo = train_sub.add_parser("ppo", help="PPO fine-tuning of a BC model under the soft validity mask")
@@ -31,7 +39,9 @@ def add_train_parsers(train_sub: Any) -> None:
     ppo.add_argument("--data", type=Path, help="BC run folder for Table VI (default: the folder of --bc-model)")
     ppo.add_argument("--out", type=Path, required=True, help="run folder (metrics.csv, last.zip, best.pt)")
     ppo.add_argument("--timesteps", type=int, help="environment steps (default: the preset's)")
-    ppo.add_argument("--seed", type=int, help="seed of SB3 and the environments (default: the preset's, 0)")
+    ppo.add_argument(
+        "--seed", type=non_negative_int, help="seed of SB3 and the environments (default: the preset's, 0)"
+    )
     add_executor_options(ppo, "the environments (Ray: --workers actors behind one VecEnv; local: this process)")
     ppo.set_defaults(handler=run_train)
 
@@ -101,7 +111,7 @@ def run_offline(args: argparse.Namespace) -> int:
     if args.model:
         models = {str(m) if len(args.model) > 1 else "learned": Path(m) for m in args.model}
     else:
-        models = {c.strip(): shipped_model_path(c.strip()) for c in args.controller.split(",") if c.strip()}
+        models = {c: shipped_model_path(c) for c in parse_names(args.controller, "--controller")}
     splits = {split: load_data(args.data, split) for split in ("val", "meta")}
     table = {}
     for name, path in models.items():

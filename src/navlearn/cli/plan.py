@@ -13,11 +13,11 @@ from navlearn.cli.common import (
     add_costmap_options,
     add_neural_options,
     costmap_from_args,
-    neural_planner_from_args,
+    global_planners_from_args,
     parse_pair,
 )
 from navlearn.planning import AStarConfig
-from navlearn.registry import GLOBAL_PLANNERS, make_global_planner
+from navlearn.registry import GLOBAL_PLANNERS
 
 
 def add_parser(sub: Any) -> None:
@@ -64,10 +64,8 @@ def run(args: argparse.Namespace) -> int:
     start, goal = parse_pair(args.start, "--start", kind), parse_pair(args.goal, "--goal", kind)
     grid = resolve_map(args.map)
     costmap = costmap_from_args(args, grid)
-    if args.planner == "neural":
-        planner = neural_planner_from_args(args)
-    elif args.planner != "astar":
-        planner = make_global_planner(args.planner)
+    if args.planner != "astar":
+        planner = global_planners_from_args([args.planner], args)[args.planner]
     else:
         config = AStarConfig(
             cost_weight=args.cost_weight,

@@ -17,6 +17,7 @@ from navlearn.cli.common import (
     add_robot_option,
     episode_config_from_args,
     live_view_from_args,
+    non_negative_int,
     realism_from_args,
 )
 from navlearn.errors import InputError
@@ -30,7 +31,7 @@ def add_parser(sub: Any) -> None:
     )
     sim.add_argument("--model", type=Path, help="model file of the local planner (learned; or bc, ppo)")
     add_global_planner_options(sim, many=False)
-    sim.add_argument("--seed", type=int, default=0, help="seed of the lidar noise (default 0)")
+    sim.add_argument("--seed", type=non_negative_int, default=0, help="seed of the lidar noise (default 0)")
     add_episode_config_options(sim)
     add_realism_option(sim)
     add_robot_option(sim)

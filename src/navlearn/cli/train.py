@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from navlearn.cli import learned as learned_cli
+from navlearn.cli.common import non_negative_int
 
 
 def add_parser(sub: Any) -> None:
@@ -47,7 +48,7 @@ def add_parser(sub: Any) -> None:
     train_global.add_argument(
         "--rollout-episodes", type=int, help="validation episodes rolled out per epoch (default 50)"
     )
-    train_global.add_argument("--seed", type=int, help="seed (default: the config's, 0)")
+    train_global.add_argument("--seed", type=non_negative_int, help="seed (default: the config's, 0)")
     train_global.add_argument(
         "--init",
         type=Path,

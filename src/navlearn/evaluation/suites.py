@@ -35,7 +35,7 @@ import numpy as np
 
 from navlearn.errors import ConfigError
 from navlearn.evaluation.metrics import barn_score, path_length, time_to_reach
-from navlearn.maps import FAMILIES, load_map
+from navlearn.maps import FAMILIES, load_map, map_path
 from navlearn.maps.io import BARN_ORIGIN, BARN_RESOLUTION, read_barn_path
 from navlearn.sim.crowds import with_barn_movers, with_crowd, with_walkers
 from navlearn.sim.episode import EpisodeRecord
@@ -156,9 +156,10 @@ class MapsSuite(Suite):
     def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
         if not options.maps:
             raise ConfigError("the maps suite needs --maps MAP.yaml [MAP.yaml ...]")
-        for m in options.maps:
-            load_map(m)  # fail early, with the loader's message
-        return [(f"maps:{Path(m).resolve()}:{seed + i}", seed + i) for m in options.maps for i in range(runs)]
+        paths = [map_path(m) for m in options.maps]  # files or built-in map names
+        for path in paths:
+            load_map(path)  # fail early, with the loader's message
+        return [(f"maps:{path.resolve()}:{seed + i}", seed + i) for path in paths for i in range(runs)]
 
     def scenario(self, key: str) -> Scenario:
         path, seed = key.partition(":")[2].rsplit(":", 1)

@@ -446,9 +446,13 @@ def builtin_map_path(name: str) -> Path:
     return Path(str(files("navlearn") / "data" / "maps" / f"{name}.yaml"))
 
 
-def resolve_map(spec: str | os.PathLike[str]) -> GridMap:
-    """Load a map from a file path, or a built-in map by name (e.g. "turtlebot3_world")."""
+def map_path(spec: str | os.PathLike[str]) -> Path:
+    """The file a map spec names: a file path, or a built-in map's name (e.g. "turtlebot3_world")
+    when no such file exists."""
     text = str(spec)
-    if text in BUILTIN_MAPS and not Path(text).exists():
-        return load_map(builtin_map_path(text))
-    return load_map(spec)
+    return builtin_map_path(text) if text in BUILTIN_MAPS and not Path(text).exists() else Path(spec)
+
+
+def resolve_map(spec: str | os.PathLike[str]) -> GridMap:
+    """Load a map from a file path, or a built-in map by name (`map_path`)."""
+    return load_map(map_path(spec))

@@ -1,0 +1,65 @@
+"""Options that used to be ignored or crash (a fresh-user audit of the CLI): each is now used or
+refused with one line, exit 2, before any work."""
+
+from pathlib import Path
+
+import pytest
+
+from navlearn.cli.main import main
+from navlearn.evaluation.runner import build_trials
+
+PLAN = ["plan", "--map", "turtlebot3_world", "--start", "-2.0,-0.5", "--goal", "1.9,0.6"]
+GLOBAL = ["evaluate", "global", "--maps", "turtlebot3_world", "--pairs", "1"]
+
+
+def _refused(argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]) -> None:
+    """`argv` exits 2 with `needle` in one line of stderr (argparse's usage lines aside)."""
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert needle in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("name", ["neural_fallback", "neural_paper_rollout"])
+def test_model_reaches_every_neural_planner_name(name: str, capsys):  # type: ignore[no-untyped-def]
+    # before, these names planned with the shipped model whatever --model said, and exited 0
+    _refused([*PLAN, "--planner", name, "--model", "missing.onnx"], "model file not found: missing.onnx", capsys)
+    _refused([*GLOBAL, "--planner", f"astar,{name}", "--model", "missing.onnx"], "missing.onnx", capsys)
+
+
+def test_neural_options_without_the_neural_planner_are_refused(capsys):  # type: ignore[no-untyped-def]
+    _refused([*PLAN, "--planner", "neural_paper_rollout", "--tries", "2"], "--tries set the planner `neural`", capsys)
+    _refused([*GLOBAL, "--planner", "astar", "--backtrack", "0"], "--backtrack", capsys)
+
+
+def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: ignore[no-untyped-def]
+    assert main([*GLOBAL, "--planner", "astar,neural,neural_fallback", "--tries", "1", "--json"]) == 0
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["simulate", "--scenario", "static", "--seed", "-1"], "--seed: must be >= 0, got -1"),
+        ([*GLOBAL, "--seed", "-3"], "--seed: must be >= 0"),
+        (["maps", "generate", "--family", "open", "--seed", "-1", "--out", "x.yaml"], "--seed: must be >= 0"),
+        ([*GLOBAL[:-1], "0"], "--pairs: must be >= 1, got 0"),
+        (["evaluate", "global", "--family", "open", "--n-maps", "-1"], "--n-maps: must be >= 1"),
+        (["evaluate", "local", "--suite", "static", "--controller", ""], "--controller needs at least one name"),
+        (["evaluate", "local", "--suite", "static", "--controller", ","], "--controller needs at least one name"),
+        (["evaluate", "local", "--suite", "static", "--global-planner", ""], "--global-planner needs at least one"),
+        (["evaluate", "local", "--suite", "static", "--controller", "dwa,dwa"], "--controller names dwa more than once"),
+        ([*GLOBAL, "--planner", ""], "--planner needs at least one name"),
+        ([*GLOBAL, "--planner", "astar,neural,astar"], "--planner names astar more than once"),
+    ],
+)
+def test_bad_counts_seeds_and_name_lists_are_refused(argv: list[str], needle: str, capsys):  # type: ignore[no-untyped-def]
+    _refused(argv, needle, capsys)
+
+
+def test_the_maps_suite_takes_built_in_map_names():
+    trials = build_trials("maps", ["dwa"], 1, 0, maps=["turtlebot3_world"])
+    assert len(trials) == 1 and trials[0].key.startswith("maps:") and "turtlebot3_world.yaml" in trials[0].key
+    assert Path(trials[0].key.split(":")[1]).is_file()
