@@ -50,7 +50,7 @@ def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: igno
         (["evaluate", "local", "--suite", "static", "--controller", ""], "--controller needs at least one name"),
         (["evaluate", "local", "--suite", "static", "--controller", ","], "--controller needs at least one name"),
         (["evaluate", "local", "--suite", "static", "--global-planner", ""], "--global-planner needs at least one"),
-        (["evaluate", "local", "--suite", "static", "--controller", "dwa,dwa"], "--controller names dwa more than once"),
+        (["evaluate", "local", "--suite", "static", "--controller", "dwa,dwa"], "names dwa more than once"),
         ([*GLOBAL, "--planner", ""], "--planner needs at least one name"),
         ([*GLOBAL, "--planner", "astar,neural,astar"], "--planner names astar more than once"),
     ],

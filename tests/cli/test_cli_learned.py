@@ -95,3 +95,28 @@ def test_export_onnx_local_defaults_to_the_shipped_ppo_and_drives_evaluate(tmp_p
 
     assert main(["export", "onnx", "--kind", "local", "--model", str(shipped_global()), "--out", str(bad)]) == 2
     assert "not a learned-DWA model file" in capsys.readouterr().err
+
+
+def test_evaluate_offline_takes_the_registry_names_and_names_a_size_mismatch(bc_run: Path, capsys):  # type: ignore[no-untyped-def]
+    args = ["evaluate", "offline", "--data", str(bc_run), "--json", "--controller"]
+    assert main([*args, "bc,ppo_fast"]) == 0  # the names of `simulate` and `evaluate local`
+    assert set(json.loads(capsys.readouterr().out)["models"]) == {"bc", "ppo_fast"}
+    assert main([*args, "crowd_bc"]) == 2
+    assert "unknown crowd_bc; shipped models: bc, ppo, bc_crowd" in capsys.readouterr().err
+    assert main([*args, "bc_crowd"]) == 2  # 700 values against the data's 511: before, a torch traceback
+    assert "reads 700 values per observation" in capsys.readouterr().err
+
+
+def test_damaged_bc_data_and_checkpoints_are_named_plainly(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    from navlearn.errors import NavlearnError
+    from navlearn.train import bc
+    from navlearn.train.common import load_checkpoint
+
+    (tmp_path / "data_val.npz").write_bytes(b"\x89not an archive" * 20)
+    with pytest.raises(NavlearnError) as info:
+        bc.load_data(tmp_path, "val")
+    assert "not an .npz archive" in str(info.value) and "allow_pickle" not in str(info.value)
+    (tmp_path / "last.pt").write_bytes(b"PK\x03\x04 truncated")
+    with pytest.raises(NavlearnError) as info:
+        load_checkpoint(tmp_path / "last.pt", {}, bc.CHECKPOINT_FORMAT)
+    assert str(info.value).count("cannot read") == 1, str(info.value)

@@ -50,10 +50,26 @@ def add_offline_parser(ev_sub: Any) -> None:
     """`evaluate offline` (Table VI)."""
     off = ev_sub.add_parser("offline", help="Table VI: accuracy and loss of learned-DWA models on BC data")
     off.add_argument("--data", type=Path, required=True, help="BC run folder with data_val.npz and data_meta.npz")
-    off.add_argument("--controller", default="bc,ppo", help="comma-separated shipped models (default bc,ppo)")
+    off.add_argument(
+        "--controller",
+        default="bc,ppo",
+        help=f"comma-separated shipped models, of {', '.join(OFFLINE_MODELS)} (default bc,ppo)",
+    )
     off.add_argument("--model", type=Path, nargs="*", default=(), help="model files instead of the shipped ones")
     off.add_argument("--json", action="store_true", help="print one JSON object")
     off.set_defaults(handler=run_offline)
+
+
+OFFLINE_MODELS = {
+    "bc": "bc",
+    "ppo": "ppo",
+    "bc_crowd": "crowd_bc",
+    "ppo_crowd": "crowd_ppo",
+    "bc_fast": "fast_bc",
+    "ppo_fast": "fast_ppo",
+}
+"""`evaluate offline --controller` names (the registry's local planners) -> their shipped model
+(`selector.SHIPPED`)."""
 
 
 def model_map(controllers: list[str], model: Path | None) -> dict[str, str]:
@@ -111,11 +127,20 @@ def run_offline(args: argparse.Namespace) -> int:
     if args.model:
         models = {str(m) if len(args.model) > 1 else "learned": Path(m) for m in args.model}
     else:
-        models = {c: shipped_model_path(c) for c in parse_names(args.controller, "--controller")}
+        names = parse_names(args.controller, "--controller")
+        if unknown := [n for n in names if n not in OFFLINE_MODELS]:
+            raise InputError(f"--controller: unknown {', '.join(unknown)}; shipped models: {', '.join(OFFLINE_MODELS)}")
+        models = {n: shipped_model_path(OFFLINE_MODELS[n]) for n in names}
     splits = {split: load_data(args.data, split) for split in ("val", "meta")}
     table = {}
     for name, path in models.items():
         model, _ = load_model(path)
+        width = splits["val"]["obs"].shape[1]
+        if model.config.obs_size != width:
+            raise InputError(
+                f"{name} ({path}) reads {model.config.obs_size} values per observation, the data in {args.data} "
+                f"holds {width} (another observation variant: `--dwa-config` of its `navlearn train bc`)"
+            )
         table[name] = {split: offline_metrics(model, arrays) for split, arrays in splits.items()}
     if args.json:
         print(json.dumps({"data": str(args.data), "models": table}))

@@ -259,7 +259,9 @@ def load_data(folder: str | Path, split: str) -> dict[str, NDArray[Any]]:
     try:
         with np.load(path) as f:
             return {k: f[k] for k in ("obs", "label", "dwa_label", "episode")}
-    except (OSError, ValueError, KeyError) as exc:
+    except ValueError:  # numpy's message for a damaged file suggests unpickling it: not here
+        raise InputError(f"{path}: not an .npz archive of arrays (damaged, or another format)") from None
+    except (OSError, KeyError) as exc:
         raise InputError(f"{path}: cannot read the BC {split} data ({exc}); run `navlearn train bc` first") from None
 
 

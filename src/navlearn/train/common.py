@@ -24,7 +24,8 @@ def load_checkpoint(path: Path, config: dict[str, Any], format: str) -> dict[str
         state = load_torch(path, "checkpoint", format)
     except InputError as exc:  # a truncated, foreign or crafted file
         reason = str(exc).removeprefix(f"{path}: ")
-        raise InputError(f"{path}: cannot read the checkpoint ({reason}); delete it to start over") from None
+        what = reason if reason.startswith("cannot read") else f"cannot read the checkpoint ({reason})"
+        raise InputError(f"{path}: {what}; delete it to start over") from None
     if state.get("config") != config:
         raise ConfigError(f"{path} was trained with another config (only epochs may change); use a new folder")
     return state
