@@ -120,3 +120,10 @@ def test_damaged_bc_data_and_checkpoints_are_named_plainly(tmp_path: Path, capsy
     with pytest.raises(NavlearnError) as info:
         load_checkpoint(tmp_path / "last.pt", {}, bc.CHECKPOINT_FORMAT)
     assert str(info.value).count("cannot read") == 1, str(info.value)
+
+
+def test_train_ppo_with_missing_bc_data_fails_before_training(bc_run: Path, tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    out = tmp_path / "ppo"
+    args = ["train", "ppo", "--preset", "tiny", "--bc-model", str(bc_run / "best.pt"), "--out", str(out)]
+    assert main([*args, "--data", str(tmp_path / "nothere")]) == 2  # before, PPO trained fully, then failed
+    assert "point --data at its run folder" in capsys.readouterr().err and not out.exists()

@@ -2,6 +2,8 @@
 
 import dataclasses
 
+import pytest
+
 from navlearn.evaluation.records import Outcome, RunResult
 from navlearn.experiments.demo import astar_runs_ok
 
@@ -33,3 +35,12 @@ def test_a_collision_or_no_path_behind_astar_or_a_planner_that_mostly_fails_is()
 def test_runs_behind_the_neural_planner_are_reported_not_judged():
     behind_neural = [_run("neural_fallback+dwa", o, "neural_fallback") for o in (Outcome.TIMEOUT, Outcome.COLLISION)]
     assert astar_runs_ok([_run("dwa", Outcome.SUCCESS), *behind_neural])
+
+
+def test_an_out_that_is_a_file_fails_before_any_work(tmp_path):  # type: ignore[no-untyped-def]
+    from navlearn.experiments.demo import run_demo
+
+    taken = tmp_path / "report"
+    taken.write_text("")
+    with pytest.raises(FileExistsError):
+        run_demo(taken)

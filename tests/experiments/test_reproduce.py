@@ -1,3 +1,4 @@
+import re
 from pathlib import Path
 
 import pytest
@@ -55,3 +56,15 @@ def test_the_report_renders_in_a_real_browser(tiny_run: Path, tmp_path: Path):
     assert_renders(report, images=md.count("!["))
     assert report.title == "navlearn reproduce: preset tiny"
     assert "Score (BARN formula)" not in md  # the tiny preset runs no BARN suite
+
+
+@pytest.mark.parametrize(
+    ("yaml", "needle"), [("local_runs: 0\n", "local_runs must be >= 1"), ("suites: [foo]\n", "unknown ['foo']")]
+)
+def test_a_bad_last_stage_is_refused_before_the_first(tmp_path: Path, yaml: str, needle: str):
+    # before, these were found when the last stage began, after data, training, BC and PPO
+    config = tmp_path / "bad.yaml"
+    config.write_text(yaml)
+    with pytest.raises(ConfigError, match=re.escape(needle)):
+        rep.reproduce("tiny", tmp_path / "out", config=config)
+    assert not (tmp_path / "out" / "global_data").exists()

@@ -86,11 +86,12 @@ HEADLINE = (
 
 
 def run_demo(out: Path) -> int:
-    """Run the demo into `out`; 0 when both planners solve the demo pair and every run behind A*
-    reaches the goal, else 1. Runs behind the neural planner that miss the goal are reported, not
-    an error: they measure the neural planner in closed loop, whose failures are open work."""
+    """Run the demo into `out`; 0 when both planners solve the demo pair and the runs behind A*
+    show a working stack (`astar_runs_ok`), else 1. Runs behind the neural planner that miss the
+    goal are reported, not an error: they measure the neural planner in closed loop."""
     t0 = time.perf_counter()
     out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)  # an --out that is a file fails here, before any work
     command = f"navlearn demo --out {out}"
     meta = run_meta(command)
     print(f"navlearn demo (navlearn {meta['navlearn version']}, commit {meta['git commit']}); writing to {out}")

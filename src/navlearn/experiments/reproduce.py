@@ -30,11 +30,12 @@ from pathlib import Path
 from typing import Any
 
 from navlearn.atomic import write_text
-from navlearn.config import save_yaml, to_dict
+from navlearn.config import check_range, save_yaml, to_dict
 from navlearn.errors import ConfigError
 from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning.neural import dataset
 from navlearn.presets import load_preset
+from navlearn.registry import SUITES
 from navlearn.train import bc, ppo
 from navlearn.train.global_planner import TrainConfig
 
@@ -61,6 +62,13 @@ class ReproducePreset:
     """Closed-loop suites of the last stage (registry names)."""
     seed: int = 0
     """Seed of every stage [-]."""
+
+    def __post_init__(self) -> None:  # checked before any stage runs, not when the last one starts
+        for name in ("global_maps", "global_pairs", "local_runs"):
+            check_range("ReproducePreset", name, getattr(self, name), 1)
+        check_range("ReproducePreset", "seed", self.seed, 0)
+        if unknown := [s for s in self.suites if s not in SUITES.names()]:
+            raise ConfigError(f"ReproducePreset.suites: unknown {unknown}; suites: {', '.join(SUITES.names())}")
 
 
 PAPER_NUMBERS = {
@@ -122,7 +130,6 @@ def reproduce(
 
     p = preset(preset_name, config)
     ex = executor or LocalExecutor(workers)
-    out.mkdir(parents=True, exist_ok=True)
     out.mkdir(parents=True, exist_ok=True)
     steps: list[tuple[str, dict[str, Any], Callable[[Path], None]]] = [
         (

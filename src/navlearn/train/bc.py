@@ -262,7 +262,10 @@ def load_data(folder: str | Path, split: str) -> dict[str, NDArray[Any]]:
     except ValueError:  # numpy's message for a damaged file suggests unpickling it: not here
         raise InputError(f"{path}: not an .npz archive of arrays (damaged, or another format)") from None
     except (OSError, KeyError) as exc:
-        raise InputError(f"{path}: cannot read the BC {split} data ({exc}); run `navlearn train bc` first") from None
+        raise InputError(
+            f"{path}: cannot read the BC {split} data ({exc}); run `navlearn train bc` first, or point --data at "
+            "its run folder"
+        ) from None
 
 
 def offline_metrics(model: SelectorMLP, arrays: dict[str, NDArray[Any]]) -> dict[str, float]:

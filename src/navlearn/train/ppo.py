@@ -243,9 +243,12 @@ def train(
     the BC run folder `data` (default: the folder of `bc_model`). The environments step in
     `executor.vec_env` (default: all in this process, a DummyVecEnv)."""
     out = Path(out)
+    bc, bc_card = load_model(bc_model)
+    data = Path(data) if data is not None else Path(bc_model).parent
+    for split in ("val", "meta"):  # read at the end (Table VI); a missing or bad file fails now, before training
+        load_data(data, split)
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
-    bc, bc_card = load_model(bc_model)
     env_kwargs = {
         "n_obstacles": config.n_obstacles,
         "reward": config.reward,
@@ -314,7 +317,7 @@ def train(
     bar.close()
     _copy_metrics(out)
     vec.close()
-    return finish_summary(out, best, Path(data) if data is not None else Path(bc_model).parent)
+    return finish_summary(out, best, data)
 
 
 def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any]) -> dict[str, Any]:
