@@ -221,10 +221,21 @@ class NavigationNode:
             self.marker_pub.publish(candidate_markers(step.cycle, self.config.frame_id, stamp))
 
 
+def start_node(name: str, argv: list[str]) -> None:
+    """`rospy.init_node`, which waits for the master; Ctrl-C while it waits is a KeyboardInterrupt
+    (the CLI's "interrupted", exit 130), not rospy's ROSInitException."""
+    try:
+        rospy.init_node(name, argv=argv)
+    except rospy.ROSInitException:
+        if rospy.is_shutdown():  # rospy's SIGINT handler shut it down while it waited
+            raise KeyboardInterrupt from None
+        raise
+
+
 def run(overrides: dict[str, Any], argv: list[str]) -> None:
     """Start the node (remapping arguments in `argv`) and spin until shutdown."""
     NodeConfig(**overrides)  # bad options fail before connecting to the master
-    rospy.init_node(NODE_NAME, argv=argv)
+    start_node(NODE_NAME, argv)
     try:
         config = config_from_params(overrides)
         NavigationNode(config)
