@@ -28,3 +28,9 @@ def test_written_files_get_the_usual_permissions(tmp_path):  # type: ignore[no-u
     finally:
         os.umask(mask)
     assert path.stat().st_mode & 0o777 == 0o644
+
+
+def test_a_folder_in_the_way_is_named_not_the_temporary_file(tmp_path: Path):
+    with pytest.raises(IsADirectoryError) as info:
+        write_text(tmp_path, "x")
+    assert info.value.filename == str(tmp_path) and not list(tmp_path.iterdir())

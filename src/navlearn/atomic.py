@@ -18,6 +18,8 @@ def atomic_path(target: str | os.PathLike[str], suffix: str = ".tmp") -> Iterato
     """A temporary path beside `target` (ending in `suffix`, for writers that pick the format
     from the extension), renamed onto `target` when the block succeeds."""
     target = Path(target)
+    if target.is_dir():  # else the rename's error would name the temporary file
+        raise IsADirectoryError(errno.EISDIR, "a folder is in the way of the file to write", str(target))
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=suffix)
     os.close(fd)
