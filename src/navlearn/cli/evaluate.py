@@ -32,7 +32,7 @@ from navlearn.cli.common import (
 from navlearn.config import save_yaml
 from navlearn.errors import InputError
 from navlearn.evaluation.suites import DISTRACTED_FRACTION, LATE_NOTICE_M, WALKER_MODES
-from navlearn.registry import SUITES, make_global_planner
+from navlearn.registry import LOCAL_PLANNERS, SUITES, make_global_planner
 
 
 def add_parser(sub: Any) -> None:
@@ -45,7 +45,9 @@ def add_parser(sub: Any) -> None:
     )
     local.add_argument("--barn-dir", type=Path, help="BARN folder with grid_files/ and path_files/")
     local.add_argument("--worlds", help="BARN world ids, e.g. 0,6,12 (default: all in --barn-dir)")
-    local.add_argument("--controller", default="dwa", help="comma-separated: dwa, teacher, bc, ppo, learned")
+    local.add_argument(
+        "--controller", default="dwa", help=f"local planners, comma-separated: {', '.join(LOCAL_PLANNERS.names())}"
+    )
     add_global_planner_options(local, many=True)
     add_episode_config_options(local)
     add_realism_option(local)

@@ -21,13 +21,16 @@ from navlearn.cli.common import (
     realism_from_args,
 )
 from navlearn.errors import InputError
+from navlearn.registry import LOCAL_PLANNERS
 
 
 def add_parser(sub: Any) -> None:
     sim = sub.add_parser("simulate", help="run one closed-loop episode in the simulator")
     sim.add_argument("--scenario", required=True, help="a built-in scenario (static, obstacle) or a scenario YAML")
     sim.add_argument(
-        "--controller", default="dwa", help="local planner: dwa, teacher, bc, ppo, learned (--model) or a model file"
+        "--controller",
+        default="dwa",
+        help=f"local planner: {', '.join(LOCAL_PLANNERS.names())} (learned: --model) or a model file",
     )
     sim.add_argument("--model", type=Path, help="model file of the local planner (learned; or bc, ppo)")
     add_global_planner_options(sim, many=False)
