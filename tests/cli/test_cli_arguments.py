@@ -63,3 +63,12 @@ def test_the_maps_suite_takes_built_in_map_names():
     trials = build_trials("maps", ["dwa"], 1, 0, maps=["turtlebot3_world"])
     assert len(trials) == 1 and trials[0].key.startswith("maps:") and "turtlebot3_world.yaml" in trials[0].key
     assert Path(trials[0].key.split(":")[1]).is_file()
+
+
+def test_replay_names_what_it_was_given(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    bag = tmp_path / "run"
+    bag.mkdir()
+    (bag / "run.mcap").write_bytes(b"\x89MCAP0\r\n")
+    _refused(["replay", str(bag / "run.mcap")], f"is a file of a ROS 2 bag: replay its folder, {bag}", capsys)
+    _refused(["replay", str(tmp_path / "nothere")], "no such bag folder or log file", capsys)
+    _refused(["replay", str(bag)], "not a ROS 2 bag folder (no metadata.yaml)", capsys)

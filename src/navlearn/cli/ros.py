@@ -112,7 +112,12 @@ def run_replay(args: argparse.Namespace) -> int:
         from navlearn.control.dwa import DWAConfig
 
         dwa_config = load_yaml(DWAConfig, args.dwa_config)
-    if Path(args.bag).is_file():
+    bag = Path(args.bag)
+    if not bag.exists():
+        raise InputError(f"{bag}: no such bag folder or log file")
+    if bag.suffix in (".mcap", ".db3") and bag.is_file():
+        raise InputError(f"{bag} is a file of a ROS 2 bag: replay its folder, {bag.parent}")
+    if bag.is_file():
         return _replay_carmen(args, dwa_config)
     result = replay_bag(args.bag, args.local_planner, args.robot, dwa_config, args.local_model)
     summary = result.summary()

@@ -117,6 +117,8 @@ def read_episode_bag(path: str | Path) -> BagEpisode:
 
     if not Path(path).is_dir():
         raise InputError(f"{path}: not a ROS 2 bag folder")
+    if not (Path(path) / "metadata.yaml").is_file():
+        raise InputError(f"{path}: not a ROS 2 bag folder (no metadata.yaml)")
     out = BagEpisode()
     odom_t, poses, vels, scan_t, cmd_t, cmds = [], [], [], [], [], []
     try:
