@@ -26,6 +26,7 @@ from navlearn.config import check_range
 from navlearn.errors import ConfigError
 from navlearn.maps import layouts
 from navlearn.maps.grid import GridMap
+from navlearn.maps.io import check_map_size
 from navlearn.maps.slam import slam_artefacts
 
 FAMILIES = ("open", "obstacle_rich")
@@ -76,6 +77,8 @@ class MapGenConfig:
         check_range("MapGenConfig", "corridor_probability", self.corridor_probability, 0.0, 1.0)
         check_range("MapGenConfig", "clutter_fraction", self.clutter_fraction, 0.0, 0.4)
         check_range("MapGenConfig", "slam", self.slam, 0.0, 1.0)
+        rows, cols = (int(np.ceil(m / self.resolution)) for m in (self.height_m, self.width_m))
+        check_map_size(rows, cols, f"MapGenConfig ({self.width_m} x {self.height_m} m at {self.resolution} m)")
 
     @classmethod
     def for_family(cls, family: str, **overrides: object) -> MapGenConfig:
