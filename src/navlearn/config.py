@@ -119,5 +119,9 @@ def read_yaml(path: str | Path, error: type[NavlearnError] = ConfigError) -> Any
 
 
 def load_yaml(cls: type[T], path: str | Path) -> T:
-    """Load a config dataclass from a YAML file."""
-    return from_dict(cls, read_yaml(path) or {})
+    """Load a config dataclass from a YAML file; a bad field's error names the file."""
+    data = read_yaml(path) or {}
+    try:
+        return from_dict(cls, data)
+    except NavlearnError as exc:
+        raise type(exc)(f"{path}: {exc}") from None

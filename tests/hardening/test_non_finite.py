@@ -120,4 +120,4 @@ def test_dwa_config_yaml_refuses_non_finite_values(text: str, message: str, tmp_
     path.write_text(text)
     assert main(["simulate", "--scenario", "static", "--dwa-config", str(path)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith(f"navlearn: error: {message}") and err.count("\n") == 1, err
+    assert err.startswith(f"navlearn: error: {path}: {message}") and err.count("\n") == 1, err  # the file named

@@ -124,7 +124,7 @@ def test_cli_simulate_bag_then_replay(tmp_path, capsys):
     assert main(["simulate", "--scenario", "static", "--bag", str(out)]) == 2
     assert capsys.readouterr().err.strip() == f"navlearn: error: --bag {out} already exists"
     assert main(["replay", str(tmp_path / "missing")]) == 2
-    assert capsys.readouterr().err.strip().endswith("missing: not a ROS 2 bag folder")
+    assert capsys.readouterr().err.strip().endswith("missing: no such bag folder or log file")
 
 
 def test_cli_evaluate_writes_a_bag_per_run(tmp_path, capsys):
