@@ -73,3 +73,19 @@ def test_replay_names_what_it_was_given(tmp_path: Path, capsys):  # type: ignore
     _refused(["replay", str(bag / "run.mcap")], f"is a file of a ROS 2 bag: replay its folder, {bag}", capsys)
     _refused(["replay", str(tmp_path / "nothere")], "no such bag folder or log file", capsys)
     _refused(["replay", str(bag)], "not a ROS 2 bag folder (no metadata.yaml)", capsys)
+
+
+def test_a_model_of_another_observation_variant_names_the_variants(capsys):  # type: ignore[no-untyped-def]
+    from navlearn.control.learned.selector import shipped_model_path
+
+    model = str(shipped_model_path("crowd_ppo"))
+    argv = ["simulate", "--scenario", "static", "--controller", "learned", "--model", model]
+    _refused(argv, "observations by variant: paper 511, motion 700 (`--dwa-config NAME`)", capsys)
+
+
+def test_a_negative_dataset_seed_is_refused_before_any_shard():
+    from navlearn.errors import ConfigError
+    from navlearn.planning.neural.dataset import DatasetConfig
+
+    with pytest.raises(ConfigError, match="DatasetConfig.seed must be >= 0"):
+        DatasetConfig(seed=-1)

@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 from navlearn.atomic import atomic_path
 from navlearn.cache import cache_dir, module_source
 from navlearn.control.base import RobotState, Scan
-from navlearn.control.dwa.planner import MOTION_CRITICS, DWAConfig, DWACycle, DWAPlanner
+from navlearn.control.dwa.planner import MOTION_CRITICS, OBSERVATION_VARIANTS, DWAConfig, DWACycle, DWAPlanner
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
 from navlearn.control.learned.features import N_CONTEXT, build_observation, observation_size, validity_of
 from navlearn.errors import ConfigError, InputError
@@ -200,7 +200,7 @@ class LearnedDWAPlanner(DWAPlanner):
             costs = [c.feature for c in self.config.table if c.feature is not None]
             raise ConfigError(
                 f"the selector reads observations of {selector.obs_size} values, but this DWA's are {size} "
-                f"({k} candidates, observed costs {costs})"
+                f"({k} candidates, observed costs {costs}); {variant_sizes(k)}"
             )
         self.selector = selector
 
@@ -276,6 +276,16 @@ def fast_ppo_planner(
     """The registry's `ppo_fast`: as `bc_fast` with the shipped `fast` PPO-refined model (PPO under
     the `realistic` profile)."""
     return LearnedDWAPlanner.from_file(model or shipped_model_path("fast_ppo"), profile, config)
+
+
+def variant_sizes(n_candidates: int) -> str:
+    """The observation sizes of the `OBSERVATION_VARIANTS` on a lattice of `n_candidates`, as a
+    hint for a model that does not fit its DWA."""
+    sizes = {
+        name: observation_size(n_candidates, len(DWAConfig(critics=critics).observed))
+        for name, critics in OBSERVATION_VARIANTS.items()
+    }
+    return "observations by variant: " + ", ".join(f"{n} {s}" for n, s in sizes.items()) + " (`--dwa-config NAME`)"
 
 
 def motion_config(config: DWAConfig | None) -> DWAConfig:

@@ -102,6 +102,7 @@ class DatasetConfig:
             raise ConfigError(f"DatasetConfig.episodes must give {SPLITS} counts >= 0, got {episodes}")
         object.__setattr__(self, "episodes", {k: int(episodes[k]) for k in SPLITS})
         check_range("DatasetConfig", "size", self.size, 8, 1024)
+        check_range("DatasetConfig", "seed", self.seed, 0)
         check_range("DatasetConfig", "episodes_per_map", self.episodes_per_map, 1, 1000)
         check_range("DatasetConfig", "recovery_per_episode", self.recovery_per_episode, 0, 1000)
         check_range("DatasetConfig", "recovery_offset", self.recovery_offset, 1, 50)
