@@ -54,6 +54,7 @@ def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: igno
         ([*GLOBAL, "--planner", ""], "--planner needs at least one name"),
         ([*GLOBAL, "--planner", "astar,neural,astar"], "--planner names astar more than once"),
         (["maps", "generate", "--size", "1e6,1e6", "--out", "x.yaml"], "over the limit of"),  # was: out of memory
+        (["simulate", "--scenario", "static", "--dwa-config", "foo"], "neither an observation variant (paper, motion)"),
     ],
 )
 def test_bad_counts_seeds_and_name_lists_are_refused(argv: list[str], needle: str, capsys):  # type: ignore[no-untyped-def]

@@ -235,6 +235,9 @@ def episode_config_from_args(args: argparse.Namespace) -> Any:
         return config
     if args.dwa_config in OBSERVATION_VARIANTS:
         return replace(config, dwa=DWAConfig(critics=OBSERVATION_VARIANTS[args.dwa_config]))
+    if not Path(args.dwa_config).exists():
+        variants = ", ".join(OBSERVATION_VARIANTS)
+        raise InputError(f"--dwa-config {args.dwa_config}: neither an observation variant ({variants}) nor a file")
     return replace(config, dwa=load_yaml(DWAConfig, args.dwa_config))
 
 
