@@ -55,13 +55,15 @@ def test_random_scenarios_are_seeded_and_within_length():
         ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nobstacles: [{cone: [1, 1]}]\n", "unknown kind"),
         ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nrobot: tank\n", "unknown robot profile"),
         ("map: [unclosed\n", "not valid YAML"),
+        ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nobstacles: [{circle: [2, 2, -1]}]\n", "radius"),
     ],
 )
 def test_malformed_scenarios_are_named(tmp_path: Path, content, message):  # type: ignore[no-untyped-def]
     path = tmp_path / "s.yaml"
     path.write_text(content)
-    with pytest.raises(ConfigError, match=message):
+    with pytest.raises(ConfigError, match=message) as info:
         load_scenario(path)
+    assert str(path) in str(info.value)  # every error names the file
 
 
 def test_unknown_scenario_and_start_in_a_wall(tmp_path: Path):
