@@ -90,3 +90,15 @@ def test_a_negative_dataset_seed_is_refused_before_any_shard():
 
     with pytest.raises(ConfigError, match="DatasetConfig.seed must be >= 0"):
         DatasetConfig(seed=-1)
+
+
+def test_a_file_where_the_bags_folder_goes_is_refused_before_the_runs(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    taken = tmp_path / "bags"
+    taken.write_text("")
+    out = tmp_path / "eval"
+    _refused(
+        ["evaluate", "local", "--suite", "static", "--runs", "1", "--bags", str(taken), "--out", str(out)],
+        "in the way",
+        capsys,
+    )
+    assert not out.exists()

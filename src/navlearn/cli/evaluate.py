@@ -145,6 +145,8 @@ def run_local(args: argparse.Namespace) -> int:
         args.walkers or "",
     )
     out = args.out or DEFAULT_OUT / "eval" / args.suite
+    if args.bags is not None and Path(args.bags).exists() and not Path(args.bags).is_dir():
+        raise InputError(f"--bags {args.bags}: a file is in the way of the bags' folder")
     if args.live and (args.executor != "local" or (args.workers or 1) > 1):
         print("live view: the runs go one at a time in this process (--executor, --workers ignored)", file=sys.stderr)
     live = live_view_from_args(args)
