@@ -102,3 +102,14 @@ def test_a_file_where_the_bags_folder_goes_is_refused_before_the_runs(tmp_path: 
         capsys,
     )
     assert not out.exists()
+
+
+def test_plan_prices_every_planners_path_by_astar_cost(capsys):  # type: ignore[no-untyped-def]
+    import json
+
+    costs = {}
+    for planner in ("astar", "neural"):
+        assert main([*PLAN, "--planner", planner, "--json"]) == 0
+        costs[planner] = json.loads(capsys.readouterr().out)
+    assert costs["astar"]["astar_cost"] == pytest.approx(costs["astar"]["cost"])  # what A* minimises
+    assert costs["neural"]["astar_cost"] >= costs["astar"]["astar_cost"] - 1e-9  # A*'s path is the cheapest

@@ -64,15 +64,15 @@ def run(args: argparse.Namespace) -> int:
     start, goal = parse_pair(args.start, "--start", kind), parse_pair(args.goal, "--goal", kind)
     grid = resolve_map(args.map)
     costmap = costmap_from_args(args, grid)
+    config = AStarConfig(
+        cost_weight=args.cost_weight,
+        turn_weight=args.turn_weight,
+        allow_unknown=args.allow_unknown,
+        allow_corner_cutting=args.allow_corner_cutting,
+    )
     if args.planner != "astar":
         planner = global_planners_from_args([args.planner], args)[args.planner]
     else:
-        config = AStarConfig(
-            cost_weight=args.cost_weight,
-            turn_weight=args.turn_weight,
-            allow_unknown=args.allow_unknown,
-            allow_corner_cutting=args.allow_corner_cutting,
-        )
         planner = AStarPlanner(config)
     result = planner.plan_cells(costmap, start, goal) if args.cells else planner.plan(costmap, start, goal)
     label = "A*" if args.planner == "astar" else args.planner
@@ -80,11 +80,14 @@ def run(args: argparse.Namespace) -> int:
         save_plan_figure(
             args.plot, costmap, {label: result}, result.path[0], result.path[-1], title=f"{grid.name}: {label}"
         )
+    # every planner's path priced by A*'s cost (the planners' own `cost` units differ: the neural
+    # planner's is its length in cells), so that two commands' numbers compare
+    astar_cost = config.path_cost(costmap.data, result.cells) if result.ok else None
     if args.json:
-        print(json.dumps(result.to_dict()))
+        print(json.dumps(result.to_dict() | {"astar_cost": astar_cost}))
     elif result.ok:
         print(
-            f"{result.status.name}: {result.length_m:.3f} m, cost {result.cost:.2f}, "
+            f"{result.status.name}: {result.length_m:.3f} m, A* cost {astar_cost:.2f}, "
             f"{len(result.cells)} cells, {result.expansions} expansions, {1e3 * result.runtime_s:.1f} ms"
         )
         if args.plot:
