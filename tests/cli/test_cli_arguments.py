@@ -31,7 +31,11 @@ def test_model_reaches_every_neural_planner_name(name: str, capsys):  # type: ig
 
 
 def test_neural_options_without_the_neural_planner_are_refused(capsys):  # type: ignore[no-untyped-def]
-    _refused([*PLAN, "--planner", "neural_paper_rollout", "--tries", "2"], "--tries set the planner `neural`", capsys)
+    _refused(
+        [*PLAN, "--planner", "neural_paper_rollout", "--tries", "2"],
+        "--tries set the planners neural and neural_paper only",
+        capsys,
+    )
     _refused([*GLOBAL, "--planner", "astar", "--backtrack", "0"], "--backtrack", capsys)
 
 
@@ -113,3 +117,10 @@ def test_plan_prices_every_planners_path_by_astar_cost(capsys):  # type: ignore[
         costs[planner] = json.loads(capsys.readouterr().out)
     assert costs["astar"]["astar_cost"] == pytest.approx(costs["astar"]["cost"])  # what A* minimises
     assert costs["neural"]["astar_cost"] >= costs["astar"]["astar_cost"] - 1e-9  # A*'s path is the cheapest
+
+
+def test_the_paper_network_needs_its_model_in_plan_and_evaluate_global(capsys):  # type: ignore[no-untyped-def]
+    _refused([*PLAN, "--planner", "neural_paper"], "--model PATH for plan", capsys)
+    _refused(
+        [*GLOBAL, "--planner", "astar,neural_paper", "--tries", "1"], "--paper-model PATH for evaluate global", capsys
+    )

@@ -181,21 +181,39 @@ NEURAL_OPTION_DEFAULTS = {
 """`add_neural_options`' settings of the planner itself (not --model), with their defaults."""
 
 
-def global_planners_from_args(names: Sequence[str], args: argparse.Namespace) -> dict[str, Any]:
-    """The planners of `plan` and `evaluate global` by registered name (or model file): `neural`
-    from --model and the neural options, the other neural names (`neural_fallback`,
-    `neural_paper_rollout`, ...) from the registry with --model. Raises InputError when a neural
-    option is set but `neural` is not among `names`: it would be ignored."""
+TUNABLE = ("neural", "neural_paper")
+"""The planner names the neural options set (the other neural names fix their own rollout)."""
+
+
+def global_planners_from_args(
+    names: Sequence[str], args: argparse.Namespace, paper_model: Path | None = None
+) -> dict[str, Any]:
+    """The planners of `plan` and `evaluate global` by registered name (or model file), in order:
+    `neural` from --model and the neural options, `neural_paper` from `paper_model` (default
+    --model) and the neural options, the other names (`neural_fallback`, `neural_paper_rollout`,
+    ...) from the registry with --model. Raises InputError when a neural option is set but no
+    planner of `TUNABLE` is named: it would be ignored."""
     changed = [f"--{k}" for k, default in NEURAL_OPTION_DEFAULTS.items() if getattr(args, k) != default]
-    if changed and "neural" not in names:
+    if changed and not set(TUNABLE) & set(names):
         raise InputError(
-            f"{', '.join(changed)} set the planner `neural` only (the other names fix their own rollout), "
-            f"not {', '.join(names)}"
+            f"{', '.join(changed)} set the planners {' and '.join(TUNABLE)} only (the other names fix their own "
+            f"rollout), not {', '.join(names)}"
         )
-    return {
-        name: neural_planner_from_args(args) if name == "neural" else make_global_planner(name, args.model)
-        for name in names
-    }
+    planners = {}
+    for name in names:
+        if name == "neural":
+            planners[name] = neural_planner_from_args(args)
+        elif name == "neural_paper":
+            model = paper_model or args.model
+            if model is None:
+                raise InputError(
+                    "the planner neural_paper needs a paper-variant model (a best.pt of `navlearn train global "
+                    "--variant paper`): --paper-model PATH for evaluate global, --model PATH for plan"
+                )
+            planners[name] = neural_planner_from_args(args, model)
+        else:
+            planners[name] = make_global_planner(name, args.model)
+    return planners
 
 
 def add_episode_config_options(p: argparse.ArgumentParser) -> None:

@@ -205,13 +205,7 @@ def run_global(args: argparse.Namespace) -> int:
         base = SPLIT_MAP_SEED_BASE["test"] + 500_000 + args.seed * 1000
         grids = [generate_map(MapGenConfig.for_family(args.family), base + i) for i in range(args.n_maps)]
     costmaps = [Costmap.from_grid(g, robot_radius=args.robot_radius) for g in grids]
-    names = parse_names(args.planner, "--planner")
-    if "neural_paper" in names and args.paper_model is None:
-        raise InputError("the planner neural_paper needs --paper-model PATH (a paper-variant best.pt)")
-    planners = global_planners_from_args([n for n in names if n != "neural_paper"], args)
-    if "neural_paper" in names:
-        planners["neural_paper"] = neural_planner_from_args(args, args.paper_model)
-    planners = {name: planners[name] for name in names}  # the order asked for
+    planners = global_planners_from_args(parse_names(args.planner, "--planner"), args, args.paper_model)
     with executor_from_args(args) as executor:
         records = run_pairs(costmaps, planners, args.pairs, args.seed, executor=executor)
     summary = summarise(records)
