@@ -559,7 +559,5 @@ def neural_paper_planner(model: str | None = None, fallback: bool = False) -> Ne
     """The registry's `neural_paper`: the paper's network, from a paper-variant checkpoint (none
     is shipped: `navlearn train global --variant paper`)."""
     if not model:
-        raise ConfigError(
-            "the neural_paper global planner needs a paper-variant model file (--global-model PATH; plan: --model PATH)"
-        )
+        raise ConfigError("the neural_paper global planner needs a paper-variant model file (--global-model PATH)")
     return NeuralPlanner.from_checkpoint(model, fallback=fallback)
