@@ -107,8 +107,14 @@ def add_parser(sub: Any) -> None:
 def run_local(args: argparse.Namespace) -> int:
     from navlearn.evaluation.records import aggregate
     from navlearn.evaluation.report import write_figures, write_outputs
-    from navlearn.evaluation.runner import BATCH, build_trials, run_suite, scenario_for
+    from navlearn.evaluation.runner import BATCH, build_trials, run_suite, scenario_for, suite_of
+    from navlearn.evaluation.suites import BarnSuite, MapsSuite
 
+    suite = suite_of(args.suite)
+    if args.maps and not isinstance(suite, MapsSuite):
+        raise InputError(f"--maps is for the maps suite; the {args.suite} suite would ignore it")
+    if (args.barn_dir or args.worlds) and not isinstance(suite, BarnSuite):
+        raise InputError(f"--barn-dir and --worlds are for the BARN suites; the {args.suite} suite would ignore them")
     controllers = parse_names(args.controller, "--controller")
     worlds = None
     if args.worlds:
