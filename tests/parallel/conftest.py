@@ -21,36 +21,33 @@ import pytest
 START_TIMEOUT_S = 120.0
 
 
-def _free_ports(n: int) -> list[int]:
-    """n distinct ports free on 127.0.0.1 now."""
-    socks = [socket.socket() for _ in range(n)]
-    for s in socks:
-        s.bind(("127.0.0.1", 0))
-    ports = [s.getsockname()[1] for s in socks]
-    for s in socks:
-        s.close()
-    return ports
-
-
-def _worker_ports(count: int = 40) -> tuple[int, int]:
-    """A range of `count` ports, all free now, for the cluster's workers."""
+def _cluster_ports(n: int, count: int = 40) -> tuple[list[int], int, int]:
+    """n single ports and a range of `count` worker ports on 127.0.0.1, all free now and all
+    distinct: every socket stays bound until all are chosen, so no port is handed out twice."""
     for _ in range(50):
-        low = _free_ports(1)[0]
-        if low + count >= 65535:
-            continue
+        socks: list[socket.socket] = []
         try:
-            socks = []
-            for port in range(low, low + count):
-                s = socket.socket()
-                socks.append(s)
-                s.bind(("127.0.0.1", port))
-            return low, low + count - 1
+            low = _bind(socks, 0)
+            if low + count >= 65535:
+                continue
+            for port in range(low + 1, low + count):
+                _bind(socks, port)
+            singles = [_bind(socks, 0) for _ in range(n)]
+            return singles, low, low + count - 1
         except OSError:
             continue
         finally:
             for s in socks:
                 s.close()
     raise RuntimeError("no free range of worker ports")
+
+
+def _bind(socks: list[socket.socket], port: int) -> int:
+    """Binds a new socket to 127.0.0.1:port (0: any free one), keeps it in socks; its port."""
+    s = socket.socket()
+    socks.append(s)
+    s.bind(("127.0.0.1", port))
+    return int(s.getsockname()[1])
 
 
 @pytest.fixture(scope="session")
@@ -67,8 +64,7 @@ def ray_cluster(ray_installed: None) -> Iterator[str]:
     """The address (127.0.0.1:PORT) of a running 2-CPU Ray cluster; this process is connected."""
     import ray
 
-    gcs, node, objects, client, agent, agent_grpc, runtime_env, metrics = _free_ports(8)
-    low, high = _worker_ports()
+    (gcs, node, objects, client, agent, agent_grpc, runtime_env, metrics), low, high = _cluster_ports(8)
     temp = Path(tempfile.mkdtemp(prefix="ray", dir="/tmp"))  # short: Ray's socket paths are limited
     env = {**os.environ, "RAY_AUTH_TOKEN": secrets.token_hex(32)}
     command = [

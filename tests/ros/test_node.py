@@ -199,14 +199,14 @@ def test_a_stale_scan_stops_the_robot(rospy_node, launch, topics, fake_robot, go
     goals.send(*fake_robot.scenario.goal)
     wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 60, f"a driving command; log:\n{log_text(nav)}")
     fake_robot.scanning.clear()
-    stopped_at = time.monotonic()
     wait_for(
         lambda: "navigator: stale scan" in rosout(rospy_node, topics["rosout"], NAV, level=4),
         5,
         "the stale-scan warning",
     )
+    warned = time.monotonic()  # the node publishes its stop before it logs the warning
     time.sleep(1.0)
-    later = commands(topics["cmd"], since=stopped_at + 0.3 + 0.25)
+    later = commands(topics["cmd"], since=warned + 0.25)  # 0.25 s for a command already in flight
     assert len(later) >= 5 and np.all(later == 0.0)
     fake_robot.scanning.set()  # scans again: it drives again
     resumed = time.monotonic()
