@@ -90,19 +90,31 @@ def add_costmap_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+NEURAL_OPTION_DEFAULTS = {
+    "fallback": False,
+    "backtrack": DEFAULT_BACKTRACK,
+    "tries": 4,
+    "search": None,
+    "refine": None,
+    "bidirectional": None,
+    "backend": "auto",
+}
+"""`add_neural_options`' settings of the planner itself (not --model), with their defaults (the parser's)."""
+
+
 def add_neural_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", type=Path, help="neural planner checkpoint (default: the model shipped in the package)")
     p.add_argument("--fallback", action="store_true", help="neural planner: fall back to A* when the rollout fails")
     p.add_argument(
         "--backtrack",
         type=int,
-        default=DEFAULT_BACKTRACK,
+        default=NEURAL_OPTION_DEFAULTS["backtrack"],
         help=f"neural planner: steps a rollout may take back out of dead ends (default {DEFAULT_BACKTRACK})",
     )
     p.add_argument(
         "--tries",
         type=int,
-        default=4,
+        default=NEURAL_OPTION_DEFAULTS["tries"],
         help="neural planner: symmetries of the window tried in turn, 1..8 (default 4; 1 + --backtrack 0: the paper)",
     )
     p.add_argument(
@@ -126,7 +138,7 @@ def add_neural_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--backend",
         choices=["auto", "torch", "onnx"],
-        default="auto",
+        default=NEURAL_OPTION_DEFAULTS["backend"],
         help="neural planner inference: auto = onnxruntime for the shipped model when installed (default auto)",
     )
 
@@ -167,18 +179,6 @@ def neural_planner_from_args(args: argparse.Namespace, model: Path | None = None
         refine=args.refine == "on",
         bidirectional=args.bidirectional == "on",
     )
-
-
-NEURAL_OPTION_DEFAULTS = {
-    "fallback": False,
-    "backtrack": DEFAULT_BACKTRACK,
-    "tries": 4,
-    "search": None,
-    "refine": None,
-    "bidirectional": None,
-    "backend": "auto",
-}
-"""`add_neural_options`' settings of the planner itself (not --model), with their defaults."""
 
 
 TUNABLE = ("neural", "neural_paper")

@@ -133,9 +133,9 @@ def run_offline(args: argparse.Namespace) -> int:
         models = {n: shipped_model_path(OFFLINE_MODELS[n]) for n in names}
     splits = {split: load_data(args.data, split) for split in ("val", "meta")}
     table = {}
+    width = splits["val"]["obs"].shape[1]
     for name, path in models.items():
         model, _ = load_model(path)
-        width = splits["val"]["obs"].shape[1]
         if model.config.obs_size != width:
             raise InputError(
                 f"{name} ({path}) reads {model.config.obs_size} values per observation, the data in {args.data} "

@@ -244,9 +244,8 @@ def train(
     `executor.vec_env` (default: all in this process, a DummyVecEnv)."""
     out = Path(out)
     bc, bc_card = load_model(bc_model)
-    data = Path(data) if data is not None else Path(bc_model).parent
-    for split in ("val", "meta"):  # read at the end (Table VI); a missing or bad file fails now, before training
-        load_data(data, split)
+    folder = Path(data) if data is not None else Path(bc_model).parent
+    splits = {split: load_data(folder, split) for split in ("val", "meta")}  # Table VI's; read before training
     out.mkdir(parents=True, exist_ok=True)
     torch.set_num_threads(1)
     env_kwargs = {
@@ -317,7 +316,7 @@ def train(
     bar.close()
     _copy_metrics(out)
     vec.close()
-    return finish_summary(out, best, data)
+    return finish_summary(out, best, splits)
 
 
 def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any]) -> dict[str, Any]:
@@ -355,11 +354,11 @@ class _Progress(BaseCallback):
         return True
 
 
-def finish_summary(out: Path, best: dict[str, Any], data: Path) -> dict[str, Any]:
-    """Table VI's metrics of out/best.pt on the val and meta splits of the BC run folder `data`,
+def finish_summary(out: Path, best: dict[str, Any], splits: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """Table VI's metrics of out/best.pt on the BC run's val and meta splits (`load_data`),
     written into its card and summary.json."""
     model, card = load_model(out / "best.pt")
-    table = {split: offline_metrics(model, load_data(data, split)) for split in ("val", "meta")}
+    table = {split: offline_metrics(model, arrays) for split, arrays in splits.items()}
     card["metrics"] = {"best": best, **table}
     save_model(out / "best.pt", model, card)
     summary = {"best": best, **table}
