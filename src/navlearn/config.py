@@ -12,7 +12,7 @@ from typing import Any, TypeVar
 
 import yaml
 
-from navlearn.errors import ConfigError, NavlearnError
+from navlearn.errors import ConfigError, NavlearnError, naming_file
 
 T = TypeVar("T")
 
@@ -121,7 +121,5 @@ def read_yaml(path: str | Path, error: type[NavlearnError] = ConfigError) -> Any
 def load_yaml(cls: type[T], path: str | Path) -> T:
     """Load a config dataclass from a YAML file; a bad field's error names the file."""
     data = read_yaml(path) or {}
-    try:
+    with naming_file(path):
         return from_dict(cls, data)
-    except NavlearnError as exc:
-        raise type(exc)(f"{path}: {exc}") from None

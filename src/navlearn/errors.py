@@ -1,6 +1,12 @@
 """Exceptions for bad input. Expected navigation outcomes (no path, goal occupied) are data, not
 exceptions: see `navlearn.planning.PlanStatus`."""
 
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
 
 class NavlearnError(Exception):
     """Base class: the message says what was wrong and where."""
@@ -16,3 +22,14 @@ class MapFormatError(NavlearnError, ValueError):
 
 class InputError(NavlearnError, ValueError):
     """An argument has the wrong shape, type or value (e.g. a point that is not two numbers)."""
+
+
+@contextmanager
+def naming_file(path: str | Path) -> Iterator[None]:
+    """Re-raises a NavlearnError from inside with the file's path in front, unless it names it."""
+    try:
+        yield
+    except NavlearnError as exc:
+        if str(path) in str(exc):
+            raise
+        raise type(exc)(f"{path}: {exc}") from None

@@ -23,7 +23,7 @@ import numpy as np
 
 from navlearn.config import check_range, from_dict, read_yaml
 from navlearn.control.kinematics import robot_profile
-from navlearn.errors import ConfigError, NavlearnError
+from navlearn.errors import ConfigError, naming_file
 from navlearn.maps import BUILTIN_MAPS, Costmap, GridMap, MapGenConfig, generate_map, resolve_map
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.sim.movers import Cart, Door, MoverSet, Pedestrian, SocialForceConfig
@@ -85,12 +85,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     spec = read_yaml(path)
     if not isinstance(spec, dict):
         raise ConfigError(f"{path}: a scenario is a YAML mapping")
-    try:
+    with naming_file(path):
         return _from_spec(spec, path)
-    except NavlearnError as exc:  # a bad value: name the file unless the message does
-        if str(path) in str(exc):
-            raise
-        raise type(exc)(f"{path}: {exc}") from None
 
 
 def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
