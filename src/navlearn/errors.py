@@ -33,3 +33,12 @@ def naming_file(path: str | Path) -> Iterator[None]:
         if str(path) in str(exc):
             raise
         raise type(exc)(f"{path}: {exc}") from None
+
+
+def require_file(path: Path, what: str, error: type[NavlearnError]) -> None:
+    """Raises `error` unless `path` is a file: "WHAT file not found: PATH", or, for a folder,
+    "PATH is a folder, not a WHAT file"."""
+    if path.is_dir():
+        raise error(f"{path} is a folder, not a {what} file")
+    if not path.is_file():
+        raise error(f"{what} file not found: {path}")

@@ -126,3 +126,13 @@ def test_the_paper_network_needs_its_model_in_plan_and_evaluate_global(capsys): 
     _refused(
         [*GLOBAL, "--planner", "astar,neural_paper", "--tries", "1"], "--paper-model PATH for evaluate global", capsys
     )
+
+
+def test_a_folder_given_for_a_file_is_named_as_a_folder(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    _refused(["plan", "--map", str(tmp_path), "--start", "0,0", "--goal", "1,1"], f"{tmp_path} is a folder", capsys)
+    _refused([*PLAN, "--planner", "neural", "--model", str(tmp_path)], f"{tmp_path} is a folder, not a model", capsys)
+
+
+def test_maps_generate_names_its_options_in_a_range_error(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    _refused(["maps", "generate", "--size", "4,3", "--out", str(tmp_path)], "--size HEIGHT must be >= ", capsys)
+    _refused(["maps", "generate", "--resolution", "5", "--out", str(tmp_path)], "--resolution must be <= ", capsys)

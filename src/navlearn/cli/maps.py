@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from navlearn.cli.common import add_costmap_options, costmap_from_args, non_negative_int, parse_pair
+from navlearn.errors import ConfigError, InputError
 
 
 def add_parser(sub: Any) -> None:
@@ -26,13 +27,24 @@ def add_parser(sub: Any) -> None:
     show.set_defaults(handler=run_show)
 
 
+_OPTION_OF_FIELD = {"width_m": "--size WIDTH", "height_m": "--size HEIGHT", "resolution": "--resolution"}
+"""`maps generate`'s options for the MapGenConfig fields they set."""
+
+
 def run_generate(args: argparse.Namespace) -> int:
     from navlearn.maps import MapGenConfig, generate_map, write_map_server
 
     overrides: dict[str, float] = {"resolution": args.resolution}
     if args.size:
         overrides["width_m"], overrides["height_m"] = parse_pair(args.size, "--size")
-    grid = generate_map(MapGenConfig.for_family(args.family, **overrides), seed=args.seed)
+    try:
+        config = MapGenConfig.for_family(args.family, **overrides)
+    except ConfigError as exc:  # name the options, not the config's fields
+        message = str(exc)
+        for field, option in _OPTION_OF_FIELD.items():
+            message = message.replace(f"MapGenConfig.{field}", option)
+        raise InputError(message) from None
+    grid = generate_map(config, seed=args.seed)
     path = write_map_server(grid, Path(args.out) / f"{args.family}_{args.seed}.yaml")
     print(f"wrote {path} and {path.with_suffix('.pgm')} ({grid.shape[1]}x{grid.shape[0]} cells at {grid.resolution} m)")
     return 0

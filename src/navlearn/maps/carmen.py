@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from navlearn.errors import MapFormatError
+from navlearn.errors import MapFormatError, require_file
 from navlearn.maps.io import max_map_cells
 
 DEFAULT_RANGE_MAX = 80.0
@@ -84,8 +84,7 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
     """Read a CARMEN log (module docstring); gzip is recognised by its magic bytes. At most
     `max_map_cells()` range values are read (the memory limit of the map readers)."""
     path = Path(path)
-    if not path.is_file():
-        raise MapFormatError(f"log file not found: {path}")
+    require_file(path, "log", MapFormatError)
     if not (math.isfinite(range_max) and range_max > 0):
         raise MapFormatError(f"range_max must be a positive number, got {range_max}")
     with open(path, "rb") as fh:

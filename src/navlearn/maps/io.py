@@ -26,7 +26,7 @@ from PIL import Image, UnidentifiedImageError
 
 from navlearn.atomic import atomic_path
 from navlearn.config import read_yaml
-from navlearn.errors import MapFormatError
+from navlearn.errors import MapFormatError, require_file
 from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN, GridMap
 
 MAP_SERVER_MODES = ("trinary", "scale", "raw")
@@ -71,11 +71,9 @@ def load_map(path: str | os.PathLike[str], **kwargs: Any) -> GridMap:
     ``.yaml``/``.yml`` map_server, ``.map`` MovingAI, ``.npy`` BARN grid."""
     path = Path(path)
     try:
-        found = path.is_file()
+        require_file(path, "map", MapFormatError)
     except OSError as exc:  # a name too long for the file system
         raise MapFormatError(f"map file not found: {str(path)[:200]} ({exc.strerror})") from None
-    if not found:
-        raise MapFormatError(f"map file not found: {path}")
     suffix = path.suffix.lower()
     if suffix in (".yaml", ".yml"):
         return read_map_server(path)
@@ -112,8 +110,7 @@ def _number(value: Any, key: str, path: Path) -> float:
 def read_map_server(path: str | os.PathLike[str]) -> GridMap:
     """Read a ROS map_server map: the yaml and the image it names (relative to the yaml)."""
     path = Path(path)
-    if not path.is_file():
-        raise MapFormatError(f"map file not found: {path}")
+    require_file(path, "map", MapFormatError)
     meta = read_yaml(path, MapFormatError)
     if not isinstance(meta, dict):
         raise MapFormatError(f"{path}: expected a YAML mapping with image, resolution and origin")
@@ -368,8 +365,7 @@ def read_barn_grid(path: str | os.PathLike[str]) -> GridMap:
     is the transpose (row = c along y, col = r along x), at 0.15 m per cell.
     """
     path = Path(path)
-    if not path.is_file():
-        raise MapFormatError(f"map file not found: {path}")
+    require_file(path, "map", MapFormatError)
     shape, data_bytes = _npy_header(path, "a BARN grid")
     if len(shape) != 2:
         raise MapFormatError(f"{path}: a BARN grid is a 2D array of 0 and 1, got shape {shape}")

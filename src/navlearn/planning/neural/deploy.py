@@ -24,7 +24,7 @@ from torch import Tensor, nn
 from torch.export import Dim
 
 from navlearn.atomic import atomic_path
-from navlearn.errors import ConfigError, NavlearnError
+from navlearn.errors import ConfigError, NavlearnError, require_file
 from navlearn.onnx_session import cpu_session, quiet_export
 from navlearn.paths import check_output
 from navlearn.planning.neural.model import NO_MOVE, FastNet, ModelConfig, load_model
@@ -88,8 +88,7 @@ class OnnxFastNet:
 
     def __init__(self, path: str | Path, threads: int = 1) -> None:
         path = Path(path)
-        if not path.is_file():
-            raise NavlearnError(f"model file not found: {path}")
+        require_file(path, "model", NavlearnError)
         self.path, self.threads = path, threads
         try:
             self.session = cpu_session(path, threads)

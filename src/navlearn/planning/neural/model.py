@@ -33,7 +33,7 @@ from torch.nn import functional as F
 
 from navlearn.checkpoint import load_torch, save_torch
 from navlearn.config import check_range
-from navlearn.errors import ConfigError, InputError
+from navlearn.errors import ConfigError, InputError, require_file
 from navlearn.planning.neural import NO_MOVE
 
 VARIANTS = ("paper", "fast")
@@ -224,8 +224,7 @@ def save_model(path: str | Path, model: nn.Module, model_config: ModelConfig, **
 def load_model(path: str | Path, device: str = "cpu") -> tuple[PaperNet | FastNet, ModelConfig]:
     """A trained network from a checkpoint written by `navlearn.train.global_planner` (a
     `FORMAT` file, loaded with weights_only=True: see `navlearn.checkpoint`)."""
-    if not Path(path).is_file():
-        raise InputError(f"model file not found: {path}")
+    require_file(Path(path), "model", InputError)
     state = load_torch(path, "navlearn neural-planner checkpoint", FORMAT)
     try:
         config = ModelConfig(**state["model_config"])
