@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import threading
 import time
 from pathlib import Path
@@ -316,3 +318,11 @@ def test_bad_messages_never_crash_the_node_and_never_move_the_robot(rospy_node, 
     pub.unregister()
     assert nav.poll() is None  # no crash
     assert_within_limits(commands(topics["cmd"]))
+
+
+def test_ctrl_c_while_running_exits_130(rospy_node, launch, fake_robot, goals):
+    nav = launch("navigate")
+    wait_for(lambda: goals.pub.get_num_connections() > 0, 60, f"the node's goal subscriber; log:\n{log_text(nav)}")
+    os.kill(nav.pid, signal.SIGINT)
+    assert nav.wait(30) == 130, log_text(nav)
+    assert "navlearn: interrupted (ros)" in log_text(nav)

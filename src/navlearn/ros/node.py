@@ -14,6 +14,7 @@ clock at arrival, so the node follows /clock when /use_sim_time is set.
 
 from __future__ import annotations
 
+import signal
 import threading
 from typing import Any
 
@@ -242,4 +243,14 @@ def run(overrides: dict[str, Any], argv: list[str]) -> None:
     except NavlearnError as exc:
         rospy.logfatal("navlearn navigator: %s", exc)
         raise ConfigError(str(exc)) from None
+    spin()
+
+
+def spin() -> None:
+    """`rospy.spin` until shutdown; a shutdown by Ctrl-C (rospy's SIGINT handler) then raises
+    KeyboardInterrupt, the CLI's "interrupted", exit 130, as when it comes before the master."""
+    reasons: list[str] = []
+    rospy.core.add_preshutdown_hook(reasons.append)  # called with rospy's reason for the shutdown
     rospy.spin()
+    if reasons[:1] in ([f"signal-{int(signal.SIGINT)}"], ["keyboard interrupt"]):  # its handler's, spin's
+        raise KeyboardInterrupt
