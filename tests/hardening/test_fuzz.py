@@ -3,7 +3,8 @@ YAML, model files, CARMEN logs, dataset folders): any input gives a valid object
 NavlearnError, without warnings, within a time bound (hypothesis' deadline) and, for the map
 readers, a memory bound (peak traced allocation).
 
-CI runs a small budget (a few seconds in all). Maintainers run the long one with, e.g.,
+CI runs a small budget (a few seconds in all), derandomized (the same examples every run, so
+that a run cannot fail by the draw). Maintainers run the long, random one with, e.g.,
     NAVLEARN_FUZZ_EXAMPLES=2000 python -m pytest tests/hardening/test_fuzz.py -p no:cacheprovider
 (NAVLEARN_FUZZ_EXAMPLES: examples per reader; NAVLEARN_FUZZ_DEADLINE_S: seconds per input).
 """
@@ -45,6 +46,7 @@ FUZZ = settings(
     deadline=DEADLINE,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture, HealthCheck.data_too_large],
     database=None,
+    derandomize="NAVLEARN_FUZZ_EXAMPLES" not in os.environ,
 )
 
 

@@ -113,6 +113,8 @@ def test_plan_weights(args: list[str], code: int, message: str, capsys, recwarn)
             "DWAConfig.critic_settings.goal takes the keys ['weight', 'heading_weight']",
         ),
         ("critics: [obstacle, nope]\n", "unknown DWA critic 'nope'; available: obstacle, goal"),
+        ("critics: null\n", "DWAConfig.critics must be a list of critic names, got None"),  # found by fuzzing
+        ("critics: [[]]\n", "DWAConfig.critics must be a list of critic names, got [[]]"),
     ],
 )
 def test_dwa_config_yaml_refuses_non_finite_values(text: str, message: str, tmp_path: Path, capsys):  # type: ignore[no-untyped-def]

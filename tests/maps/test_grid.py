@@ -1,6 +1,6 @@
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from navlearn.errors import InputError
@@ -15,6 +15,7 @@ from navlearn.maps import GridMap, GridSpec
     st.floats(-100, 100),
     st.sampled_from([0.0, 0.3, -1.2]),
 )
+@settings(deadline=None)  # no time bound: a loaded CI machine can pause any example
 def test_cell_centres_round_trip(rows, cols, res, ox, oy, yaw):
     spec = GridSpec(rows, cols, res, (ox, oy, yaw))
     cells = np.array([(0, 0), (rows - 1, cols - 1), (rows // 2, cols // 3)])

@@ -14,16 +14,20 @@ import sys
 import tempfile
 import time
 from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
+from typing import IO
 
 import pytest
 
 START_TIMEOUT_S = 120.0
+START_TRIES = 3
 
 
 def _cluster_ports(n: int, count: int = 40) -> tuple[list[int], int, int]:
-    """n single ports and a range of `count` worker ports on 127.0.0.1, all free now and all
-    distinct: every socket stays bound until all are chosen, so no port is handed out twice."""
+    """n single ports and a range of `count` worker ports, free now on every interface (Ray binds
+    some beyond 127.0.0.1) and all distinct: every socket stays bound until all are chosen, so no
+    port is handed out twice."""
     for _ in range(50):
         socks: list[socket.socket] = []
         try:
@@ -43,10 +47,10 @@ def _cluster_ports(n: int, count: int = 40) -> tuple[list[int], int, int]:
 
 
 def _bind(socks: list[socket.socket], port: int) -> int:
-    """Binds a new socket to 127.0.0.1:port (0: any free one), keeps it in socks; its port."""
+    """Binds a new socket to port (0: any free one) on every interface, keeps it in socks; its port."""
     s = socket.socket()
     socks.append(s)
-    s.bind(("127.0.0.1", port))
+    s.bind(("0.0.0.0", port))
     return int(s.getsockname()[1])
 
 
@@ -59,14 +63,32 @@ def ray_installed() -> None:
         pytest.skip("ray is not installed (pip install -e '.[ray]')")
 
 
-@pytest.fixture(scope="session")
-def ray_cluster(ray_installed: None) -> Iterator[str]:
-    """The address (127.0.0.1:PORT) of a running 2-CPU Ray cluster; this process is connected."""
-    import ray
+@dataclass
+class _Head:
+    """A started `ray start --head --block` process, its temp folder, log and GCS address."""
 
+    process: subprocess.Popen[bytes]
+    temp: Path
+    log: IO[str]
+    address: str
+
+    def stop(self) -> None:
+        """By its PID: `ray start --block` then stops the processes it started."""
+        self.process.terminate()
+        try:
+            self.process.wait(30)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait(30)
+        self.log.close()
+        shutil.rmtree(self.temp, ignore_errors=True)
+
+
+def _start_head(env: dict[str, str]) -> _Head | str:
+    """A head on free ports, once its GCS port accepts connections; else why not (its log's tail,
+    e.g. a port that another process took between the choice and the bind)."""
     (gcs, node, objects, client, agent, agent_grpc, runtime_env, metrics), low, high = _cluster_ports(8)
     temp = Path(tempfile.mkdtemp(prefix="ray", dir="/tmp"))  # short: Ray's socket paths are limited
-    env = {**os.environ, "RAY_AUTH_TOKEN": secrets.token_hex(32)}
     command = [
         os.path.join(os.path.dirname(sys.executable), "ray"),
         "start",
@@ -90,35 +112,48 @@ def ray_cluster(ray_installed: None) -> Iterator[str]:
         "--disable-usage-stats",
     ]
     log = open(temp / "head.log", "w")  # noqa: SIM115 (open for the cluster's life)
-    head = subprocess.Popen(command, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
-    address = f"127.0.0.1:{gcs}"
+    process = subprocess.Popen(command, env=env, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    head = _Head(process, temp, log, f"127.0.0.1:{gcs}")
+    deadline = time.monotonic() + START_TIMEOUT_S
+    while True:
+        if process.poll() is not None:
+            why = f"ray start exited {process.returncode}: {(temp / 'head.log').read_text()[-2000:]}"
+            head.stop()
+            return why
+        try:
+            socket.create_connection(("127.0.0.1", gcs), timeout=1).close()
+            return head
+        except OSError:
+            if time.monotonic() > deadline:
+                head.stop()
+                return f"the Ray head did not open {head.address} in {START_TIMEOUT_S} s"
+            time.sleep(0.5)
+
+
+@pytest.fixture(scope="session")
+def ray_cluster(ray_installed: None) -> Iterator[str]:
+    """The address (127.0.0.1:PORT) of a running 2-CPU Ray cluster; this process is connected.
+    A start that fails is tried again on other ports, up to START_TRIES times."""
+    import ray
+
+    env = {**os.environ, "RAY_AUTH_TOKEN": secrets.token_hex(32)}
+    failures: list[str] = []
+    while len(failures) < START_TRIES:
+        head = _start_head(env)
+        if isinstance(head, _Head):
+            break
+        failures.append(head)
+    else:
+        pytest.fail("\n\n".join(failures))
     old_token = os.environ.get("RAY_AUTH_TOKEN")
     os.environ["RAY_AUTH_TOKEN"] = env["RAY_AUTH_TOKEN"]
     try:
-        deadline = time.monotonic() + START_TIMEOUT_S
-        while True:
-            if head.poll() is not None:
-                pytest.fail(f"ray start exited {head.returncode}: {(temp / 'head.log').read_text()[-2000:]}")
-            try:
-                socket.create_connection(("127.0.0.1", gcs), timeout=1).close()
-                break
-            except OSError:
-                if time.monotonic() > deadline:
-                    pytest.fail(f"the Ray head did not open {address} in {START_TIMEOUT_S} s")
-                time.sleep(0.5)
-        ray.init(address=address, log_to_driver=False)
-        yield address
+        ray.init(address=head.address, log_to_driver=False)
+        yield head.address
     finally:
         ray.shutdown()
         if old_token is None:
             os.environ.pop("RAY_AUTH_TOKEN", None)
         else:
             os.environ["RAY_AUTH_TOKEN"] = old_token
-        head.terminate()  # by its PID: ray start --block then stops the processes it started
-        try:
-            head.wait(30)
-        except subprocess.TimeoutExpired:
-            head.kill()
-            head.wait(30)
-        log.close()
-        shutil.rmtree(temp, ignore_errors=True)
+        head.stop()

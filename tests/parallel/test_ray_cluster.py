@@ -76,15 +76,19 @@ def test_resume_on_ray_runs_only_the_rest(ray_executor, trials, local_suite, tmp
 
 
 def _task_workers() -> list[int]:
-    """PIDs of this machine's Ray workers running a navlearn task now (process title ray::call)."""
+    """PIDs of this cluster's Ray workers running a navlearn task now (process title ray::call;
+    the cluster's own token in their environment, so another run's cluster on this machine is
+    left alone)."""
+    token = f"RAY_AUTH_TOKEN={os.environ['RAY_AUTH_TOKEN']}".encode()
     pids = []
     for entry in os.scandir("/proc"):
         if entry.name.isdigit():
             try:
                 title = Path(entry.path, "cmdline").read_bytes().split(b"\0")[0]
+                ours = title.startswith(b"ray::call") and token in Path(entry.path, "environ").read_bytes().split(b"\0")
             except OSError:
                 continue
-            if title.startswith(b"ray::call"):
+            if ours:
                 pids.append(int(entry.name))
     return pids
 

@@ -22,8 +22,9 @@ def log_text(proc) -> str:
     return Path(proc.log_path).read_text()
 
 
-def rosout(rospy, recorder: Recorder, node: str, level: int | None = None) -> list[str]:
-    return [m.msg for m in recorder.messages() if m.name == node and (level is None or m.level == level)]
+def rosout(rospy, recorder: Recorder, node: str, level: int | None = None, since: float = 0.0) -> list[str]:
+    """The log lines of `node` (of `level`, if given) received since monotonic time `since`."""
+    return [m.msg for m in recorder.messages(since) if m.name == node and (level is None or m.level == level)]
 
 
 @pytest.fixture
@@ -201,8 +202,9 @@ def test_a_stale_scan_stops_the_robot(rospy_node, launch, topics, fake_robot, go
     goals.send(*fake_robot.scenario.goal)
     wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 60, f"a driving command; log:\n{log_text(nav)}")
     fake_robot.scanning.clear()
+    cleared = time.monotonic()  # a stale-scan warning from before (a load hiccup at start-up) does not count
     wait_for(
-        lambda: "navigator: stale scan" in rosout(rospy_node, topics["rosout"], NAV, level=4),
+        lambda: "navigator: stale scan" in rosout(rospy_node, topics["rosout"], NAV, level=4, since=cleared),
         5,
         "the stale-scan warning",
     )

@@ -103,7 +103,7 @@ def test_ppo_runs_a_few_hundred_steps_and_keeps_the_actor_format(tiny_bc: Path, 
     assert summary["best"]["timesteps"] in (0, 128, 256) and 0.0 <= summary["val"]["accuracy"] <= 1.0
     rows = _rows(tmp_path / "validation.csv")
     assert [int(r["timesteps"]) for r in rows] == [0, 128, 256]
-    assert (tmp_path / "metrics.csv").read_text().startswith("time/")
+    assert "time/fps" in (tmp_path / "metrics.csv").read_text().splitlines()[0].split(",")  # SB3's columns, any order
     model, card = load_model(tmp_path / "best.pt")
     assert card["bc"]["data"]["train"]["episodes"] >= 1 and model.config.hidden == (32,)
     assert load_yaml(ppo.PPOConfig, tmp_path / "config.yaml") == ppo.preset("tiny")

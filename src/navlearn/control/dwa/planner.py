@@ -93,6 +93,9 @@ class DWAConfig:
             check_range("DWAConfig", name, getattr(self, name), 0.0)
         for name in ("lookahead", "clearance_cap", "path_window", "goal_tolerance"):
             check_range("DWAConfig", name, getattr(self, name), 0.0, low_open=True)
+        if not isinstance(self.critics, list | tuple) or not all(isinstance(c, str) for c in self.critics):
+            shown = list(self.critics) if isinstance(self.critics, tuple) else self.critics
+            raise ConfigError(f"DWAConfig.critics must be a list of critic names, got {shown!r:.80}")
         object.__setattr__(self, "critics", tuple(self.critics))
         table = self.table
         if not table or len(set(self.critics)) != len(self.critics):
