@@ -131,3 +131,15 @@ def test_successes_only_drops_the_teachers_failed_episodes_and_keeps_the_rest():
     assert len(failed["label"]) > 0 and len(bc.teacher_episode(kept, "val", None, 0, 5)["label"]) == 0
     a, b = bc.teacher_episode(every, "val", None, 0, 0), bc.teacher_episode(kept, "val", None, 0, 0)
     assert len(a["label"]) > 0 and all(np.array_equal(a[k], b[k]) for k in a)
+
+
+def test_training_leaves_torch_threads_as_it_found_them(tiny_bc: Path, tmp_path: Path):
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)
+        assert torch.get_num_threads() == 2  # trained on one, restored after
+    finally:
+        torch.set_num_threads(before)

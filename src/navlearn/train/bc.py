@@ -54,7 +54,7 @@ from navlearn.presets import load_preset
 from navlearn.sim.crowds import walker_range, with_walker_count
 from navlearn.sim.episode import EpisodeConfig, run_episode
 from navlearn.sim.scenarios import random_scenario
-from navlearn.train.common import load_checkpoint, tensorboard_writer
+from navlearn.train.common import load_checkpoint, on_one_torch_thread, tensorboard_writer
 
 SPLITS = ("train", "val", "meta")
 CHECKPOINT_FORMAT = "navlearn-bc-checkpoint-v1"
@@ -317,6 +317,7 @@ def _save_arrays(path: Path, arrays: dict[str, NDArray[Any]], key: str) -> None:
         )
 
 
+@on_one_torch_thread
 def train(
     config: BCConfig, out: str | Path, progress: bool = True, command: str = "", executor: Executor | None = None
 ) -> dict[str, Any]:
@@ -328,7 +329,6 @@ def train(
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(1)
     torch.manual_seed(config.seed)
     splits = load_or_collect(config.data, out, progress, executor)
     train_arrays, val_arrays = splits["train"], splits["val"]

@@ -1,7 +1,9 @@
-"""Pieces the training scripts share: CLI overrides, resuming, TensorBoard."""
+"""Pieces the training scripts share: CLI overrides, resuming, TensorBoard, torch's threads."""
 
 from __future__ import annotations
 
+import functools
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, TypeVar
@@ -10,6 +12,26 @@ from navlearn.checkpoint import load_torch
 from navlearn.errors import ConfigError, InputError
 
 T = TypeVar("T")
+R = TypeVar("R")
+
+
+def on_one_torch_thread(fn: Callable[..., R]) -> Callable[..., R]:
+    """`fn` with torch on one thread (the learned DWA's small networks; the shipped models were
+    trained so, and a float sum's order follows the thread count), the caller's count restored
+    after, so that a training call leaves the rest of a user's program as it was."""
+
+    @functools.wraps(fn)
+    def run(*args: Any, **kwargs: Any) -> R:
+        import torch
+
+        before = torch.get_num_threads()
+        torch.set_num_threads(1)
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            torch.set_num_threads(before)
+
+    return run
 
 
 def with_overrides(config: T, **fields: Any) -> T:

@@ -54,6 +54,7 @@ from navlearn.sim.env import DWASelectEnv, RewardConfig
 from navlearn.sim.realism import realism_profile
 from navlearn.sim.scenarios import random_scenario
 from navlearn.train.bc import SPLIT_SEED_BASE, load_data, offline_metrics
+from navlearn.train.common import on_one_torch_thread
 
 PPO_SEEDS = (4_000_000, 5_000_000)
 """Scenario (map) seeds of the PPO training environments: [low, high)."""
@@ -229,6 +230,7 @@ def validation_return(model: SelectorMLP, config: PPOConfig) -> dict[str, float]
     return {"val_return": float(np.mean(returns)), "val_success": float(np.mean(successes))}
 
 
+@on_one_torch_thread
 def train(
     config: PPOConfig,
     bc_model: str | Path,
@@ -247,7 +249,6 @@ def train(
     folder = Path(data) if data is not None else Path(bc_model).parent
     splits = {split: load_data(folder, split) for split in ("val", "meta")}  # Table VI's; read before training
     out.mkdir(parents=True, exist_ok=True)
-    torch.set_num_threads(1)
     env_kwargs = {
         "n_obstacles": config.n_obstacles,
         "reward": config.reward,
