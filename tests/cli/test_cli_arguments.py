@@ -37,6 +37,7 @@ def test_neural_options_without_the_neural_planner_are_refused(capsys):  # type:
         capsys,
     )
     _refused([*GLOBAL, "--planner", "astar", "--backtrack", "0"], "--backtrack", capsys)
+    _refused([*PLAN, "--planner", "astar", "--tries", "2"], "--tries set the planners neural and neural_paper", capsys)
 
 
 def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: ignore[no-untyped-def]

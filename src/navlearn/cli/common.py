@@ -185,6 +185,16 @@ TUNABLE = ("neural", "neural_paper")
 """The planner names the neural options set (the other neural names fix their own rollout)."""
 
 
+def refuse_unused_neural_options(names: Sequence[str], args: argparse.Namespace) -> None:
+    """InputError when a neural option is set but no planner of `TUNABLE` is among `names`."""
+    changed = [f"--{k}" for k, default in NEURAL_OPTION_DEFAULTS.items() if getattr(args, k) != default]
+    if changed and not set(TUNABLE) & set(names):
+        raise InputError(
+            f"{', '.join(changed)} set the planners {' and '.join(TUNABLE)} only (the other names fix their own "
+            f"rollout), not {', '.join(names)}"
+        )
+
+
 def global_planners_from_args(
     names: Sequence[str], args: argparse.Namespace, paper_model: Path | None = None
 ) -> dict[str, Any]:
@@ -193,12 +203,7 @@ def global_planners_from_args(
     --model) and the neural options, the other names (`neural_fallback`, `neural_paper_rollout`,
     ...) from the registry with --model. Raises InputError when a neural option is set but no
     planner of `TUNABLE` is named: it would be ignored."""
-    changed = [f"--{k}" for k, default in NEURAL_OPTION_DEFAULTS.items() if getattr(args, k) != default]
-    if changed and not set(TUNABLE) & set(names):
-        raise InputError(
-            f"{', '.join(changed)} set the planners {' and '.join(TUNABLE)} only (the other names fix their own "
-            f"rollout), not {', '.join(names)}"
-        )
+    refuse_unused_neural_options(names, args)
     planners = {}
     for name in names:
         if name == "neural":

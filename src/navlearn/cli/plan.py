@@ -15,6 +15,7 @@ from navlearn.cli.common import (
     costmap_from_args,
     global_planners_from_args,
     parse_pair,
+    refuse_unused_neural_options,
 )
 from navlearn.planning import AStarConfig
 from navlearn.registry import GLOBAL_PLANNERS
@@ -73,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     if args.planner != "astar":
         planner = global_planners_from_args([args.planner], args)[args.planner]
     else:
+        refuse_unused_neural_options([args.planner], args)
         planner = AStarPlanner(config)
     result = planner.plan_cells(costmap, start, goal) if args.cells else planner.plan(costmap, start, goal)
     label = "A*" if args.planner == "astar" else args.planner

@@ -64,9 +64,10 @@ TURTLEBOT3_BURGER = RobotProfile()
 accelerations 2.5 m/s^2 and 3.2 rad/s^2."""
 
 JACKAL = RobotProfile(name="jackal", radius=0.25, v_min=0.0, v_max=0.5, w_max=1.57, acc_v=2.0, acc_w=3.0)
-"""Clearpath Jackal as BARN runs it: ~0.25 m circumscribed radius of its 0.508 x 0.430 m body
-(BARN inflates by two 0.15 m cells), v <= 0.5 m/s (BARN's move_base limit), |w| <= 1.57 rad/s,
-accelerations 2.0 m/s^2 and 3.0 rad/s^2 (Jackal's default controller limits)."""
+"""Clearpath Jackal as BARN runs it: a 0.25 m disc for its 0.508 x 0.430 m body (circumscribed
+radius 0.33 m; half its width and length, 0.22-0.25 m; BARN inflates by two 0.15 m cells),
+v <= 0.5 m/s (BARN's move_base limit), |w| <= 1.57 rad/s, accelerations 2.0 m/s^2 and 3.0 rad/s^2
+(Jackal's default controller limits)."""
 
 JACKAL_FAST = RobotProfile(
     name="jackal_fast", platform="jackal", radius=0.25, v_min=0.0, v_max=2.0, w_max=4.0, acc_v=2.0, acc_w=3.0
