@@ -87,6 +87,8 @@ REFINE_RATIO = 1.5
 the next larger side (`refine`); chosen on the validation maps (BENCHMARKS.md)."""
 WIDE_MIN_M = 5.0
 """Least widening [m] of the last window tried on a failure (with escalation)."""
+FOUR_CONNECTED = ndimage.generate_binary_structure(2, 1)
+"""`ndimage.label`'s default structure, built once (rebuilt per call it took ~0.03 ms of a query)."""
 TRY_ORDER = (0, 5, 2, 7, 1, 4, 3, 6)
 """Symmetries (`augment.transform_array`) tried in turn with `tries` > 1: identity first, then
 alternating reflections and rotations."""
@@ -207,7 +209,7 @@ def _connected(coarse: NDArray[np.uint8], start: NDArray[np.int64], goal: NDArra
     rollout's moves, with no corner cutting, connect exactly these)."""
     free = coarse < 253
     free[start[0], start[1]] = free[goal[0], goal[1]] = True
-    labels, _ = ndimage.label(free)
+    labels, _ = ndimage.label(free, FOUR_CONNECTED)
     return bool(labels[start[0], start[1]] == labels[goal[0], goal[1]])
 
 
