@@ -50,6 +50,8 @@ def load_torch(path: str | os.PathLike[str], what: str, format: str | None = Non
     import torch
 
     path = Path(path)
+    if path.is_dir():
+        raise InputError(f"{path} is a folder, not a {what} file")
     if not path.is_file():
         raise InputError(f"{path}: no such {what} file")
     unreadable = InputError(f"{path}: cannot read the {what} (not a torch file, or truncated)")

@@ -37,8 +37,13 @@ def naming_file(path: str | Path) -> Iterator[None]:
 
 def require_file(path: Path, what: str, error: type[NavlearnError]) -> None:
     """Raises `error` unless `path` is a file: "WHAT file not found: PATH", or, for a folder,
-    "PATH is a folder, not a WHAT file"."""
-    if path.is_dir():
+    "PATH is a folder, not a WHAT file", or, when the file system refuses to look (a name too
+    long, a folder that may not be entered), why."""
+    try:
+        folder, found = path.is_dir(), path.is_file()
+    except OSError as exc:
+        raise error(f"cannot look for the {what} file {str(path)[:200]} ({exc.strerror})") from None
+    if folder:
         raise error(f"{path} is a folder, not a {what} file")
-    if not path.is_file():
+    if not found:
         raise error(f"{what} file not found: {path}")

@@ -325,6 +325,9 @@ def test_bad_messages_never_crash_the_node_and_never_move_the_robot(rospy_node, 
 def test_ctrl_c_while_running_exits_130(rospy_node, launch, fake_robot, goals):
     nav = launch("navigate")
     wait_for(lambda: goals.pub.get_num_connections() > 0, 60, f"the node's goal subscriber; log:\n{log_text(nav)}")
-    os.kill(nav.pid, signal.SIGINT)
-    assert nav.wait(30) == 130, log_text(nav)
-    assert "navlearn: interrupted (ros)" in log_text(nav)
+    sim = launch("sim", "--scenario", "static", "--speed", "5", "/odom:=/sim_odom", "/scan:=/sim_scan")
+    wait_for(lambda: "scenario static" in log_text(sim), 60, f"the sim running; log:\n{log_text(sim)}")
+    for proc in (nav, sim):
+        os.kill(proc.pid, signal.SIGINT)
+        assert proc.wait(30) == 130, log_text(proc)
+        assert "navlearn: interrupted (ros)" in log_text(proc)

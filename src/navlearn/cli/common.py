@@ -109,13 +109,14 @@ def add_neural_options(p: argparse.ArgumentParser) -> None:
         "--backtrack",
         type=int,
         default=NEURAL_OPTION_DEFAULTS["backtrack"],
-        help=f"neural planner: steps a rollout may take back out of dead ends (default {DEFAULT_BACKTRACK})",
+        help="neural planner: steps a rollout may take back out of dead ends (default %(default)s)",
     )
     p.add_argument(
         "--tries",
         type=int,
         default=NEURAL_OPTION_DEFAULTS["tries"],
-        help="neural planner: symmetries of the window tried in turn, 1..8 (default 4; 1 + --backtrack 0: the paper)",
+        help="neural planner: symmetries of the window tried in turn, 1..8 (default %(default)s; 1 + --backtrack 0: "
+        "the paper)",
     )
     p.add_argument(
         "--search",
@@ -190,8 +191,8 @@ def refuse_unused_neural_options(names: Sequence[str], args: argparse.Namespace)
     changed = [f"--{k}" for k, default in NEURAL_OPTION_DEFAULTS.items() if getattr(args, k) != default]
     if changed and not set(TUNABLE) & set(names):
         raise InputError(
-            f"{', '.join(changed)} set the planners {' and '.join(TUNABLE)} only (the other names fix their own "
-            f"rollout), not {', '.join(names)}"
+            f"{', '.join(changed)} set the planners {' and '.join(TUNABLE)} only (the other neural names fix their "
+            f"own rollout; A* has none), not {', '.join(names)}"
         )
 
 

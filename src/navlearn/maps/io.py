@@ -70,10 +70,7 @@ def load_map(path: str | os.PathLike[str], **kwargs: Any) -> GridMap:
     """Load any supported map, choosing the reader from the file extension:
     ``.yaml``/``.yml`` map_server, ``.map`` MovingAI, ``.npy`` BARN grid."""
     path = Path(path)
-    try:
-        require_file(path, "map", MapFormatError)
-    except OSError as exc:  # a name too long for the file system
-        raise MapFormatError(f"map file not found: {str(path)[:200]} ({exc.strerror})") from None
+    require_file(path, "map", MapFormatError)
     suffix = path.suffix.lower()
     if suffix in (".yaml", ".yml"):
         return read_map_server(path)

@@ -222,35 +222,38 @@ class NavigationNode:
             self.marker_pub.publish(candidate_markers(step.cycle, self.config.frame_id, stamp))
 
 
-def start_node(name: str, argv: list[str]) -> None:
+def start_node(name: str, argv: list[str]) -> list[str]:
     """`rospy.init_node`, which waits for the master; Ctrl-C while it waits is a KeyboardInterrupt
-    (the CLI's "interrupted", exit 130), not rospy's ROSInitException."""
+    (the CLI's "interrupted", exit 130), not rospy's ROSInitException. Returns the list that
+    rospy's reason for its shutdown will be appended to, for `raise_if_interrupted` (registered
+    first, so that a Ctrl-C at any later point counts)."""
+    reasons: list[str] = []
+    rospy.core.add_preshutdown_hook(reasons.append)
     try:
         rospy.init_node(name, argv=argv)
     except rospy.ROSInitException:
         if rospy.is_shutdown():  # rospy's SIGINT handler shut it down while it waited
             raise KeyboardInterrupt from None
         raise
+    return reasons
+
+
+def raise_if_interrupted(reasons: list[str]) -> None:
+    """KeyboardInterrupt (the CLI's "interrupted", exit 130) when rospy shut down for Ctrl-C: its
+    SIGINT handler's reason, or `rospy.spin`'s own for a KeyboardInterrupt it caught."""
+    if reasons[:1] in ([f"signal-{int(signal.SIGINT)}"], ["keyboard interrupt"]):
+        raise KeyboardInterrupt
 
 
 def run(overrides: dict[str, Any], argv: list[str]) -> None:
     """Start the node (remapping arguments in `argv`) and spin until shutdown."""
     NodeConfig(**overrides)  # bad options fail before connecting to the master
-    start_node(NODE_NAME, argv)
+    reasons = start_node(NODE_NAME, argv)
     try:
         config = config_from_params(overrides)
         NavigationNode(config)
     except NavlearnError as exc:
         rospy.logfatal("navlearn navigator: %s", exc)
         raise ConfigError(str(exc)) from None
-    spin()
-
-
-def spin() -> None:
-    """`rospy.spin` until shutdown; a shutdown by Ctrl-C (rospy's SIGINT handler) then raises
-    KeyboardInterrupt, the CLI's "interrupted", exit 130, as when it comes before the master."""
-    reasons: list[str] = []
-    rospy.core.add_preshutdown_hook(reasons.append)  # called with rospy's reason for the shutdown
     rospy.spin()
-    if reasons[:1] in ([f"signal-{int(signal.SIGINT)}"], ["keyboard interrupt"]):  # its handler's, spin's
-        raise KeyboardInterrupt
+    raise_if_interrupted(reasons)

@@ -31,7 +31,7 @@ from navlearn.config import check_range
 from navlearn.maps import Costmap, GridMap
 from navlearn.ros import convert
 from navlearn.ros.live import CANDIDATES, LiveView
-from navlearn.ros.node import start_node
+from navlearn.ros.node import raise_if_interrupted, start_node
 from navlearn.sim.episode import SimulatedRobot
 from navlearn.sim.scenarios import Scenario
 
@@ -186,5 +186,6 @@ def run(
     scenario: Scenario, speed: float, seed: int, send_goal: bool, argv: list[str], live: LiveView | None = None
 ) -> None:
     """Start the ROS sim (remapping arguments in `argv`) and run until shutdown."""
-    start_node(NODE_NAME, argv)
+    reasons = start_node(NODE_NAME, argv)
     SimNode(scenario, speed, seed, send_goal, live=live).run()
+    raise_if_interrupted(reasons)

@@ -6,22 +6,23 @@ import functools
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any, ParamSpec, TypeVar
 
 from navlearn.checkpoint import load_torch
 from navlearn.errors import ConfigError, InputError
 
 T = TypeVar("T")
 R = TypeVar("R")
+P = ParamSpec("P")
 
 
-def on_one_torch_thread(fn: Callable[..., R]) -> Callable[..., R]:
+def on_one_torch_thread(fn: Callable[P, R]) -> Callable[P, R]:
     """`fn` with torch on one thread (the learned DWA's small networks; the shipped models were
     trained so, and a float sum's order follows the thread count), the caller's count restored
     after, so that a training call leaves the rest of a user's program as it was."""
 
     @functools.wraps(fn)
-    def run(*args: Any, **kwargs: Any) -> R:
+    def run(*args: P.args, **kwargs: P.kwargs) -> R:
         import torch
 
         before = torch.get_num_threads()
