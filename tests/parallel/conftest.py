@@ -125,17 +125,17 @@ def _start_head(env: dict[str, str]) -> _Head | str:
             return head
         except OSError:
             if time.monotonic() > deadline:
+                why = f"the Ray head did not open {head.address} in {START_TIMEOUT_S} s: "
+                why += (temp / "head.log").read_text()[-2000:]
                 head.stop()
-                return f"the Ray head did not open {head.address} in {START_TIMEOUT_S} s"
+                return why
             time.sleep(0.5)
 
 
 @pytest.fixture(scope="session")
-def ray_cluster(ray_installed: None) -> Iterator[str]:
-    """The address (127.0.0.1:PORT) of a running 2-CPU Ray cluster; this process is connected.
-    A start that fails is tried again on other ports, up to START_TRIES times."""
-    import ray
-
+def ray_head(ray_installed: None) -> Iterator[_Head]:
+    """A running 2-CPU Ray head, its token in this process's environment. A start that fails is
+    tried again on other ports, up to START_TRIES times."""
     env = {**os.environ, "RAY_AUTH_TOKEN": secrets.token_hex(32)}
     failures: list[str] = []
     while len(failures) < START_TRIES:
@@ -148,12 +148,22 @@ def ray_cluster(ray_installed: None) -> Iterator[str]:
     old_token = os.environ.get("RAY_AUTH_TOKEN")
     os.environ["RAY_AUTH_TOKEN"] = env["RAY_AUTH_TOKEN"]
     try:
-        ray.init(address=head.address, log_to_driver=False)
-        yield head.address
+        yield head
     finally:
-        ray.shutdown()
         if old_token is None:
             os.environ.pop("RAY_AUTH_TOKEN", None)
         else:
             os.environ["RAY_AUTH_TOKEN"] = old_token
         head.stop()
+
+
+@pytest.fixture(scope="session")
+def ray_cluster(ray_head: _Head) -> Iterator[str]:
+    """The address (127.0.0.1:PORT) of the running Ray head; this process is connected."""
+    import ray
+
+    ray.init(address=ray_head.address, log_to_driver=False)
+    try:
+        yield ray_head.address
+    finally:
+        ray.shutdown()

@@ -75,33 +75,37 @@ def test_resume_on_ray_runs_only_the_rest(ray_executor, trials, local_suite, tmp
     assert _untimed(tmp_path / "runs.jsonl") == _untimed(local_suite / "runs.jsonl")
 
 
-def _task_workers() -> list[int]:
-    """PIDs of this cluster's Ray workers running a navlearn task now (process title ray::call;
-    the cluster's own token in their environment, so another run's cluster on this machine is
-    left alone)."""
-    token = f"RAY_AUTH_TOKEN={os.environ['RAY_AUTH_TOKEN']}".encode()
-    pids = []
+def _task_workers(head_pid: int) -> list[int]:
+    """PIDs of the Ray workers running a navlearn task now (process title ray::call) that descend
+    from the head process `head_pid` (so another run's cluster on this machine is left alone)."""
+    parents = {}
     for entry in os.scandir("/proc"):
         if entry.name.isdigit():
             try:
+                stat = Path(entry.path, "stat").read_text()
                 title = Path(entry.path, "cmdline").read_bytes().split(b"\0")[0]
-                ours = title.startswith(b"ray::call") and token in Path(entry.path, "environ").read_bytes().split(b"\0")
             except OSError:
                 continue
-            if ours:
-                pids.append(int(entry.name))
+            parents[int(entry.name)] = (int(stat.rsplit(")", 1)[1].split()[1]), title.startswith(b"ray::call"))
+    pids = []
+    for pid, (_, is_task) in parents.items():
+        ancestor = pid
+        while is_task and ancestor in parents and ancestor != head_pid:
+            ancestor = parents[ancestor][0]
+        if is_task and ancestor == head_pid:
+            pids.append(pid)
     return pids
 
 
 def test_a_worker_killed_mid_suite_is_replaced_and_the_suite_completes(
-    ray_executor, trials, local_suite, tmp_path
+    ray_head, ray_executor, trials, local_suite, tmp_path
 ) -> None:
     killed: list[int] = []
 
     def kill_one() -> None:
         deadline = time.monotonic() + 120
         while not killed and time.monotonic() < deadline:
-            pids = _task_workers()
+            pids = _task_workers(ray_head.process.pid)
             if pids:
                 os.kill(pids[0], signal.SIGKILL)
                 killed.append(pids[0])
