@@ -32,7 +32,11 @@ def naming_file(path: str | Path) -> Iterator[None]:
     except NavlearnError as exc:
         if str(path) in str(exc):
             raise
-        raise type(exc)(f"{path}: {exc}") from None
+        try:
+            named = type(exc)(f"{path}: {exc}")
+        except TypeError:  # an error class built from other arguments: raised as it is
+            raise exc from None
+        raise named from None
 
 
 def require_file(path: Path, what: str, error: type[NavlearnError]) -> None:
