@@ -5,3 +5,7 @@ JIT compilation at import time; kernels compile (and are cached on disk) on firs
 """
 
 __version__ = "0.1.0"
+
+from navlearn.cache import numba_cache_fallback
+
+numba_cache_fallback()

@@ -44,3 +44,20 @@ def module_source(name: str) -> str:
     if spec is None or not spec.has_location or not spec.origin or not spec.origin.endswith(".py"):
         return name
     return Path(spec.origin).read_text()
+
+
+def numba_cache_fallback(package: Path = Path(__file__).parent) -> None:
+    """Points numba's disk cache (NUMBA_CACHE_DIR) at `cache_dir("numba")` where numba itself
+    would find no writable folder: navlearn's folder read-only and the user's cache folder
+    ($XDG_CACHE_HOME or ~/.cache) unwritable, as for a service account without a home on a
+    read-only install; there every `cache=True` kernel would fail at import ("no locator
+    available"). Leaves a NUMBA_CACHE_DIR the user set. Call before numba is imported; `package`
+    is the folder whose sources numba would cache beside them."""
+    if "NUMBA_CACHE_DIR" in os.environ or os.access(package, os.W_OK):
+        return
+    user = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache", "numba")
+    try:  # numba's own test of a folder: made, then a temporary file written in it
+        user.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=user).close()
+    except OSError:
+        os.environ["NUMBA_CACHE_DIR"] = str(cache_dir("numba"))
