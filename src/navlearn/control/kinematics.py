@@ -21,7 +21,7 @@ class RobotProfile:
     radius: float = 0.105
     """Footprint radius [m]."""
     v_min: float = 0.0
-    """Minimum forward speed [m/s] (0: no reversing)."""
+    """Minimum forward speed [m/s] of the local planners (0: they never reverse)."""
     v_max: float = 0.22
     """Maximum forward speed [m/s]."""
     w_max: float = 2.84
@@ -34,6 +34,12 @@ class RobotProfile:
     """Control period [s]."""
     substeps: int = 5
     """Simulator integration sub-steps per control period [-]."""
+    v_reverse: float = 0.22
+    """Fastest reverse speed [m/s] a recovery may command below `v_min` (the navigation loop's
+    backup, `NavigatorConfig.backup_distance`); 0: none. The simulated motors take [min(v_min,
+    -v_reverse), v_max] (`clip_command(reverse=True)`). The Burger's: turtlebot3_teleop drives it
+    back at up to its forward limit; the Jackal profiles keep it (well inside their controller's
+    limits)."""
     platform: str = ""
     """The physical robot whose realism settings apply (a realism profile's `robots` key); "" is
     the profile's own name."""
@@ -47,21 +53,24 @@ class RobotProfile:
         check_range("RobotProfile", "dt", self.dt, 0.0, 1.0, low_open=True)
         check_range("RobotProfile", "substeps", self.substeps, 1, 100)
         check_range("RobotProfile", "v_min", self.v_min, -self.v_max, self.v_max)
+        check_range("RobotProfile", "v_reverse", self.v_reverse, 0.0)
         if not self.platform:
             object.__setattr__(self, "platform", self.name)
 
-    def clip_command(self, command: ArrayLike) -> NDArray[np.float64]:
-        """Commands (..., 2) [v, w] clipped to the velocity limits; NaN or inf become 0 (stop)."""
+    def clip_command(self, command: ArrayLike, reverse: bool = False) -> NDArray[np.float64]:
+        """Commands (..., 2) [v, w] clipped to the local planners' velocity limits (v in [v_min,
+        v_max]), or, with `reverse`, to what the motors take (v down to -v_reverse: a recovery's
+        backup); NaN or inf become 0 (stop)."""
         cmd = np.asarray(command, dtype=np.float64)
         cmd = np.where(np.isfinite(cmd), cmd, 0.0)
-        low = np.array([self.v_min, -self.w_max])
+        low = np.array([min(self.v_min, -self.v_reverse) if reverse else self.v_min, -self.w_max])
         high = np.array([self.v_max, self.w_max])
         return np.minimum(np.maximum(cmd, low), high)  # np.clip's definition, without its overhead
 
 
 TURTLEBOT3_BURGER = RobotProfile()
-"""ROBOTIS TurtleBot3 Burger: radius 0.105 m, v in [0, 0.22] m/s, |w| <= 2.84 rad/s,
-accelerations 2.5 m/s^2 and 3.2 rad/s^2."""
+"""ROBOTIS TurtleBot3 Burger: radius 0.105 m, v in [0, 0.22] m/s (back at up to 0.22 m/s in a
+recovery), |w| <= 2.84 rad/s, accelerations 2.5 m/s^2 and 3.2 rad/s^2."""
 
 JACKAL = RobotProfile(name="jackal", radius=0.25, v_min=0.0, v_max=0.5, w_max=1.57, acc_v=2.0, acc_w=3.0)
 """Clearpath Jackal as BARN runs it: a 0.25 m disc for its 0.508 x 0.430 m body (circumscribed

@@ -24,7 +24,10 @@ Per cycle (`step`), in order, each early exit giving a zero command and naming i
    robot's own is not, so that the robot is sent another way past whatever held it (a passage
    the local planner cannot drive, a local minimum); when no path avoids the marks they are
    dropped. On by default (10 s, as Nav2's; 0 turns it off); the learned planners'
-   training episodes run without it;
+   training episodes run without it. With `backup_distance` > 0 (off by default) and a robot
+   that may reverse (`RobotProfile.v_reverse`), the stalled robot then first drives straight
+   back that far, as Nav2's BackUp behaviour does, when the costmap behind it is clear
+   ("backup": a robot wedged between obstacles that no forward candidate can leave);
 6. the local planner's command; when its candidate table (`Command.cycle`) has no valid
    candidate, `on_no_valid` decides: "recover" runs the planner's own recovery (DWA: rotate in
    place toward the path), "stop" gives a zero command ("no_valid_candidate");
@@ -95,6 +98,11 @@ class NavigatorConfig:
     {progress_timeout: 0}` gives that loop."""
     progress_radius: float = 0.5
     """Distance the robot must move within `progress_timeout` [m]."""
+    backup_distance: float = 0.0
+    """After a stall, drive straight back this far [m] before going on, when the costmap behind is
+    clear (0: never). Nav2's BackUp behaviour: 0.15 m by default. Needs `RobotProfile.v_reverse` > 0."""
+    backup_speed: float = 0.025
+    """Reverse speed of the backup [m/s] (Nav2's BackUp default), at most the robot's `v_reverse`."""
 
     def __post_init__(self) -> None:
         check_range("NavigatorConfig", "replan_period", self.replan_period, 0.0)
@@ -102,6 +110,8 @@ class NavigatorConfig:
         check_range("NavigatorConfig", "odom_timeout", self.odom_timeout, 0.0, low_open=True)
         check_range("NavigatorConfig", "progress_timeout", self.progress_timeout, 0.0)
         check_range("NavigatorConfig", "progress_radius", self.progress_radius, 0.0, low_open=True)
+        check_range("NavigatorConfig", "backup_distance", self.backup_distance, 0.0, 1.0)
+        check_range("NavigatorConfig", "backup_speed", self.backup_speed, 0.0, low_open=True)
         if self.on_no_valid not in ON_NO_VALID:
             raise ConfigError(f"NavigatorConfig.on_no_valid must be one of {ON_NO_VALID}, got {self.on_no_valid!r}")
         if self.movers not in MOVER_SOURCES:
@@ -125,7 +135,8 @@ class Step:
 
     command: NDArray[np.float64]
     reason: str
-    """"drive", "idle", "goal_reached", "stale_odom", "stale_scan" or "no_valid_candidate"."""
+    """"drive", "idle", "goal_reached", "stale_odom", "stale_scan", "no_valid_candidate" or
+    "backup"."""
     cycle: DWACycle | None = None
     """The candidate table behind the command (DWA-family planners), when there is one."""
     new_plan: NDArray[np.float64] | None = None
@@ -172,6 +183,10 @@ class Navigator:
         """Global plans answered by the global planner's fallback (`PlanResult.fallback`)."""
         self.stalls = 0
         """Stalls detected (`NavigatorConfig.progress_timeout`)."""
+        self.backups = 0
+        """Backups begun after stalls (`NavigatorConfig.backup_distance`)."""
+        self._backup: tuple[NDArray[np.float64], float] | None = None
+        """While backing up: where it began [m] and when it gives up [s]."""
         self._seen: NDArray[np.bool_] | None = None
         self._keepout: NDArray[np.bool_] | None = None
         """Cells kept from the re-planner after stalls (marked occupied), for the current goal."""
@@ -245,7 +260,7 @@ class Navigator:
     def drop_goal(self) -> None:
         """Forget the goal (the robot stops at the next cycle) and the stall marks made for it."""
         self.goal, self.path, self._pending = None, None, None
-        self._progress = None
+        self._progress, self._backup = None, None
         self._drop_keepout()
 
     def set_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
@@ -394,6 +409,33 @@ class Navigator:
             path = self._plan(self.goal, snap=True)
         return path
 
+    def _backup_speed(self) -> float:
+        """The backup's reverse speed [m/s]; 0 when backups are off or the robot may not reverse."""
+        if self.config.backup_distance <= 0:
+            return 0.0
+        return min(self.config.backup_speed, self.profile.v_reverse)
+
+    def _clear_behind(self, pose: NDArray[np.float64]) -> bool:
+        """Whether the robot's centre may move `backup_distance` straight back from `pose` [x, y,
+        heading] with every cell it crosses (beyond the first) outside the seen costmap's inscribed
+        band, i.e. without its footprint touching a known obstacle."""
+        costmap, res = self.seen_costmap(), self.seen_costmap().resolution
+        d = np.arange(res, self.config.backup_distance + res / 2, res / 2)
+        xy = pose[:2] - d[:, None] * np.array([np.cos(pose[2]), np.sin(pose[2])])
+        cells, inside = costmap.world_to_cell(xy)
+        return bool(inside.all() and (costmap.data[cells[:, 0], cells[:, 1]] < INSCRIBED).all())
+
+    def _backing_up(self, pose: NDArray[np.float64], now: float, decision: GoalDecision | None) -> Step | None:
+        """The backup's command while it lasts: until the robot is `backup_distance` from where
+        it began, its time is up (twice the distance at the speed), or the way behind closes."""
+        assert self._backup is not None
+        start, until = self._backup
+        done = np.hypot(*(pose[:2] - start)) >= self.config.backup_distance - 1e-3
+        if done or now >= until - TIME_EPS or not self._clear_behind(pose):
+            self._backup = None
+            return None
+        return Step(np.array([-self._backup_speed(), 0.0]), "backup", goal=decision, mode="backup")
+
     def _plan_start(self, costmap: Costmap, position: NDArray[np.float64]) -> NDArray[np.float64]:
         """Where to plan from [m]: the robot's position, or, when its cell is not traversable
         (the robot brushing an obstacle, a mark's rounding to cells), the centre of the nearest
@@ -448,6 +490,8 @@ class Navigator:
             self.goal, self.path = None, None
             return Step(np.zeros(2), "goal_reached", goal=decision)
         new_plan = decision.path if decision is not None else None
+        if self._backup is not None and (step := self._backing_up(state.pose, now, decision)) is not None:
+            return step
         due = cfg.replan_period > 0 and now - self._planned_at >= cfg.replan_period - TIME_EPS
         stalled = self.path is not None and self._stalled(state.pose[:2], now)
         if due or stalled or self._planned_at == -np.inf:
@@ -458,6 +502,11 @@ class Navigator:
             if not isinstance(path, str):
                 self.path = new_plan = path
                 self.replans += decision is None
+            speed = self._backup_speed() if stalled else 0.0
+            if speed > 0 and self._clear_behind(state.pose):
+                self._backup = (state.pose[:2].copy(), now + 2 * cfg.backup_distance / speed)
+                self.backups += 1
+                return Step(np.array([-speed, 0.0]), "backup", new_plan=new_plan, goal=decision, mode="backup")
         if cfg.movers != "off" and isinstance(self.local, MoverAware):
             self.local.set_movers(self.movers)
         return Situation(state, self._scan[0], new_plan, decision)

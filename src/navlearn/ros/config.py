@@ -50,6 +50,9 @@ class NodeConfig:
     progress_timeout: float = 10.0
     """Stall check: a robot within 0.5 m of one spot this long [s] is sent another way
     (`NavigatorConfig.progress_timeout`; 0: off)."""
+    backup_distance: float = 0.0
+    """After a stall, back up this far [m] when the costmap behind is clear, at 0.025 m/s
+    (`NavigatorConfig.backup_distance`; 0: off; Nav2's BackUp default: 0.15)."""
     global_planner: str = "astar"
     """A registered global planner (`navlearn.registry`: astar, neural, neural_fallback, ...) or a model file."""
     global_model: str = ""
@@ -73,6 +76,7 @@ class NodeConfig:
         check_range("NodeConfig", "odom_timeout", self.odom_timeout, 0.0, low_open=True)
         check_range("NodeConfig", "replan_period", self.replan_period, 0.0)
         check_range("NodeConfig", "progress_timeout", self.progress_timeout, 0.0)
+        check_range("NodeConfig", "backup_distance", self.backup_distance, 0.0, 1.0)
         check_range("NodeConfig", "inflation_radius", self.inflation_radius, 0.0)
         check_range("NodeConfig", "cost_scaling", self.cost_scaling, 0.0)
         check_planner(GLOBAL_PLANNERS, self.global_planner)

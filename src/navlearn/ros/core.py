@@ -50,6 +50,7 @@ def node_navigator(config: NodeConfig | None = None) -> Navigator:
     loop = NavigatorConfig(
         replan_period=cfg.replan_period,
         progress_timeout=cfg.progress_timeout,
+        backup_distance=cfg.backup_distance,
         scan_timeout=cfg.scan_timeout,
         odom_timeout=cfg.odom_timeout,
         costmap=CostmapConfig(cfg.inflation_radius, cfg.cost_scaling),

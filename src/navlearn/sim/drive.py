@@ -96,7 +96,7 @@ class Drive:
         """Issue a command [v, w] and run one control period."""
         act, prof = self.realism.actuation, self.profile
         self.history = np.roll(self.history, 1, axis=0)
-        self.history[0] = prof.clip_command(command)
+        self.history[0] = prof.clip_command(command, reverse=True)
         slip = act.slip_std if self.wheel_errors else 0.0
         wheels = self.scales * (1.0 + (self.rng.normal(0.0, slip, 2) if slip > 0 else 0.0))
         before = self.pose.copy()

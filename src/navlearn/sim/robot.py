@@ -1,6 +1,7 @@
 """The acceleration-limited differential-drive motion model of the simulator.
 
-Each control period the commanded (v, w) is clipped to the profile's limits; the actual velocity
+Each control period the commanded (v, w) is clipped to the profile's limits (v down to
+-v_reverse: a recovery may back up); the actual velocity
 moves toward it by at most accel * dt (the acceleration-limited response of a real base); the
 pose integrates exact constant-velocity arcs over `substeps` sub-periods along that ramp.
 """
@@ -19,7 +20,7 @@ def step_robots(
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Advance N robots one control period: poses (N, 3), velocities (N, 2), commands (N, 2)
     -> (new poses, new velocities). Batched, no Python loop over robots."""
-    target = profile.clip_command(commands)
+    target = profile.clip_command(commands, reverse=True)
     max_dv, max_dw = profile.acc_v * profile.dt, profile.acc_w * profile.dt
     dv = np.clip(target[:, 0] - velocities[:, 0], -max_dv, max_dv)
     dw = np.clip(target[:, 1] - velocities[:, 1], -max_dw, max_dw)
