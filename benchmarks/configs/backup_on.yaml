@@ -1,0 +1,2 @@
+navigation:
+  backup_distance: 0.15
