@@ -100,7 +100,9 @@ class NavigatorConfig:
     """Distance the robot must move within `progress_timeout` [m]."""
     backup_distance: float = 0.0
     """After a stall, drive straight back this far [m] before going on, when the costmap behind is
-    clear (0: never). Nav2's BackUp behaviour: 0.15 m by default. Needs `RobotProfile.v_reverse` > 0."""
+    clear (0: never). Nav2's BackUp behaviour: 0.15 m by default. Needs `RobotProfile.v_reverse` > 0.
+    The way back is judged on the map and the returns marked, not on tracked movers, and the loop
+    neither re-plans nor marks returns while it lasts (at most twice its time)."""
     backup_speed: float = 0.025
     """Reverse speed of the backup [m/s] (Nav2's BackUp default), at most the robot's `v_reverse`."""
 
@@ -419,7 +421,8 @@ class Navigator:
         """Whether the robot's centre may move `backup_distance` straight back from `pose` [x, y,
         heading] with every cell it crosses (beyond the first) outside the seen costmap's inscribed
         band, i.e. without its footprint touching a known obstacle."""
-        costmap, res = self.seen_costmap(), self.seen_costmap().resolution
+        costmap = self.seen_costmap()
+        res = costmap.resolution
         d = np.arange(res, self.config.backup_distance + res / 2, res / 2)
         xy = pose[:2] - d[:, None] * np.array([np.cos(pose[2]), np.sin(pose[2])])
         cells, inside = costmap.world_to_cell(xy)
