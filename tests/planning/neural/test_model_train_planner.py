@@ -10,7 +10,7 @@ from navlearn.maps import Costmap, GridMap, generate_map
 from navlearn.planning import PlanStatus
 from navlearn.planning.base import DIRECTIONS
 from navlearn.planning.neural.dataset import generate_dataset, load_split, preset
-from navlearn.planning.neural.encoding import EncodingConfig, coarse_costs, make_window
+from navlearn.planning.neural.encoding import EncodingConfig, coarse_costs, make_window, map_window
 from navlearn.planning.neural.model import NO_MOVE, ModelConfig, build_model
 from navlearn.planning.neural.planner import NeuralPlanner, _connected, open_ends
 from navlearn.train.global_planner import ExpertTensors, TrainConfig, train
@@ -342,12 +342,40 @@ def test_escalation_widens_the_window_for_routes_that_leave_it():
     start, goal = np.array([80, 20]), np.array([120, 20])
     planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2)
     windows = list(planner._windows(cm, start, goal))
-    first, last = windows[0][0], windows[-1][0]
-    assert len(windows) == 2 and last.k * last.size > first.k * first.size
-    window, coarse, s, g = windows[-1]
-    assert _connected(coarse, s, g) and not _connected(windows[0][1], windows[0][2], windows[0][3])
+    assert all(_connected(coarse, s, g) for _, coarse, s, g in windows)  # the start-goal box's are not
+    assert windows[0][0].k * windows[0][0].size > 2 * 81  # widened beyond the box (81 cells with margins)
+    whole = [w.k for w, *_ in windows if w == map_window(cm.shape, w.size)]
+    assert windows[-1][0] == map_window(cm.shape, windows[-1][0].size)  # then the whole map,
+    assert len(whole) > 1 and whole == sorted(whole, reverse=True)  # coarse to fine
     paper = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=0, tries=1)
-    assert not paper.escalate and len(list(paper._windows(cm, start, goal))) == 1
+    (only,) = paper._windows(cm, start, goal)
+    assert not paper.escalate and only[0].k == 1 and not _connected(*only[1:])  # the first exact one, as before
+
+
+def _far_gap_map(gap: bool = True) -> Costmap:
+    """A 10 x 60 m hall split along its length by a wall whose only gap (if any) is at the far
+    end: the route between two points near the near end leaves every widened start-goal window."""
+    occ = np.zeros((200, 1200), bool)
+    occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
+    occ[98:102, : 1100 if gap else 1200] = True
+    return Costmap.from_grid(GridMap.from_occupancy(occ, 0.05), robot_radius=0.105)
+
+
+def test_a_route_beyond_every_widened_window_is_found_on_the_whole_map():
+    cm = _far_gap_map()
+    start, goal = np.array([80, 20]), np.array([120, 20])
+    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2)
+    windows = [w for w, *_ in planner._windows(cm, start, goal)]
+    assert windows and all(w == map_window(cm.shape, w.size) for w in windows)  # only the whole map connects
+    result = planner.plan_cells(cm, start, goal)  # the untrained network: the policy search finds it
+    assert result.ok and result.cells[:, 1].max() >= 1100 and (cm.data[tuple(result.cells.T)] < 253).all()
+
+
+def test_no_connected_window_is_said_so():
+    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2)
+    result = planner.plan_cells(_far_gap_map(gap=False), (20, 600), (180, 600))
+    assert result.status is PlanStatus.NO_PATH
+    assert result.message == "no window of side <= 192 cells keeps start and goal connected"
 
 
 def test_start_and_goal_blocks_are_opened_to_their_free_cells_only():

@@ -82,6 +82,14 @@ def make_window(
     return Window(r0, c0, k, config.size)
 
 
+def map_window(shape: tuple[int, int], size: int) -> Window:
+    """The window of side `size` [coarse cells] over a whole grid of `shape` [rows, cols], centred
+    on it (k = ceil(longest side / size))."""
+    k = max(1, math.ceil(max(shape) / size))
+    side = size * k
+    return Window((shape[0] - side) // 2, (shape[1] - side) // 2, k, size)
+
+
 def coarse_costs(costmap: Costmap, window: Window) -> NDArray[np.uint8]:
     """The window's coarse grid (S, S): the maximum Nav2 cost of each k x k block, off-map cells
     counting as unknown (255). A coarse cell is traversable (< 253) only if its whole block is.

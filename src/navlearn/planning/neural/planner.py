@@ -74,6 +74,7 @@ from navlearn.planning.neural.encoding import (
     coarse_costs,
     encode,
     make_window,
+    map_window,
     static_channels,
     to_fine_path,
 )
@@ -89,9 +90,16 @@ WIDE_MIN_M = 5.0
 """Least widening [m] of the last window tried on a failure (with escalation)."""
 FOUR_CONNECTED = ndimage.generate_binary_structure(2, 1)
 """`ndimage.label`'s default structure, built once (rebuilt per call it took ~0.03 ms of a query)."""
+SIZE_MULTIPLES = (1, 2, 3, 4, 6, 8, 12, 16)
+"""Window sides tried, in multiples of the model's S, up to the planner's `max_size`."""
 TRY_ORDER = (0, 5, 2, 7, 1, 4, 3, 6)
 """Symmetries (`augment.transform_array`) tried in turn with `tries` > 1: identity first, then
 alternating reflections and rotations."""
+
+
+Prepared = tuple[Window, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]
+"""A window to roll out on: the window, its coarse grid (start and goal opened: `open_ends`), and
+the start's and goal's coarse cells."""
 
 
 def shipped_model_path() -> Path:
@@ -280,7 +288,8 @@ class NeuralPlanner:
         self.model = model if isinstance(model, OnnxFastNet) else model.to(device).eval()
         self.encoding = encoding
         self.horizon = horizon
-        self.sizes = tuple(m * encoding.size for m in range(1, 4) if m * encoding.size <= max(max_size, encoding.size))
+        largest = max(max_size, encoding.size)
+        self.sizes = tuple(m * encoding.size for m in SIZE_MULTIPLES if m * encoding.size <= largest)
         self.fallback = fallback
         self.backtrack = backtrack
         self.tries = tries
@@ -369,49 +378,60 @@ class NeuralPlanner:
         return RolloutResult(cells, result.status, result.backtracks)
 
     @staticmethod
-    def _prepared(
-        cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], encoding: EncodingConfig
-    ) -> tuple[Window, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]:
-        """The window of `encoding` around start and goal, its coarse grid with their cells opened
-        (`open_ends`), and their coarse cells."""
+    def _prepared(cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], encoding: EncodingConfig) -> Prepared:
+        """The window of `encoding` around start and goal, prepared (`_prepared_window`)."""
         window = make_window(cm.shape, start, goal, cm.resolution, encoding)
+        return NeuralPlanner._prepared_window(cm, start, goal, window)
+
+    @staticmethod
+    def _prepared_window(cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], window: Window) -> Prepared:
+        """A window, its coarse grid with the start and goal cells opened (`open_ends`), and
+        their coarse cells."""
         s, g = window.to_coarse([start, goal])
         return window, open_ends(cm.data, window, coarse_costs(cm, window), np.stack([s, g])), s, g
 
-    def _windows(
-        self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64]
-    ) -> Iterator[tuple[Window, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]]:
-        """Windows to roll out on, in turn until one gives a path: the smallest side S, 2S, 3S
-        whose resampling keeps start and goal connected (the last side if none does); with
-        `escalate`, then every larger connected side (finer cells), then windows widened on
-        every side by half the start-goal extent and by max(extent, WIDE_MIN_M) at the largest side
-        (routes leaving the start-goal box), when connected."""
-        tried: list[Window] = []
-        last = None
-        for size in self.sizes:
-            last = self._prepared(cm, start, goal, replace(self.encoding, size=size))
-            if _routable(*last):
-                tried.append(last[0])
-                yield last
-                if not self.escalate:
-                    return
-                if last[0].k == 1:  # larger sides give the same exact grid
-                    break
-        if not tried and last is not None:
-            yield last
+    def _windows(self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64]) -> Iterator[Prepared]:
+        """Windows to roll out on, in turn until one gives a path. Without `escalate`: the smallest
+        side of `sizes` whose window keeps start and goal connected (`_routable`; the last side if
+        none does). With it: every connected side of the start-goal window, coarse to fine
+        (`_connected_sides`), then, for routes leaving the start-goal box, those of the window
+        widened on every side by half the start-goal extent, of the one widened by max(extent,
+        WIDE_MIN_M), and of the window over the whole map (`map_window`)."""
+
+        def box(margin_m: float) -> Callable[[int], Window]:
+            config = replace(self.encoding, margin_m=margin_m)
+            return lambda size: make_window(cm.shape, start, goal, cm.resolution, replace(config, size=size))
+
         if not self.escalate:
+            for size in self.sizes:
+                prepared = self._prepared_window(cm, start, goal, box(self.encoding.margin_m)(size))
+                if _routable(*prepared):
+                    break
+            yield prepared
             return
+        yield from self._connected_sides(cm, start, goal, box(self.encoding.margin_m))
         extent = float(np.abs(start - goal).max()) * cm.resolution
         for widen in sorted({extent / 2, max(extent, WIDE_MIN_M)}):
-            wide = replace(self.encoding, size=self.sizes[-1], margin_m=self.encoding.margin_m + widen)
-            window, coarse, s, g = self._prepared(cm, start, goal, wide)
-            if _connected(coarse, s, g):
-                yield window, coarse, s, g
+            yield from self._connected_sides(cm, start, goal, box(self.encoding.margin_m + widen))
+        yield from self._connected_sides(cm, start, goal, lambda size: map_window(cm.shape, size))
+
+    def _connected_sides(
+        self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], window_of: Callable[[int], Window]
+    ) -> Iterator[Prepared]:
+        """The windows `window_of(side)` of the sides in `sizes`, smallest first, whose coarse grid
+        keeps start and goal connected, up to the first exact one (k = 1: larger sides only add
+        area)."""
+        for size in self.sizes:
+            prepared = self._prepared_window(cm, start, goal, window_of(size))
+            if _connected(*prepared[1:]):
+                yield prepared
+                if prepared[0].k == 1:
+                    return
 
     def _attempt(
         self,
         costs: NDArray[np.uint8],
-        prepared: tuple[Window, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]],
+        prepared: Prepared,
         start: NDArray[np.int64],
         goal: NDArray[np.int64],
     ) -> tuple[RolloutResult, NDArray[np.int64] | None]:
@@ -536,7 +556,11 @@ class NeuralPlanner:
             result.status,
             expansions=len(result.cells),
             runtime_s=time.perf_counter() - t0,
-            message=f"neural rollout {result.status.name} after {len(result.cells) - 1} steps",
+            message=(
+                f"neural rollout {result.status.name} after {len(result.cells) - 1} steps"
+                if len(result.cells)
+                else f"no window of side <= {self.sizes[-1]} cells keeps start and goal connected"
+            ),
         )
 
 
