@@ -13,7 +13,7 @@ from typing import Any
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.errors import InputError
 from navlearn.maps import CostmapConfig
-from navlearn.planning.neural import DEFAULT_BACKTRACK
+from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE
 from navlearn.presets import preset_names
 from navlearn.registry import GLOBAL_PLANNERS, make_global_planner
 
@@ -97,6 +97,7 @@ NEURAL_OPTION_DEFAULTS = {
     "search": None,
     "refine": None,
     "bidirectional": None,
+    "max_window": DEFAULT_MAX_SIZE,
     "backend": "auto",
 }
 """`add_neural_options`' settings of the planner itself (not --model), with their defaults (the parser's)."""
@@ -135,6 +136,13 @@ def add_neural_options(p: argparse.ArgumentParser) -> None:
         choices=["on", "off"],
         help="neural planner: also planned from the goal to the start, the path cheaper by A*'s own cost kept "
         "(default off: twice the time)",
+    )
+    p.add_argument(
+        "--max-window",
+        type=positive_int,
+        default=NEURAL_OPTION_DEFAULTS["max_window"],
+        help="neural planner: largest window side tried [coarse cells], where no smaller window keeps start and "
+        "goal connected (default %(default)s)",
     )
     p.add_argument(
         "--backend",
@@ -179,6 +187,7 @@ def neural_planner_from_args(args: argparse.Namespace, model: Path | None = None
         search=None if args.search is None else args.search == "on",
         refine=args.refine == "on",
         bidirectional=args.bidirectional == "on",
+        max_size=args.max_window,
     )
 
 

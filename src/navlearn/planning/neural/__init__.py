@@ -6,3 +6,7 @@ DEFAULT_BACKTRACK = 32
 NO_MOVE = 8
 """The entering-move code of a cell no move entered (a rollout's start), beside the 8 moves of
 `planning.base.DIRECTIONS`: the `heading` input of `model.FastNet` and of the rollout kernels."""
+DEFAULT_MAX_SIZE = 1024
+"""Largest window side [coarse cells] the neural planner tries by default (192 before issue 15's
+eighth round; chosen on large validation-seed maps, BENCHMARKS.md): a larger side is tried only
+where no smaller one keeps start and goal connected."""

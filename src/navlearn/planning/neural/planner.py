@@ -13,12 +13,14 @@ episodes chose 32: never worse, up to 1 point better) and tries 4; backtrack 0 a
 the paper's rollout (`rollout` alone, as the training's validation uses it). The window's side
 S starts at the model's (`EncodingConfig.size`); when block-max resampling closes every coarse
 route between start and goal (a narrow door at a large k; a 4-connected flood fill tells), the
-planner re-encodes at 2S, then 3S (up to `max_size`), where k is smaller (the fast variant is
-fully convolutional). With `escalate` (default: on unless the rollout is the paper's, tries 1 and
-backtrack 0), a failed rollout is retried coarse-to-fine on every larger connected side, then on
-windows widened by half the start-goal extent and by the extent (at least `WIDE_MIN_M`) on every
-side (routes that leave the start-goal box): the failures on real maps were dead ends taken at a
-coarse k and routes leaving the window (benchmarks/neural_failures.py). With `search` (the same
+planner re-encodes at 2S, 3S, 4S, 6S ... 16S (`SIZE_MULTIPLES`, up to `max_size`), where k is
+smaller (the fast variant is fully convolutional). With `escalate` (default: on unless the
+rollout is the paper's, tries 1 and backtrack 0), a failed rollout is retried coarse-to-fine on
+every larger connected side, then on windows widened by half the start-goal extent and by the
+extent (at least `WIDE_MIN_M`) on every side, then on the whole map, each coarse to fine (routes
+that leave the start-goal box): the failures on real maps were dead ends taken at a coarse k and
+routes leaving the window (benchmarks/neural_failures.py), and on large maps windows whose
+resampling closed every route (issue 15's eighth round). With `search` (the same
 default as `escalate`, fast variant only), a rollout that fails in a window is followed there by
 a best-first search over its coarse cells ordered by the network's own move probabilities
 (`_kernels.policy_search`, the sum of -log p along a path; no cost model, no distance
@@ -64,7 +66,7 @@ from navlearn.maps.costmap import costs_of
 from navlearn.maps.grid import as_points
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
-from navlearn.planning.neural import DEFAULT_BACKTRACK
+from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE
 from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, policy_search, shortcut_kernel
 from navlearn.planning.neural.augment import INVERSE, transform_array, transform_cells
 from navlearn.planning.neural.deploy import OnnxFastNet
@@ -275,7 +277,7 @@ class NeuralPlanner:
         device: str = "cpu",
         backtrack: int = DEFAULT_BACKTRACK,
         tries: int = 4,
-        max_size: int = 192,
+        max_size: int = DEFAULT_MAX_SIZE,
         escalate: bool | None = None,
         search: bool | None = None,
         refine: bool = False,
@@ -321,6 +323,7 @@ class NeuralPlanner:
         search: bool | None = None,
         refine: bool = False,
         bidirectional: bool = False,
+        max_size: int = DEFAULT_MAX_SIZE,
     ) -> NeuralPlanner:
         """The planner of a checkpoint: a `.pt` of `navlearn train global` (torch) or a `.onnx` of
         `navlearn export onnx` (onnxruntime). Default: the shipped model, in onnxruntime when it
@@ -352,6 +355,7 @@ class NeuralPlanner:
             search=search,
             refine=refine,
             bidirectional=bidirectional,
+            max_size=max_size,
         )
 
     def rollout_window(
