@@ -12,6 +12,7 @@ from navlearn.planning.neural.encoding import (
     coarse_costs,
     encode,
     make_window,
+    map_window,
     static_channels,
     to_fine_path,
 )
@@ -37,6 +38,16 @@ def test_k1_is_exact_and_window_covers_start_goal_with_margin():
     assert static[0][: -w.r0].all() and static[2][: -w.r0].all()  # off the map: blocked and unknown
     x = encode(static, (i0, j0), (i1, j1))
     assert x.shape == (5, 64, 64) and x[3].sum() == 1 and x[3][i0, j0] == 1 and x[4][i1, j1] == 1
+
+
+@pytest.mark.parametrize(("shape", "size", "k"), [((300, 100), 64, 5), ((64, 64), 64, 1), ((65, 10), 64, 2)])
+def test_the_map_window_covers_the_whole_grid_centred(shape: tuple[int, int], size: int, k: int):
+    w = map_window(shape, size)
+    assert (w.k, w.size) == (k, size)
+    corners = w.to_coarse([(0, 0), (shape[0] - 1, shape[1] - 1)])
+    assert (corners >= 0).all() and (corners < size).all()
+    margins = np.array([-w.r0, -w.c0]), size * k - np.array(shape) + np.array([w.r0, w.c0])
+    assert (np.abs(margins[0] - margins[1]) <= 1).all()  # off-map margins split evenly
 
 
 def test_thin_walls_survive_downsampling():

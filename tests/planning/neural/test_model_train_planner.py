@@ -375,7 +375,8 @@ def test_no_connected_window_is_said_so():
     planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2)
     result = planner.plan_cells(_far_gap_map(gap=False), (20, 600), (180, 600))
     assert result.status is PlanStatus.NO_PATH
-    assert planner.sizes[-1] == 512 and result.message == "no window of side <= 512 cells keeps start and goal connected"
+    assert planner.sizes[-1] == 512  # 16 S
+    assert result.message == "no window of side <= 512 cells keeps start and goal connected"
 
 
 def test_start_and_goal_blocks_are_opened_to_their_free_cells_only():
