@@ -2,7 +2,9 @@
 
     python benchmarks/neural_failures.py (--maps MAP.yaml ... | --preset real --split val [--n-maps 12])
                                          [--model PATH] [--pairs 10] [--seed 0] [--tries 4]
-                                         [--backtrack 32] [--search on|off] [--out DIR]
+                                         [--backtrack 32] [--search on|off] [--max-window 1024]
+                                         [--map-size LOW,HIGH --max-cells N --classic-fraction F]
+                                         [--min-distance 2] [--out DIR]
 
 The same pairs as `navlearn evaluate global --maps ... --pairs N --seed S` (same sampler, same
 rng order), or as `benchmarks/neural_generated_eval.py --preset P --split SPLIT` on its generated
@@ -10,7 +12,8 @@ maps (validation seeds: for deciding changes without looking at test maps). For 
 neural planner fails (no fallback), the planner's window choice is replayed and the failure is
 put in one class, the first that applies:
 
-The class is that of the last window the planner tried (with escalation: the widest).
+The class is that of the last window the planner tried (with escalation: the widest; where no
+window keeps start and goal connected, so that none is tried, the whole map at the largest side).
 
 - ``route_leaves_window``: the A* expert's fine path leaves the window (the window cannot hold it);
 - ``resampling_closed``: block-max resampling at the last window tried leaves start and goal
@@ -46,9 +49,9 @@ from navlearn.evaluation.global_planners import sample_pairs  # noqa: E402
 from navlearn.maps import Costmap, resolve_map  # noqa: E402
 from navlearn.planning import AStarPlanner  # noqa: E402
 from navlearn.planning.base import PlanStatus  # noqa: E402
-from navlearn.planning.neural.encoding import coarse_costs, static_channels  # noqa: E402
+from navlearn.planning.neural.encoding import coarse_costs, map_window, static_channels  # noqa: E402
 from navlearn.planning.neural.planner import NeuralPlanner, _connected  # noqa: E402
-from neural_generated_eval import generated_maps  # noqa: E402
+from neural_generated_eval import add_map_options, generated_maps, map_overrides  # noqa: E402
 
 CLASSES = (
     "route_leaves_window",
@@ -65,7 +68,8 @@ def replay(planner: NeuralPlanner, cm: Costmap, start: np.ndarray, goal: np.ndar
     `_windows` in turn), with that rollout, whether resampling kept start and goal connected and
     whether their blocks were blocked before `open_ends`."""
     rep: dict[str, object] = {}
-    for window, coarse, s, g in planner._windows(cm, start, goal):
+    last = planner._prepared_window(cm, start, goal, map_window(cm.shape, planner.sizes[-1]))
+    for window, coarse, s, g in [*planner._windows(cm, start, goal)] or [last]:
         connected = window.k == 1 or _connected(coarse, s, g)
         result = planner.rollout_window(static_channels(coarse), s, g)
         raw = coarse_costs(cm, window)  # before open_ends
@@ -132,6 +136,7 @@ def main() -> None:
     where.add_argument("--preset", help="generated maps of this dataset preset (neural_generated_eval.py)")
     parser.add_argument("--split", choices=["val", "test"], default="val", help="with --preset (default val)")
     parser.add_argument("--n-maps", type=int, default=12, help="with --preset (default 12)")
+    add_map_options(parser)  # with --preset: --map-size, ...; --min-distance
     add_neural_options(parser)  # --model (a fast-variant .pt or .onnx), --tries, --backtrack, --search, ...
     parser.add_argument("--pairs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
@@ -148,7 +153,7 @@ def main() -> None:
         grids = [resolve_map(m) for m in args.maps]
         names = [Path(m).stem if Path(m).stem != "map" else Path(m).parent.name for m in args.maps]
     else:
-        grids = generated_maps(args.preset, args.split, args.n_maps, args.seed)
+        grids = generated_maps(args.preset, args.split, args.n_maps, args.seed, **map_overrides(args))
         names = [f"{i:02d}_{g.name}" for i, g in enumerate(grids)]
     costmaps = [Costmap.from_grid(g, robot_radius=args.robot_radius) for g in grids]
     rng = np.random.default_rng(args.seed)  # the same draw order as evaluation.run_pairs
@@ -156,7 +161,7 @@ def main() -> None:
     total = 0
     for m, cm in enumerate(costmaps):
         name = names[m]
-        for i, (start, goal) in enumerate(sample_pairs(cm, args.pairs, rng)):
+        for i, (start, goal) in enumerate(sample_pairs(cm, args.pairs, rng, args.min_distance)):
             total += 1
             res = planner.plan_cells(cm, start, goal)
             if res.ok:

@@ -39,6 +39,26 @@ def generated_maps(preset_name: str, split: str, n_maps: int, seed: int, **overr
     return [map_for(cfg, base + i, i) for i in range(n_maps)]
 
 
+def add_map_options(parser: argparse.ArgumentParser) -> None:
+    """--map-size, --max-cells, --classic-fraction (`map_overrides`) and --min-distance."""
+    parser.add_argument(
+        "--map-size", type=lambda t: parse_pair(t, "--map-size"), help="map width and height range LOW,HIGH [m]"
+    )
+    parser.add_argument("--max-cells", type=positive_int, help="largest map side [cells]")
+    parser.add_argument("--classic-fraction", type=float, help="share of the paper's 12 x 9.6 m maps")
+    parser.add_argument("--min-distance", type=float, default=2.0, help="least start-goal distance [m] (default 2)")
+
+
+def map_overrides(args: argparse.Namespace) -> dict[str, Any]:
+    """The `DatasetConfig` fields that `add_map_options`' arguments set."""
+    given = {
+        "map_size_range_m": args.map_size,
+        "max_cells": args.max_cells,
+        "classic_fraction": args.classic_fraction,
+    }
+    return {name: value for name, value in given.items() if value is not None}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--preset", default="real")
@@ -46,24 +66,11 @@ def main() -> None:
     parser.add_argument("--n-maps", type=int, default=12)
     parser.add_argument("--pairs", type=int, default=10)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument(
-        "--map-size", type=lambda t: parse_pair(t, "--map-size"), help="map width and height range LOW,HIGH [m]"
-    )
-    parser.add_argument("--max-cells", type=positive_int, help="largest map side [cells]")
-    parser.add_argument("--classic-fraction", type=float, help="share of the paper's 12 x 9.6 m maps")
-    parser.add_argument("--min-distance", type=float, default=2.0, help="least start-goal distance [m] (default 2)")
+    add_map_options(parser)
     add_neural_options(parser)  # --model, --tries, --backtrack, --search, ...
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
-    overrides = {
-        name: value
-        for name, value in (
-            ("map_size_range_m", args.map_size),
-            ("max_cells", args.max_cells),
-            ("classic_fraction", args.classic_fraction),
-        )
-        if value is not None
-    }
+    overrides = map_overrides(args)
     cfg = preset(args.preset, **overrides)
     grids = generated_maps(args.preset, args.split, args.n_maps, args.seed, **overrides)
     costmaps = [Costmap.from_grid(g, robot_radius=cfg.robot_radius) for g in grids]
