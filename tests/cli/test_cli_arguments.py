@@ -1,12 +1,16 @@
 """Options that used to be ignored or crash (a fresh-user audit of the CLI): each is now used or
 refused with one line, exit 2, before any work."""
 
+import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from navlearn.cli.main import main
 from navlearn.evaluation.runner import build_trials
+from navlearn.maps import GridMap
+from navlearn.maps.io import write_map_server
 
 PLAN = ["plan", "--map", "turtlebot3_world", "--start", "-2.0,-0.5", "--goal", "1.9,0.6"]
 GLOBAL = ["evaluate", "global", "--maps", "turtlebot3_world", "--pairs", "1"]
@@ -38,6 +42,21 @@ def test_neural_options_without_the_neural_planner_are_refused(capsys):  # type:
     )
     _refused([*GLOBAL, "--planner", "astar", "--backtrack", "0"], "--backtrack", capsys)
     _refused([*PLAN, "--planner", "astar", "--tries", "2"], "--tries set the planners neural and neural_paper", capsys)
+    _refused([*PLAN, "--planner", "astar", "--max-window", "128"], "--max-window set the planners", capsys)
+    _refused([*PLAN, "--planner", "neural", "--max-window", "0"], "--max-window", capsys)
+
+
+def test_the_largest_window_reaches_the_planner(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    occ = np.zeros((100, 1000), bool)  # a 5 x 50 m hall with a door 0.5 m wide (0.29 m free) at its middle
+    occ[[0, -1], :] = occ[:, [0, -1]] = True
+    occ[:, 498:502] = True
+    occ[45:55, 498:502] = False
+    write_map_server(GridMap.from_occupancy(occ, 0.05), tmp_path / "hall.yaml")
+    plan = ["plan", "--map", str(tmp_path / "hall.yaml"), "--cells", "--start", "50,20", "--goal", "50,980"]
+    assert main([*plan, "--planner", "neural", "--json"]) == 0  # k = 2 (S = 512) keeps the door
+    assert json.loads(capsys.readouterr().out)["status"] == "OK"
+    assert main([*plan, "--planner", "neural", "--max-window", "192", "--json"]) == 1  # k >= 6 closes it
+    assert "no window of side <= 192 cells keeps start and goal connected" in capsys.readouterr().out
 
 
 def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: ignore[no-untyped-def]

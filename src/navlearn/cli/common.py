@@ -197,7 +197,9 @@ TUNABLE = ("neural", "neural_paper")
 
 def refuse_unused_neural_options(names: Sequence[str], args: argparse.Namespace) -> None:
     """InputError when a neural option is set but no planner of `TUNABLE` is among `names`."""
-    changed = [f"--{k}" for k, default in NEURAL_OPTION_DEFAULTS.items() if getattr(args, k) != default]
+    changed = [
+        f"--{k.replace('_', '-')}" for k, default in NEURAL_OPTION_DEFAULTS.items() if getattr(args, k) != default
+    ]
     if changed and not set(TUNABLE) & set(names):
         raise InputError(
             f"{', '.join(changed)} set the planners {' and '.join(TUNABLE)} only (the other neural names fix their "
