@@ -1,8 +1,8 @@
 """Neural global planner speed (the paper's Table II): the fast variant, and the paper variant
 when given, against navlearn's A* expert on the same queries, measured side by side.
 
-    python benchmarks/bench_neural.py [--model PATH] [--paper-model PATH] [--pairs 25] [--seed 0]
-                                      [--threads 1] [--tries 4] [--backtrack 32] [--json out.json]
+    python benchmarks/bench_neural.py [--model PATH] [--paper-model PATH [--paper-device cuda]] [--pairs 25]
+                                      [--seed 0] [--threads 1] [--tries 4] [--backtrack 32] [--json out.json]
 
 The fast variant runs twice: in torch and in onnxruntime (exported on the fly).
 Queries: `--pairs` start-goal pairs on each of 2 generated test maps of each family (the
@@ -48,6 +48,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--model", type=Path, help="fast-variant .pt checkpoint (default: the shipped model)")
     parser.add_argument("--paper-model", type=Path, help="paper-variant checkpoint (optional)")
+    parser.add_argument("--paper-device", default="cpu", help="torch device of the paper variant (default cpu)")
     parser.add_argument("--pairs", type=int, default=25, help="pairs per map (4 maps; default 25 -> 100 queries)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
@@ -71,7 +72,9 @@ def main() -> None:
             "neural fast (onnxruntime)": NeuralPlanner.from_checkpoint(onnx_path, **rollout),
         }
     if args.paper_model:
-        planners["neural (paper)"] = NeuralPlanner.from_checkpoint(args.paper_model, **rollout)
+        planners[f"neural (paper, {args.paper_device})"] = NeuralPlanner.from_checkpoint(
+            args.paper_model, device=args.paper_device, **rollout
+        )
     rng = np.random.default_rng(args.seed)
     queries = [(cm, a, b) for cm in test_maps(args.seed) for a, b in sample_pairs(cm, args.pairs, rng)]
     names = list(planners)

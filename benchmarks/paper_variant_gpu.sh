@@ -1,0 +1,40 @@
+#!/bin/bash
+# Issue 15 item 5: the paper's own network (`--variant paper`, PaperNet) at S = 192 on the `paper`
+# dataset preset (984 expert episodes), trained and timed on one GPU, then Tables I and II.
+#
+# usage: bash benchmarks/paper_variant_gpu.sh OUT
+#   env: EPOCHS (default 10), DEVICE (default cuda), PRESET (default paper; `tiny` for a CPU check
+#        of the script itself), PY (default python), WORKERS (default: all cores)
+# writes OUT/data (the dataset, made on the CPU), OUT/train (metrics.csv, last.pt, best.pt: the
+# epoch of best paper-rollout success on the first 46 val episodes), OUT/table_i.md (Table I on
+# the 92 val episodes: loss, action accuracy, paper-rollout success), OUT/table_ii.md and .json
+# (Table II: A*, the shipped fast variant in torch and onnxruntime on the CPU, the paper variant on
+# DEVICE, the paper's rollout `--tries 1 --backtrack 0`, 100 queries) and OUT/times.txt (the
+# wall seconds of each step). An interrupted run resumes: the dataset's shards and the training's
+# last.pt are kept.
+set -euo pipefail
+O=${1:?usage: bash benchmarks/paper_variant_gpu.sh OUT}
+EPOCHS=${EPOCHS:-10}
+DEVICE=${DEVICE:-cuda}
+PRESET=${PRESET:-paper}
+PY=${PY:-python}
+WORKERS=${WORKERS:-$(nproc)}
+mkdir -p "$O"
+if [ "$DEVICE" = cuda ]; then
+  $PY -c "import sys, torch; sys.exit(0 if torch.cuda.is_available() else 'DEVICE=cuda but torch sees no GPU')"
+fi
+step() {  # step NAME COMMAND...: run it, append its wall time to OUT/times.txt
+  local name=$1 t0
+  shift
+  t0=$(date +%s)
+  "$@"
+  echo "$name $(($(date +%s) - t0)) s" >> "$O/times.txt"
+}
+step data $PY -m navlearn.cli.main data global --preset "$PRESET" --out "$O/data" --workers "$WORKERS"
+step train $PY -m navlearn.cli.main train global --data "$O/data" --out "$O/train" --variant paper \
+  --epochs "$EPOCHS" --batch-size 64 --lr 1e-3 --cosine --rollout-episodes 46 --seed 0
+step table_i sh -c "$PY benchmarks/neural_table_i.py '$O/train/best.pt' '$O/data' --rollout-episodes 92 \
+  --device $DEVICE > '$O/table_i.md'"
+step table_ii sh -c "$PY benchmarks/bench_neural.py --paper-model '$O/train/best.pt' --paper-device $DEVICE \
+  --tries 1 --backtrack 0 --json '$O/table_ii.json' > '$O/table_ii.md'"
+cat "$O/table_i.md" "$O/table_ii.md" "$O/times.txt"
