@@ -263,7 +263,8 @@ def test_broken_datasets_are_one_line_exit_2(
 
 def test_ctrl_c_during_evaluate_is_one_line_exit_130_and_keeps_the_runs(tmp_path: Path):
     out = tmp_path / "eval"
-    cmd = [sys.executable, "-m", "navlearn.cli.main", "evaluate", "local", "--suite", "static", "--runs", "40"]
+    # 400 runs (batches of 16): a loaded machine that reads the first batch late still interrupts the run
+    cmd = [sys.executable, "-m", "navlearn.cli.main", "evaluate", "local", "--suite", "static", "--runs", "400"]
     proc = subprocess.Popen([*cmd, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     runs = out / "runs.jsonl"
     deadline = time.monotonic() + 240
@@ -274,4 +275,4 @@ def test_ctrl_c_during_evaluate_is_one_line_exit_130_and_keeps_the_runs(tmp_path
     text = "\n".join(line for line in err.splitlines() if line and not line.startswith("runs:"))  # no bar
     assert proc.returncode == 130 and text == "navlearn: interrupted (evaluate)", text
     lines = runs.read_text().splitlines()
-    assert 2 <= len(lines) < 40 and all(json.loads(line)["controller"] == "dwa" for line in lines)
+    assert 2 <= len(lines) < 400 and all(json.loads(line)["controller"] == "dwa" for line in lines)
