@@ -261,11 +261,24 @@ def test_broken_datasets_are_one_line_exit_2(
     assert code == 2 and err.count("\n") == 1 and message in err, err
 
 
+def _default_sigint() -> None:
+    """In the child: Ctrl-C's default disposition, which Python needs to install its handler. A
+    test run started in the background (`pytest ... &` in a script) ignores SIGINT, and its
+    children would inherit that and never be interrupted."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_during_evaluate_is_one_line_exit_130_and_keeps_the_runs(tmp_path: Path):
     out = tmp_path / "eval"
     # 400 runs (batches of 16): a loaded machine that reads the first batch late still interrupts the run
     cmd = [sys.executable, "-m", "navlearn.cli.main", "evaluate", "local", "--suite", "static", "--runs", "400"]
-    proc = subprocess.Popen([*cmd, "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [*cmd, "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=_default_sigint,
+    )
     runs = out / "runs.jsonl"
     deadline = time.monotonic() + 240
     while time.monotonic() < deadline and not (runs.is_file() and runs.read_text().count("\n") >= 2):  # compiled
