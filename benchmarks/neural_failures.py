@@ -70,7 +70,7 @@ def replay(planner: NeuralPlanner, cm: Costmap, start: np.ndarray, goal: np.ndar
     rep: dict[str, object] = {}
     last = planner._prepared_window(cm, start, goal, map_window(cm.shape, planner.sizes[-1]))
     for window, coarse, s, g in [*planner._windows(cm, start, goal)] or [last]:
-        connected = window.k == 1 or _connected(coarse, s, g)
+        connected = _connected(coarse, s, g)
         result = planner.rollout_window(static_channels(coarse), s, g)
         raw = coarse_costs(cm, window)  # before open_ends
         ends_blocked = bool(raw[s[0], s[1]] >= 253 or raw[g[0], g[1]] >= 253)

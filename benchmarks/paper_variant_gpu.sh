@@ -3,8 +3,9 @@
 # dataset preset (984 expert episodes), trained and timed on one GPU, then Tables I and II.
 #
 # usage: bash benchmarks/paper_variant_gpu.sh OUT
-#   env: EPOCHS (default 10), DEVICE (default cuda), PRESET (default paper; `tiny` for a CPU check
-#        of the script itself), PY (default python), WORKERS (default: all cores)
+#   env: EPOCHS (default 10), DEVICE (default cuda: Tables I and II; training itself runs on CUDA
+#        whenever torch sees a GPU), PRESET (default paper; `tiny` for a CPU check of the script
+#        itself), PY (default python), WORKERS (default: all cores)
 # writes OUT/data (the dataset, made on the CPU), OUT/train (metrics.csv, last.pt, best.pt: the
 # epoch of best paper-rollout success on the first 46 val episodes), OUT/table_i.md (Table I on
 # the 92 val episodes: loss, action accuracy, paper-rollout success), OUT/table_ii.md and .json
@@ -20,6 +21,7 @@ PRESET=${PRESET:-paper}
 PY=${PY:-python}
 WORKERS=${WORKERS:-$(nproc)}
 mkdir -p "$O"
+echo "# run of $(date -u +%FT%TZ): PRESET=$PRESET EPOCHS=$EPOCHS DEVICE=$DEVICE" >> "$O/times.txt"
 if [ "$DEVICE" = cuda ]; then
   $PY -c "import sys, torch; sys.exit(0 if torch.cuda.is_available() else 'DEVICE=cuda but torch sees no GPU')"
 fi

@@ -43,7 +43,8 @@ def test_neural_options_without_the_neural_planner_are_refused(capsys):  # type:
     _refused([*GLOBAL, "--planner", "astar", "--backtrack", "0"], "--backtrack", capsys)
     _refused([*PLAN, "--planner", "astar", "--tries", "2"], "--tries set the planners neural and neural_paper", capsys)
     _refused([*PLAN, "--planner", "astar", "--max-window", "128"], "--max-window set the planners", capsys)
-    _refused([*PLAN, "--planner", "neural", "--max-window", "0"], "--max-window", capsys)
+    _refused([*PLAN, "--planner", "neural", "--max-window", "0"], "--max-window: must be 1..1024", capsys)
+    _refused([*PLAN, "--planner", "neural", "--max-window", "2000"], "--max-window: must be 1..1024", capsys)
 
 
 def test_the_largest_window_reaches_the_planner(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
@@ -53,10 +54,10 @@ def test_the_largest_window_reaches_the_planner(tmp_path: Path, capsys):  # type
     occ[45:55, 498:502] = False
     write_map_server(GridMap.from_occupancy(occ, 0.05), tmp_path / "hall.yaml")
     plan = ["plan", "--map", str(tmp_path / "hall.yaml"), "--cells", "--start", "50,20", "--goal", "50,980"]
-    assert main([*plan, "--planner", "neural", "--json"]) == 0  # k = 2 (S = 512) keeps the door
+    assert main([*plan, "--planner", "neural", "--json"]) == 0  # k = 3 (side 384) keeps the door
     assert json.loads(capsys.readouterr().out)["status"] == "OK"
     assert main([*plan, "--planner", "neural", "--max-window", "192", "--json"]) == 1  # k >= 6 closes it
-    assert "no window of side <= 192 cells keeps start and goal connected" in capsys.readouterr().out
+    assert "block-max resampling closes every route in the windows of side <= 192" in capsys.readouterr().out
 
 
 def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: ignore[no-untyped-def]

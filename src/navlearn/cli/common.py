@@ -13,7 +13,7 @@ from typing import Any
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.errors import InputError
 from navlearn.maps import CostmapConfig
-from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE
+from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, MAX_WINDOW
 from navlearn.presets import preset_names
 from navlearn.registry import GLOBAL_PLANNERS, make_global_planner
 
@@ -36,6 +36,14 @@ def positive_int(text: str) -> int:
     value = int(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+def window_side(text: str) -> int:
+    """argparse type of --max-window: an integer 1..MAX_WINDOW [coarse cells]."""
+    value = int(text)
+    if not 1 <= value <= MAX_WINDOW:
+        raise argparse.ArgumentTypeError(f"must be 1..{MAX_WINDOW} coarse cells, got {value}")
     return value
 
 
@@ -139,10 +147,11 @@ def add_neural_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--max-window",
-        type=positive_int,
+        type=window_side,
         default=NEURAL_OPTION_DEFAULTS["max_window"],
-        help="neural planner: largest window side tried [coarse cells], where no smaller window keeps start and "
-        "goal connected (default %(default)s)",
+        help="neural planner: largest window side [coarse cells; a window spans side x k fine cells]: the sides S, "
+        "2S, 3S, 4S, 6S, 8S, 12S, 16S up to this value, at most 1024, are tried where no smaller one keeps start and "
+        "goal connected or a rollout on it failed (S = 64 for the shipped model; default %(default)s)",
     )
     p.add_argument(
         "--backend",

@@ -340,9 +340,10 @@ def _u_turn_map() -> Costmap:
 def test_escalation_widens_the_window_for_routes_that_leave_it():
     cm = _u_turn_map()
     start, goal = np.array([80, 20]), np.array([120, 20])
-    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2)
+    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2, max_size=128)
     windows = list(planner._windows(cm, start, goal))
-    assert all(_connected(coarse, s, g) for _, coarse, s, g in windows)  # the start-goal box's are not
+    assert all(_connected(coarse, s, g) for _, coarse, s, g in windows)  # no start-goal box up to 128 is
+    assert len({w for w, *_ in windows}) == len(windows)  # each window once
     assert windows[0][0].k * windows[0][0].size > 2 * 81  # widened beyond the box (81 cells with margins)
     whole = [w.k for w, *_ in windows if w == map_window(cm.shape, w.size)]
     assert windows[-1][0] == map_window(cm.shape, windows[-1][0].size)  # then the whole map,
@@ -352,12 +353,14 @@ def test_escalation_widens_the_window_for_routes_that_leave_it():
     assert not paper.escalate and only[0].k == 1 and not _connected(*only[1:])  # the first exact one, as before
 
 
-def _far_gap_map(gap: bool = True) -> Costmap:
-    """A 10 x 60 m hall split along its length by a wall whose only gap (if any) is at the far
-    end: the route between two points near the near end leaves every widened start-goal window."""
+def _far_gap_map(gap_cells: int = 100) -> Costmap:
+    """A 10 x 60 m hall split along its length by a wall whose only gap (`gap_cells` wide, none if
+    0) is at the far end: the route between two points near the near end leaves every widened
+    start-goal window."""
     occ = np.zeros((200, 1200), bool)
     occ[0, :] = occ[-1, :] = occ[:, 0] = occ[:, -1] = True
-    occ[98:102, : 1100 if gap else 1200] = True
+    occ[98:102, :1100] = True
+    occ[98:102, 1100 + gap_cells :] = True
     return Costmap.from_grid(GridMap.from_occupancy(occ, 0.05), robot_radius=0.105)
 
 
@@ -371,12 +374,19 @@ def test_a_route_beyond_every_widened_window_is_found_on_the_whole_map():
     assert result.ok and result.cells[:, 1].max() >= 1100 and (cm.data[tuple(result.cells.T)] < 253).all()
 
 
-def test_no_connected_window_is_said_so():
-    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2)
-    result = planner.plan_cells(_far_gap_map(gap=False), (20, 600), (180, 600))
-    assert result.status is PlanStatus.NO_PATH
-    assert planner.sizes[-1] == 512  # 16 S
-    assert result.message == "no window of side <= 512 cells keeps start and goal connected"
+def test_why_no_window_was_rolled_out_on_is_said():
+    model = build_model(TINY_MODEL)
+    closed = NeuralPlanner(model, EncodingConfig(size=32), backtrack=4, tries=2, max_size=32)
+    cm = _far_gap_map(gap_cells=40)  # 2 m: at k = 38 (the whole map at side 32) the gap closes
+    result = closed.plan_cells(cm, (20, 600), (180, 600))
+    assert result.status is PlanStatus.NO_PATH and not len(result.cells)
+    assert result.message == "block-max resampling closes every route in the windows of side <= 32 coarse cells"
+    planner = NeuralPlanner(model, EncodingConfig(size=32), backtrack=4, tries=2)
+    assert planner.sizes[-1] == 512 and planner.plan_cells(cm, (20, 600), (180, 600)).ok  # 16 S keeps it
+    result = planner.plan_cells(_far_gap_map(gap_cells=0), (20, 600), (180, 600))
+    assert result.message == "start and goal are not connected on the costmap (4-connected traversable cells)"
+    with pytest.raises(ConfigError, match="max_size must be 1..1024"):
+        NeuralPlanner(model, EncodingConfig(size=32), max_size=2048)
 
 
 def test_start_and_goal_blocks_are_opened_to_their_free_cells_only():

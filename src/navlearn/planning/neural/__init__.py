@@ -8,5 +8,8 @@ NO_MOVE = 8
 `planning.base.DIRECTIONS`: the `heading` input of `model.FastNet` and of the rollout kernels."""
 DEFAULT_MAX_SIZE = 1024
 """Largest window side [coarse cells] the neural planner tries by default (192 before issue 15's
-eighth round; chosen on large validation-seed maps, BENCHMARKS.md): a larger side is tried only
-where no smaller one keeps start and goal connected."""
+eighth round; chosen on large validation-seed maps, BENCHMARKS.md): a larger side is tried where
+no smaller one keeps start and goal connected, and, under escalation, after a failed rollout on
+a smaller one."""
+MAX_WINDOW = 1024
+"""Largest window side [coarse cells] the neural planner accepts (`EncodingConfig.size`'s bound)."""

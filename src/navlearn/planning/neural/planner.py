@@ -66,7 +66,7 @@ from navlearn.maps.costmap import costs_of
 from navlearn.maps.grid import as_points
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
-from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE
+from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, MAX_WINDOW
 from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, policy_search, shortcut_kernel
 from navlearn.planning.neural.augment import INVERSE, transform_array, transform_cells
 from navlearn.planning.neural.deploy import OnnxFastNet
@@ -290,6 +290,8 @@ class NeuralPlanner:
         self.model = model if isinstance(model, OnnxFastNet) else model.to(device).eval()
         self.encoding = encoding
         self.horizon = horizon
+        if not 1 <= max_size <= MAX_WINDOW:
+            raise ConfigError(f"max_size must be 1..{MAX_WINDOW} coarse cells, got {max_size}")
         largest = max(max_size, encoding.size)
         self.sizes = tuple(m * encoding.size for m in SIZE_MULTIPLES if m * encoding.size <= largest)
         self.fallback = fallback
@@ -396,28 +398,41 @@ class NeuralPlanner:
 
     def _windows(self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64]) -> Iterator[Prepared]:
         """Windows to roll out on, in turn until one gives a path. Without `escalate`: the smallest
-        side of `sizes` whose window keeps start and goal connected (`_routable`; the last side if
-        none does). With it: every connected side of the start-goal window, coarse to fine
-        (`_connected_sides`), then, for routes leaving the start-goal box, those of the window
-        widened on every side by half the start-goal extent, of the one widened by max(extent,
-        WIDE_MIN_M), and of the window over the whole map (`map_window`)."""
+        side of `sizes` whose window keeps start and goal connected (`_routable`; the smallest
+        side if none does: its rollout fails cheaply). With it: every connected side of the
+        start-goal window, coarse to fine (`_connected_sides`), then, for routes leaving the
+        start-goal box and unless start and goal are not connected on the costmap itself, those
+        of the window widened on every side by half the start-goal extent, of the one widened by
+        max(extent, WIDE_MIN_M), and of the window over the whole map (`map_window`); a window
+        already given is not given again."""
 
         def box(margin_m: float) -> Callable[[int], Window]:
             config = replace(self.encoding, margin_m=margin_m)
             return lambda size: make_window(cm.shape, start, goal, cm.resolution, replace(config, size=size))
 
         if not self.escalate:
+            first = None
             for size in self.sizes:
                 prepared = self._prepared_window(cm, start, goal, box(self.encoding.margin_m)(size))
                 if _routable(*prepared):
-                    break
-            yield prepared
+                    yield prepared
+                    return
+                first = prepared if first is None else first
+            assert first is not None  # sizes holds S at least
+            yield first
             return
-        yield from self._connected_sides(cm, start, goal, box(self.encoding.margin_m))
         extent = float(np.abs(start - goal).max()) * cm.resolution
-        for widen in sorted({extent / 2, max(extent, WIDE_MIN_M)}):
-            yield from self._connected_sides(cm, start, goal, box(self.encoding.margin_m + widen))
-        yield from self._connected_sides(cm, start, goal, lambda size: map_window(cm.shape, size))
+        kinds = [box(self.encoding.margin_m)]
+        kinds += [box(self.encoding.margin_m + widen) for widen in sorted({extent / 2, max(extent, WIDE_MIN_M)})]
+        kinds.append(lambda size: map_window(cm.shape, size))
+        seen: set[Window] = set()
+        for i, window_of in enumerate(kinds):
+            if i == 1 and not _connected(cm.data, start, goal):
+                return
+            for prepared in self._connected_sides(cm, start, goal, window_of):
+                if prepared[0] not in seen:
+                    seen.add(prepared[0])
+                    yield prepared
 
     def _connected_sides(
         self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], window_of: Callable[[int], Window]
@@ -560,12 +575,19 @@ class NeuralPlanner:
             result.status,
             expansions=len(result.cells),
             runtime_s=time.perf_counter() - t0,
-            message=(
-                f"neural rollout {result.status.name} after {len(result.cells) - 1} steps"
-                if len(result.cells)
-                else f"no window of side <= {self.sizes[-1]} cells keeps start and goal connected"
-            ),
+            message=self._failure_message(costs, result, start, goal),
         )
+
+    def _failure_message(
+        self, costs: NDArray[np.uint8], result: RolloutResult, start: NDArray[np.int64], goal: NDArray[np.int64]
+    ) -> str:
+        """Why no path: the last rollout's status, or, when no window was rolled out on, whether
+        the costmap itself separates start and goal."""
+        if len(result.cells):
+            return f"neural rollout {result.status.name} after {len(result.cells) - 1} steps"
+        if not _connected(costs, start, goal):
+            return "start and goal are not connected on the costmap (4-connected traversable cells)"
+        return f"block-max resampling closes every route in the windows of side <= {self.sizes[-1]} coarse cells"
 
 
 def neural_planner(model: str | None = None, fallback: bool = False) -> NeuralPlanner:
