@@ -170,6 +170,13 @@ def test_planner_factories():
     with pytest.raises(NavlearnError, match="model file not found: /nonexistent/model.pt"):
         make_global_planner("neural", "/nonexistent/model.pt")
     assert node_navigator(NodeConfig(global_planner="neural")).global_planner.fallback  # shipped, A* behind it
+    bounded = node_navigator(NodeConfig(global_planner="neural", global_max_window=256)).global_planner
+    assert bounded.sizes == (64, 128, 192, 256)  # type: ignore[attr-defined]
+    with pytest.raises(ConfigError, match="global_max_window is for the neural global planners, not 'astar'"):
+        node_navigator(NodeConfig(global_max_window=256))
+    for bad in (0, 2048, 256.0):
+        with pytest.raises(ConfigError, match="global_max_window must be an integer 1..1024"):
+            NodeConfig(global_max_window=bad)  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="unknown local planner 'pid'; available: dwa, teacher, bc, ppo, learned"):
         NodeConfig(local_planner="pid")
     with pytest.raises(ConfigError, match="rate must be > 0"):

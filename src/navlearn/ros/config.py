@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 from navlearn.config import check_range
 from navlearn.errors import ConfigError
+from navlearn.planning.neural import DEFAULT_MAX_SIZE, MAX_WINDOW
 from navlearn.registry import GLOBAL_PLANNERS, LOCAL_PLANNERS, check_planner
 
 POSE_SOURCES = ("odom", "tf")
@@ -57,6 +58,9 @@ class NodeConfig:
     """A registered global planner (`navlearn.registry`: astar, neural, neural_fallback, ...) or a model file."""
     global_model: str = ""
     """Model file of the global planner ("": its shipped model)."""
+    global_max_window: int = DEFAULT_MAX_SIZE
+    """Neural global planners: the largest window side tried [coarse cells, 1..1024]; a smaller one
+    bounds a re-plan's time and memory on large maps (BENCHMARKS.md, "windows up to 16 S")."""
     local_planner: str = "dwa"
     """A registered local planner (dwa, teacher, bc, ppo, learned, ...) or a model file."""
     local_model: str = ""
@@ -80,6 +84,10 @@ class NodeConfig:
         check_range("NodeConfig", "inflation_radius", self.inflation_radius, 0.0)
         check_range("NodeConfig", "cost_scaling", self.cost_scaling, 0.0)
         check_planner(GLOBAL_PLANNERS, self.global_planner)
+        if not (type(self.global_max_window) is int and 1 <= self.global_max_window <= MAX_WINDOW):
+            raise ConfigError(
+                f"NodeConfig.global_max_window must be an integer 1..{MAX_WINDOW}, got {self.global_max_window!r}"
+            )
         if self.pose_source not in POSE_SOURCES:
             raise ConfigError(f"NodeConfig.pose_source must be one of {POSE_SOURCES}, got {self.pose_source!r}")
         check_planner(LOCAL_PLANNERS, self.local_planner)

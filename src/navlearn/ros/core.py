@@ -18,6 +18,7 @@ from navlearn.control.kinematics import PROFILES, RobotProfile, robot_profile
 from navlearn.errors import ConfigError
 from navlearn.maps import CostmapConfig
 from navlearn.navigation import Navigator, NavigatorConfig
+from navlearn.planning.neural import DEFAULT_MAX_SIZE
 from navlearn.registry import make_global_planner, make_local_planner
 from navlearn.ros.config import NodeConfig
 
@@ -47,6 +48,11 @@ def node_navigator(config: NodeConfig | None = None) -> Navigator:
     dwa = load_yaml(DWAConfig, cfg.dwa_config) if cfg.dwa_config else None
     local = robot_local_planner(cfg.local_planner, profile, dwa, cfg.local_model)
     global_planner = make_global_planner(cfg.global_planner, cfg.global_model or None, fallback=True)
+    if cfg.global_max_window != DEFAULT_MAX_SIZE:
+        set_max_size = getattr(global_planner, "set_max_size", None)
+        if set_max_size is None:
+            raise ConfigError(f"global_max_window is for the neural global planners, not {cfg.global_planner!r}")
+        set_max_size(cfg.global_max_window)
     loop = NavigatorConfig(
         replan_period=cfg.replan_period,
         progress_timeout=cfg.progress_timeout,

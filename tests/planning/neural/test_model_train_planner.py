@@ -385,7 +385,7 @@ def test_why_no_window_was_rolled_out_on_is_said():
     assert planner.sizes[-1] == 512 and planner.plan_cells(cm, (20, 600), (180, 600)).ok  # 16 S keeps it
     result = planner.plan_cells(_far_gap_map(gap_cells=0), (20, 600), (180, 600))
     assert result.message == "start and goal are not connected on the costmap (4-connected traversable cells)"
-    with pytest.raises(ConfigError, match="max_size must be 1..1024"):
+    with pytest.raises(ConfigError, match="max_size must be an integer 1..1024"):
         NeuralPlanner(model, EncodingConfig(size=32), max_size=2048)
 
 

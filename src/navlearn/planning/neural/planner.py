@@ -290,10 +290,7 @@ class NeuralPlanner:
         self.model = model if isinstance(model, OnnxFastNet) else model.to(device).eval()
         self.encoding = encoding
         self.horizon = horizon
-        if not 1 <= max_size <= MAX_WINDOW:
-            raise ConfigError(f"max_size must be 1..{MAX_WINDOW} coarse cells, got {max_size}")
-        largest = max(max_size, encoding.size)
-        self.sizes = tuple(m * encoding.size for m in SIZE_MULTIPLES if m * encoding.size <= largest)
+        self.set_max_size(max_size)
         self.fallback = fallback
         self.backtrack = backtrack
         self.tries = tries
@@ -359,6 +356,14 @@ class NeuralPlanner:
             bidirectional=bidirectional,
             max_size=max_size,
         )
+
+    def set_max_size(self, max_size: int) -> None:
+        """The largest window side [coarse cells, 1..MAX_WINDOW]: `sizes` becomes the model's S
+        times `SIZE_MULTIPLES` up to it (S at least)."""
+        if not (isinstance(max_size, int) and 1 <= max_size <= MAX_WINDOW):
+            raise ConfigError(f"max_size must be an integer 1..{MAX_WINDOW} [coarse cells], got {max_size!r}")
+        largest = max(max_size, self.encoding.size)
+        self.sizes = tuple(m * self.encoding.size for m in SIZE_MULTIPLES if m * self.encoding.size <= largest)
 
     def rollout_window(
         self, static: NDArray[np.float32], start: NDArray[np.int64], goal: NDArray[np.int64]
