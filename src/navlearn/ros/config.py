@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from navlearn.config import check_range
 from navlearn.errors import ConfigError
-from navlearn.planning.neural import DEFAULT_MAX_SIZE, MAX_WINDOW
+from navlearn.planning.neural import DEFAULT_MAX_SIZE, check_window_side
 from navlearn.registry import GLOBAL_PLANNERS, LOCAL_PLANNERS, check_planner
 
 POSE_SOURCES = ("odom", "tf")
@@ -84,10 +84,7 @@ class NodeConfig:
         check_range("NodeConfig", "inflation_radius", self.inflation_radius, 0.0)
         check_range("NodeConfig", "cost_scaling", self.cost_scaling, 0.0)
         check_planner(GLOBAL_PLANNERS, self.global_planner)
-        if not (type(self.global_max_window) is int and 1 <= self.global_max_window <= MAX_WINDOW):
-            raise ConfigError(
-                f"NodeConfig.global_max_window must be an integer 1..{MAX_WINDOW}, got {self.global_max_window!r}"
-            )
+        check_window_side("NodeConfig.global_max_window", self.global_max_window)
         if self.pose_source not in POSE_SOURCES:
             raise ConfigError(f"NodeConfig.pose_source must be one of {POSE_SOURCES}, got {self.pose_source!r}")
         check_planner(LOCAL_PLANNERS, self.local_planner)

@@ -66,7 +66,7 @@ from navlearn.maps.costmap import costs_of
 from navlearn.maps.grid import as_points
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
-from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, MAX_WINDOW
+from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, check_window_side
 from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, policy_search, shortcut_kernel
 from navlearn.planning.neural.augment import INVERSE, transform_array, transform_cells
 from navlearn.planning.neural.deploy import OnnxFastNet
@@ -360,8 +360,7 @@ class NeuralPlanner:
     def set_max_size(self, max_size: int) -> None:
         """The largest window side [coarse cells, 1..MAX_WINDOW]: `sizes` becomes the model's S
         times `SIZE_MULTIPLES` up to it (S at least)."""
-        if not (isinstance(max_size, int) and 1 <= max_size <= MAX_WINDOW):
-            raise ConfigError(f"max_size must be an integer 1..{MAX_WINDOW} [coarse cells], got {max_size!r}")
+        check_window_side("max_size", max_size)
         largest = max(max_size, self.encoding.size)
         self.sizes = tuple(m * self.encoding.size for m in SIZE_MULTIPLES if m * self.encoding.size <= largest)
 
