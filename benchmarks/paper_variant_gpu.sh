@@ -35,8 +35,13 @@ step() {  # step NAME COMMAND...: run it, append its wall time to OUT/times.txt
 step data $PY -m navlearn.cli.main data global --preset "$PRESET" --out "$O/data" --workers "$WORKERS"
 step train $PY -m navlearn.cli.main train global --data "$O/data" --out "$O/train" --variant paper \
   --epochs "$EPOCHS" --batch-size 64 --lr 1e-3 --cosine --rollout-episodes 46 --seed 0
-step table_i sh -c "$PY benchmarks/neural_table_i.py '$O/train/best.pt' '$O/data' --rollout-episodes 92 \
-  --device $DEVICE > '$O/table_i.md'"
-step table_ii sh -c "$PY benchmarks/bench_neural.py --paper-model '$O/train/best.pt' --paper-device $DEVICE \
-  --tries 1 --backtrack 0 --json '$O/table_ii.json' > '$O/table_ii.md'"
+into() {  # into FILE COMMAND...: run it with its output in FILE
+  local file=$1
+  shift
+  "$@" > "$file"
+}
+step table_i into "$O/table_i.md" $PY benchmarks/neural_table_i.py "$O/train/best.pt" "$O/data" \
+  --rollout-episodes 92 --device "$DEVICE"
+step table_ii into "$O/table_ii.md" $PY benchmarks/bench_neural.py --paper-model "$O/train/best.pt" \
+  --paper-device "$DEVICE" --tries 1 --backtrack 0 --json "$O/table_ii.json"
 cat "$O/table_i.md" "$O/table_ii.md" "$O/times.txt"
