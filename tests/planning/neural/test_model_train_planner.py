@@ -10,7 +10,7 @@ from navlearn.maps import Costmap, GridMap, generate_map
 from navlearn.planning import PlanStatus
 from navlearn.planning.base import DIRECTIONS
 from navlearn.planning.neural.dataset import generate_dataset, load_split, preset
-from navlearn.planning.neural.encoding import EncodingConfig, coarse_costs, make_window, map_window
+from navlearn.planning.neural.encoding import EncodingConfig, Window, coarse_costs, make_window, map_window
 from navlearn.planning.neural.model import NO_MOVE, ModelConfig, build_model
 from navlearn.planning.neural.planner import NeuralPlanner, _connected, open_ends
 from navlearn.train.global_planner import ExpertTensors, TrainConfig, train
@@ -341,7 +341,7 @@ def test_escalation_widens_the_window_for_routes_that_leave_it():
     cm = _u_turn_map()
     start, goal = np.array([80, 20]), np.array([120, 20])
     planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2, max_size=128)
-    windows = list(planner._windows(cm, start, goal))
+    windows = [prepared for prepared, _ in planner._windows(cm, start, goal)]
     assert all(_connected(coarse, s, g) for _, coarse, s, g in windows)  # no start-goal box up to 128 is
     assert len({w for w, *_ in windows}) == len(windows)  # each window once
     assert windows[0][0].k * windows[0][0].size > 2 * 81  # widened beyond the box (81 cells with margins)
@@ -349,7 +349,7 @@ def test_escalation_widens_the_window_for_routes_that_leave_it():
     assert windows[-1][0] == map_window(cm.shape, windows[-1][0].size)  # then the whole map,
     assert len(whole) > 1 and whole == sorted(whole, reverse=True)  # coarse to fine
     paper = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=0, tries=1)
-    (only,) = paper._windows(cm, start, goal)
+    ((only, _),) = paper._windows(cm, start, goal)
     assert not paper.escalate and only[0].k == 1 and not _connected(*only[1:])  # the first exact one, as before
 
 
@@ -368,7 +368,7 @@ def test_a_route_beyond_every_widened_window_is_found_on_the_whole_map():
     cm = _far_gap_map()
     start, goal = np.array([80, 20]), np.array([120, 20])
     planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2)
-    windows = [w for w, *_ in planner._windows(cm, start, goal)]
+    windows = [prepared[0] for prepared, _ in planner._windows(cm, start, goal)]
     assert windows and all(w == map_window(cm.shape, w.size) for w in windows)  # only the whole map connects
     result = planner.plan_cells(cm, start, goal)  # the untrained network: the policy search finds it
     assert result.ok and result.cells[:, 1].max() >= 1100 and (cm.data[tuple(result.cells.T)] < 253).all()
@@ -429,7 +429,8 @@ def test_refinement_takes_the_gap_that_coarse_resampling_closed():
     cm = _closed_gap_map()
     start, goal = np.array([100, 120]), np.array([100, 280])
     planner = NeuralPlanner.from_checkpoint(backend="torch", refine=True)
-    first = planner._prepared(cm, start, goal, planner.encoding)
+    window = make_window(cm.shape, start, goal, cm.resolution, planner.encoding)
+    first = planner._prepared_window(cm, start, goal, window)
     assert first[0].k == 4 and (first[1][:, (200 - first[0].c0) // 4][:50] >= 253).all()  # the gap is closed at S
     refined = planner.plan_cells(cm, start, goal)
     planner.refine = False
@@ -450,6 +451,24 @@ def test_refinement_runs_only_for_long_paths_from_coarse_windows():
     assert planner.plan_cells(cm, (100, 120), (100, 180)).ok  # straight, at k = 2
     assert planner.plan_cells(cm, (100, 120), (100, 280)).ok  # a detour at k = 4 (the test above)
     assert sides == [64, 64, 128]
+
+
+def test_refinement_plans_again_on_the_same_kind_of_window():
+    cm = _far_gap_map()  # only the whole map connects start and goal
+    start, goal = np.array([80, 20]), np.array([120, 20])
+    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2)
+    windows: list[Window] = []
+    attempt = planner._attempt
+    planner._attempt = lambda costs, prepared, *ends: windows.append(prepared[0]) or attempt(costs, prepared, *ends)  # type: ignore[method-assign]
+    plain = planner.plan_cells(cm, start, goal)
+    found, tried = windows[-1], len(windows)
+    assert found.k > 1 and found == map_window(cm.shape, found.size)  # a long path from the whole map, coarse
+    planner.refine = True
+    refined = planner.plan_cells(cm, start, goal)
+    larger = planner.sizes[planner.sizes.index(found.size) + 1]
+    assert windows[tried:] == [*windows[:tried], map_window(cm.shape, larger)]  # then the whole map, finer
+    cost = planner._astar.config.path_cost
+    assert refined.ok and plain.ok and cost(cm.data, refined.cells) <= cost(cm.data, plain.cells)
 
 
 def test_init_starts_from_a_checkpoints_weights(data: Path, tmp_path: Path):

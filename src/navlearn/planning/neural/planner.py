@@ -102,6 +102,8 @@ alternating reflections and rotations."""
 Prepared = tuple[Window, NDArray[np.uint8], NDArray[np.int64], NDArray[np.int64]]
 """A window to roll out on: the window, its coarse grid (start and goal opened: `open_ends`), and
 the start's and goal's coarse cells."""
+WindowKind = Callable[[int], Window]
+"""A kind of window (the start-goal box, a widening of it, the whole map): its window of a side."""
 
 
 def shipped_model_path() -> Path:
@@ -388,20 +390,16 @@ class NeuralPlanner:
         return RolloutResult(cells, result.status, result.backtracks)
 
     @staticmethod
-    def _prepared(cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], encoding: EncodingConfig) -> Prepared:
-        """The window of `encoding` around start and goal, prepared (`_prepared_window`)."""
-        window = make_window(cm.shape, start, goal, cm.resolution, encoding)
-        return NeuralPlanner._prepared_window(cm, start, goal, window)
-
-    @staticmethod
     def _prepared_window(cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], window: Window) -> Prepared:
         """A window, its coarse grid with the start and goal cells opened (`open_ends`), and
         their coarse cells."""
         s, g = window.to_coarse([start, goal])
         return window, open_ends(cm.data, window, coarse_costs(cm, window), np.stack([s, g])), s, g
 
-    def _windows(self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64]) -> Iterator[Prepared]:
-        """Windows to roll out on, in turn until one gives a path. Without `escalate`: the smallest
+    def _windows(
+        self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64]
+    ) -> Iterator[tuple[Prepared, WindowKind]]:
+        """Windows to roll out on, each with its kind, in turn until one gives a path. Without `escalate`: the smallest
         side of `sizes` whose window keeps start and goal connected (`_routable`; the smallest
         side if none does: its rollout fails cheaply). With it: every connected side of the
         start-goal window, coarse to fine (`_connected_sides`), then, for routes leaving the
@@ -410,20 +408,21 @@ class NeuralPlanner:
         max(extent, WIDE_MIN_M), and of the window over the whole map (`map_window`); a window
         already given is not given again."""
 
-        def box(margin_m: float) -> Callable[[int], Window]:
+        def box(margin_m: float) -> WindowKind:
             config = replace(self.encoding, margin_m=margin_m)
             return lambda size: make_window(cm.shape, start, goal, cm.resolution, replace(config, size=size))
 
         if not self.escalate:
+            start_goal = box(self.encoding.margin_m)
             first = None
             for size in self.sizes:
-                prepared = self._prepared_window(cm, start, goal, box(self.encoding.margin_m)(size))
+                prepared = self._prepared_window(cm, start, goal, start_goal(size))
                 if _routable(*prepared):
-                    yield prepared
+                    yield prepared, start_goal
                     return
                 first = prepared if first is None else first
             assert first is not None  # sizes holds S at least
-            yield first
+            yield first, start_goal
             return
         extent = float(np.abs(start - goal).max()) * cm.resolution
         kinds = [box(self.encoding.margin_m)]
@@ -436,10 +435,10 @@ class NeuralPlanner:
             for prepared in self._connected_sides(cm, start, goal, window_of):
                 if prepared[0] not in seen:
                     seen.add(prepared[0])
-                    yield prepared
+                    yield prepared, window_of
 
     def _connected_sides(
-        self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], window_of: Callable[[int], Window]
+        self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], window_of: WindowKind
     ) -> Iterator[Prepared]:
         """The windows `window_of(side)` of the sides in `sizes`, smallest first, whose coarse grid
         keeps start and goal connected, up to the first exact one (k = 1: larger sides only add
@@ -458,7 +457,7 @@ class NeuralPlanner:
         start: NDArray[np.int64],
         goal: NDArray[np.int64],
     ) -> tuple[RolloutResult, NDArray[np.int64] | None]:
-        """The rollout on one prepared window (`_prepared`) and its shortened fine path (None when
+        """The rollout on one prepared window (`_prepared_window`) and its shortened fine path (None when
         it failed, or when the line to a start or goal block's centre hit an obstacle: then NO_PATH)."""
         window, coarse, s, g = prepared
         result = self.rollout_window(static_channels(coarse), s, g)
@@ -473,19 +472,21 @@ class NeuralPlanner:
         self,
         cm: Costmap,
         window: Window,
+        window_of: WindowKind,
         found: tuple[RolloutResult, NDArray[np.int64]],
         start: NDArray[np.int64],
         goal: NDArray[np.int64],
     ) -> tuple[RolloutResult, NDArray[np.int64]]:
-        """`found` (rollout, fine path from `window`), or the path of the next larger side when the
-        expert's cost prefers it (`AStarConfig.path_cost`); planned again only when `refine` is on, k > 1
-        and the path is longer than `REFINE_RATIO` times the start-goal straight line."""
+        """`found` (rollout, fine path from `window`, of kind `window_of`), or the path of the same
+        kind's window at the next larger side when the expert's cost prefers it
+        (`AStarConfig.path_cost`); planned again only when `refine` is on, k > 1 and the path is
+        longer than `REFINE_RATIO` times the start-goal straight line."""
         if not self.refine or window.k == 1:
             return found
         larger = [size for size in self.sizes if size > window.size]
         if not larger or path_length_cells(found[1]) <= REFINE_RATIO * float(np.hypot(*(goal - start))):
             return found
-        prepared = self._prepared(cm, start, goal, replace(self.encoding, size=larger[0]))
+        prepared = self._prepared_window(cm, start, goal, window_of(larger[0]))
         if not _routable(*prepared):
             return found
         result, fine = self._attempt(cm.data, prepared, start, goal)
@@ -517,10 +518,10 @@ class NeuralPlanner:
         """The rollout and fine path (None if none) from `start` to `goal` of the first window
         that gives one (`_windows`), refined when `refine` is on."""
         result = RolloutResult(np.zeros((0, 2), np.int64), PlanStatus.NO_PATH)
-        for prepared in self._windows(cm, start, goal):
+        for prepared, window_of in self._windows(cm, start, goal):
             result, fine = self._attempt(cm.data, prepared, start, goal)
             if fine is not None:
-                return self._refined(cm, prepared[0], (result, fine), start, goal)
+                return self._refined(cm, prepared[0], window_of, (result, fine), start, goal)
         return result, None
 
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
