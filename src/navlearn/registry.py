@@ -198,12 +198,25 @@ def check_planner(registry: Registry, name: str) -> None:
         registry.entry(name)
 
 
-def make_global_planner(name: str, model: str | Path | None = None, fallback: bool = False) -> GlobalPlanner:
-    """The global planner registered as `name`, or the neural planner of the model file `name`."""
+def make_global_planner(
+    name: str, model: str | Path | None = None, fallback: bool = False, max_window: int | None = None
+) -> GlobalPlanner:
+    """The global planner registered as `name`, or the neural planner of the model file `name`;
+    `max_window` bounds the windows of a planner that plans on them (the neural planners'
+    `set_max_size` [coarse cells]), a ConfigError for one that does not (None: its default)."""
     if _is_model_file(name):
         name, model = "neural", name
     factory = GLOBAL_PLANNERS.entry(name).load()
-    return factory(str(model) if model else None, fallback)
+    planner = factory(str(model) if model else None, fallback)
+    if max_window is not None:
+        set_max_size = getattr(planner, "set_max_size", None)
+        if set_max_size is None:
+            raise ConfigError(
+                f"a largest window side (--max-window, the ROS node's global_max_window) is for the neural global "
+                f"planners, not {name!r}"
+            )
+        set_max_size(max_window)
+    return planner
 
 
 def make_local_planner(

@@ -60,6 +60,45 @@ def test_the_largest_window_reaches_the_planner(tmp_path: Path, capsys):  # type
     assert "block-max resampling closes every route in the windows of side <= 192" in capsys.readouterr().out
 
 
+def test_the_largest_window_reaches_the_closed_loops_neural_planners(tmp_path: Path, capsys, monkeypatch):  # type: ignore[no-untyped-def]
+    from navlearn.planning.neural.planner import NeuralPlanner
+
+    local = ["evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(tmp_path / "e")]
+    _refused(
+        [*local, "--max-window", "128"],
+        "--max-window sets the neural global planners' windows; none among astar",
+        capsys,
+    )
+    _refused(
+        ["simulate", "--scenario", "static", "--max-window", "128"],
+        "is for the neural global planners, not 'astar'",
+        capsys,
+    )
+    _refused([*local, "--global-planner", "neural", "--max-window", "0"], "--max-window: must be 1..1024", capsys)
+    sides: list[int] = []
+    set_max_size = NeuralPlanner.set_max_size
+    monkeypatch.setattr(
+        NeuralPlanner, "set_max_size", lambda self, side: sides.append(side) or set_max_size(self, side)
+    )
+    assert (
+        main(["simulate", "--scenario", "static", "--global-planner", "neural", "--max-window", "128", "--json"]) == 0
+    )
+    assert sides[-1] == 128
+    assert main([*local, "--global-planner", "astar,neural", "--max-window", "128", "--json"]) == 0
+    rows = [json.loads(line) for line in (tmp_path / "e" / "runs.jsonl").read_text().splitlines()]
+    assert {r["global_planner"]: r["global_max_window"] for r in rows} == {"astar": 0, "neural": 128}
+    assert sides[-1] == 128
+    default, bounded = (
+        build_trials("static", ["dwa"], 1, global_planners=["neural"], global_max_windows=w)[0]
+        for w in ({}, {"neural": 128})
+    )
+    assert bounded.id != default.id  # a resumed suite does not mix runs of two bounds
+    assert (
+        build_trials("static", ["dwa"], 1)[0].id
+        == build_trials("static", ["dwa"], 1, global_max_windows={"neural": 128})[0].id
+    )
+
+
 def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: ignore[no-untyped-def]
     assert main([*GLOBAL, "--planner", "astar,neural,neural_fallback", "--tries", "1", "--json"]) == 0
 

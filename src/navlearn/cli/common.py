@@ -169,6 +169,12 @@ def add_global_planner_options(p: argparse.ArgumentParser, many: bool) -> None:
         "or a model file (default astar)",
     )
     p.add_argument("--global-model", type=Path, help="model file of the neural global planner (default: the shipped)")
+    p.add_argument(
+        "--max-window",
+        type=window_side,
+        help="largest window side of the neural global planner [coarse cells], as in `navlearn plan` "
+        f"(default {DEFAULT_MAX_SIZE}; a smaller one bounds a re-plan's time and memory)",
+    )
 
 
 def costmap_from_args(args: argparse.Namespace, grid):

@@ -132,8 +132,11 @@ def run_local(args: argparse.Namespace) -> int:
     global_models = {g: str(args.global_model) for g in global_planners if g != "astar"} if args.global_model else {}
     for name in controllers:  # a bad name or model fails before any run
         make_local_planner(name, TURTLEBOT3_BURGER, config.dwa, models.get(name))
-    for name in global_planners:
-        make_global_planner(name, global_models.get(name))
+    made = {name: make_global_planner(name, global_models.get(name)) for name in global_planners}
+    windowed = [name for name, planner in made.items() if hasattr(planner, "set_max_size")]
+    if args.max_window is not None and not windowed:
+        raise InputError(f"--max-window sets the neural global planners' windows; none among {', '.join(made)}")
+    global_max_windows = {name: args.max_window for name in windowed} if args.max_window is not None else {}
     trials = build_trials(
         args.suite,
         controllers,
@@ -149,6 +152,7 @@ def run_local(args: argparse.Namespace) -> int:
         realism,
         args.robot or "",
         args.walkers or "",
+        global_max_windows,
     )
     out = args.out or DEFAULT_OUT / "eval" / args.suite
     if args.bags is not None and Path(args.bags).exists() and not Path(args.bags).is_dir():

@@ -48,6 +48,7 @@ def add_parser(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from navlearn.evaluation.metrics import episode_summary
+    from navlearn.registry import make_global_planner
     from navlearn.sim.episode import run_episode
     from navlearn.sim.scenarios import load_scenario
 
@@ -66,8 +67,7 @@ def run(args: argparse.Namespace) -> int:
             config=config,
             model=args.model,
             keep_scans=args.bag is not None,
-            global_planner=args.global_planner,
-            global_model=args.global_model,
+            global_planner=make_global_planner(args.global_planner, args.global_model, False, args.max_window),
             realism=realism_from_args(args),
             **(live.episode_hooks({"controller": args.controller, "seed": args.seed}) if live else {}),
         )

@@ -24,7 +24,7 @@ from navlearn.control.dwa.planner import DWAPlanner
 from navlearn.control.kinematics import RobotProfile, robot_profile
 from navlearn.errors import ConfigError
 from navlearn.evaluation.records import RunResult
-from navlearn.evaluation.runner import Trial, scenario_for, shortest_length, suite_of, trial_result
+from navlearn.evaluation.runner import Trial, global_planner_of, scenario_for, shortest_length, suite_of, trial_result
 from navlearn.navigation import Step
 from navlearn.navigation.navigator import Situation
 from navlearn.registry import make_local_planner
@@ -66,8 +66,7 @@ def run_batch(trials: Sequence[Trial], width: int | None = None) -> list[RunResu
             _local_planner(trial, profile),
             trial.seed,
             config=trial.config,
-            global_planner=trial.global_planner,
-            global_model=trial.global_model or None,
+            global_planner=global_planner_of(trial),
             realism=trial.realism,
             world=worlds.get(world_key),
         )

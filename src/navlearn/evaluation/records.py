@@ -166,6 +166,8 @@ class RunResult:
     fingerprint: str = ""
     robot: str = ""
     """Robot profile driven instead of the scenario's ("" for the scenario's own)."""
+    global_max_window: int = 0
+    """Largest window side of a neural global planner [coarse cells] (0 for the planner's default)."""
     barn_success: bool | None = None
     """BARN's own success (within 1 m of the goal, no collision); None outside BARN."""
     realism: str = "ideal"

@@ -43,7 +43,8 @@ from navlearn.evaluation.suites import Suite, SuiteOptions
 from navlearn.maps import Costmap
 from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning import AStarConfig, AStarPlanner
-from navlearn.registry import SUITES
+from navlearn.planning.base import GlobalPlanner
+from navlearn.registry import SUITES, make_global_planner
 from navlearn.sim.episode import EpisodeConfig, EpisodeRecord, run_episode
 from navlearn.sim.realism import IDEAL, RealismConfig
 from navlearn.sim.scenarios import Scenario
@@ -76,6 +77,8 @@ class Trial:
     """Digest of what else changes the run (model file contents, the config, navlearn version)."""
     robot: str = ""
     """Robot profile driven instead of the scenario's ("" keeps the scenario's)."""
+    global_max_window: int = 0
+    """Largest window side of a neural global planner [coarse cells] (0 for the planner's default)."""
 
     @property
     def planners(self) -> str:
@@ -108,16 +111,23 @@ def file_digest(path: str) -> str:
 
 
 def fingerprint(
-    model: str, global_model: str, config: EpisodeConfig, realism: RealismConfig = IDEAL, robot: str = ""
+    model: str,
+    global_model: str,
+    config: EpisodeConfig,
+    realism: RealismConfig = IDEAL,
+    robot: str = "",
+    global_max_window: int = 0,
 ) -> str:
-    """Digest of the model files' contents, the config, the realism profile and the robot override
-    (each unless the default, so that the runs before them keep their ids) and the navlearn version
-    (part of a run's id)."""
+    """Digest of the model files' contents, the config, the realism profile, the robot override and
+    the global planner's largest window (each unless the default, so that the runs before them keep
+    their ids) and the navlearn version (part of a run's id)."""
     parts = [file_digest(model), file_digest(global_model), to_dict(config), __version__]
     if not realism.ideal:
         parts.append(to_dict(realism))
     if robot:
         parts.append({"robot": to_dict(robot_profile(robot))})
+    if global_max_window:
+        parts.append({"global_max_window": global_max_window})
     text = json.dumps(parts, sort_keys=True)
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
@@ -143,9 +153,11 @@ def build_trials(
     realism: RealismConfig | None = None,
     robot: str = "",
     walkers: str = "",
+    global_max_windows: dict[str, int] | None = None,
 ) -> list[Trial]:
     """The paired trials of a suite: every global planner with every local planner (controller);
-    `models` and `global_models` map a planner name to its model file; `config` the episodes';
+    `models` and `global_models` map a planner name to its model file, `global_max_windows` a
+    neural global planner's name to its largest window side [coarse cells]; `config` the episodes';
     `realism` the realism profile (default ideal); `robot` a robot profile driven instead of each
     scenario's ("" keeps them); `walkers` "yield", "ignore", "late" or "mixed" for the pedestrians of the
     people's suites ("" the suite's own; `navlearn.evaluation.suites.WALKER_MODES`)."""
@@ -155,16 +167,23 @@ def build_trials(
         robot_profile(robot)  # fail early, naming the known profiles
     keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds, walkers))
     models, global_models, config = models or {}, global_models or {}, config or EpisodeConfig()
-    realism = realism or IDEAL
+    realism, global_max_windows = realism or IDEAL, global_max_windows or {}
     trials = []
     for g in global_planners:
         for c in controllers:
-            model, global_model = models.get(c, ""), global_models.get(g, "")
-            print_ = fingerprint(model, global_model, config, realism, robot)
+            model, global_model, side = models.get(c, ""), global_models.get(g, ""), global_max_windows.get(g, 0)
+            print_ = fingerprint(model, global_model, config, realism, robot, side)
             trials += [
-                Trial(suite, key, s, c, model, g, global_model, config, realism, print_, robot) for key, s in keyed
+                Trial(suite, key, s, c, model, g, global_model, config, realism, print_, robot, side)
+                for key, s in keyed
             ]
     return trials
+
+
+def global_planner_of(trial: Trial) -> GlobalPlanner:
+    """The global planner a trial runs: its registered name or model file, its model file, its
+    largest window side."""
+    return make_global_planner(trial.global_planner, trial.global_model or None, False, trial.global_max_window or None)
 
 
 def scenario_for(trial: Trial) -> Scenario:
@@ -195,8 +214,7 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
         seed=trial.seed,
         model=trial.model or None,
         keep_scans=bag_dir is not None,
-        global_planner=trial.global_planner,
-        global_model=trial.global_model or None,
+        global_planner=global_planner_of(trial),
         config=trial.config,
         realism=trial.realism,
         **hooks,

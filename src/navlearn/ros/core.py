@@ -47,12 +47,8 @@ def node_navigator(config: NodeConfig | None = None) -> Navigator:
     profile = resolve_profile(cfg.robot)
     dwa = load_yaml(DWAConfig, cfg.dwa_config) if cfg.dwa_config else None
     local = robot_local_planner(cfg.local_planner, profile, dwa, cfg.local_model)
-    global_planner = make_global_planner(cfg.global_planner, cfg.global_model or None, fallback=True)
-    if cfg.global_max_window != DEFAULT_MAX_SIZE:
-        set_max_size = getattr(global_planner, "set_max_size", None)
-        if set_max_size is None:
-            raise ConfigError(f"global_max_window is for the neural global planners, not {cfg.global_planner!r}")
-        set_max_size(cfg.global_max_window)
+    max_window = None if cfg.global_max_window == DEFAULT_MAX_SIZE else cfg.global_max_window
+    global_planner = make_global_planner(cfg.global_planner, cfg.global_model or None, True, max_window)
     loop = NavigatorConfig(
         replan_period=cfg.replan_period,
         progress_timeout=cfg.progress_timeout,
