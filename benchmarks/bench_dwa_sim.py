@@ -204,9 +204,10 @@ def bench_irsim(n_steps: int) -> float | None:
     obstacles = "\n".join(
         f"  - {{shape: {{name: 'circle', radius: 0.2}}, state: [{x:.3f}, {y:.3f}, 0]}}" for x, y in centres
     )
-    with tempfile.NamedTemporaryFile("w", suffix=".yaml", delete=False) as fh:
-        fh.write(IRSIM_WORLD.format(obstacles=obstacles))
-    env = irsim.make(fh.name, display=False)
+    with tempfile.TemporaryDirectory() as folder:  # ir-sim reads its world from a file, once
+        world = Path(folder) / "world.yaml"
+        world.write_text(IRSIM_WORLD.format(obstacles=obstacles))
+        env = irsim.make(str(world), display=False)
     for _ in range(5):
         env.step()
     t0 = time.perf_counter()
