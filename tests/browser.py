@@ -67,13 +67,18 @@ def chromium() -> str:
 def open_page(html: Path, screenshot: Path, timeout: float = 60.0) -> PageReport:
     """Load `html` in a fresh headless Chromium at `VIEWPORT`, and save a full-viewport PNG at
     `screenshot`."""
-    # ignore_cleanup_errors: a chromium helper can still be writing its profile as the folder goes
-    with tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile:
+    # ignore_cleanup_errors: a chromium helper can still be writing its profile as the folder goes;
+    # scratch: its TMPDIR, where it puts the singleton folder a killed browser leaves behind
+    with (
+        tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as profile,
+        tempfile.TemporaryDirectory(ignore_cleanup_errors=True) as scratch,
+    ):
         proc = subprocess.Popen(
             [chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
              "--remote-debugging-port=0", f"--user-data-dir={profile}",
              f"--window-size={VIEWPORT[0]},{VIEWPORT[1]}", "about:blank"],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+            env={**os.environ, "TMPDIR": scratch},
         )  # fmt: skip
         try:
             port = _devtools_port(Path(profile), proc, timeout)
