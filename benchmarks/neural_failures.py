@@ -69,7 +69,8 @@ def replay(planner: NeuralPlanner, cm: Costmap, start: np.ndarray, goal: np.ndar
     whether their blocks were blocked before `open_ends`."""
     rep: dict[str, object] = {}
     last = planner._prepared_window(cm, start, goal, map_window(cm.shape, planner.sizes[-1]))
-    for window, coarse, s, g in [prepared for prepared, _ in planner._windows(cm, start, goal)] or [last]:
+    windows = planner._windows(cm, start, goal, lambda: _connected(cm.data, start, goal))
+    for window, coarse, s, g in [prepared for prepared, _ in windows] or [last]:
         connected = _connected(coarse, s, g)
         result = planner.rollout_window(static_channels(coarse), s, g)
         raw = coarse_costs(cm, window)  # before open_ends

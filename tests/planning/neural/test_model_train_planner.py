@@ -341,7 +341,7 @@ def test_escalation_widens_the_window_for_routes_that_leave_it():
     cm = _u_turn_map()
     start, goal = np.array([80, 20]), np.array([120, 20])
     planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2, max_size=128)
-    windows = [prepared for prepared, _ in planner._windows(cm, start, goal)]
+    windows = [prepared for prepared, _ in planner._windows(cm, start, goal, lambda: True)]
     assert all(_connected(coarse, s, g) for _, coarse, s, g in windows)  # no start-goal box up to 128 is
     assert len({w for w, *_ in windows}) == len(windows)  # each window once
     assert windows[0][0].k * windows[0][0].size > 2 * 81  # widened beyond the box (81 cells with margins)
@@ -349,7 +349,7 @@ def test_escalation_widens_the_window_for_routes_that_leave_it():
     assert windows[-1][0] == map_window(cm.shape, windows[-1][0].size)  # then the whole map,
     assert len(whole) > 1 and whole == sorted(whole, reverse=True)  # coarse to fine
     paper = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=0, tries=1)
-    ((only, _),) = paper._windows(cm, start, goal)
+    ((only, _),) = paper._windows(cm, start, goal, lambda: True)
     assert not paper.escalate and only[0].k == 1 and not _connected(*only[1:])  # the first exact one, as before
 
 
@@ -368,7 +368,7 @@ def test_a_route_beyond_every_widened_window_is_found_on_the_whole_map():
     cm = _far_gap_map()
     start, goal = np.array([80, 20]), np.array([120, 20])
     planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2)
-    windows = [prepared[0] for prepared, _ in planner._windows(cm, start, goal)]
+    windows = [prepared[0] for prepared, _ in planner._windows(cm, start, goal, lambda: True)]
     assert windows and all(w == map_window(cm.shape, w.size) for w in windows)  # only the whole map connects
     result = planner.plan_cells(cm, start, goal)  # the untrained network: the policy search finds it
     assert result.ok and result.cells[:, 1].max() >= 1100 and (cm.data[tuple(result.cells.T)] < 253).all()
@@ -387,6 +387,19 @@ def test_why_no_window_was_rolled_out_on_is_said():
     assert result.message == "start and goal are not connected on the costmap (4-connected traversable cells)"
     with pytest.raises(ConfigError, match="max_size must be an integer 1..1024"):
         NeuralPlanner(model, EncodingConfig(size=32), max_size=2048)
+
+
+def test_a_failed_query_labels_the_fine_grid_once(monkeypatch):
+    import navlearn.planning.neural.planner as planner_module
+
+    cm, fine = _far_gap_map(gap_cells=0), []
+    connected = planner_module._connected
+    monkeypatch.setattr(
+        planner_module, "_connected", lambda grid, *ends: fine.append(grid is cm.data) or connected(grid, *ends)
+    )
+    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), backtrack=4, tries=2, bidirectional=True)
+    assert not planner.plan_cells(cm, (20, 600), (180, 600)).ok
+    assert sum(fine) == 1  # for both directions and the message (three labellings before)
 
 
 def test_start_and_goal_blocks_are_opened_to_their_free_cells_only():

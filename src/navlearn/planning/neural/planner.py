@@ -49,6 +49,7 @@ whole detours (issue 15's sixth round); it doubles the planning time.
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import time
 from collections.abc import Callable, Iterator
@@ -397,13 +398,13 @@ class NeuralPlanner:
         return window, open_ends(cm.data, window, coarse_costs(cm, window), np.stack([s, g])), s, g
 
     def _windows(
-        self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64]
+        self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], connected: Callable[[], bool]
     ) -> Iterator[tuple[Prepared, WindowKind]]:
         """Windows to roll out on, each with its kind, in turn until one gives a path. Without `escalate`: the smallest
         side of `sizes` whose window keeps start and goal connected (`_routable`; the smallest
         side if none does: its rollout fails cheaply). With it: every connected side of the
         start-goal window, coarse to fine (`_connected_sides`), then, for routes leaving the
-        start-goal box and unless start and goal are not connected on the costmap itself, those
+        start-goal box and unless start and goal are not connected on the costmap itself (`connected()`), those
         of the window widened on every side by half the start-goal extent, of the one widened by
         max(extent, WIDE_MIN_M), and of the window over the whole map (`map_window`); a window
         already given is not given again."""
@@ -430,7 +431,7 @@ class NeuralPlanner:
         kinds.append(lambda size: map_window(cm.shape, size))
         seen: set[Window] = set()
         for i, window_of in enumerate(kinds):
-            if i == 1 and not _connected(cm.data, start, goal):
+            if i == 1 and not connected():
                 return
             for prepared in self._connected_sides(cm, start, goal, window_of):
                 if prepared[0] not in seen:
@@ -513,12 +514,12 @@ class NeuralPlanner:
         return None
 
     def _one_way(
-        self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64]
+        self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], connected: Callable[[], bool]
     ) -> tuple[RolloutResult, NDArray[np.int64] | None]:
         """The rollout and fine path (None if none) from `start` to `goal` of the first window
         that gives one (`_windows`), refined when `refine` is on."""
         result = RolloutResult(np.zeros((0, 2), np.int64), PlanStatus.NO_PATH)
-        for prepared, window_of in self._windows(cm, start, goal):
+        for prepared, window_of in self._windows(cm, start, goal, connected):
             result, fine = self._attempt(cm.data, prepared, start, goal)
             if fine is not None:
                 return self._refined(cm, prepared[0], window_of, (result, fine), start, goal)
@@ -547,9 +548,12 @@ class NeuralPlanner:
                 return PlanResult(PlanStatus.OUT_OF_BOUNDS, message=f"{which} cell {cell.tolist()} is outside the grid")
             if costs[cell[0], cell[1]] >= 253:
                 return PlanResult(status, message=f"{which} cell {cell.tolist()} is not traversable")
-        result, fine = self._one_way(cm, start, goal)
+        # whether the costmap itself connects start and goal: one labelling of the fine grid, on
+        # failures only, shared by both directions and the failure message
+        connected = functools.cache(lambda: _connected(costs, start, goal))
+        result, fine = self._one_way(cm, start, goal, connected)
         if self.bidirectional:
-            back_result, back = self._one_way(cm, goal, start)
+            back_result, back = self._one_way(cm, goal, start, connected)
             cost = self._astar.config.path_cost
             if back is not None and (fine is None or cost(costs, back[::-1]) < cost(costs, fine)):
                 result, fine = back_result, np.ascontiguousarray(back[::-1])
@@ -580,17 +584,15 @@ class NeuralPlanner:
             result.status,
             expansions=len(result.cells),
             runtime_s=time.perf_counter() - t0,
-            message=self._failure_message(costs, result, start, goal),
+            message=self._failure_message(result, connected),
         )
 
-    def _failure_message(
-        self, costs: NDArray[np.uint8], result: RolloutResult, start: NDArray[np.int64], goal: NDArray[np.int64]
-    ) -> str:
+    def _failure_message(self, result: RolloutResult, connected: Callable[[], bool]) -> str:
         """Why no path: the last rollout's status, or, when no window was rolled out on, whether
-        the costmap itself separates start and goal."""
+        the costmap itself separates start and goal (`connected()`)."""
         if len(result.cells):
             return f"neural rollout {result.status.name} after {len(result.cells) - 1} steps"
-        if not _connected(costs, start, goal):
+        if not connected():
             return "start and goal are not connected on the costmap (4-connected traversable cells)"
         return f"block-max resampling closes every route in the windows of side <= {self.sizes[-1]} coarse cells"
 
