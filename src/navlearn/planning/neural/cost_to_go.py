@@ -7,7 +7,9 @@ cell, so it can also be taught at every cell. From the cost-to-go D to the goal 
 rollout), a move k is optimal at cell u when step_k * mult(u + d_k) + D(u + d_k) = D(u). Following
 any optimal move strictly lowers D, so a policy that picks one everywhere reaches the goal
 without loops. The expert's turning penalty is left out of D (it would need 8 states per cell);
-it only breaks ties among these moves, and the path labels keep it.
+it only breaks ties among these moves, and the path labels keep it. `optimal_moves_turning`
+keeps it: D over (cell, entering move) states, the expert's whole cost, so the moves it marks
+are exactly the expert's ties.
 """
 
 from __future__ import annotations
@@ -62,3 +64,45 @@ def optimal_moves(coarse: NDArray[np.uint8], goal: NDArray[np.int64], cost_weigh
         out[a[best]] |= np.uint8(1 << k)
     out[goal[0] * s + goal[1]] = 0
     return out.reshape(s, s)
+
+
+def optimal_moves_turning(
+    coarse: NDArray[np.uint8], goal: NDArray[np.int64], cost_weight: float = 3.0, turn_weight: float = 0.5
+) -> NDArray[np.uint8]:
+    """(9, S, S) bit masks, as `optimal_moves` but under the expert's whole cost (its turning
+    penalty too): [e, r, c] has bit k set where move k is optimal at cell (r, c) entered by move e
+    (DIRECTIONS order; e = 8: entered by none, the first move, which turns for free)."""
+    s = coarse.shape[0]
+    n = s * s
+    blocked = coarse >= INSCRIBED
+    blocked[goal[0], goal[1]] = False
+    mult = 1.0 + cost_weight * np.minimum(coarse, MAX_NON_OBSTACLE).astype(np.float64).ravel() / MAX_NON_OBSTACLE
+    entering = np.arange(9)[:, None]
+    turns = np.abs(entering - np.arange(8)[None, :])
+    turn_cost = np.where(entering == 8, 0.0, turn_weight * np.minimum(turns, 8 - turns))  # (9 entering, 8 moves)
+    moves = _moves(blocked)
+    src, dst, weight = [], [], []  # state = entering * n + cell; node 9 n: the goal, entered any way
+    for a, b, k in moves:
+        step = np.hypot(*DIRECTIONS[k]) * mult[b]
+        for e in range(9):
+            src.append(e * n + a)
+            dst.append(k * n + b)
+            weight.append(step + turn_cost[e, k])
+    goal_cell = int(goal[0] * s + goal[1])
+    src.append(np.arange(9) * n + goal_cell)
+    dst.append(np.full(9, 9 * n))
+    weight.append(np.zeros(9))
+    src_all, dst_all, w_all = np.concatenate(src), np.concatenate(dst), np.concatenate(weight)
+    graph = csr_matrix((w_all, (dst_all, src_all)), shape=(9 * n + 1, 9 * n + 1))  # reversed: distances to the goal
+    dist = dijkstra(graph, directed=True, indices=9 * n)
+    out = np.zeros(9 * n, np.uint8)
+    for a, b, k in moves:
+        step = np.hypot(*DIRECTIONS[k]) * mult[b]
+        for e in range(9):
+            here = dist[e * n + a]
+            through = step + turn_cost[e, k] + dist[k * n + b]
+            best = np.isfinite(here) & (through <= here * (1 + TOLERANCE) + TOLERANCE)
+            out[e * n + a[best]] |= np.uint8(1 << k)
+    out = out.reshape(9, s, s)
+    out[:, goal[0], goal[1]] = 0
+    return out
