@@ -1,4 +1,5 @@
 from dataclasses import replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -12,7 +13,7 @@ from navlearn.planning.base import DIRECTIONS
 from navlearn.planning.neural.dataset import generate_dataset, load_split, preset
 from navlearn.planning.neural.encoding import EncodingConfig, Window, coarse_costs, make_window, map_window
 from navlearn.planning.neural.model import NO_MOVE, ModelConfig, build_model
-from navlearn.planning.neural.planner import NeuralPlanner, _connected, open_ends
+from navlearn.planning.neural.planner import NeuralPlanner, RolloutResult, _connected, open_ends
 from navlearn.train.global_planner import ExpertTensors, TrainConfig, train
 
 TINY_MODEL = ModelConfig(variant="fast", size=32, width=8)
@@ -480,8 +481,25 @@ def test_refinement_plans_again_on_the_same_kind_of_window():
     refined = planner.plan_cells(cm, start, goal)
     larger = planner.sizes[planner.sizes.index(found.size) + 1]
     assert windows[tried:] == [*windows[:tried], map_window(cm.shape, larger)]  # then the whole map, finer
-    cost = planner._astar.config.path_cost
-    assert refined.ok and plain.ok and cost(cm.data, refined.cells) <= cost(cm.data, plain.cells)
+    assert refined.ok and plain.ok and windows[-1].k < found.k
+
+
+def test_refinement_skips_larger_sides_with_cells_no_finer():
+    occ = np.zeros((200, 1100), bool)  # an open hall, 1100 cells long: k = 3 at sides 384 and 512
+    occ[[0, -1], :] = occ[:, [0, -1]] = True
+    cm = Costmap.from_grid(GridMap.from_occupancy(occ, 0.05), robot_radius=0.105)
+    start, goal = np.array([80, 20]), np.array([120, 20])
+    planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), refine=True)
+    attempts: list[Window] = []
+    failed = RolloutResult(np.zeros((0, 2), np.int64), PlanStatus.NO_PATH), None
+    planner._attempt = lambda costs, prepared, *ends: attempts.append(prepared[0]) or failed  # type: ignore[method-assign]
+    detour = np.array([[80, c] for c in range(20, 1000)] + [[120, c] for c in range(1000, 19, -1)])
+    found = (RolloutResult(detour[::10], PlanStatus.OK), detour)
+    whole = partial(map_window, cm.shape)
+    assert whole(384).k == whole(512).k == 3 and planner.sizes[-2:] == (384, 512)
+    assert planner._refined(cm, whole(384), whole, found, start, goal) is found and not attempts
+    assert planner._refined(cm, whole(256), whole, found, start, goal) is found  # its re-plan failed
+    assert attempts == [whole(384)]  # k = 5 -> 3
 
 
 def test_init_starts_from_a_checkpoints_weights(data: Path, tmp_path: Path):

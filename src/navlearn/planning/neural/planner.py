@@ -227,7 +227,7 @@ def _connected(coarse: NDArray[np.uint8], start: NDArray[np.int64], goal: NDArra
 
 
 def _routable(window: Window, coarse: NDArray[np.uint8], start: NDArray[np.int64], goal: NDArray[np.int64]) -> bool:
-    """Whether a prepared window (`NeuralPlanner._prepared`) can hold a route: exact (k = 1) or
+    """Whether a prepared window (`NeuralPlanner._prepared_window`) can hold a route: exact (k = 1) or
     with start and goal `_connected` on its coarse grid."""
     return window.k == 1 or _connected(coarse, start, goal)
 
@@ -479,15 +479,18 @@ class NeuralPlanner:
         goal: NDArray[np.int64],
     ) -> tuple[RolloutResult, NDArray[np.int64]]:
         """`found` (rollout, fine path from `window`, of kind `window_of`), or the path of the same
-        kind's window at the next larger side when the expert's cost prefers it
-        (`AStarConfig.path_cost`); planned again only when `refine` is on, k > 1 and the path is
-        longer than `REFINE_RATIO` times the start-goal straight line."""
+        kind's window at the next larger side with finer cells (smaller k) when the expert's cost
+        prefers it (`AStarConfig.path_cost`); planned again only when `refine` is on, k > 1 and the
+        path is longer than `REFINE_RATIO` times the start-goal straight line."""
         if not self.refine or window.k == 1:
             return found
-        larger = [size for size in self.sizes if size > window.size]
-        if not larger or path_length_cells(found[1]) <= REFINE_RATIO * float(np.hypot(*(goal - start))):
+        if path_length_cells(found[1]) <= REFINE_RATIO * float(np.hypot(*(goal - start))):
             return found
-        prepared = self._prepared_window(cm, start, goal, window_of(larger[0]))
+        finer = (w for w in map(window_of, self.sizes) if w.size > window.size and w.k < window.k)
+        larger = next(finer, None)
+        if larger is None:
+            return found
+        prepared = self._prepared_window(cm, start, goal, larger)
         if not _routable(*prepared):
             return found
         result, fine = self._attempt(cm.data, prepared, start, goal)
