@@ -211,10 +211,7 @@ def make_global_planner(
     if max_window is not None:
         set_max_size = getattr(planner, "set_max_size", None)
         if set_max_size is None:
-            raise ConfigError(
-                f"a largest window side (--max-window, the ROS node's global_max_window) is for the neural global "
-                f"planners, not {name!r}"
-            )
+            raise ConfigError(f"a largest window side is for the neural global planners, not {name!r}")
         set_max_size(max_window)
     return planner
 

@@ -7,10 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from navlearn.cli.common import max_windows
 from navlearn.cli.main import main
 from navlearn.evaluation.runner import build_trials
 from navlearn.maps import GridMap
 from navlearn.maps.io import write_map_server
+from navlearn.planning import AStarPlanner
 
 PLAN = ["plan", "--map", "turtlebot3_world", "--start", "-2.0,-0.5", "--goal", "1.9,0.6"]
 GLOBAL = ["evaluate", "global", "--maps", "turtlebot3_world", "--pairs", "1"]
@@ -71,7 +73,7 @@ def test_the_largest_window_reaches_the_closed_loops_neural_planners(tmp_path: P
     )
     _refused(
         ["simulate", "--scenario", "static", "--max-window", "128"],
-        "is for the neural global planners, not 'astar'",
+        "--max-window sets the neural global planners' windows; none among astar",
         capsys,
     )
     _refused([*local, "--global-planner", "neural", "--max-window", "0"], "--max-window: must be 1..1024", capsys)
@@ -97,6 +99,9 @@ def test_the_largest_window_reaches_the_closed_loops_neural_planners(tmp_path: P
         build_trials("static", ["dwa"], 1)[0].id
         == build_trials("static", ["dwa"], 1, global_max_windows={"neural": 128})[0].id
     )
+    neural = NeuralPlanner.from_checkpoint()
+    assert max_windows({"neural": neural}, 1024) == {} == max_windows({"neural": neural}, None)  # the default: same ids
+    assert max_windows({"astar": AStarPlanner(), "neural": neural}, 256) == {"neural": 256}
 
 
 def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: ignore[no-untyped-def]

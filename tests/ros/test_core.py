@@ -172,7 +172,7 @@ def test_planner_factories():
     assert node_navigator(NodeConfig(global_planner="neural")).global_planner.fallback  # shipped, A* behind it
     bounded = node_navigator(NodeConfig(global_planner="neural", global_max_window=256)).global_planner
     assert bounded.sizes == (64, 128, 192, 256)  # type: ignore[attr-defined]
-    with pytest.raises(ConfigError, match="global_max_window\\) is for the neural global planners, not 'astar'"):
+    with pytest.raises(ConfigError, match="largest window side is for the neural global planners, not 'astar'"):
         node_navigator(NodeConfig(global_max_window=256))
     for bad in (0, 2048, 256.0):
         with pytest.raises(ConfigError, match="global_max_window must be an integer 1..1024"):

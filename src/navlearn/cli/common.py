@@ -148,6 +148,7 @@ def add_neural_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--max-window",
         type=window_side,
+        metavar="CELLS",
         default=NEURAL_OPTION_DEFAULTS["max_window"],
         help="neural planner: largest window side [coarse cells; a window spans side x k fine cells]: the sides S, "
         "2S, 3S, 4S, 6S, 8S, 12S, 16S up to this value, at most 1024, are tried where no smaller one keeps start and "
@@ -172,9 +173,22 @@ def add_global_planner_options(p: argparse.ArgumentParser, many: bool) -> None:
     p.add_argument(
         "--max-window",
         type=window_side,
-        help="largest window side of the neural global planner [coarse cells], as in `navlearn plan` "
-        f"(default {DEFAULT_MAX_SIZE}; a smaller one bounds a re-plan's time and memory)",
+        metavar="CELLS",
+        help="largest window side of every neural global planner [coarse cells; 1..1024], the bound `navlearn plan` "
+        f"sets with the same option (default {DEFAULT_MAX_SIZE}; a smaller one bounds a re-plan's time and memory)",
     )
+
+
+def max_windows(planners: dict[str, Any], max_window: int | None) -> dict[str, int]:
+    """`--max-window` of the closed loop: `max_window` for each of `planners` (name -> planner)
+    that plans on windows (the neural planners), {} when it is unset or the default (so that the
+    runs keep their ids); InputError when it is set and none of them has windows."""
+    windowed = [name for name, planner in planners.items() if hasattr(planner, "set_max_size")]
+    if max_window is not None and not windowed:
+        raise InputError(f"--max-window sets the neural global planners' windows; none among {', '.join(planners)}")
+    if max_window is None or max_window == DEFAULT_MAX_SIZE:
+        return {}
+    return dict.fromkeys(windowed, max_window)
 
 
 def costmap_from_args(args: argparse.Namespace, grid):

@@ -23,6 +23,7 @@ from navlearn.cli.common import (
     executor_from_args,
     global_planners_from_args,
     live_view_from_args,
+    max_windows,
     neural_planner_from_args,
     non_negative_int,
     parse_names,
@@ -133,10 +134,7 @@ def run_local(args: argparse.Namespace) -> int:
     for name in controllers:  # a bad name or model fails before any run
         make_local_planner(name, TURTLEBOT3_BURGER, config.dwa, models.get(name))
     made = {name: make_global_planner(name, global_models.get(name)) for name in global_planners}
-    windowed = [name for name, planner in made.items() if hasattr(planner, "set_max_size")]
-    if args.max_window is not None and not windowed:
-        raise InputError(f"--max-window sets the neural global planners' windows; none among {', '.join(made)}")
-    global_max_windows = {name: args.max_window for name in windowed} if args.max_window is not None else {}
+    global_max_windows = max_windows(made, args.max_window)
     trials = build_trials(
         args.suite,
         controllers,

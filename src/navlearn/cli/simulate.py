@@ -17,6 +17,7 @@ from navlearn.cli.common import (
     add_robot_option,
     episode_config_from_args,
     live_view_from_args,
+    max_windows,
     non_negative_int,
     realism_from_args,
 )
@@ -58,6 +59,9 @@ def run(args: argparse.Namespace) -> int:
     if args.bag and Path(args.bag).exists():
         raise InputError(f"--bag {args.bag} already exists")
     config = episode_config_from_args(args)
+    global_planner = make_global_planner(args.global_planner, args.global_model)
+    for side in max_windows({args.global_planner: global_planner}, args.max_window).values():
+        global_planner.set_max_size(side)  # type: ignore[attr-defined]
     live = live_view_from_args(args)
     try:
         record = run_episode(
@@ -67,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
             config=config,
             model=args.model,
             keep_scans=args.bag is not None,
-            global_planner=make_global_planner(args.global_planner, args.global_model, False, args.max_window),
+            global_planner=global_planner,
             realism=realism_from_args(args),
             **(live.episode_hooks({"controller": args.controller, "seed": args.seed}) if live else {}),
         )

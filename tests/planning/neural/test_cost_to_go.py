@@ -58,7 +58,7 @@ def test_the_turning_masks_hold_every_a_star_move_and_cost_what_it_finds(seed: i
         if not result.ok:
             continue
         steps = np.diff(result.cells, axis=0)
-        acts = [int(np.flatnonzero((DIRECTIONS == d).all(axis=1))[0]) for d in steps]
+        acts = [int(np.flatnonzero((d == DIRECTIONS).all(axis=1))[0]) for d in steps]
         for c, e, k in zip(result.cells[:-1], [8, *acts[:-1]], acts, strict=True):
             assert (masks[e, c[0], c[1]] >> k) & 1  # the expert's every move is marked optimal
         path, e = [cell.copy()], 8

@@ -6,10 +6,10 @@ cell, so it can also be taught at every cell. From the cost-to-go D to the goal 
 252)`` for entering a cell, no corner cutting, the goal's cell always enterable as in the
 rollout), a move k is optimal at cell u when step_k * mult(u + d_k) + D(u + d_k) = D(u). Following
 any optimal move strictly lowers D, so a policy that picks one everywhere reaches the goal
-without loops. The expert's turning penalty is left out of D (it would need 8 states per cell);
-it only breaks ties among these moves, and the path labels keep it. `optimal_moves_turning`
-keeps it: D over (cell, entering move) states, the expert's whole cost, so the moves it marks
-are exactly the expert's ties.
+without loops. The expert's turning penalty is left out of D, so the expert's own move, which
+pays for turns, is not always among these moves (about 97 % of the states on the val splits);
+the path labels keep it. `optimal_moves_turning` keeps it: D over (cell, entering move) states,
+the expert's whole cost, so the moves it marks are exactly the expert's ties.
 """
 
 from __future__ import annotations
@@ -42,14 +42,22 @@ def _moves(blocked: NDArray[np.bool_]) -> list[tuple[NDArray[np.int64], NDArray[
     return out
 
 
+def _grid(
+    coarse: NDArray[np.uint8], goal: NDArray[np.int64], cost_weight: float
+) -> tuple[list[tuple[NDArray[np.int64], NDArray[np.int64], int]], NDArray[np.float64]]:
+    """The valid moves (`_moves`, the goal's cell always enterable) and each cell's step
+    multiplier 1 + cost_weight * c / 252 (flat)."""
+    blocked = coarse >= INSCRIBED
+    blocked[goal[0], goal[1]] = False
+    mult = 1.0 + cost_weight * np.minimum(coarse, MAX_NON_OBSTACLE).astype(np.float64).ravel() / MAX_NON_OBSTACLE
+    return _moves(blocked), mult
+
+
 def optimal_moves(coarse: NDArray[np.uint8], goal: NDArray[np.int64], cost_weight: float = 3.0) -> NDArray[np.uint8]:
     """(S, S) bit masks: bit k set where move k (DIRECTIONS order) is optimal towards `goal`;
     0 at the goal, at blocked cells and where the goal is unreachable."""
     s = coarse.shape[0]
-    blocked = coarse >= INSCRIBED
-    blocked[goal[0], goal[1]] = False
-    mult = 1.0 + cost_weight * np.minimum(coarse, MAX_NON_OBSTACLE).astype(np.float64).ravel() / MAX_NON_OBSTACLE
-    moves = _moves(blocked)
+    moves, mult = _grid(coarse, goal, cost_weight)
     src = np.concatenate([m[0] for m in moves])
     dst = np.concatenate([m[1] for m in moves])
     step = np.concatenate([np.full(len(m[0]), np.hypot(*DIRECTIONS[m[2]])) for m in moves])
@@ -74,35 +82,26 @@ def optimal_moves_turning(
     (DIRECTIONS order; e = 8: entered by none, the first move, which turns for free)."""
     s = coarse.shape[0]
     n = s * s
-    blocked = coarse >= INSCRIBED
-    blocked[goal[0], goal[1]] = False
-    mult = 1.0 + cost_weight * np.minimum(coarse, MAX_NON_OBSTACLE).astype(np.float64).ravel() / MAX_NON_OBSTACLE
+    moves, mult = _grid(coarse, goal, cost_weight)
     entering = np.arange(9)[:, None]
     turns = np.abs(entering - np.arange(8)[None, :])
     turn_cost = np.where(entering == 8, 0.0, turn_weight * np.minimum(turns, 8 - turns))  # (9 entering, 8 moves)
-    moves = _moves(blocked)
-    src, dst, weight = [], [], []  # state = entering * n + cell; node 9 n: the goal, entered any way
-    for a, b, k in moves:
-        step = np.hypot(*DIRECTIONS[k]) * mult[b]
-        for e in range(9):
-            src.append(e * n + a)
-            dst.append(k * n + b)
-            weight.append(step + turn_cost[e, k])
+    # state e * n + cell: the cell entered by move e; node 9 n: the goal, entered any way
+    edges = [
+        (e * n + a, k * n + b, np.hypot(*DIRECTIONS[k]) * mult[b] + turn_cost[e, k], k)
+        for a, b, k in moves
+        for e in range(9)
+    ]
     goal_cell = int(goal[0] * s + goal[1])
-    src.append(np.arange(9) * n + goal_cell)
-    dst.append(np.full(9, 9 * n))
-    weight.append(np.zeros(9))
-    src_all, dst_all, w_all = np.concatenate(src), np.concatenate(dst), np.concatenate(weight)
-    graph = csr_matrix((w_all, (dst_all, src_all)), shape=(9 * n + 1, 9 * n + 1))  # reversed: distances to the goal
+    src = np.concatenate([edge[0] for edge in edges] + [np.arange(9) * n + goal_cell])
+    dst = np.concatenate([edge[1] for edge in edges] + [np.full(9, 9 * n)])
+    weight = np.concatenate([edge[2] for edge in edges] + [np.zeros(9)])
+    graph = csr_matrix((weight, (dst, src)), shape=(9 * n + 1, 9 * n + 1))  # reversed: distances to the goal
     dist = dijkstra(graph, directed=True, indices=9 * n)
     out = np.zeros(9 * n, np.uint8)
-    for a, b, k in moves:
-        step = np.hypot(*DIRECTIONS[k]) * mult[b]
-        for e in range(9):
-            here = dist[e * n + a]
-            through = step + turn_cost[e, k] + dist[k * n + b]
-            best = np.isfinite(here) & (through <= here * (1 + TOLERANCE) + TOLERANCE)
-            out[e * n + a[best]] |= np.uint8(1 << k)
+    for a, b, w, k in edges:
+        best = np.isfinite(dist[a]) & (w + dist[b] <= dist[a] * (1 + TOLERANCE) + TOLERANCE)
+        out[a[best]] |= np.uint8(1 << k)
     out = out.reshape(9, s, s)
     out[:, goal[0], goal[1]] = 0
     return out
