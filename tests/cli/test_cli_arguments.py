@@ -112,6 +112,9 @@ def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: igno
     ("argv", "needle"),
     [
         (["simulate", "--scenario", "static", "--seed", "-1"], "--seed: must be >= 0, got -1"),
+        (["simulate", "--scenario", "static", "--seed", "abc"], "--seed: must be an integer, got 'abc'"),
+        ([*GLOBAL[:-1], "2.5"], "--pairs: must be an integer, got '2.5'"),
+        ([*PLAN, "--planner", "neural", "--max-window", "big"], "--max-window: must be an integer, got 'big'"),
         ([*GLOBAL, "--seed", "-3"], "--seed: must be >= 0"),
         (["maps", "generate", "--family", "open", "--seed", "-1", "--out", "x.yaml"], "--seed: must be >= 0"),
         ([*GLOBAL[:-1], "0"], "--pairs: must be >= 1, got 0"),

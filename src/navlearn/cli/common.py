@@ -23,9 +23,18 @@ EXIT_INTERRUPTED = 130
 DEFAULT_OUT = Path("navlearn_out")
 
 
+def _integer(text: str) -> int:
+    """`text` as an integer; an ArgumentTypeError saying so (argparse's own message would name
+    the type function: "invalid positive_int value")."""
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+
+
 def non_negative_int(text: str) -> int:
     """argparse type of seeds: an integer >= 0 (numpy's and gymnasium's seeding refuse others)."""
-    value = int(text)  # a ValueError is argparse's "invalid non_negative_int value"
+    value = _integer(text)
     if value < 0:
         raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
     return value
@@ -33,7 +42,7 @@ def non_negative_int(text: str) -> int:
 
 def positive_int(text: str) -> int:
     """argparse type of counts: an integer >= 1."""
-    value = int(text)
+    value = _integer(text)
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
@@ -41,7 +50,7 @@ def positive_int(text: str) -> int:
 
 def window_side(text: str) -> int:
     """argparse type of --max-window: an integer 1..MAX_WINDOW [coarse cells]."""
-    value = int(text)
+    value = _integer(text)
     if not 1 <= value <= MAX_WINDOW:
         raise argparse.ArgumentTypeError(f"must be 1..{MAX_WINDOW} coarse cells, got {value}")
     return value
