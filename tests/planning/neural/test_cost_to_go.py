@@ -16,13 +16,18 @@ def _grid(seed: int, size: int = 20) -> np.ndarray:
     return coarse
 
 
-@settings(max_examples=25, deadline=None)
-@given(st.integers(0, 10_000))
-def test_following_optimal_moves_costs_what_a_star_finds(seed: int):
+def _query(seed: int) -> tuple[np.ndarray, np.ndarray, np.random.Generator, np.ndarray]:
+    """A random grid, its free cells, a generator for the starts and a free goal."""
     coarse = _grid(seed)
     free = np.argwhere(coarse < 253)
     rng = np.random.default_rng(seed)
-    goal = free[rng.integers(len(free))]
+    return coarse, free, rng, free[rng.integers(len(free))]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 10_000))
+def test_following_optimal_moves_costs_what_a_star_finds(seed: int):
+    coarse, free, rng, goal = _query(seed)
     moves = optimal_moves(coarse, goal, cost_weight=3.0)
     astar = AStarPlanner(AStarConfig(cost_weight=3.0, turn_weight=0.0))
     cm = Costmap(coarse, 0.05)
@@ -44,10 +49,7 @@ def test_following_optimal_moves_costs_what_a_star_finds(seed: int):
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 10_000))
 def test_the_turning_masks_hold_every_a_star_move_and_cost_what_it_finds(seed: int):
-    coarse = _grid(seed)
-    free = np.argwhere(coarse < 253)
-    rng = np.random.default_rng(seed)
-    goal = free[rng.integers(len(free))]
+    coarse, free, rng, goal = _query(seed)
     config = AStarConfig(cost_weight=3.0, turn_weight=0.5)
     masks, astar, cm = optimal_moves_turning(coarse, goal, 3.0, 0.5), AStarPlanner(config), Costmap(coarse, 0.05)
     for cell in free[rng.integers(len(free), size=5)]:
