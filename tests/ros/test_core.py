@@ -177,6 +177,10 @@ def test_planner_factories():
     for bad in (0, 2048, 256.0):
         with pytest.raises(ConfigError, match="global_max_window must be an integer 1..1024"):
             NodeConfig(global_max_window=bad)  # type: ignore[arg-type]
+    assert node_navigator().background_replans  # the tick never waits for a periodic re-plan
+    assert not node_navigator(NodeConfig(background_replans=False)).background_replans
+    with pytest.raises(ConfigError, match="NodeConfig.background_replans must be true or false, got 'no'"):
+        NodeConfig(background_replans="no")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="unknown local planner 'pid'; available: dwa, teacher, bc, ppo, learned"):
         NodeConfig(local_planner="pid")
     with pytest.raises(ConfigError, match="rate must be > 0"):
@@ -228,6 +232,15 @@ def test_the_ros_modules_import_without_rospy_rosbags_or_torch():
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
 
 
+def test_the_nodes_switches_parse_as_true_or_false(capsys):
+    from navlearn.cli.ros import boolean
+
+    assert [boolean(t) for t in ("false", "True", "0", "on", " OFF ")] == [False, True, False, True, False]
+    with pytest.raises(SystemExit):  # bool("false") would have been True
+        main(["ros", "navigate", "--background-replans", "maybe"])
+    assert "--background-replans: must be true or false, got 'maybe'" in capsys.readouterr().err
+
+
 def test_ros_commands_say_what_to_install_without_rospy(monkeypatch, capsys):
     monkeypatch.setitem(sys.modules, "rospy", None)  # import rospy raises ImportError
     assert main(["ros", "navigate"]) == 2
@@ -269,10 +282,15 @@ def test_a_new_map_replans_at_once_and_periodic_replans_follow_the_period(scenar
     replanned = step(nav, robot, 5.1).new_plan
     assert replanned is not None and nav.path is replanned and nav.path is not first
     assert step(nav, robot, 5.2).new_plan is None
-    nav, robot = ready(scenario, replan_period=1.0)
+    nav, robot = ready(scenario, replan_period=1.0, background_replans=False)  # in the cycle: at the period
     nav.set_goal(scenario.goal, 0.0)
     replanned = [step(nav, robot, t).new_plan is not None for t in (0.5, 0.99, 1.0, 1.5, 2.0)]
     assert replanned == [False, False, True, False, True]
+    nav, robot = ready(scenario, replan_period=1.0)  # the node's default: from the first cycle it is ready
+    nav.set_goal(scenario.goal, 0.0)
+    assert step(nav, robot, 1.0).new_plan is None
+    nav._replan.answer.result(10.0)  # type: ignore[union-attr]
+    assert step(nav, robot, 1.1).new_plan is not None and nav.replans == 1
 
 
 def test_the_neural_global_planner_plans_the_goal(scenario, tmp_path):

@@ -15,6 +15,17 @@ from navlearn.ros.config import NodeConfig
 ROS_APT = "ros-core python3-rospy python3-nav-msgs python3-sensor-msgs python3-geometry-msgs python3-visualization-msgs"
 
 
+BOOLEANS = {"true": True, "false": False, "1": True, "0": False, "on": True, "off": False}
+
+
+def boolean(text: str) -> bool:
+    """argparse type of the node's switches: true / false (also 1 / 0, on / off)."""
+    value = BOOLEANS.get(text.strip().lower())
+    if value is None:
+        raise argparse.ArgumentTypeError(f"must be true or false, got {text!r}")
+    return value
+
+
 def add_parsers(sub: Any) -> None:
     """Add `ros` and `replay` to the top-level subcommands."""
     ros = sub.add_parser("ros", help="the ROS 1 navigation node and the ROS sim")
@@ -30,9 +41,9 @@ def add_parsers(sub: Any) -> None:
         nav.add_argument(
             f"--{field.name.replace('_', '-')}",
             dest=field.name,
-            type=type(default),
+            type=boolean if isinstance(default, bool) else type(default),
             default=None,
-            help=f"(default {default!r})",
+            help=f"(default {str(default).lower() if isinstance(default, bool) else repr(default)})",
         )
     nav.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help="ROS remappings")
     nav.set_defaults(handler=run_ros)

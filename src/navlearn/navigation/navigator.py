@@ -10,7 +10,9 @@ Per cycle (`step`), in order, each early exit giving a zero command and naming i
 2. no goal: "idle"; odometry or scan older than its timeout, or never received: "stale_odom",
    "stale_scan";
 3. within the local planner's goal tolerance: "goal_reached" (the goal is dropped);
-4. re-planning: every `replan_period` [s] from the current pose, and at once after a new map.
+4. re-planning: every `replan_period` [s] from the current pose, and at once after a new map
+   (with `background_replans`, the periodic re-plans run in a worker thread: the cycle goes on
+   with the current path and takes the new one at the first cycle after it is ready).
    The re-planner sees the map plus every lidar return seen at a re-plan so far (marked
    occupied; never cleared unless `clear_scans`, which clears the cells each beam passed through,
    as Nav2's obstacle layer does, so that people leave no trails), the same in simulation and on
@@ -39,7 +41,9 @@ costmap, or with no path, a goal is rejected with its reason.
 
 from __future__ import annotations
 
+import threading
 import time
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -53,7 +57,7 @@ from navlearn.errors import ConfigError
 from navlearn.maps import OCCUPIED, Costmap, CostmapConfig, GridMap
 from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION, GrowingCostmap
 from navlearn.navigation.tracking import LidarTracker, TrackerConfig, track_rows
-from navlearn.planning import GlobalPlanner
+from navlearn.planning import GlobalPlanner, PlanResult
 
 ON_NO_VALID = ("recover", "stop")
 MOVER_SOURCES = ("off", "lidar", "oracle")
@@ -150,6 +154,16 @@ class Step:
 
 
 @dataclass(frozen=True)
+class _Replan:
+    """A periodic re-plan running in the worker thread: its answer to come (the planner's result
+    and its wall time [s]), and the start and goal [m] it plans between."""
+
+    answer: Future[tuple[PlanResult, float]]
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
 class Situation:
     """What a cycle acts on once the checks passed: the robot's state and the latest scan."""
 
@@ -168,8 +182,19 @@ class Navigator:
         local_planner: LocalPlanner,
         profile: RobotProfile,
         config: NavigatorConfig | None = None,
+        background_replans: bool = False,
     ) -> None:
         self.global_planner = global_planner
+        self.background_replans = background_replans
+        """Whether the periodic re-plans run in a worker thread (module docstring, step 4), so that
+        a slow planner never holds up the commands, as Nav2's planner server runs beside its
+        controller: on in the ROS node; off in the simulator, whose runs must not depend on the
+        host's speed. The first plan of a goal, the plan after a new map and the stall recoveries
+        stay in the cycle."""
+        self._planner_lock = threading.Lock()
+        """Held while the global planner plans (planners reuse their buffers: one query at a time)."""
+        self._replanner: ThreadPoolExecutor | None = None
+        self._replan: _Replan | None = None
         self.local = local_planner
         self.profile = profile
         self.config = config or NavigatorConfig()
@@ -210,6 +235,7 @@ class Navigator:
         """A new map: its costmap for goal checks and planning; forgets the returns seen (the
         active goal, if any, is re-planned next cycle)."""
         self.grid = grid
+        self._replan = None  # planned on the old map: its answer is dropped
         self._seen = grid.occupied.copy()
         self._keepout = np.zeros_like(self._seen)
         self.costmap = self._costmap(grid)
@@ -262,7 +288,7 @@ class Navigator:
     def drop_goal(self) -> None:
         """Forget the goal (the robot stops at the next cycle) and the stall marks made for it."""
         self.goal, self.path, self._pending = None, None, None
-        self._progress, self._backup = None, None
+        self._progress, self._backup, self._replan = None, None, None
         self._drop_keepout()
 
     def set_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
@@ -465,15 +491,52 @@ class Navigator:
         assert self._odom is not None
         costmap = self.seen_costmap()
         start = self._odom[0][:2]
-        t0 = time.perf_counter()
-        result = self.global_planner.plan(costmap, self._plan_start(costmap, start) if snap else start, goal)
-        self.plan_seconds.append(time.perf_counter() - t0)
+        return self._take(*self._query(costmap, self._plan_start(costmap, start) if snap else start, goal), start, goal)
+
+    def _query(
+        self, costmap: Costmap, start: NDArray[np.float64], goal: NDArray[np.float64]
+    ) -> tuple[PlanResult, float]:
+        """The global planner's answer from `start` to `goal` [m] and its wall time [s]; waits for
+        a query running in the worker thread."""
+        with self._planner_lock:
+            t0 = time.perf_counter()
+            result = self.global_planner.plan(costmap, start, goal)
+            return result, time.perf_counter() - t0
+
+    def _take(
+        self, result: PlanResult, seconds: float, start: NDArray[np.float64], goal: NDArray[np.float64]
+    ) -> NDArray[np.float64] | str:
+        """A planner's answer (`_query`) handed to the local planner: its path spliced to run from
+        `start` to the exact `goal` [m], or why there is none."""
+        self.plan_seconds.append(seconds)
         self.fallback_plans += result.fallback
         if not result.ok:
             return f"no path to goal ({goal[0]:.2f}, {goal[1]:.2f}): {result.status.name}: {result.message}"
         path = np.vstack([start[None], result.path[1:-1], goal[None]])
         self.local.set_plan(path, goal)
         return path
+
+    def _replan_in_background(self) -> None:
+        """Start a periodic re-plan in the worker thread from the current pose, unless one runs."""
+        if self._replan is not None:
+            return
+        assert self._odom is not None and self.goal is not None
+        if self._replanner is None:
+            self._replanner = ThreadPoolExecutor(1, thread_name_prefix="navlearn-replan")
+        costmap, start, goal = self.seen_costmap(), self._odom[0][:2].copy(), self.goal.copy()
+        self._replan = _Replan(self._replanner.submit(self._query, costmap, start, goal), start, goal)
+
+    def _finished_replan(self) -> NDArray[np.float64] | None:
+        """The path of the worker thread's re-plan once it has finished, handed to the local
+        planner; None while it runs, when there is none or when it found no path (the path is
+        kept). One for a goal or map since replaced, or superseded by a plan in the cycle (a stall
+        recovery), was dropped then."""
+        job = self._replan
+        if job is None or not job.answer.done():
+            return None
+        self._replan = None
+        path = self._take(*job.answer.result(), job.start, job.goal)
+        return None if isinstance(path, str) else path
 
     def begin(self, now: float) -> Situation | Step:
         """Steps 1-4 of a cycle at `now` [s]: a `Step` when the cycle ends early, else the
@@ -490,21 +553,29 @@ class Navigator:
             return Step(np.zeros(2), "stale_scan", goal=decision)
         state = RobotState(self._odom[0], self._odom[1])
         if self.local.goal_reached(state):
-            self.goal, self.path = None, None
+            self.goal, self.path, self._replan = None, None, None
             return Step(np.zeros(2), "goal_reached", goal=decision)
         new_plan = decision.path if decision is not None else None
         if self._backup is not None and (step := self._backing_up(state.pose, now, decision)) is not None:
             return step
+        if (fresh := self._finished_replan()) is not None:
+            self.path = new_plan = fresh
+            self.replans += 1
         due = cfg.replan_period > 0 and now - self._planned_at >= cfg.replan_period - TIME_EPS
         stalled = self.path is not None and self._stalled(state.pose[:2], now)
         if due or stalled or self._planned_at == -np.inf:
             if cfg.mark_scans:
                 self._mark(self._scan[0], state.pose)
-            path = self._recover_from_stall(state.pose[:2]) if stalled else self._plan(self.goal)
-            self._planned_at = now
-            if not isinstance(path, str):
-                self.path = new_plan = path
-                self.replans += decision is None
+            if self.background_replans and not stalled and self._planned_at != -np.inf:
+                self._replan_in_background()
+                self._planned_at = now
+            else:
+                self._replan = None  # this plan supersedes one still running
+                path = self._recover_from_stall(state.pose[:2]) if stalled else self._plan(self.goal)
+                self._planned_at = now
+                if not isinstance(path, str):
+                    self.path = new_plan = path
+                    self.replans += decision is None
             speed = self._backup_speed() if stalled else 0.0
             if speed > 0 and self._clear_behind(state.pose):
                 self._backup = (state.pose[:2].copy(), now + 2 * cfg.backup_distance / speed)

@@ -61,6 +61,9 @@ class NodeConfig:
     global_max_window: int = DEFAULT_MAX_SIZE
     """Neural global planners: the largest window side tried [coarse cells, 1..1024]; a smaller one
     bounds a re-plan's time and memory on large maps (BENCHMARKS.md, "windows up to 16 S")."""
+    background_replans: bool = True
+    """Periodic re-plans in a worker thread, so that the control tick keeps its rate while a slow
+    one runs (`Navigator.background_replans`); false: in the tick, which then waits for it."""
     local_planner: str = "dwa"
     """A registered local planner (dwa, teacher, bc, ppo, learned, ...) or a model file."""
     local_model: str = ""
@@ -89,8 +92,11 @@ class NodeConfig:
             raise ConfigError(f"NodeConfig.pose_source must be one of {POSE_SOURCES}, got {self.pose_source!r}")
         check_planner(LOCAL_PLANNERS, self.local_planner)
         for f in dataclasses.fields(self):
-            if f.type == "str" and not isinstance(getattr(self, f.name), str):
-                raise ConfigError(f"NodeConfig.{f.name} must be a string, got {getattr(self, f.name)!r}")
+            value = getattr(self, f.name)
+            if f.type == "str" and not isinstance(value, str):
+                raise ConfigError(f"NodeConfig.{f.name} must be a string, got {value!r}")
+            if f.type == "bool" and not isinstance(value, bool):
+                raise ConfigError(f"NodeConfig.{f.name} must be true or false, got {value!r}")
 
     @classmethod
     def field_names(cls) -> list[str]:

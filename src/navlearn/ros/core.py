@@ -58,4 +58,4 @@ def node_navigator(config: NodeConfig | None = None) -> Navigator:
         costmap=CostmapConfig(cfg.inflation_radius, cfg.cost_scaling),
         on_no_valid="stop",
     )
-    return Navigator(global_planner, local, profile, loop)
+    return Navigator(global_planner, local, profile, loop, background_replans=cfg.background_replans)
