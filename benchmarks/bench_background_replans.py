@@ -1,0 +1,96 @@
+"""How long a control cycle takes while the neural planner re-plans, in the cycle and in the
+ROS node's worker thread (`Navigator(background_replans=...)`).
+
+    OMP_NUM_THREADS=1 python benchmarks/bench_background_replans.py [--cycles 40] [--json FILE]
+
+The map: a 100 x 100 m hall (2000^2 cells at 0.05 m) split by a wall whose only door, 0.6 m wide,
+is at its far end, so every re-plan between the two sides near the other end needs the window
+over the whole map at a side of 512 (k = 4; coarser windows close the door). The robot's
+odometry stays at its start (the planner's work is the same at every re-plan); a cycle every
+0.1 s of wall time, as the node's 10 Hz timer runs them (a cycle that overruns delays the next),
+a re-plan due every 1 s (the node's default). Reported per mode: the wall time of each re-plan
+taken, and of the cycles: median, 99th percentile, largest.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from navlearn.control.base import Scan
+from navlearn.control.dwa import DWAPlanner
+from navlearn.control.kinematics import TURTLEBOT3_BURGER
+from navlearn.maps import GridMap
+from navlearn.navigation import Navigator, NavigatorConfig
+from navlearn.registry import make_global_planner
+
+START, GOAL = (2.0, 45.0), (2.0, 55.0)
+NO_RETURNS = Scan(np.full(360, np.inf), np.linspace(-np.pi, np.pi, 360, endpoint=False))
+
+
+def hall() -> GridMap:
+    """The map of the module docstring."""
+    occ = np.zeros((2000, 2000), bool)
+    occ[[0, -1], :] = occ[:, [0, -1]] = True
+    occ[998:1002, :] = True
+    occ[998:1002, 1980:1992] = False  # the door, 0.6 m, at x = 99-99.6 m
+    return GridMap.from_occupancy(occ, 0.05)
+
+
+def run(background: bool, cycles: int) -> dict[str, object]:
+    """Cycle and re-plan wall times [ms] of `cycles` cycles after the goal's first plan."""
+    nav = Navigator(
+        make_global_planner("neural"),
+        DWAPlanner(TURTLEBOT3_BURGER),
+        TURTLEBOT3_BURGER,
+        NavigatorConfig(progress_timeout=0.0),
+        background_replans=background,
+    )
+    nav.set_map(hall())
+    pose = np.array([*START, np.pi / 2])
+    nav.update_odometry(pose, [0.0, 0.0], 0.0)
+    nav.update_scan(NO_RETURNS, 0.0)
+    decision = nav.set_goal(GOAL, 0.0)
+    assert decision.status == "accepted", decision.reason
+    times, clock = [], time.perf_counter()
+    for i in range(1, cycles + 1):
+        time.sleep(max(0.0, clock + 0.1 * i - time.perf_counter()))
+        now = time.perf_counter() - clock  # the loop's clock: wall time since the goal
+        nav.update_odometry(pose, [0.0, 0.0], now)
+        nav.update_scan(NO_RETURNS, now)
+        t0 = time.perf_counter()
+        nav.step(now)
+        times.append(1e3 * (time.perf_counter() - t0))
+    ranked = sorted(times)
+    return {
+        "background_replans": background,
+        "replans_taken": nav.replans,
+        "replan_ms": [round(1e3 * s, 1) for s in nav.plan_seconds[1:]],
+        "cycle_ms_median": round(statistics.median(times), 2),
+        "cycle_ms_p99": round(ranked[min(len(ranked) - 1, int(0.99 * len(ranked)))], 2),
+        "cycle_ms_max": round(ranked[-1], 2),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cycles", type=int, default=40)
+    parser.add_argument("--json", type=Path, help="also write the results as JSON")
+    args = parser.parse_args()
+    results = [run(background, args.cycles) for background in (False, True)]
+    print("| re-plans | re-plan ms (each) | cycle ms: median / p99 / max | re-plans taken |\n|---|---|---|---|")
+    for r in results:
+        mode = "worker thread" if r["background_replans"] else "in the cycle"
+        cycle = f"{r['cycle_ms_median']} / {r['cycle_ms_p99']} / {r['cycle_ms_max']}"
+        print(f"| {mode} | {r['replan_ms']} | {cycle} | {r['replans_taken']} |")
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=1))
+
+
+if __name__ == "__main__":
+    main()
