@@ -91,3 +91,55 @@ def test_without_background_re_plans_the_cycle_plans_itself():
     for i in range(1, 11):
         step = _cycle(nav, 0.1 * i)
     assert step.new_plan is not None and set(planner.threads) == {threading.current_thread().name}
+
+
+class CountingPlanner:
+    """A* that records how many of its queries overlap (a planner reuses its buffers) and can fail."""
+
+    def __init__(self) -> None:
+        self.astar, self.running, self.most, self.fail = AStarPlanner(), 0, 0, False
+        self.count = threading.Lock()
+
+    def plan(self, costmap, start_xy, goal_xy) -> PlanResult:  # type: ignore[no-untyped-def]
+        with self.count:
+            self.running += 1
+            self.most = max(self.most, self.running)
+        try:
+            threading.Event().wait(0.05)  # long enough for a second query to start if nothing stopped it
+            if self.fail:
+                raise RuntimeError("planner broke")
+            return self.astar.plan(costmap, start_xy, goal_xy)
+        finally:
+            with self.count:
+                self.running -= 1
+
+
+def test_one_planner_query_at_a_time_and_a_new_map_drops_the_running_re_plan():
+    planner = CountingPlanner()
+    nav = Navigator(planner, DWAPlanner(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER, NavigatorConfig(), True)
+    grid = GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05)
+    nav.set_map(grid)
+    nav.update_odometry([1.0, 1.5, 0.0], [0.0, 0.0], 0.0)
+    nav.update_scan(NO_RETURNS, 0.0)
+    assert nav.set_goal((4.0, 1.5), 0.0).status == "accepted"
+    _cycle(nav, 1.0)  # the re-plan starts in the worker
+    job = nav._replan
+    assert job is not None
+    nav.set_map(grid)  # dropped; the next cycle's plan (in the cycle, after a new map) waits for it
+    assert _cycle(nav, 1.01).new_plan is not None and job.answer.done() and nav._replan is None
+    assert planner.most == 1 and nav.replans == 1
+
+
+def test_a_failing_re_plan_raises_in_the_cycle_that_takes_it():
+    nav, _ = _navigator(background=True)
+    broken = CountingPlanner()
+    broken.fail, nav.global_planner = True, broken
+    _cycle(nav, 1.0)
+    nav._replan.answer.exception(WAIT)  # type: ignore[union-attr]
+    try:
+        _cycle(nav, 1.1)
+    except RuntimeError as exc:
+        assert str(exc) == "planner broke"
+    else:
+        raise AssertionError("the worker's exception was lost")
+    assert nav._replan is None and _cycle(nav, 1.2).reason == "drive"  # then the loop goes on

@@ -30,8 +30,9 @@ def scenario():
 
 
 def ready(scenario, **config) -> tuple[Navigator, SimulatedRobot]:
-    """A navigator with the scenario's map, odometry and a scan at t = 0."""
-    nav = node_navigator(NodeConfig(**config))
+    """A navigator with the scenario's map, odometry and a scan at t = 0; its re-plans in the
+    cycle unless `background_replans` is given (so that the runs do not depend on the host)."""
+    nav = node_navigator(NodeConfig(**{"background_replans": False, **config}))
     robot = SimulatedRobot(scenario, freeze_on_collision=True)
     nav.set_map(scenario.grid)
     nav.update_odometry(robot.pose, robot.velocity, 0.0)
@@ -282,11 +283,11 @@ def test_a_new_map_replans_at_once_and_periodic_replans_follow_the_period(scenar
     replanned = step(nav, robot, 5.1).new_plan
     assert replanned is not None and nav.path is replanned and nav.path is not first
     assert step(nav, robot, 5.2).new_plan is None
-    nav, robot = ready(scenario, replan_period=1.0, background_replans=False)  # in the cycle: at the period
+    nav, robot = ready(scenario, replan_period=1.0)  # in the cycle: at the period
     nav.set_goal(scenario.goal, 0.0)
     replanned = [step(nav, robot, t).new_plan is not None for t in (0.5, 0.99, 1.0, 1.5, 2.0)]
     assert replanned == [False, False, True, False, True]
-    nav, robot = ready(scenario, replan_period=1.0)  # the node's default: from the first cycle it is ready
+    nav, robot = ready(scenario, replan_period=1.0, background_replans=True)  # the node's: once it is ready
     nav.set_goal(scenario.goal, 0.0)
     assert step(nav, robot, 1.0).new_plan is None
     nav._replan.answer.result(10.0)  # type: ignore[union-attr]

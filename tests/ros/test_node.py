@@ -59,12 +59,13 @@ def assert_within_limits(cmds: np.ndarray) -> None:
     assert (np.abs(cmds[:, 1]) <= p.w_max + 1e-9).all()
 
 
-def test_node_drives_the_ros_sim_to_the_goal(rospy_node, launch, topics):
+@pytest.mark.parametrize("background", ["true", "false"])  # re-plans in a worker thread (the default) or the tick
+def test_node_drives_the_ros_sim_to_the_goal(rospy_node, launch, topics, background):
     scenario = load_scenario("static")
     goal = np.array(scenario.goal)
     sim = launch("sim", "--scenario", "static", "--speed", "5", "--send-goal")
     wait_for(lambda: topics["odom"].messages(), 60, f"the sim's odometry; log:\n{log_text(sim)}")
-    nav = launch("navigate")
+    nav = launch("navigate", "--background-replans", background)
 
     def distance() -> float:
         last = topics["odom"].messages()[-1].pose.pose.position
@@ -79,9 +80,11 @@ def test_node_drives_the_ros_sim_to_the_goal(rospy_node, launch, topics):
     assert np.allclose(cmds[-2:], 0.0)  # and stopped at the goal (then fell quiet)
     time.sleep(0.5)
     assert len(commands(topics["cmd"])) == len(cmds)
-    plan = topics["plan"].messages()[-1]
+    plans = topics["plan"].messages()
+    plan, starts = plans[-1], {(p.poses[0].pose.position.x, p.poses[0].pose.position.y) for p in plans}
     end = plan.poses[-1].pose.position
     assert plan.header.frame_id == "map" and np.hypot(end.x - goal[0], end.y - goal[1]) < 1e-6
+    assert len(starts) > 2  # the periodic re-plans were published, each from where the robot was
     arrays = topics["markers"].messages()
     assert arrays and {m.ns for m in arrays[-1].markers} == {"valid", "invalid", "chosen"}
     assert not [m for m in rosout(rospy_node, topics["rosout"], "/navlearn_sim") if "collision" in m]

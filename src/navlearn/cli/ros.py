@@ -15,11 +15,11 @@ from navlearn.ros.config import NodeConfig
 ROS_APT = "ros-core python3-rospy python3-nav-msgs python3-sensor-msgs python3-geometry-msgs python3-visualization-msgs"
 
 
-BOOLEANS = {"true": True, "false": False, "1": True, "0": False, "on": True, "off": False}
+BOOLEANS = {"true": True, "false": False, "1": True, "0": False, "on": True, "off": False, "yes": True, "no": False}
 
 
 def boolean(text: str) -> bool:
-    """argparse type of the node's switches: true / false (also 1 / 0, on / off)."""
+    """argparse type of the node's switches: true / false (also 1 / 0, on / off, yes / no)."""
     value = BOOLEANS.get(text.strip().lower())
     if value is None:
         raise argparse.ArgumentTypeError(f"must be true or false, got {text!r}")
@@ -42,6 +42,7 @@ def add_parsers(sub: Any) -> None:
             f"--{field.name.replace('_', '-')}",
             dest=field.name,
             type=boolean if isinstance(default, bool) else type(default),
+            metavar="{true,false}" if isinstance(default, bool) else None,
             default=None,
             help=f"(default {str(default).lower() if isinstance(default, bool) else repr(default)})",
         )

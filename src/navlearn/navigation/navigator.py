@@ -190,7 +190,8 @@ class Navigator:
         a slow planner never holds up the commands, as Nav2's planner server runs beside its
         controller: on in the ROS node; off in the simulator, whose runs must not depend on the
         host's speed. The first plan of a goal, the plan after a new map and the stall recoveries
-        stay in the cycle."""
+        stay in the cycle, and wait for a re-plan still running in the worker (its answer is then
+        dropped: up to one query's time, ~0.7 s for the neural planner's largest window)."""
         self._planner_lock = threading.Lock()
         """Held while the global planner plans (planners reuse their buffers: one query at a time)."""
         self._replanner: ThreadPoolExecutor | None = None
@@ -205,7 +206,8 @@ class Navigator:
         self.replans = 0
         """Periodic re-plans that gave a new path (the first plan of a goal not counted)."""
         self.plan_seconds: list[float] = []
-        """Wall time [s] of every global planner call."""
+        """Wall time [s] of every global planner answer taken (a background re-plan dropped
+        before it was taken is not counted, nor its fallback)."""
         self.fallback_plans = 0
         """Global plans answered by the global planner's fallback (`PlanResult.fallback`)."""
         self.stalls = 0
@@ -235,7 +237,7 @@ class Navigator:
         """A new map: its costmap for goal checks and planning; forgets the returns seen (the
         active goal, if any, is re-planned next cycle)."""
         self.grid = grid
-        self._replan = None  # planned on the old map: its answer is dropped
+        self._drop_replan()  # planned on the old map
         self._seen = grid.occupied.copy()
         self._keepout = np.zeros_like(self._seen)
         self.costmap = self._costmap(grid)
@@ -288,7 +290,8 @@ class Navigator:
     def drop_goal(self) -> None:
         """Forget the goal (the robot stops at the next cycle) and the stall marks made for it."""
         self.goal, self.path, self._pending = None, None, None
-        self._progress, self._backup, self._replan = None, None, None
+        self._progress, self._backup = None, None
+        self._drop_replan()
         self._drop_keepout()
 
     def set_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
@@ -526,6 +529,12 @@ class Navigator:
         costmap, start, goal = self.seen_costmap(), self._odom[0][:2].copy(), self.goal.copy()
         self._replan = _Replan(self._replanner.submit(self._query, costmap, start, goal), start, goal)
 
+    def _drop_replan(self) -> None:
+        """Forget the worker thread's re-plan (one not yet started never runs)."""
+        if self._replan is not None:
+            self._replan.answer.cancel()
+            self._replan = None
+
     def _finished_replan(self) -> NDArray[np.float64] | None:
         """The path of the worker thread's re-plan once it has finished, handed to the local
         planner; None while it runs, when there is none or when it found no path (the path is
@@ -553,16 +562,17 @@ class Navigator:
             return Step(np.zeros(2), "stale_scan", goal=decision)
         state = RobotState(self._odom[0], self._odom[1])
         if self.local.goal_reached(state):
-            self.goal, self.path, self._replan = None, None, None
+            self.goal, self.path = None, None
+            self._drop_replan()
             return Step(np.zeros(2), "goal_reached", goal=decision)
         new_plan = decision.path if decision is not None else None
         if self._backup is not None and (step := self._backing_up(state.pose, now, decision)) is not None:
             return step
-        if (fresh := self._finished_replan()) is not None:
+        stalled = self.path is not None and self._stalled(state.pose[:2], now)
+        if not stalled and (fresh := self._finished_replan()) is not None:  # a stall plans anew below
             self.path = new_plan = fresh
             self.replans += 1
         due = cfg.replan_period > 0 and now - self._planned_at >= cfg.replan_period - TIME_EPS
-        stalled = self.path is not None and self._stalled(state.pose[:2], now)
         if due or stalled or self._planned_at == -np.inf:
             if cfg.mark_scans:
                 self._mark(self._scan[0], state.pose)
@@ -570,7 +580,7 @@ class Navigator:
                 self._replan_in_background()
                 self._planned_at = now
             else:
-                self._replan = None  # this plan supersedes one still running
+                self._drop_replan()  # this plan supersedes one still running
                 path = self._recover_from_stall(state.pose[:2]) if stalled else self._plan(self.goal)
                 self._planned_at = now
                 if not isinstance(path, str):

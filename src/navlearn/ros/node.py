@@ -49,6 +49,8 @@ def config_from_params(overrides: dict[str, Any]) -> NodeConfig:
         default = getattr(defaults, name)
         if isinstance(default, float) and isinstance(value, int) and not isinstance(value, bool):
             value = float(value)
+        if isinstance(default, bool) and not isinstance(value, bool) and value in (0, 1):
+            value = bool(value)  # `_name:=1` reaches rosparam as an int
         values[name] = value
     return NodeConfig(**values)
 
@@ -202,8 +204,14 @@ class NavigationNode:
             self.plan_pub.publish(path_msg(decision.path, self.config.frame_id, rospy.get_rostime()))
 
     def _tick(self, _event: Any) -> None:
-        with self._lock:
-            step = self.navigator.step(self._now())
+        try:
+            with self._lock:
+                step = self.navigator.step(self._now())
+        except Exception as exc:  # an exception would end rospy's Timer thread: the robot would drive on
+            rospy.logerr_throttle(2.0, "navigator cycle failed, robot stopped: %s: %s", type(exc).__name__, exc)
+            self.cmd_pub.publish(twist(np.zeros(2)))
+            self._last_reason = "error"
+            return
         if step.reason != "idle" or self._last_reason != "idle":  # idle: one zero, then quiet (teleop may drive)
             self.cmd_pub.publish(twist(step.command))
         self._publish_extras(step)
