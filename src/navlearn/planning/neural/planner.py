@@ -227,8 +227,8 @@ def _connected(coarse: NDArray[np.uint8], start: NDArray[np.int64], goal: NDArra
 
 
 def _routable(window: Window, coarse: NDArray[np.uint8], start: NDArray[np.int64], goal: NDArray[np.int64]) -> bool:
-    """Whether a prepared window (`NeuralPlanner._prepared_window`) can hold a route: exact (k = 1) or
-    with start and goal `_connected` on its coarse grid."""
+    """Whether a prepared window (`NeuralPlanner._prepared_window`) can hold a route: exact
+    (k = 1) or with start and goal `_connected` on its coarse grid."""
     return window.k == 1 or _connected(coarse, start, goal)
 
 
@@ -400,14 +400,14 @@ class NeuralPlanner:
     def _windows(
         self, cm: Costmap, start: NDArray[np.int64], goal: NDArray[np.int64], connected: Callable[[], bool]
     ) -> Iterator[tuple[Prepared, WindowKind]]:
-        """Windows to roll out on, each with its kind, in turn until one gives a path. Without `escalate`: the smallest
-        side of `sizes` whose window keeps start and goal connected (`_routable`; the smallest
-        side if none does: its rollout fails cheaply). With it: every connected side of the
-        start-goal window, coarse to fine (`_connected_sides`), then, for routes leaving the
-        start-goal box and unless start and goal are not connected on the costmap itself (`connected()`), those
-        of the window widened on every side by half the start-goal extent, of the one widened by
-        max(extent, WIDE_MIN_M), and of the window over the whole map (`map_window`); a window
-        already given is not given again."""
+        """Windows to roll out on, each with its kind, in turn until one gives a path. Without
+        `escalate`: the smallest side of `sizes` whose window keeps start and goal connected
+        (`_routable`; the smallest side if none does: its rollout fails cheaply). With it: every
+        connected side of the start-goal window, coarse to fine (`_connected_sides`), then, for
+        routes leaving the start-goal box and unless start and goal are not connected on the
+        costmap itself (`connected()`), those of the window widened on every side by half the
+        start-goal extent, of the one widened by max(extent, WIDE_MIN_M), and of the window over
+        the whole map (`map_window`); a window already given is not given again."""
 
         def box(margin_m: float) -> WindowKind:
             config = replace(self.encoding, margin_m=margin_m)
@@ -458,8 +458,9 @@ class NeuralPlanner:
         start: NDArray[np.int64],
         goal: NDArray[np.int64],
     ) -> tuple[RolloutResult, NDArray[np.int64] | None]:
-        """The rollout on one prepared window (`_prepared_window`) and its shortened fine path (None when
-        it failed, or when the line to a start or goal block's centre hit an obstacle: then NO_PATH)."""
+        """The rollout on one prepared window (`_prepared_window`) and its shortened fine path
+        (None when it failed, or when the line to a start or goal block's centre hit an obstacle:
+        then NO_PATH)."""
         window, coarse, s, g = prepared
         result = self.rollout_window(static_channels(coarse), s, g)
         if result.status is not PlanStatus.OK:
