@@ -494,7 +494,8 @@ class Navigator:
         assert self._odom is not None
         costmap = self.seen_costmap()
         start = self._odom[0][:2]
-        return self._take(*self._query(costmap, self._plan_start(costmap, start) if snap else start, goal), start, goal)
+        result, seconds = self._query(costmap, self._plan_start(costmap, start) if snap else start, goal)
+        return self._take(result, seconds, start, goal)
 
     def _query(
         self, costmap: Costmap, start: NDArray[np.float64], goal: NDArray[np.float64]
