@@ -98,12 +98,13 @@ class CountingPlanner:
 
     def __init__(self) -> None:
         self.astar, self.running, self.most, self.fail = AStarPlanner(), 0, 0, False
-        self.count = threading.Lock()
+        self.count, self.started = threading.Lock(), threading.Event()
 
     def plan(self, costmap, start_xy, goal_xy) -> PlanResult:  # type: ignore[no-untyped-def]
         with self.count:
             self.running += 1
             self.most = max(self.most, self.running)
+        self.started.set()
         try:
             threading.Event().wait(0.05)  # long enough for a second query to start if nothing stopped it
             if self.fail:
@@ -122,9 +123,10 @@ def test_one_planner_query_at_a_time_and_a_new_map_drops_the_running_re_plan():
     nav.update_odometry([1.0, 1.5, 0.0], [0.0, 0.0], 0.0)
     nav.update_scan(NO_RETURNS, 0.0)
     assert nav.set_goal((4.0, 1.5), 0.0).status == "accepted"
+    planner.started.clear()
     _cycle(nav, 1.0)  # the re-plan starts in the worker
     job = nav._replan
-    assert job is not None
+    assert job is not None and planner.started.wait(WAIT)  # running, so the new map cannot cancel it
     nav.set_map(grid)  # dropped; the next cycle's plan (in the cycle, after a new map) waits for it
     assert _cycle(nav, 1.01).new_plan is not None and job.answer.done() and nav._replan is None
     assert planner.most == 1 and nav.replans == 1

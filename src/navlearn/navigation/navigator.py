@@ -191,7 +191,8 @@ class Navigator:
         controller: on in the ROS node; off in the simulator, whose runs must not depend on the
         host's speed. The first plan of a goal, the plan after a new map and the stall recoveries
         stay in the cycle, and wait for a re-plan still running in the worker (its answer is then
-        dropped: up to one query's time, ~0.7 s for the neural planner's largest window)."""
+        dropped: up to one query's time, for the neural planner ~0.7 s at side 512 and up to
+        ~1.7 s at 1024, BENCHMARKS.md)."""
         self._planner_lock = threading.Lock()
         """Held while the global planner plans (planners reuse their buffers: one query at a time)."""
         self._replanner: ThreadPoolExecutor | None = None

@@ -208,7 +208,7 @@ class NavigationNode:
             with self._lock:
                 step = self.navigator.step(self._now())
         except Exception as exc:  # an exception would end rospy's Timer thread: the robot would drive on
-            rospy.logerr_throttle(2.0, "navigator cycle failed, robot stopped: %s: %s", type(exc).__name__, exc)
+            rospy.logerr_throttle(2.0, "navigator cycle failed, zero command sent: %s: %s", type(exc).__name__, exc)
             self.cmd_pub.publish(twist(np.zeros(2)))
             self._last_reason = "error"
             return
