@@ -77,7 +77,9 @@ def test_node_drives_the_ros_sim_to_the_goal(rospy_node, launch, topics, backgro
     cmds = commands(topics["cmd"])
     assert_within_limits(cmds)
     assert cmds[:, 0].max() > 0.15  # it drove
-    assert np.allclose(cmds[-2:], 0.0)  # and stopped at the goal (then fell quiet)
+    # and stopped at the goal, then fell quiet. The node sends two zeros (goal reached, then idle) a
+    # tick apart; /cmd_vel's publisher queue holds one, so a busy host may drop the first of them.
+    assert np.allclose(cmds[-1], 0.0)
     time.sleep(0.5)
     assert len(commands(topics["cmd"])) == len(cmds)
     plans = topics["plan"].messages()
