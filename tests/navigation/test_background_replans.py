@@ -12,6 +12,7 @@ from navlearn.control.dwa import DWAPlanner
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.maps import GridMap
 from navlearn.navigation import Navigator, NavigatorConfig
+from navlearn.navigation.navigator import rejoined
 from navlearn.planning import AStarPlanner, PlanResult
 
 NO_RETURNS = Scan(np.full(8, np.inf), np.linspace(-np.pi, np.pi, 8, endpoint=False))
@@ -71,6 +72,27 @@ def test_the_cycle_goes_on_while_the_re_plan_runs_and_takes_its_path_when_ready(
     taken = _cycle(nav, 2.2, x=1.5).new_plan
     assert taken is not None and taken[0].tolist() == [1.5, 1.5] and nav.path is taken and nav.path is not first
     assert nav.replans == 1 and len(nav.plan_seconds) == 2
+
+
+def test_a_path_taken_after_the_robot_moved_starts_where_it_is_and_does_not_lead_back():
+    nav, planner = _navigator(background=True)
+    _replan_running(nav, planner, 1.0)  # asked with the robot at x = 1.5 m
+    _cycle(nav, 1.5, x=1.6)
+    planner.go.set()
+    nav._replan.answer.result(WAIT)  # type: ignore[union-attr]
+    taken = _cycle(nav, 2.0, x=1.7).new_plan  # 0.2 m on, within the Burger's 0.22 m/s
+    assert taken is not None and taken[0].tolist() == [1.7, 1.5] and taken[-1].tolist() == [4.0, 1.5]
+    assert (taken[1:, 0] > 1.7).all() and np.allclose(taken[:, 1], 1.5, atol=0.05)  # cell centres
+    assert nav.local.path is taken  # type: ignore[attr-defined]
+
+
+def test_rejoined_joins_the_nearest_segment_the_robot_can_have_reached():
+    u_turn = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 0.4], [0.0, 0.4]])  # out and back, 0.4 m apart
+    here = np.array([0.5, 0.3])  # nearer the way back, which begins 2.4 m along
+    assert rejoined(u_turn, here, 1.0).tolist() == [[0.5, 0.3], [2.0, 0.0], [2.0, 0.4], [0.0, 0.4]]
+    assert rejoined(u_turn, here, 3.0).tolist() == [[0.5, 0.3], [0.0, 0.4]]  # without the bound: through the wall
+    assert rejoined(u_turn, np.array([2.1, 0.2]), 3.0).tolist() == [[2.1, 0.2], [2.0, 0.4], [0.0, 0.4]]
+    assert rejoined(u_turn[:2], np.array([-0.5, 0.0]), 0.0).tolist() == [[-0.5, 0.0], [2.0, 0.0]]  # behind it
 
 
 def test_a_re_plan_for_a_replaced_goal_is_dropped():

@@ -12,7 +12,8 @@ Per cycle (`step`), in order, each early exit giving a zero command and naming i
 3. within the local planner's goal tolerance: "goal_reached" (the goal is dropped);
 4. re-planning: every `replan_period` [s] from the current pose, and at once after a new map
    (with `background_replans`, the periodic re-plans run in a worker thread: the cycle goes on
-   with the current path and takes the new one at the first cycle after it is ready).
+   with the current path and takes the new one at the first cycle after it is ready, re-joined
+   at the robot's position then: `rejoined`).
    The re-planner sees the map plus every lidar return seen at a re-plan so far (marked
    occupied; never cleared unless `clear_scans`, which clears the cells each beam passed through,
    as Nav2's obstacle layer does, so that people leave no trails), the same in simulation and on
@@ -156,11 +157,27 @@ class Step:
 @dataclass(frozen=True)
 class _Replan:
     """A periodic re-plan running in the worker thread: its answer to come (the planner's result
-    and its wall time [s]), and the start and goal [m] it plans between."""
+    and its wall time [s]), the start and goal [m] it plans between, and when it was asked [s]."""
 
     answer: Future[tuple[PlanResult, float]]
     start: NDArray[np.float64]
     goal: NDArray[np.float64]
+    asked_at: float
+
+
+def rejoined(path: NDArray[np.float64], position: NDArray[np.float64], reach: float) -> NDArray[np.float64]:
+    """`path` (N >= 2, 2) [m] made to start at `position` [m]: from there to the end of the segment
+    nearest to it among those beginning within `reach` [m] along the path from its start, then on.
+    A re-plan answered in the worker thread starts where the robot was when it was asked, and the
+    robot has since moved up to `reach`: the path then neither starts behind it nor leads it back.
+    The bound keeps a later stretch that passes close by (beyond a wall, say) from being joined."""
+    a, seg = path[:-1], np.diff(path, axis=0)
+    length2 = (seg**2).sum(axis=1)
+    begins = np.concatenate([[0.0], np.cumsum(np.sqrt(length2))[:-1]])
+    t = np.clip(((position - a) * seg).sum(axis=1) / np.maximum(length2, 1e-18), 0.0, 1.0)
+    distance = np.hypot(*(a + t[:, None] * seg - position).T)
+    distance[begins > reach] = np.inf  # the first segment begins at 0 <= reach
+    return np.vstack([position[None], path[int(np.argmin(distance)) + 1 :]])
 
 
 @dataclass(frozen=True)
@@ -509,27 +526,36 @@ class Navigator:
             return result, time.perf_counter() - t0
 
     def _take(
-        self, result: PlanResult, seconds: float, start: NDArray[np.float64], goal: NDArray[np.float64]
+        self,
+        result: PlanResult,
+        seconds: float,
+        start: NDArray[np.float64],
+        goal: NDArray[np.float64],
+        here: tuple[NDArray[np.float64], float] | None = None,
     ) -> NDArray[np.float64] | str:
         """A planner's answer (`_query`) handed to the local planner: its path spliced to run from
-        `start` to the exact `goal` [m], or why there is none."""
+        `start` to the exact `goal` [m] (with `here`, (position [m], reach [m]): then `rejoined`
+        there), or why there is none."""
         self.plan_seconds.append(seconds)
         self.fallback_plans += result.fallback
         if not result.ok:
             return f"no path to goal ({goal[0]:.2f}, {goal[1]:.2f}): {result.status.name}: {result.message}"
         path = np.vstack([start[None], result.path[1:-1], goal[None]])
+        if here is not None:
+            path = rejoined(path, *here)
         self.local.set_plan(path, goal)
         return path
 
-    def _replan_in_background(self) -> None:
-        """Start a periodic re-plan in the worker thread from the current pose, unless one runs."""
+    def _replan_in_background(self, now: float) -> None:
+        """Start a periodic re-plan in the worker thread from the current pose at `now` [s],
+        unless one runs."""
         if self._replan is not None:
             return
         assert self._odom is not None and self.goal is not None
         if self._replanner is None:
             self._replanner = ThreadPoolExecutor(1, thread_name_prefix="navlearn-replan")
         costmap, start, goal = self.seen_costmap(), self._odom[0][:2].copy(), self.goal.copy()
-        self._replan = _Replan(self._replanner.submit(self._query, costmap, start, goal), start, goal)
+        self._replan = _Replan(self._replanner.submit(self._query, costmap, start, goal), start, goal, now)
 
     def _drop_replan(self) -> None:
         """Forget the worker thread's re-plan (one not yet started never runs)."""
@@ -537,16 +563,17 @@ class Navigator:
             self._replan.answer.cancel()
             self._replan = None
 
-    def _finished_replan(self) -> NDArray[np.float64] | None:
-        """The path of the worker thread's re-plan once it has finished, handed to the local
-        planner; None while it runs, when there is none or when it found no path (the path is
-        kept). One for a goal or map since replaced, or superseded by a plan in the cycle (a stall
-        recovery), was dropped then."""
+    def _finished_replan(self, position: NDArray[np.float64], now: float) -> NDArray[np.float64] | None:
+        """The path of the worker thread's re-plan once it has finished, `rejoined` at the robot's
+        `position` [m] at `now` [s] and handed to the local planner; None while it runs, when there
+        is none or when it found no path (the path is kept). One for a goal or map since replaced,
+        or superseded by a plan in the cycle (a stall recovery), was dropped then."""
         job = self._replan
         if job is None or not job.answer.done():
             return None
         self._replan = None
-        path = self._take(*job.answer.result(), job.start, job.goal)
+        reach = self.profile.v_max * (now - job.asked_at) + self.profile.radius
+        path = self._take(*job.answer.result(), job.start, job.goal, (position, reach))
         return None if isinstance(path, str) else path
 
     def begin(self, now: float) -> Situation | Step:
@@ -571,7 +598,8 @@ class Navigator:
         if self._backup is not None and (step := self._backing_up(state.pose, now, decision)) is not None:
             return step
         stalled = self.path is not None and self._stalled(state.pose[:2], now)
-        if not stalled and (fresh := self._finished_replan()) is not None:  # a stall plans anew below
+        # a stall plans anew below
+        if not stalled and (fresh := self._finished_replan(state.pose[:2], now)) is not None:
             self.path = new_plan = fresh
             self.replans += 1
         due = cfg.replan_period > 0 and now - self._planned_at >= cfg.replan_period - TIME_EPS
@@ -579,7 +607,7 @@ class Navigator:
             if cfg.mark_scans:
                 self._mark(self._scan[0], state.pose)
             if self.background_replans and not stalled and self._planned_at != -np.inf:
-                self._replan_in_background()
+                self._replan_in_background(now)
                 self._planned_at = now
             else:
                 self._drop_replan()  # this plan supersedes one still running
