@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import re
 import types
 import typing
@@ -64,18 +65,43 @@ def from_dict(cls: type[T], values: dict[str, Any]) -> T:
     if unknown:
         raise ConfigError(f"{cls.__name__}: unknown field(s) {unknown}; known: {sorted(known)}")
     hints = typing.get_type_hints(cls)
-    typed = {name: _typed(hints[name], value) for name, value in values.items()}
+    typed = {name: _typed(f"{cls.__name__}.{name}", hints[name], value) for name, value in values.items()}
     return cls(**typed)
 
 
-def _typed(hint: Any, value: Any) -> Any:
-    """A YAML value as the field type `hint` wants it: a nested config, or a tuple."""
-    if dataclasses.is_dataclass(hint) and isinstance(value, dict):
-        return from_dict(hint, value)  # type: ignore[arg-type]
+def _typed(field: str, hint: Any, value: Any) -> Any:
+    """A YAML value as the field type `hint` wants it: a nested config, or a tuple; ConfigError
+    naming `field` ("Owner.name") for a nested config given something else than a mapping, a
+    switch given something else than true or false, or an integer field given a fraction or text
+    (YAML 1.1 reads `no` as false but `'no'` as text, and `2.5` cannot count anything)."""
     options = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else (hint,)
+    if value is None and type(None) in options:
+        return None
+    kinds = [o for o in options if o is not type(None)]
+    kind = kinds[0] if len(kinds) == 1 else None
+    if isinstance(kind, type) and dataclasses.is_dataclass(kind):
+        if isinstance(value, dict):
+            return from_dict(kind, value)
+        if not isinstance(value, kind):
+            raise ConfigError(f"{field} must be a mapping of {kind.__name__}'s fields, got {value!r}")
+        return value
     if isinstance(value, list) and any(typing.get_origin(o) is tuple for o in options):
-        return tuple(value)
+        value = tuple(value)
+    if typing.get_origin(kind) is tuple and len(args := typing.get_args(kind)) == 2 and args[1] is Ellipsis:
+        if isinstance(value, tuple):
+            for i, item in enumerate(value):
+                _check_kind(f"{field}[{i}]", args[0], item)
+    else:
+        _check_kind(field, kind, value)
     return value
+
+
+def _check_kind(field: str, kind: Any, value: Any) -> None:
+    """ConfigError unless a bool field holds a bool and an int field an integer."""
+    if kind is bool and not isinstance(value, bool):
+        raise ConfigError(f"{field} must be true or false, got {value!r}")
+    if kind is int and (isinstance(value, bool) or not isinstance(value, numbers.Integral)):
+        raise ConfigError(f"{field} must be an integer, got {value!r}")
 
 
 def to_dict(config: Any) -> dict[str, Any]:

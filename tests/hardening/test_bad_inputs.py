@@ -152,6 +152,31 @@ CASES = [
         text("d.yaml", "horizon: : 1\n", "simulate", "--scenario", "static", "--dwa-config", "FILE"),
         "not valid YAML (line 1, column 10",
     ),
+    (
+        "DWA config n_v: 2.5",
+        text("d.yaml", "n_v: 2.5\n", "simulate", "--scenario", "static", "--dwa-config", "FILE"),
+        "DWAConfig.n_v must be an integer, got 2.5",
+    ),
+    (
+        "DWA config rollout_dt: 1.0e-8 (a billion rollout points)",
+        text("d.yaml", "rollout_dt: 1.0e-8\n", "simulate", "--scenario", "static", "--dwa-config", "FILE"),
+        "DWAConfig.rollout_dt must be >= horizon / 1000 = 0.0017 s (at most 1000 points per rollout), got 1e-08",
+    ),
+    (
+        "config navigation: {costmap: 5}",
+        text("c.yaml", "navigation: {costmap: 5}\n", "simulate", "--scenario", "static", "--config", "FILE"),
+        "NavigatorConfig.costmap must be a mapping of CostmapConfig's fields, got 5",
+    ),
+    (
+        "config navigation: [1]",
+        text("c.yaml", "navigation: [1]\n", "simulate", "--scenario", "static", "--config", "FILE"),
+        "must be a mapping of NavigatorConfig's fields, got [1]",
+    ),
+    (
+        "config navigation: {mark_scans: 'no'} (text, not YAML's false)",
+        text("c.yaml", "navigation: {mark_scans: 'no'}\n", "simulate", "--scenario", "static", "--config", "FILE"),
+        "NavigatorConfig.mark_scans must be true or false, got 'no'",
+    ),
 ]
 
 

@@ -47,6 +47,11 @@ OBSERVATION_VARIANTS = {"paper": DWA_CRITICS, "motion": MOTION_CRITICS}
 """Critic tables by the name of the observation they give the learned DWA (`--dwa-config NAME`)."""
 
 
+MAX_ROLLOUT_POINTS = 1000
+"""Most points per candidate's rollout (horizon / rollout_dt; 17 by default): a bound on the
+cycle's arrays, 63 candidates x points x beams."""
+
+
 @dataclass(frozen=True)
 class DWAConfig:
     """DWA settings."""
@@ -89,6 +94,12 @@ class DWAConfig:
         check_range("DWAConfig", "n_w", self.n_w, 1, 50)
         check_range("DWAConfig", "horizon", self.horizon, 0.0, 10.0, low_open=True)
         check_range("DWAConfig", "rollout_dt", self.rollout_dt, 0.0, self.horizon, low_open=True)
+        if self.horizon / self.rollout_dt > MAX_ROLLOUT_POINTS:
+            raise ConfigError(
+                f"DWAConfig.rollout_dt must be >= horizon / {MAX_ROLLOUT_POINTS} = "
+                f"{self.horizon / MAX_ROLLOUT_POINTS:g} s (at most {MAX_ROLLOUT_POINTS} points per rollout), "
+                f"got {self.rollout_dt:g}"
+            )
         for name in ("safety_margin", "recovery_gain", "lookahead_time"):
             check_range("DWAConfig", name, getattr(self, name), 0.0)
         for name in ("lookahead", "clearance_cap", "path_window", "goal_tolerance"):

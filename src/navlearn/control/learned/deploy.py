@@ -90,6 +90,7 @@ class OnnxSelector:
         path = Path(path)
         if not path.is_file():
             raise NavlearnError(f"{path}: no such learned-DWA ONNX file")
+        self.path = path
         try:
             self.session = cpu_session(path, threads)
             meta = self.session.get_modelmeta().custom_metadata_map
@@ -112,8 +113,16 @@ class OnnxSelector:
             raise NavlearnError(f"{path}: the graph's input does not match its config (obs of {self.obs_size} values)")
 
     def _run(self, obs: NDArray[np.floating], output: str) -> NDArray[np.float32]:
+        """`output` for one observation; NavlearnError naming the file when the graph answers with
+        another shape than (1, K) or with NaN or inf (a broken or foreign graph)."""
         x = check_observation(obs, self.obs_size)
-        return np.asarray(self.session.run([output], {"obs": x[None]})[0][0])
+        out = np.asarray(self.session.run([output], {"obs": x[None]})[0])
+        if out.shape != (1, self.n_candidates):
+            expected = (1, self.n_candidates)
+            raise NavlearnError(f"{self.path}: output {output!r} has shape {out.shape}, expected {expected}")
+        if not np.isfinite(out).all():
+            raise NavlearnError(f"{self.path}: output {output!r} holds NaN or inf (a broken model)")
+        return out[0]
 
     def logits(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
         """Raw logits z (K,) of one raw observation; InputError on a wrong shape or non-finite values."""

@@ -38,6 +38,10 @@ STD_FLOOR = 1e-2
 """Smallest feature standard deviation used for scaling [feature units]."""
 
 
+MAX_LAYERS, MAX_WIDTH = 16, 4096
+"""Bounds on the selector's hidden layers (checked before a network is built from a file)."""
+
+
 @dataclass(frozen=True)
 class SelectorConfig:
     """The selector network."""
@@ -54,8 +58,13 @@ class SelectorConfig:
     def __post_init__(self) -> None:
         check_range("SelectorConfig", "n_candidates", self.n_candidates, 1, 2500)
         check_range("SelectorConfig", "n_costs", self.n_costs, 0, 64)
-        if not self.hidden or any(int(h) < 1 for h in self.hidden):
-            raise ConfigError(f"SelectorConfig.hidden must be positive layer widths, got {self.hidden}")
+        if not isinstance(self.hidden, (tuple, list)) or not 1 <= len(self.hidden) <= MAX_LAYERS:
+            shown = f"{self.hidden!r:.80}"
+            raise ConfigError(f"SelectorConfig.hidden must list 1 to {MAX_LAYERS} layer widths, got {shown}")
+        for i, width in enumerate(self.hidden):
+            check_range("SelectorConfig", f"hidden[{i}]", width, 1, MAX_WIDTH)
+            if width != int(width):
+                raise ConfigError(f"SelectorConfig.hidden[{i}] must be an integer, got {width}")
         check_range("SelectorConfig", "beta", self.beta)
         if not self.beta < 0:
             raise ConfigError(f"SelectorConfig.beta must be < 0 (a penalty on invalid candidates), got {self.beta}")
@@ -136,8 +145,16 @@ def load_model(path: str | os.PathLike[str]) -> tuple[SelectorMLP, dict[str, Any
     try:
         model = SelectorMLP(SelectorConfig(**payload["config"]))
         model.load_state_dict(payload["state_dict"])
-    except (KeyError, TypeError, RuntimeError, ConfigError) as exc:
-        raise InputError(f"{path}: the weights do not match the model config ({exc})") from None
+    except ConfigError as exc:
+        raise InputError(f"{path}: {exc}") from None
+    except (KeyError, TypeError, RuntimeError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"{path}: the weights do not match the model config ({first})") from None
     if not all(torch.isfinite(v).all() for v in model.state_dict().values()):
         raise InputError(f"{path}: the model holds non-finite weights")
-    return model.eval(), dict(payload.get("card", {}))
+    if not bool((model.std > 0).all()):
+        raise InputError(f"{path}: the model's feature scales (std) must be > 0")
+    card = payload.get("card", {})
+    if not isinstance(card, dict):
+        raise InputError(f"{path}: the model card must be a mapping, got {type(card).__name__}")
+    return model.eval(), dict(card)

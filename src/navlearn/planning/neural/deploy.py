@@ -108,8 +108,30 @@ class OnnxFastNet:
         return OnnxFastNet, (str(self.path), self.threads)
 
     def rollout_arrays(self, static: NDArray[np.float32], goal_plane: NDArray[np.float32]) -> tuple[Any, ...]:
-        """(features (w, S, S), w1, b1, w2, b2, e) for `_kernels.fast_rollout`."""
+        """(features (w, S, S), w1, b1, w2, b2, e) for `_kernels.fast_rollout`; NavlearnError
+        naming the output when a graph answers with other shapes or non-finite values (the kernel
+        reads them unchecked)."""
         features, w1, b1, w2, b2, *e = self.session.run(
             self._outputs, {"static": static[None].astype(np.float32), "goal": goal_plane[None].astype(np.float32)}
         )
-        return features[0], w1, b1, w2, b2, e[0] if e else np.zeros((len(b1), NO_MOVE + 1), np.float32)
+        hidden = b1.shape[0] if b1.ndim == 1 else -1
+        if not e:
+            e = [np.zeros((max(hidden, 0), NO_MOVE + 1), np.float32)]
+        width, side = self.config.width, static.shape[-1]
+        expected = {
+            "features": (1, width, side, side),
+            "w1": (hidden, width * 9),
+            "b1": (hidden,),
+            "w2": (NO_MOVE, hidden),
+            "b2": (NO_MOVE,),
+            "e": (hidden, NO_MOVE + 1),
+        }
+        for (name, shape), value in zip(expected.items(), (features, w1, b1, w2, b2, e[0]), strict=True):
+            if value.shape != shape or hidden < 1:
+                raise NavlearnError(
+                    f"{self.path}: not a navlearn ONNX model (output {name!r} has shape "
+                    f"{value.shape}, expected {shape} for width {width} and side {side})"
+                )
+            if not np.isfinite(value).all():
+                raise NavlearnError(f"{self.path}: output {name!r} holds NaN or inf (a broken model)")
+        return features[0], w1, b1, w2, b2, e[0]
