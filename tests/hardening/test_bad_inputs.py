@@ -2,6 +2,7 @@
 accepted silently. Each case builds its files in a fresh folder and runs the CLI's main()."""
 
 import json
+import re
 import shutil
 import signal
 import socket
@@ -16,6 +17,9 @@ import pytest
 from PIL import Image
 
 from navlearn.cli.main import main
+from navlearn.errors import ConfigError
+from navlearn.planning.neural.dataset import DatasetConfig
+from navlearn.train.global_planner import TrainConfig
 
 PLAN = ["plan", "--start", "0,0", "--goal", "1,1", "--cells", "--map"]
 SIMULATE = ["simulate", "--scenario", "static"]
@@ -163,6 +167,25 @@ CASES = [
         "DWAConfig.rollout_dt must be >= horizon / 1000 = 0.0017 s (at most 1000 points per rollout), got 1e-08",
     ),
     (
+        "evaluate global --pairs 1000000000",
+        lambda d: ["evaluate", "global", "--maps", "office_open", "--planner", "astar", "--pairs", "1000000000"],
+        "at most 10000 start-goal pairs per map, got 1000000000",
+    ),
+    (
+        "dataset episodes: {train: 1.0e+11}",
+        text(
+            "p.yaml",
+            "episodes: {train: 1.0e+11, val: 1, test: 1}\n",
+            "data",
+            "global",
+            "--config",
+            "FILE",
+            "--out",
+            "FILE.out",
+        ),  # fmt: skip
+        "DatasetConfig.episodes.train must be <= 1000000, got 100000000000.0",
+    ),
+    (
         "config navigation: {costmap: 5}",
         text("c.yaml", "navigation: {costmap: 5}\n", "simulate", "--scenario", "static", "--config", "FILE"),
         "NavigatorConfig.costmap must be a mapping of CostmapConfig's fields, got 5",
@@ -189,6 +212,20 @@ def test_bad_input_is_one_line_exit_2(case: str, make, message: str, tmp_path: P
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and err.startswith("navlearn: error: ") and message in err, err
     assert not [str(w.message) for w in recwarn if not issubclass(w.category, DeprecationWarning)]
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: TrainConfig(rollout_episodes=-1), "TrainConfig.rollout_episodes must be >= 1, got -1"),
+        (lambda: TrainConfig(max_steps_per_epoch=0), "TrainConfig.max_steps_per_epoch must be >= 1, got 0"),
+        (lambda: DatasetConfig(episodes={"train": 2.5, "val": 1, "test": 1}), "episodes.train must be an integer"),
+        (lambda: DatasetConfig(episodes=5), "DatasetConfig.episodes must give ('train', 'val', 'test') counts"),  # type: ignore[arg-type]
+    ],
+)
+def test_training_and_dataset_counts_are_checked(make, message):  # type: ignore[no-untyped-def]
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        make()
 
 
 def test_the_map_size_limit_is_configurable(tmp_path: Path, capsys, monkeypatch):  # type: ignore[no-untyped-def]
@@ -253,7 +290,8 @@ DATASETS = [
     ("empty meta.json", broken_meta(""), "meta.json: not readable JSON"),
     ("broken meta.json", broken_meta('{"config": '), "meta.json: not readable JSON"),
     ("meta.json a list", broken_meta("[]"), "expected a mapping with config, shards and counts"),
-    ("meta.json without size", meta_edit(lambda m: m["config"].pop("size")), "config needs numbers size"),
+    ("meta.json without size", meta_edit(lambda m: m["config"].pop("size")), "config needs finite numbers size"),
+    ("meta.json size NaN", meta_edit(lambda m: m["config"].update(size=float("nan"))), "config needs finite numbers"),
     (
         "meta.json naming a shard outside the folder",
         meta_edit(lambda m: m["shards"].update({"../train_0000.npz": "0" * 64})),

@@ -32,6 +32,8 @@ from navlearn.planning.base import PlanResult
 
 EXPERT = "astar"
 TIE_TOLERANCE = 0.01
+MAX_PAIRS = 10_000
+"""Most start-goal pairs drawn per map (200 draws each are tried before giving up)."""
 """Relative path-length difference counted as a tie."""
 
 
@@ -52,7 +54,9 @@ METRIC_DEFINITIONS = {
 def sample_pairs(
     costmap: Costmap, n: int, rng: np.random.Generator, min_distance_m: float = 2.0
 ) -> list[tuple[Any, Any]]:
-    """n (start, goal) cell pairs on the largest connected traversable region."""
+    """n (start, goal) cell pairs on the largest connected traversable region (n <= MAX_PAIRS)."""
+    if n > MAX_PAIRS:
+        raise ConfigError(f"at most {MAX_PAIRS} start-goal pairs per map, got {n}")
     labels, count = ndimage.label(costmap.data < 253)
     if count == 0:
         raise ConfigError(f"map {costmap.name!r} has no traversable cell")

@@ -100,6 +100,9 @@ class TrainConfig:
         if self.rollout_states and self.model.variant != "fast":
             raise ConfigError("TrainConfig.rollout_states needs the fast variant")
         check_range("TrainConfig", "weight_decay", self.weight_decay, 0.0)
+        check_range("TrainConfig", "rollout_episodes", self.rollout_episodes, 1, 1_000_000)
+        if self.max_steps_per_epoch is not None:
+            check_range("TrainConfig", "max_steps_per_epoch", self.max_steps_per_epoch, 1, 10_000_000)
 
 
 class ExpertTensors(Dataset[tuple[torch.Tensor, int, torch.Tensor]]):

@@ -28,6 +28,7 @@ from __future__ import annotations
 import hashlib
 import io
 import json
+import math
 import re
 import zipfile
 import zlib
@@ -50,6 +51,8 @@ from navlearn.presets import load_preset
 
 SPLITS = ("train", "val", "test")
 SPLIT_MAP_SEED_BASE = {"train": 0, "val": 10_000_000, "test": 20_000_000}
+MAX_EPISODES = 1_000_000
+"""Most episodes per split (the splits' map seeds lie 10^7 apart)."""
 """Map seeds of a split start here: the ranges never overlap."""
 
 
@@ -98,8 +101,12 @@ class DatasetConfig:
 
     def __post_init__(self) -> None:
         episodes = self.episodes or {"train": 80, "val": 10, "test": 10}
-        if set(episodes) != set(SPLITS) or any(int(v) < 0 for v in episodes.values()):
-            raise ConfigError(f"DatasetConfig.episodes must give {SPLITS} counts >= 0, got {episodes}")
+        if not isinstance(episodes, dict) or set(episodes) != set(SPLITS):
+            raise ConfigError(f"DatasetConfig.episodes must give {SPLITS} counts >= 0, got {episodes!r:.80}")
+        for split, count in episodes.items():
+            check_range("DatasetConfig", f"episodes.{split}", count, 0, MAX_EPISODES)
+            if count != int(count):
+                raise ConfigError(f"DatasetConfig.episodes.{split} must be an integer, got {count}")
         object.__setattr__(self, "episodes", {k: int(episodes[k]) for k in SPLITS})
         check_range("DatasetConfig", "size", self.size, 8, 1024)
         check_range("DatasetConfig", "seed", self.seed, 0)
@@ -294,6 +301,10 @@ def _shard_bytes(args: tuple[DatasetConfig, str, int]) -> tuple[str, int, bytes]
 SHARD_NAME = re.compile(r"(train|val|test)_\d{4}\.npz")
 
 
+def _finite_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
 def read_meta(folder: str | Path) -> dict[str, Any]:
     """A dataset's meta.json, checked: a mapping with a config (size and cost_weight numbers),
     shards (shard file name -> SHA-256) and counts; InputError naming what is wrong."""
@@ -307,8 +318,8 @@ def read_meta(folder: str | Path) -> dict[str, Any]:
     problem = None
     if not isinstance(meta, dict) or not all(isinstance(meta.get(k), dict) for k in ("config", "shards", "counts")):
         problem = "expected a mapping with config, shards and counts"
-    elif not all(isinstance(meta["config"].get(k), (int, float)) for k in ("size", "cost_weight")):
-        problem = "config needs numbers size and cost_weight"
+    elif not all(_finite_number(meta["config"].get(k)) for k in ("size", "cost_weight")):
+        problem = "config needs finite numbers size and cost_weight"
     elif not all(SHARD_NAME.fullmatch(str(k)) and isinstance(v, str) for k, v in meta["shards"].items()):
         problem = "shards must map names like train_0000.npz to SHA-256 digests"
     if problem:
