@@ -159,7 +159,7 @@ def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDAr
         detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise MapFormatError(f"{yaml_path}: cannot read image {image} ({detail})") from None
     arr = arr.astype(np.float64)
-    if mode in ("I;16", "I;16B", "I"):
+    if mode in ("I;16", "I;16B", "I", "F"):
         raise MapFormatError(f"{image}: 16/32-bit images are not map_server maps (use 8-bit)")
     if arr.ndim == 2:
         return arr, None
