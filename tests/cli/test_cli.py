@@ -20,9 +20,9 @@ from navlearn.experiments import demo
 from navlearn.maps import GridMap, load_map, write_map_server
 
 
-def _run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+def _run(*args: str, cwd: Path | None = None, timeout: float = 300) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "navlearn.cli.main", *args], capture_output=True, text=True, cwd=cwd, timeout=300
+        [sys.executable, "-m", "navlearn.cli.main", *args], capture_output=True, text=True, cwd=cwd, timeout=timeout
     )
 
 
@@ -30,7 +30,9 @@ def _run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str
 def demo_run(tmp_path_factory) -> tuple[Path, subprocess.CompletedProcess[str]]:  # type: ignore[no-untyped-def]
     """`navlearn demo` at its default path: (the folder it ran in, the process)."""
     cwd = tmp_path_factory.mktemp("demo")
-    return cwd, _run("demo", cwd=cwd)
+    # ~100 s on an idle 2-core machine, 231 s on a slow one (BENCHMARKS.md), more with numba's first
+    # compile: the timeout only catches a hang
+    return cwd, _run("demo", cwd=cwd, timeout=1200)
 
 
 def table_metrics_labels(suites: tuple[str, ...]) -> set[str]:

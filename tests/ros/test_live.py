@@ -80,8 +80,10 @@ async def _collect(port: int, timeout: float, until_closed: bool) -> tuple[dict[
     return {c["topic"]: c for c in channels.values()}, got
 
 
-def collect(port: int, until_closed: bool = False) -> tuple[dict[str, dict], dict[str, list[bytes]]]:
-    return asyncio.run(_collect(port, 20.0, until_closed))
+def collect(
+    port: int, until_closed: bool = False, timeout: float = 20.0
+) -> tuple[dict[str, dict], dict[str, list[bytes]]]:
+    return asyncio.run(_collect(port, timeout, until_closed))
 
 
 def decode(channel: dict, payload: bytes) -> Any:
@@ -270,7 +272,8 @@ def test_ros_sim_live_streams_the_sim_and_relays_the_navigators_plan_and_candida
     port = free_port()
     launch("sim", "--scenario", "static", "--speed", "5", "--send-goal", "--live", "--live-port", str(port))
     launch("navigate")
-    channels, got = collect(port)
+    # its server opens once the sim's process has started: up to 60 s, as for the other nodes
+    channels, got = collect(port, timeout=60.0)
     msgs = {topic: decode(channels[topic], payloads[-1]) for topic, payloads in got.items()}
     assert len(msgs["/plan"].poses) > 2 and len(msgs["/scan"].ranges) > 100
     assert json.loads(msgs["/navlearn/episode"].data)["source"] == "navlearn_sim"

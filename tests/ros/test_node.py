@@ -52,6 +52,18 @@ def commands(recorder: Recorder, since: float = 0.0) -> np.ndarray:
     return np.array([[m.linear.x, m.angular.z] for m in recorder.messages(since)]).reshape(-1, 2)
 
 
+def quiet_for(recorder: Recorder) -> float:
+    """Seconds since `recorder` last received a message (0 if it received none)."""
+    with recorder.lock:
+        return time.monotonic() - recorder.items[-1][0] if recorder.items else 0.0
+
+
+def last_reason(recorder: Recorder) -> tuple[str, int] | None:
+    """The node's last logged reason ("navigator: ..." and its level), or None: its state now."""
+    logs = [m for m in recorder.messages() if m.name == NAV and m.msg.startswith("navigator: ")]
+    return (logs[-1].msg, logs[-1].level) if logs else None
+
+
 def assert_within_limits(cmds: np.ndarray) -> None:
     p = TURTLEBOT3_BURGER
     assert np.isfinite(cmds).all()
@@ -73,7 +85,9 @@ def test_node_drives_the_ros_sim_to_the_goal(rospy_node, launch, topics, backgro
 
     wait_for(lambda: distance() <= 0.16, 90, f"the robot at the goal; logs:\n{log_text(sim)}\n{log_text(nav)}", 0.2)
     wait_for(lambda: "navigator: goal reached" in rosout(rospy_node, topics["rosout"], NAV), 10, "goal reached")
-    time.sleep(0.5)
+    # The idle zero follows a tick (20 ms of wall time at --speed 5) later, or later still when the
+    # node or the sim stalls: wait until /cmd_vel has been quiet for longer than such a stall.
+    wait_for(lambda: quiet_for(topics["cmd"]) > 1.5, 15, "cmd_vel to fall quiet at the goal")
     cmds = commands(topics["cmd"])
     assert_within_limits(cmds)
     assert cmds[:, 0].max() > 0.15  # it drove
@@ -207,16 +221,23 @@ def test_a_stale_scan_stops_the_robot(rospy_node, launch, topics, fake_robot, go
     goals.send(*fake_robot.scenario.goal)
     wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 60, f"a driving command; log:\n{log_text(nav)}")
     fake_robot.scanning.clear()
-    cleared = time.monotonic()  # a stale-scan warning from before (a load hiccup at start-up) does not count
+    # The node logs a reason when it changes: wait until the last one is the stale-scan warning and
+    # the last command a stop. Not "a warning since the clear": a load hiccup just before it may
+    # have left the node stale already, with no new warning to come.
     wait_for(
-        lambda: "navigator: stale scan" in rosout(rospy_node, topics["rosout"], NAV, level=4, since=cleared),
+        lambda: (
+            last_reason(topics["rosout"]) == ("navigator: stale scan", 4)
+            and commands(topics["cmd"])[-1].tolist() == [0.0, 0.0]
+        ),
         5,
-        "the stale-scan warning",
+        "the stale-scan warning and a stop",
     )
     warned = time.monotonic()  # the node publishes its stop before it logs the warning
     time.sleep(1.0)
+    # at 10 Hz, ~7 commands; a node stalled by the host sends fewer in the second: wait for five
+    wait_for(lambda: len(commands(topics["cmd"], since=warned + 0.25)) >= 5, 10, "five commands")
     later = commands(topics["cmd"], since=warned + 0.25)  # 0.25 s for a command already in flight
-    assert len(later) >= 5 and np.all(later == 0.0)
+    assert np.all(later == 0.0), later
     fake_robot.scanning.set()  # scans again: it drives again
     resumed = time.monotonic()
     wait_for(lambda: (commands(topics["cmd"], since=resumed)[:, 0] > 0).any(), 10, "driving after the scan resumed")
@@ -240,10 +261,11 @@ def test_bad_goals_are_rejected_with_a_logged_reason_and_stop_the_robot(rospy_no
         rejected = time.monotonic()
         goals.send(x, y, frame)  # then a bad one replaces it
         wait_for(lambda r=reason: any(r in m for m in warnings()), 10, f"rejection {reason!r}")
-        wait_for(lambda t=rejected: commands(topics["cmd"], t)[-1:].tolist() == [[0.0, 0.0]], 2, "a stop")
+        wait_for(lambda t=rejected: commands(topics["cmd"], t)[-1:].tolist() == [[0.0, 0.0]], 5, "a stop")
         time.sleep(0.3)
         assert commands(topics["cmd"], rejected)[-1].tolist() == [0.0, 0.0]  # and it stays stopped (quiet)
-        assert not topics["plan"].messages()[-1].poses  # the plan is cleared
+        # the plan is cleared (on its own topic: it may arrive after the stop on a busy host)
+        wait_for(lambda: not topics["plan"].messages()[-1].poses, 5, "the plan cleared")
     # every goal warning is a rejection with its reason (a loaded CI machine may also log a stale scan)
     about_goals = [m for m in warnings() if "goal" in m]
     assert len(about_goals) >= 3 and all(m.startswith("goal rejected: ") for m in about_goals), about_goals
@@ -308,8 +330,10 @@ def test_bad_messages_never_crash_the_node_and_never_move_the_robot(rospy_node, 
         # only zero commands
         since = time.monotonic() + 0.3 + 0.7
         time.sleep(1.7)
+        # ~7 commands at 10 Hz; a node stalled by the host sends fewer in that window: wait for three
+        wait_for(lambda s=since: len(commands(topics["cmd"], since=s)) >= 3, 10, f"commands after {warning!r}")
         later = commands(topics["cmd"], since=since)
-        assert len(later) >= 3 and np.all(later == 0.0), (warning, later[-5:])
+        assert np.all(later == 0.0), (warning, later[-5:])
         setattr(fake_robot, attr, copy.deepcopy(good_scan if attr == "scan" else good_odom))
         resumed = time.monotonic()
         wait_for(lambda t=resumed: (commands(topics["cmd"], t)[:, 0] > 0).any(), 10, f"driving again after {warning!r}")
