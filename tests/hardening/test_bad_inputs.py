@@ -361,3 +361,40 @@ def test_ctrl_c_during_evaluate_is_one_line_exit_130_and_keeps_the_runs(tmp_path
     assert proc.returncode == 130 and text == "navlearn: interrupted (evaluate)", text
     lines = runs.read_text().splitlines()
     assert 2 <= len(lines) < 400 and all(json.loads(line)["controller"] == "dwa" for line in lines)
+
+
+def _bc_split(d: Path, **changes: np.ndarray) -> None:
+    """data_val.npz and data_meta.npz of 4 paper observations, with `changes` in both."""
+    arrays = {
+        "obs": np.zeros((4, 511), np.float32),
+        "label": np.arange(4),
+        "dwa_label": np.arange(4),
+        "episode": np.zeros(4, np.int64),
+    }
+    for split in ("val", "meta"):
+        np.savez(d / f"data_{split}.npz", **{**arrays, **changes})
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda d: _bc_split(d), ""),  # the good case: it runs
+        (lambda d: (d / "data_val.npz").write_bytes(b"PK\x03\x04" + b"\0" * 20), "not an .npz archive"),
+        (lambda d: _bc_split(d, obs=np.zeros(511, np.float32)), "obs must be a (N, D) float32 array"),
+        (lambda d: _bc_split(d, obs=np.zeros((4, 511))), "obs must be a (N, D) float32 array, got float64"),
+        (lambda d: _bc_split(d, obs=np.full((4, 511), np.nan, np.float32)), "obs holds NaN or inf"),
+        (lambda d: _bc_split(d, label=np.array([0, 1, 2, 1000])), "candidate indices 0..62 of the model's lattice"),
+        (lambda d: _bc_split(d, label=np.array([0, 1, 2, -5])), "label must be candidate indices >= 0, got -5"),
+        (lambda d: _bc_split(d, label=np.zeros(4, np.float32)), "label must be 4 integers"),
+        (lambda d: _bc_split(d, dwa_label=np.arange(3)), "dwa_label must be 4 integers"),
+    ],
+)
+def test_broken_bc_data_is_one_line_exit_2(make, message: str, tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    _bc_split(tmp_path)
+    make(tmp_path)
+    code = main(["evaluate", "offline", "--data", str(tmp_path), "--controller", "bc"])
+    err = capsys.readouterr().err
+    if not message:
+        assert code == 0, err
+    else:
+        assert code == 2 and err.count("\n") == 1 and message in err, err

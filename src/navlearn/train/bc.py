@@ -26,6 +26,7 @@ from __future__ import annotations
 import copy
 import csv
 import json
+import zipfile
 from dataclasses import asdict, dataclass, field, replace
 from functools import partial
 from pathlib import Path
@@ -254,24 +255,49 @@ def load_or_collect(
 
 
 def load_data(folder: str | Path, split: str) -> dict[str, NDArray[Any]]:
-    """The arrays of folder/data_<split>.npz (from a BC run folder); InputError if missing."""
+    """The arrays of folder/data_<split>.npz (from a BC run folder), checked (`_check_data`);
+    InputError if missing, damaged or inconsistent."""
     path = Path(folder) / f"data_{split}.npz"
     try:
         with np.load(path) as f:
-            return {k: f[k] for k in ("obs", "label", "dwa_label", "episode")}
-    except ValueError:  # numpy's message for a damaged file suggests unpickling it: not here
+            arrays = {k: f[k] for k in ("obs", "label", "dwa_label", "episode")}
+    except (ValueError, zipfile.BadZipFile, EOFError):  # numpy's ValueError suggests unpickling: not here
         raise InputError(f"{path}: not an .npz archive of arrays (damaged, or another format)") from None
     except (OSError, KeyError) as exc:
         raise InputError(
             f"{path}: cannot read the BC {split} data ({exc}); run `navlearn train bc` first, or point --data at "
             "its run folder"
         ) from None
+    if problem := _check_data(arrays):
+        raise InputError(f"{path}: not navlearn BC data ({problem})")
+    return arrays
+
+
+def _check_data(arrays: dict[str, NDArray[Any]]) -> str:
+    """What is wrong with a split's arrays ("" if nothing): obs (N, D) finite float32; label,
+    dwa_label (candidate indices >= 0; their bound is the model's, `offline_metrics`) and episode
+    (N,) integers."""
+    obs = arrays["obs"]
+    if obs.ndim != 2 or obs.dtype != np.float32:
+        return f"obs must be a (N, D) float32 array, got {obs.dtype} of shape {obs.shape}"
+    if not np.isfinite(obs).all():
+        return "obs holds NaN or inf"
+    for name in ("label", "dwa_label", "episode"):
+        a = arrays[name]
+        if a.shape != (len(obs),) or not np.issubdtype(a.dtype, np.integer):
+            return f"{name} must be {len(obs)} integers (one per observation), got {a.dtype} of shape {a.shape}"
+        if name != "episode" and len(a) and a.min() < 0:
+            return f"{name} must be candidate indices >= 0, got {a.min()}"
+    return ""
 
 
 def offline_metrics(model: SelectorMLP, arrays: dict[str, NDArray[Any]]) -> dict[str, float]:
     """On one split: loss (mean cross-entropy of z~ against the teacher), accuracy (share of
     argmax z~ equal to the teacher's index), dwa_accuracy (against the plain DWA's index) and
     episode_accuracy (mean over episodes of the per-episode accuracy: "Meta Val. Acc." on meta)."""
+    k = model.config.n_candidates
+    if len(arrays["label"]) and max(arrays["label"].max(), arrays["dwa_label"].max()) >= k:
+        raise InputError(f"the labels must be candidate indices 0..{k - 1} of the model's lattice")
     model.eval()
     with torch.no_grad():
         logits = model(torch.from_numpy(arrays["obs"]))
