@@ -1,10 +1,11 @@
 import json
+import re
 from pathlib import Path
 
 import pytest
 
 from navlearn.cli.main import main
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, InputError
 from navlearn.evaluation.records import METRICS, Outcome, RunResult, aggregate
 from navlearn.evaluation.runner import build_trials, run_suite
 
@@ -78,6 +79,23 @@ def test_run_results_round_trip_through_json():
     row = json.loads(json.dumps(run.to_dict()))
     assert row["outcome"] == "timeout" and "bag" not in row
     assert RunResult.from_dict(row) == run and not run.succeeded
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("time_s", "abc", "time_s must be float, got 'abc'"),
+        ("time_s", [1], "time_s must be float, got [1]"),
+        ("seed", 1.5, "seed must be int, got 1.5"),
+        ("trajectory", 5, "trajectory must be dict"),
+        ("barn_success", "yes", "barn_success must be bool | None, got 'yes'"),
+        ("outcome", "crashed", "'crashed' is not a valid Outcome"),
+    ],
+)
+def test_an_edited_run_row_is_refused_naming_the_field(field, value, message):  # type: ignore[no-untyped-def]
+    row = json.loads(json.dumps(_run(outcome=Outcome.TIMEOUT).to_dict())) | {field: value}
+    with pytest.raises(InputError, match=re.escape(message)):
+        RunResult.from_dict(row)
 
 
 def test_cli_json_keys_and_barn_suite(tmp_path: Path, capsys, external_data):  # type: ignore[no-untyped-def]
