@@ -398,3 +398,25 @@ def test_broken_bc_data_is_one_line_exit_2(make, message: str, tmp_path: Path, c
         assert code == 0, err
     else:
         assert code == 2 and err.count("\n") == 1 and message in err, err
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["plan", "--map", "office_open", "--start", "1,1", "--goal", "2,2", "--plot", "m.onnx"],
+            "--plot: must name a .png",
+        ),
+        (["maps", "show", "office_open", "--out", "notes.txt"], "--out: must name a .png file, got 'notes.txt'"),
+        (["export", "onnx", "--out", "m.txt"], "--out: must name a .onnx file, got 'm.txt'"),  # loaders go by suffix
+    ],
+)
+def test_an_output_of_the_wrong_kind_is_refused_before_anything_is_written(
+    args, message, tmp_path, capsys, monkeypatch
+):  # type: ignore[no-untyped-def]
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / args[-1]).write_text("keep me")
+    with pytest.raises(SystemExit) as exit_:
+        main(args)
+    assert exit_.value.code == 2 and message in capsys.readouterr().err
+    assert (tmp_path / args[-1]).read_text() == "keep me"

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +46,18 @@ def positive_int(text: str) -> int:
     if value < 1:
         raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
     return value
+
+
+def file_of(suffix: str) -> Callable[[str], Path]:
+    """argparse type of an output file that must end in `suffix` (".png", ".onnx"): a figure
+    written over a model file, or a model that the loaders would not know by its name, is refused."""
+
+    def path(text: str) -> Path:
+        if not text.lower().endswith(suffix):
+            raise argparse.ArgumentTypeError(f"must name a {suffix} file, got {text!r}")
+        return Path(text)
+
+    return path
 
 
 def window_side(text: str) -> int:

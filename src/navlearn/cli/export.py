@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from navlearn.cli.common import file_of
+
 
 def add_parser(sub: Any) -> None:
     export = sub.add_parser("export", help="export trained models")
@@ -22,7 +24,7 @@ def add_parser(sub: Any) -> None:
         type=Path,
         help="global: a fast-variant best.pt; local: a learned-DWA model file (default: the shipped model; local: PPO)",
     )
-    onnx.add_argument("--out", type=Path, required=True, help="output .onnx file")
+    onnx.add_argument("--out", type=file_of(".onnx"), required=True, help="output .onnx file")
 
     onnx.set_defaults(handler=run)
 

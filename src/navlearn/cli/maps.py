@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from navlearn.cli.common import add_costmap_options, costmap_from_args, non_negative_int, parse_pair
+from navlearn.cli.common import add_costmap_options, costmap_from_args, file_of, non_negative_int, parse_pair
 from navlearn.errors import ConfigError, InputError
 
 
@@ -21,7 +21,7 @@ def add_parser(sub: Any) -> None:
     gen.add_argument("--out", type=Path, required=True, help="output folder")
     show = maps_sub.add_parser("show", help="draw a map with its costmap")
     show.add_argument("map", help="map file or built-in map name")
-    show.add_argument("--out", type=Path, required=True, help="PNG to write")
+    show.add_argument("--out", type=file_of(".png"), required=True, help="PNG to write")
     add_costmap_options(show)
     gen.set_defaults(handler=run_generate)
     show.set_defaults(handler=run_show)

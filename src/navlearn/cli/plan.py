@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from pathlib import Path
 from typing import Any
 
 from navlearn.cli.common import (
@@ -13,6 +12,7 @@ from navlearn.cli.common import (
     add_costmap_options,
     add_neural_options,
     costmap_from_args,
+    file_of,
     global_planners_from_args,
     parse_pair,
     refuse_unused_neural_options,
@@ -50,7 +50,7 @@ def add_parser(sub: Any) -> None:
     plan.add_argument("--allow-unknown", action="store_true", help="plan through unknown cells")
     plan.add_argument("--allow-corner-cutting", action="store_true", help="allow diagonals past one blocked side")
     add_costmap_options(plan)
-    plan.add_argument("--plot", type=Path, help="write a PNG of the costmap and the path")
+    plan.add_argument("--plot", type=file_of(".png"), help="write a PNG of the costmap and the path")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
 
     plan.set_defaults(handler=run)
