@@ -27,10 +27,11 @@ def check_range(
     *,
     low_open: bool = False,
 ) -> None:
-    """Raise ConfigError unless value is a finite number with low <= value <= high (low < value
-    when low_open). inf is refused even without a bound: no navlearn setting means anything at
-    infinity, and inf in arithmetic gives NaN (inf x 0) or a false result."""
-    if not isinstance(value, (int, float)) or isinstance(value, bool) or value != value:
+    """Raise ConfigError unless value is a finite number (numpy's too, not a bool) with low <=
+    value <= high (low < value when low_open). inf is refused even without a bound: no navlearn
+    setting means anything at infinity, and inf in arithmetic gives NaN (inf x 0) or a false
+    result."""
+    if not isinstance(value, numbers.Real) or isinstance(value, bool) or value != value:
         hint = ""
         if isinstance(value, str) and re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)[eE]\d+", value.strip()):
             hint = " (a string: YAML 1.1 reads an exponent without a sign as text; write 1.0e+3)"
@@ -87,10 +88,12 @@ def _typed(field: str, hint: Any, value: Any) -> Any:
         return value
     if isinstance(value, list) and any(typing.get_origin(o) is tuple for o in options):
         value = tuple(value)
-    if typing.get_origin(kind) is tuple and len(args := typing.get_args(kind)) == 2 and args[1] is Ellipsis:
-        if isinstance(value, tuple):
-            for i, item in enumerate(value):
-                _check_kind(f"{field}[{i}]", args[0], item)
+    if typing.get_origin(kind) is tuple:
+        if isinstance(value, tuple):  # else the config's own check
+            args = typing.get_args(kind)
+            items = args[:1] * len(value) if len(args) == 2 and args[1] is Ellipsis else args
+            for i, (item_kind, item) in enumerate(zip(items, value, strict=False)):
+                _check_kind(f"{field}[{i}]", item_kind, item)
     else:
         _check_kind(field, kind, value)
     return value

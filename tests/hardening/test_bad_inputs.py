@@ -237,6 +237,19 @@ def test_training_and_dataset_counts_are_checked(make, message):  # type: ignore
         make()
 
 
+def test_config_kinds_accept_what_the_code_itself_builds():
+    from navlearn.config import from_dict
+    from navlearn.control.dwa import DWAConfig
+    from navlearn.control.learned.model import SelectorConfig
+    from navlearn.train.ppo import PPOConfig
+
+    assert SelectorConfig(hidden=tuple(np.array([64, 64]))).hidden == (64, 64)  # numpy integers
+    assert DWAConfig(horizon=6.9, rollout_dt=0.0069).horizon == 6.9  # 1000 points, as the planner rounds them
+    assert from_dict(PPOConfig, {"walkers": [2, 4]}).walkers == (2, 4)
+    with pytest.raises(ConfigError, match=re.escape("PPOConfig.walkers[0] must be an integer, got 1.5")):
+        from_dict(PPOConfig, {"walkers": [1.5, 2]})
+
+
 def test_the_map_size_limit_is_configurable(tmp_path: Path, capsys, monkeypatch):  # type: ignore[no-untyped-def]
     np.save(tmp_path / "m.npy", np.zeros((5, 5), np.int64))
     monkeypatch.setenv("NAVLEARN_MAX_MAP_CELLS", "24")
@@ -409,6 +422,7 @@ def test_broken_bc_data_is_one_line_exit_2(make, message: str, tmp_path: Path, c
         ),
         (["maps", "show", "office_open", "--out", "notes.txt"], "--out: must name a .png file, got 'notes.txt'"),
         (["export", "onnx", "--out", "m.txt"], "--out: must name a .onnx file, got 'm.txt'"),  # loaders go by suffix
+        (["export", "onnx", "--out", "M.ONNX"], "--out: must name a .onnx file, got 'M.ONNX'"),  # case and all
     ],
 )
 def test_an_output_of_the_wrong_kind_is_refused_before_anything_is_written(

@@ -64,16 +64,21 @@ def test_the_crafted_graph_with_the_right_shapes_runs(tmp_path: Path):
 @pytest.mark.parametrize(
     ("output", "value", "message"),
     [
-        ("w1", np.ones((1, 50_000), np.float32), "output 'w1' has shape (1, 50000), expected (6, 36)"),
+        (
+            "w1",
+            np.ones((1, 50_000), np.float32),
+            "output 'w1' is float32 of shape (1, 50000), expected float32 of (6, 36)",
+        ),
         (
             "features",
             np.ones((1, 1, 1, 1), np.float32),
-            "output 'features' has shape (1, 1, 1, 1), expected (1, 4, 8, 8)",
+            "output 'features' is float32 of shape (1, 1, 1, 1), expected float32 of (1, 4, 8, 8)",
         ),
-        ("b1", np.ones((2, 3), np.float32), "output 'features' has shape"),  # no head width to check against
-        ("w2", np.ones((8, 5), np.float32), "output 'w2' has shape (8, 5), expected (8, 6)"),
+        ("b1", np.ones((2, 3), np.float32), "output 'b1' has shape (2, 3), expected (H,)"),
+        ("w2", np.ones((8, 5), np.float32), "output 'w2' is float32 of shape (8, 5), expected float32 of (8, 6)"),
         ("features", np.full((1, WIDTH, 8, 8), np.nan, np.float32), "output 'features' holds NaN or inf"),
         ("b2", np.full(8, np.inf, np.float32), "output 'b2' holds NaN or inf"),
+        ("w2", np.zeros((8, HIDDEN)), "output 'w2' is float64 of shape (8, 6), expected float32"),
     ],
 )
 def test_a_neural_graph_with_wrong_outputs_is_refused(output, value, message, tmp_path: Path):  # type: ignore[no-untyped-def]
@@ -88,7 +93,9 @@ def test_plan_with_a_wrong_graph_is_one_line_exit_2(tmp_path: Path, capsys):  # 
     args = ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7", "--planner", "neural"]
     assert main([*args, "--model", str(tmp_path / "bad.onnx")]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "bad.onnx: not a navlearn ONNX model (output 'features' has shape" in err, err
+    assert (
+        err.count("\n") == 1 and "bad.onnx: not a navlearn ONNX model (output 'features' is float32 of shape" in err
+    ), err
 
 
 def _selector_file(path: Path, **payload_changes) -> Path:  # type: ignore[no-untyped-def]
@@ -113,6 +120,10 @@ def _selector_file(path: Path, **payload_changes) -> Path:  # type: ignore[no-un
         (
             {"config": {"n_candidates": 63, "n_costs": 4, "hidden": [8] * 17, "beta": -10.0}},
             "must list 1 to 16 layer widths",
+        ),
+        (
+            {"config": {"n_candidates": 2500, "n_costs": 64, "hidden": [4096] * 16, "beta": -10.0}},
+            "958314948 weights are over the limit of 20000000",  # each layer within bounds, 3.8 GB in all
         ),
         ({"std": torch.zeros(511)}, "feature scales (std) must be > 0"),
         ({"card": "notadict"}, "the model card must be a mapping, got str"),

@@ -82,17 +82,19 @@ def test_a_path_taken_after_the_robot_moved_starts_where_it_is_and_does_not_lead
     nav._replan.answer.result(WAIT)  # type: ignore[union-attr]
     taken = _cycle(nav, 2.0, x=1.7).new_plan  # 0.2 m on, within the Burger's 0.22 m/s
     assert taken is not None and taken[0].tolist() == [1.7, 1.5] and taken[-1].tolist() == [4.0, 1.5]
-    assert (taken[1:, 0] > 1.7).all() and np.allclose(taken[:, 1], 1.5, atol=0.05)  # cell centres
+    assert (taken[1:, 0] >= 1.7).all() and np.allclose(taken[:, 1], 1.5, atol=0.05)  # cell centres
     assert nav.local.path is taken  # type: ignore[attr-defined]
 
 
 def test_rejoined_joins_the_nearest_segment_the_robot_can_have_reached():
     u_turn = np.array([[0.0, 0.0], [2.0, 0.0], [2.0, 0.4], [0.0, 0.4]])  # out and back, 0.4 m apart
     here = np.array([0.5, 0.3])  # nearer the way back, which begins 2.4 m along
-    assert rejoined(u_turn, here, 1.0).tolist() == [[0.5, 0.3], [2.0, 0.0], [2.0, 0.4], [0.0, 0.4]]
-    assert rejoined(u_turn, here, 3.0).tolist() == [[0.5, 0.3], [0.0, 0.4]]  # without the bound: through the wall
-    assert rejoined(u_turn, np.array([2.1, 0.2]), 3.0).tolist() == [[2.1, 0.2], [2.0, 0.4], [0.0, 0.4]]
-    assert rejoined(u_turn[:2], np.array([-0.5, 0.0]), 0.0).tolist() == [[-0.5, 0.0], [2.0, 0.0]]  # behind it
+    assert rejoined(u_turn, here, 1.0).tolist() == [[0.5, 0.3], [0.5, 0.0], [2.0, 0.0], [2.0, 0.4], [0.0, 0.4]]
+    assert rejoined(u_turn, here, 3.0).tolist() == [[0.5, 0.3], [0.5, 0.4], [0.0, 0.4]]  # unbounded: through the wall
+    assert rejoined(u_turn, np.array([2.1, 0.2]), 3.0).tolist() == [[2.1, 0.2], [2.0, 0.2], [2.0, 0.4], [0.0, 0.4]]
+    assert rejoined(u_turn[:2], np.array([-0.5, 0.0]), 0.0).tolist() == [[-0.5, 0.0], [0.0, 0.0], [2.0, 0.0]]  # behind
+    assert rejoined(u_turn, np.array([1.0, 0.0]), 1.0).tolist() == [[1.0, 0.0], [2.0, 0.0], [2.0, 0.4], [0.0, 0.4]]
+    assert rejoined(u_turn, np.array([2.0, 0.0]), 2.5).tolist() == [[2.0, 0.0], [2.0, 0.4], [0.0, 0.4]]  # a vertex
 
 
 def test_a_re_plan_for_a_replaced_goal_is_dropped():

@@ -265,7 +265,8 @@ def test_bad_goals_are_rejected_with_a_logged_reason_and_stop_the_robot(rospy_no
         time.sleep(0.3)
         assert commands(topics["cmd"], rejected)[-1].tolist() == [0.0, 0.0]  # and it stays stopped (quiet)
         # the plan is cleared (on its own topic: it may arrive after the stop on a busy host)
-        wait_for(lambda: not topics["plan"].messages()[-1].poses, 5, "the plan cleared")
+        cleared = lambda t=rejected: (p := topics["plan"].messages(t)) and not p[-1].poses  # noqa: E731
+        wait_for(cleared, 5, "the plan cleared")
     # every goal warning is a rejection with its reason (a loaded CI machine may also log a stale scan)
     about_goals = [m for m in warnings() if "goal" in m]
     assert len(about_goals) >= 3 and all(m.startswith("goal rejected: ") for m in about_goals), about_goals

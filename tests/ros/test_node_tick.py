@@ -23,7 +23,6 @@ def test_a_failing_cycle_is_logged_and_answered_with_a_zero_command(rospy_node):
     node = NavigationNode(NodeConfig(**{f"{t}_topic": f"{NS}/{t}" for t in topics}))
     node._timer.shutdown()  # this test calls the tick itself
     cmds, logs = Recorder(rospy_node, f"{NS}/cmd_vel", Twist), Recorder(rospy_node, "/rosout", Log)
-    wait_for(lambda: node.cmd_pub.get_num_connections() > 0, 10, "the recorder's connection")
     steps = iter([RuntimeError("broken costmap"), Step(np.array([0.1, 0.2]), "drive")])
 
     def step(now: float) -> Step:
@@ -33,10 +32,12 @@ def test_a_failing_cycle_is_logged_and_answered_with_a_zero_command(rospy_node):
         return out
 
     try:
+        wait_for(lambda: node.cmd_pub.get_num_connections() > 0, 10, "the recorder's connection")
         node.navigator.step = step  # type: ignore[method-assign]
         node._tick(None)  # raises nothing
         wait_for(lambda: len(cmds.messages()) == 1, 10, "the zero command")
-        errors = lambda: [m.msg for m in logs.messages() if m.level == Log.ERROR]  # noqa: E731
+        me = rospy_node.get_name()  # this process's log lines only
+        errors = lambda: [m.msg for m in logs.messages() if m.level == Log.ERROR and m.name == me]  # noqa: E731
         wait_for(lambda: any("RuntimeError: broken costmap" in m for m in errors()), 10, "the error log")
         assert "zero command sent" in errors()[-1]
         node._tick(None)  # the next cycle drives on

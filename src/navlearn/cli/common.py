@@ -53,7 +53,7 @@ def file_of(suffix: str) -> Callable[[str], Path]:
     written over a model file, or a model that the loaders would not know by its name, is refused."""
 
     def path(text: str) -> Path:
-        if not text.lower().endswith(suffix):
+        if not text.endswith(suffix):  # the loaders know a model by its suffix, case and all
             raise argparse.ArgumentTypeError(f"must name a {suffix} file, got {text!r}")
         return Path(text)
 

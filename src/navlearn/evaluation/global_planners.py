@@ -32,9 +32,9 @@ from navlearn.planning.base import PlanResult
 
 EXPERT = "astar"
 TIE_TOLERANCE = 0.01
+"""Relative path-length difference counted as a tie."""
 MAX_PAIRS = 10_000
 """Most start-goal pairs drawn per map (200 draws each are tried before giving up)."""
-"""Relative path-length difference counted as a tie."""
 
 
 METRIC_DEFINITIONS = {

@@ -166,18 +166,25 @@ class _Replan:
 
 
 def rejoined(path: NDArray[np.float64], position: NDArray[np.float64], reach: float) -> NDArray[np.float64]:
-    """`path` (N >= 2, 2) [m] made to start at `position` [m]: from there to the end of the segment
-    nearest to it among those beginning within `reach` [m] along the path from its start, then on.
-    A re-plan answered in the worker thread starts where the robot was when it was asked, and the
-    robot has since moved up to `reach`: the path then neither starts behind it nor leads it back.
-    The bound keeps a later stretch that passes close by (beyond a wall, say) from being joined."""
+    """`path` (N >= 2, 2) [m] made to start at `position` [m]: from there to the nearest point of
+    the segment nearest to it among those beginning within `reach` [m] along the path from its
+    start, then on along the path. A re-plan answered in the worker thread starts where the robot
+    was when it was asked, and the robot has since moved up to `reach`: the path then neither
+    starts behind it nor leads it back, and leaves the planned line only for the step onto it. The
+    bound keeps a later stretch that passes close by (beyond a wall, say) from being joined."""
     a, seg = path[:-1], np.diff(path, axis=0)
     length2 = (seg**2).sum(axis=1)
     begins = np.concatenate([[0.0], np.cumsum(np.sqrt(length2))[:-1]])
     t = np.clip(((position - a) * seg).sum(axis=1) / np.maximum(length2, 1e-18), 0.0, 1.0)
-    distance = np.hypot(*(a + t[:, None] * seg - position).T)
+    nearest = a + t[:, None] * seg
+    distance = np.hypot(*(nearest - position).T)
     distance[begins > reach] = np.inf  # the first segment begins at 0 <= reach
-    return np.vstack([position[None], path[int(np.argmin(distance)) + 1 :]])
+    j = int(np.argmin(distance))
+    onto = [] if t[j] >= 1.0 or distance[j] < 1e-9 else [nearest[j]]  # the segment's end follows anyway
+    rest = path[j + 1 :]
+    if len(rest) > 1 and np.hypot(*(rest[0] - position)) < 1e-9:  # the robot on that vertex
+        rest = rest[1:]
+    return np.vstack([position[None], *onto, rest])
 
 
 @dataclass(frozen=True)

@@ -94,7 +94,7 @@ class DWAConfig:
         check_range("DWAConfig", "n_w", self.n_w, 1, 50)
         check_range("DWAConfig", "horizon", self.horizon, 0.0, 10.0, low_open=True)
         check_range("DWAConfig", "rollout_dt", self.rollout_dt, 0.0, self.horizon, low_open=True)
-        if self.horizon / self.rollout_dt > MAX_ROLLOUT_POINTS:
+        if round(self.horizon / self.rollout_dt) > MAX_ROLLOUT_POINTS:  # as the planner counts them
             raise ConfigError(
                 f"DWAConfig.rollout_dt must be >= horizon / {MAX_ROLLOUT_POINTS} = "
                 f"{self.horizon / MAX_ROLLOUT_POINTS:g} s (at most {MAX_ROLLOUT_POINTS} points per rollout), "

@@ -38,8 +38,9 @@ STD_FLOOR = 1e-2
 """Smallest feature standard deviation used for scaling [feature units]."""
 
 
-MAX_LAYERS, MAX_WIDTH = 16, 4096
-"""Bounds on the selector's hidden layers (checked before a network is built from a file)."""
+MAX_LAYERS, MAX_WIDTH, MAX_WEIGHTS = 16, 4096, 20_000_000
+"""Bounds on the selector's hidden layers and on its weights in all (80 MB of float32; the shipped
+selectors have ~90 000), checked before a network is built from a file."""
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,10 @@ class SelectorConfig:
             check_range("SelectorConfig", f"hidden[{i}]", width, 1, MAX_WIDTH)
             if width != int(width):
                 raise ConfigError(f"SelectorConfig.hidden[{i}] must be an integer, got {width}")
+        sizes = (self.obs_size, *self.hidden, self.n_candidates)
+        weights = sum((a + 1) * b for a, b in zip(sizes[:-1], sizes[1:], strict=False))
+        if weights > MAX_WEIGHTS:
+            raise ConfigError(f"SelectorConfig: {weights} weights are over the limit of {MAX_WEIGHTS}")
         check_range("SelectorConfig", "beta", self.beta)
         if not self.beta < 0:
             raise ConfigError(f"SelectorConfig.beta must be < 0 (a penalty on invalid candidates), got {self.beta}")

@@ -51,9 +51,9 @@ from navlearn.presets import load_preset
 
 SPLITS = ("train", "val", "test")
 SPLIT_MAP_SEED_BASE = {"train": 0, "val": 10_000_000, "test": 20_000_000}
+"""Map seeds of a split start here: the ranges never overlap."""
 MAX_EPISODES = 1_000_000
 """Most episodes per split (the splits' map seeds lie 10^7 apart)."""
-"""Map seeds of a split start here: the ranges never overlap."""
 
 
 @dataclass(frozen=True)

@@ -114,9 +114,14 @@ class OnnxFastNet:
         features, w1, b1, w2, b2, *e = self.session.run(
             self._outputs, {"static": static[None].astype(np.float32), "goal": goal_plane[None].astype(np.float32)}
         )
-        hidden = b1.shape[0] if b1.ndim == 1 else -1
+        if b1.ndim != 1 or not len(b1):
+            shape = b1.shape
+            raise NavlearnError(
+                f"{self.path}: not a navlearn ONNX model (output 'b1' has shape {shape}, expected (H,))"
+            )
+        hidden = len(b1)
         if not e:
-            e = [np.zeros((max(hidden, 0), NO_MOVE + 1), np.float32)]
+            e = [np.zeros((hidden, NO_MOVE + 1), np.float32)]
         width, side = self.config.width, static.shape[-1]
         expected = {
             "features": (1, width, side, side),
@@ -127,10 +132,10 @@ class OnnxFastNet:
             "e": (hidden, NO_MOVE + 1),
         }
         for (name, shape), value in zip(expected.items(), (features, w1, b1, w2, b2, e[0]), strict=True):
-            if value.shape != shape or hidden < 1:
+            if value.shape != shape or value.dtype != np.float32:
                 raise NavlearnError(
-                    f"{self.path}: not a navlearn ONNX model (output {name!r} has shape "
-                    f"{value.shape}, expected {shape} for width {width} and side {side})"
+                    f"{self.path}: not a navlearn ONNX model (output {name!r} is {value.dtype} of shape "
+                    f"{value.shape}, expected float32 of {shape} for width {width} and side {side})"
                 )
             if not np.isfinite(value).all():
                 raise NavlearnError(f"{self.path}: output {name!r} holds NaN or inf (a broken model)")
