@@ -87,6 +87,11 @@ def text(name: str, content: str, *args: str) -> Callable[[Path], list[str]]:
     return make
 
 
+def simulate_with(option: str, content: str) -> Callable[[Path], list[str]]:
+    """`simulate --scenario static OPTION FILE`, FILE a YAML of `content`."""
+    return text("c.yaml", content, *SIMULATE, option, "FILE")
+
+
 SCENARIO = "name: x\nmap: office_open\nstart: [5.6, 8.9, 0.0]\ngoal: [6.2, 8.9]\n"
 ROWS_5_HEADER_3 = "type octile\nheight 3\nwidth 4\nmap\n" + "....\n" * 5
 
@@ -162,17 +167,17 @@ CASES = [
     ("--live-port in use", lambda d: [*SIMULATE, "--live", "--live-port", str(_busy_port())], "is the port in use?"),
     (
         "DWA config YAML syntax error",
-        text("d.yaml", "horizon: : 1\n", "simulate", "--scenario", "static", "--dwa-config", "FILE"),
+        simulate_with("--dwa-config", "horizon: : 1\n"),
         "not valid YAML (line 1, column 10",
     ),
     (
         "DWA config n_v: 2.5",
-        text("d.yaml", "n_v: 2.5\n", "simulate", "--scenario", "static", "--dwa-config", "FILE"),
+        simulate_with("--dwa-config", "n_v: 2.5\n"),
         "DWAConfig.n_v must be an integer, got 2.5",
     ),
     (
         "DWA config rollout_dt: 1.0e-8 (a billion rollout points)",
-        text("d.yaml", "rollout_dt: 1.0e-8\n", "simulate", "--scenario", "static", "--dwa-config", "FILE"),
+        simulate_with("--dwa-config", "rollout_dt: 1.0e-8\n"),
         "DWAConfig.rollout_dt must be >= horizon / 1000 = 0.0017 s (at most 1000 points per rollout), got 1e-08",
     ),
     (
@@ -190,23 +195,23 @@ CASES = [
             "--config",
             "FILE",
             "--out",
-            "FILE.out",
-        ),  # fmt: skip
+            "o",
+        ),
         "DatasetConfig.episodes.train must be <= 1000000, got 100000000000.0",
     ),
     (
         "config navigation: {costmap: 5}",
-        text("c.yaml", "navigation: {costmap: 5}\n", "simulate", "--scenario", "static", "--config", "FILE"),
+        simulate_with("--config", "navigation: {costmap: 5}\n"),
         "NavigatorConfig.costmap must be a mapping of CostmapConfig's fields, got 5",
     ),
     (
         "config navigation: [1]",
-        text("c.yaml", "navigation: [1]\n", "simulate", "--scenario", "static", "--config", "FILE"),
+        simulate_with("--config", "navigation: [1]\n"),
         "must be a mapping of NavigatorConfig's fields, got [1]",
     ),
     (
         "config navigation: {mark_scans: 'no'} (text, not YAML's false)",
-        text("c.yaml", "navigation: {mark_scans: 'no'}\n", "simulate", "--scenario", "static", "--config", "FILE"),
+        simulate_with("--config", "navigation: {mark_scans: 'no'}\n"),
         "NavigatorConfig.mark_scans must be true or false, got 'no'",
     ),
 ]
