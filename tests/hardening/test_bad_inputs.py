@@ -146,6 +146,11 @@ CASES = [
         "the start (500, 8.9) is off the map (x 0 to 12 m, y 0 to 9.6 m)",
     ),
     (
+        "scenario start: '123' (text, read as (1, 2, 3) before)",
+        text("s.yaml", SCENARIO.replace("[5.6, 8.9, 0.0]", "'123'"), "simulate", "--scenario", "FILE"),
+        "start must be a list of numbers ([x, y, heading] or [x, y]), got '123'",
+    ),
+    (
         "scenario goal off the map",
         text("s.yaml", SCENARIO.replace("6.2, 8.9", "6.2, -1"), "simulate", "--scenario", "FILE"),
         "the goal (6.2, -1) is off the map",
