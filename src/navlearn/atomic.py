@@ -21,7 +21,10 @@ def atomic_path(target: str | os.PathLike[str], suffix: str = ".tmp") -> Iterato
     if target.is_dir():  # else the rename's error would name the temporary file
         raise IsADirectoryError(errno.EISDIR, "a folder is in the way of the file to write", str(target))
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=suffix)
+    try:
+        fd, name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=suffix)
+    except OSError as exc:  # its message would name the temporary file, which the user never gave
+        raise type(exc)(exc.errno, exc.strerror, str(target)) from None
     os.close(fd)
     tmp = Path(name)
     try:

@@ -166,6 +166,16 @@ CASES = [
         text("m.yaml", "image: m.pgm\nresolution: [0.05\n", *PLAN, "FILE"),
         "not valid YAML (line 3, column 1",
     ),
+    (
+        "map_server resolution: true",
+        text("m.yaml", "image: m.pgm\nresolution: true\norigin: [0, 0, 0]\n", *PLAN, "FILE"),
+        "field 'resolution' must be a number, got True",
+    ),
+    (
+        "export onnx into a folder where no file can be made",
+        lambda d: ["export", "onnx", "--out", "/proc/navlearn_test.onnx"],
+        "No such file or directory: /proc/navlearn_test.onnx",  # not the temporary file's name
+    ),
     ("--speed without --live", lambda d: [*SIMULATE, "--speed", "2"], "--speed paces the live view: give --live too"),
     ("--live-port 70000", lambda d: [*SIMULATE, "--live", "--live-port", "70000"], "LiveView.port must be <= 65535"),
     ("--live --speed 0", lambda d: [*SIMULATE, "--live", "--speed", "0"], "LiveView.speed must be > 0"),
@@ -324,6 +334,7 @@ DATASETS = [
     ("meta.json a list", broken_meta("[]"), "expected a mapping with config, shards and counts"),
     ("meta.json without size", meta_edit(lambda m: m["config"].pop("size")), "config needs finite numbers size"),
     ("meta.json size NaN", meta_edit(lambda m: m["config"].update(size=float("nan"))), "config needs finite numbers"),
+    ("meta.json size 1e300", meta_edit(lambda m: m["config"].update(size=1e300)), "config size must be 8..1024"),
     (
         "meta.json naming a shard outside the folder",
         meta_edit(lambda m: m["shards"].update({"../train_0000.npz": "0" * 64})),

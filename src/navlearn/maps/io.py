@@ -95,6 +95,8 @@ def _field(meta: dict[str, Any], key: str, path: Path, default: Any = None) -> A
 
 
 def _number(value: Any, key: str, path: Path) -> float:
+    if isinstance(value, bool):  # YAML's true is no scale
+        raise MapFormatError(f"{path}: field {key!r} must be a number, got {value!r}")
     try:
         out = float(value)
     except (TypeError, ValueError):

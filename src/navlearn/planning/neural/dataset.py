@@ -320,6 +320,8 @@ def read_meta(folder: str | Path) -> dict[str, Any]:
         problem = "expected a mapping with config, shards and counts"
     elif not all(_finite_number(meta["config"].get(k)) for k in ("size", "cost_weight")):
         problem = "config needs finite numbers size and cost_weight"
+    elif not 8 <= meta["config"]["size"] <= 1024:  # DatasetConfig's range
+        problem = "config size must be 8..1024"
     elif not all(SHARD_NAME.fullmatch(str(k)) and isinstance(v, str) for k, v in meta["shards"].items()):
         problem = "shards must map names like train_0000.npz to SHA-256 digests"
     if problem:
