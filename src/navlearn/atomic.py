@@ -65,7 +65,10 @@ def atomic_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
     if target.exists():
         raise FileExistsError(errno.EEXIST, "already exists", str(target))
     target.parent.mkdir(parents=True, exist_ok=True)
-    parent = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}."))
+    try:
+        parent = Path(tempfile.mkdtemp(dir=target.parent, prefix=f".{target.name}."))
+    except OSError as exc:  # as in atomic_path: name the target
+        raise type(exc)(exc.errno, exc.strerror, str(target)) from None
     try:
         yield parent / target.name
         (parent / target.name).rename(target)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import re
+import tempfile
 from pathlib import Path
 
 from navlearn.errors import InputError
@@ -25,6 +26,19 @@ def safe_name(text: str) -> str:
 def output_file(folder: str | Path, name: str, suffix: str = "") -> Path:
     """folder / (safe_name(name) + suffix): a path directly inside `folder`."""
     return Path(folder) / f"{safe_name(name)}{suffix}"
+
+
+def check_writable_folder(folder: str | os.PathLike[str]) -> Path:
+    """Make `folder` (and its parents) and write a probe file in it, before a long job writes
+    there at its end; the OSError names `folder`."""
+    folder = Path(folder)
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=folder):
+            pass
+    except OSError as exc:
+        raise type(exc)(exc.errno, f"{exc.strerror} (cannot write in the folder)", str(folder)) from None
+    return folder
 
 
 def check_output(path: str | os.PathLike[str], overwrite: bool) -> Path:

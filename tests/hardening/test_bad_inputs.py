@@ -176,6 +176,16 @@ CASES = [
         lambda d: ["export", "onnx", "--out", "/proc/navlearn_test.onnx"],
         "No such file or directory: /proc/navlearn_test.onnx",  # not the temporary file's name
     ),
+    (
+        "simulate --bag where no folder can be made (before the episode)",
+        lambda d: [*SIMULATE, "--bag", "/proc/navlearn_test_bag"],
+        "No such file or directory (cannot write in the folder): /proc",
+    ),
+    (
+        "simulate --plot naming a file",
+        text("f.txt", "keep", *SIMULATE, "--plot", "FILE"),
+        "f.txt is a file; name a folder",
+    ),
     ("--speed without --live", lambda d: [*SIMULATE, "--speed", "2"], "--speed paces the live view: give --live too"),
     ("--live-port 70000", lambda d: [*SIMULATE, "--live", "--live-port", "70000"], "LiveView.port must be <= 65535"),
     ("--live --speed 0", lambda d: [*SIMULATE, "--live", "--speed", "0"], "LiveView.speed must be > 0"),

@@ -22,6 +22,7 @@ from navlearn.cli.common import (
     realism_from_args,
 )
 from navlearn.errors import InputError
+from navlearn.paths import check_writable_folder
 from navlearn.registry import LOCAL_PLANNERS
 
 
@@ -58,6 +59,11 @@ def run(args: argparse.Namespace) -> int:
         scenario = replace(scenario, robot=args.robot)
     if args.bag and Path(args.bag).exists():
         raise InputError(f"--bag {args.bag} already exists")
+    if args.plot and Path(args.plot).is_file():
+        raise InputError(f"--plot {args.plot} is a file; name a folder for the figure")
+    for folder in (args.plot, args.bag and Path(args.bag).parent):  # a place that cannot hold the
+        if folder:  # outputs fails now, not after the episode
+            check_writable_folder(folder)
     config = episode_config_from_args(args)
     global_planner = make_global_planner(args.global_planner, args.global_model)
     for side in max_windows({args.global_planner: global_planner}, args.max_window).values():
