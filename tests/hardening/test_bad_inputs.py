@@ -186,6 +186,11 @@ CASES = [
         text("f.txt", "keep", *SIMULATE, "--plot", "FILE"),
         "f.txt is a file; name a folder",
     ),
+    (
+        "maps generate --out naming a file",
+        text("f.txt", "keep", "maps", "generate", "--out", "FILE"),
+        "f.txt is a file where a folder is to be made",
+    ),
     ("--speed without --live", lambda d: [*SIMULATE, "--speed", "2"], "--speed paces the live view: give --live too"),
     ("--live-port 70000", lambda d: [*SIMULATE, "--live", "--live-port", "70000"], "LiveView.port must be <= 65535"),
     ("--live --speed 0", lambda d: [*SIMULATE, "--live", "--speed", "0"], "LiveView.speed must be > 0"),

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from navlearn import __version__
 from navlearn.cli import data, evaluate, experiments, export, maps, plan, simulate, train
@@ -39,7 +40,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"navlearn: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except OSError as exc:
-        print(f"navlearn: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
+        if isinstance(exc, FileExistsError) and exc.filename and Path(exc.filename).is_file():
+            print(f"navlearn: error: {exc.filename} is a file where a folder is to be made", file=sys.stderr)
+        else:
+            print(f"navlearn: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_BAD_INPUT
     except MemoryError:
         print("navlearn: error: out of memory (a smaller map or NAVLEARN_MAX_MAP_CELLS may help)", file=sys.stderr)
