@@ -191,6 +191,11 @@ CASES = [
         text("f.txt", "keep", "maps", "generate", "--out", "FILE"),
         "f.txt is a file where a folder is to be made",
     ),
+    (
+        "evaluate global --out naming a file (found before the pairs are planned)",
+        text("f.txt", "keep", "evaluate", "global", "--maps", "office_open", "--planner", "astar", "--out", "FILE"),
+        "f.txt is a file where a folder is to be made",
+    ),
     ("--speed without --live", lambda d: [*SIMULATE, "--speed", "2"], "--speed paces the live view: give --live too"),
     ("--live-port 70000", lambda d: [*SIMULATE, "--live", "--live-port", "70000"], "LiveView.port must be <= 65535"),
     ("--live --speed 0", lambda d: [*SIMULATE, "--live", "--speed", "0"], "LiveView.speed must be > 0"),

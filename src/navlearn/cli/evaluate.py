@@ -196,6 +196,7 @@ def run_global(args: argparse.Namespace) -> int:
         write_global_outputs,
     )
     from navlearn.maps import Costmap, MapGenConfig, generate_map, resolve_map
+    from navlearn.paths import check_writable_folder
     from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
 
     if args.data:
@@ -207,6 +208,8 @@ def run_global(args: argparse.Namespace) -> int:
             f"{100 * result['success_rate']:.1f}% {result['statuses']}"
         )
         return 0
+    if args.out:  # a place that cannot hold the outputs fails now, not after the pairs are planned
+        check_writable_folder(args.out)
     if args.maps:
         grids = [resolve_map(m) for m in args.maps]
     else:
