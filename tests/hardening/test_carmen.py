@@ -102,6 +102,15 @@ def test_replay_of_the_intel_log_gives_finite_commands_within_the_profile(planne
     assert s["v_range"][1] > 0 and 0 < s["cycle_ms"]["mean"] < 1000
 
 
+def test_replay_where_no_scan_can_run_is_an_error_not_a_pass(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    ranges = ["1.0"] * 180
+    lines = [odom(0.0, 0.0, 0.0)] + [flaser(ranges, 0.1 * (i + 1)) for i in range(5)]  # a robot standing still
+    (tmp_path / "still.log").write_text("\n".join(lines) + "\n")
+    assert main(["replay", str(tmp_path / "still.log")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "none of its 5 scans could be run" in err, err
+
+
 def test_replay_of_a_broken_log_is_one_line(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
     (tmp_path / "l.log").write_text("ODOM 1 2 3\n")
     assert main(["replay", str(tmp_path / "l.log")]) == 2

@@ -150,6 +150,11 @@ def _replay_carmen(args: argparse.Namespace, dwa_config: Any) -> int:
 
     result = replay_carmen(args.bag, args.local_planner, args.robot, dwa_config, args.local_model, args.lookahead)
     s: dict[str, Any] = result.summary()
+    if not s["commands"]:  # else every check below would pass on nothing
+        raise InputError(
+            f"{args.bag}: none of its {s['scans']} scans could be run: the logged path never goes "
+            f"{args.lookahead} m (--lookahead) beyond a scan's pose"
+        )
     if args.json:
         print(json.dumps(s))
     else:
