@@ -26,11 +26,12 @@ def check_range(
     high: float | None = None,
     *,
     low_open: bool = False,
+    integer: bool = False,
 ) -> None:
     """Raise ConfigError unless value is a finite number (numpy's too, not a bool) with low <=
-    value <= high (low < value when low_open). inf is refused even without a bound: no navlearn
-    setting means anything at infinity, and inf in arithmetic gives NaN (inf x 0) or a false
-    result."""
+    value <= high (low < value when low_open), and with `integer` a whole one (2.0 passes). inf is
+    refused even without a bound: no navlearn setting means anything at infinity, and inf in
+    arithmetic gives NaN (inf x 0) or a false result."""
     if not isinstance(value, numbers.Real) or isinstance(value, bool) or value != value:
         hint = ""
         if isinstance(value, str) and re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)[eE]\d+", value.strip()):
@@ -43,6 +44,8 @@ def check_range(
         raise ConfigError(f"{owner}.{name} must be {bound}, got {value}")
     if high is not None and value > high:
         raise ConfigError(f"{owner}.{name} must be <= {high}, got {value}")
+    if integer and value != int(value):
+        raise ConfigError(f"{owner}.{name} must be an integer, got {value}")
 
 
 def check_finite(owner: str, config: Any) -> None:
@@ -100,11 +103,27 @@ def _typed(field: str, hint: Any, value: Any) -> Any:
 
 
 def _check_kind(field: str, kind: Any, value: Any) -> None:
-    """ConfigError unless a bool field holds a bool and an int field an integer."""
-    if kind is bool and not isinstance(value, bool):
+    """ConfigError unless a bool field holds a bool and an int field an integer (`fits`)."""
+    if kind is bool and not fits(bool, value):
         raise ConfigError(f"{field} must be true or false, got {value!r}")
-    if kind is int and (isinstance(value, bool) or not isinstance(value, numbers.Integral)):
+    if kind is int and not fits(int, value):
         raise ConfigError(f"{field} must be an integer, got {value!r}")
+
+
+def fits(hint: Any, value: Any) -> bool:
+    """Whether a plain (YAML or JSON) value has the type `hint`: an integer counts as a float, a
+    bool as neither (numpy's numbers as Python's); a union (Optional) by its members, a generic
+    (dict[str, Any]) by its origin, any other type by isinstance."""
+    options = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else (hint,)
+    for kind in options:
+        kind = typing.get_origin(kind) or kind
+        if kind in (int, float):
+            number = numbers.Integral if kind is int else numbers.Real
+            if isinstance(value, number) and not isinstance(value, bool):
+                return True
+        elif isinstance(kind, type) and isinstance(value, kind):
+            return True
+    return False
 
 
 def to_dict(config: Any) -> dict[str, Any]:

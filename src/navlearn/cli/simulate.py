@@ -59,8 +59,6 @@ def run(args: argparse.Namespace) -> int:
         scenario = replace(scenario, robot=args.robot)
     if args.bag and Path(args.bag).exists():
         raise InputError(f"--bag {args.bag} already exists")
-    if args.plot and Path(args.plot).is_file():
-        raise InputError(f"--plot {args.plot} is a file; name a folder for the figure")
     for folder in (args.plot, args.bag and Path(args.bag).parent):  # a place that cannot hold the
         if folder:  # outputs fails now, not after the episode
             check_writable_folder(folder)

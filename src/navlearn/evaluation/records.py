@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import enum
-import types
 import typing
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -19,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from navlearn.config import fits
 from navlearn.errors import InputError
 
 
@@ -209,7 +209,7 @@ class RunResult:
         """The inverse of `to_dict`; a row without a field this version needs is an InputError."""
         hints = typing.get_type_hints(cls)
         for name, value in row.items():
-            if name in hints and name != "outcome" and not _of_type(hints[name], value):
+            if name in hints and name != "outcome" and not fits(hints[name], value):
                 kind = getattr(hints[name], "__name__", str(hints[name]))
                 raise InputError(f"not a run of this navlearn version: {name} must be {kind}, got {value!r:.60}")
         try:
@@ -217,20 +217,6 @@ class RunResult:
             return cls(**values)
         except (TypeError, ValueError, KeyError) as exc:
             raise InputError(f"not a run of this navlearn version: {exc}") from None
-
-
-def _of_type(hint: Any, value: Any) -> bool:
-    """Whether a JSON value fits a `RunResult` field's type (an int counts as a float)."""
-    options = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else (hint,)
-    for kind in options:
-        kind = typing.get_origin(kind) or kind
-        if kind is float and isinstance(value, (int, float)) and not isinstance(value, bool):
-            return True
-        if kind is int and isinstance(value, int) and not isinstance(value, bool):
-            return True
-        if kind in (bool, str, dict, type(None)) and isinstance(value, kind):
-            return True
-    return False
 
 
 def aggregate(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:

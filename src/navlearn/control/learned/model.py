@@ -63,9 +63,7 @@ class SelectorConfig:
             shown = f"{self.hidden!r:.80}"
             raise ConfigError(f"SelectorConfig.hidden must list 1 to {MAX_LAYERS} layer widths, got {shown}")
         for i, width in enumerate(self.hidden):
-            check_range("SelectorConfig", f"hidden[{i}]", width, 1, MAX_WIDTH)
-            if width != int(width):
-                raise ConfigError(f"SelectorConfig.hidden[{i}] must be an integer, got {width}")
+            check_range("SelectorConfig", f"hidden[{i}]", width, 1, MAX_WIDTH, integer=True)
         sizes = (self.obs_size, *self.hidden, self.n_candidates)
         weights = sum((a + 1) * b for a, b in zip(sizes[:-1], sizes[1:], strict=False))
         if weights > MAX_WEIGHTS:

@@ -104,9 +104,7 @@ class DatasetConfig:
         if not isinstance(episodes, dict) or set(episodes) != set(SPLITS):
             raise ConfigError(f"DatasetConfig.episodes must give {SPLITS} counts >= 0, got {episodes!r:.80}")
         for split, count in episodes.items():
-            check_range("DatasetConfig", f"episodes.{split}", count, 0, MAX_EPISODES)
-            if count != int(count):
-                raise ConfigError(f"DatasetConfig.episodes.{split} must be an integer, got {count}")
+            check_range("DatasetConfig", f"episodes.{split}", count, 0, MAX_EPISODES, integer=True)
         object.__setattr__(self, "episodes", {k: int(episodes[k]) for k in SPLITS})
         check_range("DatasetConfig", "size", self.size, 8, 1024)
         check_range("DatasetConfig", "seed", self.seed, 0)
