@@ -169,6 +169,14 @@ def test_maps_generate_and_show(tmp_path: Path, capsys):
     assert (tmp_path / "show.png").stat().st_size > 5_000
 
 
+def test_maps_generate_keeps_an_existing_map_of_the_same_name(tmp_path: Path, capsys):
+    assert main(["maps", "generate", "--seed", "3", "--size", "8,6", "--out", str(tmp_path)]) == 0
+    before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}
+    assert main(["maps", "generate", "--seed", "3", "--size", "10,8", "--out", str(tmp_path)]) == 2
+    assert "open_3.yaml already exists" in capsys.readouterr().err
+    assert {p.name: p.read_bytes() for p in tmp_path.iterdir()} == before
+
+
 def test_unwritable_output_is_one_line(tmp_path: Path):
     blocker = tmp_path / "file"
     blocker.write_text("")

@@ -155,6 +155,12 @@ def test_other_bad_files(tmp_path: Path):
     (tmp_path / "bad.npy").write_bytes(b"garbage")
     with pytest.raises(MapFormatError, match=r"\.npy"):
         load_map(tmp_path / "bad.npy")
+    np.save(tmp_path / "empty.npy", np.zeros((0, 5), np.int8))
+    with pytest.raises(MapFormatError, match=r"empty\.npy: a 0 x 5 map has no cells"):
+        load_map(tmp_path / "empty.npy")
+    np.save(tmp_path / "no_path.npy", np.zeros((0, 2), np.int64))
+    with pytest.raises(MapFormatError, match=r"no_path\.npy: a BARN path is an \(N, 2\) array with N >= 1"):
+        read_barn_path(tmp_path / "no_path.npy")
     np.save(tmp_path / "three.npy", np.full((3, 3), 3))
     with pytest.raises(MapFormatError, match="0 and 1"):
         load_map(tmp_path / "three.npy")

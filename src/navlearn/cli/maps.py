@@ -18,7 +18,9 @@ def add_parser(sub: Any) -> None:
     gen.add_argument("--seed", type=non_negative_int, default=0)
     gen.add_argument("--size", default=None, help="'WIDTH,HEIGHT' [m] (default 12,9.6)")
     gen.add_argument("--resolution", type=float, default=0.05, help="cell size [m] (default 0.05)")
-    gen.add_argument("--out", type=Path, required=True, help="output folder")
+    gen.add_argument(
+        "--out", type=Path, required=True, help="output folder (FAMILY_SEED.yaml and .pgm; an existing one is kept)"
+    )
     show = maps_sub.add_parser("show", help="draw a map with its costmap")
     show.add_argument("map", help="map file or built-in map name")
     show.add_argument("--out", type=file_of(".png"), required=True, help="PNG to write")
@@ -45,7 +47,7 @@ def run_generate(args: argparse.Namespace) -> int:
             message = message.replace(f"MapGenConfig.{field}", option)
         raise InputError(message) from None
     grid = generate_map(config, seed=args.seed)
-    path = write_map_server(grid, Path(args.out) / f"{args.family}_{args.seed}.yaml")
+    path = write_map_server(grid, Path(args.out) / f"{args.family}_{args.seed}.yaml", overwrite=False)
     print(f"wrote {path} and {path.with_suffix('.pgm')} ({grid.shape[1]}x{grid.shape[0]} cells at {grid.resolution} m)")
     return 0
 

@@ -28,6 +28,7 @@ from navlearn.atomic import atomic_path
 from navlearn.config import read_yaml
 from navlearn.errors import MapFormatError, require_file
 from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN, GridMap
+from navlearn.paths import check_output
 
 MAP_SERVER_MODES = ("trinary", "scale", "raw")
 CONVERTED_MODES = {"1": "L", "P": "RGBA", "PA": "RGBA", "CMYK": "RGB", "YCbCr": "RGB", "LAB": "RGB", "HSV": "RGB"}
@@ -56,8 +57,10 @@ def max_map_cells() -> int:
 
 
 def check_map_size(rows: int, cols: int, source: Path | str) -> None:
-    """MapFormatError if a rows x cols map declared by `source` is over `max_map_cells()`,
-    checked before anything of that size is allocated."""
+    """MapFormatError if a rows x cols map declared by `source` has no cells or is over
+    `max_map_cells()`, checked before anything of that size is allocated."""
+    if rows <= 0 or cols <= 0:
+        raise MapFormatError(f"{source}: a {rows} x {cols} map has no cells")
     limit = max_map_cells()
     if rows * cols > limit:
         raise MapFormatError(
@@ -207,8 +210,10 @@ def write_map_server(
     mode: str = "trinary",
     occupied_thresh: float = 0.65,
     free_thresh: float = 0.196,
+    overwrite: bool = True,
 ) -> Path:
-    """Write `grid` as map_server yaml + pgm (beside the yaml, same stem), as Nav2's map_saver does.
+    """Write `grid` as map_server yaml + pgm (beside the yaml, same stem), as Nav2's map_saver does;
+    InputError before writing anything if either file exists and not `overwrite`.
 
     trinary: free 254, occupied 0, unknown 205 (pgm); scale: 255 - round(2.55 * value) in a
     grey + alpha png whose unknown cells are transparent (map_server reads alpha < 255 as unknown
@@ -231,6 +236,8 @@ def write_map_server(
     else:
         pixels = np.where(unknown, 255, data)
     image_path = yaml_path.with_suffix(".png" if mode == "scale" else ".pgm")
+    check_output(yaml_path, overwrite)
+    check_output(image_path, overwrite)
     meta = {
         "image": image_path.name,
         "mode": mode,
@@ -380,8 +387,8 @@ def read_barn_path(path: str | os.PathLike[str]) -> NDArray[np.int64]:
     """Read a BARN reference path (N, 2) of BARN (r, c) cells as (row, col) cells of `read_barn_grid`."""
     path = Path(path)
     shape, data_bytes = _npy_header(path, "a BARN path")
-    if len(shape) != 2 or shape[1] != 2:
-        raise MapFormatError(f"{path}: a BARN path is an (N, 2) array, got {shape}")
+    if len(shape) != 2 or shape[1] != 2 or shape[0] < 1:
+        raise MapFormatError(f"{path}: a BARN path is an (N, 2) array with N >= 1, got {shape}")
     check_map_size(shape[0], 2, path)
     raw = _npy_load(path, data_bytes)
     if raw.ndim != 2 or raw.shape[1] != 2:
