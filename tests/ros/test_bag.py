@@ -110,6 +110,53 @@ def test_writing_needs_scans_and_a_new_folder(episode, bag, tmp_path):
     assert list(bag.parent.iterdir()) == [bag]  # nothing left beside it
 
 
+def _copy_with(bag, tmp_path, name, edit):
+    """A copy of `bag` named `name` whose .mcap bytes went through `edit`."""
+    import shutil
+
+    copy = tmp_path / name
+    shutil.copytree(bag, copy)
+    (mcap,) = copy.glob("*.mcap")
+    mcap.write_bytes(bytes(edit(bytearray(mcap.read_bytes()))))
+    return copy
+
+
+def test_a_corrupt_bag_is_one_line_naming_it(bag, tmp_path):
+    import random
+
+    from navlearn.ros.bag import read_episode_bag
+
+    broken_yaml = _copy_with(bag, tmp_path, "yaml", lambda data: data)
+    (broken_yaml / "metadata.yaml").write_text("rosbag2_bagfile_information:\n  version: [unclosed\n")
+    with pytest.raises(InputError, match="yaml: cannot read the bag") as info:
+        read_episode_bag(broken_yaml)
+    assert len(str(info.value).splitlines()) == 1
+
+    def not_json(data):
+        at = data.index(b'{"scenario"')
+        data[at] = ord("x")
+        return data
+
+    with pytest.raises(InputError, match=r"not_json: the /navlearn/episode message at [0-9.]+ s is not JSON"):
+        read_episode_bag(_copy_with(bag, tmp_path, "not_json", not_json))
+
+    rng = random.Random(0)  # bytes overwritten at random: garbled records, indices and messages
+
+    def garble(data):
+        for _ in range(rng.choice([1, 4, 20])):
+            data[rng.randrange(len(data))] = rng.randrange(256)
+        return data
+
+    failed = 0
+    for trial in range(40):
+        try:
+            read_episode_bag(_copy_with(bag, tmp_path, f"garbled{trial}", garble))
+        except InputError as exc:
+            assert f"garbled{trial}: " in str(exc) and len(str(exc).splitlines()) == 1
+            failed += 1
+    assert failed > 0
+
+
 def test_cli_simulate_bag_then_replay(tmp_path, capsys):
     require("rosbags")
     out = tmp_path / "ep"

@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from navlearn.atomic import atomic_directory
 from navlearn.control.base import Scan
-from navlearn.errors import InputError
+from navlearn.errors import InputError, NavlearnError
 from navlearn.maps import GridMap
 from navlearn.ros import convert
 from navlearn.ros.ros2 import CMD_VEL, EPISODE, GOAL, MAP, MSGTYPES, ODOM, PLAN, SCAN, TF, Messages, ns_of
@@ -114,6 +114,7 @@ def read_episode_bag(path: str | Path) -> BagEpisode:
     topics; missing topics stay empty)."""
     typestore = ros2_typestore()
     from rosbags.rosbag2 import Reader, ReaderError
+    from rosbags.serde import SerdeError
 
     if not Path(path).is_dir():
         raise InputError(f"{path}: not a ROS 2 bag folder")
@@ -123,10 +124,16 @@ def read_episode_bag(path: str | Path) -> BagEpisode:
     odom_t, poses, vels, scan_t, cmd_t, cmds = [], [], [], [], [], []
     try:
         with Reader(path) as reader:
-            wanted = [c for c in reader.connections if c.topic in MSGTYPES and c.msgtype == MSGTYPES[c.topic]]
+            wanted = [c for c in reader.connections if c.topic != TF and MSGTYPES.get(c.topic) == c.msgtype]
             for conn, ns, raw in reader.messages(connections=wanted):
-                msg = typestore.deserialize_cdr(raw, conn.msgtype)
                 t = ns * 1e-9
+                try:
+                    msg = typestore.deserialize_cdr(raw, conn.msgtype)
+                except (SerdeError, ValueError, OverflowError) as exc:
+                    raise InputError(
+                        f"{path}: the {conn.topic} message at {t:.3f} s cannot be read "
+                        f"({type(exc).__name__}: {_first_line(exc)})"
+                    ) from None
                 if conn.topic == ODOM:
                     pose, velocity = convert.odometry_from_msg(msg)
                     odom_t.append(t)
@@ -145,9 +152,11 @@ def read_episode_bag(path: str | Path) -> BagEpisode:
                 elif conn.topic == GOAL:
                     out.goal = np.array([msg.pose.position.x, msg.pose.position.y])
                 elif conn.topic == EPISODE:
-                    out.meta = json.loads(msg.data)
-    except ReaderError as exc:
-        raise InputError(f"{path}: cannot read the bag ({type(exc).__name__}: {exc})") from None
+                    out.meta = _episode_meta(msg.data, f"{path}: the {EPISODE} message at {t:.3f} s")
+    except NavlearnError:
+        raise
+    except (ReaderError, ValueError, OverflowError) as exc:  # rosbags' reader on a corrupt file
+        raise InputError(f"{path}: cannot read the bag ({type(exc).__name__}: {_first_line(exc)})") from None
     out.odom_times, out.poses, out.velocities = (
         np.array(odom_t),
         np.array(poses).reshape(-1, 3),
@@ -155,3 +164,19 @@ def read_episode_bag(path: str | Path) -> BagEpisode:
     )
     out.scan_times, out.cmd_times, out.commands = np.array(scan_t), np.array(cmd_t), np.array(cmds).reshape(-1, 2)
     return out
+
+
+def _episode_meta(text: str, where: str) -> dict[str, Any]:
+    """The episode's JSON object; InputError naming `where` if the text is no JSON object."""
+    try:
+        meta = json.loads(text)
+    except ValueError as exc:
+        raise InputError(f"{where} is not JSON ({_first_line(exc)})") from None
+    if not isinstance(meta, dict):
+        raise InputError(f"{where} must be a JSON object, got {type(meta).__name__}")
+    return meta
+
+
+def _first_line(exc: BaseException) -> str:
+    """The first line of an exception's message (rosbags' YAML errors span several)."""
+    return (str(exc).splitlines() or [type(exc).__name__])[0]
