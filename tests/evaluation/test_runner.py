@@ -90,6 +90,7 @@ def test_run_results_round_trip_through_json():
         ("trajectory", 5, "trajectory must be dict"),
         ("barn_success", "yes", "barn_success must be bool | None, got 'yes'"),
         ("outcome", "crashed", "'crashed' is not a valid Outcome"),
+        ("min_clearance_m", float("nan"), "min_clearance_m is NaN"),
     ],
 )
 def test_an_edited_run_row_is_refused_naming_the_field(field, value, message):  # type: ignore[no-untyped-def]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import math
 import typing
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -206,12 +207,15 @@ class RunResult:
 
     @classmethod
     def from_dict(cls, row: dict[str, Any]) -> RunResult:
-        """The inverse of `to_dict`; a row without a field this version needs is an InputError."""
+        """The inverse of `to_dict`; a row without a field this version needs, or with a NaN
+        (no metric is ever written as NaN: one without a value is null), is an InputError."""
         hints = typing.get_type_hints(cls)
         for name, value in row.items():
             if name in hints and name != "outcome" and not fits(hints[name], value):
                 kind = getattr(hints[name], "__name__", str(hints[name]))
                 raise InputError(f"not a run of this navlearn version: {name} must be {kind}, got {value!r:.60}")
+            if isinstance(value, float) and math.isnan(value):
+                raise InputError(f"not a run of this navlearn version: {name} is NaN")
         try:
             values: dict[str, Any] = {k: v for k, v in row.items() if k in hints} | {"outcome": Outcome(row["outcome"])}
             return cls(**values)
