@@ -175,9 +175,17 @@ def test_planner_factories():
     assert bounded.sizes == (64, 128, 192, 256)  # type: ignore[attr-defined]
     with pytest.raises(ConfigError, match="largest window side is for the neural global planners, not 'astar'"):
         node_navigator(NodeConfig(global_max_window=256))
-    for bad in (0, 2048, 256.0):
+    for bad in (0, 2048):
         with pytest.raises(ConfigError, match="global_max_window must be an integer 1..1024"):
-            NodeConfig(global_max_window=bad)  # type: ignore[arg-type]
+            NodeConfig(global_max_window=bad)
+    for field, value, kind in [
+        ("global_max_window", 256.0, "an integer"),
+        ("rate", "fast", "a number"),
+        ("rate", True, "a number"),
+        ("global_planner", 3, "a string"),
+    ]:
+        with pytest.raises(ConfigError, match=f"NodeConfig.{field} must be {kind}, got {value!r}"):
+            NodeConfig(**{field: value})
     assert node_navigator().background_replans  # the tick never waits for a periodic re-plan
     assert not node_navigator(NodeConfig(background_replans=False)).background_replans
     with pytest.raises(ConfigError, match="NodeConfig.background_replans must be true or false, got 'no'"):

@@ -4,14 +4,17 @@ the options of `navlearn ros navigate` (light to import: no planners, no rospy).
 from __future__ import annotations
 
 import dataclasses
+import typing
 from dataclasses import dataclass
 
-from navlearn.config import check_range
+from navlearn.config import check_range, fits
 from navlearn.errors import ConfigError
 from navlearn.planning.neural import DEFAULT_MAX_SIZE, check_window_side
 from navlearn.registry import GLOBAL_PLANNERS, LOCAL_PLANNERS, check_planner
 
 POSE_SOURCES = ("odom", "tf")
+_KIND_NAMES = {str: "a string", bool: "true or false", int: "an integer", float: "a number"}
+"""How the node's parameter kinds are named in errors."""
 
 
 @dataclass(frozen=True)
@@ -79,6 +82,10 @@ class NodeConfig:
     """Costmap cost_scaling_factor [1/m]."""
 
     def __post_init__(self) -> None:
+        for name, hint in typing.get_type_hints(NodeConfig).items():
+            value = getattr(self, name)
+            if not fits(hint, value):
+                raise ConfigError(f"NodeConfig.{name} must be {_KIND_NAMES[hint]}, got {value!r}")
         check_range("NodeConfig", "rate", self.rate, 0.0, 1000.0, low_open=True)
         check_range("NodeConfig", "scan_timeout", self.scan_timeout, 0.0, low_open=True)
         check_range("NodeConfig", "odom_timeout", self.odom_timeout, 0.0, low_open=True)
@@ -92,12 +99,6 @@ class NodeConfig:
         if self.pose_source not in POSE_SOURCES:
             raise ConfigError(f"NodeConfig.pose_source must be one of {POSE_SOURCES}, got {self.pose_source!r}")
         check_planner(LOCAL_PLANNERS, self.local_planner)
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if f.type == "str" and not isinstance(value, str):
-                raise ConfigError(f"NodeConfig.{f.name} must be a string, got {value!r}")
-            if f.type == "bool" and not isinstance(value, bool):
-                raise ConfigError(f"NodeConfig.{f.name} must be true or false, got {value!r}")
 
     @classmethod
     def field_names(cls) -> list[str]:
