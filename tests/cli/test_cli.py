@@ -169,6 +169,17 @@ def test_maps_generate_and_show(tmp_path: Path, capsys):
     assert (tmp_path / "show.png").stat().st_size > 5_000
 
 
+def test_maps_generate_draws_every_family_with_slam_artefacts(tmp_path: Path, capsys):
+    for family in ("warehouse", "office", "hall", "house"):
+        args = ["maps", "generate", "--family", family, "--seed", "1", "--size", "12,10", "--out", str(tmp_path)]
+        assert main([*args, "--slam", "0.8"]) == 0
+        grid = load_map(tmp_path / f"{family}_1.yaml")
+        assert (grid.data == -1).any() and (grid.data == 100).any() and (grid.data == 0).any()
+        assert grid.shape[0] >= 200 and grid.shape[1] >= 240  # the building, and an unknown border
+    assert main(["maps", "generate", "--slam", "2", "--out", str(tmp_path)]) == 2
+    assert "--slam must be <= 1.0, got 2.0" in capsys.readouterr().err
+
+
 def test_maps_generate_keeps_an_existing_map_of_the_same_name(tmp_path: Path, capsys):
     assert main(["maps", "generate", "--seed", "3", "--size", "8,6", "--out", str(tmp_path)]) == 0
     before = {p.name: p.read_bytes() for p in tmp_path.iterdir()}

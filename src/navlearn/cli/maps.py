@@ -8,16 +8,24 @@ from typing import Any
 
 from navlearn.cli.common import add_costmap_options, costmap_from_args, file_of, non_negative_int, parse_pair
 from navlearn.errors import ConfigError, InputError
+from navlearn.maps import ALL_FAMILIES
 
 
 def add_parser(sub: Any) -> None:
     maps = sub.add_parser("maps", help="generate or draw maps")
     maps_sub = maps.add_subparsers(dest="maps_command", required=True, metavar="ACTION")
     gen = maps_sub.add_parser("generate", help="write a procedural indoor map (map_server yaml + pgm)")
-    gen.add_argument("--family", choices=["open", "obstacle_rich"], default="open")
+    gen.add_argument("--family", choices=ALL_FAMILIES, default="open", help="map family (default open)")
     gen.add_argument("--seed", type=non_negative_int, default=0)
     gen.add_argument("--size", default=None, help="'WIDTH,HEIGHT' [m] (default 12,9.6)")
     gen.add_argument("--resolution", type=float, default=0.05, help="cell size [m] (default 0.05)")
+    gen.add_argument(
+        "--slam",
+        type=float,
+        default=0.0,
+        help="strength of SLAM-like artefacts 0..1: ragged and broken walls, lidar streaks, unexplored space "
+        "inside and around the --size building (default 0)",
+    )
     gen.add_argument(
         "--out", type=Path, required=True, help="output folder (FAMILY_SEED.yaml and .pgm; an existing one is kept)"
     )
@@ -29,14 +37,19 @@ def add_parser(sub: Any) -> None:
     show.set_defaults(handler=run_show)
 
 
-_OPTION_OF_FIELD = {"width_m": "--size WIDTH", "height_m": "--size HEIGHT", "resolution": "--resolution"}
+_OPTION_OF_FIELD = {
+    "width_m": "--size WIDTH",
+    "height_m": "--size HEIGHT",
+    "resolution": "--resolution",
+    "slam": "--slam",
+}
 """`maps generate`'s options for the MapGenConfig fields they set."""
 
 
 def run_generate(args: argparse.Namespace) -> int:
     from navlearn.maps import MapGenConfig, generate_map, write_map_server
 
-    overrides: dict[str, float] = {"resolution": args.resolution}
+    overrides: dict[str, float] = {"resolution": args.resolution, "slam": args.slam}
     if args.size:
         overrides["width_m"], overrides["height_m"] = parse_pair(args.size, "--size")
     try:
