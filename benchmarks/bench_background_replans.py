@@ -56,6 +56,9 @@ def run(background: bool, cycles: int) -> dict[str, object]:
     nav.update_odometry(pose, [0.0, 0.0], 0.0)
     nav.update_scan(NO_RETURNS, 0.0)
     decision = nav.set_goal(GOAL, 0.0)
+    while decision.status == "planning":  # in the worker thread (background_replans)
+        time.sleep(0.01)
+        decision = nav.step(0.0).goal or decision
     assert decision.status == "accepted", decision.reason
     times, clock = [], time.perf_counter()
     for i in range(1, cycles + 1):

@@ -1,7 +1,8 @@
-"""Periodic re-plans in a worker thread (`Navigator(background_replans=True)`, the ROS node's
-loop): the cycle never waits for them, takes their path when it is ready, and drops one whose
-goal or map was replaced. The planner here answers only when the test lets it (an Event), so
-nothing depends on the host's speed."""
+"""Plans in a worker thread (`Navigator(background_replans=True)`, the ROS node's loop): a new
+goal's first plan and its re-plans. The cycle never waits for them ("planning" with a zero
+command until a goal's first plan is ready), takes their path when it is ready, and drops one
+whose goal or map was replaced. The planner here answers only when the test lets it (an Event),
+so nothing depends on the host's speed."""
 
 import threading
 
@@ -35,14 +36,29 @@ class GatedPlanner:
         return self.astar.plan(costmap, start_xy, goal_xy)
 
 
-def _navigator(background: bool) -> tuple[Navigator, GatedPlanner]:
-    planner = GatedPlanner()
+OPEN = GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05)
+
+
+def _navigator(background: bool, planner: GatedPlanner | None = None) -> tuple[Navigator, GatedPlanner]:
+    """A navigator on a 5 x 3 m open map at (1, 1.5) m whose goal (4, 1.5) m has been planned."""
+    planner = planner or GatedPlanner()
     nav = Navigator(planner, DWAPlanner(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER, NavigatorConfig(), background)
-    nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05))
+    nav.set_map(OPEN)
     nav.update_odometry([1.0, 1.5, 0.0], [0.0, 0.0], 0.0)
     nav.update_scan(NO_RETURNS, 0.0)
-    assert nav.set_goal((4.0, 1.5), 0.0).status == "accepted"  # the first plan, in the cycle
+    decision = nav.set_goal((4.0, 1.5), 0.0)
+    if background:
+        assert decision.status == "planning"
+        _wait_for_plan(nav)
+        decision = _cycle(nav, 0.0).goal
+    assert decision is not None and decision.status == "accepted" and nav.path is decision.path
     return nav, planner
+
+
+def _wait_for_plan(nav: Navigator) -> None:
+    """Until the worker thread's plan has finished (its exception, if any, is the cycle's)."""
+    assert nav._replan is not None
+    nav._replan.answer.exception(WAIT)
 
 
 def _cycle(nav: Navigator, now: float, x: float = 1.0):  # type: ignore[no-untyped-def]
@@ -68,7 +84,7 @@ def test_the_cycle_goes_on_while_the_re_plan_runs_and_takes_its_path_when_ready(
     for now in (1.1, 1.2, 2.0, 2.1):  # still running at the next period: no second query
         assert _cycle(nav, now, x=1.5).new_plan is None
     planner.go.set()
-    nav._replan.answer.result(WAIT)  # type: ignore[union-attr]
+    _wait_for_plan(nav)
     taken = _cycle(nav, 2.2, x=1.5).new_plan
     assert taken is not None and taken[0].tolist() == [1.5, 1.5] and nav.path is taken and nav.path is not first
     assert nav.replans == 1 and len(nav.plan_seconds) == 2
@@ -79,7 +95,7 @@ def test_a_path_taken_after_the_robot_moved_starts_where_it_is_and_does_not_lead
     _replan_running(nav, planner, 1.0)  # asked with the robot at x = 1.5 m
     _cycle(nav, 1.5, x=1.6)
     planner.go.set()
-    nav._replan.answer.result(WAIT)  # type: ignore[union-attr]
+    _wait_for_plan(nav)
     taken = _cycle(nav, 2.0, x=1.7).new_plan  # 0.2 m on, within the Burger's 0.22 m/s
     assert taken is not None and taken[0].tolist() == [1.7, 1.5] and taken[-1].tolist() == [4.0, 1.5]
     assert (taken[1:, 0] >= 1.7).all() and np.allclose(taken[:, 1], 1.5, atol=0.05)  # cell centres
@@ -97,17 +113,73 @@ def test_rejoined_joins_the_nearest_segment_the_robot_can_have_reached():
     assert rejoined(u_turn, np.array([2.0, 0.0]), 2.5).tolist() == [[2.0, 0.0], [2.0, 0.4], [0.0, 0.4]]  # a vertex
 
 
+def test_a_new_goal_is_planned_in_the_worker_while_the_cycle_says_planning():
+    nav, planner = _navigator(background=True)
+    planner.hold = True
+    assert nav.set_goal((3.0, 2.0), 1.0).status == "planning"
+    assert planner.asked.wait(WAIT) and planner.threads[-1].startswith("navlearn-replan")
+    for now in (1.1, 1.2, 3.0):  # no re-plan starts meanwhile either
+        step = _cycle(nav, now, x=1.5)
+        assert (step.reason, step.command.tolist(), step.goal, step.new_plan) == ("planning", [0.0, 0.0], None, None)
+    planner.go.set()
+    _wait_for_plan(nav)
+    step = _cycle(nav, 3.1, x=1.6)
+    assert step.goal is not None and step.goal.status == "accepted" and step.reason == "drive"
+    assert step.new_plan is step.goal.path is nav.path and nav.path[0].tolist() == [1.6, 1.5]  # re-joined
+    assert nav.path[-1].tolist() == [3.0, 2.0] and nav.replans == 0 and planner.threads.count("MainThread") == 0
+
+
+def test_a_goal_without_a_path_is_rejected_by_a_later_cycle():
+    walled = np.zeros((60, 100), bool)
+    walled[20:41, 60], walled[20:41, 80], walled[20, 60:81], walled[40, 60:81] = True, True, True, True
+    nav, _ = _navigator(background=True)
+    nav.set_map(GridMap.from_occupancy(walled, 0.05))
+    assert nav.set_goal((3.5, 1.5), 1.0).status == "planning"  # free, but walled in
+    _wait_for_plan(nav)
+    step = _cycle(nav, 1.1)
+    assert step.goal is not None and step.goal.status == "rejected"
+    assert step.goal.reason.startswith("no path to goal (3.50, 1.50)")
+    assert step.reason == "idle" and nav.goal is None
+
+
+def test_a_new_map_while_a_goal_is_planned_plans_it_again_on_that_map():
+    nav, planner = _navigator(background=True)
+    planner.hold = True
+    assert nav.set_goal((3.0, 2.0), 1.0).status == "planning"
+    assert planner.asked.wait(WAIT)
+    blocked = np.zeros((60, 100), bool)
+    blocked[30:50, 50:70] = True  # the goal's cell is now occupied
+    nav.set_map(GridMap.from_occupancy(blocked, 0.05))
+    planner.hold = False
+    planner.go.set()
+    step = _cycle(nav, 1.1, x=1.5)  # checked again on the new map
+    assert step.goal is not None and step.goal.status == "rejected" and "lies in a wall" in step.goal.reason
+
+
 def test_a_re_plan_for_a_replaced_goal_is_dropped():
     nav, planner = _navigator(background=True)
     _replan_running(nav, planner, 1.0)
     planner.hold = False
-    threading.Timer(0.2, planner.go.set).start()  # the new goal's plan waits for the worker's query
-    assert nav.set_goal((3.0, 2.0), 1.05).status == "accepted"
+    assert nav.set_goal((3.0, 2.0), 1.05).status == "planning"  # the cycle does not wait for the worker
+    assert _cycle(nav, 1.1, x=1.5).reason == "planning"  # the old goal's query still holds the worker
+    planner.go.set()
+    _wait_for_plan(nav)
+    step = _cycle(nav, 1.2, x=1.5)
+    assert step.goal is not None and step.goal.status == "accepted" and step.goal.path[-1].tolist() == [3.0, 2.0]
     new = nav.path
-    assert new is not None and new[-1].tolist() == [3.0, 2.0]
     for i in range(1, 5):
-        assert _cycle(nav, 1.05 + 0.1 * i, x=1.5).new_plan is None  # the old goal's path never comes
+        assert _cycle(nav, 1.2 + 0.1 * i, x=1.5).new_plan is None  # the old goal's path never comes
     assert nav.path is new and nav.replans == 0
+
+
+def test_dropping_a_goal_while_it_is_planned_stops_it():
+    nav, planner = _navigator(background=True)
+    planner.hold = True
+    nav.set_goal((3.0, 2.0), 1.0)
+    assert planner.asked.wait(WAIT)
+    nav.drop_goal()
+    planner.go.set()
+    assert [_cycle(nav, 1.1 + 0.1 * i).reason for i in range(3)] == ["idle"] * 3 and nav.path is None
 
 
 def test_without_background_re_plans_the_cycle_plans_itself():
@@ -141,18 +213,15 @@ class CountingPlanner:
 
 def test_one_planner_query_at_a_time_and_a_new_map_drops_the_running_re_plan():
     planner = CountingPlanner()
-    nav = Navigator(planner, DWAPlanner(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER, NavigatorConfig(), True)
-    grid = GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05)
-    nav.set_map(grid)
-    nav.update_odometry([1.0, 1.5, 0.0], [0.0, 0.0], 0.0)
-    nav.update_scan(NO_RETURNS, 0.0)
-    assert nav.set_goal((4.0, 1.5), 0.0).status == "accepted"
+    nav, _ = _navigator(True, planner)  # type: ignore[arg-type]
     planner.started.clear()
     _cycle(nav, 1.0)  # the re-plan starts in the worker
     job = nav._replan
     assert job is not None and planner.started.wait(WAIT)  # running, so the new map cannot cancel it
-    nav.set_map(grid)  # dropped; the next cycle's plan (in the cycle, after a new map) waits for it
-    assert _cycle(nav, 1.01).new_plan is not None and job.answer.done() and nav._replan is None
+    nav.set_map(OPEN)  # dropped; the plan after a new map starts at the next cycle, behind it
+    assert _cycle(nav, 1.01).new_plan is None and nav._replan is not job
+    _wait_for_plan(nav)
+    assert _cycle(nav, 1.02).new_plan is not None and job.answer.done() and nav._replan is None
     assert planner.most == 1 and nav.replans == 1
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 from importlib.resources import files
 from types import SimpleNamespace
 
@@ -16,6 +17,7 @@ from navlearn.control.base import Command, Scan
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.navigation import Navigator
+from navlearn.navigation.navigator import GoalDecision
 from navlearn.registry import make_global_planner, make_local_planner
 from navlearn.ros import convert
 from navlearn.ros.config import NodeConfig
@@ -40,6 +42,18 @@ def ready(scenario, **config) -> tuple[Navigator, SimulatedRobot]:
     return nav, robot
 
 
+def decided(nav: Navigator, decision: GoalDecision | None, now: float) -> GoalDecision:
+    """The goal's decision once its first plan, in the node's worker thread, is done (cycles at
+    `now`, at most 10 s of waiting)."""
+    for _ in range(1000):
+        assert decision is not None
+        if decision.status != "planning":
+            return decision
+        time.sleep(0.01)
+        decision = nav.step(now).goal or decision
+    raise AssertionError("the goal's first plan never came")
+
+
 def test_a_goal_waits_for_map_and_odometry_then_drives(scenario):
     nav = node_navigator()
     assert nav.set_goal(scenario.goal, 0.0).status == "waiting"
@@ -49,6 +63,11 @@ def test_a_goal_waits_for_map_and_odometry_then_drives(scenario):
     nav.update_odometry(robot.pose, robot.velocity, 0.1)
     nav.update_scan(robot.scan(), 0.1)
     step = nav.step(0.1)
+    for _ in range(1000):  # the first plan runs in the node's worker thread: at most 10 s here
+        if step.reason != "planning":
+            break
+        time.sleep(0.01)
+        step = nav.step(0.1)
     assert step.goal is not None and step.goal.status == "accepted"
     assert step.reason == "drive" and step.new_plan is not None and np.allclose(step.new_plan[-1], scenario.goal)
     assert step.cycle is not None and step.cycle.valid.any()
@@ -111,8 +130,9 @@ def test_an_unreachable_goal_is_rejected(scenario):
     nav = node_navigator()
     nav.set_map(GridMap(data, 0.05))
     nav.update_odometry((0.5, 1.0, 0.0), (0.0, 0.0), 0.0)
-    decision = nav.set_goal((1.5, 1.0), 0.0)
+    decision = decided(nav, nav.set_goal((1.5, 1.0), 0.0), 0.0)
     assert decision.status == "rejected" and decision.reason.startswith("no path to goal (1.50, 1.00): NO_PATH")
+    assert nav.goal is None
 
 
 class Wild:
@@ -296,7 +316,7 @@ def test_a_new_map_replans_at_once_and_periodic_replans_follow_the_period(scenar
     replanned = [step(nav, robot, t).new_plan is not None for t in (0.5, 0.99, 1.0, 1.5, 2.0)]
     assert replanned == [False, False, True, False, True]
     nav, robot = ready(scenario, replan_period=1.0, background_replans=True)  # the node's: once it is ready
-    nav.set_goal(scenario.goal, 0.0)
+    assert decided(nav, nav.set_goal(scenario.goal, 0.0), 0.0).status == "accepted"
     assert step(nav, robot, 1.0).new_plan is None
     nav._replan.answer.result(10.0)  # type: ignore[union-attr]
     assert step(nav, robot, 1.1).new_plan is not None and nav.replans == 1

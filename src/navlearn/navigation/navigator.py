@@ -6,14 +6,16 @@ simulator's step count, ROS time, a test's numbers). The simulator's episodes
 collection and the rospy node all drive it; nothing else implements the cycle.
 
 Per cycle (`step`), in order, each early exit giving a zero command and naming its reason:
-1. a goal that waited for the map or the first odometry is planned now;
+1. a goal that waited for the map or the first odometry is planned now; with
+   `background_replans`, a goal's first plan runs in the worker thread: "planning" until it is
+   ready, then the goal's decision (accepted with its path, or rejected);
 2. no goal: "idle"; odometry or scan older than its timeout, or never received: "stale_odom",
    "stale_scan";
 3. within the local planner's goal tolerance: "goal_reached" (the goal is dropped);
 4. re-planning: every `replan_period` [s] from the current pose, and at once after a new map
-   (with `background_replans`, the periodic re-plans run in a worker thread: the cycle goes on
-   with the current path and takes the new one at the first cycle after it is ready, re-joined
-   at the robot's position then: `rejoined`).
+   (with `background_replans`, these re-plans run in a worker thread: the cycle goes on with the
+   current path and takes the new one at the first cycle after it is ready, re-joined at the
+   robot's position then: `rejoined`).
    The re-planner sees the map plus every lidar return seen at a re-plan so far (marked
    occupied; never cleared unless `clear_scans`, which clears the cells each beam passed through,
    as Nav2's obstacle layer does, so that people leave no trails), the same in simulation and on
@@ -127,11 +129,12 @@ class NavigatorConfig:
 
 @dataclass(frozen=True)
 class GoalDecision:
-    """What became of a goal: accepted (and planned), waiting (for the map or odometry) or
-    rejected, with the reason."""
+    """What became of a goal: accepted (and planned), planning (its first plan runs in the worker
+    thread; the decision comes in a later cycle's `Step.goal`), waiting (for the map or odometry)
+    or rejected, with the reason."""
 
     status: str
-    """"accepted", "waiting" or "rejected"."""
+    """"accepted", "planning", "waiting" or "rejected"."""
     reason: str
     path: NDArray[np.float64] | None = None
 
@@ -156,13 +159,15 @@ class Step:
 
 @dataclass(frozen=True)
 class _Replan:
-    """A periodic re-plan running in the worker thread: its answer to come (the planner's result
-    and its wall time [s]), the start and goal [m] it plans between, and when it was asked [s]."""
+    """A plan running in the worker thread: its answer to come (the planner's result and its wall
+    time [s]), the start and goal [m] it plans between, when it was asked [s], and whether it is a
+    new goal's first plan (else a re-plan of the current goal)."""
 
     answer: Future[tuple[PlanResult, float]]
     start: NDArray[np.float64]
     goal: NDArray[np.float64]
     asked_at: float
+    first: bool = False
 
 
 def rejoined(path: NDArray[np.float64], position: NDArray[np.float64], reach: float) -> NDArray[np.float64]:
@@ -210,13 +215,14 @@ class Navigator:
     ) -> None:
         self.global_planner = global_planner
         self.background_replans = background_replans
-        """Whether the periodic re-plans run in a worker thread (module docstring, step 4), so that
-        a slow planner never holds up the commands, as Nav2's planner server runs beside its
-        controller: on in the ROS node; off in the simulator, whose runs must not depend on the
-        host's speed. The first plan of a goal, the plan after a new map and the stall recoveries
-        stay in the cycle, and wait for a re-plan still running in the worker (its answer is then
-        dropped: up to one query's time, for the neural planner ~0.7 s at side 512 and up to
-        ~1.7 s at 1024, BENCHMARKS.md)."""
+        """Whether a goal's first plan and its re-plans (periodic, after a new map) run in a worker
+        thread (module docstring, steps 1 and 4), so that a slow planner never holds up the
+        commands, as Nav2's planner server runs beside its controller: on in the ROS node; off in
+        the simulator, whose runs must not depend on the host's speed. A new goal's plan waits in
+        the worker for a query still running there (whose answer is then dropped: up to one
+        query's time, for the neural planner ~0.7 s at side 512 and up to ~1.7 s at 1024,
+        BENCHMARKS.md) while the cycle says "planning". Stall recoveries stay in the cycle, and
+        wait for such a query too."""
         self._planner_lock = threading.Lock()
         """Held while the global planner plans (planners reuse their buffers: one query at a time)."""
         self._replanner: ThreadPoolExecutor | None = None
@@ -262,6 +268,8 @@ class Navigator:
         """A new map: its costmap for goal checks and planning; forgets the returns seen (the
         active goal, if any, is re-planned next cycle)."""
         self.grid = grid
+        if self._replan is not None and self._replan.first:  # checked and planned again on the new map
+            self._pending = self._replan.goal
         self._drop_replan()  # planned on the old map
         self._seen = grid.occupied.copy()
         self._keepout = np.zeros_like(self._seen)
@@ -320,8 +328,8 @@ class Navigator:
         self._drop_keepout()
 
     def set_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
-        """A new goal (x [m], y [m]) in the map frame: plan to it, or say why not. The previous goal
-        is dropped either way."""
+        """A new goal (x [m], y [m]) in the map frame: plan to it (with `background_replans`, in
+        the worker thread: "planning"), or say why not. The previous goal is dropped either way."""
         self.drop_goal()
         goal = np.asarray(goal_xy, dtype=np.float64).reshape(-1)
         if goal.shape != (2,) or not np.isfinite(goal).all():
@@ -333,7 +341,13 @@ class Navigator:
         reason = self.goal_problem(goal)
         if reason:
             return GoalDecision("rejected", reason)
-        path = self._plan(goal)
+        if self.background_replans:
+            self._plan_in_background(goal, now, first=True)
+            return GoalDecision("planning", f"goal ({goal[0]:.2f}, {goal[1]:.2f}) planning")
+        return self._accepted(goal, self._plan(goal), now)
+
+    def _accepted(self, goal: NDArray[np.float64], path: NDArray[np.float64] | str, now: float) -> GoalDecision:
+        """The decision on a goal whose first plan gave `path` (or why there is none) at `now` [s]."""
         if isinstance(path, str):
             return GoalDecision("rejected", path)
         self.goal, self.path, self._planned_at = goal, path, now
@@ -553,35 +567,36 @@ class Navigator:
         self.local.set_plan(path, goal)
         return path
 
-    def _replan_in_background(self, now: float) -> None:
-        """Start a periodic re-plan in the worker thread from the current pose at `now` [s],
-        unless one runs."""
+    def _plan_in_background(self, goal: NDArray[np.float64], now: float, first: bool = False) -> None:
+        """Start a plan to `goal` [m] in the worker thread from the current pose at `now` [s] (a
+        new goal's `first` plan, else a re-plan), unless a re-plan runs; a query still running
+        there for a goal since dropped finishes first."""
         if self._replan is not None:
             return
-        assert self._odom is not None and self.goal is not None
+        assert self._odom is not None
         if self._replanner is None:
             self._replanner = ThreadPoolExecutor(1, thread_name_prefix="navlearn-replan")
-        costmap, start, goal = self.seen_costmap(), self._odom[0][:2].copy(), self.goal.copy()
-        self._replan = _Replan(self._replanner.submit(self._query, costmap, start, goal), start, goal, now)
+        costmap, start, goal = self.seen_costmap(), self._odom[0][:2].copy(), goal.copy()
+        self._replan = _Replan(self._replanner.submit(self._query, costmap, start, goal), start, goal, now, first)
 
     def _drop_replan(self) -> None:
-        """Forget the worker thread's re-plan (one not yet started never runs)."""
+        """Forget the worker thread's plan (one not yet started never runs)."""
         if self._replan is not None:
             self._replan.answer.cancel()
             self._replan = None
 
-    def _finished_replan(self, position: NDArray[np.float64], now: float) -> NDArray[np.float64] | None:
-        """The path of the worker thread's re-plan once it has finished, `rejoined` at the robot's
-        `position` [m] at `now` [s] and handed to the local planner; None while it runs, when there
-        is none or when it found no path (the path is kept). One for a goal or map since replaced,
-        or superseded by a plan in the cycle (a stall recovery), was dropped then."""
+    def _finished_plan(self, now: float) -> NDArray[np.float64] | str | None:
+        """The path of the worker thread's plan once it has finished, `rejoined` at the robot's
+        position at `now` [s] and handed to the local planner, or why there is none; None while
+        it runs or when there is none. One for a goal or map since replaced, or superseded by a
+        plan in the cycle (a stall recovery), was dropped then."""
         job = self._replan
         if job is None or not job.answer.done():
             return None
+        assert self._odom is not None
         self._replan = None
         reach = self.profile.v_max * (now - job.asked_at) + self.profile.radius
-        path = self._take(*job.answer.result(), job.start, job.goal, (position, reach))
-        return None if isinstance(path, str) else path
+        return self._take(*job.answer.result(), job.start, job.goal, (self._odom[0][:2], reach))
 
     def begin(self, now: float) -> Situation | Step:
         """Steps 1-4 of a cycle at `now` [s]: a `Step` when the cycle ends early, else the
@@ -589,6 +604,11 @@ class Navigator:
         decision = None
         if self._pending is not None and self.costmap is not None and self._odom is not None:
             decision = self.set_goal(self._pending, now)
+        if (job := self._replan) is not None and job.first:
+            path = self._finished_plan(now)
+            if path is None:
+                return Step(np.zeros(2), "planning", goal=decision)
+            decision = self._accepted(job.goal, path, now)
         if self.goal is None:
             return Step(np.zeros(2), "idle", goal=decision)
         cfg = self.config
@@ -606,15 +626,15 @@ class Navigator:
             return step
         stalled = self.path is not None and self._stalled(state.pose[:2], now)
         # a stall plans anew below
-        if not stalled and (fresh := self._finished_replan(state.pose[:2], now)) is not None:
+        if not stalled and isinstance(fresh := self._finished_plan(now), np.ndarray):  # else none, or none found
             self.path = new_plan = fresh
             self.replans += 1
         due = cfg.replan_period > 0 and now - self._planned_at >= cfg.replan_period - TIME_EPS
         if due or stalled or self._planned_at == -np.inf:
             if cfg.mark_scans:
                 self._mark(self._scan[0], state.pose)
-            if self.background_replans and not stalled and self._planned_at != -np.inf:
-                self._replan_in_background(now)
+            if self.background_replans and not stalled:
+                self._plan_in_background(self.goal, now)
                 self._planned_at = now
             else:
                 self._drop_replan()  # this plan supersedes one still running
