@@ -8,8 +8,9 @@ is at its far end, so every re-plan between the two sides near the other end nee
 over the whole map at a side of 512 (k = 4; coarser windows close the door). The robot's
 odometry stays at its start (the planner's work is the same at every re-plan); a cycle every
 0.1 s of wall time, as the node's 10 Hz timer runs them (a cycle that overruns delays the next),
-a re-plan due every 1 s (the node's default). Reported per mode: the wall time of each re-plan
-taken, and of the cycles: median, 99th percentile, largest.
+a re-plan due every 1 s (the node's default). Reported per mode: how long the call that sets the
+goal holds up its caller (the node's goal callback, under the lock its tick needs), the wall time
+of each re-plan taken, and of the cycles: median, 99th percentile, largest.
 """
 
 from __future__ import annotations
@@ -55,7 +56,9 @@ def run(background: bool, cycles: int) -> dict[str, object]:
     pose = np.array([*START, np.pi / 2])
     nav.update_odometry(pose, [0.0, 0.0], 0.0)
     nav.update_scan(NO_RETURNS, 0.0)
+    t0 = time.perf_counter()
     decision = nav.set_goal(GOAL, 0.0)
+    set_goal_ms = 1e3 * (time.perf_counter() - t0)
     while decision.status == "planning":  # in the worker thread (background_replans)
         time.sleep(0.01)
         decision = nav.step(0.0).goal or decision
@@ -72,6 +75,7 @@ def run(background: bool, cycles: int) -> dict[str, object]:
     ranked = sorted(times)
     return {
         "background_replans": background,
+        "set_goal_ms": round(set_goal_ms, 2),
         "replans_taken": nav.replans,
         "replan_ms": [round(1e3 * s, 1) for s in nav.plan_seconds[1:]],
         "cycle_ms_median": round(statistics.median(times), 2),
@@ -86,11 +90,12 @@ def main() -> None:
     parser.add_argument("--json", type=Path, help="also write the results as JSON")
     args = parser.parse_args()
     results = [run(background, args.cycles) for background in (False, True)]
-    print("| re-plans | re-plan ms (each) | cycle ms: median / p99 / max | re-plans taken |\n|---|---|---|---|")
+    print("| plans | set_goal ms | re-plan ms (each) | cycle ms: median / p99 / max | re-plans taken |")
+    print("|---|---|---|---|---|")
     for r in results:
         mode = "worker thread" if r["background_replans"] else "in the cycle"
         cycle = f"{r['cycle_ms_median']} / {r['cycle_ms_p99']} / {r['cycle_ms_max']}"
-        print(f"| {mode} | {r['replan_ms']} | {cycle} | {r['replans_taken']} |")
+        print(f"| {mode} | {r['set_goal_ms']} | {r['replan_ms']} | {cycle} | {r['replans_taken']} |")
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
 
