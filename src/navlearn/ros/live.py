@@ -53,6 +53,10 @@ SCENE_TOPICS = (FOOTPRINT, CANDIDATES)
 """The foxglove.SceneUpdate (protobuf) channels."""
 LAYOUT = files("navlearn") / "data" / "foxglove" / "navlearn_layout.json"
 """The Foxglove layout of these topics (and of the bags), shipped in the package."""
+BACKLOG = 4096
+"""Messages the server queues per client that falls behind before it drops the oldest (foxglove's
+default 1024 is less than one static-scenario episode run at full speed, ~1350 messages; most
+are a few kB, the candidates' scene some tens of kB, so tens of MB at most per stalled client)."""
 GRACE_S = 0.5
 """After the first subscription, how long [s] to wait for a client's other subscriptions."""
 LINGER_S = 0.5
@@ -187,7 +191,12 @@ class LiveView:
         self._subscriptions = _Subscriptions()
         try:
             self._server = fg.start_server(
-                name="navlearn", host=host, port=port, context=self._context, server_listener=self._subscriptions
+                name="navlearn",
+                host=host,
+                port=port,
+                context=self._context,
+                server_listener=self._subscriptions,
+                message_backlog_size=BACKLOG,
             )
         except RuntimeError as exc:
             raise InputError(
