@@ -109,3 +109,31 @@ def test_bad_input():
         DWAPlanner().cycle(RobotState(np.zeros(3), np.zeros(2)), Scan(np.full(360, np.inf), ANGLES))
     with pytest.raises(InputError, match="path"):
         DWAPlanner().set_plan(np.array([[0.0, np.nan]]))
+
+
+STATE0 = RobotState(np.zeros(3), np.zeros(2))
+
+
+@pytest.mark.parametrize(
+    ("state", "scan", "message"),
+    [
+        (STATE0, Scan(np.full(360, 0.3), np.zeros(10)), r"one angle per range, got \(360,\) ranges and \(10,\) angles"),
+        (STATE0, Scan(np.full((360, 1), 0.3), np.zeros(360)), r"got \(360, 1\) ranges"),
+        (STATE0, Scan(np.full(4, 0.3), np.array([0.0, np.nan, 1.0, 2.0])), "beam angles must be finite"),
+        (STATE0, Scan(np.zeros(0), np.zeros(0)), "at least one beam"),
+        (RobotState(np.zeros(2), np.zeros(0)), Scan(np.full(4, 0.3), np.zeros(4)), r"got \(2,\) and \(0,\)"),
+    ],
+)
+def test_the_dwa_refuses_scans_and_states_its_kernels_would_misread(state, scan, message):  # type: ignore[no-untyped-def]
+    planner = DWAPlanner()
+    planner.set_plan(np.array([[0.0, 0.0], [1.0, 0.0]]))
+    with pytest.raises(InputError, match=message):
+        planner.compute(state, scan)
+
+
+def test_the_dwa_refuses_goals_and_movers_of_the_wrong_shape():
+    planner = DWAPlanner()
+    with pytest.raises(InputError, match="goal must be two finite numbers"):
+        planner.set_plan(np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([1.0, 0.0, 0.0]))
+    with pytest.raises(InputError, match=r"movers must be finite \(M, 5\) rows .* got shape \(3,\)"):
+        planner.set_movers(np.zeros(3))

@@ -337,11 +337,13 @@ def test_the_neural_global_planner_plans_the_goal(scenario, tmp_path):
 @pytest.mark.parametrize(
     ("ranges", "angles", "range_max", "needle"),
     [
-        ([], [], 3.5, "0 ranges for 0 beam angles"),
-        ([1.0, 1.0], [0.0], 3.5, "2 ranges for 1 beam angles"),
-        ([1.0, 1.0], [0.0, np.nan], 3.5, "must be finite"),
-        ([1.0], [0.0], np.inf, "must be finite"),
-        ([1.0], [0.0], 0.0, "range_max > 0"),
+        ([], [], 3.5, "at least one beam"),
+        ([1.0, 1.0], [0.0], 3.5, "got (2,) ranges and (1,) angles"),
+        ([1.0, 1.0], [0.0, np.nan], 3.5, "beam angles must be finite"),
+        ([1.0], [0.0], np.inf, "range_max must be a finite number > 0, got inf"),
+        ([1.0], [0.0], 0.0, "range_max must be a finite number > 0"),
+        ([1.0], [0.0], None, "range_max must be a finite number > 0, got None"),
+        (["a"], [0.0], 3.5, "ranges and angles must be arrays of numbers"),
     ],
 )
 def test_bad_scans_are_ignored_and_the_robot_stops(scenario, ranges, angles, range_max, needle):
@@ -354,7 +356,8 @@ def test_bad_scans_are_ignored_and_the_robot_stops(scenario, ranges, angles, ran
 
 
 @pytest.mark.parametrize(
-    ("pose", "velocity"), [((np.nan, 0.0, 0.0), (0.0, 0.0)), ((0.0, 0.0, 0.0), (np.inf, 0.0)), ((0.0, 0.0), (0.0, 0.0))]
+    ("pose", "velocity"),
+    [((np.nan, 0.0, 0.0), (0.0, 0.0)), ((0.0, 0.0, 0.0), (np.inf, 0.0)), ((0.0, 0.0), (0.0, 0.0)), ("abc", (0.0, 0.0))],
 )
 def test_bad_odometry_is_ignored_and_the_robot_stops(scenario, pose, velocity):
     nav, robot = ready(scenario)

@@ -321,7 +321,7 @@ def test_bad_messages_never_crash_the_node_and_never_move_the_robot(rospy_node, 
     nan_odom = copy.deepcopy(good_odom)
     nan_odom.pose.pose.position.x = float("nan")
     for attr, bad, warning in (
-        ("scan", empty_scan, "scan ignored: 0 ranges"),
+        ("scan", empty_scan, "scan ignored: a scan needs at least one beam"),
         ("scan", bad_scan_frame, "scan ignored: frame 'laser'"),
         ("odom", nan_odom, "odometry ignored"),
     ):

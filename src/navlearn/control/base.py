@@ -39,13 +39,26 @@ class Scan:
         a = pose[2] + self.angles[ok]
         return np.stack([pose[0] + r[ok] * np.cos(a), pose[1] + r[ok] * np.sin(a)], axis=1)
 
+    def arrays(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(ranges, angles) as float64 (B,) arrays; InputError unless there is one finite angle per
+        range, B >= 1 (the kernels that read them check no bounds)."""
+        try:
+            ranges = np.asarray(self.ranges, dtype=np.float64)
+            angles = np.asarray(self.angles, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError("a scan's ranges and angles must be arrays of numbers") from None
+        if ranges.shape != angles.shape or ranges.ndim != 1:
+            raise InputError(f"a scan needs one angle per range, got {ranges.shape} ranges and {angles.shape} angles")
+        if ranges.size == 0:
+            raise InputError("a scan needs at least one beam, got none")
+        if not np.isfinite(angles).all():
+            raise InputError("a scan's beam angles must be finite")
+        return ranges, angles
+
     def frontal_min(self, half_angle: float = np.pi / 6) -> float:
         """Minimum finite positive range [m] within +-half_angle [rad] of the heading (range_max
         if none)."""
-        ranges = np.asarray(self.ranges, dtype=np.float64)
-        angles = np.asarray(self.angles, dtype=np.float64)
-        if ranges.shape != angles.shape or ranges.ndim != 1:
-            raise InputError(f"a scan needs one angle per range, got {ranges.shape} ranges and {angles.shape} angles")
+        ranges, angles = self.arrays()
         return float(_frontal_min(ranges, angles, float(self.range_max), float(half_angle)))
 
 

@@ -52,11 +52,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from navlearn.config import check_range
+from navlearn.config import check_range, fits
 from navlearn.control.base import Command, LocalPlanner, MoverAware, RobotState, Scan
 from navlearn.control.dwa import DWACycle
 from navlearn.control.kinematics import RobotProfile
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, InputError
 from navlearn.maps import OCCUPIED, Costmap, CostmapConfig, GridMap
 from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION, GrowingCostmap
 from navlearn.navigation.tracking import LidarTracker, TrackerConfig, track_rows
@@ -257,6 +257,8 @@ class Navigator:
         self._growing: GrowingCostmap | None = None
         """That costmap, updated near the cells marked (once built; not with `clear_scans`)."""
         self._pending: NDArray[np.float64] | None = None
+        self._news: GoalDecision | None = None
+        """A decision on the goal made outside a cycle (a new map ruled it out), for the next cycle's Step."""
         self._odom: tuple[NDArray[np.float64], NDArray[np.float64], float] | None = None
         self._scan: tuple[Scan, float] | None = None
         self._planned_at = 0.0
@@ -266,7 +268,9 @@ class Navigator:
 
     def set_map(self, grid: GridMap) -> None:
         """A new map: its costmap for goal checks and planning; forgets the returns seen (the
-        active goal, if any, is re-planned next cycle)."""
+        active goal, if any, is checked on it and re-planned next cycle, or rejected then)."""
+        if not isinstance(grid, GridMap):
+            raise InputError(f"set_map needs a GridMap, got {type(grid).__name__}")
         self.grid = grid
         if self._replan is not None and self._replan.first:  # checked and planned again on the new map
             self._pending = self._replan.goal
@@ -280,6 +284,9 @@ class Navigator:
         if self.config.movers == "lidar":
             self._tracker = LidarTracker(grid, self.config.tracker)
             self.movers = np.zeros((0, 5))
+        if self.goal is not None and (problem := self.goal_problem(self.goal)):
+            self.drop_goal()
+            self._news = GoalDecision("rejected", f"on the new map, {problem}")
 
     def _costmap(self, grid: GridMap) -> Costmap:
         cfg = self.config.costmap
@@ -289,11 +296,12 @@ class Navigator:
         """The robot's pose (x [m], y [m], theta [rad]) and velocity (v [m/s], w [rad/s]) at `now`
         [s]. Odometry that is not finite is ignored (the last good one goes stale and the robot
         stops); returns why, or "" when it was taken."""
-        p = np.asarray(pose, dtype=np.float64).reshape(-1)
-        v = np.asarray(velocity, dtype=np.float64).reshape(-1)
-        if p.shape != (3,) or v.shape != (2,) or not (np.isfinite(p).all() and np.isfinite(v).all()):
-            return f"odometry ignored: pose {p.tolist()} and velocity {v.tolist()} must be 3 and 2 finite numbers"
-        self._odom = (p, v, now)
+        p, v = _numbers(pose), _numbers(velocity)
+        if p is None or v is None or p.shape != (3,) or v.shape != (2,):
+            return f"odometry ignored: pose {pose!r:.60} and velocity {velocity!r:.60} must be 3 and 2 finite numbers"
+        if not _is_time(now):
+            return f"odometry ignored: its time must be a finite number [s], got {now!r:.30}"
+        self._odom = (p, v, float(now))
         return ""
 
     def update_scan(self, scan: Scan, now: float) -> str:
@@ -301,12 +309,17 @@ class Navigator:
         with no beams, with ranges and angles of different lengths, or with non-finite angles or
         range_max is ignored (the last good one goes stale and the robot stops); returns why, or ""
         when it was taken."""
-        ranges, angles = np.asarray(scan.ranges), np.asarray(scan.angles)
-        if ranges.ndim != 1 or ranges.size == 0 or ranges.shape != angles.shape:
-            return f"scan ignored: {ranges.size} ranges for {angles.size} beam angles (need the same, at least one)"
-        if not (np.isfinite(angles).all() and np.isfinite(scan.range_max) and scan.range_max > 0):
-            return "scan ignored: its beam angles and range_max must be finite (range_max > 0)"
-        self._scan = (scan, now)
+        if not isinstance(scan, Scan):
+            return f"scan ignored: expected a Scan, got {type(scan).__name__}"
+        try:
+            scan.arrays()
+        except InputError as exc:
+            return f"scan ignored: {exc}"
+        if not (fits(float, scan.range_max) and np.isfinite(scan.range_max) and scan.range_max > 0):
+            return f"scan ignored: its range_max must be a finite number > 0, got {scan.range_max!r:.30}"
+        if not _is_time(now):
+            return f"scan ignored: its time must be a finite number [s], got {now!r:.30}"
+        self._scan = (scan, float(now))
         if self._tracker is not None and self._odom is not None:
             self.movers = track_rows(self._tracker.update(self._odom[0], scan, now))
         return ""
@@ -314,9 +327,12 @@ class Navigator:
     def update_movers(self, movers: ArrayLike) -> str:
         """The moving obstacles (M, 5) [x, y, vx, vy, radius] (m, m/s) now, from the driver (movers
         "oracle"); rows that are not finite are ignored; returns why, or "" when they were taken."""
-        rows = np.asarray(movers, dtype=np.float64).reshape(-1, 5)
-        if not np.isfinite(rows).all():
-            return "movers ignored: every value must be finite"
+        rows = _numbers(movers)
+        if rows is None or rows.size % 5:
+            return f"movers ignored: need rows of 5 finite numbers [x, y, vx, vy, radius], got {movers!r:.60}"
+        rows = rows.reshape(-1, 5)
+        if (rows[:, 4] < 0).any():
+            return "movers ignored: a radius must be >= 0"
         self.movers = rows
         return ""
 
@@ -331,9 +347,9 @@ class Navigator:
         """A new goal (x [m], y [m]) in the map frame: plan to it (with `background_replans`, in
         the worker thread: "planning"), or say why not. The previous goal is dropped either way."""
         self.drop_goal()
-        goal = np.asarray(goal_xy, dtype=np.float64).reshape(-1)
-        if goal.shape != (2,) or not np.isfinite(goal).all():
-            return GoalDecision("rejected", f"goal must be two finite numbers, got {goal.tolist()}")
+        goal = _numbers(goal_xy)
+        if goal is None or goal.shape != (2,):
+            return GoalDecision("rejected", f"goal must be two finite numbers, got {goal_xy!r:.60}")
         if self.costmap is None or self._odom is None:
             self._pending = goal
             missing = "map" if self.costmap is None else "odometry"
@@ -433,10 +449,11 @@ class Navigator:
         cfg = self.config
         if cfg.progress_timeout <= 0:
             return False
-        if self._progress is None or np.hypot(*(position - self._progress[0])) >= cfg.progress_radius:
+        last = self._progress  # restarted when the robot moved, or when time went back
+        if last is None or np.hypot(*(position - last[0])) >= cfg.progress_radius or now < last[1]:
             self._progress = (position.copy(), now)
             return False
-        if now - self._progress[1] < cfg.progress_timeout - TIME_EPS:
+        if now - last[1] < cfg.progress_timeout - TIME_EPS:
             return False
         self._progress = (position.copy(), now)
         return True
@@ -601,7 +618,9 @@ class Navigator:
     def begin(self, now: float) -> Situation | Step:
         """Steps 1-4 of a cycle at `now` [s]: a `Step` when the cycle ends early, else the
         `Situation` to choose a command in."""
-        decision = None
+        if not _is_time(now):
+            raise InputError(f"a cycle's time must be a finite number [s], got {now!r:.30}")
+        decision, self._news = self._news, None
         if self._pending is not None and self.costmap is not None and self._odom is not None:
             decision = self.set_goal(self._pending, now)
         if (job := self._replan) is not None and job.first:
@@ -629,7 +648,8 @@ class Navigator:
         if not stalled and isinstance(fresh := self._finished_plan(now), np.ndarray):  # else none, or none found
             self.path = new_plan = fresh
             self.replans += 1
-        due = cfg.replan_period > 0 and now - self._planned_at >= cfg.replan_period - TIME_EPS
+        since = now - self._planned_at  # < 0: time went back
+        due = cfg.replan_period > 0 and not 0 <= since < cfg.replan_period - TIME_EPS
         if due or stalled or self._planned_at == -np.inf:
             if cfg.mark_scans:
                 self._mark(self._scan[0], state.pose)
@@ -666,3 +686,17 @@ class Navigator:
         if isinstance(situation, Step):
             return situation
         return self.finish(situation, self.local.compute(situation.state, situation.scan))
+
+
+def _numbers(value: ArrayLike) -> NDArray[np.float64] | None:
+    """`value` as a flat float64 array of finite numbers, or None if it is not one."""
+    try:
+        array = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        return None
+    return array if np.isfinite(array).all() else None
+
+
+def _is_time(now: object) -> bool:
+    """Whether `now` is a finite number (a time [s])."""
+    return fits(float, now) and bool(np.isfinite(now))  # type: ignore[call-overload]

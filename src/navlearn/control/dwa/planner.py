@@ -236,17 +236,19 @@ class DWAPlanner:
         p = np.asarray(path, dtype=np.float64)
         if p.ndim != 2 or p.shape[1] != 2 or len(p) == 0 or not np.isfinite(p).all():
             raise InputError(f"path must be a finite (N, 2) array with N >= 1, got shape {p.shape}")
-        self.path = p
-        self.goal = np.asarray(goal_xy if goal_xy is not None else p[-1], dtype=np.float64)
+        goal = np.asarray(goal_xy if goal_xy is not None else p[-1], dtype=np.float64)
+        if goal.shape != (2,) or not np.isfinite(goal).all():
+            raise InputError(f"goal must be two finite numbers (x, y) [m], got {goal.tolist()}")
+        self.path, self.goal = p, goal
         self._arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
         self._closest = 0
 
     def set_movers(self, movers: NDArray[np.float64]) -> None:
         """The moving obstacles (M, 5) [x, y, vx, vy, radius] (m, m/s) seen now (a tracker's
         estimate or a simulator's truth), for the critics of the cycles that follow."""
-        m = np.asarray(movers, dtype=np.float64).reshape(-1, 5)
-        if not np.isfinite(m).all() or (m[:, 4] < 0).any():
-            raise InputError("movers must be finite (M, 5) rows [x, y, vx, vy, radius >= 0]")
+        m = np.asarray(movers, dtype=np.float64)
+        if m.ndim != 2 or m.shape[1] != 5 or not np.isfinite(m).all() or (m[:, 4] < 0).any():
+            raise InputError(f"movers must be finite (M, 5) rows [x, y, vx, vy, radius >= 0], got shape {m.shape}")
         self.movers = np.ascontiguousarray(m)
 
     def remaining_distance(self, xy: NDArray[np.float64]) -> float:
@@ -273,12 +275,16 @@ class DWAPlanner:
         """The cycle kernel's arguments for this state and scan (advances the tracked path index)."""
         if len(self.path) == 0:
             raise InputError("DWAPlanner has no plan: call set_plan(path) first")
-        pose = np.where(np.isfinite(state.pose), state.pose, 0.0)
-        velocity = np.where(np.isfinite(state.velocity), state.velocity, 0.0)
+        pose, velocity = np.asarray(state.pose, dtype=np.float64), np.asarray(state.velocity, dtype=np.float64)
+        if pose.shape != (3,) or velocity.shape != (2,):
+            raise InputError(f"a robot state is a pose (3,) and a velocity (2,), got {pose.shape} and {velocity.shape}")
+        pose = np.where(np.isfinite(pose), pose, 0.0)
+        velocity = np.where(np.isfinite(velocity), velocity, 0.0)
+        ranges, angles = scan.arrays()
         target, window = self._track(pose[:2])
         cfg = self.config
         return (
-            pose, velocity, np.asarray(scan.ranges, dtype=np.float64), np.asarray(scan.angles, dtype=np.float64),
+            pose, velocity, ranges, angles,
             self._limits, self.times, cfg.n_v, cfg.n_w, cfg.clearance_cap + self.profile.radius, cfg.safety_margin,
             self._weights, self._params, target, np.ascontiguousarray(window), self.movers,
         )  # fmt: skip

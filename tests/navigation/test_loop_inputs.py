@@ -1,0 +1,106 @@
+"""What the navigation loop does with inputs a driver gets wrong: a clock that is not finite or
+goes back, a map that rules out the goal, movers, goals and scans that are not numbers. Each is
+refused with its reason, and the loop stops the robot rather than driving on stale data."""
+
+import numpy as np
+import pytest
+
+from navlearn.control.base import Scan
+from navlearn.control.dwa import DWAPlanner
+from navlearn.control.kinematics import TURTLEBOT3_BURGER
+from navlearn.errors import InputError
+from navlearn.maps import GridMap
+from navlearn.navigation import Navigator, NavigatorConfig
+from navlearn.planning import AStarPlanner
+
+NO_RETURNS = Scan(np.full(8, np.inf), np.linspace(-np.pi, np.pi, 8, endpoint=False))
+
+
+class CountingAStar(AStarPlanner):
+    """A* that counts its queries."""
+
+    queries = 0
+
+    def plan(self, costmap, start_xy, goal_xy):  # type: ignore[no-untyped-def]
+        self.queries += 1
+        return super().plan(costmap, start_xy, goal_xy)
+
+
+def _navigator(occupied: np.ndarray | None = None) -> Navigator:
+    """A Burger at (1, 1.5) m on a 5 x 3 m map, its goal (4, 1.5) m planned at t = 0."""
+    nav = Navigator(CountingAStar(), DWAPlanner(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER, NavigatorConfig())
+    nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool) if occupied is None else occupied, 0.05))
+    _sense(nav, 0.0)
+    assert nav.set_goal((4.0, 1.5), 0.0).status == "accepted"
+    return nav
+
+
+def _sense(nav: Navigator, now: float) -> None:
+    assert nav.update_odometry([1.0, 1.5, 0.0], [0.0, 0.0], now) == ""
+    assert nav.update_scan(NO_RETURNS, now) == ""
+
+
+def test_a_time_that_is_no_finite_number_is_refused():
+    nav = _navigator()
+    for now in (float("nan"), float("inf"), "0.1", None):
+        assert "its time must be a finite number [s]" in nav.update_odometry([1.0, 1.5, 0.0], [0.0, 0.0], now)  # type: ignore[arg-type]
+        assert "its time must be a finite number [s]" in nav.update_scan(NO_RETURNS, now)  # type: ignore[arg-type]
+        with pytest.raises(InputError, match="a cycle's time must be a finite number"):
+            nav.step(now)  # type: ignore[arg-type]
+    assert nav.step(10.0).reason == "stale_odom"  # the last good odometry is from t = 0
+
+
+def test_a_clock_that_goes_back_re_plans_at_once_and_then_by_the_period():
+    nav = _navigator()
+    planner = nav.global_planner
+    assert isinstance(planner, CountingAStar)
+    _sense(nav, 100.0)
+    nav.step(100.0)  # a re-plan at t = 100 s
+    asked = planner.queries
+    for now in (0.1, 0.5, 1.2):  # the clock restarted (a simulator's /clock, a bag played again)
+        _sense(nav, now)
+        nav.step(now)
+    assert planner.queries == asked + 2  # at 0.1 (time went back) and at 1.2 (a period later)
+
+
+def test_a_new_map_that_rules_out_the_goal_rejects_it_at_the_next_cycle():
+    nav = _navigator()
+    blocked = np.zeros((60, 100), bool)
+    blocked[20:40, 70:90] = True  # over the goal
+    nav.set_map(GridMap.from_occupancy(blocked, 0.05))
+    _sense(nav, 0.1)
+    step = nav.step(0.1)
+    assert step.goal is not None and step.goal.status == "rejected" and step.reason == "idle"
+    assert step.goal.reason.startswith("on the new map, goal (4.00, 1.50) lies in a wall")
+    assert nav.goal is None and nav.step(0.2).goal is None  # reported once
+    nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05))
+    assert nav.set_goal((4.0, 1.5), 0.3).status == "accepted"
+    nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05))  # still fine: kept, re-planned
+    _sense(nav, 0.4)
+    assert nav.step(0.4).new_plan is not None and nav.goal is not None
+
+
+@pytest.mark.parametrize(
+    ("movers", "needle"),
+    [
+        ([[1.0, 1.0, 0.0, 0.0, -0.3]], "a radius must be >= 0"),
+        ([0.0, 0.0, 0.0], "need rows of 5 finite numbers"),
+        ("abc", "need rows of 5 finite numbers"),
+        ([[1.0, np.nan, 0.0, 0.0, 0.3]], "need rows of 5 finite numbers"),
+    ],
+)
+def test_bad_movers_are_ignored_and_the_loop_goes_on(movers, needle):  # type: ignore[no-untyped-def]
+    nav = _navigator()
+    assert needle in nav.update_movers(movers)
+    _sense(nav, 0.1)
+    assert nav.step(0.1).reason == "drive" and nav.movers.shape == (0, 5)
+
+
+def test_goals_scans_and_maps_that_are_not_numbers_are_refused():
+    nav = _navigator()
+    for goal in ("ab", {"x": 1}, (1.0, 2.0, 3.0), None):
+        decision = nav.set_goal(goal, 0.1)  # type: ignore[arg-type]
+        assert decision.status == "rejected" and decision.reason.startswith("goal must be two finite numbers")
+    assert nav.update_scan(np.zeros(8), 0.1) == "scan ignored: expected a Scan, got ndarray"  # type: ignore[arg-type]
+    with pytest.raises(InputError, match="set_map needs a GridMap, got ndarray"):
+        nav.set_map(np.zeros((10, 10)))  # type: ignore[arg-type]
