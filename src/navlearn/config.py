@@ -150,7 +150,7 @@ def read_yaml(path: str | Path, error: type[NavlearnError] = ConfigError) -> Any
     """The YAML document in `path` (safe_load); `error` in one line naming the file, and the line
     and column of a syntax error."""
     try:
-        return yaml.safe_load(Path(path).read_text())
+        document = yaml.safe_load(Path(path).read_text())
     except FileNotFoundError:
         raise error(f"{path}: no such file") from None
     except UnicodeDecodeError:
@@ -164,6 +164,28 @@ def read_yaml(path: str | Path, error: type[NavlearnError] = ConfigError) -> Any
     except (yaml.YAMLError, ValueError, RecursionError) as exc:
         detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise error(f"{path}: not valid YAML ({detail})") from None
+    if _expanded_size(document) > MAX_YAML_VALUES:
+        raise error(f"{path}: expands to over {MAX_YAML_VALUES} values (aliases repeating aliases?)")
+    return document
+
+
+MAX_YAML_VALUES = 1_000_000
+"""Most values a YAML file may expand to, each alias counted at each use (a 700-byte file of
+nested aliases expands to 10^9: "billion laughs")."""
+
+
+def _expanded_size(document: Any) -> int:
+    """Values in `document` with every shared node counted at each reference, up to just past
+    MAX_YAML_VALUES (no recursion: nesting is unbounded)."""
+    count, stack = 0, [document]
+    while stack and count <= MAX_YAML_VALUES:
+        value = stack.pop()
+        count += 1
+        if isinstance(value, dict):
+            stack.extend(value.values())
+        elif isinstance(value, list):
+            stack.extend(value)
+    return count
 
 
 def load_yaml(cls: type[T], path: str | Path) -> T:

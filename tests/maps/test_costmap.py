@@ -79,3 +79,14 @@ def test_a_growing_costmap_is_the_costmap_of_the_grown_map():
             assert np.array_equal(growing.costmap().data, expected.data)
     growing.add(np.zeros(0, np.int64), np.zeros(0, np.int64))  # nothing added: no change
     assert np.array_equal(growing.costmap().data, expected.data)
+
+
+def test_a_growing_costmap_with_an_inflation_wider_than_the_map_stays_map_sized_and_exact():
+    data = np.zeros((20, 30), np.int8)
+    data[5, 5] = 100
+    growing = GrowingCostmap(GridMap(data, 0.05), 0.105, 1000.0, 3.0)  # its stamp was 40003^2 cells
+    assert growing.stamp.shape == (61, 61)
+    growing.add(np.array([15, 0]), np.array([25, 29]))
+    grown = data.copy()
+    grown[[15, 0], [25, 29]] = 100
+    assert np.array_equal(growing.costmap().data, Costmap.from_grid(GridMap(grown, 0.05), 0.105, 1000.0, 3.0).data)

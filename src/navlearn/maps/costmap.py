@@ -182,6 +182,7 @@ class GrowingCostmap:
         self.layer = inflation_layer(self.static == LETHAL, grid.resolution, *radii)
         reach = max(robot_radius, inflation_radius)  # inscribed cells reach the robot radius even past the inflation
         half = int(np.ceil(reach / grid.resolution)) + 1  # cells a lethal cell's layer can reach, and one
+        half = min(half, max(grid.shape))  # no farther than across the map (a 1000 m inflation: 1.5 GiB)
         single = np.zeros((2 * half + 1, 2 * half + 1), bool)
         single[half, half] = True
         self.stamp = inflation_layer(single, grid.resolution, *radii)

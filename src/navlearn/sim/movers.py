@@ -32,6 +32,10 @@ from navlearn.errors import ConfigError
 from navlearn.maps.grid import GridSpec
 from navlearn.sim import _kernels, _social_force
 
+MIN_SOCIAL_STEP = 0.001
+"""Shortest social-force integration step [s]: 100 steps per 0.1 s control period (the default
+0.025 s takes 4); the cost grows with 1 / step (at 1e-9 s one period never ended)."""
+
 
 @dataclass(frozen=True)
 class SocialForceConfig:
@@ -63,7 +67,7 @@ class SocialForceConfig:
     max_speed_factor: float = 1.3
     """Speed cap as a multiple of the desired speed [-] (Helbing & Molnar 1995: v_max = 1.3 v0)."""
     step: float = 0.025
-    """Integration step [s]; the control period is split into steps no longer than this."""
+    """Integration step [s], 0.001..1; the control period is split into steps no longer than this."""
     waypoint_radius: float = 0.3
     """Distance to a waypoint at which a pedestrian heads for the next one [m]."""
     react_to_robot: bool = True
@@ -74,8 +78,9 @@ class SocialForceConfig:
 
     def __post_init__(self) -> None:
         check_finite("SocialForceConfig", self)
-        for name in ("tau", "gamma", "wall_range", "step", "waypoint_radius", "max_speed_factor"):
+        for name in ("tau", "gamma", "wall_range", "waypoint_radius", "max_speed_factor"):
             check_range("SocialForceConfig", name, getattr(self, name), 0.0, low_open=True)
+        check_range("SocialForceConfig", "step", self.step, MIN_SOCIAL_STEP, 1.0)
         for name in ("interaction_strength", "lambda_velocity", "n", "n_prime", "wall_strength"):
             check_range("SocialForceConfig", name, getattr(self, name), 0.0)
         for name in ("group_coherence", "group_repulsion", "group_distance"):

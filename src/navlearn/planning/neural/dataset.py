@@ -425,6 +425,7 @@ def load_split(folder: str | Path, split: str) -> ExpertSplit:
                 parts.append({k: data[k] for k in data.files})
         except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
             raise InputError(f"{path}: not a readable .npz archive ({type(exc).__name__}); regenerate it") from None
+        _check_offsets(parts[-1], path)
     if not parts:
         raise NavlearnError(f"{folder}: no {split} shards")
     try:
@@ -441,17 +442,33 @@ def load_split(folder: str | Path, split: str) -> ExpertSplit:
     return ExpertSplit(arrays, np.array(samples, np.int64).reshape(-1, 3))
 
 
+_OFFSETS = (
+    ("path_offsets", "path_cells"),
+    ("rec_episode_offsets", "rec_cells"),
+    ("rec_path_offsets", "rec_path_cells"),
+)
+"""Each offsets array of a shard and the array it indexes (row i spans offsets[i]:offsets[i + 1])."""
+
+
+def _check_offsets(part: dict[str, NDArray[Any]], path: Path) -> None:
+    """InputError unless each offsets array of a shard runs from 0 up to the length of the array it
+    indexes, never down (a crafted one would make `load_split` list 10^10 samples)."""
+    for key, base_key in _OFFSETS:
+        offsets, base = part.get(key), part.get(base_key)
+        if offsets is None or base is None:
+            raise InputError(f"{path}: no {key} or {base_key}; not a navlearn expert dataset shard")
+        ok = offsets.ndim == 1 and len(offsets) >= 1 and offsets.dtype.kind in "iu"
+        if not (ok and offsets[0] == 0 and offsets[-1] == len(base) and (np.diff(offsets) >= 0).all()):
+            raise InputError(f"{path}: {key} must rise from 0 to the {len(base)} rows of {base_key}; regenerate it")
+
+
 def _concat(parts: list[dict[str, NDArray[Any]]]) -> dict[str, NDArray[Any]]:
     """Shards -> one set of arrays, offsets shifted."""
     out: dict[str, NDArray[Any]] = {}
     plain = ("family", "map_seed", "start", "goal", "window", "coarse", "path_cells", "rec_cells", "rec_path_cells")
     for key in plain:
         out[key] = np.concatenate([p[key] for p in parts])
-    for key, base_key in (
-        ("path_offsets", "path_cells"),
-        ("rec_episode_offsets", "rec_cells"),
-        ("rec_path_offsets", "rec_path_cells"),
-    ):
+    for key, base_key in _OFFSETS:
         shifted, total = [np.zeros(1, np.int64)], 0
         for p in parts:
             shifted.append(p[key][1:] + total)
