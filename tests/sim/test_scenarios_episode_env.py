@@ -1,3 +1,4 @@
+import re
 from pathlib import Path
 
 import gymnasium as gym
@@ -159,6 +160,38 @@ def test_env_refuses_actions_outside_its_space(action):  # type: ignore[no-untyp
     with pytest.raises(InputError, match=r"action must be an integer candidate index in \[0, 63\)"):
         env.step(action)
     env.step(np.int64(31))  # a valid action still runs after a refused one
+
+
+def test_env_refuses_a_step_before_reset_and_after_the_episode_ended():  # type: ignore[no-untyped-def]
+    env = DWASelectEnv(scenario="static")
+    with pytest.raises(InputError, match=r"step before reset\(\)"):
+        env.step(np.int64(31))
+    env.reset(seed=0)
+    env.sim.robot.max_steps = 2  # type: ignore[union-attr]  # a timeout at the second step
+    assert env.step(np.int64(31))[3] is False
+    assert env.step(np.int64(31))[3] is True
+    with pytest.raises(InputError, match=r"the episode has ended \(timeout\): call reset\(\) before step\(\)"):
+        env.step(np.int64(31))  # it paid the terminal reward again before
+    env.reset(seed=1)
+    env.step(np.int64(31))
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"n_obstacles": -1}, "n_obstacles must be >= 0"),
+        ({"n_obstacles": 2.5}, "n_obstacles must be an integer"),
+        ({"scenario": 5}, "scenario must be str or Scenario or None, got 5"),
+        ({"dwa": {"n_v": 3}}, "dwa must be DWAConfig or None"),
+        ({"reward": {"goal": 1}}, "reward must be RewardConfig or None"),
+        ({"realism": 3}, "realism must be str or RealismConfig or None"),
+        ({"scenario_seeds": 5}, "scenario_seeds must be integers"),
+        ({"scenario_seeds": (0.5, 3.7)}, "scenario_seeds must be integers"),
+    ],
+)
+def test_env_refuses_settings_of_the_wrong_kind(kwargs, message):  # type: ignore[no-untyped-def]
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        DWASelectEnv(**kwargs)
 
 
 def test_env_takes_any_registered_global_planner():  # type: ignore[no-untyped-def]

@@ -31,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from navlearn.config import check_range
+from navlearn.config import check_range, fits
 from navlearn.control.base import Command
 from navlearn.control.dwa import DWAConfig, DWACycle, DWAPlanner
 from navlearn.control.kinematics import robot_profile
@@ -113,9 +113,23 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         movers: str = "off",
         robots: tuple[str, ...] = ("turtlebot3_burger",),
     ) -> None:
-        if not 0 <= scenario_seeds[0] < scenario_seeds[1] <= 2**31:
-            raise ConfigError(f"scenario_seeds must be 0 <= low < high <= 2**31, got {scenario_seeds}")
+        seeds_ok = isinstance(scenario_seeds, (tuple, list)) and len(scenario_seeds) == 2
+        if not (
+            seeds_ok
+            and all(fits(int, n) for n in scenario_seeds)
+            and 0 <= scenario_seeds[0] < scenario_seeds[1] <= 2**31
+        ):
+            raise ConfigError(f"scenario_seeds must be integers 0 <= low < high <= 2**31, got {scenario_seeds!r}")
         self.scenario_seeds = (int(scenario_seeds[0]), int(scenario_seeds[1]))
+        for name, value, kind in (
+            ("scenario", scenario, (str, Scenario)),
+            ("reward", reward, RewardConfig),
+            ("dwa", dwa, DWAConfig),
+            ("realism", realism, (str, RealismConfig)),
+        ):
+            if value is not None and not isinstance(value, kind):
+                raise ConfigError(f"DWASelectEnv {name} must be {_names(kind)} or None, got {value!r:.60}")
+        check_range("DWASelectEnv", "n_obstacles", n_obstacles, 0, integer=True)
         self.fixed = load_scenario(scenario) if isinstance(scenario, str) else scenario
         if any(f not in FAMILIES for f in families) or not families:
             raise ConfigError(f"families must be a non-empty subset of {FAMILIES}, got {families}")
@@ -145,6 +159,8 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         self.cycle: DWACycle | None = None
         self.begun: Situation | Step | None = None
         """What the navigation loop made of this cycle: a situation to choose in, or its own step."""
+        self.ended = ""
+        """How the current episode ended ("" while it runs): step() then needs a reset()."""
 
     def _observe(self) -> np.ndarray:
         """Sense, run the navigation loop's checks and re-planning, and evaluate the DWA's
@@ -190,11 +206,15 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
                 raise ConfigError(f"scenario {scenario.name!r}: {self.sim.no_path_reason}")
         assert self.sim is not None
         obs = self._observe()
+        self.ended = ""
         self._remaining = self.planner.remaining_distance(self.sim.robot.pose[:2])
         return obs, {"scenario": scenario.name, "valid": self.cycle.valid.copy()}  # type: ignore[union-attr]
 
     def step(self, action: np.int64) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        assert self.sim is not None and self.cycle is not None and self.begun is not None, "call reset() first"
+        if self.sim is None or self.cycle is None or self.begun is None:
+            raise InputError("DWASelectEnv.step before reset(): call reset() first")
+        if self.ended:
+            raise InputError(f"the episode has ended ({self.ended}): call reset() before step()")
         if isinstance(action, (bool, np.bool_)) or not self.action_space.contains(action):
             raise InputError(
                 f"action must be an integer candidate index in [0, {self.planner.config.n_candidates}), got {action!r}"
@@ -238,7 +258,13 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
                 truncated = True
                 info["outcome"] = "timeout"
         info["valid"] = self.cycle.valid.copy()
+        self.ended = info["outcome"] or ""
         return obs, float(reward), terminated, truncated, info
+
+
+def _names(kind: type | tuple[type, ...]) -> str:
+    """'str or Scenario' for (str, Scenario)."""
+    return " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
 
 
 def make_vector_env(n: int, **kwargs: Any) -> gym.vector.SyncVectorEnv:
