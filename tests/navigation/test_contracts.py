@@ -8,6 +8,7 @@ import pytest
 
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.control.learned.selector import shipped_model_path
+from navlearn.errors import InputError
 from navlearn.maps import Costmap, resolve_map
 from navlearn.maps.costmap import INSCRIBED
 from navlearn.navigation import Navigator, NavigatorConfig
@@ -49,6 +50,8 @@ def test_global_planners_return_plan_results_and_never_cross_a_wall(
     assert planner.plan(costmap, (0.0, 0.0), (1.9, 0.6)).status is PlanStatus.START_OCCUPIED  # the centre pillar
     assert planner.plan(costmap, (-2.0, -0.5), (0.0, 0.0)).status is PlanStatus.GOAL_OCCUPIED
     assert planner.plan(costmap, (-2.0, -0.5), (99.0, 0.0)).status is PlanStatus.OUT_OF_BOUNDS
+    with pytest.raises(InputError, match=r"start must be one point \(x, y\), got shape \(2, 2\)"):
+        planner.plan(costmap, [(-2.0, -0.5), (-1.9, -0.5)], (1.9, 0.6))  # its second row was taken as the goal
 
 
 @pytest.mark.parametrize("name", LOCAL_PLANNERS.names())

@@ -42,6 +42,14 @@ def as_points(xy: ArrayLike, name: str = "point") -> NDArray[np.float64]:
     return arr
 
 
+def as_point(xy: ArrayLike, name: str = "point") -> NDArray[np.float64]:
+    """`as_points` of exactly one point (x, y) [m], as a (1, 2) array (a start, a goal)."""
+    arr = as_points(xy, name)
+    if arr.shape != (1, 2):
+        raise InputError(f"{name} must be one point (x, y), got shape {np.shape(xy)}")
+    return arr
+
+
 @dataclass(frozen=True)
 class GridSpec:
     """Geometry of a 2D grid: shape (rows, cols), resolution [m/cell], origin (x [m], y [m], yaw [rad])."""

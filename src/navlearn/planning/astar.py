@@ -26,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 from navlearn.config import check_range
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps.costmap import INSCRIBED, LETHAL, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap, costs_of
-from navlearn.maps.grid import GridMap, as_points
+from navlearn.maps.grid import GridMap, as_point
 from navlearn.planning import _kernels
 from navlearn.planning.base import PlanResult, PlanStatus
 
@@ -119,7 +119,7 @@ class AStarPlanner:
         """Plan between world points [m]; the path runs through cell centres."""
         t0 = time.perf_counter()
         cells, inside = costmap.spec.world_to_cell(
-            np.vstack([as_points(start_xy, "start"), as_points(goal_xy, "goal")])
+            np.vstack([as_point(start_xy, "start"), as_point(goal_xy, "goal")])
         )
         if not inside.all():
             which = "start" if not inside[0] else "goal"

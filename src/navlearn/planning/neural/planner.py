@@ -64,7 +64,7 @@ from scipy import ndimage
 from navlearn.errors import ConfigError
 from navlearn.maps import Costmap, GridMap
 from navlearn.maps.costmap import costs_of
-from navlearn.maps.grid import as_points
+from navlearn.maps.grid import as_point
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
 from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, check_window_side
@@ -532,7 +532,7 @@ class NeuralPlanner:
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]."""
         cells, inside = costmap.spec.world_to_cell(
-            np.vstack([as_points(start_xy, "start"), as_points(goal_xy, "goal")])
+            np.vstack([as_point(start_xy, "start"), as_point(goal_xy, "goal")])
         )
         if not inside.all():
             return PlanResult(PlanStatus.OUT_OF_BOUNDS, message="start or goal lies outside the map")
