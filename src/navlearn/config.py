@@ -58,6 +58,22 @@ def check_finite(owner: str, config: Any) -> None:
                 check_range(owner, f.name, v)
 
 
+def check_kinds(owner: str, config: Any) -> None:
+    """ConfigError unless every int field of a config dataclass holds an integer and every bool
+    field true or false (`fits`), as `from_dict` checks YAML: for configs built in Python (a
+    count of 2.5 failed deep in a numba kernel, or was rounded)."""
+    cls = type(config)
+    if cls not in _HINTS:
+        _HINTS[cls] = typing.get_type_hints(cls)
+    for name, hint in _HINTS[cls].items():
+        if hint in (int, bool):
+            _check_kind(f"{owner}.{name}", hint, getattr(config, name))
+
+
+_HINTS: dict[type, dict[str, Any]] = {}
+"""Config dataclasses' field types, resolved once each (`check_kinds`)."""
+
+
 def from_dict(cls: type[T], values: dict[str, Any]) -> T:
     """Build a config dataclass from a mapping, rejecting unknown keys by name; a field that is
     itself a config dataclass is built from its own mapping (recursively), and a list where the

@@ -3,6 +3,7 @@ and the CLI turns them into one line, exit 2 (a hang and a false "no path" befor
 
 import dataclasses
 import math
+import typing
 from pathlib import Path
 
 import pytest
@@ -13,9 +14,11 @@ from navlearn.control.kinematics import RobotProfile
 from navlearn.control.learned.model import SelectorConfig
 from navlearn.errors import ConfigError
 from navlearn.maps.generate import MapGenConfig
+from navlearn.navigation.tracking import TrackerConfig
 from navlearn.planning import AStarConfig
 from navlearn.planning.neural.dataset import DatasetConfig
 from navlearn.planning.neural.encoding import EncodingConfig
+from navlearn.planning.neural.model import ModelConfig
 from navlearn.ros.config import NodeConfig
 from navlearn.sim.env import RewardConfig
 from navlearn.sim.lidar import LidarConfig
@@ -67,6 +70,23 @@ def test_every_config_float_field_refuses_non_finite_values(cls: type, name: str
     with pytest.raises(ConfigError, match=rf"{name} must be (finite|a number|<|>|<=|>=)") as info:
         cls(**{name: value})
     assert "\n" not in str(info.value)
+
+
+def _count_fields() -> list[tuple[type, str, object]]:
+    cases = []
+    for cls in [*CONFIGS, ModelConfig, TrackerConfig]:
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            if hints[f.name] is int:
+                default = getattr(cls(), f.name)
+                cases += [(cls, f.name, default - 0.5 if default >= 1 else default + 0.5), (cls, f.name, "3")]
+    return cases
+
+
+@pytest.mark.parametrize(("cls", "name", "value"), _count_fields(), ids=lambda v: getattr(v, "__name__", str(v)))
+def test_every_config_count_refuses_fractions_and_text(cls: type, name: str, value: object):
+    with pytest.raises(ConfigError, match=rf"{name} must be (an integer|a number)"):  # 2.5 beams was rounded to 3
+        cls(**{name: value})
 
 
 PLAN = ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7"]

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from navlearn.config import check_range
+from navlearn.config import check_kinds, check_range
 from navlearn.errors import ConfigError
 
 
@@ -45,6 +45,7 @@ class RobotProfile:
     the profile's own name."""
 
     def __post_init__(self) -> None:
+        check_kinds("RobotProfile", self)
         check_range("RobotProfile", "radius", self.radius, 0.0, low_open=True)
         check_range("RobotProfile", "v_max", self.v_max, 0.0, low_open=True)
         check_range("RobotProfile", "w_max", self.w_max, 0.0, low_open=True)

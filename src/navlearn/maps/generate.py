@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import ndimage
 
-from navlearn.config import check_range
+from navlearn.config import check_kinds, check_range
 from navlearn.errors import ConfigError
 from navlearn.maps import layouts
 from navlearn.maps.grid import GridMap
@@ -65,6 +65,7 @@ class MapGenConfig:
     """Strength of the SLAM-like artefacts, 0 (clean) .. 1 (`slam.slam_artefacts`)."""
 
     def __post_init__(self) -> None:
+        check_kinds("MapGenConfig", self)
         if self.family not in ALL_FAMILIES:
             raise ConfigError(f"MapGenConfig.family must be one of {ALL_FAMILIES}, got {self.family!r}")
         check_range("MapGenConfig", "resolution", self.resolution, 0.0, 1.0, low_open=True)

@@ -26,7 +26,7 @@ from scipy.ndimage import distance_transform_edt
 from scipy.optimize import linear_sum_assignment
 
 from navlearn._jit import kernel
-from navlearn.config import check_range
+from navlearn.config import check_kinds, check_range
 from navlearn.control.base import Scan
 from navlearn.maps import GridMap
 
@@ -55,6 +55,7 @@ class TrackerConfig:
     """Detections before a track is reported [-]."""
 
     def __post_init__(self) -> None:
+        check_kinds("TrackerConfig", self)
         for name in ("map_margin", "cluster_gap", "max_extent", "gate", "accel_std", "position_std", "max_age"):
             check_range("TrackerConfig", name, getattr(self, name), 0.0, low_open=True)
         check_range("TrackerConfig", "min_points", self.min_points, 1, 1000)

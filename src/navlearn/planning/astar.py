@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from navlearn.config import check_range
+from navlearn.config import check_kinds, check_range
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps.costmap import INSCRIBED, LETHAL, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap, costs_of
 from navlearn.maps.grid import GridMap, as_point
@@ -55,6 +55,7 @@ class AStarConfig:
     """Give up with TIMEOUT after this many expansions (None: no limit)."""
 
     def __post_init__(self) -> None:
+        check_kinds("AStarConfig", self)
         check_range("AStarConfig", "cost_weight", self.cost_weight, 0.0, MAX_WEIGHT)
         check_range("AStarConfig", "turn_weight", self.turn_weight, 0.0, MAX_WEIGHT)
         check_range("AStarConfig", "unknown_cost", self.unknown_cost, 0, MAX_NON_OBSTACLE)
@@ -118,9 +119,7 @@ class AStarPlanner:
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]; the path runs through cell centres."""
         t0 = time.perf_counter()
-        cells, inside = costmap.spec.world_to_cell(
-            np.vstack([as_point(start_xy, "start"), as_point(goal_xy, "goal")])
-        )
+        cells, inside = costmap.spec.world_to_cell(np.vstack([as_point(start_xy, "start"), as_point(goal_xy, "goal")]))
         if not inside.all():
             which = "start" if not inside[0] else "goal"
             return PlanResult(

@@ -17,7 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.ndimage import distance_transform_edt
 
-from navlearn.config import check_range
+from navlearn.config import check_kinds, check_range
 from navlearn.maps.grid import GridSpec
 from navlearn.sim import _kernels
 
@@ -46,6 +46,7 @@ class LidarConfig:
     """Probability that a beam reads NaN (an invalid measurement) [-]."""
 
     def __post_init__(self) -> None:
+        check_kinds("LidarConfig", self)
         check_range("LidarConfig", "beams", self.beams, 1, 10_000)
         check_range("LidarConfig", "range_min", self.range_min, 0.0)
         check_range("LidarConfig", "range_max", self.range_max, self.range_min, low_open=True)

@@ -39,7 +39,7 @@ from torch import nn
 
 from navlearn.atomic import atomic_path, write_text
 from navlearn.checkpoint import save_torch
-from navlearn.config import check_range, save_yaml
+from navlearn.config import check_kinds, check_range, save_yaml
 from navlearn.control.base import RobotState, Scan
 from navlearn.control.dwa.planner import DWAConfig, DWAPlanner
 from navlearn.control.kinematics import robot_profile
@@ -100,6 +100,7 @@ class DataConfig:
     nothing), and its timed-out episodes would teach that; a DAgger round keeps every episode."""
 
     def __post_init__(self) -> None:
+        check_kinds("DataConfig", self)
         if not self.robots:
             raise ConfigError("DataConfig.robots needs at least one robot profile")
         for robot in self.robots:
@@ -142,6 +143,7 @@ class BCConfig:
     """Seed of the initialisation and the batches [-]."""
 
     def __post_init__(self) -> None:
+        check_kinds("BCConfig", self)
         check_range("BCConfig", "epochs", self.epochs, 1, 10_000)
         check_range("BCConfig", "batch_size", self.batch_size, 1, 65_536)
         check_range("BCConfig", "lr", self.lr, 0.0, 1.0, low_open=True)

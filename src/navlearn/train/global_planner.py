@@ -36,7 +36,7 @@ from torch.utils.data import DataLoader, Dataset
 
 from navlearn.atomic import write_text
 from navlearn.checkpoint import load_torch
-from navlearn.config import check_range, save_yaml
+from navlearn.config import check_kinds, check_range, save_yaml
 from navlearn.errors import ConfigError
 from navlearn.planning.base import PlanStatus, cells_to_actions
 from navlearn.planning.neural.augment import ACTION_MAPS, remap_move_masks, transform_array, transform_cells
@@ -89,6 +89,7 @@ class TrainConfig:
     """Seed of the initialisation, batches and augmentation [-]."""
 
     def __post_init__(self) -> None:
+        check_kinds("TrainConfig", self)
         check_range("TrainConfig", "epochs", self.epochs, 1, 10_000)
         check_range("TrainConfig", "batch_size", self.batch_size, 1, 65_536)
         check_range("TrainConfig", "episodes_per_batch", self.episodes_per_batch, 1, 65_536)

@@ -39,7 +39,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 from torch import nn
 
 from navlearn.atomic import atomic_path, write_text
-from navlearn.config import check_finite, check_range, save_yaml
+from navlearn.config import check_finite, check_kinds, check_range, save_yaml
 from navlearn.control.dwa.planner import DWAConfig
 from navlearn.control.kinematics import robot_profile
 from navlearn.control.learned.model import SelectorConfig, SelectorMLP, load_model, save_model
@@ -117,6 +117,7 @@ class PPOConfig:
     """Seed of SB3, the policy's initialisation and the environments [-]."""
 
     def __post_init__(self) -> None:
+        check_kinds("PPOConfig", self)
         check_range("PPOConfig", "timesteps", self.timesteps, 1, 10**9)
         check_range("PPOConfig", "n_envs", self.n_envs, 1, 256)
         check_range("PPOConfig", "n_steps", self.n_steps, 2, 10**6)

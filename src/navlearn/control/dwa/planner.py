@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from navlearn.config import check_range
+from navlearn.config import check_kinds, check_range
 from navlearn.control.base import Command, RobotState, Scan
 from navlearn.control.dwa import _kernels
 from navlearn.control.dwa.critics import Critic
@@ -90,6 +90,7 @@ class DWAConfig:
     """Angular speed per radian of heading error in recovery [1/s]."""
 
     def __post_init__(self) -> None:
+        check_kinds("DWAConfig", self)
         check_range("DWAConfig", "n_v", self.n_v, 1, 50)
         check_range("DWAConfig", "n_w", self.n_w, 1, 50)
         check_range("DWAConfig", "horizon", self.horizon, 0.0, 10.0, low_open=True)

@@ -29,7 +29,7 @@ from torch import nn
 
 from navlearn.atomic import atomic_path
 from navlearn.checkpoint import load_torch
-from navlearn.config import check_range
+from navlearn.config import check_kinds, check_range
 from navlearn.control.learned.features import N_CONTEXT, observation_size, per_candidate
 from navlearn.errors import ConfigError, InputError
 
@@ -57,6 +57,7 @@ class SelectorConfig:
     """Logit offset of an invalid candidate (z~ = z + beta (1 - m)); must be < 0 [-]."""
 
     def __post_init__(self) -> None:
+        check_kinds("SelectorConfig", self)
         check_range("SelectorConfig", "n_candidates", self.n_candidates, 1, 2500)
         check_range("SelectorConfig", "n_costs", self.n_costs, 0, 64)
         if not isinstance(self.hidden, (tuple, list)) or not 1 <= len(self.hidden) <= MAX_LAYERS:

@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlearn.atomic import write_bytes, write_text
-from navlearn.config import check_finite, check_range, save_yaml
+from navlearn.config import check_finite, check_kinds, check_range, save_yaml
 from navlearn.errors import ConfigError, InputError, NavlearnError
 from navlearn.maps import ALL_FAMILIES, FAMILIES, Costmap, GridMap, MapGenConfig, generate_map
 from navlearn.parallel import Executor, LocalExecutor
@@ -100,6 +100,7 @@ class DatasetConfig:
     """Share of maps kept at `map_size_m`, 0.05 m, no artefacts (with `map_size_range_m`)."""
 
     def __post_init__(self) -> None:
+        check_kinds("DatasetConfig", self)
         episodes = self.episodes or {"train": 80, "val": 10, "test": 10}
         if not isinstance(episodes, dict) or set(episodes) != set(SPLITS):
             raise ConfigError(f"DatasetConfig.episodes must give {SPLITS} counts >= 0, got {episodes!r:.80}")

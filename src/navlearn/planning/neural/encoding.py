@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from navlearn.config import check_range
+from navlearn.config import check_kinds, check_range
 from navlearn.maps.costmap import INSCRIBED, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap
 from navlearn.planning.neural import MAX_WINDOW
 from navlearn.planning.neural._kernels import block_max, join_points
@@ -42,6 +42,7 @@ class EncodingConfig:
     """Margin around the start-goal bounding box [m]."""
 
     def __post_init__(self) -> None:
+        check_kinds("EncodingConfig", self)
         check_range("EncodingConfig", "size", self.size, 8, MAX_WINDOW)
         check_range("EncodingConfig", "margin_m", self.margin_m, 0.0)
 

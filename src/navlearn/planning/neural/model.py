@@ -32,7 +32,7 @@ from torch import Tensor, nn
 from torch.nn import functional as F
 
 from navlearn.checkpoint import load_torch, save_torch
-from navlearn.config import check_range
+from navlearn.config import check_kinds, check_range
 from navlearn.errors import ConfigError, InputError, require_file
 from navlearn.planning.neural import NO_MOVE
 
@@ -59,6 +59,7 @@ class ModelConfig:
     """Fast variant: the action head also sees the move that entered the cell (module docstring)."""
 
     def __post_init__(self) -> None:
+        check_kinds("ModelConfig", self)
         if self.variant not in VARIANTS:
             raise ConfigError(f"ModelConfig.variant must be one of {VARIANTS}, got {self.variant!r}")
         check_range("ModelConfig", "size", self.size, 8, 1024)

@@ -531,9 +531,7 @@ class NeuralPlanner:
 
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]."""
-        cells, inside = costmap.spec.world_to_cell(
-            np.vstack([as_point(start_xy, "start"), as_point(goal_xy, "goal")])
-        )
+        cells, inside = costmap.spec.world_to_cell(np.vstack([as_point(start_xy, "start"), as_point(goal_xy, "goal")]))
         if not inside.all():
             return PlanResult(PlanStatus.OUT_OF_BOUNDS, message="start or goal lies outside the map")
         return self.plan_cells(costmap, cells[0], cells[1])
