@@ -10,7 +10,10 @@ odometry stays at its start (the planner's work is the same at every re-plan); a
 0.1 s of wall time, as the node's 10 Hz timer runs them (a cycle that overruns delays the next),
 a re-plan due every 1 s (the node's default). Reported per mode: how long the call that sets the
 goal holds up its caller (the node's goal callback, under the lock its tick needs), the wall time
-of each re-plan taken, and of the cycles: median, 99th percentile, largest.
+of each re-plan taken, and of the cycles: median, 99th percentile, largest. Then, with the worker
+thread: how long a new goal near the robot waits for its decision when it comes 50 ms into such a
+re-plan, with the re-plan cancelled (`NeuralPlanner.cancel`, the loop's default) and without
+(the running re-plan finishes first), `--goals` times each.
 """
 
 from __future__ import annotations
@@ -30,7 +33,7 @@ from navlearn.maps import GridMap
 from navlearn.navigation import Navigator, NavigatorConfig
 from navlearn.registry import make_global_planner
 
-START, GOAL = (2.0, 45.0), (2.0, 55.0)
+START, GOAL, NEAR_GOAL = (2.0, 45.0), (2.0, 55.0), (3.0, 44.0)
 NO_RETURNS = Scan(np.full(360, np.inf), np.linspace(-np.pi, np.pi, 360, endpoint=False))
 
 
@@ -84,18 +87,64 @@ def run(background: bool, cycles: int) -> dict[str, object]:
     }
 
 
+class Uncancellable:
+    """A planner without `cancel`: the loop lets its running query finish."""
+
+    def __init__(self, planner: object) -> None:
+        self.plan = planner.plan  # type: ignore[attr-defined]
+
+
+def goal_wait(cancel: bool) -> float:
+    """Wall time [ms] from a new goal near the robot, set 50 ms into a whole-map re-plan, to its
+    decision, with the loop's worker thread."""
+    planner = make_global_planner("neural")
+    loop_planner = planner if cancel else Uncancellable(planner)
+    nav = Navigator(
+        loop_planner,  # type: ignore[arg-type]
+        DWAPlanner(TURTLEBOT3_BURGER),
+        TURTLEBOT3_BURGER,
+        NavigatorConfig(progress_timeout=0.0),
+        background_replans=True,
+    )
+    nav.set_map(hall())
+    pose = np.array([*START, np.pi / 2])
+    nav.update_odometry(pose, [0.0, 0.0], 0.0)
+    nav.update_scan(NO_RETURNS, 0.0)
+    decision, now, due = nav.set_goal(GOAL, 0.0), 0.0, np.inf
+    while now < due:  # the goal's plan, then cycles up to the re-plan due 1 s after it was taken
+        time.sleep(0.01)
+        now += 0.01
+        nav.update_odometry(pose, [0.0, 0.0], now)
+        nav.update_scan(NO_RETURNS, now)
+        step = nav.step(now)
+        if step.goal is not None and step.goal.status == "accepted":
+            due = now + 1.0
+    time.sleep(0.05)  # the re-plan started in the last cycle runs
+    t0 = time.perf_counter()
+    decision = nav.set_goal(NEAR_GOAL, now)
+    while decision.status == "planning":
+        time.sleep(0.002)
+        decision = nav.step(now).goal or decision
+    assert decision.status == "accepted", decision.reason
+    return 1e3 * (time.perf_counter() - t0)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cycles", type=int, default=40)
+    parser.add_argument("--goals", type=int, default=3, help="new goals timed during a re-plan, per mode")
     parser.add_argument("--json", type=Path, help="also write the results as JSON")
     args = parser.parse_args()
-    results = [run(background, args.cycles) for background in (False, True)]
+    results: list[dict[str, object]] = [run(background, args.cycles) for background in (False, True)]
     print("| plans | set_goal ms | re-plan ms (each) | cycle ms: median / p99 / max | re-plans taken |")
     print("|---|---|---|---|---|")
     for r in results:
         mode = "worker thread" if r["background_replans"] else "in the cycle"
         cycle = f"{r['cycle_ms_median']} / {r['cycle_ms_p99']} / {r['cycle_ms_max']}"
         print(f"| {mode} | {r['set_goal_ms']} | {r['replan_ms']} | {cycle} | {r['replans_taken']} |")
+    waits = {cancel: [round(goal_wait(cancel), 1) for _ in range(args.goals)] for cancel in (True, False)}
+    print(f"new goal 50 ms into a re-plan, ms to its decision: cancelled {waits[True]}, finished {waits[False]}")
+    results.append({"goal_wait_ms_cancelled": waits[True], "goal_wait_ms_not_cancelled": waits[False]})
     if args.json:
         args.json.write_text(json.dumps(results, indent=1))
 

@@ -30,6 +30,14 @@ def cpu_session(path: Path, threads: int = 1) -> Any:
     return ort.InferenceSession(str(path), options, providers=["CPUExecutionProvider"])
 
 
+def run_options() -> Any:
+    """Fresh onnxruntime RunOptions: setting `terminate` on them from another thread stops a
+    `run` given them between two operators (it raises onnxruntime's Fail)."""
+    import onnxruntime as ort
+
+    return ort.RunOptions()
+
+
 @contextmanager
 def quiet_export() -> Iterator[None]:
     """torch.onnx.export without its log lines and warnings (torchvision, deduplication, axis

@@ -238,3 +238,28 @@ def test_a_failing_re_plan_raises_in_the_cycle_that_takes_it():
     else:
         raise AssertionError("the worker's exception was lost")
     assert nav._replan is None and _cycle(nav, 1.2).reason == "drive"  # then the loop goes on
+
+
+class CancellablePlanner(GatedPlanner):
+    """A gated planner that a `cancel` releases (as the neural planner's stops its pass)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.cancels = 0
+
+    def cancel(self) -> None:
+        self.cancels += 1
+        self.go.set()
+
+
+def test_a_running_query_of_a_cancellable_planner_is_stopped_when_its_goal_is_replaced():
+    planner = CancellablePlanner()
+    nav, _ = _navigator(True, planner)
+    _replan_running(nav, planner, 1.0)
+    planner.hold = False
+    assert nav.set_goal((3.0, 2.0), 1.05).status == "planning" and planner.cancels == 1
+    _wait_for_plan(nav)  # the stopped query let the worker go on to the new goal's plan
+    step = _cycle(nav, 1.1, x=1.5)
+    assert step.goal is not None and step.goal.status == "accepted" and step.goal.path[-1].tolist() == [3.0, 2.0]
+    assert nav.set_goal((3.5, 2.0), 1.2).status == "planning" and planner.cancels == 1  # none ran: none stopped
+    _wait_for_plan(nav)

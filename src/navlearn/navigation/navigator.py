@@ -61,6 +61,7 @@ from navlearn.maps import OCCUPIED, Costmap, CostmapConfig, GridMap
 from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION, GrowingCostmap
 from navlearn.navigation.tracking import LidarTracker, TrackerConfig, track_rows
 from navlearn.planning import GlobalPlanner, PlanResult
+from navlearn.planning.base import Cancellable
 
 ON_NO_VALID = ("recover", "stop")
 MOVER_SOURCES = ("off", "lidar", "oracle")
@@ -218,11 +219,10 @@ class Navigator:
         """Whether a goal's first plan and its re-plans (periodic, after a new map) run in a worker
         thread (module docstring, steps 1 and 4), so that a slow planner never holds up the
         commands, as Nav2's planner server runs beside its controller: on in the ROS node; off in
-        the simulator, whose runs must not depend on the host's speed. A new goal's plan waits in
-        the worker for a query still running there (whose answer is then dropped: up to one
-        query's time, for the neural planner ~0.7 s at side 512 and up to ~1.7 s at 1024,
-        BENCHMARKS.md) while the cycle says "planning". Stall recoveries stay in the cycle, and
-        wait for such a query too."""
+        the simulator, whose runs must not depend on the host's speed. A query still running there
+        for a goal or map since replaced is stopped when the planner is `Cancellable` (the neural
+        planner: within tens of ms) and else finishes first (A*), its answer dropped, while the
+        cycle says "planning". Stall recoveries stay in the cycle, and wait for such a query too."""
         self._planner_lock = threading.Lock()
         """Held while the global planner plans (planners reuse their buffers: one query at a time)."""
         self._replanner: ThreadPoolExecutor | None = None
@@ -597,9 +597,11 @@ class Navigator:
         self._replan = _Replan(self._replanner.submit(self._query, costmap, start, goal), start, goal, now, first)
 
     def _drop_replan(self) -> None:
-        """Forget the worker thread's plan (one not yet started never runs)."""
+        """Forget the worker thread's plan: one not yet started never runs, a running one of a
+        `Cancellable` planner is stopped (its answer is dropped either way)."""
         if self._replan is not None:
-            self._replan.answer.cancel()
+            if not self._replan.answer.cancel() and isinstance(self.global_planner, Cancellable):
+                self.global_planner.cancel()  # running, or done: then the next query is not affected
             self._replan = None
 
     def _finished_plan(self, now: float) -> NDArray[np.float64] | str | None:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,6 +31,8 @@ class PlanStatus(enum.Enum):
     OUT_OF_BOUNDS = 3
     NO_PATH = 4
     TIMEOUT = 5
+    CANCELED = 6
+    """Stopped by the planner's `cancel` before it answered (Nav2's action status)."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,18 @@ class GlobalPlanner(Protocol):
     """A global planner: costmap + world start/goal [m] -> PlanResult."""
 
     def plan(self, costmap: Costmap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult: ...
+
+
+@runtime_checkable
+class Cancellable(Protocol):
+    """A global planner whose running query another thread can stop: `plan` then answers
+    CANCELED soon; a query that starts after `cancel` returned runs as usual."""
+
+    def cancel(self) -> None: ...
+
+
+class QueryCancelled(Exception):
+    """Raised inside a cancellable planner's query to unwind it (never leaves `plan`)."""
 
 
 def cells_to_actions(cells: ArrayLike) -> NDArray[np.int64]:

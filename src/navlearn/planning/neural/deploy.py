@@ -25,8 +25,9 @@ from torch.export import Dim
 
 from navlearn.atomic import atomic_path
 from navlearn.errors import ConfigError, NavlearnError, require_file
-from navlearn.onnx_session import cpu_session, quiet_export
+from navlearn.onnx_session import cpu_session, quiet_export, run_options
 from navlearn.paths import check_output
+from navlearn.planning.base import QueryCancelled
 from navlearn.planning.neural.model import NO_MOVE, FastNet, ModelConfig, load_model
 
 OUTPUTS = ("features", "w1", "b1", "w2", "b2", "e")
@@ -98,6 +99,7 @@ class OnnxFastNet:
             if not set(OUTPUTS[:-1]) <= names:
                 raise NavlearnError(f"{path}: not a navlearn ONNX model (its outputs are {sorted(names)})")
             self._outputs = [name for name in OUTPUTS if name in names]
+            self._run = run_options()
         except NavlearnError:
             raise
         except Exception as exc:  # not an ONNX file, or not one of ours
@@ -107,13 +109,26 @@ class OnnxFastNet:
         """Pickled as its file: another process (a worker) loads the model from the same path."""
         return OnnxFastNet, (str(self.path), self.threads)
 
+    def arm(self) -> None:
+        """Let the passes that follow run (after a `terminate`)."""
+        self._run = run_options()
+
+    def terminate(self) -> None:
+        """Stop the pass running in another thread, and any until `arm`: they raise QueryCancelled."""
+        self._run.terminate = True
+
     def rollout_arrays(self, static: NDArray[np.float32], goal_plane: NDArray[np.float32]) -> tuple[Any, ...]:
         """(features (w, S, S), w1, b1, w2, b2, e) for `_kernels.fast_rollout`; NavlearnError
         naming the output when a graph answers with other shapes or non-finite values (the kernel
-        reads them unchecked)."""
-        features, w1, b1, w2, b2, *e = self.session.run(
-            self._outputs, {"static": static[None].astype(np.float32), "goal": goal_plane[None].astype(np.float32)}
-        )
+        reads them unchecked); QueryCancelled once `terminate` was called."""
+        run = self._run
+        feeds = {"static": static[None].astype(np.float32), "goal": goal_plane[None].astype(np.float32)}
+        try:
+            features, w1, b1, w2, b2, *e = self.session.run(self._outputs, feeds, run)
+        except Exception:
+            if run.terminate:
+                raise QueryCancelled from None
+            raise
         if b1.ndim != 1 or not len(b1):
             shape = b1.shape
             raise NavlearnError(

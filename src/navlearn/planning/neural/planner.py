@@ -51,6 +51,7 @@ from __future__ import annotations
 
 import functools
 import importlib.util
+import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
@@ -66,7 +67,7 @@ from navlearn.maps import Costmap, GridMap
 from navlearn.maps.costmap import costs_of
 from navlearn.maps.grid import as_point
 from navlearn.planning.astar import AStarPlanner
-from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, path_length_cells
+from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, QueryCancelled, path_length_cells
 from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, check_window_side
 from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, policy_search, shortcut_kernel
 from navlearn.planning.neural.augment import INVERSE, transform_array, transform_cells
@@ -312,6 +313,20 @@ class NeuralPlanner:
         (module docstring)."""
         self.device = device
         self._astar = AStarPlanner()
+        self._cancelled = threading.Event()
+
+    def _stop_if_cancelled(self) -> None:
+        """QueryCancelled once `cancel` was called (checked before each window and after each rollout)."""
+        if self._cancelled.is_set():
+            raise QueryCancelled
+
+    def cancel(self) -> None:
+        """Stop the query running in another thread (`Cancellable`): it answers CANCELED, an
+        onnxruntime pass stopping between two of its operators, a torch pass and its rollout
+        running to their end first. A query begun after this returned is not affected."""
+        self._cancelled.set()
+        if isinstance(self.model, OnnxFastNet):
+            self.model.terminate()
 
     @classmethod
     def from_checkpoint(
@@ -385,6 +400,7 @@ class NeuralPlanner:
                 self.backtrack,
                 self.search,
             )
+            self._stop_if_cancelled()
             if result.status is PlanStatus.OK:
                 break
         cells = transform_cells(result.cells, size, INVERSE[t])
@@ -417,6 +433,7 @@ class NeuralPlanner:
             start_goal = box(self.encoding.margin_m)
             first = None
             for size in self.sizes:
+                self._stop_if_cancelled()
                 prepared = self._prepared_window(cm, start, goal, start_goal(size))
                 if _routable(*prepared):
                     yield prepared, start_goal
@@ -445,6 +462,7 @@ class NeuralPlanner:
         keeps start and goal connected, up to the first exact one (k = 1: larger sides only add
         area)."""
         for size in self.sizes:
+            self._stop_if_cancelled()
             prepared = self._prepared_window(cm, start, goal, window_of(size))
             if _connected(*prepared[1:]):
                 yield prepared
@@ -537,8 +555,18 @@ class NeuralPlanner:
         return self.plan_cells(costmap, cells[0], cells[1])
 
     def plan_cells(self, costmap: Costmap | GridMap, start: ArrayLike, goal: ArrayLike) -> PlanResult:
-        """Plan between (row, col) cells."""
+        """Plan between (row, col) cells (CANCELED if `cancel` stops it)."""
         t0 = time.perf_counter()
+        self._cancelled.clear()
+        if isinstance(self.model, OnnxFastNet):
+            self.model.arm()
+        try:
+            return self._plan_cells(costmap, start, goal, t0)
+        except QueryCancelled:
+            return PlanResult(PlanStatus.CANCELED, runtime_s=time.perf_counter() - t0, message="query cancelled")
+
+    def _plan_cells(self, costmap: Costmap | GridMap, start: ArrayLike, goal: ArrayLike, t0: float) -> PlanResult:
+        """`plan_cells` from its start time `t0` [s] (`time.perf_counter`)."""
         start, goal = np.asarray(start, dtype=np.int64), np.asarray(goal, dtype=np.int64)
         costs = costs_of(costmap)
         cm = costmap if isinstance(costmap, Costmap) else Costmap(costs, costmap.resolution, costmap.origin)
