@@ -156,6 +156,34 @@ def test_a_new_map_while_a_goal_is_planned_plans_it_again_on_that_map():
     assert step.goal is not None and step.goal.status == "rejected" and "lies in a wall" in step.goal.reason
 
 
+def test_a_goal_still_fine_on_a_new_map_is_planned_again_on_it():
+    nav, planner = _navigator(background=True)
+    planner.hold = True
+    assert nav.set_goal((3.0, 2.0), 1.0).status == "planning"
+    assert planner.asked.wait(WAIT)
+    walled = np.zeros((60, 100), bool)
+    walled[:50, 50] = True  # a wall between robot and goal, open at its top
+    nav.set_map(GridMap.from_occupancy(walled, 0.05))
+    planner.hold = False
+    planner.go.set()
+    assert _cycle(nav, 1.1, x=1.5).goal.status == "planning"  # type: ignore[union-attr]  # on the new map
+    _wait_for_plan(nav)
+    step = _cycle(nav, 1.2, x=1.5)
+    assert step.goal is not None and step.goal.status == "accepted"
+    assert (step.goal.path[:, 1] > 2.5).any()  # around the wall's open end
+
+
+def test_a_goal_whose_first_plan_fails_is_rejected_naming_the_error():
+    nav, _ = _navigator(background=True)
+    broken = CountingPlanner()
+    broken.fail, nav.global_planner = True, broken
+    assert nav.set_goal((3.0, 2.0), 1.0).status == "planning"
+    _wait_for_plan(nav)
+    step = _cycle(nav, 1.1)
+    assert step.goal is not None and step.goal.status == "rejected" and step.reason == "idle"
+    assert step.goal.reason == "the global planner failed: RuntimeError: planner broke"
+
+
 def test_a_re_plan_for_a_replaced_goal_is_dropped():
     nav, planner = _navigator(background=True)
     _replan_running(nav, planner, 1.0)

@@ -50,6 +50,15 @@ def test_a_time_that_is_no_finite_number_is_refused():
     assert nav.step(10.0).reason == "stale_odom"  # the last good odometry is from t = 0
 
 
+def test_sensor_data_from_before_a_clock_went_back_is_stale():
+    nav = _navigator()
+    _sense(nav, 100.0)
+    assert nav.step(100.0).reason == "drive"
+    assert nav.step(0.1).reason == "stale_odom"  # the clock restarted; the last odometry is from t = 100 s
+    _sense(nav, 0.2)
+    assert nav.step(0.2).reason == "drive"
+
+
 def test_a_clock_that_goes_back_re_plans_at_once_and_then_by_the_period():
     nav = _navigator()
     planner = nav.global_planner
@@ -73,6 +82,11 @@ def test_a_new_map_that_rules_out_the_goal_rejects_it_at_the_next_cycle():
     assert step.goal is not None and step.goal.status == "rejected" and step.reason == "idle"
     assert step.goal.reason.startswith("on the new map, goal (4.00, 1.50) lies in a wall")
     assert nav.goal is None and nav.step(0.2).goal is None  # reported once
+    nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05))
+    assert nav.set_goal((4.0, 1.5), 0.25).status == "accepted"
+    nav.set_map(GridMap.from_occupancy(blocked, 0.05))  # rules it out, to be said at the next cycle
+    assert nav.set_goal((2.0, 1.0), 0.25).status == "accepted"  # but a new goal comes first
+    assert nav.step(0.25).goal is None  # no word of the goal it replaced
     nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05))
     assert nav.set_goal((4.0, 1.5), 0.3).status == "accepted"
     nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05))  # still fine: kept, re-planned

@@ -206,7 +206,7 @@ def test_planner_factories():
     ]:
         with pytest.raises(ConfigError, match=f"NodeConfig.{field} must be {kind}, got {value!r}"):
             NodeConfig(**{field: value})
-    assert node_navigator().background_replans  # the tick never waits for a periodic re-plan
+    assert node_navigator().background_replans  # the tick never waits for a goal's plan or a re-plan
     assert not node_navigator(NodeConfig(background_replans=False)).background_replans
     with pytest.raises(ConfigError, match="NodeConfig.background_replans must be true or false, got 'no'"):
         NodeConfig(background_replans="no")  # type: ignore[arg-type]

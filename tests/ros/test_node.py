@@ -96,7 +96,7 @@ def test_node_drives_the_ros_sim_to_the_goal(rospy_node, launch, topics, backgro
     assert np.allclose(cmds[-1], 0.0)
     time.sleep(0.5)
     assert len(commands(topics["cmd"])) == len(cmds)
-    plans = topics["plan"].messages()
+    plans = [p for p in topics["plan"].messages() if p.poses]  # an empty one clears the plan while a goal is planned
     plan, starts = plans[-1], {(p.poses[0].pose.position.x, p.poses[0].pose.position.y) for p in plans}
     end = plan.poses[-1].pose.position
     assert plan.header.frame_id == "map" and np.hypot(end.x - goal[0], end.y - goal[1]) < 1e-6

@@ -146,14 +146,16 @@ class Step:
 
     command: NDArray[np.float64]
     reason: str
-    """"drive", "idle", "goal_reached", "stale_odom", "stale_scan", "no_valid_candidate" or
-    "backup"."""
+    """"drive", "idle", "planning", "goal_reached", "stale_odom", "stale_scan",
+    "no_valid_candidate" or "backup"."""
     cycle: DWACycle | None = None
     """The candidate table behind the command (DWA-family planners), when there is one."""
     new_plan: NDArray[np.float64] | None = None
     """The path (N, 2) [m] when this cycle planned anew."""
     goal: GoalDecision | None = None
-    """The decision on a goal that waited for the map or odometry, made this cycle."""
+    """A decision on the goal made this cycle, or since the last one: on a goal that waited for
+    the map or odometry, on one whose first plan ran in the worker thread, or its rejection by a
+    new map."""
     mode: str = ""
     """The local planner's mode ("select", "recovery", "goal"); "" when it was not asked."""
 
@@ -338,7 +340,7 @@ class Navigator:
 
     def drop_goal(self) -> None:
         """Forget the goal (the robot stops at the next cycle) and the stall marks made for it."""
-        self.goal, self.path, self._pending = None, None, None
+        self.goal, self.path, self._pending, self._news = None, None, None, None
         self._progress, self._backup = None, None
         self._drop_replan()
         self._drop_keepout()
@@ -614,7 +616,7 @@ class Navigator:
             return None
         assert self._odom is not None
         self._replan = None
-        reach = self.profile.v_max * (now - job.asked_at) + self.profile.radius
+        reach = self.profile.v_max * max(now - job.asked_at, 0.0) + self.profile.radius
         return self._take(*job.answer.result(), job.start, job.goal, (self._odom[0][:2], reach))
 
     def begin(self, now: float) -> Situation | Step:
@@ -626,16 +628,19 @@ class Navigator:
         if self._pending is not None and self.costmap is not None and self._odom is not None:
             decision = self.set_goal(self._pending, now)
         if (job := self._replan) is not None and job.first:
-            path = self._finished_plan(now)
+            try:
+                path = self._finished_plan(now)
+            except Exception as exc:  # the worker's: the goal is not lost without a word
+                path = f"the global planner failed: {type(exc).__name__}: {exc}"
             if path is None:
                 return Step(np.zeros(2), "planning", goal=decision)
             decision = self._accepted(job.goal, path, now)
         if self.goal is None:
             return Step(np.zeros(2), "idle", goal=decision)
         cfg = self.config
-        if self._odom is None or now - self._odom[2] > cfg.odom_timeout:
+        if self._odom is None or not 0.0 <= now - self._odom[2] <= cfg.odom_timeout:  # or time went back
             return Step(np.zeros(2), "stale_odom", goal=decision)
-        if self._scan is None or now - self._scan[1] > cfg.scan_timeout:
+        if self._scan is None or not 0.0 <= now - self._scan[1] <= cfg.scan_timeout:
             return Step(np.zeros(2), "stale_scan", goal=decision)
         state = RobotState(self._odom[0], self._odom[1])
         if self.local.goal_reached(state):

@@ -197,9 +197,10 @@ class NavigationNode:
     def _report(self, decision: GoalDecision) -> None:
         if decision.status == "rejected":
             rospy.logwarn("goal rejected: %s", decision.reason)
-            self.plan_pub.publish(path_msg(np.zeros((0, 2)), self.config.frame_id, rospy.get_rostime()))
         else:
             rospy.loginfo(decision.reason)
+        if decision.status in ("rejected", "planning"):  # the previous goal's path is gone
+            self.plan_pub.publish(path_msg(np.zeros((0, 2)), self.config.frame_id, rospy.get_rostime()))
         if decision.path is not None:
             self.plan_pub.publish(path_msg(decision.path, self.config.frame_id, rospy.get_rostime()))
 

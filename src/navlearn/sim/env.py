@@ -31,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from navlearn.config import check_kinds, check_range, fits
+from navlearn.config import check_range, fits
 from navlearn.control.base import Command
 from navlearn.control.dwa import DWAConfig, DWACycle, DWAPlanner
 from navlearn.control.kinematics import robot_profile
@@ -74,7 +74,6 @@ class RewardConfig:
     """Penalty per second spent within personal space (0.5 m) of a person [1/s]."""
 
     def __post_init__(self) -> None:
-        check_kinds("RewardConfig", self)
         for f in fields(self):
             check_range("RewardConfig", f.name, getattr(self, f.name), 0.0)
 
