@@ -43,6 +43,8 @@ def test_yaw_rotates_about_the_origin_corner():
 def test_bad_input_is_named():
     with pytest.raises(InputError, match="resolution"):
         GridSpec(3, 3, 0.0)
+    with pytest.raises(InputError, match=r"grid resolution must be a number >= 0.0001 \[m\], got 1e-300"):
+        GridSpec(3, 3, 1e-300)  # a window's cell count overflowed
     with pytest.raises(InputError, match="shape"):
         GridMap(np.zeros(5, np.int8), 0.05)
     with pytest.raises(InputError, match="point"):

@@ -125,6 +125,7 @@ def test_movingai_round_trip(tmp_path: Path):
     [
         ("image: m.pgm\nresolution: 0.05\n", "origin"),
         ("image: m.pgm\nresolution: abc\norigin: [0, 0, 0]\n", "resolution"),
+        ("image: m.pgm\nresolution: 1.0e-300\norigin: [0, 0, 0]\n", "'resolution' must be >= 0.0001"),
         ("image: m.pgm\nresolution: 0.05\norigin: [0, 0]\n", "origin"),
         ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\n", "mode"),
         ("image: missing.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n", "image file not found"),

@@ -50,6 +50,11 @@ def as_point(xy: ArrayLike, name: str = "point") -> NDArray[np.float64]:
     return arr
 
 
+MIN_RESOLUTION = 1e-4
+"""Finest cell side a grid may have [m] (0.1 mm; robot maps use 0.01-0.1 m): below it a metre
+spans more cells than any window or kernel can count (1e-300 overflowed)."""
+
+
 @dataclass(frozen=True)
 class GridSpec:
     """Geometry of a 2D grid: shape (rows, cols), resolution [m/cell], origin (x [m], y [m], yaw [rad])."""
@@ -62,8 +67,8 @@ class GridSpec:
     def __post_init__(self) -> None:
         if self.rows <= 0 or self.cols <= 0:
             raise InputError(f"grid shape must be positive, got ({self.rows}, {self.cols})")
-        if not (np.isfinite(self.resolution) and self.resolution > 0):
-            raise InputError(f"grid resolution must be a positive number [m], got {self.resolution}")
+        if not (np.isfinite(self.resolution) and self.resolution >= MIN_RESOLUTION):
+            raise InputError(f"grid resolution must be a number >= {MIN_RESOLUTION} [m], got {self.resolution}")
         if len(self.origin) != 3 or not all(np.isfinite(self.origin)):
             raise InputError(f"grid origin must be three finite numbers (x, y, yaw), got {self.origin}")
         object.__setattr__(self, "origin", tuple(float(v) for v in self.origin))

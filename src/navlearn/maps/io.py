@@ -27,7 +27,7 @@ from PIL import Image, UnidentifiedImageError
 from navlearn.atomic import atomic_path
 from navlearn.config import read_yaml
 from navlearn.errors import MapFormatError, require_file
-from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN, GridMap
+from navlearn.maps.grid import FREE, MIN_RESOLUTION, OCCUPIED, UNKNOWN, GridMap
 from navlearn.paths import check_output
 
 MAP_SERVER_MODES = ("trinary", "scale", "raw")
@@ -120,8 +120,8 @@ def read_map_server(path: str | os.PathLike[str]) -> GridMap:
     if not image.is_absolute():
         image = path.parent / image
     resolution = _number(_field(meta, "resolution", path), "resolution", path)
-    if resolution <= 0:
-        raise MapFormatError(f"{path}: field 'resolution' must be > 0, got {resolution}")
+    if resolution < MIN_RESOLUTION:
+        raise MapFormatError(f"{path}: field 'resolution' must be >= {MIN_RESOLUTION} [m], got {resolution}")
     origin = _field(meta, "origin", path)
     if not isinstance(origin, (list, tuple)) or len(origin) != 3:
         raise MapFormatError(f"{path}: field 'origin' must be [x, y, yaw], got {origin!r}")
