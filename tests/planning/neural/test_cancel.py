@@ -50,3 +50,12 @@ def test_an_onnx_pass_stops_once_terminated_until_armed_again() -> None:
         model.rollout_arrays(static, goal)
     model.arm()
     assert model.rollout_arrays(static, goal)[0].shape == (model.config.width, 64, 64)
+
+
+def test_a_planner_still_pickles_for_worker_processes() -> None:
+    import pickle
+
+    planner = NeuralPlanner.from_checkpoint(None)
+    planner.cancel()
+    copy = pickle.loads(pickle.dumps(planner))  # Ray and process pools ship planners so
+    assert not copy._cancelled.is_set() and copy._cancelled is not planner._cancelled

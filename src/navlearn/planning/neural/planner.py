@@ -315,6 +315,14 @@ class NeuralPlanner:
         self._astar = AStarPlanner()
         self._cancelled = threading.Event()
 
+    def __getstate__(self) -> dict[str, object]:
+        """Pickled (a worker process, a Ray task) without its cancel flag, which cannot be."""
+        return {k: v for k, v in self.__dict__.items() if k != "_cancelled"}
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._cancelled = threading.Event()
+
     def _stop_if_cancelled(self) -> None:
         """QueryCancelled once `cancel` was called (checked before each window and after each rollout)."""
         if self._cancelled.is_set():
