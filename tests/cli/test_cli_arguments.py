@@ -19,14 +19,27 @@ GLOBAL = ["evaluate", "global", "--maps", "turtlebot3_world", "--pairs", "1"]
 
 
 def _refused(argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]) -> None:
-    """`argv` exits 2 with `needle` in one line of stderr (argparse's usage lines aside)."""
+    """`argv` exits 2 with `needle` in one line of stderr, argparse's errors too."""
     try:
         code = main(argv)
     except SystemExit as exc:  # argparse
         code = exc.code
     err = capsys.readouterr().err
     assert code == 2, err
-    assert needle in err and "Traceback" not in err
+    assert needle in err and "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["simulate", "--scenario", "static", "--seed", "-1"], "simulate: error: argument --seed: must be >= 0"),
+        (["evaluate", "local", "--suite", "obstical"], "invalid choice: 'obstical'"),
+        (["plan", "--map"], "navlearn plan: error: argument --map: expected one argument (see navlearn plan --help)"),
+        ([], "navlearn: error: the following arguments are required: COMMAND"),
+    ],
+)
+def test_usage_errors_are_one_line_naming_the_help(argv: list[str], needle: str, capsys):  # type: ignore[no-untyped-def]
+    _refused(argv, needle, capsys)
 
 
 @pytest.mark.parametrize("name", ["neural_fallback", "neural_paper_rollout"])

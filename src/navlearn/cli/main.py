@@ -8,6 +8,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from navlearn import __version__
 from navlearn.cli import data, evaluate, experiments, export, maps, plan, simulate, train
@@ -18,8 +19,16 @@ from navlearn.errors import NavlearnError
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "EXIT_NO_PATH", "build_parser", "main", "parse_pair"]
 
 
+class OneLineErrors(argparse.ArgumentParser):
+    """An ArgumentParser (and, through `add_subparsers`, its subcommands') whose usage errors are
+    one line naming the command and where its options are listed, as navlearn's other errors."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="navlearn", description="Learning-based indoor robot navigation.")
+    parser = OneLineErrors(prog="navlearn", description="Learning-based indoor robot navigation.")
     parser.add_argument("--version", action="version", version=f"navlearn {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     experiments.add_demo_parser(sub)
