@@ -141,6 +141,7 @@ def walled_map(tmp_path: Path) -> Path:
     ("args", "code", "needle"),
     [
         (["--map", "missing.yaml", "--start", "0,0", "--goal", "1,1"], 2, "map file not found"),
+        (["--map", "turtlebot3_wrld", "--start", "0,0", "--goal", "1,1"], 2, "built-in maps: turtlebot3_world, "),
         (["--map", "{bad}", "--start", "0,0", "--goal", "1,1"], 2, "missing required field 'image'"),
         (["--map", "{walled}", "--start", "x,y", "--goal", "1,1"], 2, "--start must be two numbers"),
         (["--map", "{walled}", "--start", "-5,0.5", "--goal", "0.5,0.5"], 1, "OUT_OF_BOUNDS"),

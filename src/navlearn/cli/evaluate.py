@@ -45,7 +45,7 @@ def add_parser(sub: Any) -> None:
         "--maps", nargs="+", default=(), help="maps of the maps suite: map_server files or built-in names"
     )
     local.add_argument("--barn-dir", type=Path, help="BARN folder with grid_files/ and path_files/")
-    local.add_argument("--worlds", help="BARN world ids, e.g. 0,6,12 (default: all in --barn-dir)")
+    local.add_argument("--worlds", help="BARN world ids, e.g. 3,9,15 (default: all in --barn-dir)")
     local.add_argument(
         "--controller", default="dwa", help=f"local planners, comma-separated: {', '.join(LOCAL_PLANNERS.names())}"
     )

@@ -27,7 +27,7 @@ def add_parser(sub: Any) -> None:
         "inside and around the --size building (default 0)",
     )
     gen.add_argument(
-        "--out", type=Path, required=True, help="output folder (FAMILY_SEED.yaml and .pgm; an existing one is kept)"
+        "--out", type=Path, required=True, help="output folder (FAMILY_SEED.yaml and .pgm; refused where they exist)"
     )
     show = maps_sub.add_parser("show", help="draw a map with its costmap")
     show.add_argument("map", help="map file or built-in map name")

@@ -456,5 +456,9 @@ def map_path(spec: str | os.PathLike[str]) -> Path:
 
 
 def resolve_map(spec: str | os.PathLike[str]) -> GridMap:
-    """Load a map from a file path, or a built-in map by name (`map_path`)."""
-    return load_map(map_path(spec))
+    """Load a map from a file path, or a built-in map by name (`map_path`); a name that is
+    neither is named with the built-in maps."""
+    path = map_path(spec)
+    if not path.suffix and not path.exists():  # no file, no extension: meant as a built-in name
+        raise MapFormatError(f"no map file or built-in map {str(spec)!r}; built-in maps: {', '.join(BUILTIN_MAPS)}")
+    return load_map(path)
