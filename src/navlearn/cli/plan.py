@@ -18,6 +18,7 @@ from navlearn.cli.common import (
     refuse_unused_neural_options,
 )
 from navlearn.planning import AStarConfig
+from navlearn.planning.base import warm_up
 from navlearn.registry import GLOBAL_PLANNERS
 
 
@@ -76,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         refuse_unused_neural_options([args.planner], args)
         planner = AStarPlanner(config)
+    warm_up(planner)  # the time printed is the query's, not the process's one-time set-up
     result = planner.plan_cells(costmap, start, goal) if args.cells else planner.plan(costmap, start, goal)
     label = "A*" if args.planner == "astar" else args.planner
     if args.plot and result.ok:
@@ -90,7 +92,8 @@ def run(args: argparse.Namespace) -> int:
     elif result.ok:
         print(
             f"{result.status.name}: {result.length_m:.3f} m, A* cost {astar_cost:.2f}, "
-            f"{len(result.cells)} cells, {result.expansions} expansions, {1e3 * result.runtime_s:.1f} ms"
+            f"{len(result.cells)} cells, {result.expansions} {'expansions' if label == 'A*' else 'rollout steps'}, "
+            f"{1e3 * result.runtime_s:.1f} ms"
         )
         if args.plot:
             print(f"figure: {args.plot}")

@@ -28,7 +28,7 @@ from navlearn.errors import ConfigError
 from navlearn.maps import Costmap
 from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning.astar import AStarPlanner
-from navlearn.planning.base import PlanResult
+from navlearn.planning.base import PlanResult, warm_up
 
 EXPERT = "astar"
 TIE_TOLERANCE = 0.01
@@ -109,6 +109,8 @@ def _plan_map(planners: Mapping[str, Any], job: tuple[int, Costmap, list[tuple[A
     """The records of one map's pairs (map index, costmap, pairs)."""
     i, cm, drawn = job
     expert = AStarPlanner()
+    for planner in [expert, *planners.values()]:
+        warm_up(planner)  # the runtimes leave out the process's one-time set-up
     records = []
     for start, goal in drawn:
         results = {name: planner.plan_cells(cm, start, goal) for name, planner in planners.items()}

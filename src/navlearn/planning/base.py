@@ -86,6 +86,15 @@ class Cancellable(Protocol):
     def cancel(self) -> None: ...
 
 
+def warm_up(planner: GlobalPlanner) -> None:
+    """One untimed query on a 16 x 16 free costmap, so that timed queries after it leave out the
+    process's one-time set-up (loading the numba kernels from their cache, onnxruntime's first
+    run): ~230 ms of A*'s first query on the 384^2 TurtleBot3 world against ~12 ms for its
+    first on that map after this, ~0.8 ms for the next."""
+    tiny = Costmap(np.zeros((16, 16), np.uint8), 0.05)
+    planner.plan(tiny, (0.2, 0.2), (0.6, 0.6))
+
+
 class QueryCancelled(Exception):
     """Raised inside a cancellable planner's query to unwind it (never leaves `plan`)."""
 
