@@ -200,6 +200,10 @@ def test_simulate_json_and_plot(tmp_path: Path, capsys):  # type: ignore[no-unty
     assert main(["simulate", "--scenario", "static", "--seed", "1", "--json", "--plot", str(tmp_path)]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["outcome"] == "success" and Path(summary["figure"]).is_file()
+    assert Path(summary["figure"]).name == "static_dwa_1.png"
+    figure = tmp_path / "figures" / "mine.png"  # a .png names the file (a folder of that name was made)
+    assert main(["simulate", "--scenario", "static", "--seed", "1", "--json", "--plot", str(figure)]) == 0
+    assert json.loads(capsys.readouterr().out)["figure"] == str(figure) and figure.is_file()
 
 
 @pytest.mark.parametrize(

@@ -40,7 +40,11 @@ def add_parser(sub: Any) -> None:
     add_episode_config_options(sim)
     add_realism_option(sim)
     add_robot_option(sim)
-    sim.add_argument("--plot", type=Path, help="folder for a trajectory figure")
+    sim.add_argument(
+        "--plot",
+        type=Path,
+        help="trajectory figure: a .png file, or a folder for SCENARIO_[GLOBAL+]LOCAL_SEED.png",
+    )
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.add_argument("--bag", type=Path, help="write the episode as a ROS 2 bag (MCAP) folder")
     add_live_options(sim)
@@ -59,7 +63,9 @@ def run(args: argparse.Namespace) -> int:
         scenario = replace(scenario, robot=args.robot)
     if args.bag and Path(args.bag).exists():
         raise InputError(f"--bag {args.bag} already exists")
-    for folder in (args.plot, args.bag and Path(args.bag).parent):  # a place that cannot hold the
+    figure_file = args.plot is not None and args.plot.suffix == ".png"
+    plot_folder = args.plot.parent if figure_file else args.plot
+    for folder in (plot_folder, args.bag and Path(args.bag).parent):  # a place that cannot hold the
         if folder:  # outputs fails now, not after the episode
             check_writable_folder(folder)
     config = episode_config_from_args(args)
@@ -93,9 +99,9 @@ def run(args: argparse.Namespace) -> int:
         from navlearn.paths import output_file
         from navlearn.sim.render import save_episode_figure
 
-        figure = save_episode_figure(
-            output_file(args.plot, f"{scenario.name}_{args.controller}_{args.seed}", ".png"), scenario, [record]
-        )
+        planners = args.controller if args.global_planner == "astar" else f"{args.global_planner}+{args.controller}"
+        name = args.plot if figure_file else output_file(args.plot, f"{scenario.name}_{planners}_{args.seed}", ".png")
+        figure = save_episode_figure(name, scenario, [record])
         summary["figure"] = str(figure)
     if args.json:
         print(json.dumps(summary))
