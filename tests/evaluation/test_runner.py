@@ -33,13 +33,14 @@ def test_trials_are_paired_across_controllers():
     assert by["dwa"] == by["other"] == [("random:open:5", 5), ("random:obstacle_rich:6", 6), ("random:open:7", 7)]
 
 
-def test_suite_resumes_from_the_records_written(tmp_path: Path):
+def test_suite_resumes_from_the_records_written(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
     trials = build_trials("static", ["dwa"], runs=3)
     first = run_suite(trials[:2], tmp_path, progress=False)
     with open(tmp_path / "runs.jsonl", "a") as fh:
         fh.write('{"id": "torn')  # an interrupted write
     lines_before = (tmp_path / "runs.jsonl").read_text().count("\n")
-    results = run_suite(trials, tmp_path, progress=False)
+    results = run_suite(trials, tmp_path)
+    assert f"2 of 3 runs are already in {tmp_path / 'runs.jsonl'}: reused" in capsys.readouterr().err
     assert [r.id for r in results] == [t.id for t in trials]
     assert results[:2] == first
     assert (tmp_path / "runs.jsonl").read_text().count("\n") == lines_before + 1

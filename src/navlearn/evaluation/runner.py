@@ -26,6 +26,7 @@ import math
 import os
 import re
 import shutil
+import sys
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, fields, replace
 from functools import partial
@@ -328,6 +329,12 @@ def run_suite(
     if runs_file.is_file():  # rewrite without a torn line before appending
         _write_runs(runs_file, done.values())
     todo = [t for t in trials if t.id not in done]
+    if progress and len(todo) < len(trials):  # a resumed suite, or one run before: say so
+        print(
+            f"{len(trials) - len(todo)} of {len(trials)} runs are already in {runs_file}: reused "
+            "(remove the file to run them again)",
+            file=sys.stderr,
+        )
     executor = LocalExecutor(1) if live else executor or LocalExecutor(workers)
     run: Callable[[Any], list[RunResult]] = partial(_run_one, bag_dir=bag_dir, live=live)
     items: Sequence[Any] = [[t] for t in todo]
