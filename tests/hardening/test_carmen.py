@@ -102,6 +102,11 @@ def test_replay_of_the_intel_log_gives_finite_commands_within_the_profile(planne
     assert s["v_range"][1] > 0 and 0 < s["cycle_ms"]["mean"] < 1000
 
 
+def test_replay_prints_what_it_skipped_in_words(capsys):  # type: ignore[no-untyped-def]
+    assert main(["replay", str(INTEL)]) == 0
+    assert "skipped: 4 scans out of time order, 4819 odometry out of time order;" in capsys.readouterr().out
+
+
 def test_replay_where_no_scan_can_run_is_an_error_not_a_pass(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
     ranges = ["1.0"] * 180
     lines = [odom(0.0, 0.0, 0.0)] + [flaser(ranges, 0.1 * (i + 1)) for i in range(5)]  # a robot standing still

@@ -165,9 +165,23 @@ def _replay_carmen(args: argparse.Namespace, dwa_config: Any) -> int:
             f"{'within' if s['within_profile'] else 'OUTSIDE'} the profile, v {_span(s['v_range'])} m/s, "
             f"w {_span(s['w_range'])} rad/s; cycle {cycle['mean']:.3f} ms mean, {cycle['p95']:.3f} p95, "
             f"{cycle['max']:.3f} max "
-            f"(first {s['first_cycle_ms']:.0f} ms); skipped {s['skipped']}, invalid ranges {s['invalid_ranges']}"
+            f"(first {s['first_cycle_ms']:.0f} ms); skipped: {_skipped(s['skipped'])}; "
+            f"invalid ranges {s['invalid_ranges']}"
         )
     return 0 if s["finite"] and s["within_profile"] else 1  # a failed check, as a failed episode
+
+
+SKIPPED = {
+    "beam_count": "scans of another beam count",
+    "stamp_order": "scans out of time order",
+    "odom_order": "odometry out of time order",
+}
+"""What a log's skip counts (`CarmenLog.skipped`) count."""
+
+
+def _skipped(counts: dict[str, int]) -> str:
+    """'4 scans out of time order, 4819 odometry out of time order', or 'nothing'."""
+    return ", ".join(f"{n} {SKIPPED.get(k, k)}" for k, n in counts.items() if n) or "nothing"
 
 
 def _span(values: Any) -> str:
