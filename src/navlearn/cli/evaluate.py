@@ -47,7 +47,9 @@ def add_parser(sub: Any) -> None:
     local.add_argument("--barn-dir", type=Path, help="BARN folder with grid_files/ and path_files/")
     local.add_argument("--worlds", help="BARN world ids, e.g. 3,9,15 (default: all in --barn-dir)")
     local.add_argument(
-        "--controller", default="dwa", help=f"local planners, comma-separated: {', '.join(LOCAL_PLANNERS.names())}"
+        "--controller",
+        default="dwa",
+        help=f"local planners, comma-separated: {', '.join(LOCAL_PLANNERS.names())} or model files (default dwa)",
     )
     add_global_planner_options(local, many=True)
     add_episode_config_options(local)
@@ -94,7 +96,7 @@ def add_parser(sub: Any) -> None:
     glob.add_argument("--split", choices=["train", "val", "test"], default="test", help="with --data (default test)")
     glob.add_argument("--n-maps", type=positive_int, default=5, help="generated maps with --family (default 5)")
     glob.add_argument("--pairs", type=positive_int, default=20, help="start-goal pairs per map (default 20)")
-    glob.add_argument("--seed", type=non_negative_int, default=0)
+    glob.add_argument("--seed", type=non_negative_int, default=0, help="seed of the pairs drawn (default 0)")
     glob.add_argument("--planner", default="astar,neural", help="comma-separated planners (default astar,neural)")
     glob.add_argument("--paper-model", type=Path, help="checkpoint of the paper variant, for the planner neural_paper")
     add_neural_options(glob)

@@ -16,7 +16,7 @@ def add_parser(sub: Any) -> None:
     maps_sub = maps.add_subparsers(dest="maps_command", required=True, metavar="ACTION")
     gen = maps_sub.add_parser("generate", help="write a procedural indoor map (map_server yaml + pgm)")
     gen.add_argument("--family", choices=ALL_FAMILIES, default="open", help="map family (default open)")
-    gen.add_argument("--seed", type=non_negative_int, default=0)
+    gen.add_argument("--seed", type=non_negative_int, default=0, help="map seed (default 0)")
     gen.add_argument("--size", default=None, help="'WIDTH,HEIGHT' [m] (default 12,9.6)")
     gen.add_argument("--resolution", type=float, default=0.05, help="cell size [m] (default 0.05)")
     gen.add_argument(

@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import ast
 import dataclasses
+import inspect
 import json
+import re
+import textwrap
 from pathlib import Path
 from typing import Any
 
@@ -36,6 +40,7 @@ def add_parsers(sub: Any) -> None:
         description="Parameters: the options below, else the private ROS parameters of the same names "
         "(~rate, ~local_planner, ...), else the defaults. Remap topics the ROS way: scan:=/base_scan.",
     )
+    docs = field_docs(NodeConfig)
     for field in dataclasses.fields(NodeConfig):
         default = field.default
         nav.add_argument(
@@ -44,7 +49,7 @@ def add_parsers(sub: Any) -> None:
             type=boolean if isinstance(default, bool) else type(default),
             metavar="{true,false}" if isinstance(default, bool) else None,
             default=None,
-            help=f"(default {str(default).lower() if isinstance(default, bool) else repr(default)})",
+            help=f"{docs.get(field.name, '')} (default {_shown(default)})",
         )
     nav.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help="ROS remappings")
     nav.set_defaults(handler=run_ros)
@@ -182,6 +187,24 @@ SKIPPED = {
 def _skipped(counts: dict[str, int]) -> str:
     """'4 scans out of time order, 4819 odometry out of time order', or 'nothing'."""
     return ", ".join(f"{n} {SKIPPED.get(k, k)}" for k, n in counts.items() if n) or "nothing"
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """The first sentence of each field's docstring (the string under it) in a dataclass's source."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body  # type: ignore[attr-defined]
+    docs = {}
+    for field, doc in zip(body, body[1:], strict=False):
+        named = isinstance(field, ast.AnnAssign) and isinstance(field.target, ast.Name)
+        text = doc.value.value if isinstance(doc, ast.Expr) and isinstance(doc.value, ast.Constant) else None
+        if named and isinstance(text, str):
+            docs[field.target.id] = re.split(r"\. (?=[A-Z])", " ".join(text.split()))[0].rstrip(".")
+    return docs
+
+
+def _shown(default: object) -> str:
+    """A default as the command line writes it: true/false, text quoted."""
+    return str(default).lower() if isinstance(default, bool) else repr(default)
 
 
 def _span(values: Any) -> str:
