@@ -142,6 +142,7 @@ def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: igno
         (["simulate", "--scenario", "static", "--dwa-config", "foo"], "neither an observation variant (paper, motion)"),
         (["evaluate", "local", "--suite", "static", "--maps", "turtlebot3_world"], "--maps is for the maps suite"),
         (["evaluate", "local", "--suite", "random", "--worlds", "1,2"], "--barn-dir and --worlds are for the BARN"),
+        (["evaluate", "local", "--suite", "static", "--walkers", "ignore"], "--walkers is for the suites with people"),
     ],
 )
 def test_bad_counts_seeds_and_name_lists_are_refused(argv: list[str], needle: str, capsys):  # type: ignore[no-untyped-def]

@@ -118,6 +118,8 @@ def run_local(args: argparse.Namespace) -> int:
         raise InputError(f"--maps is for the maps suite; the {args.suite} suite would ignore it")
     if (args.barn_dir or args.worlds) and not isinstance(suite, BarnSuite):
         raise InputError(f"--barn-dir and --worlds are for the BARN suites; the {args.suite} suite would ignore them")
+    if args.walkers and not hasattr(suite, "walkers"):  # the people's suites name their default mode
+        raise InputError(f"--walkers is for the suites with people; the {args.suite} suite has none")
     controllers = parse_names(args.controller, "--controller")
     worlds = None
     if args.worlds:
