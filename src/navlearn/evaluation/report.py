@@ -16,9 +16,9 @@ import numpy as np
 from navlearn.atomic import atomic_path, write_text
 from navlearn.evaluation.metrics import cross_track_errors
 from navlearn.evaluation.records import METRICS, Metric, RunResult
-from navlearn.sim.render import controller_colours, draw_people
+from navlearn.sim.render import controller_colours, draw_people, draw_scenario
 from navlearn.sim.scenarios import Scenario
-from navlearn.viz import draw_costmap, new_figure, save_figure
+from navlearn.viz import new_figure, save_figure
 
 IDEAL_ZERO = "0 by construction (ideal world)"
 """The cell of a metric that is 0 by construction in the ideal simulator (`Metric.ideal_zero`)."""
@@ -78,17 +78,14 @@ def write_outputs(
 
 def write_figures(out: Path, scenario: Scenario, results: Sequence[RunResult]) -> list[Path]:
     """For the first run of each planner combination on `scenario`: trajectories over the
-    costmap (with the first run's people's tracks), v(t), w(t) and the cross-track error e(t) to
-    the reference path."""
-    from navlearn.control.kinematics import robot_profile
-    from navlearn.maps import Costmap
-
+    scenario (its costmap, unmapped obstacles, start and goal; the first run's people's tracks),
+    v(t), w(t) and the cross-track error e(t) to the reference path."""
     first: dict[str, RunResult] = {}
     for r in results:
         first.setdefault(r.planners, r)
     traj: dict[str, Any] = {name: r.trajectory for name, r in first.items()}
     fig, ax, path = new_figure(out / "trajectories.png", (8, 6.5))
-    draw_costmap(ax, Costmap.from_grid(scenario.grid, robot_radius=robot_profile(scenario.robot).radius))
+    draw_scenario(ax, scenario)
     ref = np.asarray(next(iter(traj.values()))["reference"])
     if len(ref):
         ax.plot(ref[:, 0], ref[:, 1], "--", color="tab:red", lw=1.2, label="reference (first plan)")
