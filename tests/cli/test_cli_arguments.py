@@ -52,12 +52,12 @@ def test_model_reaches_every_neural_planner_name(name: str, capsys):  # type: ig
 def test_neural_options_without_the_neural_planner_are_refused(capsys):  # type: ignore[no-untyped-def]
     _refused(
         [*PLAN, "--planner", "neural_paper_rollout", "--tries", "2"],
-        "--tries set the planners neural and neural_paper only",
+        "--tries sets the planners neural and neural_paper only",
         capsys,
     )
     _refused([*GLOBAL, "--planner", "astar", "--backtrack", "0"], "--backtrack", capsys)
-    _refused([*PLAN, "--planner", "astar", "--tries", "2"], "--tries set the planners neural and neural_paper", capsys)
-    _refused([*PLAN, "--planner", "astar", "--max-window", "128"], "--max-window set the planners", capsys)
+    _refused([*PLAN, "--planner", "astar", "--tries", "2"], "--tries sets the planners neural and neural_paper", capsys)
+    _refused([*PLAN, "--planner", "astar", "--max-window", "128"], "--max-window sets the planners", capsys)
     _refused([*PLAN, "--planner", "neural", "--max-window", "0"], "--max-window: must be 1..1024", capsys)
     _refused([*PLAN, "--planner", "neural", "--max-window", "2000"], "--max-window: must be 1..1024", capsys)
 

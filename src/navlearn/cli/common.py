@@ -251,8 +251,9 @@ def refuse_unused_neural_options(names: Sequence[str], args: argparse.Namespace)
         f"--{k.replace('_', '-')}" for k, default in NEURAL_OPTION_DEFAULTS.items() if getattr(args, k) != default
     ]
     if changed and not set(TUNABLE) & set(names):
+        verb = "sets" if len(changed) == 1 else "set"
         raise InputError(
-            f"{', '.join(changed)} set the planners {' and '.join(TUNABLE)} only (the other neural names fix their "
+            f"{', '.join(changed)} {verb} the planners {' and '.join(TUNABLE)} only (the other neural names fix their "
             f"own rollout; A* has none), not {', '.join(names)}"
         )
 
