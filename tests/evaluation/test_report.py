@@ -2,7 +2,7 @@
 
 from navlearn.evaluation import global_planners
 from navlearn.evaluation.records import METRICS
-from navlearn.evaluation.report import IDEAL_ZERO, metric_definitions, summary_table, table_metrics
+from navlearn.evaluation.report import IDEAL_ZERO, mean_std, metric_definitions, summary_table, table_metrics
 
 
 def summary(**values: float) -> dict:
@@ -27,7 +27,13 @@ def test_only_the_barn_suite_shows_the_barn_score():
     for suite in ("static", "obstacle", "random", "maps"):
         assert "Score (BARN formula)" not in rows(summary_table(suite, summary())), suite
         assert "Score (BARN formula)" not in metric_definitions(suite)
-    assert rows(summary_table("barn", summary()))["Score (BARN formula)"] == "0.5 +- 0.1 (3)"
+    assert rows(summary_table("barn", summary()))["Score (BARN formula)"] == "0.50 +- 0.10 (3)"
+
+
+def test_mean_and_std_are_printed_to_the_same_decimals():
+    assert mean_std(8.1, 0.0366) == "8.100 +- 0.037"  # was "8.1 +- 0.0366"
+    assert mean_std(26.46, 1.593) == "26.5 +- 1.6" and mean_std(1234.5, 250.0) == "1234 +- 250"
+    assert mean_std(0.0114, 0.0) == "0.0114 +- 0" and mean_std(0.5, 1e-7) == "0.5 +- 1e-07"
 
 
 def test_a_metric_zero_by_construction_says_so_instead_of_zero_plus_minus_zero():

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -34,6 +35,17 @@ def metric_definitions(*suites: str) -> dict[str, str]:
     return {m.label: m.definition for m in table_metrics(*suites)}
 
 
+def mean_std(mean: float, std: float) -> str:
+    """'8.100 +- 0.037': the std to two significant digits and the mean to the same decimals; with
+    no spread (or one under 1e-4), the mean to 4 significant digits."""
+    if not (std > 0 and math.isfinite(std)):
+        return f"{mean:.4g} +- 0"
+    decimals = max(0, 1 - math.floor(math.log10(std)))
+    if decimals > 5:
+        return f"{mean:.4g} +- {std:.2g}"
+    return f"{mean:.{decimals}f} +- {std:.{decimals}f}"
+
+
 def summary_table(suite: str, summary: dict[str, dict[str, object]]) -> str:
     """Markdown table: one row per metric of the suite, one column per controller, 'mean +- std
     (n)', or `IDEAL_ZERO` where the metric is 0 by construction and every run gave 0."""
@@ -54,7 +66,7 @@ def summary_table(suite: str, summary: dict[str, dict[str, object]]) -> str:
             elif metric.ideal_zero and mean == 0 and std == 0:
                 cells.append(f"{IDEAL_ZERO} ({runs})")
             else:
-                cells.append(f"{metric.scale * mean:.4g} +- {metric.scale * std:.3g} ({runs})")
+                cells.append(f"{mean_std(metric.scale * mean, metric.scale * std)} ({runs})")
         lines.append(f"| {metric.label} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
