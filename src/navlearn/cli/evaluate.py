@@ -176,7 +176,7 @@ def run_local(args: argparse.Namespace) -> int:
     finally:
         if live:
             live.close()
-    files = [save_yaml(config, out / "config.yaml"), save_yaml(realism, out / "realism.yaml")]
+    files = [out / "runs.jsonl", save_yaml(config, out / "config.yaml"), save_yaml(realism, out / "realism.yaml")]
     summary = aggregate(results)
     files += write_outputs(out, args.suite, results, summary)
     first_key = trials[0].key
