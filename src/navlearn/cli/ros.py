@@ -143,7 +143,8 @@ def run_replay(args: argparse.Namespace) -> int:
     else:
         print(
             f"{args.bag}: {summary['commands']} commands replayed with {args.local_planner}: "
-            f"{100 * summary['match_rate']:.1f}% within tolerance, RMSE v {summary['rmse_v']:.4f} m/s, "
+            f"{100 * summary['match_rate']:.1f}% the recorded command (within {result.tolerance[0]:g} m/s and "
+            f"{result.tolerance[1]:g} rad/s), RMSE v {summary['rmse_v']:.4f} m/s, "
             f"w {summary['rmse_w']:.4f} rad/s, max |dv| {summary['max_dv']:.4f}, max |dw| {summary['max_dw']:.4f}"
         )
     return 0
