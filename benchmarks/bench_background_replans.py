@@ -46,10 +46,10 @@ def hall() -> GridMap:
     return GridMap.from_occupancy(occ, 0.05)
 
 
-def run(background: bool, cycles: int) -> dict[str, object]:
-    """Cycle and re-plan wall times [ms] of `cycles` cycles after the goal's first plan."""
+def hall_navigator(planner: object, background: bool) -> tuple[Navigator, np.ndarray]:
+    """A Burger's navigation loop on the hall with `planner`, the robot at START at t = 0, and its pose."""
     nav = Navigator(
-        make_global_planner("neural"),
+        planner,  # type: ignore[arg-type]
         DWAPlanner(TURTLEBOT3_BURGER),
         TURTLEBOT3_BURGER,
         NavigatorConfig(progress_timeout=0.0),
@@ -59,6 +59,12 @@ def run(background: bool, cycles: int) -> dict[str, object]:
     pose = np.array([*START, np.pi / 2])
     nav.update_odometry(pose, [0.0, 0.0], 0.0)
     nav.update_scan(NO_RETURNS, 0.0)
+    return nav, pose
+
+
+def run(background: bool, cycles: int) -> dict[str, object]:
+    """Cycle and re-plan wall times [ms] of `cycles` cycles after the goal's first plan."""
+    nav, pose = hall_navigator(make_global_planner("neural"), background)
     t0 = time.perf_counter()
     decision = nav.set_goal(GOAL, 0.0)
     set_goal_ms = 1e3 * (time.perf_counter() - t0)
@@ -98,18 +104,7 @@ def goal_wait(cancel: bool) -> float:
     """Wall time [ms] from a new goal near the robot, set 50 ms into a whole-map re-plan, to its
     decision, with the loop's worker thread."""
     planner = make_global_planner("neural")
-    loop_planner = planner if cancel else Uncancellable(planner)
-    nav = Navigator(
-        loop_planner,  # type: ignore[arg-type]
-        DWAPlanner(TURTLEBOT3_BURGER),
-        TURTLEBOT3_BURGER,
-        NavigatorConfig(progress_timeout=0.0),
-        background_replans=True,
-    )
-    nav.set_map(hall())
-    pose = np.array([*START, np.pi / 2])
-    nav.update_odometry(pose, [0.0, 0.0], 0.0)
-    nav.update_scan(NO_RETURNS, 0.0)
+    nav, pose = hall_navigator(planner if cancel else Uncancellable(planner), True)
     decision, now, due = nav.set_goal(GOAL, 0.0), 0.0, np.inf
     while now < due:  # the goal's plan, then cycles up to the re-plan due 1 s after it was taken
         time.sleep(0.01)

@@ -142,31 +142,30 @@ def test_a_goal_without_a_path_is_rejected_by_a_later_cycle():
     assert step.reason == "idle" and nav.goal is None
 
 
-def test_a_new_map_while_a_goal_is_planned_plans_it_again_on_that_map():
+def _new_map_while_planning(occupied: np.ndarray):  # type: ignore[no-untyped-def]
+    """The navigator and its first cycle after a new map came while the goal (3, 2) m was planned."""
     nav, planner = _navigator(background=True)
     planner.hold = True
     assert nav.set_goal((3.0, 2.0), 1.0).status == "planning"
     assert planner.asked.wait(WAIT)
-    blocked = np.zeros((60, 100), bool)
-    blocked[30:50, 50:70] = True  # the goal's cell is now occupied
-    nav.set_map(GridMap.from_occupancy(blocked, 0.05))
+    nav.set_map(GridMap.from_occupancy(occupied, 0.05))
     planner.hold = False
     planner.go.set()
-    step = _cycle(nav, 1.1, x=1.5)  # checked again on the new map
+    return nav, _cycle(nav, 1.1, x=1.5)  # the goal checked again on the new map
+
+
+def test_a_new_map_that_rules_out_a_goal_being_planned_rejects_it():
+    blocked = np.zeros((60, 100), bool)
+    blocked[30:50, 50:70] = True  # the goal's cell is now occupied
+    _, step = _new_map_while_planning(blocked)
     assert step.goal is not None and step.goal.status == "rejected" and "lies in a wall" in step.goal.reason
 
 
 def test_a_goal_still_fine_on_a_new_map_is_planned_again_on_it():
-    nav, planner = _navigator(background=True)
-    planner.hold = True
-    assert nav.set_goal((3.0, 2.0), 1.0).status == "planning"
-    assert planner.asked.wait(WAIT)
     walled = np.zeros((60, 100), bool)
     walled[:50, 50] = True  # a wall between robot and goal, open at its top
-    nav.set_map(GridMap.from_occupancy(walled, 0.05))
-    planner.hold = False
-    planner.go.set()
-    assert _cycle(nav, 1.1, x=1.5).goal.status == "planning"  # type: ignore[union-attr]  # on the new map
+    nav, step = _new_map_while_planning(walled)
+    assert step.goal is not None and step.goal.status == "planning"
     _wait_for_plan(nav)
     step = _cycle(nav, 1.2, x=1.5)
     assert step.goal is not None and step.goal.status == "accepted"
