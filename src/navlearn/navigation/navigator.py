@@ -589,7 +589,7 @@ class Navigator:
     def _plan_in_background(self, goal: NDArray[np.float64], now: float, first: bool = False) -> None:
         """Start a plan to `goal` [m] in the worker thread from the current pose at `now` [s] (a
         new goal's `first` plan, else a re-plan), unless a re-plan runs; a query still running
-        there for a goal since dropped finishes first."""
+        there for a goal since dropped (stopped by `_drop_replan` where it can be) ends first."""
         if self._replan is not None:
             return
         assert self._odom is not None
