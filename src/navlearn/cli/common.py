@@ -173,7 +173,8 @@ def add_neural_options(p: argparse.ArgumentParser) -> None:
         default=NEURAL_OPTION_DEFAULTS["max_window"],
         help="neural planner: largest window side [coarse cells; a window spans side x k fine cells]: the sides S, "
         "2S, 3S, 4S, 6S, 8S, 12S, 16S up to this value, at most 1024, are tried where no smaller one keeps start and "
-        "goal connected or a rollout on it failed (S = 64 for the shipped model; default %(default)s)",
+        "goal connected or a rollout on it failed (S = 64 for the shipped model, which a smaller value leaves "
+        "the only side; default %(default)s)",
     )
     p.add_argument(
         "--backend",
