@@ -34,6 +34,7 @@ def test_mean_and_std_are_printed_to_the_same_decimals():
     assert mean_std(8.1, 0.0366) == "8.100 +- 0.037"  # was "8.1 +- 0.0366"
     assert mean_std(26.46, 1.593) == "26.5 +- 1.6" and mean_std(1234.5, 250.0) == "1234 +- 250"
     assert mean_std(0.0114, 0.0) == "0.0114 +- 0" and mean_std(0.5, 1e-7) == "0.5 +- 1e-07"
+    assert mean_std(0.32, 5.6e-17) == "0.32 +- 0"  # ten equal clearances, summed in floating point
 
 
 def test_a_metric_zero_by_construction_says_so_instead_of_zero_plus_minus_zero():

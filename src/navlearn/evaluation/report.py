@@ -37,8 +37,8 @@ def metric_definitions(*suites: str) -> dict[str, str]:
 
 def mean_std(mean: float, std: float) -> str:
     """'8.100 +- 0.037': the std to two significant digits and the mean to the same decimals; with
-    no spread (or one under 1e-4), the mean to 4 significant digits."""
-    if not (std > 0 and math.isfinite(std)):
+    no spread (or one of rounding only, under 1e-12 of the mean), the mean to 4 significant digits."""
+    if not (std > 1e-12 * max(1.0, abs(mean)) and math.isfinite(std)):
         return f"{mean:.4g} +- 0"
     decimals = max(0, 1 - math.floor(math.log10(std)))
     if decimals > 5:
