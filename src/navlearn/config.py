@@ -58,18 +58,21 @@ def check_finite(owner: str, config: Any) -> None:
                 check_range(owner, f.name, v)
 
 
-def check_kinds(owner: str, config: Any) -> None:
-    """ConfigError unless every int field of a config dataclass holds an integer and every bool
-    field true or false (`fits`), as `from_dict` checks YAML: for configs built in Python (a
-    count of 2.5 failed deep in a numba kernel, or was rounded)."""
+def check_kinds(owner: str, config: Any, kinds: tuple[type, ...] = (int, bool)) -> None:
+    """ConfigError unless every field of a config dataclass whose type is one of `kinds` (of
+    `KIND_NAMES`) holds a value of it (`fits`): by default counts and switches, as `from_dict`
+    checks YAML, for configs built in Python (a count of 2.5 failed deep in a numba kernel, or
+    was rounded)."""
     cls = type(config)
     if cls not in _HINTS:
         _HINTS[cls] = typing.get_type_hints(cls)
     for name, hint in _HINTS[cls].items():
-        if hint in (int, bool):
-            _check_kind(f"{owner}.{name}", hint, getattr(config, name))
+        if hint in kinds and not fits(hint, value := getattr(config, name)):
+            raise ConfigError(f"{owner}.{name} must be {KIND_NAMES[hint]}, got {value!r}")
 
 
+KIND_NAMES = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
+"""How a field's type is named in its error."""
 _HINTS: dict[type, dict[str, Any]] = {}
 """Config dataclasses' field types, resolved once each (`check_kinds`)."""
 
@@ -120,10 +123,8 @@ def _typed(field: str, hint: Any, value: Any) -> Any:
 
 def _check_kind(field: str, kind: Any, value: Any) -> None:
     """ConfigError unless a bool field holds a bool and an int field an integer (`fits`)."""
-    if kind is bool and not fits(bool, value):
-        raise ConfigError(f"{field} must be true or false, got {value!r}")
-    if kind is int and not fits(int, value):
-        raise ConfigError(f"{field} must be an integer, got {value!r}")
+    if kind in (bool, int) and not fits(kind, value):
+        raise ConfigError(f"{field} must be {KIND_NAMES[kind]}, got {value!r}")
 
 
 def fits(hint: Any, value: Any) -> bool:

@@ -4,17 +4,14 @@ the options of `navlearn ros navigate` (light to import: no planners, no rospy).
 from __future__ import annotations
 
 import dataclasses
-import typing
 from dataclasses import dataclass
 
-from navlearn.config import check_range, fits
+from navlearn.config import check_kinds, check_range
 from navlearn.errors import ConfigError
 from navlearn.planning.neural import DEFAULT_MAX_SIZE, check_window_side
 from navlearn.registry import GLOBAL_PLANNERS, LOCAL_PLANNERS, check_planner
 
 POSE_SOURCES = ("odom", "tf")
-_KIND_NAMES = {str: "a string", bool: "true or false", int: "an integer", float: "a number"}
-"""How the node's parameter kinds are named in errors."""
 
 
 @dataclass(frozen=True)
@@ -83,10 +80,7 @@ class NodeConfig:
     """Costmap cost_scaling_factor [1/m]."""
 
     def __post_init__(self) -> None:
-        for name, hint in typing.get_type_hints(NodeConfig).items():
-            value = getattr(self, name)
-            if not fits(hint, value):
-                raise ConfigError(f"NodeConfig.{name} must be {_KIND_NAMES[hint]}, got {value!r}")
+        check_kinds("NodeConfig", self, (str, bool, int, float))  # every parameter, before its range
         check_range("NodeConfig", "rate", self.rate, 0.0, 1000.0, low_open=True)
         check_range("NodeConfig", "scan_timeout", self.scan_timeout, 0.0, low_open=True)
         check_range("NodeConfig", "odom_timeout", self.odom_timeout, 0.0, low_open=True)
