@@ -7,14 +7,16 @@ from typing import Any
 import numpy as np
 import pytest
 
+from navlearn.control.base import Command
 from navlearn.errors import ConfigError
 from navlearn.evaluation.batched import batches, run_batch
 from navlearn.evaluation.records import RunResult
-from navlearn.evaluation.runner import Trial, build_trials, run_suite, run_trial
+from navlearn.evaluation.runner import Trial, build_trials, load_results, run_suite, run_trial
 from navlearn.evaluation.suites import Suite, SuiteOptions
 from navlearn.maps import GridMap
 from navlearn.navigation import NavigatorConfig
-from navlearn.registry import SUITES
+from navlearn.parallel import TasksFailed
+from navlearn.registry import LOCAL_PLANNERS, SUITES
 from navlearn.sim.episode import EpisodeConfig
 from navlearn.sim.movers import Door, MoverSet, Pedestrian, SocialForceConfig
 from navlearn.sim.realism import realism_profile
@@ -121,3 +123,71 @@ def test_a_shared_world_must_be_the_scenarios(endings_suite: None) -> None:
         robot.scan(np.zeros(robot.world.lidar.config.beams))
     with pytest.raises(InputError, match="batched caller's motion"):
         robot.step([0.0, 0.0], (robot.pose, robot.velocity, False))
+
+
+class LengthsSuite(Suite):
+    """A 1 s and a 10 s scenario in an empty corridor: the short runs end (timeouts) long before
+    the long ones."""
+
+    name = "lengths"
+
+    def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
+        return [(key, seed + i) for key in ("lengths:long", "lengths:short") for i in range(runs)]
+
+    def scenario(self, key: str) -> Scenario:
+        occ = np.zeros((30, 120), bool)
+        occ[0], occ[-1], occ[:, 0], occ[:, -1] = True, True, True, True
+        limit = 1.0 if key == "lengths:short" else 10.0
+        return Scenario(key, GridMap.from_occupancy(occ, 0.05), (1.0, 0.75, 0.0), (5.0, 0.75), time_limit=limit)
+
+
+class Stops:
+    """A local planner that stands still and raises `error` at its cycle `fail_at` (3 s into a run;
+    0: never)."""
+
+    error: type[BaseException] = RuntimeError
+    fail_at = 30
+
+    def __init__(self) -> None:
+        self.cycles = 0
+
+    def set_plan(self, path: np.ndarray, goal_xy: np.ndarray) -> None:
+        pass
+
+    def goal_reached(self, state: object) -> bool:
+        return False
+
+    def compute(self, state: object, scan: object) -> Command:
+        self.cycles += 1
+        if self.cycles == self.fail_at:
+            raise self.error("stopped 3 s into the run")
+        return Command(0.0, 0.0)
+
+
+@pytest.fixture
+def lengths_suite() -> Iterator[None]:
+    SUITES.register("lengths", LengthsSuite)
+    LOCAL_PLANNERS.register("stops", lambda profile, config=None, model=None: Stops())
+    yield
+    SUITES.unregister("lengths")
+    LOCAL_PLANNERS.unregister("stops")
+
+
+@pytest.mark.parametrize("error", [RuntimeError, KeyboardInterrupt])
+def test_a_batch_stopped_under_way_keeps_its_finished_runs(
+    lengths_suite: None, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, error: type[BaseException]
+) -> None:
+    """The short runs end before the long run of `stops` raises (a bug, or Ctrl-C): all four
+    runs are one task in lock step, and the two finished ones are in runs.jsonl; the next call
+    keeps them and runs the other two."""
+    monkeypatch.setattr(Stops, "error", error)
+    trials = build_trials("lengths", ["dwa", "stops"], 1, 0)
+    with pytest.raises(TasksFailed if error is RuntimeError else KeyboardInterrupt):
+        run_suite(trials, tmp_path, progress=False, batch=4)
+    kept = load_results(tmp_path / "runs.jsonl")
+    assert sorted(kept) == sorted(t.id for t in trials if t.key == "lengths:short")
+    assert {r.outcome.value for r in kept.values()} == {"timeout"}
+    monkeypatch.setattr(Stops, "fail_at", 0)
+    results = run_suite(trials, tmp_path, progress=False, batch=4)
+    assert [r.id for r in results] == [t.id for t in trials]
+    assert [r for r in results if r.id in kept] == list(kept.values())

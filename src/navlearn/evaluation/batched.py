@@ -15,7 +15,7 @@ Each run's result is exactly `runner.run_trial`'s (tests/evaluation/test_batched
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import cast
 
 from navlearn.control.base import LocalPlanner
@@ -42,9 +42,12 @@ def batches(trials: Sequence[Trial], size: int) -> list[list[Trial]]:
     return [order[i : i + size] for i in range(0, len(order), size)]
 
 
-def run_batch(trials: Sequence[Trial], width: int | None = None) -> list[RunResult]:
+def run_batch(
+    trials: Sequence[Trial], width: int | None = None, on_result: Callable[[RunResult], None] | None = None
+) -> list[RunResult]:
     """Run the trials, `width` (default all) in lock step at a time, the next trial taking the
-    place of each run that ends (module docstring); their results, in trial order."""
+    place of each run that ends (module docstring); their results, in trial order. `on_result` is
+    called with each result as its run ends (`runner.RunLog`: kept if a later run fails)."""
     if not trials:
         return []
     width = len(trials) if width is None else width
@@ -83,7 +86,10 @@ def run_batch(trials: Sequence[Trial], width: int | None = None) -> list[RunResu
         for i, episode in active:
             if episode.done:
                 t = trials[i]
-                results[i] = trial_result(t, suite_of(t.suite), episode.record, shared[(t.suite, t.key, t.robot)][1])
+                shortest = shared[(t.suite, t.key, t.robot)][1]
+                results[i] = result = trial_result(t, suite_of(t.suite), episode.record, shortest)
+                if on_result is not None:
+                    on_result(result)
         active = [(i, e) for i, e in active if not e.done]
         if not active:
             return cast(list[RunResult], results)

@@ -7,9 +7,11 @@ obstacles and lidar noise).
 
 Runs go over an executor (`navlearn.parallel`: `workers` local processes by default, or a Ray
 cluster) with one progress bar. Each finished run is appended to `runs.jsonl` in the output
-folder at once, so an interrupted suite resumes from what was written (a torn last line is ignored
-and re-run); once all have run, the file is rewritten in trial order, so it never depends on the
-order the runs finished in. A run that raises is named (planners, key, seed) in the `TasksFailed`
+folder at once (`RunLog`; by the local process that ran it, so a batch under way when the suite
+is interrupted or fails keeps its finished runs; a Ray cluster's runs when their task ends), so
+an interrupted suite resumes from what was written (a torn line is ignored and re-run); once all
+have run, the file is rewritten in trial order, so it never depends on the order the runs
+finished in. A run that raises is named (planners, key, seed) in the `TasksFailed`
 raised after the others have run and been written. A run's id holds a fingerprint of everything else that
 changes it (the model files' contents, the navlearn version), so a folder never reports one
 model's runs as another's; a realism profile other than ideal is part of it too. With `bag_dir`,
@@ -28,6 +30,7 @@ import re
 import shutil
 import sys
 from collections.abc import Callable, Iterable, Sequence
+from contextlib import closing
 from dataclasses import dataclass, field, fields, replace
 from functools import partial
 from pathlib import Path
@@ -292,6 +295,24 @@ def load_results(path: Path) -> dict[str, RunResult]:
     return done
 
 
+@dataclass(frozen=True)
+class RunLog:
+    """Appends finished runs to a runs.jsonl file, each as one line in one `write` (O_APPEND: the
+    lines of local processes appending at once do not mix), on disk when the call returns."""
+
+    path: Path
+
+    def __call__(self, result: RunResult) -> None:
+        line = (json.dumps(result.to_dict()) + "\n").encode()
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+        try:
+            if os.write(fd, line) != len(line):
+                raise OSError(f"{self.path}: a run's line was written in part (is the disk full?)")
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
 BATCH = 16
 """Runs stepped together in one process by default (`navlearn.evaluation.batched`)."""
 TASKS_PER_WORKER = 8
@@ -300,8 +321,8 @@ refilled as runs end, so larger tasks keep the batches full; eight per worker le
 room to balance their lengths (the quiet random suite: 27.4-27.8 s at eight, 30.1-31.5 s at
 four; BENCHMARKS.md)."""
 MAX_TASK_BATCHES = 4
-"""At most this many times `batch` runs per task: a task's runs reach runs.jsonl when it ends,
-so an interrupted or failed task loses no more than this of a large suite."""
+"""At most this many times `batch` runs per task, so that the tasks of a large suite balance
+over the workers (and a Ray task, whose runs reach runs.jsonl when it ends, loses no more)."""
 
 
 def run_suite(
@@ -336,25 +357,29 @@ def run_suite(
             file=sys.stderr,
         )
     executor = LocalExecutor(1) if live else executor or LocalExecutor(workers)
+    log = RunLog(runs_file)
+    logged_by_task = False
     run: Callable[[Any], list[RunResult]] = partial(_run_one, bag_dir=bag_dir, live=live)
     items: Sequence[Any] = [[t] for t in todo]
     if batch > 1 and bag_dir is None and live is None:
         from navlearn.evaluation.batched import batches, run_batch
 
+        logged_by_task = isinstance(executor, LocalExecutor)  # a Ray node may not see this folder
         size = max(batch, min(math.ceil(len(todo) / (TASKS_PER_WORKER * executor.workers)), MAX_TASK_BATCHES * batch))
-        run, items = partial(run_batch, width=batch), batches(todo, size)
+        run = partial(run_batch, width=batch, on_result=log if logged_by_task else None)
+        items = batches(todo, size)
     bar = tqdm(total=len(trials), initial=len(trials) - len(todo), desc="runs", unit="run", disable=not progress)
     try:
-        with open(runs_file, "a") as fh:
-            for _, results in executor.map(run, items, name=_batch_name):
+        with closing(executor.map(run, items, name=_batch_name)) as finished:  # closed: its workers stopped
+            for _, results in finished:
                 for result in results:
-                    fh.write(json.dumps(result.to_dict()) + "\n")
+                    if not logged_by_task:
+                        log(result)
                     done[result.id] = result
-                fh.flush()
-                os.fsync(fh.fileno())
                 bar.update(len(results))
     finally:  # in trial order (after the rows of other trials), whatever order they finished in
         bar.close()
+        done.update(load_results(runs_file))  # and the runs a task logged before it was stopped or failed
         ids = {t.id for t in trials}
         _write_runs(
             runs_file, [*(r for i, r in done.items() if i not in ids), *(done[t.id] for t in trials if t.id in done)]

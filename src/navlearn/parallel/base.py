@@ -9,7 +9,7 @@ has finished, `map` raises `TasksFailed`, naming each failed task (by `name(item
 from __future__ import annotations
 
 import traceback
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass
 from functools import partial
 from multiprocessing import get_context
@@ -72,7 +72,9 @@ class Executor:
     workers: int
     """Tasks run at once (processes, or Ray CPUs)."""
 
-    def map(self, fn: Callable[[T], R], items: Sequence[T], name: Callable[[T], str] = str) -> Iterator[tuple[int, R]]:
+    def map(
+        self, fn: Callable[[T], R], items: Sequence[T], name: Callable[[T], str] = str
+    ) -> Generator[tuple[int, R], None, None]:
         """(index, fn(items[index])) as the tasks finish; then TasksFailed if any raised."""
         failures = []
         for done in self._run(fn, items):
