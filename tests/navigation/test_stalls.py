@@ -29,22 +29,33 @@ def _two_doors(wide_door: bool = True) -> GridMap:
     return GridMap.from_occupancy(occ, RES)
 
 
-def _held(grid: GridMap, seconds: float, timeout: float = 10.0, moving: bool = False) -> Navigator:
+def _held(
+    grid: GridMap, seconds: float, timeout: float = 10.0, moving: bool = False, background: bool = False
+) -> Navigator:
     """A navigator driving to GOAL whose odometry stays at (2.1, 1.5) m in front of the narrow
-    door (or, `moving`, creeps 0.1 m/s along y) for `seconds` of 0.1 s cycles."""
+    door (or, `moving`, creeps 0.1 m/s along y) for `seconds` of 0.1 s cycles; `background`:
+    its plans in the worker thread, each cycle after the first waiting for the plan the last
+    one started (the cycles themselves never wait)."""
     nav = Navigator(
-        make_global_planner("astar"), DWAPlanner(), TURTLEBOT3_BURGER, NavigatorConfig(progress_timeout=timeout)
+        make_global_planner("astar"),
+        DWAPlanner(),
+        TURTLEBOT3_BURGER,
+        NavigatorConfig(progress_timeout=timeout),
+        background_replans=background,
     )
     nav.set_map(grid)
     nav.update_odometry([2.1, 1.5, 0.0], [0.0, 0.0], 0.0)
     nav.update_scan(NO_RETURNS, 0.0)
-    assert nav.set_goal(GOAL, 0.0).status == "accepted"
-    for i in range(int(round(seconds / 0.1)) + 1):
+    assert nav.set_goal(GOAL, 0.0).status == ("planning" if background else "accepted")
+    for i in range(int(round(seconds / 0.1)) + (3 if background else 1)):  # and the cycles that take the plans
         now = i * 0.1
         y = 1.5 + (0.01 * i if moving else 0.0)
+        if nav._replan is not None:
+            nav._replan.answer.exception(10.0)
         nav.update_odometry([2.1, y, 0.0], [0.0, 0.0], now)
         nav.update_scan(NO_RETURNS, now)
-        nav.step(now)
+        step = nav.step(now)
+        assert not background or i > 0 or step.goal is not None and step.goal.status == "accepted"
     return nav
 
 
@@ -53,11 +64,12 @@ def _door_y(path: np.ndarray) -> float:
     return float(np.interp(2.525, path[:, 0], path[:, 1]))
 
 
-def test_a_held_robot_is_sent_through_the_other_door():
+@pytest.mark.parametrize("background", [False, True])
+def test_a_held_robot_is_sent_through_the_other_door(background: bool):
     grid = _two_doors()
-    before = _held(grid, 9.0)
+    before = _held(grid, 9.0, background=background)
     assert before.stalls == 0 and before.path is not None and abs(_door_y(before.path) - 1.5) < 0.1
-    after = _held(grid, 10.0)
+    after = _held(grid, 10.0, background=background)
     assert after.stalls == 1 and after.path is not None
     assert _door_y(after.path) > 2.4  # the wide door
     assert after._keepout is not None and after._keepout.any()
@@ -72,8 +84,9 @@ def test_the_check_is_on_by_default_off_at_zero_and_a_moving_robot_never_stalls(
     assert creeping.stalls == 0
 
 
-def test_marks_that_leave_no_path_are_dropped():
-    nav = _held(_two_doors(wide_door=False), 10.0)
+@pytest.mark.parametrize("background", [False, True])
+def test_marks_that_leave_no_path_are_dropped(background: bool):
+    nav = _held(_two_doors(wide_door=False), 10.0, background=background)
     assert nav.stalls == 1 and nav.path is not None
     assert abs(_door_y(nav.path) - 1.5) < 0.1  # the only door, planned again without the marks
     assert nav._keepout is not None and not nav._keepout.any()
@@ -113,3 +126,33 @@ def test_the_ros_node_passes_its_progress_timeout_on():
     assert node_navigator().config.progress_timeout == 10.0
     with pytest.raises(ConfigError, match="progress_timeout"):
         NodeConfig(progress_timeout=-1.0)
+
+
+def test_with_background_replans_a_stall_is_planned_in_the_worker_while_the_cycle_drives_on():
+    from tests.navigation.test_background_replans import GatedPlanner
+
+    planner = GatedPlanner()
+    config = NavigatorConfig(progress_timeout=1.0, replan_period=0.0)
+    nav = Navigator(planner, DWAPlanner(), TURTLEBOT3_BURGER, config, background_replans=True)
+    nav.set_map(_two_doors())
+
+    def cycle(now: float):  # type: ignore[no-untyped-def]
+        nav.update_odometry([2.1, 1.5, 0.0], [0.0, 0.0], now)
+        nav.update_scan(NO_RETURNS, now)
+        return nav.step(now)
+
+    nav.update_odometry([2.1, 1.5, 0.0], [0.0, 0.0], 0.0)
+    assert nav.set_goal(GOAL, 0.0).status == "planning"
+    assert nav._replan is not None and nav._replan.answer.exception(10.0) is None
+    assert cycle(0.0).goal.status == "accepted"
+    for i in range(1, 10):
+        assert cycle(i * 0.1).reason == "drive" and nav.stalls == 0
+    planner.hold = True
+    stalled = cycle(1.0)
+    assert nav.stalls == 1 and stalled.reason == "drive" and stalled.new_plan is None  # it did not wait
+    assert planner.asked.wait(10.0) and planner.threads[-1].startswith("navlearn-replan")
+    assert nav.path is not None and abs(_door_y(nav.path) - 1.5) < 0.1  # kept meanwhile
+    planner.go.set()
+    assert nav._replan is not None and nav._replan.answer.exception(10.0) is None
+    taken = cycle(1.1)
+    assert taken.new_plan is not None and _door_y(taken.new_plan) > 2.4 and nav.path is taken.new_plan

@@ -25,10 +25,11 @@ Per cycle (`step`), in order, each early exit giving a zero command and naming i
 5. with `progress_timeout` > 0, a stall (the robot stayed within `progress_radius` of one spot
    for `progress_timeout` seconds, as Nav2's progress checker judges) keeps the global planner
    off the stretch of the path just ahead (`STALL_KEEPOUT`: marked occupied for the re-planner
-   until the goal changes) and re-plans at once, from the nearest traversable cell when the
+   until the goal changes) and re-plans at once (with `background_replans`, in the worker
+   thread), from the nearest traversable cell when the
    robot's own is not, so that the robot is sent another way past whatever held it (a passage
    the local planner cannot drive, a local minimum); when no path avoids the marks they are
-   dropped. On by default (10 s, as Nav2's; 0 turns it off); the learned planners'
+   dropped and it plans again. On by default (10 s, as Nav2's; 0 turns it off); the learned planners'
    training episodes run without it. With `backup_distance` > 0 (off by default) and a robot
    that may reverse (`RobotProfile.v_reverse`), the stalled robot then first drives straight
    back that far, as Nav2's BackUp behaviour does, when the costmap behind it is clear
@@ -163,14 +164,16 @@ class Step:
 @dataclass(frozen=True)
 class _Replan:
     """A plan running in the worker thread: its answer to come (the planner's result and its wall
-    time [s]), the start and goal [m] it plans between, when it was asked [s], and whether it is a
-    new goal's first plan (else a re-plan of the current goal)."""
+    time [s]), the robot's position [m] it was asked at (the path starts there) and the goal [m],
+    when it was asked [s], and whether it is a new goal's first plan or a stall's re-plan (else a
+    re-plan of the current goal)."""
 
     answer: Future[tuple[PlanResult, float]]
     start: NDArray[np.float64]
     goal: NDArray[np.float64]
     asked_at: float
     first: bool = False
+    stall: bool = False
 
 
 def rejoined(path: NDArray[np.float64], position: NDArray[np.float64], reach: float) -> NDArray[np.float64]:
@@ -222,9 +225,9 @@ class Navigator:
         thread (module docstring, steps 1 and 4), so that a slow planner never holds up the
         commands, as Nav2's planner server runs beside its controller: on in the ROS node; off in
         the simulator, whose runs must not depend on the host's speed. A query still running there
-        for a goal or map since replaced is stopped when the planner is `Cancellable` (the neural
-        planner: within tens of ms) and else finishes first (A*), its answer dropped, while the
-        cycle says "planning". Stall recoveries stay in the cycle, and wait for such a query too."""
+        for a goal or map since replaced, or by a stall's re-plan, is stopped when the planner is
+        `Cancellable` (the neural planner: within tens of ms) and else finishes first (A*), its
+        answer dropped, while the cycle says "planning" (a new goal) or drives on."""
         self._planner_lock = threading.Lock()
         """Held while the global planner plans (planners reuse their buffers: one query at a time)."""
         self._replanner: ThreadPoolExecutor | None = None
@@ -485,13 +488,17 @@ class Navigator:
         if self._growing is not None:
             self._growing.add(rows, cols)
 
-    def _recover_from_stall(self, position: NDArray[np.float64]) -> NDArray[np.float64] | str:
-        """Keep the re-planner off the path just ahead and plan again, from the nearest
-        traversable cell (a stalled robot is often brushing an obstacle); without the marks when
-        no path avoids them."""
+    def _recover_from_stall(self, position: NDArray[np.float64], now: float) -> NDArray[np.float64] | str:
+        """Keep the re-planner off the path just ahead and plan again at `now` [s], from the
+        nearest traversable cell (a stalled robot is often brushing an obstacle); without the
+        marks when no path avoids them. With `background_replans` the worker thread plans
+        (`_finished_plan` takes its path), and the path is kept meanwhile."""
         assert self.goal is not None
         self.stalls += 1
         self._keep_out_ahead(position)
+        if self.background_replans:
+            self._plan_in_background(self.goal, now, stall=True)
+            return "planning in the worker thread"
         path = self._plan(self.goal, snap=True)
         if isinstance(path, str):
             self._drop_keepout()
@@ -586,17 +593,22 @@ class Navigator:
         self.local.set_plan(path, goal)
         return path
 
-    def _plan_in_background(self, goal: NDArray[np.float64], now: float, first: bool = False) -> None:
+    def _plan_in_background(
+        self, goal: NDArray[np.float64], now: float, first: bool = False, stall: bool = False
+    ) -> None:
         """Start a plan to `goal` [m] in the worker thread from the current pose at `now` [s] (a
-        new goal's `first` plan, else a re-plan), unless a re-plan runs; a query still running
-        there for a goal since dropped (stopped by `_drop_replan` where it can be) ends first."""
+        new goal's `first` plan, a `stall`'s re-plan from `_plan_start`, else a re-plan), unless a
+        re-plan runs; a query still running there for a goal since dropped (stopped by
+        `_drop_replan` where it can be) ends first."""
         if self._replan is not None:
             return
         assert self._odom is not None
         if self._replanner is None:
             self._replanner = ThreadPoolExecutor(1, thread_name_prefix="navlearn-replan")
         costmap, start, goal = self.seen_costmap(), self._odom[0][:2].copy(), goal.copy()
-        self._replan = _Replan(self._replanner.submit(self._query, costmap, start, goal), start, goal, now, first)
+        origin = self._plan_start(costmap, start) if stall else start
+        answer = self._replanner.submit(self._query, costmap, origin, goal)
+        self._replan = _Replan(answer, start, goal, now, first, stall)
 
     def _drop_replan(self) -> None:
         """Forget the worker thread's plan: one not yet started never runs, a running one of a
@@ -610,14 +622,19 @@ class Navigator:
         """The path of the worker thread's plan once it has finished, `rejoined` at the robot's
         position at `now` [s] and handed to the local planner, or why there is none; None while
         it runs or when there is none. One for a goal or map since replaced, or superseded by a
-        plan in the cycle (a stall recovery), was dropped then."""
+        stall's re-plan, was dropped then. A stall's re-plan that found no path avoiding the stall
+        marks drops them and starts again."""
         job = self._replan
         if job is None or not job.answer.done():
             return None
-        assert self._odom is not None
+        assert self._odom is not None and self._keepout is not None
         self._replan = None
         reach = self.profile.v_max * max(now - job.asked_at, 0.0) + self.profile.radius
-        return self._take(*job.answer.result(), job.start, job.goal, (self._odom[0][:2], reach))
+        path = self._take(*job.answer.result(), job.start, job.goal, (self._odom[0][:2], reach))
+        if isinstance(path, str) and job.stall and self._keepout.any():
+            self._drop_keepout()
+            self._plan_in_background(job.goal, now, stall=True)
+        return path
 
     def begin(self, now: float) -> Situation | Step:
         """Steps 1-4 of a cycle at `now` [s]: a `Step` when the cycle ends early, else the
@@ -660,13 +677,12 @@ class Navigator:
         if due or stalled or self._planned_at == -np.inf:
             if cfg.mark_scans:
                 self._mark(self._scan[0], state.pose)
+            self._planned_at = now
             if self.background_replans and not stalled:
                 self._plan_in_background(self.goal, now)
-                self._planned_at = now
             else:
                 self._drop_replan()  # this plan supersedes one still running
-                path = self._recover_from_stall(state.pose[:2]) if stalled else self._plan(self.goal)
-                self._planned_at = now
+                path = self._recover_from_stall(state.pose[:2], now) if stalled else self._plan(self.goal)
                 if not isinstance(path, str):
                     self.path = new_plan = path
                     self.replans += decision is None
