@@ -62,10 +62,10 @@ class NodeConfig:
     """Neural global planners: the largest window side tried [coarse cells, 1..1024]; a smaller one
     bounds a re-plan's time and memory on large maps (BENCHMARKS.md, "windows up to 16 S")."""
     background_replans: bool = True
-    """A goal's first plan and its re-plans in a worker thread, so that the control tick keeps its
-    rate while a slow one runs (zero commands while a new goal is planned; `Navigator.background_replans`;
-    a stall still plans in the tick, after the running query); false: every plan in the tick,
-    which then waits for it."""
+    """A goal's first plan and its re-plans (periodic, after a new map or a stall) in a worker
+    thread, so that the control tick keeps its rate while a slow one runs (zero commands while a
+    new goal is planned; `Navigator.background_replans`); false: every plan in the tick, which
+    then waits for it."""
     local_planner: str = "dwa"
     """A registered local planner (dwa, teacher, bc, ppo, learned, ...) or a model file."""
     local_model: str = ""
