@@ -11,6 +11,7 @@ import typing
 from pathlib import Path
 from typing import Any, TypeVar
 
+import numpy as np
 import yaml
 
 from navlearn.errors import ConfigError, NavlearnError, naming_file
@@ -129,14 +130,17 @@ def _check_kind(field: str, kind: Any, value: Any) -> None:
 
 def fits(hint: Any, value: Any) -> bool:
     """Whether a plain (YAML or JSON) value has the type `hint`: an integer counts as a float, a
-    bool as neither (numpy's numbers as Python's); a union (Optional) by its members, a generic
-    (dict[str, Any]) by its origin, any other type by isinstance."""
+    bool as neither (numpy's numbers and bools as Python's); a union (Optional) by its members, a
+    generic (dict[str, Any]) by its origin, any other type by isinstance."""
     options = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else (hint,)
     for kind in options:
         kind = typing.get_origin(kind) or kind
         if kind in (int, float):
             number = numbers.Integral if kind is int else numbers.Real
             if isinstance(value, number) and not isinstance(value, bool):
+                return True
+        elif kind is bool:
+            if isinstance(value, (bool, np.bool_)):
                 return True
         elif isinstance(kind, type) and isinstance(value, kind):
             return True

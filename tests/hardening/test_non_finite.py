@@ -6,6 +6,7 @@ import math
 import typing
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from navlearn.cli.main import main
@@ -143,3 +144,11 @@ def test_dwa_config_yaml_refuses_non_finite_values(text: str, message: str, tmp_
     assert main(["simulate", "--scenario", "static", "--dwa-config", str(path)]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"navlearn: error: {path}: {message}") and err.count("\n") == 1, err  # the file named
+
+
+def test_numpy_numbers_and_bools_count_as_pythons():
+    from navlearn.config import fits
+
+    assert fits(bool, np.bool_(True)) and fits(int, np.int64(3)) and fits(float, np.float32(0.5))
+    assert not fits(int, np.bool_(True)) and not fits(float, np.bool_(False)) and not fits(bool, 1)
+    assert DWAConfig(n_v=np.int64(7)).n_v == 7
