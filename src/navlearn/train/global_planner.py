@@ -17,12 +17,16 @@ rollout success rate on validation episodes (masked greedy rollout from the epis
 metrics.csv; an atomic checkpoint (last.pt), and best.pt chosen by rollout success rate (the
 paper's finding: one-step accuracy alone does not pick the best planner); TensorBoard scalars in
 out/tb when tensorboard is installed. An interrupted run resumes from last.pt (with the same
-config; only `epochs` may grow). Deterministic under a seed on the CPU.
+config and dataset; only `epochs` may grow) to the same result as a run never interrupted: the
+checkpoint holds every random state the epochs draw from (torch's, the shuffling's and the
+datasets'). Deterministic under a seed on the CPU.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
+import io
 import json
 import math
 from dataclasses import asdict, dataclass, field, replace
@@ -380,27 +384,34 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     scaler = torch.amp.GradScaler("cuda", enabled=device == "cuda")
     config_dict = json.loads(json.dumps({k: v for k, v in asdict(config).items() if k != "epochs"}))
+    meta = read_meta(data)
+    dataset = _dataset_digest(meta)
+    generator = torch.Generator().manual_seed(config.seed)
+    train_loader = _loader(train_split, config, True, float(meta["config"]["cost_weight"]), generator)
+    val_loader = _loader(val_split, config, False, float(meta["config"]["cost_weight"]))
     start_epoch, best = 0, {"rollout_success": -1.0}
     last = out / "last.pt"
+    metrics_path = out / "metrics.csv"
+    fields = ["epoch", "train_loss", "val_loss", "val_action_accuracy", "rollout_success"]
     if last.is_file():
         state = load_checkpoint(last, config_dict, FORMAT)
+        if state.get("dataset") != dataset:
+            raise ConfigError(f"{last} was trained on another dataset than {data}; use a new folder")
         model.load_state_dict(state["state_dict"])
         optimiser.load_state_dict(state["optimiser"])
         start_epoch, best = state["epoch"] + 1, state["best"]
         torch.set_rng_state(state["torch_rng"])
+        generator.set_state(state["loader_rng"])
+        for loader, key in ((train_loader, "train_data_rng"), (val_loader, "val_data_rng")):
+            loader.dataset.rng.bit_generator.state = state[key]  # type: ignore[attr-defined]
+        _keep_rows(metrics_path, fields, start_epoch)  # a row written after the checkpoint goes
+    else:
+        with open(metrics_path, "w", newline="") as fh:
+            csv.writer(fh).writerow(fields)
     save_yaml(config, out / "config.yaml")
-    generator = torch.Generator().manual_seed(config.seed)
-    cost_weight = float(read_meta(data)["config"]["cost_weight"])
-    train_loader = _loader(train_split, config, True, cost_weight, generator)
-    val_loader = _loader(val_split, config, False, cost_weight)
     steps_per_epoch = min(len(train_loader), config.max_steps_per_epoch or len(train_loader))
     total_steps = max(1, steps_per_epoch * config.epochs)
     writer = tensorboard_writer(out)
-    metrics_path = out / "metrics.csv"
-    fields = ["epoch", "train_loss", "val_loss", "val_action_accuracy", "rollout_success"]
-    if start_epoch == 0:
-        with open(metrics_path, "w", newline="") as fh:
-            csv.writer(fh).writerow(fields)
     for epoch in range(start_epoch, config.epochs):
         if config.rollout_states:
             assert isinstance(model, FastNet) and isinstance(train_loader.dataset, ExpertEpisodes)
@@ -452,13 +463,33 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
             epoch=epoch,
             best=best,
             config=config_dict,
+            dataset=dataset,
             torch_rng=torch.get_rng_state(),
+            loader_rng=generator.get_state(),
+            train_data_rng=train_loader.dataset.rng.bit_generator.state,  # type: ignore[attr-defined]
+            val_data_rng=val_loader.dataset.rng.bit_generator.state,  # type: ignore[attr-defined]
         )
     if writer is not None:
         writer.close()
     final = load_torch(last, "checkpoint", FORMAT)["metrics"]
     write_text(out / "table_i.md", table_i(best, final, config.rollout_episodes))
     return best
+
+
+def _dataset_digest(meta: dict[str, Any]) -> str:
+    """A dataset's identity: the SHA-256 of its config and shard checksums (meta.json's)."""
+    return hashlib.sha256(json.dumps([meta["config"], meta["shards"]], sort_keys=True).encode()).hexdigest()
+
+
+def _keep_rows(metrics_path: Path, fields: list[str], epochs: int) -> None:
+    """metrics.csv cut to its rows of the first `epochs` epochs (those the checkpoint holds)."""
+    rows = []
+    if metrics_path.is_file():
+        with open(metrics_path, newline="") as fh:
+            rows = [r for r in csv.reader(fh) if r and r[0].isdigit() and int(r[0]) < epochs]
+    text = io.StringIO()
+    csv.writer(text).writerows([fields, *rows])
+    write_text(metrics_path, text.getvalue())
 
 
 def table_i(best: dict[str, Any], final: dict[str, Any], rollout_episodes: int) -> str:

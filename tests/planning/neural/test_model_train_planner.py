@@ -77,6 +77,33 @@ def test_training_writes_metrics_checkpoints_and_resumes(data: Path, tmp_path: P
         )
 
 
+def test_a_resumed_run_ends_as_one_never_interrupted(data: Path, tmp_path: Path):
+    """Every random state the epochs draw from is in last.pt: shuffling, augmentation, the dense
+    cells and, with the heading, the val split's entering moves."""
+
+    def config(epochs: int) -> TrainConfig:
+        return TrainConfig(model=HEADING_MODEL, epochs=epochs, batch_size=32, rollout_episodes=2, dense_cells=8)
+
+    train(config(3), data, tmp_path / "whole", progress=False)
+    train(config(1), data, tmp_path / "resumed", progress=False)
+    with open(tmp_path / "resumed" / "metrics.csv", "a") as fh:
+        fh.write("1,9,9,9,9\r\n")  # written after epoch 1 by a run killed before its checkpoint
+    train(config(3), data, tmp_path / "resumed", progress=False)
+    whole, resumed = (torch.load(tmp_path / d / "last.pt", weights_only=True) for d in ("whole", "resumed"))
+    for name, tensor in whole["state_dict"].items():
+        assert torch.equal(tensor, resumed["state_dict"][name]), name
+    assert (tmp_path / "whole" / "metrics.csv").read_text() == (tmp_path / "resumed" / "metrics.csv").read_text()
+
+
+def test_a_run_resumed_on_another_dataset_is_refused(data: Path, tmp_path: Path):
+    other = tmp_path / "other"
+    generate_dataset(replace(preset("tiny"), seed=1), other, progress=False)
+    cfg = TrainConfig(model=TINY_MODEL, epochs=1, batch_size=32, rollout_episodes=2)
+    train(cfg, data, tmp_path / "run", progress=False)
+    with pytest.raises(ConfigError, match="was trained on another dataset than"):
+        train(replace(cfg, epochs=2), other, tmp_path / "run", progress=False)
+
+
 def test_rollouts_never_cross_an_occupied_cell():
     torch.manual_seed(1)
     planner = NeuralPlanner(build_model(TINY_MODEL), EncodingConfig(size=32), fallback=False, backtrack=4, tries=3)
