@@ -188,13 +188,14 @@ SUITES.register(
 )
 
 
-def _is_model_file(name: str) -> bool:
+def is_model_file(name: str) -> bool:
+    """Whether a planner name is a model file (one of `MODEL_SUFFIXES` that exists)."""
     return Path(name).suffix in MODEL_SUFFIXES and Path(name).is_file()
 
 
 def check_planner(registry: Registry, name: str) -> None:
     """Raise ConfigError unless `name` is a planner of `registry` or a model file."""
-    if not _is_model_file(name):
+    if not is_model_file(name):
         registry.entry(name)
 
 
@@ -204,7 +205,7 @@ def make_global_planner(
     """The global planner registered as `name`, or the neural planner of the model file `name`;
     `max_window` bounds the windows of a planner that plans on them (the neural planners'
     `set_max_size` [coarse cells]), a ConfigError for one that does not (None: its default)."""
-    if _is_model_file(name):
+    if is_model_file(name):
         name, model = "neural", name
     factory = GLOBAL_PLANNERS.entry(name).load()
     planner = factory(str(model) if model else None, fallback)
@@ -220,7 +221,7 @@ def make_local_planner(
     name: str, profile: RobotProfile, config: DWAConfig | None = None, model: str | Path | None = None
 ) -> LocalPlanner:
     """The local planner registered as `name`, or the learned DWA of the model file `name`."""
-    if _is_model_file(name):
+    if is_model_file(name):
         name, model = "learned", name
     factory = LOCAL_PLANNERS.entry(name).load()
     return factory(profile, config, str(model) if model else None)

@@ -1,5 +1,6 @@
 import json
 import re
+import shutil
 from pathlib import Path
 
 import pytest
@@ -184,3 +185,21 @@ def test_an_unknown_config_section_is_named(tmp_path: Path, capsys):
     config.write_text("navigation:\n  costmap:\n    inflation: 0.4\n")
     assert main(["evaluate", "local", "--suite", "static", "--config", str(config), "--out", str(tmp_path)]) == 2
     assert "CostmapConfig: unknown field(s) ['inflation']" in capsys.readouterr().err
+
+
+def test_a_model_file_named_as_the_planner_gives_its_contents_to_the_run_id(tmp_path: Path):
+    from navlearn.control.learned.selector import shipped_model_path as local_model
+    from navlearn.planning.neural.planner import shipped_model_path as global_model
+
+    swap, global_swap = tmp_path / "swap.pt", tmp_path / "global.pt"
+
+    def ids() -> list[str]:
+        return [t.id for t in build_trials("static", [str(swap)], 1, 0, global_planners=[str(global_swap)])]
+
+    shutil.copy(local_model("bc"), swap)
+    shutil.copy(global_model(), global_swap)
+    first = ids()
+    shutil.copy(local_model("ppo"), swap)  # another model under the same name: its runs are not reused
+    second = ids()
+    global_swap.write_bytes(global_swap.read_bytes() + b"\0")
+    assert len({*first, *second, *ids()}) == 3

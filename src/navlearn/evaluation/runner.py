@@ -48,7 +48,7 @@ from navlearn.maps import Costmap
 from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.planning.base import GlobalPlanner
-from navlearn.registry import SUITES, make_global_planner
+from navlearn.registry import SUITES, is_model_file, make_global_planner
 from navlearn.sim.episode import EpisodeConfig, EpisodeRecord, run_episode
 from navlearn.sim.realism import IDEAL, RealismConfig
 from navlearn.sim.scenarios import Scenario
@@ -176,7 +176,10 @@ def build_trials(
     for g in global_planners:
         for c in controllers:
             model, global_model, side = models.get(c, ""), global_models.get(g, ""), global_max_windows.get(g, 0)
-            print_ = fingerprint(model, global_model, config, realism, robot, side)
+            # a model file named as the planner is its model: its contents go into the run's id
+            local_file = model or (c if is_model_file(c) else "")
+            global_file = global_model or (g if is_model_file(g) else "")
+            print_ = fingerprint(local_file, global_file, config, realism, robot, side)
             trials += [
                 Trial(suite, key, s, c, model, g, global_model, config, realism, print_, robot, side)
                 for key, s in keyed
