@@ -1,5 +1,7 @@
 """Suite tables state what they measure, and only what applies to the suite."""
 
+import json
+
 from navlearn.evaluation import global_planners
 from navlearn.evaluation.records import METRICS
 from navlearn.evaluation.report import IDEAL_ZERO, mean_std, metric_definitions, summary_table, table_metrics
@@ -42,3 +44,13 @@ def test_a_metric_zero_by_construction_says_so_instead_of_zero_plus_minus_zero()
     assert table["Command-to-odometry RMSE, v (m/s)"] == f"{IDEAL_ZERO} (3)"
     assert table["Command-to-odometry RMSE, w (rad/s)"] == "0.02 +- 0 (3)"  # not zero: measured
     assert table["Collision rate (%)"] == "0 +- 0 (3)"  # zero by outcome, not by construction
+
+
+def test_a_suite_whose_first_run_found_no_path_still_writes_its_figures(tmp_path, capsys):  # type: ignore[no-untyped-def]
+    from navlearn.cli.main import main
+
+    # the Jackal does not fit the obstacle scenario's passages: A* finds no path, a measured outcome
+    args = ["evaluate", "local", "--suite", "obstacle", "--runs", "1", "--robot", "jackal", "--out", str(tmp_path)]
+    assert main(args) == 0
+    assert json.loads((tmp_path / "runs.json").read_text())[0]["outcome"] == "no_path"
+    assert (tmp_path / "tracking_error.png").is_file() and (tmp_path / "trajectories.png").is_file()

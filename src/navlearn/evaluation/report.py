@@ -91,15 +91,17 @@ def write_outputs(
 def write_figures(out: Path, scenario: Scenario, results: Sequence[RunResult]) -> list[Path]:
     """For the first run of each planner combination on `scenario`: trajectories over the
     scenario (its costmap, unmapped obstacles, start and goal; the first run's people's tracks),
-    v(t), w(t) and the cross-track error e(t) to the reference path."""
+    v(t), w(t) and the cross-track error e(t) to the reference path (of the runs that had one:
+    a run that found no path has none)."""
     first: dict[str, RunResult] = {}
     for r in results:
         first.setdefault(r.planners, r)
     traj: dict[str, Any] = {name: r.trajectory for name, r in first.items()}
     fig, ax, path = new_figure(out / "trajectories.png", (8, 6.5))
     draw_scenario(ax, scenario)
-    ref = np.asarray(next(iter(traj.values()))["reference"])
-    if len(ref):
+    planned = [np.asarray(t["reference"]) for t in traj.values() if len(t["reference"])]
+    if planned:
+        ref = planned[0]
         ax.plot(ref[:, 0], ref[:, 1], "--", color="tab:red", lw=1.2, label="reference (first plan)")
     colours = controller_colours(list(traj))
     first_traj = next(iter(traj.values()))
@@ -117,16 +119,19 @@ def write_figures(out: Path, scenario: Scenario, results: Sequence[RunResult]) -
         (
             "tracking_error.png",
             "cross-track error [m]",
-            lambda t: cross_track_errors(np.asarray(t["poses"]), np.asarray(t["reference"])),
+            lambda t: (
+                cross_track_errors(np.asarray(t["poses"]), np.asarray(t["reference"])) if len(t["reference"]) else None
+            ),
         ),
     ):
         fig, ax, path = new_figure(out / file_name, (7, 3.2))
         for name, t in traj.items():
-            y = series(t)
-            ax.plot(np.arange(len(y)) * float(t["dt"]), y, color=colours[name], label=name)
+            if (y := series(t)) is not None:
+                ax.plot(np.arange(len(y)) * float(t["dt"]), y, color=colours[name], label=name)
         ax.set_xlabel("t [s]")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        if ax.lines:
+            ax.legend(fontsize=8)
         paths.append(save_figure(fig, path))
     return paths
