@@ -152,28 +152,31 @@ def test_ppo_resume_never_unpickles_last_zip(tmp_path: Path):
     agent = _ppo_agent()
     last, meta = tmp_path / "last.zip", tmp_path / "run.json"
     agent.save(last)
-    meta.write_text(json.dumps({"config": {"c": 1}, "best": {"timesteps": 64}, "num_timesteps": 64, "n_updates": 2}))
+    meta.write_text(json.dumps({"config": {"c": 1}, "bc_model": "b", "best": {"timesteps": 64}}))
     marker = tmp_path / "pwned"
     with zipfile.ZipFile(last) as z:
         data = json.loads(z.read("data"))
     data["policy_class"][":serialized:"] = base64.b64encode(cloudpickle.dumps(Payload(marker))).decode()
+    data["num_timesteps"], data["_n_updates"] = 64, 2  # the counters, read from the zip as JSON
     _rewrite_zip(last, "data", json.dumps(data).encode())
     with pytest.raises(Exception):  # noqa: B017 - SB3's own loader runs the payload (then fails on its result)
         PPO.load(last, device="cpu")
     assert marker.exists()
     marker.unlink()
     fresh = _ppo_agent()
-    assert _resume(fresh, last, meta, {"c": 1}) == {"timesteps": 64}  # the tensors load; the data is never read
+    assert _resume(fresh, last, meta, {"c": 1}, "b") == {"timesteps": 64}  # the tensors load; no object is unpickled
     assert not marker.exists() and fresh.num_timesteps == 64 and fresh._n_updates == 2
     assert all(torch.equal(a, b) for a, b in zip(fresh.policy.parameters(), agent.policy.parameters(), strict=True))
     buffer = io.BytesIO()
     torch.save({"x": Payload(marker)}, buffer)
     _rewrite_zip(last, "policy.pth", buffer.getvalue())
     with pytest.raises(NavlearnError, match="last.zip: cannot read the checkpoint") as info:
-        _resume(_ppo_agent(), last, meta, {"c": 1})
+        _resume(_ppo_agent(), last, meta, {"c": 1}, "b")
     assert not marker.exists() and "\n" not in str(info.value)
     with pytest.raises(NavlearnError, match="another config"):
-        _resume(_ppo_agent(), last, meta, {"c": 2})
+        _resume(_ppo_agent(), last, meta, {"c": 2}, "b")
+    with pytest.raises(NavlearnError, match="another BC model"):
+        _resume(_ppo_agent(), last, meta, {"c": 1}, "c")
     meta.write_text("{")
     with pytest.raises(NavlearnError, match="run.json: missing or unreadable"):
-        _resume(_ppo_agent(), last, meta, {"c": 1})
+        _resume(_ppo_agent(), last, meta, {"c": 1}, "b")

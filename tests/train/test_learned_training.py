@@ -113,6 +113,35 @@ def test_ppo_runs_a_few_hundred_steps_and_keeps_the_actor_format(tiny_bc: Path, 
         ppo.train(ppo.preset("tiny"), tmp_path / "missing.pt", tmp_path / "x", progress=False)
 
 
+def test_ppo_interrupted_resumes_keeping_every_row_once(
+    tiny_bc: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    original, calls = ppo.validation_return, []
+
+    def stopped_in_the_second_chunk(*args):  # type: ignore[no-untyped-def]
+        calls.append(1)
+        if len(calls) == 3:  # the BC model's, chunk 1's, then Ctrl-C in chunk 2's validation
+            raise KeyboardInterrupt
+        return original(*args)
+
+    monkeypatch.setattr(ppo, "validation_return", stopped_in_the_second_chunk)
+    with pytest.raises(KeyboardInterrupt):
+        ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)
+    monkeypatch.setattr(ppo, "validation_return", original)
+    assert [r["timesteps"] for r in _rows(tmp_path / "validation.csv")] == ["0", "128"]
+    ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)
+    assert [r["timesteps"] for r in _rows(tmp_path / "validation.csv")] == ["0", "128", "256"]
+    metrics = (tmp_path / "metrics.csv").read_text()
+    steps = [r["time/total_timesteps"] for r in _rows(tmp_path / "metrics.csv")]
+    assert steps == sorted(steps, key=int) and "128" in steps and "256" in steps  # both chunks' rows
+    ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)  # finished: nothing to do
+    assert (tmp_path / "metrics.csv").read_text() == metrics
+    other_bc = tmp_path / "other_bc.pt"
+    other_bc.write_bytes((tiny_bc / "best.pt").read_bytes() + b"\0")
+    with pytest.raises(ConfigError, match="another BC model"):
+        ppo.train(ppo.preset("tiny"), other_bc, tmp_path, data=tiny_bc, progress=False)
+
+
 def test_ppo_config_names_its_robots_and_realism():
     config = with_overrides(ppo.preset("tiny"), robots=("jackal", "jackal_fast"), realism="realistic")
     assert config.robots == ("jackal", "jackal_fast") and config.realism == "realistic"

@@ -14,14 +14,22 @@ seed.
 
 Each chunk of `eval_every` timesteps: SB3's metrics (metrics.csv, TensorBoard when installed),
 the actor exported as a model file, its deterministic (argmax + shield) return on the BC
-validation maps, last.zip (atomic; an interrupted run resumes from it) and best.pt (the actor
-with the best validation return; the chunk 0 entry is the BC model itself).
+validation maps (validation.csv), best.pt (the actor with the best validation return; the chunk
+0 entry is the BC model itself), run.json (the config, the BC model's digest, the best entry)
+and last.zip (atomic), in that order. An interrupted run resumes from last.zip, its counters
+read from the zip itself, the rows of metrics.csv and validation.csv after it dropped; its
+weights and optimiser state are the chunk's, but the environments start anew, so the run goes
+on from there as another run would, not as the uninterrupted one (SB3 saves no environment or
+random state).
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import json
+import sys
+import zipfile
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, cast
@@ -45,6 +53,7 @@ from navlearn.control.kinematics import robot_profile
 from navlearn.control.learned.model import SelectorConfig, SelectorMLP, load_model, save_model
 from navlearn.control.learned.selector import NumpySelector, shield
 from navlearn.errors import ConfigError, InputError
+from navlearn.evaluation.runner import file_digest
 from navlearn.maps import FAMILIES
 from navlearn.navigation import NavigatorConfig
 from navlearn.parallel import Executor
@@ -265,6 +274,7 @@ def train(
     vec_env_cls = executor.vec_env if executor else DummyVecEnv
     vec = make_vec_env(DWASelectEnv, config.n_envs, config.seed, env_kwargs=env_kwargs, vec_env_cls=vec_env_cls)  # type: ignore[arg-type]
     config_dict = json.loads(json.dumps(asdict(config)))
+    bc_digest = file_digest(str(bc_model))
     last = out / "last.zip"
     meta_path = out / "run.json"
     agent = PPO(
@@ -286,24 +296,35 @@ def train(
         seed=config.seed,
         device="cpu",
     )
+    metrics: list[dict[str, str]] = []
     if last.is_file():
-        best = _resume(agent, last, meta_path, config_dict)
+        best = _resume(agent, last, meta_path, config_dict, bc_digest)
+        metrics = _rows_until(out / "metrics.csv", "time/total_timesteps", agent.num_timesteps)
+        _write_rows(out / "validation.csv", _rows_until(out / "validation.csv", "timesteps", agent.num_timesteps))
+        if progress and agent.num_timesteps < config.timesteps:
+            print(
+                f"resuming {last} at {agent.num_timesteps} timesteps (its environments start anew: the rest "
+                "is not what an uninterrupted run would have done)",
+                file=sys.stderr,
+            )
     else:
         agent.policy.actor.load_state_dict(bc.state_dict())  # type: ignore[union-attr]
         score = validation_return(bc, config)
         best = {"timesteps": 0, **score}
         save_model(out / "best.pt", bc, _card(bc_card, config, best, command))
-        with open(out / "validation.csv", "w", newline="") as fh:
-            csv.writer(fh).writerows([["timesteps", "val_return", "val_success"], [0, *score.values()]])
+        _write_rows(out / "validation.csv", [{"timesteps": "0", **{k: str(v) for k, v in score.items()}}])
     save_yaml(config, out / "config.yaml")
-    formats = ["csv", "tensorboard"] if _has_tensorboard() else ["csv"]
-    agent.set_logger(configure(str(out / "sb3"), formats))
+    if agent.num_timesteps < config.timesteps:  # SB3's logger empties sb3/progress.csv
+        formats = ["csv", "tensorboard"] if _has_tensorboard() else ["csv"]
+        agent.set_logger(configure(str(out / "sb3"), formats))
     from tqdm import tqdm
 
     bar = tqdm(total=config.timesteps, initial=agent.num_timesteps, desc="ppo", unit="step", disable=not progress)
     while agent.num_timesteps < config.timesteps:
         chunk = min(config.eval_every, config.timesteps - agent.num_timesteps)
         agent.learn(chunk, reset_num_timesteps=False, callback=_Progress(bar))
+        agent.logger.record("time/total_timesteps", agent.num_timesteps)
+        agent.logger.dump(agent.num_timesteps)  # the chunk's last update's losses, in its own rows
         actor: SelectorMLP = agent.policy.actor  # type: ignore[assignment]
         score = validation_return(actor, config)
         with open(out / "validation.csv", "a", newline="") as fh:
@@ -311,37 +332,61 @@ def train(
         if (score["val_success"], score["val_return"]) > (best["val_success"], best["val_return"]):
             best = {"timesteps": agent.num_timesteps, **score}
             save_model(out / "best.pt", actor, _card(bc_card, config, best, command))
+        _write_rows(out / "metrics.csv", metrics + _rows_until(out / "sb3" / "progress.csv", "", 0))
+        write_text(meta_path, json.dumps({"config": config_dict, "bc_model": bc_digest, "best": best}))
         with atomic_path(last, suffix=".zip") as tmp:
             agent.save(tmp)
-        counters = {"num_timesteps": agent.num_timesteps, "n_updates": agent._n_updates}
-        write_text(meta_path, json.dumps({"config": config_dict, "best": best, **counters}))
     bar.close()
-    _copy_metrics(out)
     vec.close()
     return finish_summary(out, best, splits)
 
 
-def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any]) -> dict[str, Any]:
-    """Load last.zip's tensors into `agent` and its counters from run.json; returns the best
-    validation entry. Only the zip's .pth members are read, with weights_only=True
-    (SB3's `set_parameters`): its pickled "data" member, which `PPO.load` would unpickle, never is."""
+def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any], bc_digest: str) -> dict[str, Any]:
+    """Load last.zip's tensors into `agent` and its counters (the zip's JSON "data" member);
+    returns the best validation entry of run.json. Only the zip's .pth members are unpickled,
+    with weights_only=True (SB3's `set_parameters`), and its "data" member is read as JSON only:
+    the pickled objects in it, which `PPO.load` would unpickle, never are."""
     try:
         meta = json.loads(meta_path.read_text())
-        counters = int(meta["num_timesteps"]), int(meta["n_updates"]), meta["best"], meta["config"]
+        best, config = meta["best"], meta["config"]
     except (OSError, ValueError, KeyError, TypeError):
         raise InputError(
             f"{meta_path}: missing or unreadable (it goes with {last}); delete both to start over"
         ) from None
-    if counters[3] != config_dict:
+    if config != config_dict:
         raise ConfigError(f"{last} was trained with another config; use a new folder")
+    if meta.get("bc_model") != bc_digest:
+        raise ConfigError(f"{last} was fine-tuned from another BC model than this --bc-model; use a new folder")
+    unreadable = InputError(f"{last}: cannot read the checkpoint (not a navlearn PPO run's); delete it to start over")
     try:
+        with zipfile.ZipFile(last) as archive:
+            data = json.loads(archive.read("data"))
+        counters = int(data["num_timesteps"]), int(data["_n_updates"])
         agent.set_parameters(str(last), exact_match=True, device="cpu")
     except Exception:  # a truncated, foreign or crafted file (weights_only refuses objects)
-        raise InputError(
-            f"{last}: cannot read the checkpoint (not a navlearn PPO run's); delete it to start over"
-        ) from None
-    agent.num_timesteps, agent._n_updates = counters[0], counters[1]
-    return cast(dict[str, Any], counters[2])
+        raise unreadable from None
+    agent.num_timesteps, agent._n_updates = counters
+    return cast(dict[str, Any], best)
+
+
+def _rows_until(path: Path, key: str, timesteps: int) -> list[dict[str, str]]:
+    """The rows of a CSV file (none if there is none), those whose `key` column exceeds
+    `timesteps` left out (with `key` "", all)."""
+    if not path.is_file():
+        return []
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    return [r for r in rows if not key or (r.get(key) or "0").isdigit() and int(r.get(key) or 0) <= timesteps]
+
+
+def _write_rows(path: Path, rows: list[dict[str, str]]) -> None:
+    """A CSV file of `rows` (the union of their columns, in order of appearance), atomically."""
+    columns = list(dict.fromkeys(k for r in rows for k in r))
+    text = io.StringIO()
+    writer = csv.DictWriter(text, fieldnames=columns)
+    writer.writeheader()
+    writer.writerows(rows)
+    write_text(path, text.getvalue())
 
 
 class _Progress(BaseCallback):
@@ -366,13 +411,6 @@ def finish_summary(out: Path, best: dict[str, Any], splits: dict[str, dict[str, 
     summary = {"best": best, **table}
     write_text(out / "summary.json", json.dumps(summary, indent=2))
     return summary
-
-
-def _copy_metrics(out: Path) -> None:
-    """SB3's progress.csv as metrics.csv."""
-    progress_csv = out / "sb3" / "progress.csv"
-    if progress_csv.is_file():
-        write_text(out / "metrics.csv", progress_csv.read_text())
 
 
 def _has_tensorboard() -> bool:
