@@ -226,8 +226,9 @@ class Navigator:
         commands, as Nav2's planner server runs beside its controller: on in the ROS node; off in
         the simulator, whose runs must not depend on the host's speed. A query still running there
         for a goal or map since replaced, or by a stall's re-plan, is stopped when the planner is
-        `Cancellable` (the neural planner: within tens of ms) and else finishes first (A*), its
-        answer dropped, while the cycle says "planning" (a new goal) or drives on."""
+        `Cancellable` (the neural planner: within tens of ms; A*: within 1024 expansions) and
+        else finishes first, its answer dropped, while the cycle says "planning" (a new goal) or
+        drives on."""
         self._planner_lock = threading.Lock()
         """Held while the global planner plans (planners reuse their buffers: one query at a time)."""
         self._replanner: ThreadPoolExecutor | None = None

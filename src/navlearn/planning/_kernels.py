@@ -54,6 +54,10 @@ STATUS_OK = 0
 STATUS_NO_PATH = 1
 STATUS_TIMEOUT = 2
 STATUS_HEAP_FULL = 3  # the caller grows the heap and runs the query again
+STATUS_CANCELED = 4  # `stop[0]` was set by another thread
+
+#: Expansions between two reads of the cancel flag `stop` (a power of 2: a mask test).
+STOP_EVERY = 1024
 
 #: Weight of g in the heap key f - TIE_BREAK * g (2**-36).
 TIE_BREAK = 2.0**-36
@@ -235,10 +239,22 @@ def _reset(g, touched, n_touched):
         g[touched[i]] = np.inf
 
 
+@inline_kernel
+def _next_check(expansions, max_expansions):
+    """The expansion count at which a search next reads its cancel flag and its budget, from a
+    read at `expansions` (a multiple of STOP_EVERY, below `max_expansions` unless that is -1,
+    none): STOP_EVERY later, or at `max_expansions` if that comes first."""
+    at = expansions + STOP_EVERY
+    return min(at, max_expansions) if max_expansions >= 0 else at
+
+
 @kernel
-def search_cells(codes, step_costs, moves, width, start, goal, octile, max_expansions, g, parent, touched, pos, hk, hn):
+def search_cells(
+    codes, step_costs, moves, width, start, goal, octile, max_expansions, g, parent, touched, pos, hk, hn, stop
+):
     """A* over cells of the padded grid; heap slots past its end hold +inf (and all do between
-    queries). Returns (status, goal state, cost, expansions)."""
+    queries); it stops (STATUS_CANCELED) within `STOP_EVERY` expansions of another thread setting
+    `stop[0]` (uint8 (1,)). Returns (status, goal state, cost, expansions)."""
     goal_row = goal // width
     goal_col = goal - goal_row * width
     offsets = DROW * width + DCOL
@@ -255,15 +271,21 @@ def search_cells(codes, step_costs, moves, width, start, goal, octile, max_expan
     end = -1
     cost = np.inf
     new_keys = np.empty(8)  # successors new to the heap, pushed after the expansion
+    check_at = 0
     new_nodes = np.empty(8, np.int64)
     while size > 0:
         cur = hn[0]
         if cur == goal:
             status, end, cost = STATUS_OK, goal, g[goal]
             break
-        if expansions == max_expansions:
-            status = STATUS_TIMEOUT
-            break
+        if expansions >= check_at:  # one comparison per expansion for both ends (`_next_check`)
+            if expansions == max_expansions:
+                status = STATUS_TIMEOUT
+                break
+            if stop[0] != 0:
+                status = STATUS_CANCELED
+                break
+            check_at = _next_check(expansions, max_expansions)
         if size + 8 > hk.shape[0]:
             status = STATUS_HEAP_FULL
             break
@@ -349,7 +371,7 @@ def turn_costs(turn_weight):
 
 @kernel
 def search_headings(
-    codes, step_costs, moves, width, start, goal, octile, max_expansions, turn_weight, g, parent, touched, hk, hn
+    codes, step_costs, moves, width, start, goal, octile, max_expansions, turn_weight, g, parent, touched, hk, hn, stop
 ):
     """A* over (cell, incoming direction) states with the exact turning penalty
     turn_weight * (45-degree units between successive moves); the first move is free (the start
@@ -358,7 +380,7 @@ def search_headings(
     the direct orthogonal move from the cell before the turn to the cell after it (shorter, and no
     more turning, by the triangle inequality of turns), so no optimal path has one; the start's 8
     headings cover every first move. The heuristic adds turn_weight when the goal is off the current heading's ray
-    (at least one turn remains), which stays consistent.
+    (at least one turn remains), which stays consistent. `stop` as for `search_cells`.
     Returns (status, goal state, cost, expansions)."""
     goal_row = goal // width
     goal_col = goal - goal_row * width
@@ -378,6 +400,7 @@ def search_headings(
         _push(hk, hn, size, _key(0.0, _heading_heuristic(dx0, dy0, d, octile, turn_weight)), s)
         size += 1
     expansions = 0
+    check_at = 0
     status = STATUS_NO_PATH
     end = -1
     cost = np.inf
@@ -398,9 +421,14 @@ def search_headings(
             break
         if _dominated(g, cell, d, g_cur, turn_cost):
             continue
-        if max_expansions >= 0 and expansions >= max_expansions:
-            status = STATUS_TIMEOUT
-            break
+        if expansions >= check_at:
+            if expansions == max_expansions:
+                status = STATUS_TIMEOUT
+                break
+            if stop[0] != 0:
+                status = STATUS_CANCELED
+                break
+            check_at = _next_check(expansions, max_expansions)
         if size + 8 > hk.shape[0]:
             status = STATUS_HEAP_FULL
             break

@@ -98,10 +98,11 @@ class AStarConfig:
 
 class AStarPlanner:
     """Cost-aware A* (see the module docstring). Reuses its search buffers between queries, so
-    one instance must not be shared between threads. The padded cost codes and move masks of a
-    costmap are prepared on its first query and kept for the last costmap planned on (by
-    identity: costmap data is read-only), so repeated queries on one map pay only a few
-    microseconds of Python each (BENCHMARKS.md; one planner per map when alternating between maps)."""
+    one instance must not be shared between threads (`cancel` may come from another). The padded
+    cost codes and move masks of a costmap are prepared on its first query and kept for the last
+    costmap planned on (by identity: costmap data is read-only), so repeated queries on one map
+    pay only a few microseconds of Python each (BENCHMARKS.md; one planner per map when
+    alternating between maps)."""
 
     def __init__(self, config: AStarConfig | None = None) -> None:
         self.config = config or AStarConfig()
@@ -115,10 +116,18 @@ class AStarPlanner:
         self._codes = np.empty(0, np.uint8)
         self._moves = np.empty(0, np.uint8)
         self._heap = (np.full(1 << 16, np.inf), np.empty(1 << 16, np.int32))
+        self._stop = np.zeros(1, np.uint8)
+        """Set by `cancel`, read by the search kernels; cleared when a query begins."""
+
+    def cancel(self) -> None:
+        """Stop the query running in another thread (`Cancellable`): it answers CANCELED within
+        `_kernels.STOP_EVERY` (1024) expansions. A query begun after this returned is not affected."""
+        self._stop[0] = 1
 
     def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
         """Plan between world points [m]; the path runs through cell centres."""
         t0 = time.perf_counter()
+        self._stop[0] = 0
         cells, inside = costmap.spec.world_to_cell(np.vstack([as_point(start_xy, "start"), as_point(goal_xy, "goal")]))
         if not inside.all():
             which = "start" if not inside[0] else "goal"
@@ -131,6 +140,7 @@ class AStarPlanner:
     def plan_cells(self, costmap: Costmap | GridMap, start_cell: ArrayLike, goal_cell: ArrayLike) -> PlanResult:
         """Plan between (row, col) cells of a Costmap, or of a GridMap (occupied blocked, free 0)."""
         t0 = time.perf_counter()
+        self._stop[0] = 0
         start = _as_cell(start_cell, "start_cell")
         goal = _as_cell(goal_cell, "goal_cell")
         rows, cols = costmap.shape
@@ -170,15 +180,19 @@ class AStarPlanner:
             if turning:
                 code, end, cost, expansions = _kernels.search_headings(
                     codes, self._step_costs, moves, width, s, t, octile, max_exp, float(cfg.turn_weight), g, parent,
-                    touched, hk, hn,
+                    touched, hk, hn, self._stop,
                 )  # fmt: skip
             else:
                 code, end, cost, expansions = _kernels.search_cells(
-                    codes, self._step_costs, moves, width, s, t, octile, max_exp, g, parent, touched, pos, hk, hn
-                )
+                    codes, self._step_costs, moves, width, s, t, octile, max_exp, g, parent, touched, pos, hk, hn,
+                    self._stop,
+                )  # fmt: skip
             if code != _kernels.STATUS_HEAP_FULL:
                 break
             self._heap = (np.full(2 * hk.size, np.inf), np.empty(2 * hk.size, np.int32))  # slots past the heap: +inf
+        if code == _kernels.STATUS_CANCELED:
+            runtime = time.perf_counter() - t0
+            return PlanResult(PlanStatus.CANCELED, expansions=expansions, runtime_s=runtime, message="query cancelled")
         if code == _kernels.STATUS_TIMEOUT:
             return PlanResult(
                 PlanStatus.TIMEOUT,

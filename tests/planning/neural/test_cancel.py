@@ -59,3 +59,20 @@ def test_a_planner_still_pickles_for_worker_processes() -> None:
     planner.cancel()
     copy = pickle.loads(pickle.dumps(planner))  # Ray and process pools ship planners so
     assert not copy._cancelled.is_set() and copy._cancelled is not planner._cancelled
+
+
+def test_a_cancel_during_the_a_star_fallback_answers_canceled() -> None:
+    planner = NeuralPlanner.from_checkpoint(None, fallback=True, max_size=16)
+    occupied = np.zeros((80, 80), bool)
+    occupied[40, 1:] = True  # a wall with a one-cell gap: closed in every window of side 16
+    costmap = GridMap.from_occupancy(occupied, 0.05)
+    original = planner._astar.plan_cells
+
+    def cancelled_while_running(*args):  # type: ignore[no-untyped-def]
+        planner.cancel()  # as another thread would, while the fallback runs
+        return original(*args)
+
+    assert planner.plan_cells(costmap, (10, 10), (70, 10)).fallback  # the rollout fails here
+    planner._astar.plan_cells = cancelled_while_running  # type: ignore[method-assign]
+    result = planner.plan_cells(costmap, (10, 10), (70, 10))
+    assert result.status is PlanStatus.CANCELED and not result.fallback

@@ -331,8 +331,10 @@ class NeuralPlanner:
     def cancel(self) -> None:
         """Stop the query running in another thread (`Cancellable`): it answers CANCELED, an
         onnxruntime pass stopping between two of its operators, a torch pass and its rollout
-        running to their end first. A query begun after this returned is not affected."""
+        running to their end first, the A* fallback within 1024 expansions. A query begun after
+        this returned is not affected."""
         self._cancelled.set()
+        self._astar.cancel()
         if isinstance(self.model, OnnxFastNet):
             self.model.terminate()
 
@@ -606,7 +608,9 @@ class NeuralPlanner:
                 runtime_s=time.perf_counter() - t0,
             )
         if self.fallback:
+            self._stop_if_cancelled()
             backup = self._astar.plan_cells(cm, start, goal)
+            self._stop_if_cancelled()  # its answer is dropped: the cancel came before it began
             return PlanResult(
                 backup.status,
                 backup.cells,
