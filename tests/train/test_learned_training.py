@@ -64,6 +64,33 @@ def test_bc_is_deterministic_and_resumes(tiny_bc: Path, tmp_path: Path):
         bc.train(bc.preset("tiny"), tmp_path, progress=False)
 
 
+def test_bc_stopped_at_the_first_best_of_a_dagger_round_resumes_to_the_same_model(
+    tiny_bc: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Killed after round 1 wrote its first best.pt, before its checkpoint: the round starts again
+    from round 0's best (not from that best.pt), its metrics row once; a damaged data file is
+    collected again."""
+    for name in ("data_train.npz", "data_val.npz", "data_meta.npz", "data_dagger1.npz"):
+        (tmp_path / name).write_bytes((tiny_bc / name).read_bytes())
+    (tmp_path / "data_val.npz").write_bytes((tiny_bc / "data_val.npz").read_bytes()[:100])  # truncated
+    original = bc.save_model
+
+    def killed_after_round_1s_first_best(path, model, card):  # type: ignore[no-untyped-def]
+        original(path, model, card)
+        if card["metrics"]["round"] == 1:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(bc, "save_model", killed_after_round_1s_first_best)
+    with pytest.raises(KeyboardInterrupt):
+        bc.train(bc.preset("tiny"), tmp_path, progress=False)
+    monkeypatch.setattr(bc, "save_model", original)
+    bc.train(bc.preset("tiny"), tmp_path, progress=False)
+    a, b = load_model(tiny_bc / "best.pt")[0].state_dict(), load_model(tmp_path / "best.pt")[0].state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert (tmp_path / "metrics.csv").read_text() == (tiny_bc / "metrics.csv").read_text()
+    assert (tmp_path / "summary.json").read_text() == (tiny_bc / "summary.json").read_text()
+
+
 def test_missing_bc_data_is_an_input_error(tmp_path: Path):
     with pytest.raises(InputError, match="data_val.npz"):
         bc.load_data(tmp_path, "val")

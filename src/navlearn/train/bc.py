@@ -55,7 +55,7 @@ from navlearn.presets import load_preset
 from navlearn.sim.crowds import walker_range, with_walker_count
 from navlearn.sim.episode import EpisodeConfig, run_episode
 from navlearn.sim.scenarios import random_scenario
-from navlearn.train.common import load_checkpoint, on_one_torch_thread, tensorboard_writer
+from navlearn.train.common import keep_rows, load_checkpoint, on_one_torch_thread, tensorboard_writer
 
 SPLITS = ("train", "val", "meta")
 CHECKPOINT_FORMAT = "navlearn-bc-checkpoint-v1"
@@ -248,8 +248,8 @@ def load_or_collect(
                     if str(f["config"]) == key:
                         splits[split] = {k: f[k] for k in ("obs", "label", "dwa_label", "episode")}
                         continue
-            except (OSError, ValueError, KeyError):
-                pass  # unreadable or stale: collect again
+            except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError):
+                pass  # damaged (a kill mid-write of an older version, a truncated copy) or stale: collect again
         arrays = collect_split(data, split, progress, executor=executor)
         _save_arrays(path, arrays, key)
         splits[split] = arrays
@@ -379,10 +379,19 @@ def train(
     writer = tensorboard_writer(out)
     metrics_path = out / "metrics.csv"
     fields = ["round", "epoch", "train_samples", "train_loss", "val_loss", "val_accuracy", "val_dwa_accuracy"]
-    if not last.is_file():
+    if last.is_file():  # a row written after the checkpoint goes
+        keep_rows(metrics_path, fields, lambda row: (int(row[0]), int(row[1])) < (rnd, epoch))
+    else:
         with open(metrics_path, "w", newline="") as fh:
             csv.writer(fh).writerow(fields)
     parts = [train_arrays] + [load_data(out, f"dagger{r}") for r in range(1, rnd + 1)]
+
+    def save_checkpoint(rnd: int, epoch: int) -> None:
+        """last.pt after `epoch` of round `rnd` (-1: at the round's start)."""
+        state: dict[str, Any] = {"format": CHECKPOINT_FORMAT, "model": model.state_dict()}
+        state.update(optimiser=optimiser.state_dict(), round=rnd, epoch=epoch, best=best, stale=stale)
+        save_torch(last, {**state, "config": config_dict, "torch_rng": torch.get_rng_state()})
+
     while rnd <= config.dagger_rounds:
         x = torch.from_numpy(np.concatenate([p["obs"] for p in parts]))
         y = torch.from_numpy(np.concatenate([p["label"] for p in parts]))
@@ -421,16 +430,14 @@ def train(
                 save_model(out / "best.pt", model, _card(config, splits, parts, row, command))
             else:
                 stale += 1
-            state = {"format": CHECKPOINT_FORMAT, "model": model.state_dict(), "optimiser": optimiser.state_dict()}
-            state.update(round=rnd, epoch=epoch)
-            state.update(best=best, stale=stale, config=config_dict, torch_rng=torch.get_rng_state())
-            save_torch(last, state)
+            save_checkpoint(rnd, epoch)
         rnd, epoch, stale = rnd + 1, 0, 0
-        if rnd <= config.dagger_rounds:
+        if rnd <= config.dagger_rounds:  # best.pt is the last round's best until this round's first epoch
             best_model = load_model(out / "best.pt")[0]
             model.load_state_dict(best_model.state_dict())
             parts.append(dagger_data(config, out, rnd, NumpySelector.from_model(best_model), progress, executor))
             best = dict(fresh)  # each round keeps its own best; the last round's is the model
+            save_checkpoint(rnd, -1)  # the round begun: resumed from these weights, not from best.pt
     if writer is not None:
         writer.close()
     best_model, card = load_model(out / "best.pt")

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import csv
 import functools
+import io
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 from typing import Any, ParamSpec, TypeVar
 
+from navlearn.atomic import write_text
 from navlearn.checkpoint import load_torch
 from navlearn.errors import ConfigError, InputError
 
@@ -52,6 +55,26 @@ def load_checkpoint(path: Path, config: dict[str, Any], format: str) -> dict[str
     if state.get("config") != config:
         raise ConfigError(f"{path} was trained with another config (only epochs may change); use a new folder")
     return state
+
+
+def keep_rows(path: Path, fields: list[str], keep: Callable[[list[str]], bool]) -> None:
+    """A run's metrics CSV (header `fields`) rewritten with only its rows that `keep` (the rows of
+    the epochs its checkpoint holds: a run killed between the two wrote one more), atomically."""
+    rows = []
+    if path.is_file():
+        with open(path, newline="") as fh:
+            rows = [r for r in list(csv.reader(fh))[1:] if len(r) == len(fields) and _kept(keep, r)]
+    text = io.StringIO()
+    csv.writer(text).writerows([fields, *rows])
+    write_text(path, text.getvalue())
+
+
+def _kept(keep: Callable[[list[str]], bool], row: list[str]) -> bool:
+    """`keep(row)`, False for a row whose counts are no integers (a torn line)."""
+    try:
+        return keep(row)
+    except ValueError:
+        return False
 
 
 def tensorboard_writer(out: Path) -> Any:

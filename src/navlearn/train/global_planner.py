@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import csv
 import hashlib
-import io
 import json
 import math
 from dataclasses import asdict, dataclass, field, replace
@@ -49,7 +48,7 @@ from navlearn.planning.neural.dataset import ExpertSplit, load_split, read_meta
 from navlearn.planning.neural.encoding import encode, one_hot, static_channels
 from navlearn.planning.neural.model import FORMAT, NO_MOVE, FastNet, ModelConfig, build_model, load_model, save_model
 from navlearn.planning.neural.planner import rollout
-from navlearn.train.common import load_checkpoint, tensorboard_writer
+from navlearn.train.common import keep_rows, load_checkpoint, tensorboard_writer
 
 
 @dataclass(frozen=True)
@@ -404,7 +403,7 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
         generator.set_state(state["loader_rng"])
         for loader, key in ((train_loader, "train_data_rng"), (val_loader, "val_data_rng")):
             loader.dataset.rng.bit_generator.state = state[key]  # type: ignore[attr-defined]
-        _keep_rows(metrics_path, fields, start_epoch)  # a row written after the checkpoint goes
+        keep_rows(metrics_path, fields, lambda row: int(row[0]) < start_epoch)  # one written after last.pt goes
     else:
         with open(metrics_path, "w", newline="") as fh:
             csv.writer(fh).writerow(fields)
@@ -479,17 +478,6 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
 def _dataset_digest(meta: dict[str, Any]) -> str:
     """A dataset's identity: the SHA-256 of its config and shard checksums (meta.json's)."""
     return hashlib.sha256(json.dumps([meta["config"], meta["shards"]], sort_keys=True).encode()).hexdigest()
-
-
-def _keep_rows(metrics_path: Path, fields: list[str], epochs: int) -> None:
-    """metrics.csv cut to its rows of the first `epochs` epochs (those the checkpoint holds)."""
-    rows = []
-    if metrics_path.is_file():
-        with open(metrics_path, newline="") as fh:
-            rows = [r for r in csv.reader(fh) if r and r[0].isdigit() and int(r[0]) < epochs]
-    text = io.StringIO()
-    csv.writer(text).writerows([fields, *rows])
-    write_text(metrics_path, text.getvalue())
 
 
 def table_i(best: dict[str, Any], final: dict[str, Any], rollout_episodes: int) -> str:
