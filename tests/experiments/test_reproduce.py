@@ -28,8 +28,13 @@ def test_a_tiny_reproduce_writes_every_table(tiny_run: Path):
     assert all((tiny_run / s / "stage.json").is_file() for s in STAGES)
 
 
-def test_an_interrupted_reproduce_resumes_without_redoing_finished_stages(tiny_run: Path, monkeypatch):
-    (tiny_run / "local_eval" / "stage.json").unlink()  # as if the last stage had been interrupted
+@pytest.mark.parametrize("stamp", ["missing", "damaged"])
+def test_an_interrupted_reproduce_resumes_without_redoing_finished_stages(tiny_run: Path, monkeypatch, stamp: str):
+    path = tiny_run / "local_eval" / "stage.json"
+    if stamp == "missing":
+        path.unlink()  # as if the last stage had been interrupted
+    else:
+        path.write_text(path.read_text()[:20])  # a truncated copy: the stage runs again
     ran = []
     for name in ("_global_data", "_global_train", "_global_eval", "_bc", "_ppo"):
         monkeypatch.setattr(rep, name, lambda *a, _n=name, **k: ran.append(_n))

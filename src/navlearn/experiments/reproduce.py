@@ -91,12 +91,12 @@ PAPER_NUMBERS = {
 
 def stage(out: Path, name: str, config: dict[str, Any], run: Callable[[Path], None]) -> tuple[Path, bool]:
     """Run stage `name` in out/name unless its stage.json holds the same config; returns (its
-    folder, whether it ran)."""
+    folder, whether it ran). A stage.json that is no JSON mapping (damaged by hand or a copy) is
+    a stage not finished: it runs again, resuming from what its steps wrote."""
     folder = out / name
     stamp = folder / "stage.json"
     config = json.loads(json.dumps(config))
-    if stamp.is_file():
-        done = json.loads(stamp.read_text())
+    if stamp.is_file() and isinstance(done := _read_stamp(stamp), dict):
         if done.get("config") != config:
             raise ConfigError(f"{folder} was made with another config; use another --out or delete the folder")
         return folder, False
@@ -105,6 +105,14 @@ def stage(out: Path, name: str, config: dict[str, Any], run: Callable[[Path], No
     run(folder)
     write_text(stamp, json.dumps({"config": config, "seconds": time.perf_counter() - t0}, indent=1))
     return folder, True
+
+
+def _read_stamp(stamp: Path) -> object:
+    """A stage.json's contents, or None when it is not readable JSON."""
+    try:
+        return json.loads(stamp.read_text())
+    except (OSError, UnicodeDecodeError, ValueError):
+        return None
 
 
 def preset(name: str, config: str | Path | None = None) -> ReproducePreset:
