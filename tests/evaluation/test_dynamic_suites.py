@@ -116,3 +116,11 @@ def test_env_with_walkers_under_realism_passes_check_env(tmp_path: Path):
     random_env = DWASelectEnv(walkers=(2, 4), scenario_seeds=(0, 100))
     random_env.reset(seed=0)
     assert random_env.sim is not None and 2 <= len(random_env.sim.robot.scenario.movers.pedestrians) <= 4
+
+
+def test_a_planner_that_reads_movers_is_warned_of_when_the_loop_tells_it_of_none(capsys):  # type: ignore[no-untyped-def]
+    args = ["simulate", "--scenario", "static", "--controller", "dwa_dynamic", "--json"]
+    assert main(args) == 0
+    assert "warning: dwa_dynamic reads moving obstacles, but --movers is off: it sees none" in capsys.readouterr().err
+    assert main([*args, "--movers", "lidar"]) == 0
+    assert "warning" not in capsys.readouterr().err

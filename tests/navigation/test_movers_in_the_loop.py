@@ -62,3 +62,14 @@ def test_dwa_dynamic_adds_its_critic_and_bad_sources_are_named():
     assert DWAConfig().critics.count("dynamic") == 0
     with pytest.raises(ConfigError, match="NavigatorConfig.movers must be one of"):
         NavigatorConfig(movers="sonar")
+
+
+def test_the_ros_node_follows_movers_with_the_lidar_tracker_when_asked():
+    from navlearn.errors import ConfigError
+    from navlearn.ros.config import NodeConfig
+    from navlearn.ros.core import node_navigator
+
+    assert node_navigator().config.movers == "off"
+    assert node_navigator(NodeConfig(local_planner="dwa_dynamic", movers="lidar")).config.movers == "lidar"
+    with pytest.raises(ConfigError, match=r"NodeConfig.movers must be one of \('off', 'lidar'\), got 'oracle'"):
+        NodeConfig(movers="oracle")

@@ -328,6 +328,24 @@ def episode_config_from_args(args: argparse.Namespace) -> Any:
     return replace(config, dwa=load_yaml(DWAConfig, args.dwa_config))
 
 
+MOTION_CRITICS_READ = ("dynamic", "mover_distance", "mover_time")
+"""Critics of the DWA's table that read the moving obstacles the loop tells the planner of."""
+
+
+def warn_if_blind(planners: dict[str, Any], movers: str) -> None:
+    """A warning on stderr for each local planner whose critics read moving obstacles
+    (dwa_dynamic, the crowd models) while the loop tells it of none (`movers` "off")."""
+    critics = {n: set(getattr(getattr(p, "config", None), "critics", ())) for n, p in planners.items()}
+    blind = [n for n, read in critics.items() if read & set(MOTION_CRITICS_READ)]
+    if movers == "off" and blind:
+        reads, sees = ("reads", "it sees") if len(blind) == 1 else ("read", "they see")
+        print(
+            f"navlearn: warning: {', '.join(blind)} {reads} moving obstacles, but --movers is off: {sees} none "
+            "(--movers lidar: the lidar tracker's; oracle: the simulator's truth)",
+            file=sys.stderr,
+        )
+
+
 def add_realism_option(p: argparse.ArgumentParser) -> None:
     """--realism NAME|FILE (default ideal)."""
     p.add_argument(

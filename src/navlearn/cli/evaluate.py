@@ -29,6 +29,7 @@ from navlearn.cli.common import (
     parse_names,
     positive_int,
     realism_from_args,
+    warn_if_blind,
 )
 from navlearn.config import save_yaml
 from navlearn.errors import InputError
@@ -135,8 +136,8 @@ def run_local(args: argparse.Namespace) -> int:
     models = learned_cli.model_map(controllers, args.model)
     global_planners = parse_names(args.global_planner, "--global-planner")
     global_models = {g: str(args.global_model) for g in global_planners if g != "astar"} if args.global_model else {}
-    for name in controllers:  # a bad name or model fails before any run
-        make_local_planner(name, TURTLEBOT3_BURGER, config.dwa, models.get(name))
+    local = {n: make_local_planner(n, TURTLEBOT3_BURGER, config.dwa, models.get(n)) for n in controllers}
+    warn_if_blind(local, config.navigation.movers)  # and a bad name or model fails before any run
     made = {name: make_global_planner(name, global_models.get(name)) for name in global_planners}
     global_max_windows = max_windows(made, args.max_window)
     trials = build_trials(

@@ -20,6 +20,7 @@ from navlearn.cli.common import (
     max_windows,
     non_negative_int,
     realism_from_args,
+    warn_if_blind,
 )
 from navlearn.errors import InputError
 from navlearn.paths import check_writable_folder
@@ -69,6 +70,11 @@ def run(args: argparse.Namespace) -> int:
         if folder:  # outputs fails now, not after the episode
             check_writable_folder(folder)
     config = episode_config_from_args(args)
+    from navlearn.control.kinematics import robot_profile
+    from navlearn.registry import make_local_planner
+
+    local = make_local_planner(args.controller, robot_profile(scenario.robot), config.dwa, args.model)
+    warn_if_blind({args.controller: local}, config.navigation.movers)
     global_planner = make_global_planner(args.global_planner, args.global_model)
     for side in max_windows({args.global_planner: global_planner}, args.max_window).values():
         global_planner.set_max_size(side)  # type: ignore[attr-defined]

@@ -12,6 +12,8 @@ from navlearn.planning.neural import DEFAULT_MAX_SIZE, check_window_side
 from navlearn.registry import GLOBAL_PLANNERS, LOCAL_PLANNERS, check_planner
 
 POSE_SOURCES = ("odom", "tf")
+NODE_MOVERS = ("off", "lidar")
+"""The node's sources of moving obstacles (`NavigatorConfig.movers` but "oracle": no truth on a robot)."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +76,10 @@ class NodeConfig:
     """A built-in robot profile name or a YAML file of RobotProfile fields."""
     dwa_config: str = ""
     """YAML file of DWAConfig fields ("" for the defaults)."""
+    movers: str = "off"
+    """Moving obstacles the local planner is told of: "off" (none) or "lidar" (the lidar tracker's
+    tracks, `NavigatorConfig.movers`), which the motion-aware planners read (dwa_dynamic,
+    bc_crowd, ppo_crowd; without it they see no motion)."""
     inflation_radius: float = 0.55
     """Costmap inflation radius [m]."""
     cost_scaling: float = 3.0
@@ -93,6 +99,8 @@ class NodeConfig:
         check_window_side("NodeConfig.global_max_window", self.global_max_window)
         if self.pose_source not in POSE_SOURCES:
             raise ConfigError(f"NodeConfig.pose_source must be one of {POSE_SOURCES}, got {self.pose_source!r}")
+        if self.movers not in NODE_MOVERS:
+            raise ConfigError(f"NodeConfig.movers must be one of {NODE_MOVERS}, got {self.movers!r}")
         check_planner(LOCAL_PLANNERS, self.local_planner)
 
     @classmethod

@@ -57,5 +57,6 @@ def node_navigator(config: NodeConfig | None = None) -> Navigator:
         odom_timeout=cfg.odom_timeout,
         costmap=CostmapConfig(cfg.inflation_radius, cfg.cost_scaling),
         on_no_valid="stop",
+        movers=cfg.movers,
     )
     return Navigator(global_planner, local, profile, loop, background_replans=cfg.background_replans)
