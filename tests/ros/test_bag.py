@@ -174,6 +174,28 @@ def test_cli_simulate_bag_then_replay(tmp_path, capsys):
     assert capsys.readouterr().err.strip().endswith("missing: no such bag folder or log file")
 
 
+def test_a_realistic_run_replays_on_the_estimates_its_navigator_had(tmp_path):
+    """Under the realistic profile the navigator plans on the localised odometry: /odom carries
+    that estimate (so the replay agrees), /ground_truth the true pose."""
+    require("rosbags")
+    from navlearn.ros.bag import GROUND_TRUTH, read_episode_bag, write_episode_bag
+    from navlearn.ros.replay import replay_bag
+    from navlearn.sim.realism import realism_profile
+
+    scenario = load_scenario("static")
+    record = run_episode(scenario, controller="teacher", seed=0, keep_scans=True, realism=realism_profile("realistic"))
+    assert np.abs(record.estimates - record.poses).max() > 0.01
+    path = write_episode_bag(tmp_path / "realistic", record, scenario)
+    episode = read_episode_bag(path)
+    assert np.allclose(episode.poses[:, :2], record.estimates[:, :2])  # the final state on /ground_truth only
+    assert replay_bag(path, local_planner="teacher").summary()["match_rate"] == 1.0
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([path]) as reader:
+        truth = [c for c in reader.connections if c.topic == GROUND_TRUTH]
+        assert truth and sum(1 for _ in reader.messages(connections=truth)) == len(record.commands) + 1
+
+
 def test_cli_evaluate_writes_a_bag_per_run(tmp_path, capsys):
     require("rosbags")
     from navlearn.ros.bag import read_episode_bag

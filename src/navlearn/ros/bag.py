@@ -9,7 +9,11 @@ Topics (bag time = simulated time, starting at 0):
 - /goal_pose geometry_msgs/msg/PoseStamped (the goal, once; RViz2's goal topic)
 - /plan nav_msgs/msg/Path (the reference path at t = 0 and each re-plan at its cycle)
 - /odom nav_msgs/msg/Odometry, /tf tf2_msgs/msg/TFMessage (map -> base_link), /scan
-  sensor_msgs/msg/LaserScan (base_link) at every cycle, and the final state after the last command
+  sensor_msgs/msg/LaserScan (base_link) at every cycle, and the final state after the last command;
+  the pose is what the navigator was given: under a realism profile other than ideal the
+  localised odometry's estimate (as a robot's odometry and localiser publish it), the true pose
+  then on /ground_truth nav_msgs/msg/Odometry (as Gazebo's p3d plugin gives it), the final state
+  on it alone (the estimate after the last command is not recorded)
 - /cmd_vel geometry_msgs/msg/Twist: the command chosen on that cycle's odometry and scan
 - /navlearn/episode std_msgs/msg/String: JSON {scenario, controller, seed, robot, outcome, dt}
 """
@@ -33,6 +37,9 @@ from navlearn.ros.ros2 import CMD_VEL, EPISODE, GOAL, MAP, MSGTYPES, ODOM, PLAN,
 from navlearn.ros.ros2 import typestore as ros2_typestore
 from navlearn.sim.episode import EpisodeRecord
 from navlearn.sim.scenarios import Scenario
+
+GROUND_TRUTH = "/ground_truth"
+"""The true pose's topic in a bag of a run whose navigator was given an estimate."""
 
 
 def write_episode_bag(
@@ -61,16 +68,18 @@ def write_episode_bag(
     }
     angles = record.lidar.angles
     n = len(record.commands)
+    estimated = len(record.estimates) == n > 0  # else the navigator was given the true pose
+    topics = {**MSGTYPES, GROUND_TRUTH: MSGTYPES[ODOM]} if estimated else MSGTYPES
     with atomic_directory(path) as tmp, Writer(tmp, version=8, storage_plugin=StoragePlugin.MCAP) as writer:
         conns = {
             topic: writer.add_connection(
                 topic, msgtype, typestore=typestore, offered_qos_profiles=[latched] if topic in (MAP, EPISODE) else []
             )
-            for topic, msgtype in MSGTYPES.items()
+            for topic, msgtype in topics.items()
         }
 
         def write(topic: str, ns: int, msg: Any) -> None:
-            writer.write(conns[topic], ns, typestore.serialize_cdr(msg, MSGTYPES[topic]))
+            writer.write(conns[topic], ns, typestore.serialize_cdr(msg, topics[topic]))
 
         write(EPISODE, 0, typestore.types["std_msgs/msg/String"](data=json.dumps(meta)))
         write(MAP, 0, msgs.grid(scenario.grid, 0))
@@ -83,6 +92,11 @@ def write_episode_bag(
             )
             if i in plans:
                 write(PLAN, ns, msgs.path(plans[i], ns))
+            if estimated:
+                write(GROUND_TRUTH, ns, msgs.odometry(pose, velocity, ns))
+                if i == n:
+                    continue
+                pose = record.estimates[i]
             write(TF, ns, msgs.tf(pose, ns))
             write(ODOM, ns, msgs.odometry(pose, velocity, ns))
             if i < n:
