@@ -63,3 +63,14 @@ def test_cli_robot_option(tmp_path: Path, capsys):  # type: ignore[no-untyped-de
     with pytest.raises(SystemExit):
         main(["evaluate", "local", "--suite", "static", "--robot", "nope", "--out", str(tmp_path)])
     assert "invalid choice: 'nope'" in capsys.readouterr().err
+
+
+def test_simulate_says_why_there_is_no_path_and_names_the_global_planner(capsys):  # type: ignore[no-untyped-def]
+    from navlearn.cli.main import main
+
+    args = ["simulate", "--scenario", "obstacle", "--robot", "jackal"]
+    assert main(args) == 1  # the Jackal fits no passage of the obstacle scenario
+    assert capsys.readouterr().out.strip().endswith("NO_PATH: the goal is not reachable from the start")
+    assert main([*args, "--json"]) == 1
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["global_planner"] == "astar" and "not reachable" in summary["no_path_reason"]

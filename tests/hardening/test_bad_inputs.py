@@ -196,6 +196,16 @@ CASES = [
         text("f.txt", "keep", "evaluate", "global", "--maps", "office_open", "--planner", "astar", "--out", "FILE"),
         "f.txt is a file where a folder is to be made",
     ),
+    (
+        "simulate --model with a shipped name that is not bc, ppo or learned",
+        lambda d: [*SIMULATE, "--controller", "bc_fast", "--model", "src/navlearn/data/models/learned_dwa_ppo.pt"],
+        "--model PATH goes with --controller bc, ppo, learned, not bc_fast",
+    ),
+    (
+        "evaluate local --global-model behind A* alone",
+        lambda d: ["evaluate", "local", "--suite", "static", "--runs", "1", "--global-model", "x.pt"],
+        "--global-model goes with a neural global planner in --global-planner (astar takes none)",
+    ),
     ("--speed without --live", lambda d: [*SIMULATE, "--speed", "2"], "--speed paces the live view: give --live too"),
     ("--live-port 70000", lambda d: [*SIMULATE, "--live", "--live-port", "70000"], "LiveView.port must be <= 65535"),
     ("--live --speed 0", lambda d: [*SIMULATE, "--live", "--speed", "0"], "LiveView.speed must be > 0"),

@@ -136,6 +136,8 @@ def run_local(args: argparse.Namespace) -> int:
     models = learned_cli.model_map(controllers, args.model)
     global_planners = parse_names(args.global_planner, "--global-planner")
     global_models = {g: str(args.global_model) for g in global_planners if g != "astar"} if args.global_model else {}
+    if args.global_model and not global_models:
+        raise InputError("--global-model goes with a neural global planner in --global-planner (astar takes none)")
     local = {n: make_local_planner(n, TURTLEBOT3_BURGER, config.dwa, models.get(n)) for n in controllers}
     warn_if_blind(local, config.navigation.movers)  # and a bad name or model fails before any run
     made = {name: make_global_planner(name, global_models.get(name)) for name in global_planners}

@@ -72,10 +72,14 @@ OFFLINE_MODELS = {
 (`selector.SHIPPED`)."""
 
 
+TAKE_MODEL = ("bc", "ppo", "learned")
+"""The local planner names that --model gives a model file to."""
+
+
 def model_map(controllers: list[str], model: Path | None) -> dict[str, str]:
     """`evaluate local --model PATH`: the file of the `learned` controller (also bc or ppo when it
     is the only learned name given)."""
-    learned = [c for c in controllers if c in ("bc", "ppo", "learned")]
+    learned = [c for c in controllers if c in TAKE_MODEL]
     if model is None:
         if "learned" in learned:
             raise InputError("--controller learned needs --model PATH")

@@ -22,6 +22,7 @@ from navlearn.cli.common import (
     realism_from_args,
     warn_if_blind,
 )
+from navlearn.cli.learned import TAKE_MODEL
 from navlearn.errors import InputError
 from navlearn.paths import check_writable_folder
 from navlearn.registry import LOCAL_PLANNERS
@@ -70,6 +71,8 @@ def run(args: argparse.Namespace) -> int:
         if folder:  # outputs fails now, not after the episode
             check_writable_folder(folder)
     config = episode_config_from_args(args)
+    if args.model is not None and args.controller not in TAKE_MODEL:  # as evaluate local refuses it
+        raise InputError(f"--model PATH goes with --controller {', '.join(TAKE_MODEL)}, not {args.controller}")
     from navlearn.control.kinematics import robot_profile
     from navlearn.registry import make_local_planner
 
@@ -96,7 +99,9 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if live:
             live.close()
-    summary = episode_summary(record)
+    summary = {**episode_summary(record), "global_planner": args.global_planner}
+    if record.outcome == "no_path":
+        summary["no_path_reason"] = record.no_path_reason
     if args.bag:
         from navlearn.ros.bag import write_episode_bag
 
@@ -117,6 +122,7 @@ def run(args: argparse.Namespace) -> int:
             f"after {summary['time_s']} s, driven {summary['path_length_m']} m "
             f"(first plan {summary['reference_length_m']} m), "
             f"goal error {summary['goal_error_m']} m"
+            + (f": {record.no_path_reason}" if record.outcome == "no_path" else "")
         )
         if args.plot:
             print(f"figure: {summary['figure']}")

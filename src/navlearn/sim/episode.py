@@ -88,6 +88,8 @@ class EpisodeRecord:
     the reference path at cycle 0 first."""
     mover_collision: bool = False
     """Whether the collision that ended the episode touched a mover."""
+    no_path_reason: str = ""
+    """With outcome "no_path": why the goal was rejected (the global planner's or the goal check's words)."""
     people_distance: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     """With pedestrians: surface-to-surface distance [m] from the footprint to the nearest person
     at each cycle's state (empty without pedestrians)."""
@@ -375,7 +377,7 @@ class Episode:
         if on_start is not None:
             on_start(self.sim)
         if self.sim.reference_path is None:
-            self.record.outcome = "no_path"
+            self.record.outcome, self.record.no_path_reason = "no_path", self.sim.no_path_reason
             _record_global_plans(self.record, self.navigator)
             self.done = True
             return
