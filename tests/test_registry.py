@@ -113,3 +113,10 @@ def test_a_model_file_is_a_planner_name(tmp_path):
     from navlearn.registry import make_local_planner
 
     assert isinstance(make_local_planner(str(shipped_model_path("ppo")), TURTLEBOT3_BURGER), LearnedDWAPlanner)
+
+
+def test_neural_paper_refuses_a_fast_model():
+    from navlearn.planning.neural.planner import shipped_model_path
+
+    with pytest.raises(ConfigError, match="needs a paper-variant model file; .* is a fast one"):
+        make_global_planner("neural_paper", str(shipped_model_path()))

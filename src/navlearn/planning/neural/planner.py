@@ -661,4 +661,7 @@ def neural_paper_planner(model: str | None = None, fallback: bool = False) -> Ne
     is shipped: `navlearn train global --variant paper`)."""
     if not model:
         raise ConfigError("the neural_paper global planner needs a paper-variant model file (--global-model PATH)")
-    return NeuralPlanner.from_checkpoint(model, fallback=fallback)
+    planner = NeuralPlanner.from_checkpoint(model, fallback=fallback)
+    if not isinstance(planner.model, PaperNet):
+        raise ConfigError(f"the neural_paper global planner needs a paper-variant model file; {model} is a fast one")
+    return planner
