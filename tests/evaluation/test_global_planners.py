@@ -97,3 +97,6 @@ def test_outputs_hold_the_tables_and_two_example_figures(tmp_path):  # type: ign
     assert {"summary.json", "results.md", "examples.md", "example_1.png", "example_2.png"} <= names
     assert "| neural | 4 |" in (tmp_path / "results.md").read_text()
     assert (tmp_path / "examples.md").read_text().count("\n| ") == 3  # header + 2 examples
+    astar_only = run_pairs(cms, {"astar": AStarPlanner()}, pairs=4, seed=0)
+    write_global_outputs(tmp_path, "again", cms, astar_only)  # no examples: the earlier figures go
+    assert not list(tmp_path.glob("example_*.png")) and (tmp_path / "summary.json").is_file()

@@ -216,7 +216,8 @@ def write_global_outputs(
     out: str | Path, title: str, costmaps: Sequence[Costmap], records: Sequence[PairRecord], name: str = "neural"
 ) -> list[Path]:
     """In `out`: summary.json, results.md (the summary table), examples.md (Table V) and one
-    figure per example (the A* path in red, the neural path in blue)."""
+    figure per example (the A* path in red, the neural path in blue); the example figures of an
+    earlier run there beyond this run's are removed."""
     from navlearn.viz import save_plan_figure
 
     out = Path(out)
@@ -253,6 +254,9 @@ def write_global_outputs(
             )
         )
     written.append(write_text(out / "examples.md", "\n".join(lines) + "\n"))
+    for old in out.glob("example_*.png"):  # an earlier run's figures beyond this one's examples
+        if old not in written and old.stem.removeprefix("example_").isdigit():
+            old.unlink()
     return written
 
 
