@@ -308,3 +308,17 @@ def test_every_help_text_renders(command: tuple[str, ...], capsys):  # type: ign
         main([*command, "--help"])
     assert exit_info.value.code == 0
     assert "usage:" in capsys.readouterr().out
+
+
+def test_ctrl_c_while_the_cli_loads_is_one_line_and_exit_130(tmp_path):  # type: ignore[no-untyped-def]
+    import signal
+    import time
+
+    script = Path(sys.executable).with_name("navlearn")  # the console script, as a user runs it
+    args = [str(script), "evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(tmp_path)]
+    proc = subprocess.Popen(args, stderr=subprocess.PIPE, text=True)
+    time.sleep(0.3)  # within its ~1 s of imports (or later: then the command's own handler answers)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and len(err.strip().splitlines()) == 1, err
+    assert err.startswith("navlearn: interrupted (")

@@ -19,7 +19,6 @@ from navlearn.registry import GLOBAL_PLANNERS, make_global_planner
 
 EXIT_NO_PATH = 1
 EXIT_BAD_INPUT = 2
-EXIT_INTERRUPTED = 130
 DEFAULT_OUT = Path("navlearn_out")
 
 

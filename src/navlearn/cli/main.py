@@ -12,7 +12,8 @@ from typing import NoReturn
 
 from navlearn import __version__
 from navlearn.cli import data, evaluate, experiments, export, maps, plan, simulate, train
-from navlearn.cli.common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, EXIT_NO_PATH, join_negative_pairs, parse_pair
+from navlearn.cli.common import EXIT_BAD_INPUT, EXIT_NO_PATH, join_negative_pairs, parse_pair
+from navlearn.cli.entry import EXIT_INTERRUPTED
 from navlearn.cli.ros import add_parsers as add_ros_parsers
 from navlearn.errors import NavlearnError
 
