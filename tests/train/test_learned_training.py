@@ -59,6 +59,8 @@ def test_bc_is_deterministic_and_resumes(tiny_bc: Path, tmp_path: Path):
     assert all(torch.equal(a[k], b[k]) for k in a)
     with pytest.raises(ConfigError, match="another config"):
         bc.train(with_overrides(bc.preset("tiny"), lr=5e-4), tmp_path, progress=False)
+    with pytest.raises(ConfigError, match="epochs may change only during round 0"):  # round 0 had 3
+        bc.train(with_overrides(bc.preset("tiny"), epochs=5), tmp_path, progress=False)
     (tmp_path / "last.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(InputError, match="cannot read the checkpoint"):
         bc.train(bc.preset("tiny"), tmp_path, progress=False)

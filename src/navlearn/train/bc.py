@@ -374,6 +374,11 @@ def train(
         model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
         rnd, epoch, best, stale = state["round"], state["epoch"] + 1, state["best"], state["stale"]
+        if rnd > 0 and state.get("epochs", config.epochs) != config.epochs:
+            raise ConfigError(
+                f"{last} is in DAgger round {rnd}, its earlier rounds trained with {state['epochs']} epochs each: "
+                "epochs may change only during round 0; use a new folder"
+            )
         torch.set_rng_state(state["torch_rng"])
     save_yaml(config, out / "config.yaml")
     writer = tensorboard_writer(out)
@@ -390,7 +395,7 @@ def train(
         """last.pt after `epoch` of round `rnd` (-1: at the round's start)."""
         state: dict[str, Any] = {"format": CHECKPOINT_FORMAT, "model": model.state_dict()}
         state.update(optimiser=optimiser.state_dict(), round=rnd, epoch=epoch, best=best, stale=stale)
-        save_torch(last, {**state, "config": config_dict, "torch_rng": torch.get_rng_state()})
+        save_torch(last, {**state, "config": config_dict, "epochs": config.epochs, "torch_rng": torch.get_rng_state()})
 
     while rnd <= config.dagger_rounds:
         x = torch.from_numpy(np.concatenate([p["obs"] for p in parts]))
