@@ -32,6 +32,22 @@ def test_a_failed_task_is_named_and_the_others_are_kept(workers: int) -> None:
     assert [f.name for f in info.value.failures] == ["item 0"]
 
 
+def _ignores_ctrl_c(_: int) -> bool:
+    import signal
+
+    return signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+
+
+def test_local_workers_ignore_ctrl_c_and_this_process_keeps_its_handler() -> None:
+    """Ctrl-C reaches every process of the terminal's group: this one stops the pool and prints
+    one line; a worker that took it too printed its own traceback."""
+    import signal
+
+    before = signal.getsignal(signal.SIGINT)
+    assert dict(LocalExecutor(2).map(_ignores_ctrl_c, [0, 1])) == {0: True, 1: True}
+    assert signal.getsignal(signal.SIGINT) is before and before != signal.SIG_IGN
+
+
 def test_bad_executor_options_are_refused() -> None:
     with pytest.raises(ConfigError, match="--executor must be one of"):
         make_executor("dask")

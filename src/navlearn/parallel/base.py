@@ -8,8 +8,11 @@ has finished, `map` raises `TasksFailed`, naming each failed task (by `name(item
 
 from __future__ import annotations
 
+import signal
+import threading
 import traceback
 from collections.abc import Callable, Generator, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import partial
 from multiprocessing import get_context
@@ -115,7 +118,9 @@ class LocalExecutor(Executor):
             for index, item in enumerate(items):
                 yield call(fn, index, item)
             return
-        with get_context("spawn").Pool(min(self.workers, len(items))) as pool:
+        with _ignoring_ctrl_c():  # the workers inherit it: Ctrl-C stops this process, which stops them
+            pool = get_context("spawn").Pool(min(self.workers, len(items)))
+        with pool:
             yield from pool.imap_unordered(partial(_call_pair, fn), enumerate(items))
 
     def vec_env(self, env_fns: list[Callable[[], Any]]) -> VecEnv:
@@ -125,6 +130,21 @@ class LocalExecutor(Executor):
         from stable_baselines3.common.vec_env import DummyVecEnv
 
         return DummyVecEnv(env_fns)
+
+
+@contextmanager
+def _ignoring_ctrl_c() -> Iterator[None]:
+    """SIGINT ignored while the block runs (in the main thread; elsewhere nothing changes), so
+    that processes started in it ignore Ctrl-C: a worker interrupted while it imports or runs
+    printed its own traceback beside this process's one line."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _call_pair(fn: Callable[[T], R], pair: tuple[int, T]) -> Done[R]:
