@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+import navlearn
 from navlearn.cli.main import main
 from navlearn.errors import ConfigError
 from navlearn.planning.neural.dataset import DatasetConfig
@@ -200,6 +201,14 @@ CASES = [
         "simulate --model with a shipped name that is not bc, ppo or learned",
         lambda d: [*SIMULATE, "--controller", "bc_fast", "--model", "src/navlearn/data/models/learned_dwa_ppo.pt"],
         "--model PATH goes with --controller bc, ppo, learned, not bc_fast",
+    ),
+    (
+        "evaluate global --planner neural_paper with the shipped fast model",
+        lambda d: (
+            ["evaluate", "global", "--maps", "office_open", "--planner", "neural_paper", "--paper-model"]
+            + [str(Path(navlearn.__file__).parent / "data" / "models" / "neural_global.pt")]
+        ),
+        "the planner neural_paper needs a paper-variant model; ",
     ),
     (
         "evaluate local --global-model behind A* alone",

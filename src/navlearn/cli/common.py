@@ -279,6 +279,10 @@ def global_planners_from_args(
                     "--variant paper`): --paper-model PATH for evaluate global, --model PATH for plan"
                 )
             planners[name] = neural_planner_from_args(args, model)
+            from navlearn.planning.neural.model import PaperNet
+
+            if not isinstance(planners[name].model, PaperNet):
+                raise InputError(f"the planner neural_paper needs a paper-variant model; {model} is a fast one")
         else:
             planners[name] = make_global_planner(name, args.model)
     return planners
