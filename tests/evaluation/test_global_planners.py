@@ -100,3 +100,49 @@ def test_outputs_hold_the_tables_and_two_example_figures(tmp_path):  # type: ign
     astar_only = run_pairs(cms, {"astar": AStarPlanner()}, pairs=4, seed=0)
     write_global_outputs(tmp_path, "again", cms, astar_only)  # no examples: the earlier figures go
     assert not list(tmp_path.glob("example_*.png")) and (tmp_path / "summary.json").is_file()
+
+
+class Interrupted:
+    """A* that is interrupted (Ctrl-C) on the map `on`."""
+
+    def __init__(self, on: Costmap) -> None:
+        self.astar, self.on = AStarPlanner(), on
+
+    def plan_cells(self, costmap, start, goal):  # type: ignore[no-untyped-def]
+        if costmap is self.on:
+            raise KeyboardInterrupt
+        return self.astar.plan_cells(costmap, start, goal)
+
+    def plan(self, costmap, start, goal):  # type: ignore[no-untyped-def]
+        return self.astar.plan(costmap, start, goal)
+
+
+def test_an_interrupted_run_keeps_its_finished_maps_and_resumes(tmp_path):  # type: ignore[no-untyped-def]
+    cms = [Costmap.from_grid(generate_map("open", seed), robot_radius=0.105) for seed in (2, 3)]
+    cache = (tmp_path / "pairs.jsonl", "planners")
+    with pytest.raises(KeyboardInterrupt):
+        run_pairs(cms, {"neural": Interrupted(cms[1])}, pairs=3, seed=0, cache=cache)
+    assert len(cache[0].read_text().splitlines()) == 1  # the first map's records
+    whole = run_pairs(cms, {"neural": AStarPlanner()}, pairs=3, seed=0)
+    resumed = run_pairs(cms, {"neural": Interrupted(cms[0])}, pairs=3, seed=0, cache=cache)  # map 0 not planned
+    for a, b in zip(whole, resumed, strict=True):
+        assert a.map_index == b.map_index and np.array_equal(a.start, b.start) and np.array_equal(a.goal, b.goal)
+        for x, y in [(a.expert, b.expert), *((a.results[k], b.results[k]) for k in a.results)]:
+            assert x.status == y.status and np.array_equal(x.cells, y.cells) and x.cost == y.cost
+    assert len(cache[0].read_text().splitlines()) == 2
+    run_pairs(cms, {"neural": AStarPlanner()}, pairs=3, seed=1, cache=cache)  # other pairs: both maps planned
+    run_pairs(cms, {"neural": AStarPlanner()}, pairs=3, seed=0, cache=(cache[0], "other planners"))
+    assert len(cache[0].read_text().splitlines()) == 6
+
+
+def test_cli_reuses_the_maps_planned_with_the_same_options(tmp_path, capsys):  # type: ignore[no-untyped-def]
+    from navlearn.cli.main import main
+
+    args = ["evaluate", "global", "--maps", "turtlebot3_world", "--pairs", "2", "--out", str(tmp_path), "--json"]
+    assert main([*args, "--planner", "astar,neural"]) == 0
+    first = capsys.readouterr()
+    assert main([*args, "--planner", "astar,neural"]) == 0
+    second = capsys.readouterr()
+    assert "1 of 1 maps are already in" in second.err and second.out == first.out  # runtimes too: reused
+    assert main([*args, "--planner", "astar,neural", "--tries", "1"]) == 0  # another planner: planned
+    assert "already in" not in capsys.readouterr().err

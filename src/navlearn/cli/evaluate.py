@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import sys
 from contextlib import nullcontext
@@ -101,7 +102,12 @@ def add_parser(sub: Any) -> None:
     glob.add_argument("--planner", default="astar,neural", help="comma-separated planners (default astar,neural)")
     glob.add_argument("--paper-model", type=Path, help="checkpoint of the paper variant, for the planner neural_paper")
     add_neural_options(glob)
-    glob.add_argument("--out", type=Path, help="write summary.json, results.md, examples.md and figures here")
+    glob.add_argument(
+        "--out",
+        type=Path,
+        help="write summary.json, results.md, examples.md, figures and pairs.jsonl here (each map's plans as it "
+        "ends: a re-run with the same options reuses them)",
+    )
     glob.add_argument("--robot-radius", type=float, default=0.105, help="robot radius [m] (default 0.105)")
     glob.add_argument("--json", action="store_true", help="print one JSON object")
     add_executor_options(glob, "the maps (one task each; runtimes are measured in the worker that ran a map)")
@@ -223,9 +229,11 @@ def run_global(args: argparse.Namespace) -> int:
         base = SPLIT_MAP_SEED_BASE["test"] + 500_000 + args.seed * 1000
         grids = [generate_map(MapGenConfig.for_family(args.family), base + i) for i in range(args.n_maps)]
     costmaps = [Costmap.from_grid(g, robot_radius=args.robot_radius) for g in grids]
-    planners = global_planners_from_args(parse_names(args.planner, "--planner"), args, args.paper_model)
+    names = parse_names(args.planner, "--planner")
+    planners = global_planners_from_args(names, args, args.paper_model)
+    cache = (Path(args.out) / "pairs.jsonl", _planners_digest(args, names)) if args.out else None
     with executor_from_args(args) as executor:
-        records = run_pairs(costmaps, planners, args.pairs, args.seed, executor=executor)
+        records = run_pairs(costmaps, planners, args.pairs, args.seed, executor=executor, cache=cache)
     summary = summarise(records)
     where = ", ".join(args.maps) if args.maps else f"{args.n_maps} generated {args.family} test maps"
     title = f"Global planners on {where}: {args.pairs} pairs per map, seed {args.seed}"
@@ -236,5 +244,21 @@ def run_global(args: argparse.Namespace) -> int:
     else:
         print(results_table(title, summary), end="")
         if args.out:
-            print(f"wrote {args.out}/summary.json, results.md, examples.md and example figures")
+            print(f"wrote {args.out}/summary.json, results.md, examples.md, pairs.jsonl and example figures")
     return 0
+
+
+RUN_ONLY_OPTIONS = ("out", "json", "executor", "ray_address", "workers", "handler")
+"""Options of `evaluate global` that change where and how it runs, not what it plans."""
+
+
+def _planners_digest(args: argparse.Namespace, names: list[str]) -> str:
+    """What makes the planners of `evaluate global`: its options (but `RUN_ONLY_OPTIONS`) and
+    the contents of the model files they name."""
+    from navlearn.evaluation.runner import file_digest
+
+    options = {k: v for k, v in vars(args).items() if k not in RUN_ONLY_OPTIONS}
+    files = [args.model, args.paper_model, *(n for n in names if Path(n).is_file())]
+    digests = {str(f): file_digest(str(f)) for f in files if f and Path(f).is_file()}
+    text = json.dumps([options, digests], sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]

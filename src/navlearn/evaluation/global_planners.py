@@ -12,8 +12,11 @@ faster plan (runtime ties are not distinguished at perf_counter's resolution). G
 
 from __future__ import annotations
 
+import hashlib
 import json
+import os
 import statistics
+import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import partial
@@ -23,12 +26,13 @@ from typing import Any
 import numpy as np
 from scipy import ndimage
 
+from navlearn import __version__
 from navlearn.atomic import write_text
 from navlearn.errors import ConfigError
 from navlearn.maps import Costmap
 from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning.astar import AStarPlanner
-from navlearn.planning.base import PlanResult, warm_up
+from navlearn.planning.base import PlanResult, PlanStatus, warm_up
 
 EXPERT = "astar"
 TIE_TOLERANCE = 0.01
@@ -94,15 +98,104 @@ def run_pairs(
     seed: int = 0,
     min_distance_m: float = 2.0,
     executor: Executor | None = None,
+    cache: tuple[Path, str] | None = None,
 ) -> list[PairRecord]:
     """Plan every pair with the A* expert (default config) and with every planner, one map per
     task of `executor` (default: this process; the planners must pickle). The pairs are drawn
-    here, so they do not depend on the executor; the runtimes are measured where the map ran."""
+    here, so they do not depend on the executor; the runtimes are measured where the map ran.
+    With `cache` (a JSON-lines file, a digest of what makes the planners): each map's records
+    are appended to the file as its task ends, and a map whose costmap, pairs and planners are
+    there already is not planned again (an interrupted run resumes)."""
     rng = np.random.default_rng(seed)
     maps = [(i, cm, sample_pairs(cm, pairs, rng, min_distance_m)) for i, cm in enumerate(costmaps)]
+    keys = [_map_key(cm, drawn, cache[1]) for _, cm, drawn in maps] if cache else []
+    done = _cached_maps(cache[0], keys) if cache else {}
+    if done and cache:
+        print(
+            f"{len(done)} of {len(maps)} maps are already in {cache[0]}: reused (remove it to plan them again)",
+            file=sys.stderr,
+        )
+    todo = [m for m in maps if m[0] not in done]
     task = partial(_plan_map, planners)
-    done = dict((executor or LocalExecutor()).map(task, maps, name=lambda m: f"map {m[0]} ({m[1].name})"))
+    for i, records in (executor or LocalExecutor()).map(task, todo, name=lambda m: f"map {m[0]} ({m[1].name})"):
+        index = todo[i][0]
+        done[index] = records
+        if cache:
+            _append_line(cache[0], {"key": keys[index], "records": [_record_row(r) for r in records]})
     return [record for i in range(len(maps)) for record in done[i]]
+
+
+def _map_key(costmap: Costmap, drawn: Sequence[tuple[Any, Any]], planners: str) -> str:
+    """A map task's identity: the costmap's cells, resolution and origin, its pairs, the
+    planners' digest and the navlearn version."""
+    digest = hashlib.sha256(np.ascontiguousarray(costmap.data).tobytes())
+    cells = [[np.asarray(a).tolist(), np.asarray(b).tolist()] for a, b in drawn]
+    spec = [costmap.data.shape, costmap.resolution, list(costmap.origin), cells, planners, __version__]
+    digest.update(json.dumps(spec).encode())
+    return digest.hexdigest()[:20]
+
+
+def _cached_maps(path: Path, keys: Sequence[str]) -> dict[int, list[PairRecord]]:
+    """The records of the maps (by index) whose key has a readable line in `path`."""
+    rows: dict[str, list[Any]] = {}
+    if path.is_file():
+        for line in path.read_text().splitlines():
+            try:
+                row = json.loads(line)
+                rows[str(row["key"])] = row["records"]
+            except (ValueError, KeyError, TypeError):
+                continue  # a torn line: that map is planned again
+    done = {}
+    for index, key in enumerate(keys):
+        try:
+            done[index] = [_record_of(r, index) for r in rows[key]]
+        except (KeyError, ValueError, TypeError):
+            continue
+    return done
+
+
+def _append_line(path: Path, row: dict[str, Any]) -> None:
+    """One JSON line appended to `path`, on disk when this returns."""
+    with open(path, "a") as fh:
+        fh.write(json.dumps(row) + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+
+
+def _record_row(record: PairRecord) -> dict[str, Any]:
+    """A pair's record as plain data (`_record_of` reads it back)."""
+    return {
+        "start": np.asarray(record.start).tolist(),
+        "goal": np.asarray(record.goal).tolist(),
+        "expert": _result_row(record.expert),
+        "results": {name: _result_row(r) for name, r in record.results.items()},
+    }
+
+
+def _record_of(row: dict[str, Any], index: int) -> PairRecord:
+    results = {str(name): _result_of(r) for name, r in row["results"].items()}
+    return PairRecord(index, np.array(row["start"]), np.array(row["goal"]), _result_of(row["expert"]), results)
+
+
+def _result_row(result: PlanResult) -> dict[str, Any]:
+    return {
+        "status": result.status.name,
+        "cells": result.cells.tolist(),
+        "path": result.path.tolist(),
+        "cost": result.cost,
+        "length_m": result.length_m,
+        "expansions": result.expansions,
+        "runtime_s": result.runtime_s,
+        "message": result.message,
+        "fallback": result.fallback,
+    }
+
+
+def _result_of(row: dict[str, Any]) -> PlanResult:
+    cells = np.asarray(row["cells"], np.int64).reshape(-1, 2)
+    path = np.asarray(row["path"], np.float64).reshape(-1, 2)
+    numbers = float(row["cost"]), float(row["length_m"]), int(row["expansions"]), float(row["runtime_s"])
+    return PlanResult(PlanStatus[row["status"]], cells, path, *numbers, str(row["message"]), bool(row["fallback"]))
 
 
 def _plan_map(planners: Mapping[str, Any], job: tuple[int, Costmap, list[tuple[Any, Any]]]) -> list[PairRecord]:
