@@ -70,6 +70,8 @@ def check_kinds(owner: str, config: Any, kinds: tuple[type, ...] = (int, bool)) 
     for name, hint in _HINTS[cls].items():
         if hint in kinds and not fits(hint, value := getattr(config, name)):
             raise ConfigError(f"{owner}.{name} must be {KIND_NAMES[hint]}, got {value!r}")
+        if hint in kinds and isinstance(value, np.generic):  # held as Python's, as JSON and YAML need
+            object.__setattr__(config, name, value.item())
 
 
 KIND_NAMES = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}

@@ -202,4 +202,11 @@ def test_a_model_file_named_as_the_planner_gives_its_contents_to_the_run_id(tmp_
     shutil.copy(local_model("ppo"), swap)  # another model under the same name: its runs are not reused
     second = ids()
     global_swap.write_bytes(global_swap.read_bytes() + b"\0")
-    assert len({*first, *second, *ids()}) == 3
+    third = ids()
+    assert len({*first, *second, *third}) == 3
+    unused = tmp_path / "unused.pt"  # --global-model beside a planner named by its file: the file is planned with
+    shutil.copy(global_model(), unused)
+    with_unused = build_trials(
+        "static", [str(swap)], 1, 0, global_planners=[str(global_swap)], global_models={str(global_swap): str(unused)}
+    )
+    assert [t.id for t in with_unused] == third

@@ -177,6 +177,10 @@ def test_ppo_resume_never_unpickles_last_zip(tmp_path: Path):
         _resume(_ppo_agent(), last, meta, {"c": 2}, "b")
     with pytest.raises(NavlearnError, match="another BC model"):
         _resume(_ppo_agent(), last, meta, {"c": 1}, "c")
+    meta.write_text(json.dumps({"config": {"c": 1}, "best": {"timesteps": 64}}))  # written before bc_model was
+    with pytest.raises(NavlearnError, match="from an older navlearn, whose runs resume differently"):
+        _resume(_ppo_agent(), last, meta, {"c": 1}, "b")
+    meta.write_text(json.dumps({"config": {"c": 1}, "bc_model": "b", "best": {"timesteps": 64}}))
     meta.write_text("{")
     with pytest.raises(NavlearnError, match="run.json: missing or unreadable"):
         _resume(_ppo_agent(), last, meta, {"c": 1}, "b")

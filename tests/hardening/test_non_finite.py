@@ -2,6 +2,7 @@
 and the CLI turns them into one line, exit 2 (a hang and a false "no path" before)."""
 
 import dataclasses
+import json
 import math
 import typing
 from pathlib import Path
@@ -152,3 +153,7 @@ def test_numpy_numbers_and_bools_count_as_pythons():
     assert fits(bool, np.bool_(True)) and fits(int, np.int64(3)) and fits(float, np.float32(0.5))
     assert not fits(int, np.bool_(True)) and not fits(float, np.bool_(False)) and not fits(bool, 1)
     assert DWAConfig(n_v=np.int64(7)).n_v == 7
+    from navlearn.config import to_dict
+
+    config = TrainConfig(augment=np.bool_(False), epochs=np.int64(2))  # held as Python's: JSON and YAML take it
+    assert type(config.augment) is bool and type(config.epochs) is int and json.dumps(to_dict(config))

@@ -66,6 +66,25 @@ def test_bc_is_deterministic_and_resumes(tiny_bc: Path, tmp_path: Path):
         bc.train(bc.preset("tiny"), tmp_path, progress=False)
 
 
+def _flip_a_compressed_byte(path: Path) -> None:
+    """Flip the first byte of `path` whose flip makes np.load raise zlib.error."""
+    import zlib
+
+    good = path.read_bytes()
+    for pos in range(len(good) // 3, len(good) - 100, 7):
+        bad = bytearray(good)
+        bad[pos] ^= 0xFF
+        path.write_bytes(bytes(bad))
+        try:
+            with np.load(path) as f:
+                [f[k] for k in f.files]
+        except zlib.error:
+            return
+        except Exception:  # noqa: S112 - another damage: try the next byte
+            continue
+    raise AssertionError("no byte flip gave a zlib error")
+
+
 def test_bc_stopped_at_the_first_best_of_a_dagger_round_resumes_to_the_same_model(
     tiny_bc: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -75,6 +94,7 @@ def test_bc_stopped_at_the_first_best_of_a_dagger_round_resumes_to_the_same_mode
     for name in ("data_train.npz", "data_val.npz", "data_meta.npz", "data_dagger1.npz"):
         (tmp_path / name).write_bytes((tiny_bc / name).read_bytes())
     (tmp_path / "data_val.npz").write_bytes((tiny_bc / "data_val.npz").read_bytes()[:100])  # truncated
+    _flip_a_compressed_byte(tmp_path / "data_meta.npz")  # np.load raises zlib.error: collected again too
     original = bc.save_model
 
     def killed_after_round_1s_first_best(path, model, card):  # type: ignore[no-untyped-def]
@@ -169,6 +189,27 @@ def test_ppo_interrupted_resumes_keeping_every_row_once(
     other_bc.write_bytes((tiny_bc / "best.pt").read_bytes() + b"\0")
     with pytest.raises(ConfigError, match="another BC model"):
         ppo.train(ppo.preset("tiny"), other_bc, tmp_path, data=tiny_bc, progress=False)
+
+
+def test_ppo_killed_after_last_zip_keeps_the_chunks_better_best(
+    tiny_bc: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    scores = iter([{"val_return": 1.0, "val_success": 0.0}, {"val_return": 5.0, "val_success": 0.0}])
+    monkeypatch.setattr(ppo, "validation_return", lambda *a: next(scores, {"val_return": 0.0, "val_success": 0.0}))
+    original = ppo.save_model
+
+    def killed_before_the_chunks_best(path, model, card):  # type: ignore[no-untyped-def]
+        if card["metrics"]["best"]["timesteps"] > 0:
+            raise KeyboardInterrupt  # last.zip of chunk 1 is written, its better best.pt is not
+        original(path, model, card)
+
+    monkeypatch.setattr(ppo, "save_model", killed_before_the_chunks_best)
+    with pytest.raises(KeyboardInterrupt):
+        ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)
+    monkeypatch.setattr(ppo, "save_model", original)
+    summary = ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)
+    assert summary["best"] == {"timesteps": 128, "val_return": 5.0, "val_success": 0.0}
+    assert load_model(tmp_path / "best.pt")[1]["metrics"]["best"]["timesteps"] == 128
 
 
 def test_ppo_config_names_its_robots_and_realism():

@@ -176,9 +176,10 @@ def build_trials(
     for g in global_planners:
         for c in controllers:
             model, global_model, side = models.get(c, ""), global_models.get(g, ""), global_max_windows.get(g, 0)
-            # a model file named as the planner is its model: its contents go into the run's id
-            local_file = model or (c if is_model_file(c) else "")
-            global_file = global_model or (g if is_model_file(g) else "")
+            # a model file named as the planner is its model (before --model, as the registry has
+            # it): its contents go into the run's id
+            local_file = c if is_model_file(c) else model
+            global_file = g if is_model_file(g) else global_model
             print_ = fingerprint(local_file, global_file, config, realism, robot, side)
             trials += [
                 Trial(suite, key, s, c, model, g, global_model, config, realism, print_, robot, side)

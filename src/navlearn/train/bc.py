@@ -27,6 +27,7 @@ import copy
 import csv
 import json
 import zipfile
+import zlib
 from dataclasses import asdict, dataclass, field, replace
 from functools import partial
 from pathlib import Path
@@ -248,7 +249,7 @@ def load_or_collect(
                     if str(f["config"]) == key:
                         splits[split] = {k: f[k] for k in ("obs", "label", "dwa_label", "episode")}
                         continue
-            except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError):
+            except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError, zlib.error):
                 pass  # damaged (a kill mid-write of an older version, a truncated copy) or stale: collect again
         arrays = collect_split(data, split, progress, executor=executor)
         _save_arrays(path, arrays, key)
@@ -263,7 +264,7 @@ def load_data(folder: str | Path, split: str) -> dict[str, NDArray[Any]]:
     try:
         with np.load(path) as f:
             arrays = {k: f[k] for k in ("obs", "label", "dwa_label", "episode")}
-    except (ValueError, zipfile.BadZipFile, EOFError):  # numpy's ValueError suggests unpickling: not here
+    except (ValueError, zipfile.BadZipFile, EOFError, zlib.error):  # numpy's ValueError suggests unpickling
         raise InputError(f"{path}: not an .npz archive of arrays (damaged, or another format)") from None
     except (OSError, KeyError) as exc:
         raise InputError(

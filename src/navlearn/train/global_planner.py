@@ -394,7 +394,9 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     fields = ["epoch", "train_loss", "val_loss", "val_action_accuracy", "rollout_success"]
     if last.is_file():
         state = load_checkpoint(last, config_dict, FORMAT)
-        if state.get("dataset") != dataset:
+        if "dataset" not in state:
+            raise ConfigError(f"{last} is from an older navlearn, whose runs resume differently; use a new folder")
+        if state["dataset"] != dataset:
             raise ConfigError(f"{last} was trained on another dataset than {data}; use a new folder")
         model.load_state_dict(state["state_dict"])
         optimiser.load_state_dict(state["optimiser"])

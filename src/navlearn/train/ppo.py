@@ -14,13 +14,14 @@ seed.
 
 Each chunk of `eval_every` timesteps: SB3's metrics (metrics.csv, TensorBoard when installed),
 the actor exported as a model file, its deterministic (argmax + shield) return on the BC
-validation maps (validation.csv), best.pt (the actor with the best validation return; the chunk
-0 entry is the BC model itself), run.json (the config, the BC model's digest, the best entry)
-and last.zip (atomic), in that order. An interrupted run resumes from last.zip, its counters
-read from the zip itself, the rows of metrics.csv and validation.csv after it dropped; its
-weights and optimiser state are the chunk's, but the environments start anew, so the run goes
-on from there as another run would, not as the uninterrupted one (SB3 saves no environment or
-random state).
+validation maps (validation.csv), last.zip (atomic), best.pt (the actor with the best validation
+return; the chunk 0 entry is the BC model itself) and run.json (the config, the BC model's
+digest, the best entry), in that order. An interrupted run resumes from last.zip, its counters
+read from the zip itself, the rows of metrics.csv and validation.csv after it dropped, and
+best.pt written from it when its chunk's validation row beats run.json's best (a kill after
+last.zip); its weights and optimiser state are the chunk's, but the environments start anew, so
+the run goes on from there as another run would, not as the uninterrupted one (SB3 saves no
+environment or random state).
 """
 
 from __future__ import annotations
@@ -300,7 +301,11 @@ def train(
     if last.is_file():
         best = _resume(agent, last, meta_path, config_dict, bc_digest)
         metrics = _rows_until(out / "metrics.csv", "time/total_timesteps", agent.num_timesteps)
-        _write_rows(out / "validation.csv", _rows_until(out / "validation.csv", "timesteps", agent.num_timesteps))
+        kept = _rows_until(out / "validation.csv", "timesteps", agent.num_timesteps)
+        _write_rows(out / "validation.csv", kept)
+        if (row := _row_at(kept, agent.num_timesteps)) and _beats(row, best):  # killed after last.zip
+            best = row
+            save_model(out / "best.pt", agent.policy.actor, _card(bc_card, config, best, command))  # type: ignore[arg-type]
         if progress and agent.num_timesteps < config.timesteps:
             print(
                 f"resuming {last} at {agent.num_timesteps} timesteps (its environments start anew: the rest "
@@ -313,6 +318,7 @@ def train(
         best = {"timesteps": 0, **score}
         save_model(out / "best.pt", bc, _card(bc_card, config, best, command))
         _write_rows(out / "validation.csv", [{"timesteps": "0", **{k: str(v) for k, v in score.items()}}])
+        write_text(meta_path, json.dumps({"config": config_dict, "bc_model": bc_digest, "best": best}))
     save_yaml(config, out / "config.yaml")
     if agent.num_timesteps < config.timesteps:  # SB3's logger empties sb3/progress.csv
         formats = ["csv", "tensorboard"] if _has_tensorboard() else ["csv"]
@@ -329,13 +335,13 @@ def train(
         score = validation_return(actor, config)
         with open(out / "validation.csv", "a", newline="") as fh:
             csv.writer(fh).writerow([agent.num_timesteps, *score.values()])
-        if (score["val_success"], score["val_return"]) > (best["val_success"], best["val_return"]):
-            best = {"timesteps": agent.num_timesteps, **score}
-            save_model(out / "best.pt", actor, _card(bc_card, config, best, command))
         _write_rows(out / "metrics.csv", metrics + _rows_until(out / "sb3" / "progress.csv", "", 0))
-        write_text(meta_path, json.dumps({"config": config_dict, "bc_model": bc_digest, "best": best}))
         with atomic_path(last, suffix=".zip") as tmp:
             agent.save(tmp)
+        if _beats(score, best):
+            best = {"timesteps": agent.num_timesteps, **score}
+            save_model(out / "best.pt", actor, _card(bc_card, config, best, command))
+        write_text(meta_path, json.dumps({"config": config_dict, "bc_model": bc_digest, "best": best}))
     bar.close()
     vec.close()
     return finish_summary(out, best, splits)
@@ -355,7 +361,9 @@ def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any]
         ) from None
     if config != config_dict:
         raise ConfigError(f"{last} was trained with another config; use a new folder")
-    if meta.get("bc_model") != bc_digest:
+    if "bc_model" not in meta:
+        raise ConfigError(f"{meta_path} is from an older navlearn, whose runs resume differently; use a new folder")
+    if meta["bc_model"] != bc_digest:
         raise ConfigError(f"{last} was fine-tuned from another BC model than this --bc-model; use a new folder")
     unreadable = InputError(f"{last}: cannot read the checkpoint (not a navlearn PPO run's); delete it to start over")
     try:
@@ -377,6 +385,22 @@ def _rows_until(path: Path, key: str, timesteps: int) -> list[dict[str, str]]:
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
     return [r for r in rows if not key or (r.get(key) or "0").isdigit() and int(r.get(key) or 0) <= timesteps]
+
+
+def _beats(score: dict[str, Any], best: dict[str, Any]) -> bool:
+    """Whether a validation score is better than the best so far: success first, then return."""
+    return (float(score["val_success"]), float(score["val_return"])) > (best["val_success"], best["val_return"])
+
+
+def _row_at(rows: list[dict[str, str]], timesteps: int) -> dict[str, Any] | None:
+    """The validation row of `timesteps` as a best entry, or None."""
+    for r in rows:
+        if r.get("timesteps") == str(timesteps):
+            try:
+                return {"timesteps": timesteps, **{k: float(r[k]) for k in ("val_return", "val_success")}}
+            except (KeyError, TypeError, ValueError):  # a damaged row: run.json's best stands
+                return None
+    return None
 
 
 def _write_rows(path: Path, rows: list[dict[str, str]]) -> None:
