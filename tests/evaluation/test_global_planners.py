@@ -146,3 +146,7 @@ def test_cli_reuses_the_maps_planned_with_the_same_options(tmp_path, capsys):  #
     assert "1 of 1 maps are already in" in second.err and second.out == first.out  # runtimes too: reused
     assert main([*args, "--planner", "astar,neural", "--tries", "1"]) == 0  # another planner: planned
     assert "already in" not in capsys.readouterr().err
+    from navlearn.planning.neural.planner import shipped_model_path
+
+    model = str(shipped_model_path().with_suffix(".onnx"))  # --model is the neural planner's, A* beside it
+    assert main([*args, "--model", model]) == 0 and "astar" in json.loads(capsys.readouterr().out)["planners"]

@@ -211,6 +211,11 @@ CASES = [
         "the planner neural_paper needs a paper-variant model; ",
     ),
     (
+        "plan --model with A*",
+        lambda d: ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7", "--model", "x.onnx"],
+        "--model goes with a neural planner in --planner (astar takes none), not astar",
+    ),
+    (
         "evaluate local --global-model behind A* alone",
         lambda d: ["evaluate", "local", "--suite", "static", "--runs", "1", "--global-model", "x.pt"],
         "--global-model goes with a neural global planner in --global-planner (astar takes none)",

@@ -246,7 +246,8 @@ TUNABLE = ("neural", "neural_paper")
 
 
 def refuse_unused_neural_options(names: Sequence[str], args: argparse.Namespace) -> None:
-    """InputError when a neural option is set but no planner of `TUNABLE` is among `names`."""
+    """InputError when a neural option is set but no planner of `TUNABLE` is among `names`, or
+    --model but only A*."""
     changed = [
         f"--{k.replace('_', '-')}" for k, default in NEURAL_OPTION_DEFAULTS.items() if getattr(args, k) != default
     ]
@@ -256,6 +257,8 @@ def refuse_unused_neural_options(names: Sequence[str], args: argparse.Namespace)
             f"{', '.join(changed)} {verb} the planners {' and '.join(TUNABLE)} only (the other neural names fix their "
             f"own rollout; A* has none), not {', '.join(names)}"
         )
+    if args.model is not None and all(n == "astar" for n in names):
+        raise InputError(f"--model goes with a neural planner in --planner (astar takes none), not {','.join(names)}")
 
 
 def global_planners_from_args(
@@ -283,8 +286,8 @@ def global_planners_from_args(
 
             if not isinstance(planners[name].model, PaperNet):
                 raise InputError(f"the planner neural_paper needs a paper-variant model; {model} is a fast one")
-        else:
-            planners[name] = make_global_planner(name, args.model)
+        else:  # --model is the neural planners' (A* beside them in the list takes none)
+            planners[name] = make_global_planner(name, None if name == "astar" else args.model)
     return planners
 
 
