@@ -112,7 +112,8 @@ def run(args: argparse.Namespace) -> int:
 
         planners = args.controller if args.global_planner == "astar" else f"{args.global_planner}+{args.controller}"
         name = args.plot if figure_file else output_file(args.plot, f"{scenario.name}_{planners}_{args.seed}", ".png")
-        figure = save_episode_figure(name, scenario, [record])
+        title = f"{scenario.name}: {args.global_planner}+{args.controller}"
+        figure = save_episode_figure(name, scenario, [record], title)
         summary["figure"] = str(figure)
     if args.json:
         print(json.dumps(summary))

@@ -92,7 +92,7 @@ def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[E
     draw_scenario(ax, scenario)
     if records and len(records[0].reference_path):
         ref = records[0].reference_path
-        ax.plot(ref[:, 0], ref[:, 1], "--", color="tab:red", lw=1.2, label="A* reference")
+        ax.plot(ref[:, 0], ref[:, 1], "--", color="tab:red", lw=1.2, label="reference (first plan)")
     if records and records[0].people.size:
         draw_people(ax, records[0].people[:, :, :2], records[0].people[-1, :, 2])
     labelled: set[str] = set()
