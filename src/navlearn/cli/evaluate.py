@@ -218,7 +218,13 @@ def run_global(args: argparse.Namespace) -> int:
             json.dumps(result)
             if args.json
             else f"{args.split} episodes {result['episodes']}: rollout success "
-            f"{100 * result['success_rate']:.1f}% {result['statuses']}"
+            f"{100 * result['success_rate']:.1f}% {result['statuses']} "
+            + (
+                "(the paper's rollout, as Table I's)"
+                if args.tries == 1 and args.backtrack == 0
+                else "(the planner's rollout with its tries, backtracking and search; Table I's is the paper's: "
+                "--tries 1 --backtrack 0)"
+            )
         )
         return 0
     if args.out:  # a place that cannot hold the outputs fails now, not after the pairs are planned
