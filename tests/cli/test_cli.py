@@ -322,3 +322,15 @@ def test_ctrl_c_while_the_cli_loads_is_one_line_and_exit_130(tmp_path):  # type:
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and len(err.strip().splitlines()) == 1, err
     assert err.startswith("navlearn: interrupted (")
+
+
+def test_a_reader_of_stdout_that_left_ends_the_command_without_a_word() -> None:
+    """`navlearn ... | head`: the BrokenPipeError of a write is no error of the user's input."""
+    code = (
+        "import sys; import navlearn.cli.plan as plan; from navlearn.cli.main import main\n"
+        "def run(args): raise BrokenPipeError(32, 'Broken pipe')\n"
+        "plan.run = run\n"
+        "sys.exit(main(['plan', '--map', 'office_open', '--start', '5.6,8.9', '--goal', '3.3,6.7']))"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 141 and done.stderr == "", done.stderr

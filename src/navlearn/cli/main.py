@@ -5,6 +5,7 @@ a planning query that finds no path exits 1; Ctrl-C prints one line and exits 13
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -49,6 +50,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except NavlearnError as exc:
         print(f"navlearn: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except BrokenPipeError:  # the reader of stdout left (`| head`): as other Unix tools, no word
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # Python's own flush at exit
+        return EXIT_BROKEN_PIPE
     except OSError as exc:
         if isinstance(exc, FileExistsError) and exc.filename and Path(exc.filename).is_file():
             print(f"navlearn: error: {exc.filename} is a file where a folder is to be made", file=sys.stderr)
@@ -64,6 +68,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if isinstance(exc.__context__, KeyboardInterrupt):
             return _interrupted(args.command)
         raise
+
+
+EXIT_BROKEN_PIPE = 141
+"""Exit status when stdout's reader left (128 + SIGPIPE, as a shell reports a tool killed by it)."""
 
 
 def _interrupted(command: str) -> int:
