@@ -73,7 +73,8 @@ def test_aggregate_means_over_runs_and_successes():
     assert s["path_length_m"] == 5.0 and s["time_to_goal_s"] == 20.0  # successful runs only
     assert s["final_goal_error_m"] == pytest.approx(1.55) and s["tracking_rmse_m"] == pytest.approx(0.1)
     assert s["mean_cross_track_m"] == pytest.approx(0.07) and s["command_rmse_w"] == pytest.approx(0.2)
-    assert {m.key for m in METRICS} | {"runs", "std", "global_planner", "local_planner"} == set(s)
+    assert {m.key for m in METRICS} | {"runs", "std", "counts", "global_planner", "local_planner"} == set(s)
+    assert s["counts"]["path_length_m"] == 1 and s["counts"]["final_goal_error_m"] == 2  # what each mean is over
 
 
 def test_run_results_round_trip_through_json():

@@ -80,7 +80,7 @@ METRICS = (
            "mover (a person's disc, a cart's or a door's box), judged on the true pose; part of the collision rate",
            "mover_collision", scale=100.0),
     Metric("timeout_rate", "Timeout rate (%)", "%", "share of runs that reached the scenario's time limit",
-           "outcome:timeout", scale=100.0, in_table=False),
+           "outcome:timeout", scale=100.0),
     Metric("path_length_m", "Path length (m)", "m", "driven length sum_k |p[k+1] - p[k]| of the poses p every "
            "control period, over successful runs", "path_length_m", over="success"),
     Metric("time_to_goal_s", "Time to goal (s)", "s", "N dt: control cycles N until the goal was reached times the "
@@ -225,7 +225,8 @@ class RunResult:
 
 def aggregate(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:
     """Per planner combination: runs, its planners and the mean of every metric of `METRICS`
-    (None with no value), with standard deviations under "std"."""
+    (None with no value), with standard deviations under "std" and the runs each is over (all, or
+    the successful ones) under "counts"."""
     out: dict[str, dict[str, Any]] = {}
     for name in dict.fromkeys(r.planners for r in results):
         rows = [r for r in results if r.planners == name]
@@ -235,10 +236,12 @@ def aggregate(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:
             "local_planner": rows[0].controller,
         }
         std: dict[str, float | None] = {}
+        counts: dict[str, int] = {}
         for metric in METRICS:
             values = metric.column(rows)
             summary[metric.key] = float(np.mean(values)) if values else None
             std[metric.key] = float(np.std(values)) if values else None
-        summary["std"] = std
+            counts[metric.key] = len(values)
+        summary["std"], summary["counts"] = std, counts
         out[name] = summary
     return out

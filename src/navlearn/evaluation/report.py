@@ -48,10 +48,11 @@ def mean_std(mean: float, std: float) -> str:
 
 def summary_table(suite: str, summary: dict[str, dict[str, object]]) -> str:
     """Markdown table: one row per metric of the suite, one column per controller, 'mean +- std
-    (n)', or `IDEAL_ZERO` where the metric is 0 by construction and every run gave 0."""
+    (n)' over the n runs it is over (all, or the successful ones), or `IDEAL_ZERO` where the
+    metric is 0 by construction and every run gave 0."""
     names = list(summary)
     lines = [
-        f"Suite `{suite}`: mean +- std (runs)",
+        f"Suite `{suite}`: mean +- std (n: the runs it is over, the successful ones for path length and time to goal)",
         "",
         "| Metric | " + " | ".join(names) + " |",
         "|---" * (len(names) + 1) + "|",
@@ -60,7 +61,8 @@ def summary_table(suite: str, summary: dict[str, dict[str, object]]) -> str:
         cells = []
         for name in names:
             s: dict[str, Any] = summary[name]
-            mean, std, runs = s.get(metric.key), s["std"].get(metric.key), s["runs"]
+            mean, std = s.get(metric.key), s["std"].get(metric.key)
+            runs = s.get("counts", {}).get(metric.key, s["runs"])  # the runs it is over (successes only, some)
             if mean is None:
                 cells.append("n/a")
             elif metric.ideal_zero and mean == 0 and std == 0:

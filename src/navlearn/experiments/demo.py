@@ -311,7 +311,8 @@ def _people(out: Path) -> tuple[Section, list[Path], dict[str, Any]]:
 
 def _definitions() -> Section:
     text = (
-        "Local planners (one row per metric in the scenario tables; cells are mean +- std (runs) over the runs, or "
+        "Local planners (one row per metric in the scenario tables; cells are mean +- std (n) over the n runs a metric "
+        "is over (the successful ones for path length and time to goal), or "
         f"{IDEAL_ZERO!r} for a metric that the ideal simulator makes 0):\n\n"
         + definitions_table(metric_definitions(*SCENARIOS, PEOPLE_SUITE))
         + "\nGlobal planners (columns of the random-pairs table; the demo pair's table gives one plan's status, "
