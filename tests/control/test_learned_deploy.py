@@ -80,8 +80,12 @@ def test_bad_onnx_files_and_observations_are_named(onnx_path: Path, tmp_path: Pa
         LearnedDWAPlanner.from_file(corrupt)
     from navlearn.planning.neural.planner import shipped_model_path as shipped_global
 
-    with pytest.raises(NavlearnError, match="navlearn_format"):  # a valid ONNX file, but the global planner
-        OnnxSelector(shipped_global().with_suffix(".onnx"))
+    with pytest.raises(NavlearnError, match="is a neural global planner's model, not a learned-DWA"):
+        OnnxSelector(shipped_global().with_suffix(".onnx"))  # a valid ONNX file, but the global planner's
+    from navlearn.planning.neural.deploy import OnnxFastNet
+
+    with pytest.raises(NavlearnError, match="is a learned-DWA .local planner. model, not a neural global"):
+        OnnxFastNet(onnx_path)
     with pytest.raises(InputError, match="not a learned-DWA model"):
         export_onnx(shipped_global(), tmp_path / "global.onnx")
     selector = OnnxSelector(onnx_path)

@@ -94,6 +94,8 @@ class OnnxSelector:
         try:
             self.session = cpu_session(path, threads)
             meta = self.session.get_modelmeta().custom_metadata_map
+            if "navlearn_model_config" in meta:
+                raise NavlearnError(f"{path} is a neural global planner's model, not a learned-DWA (local planner) one")
             if meta.get("navlearn_format") != ONNX_FORMAT:
                 raise ValueError(f"expected the metadata navlearn_format = {ONNX_FORMAT!r}")
             config = json.loads(meta["navlearn_selector_config"])

@@ -94,6 +94,8 @@ class OnnxFastNet:
         try:
             self.session = cpu_session(path, threads)
             meta = self.session.get_modelmeta().custom_metadata_map
+            if "navlearn_selector_config" in meta:
+                raise NavlearnError(f"{path} is a learned-DWA (local planner) model, not a neural global planner's")
             self.config = ModelConfig(**json.loads(meta["navlearn_model_config"]))
             names = {o.name for o in self.session.get_outputs()}
             if not set(OUTPUTS[:-1]) <= names:
