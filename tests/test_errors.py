@@ -30,5 +30,8 @@ def test_require_file_names_a_folder_a_missing_file_and_an_unreadable_name(tmp_p
         require_file(tmp_path, "map", InputError)
     with pytest.raises(InputError, match="^map file not found: "):
         require_file(tmp_path / "none.yaml", "map", InputError)
+    (tmp_path / "best.pt").write_bytes(b"")  # a training run's folder
+    with pytest.raises(InputError, match=r"is a folder, not a model file \(its model file: .*best.pt\)$"):
+        require_file(tmp_path, "model", InputError)
     with pytest.raises(InputError, match=r"^cannot look for the map file \S+x \(File name too long\)$"):
         require_file(tmp_path / ("x" * 300), "map", InputError)

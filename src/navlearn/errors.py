@@ -48,6 +48,7 @@ def require_file(path: Path, what: str, error: type[NavlearnError]) -> None:
     except OSError as exc:
         raise error(f"cannot look for the {what} file {str(path)[:200]} ({exc.strerror})") from None
     if folder:
-        raise error(f"{path} is a folder, not a {what} file")
+        hint = f" (its model file: {path / 'best.pt'})" if (path / "best.pt").is_file() else ""
+        raise error(f"{path} is a folder, not a {what} file{hint}")
     if not found:
         raise error(f"{what} file not found: {path}")

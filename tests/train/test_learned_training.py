@@ -160,6 +160,8 @@ def test_ppo_runs_a_few_hundred_steps_and_keeps_the_actor_format(tiny_bc: Path, 
         ppo.train(with_overrides(ppo.preset("tiny"), ent_coef=0.5), tiny_bc / "best.pt", tmp_path, progress=False)
     with pytest.raises(InputError, match="no such"):
         ppo.train(ppo.preset("tiny"), tmp_path / "missing.pt", tmp_path / "x", progress=False)
+    with pytest.raises(InputError, match=r"is a folder, not a learned-DWA model file \(its model file: .*best.pt\)"):
+        ppo.train(ppo.preset("tiny"), tiny_bc, tmp_path / "x", progress=False)  # the BC run folder
 
 
 def test_ppo_interrupted_resumes_keeping_every_row_once(
