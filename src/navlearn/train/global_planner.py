@@ -366,7 +366,6 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     from tqdm import tqdm
 
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     device = _device()
     torch.manual_seed(config.seed)
     train_split, val_split = load_split(data, "train"), load_split(data, "val")
@@ -377,7 +376,10 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     if config.init is not None:
         start_model, start_config = load_model(config.init, device)
         if start_config != config.model and replace(start_config, heading=True) != config.model:
-            raise ConfigError(f"--init {config.init} holds {start_config}, not the {config.model} being trained")
+            raise ConfigError(
+                f"--init {config.init} holds {start_config}, not the {config.model} being trained (its size S is the "
+                "dataset's; give the model's --variant, --width and --bottleneck)"
+            )
         # a model without `heading` starts one with it: the heading table stays zero (the same logits)
         model.load_state_dict(start_model.state_dict(), strict=start_config.heading == config.model.heading)
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
@@ -388,6 +390,7 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     generator = torch.Generator().manual_seed(config.seed)
     train_loader = _loader(train_split, config, True, float(meta["config"]["cost_weight"]), generator)
     val_loader = _loader(val_split, config, False, float(meta["config"]["cost_weight"]))
+    out.mkdir(parents=True, exist_ok=True)  # once the data and --init are checked: a refused run leaves no folder
     start_epoch, best = 0, {"rollout_success": -1.0}
     last = out / "last.pt"
     metrics_path = out / "metrics.csv"

@@ -95,6 +95,15 @@ def test_a_resumed_run_ends_as_one_never_interrupted(data: Path, tmp_path: Path)
     assert (tmp_path / "whole" / "metrics.csv").read_text() == (tmp_path / "resumed" / "metrics.csv").read_text()
 
 
+def test_a_refused_init_names_what_to_give_and_leaves_no_folder(data: Path, tmp_path: Path):
+    from navlearn.planning.neural.planner import shipped_model_path
+
+    cfg = TrainConfig(model=TINY_MODEL, epochs=1, init=str(shipped_model_path()))  # S 64, width 16: not the tiny
+    with pytest.raises(ConfigError, match="its size S is the dataset's; give the model's --variant, --width"):
+        train(cfg, data, tmp_path / "run", progress=False)
+    assert not (tmp_path / "run").exists()
+
+
 def test_a_run_resumed_on_another_dataset_is_refused(data: Path, tmp_path: Path):
     other = tmp_path / "other"
     generate_dataset(replace(preset("tiny"), seed=1), other, progress=False)
