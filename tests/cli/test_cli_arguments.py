@@ -36,6 +36,7 @@ def _refused(argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]) -
         (["evaluate", "local", "--suite", "obstical"], "invalid choice: 'obstical'"),
         (["plan", "--map"], "navlearn plan: error: argument --map: expected one argument (see navlearn plan --help)"),
         ([], "navlearn: error: the following arguments are required: COMMAND"),
+        (["train", "--preset", "tiny", "bc"], "'tiny' (choose from 'global', 'bc', 'ppo'); options go after the kind"),
     ],
 )
 def test_usage_errors_are_one_line_naming_the_help(argv: list[str], needle: str, capsys):  # type: ignore[no-untyped-def]

@@ -26,6 +26,8 @@ class OneLineErrors(argparse.ArgumentParser):
     one line naming the command and where its options are listed, as navlearn's other errors."""
 
     def error(self, message: str) -> NoReturn:
+        if message.startswith("argument KIND: invalid choice"):  # `train --preset tiny bc`: an option first
+            message += f"; options go after the kind: {self.prog} KIND [OPTIONS]"
         self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
