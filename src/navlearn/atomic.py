@@ -56,6 +56,21 @@ def write_bytes(target: str | os.PathLike[str], data: bytes) -> Path:
     return Path(target)
 
 
+def append_line(target: str | os.PathLike[str], line: str) -> None:
+    """Append `line` and a newline to `target` (made if missing) in one `write` on an O_APPEND
+    descriptor, so that the lines of processes appending at once do not mix, and on disk when
+    this returns: a record of a long job that an interrupt keeps (a kill leaves at most a torn
+    last line, which the readers skip)."""
+    data = (line + "\n").encode()
+    fd = os.open(target, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+    try:
+        if os.write(fd, data) != len(data):
+            raise OSError(errno.ENOSPC, "a line was written in part (is the disk full?)", str(target))
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 @contextmanager
 def atomic_directory(target: str | os.PathLike[str]) -> Iterator[Path]:
     """A path of the same name as `target` inside a temporary folder beside it, for a writer that

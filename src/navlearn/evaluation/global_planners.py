@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import statistics
 import sys
 from collections.abc import Mapping, Sequence
@@ -27,7 +26,7 @@ import numpy as np
 from scipy import ndimage
 
 from navlearn import __version__
-from navlearn.atomic import write_text
+from navlearn.atomic import append_line, write_text
 from navlearn.errors import ConfigError
 from navlearn.maps import Costmap
 from navlearn.parallel import Executor, LocalExecutor
@@ -121,7 +120,7 @@ def run_pairs(
         index = todo[i][0]
         done[index] = records
         if cache:
-            _append_line(cache[0], {"key": keys[index], "records": [_record_row(r) for r in records]})
+            append_line(cache[0], json.dumps({"key": keys[index], "records": [_record_row(r) for r in records]}))
     return [record for i in range(len(maps)) for record in done[i]]
 
 
@@ -152,14 +151,6 @@ def _cached_maps(path: Path, keys: Sequence[str]) -> dict[int, list[PairRecord]]
         except (KeyError, ValueError, TypeError):
             continue
     return done
-
-
-def _append_line(path: Path, row: dict[str, Any]) -> None:
-    """One JSON line appended to `path`, on disk when this returns."""
-    with open(path, "a") as fh:
-        fh.write(json.dumps(row) + "\n")
-        fh.flush()
-        os.fsync(fh.fileno())
 
 
 def _record_row(record: PairRecord) -> dict[str, Any]:

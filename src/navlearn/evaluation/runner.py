@@ -25,7 +25,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import re
 import shutil
 import sys
@@ -37,7 +36,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from navlearn import __version__
-from navlearn.atomic import write_text
+from navlearn.atomic import append_line, write_text
 from navlearn.config import to_dict
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError, InputError
@@ -301,20 +300,13 @@ def load_results(path: Path) -> dict[str, RunResult]:
 
 @dataclass(frozen=True)
 class RunLog:
-    """Appends finished runs to a runs.jsonl file, each as one line in one `write` (O_APPEND: the
-    lines of local processes appending at once do not mix), on disk when the call returns."""
+    """Appends finished runs to a runs.jsonl file, a line each (`atomic.append_line`: the lines
+    of local processes appending at once do not mix), on disk when the call returns."""
 
     path: Path
 
     def __call__(self, result: RunResult) -> None:
-        line = (json.dumps(result.to_dict()) + "\n").encode()
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
-        try:
-            if os.write(fd, line) != len(line):
-                raise OSError(f"{self.path}: a run's line was written in part (is the disk full?)")
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+        append_line(self.path, json.dumps(result.to_dict()))
 
 
 BATCH = 16
