@@ -23,6 +23,13 @@ from navlearn.sim.realism import realism_profile
 from navlearn.sim.scenarios import Scenario
 
 
+def _walled_corridor() -> np.ndarray:
+    """A 6 x 1.5 m corridor at 0.05 m (30 x 120 cells) walled on every side."""
+    occ = np.zeros((30, 120), bool)
+    occ[0], occ[-1], occ[:, 0], occ[:, -1] = True, True, True, True
+    return occ
+
+
 class EndingsSuite(Suite):
     """Two short scenarios that end badly: a walker who ignores the robot walks into it
     ("walker": a collision), a door that stays shut ("door": a timeout)."""
@@ -33,8 +40,7 @@ class EndingsSuite(Suite):
         return [(key, seed + i) for key in ("endings:walker", "endings:door") for i in range(runs)]
 
     def scenario(self, key: str) -> Scenario:
-        occ = np.zeros((30, 120), bool)
-        occ[0], occ[-1], occ[:, 0], occ[:, -1] = True, True, True, True
+        occ = _walled_corridor()
         if key == "endings:walker":
             walker = Pedestrian(((3.0, 0.75), (0.3, 0.75)), speed=1.0)
             movers = MoverSet((walker,), social=SocialForceConfig(react_to_robot=False))
@@ -135,8 +141,7 @@ class LengthsSuite(Suite):
         return [(key, seed + i) for key in ("lengths:long", "lengths:short") for i in range(runs)]
 
     def scenario(self, key: str) -> Scenario:
-        occ = np.zeros((30, 120), bool)
-        occ[0], occ[-1], occ[:, 0], occ[:, -1] = True, True, True, True
+        occ = _walled_corridor()
         limit = 1.0 if key == "lengths:short" else 10.0
         return Scenario(key, GridMap.from_occupancy(occ, 0.05), (1.0, 0.75, 0.0), (5.0, 0.75), time_limit=limit)
 
