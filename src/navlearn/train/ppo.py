@@ -298,6 +298,11 @@ def train(
         device="cpu",
     )
     metrics: list[dict[str, str]] = []
+
+    def write_meta(best: dict[str, Any]) -> None:
+        """run.json: what the run is (its config, the BC model's digest) and its best entry so far."""
+        write_text(meta_path, json.dumps({"config": config_dict, "bc_model": bc_digest, "best": best}))
+
     if last.is_file():
         best = _resume(agent, last, meta_path, config_dict, bc_digest)
         metrics = _rows_until(out / "metrics.csv", "time/total_timesteps", agent.num_timesteps)
@@ -318,7 +323,7 @@ def train(
         best = {"timesteps": 0, **score}
         save_model(out / "best.pt", bc, _card(bc_card, config, best, command))
         _write_rows(out / "validation.csv", [{"timesteps": "0", **{k: str(v) for k, v in score.items()}}])
-        write_text(meta_path, json.dumps({"config": config_dict, "bc_model": bc_digest, "best": best}))
+        write_meta(best)
     save_yaml(config, out / "config.yaml")
     if agent.num_timesteps < config.timesteps:  # SB3's logger empties sb3/progress.csv
         formats = ["csv", "tensorboard"] if _has_tensorboard() else ["csv"]
@@ -341,7 +346,7 @@ def train(
         if _beats(score, best):
             best = {"timesteps": agent.num_timesteps, **score}
             save_model(out / "best.pt", actor, _card(bc_card, config, best, command))
-        write_text(meta_path, json.dumps({"config": config_dict, "bc_model": bc_digest, "best": best}))
+        write_meta(best)
     bar.close()
     vec.close()
     return finish_summary(out, best, splits)
@@ -365,14 +370,15 @@ def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any]
         raise ConfigError(f"{meta_path} is from an older navlearn, whose runs resume differently; use a new folder")
     if meta["bc_model"] != bc_digest:
         raise ConfigError(f"{last} was fine-tuned from another BC model than this --bc-model; use a new folder")
-    unreadable = InputError(f"{last}: cannot read the checkpoint (not a navlearn PPO run's); delete it to start over")
     try:
         with zipfile.ZipFile(last) as archive:
             data = json.loads(archive.read("data"))
         counters = int(data["num_timesteps"]), int(data["_n_updates"])
         agent.set_parameters(str(last), exact_match=True, device="cpu")
     except Exception:  # a truncated, foreign or crafted file (weights_only refuses objects)
-        raise unreadable from None
+        raise InputError(
+            f"{last}: cannot read the checkpoint (not a navlearn PPO run's); delete it to start over"
+        ) from None
     agent.num_timesteps, agent._n_updates = counters
     return cast(dict[str, Any], best)
 
