@@ -68,10 +68,10 @@ def check_kinds(owner: str, config: Any, kinds: tuple[type, ...] = (int, bool)) 
     if cls not in _HINTS:
         _HINTS[cls] = typing.get_type_hints(cls)
     for name, hint in _HINTS[cls].items():
-        if hint in kinds and not fits(hint, value := getattr(config, name)):
-            raise ConfigError(f"{owner}.{name} must be {KIND_NAMES[hint]}, got {value!r}")
-        if hint in kinds and isinstance(value, np.generic):  # held as Python's, as JSON and YAML need
-            object.__setattr__(config, name, value.item())
+        if hint in kinds:
+            _check_kind(f"{owner}.{name}", hint, value := getattr(config, name), kinds)
+            if isinstance(value, np.generic):  # held as Python's, as JSON and YAML need
+                object.__setattr__(config, name, value.item())
 
 
 KIND_NAMES = {bool: "true or false", int: "an integer", float: "a number", str: "a string"}
@@ -124,9 +124,10 @@ def _typed(field: str, hint: Any, value: Any) -> Any:
     return value
 
 
-def _check_kind(field: str, kind: Any, value: Any) -> None:
-    """ConfigError unless a bool field holds a bool and an int field an integer (`fits`)."""
-    if kind in (bool, int) and not fits(kind, value):
+def _check_kind(field: str, kind: Any, value: Any, kinds: tuple[type, ...] = (bool, int)) -> None:
+    """ConfigError unless a field of one of `kinds` (default: a switch or a count) holds a value of
+    its kind (`fits`), named as `KIND_NAMES` names it."""
+    if kind in kinds and not fits(kind, value):
         raise ConfigError(f"{field} must be {KIND_NAMES[kind]}, got {value!r}")
 
 
