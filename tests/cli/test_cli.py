@@ -241,6 +241,12 @@ def test_simulate_with_a_dwa_config_file(tmp_path: Path, capsys):  # type: ignor
 def test_neural_pipeline_through_the_cli(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
     data, run = tmp_path / "data", tmp_path / "run"
     assert main(["data", "global", "--preset", "tiny", "--out", str(data)]) == 0
+    assert capsys.readouterr().out.startswith("wrote 4 shards")
+    assert main(["data", "global", "--preset", "tiny", "--out", str(data)]) == 0  # says it did nothing
+    assert capsys.readouterr().out.startswith("nothing to do: all 4 shards")
+    (data / "val_0000.npz").write_bytes(b"damaged")
+    assert main(["data", "global", "--preset", "tiny", "--out", str(data)]) == 0
+    assert capsys.readouterr().out.startswith("wrote 1 missing or damaged shards; 4 shards")
     assert main(["train", "global", "--data", str(data), "--out", str(run), "--width", "8", "--epochs", "1"]) == 0
     assert (run / "best.pt").is_file()
     capsys.readouterr()

@@ -25,7 +25,14 @@ def run(args: argparse.Namespace) -> int:
 
     config = preset(args.preset, args.config)
     with executor_from_args(args) as executor:
-        meta = generate_dataset(config, args.out, executor=executor)
+        meta, written = generate_dataset(config, args.out, executor=executor)
     episodes = sum(meta["counts"].values())
-    print(f"wrote {len(meta['shards'])} shards ({episodes} episodes, preset {args.preset}) to {args.out}")
+    shards = len(meta["shards"])
+    done = f"{shards} shards ({episodes} episodes, preset {args.preset}) in {args.out}"
+    if written == shards:
+        print(f"wrote {done}")
+    elif written:
+        print(f"wrote {written} missing or damaged shards; {done}")
+    else:
+        print(f"nothing to do: all {done} were complete")
     return 0

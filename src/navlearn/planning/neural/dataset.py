@@ -334,9 +334,10 @@ def generate_dataset(
     workers: int = 1,
     progress: bool = True,
     executor: Executor | None = None,
-) -> dict[str, Any]:
+) -> tuple[dict[str, Any], int]:
     """Write (or complete) the dataset in `out` over `executor` (default: `workers` local
-    processes); returns the metadata written to meta.json."""
+    processes); returns the metadata written to meta.json and how many shards this call wrote
+    (0 when every shard was already on disk with its checksum)."""
     from tqdm import tqdm
 
     out = Path(out)
@@ -373,7 +374,7 @@ def generate_dataset(
             bar.update()
     finally:
         bar.close()
-    return json.loads(meta_path.read_text())
+    return json.loads(meta_path.read_text()), len(jobs)
 
 
 @dataclass
