@@ -127,3 +127,14 @@ def test_train_ppo_with_missing_bc_data_fails_before_training(bc_run: Path, tmp_
     args = ["train", "ppo", "--preset", "tiny", "--bc-model", str(bc_run / "best.pt"), "--out", str(out)]
     assert main([*args, "--data", str(tmp_path / "nothere")]) == 2  # before, PPO trained fully, then failed
     assert "point --data at its run folder" in capsys.readouterr().err and not out.exists()
+
+
+def test_train_bc_names_the_round_of_its_best_epoch(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    config = tmp_path / "dagger.yaml"
+    config.write_text("dagger_rounds: 1\nepochs: 1\n")
+    out = tmp_path / "bc"
+    assert main(["train", "bc", "--preset", "tiny", "--config", str(config), "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    line = capsys.readouterr().out.splitlines()[-1]
+    where = f"DAgger round {summary['best_round']}" if summary["best_round"] else "plain BC"
+    assert line.endswith(f"(best: {where}, epoch {summary['best_epoch']})"), line

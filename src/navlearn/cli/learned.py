@@ -106,7 +106,9 @@ def run_train(args: argparse.Namespace) -> int:
         with executor_from_args(args) as executor:
             summary = bc.train(bc_config, args.out, command=_command(), executor=executor)
         print(table_vi({"bc": summary}))
-        print(f"model {Path(args.out) / 'best.pt'} (best epoch {summary['best_epoch']})")
+        best_round = summary["best_round"]
+        rounds = (f"DAgger round {best_round}, " if best_round else "plain BC, ") if bc_config.dagger_rounds else ""
+        print(f"model {Path(args.out) / 'best.pt'} (best: {rounds}epoch {summary['best_epoch']})")
         return 0
     from navlearn.train import ppo
 
