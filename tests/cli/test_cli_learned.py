@@ -81,7 +81,9 @@ def test_export_onnx_local_defaults_to_the_shipped_ppo_and_drives_evaluate(tmp_p
 
     onnx = tmp_path / "ppo.onnx"
     assert main(["export", "onnx", "--kind", "local", "--out", str(onnx)]) == 0
-    assert f"--controller learned --model {onnx}" in capsys.readouterr().out
+    said = capsys.readouterr()
+    assert f"--controller learned --model {onnx}" in said.out
+    assert said.err == "exporting the shipped local model to ONNX (about 10 s)\n"  # before the silent export
     assert OnnxSelector(onnx).card == load_model(shipped_model_path("ppo"))[1]
     out = tmp_path / "eval"
     args = ["evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(out), "--json"]

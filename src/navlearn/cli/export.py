@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -29,17 +31,23 @@ def add_parser(sub: Any) -> None:
     onnx.set_defaults(handler=run)
 
 
+def _announce(args: argparse.Namespace) -> Callable[[], None]:
+    """Say on stderr that the export, silent for about 10 s, has begun."""
+    what = args.model or f"the shipped {args.kind} model"
+    return lambda: print(f"exporting {what} to ONNX (about 10 s)", file=sys.stderr, flush=True)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.kind == "local":
         from navlearn.control.learned.deploy import export_onnx as export_local
         from navlearn.control.learned.selector import shipped_model_path as shipped_local
 
-        path = export_local(args.model or shipped_local("ppo"), args.out, overwrite=False)
+        path = export_local(args.model or shipped_local("ppo"), args.out, overwrite=False, starting=_announce(args))
         print(f"wrote {path} (use it with --controller learned --model {path})")
         return 0
     from navlearn.planning.neural.deploy import export_onnx
     from navlearn.planning.neural.planner import shipped_model_path
 
-    path = export_onnx(args.model or shipped_model_path(), args.out, overwrite=False)
+    path = export_onnx(args.model or shipped_model_path(), args.out, overwrite=False, starting=_announce(args))
     print(f"wrote {path} (use it with --model {path})")
     return 0

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
@@ -35,9 +36,15 @@ ONNX_FORMAT = "navlearn-learned-dwa-onnx-v1"
 OUTPUTS = ("logits", "adjusted")
 
 
-def export_onnx(model_path: str | os.PathLike[str], out: str | os.PathLike[str], overwrite: bool = True) -> Path:
+def export_onnx(
+    model_path: str | os.PathLike[str],
+    out: str | os.PathLike[str],
+    overwrite: bool = True,
+    starting: Callable[[], None] | None = None,
+) -> Path:
     """Write the learned-DWA model file `model_path` as ONNX at `out` (atomically; onto an existing
-    file only with `overwrite`); returns the path."""
+    file only with `overwrite`; `starting` is called once the model is read and checked, before
+    the ~10 s export); returns the path."""
     import onnx
     import torch
     from torch.export import Dim
@@ -60,6 +67,8 @@ def export_onnx(model_path: str | os.PathLike[str], out: str | os.PathLike[str],
     example = torch.zeros(2, model.config.obs_size)  # batch 2: torch.export specialises a size-1 dimension
     config = {**asdict(model.config), "hidden": list(model.config.hidden)}
     out = check_output(out, overwrite)
+    if starting is not None:
+        starting()
     with atomic_path(out, suffix=".onnx") as tmp, quiet_export():
         program = torch.onnx.export(
             _Exported(model).eval(),

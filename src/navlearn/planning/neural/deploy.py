@@ -13,6 +13,7 @@ torch's (torch.export-based, needs onnxscript).
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
@@ -54,9 +55,12 @@ class _Exported(nn.Module):
         )
 
 
-def export_onnx(checkpoint: str | Path, out: str | Path, overwrite: bool = True) -> Path:
+def export_onnx(
+    checkpoint: str | Path, out: str | Path, overwrite: bool = True, starting: Callable[[], None] | None = None
+) -> Path:
     """Write the fast-variant checkpoint as ONNX (atomically; onto an existing file only with
-    `overwrite`); returns the path."""
+    `overwrite`; `starting` is called once the checkpoint is read and checked, before the ~10 s
+    export); returns the path."""
     import onnx
 
     model, config = load_model(checkpoint)
@@ -67,6 +71,8 @@ def export_onnx(checkpoint: str | Path, out: str | Path, overwrite: bool = True)
     side = Dim("side", min=8, max=4096)  # any window side: the planner may enlarge S
     goal[0, s // 2, s // 2] = 1.0
     out = check_output(out, overwrite)
+    if starting is not None:
+        starting()
     with atomic_path(out, suffix=".onnx") as tmp, quiet_export():
         program = torch.onnx.export(
             _Exported(model).eval(),
