@@ -135,9 +135,8 @@ def test_dataset_on_ray_has_the_local_shards_and_checksums(ray_executor, tmp_pat
     from navlearn.planning.neural.dataset import generate_dataset, preset
 
     config = preset("tiny")
-    local = generate_dataset(config, tmp_path / "local", progress=False)
-    on_ray = generate_dataset(config, tmp_path / "ray", progress=False, executor=ray_executor)
-    assert on_ray == local
+    local, written = generate_dataset(config, tmp_path / "local", progress=False)
+    assert generate_dataset(config, tmp_path / "ray", progress=False, executor=ray_executor) == (local, written)
     assert (tmp_path / "ray" / "meta.json").read_bytes() == (tmp_path / "local" / "meta.json").read_bytes()
     for name in local["shards"]:
         assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()

@@ -117,6 +117,7 @@ def test_a_folder_made_before_the_map_range_fields_still_resumes(tmp_path: Path)
     for key in ("families", "map_size_range_m", "resolution_range", "slam_range", "max_cells", "classic_fraction"):
         del meta["config"][key]
     (tmp_path / "meta.json").write_text(json.dumps(meta))
-    assert generate_dataset(cfg, tmp_path, progress=False)["counts"] == meta["counts"]
+    resumed, written = generate_dataset(cfg, tmp_path, progress=False)
+    assert resumed["counts"] == meta["counts"] and written == 0
     with pytest.raises(ConfigError, match="another config"):
         generate_dataset(replace(cfg, slam_range=(0.0, 1.0)), tmp_path, progress=False)
