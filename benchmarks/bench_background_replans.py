@@ -12,7 +12,7 @@ a re-plan due every 1 s (the node's default). Reported per mode: how long the ca
 goal holds up its caller (the node's goal callback, under the lock its tick needs), the wall time
 of each re-plan taken, and of the cycles: median, 99th percentile, largest. Then, with the worker
 thread: how long a new goal near the robot waits for its decision when it comes 50 ms into such a
-re-plan, with the re-plan cancelled (`NeuralPlanner.cancel`, the loop's default) and without
+re-plan, with the re-plan cancelled (its `CancelToken`, the loop's default for a `Cancellable` planner) and without
 (the running re-plan finishes first), `--goals` times each.
 """
 

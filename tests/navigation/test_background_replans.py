@@ -268,15 +268,29 @@ def test_a_failing_re_plan_raises_in_the_cycle_that_takes_it():
 
 
 class CancellablePlanner(GatedPlanner):
-    """A gated planner that a `cancel` releases (as the neural planner's stops its pass)."""
+    """A gated planner whose query its token releases (as the neural planner's stops its pass);
+    with `late`, a query begins only once the test sets `begin` (the worker has taken the job)."""
 
-    def __init__(self) -> None:
+    def __init__(self, late: bool = False) -> None:
         super().__init__()
-        self.cancels = 0
+        self.cancels, self.late, self.taken, self.begin = 0, late, threading.Event(), threading.Event()
+        self.cancelled_at_start: dict[int, bool] = {}  # by id of the query's token
 
     def cancel(self) -> None:
+        raise AssertionError("the navigation loop cancels a job by its token")
+
+    def _stopped(self) -> None:
         self.cancels += 1
         self.go.set()
+
+    def plan(self, costmap, start_xy, goal_xy, token=None) -> PlanResult:  # type: ignore[no-untyped-def, override]
+        assert token is not None
+        if self.late:
+            self.taken.set()
+            assert self.begin.wait(WAIT)
+        self.cancelled_at_start[id(token)] = token.cancelled
+        with token.while_running(self._stopped):
+            return super().plan(costmap, start_xy, goal_xy)
 
 
 def test_a_running_query_of_a_cancellable_planner_is_stopped_when_its_goal_is_replaced():
@@ -290,3 +304,21 @@ def test_a_running_query_of_a_cancellable_planner_is_stopped_when_its_goal_is_re
     assert step.goal is not None and step.goal.status == "accepted" and step.goal.path[-1].tolist() == [3.0, 2.0]
     assert nav.set_goal((3.5, 2.0), 1.2).status == "planning" and planner.cancels == 1  # none ran: none stopped
     _wait_for_plan(nav)
+
+
+def test_a_job_dropped_after_the_worker_took_it_and_before_its_query_began_is_stopped_there():
+    planner = CancellablePlanner()
+    nav, _ = _navigator(True, planner)
+    planner.late, planner.hold = True, True  # re-plans now wait for `begin`, then for `go`
+    _cycle(nav, 1.0, x=1.5)  # a re-plan is due: the worker takes it
+    assert planner.taken.wait(WAIT)
+    job = nav._replan
+    assert job is not None and job.answer.running()
+    nav.set_goal((3.0, 2.0), 1.05)  # dropped before its query began: a planner-wide cancel would be lost
+    planner.late = False
+    planner.begin.set()  # the query begins after the cancel, and is stopped as it begins
+    assert job.answer.result(WAIT)[0].ok and planner.cancelled_at_start[id(job.token)] and planner.cancels == 1
+    assert nav._replan is not None and nav._replan is not job
+    planner.go.set()  # the new goal's plan runs as usual
+    _wait_for_plan(nav)
+    assert planner.cancelled_at_start[id(nav._replan.token)] is False and planner.cancels == 1

@@ -43,3 +43,16 @@ def test_a_running_query_is_cancelled_and_the_next_plans(turn_weight: float) -> 
     planner.cancel()  # with no query running: the next one is not affected
     again = planner.plan_cells(small, (20, 0), (20, 39))
     assert again.status is PlanStatus.OK and again.expansions > 1024
+
+
+def test_a_query_whose_token_was_cancelled_before_it_began_stops_at_its_first_check() -> None:
+    from navlearn.planning.base import CancelToken
+
+    planner = AStarPlanner()
+    grid = _serpentine(200)
+    token = CancelToken()
+    token.cancel()  # before the query: `cancel()` would not reach it, its token does
+    result = planner.plan_cells(grid, (100, 0), (100, 199), token)
+    assert result.status is PlanStatus.CANCELED and result.expansions == 0  # the first check is before any
+    planner.cancel()  # reaches the last query's token only
+    assert planner.plan_cells(grid, (100, 0), (100, 199)).status is PlanStatus.OK

@@ -62,7 +62,7 @@ from navlearn.maps import OCCUPIED, Costmap, CostmapConfig, GridMap
 from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION, GrowingCostmap
 from navlearn.navigation.tracking import LidarTracker, TrackerConfig, track_rows
 from navlearn.planning import GlobalPlanner, PlanResult
-from navlearn.planning.base import Cancellable
+from navlearn.planning.base import Cancellable, CancelToken
 
 ON_NO_VALID = ("recover", "stop")
 MOVER_SOURCES = ("off", "lidar", "oracle")
@@ -164,11 +164,12 @@ class Step:
 @dataclass(frozen=True)
 class _Replan:
     """A plan running in the worker thread: its answer to come (the planner's result and its wall
-    time [s]), the robot's position [m] it was asked at (the path starts there) and the goal [m],
-    when it was asked [s], and whether it is a new goal's first plan or a stall's re-plan (else a
-    re-plan of the current goal)."""
+    time [s]) and the token that stops it, the robot's position [m] it was asked at (the path
+    starts there) and the goal [m], when it was asked [s], and whether it is a new goal's first
+    plan or a stall's re-plan (else a re-plan of the current goal)."""
 
     answer: Future[tuple[PlanResult, float]]
+    token: CancelToken
     start: NDArray[np.float64]
     goal: NDArray[np.float64]
     asked_at: float
@@ -564,13 +565,21 @@ class Navigator:
         return self._take(result, seconds, start, goal)
 
     def _query(
-        self, costmap: Costmap, start: NDArray[np.float64], goal: NDArray[np.float64]
+        self,
+        costmap: Costmap,
+        start: NDArray[np.float64],
+        goal: NDArray[np.float64],
+        token: CancelToken | None = None,
     ) -> tuple[PlanResult, float]:
-        """The global planner's answer from `start` to `goal` [m] and its wall time [s]; waits for
-        a query running in the worker thread."""
+        """The global planner's answer from `start` to `goal` [m] and its wall time [s] (a
+        `Cancellable` planner's stopped by `token`); waits for a query running in the worker thread."""
         with self._planner_lock:
             t0 = time.perf_counter()
-            result = self.global_planner.plan(costmap, start, goal)
+            planner = self.global_planner
+            if token is not None and isinstance(planner, Cancellable):
+                result = planner.plan(costmap, start, goal, token)
+            else:
+                result = planner.plan(costmap, start, goal)
             return result, time.perf_counter() - t0
 
     def _take(
@@ -608,15 +617,16 @@ class Navigator:
             self._replanner = ThreadPoolExecutor(1, thread_name_prefix="navlearn-replan")
         costmap, start, goal = self.seen_costmap(), self._odom[0][:2].copy(), goal.copy()
         origin = self._plan_start(costmap, start) if stall else start
-        answer = self._replanner.submit(self._query, costmap, origin, goal)
-        self._replan = _Replan(answer, start, goal, now, first, stall)
+        token = CancelToken()
+        answer = self._replanner.submit(self._query, costmap, origin, goal, token)
+        self._replan = _Replan(answer, token, start, goal, now, first, stall)
 
     def _drop_replan(self) -> None:
         """Forget the worker thread's plan: one not yet started never runs, a running one of a
         `Cancellable` planner is stopped (its answer is dropped either way)."""
         if self._replan is not None:
-            if not self._replan.answer.cancel() and isinstance(self.global_planner, Cancellable):
-                self.global_planner.cancel()  # running, or done: then the next query is not affected
+            if not self._replan.answer.cancel():
+                self._replan.token.cancel()  # its query only, even one the worker took but has not begun
             self._replan = None
 
     def _finished_plan(self, now: float) -> NDArray[np.float64] | str | None:

@@ -28,7 +28,7 @@ from navlearn.errors import ConfigError, InputError
 from navlearn.maps.costmap import INSCRIBED, LETHAL, MAX_NON_OBSTACLE, NO_INFORMATION, Costmap, costs_of
 from navlearn.maps.grid import GridMap, as_point
 from navlearn.planning import _kernels
-from navlearn.planning.base import PlanResult, PlanStatus
+from navlearn.planning.base import CancelToken, PlanResult, PlanStatus
 
 HEURISTICS = ("octile", "euclidean")
 MAX_WEIGHT = 1e6
@@ -116,18 +116,21 @@ class AStarPlanner:
         self._codes = np.empty(0, np.uint8)
         self._moves = np.empty(0, np.uint8)
         self._heap = (np.full(1 << 16, np.inf), np.empty(1 << 16, np.int32))
-        self._stop = np.zeros(1, np.uint8)
-        """Set by `cancel`, read by the search kernels; cleared when a query begins."""
+        self._token = CancelToken()
+        """The running (or last) query's: `cancel` cancels it, the search kernels read its flag."""
 
     def cancel(self) -> None:
         """Stop the query running in another thread (`Cancellable`): it answers CANCELED within
         `_kernels.STOP_EVERY` (1024) expansions. A query begun after this returned is not affected."""
-        self._stop[0] = 1
+        self._token.cancel()
 
-    def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
-        """Plan between world points [m]; the path runs through cell centres."""
+    def plan(
+        self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike, token: CancelToken | None = None
+    ) -> PlanResult:
+        """Plan between world points [m]; the path runs through cell centres. CANCELED within
+        1024 expansions of `token` (or `cancel`) stopping it."""
         t0 = time.perf_counter()
-        self._stop[0] = 0
+        self._token = token or CancelToken()
         cells, inside = costmap.spec.world_to_cell(np.vstack([as_point(start_xy, "start"), as_point(goal_xy, "goal")]))
         if not inside.all():
             which = "start" if not inside[0] else "goal"
@@ -137,10 +140,17 @@ class AStarPlanner:
         rc = cells.tolist()
         return self._search(costmap, (rc[0][0], rc[0][1]), (rc[1][0], rc[1][1]), t0)
 
-    def plan_cells(self, costmap: Costmap | GridMap, start_cell: ArrayLike, goal_cell: ArrayLike) -> PlanResult:
-        """Plan between (row, col) cells of a Costmap, or of a GridMap (occupied blocked, free 0)."""
+    def plan_cells(
+        self,
+        costmap: Costmap | GridMap,
+        start_cell: ArrayLike,
+        goal_cell: ArrayLike,
+        token: CancelToken | None = None,
+    ) -> PlanResult:
+        """Plan between (row, col) cells of a Costmap, or of a GridMap (occupied blocked, free
+        0); `token` as for `plan`."""
         t0 = time.perf_counter()
-        self._stop[0] = 0
+        self._token = token or CancelToken()
         start = _as_cell(start_cell, "start_cell")
         goal = _as_cell(goal_cell, "goal_cell")
         rows, cols = costmap.shape
@@ -180,12 +190,12 @@ class AStarPlanner:
             if turning:
                 code, end, cost, expansions = _kernels.search_headings(
                     codes, self._step_costs, moves, width, s, t, octile, max_exp, float(cfg.turn_weight), g, parent,
-                    touched, hk, hn, self._stop,
+                    touched, hk, hn, self._token.flag,
                 )  # fmt: skip
             else:
                 code, end, cost, expansions = _kernels.search_cells(
                     codes, self._step_costs, moves, width, s, t, octile, max_exp, g, parent, touched, pos, hk, hn,
-                    self._stop,
+                    self._token.flag,
                 )  # fmt: skip
             if code != _kernels.STATUS_HEAP_FULL:
                 break

@@ -7,6 +7,9 @@ Directions are indexed as in the paper: 0 N (+y, +row), 1 NE, 2 E (+x, +col), 3 
 from __future__ import annotations
 
 import enum
+import threading
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -78,12 +81,63 @@ class GlobalPlanner(Protocol):
     def plan(self, costmap: Costmap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult: ...
 
 
+class CancelToken:
+    """One query's cancellation, set from any thread: `cancel` sets `flag` (uint8 (1,), which the
+    A* kernels read) and calls the callbacks registered `while_running` (stopping a network's pass
+    in progress). A token cancelled before its query begins stops it as it begins. Pickled (to a
+    worker process) as a fresh token: a cancel does not cross processes."""
+
+    def __init__(self) -> None:
+        self.flag = np.zeros(1, np.uint8)
+        self._lock = threading.Lock()
+        self._callbacks: list[Callable[[], None]] = []
+
+    def __reduce__(self) -> tuple[type[CancelToken], tuple[()]]:
+        return CancelToken, ()
+
+    @property
+    def cancelled(self) -> bool:
+        """Whether `cancel` was called."""
+        return bool(self.flag[0])
+
+    def cancel(self) -> None:
+        """Cancel the query (each registered callback is called once, in this thread)."""
+        with self._lock:
+            self.flag[0] = 1
+            callbacks, self._callbacks = self._callbacks, []
+        for callback in callbacks:
+            callback()
+
+    @contextmanager
+    def while_running(self, callback: Callable[[], None]) -> Iterator[None]:
+        """Within the block, `callback` is called when the token is cancelled (at once if it
+        already is)."""
+        with self._lock:
+            now = self.cancelled
+            if not now:
+                self._callbacks.append(callback)
+        if now:
+            callback()
+        try:
+            yield
+        finally:
+            with self._lock:
+                if callback in self._callbacks:
+                    self._callbacks.remove(callback)
+
+
 @runtime_checkable
 class Cancellable(Protocol):
-    """A global planner whose running query another thread can stop: `plan` then answers
-    CANCELED soon; a query that starts after `cancel` returned runs as usual."""
+    """A global planner whose query another thread can stop: `cancel` stops the running query
+    (one that starts after it returned runs as usual); a query given a `token` stops when the
+    token is cancelled, also when that came before the query began. A stopped query answers
+    CANCELED soon."""
 
     def cancel(self) -> None: ...
+
+    def plan(
+        self, costmap: Costmap, start_xy: ArrayLike, goal_xy: ArrayLike, token: CancelToken | None = None
+    ) -> PlanResult: ...
 
 
 def warm_up(planner: GlobalPlanner) -> None:

@@ -58,7 +58,7 @@ def test_a_planner_still_pickles_for_worker_processes() -> None:
     planner = NeuralPlanner.from_checkpoint(None)
     planner.cancel()
     copy = pickle.loads(pickle.dumps(planner))  # Ray and process pools ship planners so
-    assert not copy._cancelled.is_set() and copy._cancelled is not planner._cancelled
+    assert not copy._token.cancelled and copy._token is not planner._token
 
 
 def test_a_cancel_during_the_a_star_fallback_answers_canceled() -> None:
@@ -76,3 +76,18 @@ def test_a_cancel_during_the_a_star_fallback_answers_canceled() -> None:
     planner._astar.plan_cells = cancelled_while_running  # type: ignore[method-assign]
     result = planner.plan_cells(costmap, (10, 10), (70, 10))
     assert result.status is PlanStatus.CANCELED and not result.fallback
+
+
+@pytest.mark.parametrize("backend", ["onnx", "torch"])
+def test_a_query_whose_token_was_cancelled_before_it_began_answers_canceled(backend: str) -> None:
+    from navlearn.planning.base import CancelToken
+
+    pytest.importorskip("onnxruntime")
+    model = shipped_model_path().with_suffix(".onnx" if backend == "onnx" else ".pt")
+    planner = NeuralPlanner.from_checkpoint(str(model), fallback=True)
+    costmap = GridMap.from_occupancy(np.zeros((80, 80), bool), 0.05)
+    token = CancelToken()
+    token.cancel()  # the navigation loop dropped the job after the worker took it, before it began
+    result = planner.plan_cells(costmap, (10, 10), (70, 70), token)
+    assert result.status is PlanStatus.CANCELED and not result.fallback
+    assert planner.plan_cells(costmap, (10, 10), (70, 70)).status is PlanStatus.OK  # a new query, a new token

@@ -49,9 +49,9 @@ whole detours (issue 15's sixth round); it doubles the planning time.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib.util
-import threading
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, replace
@@ -67,7 +67,7 @@ from navlearn.maps import Costmap, GridMap
 from navlearn.maps.costmap import costs_of
 from navlearn.maps.grid import as_point
 from navlearn.planning.astar import AStarPlanner
-from navlearn.planning.base import DIRECTIONS, PlanResult, PlanStatus, QueryCancelled, path_length_cells
+from navlearn.planning.base import DIRECTIONS, CancelToken, PlanResult, PlanStatus, QueryCancelled, path_length_cells
 from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, check_window_side
 from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, policy_search, shortcut_kernel
 from navlearn.planning.neural.augment import INVERSE, transform_array, transform_cells
@@ -313,19 +313,12 @@ class NeuralPlanner:
         (module docstring)."""
         self.device = device
         self._astar = AStarPlanner()
-        self._cancelled = threading.Event()
-
-    def __getstate__(self) -> dict[str, object]:
-        """Pickled (a worker process, a Ray task) without its cancel flag, which cannot be."""
-        return {k: v for k, v in self.__dict__.items() if k != "_cancelled"}
-
-    def __setstate__(self, state: dict[str, object]) -> None:
-        self.__dict__.update(state)
-        self._cancelled = threading.Event()
+        self._token = CancelToken()
+        """The running (or last) query's (`cancel`)."""
 
     def _stop_if_cancelled(self) -> None:
-        """QueryCancelled once `cancel` was called (checked before each window and after each rollout)."""
-        if self._cancelled.is_set():
+        """QueryCancelled once the query's token is cancelled (checked before each window and after each rollout)."""
+        if self._token.cancelled:
             raise QueryCancelled
 
     def cancel(self) -> None:
@@ -333,10 +326,7 @@ class NeuralPlanner:
         onnxruntime pass stopping between two of its operators, a torch pass and its rollout
         running to their end first, the A* fallback within 1024 expansions. A query begun after
         this returned is not affected."""
-        self._cancelled.set()
-        self._astar.cancel()
-        if isinstance(self.model, OnnxFastNet):
-            self.model.terminate()
+        self._token.cancel()
 
     @classmethod
     def from_checkpoint(
@@ -557,21 +547,28 @@ class NeuralPlanner:
                 return self._refined(cm, prepared[0], window_of, (result, fine), start, goal)
         return result, None
 
-    def plan(self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike) -> PlanResult:
-        """Plan between world points [m]."""
+    def plan(
+        self, costmap: Costmap | GridMap, start_xy: ArrayLike, goal_xy: ArrayLike, token: CancelToken | None = None
+    ) -> PlanResult:
+        """Plan between world points [m] (CANCELED if `token` or `cancel` stops it)."""
         cells, inside = costmap.spec.world_to_cell(np.vstack([as_point(start_xy, "start"), as_point(goal_xy, "goal")]))
         if not inside.all():
             return PlanResult(PlanStatus.OUT_OF_BOUNDS, message="start or goal lies outside the map")
-        return self.plan_cells(costmap, cells[0], cells[1])
+        return self.plan_cells(costmap, cells[0], cells[1], token)
 
-    def plan_cells(self, costmap: Costmap | GridMap, start: ArrayLike, goal: ArrayLike) -> PlanResult:
-        """Plan between (row, col) cells (CANCELED if `cancel` stops it)."""
+    def plan_cells(
+        self, costmap: Costmap | GridMap, start: ArrayLike, goal: ArrayLike, token: CancelToken | None = None
+    ) -> PlanResult:
+        """Plan between (row, col) cells (CANCELED if `token` or `cancel` stops it)."""
         t0 = time.perf_counter()
-        self._cancelled.clear()
+        self._token = token = token or CancelToken()
+        passes: contextlib.AbstractContextManager[None] = contextlib.nullcontext()  # a torch pass runs to its end
         if isinstance(self.model, OnnxFastNet):
             self.model.arm()
+            passes = token.while_running(self.model.terminate)
         try:
-            return self._plan_cells(costmap, start, goal, t0)
+            with passes:
+                return self._plan_cells(costmap, start, goal, t0)
         except QueryCancelled:
             return PlanResult(PlanStatus.CANCELED, runtime_s=time.perf_counter() - t0, message="query cancelled")
 
@@ -609,7 +606,7 @@ class NeuralPlanner:
             )
         if self.fallback:
             self._stop_if_cancelled()
-            backup = self._astar.plan_cells(cm, start, goal)
+            backup = self._astar.plan_cells(cm, start, goal, self._token)
             self._stop_if_cancelled()  # its answer is dropped: the cancel came before it began
             return PlanResult(
                 backup.status,
