@@ -5,7 +5,7 @@
 # usage: bash benchmarks/paper_variant_gpu.sh OUT
 #   env: EPOCHS (default 10), DEVICE (default cuda: Tables I and II; training itself runs on CUDA
 #        whenever torch sees a GPU), PRESET (default paper; `tiny` for a CPU check of the script
-#        itself), PY (default python), WORKERS (default: all cores)
+#        itself), PY (default .venv/bin/python where it exists, else python), WORKERS (default: all cores)
 # writes OUT/data (the dataset, made on the CPU), OUT/train (metrics.csv, last.pt, best.pt: the
 # epoch of best paper-rollout success on the first 46 val episodes), OUT/table_i.md (Table I on
 # the 92 val episodes: loss, action accuracy, paper-rollout success), OUT/table_ii.md and .json
@@ -18,7 +18,7 @@ O=${1:?usage: bash benchmarks/paper_variant_gpu.sh OUT}
 EPOCHS=${EPOCHS:-10}
 DEVICE=${DEVICE:-cuda}
 PRESET=${PRESET:-paper}
-PY=${PY:-python}
+if [ -x .venv/bin/python ]; then PY=${PY:-.venv/bin/python}; else PY=${PY:-python}; fi  # the README's venv when run from the root
 WORKERS=${WORKERS:-$(nproc)}
 mkdir -p "$O"
 echo "# run of $(date -u +%FT%TZ): PRESET=$PRESET EPOCHS=$EPOCHS DEVICE=$DEVICE" >> "$O/times.txt"

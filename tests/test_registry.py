@@ -120,3 +120,18 @@ def test_neural_paper_refuses_a_fast_model():
 
     with pytest.raises(ConfigError, match="needs a paper-variant model file; .* is a fast one"):
         make_global_planner("neural_paper", str(shipped_model_path()))
+
+
+def test_the_architecture_doc_lists_every_registered_name() -> None:
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "architecture.md").read_text()
+    section = " ".join(text.split("## Registries", 1)[1].split("\n## ", 1)[0].split())
+    for name, registry in (
+        ("GLOBAL_PLANNERS", GLOBAL_PLANNERS),
+        ("LOCAL_PLANNERS", LOCAL_PLANNERS),
+        ("CRITICS", CRITICS),
+        ("SUITES", SUITES),
+    ):
+        listed = section.split(f"`{name}` (", 1)[1].split(")", 1)[0]
+        assert listed.split(", ") == registry.names(), name
