@@ -43,8 +43,8 @@ def export_onnx(
     starting: Callable[[], None] | None = None,
 ) -> Path:
     """Write the learned-DWA model file `model_path` as ONNX at `out` (atomically; onto an existing
-    file only with `overwrite`; `starting` is called once the model is read and checked, before
-    the ~10 s export); returns the path."""
+    file only with `overwrite`; `starting` is called once the model is read and checked and the
+    output can be made, before the ~10 s export); returns the path."""
     import onnx
     import torch
     from torch.export import Dim
@@ -67,9 +67,9 @@ def export_onnx(
     example = torch.zeros(2, model.config.obs_size)  # batch 2: torch.export specialises a size-1 dimension
     config = {**asdict(model.config), "hidden": list(model.config.hidden)}
     out = check_output(out, overwrite)
-    if starting is not None:
-        starting()
     with atomic_path(out, suffix=".onnx") as tmp, quiet_export():
+        if starting is not None:  # the output can be written
+            starting()
         program = torch.onnx.export(
             _Exported(model).eval(),
             (example,),

@@ -59,8 +59,8 @@ def export_onnx(
     checkpoint: str | Path, out: str | Path, overwrite: bool = True, starting: Callable[[], None] | None = None
 ) -> Path:
     """Write the fast-variant checkpoint as ONNX (atomically; onto an existing file only with
-    `overwrite`; `starting` is called once the checkpoint is read and checked, before the ~10 s
-    export); returns the path."""
+    `overwrite`; `starting` is called once the checkpoint is read and checked and the output can
+    be made, before the ~10 s export); returns the path."""
     import onnx
 
     model, config = load_model(checkpoint)
@@ -71,9 +71,9 @@ def export_onnx(
     side = Dim("side", min=8, max=4096)  # any window side: the planner may enlarge S
     goal[0, s // 2, s // 2] = 1.0
     out = check_output(out, overwrite)
-    if starting is not None:
-        starting()
     with atomic_path(out, suffix=".onnx") as tmp, quiet_export():
+        if starting is not None:  # the output can be written
+            starting()
         program = torch.onnx.export(
             _Exported(model).eval(),
             (static, goal),
