@@ -14,6 +14,7 @@ from collections import OrderedDict
 from pathlib import Path
 from typing import Any
 
+from navlearn import inputs
 from navlearn.atomic import atomic_path
 from navlearn.errors import InputError
 
@@ -40,6 +41,11 @@ def save_torch(path: str | os.PathLike[str], payload: dict[str, Any]) -> Path:
     return Path(path)
 
 
+MAX_TORCH_FILE_BYTES = 4 << 30
+"""Most bytes a torch file's records may hold [bytes] (navlearn's models are 0.1-2 MB, its
+training checkpoints a few MB)."""
+
+
 def load_torch(path: str | os.PathLike[str], what: str, format: str | None = None) -> dict[str, Any]:
     """The dict in the torch file `path` (a `what`, e.g. "neural-planner checkpoint"), loaded
     with weights_only=True; InputError if it is missing, not a torch file, holds anything but
@@ -52,8 +58,12 @@ def load_torch(path: str | os.PathLike[str], what: str, format: str | None = Non
     path = Path(path)
     if path.is_dir():
         raise InputError(f"{path} is a folder, not a {what} file")
-    if not path.is_file():
+    if not path.exists():
         raise InputError(f"{path}: no such {what} file")
+    try:  # before torch unpacks anything: a few MB of deflated zeros can declare gigabytes
+        inputs.check_zip_members(path, MAX_TORCH_FILE_BYTES, stored_only=True)
+    except OSError as exc:
+        raise InputError(f"{path}: refused the {what}: {exc.strerror}") from None
     unreadable = InputError(f"{path}: cannot read the {what} (not a torch file, or truncated)")
     if not zipfile.is_zipfile(path):  # torch.save writes zip archives; older formats are refused
         raise unreadable

@@ -14,6 +14,7 @@ from typing import Any, TypeVar
 import numpy as np
 import yaml
 
+from navlearn import inputs
 from navlearn.errors import ConfigError, NavlearnError, naming_file
 
 T = TypeVar("T")
@@ -171,10 +172,10 @@ def save_yaml(config: Any, path: str | Path) -> Path:
 
 
 def read_yaml(path: str | Path, error: type[NavlearnError] = ConfigError) -> Any:
-    """The YAML document in `path` (safe_load); `error` in one line naming the file, and the line
-    and column of a syntax error."""
+    """The YAML document in `path` (safe_load; a regular file of at most `inputs.MAX_TEXT_BYTES`);
+    `error` in one line naming the file, and the line and column of a syntax error."""
     try:
-        document = yaml.safe_load(Path(path).read_text())
+        document = yaml.safe_load(inputs.read_text(path))
     except FileNotFoundError:
         raise error(f"{path}: no such file") from None
     except UnicodeDecodeError:

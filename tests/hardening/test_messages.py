@@ -19,7 +19,8 @@ def test_export_onnx_is_quiet(kind: str, tmp_path: Path, capfd):  # type: ignore
     out = tmp_path / "m.onnx"
     assert main([*EXPORTS[kind], "--out", str(out)]) == 0
     captured = capfd.readouterr()
-    assert captured.err == "" and captured.out.count("\n") == 1 and captured.out.startswith(f"wrote {out} ")
+    assert captured.err == f"exporting the shipped {kind} model to ONNX (about 10 s)\n"  # none of the exporter's
+    assert captured.out.count("\n") == 1 and captured.out.startswith(f"wrote {out} ")
 
 
 @pytest.mark.parametrize("kind", ["global", "local"])

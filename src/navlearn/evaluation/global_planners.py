@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from scipy import ndimage
 
-from navlearn import __version__
+from navlearn import __version__, inputs
 from navlearn.atomic import append_line, write_text
 from navlearn.errors import ConfigError
 from navlearn.maps import Costmap
@@ -138,12 +138,14 @@ def _cached_maps(path: Path, keys: Sequence[str]) -> dict[int, list[PairRecord]]
     """The records of the maps (by index) whose key has a readable line in `path`."""
     rows: dict[str, list[Any]] = {}
     if path.is_file():
-        for line in path.read_text().splitlines():
+        with inputs.open_regular(path) as fh:
+            lines = fh.read().decode("utf-8", "replace").splitlines()
+        for line in lines:
             try:
                 row = json.loads(line)
                 rows[str(row["key"])] = row["records"]
-            except (ValueError, KeyError, TypeError):
-                continue  # a torn line: that map is planned again
+            except (ValueError, KeyError, TypeError, RecursionError):
+                continue  # a torn or damaged line: that map is planned again
     done = {}
     for index, key in enumerate(keys):
         try:

@@ -35,7 +35,7 @@ from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from navlearn import __version__
+from navlearn import __version__, inputs
 from navlearn.atomic import append_line, write_text
 from navlearn.config import to_dict
 from navlearn.control.kinematics import robot_profile
@@ -289,10 +289,12 @@ def load_results(path: Path) -> dict[str, RunResult]:
     version, is dropped and re-run)."""
     done: dict[str, RunResult] = {}
     if path.is_file():
-        for line in path.read_text().splitlines():
+        with inputs.open_regular(path) as fh:
+            lines = fh.read().decode("utf-8", "replace").splitlines()  # a damaged line is dropped below
+        for line in lines:
             try:
                 result = RunResult.from_dict(json.loads(line))
-            except (json.JSONDecodeError, InputError, AttributeError):
+            except (json.JSONDecodeError, InputError, AttributeError, RecursionError):
                 continue
             done[result.id] = result
     return done

@@ -29,6 +29,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from navlearn import inputs
 from navlearn.atomic import write_text
 from navlearn.config import check_range, save_yaml, to_dict
 from navlearn.errors import ConfigError
@@ -110,8 +111,8 @@ def stage(out: Path, name: str, config: dict[str, Any], run: Callable[[Path], No
 def _read_stamp(stamp: Path) -> object:
     """A stage.json's contents, or None when it is not readable JSON."""
     try:
-        return json.loads(stamp.read_text())
-    except (OSError, UnicodeDecodeError, ValueError):
+        return json.loads(inputs.read_text(stamp))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError):
         return None
 
 

@@ -24,6 +24,7 @@ import yaml
 from numpy.typing import NDArray
 from PIL import Image, UnidentifiedImageError
 
+from navlearn import inputs
 from navlearn.atomic import atomic_path
 from navlearn.config import read_yaml
 from navlearn.errors import MapFormatError, require_file
@@ -40,6 +41,10 @@ DEFAULT_MAX_MAP_CELLS = 50_000_000
 the environment variable NAVLEARN_MAX_MAP_CELLS sets another limit."""
 #: World position of the lower-left corner of BARN cell (row 0, col 0); see tests/data/external/README.md.
 BARN_ORIGIN = (-4.425 - BARN_RESOLUTION / 2, 5.175 - BARN_RESOLUTION / 2, 0.0)
+
+
+MAX_SCEN_BYTES = 64 << 20
+"""Most bytes of a MovingAI .scen file [bytes] (the benchmark's largest are about 1 MB)."""
 
 
 def max_map_cells() -> int:
@@ -146,7 +151,7 @@ def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDAr
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # PIL's size, EXIF and palette warnings: the checks here decide
-            with Image.open(image) as img:
+            with inputs.open_regular(image) as fh, Image.open(fh) as img:
                 check_map_size(img.size[1], img.size[0], image)
                 img.load()
                 if img.mode in CONVERTED_MODES:  # palette indices or 1-bit values are not shades
@@ -163,14 +168,13 @@ def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDAr
     except (OSError, UnidentifiedImageError, ValueError, SyntaxError) as exc:
         detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise MapFormatError(f"{yaml_path}: cannot read image {image} ({detail})") from None
-    arr = arr.astype(np.float64)
     if mode in ("I;16", "I;16B", "I", "F"):
         raise MapFormatError(f"{image}: 16/32-bit images are not map_server maps (use 8-bit)")
     if arr.ndim == 2:
-        return arr, None
+        return arr.astype(np.float64), None
     has_alpha = mode in ("RGBA", "LA")
-    colour = arr[..., :-1] if has_alpha else arr
-    return colour.mean(axis=2), (arr[..., -1] if has_alpha else None)
+    colour = arr[..., :-1] if has_alpha else arr  # averaged without a float copy of every channel
+    return colour.mean(axis=2, dtype=np.float64), (arr[..., -1].astype(np.float64) if has_alpha else None)
 
 
 def occupancy_from_pixels(
@@ -281,8 +285,8 @@ def read_movingai_map(path: str | os.PathLike[str], resolution: float = 1.0) -> 
     top of the map (row height-1 of the grid).
     """
     path = Path(path)
-    try:
-        lines = path.read_text().splitlines()
+    try:  # one character per cell and a newline per row at most, and a header
+        lines = inputs.read_text(path, 2 * max_map_cells() + inputs.MAX_TEXT_BYTES).splitlines()
     except FileNotFoundError:
         raise MapFormatError(f"map file not found: {path}") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -335,7 +339,7 @@ def read_movingai_scenarios(path: str | os.PathLike[str]) -> list[MovingAIProble
     """Read a MovingAI .scen (version 1): x is the column, y the row counted from the top line."""
     path = Path(path)
     try:
-        lines = path.read_text().splitlines()
+        lines = inputs.read_text(path, MAX_SCEN_BYTES).splitlines()
     except FileNotFoundError:
         raise MapFormatError(f"scenario file not found: {path}") from None
     except (OSError, UnicodeDecodeError) as exc:
@@ -401,7 +405,7 @@ def _npy_header(path: Path, what: str) -> tuple[tuple[int, ...], tuple[int, int]
     allocated; MapFormatError unless it holds booleans, integers or real floats (no objects, no
     complex numbers)."""
     try:
-        with open(path, "rb") as fh:
+        with inputs.open_regular(path) as fh:
             version = np.lib.format.read_magic(fh)
             if version == (1, 0):
                 shape, _, dtype = np.lib.format.read_array_header_1_0(fh)

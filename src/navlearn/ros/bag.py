@@ -169,7 +169,7 @@ def read_episode_bag(path: str | Path) -> BagEpisode:
                     out.meta = _episode_meta(msg.data, f"{path}: the {EPISODE} message at {t:.3f} s")
     except NavlearnError:
         raise
-    except (ReaderError, ValueError, OverflowError) as exc:  # rosbags' reader on a corrupt file
+    except (ReaderError, ValueError, OverflowError, RecursionError) as exc:  # rosbags' reader on a corrupt file
         raise InputError(f"{path}: cannot read the bag ({type(exc).__name__}: {_first_line(exc)})") from None
     out.odom_times, out.poses, out.velocities = (
         np.array(odom_t),
@@ -184,7 +184,7 @@ def _episode_meta(text: str, where: str) -> dict[str, Any]:
     """The episode's JSON object; InputError naming `where` if the text is no JSON object."""
     try:
         meta = json.loads(text)
-    except ValueError as exc:
+    except (ValueError, RecursionError) as exc:
         raise InputError(f"{where} is not JSON ({_first_line(exc)})") from None
     if not isinstance(meta, dict):
         raise InputError(f"{where} must be a JSON object, got {type(meta).__name__}")

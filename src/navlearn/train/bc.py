@@ -38,6 +38,7 @@ import torch
 from numpy.typing import NDArray
 from torch import nn
 
+from navlearn import inputs
 from navlearn.atomic import atomic_path, write_text
 from navlearn.checkpoint import save_torch
 from navlearn.config import check_kinds, check_range, save_yaml
@@ -59,6 +60,8 @@ from navlearn.sim.scenarios import random_scenario
 from navlearn.train.common import keep_rows, load_checkpoint, on_one_torch_thread, tensorboard_writer
 
 SPLITS = ("train", "val", "meta")
+MAX_DATA_BYTES = 1 << 30
+"""Most bytes a split's .npz may unpack to [bytes] (the `fast` preset's train split: ~130 MB)."""
 CHECKPOINT_FORMAT = "navlearn-bc-checkpoint-v1"
 """A BC run's last.pt: state dicts, counters, the config and the RNG state (plain data only)."""
 SPLIT_SEED_BASE = {"train": 1_000_000, "val": 2_000_000, "meta": 3_000_000}
@@ -245,6 +248,7 @@ def load_or_collect(
         path = out / f"data_{split}.npz"
         if path.is_file():
             try:
+                inputs.check_zip_members(path, MAX_DATA_BYTES)
                 with np.load(path) as f:
                     if str(f["config"]) == key:
                         splits[split] = {k: f[k] for k in ("obs", "label", "dwa_label", "episode")}
@@ -262,6 +266,7 @@ def load_data(folder: str | Path, split: str) -> dict[str, NDArray[Any]]:
     InputError if missing, damaged or inconsistent."""
     path = Path(folder) / f"data_{split}.npz"
     try:
+        inputs.check_zip_members(path, MAX_DATA_BYTES)
         with np.load(path) as f:
             arrays = {k: f[k] for k in ("obs", "label", "dwa_label", "episode")}
     except (ValueError, zipfile.BadZipFile, EOFError, zlib.error):  # numpy's ValueError suggests unpickling

@@ -62,8 +62,11 @@ def keep_rows(path: Path, fields: list[str], keep: Callable[[list[str]], bool]) 
     the epochs its checkpoint holds: a run killed between the two wrote one more), atomically."""
     rows = []
     if path.is_file():
-        with open(path, newline="") as fh:
-            rows = [r for r in list(csv.reader(fh))[1:] if len(r) == len(fields) and _kept(keep, r)]
+        try:
+            with open(path, newline="") as fh:
+                rows = [r for r in list(csv.reader(fh))[1:] if len(r) == len(fields) and _kept(keep, r)]
+        except (csv.Error, UnicodeDecodeError) as exc:
+            raise InputError(f"{path}: damaged ({exc}); delete it to start its rows anew") from None
     text = io.StringIO()
     csv.writer(text).writerows([fields, *rows])
     write_text(path, text.getvalue())

@@ -47,6 +47,7 @@ from stable_baselines3.common.policies import ActorCriticPolicy
 from stable_baselines3.common.vec_env import DummyVecEnv
 from torch import nn
 
+from navlearn import inputs
 from navlearn.atomic import atomic_path, write_text
 from navlearn.config import check_finite, check_kinds, check_range, save_yaml
 from navlearn.control.dwa.planner import DWAConfig
@@ -66,6 +67,8 @@ from navlearn.sim.scenarios import random_scenario
 from navlearn.train.bc import SPLIT_SEED_BASE, load_data, offline_metrics
 from navlearn.train.common import on_one_torch_thread
 
+MAX_CHECKPOINT_BYTES = 256 << 20
+"""Most bytes last.zip's members may unpack to [bytes] (a run's checkpoint holds a few MB)."""
 PPO_SEEDS = (4_000_000, 5_000_000)
 """Scenario (map) seeds of the PPO training environments: [low, high)."""
 
@@ -358,9 +361,9 @@ def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any]
     with weights_only=True (SB3's `set_parameters`), and its "data" member is read as JSON only:
     the pickled objects in it, which `PPO.load` would unpickle, never are."""
     try:
-        meta = json.loads(meta_path.read_text())
+        meta = json.loads(inputs.read_text(meta_path))
         best, config = meta["best"], meta["config"]
-    except (OSError, ValueError, KeyError, TypeError):
+    except (OSError, ValueError, KeyError, TypeError, RecursionError):
         raise InputError(
             f"{meta_path}: missing or unreadable (it goes with {last}); delete both to start over"
         ) from None
@@ -371,6 +374,7 @@ def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any]
     if meta["bc_model"] != bc_digest:
         raise ConfigError(f"{last} was fine-tuned from another BC model than this --bc-model; use a new folder")
     try:
+        inputs.check_zip_members(last, MAX_CHECKPOINT_BYTES)  # SB3 deflates its members
         with zipfile.ZipFile(last) as archive:
             data = json.loads(archive.read("data"))
         counters = int(data["num_timesteps"]), int(data["_n_updates"])
@@ -388,8 +392,11 @@ def _rows_until(path: Path, key: str, timesteps: int) -> list[dict[str, str]]:
     `timesteps` left out (with `key` "", all)."""
     if not path.is_file():
         return []
-    with open(path, newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    try:
+        with open(path, newline="") as fh:
+            rows = list(csv.DictReader(fh))
+    except (csv.Error, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: damaged ({exc}); delete it to start its rows anew") from None
     return [r for r in rows if not key or (r.get(key) or "0").isdigit() and int(r.get(key) or 0) <= timesteps]
 
 

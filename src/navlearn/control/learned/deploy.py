@@ -127,7 +127,10 @@ class OnnxSelector:
         """`output` for one observation; NavlearnError naming the file when the graph answers with
         another shape than (1, K) or with NaN or inf (a broken or foreign graph)."""
         x = check_observation(obs, self.obs_size)
-        out = np.asarray(self.session.run([output], {"obs": x[None]})[0])
+        try:
+            out = np.asarray(self.session.run([output], {"obs": x[None]})[0])
+        except Exception as exc:  # onnxruntime's: a crafted graph failing (an allocation, a shape)
+            raise NavlearnError(f"{self.path}: the graph failed ({str(exc).splitlines()[0][:300]})") from None
         if out.shape != (1, self.n_candidates):
             expected = (1, self.n_candidates)
             raise NavlearnError(f"{self.path}: output {output!r} has shape {out.shape}, expected {expected}")

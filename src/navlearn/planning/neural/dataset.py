@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from navlearn import inputs
 from navlearn.atomic import write_bytes, write_text
 from navlearn.config import check_finite, check_kinds, check_range, save_yaml
 from navlearn.errors import ConfigError, InputError, NavlearnError
@@ -53,6 +54,8 @@ SPLITS = ("train", "val", "test")
 SPLIT_MAP_SEED_BASE = {"train": 0, "val": 10_000_000, "test": 20_000_000}
 """Map seeds of a split start here: the ranges never overlap."""
 MAX_EPISODES = 1_000_000
+MAX_SHARD_BYTES = 1 << 30
+"""Most bytes a shard may unpack to [bytes] (a `paper` shard of 64 episodes at S = 192: ~5 MB)."""
 """Most episodes per split (the splits' map seeds lie 10^7 apart)."""
 
 
@@ -310,9 +313,9 @@ def read_meta(folder: str | Path) -> dict[str, Any]:
     meta_path = Path(folder) / "meta.json"
     if not meta_path.is_file():
         raise InputError(f"{folder}: no meta.json; not a navlearn expert dataset (make it with `navlearn data global`)")
-    try:
-        meta = json.loads(meta_path.read_text())
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
+    try:  # a line per shard: up to 15,625 shards (MAX_EPISODES in shards of 64)
+        meta = json.loads(inputs.read_text(meta_path, 64 << 20))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
         raise InputError(f"{meta_path}: not readable JSON ({exc}); regenerate the dataset") from None
     problem = None
     if not isinstance(meta, dict) or not all(isinstance(meta.get(k), dict) for k in ("config", "shards", "counts")):
@@ -422,6 +425,10 @@ def load_split(folder: str | Path, split: str) -> ExpertSplit:
         path = folder / name
         if not path.is_file() or _sha256(path) != meta["shards"][name]:
             raise NavlearnError(f"{path}: missing or corrupt (checksum differs from meta.json); regenerate it")
+        try:
+            inputs.check_zip_members(path, MAX_SHARD_BYTES)
+        except OSError as exc:
+            raise InputError(f"{path}: {exc.strerror}; regenerate it") from None
         try:
             with np.load(path, allow_pickle=False) as data:
                 parts.append({k: data[k] for k in data.files})

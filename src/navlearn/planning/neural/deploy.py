@@ -133,10 +133,10 @@ class OnnxFastNet:
         feeds = {"static": static[None].astype(np.float32), "goal": goal_plane[None].astype(np.float32)}
         try:
             features, w1, b1, w2, b2, *e = self.session.run(self._outputs, feeds, run)
-        except Exception:
+        except Exception as exc:  # onnxruntime's: a crafted graph failing (an allocation, a shape)
             if run.terminate:
                 raise QueryCancelled from None
-            raise
+            raise NavlearnError(f"{self.path}: the graph failed ({str(exc).splitlines()[0][:300]})") from None
         if b1.ndim != 1 or not len(b1):
             shape = b1.shape
             raise NavlearnError(

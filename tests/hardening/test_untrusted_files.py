@@ -1,0 +1,132 @@
+"""Files that are not what they claim to be (session 35's audit of untrusted input): a FIFO or a
+device where a file is read, a config of gigabytes, torch files and archives that unpack to far
+more than their size, ONNX graphs with operators navlearn's exports never use, damaged run
+records. Each is one line on stderr and exit 2, read before anything large is allocated; none
+hangs (a guard thread releases a FIFO's blocked reader, so a regression fails instead)."""
+
+import json
+import os
+import threading
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from navlearn.cli.main import main
+from navlearn.control.learned.selector import shipped_model_path
+
+SIMULATE = ["simulate", "--scenario", "static"]
+PLAN = ["plan", "--start", "0.3,0.3", "--goal", "0.8,0.8", "--map"]
+
+
+def _fifo(path: Path) -> Path:
+    """A FIFO at `path`; a daemon thread opens it after 20 s, so a reader blocked on it gets EOF."""
+    os.mkfifo(path)
+
+    def release() -> None:
+        threading.Event().wait(20.0)
+        os.close(os.open(path, os.O_RDWR | os.O_NONBLOCK))
+
+    threading.Thread(target=release, daemon=True).start()
+    return path
+
+
+def _one_line_exit_2(args: list[str], capsys) -> str:  # type: ignore[no-untyped-def]
+    code = main(args)
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("navlearn: error: "), err
+    return err
+
+
+def _map_yaml(d: Path, image: str) -> Path:
+    (d / "m.yaml").write_text(f"image: {image}\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    return d / "m.yaml"
+
+
+def test_a_fifo_or_a_device_where_a_file_is_read_is_refused(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    _fifo(tmp_path / "m.pgm")
+    err = _one_line_exit_2([*PLAN, str(_map_yaml(tmp_path, "m.pgm"))], capsys)
+    assert "a FIFO, not a regular file" in err
+    for option in ("--config", "--realism", "--dwa-config"):
+        err = _one_line_exit_2([*SIMULATE, option, str(_fifo(tmp_path / f"{option[2:]}.yaml"))], capsys)
+        assert "a FIFO, not a regular file" in err, option
+    assert "a device, not a regular file" in _one_line_exit_2([*SIMULATE, "--config", "/dev/zero"], capsys)
+
+
+def test_a_config_over_a_mebibyte_is_refused_unread(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    big = tmp_path / "c.yaml"
+    big.write_text("a: [" + "0, " * 400_000 + "0]\n")  # 1.2 MB: parsing it would take ~15 s and ~0.5 GB
+    assert "larger than 1 MiB, the most read here" in _one_line_exit_2([*SIMULATE, "--config", str(big)], capsys)
+
+
+def test_a_torch_file_with_a_compressed_record_is_refused(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    crafted = tmp_path / "m.pt"
+    with zipfile.ZipFile(shipped_model_path("ppo")) as src, zipfile.ZipFile(crafted, "w", zipfile.ZIP_DEFLATED) as out:
+        for member in src.infolist():  # the same records, deflated: a few MB of zeros could declare GBs
+            out.writestr(member.filename, src.read(member))
+    err = _one_line_exit_2([*SIMULATE, "--controller", "learned", "--model", str(crafted)], capsys)
+    assert "a compressed record (torch.save writes none)" in err
+
+
+def _graph(path: Path, op: str) -> Path:
+    """A one-node ONNX graph of `op` with the global planner's metadata."""
+    import onnx
+    from onnx import TensorProto, helper
+
+    node = helper.make_node(op, ["shape"], ["out"]) if op == "ConstantOfShape" else helper.make_node(op, ["x"], ["out"])
+    graph = helper.make_graph(
+        [node],
+        "g",
+        [helper.make_tensor_value_info("shape" if op == "ConstantOfShape" else "x", TensorProto.INT64, [1])],
+        [helper.make_tensor_value_info("out", TensorProto.FLOAT, None)],
+    )
+    model = helper.make_model(graph)
+    model.metadata_props.add(key="navlearn_model_config", value="{}")
+    onnx.save(model, str(path))
+    return path
+
+
+@pytest.mark.parametrize("op", ["ConstantOfShape", "Loop"])
+def test_an_onnx_graph_with_operators_the_exports_never_use_is_refused(op: str, tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    pytest.importorskip("onnxruntime")
+    model = str(_graph(tmp_path / "m.onnx", op))
+    args = ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7", "--planner", "neural"]
+    err = _one_line_exit_2([*args, "--model", model], capsys)
+    assert f"refused the graph: it uses operators navlearn's exported models do not ({op})" in err
+    err = _one_line_exit_2([*SIMULATE, "--controller", "learned", "--model", model], capsys)
+    assert f"({op})" in err
+
+
+def test_archives_that_unpack_past_their_bound_are_refused(tmp_path: Path, monkeypatch, capsys):  # type: ignore[no-untyped-def]
+    from navlearn.planning.neural import dataset
+    from navlearn.train import bc
+
+    data = tmp_path / "data"
+    dataset.generate_dataset(dataset.preset("tiny"), data, progress=False)
+    monkeypatch.setattr(dataset, "MAX_SHARD_BYTES", 1000)  # the tiny shards as stand-ins for a bomb's
+    with pytest.raises(Exception, match="its members unpack to over"):
+        dataset.load_split(data, "train")
+    folder = tmp_path / "bc"
+    folder.mkdir()
+    rows = {"obs": np.zeros((4, 511), np.float32), "label": np.zeros(4, np.int64)}
+    np.savez_compressed(folder / "data_val.npz", **rows, dwa_label=rows["label"], episode=rows["label"])
+    monkeypatch.setattr(bc, "MAX_DATA_BYTES", 1000)
+    err = _one_line_exit_2(["evaluate", "offline", "--data", str(folder)], capsys)
+    assert "its members unpack to over" in err
+
+
+def test_damaged_run_records_are_dropped_or_named(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    out = tmp_path / "eval"
+    args = ["evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(out), "--json"]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    with open(out / "runs.jsonl", "ab") as fh:  # a line nested too deep for json, and one not UTF-8
+        fh.write(b"[" * 100_000 + b"]" * 100_000 + b"\n\xff\xfe\n")
+    assert main(args) == 0  # the good run is kept, the damaged lines dropped
+    assert json.loads(capsys.readouterr().out)["controllers"] == first["controllers"]
+    stamp = tmp_path / "stage.json"
+    stamp.write_text("[" * 100_000 + "]" * 100_000)
+    from navlearn.experiments.reproduce import _read_stamp
+
+    assert _read_stamp(stamp) is None  # the stage is run again
