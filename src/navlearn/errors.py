@@ -51,4 +51,6 @@ def require_file(path: Path, what: str, error: type[NavlearnError]) -> None:
         hint = f" (its model file: {path / 'best.pt'})" if (path / "best.pt").is_file() else ""
         raise error(f"{path} is a folder, not a {what} file{hint}")
     if not found:
+        if path.exists():  # a FIFO or a device
+            raise error(f"{path} is not a regular file, so not a {what} file")
         raise error(f"{what} file not found: {path}")

@@ -130,3 +130,65 @@ def test_damaged_run_records_are_dropped_or_named(tmp_path: Path, capsys):  # ty
     from navlearn.experiments.reproduce import _read_stamp
 
     assert _read_stamp(stamp) is None  # the stage is run again
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["evaluate", "local", "--suite", "static", "--runs", "1000000000000"], "--runs must be 1..100000"),
+        (["evaluate", "global", "--family", "open", "--n-maps", "1000000000000"], "must be <= 10000"),
+        (["evaluate", "local", "--suite", "static", "--runs", "2", "--workers", "100000"], "--workers must be 1..256"),
+    ],
+)
+def test_counts_have_upper_bounds(args: list[str], message: str, capsys) -> None:  # type: ignore[no-untyped-def]
+    if "--n-maps" in args:  # argparse's own refusal: exit 2 with its usage lines
+        with pytest.raises(SystemExit) as info:
+            main(args)
+        assert info.value.code == 2 and message in capsys.readouterr().err
+        return
+    assert message in _one_line_exit_2(args, capsys)
+
+
+def test_scenarios_and_training_configs_have_upper_bounds(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    from navlearn.errors import ConfigError
+    from navlearn.train.ppo import PPOConfig
+
+    scenario = tmp_path / "s.yaml"
+    scenario.write_text("name: x\nmap: office_open\nstart: [5.6, 8.9, 0.0]\ngoal: [6.2, 8.9]\ntime_limit: 1.0e+15\n")
+    assert "Scenario.time_limit must be <= 3600" in _one_line_exit_2(["simulate", "--scenario", str(scenario)], capsys)
+    walkers = "".join(f"    - {{route: [[1.0, {1 + i * 0.001}], [2.0, 2.0]]}}\n" for i in range(501))
+    scenario.write_text(
+        "name: x\nmap: office_open\nstart: [5.6, 8.9, 0.0]\ngoal: [6.2, 8.9]\nmovers:\n  pedestrians:\n" + walkers
+    )
+    assert "movers.pedestrians holds 501, at most 500" in _one_line_exit_2(
+        ["simulate", "--scenario", str(scenario)], capsys
+    )
+    with pytest.raises(ConfigError, match="PPOConfig.n_obstacles must be <= 100"):
+        PPOConfig(n_obstacles=300_000_000)
+
+
+def test_carmen_logs_with_a_nan_beam_count_or_an_endless_line_are_refused(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    import gzip
+
+    log = tmp_path / "nan.log"
+    log.write_text("FLASER nan 1 2 3\n")
+    assert "expected nan ranges" in _one_line_exit_2(["replay", str(log)], capsys)
+    endless = tmp_path / "long.gz"
+    with gzip.open(endless, "wb") as fh:
+        fh.write(b"x" * 3_000_000)  # one line, no newline: read whole, it would take all it declares
+    assert "is longer than 1601024 characters" in _one_line_exit_2(["replay", str(endless)], capsys)
+
+
+def test_a_barn_folder_with_a_stray_grid_file_still_lists_its_worlds(tmp_path: Path) -> None:
+    from navlearn.evaluation.suites import barn_worlds
+
+    (tmp_path / "grid_files").mkdir()
+    np.save(tmp_path / "grid_files" / "grid_3.npy", np.zeros((30, 30), np.int8))
+    np.save(tmp_path / "grid_files" / "grid_abc.npy", np.zeros((30, 30), np.int8))
+    assert [p.name for p in barn_worlds(tmp_path, None)] == ["grid_3.npy"]
+
+
+def test_a_fifo_given_as_a_model_is_named_as_no_regular_file(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    model = _fifo(tmp_path / "m.onnx")
+    args = ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7", "--planner", "neural"]
+    assert "is not a regular file" in _one_line_exit_2([*args, "--model", str(model)], capsys)

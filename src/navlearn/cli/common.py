@@ -47,6 +47,18 @@ def positive_int(text: str) -> int:
     return value
 
 
+def at_most(high: int) -> Callable[[str], int]:
+    """argparse type of counts from 1 to `high`."""
+
+    def count(text: str) -> int:
+        value = positive_int(text)
+        if value > high:
+            raise argparse.ArgumentTypeError(f"must be <= {high}, got {value}")
+        return value
+
+    return count
+
+
 def file_of(suffix: str) -> Callable[[str], Path]:
     """argparse type of an output file that must end in `suffix` (".png", ".onnx"): a figure
     written over a model file, or a model that the loaders would not know by its name, is refused."""

@@ -20,6 +20,7 @@ from navlearn.cli.common import (
     add_neural_options,
     add_realism_option,
     add_robot_option,
+    at_most,
     episode_config_from_args,
     executor_from_args,
     global_planners_from_args,
@@ -36,6 +37,9 @@ from navlearn.config import save_yaml
 from navlearn.errors import InputError
 from navlearn.evaluation.suites import DISTRACTED_FRACTION, LATE_NOTICE_M, WALKER_MODES
 from navlearn.registry import LOCAL_PLANNERS, SUITES, make_global_planner
+
+MAX_MAPS = 10_000
+"""Most generated maps of `evaluate global --family` (each is made before the first plan)."""
 
 
 def add_parser(sub: Any) -> None:
@@ -96,7 +100,12 @@ def add_parser(sub: Any) -> None:
         "--data", type=Path, help="rollout success of the neural planner on a dataset split's episodes (--split)"
     )
     glob.add_argument("--split", choices=["train", "val", "test"], default="test", help="with --data (default test)")
-    glob.add_argument("--n-maps", type=positive_int, default=5, help="generated maps with --family (default 5)")
+    glob.add_argument(
+        "--n-maps",
+        type=at_most(MAX_MAPS),
+        default=5,
+        help=f"generated maps with --family (default 5, at most {MAX_MAPS})",
+    )
     glob.add_argument("--pairs", type=positive_int, default=20, help="start-goal pairs per map (default 20)")
     glob.add_argument("--seed", type=non_negative_int, default=0, help="seed of the pairs drawn (default 0)")
     glob.add_argument("--planner", default="astar,neural", help="comma-separated planners (default astar,neural)")

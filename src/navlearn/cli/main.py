@@ -62,7 +62,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"navlearn: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_BAD_INPUT
     except MemoryError:
-        print("navlearn: error: out of memory (a smaller map or NAVLEARN_MAX_MAP_CELLS may help)", file=sys.stderr)
+        print(
+            "navlearn: error: out of memory (smaller inputs may help: a map, NAVLEARN_MAX_MAP_CELLS, --runs)",
+            file=sys.stderr,
+        )
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:  # what was written so far stays (atomic files, resumable runs)
         return _interrupted(args.command)

@@ -56,6 +56,8 @@ if TYPE_CHECKING:
     from navlearn.ros.live import LiveView
 
 DEFAULT_GLOBAL = "astar"
+MAX_RUNS = 100_000
+"""Most runs per scenario, world or map of a suite (--runs)."""
 
 
 @dataclass(frozen=True)
@@ -164,8 +166,8 @@ def build_trials(
     `realism` the realism profile (default ideal); `robot` a robot profile driven instead of each
     scenario's ("" keeps them); `walkers` "yield", "ignore", "late" or "mixed" for the pedestrians of the
     people's suites ("" the suite's own; `navlearn.evaluation.suites.WALKER_MODES`)."""
-    if runs < 1:
-        raise ConfigError(f"--runs must be >= 1, got {runs}")
+    if not 1 <= runs <= MAX_RUNS:
+        raise ConfigError(f"--runs must be 1..{MAX_RUNS}, got {runs}")  # every trial is made up front
     if robot:
         robot_profile(robot)  # fail early, naming the known profiles
     keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds, walkers))

@@ -248,7 +248,7 @@ def barn_worlds(barn_dir: str | Path | None, worlds: Sequence[int] | None) -> li
     grids = Path(barn_dir) / "grid_files"
     if not grids.is_dir():
         raise ConfigError(f"{barn_dir}: no grid_files/ folder (BARN layout: grid_files/grid_<id>.npy)")
-    found = {int(p.stem.split("_")[-1]): p for p in grids.glob("grid_*.npy")}
+    found = {int(p.stem[5:]): p for p in grids.glob("grid_*.npy") if p.stem[5:].isdigit()}  # not grid_abc.npy
     if worlds is not None:
         missing = sorted(set(worlds) - set(found))
         if missing:

@@ -20,17 +20,25 @@ Defined handling of imperfect data:
 from __future__ import annotations
 
 import gzip
+import io
 import math
 import os
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
 
+from navlearn import inputs
 from navlearn.errors import MapFormatError, require_file
 from navlearn.maps.io import max_map_cells
 
+MAX_BEAMS = 100_000
+"""Most range values of one FLASER line."""
+MAX_LINE_CHARS = 16 * MAX_BEAMS + 1024
+"""Longest line read [characters]: a FLASER line of MAX_BEAMS values of up to 15 digits, its pose
+and stamps (a line is read whole before it is split)."""
 DEFAULT_RANGE_MAX = 80.0
 """Readings at or beyond this range [m] are max-range returns (no return)."""
 
@@ -87,15 +95,21 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
     require_file(path, "log", MapFormatError)
     if not (math.isfinite(range_max) and range_max > 0):
         raise MapFormatError(f"range_max must be a positive number, got {range_max}")
-    with open(path, "rb") as fh:
-        gz = fh.read(2) == b"\x1f\x8b"
-    scans: list[list[float]] = []
+    try:
+        with inputs.open_regular(path) as fh:
+            gz = fh.read(2) == b"\x1f\x8b"
+    except OSError as exc:
+        raise MapFormatError(f"{path}: cannot read the log ({exc.strerror})") from None
+    scans: list[NDArray[np.float64]] = []
     odom: list[list[float]] = []
     skipped = {"beam_count": 0, "stamp_order": 0, "odom_order": 0}
     beams, limit = 0, max_map_cells()
     try:
-        with gzip.open(path, "rt") if gz else open(path) as fh:
-            for n, line in enumerate(fh, start=1):
+        raw = inputs.open_regular(path)
+        with io.TextIOWrapper(gzip.GzipFile(fileobj=raw) if gz else raw, encoding="utf-8") as fh, raw:
+            for n, line in enumerate(iter(partial(fh.readline, MAX_LINE_CHARS), ""), start=1):
+                if len(line) == MAX_LINE_CHARS and not line.endswith("\n"):
+                    raise MapFormatError(f"{path}: line {n} is longer than {MAX_LINE_CHARS} characters")
                 parts = line.split()
                 if not parts or parts[0] not in ("FLASER", "ODOM"):
                     continue
@@ -112,7 +126,7 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
                     odom.append(values)
                     continue
                 count = _numbers(parts[1:2], where)[0]
-                if count != int(count) or not 1 <= count <= 100_000 or len(parts) != int(count) + 11:
+                if not 1 <= count <= MAX_BEAMS or count != int(count) or len(parts) != int(count) + 11:
                     raise MapFormatError(f"{where}: expected {parts[1]} ranges and 9 more fields, got {len(parts)}")
                 values = _numbers(parts[2 : int(count) + 9], where)
                 if not all(math.isfinite(v) for v in values[int(count) :]):
@@ -126,12 +140,12 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
                     continue
                 if (len(scans) + 1) * beams > limit:
                     raise MapFormatError(f"{path}: more than {limit} range values (NAVLEARN_MAX_MAP_CELLS)")
-                scans.append(values)
+                scans.append(np.array(values))  # 8 bytes a value, not a Python float's 32
     except (OSError, EOFError, UnicodeDecodeError) as exc:
         raise MapFormatError(f"{path}: cannot read the log ({exc})") from None
     if not scans:
         raise MapFormatError(f"{path}: no FLASER lines; not a CARMEN log with laser scans")
-    table = np.array(scans, dtype=np.float64)
+    table = np.stack(scans)
     ranges = table[:, :beams]
     invalid = ~(ranges > 0)  # NaN and <= 0
     ranges = np.where(invalid | (ranges >= range_max), np.inf, ranges)

@@ -105,12 +105,16 @@ class Executor:
         self.close()
 
 
+MAX_LOCAL_WORKERS = 256
+"""Most local worker processes (each imports numpy, numba and the planners: ~150 MB)."""
+
+
 class LocalExecutor(Executor):
     """This process (workers <= 1, or a single task), else a pool of `workers` spawned processes."""
 
     def __init__(self, workers: int = 1) -> None:
-        if workers < 1:
-            raise ConfigError(f"--workers must be >= 1, got {workers}")
+        if not 1 <= workers <= MAX_LOCAL_WORKERS:
+            raise ConfigError(f"--workers must be 1..{MAX_LOCAL_WORKERS} (local processes), got {workers}")
         self.workers = workers
 
     def _run(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[Done[R]]:

@@ -48,6 +48,10 @@ from navlearn.sim.scenarios import Scenario, load_scenario, random_scenario
 ENV_ID = "navlearn/DWASelect-v0"
 
 
+MAX_OBSTACLES = 100
+"""Most unmapped obstacles of a training episode (the presets use 2)."""
+
+
 @dataclass(frozen=True)
 class RewardConfig:
     """Reward weights (module docstring)."""
@@ -129,7 +133,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         ):
             if value is not None and not isinstance(value, kind):
                 raise ConfigError(f"DWASelectEnv {name} must be {_names(kind)} or None, got {value!r:.60}")
-        check_range("DWASelectEnv", "n_obstacles", n_obstacles, 0, integer=True)
+        check_range("DWASelectEnv", "n_obstacles", n_obstacles, 0, MAX_OBSTACLES, integer=True)
         self.fixed = load_scenario(scenario) if isinstance(scenario, str) else scenario
         if any(f not in FAMILIES for f in families) or not families:
             raise ConfigError(f"families must be a non-empty subset of {FAMILIES}, got {families}")

@@ -29,6 +29,11 @@ from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.sim.movers import Cart, Door, MoverSet, Pedestrian, SocialForceConfig
 from navlearn.sim.world import Obstacle
 
+MAX_TIME_LIMIT = 3600.0
+"""Longest episode a scenario may ask for [s] (the paper's are 120 s; each step is recorded)."""
+MAX_MOVERS = 500
+"""Most pedestrians, carts or doors a scenario file may hold (the crowd suite has up to 30)."""
+
 
 @dataclass(frozen=True)
 class Scenario:
@@ -49,7 +54,7 @@ class Scenario:
     """Pedestrians, carts and doors (`navlearn.sim.movers`)."""
 
     def __post_init__(self) -> None:
-        check_range("Scenario", "time_limit", self.time_limit, 0.0, low_open=True)
+        check_range("Scenario", "time_limit", self.time_limit, 0.0, MAX_TIME_LIMIT, low_open=True)
         robot_profile(self.robot)
         if len(self.start) != 3 or len(self.goal) != 2 or not np.isfinite([*self.start, *self.goal]).all():
             raise ConfigError(f"scenario {self.name!r}: start must be [x, y, theta] and goal [x, y], finite")
@@ -162,6 +167,8 @@ def _movers(spec: Any, path: Path) -> MoverSet:
             items = spec.get(key) or []
             if not isinstance(items, list):
                 raise ConfigError(f"movers.{key} must be a list of mappings")
+            if len(items) > MAX_MOVERS:  # the social force is quadratic in the pedestrians
+                raise ConfigError(f"{path}: movers.{key} holds {len(items)}, at most {MAX_MOVERS}")
             built[key] = tuple(from_dict(cls, _tuples(item)) for item in items)
         social = from_dict(SocialForceConfig, spec.get("social") or {})
     except (TypeError, ValueError) as exc:

@@ -61,7 +61,7 @@ from navlearn.navigation import NavigatorConfig
 from navlearn.parallel import Executor
 from navlearn.presets import load_preset
 from navlearn.sim.crowds import walker_range, with_walker_count
-from navlearn.sim.env import DWASelectEnv, RewardConfig
+from navlearn.sim.env import MAX_OBSTACLES, DWASelectEnv, RewardConfig
 from navlearn.sim.realism import realism_profile
 from navlearn.sim.scenarios import random_scenario
 from navlearn.train.bc import SPLIT_SEED_BASE, load_data, offline_metrics
@@ -133,6 +133,7 @@ class PPOConfig:
         check_kinds("PPOConfig", self)
         check_range("PPOConfig", "timesteps", self.timesteps, 1, 10**9)
         check_range("PPOConfig", "n_envs", self.n_envs, 1, 256)
+        check_range("PPOConfig", "n_obstacles", self.n_obstacles, 0, MAX_OBSTACLES, integer=True)
         check_range("PPOConfig", "n_steps", self.n_steps, 2, 10**6)
         check_range("PPOConfig", "batch_size", self.batch_size, 2, 10**6)
         check_range("PPOConfig", "n_epochs", self.n_epochs, 1, 1000)
