@@ -142,7 +142,7 @@ def test_cli_json_keys_and_barn_suite(tmp_path: Path, capsys, external_data):  #
     [
         (["--suite", "barn"], "needs --barn-dir"),
         (["--suite", "maps"], "needs --maps"),
-        (["--suite", "static", "--runs", "0"], "--runs must be >= 1"),
+        (["--suite", "static", "--runs", "0"], "--runs must be 1..100000, got 0"),
         (["--suite", "static", "--controller", "magic"], "unknown local planner 'magic'; available: dwa"),
         (["--suite", "static", "--global-planner", "magic"], "unknown global planner 'magic'; available: astar"),
         (["--suite", "barn", "--barn-dir", "{barn}", "--worlds", "1,2"], "no BARN world(s) [1, 2]"),

@@ -53,7 +53,7 @@ def test_bad_executor_options_are_refused() -> None:
         make_executor("dask")
     with pytest.raises(ConfigError, match="--ray-address goes with --executor ray"):
         make_executor("local", address="127.0.0.1:6379")
-    with pytest.raises(ConfigError, match="--workers must be >= 1"):
+    with pytest.raises(ConfigError, match="--workers must be 1..256 .local processes., got"):
         make_executor("local", 0)
 
 

@@ -361,3 +361,39 @@ def test_ctrl_c_while_running_exits_130(rospy_node, launch, fake_robot, goals):
         os.kill(proc.pid, signal.SIGINT)
         assert proc.wait(30) == 130, log_text(proc)
         assert "navlearn: interrupted (ros)" in log_text(proc)
+
+
+def test_ros_time_going_back_does_not_end_the_ticks(rospy_node, launch, topics, fake_robot, goals):
+    """A bag played again jumps /clock back: rospy's Timer raised in its thread, and the node
+    sent nothing more (its last command, a drive, left standing)."""
+    from rosgraph_msgs.msg import Clock
+
+    rospy_node.set_param("/use_sim_time", True)  # after fake_robot set it False; read by the node at start
+    clock = rospy_node.Publisher("/clock", Clock, queue_size=1)
+    sim_time, running = [100.0], threading.Event()
+    running.set()
+
+    def tick_clock() -> None:
+        while running.is_set():
+            sim_time[0] += 0.05
+            clock.publish(Clock(clock=rospy_node.Time.from_sec(sim_time[0])))
+            time.sleep(0.05)
+
+    ticker = threading.Thread(target=tick_clock, daemon=True)
+    ticker.start()
+    try:
+        nav = launch("navigate")
+        wait_for(lambda: goals.pub.get_num_connections() > 0, 60, f"the node's goal subscriber; log:\n{log_text(nav)}")
+        goals.send(*fake_robot.scenario.goal)
+        wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 60, f"a driving command; log:\n{log_text(nav)}")
+        sim_time[0] = 50.0  # back by 50 s
+        jumped = time.monotonic()
+        wait_for(
+            lambda: len(commands(topics["cmd"], since=jumped + 0.5)) >= 5, 20, f"ticks after it; log:\n{log_text(nav)}"
+        )
+        assert "ROSTimeMovedBackwardsException" not in log_text(nav)
+    finally:
+        running.clear()
+        ticker.join(5)
+        clock.unregister()
+        rospy_node.set_param("/use_sim_time", False)

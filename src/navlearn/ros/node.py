@@ -117,12 +117,6 @@ class NavigationNode:
         self.cmd_pub = rospy.Publisher(config.cmd_vel_topic, Twist, queue_size=1)
         self.plan_pub = rospy.Publisher(config.plan_topic, Path, queue_size=1, latch=True)
         self.marker_pub = rospy.Publisher(config.markers_topic, MarkerArray, queue_size=1)
-        self._subs = [
-            rospy.Subscriber(config.map_topic, OccupancyGrid, self._on_map, queue_size=1),
-            rospy.Subscriber(config.odom_topic, Odometry, self._on_odom, queue_size=1),
-            rospy.Subscriber(config.scan_topic, LaserScan, self._on_scan, queue_size=1),
-            rospy.Subscriber(config.goal_topic, PoseStamped, self._on_goal, queue_size=1),
-        ]
         self._tf: Any = None
         if config.pose_source == "tf":
             try:
@@ -132,7 +126,15 @@ class NavigationNode:
             self._tf = tf2_ros.Buffer()
             self._tf_listener = tf2_ros.TransformListener(self._tf)
             self._tf_errors = (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException)
-        self._timer = rospy.Timer(rospy.Duration(1.0 / config.rate), self._tick)
+        self._subs = [  # last: a message may come at once, and its callback needs all of the above
+            rospy.Subscriber(config.map_topic, OccupancyGrid, self._on_map, queue_size=1),
+            rospy.Subscriber(config.odom_topic, Odometry, self._on_odom, queue_size=1),
+            rospy.Subscriber(config.scan_topic, LaserScan, self._on_scan, queue_size=1),
+            rospy.Subscriber(config.goal_topic, PoseStamped, self._on_goal, queue_size=1),
+        ]
+        # reset: when ROS time jumps back (a bag played again), the timer starts over instead of
+        # raising in its thread, which would end the ticks with the last command left standing
+        self._timer = rospy.Timer(rospy.Duration(1.0 / config.rate), self._tick, reset=True)
         rospy.loginfo(
             "navlearn navigator: global %s, local %s, robot %s, %.1f Hz",
             config.global_planner,
