@@ -236,7 +236,7 @@ def test_message_conversions():
         range_max=3.5,
     )
     scan = convert.scan_from_msg(msg)
-    assert np.array_equal(scan.ranges, [0.5, np.inf, np.inf, np.inf, 0.12, np.inf, 3.5])
+    assert np.array_equal(scan.ranges, [0.5, np.inf, np.nan, np.inf, 0.12, np.inf, 3.5], equal_nan=True)
     assert np.allclose(scan.angles, -1.0 + 0.5 * np.arange(7)) and scan.range_max == 3.5
     pose = SimpleNamespace(
         position=SimpleNamespace(x=1.0, y=2.0), orientation=SimpleNamespace(x=0.0, y=0.0, z=0.0, w=1.0)
@@ -377,3 +377,15 @@ def test_nan_ranges_are_no_returns_and_commands_stay_finite(scenario):
     assert nav.update_scan(Scan(ranges, scan.angles, scan.range_max), 0.1) == ""
     step = nav.step(0.1)
     assert step.reason == "drive" and np.isfinite(step.command).all()
+
+
+def test_a_scan_of_nothing_but_nan_is_no_clear_view(scenario):
+    nav, robot = ready(scenario)
+    nav.set_goal(scenario.goal, 0.0)
+    scan = robot.scan()
+    assert nav.update_scan(scan, 0.1) == "" and nav.step(0.1).reason == "drive"
+    blind = Scan(np.full_like(scan.ranges, np.nan), scan.angles, scan.range_max)  # a blinded or failing lidar
+    assert nav.update_scan(blind, 0.2).startswith("scan ignored: every range is NaN")
+    nav.update_odometry(robot.pose, [0.0, 0.0], 1.0)
+    step = nav.step(1.0)  # its last good scan has gone stale: the robot stops, not drives blind
+    assert step.reason == "stale_scan" and np.array_equal(step.command, [0.0, 0.0])

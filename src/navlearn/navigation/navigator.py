@@ -313,15 +313,18 @@ class Navigator:
 
     def update_scan(self, scan: Scan, now: float) -> str:
         """The latest lidar scan, received at `now` [s]. Non-finite ranges are "no return"; a scan
-        with no beams, with ranges and angles of different lengths, or with non-finite angles or
-        range_max is ignored (the last good one goes stale and the robot stops); returns why, or ""
-        when it was taken."""
+        with no beams, with ranges and angles of different lengths, with non-finite angles or
+        range_max, or with every range NaN (REP 117's invalid reading: a blinded or failing lidar
+        sees nothing, which is not a clear view) is ignored (the last good one goes stale and the
+        robot stops); returns why, or "" when it was taken."""
         if not isinstance(scan, Scan):
             return f"scan ignored: expected a Scan, got {type(scan).__name__}"
         try:
-            scan.arrays()
+            ranges, _ = scan.arrays()
         except InputError as exc:
             return f"scan ignored: {exc}"
+        if np.isnan(ranges).all():
+            return "scan ignored: every range is NaN (invalid readings: a blinded or failing lidar)"
         if not (fits(float, scan.range_max) and np.isfinite(scan.range_max) and scan.range_max > 0):
             return f"scan ignored: its range_max must be a finite number > 0, got {scan.range_max!r:.30}"
         if not _is_time(now):

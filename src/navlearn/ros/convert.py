@@ -4,8 +4,10 @@ The readers take any object with the standard message fields, so they serve ROS 
 and ROS 2 messages (the `rosbags` typestore's classes) alike; nothing here imports rospy.
 Conventions: `nav_msgs/OccupancyGrid` data is row-major from the map origin with 0 free, 100
 occupied and -1 unknown, as `GridMap.data`; a LaserScan's beam i points at angle_min + i *
-angle_increment from the sensor's heading, and a range outside [range_min, range_max] or NaN is no
-return (inf) except -inf, which REP 117 defines as "too close" and which reads range_min.
+angle_increment from the sensor's heading, and a range outside [range_min, range_max] is no
+return (inf) except -inf, which REP 117 defines as "too close" and which reads range_min; NaN, REP
+117's invalid reading, stays NaN (no return too, but a scan of nothing else is refused by the
+navigator: a blind lidar is no clear view).
 """
 
 from __future__ import annotations
@@ -61,7 +63,7 @@ def scan_from_msg(msg: Any) -> Scan:
     """sensor_msgs/LaserScan -> Scan (no-return conventions in the module docstring)."""
     raw = np.asarray(msg.ranges, dtype=np.float64)
     ranges = raw.copy()
-    ranges[~((raw >= msg.range_min) & (raw <= msg.range_max))] = np.inf
+    ranges[~((raw >= msg.range_min) & (raw <= msg.range_max) | np.isnan(raw))] = np.inf
     ranges[raw == -np.inf] = msg.range_min
     angles = msg.angle_min + msg.angle_increment * np.arange(len(raw), dtype=np.float64)
     return Scan(ranges, angles, float(msg.range_max))
