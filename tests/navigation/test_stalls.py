@@ -156,3 +156,24 @@ def test_with_background_replans_a_stall_is_planned_in_the_worker_while_the_cycl
     assert nav._replan is not None and nav._replan.answer.exception(10.0) is None
     taken = cycle(1.1)
     assert taken.new_plan is not None and _door_y(taken.new_plan) > 2.4 and nav.path is taken.new_plan
+
+
+def test_the_re_planners_costmap_is_a_whole_build_of_map_returns_and_marks_without_building_one():
+    from navlearn.maps import OCCUPIED, Costmap
+
+    nav = _held(_two_doors(), 10.0)  # a stall: its marks lie on the path through the near door
+    assert nav._keepout is not None and nav._keepout.any() and nav._seen is not None and nav.grid is not None
+    grid = nav.grid
+
+    def whole(marked: np.ndarray) -> np.ndarray:
+        known = GridMap(np.where(marked, OCCUPIED, grid.data).astype(np.int8), grid.resolution, grid.origin)
+        return Costmap.from_grid(known, TURTLEBOT3_BURGER.radius, 0.55, 3.0).data
+
+    growing = nav._growing
+    assert np.array_equal(nav.seen_costmap().data, whole(nav._seen | nav._keepout))
+    nav._drop_keepout()
+    assert np.array_equal(nav.seen_costmap().data, whole(nav._seen)) and nav._growing is growing  # not rebuilt
+    again = Navigator(make_global_planner("astar"), DWAPlanner(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER)
+    again.set_map(again.prepare_map(grid))  # as the ROS node does, outside its lock
+    assert again.costmap is not None and nav.costmap is not None
+    assert np.array_equal(again.costmap.data, nav.costmap.data)

@@ -20,6 +20,7 @@ The distance comes from scipy's exact Euclidean distance transform, not from loo
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -187,6 +188,12 @@ class GrowingCostmap:
         single[half, half] = True
         self.stamp = inflation_layer(single, grid.resolution, *radii)
         """The inflation layer (2 h + 1, 2 h + 1) of one lethal cell at its centre."""
+
+    def copy(self) -> GrowingCostmap:
+        """Another one of the same costmap, grown apart from this one from now on."""
+        other = copy.copy(self)
+        other.static, other.layer = self.static.copy(), self.layer.copy()
+        return other
 
     def add(self, rows: NDArray[np.int64], cols: NDArray[np.int64]) -> None:
         """Make the cells (rows, cols) lethal (occupied)."""

@@ -177,6 +177,17 @@ class _Replan:
     stall: bool = False
 
 
+@dataclass(frozen=True)
+class PreparedMap:
+    """A map and its costmaps (`Navigator.prepare_map`): the plain one for goal checks, and the
+    re-planner's, which grows as returns are marked (None with `clear_scans`). Give each to
+    `set_map` of the navigator that made it, once: the growing costmap is that navigator's then."""
+
+    grid: GridMap
+    costmap: Costmap
+    growing: GrowingCostmap | None
+
+
 def rejoined(path: NDArray[np.float64], position: NDArray[np.float64], reach: float) -> NDArray[np.float64]:
     """`path` (N >= 2, 2) [m] made to start at `position` [m]: from there to the nearest point of
     the segment nearest to it among those beginning within `reach` [m] along the path from its
@@ -260,9 +271,10 @@ class Navigator:
         self._progress: tuple[NDArray[np.float64], float] | None = None
         """Where the robot was [m] and when [s] it was last seen to move `progress_radius`."""
         self._seen_costmap: Costmap | None = None
-        """The costmap of the map plus the returns seen (renewed when a return marks a new cell)."""
+        """The re-planner's costmap (`seen_costmap`; None when it is to be made again)."""
         self._growing: GrowingCostmap | None = None
-        """That costmap, updated near the cells marked (once built; not with `clear_scans`)."""
+        """The costmap of the map plus the returns seen, updated near each cell marked (from
+        `set_map` on; None with `clear_scans`)."""
         self._pending: NDArray[np.float64] | None = None
         self._news: GoalDecision | None = None
         """A decision on the goal made outside a cycle (a new map ruled it out), for the next cycle's Step."""
@@ -273,20 +285,32 @@ class Navigator:
         self.movers = np.zeros((0, 5))
         """The moving obstacles (M, 5) [x, y, vx, vy, radius] (m, m/s) followed now (`config.movers`)."""
 
-    def set_map(self, grid: GridMap) -> None:
-        """A new map: its costmap for goal checks and planning; forgets the returns seen (the
-        active goal, if any, is checked on it and re-planned next cycle, or rejected then)."""
+    def prepare_map(self, grid: GridMap) -> PreparedMap:
+        """`grid` with its costmaps built for `set_map`, the navigator's state untouched (the ROS
+        node builds them outside its lock: on a 1600 x 1200 map ~0.2 s its tick would wait)."""
         if not isinstance(grid, GridMap):
             raise InputError(f"set_map needs a GridMap, got {type(grid).__name__}")
+        if self.config.clear_scans:  # cells may be unmarked: the re-planner's costmap is built anew each time
+            return PreparedMap(grid, self._costmap(grid), None)
+        cfg = self.config.costmap
+        growing = GrowingCostmap(grid, self.profile.radius, cfg.inflation_radius, cfg.cost_scaling)
+        return PreparedMap(grid, growing.costmap(grid.name), growing)  # exactly `_costmap(grid)`
+
+    def set_map(self, grid: GridMap | PreparedMap) -> None:
+        """A new map (or one `prepare_map` made ready): its costmap for goal checks and planning;
+        forgets the returns seen (the active goal, if any, is checked on it and re-planned next
+        cycle, or rejected then). The re-planner's costmap grows from it as returns are marked,
+        so no re-plan builds it whole in the cycle."""
+        prepared = grid if isinstance(grid, PreparedMap) else self.prepare_map(grid)
+        grid = prepared.grid
         self.grid = grid
         if self._replan is not None and self._replan.first:  # checked and planned again on the new map
             self._pending = self._replan.goal
         self._drop_replan()  # planned on the old map
         self._seen = grid.occupied.copy()
         self._keepout = np.zeros_like(self._seen)
-        self.costmap = self._costmap(grid)
-        self._seen_costmap = self.costmap
-        self._growing = None
+        self.costmap = self._seen_costmap = prepared.costmap
+        self._growing = prepared.growing
         self._planned_at = -np.inf
         if self.config.movers == "lidar":
             self._tracker = LidarTracker(grid, self.config.tracker)
@@ -430,28 +454,31 @@ class Navigator:
             self._seen_costmap = None  # built again at the next re-plan
 
     def seen_costmap(self) -> Costmap:
-        """The costmap the re-planner plans on: the map plus the returns seen (built when a return
-        marks a new cell or, with `clear_scans`, a beam clears a mark)."""
-        assert self.grid is not None and self._seen is not None
-        if self._seen_costmap is None and self._growing is not None:
-            self._seen_costmap = self._growing.costmap()
-        elif self._seen_costmap is None:
-            grid, cfg = self.grid, self.config.costmap
-            marked = self._seen if self._keepout is None else self._seen | self._keepout
+        """The costmap the re-planner plans on: the map plus the returns seen plus the stall
+        marks (made when a return marks a new cell, a stall marks cells or its marks are dropped,
+        or, with `clear_scans`, a beam clears a mark). The returns grow `_growing`; the stall
+        marks go onto a copy of it, so dropping them needs no costmap built whole in the cycle."""
+        assert self.grid is not None and self._seen is not None and self._keepout is not None
+        if self._seen_costmap is not None:
+            return self._seen_costmap
+        if self._growing is None:  # clear_scans: cells may be unmarked, the whole costmap again
+            grid = self.grid
+            marked = self._seen | self._keepout
             known = GridMap(np.where(marked, OCCUPIED, grid.data).astype(np.int8), grid.resolution, grid.origin)
-            if self.config.clear_scans:  # cells may be unmarked: the whole costmap again
-                self._seen_costmap = self._costmap(known)
-            else:
-                args = (self.profile.radius, cfg.inflation_radius, cfg.cost_scaling)
-                self._growing = GrowingCostmap(known, *args)
-                self._seen_costmap = self._growing.costmap(known.name)
+            self._seen_costmap = self._costmap(known)
+        elif self._keepout.any():
+            grown = self._growing.copy()
+            grown.add(*np.nonzero(self._keepout))
+            self._seen_costmap = grown.costmap()
+        else:
+            self._seen_costmap = self._growing.costmap()
         return self._seen_costmap
 
     def _drop_keepout(self) -> None:
         """Forget the stall marks (the re-planner's costmap is built again without them)."""
         if self._keepout is not None and self._keepout.any():
             self._keepout[:] = False
-            self._seen_costmap, self._growing = None, None
+            self._seen_costmap = None
 
     def _stalled(self, position: NDArray[np.float64], now: float) -> bool:
         """Whether the robot has stayed within `progress_radius` of one spot for
@@ -490,8 +517,6 @@ class Navigator:
         rows, cols = cells[inside, 0], cells[inside, 1]
         self._keepout[rows, cols] = True
         self._seen_costmap = None
-        if self._growing is not None:
-            self._growing.add(rows, cols)
 
     def _recover_from_stall(self, position: NDArray[np.float64], now: float) -> NDArray[np.float64] | str:
         """Keep the re-planner off the path just ahead and plan again at `now` [s], from the

@@ -153,8 +153,9 @@ class NavigationNode:
         except NavlearnError as exc:
             rospy.logerr("map ignored: %s", exc)
             return
+        prepared = self.navigator.prepare_map(grid)  # its costmaps built while the tick goes on
         with self._lock:
-            self.navigator.set_map(grid)
+            self.navigator.set_map(prepared)
         rospy.loginfo("map %dx%d cells at %.3f m", grid.shape[1], grid.shape[0], grid.resolution)
 
     def _on_odom(self, msg: Odometry) -> None:
