@@ -95,7 +95,8 @@ def test_marks_that_leave_no_path_are_dropped(background: bool):
 def test_a_new_goal_forgets_the_marks():
     nav = _held(_two_doors(), 10.0)
     assert nav._keepout is not None and nav._keepout.any()
-    nav.set_goal(GOAL, 10.1)
+    assert nav.set_goal(GOAL, 10.1).status == "unchanged" and nav._keepout.any()  # the same goal, sent again
+    nav.set_goal(np.add(GOAL, (0.0, 0.05)), 10.2)
     assert not nav._keepout.any() and nav.path is not None and abs(_door_y(nav.path) - 1.5) < 0.1
 
 

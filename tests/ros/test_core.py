@@ -389,3 +389,20 @@ def test_a_scan_of_nothing_but_nan_is_no_clear_view(scenario):
     nav.update_odometry(robot.pose, [0.0, 0.0], 1.0)
     step = nav.step(1.0)  # its last good scan has gone stale: the robot stops, not drives blind
     assert step.reason == "stale_scan" and np.array_equal(step.command, [0.0, 0.0])
+
+
+@pytest.mark.parametrize("background", [False, True])
+def test_the_same_goal_sent_again_keeps_its_path(scenario, background: bool):
+    nav, robot = ready(scenario, background_replans=background)
+    first = nav.set_goal(scenario.goal, 0.0)
+    assert first.status == ("planning" if background else "accepted")
+    assert nav.set_goal(np.add(scenario.goal, 0.005), 0.05).status == "unchanged"  # while it is planned, too
+    if background:
+        nav._replan.answer.exception(10.0)  # type: ignore[union-attr]
+        assert nav.step(0.1).goal.status == "accepted"  # type: ignore[union-attr]
+    path = nav.path
+    assert path is not None and nav.set_goal(scenario.goal, 0.2).status == "unchanged" and nav.path is path
+    step = nav.step(0.2)
+    assert step.reason == "drive"  # not "planning": no zero command for a goal re-sent at 10 Hz
+    other = nav.set_goal(np.add(scenario.goal, (0.0, -0.3)), 0.3)
+    assert other.status == ("planning" if background else "accepted") and nav.path is not path

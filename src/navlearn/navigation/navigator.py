@@ -129,14 +129,21 @@ class NavigatorConfig:
             raise ConfigError(f"NavigatorConfig.movers must be one of {MOVER_SOURCES}, got {self.movers!r}")
 
 
+SAME_GOAL_M = 0.01
+"""A goal within this of the one being driven to or planned is that goal [m]: one sent
+again and again (a follow-me or behaviour-tree node re-sending it at 10 Hz) keeps its path instead
+of stopping to plan anew each time."""
+
+
 @dataclass(frozen=True)
 class GoalDecision:
     """What became of a goal: accepted (and planned), planning (its first plan runs in the worker
-    thread; the decision comes in a later cycle's `Step.goal`), waiting (for the map or odometry)
-    or rejected, with the reason."""
+    thread; the decision comes in a later cycle's `Step.goal`), waiting (for the map or odometry),
+    rejected, with the reason, or unchanged (the goal being driven to or planned, sent again: it
+    keeps its path)."""
 
     status: str
-    """"accepted", "planning", "waiting" or "rejected"."""
+    """"accepted", "planning", "waiting", "rejected" or "unchanged"."""
     reason: str
     path: NDArray[np.float64] | None = None
 
@@ -379,9 +386,18 @@ class Navigator:
 
     def set_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
         """A new goal (x [m], y [m]) in the map frame: plan to it (with `background_replans`, in
-        the worker thread: "planning"), or say why not. The previous goal is dropped either way."""
-        self.drop_goal()
+        the worker thread: "planning"), or say why not. The previous goal is dropped either way,
+        unless this is the same goal (within SAME_GOAL_M): then nothing changes ("unchanged")."""
         goal = _numbers(goal_xy)
+        current = self._replan.goal if self._replan is not None and self._replan.first else self.goal
+        if (
+            goal is not None
+            and goal.shape == (2,)
+            and current is not None
+            and np.hypot(*(goal - current)) <= SAME_GOAL_M
+        ):
+            return GoalDecision("unchanged", f"goal ({goal[0]:.2f}, {goal[1]:.2f}) unchanged")
+        self.drop_goal()
         if goal is None or goal.shape != (2,):
             return GoalDecision("rejected", f"goal must be two finite numbers, got {goal_xy!r:.60}")
         if self.costmap is None or self._odom is None:

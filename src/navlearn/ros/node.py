@@ -198,6 +198,9 @@ class NavigationNode:
         self._report(decision)
 
     def _report(self, decision: GoalDecision) -> None:
+        if decision.status == "unchanged":  # the same goal again (a goal re-sent at a rate): no word
+            rospy.logdebug(decision.reason)
+            return
         if decision.status == "rejected":
             rospy.logwarn("goal rejected: %s", decision.reason)
         else:
