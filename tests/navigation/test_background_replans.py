@@ -7,6 +7,7 @@ so nothing depends on the host's speed."""
 import threading
 
 import numpy as np
+import pytest
 
 from navlearn.control.base import Scan
 from navlearn.control.dwa import DWAPlanner
@@ -322,3 +323,48 @@ def test_a_job_dropped_after_the_worker_took_it_and_before_its_query_began_is_st
     planner.go.set()  # the new goal's plan runs as usual
     _wait_for_plan(nav)
     assert planner.cancelled_at_start[id(nav._replan.token)] is False and planner.cancels == 1
+
+
+def _walled(x: float) -> GridMap:
+    """OPEN with a wall across its whole height at `x` [m]: no route from one side to the other."""
+    occupied = np.zeros((60, 100), bool)
+    occupied[:, int(x / 0.05)] = True
+    return GridMap.from_occupancy(occupied, 0.05)
+
+
+def _until_decided(nav: Navigator, start: float):  # type: ignore[no-untyped-def]
+    """Cycles from `start` [s] until one carries a goal decision (the re-plan taken)."""
+    for i in range(50):
+        if nav._replan is not None:
+            nav._replan.answer.exception(WAIT)
+        step = _cycle(nav, start + 0.1 * i, x=1.5)
+        if step.goal is not None:
+            return step
+    raise AssertionError("no goal decision in 50 cycles")
+
+
+@pytest.mark.parametrize("background", [True, False])
+def test_a_new_map_that_closes_every_route_rejects_the_goal(background: bool):
+    nav, _ = _navigator(background)
+    nav.set_map(_walled(2.5))  # the goal (4, 1.5) m itself stays free
+    step = _until_decided(nav, 1.0)
+    assert step.goal.status == "rejected" and step.goal.reason.startswith("on the new map, no path to goal")
+    assert step.reason == "idle" and np.array_equal(step.command, [0.0, 0.0]) and nav.goal is None
+
+
+@pytest.mark.parametrize("background", [True, False])
+def test_returns_that_close_the_way_on_a_new_map_keep_the_goal(background: bool):
+    nav, _ = _navigator(background)
+    nav.set_map(OPEN)  # a new map with every route open, but a scan whose returns wall the robot in
+    angles = np.linspace(-np.pi, np.pi, 720, endpoint=False)
+    nav.update_scan(Scan(np.full(720, 0.4), angles), 1.0)
+    nav.update_odometry([1.5, 1.5, 0.0], [0.0, 0.0], 1.0)
+    step = nav.step(1.0)
+    for i in range(1, 10):  # the re-plan on the marked map finds no path: the goal stays
+        if nav._replan is not None:
+            nav._replan.answer.exception(WAIT)
+        nav.update_scan(Scan(np.full(720, 0.4), angles), 1.0 + 0.1 * i)
+        nav.update_odometry([1.5, 1.5, 0.0], [0.0, 0.0], 1.0 + 0.1 * i)
+        step = nav.step(1.0 + 0.1 * i)
+        assert step.goal is None or step.goal.status != "rejected"
+    assert nav.goal is not None

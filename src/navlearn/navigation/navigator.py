@@ -52,6 +52,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy import ndimage
 
 from navlearn.config import check_range, fits
 from navlearn.control.base import Command, LocalPlanner, MoverAware, RobotState, Scan
@@ -182,6 +183,8 @@ class _Replan:
     asked_at: float
     first: bool = False
     stall: bool = False
+    after_map: bool = False
+    """The first re-plan of the goal on a new map."""
 
 
 @dataclass(frozen=True)
@@ -283,6 +286,8 @@ class Navigator:
         """The costmap of the map plus the returns seen, updated near each cell marked (from
         `set_map` on; None with `clear_scans`)."""
         self._pending: NDArray[np.float64] | None = None
+        self._map_fresh = False
+        """A new map came while a goal was driven to: its first re-plan there is checked (`_ruled_out`)."""
         self._news: GoalDecision | None = None
         """A decision on the goal made outside a cycle (a new map ruled it out), for the next cycle's Step."""
         self._odom: tuple[NDArray[np.float64], NDArray[np.float64], float] | None = None
@@ -325,6 +330,7 @@ class Navigator:
         if self.goal is not None and (problem := self.goal_problem(self.goal)):
             self.drop_goal()
             self._news = GoalDecision("rejected", f"on the new map, {problem}")
+        self._map_fresh = self.goal is not None  # its re-plan is checked (`_ruled_out`)
 
     def _costmap(self, grid: GridMap) -> Costmap:
         cfg = self.config.costmap
@@ -380,7 +386,7 @@ class Navigator:
     def drop_goal(self) -> None:
         """Forget the goal (the robot stops at the next cycle) and the stall marks made for it."""
         self.goal, self.path, self._pending, self._news = None, None, None, None
-        self._progress, self._backup = None, None
+        self._progress, self._backup, self._map_fresh = None, None, False
         self._drop_replan()
         self._drop_keepout()
 
@@ -663,7 +669,9 @@ class Navigator:
         origin = self._plan_start(costmap, start) if stall else start
         token = CancelToken()
         answer = self._replanner.submit(self._query, costmap, origin, goal, token)
-        self._replan = _Replan(answer, token, start, goal, now, first, stall)
+        after_map = self._map_fresh and not (first or stall)
+        self._map_fresh &= not after_map
+        self._replan = _Replan(answer, token, start, goal, now, first, stall, after_map)
 
     def _drop_replan(self) -> None:
         """Forget the worker thread's plan: one not yet started never runs, a running one of a
@@ -689,7 +697,27 @@ class Navigator:
         if isinstance(path, str) and job.stall and self._keepout.any():
             self._drop_keepout()
             self._plan_in_background(job.goal, now, stall=True)
+        elif isinstance(path, str) and job.after_map:
+            self._ruled_out(path, job.start, job.goal)
         return path
+
+    def _ruled_out(self, why: str, start: NDArray[np.float64], goal: NDArray[np.float64]) -> None:
+        """After the first re-plan on a new map found no path (`why`): the goal is dropped and
+        rejected (in the next cycle's decision) if the map itself, without the returns seen,
+        joins `start` and `goal` [m] through no cells the robot fits in (a wall or keep-out zone
+        drawn across the way: the old path would lead through it); kept if only the returns seen
+        close the way (a person in a door)."""
+        assert self.costmap is not None
+        cells, inside = self.costmap.world_to_cell(np.vstack([start, goal]))
+        if not inside.all():
+            return
+        free = self.costmap.data < INSCRIBED
+        (r0, c0), (r1, c1) = cells.tolist()
+        free[r0, c0] = free[r1, c1] = True
+        labels, _ = ndimage.label(free, np.ones((3, 3), bool))  # A*'s 8 moves
+        if labels[r0, c0] != labels[r1, c1]:
+            self.drop_goal()
+            self._news = GoalDecision("rejected", f"on the new map, {why}")
 
     def begin(self, now: float) -> Situation | Step:
         """Steps 1-4 of a cycle at `now` [s]: a `Step` when the cycle ends early, else the
@@ -727,6 +755,9 @@ class Navigator:
         if not stalled and isinstance(fresh := self._finished_plan(now), np.ndarray):  # else none, or none found
             self.path = new_plan = fresh
             self.replans += 1
+        if self.goal is None:  # the new map ruled it out (`_ruled_out`)
+            decision, self._news = self._news, None
+            return Step(np.zeros(2), "idle", goal=decision)
         since = now - self._planned_at  # < 0: time went back
         due = cfg.replan_period > 0 and not 0 <= since < cfg.replan_period - TIME_EPS
         if due or stalled or self._planned_at == -np.inf:
@@ -737,10 +768,16 @@ class Navigator:
                 self._plan_in_background(self.goal, now)
             else:
                 self._drop_replan()  # this plan supersedes one still running
+                after_map, self._map_fresh = self._map_fresh and not stalled, self._map_fresh and stalled
                 path = self._recover_from_stall(state.pose[:2], now) if stalled else self._plan(self.goal)
                 if not isinstance(path, str):
                     self.path = new_plan = path
                     self.replans += decision is None
+                elif after_map:
+                    self._ruled_out(path, state.pose[:2], self.goal)
+                    if self.goal is None:
+                        decision, self._news = self._news, None
+                        return Step(np.zeros(2), "idle", goal=decision)
             speed = self._backup_speed() if stalled else 0.0
             if speed > 0 and self._clear_behind(state.pose):
                 self._backup = (state.pose[:2].copy(), now + 2 * cfg.backup_distance / speed)
