@@ -436,7 +436,7 @@ def test_ctrl_c_during_evaluate_is_one_line_exit_130_and_keeps_the_runs(tmp_path
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     text = "\n".join(line for line in err.splitlines() if line and not line.startswith("runs:"))  # no bar
-    assert proc.returncode == 130 and text == "navlearn: interrupted (evaluate)", text
+    assert proc.returncode == 130 and text == "navlearn: interrupted (evaluate local)", text
     lines = runs.read_text().splitlines()
     assert 2 <= len(lines) < 400 and all(json.loads(line)["controller"] == "dwa" for line in lines)
 

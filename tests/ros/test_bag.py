@@ -167,7 +167,10 @@ def test_cli_simulate_bag_then_replay(tmp_path, capsys):
     replay = json.loads(capsys.readouterr().out)
     assert replay["match_rate"] == 1.0 and replay["commands"] == round(summary["time_s"] / 0.1)
     assert main(["replay", str(out)]) == 0
-    assert "100.0% the recorded command (within 0.001 m/s and 0.001 rad/s)" in capsys.readouterr().out
+    said = capsys.readouterr()
+    assert "100.0% the recorded command (within 0.001 m/s and 0.001 rad/s)" in said.out and not said.err
+    assert main(["replay", str(out), "--robot", "jackal", "--json"]) == 0  # allowed, but said
+    assert "the bag was recorded with turtlebot3_burger, replayed with jackal" in capsys.readouterr().err
     assert main(["simulate", "--scenario", "static", "--bag", str(out)]) == 2
     assert capsys.readouterr().err.strip() == f"navlearn: error: --bag {out} already exists"
     assert main(["replay", str(tmp_path / "missing")]) == 2

@@ -357,10 +357,10 @@ def test_ctrl_c_while_running_exits_130(rospy_node, launch, fake_robot, goals):
     wait_for(lambda: goals.pub.get_num_connections() > 0, 60, f"the node's goal subscriber; log:\n{log_text(nav)}")
     sim = launch("sim", "--scenario", "static", "--speed", "5", "/odom:=/sim_odom", "/scan:=/sim_scan")
     wait_for(lambda: "scenario static" in log_text(sim), 60, f"the sim running; log:\n{log_text(sim)}")
-    for proc in (nav, sim):
+    for proc, action in ((nav, "navigate"), (sim, "sim")):
         os.kill(proc.pid, signal.SIGINT)
         assert proc.wait(30) == 130, log_text(proc)
-        assert "navlearn: interrupted (ros)" in log_text(proc)
+        assert f"navlearn: interrupted (ros {action})" in log_text(proc)
 
 
 def test_ros_time_going_back_does_not_end_the_ticks(rospy_node, launch, topics, fake_robot, goals):

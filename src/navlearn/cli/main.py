@@ -68,10 +68,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:  # what was written so far stays (atomic files, resumable runs)
-        return _interrupted(args.command)
+        return _interrupted(" ".join(filter(None, [args.command, getattr(args, f"{args.command}_command", "")])))
     except SystemError as exc:  # Ctrl-C inside a numba kernel surfaces as a SystemError around it
         if isinstance(exc.__context__, KeyboardInterrupt):
-            return _interrupted(args.command)
+            return _interrupted(" ".join(filter(None, [args.command, getattr(args, f"{args.command}_command", "")])))
         raise
 
 

@@ -8,6 +8,7 @@ import dataclasses
 import inspect
 import json
 import re
+import sys
 import textwrap
 from pathlib import Path
 from typing import Any
@@ -137,6 +138,12 @@ def run_replay(args: argparse.Namespace) -> int:
     if bag.is_file():
         return _replay_carmen(args, dwa_config)
     result = replay_bag(args.bag, args.local_planner, args.robot, dwa_config, args.local_model)
+    if args.robot and result.recorded_robot and args.robot != result.recorded_robot:
+        print(
+            f"navlearn: warning: the bag was recorded with {result.recorded_robot}, replayed with {args.robot}: "
+            "other limits give other commands",
+            file=sys.stderr,
+        )
     summary = result.summary()
     if args.json:
         print(json.dumps(summary))

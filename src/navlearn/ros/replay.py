@@ -36,6 +36,8 @@ class ReplayResult:
     replayed: NDArray[np.float64]
     tolerance: tuple[float, float] = (1e-3, 1e-3)
     """|dv| [m/s] and |dw| [rad/s] within which two commands count as the same."""
+    recorded_robot: str = ""
+    """The robot profile the bag's episode metadata names ("" if none)."""
 
     def summary(self) -> dict[str, float | int]:
         """commands, match_rate, rmse_v, rmse_w, max_dv, max_dw."""
@@ -90,7 +92,8 @@ def replay_bag(
         times.append(t)
         recorded.append(command)
         replayed.append((out.v, out.w))
-    return ReplayResult(np.array(times), np.array(recorded).reshape(-1, 2), np.array(replayed).reshape(-1, 2))
+    commands = np.array(recorded).reshape(-1, 2), np.array(replayed).reshape(-1, 2)
+    return ReplayResult(np.array(times), *commands, recorded_robot=str(episode.meta.get("robot", "")))
 
 
 @dataclass(frozen=True)
