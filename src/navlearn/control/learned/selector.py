@@ -175,10 +175,12 @@ class NumpySelector:
 
 def _cache_file(model_file: Path) -> Path | None:
     """The cache file of a model file's folded weights: named by the digest of the file, of
-    `NumpySelector.from_model`'s code and of `model.py` (how a file becomes a network), so a change
-    of any is never served stale; None where that code's source is not installed."""
+    `NumpySelector.from_model`'s code, of `model.py` (how a file becomes a network) and of
+    `navlearn.checkpoint` (which files are refused), so a change of any is never served stale;
+    None where that code's source is not installed."""
     try:
-        code = (inspect.getsource(NumpySelector.from_model) + module_source("navlearn.control.learned.model")).encode()
+        readers = ("navlearn.control.learned.model", "navlearn.checkpoint")  # what a model file may hold, too
+        code = (inspect.getsource(NumpySelector.from_model) + "".join(map(module_source, readers))).encode()
     except OSError:  # no source files (a zipped or compiled-only install): no cache
         return None
     digest = hashlib.sha256(model_file.read_bytes() + code).hexdigest()
