@@ -406,3 +406,13 @@ def test_the_same_goal_sent_again_keeps_its_path(scenario, background: bool):
     assert step.reason == "drive"  # not "planning": no zero command for a goal re-sent at 10 Hz
     other = nav.set_goal(np.add(scenario.goal, (0.0, -0.3)), 0.3)
     assert other.status == ("planning" if background else "accepted") and nav.path is not path
+
+
+def test_the_goal_reached_sent_again_there_is_unchanged(scenario):
+    nav, robot = ready(scenario)
+    near = robot.pose[:2] + [0.1, 0.0]  # within the DWA's 0.15 m goal tolerance of the robot
+    assert nav.set_goal(near, 0.0).status == "accepted"
+    assert nav.step(0.0).reason == "goal_reached"
+    assert nav.set_goal(near, 0.1).status == "unchanged"  # not a new 0.1 m path to creep along
+    assert nav.step(0.1).reason == "idle"
+    assert nav.set_goal(scenario.goal, 0.2).status == "accepted"

@@ -131,7 +131,8 @@ class NavigatorConfig:
 
 
 SAME_GOAL_M = 0.01
-"""A goal within this of the one being driven to or planned is that goal [m]: one sent
+"""A goal within this of the one being driven to or planned, or of the one reached while the
+robot is still there, is that goal [m]: one sent
 again and again (a follow-me or behaviour-tree node re-sending it at 10 Hz) keeps its path instead
 of stopping to plan anew each time."""
 
@@ -141,7 +142,7 @@ class GoalDecision:
     """What became of a goal: accepted (and planned), planning (its first plan runs in the worker
     thread; the decision comes in a later cycle's `Step.goal`), waiting (for the map or odometry),
     rejected, with the reason, or unchanged (the goal being driven to or planned, sent again: it
-    keeps its path)."""
+    keeps its path; or the goal reached, sent again while the robot is still there)."""
 
     status: str
     """"accepted", "planning", "waiting", "rejected" or "unchanged"."""
@@ -288,6 +289,8 @@ class Navigator:
         self._pending: NDArray[np.float64] | None = None
         self._map_fresh = False
         """A new map came while a goal was driven to: its first re-plan there is checked (`_ruled_out`)."""
+        self._reached: NDArray[np.float64] | None = None
+        """The goal last reached, while no other was given: sent again there, it is "unchanged"."""
         self._news: GoalDecision | None = None
         """A decision on the goal made outside a cycle (a new map ruled it out), for the next cycle's Step."""
         self._odom: tuple[NDArray[np.float64], NDArray[np.float64], float] | None = None
@@ -386,7 +389,7 @@ class Navigator:
     def drop_goal(self) -> None:
         """Forget the goal (the robot stops at the next cycle) and the stall marks made for it."""
         self.goal, self.path, self._pending, self._news = None, None, None, None
-        self._progress, self._backup, self._map_fresh = None, None, False
+        self._progress, self._backup, self._map_fresh, self._reached = None, None, False, None
         self._drop_replan()
         self._drop_keepout()
 
@@ -396,6 +399,8 @@ class Navigator:
         unless this is the same goal (within SAME_GOAL_M): then nothing changes ("unchanged")."""
         goal = _numbers(goal_xy)
         current = self._replan.goal if self._replan is not None and self._replan.first else self.goal
+        if current is None and self._reached is not None and self._odom is not None:  # and the robot still there
+            current = self._reached if self.local.goal_reached(RobotState(*self._odom[:2])) else None
         if (
             goal is not None
             and goal.shape == (2,)
@@ -744,7 +749,7 @@ class Navigator:
             return Step(np.zeros(2), "stale_scan", goal=decision)
         state = RobotState(self._odom[0], self._odom[1])
         if self.local.goal_reached(state):
-            self.goal, self.path = None, None
+            self._reached, self.goal, self.path = self.goal, None, None
             self._drop_replan()
             return Step(np.zeros(2), "goal_reached", goal=decision)
         new_plan = decision.path if decision is not None else None
