@@ -56,21 +56,29 @@ def read_text(path: str | os.PathLike[str], limit: int = MAX_TEXT_BYTES) -> str:
     return read_bytes(path, limit).decode("utf-8")
 
 
+MAX_ZIP_RATIO = 50
+"""Most a zip archive may unpack to per byte of its own, beyond `check_zip_members`' limit (real
+data deflates 2-20x; a few MB of deflated zeros declare gigabytes, ~1000x)."""
+
+
 def check_zip_members(path: str | Path, limit: int, stored_only: bool = False) -> None:
     """An OSError (EFBIG) naming `path` if the zip archive's members would unpack to more than
-    `limit` bytes in all (their declared sizes; a few MB of deflated zeros can declare gigabytes),
-    or, with `stored_only`, if any member is compressed (torch.save stores its records, so the
-    file's own size bounds what loading it allocates). A file that is not a zip archive is left to
-    the reader's own error."""
+    `limit` bytes in all (their declared sizes) and to more than MAX_ZIP_RATIO times the
+    archive's size: a bomb, not a large archive; or, with `stored_only`, if any member is
+    compressed (torch.save stores its records, so the file's own size bounds what loading it
+    allocates). A file that is not a zip archive is left to the reader's own error."""
     try:
         with open_regular(path) as fh, zipfile.ZipFile(fh) as archive:
-            members = archive.infolist()
-    except zipfile.BadZipFile:
+            members, size = archive.infolist(), os.fstat(fh.fileno()).st_size
+    except (zipfile.BadZipFile, ValueError):  # not a zip, or one with undecodable member names
         return
     if stored_only and any(m.compress_type != zipfile.ZIP_STORED for m in members):
         raise OSError(errno.EINVAL, "a compressed record (torch.save writes none)", str(path))
-    if sum(m.file_size for m in members) > limit:
-        raise OSError(errno.EFBIG, f"its members unpack to over {_size(limit)}", str(path))
+    declared = sum(m.file_size for m in members)
+    if declared > max(limit, MAX_ZIP_RATIO * size):
+        raise OSError(
+            errno.EFBIG, f"its members unpack to over {_size(limit)}, {declared // size}x its size", str(path)
+        )
 
 
 def _size(n: int) -> str:

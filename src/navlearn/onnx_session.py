@@ -19,66 +19,42 @@ from navlearn.errors import NavlearnError
 MAX_MODEL_BYTES = 256 << 20
 """Most bytes of an ONNX file [bytes] (navlearn's exports are 0.1-1.5 MB)."""
 
-EXPORTED_OPS = frozenset(
-    [
-        "Add",
-        "Cast",
-        "Concat",
-        "Conv",
-        "Div",
-        "Expand",
-        "Gemm",
-        "Mul",
-        "Range",
-        "ReduceSum",
-        "Relu",
-        "Reshape",
-        "Resize",
-        "Shape",
-        "Slice",
-        "Squeeze",
-        "Sub",
-        "Unsqueeze",
-        "Constant",
-        "Identity",
-        "Gather",
-        "MatMul",
-        "Transpose",
-        "Flatten",
-        "Softmax",
-        "Sigmoid",
-        "Tanh",
-        "Clip",
-        "Neg",
-        "Sqrt",
-        "Max",
-        "Min",
-    ]
-)
-"""The operators an ONNX graph may use here: those of navlearn's two exports (torch 2.13) and a
-few plain ones other exporter versions write. None loops, branches or makes a tensor of a size
-read from the graph's data (Loop, If, Scan, ConstantOfShape, Tile: a crafted graph could run
-forever or fill the memory); Expand, Range and Resize, which the exports need, still can."""
+STANDARD_DOMAINS = ("", "ai.onnx")
+"""The operator sets a graph may use here: ONNX's own (no custom or contrib operators)."""
+
+
+def graph_problem(graph: Any, functions: Any) -> str:
+    """Why navlearn will not run an ONNX graph ("" if it will): a loop or branch (a node with a
+    subgraph: a crafted Loop ran for ever), a custom operator, or model-local functions, which
+    could hide either. Operators that size a tensor from the graph's data (ConstantOfShape,
+    Expand, Range, Tile) stay allowed: the exports of torch's exporters use them, and a crafted
+    one can still claim gigabytes."""
+    from onnx import AttributeProto
+
+    if len(functions):
+        return "it defines its own functions"
+    for node in graph.node:
+        if node.domain not in STANDARD_DOMAINS:
+            return f"it uses the custom operator {node.domain}.{node.op_type}"
+        if any(a.type in (AttributeProto.GRAPH, AttributeProto.GRAPHS) for a in node.attribute):
+            return f"it loops or branches ({node.op_type})"
+    return ""
 
 
 def cpu_session(path: Path, threads: int = 1) -> Any:
-    """An onnxruntime InferenceSession of `path` (a regular file of at most MAX_MODEL_BYTES, its
-    operators in EXPORTED_OPS, no external data) on the CPU. NavlearnError when onnxruntime is
-    not installed or the graph uses other operators; onnx's or onnxruntime's own error when the
-    file is not an ONNX model (callers name the kind of file they expected)."""
+    """An onnxruntime InferenceSession of `path` (a regular file of at most MAX_MODEL_BYTES, with
+    no `graph_problem`, read once: external data is never read) on the CPU. NavlearnError when onnx
+    or onnxruntime is not installed or the graph is refused; onnx's or onnxruntime's own error when
+    the file is not an ONNX model (callers name the kind of file they expected)."""
     try:
         import onnx
         import onnxruntime as ort
     except ImportError:
         raise NavlearnError(f"{path}: an ONNX model needs onnx and onnxruntime (pip install navlearn[learn])") from None
     data = inputs.read_bytes(path, MAX_MODEL_BYTES)
-    graph = onnx.load_from_string(data).graph
-    refused = sorted({n.op_type if n.domain in ("", "ai.onnx") else f"{n.domain}.{n.op_type}" for n in graph.node})
-    refused = [op for op in refused if op not in EXPORTED_OPS]
-    if refused:
-        raise NavlearnError(
-            f"{path}: refused the graph: it uses operators navlearn's exported models do not ({', '.join(refused)})"
-        )
+    model = onnx.load_from_string(data)
+    if problem := graph_problem(model.graph, model.functions):
+        raise NavlearnError(f"{path}: refused the graph: {problem}")
     options = ort.SessionOptions()
     options.intra_op_num_threads = threads
     options.inter_op_num_threads = 1

@@ -70,46 +70,67 @@ def test_a_torch_file_with_a_compressed_record_is_refused(tmp_path: Path, capsys
 
 
 def _graph(path: Path, op: str) -> Path:
-    """A one-node ONNX graph of `op` with the global planner's metadata."""
+    """A one-node ONNX graph with the global planner's metadata: a Loop of 10^15 trips (it ran
+    for ever) or a custom operator."""
     import onnx
     from onnx import TensorProto, helper
 
-    node = helper.make_node(op, ["shape"], ["out"]) if op == "ConstantOfShape" else helper.make_node(op, ["x"], ["out"])
-    graph = helper.make_graph(
-        [node],
-        "g",
-        [helper.make_tensor_value_info("shape" if op == "ConstantOfShape" else "x", TensorProto.INT64, [1])],
-        [helper.make_tensor_value_info("out", TensorProto.FLOAT, None)],
-    )
-    model = helper.make_model(graph)
+    out = helper.make_tensor_value_info("out", TensorProto.FLOAT, None)
+    if op == "Loop":
+        body = helper.make_graph(
+            [helper.make_node("Identity", ["cond"], ["cond_out"])],
+            "body",
+            [
+                helper.make_tensor_value_info("i", TensorProto.INT64, []),
+                helper.make_tensor_value_info("cond", TensorProto.BOOL, []),
+            ],
+            [helper.make_tensor_value_info("cond_out", TensorProto.BOOL, [])],
+        )
+        node = helper.make_node("Loop", ["trips", "keep"], [], body=body)
+        inputs = [
+            helper.make_tensor_value_info("trips", TensorProto.INT64, []),
+            helper.make_tensor_value_info("keep", TensorProto.BOOL, []),
+        ]
+    else:
+        node = helper.make_node("Evil", ["x"], ["out"], domain="com.example")
+        inputs = [helper.make_tensor_value_info("x", TensorProto.FLOAT, [1])]
+    model = helper.make_model(helper.make_graph([node], "g", inputs, [out]))
     model.metadata_props.add(key="navlearn_model_config", value="{}")
     onnx.save(model, str(path))
     return path
 
 
-@pytest.mark.parametrize("op", ["ConstantOfShape", "Loop"])
-def test_an_onnx_graph_with_operators_the_exports_never_use_is_refused(op: str, tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+@pytest.mark.parametrize(("op", "message"), [("Loop", "it loops or branches (Loop)"), ("Evil", "com.example.Evil")])
+def test_an_onnx_graph_that_loops_or_has_custom_operators_is_refused(op: str, message: str, tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
     pytest.importorskip("onnxruntime")
     model = str(_graph(tmp_path / "m.onnx", op))
     args = ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7", "--planner", "neural"]
     err = _one_line_exit_2([*args, "--model", model], capsys)
-    assert f"refused the graph: it uses operators navlearn's exported models do not ({op})" in err
+    assert "refused the graph: " in err and message in err
     err = _one_line_exit_2([*SIMULATE, "--controller", "learned", "--model", model], capsys)
-    assert f"({op})" in err
+    assert message in err
 
 
 def test_archives_that_unpack_past_their_bound_are_refused(tmp_path: Path, monkeypatch, capsys):  # type: ignore[no-untyped-def]
+    import hashlib
+
     from navlearn.planning.neural import dataset
     from navlearn.train import bc
 
     data = tmp_path / "data"
     dataset.generate_dataset(dataset.preset("tiny"), data, progress=False)
-    monkeypatch.setattr(dataset, "MAX_SHARD_BYTES", 1000)  # the tiny shards as stand-ins for a bomb's
-    with pytest.raises(Exception, match="its members unpack to over"):
+    monkeypatch.setattr(dataset, "MAX_SHARD_BYTES", 1000)  # the tiny shards, deflated as usual, still load
+    assert len(dataset.load_split(data, "train")) > 0
+    shard = data / "train_0000.npz"  # a bomb in its place, its checksum in meta.json as a forger would put it
+    np.savez_compressed(shard, family=np.zeros(5_000_000, np.int8))  # 5 MB of zeros in ~5 KB: ~1000x
+    meta = json.loads((data / "meta.json").read_text())
+    meta["shards"][shard.name] = hashlib.sha256(shard.read_bytes()).hexdigest()
+    (data / "meta.json").write_text(json.dumps(meta))
+    with pytest.raises(Exception, match=r"its members unpack to over .*x its size; regenerate it"):
         dataset.load_split(data, "train")
     folder = tmp_path / "bc"
     folder.mkdir()
-    rows = {"obs": np.zeros((4, 511), np.float32), "label": np.zeros(4, np.int64)}
+    rows = {"obs": np.zeros((5000, 511), np.float32), "label": np.zeros(5000, np.int64)}
     np.savez_compressed(folder / "data_val.npz", **rows, dwa_label=rows["label"], episode=rows["label"])
     monkeypatch.setattr(bc, "MAX_DATA_BYTES", 1000)
     err = _one_line_exit_2(["evaluate", "offline", "--data", str(folder)], capsys)

@@ -368,3 +368,65 @@ def test_returns_that_close_the_way_on_a_new_map_keep_the_goal(background: bool)
         step = nav.step(1.0 + 0.1 * i)
         assert step.goal is None or step.goal.status != "rejected"
     assert nav.goal is not None
+
+
+@pytest.mark.parametrize("background", [True, False])
+def test_a_robot_standing_by_a_wall_keeps_its_goal_when_the_same_map_comes_again(background: bool):
+    """The review's case: a Jackal 0.20 m from a wall's cells (its first re-plan after the map,
+    from there, answers START_OCCUPIED): the map joins start and goal, so the goal stays."""
+    from navlearn.control.kinematics import JACKAL
+
+    occupied = np.zeros((60, 100), bool)
+    occupied[10, :] = True
+    grid = GridMap.from_occupancy(occupied, 0.05)
+    nav = Navigator(AStarPlanner(), DWAPlanner(JACKAL), JACKAL, NavigatorConfig(), background)
+    nav.set_map(grid)
+    nav.update_odometry([1.0, 1.5, 0.0], [0.0, 0.0], 0.0)
+    nav.update_scan(NO_RETURNS, 0.0)
+    decision = nav.set_goal((4.0, 1.5), 0.0)
+    if background:
+        _wait_for_plan(nav)
+        decision = nav.step(0.0).goal
+    assert decision is not None and decision.status == "accepted"
+    nav.set_map(grid)
+    for i in range(30):
+        if nav._replan is not None:
+            nav._replan.answer.exception(WAIT)
+        nav.update_odometry([1.5, 0.725, 0.0], [0.0, 0.0], 1.0 + 0.1 * i)
+        nav.update_scan(NO_RETURNS, 1.0 + 0.1 * i)
+        step = nav.step(1.0 + 0.1 * i)
+        assert step.goal is None or step.goal.status != "rejected", step.goal
+    assert nav.goal is not None
+
+
+class OldCancellable(GatedPlanner):
+    """A planner written before `CancelToken`: `cancel()` and a `plan` without a token."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.cancels = 0
+
+    def cancel(self) -> None:
+        self.cancels += 1
+        self.go.set()
+
+
+def test_a_planner_without_tokens_still_plans_and_is_cancelled_by_its_cancel():
+    planner = OldCancellable()
+    nav, _ = _navigator(True, planner)  # its plans ran (a token would have been a TypeError)
+    _replan_running(nav, planner, 1.0)
+    planner.hold = False
+    assert nav.set_goal((3.0, 2.0), 1.05).status == "planning" and planner.cancels == 1
+    _wait_for_plan(nav)
+    assert _cycle(nav, 1.1, x=1.5).goal.status == "accepted"  # type: ignore[union-attr]
+
+
+def test_a_goal_sent_again_while_it_waits_for_the_map_is_unchanged_and_planned_once_it_comes():
+    nav = Navigator(AStarPlanner(), DWAPlanner(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER, NavigatorConfig(), False)
+    assert nav.set_goal((4.0, 1.5), 0.0).status == "waiting"
+    assert nav.set_goal((4.0, 1.5), 0.1).status == "unchanged"  # not "waits for the map" at 10 Hz
+    nav.set_map(OPEN)
+    nav.update_odometry([1.0, 1.5, 0.0], [0.0, 0.0], 0.2)
+    nav.update_scan(NO_RETURNS, 0.2)
+    step = nav.step(0.2)
+    assert step.goal is not None and step.goal.status == "accepted" and nav.goal is not None

@@ -105,8 +105,10 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
     skipped = {"beam_count": 0, "stamp_order": 0, "odom_order": 0}
     beams, limit = 0, max_map_cells()
     try:
-        raw = inputs.open_regular(path)
-        with io.TextIOWrapper(gzip.GzipFile(fileobj=raw) if gz else raw, encoding="utf-8") as fh, raw:
+        with (
+            inputs.open_regular(path) as raw,
+            io.TextIOWrapper(gzip.GzipFile(fileobj=raw) if gz else raw, "utf-8") as fh,
+        ):
             for n, line in enumerate(iter(partial(fh.readline, MAX_LINE_CHARS), ""), start=1):
                 if len(line) == MAX_LINE_CHARS and not line.endswith("\n"):
                     raise MapFormatError(f"{path}: line {n} is longer than {MAX_LINE_CHARS} characters")

@@ -63,7 +63,7 @@ from navlearn.maps import OCCUPIED, Costmap, CostmapConfig, GridMap
 from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION, GrowingCostmap
 from navlearn.navigation.tracking import LidarTracker, TrackerConfig, track_rows
 from navlearn.planning import GlobalPlanner, PlanResult
-from navlearn.planning.base import Cancellable, CancelToken
+from navlearn.planning.base import Cancellable, CancelToken, takes_token
 
 ON_NO_VALID = ("recover", "stop")
 MOVER_SOURCES = ("off", "lidar", "oracle")
@@ -131,8 +131,8 @@ class NavigatorConfig:
 
 
 SAME_GOAL_M = 0.01
-"""A goal within this of the one being driven to or planned, or of the one reached while the
-robot is still there, is that goal [m]: one sent
+"""A goal within this of the one being driven to, planned or waited for, or of the one reached
+while the robot is still there, is that goal [m]: one sent
 again and again (a follow-me or behaviour-tree node re-sending it at 10 Hz) keeps its path instead
 of stopping to plan anew each time."""
 
@@ -396,11 +396,13 @@ class Navigator:
     def set_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
         """A new goal (x [m], y [m]) in the map frame: plan to it (with `background_replans`, in
         the worker thread: "planning"), or say why not. The previous goal is dropped either way,
-        unless this is the same goal (within SAME_GOAL_M): then nothing changes ("unchanged")."""
+        unless this is the same goal (within SAME_GOAL_M of the goal driven to, planned, waited
+        for, or reached with the robot still there): then nothing changes ("unchanged")."""
         goal = _numbers(goal_xy)
         current = self._replan.goal if self._replan is not None and self._replan.first else self.goal
         if current is None and self._reached is not None and self._odom is not None:  # and the robot still there
             current = self._reached if self.local.goal_reached(RobotState(*self._odom[:2])) else None
+        current = self._pending if current is None else current
         if (
             goal is not None
             and goal.shape == (2,)
@@ -408,7 +410,13 @@ class Navigator:
             and np.hypot(*(goal - current)) <= SAME_GOAL_M
         ):
             return GoalDecision("unchanged", f"goal ({goal[0]:.2f}, {goal[1]:.2f}) unchanged")
+        return self._new_goal(goal_xy, now)
+
+    def _new_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
+        """`set_goal` of a goal that is not the current one (also a goal that waited, once the
+        map and the odometry are there)."""
         self.drop_goal()
+        goal = _numbers(goal_xy)
         if goal is None or goal.shape != (2,):
             return GoalDecision("rejected", f"goal must be two finite numbers, got {goal_xy!r:.60}")
         if self.costmap is None or self._odom is None:
@@ -631,8 +639,8 @@ class Navigator:
         with self._planner_lock:
             t0 = time.perf_counter()
             planner = self.global_planner
-            if token is not None and isinstance(planner, Cancellable):
-                result = planner.plan(costmap, start, goal, token)
+            if token is not None and takes_token(planner):
+                result = planner.plan(costmap, start, goal, token)  # type: ignore[call-arg]
             else:
                 result = planner.plan(costmap, start, goal)
             return result, time.perf_counter() - t0
@@ -684,6 +692,9 @@ class Navigator:
         if self._replan is not None:
             if not self._replan.answer.cancel():
                 self._replan.token.cancel()  # its query only, even one the worker took but has not begun
+                planner = self.global_planner
+                if isinstance(planner, Cancellable) and not takes_token(planner):
+                    planner.cancel()  # a planner without tokens: its running query, if any
             self._replan = None
 
     def _finished_plan(self, now: float) -> NDArray[np.float64] | str | None:
@@ -718,7 +729,9 @@ class Navigator:
             return
         free = self.costmap.data < INSCRIBED
         (r0, c0), (r1, c1) = cells.tolist()
-        free[r0, c0] = free[r1, c1] = True
+        n = int(np.ceil(self.profile.radius / self.costmap.resolution)) + 1  # the robot's own cells and
+        free[max(r0 - n, 0) : r0 + n + 1, max(c0 - n, 0) : c0 + n + 1] = True  # a ring: it may stand by a wall
+        free[r1, c1] = True
         labels, _ = ndimage.label(free, np.ones((3, 3), bool))  # A*'s 8 moves
         if labels[r0, c0] != labels[r1, c1]:
             self.drop_goal()
@@ -731,7 +744,7 @@ class Navigator:
             raise InputError(f"a cycle's time must be a finite number [s], got {now!r:.30}")
         decision, self._news = self._news, None
         if self._pending is not None and self.costmap is not None and self._odom is not None:
-            decision = self.set_goal(self._pending, now)
+            decision = self._new_goal(self._pending, now)
         if (job := self._replan) is not None and job.first:
             try:
                 path = self._finished_plan(now)

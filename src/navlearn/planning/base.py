@@ -7,6 +7,7 @@ Directions are indexed as in the paper: 0 N (+y, +row), 1 NE, 2 E (+x, +col), 3 
 from __future__ import annotations
 
 import enum
+import inspect
 import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -129,15 +130,19 @@ class CancelToken:
 @runtime_checkable
 class Cancellable(Protocol):
     """A global planner whose query another thread can stop: `cancel` stops the running query
-    (one that starts after it returned runs as usual); a query given a `token` stops when the
-    token is cancelled, also when that came before the query began. A stopped query answers
-    CANCELED soon."""
+    (one that starts after it returned runs as usual). Where its `plan` also takes `token` (a
+    `CancelToken`; A* and the neural planner), a query stops when its token is cancelled, also
+    when that came before the query began (`takes_token`). A stopped query answers CANCELED soon."""
 
     def cancel(self) -> None: ...
 
-    def plan(
-        self, costmap: Costmap, start_xy: ArrayLike, goal_xy: ArrayLike, token: CancelToken | None = None
-    ) -> PlanResult: ...
+
+def takes_token(planner: object) -> bool:
+    """Whether `planner.plan` takes a `token` (planners written before `CancelToken` do not)."""
+    try:
+        return "token" in inspect.signature(planner.plan).parameters  # type: ignore[attr-defined]
+    except (AttributeError, TypeError, ValueError):
+        return False
 
 
 def warm_up(planner: GlobalPlanner) -> None:

@@ -61,7 +61,8 @@ from navlearn.train.common import keep_rows, load_checkpoint, on_one_torch_threa
 
 SPLITS = ("train", "val", "meta")
 MAX_DATA_BYTES = 1 << 30
-"""Most bytes a split's .npz may unpack to [bytes] (the `fast` preset's train split: ~130 MB)."""
+"""Bytes a split's .npz may unpack to at any compression [bytes] (the `fast` preset's train
+split: ~130 MB); more only at an ordinary ratio (`inputs.check_zip_members`)."""
 CHECKPOINT_FORMAT = "navlearn-bc-checkpoint-v1"
 """A BC run's last.pt: state dicts, counters, the config and the RNG state (plain data only)."""
 SPLIT_SEED_BASE = {"train": 1_000_000, "val": 2_000_000, "meta": 3_000_000}

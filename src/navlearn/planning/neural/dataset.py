@@ -54,9 +54,10 @@ SPLITS = ("train", "val", "test")
 SPLIT_MAP_SEED_BASE = {"train": 0, "val": 10_000_000, "test": 20_000_000}
 """Map seeds of a split start here: the ranges never overlap."""
 MAX_EPISODES = 1_000_000
-MAX_SHARD_BYTES = 1 << 30
-"""Most bytes a shard may unpack to [bytes] (a `paper` shard of 64 episodes at S = 192: ~5 MB)."""
 """Most episodes per split (the splits' map seeds lie 10^7 apart)."""
+MAX_SHARD_BYTES = 1 << 30
+"""Bytes a shard may unpack to at any compression [bytes] (a `paper` shard of 64 episodes at
+S = 192: ~5 MB); more only at an ordinary ratio (`inputs.check_zip_members`)."""
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ torch's (torch.export-based, needs onnxscript).
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Callable
 from dataclasses import asdict
@@ -117,9 +118,11 @@ class OnnxFastNet:
         """Pickled as its file: another process (a worker) loads the model from the same path."""
         return OnnxFastNet, (str(self.path), self.threads)
 
-    def arm(self) -> None:
-        """Let the passes that follow run (after a `terminate`)."""
-        self._run = run_options()
+    def arm(self) -> Callable[[], None]:
+        """Let the passes that follow run (after a `terminate`); returns what stops them, and
+        only them (a later `arm`'s passes run on)."""
+        run = self._run = run_options()
+        return functools.partial(setattr, run, "terminate", True)
 
     def terminate(self) -> None:
         """Stop the pass running in another thread, and any until `arm`: they raise QueryCancelled."""

@@ -564,8 +564,7 @@ class NeuralPlanner:
         self._token = token = token or CancelToken()
         passes: contextlib.AbstractContextManager[None] = contextlib.nullcontext()  # a torch pass runs to its end
         if isinstance(self.model, OnnxFastNet):
-            self.model.arm()
-            passes = token.while_running(self.model.terminate)
+            passes = token.while_running(self.model.arm())  # this query's passes, not a later one's
         try:
             with passes:
                 return self._plan_cells(costmap, start, goal, t0)
