@@ -58,6 +58,7 @@ def cpu_session(path: Path, threads: int = 1) -> Any:
     options = ort.SessionOptions()
     options.intra_op_num_threads = threads
     options.inter_op_num_threads = 1
+    options.log_severity_level = 4  # fatal only: a failing run is one line of navlearn's, not ORT's coloured log
     return ort.InferenceSession(data, options, providers=["CPUExecutionProvider"])
 
 
@@ -66,7 +67,9 @@ def run_options() -> Any:
     `run` given them between two operators (it raises onnxruntime's Fail)."""
     import onnxruntime as ort
 
-    return ort.RunOptions()
+    run = ort.RunOptions()
+    run.log_severity_level = 4  # as the session's
+    return run
 
 
 @contextmanager
