@@ -25,25 +25,30 @@ STANDARD_DOMAINS = ("", "ai.onnx")
 
 def graph_problem(graph: Any, functions: Any) -> str:
     """Why navlearn will not run an ONNX graph ("" if it will): a loop or branch (a node with a
-    subgraph: a crafted Loop ran for ever), a custom operator, or model-local functions, which
-    could hide either. Operators that size a tensor from the graph's data (ConstantOfShape,
-    Expand, Range, Tile) stay allowed: the exports of torch's exporters use them, and a crafted
-    one can still claim gigabytes."""
-    from onnx import AttributeProto
+    subgraph: a crafted Loop ran for ever), a custom operator, model-local functions, which could
+    hide either, or weights in external files (navlearn's exports hold theirs; a graph read from
+    bytes would find them from the working directory). Operators that size a tensor from the
+    graph's data (ConstantOfShape, Expand, Range, Tile) stay allowed: the exports of torch's
+    exporters use them, and a crafted one can still claim gigabytes."""
+    from onnx import AttributeProto, TensorProto
 
     if len(functions):
         return "it defines its own functions"
+    tensors = list(graph.initializer)
     for node in graph.node:
         if node.domain not in STANDARD_DOMAINS:
             return f"it uses the custom operator {node.domain}.{node.op_type}"
         if any(a.type in (AttributeProto.GRAPH, AttributeProto.GRAPHS) for a in node.attribute):
             return f"it loops or branches ({node.op_type})"
+        tensors += [a.t for a in node.attribute if a.type == AttributeProto.TENSOR]
+    if any(t.data_location == TensorProto.EXTERNAL for t in tensors):  # a file beside it, or anywhere
+        return "its weights lie in external files"
     return ""
 
 
 def cpu_session(path: Path, threads: int = 1) -> Any:
     """An onnxruntime InferenceSession of `path` (a regular file of at most MAX_MODEL_BYTES, with
-    no `graph_problem`, read once: external data is never read) on the CPU. NavlearnError when onnx
+    no `graph_problem`, read once) on the CPU. NavlearnError when onnx
     or onnxruntime is not installed or the graph is refused; onnx's or onnxruntime's own error when
     the file is not an ONNX model (callers name the kind of file they expected)."""
     try:

@@ -213,3 +213,28 @@ def test_a_fifo_given_as_a_model_is_named_as_no_regular_file(tmp_path: Path, cap
     model = _fifo(tmp_path / "m.onnx")
     args = ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7", "--planner", "neural"]
     assert "is not a regular file" in _one_line_exit_2([*args, "--model", str(model)], capsys)
+
+
+def test_an_onnx_graph_with_external_weights_is_refused_before_any_is_read(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    """Read from bytes, onnxruntime would look for them from the working directory."""
+    pytest.importorskip("onnxruntime")
+    import onnx
+    from onnx import TensorProto, helper, numpy_helper
+
+    weights = numpy_helper.from_array(np.ones(1024, np.float32), "w")
+    graph = helper.make_graph(
+        [helper.make_node("Add", ["x", "w"], ["out"])],
+        "g",
+        [helper.make_tensor_value_info("x", TensorProto.FLOAT, [1024])],
+        [helper.make_tensor_value_info("out", TensorProto.FLOAT, [1024])],
+        [weights],
+    )
+    model = helper.make_model(graph)
+    model.metadata_props.add(key="navlearn_model_config", value="{}")
+    path = tmp_path / "m.onnx"
+    onnx.save(model, str(path), save_as_external_data=True, location="w.bin", size_threshold=0)
+    assert (tmp_path / "w.bin").is_file()
+    args = ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7", "--planner", "neural"]
+    assert "refused the graph: its weights lie in external files" in _one_line_exit_2(
+        [*args, "--model", str(path)], capsys
+    )
