@@ -213,3 +213,36 @@ def test_cli_evaluate_writes_a_bag_per_run(tmp_path, capsys):
         episode = read_episode_bag(run["bag"])
         assert episode.meta["seed"] == run["seed"] and episode.meta["outcome"] == run["outcome"]
         assert np.allclose(episode.poses, run["trajectory"]["poses"], atol=1e-5)
+
+
+def test_a_bag_whose_chunks_unpack_past_the_bound_is_refused_before_the_reader_unpacks_them(tmp_path, capsys):
+    """rosbags unpacks a chunk whole whatever it declares (a crafted 66 KB bag took 4.4 GB):
+    `navlearn.ros.mcap_bounds` unpacks each first, with a cap, and reads the declared size too."""
+    require("rosbags")
+    from navlearn.ros import mcap_bounds
+
+    out = tmp_path / "ep"
+    assert main(["simulate", "--scenario", "static", "--bag", str(out), "--json"]) == 0
+    capsys.readouterr()
+    (mcap,) = out.glob("*.mcap")
+    mcap_bounds.check_chunks(mcap)  # navlearn's own bag passes
+    with pytest.raises(InputError, match="a chunk unpacks to over"):
+        mcap_bounds.check_chunks(mcap, limit=1000)  # its chunks declare more: refused by the declaration
+    data = bytearray(mcap.read_bytes())
+    at = len(mcap_bounds.MAGIC)
+    while data[at] != mcap_bounds.CHUNK:  # to the first chunk record: opcode, length, content
+        at += 9 + int.from_bytes(data[at + 1 : at + 9], "little")
+    data[at + 9 + 16 : at + 9 + 24] = (10).to_bytes(8, "little")  # it now claims 10 bytes unpacked
+    mcap.write_bytes(bytes(data))
+    with pytest.raises(InputError, match="a chunk unpacks to over"):
+        mcap_bounds.check_chunks(mcap, limit=1000)  # refused by what it unpacks to
+    from backports import zstd  # rosbags' own zstd (compression.zstd from Python 3.14)
+
+    packed = zstd.compress(bytes(100_000))  # as a crafted bag's chunk: 100 kB of zeros in a few bytes
+    u64 = lambda n: n.to_bytes(8, "little")  # noqa: E731
+    chunk = u64(0) + u64(1) + u64(10) + bytes(4) + (4).to_bytes(4, "little") + b"zstd" + u64(len(packed)) + packed
+    crafted = tmp_path / "crafted.mcap"
+    crafted.write_bytes(mcap_bounds.MAGIC + bytes([mcap_bounds.CHUNK]) + u64(len(chunk)) + chunk)
+    mcap_bounds.check_chunks(crafted, limit=200_000)
+    with pytest.raises(InputError, match="a chunk unpacks to over"):
+        mcap_bounds.check_chunks(crafted, limit=50_000)  # it claims 10 bytes, it unpacks to 100 kB

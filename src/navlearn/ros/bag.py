@@ -33,6 +33,7 @@ from navlearn.control.base import Scan
 from navlearn.errors import InputError, NavlearnError
 from navlearn.maps import GridMap
 from navlearn.ros import convert
+from navlearn.ros.mcap_bounds import check_chunks
 from navlearn.ros.ros2 import CMD_VEL, EPISODE, GOAL, MAP, MSGTYPES, ODOM, PLAN, SCAN, TF, Messages, ns_of
 from navlearn.ros.ros2 import typestore as ros2_typestore
 from navlearn.sim.episode import EpisodeRecord
@@ -134,6 +135,8 @@ def read_episode_bag(path: str | Path) -> BagEpisode:
         raise InputError(f"{path}: not a ROS 2 bag folder")
     if not (Path(path) / "metadata.yaml").is_file():
         raise InputError(f"{path}: not a ROS 2 bag folder (no metadata.yaml)")
+    for mcap in sorted(Path(path).glob("*.mcap")):  # before the reader unpacks any chunk whole
+        check_chunks(mcap)
     out = BagEpisode()
     odom_t, poses, vels, scan_t, cmd_t, cmds = [], [], [], [], [], []
     try:
