@@ -238,3 +238,23 @@ def test_an_onnx_graph_with_external_weights_is_refused_before_any_is_read(tmp_p
     assert "refused the graph: its weights lie in external files" in _one_line_exit_2(
         [*args, "--model", str(path)], capsys
     )
+
+
+def test_header_values_and_model_configs_are_named_with_their_file(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    pytest.importorskip("onnxruntime")
+    import onnx
+
+    from navlearn.planning.neural.planner import shipped_model_path
+
+    movingai = tmp_path / "m.map"
+    movingai.write_text("type octile\nheight " + "9" * 5000 + "\nwidth 4\nmap\n....\n")  # past int()'s 4300 digits
+    err = _one_line_exit_2(["plan", "--map", str(movingai), "--start", "0,0", "--goal", "1,1", "--cells"], capsys)
+    assert "header needs integer 'height' and 'width'" in err and len(err) < 400  # not 5000 digits echoed
+    model = onnx.load(str(shipped_model_path().with_suffix(".onnx")))
+    config = next(p for p in model.metadata_props if p.key == "navlearn_model_config")
+    config.value = json.dumps({**json.loads(config.value), "size": 10**6})
+    crafted = tmp_path / "big.onnx"
+    onnx.save(model, str(crafted))
+    args = ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7", "--planner", "neural"]
+    err = _one_line_exit_2([*args, "--model", str(crafted)], capsys)
+    assert f"{crafted}: ModelConfig.size must be <= 1024" in err

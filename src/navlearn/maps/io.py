@@ -305,7 +305,8 @@ def read_movingai_map(path: str | os.PathLike[str], resolution: float = 1.0) -> 
     try:
         height, width = int(header["height"]), int(header["width"])
     except (KeyError, ValueError):
-        raise MapFormatError(f"{path}: header needs integer 'height' and 'width', got {header}") from None
+        got = {k: header.get(k, "missing")[:20] for k in ("height", "width")}  # a 5000-digit value is not echoed whole
+        raise MapFormatError(f"{path}: header needs integer 'height' and 'width', got {got}") from None
     if height < 1 or width < 1:
         raise MapFormatError(f"{path}: header 'height' and 'width' must be >= 1, got {height} and {width}")
     check_map_size(height, width, path)

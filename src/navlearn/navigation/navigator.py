@@ -720,14 +720,15 @@ class Navigator:
     def _ruled_out(self, why: str, start: NDArray[np.float64], goal: NDArray[np.float64]) -> None:
         """After the first re-plan on a new map found no path (`why`): the goal is dropped and
         rejected (in the next cycle's decision) if the map itself, without the returns seen,
-        joins `start` and `goal` [m] through no cells the robot fits in (a wall or keep-out zone
-        drawn across the way: the old path would lead through it); kept if only the returns seen
-        close the way (a person in a door)."""
+        joins `start` and `goal` [m] through no cells the robot fits in, nor unknown ones (a wall or
+        keep-out zone drawn across the way: the old path would lead through it); kept if only the
+        returns seen close the way (a person in a door)."""
         assert self.costmap is not None
         cells, inside = self.costmap.world_to_cell(np.vstack([start, goal]))
         if not inside.all():
             return
-        free = self.costmap.data < INSCRIBED
+        data = self.costmap.data  # unknown cells count as open: a planner may be let through them
+        free = (data < INSCRIBED) | (data == NO_INFORMATION)
         (r0, c0), (r1, c1) = cells.tolist()
         n = int(np.ceil(self.profile.radius / self.costmap.resolution)) + 1  # the robot's own cells and
         free[max(r0 - n, 0) : r0 + n + 1, max(c0 - n, 0) : c0 + n + 1] = True  # a ring: it may stand by a wall

@@ -103,7 +103,10 @@ class OnnxFastNet:
             meta = self.session.get_modelmeta().custom_metadata_map
             if "navlearn_selector_config" in meta:
                 raise NavlearnError(f"{path} is a learned-DWA (local planner) model, not a neural global planner's")
-            self.config = ModelConfig(**json.loads(meta["navlearn_model_config"]))
+            try:
+                self.config = ModelConfig(**json.loads(meta["navlearn_model_config"]))
+            except ConfigError as exc:  # its config's own words, with the file's name
+                raise NavlearnError(f"{path}: {exc}") from None
             names = {o.name for o in self.session.get_outputs()}
             if not set(OUTPUTS[:-1]) <= names:
                 raise NavlearnError(f"{path}: not a navlearn ONNX model (its outputs are {sorted(names)})")
