@@ -12,6 +12,7 @@ import pytest
 from navlearn.control.base import Scan
 from navlearn.control.dwa import DWAPlanner
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
+from navlearn.errors import InputError
 from navlearn.maps import GridMap
 from navlearn.navigation import Navigator, NavigatorConfig
 from navlearn.navigation.navigator import rejoined
@@ -430,3 +431,22 @@ def test_a_goal_sent_again_while_it_waits_for_the_map_is_unchanged_and_planned_o
     nav.update_scan(NO_RETURNS, 0.2)
     step = nav.step(0.2)
     assert step.goal is not None and step.goal.status == "accepted" and nav.goal is not None
+
+
+def test_a_prepared_map_may_be_set_again_but_only_where_it_was_prepared():
+    from navlearn.control.kinematics import JACKAL
+
+    nav, _ = _navigator(False)
+    prepared = nav.prepare_map(OPEN)
+    nav.set_map(prepared)
+    angles = np.linspace(-np.pi, np.pi, 8, endpoint=False)
+    nav.update_scan(Scan(np.full(8, 0.5), angles), 0.0)  # returns marked in the re-planner's costmap
+    nav.update_odometry([1.0, 1.5, 0.0], [0.0, 0.0], 0.0)
+    nav.set_goal((4.0, 1.5), 0.0)
+    nav.step(0.0)
+    assert not np.array_equal(nav.seen_costmap().data, prepared.costmap.data)
+    nav.set_map(prepared)  # again: its re-planner's costmap is as prepared, without those marks
+    assert np.array_equal(nav.seen_costmap().data, prepared.costmap.data)
+    jackal = Navigator(AStarPlanner(), DWAPlanner(JACKAL), JACKAL, NavigatorConfig(), False)
+    with pytest.raises(InputError, match="the map was prepared for"):
+        jackal.set_map(prepared)  # another radius: other costmaps

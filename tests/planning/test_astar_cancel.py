@@ -56,3 +56,20 @@ def test_a_query_whose_token_was_cancelled_before_it_began_stops_at_its_first_ch
     assert result.status is PlanStatus.CANCELED and result.expansions == 0  # the first check is before any
     planner.cancel()  # reaches the last query's token only
     assert planner.plan_cells(grid, (100, 0), (100, 199)).status is PlanStatus.OK
+
+
+def test_a_token_calls_every_callback_though_one_raises() -> None:
+    from navlearn.planning.base import CancelToken
+
+    token, called = CancelToken(), []
+
+    def broken() -> None:
+        raise RuntimeError("broken callback")
+
+    with (
+        token.while_running(broken),
+        token.while_running(lambda: called.append(1)),
+        pytest.raises(RuntimeError, match="broken callback"),
+    ):
+        token.cancel()
+    assert called == [1] and token.cancelled

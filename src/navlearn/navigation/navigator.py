@@ -191,12 +191,14 @@ class _Replan:
 @dataclass(frozen=True)
 class PreparedMap:
     """A map and its costmaps (`Navigator.prepare_map`): the plain one for goal checks, and the
-    re-planner's, which grows as returns are marked (None with `clear_scans`). Give each to
-    `set_map` of the navigator that made it, once: the growing costmap is that navigator's then."""
+    re-planner's start, which grows as returns are marked (a copy of it: the same one may be set
+    again; None with `clear_scans`), with the settings they were built for."""
 
     grid: GridMap
     costmap: Costmap
     growing: GrowingCostmap | None
+    made_for: tuple[float, float, float, bool]
+    """Robot radius [m], inflation radius [m], cost scaling and clear_scans."""
 
 
 def rejoined(path: NDArray[np.float64], position: NDArray[np.float64], reach: float) -> NDArray[np.float64]:
@@ -305,11 +307,16 @@ class Navigator:
         node builds them outside its lock: on a 1600 x 1200 map ~0.2 s its tick would wait)."""
         if not isinstance(grid, GridMap):
             raise InputError(f"set_map needs a GridMap, got {type(grid).__name__}")
+        made_for = self._made_for()
         if self.config.clear_scans:  # cells may be unmarked: the re-planner's costmap is built anew each time
-            return PreparedMap(grid, self._costmap(grid), None)
+            return PreparedMap(grid, self._costmap(grid), None, made_for)
+        growing = GrowingCostmap(grid, *made_for[:3])
+        return PreparedMap(grid, growing.costmap(grid.name), growing, made_for)  # exactly `_costmap(grid)`
+
+    def _made_for(self) -> tuple[float, float, float, bool]:
+        """`PreparedMap.made_for` of this navigator's maps."""
         cfg = self.config.costmap
-        growing = GrowingCostmap(grid, self.profile.radius, cfg.inflation_radius, cfg.cost_scaling)
-        return PreparedMap(grid, growing.costmap(grid.name), growing)  # exactly `_costmap(grid)`
+        return (self.profile.radius, cfg.inflation_radius, cfg.cost_scaling, self.config.clear_scans)
 
     def set_map(self, grid: GridMap | PreparedMap) -> None:
         """A new map (or one `prepare_map` made ready): its costmap for goal checks and planning;
@@ -317,6 +324,8 @@ class Navigator:
         cycle, or rejected then). The re-planner's costmap grows from it as returns are marked,
         so no re-plan builds it whole in the cycle."""
         prepared = grid if isinstance(grid, PreparedMap) else self.prepare_map(grid)
+        if (made_for := self._made_for()) != prepared.made_for:  # another navigator's: other costmaps
+            raise InputError(f"set_map: the map was prepared for {prepared.made_for}, this navigator has {made_for}")
         grid = prepared.grid
         self.grid = grid
         if self._replan is not None and self._replan.first:  # checked and planned again on the new map
@@ -325,7 +334,7 @@ class Navigator:
         self._seen = grid.occupied.copy()
         self._keepout = np.zeros_like(self._seen)
         self.costmap = self._seen_costmap = prepared.costmap
-        self._growing = prepared.growing
+        self._growing = None if prepared.growing is None else prepared.growing.copy()
         self._planned_at = -np.inf
         if self.config.movers == "lidar":
             self._tracker = LidarTracker(grid, self.config.tracker)

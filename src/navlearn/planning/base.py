@@ -102,12 +102,19 @@ class CancelToken:
         return bool(self.flag[0])
 
     def cancel(self) -> None:
-        """Cancel the query (each registered callback is called once, in this thread)."""
+        """Cancel the query (each registered callback is called once, in this thread; one that
+        raises does not keep the others from being called, and its error is raised after them)."""
         with self._lock:
             self.flag[0] = 1
             callbacks, self._callbacks = self._callbacks, []
+        errors = []
         for callback in callbacks:
-            callback()
+            try:
+                callback()
+            except Exception as exc:  # each callback must run
+                errors.append(exc)
+        if errors:
+            raise errors[0]
 
     @contextmanager
     def while_running(self, callback: Callable[[], None]) -> Iterator[None]:
