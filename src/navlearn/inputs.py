@@ -56,6 +56,14 @@ def read_text(path: str | os.PathLike[str], limit: int = MAX_TEXT_BYTES) -> str:
     return read_bytes(path, limit).decode("utf-8")
 
 
+def record_lines(path: str | os.PathLike[str]) -> list[str]:
+    """The lines of a record file navlearn appends to (runs.jsonl, pairs.jsonl), a regular file
+    read whole; bytes that are not UTF-8 are replaced, so such a line fails its reader's parse and
+    is dropped, not the whole file."""
+    with open_regular(path) as fh:
+        return fh.read().decode("utf-8", "replace").splitlines()
+
+
 MAX_ZIP_RATIO = 50
 """Most a zip archive may unpack to per byte of its own, beyond `check_zip_members`' limit (real
 data deflates 2-20x; a few MB of deflated zeros declare gigabytes, ~1000x)."""

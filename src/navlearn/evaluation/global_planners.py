@@ -138,9 +138,7 @@ def _cached_maps(path: Path, keys: Sequence[str]) -> dict[int, list[PairRecord]]
     """The records of the maps (by index) whose key has a readable line in `path`."""
     rows: dict[str, list[Any]] = {}
     if path.is_file():
-        with inputs.open_regular(path) as fh:
-            lines = fh.read().decode("utf-8", "replace").splitlines()
-        for line in lines:
+        for line in inputs.record_lines(path):
             try:
                 row = json.loads(line)
                 rows[str(row["key"])] = row["records"]

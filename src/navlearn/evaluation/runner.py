@@ -291,9 +291,7 @@ def load_results(path: Path) -> dict[str, RunResult]:
     version, is dropped and re-run)."""
     done: dict[str, RunResult] = {}
     if path.is_file():
-        with inputs.open_regular(path) as fh:
-            lines = fh.read().decode("utf-8", "replace").splitlines()  # a damaged line is dropped below
-        for line in lines:
+        for line in inputs.record_lines(path):
             try:
                 result = RunResult.from_dict(json.loads(line))
             except (json.JSONDecodeError, InputError, AttributeError, RecursionError):
