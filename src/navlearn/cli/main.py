@@ -68,10 +68,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:  # what was written so far stays (atomic files, resumable runs)
-        return _interrupted(" ".join(filter(None, [args.command, getattr(args, f"{args.command}_command", "")])))
+        return _interrupted(args)
     except SystemError as exc:  # Ctrl-C inside a numba kernel surfaces as a SystemError around it
         if isinstance(exc.__context__, KeyboardInterrupt):
-            return _interrupted(" ".join(filter(None, [args.command, getattr(args, f"{args.command}_command", "")])))
+            return _interrupted(args)
         raise
 
 
@@ -79,8 +79,10 @@ EXIT_BROKEN_PIPE = 141
 """Exit status when stdout's reader left (128 + SIGPIPE, as a shell reports a tool killed by it)."""
 
 
-def _interrupted(command: str) -> int:
+def _interrupted(args: argparse.Namespace) -> int:
+    """Exit status 130, after one line naming the command and its action (`evaluate local`)."""
     _close_progress_bars()
+    command = " ".join(filter(None, [args.command, getattr(args, f"{args.command}_command", "")]))
     print(f"navlearn: interrupted ({command})", file=sys.stderr)
     return EXIT_INTERRUPTED
 
