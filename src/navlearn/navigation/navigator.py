@@ -747,6 +747,11 @@ class Navigator:
             self.drop_goal()
             self._news = GoalDecision("rejected", f"on the new map, {why}")
 
+    def _ruled_out_step(self) -> Step:
+        """The cycle's Step once `_ruled_out` dropped the goal: idle, with its rejection."""
+        decision, self._news = self._news, None
+        return Step(np.zeros(2), "idle", goal=decision)
+
     def begin(self, now: float) -> Situation | Step:
         """Steps 1-4 of a cycle at `now` [s]: a `Step` when the cycle ends early, else the
         `Situation` to choose a command in."""
@@ -783,9 +788,8 @@ class Navigator:
         if not stalled and isinstance(fresh := self._finished_plan(now), np.ndarray):  # else none, or none found
             self.path = new_plan = fresh
             self.replans += 1
-        if self.goal is None:  # the new map ruled it out (`_ruled_out`)
-            decision, self._news = self._news, None
-            return Step(np.zeros(2), "idle", goal=decision)
+        if self.goal is None:
+            return self._ruled_out_step()
         since = now - self._planned_at  # < 0: time went back
         due = cfg.replan_period > 0 and not 0 <= since < cfg.replan_period - TIME_EPS
         if due or stalled or self._planned_at == -np.inf:
@@ -804,8 +808,7 @@ class Navigator:
                 elif after_map:
                     self._ruled_out(path, state.pose[:2], self.goal)
                     if self.goal is None:
-                        decision, self._news = self._news, None
-                        return Step(np.zeros(2), "idle", goal=decision)
+                        return self._ruled_out_step()
             speed = self._backup_speed() if stalled else 0.0
             if speed > 0 and self._clear_behind(state.pose):
                 self._backup = (state.pose[:2].copy(), now + 2 * cfg.backup_distance / speed)
