@@ -43,8 +43,13 @@ def test_yaw_rotates_about_the_origin_corner():
 def test_bad_input_is_named():
     with pytest.raises(InputError, match="resolution"):
         GridSpec(3, 3, 0.0)
-    with pytest.raises(InputError, match=r"grid resolution must be a number >= 0.0001 \[m\], got 1e-300"):
+    with pytest.raises(InputError, match=r"grid resolution must be a number in \[0.0001, 100.0\] \[m\], got 1e-300"):
         GridSpec(3, 3, 1e-300)  # a window's cell count overflowed
+    with pytest.raises(InputError, match=r"grid resolution must be a number in \[0.0001, 100.0\] \[m\], got 1e\+300"):
+        GridSpec(3, 3, 1e300)  # planned, and printed a 300-digit length
+    with pytest.raises(InputError, match=r"grid origin's x and y must be within \+-1e\+08 m"):
+        GridSpec(3, 3, 0.05, (0.0, -3e8, 0.0))
+    GridSpec(3, 3, 0.05, (5e5, 9.9e6, 0.0))  # UTM coordinates
     with pytest.raises(InputError, match="shape"):
         GridMap(np.zeros(5, np.int8), 0.05)
     with pytest.raises(InputError, match="point"):

@@ -125,7 +125,9 @@ def test_movingai_round_trip(tmp_path: Path):
     [
         ("image: m.pgm\nresolution: 0.05\n", "origin"),
         ("image: m.pgm\nresolution: abc\norigin: [0, 0, 0]\n", "resolution"),
-        ("image: m.pgm\nresolution: 1.0e-300\norigin: [0, 0, 0]\n", "'resolution' must be >= 0.0001"),
+        ("image: m.pgm\nresolution: 1.0e-300\norigin: [0, 0, 0]\n", r"'resolution' must be in \[0.0001, 100.0\]"),
+        ("image: m.pgm\nresolution: 1.0e300\norigin: [0, 0, 0]\n", r"'resolution' must be in \[0.0001, 100.0\]"),
+        ("image: m.pgm\nresolution: 0.05\norigin: [1.0e200, 0, 0]\n", r"'origin' must have \|x\|, \|y\| <= 1e\+08"),
         ("image: m.pgm\nresolution: 0.05\norigin: [0, 0]\n", "origin"),
         ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\n", "mode"),
         ("image: missing.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n", "image file not found"),

@@ -54,6 +54,14 @@ MIN_RESOLUTION = 1e-4
 """Finest cell side a grid may have [m] (0.1 mm; robot maps use 0.01-0.1 m): below it a metre
 spans more cells than any window or kernel can count (1e-300 overflowed)."""
 
+MAX_RESOLUTION = 100.0
+"""Coarsest cell side a grid may have [m]: above it a cell is no map of a robot's world (a
+resolution of 1e300 planned and printed a 300-digit length)."""
+
+MAX_ORIGIN_M = 1e8
+"""Largest |x| or |y| of a grid's origin [m]: UTM coordinates (northings up to 1e7 m) fit, with
+float64 still resolving 1e-8 m there."""
+
 
 @dataclass(frozen=True)
 class GridSpec:
@@ -67,10 +75,14 @@ class GridSpec:
     def __post_init__(self) -> None:
         if self.rows <= 0 or self.cols <= 0:
             raise InputError(f"grid shape must be positive, got ({self.rows}, {self.cols})")
-        if not (np.isfinite(self.resolution) and self.resolution >= MIN_RESOLUTION):
-            raise InputError(f"grid resolution must be a number >= {MIN_RESOLUTION} [m], got {self.resolution}")
+        if not (np.isfinite(self.resolution) and MIN_RESOLUTION <= self.resolution <= MAX_RESOLUTION):
+            raise InputError(
+                f"grid resolution must be a number in [{MIN_RESOLUTION}, {MAX_RESOLUTION}] [m], got {self.resolution}"
+            )
         if len(self.origin) != 3 or not all(np.isfinite(self.origin)):
             raise InputError(f"grid origin must be three finite numbers (x, y, yaw), got {self.origin}")
+        if max(abs(self.origin[0]), abs(self.origin[1])) > MAX_ORIGIN_M:
+            raise InputError(f"grid origin's x and y must be within +-{MAX_ORIGIN_M:g} m, got {self.origin}")
         object.__setattr__(self, "origin", tuple(float(v) for v in self.origin))
 
     @classmethod

@@ -28,7 +28,7 @@ from navlearn import inputs
 from navlearn.atomic import atomic_path
 from navlearn.config import read_yaml
 from navlearn.errors import MapFormatError, require_file
-from navlearn.maps.grid import FREE, MIN_RESOLUTION, OCCUPIED, UNKNOWN, GridMap
+from navlearn.maps.grid import FREE, MAX_ORIGIN_M, MAX_RESOLUTION, MIN_RESOLUTION, OCCUPIED, UNKNOWN, GridMap
 from navlearn.paths import check_output
 
 MAP_SERVER_MODES = ("trinary", "scale", "raw")
@@ -125,12 +125,16 @@ def read_map_server(path: str | os.PathLike[str]) -> GridMap:
     if not image.is_absolute():
         image = path.parent / image
     resolution = _number(_field(meta, "resolution", path), "resolution", path)
-    if resolution < MIN_RESOLUTION:
-        raise MapFormatError(f"{path}: field 'resolution' must be >= {MIN_RESOLUTION} [m], got {resolution}")
+    if not MIN_RESOLUTION <= resolution <= MAX_RESOLUTION:
+        raise MapFormatError(
+            f"{path}: field 'resolution' must be in [{MIN_RESOLUTION}, {MAX_RESOLUTION}] [m], got {resolution}"
+        )
     origin = _field(meta, "origin", path)
     if not isinstance(origin, (list, tuple)) or len(origin) != 3:
         raise MapFormatError(f"{path}: field 'origin' must be [x, y, yaw], got {origin!r}")
     origin_xyz = tuple(_number(v, "origin", path) for v in origin)
+    if max(abs(origin_xyz[0]), abs(origin_xyz[1])) > MAX_ORIGIN_M:
+        raise MapFormatError(f"{path}: field 'origin' must have |x|, |y| <= {MAX_ORIGIN_M:g} [m], got {origin!r}")
     negate = _field(meta, "negate", path, 0)
     if negate not in (0, 1, True, False):
         raise MapFormatError(f"{path}: field 'negate' must be 0 or 1, got {negate!r}")
