@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import io
 import logging
+import threading
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -22,6 +23,16 @@ MAX_MODEL_BYTES = 256 << 20
 STANDARD_DOMAINS = ("", "ai.onnx")
 """The operator sets a graph may use here: ONNX's own (no custom or contrib operators)."""
 
+MAX_RUN_BYTES = 2 << 30
+"""Most bytes the tensors of this process's onnxruntime sessions may hold at once [bytes]: one
+memory arena, shared by every session opened here, refuses an allocation past it, so a crafted
+graph whose ConstantOfShape, Expand, Range or Resize claims gigabytes fails its `run` instead of
+taking them. The shipped planner's pass at the largest window side (1024) needs 0.4-0.65 GB of
+it. Kernels' own scratch memory lies outside the arena (Resize's reached about 3x its output)."""
+
+_arena_lock = threading.Lock()
+_arena_registered = False
+
 
 def graph_problem(graph: Any, functions: Any) -> str:
     """Why navlearn will not run an ONNX graph ("" if it will): a loop or branch (a node with a
@@ -29,28 +40,49 @@ def graph_problem(graph: Any, functions: Any) -> str:
     hide either, or weights in external files (navlearn's exports hold theirs; a graph read from
     bytes would find them from the working directory). Operators that size a tensor from the
     graph's data (ConstantOfShape, Expand, Range, Tile) stay allowed: the exports of torch's
-    exporters use them, and a crafted one can still claim gigabytes."""
+    exporters use them; what a crafted one claims is bounded when it runs (MAX_RUN_BYTES). Sparse
+    tensors are refused: onnxruntime expands them whole when it opens the graph, a few bytes
+    declaring gigabytes."""
     from onnx import AttributeProto, TensorProto
 
     if len(functions):
         return "it defines its own functions"
+    if len(graph.sparse_initializer):
+        return "it holds sparse tensors"
     tensors = list(graph.initializer)
     for node in graph.node:
         if node.domain not in STANDARD_DOMAINS:
             return f"it uses the custom operator {node.domain}.{node.op_type}"
         if any(a.type in (AttributeProto.GRAPH, AttributeProto.GRAPHS) for a in node.attribute):
             return f"it loops or branches ({node.op_type})"
+        if any(a.type in (AttributeProto.SPARSE_TENSOR, AttributeProto.SPARSE_TENSORS) for a in node.attribute):
+            return f"it holds sparse tensors ({node.op_type})"
         tensors += [a.t for a in node.attribute if a.type == AttributeProto.TENSOR]
     if any(t.data_location == TensorProto.EXTERNAL for t in tensors):  # a file beside it, or anywhere
         return "its weights lie in external files"
     return ""
 
 
+def _register_arena(ort: Any) -> None:
+    """Once per process: the CPU memory arena of MAX_RUN_BYTES that sessions opened with
+    `session.use_env_allocators` allocate from (grown by powers of two: growing by each request
+    fragmented it until side-1024 passes failed under 1 GiB)."""
+    global _arena_registered
+    with _arena_lock:
+        if not _arena_registered:
+            memory = ort.OrtMemoryInfo("Cpu", ort.OrtAllocatorType.ORT_ARENA_ALLOCATOR, 0, ort.OrtMemType.DEFAULT)
+            ort.create_and_register_allocator(memory, ort.OrtArenaCfg(MAX_RUN_BYTES, 0, -1, -1))
+            _arena_registered = True
+
+
 def cpu_session(path: Path, threads: int = 1) -> Any:
     """An onnxruntime InferenceSession of `path` (a regular file of at most MAX_MODEL_BYTES, with
-    no `graph_problem`, read once) on the CPU. NavlearnError when onnx
-    or onnxruntime is not installed or the graph is refused; onnx's or onnxruntime's own error when
-    the file is not an ONNX model (callers name the kind of file they expected)."""
+    no `graph_problem`, read once) on the CPU, its tensors in the process's arena of
+    MAX_RUN_BYTES; constants are not folded when it opens (onnxruntime would compute a crafted
+    ConstantOfShape there, outside any arena), so they are computed in `run`, within it.
+    NavlearnError when onnx or onnxruntime is not installed or the graph is refused; onnx's or
+    onnxruntime's own error when the file is not an ONNX model (callers name the kind of file
+    they expected)."""
     try:
         import onnx
         import onnxruntime as ort
@@ -64,7 +96,19 @@ def cpu_session(path: Path, threads: int = 1) -> Any:
     options.intra_op_num_threads = threads
     options.inter_op_num_threads = 1
     options.log_severity_level = 4  # fatal only: a failing run is one line of navlearn's, not ORT's coloured log
-    return ort.InferenceSession(data, options, providers=["CPUExecutionProvider"])
+    _register_arena(ort)
+    options.add_session_config_entry("session.use_env_allocators", "1")
+    return ort.InferenceSession(
+        data, options, providers=["CPUExecutionProvider"], disabled_optimizers=["ConstantFolding"]
+    )
+
+
+def run_failure(exc: Exception) -> str:
+    """onnxruntime's error of a failed `run` as one line of at most ~300 characters: its first
+    line, the middle left out when longer (the arena's "Available memory ... requested bytes"
+    comes at the end of it)."""
+    line = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    return line if len(line) <= 300 else f"{line[:100]} ... {line[-190:]}"
 
 
 def run_options() -> Any:

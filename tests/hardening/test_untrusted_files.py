@@ -258,3 +258,73 @@ def test_header_values_and_model_configs_are_named_with_their_file(tmp_path: Pat
     args = ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7", "--planner", "neural"]
     err = _one_line_exit_2([*args, "--model", str(crafted)], capsys)
     assert f"{crafted}: ModelConfig.size must be <= 1024" in err
+
+
+CLAIM_SCRIPT = """
+import resource, sys
+from pathlib import Path
+import numpy as np
+from navlearn.onnx_session import cpu_session, run_failure
+session = cpu_session(Path(sys.argv[1]))
+try:
+    session.run(None, {"x": np.ones(1, np.float32)})
+    print("ran")
+except Exception as exc:
+    print("failed:", run_failure(exc))
+print("peak MB", resource.getrusage(resource.RUSAGE_SELF).ru_maxrss >> 10)
+"""
+
+
+def test_an_onnx_graph_claiming_gigabytes_fails_within_the_arena(tmp_path: Path):
+    """A ConstantOfShape of 3 GiB from a constant shape: onnxruntime folded it while opening the
+    graph (1 GiB per node, outside any bound) and ran it in full; now it is computed in `run`,
+    which the process's arena (MAX_RUN_BYTES, 2 GiB) refuses. In a child process, so its peak
+    memory is its own."""
+    pytest.importorskip("onnxruntime")
+    import subprocess
+    import sys
+
+    import onnx
+    from onnx import TensorProto, helper, numpy_helper
+
+    nodes = [
+        helper.make_node("ConstantOfShape", ["shape"], ["big"]),
+        helper.make_node("ReduceSum", ["big"], ["total"], keepdims=0),
+        helper.make_node("Add", ["x", "total"], ["y"]),
+    ]
+    shape = numpy_helper.from_array(np.array([3 << 28], np.int64), "shape")  # 3 * 2^28 floats: 3 GiB
+    graph = helper.make_graph(
+        nodes,
+        "claim",
+        [helper.make_tensor_value_info("x", TensorProto.FLOAT, [1])],
+        [helper.make_tensor_value_info("y", TensorProto.FLOAT, None)],
+        [shape],
+    )
+    path = tmp_path / "claim.onnx"
+    onnx.save(helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)]), str(path))
+    out = subprocess.run(
+        [sys.executable, "-c", CLAIM_SCRIPT, str(path)], capture_output=True, text=True, timeout=120, check=True
+    ).stdout
+    assert "failed:" in out and "Available memory" in out, out
+    assert int(out.split("peak MB")[1]) < 1000, out
+
+
+def test_an_onnx_graph_with_a_sparse_tensor_is_refused(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    """onnxruntime expands a sparse constant whole when it opens the graph: 2 GB from a few bytes."""
+    pytest.importorskip("onnxruntime")
+    import onnx
+    from onnx import TensorProto, helper
+
+    values = helper.make_tensor("v", TensorProto.FLOAT, [1], [1.0])
+    indices = helper.make_tensor("i", TensorProto.INT64, [1], [0])
+    sparse = helper.make_sparse_tensor(values, indices, [1 << 29])
+    node = helper.make_node("Constant", [], ["out"], sparse_value=sparse)
+    out = helper.make_tensor_value_info("out", TensorProto.FLOAT, None)
+    model = helper.make_model(helper.make_graph([node], "g", [], [out]))
+    model.metadata_props.add(key="navlearn_model_config", value="{}")
+    path = tmp_path / "m.onnx"
+    onnx.save(model, str(path))
+    args = ["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7", "--planner", "neural"]
+    assert "refused the graph: it holds sparse tensors (Constant)" in _one_line_exit_2(
+        [*args, "--model", str(path)], capsys
+    )

@@ -29,7 +29,7 @@ from navlearn.atomic import atomic_path
 from navlearn.control.learned.features import observation_size
 from navlearn.control.learned.selector import check_observation
 from navlearn.errors import NavlearnError
-from navlearn.onnx_session import cpu_session, quiet_export
+from navlearn.onnx_session import cpu_session, quiet_export, run_failure
 from navlearn.paths import check_output
 
 ONNX_FORMAT = "navlearn-learned-dwa-onnx-v1"
@@ -130,7 +130,7 @@ class OnnxSelector:
         try:
             out = np.asarray(self.session.run([output], {"obs": x[None]})[0])
         except Exception as exc:  # onnxruntime's: a crafted graph failing (an allocation, a shape)
-            raise NavlearnError(f"{self.path}: the graph failed ({str(exc).splitlines()[0][:300]})") from None
+            raise NavlearnError(f"{self.path}: the graph failed ({run_failure(exc)})") from None
         if out.shape != (1, self.n_candidates):
             expected = (1, self.n_candidates)
             raise NavlearnError(f"{self.path}: output {output!r} has shape {out.shape}, expected {expected}")

@@ -27,7 +27,7 @@ from torch.export import Dim
 
 from navlearn.atomic import atomic_path
 from navlearn.errors import ConfigError, NavlearnError, require_file
-from navlearn.onnx_session import cpu_session, quiet_export, run_options
+from navlearn.onnx_session import cpu_session, quiet_export, run_failure, run_options
 from navlearn.paths import check_output
 from navlearn.planning.base import QueryCancelled
 from navlearn.planning.neural.model import NO_MOVE, FastNet, ModelConfig, load_model
@@ -142,7 +142,7 @@ class OnnxFastNet:
         except Exception as exc:  # onnxruntime's: a crafted graph failing (an allocation, a shape)
             if run.terminate:
                 raise QueryCancelled from None
-            raise NavlearnError(f"{self.path}: the graph failed ({str(exc).splitlines()[0][:300]})") from None
+            raise NavlearnError(f"{self.path}: the graph failed ({run_failure(exc)})") from None
         if b1.ndim != 1 or not len(b1):
             shape = b1.shape
             raise NavlearnError(
