@@ -65,7 +65,7 @@ def test_episode_summary_of_a_real_run():
     assert summary["goal_error_m"] <= 0.15
 
 
-def test_time_to_reach():
-    poses = np.array([[0, 0], [1, 0], [2, 0], [3, 0]], float)
-    assert m.time_to_reach(poses, [3, 0], 1.0, 0.1) == pytest.approx(0.2)
-    assert m.time_to_reach(poses, [9, 0], 1.0, 0.1) is None
+def test_time_to_leave():
+    poses = np.array([[0, 0], [0.05, 0], [0.1, 0], [3, 0]], float)
+    assert m.time_to_leave(poses, 0.1, 0.1) == pytest.approx(0.2)
+    assert m.time_to_leave(poses, 9.0, 0.1) is None

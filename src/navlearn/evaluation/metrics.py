@@ -116,10 +116,10 @@ def command_tracking_rmse(commands: ArrayLike, velocities: ArrayLike) -> tuple[f
     return float(np.sqrt(np.mean(diff[:, 0] ** 2))), float(np.sqrt(np.mean(diff[:, 1] ** 2)))
 
 
-def time_to_reach(poses: ArrayLike, goal: ArrayLike, radius: float, dt: float) -> float | None:
-    """First time k dt [s] at which |p[k] - goal| <= radius, or None if never."""
-    d = np.hypot(*(_xy(poses) - np.asarray(goal, dtype=np.float64)).T)
-    hits = np.flatnonzero(d <= radius)
+def time_to_leave(poses: ArrayLike, radius: float, dt: float) -> float | None:
+    """First time k dt [s] at which |p[k] - p[0]| >= radius, or None if never."""
+    xy = _xy(poses)
+    hits = np.flatnonzero(np.hypot(*(xy - xy[0]).T) >= radius)
     return float(hits[0] * dt) if len(hits) else None
 
 

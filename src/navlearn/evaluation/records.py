@@ -83,8 +83,9 @@ METRICS = (
            "outcome:timeout", scale=100.0),
     Metric("path_length_m", "Path length (m)", "m", "driven length sum_k |p[k+1] - p[k]| of the poses p every "
            "control period, over successful runs", "path_length_m", over="success"),
-    Metric("time_to_goal_s", "Time to goal (s)", "s", "N dt: control cycles N until the goal was reached times the "
-           "period dt = 0.1 s, over successful runs", "time_s", over="success"),
+    Metric("time_to_goal_s", "Time to goal (s)", "s", "N dt: control cycles N until the goal was reached (in the "
+           "BARN suites within 1 m, where BARN ends a run) times the period dt = 0.1 s, over successful runs",
+           "time_s", over="success"),
     Metric("final_goal_error_m", "Final goal error (m)", "m", "distance |p[N] - goal| from the last pose to the goal",
            "goal_error_m"),
     Metric("avg_speed_mps", "Avg. speed (m/s)", "m/s", "path length / (N dt)", "avg_speed_mps"),
@@ -99,7 +100,8 @@ METRICS = (
     Metric("spl_mean", "SPL", "-", "success weighted by path length, S l / max(p, l): l the shortest A* path on the "
            "known map (no cost or turn penalty), p the driven length, S 1 on success else 0", "spl"),
     Metric("score_mean", "Score (BARN formula)", "-", "S OT / clip(T, 2 OT, 8 OT), OT = reference path length / "
-           "2 m/s, T the time to goal", "score", suites=("barn",)),
+           "2 m/s, T the time from the robot's first 0.1 m to its first state within 1 m of the goal (BARN's "
+           "run.py)", "score", suites=("barn", "barn_dynamic")),
     Metric("mean_cross_track_m", "Mean cross-track error, odom to reference (m)", "m", "mean_k e[k] of the same "
            "distances e[k] as the tracking RMSE", "mean_cross_track_m"),
     Metric("command_rmse_v", "Command-to-odometry RMSE, v (m/s)", "m/s", "sqrt(mean_k (v_cmd[k] - v[k+1])^2): each "

@@ -242,7 +242,9 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
 
 def trial_result(trial: Trial, suite: Suite, record: EpisodeRecord, shortest: float) -> RunResult:
     """A trial's result from its episode record: metrics, the suite's scores, trajectory arrays;
-    `shortest` is the scenario's `shortest_length` [m]."""
+    `shortest` is the scenario's `shortest_length` [m]. Everything is computed on the episode as
+    the suite ends it (`Suite.ended`)."""
+    record = suite.ended(trial.key, record)
     summary = episode_summary(record)
     poses, velocities, _ = record.trajectory()
     scores = suite.score(trial.key, record, summary)

@@ -34,9 +34,9 @@ from typing import Any
 import numpy as np
 
 from navlearn.errors import ConfigError
-from navlearn.evaluation.metrics import barn_score, path_length, time_to_reach
+from navlearn.evaluation.metrics import barn_score, path_length, time_to_leave
 from navlearn.maps import FAMILIES, load_map, map_path
-from navlearn.maps.io import BARN_ORIGIN, BARN_RESOLUTION, read_barn_path
+from navlearn.maps.io import BARN_RESOLUTION, read_barn_path
 from navlearn.sim.crowds import with_barn_movers, with_crowd, with_walkers
 from navlearn.sim.episode import EpisodeRecord
 from navlearn.sim.scenarios import (
@@ -50,7 +50,14 @@ from navlearn.sim.scenarios import (
 )
 
 BARN_SUCCESS_RADIUS = 1.0
-"""BARN counts a run as a success within 1 m of the goal [m]."""
+"""BARN ends a run as a success within 1 m of the goal [m]."""
+
+BARN_CLOCK_START_M = 0.1
+"""BARN's clock starts once the robot is this far from where it started [m] (its `run.py`)."""
+
+BARN_PATH_ORIGIN = (-4.575, 5.075)
+"""Where BARN's `run.py` puts path cell (0, 0) in the world [m] (`path_coord_to_gazebo_coord`:
+0.15 m in x and 0.1 m in y short of that cell's centre, where the cylinders stand)."""
 
 
 @dataclass(frozen=True)
@@ -118,6 +125,11 @@ class Suite:
         """The scenario a key names."""
         raise NotImplementedError
 
+    def ended(self, key: str, record: EpisodeRecord) -> EpisodeRecord:
+        """The episode as the suite's protocol ends it, which every metric of the run is computed
+        on: by default the simulated episode itself."""
+        return record
+
     def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
         """Suite-specific fields of a run's result: by default BARN's score formula against the
         first plan's length, success being the episode's."""
@@ -176,13 +188,25 @@ class BarnSuite(Suite):
     def scenario(self, key: str) -> Scenario:
         return barn_scenario(key.partition(":")[2])
 
-    def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
-        """BARN's own success (within 1 m of the goal, no collision) and score."""
+    def ended(self, key: str, record: EpisodeRecord) -> EpisodeRecord:
+        """As BARN's `run.py` ends a run: a success at the first state within 1 m of the goal
+        (unless the robot collided there), so time, path length and the other metrics stop there
+        too; otherwise the episode as simulated."""
         poses, _, _ = record.trajectory()
-        t = time_to_reach(poses, record.goal, BARN_SUCCESS_RADIUS, record.dt)
-        success = t is not None and record.outcome != "collision"
+        within = np.flatnonzero(np.hypot(*(poses[:, :2] - record.goal).T) <= BARN_SUCCESS_RADIUS)
+        if not len(within) or (within[0] == len(record.commands) and record.outcome == "collision"):
+            return record
+        return record.until(int(within[0]), "success")
+
+    def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
+        """BARN's success and score on the `ended` episode, its clock started as BARN's is (once
+        the robot has moved BARN_CLOCK_START_M)."""
+        poses, _, _ = record.trajectory()
+        success = record.outcome == "success"
+        moved = time_to_leave(poses, BARN_CLOCK_START_M, record.dt)
+        time_s = len(record.commands) * record.dt - (moved or 0.0)
         reference = barn_reference_length(key.partition(":")[2])
-        return {"score": barn_score(success, t if t is not None else np.inf, reference), "barn_success": success}
+        return {"score": barn_score(success, time_s, reference), "barn_success": success}
 
 
 class DynamicSuite(Suite):
@@ -260,9 +284,11 @@ def barn_worlds(barn_dir: str | Path | None, worlds: Sequence[int] | None) -> li
 
 
 def barn_reference_length(grid_file: str | Path) -> float:
-    """BARN's reference path length [m]: start -> centres of the path cells -> goal."""
+    """BARN's reference path length [m], as its `run.py` measures it: start -> the path cells at
+    `BARN_PATH_ORIGIN` + 0.15 m per cell -> goal."""
     path_file = Path(str(grid_file).replace("grid_files", "path_files").replace("grid_", "path_"))
-    cells = read_barn_path(path_file)
-    res = BARN_RESOLUTION
-    centres = np.column_stack([BARN_ORIGIN[0] + (cells[:, 1] + 0.5) * res, BARN_ORIGIN[1] + (cells[:, 0] + 0.5) * res])
-    return path_length(np.vstack([BARN_START[:2], centres, BARN_GOAL]))
+    cells = read_barn_path(path_file)  # (row, col) = BARN's (y, x) indices
+    points = np.column_stack(
+        [BARN_PATH_ORIGIN[0] + cells[:, 1] * BARN_RESOLUTION, BARN_PATH_ORIGIN[1] + cells[:, 0] * BARN_RESOLUTION]
+    )
+    return path_length(np.vstack([BARN_START[:2], points, BARN_GOAL]))

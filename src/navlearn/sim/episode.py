@@ -13,7 +13,7 @@ realism profile, the pose estimate): never the movers' truth.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -106,6 +106,30 @@ class EpisodeRecord:
         poses = np.vstack([self.poses.reshape(-1, 3), self.final_pose[None]])
         velocities = np.vstack([self.velocities.reshape(-1, 2), self.final_velocity[None]])
         return poses, velocities, self.commands
+
+    def until(self, k: int, outcome: str) -> EpisodeRecord:
+        """The episode as if it had ended with `outcome` at state k (0 <= k <= N, the state after
+        k commands): the per-cycle arrays cut there, state k its final state, the plans given
+        before it kept. The counts (re-plans, stalls, global plans, shield acts) stay the whole
+        episode's."""
+        if not 0 <= k <= len(self.commands) or outcome not in OUTCOMES:
+            raise ValueError(f"no state {k} of {len(self.commands)} cycles, or no outcome {outcome!r}")
+        poses, velocities, _ = self.trajectory()
+        per_cycle = {
+            name: getattr(self, name)[:k]
+            for name in ("times", "poses", "velocities", "commands", "clearance", "chosen", "modes")
+            + ("people_distance", "people", "boxes", "estimates")
+        }
+        return replace(
+            self,
+            outcome=outcome,
+            final_pose=poses[k],
+            final_velocity=velocities[k],
+            scans=None if self.scans is None else self.scans[:k],
+            plans=[(i, path) for i, path in self.plans if i < k],
+            mover_collision=self.mover_collision and outcome == "collision",
+            **per_cycle,
+        )
 
 
 def lidar_config(profile: RobotProfile, realism: RealismConfig, lidar: LidarConfig | None = None) -> LidarConfig:
