@@ -97,8 +97,9 @@ METRICS = (
            "rms_jerk_angular"),
     Metric("min_clearance_m", "Min. clearance (m)", "m", "smallest distance over the run from the footprint to an "
            "occupied cell of the true grid", "min_clearance_m"),
-    Metric("spl_mean", "SPL", "-", "success weighted by path length, S l / max(p, l): l the shortest A* path on the "
-           "known map (no cost or turn penalty), p the driven length, S 1 on success else 0", "spl"),
+    Metric("spl_mean", "SPL", "-", "success weighted by path length, S l / max(p, l): l the shortest path on the "
+           "known map (A* with no cost or turn penalty, pulled taut), p the driven length, S 1 on success else 0",
+           "spl"),
     Metric("score_mean", "Score (BARN formula)", "-", "S OT / clip(T, 2 OT, 8 OT), OT = reference path length / "
            "2 m/s, T the time from the robot's first 0.1 m to its first state within 1 m of the goal (BARN's "
            "run.py)", "score", suites=("barn", "barn_dynamic")),
@@ -155,7 +156,7 @@ class RunResult:
     recovery_cycles: int
     replans: int
     shortest_length_m: float
-    spl: float
+    spl: float | None
     score: float
     shield_acts: int
     global_plan_ms: float | None

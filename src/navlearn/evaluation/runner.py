@@ -47,6 +47,7 @@ from navlearn.maps import Costmap
 from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.planning.base import GlobalPlanner
+from navlearn.planning.lines import taut_length
 from navlearn.registry import SUITES, is_model_file, make_global_planner
 from navlearn.sim.episode import EpisodeConfig, EpisodeRecord, run_episode
 from navlearn.sim.realism import IDEAL, RealismConfig
@@ -202,13 +203,15 @@ def scenario_for(trial: Trial) -> Scenario:
 
 
 def shortest_length(scenario: Scenario) -> float:
-    """Length [m] of the shortest collision-free path on the known map (A* with no cost or turn
-    penalty on the costmap of the robot's radius): SPL's reference."""
+    """Length [m] of the shortest collision-free path on the known map, SPL's reference: A* with
+    no cost or turn penalty on the costmap of the robot's radius, pulled taut (`taut_length`:
+    within a few % of the any-angle shortest; the 8-connected path itself is up to 8 % longer
+    than the straight lines a robot drives). 0 when there is none."""
     costmap = Costmap.from_grid(scenario.grid, robot_radius=robot_profile(scenario.robot).radius)
     result = AStarPlanner(AStarConfig(cost_weight=0.0, turn_weight=0.0)).plan(
         costmap, scenario.start[:2], scenario.goal
     )
-    return result.length_m if result.ok else 0.0
+    return taut_length(costmap.data, result.cells) * costmap.resolution if result.ok else 0.0
 
 
 def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None = None) -> RunResult:

@@ -9,6 +9,7 @@ import heapq
 import numpy as np
 
 from navlearn._jit import finite_kernel, inline_kernel, kernel
+from navlearn.planning.lines import _line_cell, line_traversable
 from navlearn.planning.neural import NO_MOVE
 
 OK, NO_PATH, TIMEOUT = 0, 1, 2
@@ -221,29 +222,6 @@ def _head_input(features: np.ndarray, r: int, c: int, patch: np.ndarray) -> None
                 rr, cc = r + i - 1, c + j - 1
                 inside = 0 <= rr < rows and 0 <= cc < cols
                 patch[ch * 9 + i * 3 + j] = features[ch, rr, cc] if inside else np.float32(0.0)
-
-
-@inline_kernel
-def _line_cell(a: np.ndarray, b: np.ndarray, i: int, n: int, axis: int) -> int:
-    """Coordinate `axis` of cell i of the straight 8-connected line a -> b of n steps."""
-    return a[axis] + int(np.rint((b[axis] - a[axis]) * i / n))
-
-
-@kernel
-def line_traversable(costs: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
-    """Every cell of the line a -> b traversable (< 253) and no diagonal step cutting a corner."""
-    n = max(abs(b[0] - a[0]), abs(b[1] - a[1]))
-    pr, pc = a[0], a[1]
-    if costs[pr, pc] >= 253:
-        return False
-    for i in range(1, n + 1):
-        r, c = _line_cell(a, b, i, n, 0), _line_cell(a, b, i, n, 1)
-        if costs[r, c] >= 253:
-            return False
-        if r != pr and c != pc and (costs[r, pc] >= 253 or costs[pr, c] >= 253):
-            return False
-        pr, pc = r, c
-    return True
 
 
 @inline_kernel
