@@ -89,6 +89,7 @@ def test_batched_results_are_the_one_at_a_time_results(endings_suite: None, exte
     refilled = run_batch(trials, width=3)  # three at a time, the next trial in each freed place
     assert {r.outcome.value for r in alone} == {"success", "collision", "timeout"}
     assert any(r.mover_collision for r in alone) and any(r.realism == "realistic" for r in alone)
+    assert all((r.score is not None) == (r.suite == "barn") for r in alone)  # BARN's score is BARN's only
     assert [r.id for r in together] == [r.id for r in refilled] == [t.id for t in trials]
     for a, b, c in zip(alone, together, refilled, strict=True):
         assert _comparable(a) == _comparable(b) == _comparable(c), a.id

@@ -157,7 +157,6 @@ class RunResult:
     replans: int
     shortest_length_m: float
     spl: float | None
-    score: float
     shield_acts: int
     global_plan_ms: float | None
     stalls: int = 0
@@ -174,6 +173,8 @@ class RunResult:
     """Robot profile driven instead of the scenario's ("" for the scenario's own)."""
     global_max_window: int = 0
     """Largest window side of a neural global planner [coarse cells] (0 for the planner's default)."""
+    score: float | None = None
+    """BARN's score (the BARN suites); None elsewhere."""
     barn_success: bool | None = None
     """BARN's own success (within 1 m of the goal, no collision); None outside BARN."""
     realism: str = "ideal"

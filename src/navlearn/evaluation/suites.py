@@ -131,10 +131,10 @@ class Suite:
         return record
 
     def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
-        """Suite-specific fields of a run's result: by default BARN's score formula against the
-        first plan's length, success being the episode's."""
-        reference = float(result["reference_length_m"])
-        return {"score": barn_score(record.outcome == "success", float(result["time_s"]), reference)}
+        """Suite-specific fields of a run's result: by default none, so no score (BARN's formula
+        outside BARN measured nothing: against its 2 m/s reference speed every success of the
+        0.22 m/s Burger scored its floor, 1/8)."""
+        return {}
 
 
 class StaticSuite(Suite):
