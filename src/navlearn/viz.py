@@ -1,7 +1,7 @@
 """Figures of maps, costmaps and paths (matplotlib, Agg backend; nothing opens a window).
 
-Images are drawn in world coordinates [m] with row 0 at the bottom (``origin="lower"``); a map
-yaw is not drawn (the axes are the grid's axes).
+Images are drawn in world coordinates [m] with row 0 at the bottom (``origin="lower"``), turned
+about the map's origin by its yaw, so world paths and poses lie where they are on the map.
 """
 
 from __future__ import annotations
@@ -69,7 +69,17 @@ def draw_costmap(ax: Axes, costmap: Costmap) -> None:
     rgb[c == INSCRIBED] = (0.55, 0.1, 0.1)
     rgb[c == LETHAL] = (0.0, 0.0, 0.0)
     rgb[c == NO_INFORMATION] = (0.6, 0.6, 0.6)
-    ax.imshow(rgb, origin="lower", extent=_extent(costmap), interpolation="nearest")
+    image = ax.imshow(rgb, origin="lower", extent=_extent(costmap), interpolation="nearest")
+    ox, oy, yaw = costmap.origin
+    if yaw:
+        from matplotlib.transforms import Affine2D
+
+        image.set_transform(Affine2D().rotate_around(ox, oy, yaw) + ax.transData)
+        left, right, bottom, top = _extent(costmap)
+        corners = np.array([(left, bottom), (right, bottom), (right, top), (left, top)]) - (ox, oy)
+        turned = corners @ np.array([[np.cos(yaw), np.sin(yaw)], [-np.sin(yaw), np.cos(yaw)]]) + (ox, oy)
+        ax.set_xlim(turned[:, 0].min(), turned[:, 0].max())
+        ax.set_ylim(turned[:, 1].min(), turned[:, 1].max())
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal")
@@ -105,7 +115,9 @@ def save_plan_figure(
     if zoom_to_known:
         known = np.argwhere(costmap.data != NO_INFORMATION)
         if len(known):
-            lo, hi = costmap.cell_to_world(known.min(0))[0], costmap.cell_to_world(known.max(0))[0]
+            (r0, c0), (r1, c1) = known.min(0), known.max(0)
+            corners = costmap.cell_to_world([(r0, c0), (r0, c1), (r1, c0), (r1, c1)])  # turned by the map's yaw
+            lo, hi = corners.min(0), corners.max(0)
             pad = 0.5
             ax.set_xlim(lo[0] - pad, hi[0] + pad)
             ax.set_ylim(lo[1] - pad, hi[1] + pad)
