@@ -110,7 +110,7 @@ CASES = [
     ("image header 100000 x 100000", bomb, "declares more pixels than PIL opens"),
     ("image over the map limit", big_png, "a 1000 x 1200 map (1200000 cells) is over the limit of 1000000 cells"),
     (".npy header (100000, 100000)", big_npy, "a 100000 x 100000 map (10000000000 cells) is over the limit"),
-    ("32-bit float TIFF with NaN pixels", float_tiff, "16/32-bit images are not map_server maps (use 8-bit)"),
+    ("32-bit float TIFF with NaN pixels", float_tiff, "32-bit images are not map_server maps (use 8 or 16 bits)"),
     ("complex .npy", npy(np.zeros((5, 5), complex)), "must hold booleans, integers or real floats, got dtype complex"),
     ("object .npy", npy(np.array([[None]], object)), "got dtype object"),
     ("truncated .npy", truncated_npy, "the header declares 7200 bytes of data but 64 follow"),

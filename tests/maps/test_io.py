@@ -109,6 +109,24 @@ def test_scale_mode_and_negate_and_png(tmp_path: Path):
     assert load_map(tmp_path / "alpha.yaml").data.tolist() == [[67, -1]]
 
 
+def test_trinary_alpha_raw_and_16_bit_pixels_read_as_nav2_reads_them(tmp_path: Path):
+    base = {"resolution": 0.1, "origin": [0, 0, 0], "occupied_thresh": 0.65, "free_thresh": 0.196}
+    grey_alpha = np.zeros((1, 5, 2), np.uint8)
+    grey_alpha[0, :, 0] = [0, 100, 205, 254, 205]
+    grey_alpha[0, :, 1] = [255, 255, 255, 255, 0]  # opaque, and one transparent 205
+    Image.fromarray(grey_alpha, mode="LA").save(tmp_path / "la.png")
+    (tmp_path / "la.yaml").write_text(yaml.safe_dump({**base, "image": "la.png"}))
+    # shade = (3 grey + alpha) / 4 / 255: opaque grey 205 -> 217.5, p = 0.147 < 0.196: free, as in Nav2;
+    # transparent 205 -> 153.75, p = 0.397: unknown
+    assert load_map(tmp_path / "la.yaml").data.tolist() == [[100, -1, 0, 0, -1]]
+    Image.fromarray(np.array([[0, 100, 101, 254, 255]], np.uint8), mode="L").save(tmp_path / "raw.png")
+    (tmp_path / "raw.yaml").write_text(yaml.safe_dump({**base, "image": "raw.png", "mode": "raw"}))
+    assert load_map(tmp_path / "raw.yaml").data.tolist() == [[0, 100, -1, -1, -1]]  # above 100: unknown
+    Image.fromarray(np.array([[0, 32768, 65535]], np.uint16)).save(tmp_path / "deep.png")
+    (tmp_path / "deep.yaml").write_text(yaml.safe_dump({**base, "image": "deep.png"}))
+    assert load_map(tmp_path / "deep.yaml").data.tolist() == [[100, -1, 0]]
+
+
 def test_scale_round_trip(tmp_path: Path):
     gm = GridMap(np.array([[0, 100, -1], [100, 0, 0]], np.int8), 0.05)
     assert np.array_equal(load_map(write_map_server(gm, tmp_path / "s.yaml", mode="scale")).data, gm.data)

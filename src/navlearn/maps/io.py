@@ -3,11 +3,13 @@
 Every reader returns a `GridMap` whose row 0 is the map's bottom edge (world y up). Images and
 MovingAI text store the top row first, so both are flipped on load and on save.
 
-map_server semantics follow Nav2's ``map_io``: shade = mean of the colour channels / 255;
+map_server semantics follow Nav2's ``map_io``: shade = mean of the colour channels / 255 (16-bit
+images: / 65535), in ``trinary`` mode with the alpha (opacity) averaged in as a fourth channel
+(R, G, B, A; a grey-alpha pixel counts its grey three times), as Nav2 and ROS 1's map_server do;
 p = shade when ``negate`` else 1 - shade; p > occupied_thresh -> 100, p < free_thresh -> 0, else
 unknown (-1) in ``trinary`` mode, ``rint(100 * (p - free) / (occ - free))`` in ``scale`` mode
-(where any pixel with alpha < 255 is unknown, checked first as Nav2 does), and the pixel value itself in ``raw`` mode
-(255 -> -1).
+(where any pixel with alpha < 255 is unknown, checked first as Nav2 does), and the pixel value
+itself in ``raw`` mode (values above 100 -> -1).
 """
 
 from __future__ import annotations
@@ -172,8 +174,10 @@ def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDAr
     except (OSError, UnidentifiedImageError, ValueError, SyntaxError) as exc:
         detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
         raise MapFormatError(f"{yaml_path}: cannot read image {image} ({detail})") from None
-    if mode in ("I;16", "I;16B", "I", "F"):
-        raise MapFormatError(f"{image}: 16/32-bit images are not map_server maps (use 8-bit)")
+    if mode in ("I", "F"):
+        raise MapFormatError(f"{image}: 32-bit images are not map_server maps (use 8 or 16 bits)")
+    if mode.startswith("I;16"):  # 16-bit grey: shades as Nav2's GraphicsMagick scales them
+        return arr.astype(np.float64) * (255.0 / 65535.0), None
     if arr.ndim == 2:
         return arr.astype(np.float64), None
     has_alpha = mode in ("RGBA", "LA")
@@ -193,13 +197,9 @@ def occupancy_from_pixels(
     """map_server pixel interpretation (module docstring); rows stay in image order."""
     if mode == "raw":
         raw = np.rint(pixels).astype(np.int16)
-        bad = (raw > OCCUPIED) & (raw != 255)
-        if bad.any():
-            r, c = np.argwhere(bad)[0]
-            raise MapFormatError(
-                f"{source}: raw mode needs pixel values 0..100 or 255, got {raw[r, c]} at row {r}, col {c}"
-            )
-        return np.where(raw == 255, UNKNOWN, raw).astype(np.int8)
+        return np.where(raw > OCCUPIED, UNKNOWN, raw).astype(np.int8)
+    if mode == "trinary" and alpha is not None:
+        pixels = (3.0 * pixels + alpha) / 4.0
     shade = pixels / 255.0
     p = shade if negate else 1.0 - shade
     if mode == "trinary":
