@@ -122,3 +122,22 @@ def test_replay_of_a_broken_log_is_one_line(tmp_path: Path, capsys):  # type: ig
     assert (
         capsys.readouterr().err == f"navlearn: error: {tmp_path / 'l.log'}: line 1 (ODOM): expected 10 fields, got 4\n"
     )
+
+
+def test_velocities_come_from_the_odometry_poses_where_the_log_recorded_none(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    log = read_carmen_log(INTEL)
+    assert not log.velocities.any()  # every ODOM line of the Intel log says tv = rv = 0
+    velocities, source = log.scan_velocities()
+    assert source == "poses" and velocities.shape == (906, 2) and not velocities[0].any()
+    assert 0.1 < np.median(np.abs(velocities[:, 0])) < 0.3  # the robot drove at ~0.17 m/s
+    moving = "\n".join(f"FLASER 1 1.0 1 2 0.5 {1 + 0.1 * k} 2 {0.05 * k} {k * 0.5} host {k * 0.5}" for k in range(3))
+    path = tmp_path / "l.log"
+    path.write_text(f"{odom(0.0, 0.0, 0.0)}\n{moving}\n")
+    velocities, source = read_carmen_log(path).scan_velocities()
+    # 0.1 m along x and 0.05 rad per 0.5 s: tv is the step along the heading it started from
+    assert source == "poses" and np.allclose(velocities[1:], [[0.2, 0.1], [0.2 * np.cos(0.05), 0.1]])
+    path.write_text(f"{odom(0.0)}\n{moving}\n")
+    velocities, source = read_carmen_log(path).scan_velocities()
+    assert source == "odom" and np.allclose(velocities, [[0.2, 0.1]] * 3)
+    assert main(["replay", str(INTEL)]) == 0
+    assert "velocities from the odometry poses (its ODOM velocities are all zero" in capsys.readouterr().out

@@ -179,9 +179,15 @@ def _replay_carmen(args: argparse.Namespace, dwa_config: Any) -> int:
             f"w {_span(s['w_range'])} rad/s; cycle {cycle['mean']:.3f} ms mean, {cycle['p95']:.3f} p95, "
             f"{cycle['max']:.3f} max "
             f"(first {s['first_cycle_ms']:.0f} ms); skipped: {_skipped(s['skipped'])}; "
-            f"invalid ranges {s['invalid_ranges']}"
+            f"invalid ranges {s['invalid_ranges']}; velocities {VELOCITY_SOURCES[s['velocities']]}"
         )
     return 0 if s["finite"] and s["within_profile"] else 1  # a failed check, as a failed episode
+
+
+VELOCITY_SOURCES = {
+    "odom": "from its ODOM lines",
+    "poses": "from the odometry poses (its ODOM velocities are all zero: not recorded)",
+}
 
 
 SKIPPED = {

@@ -80,6 +80,21 @@ class CarmenLog:
         i = int(np.searchsorted(self.odom_times, t, side="right")) - 1
         return self.velocities[i].copy() if i >= 0 else np.zeros(2)
 
+    def scan_velocities(self) -> tuple[NDArray[np.float64], str]:
+        """(N, 2) (tv [m/s], rv [rad/s]) at each scan, and where they come from: the latest
+        ODOM's ("odom"), or, when the log's ODOM velocities are all zero (not recorded, as in
+        the Intel lab log) or it has no ODOM, the raw odometry pose's change since the previous
+        scan ("poses": tv along the heading, rv the wrapped heading change, over the time
+        between the scans; (0, 0) at the first)."""
+        if np.any(self.velocities != 0.0):
+            return np.array([self.velocity_at(float(t)) for t in self.stamps]).reshape(-1, 2), "odom"
+        out = np.zeros((len(self.stamps), 2))
+        step, dt = np.diff(self.odom_poses, axis=0), np.diff(self.stamps)  # stamps increase strictly
+        heading = self.odom_poses[:-1, 2]
+        out[1:, 0] = (step[:, 0] * np.cos(heading) + step[:, 1] * np.sin(heading)) / dt
+        out[1:, 1] = np.angle(np.exp(1j * step[:, 2])) / dt
+        return out, "poses"
+
 
 def _numbers(parts: list[str], where: str) -> list[float]:
     try:

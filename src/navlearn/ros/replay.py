@@ -109,11 +109,13 @@ class CarmenReplay:
     w_max: float
     skipped: dict[str, int]
     invalid_ranges: int
+    velocity_source: str = "odom"
+    """Where the robot's velocity at each scan came from (`CarmenLog.scan_velocities`)."""
 
     def summary(self) -> dict[str, Any]:
         """scans, commands, finite, within_profile, cycle_ms (mean, p95, max after the first
-        cycle, which includes compilation: first_cycle_ms), v and w ranges, and what the reader
-        skipped or replaced."""
+        cycle, which includes compilation: first_cycle_ms), v and w ranges, what the reader
+        skipped or replaced, and the velocities' source."""
         c, ms = self.commands.reshape(-1, 2), 1e3 * self.cycle_s[1:]
         finite = bool(np.isfinite(c).all())
         lo, hi = self.v_limits
@@ -129,6 +131,7 @@ class CarmenReplay:
             "w_range": [float(c[:, 1].min()), float(c[:, 1].max())] if len(c) else [],
             "skipped": self.skipped,
             "invalid_ranges": self.invalid_ranges,
+            "velocities": self.velocity_source,
         }
 
 
@@ -148,8 +151,9 @@ def replay_carmen(
     lookahead: float = 3.0,
 ) -> CarmenReplay:
     """Run `local_planner` on every scan of the CARMEN log at `path`: the robot at the scan's
-    (corrected) laser pose with the latest ODOM velocity, the plan the logged trajectory from
-    there to the first pose `lookahead` [m] further along it (the goal)."""
+    (corrected) laser pose with its velocity then (`CarmenLog.scan_velocities`: the latest
+    ODOM's, or the odometry poses' change where the log recorded none), the plan the logged
+    trajectory from there to the first pose `lookahead` [m] further along it (the goal)."""
     import time
 
     from navlearn.control.base import Scan
@@ -161,6 +165,7 @@ def replay_carmen(
     profile = resolve_profile(robot or "turtlebot3_burger")
     planner = robot_local_planner(local_planner, profile, dwa_config, model or "")
     arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(log.poses[:, :2], axis=0).T))])
+    velocities, source = log.scan_velocities()
     commands, cycle = [], []
     for i in range(len(log.stamps)):
         j = int(np.searchsorted(arc, arc[i] + lookahead))
@@ -168,7 +173,7 @@ def replay_carmen(
             break
         path_xy = log.poses[i : j + 1, :2]
         planner.set_plan(path_xy, path_xy[-1])
-        state = RobotState(log.poses[i].copy(), log.velocity_at(float(log.stamps[i])))
+        state = RobotState(log.poses[i].copy(), velocities[i].copy())
         scan = Scan(log.ranges[i], log.angles, log.range_max)
         start = time.perf_counter()
         out = planner.compute(state, scan)
@@ -182,4 +187,5 @@ def replay_carmen(
         profile.w_max,
         log.skipped,
         log.invalid_ranges,
+        source,
     )
