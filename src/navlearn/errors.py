@@ -12,6 +12,18 @@ class NavlearnError(Exception):
     """Base class: the message says what was wrong and where."""
 
 
+def interrupted(exc: BaseException) -> bool:
+    """Whether `exc` is a KeyboardInterrupt or was raised while handling one: a Ctrl-C inside a
+    numba kernel surfaces as SystemErrors around it, one per compiled frame."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__  # type: ignore[assignment]
+    return False
+
+
 class ConfigError(NavlearnError, ValueError):
     """A configuration field is out of range or of the wrong type."""
 

@@ -340,3 +340,51 @@ def test_a_reader_of_stdout_that_left_ends_the_command_without_a_word() -> None:
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert done.returncode == 141 and done.stderr == "", done.stderr
+
+
+def _kernel_interrupted() -> None:
+    """What a Ctrl-C inside a numba kernel raises: SystemErrors around the KeyboardInterrupt."""
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt:
+            raise SystemError("<function _numba_unpickle> returned a result with an exception set") from None
+    except SystemError:  # implicitly chained, as numba's are
+        raise SystemError("CPUDispatcher(<function evaluate_cycle>) returned a result with an exception set")  # noqa: B904
+
+
+def test_ctrl_c_inside_a_kernel_stops_a_task_and_the_command(monkeypatch, capsys):  # type: ignore[no-untyped-def]
+    """It was a task's failure (the others ran on, exit 2) or a traceback of SystemErrors."""
+    import navlearn.cli.plan as plan
+    from navlearn.errors import interrupted
+    from navlearn.parallel.base import call
+
+    with pytest.raises(KeyboardInterrupt):
+        call(lambda _: _kernel_interrupted(), 0, None)
+    assert call(lambda _: 1 / 0, 0, None).error == "ZeroDivisionError: division by zero"  # others stay failures
+    assert not interrupted(ValueError("x"))
+    monkeypatch.setattr(plan, "run", lambda args: _kernel_interrupted())
+    assert main(["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7"]) == 130
+    assert capsys.readouterr().err == "navlearn: interrupted (plan)\n"
+
+
+def test_sigterm_stops_the_command_and_its_workers_as_ctrl_c_does(tmp_path):  # type: ignore[no-untyped-def]
+    """What `timeout`, SLURM and `docker stop` send: the command ended with its workers still
+    writing runs, and their BrokenPipeError tracebacks."""
+    import signal
+    import time
+
+    script = Path(sys.executable).with_name("navlearn")
+    args = [str(script), "evaluate", "local", "--suite", "random", "--runs", "60", "--workers", "2"]
+    proc = subprocess.Popen([*args, "--out", str(tmp_path)], stderr=subprocess.PIPE, text=True)
+    runs = tmp_path / "runs.jsonl"
+    deadline = time.monotonic() + 120
+    while not (runs.is_file() and runs.read_text().count("\n") >= 2) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143 and err.strip().splitlines()[-1] == "navlearn: terminated (evaluate local)", err
+    assert "Traceback" not in err, err
+    written = runs.read_text().count("\n")
+    time.sleep(3.0)
+    assert runs.read_text().count("\n") == written < 60  # no worker ran on

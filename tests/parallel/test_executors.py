@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -71,3 +72,37 @@ def test_unreachable_ray_address_names_it() -> None:
         check_address("127.0.0.1:1")
     with pytest.raises(ConfigError, match="expected HOST:PORT"):
         check_address("headnode")
+
+
+def test_workers_end_once_the_command_that_started_them_is_killed(tmp_path: Path) -> None:
+    """SIGKILL reaches no handler: the workers of a killed command ran on and kept writing."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    code = "import time\nfrom navlearn.parallel import LocalExecutor\nlist(LocalExecutor(2).map(time.sleep, [60, 60]))"
+    parent = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        deadline = time.monotonic() + 60
+        workers: list[int] = []
+        while len(workers) < 3 and time.monotonic() < deadline:  # two workers and spawn's resource tracker
+            out = subprocess.run(["pgrep", "-P", str(parent.pid)], capture_output=True, text=True).stdout
+            workers = [int(p) for p in out.split()]
+            time.sleep(0.2)
+        time.sleep(3.0)  # imported, at their task
+        parent.send_signal(signal.SIGKILL)
+        parent.wait(timeout=10)
+        deadline = time.monotonic() + 20
+        while any(Path(f"/proc/{p}").exists() and "Z" not in _state(p) for p in workers):
+            assert time.monotonic() < deadline, "a worker outlived its killed parent"
+            time.sleep(0.2)
+    finally:
+        parent.kill()
+
+
+def _state(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
+    except OSError:
+        return "Z"

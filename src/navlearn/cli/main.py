@@ -14,9 +14,9 @@ from typing import NoReturn
 from navlearn import __version__
 from navlearn.cli import data, evaluate, experiments, export, maps, plan, simulate, train
 from navlearn.cli.common import EXIT_BAD_INPUT, EXIT_NO_PATH, join_negative_pairs, parse_pair
-from navlearn.cli.entry import EXIT_INTERRUPTED
+from navlearn.cli.entry import EXIT_INTERRUPTED, EXIT_TERMINATED, TERMINATED
 from navlearn.cli.ros import add_parsers as add_ros_parsers
-from navlearn.errors import NavlearnError
+from navlearn.errors import NavlearnError, interrupted
 
 __all__ = ["EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "EXIT_NO_PATH", "build_parser", "main", "parse_pair"]
 
@@ -69,8 +69,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:  # what was written so far stays (atomic files, resumable runs)
         return _interrupted(args)
-    except SystemError as exc:  # Ctrl-C inside a numba kernel surfaces as a SystemError around it
-        if isinstance(exc.__context__, KeyboardInterrupt):
+    except SystemError as exc:  # Ctrl-C inside a numba kernel surfaces as SystemErrors around it
+        if interrupted(exc):
             return _interrupted(args)
         raise
 
@@ -80,11 +80,13 @@ EXIT_BROKEN_PIPE = 141
 
 
 def _interrupted(args: argparse.Namespace) -> int:
-    """Exit status 130, after one line naming the command and its action (`evaluate local`)."""
+    """Exit status 130 (143 after SIGTERM), after one line naming the command and its action
+    (`evaluate local`)."""
     _close_progress_bars()
     command = " ".join(filter(None, [args.command, getattr(args, f"{args.command}_command", "")]))
-    print(f"navlearn: interrupted ({command})", file=sys.stderr)
-    return EXIT_INTERRUPTED
+    terminated = TERMINATED.is_set()
+    print(f"navlearn: {'terminated' if terminated else 'interrupted'} ({command})", file=sys.stderr)
+    return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
 
 
 def _close_progress_bars() -> None:

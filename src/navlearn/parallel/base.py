@@ -8,8 +8,10 @@ has finished, `map` raises `TasksFailed`, naming each failed task (by `name(item
 
 from __future__ import annotations
 
+import os
 import signal
 import threading
+import time
 import traceback
 from collections.abc import Callable, Generator, Iterator, Sequence
 from contextlib import contextmanager
@@ -18,7 +20,7 @@ from functools import partial
 from multiprocessing import get_context
 from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
-from navlearn.errors import ConfigError, NavlearnError
+from navlearn.errors import ConfigError, NavlearnError, interrupted
 
 if TYPE_CHECKING:
     from stable_baselines3.common.vec_env import VecEnv
@@ -61,10 +63,13 @@ class Done(Generic[R]):
 
 
 def call(fn: Callable[[T], R], index: int, item: T) -> Done[R]:
-    """Run one task, catching what it raises."""
+    """Run one task, catching what it raises but a Ctrl-C (`errors.interrupted`: it stops the
+    command, not this task only)."""
     try:
         return Done(index, fn(item))
     except Exception as exc:
+        if interrupted(exc):
+            raise KeyboardInterrupt from None
         first = next((line for line in str(exc).splitlines() if line.strip()), "")
         return Done(index, error=f"{type(exc).__name__}: {first}", detail=traceback.format_exc())
 
@@ -123,7 +128,7 @@ class LocalExecutor(Executor):
                 yield call(fn, index, item)
             return
         with _ignoring_ctrl_c():  # the workers inherit it: Ctrl-C stops this process, which stops them
-            pool = get_context("spawn").Pool(min(self.workers, len(items)))
+            pool = get_context("spawn").Pool(min(self.workers, len(items)), _watch_parent, (os.getpid(),))
         with pool:
             yield from pool.imap_unordered(partial(_call_pair, fn), enumerate(items))
 
@@ -149,6 +154,22 @@ def _ignoring_ctrl_c() -> Iterator[None]:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+PARENT_CHECK_S = 1.0
+"""How often a worker looks whether the process that started it still runs [s]."""
+
+
+def _watch_parent(parent: int) -> None:
+    """A pool worker's initializer: a daemon thread that ends the worker once `parent` is gone
+    (killed with SIGKILL, which no handler sees: its workers ran on and kept writing results)."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_CHECK_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="navlearn-parent-watch").start()
 
 
 def _call_pair(fn: Callable[[T], R], pair: tuple[int, T]) -> Done[R]:
