@@ -8,6 +8,7 @@ crafted file cannot execute code. Errors are one line and name the file, never t
 
 from __future__ import annotations
 
+import io
 import os
 import warnings
 from collections import OrderedDict
@@ -33,11 +34,19 @@ def plain(value: Any) -> Any:
 
 
 def save_torch(path: str | os.PathLike[str], payload: dict[str, Any]) -> Path:
-    """Write `payload` (made `plain`) with torch.save, atomically; returns the path."""
+    """Write `payload` (made `plain`) with torch.save, atomically; returns the path. The file is
+    serialised in memory first (navlearn's are a few MB): torch's own writer reported a full
+    disk as a RuntimeError ("unexpected pos"), a write of the bytes reports it as the OSError it
+    is, naming `path`."""
     import torch
 
+    buffer = io.BytesIO()
+    torch.save(plain(payload), buffer)
     with atomic_path(path) as tmp:
-        torch.save(plain(payload), tmp)
+        try:
+            tmp.write_bytes(buffer.getbuffer())
+        except OSError as exc:
+            raise type(exc)(exc.errno, exc.strerror, str(path)) from None
     return Path(path)
 
 
