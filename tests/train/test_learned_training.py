@@ -66,6 +66,28 @@ def test_bc_is_deterministic_and_resumes(tiny_bc: Path, tmp_path: Path):
         bc.train(bc.preset("tiny"), tmp_path, progress=False)
 
 
+DATA_FILES = ("data_train.npz", "data_val.npz", "data_meta.npz", "data_dagger1.npz")
+
+
+def test_a_refused_bc_run_leaves_the_folders_data_and_dagger_data_of_another_run_is_not_reused(
+    tiny_bc: Path, tmp_path: Path
+) -> None:
+    """A resume refused for its config collected the teacher's data again first, overwriting the
+    folder's; DAgger samples of another seed's run were reused without a word."""
+    for name in (*DATA_FILES, "last.pt"):
+        (tmp_path / name).write_bytes((tiny_bc / name).read_bytes())
+    before = {name: (tmp_path / name).read_bytes() for name in DATA_FILES}
+    other = bc.preset("tiny")
+    other = with_overrides(other, data=with_overrides(other.data, episodes={**other.data.episodes, "train": 3}))
+    with pytest.raises(ConfigError, match="another config"):
+        bc.train(other, tmp_path, progress=False)
+    assert {name: (tmp_path / name).read_bytes() for name in DATA_FILES} == before
+    (tmp_path / "last.pt").unlink()  # "delete it to start over", with another seed
+    bc.train(with_overrides(bc.preset("tiny"), seed=1), tmp_path, progress=False)
+    assert (tmp_path / "data_train.npz").read_bytes() == before["data_train.npz"]  # the teacher's: the seed's not
+    assert (tmp_path / "data_dagger1.npz").read_bytes() != before["data_dagger1.npz"]  # seed 0's model drove those
+
+
 def _flip_a_compressed_byte(path: Path) -> None:
     """Flip the first byte of `path` whose flip makes np.load raise zlib.error."""
     import zlib

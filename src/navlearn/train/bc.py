@@ -26,6 +26,7 @@ from __future__ import annotations
 import copy
 import csv
 import json
+import sys
 import zipfile
 import zlib
 from dataclasses import asdict, dataclass, field, replace
@@ -247,15 +248,12 @@ def load_or_collect(
     splits = {}
     for split in SPLITS:
         path = out / f"data_{split}.npz"
-        if path.is_file():
+        if _made_with(path, key):  # else missing, stale or damaged (a truncated copy): collected again
             try:
-                inputs.check_zip_members(path, MAX_DATA_BYTES)
-                with np.load(path) as f:
-                    if str(f["config"]) == key:
-                        splits[split] = {k: f[k] for k in ("obs", "label", "dwa_label", "episode")}
-                        continue
-            except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError, zlib.error):
-                pass  # damaged (a kill mid-write of an older version, a truncated copy) or stale: collect again
+                splits[split] = load_data(out, split)
+                continue
+            except InputError:
+                pass  # damaged past its key (a flipped byte in its arrays): collected again
         arrays = collect_split(data, split, progress, executor=executor)
         _save_arrays(path, arrays, key)
         splits[split] = arrays
@@ -326,17 +324,46 @@ def offline_metrics(model: SelectorMLP, arrays: dict[str, NDArray[Any]]) -> dict
     }
 
 
+def _dagger_key(config: BCConfig, rnd: int) -> str:
+    """What round `rnd`'s DAgger samples depend on: the round and the whole config (the driver
+    is the model the earlier rounds trained)."""
+    return json.dumps({"dagger_round": rnd, "config": asdict(config)}, sort_keys=True)
+
+
+def _made_with(path: Path, key: str) -> bool:
+    """Whether the data file `path` holds the key `key` (False if it is missing or unreadable)."""
+    try:
+        inputs.check_zip_members(path, MAX_DATA_BYTES)
+        with np.load(path) as f:
+            return str(f["config"]) == key
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError, zlib.error):
+        return False
+
+
 def dagger_data(
     config: BCConfig, out: Path, rnd: int, driver: NumpySelector, progress: bool, executor: Executor | None = None
 ) -> dict[str, Any]:
     """Round `rnd`'s DAgger samples on the training maps, read from out/data_dagger<rnd>.npz when
-    there (a resumed run), else collected with `driver` and written atomically."""
+    this config's run made it (a resumed run), else collected with `driver` and written
+    atomically (a file of another run, of another seed say, is replaced)."""
     path = out / f"data_dagger{rnd}.npz"
-    if path.is_file():
+    key = _dagger_key(config, rnd)
+    if _made_with(path, key):
         return load_data(out, f"dagger{rnd}")
     arrays = collect_split(config.data, "train", progress, driver, rnd * 100_000, executor)
-    _save_arrays(path, arrays, json.dumps({"dagger_round": rnd}))
+    _save_arrays(path, arrays, key)
     return arrays
+
+
+def _resumed_dagger_data(config: BCConfig, out: Path, rnd: int) -> dict[str, Any]:
+    """Round `rnd`'s DAgger samples of the run last.pt resumes; InputError if the file is not
+    this config's run's."""
+    if not _made_with(out / f"data_dagger{rnd}.npz", _dagger_key(config, rnd)):
+        raise InputError(
+            f"{out / f'data_dagger{rnd}.npz'}: not the DAgger data of the run {out / 'last.pt'} resumes "
+            "(missing, damaged, or of another run); use a new folder"
+        )
+    return load_data(out, f"dagger{rnd}")
 
 
 def _save_arrays(path: Path, arrays: dict[str, NDArray[Any]], key: str) -> None:
@@ -365,6 +392,14 @@ def train(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     torch.manual_seed(config.seed)
+    config_dict = json.loads(json.dumps({k: v for k, v in asdict(config).items() if k != "epochs"}))
+    last = out / "last.pt"
+    state = load_checkpoint(last, config_dict, CHECKPOINT_FORMAT) if last.is_file() else None
+    if state is not None and state["round"] > 0 and state.get("epochs", config.epochs) != config.epochs:
+        raise ConfigError(
+            f"{last} is in DAgger round {state['round']}, its earlier rounds trained with {state['epochs']} "
+            "epochs each: epochs may change only during round 0; use a new folder"
+        )  # both refusals before any data is collected again (a refused run overwrote the folder's data)
     splits = load_or_collect(config.data, out, progress, executor)
     train_arrays, val_arrays = splits["train"], splits["val"]
     if len(train_arrays["label"]) == 0 or len(val_arrays["label"]) == 0:
@@ -372,21 +407,15 @@ def train(
     mean, std = fit_scaling(train_arrays["obs"])
     model = SelectorMLP(replace(config.model, n_costs=len(config.data.dwa.observed)), mean, std)
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
-    config_dict = json.loads(json.dumps({k: v for k, v in asdict(config).items() if k != "epochs"}))
     fresh: dict[str, Any] = {"val_loss": float("inf"), "epoch": -1}
     rnd, epoch, best, stale = 0, 0, dict(fresh), 0
-    last = out / "last.pt"
-    if last.is_file():
-        state = load_checkpoint(last, config_dict, CHECKPOINT_FORMAT)
+    if state is not None:
         model.load_state_dict(state["model"])
         optimiser.load_state_dict(state["optimiser"])
         rnd, epoch, best, stale = state["round"], state["epoch"] + 1, state["best"], state["stale"]
-        if rnd > 0 and state.get("epochs", config.epochs) != config.epochs:
-            raise ConfigError(
-                f"{last} is in DAgger round {rnd}, its earlier rounds trained with {state['epochs']} epochs each: "
-                "epochs may change only during round 0; use a new folder"
-            )
         torch.set_rng_state(state["torch_rng"])
+        if progress:
+            print(f"resuming {last} at round {rnd}, epoch {epoch}", file=sys.stderr)
     save_yaml(config, out / "config.yaml")
     writer = tensorboard_writer(out)
     metrics_path = out / "metrics.csv"
@@ -396,7 +425,7 @@ def train(
     else:
         with open(metrics_path, "w", newline="") as fh:
             csv.writer(fh).writerow(fields)
-    parts = [train_arrays] + [load_data(out, f"dagger{r}") for r in range(1, rnd + 1)]
+    parts = [train_arrays] + [_resumed_dagger_data(config, out, r) for r in range(1, rnd + 1)]
 
     def save_checkpoint(rnd: int, epoch: int) -> None:
         """last.pt after `epoch` of round `rnd` (-1: at the round's start)."""
