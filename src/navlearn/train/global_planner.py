@@ -28,6 +28,7 @@ import csv
 import hashlib
 import json
 import math
+import sys
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -401,6 +402,13 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
             raise ConfigError(f"{last} is from an older navlearn, whose runs resume differently; use a new folder")
         if state["dataset"] != dataset:
             raise ConfigError(f"{last} was trained on another dataset than {data}; use a new folder")
+        if state["epoch"] + 1 > config.epochs:  # it would report that run as this one, config.yaml saying otherwise
+            raise ConfigError(
+                f"{last} has trained {state['epoch'] + 1} epochs, more than --epochs {config.epochs}; give "
+                f"--epochs {state['epoch'] + 1} or more, or use a new folder"
+            )
+        if progress:
+            print(f"resuming {last} at epoch {state['epoch'] + 1} of {config.epochs}", file=sys.stderr)
         model.load_state_dict(state["state_dict"])
         optimiser.load_state_dict(state["optimiser"])
         start_epoch, best = state["epoch"] + 1, state["best"]

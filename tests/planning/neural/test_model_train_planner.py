@@ -66,6 +66,8 @@ def test_training_writes_metrics_checkpoints_and_resumes(data: Path, tmp_path: P
     assert any((tmp_path / "tb").iterdir())  # TensorBoard scalars (tensorboard is in the learn extra)
     table = (tmp_path / "table_i.md").read_text()
     assert "| best |" in table and "| final | 1 |" in table
+    with pytest.raises(ConfigError, match=r"has trained 2 epochs, more than --epochs 1; give --epochs 2 or more"):
+        train(cfg, data, tmp_path, progress=False)  # it reported the 2-epoch run as this one, exit 0
     with pytest.raises(ConfigError, match="another config"):
         train(
             TrainConfig(model=TINY_MODEL, epochs=3, batch_size=16, rollout_episodes=2), data, tmp_path, progress=False
