@@ -296,6 +296,10 @@ def test_neural_pipeline_through_the_cli(tmp_path: Path, capsys):  # type: ignor
     assert main(["export", "onnx", "--model", str(run / "best.pt"), "--out", str(onnx)]) == 0 and onnx.is_file()
     assert main(["evaluate", "global", "--data", str(data), "--split", "val", "--model", str(onnx), "--json"]) == 0
     assert json.loads(capsys.readouterr().out.splitlines()[-1])["episodes"] == 4
+    ignored_options = ((["--out", str(run / "eval")], "--out goes with --maps"), (["--planner", "astar"], "--planner"))
+    for ignored, word in ignored_options:
+        assert main(["evaluate", "global", "--data", str(data), *ignored]) == 2  # it was ignored, exit 0
+        assert word in capsys.readouterr().err
 
 
 def _subcommands(parser: argparse.ArgumentParser, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:

@@ -26,6 +26,9 @@ def test_train_bc_then_ppo_then_table_vi(bc_run: Path, tmp_path: Path, capsys): 
     assert main([*args, str(ppo_out / "best.pt")]) == 0
     table = json.loads(capsys.readouterr().out)["models"]
     assert set(table) == {str(bc_run / "best.pt"), str(ppo_out / "best.pt")}
+    assert main([*args, "--model", str(ppo_out / "best.pt")]) == 0  # repeated: both (it kept the last one only)
+    assert json.loads(capsys.readouterr().out)["models"] == table
+    assert main([*args, str(bc_run / "best.pt")]) == 2 and "at most once" in capsys.readouterr().err
     card = json.loads((bc_run / "summary.json").read_text())
     assert main(["evaluate", "offline", "--data", str(bc_run), "--json", "--model", str(bc_run / "best.pt")]) == 0
     assert json.loads(capsys.readouterr().out)["models"]["learned"]["meta"] == card["meta"]

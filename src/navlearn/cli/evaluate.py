@@ -34,12 +34,15 @@ from navlearn.cli.common import (
     warn_if_blind,
 )
 from navlearn.config import save_yaml
-from navlearn.errors import InputError
+from navlearn.errors import ConfigError, InputError
 from navlearn.evaluation.suites import DISTRACTED_FRACTION, LATE_NOTICE_M, WALKER_MODES
 from navlearn.registry import LOCAL_PLANNERS, SUITES, make_global_planner
 
 MAX_MAPS = 10_000
 """Most generated maps of `evaluate global --family` (each is made before the first plan)."""
+
+DEFAULT_GLOBAL_PLANNERS = "astar,neural"
+"""The planners `evaluate global` compares by default."""
 
 
 def add_parser(sub: Any) -> None:
@@ -108,7 +111,11 @@ def add_parser(sub: Any) -> None:
     )
     glob.add_argument("--pairs", type=positive_int, default=20, help="start-goal pairs per map (default 20)")
     glob.add_argument("--seed", type=non_negative_int, default=0, help="seed of the pairs drawn (default 0)")
-    glob.add_argument("--planner", default="astar,neural", help="comma-separated planners (default astar,neural)")
+    glob.add_argument(
+        "--planner",
+        default=DEFAULT_GLOBAL_PLANNERS,
+        help=f"comma-separated planners (default {DEFAULT_GLOBAL_PLANNERS})",
+    )
     glob.add_argument("--paper-model", type=Path, help="checkpoint of the paper variant, for the planner neural_paper")
     add_neural_options(glob)
     glob.add_argument(
@@ -221,7 +228,14 @@ def run_global(args: argparse.Namespace) -> int:
     from navlearn.paths import check_writable_folder
     from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
 
-    if args.data:
+    if args.data:  # options of the paired comparison would be ignored without a word
+        if args.out:
+            raise ConfigError("--out goes with --maps or --family; with --data the result is printed (--json)")
+        if args.planner not in (DEFAULT_GLOBAL_PLANNERS, "neural"):
+            raise ConfigError(
+                "with --data the neural planner's rollout is measured (--model, --tries, --backtrack); "
+                f"--planner {args.planner} goes with --maps or --family"
+            )
         result = split_rollout_success(neural_planner_from_args(args), args.data, args.split)
         print(
             json.dumps(result)

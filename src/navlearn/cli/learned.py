@@ -55,7 +55,14 @@ def add_offline_parser(ev_sub: Any) -> None:
         default="bc,ppo",
         help=f"comma-separated shipped models, of {', '.join(OFFLINE_MODELS)} (default bc,ppo)",
     )
-    off.add_argument("--model", type=Path, nargs="*", default=(), help="model files instead of the shipped ones")
+    off.add_argument(
+        "--model",
+        type=Path,
+        nargs="*",
+        action="extend",  # `--model A --model B` is both, as `--model A B`
+        default=[],
+        help="model files instead of the shipped ones",
+    )
     off.add_argument("--json", action="store_true", help="print one JSON object")
     off.set_defaults(handler=run_offline)
 
@@ -131,6 +138,8 @@ def run_offline(args: argparse.Namespace) -> int:
     from navlearn.train.bc import load_data, offline_metrics
 
     if args.model:
+        if len(set(args.model)) < len(args.model):
+            raise InputError("--model: each model file at most once")
         models = {str(m) if len(args.model) > 1 else "learned": Path(m) for m in args.model}
     else:
         names = parse_names(args.controller, "--controller")
