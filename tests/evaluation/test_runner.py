@@ -155,6 +155,25 @@ def test_cli_bad_input(tmp_path: Path, capsys, external_data, args, needle):  # 
     assert needle in capsys.readouterr().err
 
 
+def test_a_barn_folder_without_reference_paths_is_refused_before_any_run(tmp_path: Path, capsys, external_data):  # type: ignore[no-untyped-def]
+    """It failed once every run had been simulated, at the first score."""
+    (tmp_path / "barn" / "grid_files").mkdir(parents=True)
+    grid = external_data / "barn" / "grid_files" / "grid_3.npy"
+    (tmp_path / "barn" / "grid_files" / "grid_3.npy").write_bytes(grid.read_bytes())
+    args = ["evaluate", "local", "--suite", "barn", "--barn-dir", str(tmp_path / "barn"), "--out", str(tmp_path / "o")]
+    assert main(args) == 2
+    assert "no reference path" in capsys.readouterr().err and not (tmp_path / "o" / "runs.jsonl").exists()
+
+
+def test_a_learned_dwa_onnx_file_where_its_pt_is_needed_says_so(tmp_path: Path):
+    from navlearn.control.learned.model import load_model
+    from navlearn.errors import InputError
+
+    (tmp_path / "m.onnx").write_bytes(b"an ONNX selector")
+    with pytest.raises(InputError, match="this needs the .pt model file it was exported from"):
+        load_model(tmp_path / "m.onnx")
+
+
 def test_unknown_suite_is_a_config_error():
     with pytest.raises(ConfigError, match="unknown evaluation suite .mars.; available: static, obstacle"):
         build_trials("mars", ["dwa"], 1)

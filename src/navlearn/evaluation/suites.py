@@ -277,17 +277,25 @@ def barn_worlds(barn_dir: str | Path | None, worlds: Sequence[int] | None) -> li
         missing = sorted(set(worlds) - set(found))
         if missing:
             raise ConfigError(f"{barn_dir}: no BARN world(s) {missing}; available ids {sorted(found)[:10]}...")
-        return [found[i] for i in worlds]
-    if not found:
+        chosen = [found[i] for i in worlds]
+    elif not found:
         raise ConfigError(f"{grids}: no grid_<id>.npy files")
-    return [found[i] for i in sorted(found)]
+    else:
+        chosen = [found[i] for i in sorted(found)]
+    if unscored := [p for p in chosen if not _barn_path_file(p).is_file()]:  # found now, not after every run
+        raise ConfigError(f"{barn_dir}: no reference path {_barn_path_file(unscored[0])} (BARN's path_files/)")
+    return chosen
+
+
+def _barn_path_file(grid_file: str | Path) -> Path:
+    """The reference path file of a BARN world's grid file (path_files/path_<id>.npy beside grid_files/)."""
+    return Path(str(grid_file).replace("grid_files", "path_files").replace("grid_", "path_"))
 
 
 def barn_reference_length(grid_file: str | Path) -> float:
     """BARN's reference path length [m], as its `run.py` measures it: start -> the path cells at
     `BARN_PATH_ORIGIN` + 0.15 m per cell -> goal."""
-    path_file = Path(str(grid_file).replace("grid_files", "path_files").replace("grid_", "path_"))
-    cells = read_barn_path(path_file)  # (row, col) = BARN's (y, x) indices
+    cells = read_barn_path(_barn_path_file(grid_file))  # (row, col) = BARN's (y, x) indices
     points = np.column_stack(
         [BARN_PATH_ORIGIN[0] + cells[:, 1] * BARN_RESOLUTION, BARN_PATH_ORIGIN[1] + cells[:, 0] * BARN_RESOLUTION]
     )
