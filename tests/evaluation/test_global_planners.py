@@ -31,6 +31,23 @@ def test_pairs_are_far_apart_on_one_connected_region():
         sample_pairs(Costmap.from_grid(GridMap(np.full((5, 5), 100, np.int8), 0.05)), 1, np.random.default_rng(0))
 
 
+def test_lengths_are_also_compared_with_the_shortest_path():
+    """The A* expert is cost-aware, so "Length / A*" is against a path up to a few % longer than the
+    shortest; "Length / shortest" is against the 8-connected optimum (MovingAI's, on its maps)."""
+    cm = Costmap.from_grid(generate_map("obstacle_rich", 4), robot_radius=0.105)
+    records = run_pairs([cm], {"astar": AStarPlanner()}, pairs=8, seed=3)
+    octile = AStarPlanner(AStarConfig(cost_weight=0.0, turn_weight=0.0))
+    for r in records:
+        assert r.shortest_m > 0 and r.shortest_m == pytest.approx(octile.plan_cells(cm, r.start, r.goal).length_m)
+        assert r.expert.length_m >= r.shortest_m - 1e-9
+    summary = summarise(records)["astar"]
+    assert summary["shortest_length_ratio"] > 1.0 and summary["path_length_ratio"] == pytest.approx(1.0)
+    open_map = Costmap.from_grid(GridMap(np.zeros((30, 30), np.int8), 0.1), robot_radius=0.0)
+    (record,) = run_pairs([open_map], {"astar": AStarPlanner()}, pairs=1, seed=0)
+    dr, dc = np.abs(np.asarray(record.start) - np.asarray(record.goal))
+    assert record.shortest_m == pytest.approx(0.1 * (max(dr, dc) + (np.sqrt(2) - 1) * min(dr, dc)))  # octile
+
+
 def test_paired_summary_counts_fallbacks_separately():
     torch.manual_seed(0)
     cms = [Costmap.from_grid(generate_map("open", 1), robot_radius=0.105)]

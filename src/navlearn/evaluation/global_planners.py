@@ -30,7 +30,7 @@ from navlearn.atomic import append_line, write_text
 from navlearn.errors import ConfigError
 from navlearn.maps import Costmap
 from navlearn.parallel import Executor, LocalExecutor
-from navlearn.planning.astar import AStarPlanner
+from navlearn.planning.astar import AStarConfig, AStarPlanner
 from navlearn.planning.base import PlanResult, PlanStatus, warm_up
 
 EXPERT = "astar"
@@ -45,6 +45,8 @@ METRIC_DEFINITIONS = {
     "Success (%)": "share of pairs with an OK plan that is not an A* fallback",
     "Fallback (%)": "share of pairs answered by the A* fallback (0 when the fallback is off)",
     "Length / A*": "mean of path length / the A* expert's path length over the pairs both solved",
+    "Length / shortest": "mean of path length / the shortest 8-connected path's (A* without cost or turn "
+    "penalty, no corner cutting: MovingAI's optimal length on its maps) over the pairs solved",
     "Runtime median (ms)": "median wall time of one plan call (perf_counter)",
     "Runtime mean (ms)": "mean wall time of one plan call",
     "Length win / tie / loss vs A* (%)": "on pairs both solved: shorter than A*'s path by more than 1 % / within 1 % "
@@ -81,13 +83,20 @@ def sample_pairs(
 
 @dataclass
 class PairRecord:
-    """One start-goal pair: the map's index, the cells, the expert's plan and each planner's."""
+    """One start-goal pair: the map's index, the cells, the expert's plan, each planner's and the
+    shortest path's length [m] (`SHORTEST`; 0 when there is none)."""
 
     map_index: int
     start: Any
     goal: Any
     expert: PlanResult
     results: dict[str, PlanResult]
+    shortest_m: float = 0.0
+
+
+SHORTEST = AStarConfig(cost_weight=0.0, turn_weight=0.0)
+"""The shortest 8-connected path (no corner cutting): the A* expert without its penalties. On
+MovingAI maps its lengths are the scenarios' optimal lengths (`tests/planning/test_movingai.py`)."""
 
 
 def run_pairs(
@@ -160,12 +169,14 @@ def _record_row(record: PairRecord) -> dict[str, Any]:
         "goal": np.asarray(record.goal).tolist(),
         "expert": _result_row(record.expert),
         "results": {name: _result_row(r) for name, r in record.results.items()},
+        "shortest_m": record.shortest_m,
     }
 
 
 def _record_of(row: dict[str, Any], index: int) -> PairRecord:
     results = {str(name): _result_of(r) for name, r in row["results"].items()}
-    return PairRecord(index, np.array(row["start"]), np.array(row["goal"]), _result_of(row["expert"]), results)
+    start, goal = np.array(row["start"]), np.array(row["goal"])
+    return PairRecord(index, start, goal, _result_of(row["expert"]), results, float(row["shortest_m"]))
 
 
 def _result_row(result: PlanResult) -> dict[str, Any]:
@@ -192,13 +203,14 @@ def _result_of(row: dict[str, Any]) -> PlanResult:
 def _plan_map(planners: Mapping[str, Any], job: tuple[int, Costmap, list[tuple[Any, Any]]]) -> list[PairRecord]:
     """The records of one map's pairs (map index, costmap, pairs)."""
     i, cm, drawn = job
-    expert = AStarPlanner()
+    expert, shortest = AStarPlanner(), AStarPlanner(SHORTEST)
     for planner in [expert, *planners.values()]:
         warm_up(planner)  # the runtimes leave out the process's one-time set-up
     records = []
     for start, goal in drawn:
         results = {name: planner.plan_cells(cm, start, goal) for name, planner in planners.items()}
-        records.append(PairRecord(i, start, goal, expert.plan_cells(cm, start, goal), results))
+        best = shortest.plan_cells(cm, start, goal)
+        records.append(PairRecord(i, start, goal, expert.plan_cells(cm, start, goal), results, best.length_m))
     return records
 
 
@@ -207,8 +219,9 @@ def _solved(result: PlanResult) -> bool:
 
 
 def summarise(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
-    """Per planner: pairs, success_rate, fallback_rate, path_length_ratio, runtime_ms_median,
-    runtime_ms_mean and, against the planner named `astar` when it ran, the win rates."""
+    """Per planner: pairs, success_rate, fallback_rate, path_length_ratio (to the A* expert's),
+    shortest_length_ratio (to the shortest path's), runtime_ms_median, runtime_ms_mean and,
+    against the planner named `astar` when it ran, the win rates."""
     names = list(records[0].results) if records else []
     out: dict[str, dict[str, Any]] = {}
     for name in names:
@@ -218,12 +231,15 @@ def summarise(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
             for r, res in zip(records, results, strict=True)
             if _solved(res) and r.expert.ok and r.expert.length_m > 0
         ]
+        pairs = list(zip(records, results, strict=True))
+        to_shortest = [res.length_m / r.shortest_m for r, res in pairs if _solved(res) and r.shortest_m > 0]
         runtimes = [res.runtime_s for res in results]
         row: dict[str, Any] = {
             "pairs": len(results),
             "success_rate": float(np.mean([_solved(res) for res in results])),
             "fallback_rate": float(np.mean([res.fallback for res in results])),
             "path_length_ratio": float(np.mean(ratios)) if ratios else None,
+            "shortest_length_ratio": float(np.mean(to_shortest)) if to_shortest else None,
             "runtime_ms_median": 1e3 * statistics.median(runtimes),
             "runtime_ms_mean": 1e3 * statistics.fmean(runtimes),
         }
@@ -265,19 +281,20 @@ def results_table(title: str, summary: Mapping[str, Mapping[str, Any]]) -> str:
     lines = [
         title,
         "",
-        "| Planner | Pairs | Success (%) | Fallback (%) | Length / A* | Runtime median (ms) | Runtime mean (ms) "
-        "| Length win / tie / loss vs A* (%) | Runtime win vs A* (%) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| Planner | Pairs | Success (%) | Fallback (%) | Length / A* | Length / shortest | Runtime median (ms) "
+        "| Runtime mean (ms) | Length win / tie / loss vs A* (%) | Runtime win vs A* (%) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in summary.items():
         ratio = "n/a" if s["path_length_ratio"] is None else f"{s['path_length_ratio']:.3f}"
+        shortest = "n/a" if s.get("shortest_length_ratio") is None else f"{s['shortest_length_ratio']:.3f}"
         wins = (
             f"{pct(s['length_win_rate'])} / {pct(s['length_tie_rate'])} / {pct(s['length_loss_rate'])}"
             if "length_win_rate" in s
             else "-"
         )
         lines.append(
-            f"| {name} | {s['pairs']} | {pct(s['success_rate'])} | {pct(s['fallback_rate'])} | {ratio} "
+            f"| {name} | {s['pairs']} | {pct(s['success_rate'])} | {pct(s['fallback_rate'])} | {ratio} | {shortest} "
             f"| {s['runtime_ms_median']:.2f} | {s['runtime_ms_mean']:.2f} | {wins} "
             f"| {pct(s.get('runtime_win_rate')) if 'runtime_win_rate' in s else '-'} |"
         )
