@@ -188,6 +188,11 @@ def test_other_bad_files(tmp_path: Path):
     (tmp_path / "s.scen").write_text("version 1\n0\tm.map\t4\t4\t1\t1\t9\t9\t3.0\n")
     with pytest.raises(MapFormatError, match="outside"):
         read_movingai_scenarios(tmp_path / "s.scen")
+    (tmp_path / "s.scen").write_text("version 1\n0\tm.map\t4\t5\t1\t1\t2\t2\t1.4\n")
+    grid = GridMap(np.zeros((4, 4), np.int8), 1.0, name="m")
+    with pytest.raises(MapFormatError, match=r"line 2: a problem of a 4x5 map \(m.map\), not of m's 4x4"):
+        read_movingai_scenarios(tmp_path / "s.scen", grid)  # its rows counted from the top would move
+    assert len(read_movingai_scenarios(tmp_path / "s.scen")) == 1
 
 
 def test_builtin_map_ships_inside_the_package():

@@ -39,7 +39,7 @@ def test_movingai_optimal_lengths(external_data, index):
         pytest.skip("fewer scenario files")
     map_file, scen = pairs[index]
     grid = load_map(map_file)
-    problems = read_movingai_scenarios(scen)
+    problems = read_movingai_scenarios(scen, grid)
     raw = [line.split()[-1] for line in scen.read_text().splitlines()[1:] if line.strip()]
     assert len(raw) == len(problems) > 0
     planner = AStarPlanner(AStarConfig(cost_weight=0.0, turn_weight=0.0, allow_corner_cutting=False))

@@ -340,8 +340,10 @@ def write_movingai_map(grid: GridMap, path: str | os.PathLike[str]) -> Path:
     return path
 
 
-def read_movingai_scenarios(path: str | os.PathLike[str]) -> list[MovingAIProblem]:
-    """Read a MovingAI .scen (version 1): x is the column, y the row counted from the top line."""
+def read_movingai_scenarios(path: str | os.PathLike[str], grid: GridMap | None = None) -> list[MovingAIProblem]:
+    """Read a MovingAI .scen (version 1): x is the column, y the row counted from the top line.
+    With `grid` (the map the problems are for), a problem whose map size differs from the grid's
+    is a MapFormatError: its cells would fall on other rows without a word."""
     path = Path(path)
     try:
         lines = inputs.read_text(path, MAX_SCEN_BYTES).splitlines()
@@ -364,6 +366,11 @@ def read_movingai_scenarios(path: str | os.PathLike[str]) -> list[MovingAIProble
         for x, y in ((sx, sy), (gx, gy)):
             if not (0 <= x < width and 0 <= y < height):
                 raise MapFormatError(f"{path}: line {n}: cell ({x}, {y}) outside the {width}x{height} map")
+        if grid is not None and (height, width) != grid.shape:
+            raise MapFormatError(
+                f"{path}: line {n}: a problem of a {width}x{height} map ({parts[1]}), not of {grid.name}'s "
+                f"{grid.shape[1]}x{grid.shape[0]}"
+            )
         problems.append(
             MovingAIProblem(bucket, parts[1], width, height, (height - 1 - sy, sx), (height - 1 - gy, gx), optimal)
         )
