@@ -125,6 +125,11 @@ def test_trinary_alpha_raw_and_16_bit_pixels_read_as_nav2_reads_them(tmp_path: P
     Image.fromarray(np.array([[0, 32768, 65535]], np.uint16)).save(tmp_path / "deep.png")
     (tmp_path / "deep.yaml").write_text(yaml.safe_dump({**base, "image": "deep.png"}))
     assert load_map(tmp_path / "deep.yaml").data.tolist() == [[100, -1, 0]]
+    for maxval in (1023, 65535):  # map_server's usual format, 16 bits deep (PIL reads it as mode "I")
+        pixels = np.array([[0, maxval // 2, maxval]], ">u2").tobytes()
+        (tmp_path / "deep.pgm").write_bytes(f"P5\n3 1\n{maxval}\n".encode() + pixels)
+        (tmp_path / "pgm.yaml").write_text(yaml.safe_dump({**base, "image": "deep.pgm"}))
+        assert load_map(tmp_path / "pgm.yaml").data.tolist() == [[100, -1, 0]]
 
 
 def test_scale_round_trip(tmp_path: Path):

@@ -164,6 +164,8 @@ def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDAr
                     img = img.convert(CONVERTED_MODES[img.mode])
                 arr = np.asarray(img)
                 mode = img.mode
+                if mode == "I" and img.format == "PPM":  # a 16-bit PGM: PIL gives its values scaled to 0..65535
+                    mode = "I;16"
     except FileNotFoundError:
         raise MapFormatError(f"{yaml_path}: image file not found: {image}") from None
     except Image.DecompressionBombError:
