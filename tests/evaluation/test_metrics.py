@@ -48,7 +48,7 @@ def test_command_tracking_rmse():
 def test_spl_and_barn_score():
     assert m.spl(True, 10.0, 12.5) == pytest.approx(0.8)
     assert m.spl(True, 10.0, 9.0) == 1.0 and m.spl(False, 10.0, 10.0) == 0.0
-    assert m.spl(True, 0.0, 9.0) is None and m.spl(False, 0.0, 9.0) == 0.0  # no shortest path: no reference
+    assert m.spl(True, 0.0, 9.0) is None and m.spl(False, 0.0, 9.0) is None  # no shortest path: no reference
     # reference 10 m -> OT 5 s; T clipped to [10, 40] s
     assert m.barn_score(True, 5.0, 10.0) == pytest.approx(0.5)
     assert m.barn_score(True, 20.0, 10.0) == pytest.approx(0.25)

@@ -246,3 +246,19 @@ def test_a_bag_whose_chunks_unpack_past_the_bound_is_refused_before_the_reader_u
     mcap_bounds.check_chunks(crafted, limit=200_000)
     with pytest.raises(InputError, match="a chunk unpacks to over"):
         mcap_bounds.check_chunks(crafted, limit=50_000)  # it claims 10 bytes, it unpacks to 100 kB
+
+
+def test_a_barn_runs_bag_ends_where_barn_ends_the_run(tmp_path, capsys, external_data):  # type: ignore[no-untyped-def]
+    """At its first state within 1 m of the goal, as its runs.jsonl row: the bag held the
+    simulated episode to the local planner's 0.15 m (40 commands more on world 3)."""
+    require("rosbags")
+    from navlearn.ros.bag import read_episode_bag
+
+    barn = ["--suite", "barn", "--barn-dir", str(external_data / "barn"), "--worlds", "3", "--runs", "1"]
+    args = ["evaluate", "local", *barn, "--out", str(tmp_path / "eval"), "--json", "--bags", str(tmp_path / "bags")]
+    assert main(args) == 0
+    capsys.readouterr()
+    (run,) = [json.loads(line) for line in (tmp_path / "eval" / "runs.jsonl").read_text().splitlines()]
+    episode = read_episode_bag(run["bag"])
+    assert episode.meta["outcome"] == run["outcome"] == "success"
+    assert np.allclose(episode.poses, run["trajectory"]["poses"], atol=1e-5)

@@ -85,6 +85,7 @@ def _interrupted(args: argparse.Namespace) -> int:
     _close_progress_bars()
     command = " ".join(filter(None, [args.command, getattr(args, f"{args.command}_command", "")]))
     terminated = TERMINATED.is_set()
+    TERMINATED.clear()  # a later Ctrl-C in this process (a caller of `main`) is its own
     print(f"navlearn: {'terminated' if terminated else 'interrupted'} ({command})", file=sys.stderr)
     return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
 

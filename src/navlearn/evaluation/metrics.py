@@ -125,11 +125,11 @@ def time_to_leave(poses: ArrayLike, radius: float, dt: float) -> float | None:
 
 def spl(success: bool, shortest_length: float, driven_length: float) -> float | None:
     """Success weighted by path length (Anderson et al. 2018): S * l / max(p, l), with l the
-    shortest path length and p the driven length [m]; None on a success without a shortest
-    path (l = 0: the start or goal lies in the inflated costmap), which has no reference."""
-    if not success:
-        return 0.0
-    return float(shortest_length / max(driven_length, shortest_length)) if shortest_length > 0 else None
+    shortest path length and p the driven length [m]; None without a shortest path (l = 0: the
+    start or goal lies in the inflated costmap), success or not: such a run has no reference."""
+    if shortest_length <= 0:
+        return None
+    return float(shortest_length / max(driven_length, shortest_length)) if success else 0.0
 
 
 def personal_space_intrusion(distances: ArrayLike, dt: float, threshold: float = PERSONAL_SPACE) -> float:

@@ -116,6 +116,12 @@ def file_digest(path: str) -> str:
     return digest.hexdigest()[:16]
 
 
+RESULTS_FORMAT = 2
+"""What a run's metrics mean, part of its id: raised when a definition changes, so that a resumed
+folder runs again what an older definition measured (2: BARN runs end at 1 m from the goal, SPL's
+shortest path is pulled taut, the score is BARN's only)."""
+
+
 def fingerprint(
     model: str,
     global_model: str,
@@ -126,8 +132,8 @@ def fingerprint(
 ) -> str:
     """Digest of the model files' contents, the config, the realism profile, the robot override and
     the global planner's largest window (each unless the default, so that the runs before them keep
-    their ids) and the navlearn version (part of a run's id)."""
-    parts = [file_digest(model), file_digest(global_model), to_dict(config), __version__]
+    their ids), the navlearn version and RESULTS_FORMAT (part of a run's id)."""
+    parts = [file_digest(model), file_digest(global_model), to_dict(config), __version__, RESULTS_FORMAT]
     if not realism.ideal:
         parts.append(to_dict(realism))
     if robot:
@@ -231,6 +237,7 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
         realism=trial.realism,
         **hooks,
     )
+    record = suite.ended(trial.key, record)  # the bag and the live view end where the suite does
     if live:
         live.show_end(record)
     result = trial_result(trial, suite, record, shortest_length(scenario))
@@ -246,7 +253,7 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
 def trial_result(trial: Trial, suite: Suite, record: EpisodeRecord, shortest: float) -> RunResult:
     """A trial's result from its episode record: metrics, the suite's scores, trajectory arrays;
     `shortest` is the scenario's `shortest_length` [m]. Everything is computed on the episode as
-    the suite ends it (`Suite.ended`)."""
+    the suite ends it (`Suite.ended`; an episode it ended already stays as it is)."""
     record = suite.ended(trial.key, record)
     summary = episode_summary(record)
     poses, velocities, _ = record.trajectory()

@@ -11,7 +11,9 @@ navlearn (and the files the tasks read, e.g. model files and BARN worlds) at the
 
 from __future__ import annotations
 
+import signal
 import socket
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -74,11 +76,14 @@ class RayExecutor(Executor):
         if self.started:
             if address:
                 check_address(address)
+            on_term = signal.getsignal(signal.SIGTERM)
             try:
                 self.ray.init(address=address or None, num_cpus=None if address else workers, include_dashboard=False)
             except (ConnectionError, RuntimeError, self.ray.exceptions.RayError) as exc:
                 where = f"--ray-address {address}: cannot join the Ray cluster" if address else "cannot start Ray"
                 raise ConfigError(f"{where} ({exc})") from None
+            if threading.current_thread() is threading.main_thread():  # ray.init took SIGTERM (a core dump)
+                signal.signal(signal.SIGTERM, on_term)  # the CLI's: stop as at Ctrl-C, closing Ray
         self.workers = workers or max(1, int(self.ray.cluster_resources().get("CPU", 1)))
         self.task = self.ray.remote(num_cpus=1, max_retries=MAX_RETRIES)(call_pickled)
 

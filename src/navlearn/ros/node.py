@@ -254,9 +254,12 @@ def start_node(name: str, argv: list[str]) -> list[str]:
 
 
 def raise_if_interrupted(reasons: list[str]) -> None:
-    """KeyboardInterrupt (the CLI's "interrupted", exit 130) when rospy shut down for Ctrl-C: its
-    SIGINT handler's reason, or `rospy.spin`'s own for a KeyboardInterrupt it caught."""
-    if reasons[:1] in ([f"signal-{int(signal.SIGINT)}"], ["keyboard interrupt"]):
+    """KeyboardInterrupt (the CLI's "interrupted", exit 130, or "terminated", 143) when rospy
+    shut down for Ctrl-C or SIGTERM: its signal handler's reason (it calls the CLI's SIGTERM
+    handler and swallows the interrupt that raises), or `rospy.spin`'s own for a
+    KeyboardInterrupt it caught."""
+    signals = [f"signal-{int(signal.SIGINT)}"], [f"signal-{int(signal.SIGTERM)}"]
+    if reasons[:1] in (*signals, ["keyboard interrupt"]):
         raise KeyboardInterrupt
 
 
