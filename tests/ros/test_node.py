@@ -352,15 +352,19 @@ def test_bad_messages_never_crash_the_node_and_never_move_the_robot(rospy_node, 
     assert_within_limits(commands(topics["cmd"]))
 
 
-def test_ctrl_c_while_running_exits_130(rospy_node, launch, fake_robot, goals):
+@pytest.mark.parametrize(
+    ("sig", "code", "word"), [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")]
+)
+def test_ctrl_c_or_sigterm_while_running_exits_130_or_143(rospy_node, launch, fake_robot, goals, sig, code, word):  # type: ignore[no-untyped-def]
+    """SIGTERM (roslaunch's, docker's) exited 0 without a word: rospy swallowed the CLI's interrupt."""
     nav = launch("navigate")
     wait_for(lambda: goals.pub.get_num_connections() > 0, 60, f"the node's goal subscriber; log:\n{log_text(nav)}")
     sim = launch("sim", "--scenario", "static", "--speed", "5", "/odom:=/sim_odom", "/scan:=/sim_scan")
     wait_for(lambda: "scenario static" in log_text(sim), 60, f"the sim running; log:\n{log_text(sim)}")
     for proc, action in ((nav, "navigate"), (sim, "sim")):
-        os.kill(proc.pid, signal.SIGINT)
-        assert proc.wait(30) == 130, log_text(proc)
-        assert f"navlearn: interrupted (ros {action})" in log_text(proc)
+        os.kill(proc.pid, sig)
+        assert proc.wait(30) == code, log_text(proc)
+        assert f"navlearn: {word} (ros {action})" in log_text(proc)
 
 
 def test_ros_time_going_back_does_not_end_the_ticks(rospy_node, launch, topics, fake_robot, goals):

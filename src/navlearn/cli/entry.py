@@ -27,8 +27,10 @@ def _terminate(signum: int, frame: FrameType | None) -> None:
     raise KeyboardInterrupt
 
 
-def main() -> int:
-    """Run the command line; Ctrl-C (or SIGTERM) during its imports exits 130 (143) with one line."""
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line (`argv`, default the process's arguments; the console script's and
+    `python -m navlearn.ros`'s entry); Ctrl-C (or SIGTERM) during its imports exits 130 (143) with
+    one line."""
     signal.signal(signal.SIGTERM, _terminate)
     try:
         from navlearn.cli.main import main as run
@@ -36,4 +38,4 @@ def main() -> int:
         terminated = TERMINATED.is_set()
         print(f"navlearn: {'terminated' if terminated else 'interrupted'} (starting)", file=sys.stderr)
         return EXIT_TERMINATED if terminated else EXIT_INTERRUPTED
-    return run()
+    return run(argv)

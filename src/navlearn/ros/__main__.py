@@ -2,6 +2,6 @@
 
 import sys
 
-from navlearn.cli.main import main
+from navlearn.cli.entry import main
 
 raise SystemExit(main(["ros", *sys.argv[1:]]))
