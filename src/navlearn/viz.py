@@ -33,6 +33,15 @@ def _extent(spec_owner: GridMap | Costmap) -> tuple[float, float, float, float]:
     return (ox, ox + width, oy, oy + height)
 
 
+def world_bounds(spec_owner: GridMap | Costmap) -> tuple[np.ndarray, np.ndarray]:
+    """(lower-left, upper-right) [m] of the world box holding a grid turned by its yaw."""
+    ox, oy, yaw = spec_owner.origin
+    left, right, bottom, top = _extent(spec_owner)
+    corners = np.array([(left, bottom), (right, bottom), (right, top), (left, top)]) - (ox, oy)
+    turned = corners @ np.array([[np.cos(yaw), np.sin(yaw)], [-np.sin(yaw), np.cos(yaw)]]) + (ox, oy)
+    return turned.min(axis=0), turned.max(axis=0)
+
+
 def new_figure(out: str | Path, size: tuple[float, float]) -> tuple[Figure, Axes, Path]:
     """A figure with one axes on the Agg backend, and `out` as a Path with its folder made."""
     import matplotlib
@@ -75,11 +84,9 @@ def draw_costmap(ax: Axes, costmap: Costmap) -> None:
         from matplotlib.transforms import Affine2D
 
         image.set_transform(Affine2D().rotate_around(ox, oy, yaw) + ax.transData)
-        left, right, bottom, top = _extent(costmap)
-        corners = np.array([(left, bottom), (right, bottom), (right, top), (left, top)]) - (ox, oy)
-        turned = corners @ np.array([[np.cos(yaw), np.sin(yaw)], [-np.sin(yaw), np.cos(yaw)]]) + (ox, oy)
-        ax.set_xlim(turned[:, 0].min(), turned[:, 0].max())
-        ax.set_ylim(turned[:, 1].min(), turned[:, 1].max())
+        lo, hi = world_bounds(costmap)
+        ax.set_xlim(lo[0], hi[0])
+        ax.set_ylim(lo[1], hi[1])
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_aspect("equal")

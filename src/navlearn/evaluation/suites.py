@@ -289,7 +289,8 @@ def barn_worlds(barn_dir: str | Path | None, worlds: Sequence[int] | None) -> li
 
 def _barn_path_file(grid_file: str | Path) -> Path:
     """The reference path file of a BARN world's grid file (path_files/path_<id>.npy beside grid_files/)."""
-    return Path(str(grid_file).replace("grid_files", "path_files").replace("grid_", "path_"))
+    grid_file = Path(grid_file)
+    return grid_file.parent.parent / "path_files" / grid_file.name.replace("grid_", "path_", 1)
 
 
 def barn_reference_length(grid_file: str | Path) -> float:

@@ -83,17 +83,26 @@ class CarmenLog:
     def scan_velocities(self) -> tuple[NDArray[np.float64], str]:
         """(N, 2) (tv [m/s], rv [rad/s]) at each scan, and where they come from: the latest
         ODOM's ("odom"), or, when the log's ODOM velocities are all zero (not recorded, as in
-        the Intel lab log) or it has no ODOM, the raw odometry pose's change since the previous
-        scan ("poses": tv along the heading, rv the wrapped heading change, over the time
-        between the scans; (0, 0) at the first)."""
+        the Intel lab log), the scans' odometry poses' change since the latest scan at least
+        VELOCITY_WINDOW_S earlier ("poses": tv along the heading there, rv the wrapped heading
+        change, each over the time between the two; (0, 0) before the first such scan)."""
         if np.any(self.velocities != 0.0):
             return np.array([self.velocity_at(float(t)) for t in self.stamps]).reshape(-1, 2), "odom"
         out = np.zeros((len(self.stamps), 2))
-        step, dt = np.diff(self.odom_poses, axis=0), np.diff(self.stamps)  # stamps increase strictly
-        heading = self.odom_poses[:-1, 2]
-        out[1:, 0] = (step[:, 0] * np.cos(heading) + step[:, 1] * np.sin(heading)) / dt
-        out[1:, 1] = np.angle(np.exp(1j * step[:, 2])) / dt
+        earlier = np.searchsorted(self.stamps, self.stamps - VELOCITY_WINDOW_S, side="right") - 1
+        for i, j in enumerate(earlier):
+            if j < 0:
+                continue
+            dt = self.stamps[i] - self.stamps[j]  # >= VELOCITY_WINDOW_S: stamps increase strictly
+            (dx, dy, dth), heading = self.odom_poses[i] - self.odom_poses[j], self.odom_poses[j, 2]
+            out[i] = ((dx * np.cos(heading) + dy * np.sin(heading)) / dt, np.angle(np.exp(1j * dth)) / dt)
         return out, "poses"
+
+
+VELOCITY_WINDOW_S = 0.5
+"""Least time over which a velocity is taken from the scans' odometry poses where a log recorded
+none [s] (the Intel log's kept scans are 3.4 s apart at the median, some 10 ms: over those a
+pose's jitter read as 5 m/s)."""
 
 
 def _numbers(parts: list[str], where: str) -> list[float]:

@@ -17,7 +17,7 @@ from navlearn.errors import InputError
 from navlearn.maps import Costmap
 from navlearn.sim.episode import EpisodeRecord
 from navlearn.sim.scenarios import Scenario
-from navlearn.viz import draw_costmap, new_figure, save_figure
+from navlearn.viz import draw_costmap, new_figure, save_figure, world_bounds
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -125,11 +125,8 @@ def _episode_bounds(scenario: Scenario, record: EpisodeRecord, margin: float) ->
         [np.asarray(scenario.start[:2])[None], np.asarray(scenario.goal)[None], record.poses[:, :2]]
         + [path for _, path in record.plans]
     )
-    ox, oy, _ = scenario.grid.origin
-    w, h = scenario.grid.spec.size_m
-    lo = np.maximum(xy.min(axis=0) - margin, (ox, oy))
-    hi = np.minimum(xy.max(axis=0) + margin, (ox + w, oy + h))
-    return lo, hi
+    map_lo, map_hi = world_bounds(scenario.grid)  # the map turned by its yaw
+    return np.maximum(xy.min(axis=0) - margin, map_lo), np.minimum(xy.max(axis=0) + margin, map_hi)
 
 
 def save_episode_animation(

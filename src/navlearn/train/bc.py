@@ -399,7 +399,8 @@ def train(
         raise ConfigError(
             f"{last} is in DAgger round {state['round']}, its earlier rounds trained with {state['epochs']} "
             "epochs each: epochs may change only during round 0; use a new folder"
-        )  # both refusals before any data is collected again (a refused run overwrote the folder's data)
+        )  # the refusals before any data is collected again (a refused run overwrote the folder's data)
+    dagger = [_resumed_dagger_data(config, out, r) for r in range(1, state["round"] + 1)] if state else []
     splits = load_or_collect(config.data, out, progress, executor)
     train_arrays, val_arrays = splits["train"], splits["val"]
     if len(train_arrays["label"]) == 0 or len(val_arrays["label"]) == 0:
@@ -425,7 +426,7 @@ def train(
     else:
         with open(metrics_path, "w", newline="") as fh:
             csv.writer(fh).writerow(fields)
-    parts = [train_arrays] + [_resumed_dagger_data(config, out, r) for r in range(1, rnd + 1)]
+    parts = [train_arrays, *dagger]
 
     def save_checkpoint(rnd: int, epoch: int) -> None:
         """last.pt after `epoch` of round `rnd` (-1: at the round's start)."""
