@@ -34,3 +34,22 @@ def test_a_folder_in_the_way_is_named_not_the_temporary_file(tmp_path: Path):
     with pytest.raises(IsADirectoryError) as info:
         write_text(tmp_path, "x")
     assert info.value.filename == str(tmp_path) and not list(tmp_path.iterdir())
+
+
+def test_a_temporary_file_a_killed_writer_left_goes_at_the_next_write(tmp_path: Path):
+    """SIGKILL during a checkpoint write left `.last.zip.c_5h2nqr.zip` beside it for good."""
+    import os
+    import time
+
+    target = tmp_path / "last.zip"
+    old, young = tmp_path / ".last.zip.c_5h2nqr.zip", tmp_path / ".last.zip.kq2.zip"
+    other = tmp_path / ".best.zip.x1.zip"  # another target's
+    for path in (old, young, other):
+        path.write_bytes(b"partial")
+    hours_ago = time.time() - 2 * 3600
+    os.utime(old, (hours_ago, hours_ago))
+    os.utime(other, (hours_ago, hours_ago))
+    with atomic_path(target, suffix=".zip") as tmp:
+        tmp.write_bytes(b"whole")
+    assert target.read_bytes() == b"whole" and not old.exists()
+    assert young.exists() and other.exists()  # maybe another process's write in progress; not this target's

@@ -1,16 +1,23 @@
 """Atomic file writes: write a temporary file beside the target, rename it onto the target on
 success, remove it on failure. An interrupted run leaves either the old file or the new one,
-never half of one."""
+never half of one; a temporary file that a killed process (SIGKILL: no cleanup ran) left beside
+the target goes at the target's next write, once it is STALE_TEMP_S old."""
 
 from __future__ import annotations
 
 import errno
+import glob
 import os
 import shutil
 import tempfile
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+
+STALE_TEMP_S = 3600.0
+"""Age after which a temporary file of a target is taken as left by a killed writer [s] (navlearn's
+writes take seconds; a younger one may be another process's write in progress)."""
 
 
 @contextmanager
@@ -21,6 +28,7 @@ def atomic_path(target: str | os.PathLike[str], suffix: str = ".tmp") -> Iterato
     if target.is_dir():  # else the rename's error would name the temporary file
         raise IsADirectoryError(errno.EISDIR, "a folder is in the way of the file to write", str(target))
     target.parent.mkdir(parents=True, exist_ok=True)
+    _remove_stale_temporaries(target, suffix)
     try:
         fd, name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=suffix)
     except OSError as exc:  # its message would name the temporary file, which the user never gave
@@ -34,6 +42,17 @@ def atomic_path(target: str | os.PathLike[str], suffix: str = ".tmp") -> Iterato
         tmp.replace(target)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def _remove_stale_temporaries(target: Path, suffix: str) -> None:
+    """Remove the temporary files of `target` (`atomic_path`'s names) older than STALE_TEMP_S."""
+    now = time.time()
+    for stale in target.parent.glob(f".{glob.escape(target.name)}.*{glob.escape(suffix)}"):
+        try:
+            if now - stale.stat().st_mtime > STALE_TEMP_S:
+                stale.unlink()
+        except OSError:  # gone meanwhile, or not ours to remove
+            continue
 
 
 def _umask() -> int:
