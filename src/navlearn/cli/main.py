@@ -50,12 +50,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.handler(args))
     except NavlearnError as exc:
+        _close_progress_bars()
         print(f"navlearn: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except BrokenPipeError:  # the reader of stdout left (`| head`): as other Unix tools, no word
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # Python's own flush at exit
         return EXIT_BROKEN_PIPE
     except OSError as exc:
+        _close_progress_bars()
         if isinstance(exc, FileExistsError) and exc.filename and Path(exc.filename).is_file():
             print(f"navlearn: error: {exc.filename} is a file where a folder is to be made", file=sys.stderr)
         else:

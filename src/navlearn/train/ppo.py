@@ -346,7 +346,10 @@ def train(
             csv.writer(fh).writerow([agent.num_timesteps, *score.values()])
         _write_rows(out / "metrics.csv", metrics + _rows_until(out / "sb3" / "progress.csv", "", 0))
         with atomic_path(last, suffix=".zip") as tmp:
-            agent.save(tmp)
+            try:
+                agent.save(tmp)
+            except OSError as exc:  # a full disk: named as the file the user knows, not the temporary one
+                raise type(exc)(exc.errno, exc.strerror, str(last)) from None
         if _beats(score, best):
             best = {"timesteps": agent.num_timesteps, **score}
             save_model(out / "best.pt", actor, _card(bc_card, config, best, command))
