@@ -88,6 +88,32 @@ def test_a_refused_bc_run_leaves_the_folders_data_and_dagger_data_of_another_run
     assert (tmp_path / "data_dagger1.npz").read_bytes() != before["data_dagger1.npz"]  # seed 0's model drove those
 
 
+def test_an_interrupted_teacher_collection_resumes_at_its_next_episode(
+    tiny_bc: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A Ctrl-C at episode 70 of 150 kept none of them: the split was written only once whole."""
+    original, ran = bc.teacher_episode, []
+
+    def stopped_at_the_second(data, split, driver, noise_seed, i):  # type: ignore[no-untyped-def]
+        if split == "train" and len(ran) == 1:
+            raise KeyboardInterrupt
+        ran.append((split, i))
+        return original(data, split, driver, noise_seed, i)
+
+    monkeypatch.setattr(bc, "teacher_episode", stopped_at_the_second)
+    with pytest.raises(KeyboardInterrupt):
+        bc.load_or_collect(bc.preset("tiny").data, tmp_path, progress=False)
+    assert len(list((tmp_path / ".data_train.episodes").iterdir())) == 1
+    monkeypatch.setattr(bc, "teacher_episode", lambda *a: ran.append(a[1:]) or original(*a))
+    splits = bc.load_or_collect(bc.preset("tiny").data, tmp_path, progress=False)
+    episodes = bc.preset("tiny").data.episodes
+    assert len(ran) == sum(episodes.values())  # the kept episode was not collected again
+    for split in bc.SPLITS:
+        whole = bc.load_data(tiny_bc, split)  # an uninterrupted collection's
+        assert all(np.array_equal(splits[split][k], whole[k]) for k in whole)
+    assert not (tmp_path / ".data_train.episodes").exists()
+
+
 def _flip_a_compressed_byte(path: Path) -> None:
     """Flip the first byte of `path` whose flip makes np.load raise zlib.error."""
     import zlib

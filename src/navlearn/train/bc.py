@@ -26,9 +26,11 @@ from __future__ import annotations
 import copy
 import csv
 import json
+import shutil
 import sys
 import zipfile
 import zlib
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from functools import partial
 from pathlib import Path
@@ -171,24 +173,44 @@ def collect_split(
     driver: NumpySelector | None = None,
     noise_seed: int = 0,
     executor: Executor | None = None,
+    keep: tuple[Path, str] | None = None,
 ) -> dict[str, NDArray[Any]]:
     """Closed-loop episodes of a split, labelled by the teacher: obs (N, 511) float32, label,
     dwa_label, episode (N,) int64, in episode order. The teacher drives, or `driver` (a model,
     behind the shield: DAgger) when given; `noise_seed` offsets the lidar-noise seeds. The
-    episodes are tasks of `executor` (default: this process)."""
+    episodes are tasks of `executor` (default: this process). With `keep` (a folder, the key of
+    what makes the episodes): each episode is written there as it ends, and an episode already
+    there with the same key is not collected again (an interrupted collection resumes)."""
     from tqdm import tqdm
 
     episodes = range(data.episodes[split])
+    parts = _kept_episodes(*keep, episodes) if keep else {}
+    todo = [i for i in episodes if i not in parts]
     task = partial(teacher_episode, data, split, driver, noise_seed)
-    parts: dict[int, dict[str, NDArray[Any]]] = {}
-    bar = tqdm(total=len(episodes), desc=f"{split} episodes", disable=not progress, leave=False)
+    bar = tqdm(total=len(episodes), initial=len(parts), desc=f"{split} episodes", disable=not progress, leave=False)
     try:
-        for i, arrays in (executor or LocalExecutor()).map(task, episodes, name=lambda i: f"{split} episode {i}"):
-            parts[i] = arrays
+        for k, arrays in (executor or LocalExecutor()).map(task, todo, name=lambda i: f"{split} episode {i}"):
+            parts[todo[k]] = arrays
+            if keep:
+                _save_arrays(keep[0] / f"{todo[k]:06d}.npz", arrays, keep[1])
             bar.update()
     finally:
         bar.close()
     return {k: np.concatenate([parts[i][k] for i in episodes]) for k in ("obs", "label", "dwa_label", "episode")}
+
+
+def _kept_episodes(folder: Path, key: str, episodes: range) -> dict[int, dict[str, NDArray[Any]]]:
+    """The episodes of `episodes` that `collect_split` kept in `folder` with the key `key` (a
+    damaged or stale one is collected again)."""
+    kept = {}
+    for i in episodes:
+        path = folder / f"{i:06d}.npz"
+        if _made_with(path, key):
+            try:
+                kept[i] = _read_arrays(path, f"kept episode {i}")
+            except InputError:
+                continue
+    return kept
 
 
 def teacher_episode(
@@ -243,7 +265,8 @@ def load_or_collect(
     data: DataConfig, out: Path, progress: bool = True, executor: Executor | None = None
 ) -> dict[str, dict[str, NDArray[Any]]]:
     """The three splits, read from out/data_<split>.npz when made with the same DataConfig,
-    else collected and written atomically."""
+    else collected (`_collect_kept`: an interrupted collection resumes at its next episode) and
+    written atomically."""
     key = json.dumps(asdict(data), sort_keys=True)
     splits = {}
     for split in SPLITS:
@@ -254,16 +277,29 @@ def load_or_collect(
                 continue
             except InputError:
                 pass  # damaged past its key (a flipped byte in its arrays): collected again
-        arrays = collect_split(data, split, progress, executor=executor)
-        _save_arrays(path, arrays, key)
-        splits[split] = arrays
+        splits[split] = _collect_kept(path, key, partial(collect_split, data, split, progress, executor=executor))
     return splits
+
+
+def _collect_kept(path: Path, key: str, collect: Callable[..., dict[str, NDArray[Any]]]) -> dict[str, NDArray[Any]]:
+    """`collect(keep=...)`'s arrays, written to `path` with `key`; the episodes are kept one by
+    one in a hidden folder beside it until then (`collect_split`), which then goes."""
+    episodes = path.with_name(f".{path.stem}.episodes")
+    episodes.mkdir(exist_ok=True)
+    arrays = collect(keep=(episodes, key))
+    _save_arrays(path, arrays, key)
+    shutil.rmtree(episodes, ignore_errors=True)
+    return arrays
 
 
 def load_data(folder: str | Path, split: str) -> dict[str, NDArray[Any]]:
     """The arrays of folder/data_<split>.npz (from a BC run folder), checked (`_check_data`);
     InputError if missing, damaged or inconsistent."""
-    path = Path(folder) / f"data_{split}.npz"
+    return _read_arrays(Path(folder) / f"data_{split}.npz", f"BC {split} data")
+
+
+def _read_arrays(path: Path, what: str) -> dict[str, NDArray[Any]]:
+    """`load_data` of one file (`what` names it in the error)."""
     try:
         inputs.check_zip_members(path, MAX_DATA_BYTES)
         with np.load(path) as f:
@@ -272,8 +308,7 @@ def load_data(folder: str | Path, split: str) -> dict[str, NDArray[Any]]:
         raise InputError(f"{path}: not an .npz archive of arrays (damaged, or another format)") from None
     except (OSError, KeyError) as exc:
         raise InputError(
-            f"{path}: cannot read the BC {split} data ({exc}); run `navlearn train bc` first, or point --data at "
-            "its run folder"
+            f"{path}: cannot read the {what} ({exc}); run `navlearn train bc` first, or point --data at its run folder"
         ) from None
     if problem := _check_data(arrays):
         raise InputError(f"{path}: not navlearn BC data ({problem})")
@@ -350,9 +385,8 @@ def dagger_data(
     key = _dagger_key(config, rnd)
     if _made_with(path, key):
         return load_data(out, f"dagger{rnd}")
-    arrays = collect_split(config.data, "train", progress, driver, rnd * 100_000, executor)
-    _save_arrays(path, arrays, key)
-    return arrays
+    collect = partial(collect_split, config.data, "train", progress, driver, rnd * 100_000, executor)
+    return _collect_kept(path, key, collect)
 
 
 def _resumed_dagger_data(config: BCConfig, out: Path, rnd: int) -> dict[str, Any]:
