@@ -112,6 +112,12 @@ def test_an_interrupted_teacher_collection_resumes_at_its_next_episode(
         whole = bc.load_data(tiny_bc, split)  # an uninterrupted collection's
         assert all(np.array_equal(splits[split][k], whole[k]) for k in whole)
     assert not (tmp_path / ".data_train.episodes").exists()
+    (tmp_path / ".data_val.episodes").mkdir()  # left by a kill between the split's write and the folder's removal
+    (tmp_path / ".data_val.episodes" / "000000.npz").write_bytes(b"kept")
+    bc.load_or_collect(bc.preset("tiny").data, tmp_path, progress=False)
+    assert not (tmp_path / ".data_val.episodes").exists()
+    fresh = tmp_path / "not" / "made"  # its folder is made, as before episodes were kept
+    assert set(bc.load_or_collect(bc.preset("tiny").data, fresh, progress=False)) == set(bc.SPLITS)
 
 
 def _flip_a_compressed_byte(path: Path) -> None:

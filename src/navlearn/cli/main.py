@@ -64,6 +64,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"navlearn: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
         return EXIT_BAD_INPUT
     except MemoryError:
+        _close_progress_bars()
         print(
             "navlearn: error: out of memory (smaller inputs may help: a map, NAVLEARN_MAX_MAP_CELLS, --runs)",
             file=sys.stderr,

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import copy
 import csv
+import hashlib
 import json
 import shutil
 import sys
@@ -274,6 +275,7 @@ def load_or_collect(
         if _made_with(path, key):  # else missing, stale or damaged (a truncated copy): collected again
             try:
                 splits[split] = load_data(out, split)
+                shutil.rmtree(_episodes_folder(path), ignore_errors=True)  # left if killed as it went
                 continue
             except InputError:
                 pass  # damaged past its key (a flipped byte in its arrays): collected again
@@ -281,12 +283,20 @@ def load_or_collect(
     return splits
 
 
-def _collect_kept(path: Path, key: str, collect: Callable[..., dict[str, NDArray[Any]]]) -> dict[str, NDArray[Any]]:
+def _episodes_folder(path: Path) -> Path:
+    """The hidden folder beside a split's data file where its episodes are kept as they end."""
+    return path.with_name(f".{path.stem}.episodes")
+
+
+def _collect_kept(
+    path: Path, key: str, collect: Callable[..., dict[str, NDArray[Any]]], episode_key: str = ""
+) -> dict[str, NDArray[Any]]:
     """`collect(keep=...)`'s arrays, written to `path` with `key`; the episodes are kept one by
-    one in a hidden folder beside it until then (`collect_split`), which then goes."""
-    episodes = path.with_name(f".{path.stem}.episodes")
-    episodes.mkdir(exist_ok=True)
-    arrays = collect(keep=(episodes, key))
+    one (with `episode_key`, default `key`) in `_episodes_folder(path)` until then
+    (`collect_split`), which then goes."""
+    episodes = _episodes_folder(path)
+    episodes.mkdir(parents=True, exist_ok=True)
+    arrays = collect(keep=(episodes, episode_key or key))
     _save_arrays(path, arrays, key)
     shutil.rmtree(episodes, ignore_errors=True)
     return arrays
@@ -384,9 +394,19 @@ def dagger_data(
     path = out / f"data_dagger{rnd}.npz"
     key = _dagger_key(config, rnd)
     if _made_with(path, key):
+        shutil.rmtree(_episodes_folder(path), ignore_errors=True)
         return load_data(out, f"dagger{rnd}")
     collect = partial(collect_split, config.data, "train", progress, driver, rnd * 100_000, executor)
-    return _collect_kept(path, key, collect)
+    return _collect_kept(path, key, collect, f"{key} {_weights_digest(driver)}")
+
+
+def _weights_digest(driver: NumpySelector) -> str:
+    """A digest of a driver's weights: kept DAgger episodes are reused only under the same model
+    (a resume may retrain the earlier round: more epochs change its best model)."""
+    digest = hashlib.sha256()
+    for array in (*driver.weights, *driver.biases):
+        digest.update(np.ascontiguousarray(array).tobytes())
+    return digest.hexdigest()[:16]
 
 
 def _resumed_dagger_data(config: BCConfig, out: Path, rnd: int) -> dict[str, Any]:

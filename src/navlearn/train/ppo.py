@@ -349,6 +349,8 @@ def train(
             try:
                 agent.save(tmp)
             except OSError as exc:  # a full disk: named as the file the user knows, not the temporary one
+                if exc.errno is None:
+                    raise
                 raise type(exc)(exc.errno, exc.strerror, str(last)) from None
         if _beats(score, best):
             best = {"timesteps": agent.num_timesteps, **score}
