@@ -230,3 +230,19 @@ def test_a_model_file_named_as_the_planner_gives_its_contents_to_the_run_id(tmp_
         "static", [str(swap)], 1, 0, global_planners=[str(global_swap)], global_models={str(global_swap): str(unused)}
     )
     assert [t.id for t in with_unused] == third
+
+
+def test_a_map_without_room_for_the_robot_is_refused_before_any_run(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    """It was '1 of 1 tasks failed' after the runs were started, naming every run."""
+    import numpy as np
+
+    from navlearn.maps import GridMap
+    from navlearn.maps.io import write_map_server
+
+    data = np.full((20, 20), 100, np.int8)
+    data[10, 10] = 0  # one free cell
+    map_file = write_map_server(GridMap(data, 0.05), tmp_path / "one.yaml")
+    args = ["evaluate", "local", "--suite", "maps", "--maps", str(map_file), "--runs", "2"]
+    assert main([*args, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "has no room for a 0.105 m robot" in err and "tasks failed" not in err, err

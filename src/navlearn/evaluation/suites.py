@@ -169,9 +169,10 @@ class MapsSuite(Suite):
         if not options.maps:
             raise ConfigError("the maps suite needs --maps MAP.yaml [MAP.yaml ...]")
         paths = [map_path(m) for m in options.maps]  # files or built-in map names
-        for path in paths:
-            load_map(path)  # fail early, with the loader's message
-        return [(f"maps:{path.resolve()}:{seed + i}", seed + i) for path in paths for i in range(runs)]
+        keys = [(f"maps:{path.resolve()}:{seed + i}", seed + i) for path in paths for i in range(runs)]
+        for key, _ in keys[::runs]:
+            self.scenario(key)  # fail early, with the loader's or the sampler's words (a map without room)
+        return keys
 
     def scenario(self, key: str) -> Scenario:
         path, seed = key.partition(":")[2].rsplit(":", 1)
