@@ -86,8 +86,8 @@ def run_batch(
         for i, episode in active:
             if episode.done:
                 t = trials[i]
-                shortest = shared[(t.suite, t.key, t.robot)][1]
-                results[i] = result = trial_result(t, suite_of(t.suite), episode.record, shortest)
+                shortest, suite = shared[(t.suite, t.key, t.robot)][1], suite_of(t.suite)
+                results[i] = result = trial_result(t, suite, suite.ended(t.key, episode.record), shortest)
                 if on_result is not None:
                     on_result(result)
         active = [(i, e) for i, e in active if not e.done]

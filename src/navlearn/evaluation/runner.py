@@ -251,10 +251,8 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
 
 
 def trial_result(trial: Trial, suite: Suite, record: EpisodeRecord, shortest: float) -> RunResult:
-    """A trial's result from its episode record: metrics, the suite's scores, trajectory arrays;
-    `shortest` is the scenario's `shortest_length` [m]. Everything is computed on the episode as
-    the suite ends it (`Suite.ended`; an episode it ended already stays as it is)."""
-    record = suite.ended(trial.key, record)
+    """A trial's result from its episode record, as its suite ended it (`Suite.ended`): metrics,
+    the suite's scores, trajectory arrays; `shortest` is the scenario's `shortest_length` [m]."""
     summary = episode_summary(record)
     poses, velocities, _ = record.trajectory()
     scores = suite.score(trial.key, record, summary)
