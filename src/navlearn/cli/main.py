@@ -50,26 +50,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.handler(args))
     except NavlearnError as exc:
-        _close_progress_bars()
-        print(f"navlearn: error: {exc}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return _error(str(exc))
     except BrokenPipeError:  # the reader of stdout left (`| head`): as other Unix tools, no word
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # Python's own flush at exit
         return EXIT_BROKEN_PIPE
     except OSError as exc:
-        _close_progress_bars()
         if isinstance(exc, FileExistsError) and exc.filename and Path(exc.filename).is_file():
-            print(f"navlearn: error: {exc.filename} is a file where a folder is to be made", file=sys.stderr)
-        else:
-            print(f"navlearn: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "), file=sys.stderr)
-        return EXIT_BAD_INPUT
+            return _error(f"{exc.filename} is a file where a folder is to be made")
+        return _error(f"{exc.strerror or exc}: {exc.filename or ''}".rstrip(": "))
     except MemoryError:
-        _close_progress_bars()
-        print(
-            "navlearn: error: out of memory (smaller inputs may help: a map, NAVLEARN_MAX_MAP_CELLS, --runs)",
-            file=sys.stderr,
-        )
-        return EXIT_BAD_INPUT
+        return _error("out of memory (smaller inputs may help: a map, NAVLEARN_MAX_MAP_CELLS, --runs)")
     except KeyboardInterrupt:  # what was written so far stays (atomic files, resumable runs)
         return _interrupted(args)
     except SystemError as exc:  # Ctrl-C inside a numba kernel surfaces as SystemErrors around it
@@ -80,6 +70,13 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 EXIT_BROKEN_PIPE = 141
 """Exit status when stdout's reader left (128 + SIGPIPE, as a shell reports a tool killed by it)."""
+
+
+def _error(message: str) -> int:
+    """Exit status 2, after the open progress bars end and one line "navlearn: error: MESSAGE"."""
+    _close_progress_bars()
+    print(f"navlearn: error: {message}", file=sys.stderr)
+    return EXIT_BAD_INPUT
 
 
 def _interrupted(args: argparse.Namespace) -> int:
