@@ -23,7 +23,9 @@ writes take seconds; a younger one may be another process's write in progress)."
 @contextmanager
 def atomic_path(target: str | os.PathLike[str], suffix: str = ".tmp") -> Iterator[Path]:
     """A temporary path beside `target` (ending in `suffix`, for writers that pick the format
-    from the extension), renamed onto `target` when the block succeeds."""
+    from the extension), renamed onto `target` when the block succeeds. An OSError of the
+    temporary file (a full disk: no file named, or the temporary one) is raised naming `target`,
+    the file the user knows."""
     target = Path(target)
     if target.is_dir():  # else the rename's error would name the temporary file
         raise IsADirectoryError(errno.EISDIR, "a folder is in the way of the file to write", str(target))
@@ -31,8 +33,8 @@ def atomic_path(target: str | os.PathLike[str], suffix: str = ".tmp") -> Iterato
     _remove_stale_temporaries(target, suffix)
     try:
         fd, name = tempfile.mkstemp(dir=target.parent, prefix=f".{target.name}.", suffix=suffix)
-    except OSError as exc:  # its message would name the temporary file, which the user never gave
-        raise type(exc)(exc.errno, exc.strerror, str(target)) from None
+    except OSError as exc:
+        raise _naming(exc, target) from None
     os.close(fd)
     tmp = Path(name)
     try:
@@ -40,8 +42,17 @@ def atomic_path(target: str | os.PathLike[str], suffix: str = ".tmp") -> Iterato
         if tmp.exists():  # mkstemp makes it owner-only; give it the permissions open() would
             os.chmod(tmp, 0o666 & ~_umask())
         tmp.replace(target)
+    except OSError as exc:
+        if exc.errno is None or exc.filename not in (None, name):  # not the temporary file's: as it is
+            raise
+        raise _naming(exc, target) from None
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def _naming(exc: OSError, target: Path) -> OSError:
+    """`exc` naming `target` (its message would name the temporary file, or none)."""
+    return type(exc)(exc.errno, exc.strerror, str(target))
 
 
 def _remove_stale_temporaries(target: Path, suffix: str) -> None:

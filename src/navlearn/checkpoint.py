@@ -37,16 +37,13 @@ def save_torch(path: str | os.PathLike[str], payload: dict[str, Any]) -> Path:
     """Write `payload` (made `plain`) with torch.save, atomically; returns the path. The file is
     serialised in memory first (navlearn's are a few MB): torch's own writer reported a full
     disk as a RuntimeError ("unexpected pos"), a write of the bytes reports it as the OSError it
-    is, naming `path`."""
+    is (`atomic_path` names `path` in it)."""
     import torch
 
     buffer = io.BytesIO()
     torch.save(plain(payload), buffer)
     with atomic_path(path) as tmp:
-        try:
-            tmp.write_bytes(buffer.getbuffer())
-        except OSError as exc:
-            raise type(exc)(exc.errno, exc.strerror, str(path)) from None
+        tmp.write_bytes(buffer.getbuffer())
     return Path(path)
 
 

@@ -345,13 +345,8 @@ def train(
         with open(out / "validation.csv", "a", newline="") as fh:
             csv.writer(fh).writerow([agent.num_timesteps, *score.values()])
         _write_rows(out / "metrics.csv", metrics + _rows_until(out / "sb3" / "progress.csv", "", 0))
-        with atomic_path(last, suffix=".zip") as tmp:
-            try:
-                agent.save(tmp)
-            except OSError as exc:  # a full disk: named as the file the user knows, not the temporary one
-                if exc.errno is None:
-                    raise
-                raise type(exc)(exc.errno, exc.strerror, str(last)) from None
+        with atomic_path(last, suffix=".zip") as tmp:  # a full disk names last.zip
+            agent.save(tmp)
         if _beats(score, best):
             best = {"timesteps": agent.num_timesteps, **score}
             save_model(out / "best.pt", actor, _card(bc_card, config, best, command))
