@@ -34,12 +34,12 @@ def _extent(spec_owner: GridMap | Costmap) -> tuple[float, float, float, float]:
 
 
 def world_bounds(spec_owner: GridMap | Costmap) -> tuple[np.ndarray, np.ndarray]:
-    """(lower-left, upper-right) [m] of the world box holding a grid turned by its yaw."""
-    ox, oy, yaw = spec_owner.origin
-    left, right, bottom, top = _extent(spec_owner)
-    corners = np.array([(left, bottom), (right, bottom), (right, top), (left, top)]) - (ox, oy)
-    turned = corners @ np.array([[np.cos(yaw), np.sin(yaw)], [-np.sin(yaw), np.cos(yaw)]]) + (ox, oy)
-    return turned.min(axis=0), turned.max(axis=0)
+    """(lower-left, upper-right) [m] of the world box holding a grid turned by its yaw: its outer
+    corners (half a cell beyond the corner cells' centres) through the grid's own `cell_to_world`."""
+    rows, cols = spec_owner.spec.shape
+    edges = [(-0.5, -0.5), (-0.5, cols - 0.5), (rows - 0.5, -0.5), (rows - 0.5, cols - 0.5)]
+    corners = spec_owner.spec.cell_to_world(edges)
+    return corners.min(axis=0), corners.max(axis=0)
 
 
 def new_figure(out: str | Path, size: tuple[float, float]) -> tuple[Figure, Axes, Path]:
