@@ -1,6 +1,7 @@
 """BARN's protocol (its `run.py`): a run ends as a success at the first state within 1 m of the
-goal, so its time and path stop there; the score's clock starts once the robot moved 0.1 m; the
-reference path is measured through the cell coordinates run.py gives it."""
+goal, so its time and path stop there, or as a timeout 100 s after the robot first moved 0.1 m,
+where the score's clock starts too; the reference path is measured through the cell coordinates
+run.py gives it; SPL's shortest path ends at the 1 m circle."""
 
 from pathlib import Path
 
@@ -8,9 +9,9 @@ import numpy as np
 import pytest
 
 from navlearn.evaluation.metrics import BARN_REFERENCE_SPEED, barn_score, episode_summary
-from navlearn.evaluation.suites import BarnSuite, barn_reference_length
+from navlearn.evaluation.suites import BARN_WAIT_LIMIT_S, BarnSuite, Suite, barn_reference_length
 from navlearn.sim.episode import EpisodeRecord
-from navlearn.sim.scenarios import BARN_GOAL, BARN_START
+from navlearn.sim.scenarios import BARN_GOAL, BARN_START, BARN_TIME_LIMIT
 
 BARN = Path(__file__).parents[1] / "data" / "external" / "barn"
 GRID = BARN / "grid_files" / "grid_3.npy"
@@ -53,6 +54,28 @@ def test_a_run_ends_at_its_first_state_within_1_m_of_the_goal():
     assert BarnSuite().ended(f"barn:{GRID}", never) is never
     crash = _record(np.linspace(0.0, 9.0, 46), outcome="collision")  # collided at its first state within 1 m
     assert BarnSuite().ended(f"barn:{GRID}", crash).outcome == "collision"
+
+
+def test_the_100_s_count_from_the_robot_s_first_tenth_of_a_metre():
+    # stands 3 s, then crawls 8.9 m in 105 s: BARN's clock reads 100 s at state 30 + 1000
+    xs = np.concatenate([np.zeros(30), np.linspace(0.1, 9.0, 1050)])
+    ended = BarnSuite().ended(f"barn:{GRID}", _record(xs))
+    assert ended.outcome == "timeout" and len(ended.commands) == 1030
+    assert np.hypot(*(ended.final_pose[:2] - ended.goal)) > 1.0  # within 1 m only after 100 s
+    quicker = np.concatenate([np.zeros(30), np.linspace(0.1, 9.0, 950)])  # at 1 m 95 s after moving
+    assert BarnSuite().ended(f"barn:{GRID}", _record(quicker)).outcome == "success"
+    stuck = BarnSuite().ended(f"barn:{GRID}", _record(np.zeros(150)))  # never moved: ends at 10 s
+    assert stuck.outcome == "timeout" and len(stuck.commands) == round(BARN_WAIT_LIMIT_S / 0.1)
+    scenario = BarnSuite().scenario(f"barn:{GRID}")
+    assert scenario.time_limit == BARN_TIME_LIMIT + BARN_WAIT_LIMIT_S  # simulated long enough for both
+
+
+def test_barn_spl_measures_the_shortest_path_to_the_1_m_success_circle():
+    suite = BarnSuite()
+    scenario = suite.scenario(f"barn:{GRID}")
+    to_goal = Suite().shortest_length(scenario)
+    assert to_goal >= 10.0  # start (-2, 3) to goal (-2, 13), around the cylinders
+    assert suite.shortest_length(scenario) == pytest.approx(to_goal - 1.0)
 
 
 def test_the_score_clock_starts_once_the_robot_moved_a_tenth_of_a_metre():

@@ -24,7 +24,7 @@ from navlearn.control.dwa.planner import DWAPlanner
 from navlearn.control.kinematics import RobotProfile, robot_profile
 from navlearn.errors import ConfigError
 from navlearn.evaluation.records import RunResult
-from navlearn.evaluation.runner import Trial, global_planner_of, scenario_for, shortest_length, suite_of, trial_result
+from navlearn.evaluation.runner import Trial, global_planner_of, scenario_for, suite_of, trial_result
 from navlearn.navigation import Step
 from navlearn.navigation.navigator import Situation
 from navlearn.registry import make_local_planner
@@ -60,7 +60,7 @@ def run_batch(
         where = (trial.suite, trial.key, trial.robot)
         if where not in shared:
             scenario = scenario_for(trial)
-            shared[where] = (scenario, shortest_length(scenario))
+            shared[where] = (scenario, suite_of(trial.suite).shortest_length(scenario))
         scenario = shared[where][0]
         profile = robot_profile(scenario.robot)
         world_key = (*where, lidar_config(profile, trial.realism))

@@ -43,11 +43,8 @@ from navlearn.errors import ConfigError, InputError
 from navlearn.evaluation.metrics import episode_summary, spl
 from navlearn.evaluation.records import Outcome, RunResult
 from navlearn.evaluation.suites import Suite, SuiteOptions
-from navlearn.maps import Costmap
 from navlearn.parallel import Executor, LocalExecutor
-from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.planning.base import GlobalPlanner
-from navlearn.planning.lines import taut_length
 from navlearn.registry import SUITES, is_model_file, make_global_planner
 from navlearn.sim.episode import EpisodeConfig, EpisodeRecord, run_episode
 from navlearn.sim.realism import IDEAL, RealismConfig
@@ -116,10 +113,11 @@ def file_digest(path: str) -> str:
     return digest.hexdigest()[:16]
 
 
-RESULTS_FORMAT = 2
+RESULTS_FORMAT = 3
 """What a run's metrics mean, part of its id: raised when a definition changes, so that a resumed
 folder runs again what an older definition measured (2: BARN runs end at 1 m from the goal, SPL's
-shortest path is pulled taut, the score is BARN's only)."""
+shortest path is pulled taut, the score is BARN's only; 3: BARN's 100 s count from the robot's
+first 0.1 m, BARN's SPL is to the 1 m success circle)."""
 
 
 def fingerprint(
@@ -208,18 +206,6 @@ def scenario_for(trial: Trial) -> Scenario:
     return replace(scenario, robot=trial.robot) if trial.robot else scenario
 
 
-def shortest_length(scenario: Scenario) -> float:
-    """Length [m] of the shortest collision-free path on the known map, SPL's reference: A* with
-    no cost or turn penalty on the costmap of the robot's radius, pulled taut (`taut_length`:
-    within a few % of the any-angle shortest; the 8-connected path itself is up to 8 % longer
-    than the straight lines a robot drives). 0 when there is none."""
-    costmap = Costmap.from_grid(scenario.grid, robot_radius=robot_profile(scenario.robot).radius)
-    result = AStarPlanner(AStarConfig(cost_weight=0.0, turn_weight=0.0)).plan(
-        costmap, scenario.start[:2], scenario.goal
-    )
-    return taut_length(costmap.data, result.cells) * costmap.resolution if result.ok else 0.0
-
-
 def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None = None) -> RunResult:
     """Run one trial: its episode metrics, the suite's scores and the trajectory arrays (and its
     ROS 2 bag in `bag_dir`; streamed to `live`)."""
@@ -240,7 +226,7 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
     record = suite.ended(trial.key, record)  # the bag and the live view end where the suite does
     if live:
         live.show_end(record)
-    result = trial_result(trial, suite, record, shortest_length(scenario))
+    result = trial_result(trial, suite, record, suite.shortest_length(scenario))
     if bag_dir is not None:
         from navlearn.ros.bag import write_episode_bag
 
@@ -252,7 +238,7 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
 
 def trial_result(trial: Trial, suite: Suite, record: EpisodeRecord, shortest: float) -> RunResult:
     """A trial's result from its episode record, as its suite ended it (`Suite.ended`): metrics,
-    the suite's scores, trajectory arrays; `shortest` is the scenario's `shortest_length` [m]."""
+    the suite's scores, trajectory arrays; `shortest` is the suite's `shortest_length` [m]."""
     summary = episode_summary(record)
     poses, velocities, _ = record.trajectory()
     scores = suite.score(trial.key, record, summary)

@@ -27,21 +27,25 @@ Each suite runs under any realism profile (`--realism`).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError
 from navlearn.evaluation.metrics import barn_score, path_length, time_to_leave
-from navlearn.maps import FAMILIES, load_map, map_path
+from navlearn.maps import FAMILIES, Costmap, load_map, map_path
 from navlearn.maps.io import BARN_RESOLUTION, read_barn_path
+from navlearn.planning import AStarConfig, AStarPlanner
+from navlearn.planning.lines import taut_length
 from navlearn.sim.crowds import with_barn_movers, with_crowd, with_walkers
 from navlearn.sim.episode import EpisodeRecord
 from navlearn.sim.scenarios import (
     BARN_GOAL,
     BARN_START,
+    BARN_TIME_LIMIT,
     Scenario,
     barn_scenario,
     load_scenario,
@@ -54,6 +58,10 @@ BARN_SUCCESS_RADIUS = 1.0
 
 BARN_CLOCK_START_M = 0.1
 """BARN's clock starts once the robot is this far from where it started [m] (its `run.py`)."""
+
+BARN_WAIT_LIMIT_S = 10.0
+"""A BARN run that has not moved BARN_CLOCK_START_M by this time [s] ends as a timeout (run.py
+waits for the first 0.1 m without a limit; its 100 s count from there)."""
 
 BARN_PATH_ORIGIN = (-4.575, 5.075)
 """Where BARN's `run.py` puts path cell (0, 0) in the world [m] (`path_coord_to_gazebo_coord`:
@@ -130,6 +138,11 @@ class Suite:
         on: by default the simulated episode itself."""
         return record
 
+    def shortest_length(self, scenario: Scenario) -> float:
+        """SPL's reference [m]: the shortest collision-free path to the goal on the known map
+        (`shortest_path_length`)."""
+        return shortest_path_length(scenario)
+
     def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
         """Suite-specific fields of a run's result: by default none, so no score (BARN's formula
         outside BARN measured nothing: against its 2 m/s reference speed every success of the
@@ -187,17 +200,30 @@ class BarnSuite(Suite):
         return [(f"barn:{f}", seed + i) for f in barn_worlds(options.barn_dir, options.worlds) for i in range(runs)]
 
     def scenario(self, key: str) -> Scenario:
-        return barn_scenario(key.partition(":")[2])
+        scenario = barn_scenario(key.partition(":")[2])
+        return replace(scenario, time_limit=scenario.time_limit + BARN_WAIT_LIMIT_S)  # `ended` keeps 100 s
 
     def ended(self, key: str, record: EpisodeRecord) -> EpisodeRecord:
         """As BARN's `run.py` ends a run: a success at the first state within 1 m of the goal
-        (unless the robot collided there), so time, path length and the other metrics stop there
-        too; otherwise the episode as simulated."""
+        (unless the robot collided there), a timeout 100 s (BARN_TIME_LIMIT) after the robot
+        first moved BARN_CLOCK_START_M, or at BARN_WAIT_LIMIT_S if it never did; time, path
+        length and the other metrics stop there too. Otherwise the episode as simulated."""
         poses, _, _ = record.trajectory()
-        within = np.flatnonzero(np.hypot(*(poses[:, :2] - record.goal).T) <= BARN_SUCCESS_RADIUS)
-        if not len(within) or (within[0] == len(record.commands) and record.outcome == "collision"):
-            return record
-        return record.until(int(within[0]), "success")
+        cycles = len(record.commands)
+        moved = time_to_leave(poses, BARN_CLOCK_START_M, record.dt)
+        if moved is None or moved > BARN_WAIT_LIMIT_S:
+            limit = round(BARN_WAIT_LIMIT_S / record.dt)
+        else:
+            limit = round((moved + BARN_TIME_LIMIT) / record.dt)
+        within = np.flatnonzero(np.hypot(*(poses[: limit + 1, :2] - record.goal).T) <= BARN_SUCCESS_RADIUS)
+        if len(within) and not (within[0] == cycles and record.outcome == "collision"):
+            return record.until(int(within[0]), "success")
+        return record.until(limit, "timeout") if limit < cycles else record
+
+    def shortest_length(self, scenario: Scenario) -> float:
+        """The shortest path to BARN's success circle [m]: the goal's less its 1 m (exact where
+        the last metre to the goal is open, as around every BARN goal); 0 (no SPL) without one."""
+        return max(shortest_path_length(scenario) - BARN_SUCCESS_RADIUS, 0.0)
 
     def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
         """BARN's success and score on the `ended` episode, its clock started as BARN's is (once
@@ -260,7 +286,7 @@ class BarnDynamicSuite(BarnSuite):
     def scenario(self, key: str) -> Scenario:
         key, attention = walker_mode(key, self.walkers)
         path, seed = key.partition(":")[2].rsplit(":", 1)
-        return with_barn_movers(barn_scenario(path), np.random.default_rng(int(seed)), **attention)
+        return with_barn_movers(super().scenario(f"barn:{path}"), np.random.default_rng(int(seed)), **attention)
 
     def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
         return super().score(walker_mode(key, self.walkers)[0].rsplit(":", 1)[0], record, result)
@@ -302,3 +328,15 @@ def barn_reference_length(grid_file: str | Path) -> float:
         [BARN_PATH_ORIGIN[0] + cells[:, 1] * BARN_RESOLUTION, BARN_PATH_ORIGIN[1] + cells[:, 0] * BARN_RESOLUTION]
     )
     return path_length(np.vstack([BARN_START[:2], points, BARN_GOAL]))
+
+
+def shortest_path_length(scenario: Scenario) -> float:
+    """Length [m] of the shortest collision-free path on the known map: A* with no cost or turn
+    penalty on the costmap of the robot's radius, pulled taut (`taut_length`: within a few % of
+    the any-angle shortest; the 8-connected path itself is up to 8 % longer than the straight
+    lines a robot drives). 0 when there is none."""
+    costmap = Costmap.from_grid(scenario.grid, robot_radius=robot_profile(scenario.robot).radius)
+    result = AStarPlanner(AStarConfig(cost_weight=0.0, turn_weight=0.0)).plan(
+        costmap, scenario.start[:2], scenario.goal
+    )
+    return taut_length(costmap.data, result.cells) * costmap.resolution if result.ok else 0.0
