@@ -27,8 +27,7 @@ import torch
 from numpy.typing import NDArray
 from torch import nn
 
-from navlearn.atomic import atomic_path
-from navlearn.checkpoint import load_torch
+from navlearn.checkpoint import load_torch, save_torch
 from navlearn.config import check_kinds, check_range
 from navlearn.control.learned.features import N_CONTEXT, observation_size, per_candidate
 from navlearn.errors import ConfigError, InputError
@@ -128,15 +127,8 @@ def fit_scaling(obs: NDArray[np.floating]) -> tuple[NDArray[np.float32], NDArray
 
 def save_model(path: str | os.PathLike[str], model: SelectorMLP, card: dict[str, Any]) -> Path:
     """Write the model file atomically (see the module docstring)."""
-    payload = {
-        "format": FORMAT,
-        "config": {**asdict(model.config), "hidden": list(model.config.hidden)},
-        "state_dict": {k: v.detach().cpu().clone() for k, v in model.state_dict().items()},
-        "card": card,
-    }
-    with atomic_path(path) as tmp:
-        torch.save(payload, tmp)
-    return Path(path)
+    payload = {"format": FORMAT, "config": asdict(model.config), "state_dict": model.state_dict(), "card": card}
+    return save_torch(path, payload)  # `plain` makes the tuples lists, the tensors CPU copies
 
 
 def load_model(path: str | os.PathLike[str]) -> tuple[SelectorMLP, dict[str, Any]]:
