@@ -1,10 +1,10 @@
-"""The two helpers of `navlearn.errors` that shape messages about files."""
+"""The helpers of `navlearn.errors` that shape messages."""
 
 from pathlib import Path
 
 import pytest
 
-from navlearn.errors import ConfigError, InputError, NavlearnError, naming_file, require_file
+from navlearn.errors import ConfigError, InputError, NavlearnError, first_line, naming_file, require_file
 
 
 def test_naming_file_puts_the_path_in_front_once() -> None:
@@ -35,3 +35,9 @@ def test_require_file_names_a_folder_a_missing_file_and_an_unreadable_name(tmp_p
         require_file(tmp_path, "model", InputError)
     with pytest.raises(InputError, match=r"^cannot look for the map file \S+x \(File name too long\)$"):
         require_file(tmp_path / ("x" * 300), "map", InputError)
+
+
+def test_first_line_is_the_message_s_first_non_blank_line_or_the_type() -> None:
+    assert first_line(ValueError("\n  bad value at 3  \nTraceback...")) == "bad value at 3"
+    assert first_line(KeyError()) == "KeyError"
+    assert first_line(RuntimeError("  \n")) == "RuntimeError"

@@ -15,7 +15,7 @@ import numpy as np
 import yaml
 
 from navlearn import inputs
-from navlearn.errors import ConfigError, NavlearnError, naming_file
+from navlearn.errors import ConfigError, NavlearnError, first_line, naming_file
 
 T = TypeVar("T")
 
@@ -187,7 +187,7 @@ def read_yaml(path: str | Path, error: type[NavlearnError] = ConfigError) -> Any
         where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
         raise error(f"{path}: not valid YAML ({where}{exc.problem or exc.context})") from None
     except (yaml.YAMLError, ValueError, RecursionError) as exc:
-        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        detail = first_line(exc)
         raise error(f"{path}: not valid YAML ({detail})") from None
     if _expanded_size(document) > MAX_YAML_VALUES:
         raise error(f"{path}: expands to over {MAX_YAML_VALUES} values (aliases repeating aliases?)")

@@ -12,6 +12,12 @@ class NavlearnError(Exception):
     """Base class: the message says what was wrong and where."""
 
 
+def first_line(exc: BaseException) -> str:
+    """The first non-blank line of an exception's message (libraries' errors span several), or
+    its type's name when the message is empty."""
+    return next((line.strip() for line in str(exc).splitlines() if line.strip()), type(exc).__name__)
+
+
 def interrupted(exc: BaseException) -> bool:
     """Whether `exc` is a KeyboardInterrupt or was raised while handling one: a Ctrl-C inside a
     numba kernel surfaces as SystemErrors around it, one per compiled frame."""

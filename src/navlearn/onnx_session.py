@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from navlearn import inputs
-from navlearn.errors import NavlearnError
+from navlearn.errors import NavlearnError, first_line
 
 MAX_MODEL_BYTES = 256 << 20
 """Most bytes of an ONNX file [bytes] (navlearn's exports are 0.1-1.5 MB)."""
@@ -107,7 +107,7 @@ def run_failure(exc: Exception) -> str:
     """onnxruntime's error of a failed `run` as one line of at most ~300 characters: its first
     line, the middle left out when longer (the arena's "Available memory ... requested bytes"
     comes at the end of it)."""
-    line = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+    line = first_line(exc)
     return line if len(line) <= 300 else f"{line[:100]} ... {line[-190:]}"
 
 

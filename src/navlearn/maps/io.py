@@ -29,7 +29,7 @@ from PIL import Image, UnidentifiedImageError
 from navlearn import inputs
 from navlearn.atomic import atomic_path
 from navlearn.config import read_yaml
-from navlearn.errors import MapFormatError, require_file
+from navlearn.errors import MapFormatError, first_line, require_file
 from navlearn.maps.grid import FREE, MAX_ORIGIN_M, MAX_RESOLUTION, MIN_RESOLUTION, OCCUPIED, UNKNOWN, GridMap
 from navlearn.paths import check_output
 
@@ -174,7 +174,7 @@ def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDAr
             f"{max_map_cells()} cells; NAVLEARN_MAX_MAP_CELLS)"
         ) from None
     except (OSError, UnidentifiedImageError, ValueError, SyntaxError) as exc:
-        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        detail = first_line(exc)
         raise MapFormatError(f"{yaml_path}: cannot read image {image} ({detail})") from None
     if mode in ("I", "F"):
         raise MapFormatError(f"{image}: 32-bit images are not map_server maps (use 8 or 16 bits)")
@@ -431,7 +431,7 @@ def _npy_header(path: Path, what: str) -> tuple[tuple[int, ...], tuple[int, int]
     except FileNotFoundError:
         raise MapFormatError(f"map file not found: {path}") from None
     except (OSError, ValueError, SyntaxError, TypeError) as exc:
-        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        detail = first_line(exc)
         raise MapFormatError(f"{path}: not a readable .npy array ({detail})") from None
     if dtype.kind not in "biuf":
         raise MapFormatError(f"{path}: {what} must hold booleans, integers or real floats, got dtype {dtype}")
@@ -448,7 +448,7 @@ def _npy_load(path: Path, data_bytes: tuple[int, int]) -> NDArray[Any]:
     try:
         return np.asarray(np.load(path, allow_pickle=False))
     except (OSError, ValueError, EOFError) as exc:
-        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        detail = first_line(exc)
         raise MapFormatError(f"{path}: not a readable .npy array ({detail})") from None
 
 

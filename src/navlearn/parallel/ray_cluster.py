@@ -17,7 +17,7 @@ import threading
 from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any, TypeVar
 
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, first_line
 from navlearn.parallel.base import Done, Executor, call
 
 if TYPE_CHECKING:
@@ -104,7 +104,7 @@ class RayExecutor(Executor):
                 try:
                     yield loads(ray.get(ref))
                 except ray.exceptions.RayError as exc:  # the worker died MAX_RETRIES + 1 times
-                    yield Done(index, error=f"{type(exc).__name__}: {str(exc).strip().splitlines()[0]}")
+                    yield Done(index, error=f"{type(exc).__name__}: {first_line(exc)}")
                 following = next(queued, None)
                 if following is not None:
                     pending[self.task.remote(fn_ref, following, dumps(items[following]))] = following

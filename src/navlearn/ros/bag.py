@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from navlearn.atomic import atomic_directory
 from navlearn.control.base import Scan
-from navlearn.errors import InputError, NavlearnError
+from navlearn.errors import InputError, NavlearnError, first_line
 from navlearn.maps import GridMap
 from navlearn.ros import convert
 from navlearn.ros.mcap_bounds import check_chunks
@@ -149,7 +149,7 @@ def read_episode_bag(path: str | Path) -> BagEpisode:
                 except (SerdeError, ValueError, OverflowError) as exc:
                     raise InputError(
                         f"{path}: the {conn.topic} message at {t:.3f} s cannot be read "
-                        f"({type(exc).__name__}: {_first_line(exc)})"
+                        f"({type(exc).__name__}: {first_line(exc)})"
                     ) from None
                 if conn.topic == ODOM:
                     pose, velocity = convert.odometry_from_msg(msg)
@@ -173,7 +173,7 @@ def read_episode_bag(path: str | Path) -> BagEpisode:
     except NavlearnError:
         raise
     except (ReaderError, ValueError, OverflowError, RecursionError) as exc:  # rosbags' reader on a corrupt file
-        raise InputError(f"{path}: cannot read the bag ({type(exc).__name__}: {_first_line(exc)})") from None
+        raise InputError(f"{path}: cannot read the bag ({type(exc).__name__}: {first_line(exc)})") from None
     out.odom_times, out.poses, out.velocities = (
         np.array(odom_t),
         np.array(poses).reshape(-1, 3),
@@ -188,12 +188,7 @@ def _episode_meta(text: str, where: str) -> dict[str, Any]:
     try:
         meta = json.loads(text)
     except (ValueError, RecursionError) as exc:
-        raise InputError(f"{where} is not JSON ({_first_line(exc)})") from None
+        raise InputError(f"{where} is not JSON ({first_line(exc)})") from None
     if not isinstance(meta, dict):
         raise InputError(f"{where} must be a JSON object, got {type(meta).__name__}")
     return meta
-
-
-def _first_line(exc: BaseException) -> str:
-    """The first line of an exception's message (rosbags' YAML errors span several)."""
-    return (str(exc).splitlines() or [type(exc).__name__])[0]

@@ -30,7 +30,7 @@ from torch import nn
 from navlearn.checkpoint import load_torch, save_torch
 from navlearn.config import check_kinds, check_range
 from navlearn.control.learned.features import N_CONTEXT, observation_size, per_candidate
-from navlearn.errors import ConfigError, InputError
+from navlearn.errors import ConfigError, InputError, first_line
 
 FORMAT = "navlearn-learned-dwa-v1"
 STD_FLOOR = 1e-2
@@ -151,7 +151,7 @@ def load_model(path: str | os.PathLike[str]) -> tuple[SelectorMLP, dict[str, Any
     except ConfigError as exc:
         raise InputError(f"{path}: {exc}") from None
     except (KeyError, TypeError, RuntimeError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        first = first_line(exc)
         raise InputError(f"{path}: the weights do not match the model config ({first})") from None
     if not all(torch.isfinite(v).all() for v in model.state_dict().values()):
         raise InputError(f"{path}: the model holds non-finite weights")

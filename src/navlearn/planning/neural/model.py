@@ -33,7 +33,7 @@ from torch.nn import functional as F
 
 from navlearn.checkpoint import load_torch, save_torch
 from navlearn.config import check_kinds, check_range
-from navlearn.errors import ConfigError, InputError, require_file
+from navlearn.errors import ConfigError, InputError, first_line, require_file
 from navlearn.planning.neural import NO_MOVE
 
 VARIANTS = ("paper", "fast")
@@ -232,7 +232,7 @@ def load_model(path: str | Path, device: str = "cpu") -> tuple[PaperNet | FastNe
         model = build_model(config)
         model.load_state_dict(state["state_dict"])
     except (KeyError, TypeError, AttributeError, RuntimeError, ConfigError) as exc:
-        detail = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        detail = first_line(exc)
         raise InputError(f"{path}: the weights do not match the model config ({detail})") from None
     if not all(torch.isfinite(v).all() for v in model.state_dict().values() if v.is_floating_point()):
         raise InputError(f"{path}: the checkpoint holds non-finite weights")
