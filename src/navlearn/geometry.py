@@ -12,6 +12,27 @@ def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
     return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
 
 
+def arc_lengths(points: ArrayLike) -> NDArray[np.float64]:
+    """Distance [m] along a polyline (N, 2) to each of its points, 0 at the first."""
+    xy = np.asarray(points, dtype=np.float64)
+    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+
+
+def polyline_length(points: ArrayLike) -> float:
+    """Length [m] of a polyline (N, 2): sum_k |p[k+1] - p[k]|, 0 for fewer than two points."""
+    xy = np.asarray(points, dtype=np.float64)
+    return float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+
+
+def route_point(route: NDArray[np.float64], u: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(the route's point at the fraction u of its length, the unit normal there: the tangent
+    through its neighbours turned left)."""
+    arc = arc_lengths(route)
+    i = min(int(np.searchsorted(arc, u * arc[-1])), len(route) - 1)
+    tangent = route[min(i + 1, len(route) - 1)] - route[max(i - 1, 0)]
+    return route[i], np.array([-tangent[1], tangent[0]]) / max(float(np.hypot(*tangent)), 1e-9)
+
+
 def integrate_arcs(poses: NDArray[np.float64], v: ArrayLike, w: ArrayLike, t: ArrayLike) -> NDArray[np.float64]:
     """Exact pose after moving at constant (v [m/s], w [rad/s]) for t [s] from poses (..., 3);
     v, w and t broadcast against poses[..., 0]."""
@@ -27,7 +48,8 @@ def integrate_arcs(poses: NDArray[np.float64], v: ArrayLike, w: ArrayLike, t: Ar
 
 
 def to_robot_frame(points: NDArray[np.float64], pose: NDArray[np.float64]) -> NDArray[np.float64]:
-    """World points (N, 2) -> the frame of a robot at pose (3,) (x forward, y left)."""
+    """World points (N, 2) -> the frame of a robot at pose (3,) (x forward, y left), or of a
+    grid whose origin is `pose` (x along its columns) [m]."""
     c, s = np.cos(pose[2]), np.sin(pose[2])
     d = points - pose[:2]
     return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)

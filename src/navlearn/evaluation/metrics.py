@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from navlearn._jit import kernel
 from navlearn.errors import InputError
+from navlearn.geometry import polyline_length
 from navlearn.sim.episode import PERSONAL_SPACE, EpisodeRecord
 
 BARN_REFERENCE_SPEED = 2.0
@@ -30,8 +31,7 @@ def _xy(poses: ArrayLike) -> NDArray[np.float64]:
 
 def path_length(poses: ArrayLike) -> float:
     """Driven length [m]: sum_k |p[k+1] - p[k]|."""
-    xy = _xy(poses)
-    return float(np.hypot(*np.diff(xy, axis=0).T).sum()) if len(xy) > 1 else 0.0
+    return polyline_length(_xy(poses))
 
 
 def final_goal_error(poses: ArrayLike, goal: ArrayLike) -> float:

@@ -59,6 +59,7 @@ from navlearn.control.base import Command, LocalPlanner, MoverAware, RobotState,
 from navlearn.control.dwa import DWACycle
 from navlearn.control.kinematics import RobotProfile
 from navlearn.errors import ConfigError, InputError
+from navlearn.geometry import arc_lengths, polyline_length
 from navlearn.maps import OCCUPIED, Costmap, CostmapConfig, GridMap
 from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION, GrowingCostmap
 from navlearn.navigation.tracking import LidarTracker, TrackerConfig, track_rows
@@ -445,7 +446,7 @@ class Navigator:
         if isinstance(path, str):
             return GoalDecision("rejected", path)
         self.goal, self.path, self._planned_at = goal, path, now
-        length = float(np.hypot(*np.diff(path, axis=0).T).sum())
+        length = polyline_length(path)
         return GoalDecision("accepted", f"goal ({goal[0]:.2f}, {goal[1]:.2f}) accepted: path {length:.2f} m", path)
 
     def goal_problem(self, goal: NDArray[np.float64]) -> str:
@@ -545,8 +546,7 @@ class Navigator:
         the goal by the same margin."""
         assert self.grid is not None and self._keepout is not None and self.path is not None
         path = self.path
-        seg = np.hypot(*np.diff(path, axis=0).T)
-        along = np.concatenate([[0.0], np.cumsum(seg)])
+        along = arc_lengths(path)
         here = along[int(np.argmin(np.hypot(*(path - position).T)))]
         radius, res = self.profile.radius, self.grid.resolution
         near, far = (2 * radius + d for d in STALL_KEEPOUT)

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from navlearn.errors import InputError
+from navlearn.geometry import polyline_length
 from navlearn.maps.costmap import Costmap
 
 #: (d_row, d_col) of each direction index.
@@ -191,5 +192,4 @@ def actions_to_cells(start_cell: ArrayLike, actions: ArrayLike) -> NDArray[np.in
 
 def path_length_cells(cells: ArrayLike) -> float:
     """Euclidean length of a cell path (N, 2) [cells]."""
-    rc = np.asarray(cells, dtype=np.float64)
-    return float(np.hypot(*np.diff(rc, axis=0).T).sum()) if len(rc) > 1 else 0.0
+    return polyline_length(cells)

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from navlearn.control.base import RobotState
 from navlearn.control.dwa import DWAConfig
 from navlearn.errors import InputError
+from navlearn.geometry import arc_lengths
 from navlearn.ros.bag import read_episode_bag
 from navlearn.ros.core import resolve_profile, robot_local_planner
 
@@ -164,7 +165,7 @@ def replay_carmen(
     log = read_carmen_log(path)
     profile = resolve_profile(robot or "turtlebot3_burger")
     planner = robot_local_planner(local_planner, profile, dwa_config, model or "")
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(log.poses[:, :2], axis=0).T))])
+    arc = arc_lengths(log.poses[:, :2])
     velocities, source = log.scan_velocities()
     commands, cycle = [], []
     for i in range(len(log.stamps)):

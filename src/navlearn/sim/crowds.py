@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 from navlearn.config import check_range
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError
+from navlearn.geometry import arc_lengths, route_point
 from navlearn.maps import Costmap, GridMap
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.sim.movers import Cart, MoverSet, Pedestrian, SocialForceConfig
@@ -67,7 +68,7 @@ class _Routes:
         if not result.ok or result.length_m < 1.0:
             return None
         path = result.path
-        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
+        arc = arc_lengths(path)
         marks = np.linspace(0.0, arc[-1], max(2, int(np.ceil(arc[-1] / WAYPOINT_SPACING)) + 1))
         way = path[np.minimum(np.searchsorted(arc, marks), len(path) - 1)]
         there_and_back = np.vstack([way, way[-2:0:-1]])
@@ -84,15 +85,6 @@ def _robot_route(scenario: Scenario) -> NDArray[np.float64]:
     costmap = Costmap.from_grid(scenario.grid, robot_radius=robot_profile(scenario.robot).radius)
     result = AStarPlanner(AStarConfig()).plan(costmap, scenario.start[:2], scenario.goal)
     return result.path if result.ok else np.array([scenario.start[:2], scenario.goal], dtype=np.float64)
-
-
-def _on_route(route: NDArray[np.float64], u: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(point, unit normal) at the fraction u of the route's length."""
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(route, axis=0).T))])
-    i = min(int(np.searchsorted(arc, u * arc[-1])), len(route) - 1)
-    tangent = route[min(i + 1, len(route) - 1)] - route[max(i - 1, 0)]
-    normal = np.array([-tangent[1], tangent[0]]) / max(float(np.hypot(*tangent)), 1e-9)
-    return route[i], normal
 
 
 def with_walkers(
@@ -115,12 +107,12 @@ def with_walkers(
             break
         kind = (len(people) + attempt // 10) % 3  # a kind that keeps failing gives way to the next
         if kind == 0:
-            centre, normal = _on_route(robot_route, float(rng.uniform(0.2, 0.8)))
+            centre, normal = route_point(robot_route, float(rng.uniform(0.2, 0.8)))
             a = centre + normal * rng.uniform(0.8, 3.0)
             b = centre - normal * rng.uniform(0.8, 3.0)
         elif kind == 1:
-            a = _on_route(robot_route, float(rng.uniform(0.85, 1.0)))[0] + rng.normal(0.0, 0.5, 2)
-            b = _on_route(robot_route, float(rng.uniform(0.0, 0.15)))[0] + rng.normal(0.0, 0.5, 2)
+            a = route_point(robot_route, float(rng.uniform(0.85, 1.0)))[0] + rng.normal(0.0, 0.5, 2)
+            b = route_point(robot_route, float(rng.uniform(0.0, 0.15)))[0] + rng.normal(0.0, 0.5, 2)
         else:
             a, b = routes.random_point(rng), routes.random_point(rng)
         start, end = routes.snap(a), routes.snap(b)

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from scipy.ndimage import distance_transform_edt
 
 from navlearn.config import check_kinds, check_range
+from navlearn.geometry import to_robot_frame
 from navlearn.maps.grid import GridSpec
 from navlearn.sim import _kernels
 
@@ -98,10 +99,8 @@ class Lidar:
         discs and boxes as in `scan`; no noise, no clipping to range_min."""
         poses = np.atleast_2d(np.asarray(poses, dtype=np.float64))
         res = self.spec.resolution
-        ox, oy, yaw = self.spec.origin
-        c, s = np.cos(yaw), np.sin(yaw)
-        dx, dy = poses[:, 0] - ox, poses[:, 1] - oy
-        local = np.stack([(c * dx + s * dy) / res, (-s * dx + c * dy) / res, poses[:, 2] - yaw], axis=1)
+        origin = np.asarray(self.spec.origin)
+        local = np.column_stack([to_robot_frame(poses[:, :2], origin) / res, poses[:, 2] - origin[2]])
         out = np.empty((len(poses), self.config.beams))
         _kernels.raycast(self.occupied, self.free_distance, local, self.angles, self.config.range_max / res, out)
         out *= res

@@ -307,8 +307,4 @@ def _nearest_walls(occupied: NDArray[np.bool_], spec: GridSpec) -> NDArray[np.fl
     if not occupied.any():
         return np.full((*occupied.shape, 2), np.nan)
     _, (rows, cols) = distance_transform_edt(~occupied, return_indices=True)
-    res = spec.resolution
-    ox, oy, yaw = spec.origin
-    gx, gy = (cols + 0.5) * res, (rows + 0.5) * res
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.stack([ox + c * gx - s * gy, oy + s * gx + c * gy], axis=-1)
+    return spec.cell_to_world(np.stack([rows, cols], axis=-1)).reshape(*occupied.shape, 2)

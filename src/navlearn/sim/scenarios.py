@@ -24,6 +24,7 @@ import numpy as np
 from navlearn.config import check_range, from_dict, read_yaml
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError, naming_file
+from navlearn.geometry import route_point
 from navlearn.maps import BUILTIN_MAPS, Costmap, GridMap, MapGenConfig, generate_map, resolve_map
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.sim.movers import Cart, Door, MoverSet, Pedestrian, SocialForceConfig
@@ -242,15 +243,11 @@ def _obstacles_beside(
     its ends, such that A* on the map with them still reaches the goal; None if that fails."""
     if n == 0:
         return ()
-    arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=0).T))])
     for _ in range(20):
         obstacles = []
-        for s in rng.uniform(0.25, 0.75, size=n) * arc[-1]:
-            i = int(np.searchsorted(arc, s))
-            j = min(i + 1, len(path) - 1)
-            tangent = path[j] - path[max(i - 1, 0)]
-            normal = np.array([-tangent[1], tangent[0]]) / max(np.hypot(*tangent), 1e-9)
-            centre = path[i] + normal * rng.choice([-1, 1]) * rng.uniform(0.25, 0.5)
+        for u in rng.uniform(0.25, 0.75, size=n):
+            point, normal = route_point(path, float(u))
+            centre = point + normal * rng.choice([-1, 1]) * rng.uniform(0.25, 0.5)
             obstacles.append(
                 Obstacle("circle", float(centre[0]), float(centre[1]), radius=float(rng.uniform(0.1, 0.2)))
             )

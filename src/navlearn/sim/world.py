@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from navlearn.config import check_range
 from navlearn.errors import ConfigError
+from navlearn.geometry import to_robot_frame
 from navlearn.maps.grid import GridMap
 from navlearn.sim import _kernels
 from navlearn.sim.lidar import Lidar, LidarConfig
@@ -75,10 +76,7 @@ class World:
     def _grid_frame(self, xy: ArrayLike) -> NDArray[np.float64]:
         """World points (N, 2) [m] -> grid-frame points [cells]."""
         pts = np.atleast_2d(np.asarray(xy, dtype=np.float64))
-        ox, oy, yaw = self.spec.origin
-        c, s = np.cos(yaw), np.sin(yaw)
-        d = pts - (ox, oy)
-        return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1) / self.spec.resolution
+        return to_robot_frame(pts, np.asarray(self.spec.origin)) / self.spec.resolution  # the grid's frame
 
     def collides(self, xy: ArrayLike, radius: float) -> NDArray[np.bool_]:
         """Whether a circle of `radius` [m] at each world point (N, 2) overlaps the true grid's

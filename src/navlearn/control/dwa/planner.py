@@ -33,7 +33,7 @@ from navlearn.control.dwa.fused import kernels
 from navlearn.control.dwa.selector import valid_argmin
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
 from navlearn.errors import ConfigError, InputError
-from navlearn.geometry import wrap_angle
+from navlearn.geometry import arc_lengths, wrap_angle
 from navlearn.registry import CRITICS
 
 DWA_CRITICS = ("obstacle", "goal", "speed", "path", "smooth_v", "smooth_w")
@@ -241,7 +241,7 @@ class DWAPlanner:
         if goal.shape != (2,) or not np.isfinite(goal).all():
             raise InputError(f"goal must be two finite numbers (x, y) [m], got {goal.tolist()}")
         self.path, self.goal = p, goal
-        self._arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
+        self._arc = arc_lengths(p)
         self._closest = 0
 
     def set_movers(self, movers: NDArray[np.float64]) -> None:
