@@ -80,7 +80,7 @@ def replay(planner: NeuralPlanner, cm: Costmap, start: np.ndarray, goal: np.ndar
     return rep
 
 
-def classify(rep: dict[str, object], expert_cells: np.ndarray, fine_status: PlanStatus) -> str:
+def classify(rep: dict[str, object], expert_cells: np.ndarray) -> str:
     """The failure class of a replayed failure (module docstring)."""
     window, coarse = rep["window"], rep["coarse"]
     s, g = rep["s"], rep["g"]
@@ -169,7 +169,7 @@ def main() -> None:
                 continue
             rep = replay(planner, cm, start, goal)
             ex = expert.plan_cells(cm, start, goal)
-            cls = classify(rep, ex.cells, res.status)
+            cls = classify(rep, ex.cells)
             window = rep["window"]
             coarse_expert = AStarPlanner().plan_cells(
                 Costmap(rep["coarse"], cm.resolution * window.k),  # type: ignore[arg-type, attr-defined]

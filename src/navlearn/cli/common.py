@@ -13,7 +13,7 @@ from typing import Any
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.errors import InputError
 from navlearn.maps import CostmapConfig
-from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, MAX_WINDOW
+from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, DEFAULT_TRIES, MAX_WINDOW
 from navlearn.presets import preset_names
 from navlearn.registry import GLOBAL_PLANNERS, make_global_planner
 
@@ -133,7 +133,7 @@ def add_costmap_options(p: argparse.ArgumentParser) -> None:
 NEURAL_OPTION_DEFAULTS = {
     "fallback": False,
     "backtrack": DEFAULT_BACKTRACK,
-    "tries": 4,
+    "tries": DEFAULT_TRIES,
     "search": None,
     "refine": None,
     "bidirectional": None,
@@ -346,15 +346,14 @@ def episode_config_from_args(args: argparse.Namespace) -> Any:
     return replace(config, dwa=load_yaml(DWAConfig, args.dwa_config))
 
 
-MOTION_CRITICS_READ = ("dynamic", "mover_distance", "mover_time")
-"""Critics of the DWA's table that read the moving obstacles the loop tells the planner of."""
-
-
 def warn_if_blind(planners: dict[str, Any], movers: str) -> None:
     """A warning on stderr for each local planner whose critics read moving obstacles
     (dwa_dynamic, the crowd models) while the loop tells it of none (`movers` "off")."""
+    from navlearn.control.dwa.planner import DWA_CRITICS, MOTION_CRITICS
+
+    motion = set(MOTION_CRITICS) - set(DWA_CRITICS)  # the critics that read the movers
     critics = {n: set(getattr(getattr(p, "config", None), "critics", ())) for n, p in planners.items()}
-    blind = [n for n, read in critics.items() if read & set(MOTION_CRITICS_READ)]
+    blind = [n for n, read in critics.items() if read & motion]
     if movers == "off" and blind:
         reads, sees = ("reads", "it sees") if len(blind) == 1 else ("read", "they see")
         print(

@@ -148,10 +148,10 @@ def barn_score(success: bool, time_s: float, reference_length: float) -> float:
 
 def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
     """One episode's outcome and metrics: outcome, time_s (N dt), path_length_m, goal_error_m,
-    reference_length_m (the first A* plan), min_clearance_m, tracking RMSE, RMS jerks, speeds,
+    reference_length_m (the first global plan), min_clearance_m, tracking RMSE, RMS jerks, speeds,
     command tracking, recovery cycles, re-plans, stalls, and with people the personal-space intrusion and
     the minimum distance to them. SPL needs the shortest path: see
-    `navlearn.evaluation.runner`."""
+    `navlearn.evaluation.suites.Suite.shortest_length`."""
     poses, velocities, commands = record.trajectory()
     ref = record.reference_path
     ref_length = path_length(ref) if len(ref) else 0.0

@@ -41,7 +41,6 @@ class Metric:
 
     key: str
     label: str
-    unit: str
     definition: str
     source: str
     over: str = "all"
@@ -70,58 +69,58 @@ class Metric:
 
 
 METRICS = (
-    Metric("success_rate", "Success rate (%)", "%", "share of runs that stop within the local planner's goal "
+    Metric("success_rate", "Success rate (%)", "share of runs that stop within the local planner's goal "
            "tolerance (0.15 m) before the scenario's time limit without a collision (BARN: within 1 m of the goal)",
            "success", scale=100.0),
-    Metric("collision_rate", "Collision rate (%)", "%", "share of runs in which the robot's circular footprint "
+    Metric("collision_rate", "Collision rate (%)", "share of runs in which the robot's circular footprint "
            "overlaps an occupied cell of the true grid (the known map plus the unmapped obstacles), leaves the grid "
            "or overlaps a mover", "outcome:collision", scale=100.0),
-    Metric("mover_collision_rate", "Collisions with movers (%)", "%", "share of runs whose collision touched a "
+    Metric("mover_collision_rate", "Collisions with movers (%)", "share of runs whose collision touched a "
            "mover (a person's disc, a cart's or a door's box), judged on the true pose; part of the collision rate",
            "mover_collision", scale=100.0),
-    Metric("timeout_rate", "Timeout rate (%)", "%", "share of runs that reached the scenario's time limit",
+    Metric("timeout_rate", "Timeout rate (%)", "share of runs that reached the scenario's time limit",
            "outcome:timeout", scale=100.0),
-    Metric("path_length_m", "Path length (m)", "m", "driven length sum_k |p[k+1] - p[k]| of the poses p every "
+    Metric("path_length_m", "Path length (m)", "driven length sum_k |p[k+1] - p[k]| of the poses p every "
            "control period, over successful runs", "path_length_m", over="success"),
-    Metric("time_to_goal_s", "Time to goal (s)", "s", "N dt: control cycles N until the goal was reached (in the "
+    Metric("time_to_goal_s", "Time to goal (s)", "N dt: control cycles N until the goal was reached (in the "
            "BARN suites within 1 m, where BARN ends a run) times the period dt = 0.1 s, over successful runs",
            "time_s", over="success"),
-    Metric("final_goal_error_m", "Final goal error (m)", "m", "distance |p[N] - goal| from the last pose to the goal",
+    Metric("final_goal_error_m", "Final goal error (m)", "distance |p[N] - goal| from the last pose to the goal",
            "goal_error_m"),
-    Metric("avg_speed_mps", "Avg. speed (m/s)", "m/s", "path length / (N dt)", "avg_speed_mps"),
-    Metric("tracking_rmse_m", "Tracking RMSE (m)", "m", "sqrt(mean_k e[k]^2), e[k] the distance from pose k to the "
+    Metric("avg_speed_mps", "Avg. speed (m/s)", "path length / (N dt)", "avg_speed_mps"),
+    Metric("tracking_rmse_m", "Tracking RMSE (m)", "sqrt(mean_k e[k]^2), e[k] the distance from pose k to the "
            "reference path (the first global plan)", "tracking_rmse_m"),
-    Metric("rms_jerk_linear", "RMS jerk linear (m/s^3)", "m/s^3", "sqrt(mean_k j[k]^2), j[k] = (v[k+1] - 2 v[k] + "
+    Metric("rms_jerk_linear", "RMS jerk linear (m/s^3)", "sqrt(mean_k j[k]^2), j[k] = (v[k+1] - 2 v[k] + "
            "v[k-1]) / dt^2 of the executed linear speed v", "rms_jerk_linear"),
-    Metric("rms_jerk_angular", "RMS jerk angular (rad/s^3)", "rad/s^3", "the same for the executed angular speed w",
+    Metric("rms_jerk_angular", "RMS jerk angular (rad/s^3)", "the same for the executed angular speed w",
            "rms_jerk_angular"),
-    Metric("min_clearance_m", "Min. clearance (m)", "m", "smallest distance over the run from the footprint to an "
+    Metric("min_clearance_m", "Min. clearance (m)", "smallest distance over the run from the footprint to an "
            "occupied cell of the true grid", "min_clearance_m"),
-    Metric("spl_mean", "SPL", "-", "success weighted by path length, S l / max(p, l): l the shortest path on the "
+    Metric("spl_mean", "SPL", "success weighted by path length, S l / max(p, l): l the shortest path on the "
            "known map (A* with no cost or turn penalty, pulled taut), p the driven length, S 1 on success else 0",
            "spl"),
-    Metric("score_mean", "Score (BARN formula)", "-", "S OT / clip(T, 2 OT, 8 OT), OT = reference path length / "
+    Metric("score_mean", "Score (BARN formula)", "S OT / clip(T, 2 OT, 8 OT), OT = reference path length / "
            "2 m/s, T the time from the robot's first 0.1 m to its first state within 1 m of the goal (BARN's "
            "run.py)", "score", suites=("barn", "barn_dynamic")),
-    Metric("mean_cross_track_m", "Mean cross-track error, odom to reference (m)", "m", "mean_k e[k] of the same "
+    Metric("mean_cross_track_m", "Mean cross-track error, odom to reference (m)", "mean_k e[k] of the same "
            "distances e[k] as the tracking RMSE", "mean_cross_track_m"),
-    Metric("command_rmse_v", "Command-to-odometry RMSE, v (m/s)", "m/s", "sqrt(mean_k (v_cmd[k] - v[k+1])^2): each "
+    Metric("command_rmse_v", "Command-to-odometry RMSE, v (m/s)", "sqrt(mean_k (v_cmd[k] - v[k+1])^2): each "
            "command against the speed executed over its period", "command_rmse_v", ideal_zero=True),
-    Metric("command_rmse_w", "Command-to-odometry RMSE, w (rad/s)", "rad/s", "the same for the angular speed w",
+    Metric("command_rmse_w", "Command-to-odometry RMSE, w (rad/s)", "the same for the angular speed w",
            "command_rmse_w", ideal_zero=True),
-    Metric("global_fallback_rate", "Global plans by the fallback (%)", "%", "share of a run's global plans "
+    Metric("global_fallback_rate", "Global plans by the fallback (%)", "share of a run's global plans "
            "answered by the global planner's fallback (A* behind the neural planner), averaged over the runs",
            "fallback_share", scale=100.0),
-    Metric("intrusion_s", "Personal-space intrusion (s)", "s", "time N_in dt, N_in the control cycles at which "
+    Metric("intrusion_s", "Personal-space intrusion (s)", "time N_in dt, N_in the control cycles at which "
            "the surface-to-surface distance from the robot's footprint (a disc) to the nearest person's disc is "
            "below 0.5 m, over the runs with people", "intrusion_s"),
-    Metric("min_people_distance_m", "Min. distance to people (m)", "m", "smallest surface-to-surface distance "
+    Metric("min_people_distance_m", "Min. distance to people (m)", "smallest surface-to-surface distance "
            "over the run from the footprint to a person's disc (negative: overlap), over the runs with people",
            "min_people_distance_m"),
-    Metric("stalls_mean", "Stalls per run", "-", "stalls the navigator recovered from (the robot within "
+    Metric("stalls_mean", "Stalls per run", "stalls the navigator recovered from (the robot within "
            "NavigatorConfig.progress_radius of one spot for progress_timeout; 0 with the check off), averaged over "
            "the runs", "stalls", in_table=False),
-    Metric("global_plan_ms", "Global plan time (ms)", "ms", "median wall time of the global planner's calls in a run "
+    Metric("global_plan_ms", "Global plan time (ms)", "median wall time of the global planner's calls in a run "
            "(the first plan and every re-plan), averaged over the runs", "global_plan_ms"),
 )  # fmt: skip
 

@@ -27,7 +27,7 @@ Each suite runs under any realism profile (`--realism`).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -80,8 +80,6 @@ class SuiteOptions:
     another person), "ignore" (they walk on as if it were not there), "late" (they give way only
     once it is within `LATE_NOTICE_M`) or "mixed" (`DISTRACTED_FRACTION` of them ignore it, the
     others give way); "" the suite's own."""
-    extra: dict[str, Any] = field(default_factory=dict)
-    """Options of user-registered suites."""
 
     def __post_init__(self) -> None:
         if self.walkers not in ("", *WALKER_MODES):

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from navlearn import inputs
 from navlearn.errors import MapFormatError, require_file
+from navlearn.geometry import wrap_angle
 from navlearn.maps.io import max_map_cells
 
 MAX_BEAMS = 100_000
@@ -95,7 +96,7 @@ class CarmenLog:
                 continue
             dt = self.stamps[i] - self.stamps[j]  # >= VELOCITY_WINDOW_S: stamps increase strictly
             (dx, dy, dth), heading = self.odom_poses[i] - self.odom_poses[j], self.odom_poses[j, 2]
-            out[i] = ((dx * np.cos(heading) + dy * np.sin(heading)) / dt, np.angle(np.exp(1j * dth)) / dt)
+            out[i] = ((dx * np.cos(heading) + dy * np.sin(heading)) / dt, float(wrap_angle(dth)) / dt)
         return out, "poses"
 
 

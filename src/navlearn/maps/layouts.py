@@ -25,7 +25,8 @@ EXTRA_FAMILIES = ("warehouse", "office", "hall", "house")
 Mask = NDArray[np.bool_]
 
 
-def _cells(metres: float, resolution: float) -> int:
+def cells_of(metres: float, resolution: float) -> int:
+    """A length [m] in whole cells of `resolution` [m], at least one."""
     return max(1, round(metres / resolution))
 
 
@@ -51,7 +52,7 @@ def draw_segment(occ: Mask, p: NDArray[np.float64], q: NDArray[np.float64], thic
 
 def random_shape(rng: np.random.Generator, resolution: float) -> Mask:
     """One clutter footprint: box, disc, L, ring segment or a random convex-ish blob (0.2-1.4 m)."""
-    m = lambda v: _cells(v, resolution)  # noqa: E731
+    m = lambda v: cells_of(v, resolution)  # noqa: E731
     kind = rng.integers(5)
     if kind == 0:
         return np.ones((m(rng.uniform(0.2, 1.2)), m(rng.uniform(0.2, 1.4))), bool)
@@ -95,7 +96,7 @@ def scatter(occ: Mask, rng: np.random.Generator, resolution: float, count: int, 
 
 def warehouse(rows: int, cols: int, resolution: float, rng: np.random.Generator) -> tuple[Mask, Mask]:
     """Racks in rows with aisles and cross aisles; (occupied, unknown)."""
-    m = lambda v: _cells(v, resolution)  # noqa: E731
+    m = lambda v: cells_of(v, resolution)  # noqa: E731
     wall = m(rng.uniform(0.1, 0.3))
     occ, unknown = outer_walls(rows, cols, wall), np.zeros((rows, cols), bool)
     transpose = rng.random() < 0.5
@@ -132,7 +133,7 @@ def warehouse(rows: int, cols: int, resolution: float, rng: np.random.Generator)
 
 def office(rows: int, cols: int, resolution: float, rng: np.random.Generator) -> tuple[Mask, Mask]:
     """Corridors with rooms on both sides, one door per room; (occupied, no unknown)."""
-    m = lambda v: _cells(v, resolution)  # noqa: E731
+    m = lambda v: cells_of(v, resolution)  # noqa: E731
     wall = m(rng.uniform(0.08, 0.25))
     occ = outer_walls(rows, cols, wall)
     transpose = rows > cols
@@ -185,7 +186,7 @@ def office(rows: int, cols: int, resolution: float, rng: np.random.Generator) ->
 
 def hall(rows: int, cols: int, resolution: float, rng: np.random.Generator) -> tuple[Mask, Mask]:
     """An open hall: pillar grid, partitions, clutter of many shapes; (occupied, no unknown)."""
-    m = lambda v: _cells(v, resolution)  # noqa: E731
+    m = lambda v: cells_of(v, resolution)  # noqa: E731
     occ = outer_walls(rows, cols, m(rng.uniform(0.1, 0.3)))
     if rng.random() < 0.7:
         spacing, side = m(rng.uniform(3.0, 8.0)), m(rng.uniform(0.2, 0.6))
@@ -209,6 +210,6 @@ def diagonal_walls(occ: Mask, rng: np.random.Generator, resolution: float, count
     for _ in range(count):
         p = rng.uniform([0, 0], [rows, cols])
         angle = rng.choice([np.pi / 4, 3 * np.pi / 4, rng.uniform(0, np.pi)])
-        length = _cells(rng.uniform(1.0, 5.0), resolution)
+        length = cells_of(rng.uniform(1.0, 5.0), resolution)
         q = p + length * np.array([np.sin(angle), np.cos(angle)])
-        draw_segment(occ, p, q, max(1, _cells(rng.uniform(0.02, 0.15), resolution)))
+        draw_segment(occ, p, q, max(1, cells_of(rng.uniform(0.02, 0.15), resolution)))

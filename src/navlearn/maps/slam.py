@@ -19,19 +19,16 @@ from numpy.typing import NDArray
 from scipy import ndimage
 
 from navlearn.maps.grid import FREE, OCCUPIED, UNKNOWN
+from navlearn.maps.layouts import cells_of
 
 Mask = NDArray[np.bool_]
-
-
-def _cells(metres: float, resolution: float) -> int:
-    return max(1, round(metres / resolution))
 
 
 def slam_artefacts(
     occupied: Mask, unknown: Mask, resolution: float, rng: np.random.Generator, strength: float = 1.0
 ) -> NDArray[np.int8]:
     """ROS occupancy values of the layout (occupied, unknown [row, col]) with artefacts (module docstring)."""
-    m = lambda v: _cells(v, resolution)  # noqa: E731
+    m = lambda v: cells_of(v, resolution)  # noqa: E731
     pads = [int(rng.uniform(0.0, 1.0) < strength) * m(rng.uniform(0.2, 3.0)) for _ in range(4)]
     pad = ((pads[0], pads[1]), (pads[2], pads[3]))
     occ = np.pad(occupied, pad)
@@ -75,7 +72,7 @@ def _unexplored(
     if n == 0:
         return
     rows, cols = occ.shape
-    sigma = _cells(rng.uniform(1.0, 4.0), resolution)
+    sigma = cells_of(rng.uniform(1.0, 4.0), resolution)
     small = max(1, sigma // 4)
     noise = rng.standard_normal((max(2, rows // small), max(2, cols // small)))
     noise = ndimage.gaussian_filter(noise, 4.0, mode="wrap")
@@ -94,7 +91,7 @@ def _broken(occ: Mask, unk: Mask, rng: np.random.Generator, resolution: float, c
     if len(cells) == 0:
         return
     for r, c in cells[rng.integers(len(cells), size=count)]:
-        half = _cells(rng.uniform(0.05, 0.3), resolution)
+        half = cells_of(rng.uniform(0.05, 0.3), resolution)
         sl = (slice(max(0, r - half), r + half + 1), slice(max(0, c - half), c + half + 1))
         hit = occ[sl]
         unk[sl] |= hit
@@ -108,7 +105,7 @@ def _streaks(occ: Mask, unk: Mask, free: Mask, rng: np.random.Generator, resolut
     if len(starts) == 0 or count == 0:
         return
     rows, cols = occ.shape
-    max_len = _cells(8.0, resolution)
+    max_len = cells_of(8.0, resolution)
     for r, c in starts[rng.integers(len(starts), size=count)]:
         angle = rng.uniform(0, 2 * np.pi)
         n = int(rng.integers(max_len // 4, max_len + 1))

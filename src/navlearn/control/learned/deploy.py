@@ -1,7 +1,8 @@
 """ONNX export of the learned DWA's selector and its onnxruntime inference path.
 
 The exported graph is `model.SelectorMLP.forward` as it is: input `obs`, the raw observations
-(B, 7 + 8 K) float32 of `features.build_observation` (any batch B); outputs `logits`, the raw
+(B, 7 + P K) float32 of `features.build_observation` (P values per candidate: 8 for the paper's
+observation, 11 for `motion`; any batch B); outputs `logits`, the raw
 logits z (B, K), and `adjusted`, z~ = z + beta (1 - m) (B, K). The feature scaling (the model's
 `mean` and `std`), the validity flags m (read from the observation, as in torch) and beta are all
 inside the graph, so the observation goes in unchanged. The file's metadata holds the format
@@ -93,7 +94,7 @@ def export_onnx(
 
 class OnnxSelector:
     """The selector behind onnxruntime, with `NumpySelector`'s interface: raw observation
-    (7 + 8 K,) -> z (`logits`) or z~ (`adjusted`) (K,)."""
+    (7 + P K,) -> z (`logits`) or z~ (`adjusted`) (K,)."""
 
     def __init__(self, path: str | os.PathLike[str], threads: int = 1) -> None:
         path = Path(path)
@@ -147,5 +148,5 @@ class OnnxSelector:
         return self._run(obs, "adjusted")
 
     def adjusted_rows(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
-        """z~ (N, K) of observations (N, 7 + 8 K), a row at a time (exactly `adjusted` of each row)."""
+        """z~ (N, K) of observations (N, 7 + P K), a row at a time (exactly `adjusted` of each row)."""
         return np.stack([self.adjusted(row) for row in obs])

@@ -17,12 +17,20 @@ stores its own feature scaling.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, TypeVar
+
 import numpy as np
 from numpy.typing import NDArray
 
 from navlearn._jit import kernel
 from navlearn.control.base import RobotState, Scan
 from navlearn.control.dwa.planner import DWACycle
+
+if TYPE_CHECKING:
+    import torch
+
+Observations = TypeVar("Observations", NDArray[np.floating], "torch.Tensor")
+"""Observations as numpy arrays or torch tensors (the learned model's)."""
 
 N_CONTEXT = 7
 CONTEXT_NAMES = ("dx_g", "dy_g", "dtheta_g", "v", "w", "d_g", "d_min")
@@ -49,7 +57,7 @@ def feature_index(name: str, candidate: int | None = None, costs: tuple[str, ...
     return N_CONTEXT + len(names) * candidate + names.index(name)
 
 
-def validity_of(obs: NDArray[np.floating], n_costs: int = len(PAPER_COSTS)) -> NDArray[np.floating]:
+def validity_of(obs: Observations, n_costs: int = len(PAPER_COSTS)) -> Observations:
     """The validity flags m (..., K) of observations (..., 7 + (n_costs + 4) K) (a view, no copy)."""
     per = per_candidate(n_costs)
     return obs[..., N_CONTEXT + per - 1 :: per]

@@ -1,6 +1,7 @@
 """The paper's candidate-selection MLP (torch) and its model file.
 
-Network: the raw 511-dim observation (`features.build_observation`) -> feature scaling ->
+Network: the raw observation (`features.build_observation`: 7 + P K values, P per candidate,
+`features.per_candidate`: 511 for the paper's, 700 for `motion`) -> feature scaling ->
 Linear + ReLU per hidden layer -> Linear to 63 logits z. The validity-aware adjustment
 z~ = z + beta * (1 - m), beta < 0, with m the validity flags read from the raw observation, is
 part of `forward`, so behaviour cloning, the PPO actor and deployment all use the same z~.
@@ -29,7 +30,7 @@ from torch import nn
 
 from navlearn.checkpoint import load_torch, save_torch
 from navlearn.config import check_kinds, check_range
-from navlearn.control.learned.features import N_CONTEXT, observation_size, per_candidate
+from navlearn.control.learned.features import observation_size, validity_of
 from navlearn.errors import ConfigError, InputError, first_line
 
 FORMAT = "navlearn-learned-dwa-v1"
@@ -80,7 +81,7 @@ class SelectorConfig:
 
 
 class SelectorMLP(nn.Module):
-    """Observation (B, 7 + 8 K) -> adjusted logits z~ (B, K); see the module docstring."""
+    """Observation (B, 7 + P K) -> adjusted logits z~ (B, K); see the module docstring."""
 
     mean: torch.Tensor
     std: torch.Tensor
@@ -106,14 +107,12 @@ class SelectorMLP(nn.Module):
         self.net = nn.Sequential(*layers)
 
     def logits(self, obs: torch.Tensor) -> torch.Tensor:
-        """Raw logits z (B, K) of raw observations (B, 7 + 8 K)."""
+        """Raw logits z (B, K) of raw observations (B, 7 + P K)."""
         return self.net((obs - self.mean) / self.std)
 
     def adjust(self, logits: torch.Tensor, obs: torch.Tensor) -> torch.Tensor:
         """z~ = z + beta (1 - m), m from the raw observations."""
-        per = per_candidate(self.config.n_costs)
-        mask = obs[:, N_CONTEXT + per - 1 :: per]
-        return logits + self.config.beta * (1.0 - mask)
+        return logits + self.config.beta * (1.0 - validity_of(obs, self.config.n_costs))
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return self.adjust(self.logits(obs), obs)

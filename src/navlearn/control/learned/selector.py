@@ -92,7 +92,8 @@ def shield(adjusted: NDArray[np.floating], valid: NDArray[np.bool_]) -> tuple[in
 
 
 class NumpySelector:
-    """The selector MLP's forward pass in numpy: raw observation (7 + 8 K,) -> z~ (K,)."""
+    """The selector MLP's forward pass in numpy: raw observation (7 + P K,) -> z~ (K,),
+    P values per candidate (`features.per_candidate`)."""
 
     def __init__(self, weights: list[NDArray[np.float32]], biases: list[NDArray[np.float32]], beta: float) -> None:
         self.weights = [np.ascontiguousarray(w, np.float32) for w in weights]
@@ -160,7 +161,7 @@ class NumpySelector:
         return self.logits(obs) + np.float32(self.beta) * (1.0 - m)
 
     def adjusted_rows(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
-        """z~ (N, K) of observations (N, 7 + 8 K) in one call, each row exactly `adjusted` of that
+        """z~ (N, K) of observations (N, 7 + P K) in one call, each row exactly `adjusted` of that
         row: one vector-matrix product per row (a matrix product would sum in another order)."""
         x = check_observation(obs, self.obs_size, rows=True)
         m = validity_of(x, self.n_costs)

@@ -5,6 +5,8 @@ from navlearn.errors import ConfigError
 
 DEFAULT_BACKTRACK = 32
 """Steps a rollout may take back out of dead ends, by default (`planner` module docstring)."""
+DEFAULT_TRIES = 4
+"""Symmetries of the window a failed rollout is tried under, by default (`planner` module docstring)."""
 NO_MOVE = 8
 """The entering-move code of a cell no move entered (a rollout's start), beside the 8 moves of
 `planning.base.DIRECTIONS`: the `heading` input of `model.FastNet` and of the rollout kernels."""

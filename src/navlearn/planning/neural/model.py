@@ -35,6 +35,7 @@ from navlearn.checkpoint import load_torch, save_torch
 from navlearn.config import check_kinds, check_range
 from navlearn.errors import ConfigError, InputError, first_line, require_file
 from navlearn.planning.neural import NO_MOVE
+from navlearn.planning.neural.encoding import N_CHANNELS
 
 VARIANTS = ("paper", "fast")
 FORMAT = "navlearn-neural-global-v1"
@@ -82,7 +83,7 @@ class PaperNet(nn.Module):
         super().__init__()
         w = config.width
         self.encoder = nn.Sequential(
-            _block(5, w), _block(w, 2 * w, 2), _block(2 * w, 4 * w, 2), _block(4 * w, 4 * w, 2)
+            _block(N_CHANNELS, w), _block(w, 2 * w, 2), _block(2 * w, 4 * w, 2), _block(4 * w, 4 * w, 2)
         )
         self.action_head = nn.Sequential(
             nn.AdaptiveAvgPool2d(4), nn.Flatten(), nn.Linear(4 * w * 16, 256), nn.ReLU(inplace=True), nn.Linear(256, 8)
@@ -119,7 +120,7 @@ class FastNet(nn.Module):
     def __init__(self, config: ModelConfig) -> None:
         super().__init__()
         w = config.width
-        self.down1 = nn.Sequential(_block(5, w), _block(w, w))
+        self.down1 = nn.Sequential(_block(N_CHANNELS, w), _block(w, w))
         self.down2 = nn.Sequential(_block(w, 2 * w, 2), _block(2 * w, 2 * w))
         self.down3 = nn.Sequential(_block(2 * w, 4 * w, 2), _block(4 * w, 4 * w))
         self.down4 = nn.Sequential(

@@ -68,7 +68,7 @@ from navlearn.maps.costmap import costs_of
 from navlearn.maps.grid import as_point
 from navlearn.planning.astar import AStarPlanner
 from navlearn.planning.base import DIRECTIONS, CancelToken, PlanResult, PlanStatus, QueryCancelled, path_length_cells
-from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, check_window_side
+from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, DEFAULT_TRIES, check_window_side
 from navlearn.planning.neural._kernels import NO_PATH, OK, TIMEOUT, fast_rollout, policy_search, shortcut_kernel
 from navlearn.planning.neural.augment import INVERSE, transform_array, transform_cells
 from navlearn.planning.neural.deploy import OnnxFastNet
@@ -280,7 +280,7 @@ class NeuralPlanner:
         fallback: bool = False,
         device: str = "cpu",
         backtrack: int = DEFAULT_BACKTRACK,
-        tries: int = 4,
+        tries: int = DEFAULT_TRIES,
         max_size: int = DEFAULT_MAX_SIZE,
         escalate: bool | None = None,
         search: bool | None = None,
@@ -336,7 +336,7 @@ class NeuralPlanner:
         backtrack: int = DEFAULT_BACKTRACK,
         device: str = "cpu",
         backend: str = "auto",
-        tries: int = 4,
+        tries: int = DEFAULT_TRIES,
         search: bool | None = None,
         refine: bool = False,
         bidirectional: bool = False,
