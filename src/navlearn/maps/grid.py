@@ -222,3 +222,13 @@ class GridMap:
         if unknown is not None:
             data[np.asarray(unknown, dtype=bool) & ~occ] = UNKNOWN
         return cls(data, resolution, origin, name)
+
+
+def free_distance(occupied: NDArray[np.bool_]) -> NDArray[np.float64]:
+    """Distance [cells] from each cell's centre to the nearest occupied cell's centre (0 on
+    occupied cells; inf everywhere when none is occupied)."""
+    from scipy.ndimage import distance_transform_edt
+
+    if not occupied.any():
+        return np.full(occupied.shape, np.inf)
+    return np.asarray(distance_transform_edt(~occupied), dtype=np.float64)

@@ -22,13 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import distance_transform_edt
 from scipy.optimize import linear_sum_assignment
 
 from navlearn._jit import kernel
 from navlearn.config import check_kinds, check_range
 from navlearn.control.base import Scan
 from navlearn.maps import GridMap
+from navlearn.maps.grid import free_distance
 
 
 @dataclass(frozen=True)
@@ -137,10 +137,7 @@ class LidarTracker:
     def __init__(self, known: GridMap, config: TrackerConfig | None = None) -> None:
         self.config = config or TrackerConfig()
         self.known = known
-        occupied = known.occupied
-        self._clearance = (
-            distance_transform_edt(~occupied) * known.resolution if occupied.any() else np.full(occupied.shape, np.inf)
-        )
+        self._clearance = free_distance(known.occupied) * known.resolution  # [m]
         self._filters: list[_Filter] = []
         self._next_id = 0
 

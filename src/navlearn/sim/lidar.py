@@ -15,11 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import distance_transform_edt
 
 from navlearn.config import check_kinds, check_range
 from navlearn.geometry import to_robot_frame
-from navlearn.maps.grid import GridSpec
+from navlearn.maps.grid import GridSpec, free_distance
 from navlearn.sim import _kernels
 
 
@@ -71,9 +70,7 @@ class Lidar:
     def __init__(self, config: LidarConfig, occupied: NDArray[np.bool_], spec: GridSpec) -> None:
         self.config = config
         self.occupied = np.ascontiguousarray(occupied, dtype=np.bool_)
-        self.free_distance = (
-            distance_transform_edt(~self.occupied) if self.occupied.any() else np.full(occupied.shape, np.inf)
-        )
+        self.free_distance = free_distance(self.occupied)
         self.spec = spec
         self.angles = config.angles  # beam angles relative to the heading (beams,) [rad]
 
