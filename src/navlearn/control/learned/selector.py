@@ -147,13 +147,7 @@ class NumpySelector:
 
     def logits(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
         """Raw logits z (K,) of one raw observation; InputError on a wrong shape or non-finite values."""
-        x = check_observation(obs, self.obs_size)
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            x = x @ w + b
-            if i < last:
-                np.maximum(x, 0.0, out=x)
-        return x
+        return self._forward(check_observation(obs, self.obs_size))
 
     def adjusted(self, obs: NDArray[np.floating]) -> NDArray[np.float32]:
         """z~ = z + beta (1 - m) (K,)."""
@@ -164,14 +158,16 @@ class NumpySelector:
         """z~ (N, K) of observations (N, 7 + P K) in one call, each row exactly `adjusted` of that
         row: one vector-matrix product per row (a matrix product would sum in another order)."""
         x = check_observation(obs, self.obs_size, rows=True)
-        m = validity_of(x, self.n_costs)
-        z = x[:, None, :]
+        return self._forward(x[:, None, :])[:, 0] + np.float32(self.beta) * (1.0 - validity_of(x, self.n_costs))
+
+    def _forward(self, x: NDArray[np.float32]) -> NDArray[np.float32]:
+        """The layers on observations (..., 1 or none, D): one vector-matrix product per row."""
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            z = z @ w + b
+            x = x @ w + b
             if i < last:
-                np.maximum(z, 0.0, out=z)
-        return z[:, 0] + np.float32(self.beta) * (1.0 - m)
+                np.maximum(x, 0.0, out=x)
+        return x
 
 
 def _cache_file(model_file: Path) -> Path | None:
