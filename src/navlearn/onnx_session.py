@@ -9,7 +9,7 @@ import io
 import logging
 import threading
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -138,3 +138,41 @@ def quiet_export() -> Iterator[None]:
     finally:
         for log, level in zip(loggers, levels, strict=True):
             log.setLevel(level)
+
+
+def export_module(
+    module: Any,
+    args: tuple[Any, ...],
+    names: tuple[list[str], list[str]],
+    dynamic_shapes: dict[str, Any],
+    metadata: dict[str, str],
+    out: Path,
+    starting: Callable[[], None] | None = None,
+) -> Path:
+    """Export a torch module (in eval mode) on example `args` with torch's exporter to the ONNX
+    file `out` (atomically), its (input, output) `names`, `dynamic_shapes` and `metadata` (the
+    file's metadata_props); `starting` is called once the output can be written, before the
+    ~10 s export. Returns `out`."""
+    import onnx
+    import torch
+
+    from navlearn.atomic import atomic_path
+
+    with atomic_path(out, suffix=".onnx") as tmp, quiet_export():
+        if starting is not None:
+            starting()
+        program = torch.onnx.export(
+            module.eval(),
+            args,
+            input_names=names[0],
+            output_names=names[1],
+            dynamic_shapes=dynamic_shapes,
+            verbose=False,
+        )
+        assert program is not None
+        proto = program.model_proto
+        for key, value in metadata.items():
+            entry = proto.metadata_props.add()
+            entry.key, entry.value = key, value
+        onnx.save(proto, str(tmp))
+    return out

@@ -26,11 +26,10 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from navlearn.atomic import atomic_path
 from navlearn.control.learned.features import observation_size
 from navlearn.control.learned.selector import check_observation
 from navlearn.errors import NavlearnError
-from navlearn.onnx_session import cpu_session, quiet_export, run_failure
+from navlearn.onnx_session import cpu_session, export_module, run_failure
 from navlearn.paths import check_output
 
 ONNX_FORMAT = "navlearn-learned-dwa-onnx-v1"
@@ -46,7 +45,6 @@ def export_onnx(
     """Write the learned-DWA model file `model_path` as ONNX at `out` (atomically; onto an existing
     file only with `overwrite`; `starting` is called once the model is read and checked and the
     output can be made, before the ~10 s export); returns the path."""
-    import onnx
     import torch
     from torch.export import Dim
 
@@ -67,29 +65,20 @@ def export_onnx(
 
     example = torch.zeros(2, model.config.obs_size)  # batch 2: torch.export specialises a size-1 dimension
     config = {**asdict(model.config), "hidden": list(model.config.hidden)}
-    out = check_output(out, overwrite)
-    with atomic_path(out, suffix=".onnx") as tmp, quiet_export():
-        if starting is not None:  # the output can be written
-            starting()
-        program = torch.onnx.export(
-            _Exported(model).eval(),
-            (example,),
-            input_names=["obs"],
-            output_names=list(OUTPUTS),
-            dynamic_shapes={"obs": {0: Dim("batch", min=1, max=1 << 20)}},
-            verbose=False,
-        )
-        assert program is not None
-        proto = program.model_proto
-        for key, value in (
-            ("navlearn_format", ONNX_FORMAT),
-            ("navlearn_selector_config", json.dumps(config)),
-            ("navlearn_model_card", json.dumps(card)),
-        ):
-            entry = proto.metadata_props.add()
-            entry.key, entry.value = key, value
-        onnx.save(proto, str(tmp))
-    return out
+    metadata = {
+        "navlearn_format": ONNX_FORMAT,
+        "navlearn_selector_config": json.dumps(config),
+        "navlearn_model_card": json.dumps(card),
+    }
+    return export_module(
+        _Exported(model),
+        (example,),
+        (["obs"], list(OUTPUTS)),
+        {"obs": {0: Dim("batch", min=1, max=1 << 20)}},
+        metadata,
+        check_output(out, overwrite),
+        starting,
+    )
 
 
 class OnnxSelector:

@@ -25,9 +25,8 @@ from numpy.typing import NDArray
 from torch import Tensor, nn
 from torch.export import Dim
 
-from navlearn.atomic import atomic_path
 from navlearn.errors import ConfigError, NavlearnError, require_file
-from navlearn.onnx_session import cpu_session, quiet_export, run_failure, run_options
+from navlearn.onnx_session import cpu_session, export_module, run_failure, run_options
 from navlearn.paths import check_output
 from navlearn.planning.base import QueryCancelled
 from navlearn.planning.neural.model import NO_MOVE, FastNet, ModelConfig, load_model
@@ -62,8 +61,6 @@ def export_onnx(
     """Write the fast-variant checkpoint as ONNX (atomically; onto an existing file only with
     `overwrite`; `starting` is called once the checkpoint is read and checked and the output can
     be made, before the ~10 s export); returns the path."""
-    import onnx
-
     model, config = load_model(checkpoint)
     if not isinstance(model, FastNet):
         raise ConfigError(f"{checkpoint}: ONNX export covers the fast variant only (this is {config.variant!r})")
@@ -71,24 +68,15 @@ def export_onnx(
     static, goal = torch.zeros(1, 3, s, s), torch.zeros(1, s, s)
     side = Dim("side", min=8, max=4096)  # any window side: the planner may enlarge S
     goal[0, s // 2, s // 2] = 1.0
-    out = check_output(out, overwrite)
-    with atomic_path(out, suffix=".onnx") as tmp, quiet_export():
-        if starting is not None:  # the output can be written
-            starting()
-        program = torch.onnx.export(
-            _Exported(model).eval(),
-            (static, goal),
-            input_names=["static", "goal"],
-            output_names=list(OUTPUTS),
-            dynamic_shapes={"static": {2: side, 3: side}, "goal": {1: side, 2: side}},
-            verbose=False,
-        )
-        assert program is not None
-        proto = program.model_proto
-        entry = proto.metadata_props.add()
-        entry.key, entry.value = "navlearn_model_config", json.dumps(asdict(config))
-        onnx.save(proto, str(tmp))
-    return out
+    return export_module(
+        _Exported(model),
+        (static, goal),
+        (["static", "goal"], list(OUTPUTS)),
+        {"static": {2: side, 3: side}, "goal": {1: side, 2: side}},
+        {"navlearn_model_config": json.dumps(asdict(config))},
+        check_output(out, overwrite),
+        starting,
+    )
 
 
 class OnnxFastNet:
