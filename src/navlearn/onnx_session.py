@@ -151,8 +151,9 @@ def export_module(
 ) -> Path:
     """Export a torch module (in eval mode) on example `args` with torch's exporter to the ONNX
     file `out` (atomically), its (input, output) `names`, `dynamic_shapes` and `metadata` (the
-    file's metadata_props); `starting` is called once the output can be written, before the
-    ~10 s export. Returns `out`."""
+    file's metadata_props), without the exporter's stack traces (the source files' paths, so an
+    export is the same file wherever navlearn is installed); `starting` is called once the output
+    can be written, before the ~10 s export. Returns `out`."""
     import onnx
     import torch
 
@@ -171,6 +172,10 @@ def export_module(
         )
         assert program is not None
         proto = program.model_proto
+        for node in proto.graph.node:  # where torch's exporter ran (file paths): the file is the same anywhere
+            kept = [p for p in node.metadata_props if p.key != "pkg.torch.onnx.stack_trace"]
+            del node.metadata_props[:]
+            node.metadata_props.extend(kept)
         for key, value in metadata.items():
             entry = proto.metadata_props.add()
             entry.key, entry.value = key, value

@@ -104,3 +104,11 @@ def test_onnx_inference_does_not_import_torch(onnx_path: Path):
         "assert 'torch' not in sys.modules"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_an_export_holds_no_paths_of_the_machine_that_made_it(onnx_path: Path):
+    import onnx
+
+    proto = onnx.load(str(onnx_path))
+    assert not [p.key for node in proto.graph.node for p in node.metadata_props if "stack_trace" in p.key]
+    assert str(Path(__file__).parents[2]).encode() not in onnx_path.read_bytes()  # not the checkout's path
