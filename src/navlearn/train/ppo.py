@@ -44,6 +44,7 @@ from stable_baselines3.common.distributions import CategoricalDistribution
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.policies import ActorCriticPolicy
+from stable_baselines3.common.torch_layers import create_mlp
 from stable_baselines3.common.vec_env import DummyVecEnv
 from torch import nn
 
@@ -180,13 +181,7 @@ class SoftMaskPolicy(ActorCriticPolicy):
 
     def _build(self, lr_schedule: Any) -> None:
         self.actor = SelectorMLP(self.selector_config)
-        layers: list[nn.Module] = []
-        width = self.selector_config.obs_size
-        for h in self.critic_hidden:
-            layers += [nn.Linear(width, h), nn.Tanh()]
-            width = h
-        layers.append(nn.Linear(width, 1))
-        self.critic = nn.Sequential(*layers)
+        self.critic = nn.Sequential(*create_mlp(self.selector_config.obs_size, 1, list(self.critic_hidden), nn.Tanh))
         self.action_dist = CategoricalDistribution(self.selector_config.n_candidates)
         self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1), **self.optimizer_kwargs)  # type: ignore[call-arg]
 
