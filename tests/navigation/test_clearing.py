@@ -20,10 +20,10 @@ def _seen_after_two_scans(clear: bool) -> tuple[bool, bool, bool]:
     nav.set_map(grid)
     pose = np.array([0.5, 0.5, 0.0])
     angles = np.array([0.0])
-    nav._mark(Scan(np.array([1.0]), angles), pose)  # someone at x = 1.5 m
-    nav._mark(Scan(np.array([1.5]), angles), pose)  # gone: the beam reaches the wall
-    seen = nav._seen
-    assert seen is not None
+    nav._layer.mark(Scan(np.array([1.0]), angles), pose)  # someone at x = 1.5 m
+    nav._layer.mark(Scan(np.array([1.5]), angles), pose)  # gone: the beam reaches the wall
+    assert nav._layer is not None
+    seen = nav._layer.seen
     cell = lambda x: grid.world_to_cell(np.array([[x, 0.5]]))[0][0]  # noqa: E731
     return bool(seen[tuple(cell(1.5))]), bool(seen[tuple(cell(2.0))]), bool(seen[tuple(cell(2.02))])
 
@@ -44,7 +44,7 @@ def test_the_re_planners_costmap_forgets_a_cleared_mark_without_a_new_one():
     nav.set_map(grid)
     pose, angles = np.array([0.5, 0.5, 0.0]), np.array([0.0])
     person = tuple(grid.world_to_cell(np.array([[1.5, 0.5]]))[0][0])
-    nav._mark(Scan(np.array([1.0]), angles), pose)
+    nav._layer.mark(Scan(np.array([1.0]), angles), pose)
     assert nav.seen_costmap().data[person] == LETHAL
-    nav._mark(Scan(np.array([1.5]), angles), pose)
+    nav._layer.mark(Scan(np.array([1.5]), angles), pose)
     assert nav.costmap is not None and np.array_equal(nav.seen_costmap().data, nav.costmap.data)  # the map's own

@@ -72,7 +72,7 @@ def test_a_held_robot_is_sent_through_the_other_door(background: bool):
     after = _held(grid, 10.0, background=background)
     assert after.stalls == 1 and after.path is not None
     assert _door_y(after.path) > 2.4  # the wide door
-    assert after._keepout is not None and after._keepout.any()
+    assert after._layer is not None and after._layer.keepout.any()
 
 
 def test_the_check_is_on_by_default_off_at_zero_and_a_moving_robot_never_stalls():
@@ -89,15 +89,15 @@ def test_marks_that_leave_no_path_are_dropped(background: bool):
     nav = _held(_two_doors(wide_door=False), 10.0, background=background)
     assert nav.stalls == 1 and nav.path is not None
     assert abs(_door_y(nav.path) - 1.5) < 0.1  # the only door, planned again without the marks
-    assert nav._keepout is not None and not nav._keepout.any()
+    assert nav._layer is not None and not nav._layer.keepout.any()
 
 
 def test_a_new_goal_forgets_the_marks():
     nav = _held(_two_doors(), 10.0)
-    assert nav._keepout is not None and nav._keepout.any()
-    assert nav.set_goal(GOAL, 10.1).status == "unchanged" and nav._keepout.any()  # the same goal, sent again
+    assert nav._layer is not None and nav._layer.keepout.any()
+    assert nav.set_goal(GOAL, 10.1).status == "unchanged" and nav._layer.keepout.any()  # the same goal, sent again
     nav.set_goal(np.add(GOAL, (0.0, 0.05)), 10.2)
-    assert not nav._keepout.any() and nav.path is not None and abs(_door_y(nav.path) - 1.5) < 0.1
+    assert not nav._layer.keepout.any() and nav.path is not None and abs(_door_y(nav.path) - 1.5) < 0.1
 
 
 def test_a_stalled_robot_brushing_a_wall_plans_from_the_nearest_free_cell():
@@ -163,17 +163,18 @@ def test_the_re_planners_costmap_is_a_whole_build_of_map_returns_and_marks_witho
     from navlearn.maps import OCCUPIED, Costmap
 
     nav = _held(_two_doors(), 10.0)  # a stall: its marks lie on the path through the near door
-    assert nav._keepout is not None and nav._keepout.any() and nav._seen is not None and nav.grid is not None
+    layer = nav._layer
+    assert layer is not None and layer.keepout.any() and nav.grid is not None
     grid = nav.grid
 
     def whole(marked: np.ndarray) -> np.ndarray:
         known = GridMap(np.where(marked, OCCUPIED, grid.data).astype(np.int8), grid.resolution, grid.origin)
         return Costmap.from_grid(known, TURTLEBOT3_BURGER.radius, 0.55, 3.0).data
 
-    growing = nav._growing
-    assert np.array_equal(nav.seen_costmap().data, whole(nav._seen | nav._keepout))
-    nav._drop_keepout()
-    assert np.array_equal(nav.seen_costmap().data, whole(nav._seen)) and nav._growing is growing  # not rebuilt
+    growing = layer._growing
+    assert np.array_equal(nav.seen_costmap().data, whole(layer.seen | layer.keepout))
+    layer.drop_keepout()
+    assert np.array_equal(nav.seen_costmap().data, whole(layer.seen)) and layer._growing is growing  # not rebuilt
     again = Navigator(make_global_planner("astar"), DWAPlanner(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER)
     again.set_map(again.prepare_map(grid))  # as the ROS node does, outside its lock
     assert again.costmap is not None and nav.costmap is not None

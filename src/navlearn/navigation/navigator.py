@@ -60,8 +60,9 @@ from navlearn.control.dwa import DWACycle
 from navlearn.control.kinematics import RobotProfile
 from navlearn.errors import ConfigError, InputError
 from navlearn.geometry import arc_lengths, polyline_length
-from navlearn.maps import OCCUPIED, Costmap, CostmapConfig, GridMap
+from navlearn.maps import Costmap, CostmapConfig, GridMap
 from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION, GrowingCostmap
+from navlearn.navigation.obstacle_layer import ObstacleLayer
 from navlearn.navigation.tracking import LidarTracker, TrackerConfig, track_rows
 from navlearn.planning import GlobalPlanner, PlanResult
 from navlearn.planning.base import Cancellable, CancelToken, takes_token
@@ -279,16 +280,10 @@ class Navigator:
         """Backups begun after stalls (`NavigatorConfig.backup_distance`)."""
         self._backup: tuple[NDArray[np.float64], float] | None = None
         """While backing up: where it began [m] and when it gives up [s]."""
-        self._seen: NDArray[np.bool_] | None = None
-        self._keepout: NDArray[np.bool_] | None = None
-        """Cells kept from the re-planner after stalls (marked occupied), for the current goal."""
+        self._layer: ObstacleLayer | None = None
+        """The map the re-planner sees: the map, the returns seen, the stall marks (from `set_map` on)."""
         self._progress: tuple[NDArray[np.float64], float] | None = None
         """Where the robot was [m] and when [s] it was last seen to move `progress_radius`."""
-        self._seen_costmap: Costmap | None = None
-        """The re-planner's costmap (`seen_costmap`; None when it is to be made again)."""
-        self._growing: GrowingCostmap | None = None
-        """The costmap of the map plus the returns seen, updated near each cell marked (from
-        `set_map` on; None with `clear_scans`)."""
         self._pending: NDArray[np.float64] | None = None
         self._map_fresh = False
         """A new map came while a goal was driven to: its first re-plan there is checked (`_ruled_out`)."""
@@ -332,10 +327,9 @@ class Navigator:
         if self._replan is not None and self._replan.first:  # checked and planned again on the new map
             self._pending = self._replan.goal
         self._drop_replan()  # planned on the old map
-        self._seen = grid.occupied.copy()
-        self._keepout = np.zeros_like(self._seen)
-        self.costmap = self._seen_costmap = prepared.costmap
-        self._growing = None if prepared.growing is None else prepared.growing.copy()
+        self.costmap = prepared.costmap
+        growing = None if prepared.growing is None else prepared.growing.copy()
+        self._layer = ObstacleLayer(grid, prepared.costmap, growing, self._costmap, self.config.clear_scans)
         self._planned_at = -np.inf
         if self.config.movers == "lidar":
             self._tracker = LidarTracker(grid, self.config.tracker)
@@ -401,7 +395,8 @@ class Navigator:
         self.goal, self.path, self._pending, self._news = None, None, None, None
         self._progress, self._backup, self._map_fresh, self._reached = None, None, False, None
         self._drop_replan()
-        self._drop_keepout()
+        if self._layer is not None:
+            self._layer.drop_keepout()
 
     def set_goal(self, goal_xy: ArrayLike, now: float) -> GoalDecision:
         """A new goal (x [m], y [m]) in the map frame: plan to it (with `background_replans`, in
@@ -464,66 +459,11 @@ class Navigator:
             return f"{where} lies in a wall or within the robot's radius of one (cost {cost})"
         return ""
 
-    def _mark(self, scan: Scan, pose: NDArray[np.float64]) -> None:
-        """Mark the scan's returns as occupied in the map the re-planner sees (after clearing
-        along the beams, with `clear_scans`)."""
-        assert self.grid is not None and self._seen is not None
-        if self.config.clear_scans:
-            self._clear(scan, pose)
-        cells, inside = self.grid.world_to_cell(scan.points(pose))
-        rows, cols = cells[inside, 0], cells[inside, 1]
-        if not self._seen[rows, cols].all():
-            self._seen[rows, cols] = True
-            self._seen_costmap = None
-            if self._growing is not None:
-                self._growing.add(rows, cols)
-
-    def _clear(self, scan: Scan, pose: NDArray[np.float64]) -> None:
-        """Unmark the cells along each beam with a return, sampled every half cell up to one cell
-        short of the return; the map's own occupied cells stay occupied."""
-        assert self.grid is not None and self._seen is not None
-        r = np.asarray(scan.ranges, dtype=np.float64)
-        ok = np.isfinite(r) & (r > 0)
-        res = self.grid.resolution
-        if not ok.any():
-            return
-        t = np.arange(0.0, float(r[ok].max()), res / 2)
-        along = t[None, :] < (r[ok] - res)[:, None]
-        a = pose[2] + np.asarray(scan.angles)[ok]
-        xy = np.stack([pose[0] + np.cos(a)[:, None] * t, pose[1] + np.sin(a)[:, None] * t], axis=-1)[along]
-        cells, inside = self.grid.world_to_cell(xy)
-        rows, cols = cells[inside].T
-        unmarked = self._seen[rows, cols] & ~self.grid.occupied[rows, cols]
-        if unmarked.any():
-            self._seen[rows[unmarked], cols[unmarked]] = False
-            self._seen_costmap = None  # built again at the next re-plan
-
     def seen_costmap(self) -> Costmap:
         """The costmap the re-planner plans on: the map plus the returns seen plus the stall
-        marks (made when a return marks a new cell, a stall marks cells or its marks are dropped,
-        or, with `clear_scans`, a beam clears a mark). The returns grow `_growing`; the stall
-        marks go onto a copy of it, so dropping them needs no costmap built whole in the cycle."""
-        assert self.grid is not None and self._seen is not None and self._keepout is not None
-        if self._seen_costmap is not None:
-            return self._seen_costmap
-        if self._growing is None:  # clear_scans: cells may be unmarked, the whole costmap again
-            grid = self.grid
-            marked = self._seen | self._keepout
-            known = GridMap(np.where(marked, OCCUPIED, grid.data).astype(np.int8), grid.resolution, grid.origin)
-            self._seen_costmap = self._costmap(known)
-        elif self._keepout.any():
-            grown = self._growing.copy()
-            grown.add(*np.nonzero(self._keepout))
-            self._seen_costmap = grown.costmap()
-        else:
-            self._seen_costmap = self._growing.costmap()
-        return self._seen_costmap
-
-    def _drop_keepout(self) -> None:
-        """Forget the stall marks (the re-planner's costmap is built again without them)."""
-        if self._keepout is not None and self._keepout.any():
-            self._keepout[:] = False
-            self._seen_costmap = None
+        marks (`ObstacleLayer.costmap`)."""
+        assert self._layer is not None
+        return self._layer.costmap()
 
     def _stalled(self, position: NDArray[np.float64], now: float) -> bool:
         """Whether the robot has stayed within `progress_radius` of one spot for
@@ -544,7 +484,7 @@ class Navigator:
         """Mark the cells within the robot's radius of the current path's stretch `STALL_KEEPOUT`
         beyond twice its radius ahead of the path's point nearest `position`, stopping short of
         the goal by the same margin."""
-        assert self.grid is not None and self._keepout is not None and self.path is not None
+        assert self.grid is not None and self._layer is not None and self.path is not None
         path = self.path
         along = arc_lengths(path)
         here = along[int(np.argmin(np.hypot(*(path - position).T)))]
@@ -558,16 +498,14 @@ class Navigator:
         disc = np.stack(np.meshgrid(reach, reach), axis=-1).reshape(-1, 2)
         disc = disc[np.hypot(*disc.T) <= radius]
         cells, inside = self.grid.world_to_cell((xy[:, None] + disc[None]).reshape(-1, 2))
-        rows, cols = cells[inside, 0], cells[inside, 1]
-        self._keepout[rows, cols] = True
-        self._seen_costmap = None
+        self._layer.keep_out(cells[inside, 0], cells[inside, 1])
 
     def _recover_from_stall(self, position: NDArray[np.float64], now: float) -> NDArray[np.float64] | str:
         """Keep the re-planner off the path just ahead and plan again at `now` [s], from the
         nearest traversable cell (a stalled robot is often brushing an obstacle); without the
         marks when no path avoids them. With `background_replans` the worker thread plans
         (`_finished_plan` takes its path), and the path is kept meanwhile."""
-        assert self.goal is not None
+        assert self.goal is not None and self._layer is not None
         self.stalls += 1
         self._keep_out_ahead(position)
         if self.background_replans:
@@ -575,7 +513,7 @@ class Navigator:
             return "planning in the worker thread"
         path = self._plan(self.goal, snap=True)
         if isinstance(path, str):
-            self._drop_keepout()
+            self._layer.drop_keepout()
             path = self._plan(self.goal, snap=True)
         return path
 
@@ -715,12 +653,12 @@ class Navigator:
         job = self._replan
         if job is None or not job.answer.done():
             return None
-        assert self._odom is not None and self._keepout is not None
+        assert self._odom is not None and self._layer is not None
         self._replan = None
         reach = self.profile.v_max * max(now - job.asked_at, 0.0) + self.profile.radius
         path = self._take(*job.answer.result(), job.start, job.goal, (self._odom[0][:2], reach))
-        if isinstance(path, str) and job.stall and self._keepout.any():
-            self._drop_keepout()
+        if isinstance(path, str) and job.stall and self._layer.keepout.any():
+            self._layer.drop_keepout()
             self._plan_in_background(job.goal, now, stall=True)
         elif isinstance(path, str) and job.after_map:
             self._ruled_out(path, job.start, job.goal)
@@ -794,7 +732,8 @@ class Navigator:
         due = cfg.replan_period > 0 and not 0 <= since < cfg.replan_period - TIME_EPS
         if due or stalled or self._planned_at == -np.inf:
             if cfg.mark_scans:
-                self._mark(self._scan[0], state.pose)
+                assert self._layer is not None  # a goal is driven to on a map only
+                self._layer.mark(self._scan[0], state.pose)
             self._planned_at = now
             if self.background_replans and not stalled:
                 self._plan_in_background(self.goal, now)
