@@ -20,10 +20,11 @@ def _seen_after_two_scans(clear: bool) -> tuple[bool, bool, bool]:
     nav.set_map(grid)
     pose = np.array([0.5, 0.5, 0.0])
     angles = np.array([0.0])
-    nav._layer.mark(Scan(np.array([1.0]), angles), pose)  # someone at x = 1.5 m
-    nav._layer.mark(Scan(np.array([1.5]), angles), pose)  # gone: the beam reaches the wall
-    assert nav._layer is not None
-    seen = nav._layer.seen
+    layer = nav._layer
+    assert layer is not None
+    layer.mark(Scan(np.array([1.0]), angles), pose)  # someone at x = 1.5 m
+    layer.mark(Scan(np.array([1.5]), angles), pose)  # gone: the beam reaches the wall
+    seen = layer.seen
     cell = lambda x: grid.world_to_cell(np.array([[x, 0.5]]))[0][0]  # noqa: E731
     return bool(seen[tuple(cell(1.5))]), bool(seen[tuple(cell(2.0))]), bool(seen[tuple(cell(2.02))])
 

@@ -72,6 +72,7 @@ def run_batch(
             global_planner=global_planner_of(trial),
             realism=trial.realism,
             world=worlds.get(world_key),
+            end_rule=suite_of(trial.suite).end_rule(trial.key, scenario),
         )
         worlds.setdefault(world_key, episode.robot.world)
         episode.record.controller = trial.controller  # the registered name, as run_trial's record has it
@@ -87,7 +88,7 @@ def run_batch(
             if episode.done:
                 t = trials[i]
                 shortest, suite = shared[(t.suite, t.key, t.robot)][1], suite_of(t.suite)
-                results[i] = result = trial_result(t, suite, suite.ended(t.key, episode.record), shortest)
+                results[i] = result = trial_result(t, suite, episode.record, shortest)
                 if on_result is not None:
                     on_result(result)
         active = [(i, e) for i, e in active if not e.done]

@@ -70,7 +70,8 @@ class Metric:
 
 METRICS = (
     Metric("success_rate", "Success rate (%)", "share of runs that stop within the local planner's goal "
-           "tolerance (0.15 m) before the scenario's time limit without a collision (BARN: within 1 m of the goal)",
+           "tolerance (0.15 m) before the scenario's time limit without a collision (BARN: within 1 m of the goal "
+           "within 100 s of the robot's first 0.1 m)",
            "success", scale=100.0),
     Metric("collision_rate", "Collision rate (%)", "share of runs in which the robot's circular footprint "
            "overlaps an occupied cell of the true grid (the known map plus the unmapped obstacles), leaves the grid "
@@ -78,7 +79,8 @@ METRICS = (
     Metric("mover_collision_rate", "Collisions with movers (%)", "share of runs whose collision touched a "
            "mover (a person's disc, a cart's or a door's box), judged on the true pose; part of the collision rate",
            "mover_collision", scale=100.0),
-    Metric("timeout_rate", "Timeout rate (%)", "share of runs that reached the scenario's time limit",
+    Metric("timeout_rate", "Timeout rate (%)", "share of runs that reached the scenario's time limit (BARN: "
+           "100 s after the robot first moved 0.1 m, or 10 s without moving)",
            "outcome:timeout", scale=100.0),
     Metric("path_length_m", "Path length (m)", "driven length sum_k |p[k+1] - p[k]| of the poses p every "
            "control period, over successful runs", "path_length_m", over="success"),
@@ -97,7 +99,8 @@ METRICS = (
     Metric("min_clearance_m", "Min. clearance (m)", "smallest distance over the run from the footprint to an "
            "occupied cell of the true grid", "min_clearance_m"),
     Metric("spl_mean", "SPL", "success weighted by path length, S l / max(p, l): l the shortest path on the "
-           "known map (A* with no cost or turn penalty, pulled taut), p the driven length, S 1 on success else 0",
+           "known map (A* with no cost or turn penalty, pulled taut; BARN: to the 1 m circle around the goal), p "
+           "the driven length, S 1 on success else 0",
            "spl"),
     Metric("score_mean", "Score (BARN formula)", "S OT / clip(T, 2 OT, 8 OT), OT = reference path length / "
            "2 m/s, T the time from the robot's first 0.1 m to its first state within 1 m of the goal (BARN's "

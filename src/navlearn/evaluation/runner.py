@@ -116,8 +116,9 @@ def file_digest(path: str) -> str:
 RESULTS_FORMAT = 3
 """What a run's metrics mean, part of its id: raised when a definition changes, so that a resumed
 folder runs again what an older definition measured (2: BARN runs end at 1 m from the goal, SPL's
-shortest path is pulled taut, the score is BARN's only; 3: BARN's 100 s count from the robot's
-first 0.1 m, BARN's SPL is to the 1 m success circle)."""
+shortest path is pulled taut, the score is BARN's only; 3: a BARN run ends as its run.py ends it
+in the episode itself, its counts stopping there too, its 100 s counted from the robot's first
+0.1 m; BARN's SPL is to the 1 m success circle)."""
 
 
 def fingerprint(
@@ -221,9 +222,9 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
         global_planner=global_planner_of(trial),
         config=trial.config,
         realism=trial.realism,
+        end_rule=suite.end_rule(trial.key, scenario),  # the bag and the live view end where the suite does
         **hooks,
     )
-    record = suite.ended(trial.key, record)  # the bag and the live view end where the suite does
     if live:
         live.show_end(record)
     result = trial_result(trial, suite, record, suite.shortest_length(scenario))

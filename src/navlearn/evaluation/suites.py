@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError
@@ -41,7 +42,7 @@ from navlearn.maps.io import BARN_RESOLUTION, read_barn_path
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.planning.lines import taut_length
 from navlearn.sim.crowds import with_barn_movers, with_crowd, with_walkers
-from navlearn.sim.episode import EpisodeRecord
+from navlearn.sim.episode import EndRule, EpisodeRecord
 from navlearn.sim.scenarios import (
     BARN_GOAL,
     BARN_START,
@@ -131,10 +132,10 @@ class Suite:
         """The scenario a key names."""
         raise NotImplementedError
 
-    def ended(self, key: str, record: EpisodeRecord) -> EpisodeRecord:
-        """The episode as the suite's protocol ends it, which every metric of the run is computed
-        on: by default the simulated episode itself."""
-        return record
+    def end_rule(self, key: str, scenario: Scenario) -> EndRule | None:
+        """The suite's own ending of a run of `scenario` (`navlearn.sim.episode.EndRule`), a new
+        one per run; by default none: a run ends at the goal, a collision or the time limit."""
+        return None
 
     def shortest_length(self, scenario: Scenario) -> float:
         """SPL's reference [m]: the shortest collision-free path to the goal on the known map
@@ -201,22 +202,8 @@ class BarnSuite(Suite):
         scenario = barn_scenario(key.partition(":")[2])
         return replace(scenario, time_limit=scenario.time_limit + BARN_WAIT_LIMIT_S)  # `ended` keeps 100 s
 
-    def ended(self, key: str, record: EpisodeRecord) -> EpisodeRecord:
-        """As BARN's `run.py` ends a run: a success at the first state within 1 m of the goal
-        (unless the robot collided there), a timeout 100 s (BARN_TIME_LIMIT) after the robot
-        first moved BARN_CLOCK_START_M, or at BARN_WAIT_LIMIT_S if it never did; time, path
-        length and the other metrics stop there too. Otherwise the episode as simulated."""
-        poses, _, _ = record.trajectory()
-        cycles = len(record.commands)
-        moved = time_to_leave(poses, BARN_CLOCK_START_M, record.dt)
-        if moved is None or moved > BARN_WAIT_LIMIT_S:
-            limit = round(BARN_WAIT_LIMIT_S / record.dt)
-        else:
-            limit = round((moved + BARN_TIME_LIMIT) / record.dt)
-        within = np.flatnonzero(np.hypot(*(poses[: limit + 1, :2] - record.goal).T) <= BARN_SUCCESS_RADIUS)
-        if len(within) and not (within[0] == cycles and record.outcome == "collision"):
-            return record.until(int(within[0]), "success")
-        return record.until(limit, "timeout") if limit < cycles else record
+    def end_rule(self, key: str, scenario: Scenario) -> EndRule:
+        return BarnEnding(scenario.start, scenario.goal, robot_profile(scenario.robot).dt)
 
     def shortest_length(self, scenario: Scenario) -> float:
         """The shortest path to BARN's success circle [m]: the goal's less its 1 m (exact where
@@ -288,6 +275,28 @@ class BarnDynamicSuite(BarnSuite):
 
     def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
         return super().score(walker_mode(key, self.walkers)[0].rsplit(":", 1)[0], record, result)
+
+
+class BarnEnding:
+    """BARN's `run.py` ending of a run (`EndRule`), so that every metric of the run stops where
+    BARN's does: a collision first (the episode's own), then a timeout once 100 s
+    (BARN_TIME_LIMIT) have passed since the robot first moved BARN_CLOCK_START_M (its clock), or
+    at BARN_WAIT_LIMIT_S if it has not, then a success at the first state within
+    BARN_SUCCESS_RADIUS of the goal. States come every `dt` [s]."""
+
+    def __init__(self, start: Sequence[float], goal: Sequence[float], dt: float) -> None:
+        self.start, self.goal = np.asarray(start[:2], float), np.asarray(goal[:2], float)
+        self.wait, self.clock = round(BARN_WAIT_LIMIT_S / dt), round(BARN_TIME_LIMIT / dt)
+        self.moved_at: int | None = None
+        """The first state at least BARN_CLOCK_START_M from the start (its clock's 0)."""
+
+    def __call__(self, pose: NDArray[np.float64], k: int) -> str | None:
+        """The outcome at state k (pose after k cycles), or None to go on."""
+        if self.moved_at is None and np.hypot(*(pose[:2] - self.start)) >= BARN_CLOCK_START_M:
+            self.moved_at = k
+        if k >= (self.wait if self.moved_at is None else self.moved_at + self.clock):
+            return "timeout"  # run.py: "timeout" once its clock reads 100 s, within 1 m or not
+        return "success" if np.hypot(*(pose[:2] - self.goal)) <= BARN_SUCCESS_RADIUS else None
 
 
 def barn_worlds(barn_dir: str | Path | None, worlds: Sequence[int] | None) -> list[Path]:

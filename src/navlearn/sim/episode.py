@@ -13,7 +13,7 @@ realism profile, the pose estimate): never the movers' truth.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -106,30 +106,6 @@ class EpisodeRecord:
         poses = np.vstack([self.poses.reshape(-1, 3), self.final_pose[None]])
         velocities = np.vstack([self.velocities.reshape(-1, 2), self.final_velocity[None]])
         return poses, velocities, self.commands
-
-    def until(self, k: int, outcome: str) -> EpisodeRecord:
-        """The episode as if it had ended with `outcome` at state k (0 <= k <= N, the state after
-        k commands): the per-cycle arrays cut there, state k its final state, the plans given
-        before it kept. The counts (re-plans, stalls, global plans, shield acts) stay the whole
-        episode's."""
-        if not 0 <= k <= len(self.commands) or outcome not in OUTCOMES:
-            raise ValueError(f"no state {k} of {len(self.commands)} cycles, or no outcome {outcome!r}")
-        poses, velocities, _ = self.trajectory()
-        per_cycle = {
-            name: getattr(self, name)[:k]
-            for name in ("times", "poses", "velocities", "commands", "clearance", "chosen", "modes")
-            + ("people_distance", "people", "boxes", "estimates")
-        }
-        return replace(
-            self,
-            outcome=outcome,
-            final_pose=poses[k],
-            final_velocity=velocities[k],
-            scans=None if self.scans is None else self.scans[:k],
-            plans=[(i, path) for i, path in self.plans if i < k],
-            mover_collision=self.mover_collision and outcome == "collision",
-            **per_cycle,
-        )
 
 
 def lidar_config(profile: RobotProfile, realism: RealismConfig, lidar: LidarConfig | None = None) -> LidarConfig:
@@ -356,6 +332,10 @@ on their personal space (the `intrusion_s` metric)."""
 CycleHook = Callable[[RobotState, Scan, Step], None]
 """Called every cycle with the state and scan the command was chosen on and the navigator's step."""
 StartHook = Callable[[Simulation], None]
+EndRule = Callable[[NDArray[np.float64], int], str | None]
+"""A benchmark's own ending, asked after every cycle's motion (unless the robot collided) with
+the robot's true pose (x, y, heading) and the cycles so far: an outcome ends the episode there
+(BARN's: `evaluation.suites.BarnEnding`)."""
 """Called once with the episode's `Simulation` before its first cycle (after its first plan)."""
 
 
@@ -383,6 +363,7 @@ class Episode:
         on_start: StartHook | None = None,
         realism: RealismConfig | None = None,
         world: World | None = None,
+        end_rule: EndRule | None = None,
     ) -> None:
         config = config or EpisodeConfig()
         profile = robot_profile(scenario.robot)
@@ -394,7 +375,7 @@ class Episode:
         name = controller if isinstance(controller, str) else type(controller).__name__
         self.sim = Simulation(scenario, glob, local, seed, lidar, config.navigation, realism, world)
         self.robot, self.navigator, self.local = self.sim.robot, self.sim.navigator, local
-        self.keep_scans, self.on_cycle = keep_scans, on_cycle
+        self.keep_scans, self.on_cycle, self.end_rule = keep_scans, on_cycle, end_rule
         self.record = EpisodeRecord(scenario.name, name, seed, dt=profile.dt, goal=self.robot.goal.copy())
         self.record.final_pose = self.robot.pose.copy()
         self.done = False
@@ -455,6 +436,8 @@ class Episode:
             rows["estimates"].append(robot.estimate.copy())
         if robot.step(step.command, moved):
             return self._close("collision")
+        if self.end_rule is not None and (outcome := self.end_rule(robot.pose, robot.steps)) is not None:
+            return self._close(outcome)
         if robot.steps >= robot.max_steps:
             self._close("success" if self.local.goal_reached(robot.observed_state) else "timeout")
 
@@ -506,6 +489,7 @@ def run_episode(
     on_cycle: CycleHook | None = None,
     on_start: StartHook | None = None,
     realism: RealismConfig | None = None,
+    end_rule: EndRule | None = None,
 ) -> EpisodeRecord:
     """Run one seeded episode (the seed drives the lidar noise). `controller` and
     `global_planner` are registered names (`navlearn.registry`) or planner objects; `model` and
@@ -513,10 +497,10 @@ def run_episode(
     DWA's for a local planner given by name); `keep_scans` also records the scans and every plan
     (what a ROS bag of the episode holds); `realism` the realism profile (default ideal);
     `on_start` and `on_cycle` watch the episode (a live view, data collection) and must not change
-    it."""
+    it; `end_rule` a benchmark's own ending (`EndRule`)."""
     episode = Episode(
         scenario, controller, seed, lidar, config, model, keep_scans, global_planner, global_model, on_cycle,
-        on_start, realism,
+        on_start, realism, end_rule=end_rule,
     )  # fmt: skip
     while not episode.done:
         begun = episode.begin()
