@@ -112,3 +112,25 @@ def test_world_unmapped_obstacles_only_in_the_true_grid():
     assert world.clearance([[1.0, 1.5]])[0] == pytest.approx(0.3, abs=0.05)
     with pytest.raises(ConfigError, match="kind"):
         Obstacle("triangle", 0, 0)
+
+
+RAY_ALONG_A_CELL_EDGE = """
+import numpy as np
+from navlearn.sim import _kernels
+occupied = np.zeros((400, 6), bool)
+occupied[:, 0] = occupied[:, 5] = occupied[-1] = True  # a corridor 4 cells wide, 400 long: no skipping
+free = np.full(occupied.shape, 1.0)
+dx = np.cos(-np.pi / 2 - 1e-17) * -1.0  # -6e-17: back along the edge x = 3
+print(_kernels._cast(occupied, free, 3.0, 0.5, dx, 1.0, 1000.0, 400, 6))
+"""
+
+
+def test_a_ray_along_a_cell_edge_does_not_creep():
+    # cos(pi / 2) is 6e-17, not 0: a ray starting on a cell's edge and going back along it moved
+    # 1e-9 cells per pass (about 40 s for one scan on turtlebot3_world at (-2.0, -0.5, 0))
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", RAY_ALONG_A_CELL_EDGE], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert float(out.stdout) == pytest.approx(398.5)  # to the far wall, as a ray along x = 3.000001

@@ -32,6 +32,10 @@ def raycast(occupied, free_distance, poses, angles, max_range, out):
             )
 
 
+AXIS_EPS = 1e-9
+"""A ray's direction component below this [-] is taken as 0 in the traversal (`_cast`)."""
+
+
 @kernel
 def _cast(occupied, free_distance, x0, y0, dx, dy, max_range, rows, cols):
     t = 0.0
@@ -48,9 +52,10 @@ def _cast(occupied, free_distance, x0, y0, dx, dy, max_range, rows, cols):
         if skip > 1.0:
             t += skip
             continue
-        # one cell-by-cell traversal step from the current point
-        t_x = (((ix + 1) - x) / dx if dx > 0 else (ix - x) / dx) if dx != 0 else np.inf
-        t_y = (((iy + 1) - y) / dy if dy > 0 else (iy - y) / dy) if dy != 0 else np.inf
+        # one cell-by-cell traversal step from the current point; a component under AXIS_EPS
+        # counts as 0 (cos(pi / 2) = 6e-17: on a cell's edge, a ray going back along it crept 1e-9 per pass)
+        t_x = (((ix + 1) - x) / dx if dx > 0 else (ix - x) / dx) if abs(dx) > AXIS_EPS else np.inf
+        t_y = (((iy + 1) - y) / dy if dy > 0 else (iy - y) / dy) if abs(dy) > AXIS_EPS else np.inf
         step = min(t_x, t_y)
         ix_next = ix + (0 if t_x > step else (1 if dx > 0 else -1))
         iy_next = iy + (0 if t_y > step else (1 if dy > 0 else -1))
