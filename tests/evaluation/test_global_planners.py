@@ -167,3 +167,17 @@ def test_cli_reuses_the_maps_planned_with_the_same_options(tmp_path, capsys):  #
 
     model = str(shipped_model_path().with_suffix(".onnx"))  # --model is the neural planner's, A* beside it
     assert main([*args, "--model", model]) == 0 and "astar" in json.loads(capsys.readouterr().out)["planners"]
+
+
+def test_runtimes_are_measured_around_each_call_not_taken_from_the_planner():
+    class Boastful(AStarPlanner):
+        """A* that says it took no time at all."""
+
+        def plan_cells(self, costmap, start, goal):  # type: ignore[no-untyped-def]
+            from dataclasses import replace
+
+            return replace(super().plan_cells(costmap, start, goal), runtime_s=0.0)
+
+    cm = Costmap.from_grid(generate_map("obstacle_rich", 4), robot_radius=0.105)
+    records = run_pairs([cm], {"boastful": Boastful()}, pairs=4, seed=3)
+    assert all(r.results["boastful"].runtime_s > 0 and r.expert.runtime_s > 0 for r in records)

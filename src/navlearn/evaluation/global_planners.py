@@ -16,8 +16,9 @@ import hashlib
 import json
 import statistics
 import sys
+import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -208,10 +209,18 @@ def _plan_map(planners: Mapping[str, Any], job: tuple[int, Costmap, list[tuple[A
         warm_up(planner)  # the runtimes leave out the process's one-time set-up
     records = []
     for start, goal in drawn:
-        results = {name: planner.plan_cells(cm, start, goal) for name, planner in planners.items()}
+        results = {name: _timed(planner, cm, start, goal) for name, planner in planners.items()}
         best = shortest.plan_cells(cm, start, goal)
-        records.append(PairRecord(i, start, goal, expert.plan_cells(cm, start, goal), results, best.length_m))
+        records.append(PairRecord(i, start, goal, _timed(expert, cm, start, goal), results, best.length_m))
     return records
+
+
+def _timed(planner: Any, costmap: Costmap, start: Any, goal: Any) -> PlanResult:
+    """`planner.plan_cells`'s result with its runtime_s measured here, around the whole call [s]
+    (not the planner's own account of itself, which a planner may leave at 0)."""
+    t0 = time.perf_counter()
+    result = planner.plan_cells(costmap, start, goal)
+    return replace(result, runtime_s=time.perf_counter() - t0)
 
 
 def _solved(result: PlanResult) -> bool:
