@@ -118,3 +118,37 @@ def test_goals_scans_and_maps_that_are_not_numbers_are_refused():
     assert nav.update_scan(np.zeros(8), 0.1) == "scan ignored: expected a Scan, got ndarray"  # type: ignore[arg-type]
     with pytest.raises(InputError, match="set_map needs a GridMap, got ndarray"):
         nav.set_map(np.zeros((10, 10)))  # type: ignore[arg-type]
+
+
+class Misleading(AStarPlanner):
+    """A* whose paths are made wrong by `spoil`."""
+
+    def __init__(self, spoil) -> None:  # type: ignore[no-untyped-def]
+        super().__init__()
+        self.spoil = spoil
+
+    def plan(self, costmap, start_xy, goal_xy):  # type: ignore[no-untyped-def]
+        from dataclasses import replace
+
+        result = super().plan(costmap, start_xy, goal_xy)
+        return replace(result, path=self.spoil(result.path))
+
+
+@pytest.mark.parametrize(
+    ("spoil", "needle"),
+    [
+        (lambda p: p[:1], "not a finite (N >= 2, 2) array"),
+        (lambda p: np.where(np.arange(len(p))[:, None] == 3, np.nan, p), "not a finite"),
+        (lambda p: p.T, "not a finite"),
+        (lambda p: p + (0.0, 1.0), "m from the start (at most 0.10 m)"),
+        (lambda p: np.vstack([p[:-1], [[4.0, 2.9]]]), "m from the goal (at most 0.10 m)"),
+        (lambda p: np.vstack([p[:2], [[1e6, 1e6]], p[2:]]), "leaves the map"),
+    ],
+)
+def test_a_global_path_that_does_not_run_from_start_to_goal_on_the_map_is_refused(spoil, needle):  # type: ignore[no-untyped-def]
+    nav = Navigator(Misleading(spoil), DWAPlanner(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER, NavigatorConfig())
+    nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05))
+    _sense(nav, 0.0)
+    decision = nav.set_goal((4.0, 1.5), 0.0)
+    assert decision.status == "rejected" and needle in decision.reason, decision.reason
+    assert "the global planner's path" in decision.reason

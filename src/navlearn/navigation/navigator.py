@@ -74,6 +74,9 @@ STALL_KEEPOUT = (0.1, 0.5)
 robot's radius to this far beyond it again [m] (along the path from its point nearest the robot):
 far enough that the robot's own cell stays outside the marks' inscribed band, long and wide
 enough to close a doorway the robot could pass."""
+PATH_END_SLACK = 2.0
+"""A global path's ends may lie this far from its query's start and goal [cells] (a grid planner's
+run from cell centre to cell centre: at most 0.71 cells)."""
 TIME_EPS = 1e-9
 """Slack [s] in the re-planning period, so that a clock of n * dt hits every period exactly."""
 
@@ -607,11 +610,29 @@ class Navigator:
         self.fallback_plans += result.fallback
         if not result.ok:
             return f"no path to goal ({goal[0]:.2f}, {goal[1]:.2f}): {result.status.name}: {result.message}"
+        if problem := self._path_problem(result.path, start, goal):
+            return f"no usable path to goal ({goal[0]:.2f}, {goal[1]:.2f}): the global planner's path {problem}"
         path = np.vstack([start[None], result.path[1:-1], goal[None]])
         if here is not None:
             path = rejoined(path, *here)
         self.local.set_plan(path, goal)
         return path
+
+    def _path_problem(self, path: object, start: NDArray[np.float64], goal: NDArray[np.float64]) -> str:
+        """What rules out a global planner's path from `start` to `goal` [m] ("" if nothing): not
+        a finite (N >= 2, 2) array, an end more than `PATH_END_SLACK` cells from its query's, or
+        a point off the map."""
+        assert self.grid is not None
+        arr = np.asarray(path, dtype=np.float64) if isinstance(path, np.ndarray) else None
+        if arr is None or arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 2 or not np.isfinite(arr).all():
+            return f"is not a finite (N >= 2, 2) array of points [m] (got {type(path).__name__} of shape {getattr(path, 'shape', None)})"
+        slack = PATH_END_SLACK * self.grid.resolution
+        for end, point, name in ((arr[0], start, "start"), (arr[-1], goal, "goal")):
+            if (off := float(np.hypot(*(end - point)))) > slack:
+                return f"ends {off:.2f} m from the {name} (at most {slack:.2f} m)"
+        if not self.grid.world_to_cell(arr)[1].all():
+            return "leaves the map"
+        return ""
 
     def _plan_in_background(
         self, goal: NDArray[np.float64], now: float, first: bool = False, stall: bool = False
