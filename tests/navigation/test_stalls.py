@@ -179,3 +179,21 @@ def test_the_re_planners_costmap_is_a_whole_build_of_map_returns_and_marks_witho
     again.set_map(again.prepare_map(grid))  # as the ROS node does, outside its lock
     assert again.costmap is not None and nav.costmap is not None
     assert np.array_equal(again.costmap.data, nav.costmap.data)
+
+
+def test_a_plan_from_the_nearest_free_cell_is_taken_though_it_starts_away_from_the_robot():
+    # the Jackal (0.25 m) wedged 0.03 m from the wall: the stall's re-plan starts ~5 cells away,
+    # beyond the navigator's 2-cell check of a path's ends, which measures from where it was asked
+    from navlearn.control.kinematics import JACKAL
+
+    nav = Navigator(make_global_planner("astar"), DWAPlanner(JACKAL), JACKAL, NavigatorConfig())
+    nav.set_map(_two_doors())
+    wedged = np.array([2.47, 1.0])
+    assert nav.update_odometry([*wedged, 0.0], [0.0, 0.0], 0.0) == ""
+    assert nav.update_scan(Scan(np.full(8, np.inf), np.linspace(-np.pi, np.pi, 8, endpoint=False)), 0.0) == ""
+    origin = nav._plan_start(nav.seen_costmap(), wedged)
+    assert np.hypot(*(origin - wedged)) > 2 * RES
+    nav.goal = np.array(GOAL)
+    path = nav._plan(nav.goal, snap=True)
+    assert isinstance(path, np.ndarray), path
+    assert np.array_equal(path[0], wedged)  # spliced to start at the robot

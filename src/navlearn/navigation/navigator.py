@@ -179,12 +179,14 @@ class Step:
 class _Replan:
     """A plan running in the worker thread: its answer to come (the planner's result and its wall
     time [s]) and the token that stops it, the robot's position [m] it was asked at (the path
-    starts there) and the goal [m], when it was asked [s], and whether it is a new goal's first
-    plan or a stall's re-plan (else a re-plan of the current goal)."""
+    starts there), where the planner was asked to plan from [m] (`Navigator._plan_start` for a
+    stall's) and the goal [m], when it was asked [s], and whether it is a new goal's first plan or
+    a stall's re-plan (else a re-plan of the current goal)."""
 
     answer: Future[tuple[PlanResult, float]]
     token: CancelToken
     start: NDArray[np.float64]
+    origin: NDArray[np.float64]
     goal: NDArray[np.float64]
     asked_at: float
     first: bool = False
@@ -574,8 +576,9 @@ class Navigator:
         assert self._odom is not None
         costmap = self.seen_costmap()
         start = self._odom[0][:2]
-        result, seconds = self._query(costmap, self._plan_start(costmap, start) if snap else start, goal)
-        return self._take(result, seconds, start, goal)
+        origin = self._plan_start(costmap, start) if snap else start
+        result, seconds = self._query(costmap, origin, goal)
+        return self._take(result, seconds, start, goal, origin=origin)
 
     def _query(
         self,
@@ -602,15 +605,16 @@ class Navigator:
         start: NDArray[np.float64],
         goal: NDArray[np.float64],
         here: tuple[NDArray[np.float64], float] | None = None,
+        origin: NDArray[np.float64] | None = None,
     ) -> NDArray[np.float64] | str:
-        """A planner's answer (`_query`) handed to the local planner: its path spliced to run from
-        `start` to the exact `goal` [m] (with `here`, (position [m], reach [m]): then `rejoined`
-        there), or why there is none."""
+        """A planner's answer (`_query`, asked from `origin`, default `start`) handed to the local
+        planner: its path spliced to run from `start` to the exact `goal` [m] (with `here`,
+        (position [m], reach [m]): then `rejoined` there), or why there is none."""
         self.plan_seconds.append(seconds)
         self.fallback_plans += result.fallback
         if not result.ok:
             return f"no path to goal ({goal[0]:.2f}, {goal[1]:.2f}): {result.status.name}: {result.message}"
-        if problem := self._path_problem(result.path, start, goal):
+        if problem := self._path_problem(result.path, start if origin is None else origin, goal):
             return f"no usable path to goal ({goal[0]:.2f}, {goal[1]:.2f}): the global planner's path {problem}"
         path = np.vstack([start[None], result.path[1:-1], goal[None]])
         if here is not None:
@@ -625,7 +629,8 @@ class Navigator:
         assert self.grid is not None
         arr = np.asarray(path, dtype=np.float64) if isinstance(path, np.ndarray) else None
         if arr is None or arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 2 or not np.isfinite(arr).all():
-            return f"is not a finite (N >= 2, 2) array of points [m] (got {type(path).__name__} of shape {getattr(path, 'shape', None)})"
+            shape = getattr(path, "shape", None)
+            return f"is not a finite (N >= 2, 2) array of points [m] (got {type(path).__name__} of shape {shape})"
         slack = PATH_END_SLACK * self.grid.resolution
         for end, point, name in ((arr[0], start, "start"), (arr[-1], goal, "goal")):
             if (off := float(np.hypot(*(end - point)))) > slack:
@@ -652,7 +657,7 @@ class Navigator:
         answer = self._replanner.submit(self._query, costmap, origin, goal, token)
         after_map = self._map_fresh and not (first or stall)
         self._map_fresh &= not after_map
-        self._replan = _Replan(answer, token, start, goal, now, first, stall, after_map)
+        self._replan = _Replan(answer, token, start, origin, goal, now, first, stall, after_map)
 
     def _drop_replan(self) -> None:
         """Forget the worker thread's plan: one not yet started never runs, a running one of a
@@ -677,7 +682,7 @@ class Navigator:
         assert self._odom is not None and self._layer is not None
         self._replan = None
         reach = self.profile.v_max * max(now - job.asked_at, 0.0) + self.profile.radius
-        path = self._take(*job.answer.result(), job.start, job.goal, (self._odom[0][:2], reach))
+        path = self._take(*job.answer.result(), job.start, job.goal, (self._odom[0][:2], reach), job.origin)
         if isinstance(path, str) and job.stall and self._layer.keepout.any():
             self._layer.drop_keepout()
             self._plan_in_background(job.goal, now, stall=True)
