@@ -137,3 +137,11 @@ def test_the_dwa_refuses_goals_and_movers_of_the_wrong_shape():
         planner.set_plan(np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([1.0, 0.0, 0.0]))
     with pytest.raises(InputError, match=r"movers must be finite \(M, 5\) rows .* got shape \(3,\)"):
         planner.set_movers(np.zeros(3))
+
+
+def test_a_goal_tolerance_beyond_barn_s_metre_is_refused():
+    from navlearn.control.dwa.planner import MAX_GOAL_TOLERANCE
+
+    assert DWAConfig(goal_tolerance=MAX_GOAL_TOLERANCE).goal_tolerance == 1.0
+    with pytest.raises(ConfigError, match="goal_tolerance"):
+        DWAConfig(goal_tolerance=15.0)  # meant as cm: every run a success at its start

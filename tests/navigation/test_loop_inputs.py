@@ -152,3 +152,16 @@ def test_a_global_path_that_does_not_run_from_start_to_goal_on_the_map_is_refuse
     decision = nav.set_goal((4.0, 1.5), 0.0)
     assert decision.status == "rejected" and needle in decision.reason, decision.reason
     assert "the global planner's path" in decision.reason
+
+
+def test_a_local_planner_s_goal_check_must_say_true_or_false():
+    class Unsure(DWAPlanner):
+        def goal_reached(self, state):  # type: ignore[no-untyped-def]
+            return "no"  # reads as arrived
+
+    nav = Navigator(AStarPlanner(), Unsure(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER, NavigatorConfig())
+    nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05))
+    _sense(nav, 0.0)
+    assert nav.set_goal((4.0, 1.5), 0.0).status == "accepted"
+    with pytest.raises(InputError, match="Unsure.goal_reached returned 'no', not True or False"):
+        nav.step(0.0)

@@ -411,7 +411,7 @@ class Navigator:
         goal = _numbers(goal_xy)
         current = self._replan.goal if self._replan is not None and self._replan.first else self.goal
         if current is None and self._reached is not None and self._odom is not None:  # and the robot still there
-            current = self._reached if self.local.goal_reached(RobotState(*self._odom[:2])) else None
+            current = self._reached if goal_reached(self.local, RobotState(*self._odom[:2])) else None
         current = self._pending if current is None else current
         if (
             goal is not None
@@ -740,7 +740,7 @@ class Navigator:
         if self._scan is None or not 0.0 <= now - self._scan[1] <= cfg.scan_timeout:
             return Step(np.zeros(2), "stale_scan", goal=decision)
         state = RobotState(self._odom[0], self._odom[1])
-        if self.local.goal_reached(state):
+        if goal_reached(self.local, state):
             self._reached, self.goal, self.path = self.goal, None, None
             self._drop_replan()
             return Step(np.zeros(2), "goal_reached", goal=decision)
@@ -797,6 +797,15 @@ class Navigator:
         if isinstance(situation, Step):
             return situation
         return self.finish(situation, self.local.compute(situation.state, situation.scan))
+
+
+def goal_reached(local: LocalPlanner, state: RobotState) -> bool:
+    """The local planner's own goal check (its tolerance is the goal's), which must say True or
+    False: InputError naming the planner otherwise (a string "no" would read as arrived)."""
+    reached = local.goal_reached(state)
+    if not isinstance(reached, bool | np.bool_):
+        raise InputError(f"{type(local).__name__}.goal_reached returned {reached!r:.40}, not True or False")
+    return bool(reached)
 
 
 def _numbers(value: ArrayLike) -> NDArray[np.float64] | None:

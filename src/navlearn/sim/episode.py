@@ -25,7 +25,7 @@ from navlearn.control.dwa import DWAConfig
 from navlearn.control.kinematics import RobotProfile, robot_profile
 from navlearn.errors import InputError
 from navlearn.navigation import Navigator, NavigatorConfig, Step
-from navlearn.navigation.navigator import Situation
+from navlearn.navigation.navigator import Situation, goal_reached
 from navlearn.navigation.tracking import track_rows
 from navlearn.planning import GlobalPlanner
 from navlearn.registry import make_global_planner, make_local_planner
@@ -392,7 +392,7 @@ class Episode:
         self._state: RobotState | None = None
         self._scan: Scan | None = None
         if self.robot.steps >= self.robot.max_steps:  # a time limit under one period
-            self._close("success" if local.goal_reached(self.robot.observed_state) else "timeout")
+            self._close("success" if goal_reached(local, self.robot.observed_state) else "timeout")
 
     def begin(self, cast: NDArray[np.float64] | None = None) -> Situation | Step:
         """Sense (`cast` as in `SimulatedRobot.scan`) and run the navigator's checks and re-plan."""
@@ -439,7 +439,7 @@ class Episode:
         if self.end_rule is not None and (outcome := self.end_rule(robot.pose, robot.steps)) is not None:
             return self._close(outcome)
         if robot.steps >= robot.max_steps:
-            self._close("success" if self.local.goal_reached(robot.observed_state) else "timeout")
+            self._close("success" if goal_reached(self.local, robot.observed_state) else "timeout")
 
     def _close(self, outcome: str) -> None:
         """Finish the record with its outcome."""

@@ -36,6 +36,9 @@ from navlearn.errors import ConfigError, InputError
 from navlearn.geometry import arc_lengths, wrap_angle
 from navlearn.registry import CRITICS
 
+MAX_GOAL_TOLERANCE = 1.0
+"""Largest goal tolerance [m] (BARN's success radius): a larger one ends a run as a success
+before the robot has come near its goal (15 meant as cm: at the start)."""
 DWA_CRITICS = ("obstacle", "goal", "speed", "path", "smooth_v", "smooth_w")
 """The critics of the default table, in column order: the paper's four, then the teacher's
 smoothness (weight 0 in the DWA): the learned DWA's `paper` observation (511 values)."""
@@ -103,8 +106,9 @@ class DWAConfig:
             )
         for name in ("safety_margin", "recovery_gain", "lookahead_time"):
             check_range("DWAConfig", name, getattr(self, name), 0.0)
-        for name in ("lookahead", "clearance_cap", "path_window", "goal_tolerance"):
+        for name in ("lookahead", "clearance_cap", "path_window"):
             check_range("DWAConfig", name, getattr(self, name), 0.0, low_open=True)
+        check_range("DWAConfig", "goal_tolerance", self.goal_tolerance, 0.0, MAX_GOAL_TOLERANCE, low_open=True)
         if not isinstance(self.critics, list | tuple) or not all(isinstance(c, str) for c in self.critics):
             shown = list(self.critics) if isinstance(self.critics, tuple) else self.critics
             raise ConfigError(f"DWAConfig.critics must be a list of critic names, got {shown!r:.80}")
