@@ -188,6 +188,31 @@ SUITES.register(
 )
 
 
+REGISTRIES = (GLOBAL_PLANNERS, LOCAL_PLANNERS, CRITICS, SUITES)
+
+
+def registrations() -> list[tuple[str, str, str, str]]:
+    """(registry group, name, "module:attr", description) of every entry named by its import
+    path, for a worker process to register again (`restore_registrations`): spawned workers
+    import navlearn afresh, without what this process registered at run time. Entries given as
+    objects stay in this process (register "module:attr" for them to reach the workers)."""
+    return [
+        (registry.group, entry.name, entry.target, entry.description)
+        for registry in REGISTRIES
+        for entry in registry._entries.values()
+        if isinstance(entry.target, str)
+    ]
+
+
+def restore_registrations(entries: list[tuple[str, str, str, str]]) -> None:
+    """Register the `registrations` of another process that this one lacks."""
+    by_group = {registry.group: registry for registry in REGISTRIES}
+    for group, name, target, description in entries:
+        registry = by_group[group]
+        if name not in registry._entries:
+            registry.register(name, target, description)
+
+
 def is_model_file(name: str) -> bool:
     """Whether a planner name is a model file (one of `MODEL_SUFFIXES` that exists)."""
     return Path(name).suffix in MODEL_SUFFIXES and Path(name).is_file()

@@ -106,3 +106,20 @@ def _state(pid: int) -> str:
         return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0]
     except OSError:
         return "Z"
+
+
+def _local_planner_target(name: str) -> str:
+    from navlearn.registry import LOCAL_PLANNERS
+
+    return str(LOCAL_PLANNERS.entry(name).target)
+
+
+def test_what_this_process_registered_reaches_the_workers() -> None:
+    from navlearn.registry import LOCAL_PLANNERS
+
+    LOCAL_PLANNERS.register("dwa_registered_here", "navlearn.control.dwa.planner:dwa_planner")
+    try:
+        got = dict(LocalExecutor(2).map(_local_planner_target, ["dwa_registered_here", "dwa"]))
+    finally:
+        LOCAL_PLANNERS.unregister("dwa_registered_here")
+    assert got == {0: "navlearn.control.dwa.planner:dwa_planner", 1: "navlearn.control.dwa.planner:dwa_planner"}

@@ -21,6 +21,7 @@ from multiprocessing import get_context
 from typing import TYPE_CHECKING, Any, Generic, TypeVar
 
 from navlearn.errors import ConfigError, NavlearnError, interrupted
+from navlearn.registry import registrations, restore_registrations
 
 if TYPE_CHECKING:
     from stable_baselines3.common.vec_env import VecEnv
@@ -128,7 +129,9 @@ class LocalExecutor(Executor):
                 yield call(fn, index, item)
             return
         with _ignoring_ctrl_c():  # the workers inherit it: Ctrl-C stops this process, which stops them
-            pool = get_context("spawn").Pool(min(self.workers, len(items)), _watch_parent, (os.getpid(),))
+            pool = get_context("spawn").Pool(
+                min(self.workers, len(items)), _init_worker, (os.getpid(), registrations())
+            )
         with pool:
             yield from pool.imap_unordered(partial(_call_pair, fn), enumerate(items))
 
@@ -160,9 +163,16 @@ PARENT_CHECK_S = 1.0
 """How often a worker looks whether the process that started it still runs [s]."""
 
 
+def _init_worker(parent: int, entries: list[tuple[str, str, str, str]]) -> None:
+    """A pool worker's initializer: the parent's registrations (`registry.registrations`: a
+    planner registered at run time is known in the workers too), and `_watch_parent`."""
+    restore_registrations(entries)
+    _watch_parent(parent)
+
+
 def _watch_parent(parent: int) -> None:
-    """A pool worker's initializer: a daemon thread that ends the worker once `parent` is gone
-    (killed with SIGKILL, which no handler sees: its workers ran on and kept writing results)."""
+    """A daemon thread that ends this worker once `parent` is gone (killed with SIGKILL, which
+    no handler sees: its workers ran on and kept writing results)."""
 
     def watch() -> None:
         while os.getppid() == parent:
