@@ -184,14 +184,19 @@ def test_a_batch_stopped_under_way_keeps_its_finished_runs(
     lengths_suite: None, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, error: type[BaseException]
 ) -> None:
     """The short runs end before the long run of `stops` raises (a bug, or Ctrl-C): all four
-    runs are one task in lock step, and the two finished ones are in runs.jsonl; the next call
-    keeps them and runs the other two."""
+    runs are one task in lock step, and the two finished ones are in runs.jsonl; after a bug the
+    task runs the unfinished ones again one at a time, so only the run that raises is missing
+    (and named); the next call keeps them and runs what is missing."""
     monkeypatch.setattr(Stops, "error", error)
     trials = build_trials("lengths", ["dwa", "stops"], 1, 0)
-    with pytest.raises(TasksFailed if error is RuntimeError else KeyboardInterrupt):
+    with pytest.raises(TasksFailed if error is RuntimeError else KeyboardInterrupt) as info:
         run_suite(trials, tmp_path, progress=False, batch=4)
     kept = load_results(tmp_path / "runs.jsonl")
-    assert sorted(kept) == sorted(t.id for t in trials if t.key == "lengths:short")
+    if error is RuntimeError:
+        assert "1 of 4 runs of this task failed (the others are kept): run stops key lengths:long" in str(info.value)
+        assert sorted(kept) == sorted(t.id for t in trials if (t.key, t.planners) != ("lengths:long", "stops"))
+    else:
+        assert sorted(kept) == sorted(t.id for t in trials if t.key == "lengths:short")
     assert {r.outcome.value for r in kept.values()} == {"timeout"}
     monkeypatch.setattr(Stops, "fail_at", 0)
     results = run_suite(trials, tmp_path, progress=False, batch=4)

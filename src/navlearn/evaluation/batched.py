@@ -22,9 +22,9 @@ from navlearn.control.base import LocalPlanner
 from navlearn.control.dwa.batch import compute_many
 from navlearn.control.dwa.planner import DWAPlanner
 from navlearn.control.kinematics import RobotProfile, robot_profile
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, NavlearnError, first_line, interrupted
 from navlearn.evaluation.records import RunResult
-from navlearn.evaluation.runner import Trial, global_planner_of, scenario_for, suite_of, trial_result
+from navlearn.evaluation.runner import Trial, global_planner_of, run_trial, scenario_for, suite_of, trial_result
 from navlearn.navigation import Step
 from navlearn.navigation.navigator import Situation
 from navlearn.registry import make_local_planner
@@ -40,6 +40,47 @@ def batches(trials: Sequence[Trial], size: int) -> list[list[Trial]]:
         raise ConfigError(f"--batch must be >= 1, got {size}")
     order = sorted(trials, key=lambda t: (t.suite, t.key))
     return [order[i : i + size] for i in range(0, len(order), size)]
+
+
+def run_batch_salvaging(
+    trials: Sequence[Trial], width: int | None = None, on_result: Callable[[RunResult], None] | None = None
+) -> list[RunResult]:
+    """`run_batch`, and when one of its runs raises (a user's planner that fails), the runs not
+    finished yet again one at a time (`runner.run_trial`: the same results), each passed to
+    `on_result`, so that only the runs that raise fail: RunsFailed names them."""
+    finished: dict[str, RunResult] = {}
+
+    def keep(result: RunResult) -> None:
+        finished[result.id] = result
+        if on_result is not None:
+            on_result(result)
+
+    try:
+        return run_batch(trials, width, keep)
+    except Exception as exc:
+        if interrupted(exc) or len(trials) == 1:
+            raise
+    failed = []
+    for trial in trials:
+        if trial.id in finished:
+            continue
+        try:
+            keep(run_trial(trial))
+        except Exception as exc:
+            if interrupted(exc):
+                raise
+            failed.append(
+                f"run {trial.planners} key {trial.key} seed {trial.seed}: {type(exc).__name__}: {first_line(exc)}"
+            )
+    if failed:
+        raise RunsFailed(
+            f"{len(failed)} of {len(trials)} runs of this task failed (the others are kept): " + "; ".join(failed[:3])
+        )
+    return [finished[t.id] for t in trials]
+
+
+class RunsFailed(NavlearnError):
+    """Runs of a batch raised; the batch's other runs finished (`run_batch_salvaging`)."""
 
 
 def run_batch(

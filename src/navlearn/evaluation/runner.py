@@ -357,11 +357,11 @@ def run_suite(
     run: Callable[[Any], list[RunResult]] = partial(_run_one, bag_dir=bag_dir, live=live)
     items: Sequence[Any] = [[t] for t in todo]
     if batch > 1 and bag_dir is None and live is None:
-        from navlearn.evaluation.batched import batches, run_batch
+        from navlearn.evaluation.batched import batches, run_batch_salvaging
 
         logged_by_task = isinstance(executor, LocalExecutor)  # a Ray node may not see this folder
         size = max(batch, min(math.ceil(len(todo) / (TASKS_PER_WORKER * executor.workers)), MAX_TASK_BATCHES * batch))
-        run = partial(run_batch, width=batch, on_result=log if logged_by_task else None)
+        run = partial(run_batch_salvaging, width=batch, on_result=log if logged_by_task else None)
         items = batches(todo, size)
     bar = tqdm(total=len(trials), initial=len(trials) - len(todo), desc="runs", unit="run", disable=not progress)
     try:
