@@ -14,14 +14,14 @@ import yaml
 
 from navlearn.cli.main import main
 from navlearn.control.base import Command, Scan
-from navlearn.control.kinematics import TURTLEBOT3_BURGER
+from navlearn.control.kinematics import TURTLEBOT3_BURGER, robot_profile
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.navigation import Navigator
 from navlearn.navigation.navigator import GoalDecision
 from navlearn.registry import make_global_planner, make_local_planner
 from navlearn.ros import convert
 from navlearn.ros.config import NodeConfig
-from navlearn.ros.core import node_navigator, resolve_profile
+from navlearn.ros.core import node_navigator
 from navlearn.sim.episode import SimulatedRobot
 from navlearn.sim.scenarios import load_scenario
 
@@ -217,11 +217,11 @@ def test_planner_factories():
 
 
 def test_robot_profiles_by_name_or_yaml(tmp_path):
-    assert resolve_profile("jackal").name == "jackal"
+    assert robot_profile("jackal").name == "jackal"
     (tmp_path / "bot.yaml").write_text("name: bot\nradius: 0.2\nv_max: 0.4\n")
-    assert resolve_profile(str(tmp_path / "bot.yaml")).v_max == 0.4
-    with pytest.raises(ConfigError, match="neither a built-in profile"):
-        resolve_profile("r2d2")
+    assert robot_profile(str(tmp_path / "bot.yaml")).v_max == 0.4
+    with pytest.raises(ConfigError, match="unknown robot profile 'r2d2'"):
+        robot_profile("r2d2")
 
 
 def test_message_conversions():

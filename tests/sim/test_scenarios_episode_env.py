@@ -236,3 +236,15 @@ def test_the_env_runs_without_the_stall_check():  # type: ignore[no-untyped-def]
     # an episode's outcome is the policy's (and the DWA recovery's), as the shipped models were trained
     assert NavigatorConfig().progress_timeout > 0
     assert DWASelectEnv().navigation.progress_timeout == 0.0
+
+
+def test_a_scenario_drives_a_robot_profile_of_a_yaml_file_beside_it(tmp_path):  # type: ignore[no-untyped-def]
+    from navlearn.control.kinematics import robot_profile
+    from navlearn.sim.scenarios import load_scenario
+
+    (tmp_path / "bot.yaml").write_text("name: bot\nradius: 0.2\nv_max: 0.4\n")
+    (tmp_path / "scen.yaml").write_text(
+        "map: turtlebot3_world\nstart: [-2.0, -0.5, 0.0]\ngoal: [0.5, -0.5]\nrobot: bot.yaml\n"
+    )
+    scenario = load_scenario(tmp_path / "scen.yaml")
+    assert robot_profile(scenario.robot).v_max == 0.4 and scenario.robot == str(tmp_path / "bot.yaml")

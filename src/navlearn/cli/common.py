@@ -379,9 +379,10 @@ def add_robot_option(p: argparse.ArgumentParser) -> None:
 
     p.add_argument(
         "--robot",
-        choices=sorted(PROFILES),
-        help="robot profile driven instead of each scenario's (e.g. jackal_fast: the Jackal at its real 2 m/s; "
-        "default: the scenario's, the TurtleBot3 Burger or BARN's Jackal)",
+        metavar="NAME|FILE.yaml",
+        help=f"robot profile driven instead of each scenario's: {', '.join(sorted(PROFILES))} (e.g. jackal_fast: "
+        "the Jackal at its real 2 m/s) or a YAML file of RobotProfile fields (default: the scenario's, the "
+        "TurtleBot3 Burger or BARN's Jackal)",
     )
 
 

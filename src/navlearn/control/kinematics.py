@@ -91,8 +91,11 @@ PROFILES = {p.name: p for p in (TURTLEBOT3_BURGER, JACKAL, JACKAL_FAST)}
 
 
 def robot_profile(name: str) -> RobotProfile:
-    """A built-in profile by name."""
-    try:
+    """A built-in profile by name, or a YAML file of RobotProfile fields (a name ending .yaml or .yml)."""
+    if name in PROFILES:
         return PROFILES[name]
-    except KeyError:
-        raise ConfigError(f"unknown robot profile {name!r}; known: {sorted(PROFILES)}") from None
+    if str(name).endswith((".yaml", ".yml")):
+        from navlearn.config import load_yaml
+
+        return load_yaml(RobotProfile, name)
+    raise ConfigError(f"unknown robot profile {name!r}; known: {sorted(PROFILES)}, or a YAML file of its fields")

@@ -9,27 +9,15 @@ stranded.
 
 from __future__ import annotations
 
-from pathlib import Path
-
 from navlearn.config import load_yaml
 from navlearn.control.base import LocalPlanner
 from navlearn.control.dwa import DWAConfig
-from navlearn.control.kinematics import PROFILES, RobotProfile, robot_profile
-from navlearn.errors import ConfigError
+from navlearn.control.kinematics import RobotProfile, robot_profile
 from navlearn.maps import CostmapConfig
 from navlearn.navigation import Navigator, NavigatorConfig
 from navlearn.planning.neural import DEFAULT_MAX_SIZE
 from navlearn.registry import make_global_planner, make_local_planner
 from navlearn.ros.config import NodeConfig
-
-
-def resolve_profile(name_or_path: str) -> RobotProfile:
-    """A built-in robot profile by name, or a YAML file of RobotProfile fields."""
-    if name_or_path in PROFILES:
-        return robot_profile(name_or_path)
-    if Path(name_or_path).is_file():
-        return load_yaml(RobotProfile, name_or_path)
-    raise ConfigError(f"robot {name_or_path!r} is neither a built-in profile {sorted(PROFILES)} nor a YAML file")
 
 
 def robot_local_planner(name: str, profile: RobotProfile, dwa: DWAConfig | None, model: str) -> LocalPlanner:
@@ -44,7 +32,7 @@ def node_navigator(config: NodeConfig | None = None) -> Navigator:
     `navlearn.registry` (see `robot_local_planner`), the neural
     planner with its A* fallback, no rotate-in-place recovery."""
     cfg = config or NodeConfig()
-    profile = resolve_profile(cfg.robot)
+    profile = robot_profile(cfg.robot)
     dwa = load_yaml(DWAConfig, cfg.dwa_config) if cfg.dwa_config else None
     local = robot_local_planner(cfg.local_planner, profile, dwa, cfg.local_model)
     max_window = None if cfg.global_max_window == DEFAULT_MAX_SIZE else cfg.global_max_window

@@ -22,10 +22,11 @@ from numpy.typing import NDArray
 
 from navlearn.control.base import RobotState
 from navlearn.control.dwa import DWAConfig
+from navlearn.control.kinematics import robot_profile
 from navlearn.errors import InputError
 from navlearn.geometry import arc_lengths
 from navlearn.ros.bag import read_episode_bag
-from navlearn.ros.core import resolve_profile, robot_local_planner
+from navlearn.ros.core import robot_local_planner
 
 
 @dataclass(frozen=True)
@@ -74,7 +75,7 @@ def replay_bag(
             raise InputError(f"{path}: the bag has no {what}")
     if not episode.plans:
         raise InputError(f"{path}: the bag has no plan (/plan)")
-    profile = resolve_profile(robot or str(episode.meta.get("robot", "turtlebot3_burger")))
+    profile = robot_profile(robot or str(episode.meta.get("robot", "turtlebot3_burger")))
     planner = robot_local_planner(local_planner, profile, dwa_config, model or "")
     next_plan, planned = 0, False
     times, recorded, replayed = [], [], []
@@ -163,7 +164,7 @@ def replay_carmen(
     if not (np.isfinite(lookahead) and lookahead > 0):
         raise InputError(f"lookahead must be a positive number of metres, got {lookahead}")
     log = read_carmen_log(path)
-    profile = resolve_profile(robot or "turtlebot3_burger")
+    profile = robot_profile(robot or "turtlebot3_burger")
     planner = robot_local_planner(local_planner, profile, dwa_config, model or "")
     arc = arc_lengths(log.poses[:, :2])
     velocities, source = log.scan_velocities()

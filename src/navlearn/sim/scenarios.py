@@ -5,11 +5,11 @@ path works too, with the map path relative to the file. `random_scenario` draws 
 scenarios on generated maps of either family, for training and evaluation.
 
 YAML fields: name, map (a built-in map name or a path), start [x, y, theta], goal [x, y],
-time_limit [s], robot (a profile name), obstacles: list of {circle: [x, y, r]} or
-{box: [x, y, width, height]}, movers: a mapping of `MoverSet` fields (pedestrians: list of
-{route: [[x, y], ...], speed, radius, group}; carts: list of {a: [x, y], b: [x, y], speed, length,
-width, phase}; doors: list of {x, y, heading, width, thickness, opens_at, speed, swing}; social: the
-`SocialForceConfig` fields).
+time_limit [s], robot (a profile name, or a YAML file of RobotProfile fields beside it),
+obstacles: list of {circle: [x, y, r]} or {box: [x, y, width, height]}, movers: a mapping of
+`MoverSet` fields (pedestrians: list of {route: [[x, y], ...], speed, radius, group}; carts: list
+of {a: [x, y], b: [x, y], speed, length, width, phase}; doors: list of {x, y, heading, width,
+thickness, opens_at, speed, swing}; social: the `SocialForceConfig` fields).
 """
 
 from __future__ import annotations
@@ -149,9 +149,16 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
         goal,
         tuple(obstacles),
         time_limit,
-        str(spec.get("robot", "turtlebot3_burger")),
+        _robot(str(spec.get("robot", "turtlebot3_burger")), path),
         _movers(spec.get("movers") or {}, path),
     )
+
+
+def _robot(name: str, path: Path) -> str:
+    """A scenario file's robot: a profile name, or a profile YAML file, relative to the scenario's folder."""
+    if name.endswith((".yaml", ".yml")) and not Path(name).is_absolute():
+        return str(path.parent / name)
+    return name
 
 
 def _movers(spec: Any, path: Path) -> MoverSet:
