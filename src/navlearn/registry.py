@@ -205,12 +205,13 @@ def registrations() -> list[tuple[str, str, str, str]]:
 
 
 def restore_registrations(entries: list[tuple[str, str, str, str]]) -> None:
-    """Register the `registrations` of another process that this one lacks."""
+    """Register the `registrations` of another process here, replacing an entry of the same name
+    with another target (a built-in the other process replaced)."""
     by_group = {registry.group: registry for registry in REGISTRIES}
     for group, name, target, description in entries:
         registry = by_group[group]
-        if name not in registry._entries:
-            registry.register(name, target, description)
+        if name not in registry._entries or registry._entries[name].target != target:
+            registry.register(name, target, description, replace=True)
 
 
 def is_model_file(name: str) -> bool:

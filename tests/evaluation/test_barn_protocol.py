@@ -86,7 +86,7 @@ class _StandStill:
 def test_a_barn_episode_stops_where_barn_does_so_its_counts_stop_there_too():
     suite = BarnSuite()
     scenario = suite.scenario(f"barn:{GRID}")
-    assert scenario.time_limit == BARN_TIME_LIMIT + BARN_WAIT_LIMIT_S  # simulated long enough for both
+    assert scenario.time_limit == BARN_TIME_LIMIT + BARN_WAIT_LIMIT_S + 1.0  # long enough for the rule
     still = run_episode(scenario, _StandStill(), end_rule=suite.end_rule(f"barn:{GRID}", scenario))
     assert still.outcome == "timeout" and len(still.commands) == round(BARN_WAIT_LIMIT_S / 0.1)
     assert still.stalls == 0  # the progress check's 10 s had not passed: nothing counted beyond the end

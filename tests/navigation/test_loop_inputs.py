@@ -137,7 +137,8 @@ class Misleading(AStarPlanner):
 @pytest.mark.parametrize(
     ("spoil", "needle"),
     [
-        (lambda p: p[:1], "not a finite (N >= 2, 2) array"),
+        (lambda p: p[:0], "not a finite (N, 2) array"),
+        (lambda p: np.full(p.shape, "x"), "not a finite (N, 2) array"),
         (lambda p: np.where(np.arange(len(p))[:, None] == 3, np.nan, p), "not a finite"),
         (lambda p: p.T, "not a finite"),
         (lambda p: p + (0.0, 1.0), "m from the start (at most 0.10 m)"),
@@ -165,3 +166,12 @@ def test_a_local_planner_s_goal_check_must_say_true_or_false():
     assert nav.set_goal((4.0, 1.5), 0.0).status == "accepted"
     with pytest.raises(InputError, match="Unsure.goal_reached returned 'no', not True or False"):
         nav.step(0.0)
+
+
+def test_a_goal_in_the_robot_s_own_cell_is_accepted():
+    # A* answers with the one cell; the navigator joins it into [start, goal]
+    nav = Navigator(AStarPlanner(), DWAPlanner(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER, NavigatorConfig())
+    nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05))
+    _sense(nav, 0.0)
+    decision = nav.set_goal((1.02, 1.52), 0.0)
+    assert decision.status == "accepted" and decision.path is not None and len(decision.path) == 2

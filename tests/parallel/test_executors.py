@@ -117,9 +117,12 @@ def _local_planner_target(name: str) -> str:
 def test_what_this_process_registered_reaches_the_workers() -> None:
     from navlearn.registry import LOCAL_PLANNERS
 
+    teacher = LOCAL_PLANNERS.entry("teacher")
     LOCAL_PLANNERS.register("dwa_registered_here", "navlearn.control.dwa.planner:dwa_planner")
+    LOCAL_PLANNERS.register("teacher", "navlearn.control.dwa.planner:dwa_planner", replace=True)  # replaced here
     try:
-        got = dict(LocalExecutor(2).map(_local_planner_target, ["dwa_registered_here", "dwa"]))
+        got = dict(LocalExecutor(2).map(_local_planner_target, ["dwa_registered_here", "teacher"]))
     finally:
         LOCAL_PLANNERS.unregister("dwa_registered_here")
+        LOCAL_PLANNERS.register("teacher", teacher.target, teacher.description, replace=True)
     assert got == {0: "navlearn.control.dwa.planner:dwa_planner", 1: "navlearn.control.dwa.planner:dwa_planner"}

@@ -58,7 +58,7 @@ def run_batch_salvaging(
     try:
         return run_batch(trials, width, keep)
     except Exception as exc:
-        if interrupted(exc) or len(trials) == 1:
+        if interrupted(exc) or len(trials) == 1 or on_result is None:  # None: the results would be lost
             raise
     failed = []
     for trial in trials:

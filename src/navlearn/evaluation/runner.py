@@ -238,7 +238,7 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
 
 
 def trial_result(trial: Trial, suite: Suite, record: EpisodeRecord, shortest: float) -> RunResult:
-    """A trial's result from its episode record, as its suite ended it (`Suite.ended`): metrics,
+    """A trial's result from its episode record, as its suite ended it (`Suite.end_rule`): metrics,
     the suite's scores, trajectory arrays; `shortest` is the suite's `shortest_length` [m]."""
     summary = episode_summary(record)
     poses, velocities, _ = record.trajectory()

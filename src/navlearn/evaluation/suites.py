@@ -200,7 +200,9 @@ class BarnSuite(Suite):
 
     def scenario(self, key: str) -> Scenario:
         scenario = barn_scenario(key.partition(":")[2])
-        return replace(scenario, time_limit=scenario.time_limit + BARN_WAIT_LIMIT_S)  # `ended` keeps 100 s
+        # long enough for BarnEnding's 100 s after a start at up to 10 s, with a second to spare
+        # for a robot whose period does not divide them (the rule counts in whole periods)
+        return replace(scenario, time_limit=scenario.time_limit + BARN_WAIT_LIMIT_S + 1.0)
 
     def end_rule(self, key: str, scenario: Scenario) -> EndRule:
         return BarnEnding(scenario.start, scenario.goal, robot_profile(scenario.robot).dt)

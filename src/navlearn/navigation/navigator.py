@@ -624,13 +624,16 @@ class Navigator:
 
     def _path_problem(self, path: object, start: NDArray[np.float64], goal: NDArray[np.float64]) -> str:
         """What rules out a global planner's path from `start` to `goal` [m] ("" if nothing): not
-        a finite (N >= 2, 2) array, an end more than `PATH_END_SLACK` cells from its query's, or
-        a point off the map."""
+        a finite (N, 2) array (N = 1: start and goal in one cell), an end more than
+        `PATH_END_SLACK` cells from its query's, or a point off the map."""
         assert self.grid is not None
-        arr = np.asarray(path, dtype=np.float64) if isinstance(path, np.ndarray) else None
-        if arr is None or arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 2 or not np.isfinite(arr).all():
+        try:
+            arr = np.asarray(path, dtype=np.float64) if isinstance(path, np.ndarray) else None
+        except (TypeError, ValueError):  # an array of text
+            arr = None
+        if arr is None or arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 1 or not np.isfinite(arr).all():
             shape = getattr(path, "shape", None)
-            return f"is not a finite (N >= 2, 2) array of points [m] (got {type(path).__name__} of shape {shape})"
+            return f"is not a finite (N, 2) array of points [m] (got {type(path).__name__} of shape {shape})"
         slack = PATH_END_SLACK * self.grid.resolution
         for end, point, name in ((arr[0], start, "start"), (arr[-1], goal, "goal")):
             if (off := float(np.hypot(*(end - point)))) > slack:

@@ -39,6 +39,7 @@ from navlearn.control.learned.features import build_observation, observation_siz
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
 from navlearn.navigation import NavigatorConfig, Situation, Step
+from navlearn.navigation.navigator import goal_reached
 from navlearn.registry import make_global_planner
 from navlearn.sim.crowds import walker_range, with_walker_count
 from navlearn.sim.episode import PERSONAL_SPACE, Simulation
@@ -253,7 +254,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
             remaining = self.planner.remaining_distance(robot.pose[:2])
             reward += rc.progress * (self._remaining - remaining)
             self._remaining = remaining
-            if self.planner.goal_reached(robot.observed_state):
+            if goal_reached(self.planner, robot.observed_state):
                 reward += rc.goal
                 terminated = True
                 info["outcome"] = "success"

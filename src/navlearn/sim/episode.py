@@ -332,11 +332,11 @@ on their personal space (the `intrusion_s` metric)."""
 CycleHook = Callable[[RobotState, Scan, Step], None]
 """Called every cycle with the state and scan the command was chosen on and the navigator's step."""
 StartHook = Callable[[Simulation], None]
+"""Called once with the episode's `Simulation` before its first cycle (after its first plan)."""
 EndRule = Callable[[NDArray[np.float64], int], str | None]
 """A benchmark's own ending, asked after every cycle's motion (unless the robot collided) with
 the robot's true pose (x, y, heading) and the cycles so far: an outcome ends the episode there
 (BARN's: `evaluation.suites.BarnEnding`)."""
-"""Called once with the episode's `Simulation` before its first cycle (after its first plan)."""
 
 
 class Episode:
