@@ -60,9 +60,8 @@ def test_the_override_drives_the_other_robot_and_is_part_of_the_run_id():
 def test_cli_robot_option(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
     assert main(["simulate", "--scenario", "static", "--robot", "jackal_fast", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["avg_speed_mps"] > JACKAL.v_max
-    with pytest.raises(SystemExit):
-        main(["evaluate", "local", "--suite", "static", "--robot", "nope", "--out", str(tmp_path)])
-    assert "invalid choice: 'nope'" in capsys.readouterr().err
+    assert main(["evaluate", "local", "--suite", "static", "--robot", "nope", "--out", str(tmp_path)]) == 2
+    assert "unknown robot profile 'nope'" in capsys.readouterr().err  # a name, or a YAML file of its fields
 
 
 def test_simulate_says_why_there_is_no_path_and_names_the_global_planner(capsys):  # type: ignore[no-untyped-def]
