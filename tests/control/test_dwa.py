@@ -145,3 +145,11 @@ def test_a_goal_tolerance_beyond_barn_s_metre_is_refused():
     assert DWAConfig(goal_tolerance=MAX_GOAL_TOLERANCE).goal_tolerance == 1.0
     with pytest.raises(ConfigError, match="goal_tolerance"):
         DWAConfig(goal_tolerance=15.0)  # meant as cm: every run a success at its start
+
+
+@pytest.mark.parametrize(("field", "value"), [("radius", 120.0), ("v_max", 22.0), ("w_max", 160.0)])
+def test_robot_profiles_beyond_any_indoor_robot_are_refused(field: str, value: float) -> None:
+    from navlearn.control.kinematics import RobotProfile
+
+    with pytest.raises(ConfigError, match=f"RobotProfile.{field}"):
+        RobotProfile(**{field: value})  # mm, cm/s or deg/s for m, m/s or rad/s

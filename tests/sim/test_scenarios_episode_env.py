@@ -248,3 +248,17 @@ def test_a_scenario_drives_a_robot_profile_of_a_yaml_file_beside_it(tmp_path):  
     )
     scenario = load_scenario(tmp_path / "scen.yaml")
     assert robot_profile(scenario.robot).v_max == 0.4 and scenario.robot == str(tmp_path / "bot.yaml")
+
+
+def test_scenario_files_with_obstacles_or_movers_off_the_map_are_refused(tmp_path):  # type: ignore[no-untyped-def]
+    from navlearn.sim.scenarios import load_scenario
+
+    base = "map: turtlebot3_world\nstart: [-2.0, -0.5, 0.0]\ngoal: [0.5, -0.5]\n"
+    for extra, needle in (
+        ("obstacles: [{circle: [40.0, 0.0, 0.2]}]\n", "obstacle 0 at (40, 0) is off the map"),
+        ("movers: {pedestrians: [{route: [[0.0, 0.0], [0.0, -30.0]]}]}\n", "pedestrian 0's route at (0, -30)"),
+        ("movers: {carts: [{a: [0.0, 0.0], b: [99.0, 0.0]}]}\n", "cart 0 at (99, 0) is off the map"),
+    ):
+        (tmp_path / "s.yaml").write_text(base + extra)
+        with pytest.raises(ConfigError, match=re.escape(needle)):
+            load_scenario(tmp_path / "s.yaml")

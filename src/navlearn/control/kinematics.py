@@ -11,6 +11,13 @@ from numpy.typing import ArrayLike, NDArray
 from navlearn.config import check_kinds, check_range
 from navlearn.errors import ConfigError
 
+MAX_RADIUS = 2.0
+"""Largest footprint radius [m]: a 4 m wide robot drives no indoor map (120 meant as mm would)."""
+MAX_SPEED = 5.0
+"""Fastest forward speed [m/s] (indoor robots: up to 2-3 m/s; the fast Jackal's controller 2.0)."""
+MAX_TURN_RATE = 10.0
+"""Fastest turn [rad/s] (the Burger 2.84, the fast Jackal 4.0; 160 meant as deg/s would pass)."""
+
 
 @dataclass(frozen=True)
 class RobotProfile:
@@ -46,9 +53,9 @@ class RobotProfile:
 
     def __post_init__(self) -> None:
         check_kinds("RobotProfile", self)
-        check_range("RobotProfile", "radius", self.radius, 0.0, low_open=True)
-        check_range("RobotProfile", "v_max", self.v_max, 0.0, low_open=True)
-        check_range("RobotProfile", "w_max", self.w_max, 0.0, low_open=True)
+        check_range("RobotProfile", "radius", self.radius, 0.0, MAX_RADIUS, low_open=True)
+        check_range("RobotProfile", "v_max", self.v_max, 0.0, MAX_SPEED, low_open=True)
+        check_range("RobotProfile", "w_max", self.w_max, 0.0, MAX_TURN_RATE, low_open=True)
         check_range("RobotProfile", "acc_v", self.acc_v, 0.0, low_open=True)
         check_range("RobotProfile", "acc_w", self.acc_w, 0.0, low_open=True)
         check_range("RobotProfile", "dt", self.dt, 0.0, 1.0, low_open=True)

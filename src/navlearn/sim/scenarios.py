@@ -142,7 +142,7 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
         time_limit = float(spec.get("time_limit", 120.0))
     except (TypeError, ValueError):
         raise ConfigError(f"{path}: start, goal and time_limit must be numbers") from None
-    return Scenario(
+    scenario = Scenario(
         str(spec.get("name", path.stem)),
         grid,
         start,
@@ -152,6 +152,21 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
         _robot(str(spec.get("robot", "turtlebot3_burger")), path),
         _movers(spec.get("movers") or {}, path),
     )
+    _check_on_map(scenario, path)
+    return scenario
+
+
+def _check_on_map(scenario: Scenario, path: Path) -> None:
+    """ConfigError naming the first obstacle centre or mover point of a scenario file that lies
+    off its map (a typo there is otherwise a scenario without it)."""
+    movers = scenario.movers
+    points = [(f"obstacle {i}", (o.x, o.y)) for i, o in enumerate(scenario.obstacles)]
+    points += [(f"pedestrian {i}'s route", p) for i, m in enumerate(movers.pedestrians) for p in m.route]
+    points += [(f"cart {i}", p) for i, m in enumerate(movers.carts) for p in (m.a, m.b)]
+    points += [(f"door {i}", (m.x, m.y)) for i, m in enumerate(movers.doors)]
+    for what, point in points:
+        if not scenario.grid.world_to_cell(point)[1][0]:
+            raise ConfigError(f"{path}: {what} at ({point[0]:g}, {point[1]:g}) is off the map")
 
 
 def _robot(name: str, path: Path) -> str:
