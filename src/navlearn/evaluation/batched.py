@@ -24,7 +24,15 @@ from navlearn.control.dwa.planner import DWAPlanner
 from navlearn.control.kinematics import RobotProfile, robot_profile
 from navlearn.errors import ConfigError, NavlearnError, first_line, interrupted
 from navlearn.evaluation.records import RunResult
-from navlearn.evaluation.runner import Trial, global_planner_of, run_trial, scenario_for, suite_of, trial_result
+from navlearn.evaluation.runner import (
+    Trial,
+    global_planner_of,
+    run_label,
+    run_trial,
+    scenario_for,
+    suite_of,
+    trial_result,
+)
 from navlearn.navigation import Step
 from navlearn.navigation.navigator import Situation
 from navlearn.registry import make_local_planner
@@ -69,9 +77,7 @@ def run_batch_salvaging(
         except Exception as exc:
             if interrupted(exc):
                 raise
-            failed.append(
-                f"run {trial.planners} key {trial.key} seed {trial.seed}: {type(exc).__name__}: {first_line(exc)}"
-            )
+            failed.append(f"{run_label(trial)}: {type(exc).__name__}: {first_line(exc)}")
     if failed:
         raise RunsFailed(
             f"{len(failed)} of {len(trials)} runs of this task failed (the others are kept): " + "; ".join(failed[:3])
@@ -128,8 +134,8 @@ def run_batch(
         for i, episode in active:
             if episode.done:
                 t = trials[i]
-                shortest, suite = shared[(t.suite, t.key, t.robot)][1], suite_of(t.suite)
-                results[i] = result = trial_result(t, suite, episode.record, shortest)
+                shortest = shared[(t.suite, t.key, t.robot)][1]
+                results[i] = result = trial_result(t, suite_of(t.suite), episode.record, shortest)
                 if on_result is not None:
                     on_result(result)
         active = [(i, e) for i, e in active if not e.done]

@@ -387,9 +387,14 @@ def _run_one(trials: list[Trial], bag_dir: Path | None, live: LiveView | None) -
     return [run_trial(trials[0], bag_dir, live)]
 
 
+def run_label(trial: Trial) -> str:
+    """A run in an error message: its planners, key and seed."""
+    return f"run {trial.planners} key {trial.key} seed {trial.seed}"
+
+
 def _batch_name(trials: Sequence[Trial]) -> str:
-    """The runs of a failed task, each by its planners, key and seed."""
-    return "; ".join(f"run {t.planners} key {t.key} seed {t.seed}" for t in trials)
+    """The runs of a failed task (`run_label`)."""
+    return "; ".join(run_label(t) for t in trials)
 
 
 def _write_runs(path: Path, results: Iterable[RunResult]) -> None:

@@ -213,7 +213,7 @@ class BarnSuite(Suite):
         return max(shortest_path_length(scenario) - BARN_SUCCESS_RADIUS, 0.0)
 
     def score(self, key: str, record: EpisodeRecord, result: dict[str, Any]) -> dict[str, Any]:
-        """BARN's success and score on the `ended` episode, its clock started as BARN's is (once
+        """BARN's success and score on the episode as `BarnEnding` ended it, its clock started as BARN's is (once
         the robot has moved BARN_CLOCK_START_M)."""
         poses, _, _ = record.trajectory()
         success = record.outcome == "success"

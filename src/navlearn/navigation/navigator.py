@@ -578,7 +578,7 @@ class Navigator:
         start = self._odom[0][:2]
         origin = self._plan_start(costmap, start) if snap else start
         result, seconds = self._query(costmap, origin, goal)
-        return self._take(result, seconds, start, goal, origin=origin)
+        return self._take(result, seconds, start, origin, goal)
 
     def _query(
         self,
@@ -603,18 +603,18 @@ class Navigator:
         result: PlanResult,
         seconds: float,
         start: NDArray[np.float64],
+        origin: NDArray[np.float64],
         goal: NDArray[np.float64],
         here: tuple[NDArray[np.float64], float] | None = None,
-        origin: NDArray[np.float64] | None = None,
     ) -> NDArray[np.float64] | str:
-        """A planner's answer (`_query`, asked from `origin`, default `start`) handed to the local
-        planner: its path spliced to run from `start` to the exact `goal` [m] (with `here`,
-        (position [m], reach [m]): then `rejoined` there), or why there is none."""
+        """A planner's answer (`_query`, asked from `origin`) handed to the local planner: its path
+        spliced to run from `start` to the exact `goal` [m] (with `here`, (position [m], reach
+        [m]): then `rejoined` there), or why there is none."""
         self.plan_seconds.append(seconds)
         self.fallback_plans += result.fallback
         if not result.ok:
             return f"no path to goal ({goal[0]:.2f}, {goal[1]:.2f}): {result.status.name}: {result.message}"
-        if problem := self._path_problem(result.path, start if origin is None else origin, goal):
+        if problem := self._path_problem(result.path, origin, goal):
             return f"no usable path to goal ({goal[0]:.2f}, {goal[1]:.2f}): the global planner's path {problem}"
         path = np.vstack([start[None], result.path[1:-1], goal[None]])
         if here is not None:
@@ -685,7 +685,7 @@ class Navigator:
         assert self._odom is not None and self._layer is not None
         self._replan = None
         reach = self.profile.v_max * max(now - job.asked_at, 0.0) + self.profile.radius
-        path = self._take(*job.answer.result(), job.start, job.goal, (self._odom[0][:2], reach), job.origin)
+        path = self._take(*job.answer.result(), job.start, job.origin, job.goal, (self._odom[0][:2], reach))
         if isinstance(path, str) and job.stall and self._layer.keepout.any():
             self._layer.drop_keepout()
             self._plan_in_background(job.goal, now, stall=True)

@@ -150,8 +150,7 @@ def load_model(path: str | os.PathLike[str]) -> tuple[SelectorMLP, dict[str, Any
     except ConfigError as exc:
         raise InputError(f"{path}: {exc}") from None
     except (KeyError, TypeError, RuntimeError) as exc:
-        first = first_line(exc)
-        raise InputError(f"{path}: the weights do not match the model config ({first})") from None
+        raise InputError(f"{path}: the weights do not match the model config ({first_line(exc)})") from None
     if not all(torch.isfinite(v).all() for v in model.state_dict().values()):
         raise InputError(f"{path}: the model holds non-finite weights")
     if not bool((model.std > 0).all()):
