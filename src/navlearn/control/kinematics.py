@@ -11,6 +11,8 @@ from numpy.typing import ArrayLike, NDArray
 from navlearn.config import check_kinds, check_range
 from navlearn.errors import ConfigError
 
+PROFILE_SUFFIXES = (".yaml", ".yml")
+"""A robot profile named with one of these is a YAML file of RobotProfile fields."""
 MAX_RADIUS = 2.0
 """Largest footprint radius [m]: a 4 m wide robot drives no indoor map (120 meant as mm would)."""
 MAX_SPEED = 5.0
@@ -98,10 +100,10 @@ PROFILES = {p.name: p for p in (TURTLEBOT3_BURGER, JACKAL, JACKAL_FAST)}
 
 
 def robot_profile(name: str) -> RobotProfile:
-    """A built-in profile by name, or a YAML file of RobotProfile fields (a name ending .yaml or .yml)."""
+    """A built-in profile by name, or a YAML file of RobotProfile fields (`PROFILE_SUFFIXES`)."""
     if name in PROFILES:
         return PROFILES[name]
-    if str(name).endswith((".yaml", ".yml")):
+    if name.endswith(PROFILE_SUFFIXES):
         from navlearn.config import load_yaml
 
         return load_yaml(RobotProfile, name)

@@ -14,6 +14,7 @@ thickness, opens_at, speed, swing}; social: the `SocialForceConfig` fields).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib.resources import files
 from pathlib import Path
@@ -22,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from navlearn.config import check_range, from_dict, read_yaml
-from navlearn.control.kinematics import robot_profile
+from navlearn.control.kinematics import PROFILE_SUFFIXES, robot_profile
 from navlearn.errors import ConfigError, naming_file
 from navlearn.geometry import route_point
 from navlearn.maps import BUILTIN_MAPS, Costmap, GridMap, MapGenConfig, generate_map, resolve_map
@@ -61,12 +62,7 @@ class Scenario:
             raise ConfigError(f"scenario {self.name!r}: start must be [x, y, theta] and goal [x, y], finite")
         for what, point in (("start", self.start[:2]), ("goal", self.goal)):
             if not self.grid.world_to_cell(point)[1][0]:
-                x0, y0, yaw = self.grid.origin
-                h, w = (n * self.grid.resolution for n in self.grid.shape)
-                extent = f" (x {x0:g} to {x0 + w:g} m, y {y0:g} to {y0 + h:g} m)" if yaw == 0 else ""
-                raise ConfigError(
-                    f"scenario {self.name!r}: the {what} ({point[0]:g}, {point[1]:g}) is off the map{extent}"
-                )
+                raise ConfigError(f"scenario {self.name!r}: the {what} {_off_map(self.grid, point)}")
 
 
 def builtin_scenarios() -> list[str]:
@@ -166,12 +162,21 @@ def _check_on_map(scenario: Scenario, path: Path) -> None:
     points += [(f"door {i}", (m.x, m.y)) for i, m in enumerate(movers.doors)]
     for what, point in points:
         if not scenario.grid.world_to_cell(point)[1][0]:
-            raise ConfigError(f"{path}: {what} at ({point[0]:g}, {point[1]:g}) is off the map")
+            raise ConfigError(f"{path}: {what} at {_off_map(scenario.grid, point)}")
+
+
+def _off_map(grid: GridMap, point: Sequence[float]) -> str:
+    """The words for `point` [m] off `grid`: its coordinates, and the map's extent where the map
+    is not turned."""
+    x0, y0, yaw = grid.origin
+    h, w = (n * grid.resolution for n in grid.shape)
+    extent = f" (x {x0:g} to {x0 + w:g} m, y {y0:g} to {y0 + h:g} m)" if yaw == 0 else ""
+    return f"({point[0]:g}, {point[1]:g}) is off the map{extent}"
 
 
 def _robot(name: str, path: Path) -> str:
     """A scenario file's robot: a profile name, or a profile YAML file, relative to the scenario's folder."""
-    if name.endswith((".yaml", ".yml")) and not Path(name).is_absolute():
+    if name.endswith(PROFILE_SUFFIXES) and not Path(name).is_absolute():
         return str(path.parent / name)
     return name
 
