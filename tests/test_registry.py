@@ -135,3 +135,56 @@ def test_the_architecture_doc_lists_every_registered_name() -> None:
     ):
         listed = section.split(f"`{name}` (", 1)[1].split(")", 1)[0]
         assert listed.split(", ") == registry.names(), name
+
+
+class _EmptyPath:
+    """A global planner whose `plan` returns a list, not a PlanResult."""
+
+    def plan(self, costmap: object, start_xy: object, goal_xy: object) -> list[tuple[int, int]]:
+        return [(0, 0)]
+
+
+class _Commanding(PurePursuit):
+    """A pure pursuit whose `compute` returns `command` instead of its own."""
+
+    command: object = None
+
+    def compute(self, state: RobotState, scan: Scan) -> Command:
+        return self.command  # type: ignore[return-value]
+
+
+def _commanding(command: object):
+    def make(profile: RobotProfile, config: object = None, model: str | None = None) -> _Commanding:
+        planner = _Commanding(profile)
+        planner.command = command
+        return planner
+
+    return make
+
+
+@pytest.mark.parametrize(
+    ("kind", "factory", "error"),
+    [
+        ("local", lambda profile: None, "navlearn calls factory(profile, config, model), which this factory cannot"),
+        ("local", lambda profile, config, model: None, "returned NoneType, which has no set_plan, compute, goal_"),
+        ("local", _commanding((0.1, 0.0)), "_Commanding.compute returned (0.1, 0.0), not a Command of finite v"),
+        ("local", _commanding(Command(float("nan"), 0.0)), "returned Command(v=nan, w=0.0), not a Command"),
+        ("local", _commanding(Command("fast", 0.0)), "returned Command(v='fast', w=0.0), not a Command"),  # type: ignore[arg-type]
+        ("global", lambda: None, "navlearn calls factory(model, fallback), which this factory cannot take"),
+        ("global", lambda model, fallback: object(), "its factory returned object, which has no plan"),
+        ("global", lambda model, fallback: _EmptyPath(), "_EmptyPath.plan returned list, not a PlanResult"),
+    ],
+)
+def test_a_planner_that_breaks_its_contract_is_named_in_one_line(kind, factory, error, capsys) -> None:
+    """A user's planner that breaks the interface (the factory's signature, its result's methods,
+    what `compute` and `plan` return) is a one-line error naming it, exit 2, not a traceback
+    from inside the loop (or, for a NaN command, a silent stop until the timeout)."""
+    registry, option = (LOCAL_PLANNERS, "--controller") if kind == "local" else (GLOBAL_PLANNERS, "--global-planner")
+    registry.register("broken", factory)
+    try:
+        code = main(["simulate", "--scenario", "static", option, "broken"])
+    finally:
+        registry.unregister("broken")
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and error in err, err

@@ -42,6 +42,12 @@ class InputError(NavlearnError, ValueError):
     """An argument has the wrong shape, type or value (e.g. a point that is not two numbers)."""
 
 
+class PluginError(NavlearnError, TypeError):
+    """A registered part (a user's planner) breaks the interface navlearn calls it through: a
+    factory of another signature, a factory's result without the planner's methods, a `compute`
+    or `plan` that returns something else than a Command or a PlanResult."""
+
+
 @contextmanager
 def naming_file(path: str | Path) -> Iterator[None]:
     """Re-raises a NavlearnError from inside with the file's path in front, unless it names it."""

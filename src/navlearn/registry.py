@@ -20,12 +20,13 @@ their own package, with an entry point in the groups `navlearn.global_planners`,
 from __future__ import annotations
 
 import importlib
+import inspect
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, PluginError
 
 if TYPE_CHECKING:
     from navlearn.control.base import LocalPlanner
@@ -233,8 +234,8 @@ def make_global_planner(
     `set_max_size` [coarse cells]), a ConfigError for one that does not (None: its default)."""
     if is_model_file(name):
         name, model = "neural", name
-    factory = GLOBAL_PLANNERS.entry(name).load()
-    planner = factory(str(model) if model else None, fallback)
+    call = "factory(model, fallback)"
+    planner = _built(GLOBAL_PLANNERS, name, call, ("plan",), str(model) if model else None, fallback)
     if max_window is not None:
         set_max_size = getattr(planner, "set_max_size", None)
         if set_max_size is None:
@@ -249,5 +250,26 @@ def make_local_planner(
     """The local planner registered as `name`, or the learned DWA of the model file `name`."""
     if is_model_file(name):
         name, model = "learned", name
-    factory = LOCAL_PLANNERS.entry(name).load()
-    return factory(profile, config, str(model) if model else None)
+    call, methods = "factory(profile, config, model)", ("set_plan", "compute", "goal_reached")
+    return _built(LOCAL_PLANNERS, name, call, methods, profile, config, str(model) if model else None)  # type: ignore[no-any-return]
+
+
+def _built(registry: Registry, name: str, call: str, methods: tuple[str, ...], *args: Any) -> Any:
+    """The planner that the factory registered as `name` makes of `args` (`call`: how, in words):
+    PluginError, naming the entry, when the factory cannot take them or what it returns lacks one
+    of `methods`. An error raised inside the factory is raised as it is."""
+    entry = registry.entry(name)
+    factory = entry.load()
+    target = entry.target if isinstance(entry.target, str) else getattr(factory, "__qualname__", repr(factory))
+    where = f"{registry.kind} {name!r} ({target})"
+    try:
+        inspect.signature(factory).bind(*args)
+    except TypeError as exc:
+        raise PluginError(f"{where}: navlearn calls {call}, which this factory cannot take ({exc})") from None
+    except ValueError:  # a callable without a signature to read (a builtin): it is called as it is
+        pass
+    planner = factory(*args)
+    missing = [method for method in methods if not callable(getattr(planner, method, None))]
+    if missing:
+        raise PluginError(f"{where}: its factory returned {type(planner).__name__}, which has no {', '.join(missing)}")
+    return planner

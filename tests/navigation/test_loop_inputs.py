@@ -8,7 +8,7 @@ import pytest
 from navlearn.control.base import Scan
 from navlearn.control.dwa import DWAPlanner
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
-from navlearn.errors import InputError
+from navlearn.errors import InputError, PluginError
 from navlearn.maps import GridMap
 from navlearn.navigation import Navigator, NavigatorConfig
 from navlearn.planning import AStarPlanner
@@ -164,7 +164,7 @@ def test_a_local_planner_s_goal_check_must_say_true_or_false():
     nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05))
     _sense(nav, 0.0)
     assert nav.set_goal((4.0, 1.5), 0.0).status == "accepted"
-    with pytest.raises(InputError, match="Unsure.goal_reached returned 'no', not True or False"):
+    with pytest.raises(PluginError, match="Unsure.goal_reached returned 'no', not True or False"):
         nav.step(0.0)
 
 

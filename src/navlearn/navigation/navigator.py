@@ -58,7 +58,7 @@ from navlearn.config import check_range, fits
 from navlearn.control.base import Command, LocalPlanner, MoverAware, RobotState, Scan
 from navlearn.control.dwa import DWACycle
 from navlearn.control.kinematics import RobotProfile
-from navlearn.errors import ConfigError, InputError
+from navlearn.errors import ConfigError, InputError, PluginError
 from navlearn.geometry import arc_lengths, polyline_length
 from navlearn.maps import Costmap, CostmapConfig, GridMap
 from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION, GrowingCostmap
@@ -596,6 +596,8 @@ class Navigator:
                 result = planner.plan(costmap, start, goal, token)  # type: ignore[call-arg]
             else:
                 result = planner.plan(costmap, start, goal)
+            if not isinstance(result, PlanResult):
+                raise PluginError(f"{type(planner).__name__}.plan returned {type(result).__name__}, not a PlanResult")
             return result, time.perf_counter() - t0
 
     def _take(
@@ -787,7 +789,13 @@ class Navigator:
         return Situation(state, self._scan[0], new_plan, decision)
 
     def finish(self, situation: Situation, command: Command) -> Step:
-        """Steps 5-6: the safe command of a cycle from the local planner's (or an agent's) choice."""
+        """Steps 5-6: the safe command of a cycle from the local planner's (or an agent's) choice:
+        PluginError, naming the planner, unless it is a `Command` of finite v and w."""
+        if not (isinstance(command, Command) and _is_time(command.v) and _is_time(command.w)):
+            got = f"Command(v={command.v!r}, w={command.w!r})" if isinstance(command, Command) else repr(command)
+            raise PluginError(
+                f"{type(self.local).__name__}.compute returned {got:.80}, not a Command of finite v [m/s] and w [rad/s]"
+            )
         cycle = command.cycle
         if cycle is not None and not cycle.valid.any() and self.config.on_no_valid == "stop":
             return Step(np.zeros(2), "no_valid_candidate", cycle, situation.new_plan, situation.goal, command.mode)
@@ -807,7 +815,7 @@ def goal_reached(local: LocalPlanner, state: RobotState) -> bool:
     False: InputError naming the planner otherwise (a string "no" would read as arrived)."""
     reached = local.goal_reached(state)
     if not isinstance(reached, bool | np.bool_):
-        raise InputError(f"{type(local).__name__}.goal_reached returned {reached!r:.40}, not True or False")
+        raise PluginError(f"{type(local).__name__}.goal_reached returned {reached!r:.40}, not True or False")
     return bool(reached)
 
 
@@ -821,5 +829,5 @@ def _numbers(value: ArrayLike) -> NDArray[np.float64] | None:
 
 
 def _is_time(now: object) -> bool:
-    """Whether `now` is a finite number (a time [s])."""
+    """Whether `now` is a finite number (a time [s], a speed)."""
     return fits(float, now) and bool(np.isfinite(now))  # type: ignore[call-overload]
