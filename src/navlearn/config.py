@@ -81,10 +81,11 @@ _HINTS: dict[type, dict[str, Any]] = {}
 """Config dataclasses' field types, resolved once each (`check_kinds`)."""
 
 
-def from_dict(cls: type[T], values: dict[str, Any]) -> T:
+def from_dict(cls: type[T], values: dict[str, Any], base: T | None = None) -> T:
     """Build a config dataclass from a mapping, rejecting unknown keys by name; a field that is
     itself a config dataclass is built from its own mapping (recursively), and a list where the
-    field is a tuple becomes a tuple (YAML has no tuples)."""
+    field is a tuple becomes a tuple (YAML has no tuples). Fields the mapping leaves out keep
+    `base`'s (an instance of `cls`), or the defaults."""
     if not isinstance(values, dict):
         raise ConfigError(f"{cls.__name__}: expected a mapping, got {type(values).__name__}")
     known = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
@@ -93,7 +94,7 @@ def from_dict(cls: type[T], values: dict[str, Any]) -> T:
         raise ConfigError(f"{cls.__name__}: unknown field(s) {unknown}; known: {sorted(known)}")
     hints = typing.get_type_hints(cls)
     typed = {name: _typed(f"{cls.__name__}.{name}", hints[name], value) for name, value in values.items()}
-    return cls(**typed)
+    return cls(**typed) if base is None else dataclasses.replace(base, **typed)  # type: ignore[type-var]
 
 
 def _typed(field: str, hint: Any, value: Any) -> Any:
@@ -213,8 +214,9 @@ def _expanded_size(document: Any) -> int:
     return count
 
 
-def load_yaml(cls: type[T], path: str | Path) -> T:
-    """Load a config dataclass from a YAML file; a bad field's error names the file."""
+def load_yaml(cls: type[T], path: str | Path, base: T | None = None) -> T:
+    """Load a config dataclass from a YAML file, fields it leaves out keeping `base`'s (or the
+    defaults); a bad field's error names the file."""
     data = read_yaml(path) or {}
     with naming_file(path):
-        return from_dict(cls, data)
+        return from_dict(cls, data, base)

@@ -251,7 +251,7 @@ def make_local_planner(
     if is_model_file(name):
         name, model = "learned", name
     call, methods = "factory(profile, config, model)", ("set_plan", "compute", "goal_reached")
-    return _built(LOCAL_PLANNERS, name, call, methods, profile, config, str(model) if model else None)  # type: ignore[no-any-return]
+    return _built(LOCAL_PLANNERS, name, call, methods, profile, config, str(model) if model else None)
 
 
 def _built(registry: Registry, name: str, call: str, methods: tuple[str, ...], *args: Any) -> Any:

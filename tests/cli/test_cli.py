@@ -392,3 +392,23 @@ def test_sigterm_stops_the_command_and_its_workers_as_ctrl_c_does(tmp_path):  # 
     written = runs.read_text().count("\n")
     time.sleep(3.0)
     assert runs.read_text().count("\n") == written < 60  # no worker ran on
+
+
+def test_dwa_config_sets_its_fields_over_the_configs_dwa_section(tmp_path: Path) -> None:
+    """--dwa-config changes what it names of --config's `dwa` section and keeps the rest (it
+    replaced the whole section: a horizon set in --config was lost to a file of one weight)."""
+    import argparse
+
+    from navlearn.cli.common import episode_config_from_args
+    from navlearn.control.dwa.planner import OBSERVATION_VARIANTS
+
+    config = tmp_path / "config.yaml"
+    config.write_text("dwa: {horizon: 2.0, n_v: 5}\nnavigation: {replan_period: 2.0}\n")
+    dwa = tmp_path / "dwa.yaml"
+    dwa.write_text("n_v: 7\nrollout_dt: 0.2\n")
+    args = argparse.Namespace(config=config, movers=None, dwa_config=str(dwa))
+    merged = episode_config_from_args(args)
+    assert (merged.dwa.horizon, merged.dwa.n_v, merged.dwa.rollout_dt) == (2.0, 7, 0.2)
+    assert merged.navigation.replan_period == 2.0
+    variant = episode_config_from_args(argparse.Namespace(config=config, movers=None, dwa_config="motion"))
+    assert variant.dwa.critics == OBSERVATION_VARIANTS["motion"] and variant.dwa.horizon == 2.0

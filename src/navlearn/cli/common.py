@@ -313,8 +313,9 @@ def add_episode_config_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--dwa-config",
-        help="the DWA (replaces the `dwa` section): an observation variant, paper (the default critic table) or "
-        "motion (plus the dynamic critic and the motion features the crowd models read), or a YAML of DWAConfig fields",
+        help="the DWA, over --config's `dwa` section: an observation variant, paper (the default critic table) or "
+        "motion (plus the dynamic critic and the motion features the crowd models read), or a YAML of DWAConfig "
+        "fields (those it sets replace the section's)",
     )
     p.add_argument(
         "--movers",
@@ -339,11 +340,11 @@ def episode_config_from_args(args: argparse.Namespace) -> Any:
     if not args.dwa_config:
         return config
     if args.dwa_config in OBSERVATION_VARIANTS:
-        return replace(config, dwa=DWAConfig(critics=OBSERVATION_VARIANTS[args.dwa_config]))
+        return replace(config, dwa=replace(config.dwa, critics=OBSERVATION_VARIANTS[args.dwa_config]))
     if not Path(args.dwa_config).exists():
         variants = ", ".join(OBSERVATION_VARIANTS)
         raise InputError(f"--dwa-config {args.dwa_config}: neither an observation variant ({variants}) nor a file")
-    return replace(config, dwa=load_yaml(DWAConfig, args.dwa_config))
+    return replace(config, dwa=load_yaml(DWAConfig, args.dwa_config, config.dwa))
 
 
 def warn_if_blind(planners: dict[str, Any], movers: str) -> None:

@@ -123,7 +123,9 @@ def _point(owner: str, name: str, value: tuple[float, ...]) -> None:
 
 @dataclass(frozen=True)
 class Pedestrian:
-    """A person walking `route` (waypoints [m], in a loop) from its first waypoint."""
+    """A person walking `route` (waypoints [m], in a loop) from its first waypoint; a route of
+    one waypoint is a person standing there (its goal force holds it within a few cm: others walk
+    around it)."""
 
     route: tuple[tuple[float, float], ...]
     speed: float = 1.34
