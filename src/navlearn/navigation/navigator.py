@@ -62,6 +62,7 @@ from navlearn.errors import ConfigError, InputError, PluginError
 from navlearn.geometry import arc_lengths, polyline_length
 from navlearn.maps import Costmap, CostmapConfig, GridMap
 from navlearn.maps.costmap import INSCRIBED, NO_INFORMATION, GrowingCostmap
+from navlearn.maps.grid import GridSpec
 from navlearn.navigation.obstacle_layer import ObstacleLayer
 from navlearn.navigation.tracking import LidarTracker, TrackerConfig, track_rows
 from navlearn.planning import GlobalPlanner, PlanResult
@@ -596,9 +597,7 @@ class Navigator:
                 result = planner.plan(costmap, start, goal, token)  # type: ignore[call-arg]
             else:
                 result = planner.plan(costmap, start, goal)
-            if not isinstance(result, PlanResult):
-                raise PluginError(f"{type(planner).__name__}.plan returned {type(result).__name__}, not a PlanResult")
-            return result, time.perf_counter() - t0
+            return checked_plan(planner, result), time.perf_counter() - t0
 
     def _take(
         self,
@@ -616,33 +615,14 @@ class Navigator:
         self.fallback_plans += result.fallback
         if not result.ok:
             return f"no path to goal ({goal[0]:.2f}, {goal[1]:.2f}): {result.status.name}: {result.message}"
-        if problem := self._path_problem(result.path, origin, goal):
+        assert self.grid is not None
+        if problem := path_problem(result.path, origin, goal, self.grid.spec):
             return f"no usable path to goal ({goal[0]:.2f}, {goal[1]:.2f}): the global planner's path {problem}"
         path = np.vstack([start[None], result.path[1:-1], goal[None]])
         if here is not None:
             path = rejoined(path, *here)
         self.local.set_plan(path, goal)
         return path
-
-    def _path_problem(self, path: object, start: NDArray[np.float64], goal: NDArray[np.float64]) -> str:
-        """What rules out a global planner's path from `start` to `goal` [m] ("" if nothing): not
-        a finite (N, 2) array (N = 1: start and goal in one cell), an end more than
-        `PATH_END_SLACK` cells from its query's, or a point off the map."""
-        assert self.grid is not None
-        try:
-            arr = np.asarray(path, dtype=np.float64) if isinstance(path, np.ndarray) else None
-        except (TypeError, ValueError):  # an array of text
-            arr = None
-        if arr is None or arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 1 or not np.isfinite(arr).all():
-            shape = getattr(path, "shape", None)
-            return f"is not a finite (N, 2) array of points [m] (got {type(path).__name__} of shape {shape})"
-        slack = PATH_END_SLACK * self.grid.resolution
-        for end, point, name in ((arr[0], start, "start"), (arr[-1], goal, "goal")):
-            if (off := float(np.hypot(*(end - point)))) > slack:
-                return f"ends {off:.2f} m from the {name} (at most {slack:.2f} m)"
-        if not self.grid.world_to_cell(arr)[1].all():
-            return "leaves the map"
-        return ""
 
     def _plan_in_background(
         self, goal: NDArray[np.float64], now: float, first: bool = False, stall: bool = False
@@ -789,14 +769,9 @@ class Navigator:
         return Situation(state, self._scan[0], new_plan, decision)
 
     def finish(self, situation: Situation, command: Command) -> Step:
-        """Steps 5-6: the safe command of a cycle from the local planner's (or an agent's) choice:
-        PluginError, naming the planner, unless it is a `Command` of finite v and w."""
-        if not (isinstance(command, Command) and _is_time(command.v) and _is_time(command.w)):
-            got = f"Command(v={command.v!r}, w={command.w!r})" if isinstance(command, Command) else repr(command)
-            raise PluginError(
-                f"{type(self.local).__name__}.compute returned {got:.80}, not a Command of finite v [m/s] and w [rad/s]"
-            )
-        cycle = command.cycle
+        """Steps 5-6: the safe command of a cycle from the local planner's (or an agent's) choice
+        (`checked_command`)."""
+        cycle = checked_command(self.local, command).cycle
         if cycle is not None and not cycle.valid.any() and self.config.on_no_valid == "stop":
             return Step(np.zeros(2), "no_valid_candidate", cycle, situation.new_plan, situation.goal, command.mode)
         safe = self.profile.clip_command([command.v, command.w])
@@ -808,6 +783,44 @@ class Navigator:
         if isinstance(situation, Step):
             return situation
         return self.finish(situation, self.local.compute(situation.state, situation.scan))
+
+
+def path_problem(path: object, start: NDArray[np.float64], goal: NDArray[np.float64], spec: GridSpec) -> str:
+    """What rules out a global planner's path from `start` to `goal` [m] on a map of `spec` ("" if
+    nothing): not a finite (N, 2) array (N = 1: start and goal in one cell), an end more than
+    `PATH_END_SLACK` cells from its query's, or a point off the map."""
+    try:
+        arr = np.asarray(path, dtype=np.float64) if isinstance(path, np.ndarray) else None
+    except (TypeError, ValueError):  # an array of text
+        arr = None
+    if arr is None or arr.ndim != 2 or arr.shape[1] != 2 or len(arr) < 1 or not np.isfinite(arr).all():
+        shape = getattr(path, "shape", None)
+        return f"is not a finite (N, 2) array of points [m] (got {type(path).__name__} of shape {shape})"
+    slack = PATH_END_SLACK * spec.resolution
+    for end, point, name in ((arr[0], start, "start"), (arr[-1], goal, "goal")):
+        if (off := float(np.hypot(*(end - point)))) > slack:
+            return f"ends {off:.2f} m from the {name} (at most {slack:.2f} m)"
+    if not spec.world_to_cell(arr)[1].all():
+        return "leaves the map"
+    return ""
+
+
+def checked_plan(planner: GlobalPlanner, result: object) -> PlanResult:
+    """What `planner.plan` returned, which must be a PlanResult: PluginError naming it otherwise."""
+    if not isinstance(result, PlanResult):
+        raise PluginError(f"{type(planner).__name__}.plan returned {type(result).__name__}, not a PlanResult")
+    return result
+
+
+def checked_command(local: LocalPlanner, command: object) -> Command:
+    """What `local.compute` returned, which must be a `Command` of finite v [m/s] and w [rad/s]:
+    PluginError naming the planner otherwise (a NaN command would be a silent stop)."""
+    if not (isinstance(command, Command) and _is_time(command.v) and _is_time(command.w)):
+        got = f"Command(v={command.v!r}, w={command.w!r})" if isinstance(command, Command) else repr(command)
+        raise PluginError(
+            f"{type(local).__name__}.compute returned {got:.80}, not a Command of finite v [m/s] and w [rad/s]"
+        )
+    return command
 
 
 def goal_reached(local: LocalPlanner, state: RobotState) -> bool:
