@@ -188,3 +188,21 @@ def test_a_planner_that_breaks_its_contract_is_named_in_one_line(kind, factory, 
     err = capsys.readouterr().err
     assert code == 2
     assert err.count("\n") == 1 and error in err, err
+
+
+def test_list_shows_a_users_planner_and_check_judges_it(registered, capsys) -> None:
+    """`navlearn list` names each registered part with its description and target; `navlearn
+    check` passes a planner that keeps the interface and fails (exit 2, one line) one that does not."""
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert "pure_pursuit           a test's own local planner [" in out
+    assert f"straight               a test's own global planner (lazy) [{__name__}:straight_astar]" in out
+    assert main(["check", "--controller", "pure_pursuit", "--global-planner", "straight"]) == 0
+    assert "local planner 'pure_pursuit': keeps the interface" in capsys.readouterr().out
+    LOCAL_PLANNERS.register("too_fast", _commanding(Command(1.0, 0.0)))
+    try:
+        assert main(["check", "--controller", "too_fast"]) == 2
+    finally:
+        LOCAL_PLANNERS.unregister("too_fast")
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "_Commanding.compute asked for v 1.000 m/s, w 0.000 rad/s, beyond" in err

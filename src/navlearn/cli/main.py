@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from navlearn import __version__
-from navlearn.cli import data, evaluate, experiments, export, maps, plan, simulate, train
+from navlearn.cli import data, evaluate, experiments, export, maps, parts, plan, simulate, train
 from navlearn.cli.common import EXIT_BAD_INPUT, EXIT_NO_PATH, join_negative_pairs, parse_pair
 from navlearn.cli.entry import EXIT_INTERRUPTED, EXIT_TERMINATED, TERMINATED
 from navlearn.cli.ros import add_parsers as add_ros_parsers
@@ -42,6 +42,7 @@ def build_parser() -> argparse.ArgumentParser:
     export.add_parser(sub)
     maps.add_parser(sub)
     add_ros_parsers(sub)
+    parts.add_parsers(sub)
     return parser
 
 

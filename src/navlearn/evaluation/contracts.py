@@ -14,10 +14,12 @@ plans or drives (`navlearn evaluate` measures that).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from navlearn.control.base import Command, LocalPlanner, RobotState, Scan
-from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile
+from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile, robot_profile
 from navlearn.errors import PluginError
 from navlearn.maps import Costmap, resolve_map
 from navlearn.navigation.navigator import checked_command, checked_plan, goal_reached, path_problem
@@ -62,10 +64,12 @@ def check_global_planner(planner: GlobalPlanner | str) -> None:
 
 
 def check_local_planner(
-    planner: LocalPlanner | str, profile: RobotProfile = TURTLEBOT3_BURGER, model: str | None = None
+    planner: LocalPlanner | str, robot: str = "turtlebot3_burger", model: str | None = None
 ) -> None:
-    """PluginError unless `planner` (or the planner registered under that name, built for
-    `profile` with `model`) keeps the local planner's contract (module docstring)."""
+    """PluginError unless `planner` (or the planner registered under that name, built with
+    `model`) keeps the local planner's contract (module docstring) driving `robot` (a profile
+    name or YAML file: the one the planner was built for)."""
+    profile = robot_profile(robot)
     local = make_local_planner(planner, profile, model=model) if isinstance(planner, str) else planner
     name = type(local).__name__
     goal = np.array([2.0, 0.0])
@@ -80,7 +84,9 @@ def check_local_planner(
         raise PluginError(f"{name}.goal_reached is False at the goal itself")
     if goal_reached(local, state):
         raise PluginError(f"{name}.goal_reached is True 2 m from the goal")
-    run_episode(load_scenario("static"), local, seed=0)  # the loop checks each command and goal check
+    run_episode(
+        replace(load_scenario("static"), robot=robot), local, seed=0
+    )  # the loop checks each command and goal check
 
 
 def _planned(
