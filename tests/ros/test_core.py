@@ -15,7 +15,7 @@ import yaml
 from navlearn.cli.main import main
 from navlearn.control.base import Command, Scan
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, robot_profile
-from navlearn.errors import ConfigError, NavlearnError
+from navlearn.errors import ConfigError, NavlearnError, PluginError
 from navlearn.navigation import Navigator
 from navlearn.navigation.navigator import GoalDecision
 from navlearn.registry import make_global_planner, make_local_planner
@@ -154,18 +154,28 @@ class Wild:
 @pytest.mark.parametrize(
     ("raw", "safe"),
     [
-        ((np.nan, 1.0), (0.0, 1.0)),
-        ((5.0, -np.inf), (0.22, 0.0)),
+        ((5.0, -9.0), (0.22, -2.84)),
         ((-1.0, 9.0), (0.0, 2.84)),
         ((0.1, -0.5), (0.1, -0.5)),
     ],
 )
-def test_commands_are_finite_and_within_the_limits(scenario, raw, safe):
+def test_commands_are_clipped_to_the_limits(scenario, raw, safe):
     nav, _ = ready(scenario)
     nav.set_goal(scenario.goal, 0.0)
     nav.local = Wild(raw)
     step = nav.step(0.1)
     assert step.reason == "drive" and np.allclose(step.command, safe)
+
+
+@pytest.mark.parametrize("raw", [(np.nan, 1.0), (5.0, -np.inf)])
+def test_a_non_finite_command_is_the_planners_error(scenario, raw):
+    """A NaN or inf command raises (it became a stop, or half of one: NaN v and w 1.0 turned on
+    the spot); the ROS node sends a zero command for a cycle that raises."""
+    nav, _ = ready(scenario)
+    nav.set_goal(scenario.goal, 0.0)
+    nav.local = Wild(raw)
+    with pytest.raises(PluginError, match="Wild.compute returned Command"):
+        nav.step(0.1)
 
 
 def test_no_valid_candidate_stops_instead_of_recovering(scenario):
