@@ -33,7 +33,7 @@ def test_a_profile_takes_the_realism_settings_of_its_platform():
     }
     lidar = {name: r.world.lidar.config for name, r in robots.items()}
     assert lidar["jackal_fast"] == lidar["jackal"] != lidar["turtlebot3_burger"]
-    assert robots["jackal_fast"].drive.robot == realistic.robot("jackal") and robots["jackal_fast"].drive.wheel_errors
+    assert robots["jackal_fast"].drive.robot == realistic.robot("jackal")
 
 
 def test_the_lookahead_grows_with_the_top_speed_and_keeps_the_slow_robots_at_its_floor():

@@ -40,8 +40,25 @@ def test_shipped_profiles_and_bad_ones():
         realism_profile("gazebo")
     with pytest.raises(ConfigError, match="ActuationConfig.latency must be >= 0.0, got -0.1"):
         RealismConfig(actuation=ActuationConfig(latency=-0.1))
-    with pytest.raises(ConfigError, match=r"unknown robot profile\(s\) \['roomba'\]"):
-        RealismConfig(robots={"roomba": {}})
+    with pytest.raises(ConfigError, match=r"a robot platform is a name \(letters, digits, _ and -\), got 'my bot'"):
+        RealismConfig(robots={"my bot": {}})
+
+
+def test_a_profile_drives_only_the_robots_it_names():
+    """A user's robot has its own entry; a profile that names robots or sets wheel errors refuses
+    a robot it does not name (its wheel errors and lidar were silently left out: exact wheels,
+    the ideal lidar), and one with neither (latency, localisation) takes any robot."""
+    mine = RealismConfig("mine", robots={"roomba": {"track_width": 0.235, "lidar": {"beams": 90}}})
+    assert mine.robot("roomba").track_width == 0.235 and mine.robot("roomba").lidar.beams == 90
+    with pytest.raises(
+        ConfigError, match="realism profile 'mine' names robots roomba but not the robot platform 'jackal'"
+    ):
+        mine.robot("jackal")
+    wheels = RealismConfig("wheels", ActuationConfig(slip_std=0.01))
+    with pytest.raises(ConfigError, match="'wheels' sets wheel errors but not the robot platform 'turtlebot3_burger'"):
+        Drive(TURTLEBOT3_BURGER, wheels, np.zeros(3), np.random.default_rng(0))
+    late = RealismConfig("late", ActuationConfig(latency=0.1))
+    assert late.robot("roomba") == RobotRealism()
 
 
 def test_user_profiles_are_validated_yaml(tmp_path):
@@ -93,15 +110,6 @@ def test_wheel_errors_make_odometry_drift_and_localisation_corrects_it():
     # the truth: an arc of length 0.998 (l + r) / 2 turning (r - l) / 0.16 * 0.998 rad
     length, turn = 0.998 * (left + right) / 2, (right - left) / 0.16 * 0.998
     assert drive.pose == pytest.approx([length * np.sin(turn) / turn, length * (1 - np.cos(turn)) / turn, turn])
-    unnamed = Drive(
-        FAST,
-        RealismConfig(actuation=ActuationConfig(wheel_scale_std=0.01, slip_std=0.01)),
-        np.zeros(3),
-        np.random.default_rng(3),
-    )
-    for _ in range(50):
-        unnamed.step(np.array([0.2, 0.0]))
-    assert np.array_equal(unnamed.pose, unnamed.estimate)  # a robot the profile does not name: exact wheels
     fixed = _drive(ActuationConfig(wheel_scale_std=0.01), LocalisationConfig(period=0.5, position_std=0.0), seed=3)
     for k in range(10):
         fixed.step(np.array([0.2, 0.0]))

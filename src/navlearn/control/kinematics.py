@@ -4,12 +4,13 @@ the simulator and the local planners."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from navlearn.config import check_kinds, check_range
-from navlearn.errors import ConfigError
+from navlearn.config import check_kinds, check_range, from_dict, read_yaml
+from navlearn.errors import ConfigError, naming_file
 
 PROFILE_SUFFIXES = (".yaml", ".yml")
 """A robot profile named with one of these is a YAML file of RobotProfile fields."""
@@ -100,11 +101,13 @@ PROFILES = {p.name: p for p in (TURTLEBOT3_BURGER, JACKAL, JACKAL_FAST)}
 
 
 def robot_profile(name: str) -> RobotProfile:
-    """A built-in profile by name, or a YAML file of RobotProfile fields (`PROFILE_SUFFIXES`)."""
+    """A built-in profile by name, or a YAML file of RobotProfile fields (`PROFILE_SUFFIXES`),
+    named after the file unless it says `name:` (without one it was the Burger's, and took the
+    Burger's realism settings)."""
     if name in PROFILES:
         return PROFILES[name]
     if name.endswith(PROFILE_SUFFIXES):
-        from navlearn.config import load_yaml
-
-        return load_yaml(RobotProfile, name)
+        data = read_yaml(name) or {}
+        with naming_file(name):
+            return from_dict(RobotProfile, {"name": Path(name).stem, **data} if isinstance(data, dict) else data)
     raise ConfigError(f"unknown robot profile {name!r}; known: {sorted(PROFILES)}, or a YAML file of its fields")

@@ -86,8 +86,7 @@ class Drive:
         self.motor = np.zeros(2)
         self.true_velocity = np.zeros(2)
         self.history = np.zeros((int(np.ceil(act.latency / profile.dt + 1e-9)) + 1, 2))
-        self.wheel_errors = profile.platform in realism.robots  # a robot the profile does not name has exact wheels
-        spread = act.wheel_scale_std if self.wheel_errors else 0.0
+        spread = act.wheel_scale_std  # over the track of the robot the profile names (`RealismConfig.robot`)
         self.scales = 1.0 + (rng.normal(0.0, spread, 2) if spread > 0 else np.zeros(2))
         self._limits = np.array([profile.acc_v, profile.acc_w])
         self._next_fix = realism.localisation.period
@@ -97,7 +96,7 @@ class Drive:
         act, prof = self.realism.actuation, self.profile
         self.history = np.roll(self.history, 1, axis=0)
         self.history[0] = prof.clip_command(command, reverse=True)
-        slip = act.slip_std if self.wheel_errors else 0.0
+        slip = act.slip_std
         wheels = self.scales * (1.0 + (self.rng.normal(0.0, slip, 2) if slip > 0 else 0.0))
         before = self.pose.copy()
         poses, estimates = self.pose[None].copy(), self.estimate[None].copy()

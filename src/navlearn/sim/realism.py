@@ -24,7 +24,6 @@ from importlib.resources import files
 from pathlib import Path
 
 from navlearn.config import check_range, from_dict, read_yaml
-from navlearn.control.kinematics import PROFILES
 from navlearn.errors import ConfigError
 from navlearn.sim.lidar import LidarConfig
 
@@ -85,8 +84,9 @@ class RobotRealism:
 @dataclass(frozen=True)
 class RealismConfig:
     """A realism profile (module docstring). `robots` maps a robot platform (`RobotProfile.platform`,
-    the profile name of the robot's base profile: "jackal" for both Jackal profiles) to its
-    `RobotRealism`; a robot not named keeps the default lidar and exact wheels."""
+    the profile name of the robot's base profile: "jackal" for both Jackal profiles; a user's robot
+    by its own) to its `RobotRealism`. A profile that names robots, or sets wheel errors (which act
+    over the wheel track), drives only the robots it names (`robot`)."""
 
     name: str = "ideal"
     actuation: ActuationConfig = field(default_factory=ActuationConfig)
@@ -96,9 +96,11 @@ class RealismConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.robots, dict):
             raise ConfigError(f"RealismConfig.robots must map robot names to settings, got {self.robots!r:.60}")
-        unknown = sorted(set(self.robots) - set(PROFILES), key=str)
-        if unknown:
-            raise ConfigError(f"RealismConfig.robots: unknown robot profile(s) {unknown}; known: {sorted(PROFILES)}")
+        for k in self.robots:
+            if not (isinstance(k, str) and k and k.replace("_", "").replace("-", "").isalnum()):
+                raise ConfigError(
+                    f"RealismConfig.robots: a robot platform is a name (letters, digits, _ and -), got {k!r}"
+                )
         robots = {k: from_dict(RobotRealism, v) if isinstance(v, dict) else v for k, v in self.robots.items()}
         for k, v in robots.items():
             if not isinstance(v, RobotRealism):
@@ -110,9 +112,21 @@ class RealismConfig:
         """Whether this is the perfect world (whatever its name)."""
         return dataclasses.replace(self, name="ideal") == IDEAL
 
-    def robot(self, name: str) -> RobotRealism:
-        """The settings of the robot profile `name` (defaults if the profile names none)."""
-        return self.robots.get(name, RobotRealism())
+    def robot(self, platform: str) -> RobotRealism:
+        """The settings of the robot `platform`: ConfigError if this profile names robots or sets
+        wheel errors but not this one (its lidar, scan period and wheel track would be guesses);
+        the defaults (the ideal lidar, a scan every period) for a profile that needs none."""
+        if platform in self.robots:
+            return self.robots[platform]
+        act = self.actuation
+        if self.robots or act.wheel_scale_std > 0 or act.slip_std > 0:
+            named = f"names robots {', '.join(self.robots)}" if self.robots else "sets wheel errors"
+            raise ConfigError(
+                f"realism profile {self.name!r} {named} but not the robot platform {platform!r} (its lidar, scan "
+                f"period and wheel track): add robots: {{{platform}: {{track_width: M, lidar: {{...}}}}}} to a copy "
+                "of the profile (RobotProfile.platform names the robot)"
+            )
+        return RobotRealism()
 
 
 IDEAL = RealismConfig()
