@@ -172,11 +172,21 @@ def save_yaml(config: Any, path: str | Path) -> Path:
     return write_text(Path(path), yaml.safe_dump(to_dict(config), sort_keys=False))
 
 
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader reading exponents as YAML 1.2 does: `2e-1` and `1e9` are numbers (YAML
+    1.1, PyYAML's, wants a dot, `2.0e-1`, and reads `2e-1` as text)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$"), list("-+0123456789.")
+)
+
+
 def read_yaml(path: str | Path, error: type[NavlearnError] = ConfigError) -> Any:
     """The YAML document in `path` (safe_load; a regular file of at most `inputs.MAX_TEXT_BYTES`);
     `error` in one line naming the file, and the line and column of a syntax error."""
     try:
-        document = yaml.safe_load(inputs.read_text(path))
+        document = yaml.load(inputs.read_text(path), Loader=_Loader)  # noqa: S506 (a SafeLoader)
     except FileNotFoundError:
         raise error(f"{path}: no such file") from None
     except UnicodeDecodeError:

@@ -412,3 +412,17 @@ def test_dwa_config_sets_its_fields_over_the_configs_dwa_section(tmp_path: Path)
     assert merged.navigation.replan_period == 2.0
     variant = episode_config_from_args(argparse.Namespace(config=config, movers=None, dwa_config="motion"))
     assert variant.dwa.critics == OBSERVATION_VARIANTS["motion"] and variant.dwa.horizon == 2.0
+
+
+def test_yaml_numbers_with_an_exponent_are_numbers(tmp_path: Path) -> None:
+    """`2e-1` is a number in every navlearn YAML, as YAML 1.2 reads it (PyYAML's YAML 1.1 reads it
+    as text, and the DWA config refused it: "must be a number, got '2e-1'")."""
+    from navlearn.config import load_yaml, read_yaml
+    from navlearn.control.dwa import DWAConfig
+
+    path = tmp_path / "dwa.yaml"
+    path.write_text("goal_tolerance: 2e-1\nhorizon: 1E+0\nn_v: 7\n")
+    config = load_yaml(DWAConfig, path)
+    assert (config.goal_tolerance, config.horizon, config.n_v) == (0.2, 1.0, 7)
+    path.write_text("a: -3e2\nb: .5e1\nc: e5\nd: 1e\ne: '2e-1'\n")
+    assert read_yaml(path) == {"a": -300.0, "b": 5.0, "c": "e5", "d": "1e", "e": "2e-1"}
