@@ -52,5 +52,8 @@ def test_a_suite_whose_first_run_found_no_path_still_writes_its_figures(tmp_path
     # the Jackal does not fit the obstacle scenario's passages: A* finds no path, a measured outcome
     args = ["evaluate", "local", "--suite", "obstacle", "--runs", "1", "--robot", "jackal", "--out", str(tmp_path)]
     assert main(args) == 0
-    assert json.loads((tmp_path / "runs.json").read_text())[0]["outcome"] == "no_path"
+    run = json.loads((tmp_path / "runs.json").read_text())[0]
+    assert run["outcome"] == "no_path" and "not reachable" in run["no_path_reason"]  # it was in simulate's only
+    assert json.loads((tmp_path / "summary.json").read_text())["controllers"]["dwa"]["no_path_rate"] == 1.0
+    assert "| No-path rate (%) | 100 +- 0 (1) |" in (tmp_path / "table.md").read_text()
     assert (tmp_path / "tracking_error.png").is_file() and (tmp_path / "trajectories.png").is_file()

@@ -82,6 +82,8 @@ METRICS = (
     Metric("timeout_rate", "Timeout rate (%)", "share of runs that reached the scenario's time limit (BARN: "
            "100 s after the robot first moved 0.1 m, or 10 s without moving)",
            "outcome:timeout", scale=100.0),
+    Metric("no_path_rate", "No-path rate (%)", "share of runs that ended at the start because the global planner "
+           "found no path for the robot (the reason is each run's no_path_reason)", "outcome:no_path", scale=100.0),
     Metric("path_length_m", "Path length (m)", "driven length sum_k |p[k+1] - p[k]| of the poses p every "
            "control period, over successful runs", "path_length_m", over="success"),
     Metric("time_to_goal_s", "Time to goal (s)", "N dt: control cycles N until the goal was reached (in the "
@@ -187,6 +189,8 @@ class RunResult:
     """Personal-space intrusion [s] (METRICS); None without people."""
     min_people_distance_m: float | None = None
     """Smallest surface-to-surface distance to a person [m]; None without people."""
+    no_path_reason: str = ""
+    """Why the global planner found no path, for a run whose outcome is no_path ("" otherwise)."""
     trajectory: dict[str, Any] = field(default_factory=dict)
     """poses (N + 1, 3), velocities (N + 1, 2), reference (M, 2) as lists, and dt [s]."""
     bag: str | None = None

@@ -256,6 +256,7 @@ def trial_result(trial: Trial, suite: Suite, record: EpisodeRecord, shortest: fl
         global_plan_ms=record.global_plan_ms,
         global_plans=record.global_plans,
         global_fallbacks=record.global_fallbacks,
+        no_path_reason=record.no_path_reason,
         **scores,
         trajectory={
             "poses": poses.round(5).tolist(),
