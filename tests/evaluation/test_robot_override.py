@@ -73,3 +73,25 @@ def test_simulate_says_why_there_is_no_path_and_names_the_global_planner(capsys)
     assert main([*args, "--json"]) == 1
     summary = json.loads(capsys.readouterr().out)
     assert summary["global_planner"] == "astar" and "not reachable" in summary["no_path_reason"]
+
+
+@pytest.mark.parametrize("suite_name", ["random", "maps", "crowd"])
+def test_sampling_suites_sample_start_and_goal_for_the_robot_driven(suite_name: str) -> None:
+    """--robot on a suite that samples start and goal samples them for that robot (room for its
+    radius): they were the Burger's, so a bigger robot often started where it had no path."""
+    from navlearn.evaluation.runner import suite_of
+    from navlearn.evaluation.suites import SuiteOptions
+    from navlearn.maps import Costmap
+
+    suite = suite_of(suite_name)
+    options = SuiteOptions(maps=("turtlebot3_world",)) if suite_name == "maps" else SuiteOptions()
+    keys = [key for key, _ in suite.keys(6, 0, options)]
+    for key in keys:
+        scenario = suite.scenario_for(key, "jackal")
+        assert scenario.robot == "jackal"
+        costmap = Costmap.from_grid(scenario.grid, robot_radius=0.25 + 0.05)
+        for point in (scenario.start[:2], scenario.goal):
+            (cell,), _ = costmap.world_to_cell([point])
+            assert costmap.data[cell[0], cell[1]] < 128
+    burger = [suite.scenario(key).start for key in keys]
+    assert burger != [suite.scenario_for(key, "jackal").start for key in keys]  # another sample for the Jackal

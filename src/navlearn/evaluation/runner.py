@@ -30,7 +30,7 @@ import shutil
 import sys
 from collections.abc import Callable, Iterable, Sequence
 from contextlib import closing
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields
 from functools import partial
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -135,8 +135,8 @@ def fingerprint(
     parts = [file_digest(model), file_digest(global_model), to_dict(config), __version__, RESULTS_FORMAT]
     if not realism.ideal:
         parts.append(to_dict(realism))
-    if robot:
-        parts.append({"robot": to_dict(robot_profile(robot))})
+    if robot:  # 2: the suites that sample start and goal sample them for this robot (not the Burger)
+        parts.append({"robot": to_dict(robot_profile(robot)), "robot_format": 2})
     if global_max_window:
         parts.append({"global_max_window": global_max_window})
     text = json.dumps(parts, sort_keys=True)
@@ -202,9 +202,10 @@ def global_planner_of(trial: Trial) -> GlobalPlanner:
 
 
 def scenario_for(trial: Trial) -> Scenario:
-    """The scenario a trial's key names, with the trial's robot when it overrides the scenario's."""
-    scenario = suite_of(trial.suite).scenario(trial.key)
-    return replace(scenario, robot=trial.robot) if trial.robot else scenario
+    """The scenario a trial's key names, for the trial's robot when it overrides the scenario's
+    (`Suite.scenario_for`)."""
+    suite = suite_of(trial.suite)
+    return suite.scenario_for(trial.key, trial.robot) if trial.robot else suite.scenario(trial.key)
 
 
 def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None = None) -> RunResult:

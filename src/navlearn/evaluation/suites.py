@@ -132,6 +132,12 @@ class Suite:
         """The scenario a key names."""
         raise NotImplementedError
 
+    def scenario_for(self, key: str, robot: str) -> Scenario:
+        """The scenario a key names, driven by `robot` (a profile name or YAML file): by default
+        `scenario`'s with its robot replaced; suites that sample start and goal on a map sample
+        them for this robot (room for its radius, its time limit)."""
+        return replace(self.scenario(key), robot=robot)
+
     def end_rule(self, key: str, scenario: Scenario) -> EndRule | None:
         """The suite's own ending of a run of `scenario` (`navlearn.sim.episode.EndRule`), a new
         one per run; by default none: a run ends at the goal, a collision or the time limit."""
@@ -170,8 +176,11 @@ class RandomSuite(Suite):
         return [(f"random:{FAMILIES[i % 2]}:{seed + i}", seed + i) for i in range(runs)]
 
     def scenario(self, key: str) -> Scenario:
+        return self.scenario_for(key, "turtlebot3_burger")
+
+    def scenario_for(self, key: str, robot: str) -> Scenario:
         family, seed = key.partition(":")[2].rsplit(":", 1)
-        return random_scenario(family, int(seed), n_obstacles=2)
+        return random_scenario(family, int(seed), n_obstacles=2, robot=robot)
 
 
 class MapsSuite(Suite):
@@ -187,9 +196,12 @@ class MapsSuite(Suite):
         return keys
 
     def scenario(self, key: str) -> Scenario:
+        return self.scenario_for(key, "turtlebot3_burger")
+
+    def scenario_for(self, key: str, robot: str) -> Scenario:
         path, seed = key.partition(":")[2].rsplit(":", 1)
         grid = load_map(path)
-        return sample_scenario(grid, np.random.default_rng(int(seed)), f"{grid.name}_{seed}", 2.0, 15.0)
+        return sample_scenario(grid, np.random.default_rng(int(seed)), f"{grid.name}_{seed}", 2.0, 15.0, robot=robot)
 
 
 class BarnSuite(Suite):
@@ -252,9 +264,12 @@ class CrowdSuite(Suite):
         ]
 
     def scenario(self, key: str) -> Scenario:
+        return self.scenario_for(key, "turtlebot3_burger")
+
+    def scenario_for(self, key: str, robot: str) -> Scenario:
         key, attention = walker_mode(key, self.walkers)
         family, seed = key.split(":")[1:]
-        base = random_scenario(family, int(seed), min_length=5.0, max_length=12.0)
+        base = random_scenario(family, int(seed), min_length=5.0, max_length=12.0, robot=robot)
         return with_crowd(base, 10 + int(seed) % 21, np.random.default_rng(int(seed)), **attention)
 
 
