@@ -35,10 +35,7 @@ def check_range(
     refused even without a bound: no navlearn setting means anything at infinity, and inf in
     arithmetic gives NaN (inf x 0) or a false result."""
     if not isinstance(value, numbers.Real) or isinstance(value, bool) or value != value:
-        hint = ""
-        if isinstance(value, str) and re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)[eE]\d+", value.strip()):
-            hint = " (a string: YAML 1.1 reads an exponent without a sign as text; write 1.0e+3)"
-        raise ConfigError(f"{owner}.{name} must be a number, got {value!r}{hint}")
+        raise ConfigError(f"{owner}.{name} must be a number, got {value!r}")
     if not math.isfinite(value):
         raise ConfigError(f"{owner}.{name} must be finite, got {value}")
     if low is not None and (value <= low if low_open else value < low):
@@ -92,6 +89,14 @@ def from_dict(cls: type[T], values: dict[str, Any], base: T | None = None) -> T:
     unknown = sorted(set(values) - known, key=str)  # YAML keys may be numbers too
     if unknown:
         raise ConfigError(f"{cls.__name__}: unknown field(s) {unknown}; known: {sorted(known)}")
+    required = [
+        f.name
+        for f in dataclasses.fields(cls)  # type: ignore[arg-type]
+        if f.init and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+    ]
+    missing = [name for name in required if name not in values and base is None]
+    if missing:
+        raise ConfigError(f"{cls.__name__}: missing field(s) {missing}")
     hints = typing.get_type_hints(cls)
     typed = {name: _typed(f"{cls.__name__}.{name}", hints[name], value) for name, value in values.items()}
     return cls(**typed) if base is None else dataclasses.replace(base, **typed)  # type: ignore[type-var]

@@ -39,7 +39,8 @@ def test_yaml_aliases_that_expand_past_the_bound_are_refused(tmp_path: Path):
 def test_a_social_force_step_too_short_to_end_a_period_is_refused(tmp_path: Path):
     path = tmp_path / "step.yaml"
     path.write_text(SCENARIO + "    - route: [[4.0, 7.0], [4.5, 7.5]]\n  social:\n    step: 1.0e-9\n")
-    with pytest.raises(ConfigError, match="step.yaml: SocialForceConfig.step must be >= 0.001, got 1e-09"):
+    message = "step.yaml: movers.social: SocialForceConfig.step must be >= 0.001, got 1e-09"
+    with pytest.raises(ConfigError, match=message):
         load_scenario(path)
 
 

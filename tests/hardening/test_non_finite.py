@@ -126,9 +126,9 @@ def test_plan_weights(args: list[str], code: int, message: str, capsys, recwarn)
             "DWAConfig.critic_settings.goal.weight must be a number, got nan",
         ),
         ("critic_settings: {obstacle: {weight: -.inf}}\n", "DWAConfig.critic_settings.obstacle.weight must be finite"),
-        (
-            "critic_settings: {goal: {heading_weight: 1e308}}\n",
-            "DWAConfig.critic_settings.goal.heading_weight must be a number, got '1e308' (a string: YAML 1.1",
+        (  # an exponent is a number (YAML 1.2), here one beyond float: inf
+            "critic_settings: {goal: {heading_weight: 1e999}}\n",
+            "DWAConfig.critic_settings.goal.heading_weight must be finite, got inf",
         ),
         (
             "critic_settings: {goal: {scale: 1.0}}\n",

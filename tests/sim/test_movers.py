@@ -257,8 +257,19 @@ def test_scenario_files_declare_movers(tmp_path):
     assert movers.pedestrians[0].distracted is True
     assert movers.carts[0].b == (3, 1) and movers.doors[0].opens_at == 2.0 and not movers.social.react_to_robot
     (tmp_path / "bad.yaml").write_text(text.replace("speed: 1.0", "pace: 1.0"))
-    with pytest.raises(ConfigError, match=r"bad.yaml: Pedestrian: unknown field\(s\) \['pace'\]"):
+    with pytest.raises(
+        ConfigError, match=r"bad.yaml: movers.pedestrians\[0\]: Pedestrian: unknown field\(s\) \['pace'\]"
+    ):
         load_scenario(tmp_path / "bad.yaml")
     (tmp_path / "bad.yaml").write_text(text.replace("distracted: true", "distracted: maybe"))
     with pytest.raises(ConfigError, match="Pedestrian.distracted must be true or false, got 'maybe'"):
         load_scenario(tmp_path / "bad.yaml")
+    for wrong, message in (  # each names the mover; they were Python's words ("__init__() missing 1 required")
+        ("route: [[2, 2], [4, 2]], ", r"movers.pedestrians\[0\]: Pedestrian: missing field\(s\) \['route'\]"),
+        ("route: [[2, 2], [4, 2]]", r"movers.pedestrians\[0\]: Pedestrian.route must be a point \[x, y\], got 2"),
+        ("a: [1, 1], ", r"movers.carts\[0\]: Cart: missing field\(s\) \['a'\]"),
+    ):
+        replacement = "route: [2, 2]" if wrong == "route: [[2, 2], [4, 2]]" else ""
+        (tmp_path / "bad.yaml").write_text(text.replace(wrong, replacement, 1))
+        with pytest.raises(ConfigError, match=message):
+            load_scenario(tmp_path / "bad.yaml")

@@ -115,7 +115,8 @@ class SocialForceConfig:
 
 
 def _point(owner: str, name: str, value: tuple[float, ...]) -> None:
-    if len(value) != 2:
+    """ConfigError unless `value` is a point [x, y] of finite numbers [m]."""
+    if not isinstance(value, tuple | list) or len(value) != 2:
         raise ConfigError(f"{owner}.{name} must be a point [x, y], got {value!r}")
     for v in value:
         check_range(owner, name, v)
@@ -139,8 +140,8 @@ class Pedestrian:
     `SocialForceConfig.react_to_robot` says of the others."""
 
     def __post_init__(self) -> None:
-        if not self.route:
-            raise ConfigError("Pedestrian.route needs at least one waypoint [x, y]")
+        if not isinstance(self.route, tuple | list) or not self.route:
+            raise ConfigError(f"Pedestrian.route needs a list of waypoints [[x, y], ...], got {self.route!r:.60}")
         for p in self.route:
             _point("Pedestrian", "route", p)
         check_range("Pedestrian", "speed", self.speed, 0.0, 3.0)

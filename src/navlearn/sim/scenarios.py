@@ -190,6 +190,7 @@ def _movers(spec: Any, path: Path) -> MoverSet:
         raise ConfigError(f"{path}: unknown movers field(s) {unknown}; known: carts, doors, pedestrians, social")
     kinds: dict[str, type] = {"pedestrians": Pedestrian, "carts": Cart, "doors": Door}
     built: dict[str, Any] = {}
+    where = "movers.social"
     try:
         for key, cls in kinds.items():
             items = spec.get(key) or []
@@ -197,11 +198,15 @@ def _movers(spec: Any, path: Path) -> MoverSet:
                 raise ConfigError(f"movers.{key} must be a list of mappings")
             if len(items) > MAX_MOVERS:  # the social force is quadratic in the pedestrians
                 raise ConfigError(f"{path}: movers.{key} holds {len(items)}, at most {MAX_MOVERS}")
-            built[key] = tuple(from_dict(cls, _tuples(item)) for item in items)
+            built[key] = []
+            for i, item in enumerate(items):
+                where = f"movers.{key}[{i}]"
+                built[key].append(from_dict(cls, _tuples(item)))
+        where = "movers.social"
         social = from_dict(SocialForceConfig, spec.get("social") or {})
     except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{path}: {exc}") from None
-    return MoverSet(built["pedestrians"], built["carts"], built["doors"], social)
+        raise ConfigError(f"{path}: {where}: {exc}") from None
+    return MoverSet(tuple(built["pedestrians"]), tuple(built["carts"]), tuple(built["doors"]), social)
 
 
 def _tuples(item: Any) -> Any:
