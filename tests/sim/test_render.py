@@ -8,7 +8,7 @@ from PIL import Image
 
 from navlearn.errors import InputError
 from navlearn.sim.episode import run_episode
-from navlearn.sim.render import animation_frames, save_episode_animation, save_episode_figure
+from navlearn.sim.render import animation_frames, box_corners, save_episode_animation, save_episode_figure
 from navlearn.sim.scenarios import load_scenario
 
 
@@ -55,6 +55,35 @@ def test_figures_draw_the_people(tmp_path: Path):
     assert with_people.shape == without.shape and (with_people != without).mean() > 0.001
     gif = Image.open(save_episode_animation(tmp_path / "p.gif", scenario, record, max_frames=4))
     assert gif.n_frames == 4
+
+
+def test_box_corners_turn_with_the_heading():
+    corners = box_corners(np.array([[1.0, 2.0, np.pi / 2, 0.5, 0.2]]))  # 1 m x 0.4 m, turned a quarter
+    assert corners.shape == (1, 4, 2)
+    assert np.allclose(corners[0], [[0.8, 2.5], [0.8, 1.5], [1.2, 1.5], [1.2, 2.5]])
+
+
+def test_figures_and_animations_draw_carts_and_doors(tmp_path: Path):
+    """Carts and doors were never drawn: lidar returns from a cart sat on empty floor in a GIF."""
+    from dataclasses import replace
+
+    from navlearn.sim.movers import Cart, Door, MoverSet
+
+    movers = MoverSet(carts=(Cart((4.0, 7.6), (5.4, 7.6), speed=0.3),), doors=(Door(4.5, 6.0, 0.0, 0.9, opens_at=2.0),))
+    scenario = replace(load_scenario("static"), movers=movers)
+    record = run_episode(scenario, controller="dwa", seed=0, keep_scans=True)
+    assert record.boxes.shape[1:] == (2, 5)
+    nothing = replace(record, boxes=np.zeros((0, 0, 5)))
+    drawn = np.asarray(Image.open(save_episode_figure(tmp_path / "c.png", scenario, [record])).convert("L"))
+    bare = np.asarray(Image.open(save_episode_figure(tmp_path / "n.png", scenario, [nothing])).convert("L"))
+    assert drawn.shape == bare.shape and (drawn != bare).mean() > 0.001
+    gif = Image.open(save_episode_animation(tmp_path / "c.gif", scenario, record, max_frames=4))
+    frames = []
+    for i in range(gif.n_frames):
+        gif.seek(i)
+        frames.append(np.asarray(gif.convert("RGB")))
+    tan = [int((np.abs(f.astype(int) - (210, 180, 140)).sum(axis=2) < 30).sum()) for f in frames]
+    assert min(tan) > 50, tan  # the boxes in every frame
 
 
 def test_every_planner_of_a_figure_gets_its_own_colour():

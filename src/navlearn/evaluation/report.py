@@ -17,7 +17,7 @@ import numpy as np
 from navlearn.atomic import atomic_path, write_text
 from navlearn.evaluation.metrics import cross_track_errors
 from navlearn.evaluation.records import METRICS, Metric, RunResult
-from navlearn.sim.render import controller_colours, draw_people, draw_scenario
+from navlearn.sim.render import controller_colours, draw_boxes, draw_people, draw_scenario
 from navlearn.sim.scenarios import Scenario
 from navlearn.viz import new_figure, save_figure
 
@@ -92,7 +92,7 @@ def write_outputs(
 
 def write_figures(out: Path, scenario: Scenario, results: Sequence[RunResult]) -> list[Path]:
     """For the first run of each planner combination on `scenario`: trajectories over the
-    scenario (its costmap, unmapped obstacles, start and goal; the first run's people's tracks),
+    scenario (its costmap, unmapped obstacles, start and goal; the first run's movers' tracks),
     v(t), w(t) and the cross-track error e(t) to the reference path (of the runs that had one:
     a run that found no path has none)."""
     first: dict[str, RunResult] = {}
@@ -109,6 +109,8 @@ def write_figures(out: Path, scenario: Scenario, results: Sequence[RunResult]) -
     first_traj = next(iter(traj.values()))
     if "people" in first_traj:
         draw_people(ax, np.asarray(first_traj["people"]), np.asarray(first_traj["people_radii"]))
+    if "boxes" in first_traj:
+        draw_boxes(ax, np.asarray(first_traj["boxes"]))
     for name, t in traj.items():
         poses = np.asarray(t["poses"])
         ax.plot(poses[:, 0], poses[:, 1], color=colours[name], lw=1.6, label=name)

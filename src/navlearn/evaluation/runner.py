@@ -265,7 +265,7 @@ def trial_result(trial: Trial, suite: Suite, record: EpisodeRecord, shortest: fl
             "reference": record.reference_path.round(5).tolist(),
             "dt": record.dt,
         }
-        | _people_tracks(record),
+        | _mover_tracks(record),
     )
 
 
@@ -273,16 +273,21 @@ PEOPLE_EVERY = 5
 """People's positions are kept in a run's trajectory every this many cycles (0.5 s)."""
 
 
-def _people_tracks(record: EpisodeRecord) -> dict[str, Any]:
-    """The people's tracks of a run, for its figures: "people" (T, P, 2) every `PEOPLE_EVERY`
-    cycles (the last one included) rounded to 1 cm, and their radii; nothing without people."""
-    if not record.people.size:
+def _mover_tracks(record: EpisodeRecord) -> dict[str, Any]:
+    """The movers' tracks of a run, for its figures, every `PEOPLE_EVERY` cycles (the last one
+    included): "people" (T, P, 2) rounded to 1 cm and their radii, "boxes" (T, R, 5) of the carts
+    and doors (`EpisodeRecord.boxes`, to 1 mm and mrad); nothing without movers."""
+    if not (record.people.size or record.boxes.size):
         return {}
-    keep = sorted({*range(0, len(record.people), PEOPLE_EVERY), len(record.people) - 1})
-    return {
-        "people": record.people[keep, :, :2].round(2).tolist(),
-        "people_radii": record.people[0, :, 2].round(3).tolist(),
-    }
+    cycles = len(record.people) if record.people.size else len(record.boxes)  # the same where both are
+    keep = sorted({*range(0, cycles, PEOPLE_EVERY), cycles - 1})
+    tracks: dict[str, Any] = {}
+    if record.people.size:
+        tracks["people"] = record.people[keep, :, :2].round(2).tolist()
+        tracks["people_radii"] = record.people[0, :, 2].round(3).tolist()
+    if record.boxes.size:
+        tracks["boxes"] = record.boxes[keep].round(3).tolist()
+    return tracks
 
 
 def load_results(path: Path) -> dict[str, RunResult]:

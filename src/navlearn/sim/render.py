@@ -85,9 +85,38 @@ def draw_people(ax: Axes, tracks: np.ndarray, radii: np.ndarray | None = None) -
         )
 
 
+def box_corners(boxes: np.ndarray) -> np.ndarray:
+    """Corners (R, 4, 2) [m] of boxes (R, 5): x, y, heading, half length, half width [m, rad]."""
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 5)
+    unit = np.array([[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]])
+    local = unit[None] * boxes[:, None, 3:5]  # (R, 4, 2) in each box's frame
+    c, s = np.cos(boxes[:, 2])[:, None], np.sin(boxes[:, 2])[:, None]
+    x = boxes[:, None, 0] + c * local[..., 0] - s * local[..., 1]
+    y = boxes[:, None, 1] + s * local[..., 0] + c * local[..., 1]
+    return np.stack([x, y], axis=-1)
+
+
+BOX_STYLE = {"facecolor": "tan", "edgecolor": "k", "lw": 0.6, "alpha": 0.9}
+"""How carts and doors are drawn."""
+
+
+def draw_boxes(ax: Axes, tracks: np.ndarray) -> None:
+    """Carts and doors (T, R, 5) [m, rad] (`box_corners`' rows over time): each centre's track as a
+    thin brown line where it moved, and the box where it was last."""
+    from matplotlib.patches import Polygon
+
+    tracks = np.asarray(tracks, dtype=np.float64)
+    for r in range(tracks.shape[1]):
+        centre = tracks[:, r, :2]
+        if np.ptp(centre, axis=0).max() > 1e-6:
+            ax.plot(centre[:, 0], centre[:, 1], "-", color="tab:brown", lw=0.8, alpha=0.7)
+        label = "carts and doors" if r == 0 else None
+        ax.add_patch(Polygon(box_corners(tracks[-1, r])[0], closed=True, label=label, **BOX_STYLE))
+
+
 def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[EpisodeRecord], title: str = "") -> Path:
     """Write a PNG of the scenario with each record's trajectory (one colour per controller) and
-    the first record's people's tracks."""
+    the first record's people's, carts' and doors' tracks."""
     fig, ax, out = new_figure(out, (8, 6.5))
     draw_scenario(ax, scenario)
     if records and len(records[0].reference_path):
@@ -95,6 +124,8 @@ def save_episode_figure(out: str | Path, scenario: Scenario, records: Sequence[E
         ax.plot(ref[:, 0], ref[:, 1], "--", color="tab:red", lw=1.2, label="reference (first plan)")
     if records and records[0].people.size:
         draw_people(ax, records[0].people[:, :, :2], records[0].people[-1, :, 2])
+    if records and records[0].boxes.size:
+        draw_boxes(ax, records[0].boxes)
     labelled: set[str] = set()
     colours = controller_colours([rec.controller for rec in records])
     for rec in records:
@@ -142,10 +173,11 @@ def save_episode_animation(
 ) -> Path:
     """Write an animated GIF of one episode recorded with `keep_scans`: the scenario, the plan
     being followed (dashed red, updated at each re-plan), the trail driven so far, the robot's
-    footprint and heading, the people (grey discs) and the lidar returns of that cycle (blue dots). At most `max_frames`
+    footprint and heading, the people (grey discs), the carts and doors (tan boxes) and the lidar
+    returns of that cycle (blue dots). At most `max_frames`
     frames (cycles evenly spaced), played at `fps` frames per second; the view is the part of the
     map the episode uses (start, goal, plans, trail) plus `margin` [m], `width` inches wide."""
-    from matplotlib.patches import Circle
+    from matplotlib.patches import Circle, Polygon
 
     scans, lidar = record.scans, record.lidar
     if scans is None or lidar is None:
@@ -172,6 +204,9 @@ def save_episode_animation(
     ]
     for disc in people:
         ax.add_patch(disc)
+    boxes = [Polygon(np.zeros((4, 2)), closed=True, zorder=5, **BOX_STYLE) for _ in range(record.boxes.shape[1])]
+    for box in boxes:
+        ax.add_patch(box)
     clock = ax.text(0.01, 0.98, "", transform=ax.transAxes, va="top", fontsize=7, bbox={"fc": "w", "alpha": 0.8})
     ax.set_title(title or f"{scenario.name}: {record.controller}, seed {record.seed}", fontsize=9)
     fig.legend(*ax.get_legend_handles_labels(), loc="lower center", ncol=5, fontsize=7, frameon=False)
@@ -191,10 +226,12 @@ def save_episode_animation(
         clock.set_text(f"t = {record.times[i]:5.1f} s   v = {record.velocities[i, 0]:.2f} m/s")
         for disc, xy in zip(people, record.people[i, :, :2] if people else (), strict=True):
             disc.center = (float(xy[0]), float(xy[1]))
+        for box, corners in zip(boxes, box_corners(record.boxes[i]) if boxes else (), strict=True):
+            box.set_xy(corners)
 
     from PIL import Image
 
-    artists = (plan_line, trail, hits, body, heading, clock, *people)
+    artists = (plan_line, trail, hits, body, heading, clock, *people, *boxes)
     for artist in artists:
         artist.set_animated(True)
     canvas = fig.canvas
