@@ -89,7 +89,7 @@ def test_unknown_names_list_what_exists():
             CRITICS,
             ["obstacle", "goal", "speed", "path", "smooth_v", "smooth_w", "dynamic", "mover_distance", "mover_time"],
         ),
-        (SUITES, ["static", "obstacle", "random", "maps", "barn"]),
+        (SUITES, ["static", "obstacle", "random", "maps", "scenarios", "barn"]),
     ):
         assert registry.names()[: len(names)] == names
 

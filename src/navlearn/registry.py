@@ -177,6 +177,7 @@ for _name, _description in (
     ("obstacle", "the paper's obstacle scenario, seeded runs"),
     ("random", "seeded scenarios on generated maps of both families"),
     ("maps", "seeded start-goal pairs on map files (--maps)"),
+    ("scenarios", "seeded runs of scenario files (--scenarios): their start, goal, obstacles, movers, robot"),
     ("barn", "BARN worlds of a folder (--barn-dir), scored as BARN does"),
     ("dynamic", "the static and obstacle scenarios with 2 to 8 walkers, seeded runs"),
     ("crowd", "generated office and hall maps with 10 to 30 pedestrians, seeded"),

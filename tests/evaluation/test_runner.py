@@ -246,3 +246,28 @@ def test_a_map_without_room_for_the_robot_is_refused_before_any_run(tmp_path: Pa
     assert main([*args, "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "has no room for a 0.105 m robot" in err and "tasks failed" not in err, err
+
+
+def test_the_scenarios_suite_runs_a_users_scenario_files(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    """Paired seeded runs of scenario files (their start, goal, obstacles, movers); an edited file
+    is run again on resume (its digest is in the key), a goal in a wall is refused before any run."""
+    mine = tmp_path / "mine.yaml"
+    text = "map: office_open\nstart: [5.675, 8.925, -0.1974]\ngoal: [3.325, 6.725]\nname: mine\n"
+    mine.write_text(text)
+    args = ["evaluate", "local", "--suite", "scenarios", "--scenarios", str(mine), "static", "--runs", "2", "--json"]
+    assert main([*args, "--out", str(tmp_path / "o")]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["controllers"]["dwa"]["runs"] == 4 and summary["controllers"]["dwa"]["success_rate"] == 1.0
+    runs = json.loads((tmp_path / "o" / "runs.json").read_text())
+    assert {r["scenario"] for r in runs} == {"mine", "static"} and {r["seed"] for r in runs} == {0, 1}
+    before = {r["key"] for r in runs}
+    mine.write_text(text.replace("goal: [3.325, 6.725]", "goal: [3.325, 6.8]"))
+    assert main([*args, "--out", str(tmp_path / "o")]) == 0
+    capsys.readouterr()
+    after = {r["key"] for r in json.loads((tmp_path / "o" / "runs.json").read_text())}
+    assert len(after - before) == 1 and "scenarios:static@" in " ".join(after & before)
+    mine.write_text(text.replace("goal: [3.325, 6.725]", "goal: [4.225, 1.075]"))  # in a wall
+    assert main([*args, "--out", str(tmp_path / "p")]) == 2
+    assert "mine.yaml: scenario 'mine': the goal (4.225, 1.075) lies inside a wall" in capsys.readouterr().err
+    assert main(["evaluate", "local", "--suite", "static", "--scenarios", str(mine)]) == 2
+    assert "--scenarios is for the scenarios suite" in capsys.readouterr().err

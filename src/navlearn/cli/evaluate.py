@@ -53,6 +53,9 @@ def add_parser(sub: Any) -> None:
     local.add_argument(
         "--maps", nargs="+", default=(), help="maps of the maps suite: map_server files or built-in names"
     )
+    local.add_argument(
+        "--scenarios", nargs="+", default=(), help="scenarios of the scenarios suite: scenario YAML files"
+    )
     local.add_argument("--barn-dir", type=Path, help="BARN folder with grid_files/ and path_files/")
     local.add_argument("--worlds", help="BARN world ids, e.g. 3,9,15 (default: all in --barn-dir)")
     local.add_argument(
@@ -134,11 +137,13 @@ def run_local(args: argparse.Namespace) -> int:
     from navlearn.evaluation.records import aggregate
     from navlearn.evaluation.report import write_figures, write_outputs
     from navlearn.evaluation.runner import BATCH, build_trials, run_suite, scenario_for, suite_of
-    from navlearn.evaluation.suites import BarnSuite, MapsSuite
+    from navlearn.evaluation.suites import BarnSuite, MapsSuite, ScenariosSuite
 
     suite = suite_of(args.suite)
     if args.maps and not isinstance(suite, MapsSuite):
         raise InputError(f"--maps is for the maps suite; the {args.suite} suite would ignore it")
+    if args.scenarios and not isinstance(suite, ScenariosSuite):
+        raise InputError(f"--scenarios is for the scenarios suite; the {args.suite} suite would ignore them")
     if (args.barn_dir or args.worlds) and not isinstance(suite, BarnSuite):
         raise InputError(f"--barn-dir and --worlds are for the BARN suites; the {args.suite} suite would ignore them")
     if args.walkers and not hasattr(suite, "walkers"):  # the people's suites name their default mode
@@ -180,6 +185,7 @@ def run_local(args: argparse.Namespace) -> int:
         args.robot or "",
         args.walkers or "",
         global_max_windows,
+        args.scenarios,
     )
     out = args.out or DEFAULT_OUT / "eval" / args.suite
     if args.bags is not None and Path(args.bags).exists() and not Path(args.bags).is_dir():

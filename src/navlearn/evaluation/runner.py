@@ -165,18 +165,20 @@ def build_trials(
     robot: str = "",
     walkers: str = "",
     global_max_windows: dict[str, int] | None = None,
+    scenarios: Sequence[str] = (),
 ) -> list[Trial]:
     """The paired trials of a suite: every global planner with every local planner (controller);
     `models` and `global_models` map a planner name to its model file, `global_max_windows` a
     neural global planner's name to its largest window side [coarse cells]; `config` the episodes';
     `realism` the realism profile (default ideal); `robot` a robot profile driven instead of each
     scenario's ("" keeps them); `walkers` "yield", "ignore", "late" or "mixed" for the pedestrians of the
-    people's suites ("" the suite's own; `navlearn.evaluation.suites.WALKER_MODES`)."""
+    people's suites ("" the suite's own; `navlearn.evaluation.suites.WALKER_MODES`); `scenarios`
+    the scenarios suite's files."""
     if not 1 <= runs <= MAX_RUNS:
         raise ConfigError(f"--runs must be 1..{MAX_RUNS}, got {runs}")  # every trial is made up front
     if robot:
         robot_profile(robot)  # fail early, naming the known profiles
-    keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds, walkers))
+    keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds, walkers, scenarios))
     models, global_models, config = models or {}, global_models or {}, config or EpisodeConfig()
     realism, global_max_windows = realism or IDEAL, global_max_windows or {}
     trials = []

@@ -26,6 +26,7 @@ Each suite runs under any realism profile (`--realism`).
 
 from __future__ import annotations
 
+import hashlib
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -35,14 +36,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlearn.control.kinematics import robot_profile
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, naming_file
 from navlearn.evaluation.metrics import barn_score, path_length, time_to_leave
 from navlearn.maps import FAMILIES, Costmap, load_map, map_path
 from navlearn.maps.io import BARN_RESOLUTION, read_barn_path
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.planning.lines import taut_length
 from navlearn.sim.crowds import with_barn_movers, with_crowd, with_walkers
-from navlearn.sim.episode import EndRule, EpisodeRecord
+from navlearn.sim.episode import EndRule, EpisodeRecord, SimulatedRobot
 from navlearn.sim.scenarios import (
     BARN_GOAL,
     BARN_START,
@@ -81,6 +82,8 @@ class SuiteOptions:
     another person), "ignore" (they walk on as if it were not there), "late" (they give way only
     once it is within `LATE_NOTICE_M`) or "mixed" (`DISTRACTED_FRACTION` of them ignore it, the
     others give way); "" the suite's own."""
+    scenarios: Sequence[str] = ()
+    """Scenario files (or built-in scenario names) of the scenarios suite."""
 
     def __post_init__(self) -> None:
         if self.walkers not in ("", *WALKER_MODES):
@@ -202,6 +205,32 @@ class MapsSuite(Suite):
         path, seed = key.partition(":")[2].rsplit(":", 1)
         grid = load_map(path)
         return sample_scenario(grid, np.random.default_rng(int(seed)), f"{grid.name}_{seed}", 2.0, 15.0, robot=robot)
+
+
+class ScenariosSuite(Suite):
+    """Seeded runs of scenario files (`SuiteOptions.scenarios`): each file's own start, goal,
+    obstacles, movers and robot, the seed varying the lidar noise and the realism draws. A key
+    names the file and a digest of it and its map, so that a resumed folder runs an edited
+    scenario again."""
+
+    name = "scenarios"
+
+    def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
+        if not options.scenarios:
+            raise ConfigError("the scenarios suite needs --scenarios SCENARIO.yaml [SCENARIO.yaml ...]")
+        keys = []
+        for name in options.scenarios:
+            scenario = load_scenario(name)  # fail early, with the loader's words
+            with naming_file(name):
+                SimulatedRobot(scenario)  # and the simulator's (a start or goal inside a wall)
+            where = str(Path(name).resolve()) if Path(name).is_file() else name
+            text = Path(where).read_bytes() if Path(where).is_file() else where.encode()
+            digest = hashlib.sha256(text + scenario.grid.data.tobytes()).hexdigest()[:12]
+            keys += [(f"scenarios:{where}@{digest}", seed + i) for i in range(runs)]
+        return keys
+
+    def scenario(self, key: str) -> Scenario:
+        return load_scenario(key.partition(":")[2].rpartition("@")[0])
 
 
 class BarnSuite(Suite):
