@@ -8,6 +8,7 @@ import re
 import tempfile
 from pathlib import Path
 
+from navlearn.atomic import write_text
 from navlearn.errors import InputError
 
 MAX_NAME = 120
@@ -50,3 +51,46 @@ def check_output(path: str | os.PathLike[str], overwrite: bool) -> Path:
     if not overwrite and (path.exists() or path.is_symlink()):
         raise InputError(f"{path} already exists; remove it or choose another output path")
     return path
+
+
+RUN_MARKER = ".navlearn-run"
+"""File in an output folder naming the command whose run it holds (`claim_folder`)."""
+RUN_SIGNS = (
+    ("train ppo", ("last.zip", "validation.csv")),
+    ("train bc", ("data_train.npz", "data_meta.npz")),
+    ("data global", ("meta.json",)),
+    ("evaluate local", ("runs.jsonl",)),
+    ("evaluate global", ("pairs.jsonl",)),
+    ("train global", ("last.pt", "best.pt")),
+)
+"""The files that tell a folder's run where it has no `RUN_MARKER` (made before it), in order."""
+
+
+def check_folder(folder: str | os.PathLike[str], command: str) -> Path:
+    """`folder` as a Path, unless it holds another command's run than `command` ("train bc",
+    "evaluate local", ...): its `RUN_MARKER`, else its files (`RUN_SIGNS`), whose files this one
+    would overwrite (`train ppo --out` of the BC run it fine-tunes replaced that run's best.pt):
+    then InputError."""
+    folder = Path(folder)
+    marker = folder / RUN_MARKER
+    try:
+        held = marker.read_text(encoding="utf-8").strip() if marker.is_file() else ""
+    except (OSError, UnicodeDecodeError):
+        held = ""
+    if not held and folder.is_dir():
+        held = next((kind for kind, names in RUN_SIGNS if any((folder / n).exists() for n in names)), "")
+    if held and held != command:
+        raise InputError(
+            f"{folder} holds a `navlearn {held}` run, whose files `navlearn {command}` would overwrite; "
+            "use a new folder"
+        )
+    return folder
+
+
+def claim_folder(folder: str | os.PathLike[str], command: str) -> Path:
+    """Make `folder` the output folder of `command` (`check_folder` first): made and marked."""
+    folder = check_folder(folder, command)
+    folder.mkdir(parents=True, exist_ok=True)
+    if not (folder / RUN_MARKER).is_file():
+        write_text(folder / RUN_MARKER, command + "\n")
+    return folder

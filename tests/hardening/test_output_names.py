@@ -5,7 +5,8 @@ from pathlib import Path
 import pytest
 
 from navlearn.cli.main import main
-from navlearn.paths import MAX_NAME, output_file, safe_name
+from navlearn.errors import InputError
+from navlearn.paths import MAX_NAME, RUN_MARKER, claim_folder, output_file, safe_name
 
 
 @pytest.mark.parametrize(
@@ -50,3 +51,40 @@ def test_a_scenario_name_cannot_move_the_plot_out_of_its_folder(name: str, tmp_p
         "a"
     ]
     assert not Path("/tmp/absolute_escape_dwa_0.png").exists()
+
+
+def test_a_folder_holding_another_commands_run_is_refused(tmp_path: Path) -> None:
+    """By its marker, or, for a folder made before markers, by its files; a folder of the same
+    command (a resume) and a new or unrelated one are taken and marked."""
+    bc = tmp_path / "bc"
+    claim_folder(bc, "train bc")
+    assert (bc / RUN_MARKER).read_text() == "train bc\n"
+    claim_folder(bc, "train bc")  # a resume
+    with pytest.raises(InputError, match=r"bc holds a `navlearn train bc` run, whose files `navlearn train ppo` would"):
+        claim_folder(bc, "train ppo")
+    old = tmp_path / "old_dataset"
+    old.mkdir()
+    (old / "meta.json").write_text("{}")
+    with pytest.raises(InputError, match="holds a `navlearn data global` run"):
+        claim_folder(old, "train global")
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("a user's own file")
+    assert claim_folder(mine, "evaluate local") == mine and (mine / RUN_MARKER).is_file()
+
+
+def test_ppo_fine_tuning_into_its_bc_models_folder_keeps_the_bc_model(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """`train ppo --bc-model x/best.pt --out x` replaced the BC model it had just read."""
+    import shutil
+
+    from navlearn.control.learned.selector import shipped_model_path
+
+    folder = tmp_path / "x"
+    folder.mkdir()
+    shutil.copy(shipped_model_path("bc"), folder / "best.pt")
+    (folder / "data_train.npz").write_bytes(b"")  # a BC run's episodes, as `train bc` leaves them
+    before = (folder / "best.pt").read_bytes()
+    args = ["train", "ppo", "--preset", "tiny", "--bc-model", str(folder / "best.pt"), "--out", str(folder)]
+    assert main([*args, "--timesteps", "128"]) == 2
+    assert "holds a `navlearn train bc` run" in capsys.readouterr().err
+    assert (folder / "best.pt").read_bytes() == before

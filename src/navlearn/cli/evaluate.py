@@ -138,6 +138,7 @@ def run_local(args: argparse.Namespace) -> int:
     from navlearn.evaluation.report import write_figures, write_outputs
     from navlearn.evaluation.runner import BATCH, build_trials, run_suite, scenario_for, suite_of
     from navlearn.evaluation.suites import BarnSuite, MapsSuite, ScenariosSuite
+    from navlearn.paths import check_folder, claim_folder
 
     suite = suite_of(args.suite)
     if args.maps and not isinstance(suite, MapsSuite):
@@ -187,12 +188,13 @@ def run_local(args: argparse.Namespace) -> int:
         global_max_windows,
         args.scenarios,
     )
-    out = args.out or DEFAULT_OUT / "eval" / args.suite
+    out = check_folder(args.out or DEFAULT_OUT / "eval" / args.suite, "evaluate local")
     if args.bags is not None and Path(args.bags).exists() and not Path(args.bags).is_dir():
         raise InputError(f"--bags {args.bags}: a file is in the way of the bags' folder")
     if args.live and (args.executor != "local" or (args.workers or 1) > 1):
         print("live view: the runs go one at a time in this process (--executor, --workers ignored)", file=sys.stderr)
     live = live_view_from_args(args)
+    claim_folder(out, "evaluate local")
     try:
         with nullcontext() if live else executor_from_args(args) as executor:
             results = run_suite(
@@ -231,7 +233,7 @@ def run_global(args: argparse.Namespace) -> int:
         write_global_outputs,
     )
     from navlearn.maps import Costmap, MapGenConfig, generate_map, resolve_map
-    from navlearn.paths import check_writable_folder
+    from navlearn.paths import check_writable_folder, claim_folder
     from navlearn.planning.neural.dataset import SPLIT_MAP_SEED_BASE
 
     if args.data:  # options of the paired comparison would be ignored without a word
@@ -257,7 +259,7 @@ def run_global(args: argparse.Namespace) -> int:
         )
         return 0
     if args.out:  # a place that cannot hold the outputs fails now, not after the pairs are planned
-        check_writable_folder(args.out)
+        check_writable_folder(claim_folder(args.out, "evaluate global"))
     if args.maps:
         grids = [resolve_map(m) for m in args.maps]
     else:

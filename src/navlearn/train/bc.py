@@ -57,6 +57,7 @@ from navlearn.errors import ConfigError, InputError
 from navlearn.maps import FAMILIES
 from navlearn.navigation import NavigatorConfig, Step
 from navlearn.parallel import Executor, LocalExecutor
+from navlearn.paths import claim_folder
 from navlearn.presets import load_preset
 from navlearn.sim.crowds import walker_range, with_walker_count
 from navlearn.sim.episode import EpisodeConfig, run_episode
@@ -443,8 +444,7 @@ def train(
     metrics of the final best.pt."""
     from tqdm import tqdm
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = claim_folder(out, "train bc")
     torch.manual_seed(config.seed)
     config_dict = json.loads(json.dumps({k: v for k, v in asdict(config).items() if k != "epochs"}))
     last = out / "last.pt"

@@ -42,6 +42,7 @@ from navlearn.atomic import write_text
 from navlearn.checkpoint import load_torch
 from navlearn.config import check_kinds, check_range, save_yaml
 from navlearn.errors import ConfigError
+from navlearn.paths import claim_folder
 from navlearn.planning.base import PlanStatus, cells_to_actions
 from navlearn.planning.neural.augment import ACTION_MAPS, remap_move_masks, transform_array, transform_cells
 from navlearn.planning.neural.cost_to_go import optimal_moves
@@ -391,7 +392,7 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
     generator = torch.Generator().manual_seed(config.seed)
     train_loader = _loader(train_split, config, True, float(meta["config"]["cost_weight"]), generator)
     val_loader = _loader(val_split, config, False, float(meta["config"]["cost_weight"]))
-    out.mkdir(parents=True, exist_ok=True)  # once the data and --init are checked: a refused run leaves no folder
+    claim_folder(out, "train global")  # once the data and --init are checked: a refused run leaves no folder
     start_epoch, best = 0, {"rollout_success": -1.0}
     last = out / "last.pt"
     metrics_path = out / "metrics.csv"

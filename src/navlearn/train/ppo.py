@@ -60,6 +60,7 @@ from navlearn.evaluation.runner import file_digest
 from navlearn.maps import FAMILIES
 from navlearn.navigation import NavigatorConfig
 from navlearn.parallel import Executor
+from navlearn.paths import check_folder, claim_folder
 from navlearn.presets import load_preset
 from navlearn.sim.crowds import walker_range, with_walker_count
 from navlearn.sim.env import MAX_OBSTACLES, DWASelectEnv, RewardConfig
@@ -254,11 +255,11 @@ def train(
     best.pt and summary.json in `out`; returns the summary with Table VI's metrics of best.pt on
     the BC run folder `data` (default: the folder of `bc_model`). The environments step in
     `executor.vec_env` (default: all in this process, a DummyVecEnv)."""
-    out = Path(out)
+    out = check_folder(out, "train ppo")  # before the BC model and data are read (a BC run's folder?)
     bc, bc_card = load_model(bc_model)
     folder = Path(data) if data is not None else Path(bc_model).parent
     splits = {split: load_data(folder, split) for split in ("val", "meta")}  # Table VI's; read before training
-    out.mkdir(parents=True, exist_ok=True)
+    claim_folder(out, "train ppo")
     env_kwargs = {
         "n_obstacles": config.n_obstacles,
         "reward": config.reward,

@@ -45,6 +45,7 @@ from navlearn.config import check_finite, check_kinds, check_range, save_yaml
 from navlearn.errors import ConfigError, InputError, NavlearnError
 from navlearn.maps import ALL_FAMILIES, FAMILIES, Costmap, GridMap, MapGenConfig, generate_map
 from navlearn.parallel import Executor, LocalExecutor
+from navlearn.paths import claim_folder
 from navlearn.planning.astar import AStarConfig, AStarPlanner
 from navlearn.planning.base import cells_to_actions
 from navlearn.planning.neural.encoding import EncodingConfig, Window, coarse_costs, make_window
@@ -345,7 +346,7 @@ def generate_dataset(
     from tqdm import tqdm
 
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    claim_folder(out, "data global")
     meta_path = out / "meta.json"
     config_dict = asdict(config)
     old = read_meta(out) if meta_path.is_file() else {}
