@@ -2,6 +2,7 @@
 
 import csv
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -298,3 +299,20 @@ def test_training_leaves_torch_threads_as_it_found_them(tiny_bc: Path, tmp_path:
         assert torch.get_num_threads() == 2  # trained on one, restored after
     finally:
         torch.set_num_threads(before)
+
+
+@pytest.mark.parametrize(
+    ("count", "message"),
+    [
+        (2.5, "DataConfig.episodes.train must be an integer, got 2.5"),  # was a TypeError from range()
+        ("2", "DataConfig.episodes.train must be a number, got '2'"),
+        (None, "DataConfig.episodes.train must be a number, got None"),
+        (True, "DataConfig.episodes.train must be a number, got True"),  # was one episode
+        (0, "DataConfig.episodes.train must be >= 1, got 0"),
+        (10**8, "DataConfig.episodes.train must be <= 1000000, got 100000000"),  # ran silently for hours
+    ],
+)
+def test_bc_episode_counts_are_whole_numbers_within_bounds(count: object, message: str) -> None:
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        bc.DataConfig(episodes={"train": count, "val": 1, "meta": 1})  # type: ignore[dict-item]
+    assert bc.DataConfig(episodes={"train": 2.0, "val": 1, "meta": 1}).episodes["train"] == 2  # type: ignore[dict-item]

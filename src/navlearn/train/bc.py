@@ -72,6 +72,8 @@ CHECKPOINT_FORMAT = "navlearn-bc-checkpoint-v1"
 """A BC run's last.pt: state dicts, counters, the config and the RNG state (plain data only)."""
 SPLIT_SEED_BASE = {"train": 1_000_000, "val": 2_000_000, "meta": 3_000_000}
 """Scenario (map) seed of episode i of a split: base + i."""
+MAX_EPISODES = 1_000_000
+"""Most teacher episodes per split: the splits' scenario seeds lie 10^6 apart (SPLIT_SEED_BASE)."""
 
 
 @dataclass(frozen=True)
@@ -115,8 +117,11 @@ class DataConfig:
             raise ConfigError("DataConfig.robots needs at least one robot profile")
         for robot in self.robots:
             robot_profile(robot)
-        if sorted(self.episodes) != sorted(SPLITS) or any(int(n) < 1 for n in self.episodes.values()):
-            raise ConfigError(f"DataConfig.episodes needs >= 1 episode for each of {SPLITS}, got {self.episodes}")
+        if sorted(self.episodes) != sorted(SPLITS):
+            raise ConfigError(f"DataConfig.episodes needs a count for each of {SPLITS}, got {self.episodes}")
+        for split, count in self.episodes.items():  # bounded: each is a closed-loop episode, ~1 s
+            check_range("DataConfig", f"episodes.{split}", count, 1, MAX_EPISODES, integer=True)
+        object.__setattr__(self, "episodes", {split: int(count) for split, count in self.episodes.items()})
         check_range("DataConfig", "n_obstacles", self.n_obstacles, 0, 20)
         check_range("DataConfig", "min_length", self.min_length, 0.0, low_open=True)
         check_range("DataConfig", "max_length", self.max_length, self.min_length)
