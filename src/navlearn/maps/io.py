@@ -123,7 +123,10 @@ def read_map_server(path: str | os.PathLike[str]) -> GridMap:
     meta = read_yaml(path, MapFormatError)
     if not isinstance(meta, dict):
         raise MapFormatError(f"{path}: expected a YAML mapping with image, resolution and origin")
-    image = Path(str(_field(meta, "image", path)))
+    name = _field(meta, "image", path)
+    if not isinstance(name, str) or not name.strip():
+        raise MapFormatError(f"{path}: field 'image' must name the image file, got {name!r}")
+    image = Path(name)
     if not image.is_absolute():
         image = path.parent / image
     resolution = _number(_field(meta, "resolution", path), "resolution", path)
@@ -173,7 +176,9 @@ def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDAr
             f"{yaml_path}: image {image} declares more pixels than PIL opens (the map limit is "
             f"{max_map_cells()} cells; NAVLEARN_MAX_MAP_CELLS)"
         ) from None
-    except (OSError, UnidentifiedImageError, ValueError, SyntaxError) as exc:
+    except UnidentifiedImageError:  # PIL's words name its file handle, not the file
+        raise MapFormatError(f"{yaml_path}: cannot read image {image} (not an image format PIL reads)") from None
+    except (OSError, ValueError, SyntaxError) as exc:
         detail = first_line(exc)
         raise MapFormatError(f"{yaml_path}: cannot read image {image} ({detail})") from None
     if mode in ("I", "F"):
