@@ -206,3 +206,19 @@ def test_list_shows_a_users_planner_and_check_judges_it(registered, capsys) -> N
         LOCAL_PLANNERS.unregister("too_fast")
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "_Commanding.compute asked for v 1.000 m/s, w 0.000 rad/s, beyond" in err
+
+
+@pytest.mark.parametrize(
+    ("option", "name", "error"),
+    [
+        ("--controller", "nope.pt", "model file not found: nope.pt"),  # was: unknown local planner 'nope.pt'
+        ("--global-planner", "runs/g/best.onnx", "model file not found: runs/g/best.onnx"),
+        ("--controller", "MODEL.ONNX", "model file not found: MODEL.ONNX"),  # any case
+        ("--global-planner", "FOLDER", "is a folder, not a model file"),
+    ],
+)
+def test_a_model_file_that_is_not_there_is_named_as_one(option, name, error, tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    (tmp_path / "FOLDER").mkdir()
+    name = str(tmp_path / name) if name == "FOLDER" else name
+    assert main(["simulate", "--scenario", "static", option, name]) == 2
+    assert error in capsys.readouterr().err

@@ -26,7 +26,7 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from navlearn.errors import ConfigError, PluginError
+from navlearn.errors import ConfigError, InputError, PluginError, require_file
 
 if TYPE_CHECKING:
     from navlearn.control.base import LocalPlanner
@@ -217,8 +217,13 @@ def restore_registrations(entries: list[tuple[str, str, str, str]]) -> None:
 
 
 def is_model_file(name: str) -> bool:
-    """Whether a planner name is a model file (one of `MODEL_SUFFIXES` that exists)."""
-    return Path(name).suffix in MODEL_SUFFIXES and Path(name).is_file()
+    """Whether a planner name is a model file: one of `MODEL_SUFFIXES` (in any case) that exists;
+    InputError for such a name, or a path (no planner name holds a "/"), that is not a file (it
+    read as an unknown planner name)."""
+    if Path(name).suffix.lower() not in MODEL_SUFFIXES and "/" not in name:
+        return False
+    require_file(Path(name), "model", InputError)
+    return True
 
 
 def check_planner(registry: Registry, name: str) -> None:

@@ -58,7 +58,7 @@ def test_bc_is_deterministic_and_resumes(tiny_bc: Path, tmp_path: Path):
     bc.train(bc.preset("tiny"), tmp_path, progress=False)
     a, b = load_model(tiny_bc / "best.pt")[0].state_dict(), load_model(tmp_path / "best.pt")[0].state_dict()
     assert all(torch.equal(a[k], b[k]) for k in a)
-    with pytest.raises(ConfigError, match="another config"):
+    with pytest.raises(ConfigError, match=r"another config \(it differs in lr; only epochs may change\)"):
         bc.train(with_overrides(bc.preset("tiny"), lr=5e-4), tmp_path, progress=False)
     with pytest.raises(ConfigError, match="epochs may change only during round 0"):  # round 0 had 3
         bc.train(with_overrides(bc.preset("tiny"), epochs=5), tmp_path, progress=False)
@@ -80,7 +80,7 @@ def test_a_refused_bc_run_leaves_the_folders_data_and_dagger_data_of_another_run
     before = {name: (tmp_path / name).read_bytes() for name in DATA_FILES}
     other = bc.preset("tiny")
     other = with_overrides(other, data=with_overrides(other.data, episodes={**other.data.episodes, "train": 3}))
-    with pytest.raises(ConfigError, match="another config"):
+    with pytest.raises(ConfigError, match=r"another config \(it differs in data.episodes.train;"):
         bc.train(other, tmp_path, progress=False)
     assert {name: (tmp_path / name).read_bytes() for name in DATA_FILES} == before
     (tmp_path / "last.pt").unlink()  # "delete it to start over", with another seed

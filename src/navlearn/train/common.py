@@ -53,8 +53,19 @@ def load_checkpoint(path: Path, config: dict[str, Any], format: str) -> dict[str
         what = reason if reason.startswith("cannot read") else f"cannot read the checkpoint ({reason})"
         raise InputError(f"{path}: {what}; delete it to start over") from None
     if state.get("config") != config:
-        raise ConfigError(f"{path} was trained with another config (only epochs may change); use a new folder")
+        changed = ", ".join(differences(state.get("config"), config)[:5])
+        raise ConfigError(
+            f"{path} was trained with another config (it differs in {changed}; only epochs may change); use a new folder"
+        )
     return state
+
+
+def differences(old: Any, new: Any, prefix: str = "") -> list[str]:
+    """The dotted names of the fields where two configs (as plain dicts) differ."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        keys = sorted(set(old) | set(new), key=str)
+        return [d for k in keys for d in differences(old.get(k), new.get(k), f"{prefix}{k}.")]
+    return [] if old == new else [prefix.rstrip(".") or "the config"]
 
 
 def keep_rows(path: Path, fields: list[str], keep: Callable[[list[str]], bool]) -> None:

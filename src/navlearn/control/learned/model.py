@@ -138,7 +138,7 @@ def load_model(path: str | os.PathLike[str]) -> tuple[SelectorMLP, dict[str, Any
         raise InputError(f"{path} is a folder, not a learned-DWA model file (its model file: {path / 'best.pt'})")
     if not path.is_file():
         raise InputError(f"{path}: no such learned-DWA model file")
-    if path.suffix == ".onnx":  # it would read as "not a torch file, or truncated"
+    if path.suffix.lower() == ".onnx":  # it would read as "not a torch file, or truncated"
         raise InputError(
             f"{path}: an ONNX selector runs the local planner (simulate, evaluate local, the ROS node); "
             "this needs the .pt model file it was exported from"

@@ -209,7 +209,7 @@ class LearnedDWAPlanner(DWAPlanner):
     ) -> LearnedDWAPlanner:
         """A planner driven by the model file at `path`: a `.onnx` file of `navlearn export onnx
         --kind local` in onnxruntime, any other a torch model file, run in numpy."""
-        if Path(path).suffix == ".onnx":
+        if Path(path).suffix.lower() == ".onnx":
             from navlearn.control.learned.deploy import OnnxSelector
 
             return cls(OnnxSelector(path), profile, config)

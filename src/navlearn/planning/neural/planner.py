@@ -352,7 +352,7 @@ class NeuralPlanner:
             path = shipped_model_path().with_suffix(".onnx" if onnx_ok else ".pt")
         path = Path(path)
         model: PaperNet | FastNet | OnnxFastNet
-        if path.suffix == ".onnx":
+        if path.suffix.lower() == ".onnx":
             if backend == "torch":
                 raise ConfigError(f"{path} is an ONNX model; the torch backend needs a .pt checkpoint")
             model = OnnxFastNet(path)
