@@ -55,7 +55,8 @@ def load_checkpoint(path: Path, config: dict[str, Any], format: str) -> dict[str
     if state.get("config") != config:
         changed = ", ".join(differences(state.get("config"), config)[:5])
         raise ConfigError(
-            f"{path} was trained with another config (it differs in {changed}; only epochs may change); use a new folder"
+            f"{path} was trained with another config (it differs in {changed}; only epochs may change); "
+            "use a new folder"
         )
     return state
 
