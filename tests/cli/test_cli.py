@@ -426,3 +426,19 @@ def test_yaml_numbers_with_an_exponent_are_numbers(tmp_path: Path) -> None:
     assert (config.goal_tolerance, config.horizon, config.n_v) == (0.2, 1.0, 7)
     path.write_text("a: -3e2\nb: .5e1\nc: e5\nd: 1e\ne: '2e-1'\n")
     assert read_yaml(path) == {"a": -300.0, "b": 5.0, "c": "e5", "d": "1e", "e": "2e-1"}
+
+
+def test_simulate_refuses_a_figure_it_cannot_write_before_making_any_folder(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """--plot a.gif made a folder a.gif holding the PNG; a bad --realism left --plot's new folder
+    behind, empty."""
+    assert main(["simulate", "--scenario", "static", "--plot", str(tmp_path / "a.gif")]) == 2
+    assert "a .png file or a folder" in capsys.readouterr().err and not (tmp_path / "a.gif").exists()
+    folder = tmp_path / "new"
+    assert (
+        main(["simulate", "--scenario", "static", "--realism", str(tmp_path / "no.yaml"), "--plot", str(folder)]) == 2
+    )
+    assert "no.yaml: no such file" in capsys.readouterr().err and not folder.exists()
+    dotted = tmp_path / "run.v2"
+    dotted.mkdir()
+    assert main(["simulate", "--scenario", "static", "--plot", str(dotted)]) == 0
+    assert (dotted / "static_dwa_0.png").is_file()

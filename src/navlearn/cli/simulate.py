@@ -65,12 +65,14 @@ def run(args: argparse.Namespace) -> int:
         scenario = replace(scenario, robot=args.robot)
     if args.bag and Path(args.bag).exists():
         raise InputError(f"--bag {args.bag} already exists")
+    if args.plot is not None and args.plot.suffix not in ("", ".png") and not args.plot.is_dir():  # a.gif: a folder
+        raise InputError(f"--plot {args.plot}: a .png file or a folder (the figure is a PNG)")
     figure_file = args.plot is not None and args.plot.suffix == ".png"
+    config, realism = episode_config_from_args(args), realism_from_args(args)  # before any folder is made
     plot_folder = args.plot.parent if figure_file else args.plot
     for folder in (plot_folder, args.bag and Path(args.bag).parent):  # a place that cannot hold the
         if folder:  # outputs fails now, not after the episode
             check_writable_folder(folder)
-    config = episode_config_from_args(args)
     if args.model is not None and args.controller not in TAKE_MODEL:  # as evaluate local refuses it
         raise InputError(f"--model PATH goes with --controller {', '.join(TAKE_MODEL)}, not {args.controller}")
     from navlearn.control.kinematics import robot_profile
@@ -91,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
             model=args.model,
             keep_scans=args.bag is not None,
             global_planner=global_planner,
-            realism=realism_from_args(args),
+            realism=realism,
             **(live.episode_hooks({"controller": args.controller, "seed": args.seed}) if live else {}),
         )
         if live:
