@@ -442,3 +442,14 @@ def test_simulate_refuses_a_figure_it_cannot_write_before_making_any_folder(tmp_
     dotted.mkdir()
     assert main(["simulate", "--scenario", "static", "--plot", str(dotted)]) == 0
     assert (dotted / "static_dwa_0.png").is_file()
+
+
+def test_plan_refuses_options_the_neural_planner_ignores_and_says_when_no_figure_is_written(
+    tmp_path: Path, capsys
+) -> None:  # type: ignore[no-untyped-def]
+    args = ["plan", "--map", "turtlebot3_world", "--start=-2,-0.5", "--goal", "1.9,0.6"]
+    assert main([*args, "--planner", "neural", "--allow-unknown"]) == 2
+    assert "--allow-unknown and --allow-corner-cutting are A*'s, not neural's" in capsys.readouterr().err
+    figure = tmp_path / "p.png"
+    assert main(["plan", "--map", "turtlebot3_world", "--start=0,0", "--goal", "1.9,0.6", "--plot", str(figure)]) == 1
+    assert "START_OCCUPIED" in (err := capsys.readouterr().err) and "no figure written" in err and not figure.exists()

@@ -17,6 +17,7 @@ from navlearn.cli.common import (
     parse_pair,
     refuse_unused_neural_options,
 )
+from navlearn.errors import InputError
 from navlearn.planning import AStarConfig
 from navlearn.planning.base import warm_up
 from navlearn.registry import GLOBAL_PLANNERS
@@ -73,6 +74,8 @@ def run(args: argparse.Namespace) -> int:
         allow_corner_cutting=args.allow_corner_cutting,
     )
     if args.planner != "astar":
+        if args.allow_unknown or args.allow_corner_cutting:  # the price below ignores them: they would do nothing
+            raise InputError(f"--allow-unknown and --allow-corner-cutting are A*'s, not {args.planner}'s")
         planner = global_planners_from_args([args.planner], args)[args.planner]
     else:
         refuse_unused_neural_options([args.planner], args)
@@ -98,6 +101,7 @@ def run(args: argparse.Namespace) -> int:
         if args.plot:
             print(f"figure: {args.plot}")
     if not result.ok:
-        print(f"navlearn: no path: {result.status.name}: {result.message}", file=sys.stderr)
+        unplotted = "; no figure written" if args.plot else ""
+        print(f"navlearn: no path: {result.status.name}: {result.message}{unplotted}", file=sys.stderr)
         return EXIT_NO_PATH
     return 0
