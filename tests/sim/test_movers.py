@@ -3,6 +3,8 @@ carts and doors, lidar occlusion, collisions with movers and determinism."""
 
 from dataclasses import replace
 
+import re
+
 import numpy as np
 import pytest
 
@@ -242,6 +244,34 @@ def test_the_robot_passes_a_door_once_it_opens_and_waits_at_a_shut_one():
     assert shut.outcome == "timeout" and shut.poses[:, 0].max() < 3.0 and not shut.mover_collision
     swung = run_episode(_doorway(4.0, swing=-np.pi / 2), "dwa", seed=0)  # swings away from the robot
     assert swung.outcome == "success" and swung.times[-1] > 4.0 and not swung.mover_collision
+
+
+def test_a_route_through_a_wall_is_refused_naming_its_leg(tmp_path):
+    """A route or a cart's way across a wall was accepted, the person pressing against the wall
+    for the whole run. Here a 4 m x 4 m room at 0.1 m with a wall along y = 2 m from x = 0 to 3 m."""
+    from navlearn.maps import GridMap
+    from navlearn.maps.io import write_map_server
+
+    data = np.zeros((40, 40), np.int8)
+    data[20, :30] = 100
+    write_map_server(GridMap(data, 0.1), tmp_path / "room.yaml")
+    head = "map: room.yaml\nstart: [3.5, 0.5, 0.0]\ngoal: [3.5, 3.5]\nmovers:\n"
+    for body, message in (
+        (
+            "  pedestrians: [{route: [[1, 1], [1, 3]]}]\n",
+            "pedestrian 0's route from (1, 1) to (1, 3) runs through a wall",
+        ),
+        ("  carts: [{a: [2, 1], b: [2, 3]}]\n", "cart 0's way from (2, 1) to (2, 3) runs through a wall"),
+        (  # the loop's closing leg, from the last point back to the first
+            "  pedestrians: [{route: [[1, 1], [3.5, 1], [3.5, 3], [1, 3]]}]\n",
+            "pedestrian 0's route from (1, 3) to (1, 1) runs through a wall",
+        ),
+    ):
+        (tmp_path / "s.yaml").write_text(head + body)
+        with pytest.raises(ConfigError, match=re.escape(message)):
+            load_scenario(tmp_path / "s.yaml")
+    (tmp_path / "s.yaml").write_text(head + "  pedestrians: [{route: [[1, 1], [3.5, 1], [3.5, 3], [3.2, 1]]}]\n")
+    assert len(load_scenario(tmp_path / "s.yaml").movers.pedestrians) == 1  # around the wall's end
 
 
 def test_scenario_files_declare_movers(tmp_path):

@@ -28,6 +28,7 @@ from navlearn.errors import ConfigError, naming_file
 from navlearn.geometry import route_point
 from navlearn.maps import BUILTIN_MAPS, Costmap, GridMap, MapGenConfig, generate_map, resolve_map
 from navlearn.planning import AStarConfig, AStarPlanner
+from navlearn.planning.lines import line_traversable
 from navlearn.sim.movers import Cart, Door, MoverSet, Pedestrian, SocialForceConfig
 from navlearn.sim.world import Obstacle
 
@@ -149,7 +150,25 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
         _movers(spec.get("movers") or {}, path),
     )
     _check_on_map(scenario, path)
+    _check_routes(scenario, path)
     return scenario
+
+
+def _check_routes(scenario: Scenario, path: Path) -> None:
+    """ConfigError naming the first leg of a scenario file's pedestrian route (the loop's closing
+    leg too) or a cart's way that runs through a wall of its map: the person would press against
+    the wall for the whole run, the cart pass through it."""
+    walls = np.where(scenario.grid.data == 100, 254, 0).astype(np.uint8)
+    legs = []
+    for i, person in enumerate(scenario.movers.pedestrians):
+        route = person.route
+        closing = [(route[-1], route[0])] if len(route) > 2 else []  # two points: the same leg back
+        legs += [(f"pedestrian {i}'s route", a, b) for a, b in [*zip(route[:-1], route[1:], strict=True), *closing]]
+    legs += [(f"cart {i}'s way", cart.a, cart.b) for i, cart in enumerate(scenario.movers.carts)]
+    for what, a, b in legs:
+        (ca, cb), _ = scenario.grid.world_to_cell(np.array([a, b], dtype=np.float64))
+        if not line_traversable(walls, ca, cb):
+            raise ConfigError(f"{path}: {what} from ({a[0]:g}, {a[1]:g}) to ({b[0]:g}, {b[1]:g}) runs through a wall")
 
 
 def _check_on_map(scenario: Scenario, path: Path) -> None:
