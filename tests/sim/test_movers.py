@@ -1,9 +1,8 @@
 """Movers: the social-force model against values worked by hand from the published equations,
 carts and doors, lidar occlusion, collisions with movers and determinism."""
 
-from dataclasses import replace
-
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
