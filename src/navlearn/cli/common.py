@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
-from navlearn.errors import InputError
+from navlearn.errors import ConfigError, InputError
 from navlearn.maps import CostmapConfig
 from navlearn.planning.neural import DEFAULT_BACKTRACK, DEFAULT_MAX_SIZE, DEFAULT_TRIES, MAX_WINDOW
 from navlearn.presets import preset_names
@@ -224,15 +224,30 @@ def max_windows(planners: dict[str, Any], max_window: int | None) -> dict[str, i
     return dict.fromkeys(windowed, max_window)
 
 
+COSTMAP_OPTIONS = {
+    "robot_radius": "--robot-radius",
+    "inflation_radius": "--inflation-radius",
+    "cost_scaling_factor": "--cost-scaling",
+}
+"""The costmap options for the `Costmap.from_grid` settings they give."""
+
+
 def costmap_from_args(args: argparse.Namespace, grid):
+    """The costmap of `grid` under the costmap options; a bad value's error names its option."""
     from navlearn.maps import Costmap
 
-    return Costmap.from_grid(
-        grid,
-        robot_radius=args.robot_radius,
-        inflation_radius=args.inflation_radius,
-        cost_scaling_factor=args.cost_scaling,
-    )
+    try:
+        return Costmap.from_grid(
+            grid,
+            robot_radius=args.robot_radius,
+            inflation_radius=args.inflation_radius,
+            cost_scaling_factor=args.cost_scaling,
+        )
+    except ConfigError as exc:
+        message = str(exc)
+        for field, option in COSTMAP_OPTIONS.items():
+            message = message.replace(f"Costmap.{field}", option)
+        raise ConfigError(message) from None
 
 
 def neural_planner_from_args(args: argparse.Namespace, model: Path | None = None) -> Any:
