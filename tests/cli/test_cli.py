@@ -211,7 +211,7 @@ def test_simulate_json_and_plot(tmp_path: Path, capsys):  # type: ignore[no-unty
     [
         (None, "unknown scenario 'nowhere'"),
         ("map: office_open\nstart: [1, 2]\ngoal: [3, 3]\n", "start must be"),
-        ("map: office_open\nstart: [0.05, 0.05, 0]\ngoal: [3, 3]\n", "inside a wall"),
+        ("map: office_open\nstart: [0.05, 0.05, 0]\ngoal: [3, 3]\n", "footprint (radius 0.105 m) overlaps a wall"),
     ],
 )
 def test_simulate_bad_input_is_one_line(tmp_path: Path, content, needle):  # type: ignore[no-untyped-def]

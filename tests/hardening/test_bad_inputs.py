@@ -149,7 +149,7 @@ CASES = [
     (
         "scenario start: '123' (text, read as (1, 2, 3) before)",
         text("s.yaml", SCENARIO.replace("[5.6, 8.9, 0.0]", "'123'"), "simulate", "--scenario", "FILE"),
-        "start must be a list of numbers ([x, y, heading] or [x, y]), got '123'",
+        "start must be a list of numbers [x, y, heading], got '123'",
     ),
     (
         "scenario goal off the map",

@@ -72,7 +72,7 @@ def test_unknown_scenario_and_start_in_a_wall(tmp_path: Path):
         load_scenario("mars")
     path = tmp_path / "wall.yaml"
     path.write_text("map: office_open\nstart: [0.05, 0.05, 0]\ngoal: [3, 3]\n")
-    with pytest.raises(InputError, match="inside a wall"):
+    with pytest.raises(InputError, match=r"footprint \(radius 0.105 m\) overlaps a wall"):
         run_episode(load_scenario(path))
 
 

@@ -159,8 +159,8 @@ class SimulatedRobot:
         self.max_steps = int(round(scenario.time_limit / self.profile.dt))
         if self.world.collides(self.pose[None, :2], self.profile.radius)[0]:
             raise InputError(
-                f"scenario {scenario.name!r}: the start ({self.pose[0]:.3f}, {self.pose[1]:.3f}) puts the robot "
-                "inside a wall or obstacle"
+                f"scenario {scenario.name!r}: at the start ({self.pose[0]:.3f}, {self.pose[1]:.3f}) the robot's "
+                f"footprint (radius {self.profile.radius:g} m) overlaps a wall or obstacle"
             )
         if self.movers is not None and self.movers.distances(self.pose[:2], self.profile.radius)[1] < 0:
             raise InputError(f"scenario {scenario.name!r}: a mover overlaps the robot at the start")

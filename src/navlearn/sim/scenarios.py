@@ -128,11 +128,9 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
             obstacles.append(Obstacle("circle", numbers[0], numbers[1], radius=numbers[2]))
         else:
             obstacles.append(Obstacle("box", numbers[0], numbers[1], width=numbers[2], height=numbers[3]))
-    for key in ("start", "goal"):  # text is a sequence too: '123' would read as (1, 2, 3)
-        if not isinstance(spec.get(key), list):
-            raise ConfigError(
-                f"{path}: {key} must be a list of numbers ([x, y, heading] or [x, y]), got {spec.get(key)!r}"
-            )
+    for key, form in (("start", "[x, y, heading]"), ("goal", "[x, y]")):  # text is a sequence too: '123'
+        if not isinstance(spec.get(key), list):  # would read as (1, 2, 3)
+            raise ConfigError(f"{path}: {key} must be a list of numbers {form}, got {spec.get(key)!r}")
     try:
         start = tuple(float(v) for v in spec["start"])
         goal = tuple(float(v) for v in spec["goal"])
