@@ -58,7 +58,12 @@ def add_parsers(sub: Any) -> None:
     sim = ros_sub.add_parser("sim", help="the navlearn simulator as ROS topics (map, odom, scan, tf, /clock; cmd_vel)")
     sim.add_argument("--scenario", default="static", help="a built-in scenario or a scenario YAML (default static)")
     sim.add_argument("--speed", type=float, default=1.0, help="simulated seconds per wall-clock second (default 1)")
-    sim.add_argument("--seed", type=non_negative_int, default=0, help="seed of the lidar noise (default 0)")
+    sim.add_argument(
+        "--seed",
+        type=non_negative_int,
+        default=0,
+        help="seed of the episode's noise: the lidar's and the realism profile's draws (default 0)",
+    )
     sim.add_argument("--send-goal", action="store_true", help="publish the scenario's goal (latched)")
     add_live_options(sim, speed=False)
     sim.add_argument("remap", nargs="*", metavar="NAME:=VALUE", help="ROS remappings")

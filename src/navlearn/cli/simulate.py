@@ -38,7 +38,12 @@ def add_parser(sub: Any) -> None:
     )
     sim.add_argument("--model", type=Path, help="model file of the local planner (learned; or bc, ppo)")
     add_global_planner_options(sim, many=False)
-    sim.add_argument("--seed", type=non_negative_int, default=0, help="seed of the lidar noise (default 0)")
+    sim.add_argument(
+        "--seed",
+        type=non_negative_int,
+        default=0,
+        help="seed of the episode's noise: the lidar's and the realism profile's draws (default 0)",
+    )
     add_episode_config_options(sim)
     add_realism_option(sim)
     add_robot_option(sim)
