@@ -373,7 +373,12 @@ def broken_archive(expert: Path, d: Path) -> Path:
 
 
 DATASETS = [
-    ("empty meta.json", broken_meta(""), "meta.json: not readable JSON"),
+    (
+        "empty meta.json",
+        broken_meta(""),
+        "meta.json: not readable JSON (Expecting value: line 1 column 1 (char 0)); delete it and run `navlearn "
+        "data global` on the folder again",
+    ),
     ("broken meta.json", broken_meta('{"config": '), "meta.json: not readable JSON"),
     ("meta.json a list", broken_meta("[]"), "expected a mapping with config, shards and counts"),
     ("meta.json without size", meta_edit(lambda m: m["config"].pop("size")), "config needs finite numbers size"),

@@ -309,6 +309,11 @@ def _finite_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
 
+REBUILD = "delete it and run `navlearn data global` on the folder again (it makes the shards anew)"
+"""How a damaged meta.json is mended (`data global` refused the folder while it was there; without
+the checksums it held, no shard on disk can be trusted, so all are made again)."""
+
+
 def read_meta(folder: str | Path) -> dict[str, Any]:
     """A dataset's meta.json, checked: a mapping with a config (size and cost_weight numbers),
     shards (shard file name -> SHA-256) and counts; InputError naming what is wrong."""
@@ -318,7 +323,7 @@ def read_meta(folder: str | Path) -> dict[str, Any]:
     try:  # a line per shard: up to 15,625 shards (MAX_EPISODES in shards of 64)
         meta = json.loads(inputs.read_text(meta_path, 64 << 20))
     except (OSError, UnicodeDecodeError, ValueError, RecursionError) as exc:
-        raise InputError(f"{meta_path}: not readable JSON ({exc}); regenerate the dataset") from None
+        raise InputError(f"{meta_path}: not readable JSON ({exc}); {REBUILD}") from None
     problem = None
     if not isinstance(meta, dict) or not all(isinstance(meta.get(k), dict) for k in ("config", "shards", "counts")):
         problem = "expected a mapping with config, shards and counts"
@@ -329,7 +334,7 @@ def read_meta(folder: str | Path) -> dict[str, Any]:
     elif not all(SHARD_NAME.fullmatch(str(k)) and isinstance(v, str) for k, v in meta["shards"].items()):
         problem = "shards must map names like train_0000.npz to SHA-256 digests"
     if problem:
-        raise InputError(f"{meta_path}: not a navlearn dataset's metadata ({problem})")
+        raise InputError(f"{meta_path}: not a navlearn dataset's metadata ({problem}); {REBUILD}")
     return meta
 
 
