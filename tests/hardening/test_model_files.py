@@ -184,3 +184,13 @@ def test_ppo_resume_never_unpickles_last_zip(tmp_path: Path):
     meta.write_text("{")
     with pytest.raises(NavlearnError, match="run.json: missing or unreadable"):
         _resume(_ppo_agent(), last, meta, {"c": 1}, "b")
+
+
+def test_exporting_an_onnx_file_asks_for_its_pt(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """It said 'cannot read the navlearn neural-planner checkpoint (not a torch file, or truncated)'."""
+    from navlearn.cli.main import main
+    from navlearn.planning.neural.planner import shipped_model_path
+
+    onnx = str(shipped_model_path().with_suffix(".onnx"))
+    assert main(["export", "onnx", "--model", onnx, "--out", str(tmp_path / "x.onnx")]) == 2
+    assert "an ONNX export plans" in capsys.readouterr().err and not (tmp_path / "x.onnx").exists()

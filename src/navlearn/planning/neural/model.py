@@ -227,6 +227,11 @@ def load_model(path: str | Path, device: str = "cpu") -> tuple[PaperNet | FastNe
     """A trained network from a checkpoint written by `navlearn.train.global_planner` (a
     `FORMAT` file, loaded with weights_only=True: see `navlearn.checkpoint`)."""
     require_file(Path(path), "model", InputError)
+    if Path(path).suffix.lower() == ".onnx":  # it would read as "not a torch file, or truncated"
+        raise InputError(
+            f"{path}: an ONNX export plans (NeuralPlanner.from_checkpoint, --global-model); this needs the .pt "
+            "checkpoint it was exported from"
+        )
     state = load_torch(path, "navlearn neural-planner checkpoint", FORMAT)
     try:
         config = ModelConfig(**state["model_config"])
