@@ -8,6 +8,7 @@ import re
 import tempfile
 from pathlib import Path
 
+from navlearn import inputs
 from navlearn.atomic import write_text
 from navlearn.errors import InputError
 
@@ -74,8 +75,8 @@ def check_folder(folder: str | os.PathLike[str], command: str) -> Path:
     folder = Path(folder)
     marker = folder / RUN_MARKER
     try:
-        held = marker.read_text(encoding="utf-8").strip() if marker.is_file() else ""
-    except (OSError, UnicodeDecodeError):
+        held = inputs.read_text(marker, 200).strip() if marker.is_file() else ""
+    except (OSError, UnicodeDecodeError):  # another file of that name: the run's files tell
         held = ""
     if not held and folder.is_dir():
         held = next((kind for kind, names in RUN_SIGNS if any((folder / n).exists() for n in names)), "")

@@ -84,9 +84,8 @@ def check_local_planner(
         raise PluginError(f"{name}.goal_reached is False at the goal itself")
     if goal_reached(local, state):
         raise PluginError(f"{name}.goal_reached is True 2 m from the goal")
-    run_episode(
-        replace(load_scenario("static"), robot=robot), local, seed=0
-    )  # the loop checks each command and goal check
+    scenario = replace(load_scenario("static"), robot=robot)
+    run_episode(scenario, local, seed=0)  # the loop checks each command and goal check
 
 
 def _planned(
