@@ -1,5 +1,6 @@
 """Batched evaluation gives exactly the one-at-a-time runner's results."""
 
+import json
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -202,3 +203,27 @@ def test_a_batch_stopped_under_way_keeps_its_finished_runs(
     results = run_suite(trials, tmp_path, progress=False, batch=4)
     assert [r.id for r in results] == [t.id for t in trials]
     assert [r for r in results if r.id in kept] == list(kept.values())
+
+
+def test_two_robots_of_one_name_in_one_batch_drive_as_themselves(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """Robots were batched by profile name: a second robot file of the same name (a/bot.yaml,
+    b/bot.yaml) moved with the first one's limits and its DWA; each now drives as with --batch 1."""
+    from navlearn.cli.main import main
+
+    scenarios = []
+    for folder, robot in (("a", "radius: 0.105\nv_max: 0.22\n"), ("b", "radius: 0.2\nv_max: 0.5\nw_max: 1.5\n")):
+        (tmp_path / folder).mkdir()
+        (tmp_path / folder / "bot.yaml").write_text(robot)
+        scenario = tmp_path / folder / "s.yaml"
+        scenario.write_text(
+            f"name: {folder}\nmap: office_open\nstart: [5.675, 8.925, -0.1974]\ngoal: [3.325, 6.725]\nrobot: bot.yaml\n"
+        )
+        scenarios.append(str(scenario))
+    times = {}
+    for batch in ("16", "1"):
+        out = tmp_path / f"out{batch}"
+        argv = ["evaluate", "local", "--suite", "scenarios", "--scenarios", *scenarios, "--runs", "1", "--batch", batch]
+        assert main([*argv, "--out", str(out)]) == 0
+        times[batch] = {r["scenario"]: r["time_s"] for r in json.loads((out / "runs.json").read_text())}
+    capsys.readouterr()
+    assert times["16"] == times["1"] and times["1"]["a"] != times["1"]["b"]

@@ -144,9 +144,10 @@ def run_batch(
         step_once([e for _, e in active])
 
 
-_FIRST: dict[tuple[str, str, str, str], DWAPlanner] = {}
+_FIRST: dict[tuple[str, str, str, RobotProfile], DWAPlanner] = {}
 """The first DWA-family planner made in this process per controller, model file, trial
-fingerprint (the model file's contents, the config) and robot profile."""
+fingerprint (the model file's contents, the config) and robot profile (the whole profile: two
+robot files of one name are two robots)."""
 
 
 def _local_planner(trial: Trial, profile: RobotProfile) -> LocalPlanner:
@@ -154,7 +155,7 @@ def _local_planner(trial: Trial, profile: RobotProfile) -> LocalPlanner:
     contents and config made in this process, when its class says how (`DWAPlanner.fresh`): a
     learned one then shares that planner's network (stateless), which loads once and lets their
     choices batch together; else the registry's."""
-    key = (trial.controller, trial.model, trial.fingerprint, profile.name)
+    key = (trial.controller, trial.model, trial.fingerprint, profile)
     if key in _FIRST:
         return _FIRST[key].fresh()
     planner = make_local_planner(trial.controller, profile, trial.config.dwa, trial.model or None)

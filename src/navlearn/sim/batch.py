@@ -12,15 +12,17 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from navlearn.control.kinematics import RobotProfile
 from navlearn.sim.episode import Moved, SimulatedRobot
 from navlearn.sim.robot import step_robots
 
 
 def _groups(robots: Sequence[SimulatedRobot], by_world: bool = True) -> list[list[int]]:
-    """Indices of the robots, grouped by their robot profile and (`by_world`) their shared World."""
-    groups: dict[tuple[int, str], list[int]] = defaultdict(list)
+    """Indices of the robots, grouped by their robot profile (the whole profile: two robot files
+    of one name are two robots) and (`by_world`) their shared World."""
+    groups: dict[tuple[int, RobotProfile], list[int]] = defaultdict(list)
     for i, robot in enumerate(robots):
-        groups[(id(robot.world) if by_world else 0, robot.profile.name)].append(i)
+        groups[(id(robot.world) if by_world else 0, robot.profile)].append(i)
     return list(groups.values())
 
 
