@@ -95,3 +95,24 @@ def test_sampling_suites_sample_start_and_goal_for_the_robot_driven(suite_name: 
             assert costmap.data[cell[0], cell[1]] < 128
     burger = [suite.scenario(key).start for key in keys]
     assert burger != [suite.scenario_for(key, "jackal").start for key in keys]  # another sample for the Jackal
+
+
+def test_a_robot_the_suite_cannot_drive_is_refused_before_any_run(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """A realism profile that does not describe the --robot, and a map without room for it (room
+    for the Burger: the check sampled for the Burger), failed every run after the folder was taken."""
+    from navlearn.cli.main import main
+    from navlearn.maps import GridMap
+    from navlearn.maps.io import write_map_server
+
+    robot = tmp_path / "my_robot.yaml"
+    robot.write_text("radius: 0.12\n")
+    args = ["evaluate", "local", "--suite", "static", "--runs", "2", "--robot", str(robot), "--realism", "realistic"]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 2
+    assert "not the robot platform 'my_robot'" in capsys.readouterr().err and not (tmp_path / "a").exists()
+    data = np.full((24, 120), 100, np.int8)
+    data[2:18, 2:118] = 0  # a corridor 0.8 m wide, 5.8 m long: room for the Burger, not the Jackal
+    narrow = write_map_server(GridMap(data, 0.05), tmp_path / "narrow.yaml")
+    args = ["evaluate", "local", "--suite", "maps", "--maps", str(narrow), "--runs", "2", "--robot", "jackal"]
+    assert main([*args, "--out", str(tmp_path / "b")]) == 2
+    err = capsys.readouterr().err
+    assert "no room for a 0.25 m robot" in err and "runs failed" not in err and not (tmp_path / "b").exists()

@@ -40,8 +40,9 @@ def test_shipped_profiles_and_bad_ones():
         realism_profile("gazebo")
     with pytest.raises(ConfigError, match="ActuationConfig.latency must be >= 0.0, got -0.1"):
         RealismConfig(actuation=ActuationConfig(latency=-0.1))
-    with pytest.raises(ConfigError, match=r"a robot platform is a name \(letters, digits, _ and -\), got 'my bot'"):
-        RealismConfig(robots={"my bot": {}})
+    with pytest.raises(ConfigError, match=r"a robot platform is a name, got 1"):
+        RealismConfig(robots={1: {}})  # type: ignore[dict-item]
+    assert RealismConfig(robots={"bot.v2": {}}).robot("bot.v2") == RobotRealism()  # a file stem's name
 
 
 def test_a_profile_drives_only_the_robots_it_names():

@@ -176,11 +176,14 @@ def build_trials(
     the scenarios suite's files."""
     if not 1 <= runs <= MAX_RUNS:
         raise ConfigError(f"--runs must be 1..{MAX_RUNS}, got {runs}")  # every trial is made up front
+    realism = realism or IDEAL
     if robot:
-        robot_profile(robot)  # fail early, naming the known profiles
-    keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds, walkers, scenarios))
+        profile = robot_profile(robot)  # fail early, naming the known profiles
+        if not realism.ideal:
+            realism.robot(profile.platform)  # and what the realism profile lacks for it
+    keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds, walkers, scenarios, robot))
     models, global_models, config = models or {}, global_models or {}, config or EpisodeConfig()
-    realism, global_max_windows = realism or IDEAL, global_max_windows or {}
+    global_max_windows = global_max_windows or {}
     trials = []
     for g in global_planners:
         for c in controllers:

@@ -84,6 +84,8 @@ class SuiteOptions:
     others give way); "" the suite's own."""
     scenarios: Sequence[str] = ()
     """Scenario files (or built-in scenario names) of the scenarios suite."""
+    robot: str = ""
+    """The robot driven instead of each scenario's ("" none), for the checks `keys` makes."""
 
     def __post_init__(self) -> None:
         if self.walkers not in ("", *WALKER_MODES):
@@ -195,7 +197,8 @@ class MapsSuite(Suite):
         paths = [map_path(m) for m in options.maps]  # files or built-in map names
         keys = [(f"maps:{path.resolve()}:{seed + i}", seed + i) for path in paths for i in range(runs)]
         for key, _ in keys[::runs]:
-            self.scenario(key)  # fail early, with the loader's or the sampler's words (a map without room)
+            self.scenario_for(key, options.robot or "turtlebot3_burger")  # fail early, with the loader's or
+            # the sampler's words (a map without room for the robot driven)
         return keys
 
     def scenario(self, key: str) -> Scenario:
@@ -222,7 +225,8 @@ class ScenariosSuite(Suite):
         for name in options.scenarios:
             scenario = load_scenario(name)  # fail early, with the loader's words
             with naming_file(name):
-                SimulatedRobot(scenario)  # and the simulator's (a start or goal inside a wall)
+                driven = replace(scenario, robot=options.robot) if options.robot else scenario
+                SimulatedRobot(driven)  # and the simulator's (a start or goal inside a wall, for the robot driven)
             where = str(Path(name).resolve()) if Path(name).is_file() else name
             text = Path(where).read_bytes() if Path(where).is_file() else where.encode()
             digest = hashlib.sha256(text + scenario.grid.data.tobytes()).hexdigest()[:12]

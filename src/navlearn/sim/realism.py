@@ -97,10 +97,8 @@ class RealismConfig:
         if not isinstance(self.robots, dict):
             raise ConfigError(f"RealismConfig.robots must map robot names to settings, got {self.robots!r:.60}")
         for k in self.robots:
-            if not (isinstance(k, str) and k and k.replace("_", "").replace("-", "").isalnum()):
-                raise ConfigError(
-                    f"RealismConfig.robots: a robot platform is a name (letters, digits, _ and -), got {k!r}"
-                )
+            if not (isinstance(k, str) and k.strip()):  # any name a robot file's stem may give
+                raise ConfigError(f"RealismConfig.robots: a robot platform is a name, got {k!r}")
         robots = {k: from_dict(RobotRealism, v) if isinstance(v, dict) else v for k, v in self.robots.items()}
         for k, v in robots.items():
             if not isinstance(v, RobotRealism):
