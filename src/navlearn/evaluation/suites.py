@@ -27,6 +27,7 @@ Each suite runs under any realism profile (`--realism`).
 from __future__ import annotations
 
 import hashlib
+import json
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -35,6 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from navlearn.config import to_dict
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError, naming_file
 from navlearn.evaluation.metrics import barn_score, path_length, time_to_leave
@@ -213,8 +215,8 @@ class MapsSuite(Suite):
 class ScenariosSuite(Suite):
     """Seeded runs of scenario files (`SuiteOptions.scenarios`): each file's own start, goal,
     obstacles, movers and robot, the seed varying the lidar noise and the realism draws. A key
-    names the file and a digest of it and its map, so that a resumed folder runs an edited
-    scenario again."""
+    names the file and a digest of it, its map (cells, resolution, origin) and its robot profile,
+    so that a resumed folder runs an edited scenario, map or robot file again."""
 
     name = "scenarios"
 
@@ -229,7 +231,9 @@ class ScenariosSuite(Suite):
                 SimulatedRobot(driven)  # and the simulator's (a start or goal inside a wall, for the robot driven)
             where = str(Path(name).resolve()) if Path(name).is_file() else name
             text = Path(where).read_bytes() if Path(where).is_file() else where.encode()
-            digest = hashlib.sha256(text + scenario.grid.data.tobytes()).hexdigest()[:12]
+            grid, robot = scenario.grid, to_dict(robot_profile(scenario.robot))  # what the file names, too
+            spec = json.dumps([grid.resolution, list(grid.origin), robot], sort_keys=True).encode()
+            digest = hashlib.sha256(text + grid.data.tobytes() + spec).hexdigest()[:12]
             keys += [(f"scenarios:{where}@{digest}", seed + i) for i in range(runs)]
         return keys
 
