@@ -174,7 +174,12 @@ def save_yaml(config: Any, path: str | Path) -> Path:
     """Write a config dataclass as YAML (atomically), e.g. the resolved config beside a run's outputs."""
     from navlearn.atomic import write_text
 
-    return write_text(Path(path), yaml.safe_dump(to_dict(config), sort_keys=False))
+    return write_text(Path(path), dump_yaml(to_dict(config)))
+
+
+def dump_yaml(document: Any) -> str:
+    """`document` as YAML that `read_yaml` reads back the same: a string such as "1e5" quoted."""
+    return yaml.dump(document, Dumper=_Dumper, sort_keys=False)
 
 
 class _Loader(yaml.SafeLoader):
@@ -182,9 +187,14 @@ class _Loader(yaml.SafeLoader):
     1.1, PyYAML's, wants a dot, `2.0e-1`, and reads `2e-1` as text)."""
 
 
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float", re.compile(r"^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$"), list("-+0123456789.")
-)
+class _Dumper(yaml.SafeDumper):
+    """PyYAML's safe dumper quoting the strings `_Loader` would read as numbers."""
+
+
+EXPONENT = re.compile(r"^[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)[eE][-+]?[0-9]+$")
+"""A number with an exponent, as YAML 1.2 has it."""
+for _yaml_class in (_Loader, _Dumper):
+    _yaml_class.add_implicit_resolver("tag:yaml.org,2002:float", EXPONENT, list("-+0123456789."))
 
 
 def read_yaml(path: str | Path, error: type[NavlearnError] = ConfigError) -> Any:

@@ -426,6 +426,10 @@ def test_yaml_numbers_with_an_exponent_are_numbers(tmp_path: Path) -> None:
     assert (config.goal_tolerance, config.horizon, config.n_v) == (0.2, 1.0, 7)
     path.write_text("a: -3e2\nb: .5e1\nc: e5\nd: 1e\ne: '2e-1'\n")
     assert read_yaml(path) == {"a": -300.0, "b": 5.0, "c": "e5", "d": "1e", "e": "2e-1"}
+    from navlearn.config import dump_yaml
+
+    path.write_text(dump_yaml({"name": "1e5", "x": 1e-05}))  # a name of that form stays a name
+    assert read_yaml(path) == {"name": "1e5", "x": 1e-05}
 
 
 def test_simulate_refuses_a_figure_it_cannot_write_before_making_any_folder(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]

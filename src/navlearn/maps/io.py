@@ -22,13 +22,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 from numpy.typing import NDArray
 from PIL import Image, UnidentifiedImageError
 
 from navlearn import inputs
 from navlearn.atomic import atomic_path
-from navlearn.config import read_yaml
+from navlearn.config import dump_yaml, read_yaml
 from navlearn.errors import MapFormatError, first_line, require_file
 from navlearn.maps.grid import FREE, MAX_ORIGIN_M, MAX_RESOLUTION, MIN_RESOLUTION, OCCUPIED, UNKNOWN, GridMap
 from navlearn.paths import check_output
@@ -269,7 +268,7 @@ def write_map_server(
         else:
             Image.fromarray(pixels.astype(np.uint8), mode="L").save(tmp, format="PPM")
     with atomic_path(yaml_path) as tmp:
-        tmp.write_text(yaml.safe_dump(meta, sort_keys=False))
+        tmp.write_text(dump_yaml(meta))
     return yaml_path
 
 
