@@ -167,7 +167,7 @@ def _commanding(command: object):
     [
         ("local", lambda profile: None, "navlearn calls factory(profile, config, model), which this factory cannot"),
         ("local", lambda profile, config, model: None, "returned NoneType, which has no set_plan, compute, goal_"),
-        ("local", _commanding((0.1, 0.0)), "_Commanding.compute returned (0.1, 0.0), not a Command of finite v"),
+        ("local", _commanding((0.1, 0.0)), "_Commanding.compute returned (0.1, 0.0), not a Command of finite numbers"),
         ("local", _commanding(Command(float("nan"), 0.0)), "returned Command(v=nan, w=0.0), not a Command"),
         ("local", _commanding(Command("fast", 0.0)), "returned Command(v='fast', w=0.0), not a Command"),  # type: ignore[arg-type]
         ("global", lambda: None, "navlearn calls factory(model, fallback), which this factory cannot take"),

@@ -442,10 +442,11 @@ def test_simulate_refuses_a_figure_it_cannot_write_before_making_any_folder(tmp_
         main(["simulate", "--scenario", "static", "--realism", str(tmp_path / "no.yaml"), "--plot", str(folder)]) == 2
     )
     assert "no.yaml: no such file" in capsys.readouterr().err and not folder.exists()
-    dotted = tmp_path / "run.v2"
-    dotted.mkdir()
+    dotted = tmp_path / "run_0.5"  # a new folder of a dotted name
     assert main(["simulate", "--scenario", "static", "--plot", str(dotted)]) == 0
     assert (dotted / "static_dwa_0.png").is_file()
+    assert main(["simulate", "--scenario", "static", "--plot", str(tmp_path / "UP.PNG")]) == 0
+    assert (tmp_path / "UP.PNG").is_file()
 
 
 def test_plan_refuses_options_the_neural_planner_ignores_and_says_when_no_figure_is_written(

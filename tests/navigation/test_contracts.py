@@ -104,6 +104,16 @@ class _Straight:
         return PlanResult(PlanStatus.OK, costmap.world_to_cell(path)[0], path)
 
 
+class _Raising:
+    """A global planner that raises where it finds no path."""
+
+    def plan(self, costmap: Costmap, start_xy: object, goal_xy: object) -> PlanResult:
+        result = make_global_planner("astar").plan(costmap, start_xy, goal_xy)
+        if not result.ok:
+            raise ValueError("goal off the map")
+        return result
+
+
 class _Astar:
     """A global planner that answers through A* and then breaks one promise (`mistake`)."""
 
@@ -121,6 +131,7 @@ class _Astar:
         (_Straight(), "_Straight.plan's path crosses an occupied or inscribed cell"),
         (_Straight(end=(1.0, 0.6)), "_Straight.plan's path ends 0.90 m from the goal"),
         (_Astar("silent"), "_Astar.plan's failed PlanResult for a start inside an obstacle says nothing"),
+        (_Raising(), "_Raising.plan raised ValueError (goal off the map) for a start inside an obstacle"),
     ],
 )
 def test_the_global_checker_finds_each_broken_promise(planner: object, error: str) -> None:
@@ -165,7 +176,7 @@ class _Broken(PurePursuit):
     ("mistake", "error"),
     [
         ("too fast", "_Broken.compute asked for v 0.440 m/s, w 0.000 rad/s, beyond turtlebot3_burger's v in"),
-        ("nan beams", "_Broken.compute returned Command(v=nan, w=0.0), not a Command of finite v"),
+        ("nan beams", "_Broken.compute returned Command(v=nan, w=0.0), not a Command of finite numbers"),
         ("never arrives", "_Broken.goal_reached is False at the goal itself"),
         ("always arrived", "_Broken.goal_reached is True 2 m from the goal"),
     ],

@@ -258,12 +258,12 @@ def test_a_route_through_a_wall_is_refused_naming_its_leg(tmp_path):
     for body, message in (
         (
             "  pedestrians: [{route: [[1, 1], [1, 3]]}]\n",
-            "pedestrian 0's route from (1, 1) to (1, 3) runs through a wall",
+            "movers.pedestrians[0]: the route from (1, 1) to (1, 3) runs through a wall",
         ),
-        ("  carts: [{a: [2, 1], b: [2, 3]}]\n", "cart 0's way from (2, 1) to (2, 3) runs through a wall"),
+        ("  carts: [{a: [2, 1], b: [2, 3]}]\n", "movers.carts[0]: the way from (2, 1) to (2, 3) runs through a wall"),
         (  # the loop's closing leg, from the last point back to the first
             "  pedestrians: [{route: [[1, 1], [3.5, 1], [3.5, 3], [1, 3]]}]\n",
-            "pedestrian 0's route from (1, 3) to (1, 1) runs through a wall",
+            "movers.pedestrians[0]: the route from (1, 3) to (1, 1) runs through a wall",
         ),
     ):
         (tmp_path / "s.yaml").write_text(head + body)

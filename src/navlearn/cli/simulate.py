@@ -27,6 +27,9 @@ from navlearn.errors import InputError
 from navlearn.paths import check_writable_folder
 from navlearn.registry import LOCAL_PLANNERS
 
+OTHER_IMAGES = (".gif", ".jpg", ".jpeg", ".svg", ".pdf", ".bmp", ".tif", ".tiff", ".webp", ".eps")
+"""Image suffixes `--plot` refuses (its figure is a PNG; any other name is a folder)."""
+
 
 def add_parser(sub: Any) -> None:
     sim = sub.add_parser("simulate", help="run one closed-loop episode in the simulator")
@@ -70,9 +73,9 @@ def run(args: argparse.Namespace) -> int:
         scenario = replace(scenario, robot=args.robot)
     if args.bag and Path(args.bag).exists():
         raise InputError(f"--bag {args.bag} already exists")
-    if args.plot is not None and args.plot.suffix not in ("", ".png") and not args.plot.is_dir():  # a.gif: a folder
+    if args.plot is not None and args.plot.suffix.lower() in OTHER_IMAGES:  # a.gif became a folder a.gif
         raise InputError(f"--plot {args.plot}: a .png file or a folder (the figure is a PNG)")
-    figure_file = args.plot is not None and args.plot.suffix == ".png"
+    figure_file = args.plot is not None and args.plot.suffix.lower() == ".png"
     config, realism = episode_config_from_args(args), realism_from_args(args)  # before any folder is made
     plot_folder = args.plot.parent if figure_file else args.plot
     for folder in (plot_folder, args.bag and Path(args.bag).parent):  # a place that cannot hold the

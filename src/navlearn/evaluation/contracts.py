@@ -20,7 +20,7 @@ import numpy as np
 
 from navlearn.control.base import Command, LocalPlanner, RobotState, Scan
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, RobotProfile, robot_profile
-from navlearn.errors import PluginError
+from navlearn.errors import PluginError, first_line
 from navlearn.maps import Costmap, resolve_map
 from navlearn.navigation.navigator import checked_command, checked_plan, goal_reached, path_problem
 from navlearn.planning import GlobalPlanner, PlanResult
@@ -42,7 +42,7 @@ def check_global_planner(planner: GlobalPlanner | str) -> None:
     planner = make_global_planner(planner) if isinstance(planner, str) else planner
     name = type(planner).__name__
     costmap = Costmap.from_grid(resolve_map("turtlebot3_world"), robot_radius=TURTLEBOT3_BURGER.radius)
-    result = _planned(planner, costmap, FREE_START, FREE_GOAL)
+    result = _planned(planner, costmap, FREE_START, FREE_GOAL, "two free points")
     if not result.ok:
         raise PluginError(f"{name}.plan found no path between two free points: {result.status.name}: {result.message}")
     start, goal = np.array(FREE_START), np.array(FREE_GOAL)
@@ -57,7 +57,7 @@ def check_global_planner(planner: GlobalPlanner | str) -> None:
         ((FREE_START, PILLAR), "a goal inside an obstacle"),
         ((FREE_START, OFF_MAP), "a goal off the map"),
     ):
-        if (failed := _planned(planner, costmap, *query)).ok:
+        if (failed := _planned(planner, costmap, *query, what)).ok:
             raise PluginError(f"{name}.plan returned an OK plan for {what} (want a failed PlanResult saying why)")
         if not failed.message:
             raise PluginError(f"{name}.plan's failed PlanResult for {what} says nothing (PlanResult.message)")
@@ -89,10 +89,18 @@ def check_local_planner(
 
 
 def _planned(
-    planner: GlobalPlanner, costmap: Costmap, start: tuple[float, float], goal: tuple[float, float]
+    planner: GlobalPlanner, costmap: Costmap, start: tuple[float, float], goal: tuple[float, float], what: str
 ) -> PlanResult:
-    """`planner`'s answer from `start` to `goal` [m] (`checked_plan`)."""
-    return checked_plan(planner, planner.plan(costmap, start, goal))
+    """`planner`'s answer from `start` to `goal` [m] (`checked_plan`), a query of `what`: PluginError
+    if it raises (a query it cannot answer is a failed PlanResult saying why)."""
+    try:
+        result = planner.plan(costmap, start, goal)
+    except Exception as exc:
+        raise PluginError(
+            f"{type(planner).__name__}.plan raised {type(exc).__name__} ({first_line(exc)}) for {what} "
+            "(want a PlanResult, failed and saying why where there is no path)"
+        ) from exc
+    return checked_plan(planner, result)
 
 
 def _check_limits(name: str, command: Command, profile: RobotProfile) -> None:

@@ -142,7 +142,8 @@ class Suite:
     def scenario_for(self, key: str, robot: str) -> Scenario:
         """The scenario a key names, driven by `robot` (a profile name or YAML file): by default
         `scenario`'s with its robot replaced; suites that sample start and goal on a map sample
-        them for this robot (room for its radius, its time limit)."""
+        them for this robot (room for its radius, its time limit), and a subclass of one of them
+        that changes `scenario` changes this too (the runner asks it under --robot)."""
         return replace(self.scenario(key), robot=robot)
 
     def end_rule(self, key: str, scenario: Scenario) -> EndRule | None:

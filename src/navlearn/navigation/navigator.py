@@ -45,6 +45,7 @@ costmap, or with no path, a goal is rejected with its reason.
 
 from __future__ import annotations
 
+import math
 import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -815,12 +816,22 @@ def checked_plan(planner: GlobalPlanner, result: object) -> PlanResult:
 def checked_command(local: LocalPlanner, command: object) -> Command:
     """What `local.compute` returned, which must be a `Command` of finite v [m/s] and w [rad/s]:
     PluginError naming the planner otherwise (a NaN command would be a silent stop)."""
-    if not (isinstance(command, Command) and _is_time(command.v) and _is_time(command.w)):
+    if not (isinstance(command, Command) and _finite_number(command.v) and _finite_number(command.w)):
         got = f"Command(v={command.v!r}, w={command.w!r})" if isinstance(command, Command) else repr(command)
         raise PluginError(
-            f"{type(local).__name__}.compute returned {got:.80}, not a Command of finite v [m/s] and w [rad/s]"
+            f"{type(local).__name__}.compute returned {got:.80}, not a Command of finite numbers v [m/s] and w "
+            "[rad/s] (floats)"
         )
     return command
+
+
+def _finite_number(value: object) -> bool:
+    """Whether `value` is a finite Python or numpy number, not a bool (once per cycle: no `fits`)."""
+    return (
+        isinstance(value, float | int | np.floating | np.integer)
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+    )
 
 
 def goal_reached(local: LocalPlanner, state: RobotState) -> bool:
@@ -842,5 +853,5 @@ def _numbers(value: ArrayLike) -> NDArray[np.float64] | None:
 
 
 def _is_time(now: object) -> bool:
-    """Whether `now` is a finite number (a time [s], a speed)."""
+    """Whether `now` is a finite number (a time [s])."""
     return fits(float, now) and bool(np.isfinite(now))  # type: ignore[call-overload]

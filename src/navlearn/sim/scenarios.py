@@ -161,8 +161,11 @@ def _check_routes(scenario: Scenario, path: Path) -> None:
     for i, person in enumerate(scenario.movers.pedestrians):
         route = person.route
         closing = [(route[-1], route[0])] if len(route) > 2 else []  # two points: the same leg back
-        legs += [(f"pedestrian {i}'s route", a, b) for a, b in [*zip(route[:-1], route[1:], strict=True), *closing]]
-    legs += [(f"cart {i}'s way", cart.a, cart.b) for i, cart in enumerate(scenario.movers.carts)]
+        legs += [
+            (f"movers.pedestrians[{i}]: the route", a, b)
+            for a, b in [*zip(route[:-1], route[1:], strict=True), *closing]
+        ]
+    legs += [(f"movers.carts[{i}]: the way", cart.a, cart.b) for i, cart in enumerate(scenario.movers.carts)]
     for what, a, b in legs:
         (ca, cb), _ = scenario.grid.world_to_cell(np.array([a, b], dtype=np.float64))
         if not line_traversable(walls, ca, cb):
