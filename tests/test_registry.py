@@ -206,6 +206,8 @@ def test_list_shows_a_users_planner_and_check_judges_it(registered, capsys) -> N
         LOCAL_PLANNERS.unregister("too_fast")
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "_Commanding.compute asked for v 1.000 m/s, w 0.000 rad/s, beyond" in err
+    assert main(["check", "--global-planner", "astar", "--model", "x.pt"]) == 2  # it would be ignored
+    assert "--model goes with --controller" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(

@@ -316,3 +316,13 @@ def test_bc_episode_counts_are_whole_numbers_within_bounds(count: object, messag
     with pytest.raises(ConfigError, match=re.escape(message)):
         bc.DataConfig(episodes={"train": count, "val": 1, "meta": 1})  # type: ignore[dict-item]
     assert bc.DataConfig(episodes={"train": 2.0, "val": 1, "meta": 1}).episodes["train"] == 2  # type: ignore[dict-item]
+
+
+def test_a_ppo_batch_that_does_not_divide_the_rollout_is_refused() -> None:
+    """batch_size 100 of 2048 rollout samples: SB3 cut the last mini-batch short, warning raw."""
+    with pytest.raises(
+        ConfigError, match=re.escape("PPOConfig.batch_size must divide n_steps x n_envs = 2048, got 100")
+    ):
+        ppo.PPOConfig(batch_size=100)
+    for name in ("tiny", "fast", "paper"):  # the presets divide
+        ppo.preset(name)

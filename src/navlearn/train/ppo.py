@@ -138,6 +138,9 @@ class PPOConfig:
         check_range("PPOConfig", "n_obstacles", self.n_obstacles, 0, MAX_OBSTACLES, integer=True)
         check_range("PPOConfig", "n_steps", self.n_steps, 2, 10**6)
         check_range("PPOConfig", "batch_size", self.batch_size, 2, 10**6)
+        rollout = self.n_steps * self.n_envs
+        if rollout % self.batch_size:  # SB3 would cut the last mini-batch short, warning in its raw words
+            raise ConfigError(f"PPOConfig.batch_size must divide n_steps x n_envs = {rollout}, got {self.batch_size}")
         check_range("PPOConfig", "n_epochs", self.n_epochs, 1, 1000)
         check_range("PPOConfig", "learning_rate", self.learning_rate, 0.0, 1.0, low_open=True)
         check_range("PPOConfig", "clip_range", self.clip_range, 0.0, 1.0, low_open=True)
