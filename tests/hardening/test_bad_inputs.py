@@ -185,7 +185,7 @@ CASES = [
     (
         "simulate --plot naming a file",
         text("f.txt", "keep", *SIMULATE, "--plot", "FILE"),
-        "f.txt: a .png file or a folder",
+        "f.txt is a file where a folder is to be made",
     ),
     (
         "maps generate --out naming a file",
