@@ -109,6 +109,14 @@ def test_a_robot_the_suite_cannot_drive_is_refused_before_any_run(tmp_path, caps
     args = ["evaluate", "local", "--suite", "static", "--runs", "2", "--robot", str(robot), "--realism", "realistic"]
     assert main([*args, "--out", str(tmp_path / "a")]) == 2
     assert "not the robot platform 'my_robot'" in capsys.readouterr().err and not (tmp_path / "a").exists()
+    scenario = tmp_path / "own.yaml"  # a scenario file's own robot, the same
+    scenario.write_text(
+        "map: office_open\nstart: [5.675, 8.925, -0.1974]\ngoal: [3.325, 6.725]\nrobot: my_robot.yaml\n"
+    )
+    args = ["evaluate", "local", "--suite", "scenarios", "--scenarios", str(scenario), "--realism", "realistic"]
+    assert main([*args, "--runs", "2", "--out", str(tmp_path / "c")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "own.yaml: realism profile 'realistic'" in err and not (tmp_path / "c").exists()
     data = np.full((24, 120), 100, np.int8)
     data[2:18, 2:118] = 0  # a corridor 0.8 m wide, 5.8 m long: room for the Burger, not the Jackal
     narrow = write_map_server(GridMap(data, 0.05), tmp_path / "narrow.yaml")

@@ -181,7 +181,7 @@ def build_trials(
         profile = robot_profile(robot)  # fail early, naming the known profiles
         if not realism.ideal:
             realism.robot(profile.platform)  # and what the realism profile lacks for it
-    keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds, walkers, scenarios, robot))
+    keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds, walkers, scenarios, robot, realism))
     models, global_models, config = models or {}, global_models or {}, config or EpisodeConfig()
     global_max_windows = global_max_windows or {}
     trials = []

@@ -46,6 +46,7 @@ from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.planning.lines import taut_length
 from navlearn.sim.crowds import with_barn_movers, with_crowd, with_walkers
 from navlearn.sim.episode import EndRule, EpisodeRecord, SimulatedRobot
+from navlearn.sim.realism import RealismConfig
 from navlearn.sim.scenarios import (
     BARN_GOAL,
     BARN_START,
@@ -88,6 +89,8 @@ class SuiteOptions:
     """Scenario files (or built-in scenario names) of the scenarios suite."""
     robot: str = ""
     """The robot driven instead of each scenario's ("" none), for the checks `keys` makes."""
+    realism: RealismConfig | None = None
+    """The realism profile the runs are simulated under (None: ideal), for the same checks."""
 
     def __post_init__(self) -> None:
         if self.walkers not in ("", *WALKER_MODES):
@@ -229,7 +232,8 @@ class ScenariosSuite(Suite):
             scenario = load_scenario(name)  # fail early, with the loader's words
             with naming_file(name):
                 driven = replace(scenario, robot=options.robot) if options.robot else scenario
-                SimulatedRobot(driven)  # and the simulator's (a start or goal inside a wall, for the robot driven)
+                SimulatedRobot(driven, realism=options.realism)  # and the simulator's (a start or goal inside a
+                # wall, a robot the realism profile does not describe), for the robot driven
             where = str(Path(name).resolve()) if Path(name).is_file() else name
             text = Path(where).read_bytes() if Path(where).is_file() else where.encode()
             grid, robot = scenario.grid, to_dict(robot_profile(scenario.robot))  # what the file names, too
