@@ -293,6 +293,13 @@ def test_scenario_files_declare_movers(tmp_path):
     (tmp_path / "bad.yaml").write_text(text.replace("distracted: true", "distracted: maybe"))
     with pytest.raises(ConfigError, match="Pedestrian.distracted must be true or false, got 'maybe'"):
         load_scenario(tmp_path / "bad.yaml")
+    (tmp_path / "bad.yaml").write_text(
+        text.replace(
+            "pedestrians: [{route: [[2, 2], [4, 2]], speed: 1.0, group: 0, distracted: true}]", "pedestrians: 3"
+        )
+    )
+    with pytest.raises(ConfigError, match=r"bad.yaml: movers.pedestrians must be a list of mappings$"):  # was
+        load_scenario(tmp_path / "bad.yaml")  # "movers.social: movers.pedestrians must be ..."
     for wrong, message in (  # each names the mover; they were Python's words ("__init__() missing 1 required")
         ("route: [[2, 2], [4, 2]], ", r"movers.pedestrians\[0\]: Pedestrian: missing field\(s\) \['route'\]"),
         ("route: [[2, 2], [4, 2]]", r"movers.pedestrians\[0\]: Pedestrian.route must be a point \[x, y\], got 2"),

@@ -209,22 +209,22 @@ def _movers(spec: Any, path: Path) -> MoverSet:
     if unknown:
         raise ConfigError(f"{path}: unknown movers field(s) {unknown}; known: carts, doors, pedestrians, social")
     kinds: dict[str, type] = {"pedestrians": Pedestrian, "carts": Cart, "doors": Door}
-    built: dict[str, Any] = {}
-    where = "movers.social"
+    items: dict[str, list[Any]] = {}
+    for key in kinds:
+        items[key] = spec.get(key) or []
+        if not isinstance(items[key], list):
+            raise ConfigError(f"{path}: movers.{key} must be a list of mappings")
+        if len(items[key]) > MAX_MOVERS:  # the social force is quadratic in the pedestrians
+            raise ConfigError(f"{path}: movers.{key} holds {len(items[key])}, at most {MAX_MOVERS}")
+    built: dict[str, list[Any]] = {key: [] for key in kinds}
     try:
         for key, cls in kinds.items():
-            items = spec.get(key) or []
-            if not isinstance(items, list):
-                raise ConfigError(f"movers.{key} must be a list of mappings")
-            if len(items) > MAX_MOVERS:  # the social force is quadratic in the pedestrians
-                raise ConfigError(f"{path}: movers.{key} holds {len(items)}, at most {MAX_MOVERS}")
-            built[key] = []
-            for i, item in enumerate(items):
+            for i, item in enumerate(items[key]):
                 where = f"movers.{key}[{i}]"
                 built[key].append(from_dict(cls, _tuples(item)))
         where = "movers.social"
         social = from_dict(SocialForceConfig, spec.get("social") or {})
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError) as exc:  # each names the mover it is about
         raise ConfigError(f"{path}: {where}: {exc}") from None
     return MoverSet(tuple(built["pedestrians"]), tuple(built["carts"]), tuple(built["doors"]), social)
 
