@@ -89,14 +89,17 @@ def from_dict(cls: type[T], values: dict[str, Any], base: T | None = None) -> T:
     unknown = sorted(set(values) - known, key=str)  # YAML keys may be numbers too
     if unknown:
         raise ConfigError(f"{cls.__name__}: unknown field(s) {unknown}; known: {sorted(known)}")
-    required = [
-        f.name
-        for f in dataclasses.fields(cls)  # type: ignore[arg-type]
-        if f.init and f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
-    ]
-    missing = [name for name in required if name not in values and base is None]
-    if missing:
-        raise ConfigError(f"{cls.__name__}: missing field(s) {missing}")
+    if base is None:  # a base holds every field
+        missing = [
+            f.name
+            for f in dataclasses.fields(cls)  # type: ignore[arg-type]
+            if f.init
+            and f.default is dataclasses.MISSING
+            and f.default_factory is dataclasses.MISSING
+            and f.name not in values
+        ]
+        if missing:
+            raise ConfigError(f"{cls.__name__}: missing field(s) {missing}")
     hints = typing.get_type_hints(cls)
     typed = {name: _typed(f"{cls.__name__}.{name}", hints[name], value) for name, value in values.items()}
     return cls(**typed) if base is None else dataclasses.replace(base, **typed)  # type: ignore[type-var]

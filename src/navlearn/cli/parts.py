@@ -44,12 +44,12 @@ def run_check(args: argparse.Namespace) -> int:
 
     if not args.global_planner and not args.controller:
         raise InputError("name a planner to check: --global-planner NAME or --controller NAME (see navlearn list)")
-    for option, value, needs in (
-        ("--model", args.model, args.controller),
-        ("--global-model", args.global_model, args.global_planner),
+    for option, value, partner, names in (
+        ("--model", args.model, "--controller", args.controller),
+        ("--global-model", args.global_model, "--global-planner", args.global_planner),
     ):
-        if value and not needs:  # it would be ignored
-            raise InputError(f"{option} goes with {'--controller' if option == '--model' else '--global-planner'}")
+        if value and not names:  # it would be ignored
+            raise InputError(f"{option} goes with {partner}")
     for name in args.global_planner:
         check_global_planner(make_global_planner(name, args.global_model))
         print(f"global planner {name!r}: keeps the interface (plans, failed queries that say why)")

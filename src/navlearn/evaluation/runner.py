@@ -177,10 +177,8 @@ def build_trials(
     if not 1 <= runs <= MAX_RUNS:
         raise ConfigError(f"--runs must be 1..{MAX_RUNS}, got {runs}")  # every trial is made up front
     realism = realism or IDEAL
-    if robot:
-        profile = robot_profile(robot)  # fail early, naming the known profiles
-        if not realism.ideal:
-            realism.robot(profile.platform)  # and what the realism profile lacks for it
+    if robot:  # fail early, naming the known profiles, or what the realism profile lacks for the robot
+        realism.robot(robot_profile(robot).platform)
     keyed = suite_of(suite).keys(runs, seed, SuiteOptions(maps, barn_dir, worlds, walkers, scenarios, robot, realism))
     models, global_models, config = models or {}, global_models or {}, config or EpisodeConfig()
     global_max_windows = global_max_windows or {}

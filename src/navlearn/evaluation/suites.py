@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from navlearn.config import to_dict
-from navlearn.control.kinematics import robot_profile
+from navlearn.control.kinematics import TURTLEBOT3_BURGER, robot_profile
 from navlearn.errors import ConfigError, naming_file
 from navlearn.evaluation.metrics import barn_score, path_length, time_to_leave
 from navlearn.maps import FAMILIES, Costmap, load_map, map_path
@@ -144,9 +144,10 @@ class Suite:
 
     def scenario_for(self, key: str, robot: str) -> Scenario:
         """The scenario a key names, driven by `robot` (a profile name or YAML file): by default
-        `scenario`'s with its robot replaced; suites that sample start and goal on a map sample
-        them for this robot (room for its radius, its time limit), and a subclass of one of them
-        that changes `scenario` changes this too (the runner asks it under --robot)."""
+        `scenario`'s with its robot replaced; suites that sample start and goal on a map
+        (`SampledSuite`) sample them for this robot (room for its radius, its time limit), and a
+        subclass of one of them that changes `scenario` changes this too (the runner asks it under
+        --robot)."""
         return replace(self.scenario(key), robot=robot)
 
     def end_rule(self, key: str, scenario: Scenario) -> EndRule | None:
@@ -180,21 +181,26 @@ class ObstacleSuite(StaticSuite):
     name = "obstacle"
 
 
-class RandomSuite(Suite):
+class SampledSuite(Suite):
+    """A suite that samples start and goal on a map for the robot driven (`scenario_for`): its
+    `scenario` is the one sampled for the TurtleBot3 Burger."""
+
+    def scenario(self, key: str) -> Scenario:
+        return self.scenario_for(key, TURTLEBOT3_BURGER.name)
+
+
+class RandomSuite(SampledSuite):
     name = "random"
 
     def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
         return [(f"random:{FAMILIES[i % 2]}:{seed + i}", seed + i) for i in range(runs)]
-
-    def scenario(self, key: str) -> Scenario:
-        return self.scenario_for(key, "turtlebot3_burger")
 
     def scenario_for(self, key: str, robot: str) -> Scenario:
         family, seed = key.partition(":")[2].rsplit(":", 1)
         return random_scenario(family, int(seed), n_obstacles=2, robot=robot)
 
 
-class MapsSuite(Suite):
+class MapsSuite(SampledSuite):
     name = "maps"
 
     def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
@@ -203,12 +209,9 @@ class MapsSuite(Suite):
         paths = [map_path(m) for m in options.maps]  # files or built-in map names
         keys = [(f"maps:{path.resolve()}:{seed + i}", seed + i) for path in paths for i in range(runs)]
         for key, _ in keys[::runs]:
-            self.scenario_for(key, options.robot or "turtlebot3_burger")  # fail early, with the loader's or
+            self.scenario_for(key, options.robot or TURTLEBOT3_BURGER.name)  # fail early, with the loader's or
             # the sampler's words (a map without room for the robot driven)
         return keys
-
-    def scenario(self, key: str) -> Scenario:
-        return self.scenario_for(key, "turtlebot3_burger")
 
     def scenario_for(self, key: str, robot: str) -> Scenario:
         path, seed = key.partition(":")[2].rsplit(":", 1)
@@ -295,7 +298,7 @@ class DynamicSuite(Suite):
         return with_walkers(load_scenario(base), 2 + int(seed) % 7, np.random.default_rng(int(seed)), **attention)
 
 
-class CrowdSuite(Suite):
+class CrowdSuite(SampledSuite):
     name = "crowd"
     walkers = "yield"
 
@@ -304,9 +307,6 @@ class CrowdSuite(Suite):
             (with_walker_mode(f"crowd:{('office', 'hall')[i % 2]}:{seed + i}", options, self.walkers), seed + i)
             for i in range(runs)
         ]
-
-    def scenario(self, key: str) -> Scenario:
-        return self.scenario_for(key, "turtlebot3_burger")
 
     def scenario_for(self, key: str, robot: str) -> Scenario:
         key, attention = walker_mode(key, self.walkers)

@@ -836,7 +836,7 @@ def _finite_number(value: object) -> bool:
 
 def goal_reached(local: LocalPlanner, state: RobotState) -> bool:
     """The local planner's own goal check (its tolerance is the goal's), which must say True or
-    False: InputError naming the planner otherwise (a string "no" would read as arrived)."""
+    False: PluginError naming the planner otherwise (a string "no" would read as arrived)."""
     reached = local.goal_reached(state)
     if not isinstance(reached, bool | np.bool_):
         raise PluginError(f"{type(local).__name__}.goal_reached returned {reached!r:.40}, not True or False")
