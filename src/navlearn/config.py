@@ -47,6 +47,16 @@ def check_range(
         raise ConfigError(f"{owner}.{name} must be an integer, got {value}")
 
 
+def finite_number(value: object) -> bool:
+    """Whether `value` is a finite Python or numpy number, not a bool (cheap: the navigation loop
+    asks it of every command, where `fits` would cost more)."""
+    return (
+        isinstance(value, float | int | np.floating | np.integer)
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+    )
+
+
 def check_finite(owner: str, config: Any) -> None:
     """check_range (finite, any value) on every number of a config dataclass, in tuples too:
     for the fields without a range of their own."""

@@ -45,7 +45,6 @@ costmap, or with no path, a goal is rejected with its reason.
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -55,7 +54,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
-from navlearn.config import check_range, fits
+from navlearn.config import check_range, finite_number, fits
 from navlearn.control.base import Command, LocalPlanner, MoverAware, RobotState, Scan
 from navlearn.control.dwa import DWACycle
 from navlearn.control.kinematics import RobotProfile
@@ -816,22 +815,13 @@ def checked_plan(planner: GlobalPlanner, result: object) -> PlanResult:
 def checked_command(local: LocalPlanner, command: object) -> Command:
     """What `local.compute` returned, which must be a `Command` of finite v [m/s] and w [rad/s]:
     PluginError naming the planner otherwise (a NaN command would be a silent stop)."""
-    if not (isinstance(command, Command) and _finite_number(command.v) and _finite_number(command.w)):
+    if not (isinstance(command, Command) and finite_number(command.v) and finite_number(command.w)):
         got = f"Command(v={command.v!r}, w={command.w!r})" if isinstance(command, Command) else repr(command)
         raise PluginError(
             f"{type(local).__name__}.compute returned {got:.80}, not a Command of finite numbers v [m/s] and w "
             "[rad/s] (floats)"
         )
     return command
-
-
-def _finite_number(value: object) -> bool:
-    """Whether `value` is a finite Python or numpy number, not a bool (once per cycle: no `fits`)."""
-    return (
-        isinstance(value, float | int | np.floating | np.integer)
-        and not isinstance(value, bool)
-        and math.isfinite(value)
-    )
 
 
 def goal_reached(local: LocalPlanner, state: RobotState) -> bool:

@@ -28,7 +28,6 @@ from __future__ import annotations
 import hashlib
 import io
 import json
-import math
 import re
 import zipfile
 import zlib
@@ -41,7 +40,7 @@ from numpy.typing import NDArray
 
 from navlearn import inputs
 from navlearn.atomic import write_bytes, write_text
-from navlearn.config import check_finite, check_kinds, check_range, save_yaml
+from navlearn.config import check_finite, check_kinds, check_range, finite_number, save_yaml
 from navlearn.errors import ConfigError, InputError, NavlearnError
 from navlearn.maps import ALL_FAMILIES, FAMILIES, Costmap, GridMap, MapGenConfig, generate_map
 from navlearn.parallel import Executor, LocalExecutor
@@ -305,10 +304,6 @@ def _shard_bytes(args: tuple[DatasetConfig, str, int]) -> tuple[str, int, bytes]
 SHARD_NAME = re.compile(r"(train|val|test)_\d{4}\.npz")
 
 
-def _finite_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-
-
 REBUILD = "delete it and run `navlearn data global` on the folder again (it makes the shards anew)"
 """How a damaged meta.json is mended (`data global` refused the folder while it was there; without
 the checksums it held, no shard on disk can be trusted, so all are made again)."""
@@ -327,7 +322,7 @@ def read_meta(folder: str | Path) -> dict[str, Any]:
     problem = None
     if not isinstance(meta, dict) or not all(isinstance(meta.get(k), dict) for k in ("config", "shards", "counts")):
         problem = "expected a mapping with config, shards and counts"
-    elif not all(_finite_number(meta["config"].get(k)) for k in ("size", "cost_weight")):
+    elif not all(finite_number(meta["config"].get(k)) for k in ("size", "cost_weight")):
         problem = "config needs finite numbers size and cost_weight"
     elif not 8 <= meta["config"]["size"] <= 1024:  # DatasetConfig's range
         problem = "config size must be 8..1024"
