@@ -21,6 +21,7 @@ from navlearn.cli.main import main
 from navlearn.errors import ConfigError
 from navlearn.planning.neural.dataset import DatasetConfig
 from navlearn.train.global_planner import TrainConfig
+from tests.map_yaml import map_yaml
 
 PLAN = ["plan", "--start", "0,0", "--goal", "1,1", "--cells", "--map"]
 SIMULATE = ["simulate", "--scenario", "static"]
@@ -44,13 +45,13 @@ def _npy_header(path: Path, shape: tuple[int, ...], descr: str = "<f8") -> None:
 
 def bomb(d: Path) -> list[str]:
     (d / "m.pgm").write_bytes(b"P5\n100000 100000\n255\n\0\0")
-    (d / "m.yaml").write_text("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    (d / "m.yaml").write_text(map_yaml("m.pgm"))
     return [*PLAN, str(d / "m.yaml")]
 
 
 def big_png(d: Path) -> list[str]:  # under PIL's limit, over navlearn's (set to 10^6 below)
     Image.new("L", (1200, 1000), 254).save(d / "m.png")
-    (d / "m.yaml").write_text("image: m.png\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    (d / "m.yaml").write_text(map_yaml("m.png"))
     return [*PLAN, str(d / "m.yaml")]
 
 
@@ -63,7 +64,7 @@ def float_tiff(d: Path) -> list[str]:  # NaN pixels read as free space before
     pixels = np.full((20, 20), 254.0, np.float32)
     pixels[:, 10] = np.nan
     Image.fromarray(pixels, "F").save(d / "m.tiff")
-    (d / "m.yaml").write_text("image: m.tiff\nresolution: 0.1\norigin: [0, 0, 0]\nmode: scale\n")
+    (d / "m.yaml").write_text(map_yaml("m.tiff", 0.1, "mode: scale\n"))
     return [*PLAN, str(d / "m.yaml")]
 
 

@@ -10,6 +10,7 @@ from PIL import Image
 
 from navlearn.cli.main import main
 from navlearn.maps import load_map
+from tests.map_yaml import map_yaml
 
 EXPORTS = {"global": ["export", "onnx"], "local": ["export", "onnx", "--kind", "local"]}
 
@@ -59,7 +60,7 @@ def _palette_map(tmp_path: Path, transparency: bool) -> Path:
     if transparency:
         img.info["transparency"] = bytes([255, 255] + [0] * 254)
     img.save(tmp_path / "m.png", transparency=img.info.get("transparency"))
-    (tmp_path / "m.yaml").write_text("image: m.png\nresolution: 1\norigin: [0, 0, 0]\n")
+    (tmp_path / "m.yaml").write_text(map_yaml("m.png", 1))
     return tmp_path / "m.yaml"
 
 
@@ -74,7 +75,7 @@ def test_palette_images_read_as_their_shades_without_warnings(transparency: bool
 
 def test_a_one_bit_image_reads_as_black_and_white(tmp_path: Path):
     Image.fromarray(np.array([[True, False]] * 2)).convert("1").save(tmp_path / "m.png")
-    (tmp_path / "m.yaml").write_text("image: m.png\nresolution: 1\norigin: [0, 0, 0]\n")
+    (tmp_path / "m.yaml").write_text(map_yaml("m.png", 1))
     assert (load_map(tmp_path / "m.yaml").data == np.array([[0, 100]] * 2)).all()
 
 

@@ -15,6 +15,7 @@ import pytest
 
 from navlearn.cli.main import main
 from navlearn.control.learned.selector import shipped_model_path
+from tests.map_yaml import map_yaml
 
 SIMULATE = ["simulate", "--scenario", "static"]
 PLAN = ["plan", "--start", "0.3,0.3", "--goal", "0.8,0.8", "--map"]
@@ -40,7 +41,7 @@ def _one_line_exit_2(args: list[str], capsys) -> str:  # type: ignore[no-untyped
 
 
 def _map_yaml(d: Path, image: str) -> Path:
-    (d / "m.yaml").write_text(f"image: {image}\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    (d / "m.yaml").write_text(map_yaml(image))
     return d / "m.yaml"
 
 

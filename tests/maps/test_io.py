@@ -19,6 +19,7 @@ from navlearn.maps import (
     write_map_server,
     write_movingai_map,
 )
+from tests.map_yaml import THRESHOLDS, map_yaml
 
 ROS_MAPS = [
     "turtlebot3_world_nav2/map.yaml",
@@ -95,7 +96,8 @@ def test_scale_mode_and_negate_and_png(tmp_path: Path):
     pixels = np.array([[0, 128, 255]], np.uint8)  # image top row
     Image.fromarray(pixels, mode="L").save(tmp_path / "m.png")
     base = {"image": "m.png", "resolution": 0.1, "origin": [0, 0, 0], "occupied_thresh": 0.65, "free_thresh": 0.196}
-    (tmp_path / "scale.yaml").write_text(yaml.safe_dump({**base, "mode": "scale", "negate": 0}))
+    base["negate"] = 0
+    (tmp_path / "scale.yaml").write_text(yaml.safe_dump({**base, "mode": "scale"}))
     assert load_map(tmp_path / "scale.yaml").data.tolist() == [
         [100, 67, 0]
     ]  # rint(100 * (0.498 - 0.196) / (0.65 - 0.196))
@@ -110,7 +112,7 @@ def test_scale_mode_and_negate_and_png(tmp_path: Path):
 
 
 def test_trinary_alpha_raw_and_16_bit_pixels_read_as_nav2_reads_them(tmp_path: Path):
-    base = {"resolution": 0.1, "origin": [0, 0, 0], "occupied_thresh": 0.65, "free_thresh": 0.196}
+    base = {"resolution": 0.1, "origin": [0, 0, 0], "negate": 0, "occupied_thresh": 0.65, "free_thresh": 0.196}
     grey_alpha = np.zeros((1, 5, 2), np.uint8)
     grey_alpha[0, :, 0] = [0, 100, 205, 254, 205]
     grey_alpha[0, :, 1] = [255, 255, 255, 255, 0]  # opaque, and one transparent 205
@@ -143,6 +145,9 @@ def test_movingai_round_trip(tmp_path: Path):
     assert np.array_equal(back.data, gm.data)
 
 
+HEAD = "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n"
+
+
 @pytest.mark.parametrize(
     ("content", "message"),
     [
@@ -152,14 +157,17 @@ def test_movingai_round_trip(tmp_path: Path):
         ("image: m.pgm\nresolution: 1.0e300\norigin: [0, 0, 0]\n", r"'resolution' must be in \[0.0001, 100.0\]"),
         ("image: m.pgm\nresolution: 0.05\norigin: [1.0e200, 0, 0]\n", r"'origin' must have \|x\|, \|y\| <= 1e\+08"),
         ("image: m.pgm\nresolution: 0.05\norigin: [0, 0]\n", "origin"),
-        ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nmode: fancy\n", "mode"),
-        ("image: missing.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n", "image file not found"),
-        ("image: bad.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n", r"cannot read image .*bad.pgm \(not an image format"),
+        (HEAD + THRESHOLDS + "mode: fancy\n", "mode"),
+        (map_yaml("missing.pgm"), "image file not found"),
+        (map_yaml("bad.pgm"), r"cannot read image .*bad.pgm \(not an image format"),
         ("image:\nresolution: 0.05\norigin: [0, 0, 0]\n", "field 'image' must name the image file, got None"),
         ("image: 3\nresolution: 0.05\norigin: [0, 0, 0]\n", "field 'image' must name the image file, got 3"),
         ("- just\n- a list\n", "mapping"),
         ("image: [unclosed\n", "YAML"),
-        ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nfree_thresh: 0.9\n", "free_thresh"),
+        (HEAD + "negate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.9\n", "need 0 <= free_thresh < occupied_thresh"),
+        (HEAD + "occupied_thresh: 0.65\nfree_thresh: 0.196\n", "missing required field 'negate'"),
+        (HEAD + "negate: 0\noccupied_thres: 0.9\nfree_thresh: 0.196\n", "missing required field 'occupied_thresh'"),
+        (HEAD + "negate: 0\noccupied_thresh: 0.65\n", "missing required field 'free_thresh'"),
     ],
 )
 def test_malformed_map_server_files_are_named(tmp_path: Path, content, message):

@@ -9,7 +9,8 @@ images: / 65535), in ``trinary`` mode with the alpha (opacity) averaged in as a 
 p = shade when ``negate`` else 1 - shade; p > occupied_thresh -> 100, p < free_thresh -> 0, else
 unknown (-1) in ``trinary`` mode, ``rint(100 * (p - free) / (occ - free))`` in ``scale`` mode
 (where any pixel with alpha < 255 is unknown, checked first as Nav2 does), and the pixel value
-itself in ``raw`` mode (values above 100 -> -1).
+itself in ``raw`` mode (values above 100 -> -1). The fields map_server requires are required
+(`REQUIRED_HINT`); ``mode`` defaults to trinary and other keys are ignored, as there.
 """
 
 from __future__ import annotations
@@ -33,6 +34,12 @@ from navlearn.maps.grid import FREE, MAX_ORIGIN_M, MAX_RESOLUTION, MIN_RESOLUTIO
 from navlearn.paths import check_output
 
 MAP_SERVER_MODES = ("trinary", "scale", "raw")
+REQUIRED_HINT = (
+    "map_server needs image, resolution, origin, negate, occupied_thresh and free_thresh; "
+    "map_saver writes negate: 0, occupied_thresh: 0.65, free_thresh: 0.196"
+)
+"""Nav2's and ROS 1's map_server refuse a map YAML without these fields; only ``mode`` has a
+default (trinary). Required here too, so that a misspelt threshold is not silently a default."""
 CONVERTED_MODES = {"1": "L", "P": "RGBA", "PA": "RGBA", "CMYK": "RGB", "YCbCr": "RGB", "LAB": "RGB", "HSV": "RGB"}
 """PIL modes read as the shades they show (Nav2 reads pixels as colours, not palette indices)."""
 MOVINGAI_PASSABLE = frozenset(".GS")
@@ -98,7 +105,7 @@ def load_map(path: str | os.PathLike[str], **kwargs: Any) -> GridMap:
 def _field(meta: dict[str, Any], key: str, path: Path, default: Any = None) -> Any:
     if key not in meta:
         if default is None:
-            raise MapFormatError(f"{path}: missing required field {key!r}")
+            raise MapFormatError(f"{path}: missing required field {key!r} ({REQUIRED_HINT})")
         return default
     return meta[key]
 
@@ -139,11 +146,11 @@ def read_map_server(path: str | os.PathLike[str]) -> GridMap:
     origin_xyz = tuple(_number(v, "origin", path) for v in origin)
     if max(abs(origin_xyz[0]), abs(origin_xyz[1])) > MAX_ORIGIN_M:
         raise MapFormatError(f"{path}: field 'origin' must have |x|, |y| <= {MAX_ORIGIN_M:g} [m], got {origin!r}")
-    negate = _field(meta, "negate", path, 0)
+    negate = _field(meta, "negate", path)
     if negate not in (0, 1, True, False):
         raise MapFormatError(f"{path}: field 'negate' must be 0 or 1, got {negate!r}")
-    occ_th = _number(_field(meta, "occupied_thresh", path, 0.65), "occupied_thresh", path)
-    free_th = _number(_field(meta, "free_thresh", path, 0.25), "free_thresh", path)
+    occ_th = _number(_field(meta, "occupied_thresh", path), "occupied_thresh", path)
+    free_th = _number(_field(meta, "free_thresh", path), "free_thresh", path)
     if not 0.0 <= free_th < occ_th <= 1.0:
         raise MapFormatError(f"{path}: need 0 <= free_thresh < occupied_thresh <= 1, got {free_th}, {occ_th}")
     mode = str(_field(meta, "mode", path, "trinary")).lower()
