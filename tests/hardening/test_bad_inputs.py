@@ -505,3 +505,21 @@ def test_an_output_of_the_wrong_kind_is_refused_before_anything_is_written(
         main(args)
     assert exit_.value.code == 2 and message in capsys.readouterr().err
     assert (tmp_path / args[-1]).read_text() == "keep me"
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["train", "bc", "--out", ""],
+        ["evaluate", "local", "--suite", "static", "--out", " "],
+        ["simulate", "--scenario", "static", "--model", ""],
+        ["export", "onnx", "--out", ".onnx", "--model", ""],
+    ],
+    ids=["train bc --out", "evaluate local --out", "simulate --model", "export onnx --model"],
+)
+def test_an_empty_path_is_refused_not_read_as_the_current_folder(args, tmp_path, capsys, monkeypatch):  # type: ignore[no-untyped-def]
+    monkeypatch.chdir(tmp_path)  # Path("") is ".": the run went here, a model was read from ./best.pt
+    with pytest.raises(SystemExit) as exit_:
+        main(args)
+    assert exit_.value.code == 2 and "must name a file or folder, got an empty path" in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())

@@ -59,6 +59,14 @@ def at_most(high: int) -> Callable[[str], int]:
     return count
 
 
+def path_arg(text: str) -> Path:
+    """argparse type of a file or folder option: a non-empty path (Path("") is the current
+    folder, so `--out ""` wrote a run there and `--model ""` read ./best.pt)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("must name a file or folder, got an empty path ('.' is the current folder)")
+    return Path(text)
+
+
 def file_of(suffix: str) -> Callable[[str], Path]:
     """argparse type of an output file that must end in `suffix` (".png", ".onnx"): a figure
     written over a model file, or a model that the loaders would not know by its name, is refused."""
@@ -66,7 +74,7 @@ def file_of(suffix: str) -> Callable[[str], Path]:
     def path(text: str) -> Path:
         if not text.endswith(suffix):  # the loaders know a model by its suffix, case and all
             raise argparse.ArgumentTypeError(f"must name a {suffix} file, got {text!r}")
-        return Path(text)
+        return path_arg(text)
 
     return path
 
@@ -144,7 +152,9 @@ NEURAL_OPTION_DEFAULTS = {
 
 
 def add_neural_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--model", type=Path, help="neural planner checkpoint (default: the model shipped in the package)")
+    p.add_argument(
+        "--model", type=path_arg, help="neural planner checkpoint (default: the model shipped in the package)"
+    )
     p.add_argument("--fallback", action="store_true", help="neural planner: fall back to A* when the rollout fails")
     p.add_argument(
         "--backtrack",
@@ -202,7 +212,9 @@ def add_global_planner_options(p: argparse.ArgumentParser, many: bool) -> None:
         help=f"global planner{'s, comma-separated' if many else ''}: {', '.join(GLOBAL_PLANNERS.names())} "
         "or a model file (default astar)",
     )
-    p.add_argument("--global-model", type=Path, help="model file of the neural global planner (default: the shipped)")
+    p.add_argument(
+        "--global-model", type=path_arg, help="model file of the neural global planner (default: the shipped)"
+    )
     p.add_argument(
         "--max-window",
         type=window_side,
@@ -322,7 +334,7 @@ def add_episode_config_options(p: argparse.ArgumentParser) -> None:
     """--config FILE (an `EpisodeConfig` YAML: sections navigation, dwa) and --dwa-config FILE."""
     p.add_argument(
         "--config",
-        type=Path,
+        type=path_arg,
         help="YAML of the episode settings: sections `navigation` (NavigatorConfig: replan_period, costmap, ...) "
         "and `dwa` (DWAConfig); unset fields keep their defaults",
     )
@@ -419,7 +431,7 @@ def add_preset_options(p: argparse.ArgumentParser, kind: str, default: str, what
         "--preset", default=default, help=f"{what}: {names} or a YAML file of its fields (default {default})"
     )
     p.add_argument(
-        "--config", type=Path, help="YAML file of config fields laid over the preset (nested mappings merged)"
+        "--config", type=path_arg, help="YAML file of config fields laid over the preset (nested mappings merged)"
     )
 
 

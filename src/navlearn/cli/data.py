@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
-from navlearn.cli.common import add_executor_options, add_preset_options, executor_from_args
+from navlearn.cli.common import add_executor_options, add_preset_options, executor_from_args, path_arg
 
 
 def add_parser(sub: Any) -> None:
@@ -14,7 +13,7 @@ def add_parser(sub: Any) -> None:
     data_sub = data.add_subparsers(dest="data_command", required=True, metavar="KIND")
     data_global = data_sub.add_parser("global", help="the A* expert dataset of the neural planner")
     add_preset_options(data_global, "dataset", "quick", "dataset size and maps")
-    data_global.add_argument("--out", type=Path, required=True, help="dataset folder (resumes if it exists)")
+    data_global.add_argument("--out", type=path_arg, required=True, help="dataset folder (resumes if it exists)")
     add_executor_options(data_global, "the shards")
 
     data_global.set_defaults(handler=run)

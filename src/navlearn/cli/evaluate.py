@@ -29,6 +29,7 @@ from navlearn.cli.common import (
     neural_planner_from_args,
     non_negative_int,
     parse_names,
+    path_arg,
     positive_int,
     realism_from_args,
     warn_if_blind,
@@ -56,7 +57,7 @@ def add_parser(sub: Any) -> None:
     local.add_argument(
         "--scenarios", nargs="+", default=(), help="scenarios of the scenarios suite: scenario YAML files"
     )
-    local.add_argument("--barn-dir", type=Path, help="BARN folder with grid_files/ and path_files/")
+    local.add_argument("--barn-dir", type=path_arg, help="BARN folder with grid_files/ and path_files/")
     local.add_argument("--worlds", help="BARN world ids, e.g. 3,9,15 (default: all in --barn-dir)")
     local.add_argument(
         "--controller",
@@ -75,7 +76,7 @@ def add_parser(sub: Any) -> None:
         f"{100 * DISTRACTED_FRACTION:.0f}%% of them, distracted, walk on and the others give way (mixed); "
         "default the suite's (yield; barn_dynamic: ignore, as DynaBARN)",
     )
-    local.add_argument("--model", type=Path, help="model file for the learned controller (or for bc or ppo)")
+    local.add_argument("--model", type=path_arg, help="model file for the learned controller (or for bc or ppo)")
     local.add_argument(
         "--runs",
         type=int,
@@ -91,8 +92,8 @@ def add_parser(sub: Any) -> None:
         "navlearn.evaluation.runner.BATCH; the same results as 1, one at a time; runs with --bags or --live go one "
         "at a time)",
     )
-    local.add_argument("--out", type=Path, help="output folder (default navlearn_out/eval/SUITE)")
-    local.add_argument("--bags", type=Path, help="also write every run as a ROS 2 bag (MCAP) into this folder")
+    local.add_argument("--out", type=path_arg, help="output folder (default navlearn_out/eval/SUITE)")
+    local.add_argument("--bags", type=path_arg, help="also write every run as a ROS 2 bag (MCAP) into this folder")
     local.add_argument("--json", action="store_true", help="print one JSON object")
     add_live_options(local)
     local.set_defaults(handler=run_local)
@@ -103,7 +104,7 @@ def add_parser(sub: Any) -> None:
     where.add_argument("--maps", nargs="+", help="map files (map_server yaml, MovingAI .map, BARN .npy)")
     where.add_argument("--family", choices=["open", "obstacle_rich"], help="generated test maps (never training maps)")
     where.add_argument(
-        "--data", type=Path, help="rollout success of the neural planner on a dataset split's episodes (--split)"
+        "--data", type=path_arg, help="rollout success of the neural planner on a dataset split's episodes (--split)"
     )
     glob.add_argument("--split", choices=["train", "val", "test"], default="test", help="with --data (default test)")
     glob.add_argument(
@@ -119,11 +120,13 @@ def add_parser(sub: Any) -> None:
         default=DEFAULT_GLOBAL_PLANNERS,
         help=f"comma-separated planners (default {DEFAULT_GLOBAL_PLANNERS})",
     )
-    glob.add_argument("--paper-model", type=Path, help="checkpoint of the paper variant, for the planner neural_paper")
+    glob.add_argument(
+        "--paper-model", type=path_arg, help="checkpoint of the paper variant, for the planner neural_paper"
+    )
     add_neural_options(glob)
     glob.add_argument(
         "--out",
-        type=Path,
+        type=path_arg,
         help="write summary.json, results.md, examples.md, figures and pairs.jsonl here (each map's plans as it "
         "ends: a re-run with the same options reuses them)",
     )

@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from navlearn.cli.common import DEFAULT_OUT, add_executor_options, add_preset_options, executor_from_args
+from navlearn.cli.common import DEFAULT_OUT, add_executor_options, add_preset_options, executor_from_args, path_arg
 from navlearn.paths import safe_name
 
 
@@ -15,7 +15,7 @@ def add_demo_parser(sub: Any) -> None:
         "demo", help="A* and the neural planner, DWA and the learned DWA on built-in data; tables, report, GIF"
     )
     demo.add_argument(
-        "--out", type=Path, default=DEFAULT_OUT / "demo", help="output folder (default navlearn_out/demo)"
+        "--out", type=path_arg, default=DEFAULT_OUT / "demo", help="output folder (default navlearn_out/demo)"
     )
 
     demo.set_defaults(handler=run_demo)
@@ -24,7 +24,7 @@ def add_demo_parser(sub: Any) -> None:
 def add_reproduce_parser(sub: Any) -> None:
     rep = sub.add_parser("reproduce", help="the paper's whole pipeline, resumable, and one report")
     add_preset_options(rep, "reproduce", "quick", "what each stage runs")
-    rep.add_argument("--out", type=Path, help="output folder (default navlearn_out/reproduce_PRESET)")
+    rep.add_argument("--out", type=path_arg, help="output folder (default navlearn_out/reproduce_PRESET)")
     add_executor_options(rep, "the dataset's shards, the teacher's episodes, PPO's environments and the suites' runs")
 
     rep.set_defaults(handler=run_reproduce)

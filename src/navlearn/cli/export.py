@@ -5,10 +5,9 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
-from navlearn.cli.common import file_of
+from navlearn.cli.common import file_of, path_arg
 
 
 def add_parser(sub: Any) -> None:
@@ -23,7 +22,7 @@ def add_parser(sub: Any) -> None:
     )
     onnx.add_argument(
         "--model",
-        type=Path,
+        type=path_arg,
         help="global: a fast-variant best.pt; local: a learned-DWA model file (default: the shipped model; local: PPO)",
     )
     onnx.add_argument("--out", type=file_of(".onnx"), required=True, help="output .onnx file")

@@ -17,6 +17,7 @@ from navlearn.cli.common import (
     executor_from_args,
     non_negative_int,
     parse_names,
+    path_arg,
 )
 from navlearn.errors import InputError
 from navlearn.evaluation.tables import table_vi
@@ -26,7 +27,9 @@ def add_train_parsers(train_sub: Any) -> None:
     """`train bc` and `train ppo`."""
     bc = train_sub.add_parser("bc", help="behaviour cloning of the learned DWA on the teacher's choices")
     add_preset_options(bc, "bc", "quick", "data and training size")
-    bc.add_argument("--out", type=Path, required=True, help="run folder (data_*.npz, metrics.csv, last.pt, best.pt)")
+    bc.add_argument(
+        "--out", type=path_arg, required=True, help="run folder (data_*.npz, metrics.csv, last.pt, best.pt)"
+    )
     bc.add_argument("--epochs", type=int, help="maximum epochs (default: the preset's)")
     bc.add_argument(
         "--seed", type=non_negative_int, help="seed of the initialisation and batches (default: the preset's, 0)"
@@ -35,9 +38,9 @@ def add_train_parsers(train_sub: Any) -> None:
     bc.set_defaults(handler=run_train)
     ppo = train_sub.add_parser("ppo", help="PPO fine-tuning of a BC model under the soft validity mask")
     add_preset_options(ppo, "ppo", "quick", "training size")
-    ppo.add_argument("--bc-model", type=Path, required=True, help="best.pt of `navlearn train bc`")
-    ppo.add_argument("--data", type=Path, help="BC run folder for Table VI (default: the folder of --bc-model)")
-    ppo.add_argument("--out", type=Path, required=True, help="run folder (metrics.csv, last.zip, best.pt)")
+    ppo.add_argument("--bc-model", type=path_arg, required=True, help="best.pt of `navlearn train bc`")
+    ppo.add_argument("--data", type=path_arg, help="BC run folder for Table VI (default: the folder of --bc-model)")
+    ppo.add_argument("--out", type=path_arg, required=True, help="run folder (metrics.csv, last.zip, best.pt)")
     ppo.add_argument("--timesteps", type=int, help="environment steps (default: the preset's)")
     ppo.add_argument(
         "--seed", type=non_negative_int, help="seed of SB3 and the environments (default: the preset's, 0)"
@@ -49,7 +52,7 @@ def add_train_parsers(train_sub: Any) -> None:
 def add_offline_parser(ev_sub: Any) -> None:
     """`evaluate offline` (Table VI)."""
     off = ev_sub.add_parser("offline", help="Table VI: accuracy and loss of learned-DWA models on BC data")
-    off.add_argument("--data", type=Path, required=True, help="BC run folder with data_val.npz and data_meta.npz")
+    off.add_argument("--data", type=path_arg, required=True, help="BC run folder with data_val.npz and data_meta.npz")
     off.add_argument(
         "--controller",
         default="bc,ppo",
@@ -57,7 +60,7 @@ def add_offline_parser(ev_sub: Any) -> None:
     )
     off.add_argument(
         "--model",
-        type=Path,
+        type=path_arg,
         nargs="*",
         action="extend",  # `--model A --model B` is both, as `--model A B`
         default=[],

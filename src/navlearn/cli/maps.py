@@ -6,7 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from navlearn.cli.common import add_costmap_options, costmap_from_args, file_of, non_negative_int, parse_pair
+from navlearn.cli.common import add_costmap_options, costmap_from_args, file_of, non_negative_int, parse_pair, path_arg
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps import ALL_FAMILIES
 
@@ -27,7 +27,10 @@ def add_parser(sub: Any) -> None:
         "inside and around the --size building (default 0)",
     )
     gen.add_argument(
-        "--out", type=Path, required=True, help="output folder (FAMILY_SEED.yaml and .pgm; refused where they exist)"
+        "--out",
+        type=path_arg,
+        required=True,
+        help="output folder (FAMILY_SEED.yaml and .pgm; refused where they exist)",
     )
     show = maps_sub.add_parser("show", help="draw a map with its costmap")
     show.add_argument("map", help="map file or built-in map name")

@@ -13,7 +13,7 @@ import textwrap
 from pathlib import Path
 from typing import Any
 
-from navlearn.cli.common import add_live_options, live_view_from_args, non_negative_int
+from navlearn.cli.common import add_live_options, live_view_from_args, non_negative_int, path_arg
 from navlearn.errors import ConfigError, InputError
 from navlearn.ros.config import NodeConfig
 
@@ -72,7 +72,7 @@ def add_parsers(sub: Any) -> None:
     replay = sub.add_parser("replay", help="run a local planner over a recorded bag and compare its commands")
     replay.add_argument(
         "bag",
-        type=Path,
+        type=path_arg,
         help="a ROS 2 bag folder (MCAP) from `navlearn simulate --bag`, or a CARMEN log file (.log, .gz)",
     )
     replay.add_argument(
@@ -81,7 +81,7 @@ def add_parsers(sub: Any) -> None:
     replay.add_argument("--local-planner", default="dwa", help="a local planner name or a model file (default dwa)")
     replay.add_argument("--local-model", default="", help="model of the learned local planner")
     replay.add_argument("--robot", help="robot profile name or YAML (default: the bag's, else turtlebot3_burger)")
-    replay.add_argument("--dwa-config", type=Path, help="YAML file of DWAConfig fields")
+    replay.add_argument("--dwa-config", type=path_arg, help="YAML file of DWAConfig fields")
     replay.add_argument("--json", action="store_true", help="print one JSON object")
     replay.set_defaults(handler=run_replay)
 

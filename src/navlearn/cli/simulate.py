@@ -19,6 +19,7 @@ from navlearn.cli.common import (
     live_view_from_args,
     max_windows,
     non_negative_int,
+    path_arg,
     realism_from_args,
     warn_if_blind,
 )
@@ -39,7 +40,7 @@ def add_parser(sub: Any) -> None:
         default="dwa",
         help=f"local planner: {', '.join(LOCAL_PLANNERS.names())} (learned: --model) or a model file",
     )
-    sim.add_argument("--model", type=Path, help="model file of the local planner (learned; or bc, ppo)")
+    sim.add_argument("--model", type=path_arg, help="model file of the local planner (learned; or bc, ppo)")
     add_global_planner_options(sim, many=False)
     sim.add_argument(
         "--seed",
@@ -52,11 +53,11 @@ def add_parser(sub: Any) -> None:
     add_robot_option(sim)
     sim.add_argument(
         "--plot",
-        type=Path,
+        type=path_arg,
         help="trajectory figure: a .png file, or a folder for SCENARIO_[GLOBAL+]LOCAL_SEED.png",
     )
     sim.add_argument("--json", action="store_true", help="print one JSON object")
-    sim.add_argument("--bag", type=Path, help="write the episode as a ROS 2 bag (MCAP) folder")
+    sim.add_argument("--bag", type=path_arg, help="write the episode as a ROS 2 bag (MCAP) folder")
     add_live_options(sim)
 
     sim.set_defaults(handler=run)

@@ -8,17 +8,17 @@ from pathlib import Path
 from typing import Any
 
 from navlearn.cli import learned as learned_cli
-from navlearn.cli.common import non_negative_int
+from navlearn.cli.common import non_negative_int, path_arg
 
 
 def add_parser(sub: Any) -> None:
     train = sub.add_parser("train", help="train learned planners")
     train_sub = train.add_subparsers(dest="train_command", required=True, metavar="KIND")
     train_global = train_sub.add_parser("global", help="the neural global planner")
-    train_global.add_argument("--data", type=Path, required=True, help="dataset folder from `navlearn data global`")
-    train_global.add_argument("--out", type=Path, required=True, help="run folder (metrics.csv, last.pt, best.pt)")
+    train_global.add_argument("--data", type=path_arg, required=True, help="dataset folder from `navlearn data global`")
+    train_global.add_argument("--out", type=path_arg, required=True, help="run folder (metrics.csv, last.pt, best.pt)")
     train_global.add_argument(
-        "--config", type=Path, help="YAML file of TrainConfig fields; the options below override it"
+        "--config", type=path_arg, help="YAML file of TrainConfig fields; the options below override it"
     )
     train_global.add_argument("--variant", choices=["fast", "paper"], help="network (default: the config's, fast)")
     train_global.add_argument("--width", type=int, help="channels of the first stage (default: the config's, 32)")
@@ -51,7 +51,7 @@ def add_parser(sub: Any) -> None:
     train_global.add_argument("--seed", type=non_negative_int, help="seed (default: the config's, 0)")
     train_global.add_argument(
         "--init",
-        type=Path,
+        type=path_arg,
         help="start from this checkpoint's weights (same network, or the same without --heading; fine-tuning)",
     )
     train_global.set_defaults(handler=run)
