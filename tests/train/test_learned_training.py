@@ -70,6 +70,20 @@ def test_bc_is_deterministic_and_resumes(tiny_bc: Path, tmp_path: Path):
 DATA_FILES = ("data_train.npz", "data_val.npz", "data_meta.npz", "data_dagger1.npz")
 
 
+def test_a_resumed_bc_runs_card_names_the_command_and_epochs_that_finished_it(tiny_bc: Path, tmp_path: Path):
+    """A resume with more epochs whose new epochs did not beat best.pt kept the first command's
+    card: epochs 1 and its command, for a model of a 2-epoch run."""
+    for name in DATA_FILES[:3]:
+        (tmp_path / name).write_bytes((tiny_bc / name).read_bytes())
+    short = with_overrides(bc.preset("tiny"), dagger_rounds=0, epochs=1, lr=1.0)  # its 2nd epoch is worse
+    bc.train(short, tmp_path, progress=False, command="navlearn train bc --epochs 1")
+    bc.train(with_overrides(short, epochs=2), tmp_path, progress=False, command="navlearn train bc --epochs 2")
+    losses = [float(row["val_loss"]) for row in _rows(tmp_path / "metrics.csv")]
+    assert len(losses) == 2 and losses[1] > losses[0]  # so best.pt is the first command's epoch
+    card = load_model(tmp_path / "best.pt")[1]
+    assert card["config"]["epochs"] == 2 and card["command"] == "navlearn train bc --epochs 2"
+
+
 def test_a_refused_bc_run_leaves_the_folders_data_and_dagger_data_of_another_run_is_not_reused(
     tiny_bc: Path, tmp_path: Path
 ) -> None:

@@ -544,7 +544,8 @@ def train(
     best_model, card = load_model(out / "best.pt")
     table = {split: offline_metrics(best_model, splits[split]) for split in ("val", "meta")}
     summary = {"best_round": best["round"], "best_epoch": best["epoch"], "val": table["val"], "meta": table["meta"]}
-    card["metrics"] = summary
+    # the command and config that finished the run (a resume may have raised epochs after best.pt)
+    card |= {"command": command, "config": json.loads(json.dumps(asdict(config))), "metrics": summary}
     save_model(out / "best.pt", best_model, card)
     write_text(out / "summary.json", json.dumps(summary, indent=2))
     return summary
