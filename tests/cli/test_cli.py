@@ -247,6 +247,10 @@ def test_neural_pipeline_through_the_cli(tmp_path: Path, capsys):  # type: ignor
     (data / "val_0000.npz").write_bytes(b"damaged")
     assert main(["data", "global", "--preset", "tiny", "--out", str(data)]) == 0
     assert capsys.readouterr().out.startswith("wrote 1 missing or damaged shards; 4 shards")
+    sized = tmp_path / "sized.yaml"
+    sized.write_text("model: {size: 256}\n")  # not the dataset's S: it was silently replaced by it
+    assert main(["train", "global", "--data", str(data), "--out", str(run), "--config", str(sized)]) == 2
+    assert "sets model.size 256, but the dataset" in capsys.readouterr().err and not run.exists()
     assert main(["train", "global", "--data", str(data), "--out", str(run), "--width", "8", "--epochs", "1"]) == 0
     assert (run / "best.pt").is_file()
     capsys.readouterr()

@@ -59,13 +59,19 @@ def add_parser(sub: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from navlearn.config import load_yaml
+    from navlearn.config import load_yaml, read_yaml
+    from navlearn.errors import ConfigError
     from navlearn.planning.neural.dataset import read_meta
     from navlearn.train.common import with_overrides
     from navlearn.train.global_planner import TrainConfig, train
 
     size = int(read_meta(args.data)["config"]["size"])
     base = load_yaml(TrainConfig, args.config) if args.config else TrainConfig()
+    if args.config and _sets_model_size(read_yaml(args.config)) and base.model.size != size:
+        raise ConfigError(
+            f"{args.config} sets model.size {base.model.size}, but the dataset {args.data} has S = {size}; "
+            "leave model.size out (the dataset's S is taken) or make a dataset of that size"
+        )
     model = with_overrides(
         base.model, variant=args.variant, width=args.width, bottleneck=args.bottleneck, heading=args.heading
     )
@@ -91,3 +97,8 @@ def run(args: argparse.Namespace) -> int:
         f"Table I in {Path(args.out) / 'table_i.md'}"
     )
     return 0
+
+
+def _sets_model_size(document: object) -> bool:
+    """Whether a TrainConfig YAML document names model.size."""
+    return isinstance(document, dict) and isinstance(document.get("model"), dict) and "size" in document["model"]
