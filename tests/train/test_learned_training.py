@@ -252,14 +252,29 @@ def test_ppo_interrupted_resumes_keeping_every_row_once(
     ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)
     assert [r["timesteps"] for r in _rows(tmp_path / "validation.csv")] == ["0", "128", "256"]
     metrics = (tmp_path / "metrics.csv").read_text()
-    steps = [r["time/total_timesteps"] for r in _rows(tmp_path / "metrics.csv")]
-    assert steps == sorted(steps, key=int) and "128" in steps and "256" in steps  # both chunks' rows
+    rows = _rows(tmp_path / "metrics.csv")
+    assert [r["time/total_timesteps"] for r in rows] == ["128", "256"]  # one row per iteration, both chunks'
+    assert [r["train/n_updates"] for r in rows] == ["1", "2"] and all(r["time/fps"] for r in rows)
     ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)  # finished: nothing to do
     assert (tmp_path / "metrics.csv").read_text() == metrics
     other_bc = tmp_path / "other_bc.pt"
     other_bc.write_bytes((tiny_bc / "best.pt").read_bytes() + b"\0")
     with pytest.raises(ConfigError, match="another BC model"):
         ppo.train(ppo.preset("tiny"), other_bc, tmp_path, data=tiny_bc, progress=False)
+
+
+def test_ppo_metrics_hold_one_row_per_iteration_with_its_own_update():
+    """SB3 writes an iteration's rollout row before its update: the losses were a row late."""
+    head = {"time/fps": "", "time/total_timesteps": "", "train/loss": ""}
+    sb3 = [
+        head | {"time/fps": "9", "time/total_timesteps": "128"},
+        head | {"time/fps": "8", "time/total_timesteps": "256", "train/loss": "1.5"},  # iteration 1's update
+        head | {"time/total_timesteps": "256", "train/loss": "0.5"},  # iteration 2's, dumped after learn
+    ]
+    assert ppo._iteration_rows(sb3) == [
+        {"time/fps": "9", "time/total_timesteps": "128", "train/loss": "1.5"},
+        {"time/fps": "8", "time/total_timesteps": "256", "train/loss": "0.5"},
+    ]
 
 
 def test_ppo_killed_after_last_zip_keeps_the_chunks_better_best(

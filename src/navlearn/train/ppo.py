@@ -338,12 +338,12 @@ def train(
         chunk = min(config.eval_every, config.timesteps - agent.num_timesteps)
         agent.learn(chunk, reset_num_timesteps=False, callback=_Progress(bar))
         agent.logger.record("time/total_timesteps", agent.num_timesteps)
-        agent.logger.dump(agent.num_timesteps)  # the chunk's last update's losses, in its own rows
+        agent.logger.dump(agent.num_timesteps)  # the chunk's last update's losses (`_iteration_rows`)
         actor: SelectorMLP = agent.policy.actor  # type: ignore[assignment]
         score = validation_return(actor, config)
         with open(out / "validation.csv", "a", newline="") as fh:
             csv.writer(fh).writerow([agent.num_timesteps, *score.values()])
-        _write_rows(out / "metrics.csv", metrics + _rows_until(out / "sb3" / "progress.csv", "", 0))
+        _write_rows(out / "metrics.csv", metrics + _iteration_rows(_rows_until(out / "sb3" / "progress.csv", "", 0)))
         with atomic_path(last, suffix=".zip") as tmp:  # a full disk names last.zip
             agent.save(tmp)
         if _beats(score, best):
@@ -398,6 +398,23 @@ def _rows_until(path: Path, key: str, timesteps: int) -> list[dict[str, str]]:
     except (csv.Error, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: damaged ({exc}); delete it to start its rows anew") from None
     return [r for r in rows if not key or (r.get(key) or "0").isdigit() and int(r.get(key) or 0) <= timesteps]
+
+
+def _iteration_rows(rows: list[dict[str, str]]) -> list[dict[str, str]]:
+    """SB3's progress rows as one row per PPO iteration: SB3 writes an iteration's rollout
+    statistics before its update, whose train/* losses land in the next row (the chunk's last
+    update in a row of its own, dumped after `learn`); each row's losses move to the row before
+    when that row has none, and a row left with nothing but its timesteps goes."""
+    merged: list[dict[str, str]] = []
+    for row in rows:
+        losses = {k: v for k, v in row.items() if k.startswith("train/") and v != ""}
+        if losses and merged and not any(merged[-1].get(k) for k in losses):
+            merged[-1] = {**merged[-1], **losses}
+            row = {k: ("" if k in losses else v) for k, v in row.items()}
+            if not any(v for k, v in row.items() if k != "time/total_timesteps"):
+                continue
+        merged.append(row)
+    return merged
 
 
 def _beats(score: dict[str, Any], best: dict[str, Any]) -> bool:
