@@ -255,9 +255,13 @@ def test_scenario_files_with_obstacles_or_movers_off_the_map_are_refused(tmp_pat
 
     base = "map: turtlebot3_world\nstart: [-2.0, -0.5, 0.0]\ngoal: [0.5, -0.5]\n"
     for extra, needle in (
-        ("obstacles: [{circle: [40.0, 0.0, 0.2]}]\n", "obstacle 0 at (40, 0) is off the map"),
-        ("movers: {pedestrians: [{route: [[0.0, 0.0], [0.0, -30.0]]}]}\n", "pedestrian 0's route at (0, -30)"),
-        ("movers: {carts: [{a: [0.0, 0.0], b: [99.0, 0.0]}]}\n", "cart 0 at (99, 0) is off the map"),
+        ("obstacles: [{circle: [40.0, 0.0, 0.2]}]\n", "obstacles[0]: the centre (40, 0) is off the map"),
+        (
+            "movers: {pedestrians: [{route: [[0.0, 0.0], [0.0, -30.0]]}]}\n",
+            "movers.pedestrians[0]: the route point (0, -30) is off the map",
+        ),
+        ("movers: {carts: [{a: [0.0, 0.0], b: [99.0, 0.0]}]}\n", "movers.carts[0]: the end (99, 0) is off the map"),
+        ("movers: {doors: [{x: 0.0, y: 50.0}]}\n", "movers.doors[0]: the closed centre (0, 50) is off the map"),
     ):
         (tmp_path / "s.yaml").write_text(base + extra)
         with pytest.raises(ConfigError, match=re.escape(needle)):

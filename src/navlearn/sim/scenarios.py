@@ -176,13 +176,15 @@ def _check_on_map(scenario: Scenario, path: Path) -> None:
     """ConfigError naming the first obstacle centre or mover point of a scenario file that lies
     off its map (a typo there is otherwise a scenario without it)."""
     movers = scenario.movers
-    points = [(f"obstacle {i}", (o.x, o.y)) for i, o in enumerate(scenario.obstacles)]
-    points += [(f"pedestrian {i}'s route", p) for i, m in enumerate(movers.pedestrians) for p in m.route]
-    points += [(f"cart {i}", p) for i, m in enumerate(movers.carts) for p in (m.a, m.b)]
-    points += [(f"door {i}", (m.x, m.y)) for i, m in enumerate(movers.doors)]
+    points = [(f"obstacles[{i}]: the centre", (o.x, o.y)) for i, o in enumerate(scenario.obstacles)]
+    points += [
+        (f"movers.pedestrians[{i}]: the route point", p) for i, m in enumerate(movers.pedestrians) for p in m.route
+    ]
+    points += [(f"movers.carts[{i}]: the end", p) for i, m in enumerate(movers.carts) for p in (m.a, m.b)]
+    points += [(f"movers.doors[{i}]: the closed centre", (m.x, m.y)) for i, m in enumerate(movers.doors)]
     for what, point in points:
         if not scenario.grid.world_to_cell(point)[1][0]:
-            raise ConfigError(f"{path}: {what} at {_off_map(scenario.grid, point)}")
+            raise ConfigError(f"{path}: {what} {_off_map(scenario.grid, point)}")
 
 
 def _off_map(grid: GridMap, point: Sequence[float]) -> str:
