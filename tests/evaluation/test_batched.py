@@ -211,9 +211,12 @@ def test_two_robots_of_one_name_in_one_batch_drive_as_themselves(tmp_path, capsy
     from navlearn.cli.main import main
 
     scenarios = []
-    for folder, robot in (("a", "radius: 0.105\nv_max: 0.22\n"), ("b", "radius: 0.2\nv_max: 0.5\nw_max: 1.5\n")):
+    for folder, robot in (
+        ("a", "radius: 0.105\nv_max: 0.22\nw_max: 2.84\n"),
+        ("b", "radius: 0.2\nv_max: 0.5\nw_max: 1.5\n"),
+    ):
         (tmp_path / folder).mkdir()
-        (tmp_path / folder / "bot.yaml").write_text(robot)
+        (tmp_path / folder / "bot.yaml").write_text(robot + "acc_v: 2.5\nacc_w: 3.2\n")
         scenario = tmp_path / folder / "s.yaml"
         scenario.write_text(
             f"name: {folder}\nmap: office_open\nstart: [5.675, 8.925, -0.1974]\ngoal: [3.325, 6.725]\nrobot: bot.yaml\n"

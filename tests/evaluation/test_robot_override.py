@@ -105,7 +105,7 @@ def test_a_robot_the_suite_cannot_drive_is_refused_before_any_run(tmp_path, caps
     from navlearn.maps.io import write_map_server
 
     robot = tmp_path / "my_robot.yaml"
-    robot.write_text("radius: 0.12\n")
+    robot.write_text("radius: 0.12\nv_max: 0.22\nw_max: 2.84\nacc_v: 2.5\nacc_w: 3.2\n")
     args = ["evaluate", "local", "--suite", "static", "--runs", "2", "--robot", str(robot), "--realism", "realistic"]
     assert main([*args, "--out", str(tmp_path / "a")]) == 2
     assert "not the robot platform 'my_robot'" in capsys.readouterr().err and not (tmp_path / "a").exists()

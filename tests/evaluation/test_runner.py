@@ -276,10 +276,12 @@ def test_the_scenarios_suite_runs_a_users_scenario_files(tmp_path: Path, capsys)
 def test_a_scenarios_key_changes_with_the_robot_file_the_scenario_names(tmp_path: Path) -> None:
     from navlearn.evaluation.suites import ScenariosSuite, SuiteOptions
 
-    (tmp_path / "bot.yaml").write_text("radius: 0.105\nv_max: 0.22\n")
+    (tmp_path / "bot.yaml").write_text("radius: 0.105\nv_max: 0.22\nw_max: 2.84\nacc_v: 2.5\nacc_w: 3.2\n")
     scenario = tmp_path / "s.yaml"
     scenario.write_text("map: office_open\nstart: [5.675, 8.925, -0.1974]\ngoal: [3.325, 6.725]\nrobot: bot.yaml\n")
     options = SuiteOptions(scenarios=(str(scenario),))
     before = ScenariosSuite().keys(1, 0, options)
-    (tmp_path / "bot.yaml").write_text("radius: 0.105\nv_max: 0.3\n")  # the scenario file itself unchanged
+    (tmp_path / "bot.yaml").write_text(
+        "radius: 0.105\nv_max: 0.3\nw_max: 2.84\nacc_v: 2.5\nacc_w: 3.2\n"
+    )  # the scenario file itself unchanged
     assert ScenariosSuite().keys(1, 0, options) != before

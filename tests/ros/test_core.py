@@ -228,7 +228,7 @@ def test_planner_factories():
 
 def test_robot_profiles_by_name_or_yaml(tmp_path):
     assert robot_profile("jackal").name == "jackal"
-    (tmp_path / "bot.yaml").write_text("name: bot\nradius: 0.2\nv_max: 0.4\n")
+    (tmp_path / "bot.yaml").write_text("name: bot\nradius: 0.2\nv_max: 0.4\nw_max: 2.0\nacc_v: 1.0\nacc_w: 2.0\n")
     assert robot_profile(str(tmp_path / "bot.yaml")).v_max == 0.4
     with pytest.raises(ConfigError, match="unknown robot profile 'r2d2'"):
         robot_profile("r2d2")

@@ -242,12 +242,23 @@ def test_a_scenario_drives_a_robot_profile_of_a_yaml_file_beside_it(tmp_path):  
     from navlearn.control.kinematics import robot_profile
     from navlearn.sim.scenarios import load_scenario
 
-    (tmp_path / "bot.yaml").write_text("name: bot\nradius: 0.2\nv_max: 0.4\n")
+    (tmp_path / "bot.yaml").write_text("name: bot\nradius: 0.2\nv_max: 0.4\nw_max: 2.0\nacc_v: 1.0\nacc_w: 2.0\n")
     (tmp_path / "scen.yaml").write_text(
         "map: turtlebot3_world\nstart: [-2.0, -0.5, 0.0]\ngoal: [0.5, -0.5]\nrobot: bot.yaml\n"
     )
     scenario = load_scenario(tmp_path / "scen.yaml")
     assert robot_profile(scenario.robot).v_max == 0.4 and scenario.robot == str(tmp_path / "bot.yaml")
+
+
+def test_a_robot_file_must_state_its_footprint_and_limits(tmp_path):  # type: ignore[no-untyped-def]
+    """A robot file with only radius and v_max drove with the Burger's w_max 2.84 and accelerations."""
+    from navlearn.control.kinematics import robot_profile
+
+    (tmp_path / "bot.yaml").write_text("radius: 0.2\nv_max: 0.4\n")
+    with pytest.raises(
+        ConfigError, match=re.escape("bot.yaml: RobotProfile: missing field(s) ['w_max', 'acc_v', 'acc_w']")
+    ):
+        robot_profile(str(tmp_path / "bot.yaml"))
 
 
 def test_scenario_files_with_obstacles_or_movers_off_the_map_are_refused(tmp_path):  # type: ignore[no-untyped-def]

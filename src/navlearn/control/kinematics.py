@@ -98,6 +98,9 @@ accelerations as `JACKAL` (the controller's own acceleration caps, 20 m/s^2 and 
 limiter, not what the motors deliver); the Jackal's realism settings."""
 
 PROFILES = {p.name: p for p in (TURTLEBOT3_BURGER, JACKAL, JACKAL_FAST)}
+REQUIRED_FIELDS = ("radius", "v_max", "w_max", "acc_v", "acc_w")
+"""Fields a robot profile YAML must state: a robot's own footprint and limits, not the Burger's
+defaults (v_min 0, dt 0.1 s and the rest may be left out)."""
 
 
 def robot_profile(name: str) -> RobotProfile:
@@ -109,5 +112,11 @@ def robot_profile(name: str) -> RobotProfile:
     if name.endswith(PROFILE_SUFFIXES):
         data = read_yaml(name) or {}
         with naming_file(name):
+            missing = [f for f in REQUIRED_FIELDS if f not in data] if isinstance(data, dict) else []
+            if missing:
+                raise ConfigError(
+                    f"RobotProfile: missing field(s) {missing}; a robot file states its limits "
+                    f"{list(REQUIRED_FIELDS)} (they were the Burger's)"
+                )
             return from_dict(RobotProfile, {"name": Path(name).stem, **data} if isinstance(data, dict) else data)
     raise ConfigError(f"unknown robot profile {name!r}; known: {sorted(PROFILES)}, or a YAML file of its fields")
