@@ -15,13 +15,13 @@ import yaml
 from navlearn.cli.main import main
 from navlearn.control.base import Command, Scan
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, robot_profile
-from navlearn.errors import ConfigError, NavlearnError, PluginError
+from navlearn.errors import ConfigError, InputError, NavlearnError, PluginError
 from navlearn.navigation import Navigator
 from navlearn.navigation.navigator import GoalDecision
 from navlearn.registry import make_global_planner, make_local_planner
 from navlearn.ros import convert
 from navlearn.ros.config import NodeConfig
-from navlearn.ros.core import node_navigator
+from navlearn.ros.core import check_node_files, node_navigator
 from navlearn.sim.episode import SimulatedRobot
 from navlearn.sim.scenarios import load_scenario
 
@@ -224,6 +224,22 @@ def test_planner_factories():
         NodeConfig(local_planner="pid")
     with pytest.raises(ConfigError, match="rate must be > 0"):
         NodeConfig(rate=0.0)
+
+
+def test_a_rate_other_than_the_robots_and_bad_files_are_refused_before_the_master(tmp_path):
+    """At --rate 20 the Burger (dt 0.1 s) accelerated at twice acc_v; a missing model file was
+    named only once a ROS master answered."""
+    with pytest.raises(ConfigError, match=r"rate 20 Hz is not the robot profile's 1 / dt = 10 Hz"):
+        check_node_files(NodeConfig(rate=20.0))
+    with pytest.raises(ConfigError, match=r"set rate 10 or a profile with dt 0.05"):
+        node_navigator(NodeConfig(rate=20.0))
+    fast = tmp_path / "fast.yaml"
+    fast.write_text("radius: 0.2\nv_max: 0.4\nw_max: 2.0\nacc_v: 1.0\nacc_w: 2.0\ndt: 0.05\n")
+    check_node_files(NodeConfig(rate=20.0, robot=str(fast)))  # its own period
+    with pytest.raises(InputError, match="model file not found: nope.pt"):
+        check_node_files(NodeConfig(local_planner="learned", local_model="nope.pt"))
+    with pytest.raises(ConfigError, match="no such file"):
+        check_node_files(NodeConfig(dwa_config=str(tmp_path / "dwa.yaml")))
 
 
 def test_robot_profiles_by_name_or_yaml(tmp_path):

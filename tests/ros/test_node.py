@@ -163,13 +163,15 @@ class FakeRobot:
         self.rospy, self.tf_message = rospy, TFMessage
         self.scanning = threading.Event()
         self.scanning.set()
+        self.tf_publishing = threading.Event()  # with `tf`: odom -> base_link sent (a localiser alive)
+        self.tf_publishing.set()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
 
     def _run(self) -> None:
         while not self._stop.is_set():
-            if self.tf:
+            if self.tf and self.tf_publishing.is_set():
                 self.base.header.stamp = self.rospy.Time.now()
                 self.pubs[3].publish(self.tf_message(transforms=[self.base]))
             self.pubs[1].publish(self.odom)
@@ -300,6 +302,42 @@ def test_the_pose_can_come_from_tf(rospy_node, launch, topics, fake_robot, goals
     wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 10, "a driving command")
 
 
+@pytest.mark.parametrize("fake_robot", [True], indirect=True)
+def test_a_tf_that_stops_stops_the_robot(rospy_node, launch, topics, fake_robot, goals):
+    """The latest tf, however old, was taken: a localiser that died left the robot driving on a
+    frozen pose."""
+    nav = launch("navigate", "--pose-source", "tf", "--odom-timeout", "0.3")
+    warnings = lambda: rosout(rospy_node, topics["rosout"], NAV, level=4)  # noqa: E731
+    for _ in range(6):  # on a loaded machine the first tf may come late: send the goal again
+        goals.send(*fake_robot.scenario.goal)
+        try:
+            wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 10, "a driving command")
+            break
+        except AssertionError:
+            continue
+    assert (commands(topics["cmd"])[:, 0] > 0).any(), log_text(nav)
+    fake_robot.tf_publishing.clear()  # odometry goes on
+    wait_for(lambda: any("tf map -> base_link is" in m and "s old" in m for m in warnings()), 10, "the old-tf warning")
+    since = time.monotonic() + 0.3 + 0.7  # past the timeout and a command in flight
+    time.sleep(1.7)
+    wait_for(lambda: len(commands(topics["cmd"], since=since)) >= 3, 10, "commands after the tf stopped")
+    assert np.all(commands(topics["cmd"], since=since) == 0.0)
+    fake_robot.tf_publishing.set()
+    resumed = time.monotonic()
+    wait_for(lambda: (commands(topics["cmd"], since=resumed)[:, 0] > 0).any(), 10, "driving again with tf")
+
+
+def test_a_node_stopped_while_driving_sends_a_zero_command_last(rospy_node, launch, topics, fake_robot, goals):
+    """Ctrl-C or SIGTERM left the last driving command standing on a base without a watchdog."""
+    nav = launch("navigate")
+    goals.send(*fake_robot.scenario.goal)
+    wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 60, f"a driving command; log:\n{log_text(nav)}")
+    os.kill(nav.pid, signal.SIGTERM)
+    assert nav.wait(30) == 143, log_text(nav)
+    time.sleep(0.5)  # its last message's delivery
+    assert commands(topics["cmd"])[-1].tolist() == [0.0, 0.0], commands(topics["cmd"])[-3:]
+
+
 def test_bad_messages_never_crash_the_node_and_never_move_the_robot(rospy_node, launch, topics, fake_robot, goals):
     """An empty scan, a scan in another frame and non-finite odometry stop the robot (the last
     good message goes stale); a NaN goal is rejected; a map whose data does not match its size is
@@ -320,10 +358,13 @@ def test_bad_messages_never_crash_the_node_and_never_move_the_robot(rospy_node, 
     empty_scan.ranges = []
     nan_odom = copy.deepcopy(good_odom)
     nan_odom.pose.pose.position.x = float("nan")
+    odom_frame = copy.deepcopy(good_odom)  # a base's odometry, taken as a pose in map before
+    odom_frame.header.frame_id = "odom"
     for attr, bad, warning in (
         ("scan", empty_scan, "scan ignored: a scan needs at least one beam"),
         ("scan", bad_scan_frame, "scan ignored: frame 'laser'"),
-        ("odom", nan_odom, "odometry ignored"),
+        ("odom", nan_odom, "odometry ignored: pose"),
+        ("odom", odom_frame, "odometry ignored: its pose is in frame 'odom', this node plans in 'map'"),
     ):
         setattr(fake_robot, attr, bad)
         wait_for(lambda w=warning: any(w in m for m in warnings()), 10, f"the warning {warning!r}")

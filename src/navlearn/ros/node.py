@@ -6,7 +6,9 @@ In: the map (nav_msgs/OccupancyGrid), odometry (nav_msgs/Odometry), the scan
 (then nothing, so teleoperation can drive), the plan (nav_msgs/Path, latched) and the DWA
 candidates (visualization_msgs/MarkerArray: valid rollouts from green to red by cost, invalid red,
 the chosen one blue).
-The pose is the odometry's, or tf's frame_id -> base_frame with `pose_source` "tf".
+The pose is the odometry's (which must then be in frame_id), or tf's frame_id -> base_frame with
+`pose_source` "tf" (a transform older than odom_timeout is not taken: a localiser that stopped
+stops the robot). On shutdown (Ctrl-C, SIGTERM) the node sends one zero command.
 Parameters are `NodeConfig`'s fields as private parameters (`~rate`, `~local_planner`, ...);
 topics can be remapped the ROS way (`scan:=/base_scan`). Message ages are measured on the ROS
 clock at arrival, so the node follows /clock when /use_sim_time is set.
@@ -28,10 +30,11 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from navlearn.control.dwa import DWACycle
 from navlearn.errors import ConfigError, NavlearnError
+from navlearn.maps.grid import OCCUPIED
 from navlearn.navigation import GoalDecision, Step
 from navlearn.ros import convert
 from navlearn.ros.config import NodeConfig
-from navlearn.ros.core import node_navigator
+from navlearn.ros.core import check_node_files, node_navigator
 from navlearn.ros.live import candidate_colours
 
 NODE_NAME = "navlearn_navigator"
@@ -114,6 +117,8 @@ class NavigationNode:
         self.navigator = node_navigator(config)
         self._lock = threading.Lock()
         self._last_reason = ""
+        self._stopped = False  # shut down: no command but the last zero
+        self._period = 1.0 / config.rate
         self.cmd_pub = rospy.Publisher(config.cmd_vel_topic, Twist, queue_size=1)
         self.plan_pub = rospy.Publisher(config.plan_topic, Path, queue_size=1, latch=True)
         self.marker_pub = rospy.Publisher(config.markers_topic, MarkerArray, queue_size=1)
@@ -135,6 +140,7 @@ class NavigationNode:
         # reset: when ROS time jumps back (a bag played again), the timer starts over instead of
         # raising in its thread, which would end the ticks with the last command left standing
         self._timer = rospy.Timer(rospy.Duration(1.0 / config.rate), self._tick, reset=True)
+        rospy.on_shutdown(self._on_shutdown)
         rospy.loginfo(
             "navlearn navigator: global %s, local %s, robot %s, %.1f Hz",
             config.global_planner,
@@ -160,17 +166,38 @@ class NavigationNode:
 
     def _on_odom(self, msg: Odometry) -> None:
         pose, velocity = convert.odometry_from_msg(msg)
-        if self._tf is not None:
+        if self._tf is None:
+            frame = msg.header.frame_id.lstrip("/")
+            if frame and frame != self.config.frame_id:  # the pose would be taken as one in frame_id
+                rospy.logwarn_throttle(
+                    2.0,
+                    "odometry ignored: its pose is in frame %r, this node plans in %r (pose_source tf takes the "
+                    "pose from a localiser's tf)",
+                    frame,
+                    self.config.frame_id,
+                )
+                return
+        else:
             frames = (self.config.frame_id, self.config.base_frame)
             try:
-                pose = convert.pose_from_transform(self._tf.lookup_transform(*frames, rospy.Time(0)).transform)
+                transform = self._tf.lookup_transform(*frames, rospy.Time(0))
             except self._tf_errors as exc:  # no pose: the odometry goes stale and the robot stops
                 rospy.logwarn_throttle(2.0, "no tf %s -> %s: %s", *frames, exc)
                 return
+            stamp = transform.header.stamp.to_sec()  # 0: a chain of static transforms only
+            if stamp > 0 and self._now() - stamp > self.config.odom_timeout:  # the latest, however old
+                rospy.logwarn_throttle(2.0, "tf %s -> %s is %.1f s old: pose not updated", *frames, self._now() - stamp)
+                return
+            pose = convert.pose_from_transform(transform.transform)
         with self._lock:
             problem = self.navigator.update_odometry(pose, velocity, self._now())
+            grid = self.navigator.grid
         if problem:
             rospy.logwarn_throttle(2.0, problem)
+        elif grid is not None and (where := _pose_problem(grid, pose)):  # each kind and metre once in 5 s
+            rospy.logwarn_throttle_identical(
+                5.0, f"robot pose near ({pose[0]:.0f}, {pose[1]:.0f}) m is {where} (localisation lost?)"
+            )
 
     def _on_scan(self, msg: LaserScan) -> None:
         frame = msg.header.frame_id.lstrip("/")
@@ -210,17 +237,40 @@ class NavigationNode:
         if decision.path is not None:
             self.plan_pub.publish(path_msg(decision.path, self.config.frame_id, rospy.get_rostime()))
 
+    def _on_shutdown(self) -> None:
+        """One zero command as the node stops (Ctrl-C, SIGTERM): a base without a command
+        watchdog would keep the last one; no tick's command after it."""
+        self._timer.shutdown()
+        with self._lock:  # a tick within its cycle sends its command first
+            self._stopped = True
+            self.cmd_pub.publish(twist(np.zeros(2)))
+        rospy.rostime.wallsleep(0.2)  # for the publisher's thread to send it before rospy closes the topic
+
+    def _send(self, command: np.ndarray) -> None:
+        with self._lock:
+            if not self._stopped:
+                self.cmd_pub.publish(twist(command))
+
     def _tick(self, _event: Any) -> None:
+        began = self._now()
         try:
             with self._lock:
                 step = self.navigator.step(self._now())
         except Exception as exc:  # an exception would end rospy's Timer thread: the robot would drive on
             rospy.logerr_throttle(2.0, "navigator cycle failed, zero command sent: %s: %s", type(exc).__name__, exc)
-            self.cmd_pub.publish(twist(np.zeros(2)))
+            self._send(np.zeros(2))
             self._last_reason = "error"
             return
         if step.reason != "idle" or self._last_reason != "idle":  # idle: one zero, then quiet (teleop may drive)
-            self.cmd_pub.publish(twist(step.command))
+            self._send(step.command)
+        if (took := self._now() - began) > self._period:  # ROS time: a simulation run faster than the host keeps up
+            rospy.logwarn_throttle(
+                10.0,
+                "a navigator cycle took %.3f s, more than the period %.3f s (rate %g Hz): commands come late",
+                took,
+                self._period,
+                self.config.rate,
+            )
         self._publish_extras(step)
         if step.reason != self._last_reason:
             log = rospy.logwarn if step.reason.startswith(("stale", "no_valid")) else rospy.loginfo
@@ -235,6 +285,14 @@ class NavigationNode:
             self.plan_pub.publish(path_msg(step.new_plan, self.config.frame_id, stamp))
         if step.cycle is not None and self.marker_pub.get_num_connections():
             self.marker_pub.publish(candidate_markers(step.cycle, self.config.frame_id, stamp))
+
+
+def _pose_problem(grid: Any, pose: np.ndarray) -> str:
+    """Where a pose [m] is impossible on the known map ("off the map", "in a wall"), or ""."""
+    cells, inside = grid.world_to_cell(np.asarray(pose[:2], dtype=np.float64))
+    if not inside[0]:
+        return "off the map"
+    return "in a wall of the map" if grid.data[cells[0, 0], cells[0, 1]] >= OCCUPIED else ""
 
 
 def start_node(name: str, argv: list[str]) -> list[str]:
@@ -265,7 +323,7 @@ def raise_if_interrupted(reasons: list[str]) -> None:
 
 def run(overrides: dict[str, Any], argv: list[str]) -> None:
     """Start the node (remapping arguments in `argv`) and spin until shutdown."""
-    NodeConfig(**overrides)  # bad options fail before connecting to the master
+    check_node_files(NodeConfig(**overrides))  # bad options and files fail before connecting to the master
     reasons = start_node(NODE_NAME, argv)
     try:
         config = config_from_params(overrides)
