@@ -43,7 +43,7 @@ class NodeConfig:
     map frame); "tf": the pose is tf's `frame_id` -> `base_frame` (e.g. a localizer's map -> odom
     chained with odom -> base_link), looked up at each odometry message."""
     rate: float = 10.0
-    """Control rate [Hz]."""
+    """Control rate [Hz]: the robot profile's 1 / dt (`core.check_rate`)."""
     scan_timeout: float = 0.5
     """Age of the latest scan beyond which the robot stops [s]."""
     odom_timeout: float = 0.5
