@@ -285,3 +285,5 @@ def test_a_scenarios_key_changes_with_the_robot_file_the_scenario_names(tmp_path
         "radius: 0.105\nv_max: 0.3\nw_max: 2.84\nacc_v: 2.5\nacc_w: 3.2\n"
     )  # the scenario file itself unchanged
     assert ScenariosSuite().keys(1, 0, options) != before
+    with pytest.raises(ConfigError, match="s.yaml: the scenario, its map or its robot changed while the suite ran"):
+        ScenariosSuite().scenario(before[0][0])  # a run of the old key would drive the new robot under it

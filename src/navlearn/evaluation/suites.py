@@ -238,15 +238,24 @@ class ScenariosSuite(Suite):
                 SimulatedRobot(driven, realism=options.realism)  # and the simulator's (a start or goal inside a
                 # wall, a robot the realism profile does not describe), for the robot driven
             where = str(Path(name).resolve()) if Path(name).is_file() else name
-            text = Path(where).read_bytes() if Path(where).is_file() else where.encode()
-            grid, robot = scenario.grid, to_dict(robot_profile(scenario.robot))  # what the file names, too
-            spec = json.dumps([grid.resolution, list(grid.origin), robot], sort_keys=True).encode()
-            digest = hashlib.sha256(text + grid.data.tobytes() + spec).hexdigest()[:12]
-            keys += [(f"scenarios:{where}@{digest}", seed + i) for i in range(runs)]
+            keys += [(f"scenarios:{where}@{_scenario_digest(where, scenario)}", seed + i) for i in range(runs)]
         return keys
 
     def scenario(self, key: str) -> Scenario:
-        return load_scenario(key.partition(":")[2].rpartition("@")[0])
+        where, _, digest = key.partition(":")[2].rpartition("@")
+        scenario = load_scenario(where)
+        if _scenario_digest(where, scenario) != digest:  # its runs would be another scenario's under this key
+            raise ConfigError(f"{where}: the scenario, its map or its robot changed while the suite ran; run it again")
+        return scenario
+
+
+def _scenario_digest(where: str, scenario: Scenario) -> str:
+    """12 hex digits of a scenario file's bytes (a built-in's name), its map's cells, resolution
+    and origin, and its robot profile: what its runs depend on beside the seed."""
+    text = Path(where).read_bytes() if Path(where).is_file() else where.encode()
+    grid, robot = scenario.grid, to_dict(robot_profile(scenario.robot))  # what the file names, too
+    spec = json.dumps([grid.resolution, list(grid.origin), robot], sort_keys=True).encode()
+    return hashlib.sha256(text + grid.data.tobytes() + spec).hexdigest()[:12]
 
 
 class BarnSuite(Suite):
