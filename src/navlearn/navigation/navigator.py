@@ -356,7 +356,7 @@ class Navigator:
         p, v = _numbers(pose), _numbers(velocity)
         if p is None or v is None or p.shape != (3,) or v.shape != (2,):
             return f"odometry ignored: pose {pose!r:.60} and velocity {velocity!r:.60} must be 3 and 2 finite numbers"
-        if not _is_time(now):
+        if not finite_number(now):
             return f"odometry ignored: its time must be a finite number [s], got {now!r:.30}"
         self._odom = (p, v, float(now))
         return ""
@@ -377,7 +377,7 @@ class Navigator:
             return "scan ignored: every range is NaN (invalid readings: a blinded or failing lidar)"
         if not (fits(float, scan.range_max) and np.isfinite(scan.range_max) and scan.range_max > 0):
             return f"scan ignored: its range_max must be a finite number > 0, got {scan.range_max!r:.30}"
-        if not _is_time(now):
+        if not finite_number(now):
             return f"scan ignored: its time must be a finite number [s], got {now!r:.30}"
         self._scan = (scan, float(now))
         if self._tracker is not None and self._odom is not None:
@@ -704,7 +704,7 @@ class Navigator:
     def begin(self, now: float) -> Situation | Step:
         """Steps 1-4 of a cycle at `now` [s]: a `Step` when the cycle ends early, else the
         `Situation` to choose a command in."""
-        if not _is_time(now):
+        if not finite_number(now):
             raise InputError(f"a cycle's time must be a finite number [s], got {now!r:.30}")
         decision, self._news = self._news, None
         if self._pending is not None and self.costmap is not None and self._odom is not None:
@@ -840,8 +840,3 @@ def _numbers(value: ArrayLike) -> NDArray[np.float64] | None:
     except (TypeError, ValueError):
         return None
     return array if np.isfinite(array).all() else None
-
-
-def _is_time(now: object) -> bool:
-    """Whether `now` is a finite number (a time [s])."""
-    return fits(float, now) and bool(np.isfinite(now))  # type: ignore[call-overload]
