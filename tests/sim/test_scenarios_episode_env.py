@@ -181,8 +181,16 @@ def test_env_refuses_a_step_before_reset_and_after_the_episode_ended():  # type:
     [
         ({"n_obstacles": -1}, "n_obstacles must be >= 0"),
         ({"n_obstacles": 2.5}, "n_obstacles must be an integer"),
-        ({"scenario": 5}, "scenario must be str or Scenario or None, got 5"),
-        ({"dwa": {"n_v": 3}}, "dwa must be DWAConfig or None"),
+        ({"scenario": 5}, "scenario must be str or Path or Scenario or None, got 5"),
+        ({"dwa": {"n_v": 3}}, "dwa must be str or DWAConfig or None"),
+        ({"dwa": "fancy"}, "dwa must be paper, motion or a DWAConfig, got 'fancy'"),
+        ({"robots": "jackal"}, "robots must be a tuple of robot profile names, got 'jackal'"),  # was 'j', 'a', ...
+        ({"walkers": (1.7, 3.9)}, "walkers must be (low, high) integers"),  # was (1, 3)
+        ({"walkers": 5}, "walkers must be (low, high) integers"),  # a TypeError
+        ({"react_to_robot": "no"}, "react_to_robot must be True or False, got 'no'"),  # was true
+        ({"global_planner": None}, "global_planner must be a name (str), got None"),
+        ({"scenario": "static", "walkers": (2, 4)}, "walkers and robots apply to random scenarios"),  # none came
+        ({"scenario": "static", "robots": ("jackal",)}, "walkers and robots apply to random scenarios"),
         ({"reward": {"goal": 1}}, "reward must be RewardConfig or None"),
         ({"realism": 3}, "realism must be str or RealismConfig or None"),
         ({"scenario_seeds": 5}, "scenario_seeds must be integers"),
@@ -192,6 +200,12 @@ def test_env_refuses_a_step_before_reset_and_after_the_episode_ended():  # type:
 def test_env_refuses_settings_of_the_wrong_kind(kwargs, message):  # type: ignore[no-untyped-def]
     with pytest.raises(ConfigError, match=re.escape(message)):
         DWASelectEnv(**kwargs)
+
+
+def test_env_takes_an_observation_variant_by_name_and_says_which_robot_it_drew():  # type: ignore[no-untyped-def]
+    env = DWASelectEnv(dwa="motion", robots=("turtlebot3_burger", "jackal"))
+    assert env.observation_space.shape == (700,)  # the CLI's --dwa-config motion
+    assert {env.reset(seed=s)[1]["robot"] for s in range(6)} == {"turtlebot3_burger", "jackal"}
 
 
 def test_env_takes_any_registered_global_planner():  # type: ignore[no-untyped-def]

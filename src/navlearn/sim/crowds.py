@@ -16,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from navlearn.config import check_range
+from navlearn.config import check_range, fits
 from navlearn.control.kinematics import robot_profile
 from navlearn.errors import ConfigError
 from navlearn.geometry import arc_lengths, route_point
@@ -128,10 +128,10 @@ def with_walkers(
 
 def walker_range(owner: str, walkers: Sequence[int]) -> tuple[int, int]:
     """`walkers` as (low, high) ints, or a ConfigError naming `owner` unless 0 <= low <= high <= 100."""
-    pair = tuple(int(n) for n in walkers)
-    if len(pair) != 2 or not 0 <= pair[0] <= pair[1] <= 100:
-        raise ConfigError(f"{owner} must be (low, high) with 0 <= low <= high <= 100, got {tuple(walkers)}")
-    return pair[0], pair[1]
+    whole = isinstance(walkers, tuple | list) and all(fits(int, n) for n in walkers)  # 1.7 was 1
+    if not whole or len(walkers) != 2 or not 0 <= walkers[0] <= walkers[1] <= 100:
+        raise ConfigError(f"{owner} must be (low, high) integers with 0 <= low <= high <= 100, got {walkers!r:.60}")
+    return int(walkers[0]), int(walkers[1])
 
 
 def with_walker_count(

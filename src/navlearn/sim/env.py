@@ -19,12 +19,24 @@ Reward per step (weights in `RewardConfig`):
   progress * (path distance to the goal before - after) [per m]
   - safety * max(0, safe_distance - clearance) [per m of intrusion]
   - smoothness * (|dv| / (acc_v dt) + |dw| / (acc_w dt)) [per unit of the largest change]
-  - time, + goal on arrival, - collision on a collision, - timeout on truncation.
+  - intrusion * dt within 0.5 m of a person
+  - time, + goal on arrival, - collision (+ mover_collision for a mover) on a collision,
+  - timeout on truncation.
+The path distance is measured along the navigation loop's current plan from the true pose: a
+re-plan (every `replan_period`, around what the lidar has seen) changes it without the robot
+moving, so the progress term is not a potential of the state. Elapsed time is not observed, so the
+timeout penalty is not predictable from the observation (SB3 still bootstraps a truncation);
+`RewardConfig(timeout=0)` keeps the reward Markov. The shipped models were trained so.
+Info: at reset `scenario`, `robot` (the profile drawn) and `valid` (the candidates' validity
+mask, also in the observation); each step `was_valid` (the action's), `outcome` (None,
+"success", "collision" or "timeout"), `mover_collision` and `valid`. No rendering: episodes are
+drawn by `navlearn simulate --plot` and the GIF writers (`navlearn.sim.render`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -34,6 +46,7 @@ from gymnasium import spaces
 from navlearn.config import check_range, fits
 from navlearn.control.base import Command
 from navlearn.control.dwa import DWAConfig, DWACycle, DWAPlanner
+from navlearn.control.dwa.planner import OBSERVATION_VARIANTS
 from navlearn.control.kinematics import robot_profile
 from navlearn.control.learned.features import build_observation, observation_size
 from navlearn.errors import ConfigError, InputError
@@ -83,6 +96,10 @@ class RewardConfig:
             check_range("RewardConfig", f.name, getattr(self, f.name), 0.0)
 
 
+ROBOTS = ("turtlebot3_burger",)
+"""The robots of random scenarios by default."""
+
+
 class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
     """See the module docstring. `scenario` fixes the task (a name, a YAML path or a Scenario);
     without it every reset draws a `random_scenario` on a generated map of `families`, its seed
@@ -103,20 +120,20 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
 
     def __init__(
         self,
-        scenario: str | Scenario | None = None,
+        scenario: str | Path | Scenario | None = None,
         families: tuple[str, ...] = FAMILIES,
         n_obstacles: int = 2,
         reward: RewardConfig | None = None,
         replan_period: float = 1.0,
         scenario_seeds: tuple[int, int] = (0, 2**31),
         global_planner: str = "astar",
-        dwa: DWAConfig | None = None,
+        dwa: str | DWAConfig | None = None,
         walkers: tuple[int, int] = (0, 0),
         react_to_robot: bool = True,
         distracted: float = 0.0,
         realism: str | RealismConfig | None = None,
         movers: str = "off",
-        robots: tuple[str, ...] = ("turtlebot3_burger",),
+        robots: tuple[str, ...] = ROBOTS,
     ) -> None:
         seeds_ok = isinstance(scenario_seeds, (tuple, list)) and len(scenario_seeds) == 2
         if not (
@@ -127,15 +144,35 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
             raise ConfigError(f"scenario_seeds must be integers 0 <= low < high <= 2**31, got {scenario_seeds!r}")
         self.scenario_seeds = (int(scenario_seeds[0]), int(scenario_seeds[1]))
         for name, value, kind in (
-            ("scenario", scenario, (str, Scenario)),
+            ("scenario", scenario, (str, Path, Scenario)),
             ("reward", reward, RewardConfig),
-            ("dwa", dwa, DWAConfig),
+            ("dwa", dwa, (str, DWAConfig)),
             ("realism", realism, (str, RealismConfig)),
         ):
             if value is not None and not isinstance(value, kind):
                 raise ConfigError(f"DWASelectEnv {name} must be {_names(kind)} or None, got {value!r:.60}")
+        for name, value in (("global_planner", global_planner), ("movers", movers)):
+            if not isinstance(value, str):
+                raise ConfigError(f"DWASelectEnv {name} must be a name (str), got {value!r:.60}")
+        if not isinstance(react_to_robot, bool | np.bool_):  # "no" is a true string
+            raise ConfigError(f"DWASelectEnv react_to_robot must be True or False, got {react_to_robot!r:.60}")
+        if isinstance(robots, str) or not (
+            isinstance(robots, tuple | list) and all(isinstance(r, str) for r in robots)
+        ):
+            raise ConfigError(f"DWASelectEnv robots must be a tuple of robot profile names, got {robots!r:.60}")
         check_range("DWASelectEnv", "n_obstacles", n_obstacles, 0, MAX_OBSTACLES, integer=True)
-        self.fixed = load_scenario(scenario) if isinstance(scenario, str) else scenario
+        self.fixed = load_scenario(scenario) if isinstance(scenario, str | Path) else scenario
+        if self.fixed is not None and (walker_range("walkers", walkers) != (0, 0) or tuple(robots) != ROBOTS):
+            raise ConfigError(
+                "DWASelectEnv walkers and robots apply to random scenarios; a fixed scenario has its own movers "
+                "and robot (edit the scenario, or leave scenario out)"
+            )
+        if isinstance(dwa, str):
+            if dwa not in OBSERVATION_VARIANTS:
+                raise ConfigError(
+                    f"DWASelectEnv dwa must be {', '.join(OBSERVATION_VARIANTS)} or a DWAConfig, got {dwa!r}"
+                )
+            dwa = DWAConfig(critics=OBSERVATION_VARIANTS[dwa])
         if any(f not in FAMILIES for f in families) or not families:
             raise ConfigError(f"families must be a non-empty subset of {FAMILIES}, got {families}")
         self.families = tuple(families)
@@ -213,7 +250,8 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         obs = self._observe()
         self.ended = ""
         self._remaining = self.planner.remaining_distance(self.sim.robot.pose[:2])
-        return obs, {"scenario": scenario.name, "valid": self.cycle.valid.copy()}  # type: ignore[union-attr]
+        info = {"scenario": scenario.name, "robot": self.planner.profile.name, "valid": self.cycle.valid.copy()}  # type: ignore[union-attr]
+        return obs, info
 
     def step(self, action: np.int64) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         if self.sim is None or self.cycle is None or self.begun is None:
