@@ -208,6 +208,32 @@ def test_env_takes_an_observation_variant_by_name_and_says_which_robot_it_drew()
     assert {env.reset(seed=s)[1]["robot"] for s in range(6)} == {"turtlebot3_burger", "jackal"}
 
 
+@pytest.mark.parametrize("realism", [None, "realistic"])
+def test_the_map_progress_reward_pays_nothing_to_a_robot_standing_still(realism):  # type: ignore[no-untyped-def]
+    """Along the plan, a robot standing still was paid -2.07 at a re-plan (ideal) and more under
+    realism (the path index follows the estimate); on the map's distances it is paid nothing."""
+    from navlearn.evaluation.suites import shortest_path_length
+    from navlearn.sim.env import MapDistance, RewardConfig
+
+    progress = {}
+    for measure in ("plan", "map"):
+        env = DWASelectEnv(scenario="obstacle", reward=RewardConfig(progress_on=measure), realism=realism)
+        env.reset(seed=0)
+        steps = []
+        for _ in range(25):  # past two re-plans
+            before = env._remaining
+            env.step(np.int64(int(np.argmin(np.abs(env.cycle.commands).sum(1)))))  # the candidate (0, 0)
+            steps.append(before - env._remaining)
+        progress[measure] = np.abs(steps).max()
+    assert progress["plan"] > 0.05 and progress["map"] == 0.0
+    scenario = load_scenario("obstacle")
+    distance = MapDistance(scenario)
+    assert distance(np.asarray(scenario.goal)) < 0.05  # the goal cell's centre is within a cell
+    assert 0.98 < distance(scenario.start[:2]) / shortest_path_length(scenario) < 1.1  # 8-connected, not taut
+    with pytest.raises(ConfigError, match=r"progress_on must be one of \('plan', 'map'\), got 'route'"):
+        RewardConfig(progress_on="route")
+
+
 def test_env_takes_any_registered_global_planner():  # type: ignore[no-untyped-def]
     from navlearn.planning.neural.planner import NeuralPlanner
 

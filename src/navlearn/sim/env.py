@@ -50,9 +50,11 @@ from navlearn.control.dwa.planner import OBSERVATION_VARIANTS
 from navlearn.control.kinematics import robot_profile
 from navlearn.control.learned.features import build_observation, observation_size
 from navlearn.errors import ConfigError, InputError
-from navlearn.maps import FAMILIES
+from navlearn.maps import FAMILIES, Costmap
+from navlearn.maps.costmap import INSCRIBED
 from navlearn.navigation import NavigatorConfig, Situation, Step
 from navlearn.navigation.navigator import goal_reached
+from navlearn.planning.distance import distance_to
 from navlearn.registry import make_global_planner
 from navlearn.sim.crowds import walker_range, with_walker_count
 from navlearn.sim.episode import PERSONAL_SPACE, Simulation
@@ -64,6 +66,10 @@ ENV_ID = "navlearn/DWASelect-v0"
 
 MAX_OBSTACLES = 100
 """Most unmapped obstacles of a training episode (the presets use 2)."""
+NEIGHBOURHOOD = np.array([(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1)], np.int64)
+"""The 3 x 3 cells (row, col offsets) around a point's cell."""
+PROGRESS_MEASURES = ("plan", "map")
+"""What the progress reward measures the distance to the goal on (`RewardConfig.progress_on`)."""
 
 
 @dataclass(frozen=True)
@@ -90,10 +96,43 @@ class RewardConfig:
     """Extra penalty on a collision with a mover, on top of `collision` [-]."""
     intrusion: float = 0.0
     """Penalty per second spent within personal space (0.5 m) of a person [1/s]."""
+    progress_on: str = "plan"
+    """What `progress` measures the distance to the goal on: "plan", along the navigation loop's
+    current plan (the shipped models'; re-plans move it); "map", the known map's shortest
+    distance for the robot's footprint (`MapDistance`: a potential of the true pose, which
+    neither re-plans nor the pose estimate change)."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            check_range("RewardConfig", f.name, getattr(self, f.name), 0.0)
+            if f.name != "progress_on":
+                check_range("RewardConfig", f.name, getattr(self, f.name), 0.0)
+        if self.progress_on not in PROGRESS_MEASURES:
+            raise ConfigError(f"RewardConfig.progress_on must be one of {PROGRESS_MEASURES}, got {self.progress_on!r}")
+
+
+class MapDistance:
+    """The shortest distance [m] to a scenario's goal on its known map, for the robot's footprint:
+    8-connected over the cells the robot's centre may take (`planning.distance.distance_to`),
+    from a point the least of (a cell's distance + the straight line to its centre) over the
+    3 x 3 cells around it, so that it changes smoothly as the robot moves; inf where no cell
+    around the point reaches the goal."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        radius = robot_profile(scenario.robot).radius
+        costmap = Costmap.from_grid(scenario.grid, robot_radius=radius, inflation_radius=radius)
+        (goal,), _ = costmap.world_to_cell(np.asarray(scenario.goal, dtype=np.float64))
+        self.costmap = costmap
+        self.field = distance_to(costmap.data >= INSCRIBED, (int(goal[0]), int(goal[1]))) * costmap.resolution
+
+    def __call__(self, xy: np.ndarray) -> float:
+        rows, cols = self.field.shape
+        (cell,), _ = self.costmap.world_to_cell(np.asarray(xy, dtype=np.float64))
+        around = cell[None, :] + NEIGHBOURHOOD
+        around = around[(around[:, 0] >= 0) & (around[:, 0] < rows) & (around[:, 1] >= 0) & (around[:, 1] < cols)]
+        if len(around) == 0:
+            return float("inf")
+        centres = self.costmap.cell_to_world(around)
+        return float(np.min(self.field[around[:, 0], around[:, 1]] + np.hypot(*(centres - xy).T)))
 
 
 ROBOTS = ("turtlebot3_burger",)
@@ -249,7 +288,8 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         assert self.sim is not None
         obs = self._observe()
         self.ended = ""
-        self._remaining = self.planner.remaining_distance(self.sim.robot.pose[:2])
+        self._distance = MapDistance(scenario) if self.reward_config.progress_on == "map" else None
+        self._remaining = self._distance_left()
         info = {"scenario": scenario.name, "robot": self.planner.profile.name, "valid": self.cycle.valid.copy()}  # type: ignore[union-attr]
         return obs, info
 
@@ -289,8 +329,9 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
             obs = build_observation(self.cycle, robot.observed_state, robot.goal, robot.scan())
         else:
             obs = self._observe()
-            remaining = self.planner.remaining_distance(robot.pose[:2])
-            reward += rc.progress * (self._remaining - remaining)
+            remaining = self._distance_left()
+            if np.isfinite(remaining) and np.isfinite(self._remaining):  # "map": a point no free cell reaches
+                reward += rc.progress * (self._remaining - remaining)
             self._remaining = remaining
             if goal_reached(self.planner, robot.observed_state):
                 reward += rc.goal
@@ -303,6 +344,12 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         info["valid"] = self.cycle.valid.copy()
         self.ended = info["outcome"] or ""
         return obs, float(reward), terminated, truncated, info
+
+    def _distance_left(self) -> float:
+        """The distance [m] to the goal from the true pose that the progress reward measures."""
+        assert self.sim is not None
+        xy = self.sim.robot.pose[:2]
+        return self._distance(xy) if self._distance is not None else self.planner.remaining_distance(xy)
 
 
 def _names(kind: type | tuple[type, ...]) -> str:

@@ -21,36 +21,21 @@ from scipy.sparse.csgraph import dijkstra
 
 from navlearn.maps.costmap import INSCRIBED, MAX_NON_OBSTACLE
 from navlearn.planning.base import DIRECTIONS
+from navlearn.planning.distance import Move, grid_moves
 
 TOLERANCE = 1e-9
 """Relative slack under which two routes' costs count as equal."""
 
 
-def _moves(blocked: NDArray[np.bool_]) -> list[tuple[NDArray[np.int64], NDArray[np.int64], int]]:
-    """Per move k: (from cells, to cells) as flat indices of all valid moves, and k."""
-    s = blocked.shape[0]
-    rows, cols = np.mgrid[0:s, 0:s]
-    out = []
-    for k, (dr, dc) in enumerate(DIRECTIONS):
-        r, c = rows + dr, cols + dc
-        ok = (r >= 0) & (r < s) & (c >= 0) & (c < s) & ~blocked
-        rr, cc = np.clip(r, 0, s - 1), np.clip(c, 0, s - 1)
-        ok &= ~blocked[rr, cc]
-        if dr and dc:
-            ok &= ~blocked[rr, cols] & ~blocked[rows, cc]
-        out.append(((rows * s + cols)[ok], (rr * s + cc)[ok], k))
-    return out
-
-
 def _grid(
     coarse: NDArray[np.uint8], goal: NDArray[np.int64], cost_weight: float
-) -> tuple[list[tuple[NDArray[np.int64], NDArray[np.int64], int]], NDArray[np.float64]]:
-    """The valid moves (`_moves`, the goal's cell always enterable) and each cell's step
+) -> tuple[list[Move], NDArray[np.float64]]:
+    """The valid moves (`grid_moves`, the goal's cell always enterable) and each cell's step
     multiplier 1 + cost_weight * c / 252 (flat)."""
     blocked = coarse >= INSCRIBED
     blocked[goal[0], goal[1]] = False
     mult = 1.0 + cost_weight * np.minimum(coarse, MAX_NON_OBSTACLE).astype(np.float64).ravel() / MAX_NON_OBSTACLE
-    return _moves(blocked), mult
+    return grid_moves(blocked), mult
 
 
 def optimal_moves(coarse: NDArray[np.uint8], goal: NDArray[np.int64], cost_weight: float = 3.0) -> NDArray[np.uint8]:
