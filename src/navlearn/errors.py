@@ -42,6 +42,11 @@ class InputError(NavlearnError, ValueError):
     """An argument has the wrong shape, type or value (e.g. a point that is not two numbers)."""
 
 
+class WorkerError(NavlearnError, RuntimeError):
+    """A worker that holds state which cannot be replayed (a Ray environment actor) was lost; the
+    run resumes from its last checkpoint."""
+
+
 class PluginError(NavlearnError, TypeError):
     """A registered part (a user's planner) breaks the interface navlearn calls it through: a
     factory of another signature, a factory's result without the planner's methods, a `compute`

@@ -58,6 +58,38 @@ def test_bad_executor_options_are_refused() -> None:
         make_executor("local", 0)
 
 
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        (["--executor", "ray", "--ray-address", "127.0.0.1:1"], "no Ray cluster answers there"),
+        (["--workers", "0"], "--workers must be 1..256"),
+        (["--executor", "ray", "--workers", "0"], "--workers must be >= 1, got 0"),
+    ],
+)
+def test_refused_executor_options_leave_no_output_folder(options, message, tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """The folder was taken first: a later command of another kind was refused there."""
+    from navlearn.cli.main import main
+
+    for command in (
+        ["evaluate", "local", "--suite", "static"],
+        ["evaluate", "global", "--family", "open", "--n-maps", "1"],
+    ):
+        assert (
+            main(
+                [
+                    *command,
+                    "--runs" if command[1] == "local" else "--pairs",
+                    "1",
+                    *options,
+                    "--out",
+                    str(tmp_path / "x"),
+                ]
+            )
+            == 2
+        )
+        assert message in capsys.readouterr().err and not (tmp_path / "x").exists()
+
+
 def test_ray_asked_for_but_not_installed(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
     with pytest.raises(ConfigError, match=r"--executor ray needs Ray: pip install 'navlearn\[ray\]'"):

@@ -200,6 +200,28 @@ def test_ppo_environments_as_ray_actors_step_as_dummy_vec_env(ray_executor) -> N
         actors.close()
 
 
+def test_more_env_workers_than_cpus_step_and_a_lost_actor_is_a_worker_error(ray_executor) -> None:
+    """4 actors of one CPU each on the 2-CPU cluster waited for a CPU for ever; a killed actor was
+    Ray's 56-line ActorDiedError traceback."""
+    import ray
+
+    from navlearn.errors import WorkerError
+    from navlearn.parallel.ray_vec_env import RayVecEnv
+    from navlearn.sim.env import DWASelectEnv
+
+    cpus = int(ray.cluster_resources()["CPU"])
+    envs = RayVecEnv([lambda: DWASelectEnv(scenario="static") for _ in range(cpus + 2)], cpus + 2)
+    try:
+        assert len(envs.actors) == cpus
+        envs.reset()
+        envs.step(np.zeros(cpus + 2, np.int64))
+        ray.kill(envs.actors[0])
+        with pytest.raises(WorkerError, match="a Ray environment actor was lost .*resume from the last checkpoint"):
+            envs.step(np.zeros(cpus + 2, np.int64))
+    finally:
+        envs.close()
+
+
 def test_ppo_on_ray_actors_learns_what_it_learns_in_one_process(ray_executor, tmp_path) -> None:
     import torch
 
@@ -244,6 +266,17 @@ def test_cli_in_its_own_process_joins_the_cluster_and_writes_the_local_shards(ra
         )
         assert done.returncode == 0, done.stderr[-2000:]
     assert (tmp_path / "ray" / "meta.json").read_bytes() == (tmp_path / "local" / "meta.json").read_bytes()
+
+
+def test_no_address_starts_a_local_cluster_whatever_ray_address_says(ray_cluster, tmp_path) -> None:
+    """With RAY_ADDRESS set, --workers was Ray's ValueError traceback and without it the run joined
+    that cluster; the docs say no --ray-address starts a local one."""
+    argv = ["-m", "navlearn.cli.main", "evaluate", "local", "--suite", "static", "--runs", "1", "--executor", "ray"]
+    argv += ["--workers", "1", "--out", str(tmp_path), "--json"]
+    env = {**os.environ, "RAY_ADDRESS": ray_cluster}
+    done = subprocess.run([sys.executable, *argv], capture_output=True, text=True, timeout=300, env=env)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "Started a local Ray instance" in done.stderr
 
 
 def test_cli_names_an_unreachable_ray_address(ray_installed, tmp_path) -> None:

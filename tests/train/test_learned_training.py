@@ -255,6 +255,7 @@ def test_ppo_interrupted_resumes_keeping_every_row_once(
     rows = _rows(tmp_path / "metrics.csv")
     assert [r["time/total_timesteps"] for r in rows] == ["128", "256"]  # one row per iteration, both chunks'
     assert [r["train/n_updates"] for r in rows] == ["1", "2"] and all(r["time/fps"] for r in rows)
+    assert list(rows[0]) == sorted(rows[0])  # SB3's order is a set's, another in each process
     ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)  # finished: nothing to do
     assert (tmp_path / "metrics.csv").read_text() == metrics
     other_bc = tmp_path / "other_bc.pt"

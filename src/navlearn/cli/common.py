@@ -504,6 +504,14 @@ def add_executor_options(p: argparse.ArgumentParser, what: str) -> None:
     )
 
 
+def check_executor_args(args: argparse.Namespace) -> None:
+    """`parallel.check_executor_options` of --executor, --workers and --ray-address: before a
+    command takes its output folder (a refused address left the folder marked as its run)."""
+    from navlearn.parallel import check_executor_options
+
+    check_executor_options(args.executor, args.workers, args.ray_address)
+
+
 def executor_from_args(args: argparse.Namespace) -> Any:
     """The `navlearn.parallel.Executor` of --executor, --ray-address and --workers (a context
     manager: a local Ray cluster it started stops on exit)."""

@@ -21,6 +21,7 @@ from navlearn.cli.common import (
     add_realism_option,
     add_robot_option,
     at_most,
+    check_executor_args,
     episode_config_from_args,
     executor_from_args,
     global_planners_from_args,
@@ -197,6 +198,7 @@ def run_local(args: argparse.Namespace) -> int:
     if args.live and (args.executor != "local" or (args.workers or 1) > 1):
         print("live view: the runs go one at a time in this process (--executor, --workers ignored)", file=sys.stderr)
     live = live_view_from_args(args)
+    check_executor_args(args)
     claim_folder(out, "evaluate local")
     try:
         with nullcontext() if live else executor_from_args(args) as executor:
@@ -261,6 +263,7 @@ def run_global(args: argparse.Namespace) -> int:
             )
         )
         return 0
+    check_executor_args(args)
     if args.out:  # a place that cannot hold the outputs fails now, not after the pairs are planned
         check_writable_folder(claim_folder(args.out, "evaluate global"))
     if args.maps:

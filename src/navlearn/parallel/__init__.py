@@ -6,6 +6,13 @@ builds the stable-baselines3 VecEnv of PPO's environments. Ray is imported only 
 `navlearn.parallel.ray_cluster` and `navlearn.parallel.ray_vec_env`, and only when asked for.
 """
 
-from navlearn.parallel.base import Executor, LocalExecutor, TaskFailure, TasksFailed, make_executor
+from navlearn.parallel.base import (
+    Executor,
+    LocalExecutor,
+    TaskFailure,
+    TasksFailed,
+    check_executor_options,
+    make_executor,
+)
 
-__all__ = ["Executor", "LocalExecutor", "TaskFailure", "TasksFailed", "make_executor"]
+__all__ = ["Executor", "LocalExecutor", "TaskFailure", "TasksFailed", "check_executor_options", "make_executor"]

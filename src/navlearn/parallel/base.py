@@ -119,8 +119,7 @@ class LocalExecutor(Executor):
     """This process (workers <= 1, or a single task), else a pool of `workers` spawned processes."""
 
     def __init__(self, workers: int = 1) -> None:
-        if not 1 <= workers <= MAX_LOCAL_WORKERS:
-            raise ConfigError(f"--workers must be 1..{MAX_LOCAL_WORKERS} (local processes), got {workers}")
+        _check_local_workers(workers)
         self.workers = workers
 
     def _run(self, fn: Callable[[T], R], items: Sequence[T]) -> Iterator[Done[R]]:
@@ -186,15 +185,37 @@ def _call_pair(fn: Callable[[T], R], pair: tuple[int, T]) -> Done[R]:
     return call(fn, *pair)
 
 
-def make_executor(kind: str = "local", workers: int | None = None, address: str | None = None) -> Executor:
-    """The executor `kind` ("local" or "ray"); `workers`: local processes (default 1), or the CPUs
-    of the local Ray cluster started when there is no `address` (a running Ray cluster's), or half
-    the tasks kept submitted to a joined one (default: its CPUs)."""
+def check_executor_options(kind: str = "local", workers: int | None = None, address: str | None = None) -> None:
+    """ConfigError for options `make_executor` would refuse, checked without starting anything
+    (before a command takes its output folder): the kind, the workers, an address without Ray,
+    a Ray address where nothing answers."""
     if kind not in EXECUTORS:
         raise ConfigError(f"--executor must be one of {EXECUTORS}, got {kind!r}")
     if kind == "local":
         if address:
             raise ConfigError("--ray-address goes with --executor ray")
+        if workers is not None:
+            _check_local_workers(workers)
+        return
+    if workers is not None and workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}")
+    if address:
+        from navlearn.parallel.ray_cluster import check_address
+
+        check_address(address)
+
+
+def _check_local_workers(workers: int) -> None:
+    if not 1 <= workers <= MAX_LOCAL_WORKERS:
+        raise ConfigError(f"--workers must be 1..{MAX_LOCAL_WORKERS} (local processes), got {workers}")
+
+
+def make_executor(kind: str = "local", workers: int | None = None, address: str | None = None) -> Executor:
+    """The executor `kind` ("local" or "ray"); `workers`: local processes (default 1), or the CPUs
+    of the local Ray cluster started when there is no `address` (a running Ray cluster's), or half
+    the tasks kept submitted to a joined one (default: its CPUs)."""
+    check_executor_options(kind, workers, address)
+    if kind == "local":
         return LocalExecutor(1 if workers is None else workers)
     from navlearn.parallel.ray_cluster import RayExecutor
 

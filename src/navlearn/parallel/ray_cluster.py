@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any, TypeVar
 
 from navlearn.errors import ConfigError, first_line
-from navlearn.parallel.base import Done, Executor, call
+from navlearn.parallel.base import Done, Executor, call, check_executor_options
 
 if TYPE_CHECKING:
     from stable_baselines3.common.vec_env import VecEnv
@@ -66,11 +66,12 @@ def call_pickled(fn: bytes, index: int, item: bytes) -> bytes:
 
 class RayExecutor(Executor):
     """Tasks on a Ray cluster: the one this process is already connected to, the one at
-    `address`, or (no address) a local one of `workers` CPUs started here and stopped by `close`."""
+    `address`, or (no address) a local one of `workers` CPUs started here and stopped by `close`
+    (a new one: not a cluster named by RAY_ADDRESS or the machine's latest `ray start`, which
+    Ray's default would join)."""
 
     def __init__(self, address: str | None = None, workers: int | None = None) -> None:
-        if workers is not None and workers < 1:
-            raise ConfigError(f"--workers must be >= 1, got {workers}")
+        check_executor_options("ray", workers)
         self.ray = import_ray()
         self.started = not self.ray.is_initialized()
         if self.started:
@@ -78,8 +79,10 @@ class RayExecutor(Executor):
                 check_address(address)
             on_term = signal.getsignal(signal.SIGTERM)
             try:
-                self.ray.init(address=address or None, num_cpus=None if address else workers, include_dashboard=False)
-            except (ConnectionError, RuntimeError, self.ray.exceptions.RayError) as exc:
+                self.ray.init(
+                    address=address or "local", num_cpus=None if address else workers, include_dashboard=False
+                )
+            except (ConnectionError, RuntimeError, ValueError, self.ray.exceptions.RayError) as exc:
                 where = f"--ray-address {address}: cannot join the Ray cluster" if address else "cannot start Ray"
                 raise ConfigError(f"{where} ({exc})") from None
             if threading.current_thread() is threading.main_thread():  # ray.init took SIGTERM (a core dump)

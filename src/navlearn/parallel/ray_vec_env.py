@@ -5,12 +5,15 @@ each actor steps its environments in turn, with SubprocVecEnv's semantics (auto-
 final observation in info["terminal_observation"], seeds and options used at the next reset
 only). The PPO update stays in the driver. Each environment keeps its own seeded RNG, so the
 rollouts, and the learning curve, are the ones of DummyVecEnv for the same seed. An actor holds
-environment state that cannot be replayed, so it is not restarted: a lost actor fails the run,
-which resumes from its last checkpoint (`navlearn train ppo` writes last.zip every chunk).
+environment state that cannot be replayed, so it is not restarted: a lost actor fails the run
+(`WorkerError`), which resumes from its last checkpoint (`navlearn train ppo` writes last.zip
+every chunk). Each actor holds one CPU for the whole run, so there are at most as many actors as
+the cluster has CPUs (more would wait for a CPU for ever); the results do not depend on their number.
 """
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
@@ -19,7 +22,7 @@ from stable_baselines3.common.env_util import is_wrapped
 from stable_baselines3.common.vec_env import VecEnv
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, WorkerError, first_line
 from navlearn.parallel.ray_cluster import import_ray
 
 
@@ -87,19 +90,20 @@ class RayVecEnv(VecEnv):
         if workers < 1:
             raise ConfigError(f"--workers must be >= 1, got {workers}")
         self.ray = import_ray()
-        bounds = np.linspace(0, len(env_fns), min(workers, len(env_fns)) + 1).round().astype(int)
+        cpus = max(1, int(self.ray.cluster_resources().get("CPU", 1)))
+        bounds = np.linspace(0, len(env_fns), min(workers, len(env_fns), cpus) + 1).round().astype(int)
         self.groups = [range(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
         actor = self.ray.remote(num_cpus=1)(EnvGroup)
         self.actors = [actor.remote([env_fns[i] for i in group]) for group in self.groups]
         self.pending: list[Any] = []
-        observation_space, action_space = self.ray.get(self.actors[0].spaces.remote())
+        observation_space, action_space = self._get(self.actors[0].spaces.remote())
         super().__init__(len(env_fns), observation_space, action_space)
 
     def step_async(self, actions: np.ndarray) -> None:
         self.pending = [a.step.remote([actions[i] for i in g]) for a, g in zip(self.actors, self.groups, strict=True)]
 
     def step_wait(self) -> VecEnvStepReturn:
-        results = [r for group in self.ray.get(self.pending) for r in group]
+        results = [r for group in self._get(self.pending) for r in group]
         self.pending = []
         obs, rewards, dones, infos, self.reset_infos = zip(*results, strict=True)  # type: ignore[assignment]
         return np.stack(obs), np.array(rewards, np.float32), np.array(dones, bool), list(infos)  # DummyVecEnv's dtypes
@@ -109,7 +113,7 @@ class RayVecEnv(VecEnv):
             a.reset.remote([self._seeds[i] for i in g], [self._options[i] for i in g])
             for a, g in zip(self.actors, self.groups, strict=True)
         ]
-        obs, self.reset_infos = zip(*[r for group in self.ray.get(refs) for r in group], strict=True)  # type: ignore[assignment]
+        obs, self.reset_infos = zip(*[r for group in self._get(refs) for r in group], strict=True)  # type: ignore[assignment]
         self._reset_seeds()
         self._reset_options()
         return np.stack(obs)
@@ -122,14 +126,24 @@ class RayVecEnv(VecEnv):
             if local:
                 yield actor, local
 
+    def _get(self, refs: Any) -> Any:
+        """ray.get, a lost actor (its process killed, its node gone) as a WorkerError."""
+        try:
+            return self.ray.get(refs)
+        except self.ray.exceptions.RayActorError as exc:
+            raise WorkerError(
+                f"a Ray environment actor was lost ({type(exc).__name__}: {first_line(exc)[:200]}); "
+                "run the command again to resume from the last checkpoint"
+            ) from None
+
     def _gather(self, refs: list[Any]) -> list[Any]:
-        return [v for part in self.ray.get(refs) for v in part]
+        return [v for part in self._get(refs) for v in part]
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         return self._gather([a.get_attr.remote(local, attr_name) for a, local in self._targets(indices)])
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        self.ray.get([a.set_attr.remote(local, attr_name, value) for a, local in self._targets(indices)])
+        self._get([a.set_attr.remote(local, attr_name, value) for a, local in self._targets(indices)])
 
     def env_method(
         self, method_name: str, *method_args: Any, indices: VecEnvIndices = None, **kwargs: Any
@@ -142,7 +156,8 @@ class RayVecEnv(VecEnv):
 
     def close(self) -> None:
         if self.actors:
-            self.ray.get([a.close.remote() for a in self.actors])
+            with contextlib.suppress(self.ray.exceptions.RayActorError):  # a lost actor has nothing to close
+                self.ray.get([a.close.remote() for a in self.actors])
             for actor in self.actors:
                 self.ray.kill(actor)
             self.actors = []

@@ -434,8 +434,9 @@ def _row_at(rows: list[dict[str, str]], timesteps: int) -> dict[str, Any] | None
 
 
 def _write_rows(path: Path, rows: list[dict[str, str]]) -> None:
-    """A CSV file of `rows` (the union of their columns, in order of appearance), atomically."""
-    columns = list(dict.fromkeys(k for r in rows for k in r))
+    """A CSV file of `rows` (the union of their columns, sorted: SB3 orders progress.csv's by a
+    set, differently in each process), atomically."""
+    columns = sorted({k for r in rows for k in r})
     text = io.StringIO()
     writer = csv.DictWriter(text, fieldnames=columns)
     writer.writeheader()
