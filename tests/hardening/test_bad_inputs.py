@@ -514,8 +514,17 @@ def test_an_output_of_the_wrong_kind_is_refused_before_anything_is_written(
         ["evaluate", "local", "--suite", "static", "--out", " "],
         ["simulate", "--scenario", "static", "--model", ""],
         ["export", "onnx", "--out", ".onnx", "--model", ""],
+        ["check", "--controller", "ppo", "--model", ""],  # the shipped model was checked
+        ["simulate", "--scenario", "static", "--dwa-config", ""],  # the default DWA ran
     ],
-    ids=["train bc --out", "evaluate local --out", "simulate --model", "export onnx --model"],
+    ids=[
+        "train bc --out",
+        "evaluate local --out",
+        "simulate --model",
+        "export onnx --model",
+        "check --model",
+        "--dwa-config",
+    ],
 )
 def test_an_empty_path_is_refused_not_read_as_the_current_folder(args, tmp_path, capsys, monkeypatch):  # type: ignore[no-untyped-def]
     monkeypatch.chdir(tmp_path)  # Path("") is ".": the run went here, a model was read from ./best.pt

@@ -236,6 +236,7 @@ def test_a_rate_other_than_the_robots_and_bad_files_are_refused_before_the_maste
     fast = tmp_path / "fast.yaml"
     fast.write_text("radius: 0.2\nv_max: 0.4\nw_max: 2.0\nacc_v: 1.0\nacc_w: 2.0\ndt: 0.05\n")
     check_node_files(NodeConfig(rate=20.0, robot=str(fast)))  # its own period
+    check_node_files(NodeConfig(robot=str(fast)), rate=False)  # the rate may be a ROS parameter yet
     with pytest.raises(InputError, match="model file not found: nope.pt"):
         check_node_files(NodeConfig(local_planner="learned", local_model="nope.pt"))
     with pytest.raises(ConfigError, match="no such file"):

@@ -62,9 +62,15 @@ def at_most(high: int) -> Callable[[str], int]:
 def path_arg(text: str) -> Path:
     """argparse type of a file or folder option: a non-empty path (Path("") is the current
     folder, so `--out ""` wrote a run there and `--model ""` read ./best.pt)."""
+    return Path(name_or_path(text))
+
+
+def name_or_path(text: str) -> str:
+    """argparse type of an option naming a built-in or a file: non-empty (an empty one was taken
+    as the option left out)."""
     if not text.strip():
         raise argparse.ArgumentTypeError("must name a file or folder, got an empty path ('.' is the current folder)")
-    return Path(text)
+    return text
 
 
 def file_of(suffix: str) -> Callable[[str], Path]:
@@ -340,6 +346,7 @@ def add_episode_config_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--dwa-config",
+        type=name_or_path,
         help="the DWA, over --config's `dwa` section: an observation variant, paper (the default critic table) or "
         "motion (plus the dynamic critic and the motion features the crowd models read), or a YAML of DWAConfig "
         "fields (those it sets replace the section's)",

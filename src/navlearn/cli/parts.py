@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from navlearn.cli.common import add_robot_option
+from navlearn.cli.common import add_robot_option, path_arg
 from navlearn.errors import InputError
 
 
@@ -19,9 +19,9 @@ def add_parsers(sub: Any) -> None:
         help="check that planners keep the interface navlearn calls them through (yours, registered or by entry point)",
     )
     check.add_argument("--global-planner", action="append", default=[], metavar="NAME", help="a global planner")
-    check.add_argument("--global-model", help="model file of the global planner (the neural planners)")
+    check.add_argument("--global-model", type=path_arg, help="model file of the global planner (the neural planners)")
     check.add_argument("--controller", action="append", default=[], metavar="NAME", help="a local planner")
-    check.add_argument("--model", help="model file of the local planner (learned)")
+    check.add_argument("--model", type=path_arg, help="model file of the local planner (learned)")
     add_robot_option(check)
     check.set_defaults(handler=run_check)
 

@@ -116,7 +116,7 @@ def robot_profile(name: str) -> RobotProfile:
             if missing:
                 raise ConfigError(
                     f"RobotProfile: missing field(s) {missing}; a robot file states its limits "
-                    f"{list(REQUIRED_FIELDS)} (they were the Burger's)"
+                    f"{list(REQUIRED_FIELDS)} (none is taken from the Burger)"
                 )
             return from_dict(RobotProfile, {"name": Path(name).stem, **data} if isinstance(data, dict) else data)
     raise ConfigError(f"unknown robot profile {name!r}; known: {sorted(PROFILES)}, or a YAML file of its fields")

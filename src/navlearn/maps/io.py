@@ -36,7 +36,7 @@ from navlearn.paths import check_output
 MAP_SERVER_MODES = ("trinary", "scale", "raw")
 REQUIRED_HINT = (
     "map_server needs image, resolution, origin, negate, occupied_thresh and free_thresh; "
-    "map_saver writes negate: 0, occupied_thresh: 0.65, free_thresh: 0.196"
+    "map_saver writes negate: 0, occupied_thresh: 0.65 and free_thresh 0.196 (ROS 1) or 0.25 (Nav2)"
 )
 """Nav2's and ROS 1's map_server refuse a map YAML without these fields; only ``mode`` has a
 default (trinary). Required here too, so that a misspelt threshold is not silently a default."""

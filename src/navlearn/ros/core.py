@@ -41,11 +41,13 @@ def check_rate(rate: float, profile: RobotProfile) -> None:
         )
 
 
-def check_node_files(config: NodeConfig) -> None:
-    """The robot profile, DWA config and model files the settings name, and the rate against the
-    robot's dt: read before the node waits for the ROS master (a bad one was named only once a
-    master answered)."""
-    check_rate(config.rate, robot_profile(config.robot))
+def check_node_files(config: NodeConfig, rate: bool = True) -> None:
+    """The robot profile, DWA config and model files the settings name, and (with `rate`) the
+    rate against the robot's dt: read before the node waits for the ROS master (a bad one was
+    named only once a master answered)."""
+    profile = robot_profile(config.robot)
+    if rate:
+        check_rate(config.rate, profile)
     if config.dwa_config:
         load_yaml(DWAConfig, config.dwa_config)
     for model in (config.local_model, config.global_model):

@@ -243,7 +243,10 @@ class NavigationNode:
         self._timer.shutdown()
         with self._lock:  # a tick within its cycle sends its command first
             self._stopped = True
-            self.cmd_pub.publish(twist(np.zeros(2)))
+            try:
+                self.cmd_pub.publish(twist(np.zeros(2)))
+            except rospy.ROSException:  # its publisher already unregistered (a node torn down before)
+                return
         rospy.rostime.wallsleep(0.2)  # for the publisher's thread to send it before rospy closes the topic
 
     def _send(self, command: np.ndarray) -> None:
@@ -323,7 +326,9 @@ def raise_if_interrupted(reasons: list[str]) -> None:
 
 def run(overrides: dict[str, Any], argv: list[str]) -> None:
     """Start the node (remapping arguments in `argv`) and spin until shutdown."""
-    check_node_files(NodeConfig(**overrides))  # bad options and files fail before connecting to the master
+    # bad options and files fail before connecting to the master; the rate against the robot's dt
+    # only when both are options (either may come from a ROS parameter: node_navigator checks then)
+    check_node_files(NodeConfig(**overrides), rate={"rate", "robot"} <= overrides.keys())
     reasons = start_node(NODE_NAME, argv)
     try:
         config = config_from_params(overrides)

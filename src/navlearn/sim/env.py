@@ -22,11 +22,13 @@ Reward per step (weights in `RewardConfig`):
   - intrusion * dt within 0.5 m of a person
   - time, + goal on arrival, - collision (+ mover_collision for a mover) on a collision,
   - timeout on truncation.
-The path distance is measured along the navigation loop's current plan from the true pose: a
-re-plan (every `replan_period`, around what the lidar has seen) changes it without the robot
-moving, so the progress term is not a potential of the state. Elapsed time is not observed, so the
-timeout penalty is not predictable from the observation (SB3 still bootstraps a truncation);
-`RewardConfig(timeout=0)` keeps the reward Markov. The shipped models were trained so.
+By default (`RewardConfig.progress_on` "plan", as the shipped models were trained) the path
+distance is measured along the navigation loop's current plan from the true pose: a re-plan
+(every `replan_period`, around what the lidar has seen) changes it without the robot moving, so
+the progress term is not a potential of the state; "map" measures it on the known map
+(`MapDistance`), a potential of the true pose. Elapsed time is not observed, so the timeout
+penalty is not predictable from the observation (SB3 still bootstraps a truncation);
+`RewardConfig(timeout=0)` keeps the reward Markov (the shipped models had timeout 20).
 Info: at reset `scenario`, `robot` (the profile drawn) and `valid` (the candidates' validity
 mask, also in the observation); each step `was_valid` (the action's), `outcome` (None,
 "success", "collision" or "timeout"), `mover_collision` and `valid`. No rendering: episodes are
@@ -112,10 +114,12 @@ class RewardConfig:
 
 class MapDistance:
     """The shortest distance [m] to a scenario's goal on its known map, for the robot's footprint:
-    8-connected over the cells the robot's centre may take (`planning.distance.distance_to`),
-    from a point the least of (a cell's distance + the straight line to its centre) over the
-    3 x 3 cells around it, so that it changes smoothly as the robot moves; inf where no cell
-    around the point reaches the goal."""
+    8-connected over the cells the robot's centre may take (`planning.distance.distance_to`; up
+    to 8 % above the straight line), interpolated bilinearly between the four cell centres around
+    a point, so that it is continuous as the robot moves; beside a blocked cell, the least of (a
+    reachable neighbour's distance + the straight line to its centre), which may step by a few
+    cm where a cell comes into or leaves the 3 x 3 neighbourhood; inf where no cell around the
+    point reaches the goal."""
 
     def __init__(self, scenario: Scenario) -> None:
         radius = robot_profile(scenario.robot).radius
@@ -126,7 +130,24 @@ class MapDistance:
 
     def __call__(self, xy: np.ndarray) -> float:
         rows, cols = self.field.shape
-        (cell,), _ = self.costmap.world_to_cell(np.asarray(xy, dtype=np.float64))
+        ox, oy, yaw = self.costmap.origin
+        c, s = np.cos(yaw), np.sin(yaw)
+        dx, dy = float(xy[0]) - ox, float(xy[1]) - oy
+        col = (c * dx + s * dy) / self.costmap.resolution - 0.5  # in cell-centre units along the grid
+        row = (-s * dx + c * dy) / self.costmap.resolution - 0.5
+        r0, c0 = int(np.floor(row)), int(np.floor(col))
+        if 0 <= r0 < rows - 1 and 0 <= c0 < cols - 1:
+            f = self.field[r0 : r0 + 2, c0 : c0 + 2]
+            if np.isfinite(f).all():
+                fr, fc = row - r0, col - c0
+                return float((f[0, 0] * (1 - fc) + f[0, 1] * fc) * (1 - fr) + (f[1, 0] * (1 - fc) + f[1, 1] * fc) * fr)
+        return self._beside_blocked(np.asarray(xy, dtype=np.float64))
+
+    def _beside_blocked(self, xy: np.ndarray) -> float:
+        """The least of (a cell's distance + the straight line [m] to its centre) over the 3 x 3
+        cells around the cell of `xy`; inf where none reaches the goal."""
+        rows, cols = self.field.shape
+        (cell,), _ = self.costmap.world_to_cell(xy)
         around = cell[None, :] + NEIGHBOURHOOD
         around = around[(around[:, 0] >= 0) & (around[:, 0] < rows) & (around[:, 1] >= 0) & (around[:, 1] < cols)]
         if len(around) == 0:
