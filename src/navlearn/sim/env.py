@@ -263,6 +263,8 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         """What the navigation loop made of this cycle: a situation to choose in, or its own step."""
         self.ended = ""
         """How the current episode ended ("" while it runs): step() then needs a reset()."""
+        self._distance: MapDistance | None = None
+        """The episode's map distances (`RewardConfig.progress_on` "map"), else None."""
 
     def _observe(self) -> np.ndarray:
         """Sense, run the navigation loop's checks and re-planning, and evaluate the DWA's
