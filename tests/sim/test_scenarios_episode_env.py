@@ -11,7 +11,7 @@ from navlearn.control.learned.features import observation_size
 from navlearn.errors import ConfigError, InputError
 from navlearn.evaluation.metrics import episode_summary
 from navlearn.navigation import NavigatorConfig
-from navlearn.sim.env import DWASelectEnv, make_vector_env
+from navlearn.sim.env import ENV_ID, DWASelectEnv, make_vector_env
 from navlearn.sim.episode import EpisodeConfig, run_episode
 from navlearn.sim.scenarios import builtin_scenarios, load_scenario, random_scenario
 
@@ -232,6 +232,25 @@ def test_the_map_progress_reward_pays_nothing_to_a_robot_standing_still(realism)
     assert 0.98 < distance(scenario.start[:2]) / shortest_path_length(scenario) < 1.1  # 8-connected, not taut
     with pytest.raises(ConfigError, match=r"progress_on must be one of \('plan', 'map'\), got 'route'"):
         RewardConfig(progress_on="route")
+
+
+def test_env_renders_rgb_frames_for_gymnasiums_video_recorder():  # type: ignore[no-untyped-def]
+    """render_mode was refused (a TypeError) and render() raised NotImplementedError."""
+    import gymnasium as gym
+
+    env = gym.make(ENV_ID, walkers=(2, 2), render_mode="rgb_array")
+    env.reset(seed=1)
+    first = env.render()
+    for _ in range(10):
+        env.step(np.int64(31))
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.shape == first.shape and not np.array_equal(frame, first)  # the robot and people moved
+    plain = DWASelectEnv(scenario="static")
+    plain.reset(seed=0)
+    assert plain.render() is None  # no render mode: Gymnasium's answer
+    with pytest.raises(ConfigError, match="render_mode must be 'rgb_array' or None, got 'human'"):
+        DWASelectEnv(render_mode="human")
 
 
 def test_env_takes_any_registered_global_planner():  # type: ignore[no-untyped-def]

@@ -31,8 +31,9 @@ penalty is not predictable from the observation (SB3 still bootstraps a truncati
 `RewardConfig(timeout=0)` keeps the reward Markov (the shipped models had timeout 20).
 Info: at reset `scenario`, `robot` (the profile drawn) and `valid` (the candidates' validity
 mask, also in the observation); each step `was_valid` (the action's), `outcome` (None,
-"success", "collision" or "timeout"), `mover_collision` and `valid`. No rendering: episodes are
-drawn by `navlearn simulate --plot` and the GIF writers (`navlearn.sim.render`).
+"success", "collision" or "timeout"), `mover_collision` and `valid`. `render_mode="rgb_array"`:
+`render()` draws the episode now (for Gymnasium's RecordVideo; whole episodes are drawn by
+`navlearn simulate --plot` and the GIF writers of `navlearn.sim.render`).
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ import numpy as np
 from gymnasium import spaces
 
 from navlearn.config import check_range, fits
-from navlearn.control.base import Command
+from navlearn.control.base import Command, Scan
 from navlearn.control.dwa import DWAConfig, DWACycle, DWAPlanner
 from navlearn.control.dwa.planner import OBSERVATION_VARIANTS
 from navlearn.control.kinematics import robot_profile
@@ -176,7 +177,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
     robot). The navigation loop re-plans every `replan_period` [s] without the stall check
     (`NavigatorConfig.progress_timeout` 0), so that an episode's outcome is the policy's."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
     def __init__(
         self,
@@ -194,6 +195,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         realism: str | RealismConfig | None = None,
         movers: str = "off",
         robots: tuple[str, ...] = ROBOTS,
+        render_mode: str | None = None,
     ) -> None:
         seeds_ok = isinstance(scenario_seeds, (tuple, list)) and len(scenario_seeds) == 2
         if not (
@@ -221,6 +223,9 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         ):
             raise ConfigError(f"DWASelectEnv robots must be a tuple of robot profile names, got {robots!r:.60}")
         check_range("DWASelectEnv", "n_obstacles", n_obstacles, 0, MAX_OBSTACLES, integer=True)
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ConfigError(f"DWASelectEnv render_mode must be 'rgb_array' or None, got {render_mode!r:.60}")
+        self.render_mode = render_mode
         self.fixed = load_scenario(scenario) if isinstance(scenario, str | Path) else scenario
         if self.fixed is not None and (walker_range("walkers", walkers) != (0, 0) or tuple(robots) != ROBOTS):
             raise ConfigError(
@@ -265,13 +270,17 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         """How the current episode ended ("" while it runs): step() then needs a reset()."""
         self._distance: MapDistance | None = None
         """The episode's map distances (`RewardConfig.progress_on` "map"), else None."""
+        self._scan: Scan | None = None
+        """This cycle's scan (for `render`)."""
+        self._trail: list[np.ndarray] = []
+        """The true poses of the episode so far (for `render`)."""
 
     def _observe(self) -> np.ndarray:
         """Sense, run the navigation loop's checks and re-planning, and evaluate the DWA's
         candidates: the observation of this cycle (the DWA evaluates even at the goal, for the
         terminal observation and the last progress reward)."""
         assert self.sim is not None
-        scan = self.sim.sense()
+        scan = self._scan = self.sim.sense()
         self.begun = self.sim.navigator.begin(self.sim.robot.time)
         self.cycle = self.planner.evaluate(self.sim.robot.observed_state, scan)
         return build_observation(self.cycle, self.sim.robot.observed_state, self.sim.robot.goal, scan)
@@ -312,6 +321,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         obs = self._observe()
         self.ended = ""
         self._distance = MapDistance(scenario) if self.reward_config.progress_on == "map" else None
+        self._trail = [self.sim.robot.pose.copy()]
         self._remaining = self._distance_left()
         info = {"scenario": scenario.name, "robot": self.planner.profile.name, "valid": self.cycle.valid.copy()}  # type: ignore[union-attr]
         return obs, info
@@ -336,6 +346,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         was_valid = bool(self.cycle.valid[index])
         previous = robot.velocity.copy()
         collided = robot.step(command)
+        self._trail.append(robot.pose.copy())
         change = robot.velocity - previous
         reward = -rc.time - rc.smoothness * (
             abs(change[0]) / (prof.acc_v * prof.dt) + abs(change[1]) / (prof.acc_w * prof.dt)
@@ -367,6 +378,29 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         info["valid"] = self.cycle.valid.copy()
         self.ended = info["outcome"] or ""
         return obs, float(reward), terminated, truncated, info
+
+    def render(self) -> np.ndarray | None:
+        """With render_mode "rgb_array": an RGB image (H, W, 3) uint8 of the episode now, over the
+        whole map (`render.state_image`: plan, trail, robot, lidar returns, people, carts and
+        doors; 0.03 s on the obstacle map); None without a render mode, as Gymnasium's envs answer."""
+        if self.render_mode is None:
+            return None
+        if self.sim is None:
+            raise InputError("DWASelectEnv.render before reset(): call reset() first")
+        from navlearn.sim.render import state_image
+
+        robot = self.sim.robot
+        hits = self._scan.points(robot.pose) if self._scan is not None else np.zeros((0, 2))
+        movers = robot.movers
+        return state_image(
+            robot.scenario,
+            robot.pose,
+            self.sim.navigator.path,
+            np.array(self._trail),
+            hits,
+            movers.discs() if movers is not None else np.zeros((0, 3)),
+            movers.boxes() if movers is not None else np.zeros((0, 5)),
+        )
 
     def _distance_left(self) -> float:
         """The distance [m] to the goal from the true pose that the progress reward measures."""

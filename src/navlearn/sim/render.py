@@ -256,3 +256,51 @@ def save_episode_animation(
             tmp, save_all=True, append_images=frames_p[1:], duration=round(1000 / fps), loop=0, optimize=False
         )
     return out
+
+
+def state_image(
+    scenario: Scenario,
+    pose: np.ndarray,
+    plan: np.ndarray | None,
+    trail: np.ndarray,
+    hits: np.ndarray,
+    discs: np.ndarray,
+    boxes: np.ndarray,
+    width: float = 5.0,
+    dpi: int = 80,
+) -> np.ndarray:
+    """An RGB image (H, W, 3) uint8 of one moment of an episode, as a frame of
+    `save_episode_animation` draws it over the whole map: the scenario, the plan (dashed red), the
+    trail (N, 2) [m] driven so far, the robot's footprint and heading at `pose` (x, y, theta), the
+    lidar returns `hits` (M, 2) [m], the people `discs` (P, 3: x, y, radius) and the carts and
+    doors `boxes` (R, 5). A figure of its own (no pyplot state): 0.03 s for the obstacle map on
+    one core once matplotlib is loaded."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle, Polygon
+
+    profile = robot_profile(scenario.robot)
+    lo, hi = world_bounds(scenario.grid)
+    fig = Figure(figsize=(width, width * (hi[1] - lo[1]) / (hi[0] - lo[0])), dpi=dpi)
+    canvas = FigureCanvasAgg(fig)
+    ax = fig.add_axes((0.0, 0.0, 1.0, 1.0))
+    draw_scenario(ax, scenario)
+    if plan is not None and len(plan):
+        ax.plot(plan[:, 0], plan[:, 1], "--", color="tab:red", lw=1.0)
+    ax.plot(trail[:, 0], trail[:, 1], "-", color="tab:blue", lw=1.6)
+    if len(hits):
+        ax.scatter(hits[:, 0], hits[:, 1], s=4, color="tab:cyan", zorder=4)
+    ax.add_patch(
+        Circle((float(pose[0]), float(pose[1])), profile.radius, facecolor="tab:blue", edgecolor="k", zorder=5)
+    )
+    tip = pose[:2] + 1.6 * profile.radius * np.array([np.cos(pose[2]), np.sin(pose[2])])
+    ax.plot([pose[0], tip[0]], [pose[1], tip[1]], "-", color="k", lw=1.5, zorder=6)
+    for x, y, r in discs:
+        ax.add_patch(Circle((float(x), float(y)), float(r), facecolor="0.6", edgecolor="k", zorder=5))
+    for corners in box_corners(boxes) if len(boxes) else ():
+        ax.add_patch(Polygon(corners, closed=True, zorder=5, **BOX_STYLE))
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_axis_off()
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
