@@ -249,7 +249,10 @@ def test_ppo_interrupted_resumes_keeping_every_row_once(
         ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)
     monkeypatch.setattr(ppo, "validation_return", original)
     assert [r["timesteps"] for r in _rows(tmp_path / "validation.csv")] == ["0", "128"]
-    ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)
+    meta = json.loads((tmp_path / "run.json").read_text())
+    del meta["config"]["reward"]["progress_on"]  # a run begun before the field existed
+    (tmp_path / "run.json").write_text(json.dumps(meta))
+    ppo.train(ppo.preset("tiny"), tiny_bc / "best.pt", tmp_path, progress=False)  # it resumes
     assert [r["timesteps"] for r in _rows(tmp_path / "validation.csv")] == ["0", "128", "256"]
     metrics = (tmp_path / "metrics.csv").read_text()
     rows = _rows(tmp_path / "metrics.csv")

@@ -50,7 +50,7 @@ from torch import nn
 
 from navlearn import inputs
 from navlearn.atomic import atomic_path, write_text
-from navlearn.config import check_finite, check_kinds, check_range, save_yaml
+from navlearn.config import check_finite, check_kinds, check_range, from_dict, save_yaml
 from navlearn.control.dwa.planner import DWAConfig
 from navlearn.control.kinematics import robot_profile
 from navlearn.control.learned.model import SelectorConfig, SelectorMLP, load_model, save_model
@@ -367,7 +367,7 @@ def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any]
         raise InputError(
             f"{meta_path}: missing or unreadable (it goes with {last}); delete both to start over"
         ) from None
-    if config != config_dict:
+    if _with_defaults(config) != config_dict:
         raise ConfigError(f"{last} was trained with another config; use a new folder")
     if "bc_model" not in meta:
         raise ConfigError(f"{meta_path} is from an older navlearn, whose runs resume differently; use a new folder")
@@ -385,6 +385,15 @@ def _resume(agent: PPO, last: Path, meta_path: Path, config_dict: dict[str, Any]
         ) from None
     agent.num_timesteps, agent._n_updates = counters
     return cast(dict[str, Any], best)
+
+
+def _with_defaults(config: Any) -> Any:
+    """A run.json config with the fields a later navlearn added at their defaults (a run begun
+    before `RewardConfig.progress_on` resumes), as JSON; itself if it is no PPOConfig."""
+    try:
+        return json.loads(json.dumps(asdict(from_dict(PPOConfig, config))))
+    except (ConfigError, TypeError, ValueError):
+        return config
 
 
 def _rows_until(path: Path, key: str, timesteps: int) -> list[dict[str, str]]:
