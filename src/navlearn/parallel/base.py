@@ -214,9 +214,9 @@ def make_executor(kind: str = "local", workers: int | None = None, address: str 
     """The executor `kind` ("local" or "ray"); `workers`: local processes (default 1), or the CPUs
     of the local Ray cluster started when there is no `address` (a running Ray cluster's), or half
     the tasks kept submitted to a joined one (default: its CPUs)."""
-    check_executor_options(kind, workers, address)
-    if kind == "local":
-        return LocalExecutor(1 if workers is None else workers)
-    from navlearn.parallel.ray_cluster import RayExecutor
+    if kind == "ray":  # it checks its own options
+        from navlearn.parallel.ray_cluster import RayExecutor
 
-    return RayExecutor(address, workers)
+        return RayExecutor(address, workers)
+    check_executor_options(kind, workers, address)
+    return LocalExecutor(1 if workers is None else workers)

@@ -227,7 +227,8 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
             raise ConfigError(f"DWASelectEnv render_mode must be 'rgb_array' or None, got {render_mode!r:.60}")
         self.render_mode = render_mode
         self.fixed = load_scenario(scenario) if isinstance(scenario, str | Path) else scenario
-        if self.fixed is not None and (walker_range("walkers", walkers) != (0, 0) or tuple(robots) != ROBOTS):
+        self.walkers = walker_range("walkers", walkers)
+        if self.fixed is not None and (self.walkers != (0, 0) or tuple(robots) != ROBOTS):
             raise ConfigError(
                 "DWASelectEnv walkers and robots apply to random scenarios; a fixed scenario has its own movers "
                 "and robot (edit the scenario, or leave scenario out)"
@@ -242,7 +243,6 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
             raise ConfigError(f"families must be a non-empty subset of {FAMILIES}, got {families}")
         self.families = tuple(families)
         self.n_obstacles = n_obstacles
-        self.walkers = walker_range("walkers", walkers)
         self.react_to_robot = react_to_robot
         check_range("DWASelectEnv", "distracted", distracted, 0.0, 1.0)
         self.distracted = distracted
