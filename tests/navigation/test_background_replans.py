@@ -168,6 +168,7 @@ def test_a_goal_still_fine_on_a_new_map_is_planned_again_on_it():
     walled[:50, 50] = True  # a wall between robot and goal, open at its top
     nav, step = _new_map_while_planning(walled)
     assert step.goal is not None and step.goal.status == "planning"
+    assert step.goal.reason == "goal (3.00, 2.00) planning again on the new map"  # not the first word again
     _wait_for_plan(nav)
     step = _cycle(nav, 1.2, x=1.5)
     assert step.goal is not None and step.goal.status == "accepted"

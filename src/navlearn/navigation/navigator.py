@@ -291,6 +291,10 @@ class Navigator:
         self._progress: tuple[NDArray[np.float64], float] | None = None
         """Where the robot was [m] and when [s] it was last seen to move `progress_radius`."""
         self._pending: NDArray[np.float64] | None = None
+        """A goal to plan at the next cycle: it waited for the map or odometry, or a new map came
+        while its first plan ran."""
+        self._pending_again = False
+        """The pending goal's "planning" was told already (a new map came while it was planned)."""
         self._map_fresh = False
         """A new map came while a goal was driven to: its first re-plan there is checked (`_ruled_out`)."""
         self._reached: NDArray[np.float64] | None = None
@@ -331,7 +335,7 @@ class Navigator:
         grid = prepared.grid
         self.grid = grid
         if self._replan is not None and self._replan.first:  # checked and planned again on the new map
-            self._pending = self._replan.goal
+            self._pending, self._pending_again = self._replan.goal, True
         self._drop_replan()  # planned on the old map
         self.costmap = prepared.costmap
         growing = None if prepared.growing is None else prepared.growing.copy()
@@ -398,7 +402,7 @@ class Navigator:
 
     def drop_goal(self) -> None:
         """Forget the goal (the robot stops at the next cycle) and the stall marks made for it."""
-        self.goal, self.path, self._pending, self._news = None, None, None, None
+        self.goal, self.path, self._pending, self._pending_again, self._news = None, None, None, False, None
         self._progress, self._backup, self._map_fresh, self._reached = None, None, False, None
         self._drop_replan()
         if self._layer is not None:
@@ -708,7 +712,10 @@ class Navigator:
             raise InputError(f"a cycle's time must be a finite number [s], got {now!r:.30}")
         decision, self._news = self._news, None
         if self._pending is not None and self.costmap is not None and self._odom is not None:
+            again = self._pending_again
             decision = self._new_goal(self._pending, now)
+            if again and decision.status == "planning":  # its first "planning" was the old map's
+                decision = GoalDecision("planning", f"{decision.reason} again on the new map")
         if (job := self._replan) is not None and job.first:
             try:
                 path = self._finished_plan(now)
