@@ -4,6 +4,7 @@ command until a goal's first plan is ready), takes their path when it is ready, 
 whose goal or map was replaced. The planner here answers only when the test lets it (an Event),
 so nothing depends on the host's speed."""
 
+import copy
 import threading
 
 import numpy as np
@@ -123,6 +124,8 @@ def test_a_new_goal_is_planned_in_the_worker_while_the_cycle_says_planning():
     for now in (1.1, 1.2, 3.0):  # no re-plan starts meanwhile either
         step = _cycle(nav, now, x=1.5)
         assert (step.reason, step.command.tolist(), step.goal, step.new_plan) == ("planning", [0.0, 0.0], None, None)
+    with pytest.raises(InputError, match="cannot be copied while its worker thread plans"):
+        copy.deepcopy(nav)
     planner.go.set()
     _wait_for_plan(nav)
     step = _cycle(nav, 3.1, x=1.6)

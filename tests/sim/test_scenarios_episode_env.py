@@ -336,3 +336,22 @@ def test_scenario_files_with_obstacles_or_movers_off_the_map_are_refused(tmp_pat
         (tmp_path / "s.yaml").write_text(base + extra)
         with pytest.raises(ConfigError, match=re.escape(needle)):
             load_scenario(tmp_path / "s.yaml")
+
+
+@pytest.mark.parametrize("copy_env", ["deepcopy", "pickle"])
+def test_an_env_copied_mid_episode_steps_on_as_the_original(copy_env):  # type: ignore[no-untyped-def]
+    """After reset() an env could not be copied (the navigator's planner lock): search-based RL
+    and tools that snapshot an env need it. The copy and the original, given the same actions,
+    see the same observations and rewards, people, realism draws and the neural planner included."""
+    import copy
+    import pickle
+
+    env = DWASelectEnv(walkers=(3, 3), realism="realistic", global_planner="neural")
+    env.reset(seed=2)
+    for _ in range(5):
+        env.step(np.int64(40))
+    twin = copy.deepcopy(env) if copy_env == "deepcopy" else pickle.loads(pickle.dumps(env))
+    for action in (40, 31, 22, 40, 40, 13, 31, 31):
+        a, b = env.step(np.int64(action)), twin.step(np.int64(action))
+        np.testing.assert_array_equal(a[0], b[0])
+        assert a[1:4] == b[1:4]

@@ -349,6 +349,19 @@ class Navigator:
             self._news = GoalDecision("rejected", f"on the new map, {problem}")
         self._map_fresh = self.goal is not None  # its re-plan is checked (`_ruled_out`)
 
+    def __getstate__(self) -> dict[str, object]:
+        """A copy (`copy.deepcopy`, pickle) of a navigator with no plan in its worker thread: the
+        thread and its lock are not copied (the copy starts its own)."""
+        if self._replan is not None:
+            raise InputError("a navigator cannot be copied while its worker thread plans; copy it between plans")
+        state = dict(self.__dict__)
+        del state["_planner_lock"], state["_replanner"]
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        self._planner_lock, self._replanner = threading.Lock(), None
+
     def _costmap(self, grid: GridMap) -> Costmap:
         cfg = self.config.costmap
         return Costmap.from_grid(grid, self.profile.radius, cfg.inflation_radius, cfg.cost_scaling)
