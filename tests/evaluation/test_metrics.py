@@ -70,3 +70,35 @@ def test_time_to_leave():
     poses = np.array([[0, 0], [0.05, 0], [0.1, 0], [3, 0]], float)
     assert m.time_to_leave(poses, 0.1, 0.1) == pytest.approx(0.2)
     assert m.time_to_leave(poses, 9.0, 0.1) is None
+
+
+def test_a_collision_shows_in_the_minimum_clearance():
+    """The state a collision ends in was not recorded: the minimum clearance (and distance to
+    people) of a run that hit something stayed positive. A planner that drives into a wall."""
+    from navlearn.control.base import Command
+
+    class Ram:
+        def set_plan(self, path, goal):  # type: ignore[no-untyped-def]
+            pass
+
+        def compute(self, state, scan):  # type: ignore[no-untyped-def]
+            return Command(0.22, 0.3)
+
+        def goal_reached(self, state):  # type: ignore[no-untyped-def]
+            return False
+
+    record = run_episode(load_scenario("static"), Ram(), seed=0)
+    summary = m.episode_summary(record)
+    assert record.outcome == "collision" and record.clearance.min() > 0
+    assert summary["min_clearance_m"] == round(record.final_clearance, 4) < 0  # the overlap
+
+
+def test_a_run_that_never_moved_has_no_motion_metrics():
+    """A no-path run counted 0 jerk, 0 speed and 0 command error into its planner's means: a
+    planner that failed to plan looked smoother."""
+    from navlearn.sim.episode import EpisodeRecord
+
+    summary = m.episode_summary(EpisodeRecord("static", "dwa", 0, outcome="no_path"))
+    motion = ("rms_jerk_linear", "rms_jerk_angular", "avg_speed_mps", "mean_abs_speed_mps", "command_rmse_v")
+    assert all(summary[k] is None for k in (*motion, "command_rmse_w", "min_clearance_m"))
+    assert summary["path_length_m"] == 0.0 and summary["time_s"] == 0.0

@@ -12,7 +12,7 @@ from navlearn.maps import GridMap
 from navlearn.sim import _kernels
 from navlearn.sim.lidar import Lidar, LidarConfig
 from navlearn.sim.robot import step_robots
-from navlearn.sim.world import Obstacle, World
+from navlearn.sim.world import EXACT_CLEARANCE_M, Obstacle, World
 from tests.reference.sim_reference import reference_footprint_hit, reference_ray
 
 
@@ -101,6 +101,26 @@ def test_footprint_collision_matches_reference(seed):  # type: ignore[no-untyped
                 for iy, ix in np.argwhere(occ)
             ]
             assert abs(np.sqrt(min(d, default=np.inf)) - r) < 0.05 or not (r <= c[0] <= 12 - r and r <= c[1] <= 12 - r)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.sampled_from([0.02, 0.05, 0.1]))
+def test_clearance_is_the_exact_distance_to_the_nearest_occupied_square(seed, res):  # type: ignore[no-untyped-def]
+    """Clearance was the distance between cell centres less half a cell: up to 0.035 m off at
+    0.05 m cells, on clearances of 0.01-0.07 m (an audit found PPO and DWA ranked the other way).
+    Now exact near walls, brute force over every occupied square here; farther, within a cell."""
+    rng = np.random.default_rng(seed)
+    occ = rng.random((40, 50)) < rng.uniform(0.002, 0.05)
+    world = World(GridMap.from_occupancy(occ, res), [Obstacle("circle", 25 * res, 20 * res, radius=4 * res)])
+    points = rng.uniform(0.0, [50 * res, 40 * res], (400, 2))
+    rows, cols = np.nonzero(world.true_occupied)
+    gap = np.maximum(np.maximum(np.stack([cols, rows], 1)[None] * res - points[:, None], 0.0),
+                     points[:, None] - (np.stack([cols, rows], 1)[None] + 1) * res)  # fmt: skip
+    exact = np.sqrt((gap**2).sum(-1)).min(1)
+    got = world.clearance(points)
+    near = exact <= EXACT_CLEARANCE_M - 1.5 * res  # every point whose cell counts as near
+    np.testing.assert_allclose(got[near], exact[near], atol=1e-9)
+    assert np.all(np.abs(got - exact) < res)
 
 
 def test_world_unmapped_obstacles_only_in_the_true_grid():

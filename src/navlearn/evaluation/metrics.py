@@ -150,12 +150,14 @@ def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
     """One episode's outcome and metrics: outcome, time_s (N dt), path_length_m, goal_error_m,
     reference_length_m (the first global plan), min_clearance_m, tracking RMSE, RMS jerks, speeds,
     command tracking, recovery cycles, re-plans, stalls, and with people the personal-space intrusion and
-    the minimum distance to them. SPL needs the shortest path: see
+    the minimum distance to them (the final state included: negative after touching one). A run
+    that never moved (no path) has no motion metrics (None). SPL needs the shortest path: see
     `navlearn.evaluation.suites.Suite.shortest_length`."""
     poses, velocities, commands = record.trajectory()
     ref = record.reference_path
     ref_length = path_length(ref) if len(ref) else 0.0
     people = record.people_distance
+    drove = len(commands) > 0  # not a run that ended at the start (no path): it has no motion to measure
     driven = path_length(poses)
     command_v, command_w = command_tracking_rmse(commands, velocities)
     return {
@@ -163,17 +165,18 @@ def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
         "outcome": record.outcome, "time_s": round(len(commands) * record.dt, 3),
         "path_length_m": round(driven, 4), "goal_error_m": round(final_goal_error(poses, record.goal), 4),
         "reference_length_m": round(ref_length, 4),
-        "min_clearance_m": round(float(record.clearance.min()), 4) if len(record.clearance) else None,
+        "min_clearance_m": round(min(record.clearance.min(), record.final_clearance), 4) if drove else None,
         "tracking_rmse_m": round(tracking_rmse(poses, ref), 4) if len(ref) else None,
-        "rms_jerk_linear": round(rms_jerk(velocities[:, 0], record.dt), 4),
-        "rms_jerk_angular": round(rms_jerk(velocities[:, 1], record.dt), 4),
-        "avg_speed_mps": round(average_speed(poses, record.dt), 4),
-        "mean_abs_speed_mps": round(mean_abs_speed(velocities), 4),
+        "rms_jerk_linear": round(rms_jerk(velocities[:, 0], record.dt), 4) if drove else None,
+        "rms_jerk_angular": round(rms_jerk(velocities[:, 1], record.dt), 4) if drove else None,
+        "avg_speed_mps": round(average_speed(poses, record.dt), 4) if drove else None,
+        "mean_abs_speed_mps": round(mean_abs_speed(velocities), 4) if drove else None,
         "mean_cross_track_m": round(mean_cross_track_error(poses, ref), 4) if len(ref) else None,
-        "command_rmse_v": round(command_v, 4), "command_rmse_w": round(command_w, 4),
+        "command_rmse_v": round(command_v, 4) if drove else None,
+        "command_rmse_w": round(command_w, 4) if drove else None,
         "recovery_cycles": record.modes.count("recovery"), "replans": record.replans,
         "stalls": record.stalls,
         "mover_collision": record.mover_collision,
         "intrusion_s": round(personal_space_intrusion(people, record.dt), 4) if len(people) else None,
-        "min_people_distance_m": round(float(people.min()), 4) if len(people) else None,
+        "min_people_distance_m": round(min(people.min(), record.final_people_distance), 4) if len(people) else None,
     }  # fmt: skip

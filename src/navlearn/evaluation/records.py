@@ -50,8 +50,9 @@ class Metric:
     suites: tuple[str, ...] = ()
     """The suites whose tables show it (empty: every suite's)."""
     ideal_zero: bool = False
-    """0 by construction in the ideal simulator, which executes every command within the robot's
-    acceleration limits within its period: where every run gives 0, a table says so."""
+    """0 by construction in the ideal simulator, which executes within its period every command
+    inside the robot's dynamic window (one outside it, as a recovery's stop at speed, is not): where
+    every run gives 0, a table says so."""
 
     def shown_in(self, suite: str) -> bool:
         """Whether the table of `suite` has this metric's row."""
@@ -69,9 +70,10 @@ class Metric:
 
 
 METRICS = (
-    Metric("success_rate", "Success rate (%)", "share of runs that stop within the local planner's goal "
-           "tolerance (0.15 m) before the scenario's time limit without a collision (BARN: within 1 m of the goal "
-           "within 100 s of the robot's first 0.1 m)",
+    Metric("success_rate", "Success rate (%)", "share of runs that come within the local planner's goal "
+           "tolerance (0.15 m) before the scenario's time limit without a collision, judged as the robot judges it, "
+           "on its pose estimate (the true pose under the ideal profile; the final goal error is the true pose's; "
+           "BARN: the true pose within 1 m of the goal within 100 s of the robot's first 0.1 m)",
            "success", scale=100.0),
     Metric("collision_rate", "Collision rate (%)", "share of runs in which the robot's circular footprint "
            "overlaps an occupied cell of the true grid (the known map plus the unmapped obstacles), leaves the grid "
@@ -89,17 +91,20 @@ METRICS = (
     Metric("time_to_goal_s", "Time to goal (s)", "N dt: control cycles N until the goal was reached (in the "
            "BARN suites within 1 m, where BARN ends a run) times the period dt = 0.1 s, over successful runs",
            "time_s", over="success"),
-    Metric("final_goal_error_m", "Final goal error (m)", "distance |p[N] - goal| from the last pose to the goal",
+    Metric("final_goal_error_m", "Final goal error (m)", "distance |p[N] - goal| from the last true pose to the "
+           "goal",
            "goal_error_m"),
     Metric("avg_speed_mps", "Avg. speed (m/s)", "path length / (N dt)", "avg_speed_mps"),
     Metric("tracking_rmse_m", "Tracking RMSE (m)", "sqrt(mean_k e[k]^2), e[k] the distance from pose k to the "
            "reference path (the first global plan)", "tracking_rmse_m"),
     Metric("rms_jerk_linear", "RMS jerk linear (m/s^3)", "sqrt(mean_k j[k]^2), j[k] = (v[k+1] - 2 v[k] + "
-           "v[k-1]) / dt^2 of the executed linear speed v", "rms_jerk_linear"),
+           "v[k-1]) / dt^2 of the executed linear speed v (as the wheel encoders measure it: under a realism profile, "
+           "before wheel slip)", "rms_jerk_linear"),
     Metric("rms_jerk_angular", "RMS jerk angular (rad/s^3)", "the same for the executed angular speed w",
            "rms_jerk_angular"),
-    Metric("min_clearance_m", "Min. clearance (m)", "smallest distance over the run from the footprint to an "
-           "occupied cell of the true grid", "min_clearance_m"),
+    Metric("min_clearance_m", "Min. clearance (m)", "smallest distance over the run's states (the final one "
+           "included: negative after a collision, the overlap) from the footprint to an occupied cell's square of "
+           "the true grid (exact within 1 m of one)", "min_clearance_m"),
     Metric("spl_mean", "SPL", "success weighted by path length, S l / max(p, l): l the shortest path on the "
            "known map (A* with no cost or turn penalty, pulled taut; BARN: to the 1 m circle around the goal), p "
            "the driven length, S 1 on success else 0",
@@ -107,8 +112,9 @@ METRICS = (
     Metric("score_mean", "Score (BARN formula)", "S OT / clip(T, 2 OT, 8 OT), OT = reference path length / "
            "2 m/s, T the time from the robot's first 0.1 m to its first state within 1 m of the goal (BARN's "
            "run.py)", "score", suites=("barn", "barn_dynamic")),
-    Metric("mean_cross_track_m", "Mean cross-track error, odom to reference (m)", "mean_k e[k] of the same "
-           "distances e[k] as the tracking RMSE", "mean_cross_track_m"),
+    Metric("mean_cross_track_m", "Mean cross-track error to reference (m)", "mean_k e[k] of the same "
+           "distances e[k] as the tracking RMSE, from the true poses (the paper's odometry to reference: the same "
+           "under the ideal profile)", "mean_cross_track_m"),
     Metric("command_rmse_v", "Command-to-odometry RMSE, v (m/s)", "sqrt(mean_k (v_cmd[k] - v[k+1])^2): each "
            "command against the speed executed over its period", "command_rmse_v", ideal_zero=True),
     Metric("command_rmse_w", "Command-to-odometry RMSE, w (rad/s)", "the same for the angular speed w",
@@ -120,7 +126,8 @@ METRICS = (
            "the surface-to-surface distance from the robot's footprint (a disc) to the nearest person's disc is "
            "below 0.5 m, over the runs with people", "intrusion_s"),
     Metric("min_people_distance_m", "Min. distance to people (m)", "smallest surface-to-surface distance "
-           "over the run from the footprint to a person's disc (negative: overlap), over the runs with people",
+           "over the run's states (the final one included) from the footprint to a person's disc (negative: overlap), "
+           "over the runs with people",
            "min_people_distance_m"),
     Metric("stalls_mean", "Stalls per run", "stalls the navigator recovered from (the robot within "
            "NavigatorConfig.progress_radius of one spot for progress_timeout; 0 with the check off), averaged over "
@@ -150,13 +157,14 @@ class RunResult:
     reference_length_m: float
     min_clearance_m: float | None
     tracking_rmse_m: float | None
-    rms_jerk_linear: float
-    rms_jerk_angular: float
-    avg_speed_mps: float
-    mean_abs_speed_mps: float
+    rms_jerk_linear: float | None
+    """None for a run that never moved (no path), as the other motion metrics."""
+    rms_jerk_angular: float | None
+    avg_speed_mps: float | None
+    mean_abs_speed_mps: float | None
     mean_cross_track_m: float | None
-    command_rmse_v: float
-    command_rmse_w: float
+    command_rmse_v: float | None
+    command_rmse_w: float | None
     recovery_cycles: int
     replans: int
     shortest_length_m: float

@@ -69,6 +69,28 @@ def _cast(occupied, free_distance, x0, y0, dx, dy, max_range, rows, cols):
 
 
 @kernel
+def square_distances(occupied, points, bounds, out):
+    """For each point (N, 2) [cells, grid frame], the exact distance [cells] to the nearest
+    occupied cell square (0 inside one), searched among the squares that can lie within
+    bounds[n] [cells] of it (an upper bound of that distance); out (N,)."""
+    rows, cols = occupied.shape
+    for n in range(points.shape[0]):
+        x = points[n, 0]
+        y = points[n, 1]
+        reach = bounds[n]
+        best = reach * reach
+        for iy in range(max(int(np.floor(y - reach)), 0), min(int(np.floor(y + reach)) + 1, rows)):
+            ey = max(iy - y, 0.0, y - (iy + 1))
+            if ey * ey > best:
+                continue
+            for ix in range(max(int(np.floor(x - reach)), 0), min(int(np.floor(x + reach)) + 1, cols)):
+                if occupied[iy, ix]:
+                    ex = max(ix - x, 0.0, x - (ix + 1))
+                    best = min(best, ex * ex + ey * ey)
+        out[n] = np.sqrt(best)
+
+
+@kernel
 def footprint_hits(occupied, centres, radius):
     """For each circle centre (N, 2) [cells, grid frame] of radius [cells], whether it overlaps an
     occupied cell square (exact point-to-square distance) or leaves the grid."""

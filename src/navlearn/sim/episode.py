@@ -79,6 +79,10 @@ class EpisodeRecord:
     """Cycles where a learned planner's shield replaced an invalid choice (0 for the DWA)."""
     final_pose: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
     final_velocity: NDArray[np.float64] = field(default_factory=lambda: np.zeros(2))
+    final_clearance: float = np.inf
+    """`clearance` at the final pose [m] (<= 0 after a collision with the true grid)."""
+    final_people_distance: float = np.inf
+    """`people_distance` at the final pose [m] (negative: overlapping a person)."""
     scans: NDArray[np.float64] | None = None
     """With `keep_scans`: the lidar ranges (N, B) [m] that `commands[i]` was chosen on."""
     lidar: LidarConfig | None = None
@@ -448,6 +452,7 @@ class Episode:
         record.mover_collision = outcome == "collision" and robot.mover_collision
         record.final_pose = robot.pose
         record.final_velocity = robot.velocity
+        record.final_clearance, record.final_people_distance = robot.clearance(), robot.people_distance()
         record.replans = self.navigator.replans
         record.stalls = self.navigator.stalls
         _record_global_plans(record, self.navigator)

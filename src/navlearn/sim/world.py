@@ -18,6 +18,9 @@ from navlearn.sim import _kernels
 from navlearn.sim.lidar import Lidar, LidarConfig
 
 OBSTACLE_KINDS = ("circle", "box")
+EXACT_CLEARANCE_M = 1.0
+"""`World.clearance` is exact for points this close [m] to an occupied cell (the range of the
+safety reward and of the clearance metric); farther, less than a cell off (the search is bounded)."""
 
 
 @dataclass(frozen=True)
@@ -66,12 +69,10 @@ class World:
                 occupied |= ob.covers(centres).reshape(known.shape)
         self.true_occupied = occupied
         self.lidar = Lidar(lidar or LidarConfig(), occupied, known.spec)
-        # distance to the nearest occupied cell centre minus half a cell, from the lidar's
-        # distance transform (no obstacle at all: the grid's diagonal)
-        res = known.resolution
+        # from each cell centre to the nearest occupied cell centre [cells] (the lidar's distance
+        # transform; no obstacle at all: the grid's diagonal)
         free = self.lidar.free_distance
-        diagonal = float(np.hypot(*known.shape))
-        self._clearance = np.maximum(np.where(np.isfinite(free), free, diagonal) * res - res / 2, 0.0)
+        self._centre_distance = np.where(np.isfinite(free), free, float(np.hypot(*known.shape)))
 
     def _grid_frame(self, xy: ArrayLike) -> NDArray[np.float64]:
         """World points (N, 2) [m] -> grid-frame points [cells]."""
@@ -84,9 +85,20 @@ class World:
         return _kernels.footprint_hits(self.true_occupied, self._grid_frame(xy), radius / self.spec.resolution)
 
     def clearance(self, xy: ArrayLike) -> NDArray[np.float64]:
-        """Distance [m] from each world point (N, 2) to the nearest occupied cell of the true grid
-        (distance transform to cell centres minus half a cell; 0 outside the grid)."""
-        cells, inside = self.spec.world_to_cell(xy)
+        """Distance [m] from each world point (N, 2) to the nearest occupied cell square of the
+        true grid: exact within EXACT_CLEARANCE_M of one; farther, the distance between cell
+        centres less half a cell (less than a cell off); 0 inside a cell or outside the grid."""
+        pts = np.atleast_2d(np.asarray(xy, dtype=np.float64))
+        cells, inside = self.spec.world_to_cell(pts)
+        res = self.spec.resolution
         out = np.zeros(len(cells))
-        out[inside] = self._clearance[cells[inside, 0], cells[inside, 1]]
+        centre = self._centre_distance[cells[inside, 0], cells[inside, 1]]
+        out[inside] = np.maximum(centre - 0.5, 0.0) * res
+        near = centre * res <= EXACT_CLEARANCE_M
+        if near.any():
+            # the point lies within half a cell's diagonal of its cell's centre, so the nearest
+            # occupied centre's square lies within `centre` + 1.5 cells of it: the search's bound
+            exact, points = np.empty(int(near.sum())), self._grid_frame(pts[inside][near])
+            _kernels.square_distances(self.true_occupied, points, centre[near] + 1.5, exact)
+            out[np.flatnonzero(inside)[near]] = exact * res
         return out
