@@ -93,6 +93,9 @@ def test_no_backup_into_a_wall_when_off_or_when_the_robot_may_not_reverse():
 
 def test_only_the_motors_take_reverse_commands_down_to_v_reverse():
     assert TURTLEBOT3_BURGER.clip_command([-1.0, 0.0]).tolist() == [0.0, 0.0]  # a local planner's: v_min
+    for broken in ([0.1, np.nan], [np.inf, 0.5], [0.2, -np.inf]):  # drove on at 0.1 m/s before: one stops
+        assert TURTLEBOT3_BURGER.clip_command(broken).tolist() == [0.0, 0.0]
+    assert TURTLEBOT3_BURGER.clip_command([[0.1, np.nan], [0.1, 0.2]]).tolist() == [[0.0, 0.0], [0.1, 0.2]]
     assert TURTLEBOT3_BURGER.clip_command([-1.0, 0.0], reverse=True).tolist() == [-0.22, 0.0]
     assert replace(TURTLEBOT3_BURGER, v_reverse=0.0).clip_command([-1.0, 0.0], reverse=True).tolist() == [0.0, 0.0]
 

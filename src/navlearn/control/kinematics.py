@@ -71,9 +71,9 @@ class RobotProfile:
     def clip_command(self, command: ArrayLike, reverse: bool = False) -> NDArray[np.float64]:
         """Commands (..., 2) [v, w] clipped to the local planners' velocity limits (v in [v_min,
         v_max]), or, with `reverse`, to what the motors take (v down to -v_reverse: a recovery's
-        backup); NaN or inf become 0 (stop)."""
+        backup); a command with a NaN or inf in it becomes (0, 0): stop."""
         cmd = np.asarray(command, dtype=np.float64)
-        cmd = np.where(np.isfinite(cmd), cmd, 0.0)
+        cmd = np.where(np.isfinite(cmd).all(axis=-1, keepdims=True), cmd, 0.0)
         low = np.array([min(self.v_min, -self.v_reverse) if reverse else self.v_min, -self.w_max])
         high = np.array([self.v_max, self.w_max])
         return np.minimum(np.maximum(cmd, low), high)  # np.clip's definition, without its overhead
@@ -87,7 +87,9 @@ JACKAL = RobotProfile(name="jackal", radius=0.25, v_min=0.0, v_max=0.5, w_max=1.
 """Clearpath Jackal as BARN runs it: a 0.25 m disc for its 0.508 x 0.430 m body (circumscribed
 radius 0.33 m; half its width and length, 0.22-0.25 m; BARN inflates by two 0.15 m cells),
 v <= 0.5 m/s (BARN's move_base limit), |w| <= 1.57 rad/s, accelerations 2.0 m/s^2 and 3.0 rad/s^2
-(Jackal's default controller limits)."""
+(an estimate of what its motors deliver: no Clearpath source states one; jackal_control's
+limiter caps of 20 m/s^2 and 25 rad/s^2 and jackal_navigation's planner limits of 10 and 20 are
+far above what a 17 kg base accelerates at)."""
 
 JACKAL_FAST = RobotProfile(
     name="jackal_fast", platform="jackal", radius=0.25, v_min=0.0, v_max=2.0, w_max=4.0, acc_v=2.0, acc_w=3.0

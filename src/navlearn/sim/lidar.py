@@ -3,10 +3,12 @@ space using a distance transform, batched over robots), occluded by movers (disc
 
 Beam i points at heading + angle_min + i * 2 pi / beams over a full turn (fov = 2 pi, as the
 TurtleBot3's LDS), else at heading + angle_min + i * fov / (beams - 1) (ROS LaserScan over a
-partial field of view). Ranges follow ROS REP 117: inf where nothing is hit within range_max; a
-hit closer than range_min reads range_min. Gaussian noise (std max(noise_std, noise_per_m * range))
-is added to hits, and then each beam reads inf with probability `dropout` (no echo) or NaN with
-probability `invalid` (an invalid measurement), from the caller's Generator.
+partial field of view). Ranges follow ROS REP 117: inf where nothing is hit within range_max; a hit
+closer than range_min reads range_min (so a range_min beyond the robot's radius shows the obstacles
+nearer than it farther than they are: take the driver's published range_min). Gaussian noise (std
+max(noise_std, noise_per_m * range)) is added to hits, and then each beam reads inf with
+probability `dropout` (no echo) or NaN with probability `invalid` (an invalid measurement), from
+the caller's Generator.
 """
 
 from __future__ import annotations
@@ -60,7 +62,7 @@ class LidarConfig:
     @property
     def angles(self) -> NDArray[np.float64]:
         """Beam angles relative to the heading (beams,) [rad]."""
-        step = 2.0 * np.pi / self.beams if self.fov == 2.0 * np.pi else self.fov / max(self.beams - 1, 1)
+        step = 2.0 * np.pi / self.beams if np.isclose(self.fov, 2.0 * np.pi) else self.fov / max(self.beams - 1, 1)
         return np.asarray(self.angle_min + np.arange(self.beams) * step, dtype=np.float64)
 
 

@@ -1,8 +1,9 @@
 """Realism profiles: how far the simulated robot departs from the perfect world.
 
 `ideal` (the default) is the simulator as it always was: the command reached within the
-acceleration limits at once, exact odometry handed to the navigator, each robot's default lidar
-(`LidarConfig()`). A profile is a YAML file of `RealismConfig` fields: the shipped ones are
+acceleration limits at once, exact odometry handed to the navigator, and every robot, the Jackal
+too, with the default lidar (`LidarConfig()`: the TurtleBot3's LDS-01, 360 degrees to 3.5 m). A
+profile is a YAML file of `RealismConfig` fields: the shipped ones are
 `navlearn/data/realism/<name>.yaml` (`realism_profile("realistic")`), a user's own a file path.
 Every parameter of the shipped `realistic` profile names its source in that file.
 
@@ -10,8 +11,9 @@ What a profile sets (`navlearn.sim.drive` applies it):
 - actuation: a latency between a command and its application, a first-order motor lag on top of
   the acceleration limits, per-episode wheel-scale errors and per-period wheel slip;
 - localisation: the navigator gets a pose estimate, dead-reckoned from the wheel odometry and
-  corrected every `period` to the true pose plus Gaussian error (as AMCL gives); collisions are
-  judged on the true pose;
+  corrected every `period` to the true pose plus Gaussian error (as AMCL gives; each correction's
+  error drawn afresh); collisions are judged on the true pose, the goal's arrival, as the robot
+  judges it, on the estimate (the metrics' final goal error is the true pose's);
 - per robot profile: the lidar (field of view, beams, range limits, noise, dropouts) and its
   scan period, and the wheel track the wheel errors act over.
 """

@@ -45,18 +45,23 @@ robots:
       dropout: 0.02
       invalid: 0.005
   jackal:
-    # Clearpath jackal_control config/control.yaml: wheel_separation 0.37559 m.
+    # Clearpath jackal_description urdf/jackal.urdf.xacro: track 0.37559 m between the wheels
+    # (jackal_control's control.yaml scales it by wheel_separation_multiplier 1.5 for its
+    # skid-steer odometry; the wheel-scale error here turns about the physical track).
     track_width: 0.37559
     # SICK LMS111 datasheet (the Jackal's standard 2D lidar, jackal_description lms1xx): 50 Hz
     # scans, faster than the 10 Hz control loop.
     scan_period: 0.0
     lidar:
-      # SICK LMS111: 270 deg aperture at 0.5 deg resolution (541 beams), operating range 0.5-20 m,
-      # statistical error 12 mm (1 sigma); its systematic error (+-30 mm) is not modelled.
+      # SICK LMS111: 270 deg aperture at 0.5 deg resolution (541 beams), range to 20 m,
+      # statistical error 12 mm (1 sigma); its systematic error (+-30 mm) is not modelled. Its
+      # datasheet's operating range starts at 0.5 m (the range of the stated accuracy); Clearpath's
+      # LMS1xx driver publishes range_min 0.01 and passes nearer returns on unchanged, so 0.01
+      # (0.5 here read every obstacle within 0.25 m of the Jackal's footprint as 0.25 m away).
       beams: 541
       fov: 4.71238898038469
       angle_min: -2.356194490192345
-      range_min: 0.5
+      range_min: 0.01
       range_max: 20.0
       noise_std: 0.012
       noise_per_m: 0.0
