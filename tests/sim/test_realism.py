@@ -1,6 +1,8 @@
 """Realism profiles: loading and validation, the realistic base (latency, motor lag, wheel
 errors, localisation), the profiles' lidars, and what the navigator is given."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -130,6 +132,21 @@ def test_profile_lidars_have_their_field_of_view_and_dropouts():
     assert np.isinf(ranges).mean() == pytest.approx(0.1, abs=0.02) and np.isnan(ranges).mean() == pytest.approx(
         0.05, abs=0.015
     )
+
+
+def test_a_wall_near_the_jackal_reads_at_its_distance():
+    """The Jackal's lidar had range_min 0.5 m (the LMS111's specified range) on a 0.25 m robot: a
+    wall 0.35 m from its centre read 0.5 m, and the DWA drove into what it saw as clearance."""
+    from navlearn.control.kinematics import PROFILES
+
+    realistic = realism_profile("realistic")
+    for profile in PROFILES.values():
+        assert realistic.robot(profile.platform).lidar.range_min < profile.radius + 0.05
+    occ = np.zeros((40, 40), bool)
+    occ[:, 27:] = True  # a wall from x = 1.35 m
+    lidar = replace(realistic.robot("jackal").lidar, noise_std=0.0, dropout=0.0, invalid=0.0)
+    ranges = Lidar(lidar, occ, GridMap.from_occupancy(occ, 0.05).spec).scan(np.array([[1.0, 1.0, 0.0]]), None)
+    assert ranges[0, np.argmin(np.abs(lidar.angles))] == pytest.approx(0.35)
 
 
 def test_realistic_episode_feeds_the_estimate_and_tracks_commands_imperfectly():
