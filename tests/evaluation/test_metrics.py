@@ -102,3 +102,17 @@ def test_a_run_that_never_moved_has_no_motion_metrics():
     motion = ("rms_jerk_linear", "rms_jerk_angular", "avg_speed_mps", "mean_abs_speed_mps", "command_rmse_v")
     assert all(summary[k] is None for k in (*motion, "command_rmse_w", "min_clearance_m"))
     assert summary["path_length_m"] == 0.0 and summary["time_s"] == 0.0
+
+
+def test_spl_measures_the_shortest_path_in_the_true_world():
+    """SPL's shortest path ran on the known map, through the unmapped obstacles, and by cell
+    centres within the robot's radius of a wall: 7.39 m in the obstacle scenario, where a
+    collision-free route is at least 7.5 m."""
+    from dataclasses import replace
+
+    from navlearn.evaluation.suites import shortest_path_length
+
+    scenario = load_scenario("obstacle")
+    assert scenario.obstacles
+    length, through = shortest_path_length(scenario), shortest_path_length(replace(scenario, obstacles=()))
+    assert length > 7.5 and through < length

@@ -105,9 +105,10 @@ METRICS = (
     Metric("min_clearance_m", "Min. clearance (m)", "smallest distance over the run's states (the final one "
            "included: negative after a collision, the overlap) from the footprint to an occupied cell's square of "
            "the true grid (exact within 1 m of one)", "min_clearance_m"),
-    Metric("spl_mean", "SPL", "success weighted by path length, S l / max(p, l): l the shortest path on the "
-           "known map (A* with no cost or turn penalty, pulled taut; BARN: to the 1 m circle around the goal), p "
-           "the driven length, S 1 on success else 0",
+    Metric("spl_mean", "SPL", "success weighted by path length, S l / max(p, l): l the shortest collision-free "
+           "path in the true world, unmapped obstacles included (A* with no cost or turn penalty, the robot's disc "
+           "clear of every occupied square at each cell centre, pulled taut; BARN: to the 1 m circle around the "
+           "goal), p the driven length, S 1 on success else 0",
            "spl"),
     Metric("score_mean", "Score (BARN formula)", "S OT / clip(T, 2 OT, 8 OT), OT = reference path length / "
            "2 m/s, T the time from the robot's first 0.1 m to its first state within 1 m of the goal (BARN's "

@@ -52,7 +52,8 @@ def summary_table(suite: str, summary: dict[str, dict[str, object]]) -> str:
     metric is 0 by construction and every run gave 0."""
     names = list(summary)
     lines = [
-        f"Suite `{suite}`: mean +- std (n: the runs it is over, the successful ones for path length and time to goal)",
+        f"Suite `{suite}`: mean +- std (the population's) over n runs (n: the runs it is over, the successful ones "
+        "for path length and time to goal; the Min. rows average each run's minimum)",
         "",
         "| Metric | " + " | ".join(names) + " |",
         "|---" * (len(names) + 1) + "|",

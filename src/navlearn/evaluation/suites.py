@@ -40,7 +40,7 @@ from navlearn.config import to_dict
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, robot_profile
 from navlearn.errors import ConfigError, naming_file
 from navlearn.evaluation.metrics import barn_score, path_length, time_to_leave
-from navlearn.maps import FAMILIES, Costmap, load_map, map_path
+from navlearn.maps import FAMILIES, Costmap, GridMap, load_map, map_path
 from navlearn.maps.io import BARN_RESOLUTION, read_barn_path
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.planning.lines import taut_length
@@ -57,6 +57,7 @@ from navlearn.sim.scenarios import (
     random_scenario,
     sample_scenario,
 )
+from navlearn.sim.world import true_occupancy
 
 BARN_SUCCESS_RADIUS = 1.0
 """BARN ends a run as a success within 1 m of the goal [m]."""
@@ -406,11 +407,16 @@ def barn_reference_length(grid_file: str | Path) -> float:
 
 
 def shortest_path_length(scenario: Scenario) -> float:
-    """Length [m] of the shortest collision-free path on the known map: A* with no cost or turn
-    penalty on the costmap of the robot's radius, pulled taut (`taut_length`: within a few % of
-    the any-angle shortest; the 8-connected path itself is up to 8 % longer than the straight
-    lines a robot drives). 0 when there is none."""
-    costmap = Costmap.from_grid(scenario.grid, robot_radius=robot_profile(scenario.robot).radius)
+    """Length [m] of the shortest collision-free path in the true world (the known map and the
+    unmapped obstacles; not the movers): A* with no cost or turn penalty on the costmap of the
+    robot's radius plus half a cell's diagonal (the robot's disc at every cell centre on the path
+    clears every occupied square), pulled taut (`taut_length`: within a few % of the any-angle
+    shortest; the 8-connected path itself is up to 8 % longer than the straight lines a robot
+    drives). 0 when there is none."""
+    known = scenario.grid
+    true = GridMap(np.where(true_occupancy(known, scenario.obstacles), 100, known.data), known.resolution, known.origin)
+    margin = known.resolution * np.sqrt(0.5)
+    costmap = Costmap.from_grid(true, robot_radius=robot_profile(scenario.robot).radius + margin)
     result = AStarPlanner(AStarConfig(cost_weight=0.0, turn_weight=0.0)).plan(
         costmap, scenario.start[:2], scenario.goal
     )

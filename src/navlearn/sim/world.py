@@ -54,6 +54,18 @@ class Obstacle:
         return (np.abs(d[:, 0]) <= self.width / 2) & (np.abs(d[:, 1]) <= self.height / 2)
 
 
+def true_occupancy(known: GridMap, obstacles: Sequence[Obstacle] = ()) -> NDArray[np.bool_]:
+    """The true grid's occupied cells: the known map's and those whose centres the unmapped
+    `obstacles` cover."""
+    occupied = known.occupied.copy()
+    if obstacles:
+        rows, cols = np.indices(known.shape)
+        centres = known.cell_to_world(np.stack([rows.ravel(), cols.ravel()], axis=1))
+        for ob in obstacles:
+            occupied |= ob.covers(centres).reshape(known.shape)
+    return occupied
+
+
 class World:
     """Known map, true occupancy, lidar and collision checks of one environment."""
 
@@ -61,14 +73,8 @@ class World:
         self.known = known
         self.obstacles = tuple(obstacles)
         self.spec = known.spec
-        occupied = known.occupied.copy()
-        if self.obstacles:
-            rows, cols = np.indices(known.shape)
-            centres = known.cell_to_world(np.stack([rows.ravel(), cols.ravel()], axis=1))
-            for ob in self.obstacles:
-                occupied |= ob.covers(centres).reshape(known.shape)
-        self.true_occupied = occupied
-        self.lidar = Lidar(lidar or LidarConfig(), occupied, known.spec)
+        self.true_occupied = true_occupancy(known, self.obstacles)
+        self.lidar = Lidar(lidar or LidarConfig(), self.true_occupied, known.spec)
         # from each cell centre to the nearest occupied cell centre [cells] (the lidar's distance
         # transform; no obstacle at all: the grid's diagonal)
         free = self.lidar.free_distance
