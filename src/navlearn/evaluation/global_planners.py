@@ -45,11 +45,13 @@ METRIC_DEFINITIONS = {
     "Pairs": "start-goal cell pairs, drawn (seeded) on the largest connected traversable region, >= 2 m apart",
     "Success (%)": "share of pairs with an OK plan that is not an A* fallback",
     "Fallback (%)": "share of pairs answered by the A* fallback (0 when the fallback is off)",
-    "Length / A*": "mean of path length / the A* expert's path length over the pairs both solved",
+    "Length / A*": "mean of path length / the A* expert's path length over the pairs both solved (each "
+    "planner's own pairs: two planners' means may be over different pairs)",
     "Length / shortest": "mean of path length / the shortest 8-connected path's (A* without cost or turn "
     "penalty, no corner cutting: MovingAI's optimal length on its maps) over the pairs solved",
-    "Runtime median (ms)": "median wall time of one plan call (perf_counter)",
-    "Runtime mean (ms)": "mean wall time of one plan call",
+    "Runtime median (ms)": "median wall time of one plan call (perf_counter) over every pair, failed and "
+    "fallback calls included",
+    "Runtime mean (ms)": "mean wall time of one plan call over every pair, as the median",
     "Length win / tie / loss vs A* (%)": "on pairs both solved: shorter than A*'s path by more than 1 % / within 1 % "
     "/ longer by more than 1 %",
     "Runtime win vs A* (%)": "share of the pairs both solved where the plan call was faster than A*'s",
