@@ -20,7 +20,9 @@ localisation:
   # update_min_a = pi/6: about every 0.4 s at the Jackal's 0.5 m/s, 0.9 s at the Burger's
   # 0.22 m/s. 0.5 s.
   period: 0.5
-  # estimate: AMCL on a known 0.05 m map, a few centimetres and about 2 degrees.
+  # estimate: AMCL on a known 0.05 m map, a few centimetres and about 2 degrees. Each correction
+  # draws its error afresh (the estimate jumps ~9 cm on average). Results are sensitive to these
+  # two (README: the obstacle scenario's DWA 60% here, 100% with both 0): use your localiser's.
   position_std: 0.05
   heading_std: 0.035
 robots:
