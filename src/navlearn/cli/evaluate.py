@@ -82,7 +82,8 @@ def add_parser(sub: Any) -> None:
         "--runs",
         type=int,
         default=10,
-        help="runs per scenario (static, obstacle), per world (barn), per map (maps); scenarios (random); default 10",
+        help="runs per scenario (static, obstacle, scenarios), per base scenario (dynamic: static and obstacle, so "
+        "2 x N), per world (barn, barn_dynamic), per map (maps); scenarios drawn (random, crowd); default 10",
     )
     local.add_argument("--seed", type=non_negative_int, default=0, help="first seed (default 0)")
     add_executor_options(local, "the runs (with --live: one at a time in this process)")

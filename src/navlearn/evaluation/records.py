@@ -132,7 +132,7 @@ METRICS = (
            "min_people_distance_m"),
     Metric("stalls_mean", "Stalls per run", "stalls the navigator recovered from (the robot within "
            "NavigatorConfig.progress_radius of one spot for progress_timeout; 0 with the check off), averaged over "
-           "the runs", "stalls", in_table=False),
+           "the runs", "stalls"),
     Metric("global_plan_ms", "Global plan time (ms)", "median wall time of the global planner's calls in a run "
            "(the first plan and every re-plan), averaged over the runs", "global_plan_ms"),
 )  # fmt: skip
