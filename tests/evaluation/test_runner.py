@@ -77,6 +77,26 @@ def test_aggregate_means_over_runs_and_successes():
     assert s["counts"]["path_length_m"] == 1 and s["counts"]["final_goal_error_m"] == 2  # what each mean is over
 
 
+def test_tables_say_how_sure_a_success_rate_is():
+    """A 10-point gap was shown as '1.11x' or '90 +- 30 (10)', with nothing to say it is one run:
+    now k / n with its Wilson interval, and the paired runs against the first planner with the
+    exact McNemar test."""
+    from navlearn.evaluation.report import summary_table
+
+    rows = []
+    for seed in range(10):
+        rows.append(_run(seed=seed, planners="dwa", outcome=Outcome.SUCCESS if seed else Outcome.TIMEOUT))
+        rows.append(_run(seed=seed, planners="ppo", controller="ppo", outcome=Outcome.SUCCESS))
+    summary = aggregate(rows)
+    assert "paired_success" not in summary["dwa"]
+    paired = summary["ppo"]["paired_success"]
+    assert (paired["versus"], paired["pairs"], paired["only_this"], paired["only_versus"]) == ("dwa", 10, 1, 0)
+    assert paired["p_value"] == pytest.approx(1.0)  # one differing pair: no evidence
+    table = summary_table("static", summary)
+    assert "| Successes, k / n [95 % interval, %] | 9 / 10 [60, 98] | 10 / 10 [72, 100] |" in table
+    assert "| Paired runs only it / only dwa succeeded in (exact McNemar p) | - | 1 / 0 (p 1) |" in table
+
+
 def test_run_results_round_trip_through_json():
     run = _run(barn_success=False, outcome=Outcome.TIMEOUT, trajectory={"poses": [[0.0, 0.0, 0.0]], "dt": 0.1})
     row = json.loads(json.dumps(run.to_dict()))

@@ -263,4 +263,22 @@ def aggregate(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:
             counts[metric.key] = len(values)
         summary["std"], summary["counts"] = std, counts
         out[name] = summary
+    for name in list(out)[1:]:
+        out[name]["paired_success"] = paired_success(results, name, next(iter(out)))
     return out
+
+
+def paired_success(results: Sequence[RunResult], name: str, versus: str) -> dict[str, Any]:
+    """How the runs of `name` and `versus` on the same scenario and seed differ in success: the
+    pairs only `name` won, only `versus` won, and the exact McNemar test's two-sided p-value on
+    them (None without a differing pair: no evidence either way)."""
+    from scipy.stats import binomtest
+
+    won = {(r.key, r.seed): r.succeeded for r in results if r.planners == versus}
+    pairs = [(r.succeeded, won[r.key, r.seed]) for r in results if r.planners == name and (r.key, r.seed) in won]
+    only_this = sum(a and not b for a, b in pairs)
+    only_versus = sum(b and not a for a, b in pairs)
+    differ = only_this + only_versus
+    p_value = float(binomtest(only_this, differ, 0.5).pvalue) if differ else None
+    return {"versus": versus, "pairs": len(pairs), "only_this": only_this, "only_versus": only_versus,
+            "p_value": p_value}  # fmt: skip

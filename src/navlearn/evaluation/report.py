@@ -71,7 +71,34 @@ def summary_table(suite: str, summary: dict[str, dict[str, object]]) -> str:
             else:
                 cells.append(f"{mean_std(metric.scale * mean, metric.scale * std)} ({runs})")
         lines.append(f"| {metric.label} | " + " | ".join(cells) + " |")
+        if metric.key == "success_rate":
+            lines += _success_rows(summary)
     return "\n".join(lines) + "\n"
+
+
+def _success_rows(summary: dict[str, dict[str, object]]) -> list[str]:
+    """The rows under the success rate that say how sure it is: k / n with the 95 % Wilson
+    interval, and each planner's paired runs against the first column's (exact McNemar p)."""
+    from scipy.stats import binomtest
+
+    names = list(summary)
+    counts, paired = [], []
+    for name in names:
+        s: dict[str, Any] = summary[name]
+        n = s.get("counts", {}).get("success_rate", s["runs"])
+        k = round(s["success_rate"] * n) if s.get("success_rate") is not None else 0
+        low, high = binomtest(k, n).proportion_ci(method="wilson") if n else (0.0, 1.0)
+        counts.append(f"{k} / {n} [{100 * low:.0f}, {100 * high:.0f}]")
+        if (p := s.get("paired_success")) is None:
+            paired.append("-")
+        else:
+            where = "no pair differs" if p["p_value"] is None else f"p {p['p_value']:.2g}"
+            paired.append(f"{p['only_this']} / {p['only_versus']} ({where})")
+    first = names[0] if names else ""
+    return [
+        "| Successes, k / n [95 % interval, %] | " + " | ".join(counts) + " |",
+        f"| Paired runs only it / only {first} succeeded in (exact McNemar p) | " + " | ".join(paired) + " |",
+    ]
 
 
 def write_outputs(
