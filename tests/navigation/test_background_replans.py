@@ -6,6 +6,7 @@ so nothing depends on the host's speed."""
 
 import copy
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -56,6 +57,32 @@ def _navigator(background: bool, planner: GatedPlanner | None = None) -> tuple[N
         decision = _cycle(nav, 0.0).goal
     assert decision is not None and decision.status == "accepted" and nav.path is decision.path
     return nav, planner
+
+
+class SlowPlanner(AStarPlanner):
+    """A* that takes 0.3 s a query and says when it is done (picklable: no events)."""
+
+    def plan(self, costmap, start_xy, goal_xy) -> PlanResult:  # type: ignore[no-untyped-def]
+        self.done = False
+        time.sleep(0.3)
+        result = super().plan(costmap, start_xy, goal_xy)
+        self.done = True
+        return result
+
+
+def test_a_navigator_copied_after_a_goal_dropped_mid_plan_waits_for_that_query():
+    """A query of a dropped goal may still run in the worker (A* ignores a cancel until its next
+    1024 expansions): a copy then took the planner's buffers mid-query."""
+    planner = SlowPlanner()
+    nav = Navigator(planner, DWAPlanner(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER, NavigatorConfig(), True)
+    nav.set_map(OPEN)
+    nav.update_odometry([1.0, 1.5, 0.0], [0.0, 0.0], 0.0)
+    nav.update_scan(NO_RETURNS, 0.0)
+    assert nav.set_goal((4.0, 1.5), 0.0).status == "planning"
+    time.sleep(0.05)  # the worker has begun
+    nav.drop_goal()
+    twin = copy.deepcopy(nav)
+    assert planner.done and twin.global_planner.done
 
 
 def _wait_for_plan(nav: Navigator) -> None:

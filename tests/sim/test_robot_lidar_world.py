@@ -106,21 +106,26 @@ def test_footprint_collision_matches_reference(seed):  # type: ignore[no-untyped
 @settings(max_examples=25, deadline=None)
 @given(st.integers(0, 2**31 - 1), st.sampled_from([0.02, 0.05, 0.1]))
 def test_clearance_is_the_exact_distance_to_the_nearest_occupied_square(seed, res):  # type: ignore[no-untyped-def]
-    """Clearance was the distance between cell centres less half a cell: up to 0.035 m off at
+    """Clearance was the distance between cell centres less half a cell: up to 0.046 m off at
     0.05 m cells, on clearances of 0.01-0.07 m (an audit found PPO and DWA ranked the other way).
-    Now exact near walls, brute force over every occupied square here; farther, within a cell."""
+    Now exact within 1 m of a wall, brute force over every occupied square here; farther, within
+    a cell; on a rotated grid too."""
     rng = np.random.default_rng(seed)
     occ = rng.random((40, 50)) < rng.uniform(0.002, 0.05)
-    world = World(GridMap.from_occupancy(occ, res), [Obstacle("circle", 25 * res, 20 * res, radius=4 * res)])
-    points = rng.uniform(0.0, [50 * res, 40 * res], (400, 2))
+    yaw = rng.choice([0.0, 0.4])
+    grid = GridMap.from_occupancy(occ, res, origin=(1.0, -2.0, yaw))
+    world = World(grid, [Obstacle("circle", *grid.cell_to_world([[20, 25]])[0], radius=4 * res)])
+    local = rng.uniform(0.0, [50 * res, 40 * res], (400, 2))  # in the grid's frame [m]
+    points = local @ np.array([[np.cos(yaw), np.sin(yaw)], [-np.sin(yaw), np.cos(yaw)]]) + (1.0, -2.0)
     rows, cols = np.nonzero(world.true_occupied)
-    gap = np.maximum(np.maximum(np.stack([cols, rows], 1)[None] * res - points[:, None], 0.0),
-                     points[:, None] - (np.stack([cols, rows], 1)[None] + 1) * res)  # fmt: skip
+    gap = np.maximum(np.maximum(np.stack([cols, rows], 1)[None] * res - local[:, None], 0.0),
+                     local[:, None] - (np.stack([cols, rows], 1)[None] + 1) * res)  # fmt: skip
     exact = np.sqrt((gap**2).sum(-1)).min(1)
     got = world.clearance(points)
-    near = exact <= EXACT_CLEARANCE_M - 1.5 * res  # every point whose cell counts as near
+    near = exact <= EXACT_CLEARANCE_M
     np.testing.assert_allclose(got[near], exact[near], atol=1e-9)
     assert np.all(np.abs(got - exact) < res)
+    assert world.clearance([[-5.0, 0.0]])[0] == 0.0  # off the grid
 
 
 def test_world_unmapped_obstacles_only_in_the_true_grid():

@@ -157,7 +157,7 @@ class Suite:
         return None
 
     def shortest_length(self, scenario: Scenario) -> float:
-        """SPL's reference [m]: the shortest collision-free path to the goal on the known map
+        """SPL's reference [m]: the shortest collision-free path to the goal in the true world
         (`shortest_path_length`)."""
         return shortest_path_length(scenario)
 
@@ -410,14 +410,17 @@ def shortest_path_length(scenario: Scenario) -> float:
     """Length [m] of the shortest collision-free path in the true world (the known map and the
     unmapped obstacles; not the movers): A* with no cost or turn penalty on the costmap of the
     robot's radius plus half a cell's diagonal (the robot's disc at every cell centre on the path
-    clears every occupied square), pulled taut (`taut_length`: within a few % of the any-angle
-    shortest; the 8-connected path itself is up to 8 % longer than the straight lines a robot
-    drives). 0 when there is none."""
+    clears every occupied square; where the start or goal lies within that margin of a wall, the
+    radius alone), pulled taut (`taut_length`: within a few % of the any-angle shortest; the
+    8-connected path itself is up to 8 % longer than the straight lines a robot drives). 0 when
+    there is none."""
     known = scenario.grid
     true = GridMap(np.where(true_occupancy(known, scenario.obstacles), 100, known.data), known.resolution, known.origin)
-    margin = known.resolution * np.sqrt(0.5)
-    costmap = Costmap.from_grid(true, robot_radius=robot_profile(scenario.robot).radius + margin)
-    result = AStarPlanner(AStarConfig(cost_weight=0.0, turn_weight=0.0)).plan(
-        costmap, scenario.start[:2], scenario.goal
-    )
-    return taut_length(costmap.data, result.cells) * costmap.resolution if result.ok else 0.0
+    radius = robot_profile(scenario.robot).radius
+    planner = AStarPlanner(AStarConfig(cost_weight=0.0, turn_weight=0.0))
+    for margin in (known.resolution * np.sqrt(0.5), 0.0):
+        costmap = Costmap.from_grid(true, robot_radius=radius + margin)
+        result = planner.plan(costmap, scenario.start[:2], scenario.goal)
+        if result.ok:
+            return taut_length(costmap.data, result.cells) * costmap.resolution
+    return 0.0

@@ -351,9 +351,13 @@ class Navigator:
 
     def __getstate__(self) -> dict[str, object]:
         """A copy (`copy.deepcopy`, pickle) of a navigator with no plan in its worker thread: the
-        thread and its lock are not copied (the copy starts its own)."""
+        thread and its lock are not copied (the copy starts its own); a dropped query still
+        running there is waited for. A shallow `copy.copy` shares the planners: drive one of the
+        two only."""
         if self._replan is not None:
             raise InputError("a navigator cannot be copied while its worker thread plans; copy it between plans")
+        if self._replanner is not None:  # one FIFO worker: this no-op runs once any dropped query is done
+            self._replanner.submit(lambda: None).result()
         state = dict(self.__dict__)
         del state["_planner_lock"], state["_replanner"]
         return state

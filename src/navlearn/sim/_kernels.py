@@ -69,15 +69,27 @@ def _cast(occupied, free_distance, x0, y0, dx, dy, max_range, rows, cols):
 
 
 @kernel
-def square_distances(occupied, points, bounds, out):
-    """For each point (N, 2) [cells, grid frame], the exact distance [cells] to the nearest
-    occupied cell square (0 inside one), searched among the squares that can lie within
-    bounds[n] [cells] of it (an upper bound of that distance); out (N,)."""
+def clearances(occupied, centre_distance, points, ox, oy, c, s, res, exact_within, out):
+    """Distance [m] from each world point (N, 2) [m] to the nearest occupied cell square, into out
+    (N,): exact where it may be within `exact_within` [m] (found among the squares that can lie
+    within the centre distance + 1.5 cells); farther, or with no occupied cell at all, the distance
+    between cell centres less half a cell; 0 inside an occupied cell or outside the grid.
+    centre_distance [cells]: from each cell centre to the nearest occupied one; (ox, oy) [m] the
+    grid's origin and (c, s) its yaw's cosine and sine; res [m/cell]."""
     rows, cols = occupied.shape
     for n in range(points.shape[0]):
-        x = points[n, 0]
-        y = points[n, 1]
-        reach = bounds[n]
+        dx = points[n, 0] - ox
+        dy = points[n, 1] - oy
+        x = (c * dx + s * dy) / res
+        y = (-s * dx + c * dy) / res
+        if not (0.0 <= x < cols and 0.0 <= y < rows):
+            out[n] = 0.0
+            continue
+        centre = centre_distance[int(np.floor(y)), int(np.floor(x))]
+        out[n] = max(centre - 0.5, 0.0) * res
+        if (centre - 1.5) * res > exact_within:
+            continue
+        reach = centre + 1.5
         best = reach * reach
         for iy in range(max(int(np.floor(y - reach)), 0), min(int(np.floor(y + reach)) + 1, rows)):
             ey = max(iy - y, 0.0, y - (iy + 1))
@@ -87,7 +99,8 @@ def square_distances(occupied, points, bounds, out):
                 if occupied[iy, ix]:
                     ex = max(ix - x, 0.0, x - (ix + 1))
                     best = min(best, ex * ex + ey * ey)
-        out[n] = np.sqrt(best)
+        if best < reach * reach:  # else no occupied cell at all
+            out[n] = np.sqrt(best) * res
 
 
 @kernel

@@ -13,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from navlearn.config import check_range
 from navlearn.errors import ConfigError
 from navlearn.geometry import to_robot_frame
-from navlearn.maps.grid import GridMap
+from navlearn.maps.grid import GridMap, as_points
 from navlearn.sim import _kernels
 from navlearn.sim.lidar import Lidar, LidarConfig
 
@@ -92,19 +92,14 @@ class World:
 
     def clearance(self, xy: ArrayLike) -> NDArray[np.float64]:
         """Distance [m] from each world point (N, 2) to the nearest occupied cell square of the
-        true grid: exact within EXACT_CLEARANCE_M of one; farther, the distance between cell
-        centres less half a cell (less than a cell off); 0 inside a cell or outside the grid."""
-        pts = np.atleast_2d(np.asarray(xy, dtype=np.float64))
-        cells, inside = self.spec.world_to_cell(pts)
-        res = self.spec.resolution
-        out = np.zeros(len(cells))
-        centre = self._centre_distance[cells[inside, 0], cells[inside, 1]]
-        out[inside] = np.maximum(centre - 0.5, 0.0) * res
-        near = centre * res <= EXACT_CLEARANCE_M
-        if near.any():
-            # the point lies within half a cell's diagonal of its cell's centre, so the nearest
-            # occupied centre's square lies within `centre` + 1.5 cells of it: the search's bound
-            exact, points = np.empty(int(near.sum())), self._grid_frame(pts[inside][near])
-            _kernels.square_distances(self.true_occupied, points, centre[near] + 1.5, exact)
-            out[np.flatnonzero(inside)[near]] = exact * res
+        true grid (`_kernels.clearances`): exact within EXACT_CLEARANCE_M of one; farther, the
+        distance between cell centres less half a cell (less than a cell off); 0 inside an
+        occupied cell or outside the grid."""
+        pts = as_points(xy)
+        ox, oy, yaw = self.spec.origin
+        out = np.empty(len(pts))
+        _kernels.clearances(
+            self.true_occupied, self._centre_distance, pts, ox, oy, np.cos(yaw), np.sin(yaw),
+            self.spec.resolution, EXACT_CLEARANCE_M, out,
+        )  # fmt: skip
         return out
