@@ -462,3 +462,16 @@ def test_plan_refuses_options_the_neural_planner_ignores_and_says_when_no_figure
     figure = tmp_path / "p.png"
     assert main(["plan", "--map", "turtlebot3_world", "--start=0,0", "--goal", "1.9,0.6", "--plot", str(figure)]) == 1
     assert "START_OCCUPIED" in (err := capsys.readouterr().err) and "no figure written" in err and not figure.exists()
+
+
+def test_a_suite_says_what_its_runs_were_made_under(tmp_path):  # type: ignore[no-untyped-def]
+    """summary.json held only {suite, controllers}: robot, realism, seeds and command were not in
+    any output (a robotics engineer's walk)."""
+    from navlearn.cli.main import main
+
+    args = ["evaluate", "local", "--suite", "static", "--runs", "1", "--seed", "4", "--realism", "realistic"]
+    assert main([*args, "--out", str(tmp_path)]) == 0
+    conditions = json.loads((tmp_path / "summary.json").read_text())["conditions"]
+    assert conditions["realism"] == "realistic" and conditions["seeds"] == "4..4"
+    assert conditions["command"] == f"navlearn {' '.join(args)} --out {tmp_path}"
+    assert (tmp_path / "table.md").read_text().startswith("- command: navlearn ")

@@ -217,7 +217,7 @@ def run_local(args: argparse.Namespace) -> int:
             live.close()
     files = [out / "runs.jsonl", save_yaml(config, out / "config.yaml"), save_yaml(realism, out / "realism.yaml")]
     summary = aggregate(results)
-    files += write_outputs(out, args.suite, results, summary)
+    files += write_outputs(out, args.suite, results, summary, run_conditions(args, suite, config, realism, len(trials)))
     first_key = trials[0].key
     files += write_figures(out, scenario_for(trials[0]), [r for r in results if r.key == first_key])
     if args.json:
@@ -228,6 +228,24 @@ def run_local(args: argparse.Namespace) -> int:
         print(summary_table(args.suite, summary))
         print(f"wrote {', '.join(str(f) for f in files)}")
     return 0
+
+
+def run_conditions(args: argparse.Namespace, suite: Any, config: Any, realism: Any, runs: int) -> dict[str, str]:
+    """What a suite's runs were made under, for its summary.json and table.md."""
+    from navlearn import __version__
+    from navlearn.report import git_commit
+
+    walkers = args.walkers or getattr(suite, "walkers", "")
+    return {
+        "command": getattr(args, "command_line", "navlearn evaluate local"),
+        "navlearn": f"{__version__} (commit {git_commit()})",
+        "robot": args.robot or "each scenario's own (turtlebot3_burger; jackal on BARN)",
+        "realism": realism.name,
+        "movers told to the local planner": config.navigation.movers,
+        **({"walkers": walkers} if walkers else {}),
+        "seeds": f"{args.seed}..{args.seed + args.runs - 1}",
+        "runs, every planner pair": str(runs),
+    }
 
 
 def run_global(args: argparse.Namespace) -> int:

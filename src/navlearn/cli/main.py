@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -47,7 +48,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(join_negative_pairs(sys.argv[1:] if argv is None else argv))
+    words = join_negative_pairs(sys.argv[1:] if argv is None else argv)
+    args = build_parser().parse_args(words)
+    args.command_line = "navlearn " + " ".join(shlex.quote(w) for w in words)  # what the outputs say ran
     try:
         return int(args.handler(args))
     except NavlearnError as exc:

@@ -102,9 +102,15 @@ def _success_rows(summary: dict[str, dict[str, object]]) -> list[str]:
 
 
 def write_outputs(
-    out: Path, suite: str, results: Sequence[RunResult], summary: dict[str, dict[str, object]]
+    out: Path,
+    suite: str,
+    results: Sequence[RunResult],
+    summary: dict[str, dict[str, object]],
+    conditions: dict[str, str] | None = None,
 ) -> list[Path]:
-    """runs.csv, runs.json (metrics without trajectories), summary.json and table.md."""
+    """runs.csv, runs.json (metrics without trajectories), summary.json and table.md; with
+    `conditions` (what the runs were made under: command, robot, realism, seeds, ...) in both of
+    the latter."""
     flat = [{k: v for k, v in r.to_dict().items() if k != "trajectory"} for r in results]
     columns = list(dict.fromkeys(k for row in flat for k in row))
     csv_path = out / "runs.csv"
@@ -113,8 +119,10 @@ def write_outputs(
         writer.writeheader()
         writer.writerows(flat)
     write_text(out / "runs.json", json.dumps(flat, indent=1))
-    write_text(out / "summary.json", json.dumps({"suite": suite, "controllers": summary}, indent=2))
-    write_text(out / "table.md", summary_table(suite, summary))
+    head = {"suite": suite, "conditions": conditions} if conditions else {"suite": suite}
+    write_text(out / "summary.json", json.dumps(head | {"controllers": summary}, indent=2))
+    facts = "".join(f"- {k}: {v}\n" for k, v in (conditions or {}).items())
+    write_text(out / "table.md", (f"{facts}\n" if facts else "") + summary_table(suite, summary))
     return [csv_path, out / "runs.json", out / "summary.json", out / "table.md"]
 
 
