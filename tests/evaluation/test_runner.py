@@ -3,10 +3,11 @@ import re
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from navlearn.cli.main import main
-from navlearn.errors import ConfigError, InputError
+from navlearn.errors import ConfigError, InputError, MapFormatError
 from navlearn.evaluation.records import METRICS, Outcome, RunResult, aggregate
 from navlearn.evaluation.runner import build_trials, run_suite
 
@@ -183,6 +184,27 @@ def test_a_barn_folder_without_reference_paths_is_refused_before_any_run(tmp_pat
     args = ["evaluate", "local", "--suite", "barn", "--barn-dir", str(tmp_path / "barn"), "--out", str(tmp_path / "o")]
     assert main(args) == 2
     assert "no reference path" in capsys.readouterr().err and not (tmp_path / "o" / "runs.jsonl").exists()
+
+
+@pytest.mark.parametrize(
+    ("cells", "message"),
+    [
+        (np.full((5, 2), np.nan), "whole cell indices"),
+        (np.array([[1.5, 2.0], [3.0, 4.0]]), "whole cell indices"),
+        (np.array([[1000, 2000], [1001, 2001]]), "must lie in its 30 x 30 grid"),
+        (np.array([[-1, 3], [2, 3]]), "must lie in its 30 x 30 grid"),
+    ],
+)
+def test_a_barn_reference_path_off_its_grid_is_refused(tmp_path: Path, external_data, cells, message):  # type: ignore[no-untyped-def]
+    """An all-NaN or off-grid path file gave BARN's best score, 0.5 (a fuzz run's finding)."""
+    from navlearn.evaluation.suites import barn_reference_length
+
+    for folder in ("grid_files", "path_files"):
+        (tmp_path / folder).mkdir()
+    (tmp_path / "grid_files" / "grid_3.npy").write_bytes((external_data / "barn/grid_files/grid_3.npy").read_bytes())
+    np.save(tmp_path / "path_files" / "path_3.npy", cells)
+    with pytest.raises(MapFormatError, match=message):
+        barn_reference_length(tmp_path / "grid_files" / "grid_3.npy")
 
 
 def test_a_learned_dwa_onnx_file_where_its_pt_is_needed_says_so(tmp_path: Path):

@@ -57,6 +57,11 @@ def test_random_scenarios_are_seeded_and_within_length():
         ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nrobot: tank\n", "unknown robot profile"),
         ("map: [unclosed\n", "not valid YAML"),
         ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nobstacles: [{circle: [2, 2, -1]}]\n", "radius"),
+        # booleans and quoted numbers were taken as numbers (true as 1, '5.6' as 5.6): a fuzz run's finding
+        ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, true]\n", "goal must be a list of numbers"),
+        ("map: office_open\nstart: ['1', '2', '0']\ngoal: [3, 3]\n", "start must be a list of numbers"),
+        ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\ntime_limit: true\n", "time_limit must be a number"),
+        ("map: office_open\nstart: [1, 2, 0]\ngoal: [3, 3]\nobstacles: [{circle: [true, 2, 0.1]}]\n", "bad values"),
     ],
 )
 def test_malformed_scenarios_are_named(tmp_path: Path, content, message):  # type: ignore[no-untyped-def]

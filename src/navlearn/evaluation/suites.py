@@ -41,7 +41,7 @@ from navlearn.control.kinematics import TURTLEBOT3_BURGER, robot_profile
 from navlearn.errors import ConfigError, naming_file
 from navlearn.evaluation.metrics import barn_score, path_length, time_to_leave
 from navlearn.maps import FAMILIES, Costmap, GridMap, load_map, map_path
-from navlearn.maps.io import BARN_RESOLUTION, read_barn_path
+from navlearn.maps.io import BARN_RESOLUTION, barn_grid_shape, read_barn_path
 from navlearn.planning import AStarConfig, AStarPlanner
 from navlearn.planning.lines import taut_length
 from navlearn.sim.crowds import with_barn_movers, with_crowd, with_walkers
@@ -399,7 +399,7 @@ def _barn_path_file(grid_file: str | Path) -> Path:
 def barn_reference_length(grid_file: str | Path) -> float:
     """BARN's reference path length [m], as its `run.py` measures it: start -> the path cells at
     `BARN_PATH_ORIGIN` + 0.15 m per cell -> goal."""
-    cells = read_barn_path(_barn_path_file(grid_file))  # (row, col) = BARN's (y, x) indices
+    cells = read_barn_path(_barn_path_file(grid_file), barn_grid_shape(grid_file))  # (row, col) = BARN's (y, x)
     points = np.column_stack(
         [BARN_PATH_ORIGIN[0] + cells[:, 1] * BARN_RESOLUTION, BARN_PATH_ORIGIN[1] + cells[:, 0] * BARN_RESOLUTION]
     )

@@ -412,8 +412,9 @@ def read_barn_grid(path: str | os.PathLike[str]) -> GridMap:
     return GridMap(data, BARN_RESOLUTION, BARN_ORIGIN, name=path.stem)
 
 
-def read_barn_path(path: str | os.PathLike[str]) -> NDArray[np.int64]:
-    """Read a BARN reference path (N, 2) of BARN (r, c) cells as (row, col) cells of `read_barn_grid`."""
+def read_barn_path(path: str | os.PathLike[str], grid_shape: tuple[int, ...] | None = None) -> NDArray[np.int64]:
+    """Read a BARN reference path (N, 2) of BARN (r, c) cells as (row, col) cells of `read_barn_grid`:
+    whole numbers, each (with `grid_shape`, the BARN grid file's (rows, cols)) a cell of its grid."""
     path = Path(path)
     shape, data_bytes = _npy_header(path, "a BARN path")
     if len(shape) != 2 or shape[1] != 2 or shape[0] < 1:
@@ -422,7 +423,19 @@ def read_barn_path(path: str | os.PathLike[str]) -> NDArray[np.int64]:
     raw = _npy_load(path, data_bytes)
     if raw.ndim != 2 or raw.shape[1] != 2:
         raise MapFormatError(f"{path}: a BARN path is an (N, 2) array, got {raw.shape}")
-    return np.ascontiguousarray(raw[:, ::-1]).astype(np.int64)
+    with np.errstate(invalid="ignore"):
+        whole = np.isfinite(raw).all() and (raw == np.round(raw)).all()
+    if not whole:
+        raise MapFormatError(f"{path}: a BARN path holds whole cell indices, got non-integer or non-finite values")
+    cells = np.ascontiguousarray(raw[:, ::-1]).astype(np.int64)
+    if grid_shape is not None and ((cells < 0).any() or (cells >= np.asarray(grid_shape[:2])).any()):
+        raise MapFormatError(f"{path}: a BARN path's cells must lie in its {grid_shape[0]} x {grid_shape[1]} grid")
+    return cells
+
+
+def barn_grid_shape(path: str | os.PathLike[str]) -> tuple[int, ...]:
+    """The (rows, cols) a BARN grid file declares, read from its header only."""
+    return _npy_header(Path(path), "a BARN grid")[0]
 
 
 def _npy_header(path: Path, what: str) -> tuple[tuple[int, ...], tuple[int, int]]:

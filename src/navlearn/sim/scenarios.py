@@ -116,10 +116,9 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
         kind, values = next(iter(item.items()))
         if kind not in ("circle", "box"):
             raise ConfigError(f"{path}: obstacle {i}: unknown kind {kind!r} (circle or box)")
-        try:
-            numbers = [float(v) for v in values]
-        except (TypeError, ValueError):
-            raise ConfigError(f"{path}: obstacle {i}: bad values {values!r}") from None
+        if not _all_numbers(values):
+            raise ConfigError(f"{path}: obstacle {i}: bad values {values!r:.60} (numbers, not text or booleans)")
+        numbers = [float(v) for v in values]
         if len(numbers) != (3 if kind == "circle" else 4):
             raise ConfigError(
                 f"{path}: obstacle {i}: {kind} needs {'[x, y, r]' if kind == 'circle' else '[x, y, w, h]'}"
@@ -129,14 +128,13 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
         else:
             obstacles.append(Obstacle("box", numbers[0], numbers[1], width=numbers[2], height=numbers[3]))
     for key, form in (("start", "[x, y, heading]"), ("goal", "[x, y]")):  # text is a sequence too: '123'
-        if not isinstance(spec.get(key), list):  # would read as (1, 2, 3)
-            raise ConfigError(f"{path}: {key} must be a list of numbers {form}, got {spec.get(key)!r}")
-    try:
-        start = tuple(float(v) for v in spec["start"])
-        goal = tuple(float(v) for v in spec["goal"])
-        time_limit = float(spec.get("time_limit", 120.0))
-    except (TypeError, ValueError):
-        raise ConfigError(f"{path}: start, goal and time_limit must be numbers") from None
+        if not _all_numbers(spec.get(key)):  # would read as (1, 2, 3); true as 1.0, '5.6' as 5.6
+            raise ConfigError(f"{path}: {key} must be a list of numbers {form}, got {spec.get(key)!r:.60}")
+    if not _all_numbers([spec.get("time_limit", 120.0)]):
+        raise ConfigError(f"{path}: time_limit must be a number [s], got {spec.get('time_limit')!r:.60}")
+    start = tuple(float(v) for v in spec["start"])
+    goal = tuple(float(v) for v in spec["goal"])
+    time_limit = float(spec.get("time_limit", 120.0))
     scenario = Scenario(
         str(spec.get("name", path.stem)),
         grid,
@@ -150,6 +148,11 @@ def _from_spec(spec: dict[str, Any], path: Path) -> Scenario:
     _check_on_map(scenario, path)
     _check_routes(scenario, path)
     return scenario
+
+
+def _all_numbers(values: object) -> bool:
+    """Whether `values` is a list of real numbers as YAML writes them (not booleans, not text)."""
+    return isinstance(values, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
 
 
 def _check_routes(scenario: Scenario, path: Path) -> None:
