@@ -18,6 +18,8 @@ from navlearn import inputs
 from navlearn.errors import ConfigError, NavlearnError, first_line, naming_file
 
 T = TypeVar("T")
+MAX_SEED = 2**32 - 1
+"""The largest seed: numpy's legacy seeding, SB3's and gymnasium's take 32-bit seeds."""
 
 
 def check_range(

@@ -32,7 +32,7 @@ def _refused(argv: list[str], needle: str, capsys: pytest.CaptureFixture[str]) -
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["simulate", "--scenario", "static", "--seed", "-1"], "simulate: error: argument --seed: must be >= 0"),
+        (["simulate", "--scenario", "static", "--seed", "-1"], "simulate: error: argument --seed: must be in 0.."),
         (["evaluate", "local", "--suite", "obstical"], "invalid choice: 'obstical'"),
         (["plan", "--map"], "navlearn plan: error: argument --map: expected one argument (see navlearn plan --help)"),
         ([], "navlearn: error: the following arguments are required: COMMAND"),
@@ -125,12 +125,17 @@ def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: igno
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["simulate", "--scenario", "static", "--seed", "-1"], "--seed: must be >= 0, got -1"),
+        (["simulate", "--scenario", "static", "--seed", "-1"], "--seed: must be in 0..4294967295 (2^32 - 1), got -1"),
+        # seeds past 2^32 - 1 were tracebacks in torch's, SB3's and numpy's seeding (a fuzz run's finding)
+        (["train", "bc", "--preset", "tiny", "--seed", str(2**64), "--out", "x"], "--seed: must be in 0..4294967295"),
+        (["train", "ppo", "--preset", "tiny", "--bc-model", "b.pt", "--seed", str(2**32), "--out", "x"], "in 0.."),
+        ([*PLAN, "--planner", "neural", "--backtrack", str(2**64)], "backtrack must be 0..1000000 (steps)"),
+        (["maps", "generate", "--size", "1e308,1e308", "--out", "x.yaml"], "--size WIDTH must be <= 10000.0"),
         (["simulate", "--scenario", "static", "--seed", "abc"], "--seed: must be an integer, got 'abc'"),
         ([*GLOBAL[:-1], "2.5"], "--pairs: must be an integer, got '2.5'"),
         ([*PLAN, "--planner", "neural", "--max-window", "big"], "--max-window: must be an integer, got 'big'"),
-        ([*GLOBAL, "--seed", "-3"], "--seed: must be >= 0"),
-        (["maps", "generate", "--family", "open", "--seed", "-1", "--out", "x.yaml"], "--seed: must be >= 0"),
+        ([*GLOBAL, "--seed", "-3"], "--seed: must be in 0.."),
+        (["maps", "generate", "--family", "open", "--seed", "-1", "--out", "x.yaml"], "--seed: must be in 0.."),
         ([*GLOBAL[:-1], "0"], "--pairs: must be >= 1, got 0"),
         (["evaluate", "global", "--family", "open", "--n-maps", "-1"], "--n-maps: must be >= 1"),
         (["evaluate", "local", "--suite", "static", "--controller", ""], "--controller needs at least one name"),
@@ -139,7 +144,7 @@ def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: igno
         (["evaluate", "local", "--suite", "static", "--controller", "dwa,dwa"], "names dwa more than once"),
         ([*GLOBAL, "--planner", ""], "--planner needs at least one name"),
         ([*GLOBAL, "--planner", "astar,neural,astar"], "--planner names astar more than once"),
-        (["maps", "generate", "--size", "1e6,1e6", "--out", "x.yaml"], "over the limit of"),  # was: out of memory
+        (["maps", "generate", "--size", "9000,9000", "--out", "x.yaml"], "over the limit of"),  # was: out of memory
         (["simulate", "--scenario", "static", "--dwa-config", "foo"], "neither an observation variant (paper, motion)"),
         (["evaluate", "local", "--suite", "static", "--maps", "turtlebot3_world"], "--maps is for the maps suite"),
         (["evaluate", "local", "--suite", "random", "--worlds", "1,2"], "--barn-dir and --worlds are for the BARN"),
@@ -148,6 +153,14 @@ def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: igno
 )
 def test_bad_counts_seeds_and_name_lists_are_refused(argv: list[str], needle: str, capsys):  # type: ignore[no-untyped-def]
     _refused(argv, needle, capsys)
+
+
+def test_evaluate_global_refused_for_its_options_leaves_no_folder(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    """--pairs 99999 or --tries 9 was refused after the --out folder was claimed: a later
+    evaluate local there was refused as another command's folder (a fuzz run's finding)."""
+    for bad in (["--pairs", "99999"], ["--planner", "neural", "--tries", "9"]):
+        _refused(["evaluate", "global", "--maps", "turtlebot3_world", *bad, "--out", str(tmp_path / "o")], "", capsys)
+        assert not (tmp_path / "o").exists()
 
 
 def test_the_maps_suite_takes_built_in_map_names():

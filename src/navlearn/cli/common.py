@@ -10,6 +10,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from navlearn.config import MAX_SEED
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.errors import ConfigError, InputError
 from navlearn.maps import CostmapConfig
@@ -32,10 +33,11 @@ def _integer(text: str) -> int:
 
 
 def non_negative_int(text: str) -> int:
-    """argparse type of seeds: an integer >= 0 (numpy's and gymnasium's seeding refuse others)."""
+    """argparse type of seeds: an integer in 0..MAX_SEED (numpy's, SB3's and gymnasium's seeding
+    refuse others)."""
     value = _integer(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"must be in 0..{MAX_SEED} (2^32 - 1), got {value}")
     return value
 
 

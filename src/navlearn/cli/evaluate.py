@@ -250,6 +250,7 @@ def run_conditions(args: argparse.Namespace, suite: Any, config: Any, realism: A
 
 def run_global(args: argparse.Namespace) -> int:
     from navlearn.evaluation.global_planners import (
+        check_pairs,
         results_table,
         run_pairs,
         split_rollout_success,
@@ -283,8 +284,7 @@ def run_global(args: argparse.Namespace) -> int:
         )
         return 0
     check_executor_args(args)
-    if args.out:  # a place that cannot hold the outputs fails now, not after the pairs are planned
-        check_writable_folder(claim_folder(args.out, "evaluate global"))
+    check_pairs(args.pairs)
     if args.maps:
         grids = [resolve_map(m) for m in args.maps]
     else:
@@ -293,6 +293,8 @@ def run_global(args: argparse.Namespace) -> int:
     costmaps = [Costmap.from_grid(g, robot_radius=args.robot_radius) for g in grids]
     names = parse_names(args.planner, "--planner")
     planners = global_planners_from_args(names, args, args.paper_model)
+    if args.out:  # once the options are taken; a place that cannot hold the outputs fails before any pair
+        check_writable_folder(claim_folder(args.out, "evaluate global"))
     cache = (Path(args.out) / "pairs.jsonl", _planners_digest(args, names)) if args.out else None
     with executor_from_args(args) as executor:
         records = run_pairs(costmaps, planners, args.pairs, args.seed, executor=executor, cache=cache)

@@ -59,12 +59,17 @@ METRIC_DEFINITIONS = {
 """Definition of every column of `results_table`, by label."""
 
 
+def check_pairs(n: int) -> None:
+    """ConfigError unless n start-goal pairs per map is at most MAX_PAIRS."""
+    if n > MAX_PAIRS:
+        raise ConfigError(f"at most {MAX_PAIRS} start-goal pairs per map, got {n}")
+
+
 def sample_pairs(
     costmap: Costmap, n: int, rng: np.random.Generator, min_distance_m: float = 2.0
 ) -> list[tuple[Any, Any]]:
     """n (start, goal) cell pairs on the largest connected traversable region (n <= MAX_PAIRS)."""
-    if n > MAX_PAIRS:
-        raise ConfigError(f"at most {MAX_PAIRS} start-goal pairs per map, got {n}")
+    check_pairs(n)
     labels, count = ndimage.label(costmap.data < 253)
     if count == 0:
         raise ConfigError(f"map {costmap.name!r} has no traversable cell")

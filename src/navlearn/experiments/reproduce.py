@@ -31,7 +31,7 @@ from typing import Any
 
 from navlearn import inputs
 from navlearn.atomic import write_text
-from navlearn.config import check_range, save_yaml, to_dict
+from navlearn.config import MAX_SEED, check_range, save_yaml, to_dict
 from navlearn.errors import ConfigError
 from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning.neural import dataset
@@ -67,7 +67,7 @@ class ReproducePreset:
     def __post_init__(self) -> None:  # checked before any stage runs, not when the last one starts
         for name in ("global_maps", "global_pairs", "local_runs"):
             check_range("ReproducePreset", name, getattr(self, name), 1)
-        check_range("ReproducePreset", "seed", self.seed, 0)
+        check_range("ReproducePreset", "seed", self.seed, 0, MAX_SEED)
         if unknown := [s for s in self.suites if s not in SUITES.names()]:
             raise ConfigError(f"ReproducePreset.suites: unknown {unknown}; suites: {', '.join(SUITES.names())}")
 

@@ -45,7 +45,7 @@ from torch import nn
 from navlearn import inputs
 from navlearn.atomic import atomic_path, write_text
 from navlearn.checkpoint import save_torch
-from navlearn.config import check_kinds, check_range, save_yaml
+from navlearn.config import MAX_SEED, check_kinds, check_range, save_yaml
 from navlearn.control.base import RobotState, Scan
 from navlearn.control.dwa.planner import DWAConfig, DWAPlanner
 from navlearn.control.kinematics import robot_profile
@@ -165,6 +165,7 @@ class BCConfig:
         check_range("BCConfig", "weight_decay", self.weight_decay, 0.0)
         check_range("BCConfig", "patience", self.patience, 1, 10_000)
         check_range("BCConfig", "dagger_rounds", self.dagger_rounds, 0, 100)
+        check_range("BCConfig", "seed", self.seed, 0, MAX_SEED)
 
 
 def preset(name: str, config: str | Path | None = None) -> BCConfig:

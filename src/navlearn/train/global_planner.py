@@ -40,7 +40,7 @@ from torch.utils.data import DataLoader, Dataset
 
 from navlearn.atomic import write_text
 from navlearn.checkpoint import load_torch
-from navlearn.config import check_kinds, check_range, save_yaml
+from navlearn.config import MAX_SEED, check_kinds, check_range, save_yaml
 from navlearn.errors import ConfigError
 from navlearn.paths import claim_folder
 from navlearn.planning.base import PlanStatus, cells_to_actions
@@ -96,6 +96,7 @@ class TrainConfig:
     def __post_init__(self) -> None:
         check_kinds("TrainConfig", self)
         check_range("TrainConfig", "epochs", self.epochs, 1, 10_000)
+        check_range("TrainConfig", "seed", self.seed, 0, MAX_SEED)
         check_range("TrainConfig", "batch_size", self.batch_size, 1, 65_536)
         check_range("TrainConfig", "episodes_per_batch", self.episodes_per_batch, 1, 65_536)
         check_range("TrainConfig", "lr", self.lr, 0.0, 1.0, low_open=True)

@@ -50,7 +50,7 @@ from torch import nn
 
 from navlearn import inputs
 from navlearn.atomic import atomic_path, write_text
-from navlearn.config import check_finite, check_kinds, check_range, from_dict, save_yaml
+from navlearn.config import MAX_SEED, check_finite, check_kinds, check_range, from_dict, save_yaml
 from navlearn.control.dwa.planner import DWAConfig
 from navlearn.control.kinematics import robot_profile
 from navlearn.control.learned.model import SelectorConfig, SelectorMLP, load_model, save_model
@@ -134,6 +134,7 @@ class PPOConfig:
     def __post_init__(self) -> None:
         check_kinds("PPOConfig", self)
         check_range("PPOConfig", "timesteps", self.timesteps, 1, 10**9)
+        check_range("PPOConfig", "seed", self.seed, 0, MAX_SEED)
         check_range("PPOConfig", "n_envs", self.n_envs, 1, 256)
         check_range("PPOConfig", "n_obstacles", self.n_obstacles, 0, MAX_OBSTACLES, integer=True)
         check_range("PPOConfig", "n_steps", self.n_steps, 2, 10**6)

@@ -40,7 +40,7 @@ from numpy.typing import NDArray
 
 from navlearn import inputs
 from navlearn.atomic import write_bytes, write_text
-from navlearn.config import check_finite, check_kinds, check_range, finite_number, save_yaml
+from navlearn.config import MAX_SEED, check_finite, check_kinds, check_range, finite_number, save_yaml
 from navlearn.errors import ConfigError, InputError, NavlearnError
 from navlearn.maps import ALL_FAMILIES, FAMILIES, Costmap, GridMap, MapGenConfig, generate_map
 from navlearn.parallel import Executor, LocalExecutor
@@ -112,7 +112,7 @@ class DatasetConfig:
             check_range("DatasetConfig", f"episodes.{split}", count, 0, MAX_EPISODES, integer=True)
         object.__setattr__(self, "episodes", {k: int(episodes[k]) for k in SPLITS})
         check_range("DatasetConfig", "size", self.size, 8, 1024)
-        check_range("DatasetConfig", "seed", self.seed, 0)
+        check_range("DatasetConfig", "seed", self.seed, 0, MAX_SEED)
         check_range("DatasetConfig", "episodes_per_map", self.episodes_per_map, 1, 1000)
         check_range("DatasetConfig", "recovery_per_episode", self.recovery_per_episode, 0, 1000)
         check_range("DatasetConfig", "recovery_offset", self.recovery_offset, 1, 50)

@@ -268,6 +268,10 @@ def shortcut(costs: NDArray[np.uint8], cells: NDArray[np.int64], cost_weight: fl
     return shortcut_kernel(costs, np.ascontiguousarray(cells, dtype=np.int64), float(cost_weight))
 
 
+MAX_BACKTRACK = 1_000_000
+"""The most steps a rollout may take back (a 1024-side window has about 10^6 cells)."""
+
+
 class NeuralPlanner:
     """The GlobalPlanner of the neural network; returns the same PlanResult as A* (its `cost` is
     the path's length in cells: the network has no cost model)."""
@@ -289,8 +293,8 @@ class NeuralPlanner:
     ) -> None:
         if not 1 <= tries <= 8:
             raise ConfigError(f"tries must be 1..8 (symmetries of the square), got {tries}")
-        if backtrack < 0:
-            raise ConfigError(f"backtrack must be >= 0, got {backtrack}")
+        if not 0 <= backtrack <= MAX_BACKTRACK:
+            raise ConfigError(f"backtrack must be 0..{MAX_BACKTRACK} (steps), got {backtrack}")
         self.model = model if isinstance(model, OnnxFastNet) else model.to(device).eval()
         self.encoding = encoding
         self.horizon = horizon
