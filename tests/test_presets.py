@@ -58,3 +58,21 @@ def test_bad_presets_are_named(tmp_path: Path):
 
 def test_merge_keeps_what_the_overlay_does_not_name():
     assert merge({"a": {"b": 1, "c": 2}, "d": 3}, {"a": {"c": 5}}) == {"a": {"b": 1, "c": 5}, "d": 3}
+
+
+def test_text_where_a_list_or_a_name_belongs_is_refused(tmp_path: Path):
+    """`families: open` read as ('o', 'p', 'e', 'n') and `bc: {epochs: 0}` in a reproduce config
+    was a TypeError traceback (a fuzz run's findings)."""
+    from navlearn.config import from_dict
+    from navlearn.experiments.reproduce import ReproducePreset
+    from navlearn.planning.neural.dataset import DatasetConfig
+
+    with pytest.raises(ConfigError, match="DatasetConfig.families must be a list, got 'open'"):
+        from_dict(DatasetConfig, {"families": "open"})
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("data: {robots: jackal}\n")
+    with pytest.raises(ConfigError, match="DataConfig.robots must be a list, got 'jackal'"):
+        bc.preset("tiny", bad)
+    fields = {"global_data": "tiny", "global_train": {}, "global_maps": 1, "global_pairs": 1, "ppo": "tiny"}
+    with pytest.raises(ConfigError, match="ReproducePreset.bc must be a string, got {'epochs': 0}"):
+        from_dict(ReproducePreset, {**fields, "bc": {"epochs": 0}, "local_runs": 1})

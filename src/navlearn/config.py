@@ -120,8 +120,9 @@ def from_dict(cls: type[T], values: dict[str, Any], base: T | None = None) -> T:
 def _typed(field: str, hint: Any, value: Any) -> Any:
     """A YAML value as the field type `hint` wants it: a nested config, or a tuple; ConfigError
     naming `field` ("Owner.name") for a nested config given something else than a mapping, a
-    switch given something else than true or false, or an integer field given a fraction or text
-    (YAML 1.1 reads `no` as false but `'no'` as text, and `2.5` cannot count anything)."""
+    switch given something else than true or false, an integer field given a fraction or text
+    (YAML 1.1 reads `no` as false but `'no'` as text, and `2.5` cannot count anything), a text
+    field given anything but text, or a list field given text."""
     options = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else (hint,)
     if value is None and type(None) in options:
         return None
@@ -136,13 +137,15 @@ def _typed(field: str, hint: Any, value: Any) -> Any:
     if isinstance(value, list) and any(typing.get_origin(o) is tuple for o in options):
         value = tuple(value)
     if typing.get_origin(kind) is tuple:
+        if isinstance(value, str):  # text would be split into its letters: ('o', 'p', 'e', 'n')
+            raise ConfigError(f"{field} must be a list, got {value!r:.60}")
         if isinstance(value, tuple):  # else the config's own check
             args = typing.get_args(kind)
             items = args[:1] * len(value) if len(args) == 2 and args[1] is Ellipsis else args
             for i, (item_kind, item) in enumerate(zip(items, value, strict=False)):
                 _check_kind(f"{field}[{i}]", item_kind, item)
     else:
-        _check_kind(field, kind, value)
+        _check_kind(field, kind, value, (bool, int, str))
     return value
 
 
