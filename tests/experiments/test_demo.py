@@ -5,6 +5,7 @@ import dataclasses
 import pytest
 
 from navlearn.evaluation.records import Outcome, RunResult
+from navlearn.experiments import demo
 from navlearn.experiments.demo import astar_runs_ok
 
 
@@ -44,3 +45,19 @@ def test_an_out_that_is_a_file_fails_before_any_work(tmp_path):  # type: ignore[
     taken.write_text("")
     with pytest.raises(FileExistsError):
         run_demo(taken)
+
+
+def test_the_demo_refuses_another_commands_folder_and_others_refuse_its_own(tmp_path):  # type: ignore[no-untyped-def]
+    """`demo --out` of an evaluate local run overwrote its summary.json, and `data global --out`
+    of a demo folder wrote into it (a fuzz run's findings)."""
+    from navlearn.errors import InputError
+    from navlearn.paths import check_folder
+
+    (tmp_path / "eval").mkdir()
+    (tmp_path / "eval" / "runs.jsonl").write_text("")
+    with pytest.raises(InputError, match="holds a `navlearn evaluate local` run"):
+        demo.run_demo(tmp_path / "eval")
+    (tmp_path / "old_demo").mkdir()
+    (tmp_path / "old_demo" / "report.html").write_text("<html>")  # a demo's of before the marker
+    with pytest.raises(InputError, match="holds a `navlearn demo` run"):
+        check_folder(tmp_path / "old_demo", "data global")

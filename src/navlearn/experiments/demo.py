@@ -37,6 +37,7 @@ from navlearn.evaluation.report import (
 from navlearn.evaluation.runner import build_trials, run_trial, scenario_for
 from navlearn.maps import Costmap, resolve_map
 from navlearn.navigation.navigator import NavigatorConfig
+from navlearn.paths import claim_folder
 from navlearn.planning.base import PlanResult
 from navlearn.registry import make_global_planner
 from navlearn.report import Section, definitions_table, run_meta, write_report
@@ -90,8 +91,7 @@ def run_demo(out: Path) -> int:
     show a working stack (`astar_runs_ok`), else 1. Runs behind the neural planner that miss the
     goal are reported, not an error: they measure the neural planner in closed loop."""
     t0 = time.perf_counter()
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)  # an --out that is a file fails here, before any work
+    out = claim_folder(out, "demo")  # another command's run, or a file, fails here, before any work
     command = f"navlearn demo --out {out}"
     meta = run_meta(command)
     print(f"navlearn demo (navlearn {meta['navlearn version']}, commit {meta['git commit']}); writing to {out}")
