@@ -232,3 +232,12 @@ def test_a_folder_given_for_a_file_is_named_as_a_folder(tmp_path: Path, capsys):
 def test_maps_generate_names_its_options_in_a_range_error(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
     _refused(["maps", "generate", "--size", "4,3", "--out", str(tmp_path)], "--size HEIGHT must be >= ", capsys)
     _refused(["maps", "generate", "--resolution", "5", "--out", str(tmp_path)], "--resolution must be <= ", capsys)
+
+
+def test_a_folder_as_a_model_and_a_world_named_twice_are_refused(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    """A folder given as --model was 'no such model file'; --worlds 0,0 counted world 0 twice in
+    the means (a fuzz run's findings)."""
+    _refused(["simulate", "--scenario", "static", "--controller", "learned", "--model", str(tmp_path)],
+             "is a folder, not a learned-DWA model file", capsys)  # fmt: skip
+    barn = ["evaluate", "local", "--suite", "barn", "--barn-dir", str(tmp_path), "--worlds", "3,3"]
+    _refused([*barn, "--out", str(tmp_path / "o")], "--worlds names a world more than once: 3,3", capsys)

@@ -161,6 +161,8 @@ def run_local(args: argparse.Namespace) -> int:
             worlds = [int(w) for w in args.worlds.split(",")]
         except ValueError:
             raise InputError(f"--worlds must be comma-separated integers, got {args.worlds!r}") from None
+        if len(set(worlds)) < len(worlds):  # each would count twice in the means
+            raise InputError(f"--worlds names a world more than once: {args.worlds}")
     from navlearn.control.kinematics import TURTLEBOT3_BURGER
     from navlearn.registry import make_local_planner
 

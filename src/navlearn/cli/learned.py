@@ -95,7 +95,9 @@ def model_map(controllers: list[str], model: Path | None) -> dict[str, str]:
             raise InputError("--controller learned needs --model PATH")
         return {}
     if not Path(model).is_file():
-        raise InputError(f"{model}: no such learned-DWA model file")
+        from navlearn.control.learned.model import load_model
+
+        load_model(model)  # its words: a folder (and the run's best.pt in it), or no such file
     if len(learned) != 1:
         raise InputError("--model PATH goes with exactly one of bc, ppo, learned in --controller")
     return {learned[0]: str(model)}

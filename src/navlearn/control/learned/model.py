@@ -136,6 +136,8 @@ def load_model(path: str | os.PathLike[str]) -> tuple[SelectorMLP, dict[str, Any
     path = Path(path)
     if path.is_dir() and (path / "best.pt").is_file():  # a run folder: say which file it holds
         raise InputError(f"{path} is a folder, not a learned-DWA model file (its model file: {path / 'best.pt'})")
+    if path.is_dir():
+        raise InputError(f"{path} is a folder, not a learned-DWA model file")
     if not path.is_file():
         raise InputError(f"{path}: no such learned-DWA model file")
     if path.suffix.lower() == ".onnx":  # it would read as "not a torch file, or truncated"
