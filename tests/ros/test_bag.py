@@ -207,12 +207,17 @@ def test_cli_evaluate_writes_a_bag_per_run(tmp_path, capsys):
     args = ["evaluate", "local", "--suite", "static", "--runs", "2", "--out", str(tmp_path / "eval"), "--json"]
     assert main([*args, "--bags", str(bags)]) == 0
     capsys.readouterr()
-    assert sorted(p.name for p in bags.iterdir()) == ["dwa_static_0", "dwa_static_1"]
+    names = sorted(p.name for p in bags.iterdir())
+    assert [n.rsplit("_", 1)[0] for n in names] == ["dwa_static_0", "dwa_static_1"]  # and the runs' fingerprint
     runs = [json.loads(line) for line in (tmp_path / "eval" / "runs.jsonl").read_text().splitlines()]
     for run in runs:
         episode = read_episode_bag(run["bag"])
         assert episode.meta["seed"] == run["seed"] and episode.meta["outcome"] == run["outcome"]
         assert np.allclose(episode.poses, run["trajectory"]["poses"], atol=1e-5)
+    other = ["evaluate", "local", "--suite", "static", "--runs", "2", "--out", str(tmp_path / "e2"), "--json"]
+    assert main([*other, "--bags", str(bags), "--realism", "realistic"]) == 0  # overwrote the ideal runs' bags
+    capsys.readouterr()
+    assert len(list(bags.iterdir())) == 4 and set(names) < {p.name for p in bags.iterdir()}
 
 
 def test_a_bag_whose_chunks_unpack_past_the_bound_is_refused_before_the_reader_unpacks_them(tmp_path, capsys):

@@ -235,7 +235,8 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
     if bag_dir is not None:
         from navlearn.ros.bag import write_episode_bag
 
-        bag = Path(bag_dir) / re.sub(r"[^A-Za-z0-9_.=+-]+", "_", trial.name)
+        # named by the run's id: a run of other options (realism, models, config) gets its own bag
+        bag = Path(bag_dir) / re.sub(r"[^A-Za-z0-9_.=+-]+", "_", trial.id)
         shutil.rmtree(bag, ignore_errors=True)  # left by an interrupted run of this trial
         result.bag = str(write_episode_bag(bag, record, scenario))
     return result
