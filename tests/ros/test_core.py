@@ -443,3 +443,16 @@ def test_the_goal_reached_sent_again_there_is_unchanged(scenario):
     assert nav.set_goal(near, 0.1).status == "unchanged"  # not a new 0.1 m path to creep along
     assert nav.step(0.1).reason == "idle"
     assert nav.set_goal(scenario.goal, 0.2).status == "accepted"
+
+
+def test_topic_names_and_remappings_that_ros_refuses_are_refused_before_the_node_starts(capsys):  # type: ignore[no-untyped-def]
+    """An empty --scan-topic and `a:=b:=c` were rospy tracebacks; 'bad topic!' left a node
+    running without scans (a fuzz run's findings)."""
+    from navlearn.cli.main import main
+
+    for bad in ("", "bad topic!", "1scan"):
+        with pytest.raises(ConfigError, match="NodeConfig.scan_topic must be a ROS topic name"):
+            NodeConfig(scan_topic=bad)
+    assert NodeConfig(scan_topic="/base_scan", plan_topic="~plan").scan_topic == "/base_scan"
+    assert main(["ros", "navigate", "a:=b:=c"]) == 2
+    assert "ROS remappings look like NAME:=VALUE" in capsys.readouterr().err

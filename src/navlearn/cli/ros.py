@@ -87,7 +87,7 @@ def add_parsers(sub: Any) -> None:
 
 
 def _remaps(args: argparse.Namespace) -> list[str]:
-    bad = [r for r in args.remap if ":=" not in r]
+    bad = [r for r in args.remap if r.count(":=") != 1 or r.startswith(":=") or r.endswith(":=")]
     if bad:
         raise InputError(f"unexpected argument(s) {bad}: ROS remappings look like NAME:=VALUE")
     return ["navlearn", *args.remap]
@@ -105,12 +105,13 @@ def _require_rospy() -> None:
 
 def run_ros(args: argparse.Namespace) -> int:
     """`navlearn ros navigate|sim`: run until shutdown (Ctrl-C)."""
+    remaps = _remaps(args)  # the arguments' own errors first
     _require_rospy()
     if args.ros_command == "navigate":
         from navlearn.ros import node
 
         overrides = {f: getattr(args, f) for f in NodeConfig.field_names() if getattr(args, f) is not None}
-        node.run(overrides, _remaps(args))
+        node.run(overrides, remaps)
         return 0
     from navlearn.ros import sim_node
     from navlearn.sim.scenarios import load_scenario
@@ -118,7 +119,7 @@ def run_ros(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     live = live_view_from_args(args, own_clock=False)
     try:
-        sim_node.run(scenario, args.speed, args.seed, args.send_goal, _remaps(args), live)
+        sim_node.run(scenario, args.speed, args.seed, args.send_goal, remaps, live)
     finally:
         if live:
             live.close()

@@ -4,12 +4,16 @@ the options of `navlearn ros navigate` (light to import: no planners, no rospy).
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import dataclass
 
 from navlearn.config import check_kinds, check_range
 from navlearn.errors import ConfigError
 from navlearn.planning.neural import DEFAULT_MAX_SIZE, check_window_side
 from navlearn.registry import GLOBAL_PLANNERS, LOCAL_PLANNERS, check_planner
+
+TOPIC_NAME = re.compile(r"[A-Za-z/~][A-Za-z0-9_/]*")
+"""A ROS graph resource name (ROS wiki, Names): rospy fails on others only once the node runs."""
 
 POSE_SOURCES = ("odom", "tf")
 NODE_MOVERS = ("off", "lidar")
@@ -102,6 +106,12 @@ class NodeConfig:
         if self.movers not in NODE_MOVERS:
             raise ConfigError(f"NodeConfig.movers must be one of {NODE_MOVERS}, got {self.movers!r}")
         check_planner(LOCAL_PLANNERS, self.local_planner)
+        for field in dataclasses.fields(self):
+            if field.name.endswith("_topic") and not TOPIC_NAME.fullmatch(getattr(self, field.name)):
+                raise ConfigError(
+                    f"NodeConfig.{field.name} must be a ROS topic name (a letter, '/' or '~', then letters, "
+                    f"digits, '_' and '/'), got {getattr(self, field.name)!r:.60}"
+                )
 
     @classmethod
     def field_names(cls) -> list[str]:
