@@ -73,8 +73,9 @@ PEOPLE_RUNS = 3
 each a different crowd of 2 + seed mod 7 walkers)."""
 PEOPLE_CONFIG = EpisodeConfig(navigation=NavigatorConfig(movers="lidar"))
 """The loop of the people's runs: the lidar tracker feeds the planners that take movers (`dwa_dynamic`)."""
-PEOPLE_ANIMATED = ("obstacle", "dwa_dynamic", 1)
-"""(base scenario, controller, seed) of the run among people shown in the figures and the GIF."""
+PEOPLE_ANIMATED = "dwa_dynamic"
+"""The controller whose run among people is shown in the figures and the GIF: the run of it that
+came closest to a person (a run chosen by seed could show nobody near the robot)."""
 HEADLINE = (
     ("Success rate (%)", "success_rate", 100.0),
     ("Time to goal (s)", "time_to_goal_s", 1.0),
@@ -212,7 +213,7 @@ def _local_planners(out: Path, name: str) -> tuple[Section, list[Path], dict[str
         "`neural_fallback+...` the same behind the shipped neural global planner as deployed, with A* answering "
         "when its rollout fails (`neural_fallback+ppo` is the paper's whole system; the row 'Global plans by the "
         "fallback' says how often A* answered). Figures: the first run of each pair.\n\n"
-        f"Headline, means and each pair's ratio to A*+DWA:\n\n{ratios}\n{table}"
+        f"Headline, means and each pair's ratio to A*+DWA (success: the difference in points):\n\n{ratios}\n{table}"
     )
     failed = [f"{r.planners} seed {r.seed}: {r.outcome.value}" for r in results if not r.succeeded]
     if failed:
@@ -236,7 +237,8 @@ def astar_runs_ok(results: list[RunResult]) -> bool:
 
 
 def _ratio_table(summary: dict[str, dict[str, Any]]) -> str:
-    """HEADLINE metrics: each controller's mean and, for the learned ones, the ratio to the DWA."""
+    """HEADLINE metrics: each controller's mean and, for the others, the ratio to the DWA's (for the
+    success rate, the difference in percentage points)."""
     names = list(summary)
     head = [*names, *(f"{n} / dwa" for n in names if n != "dwa")]
     lines = ["| Metric | " + " | ".join(head) + " |", "|---" * (len(head) + 1) + "|"]
@@ -247,7 +249,10 @@ def _ratio_table(summary: dict[str, dict[str, Any]]) -> str:
         for n in names:
             if n != "dwa":
                 m = means[n]
-                cells.append("n/a" if m is None or not base else f"{m / base:.2f}x")
+                if key == "success_rate":  # a ratio of rates reads 1.11x for one run in ten
+                    cells.append("n/a" if m is None or base is None else f"{scale * (m - base):+.0f} points")
+                else:
+                    cells.append("n/a" if m is None or not base else f"{m / base:.2f}x")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -282,8 +287,10 @@ def _people(out: Path) -> tuple[Section, list[Path], dict[str, Any]]:
     summary = aggregate(results)
     folder = out / PEOPLE_SUITE
     written = write_outputs(folder, PEOPLE_SUITE, results, summary)
-    base, controller, seed = PEOPLE_ANIMATED
-    shown = next(t for t in trials if t.controller == controller and t.key == f"{PEOPLE_SUITE}:{base}:{seed}")
+    controller = PEOPLE_ANIMATED
+    runs = [r for r in results if r.controller == controller and r.min_people_distance_m is not None]
+    closest = min(runs, key=lambda r: r.min_people_distance_m or 0.0)
+    shown = next(t for t in trials if t.controller == controller and (t.key, t.seed) == (closest.key, closest.seed))
     scenario = scenario_for(shown)
     figures = write_figures(folder, scenario, [r for r in results if r.key == shown.key])
     record = run_episode(scenario, controller=controller, seed=shown.seed, keep_scans=True, config=PEOPLE_CONFIG)
