@@ -76,3 +76,20 @@ def test_text_where_a_list_or_a_name_belongs_is_refused(tmp_path: Path):
     fields = {"global_data": "tiny", "global_train": {}, "global_maps": 1, "global_pairs": 1, "ppo": "tiny"}
     with pytest.raises(ConfigError, match="ReproducePreset.bc must be a string, got {'epochs': 0}"):
         from_dict(ReproducePreset, {**fields, "bc": {"epochs": 0}, "local_runs": 1})
+
+
+def test_dataset_and_node_configs_that_would_fail_late_are_refused_at_once():
+    """A dataset of 0 episodes, or of 1e308 m maps, failed inside its tasks after claiming the
+    folder; a 1e308 s scan timeout turned the node's stale-scan stop off (a fuzz run's findings)."""
+    from navlearn.config import from_dict
+    from navlearn.planning.neural.dataset import DatasetConfig
+    from navlearn.ros.config import NodeConfig
+
+    with pytest.raises(ConfigError, match="every split has 0 episodes"):
+        from_dict(DatasetConfig, {"episodes": {"train": 0, "val": 0, "test": 0}})
+    with pytest.raises(ConfigError, match="DatasetConfig.map_size_m must be <= 10000.0"):
+        from_dict(DatasetConfig, {"map_size_m": [1e308, 1e308]})
+    with pytest.raises(ConfigError, match=r"map_size_m must be \(width, height\)"):
+        from_dict(DatasetConfig, {"map_size_m": [5.0]})
+    with pytest.raises(ConfigError, match="NodeConfig.scan_timeout must be <= 60.0"):
+        NodeConfig(scan_timeout=1e308)

@@ -92,8 +92,8 @@ class NodeConfig:
     def __post_init__(self) -> None:
         check_kinds("NodeConfig", self, (str, bool, int, float))  # every parameter, before its range
         check_range("NodeConfig", "rate", self.rate, 0.0, 1000.0, low_open=True)
-        check_range("NodeConfig", "scan_timeout", self.scan_timeout, 0.0, low_open=True)
-        check_range("NodeConfig", "odom_timeout", self.odom_timeout, 0.0, low_open=True)
+        check_range("NodeConfig", "scan_timeout", self.scan_timeout, 0.0, 60.0, low_open=True)  # else no stop
+        check_range("NodeConfig", "odom_timeout", self.odom_timeout, 0.0, 60.0, low_open=True)
         check_range("NodeConfig", "replan_period", self.replan_period, 0.0)
         check_range("NodeConfig", "progress_timeout", self.progress_timeout, 0.0)
         check_range("NodeConfig", "backup_distance", self.backup_distance, 0.0, 1.0)

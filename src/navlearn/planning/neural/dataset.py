@@ -111,6 +111,12 @@ class DatasetConfig:
         for split, count in episodes.items():
             check_range("DatasetConfig", f"episodes.{split}", count, 0, MAX_EPISODES, integer=True)
         object.__setattr__(self, "episodes", {k: int(episodes[k]) for k in SPLITS})
+        if not any(episodes.values()):  # its tasks would write no shard and no meta.json
+            raise ConfigError("DatasetConfig.episodes: every split has 0 episodes; a dataset needs at least one")
+        if len(self.map_size_m) != 2:
+            raise ConfigError(f"DatasetConfig.map_size_m must be (width, height) [m], got {self.map_size_m!r:.60}")
+        for side in self.map_size_m:
+            check_range("DatasetConfig", "map_size_m", side, 0.0, 10_000.0, low_open=True)
         check_range("DatasetConfig", "size", self.size, 8, 1024)
         check_range("DatasetConfig", "seed", self.seed, 0, MAX_SEED)
         check_range("DatasetConfig", "episodes_per_map", self.episodes_per_map, 1, 1000)
