@@ -74,7 +74,8 @@ def test_aggregate_means_over_runs_and_successes():
     assert s["path_length_m"] == 5.0 and s["time_to_goal_s"] == 20.0  # successful runs only
     assert s["final_goal_error_m"] == pytest.approx(1.55) and s["tracking_rmse_m"] == pytest.approx(0.1)
     assert s["mean_cross_track_m"] == pytest.approx(0.07) and s["command_rmse_w"] == pytest.approx(0.2)
-    assert {m.key for m in METRICS} | {"runs", "std", "counts", "global_planner", "local_planner"} == set(s)
+    assert {m.key for m in METRICS} | {"runs", "std", "counts", "worst", "global_planner", "local_planner"} == set(s)
+    assert s["worst"] == {"min_clearance_m": -0.01, "min_people_distance_m": None}  # the run closest to a wall
     assert s["counts"]["path_length_m"] == 1 and s["counts"]["final_goal_error_m"] == 2  # what each mean is over
 
 
@@ -96,6 +97,7 @@ def test_tables_say_how_sure_a_success_rate_is():
     table = summary_table("static", summary)
     assert "| Successes, k / n [95 % interval, %] | 9 / 10 [60, 98] | 10 / 10 [72, 100] |" in table
     assert "| Paired runs only it / only dwa succeeded in (exact McNemar p) | - | 1 / 0 (p 1) |" in table
+    assert "| Min. clearance, worst run (m) | n/a | n/a |" in table  # no run measured one
 
 
 def test_run_results_round_trip_through_json():

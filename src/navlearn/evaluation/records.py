@@ -138,6 +138,11 @@ METRICS = (
 )  # fmt: skip
 
 
+WORST_OF = ("min_clearance_m", "min_people_distance_m")
+"""The metrics whose smallest value over the runs `aggregate` also gives ("worst"): a mean of
+each run's minimum hides the one run that came closest."""
+
+
 @dataclass
 class RunResult:
     """One closed-loop run of a suite: the trial that names it, the episode's outcome and metrics
@@ -256,12 +261,15 @@ def aggregate(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:
         }
         std: dict[str, float | None] = {}
         counts: dict[str, int] = {}
+        worst: dict[str, float | None] = {}
         for metric in METRICS:
             values = metric.column(rows)
             summary[metric.key] = float(np.mean(values)) if values else None
             std[metric.key] = float(np.std(values)) if values else None
             counts[metric.key] = len(values)
-        summary["std"], summary["counts"] = std, counts
+            if metric.key in WORST_OF:
+                worst[metric.key] = float(np.min(values)) if values else None
+        summary["std"], summary["counts"], summary["worst"] = std, counts, worst
         out[name] = summary
     for name in list(out)[1:]:
         out[name]["paired_success"] = paired_success(results, name, next(iter(out)))

@@ -16,7 +16,7 @@ import numpy as np
 
 from navlearn.atomic import atomic_path, write_text
 from navlearn.evaluation.metrics import cross_track_errors
-from navlearn.evaluation.records import METRICS, Metric, RunResult
+from navlearn.evaluation.records import METRICS, WORST_OF, Metric, RunResult
 from navlearn.sim.render import controller_colours, draw_boxes, draw_people, draw_scenario
 from navlearn.sim.scenarios import Scenario
 from navlearn.viz import new_figure, save_figure
@@ -73,7 +73,17 @@ def summary_table(suite: str, summary: dict[str, dict[str, object]]) -> str:
         lines.append(f"| {metric.label} | " + " | ".join(cells) + " |")
         if metric.key == "success_rate":
             lines += _success_rows(summary)
+        if metric.key in WORST_OF:
+            label = metric.label.replace(" (m)", ", worst run (m)")
+            lines.append(f"| {label} | " + " | ".join(_worst(summary[n], metric.key) for n in names) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _worst(summary: dict[str, object], key: str) -> str:
+    """The smallest value of `key` over a planner's runs (`aggregate`'s "worst"), or n/a."""
+    worst = summary.get("worst")
+    value = worst.get(key) if isinstance(worst, dict) else None
+    return "n/a" if value is None else f"{value:.4g}"
 
 
 def _success_rows(summary: dict[str, dict[str, object]]) -> list[str]:
