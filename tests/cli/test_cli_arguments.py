@@ -241,3 +241,13 @@ def test_a_folder_as_a_model_and_a_world_named_twice_are_refused(tmp_path: Path,
              "is a folder, not a learned-DWA model file", capsys)  # fmt: skip
     barn = ["evaluate", "local", "--suite", "barn", "--barn-dir", str(tmp_path), "--worlds", "3,3"]
     _refused([*barn, "--out", str(tmp_path / "o")], "--worlds names a world more than once: 3,3", capsys)
+
+
+def test_bags_that_cannot_be_written_and_a_bad_sim_speed_are_refused_first(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    """An unwritable --bags failed in the first run's task, leaving the --out folder claimed;
+    `ros sim --speed -1` waited for a ROS master before refusing it (a fuzz run's findings)."""
+    (tmp_path / "file").write_text("x")
+    args = ["evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(tmp_path / "o")]
+    _refused([*args, "--bags", str(tmp_path / "file" / "bags")], "cannot write in the folder", capsys)
+    assert not (tmp_path / "o").exists()
+    _refused(["ros", "sim", "--speed", "-1"], "--speed must be in (0, 100]", capsys)

@@ -143,7 +143,7 @@ def run_local(args: argparse.Namespace) -> int:
     from navlearn.evaluation.report import write_figures, write_outputs
     from navlearn.evaluation.runner import BATCH, build_trials, run_suite, scenario_for, suite_of
     from navlearn.evaluation.suites import BarnSuite, MapsSuite, ScenariosSuite
-    from navlearn.paths import check_folder, claim_folder
+    from navlearn.paths import check_folder, check_writable_folder, claim_folder
 
     suite = suite_of(args.suite)
     if args.maps and not isinstance(suite, MapsSuite):
@@ -198,6 +198,8 @@ def run_local(args: argparse.Namespace) -> int:
     out = check_folder(args.out or DEFAULT_OUT / "eval" / args.suite, "evaluate local")
     if args.bags is not None and Path(args.bags).exists() and not Path(args.bags).is_dir():
         raise InputError(f"--bags {args.bags}: a file is in the way of the bags' folder")
+    if args.bags is not None:  # a folder it cannot write in fails now, not in the first run's task
+        check_writable_folder(args.bags)
     if args.live and (args.executor != "local" or (args.workers or 1) > 1):
         print("live view: the runs go one at a time in this process (--executor, --workers ignored)", file=sys.stderr)
     live = live_view_from_args(args)

@@ -105,7 +105,9 @@ def _require_rospy() -> None:
 
 def run_ros(args: argparse.Namespace) -> int:
     """`navlearn ros navigate|sim`: run until shutdown (Ctrl-C)."""
-    remaps = _remaps(args)  # the arguments' own errors first
+    remaps = _remaps(args)  # the arguments' own errors first, before rospy waits for a master
+    if args.ros_command == "sim" and not 0.0 < args.speed <= 100.0:
+        raise InputError(f"--speed must be in (0, 100] (simulated seconds per wall-clock second), got {args.speed}")
     _require_rospy()
     if args.ros_command == "navigate":
         from navlearn.ros import node
