@@ -15,7 +15,7 @@ from typing import Any
 
 from navlearn.cli.common import add_live_options, live_view_from_args, non_negative_int, path_arg
 from navlearn.errors import ConfigError, InputError
-from navlearn.ros.config import NodeConfig
+from navlearn.ros.config import MAX_SIM_SPEED, NodeConfig
 
 ROS_APT = "ros-core python3-rospy python3-nav-msgs python3-sensor-msgs python3-geometry-msgs python3-visualization-msgs"
 
@@ -106,8 +106,10 @@ def _require_rospy() -> None:
 def run_ros(args: argparse.Namespace) -> int:
     """`navlearn ros navigate|sim`: run until shutdown (Ctrl-C)."""
     remaps = _remaps(args)  # the arguments' own errors first, before rospy waits for a master
-    if args.ros_command == "sim" and not 0.0 < args.speed <= 100.0:
-        raise InputError(f"--speed must be in (0, 100] (simulated seconds per wall-clock second), got {args.speed}")
+    if args.ros_command == "sim" and not 0.0 < args.speed <= MAX_SIM_SPEED:
+        raise InputError(
+            f"--speed must be in (0, {MAX_SIM_SPEED:g}] (simulated seconds per wall-clock second), got {args.speed}"
+        )
     _require_rospy()
     if args.ros_command == "navigate":
         from navlearn.ros import node

@@ -15,6 +15,8 @@ from navlearn.registry import GLOBAL_PLANNERS, LOCAL_PLANNERS, check_planner
 TOPIC_NAME = re.compile(r"[A-Za-z/~][A-Za-z0-9_/]*")
 """A ROS graph resource name (ROS wiki, Names): rospy fails on others only once the node runs."""
 
+MAX_SIM_SPEED = 100.0
+"""The ROS sim's fastest speed [simulated seconds per wall-clock second] (`navlearn ros sim --speed`)."""
 POSE_SOURCES = ("odom", "tf")
 NODE_MOVERS = ("off", "lidar")
 """The node's sources of moving obstacles (`NavigatorConfig.movers` but "oracle": no truth on a robot)."""

@@ -30,6 +30,7 @@ from visualization_msgs.msg import MarkerArray
 from navlearn.config import check_range
 from navlearn.maps import Costmap, GridMap
 from navlearn.ros import convert
+from navlearn.ros.config import MAX_SIM_SPEED
 from navlearn.ros.live import CANDIDATES, LiveView
 from navlearn.ros.node import raise_if_interrupted, start_node
 from navlearn.sim.episode import SimulatedRobot
@@ -72,7 +73,7 @@ class SimNode:
         cmd_timeout: float = 0.5,
         live: LiveView | None = None,
     ) -> None:
-        check_range("SimNode", "speed", speed, 0.0, 100.0, low_open=True)
+        check_range("SimNode", "speed", speed, 0.0, MAX_SIM_SPEED, low_open=True)
         check_range("SimNode", "cmd_timeout", cmd_timeout, 0.0, low_open=True)
         self.robot = SimulatedRobot(scenario, seed, freeze_on_collision=True)
         self.speed, self.frame_id, self.base_frame = speed, frame_id, base_frame

@@ -134,10 +134,9 @@ def load_model(path: str | os.PathLike[str]) -> tuple[SelectorMLP, dict[str, Any
     """(model in eval mode, model card) of a model file; InputError if it is missing, corrupt or
     not a learned-DWA model."""
     path = Path(path)
-    if path.is_dir() and (path / "best.pt").is_file():  # a run folder: say which file it holds
-        raise InputError(f"{path} is a folder, not a learned-DWA model file (its model file: {path / 'best.pt'})")
-    if path.is_dir():
-        raise InputError(f"{path} is a folder, not a learned-DWA model file")
+    if path.is_dir():  # a run folder: say which file it holds
+        held = f" (its model file: {path / 'best.pt'})" if (path / "best.pt").is_file() else ""
+        raise InputError(f"{path} is a folder, not a learned-DWA model file{held}")
     if not path.is_file():
         raise InputError(f"{path}: no such learned-DWA model file")
     if path.suffix.lower() == ".onnx":  # it would read as "not a torch file, or truncated"
