@@ -1,9 +1,12 @@
-"""Small geometric helpers shared across the package (angles, arcs, frames)."""
+"""Small geometric helpers shared across the package (angles, arcs, frames, distances to polylines)."""
 
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from navlearn._jit import kernel
+from navlearn.errors import InputError
 
 
 def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
@@ -53,3 +56,35 @@ def to_robot_frame(points: NDArray[np.float64], pose: NDArray[np.float64]) -> ND
     c, s = np.cos(pose[2]), np.sin(pose[2])
     d = points - pose[:2]
     return np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]], axis=1)
+
+
+def cross_track_errors(poses: ArrayLike, reference: ArrayLike) -> NDArray[np.float64]:
+    """Distance [m] from each pose to the reference polyline (M, 2) (to its point if M == 1)."""
+    xy = np.asarray(poses, dtype=np.float64)
+    if xy.ndim != 2 or xy.shape[1] < 2:
+        raise InputError(f"poses must have shape (N, 2) or (N, 3), got {xy.shape}")
+    xy = xy[:, :2]
+    ref = np.asarray(reference, dtype=np.float64)
+    if ref.ndim != 2 or ref.shape[1] != 2 or len(ref) == 0:
+        raise InputError(f"reference path must have shape (M, 2), M >= 1, got {ref.shape}")
+    if len(ref) == 1:
+        return np.hypot(*(xy - ref[0]).T)
+    return _polyline_distances(np.ascontiguousarray(xy), np.ascontiguousarray(ref))
+
+
+@kernel
+def _polyline_distances(xy, ref):
+    """Distance [m] from each point (N, 2) to the polyline (M >= 2, 2): the least over its
+    segments a -> a + ab of |p - (a + u ab)|, u = clip((p - a) . ab / max(|ab|^2, 1e-12), 0, 1)."""
+    out = np.empty(xy.shape[0])
+    for i in range(xy.shape[0]):
+        best = np.inf
+        for j in range(ref.shape[0] - 1):
+            ax, ay = ref[j, 0], ref[j, 1]
+            abx, aby = ref[j + 1, 0] - ax, ref[j + 1, 1] - ay
+            u = ((xy[i, 0] - ax) * abx + (xy[i, 1] - ay) * aby) / max(abx * abx + aby * aby, 1e-12)
+            u = min(max(u, 0.0), 1.0)
+            dx, dy = xy[i, 0] - (ax + u * abx), xy[i, 1] - (ay + u * aby)
+            best = min(best, np.sqrt(dx * dx + dy * dy))
+        out[i] = best
+    return out

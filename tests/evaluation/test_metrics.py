@@ -116,3 +116,35 @@ def test_spl_measures_the_shortest_path_in_the_true_world():
     assert scenario.obstacles
     length, through = shortest_path_length(scenario), shortest_path_length(replace(scenario, obstacles=()))
     assert length > 7.5 and through < length
+
+
+def test_plan_tracking_rmse_skips_cycles_without_a_plan():
+    assert m.plan_tracking_rmse([0.3, np.nan, 0.4]) == pytest.approx(np.sqrt((0.09 + 0.16) / 2))
+    assert m.plan_tracking_rmse([np.nan, np.nan]) is None and m.plan_tracking_rmse([]) is None
+
+
+def test_tracking_to_the_plan_in_force_measures_each_cycle_against_the_latest_plan():
+    record = run_episode(load_scenario("obstacle"), seed=0, keep_scans=True)  # keep_scans: every plan kept
+    starts = [i for i, _ in record.plans]
+    assert len(record.plans) > 3 and len(record.plan_errors) == len(record.commands)
+    for i, pose in enumerate(record.poses):
+        plan = record.plans[int(np.searchsorted(starts, i, side="right")) - 1][1]
+        assert record.plan_errors[i] == pytest.approx(m.cross_track_errors(pose[None], plan)[0])
+    summary = episode_summary(record)
+    assert summary["plan_tracking_rmse_m"] == pytest.approx(np.sqrt(np.mean(record.plan_errors**2)), abs=1e-4)
+    assert summary["plan_tracking_rmse_m"] < summary["tracking_rmse_m"]  # re-routes leave the first plan
+
+
+def test_success_on_the_true_pose_under_the_realistic_profile():
+    from navlearn.control.dwa import DWAConfig
+    from navlearn.sim.realism import realism_profile
+
+    tolerance = DWAConfig().goal_tolerance
+    truths = []
+    for seed in (870, 871):  # fresh seeds: the estimate arrives in both, the true pose in 870 only
+        summary = episode_summary(run_episode(load_scenario("static"), seed=seed, realism=realism_profile("realistic")))
+        assert summary["outcome"] == "success"
+        assert summary["success_on_truth"] == (summary["goal_error_m"] <= tolerance)
+        truths.append(summary["success_on_truth"])
+    assert truths == [True, False]
+    assert episode_summary(run_episode(load_scenario("static"), seed=0))["success_on_truth"]  # ideal: the same

@@ -13,9 +13,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from navlearn._jit import kernel
 from navlearn.errors import InputError
-from navlearn.geometry import polyline_length
+from navlearn.geometry import cross_track_errors, polyline_length
 from navlearn.sim.episode import PERSONAL_SPACE, EpisodeRecord
 
 BARN_REFERENCE_SPEED = 2.0
@@ -63,39 +62,18 @@ def rms_jerk(signal: ArrayLike, dt: float) -> float:
     return float(np.sqrt(np.mean(j**2)))
 
 
-def cross_track_errors(poses: ArrayLike, reference: ArrayLike) -> NDArray[np.float64]:
-    """Distance [m] from each pose to the reference polyline (M, 2) (to its point if M == 1)."""
-    xy = _xy(poses)
-    ref = np.asarray(reference, dtype=np.float64)
-    if ref.ndim != 2 or ref.shape[1] != 2 or len(ref) == 0:
-        raise InputError(f"reference path must have shape (M, 2), M >= 1, got {ref.shape}")
-    if len(ref) == 1:
-        return np.hypot(*(xy - ref[0]).T)
-    return _polyline_distances(np.ascontiguousarray(xy), np.ascontiguousarray(ref))
-
-
-@kernel
-def _polyline_distances(xy, ref):
-    """Distance [m] from each point (N, 2) to the polyline (M >= 2, 2): the least over its
-    segments a -> a + ab of |p - (a + u ab)|, u = clip((p - a) . ab / max(|ab|^2, 1e-12), 0, 1)."""
-    out = np.empty(xy.shape[0])
-    for i in range(xy.shape[0]):
-        best = np.inf
-        for j in range(ref.shape[0] - 1):
-            ax, ay = ref[j, 0], ref[j, 1]
-            abx, aby = ref[j + 1, 0] - ax, ref[j + 1, 1] - ay
-            u = ((xy[i, 0] - ax) * abx + (xy[i, 1] - ay) * aby) / max(abx * abx + aby * aby, 1e-12)
-            u = min(max(u, 0.0), 1.0)
-            dx, dy = xy[i, 0] - (ax + u * abx), xy[i, 1] - (ay + u * aby)
-            best = min(best, np.sqrt(dx * dx + dy * dy))
-        out[i] = best
-    return out
-
-
 def tracking_rmse(poses: ArrayLike, reference: ArrayLike) -> float:
     """sqrt(mean(e^2)) of the cross-track errors e [m] to the reference path."""
     e = cross_track_errors(poses, reference)
     return float(np.sqrt(np.mean(e**2)))
+
+
+def plan_tracking_rmse(plan_errors: ArrayLike) -> float | None:
+    """sqrt(mean(e^2)) [m] of the distances e from the true pose to the plan in force, over the
+    cycles that had one (`EpisodeRecord.plan_errors`, NaN without); None if none had."""
+    e = np.asarray(plan_errors, dtype=np.float64)
+    e = e[np.isfinite(e)]
+    return float(np.sqrt(np.mean(e**2))) if len(e) else None
 
 
 def mean_cross_track_error(poses: ArrayLike, reference: ArrayLike) -> float:
@@ -148,7 +126,8 @@ def barn_score(success: bool, time_s: float, reference_length: float) -> float:
 
 def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
     """One episode's outcome and metrics: outcome, time_s (N dt), path_length_m, goal_error_m,
-    reference_length_m (the first global plan), min_clearance_m, tracking RMSE, RMS jerks, speeds,
+    reference_length_m (the first global plan), min_clearance_m, tracking RMSE (to the first plan and
+    to the plan in force), success on the true pose, RMS jerks, speeds,
     command tracking, recovery cycles, re-plans, stalls, and with people the personal-space intrusion and
     the minimum distance to them (the final state included: negative after touching one). A run
     that never moved (no path) has no motion metrics (None). SPL needs the shortest path: see
@@ -160,6 +139,7 @@ def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
     drove = len(commands) > 0  # not a run that ended at the start (no path): it has no motion to measure
     driven = path_length(poses)
     command_v, command_w = command_tracking_rmse(commands, velocities)
+    plan_rmse = plan_tracking_rmse(record.plan_errors)
     return {
         "scenario": record.scenario, "controller": record.controller, "seed": record.seed,
         "outcome": record.outcome, "time_s": round(len(commands) * record.dt, 3),
@@ -167,6 +147,8 @@ def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
         "reference_length_m": round(ref_length, 4),
         "min_clearance_m": round(min(record.clearance.min(), record.final_clearance), 4) if drove else None,
         "tracking_rmse_m": round(tracking_rmse(poses, ref), 4) if len(ref) else None,
+        "plan_tracking_rmse_m": None if plan_rmse is None else round(plan_rmse, 4),
+        "success_on_truth": record.outcome == "success" and record.arrived_true,
         "rms_jerk_linear": round(rms_jerk(velocities[:, 0], record.dt), 4) if drove else None,
         "rms_jerk_angular": round(rms_jerk(velocities[:, 1], record.dt), 4) if drove else None,
         "avg_speed_mps": round(average_speed(poses, record.dt), 4) if drove else None,

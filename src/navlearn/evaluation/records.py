@@ -75,6 +75,9 @@ METRICS = (
            "on its pose estimate (the true pose under the ideal profile; the final goal error is the true pose's; "
            "BARN: the true pose within 1 m of the goal within 100 s of the robot's first 0.1 m)",
            "success", scale=100.0),
+    Metric("true_success_rate", "Success on the true pose (%)", "share of runs that succeeded and whose final "
+           "true pose passes the same goal check (the success rate's is on the pose estimate; the same under the "
+           "ideal profile; BARN: its own success, already on the true pose)", "succeeded_on_truth", scale=100.0),
     Metric("collision_rate", "Collision rate (%)", "share of runs in which the robot's circular footprint "
            "overlaps an occupied cell of the true grid (the known map plus the unmapped obstacles), leaves the grid "
            "or overlaps a mover", "outcome:collision", scale=100.0),
@@ -97,6 +100,10 @@ METRICS = (
     Metric("avg_speed_mps", "Avg. speed (m/s)", "path length / (N dt)", "avg_speed_mps"),
     Metric("tracking_rmse_m", "Tracking RMSE (m)", "sqrt(mean_k e[k]^2), e[k] the distance from pose k to the "
            "reference path (the first global plan)", "tracking_rmse_m"),
+    Metric("plan_tracking_rmse_m", "Tracking RMSE to the plan in force (m)", "sqrt(mean_k e[k]^2), e[k] the "
+           "distance from the true pose at cycle k to the global plan the local planner followed then (the latest "
+           "re-plan; the tracking RMSE above measures against the first plan, which re-routes leave behind)",
+           "plan_tracking_rmse_m"),
     Metric("rms_jerk_linear", "RMS jerk linear (m/s^3)", "sqrt(mean_k j[k]^2), j[k] = (v[k+1] - 2 v[k] + "
            "v[k-1]) / dt^2 of the executed linear speed v (as the wheel encoders measure it: under a realism profile, "
            "before wheel slip)", "rms_jerk_linear"),
@@ -205,6 +212,12 @@ class RunResult:
     """Smallest surface-to-surface distance to a person [m]; None without people."""
     no_path_reason: str = ""
     """Why the global planner found no path, for a run whose outcome is no_path ("" otherwise)."""
+    plan_tracking_rmse_m: float | None = None
+    """Tracking RMSE to the plan in force [m] (METRICS); None for a run without a plan or of an
+    earlier version."""
+    success_on_truth: bool | None = None
+    """Whether the episode succeeded and its final true pose passes the same goal check; None for
+    a run of an earlier version."""
     trajectory: dict[str, Any] = field(default_factory=dict)
     """poses (N + 1, 3), velocities (N + 1, 2), reference (M, 2) as lists, and dt [s]."""
     bag: str | None = None
@@ -214,6 +227,12 @@ class RunResult:
     def fallback_share(self) -> float:
         """Share of the run's global plans answered by the fallback."""
         return self.global_fallbacks / self.global_plans if self.global_plans else 0.0
+
+    @property
+    def succeeded_on_truth(self) -> bool | None:
+        """The suite's success judged on the true pose: BARN's (already so), else
+        `success_on_truth`."""
+        return self.barn_success if self.barn_success is not None else self.success_on_truth
 
     @property
     def succeeded(self) -> bool:

@@ -83,6 +83,7 @@ HEADLINE = (
     ("RMS jerk linear (m/s^3)", "rms_jerk_linear", 1.0),
     ("RMS jerk angular (rad/s^3)", "rms_jerk_angular", 1.0),
     ("Tracking RMSE (m)", "tracking_rmse_m", 1.0),
+    ("Tracking RMSE to the plan in force (m)", "plan_tracking_rmse_m", 1.0),
 )
 """The rows of the learned-vs-DWA comparison: label, summary key, scale."""
 

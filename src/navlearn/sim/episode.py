@@ -24,6 +24,7 @@ from navlearn.control.base import LocalPlanner, RobotState, Scan
 from navlearn.control.dwa import DWAConfig
 from navlearn.control.kinematics import RobotProfile, robot_profile
 from navlearn.errors import InputError
+from navlearn.geometry import cross_track_errors
 from navlearn.navigation import Navigator, NavigatorConfig, Step
 from navlearn.navigation.navigator import Situation, goal_reached
 from navlearn.navigation.tracking import track_rows
@@ -63,6 +64,9 @@ class EpisodeRecord:
     velocities: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 2)))
     commands: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 2)))
     clearance: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    plan_errors: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    """Distance [m] from the true pose to the global plan the local planner followed when
+    `commands[i]` was chosen (the plan in force: the latest re-plan; NaN in a cycle without one)."""
     chosen: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
     modes: list[str] = field(default_factory=list)
     replans: int = 0
@@ -83,6 +87,9 @@ class EpisodeRecord:
     """`clearance` at the final pose [m] (<= 0 after a collision with the true grid)."""
     final_people_distance: float = np.inf
     """`people_distance` at the final pose [m] (negative: overlapping a person)."""
+    arrived_true: bool = False
+    """Whether the local planner's goal check passes on the final true pose (the run's success is
+    judged on the pose estimate, which under a realism profile is not the true pose)."""
     scans: NDArray[np.float64] | None = None
     """With `keep_scans`: the lidar ranges (N, B) [m] that `commands[i]` was chosen on."""
     lidar: LidarConfig | None = None
@@ -428,6 +435,8 @@ class Episode:
         rows["velocities"].append(robot.velocity)
         rows["commands"].append(step.command)
         rows["clearance"].append(robot.clearance() if clearance is None else clearance)
+        plan = self.navigator.path
+        rows["plan_errors"].append(np.nan if plan is None else float(cross_track_errors(robot.pose[None], plan)[0]))
         rows["chosen"].append(step.cycle.index if step.cycle is not None else -1)
         self._shielded += step.cycle is not None and step.cycle.shielded
         rows["modes"].append(step.mode)
@@ -453,6 +462,7 @@ class Episode:
         record.final_pose = robot.pose
         record.final_velocity = robot.velocity
         record.final_clearance, record.final_people_distance = robot.clearance(), robot.people_distance()
+        record.arrived_true = goal_reached(self.local, robot.state)
         record.replans = self.navigator.replans
         record.stalls = self.navigator.stalls
         _record_global_plans(record, self.navigator)
@@ -461,6 +471,7 @@ class Episode:
             record.times, record.poses = np.array(rows["times"]), np.array(rows["poses"])
             record.velocities, record.commands = np.array(rows["velocities"]), np.array(rows["commands"])
             record.clearance, record.chosen = np.array(rows["clearance"]), np.array(rows["chosen"], np.int64)
+            record.plan_errors = np.array(rows["plan_errors"])
             record.modes = rows["modes"]
             if rows["people"]:
                 record.people, record.boxes = np.array(rows["people"]), np.array(rows["boxes"])
@@ -475,7 +486,7 @@ class Episode:
 
 
 _ROWS = (
-    "times", "poses", "velocities", "commands", "clearance", "chosen", "modes", "people", "boxes",
+    "times", "poses", "velocities", "commands", "clearance", "plan_errors", "chosen", "modes", "people", "boxes",
     "people_distance", "estimates", "scans",
 )  # fmt: skip
 """The per-cycle columns an `Episode` collects."""
