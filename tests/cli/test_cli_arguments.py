@@ -142,6 +142,9 @@ def test_neural_options_with_the_neural_planner_are_taken(capsys):  # type: igno
         (["evaluate", "local", "--suite", "static", "--controller", ","], "--controller needs at least one name"),
         (["evaluate", "local", "--suite", "static", "--global-planner", ""], "--global-planner needs at least one"),
         (["evaluate", "local", "--suite", "static", "--controller", "dwa,dwa"], "names dwa more than once"),
+        # an empty item was skipped: 'bc,,ppo' ran two planners where three were meant (a fuzz run's finding)
+        (["evaluate", "local", "--suite", "static", "--controller", "bc,,ppo"], "empty item in 'bc,,ppo' (item 2)"),
+        ([*GLOBAL, "--planner", "astar,"], "--planner has an empty item in 'astar,' (item 2)"),
         ([*GLOBAL, "--planner", ""], "--planner needs at least one name"),
         ([*GLOBAL, "--planner", "astar,neural,astar"], "--planner names astar more than once"),
         (["maps", "generate", "--size", "9000,9000", "--out", "x.yaml"], "over the limit of"),  # was: out of memory

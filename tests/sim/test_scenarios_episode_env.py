@@ -1,3 +1,4 @@
+import dataclasses
 import re
 from pathlib import Path
 
@@ -79,6 +80,10 @@ def test_unknown_scenario_and_start_in_a_wall(tmp_path: Path):
     path.write_text("map: office_open\nstart: [0.05, 0.05, 0]\ngoal: [3, 3]\n")
     with pytest.raises(InputError, match=r"footprint \(radius 0.105 m\) overlaps a wall"):
         run_episode(load_scenario(path))
+    # a start by the map's edge was said to overlap a wall where the footprint left the map (a fuzz finding)
+    edge = dataclasses.replace(load_scenario(path), start=(0.05, 4.8, 0.0))
+    with pytest.raises(InputError, match="overlaps a wall or obstacle or leaves the map"):
+        run_episode(edge)
 
 
 def test_env_passes_check_env_and_is_seeded():

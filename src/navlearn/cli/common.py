@@ -97,10 +97,12 @@ def window_side(text: str) -> int:
 
 def parse_names(text: str, option: str) -> list[str]:
     """'astar, neural' -> ['astar', 'neural']; raises InputError naming the option when the list
-    is empty or names one twice."""
-    names = [n.strip() for n in text.split(",") if n.strip()]
-    if not names:
+    is empty, has an empty item ('bc,,ppo': a name left out?) or names one twice."""
+    names = [n.strip() for n in text.split(",")]
+    if not any(names):
         raise InputError(f"{option} needs at least one name, got {text!r}")
+    if "" in names:
+        raise InputError(f"{option} has an empty item in {text!r} (item {names.index('') + 1}): a name left out?")
     if twice := sorted({n for n in names if names.count(n) > 1}):
         raise InputError(f"{option} names {', '.join(twice)} more than once")
     return names

@@ -169,9 +169,9 @@ class SimulatedRobot:
         self.steps = 0
         self.max_steps = int(round(scenario.time_limit / self.profile.dt))
         if self.world.collides(self.pose[None, :2], self.profile.radius)[0]:
-            raise InputError(
+            raise InputError(  # the scenario holds its start on the map: the footprint may still leave it
                 f"scenario {scenario.name!r}: at the start ({self.pose[0]:.3f}, {self.pose[1]:.3f}) the robot's "
-                f"footprint (radius {self.profile.radius:g} m) overlaps a wall or obstacle"
+                f"footprint (radius {self.profile.radius:g} m) overlaps a wall or obstacle or leaves the map"
             )
         if self.movers is not None and self.movers.distances(self.pose[:2], self.profile.radius)[1] < 0:
             raise InputError(f"scenario {scenario.name!r}: a mover overlaps the robot at the start")
