@@ -254,3 +254,7 @@ def test_bags_that_cannot_be_written_and_a_bad_sim_speed_are_refused_first(tmp_p
     _refused([*args, "--bags", str(tmp_path / "file" / "bags")], "cannot write in the folder", capsys)
     assert not (tmp_path / "o").exists()
     _refused(["ros", "sim", "--speed", "-1"], "--speed must be in (0, 100]", capsys)
+    # a goal in a wall was refused only once a ROS master was up (a fuzz run's finding)
+    wall = tmp_path / "wall.yaml"
+    wall.write_text("map: office_open\nstart: [1.0, 1.0, 0]\ngoal: [0.02, 0.02]\n")
+    _refused(["ros", "sim", "--scenario", str(wall)], "the goal (0.020, 0.020) lies inside a wall", capsys)

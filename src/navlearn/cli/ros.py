@@ -106,21 +106,31 @@ def _require_rospy() -> None:
 def run_ros(args: argparse.Namespace) -> int:
     """`navlearn ros navigate|sim`: run until shutdown (Ctrl-C)."""
     remaps = _remaps(args)  # the arguments' own errors first, before rospy waits for a master
-    if args.ros_command == "sim" and not 0.0 < args.speed <= MAX_SIM_SPEED:
+    if args.ros_command == "sim":
+        return _run_sim(args, remaps)
+    _require_rospy()
+    from navlearn.ros import node
+
+    overrides = {f: getattr(args, f) for f in NodeConfig.field_names() if getattr(args, f) is not None}
+    node.run(overrides, remaps)
+    return 0
+
+
+def _run_sim(args: argparse.Namespace, remaps: list[str]) -> int:
+    """`navlearn ros sim`: its speed, scenario and the robot's placement checked before rospy
+    waits for a master, then run until shutdown."""
+    if not 0.0 < args.speed <= MAX_SIM_SPEED:
         raise InputError(
             f"--speed must be in (0, {MAX_SIM_SPEED:g}] (simulated seconds per wall-clock second), got {args.speed}"
         )
-    _require_rospy()
-    if args.ros_command == "navigate":
-        from navlearn.ros import node
-
-        overrides = {f: getattr(args, f) for f in NodeConfig.field_names() if getattr(args, f) is not None}
-        node.run(overrides, remaps)
-        return 0
-    from navlearn.ros import sim_node
+    from navlearn.sim.episode import SimulatedRobot
     from navlearn.sim.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario)
+    SimulatedRobot(scenario, args.seed)  # refuses a start or goal in a wall
+    _require_rospy()
+    from navlearn.ros import sim_node
+
     live = live_view_from_args(args, own_clock=False)
     try:
         sim_node.run(scenario, args.speed, args.seed, args.send_goal, remaps, live)
