@@ -216,3 +216,44 @@ def test_builtin_map_ships_inside_the_package():
     assert resolve_map("turtlebot3_world").shape == (384, 384)
     with pytest.raises(MapFormatError, match="built-in maps"):
         builtin_map_path("moon")
+
+
+@pytest.mark.parametrize("suffix", [".png", ".bmp"])
+def test_a_palette_image_without_transparency_reads_as_its_grey_shades(tmp_path: Path, suffix: str):
+    """An indexed image (GIMP's "Indexed", pngquant, an 8-bit BMP) has no alpha channel for Nav2
+    (GraphicsMagick's matte is off without a tRNS chunk): it was read with an alpha of 255 averaged
+    into trinary's shade, so unknown 205 read as free (a map-format audit's finding)."""
+    img = Image.fromarray(np.array([[0, 1, 2, 1]], np.uint8), "P")
+    img.putpalette([0, 0, 0, 205, 205, 205, 254, 254, 254])
+    img.save(tmp_path / f"m{suffix}")
+    (tmp_path / "m.yaml").write_text(map_yaml(f"m{suffix}"))
+    assert load_map(tmp_path / "m.yaml").data.tolist() == [[100, -1, 0, -1]]  # as the greyscale image reads
+
+
+def test_a_trns_colour_makes_grey_and_rgb_pixels_transparent(tmp_path: Path):
+    """A PNG's tRNS chunk gives a grey or RGB image its alpha (Nav2: matte on); in scale mode its
+    transparent pixels are unknown. They read as their grey before."""
+    Image.fromarray(np.array([[0, 205, 254, 128]], np.uint8), "L").save(tmp_path / "l.png", transparency=205)
+    (tmp_path / "l.yaml").write_text(map_yaml("l.png", extra="mode: scale\n"))
+    assert load_map(tmp_path / "l.yaml").data.tolist() == [[100, -1, 0, 67]]
+    rgb = np.repeat(np.array([[0, 205, 254, 128]], np.uint8)[..., None], 3, axis=2)
+    Image.fromarray(rgb, "RGB").save(tmp_path / "rgb.png", transparency=(205, 205, 205))
+    (tmp_path / "rgb.yaml").write_text(map_yaml("rgb.png", extra="mode: scale\n"))
+    assert load_map(tmp_path / "rgb.yaml").data.tolist() == [[100, -1, 0, 67]]
+    (tmp_path / "t.yaml").write_text(map_yaml("l.png"))  # trinary: (3 x 205 + 0) / 4 -> p = 0.40: unknown
+    assert load_map(tmp_path / "t.yaml").data.tolist() == [[100, -1, 0, -1]]
+
+
+def test_a_trinary_write_that_would_read_unknown_back_as_free_is_refused(tmp_path: Path):
+    """Nav2's default free_thresh 0.25 reads the unknown pixel 205 (p = 0.196) as free: such a
+    write lost every unknown cell silently (a map-format audit's finding)."""
+    grid = GridMap(np.array([[0, -1, 100, 20]], np.int8), 0.05)
+    with pytest.raises(MapFormatError, match="unknown cells \\(205\\) back as free"):
+        write_map_server(grid, tmp_path / "a.yaml", free_thresh=0.25)
+    assert not list(tmp_path.iterdir())  # nothing written
+    known = GridMap(np.array([[0, 100, 20, 21]], np.int8), 0.05)  # no unknown cell: any threshold is faithful
+    write_map_server(known, tmp_path / "b.yaml", free_thresh=0.25)
+    # as Nav2's map_saver: free up to rint(100 free_thresh) = 25, so 20 and 21 are written free
+    assert load_map(tmp_path / "b.yaml").data.tolist() == [[0, 100, 0, 0]]
+    write_map_server(grid, tmp_path / "c.yaml")  # 0.196: 20 <= rint(19.6) is free; unknown stays unknown
+    assert load_map(tmp_path / "c.yaml").data.tolist() == [[0, -1, 100, 0]]

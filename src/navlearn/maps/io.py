@@ -40,8 +40,12 @@ REQUIRED_HINT = (
 )
 """Nav2's and ROS 1's map_server refuse a map YAML without these fields; only ``mode`` has a
 default (trinary). Required here too, so that a misspelt threshold is not silently a default."""
-CONVERTED_MODES = {"1": "L", "P": "RGBA", "PA": "RGBA", "CMYK": "RGB", "YCbCr": "RGB", "LAB": "RGB", "HSV": "RGB"}
-"""PIL modes read as the shades they show (Nav2 reads pixels as colours, not palette indices)."""
+CONVERTED_MODES = {"1": "L", "P": "RGB", "PA": "RGBA", "CMYK": "RGB", "YCbCr": "RGB", "LAB": "RGB", "HSV": "RGB"}
+"""PIL modes read as the shades they show (Nav2 reads pixels as colours, not palette indices); a
+palette image has an alpha channel only with transparency (GraphicsMagick's matte: a PNG's tRNS
+chunk), as a grey or RGB one with a tRNS colour (`_transparent`)."""
+UNKNOWN_SHADE_P = 1.0 - 205 / 255
+"""Occupancy probability map_server reads from the trinary unknown pixel 205 (not negated)."""
 MOVINGAI_PASSABLE = frozenset(".GS")
 BARN_RESOLUTION = 0.15
 DEFAULT_MAX_MAP_CELLS = 50_000_000
@@ -169,8 +173,11 @@ def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDAr
             with inputs.open_regular(image) as fh, Image.open(fh) as img:
                 check_map_size(img.size[1], img.size[0], image)
                 img.load()
-                if img.mode in CONVERTED_MODES:  # palette indices or 1-bit values are not shades
-                    img = img.convert(CONVERTED_MODES[img.mode])
+                transparent = img.info.get("transparency")
+                if img.mode == "P" and transparent is not None:  # a palette with a transparent entry
+                    img, transparent = img.convert("RGBA"), None
+                elif img.mode in CONVERTED_MODES:  # palette indices or 1-bit values are not shades
+                    img, transparent = img.convert(CONVERTED_MODES[img.mode]), None
                 arr = np.asarray(img)
                 mode = img.mode
                 if mode == "I" and img.format == "PPM":  # a 16-bit PGM: PIL gives its values scaled to 0..65535
@@ -189,13 +196,28 @@ def _read_image(image: Path, yaml_path: Path) -> tuple[NDArray[np.float64], NDAr
         raise MapFormatError(f"{yaml_path}: cannot read image {image} ({detail})") from None
     if mode in ("I", "F"):
         raise MapFormatError(f"{image}: 32-bit images are not map_server maps (use 8 or 16 bits)")
+    alpha = _transparent(arr, transparent) if mode in ("L", "RGB") or mode.startswith("I;16") else None
     if mode.startswith("I;16"):  # 16-bit grey: shades as Nav2's GraphicsMagick scales them
-        return arr.astype(np.float64) * (255.0 / 65535.0), None
+        return arr.astype(np.float64) * (255.0 / 65535.0), alpha
     if arr.ndim == 2:
-        return arr.astype(np.float64), None
+        return arr.astype(np.float64), alpha
+    if alpha is not None:  # RGB with a tRNS colour
+        return arr.mean(axis=2, dtype=np.float64), alpha
     has_alpha = mode in ("RGBA", "LA")
     colour = arr[..., :-1] if has_alpha else arr  # averaged without a float copy of every channel
     return colour.mean(axis=2, dtype=np.float64), (arr[..., -1].astype(np.float64) if has_alpha else None)
+
+
+def _transparent(arr: NDArray[Any], colour: object) -> NDArray[np.float64] | None:
+    """The alpha [0, 255] a PNG's tRNS chunk gives a grey or RGB image (0 where a pixel is the
+    transparent grey or colour `colour`, 255 elsewhere), or None without one."""
+    if colour is None:
+        return None
+    if arr.ndim == 3:
+        hit = np.all(arr[..., :3] == np.asarray(colour).reshape(-1)[:3], axis=2)
+    else:
+        hit = arr == np.asarray(colour).reshape(-1)[0]
+    return np.where(hit, 0.0, 255.0)
 
 
 def occupancy_from_pixels(
@@ -239,8 +261,11 @@ def write_map_server(
     trinary: free 254, occupied 0, unknown 205 (pgm); scale: 255 - round(2.55 * value) in a
     grey + alpha png whose unknown cells are transparent (map_server reads alpha < 255 as unknown
     in scale mode; a grey 205 would read back as free); raw: the values themselves, unknown 255
-    (pgm). Both files are written atomically. The default free_thresh 0.196 (ROS map_saver's)
-    reads 205 back as unknown.
+    (pgm). Both files are written atomically. In trinary, values up to round(100 free_thresh) are
+    free and from round(100 occupied_thresh) occupied, as Nav2's map_saver has it; thresholds under
+    which 205 would not read back as unknown (p = 50 / 255 = 0.196 must lie within [free_thresh,
+    occupied_thresh]: Nav2's default free_thresh 0.25 reads it as free) are refused for a grid with
+    unknown cells. In scale mode values 1..99 come back rounded through the thresholds (as with Nav2).
     """
     if mode not in MAP_SERVER_MODES:
         raise MapFormatError(f"mode must be one of {MAP_SERVER_MODES}, got {mode!r}")
@@ -248,9 +273,15 @@ def write_map_server(
     data = np.flipud(grid.data).astype(np.int16)
     unknown = data < 0
     if mode == "trinary":
+        if unknown.any() and not free_thresh <= UNKNOWN_SHADE_P <= occupied_thresh:
+            raise MapFormatError(
+                f"free_thresh {free_thresh:g} and occupied_thresh {occupied_thresh:g} would read this map's unknown "
+                f"cells (205) back as {'free' if free_thresh > UNKNOWN_SHADE_P else 'occupied'}: the unknown "
+                f"shade's p = {UNKNOWN_SHADE_P:.4f} must lie between them (ROS map_saver's free_thresh is 0.196)"
+            )
         pixels = np.full(data.shape, 205, np.int16)
-        pixels[data <= OCCUPIED * free_thresh] = 254
-        pixels[data >= OCCUPIED * occupied_thresh] = 0
+        pixels[data <= round(OCCUPIED * free_thresh)] = 254
+        pixels[data >= round(OCCUPIED * occupied_thresh)] = 0
         pixels[unknown] = 205
     elif mode == "scale":
         pixels = 255 - np.rint(2.55 * np.clip(data, 0, 100)).astype(np.int16)
