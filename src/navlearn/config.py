@@ -8,6 +8,7 @@ import numbers
 import re
 import types
 import typing
+from collections.abc import Hashable
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -202,7 +203,23 @@ def dump_yaml(document: Any) -> str:
 
 class _Loader(yaml.SafeLoader):
     """PyYAML's safe loader reading exponents as YAML 1.2 does: `2e-1` and `1e9` are numbers (YAML
-    1.1, PyYAML's, wants a dot, `2.0e-1`, and reads `2e-1` as text)."""
+    1.1, PyYAML's, wants a dot, `2.0e-1`, and reads `2e-1` as text), and refusing a mapping that
+    names a key twice (YAML 1.2 forbids it; PyYAML keeps the last value, Nav2's yaml-cpp the first)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":  # `<<: *base`: its keys may be overridden here
+                continue
+            key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, Hashable):  # the base class refuses it
+                continue
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"the key {key!r:.60} appears twice in one mapping", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
 
 
 class _Dumper(yaml.SafeDumper):

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from navlearn.config import MAX_YAML_VALUES, read_yaml
-from navlearn.errors import ConfigError, InputError
+from navlearn.errors import ConfigError, InputError, MapFormatError
+from navlearn.maps import load_map
 from navlearn.planning.neural.dataset import load_split
 from navlearn.sim.scenarios import load_scenario
 
@@ -34,6 +35,22 @@ def test_yaml_aliases_that_expand_past_the_bound_are_refused(tmp_path: Path):
     shared = tmp_path / "shared.yaml"
     shared.write_text("route: &r [[1.0, 2.0], [3.0, 4.0]]\nagain: *r\n")  # an alias used as intended
     assert read_yaml(shared) == {"route": [[1.0, 2.0], [3.0, 4.0]], "again": [[1.0, 2.0], [3.0, 4.0]]}
+
+
+def test_a_key_given_twice_is_refused_and_merge_keys_still_override(tmp_path: Path):
+    """PyYAML kept the last of two values, Nav2's yaml-cpp the first: a map YAML with two
+    resolutions loaded at another scale than Nav2's (a map-format audit's finding)."""
+    path = tmp_path / "m.yaml"
+    path.write_text("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nresolution: 0.1\n")
+    with pytest.raises(
+        MapFormatError, match="m.yaml: not valid YAML \\(line 4, column 1: the key 'resolution' appears twice"
+    ):
+        load_map(path)
+    (tmp_path / "c.yaml").write_text("dwa: {v_samples: 7, v_samples: 9}\n")
+    with pytest.raises(ConfigError, match="the key 'v_samples' appears twice"):
+        read_yaml(tmp_path / "c.yaml")
+    (tmp_path / "merge.yaml").write_text("base: &b {x: 1, y: 2}\nover:\n  <<: *b\n  x: 5\n")
+    assert read_yaml(tmp_path / "merge.yaml")["over"] == {"x": 5, "y": 2}
 
 
 def test_a_social_force_step_too_short_to_end_a_period_is_refused(tmp_path: Path):
