@@ -41,8 +41,9 @@ def test_the_intel_log_reads_with_its_imperfections_counted():
     [
         ([flaser(["1", "nan", "-1", "0", "inf", "-inf", "90"], 1.0)], {"invalid": 4, "inf": 6, "scans": 1}),
         ([flaser(["1", "2"], 1.0), flaser(["1", "2", "3"], 2.0), flaser(["1", "2"], 3.0)], {"beam_count": 1}),
-        ([flaser(["1"], 2.0), flaser(["1"], 1.0), flaser(["1"], 2.0), flaser(["1"], 3.0)], {"stamp_order": 2}),
-        ([odom(1.0), odom(0.0), odom(1.0), odom(2.0), flaser(["1"], 1.5)], {"odom_order": 2, "odom": 2}),
+        # one glitched stamp drops itself only (it dropped every scan after it: a CARMEN audit's finding)
+        ([flaser(["1"], 99999.0 if t == 5 else float(t)) for t in range(1, 21)], {"stamp_order": 1, "scans": 19}),
+        ([odom(1.0), odom(0.0), odom(1.0), odom(2.0), flaser(["1"], 1.5)], {"odom_order": 1, "odom": 3}),
         (["# comment", "PARAM x 1 host 0", "NEFF 3", "RLASER 1 2", flaser(["1"], 1.0)], {"scans": 1}),
     ],
     ids=["bad ranges", "wrong beam count", "non-monotonic stamps", "odometry out of order", "other lines"],
@@ -104,7 +105,7 @@ def test_replay_of_the_intel_log_gives_finite_commands_within_the_profile(planne
 
 def test_replay_prints_what_it_skipped_in_words(capsys):  # type: ignore[no-untyped-def]
     assert main(["replay", str(INTEL)]) == 0
-    assert "skipped: 4 scans out of time order, 4819 odometry out of time order;" in capsys.readouterr().out
+    assert "skipped: 4 scans out of time order, 4150 odometry out of time order;" in capsys.readouterr().out
 
 
 def test_replay_where_no_scan_can_run_is_an_error_not_a_pass(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
@@ -141,3 +142,34 @@ def test_velocities_come_from_the_odometry_poses_where_the_log_recorded_none(tmp
     assert source == "odom" and np.allclose(velocities, [[0.2, 0.1]] * 3)
     assert main(["replay", str(INTEL)]) == 0
     assert "velocities from the odometry poses (its ODOM velocities are all zero" in capsys.readouterr().out
+
+
+def test_a_clock_reset_is_refused_naming_the_line_where_time_goes_back(tmp_path: Path):
+    """Two logs joined: kept in time order, half the scans would go (they went silently)."""
+    path = tmp_path / "joined.log"
+    path.write_text("\n".join(flaser(["1"], float(t)) for t in [*range(1, 11), *range(1, 11)]) + "\n")
+    with pytest.raises(MapFormatError, match="line 11's scan time goes back 9.000 s; kept in time order, 10 of 20"):
+        read_carmen_log(path)
+
+
+def test_a_log_cut_short_keeps_the_lines_before_the_cut(tmp_path: Path):
+    """A logger stopped mid-write leaves a last line cut short; the whole log was refused."""
+    text = "\n".join(flaser(["1", "2"], float(t)) for t in range(1, 6)) + "\n"
+    (tmp_path / "cut.log").write_text(text + flaser(["1", "2"], 6.0)[:20])
+    log = read_carmen_log(tmp_path / "cut.log")
+    assert len(log.stamps) == 5 and log.skipped["truncated_end"] == 1
+    long = "\n".join(flaser(["1", "2"], float(t)) for t in range(1, 201)) + "\n"
+    (tmp_path / "cut.log.gz").write_bytes(gzip.compress(long.encode())[:-30])  # a gzip stream cut short
+    log = read_carmen_log(tmp_path / "cut.log.gz")
+    assert log.skipped["truncated_end"] == 1 and 100 < len(log.stamps) < 200
+    (tmp_path / "bad.log").write_text(flaser(["1", "2"], 1.0)[:20] + "\n" + text)  # cut short but not at the end
+    with pytest.raises(MapFormatError, match="line 1 \\(FLASER\\): expected 2 ranges"):
+        read_carmen_log(tmp_path / "bad.log")
+
+
+def test_the_most_common_beam_count_decides_which_scans_are_kept(tmp_path: Path):
+    """The first scan's count decided: a first scan of 181 beams dropped the 180-beam log."""
+    lines = [flaser(["1"] * 181, 1.0)] + [flaser(["1"] * 180, float(t)) for t in range(2, 7)]
+    (tmp_path / "l.log").write_text("\n".join(lines) + "\n")
+    log = read_carmen_log(tmp_path / "l.log")
+    assert log.ranges.shape == (5, 180) and log.skipped["beam_count"] == 1

@@ -214,6 +214,7 @@ SKIPPED = {
     "beam_count": "scans of another beam count",
     "stamp_order": "scans out of time order",
     "odom_order": "odometry out of time order",
+    "truncated_end": "line cut short at the end",
 }
 """What a log's skip counts (`CarmenLog.skipped`) count."""
 

@@ -10,15 +10,21 @@ Defined handling of imperfect data:
 - a range that is NaN, <= 0, or >= `range_max` (a max-range reading: the SICK LMS reports
   81.83 m for no return) becomes inf, navlearn's "no return" (`control.base.Scan`); the count is
   kept in `CarmenLog.invalid_ranges` (max-range readings are not counted: they are normal);
-- a FLASER line whose beam count differs from the log's first scan is skipped
-  (`skipped["beam_count"]`), as is a scan whose timestamp is not after the previous kept scan's
-  (`skipped["stamp_order"]`); ODOM lines out of time order are dropped the same way;
-- a line of a known type whose fields do not parse (wrong field count, not numbers, a
+- a FLASER line whose beam count differs from the log's most common one is skipped
+  (`skipped["beam_count"]`); of the rest, the scans kept are the largest set whose timestamps
+  increase in file order (`in_time_order`: a glitched stamp drops only itself;
+  `skipped["stamp_order"]`), and a log that would lose more than `MAX_OUT_OF_ORDER` of its scans
+  so (a clock reset, two logs joined) is refused, naming the line where time goes back; ODOM
+  lines likewise (`skipped["odom_order"]`; the Intel log's ODOM is a quarter out of order);
+- a last line cut short (no newline, its fields incomplete) or a gzip file cut short ends the
+  log there (`skipped["truncated_end"]`), as a logger stopped mid-write leaves it;
+- any other line of a known type whose fields do not parse (wrong field count, not numbers, a
   non-finite pose) is an error naming the line: the file is not a CARMEN log as written.
 """
 
 from __future__ import annotations
 
+import bisect
 import gzip
 import io
 import math
@@ -40,6 +46,8 @@ MAX_BEAMS = 100_000
 MAX_LINE_CHARS = 16 * MAX_BEAMS + 1024
 """Longest line read [characters]: a FLASER line of MAX_BEAMS values of up to 15 digits, its pose
 and stamps (a line is read whole before it is split)."""
+MAX_OUT_OF_ORDER = 0.1
+"""Largest share of a log's scans dropped for their time order before the log is refused."""
 DEFAULT_RANGE_MAX = 80.0
 """Readings at or beyond this range [m] are max-range returns (no return)."""
 
@@ -113,6 +121,51 @@ def _numbers(parts: list[str], where: str) -> list[float]:
         raise MapFormatError(f"{where}: malformed numbers") from None
 
 
+def _parse_line(line: str, where: str) -> tuple[str, NDArray[np.float64]] | None:
+    """An ODOM line's 7 numbers (x .. ipc_timestamp) or a FLASER line's ranges, poses and
+    ipc_timestamp, with its type; None for any other line; MapFormatError naming `where` for a
+    line of either type whose fields do not parse."""
+    parts = line.split()
+    if not parts or parts[0] not in ("FLASER", "ODOM"):
+        return None
+    where = f"{where} ({parts[0]})"
+    if parts[0] == "ODOM":
+        if len(parts) != 10:
+            raise MapFormatError(f"{where}: expected 10 fields, got {len(parts)}")
+        values = _numbers(parts[1:8], where)
+        if not all(math.isfinite(v) for v in values):
+            raise MapFormatError(f"{where}: non-finite odometry")
+        return "ODOM", np.array(values)
+    count = _numbers(parts[1:2], where)[0]
+    if not 1 <= count <= MAX_BEAMS or count != int(count):
+        raise MapFormatError(f"{where}: the beam count must be an integer 1..{MAX_BEAMS}, got {parts[1]}")
+    if len(parts) != int(count) + 11:
+        raise MapFormatError(f"{where}: expected {int(count)} ranges and 9 more fields, got {len(parts)} fields")
+    values = _numbers(parts[2 : int(count) + 9], where)
+    if not all(math.isfinite(v) for v in values[int(count) :]):
+        raise MapFormatError(f"{where}: non-finite pose or timestamp")
+    return "FLASER", np.array(values)  # 8 bytes a value, not a Python float's 32
+
+
+def in_time_order(stamps: NDArray[np.float64]) -> NDArray[np.bool_]:
+    """The largest set of entries whose stamps increase strictly in file order (a longest
+    increasing subsequence, O(n log n)), of several such the one keeping the earliest entries: a
+    glitched stamp drops itself, not every entry after it."""
+    n = len(stamps)
+    longest_from = np.zeros(n, dtype=np.int64)  # the longest increasing run starting at each entry
+    tails: list[float] = []  # over the entries after it, read backwards: least -stamp ending a run of each length
+    for i in range(n - 1, -1, -1):
+        k = bisect.bisect_left(tails, -stamps[i])
+        tails[k : k + 1] = [-stamps[i]]
+        longest_from[i] = k + 1
+    keep = np.zeros(n, dtype=bool)
+    need, last = len(tails), -np.inf
+    for i in range(n):  # the first entry that can still start a longest run, in turn
+        if need and stamps[i] > last and longest_from[i] == need:
+            keep[i], need, last = True, need - 1, stamps[i]
+    return keep
+
+
 def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RANGE_MAX) -> CarmenLog:
     """Read a CARMEN log (module docstring); gzip is recognised by its magic bytes. At most
     `max_map_cells()` range values are read (the memory limit of the map readers)."""
@@ -125,10 +178,10 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
             gz = fh.read(2) == b"\x1f\x8b"
     except OSError as exc:
         raise MapFormatError(f"{path}: cannot read the log ({exc.strerror})") from None
-    scans: list[NDArray[np.float64]] = []
-    odom: list[list[float]] = []
-    skipped = {"beam_count": 0, "stamp_order": 0, "odom_order": 0}
-    beams, limit = 0, max_map_cells()
+    scans: list[tuple[int, int, NDArray[np.float64]]] = []  # (line, beam count, values)
+    odom: list[NDArray[np.float64]] = []
+    skipped = {"beam_count": 0, "stamp_order": 0, "odom_order": 0, "truncated_end": 0}
+    values_read, limit = 0, max_map_cells()
     try:
         with (
             inputs.open_regular(path) as raw,
@@ -137,46 +190,51 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
             for n, line in enumerate(iter(partial(fh.readline, MAX_LINE_CHARS), ""), start=1):
                 if len(line) == MAX_LINE_CHARS and not line.endswith("\n"):
                     raise MapFormatError(f"{path}: line {n} is longer than {MAX_LINE_CHARS} characters")
-                parts = line.split()
-                if not parts or parts[0] not in ("FLASER", "ODOM"):
+                try:
+                    entry = _parse_line(line, f"{path}: line {n}")
+                except MapFormatError:
+                    if line.endswith("\n"):
+                        raise
+                    skipped["truncated_end"] += 1  # the last line, cut short (a logger stopped mid-write)
+                    break
+                if entry is None:
                     continue
-                where = f"{path}: line {n} ({parts[0]})"
-                if parts[0] == "ODOM":
-                    if len(parts) != 10:
-                        raise MapFormatError(f"{where}: expected 10 fields, got {len(parts)}")
-                    values = _numbers(parts[1:8], where)
-                    if not all(math.isfinite(v) for v in values):
-                        raise MapFormatError(f"{where}: non-finite odometry")
-                    if odom and not values[6] > odom[-1][6]:
-                        skipped["odom_order"] += 1
-                        continue
+                kind, values = entry
+                values_read += len(values)
+                if values_read > limit:
+                    raise MapFormatError(f"{path}: more than {limit} values (NAVLEARN_MAX_MAP_CELLS)")
+                if kind == "ODOM":
                     odom.append(values)
-                    continue
-                count = _numbers(parts[1:2], where)[0]
-                if not 1 <= count <= MAX_BEAMS or count != int(count) or len(parts) != int(count) + 11:
-                    raise MapFormatError(f"{where}: expected {parts[1]} ranges and 9 more fields, got {len(parts)}")
-                values = _numbers(parts[2 : int(count) + 9], where)
-                if not all(math.isfinite(v) for v in values[int(count) :]):
-                    raise MapFormatError(f"{where}: non-finite pose or timestamp")
-                beams = beams or int(count)
-                if int(count) != beams:
-                    skipped["beam_count"] += 1
-                    continue
-                if scans and not values[-1] > scans[-1][-1]:
-                    skipped["stamp_order"] += 1
-                    continue
-                if (len(scans) + 1) * beams > limit:
-                    raise MapFormatError(f"{path}: more than {limit} range values (NAVLEARN_MAX_MAP_CELLS)")
-                scans.append(np.array(values))  # 8 bytes a value, not a Python float's 32
-    except (OSError, EOFError, UnicodeDecodeError) as exc:
+                else:
+                    scans.append((n, len(values) - 7, values))  # the ranges, two poses and a stamp
+    except EOFError:  # a gzip file cut short: the lines before the cut are kept
+        skipped["truncated_end"] += 1
+    except (OSError, UnicodeDecodeError) as exc:
         raise MapFormatError(f"{path}: cannot read the log ({exc})") from None
     if not scans:
         raise MapFormatError(f"{path}: no FLASER lines; not a CARMEN log with laser scans")
-    table = np.stack(scans)
+    counts = [count for _, count, _ in scans]
+    beams = max(dict.fromkeys(counts), key=counts.count)  # the most common (the first of a tie)
+    kept = [scan for scan in scans if scan[1] == beams]
+    skipped["beam_count"] = len(scans) - len(kept)
+    in_order = in_time_order(np.array([values[-1] for _, _, values in kept]))
+    skipped["stamp_order"] = len(kept) - int(in_order.sum())
+    if skipped["stamp_order"] > MAX_OUT_OF_ORDER * len(kept):
+        first = next(i for i in range(1, len(kept)) if not kept[i][2][-1] > kept[i - 1][2][-1])
+        raise MapFormatError(
+            f"{path}: line {kept[first][0]}'s scan time goes back {kept[first - 1][2][-1] - kept[first][2][-1]:.3f} s; "
+            f"kept in time order, {skipped['stamp_order']} of {len(kept)} scans would be dropped (a clock reset, "
+            "or two logs joined?)"
+        )
+    scans = [scan for scan, keep in zip(kept, in_order, strict=True) if keep]
+    odom_table = np.array(odom, dtype=np.float64).reshape(-1, 7)
+    odom_in_order = in_time_order(odom_table[:, 6])
+    skipped["odom_order"] = len(odom_table) - int(odom_in_order.sum())
+    odom_table = odom_table[odom_in_order]
+    table = np.stack([values for _, _, values in scans])
     ranges = table[:, :beams]
     invalid = ~(ranges > 0)  # NaN and <= 0
     ranges = np.where(invalid | (ranges >= range_max), np.inf, ranges)
-    odom_table = np.array(odom, dtype=np.float64).reshape(-1, 7)
     return CarmenLog(
         ranges=ranges,
         angles=beam_angles(beams),
