@@ -51,6 +51,7 @@ from navlearn.sim.scenarios import (
     BARN_GOAL,
     BARN_START,
     BARN_TIME_LIMIT,
+    EVALUATION_STREAM,
     Scenario,
     barn_scenario,
     load_scenario,
@@ -198,7 +199,7 @@ class RandomSuite(SampledSuite):
 
     def scenario_for(self, key: str, robot: str) -> Scenario:
         family, seed = key.partition(":")[2].rsplit(":", 1)
-        return random_scenario(family, int(seed), n_obstacles=2, robot=robot)
+        return random_scenario(family, int(seed), n_obstacles=2, robot=robot, stream=EVALUATION_STREAM)
 
 
 class MapsSuite(SampledSuite):

@@ -243,6 +243,14 @@ def _tuples(item: Any) -> Any:
     return item
 
 
+EVALUATION_STREAM = 0xE7A1_5EED
+"""The second seed word of the generated maps of the evaluation suites (`random_scenario`'s
+`stream`): every training set draws its maps from single integer seeds below 2^53 (the neural
+planner's datasets `SPLIT_MAP_SEED_BASE[split] + seed 10^6 + index`, the learned DWA's splits
+from 10^6), so none holds one of these (the random suite drew `default_rng(seed + i)`, i < runs:
+seed 0's 100 maps were 100 of the neural planner's `quick` training maps)."""
+
+
 def random_scenario(
     family: str,
     seed: int,
@@ -252,9 +260,12 @@ def random_scenario(
     n_obstacles: int = 0,
     robot: str = "turtlebot3_burger",
     map_size: tuple[float, float] = (12.0, 9.6),
+    stream: int | None = None,
 ) -> Scenario:
-    """A seeded scenario on a generated map of `family` (see `sample_scenario`)."""
-    rng = np.random.default_rng(seed)
+    """A seeded scenario on a generated map of `family` (see `sample_scenario`), drawn from
+    `default_rng(seed)`, or with `stream` from `default_rng([seed, stream])`: another namespace
+    (`EVALUATION_STREAM` for the evaluation suites, whose maps no training set may hold)."""
+    rng = np.random.default_rng(seed if stream is None else [seed, stream])
     grid = generate_map(MapGenConfig.for_family(family, width_m=map_size[0], height_m=map_size[1]), rng)
     return sample_scenario(grid, rng, f"{family}_{seed}", min_length, max_length, n_obstacles, robot)
 
