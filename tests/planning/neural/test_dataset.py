@@ -64,6 +64,25 @@ def test_corrupt_shard_and_config_mismatch_are_named(tmp_path: Path):
         preset("huge")
 
 
+def test_an_incomplete_dataset_is_refused_until_it_is_finished(tiny: Path, tmp_path: Path):
+    """`data global` killed midway leaves meta.json listing the shards written so far: train
+    global trained on them without a word (a training review's finding)."""
+    import json
+    import shutil
+
+    part = tmp_path / "part"
+    shutil.copytree(tiny, part)
+    meta = json.loads((part / "meta.json").read_text())
+    assert sum(n.startswith("train_") for n in meta["shards"]) >= 2
+    del meta["shards"]["train_0001.npz"]
+    (part / "meta.json").write_text(json.dumps(meta))
+    with pytest.raises(NavlearnError, match="incomplete: 1 of its .* train shards .*the first: train_0001.npz"):
+        load_split(part, "train")
+    load_split(part, "val")  # a complete split still loads
+    generate_dataset(preset("tiny"), part, progress=False)  # finishing it mends it
+    assert len(load_split(part, "train")) == len(load_split(tiny, "train"))
+
+
 def test_real_like_maps_follow_the_ranges_and_are_seeded():
     from navlearn.maps import ALL_FAMILIES
     from navlearn.planning.neural.dataset import map_for

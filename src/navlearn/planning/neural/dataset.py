@@ -423,11 +423,29 @@ class ExpertSplit:
         return a["coarse"][episode], path[0], goal, int(cells_to_actions(path[:2])[0]), path
 
 
+def _expected_shards(config: dict[str, Any], split: str) -> list[str] | None:
+    """The shard names a dataset of meta.json's `config` has in `split` (`generate_dataset`), or
+    None where the config does not say (a folder of an earlier version)."""
+    episodes, shard_size = (config.get("episodes") or {}).get(split), config.get("shard_size")
+    if not (isinstance(episodes, int) and isinstance(shard_size, int) and shard_size > 0):
+        return None
+    return [f"{split}_{index:04d}.npz" for index in range(-(-episodes // shard_size))]
+
+
 def load_split(folder: str | Path, split: str) -> ExpertSplit:
     """All shards of a split, checked against meta.json's checksums."""
     folder = Path(folder)
     meta = read_meta(folder)
     names = sorted(n for n in meta["shards"] if n.startswith(f"{split}_"))
+    if (expected := _expected_shards(meta["config"], split)) is not None and names != expected:
+        if missing := sorted(set(expected) - set(names)):
+            raise InputError(
+                f"{folder}: the dataset is incomplete: {len(missing)} of its {len(expected)} {split} shards are not "
+                f"in meta.json (the first: {missing[0]}); run `navlearn data global` with its config on this folder "
+                "to finish it"
+            )
+        extra = sorted(set(names) - set(expected))[0]
+        raise InputError(f"{folder}: meta.json lists {extra}, a shard its config does not make; {REBUILD}")
     parts = []
     for name in names:
         path = folder / name
