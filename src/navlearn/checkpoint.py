@@ -73,6 +73,13 @@ def load_torch(path: str | os.PathLike[str], what: str, format: str | None = Non
     unreadable = InputError(f"{path}: cannot read the {what} (not a torch file, or truncated)")
     if not zipfile.is_zipfile(path):  # torch.save writes zip archives; older formats are refused
         raise unreadable
+    try:  # torch's reader skips the members' CRC-32: a flipped byte in a weight loaded silently
+        with zipfile.ZipFile(path) as archive:
+            damaged = archive.testzip()
+    except (OSError, zipfile.BadZipFile, EOFError, ValueError):
+        raise unreadable from None
+    if damaged is not None:
+        raise InputError(f"{path}: the {what} is damaged: its member {damaged} fails its CRC-32 check")
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # torch's remarks on damaged files: the errors below speak

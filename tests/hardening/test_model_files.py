@@ -6,6 +6,7 @@ loader as a user would: the file is never created and the error is one line, exi
 import base64
 import io
 import json
+import struct
 import zipfile
 from pathlib import Path
 
@@ -194,3 +195,22 @@ def test_exporting_an_onnx_file_asks_for_its_pt(tmp_path, capsys) -> None:  # ty
     onnx = str(shipped_model_path().with_suffix(".onnx"))
     assert main(["export", "onnx", "--model", onnx, "--out", str(tmp_path / "x.onnx")]) == 2
     assert "an ONNX export plans" in capsys.readouterr().err and not (tmp_path / "x.onnx").exists()
+
+
+def test_a_checkpoint_with_a_flipped_byte_in_a_weight_is_refused(tmp_path: Path) -> None:
+    """torch's zip reader skips the members' CRC-32: a damaged best.pt planned and exported as if
+    whole (a training review's finding)."""
+    from navlearn.checkpoint import load_torch
+    from navlearn.planning.neural.planner import shipped_model_path
+
+    data = bytearray(shipped_model_path().read_bytes())
+    with zipfile.ZipFile(io.BytesIO(bytes(data))) as archive:
+        member = max(archive.infolist(), key=lambda m: m.file_size)  # the largest weight tensor
+    name_length, extra_length = struct.unpack_from("<HH", data, member.header_offset + 26)  # the local header's
+    offset = member.header_offset + 30 + name_length + extra_length + member.file_size // 2
+    data[offset] ^= 0x40  # one bit of one float: the archive still opens and torch still loads it
+    damaged = tmp_path / "best.pt"
+    damaged.write_bytes(bytes(data))
+    assert torch.load(damaged, weights_only=True)  # the damage is silent to torch
+    with pytest.raises(NavlearnError, match=f"best.pt: the model is damaged: its member {member.filename} fails"):
+        load_torch(damaged, "model")
