@@ -70,6 +70,17 @@ def test_bc_is_deterministic_and_resumes(tiny_bc: Path, tmp_path: Path):
 DATA_FILES = ("data_train.npz", "data_val.npz", "data_meta.npz", "data_dagger1.npz")
 
 
+def test_bc_resumed_with_fewer_epochs_than_it_trained_is_refused(tiny_bc: Path, tmp_path: Path):
+    """Round 0's epochs were not checked: --epochs 10 on a 25-epoch run wrote a card and
+    config.yaml saying 10 (a training review's finding)."""
+    for name in DATA_FILES[:3]:
+        (tmp_path / name).write_bytes((tiny_bc / name).read_bytes())
+    config = with_overrides(bc.preset("tiny"), dagger_rounds=0, epochs=2)
+    bc.train(config, tmp_path, progress=False)
+    with pytest.raises(ConfigError, match="has trained 2 epochs, more than --epochs 1; give --epochs 2 or more"):
+        bc.train(with_overrides(config, epochs=1), tmp_path, progress=False)
+
+
 def test_a_resumed_bc_runs_card_names_the_command_and_epochs_that_finished_it(tiny_bc: Path, tmp_path: Path):
     """A resume with more epochs whose new epochs did not beat best.pt kept the first command's
     card: epochs 1 and its command, for a model of a 2-epoch run."""

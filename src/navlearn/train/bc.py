@@ -460,6 +460,11 @@ def train(
             f"{last} is in DAgger round {state['round']}, its earlier rounds trained with {state['epochs']} "
             "epochs each: epochs may change only during round 0; use a new folder"
         )  # the refusals before any data is collected again (a refused run overwrote the folder's data)
+    if state is not None and state["round"] == 0 and state["epoch"] + 1 > config.epochs:
+        raise ConfigError(  # it would report that run as this one, config.yaml and the card saying otherwise
+            f"{last} has trained {state['epoch'] + 1} epochs, more than --epochs {config.epochs}; give --epochs "
+            f"{state['epoch'] + 1} or more, or use a new folder"
+        )
     dagger = [_resumed_dagger_data(config, out, r) for r in range(1, state["round"] + 1)] if state else []
     splits = load_or_collect(config.data, out, progress, executor)
     train_arrays, val_arrays = splits["train"], splits["val"]

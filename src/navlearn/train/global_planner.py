@@ -409,6 +409,17 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
                 f"{last} has trained {state['epoch'] + 1} epochs, more than --epochs {config.epochs}; give "
                 f"--epochs {state['epoch'] + 1} or more, or use a new folder"
             )
+        if config.cosine and state.get("epochs", config.epochs) != config.epochs:  # (runs before it was kept)
+            raise ConfigError(
+                f"{last} decays its learning rate over {state['epochs']} epochs (--cosine): resuming it with --epochs "
+                f"{config.epochs} would make a model its config does not describe; give --epochs {state['epochs']}, "
+                "or use a new folder"
+            )
+        if state.get("threads", torch.get_num_threads()) != torch.get_num_threads():
+            raise ConfigError(
+                f"{last} was trained on {state['threads']} torch threads, this process has {torch.get_num_threads()}: "
+                f"the results depend on it; resume with OMP_NUM_THREADS={state['threads']}, or use a new folder"
+            )
         if progress:
             print(f"resuming {last} at epoch {state['epoch'] + 1} of {config.epochs}", file=sys.stderr)
         model.load_state_dict(state["state_dict"])
@@ -478,6 +489,8 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
             best=best,
             config=config_dict,
             dataset=dataset,
+            epochs=config.epochs,
+            threads=torch.get_num_threads(),
             torch_rng=torch.get_rng_state(),
             loader_rng=generator.get_state(),
             train_data_rng=train_loader.dataset.rng.bit_generator.state,  # type: ignore[attr-defined]

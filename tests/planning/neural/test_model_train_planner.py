@@ -97,6 +97,25 @@ def test_a_resumed_run_ends_as_one_never_interrupted(data: Path, tmp_path: Path)
     assert (tmp_path / "whole" / "metrics.csv").read_text() == (tmp_path / "resumed" / "metrics.csv").read_text()
 
 
+def test_a_cosine_run_resumed_with_other_epochs_or_threads_is_refused(data: Path, tmp_path: Path):
+    """The cosine schedule decays over `epochs`: a 6-epoch run extended to 12 was not a 12-epoch
+    run though its config.yaml said so; the thread count changes the results too (a training
+    review's findings)."""
+    cfg = TrainConfig(model=TINY_MODEL, epochs=1, batch_size=32, rollout_episodes=2, cosine=True)
+    train(cfg, data, tmp_path, progress=False)
+    with pytest.raises(ConfigError, match="decays its learning rate over 1 epochs \\(--cosine\\).*give --epochs 1"):
+        train(replace(cfg, epochs=2), data, tmp_path, progress=False)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(threads + 1)
+    try:
+        with pytest.raises(ConfigError, match=f"trained on {threads} torch threads, this process has {threads + 1}"):
+            train(cfg, data, tmp_path, progress=False)
+    finally:
+        torch.set_num_threads(threads)
+    train(replace(cfg, cosine=False, epochs=1), data, tmp_path / "flat", progress=False)
+    train(replace(cfg, cosine=False, epochs=2), data, tmp_path / "flat", progress=False)  # a constant rate may grow
+
+
 def test_a_refused_init_names_what_to_give_and_leaves_no_folder(data: Path, tmp_path: Path):
     from navlearn.planning.neural.planner import shipped_model_path
 
