@@ -370,3 +370,24 @@ def test_a_ppo_batch_that_does_not_divide_the_rollout_is_refused() -> None:
         ppo.PPOConfig(batch_size=100)
     for name in ("tiny", "fast", "paper"):  # the presets divide
         ppo.preset(name)
+
+
+def test_a_robot_file_edited_between_runs_is_another_config(tmp_path: Path, monkeypatch: pytest.MonkeyPatch):
+    """The resume checks compared a robot profile file's path, not its contents: a run resumed
+    after `v_max` changed in it reused data collected with the old robot (a training review's
+    finding)."""
+    from dataclasses import asdict, replace
+
+    from navlearn.train.common import config_key
+
+    monkeypatch.chdir(tmp_path)
+    robot = tmp_path / "bot.yaml"
+    robot.write_text("name: bot\nradius: 0.2\nv_max: 0.4\nw_max: 2.0\nacc_v: 1.0\nacc_w: 2.0\n")
+    preset = bc.preset("tiny")
+    config = replace(preset, data=replace(preset.data, robots=("bot.yaml", "jackal")))
+    before = config_key(config)
+    assert before["data"]["robots"][0].startswith("bot.yaml#sha256:") and before["data"]["robots"][1] == "jackal"
+    robot.write_text(robot.read_text().replace("v_max: 0.4", "v_max: 0.3"))
+    after = config_key(config)
+    assert after != before and after["data"]["robots"][1] == "jackal"
+    assert config_key(preset) == json.loads(json.dumps(asdict(preset)))  # robot names alone: the key as before

@@ -62,7 +62,7 @@ from navlearn.presets import load_preset
 from navlearn.sim.crowds import walker_range, with_walker_count
 from navlearn.sim.episode import EpisodeConfig, run_episode
 from navlearn.sim.scenarios import random_scenario
-from navlearn.train.common import keep_rows, load_checkpoint, on_one_torch_thread, tensorboard_writer
+from navlearn.train.common import config_key, keep_rows, load_checkpoint, on_one_torch_thread, tensorboard_writer
 
 SPLITS = ("train", "val", "meta")
 MAX_DATA_BYTES = 1 << 30
@@ -275,7 +275,7 @@ def load_or_collect(
     """The three splits, read from out/data_<split>.npz when made with the same DataConfig,
     else collected (`_collect_kept`: an interrupted collection resumes at its next episode) and
     written atomically."""
-    key = json.dumps(asdict(data), sort_keys=True)
+    key = json.dumps(config_key(data), sort_keys=True)
     splits = {}
     for split in SPLITS:
         path = out / f"data_{split}.npz"
@@ -452,7 +452,7 @@ def train(
 
     out = claim_folder(out, "train bc")
     torch.manual_seed(config.seed)
-    config_dict = json.loads(json.dumps({k: v for k, v in asdict(config).items() if k != "epochs"}))
+    config_dict = {k: v for k, v in config_key(config).items() if k != "epochs"}
     last = out / "last.pt"
     state = load_checkpoint(last, config_dict, CHECKPOINT_FORMAT) if last.is_file() else None
     if state is not None and state["round"] > 0 and state.get("epochs", config.epochs) != config.epochs:

@@ -38,6 +38,28 @@ def on_one_torch_thread(fn: Callable[P, R]) -> Callable[P, R]:
     return run
 
 
+def config_key(config: Any) -> Any:
+    """A config dataclass as plain JSON data for the resume checks, each text value that names a
+    YAML file (a robot or realism profile) followed by its contents' SHA-256 ("path#sha256:..."):
+    the path alone was compared, so a run resumed after its robot file changed reused data and
+    weights made with the old one."""
+    import json
+    from dataclasses import asdict
+
+    from navlearn.evaluation.runner import file_digest
+
+    def keyed(value: Any) -> Any:
+        if isinstance(value, dict):
+            return {k: keyed(v) for k, v in value.items()}
+        if isinstance(value, list):
+            return [keyed(v) for v in value]
+        if isinstance(value, str) and value.endswith((".yaml", ".yml")) and Path(value).is_file():
+            return f"{value}#sha256:{file_digest(value)}"
+        return value
+
+    return keyed(json.loads(json.dumps(asdict(config))))
+
+
 def with_overrides(config: T, **fields: Any) -> T:
     """A copy of a config dataclass with the non-None fields replaced (CLI overrides)."""
     return replace(config, **{k: v for k, v in fields.items() if v is not None})  # type: ignore[type-var]

@@ -67,7 +67,7 @@ from navlearn.sim.env import MAX_OBSTACLES, DWASelectEnv, RewardConfig
 from navlearn.sim.realism import realism_profile
 from navlearn.sim.scenarios import random_scenario
 from navlearn.train.bc import SPLIT_SEED_BASE, load_data, offline_metrics
-from navlearn.train.common import on_one_torch_thread
+from navlearn.train.common import config_key, on_one_torch_thread
 
 MAX_CHECKPOINT_BYTES = 256 << 20
 """Most bytes last.zip's members may unpack to [bytes] (a run's checkpoint holds a few MB)."""
@@ -278,7 +278,7 @@ def train(
     }
     vec_env_cls = executor.vec_env if executor else DummyVecEnv
     vec = make_vec_env(DWASelectEnv, config.n_envs, config.seed, env_kwargs=env_kwargs, vec_env_cls=vec_env_cls)  # type: ignore[arg-type]
-    config_dict = json.loads(json.dumps(asdict(config)))
+    config_dict = config_key(config)
     bc_digest = file_digest(str(bc_model))
     last = out / "last.zip"
     meta_path = out / "run.json"
