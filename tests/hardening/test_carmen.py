@@ -173,3 +173,24 @@ def test_the_most_common_beam_count_decides_which_scans_are_kept(tmp_path: Path)
     (tmp_path / "l.log").write_text("\n".join(lines) + "\n")
     log = read_carmen_log(tmp_path / "l.log")
     assert log.ranges.shape == (5, 180) and log.skipped["beam_count"] == 1
+
+
+def test_a_front_laser_offset_puts_the_robot_behind_the_laser(tmp_path: Path):
+    """FLASER's pose is the laser's: with PARAM robot_frontlaser_offset 0.3 the robot's centre was
+    placed 0.3 m ahead of where it was (a CARMEN audit's finding)."""
+    lines = ["PARAM robot_frontlaser_offset 0.3 nohost 0"] + [
+        flaser(["1.0", "inf", "2.0"], float(t), pose=f"{t} 0 0 {t} 0 0") for t in range(1, 7)
+    ]
+    (tmp_path / "l.log").write_text("\n".join(lines) + "\n")
+    log = read_carmen_log(tmp_path / "l.log")
+    assert log.laser_offset == 0.3 and np.allclose(log.robot_poses()[0], [0.7, 0.0, 0.0])
+    ranges, angles = log.robot_scan(0)  # beams at -90, 0, 90 degrees: the first hit seen from 0.3 m behind
+    assert ranges[0] == pytest.approx(math.hypot(0.3, 1.0)) and angles[0] == pytest.approx(-math.atan2(1.0, 0.3))
+    assert np.isinf(ranges[1]) and angles[1] == log.angles[1]  # no return: its direction kept
+    world = np.array([log.poses[0, 0], 0.0]) + 1.0 * np.array([np.cos(log.angles[0]), np.sin(log.angles[0])])
+    seen = log.robot_poses()[0, :2] + ranges[0] * np.array([np.cos(angles[0]), np.sin(angles[0])])
+    assert np.allclose(world, seen)  # the same point in the world from either
+    assert read_carmen_log(INTEL).laser_offset == 0.0  # the Intel log's PARAM says 0
+    (tmp_path / "bad.log").write_text("PARAM robot_frontlaser_offset 5e3 nohost 0\n" + lines[1] + "\n")
+    with pytest.raises(MapFormatError, match="line 1 \\(PARAM robot_frontlaser_offset\\): expected an offset"):
+        read_carmen_log(tmp_path / "bad.log")

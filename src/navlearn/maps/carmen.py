@@ -4,7 +4,8 @@ Lines read: ``FLASER n r_1 .. r_n x y theta odom_x odom_y odom_theta ipc_timesta
 logger_timestamp`` (ranges [m] over 180 degrees at `beam_angles`; the laser pose in the
 corrected (map) frame, then the raw odometry pose) and ``ODOM x y theta tv rv
 accel ipc_timestamp hostname logger_timestamp`` (tv [m/s], rv [rad/s]). Every other line type
-(PARAM, SYNC, RLASER, TRUEPOS, NEFF, comments) is ignored.
+(SYNC, RLASER, TRUEPOS, NEFF, comments) is ignored, and of the PARAM lines all but
+``robot_frontlaser_offset`` (the laser's distance ahead of the robot's centre, `CarmenLog.laser_offset`).
 
 Defined handling of imperfect data:
 - a range that is NaN, <= 0, or >= `range_max` (a max-range reading: the SICK LMS reports
@@ -46,6 +47,8 @@ MAX_BEAMS = 100_000
 MAX_LINE_CHARS = 16 * MAX_BEAMS + 1024
 """Longest line read [characters]: a FLASER line of MAX_BEAMS values of up to 15 digits, its pose
 and stamps (a line is read whole before it is split)."""
+MAX_LASER_OFFSET_M = 2.0
+"""Largest front-laser offset read [m] (a robot's laser sits within its footprint)."""
 MAX_OUT_OF_ORDER = 0.1
 """Largest share of a log's scans dropped for their time order before the log is refused."""
 DEFAULT_RANGE_MAX = 80.0
@@ -82,7 +85,25 @@ class CarmenLog:
     invalid_ranges: int = 0
     """Ranges that were NaN or <= 0 (now inf)."""
     skipped: dict[str, int] = field(default_factory=dict)
-    """Lines skipped, by reason: "beam_count", "stamp_order", "odom_order"."""
+    """Lines skipped, by reason: "beam_count", "stamp_order", "odom_order", "truncated_end"."""
+    laser_offset: float = 0.0
+    """How far forward of the robot's centre the front laser sits [m] (PARAM
+    robot_frontlaser_offset; 0 without it): FLASER's pose is the laser's."""
+
+    def robot_poses(self) -> NDArray[np.float64]:
+        """(N, 3) the robot's centre at each scan: the laser pose moved back by `laser_offset`."""
+        back = self.laser_offset * np.stack([np.cos(self.poses[:, 2]), np.sin(self.poses[:, 2])], axis=1)
+        return np.column_stack([self.poses[:, :2] - back, self.poses[:, 2]])
+
+    def robot_scan(self, i: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(ranges, angles) (B,) of scan i seen from the robot's centre (with `laser_offset` 0,
+        the scan as logged); a beam without a return keeps its angle."""
+        r, a = self.ranges[i], self.angles
+        if self.laser_offset == 0.0:
+            return r.copy(), a.copy()
+        hit = np.isfinite(r)
+        x, y = self.laser_offset + np.where(hit, r, 1.0) * np.cos(a), np.where(hit, r, 1.0) * np.sin(a)
+        return np.where(hit, np.hypot(x, y), np.inf), np.where(hit, np.arctan2(y, x), a)
 
     def velocity_at(self, t: float) -> NDArray[np.float64]:
         """(tv, rv) of the latest ODOM at or before t ((0, 0) before the first)."""
@@ -147,6 +168,15 @@ def _parse_line(line: str, where: str) -> tuple[str, NDArray[np.float64]] | None
     return "FLASER", np.array(values)  # 8 bytes a value, not a Python float's 32
 
 
+def _laser_offset(line: str, where: str) -> float:
+    """The value of a PARAM robot_frontlaser_offset line [m]; MapFormatError naming `where`
+    unless it is a number within MAX_LASER_OFFSET_M of the centre."""
+    value = _numbers(line.split()[2:3], where)
+    if len(value) != 1 or not (math.isfinite(value[0]) and abs(value[0]) <= MAX_LASER_OFFSET_M):
+        raise MapFormatError(f"{where}: expected an offset of at most {MAX_LASER_OFFSET_M:g} m")
+    return value[0]
+
+
 def in_time_order(stamps: NDArray[np.float64]) -> NDArray[np.bool_]:
     """The largest set of entries whose stamps increase strictly in file order (a longest
     increasing subsequence, O(n log n)), of several such the one keeping the earliest entries: a
@@ -181,7 +211,7 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
     scans: list[tuple[int, int, NDArray[np.float64]]] = []  # (line, beam count, values)
     odom: list[NDArray[np.float64]] = []
     skipped = {"beam_count": 0, "stamp_order": 0, "odom_order": 0, "truncated_end": 0}
-    values_read, limit = 0, max_map_cells()
+    values_read, limit, laser_offset = 0, max_map_cells(), 0.0
     try:
         with (
             inputs.open_regular(path) as raw,
@@ -198,6 +228,8 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
                     skipped["truncated_end"] += 1  # the last line, cut short (a logger stopped mid-write)
                     break
                 if entry is None:
+                    if line.startswith("PARAM robot_frontlaser_offset "):
+                        laser_offset = _laser_offset(line, f"{path}: line {n} (PARAM robot_frontlaser_offset)")
                     continue
                 kind, values = entry
                 values_read += len(values)
@@ -246,4 +278,5 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
         range_max=float(range_max),
         invalid_ranges=int(invalid.sum()),
         skipped=skipped,
+        laser_offset=laser_offset,
     )

@@ -153,7 +153,8 @@ def replay_carmen(
     lookahead: float = 3.0,
 ) -> CarmenReplay:
     """Run `local_planner` on every scan of the CARMEN log at `path`: the robot at the scan's
-    (corrected) laser pose with its velocity then (`CarmenLog.scan_velocities`: the latest
+    (corrected) laser pose moved back by the laser's offset (`CarmenLog.robot_poses`, the scan
+    seen from there: `robot_scan`) with its velocity then (`CarmenLog.scan_velocities`: the latest
     ODOM's, or the odometry poses' change where the log recorded none), the plan the logged
     trajectory from there to the first pose `lookahead` [m] further along it (the goal)."""
     import time
@@ -166,17 +167,18 @@ def replay_carmen(
     log = read_carmen_log(path)
     profile = robot_profile(robot or "turtlebot3_burger")
     planner = robot_local_planner(local_planner, profile, dwa_config, model or "")
-    arc = arc_lengths(log.poses[:, :2])
+    poses = log.robot_poses()  # FLASER's poses are the laser's
+    arc = arc_lengths(poses[:, :2])
     velocities, source = log.scan_velocities()
     commands, cycle = [], []
     for i in range(len(log.stamps)):
         j = int(np.searchsorted(arc, arc[i] + lookahead))
         if j >= len(arc):
             break
-        path_xy = log.poses[i : j + 1, :2]
+        path_xy = poses[i : j + 1, :2]
         planner.set_plan(path_xy, path_xy[-1])
-        state = RobotState(log.poses[i].copy(), velocities[i].copy())
-        scan = Scan(log.ranges[i], log.angles, log.range_max)
+        state = RobotState(poses[i].copy(), velocities[i].copy())
+        scan = Scan(*log.robot_scan(i), log.range_max)
         start = time.perf_counter()
         out = planner.compute(state, scan)
         cycle.append(time.perf_counter() - start)
