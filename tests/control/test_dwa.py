@@ -153,3 +153,18 @@ def test_robot_profiles_beyond_any_indoor_robot_are_refused(field: str, value: f
 
     with pytest.raises(ConfigError, match=f"RobotProfile.{field}"):
         RobotProfile(**{field: value})  # mm, cm/s or deg/s for m, m/s or rad/s
+
+
+def test_the_distance_left_falls_by_what_the_robot_advances_along_the_path():
+    """It was measured to the tracked path point itself: driving past a point (0.05 m apart)
+    read as moving away until the next was tracked, so the env's per-step progress reward had
+    the wrong sign on 40 % of forward steps (a Gymnasium review's finding)."""
+    planner = _planner()  # a straight path (0, 0) -> (4, 0), points 0.05 m apart
+    scan = _wall_scan(10.0)
+    left = []
+    for x in np.arange(0.0, 1.0, 0.013):
+        pose = np.array([x, 0.02, 0.0])
+        planner.compute(RobotState(pose, np.array([0.1, 0.0])), scan)  # tracks the path index as a cycle does
+        left.append(planner.remaining_distance(pose[:2]))
+    assert np.allclose(np.diff(left), -0.013, atol=1e-9)  # every step: exactly the advance
+    assert left[0] == pytest.approx(4.0 + 0.02)  # and the lateral offset

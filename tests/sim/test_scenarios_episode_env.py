@@ -294,7 +294,8 @@ def test_env_draws_a_robot_per_episode_and_drives_it_with_its_own_dwa():
             obs, reward, *_ = one.step(np.int64(action))
             rows.append(obs)
     x = np.concatenate(rows).astype(np.float64)
-    assert (x.sum(), np.abs(x).sum(), reward) == pytest.approx((1981.4099701006198, 2071.0099680979038, 0.36795515))
+    # the reward since session 41's progress along the path (0.368 before: a path point's sawtooth)
+    assert (x.sum(), np.abs(x).sum(), reward) == pytest.approx((1981.4099701006198, 2071.0099680979038, 0.01306302))
     with pytest.raises(ConfigError, match="robots needs at least one"):
         DWASelectEnv(robots=())
     with pytest.raises(ConfigError, match="unknown robot"):
@@ -365,3 +366,22 @@ def test_an_env_copied_mid_episode_steps_on_as_the_original(copy_env):  # type: 
         a, b = env.step(np.int64(action)), twin.step(np.int64(action))
         np.testing.assert_array_equal(a[0], b[0])
         assert a[1:4] == b[1:4]
+
+
+def test_the_env_says_whether_the_true_pose_arrived_and_gives_masks_for_maskable_ppo():  # type: ignore[no-untyped-def]
+    """Success is judged on the estimate: under `realistic` 26 of 58 env successes had the true
+    pose outside the tolerance, and nothing in info said so (a Gymnasium review's finding)."""
+    arrivals = []
+    for seed in (870, 871):  # fresh seeds: the true pose arrives in 870 only
+        env = DWASelectEnv(scenario="static", realism="realistic")
+        obs, _ = env.reset(seed=seed)
+        assert np.array_equal(env.action_masks(), env.cycle.valid)  # type: ignore[union-attr]
+        info: dict = {}
+        while info.get("outcome") is None:
+            per = obs[7:].reshape(63, 8)  # the valid candidate of least total cost: the DWA's choice
+            obs, _, _, _, info = env.step(int(np.argmin(np.where(per[:, 7] == 1, per[:, 6], np.inf))))
+        assert info["outcome"] == "success"
+        arrivals.append(info["arrived_true"])
+    assert arrivals == [True, False]
+    with pytest.raises(InputError, match="before reset"):
+        DWASelectEnv(scenario="static").action_masks()

@@ -31,7 +31,9 @@ penalty is not predictable from the observation (SB3 still bootstraps a truncati
 `RewardConfig(timeout=0)` keeps the reward Markov (the shipped models had timeout 20).
 Info: at reset `scenario`, `robot` (the profile drawn) and `valid` (the candidates' validity
 mask, also in the observation); each step `was_valid` (the action's), `outcome` (None,
-"success", "collision" or "timeout"), `mover_collision` and `valid`. `render_mode="rgb_array"`:
+"success", "collision" or "timeout"; success is judged on the pose estimate, and with it
+`arrived_true` says whether the true pose is at the goal too), `mover_collision` and `valid`;
+`action_masks()` gives `valid` for sb3-contrib's MaskablePPO. `render_mode="rgb_array"`:
 `render()` draws the episode now (for Gymnasium's RecordVideo; whole episodes are drawn by
 `navlearn simulate --plot` and the GIF writers of `navlearn.sim.render`).
 """
@@ -45,6 +47,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from numpy.typing import NDArray
 
 from navlearn.config import check_range, fits
 from navlearn.control.base import Command, Scan
@@ -371,6 +374,7 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
                 reward += rc.goal
                 terminated = True
                 info["outcome"] = "success"
+                info["arrived_true"] = goal_reached(self.planner, robot.state)  # the estimate judged it
             elif robot.steps >= robot.max_steps:
                 reward -= rc.timeout
                 truncated = True
@@ -378,6 +382,13 @@ class DWASelectEnv(gym.Env[np.ndarray, np.int64]):
         info["valid"] = self.cycle.valid.copy()
         self.ended = info["outcome"] or ""
         return obs, float(reward), terminated, truncated, info
+
+    def action_masks(self) -> NDArray[np.bool_]:
+        """The candidates' validity mask now (63,), as sb3-contrib's MaskablePPO asks for it (the
+        same as `info["valid"]`); PPO here keeps every action and masks softly."""
+        if self.cycle is None:
+            raise InputError("DWASelectEnv.action_masks before reset(): call reset() first")
+        return self.cycle.valid.copy()
 
     def render(self) -> np.ndarray | None:
         """With render_mode "rgb_array": an RGB image (H, W, 3) uint8 of the episode now, over the

@@ -257,11 +257,20 @@ class DWAPlanner:
         self.movers = np.ascontiguousarray(m)
 
     def remaining_distance(self, xy: NDArray[np.float64]) -> float:
-        """Distance [m] left along the path: from xy to the path point tracked last cycle, then
-        along the path to its end."""
+        """Distance [m] left along the path: from xy to its nearest point on the two segments
+        beside the path point tracked last cycle, then along the path to its end (to the point
+        itself, as before, a robot driving past it was measured moving away: a sawtooth)."""
         if len(self.path) == 0:
             return float("inf")
-        return float(self._arc[-1] - self._arc[self._closest] + np.hypot(*(self.path[self._closest] - xy)))
+        k, p = self._closest, np.asarray(xy, dtype=np.float64)
+        off, along = float(np.hypot(*(self.path[k] - p))), float(self._arc[k])
+        for j in (k - 1, k):
+            if 0 <= j < len(self.path) - 1:
+                a, ab = self.path[j], self.path[j + 1] - self.path[j]
+                u = float(np.clip(np.dot(p - a, ab) / max(float(np.dot(ab, ab)), 1e-12), 0.0, 1.0))
+                if (d := float(np.hypot(*(a + u * ab - p)))) < off:
+                    off, along = d, float(self._arc[j] + u * (self._arc[j + 1] - self._arc[j]))
+        return float(self._arc[-1] - along + off)
 
     def goal_reached(self, state: RobotState) -> bool:
         """Within goal_tolerance [m] of the goal."""
