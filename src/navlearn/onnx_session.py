@@ -30,6 +30,10 @@ graph whose ConstantOfShape, Expand, Range or Resize claims gigabytes fails its 
 taking them. The shipped planner's pass at the largest window side (1024) needs 0.4-0.65 GB of
 it. Kernels' own scratch memory lies outside the arena (Resize's reached about 3x its output)."""
 
+DIGEST_KEY = "navlearn_graph_sha256"
+"""The metadata key of an export's graph digest (`graph_digest`): ONNX files carry no checksum,
+and a flipped bit in a weight loaded and planned, finite but wrong."""
+
 _arena_lock = threading.Lock()
 _arena_registered = False
 
@@ -63,6 +67,14 @@ def graph_problem(graph: Any, functions: Any) -> str:
     return ""
 
 
+def graph_digest(graph: Any) -> str:
+    """SHA-256 (hex) of an ONNX graph's serialised bytes: its nodes and weights, not the model's
+    metadata that holds it."""
+    import hashlib
+
+    return hashlib.sha256(graph.SerializeToString()).hexdigest()
+
+
 def _register_arena(ort: Any) -> None:
     """Once per process: the CPU memory arena of MAX_RUN_BYTES that sessions opened with
     `session.use_env_allocators` allocate from (grown by powers of two: growing by each request
@@ -77,12 +89,12 @@ def _register_arena(ort: Any) -> None:
 
 def cpu_session(path: Path, threads: int = 1) -> Any:
     """An onnxruntime InferenceSession of `path` (a regular file of at most MAX_MODEL_BYTES, with
-    no `graph_problem`, read once) on the CPU, its tensors in the process's arena of
-    MAX_RUN_BYTES; constants are not folded when it opens (onnxruntime would compute a crafted
-    ConstantOfShape there, outside any arena), so they are computed in `run`, within it.
-    NavlearnError when onnx or onnxruntime is not installed or the graph is refused; onnx's or
-    onnxruntime's own error when the file is not an ONNX model (callers name the kind of file
-    they expected)."""
+    no `graph_problem` and, where it has one, its graph's digest (DIGEST_KEY), read once) on the
+    CPU, its tensors in the process's arena of MAX_RUN_BYTES; constants are not folded when it
+    opens (onnxruntime would compute a crafted ConstantOfShape there, outside any arena), so they
+    are computed in `run`, within it. NavlearnError when onnx or onnxruntime is not installed, the
+    graph is refused or damaged; onnx's or onnxruntime's own error when the file is not an ONNX
+    model (callers name the kind of file they expected)."""
     try:
         import onnx
         import onnxruntime as ort
@@ -92,6 +104,9 @@ def cpu_session(path: Path, threads: int = 1) -> Any:
     model = onnx.load_from_string(data)
     if problem := graph_problem(model.graph, model.functions):
         raise NavlearnError(f"{path}: refused the graph: {problem}")
+    expected = next((p.value for p in model.metadata_props if p.key == DIGEST_KEY), None)
+    if expected is not None and expected != graph_digest(model.graph):  # files without one: other exporters'
+        raise NavlearnError(f"{path}: the model is damaged: its graph differs from the one exported ({DIGEST_KEY})")
     options = ort.SessionOptions()
     options.intra_op_num_threads = threads
     options.inter_op_num_threads = 1
@@ -151,8 +166,9 @@ def export_module(
 ) -> Path:
     """Export a torch module (in eval mode) on example `args` with torch's exporter to the ONNX
     file `out` (atomically), its (input, output) `names`, `dynamic_shapes` and `metadata` (the
-    file's metadata_props), without the exporter's stack traces (the source files' paths, so an
-    export is the same file wherever navlearn is installed); `starting` is called once the output
+    file's metadata_props, with the graph's digest under DIGEST_KEY, which `cpu_session` checks),
+    without the exporter's stack traces (the source files' paths, so an export is the same file
+    wherever navlearn is installed); `starting` is called once the output
     can be written, before the ~10 s export. Returns `out`."""
     import onnx
     import torch
@@ -176,7 +192,7 @@ def export_module(
             kept = [p for p in node.metadata_props if p.key != "pkg.torch.onnx.stack_trace"]
             del node.metadata_props[:]
             node.metadata_props.extend(kept)
-        for key, value in metadata.items():
+        for key, value in {**metadata, DIGEST_KEY: graph_digest(proto.graph)}.items():
             entry = proto.metadata_props.add()
             entry.key, entry.value = key, value
         onnx.save(proto, str(tmp))

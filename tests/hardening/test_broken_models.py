@@ -16,6 +16,7 @@ from navlearn.cli.main import main
 from navlearn.control.learned.deploy import OnnxSelector, export_onnx
 from navlearn.control.learned.model import SelectorConfig, SelectorMLP, load_model, save_model
 from navlearn.errors import NavlearnError
+from navlearn.onnx_session import DIGEST_KEY
 from navlearn.planning.neural.deploy import OnnxFastNet
 
 WIDTH, HIDDEN = 4, 6
@@ -140,7 +141,7 @@ def test_a_selector_graph_answering_nan_or_the_wrong_width_is_refused(tmp_path: 
     good = OnnxSelector(export_onnx(_selector_file(tmp_path / "m.pt"), tmp_path / "m.onnx"))
     obs = np.zeros(511, np.float32)
     assert good.logits(obs).shape == (63,)
-    meta = {p.key: p.value for p in onnx.load(str(tmp_path / "m.onnx")).metadata_props}
+    meta = {p.key: p.value for p in onnx.load(str(tmp_path / "m.onnx")).metadata_props if p.key != DIGEST_KEY}
     for name, logits, message in (
         ("nan.onnx", np.full((1, 63), np.nan, np.float32), "output 'logits' holds NaN or inf"),
         ("narrow.onnx", np.zeros((1, 5), np.float32), "output 'logits' has shape (1, 5), expected (1, 63)"),

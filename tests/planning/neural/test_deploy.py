@@ -105,3 +105,30 @@ def test_the_shipped_model_loads_and_plans_on_the_built_in_maps(backend: str):
                 assert (cm.data[result.cells[:, 0], result.cells[:, 1]] < 253).all()
                 assert tuple(result.cells[0]) == tuple(s) and tuple(result.cells[-1]) == tuple(g)
     assert ok >= 11  # of 12 pairs on one connected region, at least 2 m apart
+
+
+def test_a_flipped_bit_in_an_onnx_weight_is_refused(checkpoint: Path, tmp_path: Path):
+    """ONNX files carry no checksum: a bit flipped in the shipped planner's weights loaded and
+    planned, its features finite but wrong (27 of 30 paths changed; an export review's finding).
+    Exports and the shipped file carry their graph's SHA-256, checked when a session opens."""
+    import onnx
+
+    from navlearn.onnx_session import DIGEST_KEY, graph_digest
+    from navlearn.planning.neural.planner import shipped_model_path
+
+    exported = onnx.load(str(export_onnx(checkpoint, tmp_path / "model.onnx")))
+    shipped = onnx.load(str(shipped_model_path().with_suffix(".onnx")))
+    for model in (exported, shipped):
+        assert {p.key: p.value for p in model.metadata_props}[DIGEST_KEY] == graph_digest(model.graph)
+    weight = max(shipped.graph.initializer, key=lambda t: len(t.raw_data))
+    data = bytearray(weight.raw_data)
+    data[len(data) // 2] ^= 0x40  # one exponent bit of one float
+    weight.raw_data = bytes(data)
+    onnx.save(shipped, str(tmp_path / "flipped.onnx"))
+    with pytest.raises(NavlearnError, match="flipped.onnx: the model is damaged: its graph differs"):
+        OnnxFastNet(tmp_path / "flipped.onnx")
+    kept = [p for p in shipped.metadata_props if p.key != DIGEST_KEY]  # another exporter's file: taken as it is
+    del shipped.metadata_props[:]
+    shipped.metadata_props.extend(kept)
+    onnx.save(shipped, str(tmp_path / "foreign.onnx"))
+    OnnxFastNet(tmp_path / "foreign.onnx")
