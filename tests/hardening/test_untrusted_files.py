@@ -194,7 +194,7 @@ def test_carmen_logs_with_a_nan_beam_count_or_an_endless_line_are_refused(tmp_pa
 
     log = tmp_path / "nan.log"
     log.write_text("FLASER nan 1 2 3\n")
-    assert "expected nan ranges" in _one_line_exit_2(["replay", str(log)], capsys)
+    assert "the beam count must be an integer 1..100000, got nan" in _one_line_exit_2(["replay", str(log)], capsys)
     endless = tmp_path / "long.gz"
     with gzip.open(endless, "wb") as fh:
         fh.write(b"x" * 3_000_000)  # one line, no newline: read whole, it would take all it declares
