@@ -456,3 +456,34 @@ def test_topic_names_and_remappings_that_ros_refuses_are_refused_before_the_node
     assert NodeConfig(scan_topic="/base_scan", plan_topic="~plan").scan_topic == "/base_scan"
     assert main(["ros", "navigate", "a:=b:=c"]) == 2
     assert "ROS remappings look like NAME:=VALUE" in capsys.readouterr().err
+
+
+def _transform(x: float, y: float, roll: float, yaw: float) -> SimpleNamespace:
+    """A geometry_msgs/Transform-like mount: translation (x, y, 0.2), rotation roll then yaw."""
+    cr, sr, cy, sy = np.cos(roll / 2), np.sin(roll / 2), np.cos(yaw / 2), np.sin(yaw / 2)
+    q = SimpleNamespace(x=sr * cy, y=sr * sy, z=cr * sy, w=cr * cy)  # yaw about z after roll about x
+    return SimpleNamespace(translation=SimpleNamespace(x=x, y=y, z=0.2), rotation=q)
+
+
+@pytest.mark.parametrize(("roll", "yaw"), [(0.0, 0.0), (0.0, np.pi), (np.pi, 0.0), (np.pi, 0.7)])
+def test_a_scan_in_a_mounted_lidars_frame_is_seen_from_the_base(roll: float, yaw: float):
+    """The node took scans only in base_frame (a real robot's are in its laser frame: it never
+    drove, and the workaround, base_frame: laser, drove a rolled laser's robot away from its goal;
+    a ROS review's finding). Each return lands where the mount puts it; a no-return keeps its
+    direction."""
+    angles = np.linspace(-np.pi, np.pi, 8, endpoint=False)
+    ranges = np.array([1.0, 2.0, np.inf, 0.5, 1.5, np.nan, 3.0, 0.25])
+    mount = _transform(0.1, -0.05, roll, yaw)
+    seen = convert.scan_in_frame(Scan(ranges, angles, 3.5), mount)
+    flip = -1.0 if roll else 1.0  # an upside-down laser sweeps the other way
+    base_angle = yaw + flip * angles
+    for i in np.flatnonzero(np.isfinite(ranges)):
+        expected = np.array([0.1, -0.05]) + ranges[i] * np.array([np.cos(base_angle[i]), np.sin(base_angle[i])])
+        got = seen.ranges[i] * np.array([np.cos(seen.angles[i]), np.sin(seen.angles[i])])
+        assert np.allclose(got, expected), i
+    for i in np.flatnonzero(~np.isfinite(ranges)):
+        assert np.isnan(seen.ranges[i]) == np.isnan(ranges[i]) and not np.isfinite(seen.ranges[i])
+        assert np.isclose(np.cos(seen.angles[i] - base_angle[i]), 1.0)
+    assert seen.range_max == pytest.approx(3.5 + np.hypot(0.1, 0.05))
+    same = convert.scan_in_frame(Scan(ranges, angles, 3.5), _transform(0.0, 0.0, 0.0, 0.0))
+    assert np.array_equal(same.ranges[np.isfinite(ranges)], ranges[np.isfinite(ranges)])

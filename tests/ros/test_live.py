@@ -69,7 +69,10 @@ async def _collect(port: int, timeout: float, until_closed: bool) -> tuple[dict[
         await ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
         topic_of = {s["id"]: channels[s["channelId"]]["topic"] for s in subs}
         got: dict[str, list[bytes]] = {}
+        deadline = time.monotonic() + 3 * timeout  # a channel that never sends fails, not hangs, the test
         while until_closed or len(got) < len(channels):
+            missing = sorted({c["topic"] for c in channels.values()} - set(got))
+            assert time.monotonic() < deadline, f"no message on {missing} in {3 * timeout:g} s"
             try:
                 frame = await asyncio.wait_for(ws.recv(), timeout)
             except websockets.ConnectionClosed:

@@ -339,7 +339,7 @@ def test_a_node_stopped_while_driving_sends_a_zero_command_last(rospy_node, laun
 
 
 def test_bad_messages_never_crash_the_node_and_never_move_the_robot(rospy_node, launch, topics, fake_robot, goals):
-    """An empty scan, a scan in another frame and non-finite odometry stop the robot (the last
+    """An empty scan, a scan in a frame tf does not know and non-finite odometry stop the robot (the last
     good message goes stale); a NaN goal is rejected; a map whose data does not match its size is
     ignored; the node lives on and drives again on good data."""
     import copy
@@ -362,7 +362,7 @@ def test_bad_messages_never_crash_the_node_and_never_move_the_robot(rospy_node, 
     odom_frame.header.frame_id = "odom"
     for attr, bad, warning in (
         ("scan", empty_scan, "scan ignored: a scan needs at least one beam"),
-        ("scan", bad_scan_frame, "scan ignored: frame 'laser'"),
+        ("scan", bad_scan_frame, "scan ignored: no tf base_link -> laser"),  # a frame tf does not place
         ("odom", nan_odom, "odometry ignored: pose"),
         ("odom", odom_frame, "odometry ignored: its pose is in frame 'odom', this node plans in 'map'"),
     ):
@@ -442,3 +442,51 @@ def test_ros_time_going_back_does_not_end_the_ticks(rospy_node, launch, topics, 
         ticker.join(5)
         clock.unregister()
         rospy_node.set_param("/use_sim_time", False)
+
+
+def test_a_scan_in_the_lasers_own_frame_is_moved_onto_the_base_by_tf(rospy_node, launch, topics, fake_robot, goals):
+    """Scans outside base_frame were ignored: on a real robot (TurtleBot3: base_scan) the node
+    never drove (a ROS review's finding). Here the laser's frame sits on base_link by a static
+    tf (the identity: the scan is the same), and the node drives."""
+    from geometry_msgs.msg import TransformStamped
+
+    mount = TransformStamped()
+    mount.header.frame_id, mount.header.stamp, mount.child_frame_id = "base_link", rospy_node.Time.now(), "laser"
+    mount.transform.rotation.w = 1.0
+    fake_robot.pubs[4].publish(fake_robot.tf_message(transforms=[mount]))
+    fake_robot.scan.header.frame_id = "laser"
+    nav = launch("navigate")
+    for _ in range(6):  # on a loaded machine the first tf may come late: send the goal again
+        goals.send(*fake_robot.scenario.goal)
+        try:
+            wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 10, "a driving command")
+            break
+        except AssertionError:
+            continue
+    assert (commands(topics["cmd"])[:, 0] > 0).any(), log_text(nav)
+    assert not any("scan ignored" in m for m in rosout(rospy_node, topics["rosout"], NAV))
+
+
+def test_old_stamped_scans_and_a_map_in_another_frame_are_ignored(rospy_node, launch, topics, fake_robot, goals):
+    """Staleness went by arrival: scans stamped 5 s ago drove the robot; a map in frame odom was
+    taken as the map frame's (a ROS review's findings)."""
+    from navlearn.ros.sim_node import map_msg
+
+    nav = launch("navigate", "--scan-timeout", "0.3")
+    goals.send(*fake_robot.scenario.goal)
+    wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 60, f"a driving command; log:\n{log_text(nav)}")
+    fake_robot.scan.header.stamp = rospy_node.Time.now() - rospy_node.Duration(5.0)  # a lagging driver
+    warnings = lambda: rosout(rospy_node, topics["rosout"], NAV, level=4)  # noqa: E731
+    wait_for(lambda: any(m.startswith("scan ignored: ") and "s old (timeout 0.3 s)" in m for m in warnings()), 10,
+             "the old-scan warning")  # fmt: skip
+    since = time.monotonic() + 1.0  # past the timeout and a command in flight
+    time.sleep(1.5)
+    wait_for(lambda: len(commands(topics["cmd"], since=since)) >= 3, 10, "commands after the scans went old")
+    assert np.all(commands(topics["cmd"], since=since) == 0.0)
+    fake_robot.scan.header.stamp = rospy_node.Time(0)  # unset: taken at arrival
+    resumed = time.monotonic()
+    wait_for(lambda: (commands(topics["cmd"], since=resumed)[:, 0] > 0).any(), 10, "driving again")
+    fake_robot.pubs[0].publish(map_msg(fake_robot.scenario.grid, "odom", rospy_node.Time.now()))
+    errors = lambda: rosout(rospy_node, topics["rosout"], NAV, level=8)  # noqa: E731
+    wait_for(lambda: any("map ignored: it is in frame 'odom', this node plans in 'map'" in m for m in errors()), 10,
+             "the map-frame error")  # fmt: skip

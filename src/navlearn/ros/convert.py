@@ -69,6 +69,37 @@ def scan_from_msg(msg: Any) -> Scan:
     return Scan(ranges, angles, float(msg.range_max))
 
 
+def rotation_matrix(q: Any) -> NDArray[np.float64]:
+    """The 3 x 3 rotation of a unit quaternion (x, y, z, w fields; normalised here)."""
+    x, y, z, w = (float(v) for v in (q.x, q.y, q.z, q.w))
+    n = np.sqrt(x * x + y * y + z * z + w * w)
+    if not n > 0:
+        raise InputError("a transform's rotation is the zero quaternion")
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])  # fmt: skip
+
+
+def scan_in_frame(scan: Scan, transform: Any) -> Scan:
+    """`scan`, taken in a sensor frame, as seen from the origin of the frame `transform`
+    (geometry_msgs/Transform: the sensor's pose in that frame, e.g. base_link <- laser) places it
+    in: each return moved through the mount (offset, yaw, an upside-down laser's roll) onto that
+    frame's x-y plane, its range and angle measured from the origin; a beam without a return keeps
+    its direction. range_max grows by the mount's offset (no return lies farther)."""
+    rotation = rotation_matrix(transform.rotation)
+    t = np.array([transform.translation.x, transform.translation.y], dtype=np.float64)
+    ranges, angles = scan.arrays()
+    direction = rotation[:2, :2] @ np.stack([np.cos(angles), np.sin(angles)])  # (2, B) on the plane
+    hit = np.isfinite(ranges)
+    points = t[:, None] + np.where(hit, ranges, 0.0) * direction
+    out_ranges = np.where(hit, np.hypot(*points), ranges)
+    out_angles = np.where(hit, np.arctan2(points[1], points[0]), np.arctan2(direction[1], direction[0]))
+    return Scan(out_ranges, out_angles, float(scan.range_max + np.hypot(*t)))
+
+
 def path_from_msg(msg: Any) -> NDArray[np.float64]:
     """nav_msgs/Path -> (N, 2) xy [m]."""
     return np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses], dtype=np.float64).reshape(-1, 2)

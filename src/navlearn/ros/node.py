@@ -10,8 +10,11 @@ The pose is the odometry's (which must then be in frame_id), or tf's frame_id ->
 `pose_source` "tf" (a transform older than odom_timeout is not taken: a localiser that stopped
 stops the robot). On shutdown (Ctrl-C, SIGTERM) the node sends one zero command.
 Parameters are `NodeConfig`'s fields as private parameters (`~rate`, `~local_planner`, ...);
-topics can be remapped the ROS way (`scan:=/base_scan`). Message ages are measured on the ROS
-clock at arrival, so the node follows /clock when /use_sim_time is set.
+topics can be remapped the ROS way (`scan:=/base_scan`). A scan in another frame than base_frame
+is moved onto it through tf (`convert.scan_in_frame`: the lidar's mount); a map must be in
+frame_id. Message ages are measured on the ROS clock (so the node follows /clock when
+/use_sim_time is set), from arrival and from the header's stamp: a scan or odometry stamped
+older than its timeout or over FUTURE_STAMP_S ahead is ignored.
 """
 
 from __future__ import annotations
@@ -38,6 +41,12 @@ from navlearn.ros.core import check_node_files, node_navigator
 from navlearn.ros.live import candidate_colours
 
 NODE_NAME = "navlearn_navigator"
+FUTURE_STAMP_S = 0.5
+"""How far ahead of this node's clock a message may be stamped [s] (clocks a little apart)."""
+OTHER_CLOCK_S = 86_400.0
+"""A stamp this far [s] from this node's clock is on another clock (simulated time against the
+wall clock: a node started before /use_sim_time was set), whose age cannot be judged: such a
+message is judged by its arrival alone, as every message was before stamps were read."""
 
 
 def config_from_params(overrides: dict[str, Any]) -> NodeConfig:
@@ -122,12 +131,14 @@ class NavigationNode:
         self.cmd_pub = rospy.Publisher(config.cmd_vel_topic, Twist, queue_size=1)
         self.plan_pub = rospy.Publisher(config.plan_topic, Path, queue_size=1, latch=True)
         self.marker_pub = rospy.Publisher(config.markers_topic, MarkerArray, queue_size=1)
-        self._tf: Any = None
-        if config.pose_source == "tf":
-            try:
-                import tf2_ros
-            except ImportError:
+        self._tf: Any = None  # tf: the pose (pose_source tf) and the lidar's mount on the base
+        self._tf_errors: tuple[type[Exception], ...] = ()
+        try:
+            import tf2_ros
+        except ImportError:
+            if config.pose_source == "tf":
                 raise ConfigError("pose_source 'tf' needs tf2_ros (Debian: apt-get install python3-tf2-ros)") from None
+        else:
             self._tf = tf2_ros.Buffer()
             self._tf_listener = tf2_ros.TransformListener(self._tf)
             self._tf_errors = (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException)
@@ -154,6 +165,10 @@ class NavigationNode:
         return rospy.get_rostime().to_sec()
 
     def _on_map(self, msg: OccupancyGrid) -> None:
+        frame = msg.header.frame_id.lstrip("/")
+        if frame and frame != self.config.frame_id:  # its cells would be taken as the planning frame's
+            rospy.logerr("map ignored: it is in frame %r, this node plans in %r", frame, self.config.frame_id)
+            return
         try:
             grid = convert.grid_from_msg(msg, name=self.config.map_topic)
         except NavlearnError as exc:
@@ -166,7 +181,9 @@ class NavigationNode:
 
     def _on_odom(self, msg: Odometry) -> None:
         pose, velocity = convert.odometry_from_msg(msg)
-        if self._tf is None:
+        if self._stale(msg.header.stamp.to_sec(), self.config.odom_timeout, "odometry"):
+            return
+        if self.config.pose_source == "odom":
             frame = msg.header.frame_id.lstrip("/")
             if frame and frame != self.config.frame_id:  # the pose would be taken as one in frame_id
                 rospy.logwarn_throttle(
@@ -200,15 +217,43 @@ class NavigationNode:
             )
 
     def _on_scan(self, msg: LaserScan) -> None:
-        frame = msg.header.frame_id.lstrip("/")
-        if frame and frame != self.config.base_frame:  # the planner assumes the lidar at the robot's centre
-            rospy.logwarn_throttle(2.0, "scan ignored: frame %r, expected %r", frame, self.config.base_frame)
+        if self._stale(msg.header.stamp.to_sec(), self.config.scan_timeout, "scan"):
             return
+        frame = msg.header.frame_id.lstrip("/")
         scan = convert.scan_from_msg(msg)
+        if frame and frame != self.config.base_frame:  # the planner reads scans from the robot's centre
+            frames = (self.config.base_frame, frame)
+            if self._tf is None:
+                rospy.logwarn_throttle(2.0, "scan ignored: frame %r needs tf2_ros to be seen from %r", frame, frames[0])
+                return
+            try:
+                mount = self._tf.lookup_transform(*frames, rospy.Time(0))  # the lidar's mount: static
+            except self._tf_errors as exc:
+                rospy.logwarn_throttle(2.0, "scan ignored: no tf %s -> %s: %s", *frames, exc)
+                return
+            scan = convert.scan_in_frame(scan, mount.transform)
         with self._lock:
             problem = self.navigator.update_scan(scan, self._now())
         if problem:
             rospy.logwarn_throttle(2.0, problem)
+
+    def _stale(self, stamp: float, timeout: float, what: str) -> bool:
+        """Whether a message stamped `stamp` [s] is older than `timeout` [s] or stamped more than
+        FUTURE_STAMP_S ahead (a lagging driver, a relay, a host whose clock is not synchronised; a
+        stamp of 0, never set, counts as now; one on another clock, OTHER_CLOCK_S away, is taken
+        with a throttled warning), said in a throttled warning."""
+        if stamp == 0.0:
+            return False
+        age = self._now() - stamp
+        if -FUTURE_STAMP_S <= age <= timeout:
+            return False
+        if abs(age) > OTHER_CLOCK_S:
+            clock = f"{age:.0f} s from this node's; /use_sim_time?"
+            rospy.logwarn_throttle(30.0, f"{what} stamped on another clock ({clock}): taken on arrival")
+            return False
+        when = f"{age:.2f} s old" if age > 0 else f"stamped {-age:.2f} s ahead of this node's clock"
+        rospy.logwarn_throttle(2.0, f"{what} ignored: {when} (timeout {timeout:g} s)")
+        return True
 
     def _on_goal(self, msg: PoseStamped) -> None:
         frame = msg.header.frame_id.lstrip("/")
