@@ -132,3 +132,57 @@ def test_a_flipped_bit_in_an_onnx_weight_is_refused(checkpoint: Path, tmp_path: 
     shipped.metadata_props.extend(kept)
     onnx.save(shipped, str(tmp_path / "foreign.onnx"))
     OnnxFastNet(tmp_path / "foreign.onnx")
+
+
+def test_an_onnx_file_with_other_inputs_a_paper_config_or_no_heading_table_is_refused_at_load(
+    checkpoint: Path, tmp_path: Path
+):
+    """These loaded (and passed the ROS node's start-up checks) and failed at the first plan, or
+    planned with the heading table at zero (an export review's finding)."""
+    import onnx
+
+    from navlearn.onnx_session import DIGEST_KEY
+
+    good = onnx.load(str(export_onnx(checkpoint, tmp_path / "model.onnx")))
+
+    def variant(name: str, edit) -> Path:  # type: ignore[no-untyped-def]
+        model = onnx.ModelProto()
+        model.CopyFrom(good)
+        edit(model)
+        kept = [p for p in model.metadata_props if p.key != DIGEST_KEY]  # crafted: no digest
+        del model.metadata_props[:]
+        model.metadata_props.extend(kept)
+        onnx.save(model, str(tmp_path / name))
+        return tmp_path / name
+
+    def rename_input(model):  # type: ignore[no-untyped-def]
+        for node in model.graph.node:
+            node.input[:] = ["x" if i == "static" else i for i in node.input]
+        model.graph.input[0].name = "x"
+
+    def set_config(**fields):  # type: ignore[no-untyped-def]
+        def edit(model):  # type: ignore[no-untyped-def]
+            import json
+
+            for p in model.metadata_props:
+                if p.key == "navlearn_model_config":
+                    p.value = json.dumps({**json.loads(p.value), **fields})
+
+        return edit
+
+    def drop_e(model):  # type: ignore[no-untyped-def]
+        outputs = [o for o in model.graph.output if o.name != "e"]
+        del model.graph.output[:]
+        model.graph.output.extend(outputs)
+
+    with pytest.raises(NavlearnError, match=r"its inputs are \['goal', 'x'\], expected \('static', 'goal'\)"):
+        OnnxFastNet(variant("renamed.onnx", rename_input))
+    with pytest.raises(NavlearnError, match="its config says the paper variant; only fast exports"):
+        OnnxFastNet(variant("paper.onnx", set_config(variant="paper")))
+
+    def heading_without_e(model):  # type: ignore[no-untyped-def]
+        set_config(heading=True)(model)
+        drop_e(model)
+
+    with pytest.raises(NavlearnError, match="a heading model without its heading table"):
+        OnnxFastNet(variant("heading.onnx", heading_without_e))

@@ -31,6 +31,7 @@ from navlearn.paths import check_output
 from navlearn.planning.base import QueryCancelled
 from navlearn.planning.neural.model import NO_MOVE, FastNet, ModelConfig, load_model
 
+INPUTS = ("static", "goal")
 OUTPUTS = ("features", "w1", "b1", "w2", "b2", "e")
 
 
@@ -71,7 +72,7 @@ def export_onnx(
     return export_module(
         _Exported(model),
         (static, goal),
-        (["static", "goal"], list(OUTPUTS)),
+        (list(INPUTS), list(OUTPUTS)),
         {"static": {2: side, 3: side}, "goal": {1: side, 2: side}},
         {"navlearn_model_config": json.dumps(asdict(config))},
         check_output(out, overwrite),
@@ -98,6 +99,13 @@ class OnnxFastNet:
             names = {o.name for o in self.session.get_outputs()}
             if not set(OUTPUTS[:-1]) <= names:
                 raise NavlearnError(f"{path}: not a navlearn ONNX model (its outputs are {sorted(names)})")
+            inputs = sorted(i.name for i in self.session.get_inputs())  # refused here, not at the first plan
+            if inputs != sorted(INPUTS):
+                raise NavlearnError(f"{path}: not a navlearn ONNX model (its inputs are {inputs}, expected {INPUTS})")
+            if self.config.variant != "fast":
+                raise NavlearnError(f"{path}: its config says the {self.config.variant} variant; only fast exports")
+            if self.config.heading and "e" not in names:  # it would plan with the heading table at zero
+                raise NavlearnError(f"{path}: a heading model without its heading table (output 'e'): export it again")
             self._outputs = [name for name in OUTPUTS if name in names]
             self._run = run_options()
         except NavlearnError:
