@@ -105,7 +105,12 @@ def test_replay_of_the_intel_log_gives_finite_commands_within_the_profile(planne
 
 def test_replay_prints_what_it_skipped_in_words(capsys):  # type: ignore[no-untyped-def]
     assert main(["replay", str(INTEL)]) == 0
-    assert "skipped: 4 scans out of time order, 4150 odometry out of time order;" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "skipped: 4 scans out of time order, 4150 odometry out of time order;" in out
+    # the default Burger (0.22 m/s) is not the Intel lab's robot: said, not silent (a CARMEN audit's finding)
+    assert "drove faster than the turtlebot3_burger profile allows on 367 of 900 scans (up to 0.74 m/s)" in out
+    assert main(["replay", str(INTEL), "--robot", "jackal_fast"]) == 0
+    assert "faster than" not in capsys.readouterr().out
 
 
 def test_replay_where_no_scan_can_run_is_an_error_not_a_pass(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]

@@ -200,6 +200,13 @@ def _replay_carmen(args: argparse.Namespace, dwa_config: Any) -> int:
             f"{cycle['max']:.3f} max "
             f"(first {s['first_cycle_ms']:.0f} ms); skipped: {_skipped(s['skipped'])}; "
             f"invalid ranges {s['invalid_ranges']}; velocities {VELOCITY_SOURCES[s['velocities']]}"
+            + (
+                f"; the log's robot drove faster than the {s['robot']} profile allows on "
+                f"{s['faster_than_profile']} of {s['commands']} scans (up to {s['logged_v_max']:.2f} m/s): "
+                "--robot names the robot's own"
+                if s["faster_than_profile"]
+                else ""
+            )
         )
     return 0 if s["finite"] and s["within_profile"] else 1  # a failed check, as a failed episode
 

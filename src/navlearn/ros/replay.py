@@ -13,7 +13,7 @@ commands, up to the scans' float32 rounding.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -113,11 +113,17 @@ class CarmenReplay:
     invalid_ranges: int
     velocity_source: str = "odom"
     """Where the robot's velocity at each scan came from (`CarmenLog.scan_velocities`)."""
+    logged_speeds: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    """|tv| [m/s] the log's robot drove at each scan run: above the profile's v_max, the profile
+    is not that robot's (the default, the Burger, drives at 0.22 m/s)."""
+    robot: str = ""
+    """The robot profile the planner drove."""
 
     def summary(self) -> dict[str, Any]:
         """scans, commands, finite, within_profile, cycle_ms (mean, p95, max after the first
         cycle, which includes compilation: first_cycle_ms), v and w ranges, what the reader
-        skipped or replaced, and the velocities' source."""
+        skipped or replaced, the velocities' source, and how many scans the log's robot drove faster
+        than the profile allows (faster_than_profile) and its top speed (logged_v_max) [m/s]."""
         c, ms = self.commands.reshape(-1, 2), 1e3 * self.cycle_s[1:]
         finite = bool(np.isfinite(c).all())
         lo, hi = self.v_limits
@@ -134,6 +140,9 @@ class CarmenReplay:
             "skipped": self.skipped,
             "invalid_ranges": self.invalid_ranges,
             "velocities": self.velocity_source,
+            "robot": self.robot,
+            "faster_than_profile": int((self.logged_speeds > self.v_limits[1] + 1e-9).sum()),
+            "logged_v_max": float(self.logged_speeds.max()) if len(self.logged_speeds) else 0.0,
         }
 
 
@@ -192,4 +201,6 @@ def replay_carmen(
         log.skipped,
         log.invalid_ranges,
         source,
+        np.abs(velocities[: len(commands), 0]),
+        profile.name,
     )
