@@ -137,14 +137,16 @@ def test_a_selector_file_asking_for_too_much_or_broken_is_refused(change, messag
     assert message in str(err.value) and "\n" not in str(err.value)
 
 
-def test_a_selector_graph_answering_nan_or_the_wrong_width_is_refused(tmp_path: Path):
+def test_a_selector_graph_answering_nan_the_wrong_width_or_integers_is_refused(tmp_path: Path):
     good = OnnxSelector(export_onnx(_selector_file(tmp_path / "m.pt"), tmp_path / "m.onnx"))
     obs = np.zeros(511, np.float32)
     assert good.logits(obs).shape == (63,)
     meta = {p.key: p.value for p in onnx.load(str(tmp_path / "m.onnx")).metadata_props if p.key != DIGEST_KEY}
     for name, logits, message in (
         ("nan.onnx", np.full((1, 63), np.nan, np.float32), "output 'logits' holds NaN or inf"),
-        ("narrow.onnx", np.zeros((1, 5), np.float32), "output 'logits' has shape (1, 5), expected (1, 63)"),
+        ("narrow.onnx", np.zeros((1, 5), np.float32), "output 'logits' is float32 of shape (1, 5), expected float32"),
+        # an int64 graph ran a whole episode in which the robot never moved (an export review's finding)
+        ("ints.onnx", np.zeros((1, 63), np.int64), "output 'logits' is int64 of shape (1, 63), expected float32"),
     ):
         graph = helper.make_graph(
             [
@@ -153,7 +155,10 @@ def test_a_selector_graph_answering_nan_or_the_wrong_width_is_refused(tmp_path: 
             ],
             "crafted",
             [helper.make_tensor_value_info("obs", TensorProto.FLOAT, ["batch", 511])],
-            [helper.make_tensor_value_info(n, TensorProto.FLOAT, None) for n in ("logits", "adjusted")],
+            [
+                helper.make_tensor_value_info(n, helper.np_dtype_to_tensor_dtype(logits.dtype), None)
+                for n in ("logits", "adjusted")
+            ],
         )
         model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)], ir_version=8)
         for key, value in meta.items():

@@ -115,15 +115,18 @@ class OnnxSelector:
 
     def _run(self, obs: NDArray[np.floating], output: str) -> NDArray[np.float32]:
         """`output` for one observation; NavlearnError naming the file when the graph answers with
-        another shape than (1, K) or with NaN or inf (a broken or foreign graph)."""
+        another shape than (1, K), another dtype than float32 (an int64 graph's robot never moved)
+        or with NaN or inf (a broken or foreign graph)."""
         x = check_observation(obs, self.obs_size)
         try:
             out = np.asarray(self.session.run([output], {"obs": x[None]})[0])
         except Exception as exc:  # onnxruntime's: a crafted graph failing (an allocation, a shape)
             raise NavlearnError(f"{self.path}: the graph failed ({run_failure(exc)})") from None
-        if out.shape != (1, self.n_candidates):
+        if out.shape != (1, self.n_candidates) or out.dtype != np.float32:
             expected = (1, self.n_candidates)
-            raise NavlearnError(f"{self.path}: output {output!r} has shape {out.shape}, expected {expected}")
+            raise NavlearnError(
+                f"{self.path}: output {output!r} is {out.dtype} of shape {out.shape}, expected float32 of {expected}"
+            )
         if not np.isfinite(out).all():
             raise NavlearnError(f"{self.path}: output {output!r} holds NaN or inf (a broken model)")
         return out[0]
