@@ -304,7 +304,7 @@ def _shard_bytes(args: tuple[DatasetConfig, str, int]) -> tuple[str, int, bytes]
     arrays: dict[str, Any] = _shard_episodes(config, split, index)
     buffer = io.BytesIO()
     np.savez_compressed(buffer, **arrays)
-    return f"{split}_{index:04d}.npz", len(arrays["family"]), buffer.getvalue()
+    return shard_name(split, index), len(arrays["family"]), buffer.getvalue()
 
 
 SHARD_NAME = re.compile(r"(train|val|test)_\d{4}\.npz")
@@ -366,8 +366,8 @@ def generate_dataset(
     assert config.episodes is not None
     jobs = []
     for split in SPLITS:
-        for index in range(-(-config.episodes[split] // config.shard_size)):
-            name = f"{split}_{index:04d}.npz"
+        for index in range(shard_count(config.episodes[split], config.shard_size)):
+            name = shard_name(split, index)
             path = out / name
             if name in shards_done and path.is_file() and _sha256(path) == shards_done[name]:
                 continue
@@ -423,13 +423,23 @@ class ExpertSplit:
         return a["coarse"][episode], path[0], goal, int(cells_to_actions(path[:2])[0]), path
 
 
+def shard_name(split: str, index: int) -> str:
+    """The file name of a split's shard `index` ("train_0003.npz")."""
+    return f"{split}_{index:04d}.npz"
+
+
+def shard_count(episodes: int, shard_size: int) -> int:
+    """Shards of a split of `episodes` episodes, `shard_size` a shard (the last one may be short)."""
+    return -(-episodes // shard_size)
+
+
 def _expected_shards(config: dict[str, Any], split: str) -> list[str] | None:
     """The shard names a dataset of meta.json's `config` has in `split` (`generate_dataset`), or
     None where the config does not say (a folder of an earlier version)."""
     episodes, shard_size = (config.get("episodes") or {}).get(split), config.get("shard_size")
     if not (isinstance(episodes, int) and isinstance(shard_size, int) and shard_size > 0):
         return None
-    return [f"{split}_{index:04d}.npz" for index in range(-(-episodes // shard_size))]
+    return [shard_name(split, index) for index in range(shard_count(episodes, shard_size))]
 
 
 def load_split(folder: str | Path, split: str) -> ExpertSplit:
