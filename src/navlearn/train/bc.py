@@ -62,7 +62,15 @@ from navlearn.presets import load_preset
 from navlearn.sim.crowds import walker_range, with_walker_count
 from navlearn.sim.episode import EpisodeConfig, run_episode
 from navlearn.sim.scenarios import random_scenario
-from navlearn.train.common import config_key, keep_rows, load_checkpoint, on_one_torch_thread, tensorboard_writer
+from navlearn.train.common import (
+    check_epochs,
+    config_key,
+    keep_rows,
+    load_checkpoint,
+    on_one_torch_thread,
+    resume_key,
+    tensorboard_writer,
+)
 
 SPLITS = ("train", "val", "meta")
 MAX_DATA_BYTES = 1 << 30
@@ -452,7 +460,7 @@ def train(
 
     out = claim_folder(out, "train bc")
     torch.manual_seed(config.seed)
-    config_dict = {k: v for k, v in config_key(config).items() if k != "epochs"}
+    config_dict = resume_key(config)
     last = out / "last.pt"
     state = load_checkpoint(last, config_dict, CHECKPOINT_FORMAT) if last.is_file() else None
     if state is not None and state["round"] > 0 and state.get("epochs", config.epochs) != config.epochs:
@@ -460,11 +468,8 @@ def train(
             f"{last} is in DAgger round {state['round']}, its earlier rounds trained with {state['epochs']} "
             "epochs each: epochs may change only during round 0; use a new folder"
         )  # the refusals before any data is collected again (a refused run overwrote the folder's data)
-    if state is not None and state["round"] == 0 and state["epoch"] + 1 > config.epochs:
-        raise ConfigError(  # it would report that run as this one, config.yaml and the card saying otherwise
-            f"{last} has trained {state['epoch'] + 1} epochs, more than --epochs {config.epochs}; give --epochs "
-            f"{state['epoch'] + 1} or more, or use a new folder"
-        )
+    if state is not None and state["round"] == 0:
+        check_epochs(last, state["epoch"] + 1, config.epochs)
     dagger = [_resumed_dagger_data(config, out, r) for r in range(1, state["round"] + 1)] if state else []
     splits = load_or_collect(config.data, out, progress, executor)
     train_arrays, val_arrays = splits["train"], splits["val"]

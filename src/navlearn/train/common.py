@@ -60,6 +60,22 @@ def config_key(config: Any) -> Any:
     return keyed(json.loads(json.dumps(asdict(config))))
 
 
+def resume_key(config: Any) -> Any:
+    """What a resumed run must share with its checkpoint: `config_key` of the config, all but
+    `epochs` (a run may be extended)."""
+    return {k: v for k, v in config_key(config).items() if k != "epochs"}
+
+
+def check_epochs(last: Path, trained: int, epochs: int) -> None:
+    """ConfigError unless `epochs` reaches the `trained` epochs the checkpoint `last` holds: a run
+    resumed with fewer would be reported as this one, its config.yaml and card saying otherwise."""
+    if trained > epochs:
+        raise ConfigError(
+            f"{last} has trained {trained} epochs, more than --epochs {epochs}; give --epochs {trained} or more, "
+            "or use a new folder"
+        )
+
+
 def with_overrides(config: T, **fields: Any) -> T:
     """A copy of a config dataclass with the non-None fields replaced (CLI overrides)."""
     return replace(config, **{k: v for k, v in fields.items() if v is not None})  # type: ignore[type-var]

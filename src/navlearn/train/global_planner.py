@@ -29,7 +29,7 @@ import hashlib
 import json
 import math
 import sys
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -50,7 +50,7 @@ from navlearn.planning.neural.dataset import ExpertSplit, load_split, read_meta
 from navlearn.planning.neural.encoding import encode, one_hot, static_channels
 from navlearn.planning.neural.model import FORMAT, NO_MOVE, FastNet, ModelConfig, build_model, load_model, save_model
 from navlearn.planning.neural.planner import rollout
-from navlearn.train.common import keep_rows, load_checkpoint, tensorboard_writer
+from navlearn.train.common import check_epochs, keep_rows, load_checkpoint, resume_key, tensorboard_writer
 
 
 @dataclass(frozen=True)
@@ -387,7 +387,7 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
         model.load_state_dict(start_model.state_dict(), strict=start_config.heading == config.model.heading)
     optimiser = torch.optim.AdamW(model.parameters(), lr=config.lr, weight_decay=config.weight_decay)
     scaler = torch.amp.GradScaler("cuda", enabled=device == "cuda")
-    config_dict = json.loads(json.dumps({k: v for k, v in asdict(config).items() if k != "epochs"}))
+    config_dict = resume_key(config)
     meta = read_meta(data)
     dataset = _dataset_digest(meta)
     generator = torch.Generator().manual_seed(config.seed)
@@ -404,11 +404,7 @@ def train(config: TrainConfig, data: str | Path, out: str | Path, progress: bool
             raise ConfigError(f"{last} is from an older navlearn, whose runs resume differently; use a new folder")
         if state["dataset"] != dataset:
             raise ConfigError(f"{last} was trained on another dataset than {data}; use a new folder")
-        if state["epoch"] + 1 > config.epochs:  # it would report that run as this one, config.yaml saying otherwise
-            raise ConfigError(
-                f"{last} has trained {state['epoch'] + 1} epochs, more than --epochs {config.epochs}; give "
-                f"--epochs {state['epoch'] + 1} or more, or use a new folder"
-            )
+        check_epochs(last, state["epoch"] + 1, config.epochs)
         if config.cosine and state.get("epochs", config.epochs) != config.epochs:  # (runs before it was kept)
             raise ConfigError(
                 f"{last} decays its learning rate over {state['epochs']} epochs (--cosine): resuming it with --epochs "
