@@ -70,17 +70,13 @@ def scan_from_msg(msg: Any) -> Scan:
 
 
 def rotation_matrix(q: Any) -> NDArray[np.float64]:
-    """The 3 x 3 rotation of a unit quaternion (x, y, z, w fields; normalised here)."""
-    x, y, z, w = (float(v) for v in (q.x, q.y, q.z, q.w))
-    n = np.sqrt(x * x + y * y + z * z + w * w)
-    if not n > 0:
-        raise InputError("a transform's rotation is the zero quaternion")
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])  # fmt: skip
+    """The 3 x 3 rotation of a quaternion (x, y, z, w fields; normalised: scipy's)."""
+    from scipy.spatial.transform import Rotation
+
+    try:
+        return np.asarray(Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix(), dtype=np.float64)
+    except ValueError:  # scipy: "Found zero norm quaternions"
+        raise InputError("a transform's rotation is the zero quaternion") from None
 
 
 def scan_in_frame(scan: Scan, transform: Any) -> Scan:
