@@ -302,13 +302,10 @@ def test_the_pose_can_come_from_tf(rospy_node, launch, topics, fake_robot, goals
     wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 10, "a driving command")
 
 
-@pytest.mark.parametrize("fake_robot", [True], indirect=True)
-def test_a_tf_that_stops_stops_the_robot(rospy_node, launch, topics, fake_robot, goals):
-    """The latest tf, however old, was taken: a localiser that died left the robot driving on a
-    frozen pose."""
-    nav = launch("navigate", "--pose-source", "tf", "--odom-timeout", "0.3")
-    warnings = lambda: rosout(rospy_node, topics["rosout"], NAV, level=4)  # noqa: E731
-    for _ in range(6):  # on a loaded machine the first tf may come late: send the goal again
+def send_until_driving(goals: Goals, fake_robot: FakeRobot, topics, nav) -> None:  # type: ignore[no-untyped-def]
+    """Send the scenario's goal until the node drives (on a loaded machine the first tf may
+    come late: the goal is sent again, up to six times)."""
+    for _ in range(6):
         goals.send(*fake_robot.scenario.goal)
         try:
             wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 10, "a driving command")
@@ -316,6 +313,15 @@ def test_a_tf_that_stops_stops_the_robot(rospy_node, launch, topics, fake_robot,
         except AssertionError:
             continue
     assert (commands(topics["cmd"])[:, 0] > 0).any(), log_text(nav)
+
+
+@pytest.mark.parametrize("fake_robot", [True], indirect=True)
+def test_a_tf_that_stops_stops_the_robot(rospy_node, launch, topics, fake_robot, goals):
+    """The latest tf, however old, was taken: a localiser that died left the robot driving on a
+    frozen pose."""
+    nav = launch("navigate", "--pose-source", "tf", "--odom-timeout", "0.3")
+    warnings = lambda: rosout(rospy_node, topics["rosout"], NAV, level=4)  # noqa: E731
+    send_until_driving(goals, fake_robot, topics, nav)
     fake_robot.tf_publishing.clear()  # odometry goes on
     wait_for(lambda: any("tf map -> base_link is" in m and "s old" in m for m in warnings()), 10, "the old-tf warning")
     since = time.monotonic() + 0.3 + 0.7  # past the timeout and a command in flight
@@ -456,14 +462,7 @@ def test_a_scan_in_the_lasers_own_frame_is_moved_onto_the_base_by_tf(rospy_node,
     fake_robot.pubs[4].publish(fake_robot.tf_message(transforms=[mount]))
     fake_robot.scan.header.frame_id = "laser"
     nav = launch("navigate")
-    for _ in range(6):  # on a loaded machine the first tf may come late: send the goal again
-        goals.send(*fake_robot.scenario.goal)
-        try:
-            wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 10, "a driving command")
-            break
-        except AssertionError:
-            continue
-    assert (commands(topics["cmd"])[:, 0] > 0).any(), log_text(nav)
+    send_until_driving(goals, fake_robot, topics, nav)
     assert not any("scan ignored" in m for m in rosout(rospy_node, topics["rosout"], NAV))
 
 
