@@ -487,3 +487,20 @@ def test_a_scan_in_a_mounted_lidars_frame_is_seen_from_the_base(roll: float, yaw
     assert seen.range_max == pytest.approx(3.5 + np.hypot(0.1, 0.05))
     same = convert.scan_in_frame(Scan(ranges, angles, 3.5), _transform(0.0, 0.0, 0.0, 0.0))
     assert np.array_equal(same.ranges[np.isfinite(ranges)], ranges[np.isfinite(ranges)])
+
+
+@pytest.mark.parametrize(("roll", "yaw"), [(0.0, 0.0), (0.0, 0.7), (np.pi, -1.2)])
+def test_a_point_of_a_child_frame_lands_where_its_transform_puts_it(roll: float, yaw: float):
+    """A goal in another frame (odom, base_link) is moved into the planning frame: rotated, then
+    offset by the child's position; a rolled frame mirrors y."""
+    transform = _transform(2.0, -1.0, roll, yaw)
+    flip = -1.0 if roll else 1.0
+    x, y = 0.5, 0.25
+    expected = np.array([2.0, -1.0]) + [
+        np.cos(yaw) * x - np.sin(yaw) * flip * y,
+        np.sin(yaw) * x + np.cos(yaw) * flip * y,
+    ]
+    assert np.allclose(convert.point_in_frame(np.array([x, y, 0.0]), transform), expected)
+    zero = SimpleNamespace(translation=transform.translation, rotation=SimpleNamespace(x=0, y=0, z=0, w=0))
+    with pytest.raises(InputError, match="zero quaternion"):
+        convert.point_in_frame(np.zeros(3), zero)

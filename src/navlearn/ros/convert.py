@@ -96,6 +96,14 @@ def scan_in_frame(scan: Scan, transform: Any) -> Scan:
     return Scan(out_ranges, out_angles, float(scan.range_max + np.hypot(*t)))
 
 
+def point_in_frame(point: NDArray[np.float64], transform: Any) -> NDArray[np.float64]:
+    """The (x, y) [m] of a point (x, y, z) [m] of a child frame in the parent frame that
+    `transform` (geometry_msgs/Transform: the child's pose in the parent) places it in."""
+    t = transform.translation
+    moved = rotation_matrix(transform.rotation) @ np.asarray(point, dtype=np.float64) + (t.x, t.y, t.z)
+    return moved[:2]
+
+
 def path_from_msg(msg: Any) -> NDArray[np.float64]:
     """nav_msgs/Path -> (N, 2) xy [m]."""
     return np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses], dtype=np.float64).reshape(-1, 2)

@@ -11,7 +11,8 @@ The pose is the odometry's (which must then be in frame_id), or tf's frame_id ->
 stops the robot). On shutdown (Ctrl-C, SIGTERM) the node sends one zero command.
 Parameters are `NodeConfig`'s fields as private parameters (`~rate`, `~local_planner`, ...);
 topics can be remapped the ROS way (`scan:=/base_scan`). A scan in another frame than base_frame
-is moved onto it through tf (`convert.scan_in_frame`: the lidar's mount); a map must be in
+is moved onto it through tf (`convert.scan_in_frame`: the lidar's mount), a goal in another frame
+than frame_id into frame_id (tf's latest transform, as move_base takes it); a map must be in
 frame_id. Message ages are measured on the ROS clock (so the node follows /clock when
 /use_sim_time is set), from arrival and from the header's stamp: a scan or odometry stamped
 older than its timeout or over FUTURE_STAMP_S ahead is ignored.
@@ -257,17 +258,32 @@ class NavigationNode:
 
     def _on_goal(self, msg: PoseStamped) -> None:
         frame = msg.header.frame_id.lstrip("/")
-        if frame and frame != self.config.frame_id:  # a new goal replaces the old one, valid or not
-            with self._lock:
+        position = msg.pose.position
+        goal: tuple[float, float] | str = (position.x, position.y)
+        if frame and frame != self.config.frame_id:  # moved into frame_id by tf, as move_base does
+            goal = self._goal_in_planning_frame(np.array([position.x, position.y, position.z]), frame)
+        with self._lock:  # a new goal replaces the old one, valid or not
+            if isinstance(goal, str):
                 self.navigator.drop_goal()
-            self._report(
-                GoalDecision("rejected", f"goal in frame {frame!r}; this node plans in {self.config.frame_id!r}")
-            )
-            return
-        goal = (msg.pose.position.x, msg.pose.position.y)
-        with self._lock:
-            decision = self.navigator.set_goal(goal, self._now())
+                decision = GoalDecision("rejected", goal)
+            else:
+                decision = self.navigator.set_goal(goal, self._now())
         self._report(decision)
+
+    def _goal_in_planning_frame(self, point: np.ndarray, frame: str) -> tuple[float, float] | str:
+        """The goal `point` (x, y, z) [m] of `frame` in frame_id through tf's latest transform
+        (the goal as it stands now, as move_base takes it), or why it cannot be."""
+        where = f"goal in frame {frame!r}; this node plans in {self.config.frame_id!r}"
+        if self._tf is None:
+            return f"{where}, and moving it there needs tf2_ros (Debian: apt-get install python3-tf2-ros)"
+        try:
+            transform = self._tf.lookup_transform(self.config.frame_id, frame, rospy.Time(0))
+            x, y = convert.point_in_frame(point, transform.transform)
+        except self._tf_errors as exc:
+            return f"{where}, and tf has no {self.config.frame_id} -> {frame}: {exc}"
+        except NavlearnError as exc:
+            return f"{where}: {exc}"
+        return float(x), float(y)
 
     def _report(self, decision: GoalDecision) -> None:
         if decision.status == "unchanged":  # the same goal again (a goal re-sent at a rate): no word
