@@ -6,7 +6,15 @@ import pytest
 
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.planning.base import DIRECTIONS
-from navlearn.planning.neural.dataset import generate_dataset, load_split, preset
+from navlearn.planning.neural.dataset import (
+    MAPS_PER_SEED,
+    MAX_DATASET_SEED,
+    SPLIT_MAP_SEED_BASE,
+    DatasetConfig,
+    generate_dataset,
+    load_split,
+    preset,
+)
 
 
 @pytest.fixture(scope="module")
@@ -39,6 +47,23 @@ def test_recovery_states_are_off_the_expert_path(tiny: Path):
 def test_splits_never_share_a_map(tiny: Path):
     seeds = {s: set(load_split(tiny, s).arrays["map_seed"].tolist()) for s in ("train", "val", "test")}
     assert not seeds["train"] & seeds["val"] and not seeds["train"] & seeds["test"] and not seeds["val"] & seeds["test"]
+
+
+def test_datasets_of_different_seeds_never_share_a_map():
+    """Map seeds were base + seed 10^6 + index under every seed: seed 10's training maps were seed
+    0's validation maps. Seeds past MAX_DATASET_SEED are refused; the ranges of those allowed lie
+    apart, from the first to the last map index of a split."""
+    last = MAPS_PER_SEED - 1
+    ranges = [
+        (base + seed * MAPS_PER_SEED, base + seed * MAPS_PER_SEED + last)
+        for base in SPLIT_MAP_SEED_BASE.values()
+        for seed in range(MAX_DATASET_SEED + 1)
+    ]
+    ranges.sort()
+    assert all(a[1] < b[0] for a, b in zip(ranges, ranges[1:], strict=False))
+    with pytest.raises(ConfigError, match="seed s \\+ 10 would train on seed s's validation and test maps"):
+        DatasetConfig(seed=MAX_DATASET_SEED + 1)
+    assert DatasetConfig(seed=MAX_DATASET_SEED).seed == MAX_DATASET_SEED
 
 
 def test_deterministic_and_resumes_only_missing_shards(tiny: Path, tmp_path: Path):

@@ -14,13 +14,14 @@ SLAM artefact strength from `slam_range`, except that a share `classic_fraction`
 stays at `map_size_m`, 0.05 m, clean (the paper's distribution). All of it is drawn from the
 map's seed, so a map is the same wherever it is made.
 
-Splits are by map: train, validation and test maps come from disjoint map-seed ranges, so no map
-is in two splits. Each split is written in shards of `shard_size` episodes (`<split>_<i>.npz`,
-atomically) with `meta.json` (config, counts, SHA-256 per shard; keys sorted, so it never depends
-on the order shards finish in); generation runs over an executor (`navlearn.parallel`: `workers`
-local processes by default, or a Ray cluster) and resumes: a shard already on disk with a matching
-checksum is kept. Tasks send their shard's bytes back and this process writes them, so the
-workers of a cluster need no shared folder.
+Splits are by map: train, validation and test maps come from disjoint map-seed ranges, so no map is
+in two splits, and datasets of seeds 0 to MAX_DATASET_SEED never share a map (map seed
+`SPLIT_MAP_SEED_BASE[split] + seed 10^6 + index`). Each split is written in shards of `shard_size`
+episodes (`<split>_<i>.npz`, atomically) with `meta.json` (config, counts, SHA-256 per shard; keys
+sorted, so it never depends on the order shards finish in); generation runs over an executor
+(`navlearn.parallel`: `workers` local processes by default, or a Ray cluster) and resumes: a shard
+already on disk with a matching checksum is kept. Tasks send their shard's bytes back and this
+process writes them, so the workers of a cluster need no shared folder.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ from numpy.typing import NDArray
 
 from navlearn import inputs
 from navlearn.atomic import write_bytes, write_text
-from navlearn.config import MAX_SEED, check_finite, check_kinds, check_range, finite_number, save_yaml
+from navlearn.config import check_finite, check_kinds, check_range, finite_number, save_yaml
 from navlearn.errors import ConfigError, InputError, NavlearnError
 from navlearn.maps import ALL_FAMILIES, FAMILIES, Costmap, GridMap, MapGenConfig, generate_map
 from navlearn.parallel import Executor, LocalExecutor
@@ -53,8 +54,13 @@ from navlearn.presets import load_preset
 SPLITS = ("train", "val", "test")
 SPLIT_MAP_SEED_BASE = {"train": 0, "val": 10_000_000, "test": 20_000_000}
 """Map seeds of a split start here: the ranges never overlap."""
-MAX_EPISODES = 1_000_000
-"""Most episodes per split (the splits' map seeds lie 10^7 apart)."""
+MAPS_PER_SEED = 1_000_000
+"""Map seeds of one dataset seed's split: its maps are `SPLIT_MAP_SEED_BASE[split] + seed
+MAPS_PER_SEED + index`, index below this."""
+MAX_DATASET_SEED = 9
+"""Largest dataset seed: seed 10's training maps would be seed 0's validation maps."""
+MAX_EPISODES = MAPS_PER_SEED
+"""Most episodes per split (each takes at most one map of its seed's range)."""
 MAX_SHARD_BYTES = 1 << 30
 """Bytes a shard may unpack to at any compression [bytes] (a `paper` shard of 64 episodes at
 S = 192: ~5 MB); more only at an ordinary ratio (`inputs.check_zip_members`)."""
@@ -118,7 +124,12 @@ class DatasetConfig:
         for side in self.map_size_m:
             check_range("DatasetConfig", "map_size_m", side, 0.0, 10_000.0, low_open=True)
         check_range("DatasetConfig", "size", self.size, 8, 1024)
-        check_range("DatasetConfig", "seed", self.seed, 0, MAX_SEED)
+        check_range("DatasetConfig", "seed", self.seed, 0)
+        if self.seed > MAX_DATASET_SEED:
+            raise ConfigError(
+                f"DatasetConfig.seed must be 0 to {MAX_DATASET_SEED}, got {self.seed}: seed s + 10 would train on "
+                "seed s's validation and test maps (each seed's maps are its own 10^6 of the split's 10^7)"
+            )
         check_range("DatasetConfig", "episodes_per_map", self.episodes_per_map, 1, 1000)
         check_range("DatasetConfig", "recovery_per_episode", self.recovery_per_episode, 0, 1000)
         check_range("DatasetConfig", "recovery_offset", self.recovery_offset, 1, 50)
@@ -197,7 +208,9 @@ def _shard_episodes(config: DatasetConfig, split: str, index: int) -> dict[str, 
     while len(rows["family"]) < count:
         map_index = episode // config.episodes_per_map
         family_id = map_index % len(config.families)
-        map_seed = SPLIT_MAP_SEED_BASE[split] + config.seed * 1_000_000 + map_index
+        if map_index >= MAPS_PER_SEED:  # episodes skipped past the seed's range: the next seed's maps
+            raise NavlearnError(f"dataset {split} shard {index}: map {map_index} leaves seed {config.seed}'s maps")
+        map_seed = SPLIT_MAP_SEED_BASE[split] + config.seed * MAPS_PER_SEED + map_index
         if cached[0] != map_seed:  # consecutive episodes share their map
             cached = (
                 map_seed,
