@@ -20,6 +20,13 @@ def flaser(ranges: list[str], t: float, pose: str = POSE) -> str:
     return f"FLASER {len(ranges)} {' '.join(ranges)} {pose} {t} host {t}"
 
 
+def robot_laser(ranges: list[str], t: float, pose: str = "1.0 2.0 0.5 1.0 2.0 0.5", max_range: float = 81.83) -> str:
+    """A ROBOTLASER1 line (CARMEN 0.7) of a SICK LMS over 180 degrees, 1 degree apart, no
+    remissions; `pose` the laser's then the robot's."""
+    head = f"ROBOTLASER1 0 -1.5708 3.1416 0.0174533 {max_range} 0.01 0 {len(ranges)} {' '.join(ranges)} 0"
+    return f"{head} {pose} 0.1 0.05 0.5 0.3 1 {t} host {t}"
+
+
 def odom(t: float, tv: float = 0.2, rv: float = 0.1) -> str:
     return f"ODOM 1 2 0.5 {tv} {rv} 0 {t} host {t}"
 
@@ -75,8 +82,12 @@ def test_imperfect_logs_have_defined_handling(
         ("FLASER 1 1 1 2 nan 1 2 0 1 host 1\n", "line 1 (FLASER): non-finite pose or timestamp"),
         ("ODOM 1 2 3\n", "line 1 (ODOM): expected 10 fields, got 4"),
         ("ODOM 1 2 inf 0 0 0 1 host 1\n", "line 1 (ODOM): non-finite odometry"),
-        ("PARAM x 1\n", "no FLASER lines"),
-        ("", "no FLASER lines"),
+        ("PARAM x 1\n", "no FLASER or ROBOTLASER1 lines"),
+        ("", "no FLASER or ROBOTLASER1 lines"),
+        ("ROBOTLASER1 0 -1.5 3.1 0.1 5\n", "line 1 (ROBOTLASER1): expected at least 24 fields, got 6"),
+        (robot_laser(["1", "2"], 1.0).replace(" 2 1 2 0 ", " 2 1 2 3 ", 1) + "\n", "expected 2 ranges, 3 remissions"),
+        (robot_laser(["1"], 1.0).replace("3.1416 0.0174533", "3.1416 0") + "\n", "an angle step"),
+        (robot_laser(["1"], 1.0, pose="1 2 nan 1 2 0") + "\n", "line 1 (ROBOTLASER1): non-finite pose"),
     ],
 )
 def test_malformed_logs_are_named_errors(text: str, message: str, tmp_path: Path):
@@ -199,3 +210,54 @@ def test_a_front_laser_offset_puts_the_robot_behind_the_laser(tmp_path: Path):
     (tmp_path / "bad.log").write_text("PARAM robot_frontlaser_offset 5e3 nohost 0\n" + lines[1] + "\n")
     with pytest.raises(MapFormatError, match="line 1 \\(PARAM robot_frontlaser_offset\\): expected an offset"):
         read_carmen_log(tmp_path / "bad.log")
+
+
+def test_a_robotlaser1_log_reads_and_replays_as_its_flaser_twin(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    """Logs of CARMEN 0.7 and later (ROBOTLASER1 lines only) were refused as not CARMEN logs. The
+    Intel log's scans written as ROBOTLASER1 lines (the angles of FLASER's 180-beam convention,
+    the laser's pose for both poses) read back scan for scan."""
+    flaser_log = read_carmen_log(INTEL)
+    with gzip.open(INTEL, "rt") as fh:
+        lines = fh.read().splitlines()
+    twin = []
+    for line in lines:
+        parts = line.split()
+        if parts and parts[0] == "FLASER":
+            n = int(parts[1])
+            ranges, pose, stamp = parts[2 : 2 + n], parts[2 + n : 5 + n], parts[8 + n]
+            head = f"ROBOTLASER1 0 {-math.pi / 2!r} {math.pi!r} {math.pi / 180!r} 81.83 0.01 0 {n} {' '.join(ranges)}"
+            line = f"{head} 0 {' '.join(pose)} {' '.join(pose)} 0 0 0.5 0.3 1 {stamp} host {stamp}"
+        twin.append(line)
+    path = tmp_path / "intel-robotlaser.log"
+    path.write_text("\n".join(twin) + "\n")
+    log = read_carmen_log(path)
+    assert log.scan_type == "ROBOTLASER1" and flaser_log.scan_type == "FLASER"
+    assert np.array_equal(log.ranges, flaser_log.ranges) and np.array_equal(log.poses, flaser_log.poses)
+    assert np.array_equal(log.stamps, flaser_log.stamps) and log.skipped == flaser_log.skipped
+    assert np.allclose(log.angles, flaser_log.angles, atol=1e-12) and log.laser_offset == 0.0
+    assert log.range_max == pytest.approx(80.0)  # the reader's bound under the line's 81.83 m
+    summaries = []
+    for log_path in (INTEL, path):
+        assert main(["replay", str(log_path), "--json"]) == 0
+        summaries.append(json.loads(capsys.readouterr().out))
+    same = ("scans", "commands", "v_range", "w_range", "faster_than_profile", "skipped")
+    assert {k: summaries[0][k] for k in same} == {k: summaries[1][k] for k in same}
+
+
+def test_a_robotlaser1_log_gives_its_lasers_offset_and_maximum_range(tmp_path: Path):
+    """The laser's pose on the robot's is the offset; readings at the line's maximum range are no
+    return; a log with both line types is read from its FLASER lines."""
+    pose = lambda t: f"{t + 0.2 * math.cos(0.5)} {2 + 0.2 * math.sin(0.5)} 0.5 {t} 2 0.5"  # noqa: E731
+    lines = [robot_laser(["1.0", "5.6", "2.0"], float(t), pose(t), max_range=5.6) for t in range(1, 7)]
+    (tmp_path / "l.log").write_text("\n".join(lines) + "\n")
+    log = read_carmen_log(tmp_path / "l.log")
+    assert log.laser_offset == pytest.approx(0.2) and np.allclose(log.robot_poses()[0], [1.0, 2.0, 0.5])
+    assert log.range_max == 5.6 and np.isinf(log.ranges[:, 1]).all() and (log.ranges[:, [0, 2]] < 5.6).all()
+    assert np.allclose(log.angles, -1.5708 + 0.0174533 * np.arange(3))
+    both = [flaser(["1", "1"], float(t)) for t in range(1, 4)] + lines
+    (tmp_path / "both.log").write_text("\n".join(both) + "\n")
+    assert read_carmen_log(tmp_path / "both.log").ranges.shape == (3, 2)
+    side = [robot_laser(["1.0"], float(t), f"{t} 2.1 0.5 {t} 2 0.5") for t in range(1, 4)]  # 0.1 m across
+    (tmp_path / "side.log").write_text("\n".join(side) + "\n")
+    with pytest.raises(MapFormatError, match="the replay takes a laser on the robot's axis facing forward"):
+        read_carmen_log(tmp_path / "side.log")

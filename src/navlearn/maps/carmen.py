@@ -2,21 +2,28 @@
 
 Lines read: ``FLASER n r_1 .. r_n x y theta odom_x odom_y odom_theta ipc_timestamp hostname
 logger_timestamp`` (ranges [m] over 180 degrees at `beam_angles`; the laser pose in the
-corrected (map) frame, then the raw odometry pose) and ``ODOM x y theta tv rv
-accel ipc_timestamp hostname logger_timestamp`` (tv [m/s], rv [rad/s]). Every other line type
-(SYNC, RLASER, TRUEPOS, NEFF, comments) is ignored, and of the PARAM lines all but
-``robot_frontlaser_offset`` (the laser's distance ahead of the robot's centre, `CarmenLog.laser_offset`).
+corrected (map) frame, then the raw odometry pose); in a log without FLASER lines, CARMEN 0.7's
+``ROBOTLASER1 laser_type start_angle field_of_view angular_resolution maximum_range accuracy
+remission_mode n r_1 .. r_n m e_1 .. e_m laser_x laser_y laser_theta robot_x robot_y robot_theta
+tv rv forward_safety side_safety turn_axis ipc_timestamp hostname logger_timestamp`` (beam i at
+start_angle + i angular_resolution [rad], readings at maximum_range [m] no return; the laser's
+pose and the robot's, whose offset is `CarmenLog.laser_offset`: a laser mounted off the robot's
+axis is refused); and ``ODOM x y theta tv rv accel ipc_timestamp hostname logger_timestamp`` (tv
+[m/s], rv [rad/s]). Every other line type (SYNC, RLASER, RAWLASER, TRUEPOS, NEFF, comments) is
+ignored, and of the PARAM lines all but ``robot_frontlaser_offset`` (the laser's distance ahead
+of the robot's centre, `CarmenLog.laser_offset`, for FLASER logs).
 
 Defined handling of imperfect data:
 - a range that is NaN, <= 0, or >= `range_max` (a max-range reading: the SICK LMS reports
   81.83 m for no return) becomes inf, navlearn's "no return" (`control.base.Scan`); the count is
   kept in `CarmenLog.invalid_ranges` (max-range readings are not counted: they are normal);
-- a FLASER line whose beam count differs from the log's most common one is skipped
-  (`skipped["beam_count"]`); of the rest, the scans kept are the largest set whose timestamps
-  increase in file order (`in_time_order`: a glitched stamp drops only itself;
-  `skipped["stamp_order"]`), and a log that would lose more than `MAX_OUT_OF_ORDER` of its scans
-  so (a clock reset, two logs joined) is refused, naming the line where time goes back; ODOM
-  lines likewise (`skipped["odom_order"]`; the Intel log's ODOM is a quarter out of order);
+- a scan line whose beam count (for ROBOTLASER1: or angles or maximum range) differs from the
+  log's most common one is skipped (`skipped["beam_count"]`); of the rest, the scans kept are the
+  largest set whose timestamps increase in file order (`in_time_order`: a glitched stamp drops
+  only itself; `skipped["stamp_order"]`), and a log that would lose more than `MAX_OUT_OF_ORDER`
+  of its scans so (a clock reset, two logs joined) is refused, naming the line where time goes
+  back; ODOM lines likewise (`skipped["odom_order"]`; the Intel log's ODOM is a quarter out of
+  order);
 - a last line cut short (no newline, its fields incomplete) or a gzip file cut short ends the
   log there (`skipped["truncated_end"]`), as a logger stopped mid-write leaves it;
 - any other line of a known type whose fields do not parse (wrong field count, not numbers, a
@@ -43,7 +50,7 @@ from navlearn.geometry import wrap_angle
 from navlearn.maps.io import max_map_cells
 
 MAX_BEAMS = 100_000
-"""Most range values of one FLASER line."""
+"""Most range values of one FLASER line (ranges and remissions of a ROBOTLASER1 line)."""
 MAX_LINE_CHARS = 16 * MAX_BEAMS + 1024
 """Longest line read [characters]: a FLASER line of MAX_BEAMS values of up to 15 digits, its pose
 and stamps (a line is read whole before it is split)."""
@@ -53,6 +60,10 @@ MAX_OUT_OF_ORDER = 0.1
 """Largest share of a log's scans dropped for their time order before the log is refused."""
 DEFAULT_RANGE_MAX = 80.0
 """Readings at or beyond this range [m] are max-range returns (no return)."""
+MAX_MOUNT_ERROR = (0.01, math.radians(1.0))
+"""Largest sideways offset [m] and yaw [rad] of a ROBOTLASER1 log's laser on its robot: the
+replay models a laser on the robot's axis, facing forward (`CarmenLog.laser_offset`)."""
+SCAN_TYPES = ("FLASER", "ROBOTLASER1")
 
 
 def beam_angles(n: int) -> NDArray[np.float64]:
@@ -87,8 +98,11 @@ class CarmenLog:
     skipped: dict[str, int] = field(default_factory=dict)
     """Lines skipped, by reason: "beam_count", "stamp_order", "odom_order", "truncated_end"."""
     laser_offset: float = 0.0
-    """How far forward of the robot's centre the front laser sits [m] (PARAM
-    robot_frontlaser_offset; 0 without it): FLASER's pose is the laser's."""
+    """How far forward of the robot's centre the front laser sits [m] (FLASER: PARAM
+    robot_frontlaser_offset, 0 without it; ROBOTLASER1: the median over the scans of the laser's
+    pose on the robot's): `poses` are the laser's."""
+    scan_type: str = "FLASER"
+    """The lines the scans came from (`SCAN_TYPES`)."""
 
     def robot_poses(self) -> NDArray[np.float64]:
         """(N, 3) the robot's centre at each scan: the laser pose moved back by `laser_offset`."""
@@ -142,12 +156,14 @@ def _numbers(parts: list[str], where: str) -> list[float]:
         raise MapFormatError(f"{where}: malformed numbers") from None
 
 
-def _parse_line(line: str, where: str) -> tuple[str, NDArray[np.float64]] | None:
-    """An ODOM line's 7 numbers (x .. ipc_timestamp) or a FLASER line's ranges, poses and
-    ipc_timestamp, with its type; None for any other line; MapFormatError naming `where` for a
-    line of either type whose fields do not parse."""
+def _parse_line(line: str, where: str) -> tuple[str, tuple[float, ...], NDArray[np.float64]] | None:
+    """An ODOM line's 7 numbers (x .. ipc_timestamp), or a scan line's ranges, its two poses
+    (the laser's, then FLASER's odometry or ROBOTLASER1's robot pose) and ipc_timestamp, with
+    its type and beam geometry (FLASER: (n,); ROBOTLASER1: (n, start_angle, angular_resolution,
+    maximum_range)); None for any other line; MapFormatError naming `where` for a line of these
+    types whose fields do not parse."""
     parts = line.split()
-    if not parts or parts[0] not in ("FLASER", "ODOM"):
+    if not parts or parts[0] not in ("ODOM", *SCAN_TYPES):
         return None
     where = f"{where} ({parts[0]})"
     if parts[0] == "ODOM":
@@ -156,7 +172,9 @@ def _parse_line(line: str, where: str) -> tuple[str, NDArray[np.float64]] | None
         values = _numbers(parts[1:8], where)
         if not all(math.isfinite(v) for v in values):
             raise MapFormatError(f"{where}: non-finite odometry")
-        return "ODOM", np.array(values)
+        return "ODOM", (), np.array(values)
+    if parts[0] == "ROBOTLASER1":
+        return _robot_laser(parts, where)
     count = _numbers(parts[1:2], where)[0]
     if not 1 <= count <= MAX_BEAMS or count != int(count):
         raise MapFormatError(f"{where}: the beam count must be an integer 1..{MAX_BEAMS}, got {parts[1]}")
@@ -165,7 +183,29 @@ def _parse_line(line: str, where: str) -> tuple[str, NDArray[np.float64]] | None
     values = _numbers(parts[2 : int(count) + 9], where)
     if not all(math.isfinite(v) for v in values[int(count) :]):
         raise MapFormatError(f"{where}: non-finite pose or timestamp")
-    return "FLASER", np.array(values)  # 8 bytes a value, not a Python float's 32
+    return "FLASER", (int(count),), np.array(values)  # 8 bytes a value, not a Python float's 32
+
+
+def _robot_laser(parts: list[str], where: str) -> tuple[str, tuple[float, ...], NDArray[np.float64]]:
+    """A ROBOTLASER1 line's geometry and values as `_parse_line`'s."""
+    if len(parts) < 24:
+        raise MapFormatError(f"{where}: expected at least 24 fields, got {len(parts)}")
+    count = _numbers(parts[8:9], where)[0]
+    if not 1 <= count <= MAX_BEAMS or count != int(count):
+        raise MapFormatError(f"{where}: the beam count must be an integer 1..{MAX_BEAMS}, got {parts[8]}")
+    n = int(count)
+    remissions = _numbers(parts[9 + n : 10 + n], where)
+    if len(remissions) != 1 or not 0 <= remissions[0] <= MAX_BEAMS - n or remissions[0] != int(remissions[0]):
+        raise MapFormatError(f"{where}: the remission count must be an integer 0..{MAX_BEAMS - n}")
+    r = 10 + n + int(remissions[0])  # the laser's pose
+    if len(parts) != r + 14:
+        raise MapFormatError(f"{where}: expected {n} ranges, {int(remissions[0])} remissions and 23 more fields")
+    start, _, resolution, maximum = _numbers(parts[2:6], where)
+    poses = _numbers(parts[r : r + 6] + parts[r + 11 : r + 12], where)
+    if not all(math.isfinite(v) for v in (start, resolution, maximum, *poses)) or resolution <= 0 or maximum <= 0:
+        raise MapFormatError(f"{where}: non-finite pose or timestamp, or an angle step or maximum range not > 0")
+    values = np.array(_numbers(parts[9 : 9 + n], where) + poses)
+    return "ROBOTLASER1", (n, start, resolution, maximum), values
 
 
 def _laser_offset(line: str, where: str) -> float:
@@ -208,7 +248,8 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
             gz = fh.read(2) == b"\x1f\x8b"
     except OSError as exc:
         raise MapFormatError(f"{path}: cannot read the log ({exc.strerror})") from None
-    scans: list[tuple[int, int, NDArray[np.float64]]] = []  # (line, beam count, values)
+    scans: dict[str, list[tuple[int, tuple[float, ...], NDArray[np.float64]]]] = {k: [] for k in SCAN_TYPES}
+    # (line, beam geometry, values) of each scan line type
     odom: list[NDArray[np.float64]] = []
     skipped = {"beam_count": 0, "stamp_order": 0, "odom_order": 0, "truncated_end": 0}
     values_read, limit, laser_offset = 0, max_map_cells(), 0.0
@@ -231,24 +272,27 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
                     if line.startswith("PARAM robot_frontlaser_offset "):
                         laser_offset = _laser_offset(line, f"{path}: line {n} (PARAM robot_frontlaser_offset)")
                     continue
-                kind, values = entry
+                kind, geometry, values = entry
                 values_read += len(values)
                 if values_read > limit:
                     raise MapFormatError(f"{path}: more than {limit} values (NAVLEARN_MAX_MAP_CELLS)")
                 if kind == "ODOM":
                     odom.append(values)
                 else:
-                    scans.append((n, len(values) - 7, values))  # the ranges, two poses and a stamp
+                    scans[kind].append((n, geometry, values))  # the ranges, two poses and a stamp
     except EOFError:  # a gzip file cut short: the lines before the cut are kept
         skipped["truncated_end"] += 1
     except (OSError, UnicodeDecodeError) as exc:
         raise MapFormatError(f"{path}: cannot read the log ({exc})") from None
-    if not scans:
-        raise MapFormatError(f"{path}: no FLASER lines; not a CARMEN log with laser scans")
-    counts = [count for _, count, _ in scans]
-    beams = max(dict.fromkeys(counts), key=counts.count)  # the most common (the first of a tie)
-    kept = [scan for scan in scans if scan[1] == beams]
-    skipped["beam_count"] = len(scans) - len(kept)
+    scan_type = next((kind for kind in SCAN_TYPES if scans[kind]), None)  # FLASER's where a log has both
+    if scan_type is None:
+        raise MapFormatError(f"{path}: no FLASER or ROBOTLASER1 lines; not a CARMEN log with laser scans")
+    lines = scans[scan_type]
+    geometries = [geometry for _, geometry, _ in lines]
+    geometry = max(dict.fromkeys(geometries), key=geometries.count)  # the most common (the first of a tie)
+    beams = int(geometry[0])
+    kept = [scan for scan in lines if scan[1] == geometry]
+    skipped["beam_count"] = len(lines) - len(kept)
     in_order = in_time_order(np.array([values[-1] for _, _, values in kept]))
     skipped["stamp_order"] = len(kept) - int(in_order.sum())
     if skipped["stamp_order"] > MAX_OUT_OF_ORDER * len(kept):
@@ -258,18 +302,23 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
             f"kept in time order, {skipped['stamp_order']} of {len(kept)} scans would be dropped (a clock reset, "
             "or two logs joined?)"
         )
-    scans = [scan for scan, keep in zip(kept, in_order, strict=True) if keep]
+    kept = [scan for scan, keep in zip(kept, in_order, strict=True) if keep]
     odom_table = np.array(odom, dtype=np.float64).reshape(-1, 7)
     odom_in_order = in_time_order(odom_table[:, 6])
     skipped["odom_order"] = len(odom_table) - int(odom_in_order.sum())
     odom_table = odom_table[odom_in_order]
-    table = np.stack([values for _, _, values in scans])
+    table = np.stack([values for _, _, values in kept])
     ranges = table[:, :beams]
     invalid = ~(ranges > 0)  # NaN and <= 0
+    angles = beam_angles(beams)
+    if scan_type == "ROBOTLASER1":
+        range_max = min(range_max, geometry[3])
+        angles = geometry[1] + geometry[2] * np.arange(beams, dtype=np.float64)
+        laser_offset = _mount_offset(table[:, beams : beams + 3], table[:, beams + 3 : beams + 6], path)
     ranges = np.where(invalid | (ranges >= range_max), np.inf, ranges)
     return CarmenLog(
         ranges=ranges,
-        angles=beam_angles(beams),
+        angles=angles,
         poses=table[:, beams : beams + 3],
         odom_poses=table[:, beams + 3 : beams + 6],
         stamps=table[:, beams + 6],
@@ -279,4 +328,22 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
         invalid_ranges=int(invalid.sum()),
         skipped=skipped,
         laser_offset=laser_offset,
+        scan_type=scan_type,
     )
+
+
+def _mount_offset(laser: NDArray[np.float64], robot: NDArray[np.float64], path: Path) -> float:
+    """How far ahead of the robot poses (N, 3) the laser poses (N, 3) lie [m] (the median over
+    the scans); MapFormatError naming `path` for a laser mounted off the robot's axis or facing
+    another way than forward (beyond MAX_MOUNT_ERROR), or more than MAX_LASER_OFFSET_M away."""
+    c, s = np.cos(robot[:, 2]), np.sin(robot[:, 2])
+    d = laser[:, :2] - robot[:, :2]
+    ahead, side = np.median(c * d[:, 0] + s * d[:, 1]), np.median(-s * d[:, 0] + c * d[:, 1])
+    yaw = np.median(wrap_angle(laser[:, 2] - robot[:, 2]))
+    if abs(side) > MAX_MOUNT_ERROR[0] or abs(yaw) > MAX_MOUNT_ERROR[1] or abs(ahead) > MAX_LASER_OFFSET_M:
+        raise MapFormatError(
+            f"{path}: the laser sits {ahead:.3f} m ahead, {side:.3f} m to the side and {math.degrees(yaw):.1f} "
+            f"degrees turned on the robot; the replay takes a laser on the robot's axis facing forward, at most "
+            f"{MAX_LASER_OFFSET_M:g} m away"
+        )
+    return float(ahead)

@@ -176,7 +176,7 @@ def replay_carmen(
     log = read_carmen_log(path)
     profile = robot_profile(robot or "turtlebot3_burger")
     planner = robot_local_planner(local_planner, profile, dwa_config, model or "")
-    poses = log.robot_poses()  # FLASER's poses are the laser's
+    poses = log.robot_poses()  # the log's poses are the laser's
     arc = arc_lengths(poses[:, :2])
     velocities, source = log.scan_velocities()
     commands, cycle = [], []
