@@ -13,7 +13,7 @@ import pytest
 
 from navlearn.control.kinematics import TURTLEBOT3_BURGER
 from navlearn.sim.scenarios import load_scenario
-from tests.ros.conftest import Recorder, stop, wait_for
+from tests.ros.conftest import Recorder, require, stop, wait_for
 
 NAV = "/navlearn_navigator"
 
@@ -512,3 +512,81 @@ def test_old_stamped_scans_and_a_map_in_another_frame_are_ignored(rospy_node, la
     errors = lambda: rosout(rospy_node, topics["rosout"], NAV, level=8)  # noqa: E731
     wait_for(lambda: any("map ignored: it is in frame 'odom', this node plans in 'map'" in m for m in errors()), 10,
              "the map-frame error")  # fmt: skip
+
+
+@pytest.fixture
+def move_base(rospy_node):
+    """A client of the node's move_base action, and the feedback it received."""
+    actionlib = require("actionlib")  # Debian's python3-actionlib and python3-move-base-msgs
+    require("move_base_msgs")
+    from move_base_msgs.msg import MoveBaseAction
+
+    client = actionlib.SimpleActionClient("move_base", MoveBaseAction)
+    client.feedback = []  # type: ignore[attr-defined]
+    yield client
+    client.cancel_all_goals()
+
+
+def action_goal(x: float, y: float, frame: str = "map"):  # type: ignore[no-untyped-def]
+    from move_base_msgs.msg import MoveBaseGoal
+
+    goal = MoveBaseGoal()
+    goal.target_pose.header.frame_id = frame
+    goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = x, y
+    goal.target_pose.pose.orientation.w = 1.0
+    return goal
+
+
+def test_the_move_base_action_rejects_cancels_and_preempts_goals(  # type: ignore[no-untyped-def]
+    rospy_node, launch, topics, fake_robot, goals, move_base
+):
+    """Goals came only on a topic: no result, no cancel, no feedback (move_base's action)."""
+    from actionlib_msgs.msg import GoalStatus
+
+    grid = fake_robot.scenario.grid
+    wall = grid.cell_to_world(np.argwhere(grid.data == 100)[:1])[0]
+    nav = launch("navigate")
+    assert move_base.wait_for_server(rospy_node.Duration(60)), log_text(nav)
+    started = time.monotonic()
+    feedback: list = []
+    move_base.send_goal(action_goal(*fake_robot.scenario.goal), feedback_cb=feedback.append)
+    wait_for(lambda: (commands(topics["cmd"], started)[:, 0] > 0).any(), 20, f"driving; log:\n{log_text(nav)}")
+    wait_for(lambda: feedback, 5, "feedback")
+    position = feedback[-1].base_position.pose.position
+    assert np.allclose([position.x, position.y], fake_robot.start[:2])
+    assert feedback[-1].base_position.header.frame_id == "map"
+    assert move_base.get_state() == GoalStatus.ACTIVE
+    move_base.cancel_goal()
+    assert move_base.wait_for_result(rospy_node.Duration(10))
+    canceled = time.monotonic()
+    assert move_base.get_state() == GoalStatus.PREEMPTED and move_base.get_goal_status_text() == "canceled"
+    wait_for(lambda: commands(topics["cmd"], canceled)[-1:].tolist() == [[0.0, 0.0]], 5, "a stop after the cancel")
+    # the map and odometry are in now (a goal sent before them waits, and a wall's is then ABORTED)
+    move_base.send_goal(action_goal(*wall))
+    assert move_base.wait_for_result(rospy_node.Duration(10))
+    assert move_base.get_state() == GoalStatus.REJECTED and "lies in a wall" in move_base.get_goal_status_text()
+
+    started = time.monotonic()
+    move_base.send_goal(action_goal(*fake_robot.scenario.goal))
+    wait_for(lambda: (commands(topics["cmd"], started)[:, 0] > 0).any(), 20, "driving again")
+    goals.send(*fake_robot.scenario.goal)  # a goal on the topic preempts the action's, as in move_base
+    assert move_base.wait_for_result(rospy_node.Duration(10))
+    assert move_base.get_state() == GoalStatus.PREEMPTED
+    assert move_base.get_goal_status_text() == "preempted by a goal on move_base_simple/goal"
+    assert nav.poll() is None
+
+
+def test_the_move_base_action_succeeds_at_the_goal(rospy_node, launch, topics, move_base):
+    from actionlib_msgs.msg import GoalStatus
+
+    scenario = load_scenario("static")
+    sim = launch("sim", "--scenario", "static", "--speed", "5")
+    wait_for(lambda: topics["odom"].messages(), 60, f"the sim's odometry; log:\n{log_text(sim)}")
+    nav = launch("navigate")
+    assert move_base.wait_for_server(rospy_node.Duration(60)), log_text(nav)
+    move_base.send_goal(action_goal(*scenario.goal))
+    assert move_base.wait_for_result(rospy_node.Duration(120)), f"{log_text(sim)}\n{log_text(nav)}"
+    assert move_base.get_state() == GoalStatus.SUCCEEDED and move_base.get_goal_status_text() == "goal reached"
+    last = topics["odom"].messages()[-1].pose.pose.position
+    assert np.hypot(last.x - scenario.goal[0], last.y - scenario.goal[1]) <= 0.16
+    stop(sim)

@@ -34,6 +34,8 @@ class NodeConfig:
     """sensor_msgs/LaserScan in, from a lidar at the robot's centre facing forward."""
     goal_topic: str = "move_base_simple/goal"
     """geometry_msgs/PoseStamped in (RViz's "2D Nav Goal")."""
+    action_topic: str = "move_base"
+    """Namespace of the move_base_msgs/MoveBaseAction server (goal, cancel, feedback, result), as move_base's."""
     cmd_vel_topic: str = "cmd_vel"
     """geometry_msgs/Twist out."""
     plan_topic: str = "~plan"

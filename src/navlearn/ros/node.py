@@ -1,7 +1,8 @@
 """The ROS 1 navigation node: rospy subscribers and publishers around the navigation loop (`core.node_navigator`).
 
 In: the map (nav_msgs/OccupancyGrid), odometry (nav_msgs/Odometry), the scan
-(sensor_msgs/LaserScan) and goals (geometry_msgs/PoseStamped, RViz's "2D Nav Goal"). Out: cmd_vel
+(sensor_msgs/LaserScan) and goals (geometry_msgs/PoseStamped, RViz's "2D Nav Goal", or move_base's
+action, move_base_msgs/MoveBaseAction: `navlearn.ros.action`). Out: cmd_vel
 (geometry_msgs/Twist) at `rate` Hz while a goal is active, and one zero command on becoming idle
 (then nothing, so teleoperation can drive), the plan (nav_msgs/Path, latched) and the DWA
 candidates (visualization_msgs/MarkerArray: valid rollouts from green to red by cost, invalid red,
@@ -88,6 +89,16 @@ def path_msg(path: np.ndarray, frame_id: str, stamp: rospy.Time) -> Path:
     return msg
 
 
+def pose_msg(pose: np.ndarray, frame_id: str) -> PoseStamped:
+    """geometry_msgs/PoseStamped of (x [m], y [m], yaw [rad]), stamped now."""
+    msg = PoseStamped()
+    msg.header.frame_id, msg.header.stamp = frame_id, rospy.get_rostime()
+    msg.pose.position.x, msg.pose.position.y = float(pose[0]), float(pose[1])
+    q = msg.pose.orientation
+    q.x, q.y, q.z, q.w = convert.quaternion_from_yaw(float(pose[2]))
+    return msg
+
+
 def candidate_markers(cycle: DWACycle, frame_id: str, stamp: rospy.Time) -> MarkerArray:
     """The cycle's rollouts as line lists: valid (green to red by cost, one colour per point),
     invalid (red), the chosen (blue)."""
@@ -143,12 +154,17 @@ class NavigationNode:
             self._tf = tf2_ros.Buffer()
             self._tf_listener = tf2_ros.TransformListener(self._tf)
             self._tf_errors = (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException)
+        self._goal_serial = 0  # counts the goals handed to the navigator, and their cancels
+        self._pose: np.ndarray | None = None  # the latest pose taken (x [m], y [m], yaw [rad])
+        self._action = self._goal_action(config.action_topic)
         self._subs = [  # last: a message may come at once, and its callback needs all of the above
             rospy.Subscriber(config.map_topic, OccupancyGrid, self._on_map, queue_size=1),
             rospy.Subscriber(config.odom_topic, Odometry, self._on_odom, queue_size=1),
             rospy.Subscriber(config.scan_topic, LaserScan, self._on_scan, queue_size=1),
             rospy.Subscriber(config.goal_topic, PoseStamped, self._on_goal, queue_size=1),
         ]
+        if self._action is not None:
+            self._action.start()
         # reset: when ROS time jumps back (a bag played again), the timer starts over instead of
         # raising in its thread, which would end the ticks with the last command left standing
         self._timer = rospy.Timer(rospy.Duration(1.0 / config.rate), self._tick, reset=True)
@@ -160,6 +176,17 @@ class NavigationNode:
             config.robot,
             config.rate,
         )
+
+    def _goal_action(self, name: str) -> Any:
+        """The move_base action server (`navlearn.ros.action`), or None without actionlib."""
+        try:
+            from navlearn.ros.action import GoalAction
+        except ImportError as exc:
+            rospy.logwarn(
+                "no %s action server: %s (Debian: apt-get install python3-actionlib python3-move-base-msgs)", name, exc
+            )
+            return None
+        return GoalAction(name, self._take_action_goal, self._cancel_goal)
 
     @staticmethod
     def _now() -> float:
@@ -210,6 +237,8 @@ class NavigationNode:
         with self._lock:
             problem = self.navigator.update_odometry(pose, velocity, self._now())
             grid = self.navigator.grid
+            if not problem:
+                self._pose = pose
         if problem:
             rospy.logwarn_throttle(2.0, problem)
         elif grid is not None and (where := _pose_problem(grid, pose)):  # each kind and metre once in 5 s
@@ -257,18 +286,40 @@ class NavigationNode:
         return True
 
     def _on_goal(self, msg: PoseStamped) -> None:
+        decision, _ = self._take_goal(msg)
+        if self._action is not None:  # as move_base: a goal on the topic preempts the action's
+            self._action.replaced(f"preempted by a goal on {self.config.goal_topic}")
+        self._report(decision)
+
+    def _take_goal(self, msg: PoseStamped, fresh: bool = False) -> tuple[GoalDecision, int]:
+        """Hand the goal `msg` to the navigator (`fresh`: planned anew even if it is the goal in
+        force): its decision and the goal's serial number (`_goal_serial`)."""
         frame = msg.header.frame_id.lstrip("/")
         position = msg.pose.position
         goal: tuple[float, float] | str = (position.x, position.y)
         if frame and frame != self.config.frame_id:  # moved into frame_id by tf, as move_base does
             goal = self._goal_in_planning_frame(np.array([position.x, position.y, position.z]), frame)
         with self._lock:  # a new goal replaces the old one, valid or not
-            if isinstance(goal, str):
+            self._goal_serial += 1
+            if isinstance(goal, str) or fresh:
                 self.navigator.drop_goal()
+            if isinstance(goal, str):
                 decision = GoalDecision("rejected", goal)
             else:
                 decision = self.navigator.set_goal(goal, self._now())
+            return decision, self._goal_serial
+
+    def _take_action_goal(self, target: PoseStamped) -> tuple[GoalDecision, int]:
+        decision, serial = self._take_goal(target, fresh=True)
         self._report(decision)
+        return decision, serial
+
+    def _cancel_goal(self) -> None:
+        with self._lock:
+            self._goal_serial += 1
+            self.navigator.drop_goal()
+        rospy.loginfo("goal canceled")
+        self.plan_pub.publish(path_msg(np.zeros((0, 2)), self.config.frame_id, rospy.get_rostime()))
 
     def _goal_in_planning_frame(self, point: np.ndarray, frame: str) -> tuple[float, float] | str:
         """The goal `point` (x, y, z) [m] of `frame` in frame_id through tf's latest transform
@@ -302,6 +353,8 @@ class NavigationNode:
         """One zero command as the node stops (Ctrl-C, SIGTERM): a base without a command
         watchdog would keep the last one; no tick's command after it."""
         self._timer.shutdown()
+        if self._action is not None:
+            self._action.shutdown()
         with self._lock:  # a tick within its cycle sends its command first
             self._stopped = True
             try:
@@ -320,6 +373,7 @@ class NavigationNode:
         try:
             with self._lock:
                 step = self.navigator.step(self._now())
+                serial, pose = self._goal_serial, self._pose
         except Exception as exc:  # an exception would end rospy's Timer thread: the robot would drive on
             rospy.logerr_throttle(2.0, "navigator cycle failed, zero command sent: %s: %s", type(exc).__name__, exc)
             self._send(np.zeros(2))
@@ -336,6 +390,8 @@ class NavigationNode:
                 self.config.rate,
             )
         self._publish_extras(step)
+        if self._action is not None:
+            self._action.after_step(serial, step, pose_msg(pose, self.config.frame_id) if pose is not None else None)
         if step.reason != self._last_reason:
             log = rospy.logwarn if step.reason.startswith(("stale", "no_valid")) else rospy.loginfo
             log("navigator: %s", step.reason.replace("_", " "))
