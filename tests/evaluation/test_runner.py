@@ -331,3 +331,35 @@ def test_a_scenarios_key_changes_with_the_robot_file_the_scenario_names(tmp_path
     assert ScenariosSuite().keys(1, 0, options) != before
     with pytest.raises(ConfigError, match="s.yaml: the scenario, its map or its robot changed while the suite ran"):
         ScenariosSuite().scenario(before[0][0])  # a run of the old key would drive the new robot under it
+
+
+def test_a_resumed_folder_runs_again_a_run_whose_map_file_changed(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    """The maps suite's key names the file, not its contents: after the map was edited the old
+    runs were reused and paired with new ones (an evaluation audit's finding). Each run keeps its
+    scenario's digest, and a run whose key makes another scenario now runs again."""
+    from navlearn.maps import resolve_map
+    from navlearn.maps.io import write_map_server
+
+    grid = resolve_map("turtlebot3_world")
+    map_file = write_map_server(grid, tmp_path / "edited.yaml")
+    trials = build_trials("maps", ["dwa"], runs=1, maps=[str(map_file)])
+    first = run_suite(trials, tmp_path / "o", progress=False)
+    again = run_suite(trials, tmp_path / "o", progress=False)  # unchanged: reused
+    assert again == first and "1 of 1 runs are already in" in capsys.readouterr().err
+    text = map_file.read_text()
+    map_file.write_text(text.replace(f"resolution: {grid.resolution}", "resolution: 0.06"))
+    assert map_file.read_text() != text
+    edited = run_suite(trials, tmp_path / "o", progress=False)
+    err = capsys.readouterr().err
+    assert "0 of 1 runs are already in" in err and "1 whose key now makes another scenario run again" in err
+    assert edited[0].scenario_sha != first[0].scenario_sha
+    assert len((tmp_path / "o" / "runs.jsonl").read_text().splitlines()) == 1  # the old row replaced
+
+
+@pytest.mark.parametrize(("option", "value"), [("--maps", "turtlebot3_world"), ("--scenarios", "static")])
+def test_a_map_or_scenario_named_twice_is_refused(option: str, value: str, tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    """Each of its runs counted twice in the means and the paired tests (an evaluation audit's finding)."""
+    suite = option.removeprefix("--")
+    args = ["evaluate", "local", "--suite", suite, option, value, value, "--out", str(tmp_path)]
+    assert main(args) == 2
+    assert "twice: each run would count twice in the means" in capsys.readouterr().err

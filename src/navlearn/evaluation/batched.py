@@ -38,7 +38,7 @@ from navlearn.navigation.navigator import Situation
 from navlearn.registry import make_local_planner
 from navlearn.sim.batch import cast_scans, clearances, move
 from navlearn.sim.episode import Episode, lidar_config
-from navlearn.sim.scenarios import Scenario
+from navlearn.sim.scenarios import Scenario, scenario_digest
 from navlearn.sim.world import World
 
 
@@ -100,14 +100,14 @@ def run_batch(
     width = len(trials) if width is None else width
     if width < 1:
         raise ConfigError(f"--batch must be >= 1, got {width}")
-    shared: dict[tuple[str, str, str], tuple[Scenario, float]] = {}
+    shared: dict[tuple[str, str, str], tuple[Scenario, float, str]] = {}
     worlds: dict[tuple[object, ...], World] = {}
 
     def start(trial: Trial) -> Episode:
         where = (trial.suite, trial.key, trial.robot)
         if where not in shared:
             scenario = scenario_for(trial)
-            shared[where] = (scenario, suite_of(trial.suite).shortest_length(scenario))
+            shared[where] = (scenario, suite_of(trial.suite).shortest_length(scenario), scenario_digest(scenario))
         scenario = shared[where][0]
         profile = robot_profile(scenario.robot)
         world_key = (*where, lidar_config(profile, trial.realism))
@@ -134,8 +134,8 @@ def run_batch(
         for i, episode in active:
             if episode.done:
                 t = trials[i]
-                shortest = shared[(t.suite, t.key, t.robot)][1]
-                results[i] = result = trial_result(t, suite_of(t.suite), episode.record, shortest)
+                _, shortest, digest = shared[(t.suite, t.key, t.robot)]
+                results[i] = result = trial_result(t, suite_of(t.suite), episode.record, shortest, digest)
                 if on_result is not None:
                     on_result(result)
         active = [(i, e) for i, e in active if not e.done]

@@ -212,6 +212,9 @@ class RunResult:
     """Smallest surface-to-surface distance to a person [m]; None without people."""
     no_path_reason: str = ""
     """Why the global planner found no path, for a run whose outcome is no_path ("" otherwise)."""
+    scenario_sha: str = ""
+    """Digest of the scenario run (`navlearn.sim.scenarios.scenario_digest`): a resumed folder runs
+    again a run whose key now makes another scenario (a map file edited, another navlearn)."""
     plan_tracking_rmse_m: float | None = None
     """Tracking RMSE to the plan in force [m] (METRICS); None for a run without a plan or of an
     earlier version."""

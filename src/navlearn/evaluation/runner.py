@@ -48,7 +48,7 @@ from navlearn.planning.base import GlobalPlanner
 from navlearn.registry import SUITES, is_model_file, make_global_planner
 from navlearn.sim.episode import EpisodeConfig, EpisodeRecord, run_episode
 from navlearn.sim.realism import IDEAL, RealismConfig
-from navlearn.sim.scenarios import Scenario
+from navlearn.sim.scenarios import Scenario, scenario_digest
 
 if TYPE_CHECKING:
     from navlearn.ros.live import LiveView
@@ -113,12 +113,16 @@ def file_digest(path: str) -> str:
     return digest.hexdigest()[:16]
 
 
-RESULTS_FORMAT = 3
+RESULTS_FORMAT = 4
 """What a run's metrics mean, part of its id: raised when a definition changes, so that a resumed
 folder runs again what an older definition measured (2: BARN runs end at 1 m from the goal, SPL's
 shortest path is pulled taut, the score is BARN's only; 3: a BARN run ends as its run.py ends it
 in the episode itself, its counts stopping there too, its 100 s counted from the robot's first
-0.1 m; BARN's SPL is to the 1 m success circle)."""
+0.1 m; BARN's SPL is to the 1 m success circle; 4: clearance is the exact distance to the nearest
+occupied square, the final state counts in the minimum clearance and distance to people, SPL's
+shortest path is the true world's). A run whose key makes another scenario than it ran (the
+random suite's maps since their own seed stream, an edited map file) is run again by its
+`scenario_sha` instead."""
 
 
 def fingerprint(
@@ -231,7 +235,7 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
     )
     if live:
         live.show_end(record)
-    result = trial_result(trial, suite, record, suite.shortest_length(scenario))
+    result = trial_result(trial, suite, record, suite.shortest_length(scenario), scenario_digest(scenario))
     if bag_dir is not None:
         from navlearn.ros.bag import write_episode_bag
 
@@ -242,9 +246,10 @@ def run_trial(trial: Trial, bag_dir: Path | None = None, live: LiveView | None =
     return result
 
 
-def trial_result(trial: Trial, suite: Suite, record: EpisodeRecord, shortest: float) -> RunResult:
+def trial_result(trial: Trial, suite: Suite, record: EpisodeRecord, shortest: float, scenario_sha: str) -> RunResult:
     """A trial's result from its episode record, as its suite ended it (`Suite.end_rule`): metrics,
-    the suite's scores, trajectory arrays; `shortest` is the suite's `shortest_length` [m]."""
+    the suite's scores, trajectory arrays; `shortest` is the suite's `shortest_length` [m],
+    `scenario_sha` the scenario's `scenario_digest`."""
     summary = episode_summary(record)
     poses, velocities, _ = record.trajectory()
     scores = suite.score(trial.key, record, summary)
@@ -262,6 +267,7 @@ def trial_result(trial: Trial, suite: Suite, record: EpisodeRecord, shortest: fl
         global_plans=record.global_plans,
         global_fallbacks=record.global_fallbacks,
         no_path_reason=record.no_path_reason,
+        scenario_sha=scenario_sha,
         **scores,
         trajectory={
             "poses": poses.round(5).tolist(),
@@ -355,11 +361,15 @@ def run_suite(
     done = load_results(runs_file)
     if runs_file.is_file():  # rewrite without a torn line before appending
         _write_runs(runs_file, done.values())
+    stale = _other_scenarios([t for t in trials if t.id in done], done)
+    for t in stale:
+        del done[t.id]
     todo = [t for t in trials if t.id not in done]
-    if progress and len(todo) < len(trials):  # a resumed suite, or one run before: say so
+    if len(todo) < len(trials) or stale:  # a resumed suite, or one run before: say so (also beside --json)
+        again = f"; {len(stale)} whose key now makes another scenario run again" if stale else ""
         print(
             f"{len(trials) - len(todo)} of {len(trials)} runs are already in {runs_file}: reused "
-            "(remove the file to run them again)",
+            f"(remove the file to run them again){again}",
             file=sys.stderr,
         )
     executor = LocalExecutor(1) if live else executor or LocalExecutor(workers)
@@ -391,6 +401,20 @@ def run_suite(
             runs_file, [*(r for i, r in done.items() if i not in ids), *(done[t.id] for t in trials if t.id in done)]
         )
     return [done[t.id] for t in trials]
+
+
+def _other_scenarios(trials: Sequence[Trial], done: dict[str, RunResult]) -> list[Trial]:
+    """The trials among `trials` whose result in `done` ran another scenario than their key makes
+    now (`scenario_digest`; a row without one, from before it was kept, included)."""
+    digests: dict[tuple[str, str, str], str] = {}
+    stale = []
+    for t in trials:
+        where = (t.suite, t.key, t.robot)
+        if where not in digests:
+            digests[where] = scenario_digest(scenario_for(t))
+        if done[t.id].scenario_sha != digests[where]:
+            stale.append(t)
+    return stale
 
 
 def _run_one(trials: list[Trial], bag_dir: Path | None, live: LiveView | None) -> list[RunResult]:

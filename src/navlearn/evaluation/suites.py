@@ -27,7 +27,6 @@ Each suite runs under any realism profile (`--realism`).
 from __future__ import annotations
 
 import hashlib
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -36,7 +35,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from navlearn.config import to_dict
 from navlearn.control.kinematics import TURTLEBOT3_BURGER, robot_profile
 from navlearn.errors import ConfigError, naming_file
 from navlearn.evaluation.metrics import barn_score, path_length, time_to_leave
@@ -57,6 +55,7 @@ from navlearn.sim.scenarios import (
     load_scenario,
     random_scenario,
     sample_scenario,
+    scenario_digest,
 )
 from navlearn.sim.world import true_occupancy
 
@@ -209,6 +208,7 @@ class MapsSuite(SampledSuite):
         if not options.maps:
             raise ConfigError("the maps suite needs --maps MAP.yaml [MAP.yaml ...]")
         paths = [map_path(m) for m in options.maps]  # files or built-in map names
+        _refuse_twice("--maps", [str(p.resolve()) for p in paths])
         keys = [(f"maps:{path.resolve()}:{seed + i}", seed + i) for path in paths for i in range(runs)]
         for key, _ in keys[::runs]:
             self.scenario_for(key, options.robot or TURTLEBOT3_BURGER.name)  # fail early, with the loader's or
@@ -232,14 +232,15 @@ class ScenariosSuite(Suite):
     def keys(self, runs: int, seed: int, options: SuiteOptions) -> list[tuple[str, int]]:
         if not options.scenarios:
             raise ConfigError("the scenarios suite needs --scenarios SCENARIO.yaml [SCENARIO.yaml ...]")
+        wheres = [str(Path(name).resolve()) if Path(name).is_file() else name for name in options.scenarios]
+        _refuse_twice("--scenarios", wheres)
         keys = []
-        for name in options.scenarios:
+        for name, where in zip(options.scenarios, wheres, strict=True):
             scenario = load_scenario(name)  # fail early, with the loader's words
             with naming_file(name):
                 driven = replace(scenario, robot=options.robot) if options.robot else scenario
                 SimulatedRobot(driven, realism=options.realism)  # and the simulator's (a start or goal inside a
                 # wall, a robot the realism profile does not describe), for the robot driven
-            where = str(Path(name).resolve()) if Path(name).is_file() else name
             keys += [(f"scenarios:{where}@{_scenario_digest(where, scenario)}", seed + i) for i in range(runs)]
         return keys
 
@@ -251,13 +252,19 @@ class ScenariosSuite(Suite):
         return scenario
 
 
+def _refuse_twice(option: str, names: list[str]) -> None:
+    """ConfigError naming the first of `names` (resolved) given twice: its runs would count twice
+    in the means and the paired tests."""
+    twice = next((n for i, n in enumerate(names) if n in names[:i]), None)
+    if twice is not None:
+        raise ConfigError(f"{option} names {twice} twice: each run would count twice in the means")
+
+
 def _scenario_digest(where: str, scenario: Scenario) -> str:
-    """12 hex digits of a scenario file's bytes (a built-in's name), its map's cells, resolution
-    and origin, and its robot profile: what its runs depend on beside the seed."""
+    """12 hex digits of a scenario file's bytes (a built-in's name) and of the scenario it makes
+    (`scenario_digest`: its map, robot profile, ...): what its runs depend on beside the seed."""
     text = Path(where).read_bytes() if Path(where).is_file() else where.encode()
-    grid, robot = scenario.grid, to_dict(robot_profile(scenario.robot))  # what the file names, too
-    spec = json.dumps([grid.resolution, list(grid.origin), robot], sort_keys=True).encode()
-    return hashlib.sha256(text + grid.data.tobytes() + spec).hexdigest()[:12]
+    return hashlib.sha256(text + scenario_digest(scenario).encode()).hexdigest()[:12]
 
 
 class BarnSuite(Suite):

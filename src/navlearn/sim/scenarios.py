@@ -14,6 +14,8 @@ thickness, opens_at, speed, swing}; social: the `SocialForceConfig` fields).
 
 from __future__ import annotations
 
+import hashlib
+import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib.resources import files
@@ -22,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from navlearn.config import check_range, from_dict, read_yaml
+from navlearn.config import check_range, from_dict, read_yaml, to_dict
 from navlearn.control.kinematics import PROFILE_SUFFIXES, robot_profile
 from navlearn.errors import ConfigError, naming_file
 from navlearn.geometry import route_point
@@ -64,6 +66,24 @@ class Scenario:
         for what, point in (("start", self.start[:2]), ("goal", self.goal)):
             if not self.grid.world_to_cell(point)[1][0]:
                 raise ConfigError(f"scenario {self.name!r}: the {what} {_off_map(self.grid, point)}")
+
+
+def scenario_digest(scenario: Scenario) -> str:
+    """16 hex digits of everything a run of `scenario` depends on beside its seed and planners:
+    the map's cells, resolution and origin, the start, goal, obstacles, movers, time limit and
+    the robot profile's values (not only its name)."""
+    grid = scenario.grid
+    spec = {
+        "map": [grid.resolution, list(grid.origin), list(grid.data.shape)],
+        "start": list(scenario.start),
+        "goal": list(scenario.goal),
+        "obstacles": [to_dict(o) for o in scenario.obstacles],
+        "movers": to_dict(scenario.movers),
+        "time_limit": scenario.time_limit,
+        "robot": to_dict(robot_profile(scenario.robot)),
+    }
+    text = json.dumps(spec, sort_keys=True, default=float).encode()
+    return hashlib.sha256(grid.data.tobytes() + text).hexdigest()[:16]
 
 
 def builtin_scenarios() -> list[str]:
