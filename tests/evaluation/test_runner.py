@@ -1,3 +1,4 @@
+import dataclasses
 import json
 import re
 import shutil
@@ -363,3 +364,31 @@ def test_a_map_or_scenario_named_twice_is_refused(option: str, value: str, tmp_p
     args = ["evaluate", "local", "--suite", suite, option, value, value, "--out", str(tmp_path)]
     assert main(args) == 2
     assert "twice: each run would count twice in the means" in capsys.readouterr().err
+
+
+def test_time_and_length_are_compared_run_by_run_on_the_runs_both_succeeded_in():
+    """The table compared each planner's mean over its own successes, which need not be the same
+    runs, and gave no interval (an evaluation audit's finding: a paired difference twice the gap
+    of the means). The difference row pairs runs by scenario and seed."""
+    from navlearn.evaluation.report import summary_table
+
+    runs = [
+        _run(id=f"a{i}", planners="a", key=f"k{i}", seed=i, time_s=10.0 + i, path_length_m=5.0) for i in range(4)
+    ] + [
+        _run(id=f"b{i}", planners="b", key=f"k{i}", seed=i, time_s=12.0 + i, path_length_m=5.0,
+             outcome=Outcome.SUCCESS if i < 3 else Outcome.TIMEOUT)
+        for i in range(4)
+    ]  # fmt: skip
+    summary = aggregate(runs)
+    time = summary["b"]["paired_difference"]["time_to_goal_s"]
+    assert time["pairs"] == 3 and time["mean"] == pytest.approx(2.0) and time["low"] == time["high"] == 2.0
+    assert summary["b"]["paired_difference"]["path_length_m"]["mean"] == 0.0
+    noisy = [*runs[:4], *(dataclasses.replace(r, time_s=r.time_s + 0.1 * i) for i, r in enumerate(runs[4:]))]
+    spread = aggregate(noisy)["b"]["paired_difference"]["time_to_goal_s"]
+    assert (
+        spread["low"] < spread["mean"] < spread["high"]
+        and spread == aggregate(noisy)["b"]["paired_difference"]["time_to_goal_s"]
+    )  # seeded: the same interval every time
+    table = summary_table("static", summary)
+    row = "| Time to goal, difference to a on runs both succeeded in [95 % interval] (s) | - | +2 [+2, +2] (3) |"
+    assert row in table

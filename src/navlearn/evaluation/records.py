@@ -295,6 +295,40 @@ def aggregate(results: Sequence[RunResult]) -> dict[str, dict[str, Any]]:
         out[name] = summary
     for name in list(out)[1:]:
         out[name]["paired_success"] = paired_success(results, name, next(iter(out)))
+        out[name]["paired_difference"] = {
+            key: paired_difference(results, name, next(iter(out)), source) for key, source in PAIRED_METRICS.items()
+        }
+    return out
+
+
+PAIRED_METRICS = {"path_length_m": "path_length_m", "time_to_goal_s": "time_s"}
+"""Metrics of the successful runs compared run by run (`paired_difference`): summary key -> run field."""
+BOOTSTRAP_RESAMPLES = 9999
+
+
+def paired_difference(results: Sequence[RunResult], name: str, versus: str, source: str) -> dict[str, Any]:
+    """How the run field `source` of `name` differs from `versus`'s on the runs both succeeded in
+    (same scenario and seed): the pairs, their mean difference (name's less versus') and its 95 %
+    bootstrap interval (BCa, 9999 resamples, seeded: the same table every time; None under two
+    pairs). The table's means are over each planner's own successes, which need not be the same
+    runs; these are."""
+    from scipy.stats import bootstrap
+
+    theirs = {(r.key, r.seed): getattr(r, source) for r in results if r.planners == versus and r.succeeded}
+    diffs = [
+        getattr(r, source) - theirs[r.key, r.seed]
+        for r in results
+        if r.planners == name and r.succeeded and (r.key, r.seed) in theirs
+    ]
+    out: dict[str, Any] = {"versus": versus, "pairs": len(diffs), "mean": None, "low": None, "high": None}
+    if diffs:
+        out["mean"] = float(np.mean(diffs))
+    if len(diffs) >= 2:
+        if np.ptp(diffs) == 0:  # every pair the same: no spread to resample
+            out["low"] = out["high"] = out["mean"]
+        else:
+            ci = bootstrap((np.asarray(diffs),), np.mean, n_resamples=BOOTSTRAP_RESAMPLES, random_state=0)
+            out["low"], out["high"] = float(ci.confidence_interval.low), float(ci.confidence_interval.high)
     return out
 
 

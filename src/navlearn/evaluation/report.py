@@ -16,7 +16,7 @@ import numpy as np
 
 from navlearn.atomic import atomic_path, write_text
 from navlearn.evaluation.metrics import cross_track_errors
-from navlearn.evaluation.records import METRICS, WORST_OF, Metric, RunResult
+from navlearn.evaluation.records import METRICS, PAIRED_METRICS, WORST_OF, Metric, RunResult
 from navlearn.sim.render import controller_colours, draw_boxes, draw_people, draw_scenario
 from navlearn.sim.scenarios import Scenario
 from navlearn.viz import new_figure, save_figure
@@ -53,7 +53,9 @@ def summary_table(suite: str, summary: dict[str, dict[str, object]]) -> str:
     names = list(summary)
     lines = [
         f"Suite `{suite}`: mean +- std (the population's) over n runs (n: the runs it is over, the successful ones "
-        "for path length and time to goal; the Min. rows average each run's minimum)",
+        "for path length and time to goal; the Min. rows average each run's minimum; a difference row: the mean "
+        "of each run's value less the first column's on the same scenario and seed, over the runs both succeeded "
+        "in, with its 95 % BCa bootstrap interval)",
         "",
         "| Metric | " + " | ".join(names) + " |",
         "|---" * (len(names) + 1) + "|",
@@ -73,6 +75,8 @@ def summary_table(suite: str, summary: dict[str, dict[str, object]]) -> str:
         lines.append(f"| {metric.label} | " + " | ".join(cells) + " |")
         if metric.key == "success_rate":
             lines += _success_rows(summary)
+        if metric.key in PAIRED_METRICS and len(names) > 1:
+            lines.append(_paired_row(summary, metric))
         if metric.key in WORST_OF:
             label = metric.label.replace(" (m)", ", worst run (m)")
             lines.append(f"| {label} | " + " | ".join(_worst(summary[n], metric.key) for n in names) + " |")
@@ -84,6 +88,24 @@ def _worst(summary: dict[str, object], key: str) -> str:
     worst = summary.get("worst")
     value = worst.get(key) if isinstance(worst, dict) else None
     return "n/a" if value is None else f"{value:.4g}"
+
+
+def _paired_row(summary: dict[str, dict[str, object]], metric: Metric) -> str:
+    """The row under a metric of `PAIRED_METRICS`: each planner's mean difference to the first
+    column's on the runs both succeeded in, with its 95 % bootstrap interval and the pairs."""
+    names = list(summary)
+    cells = ["-"]
+    for name in names[1:]:
+        paired: dict[str, Any] = summary[name].get("paired_difference") or {}  # type: ignore[assignment]
+        d = paired.get(metric.key)
+        if not d or d["mean"] is None:
+            cells.append("no pair")
+        elif d["low"] is None:
+            cells.append(f"{d['mean']:+.3g} ({d['pairs']})")
+        else:
+            cells.append(f"{d['mean']:+.3g} [{d['low']:+.3g}, {d['high']:+.3g}] ({d['pairs']})")
+    label = metric.label.replace(" (", f", difference to {names[0]} on runs both succeeded in [95 % interval] (", 1)
+    return f"| {label} | " + " | ".join(cells) + " |"
 
 
 def _success_rows(summary: dict[str, dict[str, object]]) -> list[str]:
