@@ -261,3 +261,21 @@ def test_a_robotlaser1_log_gives_its_lasers_offset_and_maximum_range(tmp_path: P
     (tmp_path / "side.log").write_text("\n".join(side) + "\n")
     with pytest.raises(MapFormatError, match="the replay takes a laser on the robot's axis facing forward"):
         read_carmen_log(tmp_path / "side.log")
+
+
+def test_replay_says_how_often_the_planner_turned_as_the_logs_robot_did_next(capsys):  # type: ignore[no-untyped-def]
+    """The replay's checks passed any command inside the limits; nothing compared the commands
+    with the logged motion (a CARMEN audit's finding). A measurement, not a check."""
+    from navlearn.ros.replay import CarmenReplay
+
+    replay = CarmenReplay(
+        commands=np.array([[0.1, 0.2], [0.1, -0.2], [0.1, 0.0], [0.1, 0.3], [0.1, 0.05]]),
+        cycle_s=np.zeros(5), scans=5, v_limits=(0.0, 0.22), w_max=2.84, skipped={}, invalid_ranges=0,
+        logged_next_turns=np.array([0.5, 0.5, -0.4, np.nan, 0.02]),
+    )  # fmt: skip
+    assert replay.turn_agreement() == {"turn_scans": 3, "turn_agreement": pytest.approx(1 / 3)}
+    assert main(["replay", str(INTEL), "--json"]) == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["turn_scans"] == 428 and 0.8 < s["turn_agreement"] <= 1.0  # 88.6 % with the DWA
+    assert main(["replay", str(INTEL)]) == 0
+    assert "turned as the log's robot did next on 88.6% of the 428 scans it turned after" in capsys.readouterr().out

@@ -201,6 +201,12 @@ def _replay_carmen(args: argparse.Namespace, dwa_config: Any) -> int:
             f"(first {s['first_cycle_ms']:.0f} ms); skipped: {_skipped(s['skipped'])}; "
             f"invalid ranges {s['invalid_ranges']}; velocities {VELOCITY_SOURCES[s['velocities']]}"
             + (
+                f"; turned as the log's robot did next on {100 * s['turn_agreement']:.1f}% of the "
+                f"{s['turn_scans']} scans it turned after"
+                if s["turn_agreement"] is not None
+                else ""
+            )
+            + (
                 f"; the log's robot drove faster than the {s['robot']} profile allows on "
                 f"{s['faster_than_profile']} of {s['commands']} scans (up to {s['logged_v_max']:.2f} m/s): "
                 "--robot names the robot's own"

@@ -118,12 +118,16 @@ class CarmenReplay:
     is not that robot's (the default, the Burger, drives at 0.22 m/s)."""
     robot: str = ""
     """The robot profile the planner drove."""
+    logged_next_turns: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    """rv [rad/s] of the log's robot at the scan after each scan run (what it did next; NaN after
+    the last scan)."""
 
     def summary(self) -> dict[str, Any]:
         """scans, commands, finite, within_profile, cycle_ms (mean, p95, max after the first
         cycle, which includes compilation: first_cycle_ms), v and w ranges, what the reader
         skipped or replaced, the velocities' source, and how many scans the log's robot drove faster
-        than the profile allows (faster_than_profile) and its top speed (logged_v_max) [m/s]."""
+        than the profile allows (faster_than_profile) and its top speed (logged_v_max) [m/s], and
+        how often the planner turned as the log's robot did next (`turn_agreement`)."""
         c, ms = self.commands.reshape(-1, 2), 1e3 * self.cycle_s[1:]
         finite = bool(np.isfinite(c).all())
         lo, hi = self.v_limits
@@ -143,7 +147,24 @@ class CarmenReplay:
             "robot": self.robot,
             "faster_than_profile": int((self.logged_speeds > self.v_limits[1] + 1e-9).sum()),
             "logged_v_max": float(self.logged_speeds.max()) if len(self.logged_speeds) else 0.0,
+            **self.turn_agreement(),
         }
+
+    def turn_agreement(self) -> dict[str, Any]:
+        """turn_scans: the scans run after which the log's robot turned (|rv| >= TURNING_RAD_S);
+        turn_agreement: the share of them on which the planner's command turned the same way
+        (|w| >= TURNING_RAD_S, same sign; None without such scans). A measurement of how alike
+        the planner and the log's driver chose, not a check: the driver had other goals."""
+        c = self.commands.reshape(-1, 2)
+        logged = self.logged_next_turns[: len(c)]
+        turned = np.isfinite(logged) & (np.abs(logged) >= TURNING_RAD_S)
+        same = (np.abs(c[: len(logged), 1]) >= TURNING_RAD_S) & (np.sign(c[: len(logged), 1]) == np.sign(logged))
+        n = int(turned.sum())
+        return {"turn_scans": n, "turn_agreement": float((same & turned).sum() / n) if n else None}
+
+
+TURNING_RAD_S = 0.1
+"""Turn rate [rad/s] from which a robot or a command counts as turning (`CarmenReplay.turn_agreement`)."""
 
 
 CYCLE_STATS: dict[str, Callable[[NDArray[np.float64]], Any]] = {
@@ -201,6 +222,7 @@ def replay_carmen(
         log.skipped,
         log.invalid_ranges,
         source,
-        np.abs(velocities[: len(commands), 0]),
-        profile.name,
+        logged_speeds=np.abs(velocities[: len(commands), 0]),
+        robot=profile.name,
+        logged_next_turns=np.append(velocities[1:, 1], np.nan)[: len(commands)],
     )
