@@ -63,6 +63,7 @@ RUN_SIGNS = (
     ("evaluate local", ("runs.jsonl",)),
     ("evaluate global", ("pairs.jsonl",)),
     ("train global", ("last.pt", "best.pt")),
+    ("reproduce", ("global_data", "local_eval")),
     ("demo", ("report.html",)),
 )
 """The files that tell a folder's run where it has no `RUN_MARKER` (made before it), in order."""

@@ -6,12 +6,13 @@ files the user can read and write."""
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from importlib.resources import files
 from pathlib import Path
 from typing import Any, TypeVar
 
 from navlearn.config import from_dict, read_yaml
-from navlearn.errors import ConfigError
+from navlearn.errors import ConfigError, naming_file
 
 T = TypeVar("T")
 
@@ -41,7 +42,9 @@ def load_preset(cls: type[T], kind: str, name: str, config: str | Path | None = 
     fields = preset_fields(kind, name)
     if config is not None:
         fields = merge(fields, _mapping(read_yaml(config), str(config)))
-    return from_dict(cls, fields)
+    files_given = [str(f) for f in (name, config) if f is not None and Path(f).suffix in (".yaml", ".yml")]
+    with naming_file(" over ".join(reversed(files_given))) if files_given else nullcontext():  # the user's files
+        return from_dict(cls, fields)
 
 
 def merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:

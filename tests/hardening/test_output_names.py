@@ -88,3 +88,54 @@ def test_ppo_fine_tuning_into_its_bc_models_folder_keeps_the_bc_model(tmp_path: 
     assert main([*args, "--timesteps", "128"]) == 2
     assert "holds a `navlearn train bc` run" in capsys.readouterr().err
     assert (folder / "best.pt").read_bytes() == before
+
+
+def test_a_folder_of_another_suite_or_a_reproduce_run_is_refused(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """`evaluate local --suite obstacle --out F` on F of the static suite replaced its tables and
+    mixed both suites' runs; reproduce neither marked nor checked its folder, and a reproduce
+    folder read as a demo's (a fresh-user audit's findings). A refused --batch 0 left a marked
+    empty folder."""
+    static = tmp_path / "static"
+    assert main(["evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(static)]) == 0
+    capsys.readouterr()
+    table = (static / "table.md").read_text()
+    assert main(["evaluate", "local", "--suite", "obstacle", "--runs", "1", "--out", str(static)]) == 2
+    assert "holds runs of the static suite" in capsys.readouterr().err and (static / "table.md").read_text() == table
+    assert main(["evaluate", "local", "--suite", "static", "--runs", "1", "--out", str(static)]) == 0  # a resume
+    assert main(["reproduce", "--preset", "tiny", "--out", str(static)]) == 2
+    assert "holds a `navlearn evaluate local` run, whose files `navlearn reproduce`" in capsys.readouterr().err
+    old_reproduce = tmp_path / "r"  # a reproduce folder made before the marker: its stages and report
+    (old_reproduce / "global_data").mkdir(parents=True)
+    (old_reproduce / "report.html").write_text("<html></html>")
+    assert main(["demo", "--out", str(old_reproduce)]) == 2
+    assert "holds a `navlearn reproduce` run" in capsys.readouterr().err
+    batch = tmp_path / "batch"
+    assert main(["evaluate", "local", "--suite", "static", "--runs", "1", "--batch", "0", "--out", str(batch)]) == 2
+    assert "--batch must be >= 1, got 0" in capsys.readouterr().err and not batch.exists()
+
+
+def test_a_ctrl_c_another_library_wrapped_is_an_interruption(monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
+    """Ctrl-C during `export onnx` cut torch's lazy import short, and torch's exporter raised its
+    own error around it: a traceback and exit 1."""
+    import navlearn.cli.plan as plan
+
+    def wrapped(args: object) -> int:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as exc:
+            raise RuntimeError("TorchExportError: module 'torch._dynamo' has no attribute 'exc'") from exc
+
+    monkeypatch.setattr(plan, "run", wrapped)
+    assert main(["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7"]) == 130
+    assert capsys.readouterr().err == "navlearn: interrupted (plan)\n"
+    monkeypatch.setattr(plan, "run", lambda args: 1 / 0)  # others stay errors
+    with pytest.raises(ZeroDivisionError):
+        main(["plan", "--map", "office_open", "--start", "5.6,8.9", "--goal", "3.3,6.7"])
+
+
+def test_a_bad_field_in_a_users_config_file_names_the_file(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """`data global --config bogus.yaml` said only "DatasetConfig: unknown field(s)"."""
+    bogus = tmp_path / "bogus.yaml"
+    bogus.write_text("bogus_key: 1\n")
+    assert main(["data", "global", "--preset", "tiny", "--config", str(bogus), "--out", str(tmp_path / "d")]) == 2
+    assert f"navlearn: error: {bogus}: DatasetConfig: unknown field(s) ['bogus_key']" in capsys.readouterr().err

@@ -141,7 +141,7 @@ def add_parser(sub: Any) -> None:
 def run_local(args: argparse.Namespace) -> int:
     from navlearn.evaluation.records import aggregate
     from navlearn.evaluation.report import write_figures, write_outputs
-    from navlearn.evaluation.runner import BATCH, build_trials, run_suite, scenario_for, suite_of
+    from navlearn.evaluation.runner import BATCH, build_trials, check_suite_folder, run_suite, scenario_for, suite_of
     from navlearn.evaluation.suites import BarnSuite, MapsSuite, ScenariosSuite
     from navlearn.paths import check_folder, check_writable_folder, claim_folder
 
@@ -196,6 +196,9 @@ def run_local(args: argparse.Namespace) -> int:
         args.scenarios,
     )
     out = check_folder(args.out or DEFAULT_OUT / "eval" / args.suite, "evaluate local")
+    check_suite_folder(out, args.suite)
+    if args.batch is not None and args.batch < 1:  # before the folder is claimed
+        raise ConfigError(f"--batch must be >= 1, got {args.batch}")
     if args.bags is not None and Path(args.bags).exists() and not Path(args.bags).is_dir():
         raise InputError(f"--bags {args.bags}: a file is in the way of the bags' folder")
     if args.bags is not None:  # a folder it cannot write in fails now, not in the first run's task

@@ -66,8 +66,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _error("out of memory (smaller inputs may help: a map, NAVLEARN_MAX_MAP_CELLS, --runs)")
     except KeyboardInterrupt:  # what was written so far stays (atomic files, resumable runs)
         return _interrupted(args)
-    except SystemError as exc:  # Ctrl-C inside a numba kernel surfaces as SystemErrors around it
-        if interrupted(exc):
+    except Exception as exc:  # a Ctrl-C another library wrapped: numba's SystemErrors around a kernel, torch's
+        if interrupted(exc):  # exporter's error for an import the Ctrl-C cut short
             return _interrupted(args)
         raise
 

@@ -314,6 +314,27 @@ def load_results(path: Path) -> dict[str, RunResult]:
     return done
 
 
+def check_suite_folder(folder: Path, suite: str) -> None:
+    """InputError if folder/runs.jsonl holds runs of another suite than `suite`, whose tables and
+    figures a run of `suite` there would replace (a resume is of the same suite)."""
+    runs_file = folder / "runs.jsonl"
+    if not runs_file.is_file():
+        return
+    others = set()
+    for line in inputs.record_lines(runs_file):
+        try:
+            name = json.loads(line).get("suite")
+        except (json.JSONDecodeError, AttributeError, RecursionError):  # a torn line: dropped on resume
+            continue
+        if isinstance(name, str) and name != suite:
+            others.add(name)
+    if others:
+        raise InputError(
+            f"{folder} holds runs of the {', '.join(sorted(others))} suite, whose tables and figures "
+            f"`evaluate local --suite {suite}` would replace; use a new folder"
+        )
+
+
 @dataclass(frozen=True)
 class RunLog:
     """Appends finished runs to a runs.jsonl file, a line each (`atomic.append_line`: the lines

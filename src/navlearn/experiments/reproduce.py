@@ -34,6 +34,7 @@ from navlearn.atomic import write_text
 from navlearn.config import MAX_SEED, check_range, save_yaml, to_dict
 from navlearn.errors import ConfigError
 from navlearn.parallel import Executor, LocalExecutor
+from navlearn.paths import claim_folder
 from navlearn.planning.neural import dataset
 from navlearn.presets import load_preset
 from navlearn.registry import SUITES
@@ -139,7 +140,7 @@ def reproduce(
 
     p = preset(preset_name, config)
     ex = executor or LocalExecutor(workers)
-    out.mkdir(parents=True, exist_ok=True)
+    claim_folder(out, "reproduce")  # another command's run, or a file, fails here, before any stage
     steps: list[tuple[str, dict[str, Any], Callable[[Path], None]]] = [
         (
             "global_data",
