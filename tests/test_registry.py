@@ -208,6 +208,8 @@ def test_list_shows_a_users_planner_and_check_judges_it(registered, capsys) -> N
     assert err.count("\n") == 1 and "_Commanding.compute asked for v 1.000 m/s, w 0.000 rad/s, beyond" in err
     assert main(["check", "--global-planner", "astar", "--model", "x.pt"]) == 2  # it would be ignored
     assert "--model goes with --controller" in capsys.readouterr().err
+    assert main(["check", "--controller", "pure_pursuit,dwa"]) == 0  # a comma list, as every other command takes
+    assert "local planner 'dwa': keeps the interface" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize(

@@ -139,3 +139,10 @@ def test_a_bad_field_in_a_users_config_file_names_the_file(tmp_path: Path, capsy
     bogus.write_text("bogus_key: 1\n")
     assert main(["data", "global", "--preset", "tiny", "--config", str(bogus), "--out", str(tmp_path / "d")]) == 2
     assert f"navlearn: error: {bogus}: DatasetConfig: unknown field(s) ['bogus_key']" in capsys.readouterr().err
+
+
+def test_train_ppo_refuses_workers_it_would_not_take(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """With the local executor the environments run in this process: --workers 2 was ignored."""
+    args = ["train", "ppo", "--preset", "tiny", "--bc-model", "x.pt", "--out", str(tmp_path / "p"), "--workers", "2"]
+    assert main(args) == 2
+    assert "--workers goes with --executor ray" in capsys.readouterr().err and not (tmp_path / "p").exists()

@@ -495,13 +495,14 @@ def live_view_from_args(args: argparse.Namespace, own_clock: bool = True) -> Any
     return live
 
 
-def add_executor_options(p: argparse.ArgumentParser, what: str) -> None:
-    """--executor, --ray-address and --workers: where the tasks of `what` run (`navlearn.parallel`)."""
+def add_executor_options(p: argparse.ArgumentParser, what: str, local: str = "local processes") -> None:
+    """--executor, --ray-address and --workers: where the tasks of `what` run (`navlearn.parallel`);
+    `local` says where they run under --executor local."""
     p.add_argument(
         "--executor",
         choices=["local", "ray"],
         default="local",
-        help=f"where {what} run: local processes (default) or a Ray cluster (needs navlearn[ray])",
+        help=f"where {what} run: {local} (default) or a Ray cluster (needs navlearn[ray])",
     )
     p.add_argument(
         "--ray-address",

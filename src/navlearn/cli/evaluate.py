@@ -56,7 +56,10 @@ def add_parser(sub: Any) -> None:
         "--maps", nargs="+", default=(), help="maps of the maps suite: map_server files or built-in names"
     )
     local.add_argument(
-        "--scenarios", nargs="+", default=(), help="scenarios of the scenarios suite: scenario YAML files"
+        "--scenarios",
+        nargs="+",
+        default=(),
+        help="scenarios of the scenarios suite: scenario YAML files or built-in scenario names",
     )
     local.add_argument("--barn-dir", type=path_arg, help="BARN folder with grid_files/ and path_files/")
     local.add_argument("--worlds", help="BARN world ids, e.g. 3,9,15 (default: all in --barn-dir)")

@@ -45,7 +45,9 @@ def add_train_parsers(train_sub: Any) -> None:
     ppo.add_argument(
         "--seed", type=non_negative_int, help="seed of SB3 and the environments (default: the preset's, 0)"
     )
-    add_executor_options(ppo, "the environments (Ray: --workers actors behind one VecEnv; local: this process)")
+    add_executor_options(
+        ppo, "the environments (Ray: --workers actors behind one VecEnv)", "this process, --workers not taken"
+    )
     ppo.set_defaults(handler=run_train)
 
 
@@ -124,6 +126,11 @@ def run_train(args: argparse.Namespace) -> int:
         return 0
     from navlearn.train import ppo
 
+    if args.executor == "local" and (args.workers or 1) > 1:  # it would be ignored
+        raise InputError(
+            "train ppo runs its environments in this process with --executor local; --workers goes with "
+            "--executor ray (actors behind one VecEnv)"
+        )
     ppo_config = with_overrides(ppo.preset(args.preset, args.config), timesteps=args.timesteps, seed=args.seed)
     with executor_from_args(args) as executor:
         summary = ppo.train(ppo_config, args.bc_model, args.out, data=args.data, command=_command(), executor=executor)

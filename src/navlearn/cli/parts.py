@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from navlearn.cli.common import add_robot_option, path_arg
+from navlearn.cli.common import parse_names, path_arg
 from navlearn.errors import InputError
 
 
@@ -18,11 +18,23 @@ def add_parsers(sub: Any) -> None:
         "check",
         help="check that planners keep the interface navlearn calls them through (yours, registered or by entry point)",
     )
-    check.add_argument("--global-planner", action="append", default=[], metavar="NAME", help="a global planner")
+    check.add_argument(
+        "--global-planner",
+        action="append",
+        default=[],
+        metavar="NAMES",
+        help="global planners (a comma list, or repeated)",
+    )
     check.add_argument("--global-model", type=path_arg, help="model file of the global planner (the neural planners)")
-    check.add_argument("--controller", action="append", default=[], metavar="NAME", help="a local planner")
+    check.add_argument(
+        "--controller", action="append", default=[], metavar="NAMES", help="local planners (a comma list, or repeated)"
+    )
     check.add_argument("--model", type=path_arg, help="model file of the local planner (learned)")
-    add_robot_option(check)
+    check.add_argument(
+        "--robot",
+        metavar="NAME|FILE.yaml",
+        help="robot profile the local planners are checked with (default turtlebot3_burger)",
+    )
     check.set_defaults(handler=run_check)
 
 
@@ -44,6 +56,8 @@ def run_check(args: argparse.Namespace) -> int:
 
     if not args.global_planner and not args.controller:
         raise InputError("name a planner to check: --global-planner NAME or --controller NAME (see navlearn list)")
+    args.global_planner = [n for text in args.global_planner for n in parse_names(text, "--global-planner")]
+    args.controller = [n for text in args.controller for n in parse_names(text, "--controller")]
     for option, value, partner, names in (
         ("--model", args.model, "--controller", args.controller),
         ("--global-model", args.global_model, "--global-planner", args.global_planner),
