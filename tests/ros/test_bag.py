@@ -175,6 +175,22 @@ def test_cli_simulate_bag_then_replay(tmp_path, capsys):
     assert capsys.readouterr().err.strip() == f"navlearn: error: --bag {out} already exists"
     assert main(["replay", str(tmp_path / "missing")]) == 2
     assert capsys.readouterr().err.strip().endswith("missing: no such bag folder or log file")
+    assert main(["replay", str(out), "--lookahead", "5"]) == 2  # it would be ignored
+    assert "--lookahead is for CARMEN logs" in capsys.readouterr().err
+
+
+def test_a_bag_is_replayed_with_the_planner_it_recorded(tmp_path, capsys):
+    """`replay` of a PPO run's bag replayed dwa: a 65 % match that looked like a fault (a
+    fresh-user audit's finding)."""
+    require("rosbags")
+    out = tmp_path / "ep"
+    assert main(["simulate", "--scenario", "static", "--controller", "teacher", "--bag", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["replay", str(out)]) == 0
+    said = capsys.readouterr().out
+    assert "replayed with teacher: 100.0% the recorded command" in said
+    assert main(["replay", str(out), "--local-planner", "dwa", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["match_rate"] < 1.0
 
 
 def test_a_realistic_run_replays_on_the_estimates_its_navigator_had(tmp_path):

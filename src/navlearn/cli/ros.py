@@ -76,9 +76,12 @@ def add_parsers(sub: Any) -> None:
         help="a ROS 2 bag folder (MCAP) from `navlearn simulate --bag`, or a CARMEN log file (.log, .gz)",
     )
     replay.add_argument(
-        "--lookahead", type=float, default=3.0, help="CARMEN log: the goal this far ahead along the trajectory [m] (3)"
+        "--lookahead", type=float, help="CARMEN log: the goal this far ahead along the trajectory [m] (3)"
     )
-    replay.add_argument("--local-planner", default="dwa", help="a local planner name or a model file (default dwa)")
+    replay.add_argument(
+        "--local-planner",
+        help="a local planner name or a model file (default: a bag's recorded planner, else dwa)",
+    )
     replay.add_argument("--local-model", default="", help="model of the learned local planner")
     replay.add_argument("--robot", help="robot profile name or YAML (default: the bag's, else turtlebot3_burger)")
     replay.add_argument("--dwa-config", type=path_arg, help="YAML file of DWAConfig fields")
@@ -157,6 +160,8 @@ def run_replay(args: argparse.Namespace) -> int:
         raise InputError(f"{bag} is a file of a ROS 2 bag: replay its folder, {bag.parent}")
     if bag.is_file():
         return _replay_carmen(args, dwa_config)
+    if args.lookahead is not None:  # it would be ignored: a bag holds its plans
+        raise InputError("--lookahead is for CARMEN logs; a bag is replayed along the plans it recorded")
     result = replay_bag(args.bag, args.local_planner, args.robot, dwa_config, args.local_model)
     if args.robot and result.recorded_robot and args.robot != result.recorded_robot:
         print(
@@ -169,7 +174,7 @@ def run_replay(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     else:
         print(
-            f"{args.bag}: {summary['commands']} commands replayed with {args.local_planner}: "
+            f"{args.bag}: {summary['commands']} commands replayed with {result.local_planner}: "
             f"{100 * summary['match_rate']:.1f}% the recorded command (within {result.tolerance[0]:g} m/s and "
             f"{result.tolerance[1]:g} rad/s), RMSE v {summary['rmse_v']:.4f} m/s, "
             f"w {summary['rmse_w']:.4f} rad/s, max |dv| {summary['max_dv']:.4f}, max |dw| {summary['max_dw']:.4f}"
@@ -181,19 +186,20 @@ def _replay_carmen(args: argparse.Namespace, dwa_config: Any) -> int:
     """`navlearn replay LOG`: the local planner on every scan of a CARMEN log."""
     from navlearn.ros.replay import replay_carmen
 
-    result = replay_carmen(args.bag, args.local_planner, args.robot, dwa_config, args.local_model, args.lookahead)
+    planner, lookahead = args.local_planner or "dwa", 3.0 if args.lookahead is None else args.lookahead
+    result = replay_carmen(args.bag, planner, args.robot, dwa_config, args.local_model, lookahead)
     s: dict[str, Any] = result.summary()
     if not s["commands"]:  # else every check below would pass on nothing
         raise InputError(
             f"{args.bag}: none of its {s['scans']} scans could be run: the logged path never goes "
-            f"{args.lookahead} m (--lookahead) beyond a scan's pose"
+            f"{lookahead} m (--lookahead) beyond a scan's pose"
         )
     if args.json:
         print(json.dumps(s))
     else:
         cycle = s["cycle_ms"]
         print(
-            f"{args.bag}: {s['commands']} of {s['scans']} scans run with {args.local_planner}: "
+            f"{args.bag}: {s['commands']} of {s['scans']} scans run with {planner}: "
             f"commands {'finite' if s['finite'] else 'NOT FINITE'}, "
             f"{'within' if s['within_profile'] else 'OUTSIDE'} the profile, v {_span(s['v_range'])} m/s, "
             f"w {_span(s['w_range'])} rad/s; cycle {cycle['mean']:.3f} ms mean, {cycle['p95']:.3f} p95, "

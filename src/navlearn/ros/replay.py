@@ -40,6 +40,8 @@ class ReplayResult:
     """|dv| [m/s] and |dw| [rad/s] within which two commands count as the same."""
     recorded_robot: str = ""
     """The robot profile the bag's episode metadata names ("" if none)."""
+    local_planner: str = "dwa"
+    """The local planner replayed."""
 
     def summary(self) -> dict[str, float | int]:
         """commands, match_rate, rmse_v, rmse_w, max_dv, max_dw."""
@@ -58,13 +60,14 @@ class ReplayResult:
 
 def replay_bag(
     path: str | Path,
-    local_planner: str = "dwa",
+    local_planner: str | None = None,
     robot: str | None = None,
     dwa_config: DWAConfig | None = None,
     model: str = "",
 ) -> ReplayResult:
-    """Replay `local_planner` over the bag at `path` (see the module docstring); the robot
-    profile defaults to the one the bag's episode metadata names."""
+    """Replay `local_planner` over the bag at `path` (see the module docstring); the planner and
+    the robot profile default to those the bag's episode metadata names (else dwa and the
+    TurtleBot3 Burger)."""
     episode = read_episode_bag(path)
     for what, n in (
         ("odometry", len(episode.odom_times)),
@@ -76,6 +79,7 @@ def replay_bag(
     if not episode.plans:
         raise InputError(f"{path}: the bag has no plan (/plan)")
     profile = robot_profile(robot or str(episode.meta.get("robot", "turtlebot3_burger")))
+    local_planner = local_planner or str(episode.meta.get("controller") or "dwa")
     planner = robot_local_planner(local_planner, profile, dwa_config, model or "")
     next_plan, planned = 0, False
     times, recorded, replayed = [], [], []
@@ -95,7 +99,8 @@ def replay_bag(
         recorded.append(command)
         replayed.append((out.v, out.w))
     commands = np.array(recorded).reshape(-1, 2), np.array(replayed).reshape(-1, 2)
-    return ReplayResult(np.array(times), *commands, recorded_robot=str(episode.meta.get("robot", "")))
+    recorded_robot = str(episode.meta.get("robot", ""))
+    return ReplayResult(np.array(times), *commands, recorded_robot=recorded_robot, local_planner=local_planner)
 
 
 @dataclass(frozen=True)
