@@ -55,9 +55,10 @@ def test_paired_summary_counts_fallbacks_separately():
         build_model(ModelConfig(variant="fast", size=32, width=8)), EncodingConfig(size=32), fallback=True
     )
     out = evaluate_global(cms, {"astar": AStarPlanner(), "neural": neural}, pairs=6, seed=1)
-    assert out["astar"] == pytest.approx(
-        {**out["astar"], "success_rate": 1.0, "fallback_rate": 0.0, "path_length_ratio": 1.0}
-    )
+    a = out["astar"]
+    assert (a["success_rate"], a["fallback_rate"], a["path_length_ratio"]) == pytest.approx((1.0, 0.0, 1.0))
+    assert a["path_length_ratio_interval"] == [1.0, 1.0]  # A* against itself: no spread
+    assert a["success_interval"] == pytest.approx([0.6097, 1.0], abs=1e-4)  # 6 / 6, Wilson
     n = out["neural"]
     assert n["pairs"] == 6 and n["success_rate"] + n["fallback_rate"] == pytest.approx(1.0)  # fallback always solves
 

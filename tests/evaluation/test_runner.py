@@ -366,6 +366,17 @@ def test_a_map_or_scenario_named_twice_is_refused(option: str, value: str, tmp_p
     assert "twice: each run would count twice in the means" in capsys.readouterr().err
 
 
+def test_a_scenario_named_by_name_and_by_file_is_refused(tmp_path: Path, capsys):  # type: ignore[no-untyped-def]
+    """`--scenarios static <its file>` or a copy of a file made two keys of one scenario."""
+    from importlib.resources import files
+
+    copy = tmp_path / "copy.yaml"
+    copy.write_text((files("navlearn") / "data" / "scenarios" / "static.yaml").read_text())
+    args = ["evaluate", "local", "--suite", "scenarios", "--scenarios", "static", str(copy)]
+    assert main([*args, "--out", str(tmp_path / "o")]) == 2
+    assert f"--scenarios names one scenario twice (static and {copy})" in capsys.readouterr().err
+
+
 def test_time_and_length_are_compared_run_by_run_on_the_runs_both_succeeded_in():
     """The table compared each planner's mean over its own successes, which need not be the same
     runs, and gave no interval (an evaluation audit's finding: a paired difference twice the gap

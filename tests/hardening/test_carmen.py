@@ -279,3 +279,27 @@ def test_replay_says_how_often_the_planner_turned_as_the_logs_robot_did_next(cap
     assert s["turn_scans"] == 428 and 0.8 < s["turn_agreement"] <= 1.0  # 88.6 % with the DWA
     assert main(["replay", str(INTEL)]) == 0
     assert "turned as the log's robot did next on 88.6% of the 428 scans it turned after" in capsys.readouterr().out
+
+
+def test_a_backward_laser_is_refused_whatever_the_scan_count_and_a_flaser_logs_robotlaser1_lines_are_not_read(
+    tmp_path: Path,
+):
+    """The mount's yaw was the median of wrapped angles: near +-pi an even count of scans gave 0,
+    and a backward laser read as a forward one (a review's finding). A FLASER log that old code
+    read was refused for a malformed ROBOTLASER1 line."""
+    for count in (5, 6):
+        lines = []
+        for t in range(1, count + 1):
+            turn = math.pi - 1e-9 if t % 2 else -math.pi + 1e-9  # rounding on both sides of +-pi
+            lines.append(robot_laser(["1.0"], float(t), f"{t - 0.2} 2 {turn} {t} 2 0"))
+        (tmp_path / "back.log").write_text("\n".join(lines) + "\n")
+        with pytest.raises(MapFormatError, match="180.0 degrees turned"):
+            read_carmen_log(tmp_path / "back.log")
+    bad = "ROBOTLASER1 0 -1.5 3.1 0.1 5"
+    both = [bad] + [flaser(["1", "1"], float(t)) for t in range(1, 4)] + [bad, robot_laser(["1"], 9.0)]
+    (tmp_path / "both.log").write_text("\n".join(both) + "\n")
+    log = read_carmen_log(tmp_path / "both.log")
+    assert log.scan_type == "FLASER" and log.ranges.shape == (3, 2)
+    (tmp_path / "only.log").write_text(bad + "\n" + robot_laser(["1"], 9.0) + "\n")
+    with pytest.raises(MapFormatError, match="line 1 \\(ROBOTLASER1\\): expected at least 24 fields"):
+        read_carmen_log(tmp_path / "only.log")

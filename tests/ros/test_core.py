@@ -504,3 +504,29 @@ def test_a_point_of_a_child_frame_lands_where_its_transform_puts_it(roll: float,
     zero = SimpleNamespace(translation=transform.translation, rotation=SimpleNamespace(x=0, y=0, z=0, w=0))
     with pytest.raises(InputError, match="zero quaternion"):
         convert.point_in_frame(np.zeros(3), zero)
+
+
+def test_a_topic_goal_preempts_only_an_action_goal_older_than_itself():
+    """The topic's goal was handed to the navigator, then the action goal in force preempted: an
+    action goal taken in between was preempted while the robot drove to it, with no handle left
+    to cancel it (a review's finding)."""
+    from tests.ros.conftest import require
+
+    require("actionlib")
+    import threading
+
+    from navlearn.ros.action import GoalAction
+
+    class Handle:
+        ended: list[str] = []
+
+        def set_canceled(self, text: str) -> None:
+            self.ended.append(text)
+
+    action = GoalAction.__new__(GoalAction)  # its server and callbacks are the live tests'
+    action._server = SimpleNamespace(lock=threading.RLock())
+    action._active, action._serial = Handle(), 7
+    action.replaced(6, "by an older topic goal")  # the action goal came after the topic's
+    assert action._active is not None and Handle.ended == []
+    action.replaced(8, "by a newer topic goal")
+    assert action._active is None and Handle.ended == ["by a newer topic goal"]

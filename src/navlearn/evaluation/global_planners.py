@@ -25,10 +25,12 @@ from typing import Any
 
 import numpy as np
 from scipy import ndimage
+from scipy.stats import binomtest
 
 from navlearn import __version__, inputs
 from navlearn.atomic import append_line, write_text
 from navlearn.errors import ConfigError
+from navlearn.evaluation.records import mean_interval
 from navlearn.maps import Costmap
 from navlearn.parallel import Executor, LocalExecutor
 from navlearn.planning.astar import AStarConfig, AStarPlanner
@@ -43,10 +45,12 @@ MAX_PAIRS = 10_000
 
 METRIC_DEFINITIONS = {
     "Pairs": "start-goal cell pairs, drawn (seeded) on the largest connected traversable region, >= 2 m apart",
-    "Success (%)": "share of pairs with an OK plan that is not an A* fallback",
+    "Success (%) [95 % interval]": "share of pairs with an OK plan that is not an A* fallback, with its 95 % Wilson "
+    "interval",
     "Fallback (%)": "share of pairs answered by the A* fallback (0 when the fallback is off)",
-    "Length / A*": "mean of path length / the A* expert's path length over the pairs both solved (each "
-    "planner's own pairs: two planners' means may be over different pairs)",
+    "Length / A* [95 % interval]": "mean of path length / the A* expert's path length over the pairs both solved "
+    "(each planner's own pairs: two planners' means may be over different pairs), with the 95 % bootstrap interval "
+    "of the mean (BCa, seeded)",
     "Length / shortest": "mean of path length / the shortest 8-connected path's (A* without cost or turn "
     "penalty, no corner cutting: MovingAI's optimal length on its maps) over the pairs solved",
     "Runtime median (ms)": "median wall time of one plan call (perf_counter) over every pair, failed and "
@@ -235,7 +239,9 @@ def _solved(result: PlanResult) -> bool:
 
 
 def summarise(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
-    """Per planner: pairs, success_rate, fallback_rate, path_length_ratio (to the A* expert's),
+    """Per planner: pairs, success_rate (and its 95 % Wilson interval, success_interval),
+    fallback_rate, path_length_ratio (to the A* expert's; its 95 % bootstrap interval,
+    path_length_ratio_interval),
     shortest_length_ratio (to the shortest path's), runtime_ms_median, runtime_ms_mean and,
     against the planner named `astar` when it ran, the win rates."""
     names = list(records[0].results) if records else []
@@ -250,11 +256,14 @@ def summarise(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
         pairs = list(zip(records, results, strict=True))
         to_shortest = [res.length_m / r.shortest_m for r, res in pairs if _solved(res) and r.shortest_m > 0]
         runtimes = [res.runtime_s for res in results]
+        solved = sum(_solved(res) for res in results)
         row: dict[str, Any] = {
             "pairs": len(results),
-            "success_rate": float(np.mean([_solved(res) for res in results])),
+            "success_rate": solved / len(results),
+            "success_interval": [float(v) for v in binomtest(solved, len(results)).proportion_ci(method="wilson")],
             "fallback_rate": float(np.mean([res.fallback for res in results])),
             "path_length_ratio": float(np.mean(ratios)) if ratios else None,
+            "path_length_ratio_interval": list(mean_interval(ratios)),
             "shortest_length_ratio": float(np.mean(to_shortest)) if to_shortest else None,
             "runtime_ms_median": 1e3 * statistics.median(runtimes),
             "runtime_ms_mean": 1e3 * statistics.fmean(runtimes),
@@ -297,12 +306,18 @@ def results_table(title: str, summary: Mapping[str, Mapping[str, Any]]) -> str:
     lines = [
         title,
         "",
-        "| Planner | Pairs | Success (%) | Fallback (%) | Length / A* | Length / shortest | Runtime median (ms) "
-        "| Runtime mean (ms) | Length win / tie / loss vs A* (%) | Runtime win vs A* (%) |",
+        "| Planner | Pairs | Success (%) [95 % interval] | Fallback (%) | Length / A* [95 % interval] "
+        "| Length / shortest | Runtime median (ms) | Runtime mean (ms) | Length win / tie / loss vs A* (%) "
+        "| Runtime win vs A* (%) |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in summary.items():
         ratio = "n/a" if s["path_length_ratio"] is None else f"{s['path_length_ratio']:.3f}"
+        if s["path_length_ratio"] is not None and (ci := s.get("path_length_ratio_interval")) and ci[0] is not None:
+            ratio += f" [{ci[0]:.3f}, {ci[1]:.3f}]"
+        success = pct(s["success_rate"])
+        if ci := s.get("success_interval"):
+            success += f" [{pct(ci[0])}, {pct(ci[1])}]"
         shortest = "n/a" if s.get("shortest_length_ratio") is None else f"{s['shortest_length_ratio']:.3f}"
         wins = (
             f"{pct(s['length_win_rate'])} / {pct(s['length_tie_rate'])} / {pct(s['length_loss_rate'])}"
@@ -310,7 +325,7 @@ def results_table(title: str, summary: Mapping[str, Mapping[str, Any]]) -> str:
             else "-"
         )
         lines.append(
-            f"| {name} | {s['pairs']} | {pct(s['success_rate'])} | {pct(s['fallback_rate'])} | {ratio} | {shortest} "
+            f"| {name} | {s['pairs']} | {success} | {pct(s['fallback_rate'])} | {ratio} | {shortest} "
             f"| {s['runtime_ms_median']:.2f} | {s['runtime_ms_mean']:.2f} | {wins} "
             f"| {pct(s.get('runtime_win_rate')) if 'runtime_win_rate' in s else '-'} |"
         )

@@ -312,24 +312,37 @@ def paired_difference(results: Sequence[RunResult], name: str, versus: str, sour
     bootstrap interval (BCa, 9999 resamples, seeded: the same table every time; None under two
     pairs). The table's means are over each planner's own successes, which need not be the same
     runs; these are."""
-    from scipy.stats import bootstrap
-
     theirs = {(r.key, r.seed): getattr(r, source) for r in results if r.planners == versus and r.succeeded}
     diffs = [
         getattr(r, source) - theirs[r.key, r.seed]
         for r in results
         if r.planners == name and r.succeeded and (r.key, r.seed) in theirs
     ]
-    out: dict[str, Any] = {"versus": versus, "pairs": len(diffs), "mean": None, "low": None, "high": None}
-    if diffs:
-        out["mean"] = float(np.mean(diffs))
-    if len(diffs) >= 2:
-        if np.ptp(diffs) == 0:  # every pair the same: no spread to resample
-            out["low"] = out["high"] = out["mean"]
-        else:
-            ci = bootstrap((np.asarray(diffs),), np.mean, n_resamples=BOOTSTRAP_RESAMPLES, random_state=0)
-            out["low"], out["high"] = float(ci.confidence_interval.low), float(ci.confidence_interval.high)
-    return out
+    low, high = mean_interval(diffs)
+    return {"versus": versus, "pairs": len(diffs), "mean": float(np.mean(diffs)) if diffs else None,
+            "low": low, "high": high}  # fmt: skip
+
+
+BCA_MAX_VALUES = 1000
+"""Most values whose interval is BCa: its jackknife holds n x n values (10^4 pairs: 2.5 GB); more
+take the percentile interval, which large samples make as good."""
+
+
+def mean_interval(values: Sequence[float]) -> tuple[float | None, float | None]:
+    """The 95 % bootstrap interval of the mean of `values` (BCa up to BCA_MAX_VALUES values, else
+    percentile; BOOTSTRAP_RESAMPLES resamples, 1000 at a time, seeded: the same every time);
+    (None, None) under two values, the mean twice without spread."""
+    if len(values) < 2:
+        return None, None
+    if np.ptp(values) == 0:  # every value the same: nothing to resample
+        return float(values[0]), float(values[0])
+    from scipy.stats import bootstrap
+
+    method = "BCa" if len(values) <= BCA_MAX_VALUES else "percentile"
+    ci = bootstrap(
+        (np.asarray(values),), np.mean, n_resamples=BOOTSTRAP_RESAMPLES, batch=1000, method=method, random_state=0
+    )
+    return float(ci.confidence_interval.low), float(ci.confidence_interval.high)
 
 
 def paired_success(results: Sequence[RunResult], name: str, versus: str) -> dict[str, Any]:

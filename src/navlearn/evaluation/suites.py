@@ -234,9 +234,13 @@ class ScenariosSuite(Suite):
             raise ConfigError("the scenarios suite needs --scenarios SCENARIO.yaml [SCENARIO.yaml ...]")
         wheres = [str(Path(name).resolve()) if Path(name).is_file() else name for name in options.scenarios]
         _refuse_twice("--scenarios", wheres)
-        keys = []
+        keys, seen = [], {}
         for name, where in zip(options.scenarios, wheres, strict=True):
             scenario = load_scenario(name)  # fail early, with the loader's words
+            if (twin := seen.setdefault(scenario_digest(scenario), name)) != name:  # a built-in and its file
+                raise ConfigError(
+                    f"--scenarios names one scenario twice ({twin} and {name}): its runs would count twice"
+                )
             with naming_file(name):
                 driven = replace(scenario, robot=options.robot) if options.robot else scenario
                 SimulatedRobot(driven, realism=options.realism)  # and the simulator's (a start or goal inside a

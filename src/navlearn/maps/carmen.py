@@ -27,7 +27,8 @@ Defined handling of imperfect data:
 - a last line cut short (no newline, its fields incomplete) or a gzip file cut short ends the
   log there (`skipped["truncated_end"]`), as a logger stopped mid-write leaves it;
 - any other line of a known type whose fields do not parse (wrong field count, not numbers, a
-  non-finite pose) is an error naming the line: the file is not a CARMEN log as written.
+  non-finite pose) is an error naming the line: the file is not a CARMEN log as written (a
+  ROBOTLASER1 line only in a log without FLASER lines: a FLASER log's are not read).
 """
 
 from __future__ import annotations
@@ -253,6 +254,7 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
     odom: list[NDArray[np.float64]] = []
     skipped = {"beam_count": 0, "stamp_order": 0, "odom_order": 0, "truncated_end": 0}
     values_read, limit, laser_offset = 0, max_map_cells(), 0.0
+    robot_laser_error: MapFormatError | None = None
     try:
         with (
             inputs.open_regular(path) as raw,
@@ -261,13 +263,18 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
             for n, line in enumerate(iter(partial(fh.readline, MAX_LINE_CHARS), ""), start=1):
                 if len(line) == MAX_LINE_CHARS and not line.endswith("\n"):
                     raise MapFormatError(f"{path}: line {n} is longer than {MAX_LINE_CHARS} characters")
+                if line.startswith("ROBOTLASER1") and scans["FLASER"]:  # a FLASER log's: not read
+                    continue
                 try:
                     entry = _parse_line(line, f"{path}: line {n}")
-                except MapFormatError:
-                    if line.endswith("\n"):
+                except MapFormatError as exc:
+                    if not line.endswith("\n"):
+                        skipped["truncated_end"] += 1  # the last line, cut short (a logger stopped mid-write)
+                        break
+                    if not line.startswith("ROBOTLASER1"):
                         raise
-                    skipped["truncated_end"] += 1  # the last line, cut short (a logger stopped mid-write)
-                    break
+                    robot_laser_error = robot_laser_error or exc  # an error only if no FLASER line follows
+                    continue
                 if entry is None:
                     if line.startswith("PARAM robot_frontlaser_offset "):
                         laser_offset = _laser_offset(line, f"{path}: line {n} (PARAM robot_frontlaser_offset)")
@@ -278,12 +285,17 @@ def read_carmen_log(path: str | os.PathLike[str], range_max: float = DEFAULT_RAN
                     raise MapFormatError(f"{path}: more than {limit} values (NAVLEARN_MAX_MAP_CELLS)")
                 if kind == "ODOM":
                     odom.append(values)
-                else:
-                    scans[kind].append((n, geometry, values))  # the ranges, two poses and a stamp
+                    continue
+                if kind == "FLASER" and scans["ROBOTLASER1"]:  # a log of both: its FLASER lines are read
+                    values_read -= sum(len(v) for _, _, v in scans["ROBOTLASER1"])
+                    scans["ROBOTLASER1"].clear()
+                scans[kind].append((n, geometry, values))  # the ranges, two poses and a stamp
     except EOFError:  # a gzip file cut short: the lines before the cut are kept
         skipped["truncated_end"] += 1
     except (OSError, UnicodeDecodeError) as exc:
         raise MapFormatError(f"{path}: cannot read the log ({exc})") from None
+    if robot_laser_error is not None and not scans["FLASER"]:
+        raise robot_laser_error
     scan_type = next((kind for kind in SCAN_TYPES if scans[kind]), None)  # FLASER's where a log has both
     if scan_type is None:
         raise MapFormatError(f"{path}: no FLASER or ROBOTLASER1 lines; not a CARMEN log with laser scans")
@@ -339,7 +351,8 @@ def _mount_offset(laser: NDArray[np.float64], robot: NDArray[np.float64], path: 
     c, s = np.cos(robot[:, 2]), np.sin(robot[:, 2])
     d = laser[:, :2] - robot[:, :2]
     ahead, side = np.median(c * d[:, 0] + s * d[:, 1]), np.median(-s * d[:, 0] + c * d[:, 1])
-    yaw = np.median(wrap_angle(laser[:, 2] - robot[:, 2]))
+    turn = laser[:, 2] - robot[:, 2]
+    yaw = float(np.arctan2(np.median(np.sin(turn)), np.median(np.cos(turn))))  # about +-pi too (backwards)
     if abs(side) > MAX_MOUNT_ERROR[0] or abs(yaw) > MAX_MOUNT_ERROR[1] or abs(ahead) > MAX_LASER_OFFSET_M:
         raise MapFormatError(
             f"{path}: the laser sits {ahead:.3f} m ahead, {side:.3f} m to the side and {math.degrees(yaw):.1f} "

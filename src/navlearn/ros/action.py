@@ -87,10 +87,12 @@ class GoalAction:
             elif pose is not None:
                 self._active.publish_feedback(MoveBaseFeedback(base_position=pose))
 
-    def replaced(self, text: str) -> None:
-        """Preempt the goal in force (a goal came by another way)."""
+    def replaced(self, serial: int, text: str) -> None:
+        """Preempt the goal in force if it is older than the goal of `serial`, which came by
+        another way (an action goal taken after it is the navigator's now, and stays)."""
         with self._server.lock:
-            self._end("set_canceled", text)
+            if self._serial < serial:
+                self._end("set_canceled", text)
 
     def shutdown(self) -> None:
         with self._server.lock:

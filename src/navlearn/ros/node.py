@@ -286,9 +286,9 @@ class NavigationNode:
         return True
 
     def _on_goal(self, msg: PoseStamped) -> None:
-        decision, _ = self._take_goal(msg)
+        decision, serial = self._take_goal(msg)
         if self._action is not None:  # as move_base: a goal on the topic preempts the action's
-            self._action.replaced(f"preempted by a goal on {self.config.goal_topic}")
+            self._action.replaced(serial, f"preempted by a goal on {self.config.goal_topic}")
         self._report(decision)
 
     def _take_goal(self, msg: PoseStamped, fresh: bool = False) -> tuple[GoalDecision, int]:

@@ -6,6 +6,7 @@ import pytest
 
 from navlearn.errors import ConfigError, NavlearnError
 from navlearn.planning.base import DIRECTIONS
+from navlearn.planning.neural import dataset as dataset_module
 from navlearn.planning.neural.dataset import (
     MAPS_PER_SEED,
     MAX_DATASET_SEED,
@@ -64,6 +65,19 @@ def test_datasets_of_different_seeds_never_share_a_map():
     with pytest.raises(ConfigError, match="seed s \\+ 10 would train on seed s's validation and test maps"):
         DatasetConfig(seed=MAX_DATASET_SEED + 1)
     assert DatasetConfig(seed=MAX_DATASET_SEED).seed == MAX_DATASET_SEED
+    config = preset("tiny", seed=3)  # the map seeds a shard writes: its seed's own
+    shard = dataset_module._shard_episodes(config, "val", 0)
+    low = SPLIT_MAP_SEED_BASE["val"] + 3 * MAPS_PER_SEED
+    assert (shard["map_seed"] >= low).all() and (shard["map_seed"] < low + MAPS_PER_SEED).all()
+
+
+def test_a_shard_whose_maps_would_leave_its_seeds_range_stops(monkeypatch: pytest.MonkeyPatch):
+    """Skipped episodes move a shard on to later maps: past its seed's range it would take the next
+    seed's."""
+    monkeypatch.setattr(dataset_module, "MAPS_PER_SEED", 2)
+    dataset_module._shard_episodes(preset("tiny"), "train", 0)  # episodes 0-7: maps 0 and 1
+    with pytest.raises(NavlearnError, match="dataset train shard 1: map 2 leaves seed 0's maps"):
+        dataset_module._shard_episodes(preset("tiny"), "train", 1)
 
 
 def test_deterministic_and_resumes_only_missing_shards(tiny: Path, tmp_path: Path):
