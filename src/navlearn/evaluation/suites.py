@@ -234,7 +234,8 @@ class ScenariosSuite(Suite):
             raise ConfigError("the scenarios suite needs --scenarios SCENARIO.yaml [SCENARIO.yaml ...]")
         wheres = [str(Path(name).resolve()) if Path(name).is_file() else name for name in options.scenarios]
         _refuse_twice("--scenarios", wheres)
-        keys, seen = [], {}
+        keys: list[tuple[str, int]] = []
+        seen: dict[str, str] = {}  # digest -> the name it came by
         for name, where in zip(options.scenarios, wheres, strict=True):
             scenario = load_scenario(name)  # fail early, with the loader's words
             if (twin := seen.setdefault(scenario_digest(scenario), name)) != name:  # a built-in and its file
