@@ -137,6 +137,11 @@ def test_vector_env_steps_batches():
     assert obs.shape == (2, 511)
     obs, rewards, term, trunc, _ = envs.step(np.array([30, 31]))
     assert rewards.shape == (2,) and np.isfinite(obs).all()
+    import gymnasium as gym
+
+    same = make_vector_env(2, autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, scenario="static")
+    assert same.metadata["autoreset_mode"] == gym.vector.AutoresetMode.SAME_STEP  # it took no mode
+    assert envs.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
 
 
 def test_barn_embedding_follows_barn_geometry(external_data):  # type: ignore[no-untyped-def]

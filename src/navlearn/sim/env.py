@@ -425,9 +425,12 @@ def _names(kind: type | tuple[type, ...]) -> str:
     return " or ".join(k.__name__ for k in (kind if isinstance(kind, tuple) else (kind,)))
 
 
-def make_vector_env(n: int, **kwargs: Any) -> gym.vector.SyncVectorEnv:
-    """n environments stepped together (Gymnasium's SyncVectorEnv, with autoreset)."""
-    return gym.vector.SyncVectorEnv([lambda: DWASelectEnv(**kwargs) for _ in range(n)])
+def make_vector_env(
+    n: int, autoreset_mode: gym.vector.AutoresetMode = gym.vector.AutoresetMode.NEXT_STEP, **kwargs: Any
+) -> gym.vector.SyncVectorEnv:
+    """n environments of `kwargs` stepped together (Gymnasium's SyncVectorEnv), reset as
+    `autoreset_mode` says (Gymnasium's default NEXT_STEP; SAME_STEP as SB3's VecEnvs reset)."""
+    return gym.vector.SyncVectorEnv([lambda: DWASelectEnv(**kwargs) for _ in range(n)], autoreset_mode=autoreset_mode)
 
 
 if ENV_ID not in gym.registry:
