@@ -1,5 +1,7 @@
 """Metrics on hand-computed trajectories."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -102,6 +104,28 @@ def test_a_run_that_never_moved_has_no_motion_metrics():
     motion = ("rms_jerk_linear", "rms_jerk_angular", "avg_speed_mps", "mean_abs_speed_mps", "command_rmse_v")
     assert all(summary[k] is None for k in (*motion, "command_rmse_w", "min_clearance_m"))
     assert summary["path_length_m"] == 0.0 and summary["time_s"] == 0.0
+
+
+def test_a_planner_that_only_stops_has_no_motion_metrics():
+    """Its run counted jerk 0 and speed 0 into the all-runs means: a planner that never drove
+    looked smoothest (an evaluation audit's finding). Its clearance, at the start, stays."""
+    from navlearn.control.base import Command
+
+    class Stop:
+        def set_plan(self, path, goal):  # type: ignore[no-untyped-def]
+            self.goal = goal
+
+        def compute(self, state, scan):  # type: ignore[no-untyped-def]
+            return Command(0.0, 0.0)
+
+        def goal_reached(self, state):  # type: ignore[no-untyped-def]
+            return False
+
+    scenario = replace(load_scenario("static"), time_limit=3.0)
+    summary = episode_summary(run_episode(scenario, controller=Stop(), seed=0))
+    assert summary["outcome"] == "timeout" and summary["time_s"] == pytest.approx(3.0)
+    motion = ("rms_jerk_linear", "rms_jerk_angular", "avg_speed_mps", "mean_abs_speed_mps", "command_rmse_v")
+    assert all(summary[k] is None for k in (*motion, "command_rmse_w")) and summary["min_clearance_m"] > 0
 
 
 def test_spl_measures_the_shortest_path_in_the_true_world():

@@ -130,13 +130,15 @@ def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
     to the plan in force), success on the true pose, RMS jerks, speeds,
     command tracking, recovery cycles, re-plans, stalls, and with people the personal-space intrusion and
     the minimum distance to them (the final state included: negative after touching one). A run
-    that never moved (no path) has no motion metrics (None). SPL needs the shortest path: see
+    that never moved (no path, or a planner that only ever stopped) has no motion metrics (None);
+    one without a path has no clearance either. SPL needs the shortest path: see
     `navlearn.evaluation.suites.Suite.shortest_length`."""
     poses, velocities, commands = record.trajectory()
     ref = record.reference_path
     ref_length = path_length(ref) if len(ref) else 0.0
     people = record.people_distance
-    drove = len(commands) > 0  # not a run that ended at the start (no path): it has no motion to measure
+    drove = len(commands) > 0  # not a run that ended at the start (no path)
+    moved = drove and bool(np.any(velocities != 0.0))  # nor one whose planner only ever stopped: no motion to measure
     driven = path_length(poses)
     command_v, command_w = command_tracking_rmse(commands, velocities)
     plan_rmse = plan_tracking_rmse(record.plan_errors)
@@ -149,13 +151,13 @@ def episode_summary(record: EpisodeRecord) -> dict[str, Any]:
         "tracking_rmse_m": round(tracking_rmse(poses, ref), 4) if len(ref) else None,
         "plan_tracking_rmse_m": None if plan_rmse is None else round(plan_rmse, 4),
         "success_on_truth": record.outcome == "success" and record.arrived_true,
-        "rms_jerk_linear": round(rms_jerk(velocities[:, 0], record.dt), 4) if drove else None,
-        "rms_jerk_angular": round(rms_jerk(velocities[:, 1], record.dt), 4) if drove else None,
-        "avg_speed_mps": round(average_speed(poses, record.dt), 4) if drove else None,
-        "mean_abs_speed_mps": round(mean_abs_speed(velocities), 4) if drove else None,
+        "rms_jerk_linear": round(rms_jerk(velocities[:, 0], record.dt), 4) if moved else None,
+        "rms_jerk_angular": round(rms_jerk(velocities[:, 1], record.dt), 4) if moved else None,
+        "avg_speed_mps": round(average_speed(poses, record.dt), 4) if moved else None,
+        "mean_abs_speed_mps": round(mean_abs_speed(velocities), 4) if moved else None,
         "mean_cross_track_m": round(mean_cross_track_error(poses, ref), 4) if len(ref) else None,
-        "command_rmse_v": round(command_v, 4) if drove else None,
-        "command_rmse_w": round(command_w, 4) if drove else None,
+        "command_rmse_v": round(command_v, 4) if moved else None,
+        "command_rmse_w": round(command_w, 4) if moved else None,
         "recovery_cycles": record.modes.count("recovery"), "replans": record.replans,
         "stalls": record.stalls,
         "mover_collision": record.mover_collision,

@@ -171,7 +171,7 @@ class RunResult:
     min_clearance_m: float | None
     tracking_rmse_m: float | None
     rms_jerk_linear: float | None
-    """None for a run that never moved (no path), as the other motion metrics."""
+    """None for a run that never moved (no path, or a planner that only stopped), as the other motion metrics."""
     rms_jerk_angular: float | None
     avg_speed_mps: float | None
     mean_abs_speed_mps: float | None
