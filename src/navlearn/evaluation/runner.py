@@ -120,7 +120,7 @@ shortest path is pulled taut, the score is BARN's only; 3: a BARN run ends as it
 in the episode itself, its counts stopping there too, its 100 s counted from the robot's first
 0.1 m; BARN's SPL is to the 1 m success circle; 4: clearance is the exact distance to the nearest
 occupied square, the final state counts in the minimum clearance and distance to people, SPL's
-shortest path is the true world's). A run whose key makes another scenario than it ran (the
+shortest path is the true world's, a run whose planner only ever stopped has no motion metrics). A run whose key makes another scenario than it ran (the
 random suite's maps since their own seed stream, an edited map file) is run again by its
 `scenario_sha` instead."""
 
