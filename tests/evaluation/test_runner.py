@@ -297,7 +297,7 @@ def test_the_scenarios_suite_runs_a_users_scenario_files(tmp_path: Path, capsys)
     """Paired seeded runs of scenario files (their start, goal, obstacles, movers); an edited file
     is run again on resume (its digest is in the key), a goal in a wall is refused before any run."""
     mine = tmp_path / "mine.yaml"
-    text = "map: office_open\nstart: [5.675, 8.925, -0.1974]\ngoal: [3.325, 6.725]\nname: mine\n"
+    text = "map: office_open\nstart: [5.675, 8.925, 0.0]\ngoal: [3.325, 6.725]\nname: mine\n"  # not static's heading
     mine.write_text(text)
     args = ["evaluate", "local", "--suite", "scenarios", "--scenarios", str(mine), "static", "--runs", "2", "--json"]
     assert main([*args, "--out", str(tmp_path / "o")]) == 0

@@ -175,3 +175,29 @@ def test_a_goal_in_the_robot_s_own_cell_is_accepted():
     _sense(nav, 0.0)
     decision = nav.set_goal((1.02, 1.52), 0.0)
     assert decision.status == "accepted" and decision.path is not None and len(decision.path) == 2
+
+
+def test_only_plans_the_fallback_answered_count_as_its_plans():
+    """A* failing behind the neural planner counted as 'a plan by the fallback': the demo's six
+    fallback plans were all A*'s NO_PATH (a report audit's finding)."""
+    from dataclasses import replace
+
+    from navlearn.planning.base import PlanResult, PlanStatus
+
+    class FallbackAStar(AStarPlanner):
+        """A* whose answers read as a fallback's; it fails when `failing`."""
+
+        failing = False
+
+        def plan(self, costmap, start_xy, goal_xy):  # type: ignore[no-untyped-def]
+            if self.failing:
+                return PlanResult(PlanStatus.NO_PATH, message="boxed in", fallback=True)
+            return replace(super().plan(costmap, start_xy, goal_xy), fallback=True)
+
+    planner = FallbackAStar()
+    nav = Navigator(planner, DWAPlanner(TURTLEBOT3_BURGER), TURTLEBOT3_BURGER, NavigatorConfig())
+    nav.set_map(GridMap.from_occupancy(np.zeros((60, 100), bool), 0.05))
+    _sense(nav, 0.0)
+    assert nav.set_goal((4.0, 1.5), 0.0).status == "accepted" and nav.fallback_plans == 1
+    planner.failing = True
+    assert nav.set_goal((3.0, 1.5), 0.0).status == "rejected" and nav.fallback_plans == 1

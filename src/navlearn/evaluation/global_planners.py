@@ -261,7 +261,7 @@ def summarise(records: Sequence[PairRecord]) -> dict[str, dict[str, Any]]:
             "pairs": len(results),
             "success_rate": solved / len(results),
             "success_interval": [float(v) for v in binomtest(solved, len(results)).proportion_ci(method="wilson")],
-            "fallback_rate": float(np.mean([res.fallback for res in results])),
+            "fallback_rate": float(np.mean([res.fallback and res.ok for res in results])),
             "path_length_ratio": float(np.mean(ratios)) if ratios else None,
             "path_length_ratio_interval": list(mean_interval(ratios)),
             "shortest_length_ratio": float(np.mean(to_shortest)) if to_shortest else None,

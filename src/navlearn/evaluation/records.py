@@ -312,15 +312,20 @@ def paired_difference(results: Sequence[RunResult], name: str, versus: str, sour
     bootstrap interval (BCa, 9999 resamples, seeded: the same table every time; None under two
     pairs). The table's means are over each planner's own successes, which need not be the same
     runs; these are."""
-    theirs = {(r.key, r.seed): getattr(r, source) for r in results if r.planners == versus and r.succeeded}
-    diffs = [
-        getattr(r, source) - theirs[r.key, r.seed]
-        for r in results
-        if r.planners == name and r.succeeded and (r.key, r.seed) in theirs
-    ]
+    diffs = [mine - theirs for mine, theirs in paired_values(results, name, versus, source)]
     low, high = mean_interval(diffs)
     return {"versus": versus, "pairs": len(diffs), "mean": float(np.mean(diffs)) if diffs else None,
             "low": low, "high": high}  # fmt: skip
+
+
+def paired_values(results: Sequence[RunResult], name: str, versus: str, source: str) -> list[tuple[float, float]]:
+    """(name's, versus') run field `source` on each run both succeeded in (same scenario and seed)."""
+    theirs = {(r.key, r.seed): getattr(r, source) for r in results if r.planners == versus and r.succeeded}
+    return [
+        (getattr(r, source), theirs[r.key, r.seed])
+        for r in results
+        if r.planners == name and r.succeeded and (r.key, r.seed) in theirs
+    ]
 
 
 BCA_MAX_VALUES = 1000

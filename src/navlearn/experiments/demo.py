@@ -26,7 +26,7 @@ from typing import Any
 
 from navlearn.atomic import write_text
 from navlearn.evaluation import global_planners as gp
-from navlearn.evaluation.records import Outcome, RunResult, aggregate
+from navlearn.evaluation.records import PAIRED_METRICS, Outcome, RunResult, aggregate, paired_values
 from navlearn.evaluation.report import (
     IDEAL_ZERO,
     metric_definitions,
@@ -201,7 +201,7 @@ def _local_planners(out: Path, name: str) -> tuple[Section, list[Path], dict[str
     folder = out / name
     written = write_outputs(folder, name, results, summary)
     figures = write_figures(folder, scenario_for(trials[0]), results)
-    table, ratios = summary_table(name, summary), _ratio_table(summary)
+    table, ratios = summary_table(name, summary), _ratio_table(summary, results)
     print(
         f"\nThe {name} scenario: DWA and the learned DWA (BC, PPO) behind A* and the neural planner, "
         f"seeds {FIRST_SEED}..{FIRST_SEED + RUNS - 1}"
@@ -214,7 +214,8 @@ def _local_planners(out: Path, name: str) -> tuple[Section, list[Path], dict[str
         "`neural_fallback+...` the same behind the shipped neural global planner as deployed, with A* answering "
         "when its rollout fails (`neural_fallback+ppo` is the paper's whole system; the row 'Global plans by the "
         "fallback' says how often A* answered). Figures: the first run of each pair.\n\n"
-        f"Headline, means and each pair's ratio to A*+DWA (success: the difference in points):\n\n{ratios}\n{table}"
+        "Headline, means and each pair's ratio to A*+DWA (success: the difference in points; time and path "
+        f"length: over the runs both reached):\n\n{ratios}\n{table}"
     )
     failed = [f"{r.planners} seed {r.seed}: {r.outcome.value}" for r in results if not r.succeeded]
     if failed:
@@ -237,9 +238,10 @@ def astar_runs_ok(results: list[RunResult]) -> bool:
     )
 
 
-def _ratio_table(summary: dict[str, dict[str, Any]]) -> str:
+def _ratio_table(summary: dict[str, dict[str, Any]], results: list[RunResult]) -> str:
     """HEADLINE metrics: each controller's mean and, for the others, the ratio to the DWA's (for the
-    success rate, the difference in percentage points)."""
+    success rate, the difference in percentage points; for time and path length, the ratio of the
+    means over the runs both reached, with their number: each mean alone is over its own successes)."""
     names = list(summary)
     head = [*names, *(f"{n} / dwa" for n in names if n != "dwa")]
     lines = ["| Metric | " + " | ".join(head) + " |", "|---" * (len(head) + 1) + "|"]
@@ -248,12 +250,17 @@ def _ratio_table(summary: dict[str, dict[str, Any]]) -> str:
         cells = ["n/a" if m is None else f"{scale * m:.4g}" for m in means.values()]
         base = means.get("dwa")
         for n in names:
-            if n != "dwa":
-                m = means[n]
-                if key == "success_rate":  # a ratio of rates reads 1.11x for one run in ten
-                    cells.append("n/a" if m is None or base is None else f"{scale * (m - base):+.0f} points")
-                else:
-                    cells.append("n/a" if m is None or not base else f"{m / base:.2f}x")
+            if n == "dwa":
+                continue
+            m = means[n]
+            if key == "success_rate":  # a ratio of rates reads 1.11x for one run in ten
+                cells.append("n/a" if m is None or base is None else f"{scale * (m - base):+.0f} points")
+            elif key in PAIRED_METRICS:
+                pairs = paired_values(results, n, "dwa", PAIRED_METRICS[key])
+                mine, theirs = (sum(v) for v in zip(*pairs, strict=True)) if pairs else (0.0, 0.0)
+                cells.append(f"{mine / theirs:.2f}x ({len(pairs)} runs)" if theirs else "n/a")
+            else:
+                cells.append("n/a" if m is None or not base else f"{m / base:.2f}x")
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -633,7 +633,7 @@ class Navigator:
         spliced to run from `start` to the exact `goal` [m] (with `here`, (position [m], reach
         [m]): then `rejoined` there), or why there is none."""
         self.plan_seconds.append(seconds)
-        self.fallback_plans += result.fallback
+        self.fallback_plans += result.fallback and result.ok  # answered by the fallback (A* failing too: no answer)
         if not result.ok:
             return f"no path to goal ({goal[0]:.2f}, {goal[1]:.2f}): {result.status.name}: {result.message}"
         assert self.grid is not None
