@@ -24,6 +24,7 @@ def test_a_tiny_reproduce_writes_every_table(tiny_run: Path):
     for table in ("Table I", "Tables II-IV", "Table V", "Table VI", "Tables VII-VIII"):
         assert table in text
     assert "Paper:" in text and "91.94%" in text
+    assert "`tiny` is a smoke test of the pipeline" in text and "not the shipped ones" in text  # a report audit's
     assert "data:image/png;base64," in html.read_text()
     assert all((tiny_run / s / "stage.json").is_file() for s in STAGES)
 

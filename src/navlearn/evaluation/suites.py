@@ -11,8 +11,9 @@ line.
 - `maps`: `runs` seeded start/goal pairs on each map file given;
 - `barn`: the BARN worlds of a directory (grid_files/, path_files/), `runs` seeds each, the
   Jackal profile, scored as BARN does;
-- `dynamic`: the static and obstacle scenarios, `runs` seeds each, with 2 to 8 walkers (2 + seed
-  mod 7) crossing and walking the robot's route (`navlearn.sim.crowds.with_walkers`);
+- `dynamic`: the static and obstacle scenarios, `runs` seeds each, with 2 to 8 walkers asked for
+  (2 + seed mod 7; fewer where no more fit: obstacle seed 0 has 1) crossing and walking the robot's
+  route (`navlearn.sim.crowds.with_walkers`);
 - `crowd`: `runs` seeded scenarios on generated corridor-and-room (office) and hall maps,
   alternating, with 10 to 30 pedestrians (10 + seed mod 21), a third of them in groups;
 - `barn_dynamic`: the BARN worlds with DynaBARN-style movers (pedestrians and carts crossing the

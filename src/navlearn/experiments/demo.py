@@ -8,7 +8,7 @@
    (neural+ppo is the paper's whole system), `RUNS` paired seeded runs each (the paper's
    metrics, mean +- std).
 3. An animated GIF of the learned DWA (PPO) in the obstacle scenario.
-4. Among people: the `dynamic` suite (the static and obstacle scenarios with 2 to 8 walkers, who
+4. Among people: the `dynamic` suite (the static and obstacle scenarios with up to 2-8 walkers, who
    give way to the robot as to another person), the DWA, the DWA that sees motion (`dwa_dynamic`
    on the lidar tracker's estimates) and PPO, `PEOPLE_RUNS` paired runs per base scenario, with the
    people's metrics, their tracks in the figure and a GIF among them.
@@ -310,14 +310,14 @@ def _people(out: Path) -> tuple[Section, list[Path], dict[str, Any]]:
         f"{record.outcome})\n{table}"
     )
     text = (
-        f"The `{PEOPLE_SUITE}` suite: the paper's static and obstacle scenarios with 2 to 8 pedestrians driven by "
-        "the social-force model, crossing and walking the robot's route; they give way to the robot as to another "
-        f"person. {PEOPLE_RUNS} paired runs per base scenario (seeds {FIRST_SEED}..{FIRST_SEED + PEOPLE_RUNS - 1}, "
-        "each seed its own crowd). `dwa` and `ppo` see people only as lidar returns; `dwa_dynamic` adds the dynamic "
-        "critic over the lidar tracker's estimates of their positions and velocities (constant-velocity prediction "
-        f"over the rollout). The figures are the runs on `{shown.key}` with the people's tracks in grey; the GIF is "
-        f"`{controller}` on it ({record.outcome} after {len(record.poses) * record.dt:.1f} s), people as grey "
-        f"discs.\n\n{table}"
+        f"The `{PEOPLE_SUITE}` suite: the paper's static and obstacle scenarios with 2 to 8 pedestrians asked "
+        "for (fewer where no more fit) driven by the social-force model, crossing and walking the robot's route; "
+        f"they give way to the robot as to another person. {PEOPLE_RUNS} paired runs per base scenario (seeds "
+        f"{FIRST_SEED}..{FIRST_SEED + PEOPLE_RUNS - 1}, each seed its own crowd). `dwa` and `ppo` see people only "
+        "as lidar returns; `dwa_dynamic` adds the dynamic critic over the lidar tracker's estimates of their "
+        "positions and velocities (constant-velocity prediction over the rollout). The figures are the runs on "
+        f"`{shown.key}` with the people's tracks in grey; the GIF is `{controller}` on it ({record.outcome} after "
+        f"{len(record.poses) * record.dt:.1f} s), people as grey discs.\n\n{table}"
     )
     numbers = {"suite": PEOPLE_SUITE, "summary": summary, "animated": {"key": shown.key, "outcome": record.outcome}}
     section = Section("Among people: the dynamic suite", text, [*figures, gif])

@@ -256,7 +256,19 @@ def _report(preset_name: str, out: Path) -> Path:
 
     global_eval = json.loads((out / "global_eval" / "results.json").read_text())
     split = global_eval["test_split"]
+    models = (
+        "The models are this run's own: the neural planner trained in `global_train` (exported to "
+        "`global_eval/neural_global.onnx`), the learned DWA's `bc/best.pt` and `ppo/best.pt`, not the shipped ones."
+    )
+    if preset_name == "tiny":  # a smoke test: trained for seconds on a handful of maps
+        models += (
+            " **`tiny` is a smoke test of the pipeline**: its networks train for seconds on a few maps, so "
+            "its numbers say nothing about the method (the neural planner's search finds a path in any "
+            "connected window whatever the network, and a few hundred PPO steps change nothing). Run "
+            "`--preset quick` (the shipped models' settings) or `paper` for numbers."
+        )
     sections = [
+        Section("What ran", models + "\n"),
         Section(
             "Table I: validation (fast variant)",
             (out / "global_train" / "table_i.md").read_text()
