@@ -117,8 +117,10 @@ def run_demo(out: Path) -> int:
     files += written
     sections += [_definitions(), _reproduce(out)]
     meta |= {
-        "seeds": f"lidar noise {FIRST_SEED}..{FIRST_SEED + RUNS - 1} per scenario and controller; "
-        f"start-goal pairs {PAIR_SEED}",
+        "seeds": f"lidar noise {FIRST_SEED}..{FIRST_SEED + RUNS - 1} per scenario and controller, "
+        f"{FIRST_SEED}..{FIRST_SEED + PEOPLE_RUNS - 1} among people; start-goal pairs {PAIR_SEED}",
+        "robot, world": "each scenario's own robot (the TurtleBot3 Burger); the ideal realism profile; the "
+        "navigation loop's defaults (the progress check on)",
         "wall time": f"{time.perf_counter() - t0:.0f} s",
     }
     files.append(write_text(out / "summary.json", json.dumps({"meta": meta, **numbers}, indent=1)))
