@@ -454,6 +454,7 @@ def test_topic_names_and_remappings_that_ros_refuses_are_refused_before_the_node
         with pytest.raises(ConfigError, match="NodeConfig.scan_topic must be a ROS topic name"):
             NodeConfig(scan_topic=bad)
     assert NodeConfig(scan_topic="/base_scan", plan_topic="~plan").scan_topic == "/base_scan"
+    assert NodeConfig(action_topic="").action_topic == ""  # no action server (move_base beside the node)
     assert main(["ros", "navigate", "a:=b:=c"]) == 2
     assert "ROS remappings look like NAME:=VALUE" in capsys.readouterr().err
 

@@ -20,7 +20,7 @@ def test_a_failing_cycle_is_logged_and_answered_with_a_zero_command(rospy_node):
     from navlearn.ros.node import NavigationNode
 
     topics = ("map", "odom", "scan", "goal", "cmd_vel", "plan", "markers")
-    node = NavigationNode(NodeConfig(**{f"{t}_topic": f"{NS}/{t}" for t in topics}))
+    node = NavigationNode(NodeConfig(**{f"{t}_topic": f"{NS}/{t}" for t in topics}, action_topic=""))  # no server
     node._timer.shutdown()  # this test calls the tick itself
     cmds, logs = Recorder(rospy_node, f"{NS}/cmd_vel", Twist), Recorder(rospy_node, "/rosout", Log)
     steps = iter([RuntimeError("broken costmap"), Step(np.array([0.1, 0.2]), "drive")])
@@ -67,7 +67,7 @@ def test_a_slow_cycle_and_an_impossible_pose_are_logged(rospy_node):
     from navlearn.sim.scenarios import load_scenario
 
     topics = ("map", "odom", "scan", "goal", "cmd_vel", "plan", "markers")
-    node = NavigationNode(NodeConfig(**{f"{t}_topic": f"{NS}2/{t}" for t in topics}))
+    node = NavigationNode(NodeConfig(**{f"{t}_topic": f"{NS}2/{t}" for t in topics}, action_topic=""))
     node._timer.shutdown()  # this test calls the tick itself
     logs = Recorder(rospy_node, "/rosout", Log)
     me = rospy_node.get_name()

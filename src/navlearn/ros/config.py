@@ -35,7 +35,8 @@ class NodeConfig:
     goal_topic: str = "move_base_simple/goal"
     """geometry_msgs/PoseStamped in (RViz's "2D Nav Goal")."""
     action_topic: str = "move_base"
-    """Namespace of the move_base_msgs/MoveBaseAction server (goal, cancel, feedback, result), as move_base's."""
+    """Namespace of the move_base_msgs/MoveBaseAction server (goal, cancel, feedback, result), as
+    move_base's; "" for none (move_base itself running beside the node)."""
     cmd_vel_topic: str = "cmd_vel"
     """geometry_msgs/Twist out."""
     plan_topic: str = "~plan"
@@ -111,7 +112,10 @@ class NodeConfig:
             raise ConfigError(f"NodeConfig.movers must be one of {NODE_MOVERS}, got {self.movers!r}")
         check_planner(LOCAL_PLANNERS, self.local_planner)
         for field in dataclasses.fields(self):
-            if field.name.endswith("_topic") and not TOPIC_NAME.fullmatch(getattr(self, field.name)):
+            value = getattr(self, field.name)
+            if field.name == "action_topic" and value == "":  # no action server
+                continue
+            if field.name.endswith("_topic") and not TOPIC_NAME.fullmatch(value):
                 raise ConfigError(
                     f"NodeConfig.{field.name} must be a ROS topic name (a letter, '/' or '~', then letters, "
                     f"digits, '_' and '/'), got {getattr(self, field.name)!r:.60}"

@@ -156,7 +156,7 @@ class NavigationNode:
             self._tf_errors = (tf2_ros.LookupException, tf2_ros.ConnectivityException, tf2_ros.ExtrapolationException)
         self._goal_serial = 0  # counts the goals handed to the navigator, and their cancels
         self._pose: np.ndarray | None = None  # the latest pose taken (x [m], y [m], yaw [rad])
-        self._action = self._goal_action(config.action_topic)
+        self._action = self._goal_action(config.action_topic) if config.action_topic else None
         self._subs = [  # last: a message may come at once, and its callback needs all of the above
             rospy.Subscriber(config.map_topic, OccupancyGrid, self._on_map, queue_size=1),
             rospy.Subscriber(config.odom_topic, Odometry, self._on_odom, queue_size=1),
