@@ -288,16 +288,8 @@ def test_the_pose_can_come_from_tf(rospy_node, launch, topics, fake_robot, goals
     launched = time.monotonic()  # plans from this node only (a previous test's node may still be exiting)
     nav = launch("navigate", "--pose-source", "tf")
     wait_for(lambda: goals.pub.get_num_connections() > 0, 60, "the node's goal subscriber")
-    plans = lambda: [m for m in topics["plan"].messages(launched) if m.poses]  # noqa: E731
-    for _ in range(6):  # on a loaded machine the first tf may come late: send the goal again
-        goals.send(*fake_robot.scenario.goal)
-        try:
-            wait_for(lambda: plans(), 10, "a plan")
-            break
-        except AssertionError:
-            continue
-    assert plans(), f"no plan in 60 s; log:\n{log_text(nav)}"
-    first = plans()[0].poses[0].pose.position
+    plans = send_until_planned(goals, (*fake_robot.scenario.goal, "map"), topics, launched, nav)
+    first = plans[0].poses[0].pose.position
     assert np.allclose([first.x, first.y], fake_robot.start[:2], atol=1e-9)  # map -> odom -> base_link, not odom
     wait_for(lambda: (commands(topics["cmd"])[:, 0] > 0).any(), 10, "a driving command")
 
@@ -311,18 +303,25 @@ def test_a_goal_in_the_odom_frame_is_moved_into_the_map_frame_through_tf(rospy_n
     x0, y0, yaw = fake_robot.start  # map -> odom is the start pose
     offset = np.asarray(fake_robot.scenario.goal) - (x0, y0)
     in_odom = np.array([[np.cos(yaw), np.sin(yaw)], [-np.sin(yaw), np.cos(yaw)]]) @ offset
-    plans = lambda: [m for m in topics["plan"].messages(launched) if m.poses]  # noqa: E731
-    for _ in range(6):  # on a loaded machine the first tf may come late: send the goal again
-        goals.send(*in_odom, "odom")
+    plans = send_until_planned(goals, (*in_odom, "odom"), topics, launched, nav)
+    end = plans[-1].poses[-1].pose.position
+    assert np.allclose([end.x, end.y], fake_robot.scenario.goal, atol=1e-6)
+    assert plans[-1].header.frame_id == "map"
+
+
+def send_until_planned(goals: Goals, goal: tuple, topics, since: float, nav) -> list:  # type: ignore[no-untyped-def]
+    """Send `goal` (x, y, frame) until the node publishes a plan after `since` (on a loaded machine
+    the first tf may come late: the goal is sent again, up to six times); the plans published."""
+    plans = lambda: [m for m in topics["plan"].messages(since) if m.poses]  # noqa: E731
+    for _ in range(6):
+        goals.send(*goal)
         try:
             wait_for(lambda: plans(), 10, "a plan")
             break
         except AssertionError:
             continue
     assert plans(), f"no plan in 60 s; log:\n{log_text(nav)}"
-    end = plans()[-1].poses[-1].pose.position
-    assert np.allclose([end.x, end.y], fake_robot.scenario.goal, atol=1e-6)
-    assert plans()[-1].header.frame_id == "map"
+    return plans()
 
 
 def send_until_driving(goals: Goals, fake_robot: FakeRobot, topics, nav) -> None:  # type: ignore[no-untyped-def]
