@@ -116,14 +116,14 @@ def file_digest(path: str) -> str:
 RESULTS_FORMAT = 4
 """What a run's metrics mean, part of its id: raised when a definition changes, so that a resumed
 folder runs again what an older definition measured (2: BARN runs end at 1 m from the goal, SPL's
-shortest path is pulled taut, the score is BARN's only; 3: a BARN run ends as its run.py ends it
-in the episode itself, its counts stopping there too, its 100 s counted from the robot's first 0.1
-m; BARN's SPL is to the 1 m success circle; 4: clearance is the exact distance to the nearest
-occupied square, the final state counts in the minimum clearance and distance to people, SPL's
-shortest path is the true world's, a run whose planner only ever stopped has no motion metrics,
-the fallback's share counts the plans it answered, not its failed calls). A
-run whose key makes another scenario than it ran (the random suite's maps since their own seed
-stream, an edited map file) is run again by its `scenario_sha` instead."""
+shortest path is pulled taut, the score is BARN's only; 3: a BARN run ends as its run.py ends it in
+the episode itself, its counts stopping there too, its 100 s counted from the robot's first 0.1 m;
+BARN's SPL is to the 1 m success circle; 4: clearance is the exact distance to the nearest occupied
+square, the final state counts in the minimum clearance and distance to people, SPL's shortest path
+is the true world's, a run whose planner only ever stopped has no motion metrics, the fallback's
+share counts the plans it answered, not its failed calls). A run whose key makes another scenario
+than it ran (the random suite's maps since their own seed stream, an edited map file) is run again
+by its `scenario_sha` instead."""
 
 
 def fingerprint(
