@@ -586,6 +586,11 @@ def test_the_move_base_action_succeeds_at_the_goal(rospy_node, launch, topics, m
     move_base.send_goal(action_goal(*scenario.goal))
     assert move_base.wait_for_result(rospy_node.Duration(120)), f"{log_text(sim)}\n{log_text(nav)}"
     assert move_base.get_state() == GoalStatus.SUCCEEDED and move_base.get_goal_status_text() == "goal reached"
-    last = topics["odom"].messages()[-1].pose.pose.position
-    assert np.hypot(last.x - scenario.goal[0], last.y - scenario.goal[1]) <= 0.16
+
+    def distance() -> float:
+        last = topics["odom"].messages()[-1].pose.pose.position
+        return float(np.hypot(last.x - scenario.goal[0], last.y - scenario.goal[1]))
+
+    # the node judged its own odometry; this process's recorder may lag behind it on a loaded host
+    wait_for(lambda: distance() <= 0.16, 15, f"the recorded odometry at the goal (now {distance():.2f} m away)")
     stop(sim)
