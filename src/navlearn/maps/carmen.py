@@ -176,31 +176,34 @@ def _parse_line(line: str, where: str) -> tuple[str, tuple[float, ...], NDArray[
         return "ODOM", (), np.array(values)
     if parts[0] == "ROBOTLASER1":
         return _robot_laser(parts, where)
-    count = _numbers(parts[1:2], where)[0]
-    if not 1 <= count <= MAX_BEAMS or count != int(count):
-        raise MapFormatError(f"{where}: the beam count must be an integer 1..{MAX_BEAMS}, got {parts[1]}")
-    if len(parts) != int(count) + 11:
-        raise MapFormatError(f"{where}: expected {int(count)} ranges and 9 more fields, got {len(parts)} fields")
-    values = _numbers(parts[2 : int(count) + 9], where)
-    if not all(math.isfinite(v) for v in values[int(count) :]):
+    count = _count(parts[1:2], where, "beam", 1, MAX_BEAMS)
+    if len(parts) != count + 11:
+        raise MapFormatError(f"{where}: expected {count} ranges and 9 more fields, got {len(parts)} fields")
+    values = _numbers(parts[2 : count + 9], where)
+    if not all(math.isfinite(v) for v in values[count:]):
         raise MapFormatError(f"{where}: non-finite pose or timestamp")
-    return "FLASER", (int(count),), np.array(values)  # 8 bytes a value, not a Python float's 32
+    return "FLASER", (count,), np.array(values)  # 8 bytes a value, not a Python float's 32
+
+
+def _count(field: list[str], where: str, what: str, low: int, high: int) -> int:
+    """The count in `field` (one item), or MapFormatError naming `where` unless it is an integer
+    low..high."""
+    value = _numbers(field, where)
+    if len(value) != 1 or not low <= value[0] <= high or value[0] != int(value[0]):
+        got = f", got {field[0]}" if field else ""
+        raise MapFormatError(f"{where}: the {what} count must be an integer {low}..{high}{got}")
+    return int(value[0])
 
 
 def _robot_laser(parts: list[str], where: str) -> tuple[str, tuple[float, ...], NDArray[np.float64]]:
     """A ROBOTLASER1 line's geometry and values as `_parse_line`'s."""
     if len(parts) < 24:
         raise MapFormatError(f"{where}: expected at least 24 fields, got {len(parts)}")
-    count = _numbers(parts[8:9], where)[0]
-    if not 1 <= count <= MAX_BEAMS or count != int(count):
-        raise MapFormatError(f"{where}: the beam count must be an integer 1..{MAX_BEAMS}, got {parts[8]}")
-    n = int(count)
-    remissions = _numbers(parts[9 + n : 10 + n], where)
-    if len(remissions) != 1 or not 0 <= remissions[0] <= MAX_BEAMS - n or remissions[0] != int(remissions[0]):
-        raise MapFormatError(f"{where}: the remission count must be an integer 0..{MAX_BEAMS - n}")
-    r = 10 + n + int(remissions[0])  # the laser's pose
+    n = _count(parts[8:9], where, "beam", 1, MAX_BEAMS)
+    remissions = _count(parts[9 + n : 10 + n], where, "remission", 0, MAX_BEAMS - n)
+    r = 10 + n + remissions  # the laser's pose
     if len(parts) != r + 14:
-        raise MapFormatError(f"{where}: expected {n} ranges, {int(remissions[0])} remissions and 23 more fields")
+        raise MapFormatError(f"{where}: expected {n} ranges, {remissions} remissions and 23 more fields")
     start, _, resolution, maximum = _numbers(parts[2:6], where)
     poses = _numbers(parts[r : r + 6] + parts[r + 11 : r + 12], where)
     if not all(math.isfinite(v) for v in (start, resolution, maximum, *poses)) or resolution <= 0 or maximum <= 0:
