@@ -19,11 +19,24 @@ from collections.abc import Callable
 from typing import Any
 
 import actionlib
+import numpy as np
 import rospy
 from geometry_msgs.msg import PoseStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback
+from numpy.typing import NDArray
 
 from navlearn.navigation import GoalDecision, Step
+from navlearn.ros.convert import quaternion_from_yaw
+
+
+def pose_msg(pose: NDArray[np.float64], frame_id: str) -> PoseStamped:
+    """geometry_msgs/PoseStamped of (x [m], y [m], yaw [rad]), stamped now."""
+    msg = PoseStamped()
+    msg.header.frame_id, msg.header.stamp = frame_id, rospy.get_rostime()
+    msg.pose.position.x, msg.pose.position.y = float(pose[0]), float(pose[1])
+    q = msg.pose.orientation
+    q.x, q.y, q.z, q.w = quaternion_from_yaw(float(pose[2]))
+    return msg
 
 
 class GoalAction:
@@ -75,8 +88,9 @@ class GoalAction:
             getattr(self._active, how)(text=text)
             self._active = None
 
-    def after_step(self, serial: int, step: Step, pose: PoseStamped | None) -> None:
-        """End the goal in force by a step computed for it, or publish `pose` as its feedback."""
+    def after_step(self, serial: int, step: Step, pose: NDArray[np.float64] | None, frame_id: str) -> None:
+        """End the goal in force by a step computed for it, or publish `pose` (x [m], y [m], yaw
+        [rad] in `frame_id`) as its feedback (no message at all without a goal in force)."""
         with self._server.lock:
             if self._active is None or serial != self._serial:
                 return
@@ -85,7 +99,7 @@ class GoalAction:
             elif step.goal is not None and step.goal.status == "rejected":
                 self._end("set_aborted", step.goal.reason)
             elif pose is not None:
-                self._active.publish_feedback(MoveBaseFeedback(base_position=pose))
+                self._active.publish_feedback(MoveBaseFeedback(base_position=pose_msg(pose, frame_id)))
 
     def replaced(self, serial: int, text: str) -> None:
         """Preempt the goal in force if it is older than the goal of `serial`, which came by

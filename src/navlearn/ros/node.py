@@ -89,16 +89,6 @@ def path_msg(path: np.ndarray, frame_id: str, stamp: rospy.Time) -> Path:
     return msg
 
 
-def pose_msg(pose: np.ndarray, frame_id: str) -> PoseStamped:
-    """geometry_msgs/PoseStamped of (x [m], y [m], yaw [rad]), stamped now."""
-    msg = PoseStamped()
-    msg.header.frame_id, msg.header.stamp = frame_id, rospy.get_rostime()
-    msg.pose.position.x, msg.pose.position.y = float(pose[0]), float(pose[1])
-    q = msg.pose.orientation
-    q.x, q.y, q.z, q.w = convert.quaternion_from_yaw(float(pose[2]))
-    return msg
-
-
 def candidate_markers(cycle: DWACycle, frame_id: str, stamp: rospy.Time) -> MarkerArray:
     """The cycle's rollouts as line lists: valid (green to red by cost, one colour per point),
     invalid (red), the chosen (blue)."""
@@ -319,7 +309,7 @@ class NavigationNode:
             self._goal_serial += 1
             self.navigator.drop_goal()
         rospy.loginfo("goal canceled")
-        self.plan_pub.publish(path_msg(np.zeros((0, 2)), self.config.frame_id, rospy.get_rostime()))
+        self._clear_plan()
 
     def _goal_in_planning_frame(self, point: np.ndarray, frame: str) -> tuple[float, float] | str:
         """The goal `point` (x, y, z) [m] of `frame` in frame_id through tf's latest transform
@@ -345,9 +335,13 @@ class NavigationNode:
         else:
             rospy.loginfo(decision.reason)
         if decision.status in ("rejected", "planning"):  # the previous goal's path is gone
-            self.plan_pub.publish(path_msg(np.zeros((0, 2)), self.config.frame_id, rospy.get_rostime()))
+            self._clear_plan()
         if decision.path is not None:
             self.plan_pub.publish(path_msg(decision.path, self.config.frame_id, rospy.get_rostime()))
+
+    def _clear_plan(self) -> None:
+        """Publish an empty plan: the previous goal's path is gone."""
+        self.plan_pub.publish(path_msg(np.zeros((0, 2)), self.config.frame_id, rospy.get_rostime()))
 
     def _on_shutdown(self) -> None:
         """One zero command as the node stops (Ctrl-C, SIGTERM): a base without a command
@@ -391,7 +385,7 @@ class NavigationNode:
             )
         self._publish_extras(step)
         if self._action is not None:
-            self._action.after_step(serial, step, pose_msg(pose, self.config.frame_id) if pose is not None else None)
+            self._action.after_step(serial, step, pose, self.config.frame_id)
         if step.reason != self._last_reason:
             log = rospy.logwarn if step.reason.startswith(("stale", "no_valid")) else rospy.loginfo
             log("navigator: %s", step.reason.replace("_", " "))
