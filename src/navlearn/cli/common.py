@@ -412,16 +412,19 @@ def add_realism_option(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_robot_option(p: argparse.ArgumentParser) -> None:
-    """--robot NAME: a robot profile driven instead of the scenarios' own."""
+def add_robot_option(
+    p: argparse.ArgumentParser,
+    what: str = "driven instead of each scenario's",
+    default: str = "the scenario's, the TurtleBot3 Burger or BARN's Jackal",
+) -> None:
+    """--robot NAME: a robot profile `what` (by default: driven instead of the scenarios' own)."""
     from navlearn.control.kinematics import PROFILES
 
     p.add_argument(
         "--robot",
         metavar="NAME|FILE.yaml",
-        help=f"robot profile driven instead of each scenario's: {', '.join(sorted(PROFILES))} (e.g. jackal_fast: "
-        "the Jackal at its real 2 m/s) or a YAML file of RobotProfile fields (default: the scenario's, the "
-        "TurtleBot3 Burger or BARN's Jackal)",
+        help=f"robot profile {what}: {', '.join(sorted(PROFILES))} (e.g. jackal_fast: the Jackal at its real "
+        f"2 m/s) or a YAML file of RobotProfile fields (default: {default})",
     )
 
 

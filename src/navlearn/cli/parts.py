@@ -7,7 +7,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from navlearn.cli.common import parse_names, path_arg
+from navlearn.cli.common import add_robot_option, parse_names, path_arg
 from navlearn.errors import InputError
 
 
@@ -30,11 +30,7 @@ def add_parsers(sub: Any) -> None:
         "--controller", action="append", default=[], metavar="NAMES", help="local planners (a comma list, or repeated)"
     )
     check.add_argument("--model", type=path_arg, help="model file of the local planner (learned)")
-    check.add_argument(
-        "--robot",
-        metavar="NAME|FILE.yaml",
-        help="robot profile the local planners are checked with (default turtlebot3_burger)",
-    )
+    add_robot_option(check, "the local planners are checked with", "turtlebot3_burger")
     check.set_defaults(handler=run_check)
 
 
