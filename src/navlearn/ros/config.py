@@ -118,7 +118,7 @@ class NodeConfig:
             if field.name.endswith("_topic") and not TOPIC_NAME.fullmatch(value):
                 raise ConfigError(
                     f"NodeConfig.{field.name} must be a ROS topic name (a letter, '/' or '~', then letters, "
-                    f"digits, '_' and '/'), got {getattr(self, field.name)!r:.60}"
+                    f"digits, '_' and '/'), got {value!r:.60}"
                 )
 
     @classmethod
